@@ -1,0 +1,347 @@
+"""The 2-DOF planar robot arm of the paper (eqs. 1-7, 19-21), in SI units.
+
+Joint space:        M(q) q̈ + C(q, q̇) q̇ + G(q) = τ − Jᵀ(q) f          (eq. 4)
+Operational space:  M_R ẍ + C_R ẋ + G_R = u − f,  u = J⁻ᵀ τ             (eqs. 5, 6)
+
+The hot paths (forward dynamics, the integrator) work on plain floats: for 2×2 algebra this is several times faster
+than numpy, and the FMU calls them once per macro step. The public matrix functions return numpy arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+#: |det J| below this (m²) is treated as a singular configuration: J⁻¹ would amplify errors by more than 1e8.
+SINGULARITY_TOLERANCE = 1e-8
+
+
+class ArmError(ValueError):
+    """Base class of the arm's configuration errors."""
+
+
+class SingularConfigurationError(ArmError):
+    """The Jacobian is singular (the elbow is straight or folded): operational-space terms are undefined."""
+
+
+class OutOfReachError(ArmError):
+    """A Cartesian target lies outside the annulus the arm can reach."""
+
+
+class NonFiniteStateError(ArmError):
+    """A NaN or infinite value reached the arm's state or inputs."""
+
+
+@dataclass(frozen=True)
+class ArmParameters:
+    """Physical parameters of the arm; the defaults are the paper's Section 5.1 values."""
+
+    m1: float = 1.0  # kg, mass of link 1
+    m2: float = 1.0  # kg, mass of link 2
+    l1: float = 0.2  # m, length of link 1
+    l2: float = 0.2  # m, length of link 2
+    I1: float = 0.003  # kg m², inertia of link 1 about its centre of mass
+    I2: float = 0.003  # kg m², inertia of link 2 about its centre of mass
+    lc1: float = 0.1  # m, joint 1 to centre of mass of link 1
+    lc2: float = 0.1  # m, joint 2 to centre of mass of link 2
+
+    def __post_init__(self) -> None:
+        for name in ("m1", "m2", "l1", "l2", "I1", "I2", "lc1", "lc2"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value < 0.0:
+                raise ValueError(f"arm parameter {name} must be finite and non-negative, got {value!r}")
+        if self.l1 <= 0.0 or self.l2 <= 0.0:
+            raise ValueError("arm link lengths l1 and l2 must be positive")
+
+    def theta(self) -> np.ndarray:
+        """The parameter vector θ of Property 3 (eq. 7) for this arm, see :func:`regressor`.
+
+        θ1 = m1 lc1² + m2 (l1² + lc2²) + I1 + I2,  θ2 = m2 lc2² + I2,  θ3 = m2 l1 lc2.
+        With G(q) = 0 (horizontal plane) no gravity parameters appear.
+        """
+        return np.array(_theta(self))
+
+
+#: The paper's arm (Section 5.1).
+PAPER_ARM = ArmParameters()
+#: The paper's initial configuration q1 = q2 = π/6 (Section 5.1).
+PAPER_Q0 = (math.pi / 6.0, math.pi / 6.0)
+
+
+def _theta(p: ArmParameters) -> tuple[float, float, float]:
+    return (
+        p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2) + p.I1 + p.I2,
+        p.m2 * p.lc2**2 + p.I2,
+        p.m2 * p.l1 * p.lc2,
+    )
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Kinematics (eqs. 1-3)
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def forward_kinematics(q: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+    """End-effector position x = φ(q) (eq. 1), in metres."""
+    q1, q2 = float(q[0]), float(q[1])
+    return np.array([p.l1 * math.cos(q1) + p.l2 * math.cos(q1 + q2), p.l1 * math.sin(q1) + p.l2 * math.sin(q1 + q2)])
+
+
+def jacobian(q: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+    """J(q) = ∂φ/∂q of eq. (2)."""
+    return np.array(_jacobian(float(q[0]), float(q[1]), p)).reshape(2, 2)
+
+
+def _jacobian(q1: float, q2: float, p: ArmParameters) -> tuple[float, float, float, float]:
+    s1, c1 = math.sin(q1), math.cos(q1)
+    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+    return (-p.l1 * s1 - p.l2 * s12, -p.l2 * s12, p.l1 * c1 + p.l2 * c12, p.l2 * c12)
+
+
+def jacobian_dot(q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+    """J̇(q, q̇), the time derivative of the Jacobian used in eq. (3)."""
+    q1, q2 = float(q[0]), float(q[1])
+    w1, w12 = float(q_dot[0]), float(q_dot[0]) + float(q_dot[1])
+    s1, c1 = math.sin(q1), math.cos(q1)
+    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+    return np.array(
+        [
+            [-p.l1 * c1 * w1 - p.l2 * c12 * w12, -p.l2 * c12 * w12],
+            [-p.l1 * s1 * w1 - p.l2 * s12 * w12, -p.l2 * s12 * w12],
+        ]
+    )
+
+
+def end_effector_velocity(q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+    """ẋ = J(q) q̇ (eq. 2)."""
+    return jacobian(q, p) @ np.asarray(q_dot, dtype=float)
+
+
+def end_effector_acceleration(
+    q: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray, p: ArmParameters = PAPER_ARM
+) -> np.ndarray:
+    """ẍ = J̇(q) q̇ + J(q) q̈ (eq. 3)."""
+    return jacobian_dot(q, q_dot, p) @ np.asarray(q_dot, float) + jacobian(q, p) @ np.asarray(q_ddot, float)
+
+
+def check_nonsingular(q: np.ndarray, p: ArmParameters = PAPER_ARM) -> float:
+    """Return det J(q); raise :class:`SingularConfigurationError` when the arm is (nearly) singular."""
+    det = p.l1 * p.l2 * math.sin(float(q[1]))
+    if not math.isfinite(det):
+        raise NonFiniteStateError(f"joint angles are not finite: q = ({q[0]}, {q[1]})")
+    if abs(det) < SINGULARITY_TOLERANCE:
+        raise SingularConfigurationError(
+            f"Jacobian is singular at q = ({float(q[0]):.6g}, {float(q[1]):.6g}) rad: |det J| = {abs(det):.3g} m² "
+            f"< {SINGULARITY_TOLERANCE:g} (elbow straight or folded, q2 = k·π)"
+        )
+    return det
+
+
+def inverse_kinematics(x: np.ndarray, p: ArmParameters = PAPER_ARM, elbow_up: bool = True) -> np.ndarray:
+    """Joint angles that place the end effector at x (the inverse of eq. 1).
+
+    ``elbow_up=True`` picks q2 > 0, the branch of the paper's q0 = (π/6, π/6). Raises :class:`OutOfReachError`
+    when x lies outside the reachable annulus |l1 − l2| ≤ |x| ≤ l1 + l2, and :class:`SingularConfigurationError` on
+    its boundary, where the solution is not unique in its derivatives.
+    """
+    px, py = float(x[0]), float(x[1])
+    if not (math.isfinite(px) and math.isfinite(py)):
+        raise NonFiniteStateError(f"target position is not finite: x = ({px}, {py})")
+    r2 = px * px + py * py
+    c2 = (r2 - p.l1**2 - p.l2**2) / (2.0 * p.l1 * p.l2)
+    if c2 > 1.0 or c2 < -1.0:
+        raise OutOfReachError(
+            f"target x = ({px:.6g}, {py:.6g}) m is {math.sqrt(r2):.6g} m from the base, outside the reach "
+            f"[{abs(p.l1 - p.l2):.6g}, {p.l1 + p.l2:.6g}] m"
+        )
+    s2 = math.sqrt(max(0.0, 1.0 - c2 * c2)) * (1.0 if elbow_up else -1.0)
+    q2 = math.atan2(s2, c2)
+    q1 = math.atan2(py, px) - math.atan2(p.l2 * s2, p.l1 + p.l2 * c2)
+    q = np.array([q1, q2])
+    check_nonsingular(q, p)
+    return q
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Joint-space dynamics (eqs. 4, 20, 21)
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def mass_matrix(q: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+    """M(q) of eq. (21)."""
+    m11, m12, m22 = _mass(float(q[1]), _theta(p))
+    return np.array([[m11, m12], [m12, m22]])
+
+
+def _mass(q2: float, th: tuple[float, float, float]) -> tuple[float, float, float]:
+    # eq. (21) written with θ of Property 3: M11 = θ1 + 2θ3 c2, M12 = M21 = θ2 + θ3 c2, M22 = θ2
+    c2 = math.cos(q2)
+    return th[0] + 2.0 * th[2] * c2, th[1] + th[2] * c2, th[1]
+
+
+def coriolis_matrix(q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+    """C(q, q̇) of eq. (21), in the Christoffel form that makes Ṁ − 2C skew-symmetric."""
+    h = p.m2 * p.l1 * p.lc2 * math.sin(float(q[1]))
+    qd1, qd2 = float(q_dot[0]), float(q_dot[1])
+    return np.array([[-h * qd2, -h * (qd1 + qd2)], [h * qd1, 0.0]])
+
+
+def gravity(q: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+    """G(q) = 0: the arm moves in a horizontal plane (Section 5.1)."""
+    return np.zeros(2)
+
+
+def joint_acceleration(
+    q: np.ndarray, q_dot: np.ndarray, tau: np.ndarray, f: np.ndarray, p: ArmParameters = PAPER_ARM
+) -> np.ndarray:
+    """Forward dynamics q̈ = M⁻¹(τ − Jᵀ f − C q̇ − G) of eq. (4)."""
+    a1, a2 = _qdd(
+        float(q[0]), float(q[1]), float(q_dot[0]), float(q_dot[1]),
+        float(tau[0]), float(tau[1]), float(f[0]), float(f[1]), p, _theta(p),
+    )  # fmt: skip
+    return np.array([a1, a2])
+
+
+def _qdd(
+    q1: float, q2: float, w1: float, w2: float, tau1: float, tau2: float, f1: float, f2: float,
+    p: ArmParameters, th: tuple[float, float, float],
+) -> tuple[float, float]:  # fmt: skip
+    s1, c1 = math.sin(q1), math.cos(q1)
+    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+    s2, c2 = math.sin(q2), math.cos(q2)
+    # Jᵀ f with J from _jacobian
+    j11, j12, j21, j22 = -p.l1 * s1 - p.l2 * s12, -p.l2 * s12, p.l1 * c1 + p.l2 * c12, p.l2 * c12
+    h = th[2] * s2
+    # right-hand side τ − Jᵀ f − C q̇ (G = 0)
+    b1 = tau1 - (j11 * f1 + j21 * f2) + h * w2 * w1 + h * (w1 + w2) * w2
+    b2 = tau2 - (j12 * f1 + j22 * f2) - h * w1 * w1
+    m11, m12, m22 = th[0] + 2.0 * th[2] * c2, th[1] + th[2] * c2, th[1]
+    det = m11 * m22 - m12 * m12  # M is positive definite: det > 0 for any q
+    return (m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det
+
+
+def kinetic_energy(q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM) -> float:
+    """½ q̇ᵀ M(q) q̇, in joules."""
+    qd = np.asarray(q_dot, dtype=float)
+    return 0.5 * float(qd @ mass_matrix(q, p) @ qd)
+
+
+@dataclass
+class ArmState:
+    """Joint positions (rad) and velocities (rad/s) of the arm."""
+
+    q1: float
+    q2: float
+    q1_dot: float = 0.0
+    q2_dot: float = 0.0
+
+    @property
+    def q(self) -> np.ndarray:
+        return np.array([self.q1, self.q2])
+
+    @property
+    def q_dot(self) -> np.ndarray:
+        return np.array([self.q1_dot, self.q2_dot])
+
+
+def integrate(
+    state: ArmState,
+    tau: np.ndarray | tuple[float, float],
+    f: np.ndarray | tuple[float, float],
+    step: float,
+    p: ArmParameters = PAPER_ARM,
+    substeps: int = 4,
+) -> ArmState:
+    """Advance eq. (4) by ``step`` seconds with τ and f held constant (zero-order hold, as a co-simulation step does).
+
+    Classical fourth-order Runge-Kutta on ``substeps`` equal sub-intervals: at a 1 ms macro step and 4 substeps the
+    local error is far below 1e-12 rad for the paper's arm at the speeds of its tasks (see the energy test).
+    Raises :class:`NonFiniteStateError` if the state becomes NaN or infinite (the inputs blew up).
+    """
+    if step < 0.0 or substeps < 1:
+        raise ValueError(f"integrate needs step >= 0 and substeps >= 1, got step={step}, substeps={substeps}")
+    tau1, tau2 = float(tau[0]), float(tau[1])
+    f1, f2 = float(f[0]), float(f[1])
+    th = _theta(p)
+    q1, q2, w1, w2 = state.q1, state.q2, state.q1_dot, state.q2_dot
+    h = step / substeps
+    for _ in range(substeps):
+        a1, a2 = _qdd(q1, q2, w1, w2, tau1, tau2, f1, f2, p, th)
+        b1, b2 = _qdd(q1 + 0.5 * h * w1, q2 + 0.5 * h * w2, w1 + 0.5 * h * a1, w2 + 0.5 * h * a2,
+                      tau1, tau2, f1, f2, p, th)  # fmt: skip
+        kw1, kw2 = w1 + 0.5 * h * a1, w2 + 0.5 * h * a2
+        c1, c2 = _qdd(q1 + 0.5 * h * kw1, q2 + 0.5 * h * kw2, w1 + 0.5 * h * b1, w2 + 0.5 * h * b2,
+                      tau1, tau2, f1, f2, p, th)  # fmt: skip
+        lw1, lw2 = w1 + 0.5 * h * b1, w2 + 0.5 * h * b2
+        d1, d2 = _qdd(q1 + h * lw1, q2 + h * lw2, w1 + h * c1, w2 + h * c2, tau1, tau2, f1, f2, p, th)
+        mw1, mw2 = w1 + h * c1, w2 + h * c2
+        q1 += h / 6.0 * (w1 + 2.0 * kw1 + 2.0 * lw1 + mw1)
+        q2 += h / 6.0 * (w2 + 2.0 * kw2 + 2.0 * lw2 + mw2)
+        w1 += h / 6.0 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
+        w2 += h / 6.0 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
+    if not all(math.isfinite(v) for v in (q1, q2, w1, w2)):
+        raise NonFiniteStateError(
+            f"arm state became non-finite (q = ({q1}, {q2}), q_dot = ({w1}, {w2})) under tau = ({tau1}, {tau2}), "
+            f"f = ({f1}, {f2})"
+        )
+    return ArmState(q1, q2, w1, w2)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Operational-space dynamics (eqs. 5-7)
+# ---------------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class OperationalTerms:
+    """M_R, C_R, G_R of eq. (6) and the Jacobian they were built from."""
+
+    M_R: np.ndarray
+    C_R: np.ndarray
+    G_R: np.ndarray
+    J: np.ndarray
+
+
+def operational_space_terms(q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM) -> OperationalTerms:
+    """M_R = J⁻ᵀ M J⁻¹, C_R = J⁻ᵀ (C − M J⁻¹ J̇) J⁻¹, G_R = J⁻ᵀ G (eq. 6).
+
+    Raises :class:`SingularConfigurationError` where J is singular.
+    """
+    check_nonsingular(q, p)
+    J = jacobian(q, p)
+    J_inv = np.linalg.inv(J)
+    M = mass_matrix(q, p)
+    M_R = J_inv.T @ M @ J_inv
+    C_R = J_inv.T @ (coriolis_matrix(q, q_dot, p) - M @ J_inv @ jacobian_dot(q, q_dot, p)) @ J_inv
+    G_R = J_inv.T @ gravity(q, p)
+    return OperationalTerms(M_R=M_R, C_R=C_R, G_R=G_R, J=J)
+
+
+def regressor(
+    x_r_ddot: np.ndarray, x_r_dot: np.ndarray, q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM
+) -> np.ndarray:
+    """The regression matrix Y of Property 3 (eq. 7): Y θ = M_R ẍ_r + C_R ẋ_r + G_R, θ from :meth:`ArmParameters.theta`.
+
+    The paper writes Y(ẍ_r, ẋ_r, ẋ, x); the arm's (q, q̇) carry the same information as (x, ẋ) on one elbow branch
+    and avoid an inverse-kinematics solve per step. Only the kinematic lengths l1, l2 of ``p`` enter Y: the
+    parameters θ it multiplies may be unknown (the adaptive law of eqs. 17-18 estimates them).
+
+    Derivation: with q̇_r = J⁻¹ ẋ_r and a_r = J⁻¹(ẍ_r − J̇ q̇_r), M_R ẍ_r + C_R ẋ_r = J⁻ᵀ (M a_r + C q̇_r), and the
+    joint-space bracket is linear in θ (the standard two-link regressor).
+    """
+    check_nonsingular(q, p)
+    J = jacobian(q, p)
+    J_inv = np.linalg.inv(J)
+    q_r_dot = J_inv @ np.asarray(x_r_dot, float)
+    a_r = J_inv @ (np.asarray(x_r_ddot, float) - jacobian_dot(q, q_dot, p) @ q_r_dot)
+    s2, c2 = math.sin(float(q[1])), math.cos(float(q[1]))
+    qd1, qd2 = float(q_dot[0]), float(q_dot[1])
+    Y_joint = np.array(
+        [
+            [a_r[0], a_r[1], c2 * (2.0 * a_r[0] + a_r[1]) - s2 * (qd2 * q_r_dot[0] + (qd1 + qd2) * q_r_dot[1])],
+            [0.0, a_r[0] + a_r[1], c2 * a_r[0] + s2 * qd1 * q_r_dot[0]],
+        ]
+    )
+    return J_inv.T @ Y_joint

@@ -1,0 +1,234 @@
+"""The human limb of eq. (8) along the interaction axis, and the intention trajectories x_Hd(t).
+
+    M_H (s̈ − s̈_Hd) + C_H (ṡ − ṡ_Hd) + K_H(s) (s − s_Hd) = f              (eq. 8, 1-D along the axis)
+
+The paper's simulation keeps only the spring, with a position-dependent stiffness "sin x (x − x_Hd) = f"
+(Section 5.1). Its numbers are in a length unit that cannot be metres on this arm; :class:`PaperSineStiffness` maps
+them (design notes §1): the paper coordinate is ξ = offset + s/L, so f = sin(offset + s/L) (s − s_Hd) / L.
+Sign: f is the force of eq. (8); the robot feels −f (eq. 5), so the human pulls the robot toward s_Hd.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol, Sequence
+
+import numpy as np
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Intention trajectories: each gives x_Hd, ẋ_Hd, ẍ_Hd exactly (analytically, or of its interpolant)
+# ---------------------------------------------------------------------------------------------------------------
+
+
+class Trajectory(Protocol):
+    """A desired trajectory of the human: position, velocity and acceleration at time t."""
+
+    def evaluate(self, t: float) -> tuple[float, float, float]: ...
+
+
+@dataclass(frozen=True)
+class Sine:
+    """offset + amplitude · sin(ω t + phase)."""
+
+    offset: float = 0.0
+    amplitude: float = 0.05
+    omega: float = 2.0  # rad/s
+    phase: float = 0.0  # rad
+
+    def evaluate(self, t: float) -> tuple[float, float, float]:
+        arg = self.omega * t + self.phase
+        s, c = math.sin(arg), math.cos(arg)
+        a = self.amplitude
+        return self.offset + a * s, a * self.omega * c, -a * self.omega * self.omega * s
+
+
+@dataclass(frozen=True)
+class SumOfSines:
+    """offset + Σ amplitude_k · sin(ω_k t + phase_k); the offsets of the terms are ignored."""
+
+    terms: tuple[Sine, ...]
+    offset: float = 0.0
+
+    def evaluate(self, t: float) -> tuple[float, float, float]:
+        x, v, a = self.offset, 0.0, 0.0
+        for term in self.terms:
+            xk, vk, ak = term.evaluate(t)
+            x += xk - term.offset
+            v += vk
+            a += ak
+        return x, v, a
+
+
+@dataclass(frozen=True)
+class Constant:
+    """A fixed intention: the human holds one position."""
+
+    value: float = 0.0
+
+    def evaluate(self, t: float) -> tuple[float, float, float]:
+        return self.value, 0.0, 0.0
+
+
+class TableTrajectory:
+    """A trajectory sampled in a table, interpolated by a C² cubic spline whose derivatives are exact.
+
+    Outside the table the end values are held (velocity and acceleration zero), so that a run longer than the
+    recording sees a human who stops rather than an extrapolated polynomial.
+    """
+
+    def __init__(self, times: Sequence[float], values: Sequence[float], source: str = "table") -> None:
+        from scipy.interpolate import CubicSpline
+
+        t = np.asarray(times, dtype=float)
+        x = np.asarray(values, dtype=float)
+        if t.ndim != 1 or t.shape != x.shape or t.size < 2:
+            raise ValueError(f"{source}: a trajectory table needs at least two rows of (time, value)")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
+            raise ValueError(f"{source}: the trajectory table holds NaN or infinite values")
+        if np.any(np.diff(t) <= 0.0):
+            row = int(np.argmax(np.diff(t) <= 0.0)) + 2
+            raise ValueError(f"{source}: time must increase strictly (row {row})")
+        self.source = source
+        self._t0, self._t1 = float(t[0]), float(t[-1])
+        self._spline = CubicSpline(t, x, bc_type="natural")
+        self._d1 = self._spline.derivative(1)
+        self._d2 = self._spline.derivative(2)
+
+    @classmethod
+    def from_csv(cls, path: str | Path, time_column: str = "time", value_column: str = "x_Hd") -> "TableTrajectory":
+        """Read a CSV file with a header row naming ``time_column`` and ``value_column``."""
+        path = Path(path)
+        try:
+            with path.open(newline="") as stream:
+                reader = csv.DictReader(stream)
+                header = reader.fieldnames or []
+                for column in (time_column, value_column):
+                    if column not in header:
+                        raise ValueError(f"{path}: no column {column!r} in the header {header}")
+                times, values = [], []
+                for line, row in enumerate(reader, start=2):
+                    try:
+                        times.append(float(row[time_column]))
+                        values.append(float(row[value_column]))
+                    except (TypeError, ValueError):
+                        raise ValueError(f"{path}: line {line} is not a pair of numbers") from None
+        except OSError as error:
+            raise ValueError(f"{path}: cannot read the trajectory table ({error.strerror})") from None
+        return cls(times, values, source=str(path))
+
+    def evaluate(self, t: float) -> tuple[float, float, float]:
+        if t <= self._t0:
+            return float(self._spline(self._t0)), 0.0, 0.0
+        if t >= self._t1:
+            return float(self._spline(self._t1)), 0.0, 0.0
+        return float(self._spline(t)), float(self._d1(t)), float(self._d2(t))
+
+
+def sample(trajectory: Trajectory, times: Sequence[float]) -> np.ndarray:
+    """Evaluate a trajectory at many times: an array of shape (n, 3) with x_Hd, ẋ_Hd, ẍ_Hd."""
+    return np.array([trajectory.evaluate(float(t)) for t in times]).reshape(-1, 3)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Stiffness laws G_H(x) of eq. (8)
+# ---------------------------------------------------------------------------------------------------------------
+
+
+class Stiffness(Protocol):
+    """A position-dependent stiffness K_H(s) in N/m."""
+
+    def __call__(self, s: float) -> float: ...
+
+
+@dataclass(frozen=True)
+class PaperSineStiffness:
+    """K_H(s) = scale · sin(offset + s/L) / L: the paper's "sin x" law (Section 5.1) in metres (design notes §1).
+
+    The law is a stiffness only while sin(offset + s/L) > 0, that is for −offset·L < s < (π − offset)·L
+    (−0.1 m to 0.214 m with the defaults); :meth:`__call__` raises outside, where the paper's human would push away
+    from its own intention.
+    """
+
+    length_unit: float = 0.1  # m per paper length unit (L)
+    offset: float = 1.0  # paper coordinate at s = 0
+    scale: float = 1.0  # multiplies the whole law: a stiffer (>1) or softer (<1) person
+
+    def __post_init__(self) -> None:
+        if not (self.length_unit > 0.0 and math.isfinite(self.length_unit)):
+            raise ValueError(f"stiffness length_unit must be a positive number of metres, got {self.length_unit!r}")
+        if not (self.scale > 0.0 and math.isfinite(self.scale)):
+            raise ValueError(f"stiffness scale must be positive, got {self.scale!r}")
+
+    def __call__(self, s: float) -> float:
+        k = self.scale * math.sin(self.offset + s / self.length_unit) / self.length_unit
+        if not k > 0.0:
+            raise ValueError(
+                f"human stiffness sin({self.offset} + s/L)/L is not positive at s = {s:.6g} m: the arm has left the "
+                f"range ({-self.offset * self.length_unit:.4g}, {(math.pi - self.offset) * self.length_unit:.4g}) m "
+                "where the paper's law is a spring"
+            )
+        return k
+
+
+@dataclass(frozen=True)
+class ConstantStiffness:
+    """K_H(s) = k, a linear spring."""
+
+    k: float = 8.0  # N/m
+
+    def __post_init__(self) -> None:
+        if not (self.k > 0.0 and math.isfinite(self.k)):
+            raise ValueError(f"constant stiffness must be positive, got {self.k!r}")
+
+    def __call__(self, s: float) -> float:
+        return self.k
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The limb (eq. 8)
+# ---------------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class HumanLimb:
+    """The human limb along the interaction axis: M_H, C_H constant, K_H(s) position-dependent (eq. 8).
+
+    The defaults are the paper's simulation: spring only (M_H = C_H = 0), "sin x" stiffness, x_Hd = 1 + 0.5 sin 2t
+    (case 1) mapped to metres.
+    """
+
+    stiffness: Stiffness = field(default_factory=PaperSineStiffness)
+    M_H: float = 0.0  # kg
+    C_H: float = 0.0  # N s/m
+    trajectory: Trajectory = field(default_factory=lambda: Sine(0.0, 0.05, 2.0, 0.0))
+
+    def __post_init__(self) -> None:
+        for name in ("M_H", "C_H"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"human {name} must be finite and non-negative, got {value!r}")
+
+    def force(self, t: float, s: float, s_dot: float, s_ddot: float = 0.0) -> float:
+        """The interaction force f of eq. (8) at time t for the axis position, velocity and acceleration."""
+        s_Hd, s_Hd_dot, s_Hd_ddot = self.trajectory.evaluate(t)
+        return interaction_force(s, s_dot, s_ddot, s_Hd, s_Hd_dot, s_Hd_ddot, self.stiffness(s), self.M_H, self.C_H)
+
+
+def interaction_force(
+    s: float, s_dot: float, s_ddot: float, s_Hd: float, s_Hd_dot: float, s_Hd_ddot: float,
+    K_H: float, M_H: float = 0.0, C_H: float = 0.0,
+) -> float:  # fmt: skip
+    """f = M_H (s̈ − s̈_Hd) + C_H (ṡ − ṡ_Hd) + K_H (s − s_Hd), eq. (8)."""
+    return M_H * (s_ddot - s_Hd_ddot) + C_H * (s_dot - s_Hd_dot) + K_H * (s - s_Hd)
+
+
+def static_intention(f: float, s: float, stiffness: Stiffness) -> float:
+    """s_Hd = s − f / K_H(s): eq. (8) solved for the intention when M_H = C_H = 0 (the paper's simulation).
+
+    This is the function the estimator has to learn (design notes §2): it depends on f and s only.
+    """
+    return s - f / stiffness(s)

@@ -1,0 +1,197 @@
+"""Impedance model (eq. 13), computed torque (eqs. 14-16), adaptive law (eqs. 17-18), reference filter."""
+
+import math
+
+import numpy as np
+import pytest
+
+from components import arm, controllers as ctl, human
+from components.axis import InteractionAxis
+
+Q0 = np.array(arm.PAPER_Q0)
+X0 = arm.forward_kinematics(Q0)
+H = 1e-3
+
+
+def _circle(t, radius=0.03, omega=2.0):
+    """A reachable reference: a circle through x0 (position, velocity, acceleration)."""
+    c, s = math.cos(omega * t), math.sin(omega * t)
+    x = X0 + radius * np.array([c - 1.0, s])
+    v = radius * omega * np.array([-s, c])
+    a = -radius * omega**2 * np.array([c, s])
+    return x, v, a
+
+
+def test_computed_torque_gives_closed_loop_eq_16():
+    """With u from eq. (14) the arm's own dynamics give M_R ṙ + (C_R + K) r = 0 at any state."""
+    rng = np.random.default_rng(3)
+    K, gamma = 50.0, 20.0
+    for _ in range(5):
+        q, q_dot = np.array([0.4, 1.0]) + 0.2 * rng.normal(size=2), rng.normal(size=2)
+        x_d, x_d_dot, x_d_ddot, f = rng.normal(scale=0.1, size=(4, 2))
+        x, x_dot = arm.forward_kinematics(q), arm.end_effector_velocity(q, q_dot)
+        terms = arm.operational_space_terms(q, q_dot)
+        out = ctl.computed_torque(terms, x, x_dot, x_d, x_d_dot, x_d_ddot, f, K, gamma)
+        x_ddot = arm.end_effector_acceleration(q, q_dot, arm.joint_acceleration(q, q_dot, out.tau, f))
+        r_dot = (x_d_ddot - x_ddot) + gamma * (x_d_dot - x_dot)
+        np.testing.assert_allclose(terms.M_R @ r_dot + (terms.C_R + K * np.eye(2)) @ out.r, 0.0, atol=1e-9)
+
+
+def _track(controller, seconds, reference=_circle, start_offset=(0.01, -0.005)):
+    state = arm.ArmState(*arm.inverse_kinematics(X0 + np.array(start_offset)))
+    errors, energies = [], []
+    for k in range(int(round(seconds / H))):
+        t = k * H
+        x, x_dot = arm.forward_kinematics(state.q), arm.end_effector_velocity(state.q, state.q_dot)
+        x_d, x_d_dot, x_d_ddot = reference(t)
+        out = controller(state, x, x_dot, x_d, x_d_dot, x_d_ddot)
+        terms = arm.operational_space_terms(state.q, state.q_dot)
+        errors.append((np.linalg.norm(out.e), np.linalg.norm(x_d_dot - x_dot)))
+        energies.append(0.5 * out.r @ terms.M_R @ out.r)
+        state = arm.integrate(state, out.tau, (0.0, 0.0), H)
+    return np.array(errors), np.array(energies)
+
+
+def test_computed_torque_drives_the_error_to_zero():
+    def law(state, x, x_dot, x_d, x_d_dot, x_d_ddot):
+        return ctl.model_based_control(state.q, state.q_dot, x, x_dot, x_d, x_d_dot, x_d_ddot, np.zeros(2), 50.0, 20.0)
+
+    errors, V = _track(law, 3.0)
+    assert errors[0, 0] > 1e-2
+    assert errors[-500:, 0].max() < 1e-6 and errors[-500:, 1].max() < 1e-5
+    # V = ½ rᵀ M_R r decreases (V̇ = −rᵀ K r by Property 2) until it meets the floor set by the held torque
+    decaying = V > 1e-8 * V[0]
+    assert decaying[:100].all()
+    assert np.all(np.diff(V)[decaying[:-1]] < 0.0)
+
+
+def test_adaptive_law_drives_the_error_to_zero_with_unknown_parameters():
+    theta = arm.PAPER_ARM.theta()
+    adaptive = ctl.AdaptiveController(0.5 * theta, Gamma=0.5, K=50.0, gamma=20.0)
+    thetas = []
+
+    def law(state, x, x_dot, x_d, x_d_dot, x_d_ddot):
+        out = adaptive.control(state.q, state.q_dot, x, x_dot, x_d, x_d_dot, x_d_ddot, np.zeros(2))
+        adaptive.advance(H)
+        thetas.append(adaptive.theta_hat.copy())
+        return out
+
+    errors, _ = _track(law, 10.0)
+    assert errors[-1000:, 0].max() < 1e-4  # 0.1 mm after 10 s, from a 11 mm start with θ̂ half wrong
+    assert errors[-1000:, 0].max() < 1e-2 * errors[:1000, 0].max()
+    # the estimate moved, and θ̂ stays bounded
+    assert np.linalg.norm(thetas[-1] - 0.5 * theta) > 1e-4
+    assert np.all(np.isfinite(thetas[-1]))
+
+
+def test_adaptive_update_is_eq_18():
+    adaptive = ctl.AdaptiveController(np.zeros(3), Gamma=np.diag([1.0, 2.0, 3.0]), K=10.0, gamma=5.0)
+    q, q_dot = np.array([0.5, 0.8]), np.array([0.1, -0.2])
+    x, x_dot = arm.forward_kinematics(q), arm.end_effector_velocity(q, q_dot)
+    x_d, x_d_dot, x_d_ddot = x + 0.01, x_dot + 0.02, np.array([0.1, 0.0])
+    out = adaptive.control(q, q_dot, x, x_dot, x_d, x_d_dot, x_d_ddot, np.zeros(2))
+    Y = arm.regressor(out.x_r_ddot, out.x_r_dot, q, q_dot)
+    adaptive.advance(0.01)
+    np.testing.assert_allclose(adaptive.theta_hat, 0.01 * np.diag([1.0, 2.0, 3.0]) @ Y.T @ out.r, rtol=1e-12)
+    np.testing.assert_allclose(out.u, Y @ np.zeros(3) + 10.0 * out.r, rtol=1e-12)
+
+
+def test_impedance_model_is_exact_for_a_held_force():
+    """M_d ẍ_d + C_d ẋ_d = −f from rest: ẋ_d(t) = −f/C_d (1 − e^{−C_d t / M_d})."""
+    M_d, C_d, f = 0.1, 1.0, np.array([0.2, -0.1])
+    model = ctl.ImpedanceModel(M_d, C_d, 0.0, np.zeros(2))
+    for _ in range(250):
+        model.advance(H, f, np.zeros(2))
+    t = 0.25
+    tau = M_d / C_d
+    np.testing.assert_allclose(model.velocity, -f / C_d * (1 - math.exp(-t / tau)), rtol=1e-10)
+    np.testing.assert_allclose(model.position, -f / C_d * (t - tau * (1 - math.exp(-t / tau))), rtol=1e-10)
+    np.testing.assert_allclose(model.acceleration(f, np.zeros(2)), -f / M_d * math.exp(-t / tau), rtol=1e-9)
+
+
+def test_impedance_with_stiffness_settles_at_the_force_balance():
+    model = ctl.ImpedanceModel(0.1, 2.0, 50.0, np.zeros(2))
+    rest = np.array([0.1, 0.2])
+    for _ in range(5000):
+        model.advance(H, np.array([1.0, 0.0]), rest)
+    np.testing.assert_allclose(model.position, rest - np.array([1.0, 0.0]) / 50.0, atol=1e-9)
+
+
+def test_human_with_a_constant_offset_pulls_the_arm_toward_it():
+    """Signs of eqs. (5), (8), (13): under the training impedance the arm goes where the human wants."""
+    axis = InteractionAxis.tangent_at(X0)
+    target = 0.02  # 2 cm along the axis
+    limb = human.HumanLimb(trajectory=human.Constant(target))
+    impedance = ctl.ImpedanceModel(0.1, 1.0, 0.0, X0)
+    state = arm.ArmState(*Q0)
+    for k in range(10_000):
+        x, x_dot = arm.forward_kinematics(state.q), arm.end_effector_velocity(state.q, state.q_dot)
+        f = axis.vector(limb.force(k * H, axis.coordinate(x), axis.component(x_dot)))
+        out = ctl.model_based_control(
+            state.q, state.q_dot, x, x_dot,
+            impedance.position, impedance.velocity, impedance.acceleration(f, X0), f, 50.0, 20.0,
+        )  # fmt: skip
+        state = arm.integrate(state, out.tau, f, H)
+        impedance.advance(H, f, X0)
+        if k == 100:
+            early = axis.coordinate(x)
+    x = arm.forward_kinematics(state.q)
+    assert 0.0 < early < target  # moving toward it, not away
+    assert axis.coordinate(x) == pytest.approx(target, abs=1e-4)
+    # across the axis the arm holds its initial line
+    assert abs(np.dot(x - X0, axis.normal)) < 1e-6
+
+
+def test_reference_filter_tracks_a_sine():
+    filt = ctl.ReferenceFilter(omega=300.0, x0=np.zeros(1))
+    w = 2.0
+    positions = []
+    for k in range(5000):
+        positions.append(filt.position[0])
+        filt.advance(H, np.array([0.05 * math.sin(w * k * H)]))
+    t = np.arange(5000) * H
+    late = t > 1.0
+    # lag ≈ 2ζw/ω = 0.0133 rad of the filter plus w·h = 0.002 rad of holding and sampling each step
+    assert np.abs(np.array(positions)[late] - 0.05 * np.sin(w * t[late])).max() < 0.05 * (2 * w / 300.0 + w * H)
+
+
+def test_reference_filter_derivatives_are_consistent():
+    """ẋ_f and ẍ_f are the derivatives of x_f (checked at a step fine enough for finite differences)."""
+    h = 1e-5
+    filt = ctl.ReferenceFilter(omega=300.0, x0=np.zeros(1))
+    positions, velocities, accelerations = [], [], []
+    for k in range(3000):
+        r = np.array([0.05 * math.sin(2.0 * k * h) + 0.01])
+        positions.append(filt.position[0])
+        velocities.append(filt.velocity[0])
+        accelerations.append(filt.acceleration(r)[0])
+        filt.advance(h, r)
+    inner = slice(1, -1)
+    np.testing.assert_allclose(np.gradient(positions, h)[inner], np.array(velocities)[inner], rtol=1e-3, atol=1e-7)
+    # the difference quotient averages two held inputs: it differs from ẍ_f(r_k) by about ω²·Δr/2
+    accelerations = np.array(accelerations)
+    slack = 300.0**2 * 0.05 * 2.0 * h / 2 * 1.01
+    np.testing.assert_allclose(np.gradient(velocities, h)[inner], accelerations[inner], rtol=1e-3, atol=slack)
+    assert slack < 1e-4 * np.abs(accelerations).max()
+
+
+def test_reference_filter_step_is_critically_damped():
+    filt = ctl.ReferenceFilter(omega=100.0, x0=np.zeros(1))
+    trace = []
+    for _ in range(200):
+        filt.advance(H, np.array([1.0]))
+        trace.append(filt.position[0])
+    t = np.arange(1, 201) * H
+    np.testing.assert_allclose(trace, 1 - (1 + 100 * t) * np.exp(-100 * t), atol=1e-12)
+    assert max(trace) <= 1.0
+
+
+def test_bad_controller_parameters_are_refused():
+    with pytest.raises(ValueError, match="M_d must be invertible"):
+        ctl.ImpedanceModel(0.0, 1.0, 0.0, np.zeros(2))
+    with pytest.raises(ValueError, match="omega"):
+        ctl.ReferenceFilter(omega=-1.0, x0=np.zeros(2))
+    with pytest.raises(ValueError, match="K must be"):
+        ctl.AdaptiveController(np.zeros(3), 1.0, np.ones((3, 3)), 1.0)
+    with pytest.raises(ValueError, match="gamma"):
+        ctl.AdaptiveController(np.zeros(3), 1.0, 1.0, 0.0)

@@ -1,0 +1,98 @@
+"""The human limb of eq. (8), its stiffness law, and the intention trajectories."""
+
+import math
+
+import numpy as np
+import pytest
+
+from components import human
+
+
+def _numeric_derivatives(trajectory, t, eps=1e-5):
+    xm, x0, xp = (trajectory.evaluate(t + d)[0] for d in (-eps, 0.0, eps))
+    return (xp - xm) / (2 * eps), (xp - 2 * x0 + xm) / eps**2
+
+
+@pytest.mark.parametrize(
+    "trajectory",
+    [
+        human.Sine(1.0, 0.5, 2.0, 0.0),
+        human.Sine(0.01, 0.04, 1.0, 0.3),
+        human.SumOfSines((human.Sine(0.0, 0.03, 1.3), human.Sine(0.0, 0.02, 3.1, 1.0)), offset=0.005),
+    ],
+)
+def test_analytic_trajectories_have_exact_derivatives(trajectory):
+    for t in (0.0, 0.37, 2.5, 7.9):
+        x, v, a = trajectory.evaluate(t)
+        v_fd, a_fd = _numeric_derivatives(trajectory, t)
+        assert v == pytest.approx(v_fd, abs=1e-8)
+        assert a == pytest.approx(a_fd, abs=1e-4)
+
+
+def test_paper_case_1_trajectory_values():
+    x, v, a = human.Sine(1.0, 0.5, 2.0).evaluate(math.pi / 4)
+    assert (x, v, a) == pytest.approx((1.5, 0.0, -2.0), abs=1e-12)
+
+
+def test_table_trajectory_from_csv(tmp_path):
+    t = np.linspace(0.0, 4.0, 401)
+    path = tmp_path / "intention.csv"
+    path.write_text("time,x_Hd\n" + "".join(f"{float(ti)!r},{0.03 * math.sin(1.5 * ti)!r}\n" for ti in t))
+    table = human.TableTrajectory.from_csv(path)
+    for ti in (0.5, 1.234, 3.3):
+        x, v, a = table.evaluate(ti)
+        assert x == pytest.approx(0.03 * math.sin(1.5 * ti), abs=1e-8)
+        assert v == pytest.approx(0.045 * math.cos(1.5 * ti), abs=1e-5)
+        assert a == pytest.approx(-0.0675 * math.sin(1.5 * ti), abs=1e-3)
+        # the derivatives are those of the interpolant itself, exactly
+        v_fd, a_fd = _numeric_derivatives(table, ti, 1e-6)
+        assert v == pytest.approx(v_fd, abs=1e-8)
+    assert table.evaluate(10.0) == (pytest.approx(0.03 * math.sin(6.0), abs=1e-12), 0.0, 0.0)
+
+
+def test_table_trajectory_refuses_bad_files(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time,x_Hd\n0,0\n1,abc\n")
+    with pytest.raises(ValueError, match="line 3"):
+        human.TableTrajectory.from_csv(bad)
+    bad.write_text("t,x\n0,0\n1,1\n")
+    with pytest.raises(ValueError, match="no column 'time'"):
+        human.TableTrajectory.from_csv(bad)
+    bad.write_text("time,x_Hd\n0,0\n0,1\n")
+    with pytest.raises(ValueError, match="increase strictly"):
+        human.TableTrajectory.from_csv(bad)
+    with pytest.raises(ValueError, match="cannot read"):
+        human.TableTrajectory.from_csv(tmp_path / "missing.csv")
+
+
+def test_paper_stiffness_law_in_metres():
+    K = human.PaperSineStiffness()
+    assert K(0.0) == pytest.approx(math.sin(1.0) / 0.1)  # ≈ 8.41 N/m
+    # the paper's law in its own units: f = sin ξ (ξ − ξ_Hd), ξ = 1 + s/L
+    s, s_Hd = 0.03, -0.01
+    xi, xi_Hd = 1 + s / 0.1, 1 + s_Hd / 0.1
+    assert human.interaction_force(s, 0, 0, s_Hd, 0, 0, K(s)) == pytest.approx(math.sin(xi) * (xi - xi_Hd))
+    with pytest.raises(ValueError, match="not positive"):
+        K(-0.15)
+
+
+def test_full_limb_model_eq_8():
+    limb = human.HumanLimb(human.ConstantStiffness(10.0), M_H=0.5, C_H=2.0, trajectory=human.Sine(0.0, 0.02, 2.0))
+    t, s, s_dot, s_ddot = 0.4, 0.01, 0.03, -0.2
+    x, v, a = limb.trajectory.evaluate(t)
+    expected = 0.5 * (s_ddot - a) + 2.0 * (s_dot - v) + 10.0 * (s - x)
+    assert limb.force(t, s, s_dot, s_ddot) == pytest.approx(expected)
+
+
+def test_no_force_at_the_intention():
+    limb = human.HumanLimb()
+    for t in (0.0, 1.0, 2.2):
+        x, v, a = limb.trajectory.evaluate(t)
+        assert limb.force(t, x, v, a) == 0.0
+
+
+def test_static_intention_inverts_the_spring():
+    K = human.PaperSineStiffness()
+    for s, s_Hd in [(0.01, 0.04), (-0.03, 0.02), (0.05, 0.05)]:
+        f = human.interaction_force(s, 0, 0, s_Hd, 0, 0, K(s))
+        assert human.static_intention(f, s, K) == pytest.approx(s_Hd, abs=1e-15)
