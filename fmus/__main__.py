@@ -1,0 +1,87 @@
+"""Command line: build the FMUs, or bake a trained network into a copy of the estimator FMU.
+
+    python -m fmus build [--out DIR] [--force] [NAME ...]
+    python -m fmus bake NETWORK.npz --out ESTIMATOR.fmu [--estimator FMU]
+    python -m fmus ports [NAME ...]        (a Markdown table of every FMU's variables)
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import build
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m fmus", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    build_cmd = commands.add_parser("build", help="build the FMUs (all four unless named)")
+    build_cmd.add_argument("names", nargs="*", metavar="NAME", help=f"any of {', '.join(build.FMU_SPECS)}")
+    build_cmd.add_argument("--out", type=Path, default=build.DEFAULT_OUT, help="output folder (default fmus/dist)")
+    build_cmd.add_argument("--force", action="store_true", help="rebuild even when up to date")
+    bake_cmd = commands.add_parser("bake", help="copy the estimator FMU with a trained network inside")
+    bake_cmd.add_argument("network", type=Path, help="trained network file (.npz)")
+    bake_cmd.add_argument("--out", type=Path, required=True, help="the new FMU file")
+    bake_cmd.add_argument("--estimator", type=Path, help="estimator FMU to copy (default: build it)")
+    ports_cmd = commands.add_parser("ports", help="print the variables of the FMUs as a Markdown table")
+    ports_cmd.add_argument("names", nargs="*", metavar="NAME", help=f"any of {', '.join(build.FMU_SPECS)}")
+    args = parser.parse_args(argv)
+
+    try:
+        if args.command == "build":
+            unknown = [n for n in args.names if n not in build.FMU_SPECS]
+            if unknown:
+                raise ValueError(f"unknown FMU {', '.join(unknown)}: choose from {', '.join(build.FMU_SPECS)}")
+            for name in args.names or list(build.FMU_SPECS):
+                if args.force or build.is_stale(name, args.out):
+                    print(f"built {build.build(name, args.out)}")
+                else:
+                    print(f"up to date {build.fmu_path(name, args.out)}")
+        elif args.command == "ports":
+            paths = build.ensure_built(args.names or None)
+            for name, path in paths.items():
+                print(port_table(name, path))
+        else:
+            estimator = args.estimator or build.ensure_built(["estimator"])["estimator"]
+            if not estimator.is_file():
+                raise ValueError(f"{estimator}: estimator FMU not found")
+            print(f"baked {build.bake_network(estimator, args.network, args.out)}")
+    except (ValueError, OSError) as error:
+        print(f"python -m fmus {args.command}: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def port_table(name: str, path: Path) -> str:
+    """The FMU's variables (a vector ``x[1]``, ``x[2]`` folded to one row ``x[1..2]``) as a Markdown table."""
+    import re
+
+    from fmpy import read_model_description
+
+    element = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")
+    groups: dict[str, list] = {}
+    for v in read_model_description(str(path)).modelVariables:
+        match = element.match(v.name)
+        groups.setdefault(match["base"] if match else v.name, []).append(v)
+    lines = [f"**{name}** (`{path.name}`)", "", "| name | causality | type | unit | start | meaning |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+    for base, variables in groups.items():
+        first = variables[0]
+        label = f"{base}[1..{len(variables)}]" if element.match(first.name) else base
+        starts = "" if first.causality == "output" else ", ".join(_readable(v.start) for v in variables)
+        meaning = re.sub(r" \(component \d+\)$", "", first.description or "")
+        lines.append(f"| `{label}` | {first.causality} | {first.type} | {first.unit or ''} | {starts} | {meaning} |")
+    return "\n".join(lines) + "\n"
+
+
+def _readable(value: str | None) -> str:
+    try:
+        return f"{float(value):.6g}"
+    except (TypeError, ValueError):
+        return "" if value is None else f"'{value}'"
+
+
+if __name__ == "__main__":
+    sys.exit(main())

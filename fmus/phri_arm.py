@@ -1,0 +1,81 @@
+"""FMU adapter of the 2-DOF robot arm (components.arm, eqs. 1-7, 19-21).
+
+Inputs τ (joint torques) and f (the human's force at the end effector, eq. 4) are held over each step; the outputs
+are the arm's state at the end of the step, so none of them is feedthrough.
+"""
+
+from __future__ import annotations
+
+from components import arm
+from phri_fmu_base import PhriSlave
+
+
+class PhriArm(PhriSlave):
+    """Robot arm: M(q) q̈ + C(q, q̇) q̇ + G(q) = τ − Jᵀ(q) f (eq. 4), integrated by RK4 inside each step."""
+
+    description = "phri-cosim 2-DOF planar robot arm (Ge, Li, He, eqs. 1-7, 19-21)"
+    author = "phri-cosim"
+    version = "0.1.0"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        defaults = arm.PAPER_ARM
+        self.m1, self.m2 = defaults.m1, defaults.m2
+        self.l1, self.l2 = defaults.l1, defaults.l2
+        self.I1, self.I2 = defaults.I1, defaults.I2
+        self.lc1, self.lc2 = defaults.lc1, defaults.lc2
+        self.q0 = list(arm.PAPER_Q0)
+        self.q0_dot = [0.0, 0.0]
+        self.substeps = 4
+        self.tau = [0.0, 0.0]
+        self.f = [0.0, 0.0]
+        self.q = list(self.q0)
+        self.q_dot = [0.0, 0.0]
+        self.x = list(arm.forward_kinematics(self.q0))
+        self.x_dot = [0.0, 0.0]
+
+        for name, unit, text in [
+            ("m1", "kg", "mass of link 1"), ("m2", "kg", "mass of link 2"),
+            ("l1", "m", "length of link 1"), ("l2", "m", "length of link 2"),
+            ("I1", "kg.m2", "inertia of link 1 about its centre of mass"),
+            ("I2", "kg.m2", "inertia of link 2 about its centre of mass"),
+            ("lc1", "m", "joint 1 to centre of mass of link 1"), ("lc2", "m", "joint 2 to centre of mass of link 2"),
+        ]:  # fmt: skip
+            self.real(name, "parameter", unit, text, get=lambda n=name: getattr(self, n),
+                      set=lambda v, n=name: setattr(self, n, float(v)))  # fmt: skip
+        self.vector("q0", "parameter", "rad", "initial joint angles", self.q0)
+        self.vector("q0_dot", "parameter", "rad/s", "initial joint velocities", self.q0_dot)
+        self.discrete("integer", "substeps", "parameter", "RK4 substeps per communication step",
+                      get=lambda: self.substeps, set=lambda v: setattr(self, "substeps", int(v)))  # fmt: skip
+        self.vector("tau", "input", "N.m", "joint torques", self.tau)
+        self.vector("f", "input", "N", "force of the human on the end effector, eq. (4)", self.f)
+        self.vector("q", "output", "rad", "joint angles", self.q)
+        self.vector("q_dot", "output", "rad/s", "joint velocities", self.q_dot)
+        self.vector("x", "output", "m", "end-effector position, eq. (1)", self.x)
+        self.vector("x_dot", "output", "m/s", "end-effector velocity, eq. (2)", self.x_dot)
+
+    def setup(self) -> None:
+        self.params = arm.ArmParameters(self.m1, self.m2, self.l1, self.l2, self.I1, self.I2, self.lc1, self.lc2)
+        if self.substeps < 1:
+            raise ValueError(f"substeps must be at least 1, got {self.substeps}")
+        self.state = arm.ArmState(self.q0[0], self.q0[1], self.q0_dot[0], self.q0_dot[1])
+        self._publish()
+
+    def advance(self, t: float, h: float) -> None:
+        self.state = arm.integrate(self.state, self.tau, self.f, h, self.params, self.substeps)
+        self._publish()
+
+    def _publish(self) -> None:
+        q, q_dot = self.state.q, self.state.q_dot
+        self.q[:] = q.tolist()
+        self.q_dot[:] = q_dot.tolist()
+        self.x[:] = arm.forward_kinematics(q, self.params).tolist()
+        self.x_dot[:] = arm.end_effector_velocity(q, q_dot, self.params).tolist()
+
+    def hidden_state(self) -> dict:
+        s = self.state
+        return {"q": [s.q1, s.q2], "q_dot": [s.q1_dot, s.q2_dot]}
+
+    def restore_hidden_state(self, state: dict) -> None:
+        self.state = arm.ArmState(*state["q"], *state["q_dot"])
+        self._publish()

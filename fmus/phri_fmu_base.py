@@ -1,0 +1,293 @@
+"""What the four phri-cosim FMUs share: declared ports with units and dependencies, a compliant model description,
+exceptions turned into logged FMI failures, and FMU state that includes the models' hidden state.
+
+This module is embedded, unchanged, in every FMU of one build (Python modules are shared by all FMUs of a process:
+design notes §3), next to the `components` package the slaves delegate to. Nothing here is physics.
+"""
+
+from __future__ import annotations
+
+import math
+import traceback
+from typing import Any, Callable, Iterable, Sequence
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Status, Fmi2Variability
+from pythonfmu.fmi2slave import Fmi2Slave
+from pythonfmu.variables import Boolean, Integer, Real, String
+
+#: SI units the ports use, as FMI BaseUnit exponents.
+UNITS: dict[str, dict[str, int]] = {
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N/m": {"kg": 1, "s": -2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "kg": {"kg": 1},
+    "kg.m2": {"kg": 1, "m": 2},
+    "s": {"s": 1},
+    "1/s": {"s": -1},
+    "1": {},
+}
+
+_CAUSALITY = {
+    "parameter": Fmi2Causality.parameter,
+    "input": Fmi2Causality.input,
+    "output": Fmi2Causality.output,
+    "local": Fmi2Causality.local,
+}
+
+
+class PortError(ValueError):
+    """A parameter value an FMU cannot use."""
+
+
+class PhriSlave(Fmi2Slave):
+    """Base of the phri-cosim slaves: subclasses declare ports in ``__init__`` and implement the hooks below.
+
+    Hooks:
+    - ``setup()``: build the component models from the parameters (at exit of initialisation mode);
+    - ``advance(t, h)``: advance the models from t to t + h with the inputs held;
+    - ``compute_outputs()``: update feedthrough outputs from the current inputs and state;
+    - ``hidden_state()`` / ``restore_hidden_state(state)``: what get/set FMU state must carry beyond the ports.
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self._units: dict[str, str] = {}
+        self._depends: dict[str, Sequence[str] | None] = {}
+        self._outputs_stale = True
+        self._ready = False
+        self._failure: str | None = None  # first error met; the FMU then reports failure on every step
+        self.time = 0.0
+
+    # -- declaring ports ------------------------------------------------------------------------------------------
+
+    def real(
+        self,
+        name: str,
+        causality: str,
+        unit: str,
+        description: str,
+        get: Callable[[], float],
+        set: Callable[[float], None] | None = None,
+        depends_on: Iterable[str] | None = (),
+    ) -> None:
+        """Declare a Real port. Outputs with ``depends_on=()`` are state-like (initial exact, no feedthrough);
+        outputs that name their inputs (or ``None`` for all inputs) are feedthrough (initial calculated)."""
+        if unit not in UNITS:
+            raise ValueError(f"unit {unit!r} of {name} is not declared in UNITS")
+        kind = _CAUSALITY[causality]
+        options: dict[str, Any] = {"causality": kind, "description": description}
+        if causality == "parameter":
+            options["variability"] = Fmi2Variability.fixed
+        elif causality == "output":
+            options["variability"] = Fmi2Variability.continuous
+            feedthrough = depends_on is None or len(tuple(depends_on)) > 0
+            options["initial"] = Fmi2Initial.calculated if feedthrough else Fmi2Initial.exact
+            self._depends[name] = None if depends_on is None else tuple(depends_on)
+            get = self._guarded(get, refresh=feedthrough)
+        else:
+            options["variability"] = Fmi2Variability.continuous
+        if causality == "input" and set is not None:
+            set = self._marks_stale(set)
+        self._units[name] = unit
+        self.register_variable(Real(name, getter=get, setter=set, **options), nested=False)
+
+    def discrete(
+        self,
+        kind: str,
+        name: str,
+        causality: str,
+        description: str,
+        get: Callable[[], Any],
+        set: Callable[[Any], None] | None = None,
+    ) -> None:
+        """Declare a String, Integer or Boolean parameter or output (variability fixed or discrete)."""
+        cls = {"string": String, "integer": Integer, "boolean": Boolean}[kind]
+        variability = Fmi2Variability.fixed if causality == "parameter" else Fmi2Variability.discrete
+        options: dict[str, Any] = {"causality": _CAUSALITY[causality], "variability": variability}
+        if causality == "output":
+            options["initial"] = Fmi2Initial.exact
+            self._depends[name] = ()
+        self.register_variable(cls(name, getter=get, setter=set, description=description, **options), nested=False)
+
+    def vector(
+        self,
+        name: str,
+        causality: str,
+        unit: str,
+        description: str,
+        array: list[float],
+        depends_on: Iterable[str] | None = (),
+        settable: bool | None = None,
+    ) -> None:
+        """Declare ``name[1]`` … ``name[n]`` backed by the list ``array`` (structured naming, 1-based)."""
+        settable = causality in ("parameter", "input") if settable is None else settable
+        for i in range(len(array)):
+            self.real(
+                f"{name}[{i + 1}]",
+                causality,
+                unit,
+                f"{description} (component {i + 1})",
+                get=lambda i=i: array[i],
+                set=(lambda v, i=i: array.__setitem__(i, float(v))) if settable else None,
+                depends_on=depends_on,
+            )
+
+    def _marks_stale(self, setter: Callable[[float], None]) -> Callable[[float], None]:
+        def set_and_mark(value: float) -> None:
+            setter(value)
+            self._outputs_stale = True
+
+        return set_and_mark
+
+    def _guarded(self, getter: Callable[[], float], refresh: bool) -> Callable[[], float]:
+        # an exception in a getter is fatal to the FMU in pythonfmu; after a failure outputs read NaN instead,
+        # which a master sees on the connection, and the error is in the log and in the next step's status
+        def get_output() -> float:
+            if refresh and self._outputs_stale and self._ready and self._failure is None:
+                self._refresh_outputs()
+            return math.nan if self._failure is not None else getter()
+
+        return get_output
+
+    def _refresh_outputs(self) -> None:
+        try:
+            self.compute_outputs()
+            self._outputs_stale = False
+        except Exception:
+            self._report(f"computing the outputs at t = {self.time:.9g} s", traceback.format_exc())
+
+    # -- hooks ----------------------------------------------------------------------------------------------------
+
+    def setup(self) -> None:
+        """Build the models from the parameters."""
+
+    def advance(self, t: float, h: float) -> None:
+        raise NotImplementedError
+
+    def compute_outputs(self) -> None:
+        """Update the feedthrough outputs from the inputs (default: none)."""
+
+    def hidden_state(self) -> dict[str, Any]:
+        return {}
+
+    def restore_hidden_state(self, state: dict[str, Any]) -> None:
+        pass
+
+    # -- FMI calls ------------------------------------------------------------------------------------------------
+
+    def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
+        self.time = float(start_time)
+
+    def exit_initialization_mode(self) -> None:
+        try:
+            self.setup()
+            self._ready = True
+            self.compute_outputs()
+            self._outputs_stale = False
+        except Exception:
+            # pythonfmu turns any exception into fmi2Fatal; logged instead, the error reaches the master as NaN
+            # outputs and a failed first step, both naming the cause
+            self._report("initialisation", traceback.format_exc())
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        # no exception may leave do_step: hosts crash on it (design notes §3); log it and report failure instead
+        if self._failure is not None:
+            self.log(f"{self.modelName} '{self.instance_name}' cannot step after an error: {self._failure}",
+                     Fmi2Status.error)  # fmt: skip
+            return False
+        try:
+            if not (math.isfinite(current_time) and step_size >= 0.0):
+                raise ValueError(f"invalid step from t = {current_time} by {step_size}")
+            if self._outputs_stale:
+                self.compute_outputs()  # the step uses the outputs of the inputs it was given
+            self.advance(current_time, step_size)
+            self.time = current_time + step_size
+            self._outputs_stale = True
+            self.compute_outputs()
+            self._outputs_stale = False
+            return True
+        except Exception:
+            self._report(f"the step from t = {current_time:.9g} s", traceback.format_exc())
+            return False
+
+    def _report(self, where: str, trace: str) -> None:
+        last = trace.strip().splitlines()[-1]
+        self._failure = f"error in {where}: {last}"
+        self.log(f"{self.modelName} '{self.instance_name}': {self._failure}\n{trace}", Fmi2Status.error)
+
+    # -- FMU state: the ports pythonfmu saves, plus the models' hidden state -----------------------------------------
+
+    def _get_fmu_state(self) -> dict[str, Any]:
+        ports = {}
+        for var in self.vars.values():
+            if var.causality in (Fmi2Causality.input, Fmi2Causality.parameter):
+                ports[var.name] = var.getter()
+        return {"ports": ports, "time": self.time, "hidden": self.hidden_state()}
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        by_name = {v.name: v for v in self.vars.values()}
+        for name, value in state["ports"].items():
+            var = by_name[name]
+            if var.causality == Fmi2Causality.input and var.setter is not None:
+                var.setter(value)
+        self.time = state["time"]
+        self.restore_hidden_state(state["hidden"])
+        self._failure = None
+        self._outputs_stale = True
+        self._refresh_outputs()
+
+    # -- model description: what pythonfmu leaves out ---------------------------------------------------------------
+
+    def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
+        root = super().to_xml(model_options)
+        names = {v.name: i + 1 for i, v in enumerate(self.vars.values())}  # FMI indices are 1-based
+        inputs = [v.name for v in self.vars.values() if v.causality == Fmi2Causality.input]
+
+        for element in root.find("ModelVariables"):
+            unit = self._units.get(element.get("name"))
+            real = element.find("Real")
+            if unit and real is not None:
+                real.set("unit", unit)
+
+        # UnitDefinitions go right after the CoSimulation element (schema order)
+        used = sorted({u for u in self._units.values()})
+        unit_definitions = Element("UnitDefinitions")
+        for unit in used:
+            unit_element = SubElement(unit_definitions, "Unit", {"name": unit})
+            SubElement(unit_element, "BaseUnit", {k: str(v) for k, v in UNITS[unit].items()})
+        position = list(root).index(root.find("CoSimulation")) + 1
+        root.insert(position, unit_definitions)
+
+        # ModelStructure: outputs with their dependencies, and the InitialUnknowns pythonfmu never writes
+        structure = root.find("ModelStructure")
+        for child in list(structure):
+            structure.remove(child)
+        outputs = [v for v in self.vars.values() if v.causality == Fmi2Causality.output]
+        if outputs:
+            outputs_element = SubElement(structure, "Outputs")
+            for v in outputs:
+                SubElement(outputs_element, "Unknown", self._unknown(v.name, names, inputs))
+        calculated = [v for v in outputs if v.initial == Fmi2Initial.calculated]
+        if calculated:
+            initial_element = SubElement(structure, "InitialUnknowns")
+            for v in calculated:
+                SubElement(initial_element, "Unknown", self._unknown(v.name, names, inputs))
+        return root
+
+    def _unknown(self, name: str, index: dict[str, int], inputs: list[str]) -> dict[str, str]:
+        depends = self._depends.get(name)
+        attributes = {"index": str(index[name])}
+        if depends is None:
+            depends = inputs
+        attributes["dependencies"] = " ".join(str(index[d]) for d in sorted(depends, key=index.__getitem__))
+        if depends:
+            attributes["dependenciesKind"] = " ".join("dependent" for _ in depends)
+        return attributes

@@ -1,0 +1,125 @@
+"""FMU adapter of the human limb (components.human, eq. 8) along the interaction axis.
+
+The force f is feedthrough: it depends on the arm's position (and velocity, acceleration when C_H, M_H ≠ 0) at the
+same instant. The intention x_Hd and its derivatives depend on time only.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from components import arm, human
+from components.axis import InteractionAxis
+from phri_fmu_base import PhriSlave
+
+TERMS = 4  # sine terms of the intention: x_Hd = offset + Σ a_k sin(ω_k t + φ_k)
+
+
+class PhriHuman(PhriSlave):
+    """Human limb: M_H(ẍ − ẍ_Hd) + C_H(ẋ − ẋ_Hd) + K_H(x)(x − x_Hd) = f (eq. 8), 1-D along the axis."""
+
+    description = "phri-cosim human limb, eq. (8) with the paper's position-dependent stiffness (Ge, Li, He)"
+    author = "phri-cosim"
+    version = "0.1.0"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        default_axis = InteractionAxis.tangent_at(arm.forward_kinematics(arm.PAPER_Q0))
+        self.axis_origin = list(default_axis.origin)
+        self.axis_direction = list(default_axis.direction)
+        self.stiffness_law = "paper_sine"
+        self.length_unit, self.stiffness_offset, self.stiffness_scale = 0.1, 1.0, 1.0
+        self.stiffness_constant = 8.0
+        self.M_H, self.C_H = 0.0, 0.0
+        self.trajectory = "sines"
+        self.x_Hd_offset = 0.0
+        self.x_Hd_amplitude = [0.05] + [0.0] * (TERMS - 1)  # case 1: 1 + 0.5 sin 2t in paper units (L = 0.1 m)
+        self.x_Hd_omega = [2.0] + [1.0] * (TERMS - 1)
+        self.x_Hd_phase = [0.0] * TERMS
+        self.trajectory_file = ""
+        self.x = list(default_axis.origin)
+        self.x_dot = [0.0, 0.0]
+        self.x_ddot = [0.0, 0.0]
+        self.f = [0.0, 0.0]
+        self.f_axis = 0.0
+        self.x_axis = 0.0
+        self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot = human.Sine(0.0, 0.05, 2.0).evaluate(0.0)  # start values
+
+        self.vector("axis_origin", "parameter", "m", "a point of the interaction axis", self.axis_origin)
+        self.vector("axis_direction", "parameter", "1", "direction of the interaction axis", self.axis_direction)
+        self._string("stiffness_law", "'paper_sine': K_H = scale·sin(offset + s/L)/L; 'constant': K_H = stiffness_constant")
+        self._scalar("length_unit", "m", "L, metres per paper length unit")
+        self._scalar("stiffness_offset", "1", "paper coordinate at s = 0")
+        self._scalar("stiffness_scale", "1", "factor on the stiffness law (a stiffer or softer person)")
+        self._scalar("stiffness_constant", "N/m", "K_H of the 'constant' law")
+        self._scalar("M_H", "kg", "inertia of the limb, eq. (8)")
+        self._scalar("C_H", "N.s/m", "damping of the limb, eq. (8)")
+        self._string("trajectory", "'sines': offset + sum of sines; 'table': CSV file trajectory_file")
+        self._scalar("x_Hd_offset", "m", "offset of the intention along the axis")
+        self.vector("x_Hd_amplitude", "parameter", "m", "amplitude of each sine term", self.x_Hd_amplitude)
+        self.vector("x_Hd_omega", "parameter", "rad/s", "angular frequency of each sine term", self.x_Hd_omega)
+        self.vector("x_Hd_phase", "parameter", "rad", "phase of each sine term", self.x_Hd_phase)
+        self._string("trajectory_file", "CSV with columns time, x_Hd (absolute, or relative to the FMU's resources "
+                                        "or the working directory)")
+        self.vector("x", "input", "m", "position of the interaction point", self.x)
+        self.vector("x_dot", "input", "m/s", "velocity of the interaction point", self.x_dot)
+        self.vector("x_ddot", "input", "m/s2", "acceleration of the interaction point (used when M_H > 0)", self.x_ddot)
+        feedthrough = [f"{n}[{i}]" for n in ("x", "x_dot", "x_ddot") for i in (1, 2)]
+        self.vector("f", "output", "N", "force of eq. (8), exerted on the arm", self.f, depends_on=feedthrough)
+        self.real("f_axis", "output", "N", "the force along the axis (the paper's scalar f)",
+                  get=lambda: self.f_axis, depends_on=feedthrough)  # fmt: skip
+        self.real("x_axis", "output", "m", "the arm's position along the axis, s", get=lambda: self.x_axis,
+                  depends_on=["x[1]", "x[2]"])  # fmt: skip
+        self.real("x_Hd", "output", "m", "the human's intention along the axis", get=lambda: self.x_Hd)
+        self.real("x_Hd_dot", "output", "m/s", "velocity of the intention", get=lambda: self.x_Hd_dot)
+        self.real("x_Hd_ddot", "output", "m/s2", "acceleration of the intention", get=lambda: self.x_Hd_ddot)
+
+    def _scalar(self, name: str, unit: str, text: str) -> None:
+        self.real(name, "parameter", unit, text, get=lambda: getattr(self, name),
+                  set=lambda v: setattr(self, name, float(v)))  # fmt: skip
+
+    def _string(self, name: str, text: str) -> None:
+        self.discrete("string", name, "parameter", text, get=lambda: getattr(self, name),
+                      set=lambda v: setattr(self, name, str(v)))  # fmt: skip
+
+    def setup(self) -> None:
+        self.axis = InteractionAxis(tuple(self.axis_origin), tuple(self.axis_direction))
+        if self.stiffness_law == "paper_sine":
+            stiffness = human.PaperSineStiffness(self.length_unit, self.stiffness_offset, self.stiffness_scale)
+        elif self.stiffness_law == "constant":
+            stiffness = human.ConstantStiffness(self.stiffness_constant * self.stiffness_scale)
+        else:
+            raise ValueError(f"stiffness_law must be 'paper_sine' or 'constant', got {self.stiffness_law!r}")
+        if self.trajectory == "sines":
+            terms = tuple(human.Sine(0.0, a, w, p) for a, w, p in
+                          zip(self.x_Hd_amplitude, self.x_Hd_omega, self.x_Hd_phase) if a != 0.0)  # fmt: skip
+            intention = human.SumOfSines(terms, offset=self.x_Hd_offset)
+        elif self.trajectory == "table":
+            intention = human.TableTrajectory.from_csv(self._resolve(self.trajectory_file))
+        else:
+            raise ValueError(f"trajectory must be 'sines' or 'table', got {self.trajectory!r}")
+        self.limb = human.HumanLimb(stiffness, self.M_H, self.C_H, intention)
+
+    def _resolve(self, name: str) -> Path:
+        if not name:
+            raise ValueError("trajectory 'table' needs a trajectory_file")
+        path = Path(name)
+        if not path.is_absolute() and self.resources and (Path(self.resources) / path).is_file():
+            return Path(self.resources) / path
+        return path
+
+    def advance(self, t: float, h: float) -> None:
+        pass  # no state: the intention is a function of time, the force of the inputs
+
+    def compute_outputs(self) -> None:
+        self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot = self.limb.trajectory.evaluate(self.time)
+        s = self.axis.coordinate(self.x)
+        self.x_axis = s
+        self.f_axis = human.interaction_force(
+            s, self.axis.component(self.x_dot), self.axis.component(self.x_ddot),
+            self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot, self.limb.stiffness(s), self.M_H, self.C_H,
+        )  # fmt: skip
+        if not math.isfinite(self.f_axis):
+            raise ValueError(f"interaction force is not finite at t = {self.time} s (x = {self.x})")
+        self.f[:] = self.axis.vector(self.f_axis).tolist()

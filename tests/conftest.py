@@ -1,0 +1,81 @@
+"""Shared fixtures: the four FMUs built once per test session, and a small fmpy wrapper to drive one."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from fmus import build
+
+
+@pytest.fixture(scope="session")
+def fmu_paths(tmp_path_factory) -> dict[str, Path]:
+    out = tmp_path_factory.mktemp("fmus")
+    return {name: build.build(name, out) for name in build.FMU_SPECS}
+
+
+class Slave:
+    """One FMU instance through fmpy's FMU2Slave, addressed by variable names."""
+
+    def __init__(self, path: Path, instance_name: str, logging: bool = True) -> None:
+        self.description = read_model_description(str(path))
+        self.directory = extract(str(path))
+        self.vr = {v.name: v.valueReference for v in self.description.modelVariables}
+        self.types = {v.name: v.type for v in self.description.modelVariables}
+        self.fmu = FMU2Slave(
+            guid=self.description.guid,
+            unzipDirectory=self.directory,
+            modelIdentifier=self.description.coSimulation.modelIdentifier,
+            instanceName=instance_name,
+        )
+        self.fmu.instantiate(loggingOn=logging)
+
+    def initialize(self, parameters: dict | None = None, start_time: float = 0.0) -> "Slave":
+        self.fmu.setupExperiment(startTime=start_time)
+        self.fmu.enterInitializationMode()
+        for name, value in (parameters or {}).items():
+            self.set(name, value)
+        self.fmu.exitInitializationMode()
+        return self
+
+    def set(self, name: str, value) -> None:
+        kind = self.types[name]
+        setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
+                  "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[kind]  # fmt: skip
+        setter([self.vr[name]], [value])
+
+    def set_many(self, values: dict[str, float]) -> None:
+        self.fmu.setReal([self.vr[n] for n in values], list(values.values()))
+
+    def get(self, *names: str) -> list[float]:
+        return self.fmu.getReal([self.vr[n] for n in names])
+
+    def step(self, t: float, h: float) -> None:
+        self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+
+    def close(self) -> None:
+        try:
+            self.fmu.terminate()
+        except Exception:
+            pass  # an instance that failed may refuse to terminate; it is freed all the same
+        self.fmu.freeInstance()
+        shutil.rmtree(self.directory, ignore_errors=True)
+
+
+@pytest.fixture
+def open_slave():
+    """Open FMU instances for a test; all are closed and their folders removed afterwards."""
+    opened: list[Slave] = []
+
+    def _open(path: Path, instance_name: str = "instance", logging: bool = True) -> Slave:
+        slave = Slave(path, instance_name, logging)
+        opened.append(slave)
+        return slave
+
+    yield _open
+    for slave in opened:
+        slave.close()

@@ -1,0 +1,361 @@
+"""The four FMUs: compliance, units, stand-alone simulation against components/, independence, errors, state."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+
+from components import arm, controllers, human
+from components.axis import InteractionAxis
+from components.rbf import RBFNetwork
+from fmus import build
+
+H = 1e-3
+Q0 = np.array(arm.PAPER_Q0)
+X0 = arm.forward_kinematics(Q0)
+AXIS = InteractionAxis.tangent_at(X0)
+
+
+@pytest.mark.parametrize("name", list(build.FMU_SPECS))
+def test_fmu_passes_fmpy_validation(fmu_paths, name):
+    assert validate_fmu(str(fmu_paths[name])) == []
+
+
+@pytest.mark.parametrize("name", list(build.FMU_SPECS))
+def test_every_real_has_a_declared_unit(fmu_paths, name):
+    md = read_model_description(str(fmu_paths[name]))
+    defined = {u.name for u in md.unitDefinitions}
+    reals = [v for v in md.modelVariables if v.type == "Real"]
+    assert reals
+    for v in reals:
+        assert v.unit in defined, f"{v.name} has unit {v.unit!r}"
+
+
+def test_key_ports_and_their_units(fmu_paths):
+    expected = {
+        "arm": {"q[1]": "rad", "q_dot[2]": "rad/s", "x[1]": "m", "x_dot[2]": "m/s", "tau[1]": "N.m", "f[2]": "N",
+                "m1": "kg", "I2": "kg.m2", "l1": "m"},
+        "human": {"f[1]": "N", "f_axis": "N", "x_Hd": "m", "x_Hd_dot": "m/s", "x[1]": "m", "M_H": "kg"},
+        "estimator": {"x_hat_Hd": "m", "f[1]": "N", "x_dot[1]": "m/s"},
+        "controller": {"tau[2]": "N.m", "u[1]": "N", "x_hat_Hd": "m", "K": "N.s/m", "M_d": "kg", "x_d[1]": "m"},
+    }  # fmt: skip
+    for name, ports in expected.items():
+        md = read_model_description(str(fmu_paths[name]))
+        units = {v.name: v.unit for v in md.modelVariables}
+        for port, unit in ports.items():
+            assert units[port] == unit, (name, port)
+
+
+def test_paper_parameters_are_start_values(fmu_paths):
+    md = read_model_description(str(fmu_paths["arm"]))
+    start = {v.name: v.start for v in md.modelVariables}
+    assert float(start["m1"]) == 1.0 and float(start["l2"]) == 0.2 and float(start["I1"]) == 0.003
+    assert float(start["q0[1]"]) == pytest.approx(math.pi / 6, abs=1e-15)
+    md = read_model_description(str(fmu_paths["controller"]))
+    start = {v.name: v.start for v in md.modelVariables}
+    assert start["mode"] == "impedance" and float(start["M_d"]) == 0.1 and float(start["C_d"]) == 1.0
+
+
+def _write_inputs(path: Path, columns: dict[str, np.ndarray], times: np.ndarray) -> Path:
+    names = list(columns)
+    rows = np.column_stack([times] + [columns[n] for n in names])
+    header = ",".join(["time"] + [f'"{n}"' for n in names])
+    np.savetxt(path, rows, delimiter=",", header=header, comments="", fmt="%.17g")
+    return path
+
+
+def _read_csv(path: Path) -> np.ndarray:
+    return np.genfromtxt(path, delimiter=",", names=True, deletechars="")
+
+
+def _arm_inputs(n):
+    t = np.arange(n) * H
+    return t, {"tau[1]": 0.02 * np.sin(3 * t), "tau[2]": -0.01 * np.cos(2 * t),
+               "f[1]": 0.1 * np.sin(t), "f[2]": 0.05 * np.ones_like(t)}  # fmt: skip
+
+
+def _arm_reference(t, inputs):
+    """components.arm on the same held inputs: the state at t_{k+1} after holding the inputs of t_k."""
+    state = arm.ArmState(*Q0)
+    xs = [arm.forward_kinematics(state.q)]
+    for k in range(len(t) - 1):
+        tau = (inputs["tau[1]"][k], inputs["tau[2]"][k])
+        f = (inputs["f[1]"][k], inputs["f[2]"][k])
+        state = arm.integrate(state, tau, f, H)
+        xs.append(arm.forward_kinematics(state.q))
+    return np.array(xs)
+
+
+def test_arm_simulates_alone_and_matches_components(fmu_paths, tmp_path):
+    t, inputs = _arm_inputs(501)
+    csv = _write_inputs(tmp_path / "in.csv", inputs, t)
+    signals = np.genfromtxt(csv, delimiter=",", names=True, deletechars="")
+    result = simulate_fmu(str(fmu_paths["arm"]), stop_time=0.5, step_size=H, output_interval=H, input=signals,
+                          output=["x[1]", "x[2]"])  # fmt: skip
+    expected = _arm_reference(t, inputs)
+    np.testing.assert_allclose(result["x[1]"], expected[:, 0], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(result["x[2]"], expected[:, 1], rtol=0, atol=1e-14)
+    assert np.ptp(result["x[1]"]) > 1e-3  # the arm did move
+
+
+def test_arm_simulates_with_the_fmpy_command_line(fmu_paths, tmp_path):
+    t, inputs = _arm_inputs(201)
+    csv = _write_inputs(tmp_path / "in.csv", inputs, t)
+    out = tmp_path / "out.csv"
+    fmpy_command = Path(sys.executable).with_name("fmpy")  # the console script of the environment under test
+    command = [str(fmpy_command), "simulate", str(fmu_paths["arm"]),
+               "--stop-time", "0.2", "--step-size", str(H), "--output-interval", str(H),
+               "--input-file", str(csv), "--output-file", str(out), "--output-variables", "x[1]", "x[2]"]  # fmt: skip
+    completed = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    result = _read_csv(out)
+    expected = _arm_reference(t, inputs)
+    np.testing.assert_allclose(result["x[1]"], expected[:, 0], atol=1e-14)
+    np.testing.assert_allclose(result["x[2]"], expected[:, 1], atol=1e-14)
+
+
+def test_human_simulates_alone_and_matches_components(fmu_paths, tmp_path):
+    n = 301
+    t = np.arange(n) * H
+    s = 0.02 * np.sin(5 * t)  # the arm's position along the axis
+    points = np.array([AXIS.point(si) for si in s])
+    inputs = {"x[1]": points[:, 0], "x[2]": points[:, 1]}
+    signals = _read_csv(_write_inputs(tmp_path / "in.csv", inputs, t))
+    result = simulate_fmu(str(fmu_paths["human"]), stop_time=0.3, step_size=H, output_interval=H, input=signals,
+                          output=["f_axis", "f[1]", "f[2]", "x_Hd"])  # fmt: skip
+    limb = human.HumanLimb()  # the paper's defaults, as the FMU's start values
+    # sampled after the step to t_{k+1}, with the inputs of t_k held
+    expected = [limb.force(t[k + 1], s[k], 0.0) for k in range(n - 1)]
+    np.testing.assert_allclose(result["f_axis"][1:], expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(result["x_Hd"], 0.05 * np.sin(2 * t), atol=1e-15)
+    np.testing.assert_allclose(result["f[1]"], result["f_axis"] * AXIS.direction[0], rtol=1e-12)
+    assert np.abs(result["f_axis"]).max() > 0.05
+
+
+def test_human_reads_a_trajectory_table(fmu_paths, tmp_path):
+    table = tmp_path / "intention.csv"
+    t = np.linspace(0, 1, 101)
+    table.write_text("time,x_Hd\n" + "".join(f"{a!r},{0.01 * float(a) ** 2!r}\n" for a in t.tolist()))
+    result = simulate_fmu(str(fmu_paths["human"]), stop_time=0.5, step_size=H, output_interval=0.01,
+                          start_values={"trajectory": "table", "trajectory_file": str(table)}, output=["x_Hd"])
+    np.testing.assert_allclose(result["x_Hd"], 0.01 * result["time"] ** 2, atol=1e-6)
+
+
+@pytest.fixture(scope="module")
+def network_file(tmp_path_factory):
+    """A network trained on the paper's human: x_Hd = x − f/K_H(x), inputs (f, x)."""
+    rng = np.random.default_rng(1)
+    K = human.PaperSineStiffness()
+    f = rng.uniform(-0.6, 0.6, 3000)
+    x = rng.uniform(-0.07, 0.07, 3000)
+    y = np.array([human.static_intention(fi, xi, K) for fi, xi in zip(f, x)])
+    Z = np.column_stack([f, x])
+    net = RBFNetwork.grid_for_data(("f", "x"), Z, nodes_per_input=9, width_scale=0.8).fit_least_squares(Z, y)
+    return net.save(tmp_path_factory.mktemp("net") / "network.npz")
+
+
+def _estimator_inputs(n):
+    t = np.arange(n) * H
+    s = 0.03 * np.sin(2 * t)
+    points = np.array([AXIS.point(si) for si in s])
+    force = 0.3 * np.cos(2 * t)
+    return t, {"x[1]": points[:, 0], "x[2]": points[:, 1], "f[1]": force * AXIS.direction[0],
+               "f[2]": force * AXIS.direction[1], "x_dot[1]": np.zeros(n), "x_dot[2]": np.zeros(n)}, s, force  # fmt: skip
+
+
+def test_estimator_predicts_with_a_network_file(fmu_paths, tmp_path, network_file):
+    t, inputs, s, force = _estimator_inputs(201)
+    signals = _read_csv(_write_inputs(tmp_path / "in.csv", inputs, t))
+    result = simulate_fmu(str(fmu_paths["estimator"]), stop_time=0.2, step_size=H, output_interval=H,
+                          input=signals, start_values={"network_file": str(network_file), "inputs": "f,x"},
+                          output=["x_hat_Hd", "z_f", "z_x"])  # fmt: skip
+    net = RBFNetwork.load(network_file)
+    expected = net.predict(np.column_stack([force[:-1], s[:-1]]))
+    np.testing.assert_allclose(result["x_hat_Hd"][1:], expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(result["z_x"][1:], s[:-1], atol=1e-15)
+    np.testing.assert_allclose(result["z_f"][1:], force[:-1], atol=1e-14)
+
+
+def test_baked_estimator_needs_no_network_file(fmu_paths, tmp_path, network_file):
+    baked = tmp_path / "PhriEstimator-baked.fmu"
+    completed = subprocess.run(
+        [sys.executable, "-m", "fmus", "bake", str(network_file), "--out", str(baked),
+         "--estimator", str(fmu_paths["estimator"])],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert completed.returncode == 0, completed.stderr
+    assert validate_fmu(str(baked)) == []
+    with zipfile.ZipFile(baked) as archive:
+        assert "resources/network.npz" in archive.namelist()
+    t, inputs, s, force = _estimator_inputs(101)
+    signals = _read_csv(_write_inputs(tmp_path / "in.csv", inputs, t))
+    network_file.rename(network_file.with_suffix(".moved"))  # the baked FMU must not read the original
+    try:
+        result = simulate_fmu(str(baked), stop_time=0.1, step_size=H, output_interval=H, input=signals,
+                              output=["x_hat_Hd"])  # fmt: skip
+    finally:
+        network_file.with_suffix(".moved").rename(network_file)
+    expected = RBFNetwork.load(network_file).predict(np.column_stack([force[:-1], s[:-1]]))
+    np.testing.assert_allclose(result["x_hat_Hd"][1:], expected, rtol=1e-12)
+
+
+def test_bake_refuses_a_corrupt_network(fmu_paths, tmp_path):
+    bad = tmp_path / "bad.npz"
+    bad.write_text("not a network")
+    target = tmp_path / "out.fmu"
+    completed = subprocess.run([sys.executable, "-m", "fmus", "bake", str(bad), "--out", str(target),
+                                "--estimator", str(fmu_paths["estimator"])], capture_output=True, text=True)  # fmt: skip
+    assert completed.returncode == 2
+    assert "bad.npz" in completed.stderr and "Traceback" not in completed.stderr
+    assert not target.exists()
+
+
+def test_controller_simulates_alone_and_matches_components(fmu_paths, tmp_path):
+    n = 301
+    t = np.arange(n) * H
+    q = np.column_stack([Q0[0] + 0.05 * np.sin(2 * t), Q0[1] + 0.03 * np.sin(3 * t)])
+    q_dot = np.column_stack([0.1 * np.cos(2 * t), 0.09 * np.cos(3 * t)])
+    x = np.array([arm.forward_kinematics(qi) for qi in q])
+    x_dot = np.array([arm.end_effector_velocity(qi, wi) for qi, wi in zip(q, q_dot)])
+    force = np.column_stack([0.2 * np.sin(4 * t), -0.1 * np.sin(4 * t)])
+    inputs = {"q[1]": q[:, 0], "q[2]": q[:, 1], "q_dot[1]": q_dot[:, 0], "q_dot[2]": q_dot[:, 1],
+              "x[1]": x[:, 0], "x[2]": x[:, 1], "x_dot[1]": x_dot[:, 0], "x_dot[2]": x_dot[:, 1],
+              "f[1]": force[:, 0], "f[2]": force[:, 1]}  # fmt: skip
+    signals = _read_csv(_write_inputs(tmp_path / "in.csv", inputs, t))
+    result = simulate_fmu(str(fmu_paths["controller"]), stop_time=0.3, step_size=H, output_interval=H,
+                          input=signals, output=["tau[1]", "tau[2]", "x_d[1]"])  # fmt: skip
+    impedance = controllers.ImpedanceModel(0.1, 1.0, 0.0, X0)
+    expected = []
+    for k in range(n - 1):
+        impedance.advance(H, force[k], X0)
+        out = controllers.model_based_control(q[k], q_dot[k], x[k], x_dot[k], impedance.position,
+                                              impedance.velocity, impedance.acceleration(force[k], X0), force[k],
+                                              50.0, 20.0)  # fmt: skip
+        expected.append(out.tau)
+    np.testing.assert_allclose(np.column_stack([result["tau[1]"], result["tau[2]"]])[1:], expected,
+                               rtol=1e-12, atol=1e-12)  # fmt: skip  # fmpy interpolates the CSV at float times
+    assert np.ptp(result["x_d[1]"]) > 1e-5
+
+
+def test_two_instances_in_one_process_are_independent(fmu_paths, open_slave):
+    a = open_slave(fmu_paths["arm"], "a").initialize()
+    b = open_slave(fmu_paths["arm"], "b").initialize({"q0[1]": 0.1, "m2": 2.0})
+    a.set_many({"tau[1]": 0.05})
+    for k in range(100):
+        a.step(k * H, H)
+        b.step(k * H, H)
+    qa, qb = a.get("q[1]")[0], b.get("q[1]")[0]
+    assert qb == 0.1  # b had no torque: it did not move, although a did
+    assert qa > arm.PAPER_Q0[0] + 1e-4
+    # and a alone gives the same as a with b beside it
+    c = open_slave(fmu_paths["arm"], "c").initialize()
+    c.set_many({"tau[1]": 0.05})
+    for k in range(100):
+        c.step(k * H, H)
+    assert c.get("q[1]")[0] == qa
+
+
+def test_an_exception_in_a_component_is_logged_and_the_step_fails(fmu_paths, open_slave, capfd):
+    slave = open_slave(fmu_paths["arm"], "faulty_arm").initialize()
+    slave.set_many({"tau[1]": math.nan})  # arm.integrate raises NonFiniteStateError inside the component
+    with pytest.raises(FMICallException, match="fmi2DoStep failed with status 2"):
+        slave.step(0.0, H)
+    logged = capfd.readouterr().out
+    assert "PhriArm 'faulty_arm': error in the step from t = 0 s" in logged
+    assert "NonFiniteStateError" in logged and "Traceback" in logged
+    # the instance stays failed and says why, and its outputs are NaN, not stale numbers
+    with pytest.raises(FMICallException):
+        slave.step(H, H)
+    assert "cannot step after an error" in capfd.readouterr().out
+    assert math.isnan(slave.get("x[1]")[0])
+
+
+def test_a_singular_arm_in_the_controller_fails_cleanly(fmu_paths, open_slave, capfd):
+    slave = open_slave(fmu_paths["controller"], "ctrl").initialize()
+    slave.set_many({"q[2]": 0.0})  # elbow straight: J is singular
+    assert math.isnan(slave.get("tau[1]")[0])
+    with pytest.raises(FMICallException, match="status 2"):
+        slave.step(0.0, H)
+    assert "SingularConfigurationError" in capfd.readouterr().out
+
+
+def test_a_bad_parameter_is_reported_at_initialisation(fmu_paths, open_slave, capfd):
+    slave = open_slave(fmu_paths["controller"], "ctrl").initialize({"mode": "bogus"})
+    assert "mode must be one of impedance, intention, got 'bogus'" in capfd.readouterr().out
+    with pytest.raises(FMICallException):
+        slave.step(0.0, H)
+
+
+def test_a_missing_network_file_is_reported(fmu_paths, open_slave, capfd, tmp_path):
+    slave = open_slave(fmu_paths["estimator"], "est").initialize({"network_file": str(tmp_path / "none.npz")})
+    assert "none.npz: network file not found" in capfd.readouterr().out
+    assert math.isnan(slave.get("x_hat_Hd")[0])
+
+
+def _loop_step(arm_slave, human_slave, controller_slave, t):
+    """One Gauss-Seidel step of arm → human → controller (the training wiring without the estimator)."""
+    x = arm_slave.get("q[1]", "q[2]", "q_dot[1]", "q_dot[2]", "x[1]", "x[2]", "x_dot[1]", "x_dot[2]")
+    human_slave.set_many(dict(zip(["x[1]", "x[2]", "x_dot[1]", "x_dot[2]"], x[4:])))
+    f = human_slave.get("f[1]", "f[2]")
+    names = ["q[1]", "q[2]", "q_dot[1]", "q_dot[2]", "x[1]", "x[2]", "x_dot[1]", "x_dot[2]"]
+    controller_slave.set_many({**dict(zip(names, x)), "f[1]": f[0], "f[2]": f[1]})
+    tau = controller_slave.get("tau[1]", "tau[2]")
+    arm_slave.set_many({"tau[1]": tau[0], "tau[2]": tau[1], "f[1]": f[0], "f[2]": f[1]})
+    for slave in (arm_slave, human_slave, controller_slave):
+        slave.step(t, H)
+    return x[4:6] + tau + controller_slave.get("theta_hat[1]", "theta_hat[2]", "theta_hat[3]", "x_d[1]")
+
+
+def test_get_and_set_fmu_state_restore_all_hidden_state(fmu_paths, open_slave):
+    """step, save, step, restore, step: the two runs after the save agree exactly (joint state, x_d, θ̂)."""
+    arm_s = open_slave(fmu_paths["arm"], "arm").initialize()
+    human_s = open_slave(fmu_paths["human"], "human").initialize()
+    ctrl_s = open_slave(fmu_paths["controller"], "ctrl").initialize({"adaptive": True, "theta_hat0[1]": 0.01})
+    for k in range(200):
+        _loop_step(arm_s, human_s, ctrl_s, k * H)
+    saved = [s.fmu.getFMUstate() for s in (arm_s, human_s, ctrl_s)]
+    first = [_loop_step(arm_s, human_s, ctrl_s, k * H) for k in range(200, 400)]
+    for slave, state in zip((arm_s, human_s, ctrl_s), saved):
+        slave.fmu.setFMUstate(state)
+    second = [_loop_step(arm_s, human_s, ctrl_s, k * H) for k in range(200, 400)]
+    assert first == second
+    assert first[0] != first[-1]  # the state really moved in between
+    # serialised state works as well
+    data = arm_s.fmu.serializeFMUstate(arm_s.fmu.getFMUstate())
+    restored = arm_s.fmu.deSerializeFMUstate(data)
+    arm_s.fmu.setFMUstate(restored)
+
+
+def test_build_command_and_staleness(tmp_path):
+    completed = subprocess.run([sys.executable, "-m", "fmus", "build", "--out", str(tmp_path), "human"],
+                               capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert completed.returncode == 0, completed.stderr
+    built = tmp_path / "PhriHuman.fmu"
+    assert built.is_file() and not build.is_stale("human", tmp_path)
+    assert build.is_stale("arm", tmp_path)  # never built there
+    old = min(p.stat().st_mtime for p in build.source_files("human")) - 10
+    os.utime(built, (old, old))  # now older than its sources
+    assert build.is_stale("human", tmp_path)
+    assert build.ensure_built(["human"], tmp_path)["human"] == built and not build.is_stale("human", tmp_path)
+    assert [p.name for p in tmp_path.iterdir()] == ["PhriHuman.fmu"]  # no staging folder left behind
+    completed = subprocess.run([sys.executable, "-m", "fmus", "build", "--out", str(tmp_path), "hand"],
+                               capture_output=True, text=True)  # fmt: skip
+    assert completed.returncode == 2 and "unknown FMU hand" in completed.stderr
+
+
+def test_port_table_lists_vectors_once(fmu_paths):
+    from fmus.__main__ import port_table
+
+    table = port_table("arm", fmu_paths["arm"])
+    assert "| `x[1..2]` | output | Real | m |" in table
+    assert "| `m1` | parameter | Real | kg | 1 |" in table
