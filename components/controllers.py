@@ -65,13 +65,18 @@ class _LinearSecondOrder:
         self.position = np.array(p0, dtype=float)
         self.velocity = np.array(v0, dtype=float)
 
-    def _advance(self, h: float, w: np.ndarray) -> None:
-        if h < 0.0 or not math.isfinite(h):
-            raise ValueError(f"step must be a non-negative number, got {h!r}")
+    def _discretisation(self, h: float) -> _ZeroOrderHold:
+        if not (h > 0.0 and math.isfinite(h)):
+            raise ValueError(f"step must be a positive number, got {h!r}")
         zoh = self._discretisations.get(h)
         if zoh is None:
             zoh = self._discretisations[h] = _ZeroOrderHold(self._A, self._B, h)
-        y = zoh(np.concatenate([self.position, self.velocity]), w)
+        return zoh
+
+    def _advance(self, h: float, w: np.ndarray) -> None:
+        if h == 0.0:
+            return
+        y = self._discretisation(h)(np.concatenate([self.position, self.velocity]), w)
         n = self.position.shape[0]
         self.position, self.velocity = y[:n], y[n:]
 
@@ -147,6 +152,18 @@ class ReferenceFilter(_LinearSecondOrder):
     def acceleration(self, r: np.ndarray) -> np.ndarray:
         """ẍ_f at the current state for the reference r."""
         return self.omega**2 * (np.asarray(r, float) - self.position) - 2.0 * self.zeta * self.omega * self.velocity
+
+    def step_acceleration(self, r: np.ndarray, h: float) -> np.ndarray:
+        """The constant acceleration that takes ẋ_f to its value at t + h with r held: (ẋ_f(t + h) − ẋ_f(t)) / h.
+
+        A sampled controller holds its feedforward over the step. The instantaneous ẍ_f peaks right after each new
+        sample of r (by ω²·Δr) and decays within the step; holding that peak makes the arm run ahead of x_d (2.7° of
+        lead at 2 rad/s with ω = 300 rad/s and h = 1 ms). The step average is what the filter really does.
+        """
+        zoh = self._discretisation(h)
+        n = self.position.shape[0]
+        y = zoh(np.concatenate([self.position, self.velocity]), np.asarray(r, dtype=float))
+        return (y[n:] - self.velocity) / h
 
     def advance(self, h: float, r: np.ndarray) -> None:
         """Advance the filter by h seconds with r held."""

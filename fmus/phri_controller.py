@@ -104,6 +104,7 @@ class PhriController(PhriSlave):
             if self.adaptive
             else None
         )
+        self._last_step: float | None = None  # the communication step, known from the first doStep on
 
     def _reference_input(self) -> np.ndarray:
         return self.axis.point(self.x_hat_Hd)
@@ -112,8 +113,11 @@ class PhriController(PhriSlave):
         f = np.array(self.f)
         if self.mode == "impedance":
             x_d_ddot = self.reference.acceleration(f, self._rest)
-        else:
+        elif self._last_step is None:
             x_d_ddot = self.reference.acceleration(self._reference_input())
+        else:
+            # held over the coming step: the filter's mean acceleration, not its peak (see ReferenceFilter)
+            x_d_ddot = self.reference.step_acceleration(self._reference_input(), self._last_step)
         x_d, x_d_dot = self.reference.position, self.reference.velocity
         q, q_dot, x, x_dot = np.array(self.q), np.array(self.q_dot), np.array(self.x), np.array(self.x_dot)
         if self.law is None:
@@ -130,6 +134,7 @@ class PhriController(PhriSlave):
         self.x_d_ddot[:] = x_d_ddot.tolist()
 
     def advance(self, t: float, h: float) -> None:
+        self._last_step = h if h > 0.0 else self._last_step
         if self.mode == "impedance":
             self.reference.advance(h, np.array(self.f), self._rest)
         else:
@@ -139,7 +144,8 @@ class PhriController(PhriSlave):
             self.theta_hat[:] = self.law.theta_hat.tolist()
 
     def hidden_state(self) -> dict:
-        state = {"x_d": self.reference.position.tolist(), "x_d_dot": self.reference.velocity.tolist()}
+        state = {"x_d": self.reference.position.tolist(), "x_d_dot": self.reference.velocity.tolist(),
+                 "last_step": self._last_step}
         if self.law is not None:
             state["theta_hat"] = self.law.theta_hat.tolist()
         return state
@@ -147,6 +153,7 @@ class PhriController(PhriSlave):
     def restore_hidden_state(self, state: dict) -> None:
         self.reference.position = np.array(state["x_d"])
         self.reference.velocity = np.array(state["x_d_dot"])
+        self._last_step = state["last_step"]
         if self.law is not None:
             self.law.theta_hat = np.array(state["theta_hat"])
             self.theta_hat[:] = state["theta_hat"]

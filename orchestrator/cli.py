@@ -1,0 +1,105 @@
+"""Command line of the orchestrator.
+
+    python -m orchestrator SCENARIO.yaml [--out DIR]     run every phase of a scenario
+    python -m orchestrator check SCENARIO.yaml           validate without running
+
+Exit codes: 0 done, 1 a fault during the run (results so far kept, marked incomplete), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import pipeline
+from .master import SetupError
+from .scenario import FitPhase, ScenarioError, load
+
+COMMANDS = ("run", "check")
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
+        argv.insert(0, "run")
+    parser = argparse.ArgumentParser(prog="python -m orchestrator", description="phri-cosim co-simulation master")
+    commands = parser.add_subparsers(dest="command", required=True)
+    run_parser = commands.add_parser("run", help="run a scenario (the default command)")
+    run_parser.add_argument("scenario", type=Path)
+    run_parser.add_argument("--out", type=Path, help="output folder (default results/<scenario name>)")
+    run_parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    check_parser = commands.add_parser("check", help="validate a scenario without running it")
+    check_parser.add_argument("scenario", type=Path)
+    args = parser.parse_args(argv)
+    try:
+        scenario = load(args.scenario)
+        if args.command == "check":
+            masters = pipeline.check(scenario, Path("results") / scenario.name)
+            print(f"{args.scenario}: ok ({len(masters)} simulation(s), {len(scenario.phases)} phase(s))")
+            for line in sorted({i for m in masters for i in m.unconnected_inputs}):
+                print(f"  unconnected input (kept at its start value): {line}")
+            return 0
+        return _run(scenario, args.out or Path("results") / scenario.name, args.quiet)
+    except (ScenarioError, SetupError) as error:
+        problems = getattr(error, "problems", [str(error)])
+        for problem in problems:
+            print(f"error: {problem if problem.startswith(str(args.scenario)) else f'{args.scenario}: {problem}'}",
+                  file=sys.stderr)  # fmt: skip
+        return 2
+
+
+def _run(scenario, out: Path, quiet: bool) -> int:
+    from tqdm import tqdm
+
+    total = sum(len(p.runs) * round(((p.stop or scenario.stop) - scenario.start) / scenario.step)
+                for p in scenario.phases if not isinstance(p, FitPhase))  # fmt: skip
+    bar = tqdm(total=total, unit="step", unit_scale=True, disable=quiet or None, desc=scenario.name, leave=False)
+    last = [0]
+
+    def progress(done: int) -> None:
+        bar.update(done - last[0])
+        last[0] = done
+
+    try:
+        outcome = pipeline.run(scenario, out, progress)
+    finally:
+        bar.close()
+    print(summary(outcome))
+    if not outcome.complete:
+        print(f"error: {outcome.fault} (results up to that point kept in {out}, marked incomplete)", file=sys.stderr)
+        return 1
+    return 0
+
+
+def summary(outcome: pipeline.Outcome) -> str:
+    """The table printed at the end of a run."""
+    lines = [f"results in {outcome.out}", "", f"{'phase':<22} {'run':<16} {'steps':>8} {'wall s':>8} {'steps/s':>9}  status"]
+    for phase in outcome.phases:
+        if phase.kind == "fit":
+            fit = phase.fit
+            lines.append(f"{phase.name:<22} {'(fit)':<16} {fit['samples']:>8} {'':>8} {'':>9}  "
+                         f"{fit['method']}, {fit['nodes']} nodes, {fit['epochs']} epoch(s), MSE {fit['mse']:.3g}")
+            continue
+        for run_name, result in phase.runs.items():
+            rate = result.steps / result.wall_time if result.wall_time > 0 else float("nan")
+            status = "complete" if result.complete else f"INCOMPLETE: {result.fault}"
+            lines.append(f"{phase.name:<22} {run_name or '-':<16} {result.steps:>8} {result.wall_time:>8.2f} "
+                         f"{rate:>9.0f}  {status}")  # fmt: skip
+    metrics = outcome.metrics
+    keys = [k for k in ("impedance", "proposed", "proposed_adaptive") if k in metrics]
+    if keys:
+        lines += ["", f"metrics over t in [{metrics['window'][0]:g}, {metrics['window'][1]:g}] s",
+                  f"{'':<18}" + "".join(f"{k:>19}" for k in keys)]  # fmt: skip
+        rows = [("rms_force", "N", 1.0), ("peak_force", "N", 1.0), ("lag_deg", "deg", 1.0),
+                ("tracking_rmse", "mm", 1e3), ("estimation_rmse", "mm", 1e3), ("human_work", "mJ", 1e3)]
+        for name, unit, scale in rows:
+            cells = [metrics[k].get(name) for k in keys]
+            if all(c is None for c in cells):
+                continue
+            lines.append(f"{name + ' (' + unit + ')':<18}" + "".join(
+                f"{'':>19}" if c is None else f"{c * scale:>19.4g}" for c in cells))
+        for label in ("force_reduction", "force_reduction_adaptive"):
+            if label in metrics:
+                lines.append(f"{label}: {metrics[label]:.4f}")
+    return "\n".join(lines)

@@ -1,0 +1,493 @@
+"""A fixed-step co-simulation master for FMI 2.0 co-simulation FMUs, on fmpy's FMU2Slave.
+
+It knows FMUs, ports and time, nothing of the physics. Per communication point t_n = start + n·h (n an integer, so
+10⁶ steps do not drift):
+
+- ``gauss-seidel``: the instances are visited in the order of the connection graph (or the order given); each one
+  gets its inputs from its sources' current outputs, then its outputs are read. Feedthrough chains (arm → human →
+  estimator → controller) therefore carry no delay. Inputs whose source comes later in the order (the loop back to a
+  state-like FMU) are set again once every output is known. Then every FMU steps from t_n with those inputs.
+- ``jacobi``: every output is read first, then every input is set, then every FMU steps: each feedthrough
+  connection adds one step of delay, as in a parallel master.
+
+Each FMI call is checked; a Discard, Error or Fatal, or a NaN or infinite value on a connection, stops the run with
+the FMU's name, the time and the FMU's own logged message, and the records up to that point are kept.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import time as clock
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import fmpy
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Real,
+    fmi2ValueReference,
+)
+
+from .scenario import Connection, Signal, steps_between, suggest
+
+STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+
+
+class SetupError(ValueError):
+    """The system cannot be built: unknown variable, bad connection, bad parameter, unreadable FMU."""
+
+    def __init__(self, problems: list[str]) -> None:
+        self.problems = problems
+        super().__init__(problems[0] if len(problems) == 1 else "; ".join(problems))
+
+
+class RunFault(RuntimeError):
+    """A fault during the run: names the FMU instance, the simulation time and the cause."""
+
+    def __init__(self, instance: str, time: float, cause: str) -> None:
+        self.instance, self.time, self.cause = instance, time, cause
+        super().__init__(f"FMU '{instance}' at t = {time:.6g} s: {cause}")
+
+
+@dataclass
+class RunResult:
+    """Recorded signals at the communication points, and whether the run reached its stop time."""
+
+    names: list[str]
+    time: np.ndarray
+    values: np.ndarray  # (len(time), len(names))
+    complete: bool
+    fault: RunFault | None = None
+    wall_time: float = 0.0
+    steps: int = 0
+
+    def column(self, name: str) -> np.ndarray:
+        return self.values[:, self.names.index(name)]
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# FMU files
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def communication_time(start: float, step: float, n: int) -> float:
+    """t_n = start + n·h from the integer tick n: no error accumulates over the steps."""
+    return start + n * step
+
+
+def read_fmu(path: Path, instance: str) -> Any:
+    """The model description of a co-simulation FMI 2.0 FMU; :class:`SetupError` with the reason otherwise."""
+    if not Path(path).is_file():
+        raise SetupError([f"fmus.{instance}: FMU file {path} not found"])
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as error:  # fmpy raises plain exceptions for bad zips and XML alike
+        raise SetupError([f"fmus.{instance}: {path} is not a readable FMU ({error})"]) from None
+    if md.fmiVersion != "2.0":
+        raise SetupError([f"fmus.{instance}: {path} is FMI {md.fmiVersion}; this master runs FMI 2.0 FMUs"])
+    if md.coSimulation is None:
+        raise SetupError([f"fmus.{instance}: {path} has no co-simulation interface (model exchange only)"])
+    return md
+
+
+@dataclass
+class _Port:
+    name: str
+    vr: int
+    type: str
+    causality: str
+    variability: str
+
+
+class Instance:
+    """One FMU instance: its ports, its fmpy slave, preallocated buffers for its connected inputs and outputs."""
+
+    def __init__(self, name: str, path: Path, md: Any) -> None:
+        self.name, self.path, self.md = name, Path(path), md
+        self.ports = {v.name: _Port(v.name, v.valueReference, v.type, v.causality, v.variability)
+                      for v in md.modelVariables}  # fmt: skip
+        self.feedthrough_inputs = self._feedthrough_inputs(md)
+        self.slave: FMU2Slave | None = None
+        self.directory: str | None = None
+        self.messages: deque[str] = deque(maxlen=20)
+        self.inputs: list[str] = []  # connected inputs, in buffer order
+        self.outputs: list[str] = []  # outputs read each step, in buffer order
+
+    @staticmethod
+    def _feedthrough_inputs(md: Any) -> set[str]:
+        """Inputs on which some output depends (FMI: no 'dependencies' attribute means every input)."""
+        inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+        used: set[str] = set()
+        for unknown in md.outputs:
+            if unknown.dependencies is None:
+                return inputs
+            used.update(d.name for d in unknown.dependencies if d.name in inputs)
+        return used
+
+    def allocate(self) -> None:
+        n_in, n_out = len(self.inputs), len(self.outputs)
+        self.in_vr = (fmi2ValueReference * n_in)(*[self.ports[n].vr for n in self.inputs])
+        self.in_values = (fmi2Real * n_in)()
+        self.out_vr = (fmi2ValueReference * n_out)(*[self.ports[n].vr for n in self.outputs])
+        self.out_values = (fmi2Real * n_out)()
+
+    def last_message(self) -> str:
+        return self.messages[-1] if self.messages else "the FMU logged no message"
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the master
+# ---------------------------------------------------------------------------------------------------------------
+
+
+@dataclass
+class System:
+    """What the master runs: FMU files per instance, parameters, connections, the time grid, what to record."""
+
+    fmus: dict[str, Path]
+    connections: tuple[Connection, ...]
+    parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
+    step: float = 1e-3
+    start: float = 0.0
+    stop: float = 1.0
+    algorithm: str = "gauss-seidel"
+    order: tuple[str, ...] | None = None
+    record: tuple[Signal, ...] = ()
+    record_every: int = 1
+
+
+class Master:
+    """Builds the system (checks first, then instantiates) and runs it."""
+
+    def __init__(self, system: System) -> None:
+        self.system = system
+        problems: list[str] = []
+        self.instances: dict[str, Instance] = {}
+        for name, path in system.fmus.items():
+            try:
+                self.instances[name] = Instance(name, path, read_fmu(path, name))
+            except SetupError as error:
+                problems += error.problems
+        if problems:
+            raise SetupError(problems)
+        problems += self._check_connections()
+        problems += self._check_parameters()
+        problems += self._check_record()
+        if problems:
+            raise SetupError(problems)
+        self.order = list(system.order) if system.order else self._graph_order()
+        self.unconnected_inputs = [f"{i.name}.{p.name}" for i in self.instances.values() for p in i.ports.values()
+                                   if p.causality == "input" and p.name not in i.inputs]  # fmt: skip
+        self.steps = steps_between(system.start, system.stop, system.step)
+
+    # -- checks ---------------------------------------------------------------------------------------------------
+
+    def _port(self, signal: Signal, where: str, problems: list[str]) -> _Port | None:
+        instance = self.instances.get(signal.instance)
+        if instance is None:
+            problems.append(f"{where}: no FMU instance '{signal.instance}'{suggest(signal.instance, list(self.instances))}")
+            return None
+        port = instance.ports.get(signal.variable)
+        if port is None:
+            problems.append(f"{where}: FMU '{signal.instance}' has no variable '{signal.variable}'"
+                            f"{suggest(signal.variable, list(instance.ports))}")  # fmt: skip
+        return port
+
+    def _check_connections(self) -> list[str]:
+        problems: list[str] = []
+        sources: dict[tuple[str, str], str] = {}
+        for index, connection in enumerate(self.system.connections):
+            where = f"connections[{index + 1}] '{connection.text}'"
+            source = self._port(connection.source, where, problems)
+            target = self._port(connection.target, where, problems)
+            if source is None or target is None:
+                continue
+            if source.causality != "output":
+                problems.append(f"{where}: {connection.source} is {_a(source.causality)}, not an output")
+            if target.causality != "input":
+                problems.append(f"{where}: {connection.target} is {_a(target.causality)}, not an input")
+            if source.type != target.type:
+                problems.append(f"{where}: {connection.source} is {source.type} but {connection.target} is {target.type}")
+            elif source.type != "Real":
+                problems.append(f"{where}: only Real connections are supported, {connection.source} is {source.type}")
+            key = (connection.target.instance, connection.target.variable)
+            if key in sources:
+                problems.append(f"{where}: {connection.target} already has a source ({sources[key]})")
+            sources[key] = connection.text
+            if not problems:
+                self.instances[key[0]].inputs.append(key[1])
+                src = self.instances[connection.source.instance]
+                if connection.source.variable not in src.outputs:
+                    src.outputs.append(connection.source.variable)
+        return problems
+
+    def _check_parameters(self) -> list[str]:
+        problems: list[str] = []
+        self._start_values: dict[str, list[tuple[_Port, Any]]] = {}
+        for name, values in self.system.parameters.items():
+            instance = self.instances.get(name)
+            if instance is None:
+                problems.append(f"parameters.{name}: no FMU instance '{name}'{suggest(name, list(self.instances))}")
+                continue
+            assignments: list[tuple[_Port, Any]] = []
+            for variable, value in values.items():
+                where = f"parameters of '{name}': {variable}"
+                expanded = _expand(variable, value, instance.ports)
+                if expanded is None:
+                    problems.append(f"{where}: FMU '{name}' has no parameter '{variable}'"
+                                    f"{suggest(variable, [p for p in instance.ports])}")  # fmt: skip
+                    continue
+                for element, element_value in expanded:
+                    port = instance.ports[element]
+                    if port.causality not in ("parameter", "input") or port.variability == "constant":
+                        problems.append(f"{where}: '{element}' is {_a(port.causality)}, it cannot be set")
+                        continue
+                    converted = _convert(element_value, port.type)
+                    if converted is None:
+                        problems.append(f"{where}: '{element}' is {port.type}, not {type(element_value).__name__} "
+                                        f"{element_value!r}")  # fmt: skip
+                        continue
+                    assignments.append((port, converted))
+            self._start_values[name] = assignments
+        return problems
+
+    def _check_record(self) -> list[str]:
+        problems: list[str] = []
+        for index, signal in enumerate(self.system.record):
+            port = self._port(signal, f"record[{index + 1}] '{signal}'", problems)
+            if port is None:
+                continue
+            if port.type != "Real":
+                problems.append(f"record[{index + 1}]: {signal} is {port.type}; only Real signals are recorded")
+            elif port.causality == "output":
+                outputs = self.instances[signal.instance].outputs
+                if signal.variable not in outputs:
+                    outputs.append(signal.variable)
+            elif port.causality != "input" or signal.variable not in self.instances[signal.instance].inputs:
+                problems.append(f"record[{index + 1}]: {signal} is neither an output nor a connected input")
+        return problems
+
+    def _graph_order(self) -> list[str]:
+        """Topological order of the feedthrough graph; ties keep the order of the fmus section."""
+        names = list(self.instances)
+        depends: dict[str, set[str]] = {n: set() for n in names}
+        for connection in self.system.connections:
+            target = self.instances[connection.target.instance]
+            if connection.target.variable in target.feedthrough_inputs:
+                depends[target.name].add(connection.source.instance)
+        order: list[str] = []
+        while len(order) < len(names):
+            ready = [n for n in names if n not in order and depends[n] <= set(order)]
+            if not ready:
+                loop = [n for n in names if n not in order]
+                raise SetupError([f"algebraic loop through {', '.join(loop)}: every one has a feedthrough input fed "
+                                  f"by another; give 'order' to break it (with one step of delay)"])  # fmt: skip
+            order.append(ready[0])
+        return order
+
+    # -- running --------------------------------------------------------------------------------------------------
+
+    def run(self, progress: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None
+            ) -> RunResult:  # fmt: skip
+        """Instantiate, initialise, step to the stop time; always free the instances and their folders."""
+        system = self.system
+        names = [str(s) for s in system.record]
+        n_records = self.steps // system.record_every + 1
+        records = np.full((n_records, len(names)), np.nan)
+        times = np.full(n_records, np.nan)
+        readers = self._record_readers()
+        routes = self._routes()
+        started = clock.perf_counter()
+        written = 0
+        fault: RunFault | None = None
+        now = system.start
+        try:
+            self._instantiate(routes)
+            every = system.record_every
+            for n in range(self.steps + 1):
+                now = communication_time(system.start, system.step, n)
+                self._communicate(routes, now)
+                if n % every == 0 or n == self.steps:
+                    if written < n_records:
+                        times[written] = now
+                        records[written] = [reader() for reader in readers]
+                        written += 1
+                if n == self.steps:
+                    break
+                for name in self.order:
+                    self._call(self.instances[name], now, "doStep", now, system.step)
+                if progress is not None and n % 1000 == 0:
+                    progress(n)
+                if should_stop is not None and should_stop():
+                    raise RunFault("master", now, "interrupted")
+        except RunFault as error:
+            fault = error
+        finally:
+            self._free()
+        return RunResult(names, times[:written], records[:written], fault is None, fault,
+                         clock.perf_counter() - started, self.steps)  # fmt: skip
+
+    def _routes(self) -> list[tuple[Instance, list[tuple[int, Any, int]], list[tuple[int, Any, int]]]]:
+        """Per instance in order: its (input index ← source buffer, index) copies, split into forward and back."""
+        position = {name: i for i, name in enumerate(self.order)}
+        routes = []
+        for name in self.order:
+            instance = self.instances[name]
+            forward, back = [], []
+            for connection in self.system.connections:
+                if connection.target.instance != name:
+                    continue
+                source = self.instances[connection.source.instance]
+                entry = (instance.inputs.index(connection.target.variable), source,
+                         source.outputs.index(connection.source.variable))  # fmt: skip
+                later = position[source.name] >= position[name]
+                (back if later and self.system.algorithm == "gauss-seidel" else forward).append(entry)
+            routes.append((instance, forward, back))
+        return routes
+
+    def _communicate(self, routes: list, now: float) -> None:
+        if self.system.algorithm == "jacobi":
+            for instance, _, _ in routes:
+                self._get(instance, now)
+            for instance, forward, _ in routes:
+                self._set(instance, forward, now)
+            return
+        for instance, forward, _ in routes:
+            self._set(instance, forward, now)
+            self._get(instance, now)
+        for instance, _, back in routes:
+            if back:
+                self._set(instance, back, now)
+
+    def _set(self, instance: Instance, copies: list, now: float) -> None:
+        if not copies:
+            return
+        values = instance.in_values
+        for index, source, source_index in copies:
+            values[index] = source.out_values[source_index]
+        self._call(instance, now, "fmi2SetReal", instance.slave.component, instance.in_vr, len(values), values)
+
+    def _get(self, instance: Instance, now: float) -> None:
+        values = instance.out_values
+        if not len(values):
+            return
+        self._call(instance, now, "fmi2GetReal", instance.slave.component, instance.out_vr, len(values), values)
+        if not math.isfinite(sum(values)):
+            bad = next(n for n, v in zip(instance.outputs, values) if not math.isfinite(v))
+            raise RunFault(instance.name, now, f"output {bad} is {values[instance.outputs.index(bad)]} "
+                                               f"({instance.last_message()})")  # fmt: skip
+
+    def _call(self, instance: Instance, now: float, function: str, *args: Any) -> Any:
+        try:
+            return getattr(instance.slave, function)(*args)
+        except FMICallException as error:
+            status = STATUS[error.status] if 0 <= error.status < len(STATUS) else str(error.status)
+            raise RunFault(instance.name, now, f"{function} returned {status}: "
+                                               f"{instance.last_message()}") from None  # fmt: skip
+
+    def _record_readers(self) -> list[Callable[[], float]]:
+        readers = []
+        for signal in self.system.record:
+            instance = self.instances[signal.instance]
+            if signal.variable in instance.outputs:
+                index = instance.outputs.index(signal.variable)
+                readers.append(lambda i=instance, k=index: i.out_values[k])
+            else:
+                index = instance.inputs.index(signal.variable)
+                readers.append(lambda i=instance, k=index: i.in_values[k])
+        return readers
+
+    def _instantiate(self, routes: list) -> None:
+        system = self.system
+        for name in self.order:
+            instance = self.instances[name]
+            instance.allocate()
+            instance.directory = extract(str(instance.path))
+            instance.slave = FMU2Slave(guid=instance.md.guid, unzipDirectory=instance.directory,
+                                       modelIdentifier=instance.md.coSimulation.modelIdentifier,
+                                       instanceName=name)  # fmt: skip
+            instance.callbacks = _callbacks(instance)
+            try:
+                instance.slave.instantiate(callbacks=instance.callbacks, loggingOn=True)
+            except Exception as error:
+                instance.slave = None
+                raise RunFault(name, system.start, f"fmi2Instantiate failed ({error}): {instance.last_message()}")
+            self._call(instance, system.start, "setupExperiment", None, system.start, system.stop)
+            self._call(instance, system.start, "enterInitializationMode")
+            for port, value in self._start_values.get(name, []):
+                setter = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean", "String": "setString"}
+                self._call(instance, system.start, setter[port.type], [port.vr], [value])
+        # values propagated along the connections before the first step, in the master's order
+        self._communicate(routes, system.start)
+        for name in self.order:
+            self._call(self.instances[name], system.start, "exitInitializationMode")
+
+    def _free(self) -> None:
+        for instance in self.instances.values():
+            if instance.slave is not None:
+                try:
+                    instance.slave.terminate()
+                except Exception:
+                    pass  # a failed instance may refuse; it is freed all the same
+                try:
+                    instance.slave.freeInstance()
+                except Exception:
+                    pass
+                instance.slave = None
+            if instance.directory:
+                shutil.rmtree(instance.directory, ignore_errors=True)
+                instance.directory = None
+
+
+def _a(word: str) -> str:
+    return f"an {word}" if word[0] in "aeiou" else f"a {word}"
+
+
+def _expand(variable: str, value: Any, ports: dict[str, _Port]) -> list[tuple[str, Any]] | None:
+    """A list value for ``name`` sets ``name[1]`` … ``name[n]``; None when the FMU has no such variable."""
+    if variable in ports:
+        return [(variable, value)]
+    if isinstance(value, list):
+        elements = [f"{variable}[{i + 1}]" for i in range(len(value))]
+        if all(e in ports for e in elements) and f"{variable}[{len(value) + 1}]" not in ports:
+            return list(zip(elements, value))
+    return None
+
+
+def _convert(value: Any, kind: str) -> Any:
+    if kind == "Real" and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if kind == "Integer" and isinstance(value, int) and not isinstance(value, bool):
+        return value
+    if kind == "Integer" and isinstance(value, float) and value.is_integer():
+        return int(value)
+    if kind == "Boolean" and isinstance(value, bool):
+        return value
+    if kind == "String" and isinstance(value, str):
+        return value
+    return None
+
+
+def _callbacks(instance: Instance) -> fmi2CallbackFunctions:
+    """FMI callbacks whose logger keeps the instance's last messages (shown when the instance fails)."""
+
+    def log(component, name, status, category, message) -> None:
+        text = message.decode("utf-8", "replace") if message else ""
+        if status >= 2:  # Discard, Error, Fatal: keep what the FMU said
+            instance.messages.append(text.strip().splitlines()[0] if text.strip() else STATUS[status])
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)  # fmpy's own, as its defaults use
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+    return callbacks

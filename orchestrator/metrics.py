@@ -1,0 +1,89 @@
+"""The numbers a run is judged by: interaction force, phase lag, tracking and estimation errors, the human's work.
+
+All are computed over a time window (default t ≥ 5 s of a 20 s run, after the start-up transient) from recorded
+signals; nothing here knows which FMU produced them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+
+def window_mask(time: np.ndarray, window: tuple[float, float]) -> np.ndarray:
+    """Samples with t0 ≤ t ≤ t1 (with a tolerance of a millionth of a step for float times)."""
+    t0, t1 = window
+    slack = 1e-9 * max(1.0, abs(t1))
+    mask = (time >= t0 - slack) & (time <= t1 + slack)
+    if mask.sum() < 3:
+        raise ValueError(f"the metrics window [{t0:g}, {t1:g}] s holds fewer than 3 samples of the run")
+    return mask
+
+
+def rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(values))))
+
+
+def sinusoid_phase(time: np.ndarray, values: np.ndarray, omega: float) -> tuple[float, float]:
+    """Least-squares fit values ≈ a sin ωt + b cos ωt + c: the phase atan2(b, a) (rad) and the amplitude."""
+    design = np.column_stack([np.sin(omega * time), np.cos(omega * time), np.ones_like(time)])
+    (a, b, _), *_ = np.linalg.lstsq(design, values, rcond=None)
+    return math.atan2(b, a), math.hypot(a, b)
+
+
+def dominant_frequency(time: np.ndarray, values: np.ndarray) -> float:
+    """The angular frequency of the best single-sinusoid fit, searched around the periodogram's peak."""
+    centred = values - values.mean()
+    dt = float(np.median(np.diff(time)))
+    spectrum = np.abs(np.fft.rfft(centred * np.hanning(len(centred))))
+    frequencies = 2 * math.pi * np.fft.rfftfreq(len(centred), dt)
+    peak = int(np.argmax(spectrum[1:]) + 1)
+    resolution = frequencies[1]
+
+    def residual(omega: float) -> float:
+        design = np.column_stack([np.sin(omega * time), np.cos(omega * time), np.ones_like(time)])
+        coefficients, *_ = np.linalg.lstsq(design, values, rcond=None)
+        return float(np.sum((design @ coefficients - values) ** 2))
+
+    low, high = max(frequencies[peak] - resolution, resolution / 10), frequencies[peak] + resolution
+    return float(minimize_scalar(residual, bounds=(low, high), method="bounded", options={"xatol": 1e-9}).x)
+
+
+def lag_degrees(time: np.ndarray, reference: np.ndarray, follower: np.ndarray, omega: float) -> float:
+    """Phase lag of ``follower`` behind ``reference`` at ω, in degrees within (−180, 180]; > 0 means behind."""
+    lag = sinusoid_phase(time, reference, omega)[0] - sinusoid_phase(time, follower, omega)[0]
+    lag = (lag + math.pi) % (2 * math.pi) - math.pi
+    return math.degrees(lag if lag != -math.pi else math.pi)
+
+
+def human_work(time: np.ndarray, force: np.ndarray, velocity: np.ndarray) -> float:
+    """∫ |f ẋ| dt by the trapezoid rule: the mechanical work the human spends against the robot (J)."""
+    return float(np.trapezoid(np.abs(force * velocity), time))
+
+
+def phase_metrics(
+    time: np.ndarray, force: np.ndarray, position: np.ndarray, velocity: np.ndarray, intention: np.ndarray,
+    window: tuple[float, float], omega: float | None = None, estimate: np.ndarray | None = None,
+) -> dict[str, float]:  # fmt: skip
+    """rms_force, peak_force, lag_deg, tracking_rmse, human_work (and estimation_rmse given an estimate)."""
+    mask = window_mask(time, window)
+    t = time[mask]
+    omega = dominant_frequency(t, intention[mask]) if omega is None else omega
+    result = {
+        "rms_force": rms(force[mask]),
+        "peak_force": float(np.max(np.abs(force[mask]))),
+        "lag_deg": lag_degrees(t, intention[mask], position[mask], omega),
+        "tracking_rmse": rms(position[mask] - intention[mask]),
+        "human_work": human_work(t, force[mask], velocity[mask]),
+        "omega": omega,
+    }
+    if estimate is not None:
+        result["estimation_rmse"] = rms(estimate[mask] - intention[mask])
+    return result
+
+
+def force_reduction(impedance_rms: float, proposed_rms: float) -> float:
+    """1 − rms_force(proposed) / rms_force(impedance)."""
+    return 1.0 - proposed_rms / impedance_rms

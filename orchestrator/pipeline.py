@@ -1,0 +1,278 @@
+"""The phases of a scenario, run in order, each handing its results on: simulate runs, the network fit, metrics,
+figures and the summary. The physics stays in the FMUs and ``components``; this module moves data."""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from components.rbf import RBFNetwork
+
+from . import metrics as metric_functions
+from . import plots
+from .master import Master, RunFault, RunResult, System
+from .results import versions, write_csv, write_json
+from .scenario import FitPhase, Scenario, SimulatePhase, Signal
+
+
+@dataclass
+class PhaseOutcome:
+    name: str
+    kind: str
+    runs: dict[str, RunResult] = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)
+    network: Path | None = None
+    fit: dict[str, Any] | None = None
+
+
+@dataclass
+class Outcome:
+    """What a scenario run produced."""
+
+    out: Path
+    complete: bool
+    phases: list[PhaseOutcome]
+    metrics: dict[str, Any]
+    fault: RunFault | None = None
+    figures: list[Path] = field(default_factory=list)
+
+
+def fmu_files(scenario: Scenario, build: bool = True) -> dict[str, Path]:
+    """The FMU file of each instance; this project's components are built when missing or out of date."""
+    from fmus import build as fmu_build
+
+    files = {}
+    components = sorted({ref.component for ref in scenario.fmus.values() if ref.component})
+    built = fmu_build.ensure_built(components) if (components and build) else {
+        c: fmu_build.fmu_path(c) for c in components}  # fmt: skip
+    for instance, ref in scenario.fmus.items():
+        files[instance] = built[ref.component] if ref.component else ref.path
+    return files
+
+
+def _parameters(scenario: Scenario, phase: SimulatePhase, run_parameters: dict, network: tuple[str, Path, tuple] | None
+                ) -> dict[str, dict[str, Any]]:  # fmt: skip
+    merged: dict[str, dict[str, Any]] = {name: dict(ref.parameters) for name, ref in scenario.fmus.items()}
+    for layer in (phase.parameters, run_parameters):
+        for instance, values in layer.items():
+            merged.setdefault(instance, {}).update(values)
+    if network is not None:
+        instance, path, inputs = network
+        merged.setdefault(instance, {}).update({"network_file": str(path), "inputs": ",".join(inputs)})
+    return merged
+
+
+def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tuple[Path, tuple]]
+            ) -> list[tuple[SimulatePhase, str, System]]:  # fmt: skip
+    """Every simulation the scenario will run, as a :class:`System` (networks by the path their fit will write)."""
+    planned = []
+    for phase in scenario.phases:
+        if not isinstance(phase, SimulatePhase):
+            continue
+        network = None
+        if phase.network_from is not None:
+            path, inputs = networks[phase.network_from]
+            network = (phase.network_instance, path, inputs)
+        for run in phase.runs:
+            system = System(
+                fmus=files, connections=scenario.connections,
+                parameters=_parameters(scenario, phase, run.parameters, network),
+                step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop,
+                algorithm=scenario.algorithm, order=scenario.order, record=scenario.record,
+                record_every=scenario.record_every,
+            )  # fmt: skip
+            planned.append((phase, run.name, system))
+    return planned
+
+
+def planned_networks(scenario: Scenario, out: Path) -> dict[str, tuple[Path, tuple]]:
+    return {p.name: ((out / f"{p.name}.npz").resolve(), tuple(p.inputs)) for p in scenario.phases
+            if isinstance(p, FitPhase)}  # fmt: skip
+
+
+def check(scenario: Scenario, out: Path, build: bool = True) -> list[Master]:
+    """Build every master the scenario needs (all checks, nothing run, nothing written)."""
+    files = fmu_files(scenario, build)
+    return [Master(system) for _, _, system in systems(scenario, files, planned_networks(scenario, out))]
+
+
+def run_file_stem(phase: str, run: str) -> str:
+    return f"{phase}-{run}" if run else phase
+
+
+def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = None,
+        should_stop: Callable[[], bool] | None = None) -> Outcome:  # fmt: skip
+    """Run every phase in order; stop at the first fault, keeping what was recorded."""
+    out = Path(out)
+    networks = planned_networks(scenario, out)
+    files = fmu_files(scenario)
+    plan = systems(scenario, files, networks)
+    masters = [Master(system) for _, _, system in plan]  # every check before anything runs
+    out.mkdir(parents=True, exist_ok=True)
+    outcomes: dict[str, PhaseOutcome] = {}
+    fault: RunFault | None = None
+    simulation = iter(zip(plan, masters))
+    done_steps = 0
+
+    for phase in scenario.phases:
+        outcome = outcomes[phase.name] = PhaseOutcome(phase.name, "fit" if isinstance(phase, FitPhase) else "simulate")
+        if isinstance(phase, FitPhase):
+            outcome.network, outcome.fit = fit(phase, outcomes, networks[phase.name][0], scenario)
+            outcome.files += [outcome.network, write_json(out / f"{phase.name}.json", outcome.fit)]
+            continue
+        for _ in phase.runs:
+            (planned_phase, run_name, system), master = next(simulation)
+            offset = done_steps
+            result = master.run(None if progress is None else (lambda n, o=offset: progress(o + n)), should_stop)
+            done_steps += result.steps
+            outcome.runs[run_name] = result
+            stem = run_file_stem(phase.name, run_name)
+            outcome.files.append(write_csv(out / f"{stem}.csv", result))
+            outcome.files.append(write_json(out / f"{stem}.meta.json", _metadata(scenario, phase, run_name, system,
+                                                                                master, result)))  # fmt: skip
+            if not result.complete:
+                fault = result.fault
+                break
+        if fault is not None:
+            break
+
+    complete = fault is None
+    metrics = scenario_metrics(scenario, outcomes, complete)
+    write_json(out / "metrics.json", metrics)
+    figures = draw(scenario, outcomes, out) if complete else []
+    return Outcome(out, complete, list(outcomes.values()), metrics, fault, figures)
+
+
+def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: System, master: Master,
+              result: RunResult) -> dict[str, Any]:  # fmt: skip
+    return {
+        "scenario": scenario.name,
+        "scenario_file": str(scenario.path),
+        "phase": phase.name,
+        "run": run_name,
+        "complete": result.complete,
+        "fault": None if result.fault is None else str(result.fault),
+        "start": system.start, "stop": system.stop, "step": system.step, "steps": result.steps,
+        "recorded_until": float(result.time[-1]) if len(result.time) else None,
+        "algorithm": system.algorithm, "order": master.order,
+        "fmus": {name: {"file": str(path), "guid": master.instances[name].md.guid} for name, path in system.fmus.items()},
+        "parameters": system.parameters,
+        "connections": [c.text for c in system.connections],
+        "unconnected_inputs": master.unconnected_inputs,
+        "versions": versions(),
+    }  # fmt: skip
+
+
+def _column(results: dict[str, RunResult], signal: Signal) -> dict[str, np.ndarray]:
+    return {name: result.column(str(signal)) for name, result in results.items()}
+
+
+def fit(phase: FitPhase, outcomes: dict[str, PhaseOutcome], path: Path, scenario: Scenario
+        ) -> tuple[Path, dict[str, Any]]:  # fmt: skip
+    """Train the network on the records of the data phases and save it; report what the training reached."""
+    inputs, targets, runs = [], [], []
+    for data_phase in phase.data:
+        for run_name, result in outcomes[data_phase].runs.items():
+            missing = [str(s) for s in (*phase.inputs.values(), phase.target) if str(s) not in result.names]
+            if missing:
+                raise ValueError(f"{scenario.path}: phases.{phase.name}: signal(s) {', '.join(missing)} are not "
+                                 f"recorded (add them to 'record')")  # fmt: skip
+            keep = np.nonzero(result.time >= scenario.start + phase.skip - 1e-12)[0][::phase.decimate]
+            inputs.append(np.column_stack([result.column(str(s))[keep] for s in phase.inputs.values()]))
+            targets.append(result.column(str(phase.target))[keep])
+            runs.append(run_file_stem(data_phase, run_name))
+    Z, y = np.vstack(inputs), np.concatenate(targets)
+    network = RBFNetwork.grid_for_data(tuple(phase.inputs), Z, phase.nodes_per_input, phase.width_scale, phase.margin)
+    if phase.method == "least_squares":
+        network = network.fit_least_squares(Z, y, phase.ridge)
+    else:
+        network = network.train_gradient(Z, y, phase.epochs, phase.target_mse)
+    network.save(path)
+    report = network.report
+    return path, {
+        "network": path.name, "inputs": list(phase.inputs), "target": str(phase.target), "runs": runs,
+        "samples": report.samples, "nodes": network.nodes, "method": report.method, "epochs": report.epochs,
+        "mse": report.mse, "rmse": float(np.sqrt(report.mse)), "target_mse": report.target_mse,
+        "converged": report.converged, "ridge": report.ridge,
+        "input_range": {n: [float(lo), float(hi)] for n, lo, hi in
+                        zip(phase.inputs, network.input_low, network.input_high)},
+    }  # fmt: skip
+
+
+def _signals(scenario: Scenario, result: RunResult, with_estimate: bool) -> dict[str, np.ndarray]:
+    spec = scenario.metrics
+    signals = {key: result.column(str(getattr(spec, key))) for key in ("force", "position", "velocity", "intention")}
+    if with_estimate and spec.estimate is not None and str(spec.estimate) in result.names:
+        signals["estimate"] = result.column(str(spec.estimate))
+    return signals
+
+
+def scenario_metrics(scenario: Scenario, outcomes: dict[str, PhaseOutcome], complete: bool) -> dict[str, Any]:
+    """metrics.json: the report's phases measured over the window, and the force reduction."""
+    content: dict[str, Any] = {"scenario": scenario.name, "complete": complete}
+    spec = scenario.metrics
+    if spec is not None:
+        content["window"] = list(spec.window)
+    fits = {o.name: o.fit for o in outcomes.values() if o.fit is not None}
+    report = scenario.report
+    for key, phase_name in (("impedance", report.impedance), ("proposed", report.proposed),
+                            ("proposed_adaptive", report.proposed_adaptive)):  # fmt: skip
+        outcome = outcomes.get(phase_name) if phase_name else None
+        if outcome is None or not outcome.runs:
+            continue
+        result = next(iter(outcome.runs.values()))
+        if not result.complete:
+            continue
+        signals = _signals(scenario, result, with_estimate=key != "impedance")
+        content[key] = {"phase": phase_name, **metric_functions.phase_metrics(
+            result.time, signals["force"], signals["position"], signals["velocity"], signals["intention"],
+            spec.window, spec.omega, signals.get("estimate"))}  # fmt: skip
+    if "impedance" in content:
+        for key, label in (("proposed", "force_reduction"), ("proposed_adaptive", "force_reduction_adaptive")):
+            if key in content:
+                content[label] = metric_functions.force_reduction(content["impedance"]["rms_force"],
+                                                                  content[key]["rms_force"])  # fmt: skip
+    if fits:
+        content["fit"] = copy.deepcopy(fits)
+    return content
+
+
+def draw(scenario: Scenario, outcomes: dict[str, PhaseOutcome], out: Path) -> list[Path]:
+    """The paper's figures for the report's phases."""
+    report, spec = scenario.report, scenario.metrics
+    if spec is None:
+        return []
+    names = {kind: report.figures.get(kind, default) for kind, (default, _) in plots.FIGURES.items()}
+    drawn = []
+    phases = {"impedance": report.impedance, "proposed": report.proposed}
+    results = {k: next(iter(outcomes[p].runs.values())) for k, p in phases.items() if p and outcomes.get(p)}
+    label = scenario.name
+    if "impedance" in results:
+        r = results["impedance"]
+        s = _signals(scenario, r, False)
+        drawn.append(plots.trajectory(out / names["impedance_trajectory"],
+                                      f"{label}: desired and actual trajectory, impedance control (cf. paper Fig. 3)",
+                                      r.time, s["intention"], s["position"]))  # fmt: skip
+        drawn.append(plots.force(out / names["impedance_force"],
+                                 f"{label}: interaction force, impedance control (cf. paper Fig. 4)",
+                                 [("impedance control", r.time, s["force"])]))  # fmt: skip
+    if "proposed" in results:
+        r = results["proposed"]
+        s = _signals(scenario, r, True)
+        drawn.append(plots.trajectory(out / names["proposed_trajectory"],
+                                      f"{label}: desired, estimated and actual trajectory, proposed method "
+                                      f"(cf. paper {plots.FIGURES['proposed_trajectory'][1]})",
+                                      r.time, s["intention"], s["position"], s.get("estimate")))  # fmt: skip
+        drawn.append(plots.force(out / names["proposed_force"],
+                                 f"{label}: interaction force, proposed method (cf. paper Fig. 6)",
+                                 [("estimated intention", r.time, s["force"])]))  # fmt: skip
+    if len(results) == 2:
+        series = [(title, results[k].time, _signals(scenario, results[k], False)["force"])
+                  for k, title in (("impedance", "impedance control"), ("proposed", "estimated intention"))]
+        drawn.append(plots.force(out / names["force_comparison"], f"{label}: interaction force, both controllers",
+                                 series))  # fmt: skip
+    return drawn

@@ -1,0 +1,62 @@
+"""Result files: CSV traces and JSON metadata, each written to a temporary file and renamed into place, so that a
+crash never leaves a file that looks complete but is not."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import platform
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .master import RunResult
+
+
+def atomic_write(path: Path, data: bytes | str) -> Path:
+    """Write ``data`` to ``path`` through ``path.tmp`` and an atomic rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as stream:
+        stream.write(data.encode() if isinstance(data, str) else data)
+        stream.flush()
+        os.fsync(stream.fileno())
+    os.replace(tmp, path)
+    return path
+
+
+def write_csv(path: Path, result: RunResult) -> Path:
+    """First column ``time``, then one column per recorded ``instance.variable``; repr-exact numbers."""
+    buffer = io.StringIO()
+    buffer.write(",".join(["time"] + result.names) + "\n")
+    rows = np.column_stack([result.time, result.values]) if len(result.time) else np.empty((0, 1 + len(result.names)))
+    for row in rows.tolist():
+        buffer.write(",".join(repr(v) for v in row) + "\n")
+    return atomic_write(path, buffer.getvalue())
+
+
+def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    """Column names and values of a CSV written by :func:`write_csv`."""
+    with open(path) as stream:
+        names = stream.readline().strip().split(",")
+    values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return names, values
+
+
+def write_json(path: Path, content: Any) -> Path:
+    return atomic_write(path, json.dumps(content, indent=2, sort_keys=False) + "\n")
+
+
+def versions() -> dict[str, str]:
+    """Versions of what produced the results (no timestamps: the same run gives byte-identical files)."""
+    found = {"python": platform.python_version()}
+    for package in ("phri-cosim", "fmpy", "pythonfmu", "numpy", "scipy"):
+        try:
+            found[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            found[package] = "not installed"
+    return found

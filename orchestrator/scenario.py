@@ -1,0 +1,551 @@
+"""Scenario files: YAML read with the safe loader, merged with the file they extend, validated into dataclasses.
+
+A scenario names FMU instances (a component to build, or an FMU file), their parameters, the connections between
+their ports, the time grid, the master algorithm, the signals to record, the metrics and the phases of the pipeline.
+Every problem is a :class:`ScenarioError` that names the file and the field. See ``scenarios/README.md``.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+ALGORITHMS = ("gauss-seidel", "jacobi")
+PHASE_KINDS = ("simulate", "fit")
+COMPONENTS = ("arm", "human", "estimator", "controller")
+_CONNECTION = re.compile(r"^\s*(?P<src>[A-Za-z_][\w]*)\.(?P<out>\S+)\s*->\s*(?P<dst>[A-Za-z_][\w]*)\.(?P<inp>\S+)\s*$")
+_SIGNAL = re.compile(r"^(?P<instance>[A-Za-z_]\w*)\.(?P<variable>\S+)$")
+
+
+class ScenarioError(ValueError):
+    """A problem in a scenario file, with the file and the field it concerns."""
+
+    def __init__(self, path: Path | str, field_name: str, message: str) -> None:
+        self.path, self.field, self.message = str(path), field_name, message
+        super().__init__(f"{path}: {field_name}: {message}" if field_name else f"{path}: {message}")
+
+
+def suggest(word: str, choices: list[str] | tuple[str, ...]) -> str:
+    """' (did you mean X?)' when a close match exists, else ''."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+@dataclass(frozen=True)
+class Signal:
+    """``instance.variable``."""
+
+    instance: str
+    variable: str
+
+    def __str__(self) -> str:
+        return f"{self.instance}.{self.variable}"
+
+
+@dataclass(frozen=True)
+class Connection:
+    source: Signal
+    target: Signal
+    text: str  # as written, for messages
+
+
+@dataclass(frozen=True)
+class FmuRef:
+    """An instance's FMU: a component of this project to build, or an FMU file."""
+
+    component: str | None
+    path: Path | None
+    parameters: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Run:
+    """One simulation of a phase, with its own parameter overrides."""
+
+    name: str
+    parameters: dict[str, dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class SimulatePhase:
+    name: str
+    parameters: dict[str, dict[str, Any]]
+    runs: tuple[Run, ...]
+    stop: float | None
+    network_from: str | None  # name of a fit phase whose network the estimator loads
+    network_instance: str
+
+
+@dataclass(frozen=True)
+class FitPhase:
+    name: str
+    data: tuple[str, ...]
+    inputs: dict[str, Signal]  # network input name → recorded signal
+    target: Signal
+    nodes_per_input: int
+    width_scale: float
+    margin: float
+    method: str
+    ridge: float
+    epochs: int
+    target_mse: float
+    decimate: int
+    skip: float  # seconds at the start of each run left out of the data
+
+
+Phase = SimulatePhase | FitPhase
+
+
+@dataclass(frozen=True)
+class MetricsSpec:
+    window: tuple[float, float]
+    force: Signal
+    position: Signal
+    velocity: Signal
+    intention: Signal
+    estimate: Signal | None
+    omega: float | None  # frequency of the lag fit; None: the dominant one of the intention
+
+
+@dataclass(frozen=True)
+class Report:
+    """Which phases the metrics compare, and the figures to draw."""
+
+    impedance: str | None
+    proposed: str | None
+    proposed_adaptive: str | None
+    figures: dict[str, str]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    path: Path
+    name: str
+    step: float
+    start: float
+    stop: float
+    algorithm: str
+    order: tuple[str, ...] | None
+    fmus: dict[str, FmuRef]
+    connections: tuple[Connection, ...]
+    record: tuple[Signal, ...]
+    record_every: int
+    metrics: MetricsSpec | None
+    phases: tuple[Phase, ...]
+    report: Report
+    description: str = ""
+    sources: tuple[Path, ...] = field(default=())
+
+    @property
+    def steps(self) -> int:
+        return steps_between(self.start, self.stop, self.step)
+
+
+def steps_between(start: float, stop: float, step: float) -> int:
+    """The whole number of steps from start to stop; refuses a step that does not divide the interval."""
+    n = round((stop - start) / step)
+    if n < 1 or abs(n * step - (stop - start)) > 1e-9 * max(1.0, abs(stop - start)):
+        raise ValueError(f"step {step} does not divide the interval [{start}, {stop}] into whole steps")
+    return n
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# reading
+# ---------------------------------------------------------------------------------------------------------------
+
+TOP_KEYS = ("name", "description", "extends", "step", "start", "stop", "algorithm", "order", "fmus", "connections",
+            "record", "record_every", "metrics", "phases", "report")  # fmt: skip
+
+
+def load(path: str | Path) -> Scenario:
+    """Read, merge and validate a scenario; raise :class:`ScenarioError` on the first problem."""
+    path = Path(path)
+    raw, sources = _read_merged(path, ())
+    return _Validator(path, sources).scenario(raw)
+
+
+def _read_yaml(path: Path) -> dict:
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ScenarioError(path, "", "file not found") from None
+    except OSError as error:
+        raise ScenarioError(path, "", f"cannot read the file ({error.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+        raise ScenarioError(path, "", f"not valid YAML{where}: {problem}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(path, "", f"a scenario must be a YAML mapping, not {type(data).__name__}")
+    return data
+
+
+def _read_merged(path: Path, chain: tuple[Path, ...]) -> tuple[dict, tuple[Path, ...]]:
+    """The file's mapping merged over the file it ``extends``: mappings merged key by key, lists replaced, except
+    ``phases``, merged by name (see :func:`_merge_phases`)."""
+    resolved = path.resolve()
+    if resolved in chain:
+        raise ScenarioError(path, "extends", "the scenario extends itself through " + " -> ".join(map(str, chain)))
+    data = _read_yaml(path)
+    parent = data.pop("extends", None)
+    if parent is None:
+        return data, chain + (resolved,)
+    if not isinstance(parent, str):
+        raise ScenarioError(path, "extends", "must be the path of another scenario file")
+    base, sources = _read_merged((path.parent / parent), chain + (resolved,))
+    return _merge(base, data), sources
+
+
+def _merge(base: dict, override: dict) -> dict:
+    merged = dict(base)
+    for key, value in override.items():
+        if key == "phases" and isinstance(value, list) and isinstance(base.get(key), list):
+            merged[key] = _merge_phases(base[key], value)
+        elif isinstance(value, dict) and isinstance(base.get(key), dict):
+            merged[key] = _merge(base[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def _merge_phases(base: list, override: list) -> list:
+    """A phase named like an inherited one replaces it in place; the others are appended in order."""
+    merged = list(base)
+    names = [p.get("name") if isinstance(p, dict) else None for p in merged]
+    for phase in override:
+        name = phase.get("name") if isinstance(phase, dict) else None
+        if name is not None and name in names:
+            merged[names.index(name)] = phase
+        else:
+            merged.append(phase)
+            names.append(name)
+    return merged
+
+
+class _Validator:
+    """Turns the merged mapping into a :class:`Scenario`, naming the field of every problem."""
+
+    def __init__(self, path: Path, sources: tuple[Path, ...]) -> None:
+        self.path = path
+        self.sources = sources
+
+    def fail(self, field_name: str, message: str) -> ScenarioError:
+        return ScenarioError(self.path, field_name, message)
+
+    # -- typed getters --------------------------------------------------------------------------------------------
+
+    def keys(self, mapping: Any, allowed: tuple[str, ...], where: str, required: tuple[str, ...] = ()) -> dict:
+        if not isinstance(mapping, dict):
+            raise self.fail(where or "(top level)", f"must be a mapping, not {type(mapping).__name__}")
+        for key in mapping:
+            if key not in allowed:
+                raise self.fail(_join(where, str(key)), f"unknown key{suggest(str(key), allowed)}")
+        for key in required:
+            if key not in mapping:
+                raise self.fail(_join(where, key), "missing (required)")
+        return mapping
+
+    def number(self, value: Any, where: str, positive: bool = False, minimum: float | None = None) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(where, f"must be a number, not {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(where, f"must be finite, not {value}")
+        if positive and value <= 0.0:
+            raise self.fail(where, f"must be positive, not {value:g}")
+        if minimum is not None and value < minimum:
+            raise self.fail(where, f"must be at least {minimum:g}, not {value:g}")
+        return value
+
+    def integer(self, value: Any, where: str, minimum: int = 1) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(where, f"must be a whole number, not {value!r}")
+        if value < minimum:
+            raise self.fail(where, f"must be at least {minimum}, not {value}")
+        return value
+
+    def text(self, value: Any, where: str, choices: tuple[str, ...] | None = None) -> str:
+        if not isinstance(value, str) or not value:
+            raise self.fail(where, f"must be a non-empty string, not {value!r}")
+        if choices is not None and value not in choices:
+            raise self.fail(where, f"must be one of {', '.join(choices)}, not '{value}'{suggest(value, choices)}")
+        return value
+
+    def signal(self, value: Any, where: str) -> Signal:
+        match = _SIGNAL.match(value) if isinstance(value, str) else None
+        if not match:
+            raise self.fail(where, f"must be 'instance.variable', not {value!r}")
+        return Signal(match["instance"], match["variable"])
+
+    def parameter_value(self, value: Any, where: str) -> Any:
+        if isinstance(value, bool) or isinstance(value, str):
+            return value
+        if isinstance(value, (int, float)):
+            return self.number(value, where)
+        if isinstance(value, list) and value and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                     for v in value):  # fmt: skip
+            return [self.number(v, f"{where}[{i + 1}]") for i, v in enumerate(value)]
+        raise self.fail(where, f"must be a number, string, boolean or list of numbers, not {value!r}")
+
+    def parameters(self, value: Any, where: str, instances: dict | None = None) -> dict[str, dict[str, Any]]:
+        """``{instance: {variable: value}}``."""
+        if value is None:
+            return {}
+        if not isinstance(value, dict):
+            raise self.fail(where, "must map instance names to parameter mappings")
+        result = {}
+        for instance, values in value.items():
+            if instances is not None and instance not in instances:
+                raise self.fail(_join(where, str(instance)), f"no such FMU instance{suggest(str(instance), list(instances))}")
+            result[instance] = self.instance_parameters(values, _join(where, str(instance)))
+        return result
+
+    def instance_parameters(self, value: Any, where: str) -> dict[str, Any]:
+        if value is None:
+            return {}
+        if not isinstance(value, dict):
+            raise self.fail(where, "must map parameter names to values")
+        return {str(k): self.parameter_value(v, _join(where, str(k))) for k, v in value.items()}
+
+    # -- sections -------------------------------------------------------------------------------------------------
+
+    def scenario(self, raw: dict) -> Scenario:
+        self.keys(raw, TOP_KEYS, "", required=("name", "step", "stop", "fmus", "connections"))
+        name = self.text(raw["name"], "name")
+        if not re.fullmatch(r"[\w.-]+", name):
+            raise self.fail("name", f"may hold letters, digits, '_', '-' and '.' only (it names a folder), not '{name}'")
+        step = self.number(raw["step"], "step", positive=True)
+        start = self.number(raw.get("start", 0.0), "start")
+        stop = self.number(raw["stop"], "stop")
+        if stop <= start:
+            raise self.fail("stop", f"must be after start ({start:g}), not {stop:g}")
+        try:
+            steps_between(start, stop, step)
+        except ValueError as error:
+            raise self.fail("step", str(error)) from None
+        algorithm = self.text(raw.get("algorithm", "gauss-seidel"), "algorithm", ALGORITHMS)
+        fmus = self.fmus(raw["fmus"])
+        order = None
+        if raw.get("order") is not None:
+            if not isinstance(raw["order"], list):
+                raise self.fail("order", "must be a list of instance names")
+            order = tuple(self.text(v, f"order[{i + 1}]", tuple(fmus)) for i, v in enumerate(raw["order"]))
+            if sorted(order) != sorted(fmus):
+                raise self.fail("order", f"must name every instance exactly once: {', '.join(fmus)}")
+        connections = self.connections(raw["connections"], fmus)
+        record = self.record(raw.get("record", []), fmus)
+        record_every = self.integer(raw.get("record_every", 1), "record_every")
+        phases = self.phases(raw.get("phases"), fmus, stop, start, step)
+        metrics = self.metrics(raw["metrics"], fmus, start, stop) if raw.get("metrics") is not None else None
+        report = self.report(raw.get("report"), phases)
+        recorded = {str(s) for s in record}
+        for phase in phases:
+            if isinstance(phase, FitPhase):
+                for key, signal in [*phase.inputs.items(), ("target", phase.target)]:
+                    where = f"phases.{phase.name}.{'target' if key == 'target' else 'inputs.' + key}"
+                    if str(signal) not in recorded:
+                        raise self.fail(where, f"{signal} is not recorded: add it to 'record'")
+        if metrics is not None:
+            for key in ("force", "position", "velocity", "intention", "estimate"):
+                signal = getattr(metrics, key)
+                if signal is not None and str(signal) not in recorded:
+                    raise self.fail(f"metrics.{key}", f"{signal} is not recorded: add it to 'record'")
+        if (report.impedance or report.proposed) and metrics is None:
+            raise self.fail("metrics", "missing: the report compares phases, so the metrics must name their signals")
+        description = raw.get("description", "")
+        if not isinstance(description, str):
+            raise self.fail("description", "must be a string")
+        return Scenario(self.path, name, step, start, stop, algorithm, order, fmus, connections, record, record_every,
+                        metrics, phases, report, description, self.sources)  # fmt: skip
+
+    def fmus(self, raw: Any) -> dict[str, FmuRef]:
+        if not isinstance(raw, dict) or not raw:
+            raise self.fail("fmus", "must map instance names to FMUs (at least one)")
+        result = {}
+        for instance, spec in raw.items():
+            where = f"fmus.{instance}"
+            if not isinstance(instance, str) or not re.fullmatch(r"[A-Za-z_]\w*", instance):
+                raise self.fail(where, "an instance name must be an identifier (letters, digits, '_')")
+            self.keys(spec, ("component", "path", "parameters"), where)
+            if ("component" in spec) == ("path" in spec):
+                raise self.fail(where, "give exactly one of 'component' (one of this project's FMUs) or 'path'")
+            component = path = None
+            if "component" in spec:
+                component = self.text(spec["component"], f"{where}.component", COMPONENTS)
+            else:
+                path = (self.path.parent / self.text(spec["path"], f"{where}.path")).resolve()
+            result[instance] = FmuRef(component, path, self.instance_parameters(spec.get("parameters"),
+                                                                                f"{where}.parameters"))  # fmt: skip
+        return result
+
+    def connections(self, raw: Any, fmus: dict) -> tuple[Connection, ...]:
+        if not isinstance(raw, list):
+            raise self.fail("connections", "must be a list of 'source.output -> target.input'")
+        result = []
+        for i, text in enumerate(raw):
+            where = f"connections[{i + 1}]"
+            match = _CONNECTION.match(text) if isinstance(text, str) else None
+            if not match:
+                raise self.fail(where, f"must read 'source.output -> target.input', not {text!r}")
+            for key in ("src", "dst"):
+                if match[key] not in fmus:
+                    raise self.fail(where, f"'{text}': no FMU instance '{match[key]}'{suggest(match[key], list(fmus))}")
+            result.append(Connection(Signal(match["src"], match["out"]), Signal(match["dst"], match["inp"]), text.strip()))
+        return tuple(result)
+
+    def record(self, raw: Any, fmus: dict) -> tuple[Signal, ...]:
+        if not isinstance(raw, list):
+            raise self.fail("record", "must be a list of 'instance.variable'")
+        signals = tuple(self.signal(v, f"record[{i + 1}]") for i, v in enumerate(raw))
+        for i, s in enumerate(signals):
+            if s.instance not in fmus:
+                raise self.fail(f"record[{i + 1}]", f"no FMU instance '{s.instance}'{suggest(s.instance, list(fmus))}")
+        return signals
+
+    def metrics(self, raw: Any, fmus: dict, start: float, stop: float) -> MetricsSpec:
+        self.keys(raw, ("window", "force", "position", "velocity", "intention", "estimate", "omega"), "metrics",
+                  required=("force", "position", "velocity", "intention"))  # fmt: skip
+        window = raw.get("window", [start + 5.0, stop] if stop - start > 5.0 else [start, stop])
+        if not (isinstance(window, list) and len(window) == 2):
+            raise self.fail("metrics.window", "must be [t0, t1]")
+        t0, t1 = (self.number(v, f"metrics.window[{i + 1}]") for i, v in enumerate(window))
+        if not t0 < t1:
+            raise self.fail("metrics.window", f"t0 must be before t1, got [{t0:g}, {t1:g}]")
+        signals = {}
+        for key in ("force", "position", "velocity", "intention", "estimate"):
+            if raw.get(key) is not None:
+                signals[key] = self.signal(raw[key], f"metrics.{key}")
+                if signals[key].instance not in fmus:
+                    raise self.fail(f"metrics.{key}", f"no FMU instance '{signals[key].instance}'")
+        omega = self.number(raw["omega"], "metrics.omega", positive=True) if raw.get("omega") is not None else None
+        return MetricsSpec((t0, t1), signals["force"], signals["position"], signals["velocity"], signals["intention"],
+                           signals.get("estimate"), omega)  # fmt: skip
+
+    def phases(self, raw: Any, fmus: dict, stop: float, start: float, step: float) -> tuple[Phase, ...]:
+        if raw is None:
+            return (SimulatePhase("run", {}, (Run("", {}),), None, None, "estimator"),)
+        if not isinstance(raw, list) or not raw:
+            raise self.fail("phases", "must be a list of phases")
+        result: list[Phase] = []
+        names: dict[str, Phase] = {}
+        for i, spec in enumerate(raw):
+            where = f"phases[{i + 1}]"
+            if not isinstance(spec, dict):
+                raise self.fail(where, "must be a mapping")
+            name = self.text(spec.get("name"), f"{where}.name")
+            where = f"phases.{name}"
+            if name in names:
+                raise self.fail(where, "two phases have this name")
+            kind = self.text(spec.get("kind", "simulate"), f"{where}.kind", PHASE_KINDS)
+            phase = self.simulate(spec, where, fmus, names, start, step) if kind == "simulate" else \
+                self.fit(spec, where, names)  # fmt: skip
+            names[name] = phase
+            result.append(phase)
+        return tuple(result)
+
+    def simulate(self, spec: dict, where: str, fmus: dict, earlier: dict, start: float, step: float) -> SimulatePhase:
+        self.keys(spec, ("name", "kind", "parameters", "runs", "stop", "network_from", "network_instance"), where)
+        parameters = self.parameters(spec.get("parameters"), f"{where}.parameters", fmus)
+        runs_raw = spec.get("runs")
+        runs = [Run("", {})]
+        if runs_raw is not None:
+            if not isinstance(runs_raw, list) or not runs_raw:
+                raise self.fail(f"{where}.runs", "must be a list of runs")
+            runs = []
+            for j, run in enumerate(runs_raw):
+                rwhere = f"{where}.runs[{j + 1}]"
+                self.keys(run, ("name", "parameters"), rwhere, required=("name",))
+                run_name = self.text(run["name"], f"{rwhere}.name")
+                if any(r.name == run_name for r in runs):
+                    raise self.fail(rwhere, f"two runs are named '{run_name}'")
+                runs.append(Run(run_name, self.parameters(run.get("parameters"), f"{rwhere}.parameters", fmus)))
+        phase_stop = None
+        if spec.get("stop") is not None:
+            phase_stop = self.number(spec["stop"], f"{where}.stop")
+            try:
+                steps_between(start, phase_stop, step)
+            except ValueError as error:
+                raise self.fail(f"{where}.stop", str(error)) from None
+        network_from = spec.get("network_from")
+        if network_from is not None:
+            network_from = self.text(network_from, f"{where}.network_from")
+            if not isinstance(earlier.get(network_from), FitPhase):
+                fits = [n for n, p in earlier.items() if isinstance(p, FitPhase)]
+                raise self.fail(f"{where}.network_from", f"no earlier fit phase '{network_from}' gives a network"
+                                                         f"{suggest(network_from, fits)}")  # fmt: skip
+        instance = self.text(spec.get("network_instance", "estimator"), f"{where}.network_instance")
+        if network_from is not None and instance not in fmus:
+            raise self.fail(f"{where}.network_instance", f"no FMU instance '{instance}'{suggest(instance, list(fmus))}")
+        return SimulatePhase(spec["name"], parameters, tuple(runs), phase_stop, network_from, instance)
+
+    def fit(self, spec: dict, where: str, earlier: dict) -> FitPhase:
+        allowed = ("name", "kind", "data", "inputs", "target", "nodes_per_input", "width_scale", "margin", "method",
+                   "ridge", "epochs", "target_mse", "decimate", "skip")  # fmt: skip
+        self.keys(spec, allowed, where, required=("data", "inputs", "target"))
+        data = spec["data"]
+        data = [data] if isinstance(data, str) else data
+        if not isinstance(data, list) or not data:
+            raise self.fail(f"{where}.data", "must name the simulate phase(s) whose records train the network")
+        for j, name in enumerate(data):
+            if not isinstance(earlier.get(name), SimulatePhase):
+                sims = [n for n, p in earlier.items() if isinstance(p, SimulatePhase)]
+                raise self.fail(f"{where}.data[{j + 1}]", f"no earlier simulate phase '{name}'{suggest(str(name), sims)}")
+        inputs_raw = spec["inputs"]
+        if not isinstance(inputs_raw, dict) or not inputs_raw:
+            raise self.fail(f"{where}.inputs", "must map network inputs (f, x, x_dot) to recorded signals")
+        from components.rbf import KNOWN_INPUTS
+
+        inputs = {}
+        for key, value in inputs_raw.items():
+            if key not in KNOWN_INPUTS:
+                raise self.fail(f"{where}.inputs.{key}", f"unknown network input{suggest(str(key), KNOWN_INPUTS)}")
+            inputs[key] = self.signal(value, f"{where}.inputs.{key}")
+        method = self.text(spec.get("method", "least_squares"), f"{where}.method", ("least_squares", "gradient"))
+        return FitPhase(
+            spec["name"], tuple(data), inputs, self.signal(spec["target"], f"{where}.target"),
+            self.integer(spec.get("nodes_per_input", 7), f"{where}.nodes_per_input", minimum=2),
+            self.number(spec.get("width_scale", 1.0), f"{where}.width_scale", positive=True),
+            self.number(spec.get("margin", 0.05), f"{where}.margin", minimum=0.0),
+            method,
+            self.number(spec.get("ridge", 1e-10), f"{where}.ridge", minimum=0.0),
+            self.integer(spec.get("epochs", 1000), f"{where}.epochs"),
+            self.number(spec.get("target_mse", 1e-8), f"{where}.target_mse", positive=True),
+            self.integer(spec.get("decimate", 1), f"{where}.decimate"),
+            self.number(spec.get("skip", 0.0), f"{where}.skip", minimum=0.0),
+        )  # fmt: skip
+
+    def report(self, raw: Any, phases: tuple[Phase, ...]) -> Report:
+        if raw is None:
+            return Report(None, None, None, {})
+        self.keys(raw, ("impedance", "proposed", "proposed_adaptive", "figures"), "report")
+        simulates = [p.name for p in phases if isinstance(p, SimulatePhase)]
+        chosen = {}
+        for key in ("impedance", "proposed", "proposed_adaptive"):
+            if raw.get(key) is not None:
+                chosen[key] = self.text(raw[key], f"report.{key}")
+                if chosen[key] not in simulates:
+                    raise self.fail(f"report.{key}", f"no simulate phase '{chosen[key]}'{suggest(chosen[key], simulates)}")
+        figures = raw.get("figures") or {}
+        from .plots import FIGURES
+
+        if not isinstance(figures, dict):
+            raise self.fail("report.figures", "must map figure kinds to file names")
+        for key, value in figures.items():
+            if key not in FIGURES:
+                raise self.fail(f"report.figures.{key}", f"unknown figure{suggest(str(key), list(FIGURES))}")
+            if not isinstance(value, str) or not value.endswith(".png") or "/" in value:
+                raise self.fail(f"report.figures.{key}", f"must be a PNG file name, not {value!r}")
+        return Report(chosen.get("impedance"), chosen.get("proposed"), chosen.get("proposed_adaptive"), dict(figures))
+
+
+def _join(where: str, key: str) -> str:
+    return f"{where}.{key}" if where else key

@@ -1,0 +1,135 @@
+"""The master alone: Gauss-Seidel and Jacobi against analytic answers, time ticks, connection checks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from orchestrator.master import Master, RunFault, SetupError, System, communication_time
+from orchestrator.scenario import Connection, Signal
+
+
+def _connection(text: str) -> Connection:
+    source, target = (part.strip() for part in text.split("->"))
+    s_inst, s_var = source.split(".", 1)
+    t_inst, t_var = target.split(".", 1)
+    return Connection(Signal(s_inst, s_var), Signal(t_inst, t_var), text)
+
+
+def _loop_system(test_fmus, algorithm, k=2.0, step=0.01, stop=1.0, **extra):
+    """x' = u, u = −k x through a feedthrough gain: the exact solution is x = e^{−kt}."""
+    return System(
+        fmus={"integrator": test_fmus["integrator"], "gain": test_fmus["gain"]},
+        connections=(_connection("integrator.x -> gain.u"), _connection("gain.y -> integrator.u")),
+        parameters={"gain": {"k": -k}}, step=step, stop=stop, algorithm=algorithm,
+        record=(Signal("integrator", "x"), Signal("gain", "y")), **extra,
+    )  # fmt: skip
+
+
+def test_gauss_seidel_is_explicit_euler_on_the_loop(test_fmus):
+    k, h = 2.0, 0.01
+    result = Master(_loop_system(test_fmus, "gauss-seidel", k, h)).run()
+    assert result.complete
+    n = np.arange(len(result.time))
+    np.testing.assert_allclose(result.column("integrator.x"), (1 - k * h) ** n, rtol=1e-12)
+    # the gain saw x of the same instant: no delay on the feedthrough
+    np.testing.assert_allclose(result.column("gain.y"), -k * result.column("integrator.x"), rtol=1e-14)
+    assert abs(result.column("integrator.x")[-1] - math.exp(-k)) < 0.03 * math.exp(-k)  # O(h) from e^{−kt}
+
+
+def test_jacobi_delays_each_feedthrough_by_one_step(test_fmus):
+    k, h = 2.0, 0.01
+    result = Master(_loop_system(test_fmus, "jacobi", k, h)).run()
+    x = result.column("integrator.x")
+    expected = [1.0, 1.0 - k * h]  # x_{n+1} = x_n − k h x_{n−1}, x_{−1} = x_0 (the inputs start from x_0)
+    while len(expected) < len(x):
+        expected.append(expected[-1] - k * h * expected[-2])
+    np.testing.assert_allclose(x, expected, rtol=1e-12)
+    np.testing.assert_allclose(result.column("gain.y")[1:], -k * x[:-1], rtol=1e-14)  # y_n = −k x_{n−1}
+    assert abs(x[-1] - math.exp(-k)) < 0.07 * math.exp(-k)  # the delay costs accuracy: 6 % at h = 0.01
+
+
+def test_the_order_comes_from_the_connection_graph(test_fmus):
+    system = _loop_system(test_fmus, "gauss-seidel")
+    system.fmus = {"gain": system.fmus["gain"], "integrator": system.fmus["integrator"]}  # listed the other way
+    assert Master(system).order == ["integrator", "gain"]
+
+
+def test_a_given_order_is_used(test_fmus):
+    k, h = 2.0, 0.01
+    system = _loop_system(test_fmus, "gauss-seidel", k, h, order=("gain", "integrator"))
+    result = Master(system).run()
+    # the gain now reads x before the integrator is visited: one step of delay, like Jacobi
+    np.testing.assert_allclose(result.column("gain.y")[2:], -k * result.column("integrator.x")[1:-1], rtol=1e-12)
+
+
+def test_time_is_kept_in_integer_ticks():
+    step = 1e-3
+    assert communication_time(0.0, step, 10**6) == 1000.0
+    accumulated = 0.0
+    for _ in range(10**6):
+        accumulated += step
+    assert accumulated != 1000.0  # what adding the step a million times would give
+    assert communication_time(2.5, 0.1, 7) == 2.5 + 7 * 0.1
+
+
+def test_recorded_times_are_the_communication_points(test_fmus):
+    result = Master(_loop_system(test_fmus, "gauss-seidel", step=0.001, stop=0.5, record_every=10)).run()
+    assert len(result.time) == 51 and result.time[-1] == 0.5
+    np.testing.assert_array_equal(result.time, [communication_time(0.0, 0.001, 10 * i) for i in range(51)])
+
+
+@pytest.mark.parametrize(
+    "connections, message",
+    [
+        (["integrator.x -> gain.uu", "gain.y -> integrator.u"], "FMU 'gain' has no variable 'uu' (did you mean 'u'?)"),
+        (["integrator.x -> gain.y"], "gain.y is an output, not an input"),
+        (["integrator.u -> gain.u"], "integrator.u is an input, not an output"),
+        (["integrator.x -> gain.u", "gain.y -> gain.u"], "gain.u already has a source"),
+        (["integrator.x -> gain.k"], "gain.k is a parameter, not an input"),
+        (["integrator.x -> gian.u"], "no FMU instance 'gian' (did you mean 'gain'?)"),
+    ],
+)
+def test_bad_connections_are_refused_before_anything_runs(test_fmus, connections, message):
+    system = _loop_system(test_fmus, "gauss-seidel")
+    system.connections = tuple(_connection(c) for c in connections)
+    with pytest.raises(SetupError) as caught:
+        Master(system)
+    assert any(message in problem for problem in caught.value.problems), caught.value.problems
+
+
+def test_unconnected_inputs_are_listed(test_fmus):
+    system = _loop_system(test_fmus, "gauss-seidel")
+    system.connections = (_connection("integrator.x -> gain.u"),)
+    system.record = (Signal("integrator", "x"),)
+    assert Master(system).unconnected_inputs == ["integrator.u"]
+
+
+def test_bad_parameters_are_refused(test_fmus):
+    system = _loop_system(test_fmus, "gauss-seidel")
+    system.parameters = {"gain": {"kk": 1.0, "y": 2.0}, "integrator": {"x0": "one"}}
+    with pytest.raises(SetupError) as caught:
+        Master(system)
+    problems = " | ".join(caught.value.problems)
+    assert "FMU 'gain' has no parameter 'kk' (did you mean 'k'?)" in problems
+    assert "'y' is an output, it cannot be set" in problems
+    assert "'x0' is Real, not str 'one'" in problems
+
+
+def test_an_algebraic_loop_needs_an_order(test_fmus):
+    system = System(fmus={"a": test_fmus["gain"], "b": test_fmus["gain"]},
+                    connections=(_connection("a.y -> b.u"), _connection("b.y -> a.u")))  # fmt: skip
+    with pytest.raises(SetupError, match="algebraic loop through a, b"):
+        Master(system)
+
+
+def test_a_nan_on_a_connection_stops_the_run_and_keeps_the_records(test_fmus):
+    # u = +1000 x: x grows by 1001 each step, and the gain's output overflows first
+    system = _loop_system(test_fmus, "gauss-seidel", k=-1e3, step=1.0, stop=200.0)
+    result = Master(system).run()
+    assert not result.complete
+    assert isinstance(result.fault, RunFault)
+    assert str(result.fault).startswith("FMU 'gain' at t = 102 s: output y is inf")
+    assert 0 < len(result.time) < 201 and np.all(np.isfinite(result.values))

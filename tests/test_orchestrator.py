@@ -1,0 +1,161 @@
+"""The orchestrator end to end on small scenarios through the real FMUs: files, metrics, figures, faults."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator import pipeline
+from orchestrator.results import read_csv
+from orchestrator.scenario import ScenarioError, load
+
+HERE = Path(__file__).parent
+SMALL = HERE / "scenarios" / "small.yaml"
+REPO = HERE.parent
+
+
+def _cli(*args: str, tmpdir: Path | None = None, cwd: Path = REPO) -> subprocess.CompletedProcess:
+    env = dict(os.environ)
+    if tmpdir is not None:
+        tmpdir.mkdir(exist_ok=True)
+        env["TMPDIR"] = str(tmpdir)  # where fmpy extracts the FMUs
+    return subprocess.run([sys.executable, "-m", "orchestrator", *args], capture_output=True, text=True, env=env,
+                          cwd=cwd, timeout=600)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("small")
+    tmpdir = tmp_path_factory.mktemp("extract")
+    completed = _cli(str(SMALL), "--out", str(out), "--quiet", tmpdir=tmpdir)
+    return out, completed, tmpdir
+
+
+def test_small_pipeline_runs_every_phase(small_run):
+    out, completed, _ = small_run
+    assert completed.returncode == 0, completed.stderr
+    for name in ("train-a.csv", "train-b.csv", "fit.npz", "fit.json", "predict.csv", "baseline.csv",
+                 "predict.meta.json", "metrics.json", "fig3_impedance_trajectory.png", "fig4_impedance_force.png",
+                 "fig5_proposed_trajectory.png", "fig6_proposed_force.png", "force_comparison.png"):  # fmt: skip
+        assert (out / name).is_file(), name
+    assert not list(out.glob("*.tmp*"))
+    assert "force_reduction" in completed.stdout and "rms_force (N)" in completed.stdout  # the summary table
+
+
+def test_csv_columns_and_time_grid(small_run):
+    out, _, _ = small_run
+    names, values = read_csv(out / "predict.csv")
+    assert names[0] == "time" and "human.f_axis" in names and "estimator.x_hat_Hd" in names
+    np.testing.assert_allclose(values[:, 0], np.arange(0, 201) * 0.002, atol=1e-15)  # record_every 2 of 1 ms
+
+
+def test_metrics_json_has_the_promised_fields(small_run):
+    out, _, _ = small_run
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["scenario"] == "small" and metrics["complete"] is True and metrics["window"] == [0.1, 0.4]
+    for key in ("rms_force", "peak_force", "lag_deg", "tracking_rmse", "human_work"):
+        assert np.isfinite(metrics["impedance"][key]) and np.isfinite(metrics["proposed"][key])
+    assert "estimation_rmse" in metrics["proposed"]
+    expected = 1 - metrics["proposed"]["rms_force"] / metrics["impedance"]["rms_force"]
+    assert metrics["force_reduction"] == pytest.approx(expected)
+    assert metrics["fit"]["fit"]["nodes"] == 16 and metrics["fit"]["fit"]["inputs"] == ["f", "x"]
+
+
+def test_training_and_predicting_wirings_differ_as_they_should(small_run):
+    out, _, _ = small_run
+    names, baseline = read_csv(out / "baseline.csv")
+    _, predict = read_csv(out / "predict.csv")
+    column = names.index("estimator.x_hat_Hd")
+    meta = json.loads((out / "predict.meta.json").read_text())
+    assert meta["parameters"]["controller"]["mode"] == "intention"
+    assert meta["parameters"]["estimator"]["network_file"].endswith("fit.npz")
+    assert meta["complete"] is True and meta["versions"]["fmpy"]
+    # without a network the estimate is the arm's own position; with one it is not
+    np.testing.assert_allclose(baseline[:, column], baseline[:, names.index("human.x_axis")], atol=1e-15)
+    assert np.abs(predict[:, column] - predict[:, names.index("human.x_axis")]).max() > 1e-5
+
+
+def test_extraction_folders_are_removed(small_run):
+    _, _, tmpdir = small_run
+    assert list(tmpdir.iterdir()) == []
+
+
+def test_runs_are_deterministic(small_run, tmp_path):
+    out, _, _ = small_run
+    again = tmp_path / "again"
+    assert _cli(str(SMALL), "--out", str(again), "--quiet").returncode == 0
+    for name in ("train-a.csv", "predict.csv", "baseline.csv", "metrics.json", "fit.json"):
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
+
+
+def test_a_fault_in_an_fmu_stops_the_run_and_keeps_the_results(tmp_path):
+    completed = _cli(str(HERE / "scenarios" / "bad_mode.yaml"), "--out", str(tmp_path), "--quiet")
+    assert completed.returncode == 1
+    assert "FMU 'controller' at t = 0 s" in completed.stderr
+    assert "mode must be one of impedance, intention, got 'impedence'" in completed.stderr
+    assert "Traceback" not in completed.stderr
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["complete"] is False
+    assert json.loads((tmp_path / "baseline.meta.json").read_text())["complete"] is False
+    assert (tmp_path / "predict.csv").is_file()  # the phases before the fault are kept
+
+
+def test_a_bad_scenario_is_one_clear_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nstep: 0.001\nstop: 1\nfmus: {arm: {component: arm}}\nconections: []\n")
+    completed = _cli(str(bad), "--out", str(tmp_path / "out"))
+    assert completed.returncode == 2
+    lines = completed.stderr.strip().splitlines()
+    assert len(lines) == 1 and "conections: unknown key (did you mean 'connections'?)" in lines[0]
+    assert str(bad) in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_check_validates_without_running(tmp_path):
+    completed = _cli("check", str(SMALL))
+    assert completed.returncode == 0, completed.stderr
+    assert "ok (4 simulation(s), 4 phase(s))" in completed.stdout
+    assert "unconnected input (kept at its start value): human.x_ddot[1]" in completed.stdout
+
+
+def test_extends_merges_mappings_and_phases_by_name():
+    scenario = load(HERE / "scenarios" / "bad_mode.yaml")
+    assert scenario.name == "bad_mode" and scenario.stop == 0.4
+    assert [p.name for p in scenario.phases] == ["train", "fit", "predict", "baseline"]
+    assert scenario.phases[3].parameters == {"controller": {"mode": "impedence"}}
+    assert len(scenario.connections) == 25
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("name: x\nstep: -1\nstop: 1\nfmus: {a: {component: arm}}\nconnections: []\n", "step: must be positive"),
+        ("name: x\nstep: 0.001\nstart: 2\nstop: 1\nfmus: {a: {component: arm}}\nconnections: []\n",
+         "stop: must be after start"),
+        ("name: x\nstep: 0.3\nstop: 1\nfmus: {a: {component: arm}}\nconnections: []\n", "does not divide"),
+        ("name: x\nstep: 0.001\nstop: 1\nfmus: {a: {component: robot}}\nconnections: []\n",
+         "fmus.a.component: must be one of arm, human, estimator, controller"),
+        ("name: x\nstep: 0.001\nstop: 1\nfmus: {a: {component: arm}}\nconnections: [a.x -> b.y]\n",
+         "no FMU instance 'b'"),
+        ("- just\n- a list\n", "a scenario must be a YAML mapping"),
+        ("name: [unclosed\n", "not valid YAML at line"),
+    ],
+)
+def test_scenario_errors_name_the_field(tmp_path, text, message):
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError, match=message.replace("(", r"\(").replace("[", r"\[")) as caught:
+        load(path)
+    assert str(caught.value).startswith(str(path))
+
+
+def test_the_shipped_scenarios_are_valid():
+    for path in sorted((REPO / "scenarios").rglob("*.yaml")):
+        scenario = load(path)
+        pipeline.check(scenario, Path("/nonexistent"), build=True)
