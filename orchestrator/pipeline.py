@@ -77,6 +77,9 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
         if phase.network_from is not None:
             path, inputs = networks[phase.network_from]
             network = (phase.network_instance, path, inputs)
+        elif phase.network_file is not None:
+            inputs = RBFNetwork.load(phase.network_file).input_names
+            network = (phase.network_instance, phase.network_file, inputs)
         for run in phase.runs:
             system = System(
                 fmus=files, connections=scenario.connections,

@@ -80,6 +80,7 @@ class SimulatePhase:
     stop: float | None
     network_from: str | None  # name of a fit phase whose network the estimator loads
     network_instance: str
+    network_file: Path | None = None  # or a network file trained before (relative to the scenario file)
 
 
 @dataclass(frozen=True)
@@ -453,7 +454,8 @@ class _Validator:
         return tuple(result)
 
     def simulate(self, spec: dict, where: str, fmus: dict, earlier: dict, start: float, step: float) -> SimulatePhase:
-        self.keys(spec, ("name", "kind", "parameters", "runs", "stop", "network_from", "network_instance"), where)
+        self.keys(spec, ("name", "kind", "parameters", "runs", "stop", "network_from", "network", "network_instance"),
+                  where)  # fmt: skip
         parameters = self.parameters(spec.get("parameters"), f"{where}.parameters", fmus)
         runs_raw = spec.get("runs")
         runs = [Run("", {})]
@@ -482,10 +484,21 @@ class _Validator:
                 fits = [n for n, p in earlier.items() if isinstance(p, FitPhase)]
                 raise self.fail(f"{where}.network_from", f"no earlier fit phase '{network_from}' gives a network"
                                                          f"{suggest(network_from, fits)}")  # fmt: skip
+        network_file = None
+        if spec.get("network") is not None:
+            if network_from is not None:
+                raise self.fail(f"{where}.network", "give either 'network' (a file) or 'network_from' (a fit phase)")
+            network_file = (self.path.parent / self.text(spec["network"], f"{where}.network")).resolve()
+            from components.rbf import NetworkFileError, RBFNetwork
+
+            try:
+                RBFNetwork.load(network_file)
+            except NetworkFileError as error:
+                raise self.fail(f"{where}.network", str(error)) from None
         instance = self.text(spec.get("network_instance", "estimator"), f"{where}.network_instance")
-        if network_from is not None and instance not in fmus:
+        if (network_from is not None or network_file is not None) and instance not in fmus:
             raise self.fail(f"{where}.network_instance", f"no FMU instance '{instance}'{suggest(instance, list(fmus))}")
-        return SimulatePhase(spec["name"], parameters, tuple(runs), phase_stop, network_from, instance)
+        return SimulatePhase(spec["name"], parameters, tuple(runs), phase_stop, network_from, instance, network_file)
 
     def fit(self, spec: dict, where: str, earlier: dict) -> FitPhase:
         allowed = ("name", "kind", "data", "inputs", "target", "nodes_per_input", "width_scale", "margin", "method",

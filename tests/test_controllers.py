@@ -195,3 +195,40 @@ def test_bad_controller_parameters_are_refused():
         ctl.AdaptiveController(np.zeros(3), 1.0, np.ones((3, 3)), 1.0)
     with pytest.raises(ValueError, match="gamma"):
         ctl.AdaptiveController(np.zeros(3), 1.0, 1.0, 0.0)
+
+
+def test_step_acceleration_held_over_the_step_reaches_the_filters_velocity():
+    filt = ctl.ReferenceFilter(omega=500.0, x0=np.zeros(2))
+    for k in range(50):
+        r = np.array([0.05 * math.sin(2.0 * k * H), 0.01])
+        a = filt.step_acceleration(r, H)
+        v = filt.velocity.copy()
+        filt.advance(H, r)
+        np.testing.assert_allclose(v + a * H, filt.velocity, rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("feedforward, low, high", [("step", 0.3, 1.0), ("instantaneous", -3.0, -2.0)])
+def test_the_arm_lags_its_filtered_reference_only_with_the_step_mean_feedforward(feedforward, low, high):
+    """A sampled controller that holds the filter's instantaneous ẍ_f runs ahead of the reference (design bug
+    found while reproducing case 1); the step mean keeps the lag the filter's own, 2ζw/ω."""
+    axis = InteractionAxis.tangent_at(X0)
+    filt = ctl.ReferenceFilter(omega=300.0, x0=X0)
+    state = arm.ArmState(*Q0)
+    t_rec, s_rec, ref_rec = [], [], []
+    for k in range(8000):
+        t = k * H
+        s_ref = 0.05 * math.sin(2.0 * t)
+        r = axis.point(s_ref)
+        x, x_dot = arm.forward_kinematics(state.q), arm.end_effector_velocity(state.q, state.q_dot)
+        a = filt.step_acceleration(r, H) if feedforward == "step" else filt.acceleration(r)
+        out = ctl.model_based_control(state.q, state.q_dot, x, x_dot, filt.position, filt.velocity, a, np.zeros(2),
+                                      50.0, 20.0)  # fmt: skip
+        t_rec.append(t), s_rec.append(axis.coordinate(x)), ref_rec.append(s_ref)
+        state = arm.integrate(state, out.tau, (0.0, 0.0), H)
+        filt.advance(H, r)
+    t, s, ref = np.array(t_rec), np.array(s_rec), np.array(ref_rec)
+    late = t > 3.0
+    design = np.column_stack([np.sin(2 * t[late]), np.cos(2 * t[late]), np.ones(late.sum())])
+    phase = [math.atan2(*np.linalg.lstsq(design, y[late], rcond=None)[0][[1, 0]]) for y in (ref, s)]
+    lag = math.degrees(phase[0] - phase[1])
+    assert low < lag < high

@@ -156,6 +156,17 @@ def test_scenario_errors_name_the_field(tmp_path, text, message):
 
 
 def test_the_shipped_scenarios_are_valid():
-    for path in sorted((REPO / "scenarios").rglob("*.yaml")):
+    paths = [p for p in sorted((REPO / "scenarios").rglob("*.yaml")) if p.parent.name != "generalisation"]
+    assert len(paths) >= 12
+    for path in paths:
         scenario = load(path)
         pipeline.check(scenario, Path("/nonexistent"), build=True)
+
+
+def test_a_missing_network_file_names_the_field(tmp_path):
+    text = (REPO / "scenarios" / "generalisation" / "stiffer_x2.yaml").read_text()
+    path = tmp_path / "g.yaml"
+    path.write_text(text.replace("../system.yaml", str(REPO / "scenarios" / "system.yaml"))
+                    .replace("../../results/case1/fit.npz", "absent.npz"))  # fmt: skip
+    with pytest.raises(ScenarioError, match=r"phases.predict.network: .*absent.npz: network file not found"):
+        load(path)

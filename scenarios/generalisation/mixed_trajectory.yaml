@@ -1,0 +1,22 @@
+# Generalisation: a human with a two-tone intention, 30 mm at 3 rad/s and 20 mm at 0.8 rad/s, with the network case 1 trained
+# (run scenarios/case1.yaml first; it writes results/case1/fit.npz).
+extends: ../system.yaml
+name: generalisation_mixed_trajectory
+phases:
+  - name: predict
+    network: ../../results/case1/fit.npz
+    parameters:
+      human: {x_Hd_amplitude: [0.03,0.02,0,0], x_Hd_omega: [3.0,0.8,1,1], x_Hd_phase: [0,1,0,0], stiffness_scale: 1.0}
+      controller: {mode: intention}
+  - name: baseline
+    parameters:
+      human: {x_Hd_amplitude: [0.03,0.02,0,0], x_Hd_omega: [3.0,0.8,1,1], x_Hd_phase: [0,1,0,0], stiffness_scale: 1.0}
+      controller: {mode: impedance}
+metrics:
+  window: [5.0, 20.0]
+  force: human.f_axis
+  position: human.x_axis
+  velocity: estimator.z_x_dot
+  intention: human.x_Hd
+  estimate: estimator.x_hat_Hd
+report: {impedance: baseline, proposed: predict}

@@ -1,0 +1,22 @@
+# Generalisation: a person four times as stiff, 40 mm at 1.5 rad/s, with the network case 1 trained
+# (run scenarios/case1.yaml first; it writes results/case1/fit.npz).
+extends: ../system.yaml
+name: generalisation_stiffer_x4
+phases:
+  - name: predict
+    network: ../../results/case1/fit.npz
+    parameters:
+      human: {x_Hd_amplitude: [0.04,0,0,0], x_Hd_omega: [1.5,1,1,1], x_Hd_phase: [0,0,0,0], stiffness_scale: 4.0}
+      controller: {mode: intention}
+  - name: baseline
+    parameters:
+      human: {x_Hd_amplitude: [0.04,0,0,0], x_Hd_omega: [1.5,1,1,1], x_Hd_phase: [0,0,0,0], stiffness_scale: 4.0}
+      controller: {mode: impedance}
+metrics:
+  window: [5.0, 20.0]
+  force: human.f_axis
+  position: human.x_axis
+  velocity: estimator.z_x_dot
+  intention: human.x_Hd
+  estimate: estimator.x_hat_Hd
+report: {impedance: baseline, proposed: predict}
