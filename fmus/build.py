@@ -26,10 +26,12 @@ BAKED_NETWORK = "network.npz"
 
 @dataclass(frozen=True)
 class FmuSpec:
-    """One FMU of the product: its slave script and the model identifier (the class name) it builds to."""
+    """One FMU of the product: its slave script, the model identifier (the class name) it builds to, and the other
+    slave scripts it imports."""
 
     script: str
     model_identifier: str
+    imports: tuple[str, ...] = ()
 
     @property
     def filename(self) -> str:
@@ -41,6 +43,7 @@ FMU_SPECS: dict[str, FmuSpec] = {
     "human": FmuSpec("phri_human.py", "PhriHuman"),
     "estimator": FmuSpec("phri_estimator.py", "PhriEstimator"),
     "controller": FmuSpec("phri_controller.py", "PhriController"),
+    "human_full": FmuSpec("phri_human_full.py", "PhriHumanFull", imports=("phri_human.py",)),
 }
 
 #: pythonfmu model options: the slaves save and restore all their hidden state (phri_fmu_base).
@@ -51,6 +54,7 @@ def source_files(name: str) -> list[Path]:
     """Every file whose change makes the FMU ``name`` out of date."""
     spec = FMU_SPECS[name]
     files = [FMUS_DIR / spec.script, FMUS_DIR / "phri_fmu_base.py", Path(__file__).resolve()]
+    files += [FMUS_DIR / script for script in spec.imports]
     files += sorted(COMPONENTS_DIR.glob("*.py"))
     return files
 
@@ -81,7 +85,7 @@ def build(name: str, out: Path = DEFAULT_OUT) -> Path:
         built = FmuBuilder.build_FMU(
             FMUS_DIR / spec.script,
             dest=staging,
-            project_files=[FMUS_DIR / "phri_fmu_base.py", COMPONENTS_DIR],
+            project_files=[FMUS_DIR / "phri_fmu_base.py", COMPONENTS_DIR, *(FMUS_DIR / s for s in spec.imports)],
             **BUILD_OPTIONS,
         )
         target = out / spec.filename

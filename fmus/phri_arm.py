@@ -33,6 +33,7 @@ class PhriArm(PhriSlave):
         self.q_dot = [0.0, 0.0]
         self.x = list(arm.forward_kinematics(self.q0))
         self.x_dot = [0.0, 0.0]
+        self.x_ddot = [0.0, 0.0]
 
         for name, unit, text in [
             ("m1", "kg", "mass of link 1"), ("m2", "kg", "mass of link 2"),
@@ -53,16 +54,22 @@ class PhriArm(PhriSlave):
         self.vector("q_dot", "output", "rad/s", "joint velocities", self.q_dot)
         self.vector("x", "output", "m", "end-effector position, eq. (1)", self.x)
         self.vector("x_dot", "output", "m/s", "end-effector velocity, eq. (2)", self.x_dot)
+        self.vector("x_ddot", "output", "m/s2", "end-effector acceleration at the end of the last step with its held "
+                    "inputs, eq. (3) (zero before the first step; no feedthrough)", self.x_ddot)  # fmt: skip
 
     def setup(self) -> None:
         self.params = arm.ArmParameters(self.m1, self.m2, self.l1, self.l2, self.I1, self.I2, self.lc1, self.lc2)
         if self.substeps < 1:
             raise ValueError(f"substeps must be at least 1, got {self.substeps}")
         self.state = arm.ArmState(self.q0[0], self.q0[1], self.q0_dot[0], self.q0_dot[1])
+        self.x_ddot[:] = [0.0, 0.0]
         self._publish()
 
     def advance(self, t: float, h: float) -> None:
         self.state = arm.integrate(self.state, self.tau, self.f, h, self.params, self.substeps)
+        q, q_dot = self.state.q, self.state.q_dot
+        q_ddot = arm.joint_acceleration(q, q_dot, self.tau, self.f, self.params)
+        self.x_ddot[:] = arm.end_effector_acceleration(q, q_dot, q_ddot, self.params).tolist()
         self._publish()
 
     def _publish(self) -> None:
@@ -74,8 +81,9 @@ class PhriArm(PhriSlave):
 
     def hidden_state(self) -> dict:
         s = self.state
-        return {"q": [s.q1, s.q2], "q_dot": [s.q1_dot, s.q2_dot]}
+        return {"q": [s.q1, s.q2], "q_dot": [s.q1_dot, s.q2_dot], "x_ddot": list(self.x_ddot)}
 
     def restore_hidden_state(self, state: dict) -> None:
         self.state = arm.ArmState(*state["q"], *state["q_dot"])
+        self.x_ddot[:] = state["x_ddot"]
         self._publish()

@@ -62,6 +62,8 @@ class PhriSlave(Fmi2Slave):
         self._units: dict[str, str] = {}
         self._depends: dict[str, Sequence[str] | None] = {}
         self._outputs_stale = True
+        self._models_stale = True  # parameters changed since the models were built
+        self._initialising = False
         self._ready = False
         self._failure: str | None = None  # first error met; the FMU then reports failure on every step
         self.time = 0.0
@@ -86,12 +88,13 @@ class PhriSlave(Fmi2Slave):
         options: dict[str, Any] = {"causality": kind, "description": description}
         if causality == "parameter":
             options["variability"] = Fmi2Variability.fixed
+            set = self._marks_models_stale(name, set) if set is not None else None
         elif causality == "output":
             options["variability"] = Fmi2Variability.continuous
             feedthrough = depends_on is None or len(tuple(depends_on)) > 0
             options["initial"] = Fmi2Initial.calculated if feedthrough else Fmi2Initial.exact
             self._depends[name] = None if depends_on is None else tuple(depends_on)
-            get = self._guarded(get, refresh=feedthrough)
+            get = self._guarded(get)
         else:
             options["variability"] = Fmi2Variability.continuous
         if causality == "input" and set is not None:
@@ -115,6 +118,8 @@ class PhriSlave(Fmi2Slave):
         if causality == "output":
             options["initial"] = Fmi2Initial.exact
             self._depends[name] = ()
+        elif set is not None:
+            set = self._marks_models_stale(name, set)
         self.register_variable(cls(name, getter=get, setter=set, description=description, **options), nested=False)
 
     def vector(
@@ -147,15 +152,42 @@ class PhriSlave(Fmi2Slave):
 
         return set_and_mark
 
-    def _guarded(self, getter: Callable[[], float], refresh: bool) -> Callable[[], float]:
-        # an exception in a getter is fatal to the FMU in pythonfmu; after a failure outputs read NaN instead,
-        # which a master sees on the connection, and the error is in the log and in the next step's status
+    def _marks_models_stale(self, name: str, setter: Callable[[Any], None]) -> Callable[[Any], None]:
+        def set_parameter(value: Any) -> None:
+            if self._ready:  # variability fixed: the models would restart from scratch
+                self._report(f"setting {name}", f"ValueError: parameter {name} is fixed; it cannot change after "
+                                                f"initialisation")  # fmt: skip
+                return
+            setter(value)
+            self._models_stale = True
+
+        return set_parameter
+
+    def _guarded(self, getter: Callable[[], float]) -> Callable[[], float]:
+        # Outputs are valid from initialisation mode on (FMI 2.0 lets a master read them there to propagate values
+        # before the first step): the models are built from the parameters set so far, then the outputs computed.
+        # An exception in a getter is fatal to the FMU in pythonfmu; after a failure outputs read NaN instead,
+        # which a master sees on the connection, and the error is in the log and in the next step's status.
         def get_output() -> float:
-            if refresh and self._outputs_stale and self._ready and self._failure is None:
-                self._refresh_outputs()
+            if (self._initialising or self._ready) and self._failure is None:
+                self._ensure_models()
+                if self._outputs_stale and self._failure is None:
+                    self._refresh_outputs()
             return math.nan if self._failure is not None else getter()
 
         return get_output
+
+    def _ensure_models(self) -> None:
+        if not self._models_stale:
+            return
+        try:
+            self.setup()
+            self._models_stale = False
+            self._outputs_stale = True
+        except Exception:
+            # pythonfmu turns any exception into fmi2Fatal; logged instead, the error reaches the master as NaN
+            # outputs and a failed first step, both naming the cause
+            self._report("initialisation", traceback.format_exc())
 
     def _refresh_outputs(self) -> None:
         try:
@@ -186,16 +218,15 @@ class PhriSlave(Fmi2Slave):
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self.time = float(start_time)
 
+    def enter_initialization_mode(self) -> None:
+        self._initialising = True
+
     def exit_initialization_mode(self) -> None:
-        try:
-            self.setup()
-            self._ready = True
-            self.compute_outputs()
-            self._outputs_stale = False
-        except Exception:
-            # pythonfmu turns any exception into fmi2Fatal; logged instead, the error reaches the master as NaN
-            # outputs and a failed first step, both naming the cause
-            self._report("initialisation", traceback.format_exc())
+        self._initialising = False
+        self._ensure_models()
+        self._ready = True
+        if self._failure is None:
+            self._refresh_outputs()
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         # no exception may leave do_step: hosts crash on it (design notes §3); log it and report failure instead

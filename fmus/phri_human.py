@@ -31,7 +31,7 @@ class PhriHuman(PhriSlave):
         self.stiffness_law = "paper_sine"
         self.length_unit, self.stiffness_offset, self.stiffness_scale = 0.1, 1.0, 1.0
         self.stiffness_constant = 8.0
-        self.M_H, self.C_H = 0.0, 0.0
+        self.M_H, self.C_H = self.default_limb_dynamics()
         self.trajectory = "sines"
         self.x_Hd_offset = 0.0
         self.x_Hd_amplitude = [0.05] + [0.0] * (TERMS - 1)  # case 1: 1 + 0.5 sin 2t in paper units (L = 0.1 m)
@@ -74,6 +74,10 @@ class PhriHuman(PhriSlave):
         self.real("x_Hd", "output", "m", "the human's intention along the axis", get=lambda: self.x_Hd)
         self.real("x_Hd_dot", "output", "m/s", "velocity of the intention", get=lambda: self.x_Hd_dot)
         self.real("x_Hd_ddot", "output", "m/s2", "acceleration of the intention", get=lambda: self.x_Hd_ddot)
+
+    def default_limb_dynamics(self) -> tuple[float, float]:
+        """M_H (kg) and C_H (N s/m) by default: the paper's simulation keeps the spring only."""
+        return 0.0, 0.0
 
     def _scalar(self, name: str, unit: str, text: str) -> None:
         self.real(name, "parameter", unit, text, get=lambda: getattr(self, name),

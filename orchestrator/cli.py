@@ -2,6 +2,9 @@
 
     python -m orchestrator SCENARIO.yaml [--out DIR]     run every phase of a scenario
     python -m orchestrator check SCENARIO.yaml           validate without running
+    python -m orchestrator export-ssp SCENARIO.yaml --out DIR    the predicting wiring as DIR/system.ssp
+    python -m orchestrator run-ssp FILE.ssp [--out DIR]  run an SSP package with this master
+    python -m orchestrator compare-engines DIR           run DIR/system.ssp in libcosim and Ecos, compare
 
 Exit codes: 0 done, 1 a fault during the run (results so far kept, marked incomplete), 2 bad input.
 """
@@ -16,7 +19,7 @@ from . import pipeline
 from .master import SetupError
 from .scenario import FitPhase, ScenarioError, load
 
-COMMANDS = ("run", "check")
+COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,7 +34,28 @@ def main(argv: list[str] | None = None) -> int:
     run_parser.add_argument("--quiet", action="store_true", help="no progress bar")
     check_parser = commands.add_parser("check", help="validate a scenario without running it")
     check_parser.add_argument("scenario", type=Path)
+    export_parser = commands.add_parser("export-ssp", help="write the predicting wiring as an SSP 1.0 package")
+    export_parser.add_argument("scenario", type=Path)
+    export_parser.add_argument("--out", type=Path, required=True, help="folder for system.ssp and reference.csv")
+    export_parser.add_argument("--quiet", action="store_true")
+    run_ssp_parser = commands.add_parser("run-ssp", help="run an SSP package")
+    run_ssp_parser.add_argument("ssp", type=Path)
+    run_ssp_parser.add_argument("--out", type=Path, help="output folder (default results/<package name>)")
+    run_ssp_parser.add_argument("--algorithm", choices=("jacobi", "gauss-seidel"), default="jacobi")
+    compare_parser = commands.add_parser("compare-engines", help="run an exported package in libcosim and Ecos")
+    compare_parser.add_argument("directory", type=Path, help="a folder written by export-ssp")
     args = parser.parse_args(argv)
+    if args.command == "run-ssp":
+        return _run_ssp(args.ssp, args.out, args.algorithm)
+    if args.command == "compare-engines":
+        from .engines import compare
+
+        print(f"{'engine':<10} {'worst deviation / range':>24} {'steps':>7} {'wall s':>8}")
+        worst = 0.0
+        for engine, deviation, wall, steps in compare(args.directory):
+            print(f"{engine:<10} {deviation:>24.3g} {steps:>7} {wall:>8.2f}")
+            worst = max(worst, deviation)
+        return 0 if worst < 1e-9 else 1
     try:
         scenario = load(args.scenario)
         if args.command == "check":
@@ -40,6 +64,12 @@ def main(argv: list[str] | None = None) -> int:
             for line in sorted({i for m in masters for i in m.unconnected_inputs}):
                 print(f"  unconnected input (kept at its start value): {line}")
             return 0
+        if args.command == "export-ssp":
+            from .ssp import export
+
+            ssp_path, reference = export(scenario, args.out, None)
+            print(f"wrote {ssp_path} and {reference}")
+            return 0
         return _run(scenario, args.out or Path("results") / scenario.name, args.quiet)
     except (ScenarioError, SetupError) as error:
         problems = getattr(error, "problems", [str(error)])
@@ -47,6 +77,22 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {problem if problem.startswith(str(args.scenario)) else f'{args.scenario}: {problem}'}",
                   file=sys.stderr)  # fmt: skip
         return 2
+
+
+def _run_ssp(path: Path, out: Path | None, algorithm: str) -> int:
+    from .ssp import SspError, run_ssp
+
+    try:
+        csv, complete, fault = run_ssp(path, out or Path("results") / path.stem, algorithm)
+    except (SspError, SetupError) as error:
+        for problem in getattr(error, "problems", [str(error)]):
+            print(f"error: {problem}", file=sys.stderr)
+        return 2
+    print(f"wrote {csv}")
+    if not complete:
+        print(f"error: {fault} (results up to that point kept, marked incomplete)", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _run(scenario, out: Path, quiet: bool) -> int:

@@ -164,6 +164,10 @@ class System:
     order: tuple[str, ...] | None = None
     record: tuple[Signal, ...] = ()
     record_every: int = 1
+    #: jacobi only: record the outputs after the new inputs are set (as Ecos samples), not before (as libcosim)
+    record_after_inputs: bool = False
+    #: instance → an FMU whose inputs and outputs the instance's FMU must offer (a swapped-in component)
+    interfaces: dict[str, Path] = field(default_factory=dict)
 
 
 class Master:
@@ -178,6 +182,9 @@ class Master:
                 self.instances[name] = Instance(name, path, read_fmu(path, name))
             except SetupError as error:
                 problems += error.problems
+        if problems:
+            raise SetupError(problems)
+        problems += self._check_interfaces()
         if problems:
             raise SetupError(problems)
         problems += self._check_connections()
@@ -202,6 +209,16 @@ class Master:
             problems.append(f"{where}: FMU '{signal.instance}' has no variable '{signal.variable}'"
                             f"{suggest(signal.variable, list(instance.ports))}")  # fmt: skip
         return port
+
+    def _check_interfaces(self) -> list[str]:
+        problems = []
+        for name, reference in self.system.interfaces.items():
+            instance = self.instances[name]
+            differences = port_differences(read_fmu(reference, name), instance.md)
+            if differences:
+                problems.append(f"fmus.{name}: {instance.path.name} cannot replace {Path(reference).name}: "
+                                + "; ".join(differences))  # fmt: skip
+        return problems
 
     def _check_connections(self) -> list[str]:
         problems: list[str] = []
@@ -295,6 +312,10 @@ class Master:
             order.append(ready[0])
         return order
 
+    def start_values(self) -> dict[str, dict[str, Any]]:
+        """The checked parameter values per instance, vectors expanded to the FMU's own names."""
+        return {name: {port.name: value for port, value in self._start_values.get(name, [])} for name in self.instances}
+
     # -- running --------------------------------------------------------------------------------------------------
 
     def run(self, progress: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None
@@ -314,9 +335,13 @@ class Master:
         try:
             self._instantiate(routes)
             every = system.record_every
+            resample = system.record_after_inputs and system.algorithm == "jacobi"
             for n in range(self.steps + 1):
                 now = communication_time(system.start, system.step, n)
                 self._communicate(routes, now)
+                if resample:
+                    for instance, _, _ in routes:
+                        self._get(instance, now)
                 if n % every == 0 or n == self.steps:
                     if written < n_records:
                         times[written] = now
@@ -447,6 +472,23 @@ class Master:
             if instance.directory:
                 shutil.rmtree(instance.directory, ignore_errors=True)
                 instance.directory = None
+
+
+def port_differences(reference: Any, candidate: Any) -> list[str]:
+    """What ``candidate`` lacks to stand in for ``reference``: its inputs and outputs, by name, causality, type."""
+    offered = {v.name: v for v in candidate.modelVariables}
+    differences = []
+    for port in reference.modelVariables:
+        if port.causality not in ("input", "output"):
+            continue
+        other = offered.get(port.name)
+        if other is None:
+            differences.append(f"missing {port.causality} {port.name}{suggest(port.name, list(offered))}")
+        elif other.causality != port.causality:
+            differences.append(f"{port.name} is {_a(other.causality)}, not {_a(port.causality)}")
+        elif other.type != port.type:
+            differences.append(f"{port.name} is {other.type}, not {port.type}")
+    return differences
 
 
 def _a(word: str) -> str:

@@ -46,12 +46,21 @@ def fmu_files(scenario: Scenario, build: bool = True) -> dict[str, Path]:
     from fmus import build as fmu_build
 
     files = {}
-    components = sorted({ref.component for ref in scenario.fmus.values() if ref.component})
+    components = sorted({ref.component for ref in scenario.fmus.values() if ref.component} |
+                        {ref.interface for ref in scenario.fmus.values() if isinstance(ref.interface, str)})
     built = fmu_build.ensure_built(components) if (components and build) else {
         c: fmu_build.fmu_path(c) for c in components}  # fmt: skip
     for instance, ref in scenario.fmus.items():
         files[instance] = built[ref.component] if ref.component else ref.path
     return files
+
+
+def interface_files(scenario: Scenario) -> dict[str, Path]:
+    """The FMU each instance with an ``interface`` must match (built like the instances' own)."""
+    from fmus import build as fmu_build
+
+    return {instance: fmu_build.fmu_path(ref.interface) if isinstance(ref.interface, str) else ref.interface
+            for instance, ref in scenario.fmus.items() if ref.interface is not None}  # fmt: skip
 
 
 def _parameters(scenario: Scenario, phase: SimulatePhase, run_parameters: dict, network: tuple[str, Path, tuple] | None
@@ -86,7 +95,7 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
                 parameters=_parameters(scenario, phase, run.parameters, network),
                 step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop,
                 algorithm=scenario.algorithm, order=scenario.order, record=scenario.record,
-                record_every=scenario.record_every,
+                record_every=scenario.record_every, interfaces=interface_files(scenario),
             )  # fmt: skip
             planned.append((phase, run.name, system))
     return planned

@@ -18,7 +18,7 @@ import yaml
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 PHASE_KINDS = ("simulate", "fit")
-COMPONENTS = ("arm", "human", "estimator", "controller")
+COMPONENTS = ("arm", "human", "estimator", "controller", "human_full")
 _CONNECTION = re.compile(r"^\s*(?P<src>[A-Za-z_][\w]*)\.(?P<out>\S+)\s*->\s*(?P<dst>[A-Za-z_][\w]*)\.(?P<inp>\S+)\s*$")
 _SIGNAL = re.compile(r"^(?P<instance>[A-Za-z_]\w*)\.(?P<variable>\S+)$")
 
@@ -62,6 +62,7 @@ class FmuRef:
     component: str | None
     path: Path | None
     parameters: dict[str, Any]
+    interface: str | Path | None = None  # a component or FMU file whose inputs and outputs this FMU must offer
 
 
 @dataclass(frozen=True)
@@ -376,7 +377,7 @@ class _Validator:
             where = f"fmus.{instance}"
             if not isinstance(instance, str) or not re.fullmatch(r"[A-Za-z_]\w*", instance):
                 raise self.fail(where, "an instance name must be an identifier (letters, digits, '_')")
-            self.keys(spec, ("component", "path", "parameters"), where)
+            self.keys(spec, ("component", "path", "parameters", "interface"), where)
             if ("component" in spec) == ("path" in spec):
                 raise self.fail(where, "give exactly one of 'component' (one of this project's FMUs) or 'path'")
             component = path = None
@@ -384,8 +385,16 @@ class _Validator:
                 component = self.text(spec["component"], f"{where}.component", COMPONENTS)
             else:
                 path = (self.path.parent / self.text(spec["path"], f"{where}.path")).resolve()
+            interface = spec.get("interface")
+            if interface is not None:
+                interface = self.text(interface, f"{where}.interface")
+                if interface not in COMPONENTS:
+                    if not interface.endswith(".fmu"):
+                        raise self.fail(f"{where}.interface", f"must be one of {', '.join(COMPONENTS)} or an FMU path, "
+                                                              f"not '{interface}'{suggest(interface, COMPONENTS)}")  # fmt: skip
+                    interface = (self.path.parent / interface).resolve()
             result[instance] = FmuRef(component, path, self.instance_parameters(spec.get("parameters"),
-                                                                                f"{where}.parameters"))  # fmt: skip
+                                                                                f"{where}.parameters"), interface)  # fmt: skip
         return result
 
     def connections(self, raw: Any, fmus: dict) -> tuple[Connection, ...]:

@@ -16,7 +16,7 @@ algorithm: gauss-seidel
 
 fmus:
   arm: {component: arm}
-  human: {component: human}
+  human: {component: human, interface: human}   # swap in another limb: change 'component' (or give 'path')
   estimator:
     component: estimator
     parameters: {inputs: "f,x"}
@@ -36,6 +36,8 @@ connections:
   - arm.x[2] -> human.x[2]
   - arm.x_dot[1] -> human.x_dot[1]
   - arm.x_dot[2] -> human.x_dot[2]
+  - arm.x_ddot[1] -> human.x_ddot[1]   # used by a limb with inertia (human_full); the default one ignores it
+  - arm.x_ddot[2] -> human.x_ddot[2]
   - human.f[1] -> arm.f[1]
   - human.f[2] -> arm.f[2]
   - human.f[1] -> estimator.f[1]
@@ -59,6 +61,8 @@ connections:
   - controller.tau[2] -> arm.tau[2]
 
 record:
+  - arm.x[1]            # the end effector (m), a state: the same in every sampling convention
+  - arm.x[2]
   - human.x_Hd          # the human's intention along the axis (m)
   - human.x_axis        # the arm's position along the axis (m)
   - human.f_axis        # the interaction force along the axis (N)

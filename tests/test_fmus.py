@@ -359,3 +359,26 @@ def test_port_table_lists_vectors_once(fmu_paths):
     table = port_table("arm", fmu_paths["arm"])
     assert "| `x[1..2]` | output | Real | m |" in table
     assert "| `m1` | parameter | Real | kg | 1 |" in table
+
+
+def test_outputs_are_valid_in_initialisation_mode(fmu_paths, open_slave):
+    """A master may read outputs in initialisation mode to propagate values before the first step."""
+    slave = open_slave(fmu_paths["arm"], "arm")
+    slave.fmu.setupExperiment(startTime=0.0)
+    slave.fmu.enterInitializationMode()
+    slave.set("q0[1]", 0.2)
+    expected = arm.forward_kinematics(np.array([0.2, arm.PAPER_Q0[1]]))
+    np.testing.assert_allclose(slave.get("x[1]", "x[2]"), expected, rtol=1e-15)
+    slave.set("q0[1]", 0.3)  # still allowed in initialisation mode: the model is rebuilt
+    expected = arm.forward_kinematics(np.array([0.3, arm.PAPER_Q0[1]]))
+    np.testing.assert_allclose(slave.get("x[1]", "x[2]"), expected, rtol=1e-15)
+    slave.fmu.exitInitializationMode()
+    np.testing.assert_allclose(slave.get("x[1]", "x[2]"), expected, rtol=1e-15)
+
+
+def test_a_fixed_parameter_cannot_change_after_initialisation(fmu_paths, open_slave, capfd):
+    slave = open_slave(fmu_paths["arm"], "arm").initialize()
+    slave.set("m1", 2.0)
+    assert "parameter m1 is fixed; it cannot change after initialisation" in capfd.readouterr().out
+    with pytest.raises(FMICallException):
+        slave.step(0.0, H)

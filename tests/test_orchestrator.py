@@ -121,6 +121,12 @@ def test_check_validates_without_running(tmp_path):
     completed = _cli("check", str(SMALL))
     assert completed.returncode == 0, completed.stderr
     assert "ok (4 simulation(s), 4 phase(s))" in completed.stdout
+    assert "unconnected" not in completed.stdout
+    system = (REPO / "scenarios" / "system.yaml").read_text()
+    open_input = tmp_path / "open.yaml"
+    open_input.write_text("\n".join(line for line in system.splitlines() if "x_ddot[1] -> human" not in line))
+    completed = _cli("check", str(open_input))
+    assert completed.returncode == 0, completed.stderr
     assert "unconnected input (kept at its start value): human.x_ddot[1]" in completed.stdout
 
 
@@ -129,7 +135,7 @@ def test_extends_merges_mappings_and_phases_by_name():
     assert scenario.name == "bad_mode" and scenario.stop == 0.4
     assert [p.name for p in scenario.phases] == ["train", "fit", "predict", "baseline"]
     assert scenario.phases[3].parameters == {"controller": {"mode": "impedence"}}
-    assert len(scenario.connections) == 25
+    assert len(scenario.connections) == 27
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,117 @@
+"""Run an SSP package in other co-simulation engines, libcosim (``libcosimpy``) and Ecos (``ecospy``), and sample
+the same signals this orchestrator records, for comparison and benchmarking.
+
+Both engines are fixed-step Jacobi masters. Their samples after a step are the outputs at the new time computed
+with the inputs of the previous one, which is what this master's ``jacobi`` records; so the traces compare one to
+one from the first step on. The initial sample (t = start) is not compared: libcosim's observer has nothing before
+the first step.
+"""
+
+from __future__ import annotations
+
+import os
+import time as clock
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass
+class Trace:
+    """Samples at the communication points after each step (t_1 … t_N), and the time the stepping took."""
+
+    names: list[str]
+    time: np.ndarray
+    values: np.ndarray
+    wall_time: float
+    steps: int
+
+
+def _steps(start: float, stop: float, step: float) -> int:
+    return int(round((stop - start) / step))
+
+
+def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start: float = 0.0,
+                 record: bool = True) -> Trace:  # fmt: skip
+    """libcosim's fixed-step master on the package; the step size is given in integer nanoseconds."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(step * 1e9)))
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    indices = {_text(info.name): info.index for info in execution.slave_infos()}
+    references = {name: {_text(v.name): v.reference for v in execution.slave_variables(index)}
+                  for name, index in indices.items()}  # fmt: skip
+    by_slave: dict[int, tuple[list[int], list[int]]] = {}
+    for column, signal in enumerate(signals):
+        instance, variable = signal.split(".", 1)
+        columns, refs = by_slave.setdefault(indices[instance], ([], []))
+        columns.append(column)
+        refs.append(references[instance][variable])
+    n = _steps(start, stop, step)
+    values = np.full((n, len(signals)), np.nan)
+    started = clock.perf_counter()
+    for k in range(n):
+        execution.step(1)
+        if record:
+            for slave, (columns, refs) in by_slave.items():
+                values[k, columns] = observer.last_real_values(slave, refs)
+    wall = clock.perf_counter() - started
+    return Trace(list(signals), start + step * np.arange(1, n + 1), values, wall, n)
+
+
+def run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: float = 0.0,
+             parameter_set: str = "initialValues", record: bool = True) -> Trace:  # fmt: skip
+    """Ecos on the package. Ecos applies an SSP parameter set only when ``init`` names it."""
+    from ecospy import lib as ecos_lib
+    from ecospy.EcosSimulation import EcosSimulation
+
+    ecos_lib.EcosLib.set_log_level("warn")
+    simulation = EcosSimulation(ssp_path=str(ssp), step_size=step)
+    simulation.init(parameter_set=parameter_set)
+    identifiers = [signal.replace(".", "::", 1) for signal in signals]
+    n = _steps(start, stop, step)
+    values = np.full((n, len(signals)), np.nan)
+    started = clock.perf_counter()
+    for k in range(n):
+        simulation.step(1)
+        if record:
+            values[k] = [simulation.get_real(identifier) for identifier in identifiers]
+    wall = clock.perf_counter() - started
+    simulation.terminate()
+    return Trace(list(signals), start + step * np.arange(1, n + 1), values, wall, n)
+
+
+def pinned_to_one_core() -> None:
+    """Pin this process to one core: Python FMUs stepped from worker threads run many times slower."""
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+
+
+def _text(value) -> str:
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def compare(directory: Path) -> list[tuple[str, float, float, int]]:
+    """Run libcosim and Ecos on ``directory/system.ssp`` and measure each against the matching reference trace:
+    (engine, worst deviation in units of each signal's range, wall time of the stepping, steps)."""
+    from .results import read_csv
+    from .ssp import read_ssp
+
+    directory = Path(directory)
+    package = read_ssp(directory / "system.ssp")
+    package.cleanup()
+    rows = []
+    for engine, run, reference in (("libcosim", run_libcosim, "reference.csv"),
+                                   ("ecos", run_ecos, "reference_after_inputs.csv")):  # fmt: skip
+        names, values = read_csv(directory / reference)
+        trace = run(directory / "system.ssp", names[1:], package.step, package.stop, package.start)
+        span = np.ptp(values[:, 1:], axis=0)
+        span[span == 0] = 1.0
+        rows.append((engine, float((np.abs(trace.values - values[1:, 1:]).max(axis=0) / span).max()), trace.wall_time,
+                     trace.steps))  # fmt: skip
+    return rows

@@ -1,0 +1,304 @@
+"""SSP 1.0 packages: export a scenario's predicting wiring for other FMI tools, and read one back to run it here.
+
+A package holds ``SystemStructure.ssd`` (components, their connectors, connections, the default experiment and the
+step size as an annotation), the FMUs in ``resources/`` (the estimator with its trained network baked in) and one
+``ssv`` parameter set per component, all named ``initialValues`` and bound to their component (Ecos applies a set
+only when asked for it by name, and merges sets of one name across components).
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+from xml.etree import ElementTree as ET
+
+from .master import Master, System, read_fmu
+from .scenario import Connection, FitPhase, Scenario, ScenarioError, Signal, SimulatePhase
+
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+}
+PARAMETER_SET = "initialValues"
+STEP_ANNOTATION = "org.phri-cosim.fixed-step"
+PHRI_NS = "urn:phri-cosim:ssp"
+for prefix, uri in {**NS, "phri": PHRI_NS}.items():
+    ET.register_namespace(prefix, uri)
+
+
+class SspError(ValueError):
+    """A package that cannot be read or run, with the reason."""
+
+
+def _q(prefix: str, tag: str) -> str:
+    return f"{{{NS[prefix]}}}{tag}"
+
+
+@dataclass
+class SspSystem:
+    """What a package describes, with its FMUs extracted to ``directory``."""
+
+    name: str
+    fmus: dict[str, Path]
+    parameters: dict[str, dict[str, Any]]
+    connections: tuple[Connection, ...]
+    start: float
+    stop: float
+    step: float
+    directory: Path
+
+    def system(self, algorithm: str = "jacobi", record: tuple[Signal, ...] = (), after_inputs: bool = False) -> System:
+        return System(fmus=self.fmus, connections=self.connections, parameters=self.parameters, step=self.step,
+                      start=self.start, stop=self.stop, algorithm=algorithm, record=record,
+                      record_after_inputs=after_inputs)  # fmt: skip
+
+    def cleanup(self) -> None:
+        shutil.rmtree(self.directory, ignore_errors=True)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# writing
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def write_ssp(path: Path, name: str, fmus: dict[str, Path], parameters: dict[str, dict[str, Any]],
+              connections: tuple[Connection, ...], start: float, stop: float, step: float) -> Path:  # fmt: skip
+    """Write an SSP 1.0 package; ``parameters`` use the FMUs' own variable names (vectors already expanded)."""
+    descriptions = {instance: read_fmu(file, instance) for instance, file in fmus.items()}
+    resources: dict[Path, str] = {}  # one copy of each FMU file, however many instances use it
+    for instance, file in fmus.items():
+        source = Path(file).resolve()
+        if source not in resources:
+            arcname = f"resources/{descriptions[instance].coSimulation.modelIdentifier}.fmu"
+            resources[source] = arcname if arcname not in resources.values() else arcname[:-4] + f"_{instance}.fmu"
+    root = ET.Element(_q("ssd", "SystemStructureDescription"), {"version": "1.0", "name": name})
+    system = ET.SubElement(root, _q("ssd", "System"), {"name": name})
+    elements = ET.SubElement(system, _q("ssd", "Elements"))
+    ssv_files: dict[str, bytes] = {}
+    connected = {(c.source.instance, c.source.variable) for c in connections} | \
+                {(c.target.instance, c.target.variable) for c in connections}  # fmt: skip
+    for instance, file in fmus.items():
+        md = descriptions[instance]
+        component = ET.SubElement(elements, _q("ssd", "Component"), {
+            "name": instance, "type": "application/x-fmu-sharedlibrary", "source": resources[Path(file).resolve()]})
+        connectors = ET.SubElement(component, _q("ssd", "Connectors"))
+        values = parameters.get(instance, {})
+        for variable in md.modelVariables:
+            kind = variable.causality
+            if kind in ("input", "output") and (instance, variable.name) in connected or \
+                    kind == "parameter" and variable.name in values:  # fmt: skip
+                connector = ET.SubElement(connectors, _q("ssd", "Connector"), {"name": variable.name, "kind": kind})
+                ET.SubElement(connector, _q("ssc", variable.type))
+        if values:
+            ssv_name = f"resources/{instance}.ssv"
+            ssv_files[ssv_name] = _parameter_set(values, {v.name: v.type for v in md.modelVariables})
+            bindings = ET.SubElement(component, _q("ssd", "ParameterBindings"))
+            ET.SubElement(bindings, _q("ssd", "ParameterBinding"), {"source": ssv_name})
+    links = ET.SubElement(system, _q("ssd", "Connections"))
+    for c in connections:
+        ET.SubElement(links, _q("ssd", "Connection"), {
+            "startElement": c.source.instance, "startConnector": c.source.variable,
+            "endElement": c.target.instance, "endConnector": c.target.variable})  # fmt: skip
+    annotations = ET.SubElement(system, _q("ssd", "Annotations"))
+    annotation = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": STEP_ANNOTATION})
+    ET.SubElement(annotation, f"{{{PHRI_NS}}}FixedStepMaster", {"stepSize": repr(step)})
+    ET.SubElement(root, _q("ssd", "DefaultExperiment"), {"startTime": repr(start), "stopTime": repr(stop)})
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("SystemStructure.ssd", ET.tostring(root, encoding="UTF-8", xml_declaration=True))
+        for source, arcname in resources.items():
+            archive.write(source, arcname)
+        for arcname, data in ssv_files.items():
+            archive.writestr(arcname, data)
+    tmp.replace(path)
+    return path
+
+
+def _parameter_set(values: dict[str, Any], types: dict[str, str]) -> bytes:
+    root = ET.Element(_q("ssv", "ParameterSet"), {"version": "1.0", "name": PARAMETER_SET})
+    parameters = ET.SubElement(root, _q("ssv", "Parameters"))
+    for name, value in values.items():
+        parameter = ET.SubElement(parameters, _q("ssv", "Parameter"), {"name": name})
+        kind = types[name]
+        text = repr(float(value)) if kind == "Real" else str(value).lower() if kind == "Boolean" else str(value)
+        ET.SubElement(parameter, _q("ssv", kind), {"value": text})
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# reading
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def read_ssp(path: Path) -> SspSystem:
+    """Extract a package and read its system; :class:`SspError` names what is wrong."""
+    path = Path(path)
+    if not path.is_file():
+        raise SspError(f"{path}: SSP file not found")
+    directory = Path(tempfile.mkdtemp(prefix="phri-ssp-"))
+    try:
+        try:
+            with zipfile.ZipFile(path) as archive:
+                for member in archive.namelist():
+                    target = (directory / member).resolve()
+                    if not str(target).startswith(str(directory.resolve()) + "/"):
+                        raise SspError(f"{path}: archive entry {member!r} would extract outside its folder")
+                archive.extractall(directory)
+        except zipfile.BadZipFile:
+            raise SspError(f"{path}: not an SSP package (not a zip file)") from None
+        ssd = directory / "SystemStructure.ssd"
+        if not ssd.is_file():
+            raise SspError(f"{path}: no SystemStructure.ssd in the package")
+        try:
+            root = ET.parse(ssd).getroot()
+        except ET.ParseError as error:
+            raise SspError(f"{path}: SystemStructure.ssd is not valid XML ({error})") from None
+        system = root.find(_q("ssd", "System"))
+        if system is None:
+            raise SspError(f"{path}: SystemStructure.ssd has no System")
+        fmus, parameters = {}, {}
+        for component in system.iterfind(f"{_q('ssd', 'Elements')}/{_q('ssd', 'Component')}"):
+            name = component.get("name")
+            fmus[name] = directory / component.get("source", "")
+            values: dict[str, Any] = {}
+            for binding in component.iterfind(f"{_q('ssd', 'ParameterBindings')}/{_q('ssd', 'ParameterBinding')}"):
+                values.update(_read_parameter_set(directory / binding.get("source", ""), path))
+            parameters[name] = values
+        connections = tuple(
+            Connection(Signal(c.get("startElement"), c.get("startConnector")),
+                       Signal(c.get("endElement"), c.get("endConnector")),
+                       f"{c.get('startElement')}.{c.get('startConnector')} -> {c.get('endElement')}.{c.get('endConnector')}")
+            for c in system.iterfind(f"{_q('ssd', 'Connections')}/{_q('ssd', 'Connection')}")
+        )  # fmt: skip
+        experiment = root.find(_q("ssd", "DefaultExperiment"))
+        start = float(experiment.get("startTime", 0.0)) if experiment is not None else 0.0
+        stop = float(experiment.get("stopTime")) if experiment is not None and experiment.get("stopTime") else None
+        step_element = system.find(f"{_q('ssd', 'Annotations')}/{_q('ssc', 'Annotation')}[@type='{STEP_ANNOTATION}']"
+                                   f"/{{{PHRI_NS}}}FixedStepMaster")  # fmt: skip
+        step = float(step_element.get("stepSize")) if step_element is not None else None
+        if stop is None or step is None:
+            raise SspError(f"{path}: the package gives no {'stop time' if stop is None else 'step size'}; "
+                           "pass --stop / --step")  # fmt: skip
+        return SspSystem(root.get("name", path.stem), fmus, parameters, connections, start, stop, step, directory)
+    except Exception:
+        shutil.rmtree(directory, ignore_errors=True)
+        raise
+
+
+def _read_parameter_set(file: Path, package: Path) -> dict[str, Any]:
+    if not file.is_file():
+        raise SspError(f"{package}: parameter set {file.name} is missing from the package")
+    values: dict[str, Any] = {}
+    for parameter in ET.parse(file).getroot().iterfind(f"{_q('ssv', 'Parameters')}/{_q('ssv', 'Parameter')}"):
+        for kind, convert in (("Real", float), ("Integer", int), ("Boolean", lambda v: v == "true"), ("String", str)):
+            element = parameter.find(_q("ssv", kind))
+            if element is not None:
+                values[parameter.get("name")] = convert(element.get("value"))
+    return values
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# export of a scenario
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def predicting_phase(scenario: Scenario) -> SimulatePhase:
+    """The phase the export describes: the report's 'proposed' phase, else the last simulate phase."""
+    simulates = [p for p in scenario.phases if isinstance(p, SimulatePhase)]
+    chosen = [p for p in simulates if p.name == scenario.report.proposed] or simulates[-1:]
+    if not chosen:
+        raise ScenarioError(scenario.path, "phases", "no simulate phase to export")
+    return chosen[0]
+
+
+def export(scenario: Scenario, out: Path, progress=None) -> tuple[Path, Path]:
+    """Write ``out/system.ssp`` and ``out/reference.csv``, the orchestrator's Jacobi trace of that package.
+
+    ``reference.csv`` samples each communication point before the new inputs are set (as libcosim's observer
+    does); ``reference_after_inputs.csv`` after (as Ecos samples). The dynamics are the same run; only feedthrough
+    outputs differ between the two files.
+
+    A phase that takes its network from a fit phase needs that fit: the phases it depends on are run first, into
+    ``out/training/``.
+    """
+    from fmus.build import bake_network
+
+    from . import pipeline
+    from .results import write_csv
+
+    out = Path(out)
+    phase = predicting_phase(scenario)
+    files = pipeline.fmu_files(scenario)
+    network = phase.network_file
+    if phase.network_from is not None:
+        network = _train_for(scenario, phase.network_from, out / "training", progress)
+    parameters = pipeline._parameters(scenario, phase, phase.runs[0].parameters, None)
+    if network is not None:
+        estimator = phase.network_instance
+        baked = out / "fmus" / f"{Path(files[estimator]).stem}-trained.fmu"
+        files = {**files, estimator: bake_network(files[estimator], network, baked)}
+        parameters = {k: dict(v) for k, v in parameters.items()}
+        parameters.get(estimator, {}).pop("network_file", None)  # the baked FMU uses its own network
+    master = Master(System(fmus=files, connections=scenario.connections, parameters=parameters,
+                           step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop))  # fmt: skip
+    expanded = master.start_values()
+    ssp_path = write_ssp(out / "system.ssp", scenario.name, files, expanded, scenario.connections, scenario.start,
+                         phase.stop or scenario.stop, scenario.step)  # fmt: skip
+    package = read_ssp(ssp_path)
+    try:
+        results = [Master(package.system("jacobi", scenario.record, after)).run(progress) for after in (False, True)]
+    finally:
+        package.cleanup()
+    references = (write_csv(out / "reference.csv", results[0]), write_csv(out / "reference_after_inputs.csv", results[1]))
+    for result in results:
+        if not result.complete:
+            raise RuntimeError(f"the reference run of {ssp_path} failed: {result.fault}")
+    return ssp_path, references[0]
+
+
+def _train_for(scenario: Scenario, fit_name: str, out: Path, progress) -> Path:
+    """Run the simulate phases the fit needs, and the fit, as a scenario of their own."""
+    from dataclasses import replace
+
+    from . import pipeline
+
+    fit = next(p for p in scenario.phases if isinstance(p, FitPhase) and p.name == fit_name)
+    needed = [p for p in scenario.phases if p.name in fit.data] + [fit]
+    training = replace(scenario, phases=tuple(needed), report=replace(scenario.report, impedance=None, proposed=None,
+                                                                     proposed_adaptive=None))  # fmt: skip
+    outcome = pipeline.run(training, out, progress)
+    if not outcome.complete:
+        raise RuntimeError(f"training for the export failed: {outcome.fault}")
+    return out / f"{fit_name}.npz"
+
+
+def run_ssp(path: Path, out: Path, algorithm: str = "jacobi", record: tuple[Signal, ...] | None = None,
+            progress=None) -> tuple[Path, bool, str | None]:  # fmt: skip
+    """Run a package with this master; record every Real output unless told otherwise."""
+    from .results import write_csv, write_json, versions
+
+    package = read_ssp(path)
+    try:
+        if record is None:  # every Real output of every component
+            record = tuple(Signal(name, v.name) for name, file in package.fmus.items()
+                           for v in read_fmu(file, name).modelVariables if v.causality == "output" and v.type == "Real")
+        system = package.system(algorithm, record)
+        master = Master(system)
+        result = master.run(progress)
+    finally:
+        package.cleanup()
+    out = Path(out)
+    csv = write_csv(out / f"{package.name}.csv", result)
+    write_json(out / f"{package.name}.meta.json", {
+        "ssp": str(path), "algorithm": algorithm, "start": system.start, "stop": system.stop, "step": system.step,
+        "complete": result.complete, "fault": None if result.fault is None else str(result.fault),
+        "parameters": system.parameters, "versions": versions()})  # fmt: skip
+    return csv, result.complete, None if result.fault is None else str(result.fault)
