@@ -42,6 +42,8 @@ class PhriHuman(PhriSlave):
         self.x_dot = [0.0, 0.0]
         self.x_ddot = [0.0, 0.0]
         self.f = [0.0, 0.0]
+        self.x_contact = list(default_axis.origin)
+        self.x_dot_contact = [0.0, 0.0]
         self.f_axis = 0.0
         self.x_axis = 0.0
         self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot = human.Sine(0.0, 0.05, 2.0).evaluate(0.0)  # start values
@@ -71,6 +73,12 @@ class PhriHuman(PhriSlave):
                   get=lambda: self.f_axis, depends_on=feedthrough)  # fmt: skip
         self.real("x_axis", "output", "m", "the arm's position along the axis, s", get=lambda: self.x_axis,
                   depends_on=["x[1]", "x[2]"])  # fmt: skip
+        # the position and velocity the force was computed at: a force sensor and an encoder sampled together.
+        # A master that delays feedthrough (Jacobi) then still hands the estimator a consistent (f, x) pair.
+        self.vector("x_contact", "output", "m", "the position the force f was computed at", self.x_contact,
+                    depends_on=["x[1]", "x[2]"])  # fmt: skip
+        self.vector("x_dot_contact", "output", "m/s", "the velocity the force f was computed at", self.x_dot_contact,
+                    depends_on=["x_dot[1]", "x_dot[2]"])  # fmt: skip
         self.real("x_Hd", "output", "m", "the human's intention along the axis", get=lambda: self.x_Hd)
         self.real("x_Hd_dot", "output", "m/s", "velocity of the intention", get=lambda: self.x_Hd_dot)
         self.real("x_Hd_ddot", "output", "m/s2", "acceleration of the intention", get=lambda: self.x_Hd_ddot)
@@ -120,6 +128,8 @@ class PhriHuman(PhriSlave):
         self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot = self.limb.trajectory.evaluate(self.time)
         s = self.axis.coordinate(self.x)
         self.x_axis = s
+        self.x_contact[:] = self.x
+        self.x_dot_contact[:] = self.x_dot
         self.f_axis = human.interaction_force(
             s, self.axis.component(self.x_dot), self.axis.component(self.x_ddot),
             self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot, self.limb.stiffness(s), self.M_H, self.C_H,

@@ -12,6 +12,7 @@ Exit codes: 0 done, 1 a fault during the run (results so far kept, marked incomp
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -107,10 +108,18 @@ def _run(scenario, out: Path, quiet: bool) -> int:
         bar.update(done - last[0])
         last[0] = done
 
+    stopped: list[str] = []
+
+    def on_signal(number: int, frame) -> None:
+        stopped.append(f"stopped by {signal.Signals(number).name}")  # the master ends the run after this step
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        outcome = pipeline.run(scenario, out, progress)
+        outcome = pipeline.run(scenario, out, progress, lambda: stopped[0] if stopped else None)
     finally:
         bar.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     print(summary(outcome))
     if not outcome.complete:
         print(f"error: {outcome.fault} (results up to that point kept in {out}, marked incomplete)", file=sys.stderr)

@@ -19,10 +19,12 @@ from __future__ import annotations
 import math
 import shutil
 import time as clock
+import zipfile
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable
+from xml.etree import ElementTree
 
 import fmpy
 import numpy as np
@@ -54,9 +56,10 @@ class SetupError(ValueError):
 class RunFault(RuntimeError):
     """A fault during the run: names the FMU instance, the simulation time and the cause."""
 
-    def __init__(self, instance: str, time: float, cause: str) -> None:
+    def __init__(self, instance: str | None, time: float, cause: str) -> None:
         self.instance, self.time, self.cause = instance, time, cause
-        super().__init__(f"FMU '{instance}' at t = {time:.6g} s: {cause}")
+        where = f"FMU '{instance}' at t = {time:.6g} s" if instance else f"the run stopped at t = {time:.6g} s"
+        super().__init__(f"{where}: {cause}")
 
 
 @dataclass
@@ -86,17 +89,39 @@ def communication_time(start: float, step: float, n: int) -> float:
 
 
 def read_fmu(path: Path, instance: str) -> Any:
-    """The model description of a co-simulation FMI 2.0 FMU; :class:`SetupError` with the reason otherwise."""
+    """The model description of a co-simulation FMI 2.0 FMU for this platform; :class:`SetupError` says why not.
+
+    The archive is checked before anything is extracted: a zip, with a model description, no entry that would land
+    outside its folder, and a binary for this platform.
+    """
+    where = f"fmus.{instance}: {path}"
     if not Path(path).is_file():
-        raise SetupError([f"fmus.{instance}: FMU file {path} not found"])
+        raise SetupError([f"{where}: FMU file not found"])
+    if not zipfile.is_zipfile(path):
+        raise SetupError([f"{where}: not an FMU (not a zip archive)"])
+    with zipfile.ZipFile(path) as archive:
+        names = archive.namelist()
+    unsafe = [n for n in names if n.startswith("/") or ".." in Path(n).parts or ":" in n.split("/")[0]]
+    if unsafe:
+        raise SetupError([f"{where}: archive entry {unsafe[0]!r} would extract outside its folder; refused"])
+    if "modelDescription.xml" not in names:
+        raise SetupError([f"{where}: not an FMU (no modelDescription.xml in the archive)"])
+    with zipfile.ZipFile(path) as archive:
+        try:
+            version = ElementTree.fromstring(archive.read("modelDescription.xml")).get("fmiVersion")
+        except ElementTree.ParseError as error:
+            raise SetupError([f"{where}: invalid modelDescription.xml ({error})"]) from None
+    if version != "2.0":
+        raise SetupError([f"{where}: FMI {version}; this master runs FMI 2.0 co-simulation FMUs"])
     try:
         md = read_model_description(str(path), validate=False)
-    except Exception as error:  # fmpy raises plain exceptions for bad zips and XML alike
-        raise SetupError([f"fmus.{instance}: {path} is not a readable FMU ({error})"]) from None
-    if md.fmiVersion != "2.0":
-        raise SetupError([f"fmus.{instance}: {path} is FMI {md.fmiVersion}; this master runs FMI 2.0 FMUs"])
+    except Exception as error:  # fmpy raises plain exceptions for bad XML
+        raise SetupError([f"{where}: invalid modelDescription.xml ({str(error).splitlines()[0]})"]) from None
     if md.coSimulation is None:
-        raise SetupError([f"fmus.{instance}: {path} has no co-simulation interface (model exchange only)"])
+        raise SetupError([f"{where}: no co-simulation interface (model exchange only)"])
+    binary = f"binaries/{fmpy.platform}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
+    if binary not in names:
+        raise SetupError([f"{where}: no binary for this platform ({binary} is missing)"])
     return md
 
 
@@ -318,9 +343,12 @@ class Master:
 
     # -- running --------------------------------------------------------------------------------------------------
 
-    def run(self, progress: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None
+    def run(self, progress: Callable[[int], None] | None = None, should_stop: Callable[[], str | None] | None = None
             ) -> RunResult:  # fmt: skip
-        """Instantiate, initialise, step to the stop time; always free the instances and their folders."""
+        """Instantiate, initialise, step to the stop time; always free the instances and their folders.
+
+        ``should_stop`` is asked after every step; a reason it returns ends the run there, the records kept.
+        """
         system = self.system
         names = [str(s) for s in system.record]
         n_records = self.steps // system.record_every + 1
@@ -353,8 +381,10 @@ class Master:
                     self._call(self.instances[name], now, "doStep", now, system.step)
                 if progress is not None and n % 1000 == 0:
                     progress(n)
-                if should_stop is not None and should_stop():
-                    raise RunFault("master", now, "interrupted")
+                if should_stop is not None:
+                    reason = should_stop()
+                    if reason:
+                        raise RunFault(None, now, reason)
         except RunFault as error:
             fault = error
         finally:

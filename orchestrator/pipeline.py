@@ -10,11 +10,11 @@ from typing import Any, Callable
 
 import numpy as np
 
-from components.rbf import RBFNetwork
+from components.rbf import NetworkFileError, RBFNetwork
 
 from . import metrics as metric_functions
 from . import plots
-from .master import Master, RunFault, RunResult, System
+from .master import Master, RunFault, RunResult, SetupError, System
 from .results import versions, write_csv, write_json
 from .scenario import FitPhase, Scenario, SimulatePhase, Signal
 
@@ -107,9 +107,33 @@ def planned_networks(scenario: Scenario, out: Path) -> dict[str, tuple[Path, tup
 
 
 def check(scenario: Scenario, out: Path, build: bool = True) -> list[Master]:
-    """Build every master the scenario needs (all checks, nothing run, nothing written)."""
+    """Build every master the scenario needs (all checks, nothing run, nothing written); every problem found."""
     files = fmu_files(scenario, build)
-    return [Master(system) for _, _, system in systems(scenario, files, planned_networks(scenario, out))]
+    masters, problems = [], []
+    planned = {path for path, _ in planned_networks(scenario, out).values()}
+    for _, _, system in systems(scenario, files, planned_networks(scenario, out)):
+        try:
+            masters.append(Master(system))
+            _check_network_files(system, planned)
+        except SetupError as error:
+            problems += error.problems
+    if problems:
+        raise SetupError(list(dict.fromkeys(problems)))  # the same wiring fault in every run is said once
+    return masters
+
+
+def _check_network_files(system: System, planned: set[Path]) -> None:
+    """A network file given as a parameter must exist, load, and be trained for the inputs it is given."""
+    for instance, values in system.parameters.items():
+        network = values.get("network_file")
+        if not isinstance(network, str) or not network or Path(network).resolve() in planned:
+            continue
+        inputs = values.get("inputs")
+        expect = tuple(i.strip() for i in inputs.split(",")) if isinstance(inputs, str) else None
+        try:
+            RBFNetwork.load(network, expect_inputs=expect)
+        except NetworkFileError as error:
+            raise SetupError([f"parameters of '{instance}': network_file: {error}"]) from None
 
 
 def run_file_stem(phase: str, run: str) -> str:
@@ -117,13 +141,13 @@ def run_file_stem(phase: str, run: str) -> str:
 
 
 def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = None,
-        should_stop: Callable[[], bool] | None = None) -> Outcome:  # fmt: skip
+        should_stop: Callable[[], str | None] | None = None) -> Outcome:  # fmt: skip
     """Run every phase in order; stop at the first fault, keeping what was recorded."""
     out = Path(out)
     networks = planned_networks(scenario, out)
     files = fmu_files(scenario)
     plan = systems(scenario, files, networks)
-    masters = [Master(system) for _, _, system in plan]  # every check before anything runs
+    masters = check(scenario, out)  # every check before anything runs or is written
     out.mkdir(parents=True, exist_ok=True)
     outcomes: dict[str, PhaseOutcome] = {}
     fault: RunFault | None = None

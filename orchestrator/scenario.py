@@ -180,7 +180,9 @@ def _read_yaml(path: Path) -> dict:
     except OSError as error:
         raise ScenarioError(path, "", f"cannot read the file ({error.strerror})") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
+    except _DuplicateKey as error:
+        raise ScenarioError(path, error.key, f"given twice (lines {error.first} and {error.second})") from None
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -189,6 +191,25 @@ def _read_yaml(path: Path) -> dict:
     if not isinstance(data, dict):
         raise ScenarioError(path, "", f"a scenario must be a YAML mapping, not {type(data).__name__}")
     return data
+
+
+class _DuplicateKey(Exception):
+    def __init__(self, key: str, first: int, second: int) -> None:
+        self.key, self.first, self.second = key, first, second
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing a mapping that gives one key twice (safe_load keeps the last silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                raise _DuplicateKey(str(key), seen[key], line)
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
 
 
 def _read_merged(path: Path, chain: tuple[Path, ...]) -> tuple[dict, tuple[Path, ...]]:

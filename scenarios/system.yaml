@@ -42,10 +42,12 @@ connections:
   - human.f[2] -> arm.f[2]
   - human.f[1] -> estimator.f[1]
   - human.f[2] -> estimator.f[2]
-  - arm.x[1] -> estimator.x[1]
-  - arm.x[2] -> estimator.x[2]
-  - arm.x_dot[1] -> estimator.x_dot[1]
-  - arm.x_dot[2] -> estimator.x_dot[2]
+  # the estimator takes the position where the human's force was computed: the same as arm.x within a
+  # Gauss-Seidel step, and the consistent (f, x) pair under Jacobi masters (libcosim, Ecos), where arm.x is newer
+  - human.x_contact[1] -> estimator.x[1]
+  - human.x_contact[2] -> estimator.x[2]
+  - human.x_dot_contact[1] -> estimator.x_dot[1]
+  - human.x_dot_contact[2] -> estimator.x_dot[2]
   - arm.q[1] -> controller.q[1]
   - arm.q[2] -> controller.q[2]
   - arm.q_dot[1] -> controller.q_dot[1]

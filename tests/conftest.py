@@ -32,7 +32,7 @@ def test_fmus(tmp_path_factory) -> dict[str, Path]:
     if str(build.FMUS_DIR) not in sys.path:
         sys.path.insert(0, str(build.FMUS_DIR))  # the builder imports the scripts, which import phri_fmu_base
     built = {}
-    for name in ("integrator", "gain"):
+    for name in ("integrator", "gain", "faulty"):
         built[name] = FmuBuilder.build_FMU(TEST_FMUS / f"phri_test_{name}.py", dest=out,
                                            project_files=[build.FMUS_DIR / "phri_fmu_base.py"])  # fmt: skip
     return built

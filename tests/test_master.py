@@ -133,3 +133,34 @@ def test_a_nan_on_a_connection_stops_the_run_and_keeps_the_records(test_fmus):
     assert isinstance(result.fault, RunFault)
     assert str(result.fault).startswith("FMU 'gain' at t = 102 s: output y is inf")
     assert 0 < len(result.time) < 201 and np.all(np.isfinite(result.values))
+
+
+@pytest.mark.parametrize("kind, message", [
+    ("exception", "doStep returned Discard: PhriTestFaulty 'faulty': error in the step from t = 0.3 s: "
+                  "RuntimeError: injected fault at t = 0.31 s"),
+    ("nan", "output y is nan"),
+])  # fmt: skip
+def test_an_injected_fault_names_the_fmu_the_time_and_the_cause(test_fmus, kind, message):
+    system = System(fmus={"integrator": test_fmus["integrator"], "faulty": test_fmus["faulty"]},
+                    connections=(_connection("integrator.x -> faulty.u"), _connection("faulty.y -> integrator.u")),
+                    parameters={"faulty": {"fail_at": 0.305, "fault_kind": kind}}, step=0.01, stop=1.0,
+                    record=(Signal("integrator", "x"),))  # fmt: skip
+    result = Master(system).run()
+    assert not result.complete
+    assert result.fault.instance == "faulty"
+    assert message in str(result.fault), str(result.fault)
+    # the records up to the fault are kept: the step to 0.31 s failed, or gave the NaN detected at 0.31 s
+    assert "at t = 0.3 s" in str(result.fault) if kind == "exception" else "at t = 0.31 s" in str(result.fault)
+    assert result.time[-1] == pytest.approx(0.3) and np.all(np.isfinite(result.values))
+
+
+def test_a_stop_request_ends_the_run_after_the_step(test_fmus):
+    calls = []
+
+    def stop():
+        calls.append(1)
+        return "stopped by SIGTERM" if len(calls) == 5 else None
+
+    result = Master(_loop_system(test_fmus, "gauss-seidel")).run(should_stop=stop)
+    assert not result.complete and str(result.fault) == "the run stopped at t = 0.04 s: stopped by SIGTERM"
+    assert len(result.time) == 5

@@ -176,3 +176,31 @@ def test_a_missing_network_file_names_the_field(tmp_path):
                     .replace("../../results/case1/fit.npz", "absent.npz"))  # fmt: skip
     with pytest.raises(ScenarioError, match=r"phases.predict.network: .*absent.npz: network file not found"):
         load(path)
+
+
+@pytest.mark.parametrize("signal_number", [2, 15])  # SIGINT (Ctrl-C), SIGTERM
+def test_a_signal_stops_the_run_and_keeps_what_was_recorded(tmp_path, signal_number):
+    import signal as signals
+    import time
+
+    long_run = tmp_path / "long.yaml"
+    long_run.write_text(f"extends: {SMALL}\nname: long\nstop: 60.0\nmetrics: {{window: [0.1, 60.0]}}\n")
+    out = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-m", "orchestrator", str(long_run), "--out", str(out), "--quiet"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not list(tmp_path.glob("out")) and time.monotonic() < deadline:  # the run has started writing nothing yet
+        time.sleep(0.2)
+    time.sleep(3.0)  # well into the first training run
+    process.send_signal(signal_number)
+    stdout, stderr = process.communicate(timeout=120)
+    name = signals.Signals(signal_number).name
+    assert process.returncode == 1, stderr
+    assert f"stopped by {name}" in stderr and "Traceback" not in stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["complete"] is False
+    meta = json.loads((out / "train-a.meta.json").read_text())
+    assert meta["complete"] is False and f"stopped by {name}" in meta["fault"]
+    names, values = read_csv(out / "train-a.csv")
+    assert 0.0 < values[-1, 0] < 60.0 and np.all(np.isfinite(values))
+    assert not list(out.glob("*.tmp"))

@@ -1,0 +1,4 @@
+name: x
+step: 0.001
+fmus: {arm: {component: arm}}
+connections: []

@@ -1,0 +1,3 @@
+extends: ../scenarios/small.yaml
+name: x
+stpo: 1.0

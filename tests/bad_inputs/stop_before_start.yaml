@@ -1,0 +1,4 @@
+extends: ../scenarios/small.yaml
+name: x
+start: 1.0
+stop: 0.5
