@@ -12,7 +12,6 @@ from __future__ import annotations
 import numpy as np
 
 from components import arm, controllers
-from components.axis import InteractionAxis
 from phri_fmu_base import PhriSlave
 
 MODES = ("impedance", "intention")
@@ -29,7 +28,7 @@ class PhriController(PhriSlave):
         super().__init__(**kwargs)
         model = arm.PAPER_ARM
         x0 = arm.forward_kinematics(arm.PAPER_Q0)
-        default_axis = InteractionAxis.tangent_at(x0)
+        self.axis_parameters()
         self.mode = "impedance"
         self.adaptive = False
         self.K, self.gamma, self.Gamma = 50.0, 20.0, 0.5
@@ -39,8 +38,6 @@ class PhriController(PhriSlave):
         self.I1, self.I2, self.lc1, self.lc2 = model.I1, model.I2, model.lc1, model.lc2
         self.theta_hat0 = model.theta().tolist()
         self.x_0 = x0.tolist()
-        self.axis_origin = list(default_axis.origin)
-        self.axis_direction = list(default_axis.direction)
         self.q, self.q_dot = list(arm.PAPER_Q0), [0.0, 0.0]
         self.x, self.x_dot = x0.tolist(), [0.0, 0.0]
         self.f = [0.0, 0.0]
@@ -69,8 +66,6 @@ class PhriController(PhriSlave):
                       set=lambda v, n=name: setattr(self, n, float(v)))  # fmt: skip
         self.vector("theta_hat0", "parameter", "kg.m2", "initial estimate of θ (Property 3)", self.theta_hat0)
         self.vector("x_0", "parameter", "m", "rest position x_0 of eq. (13)", self.x_0)
-        self.vector("axis_origin", "parameter", "m", "a point of the interaction axis", self.axis_origin)
-        self.vector("axis_direction", "parameter", "1", "direction of the interaction axis", self.axis_direction)
         self.vector("q", "input", "rad", "joint angles", self.q)
         self.vector("q_dot", "input", "rad/s", "joint velocities", self.q_dot)
         self.vector("x", "input", "m", "end-effector position", self.x)
@@ -92,7 +87,7 @@ class PhriController(PhriSlave):
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         self.model = arm.ArmParameters(self.m1, self.m2, self.l1, self.l2, self.I1, self.I2, self.lc1, self.lc2)
-        self.axis = InteractionAxis(tuple(self.axis_origin), tuple(self.axis_direction))
+        self.axis = self.make_axis()
         rest = np.array(self.x_0)
         self._rest = rest
         if self.mode == "impedance":

@@ -10,7 +10,6 @@ from __future__ import annotations
 from pathlib import Path
 
 from components import arm
-from components.axis import InteractionAxis
 from components.rbf import KNOWN_INPUTS, RBFNetwork
 from phri_fmu_base import PhriSlave
 
@@ -26,13 +25,11 @@ class PhriEstimator(PhriSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        default_axis = InteractionAxis.tangent_at(arm.forward_kinematics(arm.PAPER_Q0))
-        self.axis_origin = list(default_axis.origin)
-        self.axis_direction = list(default_axis.direction)
+        origin = self.axis_parameters()
         self.network_file = ""
         self.inputs = ",".join(KNOWN_INPUTS)  # the paper's z = [f, x, ẋ]
         self.f = [0.0, 0.0]
-        self.x = list(default_axis.origin)
+        self.x = list(origin)
         self.x_dot = [0.0, 0.0]
         self.z = {"f": 0.0, "x": 0.0, "x_dot": 0.0}
         self.x_hat_Hd = 0.0
@@ -43,8 +40,6 @@ class PhriEstimator(PhriSlave):
             self.network_file = BAKED_NETWORK
             self.inputs = ",".join(RBFNetwork.load(baked).input_names)
 
-        self.vector("axis_origin", "parameter", "m", "a point of the interaction axis", self.axis_origin)
-        self.vector("axis_direction", "parameter", "1", "direction of the interaction axis", self.axis_direction)
         self.discrete("string", "network_file", "parameter",
                       "trained network (.npz); relative paths are looked up in the FMU's resources, then the working "
                       "directory; empty: no network, the estimate is the current position",
@@ -65,19 +60,13 @@ class PhriEstimator(PhriSlave):
                   depends_on=["x_dot[1]", "x_dot[2]"])  # fmt: skip
 
     def setup(self) -> None:
-        self.axis = InteractionAxis(tuple(self.axis_origin), tuple(self.axis_direction))
+        self.axis = self.make_axis()
         names = tuple(n.strip() for n in self.inputs.split(",") if n.strip())
         unknown = [n for n in names if n not in KNOWN_INPUTS]
         if not names or unknown:
             raise ValueError(f"inputs must be a comma-separated subset of {','.join(KNOWN_INPUTS)}, got {self.inputs!r}")
         self.input_names = names
-        self.network = RBFNetwork.load(self._resolve(self.network_file), expect_inputs=names) if self.network_file else None
-
-    def _resolve(self, name: str) -> Path:
-        path = Path(name)
-        if not path.is_absolute() and self.resources and (Path(self.resources) / path).is_file():
-            return Path(self.resources) / path
-        return path
+        self.network = RBFNetwork.load(self.resource_path(self.network_file), expect_inputs=names) if self.network_file else None
 
     def advance(self, t: float, h: float) -> None:
         pass  # a static map: nothing to integrate

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import traceback
+from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 from xml.etree.ElementTree import Element, SubElement
 
@@ -144,6 +145,32 @@ class PhriSlave(Fmi2Slave):
                 set=(lambda v, i=i: array.__setitem__(i, float(v))) if settable else None,
                 depends_on=depends_on,
             )
+
+    def axis_parameters(self) -> tuple[float, float]:
+        """Declare ``axis_origin[1..2]`` and ``axis_direction[1..2]`` with the default axis (tangent to the reach
+        circle at the paper arm's q0); return the default origin. :meth:`make_axis` builds the axis from them."""
+        from components import arm
+        from components.axis import InteractionAxis
+
+        default = InteractionAxis.tangent_at(arm.forward_kinematics(arm.PAPER_Q0))
+        self.axis_origin = list(default.origin)
+        self.axis_direction = list(default.direction)
+        self.vector("axis_origin", "parameter", "m", "a point of the interaction axis", self.axis_origin)
+        self.vector("axis_direction", "parameter", "1", "direction of the interaction axis", self.axis_direction)
+        return default.origin
+
+    def make_axis(self):
+        """The interaction axis of the parameters."""
+        from components.axis import InteractionAxis
+
+        return InteractionAxis(tuple(self.axis_origin), tuple(self.axis_direction))
+
+    def resource_path(self, name: str) -> Path:
+        """A file parameter: absolute, or relative to the FMU's resources if there, else to the working directory."""
+        path = Path(name)
+        if not path.is_absolute() and self.resources and (Path(self.resources) / path).is_file():
+            return Path(self.resources) / path
+        return path
 
     def _marks_stale(self, setter: Callable[[float], None]) -> Callable[[float], None]:
         def set_and_mark(value: float) -> None:

@@ -7,10 +7,8 @@ same instant. The intention x_Hd and its derivatives depend on time only.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 from components import arm, human
-from components.axis import InteractionAxis
 from phri_fmu_base import PhriSlave
 
 TERMS = 4  # sine terms of the intention: x_Hd = offset + Σ a_k sin(ω_k t + φ_k)
@@ -25,9 +23,7 @@ class PhriHuman(PhriSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        default_axis = InteractionAxis.tangent_at(arm.forward_kinematics(arm.PAPER_Q0))
-        self.axis_origin = list(default_axis.origin)
-        self.axis_direction = list(default_axis.direction)
+        origin = self.axis_parameters()
         self.stiffness_law = "paper_sine"
         self.length_unit, self.stiffness_offset, self.stiffness_scale = 0.1, 1.0, 1.0
         self.stiffness_constant = 8.0
@@ -38,18 +34,16 @@ class PhriHuman(PhriSlave):
         self.x_Hd_omega = [2.0] + [1.0] * (TERMS - 1)
         self.x_Hd_phase = [0.0] * TERMS
         self.trajectory_file = ""
-        self.x = list(default_axis.origin)
+        self.x = list(origin)
         self.x_dot = [0.0, 0.0]
         self.x_ddot = [0.0, 0.0]
         self.f = [0.0, 0.0]
-        self.x_contact = list(default_axis.origin)
+        self.x_contact = list(origin)
         self.x_dot_contact = [0.0, 0.0]
         self.f_axis = 0.0
         self.x_axis = 0.0
         self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot = human.Sine(0.0, 0.05, 2.0).evaluate(0.0)  # start values
 
-        self.vector("axis_origin", "parameter", "m", "a point of the interaction axis", self.axis_origin)
-        self.vector("axis_direction", "parameter", "1", "direction of the interaction axis", self.axis_direction)
         self._string("stiffness_law", "'paper_sine': K_H = scale·sin(offset + s/L)/L; 'constant': K_H = stiffness_constant")
         self._scalar("length_unit", "m", "L, metres per paper length unit")
         self._scalar("stiffness_offset", "1", "paper coordinate at s = 0")
@@ -96,7 +90,7 @@ class PhriHuman(PhriSlave):
                       set=lambda v: setattr(self, name, str(v)))  # fmt: skip
 
     def setup(self) -> None:
-        self.axis = InteractionAxis(tuple(self.axis_origin), tuple(self.axis_direction))
+        self.axis = self.make_axis()
         if self.stiffness_law == "paper_sine":
             stiffness = human.PaperSineStiffness(self.length_unit, self.stiffness_offset, self.stiffness_scale)
         elif self.stiffness_law == "constant":
@@ -108,18 +102,12 @@ class PhriHuman(PhriSlave):
                           zip(self.x_Hd_amplitude, self.x_Hd_omega, self.x_Hd_phase) if a != 0.0)  # fmt: skip
             intention = human.SumOfSines(terms, offset=self.x_Hd_offset)
         elif self.trajectory == "table":
-            intention = human.TableTrajectory.from_csv(self._resolve(self.trajectory_file))
+            if not self.trajectory_file:
+                raise ValueError("trajectory 'table' needs a trajectory_file")
+            intention = human.TableTrajectory.from_csv(self.resource_path(self.trajectory_file))
         else:
             raise ValueError(f"trajectory must be 'sines' or 'table', got {self.trajectory!r}")
         self.limb = human.HumanLimb(stiffness, self.M_H, self.C_H, intention)
-
-    def _resolve(self, name: str) -> Path:
-        if not name:
-            raise ValueError("trajectory 'table' needs a trajectory_file")
-        path = Path(name)
-        if not path.is_absolute() and self.resources and (Path(self.resources) / path).is_file():
-            return Path(self.resources) / path
-        return path
 
     def advance(self, t: float, h: float) -> None:
         pass  # no state: the intention is a function of time, the force of the inputs
