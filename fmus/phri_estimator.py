@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from components import arm
 from components.rbf import KNOWN_INPUTS, RBFNetwork
 from phri_fmu_base import PhriSlave
 

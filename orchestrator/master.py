@@ -23,7 +23,7 @@ import zipfile
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any, Callable
 from xml.etree import ElementTree
 
 import fmpy
