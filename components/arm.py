@@ -63,6 +63,10 @@ class ArmParameters:
         """
         return np.array(_theta(self))
 
+    def theta_values(self) -> tuple[float, float, float]:
+        """θ of :meth:`theta` as plain floats, for the scalar hot paths."""
+        return _theta(self)
+
 
 #: The paper's arm (Section 5.1).
 PAPER_ARM = ArmParameters()

@@ -18,7 +18,15 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .arm import PAPER_ARM, ArmParameters, OperationalTerms, jacobian, operational_space_terms, regressor
+from .arm import (
+    PAPER_ARM,
+    ArmParameters,
+    OperationalTerms,
+    check_nonsingular,
+    jacobian,
+    operational_space_terms,
+    regressor,
+)
 from .axis import InteractionAxis
 
 
@@ -253,5 +261,41 @@ def model_based_control(
     x_d: np.ndarray, x_d_dot: np.ndarray, x_d_ddot: np.ndarray, f: np.ndarray,
     K: float | np.ndarray, gamma: float, model: ArmParameters = PAPER_ARM,
 ) -> ControlOutput:  # fmt: skip
-    """Eqs. (14)-(15) with the operational-space terms of ``model`` evaluated at (q, q̇)."""
-    return computed_torque(operational_space_terms(q, q_dot, model), x, x_dot, x_d, x_d_dot, x_d_ddot, f, K, gamma)
+    """Eqs. (14)-(15) with the operational-space terms of ``model`` evaluated at (q, q̇).
+
+    For a scalar K (K·I) this takes a plain-float path for the 2×2 algebra, ten times faster than the matrices:
+    with q̇_r = J⁻¹ẋ_r and a_r = J⁻¹(ẍ_r − J̇q̇_r), eq. (14) is τ = Jᵀu = M a_r + C q̇_r + G + Jᵀ(K r + f)
+    (the derivation of :func:`components.arm.regressor`); it equals :func:`computed_torque` to rounding.
+    """
+    if np.ndim(K) != 0:
+        return computed_torque(operational_space_terms(q, q_dot, model), x, x_dot, x_d, x_d_dot, x_d_ddot, f, K,
+                               gamma)  # fmt: skip
+    check_nonsingular(q, model)
+    k, g = float(K), float(gamma)
+    q1, q2, w1, w2 = float(q[0]), float(q[1]), float(q_dot[0]), float(q_dot[1])
+    e1, e2 = float(x_d[0]) - float(x[0]), float(x_d[1]) - float(x[1])
+    ed1, ed2 = float(x_d_dot[0]) - float(x_dot[0]), float(x_d_dot[1]) - float(x_dot[1])
+    r1, r2 = ed1 + g * e1, ed2 + g * e2  # eq. (15)
+    vr1, vr2 = float(x_d_dot[0]) + g * e1, float(x_d_dot[1]) + g * e2  # ẋ_r
+    ar1, ar2 = float(x_d_ddot[0]) + g * ed1, float(x_d_ddot[1]) + g * ed2  # ẍ_r
+    s1, c1, s12, c12 = math.sin(q1), math.cos(q1), math.sin(q1 + q2), math.cos(q1 + q2)
+    l1, l2 = model.l1, model.l2
+    j11, j12, j21, j22 = -l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12
+    det = j11 * j22 - j12 * j21
+    w12 = w1 + w2
+    jd11, jd12 = -l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12
+    jd21, jd22 = -l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12
+    qr1, qr2 = (j22 * vr1 - j12 * vr2) / det, (-j21 * vr1 + j11 * vr2) / det  # q̇_r = J⁻¹ ẋ_r
+    b1, b2 = ar1 - (jd11 * qr1 + jd12 * qr2), ar2 - (jd21 * qr1 + jd22 * qr2)
+    a1, a2 = (j22 * b1 - j12 * b2) / det, (-j21 * b1 + j11 * b2) / det  # a_r
+    th1, th2, th3 = model.theta_values()
+    c2, s2 = math.cos(q2), math.sin(q2)
+    m11, m12, m22 = th1 + 2.0 * th3 * c2, th2 + th3 * c2, th2
+    h = th3 * s2
+    p1 = m11 * a1 + m12 * a2 - h * w2 * qr1 - h * w12 * qr2  # M a_r + C q̇_r (G = 0)
+    p2 = m12 * a1 + m22 * a2 + h * w1 * qr1
+    v1, v2 = k * r1 + float(f[0]), k * r2 + float(f[1])  # K r + f
+    tau = np.array([p1 + j11 * v1 + j21 * v2, p2 + j12 * v1 + j22 * v2])
+    u = np.array([(j22 * p1 - j21 * p2) / det + v1, (-j12 * p1 + j11 * p2) / det + v2])  # J⁻ᵀ(M a_r + C q̇_r) + K r + f
+    return ControlOutput(u=u, tau=tau, e=np.array([e1, e2]), r=np.array([r1, r2]), x_r_dot=np.array([vr1, vr2]),
+                         x_r_ddot=np.array([ar1, ar2]))  # fmt: skip

@@ -268,9 +268,9 @@ class PhriSlave(Fmi2Slave):
                 self.compute_outputs()  # the step uses the outputs of the inputs it was given
             self.advance(current_time, step_size)
             self.time = current_time + step_size
+            # computed when first read: a master that sets new inputs before reading (Gauss-Seidel) then pays
+            # for one evaluation per step, not two; one that reads first (Jacobi) gets the same values as before
             self._outputs_stale = True
-            self.compute_outputs()
-            self._outputs_stale = False
             return True
         except Exception:
             self._report(f"the step from t = {current_time:.9g} s", traceback.format_exc())

@@ -5,6 +5,7 @@
     python -m orchestrator export-ssp SCENARIO.yaml --out DIR    the predicting wiring as DIR/system.ssp
     python -m orchestrator run-ssp FILE.ssp [--out DIR]  run an SSP package with this master
     python -m orchestrator compare-engines DIR           run DIR/system.ssp in libcosim and Ecos, compare
+    python -m orchestrator bench --out DIR               speed: this master, a bare fmpy loop, libcosim, Ecos
 
 Exit codes: 0 done, 1 a fault during the run (results so far kept, marked incomplete), 2 bad input.
 """
@@ -20,7 +21,7 @@ from . import pipeline
 from .master import SetupError
 from .scenario import FitPhase, ScenarioError, load
 
-COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines")
+COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "bench")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -33,6 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     run_parser.add_argument("scenario", type=Path)
     run_parser.add_argument("--out", type=Path, help="output folder (default results/<scenario name>)")
     run_parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    run_parser.add_argument("--workers", type=int, help="processes for the runs of a phase (default: one per core)")
     check_parser = commands.add_parser("check", help="validate a scenario without running it")
     check_parser.add_argument("scenario", type=Path)
     export_parser = commands.add_parser("export-ssp", help="write the predicting wiring as an SSP 1.0 package")
@@ -45,7 +47,16 @@ def main(argv: list[str] | None = None) -> int:
     run_ssp_parser.add_argument("--algorithm", choices=("jacobi", "gauss-seidel"), default="jacobi")
     compare_parser = commands.add_parser("compare-engines", help="run an exported package in libcosim and Ecos")
     compare_parser.add_argument("directory", type=Path, help="a folder written by export-ssp")
+    bench_parser = commands.add_parser("bench", help="the speed benchmark (prints a table, writes DIR/bench.json)")
+    bench_parser.add_argument("--out", type=Path, required=True)
+    bench_parser.add_argument("--steps", type=int, default=20_000)
+    bench_parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args(argv)
+    if args.command == "bench":
+        from . import bench
+
+        print(bench.table(bench.run(args.out, args.steps, args.repeat)))
+        return 0
     if args.command == "run-ssp":
         return _run_ssp(args.ssp, args.out, args.algorithm)
     if args.command == "compare-engines":
@@ -71,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
             ssp_path, reference = export(scenario, args.out, None)
             print(f"wrote {ssp_path} and {reference}")
             return 0
-        return _run(scenario, args.out or Path("results") / scenario.name, args.quiet)
+        return _run(scenario, args.out or Path("results") / scenario.name, args.quiet, args.workers)
     except (ScenarioError, SetupError) as error:
         problems = getattr(error, "problems", [str(error)])
         for problem in problems:
@@ -96,7 +107,7 @@ def _run_ssp(path: Path, out: Path | None, algorithm: str) -> int:
     return 0
 
 
-def _run(scenario, out: Path, quiet: bool) -> int:
+def _run(scenario, out: Path, quiet: bool, workers: int | None = None) -> int:
     from tqdm import tqdm
 
     total = sum(len(p.runs) * round(((p.stop or scenario.stop) - scenario.start) / scenario.step)
@@ -115,7 +126,7 @@ def _run(scenario, out: Path, quiet: bool) -> int:
 
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        outcome = pipeline.run(scenario, out, progress, lambda: stopped[0] if stopped else None)
+        outcome = pipeline.run(scenario, out, progress, lambda: stopped[0] if stopped else None, workers)
     finally:
         bar.close()
         for sig, handler in previous.items():

@@ -61,6 +61,9 @@ class RunFault(RuntimeError):
         where = f"FMU '{instance}' at t = {time:.6g} s" if instance else f"the run stopped at t = {time:.6g} s"
         super().__init__(f"{where}: {cause}")
 
+    def __reduce__(self):  # results come back from worker processes
+        return (RunFault, (self.instance, self.time, self.cause))
+
 
 @dataclass
 class RunResult:
@@ -354,7 +357,6 @@ class Master:
         n_records = self.steps // system.record_every + 1
         records = np.full((n_records, len(names)), np.nan)
         times = np.full(n_records, np.nan)
-        readers = self._record_readers()
         routes = self._routes()
         started = clock.perf_counter()
         written = 0
@@ -362,23 +364,33 @@ class Master:
         now = system.start
         try:
             self._instantiate(routes)
-            every = system.record_every
+            recorded = self._recorded_buffers()
+            every, h, start, last = system.record_every, system.step, system.start, self.steps
             resample = system.record_after_inputs and system.algorithm == "jacobi"
-            for n in range(self.steps + 1):
-                now = communication_time(system.start, system.step, n)
-                self._communicate(routes, now)
+            steppers = [(self.instances[name], self.instances[name].slave.fmi2DoStep,
+                         self.instances[name].slave.component) for name in self.order]  # fmt: skip
+            sweep = self._sweep(routes) if system.algorithm == "gauss-seidel" else None
+            for n in range(last + 1):
+                now = communication_time(start, h, n)
+                if sweep is not None:
+                    sweep(now)
+                else:
+                    self._communicate(routes, now)
                 if resample:
                     for instance, _, _ in routes:
                         self._get(instance, now)
-                if n % every == 0 or n == self.steps:
-                    if written < n_records:
-                        times[written] = now
-                        records[written] = [reader() for reader in readers]
-                        written += 1
-                if n == self.steps:
+                if n % every == 0 or n == last:
+                    times[written] = now
+                    records[written] = [buffer[k] for buffer, k in recorded]
+                    written += 1
+                if n == last:
                     break
-                for name in self.order:
-                    self._call(self.instances[name], now, "doStep", now, system.step)
+                instance = None
+                try:
+                    for instance, do_step, component in steppers:
+                        do_step(component, now, h, 1)
+                except FMICallException as error:
+                    raise self._fault(instance, now, "fmi2DoStep", error) from None
                 if progress is not None and n % 1000 == 0:
                     progress(n)
                 if should_stop is not None:
@@ -424,19 +436,64 @@ class Master:
             if back:
                 self._set(instance, back, now)
 
+    def _sweep(self, routes: list) -> Callable[[float], None]:
+        """The Gauss-Seidel communication of :meth:`_communicate` as one flat loop over prebuilt tuples: the same
+        calls in the same order, without a method call per FMU and per direction (the master's own cost)."""
+        plan = []
+        for instance, forward, _ in routes:
+            copies = [(index, source.out_values, k) for index, source, k in forward]
+            plan.append((instance, instance.slave.component, instance.set_real, instance.in_vr, instance.in_values,
+                         len(instance.in_values), copies, instance.get_real, instance.out_vr, instance.out_values,
+                         len(instance.out_values)))  # fmt: skip
+        back = [(instance, instance.slave.component, instance.set_real, instance.in_vr, instance.in_values,
+                 len(instance.in_values), [(index, source.out_values, k) for index, source, k in copies])
+                for instance, _, copies in routes if copies]  # fmt: skip
+        isfinite = math.isfinite
+
+        def sweep(now: float) -> None:
+            instance, call = None, "fmi2SetReal"
+            try:
+                for instance, component, set_real, in_vr, in_values, n_in, copies, get_real, out_vr, out_values, \
+                        n_out in plan:  # fmt: skip
+                    if copies:
+                        for index, buffer, k in copies:
+                            in_values[index] = buffer[k]
+                        call = "fmi2SetReal"
+                        set_real(component, in_vr, n_in, in_values)
+                    if n_out:
+                        call = "fmi2GetReal"
+                        get_real(component, out_vr, n_out, out_values)
+                        if not isfinite(sum(out_values)):
+                            self._get(instance, now)  # names the variable that is not finite
+                call = "fmi2SetReal"
+                for instance, component, set_real, in_vr, in_values, n_in, copies in back:
+                    for index, buffer, k in copies:
+                        in_values[index] = buffer[k]
+                    set_real(component, in_vr, n_in, in_values)
+            except FMICallException as error:
+                raise self._fault(instance, now, call, error) from None
+
+        return sweep
+
     def _set(self, instance: Instance, copies: list, now: float) -> None:
         if not copies:
             return
         values = instance.in_values
         for index, source, source_index in copies:
             values[index] = source.out_values[source_index]
-        self._call(instance, now, "fmi2SetReal", instance.slave.component, instance.in_vr, len(values), values)
+        try:
+            instance.set_real(instance.slave.component, instance.in_vr, len(values), values)
+        except FMICallException as error:
+            raise self._fault(instance, now, "fmi2SetReal", error) from None
 
     def _get(self, instance: Instance, now: float) -> None:
         values = instance.out_values
         if not len(values):
             return
-        self._call(instance, now, "fmi2GetReal", instance.slave.component, instance.out_vr, len(values), values)
+        try:
+            instance.get_real(instance.slave.component, instance.out_vr, len(values), values)
+        except FMICallException as error:
+            raise self._fault(instance, now, "fmi2GetReal", error) from None
         if not math.isfinite(sum(values)):
             bad = next(n for n, v in zip(instance.outputs, values) if not math.isfinite(v))
             raise RunFault(instance.name, now, f"output {bad} is {values[instance.outputs.index(bad)]} "
@@ -446,21 +503,25 @@ class Master:
         try:
             return getattr(instance.slave, function)(*args)
         except FMICallException as error:
-            status = STATUS[error.status] if 0 <= error.status < len(STATUS) else str(error.status)
-            raise RunFault(instance.name, now, f"{function} returned {status}: "
-                                               f"{instance.last_message()}") from None  # fmt: skip
+            raise self._fault(instance, now, function, error) from None
 
-    def _record_readers(self) -> list[Callable[[], float]]:
-        readers = []
+    @staticmethod
+    def _fault(instance: Instance, now: float, function: str, error: FMICallException) -> RunFault:
+        status = STATUS[error.status] if 0 <= error.status < len(STATUS) else str(error.status)
+        call = function.removeprefix("fmi2")
+        call = call[0].lower() + call[1:]  # fmi2DoStep → doStep, as FMI users name the calls
+        return RunFault(instance.name, now, f"{call} returned {status}: {instance.last_message()}")
+
+    def _recorded_buffers(self) -> list[tuple[Any, int]]:
+        """Where each recorded signal is read from: an instance's output or input buffer, and the index in it."""
+        buffers = []
         for signal in self.system.record:
             instance = self.instances[signal.instance]
             if signal.variable in instance.outputs:
-                index = instance.outputs.index(signal.variable)
-                readers.append(lambda i=instance, k=index: i.out_values[k])
+                buffers.append((instance.out_values, instance.outputs.index(signal.variable)))
             else:
-                index = instance.inputs.index(signal.variable)
-                readers.append(lambda i=instance, k=index: i.in_values[k])
-        return readers
+                buffers.append((instance.in_values, instance.inputs.index(signal.variable)))
+        return buffers
 
     def _instantiate(self, routes: list) -> None:
         system = self.system
@@ -477,6 +538,7 @@ class Master:
             except Exception as error:
                 instance.slave = None
                 raise RunFault(name, system.start, f"fmi2Instantiate failed ({error}): {instance.last_message()}")
+            instance.set_real, instance.get_real = instance.slave.fmi2SetReal, instance.slave.fmi2GetReal
             self._call(instance, system.start, "setupExperiment", None, system.start, system.stop)
             self._call(instance, system.start, "enterInitializationMode")
             for port, value in self._start_values.get(name, []):

@@ -15,6 +15,7 @@ from components.rbf import NetworkFileError, RBFNetwork
 from . import metrics as metric_functions
 from . import plots
 from .master import Master, RunFault, RunResult, SetupError, System
+from .parallel import default_workers, run_all
 from .results import versions, write_csv, write_json
 from .scenario import FitPhase, Scenario, SimulatePhase, Signal
 
@@ -141,46 +142,59 @@ def run_file_stem(phase: str, run: str) -> str:
 
 
 def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = None,
-        should_stop: Callable[[], str | None] | None = None) -> Outcome:  # fmt: skip
-    """Run every phase in order; stop at the first fault, keeping what was recorded."""
+        should_stop: Callable[[], str | None] | None = None, workers: int | None = None) -> Outcome:  # fmt: skip
+    """Run the phases, each as soon as what it needs is there: the runs of every simulate phase that is ready go
+    to ``workers`` processes together (default: one per core; case 1's baseline runs beside the training), a fit
+    when its data phases are done. Stop at the first fault, keeping what was recorded."""
+    workers = default_workers() if workers is None else workers
     out = Path(out)
     networks = planned_networks(scenario, out)
     files = fmu_files(scenario)
     plan = systems(scenario, files, networks)
     masters = check(scenario, out)  # every check before anything runs or is written
     out.mkdir(parents=True, exist_ok=True)
-    outcomes: dict[str, PhaseOutcome] = {}
+    outcomes: dict[str, PhaseOutcome] = {
+        p.name: PhaseOutcome(p.name, "fit" if isinstance(p, FitPhase) else "simulate") for p in scenario.phases}
+    by_phase: dict[str, list] = {}
+    for planned, master in zip(plan, masters):
+        by_phase.setdefault(planned[0].name, []).append((planned, master))
     fault: RunFault | None = None
-    simulation = iter(zip(plan, masters))
+    done: set[str] = set()
+    remaining = list(scenario.phases)
     done_steps = 0
 
-    for phase in scenario.phases:
-        outcome = outcomes[phase.name] = PhaseOutcome(phase.name, "fit" if isinstance(phase, FitPhase) else "simulate")
-        if isinstance(phase, FitPhase):
-            outcome.network, outcome.fit = fit(phase, outcomes, networks[phase.name][0], scenario)
-            outcome.files += [outcome.network, write_json(out / f"{phase.name}.json", outcome.fit)]
-            continue
-        for _ in phase.runs:
-            (planned_phase, run_name, system), master = next(simulation)
+    while remaining and fault is None:
+        ready = [p for p in remaining if isinstance(p, SimulatePhase) and (p.network_from in done or p.network_from is None)]
+        if ready:
+            batch = [entry for phase in ready for entry in by_phase[phase.name]]
             offset = done_steps
-            result = master.run(None if progress is None else (lambda n, o=offset: progress(o + n)), should_stop)
-            done_steps += result.steps
-            outcome.runs[run_name] = result
-            stem = run_file_stem(phase.name, run_name)
-            outcome.files.append(write_csv(out / f"{stem}.csv", result))
-            outcome.files.append(write_json(out / f"{stem}.meta.json", _metadata(scenario, phase, run_name, system,
-                                                                                master, result)))  # fmt: skip
-            if not result.complete:
-                fault = result.fault
-                break
-        if fault is not None:
-            break
+            results = run_all([system for (_, _, system), _ in batch], [master for _, master in batch], workers,
+                              None if progress is None else (lambda n, o=offset: progress(o + n)), should_stop)  # fmt: skip
+            for ((phase, run_name, system), master), result in zip(batch, results):
+                done_steps += result.steps
+                outcomes[phase.name].runs[run_name] = result
+                stem = run_file_stem(phase.name, run_name)
+                outcomes[phase.name].files.append(write_csv(out / f"{stem}.csv", result))
+                outcomes[phase.name].files.append(write_json(out / f"{stem}.meta.json", _metadata(
+                    scenario, phase, run_name, system, master, result)))  # fmt: skip
+                if not result.complete and fault is None:
+                    fault = result.fault
+            done.update(p.name for p in ready)
+            remaining = [p for p in remaining if p not in ready]
+            continue
+        phase = next(p for p in remaining if isinstance(p, FitPhase) and set(p.data) <= done)
+        outcome = outcomes[phase.name]
+        outcome.network, outcome.fit = fit(phase, outcomes, networks[phase.name][0], scenario)
+        outcome.files += [outcome.network, write_json(out / f"{phase.name}.json", outcome.fit)]
+        done.add(phase.name)
+        remaining.remove(phase)
 
     complete = fault is None
     metrics = scenario_metrics(scenario, outcomes, complete)
     write_json(out / "metrics.json", metrics)
     figures = draw(scenario, outcomes, out) if complete else []
-    return Outcome(out, complete, list(outcomes.values()), metrics, fault, figures)
+    ran = [o for o in outcomes.values() if o.runs or o.fit is not None]
+    return Outcome(out, complete, ran, metrics, fault, figures)
 
 
 def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: System, master: Master,

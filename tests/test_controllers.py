@@ -232,3 +232,20 @@ def test_the_arm_lags_its_filtered_reference_only_with_the_step_mean_feedforward
     phase = [math.atan2(*np.linalg.lstsq(design, y[late], rcond=None)[0][[1, 0]]) for y in (ref, s)]
     lag = math.degrees(phase[0] - phase[1])
     assert low < lag < high
+
+
+def test_the_fast_computed_torque_equals_the_matrix_form():
+    rng = np.random.default_rng(11)
+    heavy = arm.ArmParameters(m1=1.3, m2=0.8, I1=0.004, I2=0.002, lc1=0.09, lc2=0.12)
+    for model in (arm.PAPER_ARM, heavy):
+        for _ in range(20):
+            q, q_dot = np.array([0.5, 0.9]) + 0.3 * rng.normal(size=2), rng.normal(size=2)
+            x, x_dot, x_d, x_d_dot, x_d_ddot, f = rng.normal(scale=0.1, size=(6, 2))
+            fast = ctl.model_based_control(q, q_dot, x, x_dot, x_d, x_d_dot, x_d_ddot, f, 50.0, 20.0, model)
+            matrix = ctl.computed_torque(arm.operational_space_terms(q, q_dot, model), x, x_dot, x_d, x_d_dot,
+                                         x_d_ddot, f, 50.0, 20.0)  # fmt: skip
+            for field in ("u", "tau", "e", "r", "x_r_dot", "x_r_ddot"):
+                np.testing.assert_allclose(getattr(fast, field), getattr(matrix, field), rtol=1e-11, atol=1e-13)
+    with pytest.raises(arm.SingularConfigurationError):
+        ctl.model_based_control(np.array([0.3, 0.0]), np.zeros(2), X0, np.zeros(2), X0, np.zeros(2), np.zeros(2),
+                                np.zeros(2), 50.0, 20.0)  # fmt: skip

@@ -103,7 +103,7 @@ def test_a_fault_in_an_fmu_stops_the_run_and_keeps_the_results(tmp_path):
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["complete"] is False
     assert json.loads((tmp_path / "baseline.meta.json").read_text())["complete"] is False
-    assert (tmp_path / "predict.csv").is_file()  # the phases before the fault are kept
+    assert (tmp_path / "train-a.csv").is_file()  # the runs beside and before the fault are kept
 
 
 def test_a_bad_scenario_is_one_clear_line(tmp_path):

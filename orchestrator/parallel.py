@@ -1,0 +1,69 @@
+"""The runs of one phase are independent simulations: run them in worker processes, one per core.
+
+Workers are started with 'spawn' (a fresh interpreter: no FMU, ctypes or thread state inherited), ignore SIGINT and
+SIGTERM, and stop after their current step when the parent, which receives the signal, sets the shared event.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Callable
+
+from .master import Master, RunFault, RunResult, System
+
+_STOP = None  # the worker's copy of the parent's stop event
+
+
+def _start_worker(stop) -> None:
+    global _STOP
+    _STOP = stop
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
+def _run(system: System) -> RunResult:
+    return Master(system).run(should_stop=lambda: "stopped" if _STOP.is_set() else None)
+
+
+def default_workers() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def run_all(systems: list[System], masters: list[Master], workers: int,
+            progress: Callable[[int], None] | None = None,
+            should_stop: Callable[[], str | None] | None = None) -> list[RunResult]:  # fmt: skip
+    """Results in the order of ``systems``; the masters (already checked) run here when one worker suffices."""
+    if workers <= 1 or len(systems) <= 1:
+        results, done = [], 0
+        for master in masters:
+            result = master.run(None if progress is None else (lambda n, o=done: progress(o + n)), should_stop)
+            done += result.steps
+            results.append(result)
+            if not result.complete:
+                break
+        return results
+    context = multiprocessing.get_context("spawn")
+    stop = context.Event()
+    reason = None
+    with ProcessPoolExecutor(max_workers=min(workers, len(systems)), mp_context=context, initializer=_start_worker,
+                             initargs=(stop,)) as pool:  # fmt: skip
+        futures = [pool.submit(_run, system) for system in systems]
+        pending, done_steps = set(futures), 0
+        while pending:
+            finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            for future in finished:
+                done_steps += future.result().steps
+                if progress is not None:
+                    progress(done_steps)
+            if reason is None and should_stop is not None:
+                reason = should_stop()
+                if reason:
+                    stop.set()
+        results = [future.result() for future in futures]
+    for result in results:
+        if reason and result.fault is not None and result.fault.instance is None:
+            result.fault = RunFault(None, result.fault.time, reason)  # the signal's name, which workers never see
+    return results
