@@ -293,6 +293,28 @@ def integrate(
     return ArmState(q1, q2, w1, w2)
 
 
+def end_effector_motion(
+    state: ArmState, tau: tuple[float, float], f: tuple[float, float], p: ArmParameters = PAPER_ARM
+) -> tuple[float, float, float, float, float, float]:
+    """x, ẋ, ẍ of the end effector (eqs. 1-3) for the state and the held inputs, as six plain floats.
+
+    The same numbers as :func:`forward_kinematics`, :func:`end_effector_velocity` and
+    :func:`end_effector_acceleration` with :func:`joint_acceleration`, without the arrays (the arm FMU's per-step
+    call).
+    """
+    q1, q2, w1, w2 = state.q1, state.q2, state.q1_dot, state.q2_dot
+    a1, a2 = _qdd(q1, q2, w1, w2, float(tau[0]), float(tau[1]), float(f[0]), float(f[1]), p, _theta(p))
+    s1, c1 = math.sin(q1), math.cos(q1)
+    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+    w12, a12 = w1 + w2, a1 + a2
+    x1, x2 = p.l1 * c1 + p.l2 * c12, p.l1 * s1 + p.l2 * s12
+    v1, v2 = -p.l1 * s1 * w1 - p.l2 * s12 * w12, p.l1 * c1 * w1 + p.l2 * c12 * w12
+    # ẍ = J̇ q̇ + J q̈, written out
+    acc1 = -p.l1 * (c1 * w1 * w1 + s1 * a1) - p.l2 * (c12 * w12 * w12 + s12 * a12)
+    acc2 = -p.l1 * (s1 * w1 * w1 - c1 * a1) - p.l2 * (s12 * w12 * w12 - c12 * a12)
+    return x1, x2, v1, v2, acc1, acc2
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # Operational-space dynamics (eqs. 5-7)
 # ---------------------------------------------------------------------------------------------------------------

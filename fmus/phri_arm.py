@@ -62,22 +62,20 @@ class PhriArm(PhriSlave):
         if self.substeps < 1:
             raise ValueError(f"substeps must be at least 1, got {self.substeps}")
         self.state = arm.ArmState(self.q0[0], self.q0[1], self.q0_dot[0], self.q0_dot[1])
-        self.x_ddot[:] = [0.0, 0.0]
+        self.x_ddot[:] = [0.0, 0.0]  # no step yet
         self._publish()
 
     def advance(self, t: float, h: float) -> None:
         self.state = arm.integrate(self.state, self.tau, self.f, h, self.params, self.substeps)
-        q, q_dot = self.state.q, self.state.q_dot
-        q_ddot = arm.joint_acceleration(q, q_dot, self.tau, self.f, self.params)
-        self.x_ddot[:] = arm.end_effector_acceleration(q, q_dot, q_ddot, self.params).tolist()
-        self._publish()
+        self._publish(with_acceleration=True)
 
-    def _publish(self) -> None:
-        q, q_dot = self.state.q, self.state.q_dot
-        self.q[:] = q.tolist()
-        self.q_dot[:] = q_dot.tolist()
-        self.x[:] = arm.forward_kinematics(q, self.params).tolist()
-        self.x_dot[:] = arm.end_effector_velocity(q, q_dot, self.params).tolist()
+    def _publish(self, with_acceleration: bool = False) -> None:
+        s = self.state
+        x1, x2, v1, v2, a1, a2 = arm.end_effector_motion(s, self.tau, self.f, self.params)
+        self.q[0], self.q[1], self.q_dot[0], self.q_dot[1] = s.q1, s.q2, s.q1_dot, s.q2_dot
+        self.x[0], self.x[1], self.x_dot[0], self.x_dot[1] = x1, x2, v1, v2
+        if with_acceleration:  # the acceleration at the end of the step, with the inputs held over it
+            self.x_ddot[0], self.x_ddot[1] = a1, a2
 
     def hidden_state(self) -> dict:
         s = self.state

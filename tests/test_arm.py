@@ -148,3 +148,15 @@ def test_non_finite_inputs_are_refused_not_propagated():
         arm.integrate(arm.ArmState(0.5, 0.5), (math.nan, 0.0), (0.0, 0.0), 1e-3)
     with pytest.raises(arm.NonFiniteStateError):
         arm.inverse_kinematics(np.array([math.inf, 0.0]))
+
+
+def test_end_effector_motion_matches_the_array_functions():
+    rng = np.random.default_rng(5)
+    for q in CONFIGS:
+        q_dot, tau, f = rng.normal(size=(3, 2))
+        state = arm.ArmState(q[0], q[1], q_dot[0], q_dot[1])
+        x1, x2, v1, v2, a1, a2 = arm.end_effector_motion(state, tau, f)
+        q_ddot = arm.joint_acceleration(q, q_dot, tau, f)
+        np.testing.assert_allclose([x1, x2], arm.forward_kinematics(q), rtol=1e-14, atol=1e-16)
+        np.testing.assert_allclose([v1, v2], arm.end_effector_velocity(q, q_dot), rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose([a1, a2], arm.end_effector_acceleration(q, q_dot, q_ddot), rtol=1e-12, atol=1e-14)
