@@ -64,10 +64,11 @@ def interface_files(scenario: Scenario) -> dict[str, Path]:
             for instance, ref in scenario.fmus.items() if ref.interface is not None}  # fmt: skip
 
 
-def _parameters(scenario: Scenario, phase: SimulatePhase, run_parameters: dict, network: tuple[str, Path, tuple] | None
-                ) -> dict[str, dict[str, Any]]:  # fmt: skip
+def run_parameters(scenario: Scenario, phase: SimulatePhase, overrides: dict, network: tuple[str, Path, tuple] | None
+                   ) -> dict[str, dict[str, Any]]:  # fmt: skip
+    """The parameters of one run: the instances', then the phase's, then the run's, then the network it loads."""
     merged: dict[str, dict[str, Any]] = {name: dict(ref.parameters) for name, ref in scenario.fmus.items()}
-    for layer in (phase.parameters, run_parameters):
+    for layer in (phase.parameters, overrides):
         for instance, values in layer.items():
             merged.setdefault(instance, {}).update(values)
     if network is not None:
@@ -93,7 +94,7 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
         for run in phase.runs:
             system = System(
                 fmus=files, connections=scenario.connections,
-                parameters=_parameters(scenario, phase, run.parameters, network),
+                parameters=run_parameters(scenario, phase, run.parameters, network),
                 step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop,
                 algorithm=scenario.algorithm, order=scenario.order, record=scenario.record,
                 record_every=scenario.record_every, interfaces=interface_files(scenario),

@@ -240,7 +240,7 @@ def export(scenario: Scenario, out: Path, progress=None) -> tuple[Path, Path]:
     network = phase.network_file
     if phase.network_from is not None:
         network = _train_for(scenario, phase.network_from, out / "training", progress)
-    parameters = pipeline._parameters(scenario, phase, phase.runs[0].parameters, None)
+    parameters = pipeline.run_parameters(scenario, phase, phase.runs[0].parameters, None)
     if network is not None:
         estimator = phase.network_instance
         baked = out / "fmus" / f"{Path(files[estimator]).stem}-trained.fmu"
