@@ -6,6 +6,7 @@
     python -m orchestrator run-ssp FILE.ssp [--out DIR]  run an SSP package with this master
     python -m orchestrator compare-engines DIR           run DIR/system.ssp in libcosim and Ecos, compare
     python -m orchestrator bench --out DIR               speed: this master, a bare fmpy loop, libcosim, Ecos
+    python -m orchestrator sweep FILE --out DIR [--scheduler ADDRESS] [--workers N]   a study on dask.distributed
 
 Exit codes: 0 done, 1 a fault during the run (results so far kept, marked incomplete), 2 bad input.
 """
@@ -21,7 +22,7 @@ from . import pipeline
 from .master import SetupError
 from .scenario import FitPhase, ScenarioError, load
 
-COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "bench")
+COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "bench", "sweep")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,7 +52,15 @@ def main(argv: list[str] | None = None) -> int:
     bench_parser.add_argument("--out", type=Path, required=True)
     bench_parser.add_argument("--steps", type=int, default=20_000)
     bench_parser.add_argument("--repeat", type=int, default=3)
+    sweep_parser = commands.add_parser("sweep", help="run every variant of a sweep file on dask.distributed")
+    sweep_parser.add_argument("sweep", type=Path)
+    sweep_parser.add_argument("--out", type=Path, required=True)
+    sweep_parser.add_argument("--scheduler", help="address of a running dask scheduler (default: a local cluster)")
+    sweep_parser.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
+    sweep_parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
+    if args.command == "sweep":
+        return _sweep(args)
     if args.command == "bench":
         from . import bench
 
@@ -89,6 +98,23 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {problem if problem.startswith(str(args.scenario)) else f'{args.scenario}: {problem}'}",
                   file=sys.stderr)  # fmt: skip
         return 2
+
+
+def _sweep(args) -> int:
+    from . import sweep
+
+    try:
+        study = sweep.load_sweep(args.sweep)
+        rows = sweep.run(study, args.out, args.scheduler, args.workers, progress=not args.quiet)
+    except (ScenarioError, SetupError) as error:
+        for problem in getattr(error, "problems", [str(error)]):
+            print(f"error: {problem}", file=sys.stderr)
+        return 2
+    failed = [r for r in rows if r["status"] != "complete"]
+    print(f"{len(rows)} variants, {len(rows) - len(failed)} complete, {len(failed)} failed: {args.out / 'sweep.csv'}")
+    for row in failed:
+        print(f"  {row['variant']}: {row['error']}")
+    return 0
 
 
 def _run_ssp(path: Path, out: Path | None, algorithm: str) -> int:

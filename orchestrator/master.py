@@ -44,6 +44,29 @@ from .scenario import Connection, Signal, steps_between, suggest
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
+#: FMU file → its extraction, kept for the life of the process (sweep workers: extract once, reuse per task)
+_EXTRACTIONS: dict[tuple[str, float], str] | None = None
+
+
+def keep_extractions() -> None:
+    """From now on this process extracts each FMU file once and reuses the folder; removed at exit."""
+    global _EXTRACTIONS
+    if _EXTRACTIONS is None:
+        import atexit
+
+        _EXTRACTIONS = {}
+        atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True) for d in _EXTRACTIONS.values()])
+
+
+def _extract(path: Path) -> tuple[str, bool]:
+    """An extraction folder for the FMU, and whether the run owns it (and must remove it)."""
+    if _EXTRACTIONS is None:
+        return extract(str(path)), True
+    key = (str(Path(path).resolve()), Path(path).stat().st_mtime)
+    if key not in _EXTRACTIONS:
+        _EXTRACTIONS[key] = extract(str(path))
+    return _EXTRACTIONS[key], False
+
 
 class SetupError(ValueError):
     """The system cannot be built: unknown variable, bad connection, bad parameter, unreadable FMU."""
@@ -147,6 +170,7 @@ class Instance:
         self.feedthrough_inputs = self._feedthrough_inputs(md)
         self.slave: FMU2Slave | None = None
         self.directory: str | None = None
+        self.owns_directory = True
         self.messages: deque[str] = deque(maxlen=20)
         self.inputs: list[str] = []  # connected inputs, in buffer order
         self.outputs: list[str] = []  # outputs read each step, in buffer order
@@ -528,7 +552,7 @@ class Master:
         for name in self.order:
             instance = self.instances[name]
             instance.allocate()
-            instance.directory = extract(str(instance.path))
+            instance.directory, instance.owns_directory = _extract(instance.path)
             instance.slave = FMU2Slave(guid=instance.md.guid, unzipDirectory=instance.directory,
                                        modelIdentifier=instance.md.coSimulation.modelIdentifier,
                                        instanceName=name)  # fmt: skip
@@ -562,7 +586,8 @@ class Master:
                     pass
                 instance.slave = None
             if instance.directory:
-                shutil.rmtree(instance.directory, ignore_errors=True)
+                if instance.owns_directory:
+                    shutil.rmtree(instance.directory, ignore_errors=True)
                 instance.directory = None
 
 

@@ -71,3 +71,31 @@ def force(path: Path, title: str, series: list[tuple[str, np.ndarray, np.ndarray
         axes.plot(time, values, linewidth=1.0, label=label)
     axes.legend(loc="upper right", fontsize=8)
     return _save(figure, path)
+
+
+def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str) -> Path:
+    """A sweep against one parameter: rms interaction force of both controllers (top), the chosen metric (bottom)."""
+    rows = sorted(rows, key=lambda r: r[parameter])
+    x = [r[parameter] for r in rows]
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 5.0), dpi=110, sharex=True)
+    top.set_title(title, fontsize=10)
+    for key, label in (("impedance.rms_force", "impedance control (baseline)"),
+                       ("proposed.rms_force", "estimated intention")):  # fmt: skip
+        if all(key in r for r in rows):
+            top.plot(x, [r[key] for r in rows], "o-", label=label)
+    top.set_yscale("log")
+    top.set_ylabel("rms interaction force (N)")
+    top.legend(fontsize=8)
+    bottom.plot(x, [r.get(metric, float("nan")) for r in rows], "o-", color="tab:green")
+    bottom.set_ylabel(metric)
+    bottom.set_xlabel(parameter)
+    for axes in (top, bottom):
+        axes.grid(True, alpha=0.3)
+    if min(x) > 0 and max(x) / min(x) >= 8:
+        from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+        bottom.set_xscale("log")
+        bottom.set_xticks(x)
+        bottom.xaxis.set_major_formatter(ScalarFormatter())
+        bottom.xaxis.set_minor_formatter(NullFormatter())
+    return _save(figure, path)

@@ -165,11 +165,49 @@ TOP_KEYS = ("name", "description", "extends", "step", "start", "stop", "algorith
             "record", "record_every", "metrics", "phases", "report")  # fmt: skip
 
 
-def load(path: str | Path) -> Scenario:
-    """Read, merge and validate a scenario; raise :class:`ScenarioError` on the first problem."""
+def load(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
+    """Read, merge and validate a scenario; raise :class:`ScenarioError` on the first problem.
+
+    ``overrides`` set values by dotted path in the merged file before it is validated, e.g.
+    ``phases.predict.parameters.human.stiffness_scale`` or ``fmus.controller.parameters.x_0[2]`` (a phase is found
+    by its name, ``[k]`` is the k-th element of a list, from 1): what a sweep varies.
+    """
     path = Path(path)
     raw, sources = _read_merged(path, ())
+    for target, value in (overrides or {}).items():
+        set_by_path(raw, target, value, path)
     return _Validator(path, sources).scenario(raw)
+
+
+def set_by_path(raw: dict, target: str, value: Any, path: Path | str = "") -> None:
+    """Set ``value`` at the dotted ``target`` in a scenario mapping (creating mappings on the way)."""
+    parts = target.split(".")
+    node: Any = raw
+    for depth, part in enumerate(parts):
+        last = depth == len(parts) - 1
+        name, index = (part[: part.index("[")], int(part[part.index("[") + 1: -1])) if part.endswith("]") else (part, None)
+        if isinstance(node, list):  # the phases: by name
+            match = [p for p in node if isinstance(p, dict) and p.get("name") == name]
+            if not match:
+                names = [str(p.get("name")) for p in node if isinstance(p, dict)]
+                raise ScenarioError(path, target, f"no phase '{name}'{suggest(name, names)}")
+            node = match[0]
+            continue
+        if not isinstance(node, dict):
+            raise ScenarioError(path, target, f"'{'.'.join(parts[:depth])}' is not a mapping")
+        if index is not None:
+            vector = node.get(name)
+            if not isinstance(vector, list) or not 1 <= index <= len(vector):
+                raise ScenarioError(path, target, f"'{name}' has no element {index}")
+            if last:
+                vector[index - 1] = value
+            else:
+                node = vector[index - 1]
+            continue
+        if last:
+            node[name] = value
+        else:
+            node = node.setdefault(name, {})
 
 
 def _read_yaml(path: Path) -> dict:

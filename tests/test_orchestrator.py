@@ -162,11 +162,20 @@ def test_scenario_errors_name_the_field(tmp_path, text, message):
 
 
 def test_the_shipped_scenarios_are_valid():
-    paths = [p for p in sorted((REPO / "scenarios").rglob("*.yaml")) if p.parent.name != "generalisation"]
+    # the generalisation scenarios and the sweeps' base need case 1's trained network; sweep files are not scenarios
+    paths = [p for p in sorted((REPO / "scenarios").rglob("*.yaml"))
+             if p.parent.name != "generalisation" and not p.name.startswith("sweep_")]  # fmt: skip
     assert len(paths) >= 12
     for path in paths:
         scenario = load(path)
         pipeline.check(scenario, Path("/nonexistent"), build=True)
+
+
+def test_the_shipped_sweeps_are_valid():
+    from orchestrator.sweep import load_sweep
+
+    for name, count in (("sweep_stiffness.yaml", 9), ("sweep_frequency.yaml", 9)):
+        assert len(load_sweep(REPO / "scenarios" / name).variants) == count
 
 
 def test_a_missing_network_file_names_the_field(tmp_path):

@@ -1,0 +1,131 @@
+"""Sweeps on dask.distributed: a real scheduler and worker on loopback, failures recorded, resumption, identity."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from orchestrator.scenario import ScenarioError, load
+from orchestrator.sweep import load_sweep, variant_overrides
+
+HERE = Path(__file__).parent
+REPO = HERE.parent
+SMALL_SWEEP = HERE / "sweeps" / "small_sweep.yaml"
+DASK = Path(sys.executable).with_name("dask")
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def scheduler(tmp_path_factory):
+    """A `dask scheduler` and one `dask worker` on loopback, as separate processes."""
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    logs = tmp_path_factory.mktemp("dask")
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    scheduler_process = subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                                          "--no-dashboard"], stdout=open(logs / "scheduler.log", "w"),
+                                         stderr=subprocess.STDOUT, env=env)  # fmt: skip
+    worker_process = None
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                break
+            except OSError:
+                time.sleep(0.3)
+        else:
+            pytest.fail("the dask scheduler did not start: " + (logs / "scheduler.log").read_text()[-500:])
+        worker_process = subprocess.Popen([str(DASK), "worker", address, "--nworkers", "1", "--nthreads", "1",
+                                           "--no-dashboard"], stdout=open(logs / "worker.log", "w"),
+                                          stderr=subprocess.STDOUT, env=env, cwd=REPO)  # fmt: skip
+        yield address
+    finally:
+        for process in (worker_process, scheduler_process):
+            if process is not None:
+                process.terminate()
+                try:
+                    process.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+
+
+def _sweep(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "orchestrator", "sweep", *args, "--quiet"], capture_output=True,
+                          text=True, cwd=REPO, timeout=600)  # fmt: skip
+
+
+def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp_path):
+    completed = _sweep(str(SMALL_SWEEP), "--out", str(tmp_path), "--scheduler", scheduler)
+    assert completed.returncode == 0, completed.stderr[-2000:]
+    rows = list(csv.DictReader((tmp_path / "sweep.csv").open()))
+    assert [(r["K"], r["mode"]) for r in rows] == [("30.0", "intention"), ("30.0", "bogus"), ("50.0", "intention"),
+                                                   ("50.0", "bogus")]  # fmt: skip
+    good = [r for r in rows if r["mode"] == "intention"]
+    bad = [r for r in rows if r["mode"] == "bogus"]
+    assert all(r["status"] == "complete" and float(r["force_reduction"]) > 0 for r in good)
+    assert all(r["status"] == "failed" and "mode must be one of impedance, intention, got 'bogus'" in r["error"]
+               for r in bad)  # fmt: skip
+    assert (tmp_path / "small_sweep_K.png").is_file()
+    timing = json.loads((tmp_path / "sweep.json").read_text())
+    assert timing["workers"] == 1 and timing["variants_run"] == 4
+
+    # started again with the same --out, nothing is run again
+    again = _sweep(str(SMALL_SWEEP), "--out", str(tmp_path), "--scheduler", scheduler)
+    assert again.returncode == 0
+    assert json.loads((tmp_path / "sweep.json").read_text())["variants_skipped"] == 4
+    assert list(csv.DictReader((tmp_path / "sweep.csv").open())) == rows
+
+
+def test_a_variant_gives_what_it_gives_alone(tmp_path):
+    """The sweep's variant equals the same scenario run on its own (here with the local cluster)."""
+    sweep = load_sweep(SMALL_SWEEP)
+    completed = _sweep(str(SMALL_SWEEP), "--out", str(tmp_path / "sweep"), "--workers", "2")
+    assert completed.returncode == 0, completed.stderr[-2000:]
+    from orchestrator import pipeline
+
+    alone = pipeline.run(load(sweep.base, variant_overrides(sweep, sweep.variants[2])), tmp_path / "alone", workers=1)
+    variant = json.loads((tmp_path / "sweep" / "variants" / "v0002" / "metrics.json").read_text())
+    assert variant == alone.metrics
+    assert (tmp_path / "sweep" / "variants" / "v0002" / "predict.csv").read_bytes() == \
+        (tmp_path / "alone" / "predict.csv").read_bytes()  # fmt: skip
+
+
+def test_a_bad_sweep_file_is_one_clear_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"name: x\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
+                   "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [1.0]}\nseed: 3\n")  # fmt: skip
+    completed = _sweep(str(bad), "--out", str(tmp_path / "out"))
+    assert completed.returncode == 2
+    assert "seed: unknown key" in completed.stderr and "Traceback" not in completed.stderr
+    wrong_target = tmp_path / "target.yaml"
+    wrong_target.write_text(f"name: x\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
+                            "grid:\n  K: {targets: [phases.predcit.parameters.controller.K], values: [1.0]}\n")  # fmt: skip
+    completed = _sweep(str(wrong_target), "--out", str(tmp_path / "out"))
+    assert completed.returncode == 2 and "no phase 'predcit' (did you mean 'predict'?)" in completed.stderr
+
+
+def test_random_samples_are_reproducible(tmp_path):
+    spec = tmp_path / "random.yaml"
+    spec.write_text(f"name: r\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\nrandom:\n"
+                    "  samples: 5\n  seed: 7\n  parameters:\n"
+                    "    K: {targets: [fmus.controller.parameters.K], uniform: [20.0, 80.0]}\n")  # fmt: skip
+    first, second = load_sweep(spec), load_sweep(spec)
+    assert first.variants == second.variants and len(first.variants) == 5
+    assert all(20.0 <= v["K"] <= 80.0 for v in first.variants)
+    with pytest.raises(ScenarioError, match="random.seed"):
+        spec.write_text(spec.read_text().replace("seed: 7", "seed: seven"))
+        load_sweep(spec)
