@@ -112,8 +112,9 @@ def check(scenario: Scenario, out: Path, build: bool = True) -> list[Master]:
     """Build every master the scenario needs (all checks, nothing run, nothing written); every problem found."""
     files = fmu_files(scenario, build)
     masters, problems = [], []
-    planned = {path for path, _ in planned_networks(scenario, out).values()}
-    for _, _, system in systems(scenario, files, planned_networks(scenario, out)):
+    networks = planned_networks(scenario, out)
+    planned = {path for path, _ in networks.values()}
+    for _, _, system in systems(scenario, files, networks):
         try:
             masters.append(Master(system))
             _check_network_files(system, planned)

@@ -20,7 +20,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .scenario import ScenarioError, _read_yaml, suggest
 
@@ -271,8 +270,3 @@ def plot(out: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> list[Path]:
         drawn.append(plots.sweep(out / f"{sweep.name}_{parameter.name}.png", f"{sweep.name}: {sweep.metric}",
                                  parameter.name, done, sweep.metric))  # fmt: skip
     return drawn
-
-
-def dump(sweep: Sweep) -> str:
-    """The variants as YAML, for a reader who wants to see what will run."""
-    return yaml.safe_dump([{"variant": variant_id(i), **v} for i, v in enumerate(sweep.variants)], sort_keys=False)
