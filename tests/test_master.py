@@ -100,6 +100,13 @@ def test_bad_connections_are_refused_before_anything_runs(test_fmus, connections
     assert any(message in problem for problem in caught.value.problems), caught.value.problems
 
 
+def test_a_connection_between_incompatible_types_is_refused(test_fmus):
+    system = System(fmus={"integrator": test_fmus["integrator"], "faulty": test_fmus["faulty"]},
+                    connections=(_connection("integrator.x -> faulty.count"),))  # fmt: skip
+    with pytest.raises(SetupError, match="integrator.x is Real but faulty.count is Integer"):
+        Master(system)
+
+
 def test_unconnected_inputs_are_listed(test_fmus):
     system = _loop_system(test_fmus, "gauss-seidel")
     system.connections = (_connection("integrator.x -> gain.u"),)

@@ -15,6 +15,9 @@ class PhriTestFaulty(PhriSlave):
                       get=lambda: self.fault_kind, set=lambda v: setattr(self, "fault_kind", v))
         self.real("u", "input", "1", "input", get=lambda: self.u, set=lambda v: setattr(self, "u", v))
         self.real("y", "output", "1", "the input, until the fault", get=lambda: self.y)
+        self.count = 0
+        self.discrete("integer", "count", "input", "an Integer input (for type checks)", get=lambda: self.count,
+                      set=lambda v: setattr(self, "count", int(v)))
 
     def advance(self, t, h):
         if t + h >= self.fail_at and self.fault_kind == "exception":
