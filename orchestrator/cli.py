@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         scenario = load(args.scenario)
         if args.command == "check":
-            masters = pipeline.check(scenario, Path("results") / scenario.name)
+            masters = [master for _, master in pipeline.check(scenario, Path("results") / scenario.name)]
             print(f"{args.scenario}: ok ({len(masters)} simulation(s), {len(scenario.phases)} phase(s))")
             for line in sorted({i for m in masters for i in m.unconnected_inputs}):
                 print(f"  unconnected input (kept at its start value): {line}")

@@ -387,19 +387,15 @@ class Master:
         fault: RunFault | None = None
         now = system.start
         try:
-            self._instantiate(routes)
+            exchange = self._instantiate(routes)
             recorded = self._recorded_buffers()
             every, h, start, last = system.record_every, system.step, system.start, self.steps
             resample = system.record_after_inputs and system.algorithm == "jacobi"
             steppers = [(self.instances[name], self.instances[name].slave.fmi2DoStep,
                          self.instances[name].slave.component) for name in self.order]  # fmt: skip
-            sweep = self._sweep(routes) if system.algorithm == "gauss-seidel" else None
             for n in range(last + 1):
                 now = communication_time(start, h, n)
-                if sweep is not None:
-                    sweep(now)
-                else:
-                    self._communicate(routes, now)
+                exchange(now)
                 if resample:
                     for instance, _, _ in routes:
                         self._get(instance, now)
@@ -446,23 +442,17 @@ class Master:
             routes.append((instance, forward, back))
         return routes
 
-    def _communicate(self, routes: list, now: float) -> None:
-        if self.system.algorithm == "jacobi":
-            for instance, _, _ in routes:
-                self._get(instance, now)
-            for instance, forward, _ in routes:
-                self._set(instance, forward, now)
-            return
+    def _jacobi_exchange(self, routes: list, now: float) -> None:
+        """Jacobi: every output read, then every input set (each feedthrough connection a step late)."""
+        for instance, _, _ in routes:
+            self._get(instance, now)
         for instance, forward, _ in routes:
             self._set(instance, forward, now)
-            self._get(instance, now)
-        for instance, _, back in routes:
-            if back:
-                self._set(instance, back, now)
 
     def _sweep(self, routes: list) -> Callable[[float], None]:
-        """The Gauss-Seidel communication of :meth:`_communicate` as one flat loop over prebuilt tuples: the same
-        calls in the same order, without a method call per FMU and per direction (the master's own cost)."""
+        """Gauss-Seidel: in the master's order each FMU's inputs set, then its outputs read; then the inputs whose
+        source comes later set again. One flat loop over prebuilt tuples, without a method call per FMU and per
+        direction (the master's own cost is what this saves)."""
         plan = []
         for instance, forward, _ in routes:
             copies = [(index, source.out_values, k) for index, source, k in forward]
@@ -488,7 +478,7 @@ class Master:
                         call = "fmi2GetReal"
                         get_real(component, out_vr, n_out, out_values)
                         if not isfinite(sum(out_values)):
-                            self._get(instance, now)  # names the variable that is not finite
+                            self._not_finite(instance, now)
                 call = "fmi2SetReal"
                 for instance, component, set_real, in_vr, in_values, n_in, copies in back:
                     for index, buffer, k in copies:
@@ -519,9 +509,15 @@ class Master:
         except FMICallException as error:
             raise self._fault(instance, now, "fmi2GetReal", error) from None
         if not math.isfinite(sum(values)):
-            bad = next(n for n, v in zip(instance.outputs, values) if not math.isfinite(v))
-            raise RunFault(instance.name, now, f"output {bad} is {values[instance.outputs.index(bad)]} "
-                                               f"({instance.last_message()})")  # fmt: skip
+            self._not_finite(instance, now)
+
+    @staticmethod
+    def _not_finite(instance: Instance, now: float) -> None:
+        """Raise the fault naming the first output of the instance's buffer that is NaN or infinite."""
+        values = instance.out_values
+        bad = next(n for n, v in zip(instance.outputs, values) if not math.isfinite(v))
+        raise RunFault(instance.name, now, f"output {bad} is {values[instance.outputs.index(bad)]} "
+                                           f"({instance.last_message()})")  # fmt: skip
 
     def _call(self, instance: Instance, now: float, function: str, *args: Any) -> Any:
         try:
@@ -547,7 +543,9 @@ class Master:
                 buffers.append((instance.in_values, instance.inputs.index(signal.variable)))
         return buffers
 
-    def _instantiate(self, routes: list) -> None:
+    def _instantiate(self, routes: list) -> Callable[[float], None]:
+        """Instantiate and initialise every FMU, the values propagated along the connections before the first step;
+        return the exchange of values at a communication point that the run then repeats."""
         system = self.system
         for name in self.order:
             instance = self.instances[name]
@@ -568,10 +566,14 @@ class Master:
             for port, value in self._start_values.get(name, []):
                 setter = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean", "String": "setString"}
                 self._call(instance, system.start, setter[port.type], [port.vr], [value])
-        # values propagated along the connections before the first step, in the master's order
-        self._communicate(routes, system.start)
+        if system.algorithm == "gauss-seidel":
+            exchange = self._sweep(routes)
+        else:
+            exchange = lambda now: self._jacobi_exchange(routes, now)  # noqa: E731
+        exchange(system.start)  # in initialisation mode, in the master's order
         for name in self.order:
             self._call(self.instances[name], system.start, "exitInitializationMode")
+        return exchange
 
     def _free(self) -> None:
         for instance in self.instances.values():

@@ -108,21 +108,23 @@ def planned_networks(scenario: Scenario, out: Path) -> dict[str, tuple[Path, tup
             if isinstance(p, FitPhase)}  # fmt: skip
 
 
-def check(scenario: Scenario, out: Path, build: bool = True) -> list[Master]:
-    """Build every master the scenario needs (all checks, nothing run, nothing written); every problem found."""
+def check(scenario: Scenario, out: Path, build: bool = True) -> list[tuple[tuple[SimulatePhase, str, System], Master]]:
+    """Every simulation the scenario will run, with its master built (all checks, nothing run, nothing written);
+    every problem found."""
     files = fmu_files(scenario, build)
-    masters, problems = [], []
+    checked, problems = [], []
     networks = planned_networks(scenario, out)
     planned = {path for path, _ in networks.values()}
-    for _, _, system in systems(scenario, files, networks):
+    for entry in systems(scenario, files, networks):
+        system = entry[2]
         try:
-            masters.append(Master(system))
+            checked.append((entry, Master(system)))
             _check_network_files(system, planned)
         except SetupError as error:
             problems += error.problems
     if problems:
         raise SetupError(list(dict.fromkeys(problems)))  # the same wiring fault in every run is said once
-    return masters
+    return checked
 
 
 def _check_network_files(system: System, planned: set[Path]) -> None:
@@ -151,14 +153,12 @@ def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = 
     workers = default_workers() if workers is None else workers
     out = Path(out)
     networks = planned_networks(scenario, out)
-    files = fmu_files(scenario)
-    plan = systems(scenario, files, networks)
-    masters = check(scenario, out)  # every check before anything runs or is written
+    checked = check(scenario, out)  # every check before anything runs or is written
     out.mkdir(parents=True, exist_ok=True)
     outcomes: dict[str, PhaseOutcome] = {
         p.name: PhaseOutcome(p.name, "fit" if isinstance(p, FitPhase) else "simulate") for p in scenario.phases}
     by_phase: dict[str, list] = {}
-    for planned, master in zip(plan, masters):
+    for planned, master in checked:
         by_phase.setdefault(planned[0].name, []).append((planned, master))
     fault: RunFault | None = None
     done: set[str] = set()
