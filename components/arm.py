@@ -3,16 +3,17 @@
 Joint space:        M(q) q̈ + C(q, q̇) q̇ + G(q) = τ − Jᵀ(q) f          (eq. 4)
 Operational space:  M_R ẍ + C_R ẋ + G_R = u − f,  u = J⁻ᵀ τ             (eqs. 5, 6)
 
-The hot paths (forward dynamics, the integrator) work on plain floats: for 2×2 algebra this is several times faster
-than numpy, and the FMU calls them once per macro step. The public matrix functions return numpy arrays.
+Everything is plain floats (vectors and matrices as tuples, :mod:`components.linalg`): the FMUs run this code in any
+Python host with the standard library only, and for 2×2 algebra plain floats are several times faster than numpy.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
-import numpy as np
+from .linalg import Matrix, Vector, inverse2, mat_mul, mat_vec, transpose
 
 #: |det J| below this (m²) is treated as a singular configuration: J⁻¹ would amplify errors by more than 1e8.
 SINGULARITY_TOLERANCE = 1e-8
@@ -55,16 +56,12 @@ class ArmParameters:
         if self.l1 <= 0.0 or self.l2 <= 0.0:
             raise ValueError("arm link lengths l1 and l2 must be positive")
 
-    def theta(self) -> np.ndarray:
+    def theta(self) -> tuple[float, float, float]:
         """The parameter vector θ of Property 3 (eq. 7) for this arm, see :func:`regressor`.
 
         θ1 = m1 lc1² + m2 (l1² + lc2²) + I1 + I2,  θ2 = m2 lc2² + I2,  θ3 = m2 l1 lc2.
         With G(q) = 0 (horizontal plane) no gravity parameters appear.
         """
-        return np.array(_theta(self))
-
-    def theta_values(self) -> tuple[float, float, float]:
-        """θ of :meth:`theta` as plain floats, for the scalar hot paths."""
         return _theta(self)
 
 
@@ -87,15 +84,16 @@ def _theta(p: ArmParameters) -> tuple[float, float, float]:
 # ---------------------------------------------------------------------------------------------------------------
 
 
-def forward_kinematics(q: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+def forward_kinematics(q: Sequence[float], p: ArmParameters = PAPER_ARM) -> Vector:
     """End-effector position x = φ(q) (eq. 1), in metres."""
     q1, q2 = float(q[0]), float(q[1])
-    return np.array([p.l1 * math.cos(q1) + p.l2 * math.cos(q1 + q2), p.l1 * math.sin(q1) + p.l2 * math.sin(q1 + q2)])
+    return (p.l1 * math.cos(q1) + p.l2 * math.cos(q1 + q2), p.l1 * math.sin(q1) + p.l2 * math.sin(q1 + q2))
 
 
-def jacobian(q: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+def jacobian(q: Sequence[float], p: ArmParameters = PAPER_ARM) -> Matrix:
     """J(q) = ∂φ/∂q of eq. (2)."""
-    return np.array(_jacobian(float(q[0]), float(q[1]), p)).reshape(2, 2)
+    j11, j12, j21, j22 = _jacobian(float(q[0]), float(q[1]), p)
+    return ((j11, j12), (j21, j22))
 
 
 def _jacobian(q1: float, q2: float, p: ArmParameters) -> tuple[float, float, float, float]:
@@ -104,33 +102,32 @@ def _jacobian(q1: float, q2: float, p: ArmParameters) -> tuple[float, float, flo
     return (-p.l1 * s1 - p.l2 * s12, -p.l2 * s12, p.l1 * c1 + p.l2 * c12, p.l2 * c12)
 
 
-def jacobian_dot(q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+def jacobian_dot(q: Sequence[float], q_dot: Sequence[float], p: ArmParameters = PAPER_ARM) -> Matrix:
     """J̇(q, q̇), the time derivative of the Jacobian used in eq. (3)."""
     q1, q2 = float(q[0]), float(q[1])
     w1, w12 = float(q_dot[0]), float(q_dot[0]) + float(q_dot[1])
     s1, c1 = math.sin(q1), math.cos(q1)
     s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
-    return np.array(
-        [
-            [-p.l1 * c1 * w1 - p.l2 * c12 * w12, -p.l2 * c12 * w12],
-            [-p.l1 * s1 * w1 - p.l2 * s12 * w12, -p.l2 * s12 * w12],
-        ]
+    return (
+        (-p.l1 * c1 * w1 - p.l2 * c12 * w12, -p.l2 * c12 * w12),
+        (-p.l1 * s1 * w1 - p.l2 * s12 * w12, -p.l2 * s12 * w12),
     )
 
 
-def end_effector_velocity(q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+def end_effector_velocity(q: Sequence[float], q_dot: Sequence[float], p: ArmParameters = PAPER_ARM) -> Vector:
     """ẋ = J(q) q̇ (eq. 2)."""
-    return jacobian(q, p) @ np.asarray(q_dot, dtype=float)
+    return mat_vec(jacobian(q, p), q_dot)
 
 
 def end_effector_acceleration(
-    q: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray, p: ArmParameters = PAPER_ARM
-) -> np.ndarray:
+    q: Sequence[float], q_dot: Sequence[float], q_ddot: Sequence[float], p: ArmParameters = PAPER_ARM
+) -> Vector:
     """ẍ = J̇(q) q̇ + J(q) q̈ (eq. 3)."""
-    return jacobian_dot(q, q_dot, p) @ np.asarray(q_dot, float) + jacobian(q, p) @ np.asarray(q_ddot, float)
+    a, b = mat_vec(jacobian_dot(q, q_dot, p), q_dot), mat_vec(jacobian(q, p), q_ddot)
+    return (a[0] + b[0], a[1] + b[1])
 
 
-def check_nonsingular(q: np.ndarray, p: ArmParameters = PAPER_ARM) -> float:
+def check_nonsingular(q: Sequence[float], p: ArmParameters = PAPER_ARM) -> float:
     """Return det J(q); raise :class:`SingularConfigurationError` when the arm is (nearly) singular."""
     det = p.l1 * p.l2 * math.sin(float(q[1]))
     if not math.isfinite(det):
@@ -143,7 +140,7 @@ def check_nonsingular(q: np.ndarray, p: ArmParameters = PAPER_ARM) -> float:
     return det
 
 
-def inverse_kinematics(x: np.ndarray, p: ArmParameters = PAPER_ARM, elbow_up: bool = True) -> np.ndarray:
+def inverse_kinematics(x: Sequence[float], p: ArmParameters = PAPER_ARM, elbow_up: bool = True) -> Vector:
     """Joint angles that place the end effector at x (the inverse of eq. 1).
 
     ``elbow_up=True`` picks q2 > 0, the branch of the paper's q0 = (π/6, π/6). Raises :class:`OutOfReachError`
@@ -163,9 +160,8 @@ def inverse_kinematics(x: np.ndarray, p: ArmParameters = PAPER_ARM, elbow_up: bo
     s2 = math.sqrt(max(0.0, 1.0 - c2 * c2)) * (1.0 if elbow_up else -1.0)
     q2 = math.atan2(s2, c2)
     q1 = math.atan2(py, px) - math.atan2(p.l2 * s2, p.l1 + p.l2 * c2)
-    q = np.array([q1, q2])
-    check_nonsingular(q, p)
-    return q
+    check_nonsingular((q1, q2), p)
+    return (q1, q2)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -173,10 +169,10 @@ def inverse_kinematics(x: np.ndarray, p: ArmParameters = PAPER_ARM, elbow_up: bo
 # ---------------------------------------------------------------------------------------------------------------
 
 
-def mass_matrix(q: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+def mass_matrix(q: Sequence[float], p: ArmParameters = PAPER_ARM) -> Matrix:
     """M(q) of eq. (21)."""
     m11, m12, m22 = _mass(float(q[1]), _theta(p))
-    return np.array([[m11, m12], [m12, m22]])
+    return ((m11, m12), (m12, m22))
 
 
 def _mass(q2: float, th: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -185,27 +181,27 @@ def _mass(q2: float, th: tuple[float, float, float]) -> tuple[float, float, floa
     return th[0] + 2.0 * th[2] * c2, th[1] + th[2] * c2, th[1]
 
 
-def coriolis_matrix(q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+def coriolis_matrix(q: Sequence[float], q_dot: Sequence[float], p: ArmParameters = PAPER_ARM) -> Matrix:
     """C(q, q̇) of eq. (21), in the Christoffel form that makes Ṁ − 2C skew-symmetric."""
     h = p.m2 * p.l1 * p.lc2 * math.sin(float(q[1]))
     qd1, qd2 = float(q_dot[0]), float(q_dot[1])
-    return np.array([[-h * qd2, -h * (qd1 + qd2)], [h * qd1, 0.0]])
+    return ((-h * qd2, -h * (qd1 + qd2)), (h * qd1, 0.0))
 
 
-def gravity(q: np.ndarray, p: ArmParameters = PAPER_ARM) -> np.ndarray:
+def gravity(q: Sequence[float], p: ArmParameters = PAPER_ARM) -> Vector:
     """G(q) = 0: the arm moves in a horizontal plane (Section 5.1)."""
-    return np.zeros(2)
+    return (0.0, 0.0)
 
 
 def joint_acceleration(
-    q: np.ndarray, q_dot: np.ndarray, tau: np.ndarray, f: np.ndarray, p: ArmParameters = PAPER_ARM
-) -> np.ndarray:
+    q: Sequence[float], q_dot: Sequence[float], tau: Sequence[float], f: Sequence[float], p: ArmParameters = PAPER_ARM
+) -> Vector:
     """Forward dynamics q̈ = M⁻¹(τ − Jᵀ f − C q̇ − G) of eq. (4)."""
     a1, a2 = _qdd(
         float(q[0]), float(q[1]), float(q_dot[0]), float(q_dot[1]),
         float(tau[0]), float(tau[1]), float(f[0]), float(f[1]), p, _theta(p),
     )  # fmt: skip
-    return np.array([a1, a2])
+    return (a1, a2)
 
 
 def _qdd(
@@ -226,10 +222,10 @@ def _qdd(
     return (m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det
 
 
-def kinetic_energy(q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM) -> float:
+def kinetic_energy(q: Sequence[float], q_dot: Sequence[float], p: ArmParameters = PAPER_ARM) -> float:
     """½ q̇ᵀ M(q) q̇, in joules."""
-    qd = np.asarray(q_dot, dtype=float)
-    return 0.5 * float(qd @ mass_matrix(q, p) @ qd)
+    Mq = mat_vec(mass_matrix(q, p), q_dot)
+    return 0.5 * (float(q_dot[0]) * Mq[0] + float(q_dot[1]) * Mq[1])
 
 
 @dataclass
@@ -242,18 +238,18 @@ class ArmState:
     q2_dot: float = 0.0
 
     @property
-    def q(self) -> np.ndarray:
-        return np.array([self.q1, self.q2])
+    def q(self) -> Vector:
+        return (self.q1, self.q2)
 
     @property
-    def q_dot(self) -> np.ndarray:
-        return np.array([self.q1_dot, self.q2_dot])
+    def q_dot(self) -> Vector:
+        return (self.q1_dot, self.q2_dot)
 
 
 def integrate(
     state: ArmState,
-    tau: np.ndarray | tuple[float, float],
-    f: np.ndarray | tuple[float, float],
+    tau: Sequence[float],
+    f: Sequence[float],
     step: float,
     p: ArmParameters = PAPER_ARM,
     substeps: int = 4,
@@ -294,13 +290,12 @@ def integrate(
 
 
 def end_effector_motion(
-    state: ArmState, tau: tuple[float, float], f: tuple[float, float], p: ArmParameters = PAPER_ARM
+    state: ArmState, tau: Sequence[float], f: Sequence[float], p: ArmParameters = PAPER_ARM
 ) -> tuple[float, float, float, float, float, float]:
     """x, ẋ, ẍ of the end effector (eqs. 1-3) for the state and the held inputs, as six plain floats.
 
     The same numbers as :func:`forward_kinematics`, :func:`end_effector_velocity` and
-    :func:`end_effector_acceleration` with :func:`joint_acceleration`, without the arrays (the arm FMU's per-step
-    call).
+    :func:`end_effector_acceleration` with :func:`joint_acceleration`, in one call (the arm FMU's per-step call).
     """
     q1, q2, w1, w2 = state.q1, state.q2, state.q1_dot, state.q2_dot
     a1, a2 = _qdd(q1, q2, w1, w2, float(tau[0]), float(tau[1]), float(f[0]), float(f[1]), p, _theta(p))
@@ -324,30 +319,35 @@ def end_effector_motion(
 class OperationalTerms:
     """M_R, C_R, G_R of eq. (6) and the Jacobian they were built from."""
 
-    M_R: np.ndarray
-    C_R: np.ndarray
-    G_R: np.ndarray
-    J: np.ndarray
+    M_R: Matrix
+    C_R: Matrix
+    G_R: Vector
+    J: Matrix
 
 
-def operational_space_terms(q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM) -> OperationalTerms:
+def operational_space_terms(q: Sequence[float], q_dot: Sequence[float], p: ArmParameters = PAPER_ARM
+                            ) -> OperationalTerms:  # fmt: skip
     """M_R = J⁻ᵀ M J⁻¹, C_R = J⁻ᵀ (C − M J⁻¹ J̇) J⁻¹, G_R = J⁻ᵀ G (eq. 6).
 
     Raises :class:`SingularConfigurationError` where J is singular.
     """
     check_nonsingular(q, p)
     J = jacobian(q, p)
-    J_inv = np.linalg.inv(J)
+    J_inv = inverse2(J)
+    J_inv_T = transpose(J_inv)
     M = mass_matrix(q, p)
-    M_R = J_inv.T @ M @ J_inv
-    C_R = J_inv.T @ (coriolis_matrix(q, q_dot, p) - M @ J_inv @ jacobian_dot(q, q_dot, p)) @ J_inv
-    G_R = J_inv.T @ gravity(q, p)
+    M_R = mat_mul(mat_mul(J_inv_T, M), J_inv)
+    MJJ = mat_mul(mat_mul(M, J_inv), jacobian_dot(q, q_dot, p))
+    C = coriolis_matrix(q, q_dot, p)
+    C_R = mat_mul(mat_mul(J_inv_T, tuple(tuple(c - m for c, m in zip(rc, rm)) for rc, rm in zip(C, MJJ))), J_inv)
+    G_R = mat_vec(J_inv_T, gravity(q, p))
     return OperationalTerms(M_R=M_R, C_R=C_R, G_R=G_R, J=J)
 
 
 def regressor(
-    x_r_ddot: np.ndarray, x_r_dot: np.ndarray, q: np.ndarray, q_dot: np.ndarray, p: ArmParameters = PAPER_ARM
-) -> np.ndarray:
+    x_r_ddot: Sequence[float], x_r_dot: Sequence[float], q: Sequence[float], q_dot: Sequence[float],
+    p: ArmParameters = PAPER_ARM,
+) -> Matrix:  # fmt: skip
     """The regression matrix Y of Property 3 (eq. 7): Y θ = M_R ẍ_r + C_R ẋ_r + G_R, θ from :meth:`ArmParameters.theta`.
 
     The paper writes Y(ẍ_r, ẋ_r, ẋ, x); the arm's (q, q̇) carry the same information as (x, ẋ) on one elbow branch
@@ -358,16 +358,14 @@ def regressor(
     joint-space bracket is linear in θ (the standard two-link regressor).
     """
     check_nonsingular(q, p)
-    J = jacobian(q, p)
-    J_inv = np.linalg.inv(J)
-    q_r_dot = J_inv @ np.asarray(x_r_dot, float)
-    a_r = J_inv @ (np.asarray(x_r_ddot, float) - jacobian_dot(q, q_dot, p) @ q_r_dot)
+    J_inv = inverse2(jacobian(q, p))
+    q_r_dot = mat_vec(J_inv, x_r_dot)
+    J_dot_q_r = mat_vec(jacobian_dot(q, q_dot, p), q_r_dot)
+    a_r = mat_vec(J_inv, (float(x_r_ddot[0]) - J_dot_q_r[0], float(x_r_ddot[1]) - J_dot_q_r[1]))
     s2, c2 = math.sin(float(q[1])), math.cos(float(q[1]))
     qd1, qd2 = float(q_dot[0]), float(q_dot[1])
-    Y_joint = np.array(
-        [
-            [a_r[0], a_r[1], c2 * (2.0 * a_r[0] + a_r[1]) - s2 * (qd2 * q_r_dot[0] + (qd1 + qd2) * q_r_dot[1])],
-            [0.0, a_r[0] + a_r[1], c2 * a_r[0] + s2 * qd1 * q_r_dot[0]],
-        ]
+    Y_joint = (
+        (a_r[0], a_r[1], c2 * (2.0 * a_r[0] + a_r[1]) - s2 * (qd2 * q_r_dot[0] + (qd1 + qd2) * q_r_dot[1])),
+        (0.0, a_r[0] + a_r[1], c2 * a_r[0] + s2 * qd1 * q_r_dot[0]),
     )
-    return J_inv.T @ Y_joint
+    return mat_mul(transpose(J_inv), Y_joint)

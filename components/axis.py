@@ -9,8 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-
-import numpy as np
+from typing import Sequence
 
 
 @dataclass(frozen=True)
@@ -31,7 +30,7 @@ class InteractionAxis:
         object.__setattr__(self, "direction", (self.direction[0] / norm, self.direction[1] / norm))
 
     @classmethod
-    def tangent_at(cls, x0: np.ndarray) -> "InteractionAxis":
+    def tangent_at(cls, x0: Sequence[float]) -> "InteractionAxis":
         """The axis through x0 tangent to the circle about the base through x0 (counter-clockwise direction)."""
         r = math.hypot(float(x0[0]), float(x0[1]))
         if r < 1e-12:
@@ -43,18 +42,18 @@ class InteractionAxis:
         """The unit vector across the axis (direction rotated by +90°)."""
         return (-self.direction[1], self.direction[0])
 
-    def coordinate(self, x: np.ndarray) -> float:
+    def coordinate(self, x: Sequence[float]) -> float:
         """s = d · (x − origin), in metres."""
         return self.direction[0] * (float(x[0]) - self.origin[0]) + self.direction[1] * (float(x[1]) - self.origin[1])
 
-    def component(self, v: np.ndarray) -> float:
+    def component(self, v: Sequence[float]) -> float:
         """d · v for a velocity, acceleration or force vector (no origin shift)."""
         return self.direction[0] * float(v[0]) + self.direction[1] * float(v[1])
 
-    def point(self, s: float) -> np.ndarray:
+    def point(self, s: float) -> tuple[float, float]:
         """The Cartesian point at axis coordinate s."""
-        return np.array([self.origin[0] + s * self.direction[0], self.origin[1] + s * self.direction[1]])
+        return (self.origin[0] + s * self.direction[0], self.origin[1] + s * self.direction[1])
 
-    def vector(self, magnitude: float) -> np.ndarray:
+    def vector(self, magnitude: float) -> tuple[float, float]:
         """A Cartesian vector of the given signed magnitude along the axis."""
-        return np.array([magnitude * self.direction[0], magnitude * self.direction[1]])
+        return (magnitude * self.direction[0], magnitude * self.direction[1])

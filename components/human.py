@@ -10,13 +10,12 @@ Sign: f is the force of eq. (8); the robot feels −f (eq. 5), so the human pull
 
 from __future__ import annotations
 
+import bisect
 import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol, Sequence
-
-import numpy as np
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -74,29 +73,27 @@ class Constant:
 
 
 class TableTrajectory:
-    """A trajectory sampled in a table, interpolated by a C² cubic spline whose derivatives are exact.
+    """A trajectory sampled in a table, interpolated by a natural cubic spline (C², zero curvature at both ends)
+    whose derivatives are exact.
 
     Outside the table the end values are held (velocity and acceleration zero), so that a run longer than the
     recording sees a human who stops rather than an extrapolated polynomial.
     """
 
     def __init__(self, times: Sequence[float], values: Sequence[float], source: str = "table") -> None:
-        from scipy.interpolate import CubicSpline
-
-        t = np.asarray(times, dtype=float)
-        x = np.asarray(values, dtype=float)
-        if t.ndim != 1 or t.shape != x.shape or t.size < 2:
+        t = [float(v) for v in times]
+        x = [float(v) for v in values]
+        if len(t) != len(x) or len(t) < 2:
             raise ValueError(f"{source}: a trajectory table needs at least two rows of (time, value)")
-        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
+        if not all(math.isfinite(v) for v in (*t, *x)):
             raise ValueError(f"{source}: the trajectory table holds NaN or infinite values")
-        if np.any(np.diff(t) <= 0.0):
-            row = int(np.argmax(np.diff(t) <= 0.0)) + 2
-            raise ValueError(f"{source}: time must increase strictly (row {row})")
+        for row in range(1, len(t)):
+            if not t[row] > t[row - 1]:
+                raise ValueError(f"{source}: time must increase strictly (row {row + 1})")
         self.source = source
-        self._t0, self._t1 = float(t[0]), float(t[-1])
-        self._spline = CubicSpline(t, x, bc_type="natural")
-        self._d1 = self._spline.derivative(1)
-        self._d2 = self._spline.derivative(2)
+        self._t, self._x = t, x
+        self._t0, self._t1 = t[0], t[-1]
+        self._curvature = _natural_spline_curvatures(t, x)
 
     @classmethod
     def from_csv(cls, path: str | Path, time_column: str = "time", value_column: str = "x_Hd") -> "TableTrajectory":
@@ -122,15 +119,40 @@ class TableTrajectory:
 
     def evaluate(self, t: float) -> tuple[float, float, float]:
         if t <= self._t0:
-            return float(self._spline(self._t0)), 0.0, 0.0
+            return self._x[0], 0.0, 0.0
         if t >= self._t1:
-            return float(self._spline(self._t1)), 0.0, 0.0
-        return float(self._spline(t)), float(self._d1(t)), float(self._d2(t))
+            return self._x[-1], 0.0, 0.0
+        i = bisect.bisect_right(self._t, t) - 1
+        t_a, t_b, x_a, x_b = self._t[i], self._t[i + 1], self._x[i], self._x[i + 1]
+        m_a, m_b = self._curvature[i], self._curvature[i + 1]
+        h, u, w = t_b - t_a, t_b - t, t - t_a
+        x = (m_a * u**3 + m_b * w**3) / (6.0 * h) + (x_a - m_a * h * h / 6.0) * u / h + (x_b - m_b * h * h / 6.0) * w / h
+        v = (m_b * w * w - m_a * u * u) / (2.0 * h) + (x_b - x_a) / h - (m_b - m_a) * h / 6.0
+        a = (m_a * u + m_b * w) / h
+        return x, v, a
 
 
-def sample(trajectory: Trajectory, times: Sequence[float]) -> np.ndarray:
-    """Evaluate a trajectory at many times: an array of shape (n, 3) with x_Hd, ẋ_Hd, ẍ_Hd."""
-    return np.array([trajectory.evaluate(float(t)) for t in times]).reshape(-1, 3)
+def _natural_spline_curvatures(t: list[float], x: list[float]) -> list[float]:
+    """The second derivatives at the knots of the natural cubic spline through (t, x): a tridiagonal solve."""
+    n = len(t)
+    curvature = [0.0] * n
+    if n < 3:
+        return curvature
+    # rows 1..n-2 of  h_{i-1} m_{i-1} + 2(h_{i-1} + h_i) m_i + h_i m_{i+1} = 6 (slope_i − slope_{i-1}),  m_0 = m_{n-1} = 0
+    h = [t[i + 1] - t[i] for i in range(n - 1)]
+    slope = [(x[i + 1] - x[i]) / h[i] for i in range(n - 1)]
+    diagonal = [2.0 * (h[i - 1] + h[i]) for i in range(1, n - 1)]
+    rhs = [6.0 * (slope[i] - slope[i - 1]) for i in range(1, n - 1)]
+    for k in range(1, n - 2):  # forward elimination (Thomas algorithm; the matrix is diagonally dominant)
+        factor = h[k] / diagonal[k - 1]
+        diagonal[k] -= factor * h[k]
+        rhs[k] -= factor * rhs[k - 1]
+    inner = [0.0] * (n - 2)
+    inner[-1] = rhs[-1] / diagonal[-1]
+    for k in range(n - 4, -1, -1):
+        inner[k] = (rhs[k] - h[k + 1] * inner[k + 1]) / diagonal[k]
+    curvature[1:-1] = inner
+    return curvature
 
 
 # ---------------------------------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""The radial-basis-function network that estimates the human's intention (eqs. 10-12).
+"""The radial-basis-function network that estimates the human's intention (eqs. 10-12): definition, evaluation, files.
 
     s_i(z) = exp(−(z − μ_i)ᵀ(z − μ_i) / η_i²),  S(z) = [s_1 … s_l]ᵀ,  x̂_Hd = Wᵀ S(z)        (eqs. 10, 12)
 
@@ -6,17 +6,15 @@ The inputs are normalised to [−1, 1] per input before the basis is applied (th
 it a force in newtons and a position in metres would share one width). The inputs are named, so that a network
 trained on the paper's z = [f, x, ẋ] or on a subset such as [f, x] says which it was trained for.
 
-Training, both linear in W because the centres and widths are fixed:
-- :meth:`RBFNetwork.fit_least_squares`: ridge-regularised least squares, one solve;
-- :meth:`RBFNetwork.train_gradient`: gradient epochs toward a target MSE (the paper: 1000 epochs, MSE 1e-8), each
-  epoch one full-batch gradient step of the conjugate-gradient method on the MSE.
+This module is plain Python (the estimator FMU evaluates eq. 12 with it in any host); the training, which needs
+numpy and scipy, is :mod:`components.rbf_training`.
 """
 
 from __future__ import annotations
 
-import io
 import json
 import math
+import operator
 import os
 import zipfile
 from dataclasses import dataclass, field, replace
@@ -24,7 +22,7 @@ from itertools import product
 from pathlib import Path
 from typing import Sequence
 
-import numpy as np
+from . import npz
 
 FILE_FORMAT = "phri-cosim.rbf-network"
 FILE_VERSION = 1
@@ -49,16 +47,26 @@ class TrainingReport:
     ridge: float | None = None
 
 
+def _floats(values: Sequence[float], name: str, count: int | None = None) -> tuple[float, ...]:
+    try:
+        result = tuple(float(v) for v in values)
+    except (TypeError, ValueError):
+        raise ValueError(f"network {name} must be numbers, got {values!r}") from None
+    if (count is not None and len(result) != count) or not all(math.isfinite(v) for v in result):
+        raise ValueError(f"network {name} must be {count if count is not None else 'some'} finite numbers")
+    return result
+
+
 @dataclass(frozen=True, eq=False)
 class RBFNetwork:
     """A Gaussian RBF network with per-input normalisation; ``weights`` is None until trained."""
 
     input_names: tuple[str, ...]
-    input_low: np.ndarray  # (m,) value of each input mapped to −1
-    input_high: np.ndarray  # (m,) value of each input mapped to +1
-    centres: np.ndarray  # (l, m) μ_i, in normalised coordinates
-    widths: np.ndarray  # (l,) η_i, in normalised coordinates
-    weights: np.ndarray | None = None  # (l,) W
+    input_low: tuple[float, ...]  # (m,) value of each input mapped to −1
+    input_high: tuple[float, ...]  # (m,) value of each input mapped to +1
+    centres: tuple[tuple[float, ...], ...]  # (l, m) μ_i, in normalised coordinates
+    widths: tuple[float, ...]  # (l,) η_i, in normalised coordinates
+    weights: tuple[float, ...] | None = None  # (l,) W
     report: TrainingReport | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -70,29 +78,25 @@ class RBFNetwork:
         unknown = [n for n in names if n not in KNOWN_INPUTS]
         if unknown:
             raise ValueError(f"unknown network input(s) {unknown}: choose from {list(KNOWN_INPUTS)}")
-        for attr, shape in (("input_low", (m,)), ("input_high", (m,))):
-            arr = np.asarray(getattr(self, attr), dtype=float)
-            if arr.shape != shape or not np.all(np.isfinite(arr)):
-                raise ValueError(f"network {attr} must be {m} finite numbers, got {arr!r}")
-            object.__setattr__(self, attr, arr)
-        if np.any(self.input_high <= self.input_low):
+        low, high = _floats(self.input_low, "input_low", m), _floats(self.input_high, "input_high", m)
+        if any(h <= lo for lo, h in zip(low, high)):
             raise ValueError("network input_high must exceed input_low for every input")
-        centres = np.asarray(self.centres, dtype=float)
-        widths = np.asarray(self.widths, dtype=float)
-        if centres.ndim != 2 or centres.shape[1] != m or centres.shape[0] == 0:
-            raise ValueError(f"network centres must have shape (l, {m}), got {centres.shape}")
-        if widths.shape != (centres.shape[0],) or not np.all(widths > 0.0):
-            raise ValueError(f"network widths must be {centres.shape[0]} positive numbers")
+        centres = tuple(_floats(c, "centres", m) for c in self.centres)
+        if not centres:
+            raise ValueError(f"network centres must have shape (l, {m}) with l ≥ 1")
+        widths = _floats(self.widths, "widths", len(centres))
+        if not all(w > 0.0 for w in widths):
+            raise ValueError(f"network widths must be {len(centres)} positive numbers")
+        object.__setattr__(self, "input_low", low)
+        object.__setattr__(self, "input_high", high)
         object.__setattr__(self, "centres", centres)
         object.__setattr__(self, "widths", widths)
         if self.weights is not None:
-            weights = np.asarray(self.weights, dtype=float)
-            if weights.shape != (centres.shape[0],) or not np.all(np.isfinite(weights)):
-                raise ValueError(f"network weights must be {centres.shape[0]} finite numbers")
-            object.__setattr__(self, "weights", weights)
+            object.__setattr__(self, "weights", _floats(self.weights, "weights", len(centres)))
         # cached for the per-sample path of the FMU
-        object.__setattr__(self, "_scale", 2.0 / (self.input_high - self.input_low))
-        object.__setattr__(self, "_inv_width2", 1.0 / widths**2)
+        object.__setattr__(self, "_scale", tuple(2.0 / (h - lo) for lo, h in zip(low, high)))
+        object.__setattr__(self, "_inv_width2", tuple(1.0 / (w * w) for w in widths))
+        object.__setattr__(self, "_grid_axes", _tensor_grid_axes(centres, widths))
 
     # -- construction ---------------------------------------------------------------------------------------------
 
@@ -112,31 +116,20 @@ class RBFNetwork:
             raise ValueError(f"nodes_per_input needs {m} counts of at least 2, got {nodes_per_input!r}")
         if not (width_scale > 0.0 and math.isfinite(width_scale)):
             raise ValueError(f"width_scale must be positive, got {width_scale!r}")
-        axes = [np.linspace(-1.0, 1.0, int(c)) for c in counts]
-        centres = np.array(list(product(*axes)))
+        axes = [_linspace(-1.0, 1.0, int(c)) for c in counts]
+        centres = tuple(product(*axes))
         spacing = min(2.0 / (int(c) - 1) for c in counts)
-        widths = np.full(len(centres), width_scale * spacing)
-        return cls(tuple(input_names), np.asarray(input_low, float), np.asarray(input_high, float), centres, widths)
+        widths = (width_scale * spacing,) * len(centres)
+        return cls(tuple(input_names), tuple(input_low), tuple(input_high), centres, widths)
 
-    @classmethod
-    def grid_for_data(
-        cls,
-        input_names: Sequence[str],
-        Z: np.ndarray,
-        nodes_per_input: int | Sequence[int] = 7,
-        width_scale: float = 1.0,
-        margin: float = 0.05,
-    ) -> "RBFNetwork":
-        """A grid whose normalisation spans the data's range, widened by ``margin`` of it on each side."""
-        Z = _as_inputs(Z, len(input_names))
-        low, high = Z.min(axis=0), Z.max(axis=0)
-        span = np.where(high > low, high - low, 1.0)
-        return cls.grid(input_names, low - margin * span, high + margin * span, nodes_per_input, width_scale)
+    def with_weights(self, weights: Sequence[float], report: TrainingReport | None = None) -> "RBFNetwork":
+        """The same network with trained weights W."""
+        return replace(self, weights=tuple(float(w) for w in weights), report=report)
 
     @property
     def nodes(self) -> int:
         """l, the number of nodes."""
-        return int(self.centres.shape[0])
+        return len(self.centres)
 
     @property
     def trained(self) -> bool:
@@ -144,101 +137,35 @@ class RBFNetwork:
 
     # -- eqs. (10) and (12) ---------------------------------------------------------------------------------------
 
-    def normalise(self, Z: np.ndarray) -> np.ndarray:
-        """Map raw inputs to the normalised coordinates of the centres."""
-        return (_as_inputs(Z, len(self.input_names)) - self.input_low) * self._scale - 1.0
+    def normalise_one(self, z: Sequence[float]) -> tuple[float, ...]:
+        """One raw input vector in the normalised coordinates of the centres."""
+        return tuple((float(v) - lo) * s - 1.0 for v, lo, s in zip(z, self.input_low, self._scale))
 
-    def basis(self, Z: np.ndarray) -> np.ndarray:
-        """S(z) of eq. (10) for each row of Z: an array of shape (n, l)."""
-        Zn = self.normalise(Z)
-        d2 = (
-            np.sum(Zn * Zn, axis=1)[:, None]
-            - 2.0 * Zn @ self.centres.T
-            + np.sum(self.centres * self.centres, axis=1)[None, :]
-        )
-        return np.exp(-np.maximum(d2, 0.0) * self._inv_width2)
-
-    def predict(self, Z: np.ndarray) -> np.ndarray:
-        """x̂_Hd = Wᵀ S(z) of eq. (12) for each row of Z (vectorised); a 1-D z gives a 1-element array."""
-        if self.weights is None:
-            raise ValueError("the network is not trained: fit it or load a trained network first")
-        return self.basis(Z) @ self.weights
+    def basis_one(self, z: Sequence[float]) -> tuple[float, ...]:
+        """S(z) of eq. (10) for one input vector."""
+        zn = self.normalise_one(z)
+        return tuple(math.exp(-sum((a - b) ** 2 for a, b in zip(zn, c)) * iw2)
+                     for c, iw2 in zip(self.centres, self._inv_width2))  # fmt: skip
 
     def predict_one(self, z: Sequence[float]) -> float:
-        """Eq. (12) for one input vector, without the batch machinery (the FMU's per-step call)."""
+        """x̂_Hd = Wᵀ S(z) of eq. (12) for one input vector (the FMU's per-step call).
+
+        On a tensor-product grid of equal widths (what :meth:`grid` builds) the Gaussian factorises per input,
+        s_i(z) = Π_k exp(−(z_k − μ_ik)²/η²), and the sum contracts one input at a time: for the 11 × 11 grid, 22
+        exponentials instead of 121. Equal to the direct sum of eq. (12) to rounding (tests).
+        """
         if self.weights is None:
             raise ValueError("the network is not trained: fit it or load a trained network first")
-        zn = (np.asarray(z, dtype=float) - self.input_low) * self._scale - 1.0
-        diff = self.centres - zn
-        return float(np.exp(-np.einsum("ij,ij->i", diff, diff) * self._inv_width2) @ self.weights)
-
-    # -- training -------------------------------------------------------------------------------------------------
-
-    def fit_least_squares(self, Z: np.ndarray, y: np.ndarray, ridge: float = 1e-10) -> "RBFNetwork":
-        """Ridge least squares: W = argmin ‖S W − y‖²/n + ridge ‖W‖². Returns the trained network."""
-        S, y = self._design(Z, y)
-        if not (ridge >= 0.0 and math.isfinite(ridge)):
-            raise ValueError(f"ridge must be a non-negative number, got {ridge!r}")
-        import scipy.linalg
-
-        n = S.shape[0]
-        A = S.T @ S / n + ridge * np.eye(self.nodes)
-        b = S.T @ y / n
-        try:
-            W = scipy.linalg.solve(A, b, assume_a="pos")
-        except (np.linalg.LinAlgError, scipy.linalg.LinAlgError):
-            # singular without regularisation: fall back on the minimum-norm solution
-            W = scipy.linalg.lstsq(S, y)[0]
-        mse = float(np.mean((S @ W - y) ** 2))
-        return replace(self, weights=W, report=TrainingReport("least_squares", 1, mse, n, ridge=ridge))
-
-    def train_gradient(
-        self, Z: np.ndarray, y: np.ndarray, epochs: int = 1000, target_mse: float = 1e-8
-    ) -> "RBFNetwork":
-        """Gradient epochs on the MSE until it reaches ``target_mse`` or ``epochs`` run out (the paper's setting).
-
-        Each epoch takes the full-batch gradient of the MSE and steps along the conjugate-gradient direction with the
-        exact step length (the MSE is quadratic in W). Starts from the current weights, or zero.
-        """
-        if epochs < 1:
-            raise ValueError(f"epochs must be at least 1, got {epochs}")
-        S, y = self._design(Z, y)
-        n = S.shape[0]
-        W = np.zeros(self.nodes) if self.weights is None else self.weights.copy()
-        residual = S @ W - y
-        gradient = 2.0 * S.T @ residual / n
-        direction = -gradient
-        mse = float(np.mean(residual**2))
-        epoch = 0
-        while epoch < epochs and mse > target_mse:
-            epoch += 1
-            S_dir = S @ direction
-            curvature = 2.0 * float(S_dir @ S_dir) / n
-            if curvature <= 0.0:
-                break
-            alpha = -float(gradient @ direction) / curvature
-            W = W + alpha * direction
-            residual = residual + alpha * S_dir
-            new_gradient = 2.0 * S.T @ residual / n
-            beta = max(0.0, float(new_gradient @ (new_gradient - gradient)) / float(gradient @ gradient))  # PR+
-            direction = -new_gradient + beta * direction
-            gradient = new_gradient
-            mse = float(np.mean(residual**2))
-        report = TrainingReport("gradient", epoch, mse, n, target_mse=target_mse, converged=mse <= target_mse)
-        return replace(self, weights=W, report=report)
-
-    def mse(self, Z: np.ndarray, y: np.ndarray) -> float:
-        """Mean-square error of the predictions on (Z, y)."""
-        return float(np.mean((self.predict(Z) - np.asarray(y, float).ravel()) ** 2))
-
-    def _design(self, Z: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        Z = _as_inputs(Z, len(self.input_names))
-        y = np.asarray(y, dtype=float).ravel()
-        if y.shape[0] != Z.shape[0] or y.shape[0] == 0:
-            raise ValueError(f"training needs as many targets as input rows, got {Z.shape[0]} rows, {y.shape[0]} targets")
-        if not (np.all(np.isfinite(Z)) and np.all(np.isfinite(y))):
-            raise ValueError("training data hold NaN or infinite values")
-        return self.basis(Z), y
+        zn = self.normalise_one(z)
+        if self._grid_axes is None:
+            return sum(w * s for w, s in zip(self.weights, self.basis_one(z)))
+        iw2 = self._inv_width2[0]
+        values = self.weights
+        for value, axis in zip(reversed(zn), reversed(self._grid_axes)):  # the last input varies fastest
+            factors = [math.exp(-(value - c) * (value - c) * iw2) for c in axis]
+            n = len(axis)
+            values = [sum(map(operator.mul, values[i:i + n], factors)) for i in range(0, len(values), n)]
+        return values[0]
 
     # -- files ----------------------------------------------------------------------------------------------------
 
@@ -254,20 +181,23 @@ class RBFNetwork:
             "nodes": self.nodes,
             "report": None if self.report is None else self.report.__dict__,
         }
-        buffer = io.BytesIO()
-        np.savez(
-            buffer,
-            config=np.array(json.dumps(config)),
-            input_low=self.input_low,
-            input_high=self.input_high,
-            centres=self.centres,
-            widths=self.widths,
-            weights=self.weights,
-        )
+        m = len(self.input_names)
+        entries = {
+            "config": json.dumps(config),
+            "input_low": npz.Array((m,), self.input_low),
+            "input_high": npz.Array((m,), self.input_high),
+            "centres": npz.Array((self.nodes, m), tuple(v for c in self.centres for v in c)),
+            "widths": npz.Array((self.nodes,), self.widths),
+            "weights": npz.Array((self.nodes,), self.weights),
+        }
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
-        tmp.write_bytes(buffer.getvalue())
-        os.replace(tmp, path)
+        try:
+            npz.write(tmp, entries)
+            os.replace(tmp, path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
         return path
 
     @classmethod
@@ -277,18 +207,19 @@ class RBFNetwork:
         ``expect_inputs`` refuses a network trained for other inputs than the caller feeds it.
         """
         path = Path(path)
+        if path.is_dir():
+            raise NetworkFileError(f"{path}: is a directory, not a network file")
         if not path.is_file():
             raise NetworkFileError(f"{path}: network file not found")
         try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {key: data[key] for key in data.files}
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as error:
+            arrays = npz.read(path)
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError, NotImplementedError) as error:
             raise NetworkFileError(f"{path}: not a network file (corrupt or truncated .npz: {error})") from None
         missing = [k for k in ("config", "input_low", "input_high", "centres", "widths", "weights") if k not in arrays]
         if missing:
             raise NetworkFileError(f"{path}: not a network file (missing {', '.join(missing)})")
         try:
-            config = json.loads(str(arrays["config"]))
+            config = json.loads(arrays["config"]) if isinstance(arrays["config"], str) else None
         except json.JSONDecodeError:
             raise NetworkFileError(f"{path}: the network's configuration record is not valid JSON") from None
         if not isinstance(config, dict) or config.get("format") != FILE_FORMAT:
@@ -299,13 +230,16 @@ class RBFNetwork:
             )
         report = config.get("report")
         try:
+            values = {k: arrays[k] for k in ("input_low", "input_high", "centres", "widths", "weights")}
+            if not all(isinstance(v, npz.Array) for v in values.values()):
+                raise ValueError("an array of the network is a string")
             network = cls(
                 tuple(config["input_names"]),
-                arrays["input_low"],
-                arrays["input_high"],
-                arrays["centres"],
-                arrays["widths"],
-                arrays["weights"],
+                values["input_low"].values,
+                values["input_high"].values,
+                values["centres"].rows(),
+                values["widths"].values,
+                values["weights"].values,
                 TrainingReport(**report) if isinstance(report, dict) else None,
             )
         except (KeyError, TypeError, ValueError) as error:
@@ -320,10 +254,22 @@ class RBFNetwork:
         return network
 
 
-def _as_inputs(Z: np.ndarray, m: int) -> np.ndarray:
-    Z = np.asarray(Z, dtype=float)
-    if Z.ndim == 1:
-        Z = Z.reshape(1, -1) if Z.shape[0] == m else Z.reshape(-1, 1)
-    if Z.ndim != 2 or Z.shape[1] != m:
-        raise ValueError(f"network inputs must have {m} column(s), got shape {Z.shape}")
-    return Z
+def _linspace(low: float, high: float, count: int) -> tuple[float, ...]:
+    """``count`` points from low to high, both included: numpy's linspace to the last bit."""
+    step = (high - low) / (count - 1)
+    points = [low + i * step for i in range(count)]
+    points[-1] = high
+    return tuple(points)
+
+
+def _tensor_grid_axes(centres: tuple[tuple[float, ...], ...], widths: tuple[float, ...]
+                      ) -> tuple[tuple[float, ...], ...] | None:  # fmt: skip
+    """The per-input centre values when the centres are exactly their product (last input fastest) and all widths
+    are equal; otherwise None."""
+    if len(set(widths)) != 1:
+        return None
+    m = len(centres[0])
+    axes = tuple(tuple(sorted({c[k] for c in centres})) for k in range(m))
+    if math.prod(len(a) for a in axes) != len(centres) or tuple(product(*axes)) != centres:
+        return None
+    return axes

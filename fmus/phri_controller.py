@@ -9,8 +9,6 @@ The torque is feedthrough: it uses the measurements of the same instant.
 
 from __future__ import annotations
 
-import numpy as np
-
 from components import arm, controllers
 from phri_fmu_base import PhriSlave
 
@@ -36,14 +34,14 @@ class PhriController(PhriSlave):
         self.filter_omega, self.filter_zeta = 300.0, 1.0
         self.m1, self.m2, self.l1, self.l2 = model.m1, model.m2, model.l1, model.l2
         self.I1, self.I2, self.lc1, self.lc2 = model.I1, model.I2, model.lc1, model.lc2
-        self.theta_hat0 = model.theta().tolist()
-        self.x_0 = x0.tolist()
+        self.theta_hat0 = list(model.theta())
+        self.x_0 = list(x0)
         self.q, self.q_dot = list(arm.PAPER_Q0), [0.0, 0.0]
-        self.x, self.x_dot = x0.tolist(), [0.0, 0.0]
+        self.x, self.x_dot = list(x0), [0.0, 0.0]
         self.f = [0.0, 0.0]
         self.x_hat_Hd = 0.0
         self.tau, self.u, self.e = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
-        self.x_d, self.x_d_dot, self.x_d_ddot = x0.tolist(), [0.0, 0.0], [0.0, 0.0]
+        self.x_d, self.x_d_dot, self.x_d_ddot = list(x0), [0.0, 0.0], [0.0, 0.0]
         self.theta_hat = list(self.theta_hat0)
 
         self.discrete("string", "mode", "parameter", "'impedance' (training) or 'intention' (x_d = estimated x_Hd)",
@@ -88,7 +86,7 @@ class PhriController(PhriSlave):
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         self.model = arm.ArmParameters(self.m1, self.m2, self.l1, self.l2, self.I1, self.I2, self.lc1, self.lc2)
         self.axis = self.make_axis()
-        rest = np.array(self.x_0)
+        rest = tuple(self.x_0)
         self._rest = rest
         if self.mode == "impedance":
             self.reference = controllers.ImpedanceModel(self.M_d, self.C_d, self.G_d, rest)
@@ -101,11 +99,11 @@ class PhriController(PhriSlave):
         )
         self._last_step: float | None = None  # the communication step, known from the first doStep on
 
-    def _reference_input(self) -> np.ndarray:
+    def _reference_input(self) -> tuple[float, float]:
         return self.axis.point(self.x_hat_Hd)
 
     def compute_outputs(self) -> None:
-        f = np.array(self.f)
+        f = self.f
         if self.mode == "impedance":
             x_d_ddot = self.reference.acceleration(f, self._rest)
         elif self._last_step is None:
@@ -114,41 +112,40 @@ class PhriController(PhriSlave):
             # held over the coming step: the filter's mean acceleration, not its peak (see ReferenceFilter)
             x_d_ddot = self.reference.step_acceleration(self._reference_input(), self._last_step)
         x_d, x_d_dot = self.reference.position, self.reference.velocity
-        q, q_dot, x, x_dot = np.array(self.q), np.array(self.q_dot), np.array(self.x), np.array(self.x_dot)
         if self.law is None:
-            out = controllers.model_based_control(q, q_dot, x, x_dot, x_d, x_d_dot, x_d_ddot, f, self.K, self.gamma,
-                                                  self.model)  # fmt: skip
+            out = controllers.model_based_control(self.q, self.q_dot, self.x, self.x_dot, x_d, x_d_dot, x_d_ddot, f,
+                                                  self.K, self.gamma, self.model)  # fmt: skip
         else:
-            out = self.law.control(q, q_dot, x, x_dot, x_d, x_d_dot, x_d_ddot, f)
-            self.theta_hat[:] = self.law.theta_hat.tolist()
-        self.tau[:] = out.tau.tolist()
-        self.u[:] = out.u.tolist()
-        self.e[:] = out.e.tolist()
-        self.x_d[:] = x_d.tolist()
-        self.x_d_dot[:] = x_d_dot.tolist()
-        self.x_d_ddot[:] = x_d_ddot.tolist()
+            out = self.law.control(self.q, self.q_dot, self.x, self.x_dot, x_d, x_d_dot, x_d_ddot, f)
+            self.theta_hat[:] = self.law.theta_hat
+        self.tau[:] = out.tau
+        self.u[:] = out.u
+        self.e[:] = out.e
+        self.x_d[:] = x_d
+        self.x_d_dot[:] = x_d_dot
+        self.x_d_ddot[:] = x_d_ddot
 
     def advance(self, t: float, h: float) -> None:
         self._last_step = h if h > 0.0 else self._last_step
         if self.mode == "impedance":
-            self.reference.advance(h, np.array(self.f), self._rest)
+            self.reference.advance(h, self.f, self._rest)
         else:
             self.reference.advance(h, self._reference_input())
         if self.law is not None:
             self.law.advance(h)
-            self.theta_hat[:] = self.law.theta_hat.tolist()
+            self.theta_hat[:] = self.law.theta_hat
 
     def hidden_state(self) -> dict:
-        state = {"x_d": self.reference.position.tolist(), "x_d_dot": self.reference.velocity.tolist(),
-                 "last_step": self._last_step}
+        state = {"x_d": list(self.reference.position), "x_d_dot": list(self.reference.velocity),
+                 "last_step": self._last_step}  # fmt: skip
         if self.law is not None:
-            state["theta_hat"] = self.law.theta_hat.tolist()
+            state["theta_hat"] = list(self.law.theta_hat)
         return state
 
     def restore_hidden_state(self, state: dict) -> None:
-        self.reference.position = np.array(state["x_d"])
-        self.reference.velocity = np.array(state["x_d_dot"])
+        self.reference.position = [float(v) for v in state["x_d"]]
+        self.reference.velocity = [float(v) for v in state["x_d_dot"]]
         self._last_step = state["last_step"]
         if self.law is not None:
-            self.law.theta_hat = np.array(state["theta_hat"])
-            self.theta_hat[:] = state["theta_hat"]
+            self.law.theta_hat = [float(v) for v in state["theta_hat"]]
+            self.theta_hat[:] = self.law.theta_hat

@@ -124,4 +124,4 @@ class PhriHuman(PhriSlave):
         )  # fmt: skip
         if not math.isfinite(self.f_axis):
             raise ValueError(f"interaction force is not finite at t = {self.time} s (x = {self.x})")
-        self.f[:] = self.axis.vector(self.f_axis).tolist()
+        self.f[:] = self.axis.vector(self.f_axis)

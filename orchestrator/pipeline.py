@@ -10,6 +10,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from components import rbf_training
 from components.rbf import NetworkFileError, RBFNetwork
 
 from . import metrics as metric_functions
@@ -238,11 +239,12 @@ def fit(phase: FitPhase, outcomes: dict[str, PhaseOutcome], path: Path, scenario
             targets.append(result.column(str(phase.target))[keep])
             runs.append(run_file_stem(data_phase, run_name))
     Z, y = np.vstack(inputs), np.concatenate(targets)
-    network = RBFNetwork.grid_for_data(tuple(phase.inputs), Z, phase.nodes_per_input, phase.width_scale, phase.margin)
+    network = rbf_training.grid_for_data(tuple(phase.inputs), Z, phase.nodes_per_input, phase.width_scale,
+                                         phase.margin)  # fmt: skip
     if phase.method == "least_squares":
-        network = network.fit_least_squares(Z, y, phase.ridge)
+        network = rbf_training.fit_least_squares(network, Z, y, phase.ridge)
     else:
-        network = network.train_gradient(Z, y, phase.epochs, phase.target_mse)
+        network = rbf_training.train_gradient(network, Z, y, phase.epochs, phase.target_mse)
     network.save(path)
     report = network.report
     return path, {

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from components.rbf import RBFNetwork
+from components.rbf_training import fit_least_squares
 
 HERE = Path(__file__).parent
 CORPUS = HERE / "bad_inputs"
@@ -95,7 +96,7 @@ def corpus(tmp_path_factory, fmu_paths):
     _broken_fmus(fmu_paths["arm"], folder / "fmus")
     rng = np.random.default_rng(0)
     Z = rng.uniform(-1, 1, (200, 2))
-    good = RBFNetwork.grid(("f", "x"), (-1, -1), (1, 1), 3).fit_least_squares(Z, Z[:, 0]).save(folder / "fx.npz")
+    good = fit_least_squares(RBFNetwork.grid(("f", "x"), (-1, -1), (1, 1), 3), Z, Z[:, 0]).save(folder / "fx.npz")
     data = good.read_bytes()
     (folder / "truncated_network.npz").write_bytes(data[: len(data) // 3])
     text = (folder / "network_truncated.yaml").read_text().replace("../../tests/bad_inputs/truncated_network.npz",

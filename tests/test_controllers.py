@@ -9,7 +9,7 @@ from components import arm, controllers as ctl, human
 from components.axis import InteractionAxis
 
 Q0 = np.array(arm.PAPER_Q0)
-X0 = arm.forward_kinematics(Q0)
+X0 = np.array(arm.forward_kinematics(Q0))
 H = 1e-3
 
 
@@ -29,12 +29,13 @@ def test_computed_torque_gives_closed_loop_eq_16():
     for _ in range(5):
         q, q_dot = np.array([0.4, 1.0]) + 0.2 * rng.normal(size=2), rng.normal(size=2)
         x_d, x_d_dot, x_d_ddot, f = rng.normal(scale=0.1, size=(4, 2))
-        x, x_dot = arm.forward_kinematics(q), arm.end_effector_velocity(q, q_dot)
+        x, x_dot = np.array(arm.forward_kinematics(q)), np.array(arm.end_effector_velocity(q, q_dot))
         terms = arm.operational_space_terms(q, q_dot)
         out = ctl.computed_torque(terms, x, x_dot, x_d, x_d_dot, x_d_ddot, f, K, gamma)
-        x_ddot = arm.end_effector_acceleration(q, q_dot, arm.joint_acceleration(q, q_dot, out.tau, f))
+        x_ddot = np.array(arm.end_effector_acceleration(q, q_dot, arm.joint_acceleration(q, q_dot, out.tau, f)))
         r_dot = (x_d_ddot - x_ddot) + gamma * (x_d_dot - x_dot)
-        np.testing.assert_allclose(terms.M_R @ r_dot + (terms.C_R + K * np.eye(2)) @ out.r, 0.0, atol=1e-9)
+        M_R, C_R = np.array(terms.M_R), np.array(terms.C_R)
+        np.testing.assert_allclose(M_R @ r_dot + (C_R + K * np.eye(2)) @ np.array(out.r), 0.0, atol=1e-9)
 
 
 def _track(controller, seconds, reference=_circle, start_offset=(0.01, -0.005)):
@@ -42,12 +43,13 @@ def _track(controller, seconds, reference=_circle, start_offset=(0.01, -0.005)):
     errors, energies = [], []
     for k in range(int(round(seconds / H))):
         t = k * H
-        x, x_dot = arm.forward_kinematics(state.q), arm.end_effector_velocity(state.q, state.q_dot)
+        x, x_dot = np.array(arm.forward_kinematics(state.q)), np.array(arm.end_effector_velocity(state.q, state.q_dot))
         x_d, x_d_dot, x_d_ddot = reference(t)
         out = controller(state, x, x_dot, x_d, x_d_dot, x_d_ddot)
         terms = arm.operational_space_terms(state.q, state.q_dot)
         errors.append((np.linalg.norm(out.e), np.linalg.norm(x_d_dot - x_dot)))
-        energies.append(0.5 * out.r @ terms.M_R @ out.r)
+        r = np.array(out.r)
+        energies.append(0.5 * r @ np.array(terms.M_R) @ r)
         state = arm.integrate(state, out.tau, (0.0, 0.0), H)
     return np.array(errors), np.array(energies)
 
@@ -66,7 +68,7 @@ def test_computed_torque_drives_the_error_to_zero():
 
 
 def test_adaptive_law_drives_the_error_to_zero_with_unknown_parameters():
-    theta = arm.PAPER_ARM.theta()
+    theta = np.array(arm.PAPER_ARM.theta())
     adaptive = ctl.AdaptiveController(0.5 * theta, Gamma=0.5, K=50.0, gamma=20.0)
     thetas = []
 
@@ -85,15 +87,16 @@ def test_adaptive_law_drives_the_error_to_zero_with_unknown_parameters():
 
 
 def test_adaptive_update_is_eq_18():
-    adaptive = ctl.AdaptiveController(np.zeros(3), Gamma=np.diag([1.0, 2.0, 3.0]), K=10.0, gamma=5.0)
+    adaptive = ctl.AdaptiveController(np.zeros(3), Gamma=[1.0, 2.0, 3.0], K=10.0, gamma=5.0)  # Γ = diag(1, 2, 3)
     q, q_dot = np.array([0.5, 0.8]), np.array([0.1, -0.2])
-    x, x_dot = arm.forward_kinematics(q), arm.end_effector_velocity(q, q_dot)
+    x, x_dot = np.array(arm.forward_kinematics(q)), np.array(arm.end_effector_velocity(q, q_dot))
     x_d, x_d_dot, x_d_ddot = x + 0.01, x_dot + 0.02, np.array([0.1, 0.0])
     out = adaptive.control(q, q_dot, x, x_dot, x_d, x_d_dot, x_d_ddot, np.zeros(2))
-    Y = arm.regressor(out.x_r_ddot, out.x_r_dot, q, q_dot)
+    Y = np.array(arm.regressor(out.x_r_ddot, out.x_r_dot, q, q_dot))
     adaptive.advance(0.01)
-    np.testing.assert_allclose(adaptive.theta_hat, 0.01 * np.diag([1.0, 2.0, 3.0]) @ Y.T @ out.r, rtol=1e-12)
-    np.testing.assert_allclose(out.u, Y @ np.zeros(3) + 10.0 * out.r, rtol=1e-12)
+    r = np.array(out.r)
+    np.testing.assert_allclose(adaptive.theta_hat, 0.01 * np.diag([1.0, 2.0, 3.0]) @ Y.T @ r, rtol=1e-12)
+    np.testing.assert_allclose(out.u, Y @ np.zeros(3) + 10.0 * r, rtol=1e-12)
 
 
 def test_impedance_model_is_exact_for_a_held_force():
@@ -125,7 +128,7 @@ def test_human_with_a_constant_offset_pulls_the_arm_toward_it():
     impedance = ctl.ImpedanceModel(0.1, 1.0, 0.0, X0)
     state = arm.ArmState(*Q0)
     for k in range(10_000):
-        x, x_dot = arm.forward_kinematics(state.q), arm.end_effector_velocity(state.q, state.q_dot)
+        x, x_dot = np.array(arm.forward_kinematics(state.q)), np.array(arm.end_effector_velocity(state.q, state.q_dot))
         f = axis.vector(limb.force(k * H, axis.coordinate(x), axis.component(x_dot)))
         out = ctl.model_based_control(
             state.q, state.q_dot, x, x_dot,
@@ -135,7 +138,7 @@ def test_human_with_a_constant_offset_pulls_the_arm_toward_it():
         impedance.advance(H, f, X0)
         if k == 100:
             early = axis.coordinate(x)
-    x = arm.forward_kinematics(state.q)
+    x = np.array(arm.forward_kinematics(state.q))
     assert 0.0 < early < target  # moving toward it, not away
     assert axis.coordinate(x) == pytest.approx(target, abs=1e-4)
     # across the axis the arm holds its initial line
@@ -201,8 +204,8 @@ def test_step_acceleration_held_over_the_step_reaches_the_filters_velocity():
     filt = ctl.ReferenceFilter(omega=500.0, x0=np.zeros(2))
     for k in range(50):
         r = np.array([0.05 * math.sin(2.0 * k * H), 0.01])
-        a = filt.step_acceleration(r, H)
-        v = filt.velocity.copy()
+        a = np.array(filt.step_acceleration(r, H))
+        v = np.array(filt.velocity)
         filt.advance(H, r)
         np.testing.assert_allclose(v + a * H, filt.velocity, rtol=1e-12, atol=1e-15)
 

@@ -17,6 +17,7 @@ from fmpy.validation import validate_fmu
 
 from components import arm, controllers, human
 from components.axis import InteractionAxis
+from components import rbf_training as training
 from components.rbf import RBFNetwork
 from fmus import build
 
@@ -160,7 +161,7 @@ def network_file(tmp_path_factory):
     x = rng.uniform(-0.07, 0.07, 3000)
     y = np.array([human.static_intention(fi, xi, K) for fi, xi in zip(f, x)])
     Z = np.column_stack([f, x])
-    net = RBFNetwork.grid_for_data(("f", "x"), Z, nodes_per_input=9, width_scale=0.8).fit_least_squares(Z, y)
+    net = training.fit_least_squares(training.grid_for_data(("f", "x"), Z, nodes_per_input=9, width_scale=0.8), Z, y)
     return net.save(tmp_path_factory.mktemp("net") / "network.npz")
 
 
@@ -180,7 +181,7 @@ def test_estimator_predicts_with_a_network_file(fmu_paths, tmp_path, network_fil
                           input=signals, start_values={"network_file": str(network_file), "inputs": "f,x"},
                           output=["x_hat_Hd", "z_f", "z_x"])  # fmt: skip
     net = RBFNetwork.load(network_file)
-    expected = net.predict(np.column_stack([force[:-1], s[:-1]]))
+    expected = training.predict(net, np.column_stack([force[:-1], s[:-1]]))
     np.testing.assert_allclose(result["x_hat_Hd"][1:], expected, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(result["z_x"][1:], s[:-1], atol=1e-15)
     np.testing.assert_allclose(result["z_f"][1:], force[:-1], atol=1e-14)
@@ -205,7 +206,7 @@ def test_baked_estimator_needs_no_network_file(fmu_paths, tmp_path, network_file
                               output=["x_hat_Hd"])  # fmt: skip
     finally:
         network_file.with_suffix(".moved").rename(network_file)
-    expected = RBFNetwork.load(network_file).predict(np.column_stack([force[:-1], s[:-1]]))
+    expected = training.predict(RBFNetwork.load(network_file), np.column_stack([force[:-1], s[:-1]]))
     np.testing.assert_allclose(result["x_hat_Hd"][1:], expected, rtol=1e-12)
 
 
