@@ -1,20 +1,40 @@
-"""Build the four FMUs with pythonfmu, and bake a trained network into a copy of the estimator FMU.
+"""Build the FMUs, and bake a trained network into a copy of the estimator FMU.
 
-Each FMU carries, in its resources, its own slave script, the shared `phri_fmu_base` module and the whole
-`components` package: the FMU needs only a Python 3.11 host with numpy and scipy, not this repository.
+An FMU here is self-contained: it runs in any FMI host that has a Python 3.11 somewhere on the machine (see the
+README, "Using the FMUs in other tools"), with nothing of this project installed. Its archive holds
+
+- ``modelDescription.xml``: written by the slave's pythonfmu ``to_xml`` (and ``PhriSlave``'s additions);
+- ``binaries/linux64/<modelIdentifier>.so``: the loader (``native/phri_fmu_loader.c``), which finds and starts a
+  Python, and ``phri_fmu_bridge.so``, the FMI interface on the Python model (``native/phri_fmu_bridge.c``);
+- ``resources/phri_fmu.cfg``: the Python it was built with, and where its model is;
+- ``resources/<package>/``: the model's Python code as one private package, named after the model and a hash of
+  its content: pythonfmu's runtime modules, the ``components`` the FMU needs (standard library only), the shared
+  ``phri_fmu_base`` and the slave script, with their imports of each other made relative. So two FMUs, or an FMU
+  and its host, never import each other's modules, whatever the names. Compiled ``.pyc`` files ship beside it.
 """
 
 from __future__ import annotations
 
+import ast
+import hashlib
+import importlib.util
 import os
+import py_compile
+import re
 import shutil
+import sys
 import tempfile
+import uuid
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Iterable
+from xml.dom.minidom import parseString
 from xml.etree import ElementTree
 
 import components
+
+from . import binaries
 
 FMUS_DIR = Path(__file__).resolve().parent
 COMPONENTS_DIR = Path(components.__file__).resolve().parent
@@ -22,6 +42,16 @@ COMPONENTS_DIR = Path(components.__file__).resolve().parent
 DEFAULT_OUT = FMUS_DIR / "dist"
 #: Name inside the estimator's resources of a baked network (the estimator looks for the same name).
 BAKED_NETWORK = "network.npz"
+#: The modules of ``components`` the FMUs run (plain Python, standard library only; the training stays out).
+RUNTIME_COMPONENTS = ("__init__.py", "arm.py", "axis.py", "controllers.py", "human.py", "linalg.py", "npz.py",
+                      "rbf.py")  # fmt: skip
+#: pythonfmu's modules an Fmi2Slave needs at run time (its builder and command line stay out).
+PYTHONFMU_RUNTIME = ("_version.py", "default_experiment.py", "enums.py", "fmi2slave.py", "logmsg.py", "variables.py")
+#: The platform folder of the binaries this build makes.
+PLATFORM = "linux64"
+#: Archive entries get this timestamp: the same sources give the same archive, apart from the model description's
+#: generation date.
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 
 @dataclass(frozen=True)
@@ -46,16 +76,18 @@ FMU_SPECS: dict[str, FmuSpec] = {
     "human_full": FmuSpec("phri_human_full.py", "PhriHumanFull", imports=("phri_human.py",)),
 }
 
-#: pythonfmu model options: the slaves save and restore all their hidden state (phri_fmu_base).
+#: Model options: the slaves save and restore all their hidden state (phri_fmu_base).
 BUILD_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 
 
 def source_files(name: str) -> list[Path]:
     """Every file whose change makes the FMU ``name`` out of date."""
     spec = FMU_SPECS[name]
-    files = [FMUS_DIR / spec.script, FMUS_DIR / "phri_fmu_base.py", Path(__file__).resolve()]
+    files = [FMUS_DIR / spec.script, FMUS_DIR / "phri_fmu_base.py", Path(__file__).resolve(),
+             Path(binaries.__file__).resolve()]  # fmt: skip
     files += [FMUS_DIR / script for script in spec.imports]
-    files += sorted(COMPONENTS_DIR.glob("*.py"))
+    files += [COMPONENTS_DIR / module for module in RUNTIME_COMPONENTS]
+    files += [binaries.NATIVE_DIR / source for source in binaries.SOURCES]
     return files
 
 
@@ -73,24 +105,136 @@ def is_stale(name: str, out: Path = DEFAULT_OUT) -> bool:
 
 
 def build(name: str, out: Path = DEFAULT_OUT) -> Path:
-    """Build one FMU into ``out`` (written to a temporary file first, then renamed into place)."""
-    from pythonfmu.builder import FmuBuilder
-
+    """Build one of the product's FMUs into ``out``."""
     if name not in FMU_SPECS:
         raise ValueError(f"unknown FMU {name!r}: choose from {', '.join(FMU_SPECS)}")
     spec = FMU_SPECS[name]
+    return build_fmu(FMUS_DIR / spec.script, out, [FMUS_DIR / s for s in spec.imports], BUILD_OPTIONS)
+
+
+def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: dict[str, bool] | None = None) -> Path:
+    """Build the FMU of a ``PhriSlave`` script (with the other slave scripts it imports) into ``out``.
+
+    The archive is written to a temporary file and renamed into place, so a failed build never leaves a broken FMU.
+    """
+    script = Path(script)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    loader, bridge = binaries.native_binaries()
     with tempfile.TemporaryDirectory(prefix="phri-build-", dir=out) as staging:
-        built = FmuBuilder.build_FMU(
-            FMUS_DIR / spec.script,
-            dest=staging,
-            project_files=[FMUS_DIR / "phri_fmu_base.py", COMPONENTS_DIR, *(FMUS_DIR / s for s in spec.imports)],
-            **BUILD_OPTIONS,
+        resources = Path(staging) / "resources"
+        package = _stage_package(script, list(imports), resources)
+        cls = _slave_class(resources, package, script.stem)
+        model_identifier = cls.__name__
+        instance = cls(instance_name="build", resources=str(resources))
+        instance.guid = uuid.uuid5(uuid.NAMESPACE_URL, f"phri-cosim:{package}")  # the same code, the same GUID
+        xml = instance.to_xml(options or {})
+        _forget_package(package)
+        config = {**binaries.recorded_python(), "package": package, "module": script.stem,
+                  "class": model_identifier, "guid": str(instance.guid)}  # fmt: skip
+        (resources / "phri_fmu.cfg").write_text(
+            "# phri-cosim FMU runtime: the Python this FMU was built with, and where its model is\n"
+            + "".join(f"{key}={value}\n" for key, value in config.items())
         )
-        target = out / spec.filename
-        os.replace(built, target)
+        target = out / f"{model_identifier}.fmu"
+        tmp = target.with_name(f"{target.name}.{os.getpid()}.tmp")
+        try:
+            with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
+                _write(archive, "modelDescription.xml", parseString(ElementTree.tostring(xml, "UTF-8")).toprettyxml(
+                    encoding="UTF-8"))  # fmt: skip
+                _write(archive, f"binaries/{PLATFORM}/{model_identifier}.so", loader.read_bytes())
+                _write(archive, f"binaries/{PLATFORM}/{binaries.BRIDGE}", bridge.read_bytes())
+                for path in sorted(resources.rglob("*")):
+                    if path.is_file():
+                        _write(archive, f"resources/{path.relative_to(resources).as_posix()}", path.read_bytes())
+            os.replace(tmp, target)
+        finally:
+            tmp.unlink(missing_ok=True)
     return target
+
+
+def _write(archive: zipfile.ZipFile, name: str, data: bytes) -> None:
+    info = zipfile.ZipInfo(name, date_time=ZIP_DATE)
+    info.compress_type = zipfile.ZIP_DEFLATED
+    info.external_attr = (0o755 if name.endswith(".so") else 0o644) << 16
+    archive.writestr(info, data)
+
+
+def _stage_package(script: Path, imports: list[Path], resources: Path) -> str:
+    """Copy the FMU's Python code into one package under ``resources``, compiled too; return its name."""
+    import pythonfmu
+
+    pythonfmu_dir = Path(pythonfmu.__file__).resolve().parent
+    files: dict[str, bytes] = {
+        "__init__.py": b'"""The Python code of one phri-cosim FMU (see fmus/build.py)."""\n',
+        "pythonfmu/__init__.py": b'"""The run-time modules of pythonfmu, unchanged; its builder stays out of the FMU."""\n',
+    }
+    for name in PYTHONFMU_RUNTIME:
+        files[f"pythonfmu/{name}"] = (pythonfmu_dir / name).read_bytes()
+    for name in RUNTIME_COMPONENTS:
+        files[f"components/{name}"] = (COMPONENTS_DIR / name).read_bytes()
+    own = {"components", "pythonfmu", "phri_fmu_base", script.stem, *(p.stem for p in imports)}
+    for path in (FMUS_DIR / "phri_fmu_base.py", *imports, script):
+        files[path.name] = relative_imports(path.read_text(), own, str(path)).encode()
+    digest = hashlib.sha256()
+    for name in sorted(files):
+        digest.update(name.encode() + b"\0" + files[name] + b"\0")
+    package = f"_{script.stem}_{digest.hexdigest()[:12]}"
+    written = []
+    for name, data in files.items():
+        path = resources / package / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(data)
+        written.append(path)
+    for path in written:  # a 3.11 host imports these without compiling; others compile the sources
+        relative = path.relative_to(resources).as_posix()
+        cache = path.parent / "__pycache__" / f"{path.stem}.{sys.implementation.cache_tag}.pyc"
+        py_compile.compile(str(path), cfile=str(cache), dfile=relative, doraise=True,
+                           invalidation_mode=py_compile.PycInvalidationMode.UNCHECKED_HASH)  # fmt: skip
+    return package
+
+
+def relative_imports(source: str, own: set[str], filename: str = "<source>") -> str:
+    """``source`` with every ``from X... import`` of a module in ``own`` made relative (``from .X... import``).
+
+    The FMU's modules sit at the root of its package; ``import X`` of an own module cannot be made relative and is
+    refused, so that no FMU module ever imports a top-level name another FMU could also have.
+    """
+    lines = source.splitlines(keepends=True)
+    for node in ast.walk(ast.parse(source, filename)):
+        if isinstance(node, ast.Import) and any(a.name.split(".")[0] in own for a in node.names):
+            raise ValueError(f"{filename}:{node.lineno}: write 'from ... import ...' for the FMU's own modules")
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module.split(".")[0] in own:
+            line = lines[node.lineno - 1]
+            head, tail = line[: node.col_offset], line[node.col_offset:]
+            lines[node.lineno - 1] = head + re.sub(rf"^from\s+{re.escape(node.module)}\b", f"from .{node.module}",
+                                                   tail, count=1)  # fmt: skip
+    return "".join(lines)
+
+
+def _slave_class(resources: Path, package: str, module: str) -> type:
+    """The slave class, imported from the staged package as the FMU's bridge imports it."""
+    root = resources / package
+    spec = importlib.util.spec_from_file_location(package, root / "__init__.py", submodule_search_locations=[str(root)])
+    sys.modules[package] = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(sys.modules[package])
+        slave_module = importlib.import_module(f"{package}.{module}")
+        from_pythonfmu = importlib.import_module(f"{package}.pythonfmu.fmi2slave").Fmi2Slave
+    except BaseException:
+        _forget_package(package)
+        raise
+    classes = [c for c in vars(slave_module).values()
+               if isinstance(c, type) and issubclass(c, from_pythonfmu) and c.__module__ == slave_module.__name__]
+    if len(classes) != 1:
+        _forget_package(package)
+        raise ValueError(f"{module}.py must define exactly one Fmi2Slave class, found {len(classes)}")
+    return classes[0]
+
+
+def _forget_package(package: str) -> None:
+    for name in [n for n in sys.modules if n == package or n.startswith(package + ".")]:
+        del sys.modules[name]
 
 
 def ensure_built(names: list[str] | None = None, out: Path = DEFAULT_OUT) -> dict[str, Path]:

@@ -23,19 +23,9 @@ TEST_FMUS = Path(__file__).parent / "fmus"
 
 @pytest.fixture(scope="session")
 def test_fmus(tmp_path_factory) -> dict[str, Path]:
-    """Two tiny FMUs with known answers (an integrator and a gain) for testing the master alone."""
-    from pythonfmu.builder import FmuBuilder
-
-    import sys
-
+    """Tiny FMUs with known answers (an integrator, a gain) and one that fails on purpose, for testing the master."""
     out = tmp_path_factory.mktemp("test_fmus")
-    if str(build.FMUS_DIR) not in sys.path:
-        sys.path.insert(0, str(build.FMUS_DIR))  # the builder imports the scripts, which import phri_fmu_base
-    built = {}
-    for name in ("integrator", "gain", "faulty"):
-        built[name] = FmuBuilder.build_FMU(TEST_FMUS / f"phri_test_{name}.py", dest=out,
-                                           project_files=[build.FMUS_DIR / "phri_fmu_base.py"])  # fmt: skip
-    return built
+    return {name: build.build_fmu(TEST_FMUS / f"phri_test_{name}.py", out) for name in ("integrator", "gain", "faulty")}
 
 
 class Slave:
