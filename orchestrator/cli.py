@@ -5,6 +5,7 @@
     python -m orchestrator export-ssp SCENARIO.yaml --out DIR    the predicting wiring as DIR/system.ssp
     python -m orchestrator run-ssp FILE.ssp [--out DIR]  run an SSP package with this master
     python -m orchestrator compare-engines DIR           run DIR/system.ssp in libcosim and Ecos, compare
+    python -m orchestrator container DIR [--out FILE]    DIR/system.ssp as one container FMU (DIR/container.fmu)
     python -m orchestrator bench --out DIR               speed: this master, a bare fmpy loop, libcosim, Ecos
     python -m orchestrator sweep FILE --out DIR [--scheduler ADDRESS] [--workers N]   a study on dask.distributed
 
@@ -22,7 +23,7 @@ from . import pipeline
 from .master import SetupError
 from .scenario import FitPhase, ScenarioError, load
 
-COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "bench", "sweep")
+COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "container", "bench", "sweep")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,6 +49,10 @@ def main(argv: list[str] | None = None) -> int:
     run_ssp_parser.add_argument("--algorithm", choices=("jacobi", "gauss-seidel"), default="jacobi")
     compare_parser = commands.add_parser("compare-engines", help="run an exported package in libcosim and Ecos")
     compare_parser.add_argument("directory", type=Path, help="a folder written by export-ssp")
+    container_parser = commands.add_parser("container", help="combine an exported package's FMUs into one container "
+                                                             "FMU (fmu-manipulation-toolbox)")  # fmt: skip
+    container_parser.add_argument("directory", type=Path, help="a folder written by export-ssp")
+    container_parser.add_argument("--out", type=Path, help="the container FMU (default DIRECTORY/container.fmu)")
     bench_parser = commands.add_parser("bench", help="the speed benchmark (prints a table, writes DIR/bench.json)")
     bench_parser.add_argument("--out", type=Path, required=True)
     bench_parser.add_argument("--steps", type=int, default=20_000)
@@ -68,6 +73,15 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.command == "run-ssp":
         return _run_ssp(args.ssp, args.out, args.algorithm)
+    if args.command == "container":
+        from .container import ContainerError, SspError, build_container
+
+        try:
+            print(f"wrote {build_container(args.directory, args.out)}")
+        except (ContainerError, SspError, OSError) as error:
+            print(f"error: {error}", file=sys.stderr)
+            return 2
+        return 0
     if args.command == "compare-engines":
         from .engines import compare
 

@@ -7,7 +7,8 @@
  *
  * Where the Python comes from, in this order (the README's "Using the FMUs in other tools"):
  *   1. the process's own interpreter, when one is running (Python hosts: fmpy, libcosimpy, ecospy), 3.11 or newer;
- *   2. $PHRI_FMU_PYTHON: a libpython3.X shared library, or a Python installation folder (its prefix);
+ *   2. $PHRI_FMU_PYTHON: a libpython3.X shared library, or a Python installation folder (its prefix); when it is
+ *      set, it is the only candidate after 1, so that a Python asked for by name is never silently replaced;
  *      $PHRI_FMU_PYTHONHOME overrides the prefix whose lib/python3.X holds the standard library;
  *   3. the Python the FMU was built with, recorded in resources/phri_fmu.cfg;
  *   4. libpython3.X.so.1.0 on the dynamic loader's search path (a system Python).
@@ -198,7 +199,7 @@ static int find_python(void) {
         } else {
             result = try_library("PHRI_FMU_PYTHON", override, override_home);
         }
-        if (result) return result > 0;
+        return result > 0;
     } else {
         note("PHRI_FMU_PYTHON is not set");
     }

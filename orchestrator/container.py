@@ -1,0 +1,96 @@
+"""One FMU from an exported package: the four FMUs combined into a container FMU by fmu-manipulation-toolbox.
+
+The toolbox (PyPI ``fmu-manipulation-toolbox``, Renault) writes a C container FMU that embeds other FMUs, links their
+ports and steps them as one; any FMI 2.0 host then runs the whole system as a single FMU. Its own SSP reader takes
+the connections but ignores the package's ``.ssv`` parameter sets, so this recipe does not hand it the package: it
+reads the package here (FMUs, connections, parameter sets, step) and gives the toolbox a JSON description whose
+``start`` values are those parameter sets. The container exposes as outputs the signals of the package's
+``reference.csv``, under the same names (``instance.variable``), so its trace compares column by column.
+
+Its scheduling is Jacobi, as libcosim's: every embedded FMU steps with the inputs of the previous communication
+point, and an output read after a step is the one computed before the new inputs are set (``reference.csv``).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import tempfile
+from pathlib import Path
+
+from .results import read_csv
+from .ssp import SspError, read_ssp
+
+
+class ContainerError(RuntimeError):
+    """The container cannot be built: the toolbox is missing or refused the description."""
+
+
+def description(directory: Path, fmu_files: dict[str, str], name: str) -> tuple[dict, float, float, float]:
+    """The toolbox's JSON description of the package in ``directory`` (its FMUs given as ``fmu_files``), and the
+    package's start, stop and step."""
+    package = read_ssp(Path(directory) / "system.ssp")
+    try:
+        signals = read_csv(Path(directory) / "reference.csv")[0][1:]
+        text = {True: "true", False: "false"}
+        start_values = [[fmu_files[instance], variable, text[value] if isinstance(value, bool) else
+                         repr(value) if isinstance(value, float) else str(value)]
+                        for instance, values in package.parameters.items() for variable, value in values.items()]
+        assembly = {
+            "name": name,
+            "step_size": package.step,
+            "auto_link": False, "auto_input": False, "auto_output": False, "auto_parameter": False,
+            "fmu": [fmu_files[instance] for instance in package.fmus],
+            "link": [[fmu_files[c.source.instance], c.source.variable, fmu_files[c.target.instance], c.target.variable]
+                     for c in package.connections],
+            "output": [[fmu_files[s.split(".", 1)[0]], s.split(".", 1)[1], s] for s in signals],
+            "start": start_values,
+        }  # fmt: skip
+        return assembly, package.start, package.stop, package.step
+    finally:
+        package.cleanup()
+
+
+def build_container(directory: Path, target: Path | None = None) -> Path:
+    """Write ``directory/container.fmu`` (or ``target``) from the package ``directory/system.ssp``."""
+    try:
+        from fmu_manipulation_toolbox.assembly import Assembly, AssemblyError
+    except ImportError:
+        raise ContainerError(f"{directory}: the container needs fmu-manipulation-toolbox: pip install -e '.[interop]'"
+                             ) from None  # fmt: skip
+    directory = Path(directory)
+    target = Path(target) if target else directory / "container.fmu"
+    package = read_ssp(directory / "system.ssp")
+    with tempfile.TemporaryDirectory(prefix="phri-container-") as work:
+        try:
+            fmu_files = {}
+            for instance, fmu in package.fmus.items():
+                # one file per instance; not "<instance>.fmu": the toolbox names its link variables after the file,
+                # and "arm.x[1]" must stay free for the output of that name
+                fmu_files[instance] = f"{Path(fmu).stem}_{instance}.fmu"
+                shutil.copyfile(fmu, Path(work) / fmu_files[instance])
+        finally:
+            package.cleanup()
+        assembly, *_ = description(directory, fmu_files, target.name)
+        (Path(work) / "container.json").write_text(json.dumps(assembly, indent=1))
+        toolbox_log = logging.getLogger("fmu_manipulation_toolbox")
+        level = toolbox_log.level
+        toolbox_log.setLevel(logging.ERROR)  # it reports every unconnected port at INFO and WARNING
+        try:
+            Assembly("container.json", fmu_directory=Path(work)).make_fmu()
+        except (AssemblyError, Exception) as error:  # the toolbox raises its own and plain errors alike
+            raise ContainerError(f"{directory}: fmu-manipulation-toolbox refused the container: {error}") from None
+        finally:
+            toolbox_log.setLevel(level)
+        built = Path(work) / target.name
+        if not built.is_file():
+            raise ContainerError(f"{directory}: fmu-manipulation-toolbox wrote no {target.name}")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = target.with_name(target.name + ".tmp")
+        shutil.copyfile(built, tmp)
+        tmp.replace(target)
+    return target
+
+
+__all__ = ["ContainerError", "SspError", "build_container", "description"]
