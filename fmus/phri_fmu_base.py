@@ -1,8 +1,9 @@
 """What the four phri-cosim FMUs share: declared ports with units and dependencies, a compliant model description,
 exceptions turned into logged FMI failures, and FMU state that includes the models' hidden state.
 
-This module is embedded, unchanged, in every FMU of one build (Python modules are shared by all FMUs of a process:
-design notes §3), next to the `components` package the slaves delegate to. Nothing here is physics.
+Every FMU carries a copy of this module in its private Python package, next to the `components` the slaves delegate
+to, with the imports of those made relative (fmus/build.py): no FMU ever runs another FMU's copy. Nothing here is
+physics.
 """
 
 from __future__ import annotations
@@ -42,6 +43,10 @@ _CAUSALITY = {
     "output": Fmi2Causality.output,
     "local": Fmi2Causality.local,
 }
+
+
+#: "<package>." when this module runs inside an FMU's private package (fmus/build.py), else ""
+_PACKAGE_PREFIX = f"{__package__}." if __package__ else ""
 
 
 class PortError(ValueError):
@@ -277,7 +282,8 @@ class PhriSlave(Fmi2Slave):
             return False
 
     def _report(self, where: str, trace: str) -> None:
-        last = trace.strip().splitlines()[-1]
+        # "components.arm.SingularConfigurationError: ...", without the FMU's private package name in front
+        last = trace.strip().splitlines()[-1].removeprefix(_PACKAGE_PREFIX)
         self._failure = f"error in {where}: {last}"
         self.log(f"{self.modelName} '{self.instance_name}': {self._failure}\n{trace}", Fmi2Status.error)
 
