@@ -1,6 +1,6 @@
 """Command line of the orchestrator.
 
-    python -m orchestrator SCENARIO.yaml [--out DIR]     run every phase of a scenario
+    python -m orchestrator SCENARIO.yaml [--out DIR]     run every phase of a scenario (short for 'run')
     python -m orchestrator check SCENARIO.yaml           validate without running
     python -m orchestrator export-ssp SCENARIO.yaml --out DIR    the predicting wiring as DIR/system.ssp
     python -m orchestrator run-ssp FILE.ssp [--out DIR]  run an SSP package with this master
@@ -9,176 +9,259 @@
     python -m orchestrator bench --out DIR               speed: this master, a bare fmpy loop, libcosim, Ecos
     python -m orchestrator sweep FILE --out DIR [--scheduler ADDRESS] [--workers N]   a study on dask.distributed
 
-Exit codes: 0 done, 1 a fault during the run (results so far kept, marked incomplete), 2 bad input.
+Exit codes: 0 done; 1 a fault during the run (results so far kept, marked incomplete); 2 bad input (one line per
+problem, nothing written); 3 an internal error (one line, and the path of a log file with the traceback).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
+import tempfile
+import traceback
 from pathlib import Path
 
-from . import pipeline
-from .master import SetupError
-from .scenario import FitPhase, ScenarioError, load
+from .errors import InputError, one_line
+from .master import RunFault
 
 COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "container", "bench", "sweep")
+EXIT_DONE, EXIT_FAULT, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a usage error as one line (exit 2) like every other bad input."""
+
+    def error(self, message: str):  # noqa: D401
+        self.exit(EXIT_INPUT, f"error: {self.prog}: {one_line(message)} (see {self.prog} --help)\n")
+
+
+def _count(text: str) -> int:
+    """A whole number of at least 1, for --workers, --steps, --repeat."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number of at least 1, not {text[:40]!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number of at least 1, not {value}")
+    return value
+
+
+def parser() -> argparse.ArgumentParser:
+    top = _Parser(prog="python -m orchestrator", description="phri-cosim: the co-simulation master over the FMUs "
+                                                              "(python -m orchestrator FILE.yaml is short for run FILE.yaml)",
+                  epilog="exit codes: 0 done, 1 a fault during a run, 2 bad input, 3 an internal error")  # fmt: skip
+    commands = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    run = commands.add_parser("run", help="run every phase of a scenario (the default command)")
+    run.add_argument("scenario", type=Path, help="the scenario file (YAML, see scenarios/README.md)")
+    run.add_argument("--out", type=Path, help="results folder (default results/<scenario name>)")
+    run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--workers", type=_count, help="processes for the runs of a phase (default: one per core)")
+    check = commands.add_parser("check", help="validate a scenario without running or writing anything")
+    check.add_argument("scenario", type=Path, help="the scenario file")
+    export = commands.add_parser("export-ssp", help="write a scenario's predicting wiring as an SSP 1.0 package")
+    export.add_argument("scenario", type=Path, help="the scenario file")
+    export.add_argument("--out", type=Path, required=True, help="folder for system.ssp and the reference traces")
+    export.add_argument("--quiet", action="store_true", help="no progress output")
+    run_ssp = commands.add_parser("run-ssp", help="run an SSP package with this master")
+    run_ssp.add_argument("ssp", type=Path, help="the .ssp file")
+    run_ssp.add_argument("--out", type=Path, help="results folder (default results/<package name>)")
+    run_ssp.add_argument("--algorithm", choices=("jacobi", "gauss-seidel"), default="jacobi",
+                         help="the master's algorithm (default jacobi, as libcosim and Ecos)")  # fmt: skip
+    compare = commands.add_parser("compare-engines", help="run an exported package in libcosim and Ecos, compare")
+    compare.add_argument("directory", type=Path, help="a folder written by export-ssp")
+    container = commands.add_parser("container", help="combine an exported package's FMUs into one container FMU "
+                                                      "(fmu-manipulation-toolbox)")  # fmt: skip
+    container.add_argument("directory", type=Path, help="a folder written by export-ssp")
+    container.add_argument("--out", type=Path, help="the container FMU (default DIRECTORY/container.fmu)")
+    bench = commands.add_parser("bench", help="the speed benchmark (prints a table, writes DIR/bench.json)")
+    bench.add_argument("--out", type=Path, required=True, help="folder for bench.json and what the bench runs")
+    bench.add_argument("--steps", type=_count, default=20_000, help="macro steps per timed run (default 20000)")
+    bench.add_argument("--repeat", type=_count, default=3, help="timed runs per contender (default 3)")
+    sweep = commands.add_parser("sweep", help="run every variant of a sweep file on dask.distributed")
+    sweep.add_argument("sweep", type=Path, help="the sweep file (YAML)")
+    sweep.add_argument("--out", type=Path, required=True, help="folder for sweep.csv, the plots and the variants")
+    sweep.add_argument("--scheduler", help="address of a running dask scheduler (default: a local cluster)")
+    sweep.add_argument("--workers", type=_count, help="local cluster: worker processes (default: one per core)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress output")
+    return top
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; every outcome is an exit code and at most a line per problem, never a traceback."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
         argv.insert(0, "run")
-    parser = argparse.ArgumentParser(prog="python -m orchestrator", description="phri-cosim co-simulation master")
-    commands = parser.add_subparsers(dest="command", required=True)
-    run_parser = commands.add_parser("run", help="run a scenario (the default command)")
-    run_parser.add_argument("scenario", type=Path)
-    run_parser.add_argument("--out", type=Path, help="output folder (default results/<scenario name>)")
-    run_parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    run_parser.add_argument("--workers", type=int, help="processes for the runs of a phase (default: one per core)")
-    check_parser = commands.add_parser("check", help="validate a scenario without running it")
-    check_parser.add_argument("scenario", type=Path)
-    export_parser = commands.add_parser("export-ssp", help="write the predicting wiring as an SSP 1.0 package")
-    export_parser.add_argument("scenario", type=Path)
-    export_parser.add_argument("--out", type=Path, required=True, help="folder for system.ssp and reference.csv")
-    export_parser.add_argument("--quiet", action="store_true")
-    run_ssp_parser = commands.add_parser("run-ssp", help="run an SSP package")
-    run_ssp_parser.add_argument("ssp", type=Path)
-    run_ssp_parser.add_argument("--out", type=Path, help="output folder (default results/<package name>)")
-    run_ssp_parser.add_argument("--algorithm", choices=("jacobi", "gauss-seidel"), default="jacobi")
-    compare_parser = commands.add_parser("compare-engines", help="run an exported package in libcosim and Ecos")
-    compare_parser.add_argument("directory", type=Path, help="a folder written by export-ssp")
-    container_parser = commands.add_parser("container", help="combine an exported package's FMUs into one container "
-                                                             "FMU (fmu-manipulation-toolbox)")  # fmt: skip
-    container_parser.add_argument("directory", type=Path, help="a folder written by export-ssp")
-    container_parser.add_argument("--out", type=Path, help="the container FMU (default DIRECTORY/container.fmu)")
-    bench_parser = commands.add_parser("bench", help="the speed benchmark (prints a table, writes DIR/bench.json)")
-    bench_parser.add_argument("--out", type=Path, required=True)
-    bench_parser.add_argument("--steps", type=int, default=20_000)
-    bench_parser.add_argument("--repeat", type=int, default=3)
-    sweep_parser = commands.add_parser("sweep", help="run every variant of a sweep file on dask.distributed")
-    sweep_parser.add_argument("sweep", type=Path)
-    sweep_parser.add_argument("--out", type=Path, required=True)
-    sweep_parser.add_argument("--scheduler", help="address of a running dask scheduler (default: a local cluster)")
-    sweep_parser.add_argument("--workers", type=int, help="local cluster: worker processes (default: one per core)")
-    sweep_parser.add_argument("--quiet", action="store_true")
-    args = parser.parse_args(argv)
-    if args.command == "sweep":
-        return _sweep(args)
-    if args.command == "bench":
-        from . import bench
-
-        print(bench.table(bench.run(args.out, args.steps, args.repeat)))
-        return 0
-    if args.command == "run-ssp":
-        return _run_ssp(args.ssp, args.out, args.algorithm)
-    if args.command == "container":
-        from .container import ContainerError, SspError, build_container
-
-        try:
-            print(f"wrote {build_container(args.directory, args.out)}")
-        except (ContainerError, SspError, OSError) as error:
-            print(f"error: {error}", file=sys.stderr)
-            return 2
-        return 0
-    if args.command == "compare-engines":
-        from .engines import compare
-
-        print(f"{'engine':<10} {'worst deviation / range':>24} {'steps':>7} {'wall s':>8}")
-        worst = 0.0
-        for engine, deviation, wall, steps in compare(args.directory):
-            print(f"{engine:<10} {deviation:>24.3g} {steps:>7} {wall:>8.2f}")
-            worst = max(worst, deviation)
-        return 0 if worst < 1e-9 else 1
     try:
-        scenario = load(args.scenario)
-        if args.command == "check":
-            masters = [master for _, master in pipeline.check(scenario, Path("results") / scenario.name)]
-            print(f"{args.scenario}: ok ({len(masters)} simulation(s), {len(scenario.phases)} phase(s))")
-            for line in sorted({i for m in masters for i in m.unconnected_inputs}):
-                print(f"  unconnected input (kept at its start value): {line}")
-            return 0
-        if args.command == "export-ssp":
-            from .ssp import export
+        args = parser().parse_args(argv)
+        return HANDLERS[args.command](args)
+    except InputError as error:
+        for problem in error.problems:
+            print(f"error: {one_line(problem)}", file=sys.stderr)
+        return EXIT_INPUT
+    except RunFault as fault:  # a command without results of its own to mark (export, bench): nothing written
+        print(f"error: {one_line(str(fault))}; nothing was written", file=sys.stderr)
+        return EXIT_FAULT
+    except KeyboardInterrupt:
+        print("error: interrupted before the run began; nothing was written", file=sys.stderr)
+        return 130
+    except OSError as error:  # the machine, not the input: a full disk, a folder removed under us
+        where = f": {error.filename}" if error.filename else ""
+        print(f"error: {one_line(f'{error.strerror or error}{where}')}; an existing results folder is as it was",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_FAULT
+    except Exception:  # a bug: one line here, the whole story in a file
+        return _internal_error()
 
-            ssp_path, reference = export(scenario, args.out, None)
-            print(f"wrote {ssp_path} and {reference}")
-            return 0
-        return _run(scenario, args.out or Path("results") / scenario.name, args.quiet, args.workers)
-    except (ScenarioError, SetupError) as error:
-        problems = getattr(error, "problems", [str(error)])
-        for problem in problems:
-            print(f"error: {problem if problem.startswith(str(args.scenario)) else f'{args.scenario}: {problem}'}",
-                  file=sys.stderr)  # fmt: skip
-        return 2
+
+def _internal_error() -> int:
+    kind, value, _ = sys.exc_info()
+    fd, log = tempfile.mkstemp(prefix="phri-cosim-error-", suffix=".log")
+    with os.fdopen(fd, "w") as stream:
+        stream.write(f"phri-cosim {' '.join(sys.argv)}\n\n{traceback.format_exc()}")
+    print(f"error: internal error ({kind.__name__}: {one_line(str(value), 120)}); please report it with {log}",
+          file=sys.stderr)  # fmt: skip
+    return EXIT_INTERNAL
 
 
-def _sweep(args) -> int:
+# -- commands ---------------------------------------------------------------------------------------------------
+
+
+def _load(path: Path):
+    from .scenario import load
+
+    return load(path)
+
+
+def _results_folder(scenario, out: Path | None) -> Path:
+    return out if out is not None else Path("results") / scenario.name
+
+
+def _check_command(args) -> int:
+    from . import pipeline
+
+    scenario = _load(args.scenario)
+    masters = [master for _, master in pipeline.check(scenario, _results_folder(scenario, None))]
+    print(f"{args.scenario}: ok ({len(masters)} simulation(s), {len(scenario.phases)} phase(s))")
+    for line in sorted({i for m in masters for i in m.unconnected_inputs}):
+        print(f"  unconnected input (kept at its start value): {line}")
+    return EXIT_DONE
+
+
+def _run_command(args) -> int:
+    from . import pipeline
+    from .outputs import OutputFolder
+    from .progress import Progress
+    from .scenario import FitPhase, steps_between
+
+    scenario = _load(args.scenario)
+    out = _results_folder(scenario, args.out)
+    OutputFolder.check(out)
+    total = sum(len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step)
+                for p in scenario.phases if not isinstance(p, FitPhase))  # fmt: skip
+    progress = Progress(total, scenario.name, args.quiet)
+    with _stop_on_signals() as stopped:
+        try:
+            outcome = pipeline.run(scenario, out, progress, lambda: stopped[0] if stopped else None, args.workers)
+        finally:
+            progress.close()
+    print(summary(outcome))
+    if not outcome.complete:
+        print(f"error: {one_line(str(outcome.fault))} (results up to that point kept in {outcome.out}, marked "
+              "incomplete)", file=sys.stderr)  # fmt: skip
+        return EXIT_FAULT
+    return EXIT_DONE
+
+
+class _stop_on_signals:
+    """SIGINT and SIGTERM end the run after the current step (the master asks), instead of killing it."""
+
+    def __enter__(self) -> list[str]:
+        self.stopped: list[str] = []
+
+        def on_signal(number: int, frame) -> None:
+            self.stopped.append(f"stopped by {signal.Signals(number).name}")
+
+        self.previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+        return self.stopped
+
+    def __exit__(self, *exc) -> None:
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+
+
+def _export_command(args) -> int:
+    from .outputs import OutputFolder
+    from .ssp import export
+
+    scenario = _load(args.scenario)
+    OutputFolder.check(args.out)
+    with _stop_on_signals() as stopped:
+        ssp_path, reference = export(scenario, args.out, None, lambda: stopped[0] if stopped else None)
+    print(f"wrote {ssp_path} and {reference}")
+    return EXIT_DONE
+
+
+def _run_ssp_command(args) -> int:
+    from .ssp import run_ssp
+
+    with _stop_on_signals() as stopped:
+        csv, complete, fault = run_ssp(args.ssp, args.out, args.algorithm, None, None,
+                                       lambda: stopped[0] if stopped else None)  # fmt: skip
+    print(f"wrote {csv}")
+    if not complete:
+        print(f"error: {one_line(fault)} (results up to that point kept, marked incomplete)", file=sys.stderr)
+        return EXIT_FAULT
+    return EXIT_DONE
+
+
+def _compare_command(args) -> int:
+    from .engines import compare
+
+    print(f"{'engine':<10} {'worst deviation / range':>24} {'steps':>7} {'wall s':>8}")
+    worst = 0.0
+    for engine, deviation, wall, steps in compare(args.directory):
+        print(f"{engine:<10} {deviation:>24.3g} {steps:>7} {wall:>8.2f}")
+        worst = max(worst, deviation)
+    if worst >= 1e-9:
+        print(f"error: the engines deviate by {worst:.3g} of a signal's range (more than 1e-9)", file=sys.stderr)
+        return EXIT_FAULT
+    return EXIT_DONE
+
+
+def _container_command(args) -> int:
+    from .container import build_container
+
+    print(f"wrote {build_container(args.directory, args.out)}")
+    return EXIT_DONE
+
+
+def _bench_command(args) -> int:
+    from . import bench
+
+    print(bench.table(bench.run(args.out, args.steps, args.repeat)))
+    return EXIT_DONE
+
+
+def _sweep_command(args) -> int:
     from . import sweep
 
-    try:
-        study = sweep.load_sweep(args.sweep)
-        rows = sweep.run(study, args.out, args.scheduler, args.workers, progress=not args.quiet)
-    except (ScenarioError, SetupError) as error:
-        for problem in getattr(error, "problems", [str(error)]):
-            print(f"error: {problem}", file=sys.stderr)
-        return 2
+    study = sweep.load_sweep(args.sweep)
+    rows = sweep.run(study, args.out, args.scheduler, args.workers, progress=not args.quiet)
     failed = [r for r in rows if r["status"] != "complete"]
     print(f"{len(rows)} variants, {len(rows) - len(failed)} complete, {len(failed)} failed: {args.out / 'sweep.csv'}")
     for row in failed:
-        print(f"  {row['variant']}: {row['error']}")
-    return 0
+        print(f"  {row['variant']}: {one_line(row['error'], 200)}")
+    return EXIT_DONE
 
 
-def _run_ssp(path: Path, out: Path | None, algorithm: str) -> int:
-    from .ssp import SspError, run_ssp
-
-    try:
-        csv, complete, fault = run_ssp(path, out or Path("results") / path.stem, algorithm)
-    except (SspError, SetupError) as error:
-        for problem in getattr(error, "problems", [str(error)]):
-            print(f"error: {problem}", file=sys.stderr)
-        return 2
-    print(f"wrote {csv}")
-    if not complete:
-        print(f"error: {fault} (results up to that point kept, marked incomplete)", file=sys.stderr)
-        return 1
-    return 0
+HANDLERS = {"run": _run_command, "check": _check_command, "export-ssp": _export_command,
+            "run-ssp": _run_ssp_command, "compare-engines": _compare_command, "container": _container_command,
+            "bench": _bench_command, "sweep": _sweep_command}  # fmt: skip
 
 
-def _run(scenario, out: Path, quiet: bool, workers: int | None = None) -> int:
-    from tqdm import tqdm
-
-    total = sum(len(p.runs) * round(((p.stop or scenario.stop) - scenario.start) / scenario.step)
-                for p in scenario.phases if not isinstance(p, FitPhase))  # fmt: skip
-    bar = tqdm(total=total, unit="step", unit_scale=True, disable=quiet or None, desc=scenario.name, leave=False)
-    last = [0]
-
-    def progress(done: int) -> None:
-        bar.update(done - last[0])
-        last[0] = done
-
-    stopped: list[str] = []
-
-    def on_signal(number: int, frame) -> None:
-        stopped.append(f"stopped by {signal.Signals(number).name}")  # the master ends the run after this step
-
-    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        outcome = pipeline.run(scenario, out, progress, lambda: stopped[0] if stopped else None, workers)
-    finally:
-        bar.close()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    print(summary(outcome))
-    if not outcome.complete:
-        print(f"error: {outcome.fault} (results up to that point kept in {out}, marked incomplete)", file=sys.stderr)
-        return 1
-    return 0
-
-
-def summary(outcome: pipeline.Outcome) -> str:
+def summary(outcome) -> str:
     """The table printed at the end of a run."""
     lines = [f"results in {outcome.out}", "", f"{'phase':<22} {'run':<16} {'steps':>8} {'wall s':>8} {'steps/s':>9}  status"]
     for phase in outcome.phases:
@@ -189,7 +272,7 @@ def summary(outcome: pipeline.Outcome) -> str:
             continue
         for run_name, result in phase.runs.items():
             rate = result.steps / result.wall_time if result.wall_time > 0 else float("nan")
-            status = "complete" if result.complete else f"INCOMPLETE: {result.fault}"
+            status = "complete" if result.complete else f"INCOMPLETE: {one_line(str(result.fault), 160)}"
             lines.append(f"{phase.name:<22} {run_name or '-':<16} {result.steps:>8} {result.wall_time:>8.2f} "
                          f"{rate:>9.0f}  {status}")  # fmt: skip
     metrics = outcome.metrics

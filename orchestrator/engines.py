@@ -28,6 +28,22 @@ class Trace:
     steps: int
 
 
+def require_engines() -> None:
+    """Refuse (InputError, one line) when libcosim or Ecos cannot be loaded here, saying what to install."""
+    from .errors import InputError
+
+    try:
+        import libcosimpy.CosimExecution  # noqa: F401
+    except ImportError:
+        raise InputError("libcosim is not installed: pip install -e '.[interop]' (libcosimpy)") from None
+    try:
+        import ecospy.EcosSimulation  # noqa: F401
+    except ImportError:
+        raise InputError("Ecos is not installed: pip install -e '.[interop]' (ecospy)") from None
+    except OSError as error:  # ecospy loads libtbb when imported
+        raise InputError(f"Ecos cannot load its libraries ({error}): on Debian, apt-get install libtbb12") from None
+
+
 def _steps(start: float, stop: float, step: float) -> int:
     return int(round((stop - start) / step))
 
@@ -102,7 +118,15 @@ def compare(directory: Path) -> list[tuple[str, float, float, int]]:
     from .results import read_csv
     from .ssp import read_ssp
 
+    from .errors import InputError
+
     directory = Path(directory)
+    if not directory.is_dir():
+        raise InputError(f"{directory}: not a folder written by export-ssp (no such folder)")
+    for name in ("system.ssp", "reference.csv", "reference_after_inputs.csv"):
+        if not (directory / name).is_file():
+            raise InputError(f"{directory}: not a folder written by export-ssp ({name} is missing)")
+    require_engines()
     package = read_ssp(directory / "system.ssp")
     package.cleanup()
     rows = []

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import shutil
+import sys
 import time as clock
 import zipfile
 from collections import deque
@@ -40,6 +41,8 @@ from fmpy.fmi2 import (
     fmi2ValueReference,
 )
 
+from . import limits
+from .errors import InputError, quote
 from .scenario import Connection, Signal, steps_between, suggest
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
@@ -68,12 +71,8 @@ def _extract(path: Path) -> tuple[str, bool]:
     return _EXTRACTIONS[key], False
 
 
-class SetupError(ValueError):
+class SetupError(InputError):
     """The system cannot be built: unknown variable, bad connection, bad parameter, unreadable FMU."""
-
-    def __init__(self, problems: list[str]) -> None:
-        self.problems = problems
-        super().__init__(problems[0] if len(problems) == 1 else "; ".join(problems))
 
 
 class RunFault(RuntimeError):
@@ -114,41 +113,92 @@ def communication_time(start: float, step: float, n: int) -> float:
     return start + n * step
 
 
+#: (resolved path, size, mtime) → model description: a file read once per process (check, sweeps, the fuzz test)
+_DESCRIPTIONS: dict[tuple[str, int, int], Any] = {}
+#: ELF e_machine of the platforms fmpy runs here
+_ELF_MACHINES = {"x86_64": 62, "aarch64": 183}
+
+
 def read_fmu(path: Path, instance: str) -> Any:
     """The model description of a co-simulation FMI 2.0 FMU for this platform; :class:`SetupError` says why not.
 
     The archive is checked before anything is extracted: a zip, with a model description, no entry that would land
-    outside its folder, and a binary for this platform.
+    outside its folder, and a binary for this platform that is a shared library this machine can load.
     """
     where = f"fmus.{instance}: {path}"
-    if not Path(path).is_file():
-        raise SetupError([f"{where}: FMU file not found"])
-    if not zipfile.is_zipfile(path):
-        raise SetupError([f"{where}: not an FMU (not a zip archive)"])
-    with zipfile.ZipFile(path) as archive:
-        names = archive.namelist()
+    path = Path(path)
+    try:
+        if path.is_dir():
+            raise SetupError([f"{where}: is a folder, not an FMU file (give the .fmu archive)"])
+        if not path.is_file():
+            raise SetupError([f"{where}: FMU file not found"])
+        info = path.stat()
+    except OSError as error:
+        raise SetupError([f"{where}: cannot read the FMU ({error.strerror or error})"]) from None
+    key = (str(path.resolve()), info.st_size, info.st_mtime_ns)
+    if key not in _DESCRIPTIONS:
+        _DESCRIPTIONS[key] = _read_fmu(path, where)
+    return _DESCRIPTIONS[key]
+
+
+def _read_fmu(path: Path, where: str) -> Any:
+    try:
+        if not zipfile.is_zipfile(path):
+            raise SetupError([f"{where}: not an FMU (not a zip archive)"])
+        with zipfile.ZipFile(path) as archive:
+            return _check_archive(archive, path, where)
+    except (zipfile.BadZipFile, OSError, EOFError) as error:
+        raise SetupError([f"{where}: not a readable FMU archive ({error})"]) from None
+
+
+def _check_archive(archive: zipfile.ZipFile, path: Path, where: str) -> Any:
+    names = archive.namelist()
     unsafe = [n for n in names if n.startswith("/") or ".." in Path(n).parts or ":" in n.split("/")[0]]
     if unsafe:
-        raise SetupError([f"{where}: archive entry {unsafe[0]!r} would extract outside its folder; refused"])
+        raise SetupError([f"{where}: archive entry {quote(unsafe[0])} would extract outside its folder; refused"])
     if "modelDescription.xml" not in names:
         raise SetupError([f"{where}: not an FMU (no modelDescription.xml in the archive)"])
-    with zipfile.ZipFile(path) as archive:
-        try:
-            version = ElementTree.fromstring(archive.read("modelDescription.xml")).get("fmiVersion")
-        except ElementTree.ParseError as error:
-            raise SetupError([f"{where}: invalid modelDescription.xml ({error})"]) from None
+    try:
+        version = ElementTree.fromstring(archive.read("modelDescription.xml")).get("fmiVersion")
+    except ElementTree.ParseError as error:
+        raise SetupError([f"{where}: invalid modelDescription.xml ({error})"]) from None
     if version != "2.0":
-        raise SetupError([f"{where}: FMI {version}; this master runs FMI 2.0 co-simulation FMUs"])
+        raise SetupError([f"{where}: FMI {str(version)[:20]}; this master runs FMI 2.0 co-simulation FMUs"])
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as error:  # fmpy raises plain exceptions for bad XML
-        raise SetupError([f"{where}: invalid modelDescription.xml ({str(error).splitlines()[0]})"]) from None
+        raise SetupError([f"{where}: invalid modelDescription.xml ({str(error).splitlines()[0][:120]})"]) from None
     if md.coSimulation is None:
         raise SetupError([f"{where}: no co-simulation interface (model exchange only)"])
     binary = f"binaries/{fmpy.platform}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
     if binary not in names:
         raise SetupError([f"{where}: no binary for this platform ({binary} is missing)"])
+    problem = _elf_problem(archive.open(binary).read(20))
+    if problem:
+        raise SetupError([f"{where}: {binary} {problem}"])
     return md
+
+
+def _elf_problem(header: bytes) -> str | None:
+    """Why a shared library cannot be loaded on this machine, from its ELF header; None when it can."""
+    import platform
+    import struct
+
+    if sys.platform != "linux":
+        return None
+    if len(header) < 20 or header[:4] != b"\x7fELF":
+        return "is not an ELF shared library"
+    if header[4] != 2:
+        return "is a 32-bit library; this machine runs 64-bit ones"
+    if header[5] != 1:
+        return "is a big-endian library; this machine is little-endian"
+    e_type, e_machine = struct.unpack("<HH", header[16:20])
+    if e_type != 3:
+        return "is an ELF file but not a shared library"
+    expected = _ELF_MACHINES.get(platform.machine())
+    if expected is not None and e_machine != expected:
+        return f"is built for another processor (ELF machine {e_machine}, this machine needs {expected})"
+    return None
 
 
 @dataclass
@@ -324,7 +374,12 @@ class Master:
                     converted = _convert(element_value, port.type)
                     if converted is None:
                         problems.append(f"{where}: '{element}' is {port.type}, not {type(element_value).__name__} "
-                                        f"{element_value!r}")  # fmt: skip
+                                        f"{quote(element_value)}")  # fmt: skip
+                        continue
+                    low, high = limits.FMI_INTEGER
+                    if port.type == "Integer" and not low <= converted <= high:
+                        problems.append(f"{where}: '{element}' is an FMI Integer, from {low} to {high}, not "
+                                        f"{quote(converted)}")  # fmt: skip
                         continue
                     assignments.append((port, converted))
             self._start_values[name] = assignments
@@ -378,7 +433,7 @@ class Master:
         """
         system = self.system
         names = [str(s) for s in system.record]
-        n_records = self.steps // system.record_every + 1
+        n_records = self.steps // system.record_every + 2  # the multiples of record_every, the last point, a stop
         records = np.full((n_records, len(names)), np.nan)
         times = np.full(n_records, np.nan)
         routes = self._routes()
@@ -399,10 +454,14 @@ class Master:
                 if resample:
                     for instance, _, _ in routes:
                         self._get(instance, now)
-                if n % every == 0 or n == last:
+                # asked once per step; a stop keeps the point reached, recorded whatever record_every says
+                reason = should_stop() if should_stop is not None else None
+                if n % every == 0 or n == last or reason:
                     times[written] = now
                     records[written] = [buffer[k] for buffer, k in recorded]
                     written += 1
+                if reason:
+                    raise RunFault(None, now, reason)
                 if n == last:
                     break
                 instance = None
@@ -413,10 +472,6 @@ class Master:
                     raise self._fault(instance, now, "fmi2DoStep", error) from None
                 if progress is not None and n % 1000 == 0:
                     progress(n)
-                if should_stop is not None:
-                    reason = should_stop()
-                    if reason:
-                        raise RunFault(None, now, reason)
         except RunFault as error:
             fault = error
         finally:
@@ -594,20 +649,22 @@ class Master:
 
 
 def port_differences(reference: Any, candidate: Any) -> list[str]:
-    """What ``candidate`` lacks to stand in for ``reference``: its inputs and outputs, by name, causality, type."""
+    """What ``candidate`` lacks to stand in for ``reference`` (its inputs and outputs by name, causality and type),
+    one entry per kind of difference, each naming its ports: 'missing outputs f_axis, x_Hd'."""
     offered = {v.name: v for v in candidate.modelVariables}
-    differences = []
+    groups: dict[str, list[str]] = {}
     for port in reference.modelVariables:
         if port.causality not in ("input", "output"):
             continue
         other = offered.get(port.name)
         if other is None:
-            differences.append(f"missing {port.causality} {port.name}{suggest(port.name, list(offered))}")
+            groups.setdefault(f"missing {port.causality}s", []).append(port.name)
         elif other.causality != port.causality:
-            differences.append(f"{port.name} is {_a(other.causality)}, not {_a(port.causality)}")
+            groups.setdefault(f"{other.causality}s, not {port.causality}s", []).append(port.name)
         elif other.type != port.type:
-            differences.append(f"{port.name} is {other.type}, not {port.type}")
-    return differences
+            groups.setdefault(f"{other.type}, not {port.type}", []).append(port.name)
+    return [f"{kind} {', '.join(names[:3])}{f' and {len(names) - 3} more' if len(names) > 3 else ''}"
+            for kind, names in sorted(groups.items(), key=lambda item: not item[0].startswith("missing"))]
 
 
 def _a(word: str) -> str:
@@ -630,11 +687,11 @@ def _convert(value: Any, kind: str) -> Any:
         return float(value)
     if kind == "Integer" and isinstance(value, int) and not isinstance(value, bool):
         return value
-    if kind == "Integer" and isinstance(value, float) and value.is_integer():
+    if kind == "Integer" and isinstance(value, float) and math.isfinite(value) and value.is_integer():
         return int(value)
     if kind == "Boolean" and isinstance(value, bool):
         return value
-    if kind == "String" and isinstance(value, str):
+    if kind == "String" and isinstance(value, str) and "\0" not in value:
         return value
     return None
 

@@ -15,17 +15,21 @@ from typing import Callable
 from .master import Master, RunFault, RunResult, System
 
 _STOP = None  # the worker's copy of the parent's stop event
+_DONE = None  # the parent's shared array of steps done, one slot per run
 
 
-def _start_worker(stop) -> None:
-    global _STOP
-    _STOP = stop
+def _start_worker(stop, done) -> None:
+    global _STOP, _DONE
+    _STOP, _DONE = stop, done
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
-def _run(system: System) -> RunResult:
-    return Master(system).run(should_stop=lambda: "stopped" if _STOP.is_set() else None)
+def _run(system: System, slot: int) -> RunResult:
+    def report(n: int) -> None:
+        _DONE[slot] = n
+
+    return Master(system).run(report, should_stop=lambda: "stopped" if _STOP.is_set() else None)
 
 
 def default_workers() -> int:
@@ -47,17 +51,18 @@ def run_all(systems: list[System], masters: list[Master], workers: int,
         return results
     context = multiprocessing.get_context("spawn")
     stop = context.Event()
+    done = context.Array("q", len(systems), lock=False)  # steps done per run, written by the workers
     reason = None
     with ProcessPoolExecutor(max_workers=min(workers, len(systems)), mp_context=context, initializer=_start_worker,
-                             initargs=(stop,)) as pool:  # fmt: skip
-        futures = [pool.submit(_run, system) for system in systems]
-        pending, done_steps = set(futures), 0
+                             initargs=(stop, done)) as pool:  # fmt: skip
+        futures = [pool.submit(_run, system, slot) for slot, system in enumerate(systems)]
+        pending = set(futures)
         while pending:
             finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
             for future in finished:
-                done_steps += future.result().steps
-                if progress is not None:
-                    progress(done_steps)
+                done[futures.index(future)] = future.result().steps
+            if progress is not None:
+                progress(sum(done))
             if reason is None and should_stop is not None:
                 reason = should_stop()
                 if reason:

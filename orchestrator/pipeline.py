@@ -15,7 +15,11 @@ from components.rbf import NetworkFileError, RBFNetwork
 
 from . import metrics as metric_functions
 from . import plots
+from . import limits
+from .errors import InputError
 from .master import Master, RunFault, RunResult, SetupError, System
+from .names import resolved
+from .outputs import OutputFolder
 from .parallel import default_workers, run_all
 from .results import versions, write_csv, write_json
 from .scenario import FitPhase, Scenario, SimulatePhase, Signal
@@ -46,12 +50,16 @@ class Outcome:
 def fmu_files(scenario: Scenario, build: bool = True) -> dict[str, Path]:
     """The FMU file of each instance; this project's components are built when missing or out of date."""
     from fmus import build as fmu_build
+    from fmus.binaries import BuildError
 
     files = {}
     components = sorted({ref.component for ref in scenario.fmus.values() if ref.component} |
                         {ref.interface for ref in scenario.fmus.values() if isinstance(ref.interface, str)})
-    built = fmu_build.ensure_built(components) if (components and build) else {
-        c: fmu_build.fmu_path(c) for c in components}  # fmt: skip
+    try:
+        built = fmu_build.ensure_built(components) if (components and build) else {
+            c: fmu_build.fmu_path(c) for c in components}  # fmt: skip
+    except BuildError as error:
+        raise InputError(f"{scenario.path}: fmus: this machine cannot build the FMUs: {error}") from None
     for instance, ref in scenario.fmus.items():
         files[instance] = built[ref.component] if ref.component else ref.path
     return files
@@ -105,7 +113,7 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
 
 
 def planned_networks(scenario: Scenario, out: Path) -> dict[str, tuple[Path, tuple]]:
-    return {p.name: ((out / f"{p.name}.npz").resolve(), tuple(p.inputs)) for p in scenario.phases
+    return {p.name: (resolved(Path(out) / f"{p.name}.npz"), tuple(p.inputs)) for p in scenario.phases
             if isinstance(p, FitPhase)}  # fmt: skip
 
 
@@ -121,10 +129,12 @@ def check(scenario: Scenario, out: Path, build: bool = True) -> list[tuple[tuple
         try:
             checked.append((entry, Master(system)))
             _check_network_files(system, planned)
+            _check_trajectory_files(system)
         except SetupError as error:
             problems += error.problems
-    if problems:
-        raise SetupError(list(dict.fromkeys(problems)))  # the same wiring fault in every run is said once
+    if problems:  # the same wiring fault in every run is said once
+        raise SetupError([p if p.startswith(str(scenario.path)) else f"{scenario.path}: {p}"
+                          for p in dict.fromkeys(problems)])  # fmt: skip
     return checked
 
 
@@ -136,10 +146,48 @@ def _check_network_files(system: System, planned: set[Path]) -> None:
             continue
         inputs = values.get("inputs")
         expect = tuple(i.strip() for i in inputs.split(",")) if isinstance(inputs, str) else None
+        where = f"parameters of '{instance}': network_file"
+        _check_size(Path(network), where)
         try:
             RBFNetwork.load(network, expect_inputs=expect)
         except NetworkFileError as error:
-            raise SetupError([f"parameters of '{instance}': network_file: {error}"]) from None
+            raise SetupError([f"{where}: {error}"]) from None
+
+
+def _check_trajectory_files(system: System) -> None:
+    """A human that reads its intention from a table ('trajectory: table') must find a readable table.
+
+    A relative path is taken from the working directory, as the human FMU takes it (after its own resources)."""
+    from components.human import TableTrajectory
+
+    for instance, values in system.parameters.items():
+        if values.get("trajectory") != "table":
+            continue
+        where = f"parameters of '{instance}': trajectory_file"
+        table = values.get("trajectory_file")
+        if not isinstance(table, str) or not table:
+            raise SetupError([f"{where}: missing: trajectory 'table' reads its intention from a CSV file"])
+        path = Path(table)
+        if not path.is_absolute() and not path.exists():
+            raise SetupError([f"{where}: {table} not found (a relative path is taken from the working directory "
+                              f"{Path.cwd()})"])  # fmt: skip
+        _check_size(path, where)
+        try:
+            TableTrajectory.from_csv(path)
+        except ValueError as error:
+            raise SetupError([f"{where}: {error}"]) from None
+
+
+def _check_size(path: Path, where: str) -> None:
+    try:
+        if path.is_dir():
+            raise SetupError([f"{where}: {path} is a folder, not a file"])
+        size = path.stat().st_size if path.exists() else 0
+    except OSError as error:
+        raise SetupError([f"{where}: {path}: cannot read it ({error.strerror or error})"]) from None
+    if size > limits.MAX_DATA_BYTES:
+        raise SetupError([f"{where}: {path} is {size / 2**20:.0f} MiB, more than the {limits.MAX_DATA_BYTES >> 20} MiB "
+                          "a data file may have"])  # fmt: skip
 
 
 def run_file_stem(phase: str, run: str) -> str:
@@ -150,17 +198,27 @@ def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = 
         should_stop: Callable[[], str | None] | None = None, workers: int | None = None) -> Outcome:  # fmt: skip
     """Run the phases, each as soon as what it needs is there: the runs of every simulate phase that is ready go
     to ``workers`` processes together (default: one per core; case 1's baseline runs beside the training), a fit
-    when its data phases are done. Stop at the first fault, keeping what was recorded."""
+    when its data phases are done. Stop at the first fault, keeping what was recorded.
+
+    Everything is checked before anything runs or is written; the results go to a staging folder beside ``out``
+    that replaces ``out`` at the end, whole (:class:`orchestrator.outputs.OutputFolder`)."""
     workers = default_workers() if workers is None else workers
-    out = Path(out)
-    networks = planned_networks(scenario, out)
-    checked = check(scenario, out)  # every check before anything runs or is written
-    out.mkdir(parents=True, exist_ok=True)
+    check(scenario, out)
+    with OutputFolder(out) as folder:
+        outcome = _run_phases(scenario, folder, progress, should_stop, workers)
+        folder.commit()
+    return outcome
+
+
+def _run_phases(scenario: Scenario, folder: OutputFolder, progress: Callable[[int], None] | None,
+                should_stop: Callable[[], str | None] | None, workers: int) -> Outcome:  # fmt: skip
+    networks = planned_networks(scenario, folder.staging)
+    files = fmu_files(scenario)
+    by_phase: dict[str, list] = {}
+    for entry in systems(scenario, files, networks):  # checked already; planned again with the staging folder's paths
+        by_phase.setdefault(entry[0].name, []).append((entry, Master(entry[2])))
     outcomes: dict[str, PhaseOutcome] = {
         p.name: PhaseOutcome(p.name, "fit" if isinstance(p, FitPhase) else "simulate") for p in scenario.phases}
-    by_phase: dict[str, list] = {}
-    for planned, master in checked:
-        by_phase.setdefault(planned[0].name, []).append((planned, master))
     fault: RunFault | None = None
     done: set[str] = set()
     remaining = list(scenario.phases)
@@ -177,9 +235,9 @@ def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = 
                 done_steps += result.steps
                 outcomes[phase.name].runs[run_name] = result
                 stem = run_file_stem(phase.name, run_name)
-                outcomes[phase.name].files.append(write_csv(out / f"{stem}.csv", result))
-                outcomes[phase.name].files.append(write_json(out / f"{stem}.meta.json", _metadata(
-                    scenario, phase, run_name, system, master, result)))  # fmt: skip
+                outcomes[phase.name].files.append(write_csv(folder.path(f"{stem}.csv"), result))
+                outcomes[phase.name].files.append(write_json(folder.path(f"{stem}.meta.json"), _metadata(
+                    scenario, phase, run_name, system, master, result, folder)))  # fmt: skip
                 if not result.complete and fault is None:
                     fault = result.fault
             done.update(p.name for p in ready)
@@ -187,21 +245,27 @@ def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = 
             continue
         phase = next(p for p in remaining if isinstance(p, FitPhase) and set(p.data) <= done)
         outcome = outcomes[phase.name]
-        outcome.network, outcome.fit = fit(phase, outcomes, networks[phase.name][0], scenario)
-        outcome.files += [outcome.network, write_json(out / f"{phase.name}.json", outcome.fit)]
+        outcome.network, outcome.fit = fit(phase, outcomes, folder.path(f"{phase.name}.npz"), scenario)
+        outcome.files += [outcome.network, write_json(folder.path(f"{phase.name}.json"), outcome.fit)]
         done.add(phase.name)
         remaining.remove(phase)
 
     complete = fault is None
     metrics = scenario_metrics(scenario, outcomes, complete)
-    write_json(out / "metrics.json", metrics)
-    figures = draw(scenario, outcomes, out) if complete else []
+    write_json(folder.path("metrics.json"), metrics)
+    figures = draw(scenario, outcomes, folder) if complete else []
     ran = [o for o in outcomes.values() if o.runs or o.fit is not None]
-    return Outcome(out, complete, ran, metrics, fault, figures)
+    target = folder.target
+    for phase_outcome in ran:  # where the files are once the staging folder is swapped in
+        phase_outcome.files = [Path(folder.final(f)) for f in phase_outcome.files]
+        phase_outcome.network = Path(folder.final(phase_outcome.network)) if phase_outcome.network else None
+    return Outcome(target, complete, ran, metrics, fault, [Path(folder.final(f)) for f in figures])
 
 
 def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: System, master: Master,
-              result: RunResult) -> dict[str, Any]:  # fmt: skip
+              result: RunResult, folder: OutputFolder) -> dict[str, Any]:  # fmt: skip
+    parameters = {instance: {k: folder.final(v) if isinstance(v, str) else v for k, v in values.items()}
+                  for instance, values in system.parameters.items()}  # the network as it will be found
     return {
         "scenario": scenario.name,
         "scenario_file": str(scenario.path),
@@ -213,7 +277,7 @@ def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: S
         "recorded_until": float(result.time[-1]) if len(result.time) else None,
         "algorithm": system.algorithm, "order": master.order,
         "fmus": {name: {"file": str(path), "guid": master.instances[name].md.guid} for name, path in system.fmus.items()},
-        "parameters": system.parameters,
+        "parameters": parameters,
         "connections": [c.text for c in system.connections],
         "unconnected_inputs": master.unconnected_inputs,
         "versions": versions(),
@@ -295,7 +359,7 @@ def scenario_metrics(scenario: Scenario, outcomes: dict[str, PhaseOutcome], comp
     return content
 
 
-def draw(scenario: Scenario, outcomes: dict[str, PhaseOutcome], out: Path) -> list[Path]:
+def draw(scenario: Scenario, outcomes: dict[str, PhaseOutcome], out: OutputFolder) -> list[Path]:
     """The paper's figures for the report's phases."""
     report, spec = scenario.report, scenario.metrics
     if spec is None:
@@ -308,25 +372,25 @@ def draw(scenario: Scenario, outcomes: dict[str, PhaseOutcome], out: Path) -> li
     if "impedance" in results:
         r = results["impedance"]
         s = _signals(scenario, r, False)
-        drawn.append(plots.trajectory(out / names["impedance_trajectory"],
+        drawn.append(plots.trajectory(out.path(names["impedance_trajectory"]),
                                       f"{label}: desired and actual trajectory, impedance control (cf. paper Fig. 3)",
                                       r.time, s["intention"], s["position"]))  # fmt: skip
-        drawn.append(plots.force(out / names["impedance_force"],
+        drawn.append(plots.force(out.path(names["impedance_force"]),
                                  f"{label}: interaction force, impedance control (cf. paper Fig. 4)",
                                  [("impedance control", r.time, s["force"])]))  # fmt: skip
     if "proposed" in results:
         r = results["proposed"]
         s = _signals(scenario, r, True)
-        drawn.append(plots.trajectory(out / names["proposed_trajectory"],
+        drawn.append(plots.trajectory(out.path(names["proposed_trajectory"]),
                                       f"{label}: desired, estimated and actual trajectory, proposed method "
                                       f"(cf. paper {plots.FIGURES['proposed_trajectory'][1]})",
                                       r.time, s["intention"], s["position"], s.get("estimate")))  # fmt: skip
-        drawn.append(plots.force(out / names["proposed_force"],
+        drawn.append(plots.force(out.path(names["proposed_force"]),
                                  f"{label}: interaction force, proposed method (cf. paper Fig. 6)",
                                  [("estimated intention", r.time, s["force"])]))  # fmt: skip
     if len(results) == 2:
         series = [(title, results[k].time, _signals(scenario, results[k], False)["force"])
                   for k, title in (("impedance", "impedance control"), ("proposed", "estimated intention"))]
-        drawn.append(plots.force(out / names["force_comparison"], f"{label}: interaction force, both controllers",
+        drawn.append(plots.force(out.path(names["force_comparison"]), f"{label}: interaction force, both controllers",
                                  series))  # fmt: skip
     return drawn

@@ -40,10 +40,17 @@ def write_csv(path: Path, result: RunResult) -> Path:
 
 
 def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    """Column names and values of a CSV written by :func:`write_csv`."""
-    with open(path) as stream:
-        names = stream.readline().strip().split(",")
-    values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    """Column names and values of a CSV written by :func:`write_csv`; InputError for anything else."""
+    from .errors import InputError
+
+    try:
+        with open(path) as stream:
+            names = stream.readline().strip().split(",")
+        values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    except (OSError, ValueError, UnicodeDecodeError) as error:
+        raise InputError(f"{path}: not a CSV trace written by the orchestrator ({str(error)[:120]})") from None
+    if values.size and values.shape[1] != len(names):
+        raise InputError(f"{path}: {len(names)} columns named, {values.shape[1]} in the rows")
     return names, values
 
 

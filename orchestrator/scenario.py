@@ -16,6 +16,10 @@ from typing import Any
 
 import yaml
 
+from . import limits as limit_values
+from .errors import InputError, quote
+from .names import RULE as _NAME_RULE, name_problem, resolved
+
 ALGORITHMS = ("gauss-seidel", "jacobi")
 PHASE_KINDS = ("simulate", "fit")
 COMPONENTS = ("arm", "human", "estimator", "controller", "human_full")
@@ -23,10 +27,11 @@ _CONNECTION = re.compile(r"^\s*(?P<src>[A-Za-z_][\w]*)\.(?P<out>\S+)\s*->\s*(?P<
 _SIGNAL = re.compile(r"^(?P<instance>[A-Za-z_]\w*)\.(?P<variable>\S+)$")
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """A problem in a scenario file, with the file and the field it concerns."""
 
     def __init__(self, path: Path | str, field_name: str, message: str) -> None:
+        field_name = field_name if len(field_name) <= 100 else field_name[:97] + "..."  # a field may be a user's key
         self.path, self.field, self.message = str(path), field_name, message
         super().__init__(f"{path}: {field_name}: {message}" if field_name else f"{path}: {message}")
 
@@ -126,6 +131,14 @@ class Report:
 
 
 @dataclass(frozen=True)
+class ScenarioLimits:
+    """What one run may ask for (see :mod:`orchestrator.limits`); a scenario's ``limits:`` raises them."""
+
+    max_steps: int = limit_values.MAX_STEPS
+    max_recorded_values: int = limit_values.MAX_RECORDED_VALUES
+
+
+@dataclass(frozen=True)
 class Scenario:
     path: Path
     name: str
@@ -143,15 +156,25 @@ class Scenario:
     report: Report
     description: str = ""
     sources: tuple[Path, ...] = field(default=())
+    limits: ScenarioLimits = field(default_factory=ScenarioLimits)
 
     @property
     def steps(self) -> int:
         return steps_between(self.start, self.stop, self.step)
 
+    def stop_of(self, phase: "SimulatePhase") -> float:
+        """When the runs of a simulate phase stop."""
+        return phase.stop if phase.stop is not None else self.stop
 
-def steps_between(start: float, stop: float, step: float) -> int:
-    """The whole number of steps from start to stop; refuses a step that does not divide the interval."""
-    n = round((stop - start) / step)
+
+def steps_between(start: float, stop: float, step: float, limit: int | None = None) -> int:
+    """The whole number of steps from start to stop; refuses a step that does not divide the interval, and more
+    than ``limit`` steps (checked before anything is rounded, so that 1e308 steps is a message, not an overflow)."""
+    ratio = (stop - start) / step
+    if not math.isfinite(ratio) or (limit is not None and ratio > limit + 0.5):
+        raise ValueError(f"{ratio:.3g} steps of {step:g} s from {start:g} to {stop:g} s are more than the limit of "
+                         f"{limit or 0:.3g} steps per run (limits.max_steps)")  # fmt: skip
+    n = round(ratio)
     if n < 1 or abs(n * step - (stop - start)) > 1e-9 * max(1.0, abs(stop - start)):
         raise ValueError(f"step {step} does not divide the interval [{start}, {stop}] into whole steps")
     return n
@@ -162,7 +185,7 @@ def steps_between(start: float, stop: float, step: float) -> int:
 # ---------------------------------------------------------------------------------------------------------------
 
 TOP_KEYS = ("name", "description", "extends", "step", "start", "stop", "algorithm", "order", "fmus", "connections",
-            "record", "record_every", "metrics", "phases", "report")  # fmt: skip
+            "record", "record_every", "metrics", "phases", "report", "limits")  # fmt: skip
 
 
 def load(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
@@ -174,9 +197,23 @@ def load(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
     """
     path = Path(path)
     raw, sources = _read_merged(path, ())
+    return from_raw(path, raw, sources, overrides)
+
+
+def read_raw(path: str | Path) -> tuple[dict, tuple[Path, ...]]:
+    """The merged mapping of a scenario file and the files it was read from, not yet validated."""
+    return _read_merged(Path(path), ())
+
+
+def from_raw(path: str | Path, raw: dict, sources: tuple[Path, ...], overrides: dict[str, Any] | None = None
+             ) -> Scenario:  # fmt: skip
+    """Validate a merged mapping (a copy, with the overrides set) into a :class:`Scenario`."""
+    import copy
+
+    raw = copy.deepcopy(raw) if overrides else raw
     for target, value in (overrides or {}).items():
         set_by_path(raw, target, value, path)
-    return _Validator(path, sources).scenario(raw)
+    return _Validator(Path(path), sources).scenario(raw)
 
 
 def set_by_path(raw: dict, target: str, value: Any, path: Path | str = "") -> None:
@@ -185,7 +222,9 @@ def set_by_path(raw: dict, target: str, value: Any, path: Path | str = "") -> No
     node: Any = raw
     for depth, part in enumerate(parts):
         last = depth == len(parts) - 1
-        name, index = (part[: part.index("[")], int(part[part.index("[") + 1: -1])) if part.endswith("]") else (part, None)
+        name, index = (part[: part.index("[")], part[part.index("[") + 1: -1]) if part.endswith("]") and "[" in part \
+            else (part, None)  # fmt: skip
+        index = int(index) if index is not None and index.isdigit() else index
         if isinstance(node, list):  # the phases: by name
             match = [p for p in node if isinstance(p, dict) and p.get("name") == name]
             if not match:
@@ -196,6 +235,8 @@ def set_by_path(raw: dict, target: str, value: Any, path: Path | str = "") -> No
         if not isinstance(node, dict):
             raise ScenarioError(path, target, f"'{'.'.join(parts[:depth])}' is not a mapping")
         if index is not None:
+            if not isinstance(index, int):
+                raise ScenarioError(path, target, f"'{name}[...]' needs a whole number from 1 in the brackets")
             vector = node.get(name)
             if not isinstance(vector, list) or not 1 <= index <= len(vector):
                 raise ScenarioError(path, target, f"'{name}' has no element {index}")
@@ -211,16 +252,37 @@ def set_by_path(raw: dict, target: str, value: Any, path: Path | str = "") -> No
 
 
 def _read_yaml(path: Path) -> dict:
+    """The mapping of a YAML file, read with the safe loader and within the limits of :mod:`orchestrator.limits`:
+    size checked before reading, UTF-8 text only, no aliases, bounded nesting, text keys, no key given twice."""
+    limit = limit_values.MAX_YAML_BYTES
     try:
-        text = path.read_text()
+        if path.is_dir():
+            raise ScenarioError(path, "", "is a folder, not a YAML file")
+        size = path.stat().st_size
+        if size > limit:
+            raise ScenarioError(path, "", f"is {size / 2**20:.1f} MiB; a scenario or sweep file may be at most "
+                                          f"{limit // 2**20} MiB")  # fmt: skip
+        with path.open("rb") as stream:
+            data = stream.read(limit + 1)  # a special file may say size 0 and never end
     except FileNotFoundError:
         raise ScenarioError(path, "", "file not found") from None
     except OSError as error:
-        raise ScenarioError(path, "", f"cannot read the file ({error.strerror})") from None
+        raise ScenarioError(path, "", f"cannot read the file ({error.strerror or error})") from None
+    if len(data) > limit:
+        raise ScenarioError(path, "", f"is more than {limit // 2**20} MiB; a scenario or sweep file may be at most that")
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ScenarioError(path, "", f"not a text file (byte 0x{data[error.start]:02x} at offset {error.start} is not "
+                                      "UTF-8)") from None  # fmt: skip
+    if "\0" in text:
+        raise ScenarioError(path, "", f"not a text file (a NUL byte at offset {text.index(chr(0))})")
+    try:
+        data = yaml.load(text, Loader=_ScenarioLoader)
     except _DuplicateKey as error:
         raise ScenarioError(path, error.key, f"given twice (lines {error.first} and {error.second})") from None
+    except _Refused as error:
+        raise ScenarioError(path, "", str(error)) from None
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -233,17 +295,43 @@ def _read_yaml(path: Path) -> dict:
 
 class _DuplicateKey(Exception):
     def __init__(self, key: str, first: int, second: int) -> None:
-        self.key, self.first, self.second = key, first, second
+        self.key, self.first, self.second = quote(key, 60).strip("'"), first, second
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, refusing a mapping that gives one key twice (safe_load keeps the last silently)."""
+class _Refused(Exception):
+    """YAML the loader does not accept: an alias, nesting too deep, a key that is not text."""
+
+
+class _ScenarioLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing what a scenario never needs and an attacker uses: aliases (an alias bomb
+    expands a small file into gigabytes), nesting deeper than MAX_YAML_DEPTH (recursion), keys that are not text,
+    and a mapping that gives one key twice (safe_load keeps the last silently)."""
+
+    def __init__(self, stream) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise _Refused(f"line {event.start_mark.line + 1}: YAML aliases (*{quote(event.anchor, 40).strip(chr(39))}) "
+                           "are not accepted; write the value out")  # fmt: skip
+        self._depth += 1
+        try:
+            if self._depth > limit_values.MAX_YAML_DEPTH:
+                raise _Refused(f"line {self.peek_event().start_mark.line + 1}: nests deeper than "
+                               f"{limit_values.MAX_YAML_DEPTH} levels")  # fmt: skip
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
     def construct_mapping(self, node, deep=False):
         seen: dict[Any, int] = {}
         for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
             line = key_node.start_mark.line + 1
+            if not isinstance(key_node, yaml.ScalarNode):
+                raise _Refused(f"line {line}: a key must be text, not a {key_node.id}")
+            key = self.construct_object(key_node, deep=deep)
             if key in seen:
                 raise _DuplicateKey(str(key), seen[key], line)
             seen[key] = line
@@ -253,16 +341,16 @@ class _UniqueKeyLoader(yaml.SafeLoader):
 def _read_merged(path: Path, chain: tuple[Path, ...]) -> tuple[dict, tuple[Path, ...]]:
     """The file's mapping merged over the file it ``extends``: mappings merged key by key, lists replaced, except
     ``phases``, merged by name (see :func:`_merge_phases`)."""
-    resolved = path.resolve()
-    if resolved in chain:
+    resolved_path = resolved(path)
+    if resolved_path in chain:
         raise ScenarioError(path, "extends", "the scenario extends itself through " + " -> ".join(map(str, chain)))
     data = _read_yaml(path)
     parent = data.pop("extends", None)
     if parent is None:
-        return data, chain + (resolved,)
-    if not isinstance(parent, str):
+        return data, chain + (resolved_path,)
+    if not isinstance(parent, str) or not parent:
         raise ScenarioError(path, "extends", "must be the path of another scenario file")
-    base, sources = _read_merged((path.parent / parent), chain + (resolved,))
+    base, sources = _read_merged((path.parent / parent), chain + (resolved_path,))
     return _merge(base, data), sources
 
 
@@ -298,6 +386,7 @@ class _Validator:
     def __init__(self, path: Path, sources: tuple[Path, ...]) -> None:
         self.path = path
         self.sources = sources
+        self.limits = ScenarioLimits()
 
     def fail(self, field_name: str, message: str) -> ScenarioError:
         return ScenarioError(self.path, field_name, message)
@@ -317,8 +406,11 @@ class _Validator:
 
     def number(self, value: Any, where: str, positive: bool = False, minimum: float | None = None) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(where, f"must be a number, not {value!r}")
-        value = float(value)
+            raise self.fail(where, f"must be a number, not {quote(value)}")
+        try:
+            value = float(value)
+        except OverflowError:
+            raise self.fail(where, f"is too large ({quote(value)})") from None
         if not math.isfinite(value):
             raise self.fail(where, f"must be finite, not {value}")
         if positive and value <= 0.0:
@@ -327,35 +419,52 @@ class _Validator:
             raise self.fail(where, f"must be at least {minimum:g}, not {value:g}")
         return value
 
-    def integer(self, value: Any, where: str, minimum: int = 1) -> int:
+    def integer(self, value: Any, where: str, minimum: int = 1, maximum: int = limit_values.FMI_INTEGER[1]) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail(where, f"must be a whole number, not {value!r}")
+            raise self.fail(where, f"must be a whole number, not {quote(value)}")
         if value < minimum:
-            raise self.fail(where, f"must be at least {minimum}, not {value}")
+            raise self.fail(where, f"must be at least {minimum}, not {quote(value)}")
+        if value > maximum:
+            raise self.fail(where, f"must be at most {maximum}, not {quote(value)}")
         return value
 
     def text(self, value: Any, where: str, choices: tuple[str, ...] | None = None) -> str:
         if not isinstance(value, str) or not value:
-            raise self.fail(where, f"must be a non-empty string, not {value!r}")
+            raise self.fail(where, f"must be a non-empty string, not {quote(value)}")
+        if "\0" in value:
+            raise self.fail(where, f"must not hold a NUL character, not {quote(value)}")
         if choices is not None and value not in choices:
-            raise self.fail(where, f"must be one of {', '.join(choices)}, not '{value}'{suggest(value, choices)}")
+            raise self.fail(where, f"must be one of {', '.join(choices)}, not {quote(value)}{suggest(value, choices)}")
+        return value
+
+    def name(self, value: Any, where: str) -> str:
+        """A name that becomes a file or folder name (see :mod:`orchestrator.names`)."""
+        problem = name_problem(value)
+        if problem:
+            raise self.fail(where, f"{problem}, not {quote(value)}")
         return value
 
     def signal(self, value: Any, where: str) -> Signal:
-        match = _SIGNAL.match(value) if isinstance(value, str) else None
+        match = _SIGNAL.match(value) if isinstance(value, str) and len(value) <= 200 else None
         if not match:
-            raise self.fail(where, f"must be 'instance.variable', not {value!r}")
+            raise self.fail(where, f"must be 'instance.variable', not {quote(value)}")
         return Signal(match["instance"], match["variable"])
 
     def parameter_value(self, value: Any, where: str) -> Any:
-        if isinstance(value, bool) or isinstance(value, str):
+        if isinstance(value, bool):
             return value
+        if isinstance(value, str):
+            if "\0" in value:
+                raise self.fail(where, f"must not hold a NUL character, not {quote(value)}")
+            return value
+        if isinstance(value, int) and abs(value) <= limit_values.FMI_INTEGER[1]:
+            return value  # whole numbers stay whole: an Integer parameter takes them, a Real one converts them
         if isinstance(value, (int, float)):
             return self.number(value, where)
         if isinstance(value, list) and value and all(isinstance(v, (int, float)) and not isinstance(v, bool)
                                                      for v in value):  # fmt: skip
             return [self.number(v, f"{where}[{i + 1}]") for i, v in enumerate(value)]
-        raise self.fail(where, f"must be a number, string, boolean or list of numbers, not {value!r}")
+        raise self.fail(where, f"must be a number, string, boolean or list of numbers, not {quote(value)}")
 
     def parameters(self, value: Any, where: str, instances: dict | None = None) -> dict[str, dict[str, Any]]:
         """``{instance: {variable: value}}``."""
@@ -366,7 +475,7 @@ class _Validator:
         result = {}
         for instance, values in value.items():
             if instances is not None and instance not in instances:
-                raise self.fail(_join(where, str(instance)), f"no such FMU instance{suggest(str(instance), list(instances))}")
+                raise self.fail(_join(where, str(instance)), f"no such FMU instance{suggest(str(instance)[:100], list(instances))}")
             result[instance] = self.instance_parameters(values, _join(where, str(instance)))
         return result
 
@@ -381,16 +490,15 @@ class _Validator:
 
     def scenario(self, raw: dict) -> Scenario:
         self.keys(raw, TOP_KEYS, "", required=("name", "step", "stop", "fmus", "connections"))
-        name = self.text(raw["name"], "name")
-        if not re.fullmatch(r"[\w.-]+", name):
-            raise self.fail("name", f"may hold letters, digits, '_', '-' and '.' only (it names a folder), not '{name}'")
+        name = self.name(raw["name"], "name")  # it names the results folder
+        self.limits = self.scenario_limits(raw.get("limits"))
         step = self.number(raw["step"], "step", positive=True)
         start = self.number(raw.get("start", 0.0), "start")
         stop = self.number(raw["stop"], "stop")
         if stop <= start:
             raise self.fail("stop", f"must be after start ({start:g}), not {stop:g}")
         try:
-            steps_between(start, stop, step)
+            steps = steps_between(start, stop, step, self.limits.max_steps)
         except ValueError as error:
             raise self.fail("step", str(error)) from None
         algorithm = self.text(raw.get("algorithm", "gauss-seidel"), "algorithm", ALGORITHMS)
@@ -406,8 +514,19 @@ class _Validator:
         record = self.record(raw.get("record", []), fmus)
         record_every = self.integer(raw.get("record_every", 1), "record_every")
         phases = self.phases(raw.get("phases"), fmus, stop, start, step)
+        longest = max([steps] + [steps_between(start, p.stop, step) for p in phases
+                                 if isinstance(p, SimulatePhase) and p.stop is not None])  # fmt: skip
+        if record_every > longest:
+            raise self.fail("record_every", f"must be at most the steps of the longest run ({longest}), not "
+                                            f"{record_every}")  # fmt: skip
+        values = (longest // record_every + 1) * len(record)
+        if values > self.limits.max_recorded_values:
+            raise self.fail("record", f"{len(record)} signals every {record_every} step(s) over {longest} steps are "
+                                      f"{values:.3g} values per run, more than the limit "
+                                      f"{self.limits.max_recorded_values:.3g} (limits.max_recorded_values)")  # fmt: skip
         metrics = self.metrics(raw["metrics"], fmus, start, stop) if raw.get("metrics") is not None else None
         report = self.report(raw.get("report"), phases)
+        self.check_timing(phases, metrics, report, start, stop, step)
         recorded = {str(s) for s in record}
         for phase in phases:
             if isinstance(phase, FitPhase):
@@ -426,7 +545,33 @@ class _Validator:
         if not isinstance(description, str):
             raise self.fail("description", "must be a string")
         return Scenario(self.path, name, step, start, stop, algorithm, order, fmus, connections, record, record_every,
-                        metrics, phases, report, description, self.sources)  # fmt: skip
+                        metrics, phases, report, description, self.sources, self.limits)  # fmt: skip
+
+    def scenario_limits(self, raw: Any) -> ScenarioLimits:
+        if raw is None:
+            return ScenarioLimits()
+        self.keys(raw, limit_values.SCENARIO_LIMITS, "limits")
+        return ScenarioLimits(**{key: self.integer(value, f"limits.{key}", maximum=10**15) for key, value in raw.items()})
+
+    def check_timing(self, phases: tuple, metrics: "MetricsSpec | None", report: "Report", start: float, stop: float,
+                     step: float) -> None:  # fmt: skip
+        """What only the whole scenario tells: the metrics window inside the runs it measures, and a fit's ``skip``
+        shorter than every run it trains on."""
+        ends = {p.name: (p.stop if p.stop is not None else stop) for p in phases if isinstance(p, SimulatePhase)}
+        if metrics is not None:
+            t0, t1 = metrics.window
+            for key in ("impedance", "proposed", "proposed_adaptive"):
+                name = getattr(report, key)
+                if name is not None and not (start <= t0 and t1 <= ends[name] + 1e-9 * max(1.0, abs(ends[name]))):
+                    raise self.fail("metrics.window", f"[{t0:g}, {t1:g}] s is not inside the runs of phase "
+                                                      f"'{name}' ({start:g} to {ends[name]:g} s)")  # fmt: skip
+        for phase in phases:
+            if isinstance(phase, FitPhase):
+                for data in phase.data:
+                    length = ends[data] - start
+                    if phase.skip >= length:
+                        raise self.fail(f"phases.{phase.name}.skip", f"{phase.skip:g} s leaves nothing of the "
+                                                                     f"{length:g} s runs of phase '{data}'")  # fmt: skip
 
     def fmus(self, raw: Any) -> dict[str, FmuRef]:
         if not isinstance(raw, dict) or not raw:
@@ -443,7 +588,7 @@ class _Validator:
             if "component" in spec:
                 component = self.text(spec["component"], f"{where}.component", COMPONENTS)
             else:
-                path = (self.path.parent / self.text(spec["path"], f"{where}.path")).resolve()
+                path = resolved(self.path.parent / self.text(spec["path"], f"{where}.path"))
             interface = spec.get("interface")
             if interface is not None:
                 interface = self.text(interface, f"{where}.interface")
@@ -451,7 +596,7 @@ class _Validator:
                     if not interface.endswith(".fmu"):
                         raise self.fail(f"{where}.interface", f"must be one of {', '.join(COMPONENTS)} or an FMU path, "
                                                               f"not '{interface}'{suggest(interface, COMPONENTS)}")  # fmt: skip
-                    interface = (self.path.parent / interface).resolve()
+                    interface = resolved(self.path.parent / interface)
             result[instance] = FmuRef(component, path, self.instance_parameters(spec.get("parameters"),
                                                                                 f"{where}.parameters"), interface)  # fmt: skip
         return result
@@ -510,7 +655,7 @@ class _Validator:
             where = f"phases[{i + 1}]"
             if not isinstance(spec, dict):
                 raise self.fail(where, "must be a mapping")
-            name = self.text(spec.get("name"), f"{where}.name")
+            name = self.name(spec.get("name"), f"{where}.name")  # it names the phase's files
             where = f"phases.{name}"
             if name in names:
                 raise self.fail(where, "two phases have this name")
@@ -534,15 +679,17 @@ class _Validator:
             for j, run in enumerate(runs_raw):
                 rwhere = f"{where}.runs[{j + 1}]"
                 self.keys(run, ("name", "parameters"), rwhere, required=("name",))
-                run_name = self.text(run["name"], f"{rwhere}.name")
+                run_name = self.name(run["name"], f"{rwhere}.name")  # it names the run's files
                 if any(r.name == run_name for r in runs):
                     raise self.fail(rwhere, f"two runs are named '{run_name}'")
                 runs.append(Run(run_name, self.parameters(run.get("parameters"), f"{rwhere}.parameters", fmus)))
         phase_stop = None
         if spec.get("stop") is not None:
             phase_stop = self.number(spec["stop"], f"{where}.stop")
+            if phase_stop <= start:
+                raise self.fail(f"{where}.stop", f"must be after start ({start:g}), not {phase_stop:g}")
             try:
-                steps_between(start, phase_stop, step)
+                steps_between(start, phase_stop, step, self.limits.max_steps)
             except ValueError as error:
                 raise self.fail(f"{where}.stop", str(error)) from None
         network_from = spec.get("network_from")
@@ -556,7 +703,7 @@ class _Validator:
         if spec.get("network") is not None:
             if network_from is not None:
                 raise self.fail(f"{where}.network", "give either 'network' (a file) or 'network_from' (a fit phase)")
-            network_file = (self.path.parent / self.text(spec["network"], f"{where}.network")).resolve()
+            network_file = resolved(self.path.parent / self.text(spec["network"], f"{where}.network"))
             from components.rbf import NetworkFileError, RBFNetwork
 
             try:
@@ -623,8 +770,8 @@ class _Validator:
         for key, value in figures.items():
             if key not in FIGURES:
                 raise self.fail(f"report.figures.{key}", f"unknown figure{suggest(str(key), list(FIGURES))}")
-            if not isinstance(value, str) or not value.endswith(".png") or "/" in value:
-                raise self.fail(f"report.figures.{key}", f"must be a PNG file name, not {value!r}")
+            if not isinstance(value, str) or not value.endswith(".png") or name_problem(value):
+                raise self.fail(f"report.figures.{key}", f"must be a PNG file name ({_NAME_RULE}), not {quote(value)}")
         return Report(chosen.get("impedance"), chosen.get("proposed"), chosen.get("proposed_adaptive"), dict(figures))
 
 

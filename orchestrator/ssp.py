@@ -16,7 +16,10 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
+from .errors import InputError, quote
 from .master import Master, System, read_fmu
+from .names import inside, name_problem
+from .outputs import OutputFolder
 from .scenario import Connection, FitPhase, Scenario, ScenarioError, Signal, SimulatePhase
 
 NS = {
@@ -31,7 +34,7 @@ for prefix, uri in {**NS, "phri": PHRI_NS}.items():
     ET.register_namespace(prefix, uri)
 
 
-class SspError(ValueError):
+class SspError(InputError):
     """A package that cannot be read or run, with the reason."""
 
 
@@ -141,6 +144,8 @@ def _parameter_set(values: dict[str, Any], types: dict[str, str]) -> bytes:
 def read_ssp(path: Path) -> SspSystem:
     """Extract a package and read its system; :class:`SspError` names what is wrong."""
     path = Path(path)
+    if path.is_dir():
+        raise SspError(f"{path}: is a folder, not an SSP file (give the .ssp archive)")
     if not path.is_file():
         raise SspError(f"{path}: SSP file not found")
     directory = Path(tempfile.mkdtemp(prefix="phri-ssp-"))
@@ -148,12 +153,16 @@ def read_ssp(path: Path) -> SspSystem:
         try:
             with zipfile.ZipFile(path) as archive:
                 for member in archive.namelist():
-                    target = (directory / member).resolve()
-                    if not str(target).startswith(str(directory.resolve()) + "/"):
-                        raise SspError(f"{path}: archive entry {member!r} would extract outside its folder")
+                    try:
+                        inside(directory, member.rstrip("/"))
+                    except ValueError:
+                        raise SspError(f"{path}: archive entry {quote(member)} would extract outside its folder") \
+                            from None  # fmt: skip
                 archive.extractall(directory)
         except zipfile.BadZipFile:
             raise SspError(f"{path}: not an SSP package (not a zip file)") from None
+        except (EOFError, OSError) as error:
+            raise SspError(f"{path}: not a readable SSP package ({error})") from None
         ssd = directory / "SystemStructure.ssd"
         if not ssd.is_file():
             raise SspError(f"{path}: no SystemStructure.ssd in the package")
@@ -167,7 +176,11 @@ def read_ssp(path: Path) -> SspSystem:
         fmus, parameters = {}, {}
         for component in system.iterfind(f"{_q('ssd', 'Elements')}/{_q('ssd', 'Component')}"):
             name = component.get("name")
-            fmus[name] = directory / component.get("source", "")
+            source = component.get("source", "")
+            if not name or not source or ".." in Path(source).parts or Path(source).is_absolute():
+                raise SspError(f"{path}: a component needs a name and a source inside the package, not "
+                               f"{quote(name)} from {quote(source)}")  # fmt: skip
+            fmus[name] = directory / source
             values: dict[str, Any] = {}
             for binding in component.iterfind(f"{_q('ssd', 'ParameterBindings')}/{_q('ssd', 'ParameterBinding')}"):
                 values.update(_read_parameter_set(directory / binding.get("source", ""), path))
@@ -179,29 +192,51 @@ def read_ssp(path: Path) -> SspSystem:
             for c in system.iterfind(f"{_q('ssd', 'Connections')}/{_q('ssd', 'Connection')}")
         )  # fmt: skip
         experiment = root.find(_q("ssd", "DefaultExperiment"))
-        start = float(experiment.get("startTime", 0.0)) if experiment is not None else 0.0
-        stop = float(experiment.get("stopTime")) if experiment is not None and experiment.get("stopTime") else None
+        start = _float(experiment.get("startTime", "0") if experiment is not None else "0", "startTime", path)
+        stop = _float(experiment.get("stopTime"), "stopTime", path) if experiment is not None and \
+            experiment.get("stopTime") else None  # fmt: skip
         step_element = system.find(f"{_q('ssd', 'Annotations')}/{_q('ssc', 'Annotation')}[@type='{STEP_ANNOTATION}']"
                                    f"/{{{PHRI_NS}}}FixedStepMaster")  # fmt: skip
-        step = float(step_element.get("stepSize")) if step_element is not None else None
+        step = _float(step_element.get("stepSize"), "stepSize", path) if step_element is not None else None
         if stop is None or step is None:
             raise SspError(f"{path}: the package gives no {'stop time' if stop is None else 'step size'}; "
                            "pass --stop / --step")  # fmt: skip
-        return SspSystem(root.get("name", path.stem), fmus, parameters, connections, start, stop, step, directory)
+        name = root.get("name", path.stem)
+        if name_problem(name):
+            name = "system"  # the package's own name cannot name a file here
+        return SspSystem(name, fmus, parameters, connections, start, stop, step, directory)
     except Exception:
         shutil.rmtree(directory, ignore_errors=True)
         raise
+
+
+def _float(text: str | None, field: str, package: Path) -> float:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise SspError(f"{package}: {field} must be a number, not {quote(text)}") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise SspError(f"{package}: {field} must be finite, not {quote(text)}")
+    return value
 
 
 def _read_parameter_set(file: Path, package: Path) -> dict[str, Any]:
     if not file.is_file():
         raise SspError(f"{package}: parameter set {file.name} is missing from the package")
     values: dict[str, Any] = {}
-    for parameter in ET.parse(file).getroot().iterfind(f"{_q('ssv', 'Parameters')}/{_q('ssv', 'Parameter')}"):
+    try:
+        root = ET.parse(file).getroot()
+    except ET.ParseError as error:
+        raise SspError(f"{package}: parameter set {file.name} is not valid XML ({error})") from None
+    for parameter in root.iterfind(f"{_q('ssv', 'Parameters')}/{_q('ssv', 'Parameter')}"):
         for kind, convert in (("Real", float), ("Integer", int), ("Boolean", lambda v: v == "true"), ("String", str)):
             element = parameter.find(_q("ssv", kind))
             if element is not None:
-                values[parameter.get("name")] = convert(element.get("value"))
+                try:
+                    values[parameter.get("name")] = convert(element.get("value"))
+                except (TypeError, ValueError):
+                    raise SspError(f"{package}: parameter set {file.name}: {quote(parameter.get('name'))} is not a "
+                                   f"{kind}: {quote(element.get('value'))}") from None  # fmt: skip
     return values
 
 
@@ -219,7 +254,7 @@ def predicting_phase(scenario: Scenario) -> SimulatePhase:
     return chosen[0]
 
 
-def export(scenario: Scenario, out: Path, progress=None) -> tuple[Path, Path]:
+def export(scenario: Scenario, out: Path, progress=None, should_stop=None) -> tuple[Path, Path]:
     """Write ``out/system.ssp`` and ``out/reference.csv``, the orchestrator's Jacobi trace of that package.
 
     ``reference.csv`` samples each communication point before the new inputs are set (as libcosim's observer
@@ -227,78 +262,90 @@ def export(scenario: Scenario, out: Path, progress=None) -> tuple[Path, Path]:
     outputs differ between the two files.
 
     A phase that takes its network from a fit phase needs that fit: the phases it depends on are run first, into
-    ``out/training/``.
+    ``out/training/``. Everything is written through a staging folder that replaces ``out`` at the end; a fault in
+    the training or the reference runs raises :class:`RunFault` and leaves ``out`` as it was.
     """
     from fmus.build import bake_network
 
     from . import pipeline
+    from .master import RunFault
     from .results import write_csv
 
-    out = Path(out)
     phase = predicting_phase(scenario)
-    files = pipeline.fmu_files(scenario)
-    network = phase.network_file
-    if phase.network_from is not None:
-        network = _train_for(scenario, phase.network_from, out / "training", progress)
-    parameters = pipeline.run_parameters(scenario, phase, phase.runs[0].parameters, None)
-    if network is not None:
-        estimator = phase.network_instance
-        baked = out / "fmus" / f"{Path(files[estimator]).stem}-trained.fmu"
-        files = {**files, estimator: bake_network(files[estimator], network, baked)}
-        parameters = {k: dict(v) for k, v in parameters.items()}
-        parameters.get(estimator, {}).pop("network_file", None)  # the baked FMU uses its own network
-    master = Master(System(fmus=files, connections=scenario.connections, parameters=parameters,
-                           step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop))  # fmt: skip
-    expanded = master.start_values()
-    ssp_path = write_ssp(out / "system.ssp", scenario.name, files, expanded, scenario.connections, scenario.start,
-                         phase.stop or scenario.stop, scenario.step)  # fmt: skip
-    package = read_ssp(ssp_path)
-    try:
-        results = [Master(package.system("jacobi", scenario.record, after)).run(progress) for after in (False, True)]
-    finally:
-        package.cleanup()
-    references = (write_csv(out / "reference.csv", results[0]), write_csv(out / "reference_after_inputs.csv", results[1]))
-    for result in results:
-        if not result.complete:
-            raise RuntimeError(f"the reference run of {ssp_path} failed: {result.fault}")
-    return ssp_path, references[0]
+    pipeline.check(scenario, Path(out))
+    with OutputFolder(out) as folder:
+        files = pipeline.fmu_files(scenario)
+        network = phase.network_file
+        if phase.network_from is not None:
+            network = _train_for(scenario, phase.network_from, folder.path("training"), progress, should_stop)
+        parameters = pipeline.run_parameters(scenario, phase, phase.runs[0].parameters, None)
+        if network is not None:
+            estimator = phase.network_instance
+            baked = folder.path(f"fmus/{Path(files[estimator]).stem}-trained.fmu")
+            files = {**files, estimator: bake_network(files[estimator], network, baked)}
+            parameters = {k: dict(v) for k, v in parameters.items()}
+            parameters.get(estimator, {}).pop("network_file", None)  # the baked FMU uses its own network
+        stop = scenario.stop_of(phase)
+        master = Master(System(fmus=files, connections=scenario.connections, parameters=parameters,
+                               step=scenario.step, start=scenario.start, stop=stop))  # fmt: skip
+        ssp_path = write_ssp(folder.path("system.ssp"), scenario.name, files, master.start_values(),
+                             scenario.connections, scenario.start, stop, scenario.step)  # fmt: skip
+        package = read_ssp(ssp_path)
+        try:
+            results = [Master(package.system("jacobi", scenario.record, after)).run(progress, should_stop)
+                       for after in (False, True)]  # fmt: skip
+        finally:
+            package.cleanup()
+        for result in results:
+            if not result.complete:
+                raise RunFault(result.fault.instance, result.fault.time, f"the reference run of the package failed: "
+                                                                         f"{result.fault.cause}")  # fmt: skip
+        write_csv(folder.path("reference.csv"), results[0])
+        write_csv(folder.path("reference_after_inputs.csv"), results[1])
+        folder.commit()
+    return folder.target / "system.ssp", folder.target / "reference.csv"
 
 
-def _train_for(scenario: Scenario, fit_name: str, out: Path, progress) -> Path:
+def _train_for(scenario: Scenario, fit_name: str, out: Path, progress, should_stop) -> Path:
     """Run the simulate phases the fit needs, and the fit, as a scenario of their own."""
     from dataclasses import replace
 
     from . import pipeline
+    from .master import RunFault
 
     fit = next(p for p in scenario.phases if isinstance(p, FitPhase) and p.name == fit_name)
     needed = [p for p in scenario.phases if p.name in fit.data] + [fit]
     training = replace(scenario, phases=tuple(needed), report=replace(scenario.report, impedance=None, proposed=None,
                                                                      proposed_adaptive=None))  # fmt: skip
-    outcome = pipeline.run(training, out, progress)
+    outcome = pipeline.run(training, out, progress, should_stop)
     if not outcome.complete:
-        raise RuntimeError(f"training for the export failed: {outcome.fault}")
+        fault = outcome.fault
+        raise RunFault(fault.instance, fault.time, f"the training for the export failed: {fault.cause}")
     return out / f"{fit_name}.npz"
 
 
-def run_ssp(path: Path, out: Path, algorithm: str = "jacobi", record: tuple[Signal, ...] | None = None,
-            progress=None) -> tuple[Path, bool, str | None]:  # fmt: skip
+def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tuple[Signal, ...] | None = None,
+            progress=None, should_stop=None) -> tuple[Path, bool, str | None]:  # fmt: skip
     """Run a package with this master; record every Real output unless told otherwise."""
     from .results import write_csv, write_json, versions
 
     package = read_ssp(path)
     try:
+        out = Path(out) if out is not None else Path("results") / package.name
         if record is None:  # every Real output of every component
             record = tuple(Signal(name, v.name) for name, file in package.fmus.items()
                            for v in read_fmu(file, name).modelVariables if v.causality == "output" and v.type == "Real")
         system = package.system(algorithm, record)
         master = Master(system)
-        result = master.run(progress)
+        OutputFolder.check(out)
+        result = master.run(progress, should_stop)
     finally:
         package.cleanup()
-    out = Path(out)
-    csv = write_csv(out / f"{package.name}.csv", result)
-    write_json(out / f"{package.name}.meta.json", {
-        "ssp": str(path), "algorithm": algorithm, "start": system.start, "stop": system.stop, "step": system.step,
-        "complete": result.complete, "fault": None if result.fault is None else str(result.fault),
-        "parameters": system.parameters, "versions": versions()})  # fmt: skip
-    return csv, result.complete, None if result.fault is None else str(result.fault)
+    with OutputFolder(out) as folder:
+        csv = write_csv(folder.path(f"{package.name}.csv"), result)
+        write_json(folder.path(f"{package.name}.meta.json"), {
+            "ssp": str(path), "algorithm": algorithm, "start": system.start, "stop": system.stop, "step": system.step,
+            "complete": result.complete, "fault": None if result.fault is None else str(result.fault),
+            "parameters": system.parameters, "versions": versions()})  # fmt: skip
+        folder.commit()
+    return Path(folder.final(csv)), result.complete, None if result.fault is None else str(result.fault)

@@ -21,9 +21,12 @@ from typing import Any
 
 import numpy as np
 
+from . import limits
+from .errors import quote
+from .names import inside, name_problem, resolved
 from .scenario import ScenarioError, _read_yaml, suggest
 
-SWEEP_KEYS = ("name", "base", "description", "metric", "grid", "random", "phases")
+SWEEP_KEYS = ("name", "base", "description", "metric", "grid", "random", "phases", "limits")
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
 
 
@@ -52,13 +55,31 @@ def load_sweep(path: str | Path) -> Sweep:
     def fail(field: str, message: str) -> ScenarioError:
         return ScenarioError(path, field, message)
 
+    def name(value: Any, field: str) -> str:  # names that become file names (the plots)
+        problem = name_problem(value)
+        if problem:
+            raise fail(field, f"{problem}, not {quote(value)}")
+        return value
+
     for key in raw:
         if key not in SWEEP_KEYS:
-            raise fail(str(key), f"unknown key{suggest(str(key), SWEEP_KEYS)}")
+            raise fail(str(key), f"unknown key{suggest(str(key)[:100], SWEEP_KEYS)}")
     for key in ("name", "base", "metric"):
         if not isinstance(raw.get(key), str) or not raw[key]:
             raise fail(key, "missing (required), a string")
-    base = (path.parent / raw["base"]).resolve()
+    name(raw["name"], "name")
+    max_variants = limits.MAX_VARIANTS
+    if raw.get("limits") is not None:
+        given = raw["limits"]
+        if not isinstance(given, dict) or set(given) - set(limits.SWEEP_LIMITS):
+            raise fail("limits", f"may set {', '.join(limits.SWEEP_LIMITS)} only")
+        value = given.get("max_variants", max_variants)
+        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 10**9:
+            raise fail("limits.max_variants", f"must be a whole number from 1 to 1e9, not {quote(value)}")
+        max_variants = value
+    base = resolved(path.parent / raw["base"])
+    if base.is_dir():
+        raise fail("base", f"{base}: is a folder, not a scenario file")
     if not base.is_file():
         raise fail("base", f"{base}: scenario file not found")
     if ("grid" in raw) == ("random" in raw):
@@ -71,9 +92,20 @@ def load_sweep(path: str | Path) -> Sweep:
         value = spec.get("targets")
         if isinstance(value, str):
             value = [value]
-        if not isinstance(value, list) or not value or not all(isinstance(t, str) for t in value):
+        if not isinstance(value, list) or not value or not all(isinstance(t, str) and t for t in value):
             raise fail(f"{where}.targets", "must list the dotted paths the value is set at")
         return tuple(value)
+
+    def number(value: Any, where: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise fail(where, f"must be a number, not {quote(value)}")
+        try:
+            value = float(value)
+        except OverflowError:
+            raise fail(where, f"is too large ({quote(value)})") from None
+        if not math.isfinite(value):
+            raise fail(where, f"must be finite, not {value}")
+        return value
 
     parameters, variants = [], []
     if "grid" in raw:
@@ -81,50 +113,72 @@ def load_sweep(path: str | Path) -> Sweep:
         if not isinstance(grid, dict) or not grid:
             raise fail("grid", "must map parameter names to {targets, values}")
         axes = []
-        for name, spec in grid.items():
-            where = f"grid.{name}"
+        for parameter, spec in grid.items():
+            where = f"grid.{name(parameter, 'grid')}"
             if not isinstance(spec, dict) or set(spec) - {"targets", "values"}:
                 raise fail(where, "must be {targets: [...], values: [...]}")
             values = spec.get("values")
             if not isinstance(values, list) or not values:
                 raise fail(f"{where}.values", "must be a non-empty list")
             for i, v in enumerate(values):
-                if isinstance(v, float) and not math.isfinite(v):
-                    raise fail(f"{where}.values[{i + 1}]", f"must be finite, not {v}")
-            parameters.append(Swept(name, targets(where, spec)))
+                if not isinstance(v, (bool, int, float, str)):
+                    raise fail(f"{where}.values[{i + 1}]", f"must be a number, a boolean or a string, not {quote(v)}")
+                if isinstance(v, (int, float)) and not isinstance(v, bool):
+                    number(v, f"{where}.values[{i + 1}]")
+            parameters.append(Swept(parameter, targets(where, spec)))
             axes.append(values)
+        count = math.prod(len(a) for a in axes)  # before any combination is made
+        if count > max_variants:
+            raise fail("grid", f"{count:.3g} combinations are more than the limit of {max_variants} variants "
+                               "(limits.max_variants)")  # fmt: skip
         variants = [dict(zip([p.name for p in parameters], combo)) for combo in itertools.product(*axes)]
     else:
         spec = raw["random"]
         if not isinstance(spec, dict) or set(spec) - {"samples", "seed", "parameters"}:
             raise fail("random", "must be {samples: N, seed: S, parameters: {...}}")
         samples, seed = spec.get("samples"), spec.get("seed")
-        if not isinstance(samples, int) or samples < 1:
-            raise fail("random.samples", "must be a whole number of at least 1")
-        if not isinstance(seed, int):
-            raise fail("random.seed", "must be a whole number (the studies are reproducible)")
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+            raise fail("random.samples", f"must be a whole number of at least 1, not {quote(samples)}")
+        if samples > max_variants:
+            raise fail("random.samples", f"{samples:.3g} samples are more than the limit of {max_variants} variants "
+                                         "(limits.max_variants)")  # fmt: skip
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+            raise fail("random.seed", "must be a whole number from 0 (the studies are reproducible)")
         rng = np.random.default_rng(seed)
         columns = {}
-        for name, dist in (spec.get("parameters") or {}).items():
-            where = f"random.parameters.{name}"
-            kinds = [k for k in dist if k in DISTRIBUTIONS] if isinstance(dist, dict) else []
-            if len(kinds) != 1:
+        distributions = spec.get("parameters") or {}
+        if not isinstance(distributions, dict):
+            raise fail("random.parameters", "must map parameter names to {targets, and one distribution}")
+        for parameter, dist in distributions.items():
+            where = f"random.parameters.{name(parameter, 'random.parameters')}"
+            if not isinstance(dist, dict):
+                raise fail(where, f"must be a mapping of targets and one distribution of {', '.join(DISTRIBUTIONS)}")
+            kinds = [k for k in dist if k in DISTRIBUTIONS]
+            if len(kinds) != 1 or set(dist) - {"targets", *DISTRIBUTIONS}:
                 raise fail(where, f"must give targets and one distribution of {', '.join(DISTRIBUTIONS)}")
             kind, args = kinds[0], dist[kinds[0]]
-            parameters.append(Swept(name, targets(where, dist)))
+            parameters.append(Swept(parameter, targets(where, dist)))
             if kind == "choice":
-                columns[name] = [args[int(i)] for i in rng.integers(0, len(args), samples)]
+                if not isinstance(args, list) or not args:
+                    raise fail(f"{where}.choice", "must be a non-empty list of the values to choose from")
+                columns[parameter] = [args[int(i)] for i in rng.integers(0, len(args), samples)]
                 continue
-            if not (isinstance(args, list) and len(args) == 2 and all(isinstance(a, (int, float)) for a in args)):
+            if not (isinstance(args, list) and len(args) == 2):
                 raise fail(f"{where}.{kind}", "must be [a, b] (bounds, or mean and standard deviation)")
-            a, b = float(args[0]), float(args[1])
+            a, b = (number(v, f"{where}.{kind}[{i + 1}]") for i, v in enumerate(args))
+            if kind in ("uniform", "loguniform") and not a <= b:
+                raise fail(f"{where}.{kind}", f"the lower bound {a:g} must not exceed the upper {b:g}")
+            if kind == "loguniform" and not a > 0:
+                raise fail(f"{where}.loguniform", f"the bounds must be positive, not [{a:g}, {b:g}]")
+            if kind == "normal" and not b >= 0:
+                raise fail(f"{where}.normal", f"the standard deviation must not be negative, not {b:g}")
             drawn = {"uniform": lambda: rng.uniform(a, b, samples),
                      "loguniform": lambda: np.exp(rng.uniform(math.log(a), math.log(b), samples)),
                      "normal": lambda: rng.normal(a, b, samples)}[kind]()  # fmt: skip
-            columns[name] = [float(v) for v in drawn]
+            columns[parameter] = [float(v) for v in drawn]
         if not columns:
             raise fail("random.parameters", "must name at least one parameter")
-        variants = [{name: columns[name][i] for name in columns} for i in range(samples)]
+        variants = [{key: columns[key][i] for key in columns} for i in range(samples)]
     return Sweep(path, raw["name"], base, raw["metric"], tuple(parameters), tuple(variants),
                  tuple(phases) if phases else None)  # fmt: skip
 
@@ -138,11 +192,12 @@ def variant_id(index: int) -> str:
 
 
 def check(sweep: Sweep) -> None:
-    """Every variant must be a valid scenario: found before any task is submitted."""
-    from .scenario import load
+    """Every variant must be a valid scenario: found before any task is submitted (the base is read once)."""
+    from .scenario import from_raw, read_raw
 
+    raw, sources = read_raw(sweep.base)
     for values in sweep.variants:
-        scenario = load(sweep.base, variant_overrides(sweep, values))
+        scenario = from_raw(sweep.base, raw, sources, variant_overrides(sweep, values))
         _select_phases(scenario, sweep.phases)
 
 
@@ -193,23 +248,36 @@ def _flat(metrics: dict[str, Any]) -> dict[str, Any]:
 def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | None = None,
         progress: bool = True) -> list[dict[str, Any]]:  # fmt: skip
     """Run every variant not yet done on a dask.distributed cluster; write sweep.csv and the plots."""
-    from dask.distributed import Client, LocalCluster, as_completed
-    from tqdm import tqdm
-
     from . import pipeline
-    from .parallel import default_workers
+    from .outputs import FolderLock, OutputFolder
     from .scenario import load
 
     out = Path(out)
+    OutputFolder.check(out)
     check(sweep)
     pipeline.fmu_files(load(sweep.base))  # built once, here, before any worker needs them
+    with FolderLock(out):  # the sweep writes in place (it resumes), each variant through its own staging folder
+        return _run(sweep, resolved(out), scheduler, workers, progress)
+
+
+def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, progress: bool) -> list[dict[str, Any]]:
+    from dask.distributed import Client, LocalCluster, as_completed
+    from tqdm import tqdm
+
+    from .parallel import default_workers
+    from .results import atomic_write
+
     out.mkdir(parents=True, exist_ok=True)
     rows: dict[int, dict[str, Any]] = {}
     todo = []
     for index, values in enumerate(sweep.variants):
         done = out / "variants" / variant_id(index) / "row.json"
-        if done.is_file():
-            rows[index] = json.loads(done.read_text())
+        try:
+            row = json.loads(done.read_text()) if done.is_file() else None
+        except (OSError, ValueError):
+            row = None  # unreadable: run the variant again
+        if isinstance(row, dict) and row.get("variant") == variant_id(index):
+            rows[index] = row
         else:
             todo.append(index)
     timing: dict[str, Any] = {"variants_run": len(todo), "variants_skipped": len(rows)}
@@ -239,8 +307,8 @@ def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | No
             if cluster is not None:
                 cluster.close()
     ordered = [rows[i] for i in sorted(rows)]
-    write_table(out / "sweep.csv", sweep, ordered)
-    (out / "sweep.json").write_text(json.dumps({"sweep": str(sweep.path), **timing}, indent=2) + "\n")
+    write_table(inside(out, "sweep.csv"), sweep, ordered)
+    atomic_write(inside(out, "sweep.json"), json.dumps({"sweep": str(sweep.path), **timing}, indent=2) + "\n")
     plot(out, sweep, ordered)
     return ordered
 
@@ -267,6 +335,6 @@ def plot(out: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> list[Path]:
         done = [r for r in rows if r.get("status") == "complete" and isinstance(r.get(parameter.name), (int, float))]
         if not done:
             continue
-        drawn.append(plots.sweep(out / f"{sweep.name}_{parameter.name}.png", f"{sweep.name}: {sweep.metric}",
+        drawn.append(plots.sweep(inside(out, f"{sweep.name}_{parameter.name}.png"), f"{sweep.name}: {sweep.metric}",
                                  parameter.name, done, sweep.metric))  # fmt: skip
     return drawn

@@ -131,9 +131,9 @@ def test_a_swap_whose_ports_differ_is_refused_with_the_differences(tmp_path):
     assert completed.returncode == 2, completed.stdout
     line = completed.stderr.strip().splitlines()[0]
     assert "fmus.human: PhriArm.fmu cannot replace PhriHuman.fmu:" in line
-    assert "missing output f_axis" in line and "missing output x_Hd" in line
-    assert "f[1] is an input, not an output" in line and "x[1] is an output, not an input" in line
-    assert "Traceback" not in completed.stderr
+    assert "missing outputs f_axis, x_axis, x_contact[1] and 6 more" in line
+    assert "inputs, not outputs f[1], f[2]" in line and "outputs, not inputs x[1], x[2], x_dot[1] and 3 more" in line
+    assert len(line) < 300 and "Traceback" not in completed.stderr
 
 
 def test_the_full_limb_swaps_in_by_one_line(tmp_path):

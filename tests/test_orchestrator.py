@@ -190,17 +190,16 @@ def test_a_missing_network_file_names_the_field(tmp_path):
 @pytest.mark.parametrize("signal_number", [2, 15])  # SIGINT (Ctrl-C), SIGTERM
 def test_a_signal_stops_the_run_and_keeps_what_was_recorded(tmp_path, signal_number):
     import signal as signals
-    import time
 
     long_run = tmp_path / "long.yaml"
     long_run.write_text(f"extends: {SMALL}\nname: long\nstop: 60.0\nmetrics: {{window: [0.1, 60.0]}}\n")
     out = tmp_path / "out"
-    process = subprocess.Popen([sys.executable, "-m", "orchestrator", str(long_run), "--out", str(out), "--quiet"],
+    process = subprocess.Popen([sys.executable, "-m", "orchestrator", str(long_run), "--out", str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)  # fmt: skip
-    deadline = time.monotonic() + 120
-    while not list(tmp_path.glob("out")) and time.monotonic() < deadline:  # the run has started writing nothing yet
-        time.sleep(0.2)
-    time.sleep(3.0)  # well into the first training run
+    # without a terminal the run reports its progress on stderr; its first line (at 10 % of the steps, or after
+    # 10 s) says the runs are under way: then the signal comes
+    first = process.stderr.readline()
+    assert first.startswith("long: ") and "% (" in first, first + process.communicate()[1]
     process.send_signal(signal_number)
     stdout, stderr = process.communicate(timeout=120)
     name = signals.Signals(signal_number).name

@@ -1,0 +1,38 @@
+"""The orchestrator's error types and the shape of what it tells the user.
+
+Bad input (exit code 2) is an :class:`InputError`: a scenario, sweep, package, FMU or network that cannot be used,
+or an output folder that cannot be written; a fault during a run (exit code 1) is a ``RunFault``. Messages quote at
+most :data:`QUOTE` characters of any value and are one line of at most :data:`LINE` characters.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+#: longest part of a value quoted in a message
+QUOTE = 80
+#: longest line printed for one problem
+LINE = 300
+
+
+class InputError(ValueError):
+    """Input the orchestrator refuses; ``problems`` lists every one found (one line each)."""
+
+    def __init__(self, problems: list[str] | str) -> None:
+        self.problems = [problems] if isinstance(problems, str) else list(problems)
+        super().__init__(self.problems[0] if len(self.problems) == 1 else "; ".join(self.problems))
+
+
+def quote(value: Any, limit: int = QUOTE) -> str:
+    """``repr(value)``, cut to ``limit`` characters (a huge or hostile value never floods a message)."""
+    try:
+        text = repr(value) if not isinstance(value, int) or abs(value) < 10**60 else f"<a {len(str(value))}-digit number>"
+    except (RecursionError, ValueError):  # a deeply nested structure, or an integer too long for str()
+        text = f"<a {type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def one_line(message: str, limit: int = LINE) -> str:
+    """The message on one line of at most ``limit`` characters."""
+    text = " ".join(str(message).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."

@@ -1,0 +1,37 @@
+"""Limits checked before anything runs, so that a typo cannot ask for petabytes, hours of hanging or a crash.
+
+The first three can be raised by the input that needs more: a scenario's ``limits:`` mapping (``max_steps``,
+``max_recorded_values``) and a sweep file's ``limits:`` (``max_variants``). The others protect the readers and are
+fixed. scenarios/README.md lists them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: steps of one run: 10⁸ (a day of simulated time at 1 ms; about two hours of CPU at today's speed)
+MAX_STEPS = 10**8
+#: recorded values (samples × signals) of one run: 2.5·10⁸, about 5 GB of CSV
+MAX_RECORDED_VALUES = 250_000_000
+#: variants of one sweep
+MAX_VARIANTS = 100_000
+#: a scenario or sweep file, refused before it is parsed
+MAX_YAML_BYTES = 1 << 20
+#: a trajectory table or a network file
+MAX_DATA_BYTES = 256 << 20
+#: nesting depth of a YAML file
+MAX_YAML_DEPTH = 32
+#: the FMI 2.0 Integer range (fmi2Integer is a 32-bit int)
+FMI_INTEGER = (-(2**31), 2**31 - 1)
+#: the keys a scenario's or a sweep's ``limits:`` may set
+SCENARIO_LIMITS = ("max_steps", "max_recorded_values")
+SWEEP_LIMITS = ("max_variants",)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The limits that apply to one scenario or sweep."""
+
+    max_steps: int = MAX_STEPS
+    max_recorded_values: int = MAX_RECORDED_VALUES
+    max_variants: int = MAX_VARIANTS

@@ -1,0 +1,55 @@
+"""Progress of a long command, in simulated steps across all its runs: a tqdm bar with an ETA on a terminal, and
+without one (a log, CI, a pipe) a line every 10 % or every 10 s; nothing with ``--quiet``."""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import TextIO
+
+#: without a terminal: a line at every tenth of the work, or when this many seconds passed since the last line
+LINE_EVERY_SECONDS = 10.0
+
+
+class Progress:
+    """``progress = Progress(total, "case1"); progress(done); ...; progress.close()`` (``done`` only grows)."""
+
+    def __init__(self, total: int, label: str, quiet: bool = False, unit: str = "step",
+                 stream: TextIO | None = None) -> None:  # fmt: skip
+        self.total, self.label, self.unit = max(int(total), 1), label, unit
+        self.stream = stream or sys.stderr
+        self.quiet = quiet
+        self.done = 0
+        self.bar = None
+        self.started = self.last_line = time.monotonic()
+        self.next_tenth = 1
+        if not quiet and self.stream.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.total, unit=unit, unit_scale=True, desc=label, leave=False, file=self.stream)
+
+    def __call__(self, done: int) -> None:
+        done = min(int(done), self.total)
+        if done <= self.done or self.quiet:
+            return
+        if self.bar is not None:
+            self.bar.update(done - self.done)
+        self.done = done
+        if self.bar is None:
+            now = time.monotonic()
+            if done * 10 >= self.next_tenth * self.total or now - self.last_line >= LINE_EVERY_SECONDS:
+                self._line(now)
+                self.next_tenth = done * 10 // self.total + 1
+
+    def _line(self, now: float) -> None:
+        elapsed = now - self.started
+        share = self.done / self.total
+        left = f", about {elapsed / share - elapsed:.0f} s left" if 0 < share < 1 else ""
+        print(f"{self.label}: {100 * share:.0f}% ({self.done:,} of {self.total:,} {self.unit}s), "
+              f"{elapsed:.0f} s{left}", file=self.stream, flush=True)  # fmt: skip
+        self.last_line = now
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
