@@ -255,6 +255,8 @@ def bake_network(estimator_fmu: Path, network_file: Path, target: Path) -> Path:
 
     network = RBFNetwork.load(network_file)  # refuse a corrupt network before writing
     estimator_fmu, target = Path(estimator_fmu), Path(target)
+    if target.suffix != ".fmu" or target.is_dir() or (target.exists() and not zipfile.is_zipfile(target)):
+        raise ValueError(f"{target}: not a name for an FMU file (it must end in .fmu, and replace nothing but an FMU)")
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(prefix=target.name, suffix=".tmp", dir=target.parent)
     os.close(fd)

@@ -21,6 +21,7 @@ from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
 from .master import Master, read_fmu
 from .scenario import Signal, load
+from .results import atomic_write
 from .ssp import export, read_ssp
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "case1_jacobi.yaml"
@@ -130,12 +131,21 @@ def _engine(engine: str, ssp: Path, step: float, steps: int) -> float:
 
 def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENARIO) -> dict[str, Any]:
     """Run every contender ``repeat`` times; return (and write) the medians and ratios."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    from .engines import require_engines
+    from .outputs import OutputFolder
+
     loaded = load(scenario)
-    ssp_dir = out / "ssp"
-    if not (ssp_dir / "system.ssp").is_file():
-        export(loaded, ssp_dir)
+    OutputFolder.check(out)
+    require_engines()
+    with OutputFolder(out) as folder:
+        result = _measure(folder, loaded, scenario, steps, repeat)
+        folder.commit()
+    return result
+
+
+def _measure(folder, loaded, scenario: Path, steps: int, repeat: int) -> dict[str, Any]:
+    ssp_dir = folder.path("ssp")
+    export(loaded, ssp_dir)
     package = read_ssp(ssp_dir / "system.ssp")
     figures: dict[str, list[float]] = {"orchestrator": [], "orchestrator_jacobi": [], "bare_loop": [],
                                        "libcosim": [], "ecos": []}  # fmt: skip
@@ -154,7 +164,7 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
     medians = {k: statistics.median(v) for k, v in figures.items()}
     started = clock.perf_counter()
     case1 = subprocess.run([sys.executable, "-m", "orchestrator", str(scenario.parent / "case1.yaml"), "--out",
-                            str(out / "case1"), "--quiet"], capture_output=True, text=True)  # fmt: skip
+                            str(folder.path("case1")), "--quiet"], capture_output=True, text=True)  # fmt: skip
     end_to_end = clock.perf_counter() - started
     result = {
         "steps": steps, "repeat": repeat, "step_size": package.step, "scenario": str(scenario),
@@ -169,7 +179,7 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
         "settings": {"libcosim": "pinned to one core", "ecos": "pinned to one core",
                      "orchestrator": "as users run it, recording the scenario's signals", "cpu_count": os.cpu_count()},
     }  # fmt: skip
-    (out / "bench.json").write_text(json.dumps(result, indent=2) + "\n")
+    atomic_write(folder.path("bench.json"), json.dumps(result, indent=2) + "\n")
     return result
 
 

@@ -151,13 +151,11 @@ def _check_command(args) -> int:
 
 def _run_command(args) -> int:
     from . import pipeline
-    from .outputs import OutputFolder
     from .progress import Progress
     from .scenario import FitPhase, steps_between
 
     scenario = _load(args.scenario)
     out = _results_folder(scenario, args.out)
-    OutputFolder.check(out)
     total = sum(len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step)
                 for p in scenario.phases if not isinstance(p, FitPhase))  # fmt: skip
     progress = Progress(total, scenario.name, args.quiet)
@@ -192,11 +190,9 @@ class _stop_on_signals:
 
 
 def _export_command(args) -> int:
-    from .outputs import OutputFolder
     from .ssp import export
 
     scenario = _load(args.scenario)
-    OutputFolder.check(args.out)
     with _stop_on_signals() as stopped:
         ssp_path, reference = export(scenario, args.out, None, lambda: stopped[0] if stopped else None)
     print(f"wrote {ssp_path} and {reference}")

@@ -27,6 +27,23 @@ class ContainerError(RuntimeError):
     """The container cannot be built: the toolbox is missing or refused the description."""
 
 
+def check_fmu_target(target: Path) -> None:
+    """An FMU file to write: a .fmu name in a folder that can be written, replacing nothing but an FMU."""
+    import os
+    import zipfile
+
+    from .errors import InputError
+
+    target = Path(target)
+    if target.suffix != ".fmu":
+        raise InputError(f"{target}: an FMU file's name ends in .fmu")
+    if target.is_dir() or (target.exists() and not zipfile.is_zipfile(target)):
+        raise InputError(f"{target}: exists and is not an FMU; choose another name")
+    folder = target.parent if target.parent.exists() else target.parent.parent
+    if str(target.resolve()).startswith(("/proc/", "/sys/", "/dev/")) or not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"{target}: cannot write there")
+
+
 def description(directory: Path, fmu_files: dict[str, str], name: str) -> tuple[dict, float, float, float]:
     """The toolbox's JSON description of the package in ``directory`` (its FMUs given as ``fmu_files``), and the
     package's start, stop and step."""
@@ -61,6 +78,7 @@ def build_container(directory: Path, target: Path | None = None) -> Path:
                              ) from None  # fmt: skip
     directory = Path(directory)
     target = Path(target) if target else directory / "container.fmu"
+    check_fmu_target(target)
     package = read_ssp(directory / "system.ssp")
     with tempfile.TemporaryDirectory(prefix="phri-container-") as work:
         try:

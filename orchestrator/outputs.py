@@ -21,6 +21,8 @@ from pathlib import Path
 from .errors import InputError
 from .names import inside, resolved
 
+#: every results folder holds this file: only such a folder (or an empty one) is ever replaced
+MARKER = ".phri-cosim-results"
 _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
 
@@ -72,10 +74,17 @@ class OutputFolder:
 
     @staticmethod
     def check(target: Path) -> None:
-        """Refuse (InputError) a target that cannot become a results folder, before anything runs."""
+        """Refuse (InputError) a target that cannot become a results folder, before anything runs: a file, a system
+        folder, a folder that cannot be written, and a folder that holds anything but results of this program
+        (the swap would replace it whole: ``--out ~`` must not cost a home directory)."""
         target = resolved(target)
+        if target == Path(target.anchor):
+            raise InputError(f"{target}: the root folder cannot hold results (choose another --out)")
         if target.exists() and not target.is_dir():
             raise InputError(f"{target}: exists and is not a folder (choose another --out)")
+        if target.is_dir() and not (target / MARKER).is_file() and any(target.iterdir()):
+            raise InputError(f"{target}: exists, is not empty and holds no results of phri-cosim (no {MARKER}); "
+                             "results replace their folder whole, so choose a new or empty folder")  # fmt: skip
         parent = target.parent
         while not parent.exists():
             parent = parent.parent
@@ -95,6 +104,7 @@ class OutputFolder:
             self.staging = self._staged = parent / f".{self.target.name}.staging-{os.getpid()}"
             shutil.rmtree(self.staging, ignore_errors=True)
             self.staging.mkdir()
+            (self.staging / MARKER).write_text("results of phri-cosim; this folder may be replaced by a rerun\n")
         except OSError as error:
             self._lock.__exit__()
             raise InputError(f"{self.target}: cannot prepare the results folder ({error.strerror or error})") from None
@@ -127,6 +137,7 @@ class OutputFolder:
 
     def commit(self) -> Path:
         """Swap the staging folder in as the target (the previous results go, whole)."""
+        self.check(self.target)  # checked again at the last moment: only results (or nothing) are replaced
         staging, target = self.staging, self.target
         if target.exists():
             if not _exchange(staging, target):

@@ -400,7 +400,7 @@ class _Validator:
             if key not in allowed:
                 raise self.fail(_join(where, str(key)), f"unknown key{suggest(str(key), allowed)}")
         for key in required:
-            if key not in mapping:
+            if mapping.get(key) is None:  # absent, or given as null
                 raise self.fail(_join(where, key), "missing (required)")
         return mapping
 
@@ -609,7 +609,7 @@ class _Validator:
             where = f"connections[{i + 1}]"
             match = _CONNECTION.match(text) if isinstance(text, str) else None
             if not match:
-                raise self.fail(where, f"must read 'source.output -> target.input', not {text!r}")
+                raise self.fail(where, f"must read 'source.output -> target.input', not {quote(text)}")
             for key in ("src", "dst"):
                 if match[key] not in fmus:
                     raise self.fail(where, f"'{text}': no FMU instance '{match[key]}'{suggest(match[key], list(fmus))}")
@@ -724,6 +724,7 @@ class _Validator:
         if not isinstance(data, list) or not data:
             raise self.fail(f"{where}.data", "must name the simulate phase(s) whose records train the network")
         for j, name in enumerate(data):
+            name = self.text(name, f"{where}.data[{j + 1}]")
             if not isinstance(earlier.get(name), SimulatePhase):
                 sims = [n for n, p in earlier.items() if isinstance(p, SimulatePhase)]
                 raise self.fail(f"{where}.data[{j + 1}]", f"no earlier simulate phase '{name}'{suggest(str(name), sims)}")
@@ -739,7 +740,7 @@ class _Validator:
             inputs[key] = self.signal(value, f"{where}.inputs.{key}")
         method = self.text(spec.get("method", "least_squares"), f"{where}.method", ("least_squares", "gradient"))
         return FitPhase(
-            spec["name"], tuple(data), inputs, self.signal(spec["target"], f"{where}.target"),
+            spec["name"], tuple(str(d) for d in data), inputs, self.signal(spec["target"], f"{where}.target"),
             self.integer(spec.get("nodes_per_input", 7), f"{where}.nodes_per_input", minimum=2),
             self.number(spec.get("width_scale", 1.0), f"{where}.width_scale", positive=True),
             self.number(spec.get("margin", 0.05), f"{where}.margin", minimum=0.0),

@@ -179,8 +179,25 @@ def load_sweep(path: str | Path) -> Sweep:
         if not columns:
             raise fail("random.parameters", "must name at least one parameter")
         variants = [{key: columns[key][i] for key in columns} for i in range(samples)]
+    _check_targets(path, base, parameters, variants[0], "grid" if "grid" in raw else "random.parameters")
     return Sweep(path, raw["name"], base, raw["metric"], tuple(parameters), tuple(variants),
                  tuple(phases) if phases else None)  # fmt: skip
+
+
+def _check_targets(path: Path, base: Path, parameters: list[Swept], values: dict[str, Any], section: str) -> None:
+    """Every target must be a path into the base scenario: said here, naming the sweep file and its field."""
+    import copy
+
+    from .scenario import read_raw, set_by_path
+
+    raw, _ = read_raw(base)
+    for parameter in parameters:
+        for target in parameter.targets:
+            try:
+                set_by_path(copy.deepcopy(raw), target, values[parameter.name], path)
+            except ScenarioError as error:
+                raise ScenarioError(path, f"{section}.{parameter.name}.targets", f"{quote(target)}: {error.message}"
+                                    ) from None  # fmt: skip
 
 
 def variant_overrides(sweep: Sweep, values: dict[str, Any]) -> dict[str, Any]:
@@ -268,6 +285,9 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
     from .results import atomic_write
 
     out.mkdir(parents=True, exist_ok=True)
+    from .outputs import MARKER
+
+    (out / MARKER).write_text("results of phri-cosim (a sweep, resumed in place)\n")
     rows: dict[int, dict[str, Any]] = {}
     todo = []
     for index, values in enumerate(sweep.variants):

@@ -3,6 +3,7 @@ and nothing in the output folder overwritten. The corpus is tests/bad_inputs/.""
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -53,6 +54,52 @@ CASES = {
     "fmu_model_exchange_only.yaml": "model_exchange_only.fmu: no co-simulation interface (model exchange only)",
     "fmu_no_binary.yaml": "no_binary.fmu: no binary for this platform (binaries/linux64/PhriArm.so is missing)",
     "fmu_zip_slip.yaml": "zip_slip.fmu: archive entry '../evil.py' would extract outside its folder; refused",
+    # names that would write outside the results folder
+    "phase_name_absolute.yaml": "phases[5].name: must be a name of letters, digits, '-', '_' and '.' only",
+    "phase_name_dotdot.yaml": "phases[5].name: must be a name of letters, digits",
+    "run_name_escape.yaml": "phases.train.runs[1].name: must be a name of letters, digits",
+    "scenario_name_dotdot.yaml": "name: must be a name of letters, digits, '-', '_' and '.' only, not starting with '.'",
+    "scenario_name_dot.yaml": "name: must be a name of letters, digits",
+    "phase_name_nul.yaml": "phases[5].name: must be a name of letters, digits",
+    "phase_name_long.yaml": "at most 64 characters, not 'pppppppppp",
+    "figure_name_escape.yaml": "report.figures.impedance_force: must be a PNG file name",
+    # what would exhaust memory, disk or time
+    "tiny_step.yaml": "step: 2e+13 steps of 1e-12 s from 0 to 20 s are more than the limit of 1e+08 steps per run",
+    "huge_stop.yaml": "step: 1e+12 steps of 0.001 s from 0 to 1e+09 s are more than the limit",
+    "stop_1e308.yaml": "step: inf steps of 0.001 s from 0 to 1e+308 s are more than the limit",
+    "substeps_out_of_range.yaml": "'substeps' is an FMI Integer, from -2147483648 to 2147483647, not 99999999999",
+    "alias_bomb.yaml": "line 4: YAML aliases (*a) are not accepted",
+    "huge_file.yaml": "huge_file.yaml: is 50.0 MiB; a scenario or sweep file may be at most 1 MiB",
+    "deep_nesting.yaml": "nests deeper than 32 levels",
+    "too_many_recorded_values.yaml": "more than the limit 1e+03 (limits.max_recorded_values)",
+    "unknown_limit.yaml": "limits.max_stepz: unknown key (did you mean 'max_steps'?)",
+    # what raised before
+    "huge_integer.yaml": "step: is too large (<a 400-digit number>)",
+    "record_every_huge.yaml": "record_every: must be at most 2147483647, not 1000000000000",
+    "metrics_window_after_stop.yaml": "metrics.window: [30, 40] s is not inside the runs of phase 'baseline' (0 to 0.4 s)",
+    "fit_skip_too_long.yaml": "phases.fit.skip: 10 s leaves nothing of the 0.4 s runs of phase 'train'",
+    "fmu_broken_binary.yaml": "elf32.fmu: binaries/linux64/PhriArm.so is a 32-bit library",
+    "binary_garbage.yaml": "binary_garbage.yaml: not a text file (byte 0x",
+    "symlink_loop.yaml": "symlink_loop.yaml: cannot read the file (Too many levels of symbolic links)",
+    "list_key.yaml": "line 3: a key must be text, not a sequence",
+    # what misled
+    "fmu_is_a_folder.yaml": "is a folder, not an FMU file",
+    "network_is_a_folder.yaml": "phases.predict.network: ",
+    "phase_stop_negative.yaml": "phases.baseline.stop: must be after start (0), not -5",
+    "missing_trajectory_table.yaml": "trajectory_file: no_such_intention.csv not found (a relative path is taken from",
+}  # fmt: skip
+#: made by the fixture, not kept in the corpus: a 50 MB file, bytes that are no text, a link to itself
+GENERATED = ("huge_file.yaml", "binary_garbage.yaml", "symlink_loop.yaml")
+
+SWEEP_CASES = {
+    "grid_too_large.yaml": "grid: 1e+06 combinations are more than the limit of 100000 variants (limits.max_variants)",
+    "random_too_many.yaml": "random.samples: 1e+09 samples are more than the limit of 100000 variants",
+    "empty_choice.yaml": "random.parameters.mode.choice: must be a non-empty list",
+    "negative_loguniform.yaml": "random.parameters.k.loguniform: the bounds must be positive, not [-1, 10]",
+    "bad_index.yaml": "grid.q.targets: 'fmus.arm.parameters.q0[abc]': 'q0[...]' needs a whole number from 1 in the brackets",
+    "distribution_not_a_mapping.yaml": "random.parameters.k: must be a mapping of targets and one distribution",
+    "variant_name_escape.yaml": "grid: must be a name of letters, digits",
+    "sweep_name_escape.yaml": "name: must be a name of letters, digits",
 }  # fmt: skip
 
 
@@ -82,13 +129,20 @@ def _broken_fmus(arm_fmu: Path, folder: Path) -> None:
     variant("model_exchange_only.fmu", md=model_exchange)
     variant("no_binary.fmu", keep=lambda n: not n.startswith("binaries/linux64/"))
     variant("zip_slip.fmu", extra={"../evil.py": "print('escaped')"})
+    binary = "binaries/linux64/PhriArm.so"
+    elf = next(data for info, data in items if info.filename == binary)
+    with zipfile.ZipFile(folder / "elf32.fmu", "w") as out:  # a valid archive whose library is 32-bit (ELF class 1)
+        for info, data in items:
+            out.writestr(info, elf[:4] + b"\x01" + elf[5:] if info.filename == binary else data)
 
 
 @pytest.fixture(scope="module")
 def corpus(tmp_path_factory, fmu_paths):
-    """The corpus copied next to the broken FMUs and networks it names."""
+    """The corpus copied next to the broken FMUs and networks it names, and the cases made here."""
     folder = tmp_path_factory.mktemp("bad")
     for file in CORPUS.iterdir():
+        if file.is_dir():
+            continue
         shutil.copy(file, folder / file.name)
         if file.suffix == ".yaml":  # the copies extend the small scenario where it is
             text = file.read_text().replace("extends: ../scenarios/small.yaml", f"extends: {HERE / 'scenarios' / 'small.yaml'}")
@@ -104,28 +158,118 @@ def corpus(tmp_path_factory, fmu_paths):
     (folder / "network_truncated.yaml").write_text(text)
     text = (folder / "network_other_inputs.yaml").read_text().replace("NETWORK_FX", str(good))
     (folder / "network_other_inputs.yaml").write_text(text)
+    with open(folder / "huge_file.yaml", "wb") as stream:  # 50 MB: refused before it is read
+        stream.write(b"name: x\n" + b"# padding\n" * (5 * 2**20))
+    (folder / "binary_garbage.yaml").write_bytes(bytes(np.random.default_rng(3).integers(0, 256, 4096, dtype=np.uint8)))
+    (folder / "symlink_loop.yaml").symlink_to(folder / "symlink_loop.yaml")
     return folder
 
 
+def run_cli(*args: str) -> tuple[int, list[str], str]:
+    """The command line in this process: exit code, stderr lines, stdout."""
+    import contextlib
+    import io
+
+    from orchestrator.cli import main
+
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        try:
+            code = main(list(args))
+        except SystemExit as exit:  # argparse's own exit
+            code = exit.code
+    return code, err.getvalue().strip().splitlines(), out.getvalue()
+
+
+def _assert_one_clear_line(code: int, lines: list[str], source: Path, expected: str) -> None:
+    assert code == 2, lines
+    assert lines and all(line.startswith(f"error: {source}") for line in lines), lines
+    assert any(expected in line for line in lines), (expected, lines)
+    assert all(len(line) < 300 for line in lines), lines
+    assert not any("Traceback" in line for line in lines)
+
+
 def test_the_corpus_is_complete():
-    assert sorted(CASES) == sorted(p.name for p in CORPUS.glob("*.yaml"))
+    assert sorted(set(CASES) - set(GENERATED)) == sorted(p.name for p in CORPUS.glob("*.yaml"))
+    assert sorted(SWEEP_CASES) == sorted(p.name for p in (CORPUS / "sweeps").glob("*.yaml"))
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_bad_input_is_one_clear_line_and_writes_nothing(corpus, name, tmp_path):
-    out = tmp_path / "out"
+    out = tmp_path / "out"  # the results of an earlier run
     out.mkdir()
+    (out / ".phri-cosim-results").write_text("")
     (out / "metrics.json").write_text("from an earlier run")
     scenario = corpus / name
-    completed = subprocess.run([sys.executable, "-m", "orchestrator", str(scenario), "--out", str(out), "--quiet"],
-                               capture_output=True, text=True, cwd=REPO, timeout=300)  # fmt: skip
-    assert completed.returncode == 2, completed.stdout + completed.stderr
-    lines = completed.stderr.strip().splitlines()
-    assert lines and all(line.startswith(f"error: {scenario}") for line in lines), lines
-    assert any(CASES[name] in line for line in lines), lines
-    assert "Traceback" not in completed.stderr
-    assert [p.name for p in out.iterdir()] == ["metrics.json"]
+    code, lines, _ = run_cli(str(scenario), "--out", str(out), "--quiet")
+    _assert_one_clear_line(code, lines, scenario, CASES[name])
+    assert sorted(p.name for p in out.iterdir()) == [".phri-cosim-results", "metrics.json"]
     assert (out / "metrics.json").read_text() == "from an earlier run"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no staging folder, no lock: nothing was begun
+    assert not Path("/tmp/phri-escape").exists() and not (REPO.parent / "phri-escape").exists()
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_check_finds_what_run_refuses(corpus, name):
+    scenario = corpus / name
+    code, lines, _ = run_cli("check", str(scenario))
+    _assert_one_clear_line(code, lines, scenario, CASES[name])
+
+
+@pytest.mark.parametrize("name", sorted(SWEEP_CASES))
+def test_a_bad_sweep_is_one_clear_line_and_writes_nothing(name, tmp_path):
+    sweep = CORPUS / "sweeps" / name
+    code, lines, _ = run_cli("sweep", str(sweep), "--out", str(tmp_path / "out"), "--quiet")
+    _assert_one_clear_line(code, lines, sweep, SWEEP_CASES[name])
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("args, expected", [
+    (["--workers", "0"], "argument --workers: must be a whole number of at least 1, not 0"),
+    (["--workers", "-3"], "argument --workers: must be a whole number of at least 1, not -3"),
+    (["--out", "FILE"], "exists and is not a folder (choose another --out)"),
+    (["--out", "/proc/phri-cosim"], "/proc/phri-cosim: results cannot go under /proc (a system folder)"),
+])  # fmt: skip
+def test_bad_command_line_arguments_are_one_line(args, expected, tmp_path):
+    existing = tmp_path / "a-file"
+    existing.write_text("not a folder")
+    args = [str(existing) if a == "FILE" else a for a in args]
+    code, lines, _ = run_cli(str(HERE / "scenarios" / "small.yaml"), "--quiet", *args)
+    assert code == 2 and len(lines) == 1 and expected in lines[0] and len(lines[0]) < 300, lines
+    assert existing.read_text() == "not a folder"
+
+
+@pytest.mark.parametrize("command", [["compare-engines"], ["run-ssp"], ["container"], ["check"], ["export-ssp"],
+                                     ["sweep"], ["bench", "--steps", "0", "--out"]])  # fmt: skip
+def test_every_command_refuses_a_missing_input_in_one_line(command, tmp_path):
+    missing = tmp_path / "absent"
+    args = [*command, str(missing)] + (["--out", str(tmp_path / "out")] if command[0] in ("export-ssp", "sweep") else [])
+    code, lines, _ = run_cli(*args)
+    assert code == 2 and len(lines) == 1 and len(lines[0]) < 300, lines
+    assert "absent" in lines[0] or "--steps" in lines[0], lines
+    assert not (tmp_path / "out").exists()
+
+
+def test_compare_engines_without_the_interop_extra_says_what_to_install(tmp_path):
+    """libcosimpy made unimportable (a package of that name that refuses to load) in a fresh interpreter."""
+    (tmp_path / "libcosimpy").mkdir()
+    (tmp_path / "libcosimpy" / "__init__.py").write_text("raise ImportError('not installed here')\n")
+    folder = tmp_path / "package"
+    folder.mkdir()
+    for name in ("system.ssp", "reference.csv", "reference_after_inputs.csv"):
+        (folder / name).write_text("")
+    env = {**os.environ, "PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "compare-engines", str(folder)], capture_output=True,
+                          text=True, cwd=REPO, env=env, timeout=120)  # fmt: skip
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        "error: libcosim is not installed: pip install -e '.[interop]' (libcosimpy)"]
+
+
+def test_the_module_entry_point_exits_with_the_same_codes(corpus, tmp_path):
+    done = subprocess.run([sys.executable, "-m", "orchestrator", str(corpus / "zero_step.yaml"), "--quiet", "--out",
+                           str(tmp_path / "o")], capture_output=True, text=True, cwd=REPO, timeout=120)  # fmt: skip
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
 
 
 def test_check_reports_every_problem_it_finds(corpus):
@@ -134,9 +278,7 @@ def test_check_reports_every_problem_it_finds(corpus):
         "name: x\nstep: 0.001\nstop: 0.01\nfmus:\n  arm: {component: arm, parameters: {mm: 1.0}}\n"
         "  human: {component: human}\nconnections:\n  - arm.x[1] -> human.f[1]\n  - arm.xx[2] -> human.x[2]\n"
     )
-    completed = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(scenario)], capture_output=True,
-                               text=True, cwd=REPO)  # fmt: skip
-    assert completed.returncode == 2
-    lines = completed.stderr.strip().splitlines()
+    code, lines, _ = run_cli("check", str(scenario))
+    assert code == 2
     assert len(lines) == 3, lines
     assert "human.f[1] is an output" in lines[0] and "no variable 'xx[2]'" in lines[1] and "'mm'" in lines[2]

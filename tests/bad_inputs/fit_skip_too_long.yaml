@@ -1,0 +1,10 @@
+extends: ../scenarios/small.yaml
+name: x
+phases:
+  - name: fit
+    kind: fit
+    data: [train]
+    inputs: {f: estimator.z_f, x: estimator.z_x}
+    target: human.x_Hd
+    nodes_per_input: 4
+    skip: 10.0

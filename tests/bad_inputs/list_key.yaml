@@ -1,0 +1,4 @@
+extends: ../scenarios/small.yaml
+name: x
+? [a, b]
+: 1

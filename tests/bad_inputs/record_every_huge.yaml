@@ -1,0 +1,3 @@
+extends: ../scenarios/small.yaml
+name: x
+record_every: 1000000000000

@@ -1,0 +1,2 @@
+extends: ../scenarios/small.yaml
+name: "."

@@ -1,0 +1,3 @@
+extends: ../scenarios/small.yaml
+name: x
+stop: 1.0e+308

@@ -1,0 +1,4 @@
+extends: ../scenarios/small.yaml
+name: x
+fmus:
+  arm: {parameters: {substeps: 99999999999}}

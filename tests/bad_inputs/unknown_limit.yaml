@@ -1,0 +1,3 @@
+extends: ../scenarios/small.yaml
+name: x
+limits: {max_stepz: 5}
