@@ -282,3 +282,65 @@ def test_check_reports_every_problem_it_finds(corpus):
     assert code == 2
     assert len(lines) == 3, lines
     assert "human.f[1] is an output" in lines[0] and "no variable 'xx[2]'" in lines[1] and "'mm'" in lines[2]
+
+
+NAME_FORMS = ["/tmp/phri-abs", "../phri-up", "a/b", "a\0b", "n" * 65, ".hidden", "", "é"]
+
+
+def _scenario_with(kind: str, name: str) -> dict:
+    from orchestrator.scenario import read_raw
+
+    raw, _ = read_raw(HERE / "scenarios" / "small.yaml")
+    if kind == "scenario":
+        raw["name"] = name
+    elif kind == "phase":
+        raw["phases"][3]["name"] = name
+        raw["report"]["impedance"] = name
+    elif kind == "run":
+        raw["phases"][0]["runs"][0]["name"] = name
+    elif kind == "figure":
+        raw["report"]["figures"] = {"impedance_force": name + ".png"}
+    return raw
+
+
+@pytest.mark.parametrize("kind", ["scenario", "phase", "run", "figure"])
+@pytest.mark.parametrize("name", NAME_FORMS, ids=["absolute", "dotdot", "separator", "nul", "long", "hidden",
+                                                  "empty", "non-ascii"])  # fmt: skip
+def test_every_kind_of_name_refuses_every_kind_of_escape(kind, name):
+    from orchestrator.scenario import ScenarioError, from_raw
+
+    with pytest.raises(ScenarioError, match="must be a name of letters|must be a PNG file name|must be a non-empty"):
+        from_raw(HERE / "scenarios" / "small.yaml", _scenario_with(kind, name), ())
+
+
+@pytest.mark.parametrize("field", ["name", "parameter"])
+@pytest.mark.parametrize("name", NAME_FORMS[:6], ids=["absolute", "dotdot", "separator", "nul", "long", "hidden"])
+def test_sweep_names_refuse_every_kind_of_escape(field, name, tmp_path):
+    import yaml
+
+    from orchestrator.scenario import ScenarioError
+    from orchestrator.sweep import load_sweep
+
+    sweep = {"name": name if field == "name" else "s", "base": str(HERE / "scenarios" / "small.yaml"),
+             "metric": "force_reduction",
+             "grid": {(name if field == "parameter" else "k"): {"targets": "fmus.controller.parameters.K",
+                                                                  "values": [40, 50]}}}  # fmt: skip
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump(sweep))
+    with pytest.raises(ScenarioError, match="must be a name of letters"):
+        load_sweep(path)
+
+
+def test_an_internal_error_is_one_line_and_a_log_file(monkeypatch, capsys):
+    from orchestrator import cli
+
+    def broken(args):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setitem(cli.HANDLERS, "check", broken)
+    assert cli.main(["check", "anything.yaml"]) == 3
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: internal error (ZeroDivisionError: a bug); please report")
+    log = Path(lines[0].rsplit(" ", 1)[-1])
+    assert "Traceback" in log.read_text() and "ZeroDivisionError" in log.read_text()
+    log.unlink()
