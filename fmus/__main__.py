@@ -19,7 +19,8 @@ def main(argv: list[str] | None = None) -> int:
     commands = parser.add_subparsers(dest="command", required=True)
     build_cmd = commands.add_parser("build", help="build the FMUs (all four unless named)")
     build_cmd.add_argument("names", nargs="*", metavar="NAME", help=f"any of {', '.join(build.FMU_SPECS)}")
-    build_cmd.add_argument("--out", type=Path, default=build.DEFAULT_OUT, help="output folder (default fmus/dist)")
+    build_cmd.add_argument("--out", type=Path, help="output folder (default: the user's cache, "
+                                                    "$XDG_CACHE_HOME/phri-cosim/fmus/<content key>)")  # fmt: skip
     build_cmd.add_argument("--force", action="store_true", help="rebuild even when up to date")
     bake_cmd = commands.add_parser("bake", help="copy the estimator FMU with a trained network inside")
     bake_cmd.add_argument("network", type=Path, help="trained network file (.npz)")

@@ -38,8 +38,8 @@ from . import binaries
 
 FMUS_DIR = Path(__file__).resolve().parent
 COMPONENTS_DIR = Path(components.__file__).resolve().parent
-#: Where built FMUs go unless told otherwise (git-ignored).
-DEFAULT_OUT = FMUS_DIR / "dist"
+#: The folder of an explicit ``--out`` build; without one, FMUs go to :func:`default_out`.
+DEFAULT_OUT: Path | None = None
 #: Name inside the estimator's resources of a baked network (the estimator looks for the same name).
 BAKED_NETWORK = "network.npz"
 #: The modules of ``components`` the FMUs run (plain Python, standard library only; the training stays out).
@@ -91,25 +91,39 @@ def source_files(name: str) -> list[Path]:
     return files
 
 
-def fmu_path(name: str, out: Path = DEFAULT_OUT) -> Path:
-    return Path(out) / FMU_SPECS[name].filename
+def default_out() -> Path:
+    """The user's cache (``$XDG_CACHE_HOME/phri-cosim/fmus/<key>``), never the installed package: one folder per
+    content of the FMUs' sources, the Python and pythonfmu, so that two checkouts or versions never share a build."""
+    import pythonfmu
+
+    digest = hashlib.sha256(f"{sys.version_info[:2]} {pythonfmu.__version__}".encode())
+    for path in sorted({source for name in FMU_SPECS for source in source_files(name)}):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return binaries.cache_folder() / "fmus" / digest.hexdigest()[:16]
 
 
-def is_stale(name: str, out: Path = DEFAULT_OUT) -> bool:
-    """True when the FMU is missing or older than any of its sources."""
+def fmu_path(name: str, out: Path | None = None) -> Path:
+    return Path(out or default_out()) / FMU_SPECS[name].filename
+
+
+def is_stale(name: str, out: Path | None = None) -> bool:
+    """True when the FMU is missing, or (in a folder given with --out) older than any of its sources."""
     target = fmu_path(name, out)
     if not target.is_file():
         return True
+    if out is None:
+        return False  # the default folder is named after the sources' content
     built = target.stat().st_mtime
     return any(source.stat().st_mtime > built for source in source_files(name))
 
 
-def build(name: str, out: Path = DEFAULT_OUT) -> Path:
+def build(name: str, out: Path | None = None) -> Path:
     """Build one of the product's FMUs into ``out``."""
     if name not in FMU_SPECS:
         raise ValueError(f"unknown FMU {name!r}: choose from {', '.join(FMU_SPECS)}")
     spec = FMU_SPECS[name]
-    return build_fmu(FMUS_DIR / spec.script, out, [FMUS_DIR / s for s in spec.imports], BUILD_OPTIONS)
+    return build_fmu(FMUS_DIR / spec.script, out or default_out(), [FMUS_DIR / s for s in spec.imports],
+                     BUILD_OPTIONS)  # fmt: skip
 
 
 def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: dict[str, bool] | None = None) -> Path:
@@ -237,7 +251,7 @@ def _forget_package(package: str) -> None:
         del sys.modules[name]
 
 
-def ensure_built(names: list[str] | None = None, out: Path = DEFAULT_OUT) -> dict[str, Path]:
+def ensure_built(names: list[str] | None = None, out: Path | None = None) -> dict[str, Path]:
     """Build the FMUs that are missing or out of date; return the path of each."""
     paths = {}
     for name in names or list(FMU_SPECS):
@@ -289,6 +303,6 @@ def _set_start(model_description: bytes, variable: str, value: str) -> bytes:
     return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def clean(out: Path = DEFAULT_OUT) -> None:
+def clean(out: Path | None = None) -> None:
     """Remove the build folder."""
-    shutil.rmtree(out, ignore_errors=True)
+    shutil.rmtree(out or default_out(), ignore_errors=True)

@@ -129,7 +129,8 @@ def _engine(engine: str, ssp: Path, step: float, steps: int) -> float:
     return float(completed.stdout.strip().splitlines()[-1])
 
 
-def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENARIO) -> dict[str, Any]:
+def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENARIO, quiet: bool = False
+        ) -> dict[str, Any]:  # fmt: skip
     """Run every contender ``repeat`` times; return (and write) the medians and ratios."""
     from .engines import require_engines
     from .outputs import OutputFolder
@@ -137,15 +138,22 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
     loaded = load(scenario)
     OutputFolder.check(out)
     require_engines()
+    from .progress import Progress
+
+    progress = Progress(5 * repeat + 2, "bench", quiet, unit="run")  # the export, 5 contenders per repeat, case 1
     with OutputFolder(out) as folder:
-        result = _measure(folder, loaded, scenario, steps, repeat)
+        try:
+            result = _measure(folder, loaded, scenario, steps, repeat, progress)
+        finally:
+            progress.close()
         folder.commit()
     return result
 
 
-def _measure(folder, loaded, scenario: Path, steps: int, repeat: int) -> dict[str, Any]:
+def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress) -> dict[str, Any]:
     ssp_dir = folder.path("ssp")
     export(loaded, ssp_dir)
+    progress(1)
     package = read_ssp(ssp_dir / "system.ssp")
     figures: dict[str, list[float]] = {"orchestrator": [], "orchestrator_jacobi": [], "bare_loop": [],
                                        "libcosim": [], "ecos": []}  # fmt: skip
@@ -159,6 +167,7 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int) -> dict[st
             do_step_us.append(per_fmu)
             figures["libcosim"].append(_engine("libcosim", ssp_dir / "system.ssp", package.step, steps))
             figures["ecos"].append(_engine("ecos", ssp_dir / "system.ssp", package.step, steps))
+            progress(progress.done + 5)
     finally:
         package.cleanup()
     medians = {k: statistics.median(v) for k, v in figures.items()}

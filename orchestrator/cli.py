@@ -26,7 +26,7 @@ from pathlib import Path
 from .errors import InputError, one_line
 from .master import RunFault
 
-COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "container", "bench", "sweep")
+COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "container", "bench", "sweep", "init")
 EXIT_DONE, EXIT_FAULT, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
@@ -48,29 +48,62 @@ def _count(text: str) -> int:
     return value
 
 
+def _version() -> str:
+    from importlib import metadata
+
+    found = []
+    for package in ("phri-cosim", "fmpy", "pythonfmu"):
+        try:
+            found.append(f"{package} {metadata.version(package)}")
+        except metadata.PackageNotFoundError:
+            found.append(f"{package} (not installed)")
+    return f"{found[0]} (Python {sys.version.split()[0]}, {', '.join(found[1:])})"
+
+
+def _prog() -> str:
+    return "phri-cosim" if Path(sys.argv[0]).name == "phri-cosim" else "python -m orchestrator"
+
+
 def parser() -> argparse.ArgumentParser:
-    top = _Parser(prog="python -m orchestrator", description="phri-cosim: the co-simulation master over the FMUs "
-                                                              "(python -m orchestrator FILE.yaml is short for run FILE.yaml)",
+    top = _Parser(prog=_prog(), description="phri-cosim: the co-simulation master over the FMUs. "
+                                                              f"'{_prog()} FILE.yaml' is short for '{_prog()} run "
+                                                              "FILE.yaml'; a bare name (case1) is a shipped scenario.",
                   epilog="exit codes: 0 done, 1 a fault during a run, 2 bad input, 3 an internal error")  # fmt: skip
+    top.add_argument("--version", action="version", version=_version())
     commands = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    init = commands.add_parser("init", help="write the shipped scenarios into a folder, to run and edit them")
+    init.add_argument("folder", type=Path, nargs="?", default=Path("."),
+                      help="where the scenarios/ folder goes (default: here)")  # fmt: skip
     run = commands.add_parser("run", help="run every phase of a scenario (the default command)")
     run.add_argument("scenario", type=Path, help="the scenario file (YAML, see scenarios/README.md)")
-    run.add_argument("--out", type=Path, help="results folder (default results/<scenario name>)")
+    run.add_argument("--out", type=Path, help="results folder (default RESULTS/<scenario name>)")
+    run.add_argument("--results", type=Path, default=Path("results"), metavar="RESULTS",
+                     help="the results root: the default output folder, and where SCENARIO/FIT networks are found "
+                          "(default ./results)")  # fmt: skip
     run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("-v", "--verbose", action="store_true", help="a line per phase as it ends, and the FMUs' log")
     run.add_argument("--workers", type=_count, help="processes for the runs of a phase (default: one per core)")
     check = commands.add_parser("check", help="validate a scenario without running or writing anything")
     check.add_argument("scenario", type=Path, help="the scenario file")
+    check.add_argument("--results", type=Path, default=Path("results"), metavar="RESULTS",
+                       help="the results root, where SCENARIO/FIT networks are found (default ./results)")
     export = commands.add_parser("export-ssp", help="write a scenario's predicting wiring as an SSP 1.0 package")
     export.add_argument("scenario", type=Path, help="the scenario file")
     export.add_argument("--out", type=Path, required=True, help="folder for system.ssp and the reference traces")
     export.add_argument("--quiet", action="store_true", help="no progress output")
+    export.add_argument("-v", "--verbose", action="store_true", help="a line per phase as it ends, and the FMUs' log")
+    export.add_argument("--results", type=Path, default=Path("results"), metavar="RESULTS",
+                        help="the results root, where SCENARIO/FIT networks are found (default ./results)")
     run_ssp = commands.add_parser("run-ssp", help="run an SSP package with this master")
     run_ssp.add_argument("ssp", type=Path, help="the .ssp file")
     run_ssp.add_argument("--out", type=Path, help="results folder (default results/<package name>)")
     run_ssp.add_argument("--algorithm", choices=("jacobi", "gauss-seidel"), default="jacobi",
                          help="the master's algorithm (default jacobi, as libcosim and Ecos)")  # fmt: skip
+    run_ssp.add_argument("--quiet", action="store_true", help="no progress output")
+    run_ssp.add_argument("-v", "--verbose", action="store_true", help="the FMUs' log on stderr")
     compare = commands.add_parser("compare-engines", help="run an exported package in libcosim and Ecos, compare")
     compare.add_argument("directory", type=Path, help="a folder written by export-ssp")
+    compare.add_argument("--quiet", action="store_true", help="no progress output")
     container = commands.add_parser("container", help="combine an exported package's FMUs into one container FMU "
                                                       "(fmu-manipulation-toolbox)")  # fmt: skip
     container.add_argument("directory", type=Path, help="a folder written by export-ssp")
@@ -79,12 +112,16 @@ def parser() -> argparse.ArgumentParser:
     bench.add_argument("--out", type=Path, required=True, help="folder for bench.json and what the bench runs")
     bench.add_argument("--steps", type=_count, default=20_000, help="macro steps per timed run (default 20000)")
     bench.add_argument("--repeat", type=_count, default=3, help="timed runs per contender (default 3)")
+    bench.add_argument("--quiet", action="store_true", help="no progress output")
     sweep = commands.add_parser("sweep", help="run every variant of a sweep file on dask.distributed")
     sweep.add_argument("sweep", type=Path, help="the sweep file (YAML)")
     sweep.add_argument("--out", type=Path, required=True, help="folder for sweep.csv, the plots and the variants")
     sweep.add_argument("--scheduler", help="address of a running dask scheduler (default: a local cluster)")
     sweep.add_argument("--workers", type=_count, help="local cluster: worker processes (default: one per core)")
     sweep.add_argument("--quiet", action="store_true", help="no progress output")
+    sweep.add_argument("-v", "--verbose", action="store_true", help="each variant's line as it ends")
+    sweep.add_argument("--results", type=Path, default=Path("results"), metavar="RESULTS",
+                       help="the results root, where SCENARIO/FIT networks are found (default ./results)")
     return top
 
 
@@ -128,20 +165,20 @@ def _internal_error() -> int:
 # -- commands ---------------------------------------------------------------------------------------------------
 
 
-def _load(path: Path):
-    from .scenario import load
+def _load(path: Path, results: Path):
+    from .scenario import find_scenario, load
 
-    return load(path)
+    return load(find_scenario(path), results=results)
 
 
 def _results_folder(scenario, out: Path | None) -> Path:
-    return out if out is not None else Path("results") / scenario.name
+    return out if out is not None else scenario.results / scenario.name
 
 
 def _check_command(args) -> int:
     from . import pipeline
 
-    scenario = _load(args.scenario)
+    scenario = _load(args.scenario, args.results)
     masters = [master for _, master in pipeline.check(scenario, _results_folder(scenario, None))]
     print(f"{args.scenario}: ok ({len(masters)} simulation(s), {len(scenario.phases)} phase(s))")
     for line in sorted({i for m in masters for i in m.unconnected_inputs}):
@@ -154,14 +191,15 @@ def _run_command(args) -> int:
     from .progress import Progress
     from .scenario import FitPhase, steps_between
 
-    scenario = _load(args.scenario)
+    scenario = _load(args.scenario, args.results)
     out = _results_folder(scenario, args.out)
     total = sum(len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step)
                 for p in scenario.phases if not isinstance(p, FitPhase))  # fmt: skip
     progress = Progress(total, scenario.name, args.quiet)
     with _stop_on_signals() as stopped:
         try:
-            outcome = pipeline.run(scenario, out, progress, lambda: stopped[0] if stopped else None, args.workers)
+            outcome = pipeline.run(scenario, out, progress, lambda: stopped[0] if stopped else None, args.workers,
+                                   _say if args.verbose else None)  # fmt: skip
         finally:
             progress.close()
     print(summary(outcome))
@@ -189,22 +227,44 @@ class _stop_on_signals:
             signal.signal(sig, handler)
 
 
-def _export_command(args) -> int:
-    from .ssp import export
+def _say(text: str) -> None:
+    """A -v line, on stderr beside the progress."""
+    print(text, file=sys.stderr, flush=True)
 
-    scenario = _load(args.scenario)
+
+def _export_command(args) -> int:
+    from .progress import Progress
+    from .scenario import FitPhase, SimulatePhase, steps_between
+    from .ssp import export, predicting_phase
+
+    scenario = _load(args.scenario, args.results)
+    phase = predicting_phase(scenario)
+    fit = next((p for p in scenario.phases if isinstance(p, FitPhase) and p.name == phase.network_from), None)
+    training = [p for p in scenario.phases if isinstance(p, SimulatePhase) and fit is not None and p.name in fit.data]
+    total = sum(len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step) for p in training)
+    predict = steps_between(scenario.start, scenario.stop_of(phase), scenario.step)
+    progress = Progress(total + 2 * predict, f"export {scenario.name}", args.quiet)
     with _stop_on_signals() as stopped:
-        ssp_path, reference = export(scenario, args.out, None, lambda: stopped[0] if stopped else None)
+        try:
+            ssp_path, reference = export(scenario, args.out, progress, lambda: stopped[0] if stopped else None,
+                                         _say if args.verbose else None)  # fmt: skip
+        finally:
+            progress.close()
     print(f"wrote {ssp_path} and {reference}")
     return EXIT_DONE
 
 
 def _run_ssp_command(args) -> int:
+    from .progress import Progress
     from .ssp import run_ssp
 
+    progress = Progress(0, f"run-ssp {args.ssp.name}", args.quiet)  # its total is known once the package is read
     with _stop_on_signals() as stopped:
-        csv, complete, fault = run_ssp(args.ssp, args.out, args.algorithm, None, None,
-                                       lambda: stopped[0] if stopped else None)  # fmt: skip
+        try:
+            csv, complete, fault = run_ssp(args.ssp, args.out, args.algorithm, None, progress,
+                                           lambda: stopped[0] if stopped else None, args.verbose)  # fmt: skip
+        finally:
+            progress.close()
     print(f"wrote {csv}")
     if not complete:
         print(f"error: {one_line(fault)} (results up to that point kept, marked incomplete)", file=sys.stderr)
@@ -214,10 +274,16 @@ def _run_ssp_command(args) -> int:
 
 def _compare_command(args) -> int:
     from .engines import compare
+    from .progress import Progress
 
+    progress = Progress(0, "compare-engines", args.quiet)
+    try:
+        rows = compare(args.directory, progress)
+    finally:
+        progress.close()
     print(f"{'engine':<10} {'worst deviation / range':>24} {'steps':>7} {'wall s':>8}")
     worst = 0.0
-    for engine, deviation, wall, steps in compare(args.directory):
+    for engine, deviation, wall, steps in rows:
         print(f"{engine:<10} {deviation:>24.3g} {steps:>7} {wall:>8.2f}")
         worst = max(worst, deviation)
     if worst >= 1e-9:
@@ -236,15 +302,16 @@ def _container_command(args) -> int:
 def _bench_command(args) -> int:
     from . import bench
 
-    print(bench.table(bench.run(args.out, args.steps, args.repeat)))
+    print(bench.table(bench.run(args.out, args.steps, args.repeat, quiet=args.quiet)))
     return EXIT_DONE
 
 
 def _sweep_command(args) -> int:
     from . import sweep
 
-    study = sweep.load_sweep(args.sweep)
-    rows = sweep.run(study, args.out, args.scheduler, args.workers, progress=not args.quiet)
+    study = sweep.load_sweep(args.sweep, args.results)
+    rows = sweep.run(study, args.out, args.scheduler, args.workers, progress=not args.quiet,
+                     verbose=_say if args.verbose else None)  # fmt: skip
     failed = [r for r in rows if r["status"] != "complete"]
     print(f"{len(rows)} variants, {len(rows) - len(failed)} complete, {len(failed)} failed: {args.out / 'sweep.csv'}")
     for row in failed:
@@ -252,7 +319,25 @@ def _sweep_command(args) -> int:
     return EXIT_DONE
 
 
-HANDLERS = {"run": _run_command, "check": _check_command, "export-ssp": _export_command,
+def _init_command(args) -> int:
+    from .scenario import shipped_scenarios
+
+    source = shipped_scenarios()
+    target = args.folder / "scenarios"
+    files = sorted(p for p in source.rglob("*") if p.is_file() and p.suffix in (".yaml", ".md"))
+    existing = [target / p.relative_to(source) for p in files if (target / p.relative_to(source)).exists()]
+    if existing:
+        raise InputError(f"{target}: already holds {len(existing)} of the shipped files (e.g. {existing[0]}); "
+                         "nothing was written")  # fmt: skip
+    for path in files:
+        copy = target / path.relative_to(source)
+        copy.parent.mkdir(parents=True, exist_ok=True)
+        copy.write_bytes(path.read_bytes())
+    print(f"wrote {len(files)} files into {target}; run, e.g.: {_prog()} {target / 'case1.yaml'}")
+    return EXIT_DONE
+
+
+HANDLERS = {"init": _init_command, "run": _run_command, "check": _check_command, "export-ssp": _export_command,
             "run-ssp": _run_ssp_command, "compare-engines": _compare_command, "container": _container_command,
             "bench": _bench_command, "sweep": _sweep_command}  # fmt: skip
 

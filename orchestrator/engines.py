@@ -49,7 +49,7 @@ def _steps(start: float, stop: float, step: float) -> int:
 
 
 def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start: float = 0.0,
-                 record: bool = True) -> Trace:  # fmt: skip
+                 record: bool = True, progress=None) -> Trace:  # fmt: skip
     """libcosim's fixed-step master on the package; the step size is given in integer nanoseconds."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -76,12 +76,14 @@ def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start:
         if record:
             for slave, (columns, refs) in by_slave.items():
                 values[k, columns] = observer.last_real_values(slave, refs)
+        if progress is not None and k % 1000 == 0:
+            progress(k)
     wall = clock.perf_counter() - started
     return Trace(list(signals), start + step * np.arange(1, n + 1), values, wall, n)
 
 
 def run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: float = 0.0,
-             parameter_set: str = "initialValues", record: bool = True) -> Trace:  # fmt: skip
+             parameter_set: str = "initialValues", record: bool = True, progress=None) -> Trace:  # fmt: skip
     """Ecos on the package. Ecos applies an SSP parameter set only when ``init`` names it."""
     from ecospy import lib as ecos_lib
     from ecospy.EcosSimulation import EcosSimulation
@@ -97,6 +99,8 @@ def run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: flo
         simulation.step(1)
         if record:
             values[k] = [simulation.get_real(identifier) for identifier in identifiers]
+        if progress is not None and k % 1000 == 0:
+            progress(k)
     wall = clock.perf_counter() - started
     simulation.terminate()
     return Trace(list(signals), start + step * np.arange(1, n + 1), values, wall, n)
@@ -112,7 +116,7 @@ def _text(value) -> str:
     return value.decode() if isinstance(value, bytes) else str(value)
 
 
-def compare(directory: Path) -> list[tuple[str, float, float, int]]:
+def compare(directory: Path, progress=None) -> list[tuple[str, float, float, int]]:
     """Run libcosim and Ecos on ``directory/system.ssp`` and measure each against the matching reference trace:
     (engine, worst deviation in units of each signal's range, wall time of the stepping, steps)."""
     from .results import read_csv
@@ -130,10 +134,14 @@ def compare(directory: Path) -> list[tuple[str, float, float, int]]:
     package = read_ssp(directory / "system.ssp")
     package.cleanup()
     rows = []
-    for engine, run, reference in (("libcosim", run_libcosim, "reference.csv"),
-                                   ("ecos", run_ecos, "reference_after_inputs.csv")):  # fmt: skip
+    steps = _steps(package.start, package.stop, package.step)
+    if progress is not None:
+        progress.start(2 * steps)
+    for k, (engine, run, reference) in enumerate((("libcosim", run_libcosim, "reference.csv"),
+                                                  ("ecos", run_ecos, "reference_after_inputs.csv"))):  # fmt: skip
         names, values = read_csv(directory / reference)
-        trace = run(directory / "system.ssp", names[1:], package.step, package.stop, package.start)
+        report = None if progress is None else (lambda n, o=k * steps: progress(o + n))
+        trace = run(directory / "system.ssp", names[1:], package.step, package.stop, package.start, progress=report)
         span = np.ptp(values[:, 1:], axis=0)
         span[span == 0] = 1.0
         rows.append((engine, float((np.abs(trace.values - values[1:, 1:]).max(axis=0) / span).max()), trace.wall_time,

@@ -270,6 +270,8 @@ class System:
     record_after_inputs: bool = False
     #: instance → an FMU whose inputs and outputs the instance's FMU must offer (a swapped-in component)
     interfaces: dict[str, Path] = field(default_factory=dict)
+    #: print every message the FMUs log to stderr (-v), not only keep the last ones for a fault's message
+    echo_log: bool = False
 
 
 class Master:
@@ -609,7 +611,7 @@ class Master:
             instance.slave = FMU2Slave(guid=instance.md.guid, unzipDirectory=instance.directory,
                                        modelIdentifier=instance.md.coSimulation.modelIdentifier,
                                        instanceName=name)  # fmt: skip
-            instance.callbacks = _callbacks(instance)
+            instance.callbacks = _callbacks(instance, system.echo_log)
             try:
                 instance.slave.instantiate(callbacks=instance.callbacks, loggingOn=True)
             except Exception as error:
@@ -696,11 +698,15 @@ def _convert(value: Any, kind: str) -> Any:
     return None
 
 
-def _callbacks(instance: Instance) -> fmi2CallbackFunctions:
-    """FMI callbacks whose logger keeps the instance's last messages (shown when the instance fails)."""
+def _callbacks(instance: Instance, echo: bool = False) -> fmi2CallbackFunctions:
+    """FMI callbacks whose logger keeps the instance's last messages (shown when the instance fails), and with
+    ``echo`` prints every message."""
 
     def log(component, name, status, category, message) -> None:
-        text = message.decode("utf-8", "replace") if message else ""
+        text = message.decode("utf-8", "replace").replace("%%", "%") if message else ""  # the message is a format
+        if echo:
+            kind = STATUS[status] if 0 <= status < len(STATUS) else str(status)
+            print(f"[{instance.name}] {kind}: {text.strip()}", file=sys.stderr, flush=True)
         if status >= 2:  # Discard, Error, Fatal: keep what the FMU said
             instance.messages.append(text.strip().splitlines()[0] if text.strip() else STATUS[status])
 

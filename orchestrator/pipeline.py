@@ -86,8 +86,8 @@ def run_parameters(scenario: Scenario, phase: SimulatePhase, overrides: dict, ne
     return merged
 
 
-def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tuple[Path, tuple]]
-            ) -> list[tuple[SimulatePhase, str, System]]:  # fmt: skip
+def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tuple[Path, tuple]],
+            echo_log: bool = False) -> list[tuple[SimulatePhase, str, System]]:  # fmt: skip
     """Every simulation the scenario will run, as a :class:`System` (networks by the path their fit will write)."""
     planned = []
     for phase in scenario.phases:
@@ -106,7 +106,7 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
                 parameters=run_parameters(scenario, phase, run.parameters, network),
                 step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop,
                 algorithm=scenario.algorithm, order=scenario.order, record=scenario.record,
-                record_every=scenario.record_every, interfaces=interface_files(scenario),
+                record_every=scenario.record_every, interfaces=interface_files(scenario), echo_log=echo_log,
             )  # fmt: skip
             planned.append((phase, run.name, system))
     return planned
@@ -195,27 +195,34 @@ def run_file_stem(phase: str, run: str) -> str:
 
 
 def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = None,
-        should_stop: Callable[[], str | None] | None = None, workers: int | None = None) -> Outcome:  # fmt: skip
+        should_stop: Callable[[], str | None] | None = None, workers: int | None = None,
+        verbose: Callable[[str], None] | None = None) -> Outcome:  # fmt: skip
     """Run the phases, each as soon as what it needs is there: the runs of every simulate phase that is ready go
     to ``workers`` processes together (default: one per core; case 1's baseline runs beside the training), a fit
     when its data phases are done. Stop at the first fault, keeping what was recorded.
 
     Everything is checked before anything runs or is written; the results go to a staging folder beside ``out``
-    that replaces ``out`` at the end, whole (:class:`orchestrator.outputs.OutputFolder`)."""
+    that replaces ``out`` at the end, whole (:class:`orchestrator.outputs.OutputFolder`). ``verbose`` (``-v``) gets
+    a line per phase as it ends, and the FMUs' log messages go to stderr."""
     workers = default_workers() if workers is None else workers
     check(scenario, out)
     with OutputFolder(out) as folder:
-        outcome = _run_phases(scenario, folder, progress, should_stop, workers)
+        outcome = _run_phases(scenario, folder, progress, should_stop, workers, verbose)
         folder.commit()
     return outcome
 
 
 def _run_phases(scenario: Scenario, folder: OutputFolder, progress: Callable[[int], None] | None,
-                should_stop: Callable[[], str | None] | None, workers: int) -> Outcome:  # fmt: skip
+                should_stop: Callable[[], str | None] | None, workers: int,
+                verbose: Callable[[str], None] | None) -> Outcome:  # fmt: skip
+    import time
+
     networks = planned_networks(scenario, folder.staging)
     files = fmu_files(scenario)
     by_phase: dict[str, list] = {}
-    for entry in systems(scenario, files, networks):  # checked already; planned again with the staging folder's paths
+    started = time.perf_counter()
+    # checked already; planned again with the staging folder's paths
+    for entry in systems(scenario, files, networks, echo_log=verbose is not None):
         by_phase.setdefault(entry[0].name, []).append((entry, Master(entry[2])))
     outcomes: dict[str, PhaseOutcome] = {
         p.name: PhaseOutcome(p.name, "fit" if isinstance(p, FitPhase) else "simulate") for p in scenario.phases}
@@ -240,13 +247,23 @@ def _run_phases(scenario: Scenario, folder: OutputFolder, progress: Callable[[in
                     scenario, phase, run_name, system, master, result, folder)))  # fmt: skip
                 if not result.complete and fault is None:
                     fault = result.fault
+            if verbose is not None:
+                for phase in ready:
+                    runs = outcomes[phase.name].runs.values()
+                    verbose(f"phase {phase.name}: {len(runs)} run(s), {sum(r.steps for r in runs):,} steps, "
+                            f"{max((r.wall_time for r in runs), default=0):.1f} s for the longest run, "
+                            f"{time.perf_counter() - started:.1f} s since the start")  # fmt: skip
             done.update(p.name for p in ready)
             remaining = [p for p in remaining if p not in ready]
             continue
         phase = next(p for p in remaining if isinstance(p, FitPhase) and set(p.data) <= done)
         outcome = outcomes[phase.name]
+        fit_started = time.perf_counter()
         outcome.network, outcome.fit = fit(phase, outcomes, folder.path(f"{phase.name}.npz"), scenario)
         outcome.files += [outcome.network, write_json(folder.path(f"{phase.name}.json"), outcome.fit)]
+        if verbose is not None:
+            verbose(f"phase {phase.name}: a network of {outcome.fit['nodes']} nodes on {outcome.fit['samples']:,} "
+                    f"samples, MSE {outcome.fit['mse']:.3g} m², {time.perf_counter() - fit_started:.1f} s")
         done.add(phase.name)
         remaining.remove(phase)
 

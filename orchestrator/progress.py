@@ -28,6 +28,13 @@ class Progress:
 
             self.bar = tqdm(total=self.total, unit=unit, unit_scale=True, desc=label, leave=False, file=self.stream)
 
+    def start(self, total: int) -> None:
+        """Set the total once it is known (a package's steps, say)."""
+        self.total = max(int(total), 1)
+        if self.bar is not None:
+            self.bar.total = self.total
+            self.bar.refresh()
+
     def __call__(self, done: int) -> None:
         done = min(int(done), self.total)
         if done <= self.done or self.quiet:

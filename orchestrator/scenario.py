@@ -157,6 +157,7 @@ class Scenario:
     description: str = ""
     sources: tuple[Path, ...] = field(default=())
     limits: ScenarioLimits = field(default_factory=ScenarioLimits)
+    results: Path = Path("results")  # the results root: its default output folder is results/<name>
 
     @property
     def steps(self) -> int:
@@ -188,7 +189,34 @@ TOP_KEYS = ("name", "description", "extends", "step", "start", "stop", "algorith
             "record", "record_every", "metrics", "phases", "report", "limits")  # fmt: skip
 
 
-def load(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
+#: where results go, and other scenarios' results are found, unless --results says otherwise
+DEFAULT_RESULTS = Path("results")
+
+
+def shipped_scenarios() -> Path:
+    """The folder of the scenarios that ship with phri-cosim: package data of an installed wheel
+    (``orchestrator.shipped``), or the checkout's ``scenarios/`` folder (an editable install)."""
+    checkout = Path(__file__).resolve().parents[1] / "scenarios"
+    if checkout.is_dir():
+        return checkout
+    import orchestrator.shipped as shipped  # a namespace package of data files in the wheel
+
+    return Path(next(iter(shipped.__path__)))
+
+
+def find_scenario(argument: Path) -> Path:
+    """The scenario file a command names: the path itself, or, when no such file exists and the argument is a bare
+    name (``case1`` or ``case1.yaml``), the shipped scenario of that name."""
+    if argument.exists() or argument.parent != Path("."):
+        return argument
+    for candidate in (argument, argument.with_suffix(".yaml")):
+        shipped = shipped_scenarios() / candidate
+        if shipped.is_file():
+            return shipped
+    return argument
+
+
+def load(path: str | Path, overrides: dict[str, Any] | None = None, results: Path = DEFAULT_RESULTS) -> Scenario:
     """Read, merge and validate a scenario; raise :class:`ScenarioError` on the first problem.
 
     ``overrides`` set values by dotted path in the merged file before it is validated, e.g.
@@ -197,7 +225,7 @@ def load(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
     """
     path = Path(path)
     raw, sources = _read_merged(path, ())
-    return from_raw(path, raw, sources, overrides)
+    return from_raw(path, raw, sources, overrides, results)
 
 
 def read_raw(path: str | Path) -> tuple[dict, tuple[Path, ...]]:
@@ -205,15 +233,15 @@ def read_raw(path: str | Path) -> tuple[dict, tuple[Path, ...]]:
     return _read_merged(Path(path), ())
 
 
-def from_raw(path: str | Path, raw: dict, sources: tuple[Path, ...], overrides: dict[str, Any] | None = None
-             ) -> Scenario:  # fmt: skip
+def from_raw(path: str | Path, raw: dict, sources: tuple[Path, ...], overrides: dict[str, Any] | None = None,
+             results: Path = DEFAULT_RESULTS) -> Scenario:  # fmt: skip
     """Validate a merged mapping (a copy, with the overrides set) into a :class:`Scenario`."""
     import copy
 
     raw = copy.deepcopy(raw) if overrides else raw
     for target, value in (overrides or {}).items():
         set_by_path(raw, target, value, path)
-    return _Validator(Path(path), sources).scenario(raw)
+    return _Validator(Path(path), sources, results).scenario(raw)
 
 
 def set_by_path(raw: dict, target: str, value: Any, path: Path | str = "") -> None:
@@ -383,9 +411,10 @@ def _merge_phases(base: list, override: list) -> list:
 class _Validator:
     """Turns the merged mapping into a :class:`Scenario`, naming the field of every problem."""
 
-    def __init__(self, path: Path, sources: tuple[Path, ...]) -> None:
+    def __init__(self, path: Path, sources: tuple[Path, ...], results: Path = DEFAULT_RESULTS) -> None:
         self.path = path
         self.sources = sources
+        self.results = Path(results)
         self.limits = ScenarioLimits()
 
     def fail(self, field_name: str, message: str) -> ScenarioError:
@@ -545,7 +574,7 @@ class _Validator:
         if not isinstance(description, str):
             raise self.fail("description", "must be a string")
         return Scenario(self.path, name, step, start, stop, algorithm, order, fmus, connections, record, record_every,
-                        metrics, phases, report, description, self.sources, self.limits)  # fmt: skip
+                        metrics, phases, report, description, self.sources, self.limits, self.results)  # fmt: skip
 
     def scenario_limits(self, raw: Any) -> ScenarioLimits:
         if raw is None:
@@ -693,27 +722,50 @@ class _Validator:
             except ValueError as error:
                 raise self.fail(f"{where}.stop", str(error)) from None
         network_from = spec.get("network_from")
+        network_file = None
         if network_from is not None:
             network_from = self.text(network_from, f"{where}.network_from")
-            if not isinstance(earlier.get(network_from), FitPhase):
+            if "/" in network_from:  # SCENARIO/FIT: what another scenario's fit wrote under the results root
+                network_file = self.network_of(network_from, f"{where}.network_from")
+                network_from = None
+            elif not isinstance(earlier.get(network_from), FitPhase):
                 fits = [n for n, p in earlier.items() if isinstance(p, FitPhase)]
                 raise self.fail(f"{where}.network_from", f"no earlier fit phase '{network_from}' gives a network"
-                                                         f"{suggest(network_from, fits)}")  # fmt: skip
-        network_file = None
+                                                         f"{suggest(network_from, fits)}; or name another scenario's "
+                                                         "fit as SCENARIO/FIT")  # fmt: skip
         if spec.get("network") is not None:
-            if network_from is not None:
+            if spec.get("network_from") is not None:
                 raise self.fail(f"{where}.network", "give either 'network' (a file) or 'network_from' (a fit phase)")
             network_file = resolved(self.path.parent / self.text(spec["network"], f"{where}.network"))
-            from components.rbf import NetworkFileError, RBFNetwork
-
-            try:
-                RBFNetwork.load(network_file)
-            except NetworkFileError as error:
-                raise self.fail(f"{where}.network", str(error)) from None
+            self.check_network(network_file, f"{where}.network")
         instance = self.text(spec.get("network_instance", "estimator"), f"{where}.network_instance")
         if (network_from is not None or network_file is not None) and instance not in fmus:
             raise self.fail(f"{where}.network_instance", f"no FMU instance '{instance}'{suggest(instance, list(fmus))}")
         return SimulatePhase(spec["name"], parameters, tuple(runs), phase_stop, network_from, instance, network_file)
+
+    def check_network(self, path: Path, where: str) -> None:
+        from components.rbf import NetworkFileError, RBFNetwork
+
+        try:
+            RBFNetwork.load(path)
+        except NetworkFileError as error:
+            raise self.fail(where, str(error)) from None
+
+    def network_of(self, reference: str, where: str) -> Path:
+        """``SCENARIO/FIT``: the network the fit phase FIT of the scenario named SCENARIO wrote into its results folder
+        under the results root; a missing one says which scenario makes it and where it was looked for."""
+        scenario_name, _, fit_name = reference.partition("/")
+        for part in (scenario_name, fit_name):
+            if name_problem(part) or "/" in fit_name:
+                raise self.fail(where, f"must be a fit phase of this scenario, or SCENARIO/FIT, not {quote(reference)}")
+        path = resolved(self.results / scenario_name / f"{fit_name}.npz")
+        if not path.is_file():
+            maker = _scenario_named(scenario_name, self.path)
+            how = f"run {maker} first" if maker else f"run the scenario named '{scenario_name}' first"
+            raise self.fail(where, f"no network at {path}: the fit phase '{fit_name}' of scenario '{scenario_name}' "
+                                   f"writes it; {how} (with the same --results)")  # fmt: skip
+        self.check_network(path, where)
+        return path
 
     def fit(self, spec: dict, where: str, earlier: dict) -> FitPhase:
         allowed = ("name", "kind", "data", "inputs", "target", "nodes_per_input", "width_scale", "margin", "method",
@@ -774,6 +826,20 @@ class _Validator:
             if not isinstance(value, str) or not value.endswith(".png") or name_problem(value):
                 raise self.fail(f"report.figures.{key}", f"must be a PNG file name ({_NAME_RULE}), not {quote(value)}")
         return Report(chosen.get("impedance"), chosen.get("proposed"), chosen.get("proposed_adaptive"), dict(figures))
+
+
+def _scenario_named(name: str, near: Path) -> Path | None:
+    """A scenario file named ``name`` in the folders around ``near`` (its own, and up to two above), or None."""
+    pattern = re.compile(rf"^name:\s*['\"]?{re.escape(name)}['\"]?\s*$", re.MULTILINE)
+    folder = resolved(near).parent
+    for root in (folder, folder.parent, folder.parent.parent):
+        for candidate in sorted(root.glob("*.yaml")):
+            try:
+                if candidate.stat().st_size < limit_values.MAX_YAML_BYTES and pattern.search(candidate.read_text()):
+                    return candidate
+            except (OSError, UnicodeDecodeError):
+                continue
+    return None
 
 
 def _join(where: str, key: str) -> str:

@@ -55,10 +55,11 @@ class SspSystem:
     step: float
     directory: Path
 
-    def system(self, algorithm: str = "jacobi", record: tuple[Signal, ...] = (), after_inputs: bool = False) -> System:
+    def system(self, algorithm: str = "jacobi", record: tuple[Signal, ...] = (), after_inputs: bool = False,
+               echo_log: bool = False) -> System:  # fmt: skip
         return System(fmus=self.fmus, connections=self.connections, parameters=self.parameters, step=self.step,
                       start=self.start, stop=self.stop, algorithm=algorithm, record=record,
-                      record_after_inputs=after_inputs)  # fmt: skip
+                      record_after_inputs=after_inputs, echo_log=echo_log)  # fmt: skip
 
     def cleanup(self) -> None:
         shutil.rmtree(self.directory, ignore_errors=True)
@@ -254,7 +255,7 @@ def predicting_phase(scenario: Scenario) -> SimulatePhase:
     return chosen[0]
 
 
-def export(scenario: Scenario, out: Path, progress=None, should_stop=None) -> tuple[Path, Path]:
+def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbose=None) -> tuple[Path, Path]:
     """Write ``out/system.ssp`` and ``out/reference.csv``, the orchestrator's Jacobi trace of that package.
 
     ``reference.csv`` samples each communication point before the new inputs are set (as libcosim's observer
@@ -277,7 +278,7 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None) -> tu
         files = pipeline.fmu_files(scenario)
         network = phase.network_file
         if phase.network_from is not None:
-            network = _train_for(scenario, phase.network_from, folder.path("training"), progress, should_stop)
+            network = _train_for(scenario, phase.network_from, folder.path("training"), progress, should_stop, verbose)
         parameters = pipeline.run_parameters(scenario, phase, phase.runs[0].parameters, None)
         if network is not None:
             estimator = phase.network_instance
@@ -291,9 +292,12 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None) -> tu
         ssp_path = write_ssp(folder.path("system.ssp"), scenario.name, files, master.start_values(),
                              scenario.connections, scenario.start, stop, scenario.step)  # fmt: skip
         package = read_ssp(ssp_path)
+        trained = progress.done if progress is not None and hasattr(progress, "done") else 0
+        steps = Master(package.system()).steps if progress is not None else 0
         try:
-            results = [Master(package.system("jacobi", scenario.record, after)).run(progress, should_stop)
-                       for after in (False, True)]  # fmt: skip
+            results = [Master(package.system("jacobi", scenario.record, after, verbose is not None)).run(
+                None if progress is None else (lambda n, o=trained + k * steps: progress(o + n)), should_stop)
+                for k, after in enumerate((False, True))]  # fmt: skip
         finally:
             package.cleanup()
         for result in results:
@@ -306,7 +310,7 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None) -> tu
     return folder.target / "system.ssp", folder.target / "reference.csv"
 
 
-def _train_for(scenario: Scenario, fit_name: str, out: Path, progress, should_stop) -> Path:
+def _train_for(scenario: Scenario, fit_name: str, out: Path, progress, should_stop, verbose=None) -> Path:
     """Run the simulate phases the fit needs, and the fit, as a scenario of their own."""
     from dataclasses import replace
 
@@ -317,7 +321,7 @@ def _train_for(scenario: Scenario, fit_name: str, out: Path, progress, should_st
     needed = [p for p in scenario.phases if p.name in fit.data] + [fit]
     training = replace(scenario, phases=tuple(needed), report=replace(scenario.report, impedance=None, proposed=None,
                                                                      proposed_adaptive=None))  # fmt: skip
-    outcome = pipeline.run(training, out, progress, should_stop)
+    outcome = pipeline.run(training, out, progress, should_stop, verbose=verbose)
     if not outcome.complete:
         fault = outcome.fault
         raise RunFault(fault.instance, fault.time, f"the training for the export failed: {fault.cause}")
@@ -325,7 +329,7 @@ def _train_for(scenario: Scenario, fit_name: str, out: Path, progress, should_st
 
 
 def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tuple[Signal, ...] | None = None,
-            progress=None, should_stop=None) -> tuple[Path, bool, str | None]:  # fmt: skip
+            progress=None, should_stop=None, verbose: bool = False) -> tuple[Path, bool, str | None]:  # fmt: skip
     """Run a package with this master; record every Real output unless told otherwise."""
     from .results import write_csv, write_json, versions
 
@@ -335,9 +339,11 @@ def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tup
         if record is None:  # every Real output of every component
             record = tuple(Signal(name, v.name) for name, file in package.fmus.items()
                            for v in read_fmu(file, name).modelVariables if v.causality == "output" and v.type == "Real")
-        system = package.system(algorithm, record)
+        system = package.system(algorithm, record, echo_log=verbose)
         master = Master(system)
         OutputFolder.check(out)
+        if progress is not None and hasattr(progress, "start"):
+            progress.start(master.steps)
         result = master.run(progress, should_stop)
     finally:
         package.cleanup()

@@ -45,9 +45,10 @@ class Sweep:
     parameters: tuple[Swept, ...]
     variants: tuple[dict[str, Any], ...]  # parameter name → value
     phases: tuple[str, ...] | None
+    results: Path = Path("results")  # the results root the base scenario's SCENARIO/FIT networks come from
 
 
-def load_sweep(path: str | Path) -> Sweep:
+def load_sweep(path: str | Path, results: Path = Path("results")) -> Sweep:
     """Read and validate a sweep file; :class:`ScenarioError` names the field of a problem."""
     path = Path(path)
     raw = _read_yaml(path)
@@ -181,7 +182,7 @@ def load_sweep(path: str | Path) -> Sweep:
         variants = [{key: columns[key][i] for key in columns} for i in range(samples)]
     _check_targets(path, base, parameters, variants[0], "grid" if "grid" in raw else "random.parameters")
     return Sweep(path, raw["name"], base, raw["metric"], tuple(parameters), tuple(variants),
-                 tuple(phases) if phases else None)  # fmt: skip
+                 tuple(phases) if phases else None, Path(results))  # fmt: skip
 
 
 def _check_targets(path: Path, base: Path, parameters: list[Swept], values: dict[str, Any], section: str) -> None:
@@ -214,7 +215,7 @@ def check(sweep: Sweep) -> None:
 
     raw, sources = read_raw(sweep.base)
     for values in sweep.variants:
-        scenario = from_raw(sweep.base, raw, sources, variant_overrides(sweep, values))
+        scenario = from_raw(sweep.base, raw, sources, variant_overrides(sweep, values), sweep.results)
         _select_phases(scenario, sweep.phases)
 
 
@@ -231,7 +232,7 @@ def _select_phases(scenario, names):
 
 
 def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, out: str, values: dict[str, Any],
-                index: int) -> dict[str, Any]:  # fmt: skip
+                index: int, results: str = "results") -> dict[str, Any]:  # fmt: skip
     """One task: the variant's pipeline, in this worker process, with the FMUs extracted once per worker."""
     from . import pipeline
     from .master import keep_extractions
@@ -241,7 +242,7 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
     keep_extractions()
     row: dict[str, Any] = {"variant": variant_id(index), **values}
     try:
-        scenario = _select_phases(load(base, overrides), phases)
+        scenario = _select_phases(load(base, overrides, Path(results)), phases)
         outcome = pipeline.run(scenario, Path(out), workers=1)
         row["status"] = "complete" if outcome.complete else "failed"
         row["error"] = "" if outcome.complete else str(outcome.fault)
@@ -263,7 +264,7 @@ def _flat(metrics: dict[str, Any]) -> dict[str, Any]:
 
 
 def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | None = None,
-        progress: bool = True) -> list[dict[str, Any]]:  # fmt: skip
+        progress: bool = True, verbose=None) -> list[dict[str, Any]]:  # fmt: skip
     """Run every variant not yet done on a dask.distributed cluster; write sweep.csv and the plots."""
     from . import pipeline
     from .outputs import FolderLock, OutputFolder
@@ -272,14 +273,16 @@ def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | No
     out = Path(out)
     OutputFolder.check(out)
     check(sweep)
-    pipeline.fmu_files(load(sweep.base))  # built once, here, before any worker needs them
+    pipeline.fmu_files(load(sweep.base, results=sweep.results))  # built once, here, before any worker needs them
     with FolderLock(out):  # the sweep writes in place (it resumes), each variant through its own staging folder
-        return _run(sweep, resolved(out), scheduler, workers, progress)
+        return _run(sweep, resolved(out), scheduler, workers, progress, verbose)
 
 
-def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, progress: bool) -> list[dict[str, Any]]:
+def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, progress: bool,
+         verbose) -> list[dict[str, Any]]:  # fmt: skip
     from dask.distributed import Client, LocalCluster, as_completed
-    from tqdm import tqdm
+
+    from .progress import Progress
 
     from .parallel import default_workers
     from .results import atomic_write
@@ -313,12 +316,15 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
             futures = {client.submit(run_variant, str(sweep.base), variant_overrides(sweep, sweep.variants[i]),
                                      list(sweep.phases) if sweep.phases else None,
                                      str(out / "variants" / variant_id(i)), sweep.variants[i], i,
-                                     key=f"{sweep.name}-{variant_id(i)}", pure=False): i for i in todo}  # fmt: skip
-            bar = tqdm(total=len(sweep.variants), initial=len(rows), unit="variant", disable=not progress or None,
-                       desc=sweep.name, leave=False)  # fmt: skip
+                                     str(resolved(sweep.results)), key=f"{sweep.name}-{variant_id(i)}",
+                                     pure=False): i for i in todo}  # fmt: skip
+            bar = Progress(len(sweep.variants), sweep.name, not progress, unit="variant")
+            bar(len(rows))
             for future in as_completed(futures):
-                rows[futures[future]] = future.result()
-                bar.update(1)
+                row = rows[futures[future]] = future.result()
+                bar(len(rows))
+                if verbose is not None:
+                    verbose(f"{row['variant']}: {row['status']} {row.get('error', '')}".strip())
             bar.close()
             timing["seconds"] = time.perf_counter() - started
             timing["variants_per_second"] = len(todo) / timing["seconds"]

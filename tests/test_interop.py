@@ -71,8 +71,18 @@ def test_libcosim_runs_the_package_and_matches_the_reference(package):
     assert _close(trace, reference).max() < 1e-9
 
 
+def needs_libtbb() -> None:
+    """Ecos loads Debian's libtbb12 when imported; a user who is not root may not have it (the README's test command
+    installs it as root): then the Ecos tests are skipped, with this reason in pytest's summary."""
+    try:
+        import ecospy.EcosSimulation  # noqa: F401
+    except OSError as error:
+        pytest.skip(f"Ecos needs Debian's libtbb12, which this machine lacks ({error}); as root: apt-get install libtbb12")
+
+
 def test_ecos_runs_the_package_and_matches_the_reference(package):
     """Ecos samples after the new inputs are set: it is compared with the reference sampled the same way."""
+    needs_libtbb()
     ssp_path, _, after_inputs = package
     system = read_ssp(ssp_path)
     system.cleanup()

@@ -178,13 +178,33 @@ def test_the_shipped_sweeps_are_valid():
         assert len(load_sweep(REPO / "scenarios" / name).variants) == count
 
 
-def test_a_missing_network_file_names_the_field(tmp_path):
-    text = (REPO / "scenarios" / "generalisation" / "stiffer_x2.yaml").read_text()
-    path = tmp_path / "g.yaml"
-    path.write_text(text.replace("../system.yaml", str(REPO / "scenarios" / "system.yaml"))
-                    .replace("../../results/case1/fit.npz", "absent.npz"))  # fmt: skip
-    with pytest.raises(ScenarioError, match=r"phases.predict.network: .*absent.npz: network file not found"):
-        load(path)
+def test_a_network_of_another_scenario_is_found_under_the_results_root(tmp_path):
+    """generalisation/*.yaml take case 1's network as network_from: case1/fit, from RESULTS/case1/fit.npz, whatever
+    the working directory; a missing one names the scenario that makes it and where it was looked for."""
+    scenario = REPO / "scenarios" / "generalisation" / "stiffer_x2.yaml"
+    with pytest.raises(ScenarioError) as missing:
+        load(scenario, results=tmp_path / "empty")
+    assert str(missing.value) == (
+        f"{scenario}: phases.predict.network_from: no network at {tmp_path / 'empty' / 'case1' / 'fit.npz'}: the fit "
+        f"phase 'fit' of scenario 'case1' writes it; run {REPO / 'scenarios' / 'case1.yaml'} first (with the same "
+        "--results)")  # fmt: skip
+    network = _trained_network(tmp_path / "results" / "case1" / "fit.npz")
+    loaded = load(scenario, results=tmp_path / "results")
+    assert loaded.phases[-2].network_file == network.resolve() or any(p.network_file == network.resolve()
+                                                                      for p in loaded.phases)  # fmt: skip
+    completed = _cli("check", str(scenario), "--results", str(tmp_path / "results"), cwd=tmp_path)
+    assert completed.returncode == 0, completed.stderr
+    (tmp_path / "elsewhere").mkdir()
+    completed = _cli("check", str(scenario), cwd=tmp_path / "elsewhere")  # ./results from there holds no case 1
+    assert completed.returncode == 2 and "run " in completed.stderr and "case1.yaml first" in completed.stderr
+
+
+def _trained_network(path: Path) -> Path:
+    from components.rbf import RBFNetwork
+    from components.rbf_training import fit_least_squares
+
+    Z = np.random.default_rng(0).uniform(-1, 1, (100, 2))
+    return fit_least_squares(RBFNetwork.grid(("f", "x"), (-1, -1), (1, 1), 3), Z, Z[:, 0]).save(path)
 
 
 @pytest.mark.parametrize("signal_number", [2, 15])  # SIGINT (Ctrl-C), SIGTERM

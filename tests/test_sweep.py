@@ -40,15 +40,11 @@ def scheduler(tmp_path_factory):
                                          stderr=subprocess.STDOUT, env=env)  # fmt: skip
     worker_process = None
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=1).close()
-                break
-            except OSError:
-                time.sleep(0.3)
-        else:
-            pytest.fail("the dask scheduler did not start: " + (logs / "scheduler.log").read_text()[-500:])
+        # ready when it says so in its log ("Scheduler at: tcp://..."); failed if it exits first
+        while "Scheduler at:" not in (logs / "scheduler.log").read_text():
+            if scheduler_process.poll() is not None:
+                pytest.fail("the dask scheduler did not start: " + (logs / "scheduler.log").read_text()[-500:])
+            time.sleep(0.05)
         worker_process = subprocess.Popen([str(DASK), "worker", address, "--nworkers", "1", "--nthreads", "1",
                                            "--no-dashboard"], stdout=open(logs / "worker.log", "w"),
                                           stderr=subprocess.STDOUT, env=env, cwd=REPO)  # fmt: skip

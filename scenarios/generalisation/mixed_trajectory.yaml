@@ -4,7 +4,7 @@ extends: ../system.yaml
 name: generalisation_mixed_trajectory
 phases:
   - name: predict
-    network: ../../results/case1/fit.npz
+    network_from: case1/fit  # the network case 1 trained, found under the results root
     parameters:
       human: {x_Hd_amplitude: [0.03,0.02,0,0], x_Hd_omega: [3.0,0.8,1,1], x_Hd_phase: [0,1,0,0], stiffness_scale: 1.0}
       controller: {mode: intention}

@@ -4,7 +4,7 @@ extends: ../system.yaml
 name: generalisation_softer_x0.25
 phases:
   - name: predict
-    network: ../../results/case1/fit.npz
+    network_from: case1/fit  # the network case 1 trained, found under the results root
     parameters:
       human: {x_Hd_amplitude: [0.04,0,0,0], x_Hd_omega: [1.5,1,1,1], x_Hd_phase: [0,0,0,0], stiffness_scale: 0.25}
       controller: {mode: intention}
