@@ -361,14 +361,13 @@ def summary(outcome) -> str:
     if keys:
         lines += ["", f"metrics over t in [{metrics['window'][0]:g}, {metrics['window'][1]:g}] s",
                   f"{'':<18}" + "".join(f"{k:>19}" for k in keys)]  # fmt: skip
-        rows = [("rms_force", "N", 1.0), ("peak_force", "N", 1.0), ("lag_deg", "deg", 1.0),
-                ("tracking_rmse", "mm", 1e3), ("estimation_rmse", "mm", 1e3), ("human_work", "mJ", 1e3)]
-        for name, unit, scale in rows:
+        units = metrics.get("units", {})
+        for name in ("rms_force", "peak_force", "lag_deg", "tracking_rmse", "estimation_rmse", "human_work"):
             cells = [metrics[k].get(name) for k in keys]
             if all(c is None for c in cells):
                 continue
-            lines.append(f"{name + ' (' + unit + ')':<18}" + "".join(
-                f"{'':>19}" if c is None else f"{c * scale:>19.4g}" for c in cells))
+            lines.append(f"{name + ' (' + units.get(name, '?') + ')':<18}" + "".join(
+                f"{'':>19}" if c is None else f"{c:>19.4g}" for c in cells))  # the numbers of metrics.json
         for label in ("force_reduction", "force_reduction_adaptive"):
             if label in metrics:
                 lines.append(f"{label}: {metrics[label]:.4f}")

@@ -84,6 +84,20 @@ def phase_metrics(
     return result
 
 
+#: the unit each metric is reported in (metrics.json, the console, sweep.csv) and its factor from the SI value
+#: :func:`phase_metrics` computes
+REPORTED_UNITS: dict[str, tuple[str, float]] = {
+    "rms_force": ("N", 1.0), "peak_force": ("N", 1.0), "lag_deg": ("deg", 1.0), "tracking_rmse": ("mm", 1e3),
+    "estimation_rmse": ("mm", 1e3), "human_work": ("mJ", 1e3), "omega": ("rad/s", 1.0),
+    "force_reduction": ("1", 1.0), "force_reduction_adaptive": ("1", 1.0),
+}  # fmt: skip
+
+
+def reported(values: dict[str, float]) -> dict[str, float]:
+    """The metrics of :func:`phase_metrics` in their reported units (mm, mJ)."""
+    return {name: value * REPORTED_UNITS[name][1] if name in REPORTED_UNITS else value for name, value in values.items()}
+
+
 def force_reduction(impedance_rms: float, proposed_rms: float) -> float:
     """1 − rms_force(proposed) / rms_force(impedance)."""
     return 1.0 - proposed_rms / impedance_rms

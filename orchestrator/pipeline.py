@@ -272,6 +272,10 @@ def _run_phases(scenario: Scenario, folder: OutputFolder, progress: Callable[[in
     write_json(folder.path("metrics.json"), metrics)
     figures = draw(scenario, outcomes, folder) if complete else []
     ran = [o for o in outcomes.values() if o.runs or o.fit is not None]
+    from .index_page import page
+    from .results import atomic_write
+
+    atomic_write(folder.path("index.html"), page(scenario, ran, metrics, figures, fault))
     target = folder.target
     for phase_outcome in ran:  # where the files are once the staging folder is swapped in
         phase_outcome.files = [Path(folder.final(f)) for f in phase_outcome.files]
@@ -297,8 +301,19 @@ def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: S
         "parameters": parameters,
         "connections": [c.text for c in system.connections],
         "unconnected_inputs": master.unconnected_inputs,
+        "units": column_units(master, result.names),
         "versions": versions(),
     }  # fmt: skip
+
+
+def column_units(master: Master, names: list[str]) -> dict[str, str]:
+    """The unit of each CSV column, from the FMUs' model descriptions ("1" where an FMU declares none)."""
+    units = {"time": "s"}
+    for name in names:
+        instance, variable = name.split(".", 1)
+        port = next((v for v in master.instances[instance].md.modelVariables if v.name == variable), None)
+        units[name] = (port.unit if port is not None and port.unit else "1")
+    return units
 
 
 def _column(results: dict[str, RunResult], signal: Signal) -> dict[str, np.ndarray]:
@@ -363,9 +378,9 @@ def scenario_metrics(scenario: Scenario, outcomes: dict[str, PhaseOutcome], comp
         if not result.complete:
             continue
         signals = _signals(scenario, result, with_estimate=key != "impedance")
-        content[key] = {"phase": phase_name, **metric_functions.phase_metrics(
+        content[key] = {"phase": phase_name, **metric_functions.reported(metric_functions.phase_metrics(
             result.time, signals["force"], signals["position"], signals["velocity"], signals["intention"],
-            spec.window, spec.omega, signals.get("estimate"))}  # fmt: skip
+            spec.window, spec.omega, signals.get("estimate")))}  # fmt: skip
     if "impedance" in content:
         for key, label in (("proposed", "force_reduction"), ("proposed_adaptive", "force_reduction_adaptive")):
             if key in content:
@@ -373,6 +388,8 @@ def scenario_metrics(scenario: Scenario, outcomes: dict[str, PhaseOutcome], comp
                                                                   content[key]["rms_force"])  # fmt: skip
     if fits:
         content["fit"] = copy.deepcopy(fits)
+    if any(key in content for key in ("impedance", "proposed", "proposed_adaptive")):
+        content["units"] = {name: unit for name, (unit, _) in metric_functions.REPORTED_UNITS.items()}
     return content
 
 
@@ -382,6 +399,7 @@ def draw(scenario: Scenario, outcomes: dict[str, PhaseOutcome], out: OutputFolde
     if spec is None:
         return []
     names = {kind: report.figures.get(kind, default) for kind, (default, _) in plots.FIGURES.items()}
+    paper = {kind: report.paper_figures.get(kind, figure) for kind, (_, figure) in plots.FIGURES.items()}
     drawn = []
     phases = {"impedance": report.impedance, "proposed": report.proposed}
     results = {k: next(iter(outcomes[p].runs.values())) for k, p in phases.items() if p and outcomes.get(p)}
@@ -389,25 +407,24 @@ def draw(scenario: Scenario, outcomes: dict[str, PhaseOutcome], out: OutputFolde
     if "impedance" in results:
         r = results["impedance"]
         s = _signals(scenario, r, False)
-        drawn.append(plots.trajectory(out.path(names["impedance_trajectory"]),
-                                      f"{label}: desired and actual trajectory, impedance control (cf. paper Fig. 3)",
-                                      r.time, s["intention"], s["position"]))  # fmt: skip
-        drawn.append(plots.force(out.path(names["impedance_force"]),
-                                 f"{label}: interaction force, impedance control (cf. paper Fig. 4)",
-                                 [("impedance control", r.time, s["force"])]))  # fmt: skip
+        drawn.append(plots.trajectory(out.path(names["impedance_trajectory"]), plots.title_for(
+            label, "desired and actual trajectory, impedance control", paper["impedance_trajectory"]),
+            r.time, s["intention"], s["position"]))  # fmt: skip
+        drawn.append(plots.force(out.path(names["impedance_force"]), plots.title_for(
+            label, "interaction force, impedance control", paper["impedance_force"]),
+            [("impedance", "impedance control", r.time, s["force"])]))  # fmt: skip
     if "proposed" in results:
         r = results["proposed"]
         s = _signals(scenario, r, True)
-        drawn.append(plots.trajectory(out.path(names["proposed_trajectory"]),
-                                      f"{label}: desired, estimated and actual trajectory, proposed method "
-                                      f"(cf. paper {plots.FIGURES['proposed_trajectory'][1]})",
-                                      r.time, s["intention"], s["position"], s.get("estimate")))  # fmt: skip
-        drawn.append(plots.force(out.path(names["proposed_force"]),
-                                 f"{label}: interaction force, proposed method (cf. paper Fig. 6)",
-                                 [("estimated intention", r.time, s["force"])]))  # fmt: skip
+        drawn.append(plots.trajectory(out.path(names["proposed_trajectory"]), plots.title_for(
+            label, "desired, estimated and actual trajectory, proposed method", paper["proposed_trajectory"]),
+            r.time, s["intention"], s["position"], s.get("estimate")))  # fmt: skip
+        drawn.append(plots.force(out.path(names["proposed_force"]), plots.title_for(
+            label, "interaction force, proposed method", paper["proposed_force"]),
+            [("proposed", "estimated intention", r.time, s["force"])]))  # fmt: skip
     if len(results) == 2:
-        series = [(title, results[k].time, _signals(scenario, results[k], False)["force"])
+        series = [(k, title, results[k].time, _signals(scenario, results[k], False)["force"])
                   for k, title in (("impedance", "impedance control"), ("proposed", "estimated intention"))]
-        drawn.append(plots.force(out.path(names["force_comparison"]), f"{label}: interaction force, both controllers",
-                                 series))  # fmt: skip
+        drawn.append(plots.force(out.path(names["force_comparison"]), plots.title_for(
+            label, "interaction force, both controllers", paper["force_comparison"]), series))  # fmt: skip
     return drawn

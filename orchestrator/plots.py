@@ -1,4 +1,6 @@
-"""Figures like the paper's Figs. 3-7, drawn from recorded signals (matplotlib, PNG)."""
+"""Figures like the paper's Figs. 3-7, drawn from recorded signals (matplotlib, PNG), in one style: every curve
+told apart by its line style as well as its colour (they read in grey print), legends outside the plotting area
+so that they never hide a peak, the paper's figure named in the title where there is one."""
 
 from __future__ import annotations
 
@@ -10,23 +12,37 @@ matplotlib.use("Agg")  # files only, no screen
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-#: figure kind → (default file name, the paper's figure it corresponds to)
-FIGURES: dict[str, tuple[str, str]] = {
-    "impedance_trajectory": ("fig3_impedance_trajectory.png", "Fig. 3"),
-    "impedance_force": ("fig4_impedance_force.png", "Fig. 4"),
-    "proposed_trajectory": ("fig5_proposed_trajectory.png", "Fig. 5"),
-    "proposed_force": ("fig6_proposed_force.png", "Fig. 6"),
-    "force_comparison": ("force_comparison.png", "Figs. 4 and 6 together"),
+#: figure kind → (default file name, the paper's figure a title cites; none unless the scenario's report says so in
+#: ``paper_figures``: only case 1 and case 2 reproduce the paper's figures)
+FIGURES: dict[str, tuple[str, str | None]] = {
+    "impedance_trajectory": ("fig3_impedance_trajectory.png", None),
+    "impedance_force": ("fig4_impedance_force.png", None),
+    "proposed_trajectory": ("fig5_proposed_trajectory.png", None),
+    "proposed_force": ("fig6_proposed_force.png", None),
+    "force_comparison": ("force_comparison.png", None),
 }
 
+#: one look for every curve of a kind, in every figure
+STYLE = {
+    "desired": {"color": "black", "linestyle": "--", "linewidth": 1.6},
+    "actual": {"color": "tab:blue", "linestyle": "-", "linewidth": 1.1},
+    "estimate": {"color": "tab:orange", "linestyle": (0, (1, 1.5)), "linewidth": 1.8},
+    "impedance": {"color": "tab:red", "linestyle": "-", "linewidth": 1.1},
+    "proposed": {"color": "tab:blue", "linestyle": "--", "linewidth": 1.3},
+    "metric": {"color": "tab:green", "linestyle": "-", "marker": "s", "linewidth": 1.1},
+}
+RC = {"font.size": 9, "axes.titlesize": 10, "axes.grid": True, "grid.alpha": 0.3, "legend.fontsize": 8,
+      "legend.frameon": False, "figure.dpi": 110}  # fmt: skip
 
-def _axes(title: str, ylabel: str):
-    figure, axes = plt.subplots(figsize=(7.0, 3.6), dpi=110)
-    axes.set_title(title, fontsize=10)
-    axes.set_xlabel("time t (s)")
-    axes.set_ylabel(ylabel)
-    axes.grid(True, alpha=0.3)
-    return figure, axes
+
+def title_for(label: str, what: str, paper_figure: str | None) -> str:
+    """'case1: what (cf. paper Fig. 5)', or without the reference where the paper has no such figure."""
+    return f"{label}: {what}" + (f" (cf. paper {paper_figure})" if paper_figure else "")
+
+
+def _legend(axes, columns: int = 3) -> None:
+    """Above the plotting area, between the title and the data."""
+    axes.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=columns, borderaxespad=0.2)
 
 
 def _save(figure, path: Path) -> Path:
@@ -40,62 +56,64 @@ def _save(figure, path: Path) -> Path:
 
 def trajectory(path: Path, title: str, time: np.ndarray, intention: np.ndarray, position: np.ndarray,
                estimate: np.ndarray | None = None) -> Path:  # fmt: skip
-    """Desired x_Hd, actual x (and estimated x̂_Hd) along the interaction axis, and below, their errors, in mm."""
-    figure, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 5.0), dpi=110, sharex=True,
-                                         gridspec_kw={"height_ratios": [2, 1]})  # fmt: skip
-    top.set_title(title, fontsize=10)
-    top.plot(time, 1e3 * intention, "k--", linewidth=1.4, label="desired $x_{Hd}$ (human)")
-    if estimate is not None:
-        top.plot(time, 1e3 * estimate, color="tab:orange", linewidth=1.0, label=r"estimated $\hat{x}_{Hd}$")
-    top.plot(time, 1e3 * position, color="tab:blue", linewidth=1.0, label="actual $x$ (robot)")
-    top.set_ylabel("position on the axis (mm)")
-    top.margins(y=0.3)  # room for the legend above the curves
-    top.legend(loc="upper center", fontsize=8, ncol=3)
-    bottom.plot(time, 1e3 * (position - intention), color="tab:blue", linewidth=1.0, label="$x - x_{Hd}$")
-    if estimate is not None:
-        bottom.plot(time, 1e3 * (estimate - intention), color="tab:orange", linewidth=1.0,
-                    label=r"$\hat{x}_{Hd} - x_{Hd}$")  # fmt: skip
-    bottom.set_ylabel("error (mm)")
-    bottom.set_xlabel("time t (s)")
-    bottom.margins(y=0.3)
-    bottom.legend(loc="upper center", fontsize=8, ncol=2)
-    for axes in (top, bottom):
-        axes.grid(True, alpha=0.3)
-    return _save(figure, path)
+    """Desired x_Hd, actual x (and estimated x̂_Hd) along the interaction axis, and below, their errors, in mm: the
+    curves lie within a fraction of a millimetre of each other on a 100 mm scale, so the errors are what shows."""
+    with plt.rc_context(RC):
+        figure, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 5.4), sharex=True,
+                                             gridspec_kw={"height_ratios": [2, 1]})  # fmt: skip
+        figure.suptitle(title, fontsize=10)
+        top.plot(time, 1e3 * intention, label="desired $x_{Hd}$ (human)", **STYLE["desired"])
+        top.plot(time, 1e3 * position, label="actual $x$ (robot)", **STYLE["actual"])
+        if estimate is not None:
+            top.plot(time, 1e3 * estimate, label=r"estimated $\hat{x}_{Hd}$", **STYLE["estimate"])
+        top.set_ylabel("position on the axis (mm)")
+        _legend(top)
+        bottom.axhline(0.0, color="black", linewidth=0.6)
+        bottom.plot(time, 1e3 * (position - intention), label="$x - x_{Hd}$", **STYLE["actual"])
+        if estimate is not None:
+            bottom.plot(time, 1e3 * (estimate - intention), label=r"$\hat{x}_{Hd} - x_{Hd}$", **STYLE["estimate"])
+        bottom.set_ylabel("error (mm)")
+        bottom.set_xlabel("time t (s)")
+        _legend(bottom, 2)
+        return _save(figure, path)
 
 
-def force(path: Path, title: str, series: list[tuple[str, np.ndarray, np.ndarray]]) -> Path:
-    """Interaction force f along the axis, one line per (label, time, force)."""
-    figure, axes = _axes(title, "interaction force f (N)")
-    for label, time, values in series:
-        axes.plot(time, values, linewidth=1.0, label=label)
-    axes.legend(loc="upper right", fontsize=8)
-    return _save(figure, path)
+def force(path: Path, title: str, series: list[tuple[str, str, np.ndarray, np.ndarray]]) -> Path:
+    """Interaction force f along the axis, one line per (style, label, time, force)."""
+    with plt.rc_context(RC):
+        figure, axes = plt.subplots(figsize=(7.0, 3.8))
+        figure.suptitle(title, fontsize=10)
+        for style, label, time, values in series:
+            axes.plot(time, values, label=label, **STYLE[style])
+        axes.axhline(0.0, color="black", linewidth=0.6)
+        axes.set_xlabel("time t (s)")
+        axes.set_ylabel("interaction force f (N)")
+        _legend(axes, len(series))
+        return _save(figure, path)
 
 
-def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str) -> Path:
+def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str, unit: str = "") -> Path:
     """A sweep against one parameter: rms interaction force of both controllers (top), the chosen metric (bottom)."""
     rows = sorted(rows, key=lambda r: r[parameter])
     x = [r[parameter] for r in rows]
-    figure, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 5.0), dpi=110, sharex=True)
-    top.set_title(title, fontsize=10)
-    for key, label in (("impedance.rms_force", "impedance control (baseline)"),
-                       ("proposed.rms_force", "estimated intention")):  # fmt: skip
-        if all(key in r for r in rows):
-            top.plot(x, [r[key] for r in rows], "o-", label=label)
-    top.set_yscale("log")
-    top.set_ylabel("rms interaction force (N)")
-    top.legend(fontsize=8)
-    bottom.plot(x, [r.get(metric, float("nan")) for r in rows], "o-", color="tab:green")
-    bottom.set_ylabel(metric)
-    bottom.set_xlabel(parameter)
-    for axes in (top, bottom):
-        axes.grid(True, alpha=0.3)
-    if min(x) > 0 and max(x) / min(x) >= 8:
-        from matplotlib.ticker import NullFormatter, ScalarFormatter
+    with plt.rc_context(RC):
+        figure, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 5.4), sharex=True)
+        figure.suptitle(title, fontsize=10)
+        for key, style, label in (("impedance.rms_force", "impedance", "impedance control (baseline)"),
+                                  ("proposed.rms_force", "proposed", "estimated intention")):  # fmt: skip
+            if all(key in r for r in rows):
+                top.plot(x, [r[key] for r in rows], marker="o", label=label, **STYLE[style])
+        top.set_yscale("log")
+        top.set_ylabel("rms interaction force (N)")
+        _legend(top, 2)
+        bottom.plot(x, [r.get(metric, float("nan")) for r in rows], **STYLE["metric"])
+        bottom.set_ylabel(f"{metric} ({unit})" if unit and unit != "1" else metric)
+        bottom.set_xlabel(parameter)
+        if min(x) > 0 and max(x) / min(x) >= 8:
+            from matplotlib.ticker import NullFormatter, ScalarFormatter
 
-        bottom.set_xscale("log")
-        bottom.set_xticks(x)
-        bottom.xaxis.set_major_formatter(ScalarFormatter())
-        bottom.xaxis.set_minor_formatter(NullFormatter())
-    return _save(figure, path)
+            bottom.set_xscale("log")
+            bottom.set_xticks(x)
+            bottom.xaxis.set_major_formatter(ScalarFormatter())
+            bottom.xaxis.set_minor_formatter(NullFormatter())
+        return _save(figure, path)

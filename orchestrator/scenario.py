@@ -128,6 +128,7 @@ class Report:
     proposed: str | None
     proposed_adaptive: str | None
     figures: dict[str, str]
+    paper_figures: dict[str, str | None] = field(default_factory=dict)  # kind → the paper's figure, or None
 
 
 @dataclass(frozen=True)
@@ -807,7 +808,7 @@ class _Validator:
     def report(self, raw: Any, phases: tuple[Phase, ...]) -> Report:
         if raw is None:
             return Report(None, None, None, {})
-        self.keys(raw, ("impedance", "proposed", "proposed_adaptive", "figures"), "report")
+        self.keys(raw, ("impedance", "proposed", "proposed_adaptive", "figures", "paper_figures"), "report")
         simulates = [p.name for p in phases if isinstance(p, SimulatePhase)]
         chosen = {}
         for key in ("impedance", "proposed", "proposed_adaptive"):
@@ -825,7 +826,17 @@ class _Validator:
                 raise self.fail(f"report.figures.{key}", f"unknown figure{suggest(str(key), list(FIGURES))}")
             if not isinstance(value, str) or not value.endswith(".png") or name_problem(value):
                 raise self.fail(f"report.figures.{key}", f"must be a PNG file name ({_NAME_RULE}), not {quote(value)}")
-        return Report(chosen.get("impedance"), chosen.get("proposed"), chosen.get("proposed_adaptive"), dict(figures))
+        paper = raw.get("paper_figures") or {}
+        if not isinstance(paper, dict):
+            raise self.fail("report.paper_figures", "must map figure kinds to the paper's figure (or null)")
+        for key, value in paper.items():
+            if key not in FIGURES:
+                raise self.fail(f"report.paper_figures.{key}", f"unknown figure{suggest(str(key), list(FIGURES))}")
+            if value is not None and (not isinstance(value, str) or not 0 < len(value) <= 40):
+                raise self.fail(f"report.paper_figures.{key}", f"must be a figure's name ('Fig. 7') or null, not "
+                                                               f"{quote(value)}")  # fmt: skip
+        return Report(chosen.get("impedance"), chosen.get("proposed"), chosen.get("proposed_adaptive"), dict(figures),
+                      dict(paper))
 
 
 def _scenario_named(name: str, near: Path) -> Path | None:

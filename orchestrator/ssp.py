@@ -295,9 +295,10 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbo
         trained = progress.done if progress is not None and hasattr(progress, "done") else 0
         steps = Master(package.system()).steps if progress is not None else 0
         try:
-            results = [Master(package.system("jacobi", scenario.record, after, verbose is not None)).run(
-                None if progress is None else (lambda n, o=trained + k * steps: progress(o + n)), should_stop)
-                for k, after in enumerate((False, True))]  # fmt: skip
+            masters = [Master(package.system("jacobi", scenario.record, after, verbose is not None))
+                       for after in (False, True)]  # fmt: skip
+            results = [master.run(None if progress is None else (lambda n, o=trained + k * steps: progress(o + n)),
+                                  should_stop) for k, master in enumerate(masters)]  # fmt: skip
         finally:
             package.cleanup()
         for result in results:
@@ -306,6 +307,15 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbo
                                                                          f"{result.fault.cause}")  # fmt: skip
         write_csv(folder.path("reference.csv"), results[0])
         write_csv(folder.path("reference_after_inputs.csv"), results[1])
+        from .pipeline import column_units
+        from .results import write_json
+
+        reference_master = masters[0]
+        write_json(folder.path("reference.meta.json"), {
+            "package": "system.ssp", "traces": ["reference.csv", "reference_after_inputs.csv"],
+            "sampled": {"reference.csv": "after each step, before the new inputs are set (as libcosim)",
+                        "reference_after_inputs.csv": "after the new inputs are set (as Ecos)"},
+            "units": column_units(reference_master, results[0].names)})  # fmt: skip
         folder.commit()
     return folder.target / "system.ssp", folder.target / "reference.csv"
 
@@ -349,9 +359,12 @@ def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tup
         package.cleanup()
     with OutputFolder(out) as folder:
         csv = write_csv(folder.path(f"{package.name}.csv"), result)
+        from .pipeline import column_units
+
         write_json(folder.path(f"{package.name}.meta.json"), {
             "ssp": str(path), "algorithm": algorithm, "start": system.start, "stop": system.stop, "step": system.step,
             "complete": result.complete, "fault": None if result.fault is None else str(result.fault),
-            "parameters": system.parameters, "versions": versions()})  # fmt: skip
+            "parameters": system.parameters, "units": column_units(master, result.names),
+            "versions": versions()})  # fmt: skip
         folder.commit()
     return Path(folder.final(csv)), result.complete, None if result.fault is None else str(result.fault)

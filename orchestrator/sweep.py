@@ -355,12 +355,14 @@ def write_table(path: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> Path:
 def plot(out: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> list[Path]:
     """For each swept parameter: the rms force of both controllers and the chosen metric against it."""
     from . import plots
+    from .metrics import REPORTED_UNITS
 
     drawn = []
     for parameter in sweep.parameters:
         done = [r for r in rows if r.get("status") == "complete" and isinstance(r.get(parameter.name), (int, float))]
         if not done:
             continue
+        unit = REPORTED_UNITS.get(sweep.metric.rsplit(".", 1)[-1], ("",))[0]
         drawn.append(plots.sweep(inside(out, f"{sweep.name}_{parameter.name}.png"), f"{sweep.name}: {sweep.metric}",
-                                 parameter.name, done, sweep.metric))  # fmt: skip
+                                 parameter.name, done, sweep.metric, unit))  # fmt: skip
     return drawn

@@ -34,3 +34,8 @@ report:
   impedance: baseline
   proposed: predict
   proposed_adaptive: predict_adaptive
+  paper_figures:  # the figures of the paper's case 1 these reproduce
+    impedance_trajectory: Fig. 3
+    impedance_force: Fig. 4
+    proposed_trajectory: Fig. 5
+    proposed_force: Fig. 6

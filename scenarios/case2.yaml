@@ -33,3 +33,8 @@ report:
   proposed_adaptive: predict_adaptive
   figures:
     proposed_trajectory: fig7_case2_tracking.png
+  paper_figures:  # the paper shows case 2's tracking only (Fig. 7)
+    impedance_trajectory: null
+    impedance_force: null
+    proposed_trajectory: Fig. 7
+    proposed_force: null

@@ -65,6 +65,29 @@ def test_metrics_json_has_the_promised_fields(small_run):
     expected = 1 - metrics["proposed"]["rms_force"] / metrics["impedance"]["rms_force"]
     assert metrics["force_reduction"] == pytest.approx(expected)
     assert metrics["fit"]["fit"]["nodes"] == 16 and metrics["fit"]["fit"]["inputs"] == ["f", "x"]
+    assert metrics["units"] == {"rms_force": "N", "peak_force": "N", "lag_deg": "deg", "tracking_rmse": "mm",
+                                "estimation_rmse": "mm", "human_work": "mJ", "omega": "rad/s",
+                                "force_reduction": "1", "force_reduction_adaptive": "1"}  # fmt: skip
+
+
+def test_every_number_has_its_unit(small_run):
+    """metrics.json says its units and holds what the console prints; each CSV's .meta.json gives its columns'."""
+    from orchestrator.metrics import phase_metrics
+
+    out, completed, _ = small_run
+    metrics = json.loads((out / "metrics.json").read_text())
+    names, values = read_csv(out / "predict.csv")
+    column = {n: values[:, i] for i, n in enumerate(names)}
+    si = phase_metrics(column["time"], column["human.f_axis"], column["human.x_axis"], column["estimator.z_x_dot"],
+                       column["human.x_Hd"], (0.1, 0.4), 2.0, column["estimator.x_hat_Hd"])  # fmt: skip
+    assert metrics["proposed"]["tracking_rmse"] == pytest.approx(1e3 * si["tracking_rmse"], rel=1e-12)  # mm
+    assert metrics["proposed"]["human_work"] == pytest.approx(1e3 * si["human_work"], rel=1e-12)  # mJ
+    line = next(l for l in completed.stdout.splitlines() if l.startswith("tracking_rmse (mm)"))
+    assert f"{metrics['proposed']['tracking_rmse']:.4g}" in line
+    units = json.loads((out / "predict.meta.json").read_text())["units"]
+    assert list(units) == names
+    assert units["time"] == "s" and units["human.f_axis"] == "N" and units["arm.x[1]"] == "m"
+    assert units["estimator.z_x_dot"] == "m/s" and units["controller.e[1]"] == "m"
 
 
 def test_training_and_predicting_wirings_differ_as_they_should(small_run):
@@ -232,3 +255,37 @@ def test_a_signal_stops_the_run_and_keeps_what_was_recorded(tmp_path, signal_num
     names, values = read_csv(out / "train-a.csv")
     assert 0.0 < values[-1, 0] < 60.0 and np.all(np.isfinite(values))
     assert not list(out.glob("*.tmp"))
+
+
+def test_the_results_folder_has_a_page_to_read_it_in_a_browser(small_run):
+    from html.parser import HTMLParser
+
+    out, _, _ = small_run
+    metrics = json.loads((out / "metrics.json").read_text())
+
+    class Links(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.images, self.links = [], []
+
+        def handle_starttag(self, tag, attrs):
+            attrs = dict(attrs)
+            if tag == "img":
+                self.images.append(attrs["src"])
+            if tag == "a":
+                self.links.append(attrs["href"])
+
+    text = (out / "index.html").read_text()
+    page = Links()
+    page.feed(text)
+    assert sorted(page.images) == sorted(p.name for p in out.glob("*.png")) and len(page.images) == 5
+    assert all((out / link).is_file() for link in page.links) and "metrics.json" in page.links
+    assert f"{metrics['force_reduction']:.4f}" in text and "tracking_rmse (mm)" in text and "Complete" in text
+
+
+def test_figure_titles_cite_the_paper_only_where_a_scenario_reproduces_it():
+    case1, case2 = load(REPO / "scenarios" / "case1.yaml"), load(REPO / "scenarios" / "case2.yaml")
+    assert case1.report.paper_figures["proposed_trajectory"] == "Fig. 5"
+    assert case2.report.paper_figures["proposed_trajectory"] == "Fig. 7"
+    assert case2.report.paper_figures["impedance_trajectory"] is None
+    assert load(SMALL).report.paper_figures == {}
