@@ -88,12 +88,12 @@ class OutputFolder:
         parent = target.parent
         while not parent.exists():
             parent = parent.parent
+        if str(target).startswith(("/proc/", "/sys/", "/dev/")):
+            raise InputError(f"{target}: results cannot go under /{target.parts[1]} (a system folder)")
         if not parent.is_dir():
             raise InputError(f"{target}: {parent} is not a folder")
         if not os.access(parent, os.W_OK | os.X_OK):
             raise InputError(f"{target}: cannot write in {parent} (permission denied or a read-only file system)")
-        if str(target).startswith(("/proc/", "/sys/", "/dev/")):
-            raise InputError(f"{target}: results cannot go under /{target.parts[1]} (a system folder)")
 
     def __enter__(self) -> "OutputFolder":
         self.check(self.target)

@@ -258,17 +258,17 @@ def set_by_path(raw: dict, target: str, value: Any, path: Path | str = "") -> No
             match = [p for p in node if isinstance(p, dict) and p.get("name") == name]
             if not match:
                 names = [str(p.get("name")) for p in node if isinstance(p, dict)]
-                raise ScenarioError(path, target, f"no phase '{name}'{suggest(name, names)}")
+                raise ScenarioError(path, target, f"no phase {quote(name)}{suggest(name, names)}")
             node = match[0]
             continue
         if not isinstance(node, dict):
-            raise ScenarioError(path, target, f"'{'.'.join(parts[:depth])}' is not a mapping")
+            raise ScenarioError(path, target, f"{quote('.'.join(parts[:depth]))} is not a mapping")
         if index is not None:
             if not isinstance(index, int):
-                raise ScenarioError(path, target, f"'{name}[...]' needs a whole number from 1 in the brackets")
+                raise ScenarioError(path, target, f"{quote(name + '[...]')} needs a whole number from 1 in the brackets")
             vector = node.get(name)
             if not isinstance(vector, list) or not 1 <= index <= len(vector):
-                raise ScenarioError(path, target, f"'{name}' has no element {index}")
+                raise ScenarioError(path, target, f"{quote(name)} has no element {index}")
             if last:
                 vector[index - 1] = value
             else:
@@ -594,14 +594,14 @@ class _Validator:
                 name = getattr(report, key)
                 if name is not None and not (start <= t0 and t1 <= ends[name] + 1e-9 * max(1.0, abs(ends[name]))):
                     raise self.fail("metrics.window", f"[{t0:g}, {t1:g}] s is not inside the runs of phase "
-                                                      f"'{name}' ({start:g} to {ends[name]:g} s)")  # fmt: skip
+                                                      f"{quote(name)} ({start:g} to {ends[name]:g} s)")  # fmt: skip
         for phase in phases:
             if isinstance(phase, FitPhase):
                 for data in phase.data:
                     length = ends[data] - start
                     if phase.skip >= length:
                         raise self.fail(f"phases.{phase.name}.skip", f"{phase.skip:g} s leaves nothing of the "
-                                                                     f"{length:g} s runs of phase '{data}'")  # fmt: skip
+                                                                     f"{length:g} s runs of phase {quote(data)}")  # fmt: skip
 
     def fmus(self, raw: Any) -> dict[str, FmuRef]:
         if not isinstance(raw, dict) or not raw:
@@ -625,7 +625,7 @@ class _Validator:
                 if interface not in COMPONENTS:
                     if not interface.endswith(".fmu"):
                         raise self.fail(f"{where}.interface", f"must be one of {', '.join(COMPONENTS)} or an FMU path, "
-                                                              f"not '{interface}'{suggest(interface, COMPONENTS)}")  # fmt: skip
+                                                              f"not {quote(interface)}{suggest(interface, COMPONENTS)}")  # fmt: skip
                     interface = resolved(self.path.parent / interface)
             result[instance] = FmuRef(component, path, self.instance_parameters(spec.get("parameters"),
                                                                                 f"{where}.parameters"), interface)  # fmt: skip
@@ -642,7 +642,7 @@ class _Validator:
                 raise self.fail(where, f"must read 'source.output -> target.input', not {quote(text)}")
             for key in ("src", "dst"):
                 if match[key] not in fmus:
-                    raise self.fail(where, f"'{text}': no FMU instance '{match[key]}'{suggest(match[key], list(fmus))}")
+                    raise self.fail(where, f"{quote(text)}: no FMU instance {quote(match[key])}{suggest(match[key], list(fmus))}")
             result.append(Connection(Signal(match["src"], match["out"]), Signal(match["dst"], match["inp"]), text.strip()))
         return tuple(result)
 
@@ -652,7 +652,7 @@ class _Validator:
         signals = tuple(self.signal(v, f"record[{i + 1}]") for i, v in enumerate(raw))
         for i, s in enumerate(signals):
             if s.instance not in fmus:
-                raise self.fail(f"record[{i + 1}]", f"no FMU instance '{s.instance}'{suggest(s.instance, list(fmus))}")
+                raise self.fail(f"record[{i + 1}]", f"no FMU instance {quote(s.instance)}{suggest(s.instance, list(fmus))}")
         return signals
 
     def metrics(self, raw: Any, fmus: dict, start: float, stop: float) -> MetricsSpec:
@@ -669,7 +669,7 @@ class _Validator:
             if raw.get(key) is not None:
                 signals[key] = self.signal(raw[key], f"metrics.{key}")
                 if signals[key].instance not in fmus:
-                    raise self.fail(f"metrics.{key}", f"no FMU instance '{signals[key].instance}'")
+                    raise self.fail(f"metrics.{key}", f"no FMU instance {quote(signals[key].instance)}")
         omega = self.number(raw["omega"], "metrics.omega", positive=True) if raw.get("omega") is not None else None
         return MetricsSpec((t0, t1), signals["force"], signals["position"], signals["velocity"], signals["intention"],
                            signals.get("estimate"), omega)  # fmt: skip
@@ -711,7 +711,7 @@ class _Validator:
                 self.keys(run, ("name", "parameters"), rwhere, required=("name",))
                 run_name = self.name(run["name"], f"{rwhere}.name")  # it names the run's files
                 if any(r.name == run_name for r in runs):
-                    raise self.fail(rwhere, f"two runs are named '{run_name}'")
+                    raise self.fail(rwhere, f"two runs are named {quote(run_name)}")
                 runs.append(Run(run_name, self.parameters(run.get("parameters"), f"{rwhere}.parameters", fmus)))
         phase_stop = None
         if spec.get("stop") is not None:
@@ -731,7 +731,7 @@ class _Validator:
                 network_from = None
             elif not isinstance(earlier.get(network_from), FitPhase):
                 fits = [n for n, p in earlier.items() if isinstance(p, FitPhase)]
-                raise self.fail(f"{where}.network_from", f"no earlier fit phase '{network_from}' gives a network"
+                raise self.fail(f"{where}.network_from", f"no earlier fit phase {quote(network_from)} gives a network"
                                                          f"{suggest(network_from, fits)}; or name another scenario's "
                                                          "fit as SCENARIO/FIT")  # fmt: skip
         if spec.get("network") is not None:
@@ -741,7 +741,7 @@ class _Validator:
             self.check_network(network_file, f"{where}.network")
         instance = self.text(spec.get("network_instance", "estimator"), f"{where}.network_instance")
         if (network_from is not None or network_file is not None) and instance not in fmus:
-            raise self.fail(f"{where}.network_instance", f"no FMU instance '{instance}'{suggest(instance, list(fmus))}")
+            raise self.fail(f"{where}.network_instance", f"no FMU instance {quote(instance)}{suggest(instance, list(fmus))}")
         return SimulatePhase(spec["name"], parameters, tuple(runs), phase_stop, network_from, instance, network_file)
 
     def check_network(self, path: Path, where: str) -> None:
@@ -762,9 +762,9 @@ class _Validator:
         path = resolved(self.results / scenario_name / f"{fit_name}.npz")
         if not path.is_file():
             maker = _scenario_named(scenario_name, self.path)
-            how = f"run {maker} first" if maker else f"run the scenario named '{scenario_name}' first"
-            raise self.fail(where, f"no network at {path}: the fit phase '{fit_name}' of scenario '{scenario_name}' "
-                                   f"writes it; {how} (with the same --results)")  # fmt: skip
+            how = f"run {maker} first" if maker else f"run the scenario named {quote(scenario_name)} first"
+            raise self.fail(where, f"{how} (with the same --results): its fit phase {quote(fit_name)} writes the "
+                                   f"network this needs, {path}")  # fmt: skip
         self.check_network(path, where)
         return path
 
@@ -780,7 +780,7 @@ class _Validator:
             name = self.text(name, f"{where}.data[{j + 1}]")
             if not isinstance(earlier.get(name), SimulatePhase):
                 sims = [n for n, p in earlier.items() if isinstance(p, SimulatePhase)]
-                raise self.fail(f"{where}.data[{j + 1}]", f"no earlier simulate phase '{name}'{suggest(str(name), sims)}")
+                raise self.fail(f"{where}.data[{j + 1}]", f"no earlier simulate phase {quote(name)}{suggest(str(name), sims)}")
         inputs_raw = spec["inputs"]
         if not isinstance(inputs_raw, dict) or not inputs_raw:
             raise self.fail(f"{where}.inputs", "must map network inputs (f, x, x_dot) to recorded signals")
@@ -815,7 +815,7 @@ class _Validator:
             if raw.get(key) is not None:
                 chosen[key] = self.text(raw[key], f"report.{key}")
                 if chosen[key] not in simulates:
-                    raise self.fail(f"report.{key}", f"no simulate phase '{chosen[key]}'{suggest(chosen[key], simulates)}")
+                    raise self.fail(f"report.{key}", f"no simulate phase {quote(chosen[key])}{suggest(chosen[key], simulates)}")
         figures = raw.get("figures") or {}
         from .plots import FIGURES
 

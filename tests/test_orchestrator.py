@@ -208,9 +208,8 @@ def test_a_network_of_another_scenario_is_found_under_the_results_root(tmp_path)
     with pytest.raises(ScenarioError) as missing:
         load(scenario, results=tmp_path / "empty")
     assert str(missing.value) == (
-        f"{scenario}: phases.predict.network_from: no network at {tmp_path / 'empty' / 'case1' / 'fit.npz'}: the fit "
-        f"phase 'fit' of scenario 'case1' writes it; run {REPO / 'scenarios' / 'case1.yaml'} first (with the same "
-        "--results)")  # fmt: skip
+        f"{scenario}: phases.predict.network_from: run {REPO / 'scenarios' / 'case1.yaml'} first (with the same "
+        f"--results): its fit phase 'fit' writes the network this needs, {tmp_path / 'empty' / 'case1' / 'fit.npz'}")
     network = _trained_network(tmp_path / "results" / "case1" / "fit.npz")
     loaded = load(scenario, results=tmp_path / "results")
     assert loaded.phases[-2].network_file == network.resolve() or any(p.network_file == network.resolve()

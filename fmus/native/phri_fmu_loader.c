@@ -38,6 +38,13 @@
 #define ABI_STRING(major, minor) ABI_STRING_(major, minor)
 #define PYTHON_ABI ABI_STRING(PY_MAJOR_VERSION, PY_MINOR_VERSION)
 #define LIBPYTHON_SONAME "libpython" PYTHON_ABI ".so.1.0"
+#if defined(__x86_64__)
+#define MULTIARCH "x86_64-linux-gnu"
+#elif defined(__aarch64__)
+#define MULTIARCH "aarch64-linux-gnu"
+#else
+#define MULTIARCH "."
+#endif
 
 static char g_binaries[PATH_MAX];  /* this FMU's binaries/linux64 */
 static char g_resources[PATH_MAX]; /* this FMU's resources, found from the library's own location */
@@ -193,8 +200,12 @@ static int find_python(void) {
         return 0;
     }
     if (override != NULL && override[0] != '\0') {
-        if (is_directory(override)) {
-            snprintf(library, sizeof library, "%s/lib/%s", override, LIBPYTHON_SONAME);
+        if (is_directory(override)) { /* a prefix: its lib/, or lib/<multiarch>/ as Debian puts it */
+            const char *folders[] = {"lib", "lib/" MULTIARCH, "lib64"};
+            for (size_t i = 0; i < sizeof folders / sizeof *folders; i++) {
+                snprintf(library, sizeof library, "%s/%s/%s", override, folders[i], LIBPYTHON_SONAME);
+                if (is_file(library)) break;
+            }
             result = try_library("PHRI_FMU_PYTHON", library, override_home ? override_home : override);
         } else {
             result = try_library("PHRI_FMU_PYTHON", override, override_home);
