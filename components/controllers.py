@@ -97,23 +97,37 @@ class ImpedanceModel(_SecondOrder):
 
 
 class ReferenceFilter(_SecondOrder):
-    """A critically damped (by default) second-order filter: ẍ_f = ω²(r − x_f) − 2ζω ẋ_f, per component.
+    """A critically damped (by default) second-order filter: ẍ_f = ω²(r − x_f) − 2ζω ẋ_f, per component, with the
+    reference's speed and acceleration limited.
 
     It gives x_d, ẋ_d, ẍ_d from a reference r that arrives sample by sample. Its phase lag at frequency w is about
     2ζ w/ω rad (0.76° at 2 rad/s for ω = 300 rad/s): the price of smooth derivatives.
+
+    ``max_speed`` and ``max_acceleration`` bound |ẋ_d| and |ẍ_d| (Euclidean norms, so the limits do not depend on
+    the axes): whatever the estimate does, the arm is never asked to move faster than a person guiding it would.
+    While neither binds, the step is the exact zero-order hold of the linear filter; a step where one binds holds
+    the limited acceleration instead.
     """
 
-    def __init__(self, omega: float, x0: Sequence[float], zeta: float = 1.0) -> None:
+    def __init__(self, omega: float, x0: Sequence[float], zeta: float = 1.0, max_speed: float = math.inf,
+                 max_acceleration: float = math.inf) -> None:  # fmt: skip
         if not (omega > 0.0 and math.isfinite(omega)):
             raise ValueError(f"reference filter omega must be positive, got {omega!r}")
         if not (zeta > 0.0 and math.isfinite(zeta)):
             raise ValueError(f"reference filter zeta must be positive, got {zeta!r}")
+        for name, value in (("max_speed", max_speed), ("max_acceleration", max_acceleration)):
+            if not value > 0.0:  # also refuses NaN; math.inf means no limit
+                raise ValueError(f"reference filter {name} must be positive, got {value!r}")
         self.omega, self.zeta = float(omega), float(zeta)
+        self.max_speed, self.max_acceleration = float(max_speed), float(max_acceleration)
+        self.limited = False  # whether the last step (or acceleration) was limited
         super().__init__(self.omega**2, 2.0 * self.zeta * self.omega, x0)
 
     def acceleration(self, r: Sequence[float]) -> list[float]:
-        """ẍ_f at the current state for the reference r."""
-        return [self._a * (ri - p) - self._b * v for ri, p, v in zip(r, self.position, self.velocity)]
+        """ẍ_f at the current state for the reference r (limited to ``max_acceleration``)."""
+        a = [self._a * (ri - p) - self._b * v for ri, p, v in zip(r, self.position, self.velocity)]
+        self.limited = False
+        return self._limit(a, self.max_acceleration)
 
     def step_acceleration(self, r: Sequence[float], h: float) -> list[float]:
         """The constant acceleration that takes ẋ_f to its value at t + h with r held: (ẋ_f(t + h) − ẋ_f(t)) / h.
@@ -122,13 +136,42 @@ class ReferenceFilter(_SecondOrder):
         sample of r (by ω²·Δr) and decays within the step; holding that peak makes the arm run ahead of x_d (2.7° of
         lead at 2 rad/s with ω = 300 rad/s and h = 1 ms). The step average is what the filter really does.
         """
-        _, _, p10, p11, _, g1 = self._discretisation(h)
-        a = self._a
-        return [(p10 * p + p11 * v + g1 * a * ri - v) / h for ri, p, v in zip(r, self.position, self.velocity)]
+        return self._step(r, h)[2]
 
     def advance(self, h: float, r: Sequence[float]) -> None:
         """Advance the filter by h seconds with r held."""
-        self._advance(h, [self._a * ri for ri in r])
+        if h == 0.0:
+            return
+        self.position, self.velocity, _ = self._step(r, h)
+
+    def _step(self, r: Sequence[float], h: float) -> tuple[list[float], list[float], list[float]]:
+        """Position, velocity and held acceleration of the step from t to t + h with r held, limits applied."""
+        p00, p01, p10, p11, g0, g1 = self._discretisation(h)
+        a_r = [self._a * ri for ri in r]
+        p, v = self.position, self.velocity
+        p_new = [p00 * pi + p01 * vi + g0 * w for pi, vi, w in zip(p, v, a_r)]
+        v_new = [p10 * pi + p11 * vi + g1 * w for pi, vi, w in zip(p, v, a_r)]
+        a = [(vn - vi) / h for vn, vi in zip(v_new, v)]
+        self.limited = False
+        if _norm(a) <= self.max_acceleration and _norm(v_new) <= self.max_speed:
+            return p_new, v_new, a
+        a = self._limit(a, self.max_acceleration)
+        v_new = self._limit([vi + h * ai for vi, ai in zip(v, a)], self.max_speed)
+        self.limited = True
+        a = [(vn - vi) / h for vn, vi in zip(v_new, v)]
+        p_new = [pi + 0.5 * h * (vi + vn) for pi, vi, vn in zip(p, v, v_new)]
+        return p_new, v_new, a
+
+    def _limit(self, vector: list[float], bound: float) -> list[float]:
+        norm = _norm(vector)
+        if norm <= bound:
+            return vector
+        self.limited = True
+        return [c * (bound / norm) for c in vector]
+
+
+def _norm(vector: Sequence[float]) -> float:
+    return math.sqrt(sum(c * c for c in vector))
 
 
 @dataclass(frozen=True)

@@ -68,6 +68,7 @@ class RBFNetwork:
     widths: tuple[float, ...]  # (l,) η_i, in normalised coordinates
     weights: tuple[float, ...] | None = None  # (l,) W
     report: TrainingReport | None = field(default=None, compare=False)
+    output_range: tuple[float, float] | None = None  # (min, max) of the training targets; None if not recorded
 
     def __post_init__(self) -> None:
         names = tuple(self.input_names)
@@ -93,6 +94,11 @@ class RBFNetwork:
         object.__setattr__(self, "widths", widths)
         if self.weights is not None:
             object.__setattr__(self, "weights", _floats(self.weights, "weights", len(centres)))
+        if self.output_range is not None:
+            output_range = _floats(self.output_range, "output_range", 2)
+            if output_range[1] < output_range[0]:
+                raise ValueError("network output_range must be (min, max) with min ≤ max")
+            object.__setattr__(self, "output_range", output_range)
         # cached for the per-sample path of the FMU
         object.__setattr__(self, "_scale", tuple(2.0 / (h - lo) for lo, h in zip(low, high)))
         object.__setattr__(self, "_inv_width2", tuple(1.0 / (w * w) for w in widths))
@@ -122,9 +128,11 @@ class RBFNetwork:
         widths = (width_scale * spacing,) * len(centres)
         return cls(tuple(input_names), tuple(input_low), tuple(input_high), centres, widths)
 
-    def with_weights(self, weights: Sequence[float], report: TrainingReport | None = None) -> "RBFNetwork":
-        """The same network with trained weights W."""
-        return replace(self, weights=tuple(float(w) for w in weights), report=report)
+    def with_weights(self, weights: Sequence[float], report: TrainingReport | None = None,
+                     output_range: tuple[float, float] | None = None) -> "RBFNetwork":  # fmt: skip
+        """The same network with trained weights W (and the range of the targets they were fitted to)."""
+        return replace(self, weights=tuple(float(w) for w in weights), report=report,
+                       output_range=self.output_range if output_range is None else output_range)  # fmt: skip
 
     @property
     def nodes(self) -> int:
@@ -147,6 +155,38 @@ class RBFNetwork:
         return tuple(math.exp(-sum((a - b) ** 2 for a, b in zip(zn, c)) * iw2)
                      for c, iw2 in zip(self.centres, self._inv_width2))  # fmt: skip
 
+    def basis_factored(self, z: Sequence[float]) -> tuple[float, ...]:
+        """S(z) of eq. (10), computed per input on a tensor grid of equal widths (one exponential per input and grid
+        line, as :meth:`predict_one`); :meth:`basis_one` otherwise. Equal to :meth:`basis_one` to rounding."""
+        if self._grid_axes is None:
+            return self.basis_one(z)
+        iw2 = self._inv_width2[0]
+        values: list[float] = [1.0]
+        for value, axis in zip(self.normalise_one(z), self._grid_axes):  # the last input varies fastest
+            factors = [math.exp(-(value - c) * (value - c) * iw2) for c in axis]
+            values = [v * g for v in values for g in factors]
+        return tuple(values)
+
+    def basis_and_slope(self, z: Sequence[float], k: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """S(z) and ∂S/∂z_k (the basis' slope along the raw input k), from the per-input factors of the grid."""
+        zn = self.normalise_one(z)
+        iw2 = self._inv_width2[0] if self._grid_axes is not None else None
+        if iw2 is None:  # not a tensor grid: the direct sum
+            S = self.basis_one(z)
+            slope = tuple(s * -2.0 * (zn[k] - c[k]) * iw * self._scale[k]
+                          for s, c, iw in zip(S, self.centres, self._inv_width2))  # fmt: skip
+            return S, slope
+        values, slopes = [1.0], [0.0]
+        for j, (value, axis) in enumerate(zip(zn, self._grid_axes)):  # the last input varies fastest
+            factors = [math.exp(-(value - c) * (value - c) * iw2) for c in axis]
+            if j == k:
+                derivatives = [g * -2.0 * (value - c) * iw2 * self._scale[k] for g, c in zip(factors, axis)]
+                slopes = [v * d for v in values for d in derivatives]
+            else:
+                slopes = [s * g for s in slopes for g in factors]
+            values = [v * g for v in values for g in factors]
+        return tuple(values), tuple(slopes)
+
     def predict_one(self, z: Sequence[float]) -> float:
         """x̂_Hd = Wᵀ S(z) of eq. (12) for one input vector (the FMU's per-step call).
 
@@ -167,70 +207,53 @@ class RBFNetwork:
             values = [sum(map(operator.mul, values[i:i + n], factors)) for i in range(0, len(values), n)]
         return values[0]
 
+    # -- the trained region ---------------------------------------------------------------------------------------
+
+    def inside(self, z: Sequence[float]) -> bool:
+        """Whether every input lies within the trained range [input_low, input_high] (the data's range and the fit's
+        margin): outside it the Gaussians fade and eq. (12) extrapolates toward zero."""
+        return all(lo <= float(v) <= hi for v, lo, hi in zip(z, self.input_low, self.input_high))
+
     # -- files ----------------------------------------------------------------------------------------------------
 
     def save(self, path: str | Path) -> Path:
         """Write the trained network to a versioned ``.npz`` file (written to a temporary file, then renamed)."""
+        config = {"format": FILE_FORMAT, "version": FILE_VERSION, **self.file_config()}
+        return write_model_file(path, config, self.file_arrays())
+
+    def file_config(self) -> dict:
+        """The network's scalar record in a file (shared with the files that embed a network)."""
         if self.weights is None:
             raise ValueError("only a trained network can be saved")
-        path = Path(path)
-        config = {
-            "format": FILE_FORMAT,
-            "version": FILE_VERSION,
+        return {
             "input_names": list(self.input_names),
             "nodes": self.nodes,
+            "output_range": None if self.output_range is None else list(self.output_range),
             "report": None if self.report is None else self.report.__dict__,
         }
+
+    def file_arrays(self, prefix: str = "") -> dict[str, "npz.Array"]:
+        """The network's arrays in a file, their names prefixed by ``prefix``."""
         m = len(self.input_names)
-        entries = {
-            "config": json.dumps(config),
-            "input_low": npz.Array((m,), self.input_low),
-            "input_high": npz.Array((m,), self.input_high),
-            "centres": npz.Array((self.nodes, m), tuple(v for c in self.centres for v in c)),
-            "widths": npz.Array((self.nodes,), self.widths),
-            "weights": npz.Array((self.nodes,), self.weights),
+        return {
+            f"{prefix}input_low": npz.Array((m,), self.input_low),
+            f"{prefix}input_high": npz.Array((m,), self.input_high),
+            f"{prefix}centres": npz.Array((self.nodes, m), tuple(v for c in self.centres for v in c)),
+            f"{prefix}widths": npz.Array((self.nodes,), self.widths),
+            f"{prefix}weights": npz.Array((self.nodes,), self.weights or ()),
         }
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        try:
-            npz.write(tmp, entries)
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
-        return path
 
     @classmethod
-    def load(cls, path: str | Path, expect_inputs: Sequence[str] | None = None) -> "RBFNetwork":
-        """Read a network written by :meth:`save`; raise :class:`NetworkFileError` with the reason if it is not one.
-
-        ``expect_inputs`` refuses a network trained for other inputs than the caller feeds it.
-        """
-        path = Path(path)
-        if path.is_dir():
-            raise NetworkFileError(f"{path}: is a directory, not a network file")
-        if not path.is_file():
-            raise NetworkFileError(f"{path}: network file not found")
-        try:
-            arrays = npz.read(path)
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError, NotImplementedError) as error:
-            raise NetworkFileError(f"{path}: not a network file (corrupt or truncated .npz: {error})") from None
-        missing = [k for k in ("config", "input_low", "input_high", "centres", "widths", "weights") if k not in arrays]
+    def from_file_record(cls, path: Path, config: dict, arrays: dict, prefix: str = "") -> "RBFNetwork":
+        """The network of a file's record (:meth:`file_config`, :meth:`file_arrays`); :class:`NetworkFileError` if
+        it is inconsistent."""
+        keys = ("input_low", "input_high", "centres", "widths", "weights")
+        missing = [prefix + k for k in keys if prefix + k not in arrays]
         if missing:
             raise NetworkFileError(f"{path}: not a network file (missing {', '.join(missing)})")
+        report, output_range = config.get("report"), config.get("output_range")
         try:
-            config = json.loads(arrays["config"]) if isinstance(arrays["config"], str) else None
-        except json.JSONDecodeError:
-            raise NetworkFileError(f"{path}: the network's configuration record is not valid JSON") from None
-        if not isinstance(config, dict) or config.get("format") != FILE_FORMAT:
-            raise NetworkFileError(f"{path}: not a {FILE_FORMAT} file")
-        if config.get("version") != FILE_VERSION:
-            raise NetworkFileError(
-                f"{path}: network file version {config.get('version')!r}, this program reads version {FILE_VERSION}"
-            )
-        report = config.get("report")
-        try:
-            values = {k: arrays[k] for k in ("input_low", "input_high", "centres", "widths", "weights")}
+            values = {k: arrays[prefix + k] for k in keys}
             if not all(isinstance(v, npz.Array) for v in values.values()):
                 raise ValueError("an array of the network is a string")
             network = cls(
@@ -241,17 +264,76 @@ class RBFNetwork:
                 values["widths"].values,
                 values["weights"].values,
                 TrainingReport(**report) if isinstance(report, dict) else None,
+                None if output_range is None else tuple(output_range),
             )
         except (KeyError, TypeError, ValueError) as error:
             raise NetworkFileError(f"{path}: inconsistent network file ({error})") from None
         if network.nodes != config.get("nodes"):
             raise NetworkFileError(f"{path}: the file says {config.get('nodes')} nodes but holds {network.nodes}")
+        return network
+
+    @classmethod
+    def load(cls, path: str | Path, expect_inputs: Sequence[str] | None = None) -> "RBFNetwork":
+        """Read a network written by :meth:`save`; raise :class:`NetworkFileError` with the reason if it is not one.
+
+        ``expect_inputs`` refuses a network trained for other inputs than the caller feeds it.
+        """
+        path = Path(path)
+        config, arrays = read_model_file(path, FILE_FORMAT, FILE_VERSION)
+        network = cls.from_file_record(path, config, arrays)
         if expect_inputs is not None and tuple(expect_inputs) != network.input_names:
             raise NetworkFileError(
                 f"{path}: network trained for inputs {list(network.input_names)}, "
                 f"but the estimator is configured for {list(expect_inputs)}"
             )
         return network
+
+
+def write_model_file(path: str | Path, config: dict, arrays: dict) -> Path:
+    """Write a model file: its JSON ``config`` record beside its arrays (a temporary file, then renamed)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        npz.write(tmp, {"config": json.dumps(config), **arrays})
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def file_format(path: str | Path) -> str:
+    """The ``format`` a model file's record names (``phri-cosim.rbf-network``, ``phri-cosim.limb-model``, …);
+    :class:`NetworkFileError` if it is not a model file at all."""
+    return read_model_file(Path(path), None, None)[0]["format"]
+
+
+def read_model_file(path: Path, expect_format: str | None, expect_version: int | None) -> tuple[dict, dict]:
+    """A model file's config record and arrays, checked for the format and version given (None: any)."""
+    if path.is_dir():
+        raise NetworkFileError(f"{path}: is a directory, not a network file")
+    if not path.is_file():
+        raise NetworkFileError(f"{path}: network file not found")
+    try:
+        arrays = npz.read(path)
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, NotImplementedError) as error:
+        raise NetworkFileError(f"{path}: not a network file (corrupt or truncated .npz: {error})") from None
+    if "config" not in arrays:
+        raise NetworkFileError(f"{path}: not a network file (missing config)")
+    try:
+        config = json.loads(arrays["config"]) if isinstance(arrays["config"], str) else None
+    except json.JSONDecodeError:
+        raise NetworkFileError(f"{path}: the network's configuration record is not valid JSON") from None
+    if not isinstance(config, dict) or not isinstance(config.get("format"), str):
+        raise NetworkFileError(f"{path}: not a {expect_format or FILE_FORMAT} file")
+    if expect_format is not None and config["format"] != expect_format:
+        raise NetworkFileError(f"{path}: not a {expect_format} file")
+    if expect_version is not None and config.get("version") != expect_version:
+        raise NetworkFileError(
+            f"{path}: network file version {config.get('version')!r}, this program reads version {expect_version}"
+        )
+    return config, arrays
 
 
 def _linspace(low: float, high: float, count: int) -> tuple[float, ...]:

@@ -74,7 +74,7 @@ def fit_least_squares(network: RBFNetwork, Z: np.ndarray, y: np.ndarray, ridge: 
         # singular without regularisation: fall back on the minimum-norm solution
         W = scipy.linalg.lstsq(S, y)[0]
     error = float(np.mean((S @ W - y) ** 2))
-    return network.with_weights(W, TrainingReport("least_squares", 1, error, n, ridge=ridge))
+    return network.with_weights(W, TrainingReport("least_squares", 1, error, n, ridge=ridge), _range(y))
 
 
 def train_gradient(network: RBFNetwork, Z: np.ndarray, y: np.ndarray, epochs: int = 1000, target_mse: float = 1e-8
@@ -109,7 +109,12 @@ def train_gradient(network: RBFNetwork, Z: np.ndarray, y: np.ndarray, epochs: in
         gradient = new_gradient
         error = float(np.mean(residual**2))
     report = TrainingReport("gradient", epoch, error, n, target_mse=target_mse, converged=error <= target_mse)
-    return network.with_weights(W, report)
+    return network.with_weights(W, report, _range(y))
+
+
+def _range(y: np.ndarray) -> tuple[float, float]:
+    """(min, max) of the training targets: the range the estimator's output is bounded to."""
+    return float(np.min(y)), float(np.max(y))
 
 
 def _design(network: RBFNetwork, Z: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

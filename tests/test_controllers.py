@@ -252,3 +252,37 @@ def test_the_fast_computed_torque_equals_the_matrix_form():
     with pytest.raises(arm.SingularConfigurationError):
         ctl.model_based_control(np.array([0.3, 0.0]), np.zeros(2), X0, np.zeros(2), X0, np.zeros(2), np.zeros(2),
                                 np.zeros(2), 50.0, 20.0)  # fmt: skip
+
+
+def test_the_reference_filter_limits_speed_and_acceleration():
+    """A reference a metre away (what an unbounded network gave): the filter walks there at the limits."""
+    h, v_max, a_max = 1e-3, 0.25, 20.0
+    limited = ctl.ReferenceFilter(500.0, (0.0, 0.0), max_speed=v_max, max_acceleration=a_max)
+    target = (0.6, -0.8)
+    peak_speed = peak_acceleration = 0.0
+    for _ in range(6000):
+        a = limited.step_acceleration(target, h)
+        limited.advance(h, target)
+        peak_speed = max(peak_speed, math.hypot(*limited.velocity))
+        peak_acceleration = max(peak_acceleration, math.hypot(*a))
+    assert peak_speed <= v_max * (1 + 1e-12) and peak_acceleration <= a_max * (1 + 1e-12)
+    assert peak_speed == pytest.approx(v_max)  # it went as fast as allowed
+    assert math.dist(limited.position, target) < 1e-6  # and arrived (1 m at 0.25 m/s: 4 s of 6)
+
+
+def test_limits_that_do_not_bind_leave_the_filter_exact():
+    free = ctl.ReferenceFilter(500.0, (0.0, 0.0))
+    limited = ctl.ReferenceFilter(500.0, (0.0, 0.0), max_speed=0.25, max_acceleration=20.0)
+    for k in range(1, 3000):
+        r = (0.03 * math.sin(2e-3 * k), 0.01 * math.sin(3e-3 * k))  # from rest at 0.063 m/s: no limit binds
+        assert limited.step_acceleration(r, 1e-3) == free.step_acceleration(r, 1e-3)
+        free.advance(1e-3, r)
+        limited.advance(1e-3, r)
+        assert not limited.limited
+    assert limited.position == free.position and limited.velocity == free.velocity
+
+
+@pytest.mark.parametrize("name, value", [("max_speed", 0.0), ("max_acceleration", -1.0), ("max_speed", math.nan)])
+def test_the_reference_limits_must_be_positive(name, value):
+    with pytest.raises(ValueError, match=name):
+        ctl.ReferenceFilter(500.0, (0.0, 0.0), **{name: value})

@@ -1,0 +1,139 @@
+"""What the intention estimator computes at each step, whichever model it holds (eqs. 10-12 or the limb observer):
+the estimate, bounded to where it was trained; whether its inputs are in the trained region; and, for the paper's
+network, an optional online adaptation of the weights from the interaction force.
+
+Bounds: an RBF network fades to zero away from its centres, and off its data it can give any value (measured on the
+landed code: x̂ = −1.07 m at t = 2 ms of an unseen start, a reference a metre away). The estimate is clamped to the
+range of the training intentions widened by ``margin``; the controller limits the reference's speed and acceleration
+besides (:class:`components.controllers.ReferenceFilter`).
+
+Online adaptation (the paper's network of f and x only; in the spirit of Li and Ge's online RBFNN, which updates
+the weights from the interaction force). For the paper's limb, eq. (8) says x_Hd = x − f/K_H(x), and a network that
+has learnt it has ∂x̂/∂f = −1/K̂_H: the stiffness it has learnt is in its own slope. So the measurements and the
+network's own stiffness imply the intention x + f ∂x̂/∂f, and
+
+    r = x̂ − x − f ∂x̂/∂f                                         (the estimate's disagreement with eq. (8))
+
+is an error signal that needs no x_Hd and is zero wherever the network holds eq. (8). Off the training data (an
+intention beyond its range, a stiffer or softer person) r is not zero, and the weights descend ½ r² with the
+implied intention held (its slope term left out of the gradient):
+
+    Ẇ = −γ r S(z) − σ (W − W_0)                                                       (σ-modification toward W_0)
+
+with γ (1/s) ``adapt_gain`` and σ (1/s) ``adapt_leak``. The update is frozen while the estimate is clamped (no
+wind-up against the bound). An earlier form drove W by the force itself (Ẇ = −γ f S): it cut the force as much,
+but by learning to lead the robot's own tracking lag, which made the estimate worse (README).
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from typing import Sequence
+
+from .limb_model import IntentionObserver, LimbModel
+from .rbf import RBFNetwork
+
+EstimatorModel = RBFNetwork | LimbModel
+
+
+def estimate_bounds(model: EstimatorModel, margin: float) -> tuple[float, float] | None:
+    """[min − margin, max + margin] of the intentions the model was trained on; when its file does not record them,
+    of the trained range of the position input x; None when it has neither (no bound)."""
+    if not (margin >= 0.0 and math.isfinite(margin)):
+        raise ValueError(f"the estimate's margin must be a non-negative number of metres, got {margin!r}")
+    if model.output_range is not None:
+        low, high = model.output_range
+    elif isinstance(model, LimbModel):
+        low, high = model.x_range
+    elif "x" in model.input_names:
+        k = model.input_names.index("x")
+        low, high = model.input_low[k], model.input_high[k]
+    else:
+        return None
+    return low - margin, high + margin
+
+
+class Estimator:
+    """x̂_Hd from the measurements along the axis, bounded, with the time its inputs spent outside the trained
+    region; an adapting network's weights or the observer's state advance at :meth:`commit`.
+
+    ``estimate`` depends on the inputs at time t (feedthrough) and changes no state; ``commit(h)`` keeps the state
+    of the last estimate and accounts the step of h seconds that follows it.
+    """
+
+    def __init__(self, model: EstimatorModel, margin: float = 0.02, adapt_gain: float = 0.0,
+                 adapt_leak: float = 0.0) -> None:  # fmt: skip
+        for name, value in (("adapt_gain", adapt_gain), ("adapt_leak", adapt_leak)):
+            if not (value >= 0.0 and math.isfinite(value)):
+                raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+        if adapt_gain > 0.0 and not isinstance(model, RBFNetwork):
+            raise ValueError("adapt_gain adapts the weights of the paper's RBF network; this estimator holds a limb "
+                             "model (set adapt_gain to 0)")  # fmt: skip
+        if isinstance(model, RBFNetwork) and not model.trained:
+            raise ValueError("the network is not trained: fit it or load a trained network first")
+        if adapt_gain > 0.0 and not {"f", "x"} <= set(model.input_names):
+            raise ValueError(f"online adaptation needs a network of f and x (eq. 8's static form), not of "
+                             f"{','.join(model.input_names)}")  # fmt: skip
+        self.model = model
+        self.input_names: tuple[str, ...] = model.input_names
+        self.bounds = estimate_bounds(model, margin)
+        self.observer = IntentionObserver(model) if isinstance(model, LimbModel) else None
+        self.adapt_gain, self.adapt_leak = float(adapt_gain), float(adapt_leak)
+        self.offline_weights = tuple(model.weights) if isinstance(model, RBFNetwork) else ()
+        self.weights = list(self.offline_weights)  # W, adapted online when adapt_gain > 0
+        self.outside = False  # the inputs of the last estimate were outside the trained region
+        self.clamped = False  # the last estimate was held at a bound
+        self.outside_time = 0.0  # s, committed time with the inputs outside
+        self.elapsed = 0.0  # s, committed time
+        self._basis: tuple[float, ...] | None = None
+        self._residual = 0.0  # r of the last estimate
+
+    @property
+    def outside_fraction(self) -> float:
+        """The fraction of the time so far that the inputs were outside the trained region."""
+        return self.outside_time / self.elapsed if self.elapsed > 0.0 else float(self.outside)
+
+    def estimate(self, t: float, z: Sequence[float]) -> float:
+        """x̂_Hd at time t for the model's inputs z (in the order of ``input_names``)."""
+        self.outside = not self.model.inside(z)
+        if self.observer is not None:
+            raw = self.observer.estimate(t, z[0], z[1])
+        elif self.adapt_gain > 0.0:
+            k_f, k_x = self.input_names.index("f"), self.input_names.index("x")
+            self._basis, slope = self.model.basis_and_slope(z, k_f)
+            raw = sum(map(operator.mul, self.weights, self._basis))
+            x_hat_f = sum(map(operator.mul, self.weights, slope))  # ∂x̂/∂f = −1/K̂_H
+            self._residual = raw - z[k_x] - z[k_f] * min(x_hat_f, 0.0)  # a negative stiffness is read as none
+        else:
+            raw = self.model.predict_one(z)
+        if not math.isfinite(raw):
+            raise ValueError(f"the estimate is not finite at t = {t:.9g} s for inputs {dict(zip(self.input_names, z))}")
+        x_hat = raw if self.bounds is None else min(max(raw, self.bounds[0]), self.bounds[1])
+        self.clamped = x_hat != raw
+        return x_hat
+
+    def commit(self, h: float) -> None:
+        """Keep the state of the last estimate and account the step of h seconds after it."""
+        if self.observer is not None:
+            self.observer.commit()
+        if h <= 0.0:
+            return
+        self.elapsed += h
+        self.outside_time += h if self.outside else 0.0
+        if self.adapt_gain > 0.0 and self._basis is not None and not self.clamped:
+            gain, leak = h * self.adapt_gain * self._residual, h * self.adapt_leak
+            self.weights = [w - gain * s - leak * (w - w0) for w, s, w0 in zip(self.weights, self._basis,
+                                                                               self.offline_weights)]  # fmt: skip
+
+    def state(self) -> dict:
+        """What an FMU state must carry to resume exactly here."""
+        return {"observer": None if self.observer is None else self.observer.state(), "weights": list(self.weights),
+                "outside_time": self.outside_time, "elapsed": self.elapsed}  # fmt: skip
+
+    def restore(self, state: dict) -> None:
+        if self.observer is not None:
+            self.observer.restore(state["observer"])
+        self.weights = [float(w) for w in state["weights"]]
+        self.outside_time, self.elapsed = float(state["outside_time"]), float(state["elapsed"])
+        self._basis = None
