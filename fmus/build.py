@@ -43,8 +43,8 @@ DEFAULT_OUT: Path | None = None
 #: Name inside the estimator's resources of a baked network (the estimator looks for the same name).
 BAKED_NETWORK = "network.npz"
 #: The modules of ``components`` the FMUs run (plain Python, standard library only; the training stays out).
-RUNTIME_COMPONENTS = ("__init__.py", "arm.py", "axis.py", "controllers.py", "human.py", "linalg.py", "npz.py",
-                      "rbf.py")  # fmt: skip
+RUNTIME_COMPONENTS = ("__init__.py", "arm.py", "axis.py", "controllers.py", "estimation.py", "human.py",
+                      "limb_model.py", "linalg.py", "npz.py", "rbf.py")  # fmt: skip
 #: pythonfmu's modules an Fmi2Slave needs at run time (its builder and command line stay out).
 PYTHONFMU_RUNTIME = ("_version.py", "default_experiment.py", "enums.py", "fmi2slave.py", "logmsg.py", "variables.py")
 #: The platform folder of the binaries this build makes.
@@ -265,9 +265,9 @@ def bake_network(estimator_fmu: Path, network_file: Path, target: Path) -> Path:
     The network is checked (it must load) before anything is written; the copy is written to a temporary file and
     renamed, so a failure never leaves a half-written FMU.
     """
-    from components.rbf import RBFNetwork
+    from components.limb_model import load_estimator_model
 
-    network = RBFNetwork.load(network_file)  # refuse a corrupt network before writing
+    network = load_estimator_model(network_file)  # refuse a corrupt network (or limb model) before writing
     estimator_fmu, target = Path(estimator_fmu), Path(target)
     if target.suffix != ".fmu" or target.is_dir() or (target.exists() and not zipfile.is_zipfile(target)):
         raise ValueError(f"{target}: not a name for an FMU file (it must end in .fmu, and replace nothing but an FMU)")

@@ -13,6 +13,11 @@ from components import arm, controllers
 from phri_fmu_base import PhriSlave
 
 MODES = ("impedance", "intention")
+#: The reference's limits in mode 'intention': ISO 10218-1's 250 mm/s for hand guiding, and 20 m/s², above the
+#: 18.8 m/s² of case 1's first milliseconds (the filter, at rest, catching an intention that starts at 0.1 m/s), so
+#: the paper's cases run as without limits. Whatever the estimate does, the arm is not asked for more.
+MAX_REFERENCE_SPEED = 0.25  # m/s
+MAX_REFERENCE_ACCELERATION = 20.0  # m/s²
 
 
 class PhriController(PhriSlave):
@@ -32,6 +37,8 @@ class PhriController(PhriSlave):
         self.K, self.gamma, self.Gamma = 50.0, 20.0, 0.5
         self.M_d, self.C_d, self.G_d = 0.1, 1.0, 0.0  # the paper's 0.01, 0.1 per paper length unit L = 0.1 m
         self.filter_omega, self.filter_zeta = 300.0, 1.0
+        self.max_reference_speed, self.max_reference_acceleration = MAX_REFERENCE_SPEED, MAX_REFERENCE_ACCELERATION
+        self.reference_limited = 0.0
         self.m1, self.m2, self.l1, self.l2 = model.m1, model.m2, model.l1, model.l2
         self.I1, self.I2, self.lc1, self.lc2 = model.I1, model.I2, model.lc1, model.lc2
         self.theta_hat0 = list(model.theta())
@@ -55,13 +62,16 @@ class PhriController(PhriSlave):
             ("G_d", "N/m", "desired stiffness of eq. (13)"),
             ("filter_omega", "rad/s", "bandwidth of the reference filter on x̂_Hd"),
             ("filter_zeta", "1", "damping ratio of the reference filter"),
+            ("max_reference_speed", "m/s", "bound on |x_d_dot| in mode 'intention'"),
+            ("max_reference_acceleration", "m/s2", "bound on |x_d_ddot| in mode 'intention'"),
             ("m1", "kg", "model: mass of link 1"), ("m2", "kg", "model: mass of link 2"),
             ("l1", "m", "model: length of link 1"), ("l2", "m", "model: length of link 2"),
             ("I1", "kg.m2", "model: inertia of link 1"), ("I2", "kg.m2", "model: inertia of link 2"),
             ("lc1", "m", "model: joint 1 to centre of mass 1"), ("lc2", "m", "model: joint 2 to centre of mass 2"),
         ]:  # fmt: skip
             self.real(name, "parameter", unit, text, get=lambda n=name: getattr(self, n),
-                      set=lambda v, n=name: setattr(self, n, float(v)))  # fmt: skip
+                      set=lambda v, n=name: setattr(self, n, float(v)),
+                      minimum=0.0)  # every gain, mass, length and limit is non-negative
         self.vector("theta_hat0", "parameter", "kg.m2", "initial estimate of θ (Property 3)", self.theta_hat0)
         self.vector("x_0", "parameter", "m", "rest position x_0 of eq. (13)", self.x_0)
         self.vector("q", "input", "rad", "joint angles", self.q)
@@ -80,6 +90,9 @@ class PhriController(PhriSlave):
         self.vector("x_d_ddot", "output", "m/s2", "desired acceleration", self.x_d_ddot,
                     depends_on=["f[1]", "f[2]", "x_hat_Hd"])  # fmt: skip
         self.vector("theta_hat", "output", "kg.m2", "estimate θ̂ of the adaptive law", self.theta_hat)
+        self.real("reference_limited", "output", "1", "1 when the last reference step was speed- or "
+                  "acceleration-limited, else 0", get=lambda: self.reference_limited,
+                  depends_on=["x_hat_Hd"])  # fmt: skip
 
     def setup(self) -> None:
         if self.mode not in MODES:
@@ -91,7 +104,8 @@ class PhriController(PhriSlave):
         if self.mode == "impedance":
             self.reference = controllers.ImpedanceModel(self.M_d, self.C_d, self.G_d, rest)
         else:
-            self.reference = controllers.ReferenceFilter(self.filter_omega, rest, self.filter_zeta)
+            self.reference = controllers.ReferenceFilter(self.filter_omega, rest, self.filter_zeta,
+                                                         self.max_reference_speed, self.max_reference_acceleration)
         self.law = (
             controllers.AdaptiveController(self.theta_hat0, self.Gamma, self.K, self.gamma, self.model)
             if self.adaptive
@@ -111,6 +125,8 @@ class PhriController(PhriSlave):
         else:
             # held over the coming step: the filter's mean acceleration, not its peak (see ReferenceFilter)
             x_d_ddot = self.reference.step_acceleration(self._reference_input(), self._last_step)
+        if self.mode == "intention":
+            self.reference_limited = 1.0 if self.reference.limited else 0.0
         x_d, x_d_dot = self.reference.position, self.reference.velocity
         if self.law is None:
             out = controllers.model_based_control(self.q, self.q_dot, self.x, self.x_dot, x_d, x_d_dot, x_d_ddot, f,

@@ -1,14 +1,19 @@
-"""FMU adapter of the RBF intention estimator (components.rbf, eqs. 10-12).
+"""FMU adapter of the intention estimator (components.estimation: the RBF network of eqs. 10-12, or the limb
+observer of components.limb_model).
 
 Training wiring: it exposes the network's inputs z (the force, position and velocity projected on the interaction
-axis) for the orchestrator to record beside the target x_Hd. Predicting wiring: it loads a trained network from
-``network_file`` and outputs x̂_Hd = Wᵀ S(z) (eq. 12). Without a network the estimate is the current position.
+axis) for the orchestrator to record beside the target x_Hd. Predicting wiring: it loads a trained model from
+``network_file`` — the paper's network (x̂_Hd = Wᵀ S(z), eq. 12) or an identified limb model (x̂_Hd = x − ŷ, the
+observer of eq. 8) — and outputs the estimate, bounded to the trained intentions ± ``x_hat_margin``. Without a file
+the estimate is the current position.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from components.estimation import Estimator
+from components.limb_model import LimbModel, load_estimator_model
 from components.rbf import KNOWN_INPUTS, RBFNetwork
 from phri_fmu_base import PhriSlave
 
@@ -16,40 +21,53 @@ BAKED_NETWORK = "network.npz"  # name of a baked network in the resources (fmus.
 
 
 class PhriEstimator(PhriSlave):
-    """Intention estimator: x̂_Hd = Wᵀ S(z), z = [f, x, ẋ] or a subset, along the interaction axis (eq. 12)."""
+    """Intention estimator: x̂_Hd = Wᵀ S(z) (eq. 12), z ⊆ [f, x, ẋ], or x̂_Hd = x − ŷ (limb observer), along the axis."""
 
-    description = "phri-cosim RBF neural-network human intention estimator, eqs. (10)-(12) (Ge, Li, He)"
+    description = "phri-cosim human intention estimator: RBF network, eqs. (10)-(12), or limb observer (Ge, Li, He)"
     author = "phri-cosim"
-    version = "0.1.0"
+    version = "0.2.0"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         origin = self.axis_parameters()
         self.network_file = ""
         self.inputs = ",".join(KNOWN_INPUTS)  # the paper's z = [f, x, ẋ]
+        self.x_hat_margin = 0.02  # m beyond the training intentions
+        self.adapt_gain, self.adapt_leak = 0.0, 0.0
         self.f = [0.0, 0.0]
         self.x = list(origin)
         self.x_dot = [0.0, 0.0]
         self.z = {"f": 0.0, "x": 0.0, "x_dot": 0.0}
         self.x_hat_Hd = 0.0
-        self.network: RBFNetwork | None = None
+        self.outside = 0.0
+        self.outside_fraction = 0.0
+        self.estimator: Estimator | None = None
         baked = Path(self.resources or "") / BAKED_NETWORK
         if self.resources and baked.is_file():
             # a network baked into the resources is the default: the FMU alone is enough in another tool
             self.network_file = BAKED_NETWORK
-            self.inputs = ",".join(RBFNetwork.load(baked).input_names)
+            self.inputs = ",".join(load_estimator_model(baked).input_names)
 
         self.discrete("string", "network_file", "parameter",
-                      "trained network (.npz); relative paths are looked up in the FMU's resources, then the working "
-                      "directory; empty: no network, the estimate is the current position",
+                      "trained model (.npz): an RBF network or a limb model; relative paths are looked up in the FMU's "
+                      "resources, then the working directory; empty: no model, the estimate is the current position",
                       get=lambda: self.network_file, set=lambda v: setattr(self, "network_file", str(v)))  # fmt: skip
-        self.discrete("string", "inputs", "parameter", "comma-separated network inputs, a subset of f,x,x_dot",
+        self.discrete("string", "inputs", "parameter", "comma-separated model inputs, a subset of f,x,x_dot "
+                      "(a limb model reads f,x)",
                       get=lambda: self.inputs, set=lambda v: setattr(self, "inputs", str(v)))  # fmt: skip
+        for name, unit, text in [
+            ("x_hat_margin", "m", "the estimate is bounded to the training intentions' range widened by this"),
+            ("adapt_gain", "1/s", "online adaptation of the network's weights, dW/dt = -adapt_gain r S(z) - "
+                                  "adapt_leak (W - W0), r = x_hat - x - f dx_hat/df; 0: off"),
+            ("adapt_leak", "1/s", "leakage of the adapted weights toward the trained ones"),
+        ]:  # fmt: skip
+            self.real(name, "parameter", unit, text, get=lambda n=name: getattr(self, n),
+                      set=lambda v, n=name: setattr(self, n, float(v)), minimum=0.0)  # fmt: skip
         self.vector("f", "input", "N", "interaction force", self.f)
         self.vector("x", "input", "m", "position of the interaction point", self.x)
         self.vector("x_dot", "input", "m/s", "velocity of the interaction point", self.x_dot)
         every_input = None
-        self.real("x_hat_Hd", "output", "m", "estimated intention along the axis, eq. (12)",
+        self.real("x_hat_Hd", "output", "m", "estimated intention along the axis, eq. (12) or the limb observer",
                   get=lambda: self.x_hat_Hd, depends_on=every_input)  # fmt: skip
         self.real("z_f", "output", "N", "network input: force along the axis", get=lambda: self.z["f"],
                   depends_on=["f[1]", "f[2]"])  # fmt: skip
@@ -57,6 +75,10 @@ class PhriEstimator(PhriSlave):
                   depends_on=["x[1]", "x[2]"])  # fmt: skip
         self.real("z_x_dot", "output", "m/s", "network input: velocity along the axis", get=lambda: self.z["x_dot"],
                   depends_on=["x_dot[1]", "x_dot[2]"])  # fmt: skip
+        self.real("outside", "output", "1", "1 while the model's inputs are outside its trained region, else 0",
+                  get=lambda: self.outside, depends_on=every_input)  # fmt: skip
+        self.real("outside_fraction", "output", "1", "fraction of the time so far with the inputs outside the "
+                  "trained region", get=lambda: self.outside_fraction, depends_on=every_input)  # fmt: skip
 
     def setup(self) -> None:
         self.axis = self.make_axis()
@@ -65,24 +87,41 @@ class PhriEstimator(PhriSlave):
         if not names or unknown:
             raise ValueError(f"inputs must be a comma-separated subset of {','.join(KNOWN_INPUTS)}, got {self.inputs!r}")
         self.input_names = names
-        self.network = RBFNetwork.load(self.resource_path(self.network_file), expect_inputs=names) if self.network_file else None
+        self.estimator = None
+        if self.network_file:
+            path = self.resource_path(self.network_file)
+            model = load_estimator_model(path)
+            if isinstance(model, RBFNetwork):
+                model = RBFNetwork.load(path, expect_inputs=names)  # refuses a network trained for other inputs
+            elif names != LimbModel.input_names:
+                raise ValueError(f"{path}: a limb model reads the inputs f,x; the estimator is configured for "
+                                 f"{','.join(names)}")  # fmt: skip
+            self.estimator = Estimator(model, self.x_hat_margin, self.adapt_gain, self.adapt_leak)
+        elif self.adapt_gain > 0.0:
+            raise ValueError("adapt_gain needs a network to adapt (network_file is empty)")
 
     def advance(self, t: float, h: float) -> None:
-        pass  # a static map: nothing to integrate
+        if self.estimator is not None:
+            self.estimator.commit(h)
 
     def compute_outputs(self) -> None:
         z = self.z
         z["f"] = self.axis.component(self.f)
         z["x"] = self.axis.coordinate(self.x)
         z["x_dot"] = self.axis.component(self.x_dot)
-        if self.network is None:
+        if self.estimator is None:
             self.x_hat_Hd = z["x"]
-        else:
-            self.x_hat_Hd = self.network.predict_one([z[n] for n in self.input_names])
+            return
+        self.x_hat_Hd = self.estimator.estimate(self.time, [z[n] for n in self.input_names])
+        self.outside = 1.0 if self.estimator.outside else 0.0
+        self.outside_fraction = self.estimator.outside_fraction
 
     def hidden_state(self) -> dict:
-        return {"network_file": self.network_file}
+        return {"network_file": self.network_file,
+                "estimator": None if self.estimator is None else self.estimator.state()}  # fmt: skip
 
     def restore_hidden_state(self, state: dict) -> None:
         if state["network_file"] != self.network_file:
             raise ValueError("the saved state belongs to an estimator with another network")
+        if self.estimator is not None and state.get("estimator") is not None:
+            self.estimator.restore(state["estimator"])

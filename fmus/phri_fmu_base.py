@@ -66,6 +66,7 @@ class PhriSlave(Fmi2Slave):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self._units: dict[str, str] = {}
+        self._minimum: dict[str, float] = {}
         self._depends: dict[str, Sequence[str] | None] = {}
         self._outputs_stale = True
         self._models_stale = True  # parameters changed since the models were built
@@ -85,11 +86,16 @@ class PhriSlave(Fmi2Slave):
         get: Callable[[], float],
         set: Callable[[float], None] | None = None,
         depends_on: Iterable[str] | None = (),
+        minimum: float | None = None,
     ) -> None:
         """Declare a Real port. Outputs with ``depends_on=()`` are state-like (initial exact, no feedthrough);
-        outputs that name their inputs (or ``None`` for all inputs) are feedthrough (initial calculated)."""
+        outputs that name their inputs (or ``None`` for all inputs) are feedthrough (initial calculated).
+        ``minimum`` is the least value a parameter takes (the model description's ``min``: hosts check it before
+        they set the value)."""
         if unit not in UNITS:
             raise ValueError(f"unit {unit!r} of {name} is not declared in UNITS")
+        if minimum is not None:
+            self._minimum[name] = float(minimum)
         kind = _CAUSALITY[causality]
         options: dict[str, Any] = {"causality": kind, "description": description}
         if causality == "parameter":
@@ -189,6 +195,11 @@ class PhriSlave(Fmi2Slave):
             if self._ready:  # variability fixed: the models would restart from scratch
                 self._report(f"setting {name}", f"ValueError: parameter {name} is fixed; it cannot change after "
                                                 f"initialisation")  # fmt: skip
+                return
+            minimum = self._minimum.get(name)
+            if minimum is not None and not value >= minimum:  # also NaN
+                self._report(f"setting {name}", f"ValueError: parameter {name} must be at least {minimum:g} (its "
+                                                f"declared min), got {value!r}")  # fmt: skip
                 return
             setter(value)
             self._models_stale = True
@@ -320,6 +331,9 @@ class PhriSlave(Fmi2Slave):
             real = element.find("Real")
             if unit and real is not None:
                 real.set("unit", unit)
+            minimum = self._minimum.get(element.get("name"))
+            if minimum is not None and real is not None:
+                real.set("min", repr(minimum))
 
         # UnitDefinitions go right after the CoSimulation element (schema order)
         used = sorted({u for u in self._units.values()})

@@ -42,15 +42,17 @@ class PhriHuman(PhriSlave):
         self.x_dot_contact = [0.0, 0.0]
         self.f_axis = 0.0
         self.x_axis = 0.0
+        self.x_dot_axis = 0.0
+        self.x_ddot_axis = 0.0
         self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot = human.Sine(0.0, 0.05, 2.0).evaluate(0.0)  # start values
 
         self._string("stiffness_law", "'paper_sine': K_H = scale·sin(offset + s/L)/L; 'constant': K_H = stiffness_constant")
-        self._scalar("length_unit", "m", "L, metres per paper length unit")
+        self._scalar("length_unit", "m", "L, metres per paper length unit", minimum=0.0)
         self._scalar("stiffness_offset", "1", "paper coordinate at s = 0")
-        self._scalar("stiffness_scale", "1", "factor on the stiffness law (a stiffer or softer person)")
-        self._scalar("stiffness_constant", "N/m", "K_H of the 'constant' law")
-        self._scalar("M_H", "kg", "inertia of the limb, eq. (8)")
-        self._scalar("C_H", "N.s/m", "damping of the limb, eq. (8)")
+        self._scalar("stiffness_scale", "1", "factor on the stiffness law (a stiffer or softer person)", minimum=0.0)
+        self._scalar("stiffness_constant", "N/m", "K_H of the 'constant' law", minimum=0.0)
+        self._scalar("M_H", "kg", "inertia of the limb, eq. (8)", minimum=0.0)
+        self._scalar("C_H", "N.s/m", "damping of the limb, eq. (8)", minimum=0.0)
         self._string("trajectory", "'sines': offset + sum of sines; 'table': CSV file trajectory_file")
         self._scalar("x_Hd_offset", "m", "offset of the intention along the axis")
         self.vector("x_Hd_amplitude", "parameter", "m", "amplitude of each sine term", self.x_Hd_amplitude)
@@ -67,6 +69,12 @@ class PhriHuman(PhriSlave):
                   get=lambda: self.f_axis, depends_on=feedthrough)  # fmt: skip
         self.real("x_axis", "output", "m", "the arm's position along the axis, s", get=lambda: self.x_axis,
                   depends_on=["x[1]", "x[2]"])  # fmt: skip
+        # the velocity and acceleration the force was computed with, along the axis: what identifying the limb's
+        # M_H and C_H from training data needs (the fit's 'model: limb')
+        self.real("x_dot_axis", "output", "m/s", "the arm's velocity along the axis", get=lambda: self.x_dot_axis,
+                  depends_on=["x_dot[1]", "x_dot[2]"])  # fmt: skip
+        self.real("x_ddot_axis", "output", "m/s2", "the arm's acceleration along the axis",
+                  get=lambda: self.x_ddot_axis, depends_on=["x_ddot[1]", "x_ddot[2]"])  # fmt: skip
         # the position and velocity the force was computed at: a force sensor and an encoder sampled together.
         # A master that delays feedthrough (Jacobi) then still hands the estimator a consistent (f, x) pair.
         self.vector("x_contact", "output", "m", "the position the force f was computed at", self.x_contact,
@@ -81,9 +89,9 @@ class PhriHuman(PhriSlave):
         """M_H (kg) and C_H (N s/m) by default: the paper's simulation keeps the spring only."""
         return 0.0, 0.0
 
-    def _scalar(self, name: str, unit: str, text: str) -> None:
+    def _scalar(self, name: str, unit: str, text: str, minimum: float | None = None) -> None:
         self.real(name, "parameter", unit, text, get=lambda: getattr(self, name),
-                  set=lambda v: setattr(self, name, float(v)))  # fmt: skip
+                  set=lambda v: setattr(self, name, float(v)), minimum=minimum)  # fmt: skip
 
     def _string(self, name: str, text: str) -> None:
         self.discrete("string", name, "parameter", text, get=lambda: getattr(self, name),
@@ -116,10 +124,12 @@ class PhriHuman(PhriSlave):
         self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot = self.limb.trajectory.evaluate(self.time)
         s = self.axis.coordinate(self.x)
         self.x_axis = s
+        self.x_dot_axis = self.axis.component(self.x_dot)
+        self.x_ddot_axis = self.axis.component(self.x_ddot)
         self.x_contact[:] = self.x
         self.x_dot_contact[:] = self.x_dot
         self.f_axis = human.interaction_force(
-            s, self.axis.component(self.x_dot), self.axis.component(self.x_ddot),
+            s, self.x_dot_axis, self.x_ddot_axis,
             self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot, self.limb.stiffness(s), self.M_H, self.C_H,
         )  # fmt: skip
         if not math.isfinite(self.f_axis):

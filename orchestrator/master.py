@@ -208,6 +208,8 @@ class _Port:
     type: str
     causality: str
     variability: str
+    minimum: float | None = None  # the model description's min and max (FMI: inclusive), None when not declared
+    maximum: float | None = None
 
 
 class Instance:
@@ -215,8 +217,8 @@ class Instance:
 
     def __init__(self, name: str, path: Path, md: Any) -> None:
         self.name, self.path, self.md = name, Path(path), md
-        self.ports = {v.name: _Port(v.name, v.valueReference, v.type, v.causality, v.variability)
-                      for v in md.modelVariables}  # fmt: skip
+        self.ports = {v.name: _Port(v.name, v.valueReference, v.type, v.causality, v.variability,
+                                    _bound(v.min), _bound(v.max)) for v in md.modelVariables}  # fmt: skip
         self.feedthrough_inputs = self._feedthrough_inputs(md)
         self.slave: FMU2Slave | None = None
         self.directory: str | None = None
@@ -377,6 +379,10 @@ class Master:
                     if converted is None:
                         problems.append(f"{where}: '{element}' is {port.type}, not {type(element_value).__name__} "
                                         f"{quote(element_value)}")  # fmt: skip
+                        continue
+                    if port.type in ("Real", "Integer") and not _within(converted, port.minimum, port.maximum):
+                        problems.append(f"{where}: '{element}' must be {_range_text(port)} (the FMU's declared "
+                                        f"range), not {quote(converted)}")  # fmt: skip
                         continue
                     low, high = limits.FMI_INTEGER
                     if port.type == "Integer" and not low <= converted <= high:
@@ -671,6 +677,27 @@ def port_differences(reference: Any, candidate: Any) -> list[str]:
 
 def _a(word: str) -> str:
     return f"an {word}" if word[0] in "aeiou" else f"a {word}"
+
+
+def _bound(value: Any) -> float | None:
+    """A min or max attribute of the model description as a number (None when absent or not a number)."""
+    try:
+        bound = float(value)
+    except (TypeError, ValueError):
+        return None
+    return bound if math.isfinite(bound) else None
+
+
+def _within(value: float, minimum: float | None, maximum: float | None) -> bool:
+    return (minimum is None or value >= minimum) and (maximum is None or value <= maximum)
+
+
+def _range_text(port: _Port) -> str:
+    if port.maximum is None:
+        return f"at least {port.minimum:g}"
+    if port.minimum is None:
+        return f"at most {port.maximum:g}"
+    return f"from {port.minimum:g} to {port.maximum:g}"
 
 
 def _expand(variable: str, value: Any, ports: dict[str, _Port]) -> list[tuple[str, Any]] | None:

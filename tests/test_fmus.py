@@ -383,3 +383,87 @@ def test_a_fixed_parameter_cannot_change_after_initialisation(fmu_paths, open_sl
     assert "parameter m1 is fixed; it cannot change after initialisation" in capfd.readouterr().out
     with pytest.raises(FMICallException):
         slave.step(0.0, H)
+
+
+@pytest.fixture(scope="module")
+def limb_model_file(tmp_path_factory):
+    """A limb model of the paper's stiffness with M_H = 0.05 kg, C_H = 0.3 N s/m (identified from exact data)."""
+    from components.limb_identification import identify_limb
+
+    t = np.arange(0.0, 20.0, 5e-3)
+    x_Hd = 0.05 * np.sin(2.0 * t) + 0.02 * np.sin(0.7 * t + 1.0)
+    s = 0.7 * x_Hd + 0.015 * np.sin(5.3 * t)
+    d = lambda v: np.gradient(v, t, edge_order=2)  # noqa: E731
+    stiffness = human.PaperSineStiffness()
+    f = 0.05 * d(d(s - x_Hd)) + 0.3 * d(s - x_Hd) + np.array([stiffness(v) for v in s]) * (s - x_Hd)
+    model = identify_limb(f, s, d(s), d(d(s)), x_Hd, d(x_Hd), d(d(x_Hd)))
+    return model.save(tmp_path_factory.mktemp("limb") / "limb.npz")
+
+
+def _feed_estimator(slave, samples):
+    """Set (f, s) along the axis, read x̂ and the outside flag, step; per sample."""
+    out = []
+    for k, (force, s) in enumerate(samples):
+        point = AXIS.point(s)
+        slave.set_many({"f[1]": force * AXIS.direction[0], "f[2]": force * AXIS.direction[1],
+                        "x[1]": point[0], "x[2]": point[1]})  # fmt: skip
+        out.append(tuple(slave.get("x_hat_Hd", "outside", "outside_fraction")))
+        slave.step(k * H, H)
+    return out
+
+
+def test_estimator_runs_the_limb_observer_with_a_limb_model_file(fmu_paths, open_slave, limb_model_file):
+    from components.estimation import Estimator
+    from components.limb_model import LimbModel
+
+    rng = np.random.default_rng(4)
+    samples = list(zip(0.05 * np.sin(np.arange(500) * 0.01) + 0.01 * rng.standard_normal(500),
+                       0.03 * np.sin(np.arange(500) * 0.004)))  # fmt: skip
+    slave = open_slave(fmu_paths["estimator"], "est").initialize({"network_file": str(limb_model_file),
+                                                                  "inputs": "f,x"})  # fmt: skip
+    got = [row[0] for row in _feed_estimator(slave, samples)]
+    reference = Estimator(LimbModel.load(limb_model_file))
+    expected = []
+    for k, (force, s) in enumerate(samples):
+        expected.append(reference.estimate(k * H, (force, s)))
+        reference.commit(H)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-15)
+
+
+def test_estimator_state_carries_the_observer_and_the_adapted_weights(fmu_paths, open_slave, limb_model_file,
+                                                                      network_file):  # fmt: skip
+    rng = np.random.default_rng(5)
+    samples = list(zip(0.2 * rng.standard_normal(300), 0.05 * rng.uniform(-1, 1, 300)))
+    for parameters in ({"network_file": str(limb_model_file), "inputs": "f,x"},
+                       {"network_file": str(network_file), "inputs": "f,x", "adapt_gain": 300.0}):  # fmt: skip
+        slave = open_slave(fmu_paths["estimator"], "est").initialize(parameters)
+        _feed_estimator(slave, samples[:100])
+        saved = slave.fmu.getFMUstate()
+        first = _feed_estimator(slave, samples[100:])
+        slave.fmu.setFMUstate(saved)
+        second = _feed_estimator(slave, samples[100:])
+        assert first == second
+
+
+def test_the_estimate_is_bounded_and_time_outside_is_reported(fmu_paths, open_slave, network_file, tmp_path):
+    trained = RBFNetwork.load(network_file)
+    wild = RBFNetwork(trained.input_names, trained.input_low, trained.input_high, trained.centres, trained.widths,
+                      tuple(50.0 * w for w in trained.weights), None, (-0.05, 0.05)).save(tmp_path / "wild.npz")
+    slave = open_slave(fmu_paths["estimator"], "est").initialize({"network_file": str(wild), "inputs": "f,x",
+                                                                  "x_hat_margin": 0.01})  # fmt: skip
+    # f = -0.7 N lies just beyond the trained forces, where this network gives metres
+    rows = _feed_estimator(slave, [(0.0, 0.0)] * 60 + [(-0.7, 0.0)] * 40)
+    x_hat = [r[0] for r in rows]
+    assert all(abs(v) <= 0.06 + 1e-15 for v in x_hat)
+    assert x_hat[-1] == pytest.approx(0.06, abs=1e-15)  # eq. (12) alone gives 2.9 m here: held at the bound
+    assert rows[0][1] == 0.0 and rows[-1][1] == 1.0
+    assert rows[-1][2] == pytest.approx(39 / 99)  # 39 of the 99 steps taken so far were outside
+
+
+def test_a_parameter_below_its_declared_minimum_is_refused(fmu_paths, open_slave, capfd):
+    description = read_model_description(str(fmu_paths["estimator"]))
+    declared = {v.name: v.min for v in description.modelVariables}
+    assert declared["adapt_gain"] == "0.0" and declared["x_hat_margin"] == "0.0"
+    slave = open_slave(fmu_paths["estimator"], "est").initialize({"adapt_gain": -1.0})
+    assert math.isnan(slave.get("x_hat_Hd")[0])
+    assert "parameter adapt_gain must be at least 0 (its declared min), got -1.0" in capfd.readouterr().out

@@ -141,7 +141,7 @@ def test_a_swap_whose_ports_differ_is_refused_with_the_differences(tmp_path):
     assert completed.returncode == 2, completed.stdout
     line = completed.stderr.strip().splitlines()[0]
     assert "fmus.human: PhriArm.fmu cannot replace PhriHuman.fmu:" in line
-    assert "missing outputs f_axis, x_axis, x_contact[1] and 6 more" in line
+    assert "missing outputs f_axis, x_axis, x_dot_axis and 8 more" in line
     assert "inputs, not outputs f[1], f[2]" in line and "outputs, not inputs x[1], x[2], x_dot[1] and 3 more" in line
     assert len(line) < 300 and "Traceback" not in completed.stderr
 
