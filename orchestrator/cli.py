@@ -344,31 +344,37 @@ HANDLERS = {"init": _init_command, "run": _run_command, "check": _check_command,
 
 def summary(outcome) -> str:
     """The table printed at the end of a run."""
+    from .pipeline import fit_summary
+
     lines = [f"results in {outcome.out}", "", f"{'phase':<22} {'run':<16} {'steps':>8} {'wall s':>8} {'steps/s':>9}  status"]
     for phase in outcome.phases:
         if phase.kind == "fit":
             fit = phase.fit
-            lines.append(f"{phase.name:<22} {'(fit)':<16} {fit['samples']:>8} {'':>8} {'':>9}  "
-                         f"{fit['method']}, {fit['nodes']} nodes, {fit['epochs']} epoch(s), MSE {fit['mse']:.3g}")
+            lines.append(f"{phase.name:<22} {'(fit)':<16} {fit['samples']:>8} {'':>8} {'':>9}  {fit_summary(fit)}")
             continue
         for run_name, result in phase.runs.items():
             rate = result.steps / result.wall_time if result.wall_time > 0 else float("nan")
             status = "complete" if result.complete else f"INCOMPLETE: {one_line(str(result.fault), 160)}"
             lines.append(f"{phase.name:<22} {run_name or '-':<16} {result.steps:>8} {result.wall_time:>8.2f} "
                          f"{rate:>9.0f}  {status}")  # fmt: skip
+    from .metrics import TABLE_ROWS, reductions, safety_line, table_columns
+
     metrics = outcome.metrics
-    keys = [k for k in ("impedance", "proposed", "proposed_adaptive") if k in metrics]
-    if keys:
+    columns = table_columns(metrics)
+    if columns:
+        width = max(19, 2 + max(len(title) for title, _ in columns))
         lines += ["", f"metrics over t in [{metrics['window'][0]:g}, {metrics['window'][1]:g}] s",
-                  f"{'':<18}" + "".join(f"{k:>19}" for k in keys)]  # fmt: skip
+                  f"{'':<20}" + "".join(f"{title:>{width}}" for title, _ in columns)]  # fmt: skip
         units = metrics.get("units", {})
-        for name in ("rms_force", "peak_force", "lag_deg", "tracking_rmse", "estimation_rmse", "human_work"):
-            cells = [metrics[k].get(name) for k in keys]
+        for name in TABLE_ROWS:
+            cells = [values.get(name) for _, values in columns]
             if all(c is None for c in cells):
                 continue
-            lines.append(f"{name + ' (' + units.get(name, '?') + ')':<18}" + "".join(
-                f"{'':>19}" if c is None else f"{c:>19.4g}" for c in cells))  # the numbers of metrics.json
-        for label in ("force_reduction", "force_reduction_adaptive"):
-            if label in metrics:
-                lines.append(f"{label}: {metrics[label]:.4f}")
+            lines.append(f"{name + ' (' + units.get(name, '?') + ')':<20}" + "".join(
+                f"{'':>{width}}" if c is None else f"{c:>{width}.4g}" for c in cells))  # the numbers of metrics.json
+        for label, value in reductions(metrics):
+            lines.append(f"{label}: {value:.4f}")
+    line = safety_line(metrics)
+    if line is not None:
+        lines.append(line)
     return "\n".join(lines)

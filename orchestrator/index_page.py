@@ -7,9 +7,10 @@ from html import escape
 from pathlib import Path
 from typing import Any
 
-PHASE_KEYS = (("impedance", "impedance control"), ("proposed", "proposed method"),
-              ("proposed_adaptive", "proposed method, adaptive law"))  # fmt: skip
-ROWS = ("rms_force", "peak_force", "lag_deg", "tracking_rmse", "estimation_rmse", "human_work")
+from .metrics import TABLE_ROWS, reductions, safety_line, table_columns
+
+TITLES = {"impedance": "impedance control", "proposed": "proposed method",
+          "proposed_adaptive": "proposed method, adaptive law"}  # fmt: skip
 CSS = """body{font-family:system-ui,sans-serif;margin:2em auto;max-width:60em;color:#222;line-height:1.4}
 h1{font-size:1.5em}h2{font-size:1.15em;margin-top:1.6em;border-bottom:1px solid #ccc}
 table{border-collapse:collapse;margin:.5em 0}th,td{padding:.25em .8em;border-bottom:1px solid #e4e4e4}
@@ -32,29 +33,38 @@ def page(scenario: Any, outcome_phases: list, metrics: dict[str, Any], figures: 
         parts.append("<p class='good'>Complete: every phase ran to its stop time.</p>")
     else:
         parts.append(f"<p class='bad'>Incomplete: {escape(str(fault))}. The records up to that point are kept.</p>")
-    shown = [(key, title) for key, title in PHASE_KEYS if key in metrics]
-    if shown:
+    columns = table_columns(metrics)
+    if columns:
         units = metrics.get("units", {})
         window = metrics.get("window", ["", ""])
         parts.append(f"<h2>Metrics over t in [{_number(window[0])}, {_number(window[1])}] s</h2><table><tr><th></th>"
-                     + "".join(f"<th>{escape(title)}<br><small>phase {escape(metrics[key]['phase'])}</small></th>"
-                               for key, title in shown) + "</tr>")  # fmt: skip
-        for name in ROWS:
-            cells = [metrics[key].get(name) for key, _ in shown]
+                     + "".join(f"<th>{escape(TITLES.get(key, key))}<br><small>phase {escape(values['phase'])}</small></th>"
+                               for key, values in columns) + "</tr>")  # fmt: skip
+        for name in TABLE_ROWS:
+            cells = [values.get(name) for _, values in columns]
             if all(c is None for c in cells):
                 continue
             parts.append(f"<tr><th>{escape(name)} ({escape(units.get(name, ''))})</th>"
                          + "".join(f"<td class='n'>{'' if c is None else _number(c)}</td>" for c in cells) + "</tr>")
         parts.append("</table>")
-        for label in ("force_reduction", "force_reduction_adaptive"):
-            if label in metrics:
-                parts.append(f"<p><b>{escape(label)}</b>: {metrics[label]:.4f} (1 − rms force of the proposed method "
-                             "over the impedance control's)</p>")  # fmt: skip
+        for label, value in reductions(metrics):
+            parts.append(f"<p><b>{escape(label)}</b>: {value:.4f} (1 − rms force of the proposed method over the "
+                         "impedance control's)</p>")  # fmt: skip
+    line = safety_line(metrics)
+    if line is not None:
+        parts.append(f"<p class='{'good' if metrics['safety']['within_limits'] else 'bad'}'>{escape(line)}</p>")
     fits = metrics.get("fit", {})
     for name, fit in fits.items():
-        parts.append(f"<h2>Fit '{escape(name)}'</h2><p>{fit['nodes']} nodes on inputs {escape(', '.join(fit['inputs']))}"
-                     f", {fit['samples']:,} samples from {len(fit['runs'])} run(s), {escape(fit['method'])}: MSE "
-                     f"{fit['mse']:.3g} m², RMSE {1e3 * fit['rmse']:.3g} mm. Network: <a href='{escape(fit['network'])}'>"
+        if fit.get("model") == "limb":
+            what = (f"limb model of eq. (8) identified from {fit['samples']:,} samples of {len(fit['runs'])} run(s), "
+                    f"{escape(fit['method'])}: M_H {fit['M_H']:.4g} kg, C_H {fit['C_H']:.4g} N s/m, K_H(x) "
+                    f"{fit['K_H_range'][0]:.4g} to {fit['K_H_range'][1]:.4g} N/m ({fit['nodes']} nodes); the force "
+                    f"residual is {100 * fit['relative_force_residual']:.3g} % of the rms force. Model")
+        else:
+            what = (f"{fit['nodes']} nodes on inputs {escape(', '.join(fit['inputs']))}, {fit['samples']:,} samples "
+                    f"from {len(fit['runs'])} run(s), {escape(fit['method'])}: MSE {fit['mse']:.3g} m², RMSE "
+                    f"{1e3 * fit['rmse']:.3g} mm. Network")
+        parts.append(f"<h2>Fit '{escape(name)}'</h2><p>{what}: <a href='{escape(fit['network'])}'>"
                      f"<code>{escape(fit['network'])}</code></a></p>")  # fmt: skip
     if figures:
         parts.append("<h2>Figures</h2>")

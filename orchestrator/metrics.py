@@ -66,14 +66,17 @@ def human_work(time: np.ndarray, force: np.ndarray, velocity: np.ndarray) -> flo
 def phase_metrics(
     time: np.ndarray, force: np.ndarray, position: np.ndarray, velocity: np.ndarray, intention: np.ndarray,
     window: tuple[float, float], omega: float | None = None, estimate: np.ndarray | None = None,
+    outside: np.ndarray | None = None,
 ) -> dict[str, float]:  # fmt: skip
-    """rms_force, peak_force, lag_deg, tracking_rmse, human_work (and estimation_rmse given an estimate)."""
+    """rms_force, peak_force, peak_power, lag_deg, tracking_rmse, human_work (and estimation_rmse given an estimate,
+    outside_fraction given the estimator's outside flag)."""
     mask = window_mask(time, window)
     t = time[mask]
     omega = dominant_frequency(t, intention[mask]) if omega is None else omega
     result = {
         "rms_force": rms(force[mask]),
         "peak_force": float(np.max(np.abs(force[mask]))),
+        "peak_power": float(np.max(np.abs(force[mask] * velocity[mask]))),
         "lag_deg": lag_degrees(t, intention[mask], position[mask], omega),
         "tracking_rmse": rms(position[mask] - intention[mask]),
         "human_work": human_work(t, force[mask], velocity[mask]),
@@ -81,13 +84,31 @@ def phase_metrics(
     }
     if estimate is not None:
         result["estimation_rmse"] = rms(estimate[mask] - intention[mask])
+    if outside is not None:
+        result["outside_fraction"] = float(np.mean(outside[mask] > 0.5))
     return result
+
+
+def safety(time: np.ndarray, force: np.ndarray, velocity: np.ndarray, max_force: float, max_power: float
+           ) -> dict[str, float | bool]:  # fmt: skip
+    """The power-and-force-limiting check of a whole run (after ISO/TS 15066): the peak |f| and the peak |f ẋ|
+    (the power exchanged with the human), when they happen, and whether both stay within the limits."""
+    if len(time) == 0:
+        return {"peak_force": 0.0, "peak_power": 0.0, "within_limits": True}
+    power = np.abs(force * velocity)
+    i_f, i_p = int(np.argmax(np.abs(force))), int(np.argmax(power))
+    peak_force, peak_power = float(abs(force[i_f])), float(power[i_p])
+    return {"peak_force": peak_force, "peak_force_time": float(time[i_f]), "peak_power": peak_power,
+            "peak_power_time": float(time[i_p]),
+            "within_limits": bool(peak_force <= max_force and peak_power <= max_power)}  # fmt: skip
 
 
 #: the unit each metric is reported in (metrics.json, the console, sweep.csv) and its factor from the SI value
 #: :func:`phase_metrics` computes
 REPORTED_UNITS: dict[str, tuple[str, float]] = {
-    "rms_force": ("N", 1.0), "peak_force": ("N", 1.0), "lag_deg": ("deg", 1.0), "tracking_rmse": ("mm", 1e3),
+    "rms_force": ("N", 1.0), "peak_force": ("N", 1.0), "peak_power": ("W", 1.0), "lag_deg": ("deg", 1.0),
+    "tracking_rmse": ("mm", 1e3), "outside_fraction": ("1", 1.0), "peak_force_time": ("s", 1.0),
+    "peak_power_time": ("s", 1.0), "max_force": ("N", 1.0), "max_power": ("W", 1.0),
     "estimation_rmse": ("mm", 1e3), "human_work": ("mJ", 1e3), "omega": ("rad/s", 1.0),
     "force_reduction": ("1", 1.0), "force_reduction_adaptive": ("1", 1.0),
 }  # fmt: skip
@@ -101,3 +122,38 @@ def reported(values: dict[str, float]) -> dict[str, float]:
 def force_reduction(impedance_rms: float, proposed_rms: float) -> float:
     """1 − rms_force(proposed) / rms_force(impedance)."""
     return 1.0 - proposed_rms / impedance_rms
+
+
+#: the rows of the metrics tables (console, index.html), in order
+TABLE_ROWS = ("rms_force", "peak_force", "peak_power", "lag_deg", "tracking_rmse", "estimation_rmse", "outside_fraction",
+              "human_work")  # fmt: skip
+
+
+def table_columns(content: dict) -> list[tuple[str, dict]]:
+    """The columns of a metrics table from metrics.json's content: (heading, that phase's metrics), the report's
+    phases first, then each further case's impedance and proposed phases."""
+    columns = [(key, content[key]) for key in ("impedance", "proposed", "proposed_adaptive") if key in content]
+    for case, pair in content.get("cases", {}).items():
+        columns += [(f"{case}: {key}", pair[key]) for key in ("impedance", "proposed") if key in pair]
+    return columns
+
+
+def reductions(content: dict) -> list[tuple[str, float]]:
+    """(label, value) of every force reduction in metrics.json's content."""
+    found = [(label, content[label]) for label in ("force_reduction", "force_reduction_adaptive") if label in content]
+    found += [(f"force_reduction ({case})", pair["force_reduction"]) for case, pair in content.get("cases", {}).items()
+              if "force_reduction" in pair]  # fmt: skip
+    return found
+
+
+def safety_line(content: dict) -> str | None:
+    """One line on the safety check of every run, or None without one."""
+    check = content.get("safety")
+    if not check or not check["runs"]:
+        return None
+    peak_force = max(check["runs"].items(), key=lambda item: item[1]["peak_force"])
+    peak_power = max(check["runs"].items(), key=lambda item: item[1]["peak_power"])
+    verdict = "within the limits" if check["within_limits"] else "OVER THE LIMITS"
+    return (f"safety, every run from its start: peak force {peak_force[1]['peak_force']:.4g} N ({peak_force[0]}) of "
+            f"{check['max_force']:g} N, peak power {peak_power[1]['peak_power']:.4g} W ({peak_power[0]}) of "
+            f"{check['max_power']:g} W: {verdict}")

@@ -10,8 +10,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from components import rbf_training
-from components.rbf import NetworkFileError, RBFNetwork
+from components import limb_identification, rbf_training
+from components.limb_model import load_estimator_model
+from components.rbf import NetworkFileError
 
 from . import metrics as metric_functions
 from . import plots
@@ -98,7 +99,7 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
             path, inputs = networks[phase.network_from]
             network = (phase.network_instance, path, inputs)
         elif phase.network_file is not None:
-            inputs = RBFNetwork.load(phase.network_file).input_names
+            inputs = load_estimator_model(phase.network_file).input_names
             network = (phase.network_instance, phase.network_file, inputs)
         for run in phase.runs:
             system = System(
@@ -113,7 +114,7 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
 
 
 def planned_networks(scenario: Scenario, out: Path) -> dict[str, tuple[Path, tuple]]:
-    return {p.name: (resolved(Path(out) / f"{p.name}.npz"), tuple(p.inputs)) for p in scenario.phases
+    return {p.name: (resolved(Path(out) / f"{p.name}.npz"), p.estimator_inputs) for p in scenario.phases
             if isinstance(p, FitPhase)}  # fmt: skip
 
 
@@ -149,7 +150,10 @@ def _check_network_files(system: System, planned: set[Path]) -> None:
         where = f"parameters of '{instance}': network_file"
         _check_size(Path(network), where)
         try:
-            RBFNetwork.load(network, expect_inputs=expect)
+            model = load_estimator_model(network)
+            if expect is not None and model.input_names != expect:
+                raise NetworkFileError(f"{network}: network trained for inputs {list(model.input_names)}, but the "
+                                       f"estimator is configured for {list(expect)}")  # fmt: skip
         except NetworkFileError as error:
             raise SetupError([f"{where}: {error}"]) from None
 
@@ -262,8 +266,8 @@ def _run_phases(scenario: Scenario, folder: OutputFolder, progress: Callable[[in
         outcome.network, outcome.fit = fit(phase, outcomes, folder.path(f"{phase.name}.npz"), scenario)
         outcome.files += [outcome.network, write_json(folder.path(f"{phase.name}.json"), outcome.fit)]
         if verbose is not None:
-            verbose(f"phase {phase.name}: a network of {outcome.fit['nodes']} nodes on {outcome.fit['samples']:,} "
-                    f"samples, MSE {outcome.fit['mse']:.3g} m², {time.perf_counter() - fit_started:.1f} s")
+            verbose(f"phase {phase.name}: {fit_summary(outcome.fit)}, {outcome.fit['samples']:,} samples, "
+                    f"{time.perf_counter() - fit_started:.1f} s")
         done.add(phase.name)
         remaining.remove(phase)
 
@@ -322,19 +326,24 @@ def _column(results: dict[str, RunResult], signal: Signal) -> dict[str, np.ndarr
 
 def fit(phase: FitPhase, outcomes: dict[str, PhaseOutcome], path: Path, scenario: Scenario
         ) -> tuple[Path, dict[str, Any]]:  # fmt: skip
-    """Train the network on the records of the data phases and save it; report what the training reached."""
-    inputs, targets, runs = [], [], []
+    """Train the network (or identify the limb model) on the records of the data phases and save it; report what
+    the training reached."""
+    columns: dict[str, list[np.ndarray]] = {key: [] for key, _ in phase.signals}
+    runs = []
     for data_phase in phase.data:
         for run_name, result in outcomes[data_phase].runs.items():
-            missing = [str(s) for s in (*phase.inputs.values(), phase.target) if str(s) not in result.names]
+            missing = [str(s) for _, s in phase.signals if str(s) not in result.names]
             if missing:
                 raise ValueError(f"{scenario.path}: phases.{phase.name}: signal(s) {', '.join(missing)} are not "
                                  f"recorded (add them to 'record')")  # fmt: skip
             keep = np.nonzero(result.time >= scenario.start + phase.skip - 1e-12)[0][::phase.decimate]
-            inputs.append(np.column_stack([result.column(str(s))[keep] for s in phase.inputs.values()]))
-            targets.append(result.column(str(phase.target))[keep])
+            for key, signal in phase.signals:
+                columns[key].append(result.column(str(signal))[keep])
             runs.append(run_file_stem(data_phase, run_name))
-    Z, y = np.vstack(inputs), np.concatenate(targets)
+    data = {key: np.concatenate(parts) for key, parts in columns.items()}
+    if phase.model == "limb":
+        return path, _fit_limb(phase, data, path, runs)
+    Z, y = np.column_stack([data[f"inputs.{k}"] for k in phase.inputs]), data["target"]
     network = rbf_training.grid_for_data(tuple(phase.inputs), Z, phase.nodes_per_input, phase.width_scale,
                                          phase.margin)  # fmt: skip
     if phase.method == "least_squares":
@@ -344,25 +353,89 @@ def fit(phase: FitPhase, outcomes: dict[str, PhaseOutcome], path: Path, scenario
     network.save(path)
     report = network.report
     return path, {
-        "network": path.name, "inputs": list(phase.inputs), "target": str(phase.target), "runs": runs,
-        "samples": report.samples, "nodes": network.nodes, "method": report.method, "epochs": report.epochs,
-        "mse": report.mse, "rmse": float(np.sqrt(report.mse)), "target_mse": report.target_mse,
-        "converged": report.converged, "ridge": report.ridge,
+        "model": "network", "network": path.name, "inputs": list(phase.inputs), "target": str(phase.target),
+        "runs": runs, "samples": report.samples, "nodes": network.nodes, "method": report.method,
+        "epochs": report.epochs, "mse": report.mse, "rmse": float(np.sqrt(report.mse)),
+        "target_mse": report.target_mse, "converged": report.converged, "ridge": report.ridge,
         "input_range": {n: [float(lo), float(hi)] for n, lo, hi in
                         zip(phase.inputs, network.input_low, network.input_high)},
+        "output_range": list(network.output_range),
+    }  # fmt: skip
+
+
+def fit_summary(record: dict[str, Any]) -> str:
+    """One line on what a fit reached (its record in metrics.json)."""
+    if record.get("model") == "limb":
+        low, high = record["K_H_range"]
+        return (f"limb model: M_H {record['M_H']:.4g} kg, C_H {record['C_H']:.4g} N s/m, K_H {low:.4g}-{high:.4g} N/m, "
+                f"force residual {100 * record['relative_force_residual']:.2g} %")
+    return f"{record['method']}, {record['nodes']} nodes, {record['epochs']} epoch(s), MSE {record['mse']:.3g} m²"
+
+
+def _fit_limb(phase: FitPhase, data: dict[str, np.ndarray], path: Path, runs: list[str]) -> dict[str, Any]:
+    """Identify M_H, C_H and K_H(x) of eq. (8) (components.limb_identification) and save the limb model."""
+    model = limb_identification.identify_limb(
+        data["inputs.f"], data["inputs.x"], data["inputs.x_dot"], data["inputs.x_ddot"], data["target"],
+        data["target_derivatives[1]"], data["target_derivatives[2]"],
+        phase.nodes_per_input, phase.width_scale, phase.margin, phase.ridge,
+    )  # fmt: skip
+    model.save(path)
+    report = model.report
+    return {
+        "model": "limb", "network": path.name, "inputs": list(phase.estimator_inputs), "target": str(phase.target),
+        "runs": runs, "samples": report["samples"], "nodes": report["nodes"], "method": report["method"],
+        "ridge": report["ridge"],
+        "M_H": model.M_H, "C_H": model.C_H, "K_H_range": report["K_H_range"], "stiffness_floor": model.stiffness_floor,
+        "rms_force_residual": report["rms_force_residual"],
+        "relative_force_residual": report["relative_force_residual"],
+        "input_range": {"x": list(model.x_range)}, "output_range": list(model.output_range),
     }  # fmt: skip
 
 
 def _signals(scenario: Scenario, result: RunResult, with_estimate: bool) -> dict[str, np.ndarray]:
     spec = scenario.metrics
     signals = {key: result.column(str(getattr(spec, key))) for key in ("force", "position", "velocity", "intention")}
-    if with_estimate and spec.estimate is not None and str(spec.estimate) in result.names:
-        signals["estimate"] = result.column(str(spec.estimate))
+    for key in ("estimate", "outside"):
+        signal = getattr(spec, key)
+        if with_estimate and signal is not None and str(signal) in result.names:
+            signals[key] = result.column(str(signal))
     return signals
 
 
+def _phase_metrics(scenario: Scenario, outcomes: dict[str, PhaseOutcome], phase_name: str | None,
+                   with_estimate: bool) -> dict[str, Any] | None:  # fmt: skip
+    """The metrics of a phase's (first) run over the window, in the reported units; None if it did not complete."""
+    outcome = outcomes.get(phase_name) if phase_name else None
+    if outcome is None or not outcome.runs:
+        return None
+    result = next(iter(outcome.runs.values()))
+    if not result.complete:
+        return None
+    spec = scenario.metrics
+    signals = _signals(scenario, result, with_estimate)
+    return {"phase": phase_name, **metric_functions.reported(metric_functions.phase_metrics(
+        result.time, signals["force"], signals["position"], signals["velocity"], signals["intention"],
+        spec.window, spec.omega, signals.get("estimate"), signals.get("outside")))}  # fmt: skip
+
+
+def _safety(scenario: Scenario, outcomes: dict[str, PhaseOutcome]) -> dict[str, Any]:
+    """Peak force and power of every run, from start to its end (or its fault), against the scenario's limits."""
+    spec = scenario.metrics
+    runs = {}
+    for outcome in outcomes.values():
+        for run_name, result in outcome.runs.items():
+            if str(spec.force) not in result.names or str(spec.velocity) not in result.names:
+                continue
+            checked = metric_functions.safety(result.time, result.column(str(spec.force)),
+                                              result.column(str(spec.velocity)), spec.max_force, spec.max_power)
+            runs[run_file_stem(outcome.name, run_name)] = {**checked, "complete": result.complete}
+    return {"max_force": spec.max_force, "max_power": spec.max_power, "runs": runs,
+            "within_limits": all(r["within_limits"] for r in runs.values())}  # fmt: skip
+
+
 def scenario_metrics(scenario: Scenario, outcomes: dict[str, PhaseOutcome], complete: bool) -> dict[str, Any]:
-    """metrics.json: the report's phases measured over the window, and the force reduction."""
+    """metrics.json: the report's phases measured over the window, the force reduction, the report's further cases
+    alike, the safety check of every run, and the fits."""
     content: dict[str, Any] = {"scenario": scenario.name, "complete": complete}
     spec = scenario.metrics
     if spec is not None:
@@ -371,24 +444,29 @@ def scenario_metrics(scenario: Scenario, outcomes: dict[str, PhaseOutcome], comp
     report = scenario.report
     for key, phase_name in (("impedance", report.impedance), ("proposed", report.proposed),
                             ("proposed_adaptive", report.proposed_adaptive)):  # fmt: skip
-        outcome = outcomes.get(phase_name) if phase_name else None
-        if outcome is None or not outcome.runs:
-            continue
-        result = next(iter(outcome.runs.values()))
-        if not result.complete:
-            continue
-        signals = _signals(scenario, result, with_estimate=key != "impedance")
-        content[key] = {"phase": phase_name, **metric_functions.reported(metric_functions.phase_metrics(
-            result.time, signals["force"], signals["position"], signals["velocity"], signals["intention"],
-            spec.window, spec.omega, signals.get("estimate")))}  # fmt: skip
+        measured = _phase_metrics(scenario, outcomes, phase_name, with_estimate=key != "impedance")
+        if measured is not None:
+            content[key] = measured
     if "impedance" in content:
         for key, label in (("proposed", "force_reduction"), ("proposed_adaptive", "force_reduction_adaptive")):
             if key in content:
                 content[label] = metric_functions.force_reduction(content["impedance"]["rms_force"],
                                                                   content[key]["rms_force"])  # fmt: skip
+    cases = {}
+    for case, (impedance, proposed) in report.cases.items():
+        pair = {"impedance": _phase_metrics(scenario, outcomes, impedance, with_estimate=False),
+                "proposed": _phase_metrics(scenario, outcomes, proposed, with_estimate=True)}
+        cases[case] = {k: v for k, v in pair.items() if v is not None}
+        if len(cases[case]) == 2:
+            cases[case]["force_reduction"] = metric_functions.force_reduction(pair["impedance"]["rms_force"],
+                                                                              pair["proposed"]["rms_force"])
+    if cases:
+        content["cases"] = cases
+    if spec is not None:
+        content["safety"] = _safety(scenario, outcomes)
     if fits:
         content["fit"] = copy.deepcopy(fits)
-    if any(key in content for key in ("impedance", "proposed", "proposed_adaptive")):
+    if any(key in content for key in ("impedance", "proposed", "proposed_adaptive", "cases", "safety")):
         content["units"] = {name: unit for name, (unit, _) in metric_functions.REPORTED_UNITS.items()}
     return content
 

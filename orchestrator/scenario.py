@@ -104,6 +104,25 @@ class FitPhase:
     target_mse: float
     decimate: int
     skip: float  # seconds at the start of each run left out of the data
+    model: str = "network"  # 'network': the paper's RBF network; 'limb': the limb model of eq. (8) and its observer
+    target_derivatives: tuple[Signal, Signal] | None = None  # ẋ_Hd and ẍ_Hd (model 'limb')
+
+    @property
+    def signals(self) -> list[tuple[str, Signal]]:
+        """Every recorded signal the fit reads, with the field that names it."""
+        named = [(f"inputs.{k}", v) for k, v in self.inputs.items()] + [("target", self.target)]
+        if self.target_derivatives is not None:
+            named += [(f"target_derivatives[{i + 1}]", d) for i, d in enumerate(self.target_derivatives)]
+        return named
+
+    @property
+    def estimator_inputs(self) -> tuple[str, ...]:
+        """The inputs the estimator reads with what this fit writes."""
+        return ("f", "x") if self.model == "limb" else tuple(self.inputs)
+
+
+#: the inputs of a limb fit: eq. (8)'s force and motion along the axis
+LIMB_FIT_INPUTS = ("f", "x", "x_dot", "x_ddot")
 
 
 Phase = SimulatePhase | FitPhase
@@ -118,6 +137,9 @@ class MetricsSpec:
     intention: Signal
     estimate: Signal | None
     omega: float | None  # frequency of the lag fit; None: the dominant one of the intention
+    outside: Signal | None = None  # 1 while the estimator's inputs are outside its trained region
+    max_force: float = 140.0  # N, the safety check's force limit (ISO/TS 15066, hand, quasi-static contact)
+    max_power: float = 80.0  # W, the safety check's power limit (ISO 10218-1:2011, 5.10.5)
 
 
 @dataclass(frozen=True)
@@ -129,6 +151,7 @@ class Report:
     proposed_adaptive: str | None
     figures: dict[str, str]
     paper_figures: dict[str, str | None] = field(default_factory=dict)  # kind → the paper's figure, or None
+    cases: dict[str, tuple[str, str]] = field(default_factory=dict)  # further comparisons: name → (impedance, proposed)
 
 
 @dataclass(frozen=True)
@@ -560,16 +583,16 @@ class _Validator:
         recorded = {str(s) for s in record}
         for phase in phases:
             if isinstance(phase, FitPhase):
-                for key, signal in [*phase.inputs.items(), ("target", phase.target)]:
-                    where = f"phases.{phase.name}.{'target' if key == 'target' else 'inputs.' + key}"
+                for key, signal in phase.signals:
+                    where = f"phases.{phase.name}.{key}"
                     if str(signal) not in recorded:
                         raise self.fail(where, f"{signal} is not recorded: add it to 'record'")
         if metrics is not None:
-            for key in ("force", "position", "velocity", "intention", "estimate"):
+            for key in ("force", "position", "velocity", "intention", "estimate", "outside"):
                 signal = getattr(metrics, key)
                 if signal is not None and str(signal) not in recorded:
                     raise self.fail(f"metrics.{key}", f"{signal} is not recorded: add it to 'record'")
-        if (report.impedance or report.proposed) and metrics is None:
+        if (report.impedance or report.proposed or report.cases) and metrics is None:
             raise self.fail("metrics", "missing: the report compares phases, so the metrics must name their signals")
         description = raw.get("description", "")
         if not isinstance(description, str):
@@ -590,8 +613,8 @@ class _Validator:
         ends = {p.name: (p.stop if p.stop is not None else stop) for p in phases if isinstance(p, SimulatePhase)}
         if metrics is not None:
             t0, t1 = metrics.window
-            for key in ("impedance", "proposed", "proposed_adaptive"):
-                name = getattr(report, key)
+            measured = [getattr(report, key) for key in ("impedance", "proposed", "proposed_adaptive")]
+            for name in measured + [phase for pair in report.cases.values() for phase in pair]:
                 if name is not None and not (start <= t0 and t1 <= ends[name] + 1e-9 * max(1.0, abs(ends[name]))):
                     raise self.fail("metrics.window", f"[{t0:g}, {t1:g}] s is not inside the runs of phase "
                                                       f"{quote(name)} ({start:g} to {ends[name]:g} s)")  # fmt: skip
@@ -656,8 +679,8 @@ class _Validator:
         return signals
 
     def metrics(self, raw: Any, fmus: dict, start: float, stop: float) -> MetricsSpec:
-        self.keys(raw, ("window", "force", "position", "velocity", "intention", "estimate", "omega"), "metrics",
-                  required=("force", "position", "velocity", "intention"))  # fmt: skip
+        self.keys(raw, ("window", "force", "position", "velocity", "intention", "estimate", "omega", "outside",
+                        "safety"), "metrics", required=("force", "position", "velocity", "intention"))  # fmt: skip
         window = raw.get("window", [start + 5.0, stop] if stop - start > 5.0 else [start, stop])
         if not (isinstance(window, list) and len(window) == 2):
             raise self.fail("metrics.window", "must be [t0, t1]")
@@ -665,14 +688,18 @@ class _Validator:
         if not t0 < t1:
             raise self.fail("metrics.window", f"t0 must be before t1, got [{t0:g}, {t1:g}]")
         signals = {}
-        for key in ("force", "position", "velocity", "intention", "estimate"):
+        for key in ("force", "position", "velocity", "intention", "estimate", "outside"):
             if raw.get(key) is not None:
                 signals[key] = self.signal(raw[key], f"metrics.{key}")
                 if signals[key].instance not in fmus:
                     raise self.fail(f"metrics.{key}", f"no FMU instance {quote(signals[key].instance)}")
         omega = self.number(raw["omega"], "metrics.omega", positive=True) if raw.get("omega") is not None else None
+        safety = raw.get("safety") or {}
+        self.keys(safety, ("max_force", "max_power"), "metrics.safety")
+        limits = {key: self.number(safety.get(key, getattr(MetricsSpec, key)), f"metrics.safety.{key}", positive=True)
+                  for key in ("max_force", "max_power")}  # fmt: skip
         return MetricsSpec((t0, t1), signals["force"], signals["position"], signals["velocity"], signals["intention"],
-                           signals.get("estimate"), omega)  # fmt: skip
+                           signals.get("estimate"), omega, signals.get("outside"), **limits)  # fmt: skip
 
     def phases(self, raw: Any, fmus: dict, stop: float, start: float, step: float) -> tuple[Phase, ...]:
         if raw is None:
@@ -745,10 +772,11 @@ class _Validator:
         return SimulatePhase(spec["name"], parameters, tuple(runs), phase_stop, network_from, instance, network_file)
 
     def check_network(self, path: Path, where: str) -> None:
-        from components.rbf import NetworkFileError, RBFNetwork
+        from components.limb_model import load_estimator_model
+        from components.rbf import NetworkFileError
 
         try:
-            RBFNetwork.load(path)
+            load_estimator_model(path)
         except NetworkFileError as error:
             raise self.fail(where, str(error)) from None
 
@@ -769,9 +797,10 @@ class _Validator:
         return path
 
     def fit(self, spec: dict, where: str, earlier: dict) -> FitPhase:
-        allowed = ("name", "kind", "data", "inputs", "target", "nodes_per_input", "width_scale", "margin", "method",
-                   "ridge", "epochs", "target_mse", "decimate", "skip")  # fmt: skip
+        allowed = ("name", "kind", "model", "data", "inputs", "target", "target_derivatives", "nodes_per_input",
+                   "width_scale", "margin", "method", "ridge", "epochs", "target_mse", "decimate", "skip")  # fmt: skip
         self.keys(spec, allowed, where, required=("data", "inputs", "target"))
+        model = self.text(spec.get("model", "network"), f"{where}.model", ("network", "limb"))
         data = spec["data"]
         data = [data] if isinstance(data, str) else data
         if not isinstance(data, list) or not data:
@@ -781,17 +810,35 @@ class _Validator:
             if not isinstance(earlier.get(name), SimulatePhase):
                 sims = [n for n, p in earlier.items() if isinstance(p, SimulatePhase)]
                 raise self.fail(f"{where}.data[{j + 1}]", f"no earlier simulate phase {quote(name)}{suggest(str(name), sims)}")
-        inputs_raw = spec["inputs"]
-        if not isinstance(inputs_raw, dict) or not inputs_raw:
-            raise self.fail(f"{where}.inputs", "must map network inputs (f, x, x_dot) to recorded signals")
         from components.rbf import KNOWN_INPUTS
 
+        known = LIMB_FIT_INPUTS if model == "limb" else KNOWN_INPUTS
+        inputs_raw = spec["inputs"]
+        if not isinstance(inputs_raw, dict) or not inputs_raw:
+            raise self.fail(f"{where}.inputs", f"must map the {model}'s inputs ({', '.join(known)}) to recorded "
+                                               "signals")  # fmt: skip
         inputs = {}
         for key, value in inputs_raw.items():
-            if key not in KNOWN_INPUTS:
-                raise self.fail(f"{where}.inputs.{key}", f"unknown network input{suggest(str(key), KNOWN_INPUTS)}")
+            if key not in known:
+                raise self.fail(f"{where}.inputs.{key}", f"unknown {model} input{suggest(str(key), known)}")
             inputs[key] = self.signal(value, f"{where}.inputs.{key}")
+        derivatives = None
+        if model == "limb":
+            missing = [k for k in LIMB_FIT_INPUTS if k not in inputs]
+            if missing:
+                raise self.fail(f"{where}.inputs", f"a limb fit needs the signals {', '.join(LIMB_FIT_INPUTS)}; "
+                                                   f"missing {', '.join(missing)}")  # fmt: skip
+            raw = spec.get("target_derivatives")
+            if not isinstance(raw, list) or len(raw) != 2:
+                raise self.fail(f"{where}.target_derivatives", "a limb fit needs the intention's velocity and "
+                                                               "acceleration: [SIGNAL, SIGNAL]")  # fmt: skip
+            derivatives = tuple(self.signal(v, f"{where}.target_derivatives[{i + 1}]") for i, v in enumerate(raw))
+        elif spec.get("target_derivatives") is not None:
+            raise self.fail(f"{where}.target_derivatives", "only a fit with 'model: limb' reads the intention's "
+                                                           "derivatives")  # fmt: skip
         method = self.text(spec.get("method", "least_squares"), f"{where}.method", ("least_squares", "gradient"))
+        if model == "limb" and method != "least_squares":
+            raise self.fail(f"{where}.method", "a limb fit is one bounded least-squares solve: 'least_squares'")
         return FitPhase(
             spec["name"], tuple(str(d) for d in data), inputs, self.signal(spec["target"], f"{where}.target"),
             self.integer(spec.get("nodes_per_input", 7), f"{where}.nodes_per_input", minimum=2),
@@ -803,12 +850,13 @@ class _Validator:
             self.number(spec.get("target_mse", 1e-8), f"{where}.target_mse", positive=True),
             self.integer(spec.get("decimate", 1), f"{where}.decimate"),
             self.number(spec.get("skip", 0.0), f"{where}.skip", minimum=0.0),
+            model, derivatives,
         )  # fmt: skip
 
     def report(self, raw: Any, phases: tuple[Phase, ...]) -> Report:
         if raw is None:
             return Report(None, None, None, {})
-        self.keys(raw, ("impedance", "proposed", "proposed_adaptive", "figures", "paper_figures"), "report")
+        self.keys(raw, ("impedance", "proposed", "proposed_adaptive", "cases", "figures", "paper_figures"), "report")
         simulates = [p.name for p in phases if isinstance(p, SimulatePhase)]
         chosen = {}
         for key in ("impedance", "proposed", "proposed_adaptive"):
@@ -816,6 +864,19 @@ class _Validator:
                 chosen[key] = self.text(raw[key], f"report.{key}")
                 if chosen[key] not in simulates:
                     raise self.fail(f"report.{key}", f"no simulate phase {quote(chosen[key])}{suggest(chosen[key], simulates)}")
+        cases = {}
+        raw_cases = raw.get("cases") or {}
+        if not isinstance(raw_cases, dict):
+            raise self.fail("report.cases", "must map case names to {impedance: PHASE, proposed: PHASE}")
+        for case, pair in raw_cases.items():
+            where = f"report.cases.{case}"
+            self.name(case, where)
+            self.keys(pair, ("impedance", "proposed"), where, required=("impedance", "proposed"))
+            for key in ("impedance", "proposed"):
+                phase = self.text(pair[key], f"{where}.{key}")
+                if phase not in simulates:
+                    raise self.fail(f"{where}.{key}", f"no simulate phase {quote(phase)}{suggest(phase, simulates)}")
+            cases[case] = (pair["impedance"], pair["proposed"])
         figures = raw.get("figures") or {}
         from .plots import FIGURES
 
@@ -836,7 +897,7 @@ class _Validator:
                 raise self.fail(f"report.paper_figures.{key}", f"must be a figure's name ('Fig. 7') or null, not "
                                                                f"{quote(value)}")  # fmt: skip
         return Report(chosen.get("impedance"), chosen.get("proposed"), chosen.get("proposed_adaptive"), dict(figures),
-                      dict(paper))
+                      dict(paper), cases)
 
 
 def _scenario_named(name: str, near: Path) -> Path | None:

@@ -253,13 +253,25 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
     return row
 
 
-def _flat(metrics: dict[str, Any]) -> dict[str, Any]:
-    flat = {}
+def _flat(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """The numbers of metrics.json as one row: ``proposed.lag_deg``, ``cases.case2.force_reduction``, the safety
+    check's verdict and peaks (the fits and the per-run detail stay in the variant's metrics.json)."""
+    flat: dict[str, Any] = {}
     for key, value in metrics.items():
         if isinstance(value, dict) and key in ("impedance", "proposed", "proposed_adaptive"):
-            flat.update({f"{key}.{k}": v for k, v in value.items() if isinstance(v, (int, float))})
+            flat.update({f"{prefix}{key}.{k}": v for k, v in value.items()
+                         if isinstance(v, (int, float)) and not isinstance(v, bool)})  # fmt: skip
+        elif key == "cases" and isinstance(value, dict) and not prefix:
+            for case, pair in value.items():
+                flat.update(_flat(pair, f"cases.{case}."))
+        elif key == "safety" and isinstance(value, dict) and not prefix:
+            runs = value.get("runs", {}).values()
+            flat["safety.within_limits"] = bool(value.get("within_limits"))
+            if runs:
+                flat["safety.peak_force"] = max(r["peak_force"] for r in runs)
+                flat["safety.peak_power"] = max(r["peak_power"] for r in runs)
         elif isinstance(value, (int, float)) and not isinstance(value, bool):
-            flat[key] = value
+            flat[f"{prefix}{key}"] = value
     return flat
 
 

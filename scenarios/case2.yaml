@@ -26,6 +26,7 @@ metrics:
   velocity: estimator.z_x_dot
   intention: human.x_Hd
   estimate: estimator.x_hat_Hd
+  outside: estimator.outside   # 1 while the estimator's inputs are outside its trained region
   omega: 1.0
 report:
   impedance: baseline

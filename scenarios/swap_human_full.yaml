@@ -3,10 +3,10 @@
 # system.yaml declares 'interface: human', so a replacement whose ports differ is refused with the differences.
 # The pipeline runs with the new person: the same training runs, the fit, predicting and the impedance baseline.
 #
-# The method itself does not survive this person (README, "Using the FMUs in other tools"): the estimator reads the
-# limb's damping and inertial forces as intention, and the loop force -> estimate -> reference filter -> arm has
-# gains of about omega^2 C_H / K_H (1/s) and omega^2 M_H / K_H through the arm's acceleration, a step late.
-# Measured: the 500 rad/s filter of case 1 diverges at t = 0.086 s; at 100 rad/s the run completes (below).
+# The paper's method does not survive this person (README, "A limb with inertia"): its static estimate reads the
+# limb's inertial force as intention, so the reference carries the arm's own acceleration, a step late. Measured:
+# before the estimate was bounded, case 1's 500 rad/s filter diverged at t = 0.086 s; with the bounds it runs to the
+# end but the force is 8 to 9 times the impedance baseline's. case1_full_limb.yaml is the design that works.
 extends: training.yaml
 name: swap_human_full
 fmus:
@@ -29,5 +29,6 @@ metrics:
   velocity: estimator.z_x_dot
   intention: human.x_Hd
   estimate: estimator.x_hat_Hd
+  outside: estimator.outside   # 1 while the estimator's inputs are outside its trained region
   omega: 2.0
 report: {impedance: baseline, proposed: predict}

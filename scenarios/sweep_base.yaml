@@ -20,4 +20,5 @@ metrics:
   velocity: estimator.z_x_dot
   intention: human.x_Hd
   estimate: estimator.x_hat_Hd
+  outside: estimator.outside   # 1 while the estimator's inputs are outside its trained region
 report: {impedance: baseline, proposed: predict}

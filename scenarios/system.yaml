@@ -72,6 +72,7 @@ record:
   - estimator.z_x
   - estimator.z_x_dot
   - estimator.x_hat_Hd  # the estimate (m)
+  - estimator.outside   # 1 while the estimator's inputs are outside its trained region
   - controller.e[1]
   - controller.e[2]
 

@@ -87,6 +87,16 @@ CASES = {
     "network_is_a_folder.yaml": "phases.predict.network: ",
     "phase_stop_negative.yaml": "phases.baseline.stop: must be after start (0), not -5",
     "missing_trajectory_table.yaml": "trajectory_file: no_such_intention.csv not found (a relative path is taken from",
+    # the limb model, the online adaptation, the bounds and the safety check
+    "fit_model_unknown.yaml": "phases.fit.model: must be one of network, limb, not 'limbs'",
+    "fit_limb_missing_derivatives.yaml": "phases.fit.target_derivatives: a limb fit needs the intention's velocity and acceleration",
+    "fit_limb_missing_input.yaml": "phases.fit.inputs: a limb fit needs the signals f, x, x_dot, x_ddot; missing x_dot, x_ddot",
+    "fit_limb_not_recorded.yaml": "phases.fit.inputs.x_dot: human.x_dot_axis is not recorded: add it to 'record'",
+    "fit_network_with_x_ddot.yaml": "phases.fit.inputs.x_ddot: unknown network input",
+    "report_case_unknown_phase.yaml": "report.cases.online.proposed: no simulate phase 'predict_onlien' (did you mean 'predict'?)",
+    "safety_limit_negative.yaml": "metrics.safety.max_force: must be positive, not -1",
+    "adapt_gain_negative.yaml": "parameters of 'estimator': adapt_gain: 'adapt_gain' must be at least 0 (the FMU's declared range), not -5.0",
+    "reference_speed_negative.yaml": "'max_reference_speed' must be at least 0 (the FMU's declared range), not -1.0",
 }  # fmt: skip
 #: made by the fixture, not kept in the corpus: a 50 MB file, bytes that are no text, a link to itself
 GENERATED = ("huge_file.yaml", "binary_garbage.yaml", "symlink_loop.yaml")

@@ -65,9 +65,18 @@ def test_metrics_json_has_the_promised_fields(small_run):
     expected = 1 - metrics["proposed"]["rms_force"] / metrics["impedance"]["rms_force"]
     assert metrics["force_reduction"] == pytest.approx(expected)
     assert metrics["fit"]["fit"]["nodes"] == 16 and metrics["fit"]["fit"]["inputs"] == ["f", "x"]
-    assert metrics["units"] == {"rms_force": "N", "peak_force": "N", "lag_deg": "deg", "tracking_rmse": "mm",
+    assert metrics["units"] == {"rms_force": "N", "peak_force": "N", "peak_power": "W", "lag_deg": "deg",
+                                "tracking_rmse": "mm", "outside_fraction": "1", "peak_force_time": "s",
+                                "peak_power_time": "s", "max_force": "N", "max_power": "W",
                                 "estimation_rmse": "mm", "human_work": "mJ", "omega": "rad/s",
                                 "force_reduction": "1", "force_reduction_adaptive": "1"}  # fmt: skip
+    # the safety check covers every run from its start, against the default limits
+    safety = metrics["safety"]
+    assert (safety["max_force"], safety["max_power"]) == (140.0, 80.0) and safety["within_limits"] is True
+    assert set(safety["runs"]) == {"train-a", "train-b", "predict", "baseline"}
+    names, values = read_csv(out / "predict.csv")
+    force = np.abs(values[:, names.index("human.f_axis")])
+    assert safety["runs"]["predict"]["peak_force"] == pytest.approx(float(force.max()), rel=1e-12)
 
 
 def test_every_number_has_its_unit(small_run):
@@ -288,3 +297,30 @@ def test_figure_titles_cite_the_paper_only_where_a_scenario_reproduces_it():
     assert case2.report.paper_figures["proposed_trajectory"] == "Fig. 7"
     assert case2.report.paper_figures["impedance_trajectory"] is None
     assert load(SMALL).report.paper_figures == {}
+
+
+def test_a_limb_with_inertia_stays_bounded_for_60_s_following_the_identified_observer(tmp_path):
+    """Issue 14: with the full eq. (8) limb the paper's static estimate diverges; the identified limb model's observer
+    keeps the loop bounded and the force small from rest, over 60 s, on an intention no training run had."""
+    out = tmp_path / "out"
+    completed = subprocess.run([sys.executable, "-m", "orchestrator", str(HERE / "scenarios" / "full_limb_60s.yaml"),
+                                "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=900)  # fmt: skip
+    assert completed.returncode == 0, completed.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    fit = metrics["fit"]["fit"]
+    assert fit["model"] == "limb"
+    assert fit["M_H"] == pytest.approx(0.1, rel=0.02) and fit["C_H"] == pytest.approx(0.1, rel=0.05)
+    names, values = read_csv(out / "predict.csv")
+    column = {n: values[:, i] for i, n in enumerate(names)}
+    assert column["time"][-1] == pytest.approx(60.0)
+    after_start = column["time"] >= 1.0
+    force = np.abs(column["human.f_axis"][after_start])
+    error = np.abs(column["estimator.x_hat_Hd"] - column["human.x_Hd"])[after_start]
+    assert force.max() < 0.02  # N; the impedance baseline needs about 0.1 N on this intention
+    # the start's error (the limb's velocity relative to the intention is not measured) rings down at the limb's
+    # own rate C_H/(2 M_H) = 0.5/s: a few millimetres in the first seconds, then nothing grows
+    assert error.max() < 1e-2
+    late = column["time"] >= 50.0
+    assert np.abs(column["estimator.x_hat_Hd"] - column["human.x_Hd"])[late].max() < 1e-5
+    assert np.abs(column["human.f_axis"][late]).max() <= force.max()
+    assert np.all(column["estimator.outside"] == 0.0)

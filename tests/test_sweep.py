@@ -125,3 +125,19 @@ def test_random_samples_are_reproducible(tmp_path):
     with pytest.raises(ScenarioError, match="random.seed"):
         spec.write_text(spec.read_text().replace("seed: 7", "seed: seven"))
         load_sweep(spec)
+
+
+def test_a_row_holds_every_case_and_the_safety_verdict():
+    from orchestrator.sweep import _flat
+
+    metrics = {"scenario": "s", "complete": True, "window": [5, 20], "force_reduction": 0.96,
+               "impedance": {"phase": "b", "rms_force": 0.09}, "proposed": {"phase": "p", "rms_force": 0.003},
+               "cases": {"case2": {"impedance": {"rms_force": 0.03}, "proposed": {"rms_force": 0.0014},
+                                   "force_reduction": 0.955}},
+               "safety": {"max_force": 140.0, "max_power": 80.0, "within_limits": True,
+                          "runs": {"p": {"peak_force": 1.0, "peak_power": 0.2}, "b": {"peak_force": 0.2, "peak_power": 0.3}}},
+               "fit": {"fit": {"M_H": 0.05}}}  # fmt: skip
+    assert _flat(metrics) == {"force_reduction": 0.96, "impedance.rms_force": 0.09, "proposed.rms_force": 0.003,
+                              "cases.case2.impedance.rms_force": 0.03, "cases.case2.proposed.rms_force": 0.0014,
+                              "cases.case2.force_reduction": 0.955, "safety.within_limits": True,
+                              "safety.peak_force": 1.0, "safety.peak_power": 0.3}  # fmt: skip

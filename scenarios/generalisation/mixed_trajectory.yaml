@@ -8,6 +8,12 @@ phases:
     parameters:
       human: {x_Hd_amplitude: [0.03,0.02,0,0], x_Hd_omega: [3.0,0.8,1,1], x_Hd_phase: [0,1,0,0], stiffness_scale: 1.0}
       controller: {mode: intention}
+  - name: predict_online   # the same, with the network adapted online (estimator adapt_gain, README)
+    network_from: case1/fit
+    parameters:
+      human: {x_Hd_amplitude: [0.03,0.02,0,0], x_Hd_omega: [3.0,0.8,1,1], x_Hd_phase: [0,1,0,0], stiffness_scale: 1.0}
+      estimator: {adapt_gain: 300.0}   # 1/s
+      controller: {mode: intention}
   - name: baseline
     parameters:
       human: {x_Hd_amplitude: [0.03,0.02,0,0], x_Hd_omega: [3.0,0.8,1,1], x_Hd_phase: [0,1,0,0], stiffness_scale: 1.0}
@@ -19,4 +25,9 @@ metrics:
   velocity: estimator.z_x_dot
   intention: human.x_Hd
   estimate: estimator.x_hat_Hd
-report: {impedance: baseline, proposed: predict}
+  outside: estimator.outside   # 1 while the estimator's inputs are outside its trained region
+report:
+  impedance: baseline
+  proposed: predict
+  cases:
+    online: {impedance: baseline, proposed: predict_online}

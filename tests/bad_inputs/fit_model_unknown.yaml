@@ -1,0 +1,9 @@
+extends: ../scenarios/small.yaml
+name: x
+phases:
+  - name: fit
+    kind: fit
+    model: limbs
+    data: [train]
+    inputs: {f: estimator.z_f, x: estimator.z_x}
+    target: human.x_Hd
