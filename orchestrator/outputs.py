@@ -29,23 +29,35 @@ _RENAME_EXCHANGE = 2
 
 class FolderLock:
     """An exclusive, non-blocking ``flock`` on ``.<name>.lock`` beside a folder, held by one command at a time; the
-    system releases it when the process ends, however it ends."""
+    system releases it when the process ends, however it ends. The lock file is removed when the lock is released
+    (a stale one, left by a killed process, is taken over by the next run and removed by it)."""
 
     def __init__(self, target: Path) -> None:
         self.target = resolved(target)
+        self.path = self.target.parent / f".{self.target.name}.lock"
         self._stream = None
 
     def __enter__(self) -> "FolderLock":
         self.target.parent.mkdir(parents=True, exist_ok=True)
-        stream = open(self.target.parent / f".{self.target.name}.lock", "a+")
-        try:
-            fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            stream.seek(0)
-            holder = stream.read().strip() or "unknown"
+        while True:
+            stream = open(self.path, "a+")
+            try:
+                fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                stream.seek(0)
+                holder = stream.read().strip() or "unknown"
+                stream.close()
+                raise InputError(f"{self.target}: another run writes there now (PID {holder}); wait for it to end "
+                                 f"or choose another --out") from None  # fmt: skip
+            # the holder before us may have removed the file between our open and our lock: then the lock we hold
+            # is on a file nobody else can find, and the lock must be taken again on the one at the path
+            try:
+                same = os.path.samestat(os.fstat(stream.fileno()), os.stat(self.path))
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
             stream.close()
-            raise InputError(f"{self.target}: another run writes there now (PID {holder}); wait for it to end or "
-                             f"choose another --out") from None  # fmt: skip
         stream.seek(0)
         stream.truncate()
         stream.write(f"{os.getpid()}\n")
@@ -55,6 +67,10 @@ class FolderLock:
 
     def __exit__(self, *exc) -> None:
         if self._stream is not None:
+            try:
+                self.path.unlink()  # while still holding the lock: no one else can hold this file now
+            except FileNotFoundError:
+                pass
             fcntl.flock(self._stream, fcntl.LOCK_UN)
             self._stream.close()
             self._stream = None

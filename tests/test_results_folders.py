@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from orchestrator.errors import InputError
 from orchestrator.names import inside
 
 HERE = Path(__file__).parent
@@ -130,8 +131,8 @@ def test_a_full_disk_leaves_the_first_run_whole_and_no_temporary_file(first_run,
     assert len(errors) == 1 and "No space left on device" in errors[0], done.stderr
     files = {name: bytes.fromhex(data) for name, data in json.loads(lines[-1]).items()}
     assert {name.removeprefix("out/"): data for name, data in files.items() if name.startswith("out/")} == before
-    # no staging folder, no .tmp file; the lock's anchor stays (empty of meaning when nobody holds it)
-    assert [name for name in files if not name.startswith("out/")] == [".out.lock"]
+    # no staging folder, no .tmp file, no lock file
+    assert [name for name in files if not name.startswith("out/")] == []
 
 
 def test_no_name_writes_outside_the_folder(tmp_path):
@@ -200,3 +201,18 @@ def _a_network(folder: Path) -> Path:
 
     Z = np.random.default_rng(0).uniform(-1, 1, (50, 2))
     return fit_least_squares(RBFNetwork.grid(("f", "x"), (-1, -1), (1, 1), 3), Z, Z[:, 0]).save(folder / "n.npz")
+
+
+def test_the_lock_file_goes_with_the_lock_and_a_stale_one_is_taken_over(tmp_path):
+    from orchestrator.outputs import FolderLock
+
+    target = tmp_path / "out"
+    stale = tmp_path / ".out.lock"
+    stale.write_text("12345\n")  # what a killed run leaves
+    with FolderLock(target) as lock:
+        assert lock.path == stale and stale.read_text() == f"{os.getpid()}\n"
+        with pytest.raises(InputError, match=f"another run writes there now \\(PID {os.getpid()}\\)"):
+            FolderLock(target).__enter__()
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    with FolderLock(target):  # and it can be taken again
+        pass
