@@ -5,6 +5,7 @@ so that they never hide a peak, the paper's figure named in the title where ther
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Sequence
 
 import matplotlib
 
@@ -92,28 +93,45 @@ def force(path: Path, title: str, series: list[tuple[str, str, np.ndarray, np.nd
         return _save(figure, path)
 
 
-def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str, unit: str = "") -> Path:
-    """A sweep against one parameter: rms interaction force of both controllers (top), the chosen metric (bottom)."""
-    rows = sorted(rows, key=lambda r: r[parameter])
-    x = [r[parameter] for r in rows]
+def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str, unit: str = "",
+          others: Sequence[str] = ()) -> Path:  # fmt: skip
+    """A sweep against one parameter: rms interaction force of both controllers (top), the chosen metric (bottom).
+
+    With other swept parameters (``others``, a grid of several), one curve per combination of their values, told
+    apart by its marker and, for the metric, its line style."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault(tuple(row.get(o) for o in others), []).append(row)
+    markers, dashes = ("o", "s", "^", "D", "v", "P", "X"), ("-", "--", ":", "-.")
     with plt.rc_context(RC):
         figure, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 5.4), sharex=True)
         figure.suptitle(title, fontsize=10)
-        for key, style, label in (("impedance.rms_force", "impedance", "impedance control (baseline)"),
-                                  ("proposed.rms_force", "proposed", "estimated intention")):  # fmt: skip
-            if all(key in r for r in rows):
-                top.plot(x, [r[key] for r in rows], marker="o", label=label, **STYLE[style])
+        x_all = sorted({r[parameter] for r in rows})
+        for i, (values, members) in enumerate(sorted(groups.items(), key=lambda item: str(item[0]))):
+            members = sorted(members, key=lambda r: r[parameter])
+            x = [r[parameter] for r in members]
+            which = ", ".join(f"{o} = {v:g}" if isinstance(v, (int, float)) else f"{o} = {v}"
+                              for o, v in zip(others, values))  # fmt: skip
+            marker = markers[i % len(markers)]
+            for key, style, label in (("impedance.rms_force", "impedance", "impedance control (baseline)"),
+                                      ("proposed.rms_force", "proposed", "estimated intention")):  # fmt: skip
+                if all(key in r for r in members):
+                    top.plot(x, [r[key] for r in members], label=f"{label}, {which}" if which else label,
+                             **{**STYLE[style], "marker": marker})  # fmt: skip
+            bottom.plot(x, [r.get(metric, float("nan")) for r in members], label=which or None,
+                        **{**STYLE["metric"], "marker": marker, "linestyle": dashes[i % len(dashes)]})  # fmt: skip
         top.set_yscale("log")
         top.set_ylabel("rms interaction force (N)")
         _legend(top, 2)
-        bottom.plot(x, [r.get(metric, float("nan")) for r in rows], **STYLE["metric"])
+        if others:
+            bottom.legend(fontsize=8, frameon=False, ncol=min(len(groups), 3))
         bottom.set_ylabel(f"{metric} ({unit})" if unit and unit != "1" else metric)
         bottom.set_xlabel(parameter)
-        if min(x) > 0 and max(x) / min(x) >= 8:
+        if min(x_all) > 0 and max(x_all) / min(x_all) >= 4:
             from matplotlib.ticker import NullFormatter, ScalarFormatter
 
             bottom.set_xscale("log")
-            bottom.set_xticks(x)
+            bottom.set_xticks(x_all)
             bottom.xaxis.set_major_formatter(ScalarFormatter())
             bottom.xaxis.set_minor_formatter(NullFormatter())
         return _save(figure, path)

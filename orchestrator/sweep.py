@@ -375,6 +375,7 @@ def plot(out: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> list[Path]:
         if not done:
             continue
         unit = REPORTED_UNITS.get(sweep.metric.rsplit(".", 1)[-1], ("",))[0]
+        others = [p.name for p in sweep.parameters if p.name != parameter.name]
         drawn.append(plots.sweep(inside(out, f"{sweep.name}_{parameter.name}.png"), f"{sweep.name}: {sweep.metric}",
-                                 parameter.name, done, sweep.metric, unit))  # fmt: skip
+                                 parameter.name, done, sweep.metric, unit, others))  # fmt: skip
     return drawn
