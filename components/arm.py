@@ -35,6 +35,18 @@ class NonFiniteStateError(ArmError):
     """A NaN or infinite value reached the arm's state or inputs."""
 
 
+def _theta(p: "ArmParameters") -> tuple[float, float, float]:
+    return p._theta  # computed once, by ArmParameters
+
+
+def _theta_of(p: "ArmParameters") -> tuple[float, float, float]:
+    return (
+        p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2) + p.I1 + p.I2,
+        p.m2 * p.lc2**2 + p.I2,
+        p.m2 * p.l1 * p.lc2,
+    )
+
+
 @dataclass(frozen=True)
 class ArmParameters:
     """Physical parameters of the arm; the defaults are the paper's Section 5.1 values."""
@@ -55,6 +67,7 @@ class ArmParameters:
                 raise ValueError(f"arm parameter {name} must be finite and non-negative, got {value!r}")
         if self.l1 <= 0.0 or self.l2 <= 0.0:
             raise ValueError("arm link lengths l1 and l2 must be positive")
+        object.__setattr__(self, "_theta", _theta_of(self))  # the dynamics use θ every evaluation
 
     def theta(self) -> tuple[float, float, float]:
         """The parameter vector θ of Property 3 (eq. 7) for this arm, see :func:`regressor`.
@@ -65,18 +78,14 @@ class ArmParameters:
         return _theta(self)
 
 
+#: RK4 substeps per step of :func:`integrate` (and the arm FMU's default): 2 keeps the local error at 6e-14 rad
+#: at 1 ms; 4 changed none of case 1's or case 2's metrics in any printed digit and cost 6 µs a step more.
+DEFAULT_SUBSTEPS = 2
+
 #: The paper's arm (Section 5.1).
 PAPER_ARM = ArmParameters()
 #: The paper's initial configuration q1 = q2 = π/6 (Section 5.1).
 PAPER_Q0 = (math.pi / 6.0, math.pi / 6.0)
-
-
-def _theta(p: ArmParameters) -> tuple[float, float, float]:
-    return (
-        p.m1 * p.lc1**2 + p.m2 * (p.l1**2 + p.lc2**2) + p.I1 + p.I2,
-        p.m2 * p.lc2**2 + p.I2,
-        p.m2 * p.l1 * p.lc2,
-    )
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -252,30 +261,45 @@ def integrate(
     f: Sequence[float],
     step: float,
     p: ArmParameters = PAPER_ARM,
-    substeps: int = 4,
+    substeps: int = DEFAULT_SUBSTEPS,
 ) -> ArmState:
     """Advance eq. (4) by ``step`` seconds with τ and f held constant (zero-order hold, as a co-simulation step does).
 
-    Classical fourth-order Runge-Kutta on ``substeps`` equal sub-intervals: at a 1 ms macro step and 4 substeps the
-    local error is far below 1e-12 rad for the paper's arm at the speeds of its tasks (see the energy test).
+    Classical fourth-order Runge-Kutta on ``substeps`` equal sub-intervals. At a 1 ms macro step the local error
+    against 64 substeps, over random states at the speeds of the paper's tasks, is 6e-14 rad with 2 substeps (the
+    default), 4e-15 rad with 4 and 9e-13 rad with 1.
     Raises :class:`NonFiniteStateError` if the state becomes NaN or infinite (the inputs blew up).
     """
     if step < 0.0 or substeps < 1:
         raise ValueError(f"integrate needs step >= 0 and substeps >= 1, got step={step}, substeps={substeps}")
     tau1, tau2 = float(tau[0]), float(tau[1])
     f1, f2 = float(f[0]), float(f[1])
-    th = _theta(p)
+    th0, th1, th2 = _theta(p)
+    l1, l2 = p.l1, p.l2
+    sin, cos = math.sin, math.cos
+
+    def qdd(q1: float, q2: float, w1: float, w2: float) -> tuple[float, float]:
+        # _qdd with the held inputs and the parameters bound: the same operations in the same order
+        s1, c1 = sin(q1), cos(q1)
+        s12, c12 = sin(q1 + q2), cos(q1 + q2)
+        s2, c2 = sin(q2), cos(q2)
+        j11, j12, j21, j22 = -l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12
+        hh = th2 * s2
+        b1 = tau1 - (j11 * f1 + j21 * f2) + hh * w2 * w1 + hh * (w1 + w2) * w2
+        b2 = tau2 - (j12 * f1 + j22 * f2) - hh * w1 * w1
+        m11, m12, m22 = th0 + 2.0 * th2 * c2, th1 + th2 * c2, th1
+        det = m11 * m22 - m12 * m12
+        return (m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det
+
     q1, q2, w1, w2 = state.q1, state.q2, state.q1_dot, state.q2_dot
     h = step / substeps
     for _ in range(substeps):
-        a1, a2 = _qdd(q1, q2, w1, w2, tau1, tau2, f1, f2, p, th)
-        b1, b2 = _qdd(q1 + 0.5 * h * w1, q2 + 0.5 * h * w2, w1 + 0.5 * h * a1, w2 + 0.5 * h * a2,
-                      tau1, tau2, f1, f2, p, th)  # fmt: skip
+        a1, a2 = qdd(q1, q2, w1, w2)
+        b1, b2 = qdd(q1 + 0.5 * h * w1, q2 + 0.5 * h * w2, w1 + 0.5 * h * a1, w2 + 0.5 * h * a2)
         kw1, kw2 = w1 + 0.5 * h * a1, w2 + 0.5 * h * a2
-        c1, c2 = _qdd(q1 + 0.5 * h * kw1, q2 + 0.5 * h * kw2, w1 + 0.5 * h * b1, w2 + 0.5 * h * b2,
-                      tau1, tau2, f1, f2, p, th)  # fmt: skip
+        c1, c2 = qdd(q1 + 0.5 * h * kw1, q2 + 0.5 * h * kw2, w1 + 0.5 * h * b1, w2 + 0.5 * h * b2)
         lw1, lw2 = w1 + 0.5 * h * b1, w2 + 0.5 * h * b2
-        d1, d2 = _qdd(q1 + h * lw1, q2 + h * lw2, w1 + h * c1, w2 + h * c2, tau1, tau2, f1, f2, p, th)
+        d1, d2 = qdd(q1 + h * lw1, q2 + h * lw2, w1 + h * c1, w2 + h * c2)
         mw1, mw2 = w1 + h * c1, w2 + h * c2
         q1 += h / 6.0 * (w1 + 2.0 * kw1 + 2.0 * lw1 + mw1)
         q2 += h / 6.0 * (w2 + 2.0 * kw2 + 2.0 * lw2 + mw2)

@@ -121,6 +121,7 @@ class ReferenceFilter(_SecondOrder):
         self.omega, self.zeta = float(omega), float(zeta)
         self.max_speed, self.max_acceleration = float(max_speed), float(max_acceleration)
         self.limited = False  # whether the last step (or acceleration) was limited
+        self._last_step: tuple | None = None  # (key, result) of the last _step: the controller asks twice per step
         super().__init__(self.omega**2, 2.0 * self.zeta * self.omega, x0)
 
     def acceleration(self, r: Sequence[float]) -> list[float]:
@@ -142,10 +143,20 @@ class ReferenceFilter(_SecondOrder):
         """Advance the filter by h seconds with r held."""
         if h == 0.0:
             return
-        self.position, self.velocity, _ = self._step(r, h)
+        position, velocity, _ = self._step(r, h)
+        self.position, self.velocity = list(position), list(velocity)  # the cached step's lists stay as they were
 
     def _step(self, r: Sequence[float], h: float) -> tuple[list[float], list[float], list[float]]:
         """Position, velocity and held acceleration of the step from t to t + h with r held, limits applied."""
+        key = (tuple(r), h, tuple(self.position), tuple(self.velocity))
+        if self._last_step is not None and self._last_step[0] == key:
+            self.limited = self._last_step[2]
+            return self._last_step[1]
+        result = self._compute_step(r, h)
+        self._last_step = (key, result, self.limited)
+        return result
+
+    def _compute_step(self, r: Sequence[float], h: float) -> tuple[list[float], list[float], list[float]]:
         p00, p01, p10, p11, g0, g1 = self._discretisation(h)
         a_r = [self._a * ri for ri in r]
         p, v = self.position, self.velocity
@@ -171,7 +182,7 @@ class ReferenceFilter(_SecondOrder):
 
 
 def _norm(vector: Sequence[float]) -> float:
-    return math.sqrt(sum(c * c for c in vector))
+    return math.hypot(*vector)
 
 
 @dataclass(frozen=True)

@@ -90,6 +90,16 @@ class Estimator:
         self._residual = 0.0  # r of the last estimate
 
     @property
+    def stateful(self) -> bool:
+        """Whether a step needs the estimate of the current inputs (the observer's state, the adapted weights)."""
+        return self.observer is not None or self.adapt_gain > 0.0
+
+    def account(self, z: Sequence[float]) -> None:
+        """Note whether the inputs z are outside the trained region, without estimating (a stateless estimator's
+        step needs no more)."""
+        self.outside = not self.model.inside(z)
+
+    @property
     def outside_fraction(self) -> float:
         """The fraction of the time so far that the inputs were outside the trained region."""
         return self.outside_time / self.elapsed if self.elapsed > 0.0 else float(self.outside)

@@ -103,6 +103,9 @@ class RBFNetwork:
         object.__setattr__(self, "_scale", tuple(2.0 / (h - lo) for lo, h in zip(low, high)))
         object.__setattr__(self, "_inv_width2", tuple(1.0 / (w * w) for w in widths))
         object.__setattr__(self, "_grid_axes", _tensor_grid_axes(centres, widths))
+        if self.weights is not None and self._grid_axes is not None:  # W by rows of the last input's grid line
+            n = len(self._grid_axes[-1])
+            object.__setattr__(self, "_weight_rows", tuple(self.weights[i:i + n] for i in range(0, len(self.weights), n)))
 
     # -- construction ---------------------------------------------------------------------------------------------
 
@@ -199,10 +202,13 @@ class RBFNetwork:
         zn = self.normalise_one(z)
         if self._grid_axes is None:
             return sum(w * s for w, s in zip(self.weights, self.basis_one(z)))
-        iw2 = self._inv_width2[0]
-        values = self.weights
-        for value, axis in zip(reversed(zn), reversed(self._grid_axes)):  # the last input varies fastest
-            factors = [math.exp(-(value - c) * (value - c) * iw2) for c in axis]
+        exp, iw2 = math.exp, self._inv_width2[0]
+        axes = self._grid_axes
+        value = zn[-1]
+        factors = [exp(-(value - c) * (value - c) * iw2) for c in axes[-1]]  # the last input varies fastest
+        values = [sum(map(operator.mul, row, factors)) for row in self._weight_rows]
+        for value, axis in zip(reversed(zn[:-1]), reversed(axes[:-1])):
+            factors = [exp(-(value - c) * (value - c) * iw2) for c in axis]
             n = len(axis)
             values = [sum(map(operator.mul, values[i:i + n], factors)) for i in range(0, len(values), n)]
         return values[0]

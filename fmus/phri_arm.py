@@ -29,7 +29,7 @@ class PhriArm(PhriSlave):
         self.lc1, self.lc2 = defaults.lc1, defaults.lc2
         self.q0 = list(arm.PAPER_Q0)
         self.q0_dot = [0.0, 0.0]
-        self.substeps = 4
+        self.substeps = arm.DEFAULT_SUBSTEPS
         self.tau = [0.0, 0.0]
         self.f = [0.0, 0.0]
         self.q = list(self.q0)
@@ -60,6 +60,8 @@ class PhriArm(PhriSlave):
         self.vector("x_ddot", "output", "m/s2", "end-effector acceleration at the end of the last step with its held "
                     "inputs, eq. (3) (zero before the first step; no feedthrough)", self.x_ddot)  # fmt: skip
 
+        self.declare_evaluation_count()
+
     def setup(self) -> None:
         self.params = arm.ArmParameters(self.m1, self.m2, self.l1, self.l2, self.I1, self.I2, self.lc1, self.lc2)
         if not 1 <= self.substeps <= MAX_SUBSTEPS:  # more would make every step hang for minutes
@@ -71,6 +73,9 @@ class PhriArm(PhriSlave):
     def advance(self, t: float, h: float) -> None:
         self.state = arm.integrate(self.state, self.tau, self.f, h, self.params, self.substeps)
         self._publish(with_acceleration=True)
+
+    def advance_reads_outputs(self) -> bool:
+        return False  # its outputs are its state, published by advance
 
     def _publish(self, with_acceleration: bool = False) -> None:
         s = self.state

@@ -94,6 +94,8 @@ class PhriController(PhriSlave):
                   "acceleration-limited, else 0", get=lambda: self.reference_limited,
                   depends_on=["x_hat_Hd"])  # fmt: skip
 
+        self.declare_evaluation_count()
+
     def setup(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
@@ -150,6 +152,9 @@ class PhriController(PhriSlave):
         if self.law is not None:
             self.law.advance(h)
             self.theta_hat[:] = self.law.theta_hat
+
+    def advance_reads_outputs(self) -> bool:
+        return self.law is not None  # the adaptive law's step (eq. 18) uses Y and r of the current inputs
 
     def hidden_state(self) -> dict:
         state = {"x_d": list(self.reference.position), "x_d_dot": list(self.reference.velocity),

@@ -80,6 +80,8 @@ class PhriEstimator(PhriSlave):
         self.real("outside_fraction", "output", "1", "fraction of the time so far with the inputs outside the "
                   "trained region", get=lambda: self.outside_fraction, depends_on=every_input)  # fmt: skip
 
+        self.declare_evaluation_count()
+
     def setup(self) -> None:
         self.axis = self.make_axis()
         names = tuple(n.strip() for n in self.inputs.split(",") if n.strip())
@@ -101,14 +103,25 @@ class PhriEstimator(PhriSlave):
             raise ValueError("adapt_gain needs a network to adapt (network_file is empty)")
 
     def advance(self, t: float, h: float) -> None:
-        if self.estimator is not None:
-            self.estimator.commit(h)
+        if self.estimator is None:
+            return
+        if not self.estimator.stateful:  # the outputs may be those of the inputs before (Jacobi): only the flag
+            self._project()
+            self.estimator.account([self.z[n] for n in self.input_names])
+        self.estimator.commit(h)
 
-    def compute_outputs(self) -> None:
+    def advance_reads_outputs(self) -> bool:
+        return self.estimator is not None and self.estimator.stateful
+
+    def _project(self) -> None:
         z = self.z
         z["f"] = self.axis.component(self.f)
         z["x"] = self.axis.coordinate(self.x)
         z["x_dot"] = self.axis.component(self.x_dot)
+
+    def compute_outputs(self) -> None:
+        self._project()
+        z = self.z
         if self.estimator is None:
             self.x_hat_Hd = z["x"]
             return

@@ -67,6 +67,10 @@ class PhriSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._units: dict[str, str] = {}
         self._minimum: dict[str, float] = {}
+        self._raw_get: dict[str, Callable[[], float]] = {}  # Real name → its getter before the output guard
+        self._raw_set: dict[str, Callable[[float], None]] = {}  # Real input name → its setter before stale-marking
+        self._get_plans: dict[tuple, tuple] = {}  # value references of an fmi2GetReal → what to read
+        self._set_plans: dict[tuple, tuple] = {}  # value references of an fmi2SetReal → what to write
         self._depends: dict[str, Sequence[str] | None] = {}
         self._outputs_stale = True
         self._models_stale = True  # parameters changed since the models were built
@@ -74,6 +78,7 @@ class PhriSlave(Fmi2Slave):
         self._ready = False
         self._failure: str | None = None  # first error met; the FMU then reports failure on every step
         self.time = 0.0
+        self.output_evaluations = 0  # how often compute_outputs ran (the local variable of the same name)
 
     # -- declaring ports ------------------------------------------------------------------------------------------
 
@@ -98,6 +103,9 @@ class PhriSlave(Fmi2Slave):
             self._minimum[name] = float(minimum)
         kind = _CAUSALITY[causality]
         options: dict[str, Any] = {"causality": kind, "description": description}
+        self._raw_get[name] = get
+        if causality == "input" and set is not None:
+            self._raw_set[name] = set
         if causality == "parameter":
             options["variability"] = Fmi2Variability.fixed
             set = self._marks_models_stale(name, set) if set is not None else None
@@ -232,12 +240,73 @@ class PhriSlave(Fmi2Slave):
             # outputs and a failed first step, both naming the cause
             self._report("initialisation", traceback.format_exc())
 
+    def declare_evaluation_count(self) -> None:
+        """Declare the local Integer ``output_evaluations`` (last, so that no other value reference moves): how many
+        times the outputs were computed, for a host to check that a step costs one evaluation."""
+        self.discrete("integer", "output_evaluations", "local", "times the outputs were computed so far",
+                      get=lambda: self.output_evaluations)  # fmt: skip
+
+    def _evaluate(self) -> None:
+        self.output_evaluations += 1
+        self.compute_outputs()
+
     def _refresh_outputs(self) -> None:
         try:
-            self.compute_outputs()
+            self._evaluate()
             self._outputs_stale = False
         except Exception:
             self._report(f"computing the outputs at t = {self.time:.9g} s", traceback.format_exc())
+
+    # -- the per-step FMI calls, in one Python call each ------------------------------------------------------------
+
+    def get_real(self, vrs: Sequence[int]) -> list[float]:
+        """fmi2GetReal: the outputs computed at most once for the inputs set (pythonfmu's loop, without a guard
+        and a type check per value: both are done once per list of value references)."""
+        key = vrs if type(vrs) is tuple else tuple(vrs)  # the bridge passes one tuple again and again
+        plan = self._get_plans.get(key)
+        if plan is None:
+            plan = self._get_plans[key] = self._plan_get(key)
+        getters, outputs = plan
+        if outputs:
+            if (self._initialising or self._ready) and self._failure is None:
+                if self._models_stale:
+                    self._ensure_models()
+                if self._outputs_stale and self._failure is None:
+                    self._refresh_outputs()
+            if self._failure is not None:  # outputs read NaN after an error (see _guarded)
+                return [math.nan if is_output else get() for get, is_output in zip(getters, outputs)]
+        return [get() for get in getters]
+
+    def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
+        """fmi2SetReal: inputs written directly and the outputs marked stale once; parameters through their checks."""
+        key = vrs if type(vrs) is tuple else tuple(vrs)
+        plan = self._set_plans.get(key)
+        if plan is None:
+            plan = self._set_plans[key] = self._plan_set(key)
+        setters, any_input = plan
+        for set_value, value in zip(setters, values):
+            set_value(value)
+        if any_input:
+            self._outputs_stale = True
+
+    def _real(self, vr: int) -> Any:
+        var = self.vars.get(vr)
+        if not isinstance(var, Real):
+            raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
+        return var
+
+    def _plan_get(self, vrs: Sequence[int]) -> tuple[tuple, tuple[bool, ...] | None]:
+        variables = [self._real(vr) for vr in vrs]
+        outputs = tuple(v.causality == Fmi2Causality.output for v in variables)
+        return tuple(self._raw_get[v.name] for v in variables), (outputs if any(outputs) else None)
+
+    def _plan_set(self, vrs: Sequence[int]) -> tuple[tuple, bool]:
+        variables = [self._real(vr) for vr in vrs]
+        for v in variables:
+            if v.setter is None:
+                raise TypeError(f"Variable {v.name} cannot be set")
+        setters = tuple(self._raw_set.get(v.name, v.setter) for v in variables)
+        return setters, any(v.name in self._raw_set for v in variables)
 
     # -- hooks ----------------------------------------------------------------------------------------------------
 
@@ -249,6 +318,11 @@ class PhriSlave(Fmi2Slave):
 
     def compute_outputs(self) -> None:
         """Update the feedthrough outputs from the inputs (default: none)."""
+
+    def advance_reads_outputs(self) -> bool:
+        """Whether ``advance`` needs the outputs computed for the current inputs. A master that reads the outputs
+        before it sets the inputs (Jacobi) would otherwise pay for a second evaluation every step, inside doStep."""
+        return True
 
     def hidden_state(self) -> dict[str, Any]:
         return {}
@@ -280,8 +354,8 @@ class PhriSlave(Fmi2Slave):
         try:
             if not (math.isfinite(current_time) and step_size >= 0.0):
                 raise ValueError(f"invalid step from t = {current_time} by {step_size}")
-            if self._outputs_stale:
-                self.compute_outputs()  # the step uses the outputs of the inputs it was given
+            if self._outputs_stale and self.advance_reads_outputs():
+                self._evaluate()  # the step uses the outputs of the inputs it was given
             self.advance(current_time, step_size)
             self.time = current_time + step_size
             # computed when first read: a master that sets new inputs before reading (Gauss-Seidel) then pays

@@ -85,6 +85,8 @@ class PhriHuman(PhriSlave):
         self.real("x_Hd_dot", "output", "m/s", "velocity of the intention", get=lambda: self.x_Hd_dot)
         self.real("x_Hd_ddot", "output", "m/s2", "acceleration of the intention", get=lambda: self.x_Hd_ddot)
 
+        self.declare_evaluation_count()
+
     def default_limb_dynamics(self) -> tuple[float, float]:
         """M_H (kg) and C_H (N s/m) by default: the paper's simulation keeps the spring only."""
         return 0.0, 0.0
@@ -119,6 +121,9 @@ class PhriHuman(PhriSlave):
 
     def advance(self, t: float, h: float) -> None:
         pass  # no state: the intention is a function of time, the force of the inputs
+
+    def advance_reads_outputs(self) -> bool:
+        return False
 
     def compute_outputs(self) -> None:
         self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot = self.limb.trajectory.evaluate(self.time)

@@ -467,3 +467,30 @@ def test_a_parameter_below_its_declared_minimum_is_refused(fmu_paths, open_slave
     slave = open_slave(fmu_paths["estimator"], "est").initialize({"adapt_gain": -1.0})
     assert math.isnan(slave.get("x_hat_Hd")[0])
     assert "parameter adapt_gain must be at least 0 (its declared min), got -1.0" in capfd.readouterr().out
+
+
+@pytest.mark.parametrize("reads_first", [False, True], ids=["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("name", ["human", "estimator", "controller"])
+def test_a_step_computes_the_outputs_once_whichever_master(fmu_paths, open_slave, network_file, name, reads_first):
+    """A Gauss-Seidel master sets the inputs, then reads; a Jacobi master reads (the inputs of the step before), then
+    sets: either way one evaluation of the outputs per step, none more inside doStep (the estimator's network is
+    stateless; the observer and the adaptation need the evaluation of the new inputs, and have it)."""
+    parameters = {"estimator": {"network_file": str(network_file), "inputs": "f,x"}}.get(name, {})
+    slave = open_slave(fmu_paths[name], name).initialize(parameters)
+    inputs = [v.name for v in slave.description.modelVariables if v.causality == "input"]
+    outputs = [v.name for v in slave.description.modelVariables if v.causality == "output" and v.type == "Real"]
+    count = slave.vr["output_evaluations"]
+    before = slave.fmu.getInteger([count])[0]
+    steps = 50
+    for k in range(steps):
+        values = {n: (0.27 if n.startswith("x[") else 0.5 if n.startswith("q[") else 0.001 * (k % 7)) for n in inputs}
+        if reads_first:
+            slave.get(*outputs)
+            slave.set_many(values)
+        else:
+            slave.set_many(values)
+            slave.get(*outputs)
+        slave.step(k * H, H)
+    evaluations = slave.fmu.getInteger([count])[0] - before
+    # reading first, the first step reads what exitInitializationMode computed
+    assert evaluations == (steps - 1 if reads_first else steps)

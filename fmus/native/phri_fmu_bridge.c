@@ -21,6 +21,14 @@
 
 #include "phri_fmu_runtime.h"
 
+/* a list of value references as a Python tuple, kept while the host passes the same list again (a master passes
+   one list per instance, every step): no tuple of n new integers per call */
+typedef struct {
+    PyObject *tuple;
+    size_t n;
+    fmi2ValueReference *copy;
+} VrCache;
+
 typedef struct {
     char *name;
     fmi2CallbackFunctions callbacks;
@@ -30,9 +38,7 @@ typedef struct {
     PyObject *slave; /* the instance */
     PyObject *log_queue;
     PyObject *do_step, *get_real, *set_real;
-    PyObject *last_get_vr; /* the value references of the last fmi2GetReal as a tuple, reused when they repeat */
-    size_t last_get_n;
-    fmi2ValueReference *last_get_copy;
+    VrCache get_vr, set_vr; /* the value references of the last fmi2GetReal and fmi2SetReal, as tuples */
     PyObject *strings; /* keeps the strings fmi2GetString returned valid until its next call */
 } Instance;
 
@@ -240,9 +246,11 @@ static void free_instance(Instance *inst) {
     Py_CLEAR(inst->do_step);
     Py_CLEAR(inst->get_real);
     Py_CLEAR(inst->set_real);
-    Py_CLEAR(inst->last_get_vr);
+    Py_CLEAR(inst->get_vr.tuple);
+    Py_CLEAR(inst->set_vr.tuple);
     Py_CLEAR(inst->strings);
-    free(inst->last_get_copy);
+    free(inst->get_vr.copy);
+    free(inst->set_vr.copy);
     free(inst->resources);
     free(inst->name);
     free(inst);
@@ -408,25 +416,33 @@ static PyObject *get_values(Instance *inst, const char *method, PyObject *callab
     return values;
 }
 
-static fmi2Status bridge_get_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
-    PyObject *values;
-    BEGIN("fmi2GetReal")
-    if (inst->last_get_vr == NULL || inst->last_get_n != n || memcmp(inst->last_get_copy, vr, n * sizeof *vr)) {
+/* the tuple of the value references (borrowed from the cache), or NULL with an exception set */
+static PyObject *cached_references(VrCache *cache, const fmi2ValueReference vr[], size_t n) {
+    if (cache->tuple == NULL || cache->n != n || memcmp(cache->copy, vr, n * sizeof *vr)) {
         fmi2ValueReference *copy = malloc(n * sizeof *vr + 1);
         PyObject *tuple = references(vr, n);
         if (copy == NULL || tuple == NULL) {
             free(copy);
             Py_XDECREF(tuple);
-            FAIL
+            if (!PyErr_Occurred()) PyErr_NoMemory();
+            return NULL;
         }
         memcpy(copy, vr, n * sizeof *vr);
-        free(inst->last_get_copy);
-        Py_XDECREF(inst->last_get_vr);
-        inst->last_get_copy = copy;
-        inst->last_get_vr = tuple;
-        inst->last_get_n = n;
+        free(cache->copy);
+        Py_XDECREF(cache->tuple);
+        cache->copy = copy;
+        cache->tuple = tuple;
+        cache->n = n;
     }
-    values = get_values(inst, "get_real", inst->get_real, inst->last_get_vr, n);
+    return cache->tuple;
+}
+
+static fmi2Status bridge_get_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
+    PyObject *values, *vrs;
+    BEGIN("fmi2GetReal")
+    vrs = cached_references(&inst->get_vr, vr, n);
+    if (vrs == NULL) FAIL
+    values = get_values(inst, "get_real", inst->get_real, vrs, n);
     if (values == NULL) FAIL
     for (size_t i = 0; i < n; i++) value[i] = PyFloat_AsDouble(PyList_GetItem(values, (Py_ssize_t)i));
     Py_DECREF(values);
@@ -484,14 +500,15 @@ static fmi2Status bridge_get_string(fmi2Component c, const fmi2ValueReference vr
 
 /* call `method`(vrs, values) with the values built by `item` */
 static fmi2Status set_values(Instance *inst, const char *call, const char *method, PyObject *callable,
-                             const fmi2ValueReference vr[], size_t n, PyObject *(*item)(const void *, size_t),
-                             const void *source) {
+                             VrCache *cache, const fmi2ValueReference vr[], size_t n,
+                             PyObject *(*item)(const void *, size_t), const void *source) {
     PyObject *vrs, *values, *result = NULL;
     PyGILState_STATE gil;
     fmi2Status status = fmi2OK;
     if (inst == NULL || inst->slave == NULL) return fmi2Error;
     gil = PyGILState_Ensure();
-    vrs = references(vr, n);
+    vrs = cache ? cached_references(cache, vr, n) : references(vr, n);
+    Py_XINCREF(cache ? vrs : NULL); /* a new reference either way, released below */
     values = PyList_New((Py_ssize_t)n);
     for (size_t i = 0; values != NULL && i < n; i++) {
         PyObject *v = item(source, i);
@@ -522,16 +539,17 @@ static PyObject *string_item(const void *source, size_t i) {
 
 static fmi2Status bridge_set_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
     Instance *inst = (Instance *)c;
-    return set_values(inst, "fmi2SetReal", "set_real", inst ? inst->set_real : NULL, vr, n, real_item, value);
+    return set_values(inst, "fmi2SetReal", "set_real", inst ? inst->set_real : NULL, inst ? &inst->set_vr : NULL, vr, n,
+                      real_item, value);
 }
 static fmi2Status bridge_set_integer(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
-    return set_values((Instance *)c, "fmi2SetInteger", "set_integer", NULL, vr, n, integer_item, value);
+    return set_values((Instance *)c, "fmi2SetInteger", "set_integer", NULL, NULL, vr, n, integer_item, value);
 }
 static fmi2Status bridge_set_boolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[]) {
-    return set_values((Instance *)c, "fmi2SetBoolean", "set_boolean", NULL, vr, n, boolean_item, value);
+    return set_values((Instance *)c, "fmi2SetBoolean", "set_boolean", NULL, NULL, vr, n, boolean_item, value);
 }
 static fmi2Status bridge_set_string(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
-    return set_values((Instance *)c, "fmi2SetString", "set_string", NULL, vr, n, string_item, value);
+    return set_values((Instance *)c, "fmi2SetString", "set_string", NULL, NULL, vr, n, string_item, value);
 }
 
 static fmi2Status bridge_do_step(fmi2Component c, fmi2Real currentTime, fmi2Real stepSize, fmi2Boolean noSetPrior) {
