@@ -31,6 +31,8 @@ import fmpy
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
+
+from .traces import TraceStore
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -92,15 +94,26 @@ class RunResult:
     """Recorded signals at the communication points, and whether the run reached its stop time."""
 
     names: list[str]
-    time: np.ndarray
-    values: np.ndarray  # (len(time), len(names))
+    trace: TraceStore  # the rows (time, then the signals of ``names``), in a file or in memory
     complete: bool
     fault: RunFault | None = None
-    wall_time: float = 0.0
+    wall_time: float = 0.0  # s, the whole run: instantiation, initialisation, stepping, clean-up
     steps: int = 0
+    stepping_time: float = 0.0  # s of wall time in the step loop alone (from the first exchange to the last step)
+    stepping_cpu: float = 0.0  # s of this process's CPU time in the step loop alone
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.trace.column(0)
+
+    @property
+    def values(self) -> np.ndarray:
+        """Every recorded signal, (rows, signals): the whole trace in memory (for short runs)."""
+        columns = [self.trace.column(1 + j) for j in range(len(self.names))]
+        return np.column_stack(columns) if columns else np.empty((self.trace.rows, 0))
 
     def column(self, name: str) -> np.ndarray:
-        return self.values[:, self.names.index(name)]
+        return self.trace.column(1 + self.names.index(name))
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -274,6 +287,8 @@ class System:
     interfaces: dict[str, Path] = field(default_factory=dict)
     #: print every message the FMUs log to stderr (-v), not only keep the last ones for a fault's message
     echo_log: bool = False
+    #: where the run's rows go as they are recorded (memory stays flat however long the run); None: in memory
+    trace_path: Path | None = None
 
 
 class Master:
@@ -441,12 +456,12 @@ class Master:
         """
         system = self.system
         names = [str(s) for s in system.record]
-        n_records = self.steps // system.record_every + 2  # the multiples of record_every, the last point, a stop
-        records = np.full((n_records, len(names)), np.nan)
-        times = np.full(n_records, np.nan)
+        trace = TraceStore(1 + len(names), system.trace_path)
+        add_row = trace.add
         routes = self._routes()
         started = clock.perf_counter()
-        written = 0
+        loop_started = loop_cpu = None
+        stepping = (0.0, 0.0)
         fault: RunFault | None = None
         now = system.start
         try:
@@ -454,8 +469,9 @@ class Master:
             recorded = self._recorded_buffers()
             every, h, start, last = system.record_every, system.step, system.start, self.steps
             resample = system.record_after_inputs and system.algorithm == "jacobi"
-            steppers = [(self.instances[name], self.instances[name].slave.fmi2DoStep,
+            steppers = [(self.instances[name], self.instances[name].do_step,
                          self.instances[name].slave.component) for name in self.order]  # fmt: skip
+            loop_started, loop_cpu = clock.perf_counter(), clock.process_time()
             for n in range(last + 1):
                 now = communication_time(start, h, n)
                 exchange(now)
@@ -465,27 +481,26 @@ class Master:
                 # asked once per step; a stop keeps the point reached, recorded whatever record_every says
                 reason = should_stop() if should_stop is not None else None
                 if n % every == 0 or n == last or reason:
-                    times[written] = now
-                    records[written] = [buffer[k] for buffer, k in recorded]
-                    written += 1
+                    add_row([now] + [buffer[k] for buffer, k in recorded])
                 if reason:
                     raise RunFault(None, now, reason)
                 if n == last:
                     break
-                instance = None
-                try:
-                    for instance, do_step, component in steppers:
-                        do_step(component, now, h, 1)
-                except FMICallException as error:
-                    raise self._fault(instance, now, "fmi2DoStep", error) from None
+                for instance, do_step, component in steppers:
+                    status = do_step(component, now, h, 1)
+                    if status > WARNING:
+                        raise self._fault(instance, now, "fmi2DoStep", FMICallException("fmi2DoStep", status))
                 if progress is not None and n % 1000 == 0:
                     progress(n)
         except RunFault as error:
             fault = error
         finally:
+            if loop_started is not None:
+                stepping = (clock.perf_counter() - loop_started, clock.process_time() - loop_cpu)
             self._free()
-        return RunResult(names, times[:written], records[:written], fault is None, fault,
-                         clock.perf_counter() - started, self.steps)  # fmt: skip
+            trace.close()
+        return RunResult(names, trace, fault is None, fault, clock.perf_counter() - started, self.steps,
+                         *stepping)  # fmt: skip
 
     def _routes(self) -> list[tuple[Instance, list[tuple[int, Any, int]], list[tuple[int, Any, int]]]]:
         """Per instance in order: its (input index ← source buffer, index) copies, split into forward and back."""
@@ -536,17 +551,23 @@ class Master:
                         for index, buffer, k in copies:
                             in_values[index] = buffer[k]
                         call = "fmi2SetReal"
-                        set_real(component, in_vr, n_in, in_values)
+                        status = set_real(component, in_vr, n_in, in_values)
+                        if status > WARNING:
+                            raise FMICallException(call, status)
                     if n_out:
                         call = "fmi2GetReal"
-                        get_real(component, out_vr, n_out, out_values)
+                        status = get_real(component, out_vr, n_out, out_values)
+                        if status > WARNING:
+                            raise FMICallException(call, status)
                         if not isfinite(sum(out_values)):
                             self._not_finite(instance, now)
                 call = "fmi2SetReal"
                 for instance, component, set_real, in_vr, in_values, n_in, copies in back:
                     for index, buffer, k in copies:
                         in_values[index] = buffer[k]
-                    set_real(component, in_vr, n_in, in_values)
+                    status = set_real(component, in_vr, n_in, in_values)
+                    if status > WARNING:
+                        raise FMICallException(call, status)
             except FMICallException as error:
                 raise self._fault(instance, now, call, error) from None
 
@@ -558,19 +579,17 @@ class Master:
         values = instance.in_values
         for index, source, source_index in copies:
             values[index] = source.out_values[source_index]
-        try:
-            instance.set_real(instance.slave.component, instance.in_vr, len(values), values)
-        except FMICallException as error:
-            raise self._fault(instance, now, "fmi2SetReal", error) from None
+        status = instance.set_real(instance.slave.component, instance.in_vr, len(values), values)
+        if status > WARNING:
+            raise self._fault(instance, now, "fmi2SetReal", FMICallException("fmi2SetReal", status))
 
     def _get(self, instance: Instance, now: float) -> None:
         values = instance.out_values
         if not len(values):
             return
-        try:
-            instance.get_real(instance.slave.component, instance.out_vr, len(values), values)
-        except FMICallException as error:
-            raise self._fault(instance, now, "fmi2GetReal", error) from None
+        status = instance.get_real(instance.slave.component, instance.out_vr, len(values), values)
+        if status > WARNING:
+            raise self._fault(instance, now, "fmi2GetReal", FMICallException("fmi2GetReal", status))
         if not math.isfinite(sum(values)):
             self._not_finite(instance, now)
 
@@ -623,7 +642,8 @@ class Master:
             except Exception as error:
                 instance.slave = None
                 raise RunFault(name, system.start, f"fmi2Instantiate failed ({error}): {instance.last_message()}")
-            instance.set_real, instance.get_real = instance.slave.fmi2SetReal, instance.slave.fmi2GetReal
+            instance.set_real, instance.get_real, instance.do_step = (
+                _raw_function(instance.slave, name) for name in ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep"))
             self._call(instance, system.start, "setupExperiment", None, system.start, system.stop)
             self._call(instance, system.start, "enterInitializationMode")
             for port, value in self._start_values.get(name, []):
@@ -677,6 +697,28 @@ def port_differences(reference: Any, candidate: Any) -> list[str]:
 
 def _a(word: str) -> str:
     return f"an {word}" if word[0] in "aeiou" else f"a {word}"
+
+
+#: fmi2Warning: a status above it is a failure (fmpy's rule)
+WARNING = 1
+
+
+def _raw_function(slave: FMU2Slave, name: str) -> Callable[..., int]:
+    """The FMU's own function through ctypes, returning its status, without fmpy's Python wrapper per call (which
+    checks the status and logs; the master checks the status itself). fmpy's wrapper where its table is absent."""
+    functions = getattr(slave, "_functions", None)
+    if isinstance(functions, dict) and name in functions:
+        return functions[name]
+    wrapped = getattr(slave, name)
+
+    def checked(*args: Any) -> int:
+        try:
+            wrapped(*args)
+        except FMICallException as error:
+            return error.status
+        return 0
+
+    return checked
 
 
 def _bound(value: Any) -> float | None:

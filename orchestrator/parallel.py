@@ -1,7 +1,10 @@
 """The runs of one phase are independent simulations: run them in worker processes, one per core.
 
-Workers are started with 'spawn' (a fresh interpreter: no FMU, ctypes or thread state inherited), ignore SIGINT and
-SIGTERM, and stop after their current step when the parent, which receives the signal, sets the shared event.
+Workers are started with 'spawn' (a fresh interpreter: no FMU, ctypes or thread state inherited), once per
+pipeline (:class:`WorkerPool`; starting an interpreter and its imports costs about half a second), ignore SIGINT
+and SIGTERM, and stop after their current step when the parent, which receives the signal, sets the shared event.
+A worker also writes its run's CSV file, so that the files of a batch are written side by side, not one after the
+other in the parent.
 """
 
 from __future__ import annotations
@@ -10,6 +13,7 @@ import multiprocessing
 import os
 import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
 from typing import Callable
 
 from .master import Master, RunFault, RunResult, System
@@ -25,49 +29,107 @@ def _start_worker(stop, done) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
-def _run(system: System, slot: int) -> RunResult:
+def _run(system: System, slot: int, csv: Path | None) -> RunResult:
     def report(n: int) -> None:
         _DONE[slot] = n
 
-    return Master(system).run(report, should_stop=lambda: "stopped" if _STOP.is_set() else None)
+    result = Master(system).run(report, should_stop=lambda: "stopped" if _STOP.is_set() else None)
+    if csv is not None:
+        from .results import write_csv
+
+        write_csv(csv, result)
+    return result
 
 
 def default_workers() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-def run_all(systems: list[System], masters: list[Master], workers: int,
+class WorkerPool:
+    """Worker processes for the runs of a whole pipeline (``slots``: how many runs it will hand out in all).
+
+    Started when first needed, so that a pipeline whose batches are all single runs starts none."""
+
+    def __init__(self, workers: int, slots: int) -> None:
+        self.workers, self.slots = workers, slots
+        self.used = 0  # slots handed out so far
+        self._pool: ProcessPoolExecutor | None = None
+        self._context = multiprocessing.get_context("spawn")
+        self.stop = self._context.Event()
+        self.done = self._context.Array("q", max(slots, 1), lock=False)  # steps done per run, written by workers
+
+    def executor(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context,
+                                             initializer=_start_worker, initargs=(self.stop, self.done))  # fmt: skip
+        return self._pool
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def __enter__(self) -> "WorkerPool":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def run_all(systems: list[System], masters: list[Master], workers: int | WorkerPool,
             progress: Callable[[int], None] | None = None,
-            should_stop: Callable[[], str | None] | None = None) -> list[RunResult]:  # fmt: skip
-    """Results in the order of ``systems``; the masters (already checked) run here when one worker suffices."""
-    if workers <= 1 or len(systems) <= 1:
+            should_stop: Callable[[], str | None] | None = None,
+            csv_files: list[Path | None] | None = None) -> list[RunResult]:  # fmt: skip
+    """Results in the order of ``systems``; the masters (already checked) run here when one worker suffices.
+    ``csv_files``: where each run's CSV goes (written by the process that ran it), or None."""
+    csv_files = csv_files or [None] * len(systems)
+    pool = workers if isinstance(workers, WorkerPool) else None
+    count = pool.workers if pool is not None else workers
+    if count <= 1 or len(systems) <= 1:
         results, done = [], 0
-        for master in masters:
+        for master, csv in zip(masters, csv_files):
             result = master.run(None if progress is None else (lambda n, o=done: progress(o + n)), should_stop)
+            if csv is not None:
+                from .results import write_csv
+
+                write_csv(csv, result)
             done += result.steps
             results.append(result)
             if not result.complete:
                 break
         return results
-    context = multiprocessing.get_context("spawn")
-    stop = context.Event()
-    done = context.Array("q", len(systems), lock=False)  # steps done per run, written by the workers
+    own_pool = pool is None
+    if own_pool:
+        pool = WorkerPool(min(count, len(systems)), len(systems))
+    try:
+        return _in_workers(pool, systems, progress, should_stop, csv_files)
+    finally:
+        if own_pool:
+            pool.close()
+
+
+def _in_workers(pool: WorkerPool, systems: list[System], progress: Callable[[int], None] | None,
+                should_stop: Callable[[], str | None] | None, csv_files: list[Path | None]) -> list[RunResult]:
+    first = pool.used
+    if first + len(systems) > pool.slots:
+        raise ValueError(f"the worker pool has {pool.slots} slots, {first + len(systems)} runs asked for")
+    pool.used += len(systems)
+    slots = list(range(first, first + len(systems)))
+    executor = pool.executor()
+    futures = [executor.submit(_run, system, slot, csv) for slot, system, csv in zip(slots, systems, csv_files)]
+    pending = set(futures)
     reason = None
-    with ProcessPoolExecutor(max_workers=min(workers, len(systems)), mp_context=context, initializer=_start_worker,
-                             initargs=(stop, done)) as pool:  # fmt: skip
-        futures = [pool.submit(_run, system, slot) for slot, system in enumerate(systems)]
-        pending = set(futures)
-        while pending:
-            finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-            for future in finished:
-                done[futures.index(future)] = future.result().steps
-            if progress is not None:
-                progress(sum(done))
-            if reason is None and should_stop is not None:
-                reason = should_stop()
-                if reason:
-                    stop.set()
-        results = [future.result() for future in futures]
+    while pending:
+        finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+        for future in finished:
+            pool.done[slots[futures.index(future)]] = future.result().steps
+        if progress is not None:
+            progress(sum(pool.done[slot] for slot in slots))
+        if reason is None and should_stop is not None:
+            reason = should_stop()
+            if reason:
+                pool.stop.set()
+    results = [future.result() for future in futures]
     for result in results:
         if reason and result.fault is not None and result.fault.instance is None:
             result.fault = RunFault(None, result.fault.time, reason)  # the signal's name, which workers never see

@@ -4,6 +4,7 @@ figures and the summary. The physics stays in the FMUs and ``components``; this 
 from __future__ import annotations
 
 import copy
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -21,7 +22,7 @@ from .errors import InputError
 from .master import Master, RunFault, RunResult, SetupError, System
 from .names import resolved
 from .outputs import OutputFolder
-from .parallel import default_workers, run_all
+from .parallel import WorkerPool, default_workers, run_all
 from .results import versions, write_csv, write_json
 from .scenario import FitPhase, Scenario, SimulatePhase, Signal
 
@@ -194,31 +195,48 @@ def _check_size(path: Path, where: str) -> None:
                           "a data file may have"])  # fmt: skip
 
 
+#: the folder, inside the staging folder, of the runs' traces while the pipeline uses them (removed before commit)
+TRACES = ".traces"
+
+
 def run_file_stem(phase: str, run: str) -> str:
     return f"{phase}-{run}" if run else phase
 
 
 def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = None,
         should_stop: Callable[[], str | None] | None = None, workers: int | None = None,
-        verbose: Callable[[str], None] | None = None) -> Outcome:  # fmt: skip
+        verbose: Callable[[str], None] | None = None, figures: bool = True) -> Outcome:  # fmt: skip
     """Run the phases, each as soon as what it needs is there: the runs of every simulate phase that is ready go
     to ``workers`` processes together (default: one per core; case 1's baseline runs beside the training), a fit
     when its data phases are done. Stop at the first fault, keeping what was recorded.
 
     Everything is checked before anything runs or is written; the results go to a staging folder beside ``out``
     that replaces ``out`` at the end, whole (:class:`orchestrator.outputs.OutputFolder`). ``verbose`` (``-v``) gets
-    a line per phase as it ends, and the FMUs' log messages go to stderr."""
+    a line per phase as it ends, and the FMUs' log messages go to stderr. ``figures=False`` leaves out the PNG
+    figures (a sweep's variants: the sweep draws its own)."""
     workers = default_workers() if workers is None else workers
     check(scenario, out)
     with OutputFolder(out) as folder:
-        outcome = _run_phases(scenario, folder, progress, should_stop, workers, verbose)
+        outcome = _run_phases(scenario, folder, progress, should_stop, workers, verbose, figures)
+        for phase in outcome.phases:  # the traces served the metrics and figures; the CSV files are the results
+            for result in phase.runs.values():
+                result.trace.remove()
+        shutil.rmtree(folder.path(TRACES), ignore_errors=True)
         folder.commit()
     return outcome
 
 
 def _run_phases(scenario: Scenario, folder: OutputFolder, progress: Callable[[int], None] | None,
                 should_stop: Callable[[], str | None] | None, workers: int,
-                verbose: Callable[[str], None] | None) -> Outcome:  # fmt: skip
+                verbose: Callable[[str], None] | None, figures: bool = True) -> Outcome:  # fmt: skip
+    runs = sum(len(p.runs) for p in scenario.phases if isinstance(p, SimulatePhase))
+    with WorkerPool(workers, runs) as pool:
+        return _run_phases_in(scenario, folder, progress, should_stop, pool, verbose, figures)
+
+
+def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[[int], None] | None,
+                   should_stop: Callable[[], str | None] | None, pool: WorkerPool,
+                   verbose: Callable[[str], None] | None, figures: bool) -> Outcome:  # fmt: skip
     import time
 
     networks = planned_networks(scenario, folder.staging)
@@ -239,14 +257,18 @@ def _run_phases(scenario: Scenario, folder: OutputFolder, progress: Callable[[in
         ready = [p for p in remaining if isinstance(p, SimulatePhase) and (p.network_from in done or p.network_from is None)]
         if ready:
             batch = [entry for phase in ready for entry in by_phase[phase.name]]
+            for (phase, run_name, system), _ in batch:  # each run streams its rows to a file as it goes
+                system.trace_path = folder.path(f"{TRACES}/{run_file_stem(phase.name, run_name)}.trace")
             offset = done_steps
-            results = run_all([system for (_, _, system), _ in batch], [master for _, master in batch], workers,
-                              None if progress is None else (lambda n, o=offset: progress(o + n)), should_stop)  # fmt: skip
-            for ((phase, run_name, system), master), result in zip(batch, results):
+            csv_files = [folder.path(f"{run_file_stem(phase.name, run_name)}.csv") for (phase, run_name, _), _ in batch]
+            results = run_all([system for (_, _, system), _ in batch], [master for _, master in batch], pool,
+                              None if progress is None else (lambda n, o=offset: progress(o + n)), should_stop,
+                              csv_files)  # fmt: skip
+            for ((phase, run_name, system), master), result, csv in zip(batch, results, csv_files):
                 done_steps += result.steps
                 outcomes[phase.name].runs[run_name] = result
                 stem = run_file_stem(phase.name, run_name)
-                outcomes[phase.name].files.append(write_csv(folder.path(f"{stem}.csv"), result))
+                outcomes[phase.name].files.append(csv)
                 outcomes[phase.name].files.append(write_json(folder.path(f"{stem}.meta.json"), _metadata(
                     scenario, phase, run_name, system, master, result, folder)))  # fmt: skip
                 if not result.complete and fault is None:
@@ -274,7 +296,7 @@ def _run_phases(scenario: Scenario, folder: OutputFolder, progress: Callable[[in
     complete = fault is None
     metrics = scenario_metrics(scenario, outcomes, complete)
     write_json(folder.path("metrics.json"), metrics)
-    figures = draw(scenario, outcomes, folder) if complete else []
+    figures = draw(scenario, outcomes, folder) if complete and figures else []
     ran = [o for o in outcomes.values() if o.runs or o.fit is not None]
     from .index_page import page
     from .results import atomic_write

@@ -3,7 +3,6 @@ crash never leaves a file that looks complete but is not."""
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import platform
@@ -30,13 +29,19 @@ def atomic_write(path: Path, data: bytes | str) -> Path:
 
 
 def write_csv(path: Path, result: RunResult) -> Path:
-    """First column ``time``, then one column per recorded ``instance.variable``; repr-exact numbers."""
-    buffer = io.StringIO()
-    buffer.write(",".join(["time"] + result.names) + "\n")
-    rows = np.column_stack([result.time, result.values]) if len(result.time) else np.empty((0, 1 + len(result.names)))
-    for row in rows.tolist():
-        buffer.write(",".join(repr(v) for v in row) + "\n")
-    return atomic_write(path, buffer.getvalue())
+    """First column ``time``, then one column per recorded ``instance.variable``; repr-exact numbers. Written a
+    chunk of rows at a time from the run's trace, through ``path.tmp`` and an atomic rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w") as stream:
+        stream.write(",".join(["time"] + result.names) + "\n")
+        for rows in result.trace.chunks():
+            stream.write("".join(",".join(map(repr, row)) + "\n" for row in rows.tolist()))
+        stream.flush()
+        os.fsync(stream.fileno())
+    os.replace(tmp, path)
+    return path
 
 
 def read_csv(path: Path) -> tuple[list[str], np.ndarray]:

@@ -324,3 +324,26 @@ def test_a_limb_with_inertia_stays_bounded_for_60_s_following_the_identified_obs
     assert np.abs(column["estimator.x_hat_Hd"] - column["human.x_Hd"])[late].max() < 1e-5
     assert np.abs(column["human.f_axis"][late]).max() <= force.max()
     assert np.all(column["estimator.outside"] == 0.0)
+
+
+def _max_rss_kib(arguments: list[str], tmp_path: Path) -> int:
+    """The peak resident memory of one orchestrator process (its own, read with wait4)."""
+    process = subprocess.Popen([sys.executable, "-m", "orchestrator", *arguments], stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE, cwd=REPO, env={**os.environ, "TMPDIR": str(tmp_path)})  # fmt: skip
+    _, status, usage = os.wait4(process.pid, 0)
+    process.returncode = os.waitstatus_to_exitcode(status)
+    assert process.returncode == 0, process.stderr.read().decode()[-2000:]
+    return usage.ru_maxrss
+
+
+def test_memory_does_not_grow_with_the_length_of_a_run(tmp_path):
+    """Issue 15: the trace streams to disk as it is recorded (and the CSV is written from there a chunk at a time),
+    so a run ten times as long peaks at the same memory (within 10 %)."""
+    peaks = {}
+    for stop in (20, 200):
+        scenario = tmp_path / f"long_{stop}.yaml"
+        scenario.write_text(f"extends: {REPO / 'scenarios' / 'system.yaml'}\nname: long_{stop}\nstop: {stop}\n")
+        peaks[stop] = _max_rss_kib([str(scenario), "--out", str(tmp_path / f"out_{stop}"), "--quiet"], tmp_path)
+    rows = sum(1 for _ in open(tmp_path / "out_200" / "run.csv"))
+    assert rows == 200_001 + 1  # every step of the long run is in its CSV
+    assert peaks[200] <= 1.10 * peaks[20], peaks  # measured: 125.8 MB both (144.8 MB at 200 s while the CSV was written from a mapped trace)
