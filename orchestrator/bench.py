@@ -1,5 +1,18 @@
-"""The speed benchmark: the case-1 predicting wiring stepped by this master, by a bare fmpy loop, by libcosim and
-by Ecos, in one sitting, and the FMUs' own time per doStep. Prints a table and writes ``bench.json``.
+"""The speed benchmark: one sitting, every figure a ratio measured in it. Prints a table and writes ``bench.json``.
+
+What it compares, on case 1's predicting system (``scenarios/case1_jacobi.yaml``'s, exported to SSP, which is what
+libcosim and Ecos run), each contender with its setup (extraction, instantiation, initialisation) outside the timed
+loop, reading the same outputs and recording the same signals:
+
+- this master, Gauss-Seidel and Jacobi;
+- a bare loop on fmpy's ``FMU2Slave`` (its Python wrapper per FMI call), the same exchange and recording;
+- the same loop on the FMUs' own functions through ctypes (no wrapper): the floor for any master in Python;
+- libcosim and Ecos (Jacobi masters), pinned to one core, recording the same signals;
+- per FMU, the time of its calls (set, get, doStep) in the floor loop, so that outputs computed when read count;
+- a pure-Python calibration loop, so that a CPU time per step can be compared across machines and commits;
+- with ``baseline`` (an older checkout with its own ``.venv``): that code's CPU per step and case 1 end to end,
+  side by side;
+- case 1 end to end, and with ``sweep`` the shipped stiffness sweep with one and two workers.
 
 It is a script that prints figures, not a test: nothing here asserts a speed.
 """
@@ -14,99 +27,137 @@ import subprocess
 import sys
 import time as clock
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
-from fmpy import extract
-from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
-
-from .master import Master, read_fmu
-from .scenario import Signal, load
+from .master import Master, communication_time
 from .results import atomic_write
+from .scenario import load
 from .ssp import export, read_ssp
+from .traces import TraceStore
 
-SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "case1_jacobi.yaml"
+REPO = Path(__file__).resolve().parent.parent
+SCENARIO = REPO / "scenarios" / "case1_jacobi.yaml"
+ALGORITHMS = ("gauss-seidel", "jacobi")
+
+#: CPU per step of the case-1 predicting system over the calibration loop's time, at commit 9b1ba0b (the code before
+#: the speed work), measured by this bench's ``--baseline`` on a 2-core machine; see the README
+BASELINE_COMMIT = "9b1ba0b"
 
 
-def _orchestrator(package, record: tuple[Signal, ...], steps: int, algorithm: str) -> float:
-    system = package.system(algorithm, record)
-    system.stop = system.start + steps * system.step
+def calibration(repeat: int = 5) -> float:
+    """CPU seconds of a fixed pure-Python loop (the best of ``repeat``): what a step's cost is divided by."""
+    best = float("inf")
+    for _ in range(repeat):
+        started = clock.process_time()
+        total = 0.0
+        for i in range(1_000_000):
+            total += i * 0.5
+        best = min(best, clock.process_time() - started)
+    return best
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the contenders
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def _orchestrator(system) -> tuple[float, float]:
+    """Wall and CPU seconds per step of this master's step loop."""
     result = Master(system).run()
     if not result.complete:
         raise RuntimeError(f"the orchestrator's run failed: {result.fault}")
-    return result.steps / result.wall_time
+    return result.stepping_time / result.steps, result.stepping_cpu / result.steps
 
 
-def _bare_loop(package, steps: int) -> tuple[float, dict[str, float]]:
-    """The floor for any master on fmpy: set inputs, step, get outputs, preallocated buffers, nothing else.
+def _bare(system, raw: bool, per_fmu: dict[str, float] | None = None) -> tuple[float, float]:
+    """The same exchange as the master (same outputs read, same inputs set, same signals recorded), without its
+    checks: fmpy's wrapped calls, or with ``raw`` the FMUs' own functions; wall and CPU seconds per step.
 
-    Gauss-Seidel order as the orchestrator's (arm, human, estimator, controller); returns steps/s and each FMU's
-    doStep time in µs.
-    """
-    order = ["arm", "human", "estimator", "controller"]
-    slaves, directories, buffers = {}, [], {}
+    With ``per_fmu`` (a dict to fill), each FMU's calls are timed (µs per step), at the cost of the timers."""
+    master = Master(system)
+    routes = master._routes()
+    master._instantiate(routes)  # setup as the master does it, outside the timed loop
     try:
-        for name in order:
-            md = read_fmu(package.fmus[name], name)
-            directory = extract(str(package.fmus[name]))
-            directories.append(directory)
-            slave = FMU2Slave(guid=md.guid, unzipDirectory=directory,
-                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)  # fmt: skip
-            slave.instantiate()
-            slave.setupExperiment(startTime=package.start)
-            slave.enterInitializationMode()
-            vr = {v.name: v.valueReference for v in md.modelVariables}
-            for parameter, value in package.parameters.get(name, {}).items():
-                setter = {float: slave.setReal, int: slave.setInteger, bool: slave.setBoolean, str: slave.setString}
-                setter[type(value)]([vr[parameter]], [value])
-            slave.exitInitializationMode()
-            slaves[name] = (slave, vr)
-        outputs: dict[str, list[str]] = {n: [] for n in order}
-        inputs: dict[str, list[tuple[str, str, str]]] = {n: [] for n in order}
-        for c in package.connections:
-            if c.source.variable not in outputs[c.source.instance]:
-                outputs[c.source.instance].append(c.source.variable)
-            inputs[c.target.instance].append((c.target.variable, c.source.instance, c.source.variable))
-        for name in order:
-            slave, vr = slaves[name]
-            out_names, in_list = outputs[name], inputs[name]
-            buffers[name] = (
-                (fmi2ValueReference * len(in_list))(*[vr[v] for v, _, _ in in_list]),
-                (fmi2Real * len(in_list))(),
-                (fmi2ValueReference * len(out_names))(*[vr[v] for v in out_names]),
-                (fmi2Real * len(out_names))(),
-            )
-        routes = {name: [(i, buffers[src][3], outputs[src].index(var)) for i, (_, src, var) in enumerate(inputs[name])]
-                  for name in order}  # fmt: skip
-        step_time = {n: 0.0 for n in order}
-        h, t = package.step, package.start
-        started = clock.perf_counter()
-        for n in range(steps):
-            now = t + n * h
-            for name in order:
-                slave, _ = slaves[name]
-                in_vr, in_values, out_vr, out_values = buffers[name]
-                for i, source, k in routes[name]:
-                    in_values[i] = source[k]
-                if len(in_values):
-                    slave.fmi2SetReal(slave.component, in_vr, len(in_values), in_values)
-                slave.fmi2GetReal(slave.component, out_vr, len(out_values), out_values)
-            arm_in_vr, arm_in, _, _ = buffers["arm"]  # the loop back to the arm, as the orchestrator does
-            for i, source, k in routes["arm"]:
-                arm_in[i] = source[k]
-            slaves["arm"][0].fmi2SetReal(slaves["arm"][0].component, arm_in_vr, len(arm_in), arm_in)
-            for name in order:
-                slave = slaves[name][0]
-                before = clock.perf_counter()
-                slave.fmi2DoStep(slave.component, now, h, 1)
-                step_time[name] += clock.perf_counter() - before
-        wall = clock.perf_counter() - started
-        return steps / wall, {n: 1e6 * v / steps for n, v in step_time.items()}
+        names = [str(s) for s in system.record]
+        recorded = master._recorded_buffers()
+        trace = TraceStore(1 + len(names))
+        plan, steppers = [], []
+        for instance, forward, back in routes:
+            calls = (instance.set_real, instance.get_real, instance.do_step) if raw else \
+                (_status(instance.slave.fmi2SetReal), _status(instance.slave.fmi2GetReal),
+                 _status(instance.slave.fmi2DoStep))  # fmt: skip
+            copies = [(index, source.out_values, k) for index, source, k in forward]
+            back_copies = [(index, source.out_values, k) for index, source, k in back]
+            plan.append((instance.name, instance.slave.component, calls, instance.in_vr, instance.in_values,
+                         len(instance.in_values), copies, back_copies, instance.out_vr, instance.out_values,
+                         len(instance.out_values)))  # fmt: skip
+            steppers.append((instance.name, instance.slave.component, calls[2]))
+        gauss_seidel = system.algorithm == "gauss-seidel"
+        steps = int(round((system.stop - system.start) / system.step))
+        h, start = system.step, system.start
+        timer = clock.perf_counter
+        spent = {name: 0.0 for name, *_ in plan}
+        wall, cpu = timer(), clock.process_time()
+        for n in range(steps + 1):
+            now = communication_time(start, h, n)
+            if gauss_seidel:
+                for name, component, (set_real, get_real, _), in_vr, in_values, n_in, copies, _, out_vr, \
+                        out_values, n_out in plan:  # fmt: skip
+                    began = timer() if per_fmu is not None else 0.0
+                    if copies:
+                        for index, buffer, k in copies:
+                            in_values[index] = buffer[k]
+                        set_real(component, in_vr, n_in, in_values)
+                    if n_out:
+                        get_real(component, out_vr, n_out, out_values)
+                    if per_fmu is not None:
+                        spent[name] += timer() - began
+                for name, component, (set_real, _, _), in_vr, in_values, n_in, _, back, *_ in plan:
+                    if back:
+                        began = timer() if per_fmu is not None else 0.0
+                        for index, buffer, k in back:
+                            in_values[index] = buffer[k]
+                        set_real(component, in_vr, n_in, in_values)
+                        if per_fmu is not None:
+                            spent[name] += timer() - began
+            else:
+                for name, component, (_, get_real, _), *_, out_vr, out_values, n_out in plan:
+                    began = timer() if per_fmu is not None else 0.0
+                    if n_out:
+                        get_real(component, out_vr, n_out, out_values)
+                    if per_fmu is not None:
+                        spent[name] += timer() - began
+                for name, component, (set_real, _, _), in_vr, in_values, n_in, copies, *_ in plan:
+                    if copies:
+                        began = timer() if per_fmu is not None else 0.0
+                        for index, buffer, k in copies:
+                            in_values[index] = buffer[k]
+                        set_real(component, in_vr, n_in, in_values)
+                        if per_fmu is not None:
+                            spent[name] += timer() - began
+            trace.add([now] + [buffer[k] for buffer, k in recorded])
+            if n == steps:
+                break
+            for name, component, do_step in steppers:
+                began = timer() if per_fmu is not None else 0.0
+                do_step(component, now, h, 1)
+                if per_fmu is not None:
+                    spent[name] += timer() - began
+        wall, cpu = timer() - wall, clock.process_time() - cpu
+        trace.close()
+        if per_fmu is not None:
+            per_fmu.update({name: 1e6 * t / steps for name, t in spent.items()})
+        return wall / steps, cpu / steps
     finally:
-        for slave, _ in slaves.values():
-            slave.terminate()
-            slave.freeInstance()
-        for directory in directories:
-            shutil.rmtree(directory, ignore_errors=True)
+        master._free()
+
+
+def _status(wrapped: Callable) -> Callable[..., int]:
+    def call(*args: Any) -> int:
+        wrapped(*args)
+        return 0
+
+    return call
 
 
 _ENGINE_CHILD = """
@@ -115,88 +166,267 @@ sys.path.insert(0, {repo!r})
 os.sched_setaffinity(0, {{min(os.sched_getaffinity(0))}})  # pinned to one core: the engines' best setting here
 from orchestrator import engines
 run = engines.run_libcosim if {engine!r} == "libcosim" else engines.run_ecos
-trace = run({ssp!r}, [], {step!r}, {stop!r}, record=False)
-print(json.dumps(trace.steps / trace.wall_time))
+trace = run({ssp!r}, {signals!r}, {step!r}, {stop!r}, record=True)
+print(json.dumps(trace.wall_time / trace.steps))
 """
 
 
-def _engine(engine: str, ssp: Path, step: float, steps: int) -> float:
-    code = _ENGINE_CHILD.format(repo=str(Path(__file__).resolve().parent.parent), engine=engine, ssp=str(ssp),
-                                step=step, stop=steps * step)  # fmt: skip
+def _engine(engine: str, ssp: Path, signals: list[str], step: float, steps: int) -> float:
+    """Wall seconds per step of libcosim or Ecos on the package, recording ``signals``."""
+    code = _ENGINE_CHILD.format(repo=str(REPO), engine=engine, ssp=str(ssp), signals=signals, step=step,
+                                stop=steps * step)  # fmt: skip
     completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=3600)
     if completed.returncode != 0:
         raise RuntimeError(f"{engine} failed: {completed.stderr.strip().splitlines()[-1:]}")
     return float(completed.stdout.strip().splitlines()[-1])
 
 
-def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENARIO, quiet: bool = False
-        ) -> dict[str, Any]:  # fmt: skip
-    """Run every contender ``repeat`` times; return (and write) the medians and ratios."""
+#: run in a checkout's own Python: that code's master on its own case 1 predicting system, CPU per step marginal
+#: to setup (two run lengths), and the calibration loop in the same process
+_BASELINE_CHILD = """
+import json, sys, time
+sys.path.insert(0, {checkout!r})
+from pathlib import Path
+from orchestrator.scenario import load
+from orchestrator import pipeline
+from orchestrator.master import Master
+scenario = load(Path({checkout!r}) / "scenarios" / "case1_jacobi.yaml")
+networks = pipeline.planned_networks(scenario, Path({network_folder!r}))
+systems = pipeline.systems(scenario, pipeline.fmu_files(scenario), networks)
+system = next(s for p, r, s in systems if p.name == "predict")
+system.algorithm = {algorithm!r}
+def cpu(stop):
+    system.stop = stop
+    started = time.process_time()
+    result = Master(system).run()
+    assert result.complete, result.fault
+    return time.process_time() - started, result.steps
+def calibration():
+    started = time.process_time()
+    total = 0.0
+    for i in range(1_000_000):
+        total += i * 0.5
+    return time.process_time() - started
+(short, n_short), (long, n_long) = cpu(1.0), cpu(1.0 + {steps} * system.step)
+print(json.dumps({{"cpu_per_step": (long - short) / (n_long - n_short), "calibration": min(calibration() for _ in range(5))}}))
+"""
+
+
+def _baseline_step(checkout: Path, python: Path, network_folder: Path, steps: int, algorithm: str) -> dict:
+    code = _BASELINE_CHILD.format(checkout=str(checkout), network_folder=str(network_folder), steps=steps,
+                                  algorithm=algorithm)  # fmt: skip
+    completed = subprocess.run([str(python), "-c", code], capture_output=True, text=True, timeout=3600,
+                               cwd=str(checkout))  # fmt: skip
+    if completed.returncode != 0:
+        raise RuntimeError(f"the baseline checkout failed: {completed.stderr.strip().splitlines()[-1:]}")
+    return json.loads(completed.stdout.strip().splitlines()[-1])
+
+
+def _marginal_cpu(system, steps: int) -> float:
+    """CPU seconds per step of this master, whole runs (setup included) of two lengths differenced: the same
+    measure the baseline child takes of the older code."""
+    def cpu(stop: float) -> tuple[float, int]:
+        system.stop = stop
+        started = clock.process_time()
+        result = Master(system).run()
+        return clock.process_time() - started, result.steps
+
+    (short, n_short), (long, n_long) = cpu(system.start + 1.0), cpu(system.start + 1.0 + steps * system.step)
+    return (long - short) / (n_long - n_short)
+
+
+def _end_to_end(python: Path, checkout: Path, out: Path) -> float:
+    """Wall seconds of ``python -m orchestrator scenarios/case1.yaml`` in ``checkout`` (its FMUs built before)."""
+    command = [str(python), "-m", "orchestrator", "scenarios/case1.yaml", "--out", str(out)]
+    warm = subprocess.run([str(python), "-m", "orchestrator", "check", "scenarios/case1.yaml"], capture_output=True,
+                          text=True, cwd=str(checkout), timeout=3600)  # builds the FMUs that are stale  # fmt: skip
+    if warm.returncode != 0:  # a checkout without the check command: a whole run builds them
+        subprocess.run(command, capture_output=True, text=True, cwd=str(checkout), timeout=3600)
+    started = clock.perf_counter()
+    completed = subprocess.run(command + ["--quiet"] if _has_quiet(python, checkout) else command,
+                               capture_output=True, text=True, cwd=str(checkout), timeout=3600)  # fmt: skip
+    elapsed = clock.perf_counter() - started
+    if completed.returncode != 0:
+        raise RuntimeError(f"case 1 failed in {checkout}: {completed.stderr.strip().splitlines()[-1:]}")
+    return elapsed
+
+
+def _has_quiet(python: Path, checkout: Path) -> bool:
+    done = subprocess.run([str(python), "-m", "orchestrator", "run", "--help"], capture_output=True, text=True,
+                          cwd=str(checkout), timeout=120)  # fmt: skip
+    return "--quiet" in done.stdout
+
+
+def _sweep(out: Path, workers: int) -> dict:
+    """The shipped stiffness sweep with ``workers`` workers: its sweep.json timing."""
+    shutil.rmtree(out, ignore_errors=True)
+    command = [sys.executable, "-m", "orchestrator", "sweep", str(REPO / "scenarios" / "sweep_stiffness.yaml"),
+               "--out", str(out), "--workers", str(workers), "--quiet",
+               "--results", str(out.parent / "results")]  # fmt: skip
+    completed = subprocess.run(command, capture_output=True, text=True, cwd=str(REPO), timeout=3600)
+    if completed.returncode != 0:
+        raise RuntimeError(f"the sweep failed: {completed.stderr.strip().splitlines()[-1:]}")
+    return json.loads((out / "sweep.json").read_text())
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the bench
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENARIO, quiet: bool = False,
+        baseline: Path | None = None, sweep: bool = False) -> dict[str, Any]:  # fmt: skip
+    """Run every contender ``repeat`` times (alternating, the best kept: the least disturbed by the machine's other
+    work); return (and write) the figures and their ratios."""
     from .engines import require_engines
     from .outputs import OutputFolder
+    from .progress import Progress
 
     loaded = load(scenario)
     OutputFolder.check(out)
     require_engines()
-    from .progress import Progress
+    if baseline is not None:
+        baseline = Path(baseline).resolve()
+        if not (baseline / ".venv" / "bin" / "python").is_file() or not (baseline / "orchestrator").is_dir():
+            from .errors import InputError
 
-    progress = Progress(5 * repeat + 2, "bench", quiet, unit="run")  # the export, 5 contenders per repeat, case 1
+            raise InputError(f"{baseline}: --baseline must be a phri-cosim checkout with its own .venv "
+                             "(git worktree add DIR COMMIT; cd DIR; python3 -m venv .venv; .venv/bin/pip install -e .)")
+    total = 1 + repeat * 10 + 1 + (2 * repeat + 1 if baseline else 0) + (2 if sweep else 0)
+    progress = Progress(total, "bench", quiet, unit="run")
     with OutputFolder(out) as folder:
         try:
-            result = _measure(folder, loaded, scenario, steps, repeat, progress)
+            result = _measure(folder, loaded, scenario, steps, repeat, progress, baseline, sweep)
         finally:
             progress.close()
         folder.commit()
     return result
 
 
-def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress) -> dict[str, Any]:
+def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, baseline: Path | None,
+             sweep: bool) -> dict[str, Any]:  # fmt: skip
     ssp_dir = folder.path("ssp")
     export(loaded, ssp_dir)
-    progress(1)
+    progress(progress.done + 1)
     package = read_ssp(ssp_dir / "system.ssp")
-    figures: dict[str, list[float]] = {"orchestrator": [], "orchestrator_jacobi": [], "bare_loop": [],
-                                       "libcosim": [], "ecos": []}  # fmt: skip
-    do_step_us: list[dict[str, float]] = []
+    record = loaded.record
+    signals = [str(s) for s in record]
+
+    def system(algorithm: str):
+        made = package.system(algorithm, record)
+        made.stop = made.start + steps * made.step
+        return made
+
+    wall: dict[str, list[float]] = {}
+    cpu: dict[str, list[float]] = {}
+    per_fmu: list[dict[str, float]] = []
+    calibrations, marginal = [], []
+
+    def keep(name: str, figures: tuple[float, float]) -> None:
+        wall.setdefault(name, []).append(figures[0])
+        cpu.setdefault(name, []).append(figures[1])
+        progress(progress.done + 1)
+
     try:
         for _ in range(repeat):
-            figures["orchestrator"].append(_orchestrator(package, loaded.record, steps, "gauss-seidel"))
-            figures["orchestrator_jacobi"].append(_orchestrator(package, loaded.record, steps, "jacobi"))
-            rate, per_fmu = _bare_loop(package, steps)
-            figures["bare_loop"].append(rate)
-            do_step_us.append(per_fmu)
-            figures["libcosim"].append(_engine("libcosim", ssp_dir / "system.ssp", package.step, steps))
-            figures["ecos"].append(_engine("ecos", ssp_dir / "system.ssp", package.step, steps))
-            progress(progress.done + 5)
+            for algorithm in ALGORITHMS:
+                tag = "gs" if algorithm == "gauss-seidel" else "jacobi"
+                keep(f"orchestrator_{tag}", _orchestrator(system(algorithm)))
+                keep(f"bare_fmpy_{tag}", _bare(system(algorithm), raw=False))
+                keep(f"raw_ctypes_{tag}", _bare(system(algorithm), raw=True))
+            fmus: dict[str, float] = {}
+            _bare(system("gauss-seidel"), raw=True, per_fmu=fmus)
+            per_fmu.append(fmus)
+            progress(progress.done + 1)
+            for engine in ("libcosim", "ecos"):
+                wall.setdefault(engine, []).append(_engine(engine, ssp_dir / "system.ssp", signals, package.step,
+                                                           steps))  # fmt: skip
+                progress(progress.done + 1)
+            calibrations.append(calibration())
+            marginal.append(_marginal_cpu(system("gauss-seidel"), steps // 2))
+            progress(progress.done + 1)
     finally:
         package.cleanup()
-    medians = {k: statistics.median(v) for k, v in figures.items()}
-    started = clock.perf_counter()
-    case1 = subprocess.run([sys.executable, "-m", "orchestrator", str(scenario.parent / "case1.yaml"), "--out",
-                            str(folder.path("case1")), "--quiet"], capture_output=True, text=True)  # fmt: skip
-    end_to_end = clock.perf_counter() - started
-    result = {
+    best_wall = {k: min(v) for k, v in wall.items()}
+    best_cpu = {k: min(v) for k, v in cpu.items()}
+    calibration_s = min(calibrations)
+    result: dict[str, Any] = {
         "steps": steps, "repeat": repeat, "step_size": package.step, "scenario": str(scenario),
-        "steps_per_second": medians, "all_runs": figures,
-        "do_step_us": {n: statistics.median(d[n] for d in do_step_us) for n in do_step_us[0]},
-        "ratios": {
-            "orchestrator_cost_per_step_over_bare": medians["bare_loop"] / medians["orchestrator"],
-            "orchestrator_over_libcosim": medians["orchestrator"] / medians["libcosim"],
-            "orchestrator_over_ecos": medians["orchestrator"] / medians["ecos"],
-        },
-        "case1_end_to_end_s": end_to_end, "case1_exit_code": case1.returncode,
-        "settings": {"libcosim": "pinned to one core", "ecos": "pinned to one core",
-                     "orchestrator": "as users run it, recording the scenario's signals", "cpu_count": os.cpu_count()},
+        "us_per_step_wall": {k: 1e6 * v for k, v in best_wall.items()},
+        "us_per_step_cpu": {k: 1e6 * v for k, v in best_cpu.items()},
+        "all_runs_wall_us": {k: [1e6 * x for x in v] for k, v in wall.items()},
+        "fmu_calls_us_per_step": {n: min(d[n] for d in per_fmu) for n in per_fmu[0]},
+        "calibration_s": calibration_s,
+        "marginal_cpu_us_per_step": 1e6 * min(marginal),
+        "cpu_per_step_over_calibration": min(marginal) / calibration_s,
     }  # fmt: skip
+    ratios = {
+        "orchestrator_over_bare_fmpy_gs": best_wall["orchestrator_gs"] / best_wall["bare_fmpy_gs"],
+        "orchestrator_over_bare_fmpy_jacobi": best_wall["orchestrator_jacobi"] / best_wall["bare_fmpy_jacobi"],
+        "orchestrator_over_raw_ctypes_gs": best_wall["orchestrator_gs"] / best_wall["raw_ctypes_gs"],
+        "orchestrator_over_raw_ctypes_jacobi": best_wall["orchestrator_jacobi"] / best_wall["raw_ctypes_jacobi"],
+        "libcosim_over_orchestrator_jacobi": best_wall["libcosim"] / best_wall["orchestrator_jacobi"],
+        "ecos_over_orchestrator_jacobi": best_wall["ecos"] / best_wall["orchestrator_jacobi"],
+    }  # fmt: skip
+    result["ratios"] = ratios
+    result["case1_end_to_end_s"] = _end_to_end(Path(sys.executable), REPO, folder.path("case1"))
+    progress(progress.done + 1)
+    if baseline is not None:
+        python = baseline / ".venv" / "bin" / "python"
+        network_folder = folder.path("case1")  # a network file both codes read
+        old, new = [], []
+        for _ in range(repeat):  # alternating, the best of each
+            old.append(_baseline_step(baseline, python, network_folder, steps // 2, "gauss-seidel"))
+            progress(progress.done + 1)
+            new.append(_marginal_cpu(system("gauss-seidel"), steps // 2))
+            progress(progress.done + 1)
+        old_cpu = min(o["cpu_per_step"] for o in old)
+        old_e2e = _end_to_end(python, baseline, folder.path("case1_baseline"))
+        progress(progress.done + 1)
+        result["baseline"] = {
+            "checkout": str(baseline), "marginal_cpu_us_per_step": 1e6 * old_cpu,
+            "cpu_per_step_over_calibration": old_cpu / min(o["calibration"] for o in old),
+            "this_marginal_cpu_us_per_step": 1e6 * min(new),
+            "cpu_per_step_ratio": min(new) / old_cpu,
+            "case1_end_to_end_s": old_e2e, "case1_end_to_end_ratio": result["case1_end_to_end_s"] / old_e2e,
+        }  # fmt: skip
+    if sweep:
+        one = _sweep(folder.path("sweep_1"), 1)
+        progress(progress.done + 1)
+        two = _sweep(folder.path("sweep_2"), 2)
+        progress(progress.done + 1)
+        result["sweep"] = {"one_worker": one, "two_workers": two, "speedup": one["seconds"] / two["seconds"]}
+        for name in ("sweep_1", "sweep_2", "results"):
+            shutil.rmtree(folder.path(name), ignore_errors=True)
+    result["settings"] = {"libcosim": "pinned to one core", "ecos": "pinned to one core",
+                          "timing": "step loops only; setup outside; the best of the repeats",
+                          "cpu_count": os.cpu_count()}  # fmt: skip
     atomic_write(folder.path("bench.json"), json.dumps(result, indent=2) + "\n")
     return result
 
 
 def table(result: dict[str, Any]) -> str:
-    rates = result["steps_per_second"]
-    lines = [f"{result['steps']} macro steps of {result['step_size'] * 1e3:g} ms, median of {result['repeat']}",
-             f"{'contender':<22} {'steps/s':>10}", *[f"{k:<22} {v:>10.0f}" for k, v in rates.items()], "",
-             "FMU doStep alone (µs): " + ", ".join(f"{k} {v:.1f}" for k, v in result["do_step_us"].items()), ""]
+    wall, cpu = result["us_per_step_wall"], result["us_per_step_cpu"]
+    lines = [f"{result['steps']} steps of {result['step_size'] * 1e3:g} ms, the best of {result['repeat']}, step loops "
+             "only (setup outside)", f"{'contender':<22} {'µs/step wall':>13} {'µs/step CPU':>12}"]
+    for name in wall:
+        lines.append(f"{name:<22} {wall[name]:>13.1f} {cpu[name] if name in cpu else float('nan'):>12.1f}")
+    lines += ["", "per FMU, its calls in the floor loop (set + get + doStep, µs/step): "
+              + ", ".join(f"{k} {v:.1f}" for k, v in result["fmu_calls_us_per_step"].items()), ""]
     lines += [f"{k}: {v:.3f}" for k, v in result["ratios"].items()]
+    lines.append(f"CPU per step (marginal to setup): {result['marginal_cpu_us_per_step']:.1f} µs, "
+                 f"{result['cpu_per_step_over_calibration']:.2f} calibration loops")
+    if "baseline" in result:
+        b = result["baseline"]
+        lines.append(f"baseline {b['checkout']}: {b['marginal_cpu_us_per_step']:.1f} µs/step CPU against "
+                     f"{b['this_marginal_cpu_us_per_step']:.1f} here: ratio {b['cpu_per_step_ratio']:.3f}; case 1 "
+                     f"end to end {b['case1_end_to_end_s']:.1f} s against {result['case1_end_to_end_s']:.1f} s: ratio "
+                     f"{b['case1_end_to_end_ratio']:.3f}")
     lines.append(f"case 1 end to end (FMUs built): {result['case1_end_to_end_s']:.1f} s")
+    if "sweep" in result:
+        s = result["sweep"]
+        lines.append(f"stiffness sweep: {s['one_worker']['seconds']:.1f} s with 1 worker, {s['two_workers']['seconds']:.1f} s "
+                     f"with 2: {s['speedup']:.2f} x; overhead per variant beyond its stepping "
+                     f"{s['one_worker']['overhead_s']['mean']:.2f} s (1 worker), "
+                     f"{s['two_workers']['overhead_s']['mean']:.2f} s (2)")
     return "\n".join(lines)

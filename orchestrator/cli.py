@@ -113,6 +113,9 @@ def parser() -> argparse.ArgumentParser:
     bench.add_argument("--steps", type=_count, default=20_000, help="macro steps per timed run (default 20000)")
     bench.add_argument("--repeat", type=_count, default=3, help="timed runs per contender (default 3)")
     bench.add_argument("--quiet", action="store_true", help="no progress output")
+    bench.add_argument("--baseline", type=Path, help="an older phri-cosim checkout with its own .venv, measured "
+                       "side by side (e.g. git worktree add ../old 9b1ba0b)")
+    bench.add_argument("--sweep", action="store_true", help="also the stiffness sweep with 1 and 2 workers")
     sweep = commands.add_parser("sweep", help="run every variant of a sweep file on dask.distributed")
     sweep.add_argument("sweep", type=Path, help="the sweep file (YAML)")
     sweep.add_argument("--out", type=Path, required=True, help="folder for sweep.csv, the plots and the variants")
@@ -302,7 +305,8 @@ def _container_command(args) -> int:
 def _bench_command(args) -> int:
     from . import bench
 
-    print(bench.table(bench.run(args.out, args.steps, args.repeat, quiet=args.quiet)))
+    print(bench.table(bench.run(args.out, args.steps, args.repeat, quiet=args.quiet, baseline=args.baseline,
+                                sweep=args.sweep)))
     return EXIT_DONE
 
 

@@ -26,6 +26,8 @@ from .errors import quote
 from .names import inside, name_problem, resolved
 from .scenario import ScenarioError, _read_yaml, suggest
 
+#: a row's timing, handed back by the worker and gathered in sweep.json, never written to sweep.csv
+TIMING = "_timing"
 SWEEP_KEYS = ("name", "base", "description", "metric", "grid", "random", "phases", "limits")
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
 
@@ -240,16 +242,21 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
     from .scenario import load
 
     keep_extractions()
+    started = time.perf_counter()
     row: dict[str, Any] = {"variant": variant_id(index), **values}
+    stepping = 0.0
     try:
         scenario = _select_phases(load(base, overrides, Path(results)), phases)
-        outcome = pipeline.run(scenario, Path(out), workers=1)
+        outcome = pipeline.run(scenario, Path(out), workers=1, figures=False)  # the sweep draws its own
+        stepping = sum(r.stepping_time for p in outcome.phases for r in p.runs.values())
         row["status"] = "complete" if outcome.complete else "failed"
         row["error"] = "" if outcome.complete else str(outcome.fault)
         row.update(_flat(outcome.metrics))
     except Exception as error:  # a broken variant is a row of the table, not the end of the sweep
         row["status"], row["error"] = "error", f"{type(error).__name__}: {error}"
     write_json(Path(out) / "row.json", row)
+    # kept out of the table (timings differ run to run); sweep.json gathers them
+    row[TIMING] = {"variant_s": time.perf_counter() - started, "stepping_s": stepping}
     return row
 
 
@@ -340,6 +347,13 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
             bar.close()
             timing["seconds"] = time.perf_counter() - started
             timing["variants_per_second"] = len(todo) / timing["seconds"]
+            runs = [rows[i].pop(TIMING) for i in todo if TIMING in rows[i]]
+            if runs:  # what a variant costs beyond stepping its simulations
+                overheads = [r["variant_s"] - r["stepping_s"] for r in runs]
+                timing["variant_s"] = {"mean": sum(r["variant_s"] for r in runs) / len(runs),
+                                       "max": max(r["variant_s"] for r in runs)}  # fmt: skip
+                timing["stepping_s"] = {"mean": sum(r["stepping_s"] for r in runs) / len(runs)}
+                timing["overhead_s"] = {"mean": sum(overheads) / len(overheads), "max": max(overheads)}
         finally:
             client.close()
             if cluster is not None:
