@@ -3,6 +3,8 @@
 Workers are started with 'spawn' (a fresh interpreter: no FMU, ctypes or thread state inherited), once per
 pipeline (:class:`WorkerPool`; starting an interpreter and its imports costs about half a second), ignore SIGINT
 and SIGTERM, and stop after their current step when the parent, which receives the signal, sets the shared event.
+A worker whose parent dies (SIGKILL) exits at once, so that no orphan goes on writing into a staging folder that the
+next run removes.
 A worker also writes its run's CSV file, so that the files of a batch are written side by side, not one after the
 other in the parent.
 """
@@ -10,8 +12,10 @@ other in the parent.
 from __future__ import annotations
 
 import multiprocessing
+import multiprocessing.connection
 import os
 import signal
+import threading
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Callable
@@ -27,6 +31,15 @@ def _start_worker(stop, done) -> None:
     _STOP, _DONE = stop, done
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, name="parent-watch", daemon=True).start()
+
+
+def _exit_with_parent() -> None:
+    """Block on the parent's sentinel (ready when it dies), then exit without cleaning up: its results are void."""
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+        multiprocessing.connection.wait([parent.sentinel])
+        os._exit(1)
 
 
 def _run(system: System, slot: int, csv: Path | None) -> RunResult:

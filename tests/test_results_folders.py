@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import shutil
 import signal
 import subprocess
@@ -39,8 +40,8 @@ def _long(tmp_path: Path, gain: float = 45.0) -> Path:
 
 
 def _start_and_wait(scenario: Path, out: Path) -> subprocess.Popen:
-    """Start a run and return once it reports progress (its runs are stepping)."""
-    process = subprocess.Popen([sys.executable, "-m", "orchestrator", str(scenario), "--out", str(out)],
+    """Start a run (its two training runs in two workers) and return once it reports progress (they are stepping)."""
+    process = subprocess.Popen([sys.executable, "-m", "orchestrator", str(scenario), "--out", str(out), "--workers", "2"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)  # fmt: skip
     first = process.stderr.readline()
     assert "% (" in first, first + process.communicate()[1]
@@ -60,11 +61,52 @@ def _leftovers(parent: Path) -> list[str]:
                   or p.name.endswith(".tmp"))  # fmt: skip
 
 
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (its workers), from /proc."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def _exited(pids: list[int], bound_s: float) -> bool:
+    """Whether every process in ``pids`` exits, waiting on their pidfds (readable at exit); ``bound_s`` only keeps a
+    regression from hanging the suite."""
+    fds = []
+    for pid in pids:
+        try:
+            fds.append(os.pidfd_open(pid))
+        except ProcessLookupError:
+            pass  # gone already
+    try:
+        while fds:
+            ready, _, _ = select.select(fds, [], [], bound_s)
+            if not ready:
+                return False
+            for fd in ready:
+                fds.remove(fd)
+                os.close(fd)
+        return True
+    finally:
+        for fd in fds:
+            os.close(fd)
+
+
 def test_sigkill_during_a_rerun_leaves_the_first_run_whole(first_run, tmp_path):
     out, before = first_run
     process = _start_and_wait(_long(tmp_path), out)
+    workers = _children(process.pid)
+    assert len(workers) >= 2, workers  # the two workers (and multiprocessing's resource tracker)
     process.kill()
     process.wait()
+    # an orphaned worker would go on writing into the staging folder for 60 s of simulated time: it exits with its
+    # parent instead
+    assert _exited(workers, bound_s=120.0), "a worker outlived its killed parent"
     assert _snapshot(out) == before  # every file the first run's, metrics.json's complete:true its own
     assert json.loads((out / "metrics.json").read_text())["complete"] is True
     assert _leftovers(tmp_path) == [f".out.staging-{process.pid}"]  # what a killed process cannot remove
