@@ -69,6 +69,7 @@ class PhriSlave(Fmi2Slave):
         self._minimum: dict[str, float] = {}
         self._raw_get: dict[str, Callable[[], float]] = {}  # Real name → its getter before the output guard
         self._raw_set: dict[str, Callable[[float], None]] = {}  # Real input name → its setter before stale-marking
+        self._slots: dict[str, tuple[list[float], int]] = {}  # vector element name → (its list, its index)
         self._get_plans: dict[tuple, tuple] = {}  # value references of an fmi2GetReal → what to read
         self._set_plans: dict[tuple, tuple] = {}  # value references of an fmi2SetReal → what to write
         self._depends: dict[str, Sequence[str] | None] = {}
@@ -155,6 +156,7 @@ class PhriSlave(Fmi2Slave):
         """Declare ``name[1]`` … ``name[n]`` backed by the list ``array`` (structured naming, 1-based)."""
         settable = causality in ("parameter", "input") if settable is None else settable
         for i in range(len(array)):
+            self._slots[f"{name}[{i + 1}]"] = (array, i)
             self.real(
                 f"{name}[{i + 1}]",
                 causality,
@@ -261,12 +263,13 @@ class PhriSlave(Fmi2Slave):
 
     def get_real(self, vrs: Sequence[int]) -> list[float]:
         """fmi2GetReal: the outputs computed at most once for the inputs set (pythonfmu's loop, without a guard
-        and a type check per value: both are done once per list of value references)."""
+        and a type check per value: both are done once per list of value references; runs of a vector's elements
+        are read as one slice)."""
         key = vrs if type(vrs) is tuple else tuple(vrs)  # the bridge passes one tuple again and again
         plan = self._get_plans.get(key)
         if plan is None:
             plan = self._get_plans[key] = self._plan_get(key)
-        getters, outputs = plan
+        readers, outputs = plan
         if outputs:
             if (self._initialising or self._ready) and self._failure is None:
                 if self._models_stale:
@@ -274,18 +277,29 @@ class PhriSlave(Fmi2Slave):
                 if self._outputs_stale and self._failure is None:
                     self._refresh_outputs()
             if self._failure is not None:  # outputs read NaN after an error (see _guarded)
+                getters = [self._raw_get[self.vars[vr].name] for vr in key]
                 return [math.nan if is_output else get() for get, is_output in zip(getters, outputs)]
-        return [get() for get in getters]
+        values: list[float] = []
+        for array, start, stop, get in readers:
+            if array is None:
+                values.append(get())
+            else:
+                values += array[start:stop]
+        return values
 
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
-        """fmi2SetReal: inputs written directly and the outputs marked stale once; parameters through their checks."""
+        """fmi2SetReal: inputs written directly (runs of a vector's elements as one slice) and the outputs marked
+        stale once; parameters through their checks."""
         key = vrs if type(vrs) is tuple else tuple(vrs)
         plan = self._set_plans.get(key)
         if plan is None:
             plan = self._set_plans[key] = self._plan_set(key)
-        setters, any_input = plan
-        for set_value, value in zip(setters, values):
-            set_value(value)
+        writers, any_input = plan
+        for array, start, stop, first, set_value in writers:
+            if array is None:
+                set_value(values[first])
+            else:
+                array[start:stop] = values[first:first + stop - start]
         if any_input:
             self._outputs_stale = True
 
@@ -298,15 +312,36 @@ class PhriSlave(Fmi2Slave):
     def _plan_get(self, vrs: Sequence[int]) -> tuple[tuple, tuple[bool, ...] | None]:
         variables = [self._real(vr) for vr in vrs]
         outputs = tuple(v.causality == Fmi2Causality.output for v in variables)
-        return tuple(self._raw_get[v.name] for v in variables), (outputs if any(outputs) else None)
+        return tuple(self._runs(variables, lambda v: v.name in self._slots)), (outputs if any(outputs) else None)
 
     def _plan_set(self, vrs: Sequence[int]) -> tuple[tuple, bool]:
         variables = [self._real(vr) for vr in vrs]
         for v in variables:
             if v.setter is None:
                 raise TypeError(f"Variable {v.name} cannot be set")
-        setters = tuple(self._raw_set.get(v.name, v.setter) for v in variables)
-        return setters, any(v.name in self._raw_set for v in variables)
+        inputs = {v.name for v in variables if v.name in self._raw_set}
+        # only inputs are written straight into their lists; a parameter keeps its checked setter
+        runs = [(array, start, stop, first, setter) for array, start, stop, setter, first in
+                self._runs(variables, lambda v: v.name in inputs and v.name in self._slots, with_index=True)]  # fmt: skip
+        return tuple(runs), bool(inputs)
+
+    def _runs(self, variables: list, sliceable: Callable[[Any], bool], with_index: bool = False) -> list[tuple]:
+        """The variables as runs: (list, start, stop, None[, position]) for consecutive elements of one vector,
+        (None, 0, 0, accessor[, position]) for each other variable; the accessor is the raw getter (or the setter,
+        with ``with_index``)."""
+        runs: list[list] = []
+        for position, v in enumerate(variables):
+            if sliceable(v):
+                array, index = self._slots[v.name]
+                last = runs[-1] if runs else None
+                if last is not None and last[0] is array and last[2] == index:
+                    last[2] = index + 1
+                    continue
+                runs.append([array, index, index + 1, None, position])
+            else:
+                accessor = (self._raw_set.get(v.name, v.setter)) if with_index else self._raw_get[v.name]
+                runs.append([None, 0, 0, accessor, position])
+        return [tuple(r) if with_index else tuple(r[:4]) for r in runs]
 
     # -- hooks ----------------------------------------------------------------------------------------------------
 

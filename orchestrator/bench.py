@@ -39,9 +39,10 @@ REPO = Path(__file__).resolve().parent.parent
 SCENARIO = REPO / "scenarios" / "case1_jacobi.yaml"
 ALGORITHMS = ("gauss-seidel", "jacobi")
 
-#: CPU per step of the case-1 predicting system over the calibration loop's time, at commit 9b1ba0b (the code before
-#: the speed work), measured by this bench's ``--baseline`` on a 2-core machine; see the README
-BASELINE_COMMIT = "9b1ba0b"
+
+
+#: iterations of the calibration loop (``total += i * 0.5``)
+CALIBRATION_ITERATIONS = 1_000_000
 
 
 def calibration(repeat: int = 5) -> float:
@@ -50,7 +51,7 @@ def calibration(repeat: int = 5) -> float:
     for _ in range(repeat):
         started = clock.process_time()
         total = 0.0
-        for i in range(1_000_000):
+        for i in range(CALIBRATION_ITERATIONS):
             total += i * 0.5
         best = min(best, clock.process_time() - started)
     return best
@@ -258,11 +259,12 @@ def _has_quiet(python: Path, checkout: Path) -> bool:
 
 
 def _sweep(out: Path, workers: int) -> dict:
-    """The shipped stiffness sweep with ``workers`` workers: its sweep.json timing."""
+    """The shipped stiffness sweep with ``workers`` workers: its sweep.json timing. The network it uses is case 1's,
+    which the bench's case 1 run wrote beside ``out``."""
     shutil.rmtree(out, ignore_errors=True)
     command = [sys.executable, "-m", "orchestrator", "sweep", str(REPO / "scenarios" / "sweep_stiffness.yaml"),
                "--out", str(out), "--workers", str(workers), "--quiet",
-               "--results", str(out.parent / "results")]  # fmt: skip
+               "--results", str(out.parent)]  # fmt: skip
     completed = subprocess.run(command, capture_output=True, text=True, cwd=str(REPO), timeout=3600)
     if completed.returncode != 0:
         raise RuntimeError(f"the sweep failed: {completed.stderr.strip().splitlines()[-1:]}")
@@ -345,64 +347,65 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             calibrations.append(calibration())
             marginal.append(_marginal_cpu(system("gauss-seidel"), steps // 2))
             progress(progress.done + 1)
+        best_wall = {k: min(v) for k, v in wall.items()}
+        best_cpu = {k: min(v) for k, v in cpu.items()}
+        calibration_s = min(calibrations)
+        result: dict[str, Any] = {
+            "steps": steps, "repeat": repeat, "step_size": package.step, "scenario": str(scenario),
+            "us_per_step_wall": {k: 1e6 * v for k, v in best_wall.items()},
+            "us_per_step_cpu": {k: 1e6 * v for k, v in best_cpu.items()},
+            "all_runs_wall_us": {k: [1e6 * x for x in v] for k, v in wall.items()},
+            "fmu_calls_us_per_step": {n: min(d[n] for d in per_fmu) for n in per_fmu[0]},
+            "calibration_s": calibration_s,
+            "marginal_cpu_us_per_step": 1e6 * min(marginal),
+            "cpu_per_step_in_calibration_iterations": min(marginal) / (calibration_s / CALIBRATION_ITERATIONS),
+        }  # fmt: skip
+        ratios = {
+            "orchestrator_over_bare_fmpy_gs": best_wall["orchestrator_gs"] / best_wall["bare_fmpy_gs"],
+            "orchestrator_over_bare_fmpy_jacobi": best_wall["orchestrator_jacobi"] / best_wall["bare_fmpy_jacobi"],
+            "orchestrator_over_raw_ctypes_gs": best_wall["orchestrator_gs"] / best_wall["raw_ctypes_gs"],
+            "orchestrator_over_raw_ctypes_jacobi": best_wall["orchestrator_jacobi"] / best_wall["raw_ctypes_jacobi"],
+            "libcosim_over_orchestrator_jacobi": best_wall["libcosim"] / best_wall["orchestrator_jacobi"],
+            "ecos_over_orchestrator_jacobi": best_wall["ecos"] / best_wall["orchestrator_jacobi"],
+        }  # fmt: skip
+        result["ratios"] = ratios
+        result["case1_end_to_end_s"] = _end_to_end(Path(sys.executable), REPO, folder.path("case1"))
+        progress(progress.done + 1)
+        if baseline is not None:
+            python = baseline / ".venv" / "bin" / "python"
+            network_folder = folder.path("case1")  # a network file both codes read
+            old, new = [], []
+            for _ in range(repeat):  # alternating, the best of each
+                old.append(_baseline_step(baseline, python, network_folder, steps // 2, "gauss-seidel"))
+                progress(progress.done + 1)
+                new.append(_marginal_cpu(system("gauss-seidel"), steps // 2))
+                progress(progress.done + 1)
+            old_cpu = min(o["cpu_per_step"] for o in old)
+            old_e2e = _end_to_end(python, baseline, folder.path("case1_baseline"))
+            progress(progress.done + 1)
+            result["baseline"] = {
+                "checkout": str(baseline), "marginal_cpu_us_per_step": 1e6 * old_cpu,
+                "cpu_per_step_in_calibration_iterations": old_cpu / (min(o["calibration"] for o in old)
+                                                                 / CALIBRATION_ITERATIONS),
+                "this_marginal_cpu_us_per_step": 1e6 * min(new),
+                "cpu_per_step_ratio": min(new) / old_cpu,
+                "case1_end_to_end_s": old_e2e, "case1_end_to_end_ratio": result["case1_end_to_end_s"] / old_e2e,
+            }  # fmt: skip
+        if sweep:
+            one = _sweep(folder.path("sweep_1"), 1)
+            progress(progress.done + 1)
+            two = _sweep(folder.path("sweep_2"), 2)
+            progress(progress.done + 1)
+            result["sweep"] = {"one_worker": one, "two_workers": two, "speedup": one["seconds"] / two["seconds"]}
+            for name in ("sweep_1", "sweep_2"):
+                shutil.rmtree(folder.path(name), ignore_errors=True)
+        result["settings"] = {"libcosim": "pinned to one core", "ecos": "pinned to one core",
+                              "timing": "step loops only; setup outside; the best of the repeats",
+                              "cpu_count": os.cpu_count()}  # fmt: skip
+        atomic_write(folder.path("bench.json"), json.dumps(result, indent=2) + "\n")
+        return result
     finally:
         package.cleanup()
-    best_wall = {k: min(v) for k, v in wall.items()}
-    best_cpu = {k: min(v) for k, v in cpu.items()}
-    calibration_s = min(calibrations)
-    result: dict[str, Any] = {
-        "steps": steps, "repeat": repeat, "step_size": package.step, "scenario": str(scenario),
-        "us_per_step_wall": {k: 1e6 * v for k, v in best_wall.items()},
-        "us_per_step_cpu": {k: 1e6 * v for k, v in best_cpu.items()},
-        "all_runs_wall_us": {k: [1e6 * x for x in v] for k, v in wall.items()},
-        "fmu_calls_us_per_step": {n: min(d[n] for d in per_fmu) for n in per_fmu[0]},
-        "calibration_s": calibration_s,
-        "marginal_cpu_us_per_step": 1e6 * min(marginal),
-        "cpu_per_step_over_calibration": min(marginal) / calibration_s,
-    }  # fmt: skip
-    ratios = {
-        "orchestrator_over_bare_fmpy_gs": best_wall["orchestrator_gs"] / best_wall["bare_fmpy_gs"],
-        "orchestrator_over_bare_fmpy_jacobi": best_wall["orchestrator_jacobi"] / best_wall["bare_fmpy_jacobi"],
-        "orchestrator_over_raw_ctypes_gs": best_wall["orchestrator_gs"] / best_wall["raw_ctypes_gs"],
-        "orchestrator_over_raw_ctypes_jacobi": best_wall["orchestrator_jacobi"] / best_wall["raw_ctypes_jacobi"],
-        "libcosim_over_orchestrator_jacobi": best_wall["libcosim"] / best_wall["orchestrator_jacobi"],
-        "ecos_over_orchestrator_jacobi": best_wall["ecos"] / best_wall["orchestrator_jacobi"],
-    }  # fmt: skip
-    result["ratios"] = ratios
-    result["case1_end_to_end_s"] = _end_to_end(Path(sys.executable), REPO, folder.path("case1"))
-    progress(progress.done + 1)
-    if baseline is not None:
-        python = baseline / ".venv" / "bin" / "python"
-        network_folder = folder.path("case1")  # a network file both codes read
-        old, new = [], []
-        for _ in range(repeat):  # alternating, the best of each
-            old.append(_baseline_step(baseline, python, network_folder, steps // 2, "gauss-seidel"))
-            progress(progress.done + 1)
-            new.append(_marginal_cpu(system("gauss-seidel"), steps // 2))
-            progress(progress.done + 1)
-        old_cpu = min(o["cpu_per_step"] for o in old)
-        old_e2e = _end_to_end(python, baseline, folder.path("case1_baseline"))
-        progress(progress.done + 1)
-        result["baseline"] = {
-            "checkout": str(baseline), "marginal_cpu_us_per_step": 1e6 * old_cpu,
-            "cpu_per_step_over_calibration": old_cpu / min(o["calibration"] for o in old),
-            "this_marginal_cpu_us_per_step": 1e6 * min(new),
-            "cpu_per_step_ratio": min(new) / old_cpu,
-            "case1_end_to_end_s": old_e2e, "case1_end_to_end_ratio": result["case1_end_to_end_s"] / old_e2e,
-        }  # fmt: skip
-    if sweep:
-        one = _sweep(folder.path("sweep_1"), 1)
-        progress(progress.done + 1)
-        two = _sweep(folder.path("sweep_2"), 2)
-        progress(progress.done + 1)
-        result["sweep"] = {"one_worker": one, "two_workers": two, "speedup": one["seconds"] / two["seconds"]}
-        for name in ("sweep_1", "sweep_2", "results"):
-            shutil.rmtree(folder.path(name), ignore_errors=True)
-    result["settings"] = {"libcosim": "pinned to one core", "ecos": "pinned to one core",
-                          "timing": "step loops only; setup outside; the best of the repeats",
-                          "cpu_count": os.cpu_count()}  # fmt: skip
-    atomic_write(folder.path("bench.json"), json.dumps(result, indent=2) + "\n")
-    return result
 
 
 def table(result: dict[str, Any]) -> str:
@@ -414,8 +417,8 @@ def table(result: dict[str, Any]) -> str:
     lines += ["", "per FMU, its calls in the floor loop (set + get + doStep, µs/step): "
               + ", ".join(f"{k} {v:.1f}" for k, v in result["fmu_calls_us_per_step"].items()), ""]
     lines += [f"{k}: {v:.3f}" for k, v in result["ratios"].items()]
-    lines.append(f"CPU per step (marginal to setup): {result['marginal_cpu_us_per_step']:.1f} µs, "
-                 f"{result['cpu_per_step_over_calibration']:.2f} calibration loops")
+    lines.append(f"CPU per step (marginal to setup): {result['marginal_cpu_us_per_step']:.1f} µs, the time of "
+                 f"{result['cpu_per_step_in_calibration_iterations']:.0f} iterations of the calibration loop")
     if "baseline" in result:
         b = result["baseline"]
         lines.append(f"baseline {b['checkout']}: {b['marginal_cpu_us_per_step']:.1f} µs/step CPU against "

@@ -16,6 +16,7 @@ the FMU's name, the time and the FMU's own logged message, and the records up to
 
 from __future__ import annotations
 
+import ctypes
 import math
 import shutil
 import sys
@@ -704,11 +705,18 @@ WARNING = 1
 
 
 def _raw_function(slave: FMU2Slave, name: str) -> Callable[..., int]:
-    """The FMU's own function through ctypes, returning its status, without fmpy's Python wrapper per call (which
-    checks the status and logs; the master checks the status itself). fmpy's wrapper where its table is absent."""
+    """The FMU's own function, returning its status, without fmpy's Python wrapper per call (which checks the status
+    and logs; the master checks the status itself), and called without releasing the GIL: ctypes' CDLL lets go of
+    it around every call, and an FMU running Python (as these do) takes it straight back, so each FMI call paid two
+    hand-overs, and in a process with other threads (a Dask worker) waited for them. The master is single-threaded;
+    fmpy's wrapper where its table is absent."""
     functions = getattr(slave, "_functions", None)
-    if isinstance(functions, dict) and name in functions:
-        return functions[name]
+    dll = getattr(slave, "dll", None)
+    if isinstance(functions, dict) and name in functions and dll is not None:
+        wrapped = functions[name]
+        function = getattr(ctypes.PyDLL(None, handle=dll._handle), name)
+        function.argtypes, function.restype = wrapped.argtypes, wrapped.restype
+        return function
     wrapped = getattr(slave, name)
 
     def checked(*args: Any) -> int:

@@ -3,6 +3,7 @@ crash never leaves a file that looks complete but is not."""
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import platform
@@ -63,12 +64,19 @@ def write_json(path: Path, content: Any) -> Path:
     return atomic_write(path, json.dumps(content, indent=2, sort_keys=False) + "\n")
 
 
-def versions() -> dict[str, str]:
-    """Versions of what produced the results (no timestamps: the same run gives byte-identical files)."""
+@functools.cache
+def _versions() -> tuple[tuple[str, str], ...]:
     found = {"python": platform.python_version()}
     for package in ("phri-cosim", "fmpy", "pythonfmu", "numpy", "scipy"):
         try:
             found[package] = metadata.version(package)
         except metadata.PackageNotFoundError:
             found[package] = "not installed"
-    return found
+    return tuple(found.items())
+
+
+def versions() -> dict[str, str]:
+    """Versions of what produced the results (no timestamps: the same run gives byte-identical files); looked up
+    once per process (each lookup reads the installed packages' metadata)."""
+    return dict(_versions())
+
