@@ -84,15 +84,21 @@ def _bare(system, raw: bool, per_fmu: dict[str, float] | None = None) -> tuple[f
         trace = TraceStore(1 + len(names))
         plan, steppers = [], []
         for instance, forward, back in routes:
-            calls = (instance.set_real, instance.get_real, instance.do_step) if raw else \
-                (_status(instance.slave.fmi2SetReal), _status(instance.slave.fmi2GetReal),
-                 _status(instance.slave.fmi2DoStep))  # fmt: skip
+            if raw:  # the master's own calls: the function and its ctypes arguments, made once
+                set_real, set_args = instance.set_inputs.func, instance.set_inputs.args
+                get_real, get_args = instance.get_outputs.func, instance.get_outputs.args
+                do_step = instance.do_step
+            else:
+                component = instance.slave.component
+                set_real, get_real, do_step = (_status(instance.slave.fmi2SetReal),
+                                               _status(instance.slave.fmi2GetReal), _status(instance.slave.fmi2DoStep))
+                set_args = (component, instance.in_vr, len(instance.in_values), instance.in_c)
+                get_args = (component, instance.out_vr, len(instance.out_values), instance.out_c)
             copies = [(index, source.out_values, k) for index, source, k in forward]
             back_copies = [(index, source.out_values, k) for index, source, k in back]
-            plan.append((instance.name, instance.slave.component, calls, instance.in_vr, instance.in_values,
-                         len(instance.in_values), copies, back_copies, instance.out_vr, instance.out_values,
-                         len(instance.out_values)))  # fmt: skip
-            steppers.append((instance.name, instance.slave.component, calls[2]))
+            plan.append((instance.name, set_real, set_args, get_real, get_args, instance.in_values, copies,
+                         back_copies, len(instance.out_values)))  # fmt: skip
+            steppers.append((instance.name, instance.slave.component, do_step))
         gauss_seidel = system.algorithm == "gauss-seidel"
         steps = int(round((system.stop - system.start) / system.step))
         h, start = system.step, system.start
@@ -102,38 +108,37 @@ def _bare(system, raw: bool, per_fmu: dict[str, float] | None = None) -> tuple[f
         for n in range(steps + 1):
             now = communication_time(start, h, n)
             if gauss_seidel:
-                for name, component, (set_real, get_real, _), in_vr, in_values, n_in, copies, _, out_vr, \
-                        out_values, n_out in plan:  # fmt: skip
+                for name, set_real, set_args, get_real, get_args, in_values, copies, _, n_out in plan:
                     began = timer() if per_fmu is not None else 0.0
                     if copies:
                         for index, buffer, k in copies:
                             in_values[index] = buffer[k]
-                        set_real(component, in_vr, n_in, in_values)
+                        set_real(*set_args)
                     if n_out:
-                        get_real(component, out_vr, n_out, out_values)
+                        get_real(*get_args)
                     if per_fmu is not None:
                         spent[name] += timer() - began
-                for name, component, (set_real, _, _), in_vr, in_values, n_in, _, back, *_ in plan:
+                for name, set_real, set_args, _, _, in_values, _, back, _ in plan:
                     if back:
                         began = timer() if per_fmu is not None else 0.0
                         for index, buffer, k in back:
                             in_values[index] = buffer[k]
-                        set_real(component, in_vr, n_in, in_values)
+                        set_real(*set_args)
                         if per_fmu is not None:
                             spent[name] += timer() - began
             else:
-                for name, component, (_, get_real, _), *_, out_vr, out_values, n_out in plan:
+                for name, _, _, get_real, get_args, *_, n_out in plan:
                     began = timer() if per_fmu is not None else 0.0
                     if n_out:
-                        get_real(component, out_vr, n_out, out_values)
+                        get_real(*get_args)
                     if per_fmu is not None:
                         spent[name] += timer() - began
-                for name, component, (set_real, _, _), in_vr, in_values, n_in, copies, *_ in plan:
+                for name, set_real, set_args, _, _, in_values, copies, *_ in plan:
                     if copies:
                         began = timer() if per_fmu is not None else 0.0
                         for index, buffer, k in copies:
                             in_values[index] = buffer[k]
-                        set_real(component, in_vr, n_in, in_values)
+                        set_real(*set_args)
                         if per_fmu is not None:
                             spent[name] += timer() - began
             trace.add([now] + [buffer[k] for buffer, k in recorded])

@@ -16,7 +16,9 @@ the FMU's name, the time and the FMU's own logged message, and the records up to
 
 from __future__ import annotations
 
+import array
 import ctypes
+import functools
 import math
 import shutil
 import sys
@@ -255,9 +257,13 @@ class Instance:
     def allocate(self) -> None:
         n_in, n_out = len(self.inputs), len(self.outputs)
         self.in_vr = (fmi2ValueReference * n_in)(*[self.ports[n].vr for n in self.inputs])
-        self.in_values = (fmi2Real * n_in)()
+        # the values in array.array buffers, which Python reads, writes and sums several times faster than ctypes
+        # arrays (a sum: 0.15 µs against 0.77), and ctypes views of the same memory for the FMI calls
+        self.in_values = array.array("d", bytes(8 * n_in))
+        self.in_c = (fmi2Real * n_in).from_buffer(self.in_values)
         self.out_vr = (fmi2ValueReference * n_out)(*[self.ports[n].vr for n in self.outputs])
-        self.out_values = (fmi2Real * n_out)()
+        self.out_values = array.array("d", bytes(8 * n_out))
+        self.out_c = (fmi2Real * n_out).from_buffer(self.out_values)
 
     def last_message(self) -> str:
         return self.messages[-1] if self.messages else "the FMU logged no message"
@@ -535,38 +541,36 @@ class Master:
         plan = []
         for instance, forward, _ in routes:
             copies = [(index, source.out_values, k) for index, source, k in forward]
-            plan.append((instance, instance.slave.component, instance.set_real, instance.in_vr, instance.in_values,
-                         len(instance.in_values), copies, instance.get_real, instance.out_vr, instance.out_values,
-                         len(instance.out_values)))  # fmt: skip
-        back = [(instance, instance.slave.component, instance.set_real, instance.in_vr, instance.in_values,
-                 len(instance.in_values), [(index, source.out_values, k) for index, source, k in copies])
+            plan.append((instance, instance.set_inputs, instance.in_values, copies, instance.get_outputs,
+                         instance.out_values, len(instance.out_values)))  # fmt: skip
+        back = [(instance, instance.set_inputs, instance.in_values,
+                 [(index, source.out_values, k) for index, source, k in copies])
                 for instance, _, copies in routes if copies]  # fmt: skip
         isfinite = math.isfinite
 
         def sweep(now: float) -> None:
             instance, call = None, "fmi2SetReal"
             try:
-                for instance, component, set_real, in_vr, in_values, n_in, copies, get_real, out_vr, out_values, \
-                        n_out in plan:  # fmt: skip
+                for instance, set_inputs, in_values, copies, get_outputs, out_values, n_out in plan:
                     if copies:
                         for index, buffer, k in copies:
                             in_values[index] = buffer[k]
                         call = "fmi2SetReal"
-                        status = set_real(component, in_vr, n_in, in_values)
+                        status = set_inputs()
                         if status > WARNING:
                             raise FMICallException(call, status)
                     if n_out:
                         call = "fmi2GetReal"
-                        status = get_real(component, out_vr, n_out, out_values)
+                        status = get_outputs()
                         if status > WARNING:
                             raise FMICallException(call, status)
                         if not isfinite(sum(out_values)):
                             self._not_finite(instance, now)
                 call = "fmi2SetReal"
-                for instance, component, set_real, in_vr, in_values, n_in, copies in back:
+                for instance, set_inputs, in_values, copies in back:
                     for index, buffer, k in copies:
                         in_values[index] = buffer[k]
-                    status = set_real(component, in_vr, n_in, in_values)
+                    status = set_inputs()
                     if status > WARNING:
                         raise FMICallException(call, status)
             except FMICallException as error:
@@ -580,7 +584,7 @@ class Master:
         values = instance.in_values
         for index, source, source_index in copies:
             values[index] = source.out_values[source_index]
-        status = instance.set_real(instance.slave.component, instance.in_vr, len(values), values)
+        status = instance.set_inputs()
         if status > WARNING:
             raise self._fault(instance, now, "fmi2SetReal", FMICallException("fmi2SetReal", status))
 
@@ -588,7 +592,7 @@ class Master:
         values = instance.out_values
         if not len(values):
             return
-        status = instance.get_real(instance.slave.component, instance.out_vr, len(values), values)
+        status = instance.get_outputs()
         if status > WARNING:
             raise self._fault(instance, now, "fmi2GetReal", FMICallException("fmi2GetReal", status))
         if not math.isfinite(sum(values)):
@@ -643,8 +647,9 @@ class Master:
             except Exception as error:
                 instance.slave = None
                 raise RunFault(name, system.start, f"fmi2Instantiate failed ({error}): {instance.last_message()}")
-            instance.set_real, instance.get_real, instance.do_step = (
-                _raw_function(instance.slave, name) for name in ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep"))
+            instance.do_step = _raw_function(instance.slave, "fmi2DoStep")
+            instance.set_inputs = _bound_call(instance.slave, "fmi2SetReal", instance.in_vr, instance.in_c)
+            instance.get_outputs = _bound_call(instance.slave, "fmi2GetReal", instance.out_vr, instance.out_c)
             self._call(instance, system.start, "setupExperiment", None, system.start, system.stop)
             self._call(instance, system.start, "enterInitializationMode")
             for port, value in self._start_values.get(name, []):
@@ -702,6 +707,22 @@ def _a(word: str) -> str:
 
 #: fmi2Warning: a status above it is a failure (fmpy's rule)
 WARNING = 1
+
+
+def _bound_call(slave: FMU2Slave, name: str, references: Any, values: Any) -> Callable[[], int]:
+    """fmi2SetReal or fmi2GetReal of the slave on fixed buffers, as a call without arguments returning the status.
+
+    Every argument is a ctypes object made once and the function has no ``argtypes``: ctypes then passes them as
+    they are, where with argtypes it checks and converts each pointer on every call (0.4 µs a call, an eighth of
+    the cost of a cheap FMI call from Python)."""
+    functions, dll = getattr(slave, "_functions", None), getattr(slave, "dll", None)
+    if isinstance(functions, dict) and name in functions and dll is not None:
+        function = getattr(ctypes.PyDLL(None, handle=dll._handle), name)  # not releasing the GIL: see below
+        function.argtypes, function.restype = None, ctypes.c_int
+    else:
+        function = _raw_function(slave, name)  # fmpy's wrapper, which converts the ctypes objects itself
+    return functools.partial(function, ctypes.c_void_p(slave.component), references,
+                             ctypes.c_size_t(len(values)), values)  # fmt: skip
 
 
 def _raw_function(slave: FMU2Slave, name: str) -> Callable[..., int]:
