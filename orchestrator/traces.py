@@ -4,6 +4,7 @@ or kept in memory for the short runs of tests, exports and benchmarks."""
 
 from __future__ import annotations
 
+import array
 import os
 from pathlib import Path
 from typing import Iterator, Sequence
@@ -28,13 +29,19 @@ class TraceStore:
         self.rows = 0
         self._chunk_rows: list[int] = []  # rows of each flushed chunk
         self._memory: list[np.ndarray] = []  # flushed chunks (columns, rows), without a path
-        self._pending: list[list[float]] = []
+        # the rows not yet flushed, one after the other: an array of doubles, not a list of lists, so that a chunk
+        # becomes a numpy block without converting each number (a list of lists cost a microsecond a row)
+        self._pending = array.array("d")
+        self._pending_rows = 0
         self._stream = open(self.path, "wb") if self.path is not None else None
 
     def add(self, row: Sequence[float]) -> None:
         """One row of ``columns`` numbers (time first)."""
-        self._pending.append(row)
-        if len(self._pending) == CHUNK_ROWS:
+        if len(row) != self.columns:
+            raise ValueError(f"a row of {len(row)} numbers in a trace of {self.columns} columns")
+        self._pending.extend(row)
+        self._pending_rows += 1
+        if self._pending_rows == CHUNK_ROWS:
             self._flush()
 
     def close(self) -> "TraceStore":
@@ -45,10 +52,10 @@ class TraceStore:
         return self
 
     def _flush(self) -> None:
-        if not self._pending:
+        if not self._pending_rows:
             return
-        block = np.array(self._pending, dtype=np.float64).reshape(len(self._pending), self.columns).T.copy()
-        self._pending = []
+        block = np.frombuffer(self._pending, dtype=np.float64).reshape(self._pending_rows, self.columns).T.copy()
+        self._pending, self._pending_rows = array.array("d"), 0
         if self._stream is not None:
             block.tofile(self._stream)
         else:
@@ -93,7 +100,7 @@ class TraceStore:
         self.rows, self._chunk_rows, self._memory = 0, [], []
 
     def __getstate__(self) -> dict:
-        if self._pending or self._stream is not None:
+        if self._pending_rows or self._stream is not None:
             raise ValueError("close the trace before handing it to another process")
         return {"columns": self.columns, "path": self.path, "rows": self.rows, "chunk_rows": self._chunk_rows,
                 "memory": self._memory}  # fmt: skip
@@ -101,4 +108,4 @@ class TraceStore:
     def __setstate__(self, state: dict) -> None:
         self.columns, self.path, self.rows = state["columns"], state["path"], state["rows"]
         self._chunk_rows, self._memory = state["chunk_rows"], state["memory"]
-        self._pending, self._stream = [], None
+        self._pending, self._pending_rows, self._stream = array.array("d"), 0, None
