@@ -78,9 +78,12 @@ class ArmParameters:
         return _theta(self)
 
 
-#: RK4 substeps per step of :func:`integrate` (and the arm FMU's default): 2 keeps the local error at 6e-14 rad
-#: at 1 ms; 4 changed none of case 1's or case 2's metrics in any printed digit and cost 6 µs a step more.
-DEFAULT_SUBSTEPS = 2
+#: RK4 substeps per step of :func:`integrate` (and the arm FMU's default). One: at a 1 ms step the local error
+#: is at most 1.3e-11 rad (against 64 substeps, over 2,000 random states with |q̇| ≤ 1 rad/s, |τ| ≤ 2 N m,
+#: |f| ≤ 1 N; 8.8e-13 rad with 2 substeps), some 18 nm at the hand after 20,000 steps if every error added up, four
+#: orders below the estimate's 0.15 mm. Case 1's metrics moved by at most 6e-13 of their value from 2 substeps to
+#: one (and 4 to 2 changed none in any printed digit); each substep costs about 3.5 µs a step.
+DEFAULT_SUBSTEPS = 1
 
 #: The paper's arm (Section 5.1).
 PAPER_ARM = ArmParameters()
@@ -265,9 +268,8 @@ def integrate(
 ) -> ArmState:
     """Advance eq. (4) by ``step`` seconds with τ and f held constant (zero-order hold, as a co-simulation step does).
 
-    Classical fourth-order Runge-Kutta on ``substeps`` equal sub-intervals. At a 1 ms macro step the local error
-    against 64 substeps, over random states at the speeds of the paper's tasks, is 6e-14 rad with 2 substeps (the
-    default), 4e-15 rad with 4 and 9e-13 rad with 1.
+    Classical fourth-order Runge-Kutta on ``substeps`` equal sub-intervals (see :data:`DEFAULT_SUBSTEPS` for the
+    error at a 1 ms step).
     Raises :class:`NonFiniteStateError` if the state becomes NaN or infinite (the inputs blew up).
     """
     if step < 0.0 or substeps < 1:
