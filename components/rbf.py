@@ -199,9 +199,9 @@ class RBFNetwork:
         """
         if self.weights is None:
             raise ValueError("the network is not trained: fit it or load a trained network first")
-        zn = self.normalise_one(z)
         if self._grid_axes is None:
             return sum(w * s for w, s in zip(self.weights, self.basis_one(z)))
+        zn = [(v - lo) * s - 1.0 for v, lo, s in zip(z, self.input_low, self._scale)]  # normalise_one, inlined
         exp, iw2 = math.exp, self._inv_width2[0]
         axes = self._grid_axes
         value = zn[-1]
@@ -218,7 +218,10 @@ class RBFNetwork:
     def inside(self, z: Sequence[float]) -> bool:
         """Whether every input lies within the trained range [input_low, input_high] (the data's range and the fit's
         margin): outside it the Gaussians fade and eq. (12) extrapolates toward zero."""
-        return all(lo <= float(v) <= hi for v, lo, hi in zip(z, self.input_low, self.input_high))
+        for v, lo, hi in zip(z, self.input_low, self.input_high):  # a loop, not all(genexpr): the FMU's per-step call
+            if not lo <= v <= hi:
+                return False
+        return True
 
     # -- files ----------------------------------------------------------------------------------------------------
 

@@ -105,7 +105,8 @@ class PhriEstimator(PhriSlave):
     def advance(self, t: float, h: float) -> None:
         if self.estimator is None:
             return
-        if not self.estimator.stateful:  # the outputs may be those of the inputs before (Jacobi): only the flag
+        if not self.estimator.stateful and self._outputs_stale:
+            # the outputs are those of the inputs before (Jacobi reads, then sets): only the flag, for these inputs
             self._project()
             self.estimator.account([self.z[n] for n in self.input_names])
         self.estimator.commit(h)

@@ -460,6 +460,25 @@ def test_the_estimate_is_bounded_and_time_outside_is_reported(fmu_paths, open_sl
     assert rows[-1][2] == pytest.approx(39 / 99)  # 39 of the 99 steps taken so far were outside
 
 
+def test_time_outside_is_counted_whether_or_not_the_outputs_are_read(fmu_paths, open_slave, network_file):
+    """The step counts the time outside from the estimate's flag when the outputs were read for its inputs, and
+    computes the flag itself when they were not (a master that reads only now and then, or reads before it sets)."""
+    samples = [(0.0, 0.0)] * 30 + [(-0.7, 0.0)] * 20 + [(0.0, 0.0)] * 10
+    fractions = []
+    for read_every in (1, 7, len(samples)):
+        slave = open_slave(fmu_paths["estimator"], "est").initialize({"network_file": str(network_file),
+                                                                      "inputs": "f,x"})  # fmt: skip
+        for k, (force, s) in enumerate(samples):
+            point = AXIS.point(s)
+            slave.set_many({"f[1]": force * AXIS.direction[0], "f[2]": force * AXIS.direction[1],
+                            "x[1]": point[0], "x[2]": point[1]})  # fmt: skip
+            if k % read_every == 0:
+                slave.get("x_hat_Hd")
+            slave.step(k * H, H)
+        fractions.append(slave.get("outside_fraction")[0])
+    assert fractions == [pytest.approx(20 / 60)] * 3
+
+
 def test_a_parameter_below_its_declared_minimum_is_refused(fmu_paths, open_slave, capfd):
     description = read_model_description(str(fmu_paths["estimator"]))
     declared = {v.name: v.min for v in description.modelVariables}
