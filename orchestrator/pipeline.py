@@ -16,7 +16,6 @@ from components.limb_model import load_estimator_model
 from components.rbf import NetworkFileError
 
 from . import metrics as metric_functions
-from . import plots
 from . import limits
 from .errors import InputError
 from .master import Master, RunFault, RunResult, SetupError, System
@@ -495,6 +494,8 @@ def scenario_metrics(scenario: Scenario, outcomes: dict[str, PhaseOutcome], comp
 
 def draw(scenario: Scenario, outcomes: dict[str, PhaseOutcome], out: OutputFolder) -> list[Path]:
     """The paper's figures for the report's phases."""
+    from . import plots  # matplotlib is a quarter of a second to import: not in runs that draw nothing (sweeps)
+
     report, spec = scenario.report, scenario.metrics
     if spec is None:
         return []
