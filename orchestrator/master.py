@@ -66,6 +66,13 @@ def keep_extractions() -> None:
         atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True) for d in _EXTRACTIONS.values()])
 
 
+def extract_ahead(path: Path) -> None:
+    """Extract the FMU now into the folders kept by :func:`keep_extractions`, for the runs to come."""
+    if _EXTRACTIONS is None:
+        raise RuntimeError("extract_ahead needs keep_extractions() first")
+    _extract(path)
+
+
 def _extract(path: Path) -> tuple[str, bool]:
     """An extraction folder for the FMU, and whether the run owns it (and must remove it)."""
     if _EXTRACTIONS is None:

@@ -292,13 +292,25 @@ def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | No
     out = Path(out)
     OutputFolder.check(out)
     check(sweep)
-    pipeline.fmu_files(load(sweep.base, results=sweep.results))  # built once, here, before any worker needs them
+    # built once, here, before any worker needs them
+    fmus = sorted({str(p) for p in pipeline.fmu_files(load(sweep.base, results=sweep.results)).values()})
     with FolderLock(out):  # the sweep writes in place (it resumes), each variant through its own staging folder
-        return _run(sweep, resolved(out), scheduler, workers, progress, verbose)
+        return _run(sweep, resolved(out), scheduler, workers, progress, verbose, fmus)
+
+
+def prepare_worker(fmus: list[str]) -> None:
+    """What every variant in a worker shares, done once when the cluster starts rather than in the worker's first
+    variant: the pipeline's imports (scipy, for the metrics) and the extraction of each FMU."""
+    from . import pipeline  # noqa: F401
+    from .master import extract_ahead, keep_extractions
+
+    keep_extractions()
+    for path in fmus:
+        extract_ahead(Path(path))
 
 
 def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, progress: bool,
-         verbose) -> list[dict[str, Any]]:  # fmt: skip
+         verbose, fmus: list[str]) -> list[dict[str, Any]]:  # fmt: skip
     from dask.distributed import Client, LocalCluster, as_completed
 
     from .progress import Progress
@@ -330,8 +342,10 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
                                    dashboard_address=None, host="127.0.0.1")  # fmt: skip
         client = Client(cluster if cluster is not None else scheduler)
         timing["workers"] = len(client.scheduler_info()["workers"])
-        started = time.perf_counter()
+        started = time.perf_counter()  # the workers' preparation is part of the sweep's time, not of a variant's
         try:
+            client.run(prepare_worker, fmus)  # the workers there now; one that joins later prepares in its first task
+            timing["worker_setup_s"] = time.perf_counter() - started
             futures = {client.submit(run_variant, str(sweep.base), variant_overrides(sweep, sweep.variants[i]),
                                      list(sweep.phases) if sweep.phases else None,
                                      str(out / "variants" / variant_id(i)), sweep.variants[i], i,

@@ -78,6 +78,7 @@ def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp
     assert (tmp_path / "small_sweep_K.png").is_file()
     timing = json.loads((tmp_path / "sweep.json").read_text())
     assert timing["workers"] == 1 and timing["variants_run"] == 4
+    assert 0.0 < timing["worker_setup_s"] < timing["seconds"]  # the worker prepared once, inside the sweep's time
 
     # started again with the same --out, nothing is run again
     again = _sweep(str(SMALL_SWEEP), "--out", str(tmp_path), "--scheduler", scheduler)
