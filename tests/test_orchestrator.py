@@ -346,4 +346,4 @@ def test_memory_does_not_grow_with_the_length_of_a_run(tmp_path):
         peaks[stop] = _max_rss_kib([str(scenario), "--out", str(tmp_path / f"out_{stop}"), "--quiet"], tmp_path)
     rows = sum(1 for _ in open(tmp_path / "out_200" / "run.csv"))
     assert rows == 200_001 + 1  # every step of the long run is in its CSV
-    assert peaks[200] <= 1.10 * peaks[20], peaks  # measured: 125.8 MB both (144.8 MB at 200 s while the CSV was written from a mapped trace)
+    assert peaks[200] <= 1.10 * peaks[20], peaks  # measured: 116.5 MB and 116.2 MB (144.8 MB at 200 s while the CSV was written from a mapped trace)
