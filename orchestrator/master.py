@@ -722,9 +722,9 @@ def _bound_call(slave: FMU2Slave, name: str, references: Any, values: Any) -> Ca
     Every argument is a ctypes object made once and the function has no ``argtypes``: ctypes then passes them as
     they are, where with argtypes it checks and converts each pointer on every call (0.4 µs a call, an eighth of
     the cost of a cheap FMI call from Python)."""
-    functions, dll = getattr(slave, "_functions", None), getattr(slave, "dll", None)
-    if isinstance(functions, dict) and name in functions and dll is not None:
-        function = getattr(ctypes.PyDLL(None, handle=dll._handle), name)  # not releasing the GIL: see below
+    dll = _library(slave, name)
+    if dll is not None:
+        function = getattr(dll, name)
         function.argtypes, function.restype = None, ctypes.c_int
     else:
         function = _raw_function(slave, name)  # fmpy's wrapper, which converts the ctypes objects itself
@@ -734,15 +734,11 @@ def _bound_call(slave: FMU2Slave, name: str, references: Any, values: Any) -> Ca
 
 def _raw_function(slave: FMU2Slave, name: str) -> Callable[..., int]:
     """The FMU's own function, returning its status, without fmpy's Python wrapper per call (which checks the status
-    and logs; the master checks the status itself), and called without releasing the GIL: ctypes' CDLL lets go of
-    it around every call, and an FMU running Python (as these do) takes it straight back, so each FMI call paid two
-    hand-overs, and in a process with other threads (a Dask worker) waited for them. The master is single-threaded;
-    fmpy's wrapper where its table is absent."""
-    functions = getattr(slave, "_functions", None)
-    dll = getattr(slave, "dll", None)
-    if isinstance(functions, dict) and name in functions and dll is not None:
-        wrapped = functions[name]
-        function = getattr(ctypes.PyDLL(None, handle=dll._handle), name)
+    and logs; the master checks the status itself). fmpy's wrapper where its table is absent."""
+    dll = _library(slave, name)
+    if dll is not None:
+        wrapped = slave._functions[name]
+        function = getattr(dll, name)
         function.argtypes, function.restype = wrapped.argtypes, wrapped.restype
         return function
     wrapped = getattr(slave, name)
@@ -755,6 +751,25 @@ def _raw_function(slave: FMU2Slave, name: str) -> Callable[..., int]:
         return 0
 
     return checked
+
+
+#: what marks an FMU whose model runs Python in this process: this project's loader, or pythonfmu's own binary
+_PYTHON_FMU_MARKERS = ("phri_fmu.cfg", "slavemodule.txt")
+
+
+def _library(slave: FMU2Slave, name: str) -> ctypes.CDLL | None:
+    """A fresh handle on the FMU's loaded library for calling ``name`` directly (None where fmpy's table lacks it).
+
+    For an FMU that runs Python, ctypes.PyDLL: it keeps the GIL over the call, where CDLL lets go of it and the FMU's
+    Python takes it straight back, two hand-overs per FMI call, slower still in a process with other threads (a Dask
+    worker). Any other FMU gets CDLL, which releases the GIL as ctypes always does: such an FMU may run threads that
+    call back into Python (the logger), and holding the GIL there could deadlock them."""
+    functions, dll = getattr(slave, "_functions", None), getattr(slave, "dll", None)
+    if not (isinstance(functions, dict) and name in functions and dll is not None):
+        return None
+    resources = Path(getattr(slave, "unzipDirectory", "") or ".") / "resources"
+    runs_python = any((resources / marker).is_file() for marker in _PYTHON_FMU_MARKERS)
+    return (ctypes.PyDLL if runs_python else ctypes.CDLL)(None, handle=dll._handle)
 
 
 def _bound(value: Any) -> float | None:

@@ -171,3 +171,22 @@ def test_a_stop_request_ends_the_run_after_the_step(test_fmus):
     result = Master(_loop_system(test_fmus, "gauss-seidel")).run(should_stop=stop)
     assert not result.complete and str(result.fault) == "the run stopped at t = 0.04 s: stopped by SIGTERM"
     assert len(result.time) == 5
+
+
+@pytest.mark.parametrize("marker, keeps_gil", [("phri_fmu.cfg", True), ("slavemodule.txt", True), (None, False)])
+def test_only_fmus_that_run_python_are_called_holding_the_gil(tmp_path, marker, keeps_gil):
+    """An FMU whose model is Python (this project's loader, pythonfmu's binary) is called through ctypes.PyDLL, which
+    keeps the GIL; any other FMU through CDLL, which releases it, as its own threads may call back into Python."""
+    import ctypes
+    from types import SimpleNamespace
+
+    from orchestrator.master import _library
+
+    (tmp_path / "resources").mkdir()
+    if marker:
+        (tmp_path / "resources" / marker).write_text("x")
+    process = ctypes.CDLL(None)  # any loaded library will do: only the handle is used
+    slave = SimpleNamespace(_functions={"fmi2DoStep": None}, dll=process, unzipDirectory=str(tmp_path))
+    library = _library(slave, "fmi2DoStep")
+    assert isinstance(library, ctypes.PyDLL) is keeps_gil and isinstance(library, ctypes.CDLL)
+    assert _library(slave, "fmi2GetReal") is None  # not in fmpy's table: the caller falls back to fmpy's wrapper
