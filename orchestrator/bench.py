@@ -39,8 +39,6 @@ REPO = Path(__file__).resolve().parent.parent
 SCENARIO = REPO / "scenarios" / "case1_jacobi.yaml"
 ALGORITHMS = ("gauss-seidel", "jacobi")
 
-
-
 #: iterations of the calibration loop (``total += i * 0.5``)
 CALIBRATION_ITERATIONS = 1_000_000
 

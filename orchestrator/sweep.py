@@ -306,7 +306,10 @@ def prepare_worker(fmus: list[str]) -> None:
 
     keep_extractions()
     for path in fmus:
-        extract_ahead(Path(path))
+        try:
+            extract_ahead(Path(path))
+        except Exception:  # noqa: BLE001 - a head start only: a variant that needs this FMU reports the problem
+            pass
 
 
 def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, progress: bool,
