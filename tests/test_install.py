@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -16,9 +17,18 @@ def _files(folder: Path) -> set[str]:
     return {str(p.relative_to(folder)) for p in folder.rglob("*") if "__pycache__" not in p.parts}
 
 
+#: what a source distribution leaves out: the checkout's own environment, build output and results
+_NOT_SOURCES = shutil.ignore_patterns(".git", ".venv", "build", "dist", "results", "*.egg-info", "__pycache__",
+                                      ".pytest_cache")  # fmt: skip
+
+
 def test_a_wheel_in_a_fresh_venv_runs_case_1_from_an_empty_folder(tmp_path):
+    # built from a copy of the sources: pip builds a local project in place, in its build/ folder, and two test
+    # runs in one checkout at once collided there (File exists: build/bdist.linux-x86_64/wheel/...)
+    sources = tmp_path / "sources"
+    shutil.copytree(REPO, sources, ignore=_NOT_SOURCES)
     wheels = tmp_path / "wheels"
-    done = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(REPO)],
+    done = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(sources)],
                           capture_output=True, text=True, timeout=600)  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
     wheel = next(wheels.glob("phri_cosim-*.whl"))
