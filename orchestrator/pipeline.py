@@ -23,7 +23,7 @@ from .names import resolved
 from .outputs import OutputFolder
 from .parallel import WorkerPool, default_workers, run_all
 from .results import versions, write_csv, write_json
-from .scenario import FitPhase, Scenario, SimulatePhase, Signal
+from .scenario import FIGURES, FitPhase, Scenario, SimulatePhase, Signal
 
 
 @dataclass
@@ -499,8 +499,8 @@ def draw(scenario: Scenario, outcomes: dict[str, PhaseOutcome], out: OutputFolde
     report, spec = scenario.report, scenario.metrics
     if spec is None:
         return []
-    names = {kind: report.figures.get(kind, default) for kind, (default, _) in plots.FIGURES.items()}
-    paper = {kind: report.paper_figures.get(kind, figure) for kind, (_, figure) in plots.FIGURES.items()}
+    names = {kind: report.figures.get(kind, default) for kind, (default, _) in FIGURES.items()}
+    paper = {kind: report.paper_figures.get(kind, figure) for kind, (_, figure) in FIGURES.items()}
     drawn = []
     phases = {"impedance": report.impedance, "proposed": report.proposed}
     results = {k: next(iter(outcomes[p].runs.values())) for k, p in phases.items() if p and outcomes.get(p)}

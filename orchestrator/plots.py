@@ -13,16 +13,6 @@ matplotlib.use("Agg")  # files only, no screen
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-#: figure kind → (default file name, the paper's figure a title cites; none unless the scenario's report says so in
-#: ``paper_figures``: only case 1 and case 2 reproduce the paper's figures)
-FIGURES: dict[str, tuple[str, str | None]] = {
-    "impedance_trajectory": ("fig3_impedance_trajectory.png", None),
-    "impedance_force": ("fig4_impedance_force.png", None),
-    "proposed_trajectory": ("fig5_proposed_trajectory.png", None),
-    "proposed_force": ("fig6_proposed_force.png", None),
-    "force_comparison": ("force_comparison.png", None),
-}
-
 #: one look for every curve of a kind, in every figure
 STYLE = {
     "desired": {"color": "black", "linestyle": "--", "linewidth": 1.6},

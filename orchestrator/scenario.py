@@ -42,6 +42,17 @@ def suggest(word: str, choices: list[str] | tuple[str, ...]) -> str:
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
+#: figure kind → (default file name, the paper's figure a title cites; none unless the scenario's report says so in
+#: ``paper_figures``: only case 1 and case 2 reproduce the paper's figures)
+FIGURES: dict[str, tuple[str, str | None]] = {
+    "impedance_trajectory": ("fig3_impedance_trajectory.png", None),
+    "impedance_force": ("fig4_impedance_force.png", None),
+    "proposed_trajectory": ("fig5_proposed_trajectory.png", None),
+    "proposed_force": ("fig6_proposed_force.png", None),
+    "force_comparison": ("force_comparison.png", None),
+}
+
+
 @dataclass(frozen=True)
 class Signal:
     """``instance.variable``."""
@@ -878,8 +889,6 @@ class _Validator:
                     raise self.fail(f"{where}.{key}", f"no simulate phase {quote(phase)}{suggest(phase, simulates)}")
             cases[case] = (pair["impedance"], pair["proposed"])
         figures = raw.get("figures") or {}
-        from .plots import FIGURES
-
         if not isinstance(figures, dict):
             raise self.fail("report.figures", "must map figure kinds to file names")
         for key, value in figures.items():
