@@ -148,9 +148,10 @@ class RBFNetwork:
 
     # -- eqs. (10) and (12) ---------------------------------------------------------------------------------------
 
-    def normalise_one(self, z: Sequence[float]) -> tuple[float, ...]:
-        """One raw input vector in the normalised coordinates of the centres."""
-        return tuple((float(v) - lo) * s - 1.0 for v, lo, s in zip(z, self.input_low, self._scale))
+    def normalise_one(self, z: Sequence[float]) -> list[float]:
+        """One raw input vector in the normalised coordinates of the centres (a list comprehension: the FMU's per-step
+        call, where a generator expression cost a third more)."""
+        return [(float(v) - lo) * s - 1.0 for v, lo, s in zip(z, self.input_low, self._scale)]
 
     def basis_one(self, z: Sequence[float]) -> tuple[float, ...]:
         """S(z) of eq. (10) for one input vector."""
@@ -201,7 +202,7 @@ class RBFNetwork:
             raise ValueError("the network is not trained: fit it or load a trained network first")
         if self._grid_axes is None:
             return sum(w * s for w, s in zip(self.weights, self.basis_one(z)))
-        zn = [(v - lo) * s - 1.0 for v, lo, s in zip(z, self.input_low, self._scale)]  # normalise_one, inlined
+        zn = self.normalise_one(z)
         exp, iw2 = math.exp, self._inv_width2[0]
         axes = self._grid_axes
         value = zn[-1]

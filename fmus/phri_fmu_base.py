@@ -280,7 +280,7 @@ class PhriSlave(Fmi2Slave):
                 getters = [self._raw_get[self.vars[vr].name] for vr in key]
                 return [math.nan if is_output else get() for get, is_output in zip(getters, outputs)]
         values: list[float] = []
-        for array, start, stop, get in readers:
+        for array, start, stop, get, _ in readers:
             if array is None:
                 values.append(get())
             else:
@@ -295,7 +295,7 @@ class PhriSlave(Fmi2Slave):
         if plan is None:
             plan = self._set_plans[key] = self._plan_set(key)
         writers, any_input = plan
-        for array, start, stop, first, set_value in writers:
+        for array, start, stop, set_value, first in writers:
             if array is None:
                 set_value(values[first])
             else:
@@ -312,7 +312,8 @@ class PhriSlave(Fmi2Slave):
     def _plan_get(self, vrs: Sequence[int]) -> tuple[tuple, tuple[bool, ...] | None]:
         variables = [self._real(vr) for vr in vrs]
         outputs = tuple(v.causality == Fmi2Causality.output for v in variables)
-        return tuple(self._runs(variables, lambda v: v.name in self._slots)), (outputs if any(outputs) else None)
+        readers = self._runs(variables, lambda v: v.name in self._slots, lambda v: self._raw_get[v.name])
+        return readers, (outputs if any(outputs) else None)
 
     def _plan_set(self, vrs: Sequence[int]) -> tuple[tuple, bool]:
         variables = [self._real(vr) for vr in vrs]
@@ -321,14 +322,14 @@ class PhriSlave(Fmi2Slave):
                 raise TypeError(f"Variable {v.name} cannot be set")
         inputs = {v.name for v in variables if v.name in self._raw_set}
         # only inputs are written straight into their lists; a parameter keeps its checked setter
-        runs = [(array, start, stop, first, setter) for array, start, stop, setter, first in
-                self._runs(variables, lambda v: v.name in inputs and v.name in self._slots, with_index=True)]  # fmt: skip
-        return tuple(runs), bool(inputs)
+        writers = self._runs(variables, lambda v: v.name in inputs and v.name in self._slots,
+                             lambda v: self._raw_set.get(v.name, v.setter))  # fmt: skip
+        return writers, bool(inputs)
 
-    def _runs(self, variables: list, sliceable: Callable[[Any], bool], with_index: bool = False) -> list[tuple]:
-        """The variables as runs: (list, start, stop, None[, position]) for consecutive elements of one vector,
-        (None, 0, 0, accessor[, position]) for each other variable; the accessor is the raw getter (or the setter,
-        with ``with_index``)."""
+    def _runs(self, variables: list, sliceable: Callable[[Any], bool], accessor: Callable[[Any], Callable]
+              ) -> tuple[tuple, ...]:  # fmt: skip
+        """The variables as runs (list, start, stop, None, position) of consecutive elements of one vector, and
+        (None, 0, 0, accessor(v), position) for each other variable; position: the first value's index in the call."""
         runs: list[list] = []
         for position, v in enumerate(variables):
             if sliceable(v):
@@ -339,9 +340,8 @@ class PhriSlave(Fmi2Slave):
                     continue
                 runs.append([array, index, index + 1, None, position])
             else:
-                accessor = (self._raw_set.get(v.name, v.setter)) if with_index else self._raw_get[v.name]
-                runs.append([None, 0, 0, accessor, position])
-        return [tuple(r) if with_index else tuple(r[:4]) for r in runs]
+                runs.append([None, 0, 0, accessor(v), position])
+        return tuple(tuple(r) for r in runs)
 
     # -- hooks ----------------------------------------------------------------------------------------------------
 
