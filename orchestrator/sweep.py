@@ -344,6 +344,7 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
             cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
                                    dashboard_address=None, host="127.0.0.1")  # fmt: skip
         client = Client(cluster if cluster is not None else scheduler)
+        client.wait_for_workers(1)  # an existing cluster's workers may still be joining; no variant runs without one
         timing["workers"] = len(client.scheduler_info()["workers"])
         started = time.perf_counter()  # the workers' preparation is part of the sweep's time, not of a variant's
         try:

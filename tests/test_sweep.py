@@ -48,6 +48,11 @@ def scheduler(tmp_path_factory):
         worker_process = subprocess.Popen([str(DASK), "worker", address, "--nworkers", "1", "--nthreads", "1",
                                            "--no-dashboard"], stdout=open(logs / "worker.log", "w"),
                                           stderr=subprocess.STDOUT, env=env, cwd=REPO)  # fmt: skip
+        # ready when the scheduler has it ("Registered to: tcp://..." in its log); failed if it exits first
+        while "Registered to:" not in (logs / "worker.log").read_text():
+            if worker_process.poll() is not None:
+                pytest.fail("the dask worker did not start: " + (logs / "worker.log").read_text()[-500:])
+            time.sleep(0.05)
         yield address
     finally:
         for process in (worker_process, scheduler_process):
