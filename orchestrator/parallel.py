@@ -7,6 +7,7 @@ A worker whose parent dies (SIGKILL) exits at once, so that no orphan goes on wr
 next run removes.
 A worker also writes its run's CSV file, so that the files of a batch are written side by side, not one after the
 other in the parent.
+In a sweep, a variant's runs are tasks of the sweep's dask cluster instead (:class:`ClusterPool`).
 """
 
 from __future__ import annotations
@@ -82,6 +83,34 @@ class WorkerPool:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
+    def run_batch(self, systems: list[System], progress: Callable[[int], None] | None,
+                  should_stop: Callable[[], str | None] | None, csv_files: list[Path | None]) -> list[RunResult]:  # fmt: skip
+        """The results in the order of ``systems``, run side by side in the workers."""
+        first = self.used
+        if first + len(systems) > self.slots:
+            raise ValueError(f"the worker pool has {self.slots} slots, {first + len(systems)} runs asked for")
+        self.used += len(systems)
+        slots = list(range(first, first + len(systems)))
+        executor = self.executor()
+        futures = [executor.submit(_run, system, slot, csv) for slot, system, csv in zip(slots, systems, csv_files)]
+        pending = set(futures)
+        reason = None
+        while pending:
+            finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            for future in finished:
+                self.done[slots[futures.index(future)]] = future.result().steps
+            if progress is not None:
+                progress(sum(self.done[slot] for slot in slots))
+            if reason is None and should_stop is not None:
+                reason = should_stop()
+                if reason:
+                    self.stop.set()
+        results = [future.result() for future in futures]
+        for result in results:
+            if reason and result.fault is not None and result.fault.instance is None:
+                result.fault = RunFault(None, result.fault.time, reason)  # the signal's name, which workers never see
+        return results
+
     def __enter__(self) -> "WorkerPool":
         return self
 
@@ -89,15 +118,15 @@ class WorkerPool:
         self.close()
 
 
-def run_all(systems: list[System], masters: list[Master], workers: int | WorkerPool,
+def run_all(systems: list[System], masters: list[Master], workers: "int | WorkerPool | ClusterPool",
             progress: Callable[[int], None] | None = None,
             should_stop: Callable[[], str | None] | None = None,
             csv_files: list[Path | None] | None = None) -> list[RunResult]:  # fmt: skip
     """Results in the order of ``systems``; the masters (already checked) run here when one worker suffices.
     ``csv_files``: where each run's CSV goes (written by the process that ran it), or None."""
     csv_files = csv_files or [None] * len(systems)
-    pool = workers if isinstance(workers, WorkerPool) else None
-    count = pool.workers if pool is not None else workers
+    pool = None if isinstance(workers, int) else workers
+    count = workers if pool is None else pool.workers
     if count <= 1 or len(systems) <= 1:
         results, done = [], 0
         for master, csv in zip(masters, csv_files):
@@ -115,35 +144,65 @@ def run_all(systems: list[System], masters: list[Master], workers: int | WorkerP
     if own_pool:
         pool = WorkerPool(min(count, len(systems)), len(systems))
     try:
-        return _in_workers(pool, systems, progress, should_stop, csv_files)
+        return pool.run_batch(systems, progress, should_stop, csv_files)
     finally:
         if own_pool:
             pool.close()
 
 
-def _in_workers(pool: WorkerPool, systems: list[System], progress: Callable[[int], None] | None,
-                should_stop: Callable[[], str | None] | None, csv_files: list[Path | None]) -> list[RunResult]:
-    first = pool.used
-    if first + len(systems) > pool.slots:
-        raise ValueError(f"the worker pool has {pool.slots} slots, {first + len(systems)} runs asked for")
-    pool.used += len(systems)
-    slots = list(range(first, first + len(systems)))
-    executor = pool.executor()
-    futures = [executor.submit(_run, system, slot, csv) for slot, system, csv in zip(slots, systems, csv_files)]
-    pending = set(futures)
-    reason = None
-    while pending:
-        finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-        for future in finished:
-            pool.done[slots[futures.index(future)]] = future.result().steps
-        if progress is not None:
-            progress(sum(pool.done[slot] for slot in slots))
-        if reason is None and should_stop is not None:
-            reason = should_stop()
-            if reason:
-                pool.stop.set()
-    results = [future.result() for future in futures]
-    for result in results:
-        if reason and result.fault is not None and result.fault.instance is None:
-            result.fault = RunFault(None, result.fault.time, reason)  # the signal's name, which workers never see
-    return results
+def _run_task(system: System, csv: Path | None) -> tuple[RunResult, float]:
+    """One run as a task of a dask cluster (:class:`ClusterPool`): the result, and the task's own seconds."""
+    import time
+
+    from .master import keep_extractions
+    from .results import write_csv
+
+    started = time.perf_counter()
+    keep_extractions()  # the worker's FMU extractions, made once (the sweep prepares them ahead)
+    result = Master(system).run()
+    if csv is not None:
+        write_csv(csv, result)
+    return result, time.perf_counter() - started
+
+
+class ClusterPool:
+    """The runs of a batch as tasks of the dask cluster that runs the calling task (a sweep's variant), on that
+    task's own host, where its staging folder is: the workers then share the variants' runs, not whole variants,
+    so that 9 variants of 2 runs keep 2 workers busy to the end (18 tasks), not for 5 rounds of 9.
+
+    The calling task leaves the worker's thread pool while its runs go on (``secede``), so that its slot runs
+    them, and rejoins it after. Runs are asked for first (priority) so that a worker finishes the variants it has
+    started before it starts more. Made inside a dask task only."""
+
+    def __init__(self) -> None:
+        from urllib.parse import urlparse
+
+        from dask.distributed import get_client, get_worker
+
+        self.client = get_client()
+        self.host = urlparse(get_worker().address).hostname
+        self.workers = sum(n for address, n in self.client.nthreads().items()
+                           if urlparse(address).hostname == self.host)  # fmt: skip
+        self.waited = 0.0  # s the calling task waited for its runs (their queue and their work)
+        self.run_seconds = 0.0  # s the runs took in their own tasks, their CSV files included
+        self.tasks = 0
+
+    def run_batch(self, systems: list[System], progress: Callable[[int], None] | None,
+                  should_stop: Callable[[], str | None] | None, csv_files: list[Path | None]) -> list[RunResult]:  # fmt: skip
+        """The results in the order of ``systems`` (progress and stop are the sweep's: per variant, not per run)."""
+        import time
+
+        from dask.distributed import rejoin, secede
+
+        futures = [self.client.submit(_run_task, system, csv, workers=[self.host], priority=1, pure=False)
+                   for system, csv in zip(systems, csv_files)]  # fmt: skip
+        self.tasks += len(futures)
+        started = time.perf_counter()
+        secede()
+        try:
+            done = self.client.gather(futures)
+        finally:
+            rejoin()
+            self.waited += time.perf_counter() - started
+        self.run_seconds += sum(seconds for _, seconds in done)
+        return [result for result, _ in done]

@@ -21,7 +21,7 @@ from .errors import InputError
 from .master import Master, RunFault, RunResult, SetupError, System
 from .names import resolved
 from .outputs import OutputFolder
-from .parallel import WorkerPool, default_workers, run_all
+from .parallel import ClusterPool, WorkerPool, default_workers, run_all
 from .results import versions, write_csv, write_json
 from .scenario import FIGURES, FitPhase, Scenario, SimulatePhase, Signal
 
@@ -204,7 +204,8 @@ def run_file_stem(phase: str, run: str) -> str:
 
 def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = None,
         should_stop: Callable[[], str | None] | None = None, workers: int | None = None,
-        verbose: Callable[[str], None] | None = None, figures: bool = True) -> Outcome:  # fmt: skip
+        verbose: Callable[[str], None] | None = None, figures: bool = True, pool: ClusterPool | None = None
+        ) -> Outcome:  # fmt: skip
     """Run the phases, each as soon as what it needs is there: the runs of every simulate phase that is ready go
     to ``workers`` processes together (default: one per core; case 1's baseline runs beside the training), a fit
     when its data phases are done. Stop at the first fault, keeping what was recorded.
@@ -212,11 +213,15 @@ def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = 
     Everything is checked before anything runs or is written; the results go to a staging folder beside ``out``
     that replaces ``out`` at the end, whole (:class:`orchestrator.outputs.OutputFolder`). ``verbose`` (``-v``) gets
     a line per phase as it ends, and the FMUs' log messages go to stderr. ``figures=False`` leaves out the PNG
-    figures (a sweep's variants: the sweep draws its own)."""
+    figures (a sweep's variants: the sweep draws its own); ``pool``: where the runs go instead of ``workers``
+    processes (a sweep's variant: its cluster)."""
     workers = default_workers() if workers is None else workers
     check(scenario, out)
     with OutputFolder(out) as folder:
-        outcome = _run_phases(scenario, folder, progress, should_stop, workers, verbose, figures)
+        if pool is not None:
+            outcome = _run_phases_in(scenario, folder, progress, should_stop, pool, verbose, figures)
+        else:
+            outcome = _run_phases(scenario, folder, progress, should_stop, workers, verbose, figures)
         for phase in outcome.phases:  # the traces served the metrics and figures; the CSV files are the results
             for result in phase.runs.values():
                 result.trace.remove()
@@ -234,7 +239,7 @@ def _run_phases(scenario: Scenario, folder: OutputFolder, progress: Callable[[in
 
 
 def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[[int], None] | None,
-                   should_stop: Callable[[], str | None] | None, pool: WorkerPool,
+                   should_stop: Callable[[], str | None] | None, pool: WorkerPool | ClusterPool,
                    verbose: Callable[[str], None] | None, figures: bool) -> Outcome:  # fmt: skip
     import time
 

@@ -235,9 +235,11 @@ def _select_phases(scenario, names):
 
 def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, out: str, values: dict[str, Any],
                 index: int, results: str = "results") -> dict[str, Any]:  # fmt: skip
-    """One task: the variant's pipeline, in this worker process, with the FMUs extracted once per worker."""
+    """One task: the variant's pipeline, in this worker process, with the FMUs extracted once per worker; its runs
+    are tasks of their own when the cluster has more than one worker on this host (:class:`ClusterPool`)."""
     from . import pipeline
     from .master import keep_extractions
+    from .parallel import ClusterPool
     from .results import write_json
     from .scenario import load
 
@@ -245,9 +247,10 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
     started = time.perf_counter()
     row: dict[str, Any] = {"variant": variant_id(index), **values}
     stepping = 0.0
+    pool = ClusterPool()
     try:
         scenario = _select_phases(load(base, overrides, Path(results)), phases)
-        outcome = pipeline.run(scenario, Path(out), workers=1, figures=False)  # the sweep draws its own
+        outcome = pipeline.run(scenario, Path(out), figures=False, pool=pool)  # the sweep draws its own
         stepping = sum(r.stepping_time for p in outcome.phases for r in p.runs.values())
         row["status"] = "complete" if outcome.complete else "failed"
         row["error"] = "" if outcome.complete else str(outcome.fault)
@@ -255,8 +258,10 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
     except Exception as error:  # a broken variant is a row of the table, not the end of the sweep
         row["status"], row["error"] = "error", f"{type(error).__name__}: {error}"
     write_json(Path(out) / "row.json", row)
-    # kept out of the table (timings differ run to run); sweep.json gathers them
-    row[TIMING] = {"variant_s": time.perf_counter() - started, "stepping_s": stepping}
+    # kept out of the table (timings differ run to run); sweep.json gathers them. The variant's work: its own
+    # time, without the time it waited for its runs' tasks, and theirs
+    work = time.perf_counter() - started - pool.waited + pool.run_seconds
+    row[TIMING] = {"variant_s": work, "stepping_s": stepping, "run_tasks": pool.tasks}
     return row
 
 
@@ -372,6 +377,7 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
                                        "max": max(r["variant_s"] for r in runs)}  # fmt: skip
                 timing["stepping_s"] = {"mean": sum(r["stepping_s"] for r in runs) / len(runs)}
                 timing["overhead_s"] = {"mean": sum(overheads) / len(overheads), "max": max(overheads)}
+                timing["run_tasks"] = sum(r["run_tasks"] for r in runs)  # runs handed to the cluster as tasks
         finally:
             client.close()
             if cluster is not None:

@@ -83,6 +83,7 @@ def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp
     assert (tmp_path / "small_sweep_K.png").is_file()
     timing = json.loads((tmp_path / "sweep.json").read_text())
     assert timing["workers"] == 1 and timing["variants_run"] == 4
+    assert timing["run_tasks"] == 0  # one worker: a variant runs its runs itself
     assert 0.0 < timing["worker_setup_s"] < timing["seconds"]  # the worker prepared once, inside the sweep's time
 
     # started again with the same --out, nothing is run again
@@ -100,6 +101,9 @@ def test_a_variant_gives_what_it_gives_alone(tmp_path):
     from orchestrator import pipeline
 
     alone = pipeline.run(load(sweep.base, variant_overrides(sweep, sweep.variants[2])), tmp_path / "alone", workers=1)
+    # with two workers the runs that go side by side were tasks of their own (the workers share runs, not
+    # variants): per variant, training runs a and b with the baseline; the predicting run, alone after the fit, not
+    assert json.loads((tmp_path / "sweep" / "sweep.json").read_text())["run_tasks"] == len(sweep.variants) * 3
     variant = json.loads((tmp_path / "sweep" / "variants" / "v0002" / "metrics.json").read_text())
     assert variant == alone.metrics
     assert (tmp_path / "sweep" / "variants" / "v0002" / "predict.csv").read_bytes() == \
