@@ -220,9 +220,15 @@ def _qdd(
     q1: float, q2: float, w1: float, w2: float, tau1: float, tau2: float, f1: float, f2: float,
     p: ArmParameters, th: tuple[float, float, float],
 ) -> tuple[float, float]:  # fmt: skip
-    s1, c1 = math.sin(q1), math.cos(q1)
-    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
-    s2, c2 = math.sin(q2), math.cos(q2)
+    return _qdd_at(math.sin(q1), math.cos(q1), math.sin(q1 + q2), math.cos(q1 + q2), math.sin(q2), math.cos(q2),
+                   w1, w2, tau1, tau2, f1, f2, p, th)  # fmt: skip
+
+
+def _qdd_at(
+    s1: float, c1: float, s12: float, c12: float, s2: float, c2: float, w1: float, w2: float,
+    tau1: float, tau2: float, f1: float, f2: float, p: ArmParameters, th: tuple[float, float, float],
+) -> tuple[float, float]:  # fmt: skip
+    """:func:`_qdd` from the sines and cosines of q1, q1 + q2 and q2 (shared with the kinematics that need them)."""
     # Jᵀ f with J from _jacobian
     j11, j12, j21, j22 = -p.l1 * s1 - p.l2 * s12, -p.l2 * s12, p.l1 * c1 + p.l2 * c12, p.l2 * c12
     h = th[2] * s2
@@ -307,7 +313,8 @@ def integrate(
         q2 += h / 6.0 * (w2 + 2.0 * kw2 + 2.0 * lw2 + mw2)
         w1 += h / 6.0 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
         w2 += h / 6.0 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
-    if not all(math.isfinite(v) for v in (q1, q2, w1, w2)):
+    isfinite = math.isfinite
+    if not (isfinite(q1) and isfinite(q2) and isfinite(w1) and isfinite(w2)):
         raise NonFiniteStateError(
             f"arm state became non-finite (q = ({q1}, {q2}), q_dot = ({w1}, {w2})) under tau = ({tau1}, {tau2}), "
             f"f = ({f1}, {f2})"
@@ -324,9 +331,10 @@ def end_effector_motion(
     :func:`end_effector_acceleration` with :func:`joint_acceleration`, in one call (the arm FMU's per-step call).
     """
     q1, q2, w1, w2 = state.q1, state.q2, state.q1_dot, state.q2_dot
-    a1, a2 = _qdd(q1, q2, w1, w2, float(tau[0]), float(tau[1]), float(f[0]), float(f[1]), p, _theta(p))
     s1, c1 = math.sin(q1), math.cos(q1)
     s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+    a1, a2 = _qdd_at(s1, c1, s12, c12, math.sin(q2), math.cos(q2), w1, w2, float(tau[0]), float(tau[1]),
+                     float(f[0]), float(f[1]), p, p._theta)  # fmt: skip
     w12, a12 = w1 + w2, a1 + a2
     x1, x2 = p.l1 * c1 + p.l2 * c12, p.l1 * s1 + p.l2 * s12
     v1, v2 = -p.l1 * s1 * w1 - p.l2 * s12 * w12, p.l1 * c1 * w1 + p.l2 * c12 * w12

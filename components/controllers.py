@@ -15,8 +15,7 @@ Plain floats throughout (:mod:`components.linalg`): the FMUs run this code with 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 from .arm import PAPER_ARM, ArmParameters, OperationalTerms, check_nonsingular, jacobian, regressor
 from .linalg import Vector, expm, mat_vec, transpose
@@ -158,11 +157,15 @@ class ReferenceFilter(_SecondOrder):
 
     def _compute_step(self, r: Sequence[float], h: float) -> tuple[list[float], list[float], list[float]]:
         p00, p01, p10, p11, g0, g1 = self._discretisation(h)
-        a_r = [self._a * ri for ri in r]
+        a_r = self._a
+        p_new, v_new, a = [], [], []
+        for pi, vi, ri in zip(self.position, self.velocity, r):  # one loop, not five comprehensions: per step
+            w = a_r * ri
+            vn = p10 * pi + p11 * vi + g1 * w
+            p_new.append(p00 * pi + p01 * vi + g0 * w)
+            v_new.append(vn)
+            a.append((vn - vi) / h)
         p, v = self.position, self.velocity
-        p_new = [p00 * pi + p01 * vi + g0 * w for pi, vi, w in zip(p, v, a_r)]
-        v_new = [p10 * pi + p11 * vi + g1 * w for pi, vi, w in zip(p, v, a_r)]
-        a = [(vn - vi) / h for vn, vi in zip(v_new, v)]
         self.limited = False
         if _norm(a) <= self.max_acceleration and _norm(v_new) <= self.max_speed:
             return p_new, v_new, a
@@ -185,9 +188,9 @@ def _norm(vector: Sequence[float]) -> float:
     return math.hypot(*vector)
 
 
-@dataclass(frozen=True)
-class ControlOutput:
-    """One evaluation of the tracking law: the command and the signals of eq. (15)."""
+class ControlOutput(NamedTuple):
+    """One evaluation of the tracking law: the command and the signals of eq. (15) (a named tuple: made every step,
+    at a third of a frozen dataclass's cost)."""
 
     u: Vector  # operational-space force command of eq. (14) / (17)
     tau: Vector  # joint torques τ = Jᵀ u (eq. 6)

@@ -211,6 +211,8 @@ class RBFNetwork:
         for value, axis in zip(reversed(zn[:-1]), reversed(axes[:-1])):
             factors = [exp(-(value - c) * (value - c) * iw2) for c in axis]
             n = len(axis)
+            if len(values) == n:  # the first input: one dot product (the same sum, without the slices)
+                return sum(map(operator.mul, values, factors))
             values = [sum(map(operator.mul, values[i:i + n], factors)) for i in range(0, len(values), n)]
         return values[0]
 

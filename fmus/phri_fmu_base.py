@@ -72,6 +72,8 @@ class PhriSlave(Fmi2Slave):
         self._slots: dict[str, tuple[list[float], int]] = {}  # vector element name → (its list, its index)
         self._get_plans: dict[tuple, tuple] = {}  # value references of an fmi2GetReal → what to read
         self._set_plans: dict[tuple, tuple] = {}  # value references of an fmi2SetReal → what to write
+        self._last_get: tuple = (None, None)  # (the last tuple of value references, its plan)
+        self._last_set: tuple = (None, None)
         self._depends: dict[str, Sequence[str] | None] = {}
         self._outputs_stale = True
         self._models_stale = True  # parameters changed since the models were built
@@ -265,11 +267,17 @@ class PhriSlave(Fmi2Slave):
         """fmi2GetReal: the outputs computed at most once for the inputs set (pythonfmu's loop, without a guard
         and a type check per value: both are done once per list of value references; runs of a vector's elements
         are read as one slice)."""
-        key = vrs if type(vrs) is tuple else tuple(vrs)  # the bridge passes one tuple again and again
-        plan = self._get_plans.get(key)
-        if plan is None:
-            plan = self._get_plans[key] = self._plan_get(key)
-        readers, outputs = plan
+        last = self._last_get
+        if vrs is last[0]:  # the bridge passes one tuple again and again: no hash of it per call
+            readers, outputs = last[1]
+        else:
+            key = vrs if type(vrs) is tuple else tuple(vrs)
+            plan = self._get_plans.get(key)
+            if plan is None:
+                plan = self._get_plans[key] = self._plan_get(key)
+            if type(vrs) is tuple:  # a list may change in place; a tuple cannot
+                self._last_get = (vrs, plan)
+            readers, outputs = plan
         if outputs:
             if (self._initialising or self._ready) and self._failure is None:
                 if self._models_stale:
@@ -290,11 +298,17 @@ class PhriSlave(Fmi2Slave):
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
         """fmi2SetReal: inputs written directly (runs of a vector's elements as one slice) and the outputs marked
         stale once; parameters through their checks."""
-        key = vrs if type(vrs) is tuple else tuple(vrs)
-        plan = self._set_plans.get(key)
-        if plan is None:
-            plan = self._set_plans[key] = self._plan_set(key)
-        writers, any_input = plan
+        last = self._last_set
+        if vrs is last[0]:
+            writers, any_input = last[1]
+        else:
+            key = vrs if type(vrs) is tuple else tuple(vrs)
+            plan = self._set_plans.get(key)
+            if plan is None:
+                plan = self._set_plans[key] = self._plan_set(key)
+            if type(vrs) is tuple:
+                self._last_set = (vrs, plan)
+            writers, any_input = plan
         for array, start, stop, set_value, first in writers:
             if array is None:
                 set_value(values[first])

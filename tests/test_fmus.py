@@ -266,6 +266,27 @@ def test_two_instances_in_one_process_are_independent(fmu_paths, open_slave):
     assert c.get("q[1]")[0] == qa
 
 
+def test_reads_and_writes_of_changing_lists_of_variables_each_get_their_own(fmu_paths, open_slave):
+    """The FMU keeps a plan per list of value references and remembers the last one it was given: a read or write
+    of another list, or of the first again, must touch exactly the variables it names."""
+    slave = open_slave(fmu_paths["arm"], "lists").initialize()
+    slave.set_many({"tau[1]": 0.05, "tau[2]": -0.02})
+    slave.step(0.0, H)
+    alone = {name: slave.get(name)[0] for name in ("q[1]", "q[2]", "x[1]", "x_dot[2]")}
+    for names in (("q[1]", "q[2]"), ("x_dot[2]",), ("q[1]", "q[2]"), ("x[1]", "q[2]"), ("q[2]", "x[1]")):
+        assert slave.get(*names) == [alone[n] for n in names]
+    slave.set_many({"tau[1]": 0.0, "tau[2]": 0.0})
+    slave.set_many({"f[2]": 1.5})
+    slave.set_many({"tau[1]": 0.0, "tau[2]": 0.0})  # the first list again, then a step with all three values
+    slave.step(H, H)
+    reference = open_slave(fmu_paths["arm"], "lists_reference").initialize()
+    reference.set_many({"tau[1]": 0.05, "tau[2]": -0.02})
+    reference.step(0.0, H)
+    reference.set_many({"tau[1]": 0.0, "tau[2]": 0.0, "f[2]": 1.5})
+    reference.step(H, H)
+    assert slave.get("q[1]", "q[2]") == reference.get("q[1]", "q[2]")
+
+
 def test_an_exception_in_a_component_is_logged_and_the_step_fails(fmu_paths, open_slave, capfd):
     slave = open_slave(fmu_paths["arm"], "faulty_arm").initialize()
     slave.set_many({"tau[1]": math.nan})  # arm.integrate raises NonFiniteStateError inside the component
