@@ -185,8 +185,9 @@ def _engine(engine: str, ssp: Path, signals: list[str], step: float, steps: int)
     return float(completed.stdout.strip().splitlines()[-1])
 
 
-#: run in a checkout's own Python: that code's master on its own case 1 predicting system, CPU per step marginal
-#: to setup (two run lengths), and the calibration loop in the same process
+#: run in a checkout's own Python, the older checkout and this one alike, each in a fresh process (neither pays for
+#: the bench's own process, which has run dozens of systems by then): that code's master on its own case 1
+#: predicting system, CPU per step marginal to setup (two run lengths), and the calibration loop in the same process
 _BASELINE_CHILD = """
 import json, sys, time
 sys.path.insert(0, {checkout!r})
@@ -378,20 +379,22 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             python = baseline / ".venv" / "bin" / "python"
             network_folder = folder.path("case1")  # a network file both codes read
             old, new = [], []
-            for _ in range(repeat):  # alternating, the best of each
+            for _ in range(repeat):  # alternating, the best of each; each code in a fresh process, by one script
                 old.append(_baseline_step(baseline, python, network_folder, steps // 2, "gauss-seidel"))
                 progress(progress.done + 1)
-                new.append(_marginal_cpu(system("gauss-seidel"), steps // 2))
+                new.append(_baseline_step(REPO, Path(sys.executable), network_folder, steps // 2, "gauss-seidel"))
                 progress(progress.done + 1)
-            old_cpu = min(o["cpu_per_step"] for o in old)
+            old_cpu, new_cpu = min(o["cpu_per_step"] for o in old), min(n["cpu_per_step"] for n in new)
             old_e2e = _end_to_end(python, baseline, folder.path("case1_baseline"))
             progress(progress.done + 1)
             result["baseline"] = {
                 "checkout": str(baseline), "marginal_cpu_us_per_step": 1e6 * old_cpu,
                 "cpu_per_step_in_calibration_iterations": old_cpu / (min(o["calibration"] for o in old)
                                                                  / CALIBRATION_ITERATIONS),
-                "this_marginal_cpu_us_per_step": 1e6 * min(new),
-                "cpu_per_step_ratio": min(new) / old_cpu,
+                "this_marginal_cpu_us_per_step": 1e6 * new_cpu,
+                "this_cpu_per_step_in_calibration_iterations": new_cpu / (min(n["calibration"] for n in new)
+                                                                      / CALIBRATION_ITERATIONS),
+                "cpu_per_step_ratio": new_cpu / old_cpu,
                 "case1_end_to_end_s": old_e2e, "case1_end_to_end_ratio": result["case1_end_to_end_s"] / old_e2e,
             }  # fmt: skip
         if sweep:

@@ -193,14 +193,18 @@ class ClusterPool:
         import time
 
         from dask.distributed import rejoin, secede
+        from dask.distributed import wait as wait_for_all
 
+        started = time.perf_counter()
+        secede()  # first: the scheduler then sees this worker's slot free when it places the runs
         futures = [self.client.submit(_run_task, system, csv, workers=[self.host], priority=1, pure=False)
                    for system, csv in zip(systems, csv_files)]  # fmt: skip
         self.tasks += len(futures)
-        started = time.perf_counter()
-        secede()
         try:
             done = self.client.gather(futures)
+        except BaseException:
+            wait_for_all(futures)  # the others finish before the staging folder they write into is removed
+            raise
         finally:
             rejoin()
             self.waited += time.perf_counter() - started

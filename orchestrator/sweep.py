@@ -346,8 +346,13 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
     if todo:
         cluster = None
         if scheduler is None:
-            cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
-                                   dashboard_address=None, host="127.0.0.1")  # fmt: skip
+            import dask
+
+            # a worker is sent a task only when it has a thread free (dask's default, 1.1, sends a one-thread
+            # worker two): the runs of a variant then go to the worker that is free, not behind another run
+            with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+                cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
+                                       dashboard_address=None, host="127.0.0.1")  # fmt: skip
         client = Client(cluster if cluster is not None else scheduler)
         client.wait_for_workers(1)  # an existing cluster's workers may still be joining; no variant runs without one
         timing["workers"] = len(client.scheduler_info()["workers"])

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from orchestrator.results import read_csv
 from orchestrator.scenario import ScenarioError, load
 from orchestrator.sweep import load_sweep, variant_overrides
 
@@ -151,3 +152,42 @@ def test_a_row_holds_every_case_and_the_safety_verdict():
                               "cases.case2.impedance.rms_force": 0.03, "cases.case2.proposed.rms_force": 0.0014,
                               "cases.case2.force_reduction": 0.955, "safety.within_limits": True,
                               "safety.peak_force": 1.0, "safety.peak_power": 0.3}  # fmt: skip
+
+
+def _batch_with_a_broken_run(out: str) -> tuple[str, bool]:
+    """A dask task, as a variant is one: a batch of two runs on the cluster, the second of which cannot start."""
+    from dataclasses import replace
+
+    from orchestrator import pipeline
+    from orchestrator.parallel import ClusterPool, run_all
+
+    scenario = load(HERE / "scenarios" / "small.yaml")
+    files = pipeline.fmu_files(scenario)
+    planned = pipeline.systems(scenario, files, pipeline.planned_networks(scenario, Path(out)))
+    good = replace(next(system for phase, _, system in planned if phase.name == "baseline"), stop=10.0)
+    broken = replace(good, fmus={**good.fmus, "arm": Path(out) / "missing.fmu"})
+    pool = ClusterPool()
+    assert pool.workers == 2
+    try:
+        run_all([good, broken], [None, None], pool, csv_files=[Path(out) / "good.csv", Path(out) / "broken.csv"])
+    except Exception as error:  # noqa: BLE001 - what the variant would record
+        # the good run must be over, its file whole, when the error reaches the variant
+        return f"{type(error).__name__}: {error}", (Path(out) / "good.csv").is_file()
+    return "no error", False
+
+
+def test_a_run_that_fails_in_its_task_fails_the_variant_after_the_others_end(tmp_path):
+    """A variant's runs as cluster tasks: one that raises makes the variant's error (its row), and the variant
+    waits for the other runs before it goes on (its staging folder is removed next, and they write into it)."""
+    import dask
+    from dask.distributed import Client, LocalCluster
+
+    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}), \
+            LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0") as cluster, \
+            Client(cluster) as client:  # fmt: skip  # as the sweep's cluster: each run goes to a free worker
+        error, good_run_ended = client.submit(_batch_with_a_broken_run, str(tmp_path), pure=False).result()
+    assert "missing.fmu" in error, error
+    assert good_run_ended
+    names, values = read_csv(tmp_path / "good.csv")
+    assert names[0] == "time" and values[-1, 0] == pytest.approx(10.0)
+    assert not (tmp_path / "broken.csv").exists()
