@@ -41,6 +41,8 @@ ALGORITHMS = ("gauss-seidel", "jacobi")
 
 #: iterations of the calibration loop (``total += i * 0.5``)
 CALIBRATION_ITERATIONS = 1_000_000
+#: each sweep (1 and 2 workers) runs this many times, alternating; a sweep takes 15 to 30 s
+SWEEP_REPEAT = 2
 
 
 def calibration(repeat: int = 5) -> float:
@@ -298,7 +300,7 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
 
             raise InputError(f"{baseline}: --baseline must be a phri-cosim checkout with its own .venv "
                              "(git worktree add DIR COMMIT; cd DIR; python3 -m venv .venv; .venv/bin/pip install -e .)")
-    total = 1 + repeat * 10 + 1 + (2 * repeat + 1 if baseline else 0) + (2 if sweep else 0)
+    total = 1 + repeat * 10 + 1 + (2 * repeat + 1 if baseline else 0) + (2 * SWEEP_REPEAT if sweep else 0)
     progress = Progress(total, "bench", quiet, unit="run")
     with OutputFolder(out) as folder:
         try:
@@ -398,11 +400,16 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
                 "case1_end_to_end_s": old_e2e, "case1_end_to_end_ratio": result["case1_end_to_end_s"] / old_e2e,
             }  # fmt: skip
         if sweep:
-            one = _sweep(folder.path("sweep_1"), 1)
-            progress(progress.done + 1)
-            two = _sweep(folder.path("sweep_2"), 2)
-            progress(progress.done + 1)
-            result["sweep"] = {"one_worker": one, "two_workers": two, "speedup": one["seconds"] / two["seconds"]}
+            ones, twos = [], []
+            for _ in range(SWEEP_REPEAT):  # alternating, the fastest of each kept, as for the step loops
+                ones.append(_sweep(folder.path("sweep_1"), 1))
+                progress(progress.done + 1)
+                twos.append(_sweep(folder.path("sweep_2"), 2))
+                progress(progress.done + 1)
+            one, two = (min(runs, key=lambda r: r["seconds"]) for runs in (ones, twos))
+            result["sweep"] = {"one_worker": one, "two_workers": two, "speedup": one["seconds"] / two["seconds"],
+                               "all_runs_s": {"one_worker": [r["seconds"] for r in ones],
+                                              "two_workers": [r["seconds"] for r in twos]}}  # fmt: skip
             for name in ("sweep_1", "sweep_2"):
                 shutil.rmtree(folder.path(name), ignore_errors=True)
         result["settings"] = {"libcosim": "pinned to one core", "ecos": "pinned to one core",
@@ -434,8 +441,10 @@ def table(result: dict[str, Any]) -> str:
     lines.append(f"case 1 end to end (FMUs built): {result['case1_end_to_end_s']:.1f} s")
     if "sweep" in result:
         s = result["sweep"]
-        lines.append(f"stiffness sweep: {s['one_worker']['seconds']:.1f} s with 1 worker, {s['two_workers']['seconds']:.1f} s "
+        lines.append(f"stiffness sweep (the fastest of {len(s['all_runs_s']['one_worker'])}): "
+                     f"{s['one_worker']['seconds']:.1f} s with 1 worker, {s['two_workers']['seconds']:.1f} s "
                      f"with 2: {s['speedup']:.2f} x; overhead per variant beyond its stepping "
                      f"{s['one_worker']['overhead_s']['mean']:.2f} s (1 worker), "
-                     f"{s['two_workers']['overhead_s']['mean']:.2f} s (2)")
+                     f"{s['two_workers']['overhead_s']['mean']:.2f} s (2); in CPU seconds "
+                     f"{s['one_worker']['overhead_cpu_s']['mean']:.2f} s and {s['two_workers']['overhead_cpu_s']['mean']:.2f} s")
     return "\n".join(lines)

@@ -110,7 +110,7 @@ class RunResult:
     wall_time: float = 0.0  # s, the whole run: instantiation, initialisation, stepping, clean-up
     steps: int = 0
     stepping_time: float = 0.0  # s of wall time in the step loop alone (from the first exchange to the last step)
-    stepping_cpu: float = 0.0  # s of this process's CPU time in the step loop alone
+    stepping_cpu: float = 0.0  # s of CPU time of the thread that ran the step loop (the FMU calls run in it)
 
     @property
     def time(self) -> np.ndarray:
@@ -485,7 +485,7 @@ class Master:
             resample = system.record_after_inputs and system.algorithm == "jacobi"
             steppers = [(self.instances[name], self.instances[name].do_step,
                          self.instances[name].slave.component) for name in self.order]  # fmt: skip
-            loop_started, loop_cpu = clock.perf_counter(), clock.process_time()
+            loop_started, loop_cpu = clock.perf_counter(), clock.thread_time()
             for n in range(last + 1):
                 now = communication_time(start, h, n)
                 exchange(now)
@@ -510,7 +510,7 @@ class Master:
             fault = error
         finally:
             if loop_started is not None:
-                stepping = (clock.perf_counter() - loop_started, clock.process_time() - loop_cpu)
+                stepping = (clock.perf_counter() - loop_started, clock.thread_time() - loop_cpu)
             self._free()
             trace.close()
         return RunResult(names, trace, fault is None, fault, clock.perf_counter() - started, self.steps,

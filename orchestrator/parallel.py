@@ -150,19 +150,20 @@ def run_all(systems: list[System], masters: list[Master], workers: "int | Worker
             pool.close()
 
 
-def _run_task(system: System, csv: Path | None) -> tuple[RunResult, float]:
-    """One run as a task of a dask cluster (:class:`ClusterPool`): the result, and the task's own seconds."""
+def _run_task(system: System, csv: Path | None) -> tuple[RunResult, float, float]:
+    """One run as a task of a dask cluster (:class:`ClusterPool`): the result, and the task's own wall and CPU
+    seconds (its thread's)."""
     import time
 
     from .master import keep_extractions
     from .results import write_csv
 
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.thread_time()
     keep_extractions()  # the worker's FMU extractions, made once (the sweep prepares them ahead)
     result = Master(system).run()
     if csv is not None:
         write_csv(csv, result)
-    return result, time.perf_counter() - started
+    return result, time.perf_counter() - started, time.thread_time() - cpu_started
 
 
 class ClusterPool:
@@ -185,6 +186,7 @@ class ClusterPool:
                            if urlparse(address).hostname == self.host)  # fmt: skip
         self.waited = 0.0  # s the calling task waited for its runs (their queue and their work)
         self.run_seconds = 0.0  # s the runs took in their own tasks, their CSV files included
+        self.run_cpu = 0.0  # s of CPU the runs' tasks took
         self.tasks = 0
 
     def run_batch(self, systems: list[System], progress: Callable[[int], None] | None,
@@ -208,5 +210,6 @@ class ClusterPool:
         finally:
             rejoin()
             self.waited += time.perf_counter() - started
-        self.run_seconds += sum(seconds for _, seconds in done)
-        return [result for result, _ in done]
+        self.run_seconds += sum(seconds for _, seconds, _ in done)
+        self.run_cpu += sum(cpu for _, _, cpu in done)
+        return [result for result, _, _ in done]

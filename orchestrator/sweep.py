@@ -244,14 +244,15 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
     from .scenario import load
 
     keep_extractions()
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.thread_time()
     row: dict[str, Any] = {"variant": variant_id(index), **values}
-    stepping = 0.0
+    stepping = stepping_cpu = 0.0
     pool = ClusterPool()
     try:
         scenario = _select_phases(load(base, overrides, Path(results)), phases)
         outcome = pipeline.run(scenario, Path(out), figures=False, pool=pool)  # the sweep draws its own
         stepping = sum(r.stepping_time for p in outcome.phases for r in p.runs.values())
+        stepping_cpu = sum(r.stepping_cpu for p in outcome.phases for r in p.runs.values())
         row["status"] = "complete" if outcome.complete else "failed"
         row["error"] = "" if outcome.complete else str(outcome.fault)
         row.update(_flat(outcome.metrics))
@@ -259,9 +260,12 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
         row["status"], row["error"] = "error", f"{type(error).__name__}: {error}"
     write_json(Path(out) / "row.json", row)
     # kept out of the table (timings differ run to run); sweep.json gathers them. The variant's work: its own
-    # time, without the time it waited for its runs' tasks, and theirs
+    # time, without the time it waited for its runs' tasks, and theirs; in wall seconds and in CPU seconds (its
+    # thread's and its runs' threads': what two workers sharing two cores do not inflate)
     work = time.perf_counter() - started - pool.waited + pool.run_seconds
-    row[TIMING] = {"variant_s": work, "stepping_s": stepping, "run_tasks": pool.tasks}
+    cpu = time.thread_time() - cpu_started + pool.run_cpu
+    row[TIMING] = {"variant_s": work, "stepping_s": stepping, "variant_cpu_s": cpu, "stepping_cpu_s": stepping_cpu,
+                   "run_tasks": pool.tasks}  # fmt: skip
     return row
 
 
@@ -382,6 +386,8 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
                                        "max": max(r["variant_s"] for r in runs)}  # fmt: skip
                 timing["stepping_s"] = {"mean": sum(r["stepping_s"] for r in runs) / len(runs)}
                 timing["overhead_s"] = {"mean": sum(overheads) / len(overheads), "max": max(overheads)}
+                cpu_overheads = [r["variant_cpu_s"] - r["stepping_cpu_s"] for r in runs]
+                timing["overhead_cpu_s"] = {"mean": sum(cpu_overheads) / len(runs), "max": max(cpu_overheads)}
                 timing["run_tasks"] = sum(r["run_tasks"] for r in runs)  # runs handed to the cluster as tasks
         finally:
             client.close()
