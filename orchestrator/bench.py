@@ -42,7 +42,7 @@ ALGORITHMS = ("gauss-seidel", "jacobi")
 #: iterations of the calibration loop (``total += i * 0.5``)
 CALIBRATION_ITERATIONS = 1_000_000
 #: each sweep (1 and 2 workers) runs this many times, alternating; a sweep takes 15 to 30 s
-SWEEP_REPEAT = 2
+SWEEP_REPEAT = 3
 
 
 def calibration(repeat: int = 5) -> float:

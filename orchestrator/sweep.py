@@ -247,8 +247,9 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
     started, cpu_started = time.perf_counter(), time.thread_time()
     row: dict[str, Any] = {"variant": variant_id(index), **values}
     stepping = stepping_cpu = 0.0
-    pool = ClusterPool()
+    pool = None
     try:
+        pool = ClusterPool()
         scenario = _select_phases(load(base, overrides, Path(results)), phases)
         outcome = pipeline.run(scenario, Path(out), figures=False, pool=pool)  # the sweep draws its own
         stepping = sum(r.stepping_time for p in outcome.phases for r in p.runs.values())
@@ -260,12 +261,13 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
         row["status"], row["error"] = "error", f"{type(error).__name__}: {error}"
     write_json(Path(out) / "row.json", row)
     # kept out of the table (timings differ run to run); sweep.json gathers them. The variant's work: its own
-    # time, without the time it waited for its runs' tasks, and theirs; in wall seconds and in CPU seconds (its
-    # thread's and its runs' threads': what two workers sharing two cores do not inflate)
-    work = time.perf_counter() - started - pool.waited + pool.run_seconds
-    cpu = time.thread_time() - cpu_started + pool.run_cpu
-    row[TIMING] = {"variant_s": work, "stepping_s": stepping, "variant_cpu_s": cpu, "stepping_cpu_s": stepping_cpu,
-                   "run_tasks": pool.tasks}  # fmt: skip
+    # time, without the time it waited for its runs' tasks, and theirs; in wall seconds, and in CPU seconds of its
+    # thread and its runs' threads (what other processes' work on the machine does not add to)
+    waited, run_seconds, run_cpu, tasks = (0.0, 0.0, 0.0, 0) if pool is None else (
+        pool.waited, pool.run_seconds, pool.run_cpu, pool.tasks)  # fmt: skip
+    row[TIMING] = {"variant_s": time.perf_counter() - started - waited + run_seconds, "stepping_s": stepping,
+                   "variant_cpu_s": time.thread_time() - cpu_started + run_cpu, "stepping_cpu_s": stepping_cpu,
+                   "run_tasks": tasks}  # fmt: skip
     return row
 
 
