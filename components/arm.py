@@ -334,7 +334,7 @@ def end_effector_motion(
     s1, c1 = math.sin(q1), math.cos(q1)
     s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
     a1, a2 = _qdd_at(s1, c1, s12, c12, math.sin(q2), math.cos(q2), w1, w2, float(tau[0]), float(tau[1]),
-                     float(f[0]), float(f[1]), p, p._theta)  # fmt: skip
+                     float(f[0]), float(f[1]), p, _theta(p))  # fmt: skip
     w12, a12 = w1 + w2, a1 + a2
     x1, x2 = p.l1 * c1 + p.l2 * c12, p.l1 * s1 + p.l2 * s12
     v1, v2 = -p.l1 * s1 * w1 - p.l2 * s12 * w12, p.l1 * c1 * w1 + p.l2 * c12 * w12

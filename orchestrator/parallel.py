@@ -199,13 +199,15 @@ class ClusterPool:
 
         started = time.perf_counter()
         secede()  # first: the scheduler then sees this worker's slot free when it places the runs
-        futures = [self.client.submit(_run_task, system, csv, workers=[self.host], priority=1, pure=False)
-                   for system, csv in zip(systems, csv_files)]  # fmt: skip
-        self.tasks += len(futures)
+        futures = []
         try:
+            futures = [self.client.submit(_run_task, system, csv, workers=[self.host], priority=1, pure=False)
+                       for system, csv in zip(systems, csv_files)]  # fmt: skip
+            self.tasks += len(futures)
             done = self.client.gather(futures)
         except BaseException:
-            wait_for_all(futures)  # the others finish before the staging folder they write into is removed
+            if futures:
+                wait_for_all(futures)  # the others finish before the staging folder they write into is removed
             raise
         finally:
             rejoin()
