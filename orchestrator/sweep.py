@@ -355,8 +355,12 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
             import dask
 
             # a worker is sent a task only when it has a thread free (dask's default, 1.1, sends a one-thread
-            # worker two): the runs of a variant then go to the worker that is free, not behind another run
-            with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+            # worker two): the runs of a variant then go to the worker that is free, not behind another run. And
+            # no statistical profiler in the workers: it samples the running task's stack every 10 ms for the
+            # dashboard, which this cluster does not have, and made a step loop a fifth slower (87-95 against
+            # 70-72 µs a step, measured alternating)
+            with dask.config.set({"distributed.scheduler.worker-saturation": 1.0,
+                                  "distributed.worker.profile.enabled": False}):  # fmt: skip
                 cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
                                        dashboard_address=None, host="127.0.0.1")  # fmt: skip
         client = Client(cluster if cluster is not None else scheduler)
