@@ -43,6 +43,9 @@ ALGORITHMS = ("gauss-seidel", "jacobi")
 CALIBRATION_ITERATIONS = 1_000_000
 #: each sweep (1 and 2 workers) runs this many times, alternating; a sweep takes 15 to 30 s
 SWEEP_REPEAT = 3
+#: the CPU per step of this code and of a --baseline checkout, alternating, this many times each (a few seconds
+#: each; a shared machine's speed wanders by a quarter between runs, and the best of five is steadier than of three)
+BASELINE_REPEAT = 5
 
 
 def calibration(repeat: int = 5) -> float:
@@ -300,7 +303,7 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
 
             raise InputError(f"{baseline}: --baseline must be a phri-cosim checkout with its own .venv "
                              "(git worktree add DIR COMMIT; cd DIR; python3 -m venv .venv; .venv/bin/pip install -e .)")
-    total = 1 + repeat * 10 + 1 + (2 * repeat + 1 if baseline else 0) + (2 * SWEEP_REPEAT if sweep else 0)
+    total = 1 + repeat * 10 + 1 + (2 * BASELINE_REPEAT + 1 if baseline else 0) + (2 * SWEEP_REPEAT if sweep else 0)
     progress = Progress(total, "bench", quiet, unit="run")
     with OutputFolder(out) as folder:
         try:
@@ -381,7 +384,7 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             python = baseline / ".venv" / "bin" / "python"
             network_folder = folder.path("case1")  # a network file both codes read
             old, new = [], []
-            for _ in range(repeat):  # alternating, the best of each; each code in a fresh process, by one script
+            for _ in range(BASELINE_REPEAT):  # alternating, the best of each; each code in a fresh process, by one script
                 old.append(_baseline_step(baseline, python, network_folder, steps // 2, "gauss-seidel"))
                 progress(progress.done + 1)
                 new.append(_baseline_step(REPO, Path(sys.executable), network_folder, steps // 2, "gauss-seidel"))
