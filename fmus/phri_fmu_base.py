@@ -285,7 +285,7 @@ class PhriSlave(Fmi2Slave):
                 if self._outputs_stale and self._failure is None:
                     self._refresh_outputs()
             if self._failure is not None:  # outputs read NaN after an error (see _guarded)
-                getters = [self._raw_get[self.vars[vr].name] for vr in key]
+                getters = [self._raw_get[self.vars[vr].name] for vr in vrs]
                 return [math.nan if is_output else get() for get, is_output in zip(getters, outputs)]
         values: list[float] = []
         for array, start, stop, get, _ in readers:

@@ -289,6 +289,7 @@ def test_reads_and_writes_of_changing_lists_of_variables_each_get_their_own(fmu_
 
 def test_an_exception_in_a_component_is_logged_and_the_step_fails(fmu_paths, open_slave, capfd):
     slave = open_slave(fmu_paths["arm"], "faulty_arm").initialize()
+    assert math.isfinite(slave.get("x[1]")[0])  # read before: the FMU's plan for this list is its last one
     slave.set_many({"tau[1]": math.nan})  # arm.integrate raises NonFiniteStateError inside the component
     with pytest.raises(FMICallException, match="fmi2DoStep failed with status 2"):
         slave.step(0.0, H)
@@ -300,6 +301,7 @@ def test_an_exception_in_a_component_is_logged_and_the_step_fails(fmu_paths, ope
         slave.step(H, H)
     assert "cannot step after an error" in capfd.readouterr().out
     assert math.isnan(slave.get("x[1]")[0])
+    assert math.isnan(slave.get("x[1]")[0])  # the same list again (the remembered plan), NaN again
 
 
 def test_a_singular_arm_in_the_controller_fails_cleanly(fmu_paths, open_slave, capfd):
