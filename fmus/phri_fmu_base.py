@@ -53,6 +53,16 @@ class PortError(ValueError):
     """A parameter value an FMU cannot use."""
 
 
+def _remembered(vrs: Sequence[int], plans: dict[tuple, tuple], make: Callable[[tuple], tuple]) -> tuple:
+    """(vrs, its plan) for a slave to keep as its last list of value references: the plan made once per list and
+    kept in ``plans``. A list is kept as None, never matched by identity again: it may change in place."""
+    key = vrs if type(vrs) is tuple else tuple(vrs)
+    plan = plans.get(key)
+    if plan is None:
+        plan = plans[key] = make(key)
+    return (vrs if type(vrs) is tuple else None, plan)
+
+
 class PhriSlave(Fmi2Slave):
     """Base of the phri-cosim slaves: subclasses declare ports in ``__init__`` and implement the hooks below.
 
@@ -268,16 +278,9 @@ class PhriSlave(Fmi2Slave):
         and a type check per value: both are done once per list of value references; runs of a vector's elements
         are read as one slice)."""
         last = self._last_get
-        if vrs is last[0]:  # the bridge passes one tuple again and again: no hash of it per call
-            readers, outputs = last[1]
-        else:
-            key = vrs if type(vrs) is tuple else tuple(vrs)
-            plan = self._get_plans.get(key)
-            if plan is None:
-                plan = self._get_plans[key] = self._plan_get(key)
-            if type(vrs) is tuple:  # a list may change in place; a tuple cannot
-                self._last_get = (vrs, plan)
-            readers, outputs = plan
+        if vrs is not last[0]:  # the bridge passes one tuple again and again: no hash of it per call
+            last = self._last_get = _remembered(vrs, self._get_plans, self._plan_get)
+        readers, outputs = last[1]
         if outputs:
             if (self._initialising or self._ready) and self._failure is None:
                 if self._models_stale:
@@ -299,16 +302,9 @@ class PhriSlave(Fmi2Slave):
         """fmi2SetReal: inputs written directly (runs of a vector's elements as one slice) and the outputs marked
         stale once; parameters through their checks."""
         last = self._last_set
-        if vrs is last[0]:
-            writers, any_input = last[1]
-        else:
-            key = vrs if type(vrs) is tuple else tuple(vrs)
-            plan = self._set_plans.get(key)
-            if plan is None:
-                plan = self._set_plans[key] = self._plan_set(key)
-            if type(vrs) is tuple:
-                self._last_set = (vrs, plan)
-            writers, any_input = plan
+        if vrs is not last[0]:
+            last = self._last_set = _remembered(vrs, self._set_plans, self._plan_set)
+        writers, any_input = last[1]
         for array, start, stop, set_value, first in writers:
             if array is None:
                 set_value(values[first])
