@@ -43,16 +43,22 @@ def _exit_with_parent() -> None:
         os._exit(1)
 
 
-def _run(system: System, slot: int, csv: Path | None) -> RunResult:
-    def report(n: int) -> None:
-        _DONE[slot] = n
-
-    result = Master(system).run(report, should_stop=lambda: "stopped" if _STOP.is_set() else None)
+def _run_and_write(master: Master, csv: Path | None, progress: Callable[[int], None] | None = None,
+                   should_stop: Callable[[], str | None] | None = None) -> RunResult:  # fmt: skip
+    """Run the master, then write its CSV file (if ``csv``) in the process that ran it."""
+    result = master.run(progress, should_stop)
     if csv is not None:
         from .results import write_csv
 
         write_csv(csv, result)
     return result
+
+
+def _run(system: System, slot: int, csv: Path | None) -> RunResult:
+    def report(n: int) -> None:
+        _DONE[slot] = n
+
+    return _run_and_write(Master(system), csv, report, lambda: "stopped" if _STOP.is_set() else None)
 
 
 def default_workers() -> int:
@@ -130,11 +136,8 @@ def run_all(systems: list[System], masters: list[Master], workers: "int | Worker
     if count <= 1 or len(systems) <= 1:
         results, done = [], 0
         for master, csv in zip(masters, csv_files):
-            result = master.run(None if progress is None else (lambda n, o=done: progress(o + n)), should_stop)
-            if csv is not None:
-                from .results import write_csv
-
-                write_csv(csv, result)
+            result = _run_and_write(master, csv, None if progress is None else (lambda n, o=done: progress(o + n)),
+                                    should_stop)  # fmt: skip
             done += result.steps
             results.append(result)
             if not result.complete:
@@ -156,13 +159,10 @@ def _run_task(system: System, csv: Path | None) -> tuple[RunResult, float, float
     import time
 
     from .master import keep_extractions
-    from .results import write_csv
 
     started, cpu_started = time.perf_counter(), time.thread_time()
     keep_extractions()  # the worker's FMU extractions, made once (the sweep prepares them ahead)
-    result = Master(system).run()
-    if csv is not None:
-        write_csv(csv, result)
+    result = _run_and_write(Master(system), csv)
     return result, time.perf_counter() - started, time.thread_time() - cpu_started
 
 
