@@ -17,9 +17,10 @@ import sysconfig
 from pathlib import Path
 
 NATIVE_DIR = Path(__file__).resolve().parent / "native"
-SOURCES = ("phri_fmu_loader.c", "phri_fmu_bridge.c", "phri_fmu_runtime.h")
+SOURCES = ("phri_fmu_loader.c", "phri_fmu_bridge.c", "phri_fmu_state.c", "phri_fmu_bridge.h", "phri_fmu_contract.h",
+           "phri_fmu_runtime.h")
 LOADER, BRIDGE = "loader.so", "phri_fmu_bridge.so"
-FLAGS = ["-std=gnu11", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter",
+FLAGS = ["-std=gnu11", "-O2", "-shared", "-fPIC", "-pthread", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter",
          "-Wno-format-truncation"]  # fmt: skip
 
 
@@ -85,7 +86,7 @@ def native_binaries(cache: Path | None = None) -> tuple[Path, Path]:
     # the loader must reference no Python symbol (--no-undefined proves it); the bridge's resolve against the
     # Python the loader found
     jobs = [(loader, [*common, str(NATIVE_DIR / "phri_fmu_loader.c"), "-Wl,--no-undefined", "-ldl"]),
-            (bridge, [*common, str(NATIVE_DIR / "phri_fmu_bridge.c")])]  # fmt: skip
+            (bridge, [*common, str(NATIVE_DIR / "phri_fmu_bridge.c"), str(NATIVE_DIR / "phri_fmu_state.c")])]  # fmt: skip
     for target, command in jobs:
         tmp = target.with_name(f"{target.name}.{os.getpid()}.tmp")
         done = subprocess.run([*command, "-o", str(tmp)], capture_output=True, text=True)
@@ -98,8 +99,15 @@ def native_binaries(cache: Path | None = None) -> tuple[Path, Path]:
 
 
 def recorded_python() -> dict[str, str]:
-    """The Python the FMUs record as theirs: its version, shared library and prefix (resources/phri_fmu.cfg)."""
-    version = f"{sys.version_info.major}.{sys.version_info.minor}"
+    """What the FMUs record of the Python they were built with (resources/phri_fmu.cfg): its version only. No path
+    of the build machine: on another machine it could name a file someone else can create (the loader's order of
+    discovery is in native/phri_fmu_loader.c)."""
+    return {"python_version": f"{sys.version_info.major}.{sys.version_info.minor}"}
+
+
+def building_python() -> dict[str, str]:
+    """The shared library and prefix of the Python running this build ("" for a Python built without
+    --enable-shared): what PHRI_FMU_PYTHON would name to run the FMUs with this Python in a host without one."""
     library = ""
     if sysconfig.get_config_var("Py_ENABLE_SHARED"):
         libdir = Path(sysconfig.get_config_var("LIBDIR") or "")
@@ -107,4 +115,4 @@ def recorded_python() -> dict[str, str]:
             if name and (libdir / name).is_file():
                 library = str(libdir / name)
                 break
-    return {"python_version": version, "libpython": library, "python_home": sys.base_prefix}
+    return {"libpython": library, "python_home": sys.base_prefix}

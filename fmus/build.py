@@ -6,7 +6,7 @@ README, "Using the FMUs in other tools"), with nothing of this project installed
 - ``modelDescription.xml``: written by the slave's pythonfmu ``to_xml`` (and ``PhriSlave``'s additions);
 - ``binaries/linux64/<modelIdentifier>.so``: the loader (``native/phri_fmu_loader.c``), which finds and starts a
   Python, and ``phri_fmu_bridge.so``, the FMI interface on the Python model (``native/phri_fmu_bridge.c``);
-- ``resources/phri_fmu.cfg``: the Python it was built with, and where its model is;
+- ``resources/phri_fmu.cfg``: the Python version it was built for, and where its model is;
 - ``resources/<package>/``: the model's Python code as one private package, named after the model and a hash of
   its content: pythonfmu's runtime modules, the ``components`` the FMU needs (standard library only), the shared
   ``phri_fmu_base`` and the slave script, with their imports of each other made relative. So two FMUs, or an FMU
@@ -147,7 +147,7 @@ def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: di
         config = {**binaries.recorded_python(), "package": package, "module": script.stem,
                   "class": model_identifier, "guid": str(instance.guid)}  # fmt: skip
         (resources / "phri_fmu.cfg").write_text(
-            "# phri-cosim FMU runtime: the Python this FMU was built with, and where its model is\n"
+            "# phri-cosim FMU runtime: the Python version this FMU was built for, and where its model is\n"
             + "".join(f"{key}={value}\n" for key, value in config.items())
         )
         target = out / f"{model_identifier}.fmu"

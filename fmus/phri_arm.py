@@ -49,8 +49,10 @@ class PhriArm(PhriSlave):
                       set=lambda v, n=name: setattr(self, n, float(v)))  # fmt: skip
         self.vector("q0", "parameter", "rad", "initial joint angles", self.q0)
         self.vector("q0_dot", "parameter", "rad/s", "initial joint velocities", self.q0_dot)
+        # more would make every step hang for minutes: the bridge refuses a value outside the declared range
         self.discrete("integer", "substeps", "parameter", f"RK4 substeps per communication step (1 to {MAX_SUBSTEPS})",
-                      get=lambda: self.substeps, set=lambda v: setattr(self, "substeps", int(v)))  # fmt: skip
+                      get=lambda: self.substeps, set=lambda v: setattr(self, "substeps", int(v)), minimum=1,
+                      maximum=MAX_SUBSTEPS)  # fmt: skip
         self.vector("tau", "input", "N.m", "joint torques", self.tau)
         self.vector("f", "input", "N", "force of the human on the end effector, eq. (4)", self.f)
         self.vector("q", "output", "rad", "joint angles", self.q)
@@ -64,8 +66,6 @@ class PhriArm(PhriSlave):
 
     def setup(self) -> None:
         self.params = arm.ArmParameters(self.m1, self.m2, self.l1, self.l2, self.I1, self.I2, self.lc1, self.lc2)
-        if not 1 <= self.substeps <= MAX_SUBSTEPS:  # more would make every step hang for minutes
-            raise ValueError(f"substeps must be from 1 to {MAX_SUBSTEPS}, got {self.substeps}")
         self.state = arm.ArmState(self.q0[0], self.q0[1], self.q0_dot[0], self.q0_dot[1])
         self.x_ddot[:] = [0.0, 0.0]  # no step yet
         self._publish()

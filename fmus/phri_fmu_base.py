@@ -1,6 +1,10 @@
 """What the four phri-cosim FMUs share: declared ports with units and dependencies, a compliant model description,
 exceptions turned into logged FMI failures, and FMU state that includes the models' hidden state.
 
+The FMI contract (which call in which state, which variable may be set when, NaN and out-of-range values, the step's
+arguments) is kept by the FMU's bridge (native/phri_fmu_bridge.c) before any call reaches a slave: the bridge reads
+what each variable is from :meth:`PhriSlave._fmi_interface`, the same declarations the model description is made of.
+
 Every FMU carries a copy of this module in its private Python package, next to the `components` the slaves delegate
 to, with the imports of those made relative (fmus/build.py): no FMU ever runs another FMU's copy. Nothing here is
 physics.
@@ -53,6 +57,27 @@ class PortError(ValueError):
     """A parameter value an FMU cannot use."""
 
 
+class FmuCallFailed(Exception):
+    """An FMI call failed and the slave has logged why: the bridge returns fmi2Error without a second message."""
+
+
+#: The log categories of every FMU (the model description's LogCategories, what fmi2SetDebugLogging switches).
+LOG_CATEGORIES: dict[str, str] = {
+    "logStatusWarning": "warnings (on unless switched off)",
+    "logStatusDiscard": "steps the model could not complete, and status queries it cannot answer (debug)",
+    "logStatusError": "errors: calls the FMI standard does not allow in the state, refused arguments and values, "
+                      "model failures with their traceback (on unless switched off)",
+    "logStatusFatal": "fatal errors (on unless switched off)",
+    "logAll": "every message, the debug messages included",
+}
+
+#: One letter per FMI 2.0 type, causality and variability, as the bridge reads them (_fmi_interface).
+_TYPE_LETTER = {Real: "r", Integer: "i", Boolean: "b", String: "s"}
+_CAUSALITY_LETTER = {"parameter": "p", "calculatedParameter": "c", "input": "i", "output": "o", "local": "l",
+                     "independent": "t"}  # fmt: skip
+_VARIABILITY_LETTER = {"constant": "k", "fixed": "f", "tunable": "t", "discrete": "d", "continuous": "c"}
+
+
 def _remembered(vrs: Sequence[int], plans: dict[tuple, tuple], make: Callable[[tuple], tuple]) -> tuple:
     """(vrs, its plan) for a slave to keep as its last list of value references: the plan made once per list and
     kept in ``plans``. A list is kept as None, never matched by identity again: it may change in place."""
@@ -73,12 +98,16 @@ class PhriSlave(Fmi2Slave):
     - ``hidden_state()`` / ``restore_hidden_state(state)``: what get/set FMU state must carry beyond the ports.
     """
 
+    log_categories = LOG_CATEGORIES
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self._units: dict[str, str] = {}
         self._minimum: dict[str, float] = {}
-        self._raw_get: dict[str, Callable[[], float]] = {}  # Real name → its getter before the output guard
+        self._maximum: dict[str, float] = {}
+        self._raw_get: dict[str, Callable[[], float]] = {}  # Real name → its getter
         self._raw_set: dict[str, Callable[[float], None]] = {}  # Real input name → its setter before stale-marking
+        self._raw_parameter_set: dict[str, Callable[[Any], None]] = {}  # parameter name → its setter, unchecked
         self._slots: dict[str, tuple[list[float], int]] = {}  # vector element name → (its list, its index)
         self._get_plans: dict[tuple, tuple] = {}  # value references of an fmi2GetReal → what to read
         self._set_plans: dict[tuple, tuple] = {}  # value references of an fmi2SetReal → what to write
@@ -89,7 +118,7 @@ class PhriSlave(Fmi2Slave):
         self._models_stale = True  # parameters changed since the models were built
         self._initialising = False
         self._ready = False
-        self._failure: str | None = None  # first error met; the FMU then reports failure on every step
+        self._failure: str | None = None  # the first model error, logged; the outputs then read NaN
         self.time = 0.0
         self.output_evaluations = 0  # how often compute_outputs ran (the local variable of the same name)
 
@@ -106,9 +135,10 @@ class PhriSlave(Fmi2Slave):
         depends_on: Iterable[str] | None = (),
         minimum: float | None = None,
     ) -> None:
-        """Declare a Real port. Outputs with ``depends_on=()`` are state-like (initial exact, no feedthrough);
-        outputs that name their inputs (or ``None`` for all inputs) are feedthrough (initial calculated).
-        ``minimum`` is the least value a parameter takes (the model description's ``min``: hosts check it before
+        """Declare a Real port. Outputs with ``depends_on=()`` are state-like (no feedthrough); outputs that name their
+        inputs (or ``None`` for all inputs) are feedthrough. Every output is ``initial="calculated"``: computed from
+        the parameters (and inputs) in initialisation mode, never set by a host. ``minimum`` is the least value a
+        parameter takes (the model description's ``min``: the bridge refuses a value below it, hosts check it before
         they set the value)."""
         if unit not in UNITS:
             raise ValueError(f"unit {unit!r} of {name} is not declared in UNITS")
@@ -121,13 +151,13 @@ class PhriSlave(Fmi2Slave):
             self._raw_set[name] = set
         if causality == "parameter":
             options["variability"] = Fmi2Variability.fixed
+            if set is not None:
+                self._raw_parameter_set[name] = set
             set = self._marks_models_stale(name, set) if set is not None else None
         elif causality == "output":
             options["variability"] = Fmi2Variability.continuous
-            feedthrough = depends_on is None or len(tuple(depends_on)) > 0
-            options["initial"] = Fmi2Initial.calculated if feedthrough else Fmi2Initial.exact
+            options["initial"] = Fmi2Initial.calculated
             self._depends[name] = None if depends_on is None else tuple(depends_on)
-            get = self._guarded(get)
         else:
             options["variability"] = Fmi2Variability.continuous
         if causality == "input" and set is not None:
@@ -143,15 +173,23 @@ class PhriSlave(Fmi2Slave):
         description: str,
         get: Callable[[], Any],
         set: Callable[[Any], None] | None = None,
+        minimum: int | None = None,
+        maximum: int | None = None,
     ) -> None:
-        """Declare a String, Integer or Boolean parameter or output (variability fixed or discrete)."""
+        """Declare a String, Integer or Boolean parameter or output (variability fixed or discrete); an Integer's
+        ``minimum`` and ``maximum`` are its declared ``min`` and ``max``."""
         cls = {"string": String, "integer": Integer, "boolean": Boolean}[kind]
         variability = Fmi2Variability.fixed if causality == "parameter" else Fmi2Variability.discrete
         options: dict[str, Any] = {"causality": _CAUSALITY[causality], "variability": variability}
+        if minimum is not None:
+            self._minimum[name] = minimum
+        if maximum is not None:
+            self._maximum[name] = maximum
         if causality == "output":
-            options["initial"] = Fmi2Initial.exact
+            options["initial"] = Fmi2Initial.calculated
             self._depends[name] = ()
         elif set is not None:
+            self._raw_parameter_set[name] = set
             set = self._marks_models_stale(name, set)
         self.register_variable(cls(name, getter=get, setter=set, description=description, **options), nested=False)
 
@@ -213,34 +251,13 @@ class PhriSlave(Fmi2Slave):
         return set_and_mark
 
     def _marks_models_stale(self, name: str, setter: Callable[[Any], None]) -> Callable[[Any], None]:
+        # the bridge lets a fixed parameter through only before the end of initialisation, and only within its
+        # declared min and max: the models are rebuilt from the parameters when next needed
         def set_parameter(value: Any) -> None:
-            if self._ready:  # variability fixed: the models would restart from scratch
-                self._report(f"setting {name}", f"ValueError: parameter {name} is fixed; it cannot change after "
-                                                f"initialisation")  # fmt: skip
-                return
-            minimum = self._minimum.get(name)
-            if minimum is not None and not value >= minimum:  # also NaN
-                self._report(f"setting {name}", f"ValueError: parameter {name} must be at least {minimum:g} (its "
-                                                f"declared min), got {value!r}")  # fmt: skip
-                return
             setter(value)
             self._models_stale = True
 
         return set_parameter
-
-    def _guarded(self, getter: Callable[[], float]) -> Callable[[], float]:
-        # Outputs are valid from initialisation mode on (FMI 2.0 lets a master read them there to propagate values
-        # before the first step): the models are built from the parameters set so far, then the outputs computed.
-        # An exception in a getter is fatal to the FMU in pythonfmu; after a failure outputs read NaN instead,
-        # which a master sees on the connection, and the error is in the log and in the next step's status.
-        def get_output() -> float:
-            if (self._initialising or self._ready) and self._failure is None:
-                self._ensure_models()
-                if self._outputs_stale and self._failure is None:
-                    self._refresh_outputs()
-            return math.nan if self._failure is not None else getter()
-
-        return get_output
 
     def _ensure_models(self) -> None:
         if not self._models_stale:
@@ -250,8 +267,7 @@ class PhriSlave(Fmi2Slave):
             self._models_stale = False
             self._outputs_stale = True
         except Exception:
-            # pythonfmu turns any exception into fmi2Fatal; logged instead, the error reaches the master as NaN
-            # outputs and a failed first step, both naming the cause
+            # logged here with its traceback; the FMI call that needed the models fails with fmi2Error
             self._report("initialisation", traceback.format_exc())
 
     def declare_evaluation_count(self) -> None:
@@ -276,7 +292,8 @@ class PhriSlave(Fmi2Slave):
     def get_real(self, vrs: Sequence[int]) -> list[float]:
         """fmi2GetReal: the outputs computed at most once for the inputs set (pythonfmu's loop, without a guard
         and a type check per value: both are done once per list of value references; runs of a vector's elements
-        are read as one slice)."""
+        are read as one slice). Outputs that cannot be computed raise :class:`FmuCallFailed` (logged), and read NaN
+        after that (for diagnosis: the table of FMI 2.0 allows reading in the error state)."""
         last = self._last_get
         if vrs is not last[0]:  # the bridge passes one tuple again and again: no hash of it per call
             last = self._last_get = _remembered(vrs, self._get_plans, self._plan_get)
@@ -287,7 +304,9 @@ class PhriSlave(Fmi2Slave):
                     self._ensure_models()
                 if self._outputs_stale and self._failure is None:
                     self._refresh_outputs()
-            if self._failure is not None:  # outputs read NaN after an error (see _guarded)
+                if self._failure is not None:
+                    raise FmuCallFailed(self._failure)
+            if self._failure is not None:  # after a model error the outputs read NaN, nothing stale
                 getters = [self._raw_get[self.vars[vr].name] for vr in vrs]
                 return [math.nan if is_output else get() for get, is_output in zip(getters, outputs)]
         values: list[float] = []
@@ -389,16 +408,17 @@ class PhriSlave(Fmi2Slave):
         self._ready = True
         if self._failure is None:
             self._refresh_outputs()
+        if self._failure is not None:  # logged: the bridge returns fmi2Error here, not a failed step later
+            raise FmuCallFailed(self._failure)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        # no exception may leave do_step: hosts crash on it (design notes §3); log it and report failure instead
-        if self._failure is not None:
+        # the bridge has checked the state and the arguments (a positive step from the FMU's time). An exception in
+        # the models is logged and the step reported failed (fmi2Discard): the FMU then stays in 'step failed'
+        if self._failure is not None:  # reached only after fmi2SetFMUstate of a state saved after an error
             self.log(f"{self.modelName} '{self.instance_name}' cannot step after an error: {self._failure}",
                      Fmi2Status.error)  # fmt: skip
             return False
         try:
-            if not (math.isfinite(current_time) and step_size >= 0.0):
-                raise ValueError(f"invalid step from t = {current_time} by {step_size}")
             if self._outputs_stale and self.advance_reads_outputs():
                 self._evaluate()  # the step uses the outputs of the inputs it was given
             self.advance(current_time, step_size)
@@ -420,23 +440,74 @@ class PhriSlave(Fmi2Slave):
     # -- FMU state: the ports pythonfmu saves, plus the models' hidden state -----------------------------------------
 
     def _get_fmu_state(self) -> dict[str, Any]:
+        """The parameters and inputs, the time, where the slave is in its initialisation, its failure if any, and
+        the models' hidden state once they are built (the FMI table allows saving a state from instantiation on)."""
         ports = {}
         for var in self.vars.values():
             if var.causality in (Fmi2Causality.input, Fmi2Causality.parameter):
                 ports[var.name] = var.getter()
-        return {"ports": ports, "time": self.time, "hidden": self.hidden_state()}
+        built = not self._models_stale and (self._initialising or self._ready)
+        return {"ports": ports, "time": self.time, "initialising": self._initialising, "ready": self._ready,
+                "failure": self._failure, "hidden": self.hidden_state() if built else None}  # fmt: skip
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes) -> dict[str, Any]:
+        """pythonfmu's JSON, checked to be a state of a PhriSlave (the bridge checks the bytes' integrity)."""
+        state = Fmi2Slave._fmu_state_from_bytes(data)
+        shape = {"ports": dict, "time": (int, float), "initialising": bool, "ready": bool, "failure": (str, type(None)),
+                 "hidden": (dict, type(None))}  # fmt: skip
+        if not (isinstance(state, dict) and set(state) == set(shape)
+                and all(isinstance(state[key], kinds) for key, kinds in shape.items())):  # fmt: skip
+            raise ValueError("the bytes are not a saved state of a phri-cosim slave")
+        return state
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        try:
+            self._restore(state)
+        except Exception:
+            self._report("restoring an FMU state", traceback.format_exc())
+            raise FmuCallFailed(self._failure) from None
+        if self._failure is not None and state["failure"] is None:  # the outputs of the state cannot be computed
+            raise FmuCallFailed(self._failure)
+
+    def _restore(self, state: dict[str, Any]) -> None:
         by_name = {v.name: v for v in self.vars.values()}
         for name, value in state["ports"].items():
             var = by_name[name]
             if var.causality == Fmi2Causality.input and var.setter is not None:
                 var.setter(value)
+            elif name in self._raw_parameter_set and value != var.getter():  # a state saved before other values
+                self._raw_parameter_set[name](value)
+                self._models_stale = True
         self.time = state["time"]
-        self.restore_hidden_state(state["hidden"])
-        self._failure = None
+        self._initialising, self._ready = state["initialising"], state["ready"]
+        if state["hidden"] is not None:
+            if self._models_stale:
+                self.setup()
+                self._models_stale = False
+            self.restore_hidden_state(state["hidden"])
+        elif not (self._initialising or self._ready):
+            self._models_stale = True  # saved before initialisation: built from the parameters when needed
+        self._failure = state["failure"]
         self._outputs_stale = True
-        self._refresh_outputs()
+        if (self._initialising or self._ready) and self._failure is None:
+            if self._models_stale:
+                self._ensure_models()
+            if self._failure is None:
+                self._refresh_outputs()
+
+    # -- what the bridge needs to know ------------------------------------------------------------------------------
+
+    def _fmi_interface(self) -> tuple[list[tuple], list[str], type]:
+        """For the bridge: each variable as (value reference, type, causality, variability, min, max, name) in
+        one-letter codes, the log categories, and the exception type of a failure already logged."""
+        rows = []
+        for v in self.vars.values():
+            minimum, maximum = self._minimum.get(v.name), self._maximum.get(v.name)
+            rows.append((v.value_reference, _TYPE_LETTER[type(v)], _CAUSALITY_LETTER[v.causality.name],
+                         _VARIABILITY_LETTER[v.variability.name], None if minimum is None else float(minimum),
+                         None if maximum is None else float(maximum), v.name))  # fmt: skip
+        return rows, list(self.log_categories), FmuCallFailed
 
     # -- model description: what pythonfmu leaves out ---------------------------------------------------------------
 
@@ -446,13 +517,15 @@ class PhriSlave(Fmi2Slave):
         inputs = [v.name for v in self.vars.values() if v.causality == Fmi2Causality.input]
 
         for element in root.find("ModelVariables"):
-            unit = self._units.get(element.get("name"))
+            name = element.get("name")
+            unit = self._units.get(name)
             real = element.find("Real")
             if unit and real is not None:
                 real.set("unit", unit)
-            minimum = self._minimum.get(element.get("name"))
-            if minimum is not None and real is not None:
-                real.set("min", repr(minimum))
+            typed = real if real is not None else element.find("Integer")
+            for attribute, bounds in (("min", self._minimum), ("max", self._maximum)):
+                if name in bounds and typed is not None:
+                    typed.set(attribute, repr(bounds[name]))
 
         # UnitDefinitions go right after the CoSimulation element (schema order)
         used = sorted({u for u in self._units.values()})
@@ -472,11 +545,11 @@ class PhriSlave(Fmi2Slave):
             outputs_element = SubElement(structure, "Outputs")
             for v in outputs:
                 SubElement(outputs_element, "Unknown", self._unknown(v.name, names, inputs))
-        calculated = [v for v in outputs if v.initial == Fmi2Initial.calculated]
-        if calculated:
+        if outputs:  # every output is calculated; in initialisation mode it depends on parameters and inputs alike,
+            # so no 'dependencies' (FMI 2.0: then it depends on every known)
             initial_element = SubElement(structure, "InitialUnknowns")
-            for v in calculated:
-                SubElement(initial_element, "Unknown", self._unknown(v.name, names, inputs))
+            for v in outputs:
+                SubElement(initial_element, "Unknown", {"index": str(names[v.name])})
         return root
 
     def _unknown(self, name: str, index: dict[str, int], inputs: list[str]) -> dict[str, str]:

@@ -67,7 +67,7 @@ CASES = {
     "tiny_step.yaml": "step: 2e+13 steps of 1e-12 s from 0 to 20 s are more than the limit of 1e+08 steps per run",
     "huge_stop.yaml": "step: 1e+12 steps of 0.001 s from 0 to 1e+09 s are more than the limit",
     "stop_1e308.yaml": "step: inf steps of 0.001 s from 0 to 1e+308 s are more than the limit",
-    "substeps_out_of_range.yaml": "'substeps' is an FMI Integer, from -2147483648 to 2147483647, not 99999999999",
+    "substeps_out_of_range.yaml": "'substeps' must be from 1 to 1000 (the FMU's declared range), not 99999999999",
     "alias_bomb.yaml": "line 4: YAML aliases (*a) are not accepted",
     "huge_file.yaml": "huge_file.yaml: is 50.0 MiB; a scenario or sweep file may be at most 1 MiB",
     "deep_nesting.yaml": "nests deeper than 32 levels",

@@ -33,6 +33,18 @@ def test_fmu_passes_fmpy_validation(fmu_paths, name):
 
 
 @pytest.mark.parametrize("name", list(build.FMU_SPECS))
+def test_fmu_passes_the_checker_of_fmu_manipulation_toolbox(fmu_paths, name):
+    """`fmutool -check`: the FMI 2.0 schema and its semantic rules (causality, variability, initial, start, the model
+    structure); it exits 7 and logs ERROR lines when the FMU does not comply."""
+    fmutool = Path(sys.executable).parent / "fmutool"
+    done = subprocess.run([str(fmutool), "-input", str(fmu_paths[name]), "-check"], capture_output=True, text=True,
+                          timeout=120)  # fmt: skip
+    report = done.stdout + done.stderr
+    assert done.returncode == 0 and "ERROR" not in report, report
+    assert "compliant with FMI-2.0" in report and "No semantic error against the FMI-2 standard" in report
+
+
+@pytest.mark.parametrize("name", list(build.FMU_SPECS))
 def test_every_real_has_a_declared_unit(fmu_paths, name):
     md = read_model_description(str(fmu_paths[name]))
     defined = {u.name for u in md.unitDefinitions}
@@ -288,40 +300,63 @@ def test_reads_and_writes_of_changing_lists_of_variables_each_get_their_own(fmu_
 
 
 def test_an_exception_in_a_component_is_logged_and_the_step_fails(fmu_paths, open_slave, capfd):
+    from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+
     slave = open_slave(fmu_paths["arm"], "faulty_arm").initialize()
     assert math.isfinite(slave.get("x[1]")[0])  # read before: the FMU's plan for this list is its last one
-    slave.set_many({"tau[1]": math.nan})  # arm.integrate raises NonFiniteStateError inside the component
+    slave.step(0.0, H)
+    slave.set_many({"tau[1]": 1e308})  # finite, so accepted; the arm's state overflows inside the component
     with pytest.raises(FMICallException, match="fmi2DoStep failed with status 2"):
-        slave.step(0.0, H)
-    logged = capfd.readouterr().out
-    assert "PhriArm 'faulty_arm': error in the step from t = 0 s" in logged
-    assert "NonFiniteStateError" in logged and "Traceback" in logged
-    # the instance stays failed and says why, and its outputs are NaN, not stale numbers
-    with pytest.raises(FMICallException):
         slave.step(H, H)
-    assert "cannot step after an error" in capfd.readouterr().out
+    logged = capfd.readouterr().out
+    assert f"PhriArm 'faulty_arm': error in the step from t = {H:g} s: ValueError: math domain error" in logged
+    assert "Traceback" in logged and "components/arm.py" in logged
+    # fmi2Discard, as the standard has it: the model gives up for good at the end of the last step completed
+    assert slave.fmu.getBooleanStatus(fmi2Terminated) is True
+    assert slave.fmu.getRealStatus(fmi2LastSuccessfulTime) == H
+    # 'step failed': another step is a call out of order, and the outputs read NaN, not stale numbers
+    with pytest.raises(FMICallException, match="status 3"):
+        slave.step(2 * H, H)
+    assert "fmi2DoStep: not allowed in state 'step failed'" in capfd.readouterr().out
     assert math.isnan(slave.get("x[1]")[0])
     assert math.isnan(slave.get("x[1]")[0])  # the same list again (the remembered plan), NaN again
+
+
+def test_a_nan_input_is_refused_and_names_the_variable(fmu_paths, open_slave, capfd):
+    slave = open_slave(fmu_paths["arm"], "arm").initialize()
+    with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
+        slave.set_many({"tau[2]": 0.0, "tau[1]": math.nan})
+    assert "fmi2SetReal: input tau[1] is nan: a Real must be finite" in capfd.readouterr().out
 
 
 def test_a_singular_arm_in_the_controller_fails_cleanly(fmu_paths, open_slave, capfd):
     slave = open_slave(fmu_paths["controller"], "ctrl").initialize()
     slave.set_many({"q[2]": 0.0})  # elbow straight: J is singular
-    assert math.isnan(slave.get("tau[1]")[0])
-    with pytest.raises(FMICallException, match="status 2"):
-        slave.step(0.0, H)
+    with pytest.raises(FMICallException, match="fmi2GetReal failed with status 3"):  # the outputs cannot be had
+        slave.get("tau[1]")
     assert "SingularConfigurationError" in capfd.readouterr().out
+    assert math.isnan(slave.get("tau[1]")[0])  # readable in the error state, for diagnosis: NaN
+    with pytest.raises(FMICallException, match="status 3"):
+        slave.step(0.0, H)
+    assert "fmi2DoStep: not allowed in state 'error'" in capfd.readouterr().out
 
 
 def test_a_bad_parameter_is_reported_at_initialisation(fmu_paths, open_slave, capfd):
-    slave = open_slave(fmu_paths["controller"], "ctrl").initialize({"mode": "bogus"})
-    assert "mode must be one of impedance, intention, got 'bogus'" in capfd.readouterr().out
-    with pytest.raises(FMICallException):
+    """A failure found at initialisation is fmi2Error there, with its reason, not a failed step later."""
+    slave = open_slave(fmu_paths["controller"], "ctrl")
+    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed with status 3"):
+        slave.initialize({"mode": "bogus"})
+    logged = capfd.readouterr().out
+    assert "mode must be one of impedance, intention, got 'bogus'" in logged
+    assert logged.count("[ERROR]") == 1  # said once (with its traceback), not again by the bridge
+    with pytest.raises(FMICallException, match="status 3"):
         slave.step(0.0, H)
 
 
 def test_a_missing_network_file_is_reported(fmu_paths, open_slave, capfd, tmp_path):
-    slave = open_slave(fmu_paths["estimator"], "est").initialize({"network_file": str(tmp_path / "none.npz")})
+    slave = open_slave(fmu_paths["estimator"], "est")
+    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode failed with status 3"):
+        slave.initialize({"network_file": str(tmp_path / "none.npz")})
     assert "none.npz: network file not found" in capfd.readouterr().out
     assert math.isnan(slave.get("x_hat_Hd")[0])
 
@@ -402,8 +437,10 @@ def test_outputs_are_valid_in_initialisation_mode(fmu_paths, open_slave):
 
 def test_a_fixed_parameter_cannot_change_after_initialisation(fmu_paths, open_slave, capfd):
     slave = open_slave(fmu_paths["arm"], "arm").initialize()
-    slave.set("m1", 2.0)
-    assert "parameter m1 is fixed; it cannot change after initialisation" in capfd.readouterr().out
+    with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
+        slave.set("m1", 2.0)
+    assert ("fmi2SetReal: parameter m1 cannot be set in state 'step complete': it is a fixed parameter: set it "
+            "before fmi2ExitInitializationMode") in capfd.readouterr().out
     with pytest.raises(FMICallException):
         slave.step(0.0, H)
 
@@ -423,10 +460,10 @@ def limb_model_file(tmp_path_factory):
     return model.save(tmp_path_factory.mktemp("limb") / "limb.npz")
 
 
-def _feed_estimator(slave, samples):
-    """Set (f, s) along the axis, read x̂ and the outside flag, step; per sample."""
+def _feed_estimator(slave, samples, start: int = 0):
+    """Set (f, s) along the axis, read x̂ and the outside flag, step; per sample, from step number ``start``."""
     out = []
-    for k, (force, s) in enumerate(samples):
+    for k, (force, s) in enumerate(samples, start):
         point = AXIS.point(s)
         slave.set_many({"f[1]": force * AXIS.direction[0], "f[2]": force * AXIS.direction[1],
                         "x[1]": point[0], "x[2]": point[1]})  # fmt: skip
@@ -462,9 +499,9 @@ def test_estimator_state_carries_the_observer_and_the_adapted_weights(fmu_paths,
         slave = open_slave(fmu_paths["estimator"], "est").initialize(parameters)
         _feed_estimator(slave, samples[:100])
         saved = slave.fmu.getFMUstate()
-        first = _feed_estimator(slave, samples[100:])
+        first = _feed_estimator(slave, samples[100:], 100)
         slave.fmu.setFMUstate(saved)
-        second = _feed_estimator(slave, samples[100:])
+        second = _feed_estimator(slave, samples[100:], 100)
         assert first == second
 
 
@@ -506,9 +543,10 @@ def test_a_parameter_below_its_declared_minimum_is_refused(fmu_paths, open_slave
     description = read_model_description(str(fmu_paths["estimator"]))
     declared = {v.name: v.min for v in description.modelVariables}
     assert declared["adapt_gain"] == "0.0" and declared["x_hat_margin"] == "0.0"
-    slave = open_slave(fmu_paths["estimator"], "est").initialize({"adapt_gain": -1.0})
-    assert math.isnan(slave.get("x_hat_Hd")[0])
-    assert "parameter adapt_gain must be at least 0 (its declared min), got -1.0" in capfd.readouterr().out
+    slave = open_slave(fmu_paths["estimator"], "est")
+    with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
+        slave.initialize({"adapt_gain": -1.0})
+    assert "fmi2SetReal: parameter adapt_gain = -1 is outside its declared range [0, inf]" in capfd.readouterr().out
 
 
 @pytest.mark.parametrize("reads_first", [False, True], ids=["gauss-seidel", "jacobi"])

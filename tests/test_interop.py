@@ -103,11 +103,12 @@ def test_both_references_are_one_run(package):
 
 def test_fmpy_ssp_reads_the_package_but_cannot_run_it(package):
     """fmpy.ssp ignores the SSD's parameter bindings and starts every connected input at 0: the controller then
-    sees q = (0, 0), a singular arm, and its first step fails (Discard) — as far as fmpy's SSP support goes."""
+    sees q = (0, 0), a singular arm, and its outputs cannot be computed (fmi2GetReal: fmi2Error, the
+    SingularConfigurationError logged) — as far as fmpy's SSP support goes."""
     from fmpy.ssp.simulation import simulate_ssp
 
     ssp_path, _, _ = package
-    with pytest.raises(FMICallException, match="fmi2DoStep failed with status 2"):
+    with pytest.raises(FMICallException, match="fmi2GetReal failed with status 3"):
         simulate_ssp(str(ssp_path), stop_time=0.01, step_size=1e-3)
 
 

@@ -14,15 +14,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from c_hosts import CLEAN_ENV, Fmu, compile_host, unpack
 from components import arm, human, rbf_training
 from components.axis import InteractionAxis
-from fmus import binaries, build
+from fmus import binaries
 
-HOST_SOURCE = Path(__file__).parent / "host" / "fmi_host.c"
-CLEAN_ENV = {"PATH": "/usr/bin:/bin"}  # env -i PATH=/usr/bin:/bin: no PYTHONHOME, PYTHONPATH, LD_PRELOAD, venv
 H = 1e-3
 STEPS = 200
 Q0 = arm.PAPER_Q0
@@ -40,11 +38,14 @@ FMI2_CS_FUNCTIONS = (
 
 @pytest.fixture(scope="session")
 def c_host(tmp_path_factory) -> Path:
-    """The C host, compiled with the machine's compiler against fmpy's FMI headers."""
-    target = tmp_path_factory.mktemp("host") / "fmi_host"
-    subprocess.run([binaries.compiler(), "-O1", "-Wall", f"-I{binaries.fmi_headers()}", str(HOST_SOURCE), "-o",
-                    str(target), "-ldl"], check=True, capture_output=True)  # fmt: skip
-    return target
+    """The C host of tests/host/fmi_host.c."""
+    return compile_host("fmi_host", tmp_path_factory.mktemp("host"))
+
+
+@pytest.fixture(scope="session")
+def unpacked(fmu_paths, tmp_path_factory) -> dict[str, Path]:
+    """Each FMU extracted into a folder of its own, as a host does."""
+    return unpack(fmu_paths, tmp_path_factory.mktemp("unpacked"))
 
 
 @pytest.fixture(scope="session")
@@ -57,34 +58,6 @@ def network_file(tmp_path_factory) -> Path:
     Z = np.column_stack([f, x])
     net = rbf_training.fit_least_squares(rbf_training.grid_for_data(("f", "x"), Z, 9, width_scale=0.8), Z, y)
     return net.save(tmp_path_factory.mktemp("network") / "network.npz")
-
-
-@pytest.fixture(scope="session")
-def unpacked(fmu_paths, tmp_path_factory) -> dict[str, Path]:
-    """Each FMU extracted into a folder of its own, as a host does."""
-    root = tmp_path_factory.mktemp("unpacked")
-    folders = {}
-    for name, path in fmu_paths.items():
-        with zipfile.ZipFile(path) as archive:
-            archive.extractall(root / name)
-        folders[name] = root / name
-    return folders
-
-
-class Fmu:
-    """An extracted FMU: its folder and model description, variables by name."""
-
-    def __init__(self, folder: Path) -> None:
-        self.folder = Path(folder)
-        self.md = read_model_description(str(self.folder / "modelDescription.xml"))
-        self.identifier = self.md.coSimulation.modelIdentifier
-        self.variables = {v.name: v for v in self.md.modelVariables}
-
-    def vr(self, name: str) -> int:
-        return self.variables[name].valueReference
-
-    def outputs(self) -> list[str]:
-        return [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
 
 
 def _set_lines(instance: str, fmu: Fmu, parameters: dict) -> list[str]:
@@ -276,17 +249,6 @@ def test_valgrind_finds_no_invalid_access(unpacked, c_host, tmp_path):
     assert "ERROR SUMMARY: 0 errors" in report
 
 
-def _without_recorded_python(folder: Path, tmp_path: Path) -> Path:
-    """A copy of an extracted FMU whose recorded Python does not exist."""
-    copy = tmp_path / f"{folder.name}-moved"
-    shutil.copytree(folder, copy)
-    config = copy / "resources" / "phri_fmu.cfg"
-    lines = [("libpython=/nonexistent/lib/libpython3.11.so.1.0" if line.startswith("libpython=") else line)
-             for line in config.read_text().splitlines()]  # fmt: skip
-    config.write_text("\n".join(lines) + "\n")
-    return copy
-
-
 def test_a_python_that_cannot_be_found_is_one_logged_line_and_no_instance(unpacked, c_host, tmp_path):
     fmu = Fmu(unpacked["human"])
     script = f"load F {fmu.folder} {fmu.identifier}\nexpect-no-instance h F {fmu.md.guid}\nunload F\n"
@@ -298,20 +260,68 @@ def test_a_python_that_cannot_be_found_is_one_logged_line_and_no_instance(unpack
     assert "Set PHRI_FMU_PYTHON" in errors[0]
 
 
-def test_the_fmu_finds_another_python_when_the_recorded_one_is_gone(unpacked, c_host, tmp_path):
-    """Discovery order: the recorded Python is missing, so the system's libpython3.11 (or PHRI_FMU_PYTHON) runs it."""
-    folder = _without_recorded_python(unpacked["human"], tmp_path)
-    fmu = Fmu(folder)
+def test_the_fmus_record_no_path_of_the_build_machine(unpacked):
+    """A path recorded at build could name, on another machine, a file another user can create there."""
+    for name, folder in unpacked.items():
+        config = (folder / "resources" / "phri_fmu.cfg").read_text()
+        entries = dict(line.split("=", 1) for line in config.splitlines() if line and not line.startswith("#"))
+        assert set(entries) == {"python_version", "package", "module", "class", "guid"}, name
+        assert not any("/" in value for value in entries.values()), config
+        loader = (folder / "binaries" / "linux64" / f"{Fmu(folder).identifier}.so").read_bytes()
+        assert sys.base_prefix.encode() not in loader and str(Path.home()).encode() + b"/" not in loader, name
+
+
+def _machine_python() -> str:
+    """The system's libpython3.11 as the dynamic loader finds it (Debian's package libpython3.11)."""
+    listing = subprocess.run(["/sbin/ldconfig", "-p"], capture_output=True, text=True).stdout
+    found = [line.split("=>")[-1].strip() for line in listing.splitlines() if "libpython3.11.so.1.0 " in line]
+    if not found:
+        if os.geteuid() == 0:
+            pytest.fail("the system's libpython3.11 is missing: the README's test command installs it as root")
+        pytest.skip("the system's libpython3.11 is missing (the README's test command installs it with apt-get as "
+                    "root)")  # fmt: skip
+    return found[0]
+
+
+def test_a_clean_host_runs_the_fmus_on_the_machines_own_python(unpacked, c_host, tmp_path):
+    """Nothing set, nothing recorded: the libpython3.11 on the dynamic loader's search path, with the standard
+    library of its prefix (/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0 → /usr)."""
+    _machine_python()
+    fmu = Fmu(unpacked["human"])
     inputs = _inputs("human")
-    expected = fmpy_run(Fmu(unpacked["human"]), {}, inputs)
-    system = subprocess.run(["/sbin/ldconfig", "-p"], capture_output=True, text=True).stdout
-    if "libpython3.11.so.1.0" in system:
-        np.testing.assert_allclose(host_run(c_host, fmu, {}, inputs, tmp_path), expected, rtol=1e-12, atol=1e-15)
-    recorded = binaries.recorded_python()
-    by_library = {**CLEAN_ENV, "PHRI_FMU_PYTHON": recorded["libpython"]}
-    by_folder = {**CLEAN_ENV, "PHRI_FMU_PYTHON": recorded["python_home"]}
-    for env in (by_library, by_folder):
+    expected = fmpy_run(fmu, {}, inputs)
+    np.testing.assert_allclose(host_run(c_host, fmu, {}, inputs, tmp_path), expected, rtol=1e-12, atol=1e-15)
+
+
+def test_phri_fmu_python_names_a_library_in_any_folder_or_a_prefix(unpacked, c_host, tmp_path):
+    """The library itself, its prefix, or a copy of it in a folder not called lib (the prefix is the first folder
+    above it with lib/python3.11/os.py); a copy with no standard library above it is one line naming
+    PHRI_FMU_PYTHONHOME, which then makes it run."""
+    here = binaries.building_python()
+    library = here["libpython"] or _machine_python()
+    prefix = here["python_home"] if here["libpython"] else "/usr"
+    stdlib = Path(prefix) / "lib" / "python3.11"
+    fmu = Fmu(unpacked["human"])
+    inputs = _inputs("human")
+    expected = fmpy_run(fmu, {}, inputs)
+    anywhere = tmp_path / "py"
+    (anywhere / "lib").mkdir(parents=True)
+    (anywhere / "lib" / "python3.11").symlink_to(stdlib)
+    shutil.copy(library, anywhere / "libpython3.11.so.1.0")  # beside lib/, not in it
+    for named in (library, prefix, str(anywhere / "libpython3.11.so.1.0")):
+        env = {**CLEAN_ENV, "PHRI_FMU_PYTHON": named}
         np.testing.assert_allclose(host_run(c_host, fmu, {}, inputs, tmp_path, env), expected, rtol=1e-12, atol=1e-15)
+    lonely = tmp_path / "lonely"
+    lonely.mkdir()
+    shutil.copy(library, lonely / "libpython3.11.so.1.0")
+    env = {**CLEAN_ENV, "PHRI_FMU_PYTHON": str(lonely / "libpython3.11.so.1.0")}
+    script = f"load F {fmu.folder} {fmu.identifier}\nexpect-no-instance h F {fmu.md.guid}\nunload F\n"
+    done = run_host(c_host, script, tmp_path, env=env)
+    assert done.returncode == 0, done.stderr
+    errors = [line for line in done.stderr.splitlines() if line.startswith("[3 ")]
+    assert len(errors) == 1 and "holds a standard library" in errors[0] and "PHRI_FMU_PYTHONHOME" in errors[0], errors
+    env["PHRI_FMU_PYTHONHOME"] = prefix
+    np.testing.assert_allclose(host_run(c_host, fmu, {}, inputs, tmp_path, env), expected, rtol=1e-12, atol=1e-15)
 
 
 FRESH_VENV_CHECK = r'''
@@ -363,7 +373,7 @@ run_arm(again, arm_vr, 300, results, "reloaded")
 again.terminate()
 again.freeInstance()
 results["top_level"] = sorted(m for m in sys.modules if m.split(".")[0] in ("components", "phri_fmu_base", "pythonfmu"))
-results["packages"] = sorted({m.split(".")[0] for m in sys.modules if m.startswith("_phri_")})
+results["packages"] = sorted({m.split(".")[0] for m in sys.modules if m.startswith("_phri_")} - {"_phri_fmu_bootstrap_2"})
 results["numpy_in_fmu"] = sorted(m for m in sys.modules if m.startswith("_phri_") and "numpy" in m)
 print(json.dumps(results))
 '''

@@ -1,7 +1,24 @@
-/* The FMI 2.0 co-simulation interface of a phri-cosim FMU, implemented on its Python model (a pythonfmu Fmi2Slave).
+/* The FMI 2.0 co-simulation interface of a phri-cosim FMU, implemented on its Python model (a pythonfmu Fmi2Slave
+ * derived from fmus/phri_fmu_base.PhriSlave).
  *
  * Loaded by the FMU's binary (phri_fmu_loader.c) once a Python runs in the process; its Py* symbols resolve against
- * that Python. Written against the stable ABI of Python 3.11, so any Python 3.11 or newer can host it.
+ * that Python. Written against the stable ABI of Python 3.11, so any Python 3.11 or newer of the same build kind can
+ * host it (a free-threaded or trace-refs Python is refused at fmi2Instantiate: their objects are laid out otherwise).
+ *
+ * The FMI contract lives here, once, for every FMU (the README's "The FMI contract: what an FMU answers out of
+ * order"):
+ *   - CALLS, the standard's table of which function may be called in which state (phri_fmu_contract.h, as data):
+ *     a call its state does not allow returns fmi2Error after one logged line that names the function and the state;
+ *   - every fmi2Error puts the instance in the state `error`, where the table allows only fmi2FreeInstance,
+ *     fmi2Reset, fmi2SetFMUstate (to go back to a saved state), the getters (values for diagnosis) and the FMU state
+ *     functions (Reference-FMUs' choice where the standard leaves one: they end in `terminated`, which allows the same
+ *     recovery calls);
+ *   - the arguments: NULL arrays, value references (known, of the function's type), what each variable's causality
+ *     and variability allow in the current state, NaN and infinite Reals, declared min and max, NULL strings, the
+ *     step size, the communication point and the stop time, the log categories, FMU states made by this FMU only;
+ *   - only instances made here are served: a pointer that is not (a second fmi2FreeInstance, another FMU's instance)
+ *     gets fmi2Error, or nothing for fmi2FreeInstance, never a dereference.
+ * The checks run before the model is called and touch no Python object: a refused call changes nothing in the model.
  *
  * Isolation: the model's code lives in resources/<package>/, a package whose name is unique to the FMU and to its
  * content (fmus/build.py), and whose modules import each other relatively. It is imported from its folder without
@@ -13,69 +30,141 @@
  * is logged through the FMI logger with its traceback and returned as fmi2Error; the model's own log queue is
  * passed to the logger after every call.
  */
-#define Py_LIMITED_API 0x030B0000
-#include <Python.h>
+#include "phri_fmu_bridge.h"
 
-#include <stdlib.h>
+#include <pthread.h>
+#include <stdarg.h>
 #include <string.h>
 
-#include "phri_fmu_runtime.h"
+/* -- the instances made here: a pointer a host passes is used only if it is in this list ---------------------- */
 
-/* a list of value references as a Python tuple, kept while the host passes the same list again (a master passes
-   one list per instance, every step): no tuple of n new integers per call */
-typedef struct {
-    PyObject *tuple;
-    size_t n;
-    fmi2ValueReference *copy;
-} VrCache;
+static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
+static Instance **g_instances;
+static size_t g_live, g_capacity;
 
-typedef struct {
-    char *name;
-    fmi2CallbackFunctions callbacks;
-    fmi2Boolean logging_on;
-    char *resources; /* a file system path */
-    PyObject *cls;   /* the Fmi2Slave subclass */
-    PyObject *slave; /* the instance */
-    PyObject *log_queue;
-    PyObject *do_step, *get_real, *set_real;
-    VrCache get_vr, set_vr; /* the value references of the last fmi2GetReal and fmi2SetReal, as tuples */
-    PyObject *strings; /* keeps the strings fmi2GetString returned valid until its next call */
-} Instance;
+Instance *registered(fmi2Component c) {
+    Instance *found = NULL;
+    if (c == NULL) return NULL;
+    pthread_mutex_lock(&g_lock);
+    for (size_t i = 0; i < g_live; i++)
+        if (g_instances[i] == (Instance *)c) {
+            found = g_instances[i];
+            break;
+        }
+    pthread_mutex_unlock(&g_lock);
+    return found;
+}
 
-static int g_live; /* instances alive; only ever changed with the GIL held */
+static int register_instance(Instance *inst) {
+    int ok = 1;
+    pthread_mutex_lock(&g_lock);
+    if (g_live == g_capacity) {
+        size_t capacity = g_capacity ? 2 * g_capacity : 16;
+        Instance **grown = realloc(g_instances, capacity * sizeof *grown);
+        if (grown == NULL) ok = 0;
+        else g_instances = grown, g_capacity = capacity;
+    }
+    if (ok) g_instances[g_live++] = inst;
+    pthread_mutex_unlock(&g_lock);
+    return ok;
+}
+
+/* Take the instance out of the list; 0 when it was not in it (freed already, or never ours). */
+static int unregister_instance(Instance *inst) {
+    int found = 0;
+    pthread_mutex_lock(&g_lock);
+    for (size_t i = 0; i < g_live; i++)
+        if (g_instances[i] == inst) {
+            g_instances[i] = g_instances[--g_live];
+            found = 1;
+            break;
+        }
+    if (g_live == 0) { /* the loader may unload this bridge now: nothing of it stays behind */
+        free(g_instances);
+        g_instances = NULL;
+        g_capacity = 0;
+    }
+    pthread_mutex_unlock(&g_lock);
+    return found;
+}
 
 /* -- logging ------------------------------------------------------------------------------------------------------- */
 
-static void log_text(Instance *inst, fmi2Status status, const char *category, const char *text) {
-    size_t length, j = 0;
+static long category_index(const Instance *inst, const char *category) {
+    for (size_t i = 0; i < inst->n_categories; i++)
+        if (strcmp(inst->categories[i], category) == 0) return (long)i;
+    return -1;
+}
+
+/* A message passes when its category is on, or logAll is (the category of the debug messages, "every message"). */
+static int category_on(const Instance *inst, const char *category) {
+    long k = category_index(inst, category), all = category_index(inst, "logAll");
+    if (inst->n_categories == 0) return 1; /* before the model said its categories (a failed fmi2Instantiate) */
+    if (k < 0) k = all; /* a model's message of a category it did not declare counts as logAll */
+    return (k >= 0 && (inst->logging >> k) & 1) || (all >= 0 && (inst->logging >> all) & 1);
+}
+
+static void log_text(const Instance *inst, fmi2Status status, const char *category, const char *text) {
+    size_t size;
     char *escaped;
-    if (inst->callbacks.logger == NULL || (!inst->logging_on && status < fmi2Warning)) return;
-    length = strlen(text);
-    escaped = malloc(2 * length + 1);
+    if (inst->callbacks.logger == NULL || !category_on(inst, category)) return;
+    size = 2 * strlen(text) + 4;
+    escaped = malloc(size);
     if (escaped == NULL) return;
-    for (size_t i = 0; i < length; i++) { /* the message is a printf format */
-        if (text[i] == '%') escaped[j++] = '%';
-        escaped[j++] = text[i];
-    }
-    escaped[j] = '\0';
+    phri_log_escape(text, escaped, size);
     inst->callbacks.logger(inst->callbacks.componentEnvironment, inst->name, status, category, escaped);
     free(escaped);
 }
 
-/* str(object) as UTF-8 into a fresh malloc'd buffer, or NULL */
+void log_format(const Instance *inst, fmi2Status status, const char *category, const char *format, ...) {
+    char text[2048];
+    va_list args;
+    va_start(args, format);
+    vsnprintf(text, sizeof text, format, args);
+    va_end(args);
+    log_text(inst, status, category, text);
+}
+
+/* Refuse the call: one line naming the function and why, the instance in the error state. */
+fmi2Status refuse(Instance *inst, Function f, const char *format, ...) {
+    char reason[1536];
+    va_list args;
+    va_start(args, format);
+    vsnprintf(reason, sizeof reason, format, args);
+    va_end(args);
+    log_format(inst, fmi2Error, "logStatusError", "%s: %s", CALLS[f].name, reason);
+    inst->machine.state = Error;
+    return fmi2Error;
+}
+
+fmi2Status refuse_state(Instance *inst, Function f) {
+    char allowed[512] = "";
+    for (unsigned bit = Instantiated; bit <= Error; bit <<= 1) {
+        if (!(CALLS[f].allowed & bit)) continue;
+        if (allowed[0]) strncat(allowed, ", ", sizeof allowed - strlen(allowed) - 1);
+        strncat(allowed, state_name(bit), sizeof allowed - strlen(allowed) - 1);
+    }
+    return refuse(inst, f, "not allowed in state '%s' (allowed in: %s)", state_name(inst->machine.state), allowed);
+}
+
+/* str(object) as UTF-8 into a fresh malloc'd buffer (what cannot be encoded is backslash-escaped), or NULL */
 static char *text_of(PyObject *object) {
     PyObject *as_text = object ? PyObject_Str(object) : NULL;
-    const char *utf8 = as_text ? PyUnicode_AsUTF8AndSize(as_text, NULL) : NULL;
-    char *copy = utf8 ? strdup(utf8) : NULL;
+    PyObject *bytes = as_text ? PyUnicode_AsEncodedString(as_text, "utf-8", "backslashreplace") : NULL;
+    char *copy = bytes ? strdup(PyBytes_AsString(bytes)) : NULL;
+    Py_XDECREF(bytes);
     Py_XDECREF(as_text);
     PyErr_Clear();
     return copy;
 }
 
 /* Pass the model's queued LogMsg(status, category, msg) to the FMI logger and empty the queue. */
-static void drain_log(Instance *inst) {
+void drain_log(Instance *inst) {
     Py_ssize_t n;
-    if (inst->log_queue == NULL || (n = PyList_Size(inst->log_queue)) <= 0) return;
+    if (inst->log_queue == NULL || (n = PyList_Size(inst->log_queue)) <= 0) {
+        PyErr_Clear();
+        return;
+    }
     for (Py_ssize_t i = 0; i < n; i++) {
         PyObject *message = PyList_GetItem(inst->log_queue, i); /* borrowed */
         PyObject *status = PyObject_GetAttrString(message, "status");
@@ -97,12 +186,17 @@ static void drain_log(Instance *inst) {
     PyErr_Clear();
 }
 
-/* Log the pending Python exception, with its traceback, as an error of `call`; returns fmi2Error. */
-static fmi2Status python_error(Instance *inst, const char *call) {
+/* The pending Python exception as the failure of `f`: logged with its traceback, unless the model raised its
+ * "reported" exception (it logged the reason itself); the instance in the error state. Returns fmi2Error. */
+fmi2Status python_error(Instance *inst, Function f) {
     PyObject *type, *value, *traceback, *module, *lines = NULL, *empty = NULL, *joined = NULL;
     char *text;
-    size_t size;
-    char *message;
+    inst->machine.state = Error;
+    if (inst->reported != NULL && PyErr_ExceptionMatches(inst->reported)) {
+        PyErr_Clear();
+        drain_log(inst);
+        return fmi2Error;
+    }
     PyErr_Fetch(&type, &value, &traceback);
     PyErr_NormalizeException(&type, &value, &traceback);
     module = PyImport_ImportModule("traceback");
@@ -111,13 +205,8 @@ static fmi2Status python_error(Instance *inst, const char *call) {
                                     value ? value : Py_None, traceback ? traceback : Py_None);
     if (lines != NULL && (empty = PyUnicode_FromString("")) != NULL) joined = PyUnicode_Join(empty, lines);
     text = text_of(joined ? joined : value);
-    size = strlen(call) + (text ? strlen(text) : 0) + 64;
-    message = malloc(size);
-    if (message != NULL) {
-        snprintf(message, size, "%s failed: %s", call, text ? text : "a Python exception");
-        log_text(inst, fmi2Error, "logStatusError", message);
-        free(message);
-    }
+    drain_log(inst); /* what the model said before it failed comes first */
+    log_format(inst, fmi2Error, "logStatusError", "%s failed: %s", CALLS[f].name, text ? text : "a Python exception");
     free(text);
     Py_XDECREF(joined);
     Py_XDECREF(empty);
@@ -127,13 +216,14 @@ static fmi2Status python_error(Instance *inst, const char *call) {
     Py_XDECREF(value);
     Py_XDECREF(traceback);
     PyErr_Clear();
-    drain_log(inst);
     return fmi2Error;
 }
 
 /* -- loading the model ------------------------------------------------------------------------------------------- */
 
-/* Imports the FMU's package from its folder (see the top of this file) and returns the slave class. */
+/* Imports the FMU's package from its folder (see the top of this file) and returns the slave class. Kept in
+ * sys.modules under a versioned name, so that loading and unloading FMUs a thousand times makes it once. */
+#define BOOTSTRAP_MODULE "_phri_fmu_bootstrap_2"
 static const char *BOOTSTRAP =
     "import importlib, importlib.util, os, sys\n"
     "def load(resources, package, module, cls):\n"
@@ -142,7 +232,7 @@ static const char *BOOTSTRAP =
     "        spec = importlib.util.spec_from_file_location(package, os.path.join(root, '__init__.py'),\n"
     "                                                      submodule_search_locations=[root])\n"
     "        if spec is None:\n"
-    "            raise ImportError(f'no Python package {package!r} in {resources}')\n"
+    "            raise ImportError(f'no Python package {package!r} in {resources!r}')\n"
     "        sys.modules[package] = importlib.util.module_from_spec(spec)\n"
     "        try:\n"
     "            spec.loader.exec_module(sys.modules[package])\n"
@@ -159,40 +249,55 @@ static const char *BOOTSTRAP =
     "            raise\n"
     "    return getattr(importlib.import_module(package + '.' + module), cls)\n";
 
-static PyObject *g_load; /* the bootstrap's load(); created once, with the GIL held */
+static PyObject *g_load; /* the bootstrap's load(); with the GIL held */
 
 static PyObject *load_function(void) {
-    PyObject *code, *globals, *builtins, *result;
+    PyObject *modules, *module, *code;
     if (g_load != NULL) return g_load;
-    code = Py_CompileString(BOOTSTRAP, "<phri-cosim FMU bootstrap>", Py_file_input);
-    if (code == NULL) return NULL;
-    globals = PyDict_New();
-    builtins = PyEval_GetBuiltins(); /* borrowed */
-    if (globals == NULL || PyDict_SetItemString(globals, "__builtins__", builtins) < 0) {
-        Py_XDECREF(globals);
-        Py_DECREF(code);
-        return NULL;
+    modules = PyImport_GetModuleDict(); /* borrowed */
+    module = modules ? PyDict_GetItemString(modules, BOOTSTRAP_MODULE) : NULL; /* borrowed */
+    if (module == NULL) {
+        code = Py_CompileString(BOOTSTRAP, "<phri-cosim FMU bootstrap>", Py_file_input);
+        module = code ? PyImport_ExecCodeModule(BOOTSTRAP_MODULE, code) : NULL; /* kept by sys.modules */
+        Py_XDECREF(code);
+        if (module == NULL) return NULL;
+        Py_DECREF(module);
     }
-    result = PyEval_EvalCode(code, globals, globals);
-    Py_DECREF(code);
-    if (result == NULL) {
-        Py_DECREF(globals);
-        return NULL;
-    }
-    Py_DECREF(result);
-    g_load = PyDict_GetItemString(globals, "load"); /* borrowed from globals, which is kept for good */
-    Py_XINCREF(g_load);
-    Py_DECREF(globals);
+    g_load = PyObject_GetAttrString(module, "load");
     return g_load;
 }
 
-/* A file URI (file:///a/b, file:/a/b, file://localhost/a/b, percent-encoded) or a plain path, as a path. */
+/* Why this process's Python cannot run the bridge, or NULL. Only functions are called here, no reference count is
+ * touched: a free-threaded or trace-refs build keeps its counts where this 3.11 stable-ABI code does not look. */
+static const char *unsupported_python(char *why, size_t size) {
+    PyObject *flags = PySys_GetObject("abiflags"); /* borrowed */
+    PyObject *implementation = PySys_GetObject("implementation"), *name;
+    const char *text = flags ? PyUnicode_AsUTF8AndSize(flags, NULL) : NULL;
+    const char *kind = NULL;
+    PyErr_Clear();
+    if (text != NULL && strchr(text, 't') != NULL) kind = "a free-threaded build";
+    else if (PySys_GetObject("getobjects") != NULL) kind = "a build with Py_TRACE_REFS";
+    if (kind == NULL && implementation != NULL && (name = PyObject_GetAttrString(implementation, "name")) != NULL) {
+        const char *implementation_name = PyUnicode_AsUTF8AndSize(name, NULL);
+        if (implementation_name == NULL || strcmp(implementation_name, "cpython") != 0) kind = "not CPython";
+        Py_DecRef(name);
+    }
+    PyErr_Clear();
+    if (kind == NULL) return NULL;
+    snprintf(why, size, "this process's Python (%s) is %s; the FMU's bridge is built for the stable ABI of CPython "
+             "3.11 and newer, standard builds", Py_GetVersion(), kind);
+    return why;
+}
+
+/* A file URI (file:///a/b, file:/a/b, file://localhost/a/b, percent-encoded) or a plain path, as a path; NULL for
+ * another scheme. */
 static char *path_of_uri(const char *uri) {
-    const char *start = uri;
+    const char *start = uri, *colon = strchr(uri, ':'), *slash = strchr(uri, '/');
     char *path, *out;
     if (strncmp(uri, "file://localhost/", 17) == 0) start = uri + 16;
     else if (strncmp(uri, "file:///", 8) == 0) start = uri + 7;
     else if (strncmp(uri, "file:/", 6) == 0) start = uri + 5;
+    else if (colon != NULL && (slash == NULL || colon < slash)) return NULL; /* http:, ftp:, file://host/... */
     path = malloc(strlen(start) + 1);
     if (path == NULL) return NULL;
     for (out = path; *start; start++) {
@@ -200,7 +305,7 @@ static char *path_of_uri(const char *uri) {
             char hex[3] = {start[1], start[2], 0};
             char *end;
             long byte = strtol(hex, &end, 16);
-            if (*end == '\0') {
+            if (*end == '\0' && byte > 0) {
                 *out++ = (char)byte;
                 start += 2;
                 continue;
@@ -213,13 +318,94 @@ static char *path_of_uri(const char *uri) {
     return path;
 }
 
+static void free_variables(Variables *vars) {
+    for (size_t i = 0; i < vars->n; i++) free(vars->items[i].name);
+    free(vars->items);
+    for (int t = 0; t < N_TYPES; t++) free(vars->by_vr[t]);
+    memset(vars, 0, sizeof *vars);
+}
+
+static double bound_of(PyObject *value, double otherwise) {
+    return value == Py_None ? otherwise : PyFloat_AsDouble(value);
+}
+
+/* Read the slave's _fmi_interface(): its variables, its log categories and the exception type of a failure it has
+ * logged itself. Returns 0 with a Python exception set when the slave does not describe itself. */
+static int load_interface(Instance *inst) {
+    PyObject *interface = PyObject_CallMethod(inst->slave, "_fmi_interface", NULL);
+    PyObject *rows, *categories;
+    Py_ssize_t n, n_categories;
+    Variables *vars = &inst->vars;
+    if (interface == NULL) return 0;
+    if (!PyArg_ParseTuple(interface, "OOO", &rows, &categories, &inst->reported) || !PyList_Check(rows) ||
+        !PyList_Check(categories)) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "_fmi_interface() must return (list, list, type)");
+        Py_DECREF(interface);
+        inst->reported = NULL;
+        return 0;
+    }
+    Py_INCREF(inst->reported);
+    n = PyList_Size(rows);
+    vars->items = calloc((size_t)n + 1, sizeof *vars->items);
+    for (Py_ssize_t i = 0; vars->items != NULL && i < n; i++) {
+        Variable *v = &vars->items[vars->n];
+        unsigned long vr;
+        int type, causality, variability;
+        PyObject *minimum, *maximum;
+        const char *name, *types = "ribs";
+        if (!PyArg_ParseTuple(PyList_GetItem(rows, i), "kCCCOOs", &vr, &type, &causality, &variability, &minimum,
+                              &maximum, &name))
+            break;
+        if (strchr(types, type) == NULL || vr >= MAX_VALUE_REFERENCE) {
+            PyErr_Format(PyExc_ValueError, "variable %s: type %c or value reference %lu is not supported", name, type,
+                         vr);
+            break;
+        }
+        v->vr = (fmi2ValueReference)vr;
+        v->type = (int)(strchr(types, type) - types);
+        v->causality = (char)causality;
+        v->variability = (char)variability;
+        v->min = bound_of(minimum, -INFINITY);
+        v->max = bound_of(maximum, INFINITY);
+        v->name = strdup(name);
+        if (PyErr_Occurred() || v->name == NULL) break;
+        if (v->vr >= vars->size[v->type]) vars->size[v->type] = v->vr + 1;
+        vars->n++;
+    }
+    for (int t = 0; t < N_TYPES && !PyErr_Occurred() && vars->items != NULL && vars->n == (size_t)n; t++) {
+        vars->by_vr[t] = malloc((vars->size[t] + 1) * sizeof *vars->by_vr[t]);
+        if (vars->by_vr[t] == NULL) break;
+        for (size_t k = 0; k < vars->size[t]; k++) vars->by_vr[t][k] = -1;
+    }
+    for (size_t i = 0; i < vars->n && vars->by_vr[vars->items[i].type] != NULL; i++)
+        vars->by_vr[vars->items[i].type][vars->items[i].vr] = (int32_t)i;
+    n_categories = PyList_Size(categories);
+    inst->categories = calloc((size_t)n_categories + 1, sizeof *inst->categories);
+    for (Py_ssize_t i = 0; inst->categories != NULL && i < n_categories && i < 8 * (Py_ssize_t)sizeof(long); i++) {
+        char *name = text_of(PyList_GetItem(categories, i));
+        if (name == NULL) break;
+        inst->categories[inst->n_categories++] = name;
+    }
+    Py_DECREF(interface);
+    if (!PyErr_Occurred() && (vars->items == NULL || vars->n != (size_t)n || inst->categories == NULL))
+        PyErr_NoMemory();
+    for (int t = 0; t < N_TYPES && !PyErr_Occurred(); t++)
+        if (vars->by_vr[t] == NULL) PyErr_NoMemory();
+    return !PyErr_Occurred();
+}
+
 static int make_slave(Instance *inst, fmi2Boolean visible) {
-    PyObject *args = PyTuple_New(0);
-    PyObject *kwargs = Py_BuildValue("{s:s,s:s,s:O}", "instance_name", inst->name, "resources", inst->resources,
-                                     "visible", visible ? Py_True : Py_False);
-    PyObject *slave = (args && kwargs) ? PyObject_Call(inst->cls, args, kwargs) : NULL;
+    PyObject *args = PyTuple_New(0), *kwargs = PyDict_New(), *slave = NULL;
+    PyObject *name = PyUnicode_DecodeUTF8(inst->name, (Py_ssize_t)strlen(inst->name), "replace");
+    PyObject *resources = PyUnicode_DecodeFSDefault(inst->resources); /* any bytes: the path as the OS has it */
+    if (args && kwargs && name && resources && PyDict_SetItemString(kwargs, "instance_name", name) == 0 &&
+        PyDict_SetItemString(kwargs, "resources", resources) == 0 &&
+        PyDict_SetItemString(kwargs, "visible", visible ? Py_True : Py_False) == 0)
+        slave = PyObject_Call(inst->cls, args, kwargs);
     Py_XDECREF(args);
     Py_XDECREF(kwargs);
+    Py_XDECREF(name);
+    Py_XDECREF(resources);
     if (slave == NULL) return 0;
     Py_CLEAR(inst->slave);
     Py_CLEAR(inst->log_queue);
@@ -238,158 +424,271 @@ static int make_slave(Instance *inst, fmi2Boolean visible) {
     return 1;
 }
 
-static void free_instance(Instance *inst) {
+static void clear_cache(VrCache *cache) {
+    Py_CLEAR(cache->tuple);
+    free(cache->copy);
+    free(cache->variables);
+    memset(cache, 0, sizeof *cache);
+}
+
+/* With the GIL held (or no Python left: then only the C memory is released). */
+static void free_instance(Instance *inst, int python_alive) {
     if (inst == NULL) return;
-    Py_CLEAR(inst->cls);
-    Py_CLEAR(inst->slave);
-    Py_CLEAR(inst->log_queue);
-    Py_CLEAR(inst->do_step);
-    Py_CLEAR(inst->get_real);
-    Py_CLEAR(inst->set_real);
-    Py_CLEAR(inst->get_vr.tuple);
-    Py_CLEAR(inst->set_vr.tuple);
-    Py_CLEAR(inst->strings);
-    free(inst->get_vr.copy);
-    free(inst->set_vr.copy);
+    if (python_alive) {
+        free_fmu_states(unregister_states(NULL, inst));
+        Py_CLEAR(inst->cls);
+        Py_CLEAR(inst->slave);
+        Py_CLEAR(inst->log_queue);
+        Py_CLEAR(inst->do_step);
+        Py_CLEAR(inst->get_real);
+        Py_CLEAR(inst->set_real);
+        Py_CLEAR(inst->reported);
+        Py_CLEAR(inst->strings);
+        clear_cache(&inst->get_vr);
+        clear_cache(&inst->set_vr);
+    }
+    free_variables(&inst->vars);
+    for (size_t i = 0; i < inst->n_categories; i++) free(inst->categories[i]);
+    free(inst->categories);
     free(inst->resources);
+    free(inst->guid);
     free(inst->name);
     free(inst);
+}
+
+static int blank(const char *text) {
+    for (; text != NULL && *text; text++)
+        if (*text != ' ' && *text != '\t' && *text != '\n' && *text != '\r') return 0;
+    return 1;
+}
+
+/* An instantiation that cannot be: one logged line (with the name the host gave, or "?"), no instance. */
+static fmi2Component no_instance(Instance *inst, const char *format, ...) {
+    char text[2 * PATH_MAX];
+    va_list args;
+    va_start(args, format);
+    vsnprintf(text, sizeof text, format, args);
+    va_end(args);
+    inst->logging = ~0ul; /* errors are always said here: there is no instance to switch them on */
+    log_format(inst, fmi2Error, "logStatusError", "fmi2Instantiate: %s", text);
+    return NULL;
 }
 
 static fmi2Component bridge_instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                                         fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                                         fmi2Boolean visible, fmi2Boolean loggingOn) {
-    char config[PATH_MAX], package[PHRI_CONFIG_VALUE], module[PHRI_CONFIG_VALUE], cls[PHRI_CONFIG_VALUE];
-    char guid[PHRI_CONFIG_VALUE];
+    char config[PATH_MAX + 32], package[PHRI_CONFIG_VALUE], module[PHRI_CONFIG_VALUE], cls[PHRI_CONFIG_VALUE];
+    char guid[PHRI_CONFIG_VALUE], why[1024];
     Instance *inst;
     PyGILState_STATE gil;
     PyObject *load;
-    if (functions == NULL) return NULL;
+    fmi2Component made = NULL;
+    if (functions == NULL || functions->logger == NULL) return NULL; /* nobody to tell why (as Reference-FMUs) */
     inst = calloc(1, sizeof *inst);
     if (inst == NULL) return NULL;
-    inst->name = strdup(instanceName ? instanceName : "");
+    inst->name = strdup(blank(instanceName) ? "?" : instanceName);
     inst->callbacks = *functions;
-    inst->logging_on = loggingOn;
-    if (fmuType != fmi2CoSimulation) {
-        log_text(inst, fmi2Error, "logStatusError", "this FMU implements FMI 2.0 co-simulation only");
-        free_instance(inst);
-        return NULL;
+    inst->machine.state = Instantiated;
+    if (inst->name == NULL) goto done;
+    if (blank(instanceName)) {
+        no_instance(inst, "the instance name must not be NULL or blank");
+        goto done;
     }
-    inst->resources = path_of_uri(fmuResourceLocation ? fmuResourceLocation : "");
-    snprintf(config, sizeof config, "%s/%s", inst->resources ? inst->resources : "", PHRI_CONFIG_FILE);
+    if (fmuType != fmi2CoSimulation) {
+        no_instance(inst, "this FMU implements FMI 2.0 co-simulation only (fmuType %d)", (int)fmuType);
+        goto done;
+    }
+    if (fmuGUID == NULL) {
+        no_instance(inst, "the GUID must not be NULL");
+        goto done;
+    }
+    if (fmuResourceLocation == NULL || (inst->resources = path_of_uri(fmuResourceLocation)) == NULL) {
+        no_instance(inst, "the resource location must be a file URI of the FMU's resources folder, got %s",
+                    fmuResourceLocation ? fmuResourceLocation : "NULL");
+        goto done;
+    }
+    snprintf(config, sizeof config, "%s/%s", inst->resources, PHRI_CONFIG_FILE);
     if (!phri_config_value(config, "package", package, sizeof package) ||
         !phri_config_value(config, "module", module, sizeof module) ||
         !phri_config_value(config, "class", cls, sizeof cls)) {
-        char message[PATH_MAX + 256];
-        snprintf(message, sizeof message, "cannot read the FMU's package, module and class from %s (resource "
-                                          "location '%s')", config, fmuResourceLocation ? fmuResourceLocation : "");
-        log_text(inst, fmi2Error, "logStatusError", message);
-        free_instance(inst);
-        return NULL;
+        no_instance(inst, "cannot read the FMU's package, module and class from %s (resource location '%s')", config,
+                    fmuResourceLocation);
+        goto done;
     }
-    if (phri_config_value(config, "guid", guid, sizeof guid) && fmuGUID != NULL && strcmp(guid, fmuGUID) != 0) {
-        char message[2 * PHRI_CONFIG_VALUE + 128];
-        snprintf(message, sizeof message, "the host's GUID %s is not this FMU's %s: its model description belongs to "
-                                          "another FMU", fmuGUID, guid);
-        log_text(inst, fmi2Error, "logStatusError", message);
-        free_instance(inst);
-        return NULL;
+    if (phri_config_value(config, "guid", guid, sizeof guid) && strcmp(guid, fmuGUID) != 0) {
+        no_instance(inst, "the host's GUID %s is not this FMU's %s: its model description belongs to another FMU",
+                    fmuGUID, guid);
+        goto done;
+    }
+    if ((inst->guid = strdup(fmuGUID)) == NULL) {
+        no_instance(inst, "out of memory");
+        goto done;
     }
     gil = PyGILState_Ensure();
-    load = load_function();
-    inst->cls = load ? PyObject_CallFunction(load, "ssss", inst->resources, package, module, cls) : NULL;
-    if (inst->cls == NULL || !make_slave(inst, visible)) {
-        python_error(inst, "fmi2Instantiate");
-        free_instance(inst);
-        PyGILState_Release(gil);
-        return NULL;
+    if (unsupported_python(why, sizeof why)) {
+        no_instance(inst, "%s", why);
+    } else {
+        load = load_function();
+        PyObject *resources = PyUnicode_DecodeFSDefault(inst->resources);
+        inst->cls = (load && resources) ? PyObject_CallFunction(load, "Osss", resources, package, module, cls) : NULL;
+        Py_XDECREF(resources);
+        if (inst->cls == NULL || !make_slave(inst, visible) || !load_interface(inst)) {
+            inst->logging = ~0ul;
+            python_error(inst, F_Instantiate);
+        } else {
+            /* loggingOn switches the debug messages; errors and warnings are said unless switched off later */
+            const char *always[] = {"logStatusWarning", "logStatusError", "logStatusFatal"};
+            inst->logging = loggingOn ? ~0ul : 0;
+            for (size_t i = 0; i < sizeof always / sizeof *always; i++) {
+                long k = category_index(inst, always[i]);
+                if (k >= 0) inst->logging |= 1ul << k;
+            }
+            drain_log(inst);
+            if (register_instance(inst)) made = inst;
+            else no_instance(inst, "out of memory");
+        }
     }
-    drain_log(inst);
-    g_live++;
+    if (made == NULL) free_instance(inst, 1);
     PyGILState_Release(gil);
-    return inst;
+    return made;
+done:
+    free_instance(inst, 0);
+    return NULL;
 }
 
 static void bridge_free_instance(fmi2Component c) {
+    Instance *inst = registered(c);
     PyGILState_STATE gil;
-    if (c == NULL) return;
-    if (!Py_IsInitialized()) { /* the host's interpreter is shutting down: its objects are gone with it */
+    if (inst == NULL || !unregister_instance(inst)) return; /* NULL, freed already, or not ours: ignored */
+    if (!Py_IsInitialized()) { /* the host's interpreter has shut down: its objects are gone with it */
+        free_instance(inst, 0);
         return;
     }
     gil = PyGILState_Ensure();
-    free_instance((Instance *)c);
-    g_live--;
+    free_instance(inst, 1);
     PyGILState_Release(gil);
 }
 
-static int bridge_live_instances(void) { return g_live; }
+static int bridge_live_instances(void) {
+    size_t live;
+    pthread_mutex_lock(&g_lock);
+    live = g_live;
+    pthread_mutex_unlock(&g_lock);
+    return (int)live;
+}
 
 /* -- calls ------------------------------------------------------------------------------------------------------- */
 
-#define BEGIN(name)                                     \
-    Instance *inst = (Instance *)c;                     \
-    PyGILState_STATE gil;                               \
-    fmi2Status status = fmi2OK;                         \
-    const char *call = name;                            \
-    if (inst == NULL || inst->slave == NULL) return fmi2Error; \
-    gil = PyGILState_Ensure();
-#define END                       \
-    drain_log(inst);              \
-    PyGILState_Release(gil);      \
-    return status;
-#define FAIL                                 \
-    {                                        \
-        status = python_error(inst, call);   \
-        PyGILState_Release(gil);             \
-        return status;                       \
-    }
 
-static fmi2Status call_method(fmi2Component c, const char *name, const char *method) {
-    PyObject *result;
-    BEGIN(name)
-    result = PyObject_CallMethod(inst->slave, method, NULL);
-    if (result == NULL) FAIL
-    Py_DECREF(result);
-    END
+/* Call the slave's method with the GIL held; fmi2OK, or fmi2Error with the exception logged. */
+fmi2Status call_method(Instance *inst, Function f, const char *method, const char *format, ...) {
+    PyGILState_STATE gil = PyGILState_Ensure();
+    fmi2Status status = fmi2OK;
+    PyObject *callable = PyObject_GetAttrString(inst->slave, method), *args = NULL, *result = NULL;
+    va_list list;
+    va_start(list, format);
+    args = callable ? Py_VaBuildValue(format, list) : NULL;
+    va_end(list);
+    if (args != NULL && !PyTuple_Check(args)) { /* a single value: as a one-tuple */
+        PyObject *one = PyTuple_Pack(1, args);
+        Py_DECREF(args);
+        args = one;
+    }
+    result = args ? PyObject_CallObject(callable, args) : NULL;
+    Py_XDECREF(args);
+    Py_XDECREF(callable);
+    if (result == NULL) status = python_error(inst, f);
+    else drain_log(inst);
+    Py_XDECREF(result);
+    PyGILState_Release(gil);
+    return status;
 }
 
 static fmi2Status bridge_set_debug_logging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
-    Instance *inst = (Instance *)c;
-    if (inst == NULL) return fmi2Error;
-    inst->logging_on = on;
-    (void)n;
-    (void)categories;
+    unsigned long bits = 0;
+    ENTER(F_SetDebugLogging)
+    if (n > 0) NOT_NULL(F_SetDebugLogging, categories)
+    for (size_t i = 0; i < n; i++) {
+        long k;
+        if (categories[i] == NULL) return refuse(inst, F_SetDebugLogging, "categories[%zu] is NULL", i);
+        if ((k = category_index(inst, categories[i])) < 0) {
+            char known[512] = "";
+            for (size_t j = 0; j < inst->n_categories; j++) {
+                if (known[0]) strncat(known, ", ", sizeof known - strlen(known) - 1);
+                strncat(known, inst->categories[j], sizeof known - strlen(known) - 1);
+            }
+            return refuse(inst, F_SetDebugLogging, "unknown log category '%s' (the model description declares %s)",
+                          categories[i], known);
+        }
+        bits |= 1ul << k;
+    }
+    if (n == 0) bits = ~0ul;
+    inst->logging = on ? (inst->logging | bits) : (inst->logging & ~bits);
     return fmi2OK;
 }
 
 static fmi2Status bridge_setup_experiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                           fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
-    PyObject *start, *stop, *tol, *result;
-    BEGIN("fmi2SetupExperiment")
-    start = PyFloat_FromDouble(startTime);
+    fmi2Status status;
+    PyGILState_STATE gil;
+    PyObject *stop, *tol, *result;
+    ENTER(F_SetupExperiment)
+    if (!isfinite(startTime)) return refuse(inst, F_SetupExperiment, "startTime %g is not finite", startTime);
+    if (stopTimeDefined && (isnan(stopTime) || stopTime < startTime))
+        return refuse(inst, F_SetupExperiment, "stopTime %g is before startTime %g", stopTime, startTime);
+    gil = PyGILState_Ensure();
     stop = stopTimeDefined ? PyFloat_FromDouble(stopTime) : (Py_INCREF(Py_None), Py_None);
     tol = toleranceDefined ? PyFloat_FromDouble(tolerance) : (Py_INCREF(Py_None), Py_None);
-    result = PyObject_CallMethod(inst->slave, "setup_experiment", "OOO", start, stop, tol);
-    Py_XDECREF(start);
+    result = (stop && tol) ? PyObject_CallMethod(inst->slave, "setup_experiment", "dOO", startTime, stop, tol) : NULL;
     Py_XDECREF(stop);
     Py_XDECREF(tol);
-    if (result == NULL) FAIL
-    Py_DECREF(result);
-    END
+    if (result == NULL) {
+        status = python_error(inst, F_SetupExperiment);
+    } else {
+        status = fmi2OK;
+        drain_log(inst);
+    }
+    Py_XDECREF(result);
+    PyGILState_Release(gil);
+    if (status == fmi2OK) {
+        inst->machine.time = startTime;
+        inst->machine.stop_defined = stopTimeDefined && isfinite(stopTime);
+        inst->machine.stop_time = stopTime;
+    }
+    return status;
+}
+
+/* A call that moves the state machine on: the slave's method, then the next state if it succeeded. */
+static fmi2Status move_on(fmi2Component c, Function f, const char *method, unsigned next) {
+    fmi2Status status;
+    ENTER(f)
+    status = call_method(inst, f, method, "()");
+    if (status == fmi2OK) inst->machine.state = next;
+    return status;
 }
 
 static fmi2Status bridge_enter_initialization_mode(fmi2Component c) {
-    return call_method(c, "fmi2EnterInitializationMode", "enter_initialization_mode");
+    return move_on(c, F_EnterInitializationMode, "enter_initialization_mode", InitializationMode);
 }
 static fmi2Status bridge_exit_initialization_mode(fmi2Component c) {
-    return call_method(c, "fmi2ExitInitializationMode", "exit_initialization_mode");
+    return move_on(c, F_ExitInitializationMode, "exit_initialization_mode", StepComplete);
 }
-static fmi2Status bridge_terminate(fmi2Component c) { return call_method(c, "fmi2Terminate", "terminate"); }
+static fmi2Status bridge_terminate(fmi2Component c) { return move_on(c, F_Terminate, "terminate", Terminated); }
 
 static fmi2Status bridge_reset(fmi2Component c) {
-    BEGIN("fmi2Reset")
-    if (!make_slave(inst, fmi2False)) FAIL
-    END
+    PyGILState_STATE gil;
+    fmi2Status status = fmi2OK;
+    ENTER(F_Reset)
+    gil = PyGILState_Ensure();
+    if (!make_slave(inst, fmi2False)) {
+        status = python_error(inst, F_Reset);
+    } else {
+        memset(&inst->machine, 0, sizeof inst->machine);
+        inst->machine.state = Instantiated; /* as if fmi2Instantiate had been called; the log settings stay */
+        drain_log(inst);
+    }
+    PyGILState_Release(gil);
+    return status;
 }
 
 /* the value references as a Python tuple (a new reference) */
@@ -405,6 +704,65 @@ static PyObject *references(const fmi2ValueReference vr[], size_t n) {
     return tuple;
 }
 
+/* The variables `vr` names, each of `type` (kept in `cache` for the same list next time), or NULL after refusing
+ * the call. Needs no GIL: the Python tuple is made later. */
+static const Variable **variables_of(Instance *inst, Function f, int type, VrCache *cache,
+                                     const fmi2ValueReference vr[], size_t n) {
+    const Variable **found;
+    if (cache->variables != NULL && cache->n == n && memcmp(cache->copy, vr, n * sizeof *vr) == 0)
+        return cache->variables;
+    found = malloc((n + 1) * sizeof *found);
+    if (found == NULL) {
+        refuse(inst, f, "out of memory for %zu value references", n);
+        return NULL;
+    }
+    for (size_t i = 0; i < n; i++) {
+        const Variable *v = find_variable(&inst->vars, type, vr[i]);
+        if (v == NULL) {
+            int other = -1;
+            for (int t = 0; t < N_TYPES && other < 0; t++)
+                if (t != type && find_variable(&inst->vars, t, vr[i]) != NULL) other = t;
+            if (other >= 0)
+                refuse(inst, f, "value reference %u (%s) is a %s variable, not a %s one", vr[i],
+                       find_variable(&inst->vars, other, vr[i])->name, TYPE_NAMES[other], TYPE_NAMES[type]);
+            else
+                refuse(inst, f, "value reference %u (vr[%zu]) is not a %s variable of this FMU", vr[i], i,
+                       TYPE_NAMES[type]);
+            free(found);
+            return NULL;
+        }
+        found[i] = v;
+    }
+    return found;
+}
+
+/* Remember `variables` as the plan of the list `vr` (the cache takes them), with the list's Python tuple. */
+static void remember(VrCache *cache, const fmi2ValueReference vr[], size_t n, const Variable **variables) {
+    fmi2ValueReference *copy;
+    if (cache->variables == variables) return;
+    copy = malloc(n * sizeof *vr + 1);
+    if (copy == NULL) {
+        free(variables);
+        return;
+    }
+    memcpy(copy, vr, n * sizeof *vr);
+    clear_cache(cache);
+    cache->copy = copy;
+    cache->variables = variables;
+    cache->n = n;
+}
+
+/* the tuple of the cache's value references (borrowed), made on first use; NULL with an exception set */
+static PyObject *cached_tuple(VrCache *cache) {
+    if (cache->tuple == NULL) cache->tuple = references(cache->copy, cache->n);
+    return cache->tuple;
+}
+
+/* Fill the outputs of a failed get with NaN: nothing stale looks valid. */
+static void nan_fill(fmi2Real value[], size_t n) {
+    for (size_t i = 0; i < n; i++) value[i] = NAN;
+}
+
 /* the result of a get_* call as a list of n items, or NULL with an exception set */
 static PyObject *get_values(Instance *inst, const char *method, PyObject *callable, PyObject *vrs, size_t n) {
     PyObject *values = callable ? PyObject_CallFunctionObjArgs(callable, vrs, NULL)
@@ -416,251 +774,338 @@ static PyObject *get_values(Instance *inst, const char *method, PyObject *callab
     return values;
 }
 
-/* the tuple of the value references (borrowed from the cache), or NULL with an exception set */
-static PyObject *cached_references(VrCache *cache, const fmi2ValueReference vr[], size_t n) {
-    if (cache->tuple == NULL || cache->n != n || memcmp(cache->copy, vr, n * sizeof *vr)) {
-        fmi2ValueReference *copy = malloc(n * sizeof *vr + 1);
-        PyObject *tuple = references(vr, n);
-        if (copy == NULL || tuple == NULL) {
-            free(copy);
-            Py_XDECREF(tuple);
-            if (!PyErr_Occurred()) PyErr_NoMemory();
-            return NULL;
-        }
-        memcpy(copy, vr, n * sizeof *vr);
-        free(cache->copy);
-        Py_XDECREF(cache->tuple);
-        cache->copy = copy;
-        cache->tuple = tuple;
-        cache->n = n;
-    }
-    return cache->tuple;
-}
-
 static fmi2Status bridge_get_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
-    PyObject *values, *vrs;
-    BEGIN("fmi2GetReal")
-    vrs = cached_references(&inst->get_vr, vr, n);
-    if (vrs == NULL) FAIL
-    values = get_values(inst, "get_real", inst->get_real, vrs, n);
-    if (values == NULL) FAIL
-    for (size_t i = 0; i < n; i++) value[i] = PyFloat_AsDouble(PyList_GetItem(values, (Py_ssize_t)i));
-    Py_DECREF(values);
-    if (PyErr_Occurred()) FAIL
-    END
-}
-
-static fmi2Status bridge_get_integer(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
-    PyObject *vrs, *values;
-    BEGIN("fmi2GetInteger")
-    vrs = references(vr, n);
-    values = vrs ? get_values(inst, "get_integer", NULL, vrs, n) : NULL;
-    Py_XDECREF(vrs);
-    if (values == NULL) FAIL
-    for (size_t i = 0; i < n; i++) value[i] = (fmi2Integer)PyLong_AsLong(PyList_GetItem(values, (Py_ssize_t)i));
-    Py_DECREF(values);
-    if (PyErr_Occurred()) FAIL
-    END
-}
-
-static fmi2Status bridge_get_boolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[]) {
-    PyObject *vrs, *values;
-    BEGIN("fmi2GetBoolean")
-    vrs = references(vr, n);
-    values = vrs ? get_values(inst, "get_boolean", NULL, vrs, n) : NULL;
-    Py_XDECREF(vrs);
-    if (values == NULL) FAIL
-    for (size_t i = 0; i < n; i++) {
-        int truth = PyObject_IsTrue(PyList_GetItem(values, (Py_ssize_t)i));
-        value[i] = truth > 0 ? fmi2True : fmi2False;
-    }
-    Py_DECREF(values);
-    if (PyErr_Occurred()) FAIL
-    END
-}
-
-static fmi2Status bridge_get_string(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
-    PyObject *vrs, *values;
-    BEGIN("fmi2GetString")
-    vrs = references(vr, n);
-    values = vrs ? get_values(inst, "get_string", NULL, vrs, n) : NULL;
-    Py_XDECREF(vrs);
-    if (values == NULL) FAIL
-    for (size_t i = 0; i < n; i++) {
-        value[i] = PyUnicode_AsUTF8AndSize(PyList_GetItem(values, (Py_ssize_t)i), NULL); /* owned by the str */
-        if (value[i] == NULL) {
-            Py_DECREF(values);
-            FAIL
-        }
-    }
-    Py_XDECREF(inst->strings);
-    inst->strings = values; /* valid until the next fmi2GetString */
-    END
-}
-
-/* call `method`(vrs, values) with the values built by `item` */
-static fmi2Status set_values(Instance *inst, const char *call, const char *method, PyObject *callable,
-                             VrCache *cache, const fmi2ValueReference vr[], size_t n,
-                             PyObject *(*item)(const void *, size_t), const void *source) {
-    PyObject *vrs, *values, *result = NULL;
+    const Variable **variables;
     PyGILState_STATE gil;
+    PyObject *values, *vrs;
     fmi2Status status = fmi2OK;
-    if (inst == NULL || inst->slave == NULL) return fmi2Error;
-    gil = PyGILState_Ensure();
-    vrs = cache ? cached_references(cache, vr, n) : references(vr, n);
-    Py_XINCREF(cache ? vrs : NULL); /* a new reference either way, released below */
-    values = PyList_New((Py_ssize_t)n);
-    for (size_t i = 0; values != NULL && i < n; i++) {
-        PyObject *v = item(source, i);
-        if (v == NULL || PyList_SetItem(values, (Py_ssize_t)i, v) < 0) Py_CLEAR(values);
+    ENTER(F_GetReal)
+    if (n == 0) return fmi2OK;
+    NOT_NULL(F_GetReal, vr)
+    NOT_NULL(F_GetReal, value)
+    if ((variables = variables_of(inst, F_GetReal, T_REAL, &inst->get_vr, vr, n)) == NULL) return fmi2Error;
+    gil = PyGILState_Ensure(); /* the cache holds a Python tuple */
+    remember(&inst->get_vr, vr, n, variables);
+    vrs = cached_tuple(&inst->get_vr);
+    values = vrs ? get_values(inst, "get_real", inst->get_real, vrs, n) : NULL;
+    if (values != NULL) {
+        for (size_t i = 0; i < n; i++) value[i] = PyFloat_AsDouble(PyList_GetItem(values, (Py_ssize_t)i));
+        Py_DECREF(values);
     }
-    if (vrs != NULL && values != NULL)
-        result = callable ? PyObject_CallFunctionObjArgs(callable, vrs, values, NULL)
-                          : PyObject_CallMethod(inst->slave, method, "OO", vrs, values);
-    Py_XDECREF(vrs);
-    Py_XDECREF(values);
-    if (result == NULL) {
-        status = python_error(inst, call);
+    if (PyErr_Occurred()) {
+        nan_fill(value, n);
+        status = python_error(inst, F_GetReal);
     } else {
-        Py_DECREF(result);
         drain_log(inst);
     }
     PyGILState_Release(gil);
     return status;
 }
 
+/* fmi2GetInteger, fmi2GetBoolean, fmi2GetString: checked, then the slave's get_integer etc. */
+static fmi2Status get_other(fmi2Component c, Function f, int type, const char *method, const fmi2ValueReference vr[],
+                            size_t n, void *value) {
+    const Variable **variables;
+    VrCache none = {0};
+    PyGILState_STATE gil;
+    PyObject *vrs, *values;
+    fmi2Status status = fmi2OK;
+    ENTER(f)
+    if (n == 0) return fmi2OK;
+    NOT_NULL(f, vr)
+    NOT_NULL(f, value)
+    if ((variables = variables_of(inst, f, type, &none, vr, n)) == NULL) return fmi2Error;
+    free(variables);
+    gil = PyGILState_Ensure();
+    vrs = references(vr, n);
+    values = vrs ? get_values(inst, method, NULL, vrs, n) : NULL;
+    Py_XDECREF(vrs);
+    for (size_t i = 0; values != NULL && i < n && !PyErr_Occurred(); i++) {
+        PyObject *item = PyList_GetItem(values, (Py_ssize_t)i);
+        if (type == T_INTEGER) {
+            long number = PyLong_AsLong(item);
+            if (!PyErr_Occurred() && (number < INT32_MIN || number > INT32_MAX))
+                PyErr_Format(PyExc_OverflowError, "%ld does not fit an fmi2Integer", number);
+            ((fmi2Integer *)value)[i] = (fmi2Integer)number;
+        } else if (type == T_BOOLEAN) {
+            int truth = PyObject_IsTrue(item);
+            ((fmi2Boolean *)value)[i] = truth > 0 ? fmi2True : fmi2False;
+        } else {
+            ((fmi2String *)value)[i] = PyUnicode_AsUTF8AndSize(item, NULL); /* owned by the str, kept below */
+        }
+    }
+    if (PyErr_Occurred()) {
+        Py_XDECREF(values);
+        status = python_error(inst, f);
+    } else {
+        if (type == T_STRING) {
+            Py_XDECREF(inst->strings);
+            inst->strings = values; /* valid until the next fmi2GetString */
+        } else {
+            Py_XDECREF(values);
+        }
+        drain_log(inst);
+    }
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status bridge_get_integer(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[]) {
+    return get_other(c, F_GetInteger, T_INTEGER, "get_integer", vr, n, value);
+}
+static fmi2Status bridge_get_boolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean value[]) {
+    return get_other(c, F_GetBoolean, T_BOOLEAN, "get_boolean", vr, n, value);
+}
+static fmi2Status bridge_get_string(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String value[]) {
+    return get_other(c, F_GetString, T_STRING, "get_string", vr, n, value);
+}
+
+/* Refuse a value the variable cannot take (NaN, infinite, outside its declared min and max, NULL): the message
+ * names the variable. Returns 1 when the value is fine. */
+static int value_ok(Instance *inst, Function f, const Variable *v, int type, const void *values, size_t i) {
+    double number;
+    if (type == T_STRING) {
+        if (((const fmi2String *)values)[i] == NULL) {
+            refuse(inst, f, "%s: value[%zu] is NULL", v->name, i);
+            return 0;
+        }
+        return 1;
+    }
+    if (type == T_BOOLEAN) return 1; /* any nonzero fmi2Boolean is fmi2True */
+    number = type == T_REAL ? ((const fmi2Real *)values)[i] : (double)((const fmi2Integer *)values)[i];
+    if (!isfinite(number)) {
+        refuse(inst, f, "%s %s is %g: a Real must be finite", causality_name(v->causality), v->name, number);
+        return 0;
+    }
+    if (number < v->min || number > v->max) {
+        refuse(inst, f, "%s %s = %.17g is outside its declared range [%g, %g]", causality_name(v->causality), v->name,
+               number, v->min, v->max);
+        return 0;
+    }
+    return 1;
+}
+
 static PyObject *real_item(const void *source, size_t i) { return PyFloat_FromDouble(((const fmi2Real *)source)[i]); }
 static PyObject *integer_item(const void *source, size_t i) { return PyLong_FromLong(((const fmi2Integer *)source)[i]); }
-static PyObject *boolean_item(const void *source, size_t i) { return PyBool_FromLong(((const fmi2Boolean *)source)[i]); }
+static PyObject *boolean_item(const void *source, size_t i) { return PyBool_FromLong(((const fmi2Boolean *)source)[i] != 0); }
 static PyObject *string_item(const void *source, size_t i) {
     const char *text = ((const fmi2String *)source)[i];
-    return PyUnicode_FromString(text ? text : "");
+    return PyUnicode_DecodeUTF8(text, (Py_ssize_t)strlen(text), "surrogateescape");
+}
+
+/* Every fmi2Set*: the state, the arguments, each variable and each value checked before the model sees any of
+ * them (a refused call sets nothing), then the slave's set_real etc. with the whole list. */
+static fmi2Status set_values(fmi2Component c, Function f, int type, const char *method, const fmi2ValueReference vr[],
+                             size_t n, const void *values, PyObject *(*item)(const void *, size_t)) {
+    const Variable **variables;
+    VrCache none = {0};
+    PyGILState_STATE gil;
+    PyObject *vrs, *list, *callable, *result = NULL;
+    fmi2Status status = fmi2OK;
+    ENTER(f)
+    if (n == 0) return fmi2OK;
+    NOT_NULL(f, vr)
+    NOT_NULL(f, values)
+    variables = variables_of(inst, f, type, type == T_REAL ? &inst->set_vr : &none, vr, n);
+    if (variables == NULL) return fmi2Error;
+    for (size_t i = 0; i < n; i++) {
+        const Variable *v = variables[i]; /* in the instance's table: outlives the list */
+        const char *why = settable(v, inst->machine.state);
+        if (why != NULL || !value_ok(inst, f, v, type, values, i)) {
+            if (variables != inst->set_vr.variables) free(variables);
+            return why ? refuse(inst, f, "%s %s cannot be set in state '%s': %s", causality_name(v->causality), v->name,
+                                state_name(inst->machine.state), why)
+                       : fmi2Error;
+        }
+    }
+    gil = PyGILState_Ensure(); /* the cache holds a Python tuple */
+    if (type == T_REAL) remember(&inst->set_vr, vr, n, variables);
+    else free(variables);
+    vrs = type == T_REAL ? cached_tuple(&inst->set_vr) : references(vr, n);
+    if (type == T_REAL) Py_XINCREF(vrs); /* a new reference either way, released below */
+    list = PyList_New((Py_ssize_t)n);
+    for (size_t i = 0; list != NULL && i < n; i++) {
+        PyObject *v = item(values, i);
+        if (v == NULL || PyList_SetItem(list, (Py_ssize_t)i, v) < 0) Py_CLEAR(list);
+    }
+    callable = type == T_REAL ? (Py_INCREF(inst->set_real), inst->set_real) : PyObject_GetAttrString(inst->slave, method);
+    if (vrs != NULL && list != NULL && callable != NULL) result = PyObject_CallFunctionObjArgs(callable, vrs, list, NULL);
+    Py_XDECREF(callable);
+    Py_XDECREF(vrs);
+    Py_XDECREF(list);
+    if (result == NULL) status = python_error(inst, f);
+    else drain_log(inst);
+    Py_XDECREF(result);
+    PyGILState_Release(gil);
+    return status;
 }
 
 static fmi2Status bridge_set_real(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
-    Instance *inst = (Instance *)c;
-    return set_values(inst, "fmi2SetReal", "set_real", inst ? inst->set_real : NULL, inst ? &inst->set_vr : NULL, vr, n,
-                      real_item, value);
+    return set_values(c, F_SetReal, T_REAL, "set_real", vr, n, value, real_item);
 }
 static fmi2Status bridge_set_integer(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[]) {
-    return set_values((Instance *)c, "fmi2SetInteger", "set_integer", NULL, NULL, vr, n, integer_item, value);
+    return set_values(c, F_SetInteger, T_INTEGER, "set_integer", vr, n, value, integer_item);
 }
 static fmi2Status bridge_set_boolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean value[]) {
-    return set_values((Instance *)c, "fmi2SetBoolean", "set_boolean", NULL, NULL, vr, n, boolean_item, value);
+    return set_values(c, F_SetBoolean, T_BOOLEAN, "set_boolean", vr, n, value, boolean_item);
 }
 static fmi2Status bridge_set_string(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String value[]) {
-    return set_values((Instance *)c, "fmi2SetString", "set_string", NULL, NULL, vr, n, string_item, value);
+    return set_values(c, F_SetString, T_STRING, "set_string", vr, n, value, string_item);
 }
 
 static fmi2Status bridge_do_step(fmi2Component c, fmi2Real currentTime, fmi2Real stepSize, fmi2Boolean noSetPrior) {
+    PyGILState_STATE gil;
     PyObject *t, *h, *result;
-    int ok;
-    BEGIN("fmi2DoStep")
+    int ok = -1;
+    fmi2Status status;
+    double time;
+    ENTER(F_DoStep)
+    time = inst->machine.time;
+    if (!(stepSize > 0.0) || !isfinite(stepSize))
+        return refuse(inst, F_DoStep, "communicationStepSize %g must be positive and finite", stepSize);
+    if (!isfinite(currentTime) || fabs(currentTime - time) > time_tolerance(time, stepSize))
+        return refuse(inst, F_DoStep, "currentCommunicationPoint %.17g is not the FMU's time %.17g (the end of the "
+                      "last step, or the start time)", currentTime, time);
+    if (inst->machine.stop_defined &&
+        currentTime + stepSize > inst->machine.stop_time + time_tolerance(inst->machine.stop_time, stepSize))
+        return refuse(inst, F_DoStep, "the step from %.17g by %.17g goes past the stop time %.17g given to "
+                      "fmi2SetupExperiment", currentTime, stepSize, inst->machine.stop_time);
+    gil = PyGILState_Ensure();
     t = PyFloat_FromDouble(currentTime);
     h = PyFloat_FromDouble(stepSize);
     result = (t && h) ? PyObject_CallFunctionObjArgs(inst->do_step, t, h, NULL) : NULL;
     Py_XDECREF(t);
     Py_XDECREF(h);
-    if (result == NULL) FAIL
-    ok = PyObject_IsTrue(result);
-    Py_DECREF(result);
-    if (ok < 0) FAIL
-    status = ok ? fmi2OK : fmi2Discard; /* the model declined the step and logged why */
-    (void)noSetPrior;
-    END
-}
-
-/* -- FMU state: the Python object the model's _get_fmu_state returns ---------------------------------------------- */
-
-static fmi2Status bridge_get_fmu_state(fmi2Component c, fmi2FMUstate *state) {
-    PyObject *saved;
-    BEGIN("fmi2GetFMUstate")
-    saved = PyObject_CallMethod(inst->slave, "_get_fmu_state", NULL);
-    if (saved == NULL) FAIL
-    Py_XDECREF((PyObject *)*state); /* a state given back is overwritten */
-    *state = saved;
-    END
-}
-
-static fmi2Status bridge_set_fmu_state(fmi2Component c, fmi2FMUstate state) {
-    PyObject *result;
-    BEGIN("fmi2SetFMUstate")
-    if (state == NULL) {
-        PyErr_SetString(PyExc_ValueError, "no FMU state given");
-        FAIL
+    if (result != NULL) ok = PyObject_IsTrue(result);
+    Py_XDECREF(result);
+    if (ok < 0) {
+        status = python_error(inst, F_DoStep);
+    } else if (ok) {
+        status = fmi2OK;
+        inst->machine.time = currentTime + stepSize;
+    } else {
+        /* the model could not complete the step, and said why: nothing of it was computed, and retrying it shorter
+           does not help a failed model (fmi2Terminated is true, the last successful time the step's start) */
+        status = fmi2Discard;
+        inst->machine.state = StepFailed;
+        inst->machine.model_gave_up = 1;
     }
-    result = PyObject_CallMethod(inst->slave, "_set_fmu_state", "(O)", (PyObject *)state);
-    if (result == NULL) FAIL
-    Py_DECREF(result);
-    END
+    if (status != fmi2Error) drain_log(inst);
+    PyGILState_Release(gil);
+    (void)noSetPrior;
+    return status;
 }
 
-static fmi2Status bridge_free_fmu_state(fmi2Component c, fmi2FMUstate *state) {
-    PyGILState_STATE gil;
-    if (state == NULL || *state == NULL) return fmi2OK;
-    gil = PyGILState_Ensure();
-    Py_DECREF((PyObject *)*state);
-    *state = NULL;
-    PyGILState_Release(gil);
-    (void)c;
+/* What the model description does not offer (providesDirectionalDerivative, canInterpolateInputs and
+ * canRunAsynchronuously false, maxOutputDerivativeOrder 0): in the states the table allows, refused as calls the
+ * capabilities rule out. */
+static fmi2Status unsupported(fmi2Component c, Function f, const char *capability) {
+    ENTER(f)
+    return refuse(inst, f, "not supported: the model description declares %s", capability);
+}
+
+static fmi2Status bridge_get_directional_derivative(fmi2Component c, const fmi2ValueReference vUnknown[],
+                                                    size_t nUnknown, const fmi2ValueReference vKnown[], size_t nKnown,
+                                                    const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
+    return unsupported(c, F_GetDirectionalDerivative, "providesDirectionalDerivative=\"false\"");
+}
+static fmi2Status bridge_set_real_input_derivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                                    const fmi2Integer order[], const fmi2Real value[]) {
+    return unsupported(c, F_SetRealInputDerivatives, "canInterpolateInputs=\"false\"");
+}
+static fmi2Status bridge_get_real_output_derivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                                     const fmi2Integer order[], fmi2Real value[]) {
+    return unsupported(c, F_GetRealOutputDerivatives, "maxOutputDerivativeOrder=\"0\"");
+}
+static fmi2Status bridge_cancel_step(fmi2Component c) {
+    return unsupported(c, F_CancelStep, "no asynchronous step (fmi2DoStep never returns fmi2Pending)");
+}
+
+/* -- status: what fmi2DoStep's fmi2Discard leaves to ask (FMI 2.0.x, section 4.2.3) ------------------------------- */
+
+/* A status the slave does not have (no step is ever pending): fmi2Discard, as the standard says, after a line. */
+static fmi2Status no_status(Instance *inst, Function f, const char *what) {
+    log_format(inst, fmi2Discard, "logStatusDiscard", "%s: %s is not available: no step of this FMU is asynchronous",
+               CALLS[f].name, what);
+    return fmi2Discard;
+}
+
+static int kind_ok(fmi2StatusKind s) { return s >= fmi2DoStepStatus && s <= fmi2Terminated; }
+
+static fmi2Status bridge_get_status(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    ENTER(F_GetStatus)
+    NOT_NULL(F_GetStatus, value)
+    if (!kind_ok(s)) return refuse(inst, F_GetStatus, "unknown fmi2StatusKind %d", (int)s);
+    return no_status(inst, F_GetStatus, s == fmi2DoStepStatus ? "fmi2DoStepStatus" : "this status kind");
+}
+
+static fmi2Status bridge_get_real_status(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    ENTER(F_GetRealStatus)
+    NOT_NULL(F_GetRealStatus, value)
+    if (!kind_ok(s)) return refuse(inst, F_GetRealStatus, "unknown fmi2StatusKind %d", (int)s);
+    if (s != fmi2LastSuccessfulTime) return no_status(inst, F_GetRealStatus, "a Real of this status kind");
+    *value = inst->machine.time; /* the end of the last step completed, the start time before any */
     return fmi2OK;
 }
 
-/* the state as bytes (a new reference), by the model's _fmu_state_to_bytes */
-static PyObject *state_bytes(Instance *inst, fmi2FMUstate state) {
-    PyObject *bytes = state ? PyObject_CallMethod(inst->slave, "_fmu_state_to_bytes", "(O)", (PyObject *)state) : NULL;
-    if (state == NULL) PyErr_SetString(PyExc_ValueError, "no FMU state given");
-    if (bytes != NULL && !PyBytes_Check(bytes)) {
-        PyErr_SetString(PyExc_TypeError, "_fmu_state_to_bytes did not return bytes");
-        Py_CLEAR(bytes);
-    }
-    return bytes;
+static fmi2Status bridge_get_integer_status(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    ENTER(F_GetIntegerStatus)
+    NOT_NULL(F_GetIntegerStatus, value)
+    if (!kind_ok(s)) return refuse(inst, F_GetIntegerStatus, "unknown fmi2StatusKind %d", (int)s);
+    return no_status(inst, F_GetIntegerStatus, "an Integer status");
 }
 
-static fmi2Status bridge_serialized_size(fmi2Component c, fmi2FMUstate state, size_t *size) {
-    PyObject *bytes;
-    BEGIN("fmi2SerializedFMUstateSize")
-    bytes = state_bytes(inst, state);
-    if (bytes == NULL) FAIL
-    *size = (size_t)PyBytes_Size(bytes);
-    Py_DECREF(bytes);
-    END
+static fmi2Status bridge_get_boolean_status(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    ENTER(F_GetBooleanStatus)
+    NOT_NULL(F_GetBooleanStatus, value)
+    if (!kind_ok(s)) return refuse(inst, F_GetBooleanStatus, "unknown fmi2StatusKind %d", (int)s);
+    if (s != fmi2Terminated) return no_status(inst, F_GetBooleanStatus, "a Boolean of this status kind");
+    *value = inst->machine.model_gave_up ? fmi2True : fmi2False;
+    return fmi2OK;
 }
 
-static fmi2Status bridge_serialize(fmi2Component c, fmi2FMUstate state, fmi2Byte out[], size_t size) {
-    PyObject *bytes;
-    BEGIN("fmi2SerializeFMUstate")
-    bytes = state_bytes(inst, state);
-    if (bytes == NULL) FAIL
-    if ((size_t)PyBytes_Size(bytes) > size) {
-        Py_DECREF(bytes);
-        PyErr_Format(PyExc_ValueError, "the buffer of %zu bytes is smaller than the state", size);
-        FAIL
-    }
-    memcpy(out, PyBytes_AsString(bytes), (size_t)PyBytes_Size(bytes));
-    Py_DECREF(bytes);
-    END
-}
-
-static fmi2Status bridge_deserialize(fmi2Component c, const fmi2Byte in[], size_t size, fmi2FMUstate *state) {
-    PyObject *bytes, *restored;
-    BEGIN("fmi2DeSerializeFMUstate")
-    bytes = PyBytes_FromStringAndSize(in, (Py_ssize_t)size);
-    restored = bytes ? PyObject_CallMethod(inst->slave, "_fmu_state_from_bytes", "(O)", bytes) : NULL;
-    Py_XDECREF(bytes);
-    if (restored == NULL) FAIL
-    Py_XDECREF((PyObject *)*state);
-    *state = restored;
-    END
+static fmi2Status bridge_get_string_status(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    ENTER(F_GetStringStatus)
+    NOT_NULL(F_GetStringStatus, value)
+    if (!kind_ok(s)) return refuse(inst, F_GetStringStatus, "unknown fmi2StatusKind %d", (int)s);
+    return no_status(inst, F_GetStringStatus, s == fmi2PendingStatus ? "fmi2PendingStatus" : "this status kind");
 }
 
 static const PhriBridgeTable TABLE = {
-    bridge_set_debug_logging, bridge_instantiate, bridge_free_instance, bridge_setup_experiment,
-    bridge_enter_initialization_mode, bridge_exit_initialization_mode, bridge_terminate, bridge_reset,
-    bridge_get_real, bridge_get_integer, bridge_get_boolean, bridge_get_string,
-    bridge_set_real, bridge_set_integer, bridge_set_boolean, bridge_set_string,
-    bridge_get_fmu_state, bridge_set_fmu_state, bridge_free_fmu_state, bridge_serialized_size, bridge_serialize,
-    bridge_deserialize, bridge_do_step, bridge_live_instances,
+    .version = PHRI_BRIDGE_VERSION,
+    .setDebugLogging = bridge_set_debug_logging,
+    .instantiate = bridge_instantiate,
+    .freeInstance = bridge_free_instance,
+    .setupExperiment = bridge_setup_experiment,
+    .enterInitializationMode = bridge_enter_initialization_mode,
+    .exitInitializationMode = bridge_exit_initialization_mode,
+    .terminate = bridge_terminate,
+    .reset = bridge_reset,
+    .getReal = bridge_get_real,
+    .getInteger = bridge_get_integer,
+    .getBoolean = bridge_get_boolean,
+    .getString = bridge_get_string,
+    .setReal = bridge_set_real,
+    .setInteger = bridge_set_integer,
+    .setBoolean = bridge_set_boolean,
+    .setString = bridge_set_string,
+    .getFMUstate = bridge_get_fmu_state,
+    .setFMUstate = bridge_set_fmu_state,
+    .freeFMUstate = bridge_free_fmu_state,
+    .serializedFMUstateSize = bridge_serialized_size,
+    .serializeFMUstate = bridge_serialize,
+    .deSerializeFMUstate = bridge_deserialize,
+    .getDirectionalDerivative = bridge_get_directional_derivative,
+    .setRealInputDerivatives = bridge_set_real_input_derivatives,
+    .getRealOutputDerivatives = bridge_get_real_output_derivatives,
+    .doStep = bridge_do_step,
+    .cancelStep = bridge_cancel_step,
+    .getStatus = bridge_get_status,
+    .getRealStatus = bridge_get_real_status,
+    .getIntegerStatus = bridge_get_integer_status,
+    .getBooleanStatus = bridge_get_boolean_status,
+    .getStringStatus = bridge_get_string_status,
+    .liveInstances = bridge_live_instances,
 };
 
 __attribute__((visibility("default"))) const PhriBridgeTable *phri_bridge_table(void) { return &TABLE; }

@@ -1,29 +1,37 @@
 /* The binary of every phri-cosim FMU (binaries/linux64/<modelIdentifier>.so): it finds a Python, starts it when the
  * process has none, and forwards the FMI 2.0 co-simulation calls to the FMU's Python bridge (phri_fmu_bridge.so
- * beside it), which runs the FMU's model in Python.
+ * beside it), which runs the FMU's model in Python and keeps the FMI contract.
  *
  * It links no libpython and references no Python symbol: a host may dlopen it with RTLD_NOW | RTLD_LOCAL and nothing
  * preloaded. Python.h is included for the PyConfig structure only; every Python function is called through dlsym.
  *
  * Where the Python comes from, in this order (the README's "Using the FMUs in other tools"):
- *   1. the process's own interpreter, when one is running (Python hosts: fmpy, libcosimpy, ecospy), 3.11 or newer;
- *   2. $PHRI_FMU_PYTHON: a libpython3.X shared library, or a Python installation folder (its prefix); when it is
- *      set, it is the only candidate after 1, so that a Python asked for by name is never silently replaced;
- *      $PHRI_FMU_PYTHONHOME overrides the prefix whose lib/python3.X holds the standard library;
- *   3. the Python the FMU was built with, recorded in resources/phri_fmu.cfg;
- *   4. libpython3.X.so.1.0 on the dynamic loader's search path (a system Python).
- * X is the minor version this file was compiled for (its Python headers: the PyConfig layout). A Python started
- * here is isolated: no environment variables, no site-packages, no user site, no signal handlers, no bytecode
- * written; the FMUs need its standard library only. It is never finalised: hosts unload FMUs in any order, from any
- * thread, and finalising an interpreter that other code may still use is what crashed hosts at exit.
+ *   1. the process's own interpreter, when one is running (Python hosts: fmpy, libcosimpy, ecospy), CPython 3.11 or
+ *      newer (the bridge refuses a free-threaded or trace-refs build at fmi2Instantiate);
+ *   2. a libpython the process has loaded but not started (a tool that links Python for scripting it starts later):
+ *      the FMU never starts it, since the host could not start it again itself (Py_Initialize would do nothing and
+ *      its first Python call would crash). fmi2Instantiate instantiates once the host has started it, and says so
+ *      in one logged line before. PHRI_FMU_START_HOST_PYTHON=1 lets the FMU start it, for hosts that never will;
+ *   3. $PHRI_FMU_PYTHON: a libpython3.X shared library in any folder, or a Python installation folder (its prefix);
+ *      when it is set, it is the only candidate, so that a Python asked for by name is never silently replaced;
+ *   4. libpython3.X.so.1.0 on the dynamic loader's search path (LD_LIBRARY_PATH, ld.so.cache: the system's Python).
+ * No path recorded on the build machine is tried: there it could name a file another user can create here.
+ * The standard library is that of the library's prefix: the first of the three folders above the library's real
+ * path that holds lib/python3.X/os.py (never /), or $PHRI_FMU_PYTHONHOME. X is the minor version this file was compiled for (its Python
+ * headers: the PyConfig layout). A Python started here is isolated: no environment variables, no site-packages, no
+ * user site, no signal handlers, no bytecode written; the FMUs need its standard library only. It is never
+ * finalised: hosts unload FMUs in any order, from any thread, and finalising an interpreter that other code may still
+ * use is what crashed hosts at exit.
  *
- * All of this runs in the library's constructor, that is inside the host's dlopen: the dynamic loader holds its lock
- * while constructors run, so two FMUs loaded at once by two threads never start two interpreters. A failure is kept
- * and reported through the FMI logger by fmi2Instantiate, which then returns NULL.
+ * Cases 1, 3 and 4 run in the library's constructor, that is inside the host's dlopen: the dynamic loader holds its
+ * lock while constructors run, so two FMUs loaded at once by two threads never start two interpreters. Case 2 waits
+ * for fmi2Instantiate. A failure is kept and reported through the FMI logger by fmi2Instantiate, which then returns
+ * NULL.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <limits.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -46,11 +54,12 @@
 #define MULTIARCH "."
 #endif
 
-static char g_binaries[PATH_MAX];  /* this FMU's binaries/linux64 */
-static char g_resources[PATH_MAX]; /* this FMU's resources, found from the library's own location */
-static char g_problem[4096];       /* why this FMU cannot run here; empty when it can */
+static char g_binaries[PATH_MAX]; /* this FMU's binaries/linux64 */
+static char g_problem[4096];      /* why this FMU cannot run here; empty when it can */
 static void *g_bridge_handle;
 static const PhriBridgeTable *g_bridge;
+static void *g_hosts_python;      /* case 2: the host's libpython, not started yet */
+static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
 
 static void note(const char *format, ...) {
     size_t used = strlen(g_problem);
@@ -80,21 +89,28 @@ static int version_of(const char *text, int *major, int *minor) {
     return text != NULL && sscanf(text, "%d.%d", major, minor) == 2;
 }
 
-/* The prefix of a libpython path: what comes before its last "/lib/" (/usr/lib/x86_64-linux-gnu/... → /usr). */
-static void prefix_of(const char *library, char *prefix, size_t size) {
-    const char *cut = NULL, *found = library;
-    while ((found = strstr(found, "/lib/")) != NULL) cut = found++;
-    prefix[0] = '\0';
-    if (cut != NULL && (size_t)(cut - library) < size) {
-        memcpy(prefix, library, (size_t)(cut - library));
-        prefix[cut - library] = '\0';
-    }
-}
-
 static int has_standard_library(const char *home) {
     char landmark[PATH_MAX];
-    snprintf(landmark, sizeof landmark, "%s/lib/python%s/os.py", home, PYTHON_ABI);
+    if (home[0] == '\0') return 0;
+    snprintf(landmark, sizeof landmark, "%s/lib/python%s/os.py", strcmp(home, "/") ? home : "", PYTHON_ABI);
     return is_file(landmark);
+}
+
+/* The prefix of a libpython: of the three folders above its real path, the first that holds lib/python3.X/os.py
+ * (/usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0 → /usr, /opt/py/lib/libpython3.11.so → /opt/py,
+ * /opt/py/libpython3.11.so → /opt/py), or "". Never "/": on a merged-/usr system /lib/python3.X is the system's
+ * standard library, whatever library this is (a Python installed with prefix / needs PHRI_FMU_PYTHONHOME=/). */
+static void home_of(const char *library, char *home, size_t size) {
+    char real[PATH_MAX], *slash;
+    home[0] = '\0';
+    if (realpath(library, real) == NULL) snprintf(real, sizeof real, "%s", library);
+    for (int level = 0; level < 3 && (slash = strrchr(real, '/')) != NULL && slash != real; level++) {
+        *slash = '\0';
+        if (has_standard_library(real)) {
+            snprintf(home, size, "%s", real);
+            return;
+        }
+    }
 }
 
 /* Start the interpreter of the library `handle` (already global) with the standard library of `home`. */
@@ -132,72 +148,100 @@ static int start_python(void *handle, const char *home) {
     return 1;
 }
 
-/* Try one libpython: open it, check its version, find its standard library, make it global, start it. Returns 1 when
- * Python runs, 0 when this candidate is not usable (the reason noted), -1 when starting it failed (stop looking: a
+static int wants_host_python_started(void) {
+    const char *flag = getenv("PHRI_FMU_START_HOST_PYTHON");
+    return flag != NULL && strcmp(flag, "1") == 0;
+}
+
+/* A libpython of the right version in `handle` is running: 1; loaded but not started: 0. */
+static int is_running(void *handle) {
+    int (*is_initialized)(void) = (int (*)(void))dlsym(handle, "Py_IsInitialized");
+    return is_initialized != NULL && is_initialized();
+}
+
+enum { UNUSABLE = 0, RUNNING = 1, HOSTS_OWN = 2, FAILED = -1 };
+
+/* Try one libpython: open it, check its version, find its standard library, make it global, start it. Returns
+ * RUNNING when Python runs, UNUSABLE when this candidate is not usable (the reason noted), HOSTS_OWN when the process
+ * had it loaded but not started (the host's: see case 2), FAILED when starting it failed (stop looking: a
  * half-started interpreter cannot be replaced by another). */
 static int try_library(const char *label, const char *library, const char *home_given) {
     char home[PATH_MAX];
     Dl_info where;
     int major, minor;
     const char *(*get_version)(void);
-    void *handle = dlopen(library, RTLD_NOW | RTLD_LOCAL);
+    void *loaded = dlopen(library, RTLD_NOW | RTLD_NOLOAD), *handle;
+    if (loaded != NULL && !is_running(loaded) && !wants_host_python_started()) {
+        g_hosts_python = loaded; /* someone else's, loaded privately (a plugin's): the same as case 2 */
+        return HOSTS_OWN;
+    }
+    handle = loaded ? loaded : dlopen(library, RTLD_NOW | RTLD_LOCAL);
     if (handle == NULL) {
         note("%s: cannot load %s (%s)", label, library, dlerror());
-        return 0;
+        return UNUSABLE;
     }
     get_version = (const char *(*)(void))dlsym(handle, "Py_GetVersion");
     if (get_version == NULL || !version_of(get_version(), &major, &minor)) {
         note("%s: %s is not a Python library", label, library);
         dlclose(handle);
-        return 0;
+        return UNUSABLE;
     }
     if (major != PY_MAJOR_VERSION || minor != PY_MINOR_VERSION) {
         note("%s: %s is Python %d.%d, this FMU starts Python %s", label, library, major, minor, PYTHON_ABI);
         dlclose(handle);
-        return 0;
-    }
-    if (home_given != NULL && home_given[0] != '\0') {
-        snprintf(home, sizeof home, "%s", home_given);
-    } else if (dladdr((void *)get_version, &where) && where.dli_fname != NULL) {
-        prefix_of(where.dli_fname, home, sizeof home);
-    } else {
-        prefix_of(library, home, sizeof home);
-    }
-    if (!has_standard_library(home)) {
-        note("%s: no standard library at %s/lib/python%s (set PHRI_FMU_PYTHONHOME to the Python's prefix)", label,
-             home, PYTHON_ABI);
-        dlclose(handle);
-        return 0;
+        return UNUSABLE;
     }
     if (dlopen(library, RTLD_NOW | RTLD_GLOBAL | RTLD_NOLOAD) == NULL) { /* extension modules resolve against it */
         note("%s: cannot make %s global (%s)", label, library, dlerror());
         dlclose(handle);
-        return 0;
+        return UNUSABLE;
     }
-    return start_python(handle, home) ? 1 : -1; /* both handles are kept: Python stays loaded for good */
+    if (is_running(handle)) return RUNNING; /* someone else's, started: use it */
+    if (home_given != NULL && home_given[0] != '\0') {
+        snprintf(home, sizeof home, "%s", home_given);
+    } else {
+        const char *path = dladdr((void *)get_version, &where) && where.dli_fname ? where.dli_fname : library;
+        home_of(path, home, sizeof home);
+        if (home[0] == '\0') {
+            note("%s: none of the three folders above %s holds a standard library (lib/python%s/os.py); set "
+                 "PHRI_FMU_PYTHONHOME to the Python's prefix", label, path, PYTHON_ABI);
+            return UNUSABLE;
+        }
+    }
+    if (!has_standard_library(home)) {
+        note("%s: no standard library at %s/lib/python%s (set PHRI_FMU_PYTHONHOME to the Python's prefix)", label,
+             home, PYTHON_ABI);
+        return UNUSABLE;
+    }
+    return start_python(handle, home) ? RUNNING : FAILED; /* the handles are kept: Python stays loaded for good */
 }
 
-/* Find a Python (see the top of this file); on failure g_problem says what was looked for. */
+/* The process's running Python is one this FMU can use: 1; else 0 with the reason noted. */
+static int usable_running(const char *(*get_version)(void)) {
+    int major = 0, minor = 0;
+    if (version_of(get_version(), &major, &minor) && major == PY_MAJOR_VERSION && minor >= PY_MINOR_VERSION) return 1;
+    note("this process runs Python %d.%d; the FMU needs Python %s or newer", major, minor, PYTHON_ABI);
+    return 0;
+}
+
+/* Find a Python (see the top of this file): RUNNING, HOSTS_OWN, or UNUSABLE/FAILED with g_problem saying what was
+ * looked for. */
 static int find_python(void) {
-    int (*is_initialized)(void) = (int (*)(void))dlsym(RTLD_DEFAULT, "Py_IsInitialized");
     const char *(*get_version)(void) = (const char *(*)(void))dlsym(RTLD_DEFAULT, "Py_GetVersion");
-    char config[PATH_MAX], recorded[PHRI_CONFIG_VALUE], recorded_home[PHRI_CONFIG_VALUE], library[PATH_MAX];
+    char library[PATH_MAX];
     const char *override = getenv("PHRI_FMU_PYTHON"), *override_home = getenv("PHRI_FMU_PYTHONHOME");
     Dl_info where;
-    int major = 0, minor = 0, result;
+    int result;
 
-    if (is_initialized != NULL && get_version != NULL && is_initialized()) {
-        if (version_of(get_version(), &major, &minor) &&
-            (major > PY_MAJOR_VERSION || (major == PY_MAJOR_VERSION && minor >= PY_MINOR_VERSION)))
-            return 1;
-        note("this process runs Python %d.%d; the FMU needs Python %s or newer", major, minor, PYTHON_ABI);
-        return 0;
-    }
+    if (get_version != NULL && is_running(RTLD_DEFAULT)) return usable_running(get_version) ? RUNNING : UNUSABLE;
     if (get_version != NULL && dladdr((void *)get_version, &where) && where.dli_fname != NULL) {
-        /* a libpython is loaded but not running: start that one, there cannot be two */
-        if ((result = try_library("the Python library already in this process", where.dli_fname, override_home)))
-            return result > 0;
-        return 0;
+        /* a libpython is loaded but not running: the host's (case 2); there cannot be two in one process */
+        if (!wants_host_python_started()) {
+            g_hosts_python = dlopen(where.dli_fname, RTLD_NOW | RTLD_NOLOAD);
+            if (g_hosts_python != NULL) return HOSTS_OWN;
+        }
+        result = try_library("the Python library already in this process", where.dli_fname, override_home);
+        return result;
     }
     if (override != NULL && override[0] != '\0') {
         if (is_directory(override)) { /* a prefix: its lib/, or lib/<multiarch>/ as Debian puts it */
@@ -206,28 +250,17 @@ static int find_python(void) {
                 snprintf(library, sizeof library, "%s/%s/%s", override, folders[i], LIBPYTHON_SONAME);
                 if (is_file(library)) break;
             }
-            result = try_library("PHRI_FMU_PYTHON", library, override_home ? override_home : override);
-        } else {
-            result = try_library("PHRI_FMU_PYTHON", override, override_home);
+            return try_library("PHRI_FMU_PYTHON", library, override_home ? override_home : override);
         }
-        return result > 0;
-    } else {
-        note("PHRI_FMU_PYTHON is not set");
+        return try_library("PHRI_FMU_PYTHON", override, override_home);
     }
-    snprintf(config, sizeof config, "%s/%s", g_resources, PHRI_CONFIG_FILE);
-    if (phri_config_value(config, "libpython", recorded, sizeof recorded) && recorded[0] != '\0') {
-        if (!phri_config_value(config, "python_home", recorded_home, sizeof recorded_home)) recorded_home[0] = '\0';
-        if ((result = try_library("the Python recorded at build", recorded, override_home ? override_home : recorded_home)))
-            return result > 0;
-    } else {
-        note("no Python recorded in %s", config);
-    }
-    if ((result = try_library("the system's Python", LIBPYTHON_SONAME, override_home))) return result > 0;
-    return 0;
+    note("PHRI_FMU_PYTHON is not set");
+    return try_library("the system's Python", LIBPYTHON_SONAME, override_home);
 }
 
+/* With g_lock held, or in the constructor. */
 static void load_bridge(void) {
-    char path[PATH_MAX];
+    char path[PATH_MAX + 64];
     PhriBridgeTableFunction *table;
     snprintf(path, sizeof path, "%s/%s", g_binaries, PHRI_BRIDGE_FILE);
     g_bridge_handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
@@ -236,8 +269,8 @@ static void load_bridge(void) {
         return;
     }
     table = (PhriBridgeTableFunction *)dlsym(g_bridge_handle, PHRI_BRIDGE_TABLE_SYMBOL);
-    if (table == NULL) {
-        note("%s has no %s", path, PHRI_BRIDGE_TABLE_SYMBOL);
+    if (table == NULL || table()->version != PHRI_BRIDGE_VERSION) {
+        note("%s is not the bridge of this FMU's loader (%s)", path, table ? "another version" : "no table");
         dlclose(g_bridge_handle);
         g_bridge_handle = NULL;
         return;
@@ -248,14 +281,19 @@ static void load_bridge(void) {
 __attribute__((constructor)) static void phri_loader_start(void) {
     Dl_info self;
     char *slash;
+    int found;
     if (!dladdr((void *)phri_loader_start, &self) || self.dli_fname == NULL ||
         realpath(self.dli_fname, g_binaries) == NULL) {
         note("cannot find the FMU's own folder");
         return;
     }
-    if ((slash = strrchr(g_binaries, '/')) != NULL) *slash = '\0';            /* .../binaries/linux64 */
-    snprintf(g_resources, sizeof g_resources, "%s/../../resources", g_binaries); /* .../resources */
-    if (!find_python()) {
+    if ((slash = strrchr(g_binaries, '/')) != NULL) *slash = '\0'; /* .../binaries/linux64 */
+    found = find_python();
+    if (found == HOSTS_OWN) {
+        g_problem[0] = '\0';
+        return; /* fmi2Instantiate looks again */
+    }
+    if (found != RUNNING) {
         char first[sizeof g_problem];
         snprintf(first, sizeof first, "%s", g_problem);
         g_problem[0] = '\0';
@@ -272,18 +310,36 @@ __attribute__((destructor)) static void phri_loader_stop(void) {
     if (g_bridge_handle != NULL && g_bridge != NULL && g_bridge->liveInstances() == 0) dlclose(g_bridge_handle);
 }
 
-/* The FMI logger's message is a printf format: '%' in our text is doubled. */
-static void log_problem(const fmi2CallbackFunctions *functions, fmi2String instanceName) {
-    char escaped[2 * sizeof g_problem];
-    size_t j = 0;
-    if (functions == NULL || functions->logger == NULL) return;
-    for (size_t i = 0; g_problem[i] != '\0' && j + 2 < sizeof escaped; i++) {
-        if (g_problem[i] == '%') escaped[j++] = '%';
-        escaped[j++] = g_problem[i];
+/* Case 2 at fmi2Instantiate: the host's libpython, started by now? Then its interpreter is used. */
+static void use_hosts_python_if_started(void) {
+    const char *(*get_version)(void);
+    Dl_info where;
+    pthread_mutex_lock(&g_lock);
+    if (g_bridge == NULL && g_hosts_python != NULL) {
+        get_version = (const char *(*)(void))dlsym(g_hosts_python, "Py_GetVersion");
+        g_problem[0] = '\0';
+        if (!is_running(g_hosts_python)) {
+            note("this process has %s loaded but has not started it: the FMU does not start a Python its host owns "
+                 "(the host could not start it again). Start it before fmi2Instantiate, or set "
+                 "PHRI_FMU_START_HOST_PYTHON=1 if the host never starts it",
+                 get_version && dladdr((void *)get_version, &where) && where.dli_fname ? where.dli_fname
+                                                                                       : "a Python library");
+        } else if (get_version != NULL && usable_running(get_version)) {
+            if (dladdr((void *)get_version, &where) && where.dli_fname != NULL)
+                dlopen(where.dli_fname, RTLD_NOW | RTLD_GLOBAL | RTLD_NOLOAD); /* the bridge resolves against it */
+            load_bridge();
+        }
     }
-    escaped[j] = '\0';
-    functions->logger(functions->componentEnvironment, instanceName ? instanceName : "", fmi2Error, "logStatusError",
-                      escaped);
+    pthread_mutex_unlock(&g_lock);
+}
+
+/* The loader's own messages (no instance yet): '%' and '#' escaped as for any FMI logger message. */
+static void log_problem(const fmi2CallbackFunctions *functions, fmi2String instanceName) {
+    char escaped[2 * sizeof g_problem + 4];
+    if (functions == NULL || functions->logger == NULL) return;
+    phri_log_escape(g_problem, escaped, sizeof escaped);
+    functions->logger(functions->componentEnvironment, instanceName && instanceName[0] ? instanceName : "?",
+                      fmi2Error, "logStatusError", escaped);
 }
 
 /* -- the FMI 2.0 co-simulation interface -------------------------------------------------------------------------- */
@@ -295,6 +351,7 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
+    if (g_bridge == NULL && g_hosts_python != NULL) use_hosts_python_if_started();
     if (g_bridge == NULL) {
         if (g_problem[0] == '\0') note("the FMU's Python bridge is not loaded");
         log_problem(functions, instanceName);
@@ -303,6 +360,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return g_bridge->instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
 }
 
+/* Without a bridge there is no instance: every call on one is refused. */
 #define FORWARD(call) return g_bridge ? g_bridge->call : fmi2Error
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
@@ -361,28 +419,34 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
     FORWARD(deSerializeFMUstate(c, bytes, size, state));
 }
 
-fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentTime, fmi2Real stepSize, fmi2Boolean noSetPrior) {
-    FORWARD(doStep(c, currentTime, stepSize, noSetPrior));
-}
-
-/* What the model description does not offer (providesDirectionalDerivative, canInterpolateInputs, canRunAsynchronuously
- * are false, maxOutputDerivativeOrder 0): refused as the standard allows. */
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown[], size_t nUnknown,
                                         const fmi2ValueReference vKnown[], size_t nKnown, const fmi2Real dvKnown[],
                                         fmi2Real dvUnknown[]) {
-    return fmi2Error;
+    FORWARD(getDirectionalDerivative(c, vUnknown, nUnknown, vKnown, nKnown, dvKnown, dvUnknown));
 }
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                        const fmi2Integer order[], const fmi2Real value[]) {
-    return fmi2Error;
+    FORWARD(setRealInputDerivatives(c, vr, n, order, value));
 }
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
                                         const fmi2Integer order[], fmi2Real value[]) {
-    return fmi2Error;
+    FORWARD(getRealOutputDerivatives(c, vr, n, order, value));
 }
-fmi2Status fmi2CancelStep(fmi2Component c) { return fmi2Error; }
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) { return fmi2Discard; }
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) { return fmi2Discard; }
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) { return fmi2Discard; }
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) { return fmi2Discard; }
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) { return fmi2Discard; }
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentTime, fmi2Real stepSize, fmi2Boolean noSetPrior) {
+    FORWARD(doStep(c, currentTime, stepSize, noSetPrior));
+}
+fmi2Status fmi2CancelStep(fmi2Component c) { FORWARD(cancelStep(c)); }
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) { FORWARD(getStatus(c, s, value)); }
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    FORWARD(getRealStatus(c, s, value));
+}
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    FORWARD(getIntegerStatus(c, s, value));
+}
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    FORWARD(getBooleanStatus(c, s, value));
+}
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    FORWARD(getStringStatus(c, s, value));
+}

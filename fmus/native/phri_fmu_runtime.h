@@ -2,11 +2,12 @@
  * the table of FMI functions the bridge implements, and the reader of resources/phri_fmu.cfg.
  *
  * phri_fmu.cfg is written by fmus/build.py: one "key=value" per line, '#' starts a comment. Keys:
- *   python_version  the Python ABI the loader was compiled for, e.g. 3.11
- *   libpython       the shared library of the Python the FMU was built with
- *   python_home     its prefix (the standard library is python_home/lib/pythonX.Y)
+ *   python_version  the Python ABI the loader was compiled for, e.g. 3.11 (for the reader; the loader knows it)
  *   package         the FMU's private Python package inside resources/ (unique per FMU and per content)
  *   module, class   the slave module in that package and its Fmi2Slave class
+ *   guid            the GUID of the model description
+ * No path of the build machine is recorded: where the Python comes from is the target machine's business (see
+ * phri_fmu_loader.c).
  */
 #ifndef PHRI_FMU_RUNTIME_H
 #define PHRI_FMU_RUNTIME_H
@@ -20,8 +21,12 @@
 #define PHRI_BRIDGE_FILE "phri_fmu_bridge.so"
 #define PHRI_CONFIG_VALUE 4096
 
-/* The FMI 2.0 co-simulation functions, as the bridge implements them; the loader's exports forward to these. */
+/* The FMI 2.0 co-simulation functions, as the bridge implements them; the loader's exports forward to these (all
+ * but fmi2GetTypesPlatform and fmi2GetVersion, which need no instance). The loader and the bridge of one FMU are
+ * built together; `version` catches a bridge copied in from another build. */
+#define PHRI_BRIDGE_VERSION 2
 typedef struct {
+    int version;
     fmi2SetDebugLoggingTYPE *setDebugLogging;
     fmi2InstantiateTYPE *instantiate;
     fmi2FreeInstanceTYPE *freeInstance;
@@ -44,17 +49,38 @@ typedef struct {
     fmi2SerializedFMUstateSizeTYPE *serializedFMUstateSize;
     fmi2SerializeFMUstateTYPE *serializeFMUstate;
     fmi2DeSerializeFMUstateTYPE *deSerializeFMUstate;
+    fmi2GetDirectionalDerivativeTYPE *getDirectionalDerivative;
+    fmi2SetRealInputDerivativesTYPE *setRealInputDerivatives;
+    fmi2GetRealOutputDerivativesTYPE *getRealOutputDerivatives;
     fmi2DoStepTYPE *doStep;
+    fmi2CancelStepTYPE *cancelStep;
+    fmi2GetStatusTYPE *getStatus;
+    fmi2GetRealStatusTYPE *getRealStatus;
+    fmi2GetIntegerStatusTYPE *getIntegerStatus;
+    fmi2GetBooleanStatusTYPE *getBooleanStatus;
+    fmi2GetStringStatusTYPE *getStringStatus;
     /* how many instances are alive: the loader unloads the bridge only when none is */
     int (*liveInstances)(void);
 } PhriBridgeTable;
+
+/* Copy `text` into `out` (at most `size` bytes, NUL-terminated) as an FMI logger message: the logger takes a printf
+ * format, so '%' is doubled, and FMI 2.0 reserves '#' for variable references (#r17#), so '#' is doubled too. */
+static inline void phri_log_escape(const char *text, char *out, size_t size) {
+    size_t j = 0;
+    if (size == 0) return;
+    for (size_t i = 0; text[i] != '\0' && j + 3 < size; i++) {
+        if (text[i] == '%' || text[i] == '#') out[j++] = text[i];
+        out[j++] = text[i];
+    }
+    out[j] = '\0';
+}
 
 typedef const PhriBridgeTable *PhriBridgeTableFunction(void);
 #define PHRI_BRIDGE_TABLE_SYMBOL "phri_bridge_table"
 
 /* Copy the value of `key` in the config file `path` into `value` (at most `size` bytes, NUL-terminated).
  * Returns 1 when found, 0 when the file or the key is missing. Surrounding blanks are dropped. */
-static int phri_config_value(const char *path, const char *key, char *value, size_t size) {
+static inline int phri_config_value(const char *path, const char *key, char *value, size_t size) {
     FILE *file = fopen(path, "r");
     char line[PHRI_CONFIG_VALUE + 128];
     size_t key_length = strlen(key);
