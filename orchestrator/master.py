@@ -20,6 +20,7 @@ import array
 import ctypes
 import functools
 import math
+import re
 import shutil
 import sys
 import time as clock
@@ -247,6 +248,7 @@ class Instance:
         self.directory: str | None = None
         self.owns_directory = True
         self.messages: deque[str] = deque(maxlen=20)
+        self.failed = False  # a call returned Error or Fatal: the standard allows no fmi2Terminate then
         self.inputs: list[str] = []  # connected inputs, in buffer order
         self.outputs: list[str] = []  # outputs read each step, in buffer order
 
@@ -408,6 +410,9 @@ class Master:
                     if converted is None:
                         problems.append(f"{where}: '{element}' is {port.type}, not {type(element_value).__name__} "
                                         f"{quote(element_value)}")  # fmt: skip
+                        continue
+                    if port.type == "Real" and not math.isfinite(converted):  # the FMUs refuse it (FMI contract)
+                        problems.append(f"{where}: '{element}' must be a finite number, not {quote(converted)}")
                         continue
                     if port.type in ("Real", "Integer") and not _within(converted, port.minimum, port.maximum):
                         problems.append(f"{where}: '{element}' must be {_range_text(port)} (the FMU's declared "
@@ -621,6 +626,7 @@ class Master:
 
     @staticmethod
     def _fault(instance: Instance, now: float, function: str, error: FMICallException) -> RunFault:
+        instance.failed = error.status >= 3
         status = STATUS[error.status] if 0 <= error.status < len(STATUS) else str(error.status)
         call = function.removeprefix("fmi2")
         call = call[0].lower() + call[1:]  # fmi2DoStep → doStep, as FMI users name the calls
@@ -644,6 +650,7 @@ class Master:
         for name in self.order:
             instance = self.instances[name]
             instance.allocate()
+            instance.failed = False
             instance.directory, instance.owns_directory = _extract(instance.path)
             instance.slave = FMU2Slave(guid=instance.md.guid, unzipDirectory=instance.directory,
                                        modelIdentifier=instance.md.coSimulation.modelIdentifier,
@@ -675,9 +682,10 @@ class Master:
         for instance in self.instances.values():
             if instance.slave is not None:
                 try:
-                    instance.slave.terminate()
+                    if not instance.failed:
+                        instance.slave.terminate()
                 except Exception:
-                    pass  # a failed instance may refuse; it is freed all the same
+                    pass  # an instance in 'step failed' may refuse too; it is freed all the same
                 try:
                     instance.slave.freeInstance()
                 except Exception:
@@ -818,12 +826,18 @@ def _convert(value: Any, kind: str) -> Any:
     return None
 
 
+def _unescaped(message: str) -> str:
+    """An FMI 2.0 logger message as text: it is a printf format ('%%' is '%') in which '##' is '#' (a lone '#'
+    opens a #r17# variable reference, left as it is)."""
+    return re.sub(r"%%|##", lambda pair: pair.group()[0], message)
+
+
 def _callbacks(instance: Instance, echo: bool = False) -> fmi2CallbackFunctions:
     """FMI callbacks whose logger keeps the instance's last messages (shown when the instance fails), and with
     ``echo`` prints every message."""
 
     def log(component, name, status, category, message) -> None:
-        text = message.decode("utf-8", "replace").replace("%%", "%") if message else ""  # the message is a format
+        text = _unescaped(message.decode("utf-8", "replace")) if message else ""
         if echo:
             kind = STATUS[status] if 0 <= status < len(STATUS) else str(status)
             print(f"[{instance.name}] {kind}: {text.strip()}", file=sys.stderr, flush=True)

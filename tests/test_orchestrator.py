@@ -138,6 +138,17 @@ def test_a_fault_in_an_fmu_stops_the_run_and_keeps_the_results(tmp_path):
     assert (tmp_path / "train-a.csv").is_file()  # the runs beside and before the fault are kept
 
 
+def test_an_output_an_fmu_cannot_compute_names_the_fmu_the_time_and_why(tmp_path):
+    """fmi2GetReal returns fmi2Error (not NaN outputs and a failed step later): the run stops at the read."""
+    completed = _cli(str(HERE / "scenarios" / "leaves_the_spring.yaml"), "--out", str(tmp_path), "--quiet")
+    assert completed.returncode == 1
+    assert ("error: FMU 'human' at t = 0.216 s: getReal returned Error: PhriHuman 'human': error in computing the "
+            "outputs at t = 0.216 s: ValueError: human stiffness") in completed.stderr
+    assert "the arm has left the range (-0.1, 0.2142) m" in completed.stderr and "Traceback" not in completed.stderr
+    meta = json.loads((tmp_path / "baseline.meta.json").read_text())
+    assert meta["complete"] is False and meta["recorded_until"] == pytest.approx(0.214)
+
+
 def test_a_bad_scenario_is_one_clear_line(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: x\nstep: 0.001\nstop: 1\nfmus: {arm: {component: arm}}\nconections: []\n")
