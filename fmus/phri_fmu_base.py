@@ -64,7 +64,7 @@ class FmuCallFailed(Exception):
 #: The log categories of every FMU (the model description's LogCategories, what fmi2SetDebugLogging switches).
 LOG_CATEGORIES: dict[str, str] = {
     "logStatusWarning": "warnings (on unless switched off)",
-    "logStatusDiscard": "steps the model could not complete, and status queries it cannot answer (debug)",
+    "logStatusDiscard": "status queries the FMU cannot answer (debug); why a step failed is an error",
     "logStatusError": "errors: calls the FMI standard does not allow in the state, refused arguments and values, "
                       "model failures with their traceback (on unless switched off)",
     "logStatusFatal": "fatal errors (on unless switched off)",

@@ -180,7 +180,7 @@ def test_bad_arguments_are_refused_with_a_line_and_never_crash(checked, fmi_chec
         elif expected == ERROR and case not in SILENT and logged != "1":
             wrong.append(f"{identifier} {case}: refused without a line naming the function")
     assert not wrong, "\n".join(wrong)
-    assert len(rows) == len(checked) * 50
+    assert len(rows) == len(checked) * 54
 
 
 def test_instantiation_with_bad_arguments_is_no_instance_and_one_line(checked, fmi_check, tmp_path):
@@ -188,13 +188,13 @@ def test_instantiation_with_bad_arguments_is_no_instance_and_one_line(checked, f
     folder = tmp_path / os.fsdecode(b"caf\xe9#%")
     shutil.copytree(checked["human"], folder)
     rows = run_check(fmi_check, "instantiate", spec(checked, tmp_path / "spec.txt", copies={"human": folder}))
-    expected = {"valid": ("instance", 0), "latin1-name": ("instance", 0), "null-callbacks": ("null", 0),
-                "null-logger": ("null", 0)}  # fmt: skip
+    expected = {"valid": ("instance", 0), "latin1-name": ("instance", 0), "plain-path-resources": ("instance", 0),
+                "null-callbacks": ("null", 0), "null-logger": ("null", 0)}  # fmt: skip
     lines = rows.stdout.splitlines()
     for row in lines:
         identifier, case, result, errors = row.split()
         assert (result, int(errors)) == expected.get(case, ("null", 1)), row
-    assert len(lines) == 11 * (len(checked) + 1)
+    assert len(lines) == 13 * (len(checked) + 1)
 
 
 def test_a_seeded_random_sequence_fuzz_agrees_with_the_standards_state_machine(checked, fmi_check, tmp_path):
@@ -226,17 +226,20 @@ def test_the_fuzz_under_valgrind_finds_no_error(checked, fmi_check, tmp_path):
 
 def test_a_thousand_load_unload_cycles_leak_nothing_measurable(checked, fmi_check, tmp_path):
     """The resident set over the second thousand of 2,000 cycles (load, instantiate, step, free, unload): before
-    this work a bridge loaded and unloaded leaked its list of instances and its bootstrap, some 6 KB a cycle."""
+    this work each load of the bridge made its bootstrap anew and kept it, 5 KB a cycle (e789618's FMUs)."""
     done = run_check(fmi_check, "cycles", spec({"human": checked["human"]}, tmp_path / "spec.txt"), "2000")
     _, n, early, late = done.stdout.split()
     growth = (int(late) - int(early)) / (int(n) / 2)  # KB per cycle, after the first thousand
     assert growth < 0.064, f"{growth:.3f} KB per load/unload cycle ({done.stdout.strip()})"
 
 
-def test_fifty_instances_at_once_and_two_threads_each_give_the_clean_run(checked, fmi_check, tmp_path):
+def test_four_threads_at_once_and_fifty_instances_give_the_clean_run(checked, fmi_check, tmp_path):
+    """Four threads make the process's first instances at once (the bootstrap of the model's package is made then),
+    then 50 instances live at once: every run bit for bit the clean run."""
     for name in ("arm", "controller"):
-        done = run_check(fmi_check, "together", spec({name: checked[name]}, tmp_path / f"{name}.txt"), "50")
-        assert "together 50 instances, 2 threads: 0 differences" in done.stdout, done.stdout
+        for _ in range(3):
+            done = run_check(fmi_check, "together", spec({name: checked[name]}, tmp_path / f"{name}.txt"), "50")
+            assert "together 4 threads, 50 instances: 0 differences" in done.stdout, done.stdout + done.stderr
 
 
 def test_reset_then_a_rerun_repeats_the_first_run_bit_for_bit(fmu_paths, open_slave):
@@ -290,11 +293,17 @@ def test_a_host_that_embeds_python_after_loading_an_fmu_keeps_a_working_interpre
     assert done.returncode == 0, done.stdout + done.stderr
     lines = done.stdout.splitlines()
     assert "instance before the host starts Python: no" in lines
-    refusal = [line for line in lines if line.startswith("logged [3]")]
-    assert len(refusal) == 1 and "has not started it" in refusal[0] and "PHRI_FMU_START_HOST_PYTHON=1" in refusal[0]
+    refusal = [line for line in lines if line.startswith("logged [3]") and "has not started it" in line]
+    assert len(refusal) == 1 and "PHRI_FMU_START_HOST_PYTHON=1" in refusal[0], lines
     assert "after start: host python works [3.141593] True" in lines
     assert "instance after the host starts Python: yes" in lines and any(line.startswith("stepped:") for line in lines)
-    assert "after the FMU: host python works [3.141593] True" in lines and "finalize: 0" in lines and "done" in lines
+    assert "after the FMU: host python works [3.141593] True" in lines and "finalize: 0" in lines
+    # finalised, there is no Python to run the model: no instance, one line; started again, the FMU works again
+    assert "instance after the host finalises Python: no" in lines
+    assert sum("has been finalised" in line for line in lines) == 1
+    assert "after a restart: host python works [3.141593] True" in lines
+    assert any(line.startswith("stepped after the restart:") for line in lines)
+    assert "finalize again: 0" in lines and "done" in lines
 
 
 def test_a_host_that_never_starts_its_python_can_let_the_fmu_start_it(checked, embedding_host):
@@ -379,6 +388,24 @@ def test_log_messages_escape_percent_and_hash(fmu_paths, open_slave, capfd):
         slave.initialize({"trajectory": "table", "trajectory_file": "/nowhere/50% #3.csv"})
     logged = capfd.readouterr().out  # fmpy's logger formats the message: '%%' is '%' again, '##' is left to it
     assert "/nowhere/50% ##3.csv" in logged and "50% #3" not in logged
+
+
+def test_a_string_comes_back_as_it_was_set_utf8_or_not(fmu_paths, open_slave):
+    """fmi2String is UTF-8, but a path on Linux is bytes: a String parameter set with bytes that are not UTF-8
+    comes back from fmi2GetString byte for byte."""
+    import ctypes
+
+    from fmpy.fmi2 import fmi2String, fmi2ValueReference
+
+    slave = open_slave(fmu_paths["human"], "human")
+    slave.fmu.setupExperiment(startTime=0.0)
+    slave.fmu.enterInitializationMode()
+    vr = (fmi2ValueReference * 1)(slave.vr["trajectory_file"])
+    for text in (b"/tmp/traj\xe9.csv", "/tmp/caf\u00e9 #%.csv".encode()):
+        assert slave.fmu.fmi2SetString(slave.fmu.component, vr, 1, (fmi2String * 1)(text)) == 0
+        out = (fmi2String * 1)()
+        assert slave.fmu.fmi2GetString(slave.fmu.component, vr, 1, out) == 0
+        assert ctypes.cast(out[0], ctypes.c_char_p).value == text
 
 
 def test_state_functions_work_in_every_state_they_are_allowed_in(fmu_paths, open_slave):

@@ -249,22 +249,30 @@ static const char *BOOTSTRAP =
     "            raise\n"
     "    return getattr(importlib.import_module(package + '.' + module), cls)\n";
 
-static PyObject *g_load; /* the bootstrap's load(); with the GIL held */
-
+/* The bootstrap's load() in the running interpreter (a new reference), made there once: executed in a module of its
+ * own first, and put in sys.modules only once complete, so that a thread finding it there (its imports release the
+ * GIL) never finds half of it. Nothing is cached here: a host may finalise its Python and start another. */
 static PyObject *load_function(void) {
-    PyObject *modules, *module, *code;
-    if (g_load != NULL) return g_load;
-    modules = PyImport_GetModuleDict(); /* borrowed */
-    module = modules ? PyDict_GetItemString(modules, BOOTSTRAP_MODULE) : NULL; /* borrowed */
+    PyObject *modules = PyImport_GetModuleDict(); /* borrowed */
+    PyObject *module = modules ? PyDict_GetItemString(modules, BOOTSTRAP_MODULE) : NULL; /* borrowed */
     if (module == NULL) {
-        code = Py_CompileString(BOOTSTRAP, "<phri-cosim FMU bootstrap>", Py_file_input);
-        module = code ? PyImport_ExecCodeModule(BOOTSTRAP_MODULE, code) : NULL; /* kept by sys.modules */
+        PyObject *code = Py_CompileString(BOOTSTRAP, "<phri-cosim FMU bootstrap>", Py_file_input);
+        PyObject *made = code ? PyModule_New(BOOTSTRAP_MODULE) : NULL, *result = NULL;
+        PyObject *globals = made ? PyModule_GetDict(made) : NULL; /* borrowed */
+        if (globals && PyDict_SetItemString(globals, "__builtins__", PyEval_GetBuiltins()) == 0)
+            result = PyEval_EvalCode(code, globals, globals);
         Py_XDECREF(code);
+        Py_XDECREF(result);
+        if (result == NULL) {
+            Py_XDECREF(made);
+            return NULL;
+        }
+        module = PyDict_GetItemString(modules, BOOTSTRAP_MODULE); /* another thread's, published meanwhile? */
+        if (module == NULL && PyDict_SetItemString(modules, BOOTSTRAP_MODULE, made) == 0) module = made;
+        Py_DECREF(made); /* sys.modules keeps the one used */
         if (module == NULL) return NULL;
-        Py_DECREF(module);
     }
-    g_load = PyObject_GetAttrString(module, "load");
-    return g_load;
+    return PyObject_GetAttrString(module, "load");
 }
 
 /* Why this process's Python cannot run the bridge, or NULL. Only functions are called here, no reference count is
@@ -296,8 +304,9 @@ static char *path_of_uri(const char *uri) {
     char *path, *out;
     if (strncmp(uri, "file://localhost/", 17) == 0) start = uri + 16;
     else if (strncmp(uri, "file:///", 8) == 0) start = uri + 7;
-    else if (strncmp(uri, "file:/", 6) == 0) start = uri + 5;
+    else if (strncmp(uri, "file:/", 6) == 0 && uri[6] != '/') start = uri + 5;
     else if (colon != NULL && (slash == NULL || colon < slash)) return NULL; /* http:, ftp:, file://host/... */
+    else return strdup(uri); /* a plain path, as some hosts give: no percent-decoding */
     path = malloc(strlen(start) + 1);
     if (path == NULL) return NULL;
     for (out = path; *start; start++) {
@@ -524,6 +533,10 @@ static fmi2Component bridge_instantiate(fmi2String instanceName, fmi2Type fmuTyp
         no_instance(inst, "out of memory");
         goto done;
     }
+    if (!Py_IsInitialized()) {
+        no_instance(inst, "this process's Python has been finalised: the FMU's model cannot run");
+        goto done;
+    }
     gil = PyGILState_Ensure();
     if (unsupported_python(why, sizeof why)) {
         no_instance(inst, "%s", why);
@@ -532,6 +545,7 @@ static fmi2Component bridge_instantiate(fmi2String instanceName, fmi2Type fmuTyp
         PyObject *resources = PyUnicode_DecodeFSDefault(inst->resources);
         inst->cls = (load && resources) ? PyObject_CallFunction(load, "Osss", resources, package, module, cls) : NULL;
         Py_XDECREF(resources);
+        Py_XDECREF(load);
         if (inst->cls == NULL || !make_slave(inst, visible) || !load_interface(inst)) {
             inst->logging = ~0ul;
             python_error(inst, F_Instantiate);
@@ -711,6 +725,10 @@ static const Variable **variables_of(Instance *inst, Function f, int type, VrCac
     const Variable **found;
     if (cache->variables != NULL && cache->n == n && memcmp(cache->copy, vr, n * sizeof *vr) == 0)
         return cache->variables;
+    if (n > MAX_VALUES) {
+        refuse(inst, f, "%zu values in one call: more than the %u this FMU takes", n, MAX_VALUES);
+        return NULL;
+    }
     found = malloc((n + 1) * sizeof *found);
     if (found == NULL) {
         refuse(inst, f, "out of memory for %zu value references", n);
@@ -723,7 +741,7 @@ static const Variable **variables_of(Instance *inst, Function f, int type, VrCac
             for (int t = 0; t < N_TYPES && other < 0; t++)
                 if (t != type && find_variable(&inst->vars, t, vr[i]) != NULL) other = t;
             if (other >= 0)
-                refuse(inst, f, "value reference %u (%s) is a %s variable, not a %s one", vr[i],
+                refuse(inst, f, "value reference %u (%s) is of type %s, not %s", vr[i],
                        find_variable(&inst->vars, other, vr[i])->name, TYPE_NAMES[other], TYPE_NAMES[type]);
             else
                 refuse(inst, f, "value reference %u (vr[%zu]) is not a %s variable of this FMU", vr[i], i,
@@ -830,8 +848,10 @@ static fmi2Status get_other(fmi2Component c, Function f, int type, const char *m
         } else if (type == T_BOOLEAN) {
             int truth = PyObject_IsTrue(item);
             ((fmi2Boolean *)value)[i] = truth > 0 ? fmi2True : fmi2False;
-        } else {
-            ((fmi2String *)value)[i] = PyUnicode_AsUTF8AndSize(item, NULL); /* owned by the str, kept below */
+        } else { /* encoded as set: bytes that are not UTF-8 come back unchanged (surrogateescape) */
+            PyObject *bytes = PyUnicode_AsEncodedString(item, "utf-8", "surrogateescape");
+            if (bytes == NULL || PyList_SetItem(values, (Py_ssize_t)i, bytes) < 0) break; /* the list keeps it */
+            ((fmi2String *)value)[i] = PyBytes_AsString(bytes);
         }
     }
     if (PyErr_Occurred()) {
@@ -913,9 +933,11 @@ static fmi2Status set_values(fmi2Component c, Function f, int type, const char *
         const char *why = settable(v, inst->machine.state);
         if (why != NULL || !value_ok(inst, f, v, type, values, i)) {
             if (variables != inst->set_vr.variables) free(variables);
-            return why ? refuse(inst, f, "%s %s cannot be set in state '%s': %s", causality_name(v->causality), v->name,
-                                state_name(inst->machine.state), why)
-                       : fmi2Error;
+            if (why == NULL) return fmi2Error; /* value_ok said why */
+            if (v->causality == 'p' && v->variability == 'f')
+                return refuse(inst, f, "%s %s cannot be set in state '%s': %s", causality_name(v->causality), v->name,
+                              state_name(inst->machine.state), why);
+            return refuse(inst, f, "%s %s cannot be set: %s", causality_name(v->causality), v->name, why);
         }
     }
     gil = PyGILState_Ensure(); /* the cache holds a Python tuple */

@@ -80,11 +80,12 @@ fmi2Status call_method(Instance *inst, Function f, const char *method, const cha
 /* Refuse a call its state does not allow (ENTER): the function, the state and the states that allow it. */
 fmi2Status refuse_state(Instance *inst, Function f);
 
-/* Start of every function but fmi2Instantiate and fmi2FreeInstance: an instance of ours, in a state the standard's
- * table allows for the function. */
-#define ENTER(f)                                            \
-    Instance *inst = registered(c);                         \
-    if (inst == NULL) return fmi2Error;                     \
+/* Start of every function but fmi2Instantiate and fmi2FreeInstance: an instance of ours, a Python still running
+ * (a host may finalise its own under live instances), and a state the standard's table allows for the function. */
+#define ENTER(f)                                                                                                  \
+    Instance *inst = registered(c);                                                                               \
+    if (inst == NULL) return fmi2Error;                                                                           \
+    if (!Py_IsInitialized()) return refuse(inst, f, "this process's Python has been finalised: free the instance"); \
     if (!(inst->machine.state & CALLS[f].allowed)) return refuse_state(inst, f);
 
 #define NOT_NULL(f, pointer)                                                         \

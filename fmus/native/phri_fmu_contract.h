@@ -118,6 +118,7 @@ static inline double time_tolerance(double time, double step) {
 enum { T_REAL, T_INTEGER, T_BOOLEAN, T_STRING, N_TYPES };
 static const char *const TYPE_NAMES[N_TYPES] = {"Real", "Integer", "Boolean", "String"};
 #define MAX_VALUE_REFERENCE (1u << 20) /* the table is indexed by value reference */
+#define MAX_VALUES (1u << 24)          /* values in one get or set: more is a host's wrong n */
 
 typedef struct {
     fmi2ValueReference vr;

@@ -159,7 +159,7 @@ static int is_running(void *handle) {
     return is_initialized != NULL && is_initialized();
 }
 
-enum { UNUSABLE = 0, RUNNING = 1, HOSTS_OWN = 2, FAILED = -1 };
+enum { UNUSABLE = 0, RUNNING = 1, HOSTS_OWN = 2, RUNNING_UNUSABLE = 3, FAILED = -1 };
 
 /* Try one libpython: open it, check its version, find its standard library, make it global, start it. Returns
  * RUNNING when Python runs, UNUSABLE when this candidate is not usable (the reason noted), HOSTS_OWN when the process
@@ -170,6 +170,7 @@ static int try_library(const char *label, const char *library, const char *home_
     Dl_info where;
     int major, minor;
     const char *(*get_version)(void);
+    const char *path;
     void *loaded = dlopen(library, RTLD_NOW | RTLD_NOLOAD), *handle;
     if (loaded != NULL && !is_running(loaded) && !wants_host_python_started()) {
         g_hosts_python = loaded; /* someone else's, loaded privately (a plugin's): the same as case 2 */
@@ -183,37 +184,39 @@ static int try_library(const char *label, const char *library, const char *home_
     get_version = (const char *(*)(void))dlsym(handle, "Py_GetVersion");
     if (get_version == NULL || !version_of(get_version(), &major, &minor)) {
         note("%s: %s is not a Python library", label, library);
-        dlclose(handle);
-        return UNUSABLE;
+        goto unusable;
     }
     if (major != PY_MAJOR_VERSION || minor != PY_MINOR_VERSION) {
         note("%s: %s is Python %d.%d, this FMU starts Python %s", label, library, major, minor, PYTHON_ABI);
-        dlclose(handle);
-        return UNUSABLE;
+        goto unusable;
+    }
+    path = dladdr((void *)get_version, &where) && where.dli_fname ? where.dli_fname : library;
+    if (!is_running(handle)) { /* its standard library is found before anything is made global */
+        if (home_given != NULL && home_given[0] != '\0') {
+            snprintf(home, sizeof home, "%s", home_given);
+        } else {
+            home_of(path, home, sizeof home);
+            if (home[0] == '\0') {
+                note("%s: none of the three folders above %s holds a standard library (lib/python%s/os.py); set "
+                     "PHRI_FMU_PYTHONHOME to the Python's prefix", label, path, PYTHON_ABI);
+                goto unusable;
+            }
+        }
+        if (!has_standard_library(home)) {
+            note("%s: no standard library at %s/lib/python%s (set PHRI_FMU_PYTHONHOME to the Python's prefix)",
+                 label, home, PYTHON_ABI);
+            goto unusable;
+        }
     }
     if (dlopen(library, RTLD_NOW | RTLD_GLOBAL | RTLD_NOLOAD) == NULL) { /* extension modules resolve against it */
         note("%s: cannot make %s global (%s)", label, library, dlerror());
-        dlclose(handle);
-        return UNUSABLE;
+        goto unusable;
     }
     if (is_running(handle)) return RUNNING; /* someone else's, started: use it */
-    if (home_given != NULL && home_given[0] != '\0') {
-        snprintf(home, sizeof home, "%s", home_given);
-    } else {
-        const char *path = dladdr((void *)get_version, &where) && where.dli_fname ? where.dli_fname : library;
-        home_of(path, home, sizeof home);
-        if (home[0] == '\0') {
-            note("%s: none of the three folders above %s holds a standard library (lib/python%s/os.py); set "
-                 "PHRI_FMU_PYTHONHOME to the Python's prefix", label, path, PYTHON_ABI);
-            return UNUSABLE;
-        }
-    }
-    if (!has_standard_library(home)) {
-        note("%s: no standard library at %s/lib/python%s (set PHRI_FMU_PYTHONHOME to the Python's prefix)", label,
-             home, PYTHON_ABI);
-        return UNUSABLE;
-    }
     return start_python(handle, home) ? RUNNING : FAILED; /* the handles are kept: Python stays loaded for good */
+unusable:
+    dlclose(handle); /* nothing of a candidate that did not fit stays behind for the next FMU to find */
+    return UNUSABLE;
 }
 
 /* The process's running Python is one this FMU can use: 1; else 0 with the reason noted. */
@@ -233,7 +236,8 @@ static int find_python(void) {
     Dl_info where;
     int result;
 
-    if (get_version != NULL && is_running(RTLD_DEFAULT)) return usable_running(get_version) ? RUNNING : UNUSABLE;
+    if (get_version != NULL && is_running(RTLD_DEFAULT))
+        return usable_running(get_version) ? RUNNING : RUNNING_UNUSABLE; /* no other Python may run beside it */
     if (get_version != NULL && dladdr((void *)get_version, &where) && where.dli_fname != NULL) {
         /* a libpython is loaded but not running: the host's (case 2); there cannot be two in one process */
         if (!wants_host_python_started()) {
@@ -246,11 +250,16 @@ static int find_python(void) {
     if (override != NULL && override[0] != '\0') {
         if (is_directory(override)) { /* a prefix: its lib/, or lib/<multiarch>/ as Debian puts it */
             const char *folders[] = {"lib", "lib/" MULTIARCH, "lib64"};
-            for (size_t i = 0; i < sizeof folders / sizeof *folders; i++) {
-                snprintf(library, sizeof library, "%s/%s/%s", override, folders[i], LIBPYTHON_SONAME);
-                if (is_file(library)) break;
-            }
-            return try_library("PHRI_FMU_PYTHON", library, override_home ? override_home : override);
+            const char *names[] = {LIBPYTHON_SONAME, "libpython" PYTHON_ABI ".so"};
+            for (size_t i = 0; i < sizeof folders / sizeof *folders; i++)
+                for (size_t k = 0; k < sizeof names / sizeof *names; k++) {
+                    snprintf(library, sizeof library, "%s/%s/%s", override, folders[i], names[k]);
+                    if (is_file(library))
+                        return try_library("PHRI_FMU_PYTHON", library, override_home ? override_home : override);
+                }
+            note("PHRI_FMU_PYTHON: no %s or libpython%s.so in %s/lib, %s/lib/%s or %s/lib64", LIBPYTHON_SONAME,
+                 PYTHON_ABI, override, override, MULTIARCH, override);
+            return UNUSABLE;
         }
         return try_library("PHRI_FMU_PYTHON", override, override_home);
     }
@@ -292,6 +301,13 @@ __attribute__((constructor)) static void phri_loader_start(void) {
     if (found == HOSTS_OWN) {
         g_problem[0] = '\0';
         return; /* fmi2Instantiate looks again */
+    }
+    if (found == RUNNING_UNUSABLE) { /* the process's own Python is the only one an FMU may use there */
+        char first[sizeof g_problem];
+        snprintf(first, sizeof first, "%s", g_problem);
+        g_problem[0] = '\0';
+        note("no usable Python for this FMU: %s", first);
+        return;
     }
     if (found != RUNNING) {
         char first[sizeof g_problem];

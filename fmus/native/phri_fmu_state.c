@@ -62,11 +62,14 @@ void free_fmu_states(FmuState *states) {
 
 /* -- FMU state: the model's _get_fmu_state object, with the bridge's machine state ------------------------------- */
 
-/* The FMU state a host passes back: one this FMU made and has not freed, or NULL after refusing the call. */
+/* The FMU state a host passes back: one this instance made (or deserialized) and has not freed, or NULL after
+ * refusing the call. A state belongs to its instance, as the standard has it (another instance of the same FMU
+ * takes it as serialized bytes). */
 static FmuState *state_of(Instance *inst, Function f, fmi2FMUstate state) {
     FmuState *found = registered_state(state);
     if (found == NULL) refuse(inst, f, "%p is not an FMU state of this FMU (freed already, or another FMU's)", state);
-    return found;
+    else if (found->owner != inst) refuse(inst, f, "the FMU state %p belongs to another instance of this FMU", state);
+    return found && found->owner == inst ? found : NULL;
 }
 
 fmi2Status bridge_get_fmu_state(fmi2Component c, fmi2FMUstate *state) {

@@ -1,6 +1,7 @@
 /* A host that links libpython but starts it only later, as tools with optional Python scripting do: it loads an FMU,
  * asks for an instance before its own Python runs, starts its Python (its own configuration, not isolated), runs
- * Python code, then instantiates the FMU in that interpreter and steps it, and finalises Python at the end.
+ * Python code, then instantiates the FMU in that interpreter and steps it, finalises Python, asks for an instance
+ * again (there is no Python then), starts Python a second time and uses the FMU again.
  *
  *   embedding_host DIR MODEL_IDENTIFIER GUID PYTHON_HOME OUTPUT_VR
  *
@@ -29,6 +30,18 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 }
 
 static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+
+static int start_python(const char *home) {
+    PyConfig config;
+    PyStatus status;
+    PyConfig_InitPythonConfig(&config);
+    config.parse_argv = 0;
+    PyConfig_SetBytesString(&config, &config.home, home);
+    status = Py_InitializeFromConfig(&config);
+    PyConfig_Clear(&config);
+    if (PyStatus_Exception(status)) return printf("the host could not start Python: %s\n", status.err_msg), 0;
+    return 1;
+}
 
 static int run_python(const char *stage) {
     char code[512];
@@ -68,15 +81,7 @@ int main(int argc, char **argv) {
     printf("instance before the host starts Python: %s\n", c ? "yes" : "no");
     if (c) free_instance(c);
     if (hosts_python) { /* the host's own start of its Python, with its own configuration */
-        PyConfig config;
-        PyStatus status;
-        PyConfig_InitPythonConfig(&config);
-        config.parse_argv = 0;
-        PyConfig_SetBytesString(&config, &config.home, argv[4]);
-        status = Py_InitializeFromConfig(&config);
-        PyConfig_Clear(&config);
-        if (PyStatus_Exception(status)) return printf("the host could not start Python: %s\n", status.err_msg), 3;
-        if (run_python("after start") != 0) return 3;
+        if (!start_python(argv[4]) || run_python("after start") != 0) return 3;
     } else {
         printf("the host leaves Python to the FMU\n");
     }
@@ -90,6 +95,16 @@ int main(int argc, char **argv) {
     if (hosts_python) {
         if (run_python("after the FMU") != 0) return 3;
         printf("finalize: %d\n", Py_FinalizeEx());
+        c = instantiate("finalised", fmi2CoSimulation, argv[3], resources, &callbacks, fmi2False, fmi2False);
+        printf("instance after the host finalises Python: %s\n", c ? "yes" : "no");
+        if (!start_python(argv[4]) || run_python("after a restart") != 0) return 3;
+        c = instantiate("restarted", fmi2CoSimulation, argv[3], resources, &callbacks, fmi2False, fmi2False);
+        if (c == NULL || setup(c, fmi2False, 0, 0.0, fmi2False, 0.0) || enter(c) || exit_init(c) ||
+            do_step(c, 0.0, 1e-3, fmi2True) || get_real(c, &vr, 1, &value))
+            return printf("the FMU did not step after the restart\n"), 3;
+        printf("stepped after the restart: output %.17g\n", value);
+        free_instance(c);
+        printf("finalize again: %d\n", Py_FinalizeEx());
     } else {
         PyGILState_STATE gil = PyGILState_Ensure(); /* the interpreter the FMU started, shared as documented */
         int result = run_python("in the FMU interpreter");

@@ -10,8 +10,9 @@
  *   fmi_check cycles SPEC N     N times: load the FMU, instantiate, step, free, unload; prints the resident set size
  *                               after half of the cycles and at the end ("cycles N KB KB": the first half lets the
  *                               allocators and the garbage collector settle)
- *   fmi_check together SPEC N   N instances of the first FMU alive at once, stepped in turn, then two threads with
- *                               one instance each: every run must give the clean run's outputs bit for bit
+ *   fmi_check together SPEC N   four threads at once with one instance each, the process's first instances, then N
+ *                               instances of the first FMU alive at once, stepped in turn: every run must give the
+ *                               clean run's outputs bit for bit
  *   fmi_check fuzz SPEC SEED N  N seeded random sequences of 1-30 calls with random arguments, checked against a model
  *                               of the standard's state machine written here from the standard (not from the FMU);
  *                               then a clean run that must repeat the one made before the fuzz bit for bit.
@@ -447,6 +448,18 @@ static unsigned unknown_vr(const Fmu *f) {
     return largest + 1000;
 }
 
+/* fmi2SetFMUstate, or fmi2GetFMUstate into the state, with a state another instance of the FMU made */
+static int another_instances_state(Fmu *f, fmi2Component c, int overwrite) {
+    fmi2Component other = instantiate(f, fmi2True);
+    fmi2FMUstate state = NULL;
+    int status;
+    f->GetFMUstate(other, &state);
+    reset_log();
+    status = overwrite ? f->GetFMUstate(c, &state) : f->SetFMUstate(c, state);
+    f->FreeInstance(other);
+    return status;
+}
+
 static int arguments(void) {
     for (int k = 0; k < n_fmus; k++) {
         Fmu *f = &fmus[k];
@@ -470,6 +483,8 @@ static int arguments(void) {
         CASE("getreal-null-value", f->GetReal(c, &out_vr, 1, NULL));
         CASE("getreal-null-both-n0", f->GetReal(c, NULL, 0, NULL));
         CASE("getreal-unknown-vr", f->GetReal(c, &bad, 1, &real));
+        CASE("getreal-huge-n", f->GetReal(c, &out_vr, (size_t)1 << 61, &real));
+        CASE("setreal-huge-n", f->SetReal(c, &in_vr, SIZE_MAX / 2, &real));
         CASE("getinteger-of-a-real", f->GetInteger(c, &out_vr, 1, &integer));
         CASE("setreal-null-vr", f->SetReal(c, NULL, 1, &real));
         CASE("setreal-null-value", f->SetReal(c, &in_vr, 1, NULL));
@@ -498,6 +513,8 @@ static int arguments(void) {
         CASE("getfmustate-null", f->GetFMUstate(c, NULL));
         CASE("getfmustate-foreign", (state = foreign, f->GetFMUstate(c, &state)));
         CASE("setfmustate-null", f->SetFMUstate(c, NULL));
+        CASE("setfmustate-of-another-instance", another_instances_state(f, c, 0));
+        CASE("getfmustate-into-another-instances-state", another_instances_state(f, c, 1));
         CASE("setfmustate-foreign", f->SetFMUstate(c, foreign));
         CASE("freefmustate-foreign", (state = foreign, f->FreeFMUstate(c, &state)));
         CASE("freefmustate-null", (state = NULL, f->FreeFMUstate(c, &state)));
@@ -539,9 +556,10 @@ static int instantiation(void) {
     for (int k = 0; k < n_fmus; k++) {
         Fmu *f = &fmus[k];
         fmi2CallbackFunctions no_logger = {NULL, calloc, free, NULL, NULL};
-        char wrong[300];
+        char wrong[300], other_host[4300];
         fmi2Component c;
         snprintf(wrong, sizeof wrong, "%s-not", f->guid);
+        snprintf(other_host, sizeof other_host, "file://elsewhere%s", f->resources + 7);
 #define CASE(name, expression)                                                     \
     do {                                                                            \
         reset_log();                                                                \
@@ -557,6 +575,8 @@ static int instantiation(void) {
         CASE("model-exchange", f->Instantiate("i", fmi2ModelExchange, f->guid, f->resources, &callbacks, 0, 0));
         CASE("null-resources", f->Instantiate("i", fmi2CoSimulation, f->guid, NULL, &callbacks, 0, 0));
         CASE("http-resources", f->Instantiate("i", fmi2CoSimulation, f->guid, "http://example.org/r", &callbacks, 0, 0));
+        CASE("other-host-resources", f->Instantiate("i", fmi2CoSimulation, f->guid, other_host, &callbacks, 0, 0));
+        CASE("plain-path-resources", f->Instantiate("i", fmi2CoSimulation, f->guid, f->resources + 7, &callbacks, 0, 0));
         CASE("null-callbacks", f->Instantiate("i", fmi2CoSimulation, f->guid, f->resources, NULL, 0, 0));
         CASE("null-logger", f->Instantiate("i", fmi2CoSimulation, f->guid, f->resources, &no_logger, 0, 0));
         CASE("latin1-name", f->Instantiate("caf\xe9", fmi2CoSimulation, f->guid, f->resources, &callbacks, 0, 0));
@@ -1075,7 +1095,8 @@ static size_t clean_run(Fmu *f, double *out, size_t capacity) {
     if (c == NULL || f->SetupExperiment(c, fmi2False, 0, 0.0, fmi2True, 1.0) || f->EnterInitializationMode(c) ||
         f->ExitInitializationMode(c)) {
         fprintf(stderr, "fmi_check: the clean run of %s could not start: %s\n", f->id, last_message);
-        exit(3);
+        if (c) f->FreeInstance(c);
+        return 0;
     }
     for (int k = 0; k < 50 && used + n_out <= capacity; k++) {
         in_values[0] += n_in ? 1e-4 : 0; /* inputs that move a little (the first by 1e-4 a step) */
@@ -1195,14 +1216,17 @@ static int cycles(long n) {
 /* -- many instances at once, and threads ------------------------------------------------------------------ */
 
 #define RUN_STEPS 50
+#define THREADS 4
 typedef struct {
     Fmu *f;
     double out[RUN_STEPS * MAX_VARS];
     size_t n;
 } Run;
+static pthread_barrier_t start_together;
 
 static void *threaded_run(void *argument) {
     Run *run = argument;
+    pthread_barrier_wait(&start_together); /* the first fmi2Instantiate of the process, from every thread at once */
     run->n = clean_run(run->f, run->out, RUN_STEPS * MAX_VARS);
     return NULL;
 }
@@ -1213,9 +1237,15 @@ static int together(long n) {
     fmi2Component *c = calloc((size_t)n, sizeof *c);
     fmi2ValueReference in[MAX_VARS], out[MAX_VARS];
     fmi2Real in_values[MAX_VARS];
-    size_t n_in = 0, n_out = 0, n_reference = clean_run(f, reference, RUN_STEPS * MAX_VARS), different = 0;
-    static Run runs[2];
-    pthread_t threads[2];
+    size_t n_in = 0, n_out = 0, n_reference, different = 0;
+    static Run runs[THREADS];
+    pthread_t threads[THREADS];
+    pthread_barrier_init(&start_together, NULL, THREADS);
+    for (int t = 0; t < THREADS; t++) runs[t].f = f, pthread_create(&threads[t], NULL, threaded_run, &runs[t]);
+    for (int t = 0; t < THREADS; t++) pthread_join(threads[t], NULL);
+    n_reference = clean_run(f, reference, RUN_STEPS * MAX_VARS);
+    for (int t = 0; t < THREADS; t++)
+        if (runs[t].n != n_reference || memcmp(runs[t].out, reference, n_reference * sizeof(double)) != 0) different++;
     for (int i = 0; i < f->n; i++) {
         if (f->vars[i].type == 'r' && f->vars[i].causality == 'i') in_values[n_in] = f->vars[i].start, in[n_in++] = f->vars[i].vr;
         if (f->vars[i].type == 'r' && f->vars[i].causality == 'o') out[n_out++] = f->vars[i].vr;
@@ -1239,11 +1269,7 @@ static int together(long n) {
     }
     for (long i = 0; i < n; i++) f->FreeInstance(c[i]);
     free(c);
-    for (int t = 0; t < 2; t++) runs[t].f = f, pthread_create(&threads[t], NULL, threaded_run, &runs[t]);
-    for (int t = 0; t < 2; t++) pthread_join(threads[t], NULL);
-    for (int t = 0; t < 2; t++)
-        if (runs[t].n != n_reference || memcmp(runs[t].out, reference, n_reference * sizeof(double)) != 0) different++;
-    printf("together %ld instances, 2 threads: %zu differences from the clean run\n", n, different);
+    printf("together %d threads, %ld instances: %zu differences from the clean run\n", THREADS, n, different);
     return different ? 1 : 0;
 }
 
