@@ -164,7 +164,8 @@ def test_setters_follow_causality_and_variability_and_refuse_bad_values(checked,
 
 
 ARGUMENT_OK = {"getreal-null-both-n0", "dostep-t-within-tolerance", "dostep-to-the-stop-time", "freefmustate-null",
-               "freefmustate-null-pointer", "getrealstatus-last-successful-time", "freeinstance-twice"}  # fmt: skip
+               "freefmustate-null-pointer", "getrealstatus-last-successful-time", "freeinstance-twice",
+               "deserialize-into-a-live-state"}  # fmt: skip
 #: refused, but there is no instance to say it through
 SILENT = {"call-with-a-foreign-instance", "call-with-null-instance", "call-after-free", "freeinstance-twice"}
 
@@ -180,7 +181,7 @@ def test_bad_arguments_are_refused_with_a_line_and_never_crash(checked, fmi_chec
         elif expected == ERROR and case not in SILENT and logged != "1":
             wrong.append(f"{identifier} {case}: refused without a line naming the function")
     assert not wrong, "\n".join(wrong)
-    assert len(rows) == len(checked) * 54
+    assert len(rows) == len(checked) * 57
 
 
 def test_instantiation_with_bad_arguments_is_no_instance_and_one_line(checked, fmi_check, tmp_path):
@@ -288,7 +289,9 @@ def _embedding_run(embedding_host: Path, folder: Path, env: dict) -> subprocess.
 
 def test_a_host_that_embeds_python_after_loading_an_fmu_keeps_a_working_interpreter(checked, embedding_host):
     """The FMU does not start the Python a host links but has not started: the host's start then works (its own
-    configuration: site imported), its code runs, and the FMU instantiates in the host's interpreter afterwards."""
+    configuration: site imported), its code runs, and the FMU instantiates in the host's interpreter afterwards, from
+    four threads at once too; after the host finalises Python and starts it again, an instance kept from before is
+    refused and new ones work."""
     done = _embedding_run(embedding_host, checked["human"], CLEAN_ENV)
     assert done.returncode == 0, done.stdout + done.stderr
     lines = done.stdout.splitlines()
@@ -296,12 +299,16 @@ def test_a_host_that_embeds_python_after_loading_an_fmu_keeps_a_working_interpre
     refusal = [line for line in lines if line.startswith("logged [3]") and "has not started it" in line]
     assert len(refusal) == 1 and "PHRI_FMU_START_HOST_PYTHON=1" in refusal[0], lines
     assert "after start: host python works [3.141593] True" in lines
+    assert "instances made from four threads at once: 4" in lines  # the bridge loaded and its bootstrap made once
     assert "instance after the host starts Python: yes" in lines and any(line.startswith("stepped:") for line in lines)
     assert "after the FMU: host python works [3.141593] True" in lines and "finalize: 0" in lines
     # finalised, there is no Python to run the model: no instance, one line; started again, the FMU works again
     assert "instance after the host finalises Python: no" in lines
-    assert sum("has been finalised" in line for line in lines) == 1
+    assert sum("fmi2Instantiate: this process's Python has been finalised" in line for line in lines) == 1
     assert "after a restart: host python works [3.141593] True" in lines
+    # an instance kept across the finalisation is refused (its objects went with the first interpreter), then freed
+    assert "the kept instance steps after the restart: status 3" in lines
+    assert any("fmi2DoStep: the Python this instance was made in has been finalised" in line for line in lines)
     assert any(line.startswith("stepped after the restart:") for line in lines)
     assert "finalize again: 0" in lines and "done" in lines
 

@@ -373,7 +373,8 @@ run_arm(again, arm_vr, 300, results, "reloaded")
 again.terminate()
 again.freeInstance()
 results["top_level"] = sorted(m for m in sys.modules if m.split(".")[0] in ("components", "phri_fmu_base", "pythonfmu"))
-results["packages"] = sorted({m.split(".")[0] for m in sys.modules if m.startswith("_phri_")} - {"_phri_fmu_bootstrap_2"})
+results["packages"] = sorted({m.split(".")[0] for m in sys.modules
+                              if m.startswith("_phri_") and not m.startswith("_phri_fmu_bootstrap")})
 results["numpy_in_fmu"] = sorted(m for m in sys.modules if m.startswith("_phri_") and "numpy" in m)
 print(json.dumps(results))
 '''

@@ -32,9 +32,11 @@
  */
 #include "phri_fmu_bridge.h"
 
+#include <ctype.h>
 #include <pthread.h>
 #include <stdarg.h>
 #include <string.h>
+#include <strings.h>
 
 /* -- the instances made here: a pointer a host passes is used only if it is in this list ---------------------- */
 
@@ -132,8 +134,8 @@ fmi2Status refuse(Instance *inst, Function f, const char *format, ...) {
     va_start(args, format);
     vsnprintf(reason, sizeof reason, format, args);
     va_end(args);
+    inst->machine.state = Error; /* before the line: a logger that calls back into the FMU is refused */
     log_format(inst, fmi2Error, "logStatusError", "%s: %s", CALLS[f].name, reason);
-    inst->machine.state = Error;
     return fmi2Error;
 }
 
@@ -223,9 +225,19 @@ fmi2Status python_error(Instance *inst, Function f) {
 
 /* Imports the FMU's package from its folder (see the top of this file) and returns the slave class. Kept in
  * sys.modules under a versioned name, so that loading and unloading FMUs a thousand times makes it once. */
-#define BOOTSTRAP_MODULE "_phri_fmu_bootstrap_2"
+#define BOOTSTRAP_MODULE "_phri_fmu_bootstrap_3"
 static const char *BOOTSTRAP =
     "import importlib, importlib.util, os, sys\n"
+    "# This interpreter's run: when it is finalised (its modules cleared, after the atexit handlers), the environment\n"
+    "# says so, and the FMUs' C bridges refuse the instances made in it, whose objects are gone, also once the host\n"
+    "# has started another interpreter.\n"
+    "class Run:\n"
+    "    def __init__(self):\n"
+    "        self.name = f'_PHRI_FMU_FINALISED_{os.getpid()}_{os.urandom(8).hex()}'\n"
+    "        self._putenv = os.putenv\n"
+    "    def __del__(self):\n"
+    "        self._putenv(self.name, '1')\n"
+    "RUN = Run()\n"
     "def load(resources, package, module, cls):\n"
     "    if package not in sys.modules:\n"
     "        root = os.path.join(resources, package)\n"
@@ -249,10 +261,10 @@ static const char *BOOTSTRAP =
     "            raise\n"
     "    return getattr(importlib.import_module(package + '.' + module), cls)\n";
 
-/* The bootstrap's load() in the running interpreter (a new reference), made there once: executed in a module of its
+/* The bootstrap module of the running interpreter (a new reference), made there once: executed in a module of its
  * own first, and put in sys.modules only once complete, so that a thread finding it there (its imports release the
- * GIL) never finds half of it. Nothing is cached here: a host may finalise its Python and start another. */
-static PyObject *load_function(void) {
+ * GIL) never finds half of it. Nothing of it is cached here: a host may finalise its Python and start another. */
+static PyObject *bootstrap(void) {
     PyObject *modules = PyImport_GetModuleDict(); /* borrowed */
     PyObject *module = modules ? PyDict_GetItemString(modules, BOOTSTRAP_MODULE) : NULL; /* borrowed */
     if (module == NULL) {
@@ -272,8 +284,24 @@ static PyObject *load_function(void) {
         Py_DECREF(made); /* sys.modules keeps the one used */
         if (module == NULL) return NULL;
     }
-    return PyObject_GetAttrString(module, "load");
+    Py_INCREF(module);
+    return module;
 }
+
+/* The name of the environment variable that says the interpreter the instance is made in is finalised (a fresh
+ * string), or NULL with an exception set. */
+static char *run_of(PyObject *module) {
+    PyObject *run = PyObject_GetAttrString(module, "RUN");
+    PyObject *name = run ? PyObject_GetAttrString(run, "name") : NULL;
+    const char *text = name ? PyUnicode_AsUTF8AndSize(name, NULL) : NULL;
+    char *copy = text ? strdup(text) : NULL;
+    Py_XDECREF(name);
+    Py_XDECREF(run);
+    if (text != NULL && copy == NULL) PyErr_NoMemory();
+    return copy;
+}
+
+int interpreter_gone(const Instance *inst) { return !Py_IsInitialized() || (inst->run && getenv(inst->run)); }
 
 /* Why this process's Python cannot run the bridge, or NULL. Only functions are called here, no reference count is
  * touched: a free-threaded or trace-refs build keeps its counts where this 3.11 stable-ABI code does not look. */
@@ -302,19 +330,18 @@ static const char *unsupported_python(char *why, size_t size) {
 static char *path_of_uri(const char *uri) {
     const char *start = uri, *colon = strchr(uri, ':'), *slash = strchr(uri, '/');
     char *path, *out;
-    if (strncmp(uri, "file://localhost/", 17) == 0) start = uri + 16;
-    else if (strncmp(uri, "file:///", 8) == 0) start = uri + 7;
-    else if (strncmp(uri, "file:/", 6) == 0 && uri[6] != '/') start = uri + 5;
+    if (strncasecmp(uri, "file://localhost/", 17) == 0) start = uri + 16; /* schemes and hosts: any case */
+    else if (strncasecmp(uri, "file:///", 8) == 0) start = uri + 7;
+    else if (strncasecmp(uri, "file:/", 6) == 0 && uri[6] != '/') start = uri + 5;
     else if (colon != NULL && (slash == NULL || colon < slash)) return NULL; /* http:, ftp:, file://host/... */
     else return strdup(uri); /* a plain path, as some hosts give: no percent-decoding */
     path = malloc(strlen(start) + 1);
     if (path == NULL) return NULL;
     for (out = path; *start; start++) {
-        if (start[0] == '%' && start[1] && start[2]) {
+        if (start[0] == '%' && isxdigit((unsigned char)start[1]) && isxdigit((unsigned char)start[2])) {
             char hex[3] = {start[1], start[2], 0};
-            char *end;
-            long byte = strtol(hex, &end, 16);
-            if (*end == '\0' && byte > 0) {
+            long byte = strtol(hex, NULL, 16);
+            if (byte > 0) { /* %00 stays as it is: a path has no NUL */
                 *out++ = (char)byte;
                 start += 2;
                 continue;
@@ -461,6 +488,7 @@ static void free_instance(Instance *inst, int python_alive) {
     free(inst->categories);
     free(inst->resources);
     free(inst->guid);
+    free(inst->run);
     free(inst->name);
     free(inst);
 }
@@ -541,11 +569,15 @@ static fmi2Component bridge_instantiate(fmi2String instanceName, fmi2Type fmuTyp
     if (unsupported_python(why, sizeof why)) {
         no_instance(inst, "%s", why);
     } else {
-        load = load_function();
+        PyObject *loader = bootstrap();
         PyObject *resources = PyUnicode_DecodeFSDefault(inst->resources);
-        inst->cls = (load && resources) ? PyObject_CallFunction(load, "Osss", resources, package, module, cls) : NULL;
+        load = loader ? PyObject_GetAttrString(loader, "load") : NULL;
+        inst->run = loader ? run_of(loader) : NULL;
+        if (load && resources && inst->run)
+            inst->cls = PyObject_CallFunction(load, "Osss", resources, package, module, cls);
         Py_XDECREF(resources);
         Py_XDECREF(load);
+        Py_XDECREF(loader);
         if (inst->cls == NULL || !make_slave(inst, visible) || !load_interface(inst)) {
             inst->logging = ~0ul;
             python_error(inst, F_Instantiate);
@@ -574,7 +606,7 @@ static void bridge_free_instance(fmi2Component c) {
     Instance *inst = registered(c);
     PyGILState_STATE gil;
     if (inst == NULL || !unregister_instance(inst)) return; /* NULL, freed already, or not ours: ignored */
-    if (!Py_IsInitialized()) { /* the host's interpreter has shut down: its objects are gone with it */
+    if (interpreter_gone(inst)) { /* the host's interpreter has shut down: its objects are gone with it */
         free_instance(inst, 0);
         return;
     }
@@ -648,7 +680,8 @@ static fmi2Status bridge_setup_experiment(fmi2Component c, fmi2Boolean tolerance
     PyObject *stop, *tol, *result;
     ENTER(F_SetupExperiment)
     if (!isfinite(startTime)) return refuse(inst, F_SetupExperiment, "startTime %g is not finite", startTime);
-    if (stopTimeDefined && (isnan(stopTime) || stopTime < startTime))
+    if (stopTimeDefined && isnan(stopTime)) return refuse(inst, F_SetupExperiment, "stopTime is NaN");
+    if (stopTimeDefined && stopTime < startTime)
         return refuse(inst, F_SetupExperiment, "stopTime %g is before startTime %g", stopTime, startTime);
     gil = PyGILState_Ensure();
     stop = stopTimeDefined ? PyFloat_FromDouble(stopTime) : (Py_INCREF(Py_None), Py_None);
@@ -922,17 +955,19 @@ static fmi2Status set_values(fmi2Component c, Function f, int type, const char *
     PyGILState_STATE gil;
     PyObject *vrs, *list, *callable, *result = NULL;
     fmi2Status status = fmi2OK;
+    int owned;
     ENTER(f)
     if (n == 0) return fmi2OK;
     NOT_NULL(f, vr)
     NOT_NULL(f, values)
     variables = variables_of(inst, f, type, type == T_REAL ? &inst->set_vr : &none, vr, n);
     if (variables == NULL) return fmi2Error;
+    owned = variables != inst->set_vr.variables; /* now: a refusal's line may reach a logger that calls back */
     for (size_t i = 0; i < n; i++) {
         const Variable *v = variables[i]; /* in the instance's table: outlives the list */
         const char *why = settable(v, inst->machine.state);
         if (why != NULL || !value_ok(inst, f, v, type, values, i)) {
-            if (variables != inst->set_vr.variables) free(variables);
+            if (owned) free(variables);
             if (why == NULL) return fmi2Error; /* value_ok said why */
             if (v->causality == 'p' && v->variability == 'f')
                 return refuse(inst, f, "%s %s cannot be set in state '%s': %s", causality_name(v->causality), v->name,
@@ -985,6 +1020,8 @@ static fmi2Status bridge_do_step(fmi2Component c, fmi2Real currentTime, fmi2Real
     time = inst->machine.time;
     if (!(stepSize > 0.0) || !isfinite(stepSize))
         return refuse(inst, F_DoStep, "communicationStepSize %g must be positive and finite", stepSize);
+    if (!isfinite(currentTime + stepSize))
+        return refuse(inst, F_DoStep, "the step from %.17g by %.17g ends at no finite time", currentTime, stepSize);
     if (!isfinite(currentTime) || fabs(currentTime - time) > time_tolerance(time, stepSize))
         return refuse(inst, F_DoStep, "currentCommunicationPoint %.17g is not the FMU's time %.17g (the end of the "
                       "last step, or the start time)", currentTime, time);

@@ -44,6 +44,7 @@ typedef struct {
     size_t n_categories;
     char *resources; /* a file system path */
     char *guid;      /* of the model description: a serialized state carries it */
+    char *run;       /* set in the environment once the interpreter the instance was made in is finalised */
     Variables vars;
     PyObject *cls;   /* the Fmi2Slave subclass */
     PyObject *slave; /* the instance */
@@ -77,6 +78,8 @@ void drain_log(Instance *inst);
 fmi2Status python_error(Instance *inst, Function f);
 /* Call the slave's method with the GIL held; fmi2OK, or fmi2Error with the exception logged. */
 fmi2Status call_method(Instance *inst, Function f, const char *method, const char *format, ...);
+/* The interpreter the instance was made in has been finalised (stopped, or stopped and started again). */
+int interpreter_gone(const Instance *inst);
 /* Refuse a call its state does not allow (ENTER): the function, the state and the states that allow it. */
 fmi2Status refuse_state(Instance *inst, Function f);
 
@@ -85,7 +88,8 @@ fmi2Status refuse_state(Instance *inst, Function f);
 #define ENTER(f)                                                                                                  \
     Instance *inst = registered(c);                                                                               \
     if (inst == NULL) return fmi2Error;                                                                           \
-    if (!Py_IsInitialized()) return refuse(inst, f, "this process's Python has been finalised: free the instance"); \
+    if (interpreter_gone(inst))                                                                                   \
+        return refuse(inst, f, "the Python this instance was made in has been finalised: free the instance");   \
     if (!(inst->machine.state & CALLS[f].allowed)) return refuse_state(inst, f);
 
 #define NOT_NULL(f, pointer)                                                         \

@@ -84,9 +84,18 @@ static int is_directory(const char *path) {
     return stat(path, &info) == 0 && S_ISDIR(info.st_mode);
 }
 
-/* "3.11.7 (main, ...)" → 3, 11 */
-static int version_of(const char *text, int *major, int *minor) {
-    return text != NULL && sscanf(text, "%d.%d", major, minor) == 2;
+/* The version of the libpython in `handle`: its Py_Version number (3.11 and newer), else its version text
+ * ("3.10.13 (main, ...)"). Py_Version first: Py_GetVersion formats into one static buffer on every call, and two
+ * loaders asking at once from two threads read each other's half-written text. */
+static int version_of(void *handle, int *major, int *minor) {
+    const unsigned long *number = (const unsigned long *)dlsym(handle, "Py_Version");
+    const char *(*get_version)(void) = (const char *(*)(void))dlsym(handle, "Py_GetVersion");
+    if (number != NULL) {
+        *major = (int)((*number >> 24) & 0xff);
+        *minor = (int)((*number >> 16) & 0xff);
+        return 1;
+    }
+    return get_version != NULL && sscanf(get_version(), "%d.%d", major, minor) == 2; /* only older than 3.11 */
 }
 
 static int has_standard_library(const char *home) {
@@ -182,7 +191,7 @@ static int try_library(const char *label, const char *library, const char *home_
         return UNUSABLE;
     }
     get_version = (const char *(*)(void))dlsym(handle, "Py_GetVersion");
-    if (get_version == NULL || !version_of(get_version(), &major, &minor)) {
+    if (get_version == NULL || !version_of(handle, &major, &minor)) {
         note("%s: %s is not a Python library", label, library);
         goto unusable;
     }
@@ -219,10 +228,10 @@ unusable:
     return UNUSABLE;
 }
 
-/* The process's running Python is one this FMU can use: 1; else 0 with the reason noted. */
-static int usable_running(const char *(*get_version)(void)) {
+/* The process's running Python (in `handle`) is one this FMU can use: 1; else 0 with the reason noted. */
+static int usable_running(void *handle) {
     int major = 0, minor = 0;
-    if (version_of(get_version(), &major, &minor) && major == PY_MAJOR_VERSION && minor >= PY_MINOR_VERSION) return 1;
+    if (version_of(handle, &major, &minor) && major == PY_MAJOR_VERSION && minor >= PY_MINOR_VERSION) return 1;
     note("this process runs Python %d.%d; the FMU needs Python %s or newer", major, minor, PYTHON_ABI);
     return 0;
 }
@@ -237,7 +246,7 @@ static int find_python(void) {
     int result;
 
     if (get_version != NULL && is_running(RTLD_DEFAULT))
-        return usable_running(get_version) ? RUNNING : RUNNING_UNUSABLE; /* no other Python may run beside it */
+        return usable_running(RTLD_DEFAULT) ? RUNNING : RUNNING_UNUSABLE; /* no other Python may run beside it */
     if (get_version != NULL && dladdr((void *)get_version, &where) && where.dli_fname != NULL) {
         /* a libpython is loaded but not running: the host's (case 2); there cannot be two in one process */
         if (!wants_host_python_started()) {
@@ -245,7 +254,7 @@ static int find_python(void) {
             if (g_hosts_python != NULL) return HOSTS_OWN;
         }
         result = try_library("the Python library already in this process", where.dli_fname, override_home);
-        return result;
+        return result == UNUSABLE ? RUNNING_UNUSABLE : result; /* no other libpython may be loaded beside it */
     }
     if (override != NULL && override[0] != '\0') {
         if (is_directory(override)) { /* a prefix: its lib/, or lib/<multiarch>/ as Debian puts it */
@@ -331,7 +340,7 @@ static void use_hosts_python_if_started(void) {
     const char *(*get_version)(void);
     Dl_info where;
     pthread_mutex_lock(&g_lock);
-    if (g_bridge == NULL && g_hosts_python != NULL) {
+    if (g_bridge == NULL) {
         get_version = (const char *(*)(void))dlsym(g_hosts_python, "Py_GetVersion");
         g_problem[0] = '\0';
         if (!is_running(g_hosts_python)) {
@@ -340,7 +349,7 @@ static void use_hosts_python_if_started(void) {
                  "PHRI_FMU_START_HOST_PYTHON=1 if the host never starts it",
                  get_version && dladdr((void *)get_version, &where) && where.dli_fname ? where.dli_fname
                                                                                        : "a Python library");
-        } else if (get_version != NULL && usable_running(get_version)) {
+        } else if (usable_running(g_hosts_python)) {
             if (dladdr((void *)get_version, &where) && where.dli_fname != NULL)
                 dlopen(where.dli_fname, RTLD_NOW | RTLD_GLOBAL | RTLD_NOLOAD); /* the bridge resolves against it */
             load_bridge();
@@ -350,15 +359,16 @@ static void use_hosts_python_if_started(void) {
 }
 
 /* The loader's own messages (no instance yet): '%' and '#' escaped as for any FMI logger message. */
-static void log_problem(const fmi2CallbackFunctions *functions, fmi2String instanceName) {
+static void log_problem(const fmi2CallbackFunctions *functions, fmi2String instanceName, const char *problem) {
     char escaped[2 * sizeof g_problem + 4];
     if (functions == NULL || functions->logger == NULL) return;
-    phri_log_escape(g_problem, escaped, sizeof escaped);
+    phri_log_escape(problem, escaped, sizeof escaped);
     functions->logger(functions->componentEnvironment, instanceName && instanceName[0] ? instanceName : "?",
                       fmi2Error, "logStatusError", escaped);
 }
 
 /* -- the FMI 2.0 co-simulation interface -------------------------------------------------------------------------- */
+
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 
@@ -367,13 +377,19 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
-    if (g_bridge == NULL && g_hosts_python != NULL) use_hosts_python_if_started();
-    if (g_bridge == NULL) {
-        if (g_problem[0] == '\0') note("the FMU's Python bridge is not loaded");
-        log_problem(functions, instanceName);
+    const PhriBridgeTable *bridge;
+    char problem[sizeof g_problem];
+    if (g_hosts_python != NULL) use_hosts_python_if_started();
+    pthread_mutex_lock(&g_lock); /* another thread may be loading the bridge, and writing g_problem */
+    bridge = g_bridge;
+    if (bridge == NULL && g_problem[0] == '\0') note("the FMU's Python bridge is not loaded");
+    snprintf(problem, sizeof problem, "%s", g_problem);
+    pthread_mutex_unlock(&g_lock);
+    if (bridge == NULL) {
+        log_problem(functions, instanceName, problem);
         return NULL;
     }
-    return g_bridge->instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+    return bridge->instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
 }
 
 /* Without a bridge there is no instance: every call on one is refused. */

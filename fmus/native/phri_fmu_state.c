@@ -230,8 +230,7 @@ fmi2Status bridge_deserialize(fmi2Component c, const fmi2Byte in[], size_t size,
     ENTER(F_DeSerializeFMUstate)
     guid = inst->guid;
     NOT_NULL(F_DeSerializeFMUstate, in)
-    NOT_NULL(F_DeSerializeFMUstate, state)
-    if (*state != NULL && (target = state_of(inst, F_DeSerializeFMUstate, *state)) == NULL) return fmi2Error;
+    NOT_NULL(F_DeSerializeFMUstate, state) /* *state is an output: the standard returns a new copy there */
     if (size < fixed || memcmp(data, SERIAL_MAGIC, sizeof SERIAL_MAGIC) != 0)
         return refuse(inst, F_DeSerializeFMUstate, "the %zu bytes are not a serialized state of a phri-cosim FMU", size);
     memcpy(&header, data + sizeof SERIAL_MAGIC, sizeof header);
@@ -252,23 +251,20 @@ fmi2Status bridge_deserialize(fmi2Component c, const fmi2Byte in[], size_t size,
     Py_XDECREF(bytes);
     if (restored == NULL) {
         status = python_error(inst, F_DeSerializeFMUstate);
-    } else if (target == NULL && (target = calloc(1, sizeof *target)) == NULL) {
+    } else if ((target = calloc(1, sizeof *target)) == NULL) {
         Py_DECREF(restored);
         status = refuse(inst, F_DeSerializeFMUstate, "out of memory");
     } else {
-        Py_XDECREF(target->python);
         target->python = restored;
         target->machine.state = header.state;
         target->machine.model_gave_up = header.model_gave_up != 0;
         target->machine.stop_defined = header.stop_defined != 0;
         target->machine.time = header.time;
         target->machine.stop_time = header.stop_time;
-        if (target->magic != STATE_MAGIC) {
-            target->magic = STATE_MAGIC;
-            target->owner = inst;
-            register_state(target);
-            *state = target;
-        }
+        target->magic = STATE_MAGIC;
+        target->owner = inst;
+        register_state(target);
+        *state = target;
         drain_log(inst);
     }
     PyGILState_Release(gil);

@@ -1,7 +1,8 @@
 /* A host that links libpython but starts it only later, as tools with optional Python scripting do: it loads an FMU,
  * asks for an instance before its own Python runs, starts its Python (its own configuration, not isolated), runs
- * Python code, then instantiates the FMU in that interpreter and steps it, finalises Python, asks for an instance
- * again (there is no Python then), starts Python a second time and uses the FMU again.
+ * Python code, then instantiates the FMU from four threads at once (the GIL released) and from its own, steps it,
+ * finalises Python with one instance still alive, asks for an instance again (there is no Python then), starts
+ * Python a second time, finds the old instance refused, frees it, and uses the FMU again.
  *
  *   embedding_host DIR MODEL_IDENTIFIER GUID PYTHON_HOME OUTPUT_VR
  *
@@ -12,6 +13,7 @@
 #define _GNU_SOURCE
 #include <Python.h>
 #include <dlfcn.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -30,6 +32,32 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 }
 
 static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+
+static fmi2InstantiateTYPE *instantiate;
+static fmi2FreeInstanceTYPE *free_instance;
+static fmi2SetupExperimentTYPE *setup;
+static fmi2EnterInitializationModeTYPE *enter;
+static fmi2ExitInitializationModeTYPE *exit_init;
+static fmi2DoStepTYPE *do_step;
+static fmi2GetRealTYPE *get_real;
+static const char *guid, *resources;
+static pthread_barrier_t together;
+
+/* one instance made, initialised and stepped: 1 when all went well */
+static int use_once(const char *name, fmi2Component *kept) {
+    fmi2Component c = instantiate(name, fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
+    int ok = c && !setup(c, fmi2False, 0, 0.0, fmi2False, 0.0) && !enter(c) && !exit_init(c) &&
+             !do_step(c, 0.0, 1e-3, fmi2True);
+    if (c && kept) *kept = c;
+    else if (c) free_instance(c);
+    return ok;
+}
+
+static void *thread_use(void *result) {
+    pthread_barrier_wait(&together);
+    *(int *)result = use_once("thread", NULL);
+    return NULL;
+}
 
 static int start_python(const char *home) {
     PyConfig config;
@@ -53,8 +81,9 @@ static int run_python(const char *stage) {
 }
 
 int main(int argc, char **argv) {
-    char path[8192], resources[8192];
+    char path[8192], resource_uri[8192];
     void *handle;
+    fmi2Component kept = NULL;
     fmi2Component c;
     fmi2ValueReference vr;
     fmi2Real value = 0.0;
@@ -66,26 +95,38 @@ int main(int argc, char **argv) {
     setvbuf(stdout, NULL, _IOLBF, 0);
     vr = (fmi2ValueReference)strtoul(argv[5], NULL, 10);
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", argv[1], argv[2]);
-    snprintf(resources, sizeof resources, "file://%s/resources", argv[1]);
+    snprintf(resource_uri, sizeof resource_uri, "file://%s/resources", argv[1]);
+    resources = resource_uri;
+    guid = argv[3];
     handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (handle == NULL) return printf("dlopen failed: %s\n", dlerror()), 3;
-    fmi2InstantiateTYPE *instantiate = dlsym(handle, "fmi2Instantiate");
-    fmi2FreeInstanceTYPE *free_instance = dlsym(handle, "fmi2FreeInstance");
-    fmi2SetupExperimentTYPE *setup = dlsym(handle, "fmi2SetupExperiment");
-    fmi2EnterInitializationModeTYPE *enter = dlsym(handle, "fmi2EnterInitializationMode");
-    fmi2ExitInitializationModeTYPE *exit_init = dlsym(handle, "fmi2ExitInitializationMode");
-    fmi2DoStepTYPE *do_step = dlsym(handle, "fmi2DoStep");
-    fmi2GetRealTYPE *get_real = dlsym(handle, "fmi2GetReal");
+    instantiate = dlsym(handle, "fmi2Instantiate");
+    free_instance = dlsym(handle, "fmi2FreeInstance");
+    setup = dlsym(handle, "fmi2SetupExperiment");
+    enter = dlsym(handle, "fmi2EnterInitializationMode");
+    exit_init = dlsym(handle, "fmi2ExitInitializationMode");
+    do_step = dlsym(handle, "fmi2DoStep");
+    get_real = dlsym(handle, "fmi2GetReal");
 
-    c = instantiate("before", fmi2CoSimulation, argv[3], resources, &callbacks, fmi2False, fmi2False);
+    c = instantiate("before", fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
     printf("instance before the host starts Python: %s\n", c ? "yes" : "no");
     if (c) free_instance(c);
     if (hosts_python) { /* the host's own start of its Python, with its own configuration */
+        pthread_t threads[4];
+        int made[4] = {0};
+        PyThreadState *main_state;
         if (!start_python(argv[4]) || run_python("after start") != 0) return 3;
+        /* the first instances, from four threads at once, while the host's main thread has released the GIL */
+        main_state = PyEval_SaveThread();
+        pthread_barrier_init(&together, NULL, 4);
+        for (int t = 0; t < 4; t++) pthread_create(&threads[t], NULL, thread_use, &made[t]);
+        for (int t = 0; t < 4; t++) pthread_join(threads[t], NULL);
+        PyEval_RestoreThread(main_state);
+        printf("instances made from four threads at once: %d\n", made[0] + made[1] + made[2] + made[3]);
     } else {
         printf("the host leaves Python to the FMU\n");
     }
-    c = instantiate("after", fmi2CoSimulation, argv[3], resources, &callbacks, fmi2False, fmi2False);
+    c = instantiate("after", fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
     printf("instance after the host starts Python: %s\n", c ? "yes" : "no");
     if (c == NULL || setup(c, fmi2False, 0, 0.0, fmi2False, 0.0) || enter(c) || exit_init(c) ||
         do_step(c, 0.0, 1e-3, fmi2True) || get_real(c, &vr, 1, &value))
@@ -94,11 +135,14 @@ int main(int argc, char **argv) {
     free_instance(c);
     if (hosts_python) {
         if (run_python("after the FMU") != 0) return 3;
-        printf("finalize: %d\n", Py_FinalizeEx());
-        c = instantiate("finalised", fmi2CoSimulation, argv[3], resources, &callbacks, fmi2False, fmi2False);
+        if (!use_once("kept", &kept)) return printf("the kept instance did not step\n"), 3;
+        printf("finalize: %d\n", Py_FinalizeEx()); /* with the kept instance alive */
+        c = instantiate("finalised", fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
         printf("instance after the host finalises Python: %s\n", c ? "yes" : "no");
         if (!start_python(argv[4]) || run_python("after a restart") != 0) return 3;
-        c = instantiate("restarted", fmi2CoSimulation, argv[3], resources, &callbacks, fmi2False, fmi2False);
+        printf("the kept instance steps after the restart: status %d\n", do_step(kept, 1e-3, 1e-3, fmi2True));
+        free_instance(kept);
+        c = instantiate("restarted", fmi2CoSimulation, guid, resources, &callbacks, fmi2False, fmi2False);
         if (c == NULL || setup(c, fmi2False, 0, 0.0, fmi2False, 0.0) || enter(c) || exit_init(c) ||
             do_step(c, 0.0, 1e-3, fmi2True) || get_real(c, &vr, 1, &value))
             return printf("the FMU did not step after the restart\n"), 3;

@@ -54,7 +54,7 @@ typedef struct {
     char name[128];
 } Var;
 
-typedef struct {
+typedef struct Fmu {
     char dir[4096], id[256], guid[256], resources[4200];
     void *handle;
     Var vars[MAX_VARS];
@@ -82,6 +82,15 @@ static int n_fmus;
 static char last_message[8192];
 static int messages, contract_messages, model_messages, error_messages;
 static int verbose;
+/* a careless logger: on an error line it calls back into the FMU, with another list of value references */
+static struct {
+    struct Fmu *f;
+    fmi2Component c;
+    fmi2ValueReference vr[2];
+    int status;
+} calling_back;
+
+static void call_back(void);
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                    fmi2String message, ...) {
@@ -97,6 +106,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     else model_messages++;
     snprintf(last_message, sizeof last_message, "%s", text);
     if (verbose) fprintf(stderr, "[%d %s] %s: %s\n", (int)status, category ? category : "", name ? name : "", text);
+    if (calling_back.f != NULL && status >= fmi2Error) call_back();
 }
 
 static void reset_log(void) {
@@ -448,6 +458,60 @@ static unsigned unknown_vr(const Fmu *f) {
     return largest + 1000;
 }
 
+static void call_back(void) {
+    fmi2Real values[2] = {0.0, 0.0};
+    Fmu *f = calling_back.f;
+    calling_back.f = NULL; /* once */
+    calling_back.status = f->SetReal(calling_back.c, calling_back.vr, 2, values);
+}
+
+/* A refused fmi2SetReal of a list the FMU keeps, whose line reaches a logger that calls fmi2SetReal with another
+ * list: the nested call is refused too (the instance is in the error state), and nothing is freed twice. */
+static int logger_calls_back(Fmu *f, fmi2Component c) {
+    const Var *input = first(f, 'r', "i");
+    fmi2ValueReference vr;
+    fmi2Real value = 0.0, nan_value = NAN;
+    int status;
+    if (input == NULL) return -2;
+    vr = input->vr;
+    if (f->SetReal(c, &vr, 1, &value) != fmi2OK) return -3;
+    /* the nested list names the input twice: another list than the one the FMU keeps */
+    calling_back.f = f, calling_back.c = c, calling_back.vr[0] = calling_back.vr[1] = input->vr;
+    calling_back.status = -1;
+    status = f->SetReal(c, &vr, 1, &nan_value);
+    calling_back.f = NULL;
+    return status == fmi2Error && calling_back.status == fmi2Error ? fmi2Error : 100 + calling_back.status;
+}
+
+/* fmi2DeSerializeFMUstate into a pointer that holds a live state: a new state comes back, and the old one is intact
+ * (fmi2SetFMUstate of it still works). */
+static int deserialize_into_a_live_state(Fmu *f, fmi2Component c) {
+    static fmi2Byte bytes[1 << 20];
+    fmi2FMUstate state = NULL, alias;
+    size_t size = 0;
+    if (f->GetFMUstate(c, &state) || f->SerializedFMUstateSize(c, state, &size) || size > sizeof bytes ||
+        f->SerializeFMUstate(c, state, bytes, size) || f->DoStep(c, 0.0, H, fmi2True))
+        return -2;
+    alias = state;
+    if (f->DeSerializeFMUstate(c, bytes, size, &state) != fmi2OK || state == alias) return -3;
+    return f->SetFMUstate(c, alias);
+}
+
+/* fmi2DoStep whose end is no finite time (from half the largest time), in an instance without a stop time; 1 in the
+ * logged column when the line says so */
+static int step_to_no_finite_time(Fmu *f) {
+    fmi2Component c = instantiate(f, fmi2True);
+    int status;
+    if (c == NULL || f->SetupExperiment(c, fmi2False, 0, DBL_MAX / 2, fmi2False, 0.0) ||
+        f->EnterInitializationMode(c) || f->ExitInitializationMode(c))
+        return -2;
+    reset_log();
+    status = f->DoStep(c, DBL_MAX / 2, DBL_MAX, fmi2True);
+    contract_messages = strstr(last_message, "ends at no finite time") != NULL;
+    f->FreeInstance(c);
+    return status;
+}
+
 /* fmi2SetFMUstate, or fmi2GetFMUstate into the state, with a state another instance of the FMU made */
 static int another_instances_state(Fmu *f, fmi2Component c, int overwrite) {
     fmi2Component other = instantiate(f, fmi2True);
@@ -514,6 +578,8 @@ static int arguments(void) {
         CASE("getfmustate-foreign", (state = foreign, f->GetFMUstate(c, &state)));
         CASE("setfmustate-null", f->SetFMUstate(c, NULL));
         CASE("setfmustate-of-another-instance", another_instances_state(f, c, 0));
+        CASE("logger-calls-back-during-a-refusal", logger_calls_back(f, c));
+        CASE("deserialize-into-a-live-state", deserialize_into_a_live_state(f, c));
         CASE("getfmustate-into-another-instances-state", another_instances_state(f, c, 1));
         CASE("setfmustate-foreign", f->SetFMUstate(c, foreign));
         CASE("freefmustate-foreign", (state = foreign, f->FreeFMUstate(c, &state)));
@@ -533,6 +599,8 @@ static int arguments(void) {
         CASE("getrealstatus-null-value", f->GetRealStatus(c, fmi2LastSuccessfulTime, NULL));
         CASE("getbooleanstatus-wrong-kind", f->GetBooleanStatus(c, fmi2DoStepStatus, &(fmi2Boolean){0}));
         CASE("getrealstatus-last-successful-time", f->GetRealStatus(c, fmi2LastSuccessfulTime, &real));
+        reset_log();
+        argument_case(f, "dostep-to-no-finite-time", step_to_no_finite_time(f));
         /* another FMU's instance or pointers that are no instance: refused, never dereferenced */
         CASE("call-with-a-foreign-instance", f->DoStep((fmi2Component)reals, 0.0, H, fmi2True));
         CASE("call-with-null-instance", f->DoStep(NULL, 0.0, H, fmi2True));
@@ -1007,7 +1075,7 @@ static void fuzz_call(Subject *x, Subject *other) {
         int from = n_fmus > 1 && chance(15) ? (x->k + 1) % n_fmus : x->k; /* another FMU's bytes: refused */
         fmi2Byte *bytes = NULL;
         size_t size = 0;
-        int intact = 0, null_arg = chance(4), pointer_ok = state == NULL || find_live(x, state) != NULL;
+        int intact = 0, null_arg = chance(4);
         unsigned kind = below(6);
         if (g_bytes[from] != NULL && kind < 4) {
             bytes = malloc(g_n_bytes[from]);
@@ -1021,8 +1089,9 @@ static void fuzz_call(Subject *x, Subject *other) {
             bytes = malloc(size);
             for (size_t i = 0; i < size; i++) bytes[i] = (fmi2Byte)next_random();
         }
+        /* *state is an output (a new copy): what was there, a live state or garbage, is neither read nor freed */
         if (check(x, function, f->DeSerializeFMUstate(c, bytes, size, null_arg ? NULL : &state),
-                  intact && !null_arg && pointer_ok ? EXPECT_OK : EXPECT_ERROR, &ok) == fmi2OK)
+                  intact && !null_arg ? EXPECT_OK : EXPECT_ERROR, &ok) == fmi2OK)
             add_live(x, state, g_bytes_machine[from]);
         free(bytes);
         return;
@@ -1047,7 +1116,7 @@ static void fuzz_call(Subject *x, Subject *other) {
         default: break;
         }
         tolerance = 1e-6 * h + 4 * DBL_EPSILON * fabs(x->m.time);
-        valid = h > 0 && isfinite(h) && isfinite(t) && fabs(t - x->m.time) <= tolerance &&
+        valid = h > 0 && isfinite(h) && isfinite(t) && isfinite(t + h) && fabs(t - x->m.time) <= tolerance &&
                 !(x->m.stop_defined && t + h > x->m.stop + 1e-6 * h + 4 * DBL_EPSILON * fabs(x->m.stop));
         ok.time = t + h;
         check(x, function, f->DoStep(c, t, h, fmi2True), valid ? EXPECT_OK | MODEL_MAY_FAIL : EXPECT_ERROR, &ok);
