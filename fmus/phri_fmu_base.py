@@ -153,7 +153,7 @@ class PhriSlave(Fmi2Slave):
             options["variability"] = Fmi2Variability.fixed
             if set is not None:
                 self._raw_parameter_set[name] = set
-            set = self._marks_models_stale(name, set) if set is not None else None
+            set = self._marks_models_stale(set) if set is not None else None
         elif causality == "output":
             options["variability"] = Fmi2Variability.continuous
             options["initial"] = Fmi2Initial.calculated
@@ -190,7 +190,7 @@ class PhriSlave(Fmi2Slave):
             self._depends[name] = ()
         elif set is not None:
             self._raw_parameter_set[name] = set
-            set = self._marks_models_stale(name, set)
+            set = self._marks_models_stale(set)
         self.register_variable(cls(name, getter=get, setter=set, description=description, **options), nested=False)
 
     def vector(
@@ -250,7 +250,7 @@ class PhriSlave(Fmi2Slave):
 
         return set_and_mark
 
-    def _marks_models_stale(self, name: str, setter: Callable[[Any], None]) -> Callable[[Any], None]:
+    def _marks_models_stale(self, setter: Callable[[Any], None]) -> Callable[[Any], None]:
         # the bridge lets a fixed parameter through only before the end of initialisation, and only within its
         # declared min and max: the models are rebuilt from the parameters when next needed
         def set_parameter(value: Any) -> None:
