@@ -12,7 +12,7 @@ trained network with :meth:`components.rbf.RBFNetwork.predict_one` only.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import scipy.linalg
@@ -77,9 +77,10 @@ def fit_least_squares(network: RBFNetwork, Z: np.ndarray, y: np.ndarray, ridge: 
     return network.with_weights(W, TrainingReport("least_squares", 1, error, n, ridge=ridge), _range(y))
 
 
-def train_gradient(network: RBFNetwork, Z: np.ndarray, y: np.ndarray, epochs: int = 1000, target_mse: float = 1e-8
-                   ) -> RBFNetwork:  # fmt: skip
-    """Gradient epochs on the MSE until it reaches ``target_mse`` or ``epochs`` run out (the paper's setting).
+def train_gradient(network: RBFNetwork, Z: np.ndarray, y: np.ndarray, epochs: int = 1000, target_mse: float = 1e-8,
+                   should_stop: Callable[[], bool] | None = None) -> RBFNetwork:  # fmt: skip
+    """Gradient epochs on the MSE until it reaches ``target_mse`` or ``epochs`` run out (the paper's setting), or
+    ``should_stop`` (asked after each epoch) says to end early.
 
     Each epoch takes the full-batch gradient of the MSE and steps along the conjugate-gradient direction with the
     exact step length (the MSE is quadratic in W). Starts from the current weights, or zero.
@@ -108,6 +109,8 @@ def train_gradient(network: RBFNetwork, Z: np.ndarray, y: np.ndarray, epochs: in
         direction = -new_gradient + beta * direction
         gradient = new_gradient
         error = float(np.mean(residual**2))
+        if should_stop is not None and should_stop():
+            break
     report = TrainingReport("gradient", epoch, error, n, target_mse=target_mse, converged=error <= target_mse)
     return network.with_weights(W, report, _range(y))
 

@@ -109,7 +109,7 @@ class RunResult:
     complete: bool
     fault: RunFault | None = None
     wall_time: float = 0.0  # s, the whole run: instantiation, initialisation, stepping, clean-up
-    steps: int = 0
+    steps: int = 0  # macro steps taken (fewer than planned when the run stopped early)
     stepping_time: float = 0.0  # s of wall time in the step loop alone (from the first exchange to the last step)
     stepping_cpu: float = 0.0  # s of CPU time of the thread that ran the step loop (the FMU calls run in it)
 
@@ -483,6 +483,7 @@ class Master:
         stepping = (0.0, 0.0)
         fault: RunFault | None = None
         now = system.start
+        taken = 0  # steps done: the planned count only for a run that reaches its stop time
         try:
             exchange = self._instantiate(routes)
             recorded = self._recorded_buffers()
@@ -492,6 +493,7 @@ class Master:
                          self.instances[name].slave.component) for name in self.order]  # fmt: skip
             loop_started, loop_cpu = clock.perf_counter(), clock.thread_time()
             for n in range(last + 1):
+                taken = n
                 now = communication_time(start, h, n)
                 exchange(now)
                 if resample:
@@ -518,7 +520,7 @@ class Master:
                 stepping = (clock.perf_counter() - loop_started, clock.thread_time() - loop_cpu)
             self._free()
             trace.close()
-        return RunResult(names, trace, fault is None, fault, clock.perf_counter() - started, self.steps,
+        return RunResult(names, trace, fault is None, fault, clock.perf_counter() - started, taken,
                          *stepping)  # fmt: skip
 
     def _routes(self) -> list[tuple[Instance, list[tuple[int, Any, int]], list[tuple[int, Any, int]]]]:

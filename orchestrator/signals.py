@@ -1,0 +1,84 @@
+"""SIGINT and SIGTERM: a command stops where it is asked to, keeps what it wrote (marked incomplete) and exits with
+128 + the signal's number (130, 143), as a shell reports a process the signal ended.
+
+Where a command can stop at a step (a run, an export, a sweep) the signal only records the request
+(:class:`stop_on_signals`) and the work asks for it; elsewhere SIGTERM raises :class:`Terminated`, as SIGINT raises
+``KeyboardInterrupt``, so that every ``with`` block (a results folder's staging folder and lock) is left cleanly.
+Worker processes are started with both signals blocked (:func:`blocked`): a Ctrl-C at the terminal, which reaches
+every process of the group, never interrupts a worker's start; the parent tells them to stop.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+from typing import Iterator
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class Terminated(BaseException):
+    """SIGTERM outside a run that stops at a step (like KeyboardInterrupt for SIGINT)."""
+
+
+def exit_code(number: int) -> int:
+    return 128 + number
+
+
+def _raise_terminated(number: int, frame) -> None:
+    raise Terminated()
+
+
+def terminate_raises() -> None:
+    """From now on SIGTERM raises :class:`Terminated` in the main thread."""
+    signal.signal(signal.SIGTERM, _raise_terminated)
+
+
+@contextlib.contextmanager
+def blocked() -> Iterator[None]:
+    """SIGINT and SIGTERM held back in this thread (and inherited by the processes and threads it starts); those
+    that arrive meanwhile are delivered at the end.
+
+    multiprocessing's resource tracker, started with the first spawned process, unblocks both signals in the
+    thread that starts it: it is started first, outside."""
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def ignore_in_worker() -> None:
+    """In a worker started under :func:`blocked`: ignore both signals from now on (the parent stops the work),
+    and drop those that came while it started."""
+    for number in STOP_SIGNALS:
+        signal.signal(number, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
+
+
+class stop_on_signals:
+    """``with stop_on_signals() as stop: ... stop.reason ...``: SIGINT and SIGTERM end the work after the current
+    step (the work asks ``stop.reason``) instead of killing it. ``stop.number``: the first signal's number."""
+
+    def __init__(self) -> None:
+        self.number: int | None = None
+        self.reason: str | None = None
+
+    def __call__(self) -> str | None:
+        return self.reason
+
+    def __enter__(self) -> "stop_on_signals":
+        def on_signal(number: int, frame) -> None:
+            if self.number is None:
+                self.number = number
+                self.reason = f"stopped by {signal.Signals(number).name}"
+
+        self.previous = {number: signal.signal(number, on_signal) for number in STOP_SIGNALS}
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for number, handler in self.previous.items():
+            signal.signal(number, handler)
