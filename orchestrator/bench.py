@@ -25,6 +25,7 @@ import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time as clock
 from pathlib import Path
 from typing import Any, Callable
@@ -305,19 +306,27 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
                              "(git worktree add DIR COMMIT; cd DIR; python3 -m venv .venv; .venv/bin/pip install -e .)")
     total = 1 + repeat * 10 + 1 + (2 * BASELINE_REPEAT + 1 if baseline else 0) + (2 * SWEEP_REPEAT if sweep else 0)
     progress = Progress(total, "bench", quiet, unit="run")
-    with OutputFolder(out) as folder:
+    with OutputFolder(out, [scenario], about={"command": "bench"}) as folder:
+        # the commands the bench runs in a process of their own write their results folders in a scratch folder
+        # (a results folder is never inside another command's staging folder); case 1's go into the bench's
+        scratch = Path(tempfile.mkdtemp(prefix="phri-cosim-bench-"))
         try:
-            result = _measure(folder, loaded, scenario, steps, repeat, progress, baseline, sweep)
+            result = _measure(folder, loaded, scenario, steps, repeat, progress, baseline, sweep, scratch)
+            for name in ("case1", "case1_baseline"):
+                if (scratch / name).is_dir():
+                    shutil.move(scratch / name, folder.path(name))
         finally:
             progress.close()
+            shutil.rmtree(scratch, ignore_errors=True)
         folder.commit()
     return result
 
 
 def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, baseline: Path | None,
-             sweep: bool) -> dict[str, Any]:  # fmt: skip
-    ssp_dir = folder.path("ssp")
-    export(loaded, ssp_dir)
+             sweep: bool, scratch: Path) -> dict[str, Any]:  # fmt: skip
+    exported = folder.sub("ssp")
+    export(loaded, exported)
+    ssp_dir = exported.staging
     progress(progress.done + 1)
     package = read_ssp(ssp_dir / "system.ssp")
     record = loaded.record
@@ -378,11 +387,11 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             "ecos_over_orchestrator_jacobi": best_wall["ecos"] / best_wall["orchestrator_jacobi"],
         }  # fmt: skip
         result["ratios"] = ratios
-        result["case1_end_to_end_s"] = _end_to_end(Path(sys.executable), REPO, folder.path("case1"))
+        result["case1_end_to_end_s"] = _end_to_end(Path(sys.executable), REPO, scratch / "case1")
         progress(progress.done + 1)
         if baseline is not None:
             python = baseline / ".venv" / "bin" / "python"
-            network_folder = folder.path("case1")  # a network file both codes read
+            network_folder = scratch / "case1"  # a network file both codes read
             old, new = [], []
             for _ in range(BASELINE_REPEAT):  # alternating, the best of each; each code in a fresh process, by one script
                 old.append(_baseline_step(baseline, python, network_folder, steps // 2, "gauss-seidel"))
@@ -390,7 +399,7 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
                 new.append(_baseline_step(REPO, Path(sys.executable), network_folder, steps // 2, "gauss-seidel"))
                 progress(progress.done + 1)
             old_cpu, new_cpu = min(o["cpu_per_step"] for o in old), min(n["cpu_per_step"] for n in new)
-            old_e2e = _end_to_end(python, baseline, folder.path("case1_baseline"))
+            old_e2e = _end_to_end(python, baseline, scratch / "case1_baseline")
             progress(progress.done + 1)
             result["baseline"] = {
                 "checkout": str(baseline), "marginal_cpu_us_per_step": 1e6 * old_cpu,
@@ -405,16 +414,14 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
         if sweep:
             ones, twos = [], []
             for _ in range(SWEEP_REPEAT):  # alternating, the fastest of each kept, as for the step loops
-                ones.append(_sweep(folder.path("sweep_1"), 1))
+                ones.append(_sweep(scratch / "sweep_1", 1))
                 progress(progress.done + 1)
-                twos.append(_sweep(folder.path("sweep_2"), 2))
+                twos.append(_sweep(scratch / "sweep_2", 2))
                 progress(progress.done + 1)
             one, two = (min(runs, key=lambda r: r["seconds"]) for runs in (ones, twos))
             result["sweep"] = {"one_worker": one, "two_workers": two, "speedup": one["seconds"] / two["seconds"],
                                "all_runs_s": {"one_worker": [r["seconds"] for r in ones],
                                               "two_workers": [r["seconds"] for r in twos]}}  # fmt: skip
-            for name in ("sweep_1", "sweep_2"):
-                shutil.rmtree(folder.path(name), ignore_errors=True)
         result["settings"] = {"libcosim": "pinned to one core", "ecos": "pinned to one core",
                               "timing": "step loops only; setup outside; the best of the repeats",
                               "cpu_count": os.cpu_count()}  # fmt: skip

@@ -9,8 +9,10 @@
     python -m orchestrator bench --out DIR               speed: this master, a bare fmpy loop, libcosim, Ecos
     python -m orchestrator sweep FILE --out DIR [--scheduler ADDRESS] [--workers N]   a study on dask.distributed
 
-Exit codes: 0 done; 1 a fault during the run (results so far kept, marked incomplete); 2 bad input (one line per
-problem, nothing written); 3 an internal error (one line, and the path of a log file with the traceback).
+Exit codes: 0 done; 1 a fault during the run (results so far kept, marked incomplete), or a sweep with failed
+variants; 2 bad input (one line per problem, nothing written); 3 an internal error (one line, and the path of a log
+file with the traceback); 130 and 143 stopped by SIGINT (Ctrl-C) and SIGTERM (results so far kept, marked
+incomplete).
 """
 
 from __future__ import annotations
@@ -20,11 +22,14 @@ import os
 import signal
 import sys
 import tempfile
+import threading
 import traceback
 from pathlib import Path
 
+from . import signals
 from .errors import InputError, one_line
 from .master import RunFault
+from .outputs import CommitError
 
 COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "container", "bench", "sweep", "init")
 EXIT_DONE, EXIT_FAULT, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
@@ -133,6 +138,17 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
         argv.insert(0, "run")
+    if threading.current_thread() is not threading.main_thread():
+        return _main(argv)
+    previous = signal.getsignal(signal.SIGTERM)
+    signals.terminate_raises()
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str]) -> int:
     try:
         args = parser().parse_args(argv)
         return HANDLERS[args.command](args)
@@ -140,12 +156,21 @@ def main(argv: list[str] | None = None) -> int:
         for problem in error.problems:
             print(f"error: {one_line(problem)}", file=sys.stderr)
         return EXIT_INPUT
+    except Stopped as stop:  # a command without results of its own to mark (export): nothing written
+        print(f"error: {one_line(str(stop))}; nothing was written, an existing results folder is as it was",
+              file=sys.stderr)  # fmt: skip
+        return signals.exit_code(stop.number)
     except RunFault as fault:  # a command without results of its own to mark (export, bench): nothing written
         print(f"error: {one_line(str(fault))}; nothing was written", file=sys.stderr)
         return EXIT_FAULT
-    except KeyboardInterrupt:
-        print("error: interrupted before the run began; nothing was written", file=sys.stderr)
-        return 130
+    except (KeyboardInterrupt, signals.Terminated) as stop:
+        number = signal.SIGINT if isinstance(stop, KeyboardInterrupt) else signal.SIGTERM
+        print(f"error: stopped by {number.name}; nothing was written, an existing results folder is as it was",
+              file=sys.stderr)  # fmt: skip
+        return signals.exit_code(number)
+    except CommitError as error:  # the swap at the end: the message says where the old and new results are
+        print(f"error: {one_line(str(error))}", file=sys.stderr)
+        return EXIT_FAULT
     except OSError as error:  # the machine, not the input: a full disk, a folder removed under us
         where = f": {error.filename}" if error.filename else ""
         print(f"error: {one_line(f'{error.strerror or error}{where}')}; an existing results folder is as it was",
@@ -153,6 +178,14 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_FAULT
     except Exception:  # a bug: one line here, the whole story in a file
         return _internal_error()
+
+
+class Stopped(Exception):
+    """A command that keeps nothing unless it completes (an export) was stopped by a signal."""
+
+    def __init__(self, number: int, what: str) -> None:
+        self.number = number
+        super().__init__(f"stopped by {signal.Signals(number).name} {what}")
 
 
 def _internal_error() -> int:
@@ -199,35 +232,21 @@ def _run_command(args) -> int:
     total = sum(len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step)
                 for p in scenario.phases if not isinstance(p, FitPhase))  # fmt: skip
     progress = Progress(total, scenario.name, args.quiet)
-    with _stop_on_signals() as stopped:
+    with signals.stop_on_signals() as stop:
         try:
-            outcome = pipeline.run(scenario, out, progress, lambda: stopped[0] if stopped else None, args.workers,
-                                   _say if args.verbose else None)  # fmt: skip
+            outcome = pipeline.run(scenario, out, progress, stop, args.workers, _say if args.verbose else None)
         finally:
             progress.close()
     print(summary(outcome))
     if not outcome.complete:
         print(f"error: {one_line(str(outcome.fault))} (results up to that point kept in {outcome.out}, marked "
               "incomplete)", file=sys.stderr)  # fmt: skip
-        return EXIT_FAULT
+        return signals.exit_code(stop.number) if stop.number else EXIT_FAULT
+    if stop.number:  # the signal came after the last step: the results are whole
+        print(f"error: {stop.reason} after the run's last step; its results are complete in {outcome.out}",
+              file=sys.stderr)  # fmt: skip
+        return signals.exit_code(stop.number)
     return EXIT_DONE
-
-
-class _stop_on_signals:
-    """SIGINT and SIGTERM end the run after the current step (the master asks), instead of killing it."""
-
-    def __enter__(self) -> list[str]:
-        self.stopped: list[str] = []
-
-        def on_signal(number: int, frame) -> None:
-            self.stopped.append(f"stopped by {signal.Signals(number).name}")
-
-        self.previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-        return self.stopped
-
-    def __exit__(self, *exc) -> None:
-        for sig, handler in self.previous.items():
-            signal.signal(sig, handler)
 
 
 def _say(text: str) -> None:
@@ -247,13 +266,19 @@ def _export_command(args) -> int:
     total = sum(len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step) for p in training)
     predict = steps_between(scenario.start, scenario.stop_of(phase), scenario.step)
     progress = Progress(total + 2 * predict, f"export {scenario.name}", args.quiet)
-    with _stop_on_signals() as stopped:
+    with signals.stop_on_signals() as stop:
         try:
-            ssp_path, reference = export(scenario, args.out, progress, lambda: stopped[0] if stopped else None,
-                                         _say if args.verbose else None)  # fmt: skip
+            ssp_path, reference = export(scenario, args.out, progress, stop, _say if args.verbose else None)
+        except RunFault as fault:
+            if stop.number:
+                raise Stopped(stop.number, f"during the export ({fault})") from None
+            raise
         finally:
             progress.close()
     print(f"wrote {ssp_path} and {reference}")
+    if stop.number:
+        print(f"error: {stop.reason} after the export's last step; {ssp_path.parent} is complete", file=sys.stderr)
+        return signals.exit_code(stop.number)
     return EXIT_DONE
 
 
@@ -262,16 +287,18 @@ def _run_ssp_command(args) -> int:
     from .ssp import run_ssp
 
     progress = Progress(0, f"run-ssp {args.ssp.name}", args.quiet)  # its total is known once the package is read
-    with _stop_on_signals() as stopped:
+    with signals.stop_on_signals() as stop:
         try:
-            csv, complete, fault = run_ssp(args.ssp, args.out, args.algorithm, None, progress,
-                                           lambda: stopped[0] if stopped else None, args.verbose)  # fmt: skip
+            csv, complete, fault = run_ssp(args.ssp, args.out, args.algorithm, None, progress, stop, args.verbose)
         finally:
             progress.close()
     print(f"wrote {csv}")
     if not complete:
         print(f"error: {one_line(fault)} (results up to that point kept, marked incomplete)", file=sys.stderr)
-        return EXIT_FAULT
+        return signals.exit_code(stop.number) if stop.number else EXIT_FAULT
+    if stop.number:
+        print(f"error: {stop.reason} after the run's last step; its results are complete", file=sys.stderr)
+        return signals.exit_code(stop.number)
     return EXIT_DONE
 
 
@@ -314,12 +341,25 @@ def _sweep_command(args) -> int:
     from . import sweep
 
     study = sweep.load_sweep(args.sweep, args.results)
-    rows = sweep.run(study, args.out, args.scheduler, args.workers, progress=not args.quiet,
-                     verbose=_say if args.verbose else None)  # fmt: skip
-    failed = [r for r in rows if r["status"] != "complete"]
-    print(f"{len(rows)} variants, {len(rows) - len(failed)} complete, {len(failed)} failed: {args.out / 'sweep.csv'}")
+    with signals.stop_on_signals() as stop:
+        rows = sweep.run(study, args.out, args.scheduler, args.workers, progress=not args.quiet,
+                         verbose=_say if args.verbose else None, should_stop=stop)  # fmt: skip
+    table = args.out / "sweep.csv"
+    unfinished = [r for r in rows if r["status"] in (sweep.STOPPED, sweep.NOT_RUN)]
+    failed = [r for r in rows if r["status"] != "complete" and r not in unfinished]
+    print(f"{len(rows)} variants, {len(rows) - len(failed) - len(unfinished)} complete, {len(failed)} failed"
+          + (f", {len(unfinished)} stopped or not run" if unfinished else "") + f": {table}")
     for row in failed:
         print(f"  {row['variant']}: {one_line(row['error'], 200)}")
+    if stop.number:
+        print(f"error: {stop.reason}: {len(unfinished)} variant(s) stopped or not run, kept as such in {table}; "
+              "the same command resumes the sweep", file=sys.stderr)  # fmt: skip
+        return signals.exit_code(stop.number)
+    if failed:
+        names = ", ".join(r["variant"] for r in failed[:5]) + (", ..." if len(failed) > 5 else "")
+        print(f"error: {len(failed)} of {len(rows)} variants failed ({names}); their errors are in {table} and "
+              f"their results under {args.out / 'variants'}", file=sys.stderr)  # fmt: skip
+        return EXIT_FAULT
     return EXIT_DONE
 
 

@@ -1,137 +1,276 @@
 """The results folder of a command: written in a staging folder beside it and swapped in at the end, under a lock.
 
-A run never leaves a mix of two runs' files: everything goes into ``.<name>.staging-<pid>`` next to the target, and
-only when the command is done (complete, or stopped by a fault and marked incomplete) is the staging folder swapped
-with the target in one atomic exchange (Linux ``renameat2(RENAME_EXCHANGE)``; elsewhere two renames). A command that
-dies before (SIGKILL, a full disk) leaves the target exactly as it was; its staging folder is removed then, or by the
-next command in the same folder once its process is gone. ``.<name>.lock`` (kept, empty of meaning when unlocked)
-holds an exclusive ``flock`` for the command's life: a second command on the same target is refused, naming the
-first one's PID. Every file written goes through :meth:`OutputFolder.path`, which keeps it inside the folder.
+A run never leaves a mix of two runs' files, and never deletes what it did not write:
+
+- Everything goes into ``.<name>.staging-<pid>`` next to the target. When the command is done (complete, or
+  stopped by a fault and marked incomplete) every file is put on disk, the marker listing them is written last
+  (:mod:`orchestrator.manifest`), and the staging folder is swapped with the target in one atomic exchange
+  (Linux ``renameat2(RENAME_EXCHANGE)``). Where the system has no exchange, two renames: the old results go to
+  ``.<name>.old-<pid>`` first, and a command that dies between the two leaves them there, for the next command on
+  the target to put back. A command that dies before (SIGKILL, a full disk) leaves the target as it was.
+- A folder is replaced only if it is new, empty, or a run's results whose every entry its marker lists; it is
+  refused (before anything runs) if it holds an input of the command, the working directory, or a sweep's
+  results, or if it is a mount point (no rename can replace one).
+- ``.<name>.lock`` beside the target is held for the command's life (:mod:`orchestrator.locks`). After taking
+  it, a command refuses a target inside a folder another live command writes (its results folder or its staging
+  folder), and one that holds a live command's target: the lock covers the tree, so an outer swap never takes an
+  inner run's files. Under the lock, staging folders of the target left by others are stale whatever their PID.
+Every file written goes through :meth:`OutputFolder.path`, which keeps it inside the folder.
 """
 
 from __future__ import annotations
 
 import ctypes
 import errno
-import fcntl
 import os
+import re
 import shutil
+import sys
 from pathlib import Path
 
+from . import manifest
 from .errors import InputError
+from .locks import FolderLock, held, lock_path
+from .mounts import is_mount_point
 from .names import inside, resolved
 
 #: every results folder holds this file: only such a folder (or an empty one) is ever replaced
-MARKER = ".phri-cosim-results"
+MARKER = manifest.RUN_MARKER
 _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
+#: the folders a command keeps beside its target while it writes: .<target>.staging-<pid>, .<target>.old-<pid>
+_SIDE_FOLDER = re.compile(r"\.(?P<target>.+)\.(?P<kind>staging|old)-(?P<pid>\d+)")
 
 
-class FolderLock:
-    """An exclusive, non-blocking ``flock`` on ``.<name>.lock`` beside a folder, held by one command at a time; the
-    system releases it when the process ends, however it ends. The lock file is removed when the lock is released
-    (a stale one, left by a killed process, is taken over by the next run and removed by it)."""
+class CommitError(Exception):
+    """The swap at the end failed; the message says where the old and the new results are."""
 
-    def __init__(self, target: Path) -> None:
-        self.target = resolved(target)
-        self.path = self.target.parent / f".{self.target.name}.lock"
-        self._stream = None
 
-    def __enter__(self) -> "FolderLock":
-        self.target.parent.mkdir(parents=True, exist_ok=True)
-        while True:
-            stream = open(self.path, "a+")
-            try:
-                fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                stream.seek(0)
-                holder = stream.read().strip() or "unknown"
-                stream.close()
-                raise InputError(f"{self.target}: another run writes there now (PID {holder}); wait for it to end "
-                                 f"or choose another --out") from None  # fmt: skip
-            # the holder before us may have removed the file between our open and our lock: then the lock we hold
-            # is on a file nobody else can find, and the lock must be taken again on the one at the path
-            try:
-                same = os.path.samestat(os.fstat(stream.fileno()), os.stat(self.path))
-            except FileNotFoundError:
-                same = False
-            if same:
-                break
-            stream.close()
-        stream.seek(0)
-        stream.truncate()
-        stream.write(f"{os.getpid()}\n")
-        stream.flush()
-        self._stream = stream
-        return self
+def _inputs_inside(target: Path, inputs: list[Path]) -> Path | None:
+    for path in inputs:
+        path = resolved(path)
+        if path == target or target in path.parents:
+            return path
+    return None
 
-    def __exit__(self, *exc) -> None:
-        if self._stream is not None:
-            try:
-                self.path.unlink()  # while still holding the lock: no one else can hold this file now
-            except FileNotFoundError:
-                pass
-            fcntl.flock(self._stream, fcntl.LOCK_UN)
-            self._stream.close()
-            self._stream = None
+
+def check_target(target: Path, kind: str = "run", inputs: list[Path] | tuple = (), contents: bool = True) -> None:
+    """Refuse (InputError) a target that cannot become a results folder of ``kind`` ('run': replaced whole at the
+    end; 'sweep': written in place), before anything runs: the root, a file, a system folder, a folder that cannot
+    be written, a mount point, the working directory or a folder that holds it, a folder that holds one of
+    ``inputs`` (the files the command reads), and (``contents``) a folder that holds anything but results of this
+    program."""
+    target = resolved(target)
+    if target == Path(target.anchor):
+        raise InputError(f"{target}: the root folder cannot hold results (choose another --out)")
+    if str(target).startswith(("/proc/", "/sys/", "/dev/")):
+        raise InputError(f"{target}: results cannot go under /{target.parts[1]} (a system folder)")
+    if target.exists() and not target.is_dir():
+        raise InputError(f"{target}: exists and is not a folder (choose another --out)")
+    cwd = resolved(Path.cwd())
+    if cwd == target or target in cwd.parents:
+        raise InputError(f"{target}: holds the working directory {cwd}; results replace their folder whole, so "
+                         "choose a folder outside it (e.g. --out results/NAME)")  # fmt: skip
+    found = _inputs_inside(target, list(inputs))
+    if found is not None:
+        raise InputError(f"{target}: holds {found}, an input of this command; results replace their folder whole, "
+                         "so keep inputs outside it or choose another --out")  # fmt: skip
+    if target.is_dir():
+        if contents:
+            _check_contents(target, kind)
+        if is_mount_point(target):
+            raise InputError(f"{target}: is a mount point (a filesystem or a bind mount of its own), which no rename can replace; write "
+                             f"into a folder inside it instead (e.g. --out {target / 'results'})")  # fmt: skip
+    parent = target.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(f"{target}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"{target}: cannot write in {parent} (permission denied or a read-only file system)")
+
+
+def _check_contents(target: Path, kind: str) -> None:
+    found = manifest.read(target)
+    if found is None:
+        if any(target.iterdir()):
+            raise InputError(f"{target}: exists, is not empty and holds no results of phri-cosim (no "
+                             f"{manifest.MARKERS[kind]}); results replace their folder whole, so choose a new or "
+                             "empty folder")  # fmt: skip
+        return
+    if found.kind != kind:
+        held_by, wanted = ("a sweep", "a run") if found.kind == "sweep" else ("a run", "a sweep")
+        raise InputError(f"{target}: holds {held_by}'s results ({manifest.MARKERS[found.kind]}), which {wanted} "
+                         f"never replaces or writes into; choose another --out")  # fmt: skip
+    if kind == "run":
+        strangers = manifest.foreign(target, found)
+        if strangers:
+            more = f" (and {len(strangers) - 1} more)" if len(strangers) > 1 else ""
+            raise InputError(f"{target}: holds {strangers[0]}{more}, which phri-cosim did not write there; results "
+                             "replace their folder whole, so move it out or choose another --out")  # fmt: skip
+
+
+def check_tree(target: Path, owner: Path | None = None) -> None:
+    """Refuse a target that lies in a folder a live command writes (its results or its staging folder), or that
+    holds a live command's target (its lock file): called with the target's own lock held, so that of two commands
+    that start at once on nested targets, at least one sees the other. ``owner``: an ancestor whose lock the caller
+    holds on its behalf (a sweep, for its variants)."""
+    target = resolved(target)
+    owner = resolved(owner) if owner is not None else None
+    for folder in target.parents:
+        if folder == folder.parent:
+            break
+        side = _SIDE_FOLDER.fullmatch(folder.name)
+        if side:
+            raise InputError(f"{target}: lies in {folder}, a folder where phri-cosim stages the results of "
+                             f"{folder.parent / side['target']}; choose another --out")  # fmt: skip
+        if folder == owner:
+            continue
+        holder = held(lock_path(folder))
+        if holder is not None:
+            raise InputError(f"{target}: lies in {folder}, the results folder of a command that writes it now "
+                             f"({holder}); wait for it to end or choose another --out")  # fmt: skip
+    if not target.is_dir():
+        return
+    # a folder of results (or an empty one) is walked whole; any other is refused by its contents anyway, and only
+    # its top level is looked at, for a better message than that (a live run's target staged there)
+    walk = os.walk(target) if manifest.read(target) is not None else [(str(target), [], os.listdir(target))]
+    for root, folders, files in walk:
+        for name in files:
+            if name.startswith(".") and name.endswith(".lock"):
+                holder = held(Path(root) / name)
+                if holder is not None:
+                    inner = Path(root) / name[1:-len(".lock")]
+                    raise InputError(f"{target}: holds {inner}, the results folder of a command that writes it now "
+                                     f"({holder}); wait for it to end or choose another --out")  # fmt: skip
+
+
+def _missing_folders(folder: Path) -> list[Path]:
+    """``folder`` and those of its parents that do not exist yet, deepest first."""
+    missing = []
+    while not folder.exists() and folder != folder.parent:
+        missing.append(folder)
+        folder = folder.parent
+    return missing
+
+
+def _remove_empty(folders: list[Path]) -> None:
+    """Remove the folders a refused command made on its way (deepest first), if they are still empty."""
+    for folder in folders:
+        try:
+            folder.rmdir()
+        except OSError:
+            return
+
+
+def _side_folders(target: Path, kind: str) -> list[Path]:
+    return sorted(p for p in target.parent.glob(f".{glob_escape(target.name)}.{kind}-*")
+                  if _SIDE_FOLDER.fullmatch(p.name) and p.is_dir() and not p.is_symlink())  # fmt: skip
+
+
+def glob_escape(name: str) -> str:
+    return re.sub(r"([*?\[])", r"[\1]", name)
+
+
+def recover(target: Path) -> str | None:
+    """Under the target's lock: put back results a two-rename swap left aside (``.old-*``) when the target is
+    missing, and remove the staging and old folders of commands that are gone. What was put back, or None."""
+    restored = None
+    olds = _side_folders(target, "old")
+    if olds and not target.exists():
+        complete = [p for p in olds if manifest.complete(p)] or olds
+        newest = max(complete, key=lambda p: p.stat().st_mtime_ns)
+        os.rename(newest, target)
+        manifest.sync_folder(target.parent)
+        restored = f"put back the results a stopped command had moved aside ({newest.name})"
+    for folder in _side_folders(target, "old") + _side_folders(target, "staging"):
+        if folder.name != f".{target.name}.staging-{os.getpid()}":
+            shutil.rmtree(folder, ignore_errors=True)
+    return restored
+
+
+class SubFolder:
+    """A folder inside an open :class:`OutputFolder` that a nested pipeline writes into (an export's training):
+    part of the outer folder's results, swapped in with them; it has no lock or staging folder of its own."""
+
+    def __init__(self, outer: OutputFolder | SubFolder, name: str) -> None:
+        self.outer, self.name = outer, name
+        self.target = outer.target / name
+        self.staging = outer.path(name)
+        self.staging.mkdir(parents=True, exist_ok=True)
+
+    def path(self, name: str | Path) -> Path:
+        return self.outer.path(Path(self.name) / name)
+
+    def final(self, path: Path | str) -> str:
+        return self.outer.final(path)
+
+    def sub(self, name: str) -> SubFolder:
+        return SubFolder(self, name)
+
+    def commit(self) -> Path:
+        return self.target  # the outer folder's commit swaps it in
 
 
 class OutputFolder:
-    """``with OutputFolder(target) as out: ... out.path("metrics.json") ... out.commit()``."""
+    """``with OutputFolder(target) as out: ... out.path("metrics.json") ... out.commit()``.
 
-    def __init__(self, target: Path) -> None:
+    ``inputs``: the files the command reads (refused inside the target); ``owner``: an ancestor whose lock the
+    caller holds for this folder (a sweep, for its variants); ``about``: what the marker records of the command."""
+
+    def __init__(self, target: Path, inputs: list[Path] | tuple = (), owner: Path | None = None,
+                 about: dict | None = None) -> None:  # fmt: skip
         self.target = resolved(target)
+        self.inputs = list(inputs)
+        self.owner = owner
+        self.about = dict(about or {})
         self.staging: Path | None = None
         self._staged: Path | None = None  # the staging folder, remembered after it is swapped in
         self._lock = FolderLock(self.target)
         self.committed = False
-
-    # -- before anything is written ---------------------------------------------------------------------------
+        self._keep_staging = False
 
     @staticmethod
-    def check(target: Path) -> None:
-        """Refuse (InputError) a target that cannot become a results folder, before anything runs: a file, a system
-        folder, a folder that cannot be written, and a folder that holds anything but results of this program
-        (the swap would replace it whole: ``--out ~`` must not cost a home directory)."""
-        target = resolved(target)
-        if target == Path(target.anchor):
-            raise InputError(f"{target}: the root folder cannot hold results (choose another --out)")
-        if target.exists() and not target.is_dir():
-            raise InputError(f"{target}: exists and is not a folder (choose another --out)")
-        if target.is_dir() and not (target / MARKER).is_file() and any(target.iterdir()):
-            raise InputError(f"{target}: exists, is not empty and holds no results of phri-cosim (no {MARKER}); "
-                             "results replace their folder whole, so choose a new or empty folder")  # fmt: skip
-        parent = target.parent
-        while not parent.exists():
-            parent = parent.parent
-        if str(target).startswith(("/proc/", "/sys/", "/dev/")):
-            raise InputError(f"{target}: results cannot go under /{target.parts[1]} (a system folder)")
-        if not parent.is_dir():
-            raise InputError(f"{target}: {parent} is not a folder")
-        if not os.access(parent, os.W_OK | os.X_OK):
-            raise InputError(f"{target}: cannot write in {parent} (permission denied or a read-only file system)")
+    def check(target: Path, inputs: list[Path] | tuple = ()) -> None:
+        """Refuse (InputError) a target that cannot become a results folder, before anything runs
+        (:func:`check_target`, and :func:`check_tree` before the contents are judged)."""
+        check_target(target, "run", inputs, contents=False)
+        check_tree(target)
+        check_target(target, "run", inputs)
 
-    def __enter__(self) -> "OutputFolder":
-        self.check(self.target)
+    def __enter__(self) -> OutputFolder:
+        # a live command's folder inside is said as such, before the contents are judged
+        check_target(self.target, "run", self.inputs, contents=False)
+        check_tree(self.target, self.owner)  # before anything is made; again once the lock is held
+        check_target(self.target, "run", self.inputs)
         parent = self.target.parent
+        made = _missing_folders(parent)
         try:
             self._lock.__enter__()
-            self._remove_stale(parent)
+        except OSError as error:
+            _remove_empty(made)
+            raise InputError(f"{self.target}: cannot take its lock ({error.strerror or error})") from None
+        except BaseException:
+            _remove_empty(made)
+            raise
+        try:
+            check_tree(self.target, self.owner)
+            restored = recover(self.target)
+            if restored:
+                print(f"note: {self.target}: {restored}", file=sys.stderr)
+                check_target(self.target, "run", self.inputs)
             self.staging = self._staged = parent / f".{self.target.name}.staging-{os.getpid()}"
             shutil.rmtree(self.staging, ignore_errors=True)
             self.staging.mkdir()
-            (self.staging / MARKER).write_text("results of phri-cosim; this folder may be replaced by a rerun\n")
         except OSError as error:
             self._lock.__exit__()
+            _remove_empty(made)
             raise InputError(f"{self.target}: cannot prepare the results folder ({error.strerror or error})") from None
+        except BaseException:
+            self._lock.__exit__()
+            _remove_empty(made)
+            raise
         return self
-
-    def _remove_stale(self, parent: Path) -> None:
-        """Staging folders of commands that died (SIGKILL) before swapping theirs in."""
-        for folder in parent.glob(f".{self.target.name}.staging-*"):
-            pid = folder.name.rsplit("-", 1)[-1]
-            if pid.isdigit() and not _alive(int(pid)):
-                shutil.rmtree(folder, ignore_errors=True)
 
     # -- writing ------------------------------------------------------------------------------------------------
 
@@ -151,38 +290,106 @@ class OutputFolder:
         text, staging = str(path), str(self._staged)
         return str(self.target) + text[len(staging):] if self._staged and text.startswith(staging + "/") else text
 
+    def sub(self, name: str) -> SubFolder:
+        return SubFolder(self, name)
+
     def commit(self) -> Path:
-        """Swap the staging folder in as the target (the previous results go, whole)."""
-        self.check(self.target)  # checked again at the last moment: only results (or nothing) are replaced
+        """Put the staging folder on disk with its marker, and swap it in as the target (the previous results go,
+        whole); :class:`CommitError` says where everything is if the swap fails."""
         staging, target = self.staging, self.target
-        if target.exists():
-            if not _exchange(staging, target):
-                old = target.with_name(f".{target.name}.old-{os.getpid()}")
-                os.replace(target, old)
-                os.replace(staging, target)
-                staging = old
-            shutil.rmtree(staging, ignore_errors=True)
-        else:
-            os.replace(staging, target)
+        try:
+            check_target(target, "run", self.inputs)  # again at the last moment: only results (or nothing) go
+        except InputError as problem:  # the target changed during the run: it stays, the new results go beside it
+            kept = target.with_name(f"{target.name}.kept-{os.getpid()}")
+            manifest.write(staging, "run", self.about)
+            os.rename(staging, kept)
+            manifest.sync_folder(target.parent)
+            self.staging = None
+            raise CommitError(f"{problem}; the new results were kept in {kept} instead") from None
+        manifest.write(staging, "run", self.about)
+        parent = target.parent
+        try:
+            if not target.exists():
+                os.rename(staging, target)
+                manifest.sync_folder(parent)
+            elif _exchange(staging, target):
+                manifest.sync_folder(parent)
+                shutil.rmtree(staging, ignore_errors=True)  # the previous results, now under the staging name
+            else:
+                self._swap_by_renames(staging, target)
+        except OSError as error:
+            raise CommitError(f"{target}: the new results could not be moved in ({error.strerror or error}); "
+                              "the previous results are as they were") from None  # fmt: skip
         self.committed = True
         self.staging = None
         return target
 
+    def _swap_by_renames(self, staging: Path, target: Path) -> None:
+        """The swap without an exchange: at every instant the old or the new folder is at the target's name, or
+        the old one is at ``.<name>.old-<pid>``, where the next command on the target finds and restores it."""
+        parent = target.parent
+        old = parent / f".{target.name}.old-{os.getpid()}"
+        os.rename(target, old)
+        manifest.sync_folder(parent)
+        try:
+            os.rename(staging, target)
+        except OSError as error:
+            self._keep_staging = True  # the new results, whole: said where they are
+            try:
+                os.rename(old, target)
+                manifest.sync_folder(parent)
+            except OSError:
+                raise CommitError(f"{target}: the new results could not be moved in ({error.strerror}); they are in "
+                                  f"{staging}, and the previous ones in {old}, which the next run on {target} puts "
+                                  "back") from None  # fmt: skip
+            raise CommitError(f"{target}: the new results could not be moved in ({error.strerror}); the previous "
+                              f"results are back in place, the new ones in {staging} (removed by the next run "
+                              "there)") from None  # fmt: skip
+        manifest.sync_folder(parent)
+        shutil.rmtree(old, ignore_errors=True)
+
     def __exit__(self, *exc) -> None:
-        if self.staging is not None:
-            shutil.rmtree(self.staging, ignore_errors=True)  # not committed: the target stays as it was
+        try:
+            if self.staging is not None and not self._keep_staging:
+                shutil.rmtree(self.staging, ignore_errors=True)  # not committed: the target stays as it was
             self.staging = None
+        finally:
+            self._lock.__exit__()
+
+
+class SweepFolder:
+    """The lock and the checks of a sweep's folder, which the sweep writes in place (it resumes): each variant
+    through an :class:`OutputFolder` of its own, the sweep's table and plots by atomic renames."""
+
+    def __init__(self, target: Path, inputs: list[Path] | tuple = ()) -> None:
+        self.target = resolved(target)
+        self.inputs = list(inputs)
+        self._lock = FolderLock(self.target)
+
+    def __enter__(self) -> SweepFolder:
+        check_target(self.target, "sweep", self.inputs, contents=False)
+        check_tree(self.target)
+        check_target(self.target, "sweep", self.inputs)
+        made = _missing_folders(self.target.parent)
+        try:
+            self._lock.__enter__()
+        except OSError as error:
+            _remove_empty(made)
+            raise InputError(f"{self.target}: cannot take its lock ({error.strerror or error})") from None
+        except BaseException:
+            _remove_empty(made)
+            raise
+        try:
+            check_tree(self.target)
+            check_target(self.target, "sweep", self.inputs)
+        except BaseException:
+            self._lock.__exit__()
+            _remove_empty(made)
+            raise
+        return self
+
+    def __exit__(self, *exc) -> None:
         self._lock.__exit__()
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def _exchange(a: Path, b: Path) -> bool:

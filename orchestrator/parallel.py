@@ -15,23 +15,25 @@ from __future__ import annotations
 import multiprocessing
 import multiprocessing.connection
 import os
-import signal
 import threading
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Callable
 
 from .master import Master, RunFault, RunResult, System
+from .signals import blocked, ignore_in_worker
 
 _STOP = None  # the worker's copy of the parent's stop event
+_FAILED = None  # set with _STOP by the worker whose run failed: its siblings stop for that reason
 _DONE = None  # the parent's shared array of steps done, one slot per run
+#: why a run stopped when another run of its batch failed
+SIBLING_FAILED = "stopped: another run of the phase failed"
 
 
-def _start_worker(stop, done) -> None:
-    global _STOP, _DONE
-    _STOP, _DONE = stop, done
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+def _start_worker(stop, failed, done) -> None:
+    global _STOP, _FAILED, _DONE
+    _STOP, _FAILED, _DONE = stop, failed, done
+    ignore_in_worker()
     threading.Thread(target=_exit_with_parent, name="parent-watch", daemon=True).start()
 
 
@@ -58,7 +60,22 @@ def _run(system: System, slot: int, csv: Path | None) -> RunResult:
     def report(n: int) -> None:
         _DONE[slot] = n
 
-    return _run_and_write(Master(system), csv, report, lambda: "stopped" if _STOP.is_set() else None)
+    def should_stop() -> str | None:
+        if not _STOP.is_set():
+            return None
+        return SIBLING_FAILED if _FAILED.is_set() else "stopped"
+
+    result = _run_and_write(Master(system), csv, report, should_stop)
+    if failed_by_itself(result):  # its siblings stop now, not at their stop time
+        _FAILED.set()
+        _STOP.set()
+    return result
+
+
+def failed_by_itself(result: RunResult) -> bool:
+    """A run that ended in a fault of its own, not one that was asked to stop."""
+    return not result.complete and result.fault is not None and (
+        result.fault.instance is not None or not result.fault.cause.startswith("stopped"))  # fmt: skip
 
 
 def default_workers() -> int:
@@ -76,12 +93,13 @@ class WorkerPool:
         self._pool: ProcessPoolExecutor | None = None
         self._context = multiprocessing.get_context("spawn")
         self.stop = self._context.Event()
+        self.failed = self._context.Event()
         self.done = self._context.Array("q", max(slots, 1), lock=False)  # steps done per run, written by workers
 
     def executor(self) -> ProcessPoolExecutor:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context,
-                                             initializer=_start_worker, initargs=(self.stop, self.done))  # fmt: skip
+                                             initializer=_start_worker, initargs=(self.stop, self.failed, self.done))  # fmt: skip
         return self._pool
 
     def close(self) -> None:
@@ -98,13 +116,16 @@ class WorkerPool:
         self.used += len(systems)
         slots = list(range(first, first + len(systems)))
         executor = self.executor()
-        futures = [executor.submit(_run, system, slot, csv) for slot, system, csv in zip(slots, systems, csv_files)]
+        with blocked():  # the workers start with the signals blocked, and ignore them once they run
+            futures = [executor.submit(_run, system, slot, csv) for slot, system, csv in zip(slots, systems, csv_files)]
         pending = set(futures)
         reason = None
         while pending:
             finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
             for future in finished:
                 self.done[slots[futures.index(future)]] = future.result().steps
+                if failed_by_itself(future.result()):
+                    self.stop.set()
             if progress is not None:
                 progress(sum(self.done[slot] for slot in slots))
             if reason is None and should_stop is not None:
@@ -153,16 +174,60 @@ def run_all(systems: list[System], masters: list[Master], workers: "int | Worker
             pool.close()
 
 
-def _run_task(system: System, csv: Path | None) -> tuple[RunResult, float, float]:
+class ClusterStop:
+    """``should_stop`` of a run in a dask task: asks the cluster's events ``sweep`` (the sweep was told to stop) and
+    ``batch`` (another run of the batch failed), at most every ``every`` seconds (each question is a round trip to
+    the scheduler; the master asks after every step)."""
+
+    def __init__(self, sweep: str | None, batch: str | None = None, every: float = 0.2) -> None:
+        self.names = {name: reason for name, reason in ((batch, SIBLING_FAILED), (sweep, "stopped with the sweep"))
+                      if name is not None}  # fmt: skip
+        self.every = every
+        self._events = None
+        self._next = 0.0
+        self.reason: str | None = None
+
+    def __call__(self) -> str | None:
+        import time
+
+        if self.reason is not None or not self.names:
+            return self.reason
+        now = time.monotonic()
+        if now < self._next:
+            return None
+        self._next = now + self.every
+        return self.ask()
+
+    def ask(self) -> str | None:
+        """The events asked now, whenever they were last asked."""
+        if self.reason is not None or not self.names:
+            return self.reason
+        if self._events is None:
+            from dask.distributed import Event
+
+            self._events = [(Event(name), reason) for name, reason in self.names.items()]
+        for event, reason in self._events:
+            if event.is_set():
+                self.reason = reason
+                break
+        return self.reason
+
+
+def _run_task(system: System, csv: Path | None, sweep_stop: str | None = None, batch_stop: str | None = None
+              ) -> tuple[RunResult, float, float]:  # fmt: skip
     """One run as a task of a dask cluster (:class:`ClusterPool`): the result, and the task's own wall and CPU
-    seconds (its thread's)."""
+    seconds (its thread's). A run that fails by itself sets ``batch_stop``, for its siblings to stop."""
     import time
 
     from .master import keep_extractions
 
     started, cpu_started = time.perf_counter(), time.thread_time()
     keep_extractions()  # the worker's FMU extractions, made once (the sweep prepares them ahead)
-    result = _run_and_write(Master(system), csv)
+    result = _run_and_write(Master(system), csv, None, ClusterStop(sweep_stop, batch_stop))
+    if batch_stop is not None and failed_by_itself(result):
+        from dask.distributed import Event
+
+        Event(batch_stop).set()
     return result, time.perf_counter() - started, time.thread_time() - cpu_started
 
 
@@ -175,7 +240,7 @@ class ClusterPool:
     them, and rejoins it after. Runs are asked for first (priority) so that a worker finishes the variants it has
     started before it starts more. Made inside a dask task only."""
 
-    def __init__(self) -> None:
+    def __init__(self, sweep_stop: str | None = None) -> None:
         from urllib.parse import urlparse
 
         from dask.distributed import get_client, get_worker
@@ -188,20 +253,24 @@ class ClusterPool:
         self.run_seconds = 0.0  # s the runs took in their own tasks, their CSV files included
         self.run_cpu = 0.0  # s of CPU the runs' tasks took
         self.tasks = 0
+        self.sweep_stop = sweep_stop  # the name of the sweep's stop event
 
     def run_batch(self, systems: list[System], progress: Callable[[int], None] | None,
                   should_stop: Callable[[], str | None] | None, csv_files: list[Path | None]) -> list[RunResult]:  # fmt: skip
         """The results in the order of ``systems`` (progress and stop are the sweep's: per variant, not per run)."""
         import time
+        import uuid
 
-        from dask.distributed import rejoin, secede
+        from dask.distributed import Event, rejoin, secede
         from dask.distributed import wait as wait_for_all
 
         started = time.perf_counter()
+        batch_stop = f"phri-cosim-batch-{uuid.uuid4().hex}"
         secede()  # first: the scheduler then sees this worker's slot free when it places the runs
         futures = []
         try:
-            futures = [self.client.submit(_run_task, system, csv, workers=[self.host], priority=1, pure=False)
+            futures = [self.client.submit(_run_task, system, csv, self.sweep_stop, batch_stop, workers=[self.host],
+                                          priority=1, pure=False)
                        for system, csv in zip(systems, csv_files)]  # fmt: skip
             self.tasks += len(futures)
             done = self.client.gather(futures)
@@ -210,6 +279,7 @@ class ClusterPool:
                 wait_for_all(futures)  # the others finish before the staging folder they write into is removed
             raise
         finally:
+            Event(batch_stop).clear()  # forgotten by the scheduler once cleared
             rejoin()
             self.waited += time.perf_counter() - started
         self.run_seconds += sum(seconds for _, seconds, _ in done)

@@ -20,8 +20,8 @@ from . import limits
 from .errors import InputError
 from .master import Master, RunFault, RunResult, SetupError, System
 from .names import resolved
-from .outputs import OutputFolder
-from .parallel import ClusterPool, WorkerPool, default_workers, run_all
+from .outputs import OutputFolder, SubFolder
+from .parallel import ClusterPool, WorkerPool, default_workers, failed_by_itself, run_all
 from .results import versions, write_csv, write_json
 from .scenario import FIGURES, FitPhase, Scenario, SimulatePhase, Signal
 
@@ -113,6 +113,26 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
     return planned
 
 
+def inputs(scenario: Scenario) -> list[Path]:
+    """Every file the scenario reads: its own and those it extends, the FMUs (and the interfaces they must match),
+    the network files and the intention tables its runs load. None of them may lie in its results folder."""
+    found: list[Path] = [scenario.path, *scenario.sources]
+    found += [ref.path for ref in scenario.fmus.values() if ref.path is not None]
+    found += [path for path in interface_files(scenario).values() if isinstance(path, Path)]
+    layers = [ref.parameters for ref in scenario.fmus.values()]
+    for phase in scenario.phases:
+        if isinstance(phase, SimulatePhase):
+            if phase.network_file is not None:
+                found.append(phase.network_file)
+            layers += [phase.parameters.get(i, {}) for i in phase.parameters]
+            layers += [run.parameters.get(i, {}) for run in phase.runs for i in run.parameters]
+    for values in layers:
+        for key in ("network_file", "trajectory_file"):
+            if isinstance(values.get(key), str) and values[key]:
+                found.append(Path(values[key]))
+    return [resolved(path) for path in dict.fromkeys(found)]
+
+
 def planned_networks(scenario: Scenario, out: Path) -> dict[str, tuple[Path, tuple]]:
     return {p.name: (resolved(Path(out) / f"{p.name}.npz"), p.estimator_inputs) for p in scenario.phases
             if isinstance(p, FitPhase)}  # fmt: skip
@@ -202,7 +222,7 @@ def run_file_stem(phase: str, run: str) -> str:
     return f"{phase}-{run}" if run else phase
 
 
-def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = None,
+def run(scenario: Scenario, out: Path | OutputFolder | SubFolder, progress: Callable[[int], None] | None = None,
         should_stop: Callable[[], str | None] | None = None, workers: int | None = None,
         verbose: Callable[[str], None] | None = None, figures: bool = True, pool: ClusterPool | None = None
         ) -> Outcome:  # fmt: skip
@@ -211,22 +231,34 @@ def run(scenario: Scenario, out: Path, progress: Callable[[int], None] | None = 
     when its data phases are done. Stop at the first fault, keeping what was recorded.
 
     Everything is checked before anything runs or is written; the results go to a staging folder beside ``out``
-    that replaces ``out`` at the end, whole (:class:`orchestrator.outputs.OutputFolder`). ``verbose`` (``-v``) gets
-    a line per phase as it ends, and the FMUs' log messages go to stderr. ``figures=False`` leaves out the PNG
-    figures (a sweep's variants: the sweep draws its own); ``pool``: where the runs go instead of ``workers``
-    processes (a sweep's variant: its cluster)."""
+    that replaces ``out`` at the end, whole (:class:`orchestrator.outputs.OutputFolder`). ``out`` may also be a
+    folder the caller has open (a sweep's variant, an export's training), which the caller commits. ``verbose``
+    (``-v``) gets a line per phase as it ends, and the FMUs' log messages go to stderr. ``figures=False`` leaves
+    out the PNG figures (a sweep's variants: the sweep draws its own); ``pool``: where the runs go instead of
+    ``workers`` processes (a sweep's variant: its cluster)."""
     workers = default_workers() if workers is None else workers
+    if isinstance(out, (OutputFolder, SubFolder)):
+        check(scenario, out.target)
+        return _run_into(scenario, out, progress, should_stop, workers, verbose, figures, pool)
+    files_read = inputs(scenario)
+    OutputFolder.check(out, files_read)  # the target first: the cheapest check, and the one that guards files
     check(scenario, out)
-    with OutputFolder(out) as folder:
-        if pool is not None:
-            outcome = _run_phases_in(scenario, folder, progress, should_stop, pool, verbose, figures)
-        else:
-            outcome = _run_phases(scenario, folder, progress, should_stop, workers, verbose, figures)
-        for phase in outcome.phases:  # the traces served the metrics and figures; the CSV files are the results
-            for result in phase.runs.values():
-                result.trace.remove()
-        shutil.rmtree(folder.path(TRACES), ignore_errors=True)
+    with OutputFolder(out, files_read, about={"command": "run", "scenario": str(scenario.path)}) as folder:
+        outcome = _run_into(scenario, folder, progress, should_stop, workers, verbose, figures, pool)
         folder.commit()
+    return outcome
+
+
+def _run_into(scenario: Scenario, folder: OutputFolder | SubFolder, progress, should_stop, workers: int,
+              verbose, figures: bool, pool: ClusterPool | None) -> Outcome:  # fmt: skip
+    if pool is not None:
+        outcome = _run_phases_in(scenario, folder, progress, should_stop, pool, verbose, figures)
+    else:
+        outcome = _run_phases(scenario, folder, progress, should_stop, workers, verbose, figures)
+    for phase in outcome.phases:  # the traces served the metrics and figures; the CSV files are the results
+        for result in phase.runs.values():
+            result.trace.remove()
+    shutil.rmtree(folder.path(TRACES), ignore_errors=True)
     return outcome
 
 
@@ -275,8 +307,10 @@ def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[
                 outcomes[phase.name].files.append(csv)
                 outcomes[phase.name].files.append(write_json(folder.path(f"{stem}.meta.json"), _metadata(
                     scenario, phase, run_name, system, master, result, folder)))  # fmt: skip
-                if not result.complete and fault is None:
-                    fault = result.fault
+            # the run's fault that ended the batch, not the stops it caused in its siblings
+            faults = [r.fault for r in results if failed_by_itself(r)] or [r.fault for r in results if not r.complete]
+            if faults and fault is None:
+                fault = faults[0]
             if verbose is not None:
                 for phase in ready:
                     runs = outcomes[phase.name].runs.values()
@@ -288,9 +322,14 @@ def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[
             continue
         phase = next(p for p in remaining if isinstance(p, FitPhase) and set(p.data) <= done)
         outcome = outcomes[phase.name]
+        fault = _stopped(should_stop, scenario, phase, "before")
+        if fault is not None:
+            break
         fit_started = time.perf_counter()
-        outcome.network, outcome.fit = fit(phase, outcomes, folder.path(f"{phase.name}.npz"), scenario)
+        outcome.network, outcome.fit = fit(phase, outcomes, folder.path(f"{phase.name}.npz"), scenario,
+                                           None if should_stop is None else (lambda: should_stop() is not None))
         outcome.files += [outcome.network, write_json(folder.path(f"{phase.name}.json"), outcome.fit)]
+        fault = _stopped(should_stop, scenario, phase, "during")  # the fit is kept, the results marked incomplete
         if verbose is not None:
             verbose(f"phase {phase.name}: {fit_summary(outcome.fit)}, {outcome.fit['samples']:,} samples, "
                     f"{time.perf_counter() - fit_started:.1f} s")
@@ -311,6 +350,16 @@ def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[
         phase_outcome.files = [Path(folder.final(f)) for f in phase_outcome.files]
         phase_outcome.network = Path(folder.final(phase_outcome.network)) if phase_outcome.network else None
     return Outcome(target, complete, ran, metrics, fault, [Path(folder.final(f)) for f in figures])
+
+
+def _stopped(should_stop: Callable[[], str | None] | None, scenario: Scenario, phase: FitPhase, when: str
+             ) -> RunFault | None:  # fmt: skip
+    """The fault of a stop asked for before or during a fit (a signal): the runs do not see it there."""
+    reason = should_stop() if should_stop is not None else None
+    if not reason:
+        return None
+    return RunFault(None, max(scenario.stop_of(p) for p in scenario.phases if p.name in phase.data),
+                    f"{reason} {when} the fit phase '{phase.name}'")
 
 
 def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: System, master: Master,
@@ -350,10 +399,10 @@ def _column(results: dict[str, RunResult], signal: Signal) -> dict[str, np.ndarr
     return {name: result.column(str(signal)) for name, result in results.items()}
 
 
-def fit(phase: FitPhase, outcomes: dict[str, PhaseOutcome], path: Path, scenario: Scenario
-        ) -> tuple[Path, dict[str, Any]]:  # fmt: skip
+def fit(phase: FitPhase, outcomes: dict[str, PhaseOutcome], path: Path, scenario: Scenario,
+        should_stop: Callable[[], bool] | None = None) -> tuple[Path, dict[str, Any]]:  # fmt: skip
     """Train the network (or identify the limb model) on the records of the data phases and save it; report what
-    the training reached."""
+    the training reached (gradient epochs end early when ``should_stop`` says so)."""
     columns: dict[str, list[np.ndarray]] = {key: [] for key, _ in phase.signals}
     runs = []
     for data_phase in phase.data:
@@ -375,7 +424,7 @@ def fit(phase: FitPhase, outcomes: dict[str, PhaseOutcome], path: Path, scenario
     if phase.method == "least_squares":
         network = rbf_training.fit_least_squares(network, Z, y, phase.ridge)
     else:
-        network = rbf_training.train_gradient(network, Z, y, phase.epochs, phase.target_mse)
+        network = rbf_training.train_gradient(network, Z, y, phase.epochs, phase.target_mse, should_stop)
     network.save(path)
     report = network.report
     return path, {

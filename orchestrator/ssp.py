@@ -19,7 +19,7 @@ from xml.etree import ElementTree as ET
 from .errors import InputError, quote
 from .master import Master, System, read_fmu
 from .names import inside, name_problem
-from .outputs import OutputFolder
+from .outputs import OutputFolder, SubFolder
 from .scenario import Connection, FitPhase, Scenario, ScenarioError, Signal, SimulatePhase
 
 NS = {
@@ -266,61 +266,73 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbo
     ``out/training/``. Everything is written through a staging folder that replaces ``out`` at the end; a fault in
     the training or the reference runs raises :class:`RunFault` and leaves ``out`` as it was.
     """
+    from . import pipeline
+
+    phase = predicting_phase(scenario)
+    if isinstance(out, (OutputFolder, SubFolder)):  # a folder the caller has open (the bench's)
+        pipeline.check(scenario, out.target)
+        _export_into(scenario, phase, out, progress, should_stop, verbose)
+        return out.target / "system.ssp", out.target / "reference.csv"
+    pipeline.check(scenario, Path(out))
+    about = {"command": "export-ssp", "scenario": str(scenario.path)}
+    with OutputFolder(out, pipeline.inputs(scenario), about=about) as folder:
+        _export_into(scenario, phase, folder, progress, should_stop, verbose)
+        folder.commit()
+    return folder.target / "system.ssp", folder.target / "reference.csv"
+
+
+def _export_into(scenario: Scenario, phase: SimulatePhase, folder: OutputFolder | SubFolder, progress,
+                 should_stop, verbose) -> None:  # fmt: skip
     from fmus.build import bake_network
 
     from . import pipeline
     from .master import RunFault
     from .results import write_csv
 
-    phase = predicting_phase(scenario)
-    pipeline.check(scenario, Path(out))
-    with OutputFolder(out) as folder:
-        files = pipeline.fmu_files(scenario)
-        network = phase.network_file
-        if phase.network_from is not None:
-            network = _train_for(scenario, phase.network_from, folder.path("training"), progress, should_stop, verbose)
-        parameters = pipeline.run_parameters(scenario, phase, phase.runs[0].parameters, None)
-        if network is not None:
-            estimator = phase.network_instance
-            baked = folder.path(f"fmus/{Path(files[estimator]).stem}-trained.fmu")
-            files = {**files, estimator: bake_network(files[estimator], network, baked)}
-            parameters = {k: dict(v) for k, v in parameters.items()}
-            parameters.get(estimator, {}).pop("network_file", None)  # the baked FMU uses its own network
-        stop = scenario.stop_of(phase)
-        master = Master(System(fmus=files, connections=scenario.connections, parameters=parameters,
-                               step=scenario.step, start=scenario.start, stop=stop))  # fmt: skip
-        ssp_path = write_ssp(folder.path("system.ssp"), scenario.name, files, master.start_values(),
-                             scenario.connections, scenario.start, stop, scenario.step)  # fmt: skip
-        package = read_ssp(ssp_path)
-        trained = progress.done if progress is not None and hasattr(progress, "done") else 0
-        steps = Master(package.system()).steps if progress is not None else 0
-        try:
-            masters = [Master(package.system("jacobi", scenario.record, after, verbose is not None))
-                       for after in (False, True)]  # fmt: skip
-            results = [master.run(None if progress is None else (lambda n, o=trained + k * steps: progress(o + n)),
-                                  should_stop) for k, master in enumerate(masters)]  # fmt: skip
-        finally:
-            package.cleanup()
-        for result in results:
-            if not result.complete:
-                raise RunFault(result.fault.instance, result.fault.time, f"the reference run of the package failed: "
-                                                                         f"{result.fault.cause}")  # fmt: skip
-        write_csv(folder.path("reference.csv"), results[0])
-        write_csv(folder.path("reference_after_inputs.csv"), results[1])
-        from .pipeline import column_units
-        from .results import write_json
+    files = pipeline.fmu_files(scenario)
+    network = phase.network_file
+    if phase.network_from is not None:
+        network = _train_for(scenario, phase.network_from, folder.sub("training"), progress, should_stop, verbose)
+    parameters = pipeline.run_parameters(scenario, phase, phase.runs[0].parameters, None)
+    if network is not None:
+        estimator = phase.network_instance
+        baked = folder.path(f"fmus/{Path(files[estimator]).stem}-trained.fmu")
+        files = {**files, estimator: bake_network(files[estimator], network, baked)}
+        parameters = {k: dict(v) for k, v in parameters.items()}
+        parameters.get(estimator, {}).pop("network_file", None)  # the baked FMU uses its own network
+    stop = scenario.stop_of(phase)
+    master = Master(System(fmus=files, connections=scenario.connections, parameters=parameters,
+                           step=scenario.step, start=scenario.start, stop=stop))  # fmt: skip
+    ssp_path = write_ssp(folder.path("system.ssp"), scenario.name, files, master.start_values(),
+                         scenario.connections, scenario.start, stop, scenario.step)  # fmt: skip
+    package = read_ssp(ssp_path)
+    trained = progress.done if progress is not None and hasattr(progress, "done") else 0
+    steps = Master(package.system()).steps if progress is not None else 0
+    try:
+        masters = [Master(package.system("jacobi", scenario.record, after, verbose is not None))
+                   for after in (False, True)]  # fmt: skip
+        results = [master.run(None if progress is None else (lambda n, o=trained + k * steps: progress(o + n)),
+                              should_stop) for k, master in enumerate(masters)]  # fmt: skip
+    finally:
+        package.cleanup()
+    for result in results:
+        if not result.complete:
+            raise RunFault(result.fault.instance, result.fault.time, f"the reference run of the package failed: "
+                                                                     f"{result.fault.cause}")  # fmt: skip
+    write_csv(folder.path("reference.csv"), results[0])
+    write_csv(folder.path("reference_after_inputs.csv"), results[1])
+    from .pipeline import column_units
+    from .results import write_json
 
-        reference_master = masters[0]
-        write_json(folder.path("reference.meta.json"), {
-            "package": "system.ssp", "traces": ["reference.csv", "reference_after_inputs.csv"],
-            "sampled": {"reference.csv": "after each step, before the new inputs are set (as libcosim)",
-                        "reference_after_inputs.csv": "after the new inputs are set (as Ecos)"},
-            "units": column_units(reference_master, results[0].names)})  # fmt: skip
-        folder.commit()
-    return folder.target / "system.ssp", folder.target / "reference.csv"
+    reference_master = masters[0]
+    write_json(folder.path("reference.meta.json"), {
+        "package": "system.ssp", "traces": ["reference.csv", "reference_after_inputs.csv"],
+        "sampled": {"reference.csv": "after each step, before the new inputs are set (as libcosim)",
+                    "reference_after_inputs.csv": "after the new inputs are set (as Ecos)"},
+        "units": column_units(reference_master, results[0].names)})  # fmt: skip
 
 
-def _train_for(scenario: Scenario, fit_name: str, out: Path, progress, should_stop, verbose=None) -> Path:
+def _train_for(scenario: Scenario, fit_name: str, out: SubFolder, progress, should_stop, verbose=None) -> Path:
     """Run the simulate phases the fit needs, and the fit, as a scenario of their own."""
     from dataclasses import replace
 
@@ -335,7 +347,7 @@ def _train_for(scenario: Scenario, fit_name: str, out: Path, progress, should_st
     if not outcome.complete:
         fault = outcome.fault
         raise RunFault(fault.instance, fault.time, f"the training for the export failed: {fault.cause}")
-    return out / f"{fit_name}.npz"
+    return out.staging / f"{fit_name}.npz"
 
 
 def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tuple[Signal, ...] | None = None,
@@ -351,20 +363,20 @@ def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tup
                            for v in read_fmu(file, name).modelVariables if v.causality == "output" and v.type == "Real")
         system = package.system(algorithm, record, echo_log=verbose)
         master = Master(system)
-        OutputFolder.check(out)
-        if progress is not None and hasattr(progress, "start"):
-            progress.start(master.steps)
-        result = master.run(progress, should_stop)
+        about = {"command": "run-ssp", "ssp": str(path)}
+        with OutputFolder(out, [Path(path)], about=about) as folder:  # locked before the run: its results go there
+            if progress is not None and hasattr(progress, "start"):
+                progress.start(master.steps)
+            result = master.run(progress, should_stop)
+            csv = write_csv(folder.path(f"{package.name}.csv"), result)
+            from .pipeline import column_units
+
+            write_json(folder.path(f"{package.name}.meta.json"), {
+                "ssp": str(path), "algorithm": algorithm, "start": system.start, "stop": system.stop,
+                "step": system.step, "steps": result.steps, "complete": result.complete,
+                "fault": None if result.fault is None else str(result.fault), "parameters": system.parameters,
+                "units": column_units(master, result.names), "versions": versions()})  # fmt: skip
+            folder.commit()
     finally:
         package.cleanup()
-    with OutputFolder(out) as folder:
-        csv = write_csv(folder.path(f"{package.name}.csv"), result)
-        from .pipeline import column_units
-
-        write_json(folder.path(f"{package.name}.meta.json"), {
-            "ssp": str(path), "algorithm": algorithm, "start": system.start, "stop": system.stop, "step": system.step,
-            "complete": result.complete, "fault": None if result.fault is None else str(result.fault),
-            "parameters": system.parameters, "units": column_units(master, result.names),
-            "versions": versions()})  # fmt: skip
-        folder.commit()
     return Path(folder.final(csv)), result.complete, None if result.fault is None else str(result.fault)

@@ -265,7 +265,7 @@ def test_a_signal_stops_the_run_and_keeps_what_was_recorded(tmp_path, signal_num
     process.send_signal(signal_number)
     stdout, stderr = process.communicate(timeout=120)
     name = signals.Signals(signal_number).name
-    assert process.returncode == 1, stderr
+    assert process.returncode == 128 + signal_number, stderr  # the shell's convention for a death by signal
     assert f"stopped by {name}" in stderr and "Traceback" not in stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["complete"] is False
@@ -273,6 +273,8 @@ def test_a_signal_stops_the_run_and_keeps_what_was_recorded(tmp_path, signal_num
     assert meta["complete"] is False and f"stopped by {name}" in meta["fault"]
     names, values = read_csv(out / "train-a.csv")
     assert 0.0 < values[-1, 0] < 60.0 and np.all(np.isfinite(values))
+    # the steps taken (the last recorded row is among them), not those planned
+    assert values[-1, 0] - 1e-9 <= meta["steps"] * meta["step"] < 60.0
     assert not list(out.glob("*.tmp"))
 
 

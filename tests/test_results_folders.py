@@ -121,7 +121,7 @@ def test_a_signal_during_a_rerun_leaves_only_the_new_runs_files(first_run, tmp_p
     process = _start_and_wait(_long(tmp_path), out)
     process.send_signal(number)
     _, stderr = process.communicate(timeout=300)
-    assert process.returncode == 1, stderr
+    assert process.returncode == 128 + number, stderr  # as a shell reports a process the signal ended
     after = _snapshot(out)
     metrics = json.loads(after["metrics.json"])
     assert metrics["complete"] is False and metrics["scenario"] == "long"
@@ -202,8 +202,9 @@ def test_a_folder_that_holds_anything_else_is_never_replaced(command, tmp_path):
     args = [str(package) if a == "PACKAGE" else a for a in command]
     done = _run(*args, "--out", str(precious))
     assert done.returncode == 2, done.stdout + done.stderr
+    marker = ".phri-cosim-sweep" if command[0] == "sweep" else ".phri-cosim-results"
     assert done.stderr.strip().splitlines() == [
-        f"error: {precious}: exists, is not empty and holds no results of phri-cosim (no .phri-cosim-results); "
+        f"error: {precious}: exists, is not empty and holds no results of phri-cosim (no {marker}); "
         "results replace their folder whole, so choose a new or empty folder"] or "system.ssp" in done.stderr
     assert sorted(p.name for p in precious.iterdir()) == ["notes.txt"]
     assert (precious / "notes.txt").read_text() == "keep me"
@@ -252,7 +253,7 @@ def test_the_lock_file_goes_with_the_lock_and_a_stale_one_is_taken_over(tmp_path
     stale = tmp_path / ".out.lock"
     stale.write_text("12345\n")  # what a killed run leaves
     with FolderLock(target) as lock:
-        assert lock.path == stale and stale.read_text() == f"{os.getpid()}\n"
+        assert lock.path == stale and stale.read_text().split()[0] == str(os.getpid())
         with pytest.raises(InputError, match=f"another run writes there now \\(PID {os.getpid()}\\)"):
             FolderLock(target).__enter__()
     assert sorted(p.name for p in tmp_path.iterdir()) == []

@@ -72,7 +72,10 @@ def _sweep(*args: str) -> subprocess.CompletedProcess:
 
 def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp_path):
     completed = _sweep(str(SMALL_SWEEP), "--out", str(tmp_path), "--scheduler", scheduler)
-    assert completed.returncode == 0, completed.stderr[-2000:]
+    assert completed.returncode == 1, completed.stderr[-2000:]  # variants failed: said, and the exit code says so
+    assert completed.stderr.strip().splitlines()[-1] == (
+        f"error: 2 of 4 variants failed (v0001, v0003); their errors are in {tmp_path / 'sweep.csv'} and their "
+        f"results under {tmp_path / 'variants'}")  # fmt: skip
     rows = list(csv.DictReader((tmp_path / "sweep.csv").open()))
     assert [(r["K"], r["mode"]) for r in rows] == [("30.0", "intention"), ("30.0", "bogus"), ("50.0", "intention"),
                                                    ("50.0", "bogus")]  # fmt: skip
@@ -87,18 +90,119 @@ def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp
     assert timing["run_tasks"] == 0  # one worker: a variant runs its runs itself
     assert 0.0 < timing["worker_setup_s"] < timing["seconds"]  # the worker prepared once, inside the sweep's time
 
-    # started again with the same --out, nothing is run again
+    # started again with the same --out, only the failed variants run again
     again = _sweep(str(SMALL_SWEEP), "--out", str(tmp_path), "--scheduler", scheduler)
-    assert again.returncode == 0
-    assert json.loads((tmp_path / "sweep.json").read_text())["variants_skipped"] == 4
+    assert again.returncode == 1
+    timing = json.loads((tmp_path / "sweep.json").read_text())
+    assert (timing["variants_skipped"], timing["variants_run"]) == (2, 2)
     assert list(csv.DictReader((tmp_path / "sweep.csv").open())) == rows
+
+    # a grid value changed (K 50 -> 45): the variants it made are new, run, and their rows say the new value
+    changed = tmp_path.parent / "changed_sweep.yaml"
+    changed.write_text(SMALL_SWEEP.read_text().replace("values: [30.0, 50.0]", "values: [30.0, 45.0]")
+                       .replace("base: ../scenarios/small.yaml", f"base: {HERE / 'scenarios' / 'small.yaml'}"))
+    again = _sweep(str(changed), "--out", str(tmp_path), "--scheduler", scheduler)
+    assert again.returncode == 1
+    timing = json.loads((tmp_path / "sweep.json").read_text())
+    assert (timing["variants_skipped"], timing["variants_run"]) == (1, 3)
+    rows = list(csv.DictReader((tmp_path / "sweep.csv").open()))
+    assert [(r["K"], r["status"]) for r in rows] == [("30.0", "complete"), ("30.0", "failed"), ("45.0", "complete"),
+                                                     ("45.0", "failed")]  # fmt: skip
+    assert json.loads((tmp_path / "variants" / "v0002" / "metrics.json").read_text())["complete"] is True
+
+
+def test_a_row_is_reused_only_if_it_completed_with_the_same_values_and_files(tmp_path):
+    from orchestrator.sweep import KEY, check, reusable, row_keys
+
+    base = tmp_path / "base.yaml"
+    base.write_text(f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: base\n")
+    spec = tmp_path / "s.yaml"
+    spec.write_text(f"name: s\nbase: {base}\nmetric: force_reduction\n"
+                    "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0, 50.0]}\n")  # fmt: skip
+    fmu = tmp_path / "arm.fmu"
+    fmu.write_bytes(b"one")
+    sweep = load_sweep(spec)
+    keys = row_keys(sweep, check(sweep), [str(fmu)])
+    assert len(set(keys)) == 2  # each variant its own
+    assert row_keys(sweep, check(sweep), [str(fmu)]) == keys  # and the same when nothing changed
+
+    fmu.write_bytes(b"two")  # an FMU rebuilt
+    assert set(row_keys(sweep, check(sweep), [str(fmu)])).isdisjoint(keys)
+    fmu.write_bytes(b"one")
+    base.write_text(base.read_text() + "step: 0.001\n")  # the base scenario edited, its values the same
+    assert set(row_keys(sweep, check(sweep), [str(fmu)])).isdisjoint(keys)
+    base.write_text(f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: base\n")
+    spec.write_text(spec.read_text().replace("50.0", "45.0"))
+    changed = load_sweep(spec)
+    assert row_keys(changed, check(changed), [str(fmu)]) == [keys[0], row_keys(changed, check(changed), [str(fmu)])[1]]
+    assert row_keys(changed, check(changed), [str(fmu)])[1] != keys[1]
+
+    row = {"variant": "v0001", "K": 50.0, "status": "complete", KEY: keys[1]}
+    assert reusable(row, 1, keys[1])
+    assert not reusable({**row, "status": "failed"}, 1, keys[1])
+    assert not reusable({**row, "status": "stopped"}, 1, keys[1])
+    assert not reusable(row, 1, keys[0]) and not reusable(row, 0, keys[1])
+    assert not reusable({k: v for k, v in row.items() if k != KEY}, 1, keys[1])  # an older version's row
+    assert not reusable(["v0001"], 1, keys[1])
+
+
+LONG_SWEEP = """name: long_sweep
+base: {base}
+metric: force_reduction
+phases: [train]
+grid:
+  K: {{targets: [fmus.controller.parameters.K], values: [30.0, 40.0, 50.0]}}
+"""
+
+
+@pytest.mark.parametrize("number", [2, 15])  # SIGINT to the whole group (a terminal's Ctrl-C), SIGTERM to the sweep
+def test_a_signal_stops_the_sweep_keeps_its_rows_and_leaves_nothing_behind(tmp_path, number):
+    import signal
+
+    from orchestrator import manifest
+
+    base = tmp_path / "long.yaml"  # a minute a run: only the signal ends the variant
+    base.write_text(f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: long\nstop: 60.0\n"
+                    "metrics: {window: [0.1, 60.0]}\n")  # fmt: skip
+    spec = tmp_path / "long_sweep.yaml"
+    spec.write_text(LONG_SWEEP.format(base=base))
+    out = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-m", "orchestrator", "sweep", str(spec), "--out", str(out),
+                                "--workers", "1", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, cwd=REPO, start_new_session=True)  # fmt: skip
+    variants = out / "variants"
+    # the first variant has begun when its staging folder is there
+    while process.poll() is None and not (variants.is_dir() and any(
+            p.name.startswith(".v0000.staging-") for p in variants.iterdir())):  # fmt: skip
+        pass
+    assert process.poll() is None, process.communicate()[1]
+    if number == signal.SIGINT:
+        os.killpg(process.pid, number)
+    else:
+        process.send_signal(number)
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 128 + number, stderr
+    assert "Traceback" not in stderr, stderr
+    name = signal.Signals(number).name
+    assert stderr.strip().splitlines()[-1] == (
+        f"error: stopped by {name}: 3 variant(s) stopped or not run, kept as such in {out / 'sweep.csv'}; the same "
+        "command resumes the sweep")  # fmt: skip
+    rows = list(csv.DictReader((out / "sweep.csv").open()))
+    assert [r["status"] for r in rows] == ["stopped", "not run", "not run"]
+    assert "stopped with the sweep" in rows[0]["error"]
+    kept = variants / "v0000"  # what the stopped variant recorded, marked incomplete
+    assert manifest.complete(kept) and json.loads((kept / "metrics.json").read_text())["complete"] is False
+    assert json.loads((kept / "row.json").read_text())["status"] == "stopped"
+    assert sorted(p.name for p in variants.iterdir()) == ["v0000"]  # no staging folder, no lock
+    assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
+    assert manifest.read(out).kind == "sweep"
 
 
 def test_a_variant_gives_what_it_gives_alone(tmp_path):
     """The sweep's variant equals the same scenario run on its own (here with the local cluster)."""
     sweep = load_sweep(SMALL_SWEEP)
     completed = _sweep(str(SMALL_SWEEP), "--out", str(tmp_path / "sweep"), "--workers", "2")
-    assert completed.returncode == 0, completed.stderr[-2000:]
+    assert completed.returncode == 1, completed.stderr[-2000:]  # its bogus variants fail
     from orchestrator import pipeline
 
     alone = pipeline.run(load(sweep.base, variant_overrides(sweep, sweep.variants[2])), tmp_path / "alone", workers=1)

@@ -1,0 +1,218 @@
+"""Signals and faults at every stage of a command: worker start-up, a fit, an export, a run-ssp's start, and a run
+that fails beside others. Each ends with its documented exit code (130 for SIGINT, 143 for SIGTERM, 1 for a
+fault), one line, no traceback, and no lock or staging folder left; what was written is kept and marked incomplete.
+
+The signals are sent when the program reports the stage (a line it prints, a child process it made), never after a
+delay."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator import manifest
+from orchestrator.locks import FolderLock
+from orchestrator.results import read_csv
+
+HERE = Path(__file__).parent
+SMALL = HERE / "scenarios" / "small.yaml"
+REPO = HERE.parent
+
+
+def _command(*args: str) -> list[str]:
+    return [sys.executable, "-m", "orchestrator", *args]
+
+
+def _leftovers(folder: Path) -> list[str]:
+    """What a command may not leave beside its target: a lock, a staging or an old folder, a kept copy."""
+    return sorted(p.name for p in folder.iterdir() if p.name.startswith(".") or ".kept-" in p.name)
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
+
+
+def _wait_for_line(process: subprocess.Popen, starts: str) -> list[str]:
+    """The lines on the process's stderr up to one that starts with ``starts`` (the stage it reports)."""
+    lines = []
+    while True:
+        line = process.stderr.readline()
+        assert line, "".join(lines) + process.communicate()[1]
+        lines.append(line)
+        if line.startswith(starts):
+            return lines
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""
+
+
+# the first process the command starts (while it loads: fmpy asks ldconfig for the C library), and its first
+# worker process (spawned, its imports under way)
+MOMENTS = {"loading": lambda command: True, "workers start": lambda command: "multiprocessing.spawn" in command}
+
+
+@pytest.mark.parametrize("moment", MOMENTS)
+def test_ctrl_c_while_the_command_loads_or_its_workers_start_is_exit_130_and_leaves_nothing(tmp_path, moment):
+    out = tmp_path / "out"
+    # its own session: the signal goes to the whole group, as a terminal's Ctrl-C does
+    process = subprocess.Popen(_command(str(SMALL), "--out", str(out), "--workers", "2"), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, cwd=REPO, start_new_session=True)  # fmt: skip
+    while process.poll() is None and not any(MOMENTS[moment](_cmdline(c)) for c in _children(process.pid)):
+        pass
+    assert process.poll() is None, process.communicate()[1]
+    os.killpg(process.pid, signal.SIGINT)
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 130, stderr
+    assert "Traceback" not in stderr and "internal error" not in stderr, stderr
+    assert stderr.strip().splitlines()[-1].startswith("error: "), stderr
+    assert "stopped by SIGINT" in stderr, stderr
+    assert _leftovers(tmp_path) == []
+    # nothing, or what was recorded, marked incomplete
+    assert not out.exists() or (manifest.complete(out) and json.loads((out / "metrics.json").read_text())["complete"]
+                                is False)  # fmt: skip
+
+
+LONG_FIT = """extends: {small}
+name: long_fit
+phases:
+  - name: fit  # replaces the small scenario's fit phase whole
+    kind: fit
+    data: [train]
+    inputs: {{f: estimator.z_f, x: estimator.z_x}}
+    target: human.x_Hd
+    nodes_per_input: 4
+    method: gradient
+    epochs: 100000000
+    target_mse: 1.0e-300
+"""
+
+
+def test_sigterm_during_a_fit_ends_it_and_marks_the_results_incomplete(tmp_path):
+    scenario = tmp_path / "long_fit.yaml"  # the fit's gradient epochs would take an hour: only the signal ends it
+    scenario.write_text(LONG_FIT.format(small=SMALL))
+    out = tmp_path / "out"
+    process = subprocess.Popen(_command(str(scenario), "--out", str(out), "-v", "--workers", "1"),
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)  # fmt: skip
+    _wait_for_line(process, "phase train:")  # the training is over: the fit begins (or is about to)
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 143, stderr
+    when = re.search(r"stopped by SIGTERM (before|during) the fit phase 'fit'", stderr)
+    assert when, stderr
+    assert "Traceback" not in stderr
+    assert json.loads((out / "metrics.json").read_text())["complete"] is False
+    assert manifest.complete(out)
+    if when[1] == "during":  # the network as far as it got, kept
+        assert json.loads((out / "fit.json").read_text())["epochs"] < 100_000_000
+        assert (out / "fit.npz").stat().st_size > 0
+    assert not (out / "predict.csv").exists()  # the phases after the fit never began
+    assert _leftovers(tmp_path) == []
+
+
+def test_a_stop_asked_during_the_fit_ends_its_epochs_and_the_phases_after_it(tmp_path, monkeypatch):
+    """The same in one process, the stop asked for once the fit has begun: exactly the 'during' path."""
+    from components import rbf_training
+    from orchestrator import pipeline
+    from orchestrator.scenario import load
+
+    scenario_file = tmp_path / "long_fit.yaml"
+    scenario_file.write_text(LONG_FIT.format(small=SMALL))
+    fitting = []
+    train_gradient = rbf_training.train_gradient
+
+    def watched(*args, **kwargs):
+        fitting.append(True)
+        return train_gradient(*args, **kwargs)
+
+    monkeypatch.setattr(rbf_training, "train_gradient", watched)
+    epochs_asked = []
+
+    def should_stop():
+        if fitting:
+            epochs_asked.append(True)
+            return "stopped by SIGTERM" if len(epochs_asked) > 3 else None
+        return None
+
+    outcome = pipeline.run(load(scenario_file), tmp_path / "out", should_stop=should_stop, workers=1, figures=False)
+    assert not outcome.complete and str(outcome.fault).endswith("stopped by SIGTERM during the fit phase 'fit'")
+    fit = json.loads((tmp_path / "out" / "fit.json").read_text())
+    assert fit["epochs"] <= 4  # it ended at the epoch the stop was asked
+    assert [p.name for p in outcome.phases] == ["train", "baseline", "fit"] or "predict" not in [
+        p.name for p in outcome.phases]  # fmt: skip
+    assert json.loads((tmp_path / "out" / "metrics.json").read_text())["complete"] is False
+
+
+def test_sigterm_during_an_export_writes_nothing(tmp_path):
+    out = tmp_path / "ssp"
+    process = subprocess.Popen(_command("export-ssp", str(SMALL), "--out", str(out)), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, cwd=REPO)  # fmt: skip
+    _wait_for_line(process, "export small: ")  # its first progress line: the training runs are under way
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 143, stderr
+    last = stderr.strip().splitlines()[-1]
+    assert last.startswith("error: stopped by SIGTERM") and "nothing was written" in last, stderr
+    assert "Traceback" not in stderr
+    assert not out.exists() and _leftovers(tmp_path) == []
+
+
+def test_run_ssp_takes_the_lock_before_it_simulates(tmp_path):
+    package = tmp_path / "ssp"
+    done = subprocess.run(_command("export-ssp", str(SMALL), "--out", str(package), "--quiet"), capture_output=True,
+                          text=True, cwd=REPO, timeout=600)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    out = tmp_path / "out"
+    with FolderLock(out):  # another command writes there
+        refused = subprocess.run(_command("run-ssp", str(package / "system.ssp"), "--out", str(out)),
+                                 capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
+    # one line, and no progress line before it: nothing was simulated
+    assert refused.returncode == 2, refused.stderr
+    assert refused.stderr.strip().splitlines() == [
+        f"error: {out}: another run writes there now (PID {os.getpid()}); wait for it to end or choose another --out"]
+    assert not out.exists() and _leftovers(tmp_path) == []
+
+
+SIBLINGS = """extends: {small}
+name: siblings
+stop: 60.0
+metrics: {{window: [0.1, 60.0]}}
+phases:
+  - name: train  # replaces the small scenario's training phase whole
+    runs:
+      - name: a
+      - name: b
+        parameters: {{controller: {{mode: impedence}}}}
+"""
+
+
+def test_a_failed_run_stops_its_siblings_at_once(tmp_path):
+    """Run b of the training fails at t = 0; run a, beside it, would run a minute: it stops, and says why."""
+    scenario = tmp_path / "siblings.yaml"
+    scenario.write_text(SIBLINGS.format(small=SMALL))
+    out = tmp_path / "out"
+    done = subprocess.run(_command(str(scenario), "--out", str(out), "--quiet", "--workers", "2"),
+                          capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    assert "FMU 'controller' at t = 0 s" in done.stderr and "impedence" in done.stderr  # the cause, not the stops
+    sibling = json.loads((out / "train-a.meta.json").read_text())
+    assert sibling["complete"] is False and sibling["fault"].endswith("another run of the phase failed")
+    planned = round(60.0 / sibling["step"])
+    assert sibling["steps"] < planned
+    _, values = read_csv(out / "train-a.csv")
+    assert values[-1, 0] < 60.0 and np.all(np.isfinite(values))
+    assert _leftovers(tmp_path) == []
