@@ -176,7 +176,12 @@ def _main(argv: list[str]) -> int:
         print(f"error: {one_line(f'{error.strerror or error}{where}')}; an existing results folder is as it was",
               file=sys.stderr)  # fmt: skip
         return EXIT_FAULT
-    except Exception:  # a bug: one line here, the whole story in a file
+    except Exception as error:  # a bug: one line here, the whole story in a file; or a signal in disguise
+        number = signals.interrupted_by(error)
+        if number is not None:
+            print(f"error: stopped by {signal.Signals(number).name}; nothing was written, an existing results "
+                  "folder is as it was", file=sys.stderr)  # fmt: skip
+            return signals.exit_code(number)
         return _internal_error()
 
 
@@ -235,6 +240,8 @@ def _run_command(args) -> int:
     with signals.stop_on_signals() as stop:
         try:
             outcome = pipeline.run(scenario, out, progress, stop, args.workers, _say if args.verbose else None)
+        except pipeline.StoppedBeforeStart:
+            raise Stopped(stop.number, "before the first step") from None
         finally:
             progress.close()
     print(summary(outcome))
@@ -283,6 +290,7 @@ def _export_command(args) -> int:
 
 
 def _run_ssp_command(args) -> int:
+    from .pipeline import StoppedBeforeStart
     from .progress import Progress
     from .ssp import run_ssp
 
@@ -290,6 +298,8 @@ def _run_ssp_command(args) -> int:
     with signals.stop_on_signals() as stop:
         try:
             csv, complete, fault = run_ssp(args.ssp, args.out, args.algorithm, None, progress, stop, args.verbose)
+        except StoppedBeforeStart:
+            raise Stopped(stop.number, "before the first step") from None
         finally:
             progress.close()
     print(f"wrote {csv}")

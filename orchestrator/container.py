@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -104,11 +105,35 @@ def build_container(directory: Path, target: Path | None = None) -> Path:
         built = Path(work) / target.name
         if not built.is_file():
             raise ContainerError(f"{directory}: fmu-manipulation-toolbox wrote no {target.name}")
-        target.parent.mkdir(parents=True, exist_ok=True)
+        _put(built, target)
+    return target
+
+
+def _put(built: Path, target: Path) -> None:
+    """Copy the container FMU to ``target`` whole (a temporary name, fsync, rename). Into a results folder (the
+    export's, by default) only under its lock, and listed in its marker: a rerun of the export replaces it as
+    its own, and no command writing that folder now is overtaken."""
+    from . import manifest
+    from .locks import FolderLock
+
+    folder = target.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    results = manifest.read(folder)
+    lock = FolderLock(folder) if results is not None and results.kind == "run" and not results.legacy else None
+    if lock is not None:
+        lock.__enter__()
+    try:
         tmp = target.with_name(target.name + ".tmp")
         shutil.copyfile(built, tmp)
+        with open(tmp, "rb") as stream:
+            os.fsync(stream.fileno())
         tmp.replace(target)
-    return target
+        manifest.sync_folder(folder)
+        if lock is not None:
+            manifest.add(folder, [target.name])
+    finally:
+        if lock is not None:
+            lock.__exit__()
 
 
 __all__ = ["ContainerError", "SspError", "build_container", "description"]

@@ -7,24 +7,47 @@ from __future__ import annotations
 import signal
 import sys
 
-
-class _Stopped(BaseException):
-    """SIGTERM before the command's own handling is in place."""
-
-
-def _on_sigterm(number: int, frame) -> None:
-    raise _Stopped()
+from .signals import exit_code, interrupted_by, terminate_raises
 
 
 def main() -> int:
     """Load the command line (:mod:`orchestrator.cli`) and run it."""
-    signal.signal(signal.SIGTERM, _on_sigterm)  # until cli.main puts its own
+    terminate_raises()  # SIGTERM as SIGINT is: an exception, from the first import on
+    sys.unraisablehook = _signal_again
     try:
         from .cli import main as run
 
-        return run()
-    except (KeyboardInterrupt, _Stopped) as stop:  # only before the command's handlers: they catch both after
-        number = signal.SIGINT if isinstance(stop, KeyboardInterrupt) else signal.SIGTERM
-        print(f"error: stopped by {number.name} while the program was loading; nothing was written",
-              file=sys.stderr)  # fmt: skip
-        return 128 + number
+        code = run()
+    except BaseException as stop:  # only before the command's handlers: they catch both after
+        number = interrupted_by(stop)
+        if number is None:
+            raise
+        print(f"error: stopped by {signal.Signals(number).name} while the program was loading; nothing was "
+              "written", file=sys.stderr)  # fmt: skip
+        code = exit_code(number)
+    _forget_handled_interrupt()
+    return code
+
+
+def _signal_again(unraisable) -> None:
+    """A KeyboardInterrupt (or Terminated) raised where Python cannot pass it on (a weakref callback of the import
+    machinery) is lost, the command running on as if no signal had come (measured: 1 of 60 Ctrl-Cs): the signal
+    is raised again, to arrive at the next instruction. Other unraisable errors are printed as Python does."""
+    number = interrupted_by(unraisable.exc_value) if unraisable.exc_value is not None else None
+    if number is None:
+        sys.__unraisablehook__(unraisable)
+        return
+    signal.raise_signal(number)
+
+
+def _forget_handled_interrupt() -> None:
+    """CPython marks a KeyboardInterrupt that leaves code run by PyRun_* (as an extension module's import does)
+    as unhandled, for good, and at exit kills its own process with SIGINT: a Ctrl-C this program caught and
+    answered (one line, exit 130) then ended as -2 (measured: 6 of 40 Ctrl-Cs at 0.3-0.6 s). The mark is cleared
+    here, once the command has answered; where the interpreter does not export it, nothing is done."""
+    import ctypes
+
+    try:
+        ctypes.c_int.in_dll(ctypes.pythonapi, "_Py_UnhandledKeyboardInterrupt").value = 0
+    except (AttributeError, ValueError):
+        pass

@@ -14,6 +14,7 @@ import errno
 import fcntl
 import os
 import socket
+import stat
 import sys
 import time
 from dataclasses import dataclass
@@ -151,9 +152,18 @@ def _flock_mode(folder: Path) -> bool:
 _NO_FLOCK: set[str] = set()  # folders where flock failed in this process (ENOLCK, EOPNOTSUPP)
 
 
+def quiet_notes() -> None:
+    """No more notes from this process (a sweep's worker: the sweep has said it for the filesystem)."""
+    global _QUIET
+    _QUIET = True
+
+
+_QUIET = False
+
+
 def _note(folder: Path, text: str) -> None:
     """Say once per folder and process, on stderr, why the lock is an exclusive file there."""
-    if str(folder) not in _NOTED:
+    if not _QUIET and str(folder) not in _NOTED:
         _NOTED.add(str(folder))
         print(f"note: {folder}: {text}; the results folder's lock is an exclusive lock file instead", file=sys.stderr)
 
@@ -201,7 +211,7 @@ class FolderLock:
     def _take_flock(self) -> None:
         retries = 0
         while True:
-            stream = open(self.path, "a+")
+            stream = self._open()
             try:
                 fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
@@ -234,6 +244,20 @@ class FolderLock:
         stream.write(this_process().line())
         stream.flush()
         self._stream = stream
+
+    def _open(self):
+        """The lock file, made if missing, never through a symbolic link (whose target it would overwrite)."""
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
+        except OSError as error:
+            if error.errno == errno.ELOOP:
+                raise InputError(f"{self.target}: its lock {self.path} is a symbolic link, not a lock file of "
+                                 "phri-cosim; remove it or choose another --out") from None  # fmt: skip
+            raise
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            raise InputError(f"{self.target}: its lock {self.path} is not a file; remove it or choose another --out")
+        return os.fdopen(fd, "r+")
 
     def _take_exclusive_file(self) -> None:
         """The lock as a file created exclusively: written whole under a private name, then linked to the lock's

@@ -116,6 +116,23 @@ def write_sweep(folder: Path, about: dict, files: list[str]) -> Path:
     return _write_marker(folder, "sweep", about, listed)
 
 
+def add(folder: Path, names: list[str]) -> Path:
+    """Add files written into a finished results folder later (a container FMU beside its package) to its marker,
+    each put on disk first; the caller holds the folder's lock."""
+    found = read(folder)
+    if found is None or found.legacy:
+        raise ValueError(f"{folder}: no marker of this version to add to")
+    listed = dict(found.entries)
+    for name in names:
+        fd = os.open(folder / name, os.O_RDONLY | os.O_NOFOLLOW)
+        try:
+            os.fsync(fd)
+            listed[name] = os.fstat(fd).st_size
+        finally:
+            os.close(fd)
+    return _write_marker(folder, found.kind, found.about, listed)
+
+
 def _write_marker(folder: Path, kind: str, about: dict, listed: dict[str, int | None]) -> Path:
     path = folder / MARKERS[kind]
     content = {"phri-cosim": kind, "format": FORMAT, **about, "entries": dict(sorted(listed.items()))}

@@ -39,7 +39,7 @@ MARKER = manifest.RUN_MARKER
 _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
 #: the folders a command keeps beside its target while it writes: .<target>.staging-<pid>, .<target>.old-<pid>
-_SIDE_FOLDER = re.compile(r"\.(?P<target>.+)\.(?P<kind>staging|old)-(?P<pid>\d+)")
+_SIDE_FOLDER = re.compile(r"\.(?P<target>.+)\.(?P<kind>staging|old)-(?P<pid>\d+)(?P<probe>\.new)?")
 
 
 class CommitError(Exception):
@@ -65,8 +65,15 @@ def check_target(target: Path, kind: str = "run", inputs: list[Path] | tuple = (
         raise InputError(f"{target}: the root folder cannot hold results (choose another --out)")
     if str(target).startswith(("/proc/", "/sys/", "/dev/")):
         raise InputError(f"{target}: results cannot go under /{target.parts[1]} (a system folder)")
+    _check_name_lengths(target)
+    if target.is_symlink():  # what a link resolves to is the target: one left is a loop
+        raise InputError(f"{target}: a loop of symbolic links (choose another --out)")
     if target.exists() and not target.is_dir():
         raise InputError(f"{target}: exists and is not a folder (choose another --out)")
+    side = _SIDE_FOLDER.fullmatch(target.name)
+    if side:
+        raise InputError(f"{target}: a name phri-cosim keeps for the {side['kind']} folder of "
+                         f"{target.parent / side['target']}; choose another --out")  # fmt: skip
     cwd = resolved(Path.cwd())
     if cwd == target or target in cwd.parents:
         raise InputError(f"{target}: holds the working directory {cwd}; results replace their folder whole, so "
@@ -88,6 +95,20 @@ def check_target(target: Path, kind: str = "run", inputs: list[Path] | tuple = (
         raise InputError(f"{target}: {parent} is not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise InputError(f"{target}: cannot write in {parent} (permission denied or a read-only file system)")
+
+
+#: the longest name a filesystem takes, and what the side folders add to the target's (".NAME.staging-PID.new")
+_NAME_MAX, _SIDE_NAME_EXTRA = 255, 24
+
+
+def _check_name_lengths(target: Path) -> None:
+    longest = max(target.parts[1:], key=lambda part: len(os.fsencode(part)), default="")
+    if len(os.fsencode(longest)) > _NAME_MAX or len(os.fsencode(target.name)) > _NAME_MAX - _SIDE_NAME_EXTRA:
+        limit = _NAME_MAX if longest != target.name else _NAME_MAX - _SIDE_NAME_EXTRA
+        raise InputError(f"{str(target)[:80]}...: the name {longest[:24]}... is longer than {limit} bytes (the "
+                         "filesystem's limit, less what the staging folder's name adds); choose a shorter --out")
+    if len(os.fsencode(str(target))) > 4000:
+        raise InputError(f"{str(target)[:60]}...: a path longer than 4000 bytes; choose a shorter --out")
 
 
 def _check_contents(target: Path, kind: str) -> None:
@@ -145,6 +166,47 @@ def check_tree(target: Path, owner: Path | None = None) -> None:
                                      f"({holder}); wait for it to end or choose another --out")  # fmt: skip
 
 
+def check_movable(target: Path) -> None:
+    """Under the target's lock, before the run: move an existing target aside and back, as the swap will. Some
+    folders pass every other check and still cannot be renamed: a folder of an overlay filesystem's lower layer (a
+    container image's) fails with EXDEV. Moved aside under the name of the two-rename swap's old folder, so that a
+    crash in between leaves it where the next command puts it back."""
+    if not target.is_dir():
+        return
+    aside = target.parent / f".{target.name}.old-{os.getpid()}"
+    try:
+        os.rename(target, aside)
+    except OSError as error:
+        if error.errno == errno.EXDEV:
+            raise InputError(f"{target}: cannot be renamed (a folder of an overlay filesystem's lower layer, as in "
+                             "a container image), and results replace their folder by a rename; write them into a "
+                             "new folder") from None  # fmt: skip
+        raise
+    try:
+        os.rename(aside, target)
+    except OSError as error:
+        raise InputError(f"{target}: a trial move could not be undone ({error.strerror}); the folder is in {aside}, "
+                         f"which the next command on {target} puts back") from None  # fmt: skip
+
+
+def _make_movable_folder(staging: Path, target: Path) -> None:
+    """Make the staging folder under a name of its own and rename it to ``staging``: where folders cannot be
+    renamed at all (an overlay filesystem in a user namespace, as a rootless container's), the run is refused now,
+    not after it (the swap is a rename)."""
+    new = staging.with_name(staging.name + ".new")
+    shutil.rmtree(new, ignore_errors=True)
+    new.mkdir()
+    try:
+        os.rename(new, staging)
+    except OSError as error:
+        new.rmdir()
+        if error.errno == errno.EXDEV:
+            raise InputError(f"{target}: folders cannot be renamed there (an overlay filesystem, as in a "
+                             "container), and results are swapped in by a rename; write them to another filesystem "
+                             "(a volume)") from None  # fmt: skip
+        raise
+
+
 def _missing_folders(folder: Path) -> list[Path]:
     """``folder`` and those of its parents that do not exist yet, deepest first."""
     missing = []
@@ -164,8 +226,12 @@ def _remove_empty(folders: list[Path]) -> None:
 
 
 def _side_folders(target: Path, kind: str) -> list[Path]:
+    def ours(name: str) -> bool:  # '.run.old-1.old-7' is of the target 'run.old-1', not of 'run'
+        side = _SIDE_FOLDER.fullmatch(name)
+        return side is not None and side["target"] == target.name and side["kind"] == kind
+
     return sorted(p for p in target.parent.glob(f".{glob_escape(target.name)}.{kind}-*")
-                  if _SIDE_FOLDER.fullmatch(p.name) and p.is_dir() and not p.is_symlink())  # fmt: skip
+                  if ours(p.name) and p.is_dir() and not p.is_symlink())  # fmt: skip
 
 
 def glob_escape(name: str) -> str:
@@ -259,9 +325,10 @@ class OutputFolder:
             if restored:
                 print(f"note: {self.target}: {restored}", file=sys.stderr)
                 check_target(self.target, "run", self.inputs)
+            check_movable(self.target)
             self.staging = self._staged = parent / f".{self.target.name}.staging-{os.getpid()}"
             shutil.rmtree(self.staging, ignore_errors=True)
-            self.staging.mkdir()
+            _make_movable_folder(self.staging, self.target)
         except OSError as error:
             self._lock.__exit__()
             _remove_empty(made)

@@ -163,7 +163,7 @@ def _check_network_files(system: System, planned: set[Path]) -> None:
     """A network file given as a parameter must exist, load, and be trained for the inputs it is given."""
     for instance, values in system.parameters.items():
         network = values.get("network_file")
-        if not isinstance(network, str) or not network or Path(network).resolve() in planned:
+        if not isinstance(network, str) or not network or resolved(network) in planned:
             continue
         inputs = values.get("inputs")
         expect = tuple(i.strip() for i in inputs.split(",")) if isinstance(inputs, str) else None
@@ -245,8 +245,22 @@ def run(scenario: Scenario, out: Path | OutputFolder | SubFolder, progress: Call
     check(scenario, out)
     with OutputFolder(out, files_read, about={"command": "run", "scenario": str(scenario.path)}) as folder:
         outcome = _run_into(scenario, folder, progress, should_stop, workers, verbose, figures, pool)
+        if stopped_before_start(outcome, should_stop):
+            raise StoppedBeforeStart(str(should_stop()))  # the staging folder goes, the target stays as it was
         folder.commit()
     return outcome
+
+
+class StoppedBeforeStart(Exception):
+    """A stop (a signal) came before any run took a step or any fit began: nothing worth keeping was made, and
+    the results folder is left as it was rather than replaced by empty runs."""
+
+
+def stopped_before_start(outcome: Outcome, should_stop: Callable[[], str | None] | None) -> bool:
+    """Whether the outcome is only the trace of a stop that came first: asked to stop, and no step taken."""
+    if should_stop is None or not should_stop() or outcome.complete:
+        return False
+    return all(phase.network is None and all(r.steps == 0 for r in phase.runs.values()) for phase in outcome.phases)
 
 
 def _run_into(scenario: Scenario, folder: OutputFolder | SubFolder, progress, should_stop, workers: int,

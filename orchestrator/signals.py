@@ -21,6 +21,21 @@ class Terminated(BaseException):
     """SIGTERM outside a run that stops at a step (like KeyboardInterrupt for SIGINT)."""
 
 
+def interrupted_by(error: BaseException) -> int | None:
+    """The signal behind an error, if one is: SIGINT for a KeyboardInterrupt, SIGTERM for :class:`Terminated`, in
+    the error or in what caused it (an extension module's import that a Ctrl-C interrupted raises ImportError
+    'initialization failed' from the KeyboardInterrupt)."""
+    seen = set()
+    while error is not None and id(error) not in seen:
+        seen.add(id(error))
+        if isinstance(error, KeyboardInterrupt):
+            return signal.SIGINT
+        if isinstance(error, Terminated):
+            return signal.SIGTERM
+        error = error.__cause__ or error.__context__
+    return None
+
+
 def exit_code(number: int) -> int:
     return 128 + number
 
@@ -30,8 +45,9 @@ def _raise_terminated(number: int, frame) -> None:
 
 
 def terminate_raises() -> None:
-    """From now on SIGTERM raises :class:`Terminated` in the main thread."""
-    signal.signal(signal.SIGTERM, _raise_terminated)
+    """From now on SIGTERM raises :class:`Terminated` in the main thread (unless it was ignored from the start)."""
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN:
+        signal.signal(signal.SIGTERM, _raise_terminated)
 
 
 @contextlib.contextmanager
@@ -76,7 +92,10 @@ class stop_on_signals:
                 self.number = number
                 self.reason = f"stopped by {signal.Signals(number).name}"
 
-        self.previous = {number: signal.signal(number, on_signal) for number in STOP_SIGNALS}
+        # a signal ignored when the command started stays ignored (a shell's background job ignores SIGINT, so
+        # that a Ctrl-C at the terminal does not reach it)
+        self.previous = {number: signal.signal(number, on_signal) for number in STOP_SIGNALS
+                         if signal.getsignal(number) is not signal.SIG_IGN}  # fmt: skip
         return self
 
     def __exit__(self, *exc) -> None:

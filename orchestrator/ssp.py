@@ -8,6 +8,7 @@ only when asked for it by name, and merges sets of one name across components).
 
 from __future__ import annotations
 
+import os
 import shutil
 import tempfile
 import zipfile
@@ -364,10 +365,17 @@ def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tup
         system = package.system(algorithm, record, echo_log=verbose)
         master = Master(system)
         about = {"command": "run-ssp", "ssp": str(path)}
-        with OutputFolder(out, [Path(path)], about=about) as folder:  # locked before the run: its results go there
+        # the package and any file its parameters name (a network, a trajectory table) are inputs: never inside
+        read = [Path(path)] + [Path(value) for values in system.parameters.values() for value in values.values()
+                               if isinstance(value, str) and value and os.path.isfile(value)]  # fmt: skip
+        with OutputFolder(out, read, about=about) as folder:  # locked before the run: its results go there
             if progress is not None and hasattr(progress, "start"):
                 progress.start(master.steps)
             result = master.run(progress, should_stop)
+            if not result.complete and result.steps == 0 and should_stop is not None and should_stop():
+                from .pipeline import StoppedBeforeStart
+
+                raise StoppedBeforeStart(str(should_stop()))  # nothing run: the target stays as it was
             csv = write_csv(folder.path(f"{package.name}.csv"), result)
             from .pipeline import column_units
 

@@ -232,7 +232,7 @@ def row_keys(sweep: Sweep, scenarios: list, fmus: list[str]) -> list[str]:
     A row is reused only if it completed under the same key: a changed value or file runs the variant again."""
     import hashlib
 
-    from .pipeline import inputs
+    from .pipeline import fmu_files, inputs
 
     contents: dict[Path, str] = {}
 
@@ -250,7 +250,8 @@ def row_keys(sweep: Sweep, scenarios: list, fmus: list[str]) -> list[str]:
 
     keys = []
     for values, scenario in zip(sweep.variants, scenarios):
-        files = sorted(set(inputs(scenario)) | {resolved(f) for f in fmus})
+        built = {resolved(f) for f in fmu_files(scenario, build=False).values()}  # a variant may swap a component
+        files = sorted(set(inputs(scenario)) | {resolved(f) for f in fmus} | built)
         text = json.dumps({"values": variant_overrides(sweep, values), "phases": list(sweep.phases or ()),
                            "files": {str(f): content(f) for f in files}}, sort_keys=True, default=repr)  # fmt: skip
         keys.append(hashlib.sha256(text.encode()).hexdigest())
@@ -279,6 +280,7 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
     of its own, inside the sweep's folder ``owner``, whose lock the sweep holds. ``stop``: the name of the
     sweep's stop event; a variant that finds it set when it begins does not run (status 'not run')."""
     from . import pipeline
+    from .locks import quiet_notes
     from .master import keep_extractions
     from .outputs import OutputFolder
     from .parallel import ClusterPool, ClusterStop
@@ -286,6 +288,8 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
     from .scenario import load
 
     keep_extractions()
+    if owner is not None:  # a variant of a sweep, which has said once what its folder's locks are
+        quiet_notes()
     started, cpu_started = time.perf_counter(), time.thread_time()
     row: dict[str, Any] = {"variant": variant_id(index), **values}
     stepping = stepping_cpu = 0.0
@@ -300,6 +304,8 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
         with OutputFolder(Path(out), pipeline.inputs(scenario), owner=owner and Path(owner), about=about) as folder:
             try:
                 outcome = pipeline.run(scenario, folder, should_stop=should_stop, figures=False, pool=pool)
+                if pipeline.stopped_before_start(outcome, should_stop):  # its folder stays as it was
+                    return {**row, "status": NOT_RUN, "error": "not run: the sweep was stopped as it began"}
                 stepping = sum(r.stepping_time for p in outcome.phases for r in p.runs.values())
                 stepping_cpu = sum(r.stepping_cpu for p in outcome.phases for r in p.runs.values())
                 if outcome.complete:
@@ -355,12 +361,12 @@ def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | No
     current step and keep their results, marked stopped; those not begun are not run; the table is written."""
     from . import pipeline
     from .outputs import SweepFolder
-    from .scenario import load
 
     out = Path(out)
     scenarios = check(sweep)
-    # built once, here, before any worker needs them
-    fmus = sorted({str(p) for p in pipeline.fmu_files(load(sweep.base, results=sweep.results)).values()})
+    # built once, here, before any worker needs them: every FMU a variant runs (one may swap a component)
+    distinct = {repr(sorted((i, r.component, str(r.path)) for i, r in s.fmus.items())): s for s in scenarios}
+    fmus = sorted({str(p) for scenario in distinct.values() for p in pipeline.fmu_files(scenario).values()})
     keys = row_keys(sweep, scenarios, fmus)
     inputs = sorted({sweep.path, *(f for scenario in scenarios for f in pipeline.inputs(scenario))})
     with SweepFolder(out, inputs):  # the sweep writes in place (it resumes), each variant through its own staging folder

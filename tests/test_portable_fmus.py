@@ -450,6 +450,23 @@ def test_the_container_of_the_exported_package_runs_in_a_c_host_as_the_jacobi_ma
     assert np.abs(reference[:, 1:]).max() > 0
 
 
+def test_a_container_written_into_its_export_folder_is_listed_there_and_the_export_reruns(exported, tmp_path):
+    """The default target is the export's folder, a results folder: the container is written under its lock and
+    listed in its marker, so that the next export replaces the folder with it (not refused as a stranger's file)."""
+    from orchestrator import manifest
+
+    folder = shutil.copytree(exported, tmp_path / "exported")
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "container", str(folder)], capture_output=True,
+                          text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert manifest.complete(folder) and "container.fmu" in manifest.read(folder).entries
+    again = subprocess.run([sys.executable, "-m", "orchestrator", "export-ssp",
+                            str(Path(__file__).parent / "scenarios" / "small.yaml"),
+                            "--out", str(folder), "--quiet"], capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert again.returncode == 0, again.stderr
+    assert (folder / "system.ssp").is_file() and not (folder / "container.fmu").exists()
+
+
 def test_the_container_command_without_a_package_is_one_line(tmp_path):
     done = subprocess.run([sys.executable, "-m", "orchestrator", "container", str(tmp_path / "absent")],
                           capture_output=True, text=True, timeout=120)  # fmt: skip

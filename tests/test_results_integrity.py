@@ -350,7 +350,7 @@ def test_every_file_and_folder_is_on_disk_before_the_swap_and_the_parent_after(t
             return real_exchange(a, b) if mode == "exchange" else False
 
         def rename(a, b):
-            if ".staging-" in str(a):
+            if ".staging-" in str(a) and not str(a).endswith(".new"):  # not the staging folder's making
                 check_staged(Path(a))
             return real_rename(a, b)
 
@@ -375,8 +375,8 @@ def test_a_failed_second_rename_puts_the_old_results_back_and_says_where_the_new
         return real_rename(a, b)
 
     monkeypatch.setattr(outputs, "_exchange", lambda a, b: False)
-    monkeypatch.setattr(os, "rename", rename)
     with OutputFolder(target) as folder:
+        monkeypatch.setattr(os, "rename", rename)  # at the commit (not at the trial move of the target before)
         folder.path("trace0.csv").write_text("new")
         staging = folder.staging
         with pytest.raises(CommitError) as raised:
@@ -391,8 +391,9 @@ def test_a_failed_second_rename_puts_the_old_results_back_and_says_where_the_new
             raise OSError(errno.EIO, "Input/output error")
         return real_rename(a, b)
 
-    monkeypatch.setattr(os, "rename", rename_nothing_back)
+    monkeypatch.setattr(os, "rename", real_rename)
     with OutputFolder(target) as folder:
+        monkeypatch.setattr(os, "rename", rename_nothing_back)
         folder.path("trace0.csv").write_text("newer")
         staging = folder.staging
         with pytest.raises(CommitError, match=r"they are in .*staging.*, and the previous ones in .*\.old-\d+, which "
@@ -503,3 +504,98 @@ def test_the_mount_table_tells_network_filesystems_and_mount_points(monkeypatch,
     assert mounts.is_network_filesystem(Path("/home/u/remote/out"))
     assert not mounts.is_network_filesystem(Path("/srv/share/x y"))
     assert mounts._unescape(r"/mnt/with\040space\011tab") == "/mnt/with space\ttab"
+
+
+def test_a_folder_of_an_overlays_lower_layer_is_refused_before_the_run(tmp_path):
+    """A results folder that came with a container image: on overlayfs a directory of the lower layer cannot be
+    renamed (EXDEV), which no other check sees; the run is refused before it starts, and a new folder inside works."""
+    unshare = _unshare()
+    lower, upper, work, merged = (tmp_path / name for name in ("lower", "upper", "work", "merged"))
+    for folder in (lower, upper, work, merged):
+        folder.mkdir()
+    seed = subprocess.run([sys.executable, "-m", "orchestrator", str(SMALL), "--quiet", "--out", str(lower / "res")],
+                          capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
+    assert seed.returncode == 0, seed.stderr
+    run = f"{sys.executable} -m orchestrator {SMALL} --quiet --out"
+    probe = f"{sys.executable} -c \"import os; os.mkdir('{merged}/p'); os.rename('{merged}/p', '{merged}/q')\""
+    script = (f"mount -t overlay overlay -o lowerdir={lower},upperdir={upper},workdir={work},redirect_dir=off "
+              f"{merged} || exit 97; {run} {merged}/res; echo exit=$?; {run} {merged}/res/results >/dev/null; "
+              f"echo exit=$?; {probe} 2>/dev/null; echo new-folders-move=$?")  # fmt: skip
+    done = subprocess.run([unshare, "-rm", "sh", "-c", script], capture_output=True, text=True, cwd=REPO, timeout=600)
+    if done.returncode == 97:
+        pytest.skip(f"this kernel cannot mount an overlay filesystem here: {done.stderr.strip()[-200:]}")
+    errors = done.stderr.strip().splitlines()
+    assert errors[0] == (
+        f"error: {merged / 'res'}: cannot be renamed (a folder of an overlay filesystem's lower layer, as in a "
+        "container image), and results replace their folder by a rename; write them into a new folder")  # fmt: skip
+    # in a user namespace overlayfs renames no folder at all, not even a new one: refused too, before the run
+    if done.stdout.split()[-1] == "new-folders-move=0":
+        assert done.stdout.split() == ["exit=2", "exit=0", "new-folders-move=0"], done.stdout + done.stderr
+        assert len(errors) == 1
+    else:
+        assert done.stdout.split() == ["exit=2", "exit=2", "new-folders-move=1"], done.stdout + done.stderr
+        assert errors[1:] == [(
+            f"error: {merged / 'res' / 'results'}: folders cannot be renamed there (an overlay filesystem, as in a "
+            "container), and results are swapped in by a rename; write them to another filesystem (a volume)")]
+    left = [p.relative_to(upper) for p in upper.rglob(".*")]  # no lock, staging or probe folder left behind
+    assert sorted(os.listdir(lower)) == ["res"] and left == [], left
+
+
+def test_a_lock_that_is_a_link_is_refused_and_its_target_untouched(tmp_path):
+    precious = tmp_path / "precious.txt"
+    precious.write_text("the user's own")
+    (tmp_path / ".out.lock").symlink_to(precious)
+    assert _one_error(_run(str(SMALL), "--out", str(tmp_path / "out"), "--quiet")) == (
+        f"error: {tmp_path / 'out'}: its lock {tmp_path / '.out.lock'} is a symbolic link, not a lock file of "
+        "phri-cosim; remove it or choose another --out")  # fmt: skip
+    assert precious.read_text() == "the user's own" and not (tmp_path / "out").exists()
+
+
+def test_side_folders_belong_to_their_own_target_only(tmp_path, results):
+    """'.run.old-1.old-7' is the folder a swap of the target 'run.old-1' left aside, not one of 'run': the next
+    command on 'run' neither restores nor removes it; and such names are never targets themselves."""
+    other = _copy(results, tmp_path / ".run.old-1.old-4242")
+    staging = tmp_path / ".run.old-1.staging-4243"
+    staging.mkdir()
+    before = _snapshot(other)
+    with OutputFolder(tmp_path / "run") as folder:
+        folder.path("a.csv").write_text("a")
+        folder.commit()
+    assert _snapshot(other) == before and staging.is_dir()
+    assert sorted(os.listdir(tmp_path / "run")) == [manifest.RUN_MARKER, "a.csv"]
+    for name in (".run.old-1.old-4242", ".out.staging-12", ".out.staging-12.new"):
+        with pytest.raises(InputError, match="a name phri-cosim keeps for the (old|staging) folder of"):
+            outputs.check_target(tmp_path / name)
+
+
+def test_a_link_loop_or_an_overlong_name_as_target_is_bad_input(tmp_path):
+    (tmp_path / "loop1").symlink_to(tmp_path / "loop2")
+    (tmp_path / "loop2").symlink_to(tmp_path / "loop1")
+    assert _one_error(_run(str(SMALL), "--out", str(tmp_path / "loop1"))) == (
+        f"error: {tmp_path / 'loop1'}: a loop of symbolic links (choose another --out)")
+    assert (tmp_path / "loop1").is_symlink()
+    for target in (tmp_path / ("a" * 240), tmp_path / ("b" * 300) / "x"):
+        assert "is longer than" in _one_error(_run(str(SMALL), "--out", str(target)))
+    assert sorted(os.listdir(tmp_path)) == ["loop1", "loop2"]
+
+
+def test_a_trial_move_that_cannot_be_undone_says_where_the_folder_is_and_the_next_run_puts_it_back(
+        tmp_path, monkeypatch):  # fmt: skip
+    target = tmp_path / "out"
+    old = _old_results(target)
+    real_rename = os.rename
+
+    def rename(a, b):
+        if ".old-" in str(a):
+            raise OSError(errno.EIO, "Input/output error")
+        return real_rename(a, b)
+
+    monkeypatch.setattr(os, "rename", rename)
+    with pytest.raises(InputError, match=r"a trial move could not be undone \(Input/output error\); the folder is in "
+                                         r".*\.out\.old-\d+, which the next command on .* puts back"):  # fmt: skip
+        with OutputFolder(target):
+            pass
+    monkeypatch.setattr(os, "rename", real_rename)
+    with OutputFolder(target):
+        pass
+    assert _snapshot(target) == old and sorted(p.name for p in tmp_path.iterdir()) == ["out"]

@@ -61,9 +61,23 @@ def _cmdline(pid: int) -> str:
         return ""
 
 
-# the first process the command starts (while it loads: fmpy asks ldconfig for the C library), and its first
-# worker process (spawned, its imports under way)
-MOMENTS = {"loading": lambda command: True, "workers start": lambda command: "multiprocessing.spawn" in command}
+def _maps(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return ""
+
+
+# the moments of a command's start, each as the system shows it: the first process it starts (while it loads,
+# fmpy asks ldconfig for the C library), the first extension modules of numpy and of scipy mapped in (a Ctrl-C
+# inside an extension's import comes out as ImportError, or is lost in a callback of the import machinery), and
+# its first worker process (spawned, its imports under way)
+MOMENTS = {
+    "loading": lambda pid: bool(_children(pid)),
+    "numpy loads": lambda pid: "/numpy/" in _maps(pid),
+    "scipy loads": lambda pid: "/scipy/" in _maps(pid),
+    "workers start": lambda pid: any("multiprocessing.spawn" in _cmdline(c) for c in _children(pid)),
+}
 
 
 @pytest.mark.parametrize("moment", MOMENTS)
@@ -72,7 +86,7 @@ def test_ctrl_c_while_the_command_loads_or_its_workers_start_is_exit_130_and_lea
     # its own session: the signal goes to the whole group, as a terminal's Ctrl-C does
     process = subprocess.Popen(_command(str(SMALL), "--out", str(out), "--workers", "2"), stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, cwd=REPO, start_new_session=True)  # fmt: skip
-    while process.poll() is None and not any(MOMENTS[moment](_cmdline(c)) for c in _children(process.pid)):
+    while process.poll() is None and not MOMENTS[moment](process.pid):
         pass
     assert process.poll() is None, process.communicate()[1]
     os.killpg(process.pid, signal.SIGINT)
@@ -216,3 +230,43 @@ def test_a_failed_run_stops_its_siblings_at_once(tmp_path):
     _, values = read_csv(out / "train-a.csv")
     assert values[-1, 0] < 60.0 and np.all(np.isfinite(values))
     assert _leftovers(tmp_path) == []
+
+
+def test_a_stop_before_the_first_step_leaves_the_previous_results_as_they_were(tmp_path):
+    """A signal that comes before any run took a step: the complete results there stay, not replaced by empty runs
+    marked incomplete (the run, and run-ssp)."""
+    from orchestrator import pipeline
+    from orchestrator.scenario import load
+    from orchestrator.ssp import export, run_ssp
+
+    scenario = load(SMALL)
+    out = tmp_path / "out"
+    pipeline.run(scenario, out, workers=1, figures=False)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    with pytest.raises(pipeline.StoppedBeforeStart, match="stopped by SIGINT"):
+        pipeline.run(scenario, out, should_stop=lambda: "stopped by SIGINT", workers=1, figures=False)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert _leftovers(tmp_path) == []
+
+    package, _ = export(scenario, tmp_path / "ssp")
+    ran = tmp_path / "ran"
+    run_ssp(package, ran)
+    before = {p.name: p.read_bytes() for p in ran.iterdir()}
+    with pytest.raises(pipeline.StoppedBeforeStart):
+        run_ssp(package, ran, should_stop=lambda: "stopped by SIGTERM")
+    assert {p.name: p.read_bytes() for p in ran.iterdir()} == before
+    assert _leftovers(tmp_path) == []
+
+
+def test_a_command_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
+    """A shell's background job starts with SIGINT ignored, so that a Ctrl-C at the terminal does not reach it:
+    the run neither stops nor catches it."""
+    out = tmp_path / "out"
+    process = subprocess.Popen(_command(str(SMALL), "--out", str(out), "--workers", "1"), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, cwd=REPO,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))  # fmt: skip
+    _wait_for_line(process, "small: ")  # under way
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0, stderr
+    assert json.loads((out / "metrics.json").read_text())["complete"] is True
