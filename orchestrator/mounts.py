@@ -11,6 +11,8 @@ from pathlib import Path
 NETWORK_FILESYSTEMS = frozenset({"nfs", "nfs4", "cifs", "smb3", "smbfs", "ncpfs", "afs", "ceph", "glusterfs",
                                  "lustre", "9p", "fuse.sshfs", "fuse.rclone", "fuse.s3fs", "fuse.gcsfuse",
                                  "fuse.glusterfs", "fuse.cephfs"})  # fmt: skip
+#: filesystems that stack others, where renaming a folder of a lower layer fails (EXDEV)
+UNION_FILESYSTEMS = frozenset({"overlay", "aufs", "fuse.unionfs", "fuse.mergerfs"})
 _ESCAPE = re.compile(r"\\([0-7]{3})")
 
 

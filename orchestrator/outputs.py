@@ -31,7 +31,7 @@ from pathlib import Path
 from . import manifest
 from .errors import InputError
 from .locks import FolderLock, held, lock_path
-from .mounts import is_mount_point
+from .mounts import UNION_FILESYSTEMS, filesystem_of, is_mount_point
 from .names import inside, resolved
 
 #: every results folder holds this file: only such a folder (or an empty one) is ever replaced
@@ -170,8 +170,9 @@ def check_movable(target: Path) -> None:
     """Under the target's lock, before the run: move an existing target aside and back, as the swap will. Some
     folders pass every other check and still cannot be renamed: a folder of an overlay filesystem's lower layer (a
     container image's) fails with EXDEV. Moved aside under the name of the two-rename swap's old folder, so that a
-    crash in between leaves it where the next command puts it back."""
-    if not target.is_dir():
+    crash in between leaves it where the next command puts it back. Only on the filesystems where a rename in
+    one folder can fail so: elsewhere the target stays in place for its readers (a scenario reading its network)."""
+    if not target.is_dir() or filesystem_of(target) not in UNION_FILESYSTEMS:
         return
     aside = target.parent / f".{target.name}.old-{os.getpid()}"
     try:

@@ -590,6 +590,7 @@ def test_a_trial_move_that_cannot_be_undone_says_where_the_folder_is_and_the_nex
             raise OSError(errno.EIO, "Input/output error")
         return real_rename(a, b)
 
+    monkeypatch.setattr(outputs, "filesystem_of", lambda path: "overlay")  # where the trial move is made
     monkeypatch.setattr(os, "rename", rename)
     with pytest.raises(InputError, match=r"a trial move could not be undone \(Input/output error\); the folder is in "
                                          r".*\.out\.old-\d+, which the next command on .* puts back"):  # fmt: skip

@@ -162,7 +162,7 @@ def test_a_signal_stops_the_sweep_keeps_its_rows_and_leaves_nothing_behind(tmp_p
     from orchestrator import manifest
 
     base = tmp_path / "long.yaml"  # a minute a run: only the signal ends the variant
-    base.write_text(f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: long\nstop: 60.0\n"
+    base.write_text(f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: long\nstop: 60.0\nrecord_every: 1\n"
                     "metrics: {window: [0.1, 60.0]}\n")  # fmt: skip
     spec = tmp_path / "long_sweep.yaml"
     spec.write_text(LONG_SWEEP.format(base=base))
@@ -171,9 +171,15 @@ def test_a_signal_stops_the_sweep_keeps_its_rows_and_leaves_nothing_behind(tmp_p
                                 "--workers", "1", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True, cwd=REPO, start_new_session=True)  # fmt: skip
     variants = out / "variants"
-    # the first variant has begun when its staging folder is there
-    while process.poll() is None and not (variants.is_dir() and any(
-            p.name.startswith(".v0000.staging-") for p in variants.iterdir())):  # fmt: skip
+
+    def stepping() -> bool:  # the first variant's runs have taken steps: their traces have reached its staging folder
+        try:
+            staging = [p for p in variants.iterdir() if p.name.startswith(".v0000.staging-")]
+            return any(p.is_file() and p.stat().st_size > 0 for folder in staging for p in folder.rglob("*"))
+        except OSError:  # not made yet, or changing under the look
+            return False
+
+    while process.poll() is None and not stepping():
         pass
     assert process.poll() is None, process.communicate()[1]
     if number == signal.SIGINT:
