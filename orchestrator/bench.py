@@ -33,6 +33,7 @@ from typing import Any, Callable
 from .master import Master, communication_time
 from .results import atomic_write
 from .scenario import load
+from .signals import StopRequested
 from .ssp import export, read_ssp
 from .traces import TraceStore
 
@@ -286,10 +287,32 @@ def _sweep(out: Path, workers: int) -> dict:
 # ---------------------------------------------------------------------------------------------------------------
 
 
+class _StopBetweenMeasurements:
+    """The bench's progress, which also ends the bench between two measurements once a stop is asked for (never
+    inside one: a signal raised in the FMUs' code made their step fail)."""
+
+    def __init__(self, progress, should_stop) -> None:
+        self.progress, self.should_stop = progress, should_stop
+
+    @property
+    def done(self) -> int:
+        return self.progress.done
+
+    def __call__(self, done: int) -> None:
+        self.progress(done)
+        reason = self.should_stop() if self.should_stop is not None else None
+        if reason:
+            raise StopRequested(reason)
+
+    def close(self) -> None:
+        self.progress.close()
+
+
 def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENARIO, quiet: bool = False,
-        baseline: Path | None = None, sweep: bool = False) -> dict[str, Any]:  # fmt: skip
+        baseline: Path | None = None, sweep: bool = False, should_stop=None) -> dict[str, Any]:  # fmt: skip
     """Run every contender ``repeat`` times (alternating, the best kept: the least disturbed by the machine's other
-    work); return (and write) the figures and their ratios."""
+    work); return (and write) the figures and their ratios. ``should_stop`` (a signal's reason) ends the bench
+    between two measurements (:class:`StopRequested`), with nothing written."""
     from .engines import require_engines
     from .outputs import OutputFolder
     from .progress import Progress
@@ -305,7 +328,7 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
             raise InputError(f"{baseline}: --baseline must be a phri-cosim checkout with its own .venv "
                              "(git worktree add DIR COMMIT; cd DIR; python3 -m venv .venv; .venv/bin/pip install -e .)")
     total = 1 + repeat * 10 + 1 + (2 * BASELINE_REPEAT + 1 if baseline else 0) + (2 * SWEEP_REPEAT if sweep else 0)
-    progress = Progress(total, "bench", quiet, unit="run")
+    progress = _StopBetweenMeasurements(Progress(total, "bench", quiet, unit="run"), should_stop)
     with OutputFolder(out, [scenario], about={"command": "bench"}) as folder:
         # the commands the bench runs in a process of their own write their results folders in a scratch folder
         # (a results folder is never inside another command's staging folder); case 1's go into the bench's

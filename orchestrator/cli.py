@@ -18,6 +18,7 @@ incomplete).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import signal
 import sys
@@ -244,16 +245,16 @@ def _run_command(args) -> int:
             raise Stopped(stop.number, "before the first step") from None
         finally:
             progress.close()
-    print(summary(outcome))
-    if not outcome.complete:
-        print(f"error: {one_line(str(outcome.fault))} (results up to that point kept in {outcome.out}, marked "
-              "incomplete)", file=sys.stderr)  # fmt: skip
-        return signals.exit_code(stop.number) if stop.number else EXIT_FAULT
-    if stop.number:  # the signal came after the last step: the results are whole
-        print(f"error: {stop.reason} after the run's last step; its results are complete in {outcome.out}",
-              file=sys.stderr)  # fmt: skip
-        return signals.exit_code(stop.number)
-    return EXIT_DONE
+        print(summary(outcome))
+        if not outcome.complete:
+            print(f"error: {one_line(str(outcome.fault))} (results up to that point kept in {outcome.out}, marked "
+                  "incomplete)", file=sys.stderr)  # fmt: skip
+            return signals.exit_code(stop.number) if stop.number else EXIT_FAULT
+        if stop.number:  # the signal came after the last step: the results are whole
+            print(f"error: {stop.reason} after the run's last step; its results are complete in {outcome.out}",
+                  file=sys.stderr)  # fmt: skip
+            return signals.exit_code(stop.number)
+        return EXIT_DONE
 
 
 def _say(text: str) -> None:
@@ -282,15 +283,14 @@ def _export_command(args) -> int:
             raise
         finally:
             progress.close()
-    print(f"wrote {ssp_path} and {reference}")
-    if stop.number:
-        print(f"error: {stop.reason} after the export's last step; {ssp_path.parent} is complete", file=sys.stderr)
-        return signals.exit_code(stop.number)
-    return EXIT_DONE
+        print(f"wrote {ssp_path} and {reference}")
+        if stop.number:
+            print(f"error: {stop.reason} after the export's last step; {ssp_path.parent} is complete", file=sys.stderr)
+            return signals.exit_code(stop.number)
+        return EXIT_DONE
 
 
 def _run_ssp_command(args) -> int:
-    from .pipeline import StoppedBeforeStart
     from .progress import Progress
     from .ssp import run_ssp
 
@@ -298,18 +298,18 @@ def _run_ssp_command(args) -> int:
     with signals.stop_on_signals() as stop:
         try:
             csv, complete, fault = run_ssp(args.ssp, args.out, args.algorithm, None, progress, stop, args.verbose)
-        except StoppedBeforeStart:
+        except signals.StopRequested:
             raise Stopped(stop.number, "before the first step") from None
         finally:
             progress.close()
-    print(f"wrote {csv}")
-    if not complete:
-        print(f"error: {one_line(fault)} (results up to that point kept, marked incomplete)", file=sys.stderr)
-        return signals.exit_code(stop.number) if stop.number else EXIT_FAULT
-    if stop.number:
-        print(f"error: {stop.reason} after the run's last step; its results are complete", file=sys.stderr)
-        return signals.exit_code(stop.number)
-    return EXIT_DONE
+        print(f"wrote {csv}")
+        if not complete:
+            print(f"error: {one_line(fault)} (results up to that point kept, marked incomplete)", file=sys.stderr)
+            return signals.exit_code(stop.number) if stop.number else EXIT_FAULT
+        if stop.number:
+            print(f"error: {stop.reason} after the run's last step; its results are complete", file=sys.stderr)
+            return signals.exit_code(stop.number)
+        return EXIT_DONE
 
 
 def _compare_command(args) -> int:
@@ -317,19 +317,26 @@ def _compare_command(args) -> int:
     from .progress import Progress
 
     progress = Progress(0, "compare-engines", args.quiet)
-    try:
-        rows = compare(args.directory, progress)
-    finally:
-        progress.close()
-    print(f"{'engine':<10} {'worst deviation / range':>24} {'steps':>7} {'wall s':>8}")
-    worst = 0.0
-    for engine, deviation, wall, steps in rows:
-        print(f"{engine:<10} {deviation:>24.3g} {steps:>7} {wall:>8.2f}")
-        worst = max(worst, deviation)
-    if worst >= 1e-9:
-        print(f"error: the engines deviate by {worst:.3g} of a signal's range (more than 1e-9)", file=sys.stderr)
-        return EXIT_FAULT
-    return EXIT_DONE
+    with signals.stop_on_signals() as stop:  # never inside the FMUs' code: the engines end between two steps
+        try:
+            rows = compare(args.directory, progress, stop)
+        except signals.StopRequested as stopped:
+            raise Stopped(stop.number, str(stopped).removeprefix(f"{stop.reason} ")) from None
+        finally:
+            progress.close()
+        print(f"{'engine':<10} {'worst deviation / range':>24} {'steps':>7} {'wall s':>8}")
+        worst = 0.0
+        for engine, deviation, wall, steps in rows:
+            print(f"{engine:<10} {deviation:>24.3g} {steps:>7} {wall:>8.2f}")
+            worst = float("inf") if math.isnan(deviation) else max(worst, deviation)  # NaN: no agreement
+        if stop.number:
+            print(f"error: {stop.reason} after the engines' last step; the comparison above is whole",
+                  file=sys.stderr)  # fmt: skip
+            return signals.exit_code(stop.number)
+        if worst >= 1e-9:
+            print(f"error: the engines deviate by {worst:.3g} of a signal's range (more than 1e-9)", file=sys.stderr)
+            return EXIT_FAULT
+        return EXIT_DONE
 
 
 def _container_command(args) -> int:
@@ -342,9 +349,17 @@ def _container_command(args) -> int:
 def _bench_command(args) -> int:
     from . import bench
 
-    print(bench.table(bench.run(args.out, args.steps, args.repeat, quiet=args.quiet, baseline=args.baseline,
-                                sweep=args.sweep)))
-    return EXIT_DONE
+    with signals.stop_on_signals() as stop:  # the bench ends between two measurements, never inside one
+        try:
+            figures = bench.run(args.out, args.steps, args.repeat, quiet=args.quiet, baseline=args.baseline,
+                                sweep=args.sweep, should_stop=stop)  # fmt: skip
+        except signals.StopRequested:
+            raise Stopped(stop.number, "during the bench") from None
+        print(bench.table(figures))
+        if stop.number:
+            print(f"error: {stop.reason} after the bench's last measurement; {args.out} is complete", file=sys.stderr)
+            return signals.exit_code(stop.number)
+        return EXIT_DONE
 
 
 def _sweep_command(args) -> int:
@@ -354,23 +369,26 @@ def _sweep_command(args) -> int:
     with signals.stop_on_signals() as stop:
         rows = sweep.run(study, args.out, args.scheduler, args.workers, progress=not args.quiet,
                          verbose=_say if args.verbose else None, should_stop=stop)  # fmt: skip
-    table = args.out / "sweep.csv"
-    unfinished = [r for r in rows if r["status"] in (sweep.STOPPED, sweep.NOT_RUN)]
-    failed = [r for r in rows if r["status"] != "complete" and r not in unfinished]
-    print(f"{len(rows)} variants, {len(rows) - len(failed) - len(unfinished)} complete, {len(failed)} failed"
-          + (f", {len(unfinished)} stopped or not run" if unfinished else "") + f": {table}")
-    for row in failed:
-        print(f"  {row['variant']}: {one_line(row['error'], 200)}")
-    if stop.number:
-        print(f"error: {stop.reason}: {len(unfinished)} variant(s) stopped or not run, kept as such in {table}; "
-              "the same command resumes the sweep", file=sys.stderr)  # fmt: skip
-        return signals.exit_code(stop.number)
-    if failed:
-        names = ", ".join(r["variant"] for r in failed[:5]) + (", ..." if len(failed) > 5 else "")
-        print(f"error: {len(failed)} of {len(rows)} variants failed ({names}); their errors are in {table} and "
-              f"their results under {args.out / 'variants'}", file=sys.stderr)  # fmt: skip
-        return EXIT_FAULT
-    return EXIT_DONE
+        table = args.out / "sweep.csv"
+        unfinished = [r for r in rows if r["status"] in (sweep.STOPPED, sweep.NOT_RUN)]
+        failed = [r for r in rows if r["status"] != "complete" and r not in unfinished]
+        print(f"{len(rows)} variants, {len(rows) - len(failed) - len(unfinished)} complete, {len(failed)} failed"
+              + (f", {len(unfinished)} stopped or not run" if unfinished else "") + f": {table}")
+        for row in failed:
+            print(f"  {row['variant']}: {one_line(row['error'], 200)}")
+        if stop.number and unfinished:
+            print(f"error: {stop.reason}: {len(unfinished)} variant(s) stopped or not run, kept as such in {table}; "
+                  "the same command resumes the sweep", file=sys.stderr)  # fmt: skip
+            return signals.exit_code(stop.number)
+        if stop.number:  # after every variant had ended: the sweep is whole
+            print(f"error: {stop.reason} after the sweep's last variant; {table} is complete", file=sys.stderr)
+            return signals.exit_code(stop.number)
+        if failed:
+            names = ", ".join(r["variant"] for r in failed[:5]) + (", ..." if len(failed) > 5 else "")
+            print(f"error: {len(failed)} of {len(rows)} variants failed ({names}); their errors are in {table} and "
+                  f"their results under {args.out / 'variants'}", file=sys.stderr)  # fmt: skip
+            return EXIT_FAULT
+        return EXIT_DONE
 
 
 def _init_command(args) -> int:
@@ -383,10 +401,23 @@ def _init_command(args) -> int:
     if existing:
         raise InputError(f"{target}: already holds {len(existing)} of the shipped files (e.g. {existing[0]}); "
                          "nothing was written")  # fmt: skip
-    for path in files:
-        copy = target / path.relative_to(source)
-        copy.parent.mkdir(parents=True, exist_ok=True)
-        copy.write_bytes(path.read_bytes())
+    written: list[Path] = []  # what this command made, removed again if it is stopped on the way (all or nothing)
+    try:
+        for path in files:
+            copy = target / path.relative_to(source)
+            for folder in reversed([copy.parent, *copy.parent.parents]):
+                if not folder.exists():
+                    folder.mkdir()
+                    written.append(folder)
+            written.append(copy)
+            copy.write_bytes(path.read_bytes())
+    except BaseException:
+        for made in reversed(written):
+            try:
+                made.rmdir() if made.is_dir() else made.unlink(missing_ok=True)
+            except OSError:  # a folder someone else wrote into meanwhile stays
+                pass
+        raise
     print(f"wrote {len(files)} files into {target}; run, e.g.: {_prog()} {target / 'case1.yaml'}")
     return EXIT_DONE
 

@@ -13,6 +13,7 @@ point, and an output read after a step is the one computed before the new inputs
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -80,6 +81,11 @@ def build_container(directory: Path, target: Path | None = None) -> Path:
     directory = Path(directory)
     target = Path(target) if target else directory / "container.fmu"
     check_fmu_target(target)
+    with _results_lock(target.parent):  # refused while an export writes that folder, never raced
+        return _build(directory, target, Assembly, AssemblyError)
+
+
+def _build(directory: Path, target: Path, Assembly, AssemblyError) -> Path:
     package = read_ssp(directory / "system.ssp")
     with tempfile.TemporaryDirectory(prefix="phri-container-") as work:
         try:
@@ -109,31 +115,42 @@ def build_container(directory: Path, target: Path | None = None) -> Path:
     return target
 
 
-def _put(built: Path, target: Path) -> None:
-    """Copy the container FMU to ``target`` whole (a temporary name, fsync, rename). Into a results folder (the
-    export's, by default) only under its lock, and listed in its marker: a rerun of the export replaces it as
-    its own, and no command writing that folder now is overtaken."""
+@contextlib.contextmanager
+def _results_lock(folder: Path):
+    """The lock of ``folder`` if it is a results folder (the export's, by default), held while the container is
+    read from it and written into it; nothing otherwise."""
     from . import manifest
     from .locks import FolderLock
 
+    found = manifest.read(folder) if folder.is_dir() else None
+    if found is None or found.kind != "run" or found.legacy:
+        yield
+        return
+    with FolderLock(folder):
+        yield
+
+
+def _put(built: Path, target: Path) -> None:
+    """Copy the container FMU to ``target`` whole (a temporary name, fsync, rename; the temporary file removed
+    whatever stops the copy). In a results folder it is listed in the marker: a rerun of the export replaces it
+    as its own."""
+    from . import manifest
+
     folder = target.parent
     folder.mkdir(parents=True, exist_ok=True)
-    results = manifest.read(folder)
-    lock = FolderLock(folder) if results is not None and results.kind == "run" and not results.legacy else None
-    if lock is not None:
-        lock.__enter__()
+    tmp = target.with_name(target.name + ".tmp")
     try:
-        tmp = target.with_name(target.name + ".tmp")
         shutil.copyfile(built, tmp)
         with open(tmp, "rb") as stream:
             os.fsync(stream.fileno())
         tmp.replace(target)
-        manifest.sync_folder(folder)
-        if lock is not None:
-            manifest.add(folder, [target.name])
-    finally:
-        if lock is not None:
-            lock.__exit__()
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    manifest.sync_folder(folder)
+    found = manifest.read(folder)
+    if found is not None and found.kind == "run" and not found.legacy:
+        manifest.add(folder, [target.name])
 
 
 __all__ = ["ContainerError", "SspError", "build_container", "description"]

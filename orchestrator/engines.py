@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .signals import StopRequested
+
 
 @dataclass
 class Trace:
@@ -49,8 +51,9 @@ def _steps(start: float, stop: float, step: float) -> int:
 
 
 def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start: float = 0.0,
-                 record: bool = True, progress=None) -> Trace:  # fmt: skip
-    """libcosim's fixed-step master on the package; the step size is given in integer nanoseconds."""
+                 record: bool = True, progress=None, should_stop=None) -> Trace:  # fmt: skip
+    """libcosim's fixed-step master on the package; the step size is given in integer nanoseconds. Ends between
+    two steps when ``should_stop`` (asked after each) gives a reason (:class:`StopRequested`)."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
@@ -72,6 +75,7 @@ def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start:
     values = np.full((n, len(signals)), np.nan)
     started = clock.perf_counter()
     for k in range(n):
+        _stop_if_asked(should_stop)
         execution.step(1)
         if record:
             for slave, (columns, refs) in by_slave.items():
@@ -83,8 +87,10 @@ def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start:
 
 
 def run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: float = 0.0,
-             parameter_set: str = "initialValues", record: bool = True, progress=None) -> Trace:  # fmt: skip
-    """Ecos on the package. Ecos applies an SSP parameter set only when ``init`` names it."""
+             parameter_set: str = "initialValues", record: bool = True, progress=None, should_stop=None
+             ) -> Trace:  # fmt: skip
+    """Ecos on the package. Ecos applies an SSP parameter set only when ``init`` names it. Ends between two steps
+    when ``should_stop`` gives a reason (:class:`StopRequested`)."""
     from ecospy import lib as ecos_lib
     from ecospy.EcosSimulation import EcosSimulation
 
@@ -96,6 +102,9 @@ def run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: flo
     values = np.full((n, len(signals)), np.nan)
     started = clock.perf_counter()
     for k in range(n):
+        if should_stop is not None and should_stop():
+            simulation.terminate()
+            _stop_if_asked(should_stop)
         simulation.step(1)
         if record:
             values[k] = [simulation.get_real(identifier) for identifier in identifiers]
@@ -116,9 +125,16 @@ def _text(value) -> str:
     return value.decode() if isinstance(value, bytes) else str(value)
 
 
-def compare(directory: Path, progress=None) -> list[tuple[str, float, float, int]]:
+def _stop_if_asked(should_stop) -> None:
+    reason = should_stop() if should_stop is not None else None
+    if reason:
+        raise StopRequested(f"{reason} during the engines' runs")
+
+
+def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str, float, float, int]]:
     """Run libcosim and Ecos on ``directory/system.ssp`` and measure each against the matching reference trace:
-    (engine, worst deviation in units of each signal's range, wall time of the stepping, steps)."""
+    (engine, worst deviation in units of each signal's range, wall time of the stepping, steps). ``should_stop``
+    (a signal's reason) ends it between two steps: no deviation is reported for a run that did not end."""
     from .results import read_csv
     from .ssp import read_ssp
 
@@ -141,7 +157,8 @@ def compare(directory: Path, progress=None) -> list[tuple[str, float, float, int
                                                   ("ecos", run_ecos, "reference_after_inputs.csv"))):  # fmt: skip
         names, values = read_csv(directory / reference)
         report = None if progress is None else (lambda n, o=k * steps: progress(o + n))
-        trace = run(directory / "system.ssp", names[1:], package.step, package.stop, package.start, progress=report)
+        trace = run(directory / "system.ssp", names[1:], package.step, package.stop, package.start, progress=report,
+                    should_stop=should_stop)  # fmt: skip
         span = np.ptp(values[:, 1:], axis=0)
         span[span == 0] = 1.0
         rows.append((engine, float((np.abs(trace.values - values[1:, 1:]).max(axis=0) / span).max()), trace.wall_time,

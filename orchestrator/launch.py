@@ -12,32 +12,56 @@ from .signals import exit_code, interrupted_by, terminate_raises
 
 def main() -> int:
     """Load the command line (:mod:`orchestrator.cli`) and run it."""
+    for stream in (sys.stdout, sys.stderr):  # a path that is not UTF-8 (bytes kept as surrogates) prints, escaped
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
     terminate_raises()  # SIGTERM as SIGINT is: an exception, from the first import on
+    signal.signal(signal.SIGALRM, _deliver_pending)
     sys.unraisablehook = _signal_again
     try:
         from .cli import main as run
-
-        code = run()
-    except BaseException as stop:  # only before the command's handlers: they catch both after
+    except BaseException as stop:
         number = interrupted_by(stop)
         if number is None:
             raise
         print(f"error: stopped by {signal.Signals(number).name} while the program was loading; nothing was "
               "written", file=sys.stderr)  # fmt: skip
+        return _answered(exit_code(number))
+    try:
+        code = run()
+    except BaseException as stop:  # only at the command's very end: its own handling catches both before
+        number = interrupted_by(stop)
+        if number is None:
+            raise
+        print(f"error: stopped by {signal.Signals(number).name}", file=sys.stderr)
         code = exit_code(number)
-    _forget_handled_interrupt()
-    return code
+    return _answered(code)
+
+
+_PENDING: list[int] = []
 
 
 def _signal_again(unraisable) -> None:
     """A KeyboardInterrupt (or Terminated) raised where Python cannot pass it on (a weakref callback of the import
-    machinery) is lost, the command running on as if no signal had come (measured: 1 of 60 Ctrl-Cs): the signal
-    is raised again, to arrive at the next instruction. Other unraisable errors are printed as Python does."""
+    machinery) is lost, the command running on as if no signal had come (measured: 1 of 60 Ctrl-Cs). It is raised
+    again a millisecond later, from a timer's signal: raised here, inside the hook, it would be lost again. Other
+    unraisable errors are printed as Python does."""
     number = interrupted_by(unraisable.exc_value) if unraisable.exc_value is not None else None
     if number is None:
         sys.__unraisablehook__(unraisable)
         return
-    signal.raise_signal(number)
+    _PENDING.append(number)
+    signal.setitimer(signal.ITIMER_REAL, 0.001)
+
+
+def _deliver_pending(number: int, frame) -> None:
+    if _PENDING:
+        signal.raise_signal(_PENDING.pop())
+
+
+def _answered(code: int) -> int:
+    _forget_handled_interrupt()
+    return code
 
 
 def _forget_handled_interrupt() -> None:

@@ -25,6 +25,7 @@ import errno
 import os
 import re
 import shutil
+import stat
 import sys
 from pathlib import Path
 
@@ -85,6 +86,8 @@ def check_target(target: Path, kind: str = "run", inputs: list[Path] | tuple = (
     if target.is_dir():
         if contents:
             _check_contents(target, kind)
+            if kind == "run":
+                _check_owner_may_move(target)
         if is_mount_point(target):
             raise InputError(f"{target}: is a mount point (a filesystem or a bind mount of its own), which no rename can replace; write "
                              f"into a folder inside it instead (e.g. --out {target / 'results'})")  # fmt: skip
@@ -109,6 +112,15 @@ def _check_name_lengths(target: Path) -> None:
                          "filesystem's limit, less what the staging folder's name adds); choose a shorter --out")
     if len(os.fsencode(str(target))) > 4000:
         raise InputError(f"{str(target)[:60]}...: a path longer than 4000 bytes; choose a shorter --out")
+
+
+def _check_owner_may_move(target: Path) -> None:
+    """In a sticky folder (/tmp) only a folder's owner, the sticky folder's owner or root may move it: the swap of
+    another user's results there would fail after the whole run."""
+    parent = target.parent.stat()
+    if parent.st_mode & stat.S_ISVTX and os.geteuid() not in (0, parent.st_uid, target.stat().st_uid):
+        raise InputError(f"{target}: belongs to another user and lies in a sticky folder ({target.parent}), where "
+                         "only its owner can move it, and results replace their folder; choose another --out")
 
 
 def _check_contents(target: Path, kind: str) -> None:
@@ -365,16 +377,15 @@ class OutputFolder:
         """Put the staging folder on disk with its marker, and swap it in as the target (the previous results go,
         whole); :class:`CommitError` says where everything is if the swap fails."""
         staging, target = self.staging, self.target
+        manifest.write(staging, "run", self.about)  # every file on disk first: it may take a while
         try:
             check_target(target, "run", self.inputs)  # again at the last moment: only results (or nothing) go
         except InputError as problem:  # the target changed during the run: it stays, the new results go beside it
             kept = target.with_name(f"{target.name}.kept-{os.getpid()}")
-            manifest.write(staging, "run", self.about)
             os.rename(staging, kept)
             manifest.sync_folder(target.parent)
             self.staging = None
             raise CommitError(f"{problem}; the new results were kept in {kept} instead") from None
-        manifest.write(staging, "run", self.about)
         parent = target.parent
         try:
             if not target.exists():
@@ -382,12 +393,20 @@ class OutputFolder:
                 manifest.sync_folder(parent)
             elif _exchange(staging, target):
                 manifest.sync_folder(parent)
-                shutil.rmtree(staging, ignore_errors=True)  # the previous results, now under the staging name
+                self._remove_previous(staging)  # the previous results, now under the staging name
             else:
                 self._swap_by_renames(staging, target)
-        except OSError as error:
+        except OSError as error:  # the new results are kept, whole, beside the target
+            kept = target.with_name(f"{target.name}.kept-{os.getpid()}")
+            try:
+                os.rename(staging, kept)
+                manifest.sync_folder(parent)
+            except OSError:
+                kept = staging
+            self._keep_staging = kept == staging
+            self.staging = None if kept != staging else staging
             raise CommitError(f"{target}: the new results could not be moved in ({error.strerror or error}); "
-                              "the previous results are as they were") from None  # fmt: skip
+                              f"the previous results are as they were, the new ones in {kept}") from None  # fmt: skip
         self.committed = True
         self.staging = None
         return target
@@ -414,7 +433,27 @@ class OutputFolder:
                               f"results are back in place, the new ones in {staging} (removed by the next run "
                               "there)") from None  # fmt: skip
         manifest.sync_folder(parent)
-        shutil.rmtree(old, ignore_errors=True)
+        self._remove_previous(old)
+
+    def _remove_previous(self, previous: Path) -> None:
+        """Remove the previous results, swapped out: all of them, or, if something not theirs appeared in them
+        after the last check (a file dropped in during the commit), none, kept beside the target instead."""
+        target = self.target
+        found = manifest.read(previous)
+        strangers = manifest.foreign(previous, found) if found is not None else sorted(manifest.entries(previous))
+        if strangers:
+            kept = target.with_name(f"{target.name}.previous-{os.getpid()}")
+            os.rename(previous, kept)
+            manifest.sync_folder(target.parent)
+            print(f"note: {target}: {strangers[0]} appeared in the previous results while the new ones went in; "
+                  f"the previous results, with it, are kept in {kept}", file=sys.stderr)  # fmt: skip
+            return
+        failed: list[str] = []
+        shutil.rmtree(previous, onerror=lambda function, path, info: failed.append(
+            f"{path}: {getattr(info[1], 'strerror', None) or info[1]}"))  # fmt: skip
+        if failed:
+            print(f"note: {target}: the previous results could not all be removed ({failed[0]}); what is left of "
+                  f"them is in {previous}", file=sys.stderr)  # fmt: skip
 
     def __exit__(self, *exc) -> None:
         try:
@@ -454,10 +493,12 @@ class SweepFolder:
             self._lock.__exit__()
             _remove_empty(made)
             raise
+        self._made = made
         return self
 
     def __exit__(self, *exc) -> None:
         self._lock.__exit__()
+        _remove_empty(self._made)  # the folders made for a sweep that made nothing (no cluster reached)
 
 
 def _exchange(a: Path, b: Path) -> bool:

@@ -27,7 +27,7 @@ _STOP = None  # the worker's copy of the parent's stop event
 _FAILED = None  # set with _STOP by the worker whose run failed: its siblings stop for that reason
 _DONE = None  # the parent's shared array of steps done, one slot per run
 #: why a run stopped when another run of its batch failed
-SIBLING_FAILED = "stopped: another run of the phase failed"
+SIBLING_FAILED = "stopped: a run beside it failed"
 
 
 def _start_worker(stop, failed, done) -> None:

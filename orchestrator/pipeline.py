@@ -24,6 +24,7 @@ from .outputs import OutputFolder, SubFolder
 from .parallel import ClusterPool, WorkerPool, default_workers, failed_by_itself, run_all
 from .results import versions, write_csv, write_json
 from .scenario import FIGURES, FitPhase, Scenario, SimulatePhase, Signal
+from .signals import StopRequested
 
 
 @dataclass
@@ -251,7 +252,7 @@ def run(scenario: Scenario, out: Path | OutputFolder | SubFolder, progress: Call
     return outcome
 
 
-class StoppedBeforeStart(Exception):
+class StoppedBeforeStart(StopRequested):
     """A stop (a signal) came before any run took a step or any fit began: nothing worth keeping was made, and
     the results folder is left as it was rather than replaced by empty runs."""
 

@@ -17,6 +17,11 @@ from typing import Iterator
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
+class StopRequested(Exception):
+    """A command's work ended early because a stop was asked for (a signal, its reason in the message), with
+    nothing of it kept: the command says so and exits with 128 + the signal's number."""
+
+
 class Terminated(BaseException):
     """SIGTERM outside a run that stops at a step (like KeyboardInterrupt for SIGINT)."""
 
@@ -77,7 +82,8 @@ def ignore_in_worker() -> None:
 
 class stop_on_signals:
     """``with stop_on_signals() as stop: ... stop.reason ...``: SIGINT and SIGTERM end the work after the current
-    step (the work asks ``stop.reason``) instead of killing it. ``stop.number``: the first signal's number."""
+    step (the work asks ``stop.reason``) instead of killing it; a second one ends the command at once, keeping
+    nothing. ``stop.number``: the first signal's number."""
 
     def __init__(self) -> None:
         self.number: int | None = None
@@ -91,6 +97,10 @@ class stop_on_signals:
             if self.number is None:
                 self.number = number
                 self.reason = f"stopped by {signal.Signals(number).name}"
+                return
+            # a second signal: the user will not wait for the step to end (a hung model); the command ends now,
+            # its staging folder removed, nothing kept
+            raise KeyboardInterrupt if number == signal.SIGINT else Terminated()
 
         # a signal ignored when the command started stays ignored (a shell's background job ignores SIGINT, so
         # that a Ctrl-C at the terminal does not reach it)

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from . import limits
-from .errors import quote
+from .errors import InputError, quote
 from .names import inside, name_problem, resolved
 from .scenario import ScenarioError, _read_yaml, suggest
 
@@ -363,6 +363,8 @@ def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | No
     from .outputs import SweepFolder
 
     out = Path(out)
+    if scheduler is not None:
+        _check_scheduler(scheduler)
     scenarios = check(sweep)
     # built once, here, before any worker needs them: every FMU a variant runs (one may swap a component)
     distinct = {repr(sorted((i, r.component, str(r.path)) for i, r in s.fmus.items())): s for s in scenarios}
@@ -371,6 +373,23 @@ def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | No
     inputs = sorted({sweep.path, *(f for scenario in scenarios for f in pipeline.inputs(scenario))})
     with SweepFolder(out, inputs):  # the sweep writes in place (it resumes), each variant through its own staging folder
         return _run(sweep, resolved(out), scheduler, workers, progress, verbose, fmus, keys, should_stop)
+
+
+def _check_scheduler(address: str) -> None:
+    """A scheduler's address, as dask reads it (scheme://host:port, tcp by default), refused before anything is
+    made; whether one answers there is known only by connecting."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+    from distributed.comm.registry import backends
+
+    try:
+        scheme, location = parse_address(address)
+        if scheme not in backends:
+            raise ValueError(f"unknown scheme '{scheme}' (known: {', '.join(sorted(backends))})")
+        if scheme in ("tcp", "tls", "ws", "wss"):
+            parse_host_port(location)
+    except ValueError as error:
+        raise InputError(f"--scheduler: {quote(address)} is not a scheduler's address ({error}); e.g. "
+                         "tcp://HOST:8786") from None  # fmt: skip
 
 
 def prepare_worker(fmus: list[str]) -> None:
@@ -406,13 +425,18 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
     from .results import atomic_write
     from .signals import blocked
 
-    out.mkdir(parents=True, exist_ok=True)
-    previous = manifest.read(out)
+    previous = manifest.read(out) if out.is_dir() else None
     about = {"sweep": sweep.name, "file": str(sweep.path)}
-    if previous is None or previous.legacy:
-        manifest.write_sweep(out, about, [])
-        if previous is not None and previous.kind == "sweep":  # an older version's marker, under the run's name
-            (out / manifest.RUN_MARKER).unlink(missing_ok=True)
+
+    def claim() -> None:
+        """Make the folder a sweep's (its marker), once the cluster is there: a sweep that cannot reach one makes
+        nothing."""
+        out.mkdir(parents=True, exist_ok=True)
+        if previous is None or previous.legacy:
+            manifest.write_sweep(out, about, [])
+            if previous is not None and previous.kind == "sweep":  # an older version's marker, under the run's name
+                (out / manifest.RUN_MARKER).unlink(missing_ok=True)
+
     rows: dict[int, dict[str, Any]] = {}
     todo = []
     for index, values in enumerate(sweep.variants):
@@ -421,7 +445,7 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
             row = json.loads(done.read_text()) if done.is_file() else None
         except (OSError, ValueError):
             row = None  # unreadable: run the variant again
-        if reusable(row, index, keys[index]):
+        if reusable(row, index, keys[index]) and manifest.complete(done.parent):  # and its folder whole
             row.pop(KEY)
             rows[index] = row
         else:
@@ -447,6 +471,7 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
         stop_event = Event(stop_name, client=client)
         try:
             client.wait_for_workers(1)  # an existing cluster's workers may still be joining; none runs without one
+            claim()
             timing["workers"] = len(client.scheduler_info()["workers"])
             started = time.perf_counter()  # the workers' preparation is part of the sweep's time, not a variant's
             client.run(prepare_worker, fmus)  # the workers there now; one that joins later prepares in its first task
@@ -500,6 +525,7 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
             client.close()
             if cluster is not None:
                 cluster.close()
+    claim()  # (again, for a sweep with nothing to run)
     for index in range(len(sweep.variants)):  # a variant the stop kept from being submitted: a row that says so
         if index not in rows:
             rows[index] = {"variant": variant_id(index), **sweep.variants[index], "status": NOT_RUN,

@@ -467,6 +467,21 @@ def test_a_container_written_into_its_export_folder_is_listed_there_and_the_expo
     assert (folder / "system.ssp").is_file() and not (folder / "container.fmu").exists()
 
 
+def test_the_container_waits_for_no_export_it_would_race(exported, tmp_path):
+    """While a command writes the export's folder (its lock held), the container is refused, not built from a
+    package about to be replaced."""
+    from orchestrator.locks import FolderLock
+
+    folder = shutil.copytree(exported, tmp_path / "exported")
+    with FolderLock(folder):
+        done = subprocess.run([sys.executable, "-m", "orchestrator", "container", str(folder)], capture_output=True,
+                              text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 2 and done.stderr.strip().splitlines() == [
+        f"error: {folder}: another run writes there now (PID {os.getpid()}); wait for it to end or choose another "
+        "--out"]  # fmt: skip
+    assert not (folder / "container.fmu").exists()
+
+
 def test_the_container_command_without_a_package_is_one_line(tmp_path):
     done = subprocess.run([sys.executable, "-m", "orchestrator", "container", str(tmp_path / "absent")],
                           capture_output=True, text=True, timeout=120)  # fmt: skip

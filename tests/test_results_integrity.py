@@ -600,3 +600,53 @@ def test_a_trial_move_that_cannot_be_undone_says_where_the_folder_is_and_the_nex
     with OutputFolder(target):
         pass
     assert _snapshot(target) == old and sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_a_file_dropped_in_after_the_last_check_is_kept_with_the_previous_results(tmp_path, monkeypatch, capsys):
+    target = tmp_path / "out"
+    old = _old_results(target)
+    real_exchange = outputs._exchange
+
+    def exchange(a, b):  # the user's file arrives between the last check and the swap
+        (Path(b) / "notes.txt").write_text("mine")
+        return real_exchange(a, b)
+
+    monkeypatch.setattr(outputs, "_exchange", exchange)
+    with OutputFolder(target) as folder:
+        folder.path("trace0.csv").write_text("new")
+        folder.commit()
+    previous = tmp_path / f"out.previous-{os.getpid()}"
+    assert _snapshot(target)["trace0.csv"] == b"new" and manifest.complete(target)
+    assert _snapshot(previous) == {**old, "notes.txt": b"mine"}
+    assert capsys.readouterr().err.strip() == (
+        f"note: {target}: notes.txt appeared in the previous results while the new ones went in; the previous "
+        f"results, with it, are kept in {previous}")  # fmt: skip
+
+
+def test_a_swap_that_fails_keeps_the_new_results_beside_the_target(tmp_path, monkeypatch):
+    target = tmp_path / "out"
+    old = _old_results(target)
+
+    def exchange(a, b):
+        raise OSError(errno.EPERM, "Operation not permitted", str(a))
+
+    monkeypatch.setattr(outputs, "_exchange", exchange)
+    with OutputFolder(target) as folder:
+        folder.path("trace0.csv").write_text("new")
+        with pytest.raises(CommitError) as raised:
+            folder.commit()
+    kept = tmp_path / f"out.kept-{os.getpid()}"
+    assert str(raised.value) == (f"{target}: the new results could not be moved in (Operation not permitted); the "
+                                 f"previous results are as they were, the new ones in {kept}")  # fmt: skip
+    assert _snapshot(target) == old and manifest.complete(kept) and (kept / "trace0.csv").read_text() == "new"
+
+
+def test_another_users_folder_in_a_sticky_folder_is_refused_before_the_run(tmp_path, results, monkeypatch):
+    sticky = tmp_path / "shared"
+    sticky.mkdir()
+    sticky.chmod(0o1777)
+    target = _copy(results, sticky / "theirs")
+    monkeypatch.setattr(os, "geteuid", lambda: target.stat().st_uid + 4242)  # as another, unprivileged user
+    with pytest.raises(InputError, match=r"belongs to another user and lies in a sticky folder \(.*shared\), where "
+                                         r"only its owner can move it"):  # fmt: skip
+        outputs.check_target(target)

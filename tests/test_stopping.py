@@ -224,7 +224,7 @@ def test_a_failed_run_stops_its_siblings_at_once(tmp_path):
     assert done.returncode == 1, done.stderr
     assert "FMU 'controller' at t = 0 s" in done.stderr and "impedence" in done.stderr  # the cause, not the stops
     sibling = json.loads((out / "train-a.meta.json").read_text())
-    assert sibling["complete"] is False and sibling["fault"].endswith("another run of the phase failed")
+    assert sibling["complete"] is False and sibling["fault"].endswith("stopped: a run beside it failed")
     planned = round(60.0 / sibling["step"])
     assert sibling["steps"] < planned
     _, values = read_csv(out / "train-a.csv")
@@ -270,3 +270,84 @@ def test_a_command_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
     _, stderr = process.communicate(timeout=300)
     assert process.returncode == 0, stderr
     assert json.loads((out / "metrics.json").read_text())["complete"] is True
+
+
+LOST_IN_A_CALLBACK = """
+import signal, sys, weakref
+from orchestrator import launch
+signal.signal(signal.SIGALRM, launch._deliver_pending)
+sys.unraisablehook = launch._signal_again
+
+
+class Referent:
+    pass
+
+
+def callback(reference):  # as the import machinery's weakref callbacks are: where an exception cannot go on
+    raise KeyboardInterrupt
+
+
+referent = Referent()
+reference = weakref.ref(referent, callback)
+try:
+    del referent
+    for _ in range(10**8):
+        pass
+    print("lost")
+except KeyboardInterrupt:
+    print("raised again, where it can go on")
+"""
+
+
+def test_a_signal_lost_in_a_callback_is_raised_again():
+    done = subprocess.run([sys.executable, "-c", LOST_IN_A_CALLBACK], capture_output=True, text=True, cwd=REPO,
+                          timeout=120)  # fmt: skip
+    assert done.stdout.strip() == "raised again, where it can go on" and done.stderr == "", done.stdout + done.stderr
+
+
+def test_a_second_signal_ends_the_command_at_once():
+    from orchestrator.signals import Terminated, stop_on_signals
+
+    for number, raised in ((signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)):
+        with stop_on_signals() as stop:
+            signal.raise_signal(number)
+            assert stop.number == number and stop.reason == f"stopped by {signal.Signals(number).name}"
+            with pytest.raises(raised):
+                signal.raise_signal(number)
+
+
+def test_init_stopped_on_the_way_writes_nothing(tmp_path, monkeypatch):
+    from orchestrator import cli
+
+    real_write_bytes = Path.write_bytes
+    written = []
+
+    def write_bytes(self, data):
+        if len(written) == 5:
+            raise KeyboardInterrupt  # Ctrl-C at the sixth file
+        written.append(self)
+        return real_write_bytes(self, data)
+
+    monkeypatch.setattr(Path, "write_bytes", write_bytes)
+    assert cli.main(["init", str(tmp_path / "here")]) == 130
+    assert written and not (tmp_path / "here").exists()
+
+
+def test_the_engines_end_between_two_steps_when_a_stop_is_asked(tmp_path):
+    """compare-engines: a signal never lands in the FMUs' code (it made their step fail and read as a deviation):
+    the engines' loops end between two steps."""
+    from orchestrator.engines import compare
+    from orchestrator.scenario import load
+    from orchestrator.signals import StopRequested
+    from orchestrator.ssp import export
+
+    export(load(SMALL), tmp_path / "ssp")
+    asked = []
+
+    def should_stop():
+        asked.append(True)
+        return "stopped by SIGTERM" if len(asked) > 10 else None
+
+    with pytest.raises(StopRequested, match="stopped by SIGTERM during the engines' runs"):
+        compare(tmp_path / "ssp", should_stop=should_stop)
+    assert len(asked) == 11
