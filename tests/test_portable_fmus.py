@@ -476,9 +476,9 @@ def test_the_container_waits_for_no_export_it_would_race(exported, tmp_path):
     with FolderLock(folder):
         done = subprocess.run([sys.executable, "-m", "orchestrator", "container", str(folder)], capture_output=True,
                               text=True, timeout=300)  # fmt: skip
-    assert done.returncode == 2 and done.stderr.strip().splitlines() == [
+    assert done.returncode == 2 and done.stderr.strip().splitlines() == [(
         f"error: {folder}: another run writes there now (PID {os.getpid()}); wait for it to end or choose another "
-        "--out"]  # fmt: skip
+        "--out")]  # fmt: skip
     assert not (folder / "container.fmu").exists()
 
 

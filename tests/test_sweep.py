@@ -305,7 +305,7 @@ def test_a_run_that_fails_in_its_task_fails_the_variant_after_the_others_end(tmp
 
 def test_a_scheduler_that_is_no_address_is_bad_input_and_makes_nothing(tmp_path):
     completed = _sweep(str(SMALL_SWEEP), "--out", str(tmp_path / "new" / "out"), "--scheduler", "not a url")
-    assert completed.returncode == 2 and completed.stderr.strip().splitlines() == [
+    assert completed.returncode == 2 and completed.stderr.strip().splitlines() == [(
         "error: --scheduler: 'not a url' is not a scheduler's address (missing port number in address 'not a "
-        "url'); e.g. tcp://HOST:8786"]  # fmt: skip
+        "url'); e.g. tcp://HOST:8786")]  # fmt: skip
     assert list(tmp_path.iterdir()) == []
