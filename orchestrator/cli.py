@@ -152,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str]) -> int:
     try:
         args = parser().parse_args(argv)
+        with signals.deferred():  # a signal during the imports is raised after them, never inside one
+            _preload(args.command)
         return HANDLERS[args.command](args)
     except InputError as error:
         for problem in error.problems:
@@ -184,6 +186,28 @@ def _main(argv: list[str]) -> int:
                   "folder is as it was", file=sys.stderr)  # fmt: skip
             return signals.exit_code(number)
         return _internal_error()
+
+
+#: the modules a command loads before its work begins (numpy, scipy, fmpy, dask; the engines where installed)
+_PRELOADS = {"run": ("orchestrator.pipeline",), "check": ("orchestrator.pipeline",),
+             "export-ssp": ("orchestrator.ssp", "orchestrator.pipeline"), "run-ssp": ("orchestrator.ssp",),
+             "compare-engines": ("orchestrator.engines", "libcosimpy.CosimExecution", "ecospy.EcosSimulation"),
+             "container": ("orchestrator.container", "fmu_manipulation_toolbox.assembly"),
+             "bench": ("orchestrator.bench", "orchestrator.engines"),
+             "sweep": ("orchestrator.sweep", "orchestrator.pipeline", "dask.distributed")}  # fmt: skip
+
+
+def _preload(command: str) -> None:
+    """Import what ``command`` needs now, under :func:`signals.deferred`; an optional one that is missing is left
+    to the command to report."""
+    import importlib
+
+    for name in _PRELOADS.get(command, ()):
+        try:
+            importlib.import_module(name)
+        except Exception:  # noqa: BLE001 - an optional engine that cannot load: the command says so itself
+            if name.startswith("orchestrator."):
+                raise
 
 
 class Stopped(Exception):

@@ -7,7 +7,7 @@ from __future__ import annotations
 import signal
 import sys
 
-from .signals import exit_code, interrupted_by, terminate_raises
+from .signals import deferred, exit_code, interrupted_by, terminate_raises
 
 
 def main() -> int:
@@ -19,7 +19,8 @@ def main() -> int:
     signal.signal(signal.SIGALRM, _deliver_pending)
     sys.unraisablehook = _signal_again
     try:
-        from .cli import main as run
+        with deferred():  # the imports: a signal is raised once they are done, never inside one
+            from .cli import main as run
     except BaseException as stop:
         number = interrupted_by(stop)
         if number is None:

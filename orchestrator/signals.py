@@ -56,6 +56,31 @@ def terminate_raises() -> None:
 
 
 @contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """SIGINT and SIGTERM recorded while the block runs and raised at its end (KeyboardInterrupt, Terminated): for
+    imports, where one raised inside an extension module's initialisation comes out as an ImportError, which
+    libraries catch as 'not installed' and go on, the signal lost (measured: 1 of 30 SIGTERMs at 0.3 s). A signal
+    ignored when the command started stays ignored; outside the main thread, nothing changes."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+    previous = {number: signal.getsignal(number) for number in STOP_SIGNALS}
+    held = [number for number, handler in previous.items() if handler is not signal.SIG_IGN]
+    for number in held:
+        signal.signal(number, lambda number, frame: pending.append(number))
+    try:
+        yield
+    finally:
+        for number in held:
+            signal.signal(number, previous[number])
+    if pending:
+        raise KeyboardInterrupt if pending[0] == signal.SIGINT else Terminated()
+
+
+@contextlib.contextmanager
 def blocked() -> Iterator[None]:
     """SIGINT and SIGTERM held back in this thread (and inherited by the processes and threads it starts); those
     that arrive meanwhile are delivered at the end.

@@ -351,3 +351,21 @@ def test_the_engines_end_between_two_steps_when_a_stop_is_asked(tmp_path):
     with pytest.raises(StopRequested, match="stopped by SIGTERM during the engines' runs"):
         compare(tmp_path / "ssp", should_stop=should_stop)
     assert len(asked) == 11
+
+
+def test_a_signal_during_the_imports_is_raised_after_them():
+    """Raised inside an extension module's import a KeyboardInterrupt comes out as an ImportError that libraries
+    catch as 'not installed' (the signal lost): deferred() records it and raises it at the block's end."""
+    from orchestrator.signals import Terminated, deferred
+
+    for number, raised in ((signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)):
+        previous = signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(Terminated()))
+        reached = []
+        try:
+            with pytest.raises(raised):
+                with deferred():
+                    signal.raise_signal(number)
+                    reached.append("the rest of the imports")
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+        assert reached == ["the rest of the imports"]
