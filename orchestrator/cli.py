@@ -205,7 +205,7 @@ def _preload(command: str) -> None:
     for name in _PRELOADS.get(command, ()):
         try:
             importlib.import_module(name)
-        except Exception:  # noqa: BLE001 - an optional engine that cannot load: the command says so itself
+        except Exception:  # an optional engine that cannot load: the command says so itself
             if name.startswith("orchestrator."):
                 raise
 
@@ -421,7 +421,7 @@ def _init_command(args) -> int:
     source = shipped_scenarios()
     target = args.folder / "scenarios"
     files = sorted(p for p in source.rglob("*") if p.is_file() and p.suffix in (".yaml", ".md"))
-    existing = [target / p.relative_to(source) for p in files if (target / p.relative_to(source)).exists()]
+    existing = [target / p.relative_to(source) for p in files if os.path.lexists(target / p.relative_to(source))]
     if existing:
         raise InputError(f"{target}: already holds {len(existing)} of the shipped files (e.g. {existing[0]}); "
                          "nothing was written")  # fmt: skip
@@ -433,14 +433,18 @@ def _init_command(args) -> int:
                 if not folder.exists():
                     folder.mkdir()
                     written.append(folder)
-            written.append(copy)
-            copy.write_bytes(path.read_bytes())
-    except BaseException:
+            with open(copy, "xb") as stream:  # never through a link, never over a file: all new, or refused
+                written.append(copy)
+                stream.write(path.read_bytes())
+    except BaseException as error:
         for made in reversed(written):
             try:
-                made.rmdir() if made.is_dir() else made.unlink(missing_ok=True)
+                made.rmdir() if made.is_dir() and not made.is_symlink() else made.unlink(missing_ok=True)
             except OSError:  # a folder someone else wrote into meanwhile stays
                 pass
+        if isinstance(error, OSError):
+            raise InputError(f"{target}: cannot write {error.filename or ''} ({error.strerror or error}); nothing "
+                             "was written") from None  # fmt: skip
         raise
     print(f"wrote {len(files)} files into {target}; run, e.g.: {_prog()} {target / 'case1.yaml'}")
     return EXIT_DONE

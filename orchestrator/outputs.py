@@ -202,6 +202,15 @@ def check_movable(target: Path) -> None:
                          f"which the next command on {target} puts back") from None  # fmt: skip
 
 
+def _free_name(path: Path) -> Path:
+    """``path``, or ``path.1``, ``path.2``, ...: the first that names nothing yet."""
+    candidate, n = path, 0
+    while os.path.lexists(candidate):
+        n += 1
+        candidate = path.with_name(f"{path.name}.{n}")
+    return candidate
+
+
 def _make_movable_folder(staging: Path, target: Path) -> None:
     """Make the staging folder under a name of its own and rename it to ``staging``: where folders cannot be
     renamed at all (an overlay filesystem in a user namespace, as a rootless container's), the run is refused now,
@@ -381,37 +390,42 @@ class OutputFolder:
         try:
             check_target(target, "run", self.inputs)  # again at the last moment: only results (or nothing) go
         except InputError as problem:  # the target changed during the run: it stays, the new results go beside it
-            kept = target.with_name(f"{target.name}.kept-{os.getpid()}")
-            os.rename(staging, kept)
-            manifest.sync_folder(target.parent)
-            self.staging = None
-            raise CommitError(f"{problem}; the new results were kept in {kept} instead") from None
+            raise CommitError(f"{problem}; the new results were kept in {self._keep_new()} instead") from None
         parent = target.parent
+        previous = None  # where the previous results are once the new ones are in
         try:
             if not target.exists():
                 os.rename(staging, target)
                 manifest.sync_folder(parent)
             elif _exchange(staging, target):
                 manifest.sync_folder(parent)
-                self._remove_previous(staging)  # the previous results, now under the staging name
+                previous = staging
             else:
-                self._swap_by_renames(staging, target)
+                previous = self._swap_by_renames(staging, target)
         except OSError as error:  # the new results are kept, whole, beside the target
-            kept = target.with_name(f"{target.name}.kept-{os.getpid()}")
-            try:
-                os.rename(staging, kept)
-                manifest.sync_folder(parent)
-            except OSError:
-                kept = staging
-            self._keep_staging = kept == staging
-            self.staging = None if kept != staging else staging
             raise CommitError(f"{target}: the new results could not be moved in ({error.strerror or error}); "
-                              f"the previous results are as they were, the new ones in {kept}") from None  # fmt: skip
+                              f"the previous results are as they were, the new ones in {self._keep_new()}"
+                              ) from None  # fmt: skip
         self.committed = True
         self.staging = None
+        if previous is not None:  # the swap is done: what follows only tidies up
+            self._remove_previous(previous)
         return target
 
-    def _swap_by_renames(self, staging: Path, target: Path) -> None:
+    def _keep_new(self) -> Path:
+        """Keep the staging folder (the new results, whole, with their marker) beside the target, under a name no
+        folder has; where even that rename fails, in the staging folder. Where they are."""
+        kept = _free_name(self.target.with_name(f"{self.target.name}.kept-{os.getpid()}"))
+        try:
+            os.rename(self.staging, kept)
+            manifest.sync_folder(self.target.parent)
+        except OSError:
+            self._keep_staging = True
+            return self.staging
+        self.staging = None
+        return kept
+
+    def _swap_by_renames(self, staging: Path, target: Path) -> Path:
         """The swap without an exchange: at every instant the old or the new folder is at the target's name, or
         the old one is at ``.<name>.old-<pid>``, where the next command on the target finds and restores it."""
         parent = target.parent
@@ -433,7 +447,7 @@ class OutputFolder:
                               f"results are back in place, the new ones in {staging} (removed by the next run "
                               "there)") from None  # fmt: skip
         manifest.sync_folder(parent)
-        self._remove_previous(old)
+        return old
 
     def _remove_previous(self, previous: Path) -> None:
         """Remove the previous results, swapped out: all of them, or, if something not theirs appeared in them
@@ -442,9 +456,14 @@ class OutputFolder:
         found = manifest.read(previous)
         strangers = manifest.foreign(previous, found) if found is not None else sorted(manifest.entries(previous))
         if strangers:
-            kept = target.with_name(f"{target.name}.previous-{os.getpid()}")
-            os.rename(previous, kept)
-            manifest.sync_folder(target.parent)
+            kept = _free_name(target.with_name(f"{target.name}.previous-{os.getpid()}"))
+            try:
+                os.rename(previous, kept)
+                manifest.sync_folder(target.parent)
+            except OSError as error:
+                kept = previous
+                print(f"note: {target}: the previous results could not be moved beside it ({error.strerror})",
+                      file=sys.stderr)  # fmt: skip
             print(f"note: {target}: {strangers[0]} appeared in the previous results while the new ones went in; "
                   f"the previous results, with it, are kept in {kept}", file=sys.stderr)  # fmt: skip
             return

@@ -67,10 +67,16 @@ def deferred() -> Iterator[None]:
         yield
         return
     pending: list[int] = []
+
+    def record(number: int, frame) -> None:
+        if pending:  # a second one: an import that hangs (a network filesystem) is given up now
+            raise KeyboardInterrupt if number == signal.SIGINT else Terminated()
+        pending.append(number)
+
     previous = {number: signal.getsignal(number) for number in STOP_SIGNALS}
     held = [number for number, handler in previous.items() if handler is not signal.SIG_IGN]
     for number in held:
-        signal.signal(number, lambda number, frame: pending.append(number))
+        signal.signal(number, record)
     try:
         yield
     finally:

@@ -650,3 +650,36 @@ def test_another_users_folder_in_a_sticky_folder_is_refused_before_the_run(tmp_p
     with pytest.raises(InputError, match=r"belongs to another user and lies in a sticky folder \(.*shared\), where "
                                          r"only its owner can move it"):  # fmt: skip
         outputs.check_target(target)
+
+
+def test_folders_kept_beside_the_target_never_take_an_existing_name(tmp_path, monkeypatch, capsys):
+    """A PID reused (a container's PID 1 runs every command): 'out.kept-PID' and 'out.previous-PID' from an earlier
+    command stay as they are, the new ones get the next free name, and a swap that went in is said to have."""
+    target = tmp_path / "out"
+    _old_results(target)
+    pid = os.getpid()
+    for name in (f"out.kept-{pid}", f"out.previous-{pid}"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "earlier.txt").write_text("earlier")
+    with OutputFolder(target) as folder:
+        folder.path("trace0.csv").write_text("new")
+        (target / "notes.txt").write_text("mine")  # the target changed during the run
+        with pytest.raises(CommitError, match=rf"the new results were kept in .*out\.kept-{pid}\.1 instead"):
+            folder.commit()
+    assert (tmp_path / f"out.kept-{pid}.1" / "trace0.csv").read_text() == "new"
+    (target / "notes.txt").unlink()
+
+    real_exchange = outputs._exchange
+
+    def exchange(a, b):
+        (Path(b) / "notes.txt").write_text("mine, later")
+        return real_exchange(a, b)
+
+    monkeypatch.setattr(outputs, "_exchange", exchange)
+    with OutputFolder(target) as folder:
+        folder.path("trace0.csv").write_text("newer")
+        assert folder.commit() == target  # in: the tidying after the swap is no failure of it
+    assert (target / "trace0.csv").read_text() == "newer"
+    assert (tmp_path / f"out.previous-{pid}.1" / "notes.txt").read_text() == "mine, later"
+    assert all((tmp_path / name / "earlier.txt").read_text() == "earlier" for name in (f"out.kept-{pid}",
+                                                                                     f"out.previous-{pid}"))

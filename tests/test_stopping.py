@@ -319,16 +319,16 @@ def test_a_second_signal_ends_the_command_at_once():
 def test_init_stopped_on_the_way_writes_nothing(tmp_path, monkeypatch):
     from orchestrator import cli
 
-    real_write_bytes = Path.write_bytes
+    real_read_bytes = Path.read_bytes
     written = []
 
-    def write_bytes(self, data):
+    def read_bytes(self):  # each shipped file is read as its copy is written
         if len(written) == 5:
             raise KeyboardInterrupt  # Ctrl-C at the sixth file
         written.append(self)
-        return real_write_bytes(self, data)
+        return real_read_bytes(self)
 
-    monkeypatch.setattr(Path, "write_bytes", write_bytes)
+    monkeypatch.setattr(Path, "read_bytes", read_bytes)
     assert cli.main(["init", str(tmp_path / "here")]) == 130
     assert written and not (tmp_path / "here").exists()
 
@@ -369,3 +369,17 @@ def test_a_signal_during_the_imports_is_raised_after_them():
         finally:
             signal.signal(signal.SIGTERM, previous)
         assert reached == ["the rest of the imports"]
+
+
+def test_init_never_writes_through_a_link_nor_removes_what_was_there(tmp_path):
+    from orchestrator import cli
+
+    scenarios = tmp_path / "here" / "scenarios"
+    scenarios.mkdir(parents=True)
+    (scenarios / "case1.yaml").symlink_to(tmp_path / "elsewhere")  # a link that leads nowhere yet
+    assert cli.main(["init", str(tmp_path / "here")]) == 2
+    assert (scenarios / "case1.yaml").is_symlink() and not (tmp_path / "elsewhere").exists()
+    (scenarios / "case1.yaml").unlink()
+    (scenarios / "generalisation").write_text("a file where a folder goes")
+    assert cli.main(["init", str(tmp_path / "here")]) == 2
+    assert sorted(p.name for p in scenarios.iterdir()) == ["generalisation"]
