@@ -221,7 +221,7 @@ class Stopped(Exception):
 def _internal_error() -> int:
     kind, value, _ = sys.exc_info()
     fd, log = tempfile.mkstemp(prefix="phri-cosim-error-", suffix=".log")
-    with os.fdopen(fd, "w") as stream:
+    with os.fdopen(fd, "w", errors="backslashreplace") as stream:
         stream.write(f"phri-cosim {' '.join(sys.argv)}\n\n{traceback.format_exc()}")
     print(f"error: internal error ({kind.__name__}: {one_line(str(value), 120)}); please report it with {log}",
           file=sys.stderr)  # fmt: skip

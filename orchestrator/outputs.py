@@ -66,6 +66,11 @@ def check_target(target: Path, kind: str = "run", inputs: list[Path] | tuple = (
         raise InputError(f"{target}: the root folder cannot hold results (choose another --out)")
     if str(target).startswith(("/proc/", "/sys/", "/dev/")):
         raise InputError(f"{target}: results cannot go under /{target.parts[1]} (a system folder)")
+    try:
+        str(target).encode("utf-8")
+    except UnicodeEncodeError:
+        raise InputError(f"{target}: a path that is not UTF-8 text; the FMUs are given paths inside it (the network "
+                         "file) as FMI strings, which are UTF-8, so choose another --out") from None  # fmt: skip
     _check_name_lengths(target)
     if target.is_symlink():  # what a link resolves to is the target: one left is a loop
         raise InputError(f"{target}: a loop of symbolic links (choose another --out)")

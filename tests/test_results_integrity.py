@@ -683,3 +683,15 @@ def test_folders_kept_beside_the_target_never_take_an_existing_name(tmp_path, mo
     assert (tmp_path / f"out.previous-{pid}.1" / "notes.txt").read_text() == "mine, later"
     assert all((tmp_path / name / "earlier.txt").read_text() == "earlier" for name in (f"out.kept-{pid}",
                                                                                      f"out.previous-{pid}"))
+
+
+def test_a_target_whose_path_is_not_utf8_is_bad_input(tmp_path):
+    target = os.fsencode(tmp_path) + b"/bad\xffname"
+    done = subprocess.run([sys.executable, "-m", "orchestrator", str(SMALL), "--out", os.fsdecode(target)],
+                          capture_output=True, cwd=REPO, timeout=600, env={**os.environ, "LC_ALL": "C.UTF-8"})  # fmt: skip
+    lines = done.stderr.decode().strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1, done.stderr
+    assert lines[0].endswith("a path that is not UTF-8 text; the FMUs are given paths inside it (the network file) "
+                             "as FMI strings, which are UTF-8, so choose another --out")  # fmt: skip
+    assert "\\udcff" in lines[0] or "\\xff" in lines[0]
+    assert list(tmp_path.iterdir()) == []
