@@ -31,7 +31,6 @@ class ContainerError(RuntimeError):
 
 def check_fmu_target(target: Path) -> None:
     """An FMU file to write: a .fmu name in a folder that can be written, replacing nothing but an FMU."""
-    import os
     import zipfile
 
     from .errors import InputError
@@ -131,22 +130,13 @@ def _results_lock(folder: Path):
 
 
 def _put(built: Path, target: Path) -> None:
-    """Copy the container FMU to ``target`` whole (a temporary name, fsync, rename; the temporary file removed
-    whatever stops the copy). In a results folder it is listed in the marker: a rerun of the export replaces it
-    as its own."""
+    """Copy the container FMU to ``target`` whole (:func:`orchestrator.results.atomic_write`). In a results folder
+    it is listed in the marker: a rerun of the export replaces it as its own."""
     from . import manifest
+    from .results import atomic_write
 
     folder = target.parent
-    folder.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(target.name + ".tmp")
-    try:
-        shutil.copyfile(built, tmp)
-        with open(tmp, "rb") as stream:
-            os.fsync(stream.fileno())
-        tmp.replace(target)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    atomic_write(target, built.read_bytes())
     manifest.sync_folder(folder)
     found = manifest.read(folder)
     if found is not None and found.kind == "run" and not found.legacy:

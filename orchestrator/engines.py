@@ -75,7 +75,8 @@ def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start:
     values = np.full((n, len(signals)), np.nan)
     started = clock.perf_counter()
     for k in range(n):
-        _stop_if_asked(should_stop)
+        if should_stop is not None and (reason := should_stop()):  # no call per step where none is asked (bench)
+            raise _stopped(reason)
         execution.step(1)
         if record:
             for slave, (columns, refs) in by_slave.items():
@@ -102,9 +103,9 @@ def run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: flo
     values = np.full((n, len(signals)), np.nan)
     started = clock.perf_counter()
     for k in range(n):
-        if should_stop is not None and should_stop():
+        if should_stop is not None and (reason := should_stop()):
             simulation.terminate()
-            _stop_if_asked(should_stop)
+            raise _stopped(reason)
         simulation.step(1)
         if record:
             values[k] = [simulation.get_real(identifier) for identifier in identifiers]
@@ -125,10 +126,8 @@ def _text(value) -> str:
     return value.decode() if isinstance(value, bytes) else str(value)
 
 
-def _stop_if_asked(should_stop) -> None:
-    reason = should_stop() if should_stop is not None else None
-    if reason:
-        raise StopRequested(f"{reason} during the engines' runs")
+def _stopped(reason: str) -> StopRequested:
+    return StopRequested(f"{reason} during the engines' runs")
 
 
 def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str, float, float, int]]:

@@ -104,16 +104,7 @@ def write(folder: Path, kind: str, about: dict) -> Path:
 def write_sweep(folder: Path, about: dict, files: list[str]) -> Path:
     """A sweep's marker: the files the sweep wrote at its top (its table, its timing, its plots), each put on disk
     first. The variants' folders under ``variants/`` carry run markers of their own."""
-    listed = {}
-    for name in files:
-        path = folder / name
-        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
-        try:
-            os.fsync(fd)
-            listed[name] = os.fstat(fd).st_size
-        finally:
-            os.close(fd)
-    return _write_marker(folder, "sweep", about, listed)
+    return _write_marker(folder, "sweep", about, {name: _sync_file(folder / name) for name in files})
 
 
 def add(folder: Path, names: list[str]) -> Path:
@@ -122,26 +113,15 @@ def add(folder: Path, names: list[str]) -> Path:
     found = read(folder)
     if found is None or found.legacy:
         raise ValueError(f"{folder}: no marker of this version to add to")
-    listed = dict(found.entries)
-    for name in names:
-        fd = os.open(folder / name, os.O_RDONLY | os.O_NOFOLLOW)
-        try:
-            os.fsync(fd)
-            listed[name] = os.fstat(fd).st_size
-        finally:
-            os.close(fd)
+    listed = {**found.entries, **{name: _sync_file(folder / name) for name in names}}
     return _write_marker(folder, found.kind, found.about, listed)
 
 
 def _write_marker(folder: Path, kind: str, about: dict, listed: dict[str, int | None]) -> Path:
-    path = folder / MARKERS[kind]
+    from .results import atomic_write
+
     content = {"phri-cosim": kind, "format": FORMAT, **about, "entries": dict(sorted(listed.items()))}
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w") as stream:
-        stream.write(json.dumps(content, indent=1) + "\n")
-        stream.flush()
-        os.fsync(stream.fileno())
-    os.replace(tmp, path)
+    path = atomic_write(folder / MARKERS[kind], json.dumps(content, indent=1) + "\n")
     sync_folder(folder)
     return path
 
@@ -177,12 +157,16 @@ def sync_tree(folder: Path) -> None:
     for root, folders, files in os.walk(folder, topdown=False):
         base = Path(root)
         for name in files:
-            path = base / name
-            if path.is_symlink():
-                continue
-            fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
-            try:
-                os.fsync(fd)
-            finally:
-                os.close(fd)
+            if not (base / name).is_symlink():
+                _sync_file(base / name)
         sync_folder(base)
+
+
+def _sync_file(path: Path) -> int:
+    """fsync a file (never through a symbolic link); its size."""
+    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+    try:
+        os.fsync(fd)
+        return os.fstat(fd).st_size
+    finally:
+        os.close(fd)

@@ -282,6 +282,29 @@ def recover(target: Path) -> str | None:
     return restored
 
 
+def check_place(target: Path, kind: str, inputs: list[Path] | tuple = (), owner: Path | None = None) -> None:
+    """:func:`check_target` with :func:`check_tree` before the contents are judged: a live command's folder inside
+    the target is said as such, not as an entry phri-cosim did not write."""
+    check_target(target, kind, inputs, contents=False)
+    check_tree(target, owner)
+    check_target(target, kind, inputs)
+
+
+def _lock_making_parents(lock: FolderLock, target: Path) -> list[Path]:
+    """Take ``lock``, making the target's missing parent folders for its file; the folders made (removed again
+    if the lock cannot be taken)."""
+    made = _missing_folders(target.parent)
+    try:
+        lock.__enter__()
+    except OSError as error:
+        _remove_empty(made)
+        raise InputError(f"{target}: cannot take its lock ({error.strerror or error})") from None
+    except BaseException:
+        _remove_empty(made)
+        raise
+    return made
+
+
 class SubFolder:
     """A folder inside an open :class:`OutputFolder` that a nested pipeline writes into (an export's training):
     part of the outer folder's results, swapped in with them; it has no lock or staging folder of its own."""
@@ -326,26 +349,13 @@ class OutputFolder:
     @staticmethod
     def check(target: Path, inputs: list[Path] | tuple = ()) -> None:
         """Refuse (InputError) a target that cannot become a results folder, before anything runs
-        (:func:`check_target`, and :func:`check_tree` before the contents are judged)."""
-        check_target(target, "run", inputs, contents=False)
-        check_tree(target)
-        check_target(target, "run", inputs)
+        (:func:`check_place`)."""
+        check_place(target, "run", inputs)
 
     def __enter__(self) -> OutputFolder:
-        # a live command's folder inside is said as such, before the contents are judged
-        check_target(self.target, "run", self.inputs, contents=False)
-        check_tree(self.target, self.owner)  # before anything is made; again once the lock is held
-        check_target(self.target, "run", self.inputs)
+        check_place(self.target, "run", self.inputs, self.owner)  # before anything is made; again under the lock
         parent = self.target.parent
-        made = _missing_folders(parent)
-        try:
-            self._lock.__enter__()
-        except OSError as error:
-            _remove_empty(made)
-            raise InputError(f"{self.target}: cannot take its lock ({error.strerror or error})") from None
-        except BaseException:
-            _remove_empty(made)
-            raise
+        made = _lock_making_parents(self._lock, self.target)
         try:
             check_tree(self.target, self.owner)
             restored = recover(self.target)
@@ -498,18 +508,8 @@ class SweepFolder:
         self._lock = FolderLock(self.target)
 
     def __enter__(self) -> SweepFolder:
-        check_target(self.target, "sweep", self.inputs, contents=False)
-        check_tree(self.target)
-        check_target(self.target, "sweep", self.inputs)
-        made = _missing_folders(self.target.parent)
-        try:
-            self._lock.__enter__()
-        except OSError as error:
-            _remove_empty(made)
-            raise InputError(f"{self.target}: cannot take its lock ({error.strerror or error})") from None
-        except BaseException:
-            _remove_empty(made)
-            raise
+        check_place(self.target, "sweep", self.inputs)
+        made = _lock_making_parents(self._lock, self.target)
         try:
             check_tree(self.target)
             check_target(self.target, "sweep", self.inputs)

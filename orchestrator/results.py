@@ -17,15 +17,20 @@ from .master import RunResult
 
 
 def atomic_write(path: Path, data: bytes | str) -> Path:
-    """Write ``data`` to ``path`` through ``path.tmp`` and an atomic rename."""
+    """Write ``data`` to ``path`` through ``path.tmp`` (fsynced, removed if the write is stopped) and an atomic
+    rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as stream:
-        stream.write(data.encode() if isinstance(data, str) else data)
-        stream.flush()
-        os.fsync(stream.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as stream:
+            stream.write(data.encode() if isinstance(data, str) else data)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(tmp, path)
+    except BaseException:  # a full disk, a signal: no half-written file left beside the results
+        tmp.unlink(missing_ok=True)
+        raise
     return path
 
 

@@ -238,12 +238,9 @@ def row_keys(sweep: Sweep, scenarios: list, fmus: list[str]) -> list[str]:
 
     def content(path: Path) -> str:
         if path not in contents:
-            digest = hashlib.sha256()
             try:
                 with open(path, "rb") as stream:
-                    for block in iter(lambda: stream.read(1 << 20), b""):
-                        digest.update(block)
-                contents[path] = digest.hexdigest()
+                    contents[path] = hashlib.file_digest(stream, "sha256").hexdigest()
             except OSError:
                 contents[path] = "missing"
         return contents[path]
@@ -296,7 +293,7 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
     pool = None
     should_stop = ClusterStop(stop)
     if should_stop.ask() is not None:
-        return {**row, "status": NOT_RUN, "error": "not run: the sweep was stopped before it began"}
+        return _not_run(row, "before it began")
     try:
         pool = ClusterPool(stop)
         scenario = _select_phases(load(base, overrides, Path(results)), phases)
@@ -305,7 +302,7 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
             try:
                 outcome = pipeline.run(scenario, folder, should_stop=should_stop, figures=False, pool=pool)
                 if pipeline.stopped_before_start(outcome, should_stop):  # its folder stays as it was
-                    return {**row, "status": NOT_RUN, "error": "not run: the sweep was stopped as it began"}
+                    return _not_run(row, "as it began")
                 stepping = sum(r.stepping_time for p in outcome.phases for r in p.runs.values())
                 stepping_cpu = sum(r.stepping_cpu for p in outcome.phases for r in p.runs.values())
                 if outcome.complete:
@@ -329,6 +326,11 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
                    "variant_cpu_s": time.thread_time() - cpu_started + run_cpu, "stepping_cpu_s": stepping_cpu,
                    "run_tasks": tasks}  # fmt: skip
     return row
+
+
+def _not_run(row: dict[str, Any], when: str) -> dict[str, Any]:
+    """The row of a variant the sweep's stop kept from running (``when``: before it began, as it began)."""
+    return {**row, "status": NOT_RUN, "error": f"not run: the sweep was stopped {when}"}
 
 
 def _flat(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -528,8 +530,7 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
     claim()  # (again, for a sweep with nothing to run)
     for index in range(len(sweep.variants)):  # a variant the stop kept from being submitted: a row that says so
         if index not in rows:
-            rows[index] = {"variant": variant_id(index), **sweep.variants[index], "status": NOT_RUN,
-                           "error": "not run: the sweep was stopped before it began"}  # fmt: skip
+            rows[index] = _not_run({"variant": variant_id(index), **sweep.variants[index]}, "before it began")
     timing["variants_run"] = sum(1 for i in todo if rows[i]["status"] != NOT_RUN)
     ordered = [rows[i] for i in sorted(rows)]
     written = [write_table(inside(out, "sweep.csv"), sweep, ordered),

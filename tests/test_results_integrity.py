@@ -364,15 +364,23 @@ def test_every_file_and_folder_is_on_disk_before_the_swap_and_the_parent_after(t
         assert swapped and identity(tmp_path) in synced[swapped[-1]:], mode  # the parent, after the swap
 
 
+def _failing_rename(*fragments: str):
+    """os.rename, failing with EIO for a source whose path holds one of ``fragments``."""
+    real_rename = os.rename
+
+    def rename(a, b):
+        if any(fragment in str(a) for fragment in fragments):
+            raise OSError(errno.EIO, "Input/output error")
+        return real_rename(a, b)
+
+    return rename
+
+
 def test_a_failed_second_rename_puts_the_old_results_back_and_says_where_the_new_are(tmp_path, monkeypatch):
     target = tmp_path / "out"
     old = _old_results(target)
     real_rename = os.rename
-
-    def rename(a, b):
-        if ".staging-" in str(a):
-            raise OSError(errno.EIO, "Input/output error")
-        return real_rename(a, b)
+    rename = _failing_rename(".staging-")
 
     monkeypatch.setattr(outputs, "_exchange", lambda a, b: False)
     with OutputFolder(target) as folder:
@@ -386,11 +394,7 @@ def test_a_failed_second_rename_puts_the_old_results_back_and_says_where_the_new
                                  "next run there)")  # fmt: skip
     assert _snapshot(target) == old and (staging / "trace0.csv").read_text() == "new"
 
-    def rename_nothing_back(a, b):
-        if ".staging-" in str(a) or ".old-" in str(a):
-            raise OSError(errno.EIO, "Input/output error")
-        return real_rename(a, b)
-
+    rename_nothing_back = _failing_rename(".staging-", ".old-")
     monkeypatch.setattr(os, "rename", real_rename)
     with OutputFolder(target) as folder:
         monkeypatch.setattr(os, "rename", rename_nothing_back)
@@ -584,11 +588,7 @@ def test_a_trial_move_that_cannot_be_undone_says_where_the_folder_is_and_the_nex
     target = tmp_path / "out"
     old = _old_results(target)
     real_rename = os.rename
-
-    def rename(a, b):
-        if ".old-" in str(a):
-            raise OSError(errno.EIO, "Input/output error")
-        return real_rename(a, b)
+    rename = _failing_rename(".old-")
 
     monkeypatch.setattr(outputs, "filesystem_of", lambda path: "overlay")  # where the trial move is made
     monkeypatch.setattr(os, "rename", rename)
@@ -695,3 +695,19 @@ def test_a_target_whose_path_is_not_utf8_is_bad_input(tmp_path):
                              "as FMI strings, which are UTF-8, so choose another --out")  # fmt: skip
     assert "\\udcff" in lines[0] or "\\xff" in lines[0]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_file_write_that_is_stopped_leaves_no_temporary_file(tmp_path, monkeypatch):
+    """atomic_write (the JSON files, the marker, a container FMU): a signal or a full disk mid-write leaves the
+    file as it was and nothing beside it."""
+    from orchestrator.results import atomic_write
+
+    path = atomic_write(tmp_path / "metrics.json", "{}\n")
+
+    def fsync(fd: int) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write(path, '{"new": true}\n')
+    assert path.read_text() == "{}\n" and sorted(os.listdir(tmp_path)) == ["metrics.json"]
