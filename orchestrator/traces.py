@@ -57,7 +57,9 @@ class TraceStore:
         block = np.frombuffer(self._pending, dtype=np.float64).reshape(self._pending_rows, self.columns).T.copy()
         self._pending, self._pending_rows = array.array("d"), 0
         if self._stream is not None:
-            block.tofile(self._stream)
+            # through the file object, not numpy's tofile: a full disk then raises OSError(ENOSPC), where tofile
+            # says only "N requested and 0 written"
+            self._stream.write(block.tobytes())
         else:
             self._memory.append(block)
         self._chunk_rows.append(block.shape[1])
