@@ -30,7 +30,9 @@ import time as clock
 from pathlib import Path
 from typing import Any, Callable
 
+from . import algorithms
 from .master import Master, communication_time
+from .recording import Recorder
 from .results import atomic_write
 from .scenario import load
 from .signals import StopRequested
@@ -81,72 +83,35 @@ def _bare(system, raw: bool, per_fmu: dict[str, float] | None = None) -> tuple[f
 
     With ``per_fmu`` (a dict to fill), each FMU's calls are timed (µs per step), at the cost of the timers."""
     master = Master(system)
-    routes = master._routes()
-    master._instantiate(routes)  # setup as the master does it, outside the timed loop
+    master.instantiate()  # setup as the master does it, outside the timed loop
     try:
-        names = [str(s) for s in system.record]
-        recorded = master._recorded_buffers()
-        trace = TraceStore(1 + len(names))
+        row = Recorder(system.record, master.instances).row()
+        trace = TraceStore(1 + len(system.record))
         plan, steppers = [], []
-        for instance, forward, back in routes:
-            if raw:  # the master's own calls: the function and its ctypes arguments, made once
-                set_real, set_args = instance.set_inputs.func, instance.set_inputs.args
-                get_real, get_args = instance.get_outputs.func, instance.get_outputs.args
-                do_step = instance.do_step
-            else:
-                component = instance.slave.component
-                set_real, get_real, do_step = (_status(instance.slave.fmi2SetReal),
-                                               _status(instance.slave.fmi2GetReal), _status(instance.slave.fmi2DoStep))
-                set_args = (component, instance.in_vr, len(instance.in_values), instance.in_c)
-                get_args = (component, instance.out_vr, len(instance.out_values), instance.out_c)
-            copies = [(index, source.out_values, k) for index, source, k in forward]
-            back_copies = [(index, source.out_values, k) for index, source, k in back]
-            plan.append((instance.name, set_real, set_args, get_real, get_args, instance.in_values, copies,
-                         back_copies, len(instance.out_values)))  # fmt: skip
-            steppers.append((instance.name, instance.slave.component, do_step))
-        gauss_seidel = system.algorithm == "gauss-seidel"
+        # the master's own operations, in its order: each FMI call on its channel's buffer after the copies into it
+        for slave, call, values, copies, function, _ in algorithms.operations(system.algorithm, master.order,
+                                                                               master.instances, system.connections):
+            # raw: the function and its ctypes arguments, made once; else fmpy's wrapped function on the same
+            function_called = call.func if raw else _status(getattr(slave.fmu, function))
+            plan.append((slave.name, function_called, call.args, values, copies))
+        for name in master.order:
+            slave = master.instances[name]
+            steppers.append((name, slave.fmu.component, slave.do_step if raw else _status(slave.fmu.fmi2DoStep)))
         steps = int(round((system.stop - system.start) / system.step))
         h, start = system.step, system.start
         timer = clock.perf_counter
-        spent = {name: 0.0 for name, *_ in plan}
+        spent = {name: 0.0 for name in master.order}
         wall, cpu = timer(), clock.process_time()
         for n in range(steps + 1):
             now = communication_time(start, h, n)
-            if gauss_seidel:
-                for name, set_real, set_args, get_real, get_args, in_values, copies, _, n_out in plan:
-                    began = timer() if per_fmu is not None else 0.0
-                    if copies:
-                        for index, buffer, k in copies:
-                            in_values[index] = buffer[k]
-                        set_real(*set_args)
-                    if n_out:
-                        get_real(*get_args)
-                    if per_fmu is not None:
-                        spent[name] += timer() - began
-                for name, set_real, set_args, _, _, in_values, _, back, _ in plan:
-                    if back:
-                        began = timer() if per_fmu is not None else 0.0
-                        for index, buffer, k in back:
-                            in_values[index] = buffer[k]
-                        set_real(*set_args)
-                        if per_fmu is not None:
-                            spent[name] += timer() - began
-            else:
-                for name, _, _, get_real, get_args, *_, n_out in plan:
-                    began = timer() if per_fmu is not None else 0.0
-                    if n_out:
-                        get_real(*get_args)
-                    if per_fmu is not None:
-                        spent[name] += timer() - began
-                for name, set_real, set_args, _, _, in_values, copies, *_ in plan:
-                    if copies:
-                        began = timer() if per_fmu is not None else 0.0
-                        for index, buffer, k in copies:
-                            in_values[index] = buffer[k]
-                        set_real(*set_args)
-                        if per_fmu is not None:
-                            spent[name] += timer() - began
-            trace.add([now] + [buffer[k] for buffer, k in recorded])
+            for name, function_called, args, values, copies in plan:
+                began = timer() if per_fmu is not None else 0.0
+                for index, buffer, k in copies:
+                    values[index] = buffer[k]
+                function_called(*args)
+                if per_fmu is not None:
+                    spent[name] += timer() - began
+            trace.add(row(now))
             if n == steps:
                 break
             for name, component, do_step in steppers:
@@ -160,7 +125,7 @@ def _bare(system, raw: bool, per_fmu: dict[str, float] | None = None) -> tuple[f
             per_fmu.update({name: 1e6 * t / steps for name, t in spent.items()})
         return wall / steps, cpu / steps
     finally:
-        master._free()
+        master.free()
 
 
 def _status(wrapped: Callable) -> Callable[..., int]:

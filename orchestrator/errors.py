@@ -36,3 +36,19 @@ def one_line(message: str, limit: int = LINE) -> str:
     """The message on one line of at most ``limit`` characters."""
     text = " ".join(str(message).split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+class SetupError(InputError):
+    """The system cannot be built: unknown variable, bad connection, bad parameter, unreadable FMU."""
+
+
+class RunFault(RuntimeError):
+    """A fault during the run: names the FMU instance, the simulation time and the cause."""
+
+    def __init__(self, instance: str | None, time: float, cause: str) -> None:
+        self.instance, self.time, self.cause = instance, time, cause
+        where = f"FMU '{instance}' at t = {time:.6g} s" if instance else f"the run stopped at t = {time:.6g} s"
+        super().__init__(f"{where}: {cause}")
+
+    def __reduce__(self):  # results come back from worker processes
+        return (RunFault, (self.instance, self.time, self.cause))

@@ -1,8 +1,8 @@
 """Limits checked before anything runs, so that a typo cannot ask for petabytes, hours of hanging or a crash.
 
-The first three can be raised by the input that needs more: a scenario's ``limits:`` mapping (``max_steps``,
-``max_recorded_values``) and a sweep file's ``limits:`` (``max_variants``). The others protect the readers and are
-fixed. scenarios/README.md lists them.
+The first five can be raised by the input that needs more: a scenario's ``limits:`` mapping (``max_steps``,
+``max_recorded_values``, ``max_fmu_bytes``, ``max_fmu_entries``) and a sweep file's ``limits:`` (``max_variants``).
+The others protect the readers and are fixed. scenarios/README.md lists them.
 """
 
 from __future__ import annotations
@@ -21,10 +21,14 @@ MAX_YAML_BYTES = 1 << 20
 MAX_DATA_BYTES = 256 << 20
 #: nesting depth of a YAML file
 MAX_YAML_DEPTH = 32
+#: an FMU archive's entries, uncompressed (all of them together): 1 GiB
+MAX_FMU_BYTES = 1 << 30
+#: an FMU archive's entries
+MAX_FMU_ENTRIES = 20_000
 #: the FMI 2.0 Integer range (fmi2Integer is a 32-bit int)
 FMI_INTEGER = (-(2**31), 2**31 - 1)
 #: the keys a scenario's or a sweep's ``limits:`` may set
-SCENARIO_LIMITS = ("max_steps", "max_recorded_values")
+SCENARIO_LIMITS = ("max_steps", "max_recorded_values", "max_fmu_bytes", "max_fmu_entries")
 SWEEP_LIMITS = ("max_variants",)
 
 

@@ -219,7 +219,7 @@ def _run_task(system: System, csv: Path | None, sweep_stop: str | None = None, b
     seconds (its thread's). A run that fails by itself sets ``batch_stop``, for its siblings to stop."""
     import time
 
-    from .master import keep_extractions
+    from .fmu_archive import keep_extractions
 
     started, cpu_started = time.perf_counter(), time.thread_time()
     keep_extractions()  # the worker's FMU extractions, made once (the sweep prepares them ahead)

@@ -22,7 +22,7 @@ from .master import Master, RunFault, RunResult, SetupError, System
 from .names import resolved
 from .outputs import OutputFolder, SubFolder
 from .parallel import ClusterPool, WorkerPool, default_workers, failed_by_itself, run_all
-from .results import versions, write_csv, write_json
+from .results import column_types, versions, write_csv, write_json
 from .scenario import FIGURES, FitPhase, Scenario, SimulatePhase, Signal
 from .signals import StopRequested
 
@@ -109,9 +109,19 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
                 step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop,
                 algorithm=scenario.algorithm, order=scenario.order, record=scenario.record,
                 record_every=scenario.record_every, interfaces=interface_files(scenario), echo_log=echo_log,
+                **fmu_options(scenario),
             )  # fmt: skip
             planned.append((phase, run.name, system))
     return planned
+
+
+def fmu_options(scenario: Scenario) -> dict[str, Any]:
+    """The System fields the scenario's fmus section and limits give: each FMU's interface and integrator, and
+    the limits on FMU archives."""
+    return {"run_as": {name: ref.run_as for name, ref in scenario.fmus.items() if ref.run_as is not None},
+            "integration": {name: ref.integration for name, ref in scenario.fmus.items()
+                            if ref.integration is not None},
+            "max_fmu_bytes": scenario.limits.max_fmu_bytes, "max_fmu_entries": scenario.limits.max_fmu_entries}
 
 
 def inputs(scenario: Scenario) -> list[Path]:
@@ -391,11 +401,13 @@ def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: S
         "start": system.start, "stop": system.stop, "step": system.step, "steps": result.steps,
         "recorded_until": float(result.time[-1]) if len(result.time) else None,
         "algorithm": system.algorithm, "order": master.order,
-        "fmus": {name: {"file": str(path), "guid": master.instances[name].md.guid} for name, path in system.fmus.items()},
+        "fmus": {name: {"file": str(path), "guid": master.instances[name].md.guid,
+                        "interface": master.instances[name].interface} for name, path in system.fmus.items()},
         "parameters": parameters,
         "connections": [c.text for c in system.connections],
         "unconnected_inputs": master.unconnected_inputs,
         "units": column_units(master, result.names),
+        **column_types(result),
         "versions": versions(),
     }  # fmt: skip
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import os
 import platform
 from importlib import metadata
@@ -35,34 +36,59 @@ def atomic_write(path: Path, data: bytes | str) -> Path:
 
 
 def write_csv(path: Path, result: RunResult) -> Path:
-    """First column ``time``, then one column per recorded ``instance.variable``; repr-exact numbers. Written a
+    """First column ``time``, then one column per recorded ``instance.variable``; repr-exact numbers. A column keeps
+    its FMI type: Integer and Enumeration as whole numbers, Boolean as 0 or 1, String quoted (RFC 4180). Written a
     chunk of rows at a time from the run's trace, through ``path.tmp`` and an atomic rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
+    formats = [repr] + [_formatter(kind, result.strings) for kind in result.types] if result.typed else None
     with open(tmp, "w") as stream:
         stream.write(",".join(["time"] + result.names) + "\n")
         for rows in result.trace.chunks():
-            stream.write("".join(",".join(map(repr, row)) + "\n" for row in rows.tolist()))
+            if formats is None:  # a Real-only trace: every number as repr, without a call per value
+                stream.write("".join(",".join(map(repr, row)) + "\n" for row in rows.tolist()))
+            else:
+                stream.write("".join(",".join([f(v) for f, v in zip(formats, row)]) + "\n" for row in rows.tolist()))
         stream.flush()
         os.fsync(stream.fileno())
     os.replace(tmp, path)
     return path
 
 
+def _formatter(kind: str, strings: list[str]):
+    if kind == "Real":
+        return repr
+    if kind == "String":
+        return lambda code: '"' + strings[int(code)].replace('"', '""') + '"'
+    return lambda value: str(int(value))  # Integer, Enumeration, Boolean (0 or 1)
+
+
+def column_types(result: RunResult) -> dict[str, Any]:
+    """meta.json's account of the columns that are not Real: each one's FMI type, and an Enumeration's items."""
+    types = {name: kind for name, kind in zip(result.names, result.types) if kind != "Real"}
+    items = {name: {str(value): item for value, item in sorted(named.items())} for name, named in result.items.items()}
+    return {"types": types, "enumerations": items} if types else {}
+
+
 def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    """Column names and values of a CSV written by :func:`write_csv`; InputError for anything else."""
+    """Column names and values of a CSV written by :func:`write_csv` (a String column's values are NaN);
+    InputError for anything else."""
+    import csv
+
     from .errors import InputError
 
     try:
-        with open(path) as stream:
-            names = stream.readline().strip().split(",")
-        values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    except (OSError, ValueError, UnicodeDecodeError) as error:
+        with open(path, newline="") as stream:
+            names = next(csv.reader([stream.readline()]), [])
+            # unquoted fields are numbers (float() each), quoted ones a String column's texts
+            values = [[math.nan if isinstance(field, str) else field for field in row]
+                      for row in csv.reader(stream, quoting=csv.QUOTE_NONNUMERIC)]  # fmt: skip
+    except (OSError, ValueError, UnicodeDecodeError, csv.Error) as error:
         raise InputError(f"{path}: not a CSV trace written by the orchestrator ({str(error)[:120]})") from None
-    if values.size and values.shape[1] != len(names):
-        raise InputError(f"{path}: {len(names)} columns named, {values.shape[1]} in the rows")
-    return names, values
+    if any(len(row) != len(names) for row in values):
+        raise InputError(f"{path}: {len(names)} columns named, a row holds another number")
+    return names, np.array(values, dtype=float).reshape(len(values), len(names))
 
 
 def write_json(path: Path, content: Any) -> Path:

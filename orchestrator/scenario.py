@@ -71,6 +71,24 @@ class Connection:
     text: str  # as written, for messages
 
 
+#: the FMI interfaces an FMU may run through (``run_as``), and the integrators of a Model Exchange FMU
+RUN_AS = ("co-simulation", "model-exchange")
+INTEGRATORS = ("cvode", "euler")
+
+
+@dataclass(frozen=True)
+class Integration:
+    """How the master integrates a Model Exchange FMU between communication points: fmpy's CVode (SUNDIALS, BDF,
+    variable step, roots for state events) or its fixed-step forward Euler. None fields take fmpy's defaults, as
+    ``simulate_fmu`` does: a relative tolerance of 1e-5, a largest step of a fiftieth of the run, an Euler step of
+    one communication step."""
+
+    method: str = "cvode"
+    step: float | None = None  # euler: the integration step (the communication step a whole multiple of it)
+    tolerance: float | None = None  # cvode: relative tolerance
+    max_step: float | None = None  # cvode: the largest internal step
+
+
 @dataclass(frozen=True)
 class FmuRef:
     """An instance's FMU: a component of this project to build, or an FMU file."""
@@ -79,6 +97,8 @@ class FmuRef:
     path: Path | None
     parameters: dict[str, Any]
     interface: str | Path | None = None  # a component or FMU file whose inputs and outputs this FMU must offer
+    run_as: str | None = None  # the FMI interface: co-simulation, model-exchange; None: co-simulation if it has one
+    integration: Integration | None = None  # a Model Exchange FMU's integrator (None: the defaults)
 
 
 @dataclass(frozen=True)
@@ -171,6 +191,8 @@ class ScenarioLimits:
 
     max_steps: int = limit_values.MAX_STEPS
     max_recorded_values: int = limit_values.MAX_RECORDED_VALUES
+    max_fmu_bytes: int = limit_values.MAX_FMU_BYTES
+    max_fmu_entries: int = limit_values.MAX_FMU_ENTRIES
 
 
 @dataclass(frozen=True)
@@ -645,7 +667,7 @@ class _Validator:
             where = f"fmus.{instance}"
             if not isinstance(instance, str) or not re.fullmatch(r"[A-Za-z_]\w*", instance):
                 raise self.fail(where, "an instance name must be an identifier (letters, digits, '_')")
-            self.keys(spec, ("component", "path", "parameters", "interface"), where)
+            self.keys(spec, ("component", "path", "parameters", "interface", "run_as", "solver"), where)
             if ("component" in spec) == ("path" in spec):
                 raise self.fail(where, "give exactly one of 'component' (one of this project's FMUs) or 'path'")
             component = path = None
@@ -661,9 +683,28 @@ class _Validator:
                         raise self.fail(f"{where}.interface", f"must be one of {', '.join(COMPONENTS)} or an FMU path, "
                                                               f"not {quote(interface)}{suggest(interface, COMPONENTS)}")  # fmt: skip
                     interface = resolved(self.path.parent / interface)
+            run_as = None if spec.get("run_as") is None else self.text(spec["run_as"], f"{where}.run_as", RUN_AS)
+            integration = None if spec.get("solver") is None else self.integration(spec["solver"], f"{where}.solver")
+            if integration is not None and run_as == "co-simulation":
+                raise self.fail(f"{where}.solver", "integrates a Model Exchange FMU; this one runs as co-simulation")
             result[instance] = FmuRef(component, path, self.instance_parameters(spec.get("parameters"),
-                                                                                f"{where}.parameters"), interface)  # fmt: skip
+                                                                                f"{where}.parameters"), interface,
+                                      run_as, integration)  # fmt: skip
         return result
+
+    def integration(self, raw: Any, where: str) -> Integration:
+        """``solver: {method: cvode|euler, step, tolerance, max_step}`` of a Model Exchange FMU."""
+        self.keys(raw, ("method", "step", "tolerance", "max_step"), where)
+        method = self.text(raw.get("method", "cvode"), f"{where}.method", INTEGRATORS)
+        for key in (("tolerance", "max_step") if method == "euler" else ("step",)):
+            if raw.get(key) is not None:
+                raise self.fail(f"{where}.{key}", f"is not a setting of {method} (euler takes step; cvode takes "
+                                                  f"tolerance and max_step)")  # fmt: skip
+        step, tolerance, max_step = (None if raw.get(key) is None else self.number(raw[key], f"{where}.{key}", positive=True)
+                                     for key in ("step", "tolerance", "max_step"))  # fmt: skip
+        if tolerance is not None and tolerance >= 1.0:
+            raise self.fail(f"{where}.tolerance", f"is a relative tolerance, below 1, not {tolerance:g}")
+        return Integration(method, step, tolerance, max_step)
 
     def connections(self, raw: Any, fmus: dict) -> tuple[Connection, ...]:
         if not isinstance(raw, list):

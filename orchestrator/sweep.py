@@ -278,7 +278,7 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
     sweep's stop event; a variant that finds it set when it begins does not run (status 'not run')."""
     from . import pipeline
     from .locks import quiet_notes
-    from .master import keep_extractions
+    from .fmu_archive import keep_extractions
     from .outputs import OutputFolder
     from .parallel import ClusterPool, ClusterStop
     from .results import write_json
@@ -398,7 +398,7 @@ def prepare_worker(fmus: list[str]) -> None:
     """What every variant in a worker shares, done once when the cluster starts rather than in the worker's first
     variant: the pipeline's imports (scipy, for the metrics) and the extraction of each FMU."""
     from . import pipeline  # noqa: F401
-    from .master import extract_ahead, keep_extractions
+    from .fmu_archive import extract_ahead, keep_extractions
 
     keep_extractions()
     for path in fmus:

@@ -28,6 +28,24 @@ def test_fmus(tmp_path_factory) -> dict[str, Path]:
     return {name: build.build_fmu(TEST_FMUS / f"phri_test_{name}.py", out) for name in ("integrator", "gain", "faulty")}
 
 
+@pytest.fixture(scope="session")
+def typed_fmus(tmp_path_factory) -> dict[str, Path]:
+    """FMUs with ports of every FMI 2.0 type: a counter (Integer, Boolean, String, Real outputs) and a gate (Real,
+    Boolean, Integer and String inputs)."""
+    out = tmp_path_factory.mktemp("typed_fmus")
+    return {name: build.build_fmu(TEST_FMUS / f"phri_test_{name}.py", out) for name in ("counter", "gate")}
+
+
+@pytest.fixture(scope="session")
+def c_fmus(tmp_path_factory) -> dict[str, Path]:
+    """FMUs written in C (tests/fmus/c), built here: a bouncing ball (Model Exchange and co-simulation), a clock
+    with time events and an Enumeration, a first-order lag with Real, Boolean and Integer inputs (Model Exchange)."""
+    from c_fmus import C_FMUS, build_c_fmu
+
+    out = tmp_path_factory.mktemp("c_fmus")
+    return {name: build_c_fmu(name, out) for name in C_FMUS}
+
+
 class Slave:
     """One FMU instance through fmpy's FMU2Slave, addressed by variable names."""
 

@@ -1,0 +1,221 @@
+"""A Model Exchange FMU as a co-simulation slave: the master integrates it between communication points.
+
+The integrators are fmpy's (``fmpy.sundials.CVodeSolver``, ``fmpy.simulation.ForwardEuler``), driven as fmpy's own
+``simulateME`` drives them, so that one FMU alone gives ``simulate_fmu``'s trace. What the co-simulation adds:
+
+- Inputs are held constant over a step (zero-order hold, as a co-simulation FMU sees them). A continuous Real input
+  is set in continuous-time mode; when its value changes, CVode restarts at the communication point (its history
+  no longer describes the right-hand side). A discrete input (Integer, Boolean, String, or a Real of discrete
+  variability) that changes is set in event mode, as FMI 2.0 requires, and the discrete states are updated.
+- Time events (``nextEventTime``) end an integration interval exactly there; state events are CVode's roots (Euler:
+  a sign change of an event indicator at the end of an Euler step); step events come from
+  ``fmi2CompletedIntegratorStep``. Each is handled by the event iteration of FMI 2.0 §3.2.2.
+- A failing FMI call inside the integrator (CVode calls the model from C, where an exception would be lost) is kept
+  and becomes the run's fault, naming the call.
+"""
+
+from __future__ import annotations
+
+import array
+import ctypes
+import math
+from typing import Any, Callable
+
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model
+from fmpy.simulation import ForwardEuler
+
+from .errors import RunFault
+from .scenario import Integration
+from .slaves import WARNING, Channel, Slave
+
+#: newDiscreteStates calls of one event iteration before it counts as not converging
+MAX_EVENT_ITERATIONS = 1000
+
+
+class _NoInput:
+    """fmpy's solvers apply input tables; the master sets the inputs itself."""
+
+    def apply(self, *args: Any, **kwargs: Any) -> None:
+        pass
+
+
+class ModelExchangeSlave(Slave):
+    """One Model Exchange instance: ``do_step(component, t, h, flag)`` integrates from t to the next communication
+    point and returns an FMI status, as a co-simulation FMU's fmi2DoStep does."""
+
+    interface = "model-exchange"
+
+    def __init__(self, name: str, path: Any, md: Any, integration: Integration, step: float, start: float,
+                 stop: float) -> None:  # fmt: skip
+        super().__init__(name, path, md)
+        self.integration, self.step, self.start, self.stop = integration, step, start, stop
+        self.substeps = 1 if integration.step is None else max(1, round(step / integration.step))
+        self.nx = md.numberOfContinuousStates
+        self.nz = md.numberOfEventIndicators
+        needs = getattr(md.modelExchange, "needsCompletedIntegratorStep", True)
+        self.needs_completed_step = needs is not False and str(needs).lower() != "false"
+
+    @property
+    def model_identifier(self) -> str:
+        return self.md.modelExchange.modelIdentifier
+
+    def _load(self) -> Any:
+        return FMU2Model(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
+                         instanceName=self.name)  # fmt: skip
+
+    def _bind(self, strings: dict[str, int]) -> None:
+        super()._bind(strings)
+        self.mode, self.time = "initialization", self.start
+        self.pending: RunFault | None = None  # a fault met where it could not be raised
+        self.restart = False  # an input changed: CVode's history is stale
+        self.next_event = math.inf
+        self.solver: Any = None
+        for channel in self.input_channels:
+            discrete = channel.kind != "Real" or any(self.ports[n].variability == "discrete" for n in channel.names)
+            channel.call = self._held_set(channel, discrete)
+        if self.inputs["Real"]:
+            self.set_inputs = self.input_channels[0].call
+
+    def _stepper(self) -> Callable[[Any, float, float, int], int]:
+        return self._do_step
+
+    def exit_initialization(self, now: float) -> None:
+        self.call(now, "exitInitializationMode")
+        self._event_iteration(now)
+        self.call(now, "enterContinuousTimeMode")
+        self.mode, self.time = "continuous", now
+        self.solver = self._solver(now)
+
+    def fault(self, now: float, function: str, status: int) -> RunFault:
+        if self.pending is not None:
+            fault, self.pending = self.pending, None
+            return fault
+        return super().fault(now, function, status)
+
+    # -- inputs -------------------------------------------------------------------------------------------------
+
+    def _held_set(self, channel: Channel, discrete: bool) -> Callable[[], int]:
+        """The channel's setter, which notes a changed value: a discrete one is set in event mode."""
+        call, values = channel.call, channel.values
+        last = list(values) if isinstance(values, list) else array.array(values.typecode, values)
+
+        def held_set() -> int:
+            changed = values != last
+            if not changed or self.mode != "continuous":
+                return call()
+            last[:] = values
+            self.restart = True
+            if not discrete:
+                return call()
+            try:
+                self.call(self.time, "enterEventMode")
+                status = call()
+                if status <= WARNING:
+                    self._event_iteration(self.time)
+                    self.call(self.time, "enterContinuousTimeMode")
+                return status
+            except RunFault as fault:
+                self.pending = fault
+                return 3
+
+        return held_set
+
+    # -- integration --------------------------------------------------------------------------------------------
+
+    def _do_step(self, component: Any, now: float, h: float, no_prior_state: int) -> int:
+        try:
+            self._integrate(now)
+        except RunFault as fault:
+            self.pending = fault
+            return 3
+        return 0
+
+    def _integrate(self, now: float) -> None:
+        """From the communication point ``now`` to the next, on the master's grid t_n = start + n·h."""
+        n = round((now - self.start) / self.step)
+        target = self.start + (n + 1) * self.step
+        fine = self.step / self.substeps
+        if self.restart:
+            self.solver.reset(now)
+            self.restart = False
+        t, j = now, 1  # j: the next point of the Euler grid, start + (n·substeps + j)·h/substeps
+        while not (t >= target or math.isclose(t, target)):
+            grid = target if self.integration.method != "euler" or j >= self.substeps else \
+                self.start + (n * self.substeps + j) * fine
+            t_next = grid
+            if self.next_event < t_next and not math.isclose(self.next_event, t_next):
+                t_next = self.next_event
+            time_event = math.isclose(t_next, self.next_event)
+            try:
+                state_event, _, t = self.solver.step(t, t_next)
+            except RuntimeError as error:  # CVode's failure, or a model call the guard turned into NaN
+                raise self._kept(now) or RunFault(self.name, now, f"{self.integration.method} could not integrate "
+                                                                  f"from t = {t:.6g} s: {error}") from None  # fmt: skip
+            fault = self._kept(now)
+            if fault:
+                raise fault
+            if t >= grid or math.isclose(t, grid):
+                j += 1
+            self.time = t
+            self.call(now, "setTime", t)
+            step_event = False
+            if self.needs_completed_step:
+                step_event, terminate = self.call(now, "completedIntegratorStep")
+                if terminate:
+                    raise RunFault(self.name, now, f"the model asked to terminate the simulation at t = {t:.6g} s "
+                                                   f"(completedIntegratorStep)")  # fmt: skip
+            if time_event or state_event or step_event:
+                self.call(now, "enterEventMode")
+                self._event_iteration(now)
+                self.call(now, "enterContinuousTimeMode")
+                self.solver.reset(t)
+
+    def _event_iteration(self, now: float) -> None:
+        """FMI 2.0's event iteration: newDiscreteStates until no new discrete states are needed."""
+        for _ in range(MAX_EVENT_ITERATIONS):
+            needed, terminate, _, _, defined, next_time = self.call(now, "newDiscreteStates")
+            if terminate:
+                raise RunFault(self.name, now, "the model asked to terminate the simulation (newDiscreteStates)")
+            if not needed:
+                self.next_event = next_time if defined else math.inf
+                return
+        raise RunFault(self.name, now, f"the event iteration did not converge in {MAX_EVENT_ITERATIONS} "
+                                       f"newDiscreteStates calls")  # fmt: skip
+
+    def _kept(self, now: float) -> RunFault | None:
+        fault, self.pending = self.pending, None
+        return fault
+
+    def _solver(self, now: float) -> Any:
+        """fmpy's integrator, with the arguments ``simulate_fmu`` gives it; the model's functions guarded."""
+        arguments = {"nx": self.nx, "nz": self.nz, "get_x": self._guarded("getContinuousStates"),
+                     "set_x": self._guarded("setContinuousStates"), "get_dx": self._guarded("getDerivatives"),
+                     "get_z": self._guarded("getEventIndicators"), "input": _NoInput()}  # fmt: skip
+        if self.integration.method == "euler":
+            return ForwardEuler(**arguments)
+        from fmpy.sundials import CVodeSolver
+
+        max_step = self.integration.max_step or (self.stop - self.start) / 50.0
+        return CVodeSolver(get_nominals=self._guarded("getNominalsOfContinuousStates"),
+                           set_time=self._guarded("setTime"), startTime=now, maxStep=max_step,
+                           relativeTolerance=self.integration.tolerance or 1e-5, **arguments)  # fmt: skip
+
+    def _guarded(self, function: str) -> Callable[..., None]:
+        """The model's function for the integrator: a failure is kept (CVode calls it from C, where an exception
+        would only be printed) and what it should have written is NaN, so that the integrator stops."""
+        method = getattr(self.fmu, function)
+
+        def guarded(*args: Any) -> None:
+            try:
+                method(*args)
+            except FMICallException as error:
+                if self.pending is None:
+                    self.pending = Slave.fault(self, self.time, f"fmi2{function[0].upper()}{function[1:]}",
+                                               error.status)  # fmt: skip
+                if len(args) == 2 and isinstance(args[1], int) and function.startswith("get"):
+                    buffer = ctypes.cast(args[0], ctypes.POINTER(ctypes.c_double))
+                    for i in range(args[1]):
+                        buffer[i] = math.nan
+
+        return guarded

@@ -1,0 +1,83 @@
+"""What a run records (libcosim's "observer"): the signals' buffers read at each recorded communication point into
+a :class:`TraceStore`, and the run's result.
+
+Every column is a double in the trace: Integer, Enumeration and Boolean values are exact there (an fmi2Integer
+has 32 bits), and a String is its number in the run's string table (``RunResult.strings``). ``RunResult.types``
+says each column's FMI type and ``RunResult.items`` an Enumeration's item names, for the CSV and meta.json.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from .errors import RunFault
+from .scenario import Signal
+from .slaves import Slave
+from .traces import TraceStore
+
+
+@dataclass
+class RunResult:
+    """Recorded signals at the communication points, and whether the run reached its stop time."""
+
+    names: list[str]
+    trace: TraceStore  # the rows (time, then the signals of ``names``), in a file or in memory
+    complete: bool
+    fault: RunFault | None = None
+    wall_time: float = 0.0  # s, the whole run: instantiation, initialisation, stepping, clean-up
+    steps: int = 0  # macro steps taken (fewer than planned when the run stopped early)
+    stepping_time: float = 0.0  # s of wall time in the step loop alone (from the first exchange to the last step)
+    stepping_cpu: float = 0.0  # s of CPU time of the thread that ran the step loop (the FMU calls run in it)
+    types: list[str] = field(default_factory=list)  # each signal's FMI type (Real when empty)
+    strings: list[str] = field(default_factory=list)  # a String column's values are indices into this list
+    items: dict[str, dict[int, str]] = field(default_factory=dict)  # an Enumeration column's item names
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.trace.column(0)
+
+    @property
+    def values(self) -> np.ndarray:
+        """Every recorded signal, (rows, signals): the whole trace in memory (for short runs)."""
+        columns = [self.trace.column(1 + j) for j in range(len(self.names))]
+        return np.column_stack(columns) if columns else np.empty((self.trace.rows, 0))
+
+    def column(self, name: str) -> np.ndarray:
+        return self.trace.column(1 + self.names.index(name))
+
+    def texts(self, name: str) -> list[str]:
+        """A String column as its texts."""
+        return [self.strings[int(code)] for code in self.column(name)]
+
+    @property
+    def typed(self) -> bool:
+        """Whether any column is not Real (the CSV then formats each column by its type)."""
+        return any(kind != "Real" for kind in self.types)
+
+
+class Recorder:
+    """The recorded signals of one run: their buffers, types and item names, and the row the step loop adds."""
+
+    def __init__(self, record: tuple[Signal, ...], slaves: dict[str, Slave]) -> None:
+        self.names = [str(s) for s in record]
+        self.ports = [slaves[s.instance].ports[s.variable] for s in record]
+        self.types = [port.type for port in self.ports]
+        self.items = {name: port.items for name, port in zip(self.names, self.ports) if port.items}
+        self.strings: dict[str, int] = {}  # text → its number, filled by the String channels as they read
+        self._record, self._slaves = record, slaves
+
+    def row(self) -> Callable[[float], list[float]]:
+        """The function of the time that reads every recorded buffer (after the slaves are instantiated)."""
+        slots = []
+        for signal, port in zip(self._record, self.ports):
+            slave = self._slaves[signal.instance]
+            slots.append(slave.output_slot(port.name) if port.causality == "output" else slave.input_slot(port.name))
+        return lambda now: [now] + [buffer[k] for buffer, k in slots]
+
+    def result(self, trace: TraceStore, fault: RunFault | None, *timings: Any) -> RunResult:
+        strings = sorted(self.strings, key=self.strings.__getitem__)
+        return RunResult(self.names, trace, fault is None, fault, *timings, types=self.types, strings=strings,
+                         items=self.items)  # fmt: skip

@@ -1,0 +1,304 @@
+"""The system's structure: which FMUs, which connections, which parameters and records, and every check of them
+that can be made before anything is instantiated (libcosim's "system structure").
+
+:func:`build` reads each FMU (:mod:`orchestrator.fmu_archive`), makes its slave (co-simulation or model exchange),
+checks the connections, parameters and records against the model descriptions, and notes on each slave which of
+its inputs are set and which outputs read, per FMI base type. :func:`graph_order` orders the instances along their
+feedthrough connections.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from . import limits
+from .errors import SetupError, quote
+from .fmu_archive import read_fmu
+from .model_exchange import ModelExchangeSlave
+from .scenario import Connection, Integration, Signal, suggest
+from .slaves import BASE_TYPE, CoSimulationSlave, Port, Slave
+
+
+@dataclass
+class System:
+    """What the master runs: FMU files per instance, parameters, connections, the time grid, what to record."""
+
+    fmus: dict[str, Path]
+    connections: tuple[Connection, ...]
+    parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
+    step: float = 1e-3
+    start: float = 0.0
+    stop: float = 1.0
+    algorithm: str = "gauss-seidel"
+    order: tuple[str, ...] | None = None
+    record: tuple[Signal, ...] = ()
+    record_every: int = 1
+    #: jacobi only: record the outputs after the new inputs are set (as Ecos samples), not before (as libcosim)
+    record_after_inputs: bool = False
+    #: instance → an FMU whose inputs and outputs the instance's FMU must offer (a swapped-in component)
+    interfaces: dict[str, Path] = field(default_factory=dict)
+    #: print every message the FMUs log to stderr (-v), not only keep the last ones for a fault's message
+    echo_log: bool = False
+    #: where the run's rows go as they are recorded (memory stays flat however long the run); None: in memory
+    trace_path: Path | None = None
+    #: instance → the FMI interface it runs through (co-simulation, model-exchange); absent: co-simulation if the
+    #: FMU has it, else model exchange
+    run_as: dict[str, str] = field(default_factory=dict)
+    #: instance → how a Model Exchange instance is integrated (absent: CVode with fmpy's defaults)
+    integration: dict[str, Integration] = field(default_factory=dict)
+    #: an FMU archive's largest uncompressed size and entry count (a scenario's limits.max_fmu_bytes, _entries)
+    max_fmu_bytes: int = limits.MAX_FMU_BYTES
+    max_fmu_entries: int = limits.MAX_FMU_ENTRIES
+
+
+#: connections between FMI types that convert (an Integer feeds a Real, as FMI tools allow; an Enumeration is an
+#: Integer); same-type connections are always allowed (an Enumeration only to the same enumeration type)
+CONVERTS = {("Integer", "Real"), ("Enumeration", "Real"), ("Enumeration", "Integer")}
+
+
+def build(system: System) -> dict[str, Slave]:
+    """The slaves of the system, checked: every problem found is in the :class:`SetupError`, one line each."""
+    problems: list[str] = []
+    slaves: dict[str, Slave] = {}
+    for name, path in system.fmus.items():
+        try:
+            slaves[name] = _slave(system, name, path)
+        except SetupError as error:
+            problems += error.problems
+    if not problems:
+        problems += _check_interfaces(system, slaves)
+    if not problems:
+        problems += _check_connections(system, slaves)
+        problems += _check_parameters(system, slaves)
+        problems += _check_record(system, slaves)
+    if problems:
+        raise SetupError(problems)
+    return slaves
+
+
+def _slave(system: System, name: str, path: Path) -> Slave:
+    md = read_fmu(path, name, system.max_fmu_bytes, system.max_fmu_entries)
+    where = f"fmus.{name}"
+    run_as = system.run_as.get(name) or ("co-simulation" if md.coSimulation is not None else "model-exchange")
+    if run_as == "co-simulation":
+        if md.coSimulation is None:
+            raise SetupError([f"{where}.run_as: {Path(path).name} has no co-simulation interface (Model Exchange "
+                              f"only); give run_as: model-exchange"])  # fmt: skip
+        if name in system.integration:
+            raise SetupError([f"{where}.solver: integrates a Model Exchange FMU; this one runs as co-simulation"])
+        return CoSimulationSlave(name, path, md)
+    if md.modelExchange is None:
+        raise SetupError([f"{where}.run_as: {Path(path).name} has no model exchange interface (co-simulation only)"])
+    integration = system.integration.get(name, Integration())
+    if integration.step is not None:
+        ratio = system.step / integration.step
+        if integration.step > system.step or not math.isclose(ratio, round(ratio), rel_tol=1e-9):
+            raise SetupError([f"{where}.solver.step: {integration.step:g} s does not divide the communication step "
+                              f"{system.step:g} s into whole steps"])  # fmt: skip
+    return ModelExchangeSlave(name, path, md, integration, system.step, system.start, system.stop)
+
+
+def _port(slaves: dict[str, Slave], signal: Signal, where: str, problems: list[str]) -> Port | None:
+    slave = slaves.get(signal.instance)
+    if slave is None:
+        problems.append(f"{where}: no FMU instance '{signal.instance}'{suggest(signal.instance, list(slaves))}")
+        return None
+    port = slave.ports.get(signal.variable)
+    if port is None:
+        problems.append(f"{where}: FMU '{signal.instance}' has no variable '{signal.variable}'"
+                        f"{suggest(signal.variable, list(slave.ports))}")  # fmt: skip
+    return port
+
+
+def _check_interfaces(system: System, slaves: dict[str, Slave]) -> list[str]:
+    problems = []
+    for name, reference in system.interfaces.items():
+        slave = slaves[name]
+        differences = port_differences(read_fmu(reference, name), slave.md)
+        if differences:
+            problems.append(f"fmus.{name}: {slave.path.name} cannot replace {Path(reference).name}: "
+                            + "; ".join(differences))  # fmt: skip
+    return problems
+
+
+def type_problem(source: Port, target: Port) -> str | None:
+    """Why an output of one type cannot feed an input of another; None when it can."""
+    if source.type == target.type:
+        if source.type == "Enumeration" and source.declared_type != target.declared_type:
+            return f"enumerations of different types ({source.declared_type} and {target.declared_type})"
+        return None
+    if (source.type, target.type) in CONVERTS:
+        return None
+    return f"{source.type} does not convert to {target.type}"
+
+
+def _check_connections(system: System, slaves: dict[str, Slave]) -> list[str]:
+    problems: list[str] = []
+    sources: dict[tuple[str, str], str] = {}
+    for index, connection in enumerate(system.connections):
+        where = f"connections[{index + 1}] '{connection.text}'"
+        source = _port(slaves, connection.source, where, problems)
+        target = _port(slaves, connection.target, where, problems)
+        if source is None or target is None:
+            continue
+        if source.causality != "output":
+            problems.append(f"{where}: {connection.source} is {_a(source.causality)}, not an output")
+        if target.causality != "input":
+            problems.append(f"{where}: {connection.target} is {_a(target.causality)}, not an input")
+        mismatch = type_problem(source, target)
+        if mismatch:
+            problems.append(f"{where}: {connection.source} is {source.type} but {connection.target} is "
+                            f"{target.type}: {mismatch}")  # fmt: skip
+        key = (connection.target.instance, connection.target.variable)
+        if key in sources:
+            problems.append(f"{where}: {connection.target} already has a source ({sources[key]})")
+        sources[key] = connection.text
+        if not problems:
+            slaves[key[0]].inputs[BASE_TYPE[target.type]].append(key[1])
+            _read(slaves[connection.source.instance], source)
+    return problems
+
+
+def _read(slave: Slave, port: Port) -> None:
+    """The output is read at every communication point."""
+    outputs = slave.outputs[BASE_TYPE[port.type]]
+    if port.name not in outputs:
+        outputs.append(port.name)
+
+
+def _check_record(system: System, slaves: dict[str, Slave]) -> list[str]:
+    problems: list[str] = []
+    for index, signal in enumerate(system.record):
+        port = _port(slaves, signal, f"record[{index + 1}] '{signal}'", problems)
+        if port is None:
+            continue
+        if port.causality == "output":
+            _read(slaves[signal.instance], port)
+        elif port.causality != "input" or signal.variable not in slaves[signal.instance].inputs[BASE_TYPE[port.type]]:
+            problems.append(f"record[{index + 1}]: {signal} is neither an output nor a connected input")
+    return problems
+
+
+def _check_parameters(system: System, slaves: dict[str, Slave]) -> list[str]:
+    """The parameters and start values the scenario gives, checked against each FMU's declarations (its variable,
+    its causality, its type, a list setting ``name[1]`` … ``name[n]``, its declared range) and kept on the slave."""
+    problems: list[str] = []
+    for name, values in system.parameters.items():
+        slave = slaves.get(name)
+        if slave is None:
+            problems.append(f"parameters.{name}: no FMU instance '{name}'{suggest(name, list(slaves))}")
+            continue
+        for variable, value in values.items():
+            where = f"parameters of '{name}': {variable}"
+            expanded = _expand(variable, value, slave.ports)
+            if expanded is None:
+                problems.append(f"{where}: FMU '{name}' has no parameter '{variable}'{suggest(variable, list(slave.ports))}")
+                continue
+            for element, element_value in expanded:
+                port = slave.ports[element]
+                problem = _value_problem(port, element_value)
+                if problem:
+                    problems.append(f"{where}: '{element}' {problem}")
+                else:
+                    slave.start_values.append((port, _convert(element_value, port.type)))
+    return problems
+
+
+def _value_problem(port: Port, value: Any) -> str | None:
+    if port.causality not in ("parameter", "input") or port.variability == "constant":
+        return f"is {_a(port.causality)}, it cannot be set"
+    converted = _convert(value, port.type)
+    if converted is None:
+        return f"is {port.type}, not {type(value).__name__} {quote(value)}"
+    if port.type == "Real" and not math.isfinite(converted):  # the FMUs refuse it (FMI contract)
+        return f"must be a finite number, not {quote(converted)}"
+    if port.type in ("Real", "Integer", "Enumeration") and not _within(converted, port.minimum, port.maximum):
+        return f"must be {_range_text(port)} (the FMU's declared range), not {quote(converted)}"
+    low, high = limits.FMI_INTEGER
+    if port.type in ("Integer", "Enumeration") and not low <= converted <= high:
+        return f"is an FMI Integer, from {low} to {high}, not {quote(converted)}"
+    if port.type == "Enumeration" and port.items and converted not in port.items:
+        return f"is an enumeration of {port.declared_type}: one of {sorted(port.items)}, not {quote(converted)}"
+    return None
+
+
+def graph_order(system: System, slaves: dict[str, Slave]) -> list[str]:
+    """Topological order of the feedthrough graph; ties keep the order of the fmus section."""
+    names = list(slaves)
+    depends: dict[str, set[str]] = {n: set() for n in names}
+    for connection in system.connections:
+        target = slaves[connection.target.instance]
+        if connection.target.variable in target.feedthrough_inputs:
+            depends[target.name].add(connection.source.instance)
+    order: list[str] = []
+    while len(order) < len(names):
+        ready = [n for n in names if n not in order and depends[n] <= set(order)]
+        if not ready:
+            loop = [n for n in names if n not in order]
+            raise SetupError([f"algebraic loop through {', '.join(loop)}: every one has a feedthrough input fed "
+                              f"by another; give 'order' to break it (with one step of delay)"])  # fmt: skip
+        order.append(ready[0])
+    return order
+
+
+def port_differences(reference: Any, candidate: Any) -> list[str]:
+    """What ``candidate`` lacks to stand in for ``reference`` (its inputs and outputs by name, causality and type),
+    one entry per kind of difference, each naming its ports: 'missing outputs f_axis, x_Hd'."""
+    offered = {v.name: v for v in candidate.modelVariables}
+    groups: dict[str, list[str]] = {}
+    for port in reference.modelVariables:
+        if port.causality not in ("input", "output"):
+            continue
+        other = offered.get(port.name)
+        if other is None:
+            groups.setdefault(f"missing {port.causality}s", []).append(port.name)
+        elif other.causality != port.causality:
+            groups.setdefault(f"{other.causality}s, not {port.causality}s", []).append(port.name)
+        elif other.type != port.type:
+            groups.setdefault(f"{other.type}, not {port.type}", []).append(port.name)
+    return [f"{kind} {', '.join(names[:3])}{f' and {len(names) - 3} more' if len(names) > 3 else ''}"
+            for kind, names in sorted(groups.items(), key=lambda item: not item[0].startswith("missing"))]
+
+
+def _a(word: str) -> str:
+    return f"an {word}" if word[0] in "aeiou" else f"a {word}"
+
+
+def _within(value: float, minimum: float | None, maximum: float | None) -> bool:
+    return (minimum is None or value >= minimum) and (maximum is None or value <= maximum)
+
+
+def _range_text(port: Port) -> str:
+    if port.maximum is None:
+        return f"at least {port.minimum:g}"
+    if port.minimum is None:
+        return f"at most {port.maximum:g}"
+    return f"from {port.minimum:g} to {port.maximum:g}"
+
+
+def _expand(variable: str, value: Any, ports: dict[str, Port]) -> list[tuple[str, Any]] | None:
+    """A list value for ``name`` sets ``name[1]`` … ``name[n]``; None when the FMU has no such variable."""
+    if variable in ports:
+        return [(variable, value)]
+    if isinstance(value, list):
+        elements = [f"{variable}[{i + 1}]" for i in range(len(value))]
+        if all(e in ports for e in elements) and f"{variable}[{len(value) + 1}]" not in ports:
+            return list(zip(elements, value))
+    return None
+
+
+def _convert(value: Any, kind: str) -> Any:
+    if kind == "Real" and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if kind in ("Integer", "Enumeration") and isinstance(value, int) and not isinstance(value, bool):
+        return value
+    if kind in ("Integer", "Enumeration") and isinstance(value, float) and math.isfinite(value) and value.is_integer():
+        return int(value)
+    if kind == "Boolean" and isinstance(value, bool):
+        return value
+    if kind == "String" and isinstance(value, str) and "\0" not in value:
+        return value
+    return None
