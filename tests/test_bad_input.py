@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import os
 import shutil
+import stat
 import subprocess
 import sys
+import warnings
 import zipfile
 from pathlib import Path
 
@@ -50,10 +52,22 @@ CASES = {
     "fmu_not_zip.yaml": "not_zip.fmu: not an FMU (not a zip archive)",
     "fmu_no_model_description.yaml": "no_model_description.fmu: not an FMU (no modelDescription.xml in the archive)",
     "fmu_invalid_model_description.yaml": "invalid_model_description.fmu: invalid modelDescription.xml",
-    "fmu_fmi1.yaml": "fmi1.fmu: FMI 1.0; this master runs FMI 2.0 co-simulation FMUs",
-    "fmu_model_exchange_only.yaml": "model_exchange_only.fmu: no co-simulation interface (model exchange only)",
+    "fmu_fmi1.yaml": "fmi1.fmu: FMI 1.0; this master runs FMI 2.0 FMUs",
+    "fmu_model_exchange_only.yaml": "fmus.arm.run_as: model_exchange_only.fmu has no co-simulation interface (Model "
+                                    "Exchange only); give run_as: model-exchange",
     "fmu_no_binary.yaml": "no_binary.fmu: no binary for this platform (binaries/linux64/PhriArm.so is missing)",
-    "fmu_zip_slip.yaml": "zip_slip.fmu: archive entry '../evil.py' would extract outside its folder; refused",
+    "fmu_zip_slip.yaml": "zip_slip.fmu: archive entry '../evil.py' climbs out of its folder with '..'; refused, "
+                         "nothing extracted",
+    # an FMU archive is untrusted input: refused before anything is extracted
+    "fmu_absolute_entry.yaml": "absolute_entry.fmu: archive entry '/tmp/evil.py' is an absolute path; refused",
+    "fmu_symlink.yaml": "symlink.fmu: archive entry 'resources/link' is a symbolic link; refused, nothing extracted",
+    "fmu_bomb.yaml": "bomb.fmu: 3840 MiB uncompressed (entry 'resources/zeros.bin' alone 3840 MiB), more than 1024 "
+                     "MiB (limits.max_fmu_bytes); refused, nothing extracted",
+    "fmu_too_many_entries.yaml": "entries, more than 10 (limits.max_fmu_entries); refused, nothing extracted",
+    "fmu_limit_lowered.yaml": "more than 1000 bytes (limits.max_fmu_bytes); refused, nothing extracted",
+    "fmu_two_descriptions.yaml": "two_descriptions.fmu: archive entry 'modelDescription.xml' is given twice",
+    "fmu_file_and_folder.yaml": "file_and_folder.fmu: archive entry 'resources' is both a file and a folder",
+    "fmu_not_the_schema.yaml": "not_the_schema.fmu: modelDescription.xml is not valid FMI 2.0 (",
     # names that would write outside the results folder
     "phase_name_absolute.yaml": "phases[5].name: must be a name of letters, digits, '-', '_' and '.' only",
     "phase_name_dotdot.yaml": "phases[5].name: must be a name of letters, digits",
@@ -139,11 +153,36 @@ def _broken_fmus(arm_fmu: Path, folder: Path) -> None:
     variant("model_exchange_only.fmu", md=model_exchange)
     variant("no_binary.fmu", keep=lambda n: not n.startswith("binaries/linux64/"))
     variant("zip_slip.fmu", extra={"../evil.py": "print('escaped')"})
+    variant("absolute_entry.fmu", extra={"/tmp/evil.py": "print('escaped')"})
+    link = zipfile.ZipInfo("resources/link")
+    link.create_system, link.external_attr = 3, (stat.S_IFLNK | 0o777) << 16
+    variant("symlink.fmu", extra={link: "/etc"})
+    with warnings.catch_warnings():  # zipfile warns of the duplicate it is asked to write
+        warnings.simplefilter("ignore")
+        variant("two_descriptions.fmu", extra={"modelDescription.xml": description})
+    variant("file_and_folder.fmu", extra={"resources": "a file where a folder is"})
+    variant("not_the_schema.fmu", md=description.replace('guid="', 'guide="'))
+    entries = {f"resources/extra{i}.txt": "x" for i in range(10)}
+    variant("too_many_entries.fmu", extra=entries)
+    _declared_size(folder / "bomb.fmu", items, "resources/zeros.bin", 3840 << 20)
     binary = "binaries/linux64/PhriArm.so"
     elf = next(data for info, data in items if info.filename == binary)
     with zipfile.ZipFile(folder / "elf32.fmu", "w") as out:  # a valid archive whose library is 32-bit (ELF class 1)
         for info, data in items:
             out.writestr(info, elf[:4] + b"\x01" + elf[5:] if info.filename == binary else data)
+
+
+def _declared_size(path: Path, items: list, name: str, size: int) -> None:
+    """The good FMU with one more stored entry whose central directory declares ``size`` bytes: a zip bomb's
+    header, without the bomb (the check reads the declared sizes; zipfile never extracts more than them)."""
+    with zipfile.ZipFile(path, "w") as out:
+        for info, data in items:
+            out.writestr(info, data)
+        out.writestr(zipfile.ZipInfo(name), b"\0" * 64)
+    data = bytearray(path.read_bytes())
+    record = data.rindex(b"PK\x01\x02")  # the last central directory record: the entry just written
+    data[record + 24:record + 28] = size.to_bytes(4, "little")  # its uncompressed size
+    path.write_bytes(bytes(data))
 
 
 @pytest.fixture(scope="module")
