@@ -348,17 +348,22 @@ def _compare_command(args) -> int:
             raise Stopped(stop.number, str(stopped).removeprefix(f"{stop.reason} ")) from None
         finally:
             progress.close()
-        print(f"{'engine':<10} {'worst deviation / range':>24} {'steps':>7} {'wall s':>8}")
-        worst = 0.0
-        for engine, deviation, wall, steps in rows:
-            print(f"{engine:<10} {deviation:>24.3g} {steps:>7} {wall:>8.2f}")
+        print(f"{'engine':<10} {'worst deviation / range':>24} {'steps':>7} {'wall s':>8} {'unequal':>8}")
+        worst, unequal = 0.0, 0
+        for engine, deviation, wall, steps, differing in rows:
+            print(f"{engine:<10} {deviation:>24.3g} {steps:>7} {wall:>8.2f} {differing:>8}")
             worst = float("inf") if math.isnan(deviation) else max(worst, deviation)  # NaN: no agreement
+            unequal += differing
         if stop.number:
             print(f"error: {stop.reason} after the engines' last step; the comparison above is whole",
                   file=sys.stderr)  # fmt: skip
             return signals.exit_code(stop.number)
         if worst >= 1e-9:
             print(f"error: the engines deviate by {worst:.3g} of a signal's range (more than 1e-9)", file=sys.stderr)
+            return EXIT_FAULT
+        if unequal:
+            print(f"error: {unequal} Integer or Boolean signal(s) differ from the reference (they must be equal)",
+                  file=sys.stderr)  # fmt: skip
             return EXIT_FAULT
         return EXIT_DONE
 

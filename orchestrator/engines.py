@@ -51,9 +51,11 @@ def _steps(start: float, stop: float, step: float) -> int:
 
 
 def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start: float = 0.0,
-                 record: bool = True, progress=None, should_stop=None) -> Trace:  # fmt: skip
+                 record: bool = True, progress=None, should_stop=None, types: list[str] | None = None
+                 ) -> Trace:  # fmt: skip
     """libcosim's fixed-step master on the package; the step size is given in integer nanoseconds. Ends between
-    two steps when ``should_stop`` (asked after each) gives a reason (:class:`StopRequested`)."""
+    two steps when ``should_stop`` (asked after each) gives a reason (:class:`StopRequested`). ``types`` gives each
+    signal's FMI type (Real when not given): Integer and Boolean signals are read as such."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
@@ -65,10 +67,13 @@ def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start:
     indices = {_text(info.name): info.index for info in execution.slave_infos()}
     references = {name: {_text(v.name): v.reference for v in execution.slave_variables(index)}
                   for name, index in indices.items()}  # fmt: skip
-    by_slave: dict[int, tuple[list[int], list[int]]] = {}
+    by_slave: dict[tuple[int, str], tuple[list[int], list[int]]] = {}
+    readers = {"Real": observer.last_real_values, "Integer": observer.last_integer_values,
+               "Enumeration": observer.last_integer_values, "Boolean": observer.last_boolean_values}  # fmt: skip
     for column, signal in enumerate(signals):
         instance, variable = signal.split(".", 1)
-        columns, refs = by_slave.setdefault(indices[instance], ([], []))
+        kind = types[column] if types else "Real"
+        columns, refs = by_slave.setdefault((indices[instance], kind), ([], []))
         columns.append(column)
         refs.append(references[instance][variable])
     n = _steps(start, stop, step)
@@ -79,8 +84,8 @@ def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start:
             raise _stopped(reason)
         execution.step(1)
         if record:
-            for slave, (columns, refs) in by_slave.items():
-                values[k, columns] = observer.last_real_values(slave, refs)
+            for (slave, kind), (columns, refs) in by_slave.items():
+                values[k, columns] = readers[kind](slave, refs)
         if progress is not None and k % 1000 == 0:
             progress(k)
     wall = clock.perf_counter() - started
@@ -88,17 +93,20 @@ def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start:
 
 
 def run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: float = 0.0,
-             parameter_set: str = "initialValues", record: bool = True, progress=None, should_stop=None
-             ) -> Trace:  # fmt: skip
+             parameter_set: str = "initialValues", record: bool = True, progress=None, should_stop=None,
+             types: list[str] | None = None) -> Trace:  # fmt: skip
     """Ecos on the package. Ecos applies an SSP parameter set only when ``init`` names it. Ends between two steps
-    when ``should_stop`` gives a reason (:class:`StopRequested`)."""
+    when ``should_stop`` gives a reason (:class:`StopRequested`). ``types`` as for :func:`run_libcosim`."""
     from ecospy import lib as ecos_lib
     from ecospy.EcosSimulation import EcosSimulation
 
     ecos_lib.EcosLib.set_log_level("warn")
     simulation = EcosSimulation(ssp_path=str(ssp), step_size=step)
     simulation.init(parameter_set=parameter_set)
-    identifiers = [signal.replace(".", "::", 1) for signal in signals]
+    getters = {"Real": simulation.get_real, "Integer": simulation.get_integer, "Enumeration": simulation.get_integer,
+               "Boolean": simulation.get_bool}  # fmt: skip
+    reads = [(getters[kind], signal.replace(".", "::", 1))
+             for signal, kind in zip(signals, types or ["Real"] * len(signals))]  # fmt: skip
     n = _steps(start, stop, step)
     values = np.full((n, len(signals)), np.nan)
     started = clock.perf_counter()
@@ -108,7 +116,7 @@ def run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: flo
             raise _stopped(reason)
         simulation.step(1)
         if record:
-            values[k] = [simulation.get_real(identifier) for identifier in identifiers]
+            values[k] = [get(identifier) for get, identifier in reads]
         if progress is not None and k % 1000 == 0:
             progress(k)
     wall = clock.perf_counter() - started
@@ -130,10 +138,12 @@ def _stopped(reason: str) -> StopRequested:
     return StopRequested(f"{reason} during the engines' runs")
 
 
-def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str, float, float, int]]:
+def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str, float, float, int, int]]:
     """Run libcosim and Ecos on ``directory/system.ssp`` and measure each against the matching reference trace:
-    (engine, worst deviation in units of each signal's range, wall time of the stepping, steps). ``should_stop``
-    (a signal's reason) ends it between two steps: no deviation is reported for a run that did not end."""
+    (engine, worst deviation of a Real signal in units of its range, wall time of the stepping, steps, Integer and
+    Boolean signals that differ in any sample). ``should_stop`` (a signal's reason) ends it between two steps: no
+    deviation is reported for a run that did not end."""
+    from .fmu_archive import read_fmu
     from .results import read_csv
     from .ssp import read_ssp
 
@@ -147,7 +157,10 @@ def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str,
             raise InputError(f"{directory}: not a folder written by export-ssp ({name} is missing)")
     require_engines()
     package = read_ssp(directory / "system.ssp")
-    package.cleanup()
+    try:
+        kinds = {(name, v.name): v.type for name, file in package.fmus.items() for v in read_fmu(file, name).modelVariables}
+    finally:
+        package.cleanup()
     rows = []
     steps = _steps(package.start, package.stop, package.step)
     if progress is not None:
@@ -155,11 +168,14 @@ def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str,
     for k, (engine, run, reference) in enumerate((("libcosim", run_libcosim, "reference.csv"),
                                                   ("ecos", run_ecos, "reference_after_inputs.csv"))):  # fmt: skip
         names, values = read_csv(directory / reference)
+        types = [kinds.get(tuple(name.split(".", 1)), "Real") for name in names[1:]]
         report = None if progress is None else (lambda n, o=k * steps: progress(o + n))
         trace = run(directory / "system.ssp", names[1:], package.step, package.stop, package.start, progress=report,
-                    should_stop=should_stop)  # fmt: skip
+                    should_stop=should_stop, types=types)  # fmt: skip
+        real = np.array([kind == "Real" for kind in types], dtype=bool)
         span = np.ptp(values[:, 1:], axis=0)
         span[span == 0] = 1.0
-        rows.append((engine, float((np.abs(trace.values - values[1:, 1:]).max(axis=0) / span).max()), trace.wall_time,
-                     trace.steps))  # fmt: skip
+        deviation = np.abs(trace.values - values[1:, 1:]).max(axis=0, initial=0.0) / span
+        unequal = int(np.sum(np.any(trace.values[:, ~real] != values[1:, 1:][:, ~real], axis=0)))
+        rows.append((engine, float(deviation[real].max(initial=0.0)), trace.wall_time, trace.steps, unequal))
     return rows

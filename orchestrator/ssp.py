@@ -18,7 +18,8 @@ from typing import Any
 from xml.etree import ElementTree as ET
 
 from .errors import InputError, quote
-from .master import Master, System, read_fmu
+from .fmu_archive import read_fmu
+from .master import Master, System
 from .names import inside, name_problem
 from .outputs import OutputFolder, SubFolder
 from .scenario import Connection, FitPhase, Scenario, ScenarioError, Signal, SimulatePhase
@@ -73,8 +74,12 @@ class SspSystem:
 
 def write_ssp(path: Path, name: str, fmus: dict[str, Path], parameters: dict[str, dict[str, Any]],
               connections: tuple[Connection, ...], start: float, stop: float, step: float) -> Path:  # fmt: skip
-    """Write an SSP 1.0 package; ``parameters`` use the FMUs' own variable names (vectors already expanded)."""
+    """Write an SSP 1.0 package; ``parameters`` use the FMUs' own variable names (vectors already expanded).
+
+    The package carries co-simulation FMUs with Real, Integer and Boolean connectors and parameter values of every
+    type but Enumeration; anything else is refused with one line (:class:`SspError`) naming what and why."""
     descriptions = {instance: read_fmu(file, instance) for instance, file in fmus.items()}
+    _exportable(descriptions, parameters, connections)
     resources: dict[Path, str] = {}  # one copy of each FMU file, however many instances use it
     for instance, file in fmus.items():
         source = Path(file).resolve()
@@ -125,6 +130,35 @@ def write_ssp(path: Path, name: str, fmus: dict[str, Path], parameters: dict[str
             archive.writestr(arcname, data)
     tmp.replace(path)
     return path
+
+
+#: the connector types libcosim and Ecos both exchange (their String exchange is not tested here: refused)
+CONNECTOR_TYPES = ("Real", "Integer", "Boolean")
+
+
+def _exportable(descriptions: dict[str, Any], parameters: dict[str, dict[str, Any]],
+                connections: tuple[Connection, ...]) -> None:  # fmt: skip
+    """Refuse what libcosim and Ecos cannot run: a Model Exchange FMU, a connector of another type."""
+    for instance, md in descriptions.items():
+        if md.coSimulation is None:
+            raise SspError(f"fmus.{instance}: a Model Exchange FMU; libcosim and Ecos run co-simulation FMUs only, "
+                           f"so the package cannot carry it")  # fmt: skip
+    for connection in connections:
+        kinds = [next(v.type for v in descriptions[signal.instance].modelVariables if v.name == signal.variable)
+                 for signal in (connection.source, connection.target)]  # fmt: skip
+        for signal, kind in zip((connection.source, connection.target), kinds):
+            if kind not in CONNECTOR_TYPES:
+                raise SspError(f"connection '{connection.text}': {signal} is {kind}; the package carries "
+                               f"{', '.join(CONNECTOR_TYPES)} connections only (libcosim and Ecos)")  # fmt: skip
+        if kinds[0] != kinds[1]:
+            raise SspError(f"connection '{connection.text}': {kinds[0]} to {kinds[1]}; libcosim connects variables "
+                           f"of one type only, so the package cannot carry it")  # fmt: skip
+    for instance, values in parameters.items():
+        kinds = {v.name: v.type for v in descriptions[instance].modelVariables}
+        for name in values:
+            if kinds.get(name) == "Enumeration":
+                raise SspError(f"parameters of '{instance}': {name} is an Enumeration; the package's parameter set "
+                               f"does not carry enumerations")  # fmt: skip
 
 
 def _parameter_set(values: dict[str, Any], types: dict[str, str]) -> bytes:
@@ -303,9 +337,17 @@ def _export_into(scenario: Scenario, phase: SimulatePhase, folder: OutputFolder 
         parameters.get(estimator, {}).pop("network_file", None)  # the baked FMU uses its own network
     stop = scenario.stop_of(phase)
     master = Master(System(fmus=files, connections=scenario.connections, parameters=parameters,
-                           step=scenario.step, start=scenario.start, stop=stop))  # fmt: skip
-    ssp_path = write_ssp(folder.path("system.ssp"), scenario.name, files, master.start_values(),
-                         scenario.connections, scenario.start, stop, scenario.step)  # fmt: skip
+                           step=scenario.step, start=scenario.start, stop=stop,
+                           **pipeline.fmu_options(scenario)))  # fmt: skip
+    for name, slave in master.instances.items():
+        if slave.interface == "model-exchange":
+            raise SspError(f"{scenario.path}: fmus.{name}: runs as Model Exchange in this scenario; libcosim and "
+                           f"Ecos run co-simulation FMUs only, so the package cannot carry it")  # fmt: skip
+    try:
+        ssp_path = write_ssp(folder.path("system.ssp"), scenario.name, files, master.start_values(),
+                             scenario.connections, scenario.start, stop, scenario.step)  # fmt: skip
+    except SspError as error:
+        raise SspError(f"{scenario.path}: {error}") from None
     package = read_ssp(ssp_path)
     trained = progress.done if progress is not None and hasattr(progress, "done") else 0
     steps = Master(package.system()).steps if progress is not None else 0
