@@ -1,0 +1,93 @@
+"""Small FMI 2.0 FMUs written in C (``tests/fmus/c``), compiled from source by the tests that need them.
+
+Each model NAME has ``NAME.c`` (the model, on top of the shared FMI 2.0 API in ``fmu_common.h``) and ``NAME.xml`` (its
+modelDescription.xml). :func:`build_c_fmu` compiles the C file with gcc against the FMI 2.0 headers fmpy ships and
+zips the shared library with the model description into ``NAME.fmu``.
+
+- ``bouncing_ball``: Model Exchange and Co-Simulation; states h and v, a state event at the floor, Integer and Boolean
+  outputs.
+- ``clock``: Model Exchange; time events every ``period``, Integer, Enumeration and discrete Real outputs.
+- ``lag``: Model Exchange; a first-order lag with a continuous Real input and discrete Integer and Boolean inputs.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+SOURCES = Path(__file__).resolve().parent / "fmus" / "c"
+C_FMUS: tuple[str, ...] = ("bouncing_ball", "clock", "lag")
+FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra", "-fvisibility=hidden")
+
+
+class CFmuBuildError(RuntimeError):
+    """A test FMU cannot be built: gcc is missing or failed (the message has its stderr)."""
+
+
+def fmi_headers() -> Path:
+    """The folder of fmpy's bundled FMI 2.0 headers (fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h)."""
+    import fmpy
+
+    folder = Path(fmpy.__file__).resolve().parent / "c-code"
+    if not (folder / "fmi2Functions.h").is_file():
+        raise CFmuBuildError(f"fmpy's FMI 2.0 headers are missing: no fmi2Functions.h in {folder}")
+    return folder
+
+
+def model_identifier(description: str) -> str:
+    """The modelIdentifier of a modelDescription.xml's text (the same for Model Exchange and Co-Simulation)."""
+    found = set(re.findall(r'modelIdentifier\s*=\s*"([^"]+)"', description))
+    if len(found) != 1:
+        raise CFmuBuildError(f"expected one modelIdentifier in the model description, found {sorted(found)}")
+    return found.pop()
+
+
+def build_c_fmu(name: str, out: Path) -> Path:
+    """Compile the test model ``name`` (one of :data:`C_FMUS`) and package it as ``out/<name>.fmu``.
+
+    The FMU holds ``modelDescription.xml`` and ``binaries/linux64/<modelIdentifier>.so``. It is written under a
+    temporary name in ``out`` and renamed, so a reader never sees a half-written file. Returns the FMU's path.
+    Raises :class:`CFmuBuildError` when gcc is missing or fails (with gcc's stderr), ``ValueError`` for an unknown
+    name.
+    """
+    if name not in C_FMUS:
+        raise ValueError(f"unknown test FMU {name!r}; the C test FMUs are {', '.join(C_FMUS)}")
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        raise CFmuBuildError("gcc is not installed (Debian: apt-get install gcc)")
+    source, description_file = SOURCES / f"{name}.c", SOURCES / f"{name}.xml"
+    description = description_file.read_text(encoding="utf-8")
+    identifier = model_identifier(description)
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    target = out / f"{name}.fmu"
+    suffix = f".{os.getpid()}.tmp"
+    library = out / f"{identifier}{suffix}.so"
+    partial = out / f"{name}.fmu{suffix}"
+    try:
+        command = [gcc, *FLAGS, f"-I{fmi_headers()}", f"-I{SOURCES}", str(source), "-o", str(library), "-lm"]
+        done = subprocess.run(command, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise CFmuBuildError(f"gcc failed to compile {source} (exit {done.returncode}):\n"
+                                 f"$ {' '.join(command)}\n{done.stderr}")  # fmt: skip
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("modelDescription.xml", description)
+            archive.write(library, f"binaries/linux64/{identifier}.so")
+        os.replace(partial, target)
+    finally:
+        library.unlink(missing_ok=True)
+        partial.unlink(missing_ok=True)
+    return target
+
+
+if __name__ == "__main__":  # python tests/c_fmus.py [OUT]: build them all
+    import sys
+
+    folder = Path(sys.argv[1] if len(sys.argv) > 1 else ".")
+    for each in C_FMUS:
+        print(build_c_fmu(each, folder))
