@@ -164,10 +164,24 @@ def check(scenario: Scenario, out: Path, build: bool = True) -> list[tuple[tuple
             _check_trajectory_files(system)
         except SetupError as error:
             problems += error.problems
+    if checked and scenario.metrics is not None:
+        problems += _metrics_problems(scenario.metrics, checked[0][1])
     if problems:  # the same wiring fault in every run is said once
         raise SetupError([p if p.startswith(str(scenario.path)) else f"{scenario.path}: {p}"
                           for p in dict.fromkeys(problems)])  # fmt: skip
     return checked
+
+
+def _metrics_problems(metrics: Any, master: Master) -> list[str]:
+    """The metrics read Real signals: a force, a position, an intention of another FMI type is refused."""
+    problems = []
+    for key in ("force", "position", "velocity", "intention", "estimate", "outside"):
+        signal = getattr(metrics, key)
+        slave = master.instances.get(signal.instance) if signal is not None else None
+        port = slave.ports.get(signal.variable) if slave is not None else None
+        if port is not None and port.type != "Real":
+            problems.append(f"metrics.{key}: {signal} is {port.type}; the metrics read Real signals")
+    return problems
 
 
 def _check_network_files(system: System, planned: set[Path]) -> None:

@@ -350,3 +350,21 @@ def test_the_worked_example_of_the_scenarios_readme_runs(c_fmus, typed_fmus, tmp
     header, *rows = (tmp_path / "out" / "run.csv").read_text().splitlines()
     assert header == "time,ball.h,ball.v,ball.bounces,ball.contact,ctr.label"
     assert int(rows[-1].split(",")[3]) >= 5 and rows[-1].endswith('"t=30"')
+
+
+def test_the_metrics_read_real_signals_only(typed_fmus, tmp_path):
+    scenario = tmp_path / "metrics.yaml"
+    scenario.write_text(f"""\
+name: metrics
+step: 0.01
+stop: 1.0
+fmus:
+  ctr: {{path: {typed_fmus["counter"]}}}
+connections: []
+record: [ctr.count, ctr.level]
+metrics: {{window: [0.1, 1.0], force: ctr.count, position: ctr.level, velocity: ctr.level, intention: ctr.level}}
+""")
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(scenario)], capture_output=True,
+                          text=True)  # fmt: skip
+    assert done.returncode == 2
+    assert done.stderr.strip() == f"error: {scenario}: metrics.force: ctr.count is Integer; the metrics read Real signals"
