@@ -102,9 +102,11 @@ class ModelExchangeSlave(Slave):
 
         def held_set() -> int:
             changed = values != last
-            if not changed or self.mode != "continuous":
-                return call()
             last[:] = values
+            if self.mode != "continuous":  # in initialisation mode any input may be set
+                return call()
+            if not changed:  # the FMU holds the value: a discrete input may not be set in continuous-time mode
+                return 0 if discrete else call()
             self.restart = True
             if not discrete:
                 return call()

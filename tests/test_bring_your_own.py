@@ -368,3 +368,15 @@ metrics: {{window: [0.1, 1.0], force: ctr.count, position: ctr.level, velocity: 
                           text=True)  # fmt: skip
     assert done.returncode == 2
     assert done.stderr.strip() == f"error: {scenario}: metrics.force: ctr.count is Integer; the metrics read Real signals"
+
+
+def test_a_typed_co_simulation_fmu_alone_gives_fmpy_s_trace(typed_fmus):
+    names = ("count", "odd", "level")
+    system = System(fmus={"ctr": typed_fmus["counter"]}, connections=(), step=0.01, stop=0.5,
+                    parameters={"ctr": {"every": 3}}, record=_signals(*(f"ctr.{n}" for n in names)))  # fmt: skip
+    result = Master(system).run()
+    reference = simulate_fmu(str(typed_fmus["counter"]), step_size=0.01, output_interval=0.01, stop_time=0.5,
+                             start_values={"every": 3}, output=list(names))  # fmt: skip
+    np.testing.assert_array_equal(result.time, reference["time"])
+    for name in names:
+        np.testing.assert_array_equal(result.column(f"ctr.{name}"), reference[name].astype(float), err_msg=name)
