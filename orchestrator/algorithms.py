@@ -44,7 +44,7 @@ def operations(algorithm: str, order: list[str], slaves: dict[str, Slave],
     for connection in connections:
         target, source = slaves[connection.target.instance], slaves[connection.source.instance]
         kind = BASE_TYPE[target.ports[connection.target.variable].type]
-        buffer, k = source.source_slot(connection.source.variable)
+        buffer, k = source.output_slot(connection.source.variable)
         index = target.inputs[kind].index(connection.target.variable)
         later = position[source.name] >= position[target.name] and algorithm == "gauss-seidel"
         (back if later else forward)[target.name].setdefault(kind, []).append((index, buffer, k))

@@ -141,7 +141,8 @@ def _stopped(reason: str) -> StopRequested:
 def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str, float, float, int, int]]:
     """Run libcosim and Ecos on ``directory/system.ssp`` and measure each against the matching reference trace:
     (engine, worst deviation of a Real signal in units of its range, wall time of the stepping, steps, Integer and
-    Boolean signals that differ in any sample). ``should_stop`` (a signal's reason) ends it between two steps: no
+    Boolean signals that differ in any sample). A recorded String signal is not compared (the reference CSV
+    holds its texts, the engines' readers here numbers only). ``should_stop`` (a signal's reason) ends it between two steps: no
     deviation is reported for a run that did not end."""
     from .fmu_archive import read_fmu
     from .results import read_csv
@@ -169,6 +170,9 @@ def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str,
                                                   ("ecos", run_ecos, "reference_after_inputs.csv"))):  # fmt: skip
         names, values = read_csv(directory / reference)
         types = [kinds.get(tuple(name.split(".", 1)), "Real") for name in names[1:]]
+        compared = [0] + [j + 1 for j, kind in enumerate(types) if kind != "String"]  # a String is not compared
+        names, values = [names[j] for j in compared], values[:, compared]
+        types = [kind for kind in types if kind != "String"]
         report = None if progress is None else (lambda n, o=k * steps: progress(o + n))
         trace = run(directory / "system.ssp", names[1:], package.step, package.stop, package.start, progress=report,
                     should_stop=should_stop, types=types)  # fmt: skip

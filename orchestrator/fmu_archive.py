@@ -12,6 +12,7 @@ Python's zipfile never writes more than an entry's declared size, so the sizes c
 from __future__ import annotations
 
 import platform
+import re
 import shutil
 import stat
 import struct
@@ -62,11 +63,43 @@ def _read_fmu(path: Path, where: str, max_bytes: int, max_entries: int) -> Any:
     try:
         if not zipfile.is_zipfile(path):
             raise SetupError([f"{where}: not an FMU (not a zip archive)"])
+        if path.stat().st_size > max_bytes:  # an archive is not larger than its entries (stored ones: as large)
+            raise SetupError([f"{where}: the archive is {_size(path.stat().st_size)}, more than {_size(max_bytes)} "
+                              f"(limits.max_fmu_bytes); refused, nothing extracted"])  # fmt: skip
+        _check_entry_count(path, where, max_entries)
         with zipfile.ZipFile(path) as archive:
             _check_entries(archive.infolist(), where, max_bytes, max_entries)
-            return _check_description(archive, path, where)
+            md = _check_description(archive, path, where)
+            _check_contents(archive, where)
+            return md
     except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, OSError, EOFError) as error:
         raise SetupError([f"{where}: not a readable FMU archive ({error})"]) from None
+
+
+def _check_entry_count(path: Path, where: str, max_entries: int) -> None:
+    """The entry count from the archive's end record, before its central directory is read (a million entries
+    take seconds and hundreds of MB to parse)."""
+    with open(path, "rb") as stream:
+        end = zipfile._EndRecData(stream)  # the stdlib's reader of the end record (zip64 included)
+    if end is not None and end[zipfile._ECD_ENTRIES_TOTAL] > max_entries:
+        raise SetupError([f"{where}: {end[zipfile._ECD_ENTRIES_TOTAL]} archive entries, more than {max_entries} "
+                          f"(limits.max_fmu_entries); refused, nothing extracted"])  # fmt: skip
+
+
+def _check_contents(archive: zipfile.ZipFile, where: str) -> None:
+    """Every entry read once, as the extraction will: a bad CRC, a compression method this Python cannot read, data
+    shorter or longer than declared are refused now, not half-way through an extraction."""
+    for entry in archive.infolist():
+        try:
+            with archive.open(entry) as data:
+                while data.read(1 << 20):
+                    pass
+        except NotImplementedError as error:
+            raise SetupError([f"{where}: archive entry {quote(entry.filename)} cannot be read here ({error}); "
+                              f"refused, nothing extracted"]) from None  # fmt: skip
+        except (zipfile.BadZipFile, EOFError, OSError, ValueError) as error:
+            raise SetupError([f"{where}: archive entry {quote(entry.filename)} is corrupt ({error}); refused, "
+                              f"nothing extracted"]) from None  # fmt: skip
 
 
 def _check_entries(entries: list[zipfile.ZipInfo], where: str, max_bytes: int, max_entries: int) -> None:
@@ -149,6 +182,10 @@ def _check_description(archive: zipfile.ZipFile, path: Path, where: str) -> Any:
     for interface in (md.coSimulation, md.modelExchange):
         if interface is None:
             continue
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", interface.modelIdentifier or ""):
+            # it names the binary: a path there would load a library from outside the archive
+            raise SetupError([f"{where}: modelIdentifier {quote(interface.modelIdentifier)} is not a C identifier "
+                              f"(FMI 2.0 requires one)"])  # fmt: skip
         binary = f"binaries/{fmpy.platform}/{interface.modelIdentifier}{fmpy.sharedLibraryExtension}"
         if binary not in names:
             raise SetupError([f"{where}: no binary for this platform ({binary} is missing)"])

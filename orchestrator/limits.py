@@ -21,6 +21,8 @@ MAX_YAML_BYTES = 1 << 20
 MAX_DATA_BYTES = 256 << 20
 #: nesting depth of a YAML file
 MAX_YAML_DEPTH = 32
+#: a Model Exchange FMU's Euler steps in one communication step (a stop request is seen between two of these)
+MAX_SUBSTEPS = 100_000
 #: an FMU archive's entries, uncompressed (all of them together): 1 GiB
 MAX_FMU_BYTES = 1 << 30
 #: an FMU archive's entries

@@ -70,7 +70,7 @@ class Master:
         now = system.start
         taken = 0  # steps done: the planned count only for a run that reaches its stop time
         try:
-            exchange = self.instantiate(recorder.strings)
+            exchange = self.instantiate()
             row = recorder.row()
             every, h, start, last = system.record_every, system.step, system.start, self.steps
             resample = algorithms.reads(self.order, self.instances) \
@@ -106,13 +106,13 @@ class Master:
             trace.close()
         return recorder.result(trace, fault, clock.perf_counter() - started, taken, *stepping)
 
-    def instantiate(self, strings: dict[str, int] | None = None) -> Callable[[float], None]:
+    def instantiate(self) -> Callable[[float], None]:
         """Instantiate and initialise every FMU, the values propagated along the connections before the first step;
         return the exchange of values at a communication point that the run then repeats."""
         system = self.system
         for name in self.order:
             slave = self.instances[name]
-            slave.instantiate(system.start, system.stop, {} if strings is None else strings, system.echo_log)
+            slave.instantiate(system.start, system.stop, system.echo_log)
             for port, value in slave.start_values:
                 slave.set_start(port, value, system.start)
         exchange = algorithms.exchange(system.algorithm, self.order, self.instances, system.connections)

@@ -64,8 +64,8 @@ class ModelExchangeSlave(Slave):
         return FMU2Model(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
                          instanceName=self.name)  # fmt: skip
 
-    def _bind(self, strings: dict[str, int]) -> None:
-        super()._bind(strings)
+    def _bind(self) -> None:
+        super()._bind()
         self.mode, self.time = "initialization", self.start
         self.pending: RunFault | None = None  # a fault met where it could not be raised
         self.restart = False  # an input changed: CVode's history is stale
@@ -141,14 +141,21 @@ class ModelExchangeSlave(Slave):
         if self.restart:
             self.solver.reset(now)
             self.restart = False
+        # two times are one when they differ by a billionth of an integration step (or a few ulps): a relative
+        # tolerance, as math.isclose's, would merge whole steps once t·1e-9 reaches h
+        tolerance = max(1e-9 * fine, 4 * math.ulp(abs(target)))
+
+        def same(a: float, b: float) -> bool:
+            return abs(a - b) <= tolerance
+
         t, j = now, 1  # j: the next point of the Euler grid, start + (n·substeps + j)·h/substeps
-        while not (t >= target or math.isclose(t, target)):
+        while not (t >= target or same(t, target)):
             grid = target if self.integration.method != "euler" or j >= self.substeps else \
                 self.start + (n * self.substeps + j) * fine
             t_next = grid
-            if self.next_event < t_next and not math.isclose(self.next_event, t_next):
+            if self.next_event < t_next and not same(self.next_event, t_next):
                 t_next = self.next_event
-            time_event = math.isclose(t_next, self.next_event)
+            time_event = same(t_next, self.next_event)
             try:
                 state_event, _, t = self.solver.step(t, t_next)
             except RuntimeError as error:  # CVode's failure, or a model call the guard turned into NaN
@@ -157,7 +164,7 @@ class ModelExchangeSlave(Slave):
             fault = self._kept(now)
             if fault:
                 raise fault
-            if t >= grid or math.isclose(t, grid):
+            if t >= grid or same(t, grid):
                 j += 1
             self.time = t
             self.call(now, "setTime", t)

@@ -121,7 +121,8 @@ def fmu_options(scenario: Scenario) -> dict[str, Any]:
     return {"run_as": {name: ref.run_as for name, ref in scenario.fmus.items() if ref.run_as is not None},
             "integration": {name: ref.integration for name, ref in scenario.fmus.items()
                             if ref.integration is not None},
-            "max_fmu_bytes": scenario.limits.max_fmu_bytes, "max_fmu_entries": scenario.limits.max_fmu_entries}
+            "max_fmu_bytes": scenario.limits.max_fmu_bytes, "max_fmu_entries": scenario.limits.max_fmu_entries,
+            "max_steps": scenario.limits.max_steps}
 
 
 def inputs(scenario: Scenario) -> list[Path]:

@@ -66,16 +66,22 @@ class Recorder:
         self.ports = [slaves[s.instance].ports[s.variable] for s in record]
         self.types = [port.type for port in self.ports]
         self.items = {name: port.items for name, port in zip(self.names, self.ports) if port.items}
-        self.strings: dict[str, int] = {}  # text → its number, filled by the String channels as they read
+        self.strings: dict[str, int] = {}  # a recorded text → its number in the trace
         self._record, self._slaves = record, slaves
 
     def row(self) -> Callable[[float], list[float]]:
-        """The function of the time that reads every recorded buffer (after the slaves are instantiated)."""
+        """The function of the time that reads every recorded buffer (after the slaves are instantiated); a String
+        is recorded as its number in the run's string table, which holds the texts recorded, no others."""
         slots = []
         for signal, port in zip(self._record, self.ports):
             slave = self._slaves[signal.instance]
             slots.append(slave.output_slot(port.name) if port.causality == "output" else slave.input_slot(port.name))
-        return lambda now: [now] + [buffer[k] for buffer, k in slots]
+        if "String" not in self.types:
+            return lambda now: [now] + [buffer[k] for buffer, k in slots]
+        strings = self.strings
+        typed = [(buffer, k, kind == "String") for (buffer, k), kind in zip(slots, self.types)]
+        return lambda now: [now] + [strings.setdefault(buffer[k], len(strings)) if text else buffer[k]
+                                    for buffer, k, text in typed]  # fmt: skip
 
     def result(self, trace: TraceStore, fault: RunFault | None, *timings: Any) -> RunResult:
         strings = sorted(self.strings, key=self.strings.__getitem__)

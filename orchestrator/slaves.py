@@ -73,7 +73,6 @@ class Channel:
     values: Any  # array.array of the kind's C type, or a list of str
     call: Callable[[], int]  # fmi2Set<kind> or fmi2Get<kind> on the buffer; returns the FMI status
     function: str  # the FMI function, for a fault's message
-    codes: array.array | None = None  # String outputs: each value's number in the run's string table (recorded)
 
 
 class Slave:
@@ -103,18 +102,22 @@ class Slave:
 
     # -- setup --------------------------------------------------------------------------------------------------
 
-    def instantiate(self, start: float, stop: float, strings: dict[str, int], echo_log: bool) -> None:
+    def instantiate(self, start: float, stop: float, echo_log: bool) -> None:
         """Extract, load, instantiate, set up the experiment and enter initialisation mode; bind the channels."""
         self.failed = False
         self.directory, self.owns_directory = extraction(self.path)
-        self.fmu = self._load()
+        try:
+            self.fmu = self._load()
+        except Exception as error:  # fmpy: the library does not load, or lacks an FMI function
+            raise RunFault(self.name, start, f"the FMU's binary cannot be used here: "
+                                             f"{str(error).splitlines()[0][:200]}") from None  # fmt: skip
         self.callbacks = _callbacks(self, echo_log)
         try:
             self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
         except Exception as error:
             self.fmu = None
             raise RunFault(self.name, start, f"fmi2Instantiate failed ({error}): {self.last_message()}") from None
-        self._bind(strings)
+        self._bind()
         self.call(start, "setupExperiment", None, start, stop)
         self.call(start, "enterInitializationMode")
 
@@ -122,11 +125,9 @@ class Slave:
         return FMU2Slave(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
                          instanceName=self.name)  # fmt: skip
 
-    def _bind(self, strings: dict[str, int]) -> None:
-        self.input_channels = [self._channel(kind, self.inputs[kind], "Set", strings) for kind in KINDS
-                               if self.inputs[kind]]  # fmt: skip
-        self.output_channels = [self._channel(kind, self.outputs[kind], "Get", strings) for kind in KINDS
-                                if self.outputs[kind]]  # fmt: skip
+    def _bind(self) -> None:
+        self.input_channels = [self._channel(kind, self.inputs[kind], "Set") for kind in KINDS if self.inputs[kind]]
+        self.output_channels = [self._channel(kind, self.outputs[kind], "Get") for kind in KINDS if self.outputs[kind]]
         real_in = self.inputs["Real"] and self.input_channels[0]
         real_out = self.outputs["Real"] and self.output_channels[0]
         self.in_values = real_in.values if real_in else array.array("d")
@@ -139,17 +140,20 @@ class Slave:
         """``do_step(component, t, h, noSetFMUStatePriorToCurrentPoint)``, returning the FMI status."""
         raise NotImplementedError
 
-    def _channel(self, kind: str, names: list[str], direction: str, strings: dict[str, int]) -> Channel:
+    def _channel(self, kind: str, names: list[str], direction: str) -> Channel:
         function = f"fmi2{direction}{kind}"
         references = (fmi2ValueReference * len(names))(*[self.ports[n].vr for n in names])
         if kind == "String":
-            call, values, codes = _string_call(self.fmu, function, references, strings)
-            return Channel(kind, names, values, call, function, codes)
+            call, values = _string_call(self.fmu, function, references)
+            return Channel(kind, names, values, call, function)
         values = array.array(_TYPECODE[kind], bytes(array.array(_TYPECODE[kind]).itemsize * len(names)))
         # array.array buffers, which Python reads, writes and sums several times faster than ctypes arrays (a sum:
         # 0.15 µs against 0.77), and ctypes views of the same memory for the FMI calls
         view = (_C_TYPE[kind] * len(names)).from_buffer(values)
-        return Channel(kind, names, values, _bound_call(self.fmu, function, references, view), function)
+        call = _bound_call(self.fmu, function, references, view)
+        if kind == "Boolean" and direction == "Get":
+            call = _as_booleans(call, values)
+        return Channel(kind, names, values, call, function)
 
     def set_start(self, port: Port, value: Any, now: float) -> None:
         """A parameter's or an input's start value, in initialisation mode."""
@@ -163,17 +167,13 @@ class Slave:
     # -- the values ---------------------------------------------------------------------------------------------
 
     def output_slot(self, variable: str) -> tuple[Any, int]:
-        """The buffer an output is read into and its index there (a String's number in the string table)."""
+        """The buffer an output is read into and its index there."""
         channel = next(c for c in self.output_channels if variable in c.names)
-        return (channel.codes if channel.codes is not None else channel.values), channel.names.index(variable)
+        return channel.values, channel.names.index(variable)
 
     def input_slot(self, variable: str) -> tuple[Any, int]:
+        """The buffer a connected input is set from and its index there."""
         channel = next(c for c in self.input_channels if variable in c.names)
-        return (channel.codes if channel.codes is not None else channel.values), channel.names.index(variable)
-
-    def source_slot(self, variable: str) -> tuple[Any, int]:
-        """Where a connection copies an output from (a String's text, not its number)."""
-        channel = next(c for c in self.output_channels if variable in c.names)
         return channel.values, channel.names.index(variable)
 
     # -- faults -------------------------------------------------------------------------------------------------
@@ -277,32 +277,38 @@ def _bound_call(fmu: Any, name: str, references: Any, values: Any) -> Callable[[
                              ctypes.c_size_t(len(values)), values)  # fmt: skip
 
 
-def _string_call(fmu: Any, name: str, references: Any, strings: dict[str, int]
-                 ) -> tuple[Callable[[], int], list[str], array.array]:  # fmt: skip
-    """fmi2SetString or fmi2GetString on a list of str (UTF-8 in C); each call also numbers each text in
-    ``strings`` (the run's table, which the trace records instead of the text)."""
+def _string_call(fmu: Any, name: str, references: Any) -> tuple[Callable[[], int], list[str]]:
+    """fmi2SetString or fmi2GetString on a list of str (UTF-8 in C)."""
     n = len(references)
-    values, codes = [""] * n, array.array("d", bytes(8 * n))
+    values = [""] * n
     pointers = (ctypes.c_char_p * n)()
     function = _raw_function(fmu, name)
     component = ctypes.c_void_p(fmu.component)
 
     def set_strings() -> int:
         pointers[:] = [text.encode("utf-8") for text in values]
-        for i, text in enumerate(values):
-            codes[i] = strings.setdefault(text, len(strings))
         return function(component, references, n, pointers)
 
     def get_strings() -> int:
         status = function(component, references, n, pointers)
         if status <= WARNING:
-            for i, raw in enumerate(pointers):
-                text = "" if raw is None else raw.decode("utf-8", "replace")
-                values[i] = text
-                codes[i] = strings.setdefault(text, len(strings))
+            values[:] = ["" if raw is None else raw.decode("utf-8", "replace") for raw in pointers]
         return status
 
-    return (get_strings if name == "fmi2GetString" else set_strings), values, codes
+    return (get_strings if name == "fmi2GetString" else set_strings), values
+
+
+def _as_booleans(call: Callable[[], int], values: array.array) -> Callable[[], int]:
+    """fmi2GetBoolean, its values made 0 or 1: any other fmi2Boolean an FMU returns is true."""
+
+    def get_booleans() -> int:
+        status = call()
+        for i, value in enumerate(values):
+            if value not in (0, 1):
+                values[i] = 1
+        return status
+
+    return get_booleans
 
 
 def _raw_function(fmu: Any, name: str) -> Callable[..., int]:

@@ -18,7 +18,7 @@ from . import limits
 from .errors import SetupError, quote
 from .fmu_archive import read_fmu
 from .model_exchange import ModelExchangeSlave
-from .scenario import Connection, Integration, Signal, suggest
+from .scenario import Connection, Integration, Signal, steps_between, suggest
 from .slaves import BASE_TYPE, CoSimulationSlave, Port, Slave
 
 
@@ -52,6 +52,8 @@ class System:
     #: an FMU archive's largest uncompressed size and entry count (a scenario's limits.max_fmu_bytes, _entries)
     max_fmu_bytes: int = limits.MAX_FMU_BYTES
     max_fmu_entries: int = limits.MAX_FMU_ENTRIES
+    #: steps of one run, a Model Exchange FMU's Euler steps too (a scenario's limits.max_steps)
+    max_steps: int = limits.MAX_STEPS
 
 
 #: connections between FMI types that convert (an Integer feeds a Real, as FMI tools allow; an Enumeration is an
@@ -98,6 +100,11 @@ def _slave(system: System, name: str, path: Path) -> Slave:
         if integration.step > system.step or not math.isclose(ratio, round(ratio), rel_tol=1e-9):
             raise SetupError([f"{where}.solver.step: {integration.step:g} s does not divide the communication step "
                               f"{system.step:g} s into whole steps"])  # fmt: skip
+        total = ratio * steps_between(system.start, system.stop, system.step)
+        if ratio > limits.MAX_SUBSTEPS or total > system.max_steps:
+            raise SetupError([f"{where}.solver.step: {integration.step:g} s makes {ratio:.3g} Euler steps per "
+                              f"communication step and {total:.3g} in the run, more than {limits.MAX_SUBSTEPS:.0e} "
+                              f"per step or {system.max_steps:.3g} in all (limits.max_steps)"])  # fmt: skip
     return ModelExchangeSlave(name, path, md, integration, system.step, system.start, system.stop)
 
 
@@ -117,7 +124,8 @@ def _check_interfaces(system: System, slaves: dict[str, Slave]) -> list[str]:
     problems = []
     for name, reference in system.interfaces.items():
         slave = slaves[name]
-        differences = port_differences(read_fmu(reference, name), slave.md)
+        differences = port_differences(read_fmu(reference, name, system.max_fmu_bytes, system.max_fmu_entries),
+                                       slave.md)  # fmt: skip
         if differences:
             problems.append(f"fmus.{name}: {slave.path.name} cannot replace {Path(reference).name}: "
                             + "; ".join(differences))  # fmt: skip

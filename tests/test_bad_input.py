@@ -68,6 +68,9 @@ CASES = {
     "fmu_two_descriptions.yaml": "two_descriptions.fmu: archive entry 'modelDescription.xml' is given twice",
     "fmu_file_and_folder.yaml": "file_and_folder.fmu: archive entry 'resources' is both a file and a folder",
     "fmu_not_the_schema.yaml": "not_the_schema.fmu: modelDescription.xml is not valid FMI 2.0 (",
+    "fmu_bad_crc.yaml": "bad_crc.fmu: archive entry 'resources/data.bin' is corrupt (Bad CRC-32",
+    "fmu_unknown_compression.yaml": "unknown_compression.fmu: archive entry 'resources/data.bin' cannot be read here",
+    "fmu_identifier_path.yaml": "identifier_path.fmu: modelIdentifier '/tmp/elsewhere/PhriArm' is not a C identifier",
     # names that would write outside the results folder
     "phase_name_absolute.yaml": "phases[5].name: must be a name of letters, digits, '-', '_' and '.' only",
     "phase_name_dotdot.yaml": "phases[5].name: must be a name of letters, digits",
@@ -165,6 +168,10 @@ def _broken_fmus(arm_fmu: Path, folder: Path) -> None:
     entries = {f"resources/extra{i}.txt": "x" for i in range(10)}
     variant("too_many_entries.fmu", extra=entries)
     _declared_size(folder / "bomb.fmu", items, "resources/zeros.bin", 3840 << 20)
+    variant("identifier_path.fmu", md=description.replace('modelIdentifier="PhriArm"',
+                                                          'modelIdentifier="/tmp/elsewhere/PhriArm"'))  # fmt: skip
+    _patched(folder / "bad_crc.fmu", items, lambda data, at: data[:at] + b"X" + data[at + 1:])
+    _patched(folder / "unknown_compression.fmu", items, _method_9)
     binary = "binaries/linux64/PhriArm.so"
     elf = next(data for info, data in items if info.filename == binary)
     with zipfile.ZipFile(folder / "elf32.fmu", "w") as out:  # a valid archive whose library is 32-bit (ELF class 1)
@@ -183,6 +190,29 @@ def _declared_size(path: Path, items: list, name: str, size: int) -> None:
     record = data.rindex(b"PK\x01\x02")  # the last central directory record: the entry just written
     data[record + 24:record + 28] = size.to_bytes(4, "little")  # its uncompressed size
     path.write_bytes(bytes(data))
+
+
+MARKER = b"phri-cosim test data"
+
+
+def _patched(path: Path, items: list, patch) -> None:
+    """The good FMU with one more stored entry, resources/data.bin, whose bytes ``patch(archive, offset of the
+    entry's data)`` then changes."""
+    with zipfile.ZipFile(path, "w") as out:
+        for info, data in items:
+            out.writestr(info, data)
+        out.writestr(zipfile.ZipInfo("resources/data.bin"), MARKER)
+    data = path.read_bytes()
+    path.write_bytes(patch(data, data.index(MARKER)))
+
+
+def _method_9(data: bytes, at: int) -> bytes:
+    """The entry's compression method in its local header and its central directory record made 9 (Deflate64,
+    which Python's zipfile cannot read)."""
+    local = data.rindex(b"PK\x03\x04", 0, at)
+    central = data.rindex(b"PK\x01\x02")
+    data = data[:local + 8] + b"\x09\x00" + data[local + 10:]
+    return data[:central + 10] + b"\x09\x00" + data[central + 12:]
 
 
 @pytest.fixture(scope="module")

@@ -171,7 +171,8 @@ def test_inputs_are_held_over_a_step_and_discrete_ones_set_in_event_mode(c_fmus,
     system = System(fmus={"ctr": typed_fmus["counter"], "lag": c_fmus["lag"]}, step=h, stop=0.5,
                     connections=(_connection("ctr.level -> lag.u"), _connection("ctr.odd -> lag.hold"),
                                  _connection("ctr.count -> lag.gain_mode")),
-                    parameters={"ctr": {"every": 5}, "lag": {"T": T}}, integration={"lag": Integration(method)},
+                    parameters={"ctr": {"every": 5}, "lag": {"T": T, "strict_modes": True}},
+                    integration={"lag": Integration(method)},
                     record=_signals("ctr.count", "lag.y"))  # fmt: skip
     result = Master(system).run()
     assert result.complete, result.fault
@@ -300,6 +301,7 @@ def test_libcosim_and_ecos_run_integer_and_boolean_connections_and_start_values(
 
     needs_libtbb()
     scenario = _typed_scenario(tmp_path, typed_fmus, ["ctr.odd -> gate.enable", "ctr.count -> gate.mode"])
+    scenario.write_text(scenario.read_text().replace("record: [", "record: [ctr.label, "))  # a String: not compared
     exported = _cli("export-ssp", str(scenario), "--out", str(tmp_path / "ssp"))
     assert exported.returncode == 0, exported.stderr
     compared = _cli("compare-engines", str(tmp_path / "ssp"))
@@ -380,3 +382,51 @@ def test_a_typed_co_simulation_fmu_alone_gives_fmpy_s_trace(typed_fmus):
     np.testing.assert_array_equal(result.time, reference["time"])
     for name in names:
         np.testing.assert_array_equal(result.column(f"ctr.{name}"), reference[name].astype(float), err_msg=name)
+
+
+@pytest.mark.parametrize("start, step", [(1e6, 1e-3), (1e7, 1e-3), (1e5, 1e-5)])
+def test_model_exchange_integrates_at_large_times(c_fmus, start, step):
+    """Times a billion steps from zero: a relative tolerance would take each step for no step at all."""
+    system = System(fmus={"m": c_fmus["lag"]}, connections=(), step=step, start=start, stop=start + 100 * step,
+                    parameters={"m": {"u": 1.0, "T": 20 * step}}, integration={"m": Integration("euler")},
+                    record=_signals("m.y"))  # fmt: skip
+    y = Master(system).run().column("m.y")
+    expected = 1 - (1 - 1 / 20) ** np.arange(len(y))  # Euler on x' = (1 - x)/T with h = T/20
+    np.testing.assert_allclose(y, expected, rtol=1e-6, atol=1e-9)
+
+
+def test_euler_steps_are_limited_like_the_run_s_steps(c_fmus):
+    system = _alone(c_fmus["lag"], 1.0, 0.01, ("y",), integration=Integration("euler", step=1e-300))
+    with pytest.raises(SetupError, match=r"fmus.m.solver.step: 1e-300 s makes 1e\+298 Euler steps per communication "
+                                         r"step and 1e\+300 in the run, more than 1e\+05 per step"):  # fmt: skip
+        Master(system)
+    system = _alone(c_fmus["lag"], 10.0, 0.01, ("y",), integration=Integration("euler", step=1e-6), max_steps=10**6)
+    with pytest.raises(SetupError, match=r"1e\+07 in the run, more than 1e\+05 per step or 1e\+06 in all"):
+        Master(system)
+
+
+def test_a_binary_that_cannot_be_loaded_is_a_fault_naming_the_fmu(typed_fmus, tmp_path):
+    import zipfile
+
+    broken = tmp_path / "broken.fmu"
+    with zipfile.ZipFile(typed_fmus["gate"]) as good, zipfile.ZipFile(broken, "w") as out:
+        bridge = good.read("binaries/linux64/phri_fmu_bridge.so")  # a shared library with no fmi2 function in it
+        for info in good.infolist():
+            data = good.read(info.filename)
+            out.writestr(info, bridge if info.filename == "binaries/linux64/PhriTestGate.so" else data)
+    before = set(Path(tempfile.gettempdir()).glob("phri-fmu-*"))
+    result = Master(System(fmus={"gate": broken}, connections=(), step=0.1, stop=0.2)).run()
+    assert not result.complete and result.fault.instance == "gate" and result.fault.time == 0.0
+    assert "the FMU's binary cannot be used here" in str(result.fault)
+    assert set(Path(tempfile.gettempdir()).glob("phri-fmu-*")) <= before  # its extraction removed
+
+
+def test_the_string_table_holds_the_recorded_texts_only(typed_fmus):
+    system = _typed_system(typed_fmus, "gauss-seidel")
+    system.record = _signals("gate.y")
+    result = Master(system).run()
+    assert result.complete and result.strings == []
+    system.record = _signals("ctr.label", "gate.y")
+    system.record_every = 5
+    result = Master(system).run()
+    assert result.strings == [f"step {n}" for n in range(0, 21, 5)]

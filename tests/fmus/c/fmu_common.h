@@ -38,6 +38,8 @@ typedef enum {
     SET_NEVER,  /* calculated: outputs and locals without an exact start */
     SET_START,  /* fixed parameters and exact start values: in Instantiated and Initialization Mode only */
     SET_ALWAYS, /* inputs and tunable parameters: in any mode after instantiation (except Terminated) */
+    SET_DISCRETE, /* discrete inputs: as SET_ALWAYS, but refused in Continuous-Time Mode (FMI 2.0's rule) when the
+                     model defines MODEL_STRICT_FIELD, a field of ModelData, and it is set (a test's strict FMU) */
 } SetRule;
 
 typedef struct {
@@ -321,6 +323,12 @@ static fmi2Status set_values(fmi2Component component, const char *function, VarT
             LOG_ERROR(c, "%s: the variable %s cannot be set", function, v->name);
             return fmi2Error;
         }
+#ifdef MODEL_STRICT_FIELD
+        if (v->set == SET_DISCRETE && c->m.MODEL_STRICT_FIELD && c->mode == M_CONT) {
+            LOG_ERROR(c, "%s: the discrete input %s cannot be set in Continuous-Time Mode", function, v->name);
+            return fmi2Error;
+        }
+#endif
         if (v->set == SET_START && c->mode != M_INSTANTIATED && c->mode != M_INIT) {
             LOG_ERROR(c, "%s: the variable %s can only be set before fmi2ExitInitializationMode", function, v->name);
             return fmi2Error;

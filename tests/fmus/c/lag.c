@@ -3,18 +3,20 @@
  *   der(x) = (u - x)/T, or 0 while hold is true;  y = x * gain_mode
  *
  * u is a continuous Real input, hold a discrete Boolean input and gain_mode a discrete Integer input; both discrete
- * inputs are accepted in any mode after instantiation (FMI 2.0 asks for Event or Initialization Mode). y has no
- * direct feedthrough from u.
+ * inputs are accepted in any mode after instantiation (FMI 2.0 asks for Event or Initialization Mode), unless the
+ * parameter strict_modes is true: then they are refused in Continuous-Time Mode, as FMI 2.0 says. y has no direct
+ * feedthrough from u.
  */
 #define MODEL_GUID "{c4e6f8a0-2b4d-4f6a-8c0e-1a61a61a61a6}"
 #define MODEL_HAS_ME 1
 #define MODEL_HAS_CS 0
 #define MODEL_N_STATES 1
 #define MODEL_N_INDICATORS 0
+#define MODEL_STRICT_FIELD strict
 
 typedef struct {
     double x, der_x, u, T, y;
-    int gain_mode, hold;
+    int gain_mode, hold, strict;
 } ModelData;
 
 #include "fmu_common.h"
@@ -25,8 +27,9 @@ static const VarInfo VARIABLES[] = {
     {2, V_REAL, SET_ALWAYS, offsetof(ModelData, u), "u"},
     {3, V_REAL, SET_START, offsetof(ModelData, T), "T"},
     {4, V_REAL, SET_NEVER, offsetof(ModelData, y), "y"},
-    {5, V_INTEGER, SET_ALWAYS, offsetof(ModelData, gain_mode), "gain_mode"},
-    {6, V_BOOLEAN, SET_ALWAYS, offsetof(ModelData, hold), "hold"},
+    {5, V_INTEGER, SET_DISCRETE, offsetof(ModelData, gain_mode), "gain_mode"},
+    {6, V_BOOLEAN, SET_DISCRETE, offsetof(ModelData, hold), "hold"},
+    {7, V_BOOLEAN, SET_START, offsetof(ModelData, strict), "strict_modes"},
 };
 
 static const VarInfo *model_variables(size_t *n) {
@@ -40,6 +43,7 @@ static void model_start(ModelData *m) {
     m->T = 0.1;
     m->gain_mode = 1;
     m->hold = 0;
+    m->strict = 0;
 }
 
 static void model_update(ModelData *m) {

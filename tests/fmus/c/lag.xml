@@ -67,6 +67,11 @@
                     causality="input" variability="discrete">
       <Boolean start="false"/>
     </ScalarVariable>
+    <!-- 8 -->
+    <ScalarVariable name="strict_modes" valueReference="7" description="Whether the discrete inputs are refused in Continuous-Time Mode (FMI 2.0's rule)"
+                    causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
