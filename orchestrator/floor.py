@@ -1,0 +1,129 @@
+"""The floor of this design for the bench: the FMUs' own Python models, driven in one Python loop with the values the
+master would exchange, and no FMI, no C, no crossing between them.
+
+Each FMU of the system is extracted and its model class (named by ``resources/phri_fmu.cfg``, as the FMU's loader
+finds it) instantiated in a process of its own; the loop then makes the calls the bridge makes (``set_real``,
+``get_real``, ``do_step``) in the master's Gauss-Seidel order, on the same value references. What the orchestrator's
+step costs beyond this figure is the FMI layer: C to Python and back, per call.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import subprocess
+import sys
+import time as clock
+from pathlib import Path
+from typing import Any
+
+#: the child's script: its argument is the JSON of :func:`_spec`
+_CHILD = """
+import json, sys
+from orchestrator.floor import _measure_here
+print(json.dumps(_measure_here(json.loads(sys.argv[1]))))
+"""
+
+
+def models_alone(system: Any, steps: int) -> dict[str, float]:
+    """CPU µs per step of the models alone (``us_per_step``), in a fresh process, for a system of this project's
+    FMUs (each carries its model's Python); the best of three runs of ``steps`` steps."""
+    spec = {"fmus": {name: str(path) for name, path in system.fmus.items()},
+            "connections": [c.text for c in system.connections], "parameters": system.parameters,
+            "step": system.step, "start": system.start, "steps": steps}  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", _CHILD, json.dumps(spec)], capture_output=True, text=True,
+                          timeout=3600)  # fmt: skip
+    if done.returncode != 0:
+        raise RuntimeError(f"the models-alone loop failed: {done.stderr.strip().splitlines()[-1:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def _measure_here(spec: dict[str, Any]) -> dict[str, float]:
+    """In the child: instantiate every model, initialise it as the master does, run the loop."""
+    from .fmu_archive import extraction
+    from .master import Master, System
+    from .scenario import Connection, Signal
+
+    def connection(text: str) -> Connection:
+        source, target = (part.strip() for part in text.split("->"))
+        return Connection(Signal(*source.split(".", 1)), Signal(*target.split(".", 1)), text)
+
+    system = System(fmus={k: Path(v) for k, v in spec["fmus"].items()}, step=spec["step"], start=spec["start"],
+                    connections=tuple(connection(c) for c in spec["connections"]), parameters=spec["parameters"],
+                    stop=spec["start"] + spec["steps"] * spec["step"])  # fmt: skip
+    master = Master(system)  # the checks, the order and which inputs and outputs are exchanged; nothing loaded
+    folders = {name: extraction(slave.path)[0] for name, slave in master.instances.items()}
+    runs = []
+    for _ in range(3):  # fresh models for each run, the best run kept
+        models = {name: _model(name, folder) for name, folder in folders.items()}
+        for name, model in models.items():
+            model.setup_experiment(system.start, None, None)
+            model.enter_initialization_mode()
+            for port, value in master.instances[name].start_values:
+                setter = {"Real": model.set_real, "Integer": model.set_integer, "Enumeration": model.set_integer,
+                          "Boolean": model.set_boolean, "String": model.set_string}[port.type]  # fmt: skip
+                setter([port.vr], [value])
+        plan = _plan(master, models)
+        for model in models.values():
+            model.exit_initialization_mode()
+        runs.append(_loop(plan, models, master.order, system.start, system.step, spec["steps"]))
+    # the outputs read at the last communication point, to hold the loop to the master's exchange (a test does)
+    last = {name: dict(zip(master.instances[name].outputs["Real"], out_values))
+            for model, _, _, _, _, _, out_values in plan for name in [model.instance_name]}  # fmt: skip
+    return {"us_per_step": 1e6 * min(runs), "last_outputs": last}
+
+
+def _model(name: str, directory: str) -> Any:
+    """The FMU's model object, made as its loader makes it (the package and class of resources/phri_fmu.cfg)."""
+    resources = Path(directory) / "resources"
+    config = dict(line.split("=", 1) for line in (resources / "phri_fmu.cfg").read_text().splitlines()
+                  if "=" in line and not line.startswith("#"))  # fmt: skip
+    sys.path.insert(0, str(resources))
+    module = importlib.import_module(f"{config['package']}.{config['module']}")
+    return getattr(module, config["class"])(instance_name=name, resources=str(resources))
+
+
+def _plan(master: Any, models: dict[str, Any]) -> list:
+    """Per instance in order: its Real inputs' value references and values, their copies from the sources' outputs
+    (forward, and back for sources later in the order), its Real outputs' value references."""
+    position = {name: i for i, name in enumerate(master.order)}
+    outputs = {name: [0.0] * len(slave.outputs["Real"]) for name, slave in master.instances.items()}
+    plan = []
+    for name in master.order:
+        slave = master.instances[name]
+        in_vrs = tuple(slave.ports[n].vr for n in slave.inputs["Real"])
+        out_vrs = tuple(slave.ports[n].vr for n in slave.outputs["Real"])
+        forward, back = [], []
+        for connection in master.system.connections:
+            if connection.target.instance != name:
+                continue
+            source = master.instances[connection.source.instance]
+            copy = (slave.inputs["Real"].index(connection.target.variable), outputs[source.name],
+                    source.outputs["Real"].index(connection.source.variable))  # fmt: skip
+            (back if position[source.name] >= position[name] else forward).append(copy)
+        plan.append((models[name], in_vrs, [0.0] * len(in_vrs), forward, back, out_vrs, outputs[name]))
+    return plan
+
+
+def _loop(plan: list, models: dict, order: list[str], start: float, h: float, steps: int) -> float:
+    """CPU seconds per step of the Gauss-Seidel exchange and the steps, the models' own methods called directly."""
+    steppers = [models[name].do_step for name in order]
+    began = clock.process_time()
+    for n in range(steps):
+        now = start + n * h
+        for model, in_vrs, in_values, forward, _, out_vrs, out_values in plan:
+            if forward:
+                for index, buffer, k in forward:
+                    in_values[index] = buffer[k]
+                model.set_real(in_vrs, in_values)
+            if out_vrs:
+                out_values[:] = model.get_real(out_vrs)
+        for model, in_vrs, in_values, _, back, _, _ in plan:
+            if back:
+                for index, buffer, k in back:
+                    in_values[index] = buffer[k]
+                model.set_real(in_vrs, in_values)
+        for do_step in steppers:
+            if not do_step(now, h):
+                raise RuntimeError(f"a model failed its step at t = {now:g} s")
+    return (clock.process_time() - began) / steps
