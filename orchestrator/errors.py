@@ -47,7 +47,8 @@ class RunFault(RuntimeError):
 
     def __init__(self, instance: str | None, time: float, cause: str) -> None:
         self.instance, self.time, self.cause = instance, time, cause
-        where = f"FMU '{instance}' at t = {time:.6g} s" if instance else f"the run stopped at t = {time:.6g} s"
+        # ten digits: a time of 100000.04 s is not '100000 s'; the communication points print as they are written
+        where = f"FMU '{instance}' at t = {time:.10g} s" if instance else f"the run stopped at t = {time:.10g} s"
         super().__init__(f"{where}: {cause}")
 
     def __reduce__(self):  # results come back from worker processes

@@ -40,7 +40,7 @@ def models_alone(system: Any, steps: int) -> dict[str, float]:
 
 def _measure_here(spec: dict[str, Any]) -> dict[str, float]:
     """In the child: instantiate every model, initialise it as the master does, run the loop."""
-    from .fmu_archive import extraction
+    from .fmu_archive import extraction, keep_extractions
     from .master import Master, System
     from .scenario import Connection, Signal
 
@@ -52,6 +52,7 @@ def _measure_here(spec: dict[str, Any]) -> dict[str, float]:
                     connections=tuple(connection(c) for c in spec["connections"]), parameters=spec["parameters"],
                     stop=spec["start"] + spec["steps"] * spec["step"])  # fmt: skip
     master = Master(system)  # the checks, the order and which inputs and outputs are exchanged; nothing loaded
+    keep_extractions()  # the folders removed when this process ends
     folders = {name: extraction(slave.path)[0] for name, slave in master.instances.items()}
     runs = []
     for _ in range(3):  # fresh models for each run, the best run kept

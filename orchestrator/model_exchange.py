@@ -160,7 +160,7 @@ class ModelExchangeSlave(Slave):
                 state_event, _, t = self.solver.step(t, t_next)
             except RuntimeError as error:  # CVode's failure, or a model call the guard turned into NaN
                 raise self._kept(now) or RunFault(self.name, now, f"{self.integration.method} could not integrate "
-                                                                  f"from t = {t:.6g} s: {error}") from None  # fmt: skip
+                                                                  f"from t = {t:.10g} s: {error}") from None  # fmt: skip
             fault = self._kept(now)
             if fault:
                 raise fault
@@ -172,13 +172,19 @@ class ModelExchangeSlave(Slave):
             if self.needs_completed_step:
                 step_event, terminate = self.call(now, "completedIntegratorStep")
                 if terminate:
-                    raise RunFault(self.name, now, f"the model asked to terminate the simulation at t = {t:.6g} s "
+                    raise RunFault(self.name, now, f"the model asked to terminate the simulation at t = {t:.10g} s "
                                                    f"(completedIntegratorStep)")  # fmt: skip
             if time_event or state_event or step_event:
+                if time_event and self.next_event > t:  # due within the tolerance: at the model's own time
+                    t = self.time = self.next_event
+                    self.call(now, "setTime", t)
                 self.call(now, "enterEventMode")
                 self._event_iteration(now)
                 self.call(now, "enterContinuousTimeMode")
                 self.solver.reset(t)
+                if time_event and self.next_event <= t:
+                    raise RunFault(self.name, now, f"after its time event at t = {t:.10g} s the model's next event "
+                                                   f"time {self.next_event:.10g} s is not later")  # fmt: skip
 
     def _event_iteration(self, now: float) -> None:
         """FMI 2.0's event iteration: newDiscreteStates until no new discrete states are needed."""

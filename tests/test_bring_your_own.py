@@ -430,3 +430,11 @@ def test_the_string_table_holds_the_recorded_texts_only(typed_fmus):
     system.record_every = 5
     result = Master(system).run()
     assert result.strings == [f"step {n}" for n in range(0, 21, 5)]
+
+
+@pytest.mark.parametrize("start", [0.0, 1e6])
+def test_time_events_at_large_times_tick_on_time(c_fmus, start):
+    system = _alone(c_fmus["clock"], 0.0, 0.01, ("ticks",), parameters={"period": 0.05}, start=start)
+    system.stop = start + 1.0
+    ticks = Master(system).run().column("m.ticks")
+    np.testing.assert_array_equal(ticks, np.floor(np.arange(len(ticks)) / 5 + 1e-9))

@@ -79,10 +79,10 @@ static void model_get_indicators(const ModelData *m, double z[]) {
 
 static double event_time(const Instance *c, int k) { return c->start_time + (double)k * c->m.period; }
 
-/* The event is due when the time is at it, to a relative 1e-9 (a host's time may come from a sum of steps). */
+/* The event is due when the time is at it, to a billionth of the period (a host's time may come from a sum of
+ * steps); a tolerance relative to the time itself would fire whole steps early at large times. */
 static int due(const Instance *c, double t_event) {
-    double scale = fabs(t_event) > 1.0 ? fabs(t_event) : 1.0;
-    return c->time >= t_event - 1e-9 * scale;
+    return c->time >= t_event - 1e-9 * c->m.period;
 }
 
 static void model_event(Instance *c, fmi2EventInfo *info) {
