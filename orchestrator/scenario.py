@@ -439,15 +439,19 @@ def _read_merged(path: Path, chain: tuple[Path, ...]) -> tuple[dict, tuple[Path,
     return _merge(base, data), sources
 
 
-def _merge(base: dict, override: dict) -> dict:
+def _merge(base: dict, override: dict, where: tuple[str, ...] = ()) -> dict:
     merged = dict(base)
     for key, value in override.items():
         if key == "phases" and isinstance(value, list) and isinstance(base.get(key), list):
             merged[key] = _merge_phases(base[key], value)
         elif isinstance(value, dict) and isinstance(base.get(key), dict):
-            merged[key] = _merge(base[key], value)
+            merged[key] = _merge(base[key], value, where + (str(key),))
         else:
             merged[key] = value
+    if len(where) == 2 and where[0] == "fmus":  # an FMU's source is one choice: a path given replaces a component
+        for chosen, other in (("path", "component"), ("component", "path")):
+            if chosen in override and other not in override:
+                merged.pop(other, None)
     return merged
 
 

@@ -438,3 +438,21 @@ def test_time_events_at_large_times_tick_on_time(c_fmus, start):
     system.stop = start + 1.0
     ticks = Master(system).run().column("m.ticks")
     np.testing.assert_array_equal(ticks, np.floor(np.arange(len(ticks)) / 5 + 1e-9))
+
+
+def test_a_component_is_swapped_for_an_fmu_file_over_an_inherited_scenario(fmu_paths, typed_fmus, tmp_path):
+    """scenarios/README's swap: a path given over an inherited component replaces it, and the interface check
+    says in one line what an FMU that cannot stand in lacks."""
+    import shutil
+
+    shutil.copy(fmu_paths["human"], tmp_path / "my_limb.fmu")
+    case1 = Path(__file__).parent.parent / "scenarios" / "case1.yaml"
+    swap = tmp_path / "swap.yaml"
+    swap.write_text(f"extends: {case1}\nname: case1_my_limb\nfmus:\n  human: {{path: my_limb.fmu, interface: human}}\n")
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(swap)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    shutil.copy(typed_fmus["counter"], tmp_path / "my_limb.fmu")
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(swap)], capture_output=True, text=True)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "fmus.human: my_limb.fmu cannot replace PhriHuman.fmu: missing inputs" in lines[0], lines
