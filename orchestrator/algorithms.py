@@ -36,9 +36,15 @@ def reads(order: list[str], slaves: dict[str, Slave]) -> Callable[[float], None]
     return _run([_get(slaves[name], channel) for name in order for channel in slaves[name].output_channels])
 
 
+def set_again(algorithm: str, order: list[str], connection: Connection) -> bool:
+    """Whether a connection's input is set again after the sweep: Gauss-Seidel, its source visited at or after its
+    target (the loop back to a state-like FMU)."""
+    return algorithm == "gauss-seidel" and order.index(connection.source.instance) >= \
+        order.index(connection.target.instance)  # fmt: skip
+
+
 def operations(algorithm: str, order: list[str], slaves: dict[str, Slave],
                connections: tuple[Connection, ...]) -> list[Operation]:  # fmt: skip
-    position = {name: i for i, name in enumerate(order)}
     forward: dict[str, dict[str, list]] = {name: {} for name in order}  # instance → kind → copies
     back: dict[str, dict[str, list]] = {name: {} for name in order}
     for connection in connections:
@@ -46,7 +52,7 @@ def operations(algorithm: str, order: list[str], slaves: dict[str, Slave],
         kind = BASE_TYPE[target.ports[connection.target.variable].type]
         buffer, k = source.output_slot(connection.source.variable)
         index = target.inputs[kind].index(connection.target.variable)
-        later = position[source.name] >= position[target.name] and algorithm == "gauss-seidel"
+        later = set_again(algorithm, order, connection)
         (back if later else forward)[target.name].setdefault(kind, []).append((index, buffer, k))
     sets = {name: [_set(slaves[name], c, forward[name][c.kind]) for c in slaves[name].input_channels
                    if c.kind in forward[name]] for name in order}  # fmt: skip

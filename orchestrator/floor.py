@@ -17,6 +17,8 @@ import time as clock
 from pathlib import Path
 from typing import Any
 
+from .algorithms import set_again
+
 #: the child's script: its argument is the JSON of :func:`_spec`
 _CHILD = """
 import json, sys
@@ -87,7 +89,6 @@ def _model(name: str, directory: str) -> Any:
 def _plan(master: Any, models: dict[str, Any]) -> list:
     """Per instance in order: its Real inputs' value references and values, their copies from the sources' outputs
     (forward, and back for sources later in the order), its Real outputs' value references."""
-    position = {name: i for i, name in enumerate(master.order)}
     outputs = {name: [0.0] * len(slave.outputs["Real"]) for name, slave in master.instances.items()}
     plan = []
     for name in master.order:
@@ -101,7 +102,7 @@ def _plan(master: Any, models: dict[str, Any]) -> list:
             source = master.instances[connection.source.instance]
             copy = (slave.inputs["Real"].index(connection.target.variable), outputs[source.name],
                     source.outputs["Real"].index(connection.source.variable))  # fmt: skip
-            (back if position[source.name] >= position[name] else forward).append(copy)
+            (back if set_again("gauss-seidel", master.order, connection) else forward).append(copy)
         plan.append((models[name], in_vrs, [0.0] * len(in_vrs), forward, back, out_vrs, outputs[name]))
     return plan
 

@@ -105,7 +105,7 @@ def _check_contents(archive: zipfile.ZipFile, where: str) -> None:
 def _check_entries(entries: list[zipfile.ZipInfo], where: str, max_bytes: int, max_entries: int) -> None:
     """Refuse an archive that would write outside its folder, write anything but files and folders, or more than
     the limits allow."""
-    if len(entries) > max_entries:
+    if len(entries) > max_entries:  # the end record's count was checked first; this is the directory's own
         raise SetupError([f"{where}: {len(entries)} archive entries, more than {max_entries} "
                           f"(limits.max_fmu_entries); refused, nothing extracted"])  # fmt: skip
     total = sum(entry.file_size for entry in entries)

@@ -159,9 +159,9 @@ class ModelExchangeSlave(Slave):
             try:
                 state_event, _, t = self.solver.step(t, t_next)
             except RuntimeError as error:  # CVode's failure, or a model call the guard turned into NaN
-                raise self._kept(now) or RunFault(self.name, now, f"{self.integration.method} could not integrate "
+                raise self._kept() or RunFault(self.name, now, f"{self.integration.method} could not integrate "
                                                                   f"from t = {t:.10g} s: {error}") from None  # fmt: skip
-            fault = self._kept(now)
+            fault = self._kept()
             if fault:
                 raise fault
             if t >= grid or same(t, grid):
@@ -198,7 +198,8 @@ class ModelExchangeSlave(Slave):
         raise RunFault(self.name, now, f"the event iteration did not converge in {MAX_EVENT_ITERATIONS} "
                                        f"newDiscreteStates calls")  # fmt: skip
 
-    def _kept(self, now: float) -> RunFault | None:
+    def _kept(self) -> RunFault | None:
+        """The fault kept where it could not be raised (inside the integrator's callbacks), now taken."""
         fault, self.pending = self.pending, None
         return fault
 

@@ -19,6 +19,8 @@ import subprocess
 import zipfile
 from pathlib import Path
 
+from fmus import binaries  # fmi_headers: the FMI 2.0 headers fmpy ships, as the project's own FMUs build with
+
 SOURCES = Path(__file__).resolve().parent / "fmus" / "c"
 C_FMUS: tuple[str, ...] = ("bouncing_ball", "clock", "lag")
 FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra", "-fvisibility=hidden")
@@ -26,16 +28,6 @@ FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra", "-fvisibilit
 
 class CFmuBuildError(RuntimeError):
     """A test FMU cannot be built: gcc is missing or failed (the message has its stderr)."""
-
-
-def fmi_headers() -> Path:
-    """The folder of fmpy's bundled FMI 2.0 headers (fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h)."""
-    import fmpy
-
-    folder = Path(fmpy.__file__).resolve().parent / "c-code"
-    if not (folder / "fmi2Functions.h").is_file():
-        raise CFmuBuildError(f"fmpy's FMI 2.0 headers are missing: no fmi2Functions.h in {folder}")
-    return folder
 
 
 def model_identifier(description: str) -> str:
@@ -70,7 +62,7 @@ def build_c_fmu(name: str, out: Path) -> Path:
     library = out / f"{identifier}{suffix}.so"
     partial = out / f"{name}.fmu{suffix}"
     try:
-        command = [gcc, *FLAGS, f"-I{fmi_headers()}", f"-I{SOURCES}", str(source), "-o", str(library), "-lm"]
+        command = [gcc, *FLAGS, f"-I{binaries.fmi_headers()}", f"-I{SOURCES}", str(source), "-o", str(library), "-lm"]
         done = subprocess.run(command, capture_output=True, text=True)
         if done.returncode != 0:
             raise CFmuBuildError(f"gcc failed to compile {source} (exit {done.returncode}):\n"

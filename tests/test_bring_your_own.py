@@ -239,8 +239,7 @@ fmus:
 connections: []
 record: [ctr.count, ctr.odd, ctr.label, clock.phase, ball.h]
 """)
-    done = subprocess.run([sys.executable, "-m", "orchestrator", str(scenario), "--out", str(tmp_path / "out")],
-                          capture_output=True, text=True)  # fmt: skip
+    done = _cli(str(scenario), "--out", str(tmp_path / "out"), quiet=False)
     assert done.returncode == 0, done.stderr
     lines = (tmp_path / "out" / "run.csv").read_text().splitlines()
     assert lines[0] == "time,ctr.count,ctr.odd,ctr.label,clock.phase,ball.h"
@@ -267,7 +266,7 @@ def test_a_refused_fmu_is_not_extracted(tmp_path, typed_fmus):
     before = set(Path(tempfile.gettempdir()).glob("phri-fmu-*"))
     with pytest.raises(SetupError, match="climbs out of its folder"):
         Master(System(fmus={"gate": bad}, connections=()))
-    assert set(Path(tempfile.gettempdir()).glob("phri-fmu-*")) == before
+    assert set(Path(tempfile.gettempdir()).glob("phri-fmu-*")) <= before  # no extraction made (others may end)
     assert not (tmp_path.parent / "escape.txt").exists()
     with pytest.raises(RunFault):
         raise RunFault("gate", 0.0, "the type is importable from the master")
@@ -292,8 +291,10 @@ record: [ctr.count, ctr.odd, gate.y, gate.total, gate.mode_seen]
     return scenario
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orchestrator", *args, "--quiet"], capture_output=True, text=True)
+def _cli(*args: str, quiet: bool = True) -> subprocess.CompletedProcess:
+    """The command line in a process of its own (``check`` takes no ``--quiet``)."""
+    command = [sys.executable, "-m", "orchestrator", *args] + (["--quiet"] if quiet else [])
+    return subprocess.run(command, capture_output=True, text=True)
 
 
 def test_libcosim_and_ecos_run_integer_and_boolean_connections_and_start_values(typed_fmus, tmp_path):
@@ -366,8 +367,7 @@ connections: []
 record: [ctr.count, ctr.level]
 metrics: {{window: [0.1, 1.0], force: ctr.count, position: ctr.level, velocity: ctr.level, intention: ctr.level}}
 """)
-    done = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(scenario)], capture_output=True,
-                          text=True)  # fmt: skip
+    done = _cli("check", str(scenario), quiet=False)
     assert done.returncode == 2
     assert done.stderr.strip() == f"error: {scenario}: metrics.force: ctr.count is Integer; the metrics read Real signals"
 
@@ -449,10 +449,10 @@ def test_a_component_is_swapped_for_an_fmu_file_over_an_inherited_scenario(fmu_p
     case1 = Path(__file__).parent.parent / "scenarios" / "case1.yaml"
     swap = tmp_path / "swap.yaml"
     swap.write_text(f"extends: {case1}\nname: case1_my_limb\nfmus:\n  human: {{path: my_limb.fmu, interface: human}}\n")
-    done = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(swap)], capture_output=True, text=True)
+    done = _cli("check", str(swap), quiet=False)
     assert done.returncode == 0, done.stderr
     shutil.copy(typed_fmus["counter"], tmp_path / "my_limb.fmu")
-    done = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(swap)], capture_output=True, text=True)
+    done = _cli("check", str(swap), quiet=False)
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "fmus.human: my_limb.fmu cannot replace PhriHuman.fmu: missing inputs" in lines[0], lines
