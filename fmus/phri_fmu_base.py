@@ -332,6 +332,25 @@ class PhriSlave(Fmi2Slave):
         if any_input:
             self._outputs_stale = True
 
+    def direct_ports(self, vrs: Sequence[int], writing: bool) -> list[tuple[list[float] | None, int, Any]]:
+        """For the bench's floor of the models' arithmetic (orchestrator/floor.py): each Real as (its vector's list,
+        the element's index, None), or (None, 0, its getter or, ``writing``, its setter) for a scalar; the values then
+        move with no call, no check and no stale-marking, and the caller calls ``compute_outputs`` and ``advance``
+        itself."""
+        ports = []
+        for vr in vrs:
+            name = self._real(vr).name
+            if name in self._slots:
+                ports.append((*self._slots[name], None))
+            else:
+                ports.append((None, 0, (self._raw_set if writing else self._raw_get)[name]))
+        return ports
+
+    def evaluate_directly(self) -> None:
+        """``compute_outputs`` for the floor loop, the outputs then current for ``advance`` (as after fmi2GetReal)."""
+        self.compute_outputs()
+        self._outputs_stale = False
+
     def _real(self, vr: int) -> Any:
         var = self.vars.get(vr)
         if not isinstance(var, Real):

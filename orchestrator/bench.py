@@ -10,7 +10,9 @@ loop, reading the same outputs and recording the same signals:
 - libcosim and Ecos (Jacobi masters), pinned to one core, recording the same signals;
 - per FMU, the time of its calls (set, get, doStep) in the floor loop, so that outputs computed when read count;
 - the models alone: the FMUs' own Python classes called in one Python loop with the same calls and no FMI layer
-  (:mod:`orchestrator.floor`), the floor of this design (Python models behind a C FMI interface);
+  (:mod:`orchestrator.floor`), the floor of this design (Python models behind a C FMI interface); and their
+  arithmetic alone (``compute_outputs`` and ``advance`` called directly, the values moved straight into and out of
+  the models' variables), the floor of any interface to these models;
 - a pure-Python calibration loop, so that a CPU time per step can be compared across machines and commits;
 - with ``baseline`` (an older checkout with its own ``.venv``): that code's CPU per step and case 1 end to end,
   side by side;
@@ -24,7 +26,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -331,7 +332,7 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
     wall: dict[str, list[float]] = {}
     cpu: dict[str, list[float]] = {}
     per_fmu: list[dict[str, float]] = []
-    calibrations, marginal, alone = [], [], []
+    calibrations, marginal, alone, arithmetic = [], [], [], []
 
     def keep(name: str, figures: tuple[float, float]) -> None:
         wall.setdefault(name, []).append(figures[0])
@@ -355,7 +356,9 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
                 progress(progress.done + 1)
             calibrations.append(calibration())
             marginal.append(_marginal_cpu(system("gauss-seidel"), steps // 2))
-            alone.append(models_alone(system("gauss-seidel"), steps // 2)["us_per_step"])
+            floors = models_alone(system("gauss-seidel"), steps // 2)
+            alone.append(floors["us_per_step"])
+            arithmetic.append(floors["arithmetic_us_per_step"])
             progress(progress.done + 1)
         best_wall = {k: min(v) for k, v in wall.items()}
         best_cpu = {k: min(v) for k, v in cpu.items()}
@@ -370,6 +373,7 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             "marginal_cpu_us_per_step": 1e6 * min(marginal),
             "cpu_per_step_in_calibration_iterations": min(marginal) / (calibration_s / CALIBRATION_ITERATIONS),
             "models_alone_us_per_step_cpu": min(alone),
+            "arithmetic_alone_us_per_step_cpu": min(arithmetic),
         }  # fmt: skip
         ratios = {
             "orchestrator_over_bare_fmpy_gs": best_wall["orchestrator_gs"] / best_wall["bare_fmpy_gs"],
@@ -380,6 +384,9 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             "ecos_over_orchestrator_jacobi": best_wall["ecos"] / best_wall["orchestrator_jacobi"],
             "orchestrator_over_models_alone_gs": 1e6 * best_cpu["orchestrator_gs"] / min(alone),
             "raw_ctypes_over_models_alone_gs": 1e6 * best_cpu["raw_ctypes_gs"] / min(alone),
+            "orchestrator_over_arithmetic_alone_gs": 1e6 * best_cpu["orchestrator_gs"] / min(arithmetic),
+            "raw_ctypes_over_arithmetic_alone_gs": 1e6 * best_cpu["raw_ctypes_gs"] / min(arithmetic),
+            "models_alone_over_arithmetic_alone": min(alone) / min(arithmetic),
         }  # fmt: skip
         result["ratios"] = ratios
         result["case1_end_to_end_s"] = _end_to_end(Path(sys.executable), REPO, scratch / "case1")
@@ -434,9 +441,13 @@ def table(result: dict[str, Any]) -> str:
         lines.append(f"{name:<22} {wall[name]:>13.1f} {cpu[name] if name in cpu else float('nan'):>12.1f}")
     lines += ["", "per FMU, its calls in the floor loop (set + get + doStep, µs/step): "
               + ", ".join(f"{k} {v:.1f}" for k, v in result["fmu_calls_us_per_step"].items()), ""]
-    if "models_alone_us_per_step_cpu" in result:  # the floor: the models' Python in one loop, no FMI layer
+    if "models_alone_us_per_step_cpu" in result:  # the floors: the models' Python in one loop, no FMI layer
         lines += [f"the models alone (their Python in one loop, the same calls, no FMI): "
-                  f"{result['models_alone_us_per_step_cpu']:.1f} µs/step CPU", ""]
+                  f"{result['models_alone_us_per_step_cpu']:.1f} µs/step CPU"]
+    if "arithmetic_alone_us_per_step_cpu" in result:
+        lines += [f"their arithmetic alone (compute_outputs and advance, the values moved directly): "
+                  f"{result['arithmetic_alone_us_per_step_cpu']:.1f} µs/step CPU"]
+    lines.append("")
     lines += [f"{k}: {v:.3f}" for k, v in result["ratios"].items()]
     lines.append(f"CPU per step (marginal to setup): {result['marginal_cpu_us_per_step']:.1f} µs, the time of "
                  f"{result['cpu_per_step_in_calibration_iterations']:.0f} iterations of the calibration loop")

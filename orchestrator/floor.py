@@ -1,10 +1,15 @@
-"""The floor of this design for the bench: the FMUs' own Python models, driven in one Python loop with the values the
+"""The floors of this design for the bench: the FMUs' own Python models, driven in one Python loop with the values the
 master would exchange, and no FMI, no C, no crossing between them.
 
 Each FMU of the system is extracted and its model class (named by ``resources/phri_fmu.cfg``, as the FMU's loader
-finds it) instantiated in a process of its own; the loop then makes the calls the bridge makes (``set_real``,
-``get_real``, ``do_step``) in the master's Gauss-Seidel order, on the same value references. What the orchestrator's
-step costs beyond this figure is the FMI layer: C to Python and back, per call.
+finds it) instantiated in a process of its own. Two loops then run the master's Gauss-Seidel exchange on the same
+value references:
+
+- the models alone: the calls the bridge makes (``set_real``, ``get_real``, ``do_step``), the slave's own handling
+  of them included. What the orchestrator's step costs beyond this figure is the FMI layer: C to Python and back;
+- the models' arithmetic alone: the values written into and read out of the models' own variables, and
+  ``compute_outputs`` and ``advance`` called directly, as a model written for this loop would be. What the models
+  alone cost beyond it is the slave's handling of the FMI calls (its plans, its checks, its step).
 """
 
 from __future__ import annotations
@@ -27,9 +32,10 @@ print(json.dumps(_measure_here(json.loads(sys.argv[1]))))
 """
 
 
-def models_alone(system: Any, steps: int) -> dict[str, float]:
-    """CPU µs per step of the models alone (``us_per_step``), in a fresh process, for a system of this project's
-    FMUs (each carries its model's Python); the best of three runs of ``steps`` steps."""
+def models_alone(system: Any, steps: int) -> dict[str, Any]:
+    """CPU µs per step of the models alone (``us_per_step``) and of their arithmetic alone
+    (``arithmetic_us_per_step``), in a fresh process, for a system of this project's FMUs (each carries its model's
+    Python); each the best of three runs of ``steps`` steps."""
     spec = {"fmus": {name: str(path) for name, path in system.fmus.items()},
             "connections": [c.text for c in system.connections], "parameters": system.parameters,
             "step": system.step, "start": system.start, "steps": steps}  # fmt: skip
@@ -56,24 +62,28 @@ def _measure_here(spec: dict[str, Any]) -> dict[str, float]:
     master = Master(system)  # the checks, the order and which inputs and outputs are exchanged; nothing loaded
     keep_extractions()  # the folders removed when this process ends
     folders = {name: extraction(slave.path)[0] for name, slave in master.instances.items()}
-    runs = []
-    for _ in range(3):  # fresh models for each run, the best run kept
-        models = {name: _model(name, folder) for name, folder in folders.items()}
-        for name, model in models.items():
-            model.setup_experiment(system.start, None, None)
-            model.enter_initialization_mode()
-            for port, value in master.instances[name].start_values:
-                setter = {"Real": model.set_real, "Integer": model.set_integer, "Enumeration": model.set_integer,
-                          "Boolean": model.set_boolean, "String": model.set_string}[port.type]  # fmt: skip
-                setter([port.vr], [value])
-        plan = _plan(master, models)
-        for model in models.values():
-            model.exit_initialization_mode()
-        runs.append(_loop(plan, models, master.order, system.start, system.step, spec["steps"]))
-    # the outputs read at the last communication point, to hold the loop to the master's exchange (a test does)
-    last = {name: dict(zip(master.instances[name].outputs["Real"], out_values))
+    figures: dict[str, Any] = {}
+    for key, loop in (("us_per_step", _loop), ("arithmetic_us_per_step", _arithmetic_loop)):
+        runs = []
+        for _ in range(3):  # fresh models for each run, the best run kept
+            models = {name: _model(name, folder) for name, folder in folders.items()}
+            for name, model in models.items():
+                model.setup_experiment(system.start, None, None)
+                model.enter_initialization_mode()
+                for port, value in master.instances[name].start_values:
+                    setter = {"Real": model.set_real, "Integer": model.set_integer, "Enumeration": model.set_integer,
+                              "Boolean": model.set_boolean, "String": model.set_string}[port.type]  # fmt: skip
+                    setter([port.vr], [value])
+            plan = _plan(master, models)
+            for model in models.values():
+                model.exit_initialization_mode()
+            runs.append(loop(plan, models, master.order, system.start, system.step, spec["steps"]))
+        figures[key] = 1e6 * min(runs)
+        # the outputs read at the last communication point, to hold each loop to the master's exchange (a test does)
+        figures["last_outputs" if loop is _loop else "last_outputs_arithmetic"] = {
+            name: dict(zip(master.instances[name].outputs["Real"], out_values))
             for model, _, _, _, _, _, out_values in plan for name in [model.instance_name]}  # fmt: skip
-    return {"us_per_step": 1e6 * min(runs), "last_outputs": last}
+    return figures
 
 
 def _model(name: str, directory: str) -> Any:
@@ -129,3 +139,40 @@ def _loop(plan: list, models: dict, order: list[str], start: float, h: float, st
             if not do_step(now, h):
                 raise RuntimeError(f"a model failed its step at t = {now:g} s")
     return (clock.process_time() - began) / steps
+
+
+def _arithmetic_loop(plan: list, models: dict, order: list[str], start: float, h: float, steps: int) -> float:
+    """CPU seconds per step of the same exchange with the models' arithmetic alone: each value copied straight into
+    the model's variable and out of it, ``compute_outputs`` once per step and ``advance``, as ``do_step`` would."""
+    direct = []
+    for model, in_vrs, _, forward, back, out_vrs, out_values in plan:
+        writers, readers = model.direct_ports(in_vrs, writing=True), model.direct_ports(out_vrs, writing=False)
+        direct.append((model, _direct(forward, writers), _direct(back, writers), readers, out_values))
+    began = clock.process_time()
+    for n in range(steps):
+        now = start + n * h
+        for model, forward, _, readers, out_values in direct:
+            for buffer, k, array, index, setter in forward:
+                if array is None:
+                    setter(buffer[k])
+                else:
+                    array[index] = buffer[k]
+            model.evaluate_directly()
+            for j, (array, index, getter) in enumerate(readers):
+                out_values[j] = getter() if array is None else array[index]
+        for model, _, back, _, _ in direct:
+            for buffer, k, array, index, setter in back:
+                if array is None:
+                    setter(buffer[k])
+                else:
+                    array[index] = buffer[k]
+        for model, *_ in direct:
+            model.advance(now, h)
+            model.time = now + h
+    return (clock.process_time() - began) / steps
+
+
+def _direct(copies: list, writers: list) -> list[tuple]:
+    """Each copy (target input's index, source buffer, its index) as (source buffer, its index, the input's list or
+    None, the element's index, the input's setter)."""
+    return [(buffer, k, *writers[index]) for index, buffer, k in copies]

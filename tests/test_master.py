@@ -192,14 +192,15 @@ def test_only_fmus_that_run_python_are_called_holding_the_gil(tmp_path, marker, 
     assert _library(slave, "fmi2GetReal") is None  # not in fmpy's table: the caller falls back to fmpy's wrapper
 
 
-def test_the_bench_s_models_alone_loop_makes_the_master_s_exchange(test_fmus):
-    """The floor the bench reports (orchestrator/floor.py) drives the FMUs' Python models with the master's
-    Gauss-Seidel exchange: the same values at the last communication point."""
+def test_the_bench_s_floor_loops_make_the_master_s_exchange(test_fmus):
+    """The floors the bench reports (orchestrator/floor.py), the models alone and their arithmetic alone, drive the
+    FMUs' Python models with the master's Gauss-Seidel exchange: the same values at the last communication point."""
     from orchestrator.floor import models_alone
 
     system = _loop_system(test_fmus, "gauss-seidel", step=0.01, stop=0.5)
     floor = models_alone(system, 50)
-    assert floor["us_per_step"] > 0
+    assert floor["us_per_step"] > 0 and floor["arithmetic_us_per_step"] > 0
     result = Master(system).run()
-    assert floor["last_outputs"]["integrator"]["x"] == result.column("integrator.x")[-2]
-    assert floor["last_outputs"]["gain"]["y"] == result.column("gain.y")[-2]
+    for loop in ("last_outputs", "last_outputs_arithmetic"):
+        assert floor[loop]["integrator"]["x"] == result.column("integrator.x")[-2], loop
+        assert floor[loop]["gain"]["y"] == result.column("gain.y")[-2], loop
