@@ -168,16 +168,20 @@ def _check_description(archive: zipfile.ZipFile, path: Path, where: str) -> Any:
         version = ElementTree.fromstring(archive.read("modelDescription.xml")).get("fmiVersion")
     except ElementTree.ParseError as error:
         raise SetupError([f"{where}: invalid modelDescription.xml ({error})"]) from None
-    if version != "2.0":
-        raise SetupError([f"{where}: FMI {str(version)[:20]}; this master runs FMI 2.0 FMUs"])
-    try:  # the FMI 2.0 schema, then fmpy's checks of what the schema cannot say (value references, model structure)
+    if version not in ("2.0", "3.0"):
+        raise SetupError([f"{where}: FMI {str(version)[:20]}; this master runs FMI 2.0 and 3.0 FMUs"])
+    try:  # the FMI schema, then fmpy's checks of what the schema cannot say (value references, model structure)
         md = read_model_description(str(path), validate=True)
     except Exception as error:  # fmpy raises plain exceptions, the problems one per line after the first
         lines = [line.strip(" -") for line in str(error).splitlines() if line.strip(" -")]
         detail = lines[1] if len(lines) > 1 and lines[0].endswith(":") else (lines[0] if lines else type(error).__name__)
-        raise SetupError([f"{where}: modelDescription.xml is not valid FMI 2.0 ({detail[:160]})"]) from None
+        raise SetupError([f"{where}: modelDescription.xml is not valid FMI {version} ({detail[:160]})"]) from None
     if md.coSimulation is None and md.modelExchange is None:
+        if version == "3.0" and md.scheduledExecution is not None:
+            raise SetupError([f"{where}: FMI 3.0 Scheduled Execution only; this master runs co-simulation and "
+                              "FMI 2.0 Model Exchange FMUs"])  # fmt: skip
         raise SetupError([f"{where}: neither a co-simulation nor a model exchange interface is declared"])
+    platform = fmpy.platform_tuple if version == "3.0" else fmpy.platform  # x86_64-linux, linux64
     names = set(archive.namelist())
     for interface in (md.coSimulation, md.modelExchange):
         if interface is None:
@@ -185,8 +189,8 @@ def _check_description(archive: zipfile.ZipFile, path: Path, where: str) -> Any:
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", interface.modelIdentifier or ""):
             # it names the binary: a path there would load a library from outside the archive
             raise SetupError([f"{where}: modelIdentifier {quote(interface.modelIdentifier)} is not a C identifier "
-                              f"(FMI 2.0 requires one)"])  # fmt: skip
-        binary = f"binaries/{fmpy.platform}/{interface.modelIdentifier}{fmpy.sharedLibraryExtension}"
+                              f"(FMI {version} requires one)"])  # fmt: skip
+        binary = f"binaries/{platform}/{interface.modelIdentifier}{fmpy.sharedLibraryExtension}"
         if binary not in names:
             raise SetupError([f"{where}: no binary for this platform ({binary} is missing)"])
         problem = _elf_problem(archive.open(binary).read(20))

@@ -46,7 +46,7 @@ class Master:
         self.instances: dict[str, Slave] = structure.build(system)
         self.order = list(system.order) if system.order else structure.graph_order(system, self.instances)
         self.unconnected_inputs = [f"{i.name}.{p.name}" for i in self.instances.values() for p in i.ports.values()
-                                   if p.causality == "input" and p.name not in i.inputs[BASE_TYPE[p.type]]]  # fmt: skip
+                                   if p.causality == "input" and p.name not in i.inputs.get(BASE_TYPE.get(p.type), ())]  # fmt: skip
         self.steps = steps_between(system.start, system.stop, system.step)
 
     def start_values(self) -> dict[str, dict[str, Any]]:

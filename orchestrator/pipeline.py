@@ -417,9 +417,10 @@ def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: S
         "recorded_until": float(result.time[-1]) if len(result.time) else None,
         "algorithm": system.algorithm, "order": master.order,
         "fmus": {name: {"file": str(path), "guid": master.instances[name].md.guid,
-                        "interface": master.instances[name].interface} for name, path in system.fmus.items()},
+                        "interface": master.instances[name].interface,
+                        "fmi_version": master.instances[name].md.fmiVersion} for name, path in system.fmus.items()},
         "parameters": parameters,
-        "connections": [c.text for c in system.connections],
+        "connections": list(dict.fromkeys(c.text for c in system.connections)),  # an array's, once
         "unconnected_inputs": master.unconnected_inputs,
         "units": column_units(master, result.names),
         **column_types(result),
@@ -432,6 +433,8 @@ def column_units(master: Master, names: list[str]) -> dict[str, str]:
     units = {"time": "s"}
     for name in names:
         instance, variable = name.split(".", 1)
+        element = master.instances[instance].ports.get(variable)
+        variable = element.array or variable if element is not None else variable  # an FMI 3.0 array's element
         port = next((v for v in master.instances[instance].md.modelVariables if v.name == variable), None)
         units[name] = (port.unit if port is not None and port.unit else "1")
     return units

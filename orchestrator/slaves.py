@@ -62,6 +62,11 @@ class Port:
     maximum: float | None = None
     declared_type: str | None = None  # an Enumeration's type name
     items: dict[int, str] = field(default_factory=dict)  # an Enumeration's values and their item names
+    # FMI 3.0 (orchestrator.fmi3): the variable's own type (Float32, Int8, ...), and an array element's place in it
+    fmi_type: str | None = None
+    element: int = 0  # the element's index in the variable's values (0 for a scalar)
+    size: int = 1  # the variable's number of values
+    array: str | None = None  # the array's name, for an element
 
 
 @dataclass
@@ -80,6 +85,7 @@ class Slave:
     the instance's name, the time and the FMU's own last message."""
 
     interface = "co-simulation"
+    instantiate_function = "fmi2Instantiate"
 
     def __init__(self, name: str, path: Path, md: Any) -> None:
         self.name, self.path, self.md = name, Path(path), md
@@ -111,13 +117,20 @@ class Slave:
         except Exception as error:  # fmpy: the library does not load, or lacks an FMI function
             raise RunFault(self.name, start, f"the FMU's binary cannot be used here: "
                                              f"{str(error).splitlines()[0][:200]}") from None  # fmt: skip
-        self.callbacks = _callbacks(self, echo_log)
         try:
-            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+            self._instantiate(echo_log)
         except Exception as error:
             self.fmu = None
-            raise RunFault(self.name, start, f"fmi2Instantiate failed ({error}): {self.last_message()}") from None
+            raise RunFault(self.name, start, f"{self.instantiate_function} failed ({error}): "
+                                             f"{self.last_message()}") from None  # fmt: skip
         self._bind()
+        self._enter_initialization(start, stop)
+
+    def _instantiate(self, echo_log: bool) -> None:
+        self.callbacks = _callbacks(self, echo_log)
+        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+
+    def _enter_initialization(self, start: float, stop: float) -> None:
         self.call(start, "setupExperiment", None, start, stop)
         self.call(start, "enterInitializationMode")
 
@@ -188,7 +201,7 @@ class Slave:
     def fault(self, now: float, function: str, status: int) -> RunFault:
         self.failed = status >= 3
         text = STATUS[status] if 0 <= status < len(STATUS) else str(status)
-        call = function.removeprefix("fmi2")
+        call = function.removeprefix("fmi2").removeprefix("fmi3")
         call = call[0].lower() + call[1:]  # fmi2DoStep → doStep, as FMI users name the calls
         return RunFault(self.name, now, f"{call} returned {text}: {self.last_message()}")
 

@@ -343,9 +343,12 @@ def _export_into(scenario: Scenario, phase: SimulatePhase, folder: OutputFolder 
         if slave.interface == "model-exchange":
             raise SspError(f"{scenario.path}: fmus.{name}: runs as Model Exchange in this scenario; libcosim and "
                            f"Ecos run co-simulation FMUs only, so the package cannot carry it")  # fmt: skip
-    try:
+        if slave.md.fmiVersion != "2.0":
+            raise SspError(f"{scenario.path}: fmus.{name}: an FMI {slave.md.fmiVersion} FMU; the export writes "
+                           f"packages of FMI 2.0 FMUs, so the package cannot carry it")  # fmt: skip
+    try:  # the connections as the master checked them: a whole vector's name stands for its elements
         ssp_path = write_ssp(folder.path("system.ssp"), scenario.name, files, master.start_values(),
-                             scenario.connections, scenario.start, stop, scenario.step)  # fmt: skip
+                             master.system.connections, scenario.start, stop, scenario.step)  # fmt: skip
     except SspError as error:
         raise SspError(f"{scenario.path}: {error}") from None
     package = read_ssp(ssp_path)

@@ -10,12 +10,14 @@ feedthrough connections.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from . import limits
 from .errors import SetupError, quote
+from .fmi3 import INTEGER_RANGE, FmiThreeSlave
 from .fmu_archive import read_fmu
 from .model_exchange import ModelExchangeSlave
 from .scenario import Connection, Integration, Signal, steps_between, suggest
@@ -73,6 +75,8 @@ def build(system: System) -> dict[str, Slave]:
     if not problems:
         problems += _check_interfaces(system, slaves)
     if not problems:
+        problems += _whole_arrays(system, slaves)
+    if not problems:
         problems += _check_connections(system, slaves)
         problems += _check_parameters(system, slaves)
         problems += _check_record(system, slaves)
@@ -85,6 +89,14 @@ def _slave(system: System, name: str, path: Path) -> Slave:
     md = read_fmu(path, name, system.max_fmu_bytes, system.max_fmu_entries)
     where = f"fmus.{name}"
     run_as = system.run_as.get(name) or ("co-simulation" if md.coSimulation is not None else "model-exchange")
+    if md.fmiVersion == "3.0":
+        if run_as == "model-exchange" or md.coSimulation is None:
+            raise SetupError([f"{where}{'.run_as' if name in system.run_as else ''}: {Path(path).name} is FMI 3.0; "
+                              "this master runs FMI 3.0 FMUs as co-simulation only"
+                              + ("" if md.coSimulation is not None else " (it has no co-simulation interface)")])
+        if name in system.integration:
+            raise SetupError([f"{where}.solver: integrates a Model Exchange FMU; this one runs as co-simulation"])
+        return FmiThreeSlave(name, path, md)
     if run_as == "co-simulation":
         if md.coSimulation is None:
             raise SetupError([f"{where}.run_as: {Path(path).name} has no co-simulation interface (Model Exchange "
@@ -132,8 +144,52 @@ def _check_interfaces(system: System, slaves: dict[str, Slave]) -> list[str]:
     return problems
 
 
+def elements(ports: dict[str, Port], variable: str) -> list[str]:
+    """The ports a name in a connection or a record stands for: itself, or an array's (or a 2.0 vector's) elements,
+    ``x[1]`` … ``x[n]`` (``m[1,1]`` … for more dimensions), in order; [] when it is neither."""
+    if variable in ports:
+        return [variable]
+    found = [(tuple(int(i) for i in match.group(1).split(",")), name) for name in ports
+             if (match := re.fullmatch(re.escape(variable) + r"\[(\d+(?:,\d+)*)\]", name))]  # fmt: skip
+    return [name for _, name in sorted(found)]
+
+
+def _whole_arrays(system: System, slaves: dict[str, Slave]) -> list[str]:
+    """A connection or a record naming a whole array (``arm.x -> human.x``) stands for its elements, pair by pair:
+    the system's connections and records are replaced by their elements, the sizes checked."""
+    problems: list[str] = []
+    connections: list[Connection] = []
+    for index, connection in enumerate(system.connections):
+        pair = [elements(slaves[s.instance].ports, s.variable) if s.instance in slaves else [s.variable]
+                for s in (connection.source, connection.target)]  # fmt: skip
+        if not pair[0] or not pair[1] or len(pair[0]) == len(pair[1]) == 1:
+            connections.append(connection)  # unknown names: the checks that follow say so
+            continue
+        if len(pair[0]) != len(pair[1]):
+            problems.append(f"connections[{index + 1}] '{connection.text}': {connection.source} has "
+                            f"{len(pair[0])} elements but {connection.target} has {len(pair[1])}")  # fmt: skip
+            continue
+        connections += [Connection(Signal(connection.source.instance, source),
+                                   Signal(connection.target.instance, target), connection.text)
+                        for source, target in zip(*pair)]  # fmt: skip
+    record: list[Signal] = []
+    for signal in system.record:
+        named = elements(slaves[signal.instance].ports, signal.variable) if signal.instance in slaves else []
+        record += [Signal(signal.instance, name) for name in named] if named else [signal]
+    system.connections, system.record = tuple(connections), tuple(record)
+    return problems
+
+
 def type_problem(source: Port, target: Port) -> str | None:
     """Why an output of one type cannot feed an input of another; None when it can."""
+    for port in (source, target):
+        if port.type not in BASE_TYPE:  # an FMI 3.0 Binary or Clock
+            return f"this master does not exchange FMI 3.0 {port.type} variables"
+    narrow = _integer_range(target)
+    if narrow is not None and source.type == "Integer" and not (
+            narrow[0] <= _integer_range(source)[0] and _integer_range(source)[1] <= narrow[1]):  # fmt: skip
+        return (f"{source.fmi_type or 'an FMI 2.0 ' + source.type}'s values do not all fit "
+                f"{target.fmi_type or 'an FMI 2.0 ' + target.type}")
     if source.type == target.type:
         if source.type == "Enumeration" and source.declared_type != target.declared_type:
             return f"enumerations of different types ({source.declared_type} and {target.declared_type})"
@@ -141,6 +197,13 @@ def type_problem(source: Port, target: Port) -> str | None:
     if (source.type, target.type) in CONVERTS:
         return None
     return f"{source.type} does not convert to {target.type}"
+
+
+def _integer_range(port: Port) -> tuple[int, int] | None:
+    """An Integer's or Enumeration's range of values (an FMI 2.0 one is 32 bits); None for another type."""
+    if port.type not in ("Integer", "Enumeration"):
+        return None
+    return INTEGER_RANGE.get(port.fmi_type or "Int32", INTEGER_RANGE["Int32"])
 
 
 def _check_connections(system: System, slaves: dict[str, Slave]) -> list[str]:
@@ -158,8 +221,8 @@ def _check_connections(system: System, slaves: dict[str, Slave]) -> list[str]:
             problems.append(f"{where}: {connection.target} is {_a(target.causality)}, not an input")
         mismatch = type_problem(source, target)
         if mismatch:
-            problems.append(f"{where}: {connection.source} is {source.type} but {connection.target} is "
-                            f"{target.type}: {mismatch}")  # fmt: skip
+            problems.append(f"{where}: {connection.source} is {source.fmi_type or source.type} but "
+                            f"{connection.target} is {target.fmi_type or target.type}: {mismatch}")  # fmt: skip
         key = (connection.target.instance, connection.target.variable)
         if key in sources:
             problems.append(f"{where}: {connection.target} already has a source ({sources[key]})")
@@ -183,7 +246,10 @@ def _check_record(system: System, slaves: dict[str, Slave]) -> list[str]:
         port = _port(slaves, signal, f"record[{index + 1}] '{signal}'", problems)
         if port is None:
             continue
-        if port.causality == "output":
+        if port.type not in BASE_TYPE:
+            problems.append(f"record[{index + 1}]: {signal} is an FMI 3.0 {port.type}: this master does not record "
+                            f"{port.type} variables")  # fmt: skip
+        elif port.causality == "output":
             _read(slaves[signal.instance], port)
         elif port.causality != "input" or signal.variable not in slaves[signal.instance].inputs[BASE_TYPE[port.type]]:
             problems.append(f"record[{index + 1}]: {signal} is neither an output nor a connected input")
@@ -216,6 +282,8 @@ def _check_parameters(system: System, slaves: dict[str, Slave]) -> list[str]:
 
 
 def _value_problem(port: Port, value: Any) -> str | None:
+    if port.type not in BASE_TYPE:
+        return f"is an FMI 3.0 {port.type}: this master does not set {port.type} variables"
     if port.causality not in ("parameter", "input") or port.variability == "constant":
         return f"is {_a(port.causality)}, it cannot be set"
     converted = _convert(value, port.type)
@@ -225,9 +293,10 @@ def _value_problem(port: Port, value: Any) -> str | None:
         return f"must be a finite number, not {quote(converted)}"
     if port.type in ("Real", "Integer", "Enumeration") and not _within(converted, port.minimum, port.maximum):
         return f"must be {_range_text(port)} (the FMU's declared range), not {quote(converted)}"
-    low, high = limits.FMI_INTEGER
-    if port.type in ("Integer", "Enumeration") and not low <= converted <= high:
-        return f"is an FMI Integer, from {low} to {high}, not {quote(converted)}"
+    if port.type in ("Integer", "Enumeration"):
+        low, high = _integer_range(port) if port.fmi_type else limits.FMI_INTEGER
+        if not low <= converted <= high:
+            return f"is an FMI {port.fmi_type or 'Integer'}, from {low} to {high}, not {quote(converted)}"
     if port.type == "Enumeration" and port.items and converted not in port.items:
         return f"is an enumeration of {port.declared_type}: one of {sorted(port.items)}, not {quote(converted)}"
     return None

@@ -37,6 +37,16 @@ def typed_fmus(tmp_path_factory) -> dict[str, Path]:
 
 
 @pytest.fixture(scope="session")
+def fmi3_fmus(tmp_path_factory) -> dict[str, Path]:
+    """FMI 3.0 co-simulation FMUs of a user's own, built with pythonfmu3: an array gain
+    (tests/fmus/phri_test_array3.py)."""
+    from pythonfmu3.builder import FmuBuilder
+
+    out = tmp_path_factory.mktemp("fmi3_fmus")
+    return {"array3": Path(FmuBuilder.build_FMU(TEST_FMUS / "phri_test_array3.py", dest=out))}
+
+
+@pytest.fixture(scope="session")
 def c_fmus(tmp_path_factory) -> dict[str, Path]:
     """FMUs written in C (tests/fmus/c), built here: a bouncing ball (Model Exchange and co-simulation), a clock
     with time events and an Enumeration, a first-order lag with Real, Boolean and Integer inputs (Model Exchange)."""
