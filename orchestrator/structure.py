@@ -271,6 +271,9 @@ def _check_parameters(system: System, slaves: dict[str, Slave]) -> list[str]:
             if expanded is None:
                 problems.append(f"{where}: FMU '{name}' has no parameter '{variable}'{suggest(variable, list(slave.ports))}")
                 continue
+            if isinstance(expanded, str):
+                problems.append(f"{where}: {expanded}")
+                continue
             for element, element_value in expanded:
                 port = slave.ports[element]
                 problem = _value_problem(port, element_value)
@@ -356,15 +359,26 @@ def _range_text(port: Port) -> str:
     return f"from {port.minimum:g} to {port.maximum:g}"
 
 
-def _expand(variable: str, value: Any, ports: dict[str, Port]) -> list[tuple[str, Any]] | None:
-    """A list value for ``name`` sets ``name[1]`` … ``name[n]``; None when the FMU has no such variable."""
+def _expand(variable: str, value: Any, ports: dict[str, Port]) -> list[tuple[str, Any]] | str | None:
+    """A list value for an array's or a vector's name sets its elements in order (nested lists row by row, for more
+    dimensions); None when the FMU has no such variable, or why the list does not fit it."""
     if variable in ports:
         return [(variable, value)]
-    if isinstance(value, list):
-        elements = [f"{variable}[{i + 1}]" for i in range(len(value))]
-        if all(e in ports for e in elements) and f"{variable}[{len(value) + 1}]" not in ports:
-            return list(zip(elements, value))
-    return None
+    named = elements(ports, variable)
+    if not named or not isinstance(value, list):
+        return None
+    flat = list(_flatten(value))
+    if len(flat) != len(named):
+        return f"has {len(named)} elements ({named[0]} … {named[-1]}), the list {len(flat)} values"
+    return list(zip(named, flat))
+
+
+def _flatten(value: Any) -> Any:
+    for item in value:
+        if isinstance(item, list):
+            yield from _flatten(item)
+        else:
+            yield item
 
 
 def _convert(value: Any, kind: str) -> Any:

@@ -52,7 +52,7 @@ CASES = {
     "fmu_not_zip.yaml": "not_zip.fmu: not an FMU (not a zip archive)",
     "fmu_no_model_description.yaml": "no_model_description.fmu: not an FMU (no modelDescription.xml in the archive)",
     "fmu_invalid_model_description.yaml": "invalid_model_description.fmu: invalid modelDescription.xml",
-    "fmu_fmi1.yaml": "fmi1.fmu: FMI 1.0; this master runs FMI 2.0 FMUs",
+    "fmu_fmi1.yaml": "fmi1.fmu: FMI 1.0; this master runs FMI 2.0 and 3.0 FMUs",
     "fmu_model_exchange_only.yaml": "fmus.arm.run_as: model_exchange_only.fmu has no co-simulation interface (Model "
                                     "Exchange only); give run_as: model-exchange",
     "fmu_no_binary.yaml": "no_binary.fmu: no binary for this platform (binaries/linux64/PhriArm.so is missing)",
