@@ -129,3 +129,8 @@ def test_a_whole_fmi2_vector_connects_and_records_as_its_elements(fmu_paths):
     assert elements(ports, "q") == ["q[1]", "q[2]"] and elements(ports, "x[1]") == ["x[1]"]
     assert elements(ports, "no") == []
     assert Master(system).run().complete
+
+
+def test_a_list_of_the_wrong_length_for_an_array_is_one_line(fmi3_fmus):
+    system = _system({"a": fmi3_fmus["array3"]}, [], [], {"a": {"u": [1.0, 2.0]}})
+    assert _problems(system) == ["parameters of 'a': u: has 3 elements (u[1] … u[3]), the list 2 values"]
