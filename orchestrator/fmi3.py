@@ -18,13 +18,13 @@ import ctypes
 import functools
 import itertools
 import math
-import sys
 from typing import Any, Callable
 
 from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback, fmi3ValueReference
 
-from .errors import RunFault
-from .slaves import STATUS, WARNING, Channel, Port, Slave, _bound, _feedthrough_inputs, _raw_function
+from . import limits
+from .errors import RunFault, SetupError
+from .slaves import WARNING, Channel, Port, Slave, _bound, _feedthrough_inputs, _raw_function, heard
 
 #: the master's base type of each FMI 3.0 type (Binary and Clock have none: refused where used)
 FAMILY = {"Float32": "Real", "Float64": "Real", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer",
@@ -42,17 +42,21 @@ INTEGER_RANGE = {"Int8": (-2**7, 2**7 - 1), "UInt8": (0, 2**8 - 1), "Int16": (-2
                  "Enumeration": (-2**63, 2**63 - 1)}  # fmt: skip
 
 
-def ports(md: Any) -> dict[str, Port]:
-    """The model description's variables as the master's ports, an array as its elements."""
-    sizes = {}
+def ports(md: Any, where: str = "the FMU") -> dict[str, Port]:
+    """The model description's variables as the master's ports, an array as its elements; an array of more than
+    ``limits.MAX_ARRAY_ELEMENTS`` elements (or of none) is refused in one line."""
     found: dict[str, Port] = {}
     for variable in md.modelVariables:
         fmi_type = variable.type
         family = FAMILY.get(fmi_type, fmi_type)  # Binary, Clock: kept under their own names, refused where used
+        if getattr(variable, "clocks", None) and variable.type != "Clock":
+            family = f"clocked {fmi_type}"  # readable in event mode only, which this master does not use: refused
         declared = getattr(variable, "declaredType", None)
         items = {int(item.value): item.name for item in getattr(declared, "items", []) or []}
         shape = [_extent(d, md) for d in variable.dimensions]
-        sizes[variable.valueReference] = math.prod(shape)
+        if shape and not 0 < math.prod(shape) <= limits.MAX_ARRAY_ELEMENTS:
+            raise SetupError([f"{where}: array {variable.name} has {' × '.join(map(str, shape))} elements; this master "
+                              f"takes arrays of 1 to {limits.MAX_ARRAY_ELEMENTS:,}"])  # fmt: skip
         indices = itertools.product(*map(range, shape))
         names = [f"{variable.name}[{','.join(str(i + 1) for i in index)}]" for index in indices] if shape else \
             [variable.name]  # fmt: skip
@@ -91,14 +95,19 @@ class FmiThreeSlave(Slave):
 
     def __init__(self, name: str, path: Any, md: Any) -> None:
         super().__init__(name, path, md)
-        self.ports = ports(md)
+        self.ports = ports(md, f"fmus.{name}")
         by_variable = _feedthrough_inputs(md)  # variable names: an array's elements each
         self.feedthrough_inputs = {p.name for p in self.ports.values() if (p.array or p.name) in by_variable}
         starts = {v.valueReference: v.start for v in md.modelVariables}
         self.current = {}  # value reference → the values of the whole variable the master sets from
+        self.set_buffers: dict[int, list[tuple[Any, int, bool]]] = {}  # value reference → (C buffer, offset, text)
         for port in self.ports.values():
             if port.vr not in self.current and port.causality in ("input", "parameter") and port.fmi_type in FAMILY:
                 self.current[port.vr] = start_values(port, starts[port.vr])
+
+    def _bind(self) -> None:
+        self.set_buffers = {}
+        super()._bind()
 
     def _load(self) -> Any:
         return FMU3Slave(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
@@ -164,17 +173,21 @@ class FmiThreeSlave(Slave):
             buffer = (C_TYPE[fmi_type] * total)()
         # an input variable's elements the system does not set keep the values the master knows of it
         if direction == "Set":
-            flat = [v for vr in variables for v in self.current[vr]]
-            for j, value in enumerate(flat):
-                buffer[j] = value.encode("utf-8") if fmi_type == "String" else value
+            offset = 0
+            for vr in variables:
+                self.set_buffers.setdefault(vr, []).append((buffer, offset, fmi_type == "String"))
+                for j, value in enumerate(self.current[vr]):
+                    buffer[offset + j] = value.encode("utf-8") if fmi_type == "String" else value
+                offset += self._size(vr)
         bound = functools.partial(function, component, references, ctypes.c_size_t(len(variables)), buffer,
                                   ctypes.c_size_t(total))  # fmt: skip
         if direction == "Get":
             if fmi_type == "String":
                 def get() -> int:
                     status = bound()
-                    for position, j in pairs:
-                        values[position] = "" if buffer[j] is None else buffer[j].decode("utf-8", "replace")
+                    if status <= WARNING:  # the pointers are the FMU's only when it succeeded
+                        for position, j in pairs:
+                            values[position] = "" if buffer[j] is None else buffer[j].decode("utf-8", "replace")
                     return status
             elif fmi_type == "Boolean":
                 def get() -> int:
@@ -215,22 +228,17 @@ class FmiThreeSlave(Slave):
         other elements at the values the master knows of them."""
         known = self.current.setdefault(port.vr, start_values(port, None))
         known[port.element] = value
+        for buffer, offset, text in self.set_buffers.get(port.vr, []):  # the channels set it from now on
+            buffer[offset + port.element] = value.encode("utf-8") if text else value
         fmi_type = "Int64" if port.fmi_type == "Enumeration" else port.fmi_type
         self.call(now, f"set{fmi_type}", [port.vr], list(known))
 
 
 def _log_message(slave: Slave, echo: bool) -> Any:
-    """FMI 3.0's logMessage callback: it keeps the instance's last messages (shown when the instance fails), and
-    with ``echo`` prints every message. FMI 3.0 messages are plain text (no printf escapes, unlike 2.0's)."""
+    """FMI 3.0's logMessage callback, as FMI 2.0's logger (:func:`orchestrator.slaves.heard`); FMI 3.0 messages are
+    plain text, without 2.0's printf escapes."""
 
     def log(environment, status, category, message) -> None:
-        text = message.decode("utf-8", "replace").strip() if message else ""
-        if echo:
-            kind = STATUS[status] if 0 <= status < len(STATUS) else str(status)
-            print(f"[{slave.name}] {kind}: {text}", file=sys.stderr, flush=True)
-        if status >= 2:  # Discard, Error, Fatal: keep what the FMU said
-            slave.messages.append(text.splitlines()[0] if text else STATUS[status])
+        heard(slave, status, message.decode("utf-8", "replace") if message else "", echo)
 
     return fmi3LogMessageCallback(log)
-
-

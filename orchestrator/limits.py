@@ -29,6 +29,10 @@ MAX_FMU_BYTES = 1 << 30
 MAX_FMU_ENTRIES = 20_000
 #: the FMI 2.0 Integer range (fmi2Integer is a 32-bit int)
 FMI_INTEGER = (-(2**31), 2**31 - 1)
+#: the largest magnitude of an FMI 3.0 integer (UInt64): a scenario's whole numbers up to it stay exact
+FMI3_INTEGER_MAGNITUDE = 2**64 - 1
+#: the most elements of one FMI 3.0 array the master takes (each is a port of its own)
+MAX_ARRAY_ELEMENTS = 100_000
 #: the keys a scenario's or a sweep's ``limits:`` may set
 SCENARIO_LIMITS = ("max_steps", "max_recorded_values", "max_fmu_bytes", "max_fmu_entries")
 SWEEP_LIMITS = ("max_variants",)

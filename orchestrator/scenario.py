@@ -69,6 +69,8 @@ class Connection:
     source: Signal
     target: Signal
     text: str  # as written, for messages
+    #: its place in the scenario's list (1-based), kept by each element of a whole array's connection; 0: unknown
+    index: int = field(default=0, compare=False)
 
 
 #: the FMI interfaces an FMU may run through (``run_as``), and the integrators of a Model Exchange FMU
@@ -547,14 +549,19 @@ class _Validator:
             if "\0" in value:
                 raise self.fail(where, f"must not hold a NUL character, not {quote(value)}")
             return value
-        if isinstance(value, int) and abs(value) <= limit_values.FMI_INTEGER[1]:
-            return value  # whole numbers stay whole: an Integer parameter takes them, a Real one converts them
         if isinstance(value, (int, float)):
-            return self.number(value, where)
-        if isinstance(value, list) and value and all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                     for v in value):  # fmt: skip
-            return [self.number(v, f"{where}[{i + 1}]") for i, v in enumerate(value)]
+            return self.whole_or_number(value, where)
+        if isinstance(value, list) and _numbers_only(value):  # a vector, or an FMI 3.0 array row by row
+            return [self.parameter_value(v, f"{where}[{i + 1}]") if isinstance(v, list) else
+                    self.number(v, f"{where}[{i + 1}]") for i, v in enumerate(value)]  # fmt: skip
         raise self.fail(where, f"must be a number, string, boolean or list of numbers, not {quote(value)}")
+
+    def whole_or_number(self, value: int | float, where: str) -> int | float:
+        """Whole numbers stay whole (an Integer parameter takes them exactly, up to FMI 3.0's 64 bits; a Real one
+        converts them); anything else is a checked number."""
+        if isinstance(value, int) and abs(value) <= limit_values.FMI3_INTEGER_MAGNITUDE:
+            return value
+        return self.number(value, where)
 
     def parameters(self, value: Any, where: str, instances: dict | None = None) -> dict[str, dict[str, Any]]:
         """``{instance: {variable: value}}``."""
@@ -970,3 +977,9 @@ def _scenario_named(name: str, near: Path) -> Path | None:
 
 def _join(where: str, key: str) -> str:
     return f"{where}.{key}" if where else key
+
+
+def _numbers_only(value: list) -> bool:
+    """A non-empty list of numbers, or of such lists (not booleans)."""
+    return bool(value) and all(_numbers_only(v) if isinstance(v, list) else
+                               isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)  # fmt: skip

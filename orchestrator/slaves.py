@@ -370,17 +370,22 @@ def _unescaped(message: str) -> str:
     return re.sub(r"%%|##", lambda pair: pair.group()[0], message)
 
 
+def heard(slave: Slave, status: int, text: str, echo: bool) -> None:
+    """A message an FMU logged: kept when it tells of a failure (shown when the instance fails), printed with
+    ``echo``."""
+    if echo:
+        kind = STATUS[status] if 0 <= status < len(STATUS) else str(status)
+        print(f"[{slave.name}] {kind}: {text.strip()}", file=sys.stderr, flush=True)
+    if status >= 2:  # Discard, Error, Fatal: keep what the FMU said
+        slave.messages.append(text.strip().splitlines()[0] if text.strip() else STATUS[status])
+
+
 def _callbacks(slave: Slave, echo: bool = False) -> fmi2CallbackFunctions:
     """FMI callbacks whose logger keeps the instance's last messages (shown when the instance fails), and with
     ``echo`` prints every message."""
 
     def log(component, name, status, category, message) -> None:
-        text = _unescaped(message.decode("utf-8", "replace")) if message else ""
-        if echo:
-            kind = STATUS[status] if 0 <= status < len(STATUS) else str(status)
-            print(f"[{slave.name}] {kind}: {text.strip()}", file=sys.stderr, flush=True)
-        if status >= 2:  # Discard, Error, Fatal: keep what the FMU said
-            slave.messages.append(text.strip().splitlines()[0] if text.strip() else STATUS[status])
+        heard(slave, status, _unescaped(message.decode("utf-8", "replace")) if message else "", echo)
 
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = fmi2CallbackLoggerTYPE(log)

@@ -23,6 +23,7 @@ from .master import Master, System
 from .names import inside, name_problem
 from .outputs import OutputFolder, SubFolder
 from .scenario import Connection, FitPhase, Scenario, ScenarioError, Signal, SimulatePhase
+from .structure import ports_of
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -404,9 +405,10 @@ def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tup
     package = read_ssp(path)
     try:
         out = Path(out) if out is not None else Path("results") / package.name
-        if record is None:  # every Real output of every component
-            record = tuple(Signal(name, v.name) for name, file in package.fmus.items()
-                           for v in read_fmu(file, name).modelVariables if v.causality == "output" and v.type == "Real")
+        if record is None:  # every Real output of every component (an FMI 3.0 Float32 or Float64 array's elements)
+            record = tuple(Signal(name, port.name) for name, file in package.fmus.items()
+                           for port in ports_of(read_fmu(file, name)).values()
+                           if port.causality == "output" and port.type == "Real")  # fmt: skip
         system = package.system(algorithm, record, echo_log=verbose)
         master = Master(system)
         about = {"command": "run-ssp", "ssp": str(path)}

@@ -17,11 +17,13 @@ from typing import Any
 
 from . import limits
 from .errors import SetupError, quote
+from . import fmi3
 from .fmi3 import INTEGER_RANGE, FmiThreeSlave
 from .fmu_archive import read_fmu
 from .model_exchange import ModelExchangeSlave
 from .scenario import Connection, Integration, Signal, steps_between, suggest
 from .slaves import BASE_TYPE, CoSimulationSlave, Port, Slave
+from .slaves import _port as slave_port
 
 
 @dataclass
@@ -61,6 +63,8 @@ class System:
 #: connections between FMI types that convert (an Integer feeds a Real, as FMI tools allow; an Enumeration is an
 #: Integer); same-type connections are always allowed (an Enumeration only to the same enumeration type)
 CONVERTS = {("Integer", "Real"), ("Enumeration", "Real"), ("Enumeration", "Integer")}
+#: the largest finite Float32
+FLOAT32_MAX = 3.4028234663852886e38
 
 
 def build(system: System) -> dict[str, Slave]:
@@ -74,8 +78,6 @@ def build(system: System) -> dict[str, Slave]:
             problems += error.problems
     if not problems:
         problems += _check_interfaces(system, slaves)
-    if not problems:
-        problems += _whole_arrays(system, slaves)
     if not problems:
         problems += _check_connections(system, slaves)
         problems += _check_parameters(system, slaves)
@@ -128,8 +130,13 @@ def _port(slaves: dict[str, Slave], signal: Signal, where: str, problems: list[s
     port = slave.ports.get(signal.variable)
     if port is None:
         problems.append(f"{where}: FMU '{signal.instance}' has no variable '{signal.variable}'"
-                        f"{suggest(signal.variable, list(slave.ports))}")  # fmt: skip
+                        f"{suggest(signal.variable, names(slave.ports))}")  # fmt: skip
     return port
+
+
+def names(ports: dict[str, Port]) -> list[str]:
+    """What a scenario may name: every port, and each array's or vector's whole name."""
+    return list(dict.fromkeys([*ports, *(re.sub(r"\[[\d,]+\]$", "", name) for name in ports)]))
 
 
 def _check_interfaces(system: System, slaves: dict[str, Slave]) -> list[str]:
@@ -154,30 +161,24 @@ def elements(ports: dict[str, Port], variable: str) -> list[str]:
     return [name for _, name in sorted(found)]
 
 
-def _whole_arrays(system: System, slaves: dict[str, Slave]) -> list[str]:
-    """A connection or a record naming a whole array (``arm.x -> human.x``) stands for its elements, pair by pair:
-    the system's connections and records are replaced by their elements, the sizes checked."""
-    problems: list[str] = []
-    connections: list[Connection] = []
-    for index, connection in enumerate(system.connections):
-        pair = [elements(slaves[s.instance].ports, s.variable) if s.instance in slaves else [s.variable]
-                for s in (connection.source, connection.target)]  # fmt: skip
-        if not pair[0] or not pair[1] or len(pair[0]) == len(pair[1]) == 1:
-            connections.append(connection)  # unknown names: the checks that follow say so
-            continue
-        if len(pair[0]) != len(pair[1]):
-            problems.append(f"connections[{index + 1}] '{connection.text}': {connection.source} has "
-                            f"{len(pair[0])} elements but {connection.target} has {len(pair[1])}")  # fmt: skip
-            continue
-        connections += [Connection(Signal(connection.source.instance, source),
-                                   Signal(connection.target.instance, target), connection.text)
-                        for source, target in zip(*pair)]  # fmt: skip
-    record: list[Signal] = []
-    for signal in system.record:
-        named = elements(slaves[signal.instance].ports, signal.variable) if signal.instance in slaves else []
-        record += [Signal(signal.instance, name) for name in named] if named else [signal]
-    system.connections, system.record = tuple(connections), tuple(record)
-    return problems
+def _element_pairs(connection: Connection, slaves: dict[str, Slave], where: str,
+                   problems: list[str]) -> list[tuple[str, str]] | None:  # fmt: skip
+    """The (source, target) variables a connection stands for: itself, or a whole array's (or an FMI 2.0 vector's)
+    elements pair by pair (``arm.x -> human.x``); None after a problem noted (sizes, or an unknown name beside a
+    whole one, said alone)."""
+    ends = (connection.source, connection.target)
+    pair = [elements(slaves[s.instance].ports, s.variable) if s.instance in slaves else [] for s in ends]
+    whole = [named != [signal.variable] for named, signal in zip(pair, ends)]  # an array's name, or unknown
+    if not any(whole) or not pair[0] and not pair[1]:
+        return [(connection.source.variable, connection.target.variable)]  # ports, or both unknown: checked as such
+    if not pair[0] or not pair[1]:
+        _port(slaves, ends[0] if not pair[0] else ends[1], where, problems)
+        return None
+    if len(pair[0]) != len(pair[1]):
+        problems.append(f"{where}: {connection.source} has {len(pair[0])} element{'s' * (len(pair[0]) > 1)} but "
+                        f"{connection.target} has {len(pair[1])}")  # fmt: skip
+        return None
+    return list(zip(*pair))
 
 
 def type_problem(source: Port, target: Port) -> str | None:
@@ -186,7 +187,7 @@ def type_problem(source: Port, target: Port) -> str | None:
         if port.type not in BASE_TYPE:  # an FMI 3.0 Binary or Clock
             return f"this master does not exchange FMI 3.0 {port.type} variables"
     narrow = _integer_range(target)
-    if narrow is not None and source.type == "Integer" and not (
+    if narrow is not None and target.type == "Integer" and source.type in ("Integer", "Enumeration") and not (
             narrow[0] <= _integer_range(source)[0] and _integer_range(source)[1] <= narrow[1]):  # fmt: skip
         return (f"{source.fmi_type or 'an FMI 2.0 ' + source.type}'s values do not all fit "
                 f"{target.fmi_type or 'an FMI 2.0 ' + target.type}")
@@ -207,29 +208,42 @@ def _integer_range(port: Port) -> tuple[int, int] | None:
 
 
 def _check_connections(system: System, slaves: dict[str, Slave]) -> list[str]:
+    """Each connection checked, a whole array's element by element (one line for the connection); the system's
+    connections are then the element connections, each keeping its place in the scenario's list, for messages."""
     problems: list[str] = []
     sources: dict[tuple[str, str], str] = {}
-    for index, connection in enumerate(system.connections):
-        where = f"connections[{index + 1}] '{connection.text}'"
-        source = _port(slaves, connection.source, where, problems)
-        target = _port(slaves, connection.target, where, problems)
-        if source is None or target is None:
-            continue
-        if source.causality != "output":
-            problems.append(f"{where}: {connection.source} is {_a(source.causality)}, not an output")
-        if target.causality != "input":
-            problems.append(f"{where}: {connection.target} is {_a(target.causality)}, not an input")
-        mismatch = type_problem(source, target)
-        if mismatch:
-            problems.append(f"{where}: {connection.source} is {source.fmi_type or source.type} but "
-                            f"{connection.target} is {target.fmi_type or target.type}: {mismatch}")  # fmt: skip
-        key = (connection.target.instance, connection.target.variable)
-        if key in sources:
-            problems.append(f"{where}: {connection.target} already has a source ({sources[key]})")
-        sources[key] = connection.text
-        if not problems:
-            slaves[key[0]].inputs[BASE_TYPE[target.type]].append(key[1])
-            _read(slaves[connection.source.instance], source)
+    expanded: list[Connection] = []
+    for number, given in enumerate(system.connections, start=1):
+        number = given.index or number
+        where = f"connections[{number}] '{given.text}'"
+        pairs = _element_pairs(given, slaves, where, problems)
+        found = len(problems)
+        for source_name, target_name in pairs or []:
+            connection = Connection(Signal(given.source.instance, source_name),
+                                    Signal(given.target.instance, target_name), given.text, number)  # fmt: skip
+            expanded.append(connection)
+            source = _port(slaves, connection.source, where, problems)
+            target = _port(slaves, connection.target, where, problems)
+            if source is None or target is None:
+                break
+            if source.causality != "output":
+                problems.append(f"{where}: {connection.source} is {_a(source.causality)}, not an output")
+            if target.causality != "input":
+                problems.append(f"{where}: {connection.target} is {_a(target.causality)}, not an input")
+            mismatch = type_problem(source, target)
+            if mismatch:
+                problems.append(f"{where}: {connection.source} is {source.fmi_type or source.type} but "
+                                f"{connection.target} is {target.fmi_type or target.type}: {mismatch}")  # fmt: skip
+            key = (connection.target.instance, connection.target.variable)
+            if key in sources:
+                problems.append(f"{where}: {connection.target} already has a source ({sources[key]})")
+            sources[key] = connection.text
+            if len(problems) > found:
+                break  # one element's problems say what is wrong with the whole connection
+            if not problems:
+                slaves[key[0]].inputs[BASE_TYPE[target.type]].append(key[1])
+                _read(slaves[connection.source.instance], source)
+    system.connections = tuple(expanded)
     return problems
 
 
@@ -241,18 +255,29 @@ def _read(slave: Slave, port: Port) -> None:
 
 
 def _check_record(system: System, slaves: dict[str, Slave]) -> list[str]:
+    """Each recorded signal checked; a whole array's name stands for its elements, one line for the name when they
+    cannot be recorded (the system's record is then the elements, each once)."""
     problems: list[str] = []
-    for index, signal in enumerate(system.record):
-        port = _port(slaves, signal, f"record[{index + 1}] '{signal}'", problems)
-        if port is None:
-            continue
-        if port.type not in BASE_TYPE:
-            problems.append(f"record[{index + 1}]: {signal} is an FMI 3.0 {port.type}: this master does not record "
-                            f"{port.type} variables")  # fmt: skip
-        elif port.causality == "output":
-            _read(slaves[signal.instance], port)
-        elif port.causality != "input" or signal.variable not in slaves[signal.instance].inputs[BASE_TYPE[port.type]]:
-            problems.append(f"record[{index + 1}]: {signal} is neither an output nor a connected input")
+    record: dict[Signal, None] = {}
+    for number, given in enumerate(system.record, start=1):
+        named = elements(slaves[given.instance].ports, given.variable) if given.instance in slaves else []
+        for signal in [Signal(given.instance, name) for name in named] if named else [given]:
+            found = len(problems)
+            port = _port(slaves, signal, f"record[{number}] '{given}'", problems)
+            if port is None:
+                break
+            if port.type not in BASE_TYPE:
+                problems.append(f"record[{number}]: {signal} is an FMI 3.0 {port.type}: this master does not record "
+                                f"{port.type} variables")  # fmt: skip
+            elif port.causality == "output":
+                _read(slaves[signal.instance], port)
+            elif port.causality != "input" or \
+                    signal.variable not in slaves[signal.instance].inputs[BASE_TYPE[port.type]]:  # fmt: skip
+                problems.append(f"record[{number}]: {signal} is neither an output nor a connected input")
+            if len(problems) > found:
+                break
+            record[signal] = None
+    system.record = tuple(record)
     return problems
 
 
@@ -294,6 +319,8 @@ def _value_problem(port: Port, value: Any) -> str | None:
         return f"is {port.type}, not {type(value).__name__} {quote(value)}"
     if port.type == "Real" and not math.isfinite(converted):  # the FMUs refuse it (FMI contract)
         return f"must be a finite number, not {quote(converted)}"
+    if port.fmi_type == "Float32" and abs(converted) > FLOAT32_MAX:
+        return f"is an FMI Float32, at most {FLOAT32_MAX:.9g} in magnitude, not {quote(converted)}"
     if port.type in ("Real", "Integer", "Enumeration") and not _within(converted, port.minimum, port.maximum):
         return f"must be {_range_text(port)} (the FMU's declared range), not {quote(converted)}"
     if port.type in ("Integer", "Enumeration"):
@@ -325,11 +352,12 @@ def graph_order(system: System, slaves: dict[str, Slave]) -> list[str]:
 
 
 def port_differences(reference: Any, candidate: Any) -> list[str]:
-    """What ``candidate`` lacks to stand in for ``reference`` (its inputs and outputs by name, causality and type),
-    one entry per kind of difference, each naming its ports: 'missing outputs f_axis, x_Hd'."""
-    offered = {v.name: v for v in candidate.modelVariables}
+    """What ``candidate`` lacks to stand in for ``reference`` (its inputs and outputs by name, causality and type,
+    an FMI 3.0 array as its elements and Float64 a Real), one entry per kind of difference, each naming its ports:
+    'missing outputs f_axis, x_Hd'."""
+    offered = ports_of(candidate)
     groups: dict[str, list[str]] = {}
-    for port in reference.modelVariables:
+    for port in ports_of(reference).values():
         if port.causality not in ("input", "output"):
             continue
         other = offered.get(port.name)
@@ -341,6 +369,11 @@ def port_differences(reference: Any, candidate: Any) -> list[str]:
             groups.setdefault(f"{other.type}, not {port.type}", []).append(port.name)
     return [f"{kind} {', '.join(names[:3])}{f' and {len(names) - 3} more' if len(names) > 3 else ''}"
             for kind, names in sorted(groups.items(), key=lambda item: not item[0].startswith("missing"))]
+
+
+def ports_of(md: Any) -> dict[str, Port]:
+    """A model description's variables as the master's ports, of either FMI version."""
+    return fmi3.ports(md) if md.fmiVersion == "3.0" else {v.name: slave_port(v) for v in md.modelVariables}
 
 
 def _a(word: str) -> str:

@@ -134,3 +134,23 @@ def test_a_whole_fmi2_vector_connects_and_records_as_its_elements(fmu_paths):
 def test_a_list_of_the_wrong_length_for_an_array_is_one_line(fmi3_fmus):
     system = _system({"a": fmi3_fmus["array3"]}, [], [], {"a": {"u": [1.0, 2.0]}})
     assert _problems(system) == ["parameters of 'a': u: has 3 elements (u[1] … u[3]), the list 2 values"]
+
+
+def test_an_input_array_connected_in_part_keeps_the_start_values_given_for_the_rest(fmi3_fmus, test_fmus):
+    system = _system({"g": test_fmus["gain"], "a": fmi3_fmus["array3"]}, ["g.y -> a.u[2]"], ["a.y"],
+                     {"a": {"u": [1.0, 0.0, 3.0]}, "g": {"k": 0.0}})  # fmt: skip
+    result = Master(system).run()
+    assert result.complete, result.fault
+    np.testing.assert_array_equal(result.column("a.y[1]"), 2.0)  # u[1] = 1 and u[3] = 3 as given, u[2] = g.y = 0
+    np.testing.assert_array_equal(result.column("a.y[2]"), 0.0)
+    np.testing.assert_array_equal(result.column("a.y[3]"), 6.0)
+
+
+def test_a_wrong_whole_connection_is_one_line_with_the_scenario_s_own_index(fmu_paths):
+    fmus = {"arm": fmu_paths["arm"], "human": fmu_paths["human"]}
+    assert _problems(_system(fmus, ["arm.x -> human.x", "arm.x_dot -> human.x_dot", "human.f -> arm.fx"], [])) == [
+        "connections[3] 'human.f -> arm.fx': FMU 'arm' has no variable 'fx' (did you mean 'x'?)"]  # fmt: skip
+    assert _problems(_system(fmus, ["arm.x -> human.f"], [])) == [
+        "connections[1] 'arm.x -> human.f': human.f[1] is an output, not an input"]
+    assert _problems(_system(fmus, ["arm.x -> human.xx"], [])) == [
+        "connections[1] 'arm.x -> human.xx': FMU 'human' has no variable 'xx' (did you mean 'x'?)"]
