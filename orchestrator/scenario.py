@@ -552,8 +552,10 @@ class _Validator:
         if isinstance(value, (int, float)):
             return self.whole_or_number(value, where)
         if isinstance(value, list) and _numbers_only(value):  # a vector, or an FMI 3.0 array row by row
-            return [self.parameter_value(v, f"{where}[{i + 1}]") if isinstance(v, list) else
-                    self.number(v, f"{where}[{i + 1}]") for i, v in enumerate(value)]  # fmt: skip
+            # whole numbers beyond a double's 2^53 stay whole (an FMI 3.0 Int64 array's); the others convert exactly
+            return [self.parameter_value(v, f"{where}[{i + 1}]") if isinstance(v, list) or
+                    isinstance(v, int) and abs(v) > 2**53 else self.number(v, f"{where}[{i + 1}]")
+                    for i, v in enumerate(value)]  # fmt: skip
         raise self.fail(where, f"must be a number, string, boolean or list of numbers, not {quote(value)}")
 
     def whole_or_number(self, value: int | float, where: str) -> int | float:

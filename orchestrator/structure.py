@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import re
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -207,6 +208,15 @@ def _integer_range(port: Port) -> tuple[int, int] | None:
     return INTEGER_RANGE.get(port.fmi_type or "Int32", INTEGER_RANGE["Int32"])
 
 
+def _fits_float32(value: float) -> bool:
+    """Whether a double rounds to a finite Float32 (3.4028235e38, FLT_MAX as printed, does)."""
+    try:
+        struct.pack("<f", value)
+    except OverflowError:
+        return False
+    return True
+
+
 def _check_connections(system: System, slaves: dict[str, Slave]) -> list[str]:
     """Each connection checked, a whole array's element by element (one line for the connection); the system's
     connections are then the element connections, each keeping its place in the scenario's list, for messages."""
@@ -240,7 +250,7 @@ def _check_connections(system: System, slaves: dict[str, Slave]) -> list[str]:
             sources[key] = connection.text
             if len(problems) > found:
                 break  # one element's problems say what is wrong with the whole connection
-            if not problems:
+            if key[1] not in slaves[key[0]].inputs[BASE_TYPE[target.type]]:  # connected, whatever else is wrong
                 slaves[key[0]].inputs[BASE_TYPE[target.type]].append(key[1])
                 _read(slaves[connection.source.instance], source)
     system.connections = tuple(expanded)
@@ -294,7 +304,7 @@ def _check_parameters(system: System, slaves: dict[str, Slave]) -> list[str]:
             where = f"parameters of '{name}': {variable}"
             expanded = _expand(variable, value, slave.ports)
             if expanded is None:
-                problems.append(f"{where}: FMU '{name}' has no parameter '{variable}'{suggest(variable, list(slave.ports))}")
+                problems.append(f"{where}: FMU '{name}' has no parameter '{variable}'{suggest(variable, names(slave.ports))}")
                 continue
             if isinstance(expanded, str):
                 problems.append(f"{where}: {expanded}")
@@ -319,7 +329,7 @@ def _value_problem(port: Port, value: Any) -> str | None:
         return f"is {port.type}, not {type(value).__name__} {quote(value)}"
     if port.type == "Real" and not math.isfinite(converted):  # the FMUs refuse it (FMI contract)
         return f"must be a finite number, not {quote(converted)}"
-    if port.fmi_type == "Float32" and abs(converted) > FLOAT32_MAX:
+    if port.fmi_type == "Float32" and not _fits_float32(converted):
         return f"is an FMI Float32, at most {FLOAT32_MAX:.9g} in magnitude, not {quote(converted)}"
     if port.type in ("Real", "Integer", "Enumeration") and not _within(converted, port.minimum, port.maximum):
         return f"must be {_range_text(port)} (the FMU's declared range), not {quote(converted)}"
@@ -393,17 +403,33 @@ def _range_text(port: Port) -> str:
 
 
 def _expand(variable: str, value: Any, ports: dict[str, Port]) -> list[tuple[str, Any]] | str | None:
-    """A list value for an array's or a vector's name sets its elements in order (nested lists row by row, for more
-    dimensions); None when the FMU has no such variable, or why the list does not fit it."""
+    """A list value for an array's or a vector's name sets its elements in order: flat, or nested row by row in the
+    array's own shape; None when the FMU has no such variable, or why the value does not fit it."""
     if variable in ports:
         return [(variable, value)]
     named = elements(ports, variable)
-    if not named or not isinstance(value, list):
+    if not named:
         return None
+    shape = tuple(int(i) for i in re.findall(r"\d+", named[-1][len(variable):]))  # the last element's indices
+    if not isinstance(value, list):
+        return f"is an array of {' × '.join(map(str, shape))} ({named[0]} … {named[-1]}): give a list"
+    given = _shape(value)
     flat = list(_flatten(value))
+    if given is None or (len(given) > 1 and given != shape):
+        return f"is {' × '.join(map(str, shape))}; the nested list is not (give it row by row, or flat)"
     if len(flat) != len(named):
         return f"has {len(named)} elements ({named[0]} … {named[-1]}), the list {len(flat)} values"
     return list(zip(named, flat))
+
+
+def _shape(value: list) -> tuple[int, ...] | None:
+    """A nested list's shape, None when it is not rectangular."""
+    if not any(isinstance(item, list) for item in value):
+        return (len(value),)
+    if not all(isinstance(item, list) for item in value):
+        return None
+    inner = {_shape(item) for item in value}
+    return (len(value), *inner.pop()) if len(inner) == 1 and None not in inner else None
 
 
 def _flatten(value: Any) -> Any:

@@ -154,3 +154,11 @@ def test_a_wrong_whole_connection_is_one_line_with_the_scenario_s_own_index(fmu_
         "connections[1] 'arm.x -> human.f': human.f[1] is an output, not an input"]
     assert _problems(_system(fmus, ["arm.x -> human.xx"], [])) == [
         "connections[1] 'arm.x -> human.xx': FMU 'human' has no variable 'xx' (did you mean 'x'?)"]
+
+
+def test_an_array_s_value_is_a_list_of_its_shape(fmi3_fmus):
+    fmus = {"a": fmi3_fmus["array3"]}
+    assert _problems(_system(fmus, [], [], {"a": {"u": 5.0}})) == [
+        "parameters of 'a': u: is an array of 3 (u[1] … u[3]): give a list"]
+    assert _problems(_system(fmus, [], [], {"a": {"u": [[1.0], [2.0, 3.0]]}})) == [
+        "parameters of 'a': u: is 3; the nested list is not (give it row by row, or flat)"]
