@@ -110,9 +110,13 @@ def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str,
                              **{**STYLE[style], "marker": marker})  # fmt: skip
             bottom.plot(x, [r.get(metric, float("nan")) for r in members], label=which or None,
                         **{**STYLE["metric"], "marker": marker, "linestyle": dashes[i % len(dashes)]})  # fmt: skip
-        top.set_yscale("log")
+        if any(np.nanmax(line.get_ydata(), initial=0.0) > 0 for line in top.lines):
+            top.set_yscale("log")
+            _legend(top, 2)
+        else:  # a sweep of a scenario without the two phases (or none of whose runs gave a force): no log axis
+            top.text(0.5, 0.5, "no rms force of an impedance or a proposed phase in these runs",
+                     transform=top.transAxes, ha="center", va="center", fontsize=9)  # fmt: skip
         top.set_ylabel("rms interaction force (N)")
-        _legend(top, 2)
         if others:
             bottom.legend(fontsize=8, frameon=False, ncol=min(len(groups), 3))
         bottom.set_ylabel(f"{metric} ({unit})" if unit and unit != "1" else metric)

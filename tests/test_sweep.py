@@ -309,3 +309,13 @@ def test_a_scheduler_that_is_no_address_is_bad_input_and_makes_nothing(tmp_path)
         "error: --scheduler: 'not a url' is not a scheduler's address (missing port number in address 'not a "
         "url'); e.g. tcp://HOST:8786")]  # fmt: skip
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_sweep_figure_of_runs_without_the_two_controllers_phases_is_drawn(tmp_path):
+    """A sweep of a scenario with no impedance and no proposed phase (a plain system) has no force to draw on a log
+    axis: the figure says so, where it used to end the sweep in an internal error."""
+    from orchestrator import plots
+
+    rows = [{"k": 0.5}, {"k": 2.0}, {"k": 3e9, "rms_force": float("nan")}]
+    path = plots.sweep(tmp_path / "k.png", "swt: rms_force", "k", rows, "rms_force", "N")
+    assert path.is_file() and path.stat().st_size > 0
