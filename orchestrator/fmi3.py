@@ -8,7 +8,8 @@ connection or a record of the whole array's name takes every element. The channe
 an input array connected only in part keeps its other elements at their start values.
 
 What this master does not do with FMI 3.0: Model Exchange and Scheduled Execution, event mode, Binary and Clock
-variables (refused when a scenario uses one), dimensions changed by structural parameters after the FMU is loaded.
+variables and variables tied to a clock (refused where a scenario uses one), dimensions changed by structural
+parameters after the FMU is loaded.
 """
 
 from __future__ import annotations

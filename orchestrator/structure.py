@@ -16,9 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import limits
+from . import fmi3, limits
 from .errors import SetupError, quote
-from . import fmi3
 from .fmi3 import INTEGER_RANGE, FmiThreeSlave
 from .fmu_archive import read_fmu
 from .model_exchange import ModelExchangeSlave
