@@ -53,6 +53,10 @@ CASES = {
     "fmu_no_model_description.yaml": "no_model_description.fmu: not an FMU (no modelDescription.xml in the archive)",
     "fmu_invalid_model_description.yaml": "invalid_model_description.fmu: invalid modelDescription.xml",
     "fmu_fmi1.yaml": "fmi1.fmu: FMI 1.0; this master runs FMI 2.0 and 3.0 FMUs",
+    # FMI 3.0 FMUs of a user's own: what the master does not run, and a description that would exhaust memory
+    "fmu_model_exchange_only3.yaml": "fmus.a: model_exchange_only3.fmu is FMI 3.0; this master runs FMI 3.0 FMUs as "
+                                     "co-simulation only (it has no co-simulation interface)",
+    "fmu_array_huge3.yaml": "fmus.a: array u has 100000000 elements; this master takes arrays of 1 to 100,000",
     "fmu_model_exchange_only.yaml": "fmus.arm.run_as: model_exchange_only.fmu has no co-simulation interface (Model "
                                     "Exchange only); give run_as: model-exchange",
     "fmu_no_binary.yaml": "no_binary.fmu: no binary for this platform (binaries/linux64/PhriArm.so is missing)",
@@ -128,6 +132,22 @@ SWEEP_CASES = {
     "variant_name_escape.yaml": "grid: must be a name of letters, digits",
     "sweep_name_escape.yaml": "name: must be a name of letters, digits",
 }  # fmt: skip
+
+
+def _broken_fmi3_fmus(good_fmu: Path, folder: Path) -> None:
+    """Copies of a good FMI 3.0 FMU that the master refuses: Model Exchange only, an array of 10^8 elements."""
+    with zipfile.ZipFile(good_fmu) as good:
+        items = [(i, good.read(i.filename)) for i in good.infolist()]
+    description = next(data for i, data in items if i.filename == "modelDescription.xml").decode()
+    start = description.index("<CoSimulation")
+    end = description.index("/>", start) + 2
+    variants = {"model_exchange_only3.fmu": description[:start] + '<ModelExchange modelIdentifier="PhriTestArray3"/>'
+                                            + description[end:],
+                "array_huge3.fmu": description.replace('<Dimension start="3"/>', '<Dimension start="100000000"/>', 1)}
+    for name, md in variants.items():
+        with zipfile.ZipFile(folder / name, "w") as out:
+            for info, data in items:
+                out.writestr(info, md.encode() if info.filename == "modelDescription.xml" else data)
 
 
 def _broken_fmus(arm_fmu: Path, folder: Path) -> None:
@@ -216,7 +236,7 @@ def _method_9(data: bytes, at: int) -> bytes:
 
 
 @pytest.fixture(scope="module")
-def corpus(tmp_path_factory, fmu_paths):
+def corpus(tmp_path_factory, fmu_paths, fmi3_fmus):
     """The corpus copied next to the broken FMUs and networks it names, and the cases made here."""
     folder = tmp_path_factory.mktemp("bad")
     for file in CORPUS.iterdir():
@@ -227,6 +247,7 @@ def corpus(tmp_path_factory, fmu_paths):
             text = file.read_text().replace("extends: ../scenarios/small.yaml", f"extends: {HERE / 'scenarios' / 'small.yaml'}")
             (folder / file.name).write_text(text)
     _broken_fmus(fmu_paths["arm"], folder / "fmus")
+    _broken_fmi3_fmus(fmi3_fmus["array3"], folder / "fmus")
     rng = np.random.default_rng(0)
     Z = rng.uniform(-1, 1, (200, 2))
     good = fit_least_squares(RBFNetwork.grid(("f", "x"), (-1, -1), (1, 1), 3), Z, Z[:, 0]).save(folder / "fx.npz")
