@@ -162,3 +162,24 @@ def test_an_array_s_value_is_a_list_of_its_shape(fmi3_fmus):
         "parameters of 'a': u: is an array of 3 (u[1] … u[3]): give a list"]
     assert _problems(_system(fmus, [], [], {"a": {"u": [[1.0], [2.0, 3.0]]}})) == [
         "parameters of 'a': u: is 3; the nested list is not (give it row by row, or flat)"]
+
+
+def test_the_fmi3_example_of_the_scenarios_readme_runs(fmi3_fmus, test_fmus, tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    text = (Path(__file__).parent.parent / "scenarios" / "README.md").read_text()
+    start = text.index("```yaml fmi3") + len("```yaml fmi3")
+    example = text[start:text.index("```", start)]
+    example = example.replace("PhriTestArray3.fmu", str(fmi3_fmus["array3"])).replace(
+        "PhriTestGain.fmu", str(test_fmus["gain"]))  # fmt: skip
+    (tmp_path / "arrays.yaml").write_text(example)
+    done = subprocess.run([sys.executable, "-m", "orchestrator", str(tmp_path / "arrays.yaml"), "--out",
+                           str(tmp_path / "out"), "--quiet"], capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    header, *rows = (tmp_path / "out" / "run.csv").read_text().splitlines()
+    assert header == "time,a.y[1],a.y[2],a.y[3],b.y[1],b.y[2],b.y[3],g.y,b.total,a.big"
+    last = rows[-1].split(",")
+    assert last[1:7] == ["2.0", "0.0", "6.0", "1.0", "0.0", "3.0"] and last[7] == "9.0"  # b.y = 0.5 a.y; g.y = 3 b.y[3]
+    assert last[9] == "5000000050"
