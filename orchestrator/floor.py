@@ -50,14 +50,10 @@ def _measure_here(spec: dict[str, Any]) -> dict[str, float]:
     """In the child: instantiate every model, initialise it as the master does, run the loop."""
     from .fmu_archive import extraction, keep_extractions
     from .master import Master, System
-    from .scenario import Connection, Signal
-
-    def connection(text: str) -> Connection:
-        source, target = (part.strip() for part in text.split("->"))
-        return Connection(Signal(*source.split(".", 1)), Signal(*target.split(".", 1)), text)
+    from .scenario import Connection
 
     system = System(fmus={k: Path(v) for k, v in spec["fmus"].items()}, step=spec["step"], start=spec["start"],
-                    connections=tuple(connection(c) for c in spec["connections"]), parameters=spec["parameters"],
+                    connections=tuple(map(Connection.from_text, spec["connections"])), parameters=spec["parameters"],
                     stop=spec["start"] + spec["steps"] * spec["step"])  # fmt: skip
     master = Master(system)  # the checks, the order and which inputs and outputs are exchanged; nothing loaded
     keep_extractions()  # the folders removed when this process ends

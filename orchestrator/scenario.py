@@ -72,6 +72,13 @@ class Connection:
     #: its place in the scenario's list (1-based), kept by each element of a whole array's connection; 0: unknown
     index: int = field(default=0, compare=False)
 
+    @classmethod
+    def from_text(cls, text: str) -> Connection:
+        """``source.output -> target.input`` as written, unchecked (the scenario loader checks what a user writes;
+        this is for the code and the tests that build a system themselves)."""
+        source, target = (part.strip() for part in text.split("->"))
+        return cls(Signal(*source.split(".", 1)), Signal(*target.split(".", 1)), text)
+
 
 #: the FMI interfaces an FMU may run through (``run_as``), and the integrators of a Model Exchange FMU
 RUN_AS = ("co-simulation", "model-exchange")

@@ -20,9 +20,7 @@ from orchestrator.master import Master, RunFault, SetupError, System
 from orchestrator.scenario import Connection, Integration, Signal
 
 
-def _connection(text: str) -> Connection:
-    source, target = (part.strip() for part in text.split("->"))
-    return Connection(Signal(*source.split(".", 1)), Signal(*target.split(".", 1)), text)
+_connection = Connection.from_text
 
 
 def _signals(*names: str) -> tuple[Signal, ...]:

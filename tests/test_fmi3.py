@@ -13,9 +13,7 @@ from orchestrator.scenario import Connection, Signal
 H = 0.01
 
 
-def _connection(text: str) -> Connection:
-    source, target = (part.strip() for part in text.split("->"))
-    return Connection(Signal(*source.split(".", 1)), Signal(*target.split(".", 1)), text)
+_connection = Connection.from_text
 
 
 def _signal(text: str) -> Signal:

@@ -11,11 +11,7 @@ from orchestrator.master import Master, RunFault, SetupError, System, communicat
 from orchestrator.scenario import Connection, Signal
 
 
-def _connection(text: str) -> Connection:
-    source, target = (part.strip() for part in text.split("->"))
-    s_inst, s_var = source.split(".", 1)
-    t_inst, t_var = target.split(".", 1)
-    return Connection(Signal(s_inst, s_var), Signal(t_inst, t_var), text)
+_connection = Connection.from_text
 
 
 def _loop_system(test_fmus, algorithm, k=2.0, step=0.01, stop=1.0, **extra):
