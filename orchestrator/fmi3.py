@@ -99,6 +99,7 @@ class FmiThreeSlave(Slave):
         self.ports = ports(md, f"fmus.{name}")
         by_variable = _feedthrough_inputs(md)  # variable names: an array's elements each
         self.feedthrough_inputs = {p.name for p in self.ports.values() if (p.array or p.name) in by_variable}
+        self.sizes = {p.vr: p.size for p in self.ports.values()}  # value reference → its number of values
         starts = {v.valueReference: v.start for v in md.modelVariables}
         self.current = {}  # value reference → the values of the whole variable the master sets from
         self.set_buffers: dict[int, list[tuple[Any, int, bool]]] = {}  # value reference → (C buffer, offset, text)
@@ -144,8 +145,8 @@ class FmiThreeSlave(Slave):
             members = [(position, self.ports[n]) for position, n in enumerate(names)
                        if self.ports[n].fmi_type == fmi_type]  # fmt: skip
             variables = list(dict.fromkeys(port.vr for _, port in members))
-            offsets = dict(zip(variables, itertools.accumulate([0] + [self._size(vr) for vr in variables])))
-            total = sum(self._size(vr) for vr in variables)
+            offsets = dict(zip(variables, itertools.accumulate([0] + [self.sizes[vr] for vr in variables])))
+            total = sum(self.sizes[vr] for vr in variables)
             # positions in the channel and in the call's values (a variable's elements are contiguous there)
             pairs = [(position, offsets[port.vr] + port.element) for position, port in members]
             groups.append(self._group(fmi_type, direction, variables, total, pairs, values))
@@ -179,7 +180,7 @@ class FmiThreeSlave(Slave):
                 self.set_buffers.setdefault(vr, []).append((buffer, offset, fmi_type == "String"))
                 for j, value in enumerate(self.current[vr]):
                     buffer[offset + j] = value.encode("utf-8") if fmi_type == "String" else value
-                offset += self._size(vr)
+                offset += self.sizes[vr]
         bound = functools.partial(function, component, references, ctypes.c_size_t(len(variables)), buffer,
                                   ctypes.c_size_t(total))  # fmt: skip
         if direction == "Get":
@@ -216,9 +217,6 @@ class FmiThreeSlave(Slave):
             return bound()
 
         return set_values
-
-    def _size(self, vr: int) -> int:
-        return next(p.size for p in self.ports.values() if p.vr == vr)
 
     @staticmethod
     def _zero(kind: str) -> Any:
