@@ -1,8 +1,8 @@
 """Command line: build the FMUs, or bake a trained network into a copy of the estimator FMU.
 
-    python -m fmus build [--out DIR] [--force] [NAME ...]
+    python -m fmus build [--fmi {2,3}] [--out DIR] [--force] [NAME ...]
     python -m fmus bake NETWORK.npz --out ESTIMATOR.fmu [--estimator FMU]
-    python -m fmus ports [NAME ...]        (a Markdown table of every FMU's variables)
+    python -m fmus ports [--fmi {2,3}] [NAME ...]   (a Markdown table of every FMU's variables)
 """
 
 from __future__ import annotations
@@ -22,12 +22,15 @@ def main(argv: list[str] | None = None) -> int:
     build_cmd.add_argument("--out", type=Path, help="output folder (default: the user's cache, "
                                                     "$XDG_CACHE_HOME/phri-cosim/fmus/<content key>)")  # fmt: skip
     build_cmd.add_argument("--force", action="store_true", help="rebuild even when up to date")
+    build_cmd.add_argument("--fmi", type=int, choices=build.FMI_VERSIONS, default=2,
+                           help="the FMI version: 2 (default) or 3 (arrays for vectors; the default folder's fmi3/)")
     bake_cmd = commands.add_parser("bake", help="copy the estimator FMU with a trained network inside")
     bake_cmd.add_argument("network", type=Path, help="trained network file (.npz)")
     bake_cmd.add_argument("--out", type=Path, required=True, help="the new FMU file")
     bake_cmd.add_argument("--estimator", type=Path, help="estimator FMU to copy (default: build it)")
     ports_cmd = commands.add_parser("ports", help="print the variables of the FMUs as a Markdown table")
     ports_cmd.add_argument("names", nargs="*", metavar="NAME", help=f"any of {', '.join(build.FMU_SPECS)}")
+    ports_cmd.add_argument("--fmi", type=int, choices=build.FMI_VERSIONS, default=2, help="the FMI version")
     args = parser.parse_args(argv)
 
     try:
@@ -36,12 +39,12 @@ def main(argv: list[str] | None = None) -> int:
             if unknown:
                 raise ValueError(f"unknown FMU {', '.join(unknown)}: choose from {', '.join(build.FMU_SPECS)}")
             for name in args.names or list(build.FMU_SPECS):
-                if args.force or build.is_stale(name, args.out):
-                    print(f"built {build.build(name, args.out)}")
+                if args.force or build.is_stale(name, args.out, args.fmi):
+                    print(f"built {build.build(name, args.out, args.fmi)}")
                 else:
-                    print(f"up to date {build.fmu_path(name, args.out)}")
+                    print(f"up to date {build.fmu_path(name, args.out, args.fmi)}")
         elif args.command == "ports":
-            paths = build.ensure_built(args.names or None)
+            paths = build.ensure_built(args.names or None, fmi=args.fmi)
             for name, path in paths.items():
                 print(port_table(name, path))
         else:
@@ -56,7 +59,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def port_table(name: str, path: Path) -> str:
-    """The FMU's variables (a vector ``x[1]``, ``x[2]`` folded to one row ``x[1..2]``) as a Markdown table."""
+    """The FMU's variables as a Markdown table: an FMI 2.0 vector ``x[1]``, ``x[2]`` folded to one row ``x[1..2]``;
+    an FMI 3.0 array one row of type ``Float64[2]``."""
     import re
 
     from fmpy import read_model_description
@@ -71,9 +75,12 @@ def port_table(name: str, path: Path) -> str:
     for base, variables in groups.items():
         first = variables[0]
         label = f"{base}[1..{len(variables)}]" if element.match(first.name) else base
-        starts = "" if first.causality == "output" else ", ".join(_readable(v.start) for v in variables)
+        dimensions = [str(d.start) for d in getattr(first, "dimensions", None) or []]
+        kind = f"{first.type}[{','.join(dimensions)}]" if dimensions else first.type
+        values = [value for v in variables for value in (str(v.start).split() if dimensions and v.start else [v.start])]
+        starts = "" if first.causality in ("output", "independent") else ", ".join(_readable(x) for x in values)
         meaning = re.sub(r" \(component \d+\)$", "", first.description or "")
-        lines.append(f"| `{label}` | {first.causality} | {first.type} | {first.unit or ''} | {starts} | {meaning} |")
+        lines.append(f"| `{label}` | {first.causality} | {kind} | {first.unit or ''} | {starts} | {meaning} |")
     return "\n".join(lines) + "\n"
 
 

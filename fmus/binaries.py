@@ -1,6 +1,7 @@
-"""Compile the two native files every FMU carries: its loader (the FMU's binary) and its Python bridge.
+"""Compile the native files every FMU carries: its loader (the FMU's binary: one for FMI 2.0, one for FMI 3.0) and
+its Python bridge.
 
-Both come from ``fmus/native/`` and are compiled with the machine's C compiler (``$CC``, else gcc) against the FMI 2.0
+They come from ``fmus/native/`` and are compiled with the machine's C compiler (``$CC``, else gcc) against the FMI
 headers that fmpy ships and the headers of the Python running this build, whose version the loader then starts in
 hosts without a Python (see ``native/phri_fmu_loader.c``). They are compiled once per source content, compiler and
 Python, into a cache folder, and copied into each FMU.
@@ -15,11 +16,12 @@ import subprocess
 import sys
 import sysconfig
 from pathlib import Path
+from typing import NamedTuple
 
 NATIVE_DIR = Path(__file__).resolve().parent / "native"
-SOURCES = ("phri_fmu_loader.c", "phri_fmu_bridge.c", "phri_fmu_state.c", "phri_fmu_bridge.h", "phri_fmu_contract.h",
-           "phri_fmu_runtime.h")
-LOADER, BRIDGE = "loader.so", "phri_fmu_bridge.so"
+SOURCES = ("phri_fmu_python.c", "phri_fmu_python.h", "phri_fmu_loader.c", "phri_fmu_loader3.c", "phri_fmu_bridge.c",
+           "phri_fmu_state.c", "phri_fmu_bridge.h", "phri_fmu_contract.h", "phri_fmu_runtime.h")
+LOADER, LOADER3, BRIDGE = "loader.so", "loader3.so", "phri_fmu_bridge.so"
 FLAGS = ["-std=gnu11", "-O2", "-shared", "-fPIC", "-pthread", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter",
          "-Wno-format-truncation"]  # fmt: skip
 
@@ -29,12 +31,13 @@ class BuildError(RuntimeError):
 
 
 def fmi_headers() -> Path:
-    """The folder of fmi2Functions.h: fmpy's ``c-code``."""
+    """The folder of fmi2Functions.h and fmi3Functions.h: fmpy's ``c-code``."""
     import fmpy
 
     folder = Path(fmpy.__file__).resolve().parent / "c-code"
-    if not (folder / "fmi2Functions.h").is_file():
-        raise BuildError(f"the FMI 2.0 headers are missing from fmpy ({folder}); reinstall fmpy")
+    for version, header in (("2.0", "fmi2Functions.h"), ("3.0", "fmi3Functions.h")):
+        if not (folder / header).is_file():
+            raise BuildError(f"the FMI {version} headers are missing from fmpy ({folder}); reinstall fmpy")
     return folder
 
 
@@ -62,7 +65,8 @@ def _key(cc: str, include: Path, fmi: Path) -> str:
         digest.update(name.encode() + b"\0" + (NATIVE_DIR / name).read_bytes() + b"\0")
     version = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
     for part in (cc, version, str(include), (include / "patchlevel.h").read_text(errors="replace"),
-                 (fmi / "fmi2Functions.h").read_text(errors="replace"), " ".join(FLAGS)):  # fmt: skip
+                 (fmi / "fmi2Functions.h").read_text(errors="replace"),
+                 (fmi / "fmi3Functions.h").read_text(errors="replace"), " ".join(FLAGS)):  # fmt: skip
         digest.update(part.encode() + b"\0")
     return digest.hexdigest()[:16]
 
@@ -73,20 +77,30 @@ def cache_folder() -> Path:
     return Path(base) / "phri-cosim"
 
 
-def native_binaries(cache: Path | None = None) -> tuple[Path, Path]:
-    """The compiled loader and bridge (compiled into ``cache``/native, default :func:`cache_folder`, when not there
+class NativeBinaries(NamedTuple):
+    """The compiled files: the FMI 2.0 loader, the FMI 3.0 loader and the bridge both load."""
+
+    loader: Path
+    loader3: Path
+    bridge: Path
+
+
+def native_binaries(cache: Path | None = None) -> NativeBinaries:
+    """The compiled loaders and bridge (compiled into ``cache``/native, default :func:`cache_folder`, when not there
     yet)."""
     cc, include, fmi = compiler(), python_headers(), fmi_headers()
     folder = Path(cache or cache_folder()) / "native" / _key(cc, include, fmi)
-    loader, bridge = folder / LOADER, folder / BRIDGE
-    if loader.is_file() and bridge.is_file():
-        return loader, bridge
+    made = NativeBinaries(folder / LOADER, folder / LOADER3, folder / BRIDGE)
+    if all(path.is_file() for path in made):
+        return made
     folder.mkdir(parents=True, exist_ok=True)
     common = [cc, *FLAGS, f"-I{include}", f"-I{fmi}", f"-I{NATIVE_DIR}"]
-    # the loader must reference no Python symbol (--no-undefined proves it); the bridge's resolve against the
+    python = str(NATIVE_DIR / "phri_fmu_python.c")
+    # a loader must reference no Python symbol (--no-undefined proves it); the bridge's resolve against the
     # Python the loader found
-    jobs = [(loader, [*common, str(NATIVE_DIR / "phri_fmu_loader.c"), "-Wl,--no-undefined", "-ldl"]),
-            (bridge, [*common, str(NATIVE_DIR / "phri_fmu_bridge.c"), str(NATIVE_DIR / "phri_fmu_state.c")])]  # fmt: skip
+    jobs = [(made.loader, [*common, python, str(NATIVE_DIR / "phri_fmu_loader.c"), "-Wl,--no-undefined", "-ldl"]),
+            (made.loader3, [*common, python, str(NATIVE_DIR / "phri_fmu_loader3.c"), "-Wl,--no-undefined", "-ldl"]),
+            (made.bridge, [*common, str(NATIVE_DIR / "phri_fmu_bridge.c"), str(NATIVE_DIR / "phri_fmu_state.c")])]  # fmt: skip
     for target, command in jobs:
         tmp = target.with_name(f"{target.name}.{os.getpid()}.tmp")
         done = subprocess.run([*command, "-o", str(tmp)], capture_output=True, text=True)
@@ -95,7 +109,7 @@ def native_binaries(cache: Path | None = None) -> tuple[Path, Path]:
             first = next((line for line in done.stderr.splitlines() if "error" in line), done.stderr.strip())
             raise BuildError(f"compiling {target.name} failed: {first}")
         os.replace(tmp, target)
-    return loader, bridge
+    return made
 
 
 def recorded_python() -> dict[str, str]:

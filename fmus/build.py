@@ -4,8 +4,11 @@ An FMU here is self-contained: it runs in any FMI host that has a Python 3.11 so
 README, "Using the FMUs in other tools"), with nothing of this project installed. Its archive holds
 
 - ``modelDescription.xml``: written by the slave's pythonfmu ``to_xml`` (and ``PhriSlave``'s additions);
-- ``binaries/linux64/<modelIdentifier>.so``: the loader (``native/phri_fmu_loader.c``), which finds and starts a
-  Python, and ``phri_fmu_bridge.so``, the FMI interface on the Python model (``native/phri_fmu_bridge.c``);
+- ``binaries/linux64/<modelIdentifier>.so``: the loader (``native/phri_fmu_loader.c`` with ``phri_fmu_python.c``),
+  which finds and starts a Python, and ``phri_fmu_bridge.so``, the FMI interface on the Python model
+  (``native/phri_fmu_bridge.c``); an FMI 3.0 build (``fmi=3``) has ``binaries/x86_64-linux/`` with the FMI 3.0
+  loader (``native/phri_fmu_loader3.c``) and the same bridge, its model description from :mod:`fmus.description3`
+  and ``resources/phri_fmu3.map``;
 - ``resources/phri_fmu.cfg``: the Python version it was built for, and where its model is;
 - ``resources/<package>/``: the model's Python code as one private package, named after the model and a hash of
   its content: pythonfmu's runtime modules, the ``components`` the FMU needs (standard library only), the shared
@@ -34,7 +37,7 @@ from xml.etree import ElementTree
 
 import components
 
-from . import binaries
+from . import binaries, description3
 
 FMUS_DIR = Path(__file__).resolve().parent
 COMPONENTS_DIR = Path(components.__file__).resolve().parent
@@ -47,8 +50,10 @@ RUNTIME_COMPONENTS = ("__init__.py", "arm.py", "axis.py", "controllers.py", "est
                       "limb_model.py", "linalg.py", "npz.py", "rbf.py")  # fmt: skip
 #: pythonfmu's modules an Fmi2Slave needs at run time (its builder and command line stay out).
 PYTHONFMU_RUNTIME = ("_version.py", "default_experiment.py", "enums.py", "fmi2slave.py", "logmsg.py", "variables.py")
-#: The platform folder of the binaries this build makes.
-PLATFORM = "linux64"
+#: The platform folder of the binaries this build makes: FMI 2.0's name, and FMI 3.0's platform tuple.
+PLATFORM, PLATFORM3 = "linux64", "x86_64-linux"
+#: The FMI versions an FMU can be built for (2 is the default).
+FMI_VERSIONS = (2, 3)
 #: Archive entries get this timestamp: the same sources give the same archive, apart from the model description's
 #: generation date.
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
@@ -84,31 +89,34 @@ def source_files(name: str) -> list[Path]:
     """Every file whose change makes the FMU ``name`` out of date."""
     spec = FMU_SPECS[name]
     files = [FMUS_DIR / spec.script, FMUS_DIR / "phri_fmu_base.py", Path(__file__).resolve(),
-             Path(binaries.__file__).resolve()]  # fmt: skip
+             Path(binaries.__file__).resolve(), Path(description3.__file__).resolve()]  # fmt: skip
     files += [FMUS_DIR / script for script in spec.imports]
     files += [COMPONENTS_DIR / module for module in RUNTIME_COMPONENTS]
     files += [binaries.NATIVE_DIR / source for source in binaries.SOURCES]
     return files
 
 
-def default_out() -> Path:
-    """The user's cache (``$XDG_CACHE_HOME/phri-cosim/fmus/<key>``), never the installed package: one folder per
-    content of the FMUs' sources, the Python and pythonfmu, so that two checkouts or versions never share a build."""
+def default_out(fmi: int = 2) -> Path:
+    """The user's cache (``$XDG_CACHE_HOME/phri-cosim/fmus/<key>``, its ``fmi3`` folder for FMI 3.0), never the
+    installed package: one folder per content of the FMUs' sources, the Python and pythonfmu, so that two checkouts
+    or versions never share a build."""
     import pythonfmu
+    import pythonfmu3
 
-    digest = hashlib.sha256(f"{sys.version_info[:2]} {pythonfmu.__version__}".encode())
+    digest = hashlib.sha256(f"{sys.version_info[:2]} {pythonfmu.__version__} {pythonfmu3.__version__}".encode())
     for path in sorted({source for name in FMU_SPECS for source in source_files(name)}):
         digest.update(path.name.encode() + b"\0" + path.read_bytes())
-    return binaries.cache_folder() / "fmus" / digest.hexdigest()[:16]
+    folder = binaries.cache_folder() / "fmus" / digest.hexdigest()[:16]
+    return folder if fmi == 2 else folder / f"fmi{fmi}"
 
 
-def fmu_path(name: str, out: Path | None = None) -> Path:
-    return Path(out or default_out()) / FMU_SPECS[name].filename
+def fmu_path(name: str, out: Path | None = None, fmi: int = 2) -> Path:
+    return Path(out or default_out(fmi)) / FMU_SPECS[name].filename
 
 
-def is_stale(name: str, out: Path | None = None) -> bool:
+def is_stale(name: str, out: Path | None = None, fmi: int = 2) -> bool:
     """True when the FMU is missing, or (in a folder given with --out) older than any of its sources."""
-    target = fmu_path(name, out)
+    target = fmu_path(name, out, fmi)
     if not target.is_file():
         return True
     if out is None:
@@ -117,24 +125,30 @@ def is_stale(name: str, out: Path | None = None) -> bool:
     return any(source.stat().st_mtime > built for source in source_files(name))
 
 
-def build(name: str, out: Path | None = None) -> Path:
-    """Build one of the product's FMUs into ``out``."""
+def build(name: str, out: Path | None = None, fmi: int = 2) -> Path:
+    """Build one of the product's FMUs, for FMI 2.0 or 3.0 (``fmi``), into ``out``."""
     if name not in FMU_SPECS:
         raise ValueError(f"unknown FMU {name!r}: choose from {', '.join(FMU_SPECS)}")
     spec = FMU_SPECS[name]
-    return build_fmu(FMUS_DIR / spec.script, out or default_out(), [FMUS_DIR / s for s in spec.imports],
-                     BUILD_OPTIONS)  # fmt: skip
+    return build_fmu(FMUS_DIR / spec.script, Path(out or default_out(fmi)), [FMUS_DIR / s for s in spec.imports],
+                     BUILD_OPTIONS, fmi)  # fmt: skip
 
 
-def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: dict[str, bool] | None = None) -> Path:
-    """Build the FMU of a ``PhriSlave`` script (with the other slave scripts it imports) into ``out``.
+def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: dict[str, bool] | None = None,
+              fmi: int = 2) -> Path:
+    """Build the FMU of a ``PhriSlave`` script (with the other slave scripts it imports) into ``out``: FMI 2.0, or
+    FMI 3.0 with ``fmi=3`` (the same slave and bridge; the model description of :mod:`fmus.description3` and the
+    FMI 3.0 loader).
 
     The archive is written to a temporary file and renamed into place, so a failed build never leaves a broken FMU.
     """
+    if fmi not in FMI_VERSIONS:
+        raise ValueError(f"FMI version {fmi!r}: choose from {', '.join(map(str, FMI_VERSIONS))}")
     script = Path(script)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    loader, bridge = binaries.native_binaries()
+    native = binaries.native_binaries()
+    platform, loader = (PLATFORM, native.loader) if fmi == 2 else (PLATFORM3, native.loader3)
     with tempfile.TemporaryDirectory(prefix="phri-build-", dir=out) as staging:
         resources = Path(staging) / "resources"
         package = _stage_package(script, list(imports), resources)
@@ -142,7 +156,11 @@ def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: di
         model_identifier = cls.__name__
         instance = cls(instance_name="build", resources=str(resources))
         instance.guid = uuid.uuid5(uuid.NAMESPACE_URL, f"phri-cosim:{package}")  # the same code, the same GUID
-        xml = instance.to_xml(options or {})
+        if fmi == 2:
+            xml = instance.to_xml(options or {})
+        else:
+            xml = description3.model_description(instance, model_identifier, str(instance.guid))
+            (resources / description3.MAP_FILE).write_text(description3.map_text(description3.variables3(instance)))
         _forget_package(package)
         config = {**binaries.recorded_python(), "package": package, "module": script.stem,
                   "class": model_identifier, "guid": str(instance.guid)}  # fmt: skip
@@ -156,8 +174,8 @@ def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: di
             with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
                 _write(archive, "modelDescription.xml", parseString(ElementTree.tostring(xml, "UTF-8")).toprettyxml(
                     encoding="UTF-8"))  # fmt: skip
-                _write(archive, f"binaries/{PLATFORM}/{model_identifier}.so", loader.read_bytes())
-                _write(archive, f"binaries/{PLATFORM}/{binaries.BRIDGE}", bridge.read_bytes())
+                _write(archive, f"binaries/{platform}/{model_identifier}.so", loader.read_bytes())
+                _write(archive, f"binaries/{platform}/{binaries.BRIDGE}", native.bridge.read_bytes())
                 for path in sorted(resources.rglob("*")):
                     if path.is_file():
                         _write(archive, f"resources/{path.relative_to(resources).as_posix()}", path.read_bytes())
@@ -251,11 +269,11 @@ def _forget_package(package: str) -> None:
         del sys.modules[name]
 
 
-def ensure_built(names: list[str] | None = None, out: Path | None = None) -> dict[str, Path]:
-    """Build the FMUs that are missing or out of date; return the path of each."""
+def ensure_built(names: list[str] | None = None, out: Path | None = None, fmi: int = 2) -> dict[str, Path]:
+    """Build the FMUs (FMI 2.0, or 3.0 with ``fmi=3``) that are missing or out of date; return the path of each."""
     paths = {}
     for name in names or list(FMU_SPECS):
-        paths[name] = build(name, out) if is_stale(name, out) else fmu_path(name, out)
+        paths[name] = build(name, out, fmi) if is_stale(name, out, fmi) else fmu_path(name, out, fmi)
     return paths
 
 
@@ -293,10 +311,15 @@ def bake_network(estimator_fmu: Path, network_file: Path, target: Path) -> Path:
 
 
 def _set_start(model_description: bytes, variable: str, value: str) -> bytes:
+    """The model description with the String parameter ``variable`` starting at ``value`` (FMI 2.0: a
+    ``ScalarVariable``'s ``<String start>``; FMI 3.0: a ``<String>``'s ``<Start value>``)."""
     root = ElementTree.fromstring(model_description)
     for element in root.find("ModelVariables"):
         if element.get("name") == variable:
-            element.find("String").set("start", value)
+            if element.tag == "String":
+                element.find("Start").set("value", value)
+            else:
+                element.find("String").set("start", value)
             break
     else:
         raise ValueError(f"the FMU has no variable {variable!r} to bake a network into")

@@ -1130,6 +1130,23 @@ static fmi2Status bridge_get_string_status(fmi2Component c, const fmi2StatusKind
     return no_status(inst, F_GetStringStatus, s == fmi2PendingStatus ? "fmi2PendingStatus" : "this status kind");
 }
 
+static int bridge_machine_of(fmi2Component c, unsigned *state, double *time, int *gave_up) {
+    Instance *inst = registered(c);
+    if (inst == NULL) return 0;
+    *state = inst->machine.state;
+    *time = inst->machine.time;
+    *gave_up = inst->machine.model_gave_up;
+    return 1;
+}
+
+static fmi2Status bridge_refuse_call(fmi2Component c, const char *message) {
+    Instance *inst = registered(c);
+    if (inst == NULL) return fmi2Error;
+    inst->machine.state = Error; /* before the line, as refuse() */
+    log_format(inst, fmi2Error, "logStatusError", "%s", message);
+    return fmi2Error;
+}
+
 static const PhriBridgeTable TABLE = {
     .version = PHRI_BRIDGE_VERSION,
     .setDebugLogging = bridge_set_debug_logging,
@@ -1165,6 +1182,8 @@ static const PhriBridgeTable TABLE = {
     .getBooleanStatus = bridge_get_boolean_status,
     .getStringStatus = bridge_get_string_status,
     .liveInstances = bridge_live_instances,
+    .machineOf = bridge_machine_of,
+    .refuseCall = bridge_refuse_call,
 };
 
 __attribute__((visibility("default"))) const PhriBridgeTable *phri_bridge_table(void) { return &TABLE; }

@@ -1,4 +1,5 @@
-/* What the FMU's loader (phri_fmu_loader.c, the FMU's binary) and its Python bridge (phri_fmu_bridge.c) share:
+/* What the FMU's loaders (phri_fmu_loader.c and phri_fmu_loader3.c, the FMU's binary) and its Python bridge
+ * (phri_fmu_bridge.c) share:
  * the table of FMI functions the bridge implements, and the reader of resources/phri_fmu.cfg.
  *
  * phri_fmu.cfg is written by fmus/build.py: one "key=value" per line, '#' starts a comment. Keys:
@@ -24,7 +25,7 @@
 /* The FMI 2.0 co-simulation functions, as the bridge implements them; the loader's exports forward to these (all
  * but fmi2GetTypesPlatform and fmi2GetVersion, which need no instance). The loader and the bridge of one FMU are
  * built together; `version` catches a bridge copied in from another build. */
-#define PHRI_BRIDGE_VERSION 2
+#define PHRI_BRIDGE_VERSION 3
 typedef struct {
     int version;
     fmi2SetDebugLoggingTYPE *setDebugLogging;
@@ -61,6 +62,11 @@ typedef struct {
     fmi2GetStringStatusTYPE *getStringStatus;
     /* how many instances are alive: the loader unloads the bridge only when none is */
     int (*liveInstances)(void);
+    /* for the FMI 3.0 loader (phri_fmu_loader3.c), which keeps no state machine of its own: the instance's state
+       (a bit of phri_fmu_contract.h), time and whether its model gave up a step; 0 when `c` is not an instance */
+    int (*machineOf)(fmi2Component c, unsigned *state, double *time, int *gaveUp);
+    /* refuse an FMI 3.0 call the 2.0 functions cannot say: `message` logged as an error, the instance in Error */
+    fmi2Status (*refuseCall)(fmi2Component c, const char *message);
 } PhriBridgeTable;
 
 /* Copy `text` into `out` (at most `size` bytes, NUL-terminated) as an FMI logger message: the logger takes a printf
