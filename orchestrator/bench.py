@@ -4,7 +4,8 @@ What it compares, on case 1's predicting system (``scenarios/case1_jacobi.yaml``
 libcosim and Ecos run), each contender with its setup (extraction, instantiation, initialisation) outside the timed
 loop, reading the same outputs and recording the same signals:
 
-- this master, Gauss-Seidel and Jacobi;
+- this master, Gauss-Seidel and Jacobi; and Gauss-Seidel on the same system with every component its FMI 3.0 FMU
+  (``python -m fmus build --fmi 3``; the estimator's network baked in the same way);
 - a bare loop on fmpy's ``FMU2Slave`` (its Python wrapper per FMI call), the same exchange and recording;
 - the same loop on the FMUs' own functions through ctypes (no wrapper): the floor for any master in Python;
 - libcosim and Ecos (Jacobi masters), pinned to one core, recording the same signals;
@@ -79,6 +80,32 @@ def _orchestrator(system) -> tuple[float, float]:
     if not result.complete:
         raise RuntimeError(f"the orchestrator's run failed: {result.fault}")
     return result.stepping_time / result.steps, result.stepping_cpu / result.steps
+
+
+def _as_fmi3(system, folder: Path):
+    """The same system with each of this project's FMUs replaced by its FMI 3.0 build: the same connections (an
+    array's elements by name), parameters and record; a baked network (the estimator's) baked into the 3.0 estimator
+    too."""
+    import dataclasses
+    import zipfile
+
+    from fmpy import read_model_description
+
+    from fmus import build as fmu_build
+
+    components = {spec.model_identifier: name for name, spec in fmu_build.FMU_SPECS.items()}
+    fmus = {}
+    for instance, path in system.fmus.items():
+        component = components[read_model_description(str(path)).coSimulation.modelIdentifier]
+        fmu3 = fmu_build.ensure_built([component], fmi=3)[component]
+        with zipfile.ZipFile(path) as archive:
+            baked = f"resources/{fmu_build.BAKED_NETWORK}" in archive.namelist()
+            if baked:
+                network = Path(folder) / f"{instance}-{fmu_build.BAKED_NETWORK}"
+                network.write_bytes(archive.read(f"resources/{fmu_build.BAKED_NETWORK}"))
+                fmu3 = fmu_build.bake_network(fmu3, network, Path(folder) / f"{instance}-fmi3.fmu")
+        fmus[instance] = fmu3
+    return dataclasses.replace(system, fmus=fmus)
 
 
 def _bare(system, raw: bool, per_fmu: dict[str, float] | None = None) -> tuple[float, float]:
@@ -296,7 +323,7 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
 
             raise InputError(f"{baseline}: --baseline must be a phri-cosim checkout with its own .venv "
                              "(git worktree add DIR COMMIT; cd DIR; python3 -m venv .venv; .venv/bin/pip install -e .)")
-    total = 1 + repeat * 10 + 1 + (2 * BASELINE_REPEAT + 1 if baseline else 0) + (2 * SWEEP_REPEAT if sweep else 0)
+    total = 1 + repeat * 11 + 1 + (2 * BASELINE_REPEAT + 1 if baseline else 0) + (2 * SWEEP_REPEAT if sweep else 0)
     progress = _StopBetweenMeasurements(Progress(total, "bench", quiet, unit="run"), should_stop)
     with OutputFolder(out, [scenario], about={"command": "bench"}) as folder:
         # the commands the bench runs in a process of their own write their results folders in a scratch folder
@@ -329,6 +356,8 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
         made.stop = made.start + steps * made.step
         return made
 
+    fmi3_system = _as_fmi3(system("gauss-seidel"), scratch)
+
     wall: dict[str, list[float]] = {}
     cpu: dict[str, list[float]] = {}
     per_fmu: list[dict[str, float]] = []
@@ -346,6 +375,7 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
                 keep(f"orchestrator_{tag}", _orchestrator(system(algorithm)))
                 keep(f"bare_fmpy_{tag}", _bare(system(algorithm), raw=False))
                 keep(f"raw_ctypes_{tag}", _bare(system(algorithm), raw=True))
+            keep("orchestrator_gs_fmi3", _orchestrator(fmi3_system))
             fmus: dict[str, float] = {}
             _bare(system("gauss-seidel"), raw=True, per_fmu=fmus)
             per_fmu.append(fmus)
@@ -377,6 +407,7 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
         }  # fmt: skip
         ratios = {
             "orchestrator_over_bare_fmpy_gs": best_wall["orchestrator_gs"] / best_wall["bare_fmpy_gs"],
+            "fmi3_over_fmi2_orchestrator_gs": best_cpu["orchestrator_gs_fmi3"] / best_cpu["orchestrator_gs"],
             "orchestrator_over_bare_fmpy_jacobi": best_wall["orchestrator_jacobi"] / best_wall["bare_fmpy_jacobi"],
             "orchestrator_over_raw_ctypes_gs": best_wall["orchestrator_gs"] / best_wall["raw_ctypes_gs"],
             "orchestrator_over_raw_ctypes_jacobi": best_wall["orchestrator_jacobi"] / best_wall["raw_ctypes_jacobi"],

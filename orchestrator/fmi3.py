@@ -125,10 +125,10 @@ class FmiThreeSlave(Slave):
     def _stepper(self) -> Callable[[Any, float, float, int], int]:
         raw = _raw_function(self.fmu, "fmi3DoStep")
         event, terminate, early, last = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double()
-        out = [ctypes.byref(x) for x in (event, terminate, early, last)]
+        event_out, terminate_out, early_out, last_out = (ctypes.byref(x) for x in (event, terminate, early, last))
 
         def do_step(instance: Any, t: float, h: float, no_set_prior: int) -> int:
-            status = raw(instance, t, h, bool(no_set_prior), *out)
+            status = raw(instance, t, h, no_set_prior, event_out, terminate_out, early_out, last_out)
             if terminate.value and status <= WARNING:
                 raise RunFault(self.name, t, f"fmi3DoStep asked to end the simulation at t = {last.value:.9g} s "
                                              f"(terminateSimulation): {self.last_message()}")  # fmt: skip
@@ -151,6 +151,8 @@ class FmiThreeSlave(Slave):
             pairs = [(position, offsets[port.vr] + port.element) for position, port in members]
             groups.append(self._group(fmi_type, direction, variables, total, pairs, values))
         function = f"fmi3{direction}{'/'.join(dict.fromkeys(self.ports[n].fmi_type for n in names))}"
+        if len(groups) == 1:  # one FMI call per step, no loop around it
+            return Channel(kind, names, values, groups[0], function)
 
         def call() -> int:
             worst = 0
@@ -169,8 +171,13 @@ class FmiThreeSlave(Slave):
         references = (fmi3ValueReference * len(variables))(*variables)
         function = _raw_function(self.fmu, name)
         component = ctypes.c_void_p(self.fmu.component)
+        # whole Float64 variables in the channel's own order (an FMU's arrays, all connected): the call reads and
+        # writes the channel's values in place, with no copy
+        in_place = fmi_type == "Float64" and len(values) == total and all(p == j for p, j in pairs)
         if fmi_type == "String":
             buffer: Any = (ctypes.c_char_p * total)()
+        elif in_place:
+            buffer = (ctypes.c_double * total).from_buffer(values)
         else:
             buffer = (C_TYPE[fmi_type] * total)()
         # an input variable's elements the system does not set keep the values the master knows of it
@@ -183,6 +190,8 @@ class FmiThreeSlave(Slave):
                 offset += self.sizes[vr]
         bound = functools.partial(function, component, references, ctypes.c_size_t(len(variables)), buffer,
                                   ctypes.c_size_t(total))  # fmt: skip
+        if in_place:
+            return bound
         if direction == "Get":
             if fmi_type == "String":
                 def get() -> int:

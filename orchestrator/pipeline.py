@@ -50,21 +50,22 @@ class Outcome:
 
 
 def fmu_files(scenario: Scenario, build: bool = True) -> dict[str, Path]:
-    """The FMU file of each instance; this project's components are built when missing or out of date."""
+    """The FMU file of each instance; this project's components are built (for the FMI version each names) when
+    missing or out of date."""
     from fmus import build as fmu_build
     from fmus.binaries import BuildError
 
-    files = {}
-    components = sorted({ref.component for ref in scenario.fmus.values() if ref.component} |
-                        {ref.interface for ref in scenario.fmus.values() if isinstance(ref.interface, str)})
+    wanted = sorted({(ref.component, ref.fmi) for ref in scenario.fmus.values() if ref.component} |
+                    {(ref.interface, 2) for ref in scenario.fmus.values() if isinstance(ref.interface, str)})  # fmt: skip
+    built = {}
     try:
-        built = fmu_build.ensure_built(components) if (components and build) else {
-            c: fmu_build.fmu_path(c) for c in components}  # fmt: skip
+        for component, fmi in wanted:
+            built[component, fmi] = (fmu_build.ensure_built([component], fmi=fmi)[component] if build else
+                                     fmu_build.fmu_path(component, fmi=fmi))  # fmt: skip
     except BuildError as error:
         raise InputError(f"{scenario.path}: fmus: this machine cannot build the FMUs: {error}") from None
-    for instance, ref in scenario.fmus.items():
-        files[instance] = built[ref.component] if ref.component else ref.path
-    return files
+    return {instance: built[ref.component, ref.fmi] if ref.component else ref.path
+            for instance, ref in scenario.fmus.items()}  # fmt: skip
 
 
 def interface_files(scenario: Scenario) -> dict[str, Path]:

@@ -23,6 +23,8 @@ from .names import RULE as _NAME_RULE, name_problem, resolved
 ALGORITHMS = ("gauss-seidel", "jacobi")
 PHASE_KINDS = ("simulate", "fit")
 COMPONENTS = ("arm", "human", "estimator", "controller", "human_full")
+#: the FMI versions a component is built for (``fmi``): 2.0, the default, and 3.0
+FMI_VERSIONS = (2, 3)
 _CONNECTION = re.compile(r"^\s*(?P<src>[A-Za-z_][\w]*)\.(?P<out>\S+)\s*->\s*(?P<dst>[A-Za-z_][\w]*)\.(?P<inp>\S+)\s*$")
 _SIGNAL = re.compile(r"^(?P<instance>[A-Za-z_]\w*)\.(?P<variable>\S+)$")
 
@@ -108,6 +110,7 @@ class FmuRef:
     interface: str | Path | None = None  # a component or FMU file whose inputs and outputs this FMU must offer
     run_as: str | None = None  # the FMI interface: co-simulation, model-exchange; None: co-simulation if it has one
     integration: Integration | None = None  # a Model Exchange FMU's integrator (None: the defaults)
+    fmi: int = 2  # a component's FMI version, as it is built (python -m fmus build --fmi 3); a file says its own
 
 
 @dataclass(frozen=True)
@@ -687,7 +690,7 @@ class _Validator:
             where = f"fmus.{instance}"
             if not isinstance(instance, str) or not re.fullmatch(r"[A-Za-z_]\w*", instance):
                 raise self.fail(where, "an instance name must be an identifier (letters, digits, '_')")
-            self.keys(spec, ("component", "path", "parameters", "interface", "run_as", "solver"), where)
+            self.keys(spec, ("component", "path", "parameters", "interface", "run_as", "solver", "fmi"), where)
             if ("component" in spec) == ("path" in spec):
                 raise self.fail(where, "give exactly one of 'component' (one of this project's FMUs) or 'path'")
             component = path = None
@@ -703,13 +706,19 @@ class _Validator:
                         raise self.fail(f"{where}.interface", f"must be one of {', '.join(COMPONENTS)} or an FMU path, "
                                                               f"not {quote(interface)}{suggest(interface, COMPONENTS)}")  # fmt: skip
                     interface = resolved(self.path.parent / interface)
+            fmi = 2
+            if spec.get("fmi") is not None:
+                if component is None:
+                    raise self.fail(f"{where}.fmi", "names the FMI version a component is built for; an FMU file "
+                                                    "says its own (its model description's fmiVersion)")  # fmt: skip
+                fmi = self.integer(spec["fmi"], f"{where}.fmi", minimum=min(FMI_VERSIONS), maximum=max(FMI_VERSIONS))
             run_as = None if spec.get("run_as") is None else self.text(spec["run_as"], f"{where}.run_as", RUN_AS)
             integration = None if spec.get("solver") is None else self.integration(spec["solver"], f"{where}.solver")
             if integration is not None and run_as == "co-simulation":
                 raise self.fail(f"{where}.solver", "integrates a Model Exchange FMU; this one runs as co-simulation")
             result[instance] = FmuRef(component, path, self.instance_parameters(spec.get("parameters"),
                                                                                 f"{where}.parameters"), interface,
-                                      run_as, integration)  # fmt: skip
+                                      run_as, integration, fmi)  # fmt: skip
         return result
 
     def integration(self, raw: Any, where: str) -> Integration:

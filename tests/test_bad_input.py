@@ -56,6 +56,8 @@ CASES = {
     # FMI 3.0 FMUs of a user's own: what the master does not run, and a description that would exhaust memory
     "fmu_model_exchange_only3.yaml": "fmus.a: model_exchange_only3.fmu is FMI 3.0; this master runs FMI 3.0 FMUs as "
                                      "co-simulation only (it has no co-simulation interface)",
+    "fmi_version_unknown.yaml": "fmus.arm.fmi: must be at most 3, not 4",
+    "fmi_version_of_a_file.yaml": "fmus.arm.fmi: names the FMI version a component is built for; an FMU file says its own",
     "fmu_array_huge3.yaml": "fmus.a: array u has 100000000 elements; this master takes arrays of 1 to 100,000",
     "fmu_model_exchange_only.yaml": "fmus.arm.run_as: model_exchange_only.fmu has no co-simulation interface (Model "
                                     "Exchange only); give run_as: model-exchange",

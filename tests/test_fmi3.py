@@ -112,6 +112,7 @@ def test_a_scenario_runs_an_fmi3_fmu_from_the_command_line_and_the_export_refuse
                               capture_output=True, text=True)  # fmt: skip
     assert exported.returncode == 2 and exported.stderr.count("\n") == 1
     assert "fmus.a: an FMI 3.0 FMU; the export writes packages of FMI 2.0 FMUs" in exported.stderr
+    assert "libcosim cannot load an FMI 3.0 FMU; Ecos reads an array as one value" in exported.stderr
 
 
 def test_a_whole_fmi2_vector_connects_and_records_as_its_elements(fmu_paths):

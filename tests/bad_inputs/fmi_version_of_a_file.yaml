@@ -1,0 +1,4 @@
+extends: ../scenarios/small.yaml
+name: x
+fmus:
+  arm: {path: ../../scenarios/missing.fmu, fmi: 3}

@@ -1,0 +1,4 @@
+extends: ../scenarios/small.yaml
+name: x
+fmus:
+  arm: {fmi: 4}
