@@ -5,10 +5,12 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from components import human, rbf_training
 from fmus import build
 
 
@@ -16,6 +18,25 @@ from fmus import build
 def fmu_paths(tmp_path_factory) -> dict[str, Path]:
     out = tmp_path_factory.mktemp("fmus")
     return {name: build.build(name, out) for name in build.FMU_SPECS}
+
+
+@pytest.fixture(scope="session")
+def fmu3_paths(tmp_path_factory) -> dict[str, Path]:
+    """The product's components as FMI 3.0 FMUs (python -m fmus build --fmi 3)."""
+    out = tmp_path_factory.mktemp("fmus3")
+    return {name: build.build(name, out, fmi=3) for name in build.FMU_SPECS}
+
+
+@pytest.fixture(scope="session")
+def network_file(tmp_path_factory) -> Path:
+    """A network trained on the paper's human: x_Hd = x − f/K_H(x), inputs (f, x)."""
+    rng = np.random.default_rng(1)
+    K = human.PaperSineStiffness()
+    f, x = rng.uniform(-0.6, 0.6, 3000), rng.uniform(-0.07, 0.07, 3000)
+    y = np.array([human.static_intention(fi, xi, K) for fi, xi in zip(f, x)])
+    Z = np.column_stack([f, x])
+    net = rbf_training.fit_least_squares(rbf_training.grid_for_data(("f", "x"), Z, 9, width_scale=0.8), Z, y)
+    return net.save(tmp_path_factory.mktemp("network") / "network.npz")
 
 
 TEST_FMUS = Path(__file__).parent / "fmus"

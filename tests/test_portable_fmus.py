@@ -17,7 +17,7 @@ import pytest
 from fmpy.fmi2 import FMU2Slave
 
 from c_hosts import CLEAN_ENV, Fmu, compile_host, unpack
-from components import arm, human, rbf_training
+from components import arm
 from components.axis import InteractionAxis
 from fmus import binaries
 
@@ -46,18 +46,6 @@ def c_host(tmp_path_factory) -> Path:
 def unpacked(fmu_paths, tmp_path_factory) -> dict[str, Path]:
     """Each FMU extracted into a folder of its own, as a host does."""
     return unpack(fmu_paths, tmp_path_factory.mktemp("unpacked"))
-
-
-@pytest.fixture(scope="session")
-def network_file(tmp_path_factory) -> Path:
-    """A network trained on the paper's human: x_Hd = x − f/K_H(x), inputs (f, x)."""
-    rng = np.random.default_rng(1)
-    K = human.PaperSineStiffness()
-    f, x = rng.uniform(-0.6, 0.6, 3000), rng.uniform(-0.07, 0.07, 3000)
-    y = np.array([human.static_intention(fi, xi, K) for fi, xi in zip(f, x)])
-    Z = np.column_stack([f, x])
-    net = rbf_training.fit_least_squares(rbf_training.grid_for_data(("f", "x"), Z, 9, width_scale=0.8), Z, y)
-    return net.save(tmp_path_factory.mktemp("network") / "network.npz")
 
 
 def _set_lines(instance: str, fmu: Fmu, parameters: dict) -> list[str]:
