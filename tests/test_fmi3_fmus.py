@@ -593,3 +593,44 @@ slave = CosimLocalSlave(fmu_path={str(fmu3_paths['arm'])!r}, instance_name="arm"
 print("added", execution.add_local_slave(local_slave=slave))
 """, tmp_path)
     assert done.returncode != 0 and "added" not in done.stdout, (done.returncode, done.stdout[-2000:])
+
+
+def test_a_seeded_random_sequence_of_fmi3_calls_answers_as_a_model_of_the_standard(raw_arm):
+    """Random calls, valid or not, on one instance at a time, each checked against a small model of the FMI 3.0
+    state machine written here; an error leaves the model in 'error', from which reset (or free) leads on."""
+    import random
+
+    raw = raw_arm
+    rng = random.Random(23)
+    transitions = {"fmi3EnterInitializationMode": "initializationMode", "fmi3ExitInitializationMode": "stepMode",
+                   "fmi3Terminate": "terminated", "fmi3Reset": "instantiated"}  # fmt: skip
+    bad = {
+        "fmi3GetFloat64": lambda i: raw.fmi3GetFloat64(i, raw.vrs("x"), 1, raw.floats([0.0] * 3), 3),
+        "fmi3SetFloat64": lambda i: raw.fmi3SetFloat64(i, raw.vrs("tau"), 1, raw.floats([float("inf"), 0.0]), 2),
+        "fmi3DoStep": lambda i: raw.step(i, 123.0)[0],
+        "fmi3GetInt32": lambda i: raw.fmi3GetInt32(i, raw.vrs(12345), 1, (ctypes.c_int32 * 1)(), 1),
+    }  # fmt: skip
+    functions = list(STANDARD3)
+    calls = disagreements = 0
+    for _ in range(40):
+        instance, state, time = raw.instantiate(), "instantiated", 0.0
+        for _ in range(rng.randint(5, 40)):
+            function = rng.choice(functions)
+            invalid = function in bad and rng.random() < 0.3
+            if function == "fmi3DoStep" and not invalid:
+                status = raw.step(instance, time)[0]
+            else:
+                status = bad[function](instance) if invalid else _call(raw, instance, function)
+            allowed = state in STANDARD3[function] and not invalid
+            expected = OK if allowed else ERROR
+            calls += 1
+            if status != expected:
+                disagreements += 1
+            if not allowed:
+                state = "error"
+            elif function in transitions:
+                state, time = transitions[function], 0.0 if function == "fmi3Reset" else time
+            elif function == "fmi3DoStep":
+                time += 1e-3
+        raw.fmi3FreeInstance(instance)
+    assert calls > 500 and disagreements == 0
