@@ -464,6 +464,8 @@ def _merge(base: dict, override: dict, where: tuple[str, ...] = ()) -> dict:
         for chosen, other in (("path", "component"), ("component", "path")):
             if chosen in override and other not in override:
                 merged.pop(other, None)
+        if "path" in override and "fmi" not in override:  # the version a component is built for goes with it
+            merged.pop("fmi", None)
     return merged
 
 

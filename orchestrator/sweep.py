@@ -368,13 +368,18 @@ def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | No
     if scheduler is not None:
         _check_scheduler(scheduler)
     scenarios = check(sweep)
-    # built once, here, before any worker needs them: every FMU a variant runs (one may swap a component)
-    distinct = {repr(sorted((i, r.component, str(r.path)) for i, r in s.fmus.items())): s for s in scenarios}
-    fmus = sorted({str(p) for scenario in distinct.values() for p in pipeline.fmu_files(scenario).values()})
+    # built once, here, before any worker needs them: every FMU a variant runs
+    fmus = sorted({str(p) for scenario in distinct_fmus(scenarios) for p in pipeline.fmu_files(scenario).values()})
     keys = row_keys(sweep, scenarios, fmus)
     inputs = sorted({sweep.path, *(f for scenario in scenarios for f in pipeline.inputs(scenario))})
     with SweepFolder(out, inputs):  # the sweep writes in place (it resumes), each variant through its own staging folder
         return _run(sweep, resolved(out), scheduler, workers, progress, verbose, fmus, keys, should_stop)
+
+
+def distinct_fmus(scenarios: list) -> list:
+    """One variant per distinct choice of FMUs (a variant may swap a component, or its FMI version)."""
+    distinct = {repr(sorted((i, r.component, r.fmi, str(r.path)) for i, r in s.fmus.items())): s for s in scenarios}
+    return list(distinct.values())
 
 
 def _check_scheduler(address: str) -> None:

@@ -411,7 +411,7 @@ def test_fmi3_bad_arguments_are_one_line_each_and_fmi3error(raw_arm):
             i, raw.vrs(999), 1, raw.floats([0.0]), 1),
         "(x) is of type Float64, not Float32": lambda i: raw.fmi3GetFloat32(
             i, raw.vrs("x"), 1, (ctypes.c_float * 2)(), 2),
-        "tau[1] is nan: a Real must be finite": lambda i: raw.fmi3SetFloat64(
+        "tau[1] is nan: a Float64 must be finite": lambda i: raw.fmi3SetFloat64(
             i, raw.vrs("tau"), 1, raw.floats([float("nan"), 0.0]), 2),
         "time is the independent variable": lambda i: raw.fmi3SetFloat64(i, raw.vrs("time"), 1, raw.floats([1.0]), 1),
         "parameter m1 cannot be set in state 'Step Mode': it is a fixed parameter: set it before "
@@ -445,6 +445,16 @@ def test_fmi3_time_and_whole_arrays_read_in_one_call(raw_arm):
     q = raw.floats([0.0, 0.0])
     assert raw.fmi3GetFloat64(instance, raw.vrs("q"), 1, q, 2) == OK
     assert values[0] == 3e-3 and list(values[1:3]) == list(q)
+    # time twice: four values, the same list again too (its plan kept), and three refused without a write past them
+    twice = raw.vrs("time", "q", "time")
+    for _ in range(2):
+        values = raw.floats([-1.0] * 5)
+        assert raw.fmi3GetFloat64(instance, twice, 3, values, 4) == OK
+        assert list(values) == [3e-3, *q, 3e-3, -1.0]
+    raw.lines.clear()
+    values = raw.floats([-1.0] * 4)
+    assert raw.fmi3GetFloat64(instance, twice, 3, values, 3) == ERROR and list(values) == [-1.0] * 4
+    assert "nValues is 3, but the 3 variables have 4 values" in raw.errors()[0]
     raw.fmi3FreeInstance(instance)
 
 
@@ -455,7 +465,8 @@ def test_a_discarded_fmi3_step_says_terminate_and_refuses_the_next(raw_arm):
     assert raw.fmi3SetFloat64(instance, raw.vrs("tau"), 1, raw.floats([1e308, 0.0]), 2) == OK
     raw.lines.clear()
     assert raw.step(instance, 1e-3) == (DISCARD, True, 1e-3)  # the last successful time: the step's start
-    assert any("error in the step from t = 0.001 s" in m for _, m in raw.lines)
+    # why, said with the status returned (FMI 3.0, 2.3.1)
+    assert [status for status, m in raw.lines if "error in the step from t = 0.001 s" in m] == [DISCARD]
     raw.lines.clear()
     assert raw.step(instance, 1e-3)[0] == ERROR and "cannot go on" in raw.errors()[0]
     assert raw.fmi3Reset(instance) == OK  # and a reset instance starts again
@@ -634,3 +645,54 @@ def test_a_seeded_random_sequence_of_fmi3_calls_answers_as_a_model_of_the_standa
                 time += 1e-3
         raw.fmi3FreeInstance(instance)
     assert calls > 500 and disagreements == 0
+
+
+def test_fmi3_lines_keep_the_hosts_text_and_escape_hash_as_fmi3_says(unpacked3):
+    """A file name in a line is said as it is ('%' single, no word of it rewritten), with '#' doubled: FMI 3.0
+    (2.3.1) reserves '#' for value references, '##' being a '#'."""
+    raw = Raw3(unpacked3["estimator"])
+    instance = raw.instantiate()
+    name = "/nowhere/a#b%d fmi2SetupExperiment.npz"
+    assert raw.fmi3EnterInitializationMode(instance, False, 0.0, 0.0, False, 0.0) == OK
+    assert raw.fmi3SetString(instance, raw.vrs("network_file"), 1, (ctypes.c_char_p * 1)(name.encode()), 1) == OK
+    raw.lines.clear()
+    assert raw.fmi3ExitInitializationMode(instance) == ERROR
+    assert any("/nowhere/a##b%d fmi2SetupExperiment.npz" in line for line in raw.errors()), raw.lines
+    raw.fmi3FreeInstance(instance)
+
+
+@pytest.mark.parametrize("line", ["18 r 3 25 26 x_ddot", "18 r 2 25 -26 x_ddot", "18 r 2 25 26", "18 q 2 25 26 x_ddot",
+                                  "18 r 0 x_ddot", "9"])  # fmt: skip
+def test_a_malformed_variable_map_is_one_line_and_no_instance(unpacked3, tmp_path, line):
+    import shutil as files
+
+    folder = tmp_path / "arm"
+    files.copytree(unpacked3["arm"], folder)
+    map_file = folder / "resources" / "phri_fmu3.map"
+    lines = [x for x in map_file.read_text().splitlines() if not x.startswith("18 ")]
+    map_file.write_text("\n".join([*lines, line]))  # the last line without its newline, as a hand edit leaves it
+    raw = Raw3(folder)
+    assert not raw.instantiate()
+    assert len(raw.errors()) == 1 and "phri_fmu3.map: line" in raw.errors()[0], raw.lines
+
+
+def test_a_path_over_an_inherited_fmi3_component_drops_its_version(fmu3_paths, tmp_path):
+    from orchestrator.scenario import load
+
+    swap = tmp_path / "swap.yaml"
+    swap.write_text(f"extends: {REPO / 'scenarios' / 'case1_fmi3.yaml'}\nname: swap\n"
+                    f"fmus:\n  arm: {{path: {fmu3_paths['arm']}}}\n")  # fmt: skip
+    loaded = load(swap)
+    assert loaded.fmus["arm"].component is None and loaded.fmus["arm"].path == fmu3_paths["arm"].resolve()
+    assert loaded.fmus["human"].fmi == 3
+
+
+def test_a_sweep_over_the_fmi_version_builds_both_before_its_variants_run(tmp_path):
+    from orchestrator.sweep import check, distinct_fmus, load_sweep
+
+    sweep_file = tmp_path / "sweep.yaml"
+    sweep_file.write_text(f"name: versions\nbase: {REPO / 'tests' / 'scenarios' / 'small.yaml'}\n"
+                          "metric: force_reduction\ngrid:\n  fmi:\n    targets: [fmus.arm.fmi, fmus.human.fmi]\n"
+                          "    values: [2, 3]\n")  # fmt: skip
+    variants = distinct_fmus(check(load_sweep(sweep_file, tmp_path / "results")))
+    assert sorted(v.fmus["arm"].fmi for v in variants) == [2, 3]

@@ -38,6 +38,11 @@
 #include <string.h>
 #include <strings.h>
 
+const Words WORDS2 = {"fmi2Set", "fmi2ExitInitializationMode", "fmi2SetupExperiment", "fmi2SerializedFMUstateSize",
+                      "Real", "GUID", state_name};
+const Words WORDS3 = {"fmi3Set", "fmi3ExitInitializationMode", "fmi3EnterInitializationMode",
+                      "fmi3SerializedFMUStateSize", "Float64", "instantiation token", state_name3};
+
 /* -- the instances made here: a pointer a host passes is used only if it is in this list ---------------------- */
 
 static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
@@ -144,9 +149,10 @@ fmi2Status refuse_state(Instance *inst, Function f) {
     for (unsigned bit = Instantiated; bit <= Error; bit <<= 1) {
         if (!(CALLS[f].allowed & bit)) continue;
         if (allowed[0]) strncat(allowed, ", ", sizeof allowed - strlen(allowed) - 1);
-        strncat(allowed, state_name(bit), sizeof allowed - strlen(allowed) - 1);
+        strncat(allowed, inst->words->state_name(bit), sizeof allowed - strlen(allowed) - 1);
     }
-    return refuse(inst, f, "not allowed in state '%s' (allowed in: %s)", state_name(inst->machine.state), allowed);
+    return refuse(inst, f, "not allowed in state '%s' (allowed in: %s)", inst->words->state_name(inst->machine.state),
+                  allowed);
 }
 
 /* str(object) as UTF-8 into a fresh malloc'd buffer (what cannot be encoded is backslash-escaped), or NULL */
@@ -511,9 +517,10 @@ static fmi2Component no_instance(Instance *inst, const char *format, ...) {
     return NULL;
 }
 
-static fmi2Component bridge_instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
-                                        fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
-                                        fmi2Boolean visible, fmi2Boolean loggingOn) {
+/* fmi2Instantiate, for an instance whose lines are in `words` (WORDS3: the FMI 3.0 loader's). */
+static fmi2Component instantiate_in(const Words *words, fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                                    fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                                    fmi2Boolean visible, fmi2Boolean loggingOn) {
     char config[PATH_MAX + 32], package[PHRI_CONFIG_VALUE], module[PHRI_CONFIG_VALUE], cls[PHRI_CONFIG_VALUE];
     char guid[PHRI_CONFIG_VALUE], why[1024];
     Instance *inst;
@@ -524,6 +531,7 @@ static fmi2Component bridge_instantiate(fmi2String instanceName, fmi2Type fmuTyp
     inst = calloc(1, sizeof *inst);
     if (inst == NULL) return NULL;
     inst->name = strdup(blank(instanceName) ? "?" : instanceName);
+    inst->words = words;
     inst->callbacks = *functions;
     inst->machine.state = Instantiated;
     if (inst->name == NULL) goto done;
@@ -553,8 +561,8 @@ static fmi2Component bridge_instantiate(fmi2String instanceName, fmi2Type fmuTyp
         goto done;
     }
     if (phri_config_value(config, "guid", guid, sizeof guid) && strcmp(guid, fmuGUID) != 0) {
-        no_instance(inst, "the host's GUID %s is not this FMU's %s: its model description belongs to another FMU",
-                    fmuGUID, guid);
+        no_instance(inst, "the host's %s %s is not this FMU's %s: its model description belongs to another FMU",
+                    inst->words->token, fmuGUID, guid);
         goto done;
     }
     if ((inst->guid = strdup(fmuGUID)) == NULL) {
@@ -600,6 +608,18 @@ static fmi2Component bridge_instantiate(fmi2String instanceName, fmi2Type fmuTyp
 done:
     free_instance(inst, 0);
     return NULL;
+}
+
+static fmi2Component bridge_instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                                        fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                                        fmi2Boolean visible, fmi2Boolean loggingOn) {
+    return instantiate_in(&WORDS2, instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+}
+
+static fmi2Component bridge_instantiate3(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                                         fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                                         fmi2Boolean visible, fmi2Boolean loggingOn) {
+    return instantiate_in(&WORDS3, instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
 }
 
 static void bridge_free_instance(fmi2Component c) {
@@ -927,7 +947,8 @@ static int value_ok(Instance *inst, Function f, const Variable *v, int type, con
     if (type == T_BOOLEAN) return 1; /* any nonzero fmi2Boolean is fmi2True */
     number = type == T_REAL ? ((const fmi2Real *)values)[i] : (double)((const fmi2Integer *)values)[i];
     if (!isfinite(number)) {
-        refuse(inst, f, "%s %s is %g: a Real must be finite", causality_name(v->causality), v->name, number);
+        refuse(inst, f, "%s %s is %g: a %s must be finite", causality_name(v->causality), v->name, number,
+               inst->words->real);
         return 0;
     }
     if (number < v->min || number > v->max) {
@@ -965,13 +986,14 @@ static fmi2Status set_values(fmi2Component c, Function f, int type, const char *
     owned = variables != inst->set_vr.variables; /* now: a refusal's line may reach a logger that calls back */
     for (size_t i = 0; i < n; i++) {
         const Variable *v = variables[i]; /* in the instance's table: outlives the list */
-        const char *why = settable(v, inst->machine.state);
-        if (why != NULL || !value_ok(inst, f, v, type, values, i)) {
+        char why[256];
+        int can = settable(v, inst->machine.state, inst->words, why, sizeof why);
+        if (!can || !value_ok(inst, f, v, type, values, i)) {
             if (owned) free(variables);
-            if (why == NULL) return fmi2Error; /* value_ok said why */
+            if (can) return fmi2Error; /* value_ok said why */
             if (v->causality == 'p' && v->variability == 'f')
                 return refuse(inst, f, "%s %s cannot be set in state '%s': %s", causality_name(v->causality), v->name,
-                              state_name(inst->machine.state), why);
+                              inst->words->state_name(inst->machine.state), why);
             return refuse(inst, f, "%s %s cannot be set: %s", causality_name(v->causality), v->name, why);
         }
     }
@@ -1027,8 +1049,8 @@ static fmi2Status bridge_do_step(fmi2Component c, fmi2Real currentTime, fmi2Real
                       "last step, or the start time)", currentTime, time);
     if (inst->machine.stop_defined &&
         currentTime + stepSize > inst->machine.stop_time + time_tolerance(inst->machine.stop_time, stepSize))
-        return refuse(inst, F_DoStep, "the step from %.17g by %.17g goes past the stop time %.17g given to "
-                      "fmi2SetupExperiment", currentTime, stepSize, inst->machine.stop_time);
+        return refuse(inst, F_DoStep, "the step from %.17g by %.17g goes past the stop time %.17g given to %s",
+                      currentTime, stepSize, inst->machine.stop_time, inst->words->setup);
     gil = PyGILState_Ensure();
     t = PyFloat_FromDouble(currentTime);
     h = PyFloat_FromDouble(stepSize);
@@ -1182,6 +1204,7 @@ static const PhriBridgeTable TABLE = {
     .getBooleanStatus = bridge_get_boolean_status,
     .getStringStatus = bridge_get_string_status,
     .liveInstances = bridge_live_instances,
+    .instantiate3 = bridge_instantiate3,
     .machineOf = bridge_machine_of,
     .refuseCall = bridge_refuse_call,
 };

@@ -35,8 +35,12 @@ typedef struct {
     int model_gave_up; /* the last fmi2DoStep failed for good: fmi2GetBooleanStatus(fmi2Terminated) is fmi2True */
 } Machine;
 
+/* the words of FMI 2.0 and of FMI 3.0 (phri_fmu_bridge.c) */
+extern const Words WORDS2, WORDS3;
+
 typedef struct {
     char *name;
+    const Words *words; /* the FMI version the instance was made for: its lines are in its words */
     fmi2CallbackFunctions callbacks;
     Machine machine;
     unsigned long logging; /* one bit per log category, in the order of categories */

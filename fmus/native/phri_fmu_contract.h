@@ -12,6 +12,7 @@
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 
 #include "fmi2Functions.h"
@@ -46,6 +47,31 @@ static inline const char *state_name(unsigned state) {
     default: return "unknown";
     }
 }
+
+/* The same states by FMI 3.0's names, for the instances of the FMI 3.0 loader (phri_fmu_loader3.c): StepComplete is
+ * its Step Mode, StepFailed Step Mode after a discarded step whose model cannot go on (terminateSimulation true). */
+static inline const char *state_name3(unsigned state) {
+    switch (state) {
+    case Instantiated: return "Instantiated";
+    case InitializationMode: return "Initialization Mode";
+    case StepComplete: return "Step Mode";
+    case StepFailed: return "Step Mode after a discarded step (terminateSimulation was true)";
+    case Terminated: return "Terminated";
+    case Error: return "error";
+    default: return "unknown";
+    }
+}
+
+/* What the contract's lines name, in the words of the FMI version an instance was made for. */
+typedef struct {
+    const char *set;                 /* the setters' prefix */
+    const char *exit_initialization; /* the function after which a fixed parameter is set */
+    const char *setup;               /* the function that gives the stop time */
+    const char *serialized_size;     /* the function that tells a serialized state's size */
+    const char *real;                /* the floating-point type */
+    const char *token;               /* what the model description's identity is called */
+    const char *(*state_name)(unsigned state);
+} Words;
 
 typedef enum {
     F_SetDebugLogging, F_FreeInstance, F_SetupExperiment, F_EnterInitializationMode, F_ExitInitializationMode,
@@ -153,16 +179,18 @@ static inline const char *causality_name(char causality) {
     }
 }
 
-/* Why the variable cannot be set in `state` (FMI 2.0.x, the footnotes of the table in 4.2.4 and section 2.2.7), or
- * NULL when it can. Inputs may also be set in Instantiated, as Reference-FMUs and fmpy's simulate_fmu do (the table
- * lists only variables with initial exact or approx there; an input's start value is its value until set). */
-static inline const char *settable(const Variable *v, unsigned state) {
+/* Whether the variable can be set in `state` (FMI 2.0.x, the footnotes of the table in 4.2.4 and section 2.2.7): 1, or
+ * 0 with why in `why`, in `words`. Inputs may also be set in Instantiated, as Reference-FMUs and fmpy's simulate_fmu
+ * do (the table lists only variables with initial exact or approx there; an input's start value is its value until
+ * set). */
+static inline int settable(const Variable *v, unsigned state, const Words *words, char *why, size_t size) {
     if (v->causality == 'o' || v->causality == 'l' || v->causality == 'c' || v->causality == 't')
-        return "its causality does not allow fmi2Set (only parameters and inputs are set)";
-    if (v->variability == 'k') return "it is a constant";
-    if (v->causality == 'p' && v->variability == 'f' && state == StepComplete)
-        return "it is a fixed parameter: set it before fmi2ExitInitializationMode";
-    return NULL;
+        snprintf(why, size, "its causality does not allow %s (only parameters and inputs are set)", words->set);
+    else if (v->variability == 'k') snprintf(why, size, "it is a constant");
+    else if (v->causality == 'p' && v->variability == 'f' && state == StepComplete)
+        snprintf(why, size, "it is a fixed parameter: set it before %s", words->exit_initialization);
+    else return 1;
+    return 0;
 }
 
 #endif

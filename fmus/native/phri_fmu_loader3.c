@@ -15,10 +15,13 @@
  *   - the functions of what the FMU does not have (Model Exchange, Scheduled Execution, clocks, Event Mode,
  *     derivatives, Float32 and other integer types): fmi3Error after a line that names what the model description
  *     says, never a crash;
- *   - the log: the bridge logs through an FMI 2.0 logger; this file passes its lines on to fmi3LogMessageCallback,
- *     unescaped ('%%' and '##' are 2.0's), with the name of the FMI 3.0 function in place of the 2.0 one.
+ *   - the log: the bridge logs through an FMI 2.0 logger, in FMI 3.0's words for this loader's instances (WORDS3);
+ *     this file passes its lines on to fmi3LogMessageCallback with the name of the FMI 3.0 function in place of the
+ *     2.0 one and '%%' made '%' ('##' stays: FMI 3.0's escape of '#'), and says the lines of a discarded step with
+ *     the step's status, fmi3Discard.
  * Everything else (values: NaN, min and max, causality and variability; the step's arguments; FMU states) is checked
- * by the bridge, as for a 2.0 FMU.
+ * by the bridge, as for a 2.0 FMU. resources/phri_fmu3.map is read strictly: a line that is not what the build
+ * writes refuses the instance in one line.
  */
 #include <ctype.h>
 #include <limits.h>
@@ -45,18 +48,6 @@
 #define WRITABLE3 (Instantiated | InitializationMode | StepComplete)
 #define ANY3 (Instantiated | InitializationMode | StepComplete | StepFailed | Terminated | Error)
 
-static const char *state_name3(unsigned state) {
-    switch (state) {
-    case Instantiated: return "Instantiated";
-    case InitializationMode: return "Initialization Mode";
-    case StepComplete: return "Step Mode";
-    case StepFailed: return "Step Mode after a discarded step (terminateSimulation was true)";
-    case Terminated: return "Terminated";
-    case Error: return "error";
-    default: return "unknown";
-    }
-}
-
 /* -- instances ------------------------------------------------------------------------------------------------- */
 
 typedef struct {
@@ -72,8 +63,14 @@ typedef struct {
     size_t n3, n2;
     fmi3ValueReference *vr3;
     fmi2ValueReference *vr2;
-    int has_time;
+    size_t n_time; /* how often the list names the independent variable */
 } Plan;
+
+/* A line the bridge logged during fmi3DoStep, held until the step's status is known. */
+typedef struct {
+    fmi3Status status;
+    char *category, *text;
+} Held;
 
 typedef struct {
     fmi2Component inner; /* the bridge's instance */
@@ -81,6 +78,9 @@ typedef struct {
     fmi3InstanceEnvironment environment;
     fmi3LogMessageCallback log_message;
     const char *calling; /* the FMI 3.0 function the bridge is running: its lines are renamed to it */
+    int holding;         /* fmi3DoStep runs: the bridge's lines wait for its status */
+    Held *held;
+    size_t n_held;
     Variable3 *variables; /* by value reference: variables[vr], NULL where there is none */
     size_t n_variables;
     Plan get64, set64;
@@ -138,6 +138,8 @@ static void clear_plan(Plan *plan) {
     memset(plan, 0, sizeof *plan);
 }
 
+static void say_held(Instance3 *w, fmi3Status status);
+
 static void free3(Instance3 *w) {
     for (size_t i = 0; i < w->n_variables; i++) {
         free(w->variables[i].elements);
@@ -146,6 +148,8 @@ static void free3(Instance3 *w) {
     free(w->variables);
     clear_plan(&w->get64);
     clear_plan(&w->set64);
+    w->log_message = NULL; /* what is still held is not said */
+    say_held(w, fmi3OK);
     free(w->name);
     free(w);
 }
@@ -165,43 +169,15 @@ static void say(fmi3LogMessageCallback log_message, fmi3InstanceEnvironment envi
     log_message(environment, status, category, text);
 }
 
-/* The bridge's words for FMI 2.0 things that its lines to an FMI 3.0 host name, and FMI 3.0's. */
-static const char *const VOCABULARY[][2] = {
-    {"fmi2ExitInitializationMode", "fmi3ExitInitializationMode"},
-    {"fmi2SetupExperiment", "fmi3EnterInitializationMode"},
-    {"fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"},
-    {"fmi2Set", "fmi3Set"},
-    {"state 'instantiated'", "state 'Instantiated'"},
-    {"state 'initialization mode'", "state 'Initialization Mode'"},
-    {"state 'step complete'", "state 'Step Mode'"},
-};
-
-/* `text` with the bridge's FMI 2.0 words in FMI 3.0's (a fresh string, or NULL). */
-static char *in_fmi3_words(const char *text) {
-    size_t n = sizeof VOCABULARY / sizeof *VOCABULARY, size = 2 * strlen(text) + 64, j = 0;
-    char *out = malloc(size);
-    if (out == NULL) return NULL;
-    for (size_t i = 0; text[i] != '\0' && j + 40 < size;) {
-        size_t k = 0;
-        while (k < n && strncmp(text + i, VOCABULARY[k][0], strlen(VOCABULARY[k][0])) != 0) k++;
-        if (k < n) {
-            j += (size_t)snprintf(out + j, size - j, "%s", VOCABULARY[k][1]);
-            i += strlen(VOCABULARY[k][0]);
-        } else {
-            out[j++] = text[i++];
-        }
-    }
-    out[j] = '\0';
-    return out;
-}
-
-/* The bridge's FMI 2.0 logger: its line, unescaped, to the FMI 3.0 callback, in FMI 3.0's words; a leading
- * "fmi2Name" becomes the FMI 3.0 function being run. */
+/* The bridge's FMI 2.0 logger: its line to the FMI 3.0 callback. The bridge speaks FMI 3.0's words to this loader's
+ * instances (WORDS3), but its lines start with the name of the FMI 2.0 function it runs: that becomes the FMI 3.0
+ * function being run. FMI 2.0's logger takes a printf format, so the bridge doubles '%'; FMI 3.0's does not, so '%%'
+ * is made '%' again. '#' stays doubled: FMI 3.0 too reserves '#' for value references (#17#). */
 static void relay(fmi2ComponentEnvironment environment, fmi2String instanceName, fmi2Status status,
                   fmi2String category, fmi2String message, ...) {
     Instance3 *w = environment;
     size_t length = message ? strlen(message) : 0, j = 0, skip = 0;
-    char *text, *words;
+    char *text;
     if (w == NULL || w->log_message == NULL || message == NULL) return;
     if (w->calling != NULL && strncmp(message, "fmi2", 4) == 0)
         while (isalnum((unsigned char)message[skip])) skip++;
@@ -210,14 +186,39 @@ static void relay(fmi2ComponentEnvironment environment, fmi2String instanceName,
     if (skip) j = (size_t)sprintf(text, "%s", w->calling);
     for (size_t i = skip; i < length; i++) {
         text[j++] = message[i];
-        if ((message[i] == '%' || message[i] == '#') && message[i + 1] == message[i]) i++;
+        if (message[i] == '%' && message[i + 1] == '%') i++;
     }
     text[j] = '\0';
-    words = in_fmi3_words(text);
-    w->log_message(w->environment, status > fmi2Fatal ? fmi3OK : (fmi3Status)status, category, words ? words : text);
-    free(words);
+    if (w->holding) { /* fmi3DoStep: said with the step's status once it is known */
+        Held *grown = realloc(w->held, (w->n_held + 1) * sizeof *grown);
+        char *kind = strdup(category ? category : "");
+        if (grown != NULL && kind != NULL) {
+            w->held = grown;
+            w->held[w->n_held++] = (Held){status > fmi2Fatal ? fmi3OK : (fmi3Status)status, kind, text};
+            return;
+        }
+        if (grown != NULL) w->held = grown;
+        free(kind);
+    }
+    w->log_message(w->environment, status > fmi2Fatal ? fmi3OK : (fmi3Status)status, category, text);
     free(text);
     (void)instanceName;
+}
+
+/* Say the lines held during a step. FMI 3.0 (2.3.1): a function that does not return fmi3OK says why with its
+ * status; the bridge logs the model's failure as an error, which for a discarded step is said as fmi3Discard. */
+static void say_held(Instance3 *w, fmi3Status status) {
+    for (size_t i = 0; i < w->n_held; i++) {
+        Held *line = &w->held[i];
+        fmi3Status said = status == fmi3Discard && line->status == fmi3Error ? fmi3Discard : line->status;
+        if (w->log_message != NULL) w->log_message(w->environment, said, line->category, line->text);
+        free(line->category);
+        free(line->text);
+    }
+    free(w->held);
+    w->held = NULL;
+    w->n_held = 0;
+    w->holding = 0;
 }
 
 /* Refuse the call: one line naming the function and why, the instance in the error state. */
@@ -275,11 +276,22 @@ static fmi3Status refuse_state3(Instance3 *w, const char *function, unsigned all
 
 /* -- the variables: resources/phri_fmu3.map -------------------------------------------------------------------- */
 
-/* Each line: "vr type n element1 ... elementN name". Returns NULL, or why it cannot be read. */
+/* The unsigned decimal number at *cursor, after blanks (no sign): 1 and the cursor past it, or 0. */
+static int number_at(char **cursor, unsigned long *value, unsigned long limit) {
+    char *end;
+    *cursor += strspn(*cursor, " \t");
+    if (!isdigit((unsigned char)**cursor)) return 0;
+    *value = strtoul(*cursor, &end, 10);
+    *cursor = end;
+    return *value < limit && (*end == ' ' || *end == '\t');
+}
+
+/* Each line: "vr type n element1 ... elementN name", as fmus/description3.py writes it; anything else is refused.
+ * Returns NULL, or why the file cannot be read. */
 static const char *read_map(Instance3 *w, const char *resources, char *why, size_t size) {
     char path[PATH_MAX + 64], line[65536];
     FILE *file;
-    size_t length = strlen(resources);
+    size_t length = strlen(resources), number = 0;
     snprintf(path, sizeof path, "%s%s%s", resources, length && resources[length - 1] == '/' ? "" : "/", MAP_FILE);
     if ((file = fopen(path, "r")) == NULL) {
         snprintf(why, size, "cannot read %s (the resource path must be the FMU's resources folder)", path);
@@ -287,35 +299,50 @@ static const char *read_map(Instance3 *w, const char *resources, char *why, size
     }
     why[0] = '\0';
     while (!why[0] && fgets(line, sizeof line, file) != NULL) {
-        char *cursor = line, *end, type = 0, *name;
-        unsigned long vr = strtoul(cursor, &end, 10), n;
+        char *cursor = line, type, *name;
+        unsigned long vr, n, element;
         Variable3 *v;
-        if (line[0] == '#' || line[0] == '\n') continue;
-        cursor = end + strspn(end, " ");
-        type = *cursor++;
-        n = strtoul(cursor, &end, 10);
-        if (!strchr("ribst", type) || vr >= MAX_VALUE_REFERENCE || n == 0 || n > MAX_VALUES) {
-            snprintf(why, size, "%s: cannot read the line '%.200s'", path, line);
+        int ok;
+        number++;
+        if (strchr(line, '\n') == NULL && !feof(file)) {
+            snprintf(why, size, "%s: line %zu is longer than %zu bytes", path, number, sizeof line - 1);
             break;
         }
-        if (vr >= w->n_variables) {
+        if (line[0] == '#' || line[0] == '\n') continue;
+        ok = number_at(&cursor, &vr, MAX_VALUE_REFERENCE);
+        cursor += strspn(cursor, " \t");
+        type = *cursor;
+        ok = ok && type != '\0' && strchr("ribst", type) != NULL && (cursor[1] == ' ' || cursor[1] == '\t');
+        cursor += ok ? 1 : 0;
+        ok = ok && number_at(&cursor, &n, MAX_VALUES + 1) && n > 0;
+        if (ok && vr >= w->n_variables) {
             Variable3 *grown = realloc(w->variables, (vr + 1) * sizeof *grown);
-            if (grown == NULL) break;
+            if (grown == NULL) {
+                snprintf(why, size, "out of memory reading %s", path);
+                break;
+            }
             memset(grown + w->n_variables, 0, (vr + 1 - w->n_variables) * sizeof *grown);
             w->variables = grown;
             w->n_variables = vr + 1;
         }
-        v = &w->variables[vr];
-        if (v->n || (v->elements = malloc(n * sizeof *v->elements)) == NULL) {
-            snprintf(why, size, "%s: value reference %lu twice, or out of memory", path, vr);
+        v = ok ? &w->variables[vr] : NULL;
+        if (ok && (v->n || (v->elements = malloc(n * sizeof *v->elements)) == NULL)) {
+            snprintf(why, size, "%s: line %zu: value reference %lu twice, or out of memory", path, number, vr);
+            break;
+        }
+        for (size_t k = 0; ok && k < n; k++) {
+            ok = number_at(&cursor, &element, MAX_VALUE_REFERENCE);
+            v->elements[k] = (fmi2ValueReference)element;
+        }
+        name = cursor + strspn(cursor, " \t");
+        name[strcspn(name, "\r\n")] = '\0';
+        if (!ok || name[0] == '\0' || strpbrk(name, " \t") != NULL) {
+            snprintf(why, size, "%s: line %zu is not 'vr type n element... name': '%.200s'", path, number, line);
             break;
         }
         v->vr = (fmi3ValueReference)vr;
         v->type = type;
         v->n = n;
-        for (size_t k = 0; k < n; k++) v->elements[k] = (fmi2ValueReference)strtoul(end, &end, 10);
-        name = end + strspn(end, " ");
-        name[strcspn(name, "\r\n")] = '\0';
         v->name = strdup(name);
     }
     fclose(file);
@@ -342,9 +369,9 @@ static int plan_of(Instance3 *w, const char *function, char type, const fmi3Valu
                    size_t nValues, Plan *plan, const char *wanted) {
     size_t total = 0;
     if (plan->vr3 != NULL && plan->n3 == nvr && memcmp(plan->vr3, vr, nvr * sizeof *vr) == 0) {
-        if (nValues == plan->n2 + (size_t)plan->has_time) return 1;
+        if (nValues == plan->n2 + plan->n_time) return 1;
         refuse3(w, function, "nValues is %zu, but the %zu variables have %zu values", nValues, nvr,
-                plan->n2 + (size_t)plan->has_time);
+                plan->n2 + plan->n_time);
         return 0;
     }
     if (nvr > MAX_VALUES) {
@@ -380,7 +407,7 @@ static int plan_of(Instance3 *w, const char *function, char type, const fmi3Valu
     plan->n3 = nvr;
     for (size_t i = 0; i < nvr; i++) {
         const Variable3 *v = variable3(w, vr[i]);
-        if (v->type == TIME_TYPE) plan->has_time = 1;
+        if (v->type == TIME_TYPE) plan->n_time++;
         else
             for (size_t k = 0; k < v->n; k++) plan->vr2[plan->n2++] = v->elements[k];
     }
@@ -434,7 +461,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     }
     callbacks.componentEnvironment = w;
     w->calling = "fmi3InstantiateCoSimulation";
-    w->inner = bridge->instantiate(instanceName, fmi2CoSimulation, instantiationToken, resourcePath, &callbacks,
+    w->inner = bridge->instantiate3(instanceName, fmi2CoSimulation, instantiationToken, resourcePath, &callbacks,
                                    visible, loggingOn);
     w->calling = NULL;
     if (w->inner == NULL) {
@@ -532,8 +559,10 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     if (state_of(w, NULL, NULL) == StepFailed)
         return refuse3(w, function, "the last step was discarded and the model cannot go on (terminateSimulation "
                        "was true): call fmi3Terminate, fmi3Reset or fmi3SetFMUState");
+    w->holding = 1;
     status = CALL(w, function, doStep(w->inner, currentCommunicationPoint, communicationStepSize,
                                       noSetFMUStatePriorToCurrentPoint));
+    say_held(w, status);
     state_of(w, &time, &gave_up);
     *eventHandlingNeeded = fmi3False;
     *earlyReturn = fmi3False;
@@ -555,7 +584,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
     NOT_NULL3(values)
     if (!plan_of(w, function, 'r', valueReferences, nValueReferences, nValues, &w->get64, "Float64"))
         return fmi3Error;
-    if (!w->get64.has_time) return CALL(w, function, getReal(w->inner, w->get64.vr2, w->get64.n2, values));
+    if (!w->get64.n_time) return CALL(w, function, getReal(w->inner, w->get64.vr2, w->get64.n2, values));
     state_of(w, &time, NULL);
     for (size_t i = 0; i < nValueReferences && status <= fmi3Warning; i++) {
         const Variable3 *v = variable3(w, valueReferences[i]);
@@ -574,7 +603,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
     NOT_NULL3(values)
     if (!plan_of(w, function, 'r', valueReferences, nValueReferences, nValues, &w->set64, "Float64"))
         return fmi3Error;
-    if (w->set64.has_time) {
+    if (w->set64.n_time) {
         clear_plan(&w->set64);
         return refuse3(w, function, "time is the independent variable: it cannot be set");
     }

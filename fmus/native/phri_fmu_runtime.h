@@ -62,8 +62,10 @@ typedef struct {
     fmi2GetStringStatusTYPE *getStringStatus;
     /* how many instances are alive: the loader unloads the bridge only when none is */
     int (*liveInstances)(void);
-    /* for the FMI 3.0 loader (phri_fmu_loader3.c), which keeps no state machine of its own: the instance's state
+    /* for the FMI 3.0 loader (phri_fmu_loader3.c): fmi2Instantiate for an instance whose lines are in FMI 3.0's
+       words, and, since it keeps no state machine of its own, the instance's state
        (a bit of phri_fmu_contract.h), time and whether its model gave up a step; 0 when `c` is not an instance */
+    fmi2InstantiateTYPE *instantiate3;
     int (*machineOf)(fmi2Component c, unsigned *state, double *time, int *gaveUp);
     /* refuse an FMI 3.0 call the 2.0 functions cannot say: `message` logged as an error, the instance in Error */
     fmi2Status (*refuseCall)(fmi2Component c, const char *message);

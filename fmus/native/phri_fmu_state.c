@@ -209,8 +209,8 @@ fmi2Status bridge_serialize(fmi2Component c, fmi2FMUstate state, fmi2Byte out[],
     if (bytes == NULL) return fmi2Error;
     if (needed > size) {
         free(bytes);
-        return refuse(inst, F_SerializeFMUstate, "the buffer of %zu bytes is smaller than the state's %zu (ask "
-                      "fmi2SerializedFMUstateSize)", size, needed);
+        return refuse(inst, F_SerializeFMUstate, "the buffer of %zu bytes is smaller than the state's %zu (ask %s)",
+                      size, needed, inst->words->serialized_size);
     }
     memcpy(out, bytes, needed);
     free(bytes);
