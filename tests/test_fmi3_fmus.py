@@ -696,3 +696,45 @@ def test_a_sweep_over_the_fmi_version_builds_both_before_its_variants_run(tmp_pa
                           "    values: [2, 3]\n")  # fmt: skip
     variants = distinct_fmus(check(load_sweep(sweep_file, tmp_path / "results")))
     assert sorted(v.fmus["arm"].fmi for v in variants) == [2, 3]
+
+
+@pytest.mark.parametrize("then", ["a refused call", "a free"])
+def test_a_logger_that_calls_back_during_a_discarded_fmi3_step(unpacked3, then):
+    """The lines of a step are said once its status is known; a logger that then calls the FMU (refused: said at
+    once, with fmi3Error) or frees the instance leaves nothing half-done."""
+    raw = Raw3(unpacked3["arm"])
+    from fmpy.fmi3 import fmi3LogMessageCallback
+
+    heard: list[tuple[int, str]] = []
+    state = {"instance": None}
+
+    def careless(environment, status, category, message) -> None:
+        heard.append((status, message.decode()))
+        if state["instance"] and "error in the step" in message.decode():
+            instance, state["instance"] = state["instance"], None
+            if then == "a free":
+                raw.fmi3FreeInstance(instance)
+            else:
+                assert raw.fmi3GetFloat64(instance, raw.vrs("q"), 1, raw.floats([0.0]), 1) == ERROR
+
+    raw._log = fmi3LogMessageCallback(careless)
+    instance = _reach(raw, "stepMode")
+    assert raw.fmi3SetFloat64(instance, raw.vrs("tau"), 1, raw.floats([1e308, 0.0]), 2) == OK
+    state["instance"] = instance
+    status, terminate, _ = raw.step(instance, 0.0)
+    assert status == DISCARD and terminate
+    assert [s for s, m in heard if "error in the step" in m] == [DISCARD]
+    if then == "a free":
+        assert raw.fmi3GetFloat64(instance, raw.vrs("q"), 1, raw.floats([0.0, 0.0]), 2) == ERROR  # gone
+    else:
+        assert [s for s, m in heard if "nValues is 1" in m] == [ERROR]
+        raw.fmi3FreeInstance(instance)
+
+
+def test_the_fmi3_loaders_own_lines_escape_hash(unpacked3, tmp_path):
+    raw = Raw3(unpacked3["arm"])
+    missing = tmp_path / "a#1" / "resources"
+    missing.mkdir(parents=True)
+    assert not raw.fmi3InstantiateCoSimulation(b"i", raw.fmu.md.guid.encode(), (str(missing) + "/").encode(), False,
+                                               False, False, False, None, 0, None, raw._log, raw._no_update)  # fmt: skip
+    assert len(raw.errors()) == 1 and "a##1" in raw.errors()[0] and "a#1/" not in raw.errors()[0], raw.lines

@@ -39,9 +39,9 @@
 #include <strings.h>
 
 const Words WORDS2 = {"fmi2Set", "fmi2ExitInitializationMode", "fmi2SetupExperiment", "fmi2SerializedFMUstateSize",
-                      "Real", "GUID", state_name};
+                      "Real", "GUID", "resource location", 0, state_name};
 const Words WORDS3 = {"fmi3Set", "fmi3ExitInitializationMode", "fmi3EnterInitializationMode",
-                      "fmi3SerializedFMUStateSize", "Float64", "instantiation token", state_name3};
+                      "fmi3SerializedFMUStateSize", "Float64", "instantiation token", "resource path", 1, state_name3};
 
 /* -- the instances made here: a pointer a host passes is used only if it is in this list ---------------------- */
 
@@ -544,11 +544,14 @@ static fmi2Component instantiate_in(const Words *words, fmi2String instanceName,
         goto done;
     }
     if (fmuGUID == NULL) {
-        no_instance(inst, "the GUID must not be NULL");
+        no_instance(inst, "the %s must not be NULL", words->token);
         goto done;
     }
-    if (fmuResourceLocation == NULL || (inst->resources = path_of_uri(fmuResourceLocation)) == NULL) {
-        no_instance(inst, "the resource location must be a file URI of the FMU's resources folder, got %s",
+    if (fmuResourceLocation != NULL) /* FMI 3.0 gives a path, FMI 2.0 a URI */
+        inst->resources = words->resources_is_path ? strdup(fmuResourceLocation) : path_of_uri(fmuResourceLocation);
+    if (inst->resources == NULL) {
+        no_instance(inst, "the %s must be %s of the FMU's resources folder, got %s", words->resources,
+                    words->resources_is_path ? "the path" : "a file URI",
                     fmuResourceLocation ? fmuResourceLocation : "NULL");
         goto done;
     }
@@ -556,8 +559,8 @@ static fmi2Component instantiate_in(const Words *words, fmi2String instanceName,
     if (!phri_config_value(config, "package", package, sizeof package) ||
         !phri_config_value(config, "module", module, sizeof module) ||
         !phri_config_value(config, "class", cls, sizeof cls)) {
-        no_instance(inst, "cannot read the FMU's package, module and class from %s (resource location '%s')", config,
-                    fmuResourceLocation);
+        no_instance(inst, "cannot read the FMU's package, module and class from %s (%s '%s')", config,
+                    words->resources, fmuResourceLocation);
         goto done;
     }
     if (phri_config_value(config, "guid", guid, sizeof guid) && strcmp(guid, fmuGUID) != 0) {

@@ -70,6 +70,8 @@ typedef struct {
     const char *serialized_size;     /* the function that tells a serialized state's size */
     const char *real;                /* the floating-point type */
     const char *token;               /* what the model description's identity is called */
+    const char *resources;           /* what the host gives to find the resources folder */
+    int resources_is_path;           /* FMI 3.0: a file system path; FMI 2.0: a URI */
     const char *(*state_name)(unsigned state);
 } Words;
 

@@ -160,13 +160,19 @@ static void say(fmi3LogMessageCallback log_message, fmi3InstanceEnvironment envi
                 const char *category, const char *format, ...) __attribute__((format(printf, 5, 6)));
 static void say(fmi3LogMessageCallback log_message, fmi3InstanceEnvironment environment, fmi3Status status,
                 const char *category, const char *format, ...) {
-    char text[2 * PHRI_PROBLEM_SIZE];
+    char text[2 * PHRI_PROBLEM_SIZE], escaped[4 * PHRI_PROBLEM_SIZE];
+    size_t j = 0;
     va_list args;
     if (log_message == NULL) return;
     va_start(args, format);
     vsnprintf(text, sizeof text, format, args);
     va_end(args);
-    log_message(environment, status, category, text);
+    for (size_t i = 0; text[i] != '\0' && j + 2 < sizeof escaped; i++) { /* '#' is FMI 3.0's escape: '##' */
+        if (text[i] == '#') escaped[j++] = '#';
+        escaped[j++] = text[i];
+    }
+    escaped[j] = '\0';
+    log_message(environment, status, category, escaped);
 }
 
 /* The bridge's FMI 2.0 logger: its line to the FMI 3.0 callback. The bridge speaks FMI 3.0's words to this loader's
@@ -208,17 +214,22 @@ static void relay(fmi2ComponentEnvironment environment, fmi2String instanceName,
 /* Say the lines held during a step. FMI 3.0 (2.3.1): a function that does not return fmi3OK says why with its
  * status; the bridge logs the model's failure as an error, which for a discarded step is said as fmi3Discard. */
 static void say_held(Instance3 *w, fmi3Status status) {
-    for (size_t i = 0; i < w->n_held; i++) {
-        Held *line = &w->held[i];
-        fmi3Status said = status == fmi3Discard && line->status == fmi3Error ? fmi3Discard : line->status;
-        if (w->log_message != NULL) w->log_message(w->environment, said, line->category, line->text);
-        free(line->category);
-        free(line->text);
-    }
-    free(w->held);
+    /* taken out of the instance first: the logger may call the FMU again (its lines are then said at once), or free
+       the instance */
+    Held *held = w->held;
+    size_t n = w->n_held;
+    fmi3LogMessageCallback log_message = w->log_message;
+    fmi3InstanceEnvironment environment = w->environment;
     w->held = NULL;
     w->n_held = 0;
     w->holding = 0;
+    for (size_t i = 0; i < n; i++) {
+        fmi3Status said = status == fmi3Discard && held[i].status == fmi3Error ? fmi3Discard : held[i].status;
+        if (log_message != NULL) log_message(environment, said, held[i].category, held[i].text);
+        free(held[i].category);
+        free(held[i].text);
+    }
+    free(held);
 }
 
 /* Refuse the call: one line naming the function and why, the instance in the error state. */
@@ -563,6 +574,12 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     status = CALL(w, function, doStep(w->inner, currentCommunicationPoint, communicationStepSize,
                                       noSetFMUStatePriorToCurrentPoint));
     say_held(w, status);
+    if (registered3(instance) != w) { /* the logger freed the instance: it cannot go on */
+        *eventHandlingNeeded = *earlyReturn = fmi3False;
+        *terminateSimulation = fmi3True;
+        *lastSuccessfulTime = currentCommunicationPoint;
+        return status;
+    }
     state_of(w, &time, &gave_up);
     *eventHandlingNeeded = fmi3False;
     *earlyReturn = fmi3False;

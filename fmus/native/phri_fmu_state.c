@@ -241,7 +241,8 @@ fmi2Status bridge_deserialize(fmi2Component c, const fmi2Byte in[], size_t size,
     if (check != fnv1a(data, size - sizeof check))
         return refuse(inst, F_DeSerializeFMUstate, "the serialized state's checksum does not match: it was altered");
     if (header.guid_length != strlen(guid) || memcmp(data + sizeof SERIAL_MAGIC + sizeof header, guid, strlen(guid)))
-        return refuse(inst, F_DeSerializeFMUstate, "the serialized state belongs to another FMU (its GUID differs)");
+        return refuse(inst, F_DeSerializeFMUstate, "the serialized state belongs to another FMU (its %s differs)",
+                      inst->words->token);
     if (!(header.state & ALIVE_AT_REST) || (header.state & (header.state - 1)) || !isfinite(header.time))
         return refuse(inst, F_DeSerializeFMUstate, "the serialized state's machine state %u is not one", header.state);
     gil = PyGILState_Ensure();
