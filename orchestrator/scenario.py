@@ -22,7 +22,7 @@ from .names import RULE as _NAME_RULE, name_problem, resolved
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 PHASE_KINDS = ("simulate", "fit")
-COMPONENTS = ("arm", "human", "estimator", "controller", "human_full")
+COMPONENTS = ("arm", "human", "estimator", "controller", "human_full", "sensor")
 #: the FMI versions a component is built for (``fmi``): 2.0, the default, and 3.0
 FMI_VERSIONS = (2, 3)
 _CONNECTION = re.compile(r"^\s*(?P<src>[A-Za-z_][\w]*)\.(?P<out>\S+)\s*->\s*(?P<dst>[A-Za-z_][\w]*)\.(?P<inp>\S+)\s*$")

@@ -126,6 +126,14 @@ def _inputs(name: str) -> dict[str, np.ndarray]:
     if name == "estimator":
         return {"f[1]": force * along[0], "f[2]": force * along[1], "x[1]": points[:, 0], "x[2]": points[:, 1],
                 "x_dot[1]": s_dot * along[0], "x_dot[2]": s_dot * along[1]}  # fmt: skip
+    if name == "sensor":
+        q = np.column_stack([Q0[0] + 0.05 * np.sin(2 * t), Q0[1] + 0.04 * np.sin(3 * t)])
+        q_dot = np.column_stack([0.1 * np.cos(2 * t), 0.12 * np.cos(3 * t)])
+        x = np.array([arm.forward_kinematics(qi) for qi in q])
+        x_dot = np.array([arm.end_effector_velocity(qi, wi) for qi, wi in zip(q, q_dot)])
+        return {"f[1]": force * along[0], "f[2]": force * along[1], "q[1]": q[:, 0], "q[2]": q[:, 1],
+                "q_dot[1]": q_dot[:, 0], "q_dot[2]": q_dot[:, 1], "x[1]": x[:, 0], "x[2]": x[:, 1],
+                "x_dot[1]": x_dot[:, 0], "x_dot[2]": x_dot[:, 1]}  # fmt: skip
     q = np.column_stack([Q0[0] + 0.05 * np.sin(2 * t), Q0[1] + 0.04 * np.sin(3 * t)])
     q_dot = np.column_stack([0.1 * np.cos(2 * t), 0.12 * np.cos(3 * t)])
     x = np.array([arm.forward_kinematics(qi) for qi in q])
@@ -143,6 +151,8 @@ CASES = {
     "controller_impedance": ("controller", {"mode": "impedance"}),
     "controller_intention": ("controller", {"mode": "intention", "filter_omega": 500.0}),
     "controller_adaptive": ("controller", {"mode": "intention", "adaptive": True, "Gamma": 0.5}),
+    "sensor": ("sensor", {"force_noise_std": 0.05, "force_bandwidth": 100.0, "force_resolution": 0.002,
+                          "encoder_counts": 65536, "delay_steps": 2, "seed": 5}),
 }
 
 
