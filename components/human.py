@@ -72,6 +72,53 @@ class Constant:
         return self.value, 0.0, 0.0
 
 
+@dataclass(frozen=True)
+class MinimumJerkReaches:
+    """Point-to-point reaches, as people make them: a pause at rest, then a minimum-jerk move to the next target
+    (Flash and Hogan 1985), x = x₀ + (x₁ − x₀)(10τ³ − 15τ⁴ + 6τ⁵), τ = (t − t_move)/duration, zero velocity and
+    acceleration at both ends. Segment k goes from ``targets[k % n]`` to ``targets[(k + 1) % n]`` and lasts
+    ``pauses[k % len(pauses)] + durations[k % len(durations)]``; the pattern repeats."""
+
+    targets: tuple[float, ...]
+    durations: tuple[float, ...] = (1.0,)  # s, each move
+    pauses: tuple[float, ...] = (0.5,)  # s, at rest before each move
+
+    def __post_init__(self) -> None:
+        if len(self.targets) < 2:
+            raise ValueError("minimum-jerk reaches need at least two targets")
+        for name in ("targets", "durations", "pauses"):
+            values = getattr(self, name)
+            if not values or not all(math.isfinite(v) for v in values):
+                raise ValueError(f"reach {name} must be finite numbers (at least one)")
+        if min(self.durations) <= 0.0 or min(self.pauses) < 0.0:
+            raise ValueError("reach durations must be positive and pauses not negative")
+        n = len(self.targets)
+        count = math.lcm(n, len(self.durations), len(self.pauses))  # segments before the pattern repeats
+        starts, t = [], 0.0
+        for k in range(count):
+            starts.append(t)
+            t += self.pauses[k % len(self.pauses)] + self.durations[k % len(self.durations)]
+        object.__setattr__(self, "_starts", tuple(starts))
+        object.__setattr__(self, "_period", t)
+
+    def evaluate(self, t: float) -> tuple[float, float, float]:
+        if t < 0.0:
+            return self.targets[0], 0.0, 0.0
+        t = math.fmod(t, self._period)
+        k = bisect.bisect_right(self._starts, t) - 1
+        n = len(self.targets)
+        x0, x1 = self.targets[k % n], self.targets[(k + 1) % n]
+        moving = t - self._starts[k] - self.pauses[k % len(self.pauses)]
+        if moving <= 0.0:
+            return x0, 0.0, 0.0
+        d = self.durations[k % len(self.durations)]
+        tau, span = min(moving / d, 1.0), x1 - x0
+        shape = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+        slope = 30.0 * tau * tau * (1.0 - tau) ** 2
+        bend = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
+        return x0 + span * shape, span * slope / d, span * bend / (d * d)
+
+
 class TableTrajectory:
     """A trajectory sampled in a table, interpolated by a natural cubic spline (C², zero curvature at both ends)
     whose derivatives are exact.

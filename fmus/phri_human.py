@@ -34,6 +34,10 @@ class PhriHuman(PhriSlave):
         self.x_Hd_omega = [2.0] + [1.0] * (TERMS - 1)
         self.x_Hd_phase = [0.0] * TERMS
         self.trajectory_file = ""
+        self.reach_count = 2
+        self.reach_targets = [0.0, 0.15] + [0.0] * (TERMS - 2)
+        self.reach_durations = [1.0] * TERMS
+        self.reach_pauses = [0.5] * TERMS
         self.x = list(origin)
         self.x_dot = [0.0, 0.0]
         self.x_ddot = [0.0, 0.0]
@@ -53,13 +57,21 @@ class PhriHuman(PhriSlave):
         self._scalar("stiffness_constant", "N/m", "K_H of the 'constant' law", minimum=0.0)
         self._scalar("M_H", "kg", "inertia of the limb, eq. (8)", minimum=0.0)
         self._scalar("C_H", "N.s/m", "damping of the limb, eq. (8)", minimum=0.0)
-        self._string("trajectory", "'sines': offset + sum of sines; 'table': CSV file trajectory_file")
+        self._string("trajectory", "'sines': offset + sum of sines; 'table': CSV file trajectory_file; 'reaches': "
+                                   "minimum-jerk moves between reach_targets")
         self._scalar("x_Hd_offset", "m", "offset of the intention along the axis")
         self.vector("x_Hd_amplitude", "parameter", "m", "amplitude of each sine term", self.x_Hd_amplitude)
         self.vector("x_Hd_omega", "parameter", "rad/s", "angular frequency of each sine term", self.x_Hd_omega)
         self.vector("x_Hd_phase", "parameter", "rad", "phase of each sine term", self.x_Hd_phase)
         self._string("trajectory_file", "CSV with columns time, x_Hd (absolute, or relative to the FMU's resources "
                                         "or the working directory)")
+        self.discrete("integer", "reach_count", "parameter", f"targets the reaches visit in turn (2 to {TERMS})",
+                      get=lambda: self.reach_count, set=lambda v: setattr(self, "reach_count", int(v)), minimum=2,
+                      maximum=TERMS)  # fmt: skip
+        self.vector("reach_targets", "parameter", "m", "positions along the axis the reaches go to, in turn",
+                    self.reach_targets)  # fmt: skip
+        self.vector("reach_durations", "parameter", "s", "duration of each move (minimum jerk)", self.reach_durations)
+        self.vector("reach_pauses", "parameter", "s", "rest before each move", self.reach_pauses)
         self.vector("x", "input", "m", "position of the interaction point", self.x)
         self.vector("x_dot", "input", "m/s", "velocity of the interaction point", self.x_dot)
         self.vector("x_ddot", "input", "m/s2", "acceleration of the interaction point (used when M_H > 0)", self.x_ddot)
@@ -111,12 +123,16 @@ class PhriHuman(PhriSlave):
             terms = tuple(human.Sine(0.0, a, w, p) for a, w, p in
                           zip(self.x_Hd_amplitude, self.x_Hd_omega, self.x_Hd_phase) if a != 0.0)  # fmt: skip
             intention = human.SumOfSines(terms, offset=self.x_Hd_offset)
+        elif self.trajectory == "reaches":
+            count = self.reach_count
+            intention = human.MinimumJerkReaches(tuple(self.reach_targets[:count]),
+                                                 tuple(self.reach_durations[:count]), tuple(self.reach_pauses[:count]))
         elif self.trajectory == "table":
             if not self.trajectory_file:
                 raise ValueError("trajectory 'table' needs a trajectory_file")
             intention = human.TableTrajectory.from_csv(self.resource_path(self.trajectory_file))
         else:
-            raise ValueError(f"trajectory must be 'sines' or 'table', got {self.trajectory!r}")
+            raise ValueError(f"trajectory must be 'sines', 'table' or 'reaches', got {self.trajectory!r}")
         self.limb = human.HumanLimb(stiffness, self.M_H, self.C_H, intention)
 
     def advance(self, t: float, h: float) -> None:

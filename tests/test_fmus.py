@@ -587,3 +587,18 @@ def test_the_readme_port_tables_are_the_fmus_own(fmu_paths, fmu3_paths):
             table = port_table(name, path)
             body = table[table.index("| name |"):]
             assert body in readme, f"README: the table of {name} differs from `python -m fmus ports{version} {name}`"
+
+
+def test_the_human_fmu_reaches_as_the_component_does(fmu_paths):
+    """trajectory 'reaches': the FMU's x_Hd and its derivatives are components.human.MinimumJerkReaches'."""
+    from components.human import MinimumJerkReaches
+
+    start = {"trajectory": "reaches", "reach_count": 3, "reach_targets[1]": 0.0, "reach_targets[2]": 0.15,
+             "reach_targets[3]": -0.05, "reach_durations[1]": 0.9, "reach_durations[2]": 1.3,
+             "reach_durations[3]": 1.1, "reach_pauses[1]": 0.5, "reach_pauses[2]": 0.7, "reach_pauses[3]": 0.6}  # fmt: skip
+    result = simulate_fmu(str(fmu_paths["human"]), stop_time=6.0, output_interval=0.01, start_values=start,
+                          output=["x_Hd", "x_Hd_dot", "x_Hd_ddot"])  # fmt: skip
+    reaches = MinimumJerkReaches((0.0, 0.15, -0.05), (0.9, 1.3, 1.1), (0.5, 0.7, 0.6))
+    expected = np.array([reaches.evaluate(t) for t in result["time"]])
+    got = np.column_stack([result["x_Hd"], result["x_Hd_dot"], result["x_Hd_ddot"]])
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)

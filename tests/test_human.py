@@ -96,3 +96,25 @@ def test_static_intention_inverts_the_spring():
     for s, s_Hd in [(0.01, 0.04), (-0.03, 0.02), (0.05, 0.05)]:
         f = human.interaction_force(s, 0, 0, s_Hd, 0, 0, K(s))
         assert human.static_intention(f, s, K) == pytest.approx(s_Hd, abs=1e-15)
+
+
+def test_minimum_jerk_reaches_rest_move_smoothly_and_repeat():
+    """Flash and Hogan's profile: at rest at both ends of each move, peak speed 1.875 Δ/D at mid-move, the
+    derivatives those of the position (central differences), continuous across segments, the pattern periodic."""
+    from components.human import MinimumJerkReaches
+
+    reaches = MinimumJerkReaches((0.0, 0.15, -0.05), durations=(1.0, 1.2), pauses=(0.5, 0.8))
+    assert reaches.evaluate(0.3) == (0.0, 0.0, 0.0)  # the first pause
+    x, v, a = reaches.evaluate(0.5 + 0.5)  # mid-move of the first reach
+    assert x == pytest.approx(0.075) and v == pytest.approx(1.875 * 0.15 / 1.0) and a == pytest.approx(0.0, abs=1e-12)
+    assert reaches.evaluate(1.5) == pytest.approx((0.15, 0.0, 0.0), abs=1e-12)
+    h = 1e-5
+    for t in [0.7, 1.2, 1.9, 2.6, 3.3, 5.0, 7.7]:
+        (xm, vm, _), (x, v, a), (xp, vp, _) = (reaches.evaluate(t + d) for d in (-h, 0.0, h))
+        assert v == pytest.approx((xp - xm) / (2 * h), abs=1e-6) and a == pytest.approx((vp - vm) / (2 * h), abs=1e-4)
+    period = reaches._period
+    assert period == pytest.approx(sum([0.5 + 1.0, 0.8 + 1.2] * 3))  # lcm(3 targets, 2 durations, 2 pauses) = 6 moves
+    for t in [0.2, 1.1, 3.7]:
+        assert reaches.evaluate(t + period) == pytest.approx(reaches.evaluate(t), abs=1e-12)
+    with pytest.raises(ValueError):
+        MinimumJerkReaches((0.1,))
