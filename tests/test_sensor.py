@@ -231,3 +231,22 @@ def test_case1_through_the_sensors_with_every_effect_off_is_case1_to_every_digit
         outcomes[name] = (json.loads((tmp_path / name / "metrics.json").read_text()),
                           (tmp_path / name / "predict.csv").read_bytes())  # fmt: skip
     assert outcomes["case1"] == outcomes["case1_sensed"]
+
+
+def test_the_human_scale_reaches_are_followed_without_sensing(tmp_path):
+    """scenarios/human_scale/reach.yaml on 2 s: complete, and the proposed method needs a tenth of the impedance
+    baseline's force or less (measured on the whole 20 s run: 0.933)."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parent.parent
+    short = tmp_path / "reach.yaml"
+    short.write_text(f"extends: {repo / 'scenarios' / 'human_scale' / 'reach.yaml'}\nname: short\nstop: 2.0\n"
+                     "metrics: {window: [0.5, 2.0]}\n")  # fmt: skip
+    done = subprocess.run([sys.executable, "-m", "orchestrator", str(short), "--out", str(tmp_path / "out"), "--quiet"],
+                          capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert metrics["force_reduction"] >= 0.9, metrics["force_reduction"]
