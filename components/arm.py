@@ -322,6 +322,69 @@ def integrate(
     return ArmState(q1, q2, w1, w2)
 
 
+@dataclass(frozen=True)
+class CarriedMass:
+    """A mass the end effector carries along one direction: a hand that holds the handle, whose inertial force
+    M_H d dᵀ ẍ of eq. (8) the arm then integrates with its own (implicitly), instead of receiving it as an input
+    computed from the acceleration of the step before."""
+
+    mass: float  # kg
+    direction: Vector  # unit vector
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.mass) and self.mass >= 0.0):
+            raise ValueError(f"a carried mass must be finite and not negative, not {self.mass!r}")
+        norm = math.hypot(*self.direction)
+        if self.mass > 0.0 and not abs(norm - 1.0) < 1e-9:
+            raise ValueError(f"the carried mass's direction must be a unit vector, not {self.direction!r}")
+
+
+def joint_acceleration_carrying(q: Sequence[float], q_dot: Sequence[float], tau: Sequence[float],
+                                f: Sequence[float], carried: CarriedMass, p: ArmParameters = PAPER_ARM) -> Vector:  # fmt: skip
+    """Eq. (4) with the carried mass: (M + m Jᵀd dᵀJ) q̈ = τ − Jᵀ f − C q̇ − G − m Jᵀd dᵀJ̇ q̇, so that the end
+    effector's acceleration along d is the arm's and the mass's together."""
+    J = jacobian(q, p)
+    Jd = jacobian_dot(q, q_dot, p)
+    d1, d2 = carried.direction
+    m = carried.mass
+    g1, g2 = d1 * J[0][0] + d2 * J[1][0], d1 * J[0][1] + d2 * J[1][1]  # dᵀJ
+    bias = d1 * (Jd[0][0] * q_dot[0] + Jd[0][1] * q_dot[1]) + d2 * (Jd[1][0] * q_dot[0] + Jd[1][1] * q_dot[1])
+    M = mass_matrix(q, p)
+    a11, a12, a22 = M[0][0] + m * g1 * g1, M[0][1] + m * g1 * g2, M[1][1] + m * g2 * g2
+    b1, b2 = joint_acceleration(q, q_dot, tau, f, p)  # M⁻¹(τ − Jᵀ f − C q̇ − G): back to the right-hand side
+    r1 = M[0][0] * b1 + M[0][1] * b2 - m * g1 * bias
+    r2 = M[1][0] * b1 + M[1][1] * b2 - m * g2 * bias
+    det = a11 * a22 - a12 * a12
+    return (a22 * r1 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det
+
+
+def integrate_carrying(state: ArmState, tau: Sequence[float], f: Sequence[float], step: float, carried: CarriedMass,
+                       p: ArmParameters = PAPER_ARM, substeps: int = DEFAULT_SUBSTEPS) -> ArmState:  # fmt: skip
+    """:func:`integrate` (RK4, τ and f held) of :func:`joint_acceleration_carrying`."""
+    if step < 0.0 or substeps < 1:
+        raise ValueError(f"integrate needs step >= 0 and substeps >= 1, got step={step}, substeps={substeps}")
+
+    def qdd(q1: float, q2: float, w1: float, w2: float) -> Vector:
+        return joint_acceleration_carrying((q1, q2), (w1, w2), tau, f, carried, p)
+
+    q1, q2, w1, w2 = state.q1, state.q2, state.q1_dot, state.q2_dot
+    h = step / substeps
+    for _ in range(substeps):
+        a1, a2 = qdd(q1, q2, w1, w2)
+        b1, b2 = qdd(q1 + 0.5 * h * w1, q2 + 0.5 * h * w2, w1 + 0.5 * h * a1, w2 + 0.5 * h * a2)
+        c1, c2 = qdd(q1 + 0.5 * h * (w1 + 0.5 * h * a1), q2 + 0.5 * h * (w2 + 0.5 * h * a2), w1 + 0.5 * h * b1,
+                     w2 + 0.5 * h * b2)  # fmt: skip
+        d1, d2 = qdd(q1 + h * (w1 + 0.5 * h * b1), q2 + h * (w2 + 0.5 * h * b2), w1 + h * c1, w2 + h * c2)
+        q1 += h / 6.0 * (w1 + 2.0 * (w1 + 0.5 * h * a1) + 2.0 * (w1 + 0.5 * h * b1) + (w1 + h * c1))
+        q2 += h / 6.0 * (w2 + 2.0 * (w2 + 0.5 * h * a2) + 2.0 * (w2 + 0.5 * h * b2) + (w2 + h * c2))
+        w1 += h / 6.0 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
+        w2 += h / 6.0 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
+    if not all(math.isfinite(v) for v in (q1, q2, w1, w2)):
+        raise NonFiniteStateError(f"arm state became non-finite (q = ({q1}, {q2}), q_dot = ({w1}, {w2})) carrying "
+                                  f"{carried.mass} kg under tau = {tuple(tau)}, f = {tuple(f)}")  # fmt: skip
+    return ArmState(q1, q2, w1, w2)
+
+
 def end_effector_motion(
     state: ArmState, tau: Sequence[float], f: Sequence[float], p: ArmParameters = PAPER_ARM
 ) -> tuple[float, float, float, float, float, float]:

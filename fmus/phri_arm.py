@@ -37,6 +37,8 @@ class PhriArm(PhriSlave):
         self.x = list(arm.forward_kinematics(self.q0))
         self.x_dot = [0.0, 0.0]
         self.x_ddot = [0.0, 0.0]
+        self.carried_mass = 0.0
+        self.carried_direction = [0.0, 0.0]
 
         for name, unit, text in [
             ("m1", "kg", "mass of link 1"), ("m2", "kg", "mass of link 2"),
@@ -62,17 +64,37 @@ class PhriArm(PhriSlave):
         self.vector("x_ddot", "output", "m/s2", "end-effector acceleration at the end of the last step with its held "
                     "inputs, eq. (3) (zero before the first step; no feedthrough)", self.x_ddot)  # fmt: skip
 
+        # declared last, so that no other value reference moves
+        self.real("carried_mass", "parameter", "kg", "a limb's mass M_H the end effector carries along "
+                  "carried_direction, integrated with the arm's own: the force f then holds M_H (dᵀẍ) d with this "
+                  "arm's x_ddot output (the human reading it), which the arm takes out (0: none)",
+                  get=lambda: self.carried_mass, set=lambda v: setattr(self, "carried_mass", float(v)),
+                  minimum=0.0)  # fmt: skip
+        self.vector("carried_direction", "parameter", "1", "the unit direction the carried mass moves along (the "
+                    "interaction axis)", self.carried_direction)  # fmt: skip
         self.declare_evaluation_count()
 
     def setup(self) -> None:
         self.params = arm.ArmParameters(self.m1, self.m2, self.l1, self.l2, self.I1, self.I2, self.lc1, self.lc2)
+        self.carried = (arm.CarriedMass(self.carried_mass, tuple(self.carried_direction)) if self.carried_mass > 0.0
+                        else None)  # fmt: skip
         self.state = arm.ArmState(self.q0[0], self.q0[1], self.q0_dot[0], self.q0_dot[1])
         self.x_ddot[:] = [0.0, 0.0]  # no step yet
         self._publish()
 
     def advance(self, t: float, h: float) -> None:
-        self.state = arm.integrate(self.state, self.tau, self.f, h, self.params, self.substeps)
+        if self.carried is None:
+            self.state = arm.integrate(self.state, self.tau, self.f, h, self.params, self.substeps)
+        else:
+            self.state = arm.integrate_carrying(self.state, self.tau, self._without_carried(), h, self.carried,
+                                                self.params, self.substeps)  # fmt: skip
         self._publish(with_acceleration=True)
+
+    def _without_carried(self) -> tuple[float, float]:
+        """f less the carried mass's inertial force M_H (dᵀẍ) d, with the x_ddot this arm published (the human's)."""
+        (d1, d2), m = self.carried.direction, self.carried.mass
+        along = d1 * self.x_ddot[0] + d2 * self.x_ddot[1]
+        return self.f[0] - m * along * d1, self.f[1] - m * along * d2
 
     def advance_reads_outputs(self) -> bool:
         return False  # its outputs are its state, published by advance
@@ -80,6 +102,10 @@ class PhriArm(PhriSlave):
     def _publish(self, with_acceleration: bool = False) -> None:
         s = self.state
         x1, x2, v1, v2, a1, a2 = arm.end_effector_motion(s, self.tau, self.f, self.params)
+        if self.carried is not None and with_acceleration:  # the carried mass's acceleration, with the arm's
+            f_rest = self._without_carried()
+            qdd = arm.joint_acceleration_carrying(s.q, s.q_dot, self.tau, f_rest, self.carried, self.params)
+            a1, a2 = arm.end_effector_acceleration(s.q, s.q_dot, qdd, self.params)
         self.q[0], self.q[1], self.q_dot[0], self.q_dot[1] = s.q1, s.q2, s.q1_dot, s.q2_dot
         self.x[0], self.x[1], self.x_dot[0], self.x_dot[1] = x1, x2, v1, v2
         if with_acceleration:  # the acceleration at the end of the step, with the inputs held over it

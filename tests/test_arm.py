@@ -166,3 +166,30 @@ def test_end_effector_motion_matches_the_array_functions():
         np.testing.assert_allclose([x1, x2], np.array(arm.forward_kinematics(q)), rtol=1e-14, atol=1e-16)
         np.testing.assert_allclose([v1, v2], np.array(arm.end_effector_velocity(q, q_dot)), rtol=1e-13, atol=1e-15)
         np.testing.assert_allclose([a1, a2], np.array(arm.end_effector_acceleration(q, q_dot, q_ddot)), rtol=1e-12, atol=1e-14)
+
+
+def test_a_carried_mass_is_the_same_dynamics_as_its_inertial_force_applied_with_the_current_acceleration():
+    """(M + m Jᵀd dᵀJ) q̈ = τ − Jᵀ f − C q̇ − m Jᵀd dᵀJ̇ q̇ is eq. (4) with f + m (dᵀẍ) d for the ẍ it produces; with
+    no mass it is eq. (4)."""
+    import math
+
+    from components import arm
+
+    d = (-0.7071067811865475, 0.7071067811865476)
+    carried = arm.CarriedMass(1.5, d)
+    for q, w, tau, f in [((0.5, 0.7), (0.3, -0.2), (0.1, 0.05), (0.2, -0.1)),
+                         ((0.52, 0.52), (0.0, 0.0), (0.0, 0.0), (1.0, 0.3)),
+                         ((1.1, 1.4), (-1.0, 2.0), (0.3, -0.2), (-0.4, 0.8))]:  # fmt: skip
+        qdd = arm.joint_acceleration_carrying(q, w, tau, f, carried)
+        x_ddot = arm.end_effector_acceleration(q, w, qdd)
+        along = d[0] * x_ddot[0] + d[1] * x_ddot[1]
+        explicit = arm.joint_acceleration(q, w, tau, (f[0] + 1.5 * along * d[0], f[1] + 1.5 * along * d[1]))
+        assert qdd == pytest.approx(explicit, rel=1e-12, abs=1e-12)
+        none = arm.joint_acceleration_carrying(q, w, tau, f, arm.CarriedMass(0.0, (1.0, 0.0)))
+        assert none == pytest.approx(arm.joint_acceleration(q, w, tau, f), rel=1e-13, abs=1e-13)
+    state = arm.integrate_carrying(arm.ArmState(0.5, 0.7, 0.1, 0.0), (0.1, 0.0), (0.0, 0.0), 1e-3,
+                                   arm.CarriedMass(0.0, (1.0, 0.0)))  # fmt: skip
+    plain = arm.integrate(arm.ArmState(0.5, 0.7, 0.1, 0.0), (0.1, 0.0), (0.0, 0.0), 1e-3)
+    assert (state.q1, state.q2, state.q1_dot, state.q2_dot) == pytest.approx(
+        (plain.q1, plain.q2, plain.q1_dot, plain.q2_dot), rel=1e-12)  # fmt: skip
+    assert math.isfinite(state.q1)

@@ -602,3 +602,40 @@ def test_the_human_fmu_reaches_as_the_component_does(fmu_paths):
     expected = np.array([reaches.evaluate(t) for t in result["time"]])
     got = np.column_stack([result["x_Hd"], result["x_Hd_dot"], result["x_Hd_ddot"]])
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+
+
+def test_the_arm_fmu_carrying_a_limb_integrates_its_inertia_as_the_component_does(fmu_paths):
+    """carried_mass: the force the FMU receives holds M_H (dᵀẍ) d with the x_ddot it published (as the human's
+    eq. (8) computes it); the FMU takes it out and integrates the mass with the arm (components.arm)."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    from components import arm
+
+    path, d, mass, h = fmu_paths["arm"], (-0.7071067811865475, 0.7071067811865476), 1.5, 1e-3
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier="PhriArm", instanceName="a")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.setReal([vr["carried_mass"], vr["carried_direction[1]"], vr["carried_direction[2]"]], [mass, *d])
+    slave.exitInitializationMode()
+    carried = arm.CarriedMass(mass, d)
+    state, x_ddot = arm.ArmState(*arm.PAPER_Q0), (0.0, 0.0)
+    for k in range(200):
+        published = slave.getReal([vr["x_ddot[1]"], vr["x_ddot[2]"]])
+        assert published == pytest.approx(list(x_ddot), abs=1e-12)
+        rest = (0.2 * np.sin(3 * k * h), -0.1)  # the force less the limb's inertia
+        along = d[0] * published[0] + d[1] * published[1]
+        f = [rest[0] + mass * along * d[0], rest[1] + mass * along * d[1]]
+        tau = [0.05 * np.cos(2 * k * h), 0.02]
+        slave.setReal([vr["f[1]"], vr["f[2]"], vr["tau[1]"], vr["tau[2]"]], f + tau)
+        slave.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+        state = arm.integrate_carrying(state, tau, rest, h, carried, substeps=arm.DEFAULT_SUBSTEPS)
+        qdd = arm.joint_acceleration_carrying(state.q, state.q_dot, tau, rest, carried)
+        x_ddot = arm.end_effector_acceleration(state.q, state.q_dot, qdd)
+    q = slave.getReal([vr["q[1]"], vr["q[2]"]])
+    assert q == pytest.approx([state.q1, state.q2], abs=1e-9)
+    slave.terminate()
+    slave.freeInstance()

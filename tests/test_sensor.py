@@ -250,3 +250,29 @@ def test_the_human_scale_reaches_are_followed_without_sensing(tmp_path):
     assert done.returncode == 0, done.stderr
     metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
     assert metrics["force_reduction"] >= 0.9, metrics["force_reduction"]
+
+
+def test_a_delayed_force_at_human_scale_is_stable_with_the_limbs_mass_carried_and_not_without(tmp_path):
+    """human_scale/reach_sensed.yaml with only its 2-sample delay on, on 1.5 s: with the limb's 1.5 kg carried by the
+    arm it completes and keeps its force reduction; computed from the arm's last acceleration it diverges (the
+    explicit coupling of two masses, system.yaml)."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parent.parent
+    delayed = ("fmus:\n  sensor: {parameters: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 0, "
+               "delay_steps: 2}}\n")  # fmt: skip
+    codes = {}
+    for name, extra in (("carried", ""), ("explicit", "  arm: {parameters: {carried_mass: 0.0}}\n")):
+        scenario = tmp_path / f"{name}.yaml"
+        scenario.write_text(f"extends: {repo / 'scenarios' / 'human_scale' / 'reach_sensed.yaml'}\nname: {name}\n"
+                            f"stop: 1.5\nmetrics: {{window: [0.5, 1.5]}}\n{delayed}{extra}")  # fmt: skip
+        done = subprocess.run([sys.executable, "-m", "orchestrator", str(scenario), "--out", str(tmp_path / name),
+                               "--quiet"], capture_output=True, text=True, timeout=600)  # fmt: skip
+        codes[name] = done.returncode
+        if name == "carried":
+            assert done.returncode == 0, done.stderr
+            assert json.loads((tmp_path / name / "metrics.json").read_text())["force_reduction"] >= 0.9
+    assert codes["explicit"] == 1  # a fault of the run: the arm leaves the person's spring range

@@ -3,16 +3,11 @@
 # between sensing and use (the wiring of ../case1_sensed.yaml). The limb is identified from the training runs'
 # true values, as on a bench before the robot is used.
 #
-# Measured (issue 24, open): this diverges within 0.13 s, already in the impedance-controlled training. On 2 s runs
-# with one effect at a time: the noise (0.9387), the bandwidth (0.9415) and the encoders' delay-free quantisation
-# complete (the encoders at a force reduction of 0.11 only); any delay of the force (1 or 2 samples) diverges, while
-# the same delay of the kinematics alone does not (0.9412). With the limb's mass M_H = 0 the delayed force is stable
-# (0.9233); a virtual mass M_d of 9, 15 or 30 kg does not help, nor does dropping eq. (14)'s + f. The likely cause:
-# the limb's inertial force M_H (ẍ − ẍ_Hd) is computed from the arm's acceleration of the step before (an explicit
-# coupling of two masses, the "added mass" instability of partitioned simulation when M_H exceeds the arm's
-# apparent mass), which eq. (14)'s + f cancels only while the force is measured without delay. Measured with the
-# force delayed 2 samples: M_H = 0.3 and 0.6 kg complete (0.9222, 0.9167), 1.0 kg diverges (t = 0.28 s); the arm's
-# apparent mass at q0 is 0.67 to 2.67 kg (1.67 kg along the axis).
+# Measured (issue 24, open), with the limb's mass carried by the arm (system.yaml): the run completes, force
+# reduction 0.432 over 5-20 s (impedance 3.09 N rms, proposed 1.75 N; lag 0.41°, estimation error 0.25 mm rms),
+# against 0.933 without the sensors (reach.yaml). On 2 s runs with one effect at a time: the noise 0.9407, the
+# bandwidth 0.9415, the 2-sample delay 0.9415, the encoders 0.6652: the encoders' quantisation is what is lost.
+# Before the mass was carried, any delay of the force diverged (see system.yaml).
 extends: reach.yaml
 name: human_scale_reach_sensed
 description: held-out reaches of a human-scale person, with the force noise, bandwidth, encoders and latency of a robot

@@ -10,14 +10,21 @@
 # - the interaction axis tangent to the reach circle at q0, set alike in every FMU (origin x(q0), direction ⟂ x);
 # - the controller's model of the arm the arm's, its impedance heavier than the limb (M_d = 4.5 kg: a sampled
 #   impedance whose virtual mass is at or below the limb's is unstable, see ../training_full_limb.yaml), its gains
-#   for a 2 kg arm (K = 200 N s/m, γ = 20 /s), its reference as fast as a reach (1 m/s, 20 m/s²).
+#   for a 2 kg arm (K = 200 N s/m, γ = 20 /s), its reference as fast as a reach (1 m/s, 20 m/s²);
+# - the limb's mass carried by the arm (carried_mass = M_H along the axis): the arm integrates the hand's inertia with
+#   its own and takes M_H (dᵀẍ) d out of the force it receives. The same eq. (8); without it the inertial force is
+#   computed from the arm's acceleration of the step before, an explicit coupling of two masses that is unstable
+#   (the "added mass" instability of partitioned simulation) once the force reaches the controller late and M_H
+#   exceeds the arm's least apparent mass (0.67 kg here): measured, a 2-sample force delay diverges at M_H = 1.0 kg
+#   and completes at 0.6 kg; with the mass carried it completes at 1.5 kg.
 extends: ../system.yaml
 name: human_scale_system
 description: a human-sized arm and a person of human stiffness, mass and damping
 fmus:
   arm:
     parameters: {m1: 2.0, m2: 2.0, l1: 0.4, l2: 0.4, I1: 0.026666666666666672, I2: 0.026666666666666672, lc1: 0.2,
-                 lc2: 0.2, q0: [0.5235987755982988, 1.5707963267948966]}
+                 lc2: 0.2, q0: [0.5235987755982988, 1.5707963267948966],
+                 carried_mass: 1.5, carried_direction: [-0.9659258262890682, 0.25881904510252096]}
   human:
     parameters:
       axis_origin: [0.1464101615137756, 0.5464101615137755]
