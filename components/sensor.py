@@ -6,7 +6,8 @@ real force sensor is a first-order low-pass of some hundreds of hertz, white noi
 an ADC of finite resolution; encoders give q in counts per revolution; and the values reach the controller some
 steps late. :class:`Sensor` applies those, in that order, once per communication step:
 
-    force:     f  → first-order low-pass (bandwidth) → + white noise (σ per component) → quantised (resolution)
+    force:     f  → first-order low-pass (bandwidth; see low_pass_gain) → + white noise (σ per component)
+                  → quantised (resolution)
     joints:    q  → quantised to 2π / counts;  x = x(q_quantised) (eq. 1);  ẋ = J(q_quantised) q̇ (eq. 2)
     all:       → delayed by whole steps
 
@@ -72,14 +73,21 @@ class Measurement:
 
 
 def low_pass_gain(bandwidth: float, h: float) -> float:
-    """The weight α of the new sample in y ← y + α (u − y): the exact discretisation of a first-order low-pass of
-    bandwidth ``bandwidth`` Hz (time constant 1/(2π f)) over a step h with the input held; 1 (no filter) for 0."""
+    """The weight α of the new sample in y_k = y_{k−1} + α (u_k − y_{k−1}), α = 1 − e^{−2π f h}: a first-order low-pass
+    of bandwidth ``bandwidth`` Hz whose step response at the samples is the continuous filter's, its input taken as
+    held at u_k over the step that ends at sample k (so its phase leads the zero-order-hold filter's by half a sample:
+    -0.32° at 20 Hz for 500 Hz and 1 ms, against -2.29° for the continuous filter); its gain at the bandwidth is 1/√2
+    to second order in 2π f h. 1 (no filter) for a bandwidth of 0."""
     return 1.0 if bandwidth <= 0.0 else 1.0 - math.exp(-2.0 * math.pi * bandwidth * h)
 
 
 def quantised(value: float, resolution: float) -> float:
-    """``value`` rounded to a whole multiple of ``resolution`` (half to even); itself for a resolution of 0."""
-    return value if resolution <= 0.0 else resolution * round(value / resolution)
+    """``value`` rounded to a whole multiple of ``resolution`` (half to even); itself for a resolution of 0, or one
+    too fine to count the value in (the quotient beyond a float's range)."""
+    if resolution <= 0.0:
+        return value
+    steps = value / resolution
+    return resolution * round(steps) if math.isfinite(steps) else value
 
 
 class Sensor:

@@ -64,10 +64,11 @@ class PhriArm(PhriSlave):
         self.vector("x_ddot", "output", "m/s2", "end-effector acceleration at the end of the last step with its held "
                     "inputs, eq. (3) (zero before the first step; no feedthrough)", self.x_ddot)  # fmt: skip
 
-        # declared last, so that no other value reference moves
+        # declared after every port, so that no port's value reference moves
         self.real("carried_mass", "parameter", "kg", "a limb's mass M_H the end effector carries along "
                   "carried_direction, integrated with the arm's own: the force f then holds M_H (dᵀẍ) d with this "
-                  "arm's x_ddot output (the human reading it), which the arm takes out (0: none)",
+                  "arm's x_ddot output (the human reading it), which the arm takes out. It must be the human's M_H, "
+                  "and carried_direction its axis (0: none)",
                   get=lambda: self.carried_mass, set=lambda v: setattr(self, "carried_mass", float(v)),
                   minimum=0.0)  # fmt: skip
         self.vector("carried_direction", "parameter", "1", "the unit direction the carried mass moves along (the "

@@ -505,8 +505,8 @@ class PhriSlave(Fmi2Slave):
                 self.setup()
                 self._models_stale = False
             self.restore_hidden_state(state["hidden"])
-        elif not (self._initialising or self._ready):
-            self._models_stale = True  # saved before initialisation: built from the parameters when needed
+        else:  # saved before the models were built (before initialisation, or in it before any read): rebuilt
+            self._models_stale = True  # from the state's parameters when needed
         self._failure = state["failure"]
         self._outputs_stale = True
         if (self._initialising or self._ready) and self._failure is None:

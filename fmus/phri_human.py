@@ -65,13 +65,6 @@ class PhriHuman(PhriSlave):
         self.vector("x_Hd_phase", "parameter", "rad", "phase of each sine term", self.x_Hd_phase)
         self._string("trajectory_file", "CSV with columns time, x_Hd (absolute, or relative to the FMU's resources "
                                         "or the working directory)")
-        self.discrete("integer", "reach_count", "parameter", f"targets the reaches visit in turn (2 to {TERMS})",
-                      get=lambda: self.reach_count, set=lambda v: setattr(self, "reach_count", int(v)), minimum=2,
-                      maximum=TERMS)  # fmt: skip
-        self.vector("reach_targets", "parameter", "m", "positions along the axis the reaches go to, in turn",
-                    self.reach_targets)  # fmt: skip
-        self.vector("reach_durations", "parameter", "s", "duration of each move (minimum jerk)", self.reach_durations)
-        self.vector("reach_pauses", "parameter", "s", "rest before each move", self.reach_pauses)
         self.vector("x", "input", "m", "position of the interaction point", self.x)
         self.vector("x_dot", "input", "m/s", "velocity of the interaction point", self.x_dot)
         self.vector("x_ddot", "input", "m/s2", "acceleration of the interaction point (used when M_H > 0)", self.x_ddot)
@@ -96,6 +89,14 @@ class PhriHuman(PhriSlave):
         self.real("x_Hd", "output", "m", "the human's intention along the axis", get=lambda: self.x_Hd)
         self.real("x_Hd_dot", "output", "m/s", "velocity of the intention", get=lambda: self.x_Hd_dot)
         self.real("x_Hd_ddot", "output", "m/s2", "acceleration of the intention", get=lambda: self.x_Hd_ddot)
+        # declared after every port, so that no port's value reference moves
+        self.discrete("integer", "reach_count", "parameter", f"targets the reaches visit in turn (2 to {TERMS})",
+                      get=lambda: self.reach_count, set=lambda v: setattr(self, "reach_count", int(v)), minimum=2,
+                      maximum=TERMS)  # fmt: skip
+        self.vector("reach_targets", "parameter", "m", "positions along the axis the reaches go to, in turn",
+                    self.reach_targets)  # fmt: skip
+        self.vector("reach_durations", "parameter", "s", "duration of each move (minimum jerk)", self.reach_durations)
+        self.vector("reach_pauses", "parameter", "s", "rest before each move", self.reach_pauses)
 
         self.declare_evaluation_count()
 

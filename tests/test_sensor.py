@@ -276,3 +276,31 @@ def test_a_delayed_force_at_human_scale_is_stable_with_the_limbs_mass_carried_an
             assert done.returncode == 0, done.stderr
             assert json.loads((tmp_path / name / "metrics.json").read_text())["force_reduction"] >= 0.9
     assert codes["explicit"] == 1  # a fault of the run: the arm leaves the person's spring range
+
+
+def test_a_state_saved_in_initialisation_before_any_read_restores_a_fresh_run(fmu_paths):
+    """FMU states saved in initialisation mode, before the models were built: restoring one after a run rebuilds
+    them from its parameters (the noise's generator, the filter, the delay line start again)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    path = fmu_paths["sensor"]
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier="PhriSensor", instanceName="s")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    for name, value in SETTINGS.items():
+        (slave.setInteger if isinstance(value, int) else slave.setReal)([vr[name]], [value])
+    saved = slave.getFMUstate()
+    slave.exitInitializationMode()
+    inputs = [vr[f"{p}[{i}]"] for p in PORTS for i in (1, 2)]
+    outputs = [vr[f"{p}_measured[{i}]"] for p in PORTS for i in (1, 2)]
+    first = _fmu_run(slave, inputs, outputs, 60)
+    slave.setFMUstate(saved)
+    slave.exitInitializationMode()
+    assert _fmu_run(slave, inputs, outputs, 60) == first
+    slave.freeFMUstate(saved)
+    slave.terminate()
+    slave.freeInstance()

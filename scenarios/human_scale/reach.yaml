@@ -23,5 +23,5 @@ metrics:
   intention: human.x_Hd
   estimate: estimator.x_hat_Hd
   outside: estimator.outside
-  omega: 2.0
+  omega: 0.8055   # rad/s: the reach pattern repeats every 7.8 s; a reach is no sine, so lag is its fundamental's
 report: {impedance: baseline, proposed: predict}

@@ -4,7 +4,8 @@
 # true values, as on a bench before the robot is used.
 #
 # Measured (issue 24, open), with the limb's mass carried by the arm (system.yaml): the run completes, force
-# reduction 0.432 over 5-20 s (impedance 3.09 N rms, proposed 1.75 N; lag 0.41°, estimation error 0.25 mm rms),
+# reduction 0.432 over 5-20 s (impedance 3.09 N rms, proposed 1.75 N; lag 0.16° at the reaches' fundamental,
+# estimation error 0.25 mm rms),
 # against 0.933 without the sensors (reach.yaml). On 2 s runs with one effect at a time: the noise 0.9407, the
 # bandwidth 0.9415, the 2-sample delay 0.9415, the encoders 0.6652: the encoders' quantisation is what is lost.
 # Before the mass was carried, any delay of the force diverged (see system.yaml).

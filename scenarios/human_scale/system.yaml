@@ -5,13 +5,13 @@
 #   would leave its 0.4 m reach 0.1 m along the tangent;
 # - a person of eq. (8) with an endpoint stiffness of 300 N/m at rest, a mass of 1.5 kg and a damping of 10 N s/m
 #   (Tsuji et al. 1995; Mussa-Ivaldi, Hogan, Bizzi 1985): the paper's position-dependent law scaled to it,
-#   K_H = scale sin(1 + s/L)/L with L = 0.3 m (a spring over -0.3 < s < 0.64 m, 118 to 355 N/m over ±0.2 m) and
+#   K_H = scale sin(1 + s/L)/L with L = 0.3 m (a spring over -0.3 < s < 0.64 m, 117 to 357 N/m over ±0.2 m) and
 #   scale = 300 L / sin 1;
 # - the interaction axis tangent to the reach circle at q0, set alike in every FMU (origin x(q0), direction ⟂ x);
 # - the controller's model of the arm the arm's, its impedance heavier than the limb (M_d = 4.5 kg: a sampled
 #   impedance whose virtual mass is at or below the limb's is unstable, see ../training_full_limb.yaml), its gains
 #   for a 2 kg arm (K = 200 N s/m, γ = 20 /s), its reference as fast as a reach (1 m/s, 20 m/s²);
-# - the limb's mass carried by the arm (carried_mass = M_H along the axis): the arm integrates the hand's inertia with
+# - the limb's mass carried by the arm (carried_mass = M_H along the axis; change them together): the arm integrates the hand's inertia with
 #   its own and takes M_H (dᵀẍ) d out of the force it receives. The same eq. (8); without it the inertial force is
 #   computed from the arm's acceleration of the step before, an explicit coupling of two masses that is unstable
 #   (the "added mass" instability of partitioned simulation) once the force reaches the controller late and M_H
