@@ -7,7 +7,10 @@
 # reduction 0.432 over 5-20 s (impedance 3.09 N rms, proposed 1.75 N; lag 0.16° at the reaches' fundamental,
 # estimation error 0.25 mm rms),
 # against 0.933 without the sensors (reach.yaml). On 2 s runs with one effect at a time: the noise 0.9407, the
-# bandwidth 0.9415, the 2-sample delay 0.9415, the encoders 0.6652: the encoders' quantisation is what is lost.
+# bandwidth 0.9415, the 2-sample delay 0.9415, the encoders 0.6652: the encoders' quantisation is what is lost, and
+# through the estimator: with it reading the true position (the controller the encoders'), 0.9399; the other way
+# round, 0.6753. The estimate x̂_Hd = x − ŷ steps with each count, and the reference filter turns the steps into
+# accelerations that the person's 1.5 kg feels.
 # Before the mass was carried, any delay of the force diverged (see system.yaml).
 extends: reach.yaml
 name: human_scale_reach_sensed
