@@ -147,3 +147,39 @@ class Estimator:
         self.weights = [float(w) for w in state["weights"]]
         self.outside_time, self.elapsed = float(state["outside_time"]), float(state["elapsed"])
         self._basis = None
+
+
+class PositionObserver:
+    """The position along the axis between encoder counts: predicted from the measured velocity over the step,
+    corrected toward the encoders' reading at ``bandwidth`` Hz (a complementary filter; 0: the reading itself).
+
+    Encoders give s in steps of a count; the estimate x̂_Hd = s − ŷ would step with it, and the controller's reference
+    filter turn each step into an acceleration the person feels (README, "On a real robot"). The velocity (a
+    tachometer's or an observer's, components/sensor.py) does not step, so the prediction carries the position
+    between counts and the correction only removes its drift: below ``bandwidth`` the estimate follows the reading,
+    above it the velocity. With exact readings and a velocity consistent with them the estimate is the reading to
+    within the prediction's error, O(h²) per step."""
+
+    def __init__(self, bandwidth: float) -> None:
+        if not (math.isfinite(bandwidth) and bandwidth >= 0.0):
+            raise ValueError(f"the position observer's bandwidth must be finite and not negative, not {bandwidth!r}")
+        self.bandwidth = float(bandwidth)
+        self.committed: tuple[float, float] | None = None  # (the estimate at the last sample, the step since)
+
+    def estimate(self, s: float, s_dot: float) -> float:
+        """The position now, from the reading ``s`` and the velocity ``s_dot`` (the same for repeated calls)."""
+        if self.bandwidth <= 0.0 or self.committed is None:
+            return s
+        before, h = self.committed
+        predicted = before + h * s_dot
+        return predicted + (1.0 - math.exp(-2.0 * math.pi * self.bandwidth * h)) * (s - predicted)
+
+    def commit(self, s: float, s_dot: float, h: float) -> None:
+        """Keep the estimate of these inputs for the step of ``h`` seconds that follows."""
+        self.committed = (self.estimate(s, s_dot), float(h))
+
+    def state(self) -> list[float] | None:
+        return None if self.committed is None else list(self.committed)
+
+    def restore(self, state: list[float] | None) -> None:
+        self.committed = None if state is None else (float(state[0]), float(state[1]))

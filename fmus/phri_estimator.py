@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from components.estimation import Estimator
+from components.estimation import Estimator, PositionObserver
 from components.limb_model import LimbModel, load_estimator_model
 from components.rbf import KNOWN_INPUTS, RBFNetwork
 from phri_fmu_base import PhriSlave
@@ -71,19 +71,25 @@ class PhriEstimator(PhriSlave):
                   get=lambda: self.x_hat_Hd, depends_on=every_input)  # fmt: skip
         self.real("z_f", "output", "N", "network input: force along the axis", get=lambda: self.z["f"],
                   depends_on=["f[1]", "f[2]"])  # fmt: skip
-        self.real("z_x", "output", "m", "network input: position along the axis", get=lambda: self.z["x"],
-                  depends_on=["x[1]", "x[2]"])  # fmt: skip
+        self.real("z_x", "output", "m", "network input: position along the axis (the position observer's, when on)",
+                  get=lambda: self.z["x"], depends_on=["x[1]", "x[2]", "x_dot[1]", "x_dot[2]"])  # fmt: skip
         self.real("z_x_dot", "output", "m/s", "network input: velocity along the axis", get=lambda: self.z["x_dot"],
                   depends_on=["x_dot[1]", "x_dot[2]"])  # fmt: skip
         self.real("outside", "output", "1", "1 while the model's inputs are outside its trained region, else 0",
                   get=lambda: self.outside, depends_on=every_input)  # fmt: skip
         self.real("outside_fraction", "output", "1", "fraction of the time so far with the inputs outside the "
                   "trained region", get=lambda: self.outside_fraction, depends_on=every_input)  # fmt: skip
-
+        # declared after every port, so that no port's value reference moves
+        self.position_observer_bandwidth = 0.0
+        self.real("position_observer_bandwidth", "parameter", "1/s", "in Hz: the position between encoder counts "
+                  "from the velocity, corrected toward the reading at this bandwidth (0: the reading itself)",
+                  get=lambda: self.position_observer_bandwidth,
+                  set=lambda v: setattr(self, "position_observer_bandwidth", float(v)), minimum=0.0)  # fmt: skip
         self.declare_evaluation_count()
 
     def setup(self) -> None:
         self.axis = self.make_axis()
+        self.position_observer = PositionObserver(self.position_observer_bandwidth)
         names = tuple(n.strip() for n in self.inputs.split(",") if n.strip())
         unknown = [n for n in names if n not in KNOWN_INPUTS]
         if not names or unknown:
@@ -103,13 +109,14 @@ class PhriEstimator(PhriSlave):
             raise ValueError("adapt_gain needs a network to adapt (network_file is empty)")
 
     def advance(self, t: float, h: float) -> None:
-        if self.estimator is None:
-            return
-        if not self.estimator.stateful and self._outputs_stale:
-            # the outputs are those of the inputs before (Jacobi reads, then sets): only the flag, for these inputs
-            self._project()
-            self.estimator.account([self.z[n] for n in self.input_names])
-        self.estimator.commit(h)
+        if self.estimator is not None:
+            if not self.estimator.stateful and self._outputs_stale:
+                # the outputs are those of the inputs before (Jacobi reads, then sets): only the flag, for these inputs
+                self._project()
+                self.estimator.account([self.z[n] for n in self.input_names])
+            self.estimator.commit(h)
+        # last: the step above used the position of the inputs it was given
+        self.position_observer.commit(self.axis.coordinate(self.x), self.axis.component(self.x_dot), h)
 
     def advance_reads_outputs(self) -> bool:
         return self.estimator is not None and self.estimator.stateful
@@ -117,8 +124,8 @@ class PhriEstimator(PhriSlave):
     def _project(self) -> None:
         z = self.z
         z["f"] = self.axis.component(self.f)
-        z["x"] = self.axis.coordinate(self.x)
         z["x_dot"] = self.axis.component(self.x_dot)
+        z["x"] = self.position_observer.estimate(self.axis.coordinate(self.x), z["x_dot"])
 
     def compute_outputs(self) -> None:
         self._project()
@@ -131,11 +138,12 @@ class PhriEstimator(PhriSlave):
         self.outside_fraction = self.estimator.outside_fraction
 
     def hidden_state(self) -> dict:
-        return {"network_file": self.network_file,
+        return {"network_file": self.network_file, "position_observer": self.position_observer.state(),
                 "estimator": None if self.estimator is None else self.estimator.state()}  # fmt: skip
 
     def restore_hidden_state(self, state: dict) -> None:
         if state["network_file"] != self.network_file:
             raise ValueError("the saved state belongs to an estimator with another network")
+        self.position_observer.restore(state["position_observer"])
         if self.estimator is not None and state.get("estimator") is not None:
             self.estimator.restore(state["estimator"])

@@ -304,3 +304,58 @@ def test_a_state_saved_in_initialisation_before_any_read_restores_a_fresh_run(fm
     slave.freeFMUstate(saved)
     slave.terminate()
     slave.freeInstance()
+
+
+def test_the_position_observer_carries_the_position_between_counts_and_follows_the_reading():
+    """components.estimation.PositionObserver: off (0 Hz) the reading itself; on exact readings the truth to O(h²);
+    on encoder counts no step of a count (the velocity carries it) and within a count of the truth."""
+    from components.estimation import PositionObserver
+
+    h, count = 1e-3, 2.7e-5
+    truth = [(0.1 * math.sin(2 * k * h), 0.2 * math.cos(2 * k * h)) for k in range(3000)]
+    off = PositionObserver(0.0)
+    exact, counted = PositionObserver(5.0), PositionObserver(5.0)
+    worst_exact = worst_counted = worst_jump = 0.0
+    previous = None
+    for s, v in truth:
+        assert off.estimate(s, v) == s
+        reading = quantised(s, count)
+        e, c = exact.estimate(s, v), counted.estimate(reading, v)
+        worst_exact, worst_counted = max(worst_exact, abs(e - s)), max(worst_counted, abs(c - s))
+        if previous is not None:
+            worst_jump = max(worst_jump, abs(c - previous - h * v))
+        previous = c
+        exact.commit(s, v, h)
+        counted.commit(reading, v, h)
+    # the prediction's error, ½ h² |s̈| per step (s̈ ≤ 0.4 m/s²), held by the correction's gain per step β: ½ h² |s̈| / β
+    beta = 1.0 - math.exp(-2.0 * math.pi * 5.0 * h)
+    assert worst_exact < 1.05 * 0.5 * h * h * 0.4 / beta
+    assert worst_counted < count  # within a count of the truth
+    assert worst_jump < 0.05 * count  # the reading's steps of a count do not come through
+    restored = PositionObserver(5.0)
+    restored.restore(counted.state())
+    assert restored.estimate(0.01, 0.1) == counted.estimate(0.01, 0.1)
+
+
+def test_the_position_observer_holds_the_force_reduction_through_the_encoders(tmp_path):
+    """human_scale/reach_sensed.yaml with only its 2^16-count encoders, on 2 s: the estimate stepping with each count
+    loses most of the force reduction; observed between counts (reach_sensed_observed.yaml) it keeps it (measured:
+    0.665 and 0.941; 0.9415 without sensing)."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parent.parent
+    encoders_only = ("fmus:\n  sensor: {parameters: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 65536, "
+                     "delay_steps: 0}}\n")  # fmt: skip
+    reductions = {}
+    for name in ("reach_sensed", "reach_sensed_observed"):
+        scenario = tmp_path / f"{name}.yaml"
+        scenario.write_text(f"extends: {repo / 'scenarios' / 'human_scale' / f'{name}.yaml'}\nname: {name}\n"
+                            f"stop: 2.0\nmetrics: {{window: [0.5, 2.0]}}\n{encoders_only}")  # fmt: skip
+        done = subprocess.run([sys.executable, "-m", "orchestrator", str(scenario), "--out", str(tmp_path / name),
+                               "--quiet"], capture_output=True, text=True, timeout=600)  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        reductions[name] = json.loads((tmp_path / name / "metrics.json").read_text())["force_reduction"]
+    assert reductions["reach_sensed"] < 0.8 and reductions["reach_sensed_observed"] >= 0.9, reductions

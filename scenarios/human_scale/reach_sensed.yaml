@@ -10,7 +10,7 @@
 # bandwidth 0.9415, the 2-sample delay 0.9415, the encoders 0.6652: the encoders' quantisation is what is lost, and
 # through the estimator: with it reading the true position (the controller the encoders'), 0.9399; the other way
 # round, 0.6753. The estimate x̂_Hd = x − ŷ steps with each count, and the reference filter turns the steps into
-# accelerations that the person's 1.5 kg feels.
+# accelerations that the person's 1.5 kg feels. reach_sensed_observed.yaml holds it: 0.930 with every effect on.
 # Before the mass was carried, any delay of the force diverged (see system.yaml).
 extends: reach.yaml
 name: human_scale_reach_sensed
