@@ -158,7 +158,8 @@ class PositionObserver:
     tachometer's or an observer's, components/sensor.py) does not step, so the prediction carries the position
     between counts and the correction only removes its drift: below ``bandwidth`` the estimate follows the reading,
     above it the velocity. With exact readings and a velocity consistent with them the estimate is the reading to
-    within the prediction's error, O(h²) per step."""
+    within the prediction's error held by the correction: ½ h² |s̈| per step over the correction's gain per step,
+    about ½ h |s̈| / (2π bandwidth), of order h (5e-6 m at 1 ms, 5 Hz and 0.4 m/s²)."""
 
     def __init__(self, bandwidth: float) -> None:
         if not (math.isfinite(bandwidth) and bandwidth >= 0.0):

@@ -115,8 +115,8 @@ class PhriEstimator(PhriSlave):
                 self._project()
                 self.estimator.account([self.z[n] for n in self.input_names])
             self.estimator.commit(h)
-        # last: the step above used the position of the inputs it was given
-        self.position_observer.commit(self.axis.coordinate(self.x), self.axis.component(self.x_dot), h)
+        if self.position_observer.bandwidth > 0.0:  # last: the step above used the position of its inputs
+            self.position_observer.commit(self.axis.coordinate(self.x), self.axis.component(self.x_dot), h)
 
     def advance_reads_outputs(self) -> bool:
         return self.estimator is not None and self.estimator.stateful
@@ -125,7 +125,8 @@ class PhriEstimator(PhriSlave):
         z = self.z
         z["f"] = self.axis.component(self.f)
         z["x_dot"] = self.axis.component(self.x_dot)
-        z["x"] = self.position_observer.estimate(self.axis.coordinate(self.x), z["x_dot"])
+        s = self.axis.coordinate(self.x)
+        z["x"] = self.position_observer.estimate(s, z["x_dot"]) if self.position_observer.bandwidth > 0.0 else s
 
     def compute_outputs(self) -> None:
         self._project()
