@@ -20,7 +20,8 @@ from typing import NamedTuple
 
 NATIVE_DIR = Path(__file__).resolve().parent / "native"
 SOURCES = ("phri_fmu_python.c", "phri_fmu_python.h", "phri_fmu_loader.c", "phri_fmu_loader3.c", "phri_fmu_bridge.c",
-           "phri_fmu_state.c", "phri_fmu_bridge.h", "phri_fmu_contract.h", "phri_fmu_runtime.h")
+           "phri_fmu_state.c", "phri_fmu_bridge.h", "phri_fmu_contract.h", "phri_fmu_registry.h",
+           "phri_fmu_runtime.h")
 LOADER, LOADER3, BRIDGE = "loader.so", "loader3.so", "phri_fmu_bridge.so"
 FLAGS = ["-std=gnu11", "-O2", "-shared", "-fPIC", "-pthread", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter",
          "-Wno-format-truncation"]  # fmt: skip

@@ -31,6 +31,7 @@
  * passed to the logger after every call.
  */
 #include "phri_fmu_bridge.h"
+#include "phri_fmu_registry.h"
 
 #include <ctype.h>
 #include <pthread.h>
@@ -45,55 +46,9 @@ const Words WORDS3 = {"fmi3Set", "fmi3ExitInitializationMode", "fmi3EnterInitial
 
 /* -- the instances made here: a pointer a host passes is used only if it is in this list ---------------------- */
 
-static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
-static Instance **g_instances;
-static size_t g_live, g_capacity;
+static Registry g_instances = REGISTRY_INIT;
 
-Instance *registered(fmi2Component c) {
-    Instance *found = NULL;
-    if (c == NULL) return NULL;
-    pthread_mutex_lock(&g_lock);
-    for (size_t i = 0; i < g_live; i++)
-        if (g_instances[i] == (Instance *)c) {
-            found = g_instances[i];
-            break;
-        }
-    pthread_mutex_unlock(&g_lock);
-    return found;
-}
-
-static int register_instance(Instance *inst) {
-    int ok = 1;
-    pthread_mutex_lock(&g_lock);
-    if (g_live == g_capacity) {
-        size_t capacity = g_capacity ? 2 * g_capacity : 16;
-        Instance **grown = realloc(g_instances, capacity * sizeof *grown);
-        if (grown == NULL) ok = 0;
-        else g_instances = grown, g_capacity = capacity;
-    }
-    if (ok) g_instances[g_live++] = inst;
-    pthread_mutex_unlock(&g_lock);
-    return ok;
-}
-
-/* Take the instance out of the list; 0 when it was not in it (freed already, or never ours). */
-static int unregister_instance(Instance *inst) {
-    int found = 0;
-    pthread_mutex_lock(&g_lock);
-    for (size_t i = 0; i < g_live; i++)
-        if (g_instances[i] == inst) {
-            g_instances[i] = g_instances[--g_live];
-            found = 1;
-            break;
-        }
-    if (g_live == 0) { /* the loader may unload this bridge now: nothing of it stays behind */
-        free(g_instances);
-        g_instances = NULL;
-        g_capacity = 0;
-    }
-    pthread_mutex_unlock(&g_lock);
-    return found;
-}
+Instance *registered(fmi2Component c) { return registry_find(&g_instances, c); }
 
 /* -- logging ------------------------------------------------------------------------------------------------------- */
 
@@ -601,7 +556,7 @@ static fmi2Component instantiate_in(const Words *words, fmi2String instanceName,
                 if (k >= 0) inst->logging |= 1ul << k;
             }
             drain_log(inst);
-            if (register_instance(inst)) made = inst;
+            if (registry_add(&g_instances, inst)) made = inst;
             else no_instance(inst, "out of memory");
         }
     }
@@ -628,7 +583,7 @@ static fmi2Component bridge_instantiate3(fmi2String instanceName, fmi2Type fmuTy
 static void bridge_free_instance(fmi2Component c) {
     Instance *inst = registered(c);
     PyGILState_STATE gil;
-    if (inst == NULL || !unregister_instance(inst)) return; /* NULL, freed already, or not ours: ignored */
+    if (inst == NULL || !registry_remove(&g_instances, inst)) return; /* NULL, freed already, or not ours: ignored */
     if (interpreter_gone(inst)) { /* the host's interpreter has shut down: its objects are gone with it */
         free_instance(inst, 0);
         return;
@@ -638,13 +593,7 @@ static void bridge_free_instance(fmi2Component c) {
     PyGILState_Release(gil);
 }
 
-static int bridge_live_instances(void) {
-    size_t live;
-    pthread_mutex_lock(&g_lock);
-    live = g_live;
-    pthread_mutex_unlock(&g_lock);
-    return (int)live;
-}
+static int bridge_live_instances(void) { return (int)registry_count(&g_instances); }
 
 /* -- calls ------------------------------------------------------------------------------------------------------- */
 

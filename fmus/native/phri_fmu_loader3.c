@@ -38,6 +38,7 @@
 #include "phri_fmu_contract.h"
 #pragma GCC diagnostic pop
 #include "phri_fmu_python.h"
+#include "phri_fmu_registry.h"
 
 #define MAP_FILE "phri_fmu3.map"
 #define TIME_TYPE 't' /* in the map: the independent variable, answered here */
@@ -86,51 +87,10 @@ typedef struct {
     Plan get64, set64;
 } Instance3;
 
-static pthread_mutex_t g_instances_lock = PTHREAD_MUTEX_INITIALIZER;
-static Instance3 **g_instances;
-static size_t g_live, g_capacity;
+static Registry g_instances = REGISTRY_INIT;
 
 /* The instance `instance` if made here and not freed, else NULL (never dereferenced). */
-static Instance3 *registered3(fmi3Instance instance) {
-    Instance3 *found = NULL;
-    if (instance == NULL) return NULL;
-    pthread_mutex_lock(&g_instances_lock);
-    for (size_t i = 0; i < g_live; i++)
-        if (g_instances[i] == (Instance3 *)instance) found = g_instances[i];
-    pthread_mutex_unlock(&g_instances_lock);
-    return found;
-}
-
-static int register3(Instance3 *w) {
-    int ok = 1;
-    pthread_mutex_lock(&g_instances_lock);
-    if (g_live == g_capacity) {
-        size_t capacity = g_capacity ? 2 * g_capacity : 16;
-        Instance3 **grown = realloc(g_instances, capacity * sizeof *grown);
-        if (grown == NULL) ok = 0;
-        else g_instances = grown, g_capacity = capacity;
-    }
-    if (ok) g_instances[g_live++] = w;
-    pthread_mutex_unlock(&g_instances_lock);
-    return ok;
-}
-
-static int unregister3(Instance3 *w) {
-    int found = 0;
-    pthread_mutex_lock(&g_instances_lock);
-    for (size_t i = 0; i < g_live && !found; i++)
-        if (g_instances[i] == w) {
-            g_instances[i] = g_instances[--g_live];
-            found = 1;
-        }
-    if (g_live == 0) {
-        free(g_instances);
-        g_instances = NULL;
-        g_capacity = 0;
-    }
-    pthread_mutex_unlock(&g_instances_lock);
-    return found;
-}
+static Instance3 *registered3(fmi3Instance instance) { return registry_find(&g_instances, instance); }
 
 static void clear_plan(Plan *plan) {
     free(plan->vr3);
@@ -479,7 +439,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
         free3(w);
         return NULL; /* the bridge said why */
     }
-    if (!register3(w)) {
+    if (!registry_add(&g_instances, w)) {
         bridge->freeInstance(w->inner);
         free3(w);
         NO_INSTANCE("out of memory");
@@ -516,7 +476,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
 
 void fmi3FreeInstance(fmi3Instance instance) {
     Instance3 *w = registered3(instance);
-    if (w == NULL || !unregister3(w)) return; /* NULL, freed already, or not ours: ignored */
+    if (w == NULL || !registry_remove(&g_instances, w)) return; /* NULL, freed already, or not ours: ignored */
     if (g_bridge) g_bridge->freeInstance(w->inner);
     free3(w);
 }
