@@ -20,6 +20,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 from c_hosts import compile_host, unpack
+from short_runs import SCENARIOS, metrics_of, run_shortened
 from test_portable_fmus import CASES, STEPS, H, Fmu, _inputs, fmpy_run, run_host
 
 #: every function of the FMI 3.0 API (fmi3Functions.h): a host may look up any
@@ -545,17 +546,13 @@ def test_the_cases_with_fmi3_fmus_give_the_fmi2_metrics_and_traces_bit_for_bit(c
     """scenarios/<case>_fmi3.yaml against <case>.yaml, both shortened to 1.5 s (the whole runs are the README's:
     the same metrics to every printed digit)."""
     import json
-    import sys
 
     outcomes = {}
     for name in (case, f"{case}_fmi3"):
-        short = tmp_path / f"{name}.yaml"
-        short.write_text(f"extends: {REPO / 'scenarios' / f'{name}.yaml'}\nstop: 1.5\nmetrics: {{window: [0.5, 1.5]}}\n")
         out = tmp_path / name
-        done = subprocess.run([sys.executable, "-m", "orchestrator", str(short), "--out", str(out), "--quiet"],
-                              capture_output=True, text=True, timeout=600)  # fmt: skip
+        done = run_shortened(SCENARIOS / f"{name}.yaml", out, 1.5, (0.5, 1.5))
         assert done.returncode == 0, done.stderr
-        metrics = json.loads((out / "metrics.json").read_text())
+        metrics = metrics_of(out)
         assert metrics.pop("scenario") == name
         outcomes[name] = (metrics, (out / "predict.csv").read_bytes(), (out / "fit.npz").read_bytes())
     metas = [json.loads((tmp_path / name / "predict.meta.json").read_text()) for name in outcomes]

@@ -11,6 +11,7 @@ import pytest
 
 from components import arm
 from components.sensor import Measurement, Sensor, SensorSettings, low_pass_gain, quantised
+from short_runs import SCENARIOS, metrics_of, run_shortened
 
 H = 1e-3
 Q0 = arm.PAPER_Q0
@@ -212,43 +213,23 @@ def test_the_sensor_fmu_stepped_off_its_sample_period_says_so_and_discards_the_s
 
 def test_case1_through_the_sensors_with_every_effect_off_is_case1_to_every_digit(tmp_path):
     """scenarios/case1_sensed.yaml with its sensor's parameters 0, against case1.yaml, both shortened to 1.5 s."""
-    import json
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    repo = Path(__file__).resolve().parent.parent
     off = "{force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 0, delay_steps: 0}"
     runs = {"case1": "", "case1_sensed": f"fmus:\n  sensor: {{parameters: {off}}}\n"}
     outcomes = {}
     for name, extra in runs.items():
-        short = tmp_path / f"{name}.yaml"
-        short.write_text(f"extends: {repo / 'scenarios' / f'{name}.yaml'}\nname: short\nstop: 1.5\n"
-                         f"metrics: {{window: [0.5, 1.5]}}\n{extra}")  # fmt: skip
-        done = subprocess.run([sys.executable, "-m", "orchestrator", str(short), "--out", str(tmp_path / name),
-                               "--quiet"], capture_output=True, text=True, timeout=600)  # fmt: skip
+        out = tmp_path / name
+        done = run_shortened(SCENARIOS / f"{name}.yaml", out, 1.5, (0.5, 1.5), extra, name="short")
         assert done.returncode == 0, done.stderr
-        outcomes[name] = (json.loads((tmp_path / name / "metrics.json").read_text()),
-                          (tmp_path / name / "predict.csv").read_bytes())  # fmt: skip
+        outcomes[name] = (metrics_of(out), (out / "predict.csv").read_bytes())
     assert outcomes["case1"] == outcomes["case1_sensed"]
 
 
 def test_the_human_scale_reaches_are_followed_without_sensing(tmp_path):
     """scenarios/human_scale/reach.yaml on 2 s: complete, and the proposed method needs a tenth of the impedance
     baseline's force or less (measured on the whole 20 s run: 0.933)."""
-    import json
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    repo = Path(__file__).resolve().parent.parent
-    short = tmp_path / "reach.yaml"
-    short.write_text(f"extends: {repo / 'scenarios' / 'human_scale' / 'reach.yaml'}\nname: short\nstop: 2.0\n"
-                     "metrics: {window: [0.5, 2.0]}\n")  # fmt: skip
-    done = subprocess.run([sys.executable, "-m", "orchestrator", str(short), "--out", str(tmp_path / "out"), "--quiet"],
-                          capture_output=True, text=True, timeout=600)  # fmt: skip
+    done = run_shortened(SCENARIOS / "human_scale" / "reach.yaml", tmp_path / "out", 2.0, (0.5, 2.0), name="short")
     assert done.returncode == 0, done.stderr
-    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    metrics = metrics_of(tmp_path / "out")
     assert metrics["force_reduction"] >= 0.9, metrics["force_reduction"]
 
 
@@ -256,25 +237,16 @@ def test_a_delayed_force_at_human_scale_is_stable_with_the_limbs_mass_carried_an
     """human_scale/reach_sensed.yaml with only its 2-sample delay on, on 1.5 s: with the limb's 1.5 kg carried by the
     arm it completes and keeps its force reduction; computed from the arm's last acceleration it diverges (the
     explicit coupling of two masses, system.yaml)."""
-    import json
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    repo = Path(__file__).resolve().parent.parent
     delayed = ("fmus:\n  sensor: {parameters: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 0, "
                "delay_steps: 2}}\n")  # fmt: skip
     codes = {}
     for name, extra in (("carried", ""), ("explicit", "  arm: {parameters: {carried_mass: 0.0}}\n")):
-        scenario = tmp_path / f"{name}.yaml"
-        scenario.write_text(f"extends: {repo / 'scenarios' / 'human_scale' / 'reach_sensed.yaml'}\nname: {name}\n"
-                            f"stop: 1.5\nmetrics: {{window: [0.5, 1.5]}}\n{delayed}{extra}")  # fmt: skip
-        done = subprocess.run([sys.executable, "-m", "orchestrator", str(scenario), "--out", str(tmp_path / name),
-                               "--quiet"], capture_output=True, text=True, timeout=600)  # fmt: skip
+        done = run_shortened(SCENARIOS / "human_scale" / "reach_sensed.yaml", tmp_path / name, 1.5, (0.5, 1.5),
+                             delayed + extra, name=name)  # fmt: skip
         codes[name] = done.returncode
         if name == "carried":
             assert done.returncode == 0, done.stderr
-            assert json.loads((tmp_path / name / "metrics.json").read_text())["force_reduction"] >= 0.9
+            assert metrics_of(tmp_path / name)["force_reduction"] >= 0.9
     assert codes["explicit"] == 1  # a fault of the run: the arm leaves the person's spring range
 
 
@@ -341,21 +313,12 @@ def test_the_position_observer_holds_the_force_reduction_through_the_encoders(tm
     """human_scale/reach_sensed.yaml with only its 2^16-count encoders, on 2 s: the estimate stepping with each count
     loses most of the force reduction; observed between counts (reach_sensed_observed.yaml) it keeps it (measured:
     0.665 and 0.941; 0.9415 without sensing)."""
-    import json
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    repo = Path(__file__).resolve().parent.parent
     encoders_only = ("fmus:\n  sensor: {parameters: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 65536, "
                      "delay_steps: 0}}\n")  # fmt: skip
     reductions = {}
     for name in ("reach_sensed", "reach_sensed_observed"):
-        scenario = tmp_path / f"{name}.yaml"
-        scenario.write_text(f"extends: {repo / 'scenarios' / 'human_scale' / f'{name}.yaml'}\nname: {name}\n"
-                            f"stop: 2.0\nmetrics: {{window: [0.5, 2.0]}}\n{encoders_only}")  # fmt: skip
-        done = subprocess.run([sys.executable, "-m", "orchestrator", str(scenario), "--out", str(tmp_path / name),
-                               "--quiet"], capture_output=True, text=True, timeout=600)  # fmt: skip
+        done = run_shortened(SCENARIOS / "human_scale" / f"{name}.yaml", tmp_path / name, 2.0, (0.5, 2.0),
+                             encoders_only, name=name)  # fmt: skip
         assert done.returncode == 0, done.stderr
-        reductions[name] = json.loads((tmp_path / name / "metrics.json").read_text())["force_reduction"]
+        reductions[name] = metrics_of(tmp_path / name)["force_reduction"]
     assert reductions["reach_sensed"] < 0.8 and reductions["reach_sensed_observed"] >= 0.9, reductions
