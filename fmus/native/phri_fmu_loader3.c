@@ -335,9 +335,9 @@ static const char *type_name3(char type) {
 }
 
 /* Check the list `vr` of type `type` ('r' takes the time too) and nValues; the bridge's value references in `plan`
- * (kept for the same list next time when `keep`). Returns 1, or 0 after refusing the call. */
+ * (a plan kept in the instance serves the same list again unchecked). Returns 1, or 0 after refusing the call. */
 static int plan_of(Instance3 *w, const char *function, char type, const fmi3ValueReference vr[], size_t nvr,
-                   size_t nValues, Plan *plan, const char *wanted) {
+                   size_t nValues, Plan *plan) {
     size_t total = 0;
     if (plan->vr3 != NULL && plan->n3 == nvr && memcmp(plan->vr3, vr, nvr * sizeof *vr) == 0) {
         if (nValues == plan->n2 + plan->n_time) return 1;
@@ -357,7 +357,7 @@ static int plan_of(Instance3 *w, const char *function, char type, const fmi3Valu
         }
         if (v->type != type && !(type == 'r' && v->type == TIME_TYPE)) {
             refuse3(w, function, "value reference %u (%s) is of type %s, not %s", vr[i], v->name, type_name3(v->type),
-                    wanted);
+                    type_name3(type));
             return 0;
         }
         total += v->n;
@@ -559,7 +559,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
     if (nValueReferences == 0 && nValues == 0) return fmi3OK;
     NOT_NULL3(valueReferences)
     NOT_NULL3(values)
-    if (!plan_of(w, function, 'r', valueReferences, nValueReferences, nValues, &w->get64, "Float64"))
+    if (!plan_of(w, function, 'r', valueReferences, nValueReferences, nValues, &w->get64))
         return fmi3Error;
     if (!w->get64.n_time) return CALL(w, function, getReal(w->inner, w->get64.vr2, w->get64.n2, values));
     state_of(w, &time, NULL);
@@ -578,7 +578,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
     if (nValueReferences == 0 && nValues == 0) return fmi3OK;
     NOT_NULL3(valueReferences)
     NOT_NULL3(values)
-    if (!plan_of(w, function, 'r', valueReferences, nValueReferences, nValues, &w->set64, "Float64"))
+    if (!plan_of(w, function, 'r', valueReferences, nValueReferences, nValues, &w->set64))
         return fmi3Error;
     if (w->set64.n_time) {
         clear_plan(&w->set64);
@@ -595,7 +595,7 @@ static fmi3Status other_values(Instance3 *w, const char *function, char type, co
     if (nvr == 0 && nValues == 0) return fmi3OK;
     NOT_NULL3(vr)
     NOT_NULL3(values)
-    if (!plan_of(w, function, type, vr, nvr, nValues, &plan, type_name3(type))) return fmi3Error;
+    if (!plan_of(w, function, type, vr, nvr, nValues, &plan)) return fmi3Error;
     if (type == 'i') {
         status = set ? CALL(w, function, setInteger(w->inner, plan.vr2, plan.n2, values))
                      : CALL(w, function, getInteger(w->inner, plan.vr2, plan.n2, values));
