@@ -253,7 +253,7 @@ record: [ctr.count, ctr.odd, ctr.label, clock.phase, ball.h]
     assert names[3] == "ctr.label" and np.isnan(values[:, 3]).all() and values[-1, 1] == 10
 
 
-def test_a_refused_fmu_is_not_extracted(tmp_path, typed_fmus):
+def test_a_refused_fmu_is_not_extracted(tmp_path, typed_fmus, monkeypatch):
     import zipfile
 
     bad = tmp_path / "bad.fmu"
@@ -261,10 +261,10 @@ def test_a_refused_fmu_is_not_extracted(tmp_path, typed_fmus):
         for info in good.infolist():
             out.writestr(info, good.read(info.filename))
         out.writestr("../escape.txt", "x")
-    before = set(Path(tempfile.gettempdir()).glob("phri-fmu-*"))
+    scratch = _own_temporary_folder(tmp_path, monkeypatch)
     with pytest.raises(SetupError, match="climbs out of its folder"):
         Master(System(fmus={"gate": bad}, connections=()))
-    assert set(Path(tempfile.gettempdir()).glob("phri-fmu-*")) <= before  # no extraction made (others may end)
+    assert not list(scratch.glob("phri-fmu-*"))  # no extraction made
     assert not (tmp_path.parent / "escape.txt").exists()
     with pytest.raises(RunFault):
         raise RunFault("gate", 0.0, "the type is importable from the master")
@@ -403,7 +403,16 @@ def test_euler_steps_are_limited_like_the_run_s_steps(c_fmus):
         Master(system)
 
 
-def test_a_binary_that_cannot_be_loaded_is_a_fault_naming_the_fmu(typed_fmus, tmp_path):
+def _own_temporary_folder(tmp_path: Path, monkeypatch) -> Path:
+    """This test's temporary folder for the master's extractions: other processes on the machine (a run, a CI beside
+    it) extract FMUs into the shared one meanwhile."""
+    scratch = tmp_path / "temporary"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    return scratch
+
+
+def test_a_binary_that_cannot_be_loaded_is_a_fault_naming_the_fmu(typed_fmus, tmp_path, monkeypatch):
     import zipfile
 
     broken = tmp_path / "broken.fmu"
@@ -412,11 +421,11 @@ def test_a_binary_that_cannot_be_loaded_is_a_fault_naming_the_fmu(typed_fmus, tm
         for info in good.infolist():
             data = good.read(info.filename)
             out.writestr(info, bridge if info.filename == "binaries/linux64/PhriTestGate.so" else data)
-    before = set(Path(tempfile.gettempdir()).glob("phri-fmu-*"))
+    scratch = _own_temporary_folder(tmp_path, monkeypatch)
     result = Master(System(fmus={"gate": broken}, connections=(), step=0.1, stop=0.2)).run()
     assert not result.complete and result.fault.instance == "gate" and result.fault.time == 0.0
     assert "the FMU's binary cannot be used here" in str(result.fault)
-    assert set(Path(tempfile.gettempdir()).glob("phri-fmu-*")) <= before  # its extraction removed
+    assert not list(scratch.glob("phri-fmu-*"))  # its extraction removed
 
 
 def test_the_string_table_holds_the_recorded_texts_only(typed_fmus):
