@@ -133,3 +133,61 @@ def test_configuration_errors_are_clear():
         RBFNetwork.grid(("f",), (0.0,), (1.0,), 3).predict_one([0.5])
     with pytest.raises(ValueError, match="NaN"):
         training.fit_least_squares(RBFNetwork.grid(("f",), (0.0,), (1.0,), 3), np.array([[0.1], [math.nan]]), [0.0, 1.0])
+
+
+def _fitted_intention_network():
+    Z, y = _two_input_data()
+    return training.fit_least_squares(training.grid_for_data(("f", "x"), Z, nodes_per_input=9, width_scale=0.8), Z, y)
+
+
+def test_the_extended_basis_is_eq_10_inside_and_linear_beyond_each_face():
+    net = _fitted_intention_network()  # 9 nodes per input: the inner box is [-0.75, 0.75] normalised
+    W = np.array(net.weights)
+    low, high = np.array(net.input_low), np.array(net.input_high)
+    inner_low, inner_high = low + 0.125 * (high - low), high - 0.125 * (high - low)
+    for z in RNG.uniform(inner_low, inner_high, (50, 2)):  # eq. (10) itself
+        B, _ = net.extended_basis_and_slope(z, 0)
+        np.testing.assert_allclose(B, net.basis_one(z), rtol=1e-12, atol=1e-300)
+    span = high - low
+    for k in (0, 1):
+        for face, sign in ((inner_high, 1.0), (inner_low, -1.0)):
+            points = [(low + high) / 2.0 for _ in range(4)]
+            for p, d in zip(points, (-1e-6, 0.0, 0.3, 0.6)):  # just inside, at the face, and twice beyond it
+                p[k] = face[k] + sign * d * span[k]
+            y = [W @ np.array(net.extended_basis_and_slope(p, 0)[0]) for p in points]
+            assert y[3] - y[2] == pytest.approx(y[2] - y[1], rel=1e-9)  # a straight line beyond the face
+            tangent = (y[2] - y[1]) / (0.3 * span[k])
+            assert tangent == pytest.approx((y[1] - y[0]) / (1e-6 * span[k]), rel=1e-3)  # C¹ at the face
+
+
+def test_the_extended_slope_is_the_derivative_of_the_extension():
+    net = _fitted_intention_network()
+    W = np.array(net.weights)
+    low, high = np.array(net.input_low), np.array(net.input_high)
+    for z in (RNG.uniform(low, high), high + 0.4 * (high - low), np.array([low[0] - 0.2, high[1] * 0.5])):
+        for k in (0, 1):
+            step = 1e-6 * (high[k] - low[k])
+            plus, minus = z.copy(), z.copy()
+            plus[k] += step
+            minus[k] -= step
+            value = lambda p: W @ np.array(net.extended_basis_and_slope(p, k)[0])  # noqa: E731
+            slope = W @ np.array(net.extended_basis_and_slope(z, k)[1])
+            assert slope == pytest.approx((value(plus) - value(minus)) / (2 * step), rel=1e-5, abs=1e-9)
+
+
+def test_the_extension_carries_the_paper_intention_beyond_the_data_where_eq_12_fades():
+    """x_Hd = x − f/K_H(x) is linear in f: past the trained forces the tangent keeps it, eq. (12) does not."""
+    net = _fitted_intention_network()
+    x = 0.02
+    stiffness = 10.0 * math.sin(1.0 + x / 0.1)
+    for f in (0.8, 1.2, -0.9):  # the data's forces lie within ±0.5 N
+        truth = x - f / stiffness
+        extended = float(np.array(net.weights) @ np.array(net.extended_basis_and_slope((f, x), 0)[0]))
+        assert abs(extended - truth) < 0.1 * abs(truth - x)
+        assert abs(net.predict_one((f, x)) - truth) > 2.0 * abs(extended - truth)
+
+
+def test_the_extension_needs_a_tensor_grid():
+    net = RBFNetwork(("f", "x"), (-1.0, -1.0), (1.0, 1.0), ((0.0, 0.0), (0.5, 0.1)), (0.5, 0.7), (1.0, 2.0))
+    with pytest.raises(ValueError, match="tensor grid"):
+        net.extended_basis_and_slope((0.0, 0.0), 0)
