@@ -105,7 +105,8 @@ class ReferenceFilter(_SecondOrder):
     ``max_speed`` and ``max_acceleration`` bound |ẋ_d| and |ẍ_d| (Euclidean norms, so the limits do not depend on
     the axes): whatever the estimate does, the arm is never asked to move faster than a person guiding it would.
     While neither binds, the step is the exact zero-order hold of the linear filter; a step where one binds holds
-    the limited acceleration instead.
+    the limited acceleration instead, and moves relative to the reference (its motion from sample to sample) no
+    faster than it can still stop at it: clamped alone, a saturated filter overshoots and rings.
     """
 
     def __init__(self, omega: float, x0: Sequence[float], zeta: float = 1.0, max_speed: float = math.inf,
@@ -121,6 +122,7 @@ class ReferenceFilter(_SecondOrder):
         self.max_speed, self.max_acceleration = float(max_speed), float(max_acceleration)
         self.limited = False  # whether the last step (or acceleration) was limited
         self._last_step: tuple | None = None  # (key, result) of the last _step: the controller asks twice per step
+        self.reference_before: list[float] | None = None  # r of the last step advanced: how fast r moves
         super().__init__(self.omega**2, 2.0 * self.zeta * self.omega, x0)
 
     def acceleration(self, r: Sequence[float]) -> list[float]:
@@ -144,10 +146,12 @@ class ReferenceFilter(_SecondOrder):
             return
         position, velocity, _ = self._step(r, h)
         self.position, self.velocity = list(position), list(velocity)  # the cached step's lists stay as they were
+        self.reference_before = [float(ri) for ri in r]
 
     def _step(self, r: Sequence[float], h: float) -> tuple[list[float], list[float], list[float]]:
         """Position, velocity and held acceleration of the step from t to t + h with r held, limits applied."""
-        key = (tuple(r), h, tuple(self.position), tuple(self.velocity))
+        before = None if self.reference_before is None else tuple(self.reference_before)
+        key = (tuple(r), h, tuple(self.position), tuple(self.velocity), before)
         if self._last_step is not None and self._last_step[0] == key:
             self.limited = self._last_step[2]
             return self._last_step[1]
@@ -169,7 +173,14 @@ class ReferenceFilter(_SecondOrder):
         self.limited = False
         if _norm(a) <= self.max_acceleration and _norm(v_new) <= self.max_speed:
             return p_new, v_new, a
-        a = self._limit(a, self.max_acceleration)
+        # Relative to the reference's own motion, never faster than can still stop at it within the acceleration
+        # limit: a filter whose acceleration is only clamped overshoots (a 50 mm step at 1 m/s and 20 m/s²: 21 mm,
+        # ringing for 0.4 s; tests). The acceleration limit is applied last, so it holds whatever the direction.
+        moving = [0.0] * len(p) if self.reference_before is None else \
+            [(ri - bi) / h for ri, bi in zip(r, self.reference_before)]  # fmt: skip
+        brake = math.sqrt(2.0 * self.max_acceleration * _norm([ri - pi for ri, pi in zip(r, p)]))
+        relative = self._limit([vn - m for vn, m in zip(v_new, moving)], brake)
+        a = self._limit([(m + c - vi) / h for m, c, vi in zip(moving, relative, v)], self.max_acceleration)
         v_new = self._limit([vi + h * ai for vi, ai in zip(v, a)], self.max_speed)
         self.limited = True
         a = [(vn - vi) / h for vn, vi in zip(v_new, v)]

@@ -23,12 +23,6 @@ implied intention held (its slope term left out of the gradient):
 with γ (1/s) ``adapt_gain`` and σ (1/s) ``adapt_leak``. The update is frozen while the estimate is clamped (no
 wind-up against the bound). An earlier form drove W by the force itself (Ẇ = −γ f S): it cut the force as much,
 but by learning to lead the robot's own tracking lag, which made the estimate worse (README).
-
-Beyond the data (``extrapolate``): eq. (12) fades to zero past its outermost centres, so an intention beyond the
-trained range pulls the estimate toward the middle, and what the adaptation learns there fades with the basis. The
-estimator can instead continue the network along its tangent where it is still supported
-(:meth:`components.rbf.RBFNetwork.extended_basis_and_slope`); x̂ stays linear in W, and the adaptation descends the
-same ½ r² on that basis. The bound above still holds.
 """
 
 from __future__ import annotations
@@ -69,7 +63,7 @@ class Estimator:
     """
 
     def __init__(self, model: EstimatorModel, margin: float = 0.02, adapt_gain: float = 0.0,
-                 adapt_leak: float = 0.0, extrapolate: bool = False) -> None:  # fmt: skip
+                 adapt_leak: float = 0.0) -> None:  # fmt: skip
         for name, value in (("adapt_gain", adapt_gain), ("adapt_leak", adapt_leak)):
             if not (value >= 0.0 and math.isfinite(value)):
                 raise ValueError(f"{name} must be a non-negative number, got {value!r}")
@@ -78,9 +72,6 @@ class Estimator:
                              "model (set adapt_gain to 0)")  # fmt: skip
         if isinstance(model, RBFNetwork) and not model.trained:
             raise ValueError("the network is not trained: fit it or load a trained network first")
-        if extrapolate and not isinstance(model, RBFNetwork):
-            raise ValueError("extrapolate continues the paper's RBF network beyond its data; this estimator holds a "
-                             "limb model (set extrapolate to false)")  # fmt: skip
         if adapt_gain > 0.0 and not {"f", "x"} <= set(model.input_names):
             raise ValueError(f"online adaptation needs a network of f and x (eq. 8's static form), not of "
                              f"{','.join(model.input_names)}")  # fmt: skip
@@ -89,9 +80,6 @@ class Estimator:
         self.bounds = estimate_bounds(model, margin)
         self.observer = IntentionObserver(model) if isinstance(model, LimbModel) else None
         self.adapt_gain, self.adapt_leak = float(adapt_gain), float(adapt_leak)
-        self.extrapolate = bool(extrapolate)
-        if self.extrapolate:
-            model.extended_basis_and_slope(model.input_low, 0)  # refuses a network that is not a tensor grid
         self.offline_weights = tuple(model.weights) if isinstance(model, RBFNetwork) else ()
         self.weights = list(self.offline_weights)  # W, adapted online when adapt_gain > 0
         self.outside = False  # the inputs of the last estimate were outside the trained region
@@ -121,15 +109,12 @@ class Estimator:
         self.outside = not self.model.inside(z)
         if self.observer is not None:
             raw = self.observer.estimate(t, z[0], z[1])
-        elif self.adapt_gain > 0.0 or self.extrapolate:
-            k_f = self.input_names.index("f") if "f" in self.input_names else 0
-            basis = self.model.extended_basis_and_slope if self.extrapolate else self.model.basis_and_slope
-            self._basis, slope = basis(z, k_f)
+        elif self.adapt_gain > 0.0:
+            k_f, k_x = self.input_names.index("f"), self.input_names.index("x")
+            self._basis, slope = self.model.basis_and_slope(z, k_f)
             raw = sum(map(operator.mul, self.weights, self._basis))
-            if self.adapt_gain > 0.0:
-                x_hat_f = sum(map(operator.mul, self.weights, slope))  # ∂x̂/∂f = −1/K̂_H
-                k_x = self.input_names.index("x")
-                self._residual = raw - z[k_x] - z[k_f] * min(x_hat_f, 0.0)  # a negative stiffness is read as none
+            x_hat_f = sum(map(operator.mul, self.weights, slope))  # ∂x̂/∂f = −1/K̂_H
+            self._residual = raw - z[k_x] - z[k_f] * min(x_hat_f, 0.0)  # a negative stiffness is read as none
         else:
             raw = self.model.predict_one(z)
         if not math.isfinite(raw):

@@ -191,33 +191,6 @@ class RBFNetwork:
             values = [v * g for v in values for g in factors]
         return tuple(values), tuple(slopes)
 
-    def extended_basis_and_slope(self, z: Sequence[float], k: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """B(z) and ∂B/∂z_k: the basis S of eq. (10) within the grid's inner box (one grid spacing inside its outermost
-        centres), and beyond each inner face each input's Gaussian factors continued along their tangent there (C¹),
-        so that Wᵀ B extrapolates the network linearly instead of fading to zero.
-
-        Why: for the paper's limb x_Hd = x − f/K_H(x) is linear in f and, near f = 0, of slope 1 in x, so the
-        network's tangent where it is still supported carries on what it learnt, where eq. (12) falls to 0 and turns
-        the robot's reference toward the middle of the trained range (README, "Online adaptation"). Within the last
-        spacing the sum of Gaussians already fades (its slope along f halves there, tests), so the tangent is taken
-        one spacing in. Needs a tensor grid of equal widths (what :meth:`grid` builds)."""
-        if self._grid_axes is None:
-            raise ValueError("the network's extension beyond its data needs a tensor grid of equal widths")
-        iw2 = self._inv_width2[0]
-        values, slopes = [1.0], [0.0]
-        for j, (value, axis) in enumerate(zip(self.normalise_one(z), self._grid_axes)):  # the last input fastest
-            inner = min(max(value, axis[1]), axis[-2]) if len(axis) > 2 else min(max(value, axis[0]), axis[-1])
-            gaussians = [math.exp(-(inner - c) * (inner - c) * iw2) for c in axis]
-            tangents = [g * -2.0 * (inner - c) * iw2 for g, c in zip(gaussians, axis)]  # d/du at u or at the face
-            beyond = value - inner
-            factors = gaussians if beyond == 0.0 else [g + t * beyond for g, t in zip(gaussians, tangents)]
-            if j == k:
-                slopes = [v * d * self._scale[k] for v in values for d in tangents]
-            else:
-                slopes = [s * g for s in slopes for g in factors]
-            values = [v * g for v in values for g in factors]
-        return tuple(values), tuple(slopes)
-
     def predict_one(self, z: Sequence[float]) -> float:
         """x̂_Hd = Wᵀ S(z) of eq. (12) for one input vector (the FMU's per-step call).
 

@@ -158,7 +158,7 @@ class PhriController(PhriSlave):
 
     def hidden_state(self) -> dict:
         state = {"x_d": list(self.reference.position), "x_d_dot": list(self.reference.velocity),
-                 "last_step": self._last_step}  # fmt: skip
+                 "last_step": self._last_step, "r_before": getattr(self.reference, "reference_before", None)}
         if self.law is not None:
             state["theta_hat"] = list(self.law.theta_hat)
         return state
@@ -166,6 +166,9 @@ class PhriController(PhriSlave):
     def restore_hidden_state(self, state: dict) -> None:
         self.reference.position = [float(v) for v in state["x_d"]]
         self.reference.velocity = [float(v) for v in state["x_d_dot"]]
+        if isinstance(self.reference, controllers.ReferenceFilter):
+            before = state.get("r_before")
+            self.reference.reference_before = None if before is None else [float(v) for v in before]
         self._last_step = state["last_step"]
         if self.law is not None:
             self.law.theta_hat = [float(v) for v in state["theta_hat"]]

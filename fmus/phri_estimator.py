@@ -85,10 +85,6 @@ class PhriEstimator(PhriSlave):
                   "from the velocity, corrected toward the reading at this bandwidth (0: the reading itself)",
                   get=lambda: self.position_observer_bandwidth,
                   set=lambda v: setattr(self, "position_observer_bandwidth", float(v)), minimum=0.0)  # fmt: skip
-        self.extrapolate = False
-        self.discrete("boolean", "extrapolate", "parameter", "beyond the trained inputs, continue the network along "
-                      "its tangent where it is still supported (false: eq. 12, which fades to zero there)",
-                      get=lambda: self.extrapolate, set=lambda v: setattr(self, "extrapolate", bool(v)))  # fmt: skip
         self.declare_evaluation_count()
 
     def setup(self) -> None:
@@ -108,9 +104,9 @@ class PhriEstimator(PhriSlave):
             elif names != LimbModel.input_names:
                 raise ValueError(f"{path}: a limb model reads the inputs f,x; the estimator is configured for "
                                  f"{','.join(names)}")  # fmt: skip
-            self.estimator = Estimator(model, self.x_hat_margin, self.adapt_gain, self.adapt_leak, self.extrapolate)
-        elif self.adapt_gain > 0.0 or self.extrapolate:
-            raise ValueError("adapt_gain and extrapolate need a network (network_file is empty)")
+            self.estimator = Estimator(model, self.x_hat_margin, self.adapt_gain, self.adapt_leak)
+        elif self.adapt_gain > 0.0:
+            raise ValueError("adapt_gain needs a network to adapt (network_file is empty)")
 
     def advance(self, t: float, h: float) -> None:
         if self.estimator is not None:

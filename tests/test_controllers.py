@@ -270,6 +270,55 @@ def test_the_reference_filter_limits_speed_and_acceleration():
     assert math.dist(limited.position, target) < 1e-6  # and arrived (1 m at 0.25 m/s: 4 s of 6)
 
 
+def test_a_limited_reference_brakes_in_time_instead_of_ringing():
+    """A 50 mm step of the estimate (a person whose intention starts away from the robot) at 1 m/s and 20 m/s²: a
+    filter whose acceleration is only clamped overshot by 21 mm and rang for 0.4 s; braking within the limit, it
+    overshoots by under 2 mm, comes back once, and never exceeds the limits."""
+    h, v_max, a_max, target = 1e-3, 1.0, 20.0, (-0.05, 0.0)
+    limited = ctl.ReferenceFilter(500.0, (0.0, 0.0), max_speed=v_max, max_acceleration=a_max)
+    positions, accelerations = [], []
+    for _ in range(600):
+        accelerations.append(math.hypot(*limited.step_acceleration(target, h)))
+        limited.advance(h, target)
+        positions.append(limited.position[0])
+    overshoot = target[0] - min(positions)
+    assert 0.0 <= overshoot < 2e-3
+    assert max(accelerations) <= a_max * (1 + 1e-12)
+    errors = np.abs(np.array(positions) - target[0])
+    settled = int(np.argmax(errors < 1e-6))
+    assert 0 < settled < 200 and errors[settled:].max() < 1e-6  # once, for good
+    signed = np.array(positions) - target[0]
+    crossings = np.flatnonzero(np.diff(np.sign(signed)) != 0)
+    assert len(crossings) <= 2  # clamped only: 6
+    assert np.abs(signed[crossings[-1] + 1:]).max() < 0.1 * overshoot  # the way back ends within a tenth of it
+
+
+def test_a_limited_reference_brakes_against_where_the_reference_goes_and_turns_within_the_limit():
+    """Braking is relative to the reference's own motion: a ramp at 0.5 m/s started from rest is caught, then
+    followed with the free filter's lag and no limit binding (braking as if the reference stood still held it
+    6.25 mm behind, limited at every step). A filter moving across its reference turns within the acceleration
+    limit, in any direction."""
+    h = 1e-3
+    limited = ctl.ReferenceFilter(300.0, (0.0, 0.0), max_speed=1.0, max_acceleration=20.0)
+    free = ctl.ReferenceFilter(300.0, (0.0, 0.0))
+    for k in range(3000):
+        r = (0.5 * k * h, 0.0)
+        for f in (limited, free):
+            f.step_acceleration(r, h)
+            f.advance(h, r)
+        if k >= 2000:
+            assert not limited.limited
+    assert limited.position[0] == pytest.approx(free.position[0], abs=1e-9)
+    worst = 0.0
+    for angle in np.linspace(0.0, 2.0 * math.pi, 25):
+        for distance in (1e-4, 1e-2, 1.0):
+            turning = ctl.ReferenceFilter(2000.0, (0.0, 0.0), max_speed=1.0, max_acceleration=20.0)
+            turning.velocity = [1.0, 0.0]
+            worst = max(worst, math.hypot(*turning.step_acceleration(
+                (distance * math.cos(angle), distance * math.sin(angle)), h)))  # fmt: skip
+    assert worst <= 20.0 * (1 + 1e-12)
+
+
 def test_limits_that_do_not_bind_leave_the_filter_exact():
     free = ctl.ReferenceFilter(500.0, (0.0, 0.0))
     limited = ctl.ReferenceFilter(500.0, (0.0, 0.0), max_speed=0.25, max_acceleration=20.0)

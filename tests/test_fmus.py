@@ -18,7 +18,6 @@ from fmpy.validation import validate_fmu
 from components import arm, controllers, human
 from components.axis import InteractionAxis
 from components import rbf_training as training
-from components.estimation import Estimator
 from components.rbf import RBFNetwork
 from fmus import build
 
@@ -474,6 +473,7 @@ def _feed_estimator(slave, samples, start: int = 0):
 
 
 def test_estimator_runs_the_limb_observer_with_a_limb_model_file(fmu_paths, open_slave, limb_model_file):
+    from components.estimation import Estimator
     from components.limb_model import LimbModel
 
     rng = np.random.default_rng(4)
@@ -495,8 +495,7 @@ def test_estimator_state_carries_the_observer_and_the_adapted_weights(fmu_paths,
     rng = np.random.default_rng(5)
     samples = list(zip(0.2 * rng.standard_normal(300), 0.05 * rng.uniform(-1, 1, 300)))
     for parameters in ({"network_file": str(limb_model_file), "inputs": "f,x"},
-                       {"network_file": str(network_file), "inputs": "f,x", "adapt_gain": 300.0},
-                       {"network_file": str(network_file), "inputs": "f,x", "adapt_gain": 300.0, "extrapolate": True}):
+                       {"network_file": str(network_file), "inputs": "f,x", "adapt_gain": 300.0}):  # fmt: skip
         slave = open_slave(fmu_paths["estimator"], "est").initialize(parameters)
         _feed_estimator(slave, samples[:100])
         saved = slave.fmu.getFMUstate()
@@ -504,24 +503,6 @@ def test_estimator_state_carries_the_observer_and_the_adapted_weights(fmu_paths,
         slave.fmu.setFMUstate(saved)
         second = _feed_estimator(slave, samples[100:], 100)
         assert first == second
-
-
-def test_an_extrapolating_estimator_fmu_gives_the_component_s_estimates(fmu_paths, open_slave, network_file):
-    """Past the trained inputs (forces to ±1 N, positions to ±0.2 m) and back: the FMU's estimate is the
-    component's, the network continued along its tangent and adapted."""
-    rng = np.random.default_rng(6)
-    samples = list(zip(np.sin(np.arange(400) * 0.02) + 0.05 * rng.standard_normal(400),
-                       0.2 * np.sin(np.arange(400) * 0.013)))  # fmt: skip
-    slave = open_slave(fmu_paths["estimator"], "est").initialize({"network_file": str(network_file), "inputs": "f,x",
-                                                                  "adapt_gain": 100.0, "extrapolate": True})
-    got = [row[0] for row in _feed_estimator(slave, samples)]
-    reference = Estimator(RBFNetwork.load(network_file), adapt_gain=100.0, extrapolate=True)
-    expected = []
-    for k, (force, s) in enumerate(samples):
-        expected.append(reference.estimate(k * H, (force, s)))
-        reference.commit(H)
-    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)  # the axis' projection rounds, the weights adapt
-    assert reference.outside_fraction > 0.2
 
 
 def test_the_estimate_is_bounded_and_time_outside_is_reported(fmu_paths, open_slave, network_file, tmp_path):

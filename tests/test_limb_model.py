@@ -185,31 +185,6 @@ def test_online_adaptation_converges_where_the_offline_network_is_wrong():
     assert force_online < 0.05 * force_offline
 
 
-def test_online_adaptation_holds_beyond_the_trained_range_for_other_people_only_with_the_extension():
-    """Intentions of 90 mm where the network saw ±60 mm, for people 4 × softer and 2 × stiffer than it learnt: eq. (12)
-    fades past the data, and what the adaptation learns there is lost in the fade (errors of tens of mm); continued
-    along its tangent (``extrapolate``) the network has something to adapt, and the error falls below 0.5 mm."""
-    K = 8.0
-    rng = np.random.default_rng(3)
-    Z = np.column_stack([rng.uniform(-0.4, 0.4, 2000), rng.uniform(-0.06, 0.06, 2000)])
-    offline = fit_least_squares(grid_for_data(("f", "x"), Z, 9, 0.8, 0.05), Z, Z[:, 1] - Z[:, 0] / K, 1e-12)
-
-    def late_error(stiffness: float, extrapolate: bool) -> float:
-        estimator = Estimator(offline, margin=0.05, adapt_gain=300.0, extrapolate=extrapolate)
-        position, errors = 0.0, []
-        for k in range(int(20.0 / H)):
-            x_Hd = 0.09 * math.sin(k * H)
-            x_hat = estimator.estimate(k * H, (stiffness * (position - x_Hd), position))
-            estimator.commit(H)
-            position = x_hat  # the robot follows one step late
-            errors.append(x_hat - x_Hd)
-        return float(np.sqrt(np.mean(np.square(errors[-5000:]))))
-
-    for stiffness in (K / 4.0, 2.0 * K):
-        faded, extended = late_error(stiffness, False), late_error(stiffness, True)
-        assert faded > 0.02 and extended < 5e-4, (stiffness, faded, extended)
-
-
 def test_adaptation_is_refused_for_a_limb_model_and_negative_gains():
     with pytest.raises(ValueError, match="limb model"):
         Estimator(exact_limb_model(0.05, 0.3), adapt_gain=1.0)
@@ -218,5 +193,3 @@ def test_adaptation_is_refused_for_a_limb_model_and_negative_gains():
     x_only = fit_least_squares(RBFNetwork.grid(("x",), (-1,), (1,), 3), np.zeros((3, 1)), np.zeros(3))
     with pytest.raises(ValueError, match="network of f and x"):
         Estimator(x_only, adapt_gain=1.0)
-    with pytest.raises(ValueError, match="extrapolate"):
-        Estimator(exact_limb_model(0.05, 0.3), extrapolate=True)

@@ -12,14 +12,7 @@ phases:
     network_from: case1/fit
     parameters:
       human: {x_Hd_amplitude: [0.09,0,0,0], x_Hd_omega: [1.0,1,1,1], x_Hd_phase: [0,0,0,0], stiffness_scale: 1.0}
-      # 1/s; the network continued past its data; the estimate's bound 30 mm past the trained intentions (README)
-      estimator: {adapt_gain: 300.0, extrapolate: true, x_hat_margin: 0.03}
-      controller: {mode: intention}
-  - name: predict_online_faded   # adapted as above, the network as eq. (12) gives it past its data (fading to 0)
-    network_from: case1/fit
-    parameters:
-      human: {x_Hd_amplitude: [0.09,0,0,0], x_Hd_omega: [1.0,1,1,1], x_Hd_phase: [0,0,0,0], stiffness_scale: 1.0}
-      estimator: {adapt_gain: 300.0, x_hat_margin: 0.03}   # 1/s
+      estimator: {adapt_gain: 300.0}   # 1/s
       controller: {mode: intention}
   - name: baseline
     parameters:
@@ -38,4 +31,3 @@ report:
   proposed: predict
   cases:
     online: {impedance: baseline, proposed: predict_online}
-    online_faded: {impedance: baseline, proposed: predict_online_faded}

@@ -12,7 +12,7 @@ phases:
     network_from: case1/fit
     parameters:
       human: {x_Hd_amplitude: [0.05,0,0,0], x_Hd_omega: [2.0,1,1,1], x_Hd_phase: [0,0,0,0], stiffness_scale: 2.0}
-      estimator: {adapt_gain: 300.0, extrapolate: true}   # 1/s; the network continued past its data (README)
+      estimator: {adapt_gain: 300.0}   # 1/s
       controller: {mode: intention}
   - name: baseline
     parameters:
