@@ -22,7 +22,9 @@ implied intention held (its slope term left out of the gradient):
 
 with γ (1/s) ``adapt_gain`` and σ (1/s) ``adapt_leak``. The update is frozen while the estimate is clamped (no
 wind-up against the bound). An earlier form drove W by the force itself (Ẇ = −γ f S): it cut the force as much,
-but by learning to lead the robot's own tracking lag, which made the estimate worse (README).
+but by learning to lead the robot's own tracking lag, which made the estimate worse (README). While the network
+adapts, its bound also widens to the positions the person has taken the robot to (± the margin): a bound fixed at
+the trained intentions held an intention past them away for good (README, "Beyond the range, for other people").
 """
 
 from __future__ import annotations
@@ -88,6 +90,9 @@ class Estimator:
         self.elapsed = 0.0  # s, committed time
         self._basis: tuple[float, ...] | None = None
         self._residual = 0.0  # r of the last estimate
+        self.margin = float(margin)
+        self.reached: tuple[float, float] | None = None  # (min, max) of the positions committed, while adapting
+        self._position: float | None = None  # x of the last estimate, while adapting
 
     @property
     def stateful(self) -> bool:
@@ -119,14 +124,31 @@ class Estimator:
             raw = self.model.predict_one(z)
         if not math.isfinite(raw):
             raise ValueError(f"the estimate is not finite at t = {t:.9g} s for inputs {dict(zip(self.input_names, z))}")
-        x_hat = raw if self.bounds is None else min(max(raw, self.bounds[0]), self.bounds[1])
+        low, high = self.current_bounds
+        x_hat = min(max(raw, low), high)
         self.clamped = x_hat != raw
+        self._position = z[self.input_names.index("x")] if self.adapt_gain > 0.0 else None
         return x_hat
+
+    @property
+    def current_bounds(self) -> tuple[float, float]:
+        """The estimate's bounds now: the trained intentions widened by the margin and, while the network adapts,
+        the positions the person has taken the robot to, widened alike. An adapting network learns where the
+        person leads past its data, and may lead the robot by the margin wherever the person has led it (no
+        further: an estimate that overshoots the intention meets the person's force, and r, pulling it back)."""
+        if self.bounds is None:
+            return -math.inf, math.inf
+        if self.reached is None:
+            return self.bounds
+        return min(self.bounds[0], self.reached[0] - self.margin), max(self.bounds[1], self.reached[1] + self.margin)
 
     def commit(self, h: float) -> None:
         """Keep the state of the last estimate and account the step of h seconds after it."""
         if self.observer is not None:
             self.observer.commit()
+        if self._position is not None:
+            x = self._position
+            self.reached = (x, x) if self.reached is None else (min(self.reached[0], x), max(self.reached[1], x))
         if h <= 0.0:
             return
         self.elapsed += h
@@ -139,14 +161,17 @@ class Estimator:
     def state(self) -> dict:
         """What an FMU state must carry to resume exactly here."""
         return {"observer": None if self.observer is None else self.observer.state(), "weights": list(self.weights),
-                "outside_time": self.outside_time, "elapsed": self.elapsed}  # fmt: skip
+                "outside_time": self.outside_time, "elapsed": self.elapsed,
+                "reached": None if self.reached is None else list(self.reached)}  # fmt: skip
 
     def restore(self, state: dict) -> None:
         if self.observer is not None:
             self.observer.restore(state["observer"])
         self.weights = [float(w) for w in state["weights"]]
         self.outside_time, self.elapsed = float(state["outside_time"]), float(state["elapsed"])
-        self._basis = None
+        reached = state.get("reached")
+        self.reached = None if reached is None else (float(reached[0]), float(reached[1]))
+        self._basis, self._position = None, None
 
 
 class PositionObserver:

@@ -147,6 +147,57 @@ def test_the_estimate_never_leaves_the_trained_intentions_plus_the_margin():
     assert Estimator(huge, margin=0.0).estimate(0.0, (-0.05, 0.04)) == high  # 1000 × 46 mm, held at the bound
 
 
+def test_an_adapting_estimate_is_bounded_by_where_the_person_has_taken_the_robot_too():
+    network = wild_network()
+    low, high = network.output_range
+    huge = RBFNetwork(network.input_names, network.input_low, network.input_high, network.centres, network.widths,
+                      tuple(1e3 * w for w in network.weights), None, network.output_range)  # gives metres
+    estimator = Estimator(huge, margin=0.02, adapt_gain=1e-9)
+    assert estimator.estimate(0.0, (-0.05, 0.04)) == high + 0.02  # at first the trained bound holds
+    estimator.commit(H)
+    for k, x in enumerate((0.1, 0.15, 0.12), 1):  # the person takes the robot to 0.15 m
+        estimator.estimate(k * H, (0.0, x))
+        estimator.commit(H)
+    assert estimator.current_bounds == (low - 0.02, 0.15 + 0.02)
+    assert estimator.estimate(1.0, (-0.05, 0.04)) == pytest.approx(0.17)  # no further than 0.02 beyond it
+    restored = Estimator(huge, margin=0.02, adapt_gain=1e-9)
+    restored.restore(estimator.state())
+    assert restored.current_bounds == estimator.current_bounds
+    fixed = Estimator(huge, margin=0.02)
+    for k, x in enumerate((0.0, 0.15)):
+        fixed.estimate(k * H, (0.0, x))
+        fixed.commit(H)
+    assert fixed.current_bounds == (low - 0.02, high + 0.02)  # the network as trained keeps its bound
+
+
+def test_online_adaptation_follows_an_intention_past_the_trained_bound():
+    """A network that learnt eq. (8) on intentions within ±50 mm (its estimate bounded to ±70 mm), a person 2 ×
+    stiffer reaching to 100 mm, the robot following x̂ with a 20 ms lag: the network as trained stays 29 mm short at
+    each crest, held at its bound; adapted, with the bound widening to where the person has led the robot, it
+    follows to within 2 mm."""
+    K = 8.0
+    rng = np.random.default_rng(3)
+    Z = np.column_stack([rng.uniform(-1.0, 1.0, 4000), rng.uniform(-0.12, 0.12, 4000)])
+    y = Z[:, 1] - Z[:, 0] / K
+    keep = np.abs(y) <= 0.05
+    offline = fit_least_squares(grid_for_data(("f", "x"), Z[keep], 9, 0.8, 0.05), Z[keep], y[keep], 1e-12)
+
+    def crest_error(adapt_gain: float) -> float:
+        estimator = Estimator(offline, margin=0.02, adapt_gain=adapt_gain)
+        position, errors = 0.0, []
+        for k in range(int(20.0 / H)):
+            x_Hd = 0.1 * math.sin(k * H)
+            x_hat = estimator.estimate(k * H, (2.0 * K * (position - x_Hd), position))
+            estimator.commit(H)
+            position += 0.05 * (x_hat - position)
+            if x_Hd > 0.095:
+                errors.append(x_Hd - x_hat)
+        return float(np.mean(errors[-500:]))
+
+    assert crest_error(0.0) > 0.025
+    assert abs(crest_error(300.0)) < 0.002
+
+
 def test_outside_the_trained_region_is_flagged_and_its_share_of_time_counted():
     estimator = Estimator(wild_network())
     for k in range(100):
