@@ -175,12 +175,14 @@ class ReferenceFilter(_SecondOrder):
             return p_new, v_new, a
         # Relative to the reference's own motion, never faster than can still stop at it within the acceleration
         # limit: a filter whose acceleration is only clamped overshoots (a 50 mm step at 1 m/s and 20 m/s²: 21 mm,
-        # ringing for 0.4 s; tests). The acceleration limit is applied last, so it holds whatever the direction.
-        moving = [0.0] * len(p) if self.reference_before is None else \
-            [(ri - bi) / h for ri, bi in zip(r, self.reference_before)]  # fmt: skip
-        brake = math.sqrt(2.0 * self.max_acceleration * _norm([ri - pi for ri, pi in zip(r, p)]))
-        relative = self._limit([vn - m for vn, m in zip(v_new, moving)], brake)
-        a = self._limit([(m + c - vi) / h for m, c, vi in zip(moving, relative, v)], self.max_acceleration)
+        # ringing for 0.4 s; tests). The reference's motion is its change over the last sample, believed only while
+        # slower than the filter itself: a reference that jumps faster (noise, chatter) is not braked for, as before.
+        # The acceleration limit is applied last, so it holds whatever the direction.
+        moving = None if self.reference_before is None else [(ri - bi) / h for ri, bi in zip(r, self.reference_before)]
+        if moving is not None and _norm(moving) <= _norm(v):
+            brake = math.sqrt(2.0 * self.max_acceleration * _norm([ri - pi for ri, pi in zip(r, p)]))
+            v_new = [m + c for m, c in zip(moving, self._limit([vn - m for vn, m in zip(v_new, moving)], brake))]
+        a = self._limit([(vn - vi) / h for vn, vi in zip(v_new, v)], self.max_acceleration)
         v_new = self._limit([vi + h * ai for vi, ai in zip(v, a)], self.max_speed)
         self.limited = True
         a = [(vn - vi) / h for vn, vi in zip(v_new, v)]
