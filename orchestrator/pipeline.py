@@ -22,7 +22,7 @@ from .master import Master, RunFault, RunResult, SetupError, System
 from .names import resolved
 from .outputs import OutputFolder, SubFolder
 from .parallel import ClusterPool, WorkerPool, default_workers, failed_by_itself, run_all
-from .results import column_types, versions, write_csv, write_json
+from .results import column_types, versions, write_json
 from .scenario import FIGURES, FitPhase, Scenario, SimulatePhase, Signal
 from .signals import StopRequested
 

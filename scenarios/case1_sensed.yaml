@@ -4,9 +4,10 @@
 # noise (0.07 N rms under impedance control). Measured (python -m orchestrator scenarios/case1_sensed.yaml, and the
 # same with one effect on and the others 0): all on, the adaptive run diverges at t = 0.062 s (x_ddot NaN) and the
 # run is incomplete; alone, the 500 Hz bandwidth keeps the force reduction at 0.9524 and the 2 ms delay at 0.9532,
-# while the noise (t = 0.085 s) and the encoders (t = 3.7 s) drive the adaptive run out of the paper's spring range.
-# Issue 24 studies why. With the sensor's effects off (its parameters 0) this is case1.yaml to every digit
-# (tests/test_sensor.py).
+# while the noise (t = 0.085 s) and the encoders (t = 3.7 s) drive the adaptive run out of the paper's spring range:
+# the paper's adaptive law has no robustness to measurement noise. Without it (sweep_case1_sensing.yaml) every
+# effect on gives 0.766, the noise alone 0.775 (README, "On a real robot"). With the sensor's effects off (its
+# parameters 0) this is case1.yaml to every digit (tests/test_sensor.py).
 extends: case1.yaml
 name: case1_sensed
 description: the paper's case 1 with the force noise, bandwidth, encoders and latency of a real robot

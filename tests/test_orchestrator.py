@@ -217,7 +217,8 @@ def test_the_shipped_scenarios_are_valid():
 def test_the_shipped_sweeps_are_valid():
     from orchestrator.sweep import load_sweep
 
-    for name, count in (("sweep_stiffness.yaml", 9), ("sweep_frequency.yaml", 9), ("sweep_sensing.yaml", 12)):
+    for name, count in (("sweep_stiffness.yaml", 9), ("sweep_frequency.yaml", 9), ("sweep_sensing.yaml", 12),
+                        ("sweep_beyond_range.yaml", 24), ("sweep_case1_sensing.yaml", 32)):
         assert len(load_sweep(REPO / "scenarios" / name).variants) == count
 
 

@@ -3,7 +3,7 @@
 # between sensing and use (the wiring of ../case1_sensed.yaml). The limb is identified from the training runs'
 # true values, as on a bench before the robot is used.
 #
-# Measured (issue 24, open), with the limb's mass carried by the arm (system.yaml): the run completes, force
+# Measured (issue 24), with the limb's mass carried by the arm (system.yaml): the run completes, force
 # reduction 0.432 over 5-20 s (impedance 3.09 N rms, proposed 1.75 N; lag 0.16° at the reaches' fundamental,
 # estimation error 0.25 mm rms),
 # against 0.933 without the sensors (reach.yaml). On 2 s runs with one effect at a time: the noise 0.9407, the

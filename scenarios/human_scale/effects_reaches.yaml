@@ -1,0 +1,159 @@
+# Issue 24, criterion 3: the human-scale person on the held-out minimum-jerk reaches of reach.yaml, with the
+# sensors off, all on (force noise σ 0.05 N, a 500 Hz force sensor, 2^16-count encoders, 2 ms between sensing and
+# use) and each effect alone. For each: the impedance baseline with the same sensing, the method as the paper gives
+# it (`unchanged_*`), and with the estimator's position observed between encoder counts at 5 Hz (`observed_*`, the
+# change that holds the encoders; README "On a real robot"). With every effect off the sensor passes what it
+# measures through bit for bit (tests/test_sensor.py). python -m orchestrator scenarios/human_scale/effects_reaches.yaml
+extends: reach_sensed.yaml
+name: human_scale_effects_reaches
+description: sensing effects one at a time and together on the held-out minimum-jerk reaches of reach.yaml
+phases:
+  - name: baseline_off
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 0, delay_steps: 0}
+      controller: {mode: impedance}
+  - name: unchanged_off
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 0, delay_steps: 0}
+      estimator: {position_observer_bandwidth: 0.0}
+      controller: {mode: intention}
+  - name: observed_off
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 0, delay_steps: 0}
+      estimator: {position_observer_bandwidth: 5.0}
+      controller: {mode: intention}
+  - name: baseline
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.05, force_bandwidth: 500.0, encoder_counts: 65536, delay_steps: 2}
+      controller: {mode: impedance}
+  - name: unchanged_all
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.05, force_bandwidth: 500.0, encoder_counts: 65536, delay_steps: 2}
+      estimator: {position_observer_bandwidth: 0.0}
+      controller: {mode: intention}
+  - name: predict
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.05, force_bandwidth: 500.0, encoder_counts: 65536, delay_steps: 2}
+      estimator: {position_observer_bandwidth: 5.0}
+      controller: {mode: intention}
+  - name: baseline_noise
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.05, force_bandwidth: 0.0, encoder_counts: 0, delay_steps: 0}
+      controller: {mode: impedance}
+  - name: unchanged_noise
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.05, force_bandwidth: 0.0, encoder_counts: 0, delay_steps: 0}
+      estimator: {position_observer_bandwidth: 0.0}
+      controller: {mode: intention}
+  - name: observed_noise
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.05, force_bandwidth: 0.0, encoder_counts: 0, delay_steps: 0}
+      estimator: {position_observer_bandwidth: 5.0}
+      controller: {mode: intention}
+  - name: baseline_bandwidth
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 500.0, encoder_counts: 0, delay_steps: 0}
+      controller: {mode: impedance}
+  - name: unchanged_bandwidth
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 500.0, encoder_counts: 0, delay_steps: 0}
+      estimator: {position_observer_bandwidth: 0.0}
+      controller: {mode: intention}
+  - name: observed_bandwidth
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 500.0, encoder_counts: 0, delay_steps: 0}
+      estimator: {position_observer_bandwidth: 5.0}
+      controller: {mode: intention}
+  - name: baseline_encoders
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 65536, delay_steps: 0}
+      controller: {mode: impedance}
+  - name: unchanged_encoders
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 65536, delay_steps: 0}
+      estimator: {position_observer_bandwidth: 0.0}
+      controller: {mode: intention}
+  - name: observed_encoders
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 65536, delay_steps: 0}
+      estimator: {position_observer_bandwidth: 5.0}
+      controller: {mode: intention}
+  - name: baseline_delay
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 0, delay_steps: 2}
+      controller: {mode: impedance}
+  - name: unchanged_delay
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 0, delay_steps: 2}
+      estimator: {position_observer_bandwidth: 0.0}
+      controller: {mode: intention}
+  - name: observed_delay
+    network_from: fit
+    parameters:
+      human: {trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], reach_durations: [0.8, 1.5, 1.1, 1.3],
+              reach_pauses: [0.5, 1.0, 0.7, 0.9]}
+      sensor: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 0, delay_steps: 2}
+      estimator: {position_observer_bandwidth: 5.0}
+      controller: {mode: intention}
+metrics:
+  omega: 0.8055   # rad/s: the reach pattern repeats every 7.8 s; a reach is no sine, so lag is its fundamental's
+report:
+  impedance: baseline   # every effect on
+  proposed: predict    # every effect on, the position observed
+  cases:
+    unchanged_off: {impedance: baseline_off, proposed: unchanged_off}
+    observed_off: {impedance: baseline_off, proposed: observed_off}
+    unchanged_all: {impedance: baseline, proposed: unchanged_all}
+    unchanged_noise: {impedance: baseline_noise, proposed: unchanged_noise}
+    observed_noise: {impedance: baseline_noise, proposed: observed_noise}
+    unchanged_bandwidth: {impedance: baseline_bandwidth, proposed: unchanged_bandwidth}
+    observed_bandwidth: {impedance: baseline_bandwidth, proposed: observed_bandwidth}
+    unchanged_encoders: {impedance: baseline_encoders, proposed: unchanged_encoders}
+    observed_encoders: {impedance: baseline_encoders, proposed: observed_encoders}
+    unchanged_delay: {impedance: baseline_delay, proposed: unchanged_delay}
+    observed_delay: {impedance: baseline_delay, proposed: observed_delay}
