@@ -604,23 +604,13 @@ def test_the_human_fmu_reaches_as_the_component_does(fmu_paths):
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
 
 
-def test_the_arm_fmu_carrying_a_limb_integrates_its_inertia_as_the_component_does(fmu_paths):
+def test_the_arm_fmu_carrying_a_limb_integrates_its_inertia_as_the_component_does(fmu_paths, open_slave):
     """carried_mass: the force the FMU receives holds M_H (dᵀẍ) d with the x_ddot it published (as the human's
     eq. (8) computes it); the FMU takes it out and integrates the mass with the arm (components.arm)."""
-    from fmpy import extract
-    from fmpy.fmi2 import FMU2Slave
-
-    from components import arm
-
-    path, d, mass, h = fmu_paths["arm"], (-0.7071067811865475, 0.7071067811865476), 1.5, 1e-3
-    md = read_model_description(str(path))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier="PhriArm", instanceName="a")
-    slave.instantiate()
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    slave.setReal([vr["carried_mass"], vr["carried_direction[1]"], vr["carried_direction[2]"]], [mass, *d])
-    slave.exitInitializationMode()
+    d, mass, h = (-0.7071067811865475, 0.7071067811865476), 1.5, 1e-3
+    opened = open_slave(fmu_paths["arm"], "a").initialize({"carried_mass": mass, "carried_direction[1]": d[0],
+                                                           "carried_direction[2]": d[1]})  # fmt: skip
+    slave, vr = opened.fmu, opened.vr
     carried = arm.CarriedMass(mass, d)
     state, x_ddot = arm.ArmState(*arm.PAPER_Q0), (0.0, 0.0)
     for k in range(200):
@@ -637,5 +627,3 @@ def test_the_arm_fmu_carrying_a_limb_integrates_its_inertia_as_the_component_doe
         x_ddot = arm.end_effector_acceleration(state.q, state.q_dot, qdd)
     q = slave.getReal([vr["q[1]"], vr["q[2]"]])
     assert q == pytest.approx([state.q1, state.q2], abs=1e-9)
-    slave.terminate()
-    slave.freeInstance()

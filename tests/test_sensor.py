@@ -148,23 +148,16 @@ SETTINGS = {"force_noise_std": 0.05, "force_bandwidth": 100.0, "force_resolution
 PORTS = ("f", "q", "q_dot", "x", "x_dot")
 
 
-def _sensor_fmu(path):
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
+def _ports(opened) -> tuple[list[int], list[int]]:
+    """The value references of the sensor FMU's inputs and of its measured outputs, in PORTS order."""
+    return ([opened.vr[f"{p}[{i}]"] for p in PORTS for i in (1, 2)],
+            [opened.vr[f"{p}_measured[{i}]"] for p in PORTS for i in (1, 2)])  # fmt: skip
 
-    md = read_model_description(str(path))
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier="PhriSensor",
-                      instanceName="s")  # fmt: skip
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    slave.instantiate(loggingOn=True)
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    for name, value in SETTINGS.items():
-        (slave.setInteger if isinstance(value, int) else slave.setReal)([vr[name]], [value])
-    slave.exitInitializationMode()
-    inputs = [vr[f"{p}[{i}]"] for p in PORTS for i in (1, 2)]
-    outputs = [vr[f"{p}_measured[{i}]"] for p in PORTS for i in (1, 2)]
-    return slave, inputs, outputs
+
+def _sensor_fmu(open_slave, path):
+    """The sensor FMU initialised with SETTINGS: its fmpy FMU2Slave and the value references of _ports."""
+    opened = open_slave(path, "s").initialize(SETTINGS)
+    return (opened.fmu, *_ports(opened))
 
 
 def _fmu_run(slave, inputs, outputs, steps: int, start: int = 0) -> list[list[float]]:
@@ -176,31 +169,27 @@ def _fmu_run(slave, inputs, outputs, steps: int, start: int = 0) -> list[list[fl
     return rows
 
 
-def test_the_sensor_fmu_gives_the_components_measurements_bit_for_bit(fmu_paths):
-    slave, inputs, outputs = _sensor_fmu(fmu_paths["sensor"])
+def test_the_sensor_fmu_gives_the_components_measurements_bit_for_bit(fmu_paths, open_slave):
+    slave, inputs, outputs = _sensor_fmu(open_slave, fmu_paths["sensor"])
     settings = SensorSettings(**SETTINGS)
     expected = [m.values() for m in _run(Sensor(settings, H), 300)]
     assert _fmu_run(slave, inputs, outputs, 300) == expected
-    slave.terminate()
-    slave.freeInstance()
 
 
-def test_the_sensor_fmus_saved_state_repeats_its_noise_bit_for_bit(fmu_paths):
-    slave, inputs, outputs = _sensor_fmu(fmu_paths["sensor"])
+def test_the_sensor_fmus_saved_state_repeats_its_noise_bit_for_bit(fmu_paths, open_slave):
+    slave, inputs, outputs = _sensor_fmu(open_slave, fmu_paths["sensor"])
     _fmu_run(slave, inputs, outputs, 50)
     state = slave.serializeFMUstate(slave.getFMUstate())
     first = _fmu_run(slave, inputs, outputs, 80, start=50)
     slave.setFMUstate(slave.deSerializeFMUstate(state))
     assert _fmu_run(slave, inputs, outputs, 80, start=50) == first
-    slave.terminate()
-    slave.freeInstance()
 
 
-def test_the_sensor_fmu_stepped_off_its_sample_period_says_so_and_discards_the_step(fmu_paths):
+def test_the_sensor_fmu_stepped_off_its_sample_period_says_so_and_discards_the_step(fmu_paths, open_slave):
     from fmpy.fmi1 import FMICallException
 
     messages = []
-    slave, inputs, outputs = _sensor_fmu(fmu_paths["sensor"])
+    slave, inputs, outputs = _sensor_fmu(open_slave, fmu_paths["sensor"])
     slave.setReal(inputs, [v for port in _inputs(0) for v in port])
     slave.getReal(outputs)
     try:
@@ -208,7 +197,6 @@ def test_the_sensor_fmu_stepped_off_its_sample_period_says_so_and_discards_the_s
     except FMICallException as error:
         messages.append(str(error))
     assert messages and "discard" in messages[0]
-    slave.freeInstance()
 
 
 def test_case1_through_the_sensors_with_every_effect_off_is_case1_to_every_digit(tmp_path):
@@ -250,32 +238,22 @@ def test_a_delayed_force_at_human_scale_is_stable_with_the_limbs_mass_carried_an
     assert codes["explicit"] == 1  # a fault of the run: the arm leaves the person's spring range
 
 
-def test_a_state_saved_in_initialisation_before_any_read_restores_a_fresh_run(fmu_paths):
+def test_a_state_saved_in_initialisation_before_any_read_restores_a_fresh_run(fmu_paths, open_slave):
     """FMU states saved in initialisation mode, before the models were built: restoring one after a run rebuilds
     them from its parameters (the noise's generator, the filter, the delay line start again)."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    path = fmu_paths["sensor"]
-    md = read_model_description(str(path))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier="PhriSensor", instanceName="s")
-    slave.instantiate()
+    opened = open_slave(fmu_paths["sensor"], "s")
+    slave, (inputs, outputs) = opened.fmu, _ports(opened)
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
     for name, value in SETTINGS.items():
-        (slave.setInteger if isinstance(value, int) else slave.setReal)([vr[name]], [value])
+        opened.set(name, value)
     saved = slave.getFMUstate()
     slave.exitInitializationMode()
-    inputs = [vr[f"{p}[{i}]"] for p in PORTS for i in (1, 2)]
-    outputs = [vr[f"{p}_measured[{i}]"] for p in PORTS for i in (1, 2)]
     first = _fmu_run(slave, inputs, outputs, 60)
     slave.setFMUstate(saved)
     slave.exitInitializationMode()
     assert _fmu_run(slave, inputs, outputs, 60) == first
     slave.freeFMUstate(saved)
-    slave.terminate()
-    slave.freeInstance()
 
 
 def test_the_position_observer_carries_the_position_between_counts_and_follows_the_reading():
