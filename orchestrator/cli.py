@@ -232,9 +232,9 @@ def _internal_error() -> int:
 
 
 def _load(path: Path, results: Path):
-    from .scenario import find_scenario, load
+    from .api import load_scenario
 
-    return load(find_scenario(path), results=results)
+    return load_scenario(path, results=results)
 
 
 def _results_folder(scenario, out: Path | None) -> Path:
@@ -242,40 +242,37 @@ def _results_folder(scenario, out: Path | None) -> Path:
 
 
 def _check_command(args) -> int:
-    from . import pipeline
+    from .api import check
 
-    scenario = _load(args.scenario, args.results)
-    masters = [master for _, master in pipeline.check(scenario, _results_folder(scenario, None))]
-    print(f"{args.scenario}: ok ({len(masters)} simulation(s), {len(scenario.phases)} phase(s))")
-    for line in sorted({i for m in masters for i in m.unconnected_inputs}):
+    report = check(_load(args.scenario, args.results))
+    print(f"{args.scenario}: ok ({report.simulations} simulation(s), {report.phases} phase(s))")
+    for line in report.unconnected_inputs:
         print(f"  unconnected input (kept at its start value): {line}")
     return EXIT_DONE
 
 
 def _run_command(args) -> int:
-    from . import pipeline
+    from . import api, pipeline
     from .progress import Progress
-    from .scenario import FitPhase, steps_between
 
     scenario = _load(args.scenario, args.results)
     out = _results_folder(scenario, args.out)
-    total = sum(len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step)
-                for p in scenario.phases if not isinstance(p, FitPhase))  # fmt: skip
-    progress = Progress(total, scenario.name, args.quiet)
+    progress = Progress(api.total_steps(scenario), scenario.name, args.quiet)
     with signals.stop_on_signals() as stop:
         try:
-            outcome = pipeline.run(scenario, out, progress, stop, args.workers, _say if args.verbose else None)
+            result = api.run(scenario, out, progress=progress, workers=args.workers,
+                             verbose=_say if args.verbose else None, should_stop=stop)  # fmt: skip
         except pipeline.StoppedBeforeStart:
             raise Stopped(stop.number, "before the first step") from None
         finally:
             progress.close()
-        print(summary(outcome))
-        if not outcome.complete:
-            print(f"error: {one_line(str(outcome.fault))} (results up to that point kept in {outcome.out}, marked "
+        print(result.summary())
+        if not result.complete:
+            print(f"error: {one_line(str(result.fault))} (results up to that point kept in {result.out}, marked "
                   "incomplete)", file=sys.stderr)  # fmt: skip
             return signals.exit_code(stop.number) if stop.number else EXIT_FAULT
         if stop.number:  # the signal came after the last step: the results are whole
-            print(f"error: {stop.reason} after the run's last step; its results are complete in {outcome.out}",
+            print(f"error: {stop.reason} after the run's last step; its results are complete in {result.out}",
                   file=sys.stderr)  # fmt: skip
             return signals.exit_code(stop.number)
         return EXIT_DONE
@@ -392,12 +389,12 @@ def _bench_command(args) -> int:
 
 
 def _sweep_command(args) -> int:
-    from . import sweep
+    from . import api, sweep
 
-    study = sweep.load_sweep(args.sweep, args.results)
+    study = api.load_sweep(args.sweep, args.results)
     with signals.stop_on_signals() as stop:
-        rows = sweep.run(study, args.out, args.scheduler, args.workers, progress=not args.quiet,
-                         verbose=_say if args.verbose else None, should_stop=stop)  # fmt: skip
+        rows = api.run_sweep(study, args.out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet,
+                             verbose=_say if args.verbose else None, should_stop=stop).rows  # fmt: skip
         table = args.out / "sweep.csv"
         unfinished = [r for r in rows if r["status"] in (sweep.STOPPED, sweep.NOT_RUN)]
         failed = [r for r in rows if r["status"] != "complete" and r not in unfinished]

@@ -1,0 +1,302 @@
+"""The Python API: load a scenario (with overrides), check it, run it, and read what it wrote as pandas tables.
+
+    import orchestrator as phri
+    scenario = phri.load_scenario("case1", overrides={"stop": 12.0})
+    result = phri.run(scenario)                      # a temporary folder; out="results/case1" keeps it
+    result.metrics["force_reduction"], result.units["force_reduction"]
+    result.traces["predict"]["human.f_axis"]         # a DataFrame indexed by time; units in .attrs["units"]
+
+The command line (:mod:`orchestrator.cli`) is built on these functions. Bad input raises the same one-line errors
+the command line prints, as :class:`~orchestrator.errors.InputError` (a scenario's problem: its subclass
+:class:`~orchestrator.scenario.ScenarioError`, with ``path`` and ``field``); a fault during a run does not raise: the
+result says ``complete`` is False and ``fault`` names the FMU, the time and the variable.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable
+
+from .errors import InputError
+from .scenario import DEFAULT_RESULTS, Scenario, find_scenario, load
+
+if TYPE_CHECKING:
+    import pandas
+
+    from .pipeline import Outcome
+    from .sweep import Sweep
+
+__all__ = ["load_scenario", "check", "run", "open_result", "Result", "Traces", "CheckReport", "load_sweep",
+           "run_sweep", "SweepResult"]  # fmt: skip
+
+
+def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None,
+                  results: str | Path = DEFAULT_RESULTS) -> Scenario:  # fmt: skip
+    """Read, merge and validate a scenario file into a :class:`~orchestrator.scenario.Scenario`.
+
+    ``path``: a scenario file, or the bare name of a shipped one (``"case1"``). ``overrides``: values to set before
+    validation, by dotted path (``{"fmus.human.parameters.stiffness_scale": 2.0}``; a phase by its name,
+    ``phases.predict.stop``; ``x_0[2]`` the second element of a list) or as nested mappings
+    (``{"fmus": {"human": {"parameters": {"stiffness_scale": 2.0}}}}``). ``results``: the results root, where another
+    scenario's ``SCENARIO/FIT`` network is found. Raises :class:`~orchestrator.scenario.ScenarioError` (file, field,
+    what is wrong) on the first problem.
+    """
+    return load(find_scenario(Path(path)), dotted(overrides or {}), Path(results))
+
+
+def dotted(overrides: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested mappings of overrides flattened to dotted paths (a parameter's value is never a mapping)."""
+    flat: dict[str, Any] = {}
+    for key, value in overrides.items():
+        target = f"{prefix}.{key}" if prefix else str(key)
+        if isinstance(value, Mapping):
+            flat.update(dotted(value, target))
+        else:
+            flat[target] = value
+    return flat
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """What :func:`check` found: the simulations the scenario runs and the inputs no connection feeds."""
+
+    simulations: int
+    phases: int
+    unconnected_inputs: tuple[str, ...]
+
+
+def check(scenario: Scenario) -> CheckReport:
+    """Check everything a run would check (the FMUs are built if needed, opened, their ports and parameters
+    matched) without running or writing anything; raises :class:`~orchestrator.errors.InputError`."""
+    from . import pipeline
+
+    masters = [master for _, master in pipeline.check(scenario, scenario.results / scenario.name)]
+    unconnected = sorted({line for master in masters for line in master.unconnected_inputs})
+    return CheckReport(len(masters), len(scenario.phases), tuple(unconnected))
+
+
+def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | Callable[[int], None] = False,
+        workers: int | None = None, verbose: Callable[[str], None] | None = None,
+        should_stop: Callable[[], str | None] | None = None) -> Result:  # fmt: skip
+    """Run every phase of ``scenario`` and return its :class:`Result`.
+
+    ``out``: the results folder (replaced whole at the end, as the command line's ``--out``); None: a temporary
+    folder that lives as long as the result (``result.close()``, or ``with run(...) as result:``, removes it).
+    ``progress``: True for a progress bar on stderr, or a callable given the steps done. ``workers``: processes for
+    the runs of a phase (default one per core). ``verbose``: gets a line per phase as it ends. ``should_stop``:
+    asked between steps; a reason it returns ends the run, keeping what was recorded, marked incomplete.
+    """
+    from . import pipeline
+    from .progress import Progress
+
+    temporary = tempfile.TemporaryDirectory(prefix="phri-cosim-") if out is None else None
+    target = Path(temporary.name) / scenario.name if temporary is not None else Path(out)
+    bar = Progress(total_steps(scenario), scenario.name, quiet=False) if progress is True else None
+    try:
+        outcome = pipeline.run(scenario, target, bar if bar is not None else (progress or None), should_stop, workers,
+                               verbose)  # fmt: skip
+    except BaseException:
+        if temporary is not None:
+            temporary.cleanup()
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    return Result(outcome.out, outcome=outcome, _temporary=temporary)
+
+
+def total_steps(scenario: Scenario) -> int:
+    """The macro steps of every run of every simulate phase (what a progress bar counts)."""
+    from .scenario import SimulatePhase, steps_between
+
+    return sum(len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step)
+               for p in scenario.phases if isinstance(p, SimulatePhase))  # fmt: skip
+
+
+def open_result(folder: str | Path) -> Result:
+    """The :class:`Result` of a run written before (a folder with ``metrics.json``, e.g. ``results/case1``)."""
+    folder = Path(folder)
+    if not (folder / "metrics.json").is_file():
+        raise InputError(f"{folder}: not a results folder of phri-cosim (no metrics.json)")
+    return Result(folder)
+
+
+class Traces(Mapping):
+    """The recorded runs of a results folder by name (``"predict"``, ``"train-mix_a"``: the CSV file's stem), each
+    read on first use into a :class:`pandas.DataFrame` indexed by ``time`` (s), with ``attrs["units"]`` (column →
+    unit, from the FMUs' model descriptions), ``attrs["phase"]``, ``attrs["run"]``, ``attrs["complete"]`` and
+    ``attrs["fault"]``."""
+
+    def __init__(self, folder: Path) -> None:
+        self._folder = folder
+        self._names = sorted(p.name.removesuffix(".meta.json") for p in folder.glob("*.meta.json"))
+        self._read: dict[str, pandas.DataFrame] = {}
+
+    def __getitem__(self, name: str) -> pandas.DataFrame:
+        if name not in self._names:
+            from .scenario import suggest
+
+            raise KeyError(f"{self._folder}: no run {name!r}{suggest(name, self._names)}; runs: {', '.join(self._names)}")
+        if name not in self._read:
+            self._read[name] = read_trace(self._folder / f"{name}.csv")
+        return self._read[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    def __repr__(self) -> str:
+        return f"Traces({', '.join(self._names)})"
+
+
+def read_trace(csv_path: Path) -> pandas.DataFrame:
+    """One run's CSV and its ``.meta.json`` as a DataFrame indexed by time, units in ``attrs``."""
+    import pandas
+
+    meta = json.loads(csv_path.with_suffix(".meta.json").read_text())
+    frame = pandas.read_csv(csv_path, index_col="time")
+    units = meta.get("units", {})
+    frame.attrs.update(units={name: units.get(name, "1") for name in frame.columns}, time_unit=units.get("time", "s"),
+                       phase=meta.get("phase"), run=meta.get("run"), complete=meta.get("complete"),
+                       fault=meta.get("fault"), types=meta.get("types", {}))  # fmt: skip
+    return frame
+
+
+@dataclass
+class Result:
+    """What one run of a scenario wrote, read from its folder ``out``.
+
+    ``metrics``: ``metrics.json`` as a dict (its ``units`` entry gives each metric's unit, also as :attr:`units`);
+    ``traces``: each run as a DataFrame (:class:`Traces`); ``figures``: the PNG files; ``complete``: whether every
+    run reached its stop; ``fault``: else what stopped it (the FMU, the time, the variable).
+    """
+
+    out: Path
+    outcome: Outcome | None = field(default=None, repr=False)  # the in-memory account, when this process ran it
+    _temporary: tempfile.TemporaryDirectory | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        self.out = Path(self.out)
+        self.metrics: dict[str, Any] = json.loads((self.out / "metrics.json").read_text())
+        self.traces = Traces(self.out)
+
+    @property
+    def complete(self) -> bool:
+        return bool(self.metrics.get("complete"))
+
+    @property
+    def fault(self) -> str | None:
+        if self.outcome is not None:
+            return None if self.outcome.fault is None else str(self.outcome.fault)
+        for meta in sorted(self.out.glob("*.meta.json")):  # a run written before: the first run's fault
+            fault = json.loads(meta.read_text()).get("fault")
+            if fault:
+                return fault
+        return None
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Each metric's unit (``rms_force``: N, ``tracking_rmse``: mm, ...)."""
+        return dict(self.metrics.get("units", {}))
+
+    @property
+    def figures(self) -> list[Path]:
+        if self.outcome is not None:
+            return list(self.outcome.figures)
+        return sorted(self.out.glob("*.png"))
+
+    def metrics_table(self) -> pandas.DataFrame:
+        """The metrics of each compared phase (columns ``impedance``, ``proposed``, ...; a further case's as
+        ``CASE: impedance``) by metric (rows), with a ``unit`` column: the table the command line prints."""
+        import pandas
+
+        from .metrics import TABLE_ROWS, table_columns
+
+        columns = table_columns(self.metrics)
+        rows = [name for name in TABLE_ROWS if any(name in values for _, values in columns)]
+        table = pandas.DataFrame({title: [values.get(name) for name in rows] for title, values in columns}, index=rows)
+        table.insert(0, "unit", [self.units.get(name, "1") for name in rows])
+        table.index.name = "metric"
+        return table
+
+    def summary(self) -> str:
+        """The table the command line prints at the end of a run (needs the run's own :attr:`outcome`)."""
+        from .cli import summary
+
+        if self.outcome is None:
+            raise ValueError(f"{self.out}: the summary's timings are those of a run in this process; see metrics_table()")
+        return summary(self.outcome)
+
+    def close(self) -> None:
+        """Remove the temporary results folder of ``run(scenario)`` without ``out`` (nothing for a kept one)."""
+        if self._temporary is not None:
+            self._temporary.cleanup()
+
+    def __enter__(self) -> Result:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
+
+
+def load_sweep(path: str | Path, results: str | Path = DEFAULT_RESULTS) -> Sweep:
+    """Read and validate a sweep file (every variant's scenario is validated too); raises
+    :class:`~orchestrator.scenario.ScenarioError`."""
+    from .sweep import load_sweep as load_sweep_file
+
+    return load_sweep_file(find_scenario(Path(path)), Path(results))
+
+
+@dataclass
+class SweepResult:
+    """What a sweep wrote into ``out``: ``rows`` (one dict per variant, as in ``sweep.csv``), :attr:`table` (the
+    same as a DataFrame, units of the metric columns in ``attrs["units"]``), :attr:`figures`, :attr:`complete`."""
+
+    out: Path
+    rows: list[dict[str, Any]]
+    figures: list[Path]
+
+    @property
+    def table(self) -> pandas.DataFrame:
+        import pandas
+
+        from .metrics import REPORTED_UNITS
+
+        frame = pandas.DataFrame([{k: v for k, v in row.items() if not k.startswith("_")} for row in self.rows])
+        frame.attrs["units"] = {name: REPORTED_UNITS[name.rsplit(".", 1)[-1]][0] for name in frame.columns
+                                if name.rsplit(".", 1)[-1] in REPORTED_UNITS}  # fmt: skip
+        return frame
+
+    @property
+    def complete(self) -> bool:
+        return all(row.get("status") == "complete" for row in self.rows)
+
+    @property
+    def failed(self) -> list[dict[str, Any]]:
+        """The rows of the variants that did not complete (their ``error`` says why)."""
+        return [row for row in self.rows if row.get("status") != "complete"]
+
+    def variant(self, variant: str) -> Result:
+        """One variant's own results (``variant`` as in the table's first column)."""
+        return open_result(self.out / "variants" / variant)
+
+
+def run_sweep(sweep: Sweep, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
+              progress: bool = False, verbose: Callable[[str], None] | None = None,
+              should_stop: Callable[[], str | None] | None = None) -> SweepResult:  # fmt: skip
+    """Run every variant of ``sweep`` not yet done on dask.distributed (``scheduler``: a running scheduler's
+    address; else a local cluster of ``workers`` processes) into ``out``, resumable; failed variants do not raise:
+    their rows say so."""
+    from . import sweep as sweeps
+
+    out = Path(out)
+    rows = sweeps.run(sweep, out, scheduler, workers, progress=progress, verbose=verbose, should_stop=should_stop)
+    figures = sorted(out / f"{sweep.name}_{p.name}.png" for p in sweep.parameters
+                     if (out / f"{sweep.name}_{p.name}.png").is_file())  # fmt: skip
+    return SweepResult(out, rows, figures)
