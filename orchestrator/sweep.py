@@ -25,7 +25,7 @@ import numpy as np
 from . import limits
 from .errors import InputError, quote
 from .names import inside, name_problem, resolved
-from .scenario import ScenarioError, _read_yaml, suggest
+from .scenario import ScenarioError, read_yaml, suggest
 
 #: a row's timing, handed back by the worker and gathered in sweep.json, never written to sweep.csv
 TIMING = "_timing"
@@ -58,7 +58,7 @@ class Sweep:
 def load_sweep(path: str | Path, results: Path = Path("results")) -> Sweep:
     """Read and validate a sweep file; :class:`ScenarioError` names the field of a problem."""
     path = Path(path)
-    raw = _read_yaml(path)
+    raw = read_yaml(path)
 
     def fail(field: str, message: str) -> ScenarioError:
         return ScenarioError(path, field, message)

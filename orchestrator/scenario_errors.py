@@ -1,0 +1,163 @@
+"""A scenario's problems as one line each: :class:`ScenarioError`, and the declaration's validation errors
+(pydantic's) said as the loader says them: the file, the field as written (``phases.fit.skip``, ``record[2]``), what
+is wrong, and a close match for a misspelt key or choice."""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Any
+
+from .errors import InputError
+
+
+class ScenarioError(InputError):
+    """A problem in a scenario file, with the file and the field it concerns."""
+
+    def __init__(self, path: Path | str, field_name: str, message: str) -> None:
+        field_name = field_name if len(field_name) <= 100 else field_name[:97] + "..."  # a field may be a user's key
+        self.path, self.field, self.message = str(path), field_name, message
+        super().__init__(f"{path}: {field_name}: {message}" if field_name else f"{path}: {message}")
+
+
+def suggest(word: str, choices: list[str] | tuple[str, ...]) -> str:
+    """' (did you mean X?)' when a close match exists, else ''."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def first_problem(error: Any, raw: dict, root: type, path: Path | str) -> ScenarioError:
+    """The first of a declaration's validation errors as a :class:`ScenarioError`: an unknown key before anything
+    else (as a reader sees a misspelt key first), then in the order of the declaration."""
+    errors = error.errors(include_url=False)
+    chosen = min(errors, key=lambda e: e["type"] != "extra_forbidden")
+    return ScenarioError(path, field_name(chosen["loc"], raw) + suffix(chosen), message(chosen, root))
+
+
+def field_name(loc: tuple, raw: object) -> str:
+    """A validation error's location as the loader writes a field: keys joined by '.', list items ``[k]`` from 1,
+    a phase by its name (``phases.fit.skip``) unless its name is what is wrong; the phases' kinds left out."""
+    from .names import NAME
+    from .scenario_schema import PHASE_MODELS
+
+    parts: list[str] = []
+    node: object = raw
+    steps = [step for step in loc if step != "[key]"]
+    i = 0
+    while i < len(steps):
+        step = steps[i]
+        if isinstance(step, int):
+            item = node[step] if isinstance(node, list) and step < len(node) else None
+            named = item.get("name") if isinstance(item, dict) else None
+            if parts == ["phases"] and i + 1 < len(steps) and steps[i + 1] in PHASE_MODELS:
+                i += 1  # the tag pydantic puts after a phase
+            if parts == ["phases"] and isinstance(named, str) and NAME.fullmatch(named) and steps[i + 1:i + 2] != ["name"]:
+                parts.append(named)
+            else:
+                parts[-1:] = [f"{parts[-1] if parts else ''}[{step + 1}]"]
+            node = item
+        else:
+            parts.append(str(step))
+            node = node.get(step) if isinstance(node, dict) else None
+        i += 1
+    return ".".join(parts) or "(top level)"
+
+
+def message(error: dict, root: type) -> str:
+    """What a validation error says is wrong, in the loader's words."""
+    from .errors import quote
+    from .scenario_schema import PATTERN_MESSAGES
+
+    kind, value, context = error["type"], error.get("input"), error.get("ctx") or {}
+    number = (lambda v: str(v) if isinstance(v, int) else f"{v:g}")
+    if kind == "missing":
+        return "missing (required)"
+    if kind == "extra_forbidden":
+        allowed = declared_keys(root, error["loc"][:-1])
+        return f"unknown key{suggest(str(error['loc'][-1])[:100], allowed)}"
+    if kind == "float_type":
+        large = isinstance(value, int) and not isinstance(value, bool)
+        return f"is too large ({quote(value)})" if large else f"must be a number, not {quote(value)}"
+    if kind == "int_type":
+        return f"must be a whole number, not {quote(value)}"
+    if kind == "finite_number":
+        return f"must be finite, not {value}"
+    if kind == "greater_than":
+        return (f"must be positive, not {number(value)}" if context["gt"] == 0 else
+                f"must be more than {number(context['gt'])}, not {number(value)}")  # fmt: skip
+    if kind == "greater_than_equal":
+        return f"must be at least {number(context['ge'])}, not {number(value)}"
+    if kind == "less_than_equal":
+        return f"must be at most {number(context['le'])}, not {number(value)}"
+    if kind == "less_than":
+        return f"must be below {number(context['lt'])}, not {number(value)}"
+    if kind in ("literal_error", "union_tag_invalid"):
+        import re
+
+        expected = context.get("expected") or context.get("expected_tags", "")
+        choices = re.findall(r"'([^']*)'", expected) or [c.strip() for c in expected.split(",")]
+        given = value if kind == "literal_error" else context.get("tag")
+        return f"must be one of {', '.join(choices)}, not {quote(given)}{suggest(str(given), choices)}"
+    if kind == "union_tag_not_found":
+        return f"must be a mapping, not {type(value).__name__}"
+    if kind in ("string_type", "string_too_short"):
+        return f"must be a non-empty string, not {quote(value)}"
+    if kind == "string_too_long":
+        return f"must be at most {context['max_length']} characters, not {quote(value)}"
+    if kind == "string_pattern_mismatch":
+        return f"{PATTERN_MESSAGES.get(context['pattern'], 'is not of the form ' + context['pattern'])}, not {quote(value)}"
+    if kind in ("model_type", "dict_type", "model_attributes_type"):
+        return f"must be a mapping, not {type(value).__name__}"
+    if kind == "list_type":
+        return f"must be a list, not {type(value).__name__}"
+    if kind == "too_short":
+        return "must not be empty" if context.get("min_length") == 1 else \
+            f"must have {context['min_length']} items, not {context.get('actual_length')}"  # fmt: skip
+    if kind == "too_long":
+        return f"must have at most {context['max_length']} items, not {context.get('actual_length')}"
+    return error["msg"]  # the declaration's own checks (a parameter's value) say it in these words already
+
+
+def suffix(error: dict) -> str:
+    """The element of a list value a parameter's check names (``[2]``), to add to the field."""
+    return (error.get("ctx") or {}).get("at", "")
+
+
+def declared_keys(root: type, loc: tuple) -> list[str]:
+    """The keys the declaration allows in the mapping at ``loc`` (for a close match to a misspelt one)."""
+    import typing
+
+    from pydantic import BaseModel
+
+    from .scenario_schema import PHASE_MODELS
+
+    node: object = root
+    for step in loc:
+        node = _unwrapped(node)
+        if isinstance(node, type) and issubclass(node, BaseModel):
+            if step not in node.model_fields:
+                return []
+            node = node.model_fields[step].annotation
+        elif step in PHASE_MODELS:
+            node = PHASE_MODELS[step]
+        elif typing.get_origin(node) is list:
+            node = typing.get_args(node)[0]
+        elif typing.get_origin(node) is dict:
+            node = typing.get_args(node)[0 if step == "[key]" else 1]
+    node = _unwrapped(node)
+    return list(node.model_fields) if isinstance(node, type) and issubclass(node, BaseModel) else []
+
+
+def _unwrapped(node: object) -> object:
+    """``X`` of ``Annotated[X, ...]`` and ``X | None``."""
+    import types
+    import typing
+
+    while True:
+        origin = typing.get_origin(node)
+        if origin is typing.Annotated:
+            node = typing.get_args(node)[0]
+        elif origin in (typing.Union, types.UnionType) and type(None) in typing.get_args(node):
+            node = next(a for a in typing.get_args(node) if a is not type(None))
+        else:
+            return node

@@ -1,0 +1,289 @@
+"""The declaration of a scenario file: every key with its type, unit, range, default and description, once.
+
+The loader validates the merged mapping of a scenario with these models (pydantic, strict: no number from a
+string, no boolean for a number), :mod:`orchestrator.scenario_checks` then checks what one field cannot say alone
+(an instance a connection names, a phase an earlier one must be), and :mod:`orchestrator.schema` writes the same
+models as the JSON Schema editors read. ``scenarios/README.md`` renders the descriptions. A unit is given in
+``json_schema_extra`` as ``unit`` (an annotation JSON Schema passes through) and at the end of the description.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, PlainValidator, StringConstraints,
+                      Tag, WithJsonSchema, model_validator)  # fmt: skip
+from pydantic_core import PydanticCustomError
+
+from . import limits as limit_values
+from .errors import quote
+from .names import NAME, RULE as NAME_RULE
+from .scenario_types import ALGORITHMS, COMPONENTS, FIGURES, INTEGRATORS, RUN_AS
+
+#: the patterns of the declared strings, each with what its message says a value must be
+NAME_PATTERN = rf"^{NAME.pattern}$"
+PNG_PATTERN = r"^[A-Za-z0-9_-][A-Za-z0-9._-]{0,59}\.png$"
+IDENTIFIER_PATTERN = r"^[A-Za-z_]\w*$"
+SIGNAL_PATTERN = r"^[A-Za-z_]\w*\.\S+$"
+CONNECTION_PATTERN = r"^\s*[A-Za-z_]\w*\.\S+\s*->\s*[A-Za-z_]\w*\.\S+\s*$"
+TEXT_PATTERN = r"^[^\x00]*$"
+PATTERN_MESSAGES = {
+    NAME_PATTERN: f"must be a name of {NAME_RULE}",
+    PNG_PATTERN: f"must be a PNG file name ({NAME_RULE})",
+    IDENTIFIER_PATTERN: "an instance name must be an identifier (letters, digits, '_')",
+    SIGNAL_PATTERN: "must be 'instance.variable'",
+    CONNECTION_PATTERN: "must read 'source.output -> target.input'",
+    TEXT_PATTERN: "must not hold a NUL character",
+}
+
+Name = Annotated[str, StringConstraints(pattern=NAME_PATTERN)]
+Text = Annotated[str, StringConstraints(min_length=1, pattern=TEXT_PATTERN)]
+Signal = Annotated[str, StringConstraints(max_length=200, pattern=SIGNAL_PATTERN)]
+Identifier = Annotated[str, StringConstraints(pattern=IDENTIFIER_PATTERN)]
+Number = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
+NotNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+Count = Annotated[int, Field(ge=1, le=limit_values.FMI_INTEGER[1])]
+
+
+def _parameter_value(value: Any, at: str = "") -> Any:
+    """A parameter's value: a boolean, a text, a number (whole numbers stay whole, up to FMI 3.0's 64 bits), or a
+    list of numbers (a vector, or an FMI 3.0 array row by row). Its FMI type is checked when the FMU is open."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str):
+        if "\0" in value:
+            raise PydanticCustomError("text", "must not hold a NUL character, not {value}", {"value": quote(value), "at": at})
+        return value
+    if isinstance(value, int) and abs(value) <= limit_values.FMI3_INTEGER_MAGNITUDE:
+        return value
+    if isinstance(value, (int, float)):
+        problem = number_problem(value)
+        if problem:
+            raise PydanticCustomError("number", problem, {"at": at})
+        return float(value)
+    if isinstance(value, list) and value and all(isinstance(v, (list, int, float)) and not isinstance(v, bool)
+                                                 for v in value):  # fmt: skip
+        return [_parameter_value(v, f"{at}[{i + 1}]") if isinstance(v, list) or isinstance(v, int) and abs(v) > 2**53
+                else _parameter_value(float(v) if isinstance(v, int) else v, f"{at}[{i + 1}]")
+                for i, v in enumerate(value)]  # fmt: skip
+    raise PydanticCustomError("parameter", "must be a number, string, boolean or list of numbers, not {value}",
+                              {"value": quote(value), "at": at})  # fmt: skip
+
+
+def number_problem(value: Any) -> str | None:
+    """Why ``value`` is not a finite number (a message's text), or None."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return f"must be a number, not {quote(value)}"
+    try:
+        value = float(value)
+    except OverflowError:
+        return f"is too large ({quote(value)})"
+    return None if abs(value) < float("inf") else f"must be finite, not {value}"
+
+
+ParameterValue = Annotated[Any, PlainValidator(_parameter_value), WithJsonSchema(
+    {"anyOf": [{"type": "number"}, {"type": "boolean"}, {"type": "string"},
+               {"type": "array", "minItems": 1, "items": {"$ref": "#/$defs/Numbers"}}],
+     "description": "a number, a boolean, a text, or a list of numbers (a vector; an FMI 3.0 array row by row); "
+                    "checked against the variable's FMI type when the FMU is open"})]  # fmt: skip
+Parameters = Annotated[dict[str, ParameterValue], Field(description="variable name → value")]
+InstanceParameters = Annotated[dict[Identifier, Union[Parameters, None]], Field(
+    description="instance → {variable: value}, over the instances' own parameters")]  # fmt: skip
+
+
+def unit(text: str, symbol: str, **extra: Any) -> Any:
+    """A Field whose description ends with its unit, and whose schema says the unit."""
+    return Field(description=f"{text} ({symbol})", json_schema_extra={"unit": symbol}, **extra)
+
+
+class Declared(BaseModel):
+    """A mapping of a scenario file: strict types, no key but the declared ones; a key given as null is absent
+    (a default applies, a required key is missing)."""
+
+    model_config = ConfigDict(strict=True, extra="forbid", regex_engine="python-re", frozen=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _null_is_absent(cls, data: Any) -> Any:
+        return {k: v for k, v in data.items() if v is not None} if isinstance(data, dict) else data
+
+
+class Solver(Declared):
+    """How the master integrates a Model Exchange FMU between communication points."""
+
+    method: Literal[INTEGRATORS] = Field("cvode", description="fmpy's CVode (BDF, variable step, state events) or "
+                                                              "its fixed-step forward Euler")  # fmt: skip
+    step: Positive | None = unit("euler: the integration step; the communication step a whole multiple of it "
+                                 "(default: one communication step)", "s", default=None)  # fmt: skip
+    tolerance: Annotated[float, Field(gt=0.0, lt=1.0)] | None = Field(
+        None, description="cvode: the relative tolerance, below 1 (default 1e-5)")
+    max_step: Positive | None = unit("cvode: the largest internal step (default: a fiftieth of the run)", "s",
+                                     default=None)  # fmt: skip
+
+
+class Fmu(Declared):
+    """An FMU instance: one of this project's components (built when missing or stale), or an FMU file."""
+
+    component: Literal[COMPONENTS] | None = Field(None, description="one of this project's FMUs (exactly one of "
+                                                                    "component and path)")  # fmt: skip
+    path: Text | None = Field(None, description="an FMU file, relative to the scenario file: any FMI 2.0 FMU, or "
+                                                "an FMI 3.0 co-simulation FMU")  # fmt: skip
+    parameters: Parameters | None = Field(None, description="variable name → start value")
+    interface: Text | None = Field(None, description="a component, or an FMU file, whose inputs and outputs this "
+                                                     "FMU must offer (checked, for swaps)")  # fmt: skip
+    run_as: Literal[RUN_AS] | None = Field(None, description="the FMI interface (default: co-simulation when the "
+                                                             "FMU has it)")  # fmt: skip
+    solver: Solver | None = Field(None, description="a Model Exchange FMU's integrator")
+    fmi: Annotated[int, Field(ge=2, le=3)] | None = Field(None, description="the FMI version a component is built "
+                                                                            "for (default 2)")  # fmt: skip
+
+
+class RunSpec(Declared):
+    """One simulation of a phase."""
+
+    name: Name = Field(description="names the run's files (PHASE-NAME.csv)")
+    parameters: InstanceParameters | None = None
+
+
+def _one_or_more(value: Any) -> Any:
+    return [value] if isinstance(value, str) else value
+
+
+class SimulatePhase(Declared):
+    """Runs of the system; the default kind of phase."""
+
+    name: Name = Field(description="names the phase's files")
+    kind: Literal["simulate"] = "simulate"
+    parameters: InstanceParameters | None = None
+    runs: Annotated[list[RunSpec], Field(min_length=1)] | None = Field(None, description="the runs, each over the "
+                                                                                         "phase's parameters")  # fmt: skip
+    stop: Number | None = unit("when the phase's runs stop (default: the scenario's stop)", "s", default=None)
+    network_from: Text | None = Field(None, description="a fit phase before this one, or another scenario's as "
+                                                        "SCENARIO/FIT: the network the estimator loads")  # fmt: skip
+    network: Text | None = Field(None, description="or a network file trained before (relative to the scenario)")
+    network_instance: Text = Field("estimator", description="the instance that loads the network")
+
+
+class FitPhase(Declared):
+    """The fit of the RBF network (eqs. 10-12) or, with model: limb, the identification of the limb of eq. (8)."""
+
+    name: Name = Field(description="names the phase's files (NAME.npz, NAME.json)")
+    kind: Literal["fit"]
+    model: Literal["network", "limb"] = Field("network", description="the paper's RBF network, or the limb model")
+    data: Annotated[list[Text], BeforeValidator(_one_or_more), Field(min_length=1), WithJsonSchema(
+        {"anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}, "minItems": 1}]})] = Field(
+        description="the simulate phase(s) whose records train it")  # fmt: skip
+    inputs: Annotated[dict[str, Signal], Field(min_length=1)] = Field(
+        description="input → recorded signal: f, x, x_dot (network); f, x, x_dot, x_ddot (limb)")
+    target: Signal = Field(description="the recorded intention x_Hd")
+    target_derivatives: Annotated[list[Signal], Field(min_length=2, max_length=2)] | None = Field(
+        None, description="limb: the intention's velocity and acceleration")
+    nodes_per_input: Annotated[int, Field(ge=2, le=limit_values.FMI_INTEGER[1])] = Field(
+        7, description="Gaussians per input (limb: of the stiffness K_H(x))")
+    width_scale: Positive = Field(1.0, description="the Gaussians' width over their spacing")
+    margin: NotNegative = Field(0.05, description="the grid's margin beyond the data, a fraction of its range")
+    method: Literal["least_squares", "gradient"] = Field("least_squares", description="the fit's method")
+    ridge: NotNegative = Field(1e-10, description="least_squares: the ridge term")
+    epochs: Count = Field(1000, description="gradient: the passes over the data")
+    target_mse: Positive = unit("gradient: the error it stops at", "m2", default=1e-8)
+    decimate: Count = Field(1, description="every how many samples train")
+    skip: NotNegative = unit("left out at the start of each run", "s", default=0.0)
+
+
+def _kind(value: Any) -> str | None:
+    return value.get("kind", "simulate") if isinstance(value, dict) else None
+
+
+#: the phase models by their ``kind``
+PHASE_MODELS = {"simulate": SimulatePhase, "fit": FitPhase}
+Phase = Annotated[Union[Annotated[SimulatePhase, Tag("simulate")], Annotated[FitPhase, Tag("fit")]],
+                  Discriminator(_kind)]  # fmt: skip
+
+
+class Safety(Declared):
+    """The limits every run's peak force and power are checked against."""
+
+    max_force: Positive = unit("the force limit (ISO/TS 15066, hand, quasi-static contact)", "N", default=140.0)
+    max_power: Positive = unit("the power limit (ISO 10218-1:2011, 5.10.5)", "W", default=80.0)
+
+
+class Metrics(Declared):
+    """The recorded signals the metrics read, and the window they are taken over."""
+
+    window: Annotated[list[Number], Field(min_length=2, max_length=2)] | None = unit(
+        "[t0, t1] (default: from 5 s after the start to the stop, or the whole run if shorter)", "s", default=None)
+    force: Signal = Field(description="the interaction force along the axis")
+    position: Signal = Field(description="the position along the axis")
+    velocity: Signal = Field(description="the velocity along the axis")
+    intention: Signal = Field(description="the human's intended position x_Hd")
+    estimate: Signal | None = Field(None, description="the estimated intention x̂_Hd")
+    outside: Signal | None = Field(None, description="the estimator's flag: 1 while outside its trained region")
+    omega: Positive | None = unit("the frequency of the lag fit (default: the intention's dominant one)", "rad/s",
+                                  default=None)  # fmt: skip
+    safety: Safety | None = None
+
+
+class Case(Declared):
+    """A further comparison, measured as the report's own."""
+
+    impedance: Text = Field(description="the simulate phase of the impedance baseline")
+    proposed: Text = Field(description="the simulate phase of the proposed method")
+
+
+FigureKind = Literal[tuple(FIGURES)]
+
+
+class Report(Declared):
+    """Which phases the metrics compare, and the figures."""
+
+    impedance: Text | None = Field(None, description="the simulate phase of the impedance baseline")
+    proposed: Text | None = Field(None, description="the simulate phase of the proposed method")
+    proposed_adaptive: Text | None = Field(None, description="the proposed method adapting online (eqs. 17-18)")
+    cases: dict[Name, Case] | None = Field(None, description="further comparisons: NAME → {impedance, proposed}")
+    figures: dict[FigureKind, Annotated[str, StringConstraints(pattern=PNG_PATTERN)]] | None = Field(
+        None, description="figure kind → its PNG file name")
+    paper_figures: dict[FigureKind, Annotated[str, StringConstraints(min_length=1, max_length=40)] | None] | None = \
+        Field(None, description="figure kind → the paper's figure it reproduces ('Fig. 7'), cited in its title")
+
+
+class Limits(Declared):
+    """What one run may ask for, raised for a scenario that needs more."""
+
+    max_steps: Annotated[int, Field(ge=1, le=10**15)] = Field(limit_values.MAX_STEPS, description="steps of one run")
+    max_recorded_values: Annotated[int, Field(ge=1, le=10**15)] = Field(
+        limit_values.MAX_RECORDED_VALUES, description="samples × signals of one run")
+    max_fmu_bytes: Annotated[int, Field(ge=1, le=10**15)] = unit("an FMU archive, uncompressed", "B",
+                                                                 default=limit_values.MAX_FMU_BYTES)  # fmt: skip
+    max_fmu_entries: Annotated[int, Field(ge=1, le=10**15)] = Field(limit_values.MAX_FMU_ENTRIES,
+                                                                    description="entries of an FMU archive")  # fmt: skip
+
+
+class ScenarioFile(Declared):
+    """A scenario: FMU instances, their wiring, the time grid, what is recorded, the phases and the report."""
+
+    name: Name = Field(description="names the results folder, results/NAME")
+    description: str = Field("", description="what the scenario is for")
+    extends: Text | None = Field(None, description="a scenario file this one builds on: mappings merged key by key, "
+                                                   "lists replaced, phases merged by name")  # fmt: skip
+    step: Positive = unit("the fixed communication step; it divides the interval", "s")
+    start: Number = unit("the start time", "s", default=0.0)
+    stop: Number = unit("the stop time", "s")
+    algorithm: Literal[ALGORITHMS] = Field("gauss-seidel", description="gauss-seidel (feedthrough chains without "
+                                                                       "delay) or jacobi (a step of delay)")  # fmt: skip
+    order: list[Text] | None = Field(None, description="the instances in the Gauss-Seidel sweep's order (default: "
+                                                       "from the connection graph)")  # fmt: skip
+    fmus: Annotated[dict[Identifier, Fmu], Field(min_length=1)] = Field(description="instance name → its FMU")
+    connections: list[Annotated[str, StringConstraints(pattern=CONNECTION_PATTERN)]] = Field(
+        description="'source.output -> target.input'; an array's whole name stands for its elements")
+    record: list[Signal] = Field([], description="the signals written to each run's CSV file")
+    record_every: Count = Field(1, description="every how many steps a row is recorded")
+    metrics: Metrics | None = None
+    phases: Annotated[list[Phase], Field(min_length=1)] | None = Field(
+        None, description="simulate and fit phases, in order (default: one simulation)")
+    report: Report | None = None
+    limits: Limits | None = None
+
+
+#: the models whose mappings an ``extends`` merges key by key (a file that extends another may give them in part)
+MERGED = (ScenarioFile, Fmu, Solver, Metrics, Safety, Report, Case, Limits)
