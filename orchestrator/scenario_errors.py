@@ -31,10 +31,13 @@ def first_problem(error: Any, raw: dict, root: type, path: Path | str) -> Scenar
     else (as a reader sees a misspelt key first), then in the order of the declaration."""
     errors = error.errors(include_url=False)
     chosen = min(errors, key=lambda e: e["type"] != "extra_forbidden")
-    return ScenarioError(path, field_name(chosen["loc"], raw) + suffix(chosen), message(chosen, root))
+    where = field_name(chosen["loc"], raw, chosen["type"]) + suffix(chosen)
+    if chosen["type"] == "union_tag_invalid":  # a phase's kind that is none of the kinds
+        where += ".kind"
+    return ScenarioError(path, where, message(chosen, root))
 
 
-def field_name(loc: tuple, raw: object) -> str:
+def field_name(loc: tuple, raw: object, kind: str = "") -> str:
     """A validation error's location as the loader writes a field: keys joined by '.', list items ``[k]`` from 1,
     a phase by its name (``phases.fit.skip``) unless its name is what is wrong; the phases' kinds left out."""
     from .names import NAME
@@ -42,7 +45,9 @@ def field_name(loc: tuple, raw: object) -> str:
 
     parts: list[str] = []
     node: object = raw
-    steps = [step for step in loc if step != "[key]"]
+    steps = list(loc[:-1] if loc[-1:] == ("[key]",) else loc)
+    if loc[-1:] == ("[key]",) and kind != "literal_error":
+        steps = steps[:-1]  # a key that is not a name: the mapping it is in (the message quotes the key)
     i = 0
     while i < len(steps):
         step = steps[i]
@@ -66,7 +71,7 @@ def field_name(loc: tuple, raw: object) -> str:
 def message(error: dict, root: type) -> str:
     """What a validation error says is wrong, in the loader's words."""
     from .errors import quote
-    from .scenario_schema import PATTERN_MESSAGES
+    from .scenario_schema import PATTERN_MESSAGES, TEXT_PATTERN
 
     kind, value, context = error["type"], error.get("input"), error.get("ctx") or {}
     number = (lambda v: str(v) if isinstance(v, int) else f"{v:g}")
@@ -96,12 +101,17 @@ def message(error: dict, root: type) -> str:
 
         expected = context.get("expected") or context.get("expected_tags", "")
         choices = re.findall(r"'([^']*)'", expected) or [c.strip() for c in expected.split(",")]
-        given = value if kind == "literal_error" else context.get("tag")
+        given = value if kind == "literal_error" else value.get("kind")
+        if error["loc"][-1:] == ("[key]",):
+            return f"unknown key{suggest(str(given)[:100], choices)}"
         return f"must be one of {', '.join(choices)}, not {quote(given)}{suggest(str(given), choices)}"
     if kind == "union_tag_not_found":
         return f"must be a mapping, not {type(value).__name__}"
     if kind in ("string_type", "string_too_short"):
-        return f"must be a non-empty string, not {quote(value)}"
+        pattern, least = _string_rule(declared_at(root, error["loc"]))
+        if kind == "string_type" and pattern in PATTERN_MESSAGES and pattern != TEXT_PATTERN:
+            return f"{PATTERN_MESSAGES[pattern]}, not {quote(value)}"  # what the text must say, not only that it is one
+        return f"must be a {'non-empty ' if least else ''}string, not {quote(value)}"
     if kind == "string_too_long":
         return f"must be at most {context['max_length']} characters, not {quote(value)}"
     if kind == "string_pattern_mismatch":
@@ -111,7 +121,8 @@ def message(error: dict, root: type) -> str:
     if kind == "list_type":
         return f"must be a list, not {type(value).__name__}"
     if kind == "too_short":
-        return "must not be empty" if context.get("min_length") == 1 else \
+        empty = "must be a non-empty list" if context.get("field_type") == "List" else "must not be empty"
+        return empty if context.get("min_length") == 1 else \
             f"must have {context['min_length']} items, not {context.get('actual_length')}"  # fmt: skip
     if kind == "too_long":
         return f"must have at most {context['max_length']} items, not {context.get('actual_length')}"
@@ -125,6 +136,14 @@ def suffix(error: dict) -> str:
 
 def declared_keys(root: type, loc: tuple) -> list[str]:
     """The keys the declaration allows in the mapping at ``loc`` (for a close match to a misspelt one)."""
+    from pydantic import BaseModel
+
+    node = _unwrapped(declared_at(root, loc))
+    return list(node.model_fields) if isinstance(node, type) and issubclass(node, BaseModel) else []
+
+
+def declared_at(root: type, loc: tuple) -> object:
+    """The declared type (with its ``Annotated`` constraints) of the value at ``loc``, or None."""
     import typing
 
     from pydantic import BaseModel
@@ -136,16 +155,36 @@ def declared_keys(root: type, loc: tuple) -> list[str]:
         node = _unwrapped(node)
         if isinstance(node, type) and issubclass(node, BaseModel):
             if step not in node.model_fields:
-                return []
-            node = node.model_fields[step].annotation
+                return None
+            field = node.model_fields[step]
+            node = typing.Annotated[(field.annotation, *field.metadata)] if field.metadata else field.annotation
         elif step in PHASE_MODELS:
             node = PHASE_MODELS[step]
         elif typing.get_origin(node) is list:
             node = typing.get_args(node)[0]
         elif typing.get_origin(node) is dict:
             node = typing.get_args(node)[0 if step == "[key]" else 1]
-    node = _unwrapped(node)
-    return list(node.model_fields) if isinstance(node, type) and issubclass(node, BaseModel) else []
+    return node
+
+
+def _string_rule(node: object) -> tuple[str | None, bool]:
+    """The pattern of a declared string, and whether it may not be empty."""
+    import typing
+
+    from pydantic import StringConstraints
+
+    pattern, least = None, False
+    while True:
+        if typing.get_origin(node) is typing.Annotated:
+            for constraint in node.__metadata__:
+                if isinstance(constraint, StringConstraints):
+                    pattern = pattern or constraint.pattern
+                    least = least or bool(constraint.min_length)
+            node = typing.get_args(node)[0]
+        elif _unwrapped(node) is not node:  # X | None
+            node = next(a for a in typing.get_args(node) if a is not type(None))
+        else:
+            return pattern, least
 
 
 def _unwrapped(node: object) -> object:

@@ -84,7 +84,8 @@ def number_problem(value: Any) -> str | None:
 
 ParameterValue = Annotated[Any, PlainValidator(_parameter_value), WithJsonSchema(
     {"anyOf": [{"type": "number"}, {"type": "boolean"}, {"type": "string"},
-               {"type": "array", "minItems": 1, "items": {"$ref": "#/$defs/Numbers"}}],
+               {"type": "array", "minItems": 1, "items": {"anyOf": [  # a vector, or a matrix row by row
+                   {"type": "number"}, {"type": "array", "minItems": 1, "items": {"type": "number"}}]}}],
      "description": "a number, a boolean, a text, or a list of numbers (a vector; an FMI 3.0 array row by row); "
                     "checked against the variable's FMI type when the FMU is open"})]  # fmt: skip
 Parameters = Annotated[dict[str, ParameterValue], Field(description="variable name → value")]

@@ -12,20 +12,16 @@ from __future__ import annotations
 
 import csv
 import io
-import itertools
 import json
-import math
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
-from . import limits
 from .errors import InputError, quote
-from .names import inside, name_problem, resolved
-from .scenario import ScenarioError, read_yaml, suggest
+from .names import inside, resolved
+from .scenario import ScenarioError, suggest
+from .sweep_file import Sweep, Swept, load_sweep  # noqa: F401  (the sweep's names, here as before)
 
 #: a row's timing, handed back by the worker and gathered in sweep.json, never written to sweep.csv
 TIMING = "_timing"
@@ -33,179 +29,6 @@ TIMING = "_timing"
 KEY = "_key"
 #: the status of a variant the sweep's stop ended, and of one it never began
 STOPPED, NOT_RUN = "stopped", "not run"
-SWEEP_KEYS = ("name", "base", "description", "metric", "grid", "random", "phases", "limits")
-DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
-
-
-@dataclass(frozen=True)
-class Swept:
-    name: str
-    targets: tuple[str, ...]
-
-
-@dataclass(frozen=True)
-class Sweep:
-    path: Path
-    name: str
-    base: Path
-    metric: str
-    parameters: tuple[Swept, ...]
-    variants: tuple[dict[str, Any], ...]  # parameter name → value
-    phases: tuple[str, ...] | None
-    results: Path = Path("results")  # the results root the base scenario's SCENARIO/FIT networks come from
-
-
-def load_sweep(path: str | Path, results: Path = Path("results")) -> Sweep:
-    """Read and validate a sweep file; :class:`ScenarioError` names the field of a problem."""
-    path = Path(path)
-    raw = read_yaml(path)
-
-    def fail(field: str, message: str) -> ScenarioError:
-        return ScenarioError(path, field, message)
-
-    def name(value: Any, field: str) -> str:  # names that become file names (the plots)
-        problem = name_problem(value)
-        if problem:
-            raise fail(field, f"{problem}, not {quote(value)}")
-        return value
-
-    for key in raw:
-        if key not in SWEEP_KEYS:
-            raise fail(str(key), f"unknown key{suggest(str(key)[:100], SWEEP_KEYS)}")
-    for key in ("name", "base", "metric"):
-        if not isinstance(raw.get(key), str) or not raw[key]:
-            raise fail(key, "missing (required), a string")
-    name(raw["name"], "name")
-    max_variants = limits.MAX_VARIANTS
-    if raw.get("limits") is not None:
-        given = raw["limits"]
-        if not isinstance(given, dict) or set(given) - set(limits.SWEEP_LIMITS):
-            raise fail("limits", f"may set {', '.join(limits.SWEEP_LIMITS)} only")
-        value = given.get("max_variants", max_variants)
-        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 10**9:
-            raise fail("limits.max_variants", f"must be a whole number from 1 to 1e9, not {quote(value)}")
-        max_variants = value
-    base = resolved(path.parent / raw["base"])
-    if base.is_dir():
-        raise fail("base", f"{base}: is a folder, not a scenario file")
-    if not base.is_file():
-        raise fail("base", f"{base}: scenario file not found")
-    if ("grid" in raw) == ("random" in raw):
-        raise fail("grid", "give exactly one of 'grid' (every combination) or 'random' (samples)")
-    phases = raw.get("phases")
-    if phases is not None and (not isinstance(phases, list) or not all(isinstance(p, str) for p in phases)):
-        raise fail("phases", "must be a list of phase names of the base scenario")
-
-    def targets(where: str, spec: dict) -> tuple[str, ...]:
-        value = spec.get("targets")
-        if isinstance(value, str):
-            value = [value]
-        if not isinstance(value, list) or not value or not all(isinstance(t, str) and t for t in value):
-            raise fail(f"{where}.targets", "must list the dotted paths the value is set at")
-        return tuple(value)
-
-    def number(value: Any, where: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise fail(where, f"must be a number, not {quote(value)}")
-        try:
-            value = float(value)
-        except OverflowError:
-            raise fail(where, f"is too large ({quote(value)})") from None
-        if not math.isfinite(value):
-            raise fail(where, f"must be finite, not {value}")
-        return value
-
-    parameters, variants = [], []
-    if "grid" in raw:
-        grid = raw["grid"]
-        if not isinstance(grid, dict) or not grid:
-            raise fail("grid", "must map parameter names to {targets, values}")
-        axes = []
-        for parameter, spec in grid.items():
-            where = f"grid.{name(parameter, 'grid')}"
-            if not isinstance(spec, dict) or set(spec) - {"targets", "values"}:
-                raise fail(where, "must be {targets: [...], values: [...]}")
-            values = spec.get("values")
-            if not isinstance(values, list) or not values:
-                raise fail(f"{where}.values", "must be a non-empty list")
-            for i, v in enumerate(values):
-                if not isinstance(v, (bool, int, float, str)):
-                    raise fail(f"{where}.values[{i + 1}]", f"must be a number, a boolean or a string, not {quote(v)}")
-                if isinstance(v, (int, float)) and not isinstance(v, bool):
-                    number(v, f"{where}.values[{i + 1}]")
-            parameters.append(Swept(parameter, targets(where, spec)))
-            axes.append(values)
-        count = math.prod(len(a) for a in axes)  # before any combination is made
-        if count > max_variants:
-            raise fail("grid", f"{count:.3g} combinations are more than the limit of {max_variants} variants "
-                               "(limits.max_variants)")  # fmt: skip
-        variants = [dict(zip([p.name for p in parameters], combo)) for combo in itertools.product(*axes)]
-    else:
-        spec = raw["random"]
-        if not isinstance(spec, dict) or set(spec) - {"samples", "seed", "parameters"}:
-            raise fail("random", "must be {samples: N, seed: S, parameters: {...}}")
-        samples, seed = spec.get("samples"), spec.get("seed")
-        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-            raise fail("random.samples", f"must be a whole number of at least 1, not {quote(samples)}")
-        if samples > max_variants:
-            raise fail("random.samples", f"{samples:.3g} samples are more than the limit of {max_variants} variants "
-                                         "(limits.max_variants)")  # fmt: skip
-        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
-            raise fail("random.seed", "must be a whole number from 0 (the studies are reproducible)")
-        rng = np.random.default_rng(seed)
-        columns = {}
-        distributions = spec.get("parameters") or {}
-        if not isinstance(distributions, dict):
-            raise fail("random.parameters", "must map parameter names to {targets, and one distribution}")
-        for parameter, dist in distributions.items():
-            where = f"random.parameters.{name(parameter, 'random.parameters')}"
-            if not isinstance(dist, dict):
-                raise fail(where, f"must be a mapping of targets and one distribution of {', '.join(DISTRIBUTIONS)}")
-            kinds = [k for k in dist if k in DISTRIBUTIONS]
-            if len(kinds) != 1 or set(dist) - {"targets", *DISTRIBUTIONS}:
-                raise fail(where, f"must give targets and one distribution of {', '.join(DISTRIBUTIONS)}")
-            kind, args = kinds[0], dist[kinds[0]]
-            parameters.append(Swept(parameter, targets(where, dist)))
-            if kind == "choice":
-                if not isinstance(args, list) or not args:
-                    raise fail(f"{where}.choice", "must be a non-empty list of the values to choose from")
-                columns[parameter] = [args[int(i)] for i in rng.integers(0, len(args), samples)]
-                continue
-            if not (isinstance(args, list) and len(args) == 2):
-                raise fail(f"{where}.{kind}", "must be [a, b] (bounds, or mean and standard deviation)")
-            a, b = (number(v, f"{where}.{kind}[{i + 1}]") for i, v in enumerate(args))
-            if kind in ("uniform", "loguniform") and not a <= b:
-                raise fail(f"{where}.{kind}", f"the lower bound {a:g} must not exceed the upper {b:g}")
-            if kind == "loguniform" and not a > 0:
-                raise fail(f"{where}.loguniform", f"the bounds must be positive, not [{a:g}, {b:g}]")
-            if kind == "normal" and not b >= 0:
-                raise fail(f"{where}.normal", f"the standard deviation must not be negative, not {b:g}")
-            drawn = {"uniform": lambda: rng.uniform(a, b, samples),
-                     "loguniform": lambda: np.exp(rng.uniform(math.log(a), math.log(b), samples)),
-                     "normal": lambda: rng.normal(a, b, samples)}[kind]()  # fmt: skip
-            columns[parameter] = [float(v) for v in drawn]
-        if not columns:
-            raise fail("random.parameters", "must name at least one parameter")
-        variants = [{key: columns[key][i] for key in columns} for i in range(samples)]
-    _check_targets(path, base, parameters, variants[0], "grid" if "grid" in raw else "random.parameters")
-    return Sweep(path, raw["name"], base, raw["metric"], tuple(parameters), tuple(variants),
-                 tuple(phases) if phases else None, Path(results))  # fmt: skip
-
-
-def _check_targets(path: Path, base: Path, parameters: list[Swept], values: dict[str, Any], section: str) -> None:
-    """Every target must be a path into the base scenario: said here, naming the sweep file and its field."""
-    import copy
-
-    from .scenario import read_raw, set_by_path
-
-    raw, _ = read_raw(base)
-    for parameter in parameters:
-        for target in parameter.targets:
-            try:
-                set_by_path(copy.deepcopy(raw), target, values[parameter.name], path)
-            except ScenarioError as error:
-                raise ScenarioError(path, f"{section}.{parameter.name}.targets", f"{quote(target)}: {error.message}"
-                                    ) from None  # fmt: skip
 
 
 def variant_overrides(sweep: Sweep, values: dict[str, Any]) -> dict[str, Any]:
