@@ -8,6 +8,7 @@
     python -m orchestrator container DIR [--out FILE]    DIR/system.ssp as one container FMU (DIR/container.fmu)
     python -m orchestrator bench --out DIR               speed: this master, a bare fmpy loop, libcosim, Ecos
     python -m orchestrator sweep FILE --out DIR [--scheduler ADDRESS] [--workers N]   a study on dask.distributed
+    python -m orchestrator schema [--out DIR]           the JSON Schema of scenario and sweep files, for editors
 
 Exit codes: 0 done; 1 a fault during the run (results so far kept, marked incomplete), or a sweep with failed
 variants; 2 bad input (one line per problem, nothing written); 3 an internal error (one line, and the path of a log
@@ -32,7 +33,7 @@ from .errors import InputError, one_line
 from .master import RunFault
 from .outputs import CommitError
 
-COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "container", "bench", "sweep", "init")
+COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "container", "bench", "sweep", "init", "schema")
 EXIT_DONE, EXIT_FAULT, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
@@ -131,6 +132,11 @@ def parser() -> argparse.ArgumentParser:
     sweep.add_argument("-v", "--verbose", action="store_true", help="each variant's line as it ends")
     sweep.add_argument("--results", type=Path, default=Path("results"), metavar="RESULTS",
                        help="the results root, where SCENARIO/FIT networks are found (default ./results)")
+    schema = commands.add_parser("schema", help="write the JSON Schema of scenario and sweep files (for editors)")
+    schema.add_argument("--out", type=Path, default=Path("."), help="folder for scenario.schema.json and "
+                                                                   "sweep.schema.json (default: here)")  # fmt: skip
+    schema.add_argument("--readme", type=Path, help="also render the tables of keys into this Markdown file, "
+                        "between its '<!-- keys: scenario -->' and '<!-- keys: sweep -->' markers and '<!-- end -->'")
     return top
 
 
@@ -422,7 +428,7 @@ def _init_command(args) -> int:
 
     source = shipped_scenarios()
     target = args.folder / "scenarios"
-    files = sorted(p for p in source.rglob("*") if p.is_file() and p.suffix in (".yaml", ".md"))
+    files = sorted(p for p in source.rglob("*") if p.is_file() and p.suffix in (".yaml", ".md", ".json"))
     existing = [target / p.relative_to(source) for p in files if os.path.lexists(target / p.relative_to(source))]
     if existing:
         raise InputError(f"{target}: already holds {len(existing)} of the shipped files (e.g. {existing[0]}); "
@@ -452,7 +458,19 @@ def _init_command(args) -> int:
     return EXIT_DONE
 
 
-HANDLERS = {"init": _init_command, "run": _run_command, "check": _check_command, "export-ssp": _export_command,
+def _schema_command(args) -> int:
+    from . import schema
+
+    if args.out.exists() and not args.out.is_dir():
+        raise InputError(f"{args.out}: exists and is not a folder (choose another --out)")
+    for path in schema.write(args.out):
+        print(f"wrote {path}")
+    if args.readme is not None:
+        print(f"wrote {schema.render_readme(args.readme)}")
+    return EXIT_DONE
+
+
+HANDLERS = {"init": _init_command, "schema": _schema_command, "run": _run_command, "check": _check_command, "export-ssp": _export_command,
             "run-ssp": _run_ssp_command, "compare-engines": _compare_command, "container": _container_command,
             "bench": _bench_command, "sweep": _sweep_command}  # fmt: skip
 

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The paper's case 1: x_Hd = 1 + 0.5 sin 2t (paper units), that is s_Hd = 0.05 sin 2t m along the interaction
 # axis (L = 0.1 m per paper unit; see training.yaml and the README for the mapping).
 # Phases: the training and fit of training.yaml, then

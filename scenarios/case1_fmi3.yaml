@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The paper's case 1 (case1.yaml) with every component an FMI 3.0 FMU (python -m fmus build --fmi 3): vectors are
 # arrays, whose elements the connections name as in FMI 2.0 (arm.x[1] -> human.x[1]). The same slave code, so the
 # same metrics to every printed digit (tests/test_fmi3_fmus.py holds it).

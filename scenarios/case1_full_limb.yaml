@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Case 1's intention (s_Hd = 0.05 sin 2t m) with a limb of inertia and damping (eq. 8 in full): the training and the
 # limb's identification of training_full_limb.yaml, then following the observer's estimate, and the impedance
 # baseline on the same limb. Set the limb under fmus.human.parameters (M_H kg, C_H N s/m); the phases stay.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Case 1 under a Jacobi master, as libcosim and Ecos run it: every feedthrough connection carries one step of
 # delay, so the controller's torque acts on measurements a step old. Measured: the 500 rad/s reference filter of
 # case 1 then diverges (t = 1.48 s); 200 rad/s is stable with the computed-torque law, while the adaptive law

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The paper's case 1 (case1.yaml) as a robot would measure it: the sensor FMU (components/sensor.py) between what
 # happens and what the estimator and the controller read, with a common force sensor's noise (0.05 N), a 500 Hz
 # bandwidth, 2^16-count joint encoders and 2 ms between sensing and use. The paper's forces are of the size of that

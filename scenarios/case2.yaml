@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The paper's case 2: the human changes intention to x_Hd = 1 + 0.4 sin t (paper units), that is
 # s_Hd = 0.04 sin t m. The network is the one case 1 uses: the same training runs and fit (training.yaml), which
 # never see this trajectory or a scaled copy of it. The proposed-method trajectory is the paper's Fig. 7.

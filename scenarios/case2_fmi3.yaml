@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The paper's case 2 (case2.yaml) with every component an FMI 3.0 FMU (python -m fmus build --fmi 3); the same
 # metrics as case2.yaml to every printed digit (tests/test_fmi3_fmus.py holds it).
 extends: case2.yaml

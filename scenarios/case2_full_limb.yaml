@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Case 2's intention (s_Hd = 0.04 sin t m) with a limb of inertia and damping, with the limb model identified from
 # training_full_limb.yaml's runs, which never see this trajectory: out-of-sample. Set the limb under
 # fmus.human.parameters (M_H kg, C_H N s/m); the phases stay.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Swapping a component: the paper's case 1 with the full mass-damper-spring limb of eq. (8) (M_H = 0.05 kg,
 # C_H = 0.3 N s/m) instead of the paper's spring-only one. The swap is one line, the human's component below;
 # system.yaml declares 'interface: human', so a replacement whose ports differ is refused with the differences.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The base of the shipped studies: case 1's predicting phase and impedance baseline, with the network case 1
 # trained (run scenarios/case1.yaml first; it writes results/case1/fit.npz). A sweep sets the values it varies
 # in both phases, so that the baseline meets the same person and the same intention.

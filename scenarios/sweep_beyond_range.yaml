@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=sweep.schema.json
 # Online adaptation beyond the training range for other people (issue 24): intentions past the ±80 mm that case 1's
 # network was trained on, for people 4 x softer to 4 x stiffer, the network as trained (the default report) and
 # adapted online (case `online`). At the paper's scale the person's law is a spring only for -0.1 < s < 0.214 m, so

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=sweep.schema.json
 # The paper's case 1 through a robot's sensors (issue 24): case1_sensed.yaml with each effect off or on (force noise
 # σ 0.05 N, a 500 Hz force sensor, 2^16-count encoders, 2 ms between sensing and use), and the estimator's position
 # read as it is or observed between counts (5 Hz). Each variant trains case 1's network on what its sensors give,

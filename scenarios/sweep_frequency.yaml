@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=sweep.schema.json
 # How the method holds up across intentions: case 1's 50 mm sine at 0.5 to 4 rad/s, the network case 1 trained.
 # python -m orchestrator sweep scenarios/sweep_frequency.yaml --out DIR
 name: frequency

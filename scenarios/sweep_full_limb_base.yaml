@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The base of the full-limb sweep: one training and identification of the limb (training_full_limb.yaml), then the
 # identified observer and the impedance baseline on case 1's intention (in-sample: a training run) and on case 2's
 # (out-of-sample). The sweep sets the limb's M_H and C_H; the phases stay.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=sweep.schema.json
 # How the method holds up to a real force sensor: the human-scale reaches of human_scale/force_sensed.yaml (the
 # limb's mass carried by the arm; a 500 Hz force sensor; exact joint angles) over the force noise σ and the delay
 # between sensing and use (whole 1 ms samples). Each variant trains, identifies the limb and runs both controllers.

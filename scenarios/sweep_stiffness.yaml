@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=sweep.schema.json
 # How the method holds up across people: the human's stiffness law scaled from 0.25x to 4x, the network trained
 # at 1x (case 1's), the intention case 1's. python -m orchestrator sweep scenarios/sweep_stiffness.yaml --out DIR
 name: stiffness

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The co-simulated system every scenario here extends: the four FMUs, their wiring, the time grid, the signals.
 # Run on its own it is one impedance-controlled run of the paper's case-1 human (the FMUs' defaults).
 #

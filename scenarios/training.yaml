@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The training of the intention estimator, on its own: the robot is compliant (impedance control, eq. 13), the
 # human leads, and the network (eqs. 10-12) is fitted to what was recorded. case1.yaml and case2.yaml extend this
 # file, so both use exactly this training; neither case 2's trajectory nor a scaled copy of it is among the runs.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The training for a limb with inertia and damping: eq. (8) in full, M_H and C_H set below (the sweep and the two
 # full-limb cases change only these two numbers). The runs are training.yaml's; what differs:
 # - the human is human_full, whose force has M_H (ẍ − ẍ_Hd) + C_H (ẋ − ẋ_Hd) besides the spring;

@@ -46,7 +46,7 @@ def test_a_wheel_in_a_fresh_venv_runs_case_1_from_an_empty_folder(tmp_path):
     cache = tmp_path / "cache"
     env = {"PATH": f"{venv / 'bin'}{os.pathsep}{os.environ['PATH']}", "HOME": str(tmp_path), "XDG_CACHE_HOME": str(cache)}
     done = subprocess.run(["phri-cosim", "init"], capture_output=True, text=True, cwd=empty, env=env, timeout=120)
-    shipped = sum(1 for p in (REPO / "scenarios").rglob("*") if p.is_file() and p.suffix in (".yaml", ".md"))
+    shipped = sum(1 for p in (REPO / "scenarios").rglob("*") if p.is_file() and p.suffix in (".yaml", ".md", ".json"))
     assert done.returncode == 0 and f"wrote {shipped} files into scenarios" in done.stdout, done.stderr
     done = subprocess.run(["phri-cosim", "scenarios/case1.yaml", "--quiet"], capture_output=True, text=True,
                           cwd=empty, env=env, timeout=1800)  # fmt: skip

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Ablation: the project's seven training runs, but the paper's three inputs z = [f, x, x_dot] (7 x 7 x 7 grid).
 extends: ../case2.yaml
 name: ablation_all_inputs_case2

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Ablation: the project's setting with a slower reference filter on the estimate (300 rad/s instead of 500).
 extends: ../case2.yaml
 name: ablation_filter300_case2

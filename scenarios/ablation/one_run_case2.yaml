@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Ablation: the project's network (inputs f, x; 11 x 11 grid; least squares) trained on the paper's single run.
 extends: ../case2.yaml
 name: ablation_one_run_case2

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Ablation: the paper's literal training. One impedance run on the case-1 trajectory, the network on the paper's
 # three inputs z = [f, x, x_dot], trained by gradient epochs (1000 at most, toward MSE 1e-8), then case 1.
 extends: ../case1.yaml

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Ablation: the paper's literal training (paper_literal_case1.yaml), tested on case 2.
 extends: paper_literal_case1.yaml
 name: ablation_paper_literal_case2

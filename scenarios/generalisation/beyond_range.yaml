@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Generalisation: an intention beyond the training range, 90 mm at 1 rad/s (the training intentions stay within
 # ±80 mm), with the network case 1 trained (run scenarios/case1.yaml first; it writes results/case1/fit.npz).
 extends: ../system.yaml

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Generalisation: a faster intention, 30 mm at 4 rad/s, with the network case 1 trained
 # (run scenarios/case1.yaml first; it writes results/case1/fit.npz).
 extends: ../system.yaml

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Generalisation: a human with a two-tone intention, 30 mm at 3 rad/s and 20 mm at 0.8 rad/s, with the network case 1 trained
 # (run scenarios/case1.yaml first; it writes results/case1/fit.npz).
 extends: ../system.yaml

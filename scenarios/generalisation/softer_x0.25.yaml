@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Generalisation: a person four times softer, 40 mm at 1.5 rad/s, with the network case 1 trained
 # (run scenarios/case1.yaml first; it writes results/case1/fit.npz).
 extends: ../system.yaml

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Generalisation: case 1 with a person twice as stiff, with the network case 1 trained
 # (run scenarios/case1.yaml first; it writes results/case1/fit.npz).
 extends: ../system.yaml

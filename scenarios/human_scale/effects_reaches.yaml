@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Issue 24, criterion 3: the human-scale person on the held-out minimum-jerk reaches of reach.yaml, with the
 # sensors off, all on (force noise σ 0.05 N, a 500 Hz force sensor, 2^16-count encoders, 2 ms between sensing and
 # use) and each effect alone. For each: the impedance baseline with the same sensing, the method as the paper gives

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Issue 24, criterion 3: the human-scale person on a held-out sum of sines, 0.12 m at 0.41 Hz and 0.04 m at 0.81 Hz
 # (no training run has these), with the sensors off, all on (force noise σ 0.05 N, a 500 Hz force sensor, 2^16-count
 # encoders, 2 ms between sensing and use) and each effect alone. For each: the impedance baseline with the same

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Held-out reaches at human scale: minimum-jerk moves of 0.15 m (0.8 to 1.5 s, pauses of 0.5 to 1 s) that no
 # training run made, followed by the robot with the identified limb's estimate, against impedance control.
 extends: training.yaml

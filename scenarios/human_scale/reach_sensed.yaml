@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # reach.yaml as a robot measures it: the sensor FMU between what happens and what the estimator and the controller
 # read, with a common force sensor's noise (σ 0.05 N), a 500 Hz bandwidth, 2^16-count joint encoders and 2 ms
 # between sensing and use (the wiring of ../case1_sensed.yaml). The limb is identified from the training runs'

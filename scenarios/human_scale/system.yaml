@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # A person and a robot at human scale (issue 24): the system of ../system.yaml with
 # - a human-sized arm: two 0.4 m links of 2 kg (uniform rods: I = m l²/12), starting at q0 = (30°, 90°), so the
 #   end effector is 0.57 m from the shoulder and reaches of ±0.2 m along the axis stay in the workspace (0.6 m from

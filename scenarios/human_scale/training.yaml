@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Training at human scale: impedance-controlled runs of the person of system.yaml with reaching intentions (sines
 # of 0.1 to 0.2 m at 0.2 to 0.9 Hz, and minimum-jerk reaches of 0.1 to 0.25 m), then the limb's identification (M_H, C_H,
 # K_H(x) of eq. 8; the estimator then runs the observer of components/limb_model.py), as ../training_full_limb.yaml.
