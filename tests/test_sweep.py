@@ -110,6 +110,23 @@ def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp
                                                      ("45.0", "failed")]  # fmt: skip
     assert json.loads((tmp_path / "variants" / "v0002" / "metrics.json").read_text())["complete"] is True
 
+    # the Python API on the same folder: it resumes as the command line does, and gives the table as a DataFrame
+    import pandas
+
+    import orchestrator as phri
+
+    result = phri.run_sweep(phri.load_sweep(changed), tmp_path, scheduler=scheduler)
+    assert json.loads((tmp_path / "sweep.json").read_text())["variants_skipped"] == 2
+    table = result.table
+    written = pandas.read_csv(tmp_path / "sweep.csv")
+    assert list(table["variant"]) == list(written["variant"]) == ["v0000", "v0001", "v0002", "v0003"]
+    assert list(table["status"]) == list(written["status"]) and list(table["K"]) == [30.0, 30.0, 45.0, 45.0]
+    assert table["force_reduction"].tolist()[::2] == pytest.approx(written["force_reduction"].tolist()[::2])
+    assert table.attrs["units"]["proposed.rms_force"] == "N" and table.attrs["units"]["force_reduction"] == "1"
+    assert not result.complete and [r["variant"] for r in result.failed] == ["v0001", "v0003"]
+    assert result.variant("v0002").metrics["complete"] is True
+    assert result.figures == [tmp_path / "small_sweep_K.png"]  # the sweep keeps its name
+
 
 def test_a_row_is_reused_only_if_it_completed_with_the_same_values_and_files(tmp_path):
     from orchestrator.sweep import KEY, check, reusable, row_keys

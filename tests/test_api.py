@@ -1,0 +1,118 @@
+"""The Python API (orchestrator.api): a scenario loaded with overrides, checked, run into a temporary or a kept
+folder, its results as pandas tables with units; the same one-line errors as the command line, as exceptions."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas
+import pytest
+
+import orchestrator as phri
+from orchestrator.errors import InputError
+from orchestrator.scenario import ScenarioError
+
+HERE = Path(__file__).parent
+SMALL = HERE / "scenarios" / "small.yaml"
+
+
+@pytest.fixture(scope="module")
+def small_result(tmp_path_factory):
+    """The small scenario with a stiffer human, run once into a kept folder."""
+    scenario = phri.load_scenario(SMALL, overrides={"fmus": {"human": {"parameters": {"stiffness_scale": 2.0}}}})
+    return phri.run(scenario, tmp_path_factory.mktemp("api") / "small", workers=1)
+
+
+def test_overrides_by_dotted_path_and_as_nested_mappings_are_one(tmp_path):
+    dotted = phri.load_scenario(SMALL, overrides={"fmus.human.parameters.stiffness_scale": 2.0, "phases.train.stop": 0.3})
+    nested = phri.load_scenario(SMALL, overrides={"fmus": {"human": {"parameters": {"stiffness_scale": 2.0}}},
+                                                  "phases.train.stop": 0.3})  # fmt: skip
+    assert dotted == nested
+    assert dotted.fmus["human"].parameters["stiffness_scale"] == 2.0
+    assert next(p for p in dotted.phases if p.name == "train").stop == 0.3
+    assert phri.load_scenario("case1").name == "case1"  # a shipped scenario by its name
+
+
+def test_bad_input_raises_the_command_lines_one_line_error(tmp_path):
+    with pytest.raises(ScenarioError) as error:
+        phri.load_scenario(SMALL, overrides={"step": "fast"})
+    assert str(error.value) == f"{SMALL}: step: must be a number, not 'fast'"
+    assert (error.value.path, error.value.field) == (str(SMALL), "step")
+    with pytest.raises(ScenarioError, match=r"stpo: unknown key \(did you mean 'stop'\?\)"):
+        phri.load_scenario(SMALL, overrides={"stpo": 1.0})
+    with pytest.raises(ScenarioError, match="no phase 'predcit'"):
+        phri.load_scenario(SMALL, overrides={"phases.predcit.stop": 1.0})
+    scenario = phri.load_scenario(SMALL, overrides={"fmus.controller.parameters.Kp": 1.0})
+    with pytest.raises(InputError, match="FMU 'controller' has no parameter 'Kp'"):
+        phri.check(scenario)  # what only the FMU knows: found by check, before anything runs
+    with pytest.raises(InputError, match="not a results folder"):
+        phri.open_result(tmp_path)
+
+
+def test_check_reports_the_simulations_and_unconnected_inputs():
+    report = phri.check(phri.load_scenario(SMALL))
+    assert report.simulations == 4 and report.phases == 4 and report.unconnected_inputs == ()
+
+
+def test_a_run_gives_metrics_with_units_and_traces_as_dataframes(small_result):
+    result = small_result
+    assert result.complete and result.fault is None
+    assert result.metrics == json.loads((result.out / "metrics.json").read_text())
+    assert result.units["rms_force"] == "N" and result.units["tracking_rmse"] == "mm"
+    assert 0 < result.metrics["force_reduction"] < 1
+    table = result.metrics_table()
+    assert list(table.columns) == ["unit", "impedance", "proposed"]
+    assert table.loc["rms_force", "proposed"] == result.metrics["proposed"]["rms_force"]
+    assert table.loc["lag_deg", "unit"] == "deg"
+    assert sorted(result.traces) == ["baseline", "predict", "train-a", "train-b"]
+    trace = result.traces["predict"]
+    assert isinstance(trace, pandas.DataFrame) and trace.index.name == "time"
+    assert trace.attrs["units"]["human.f_axis"] == "N" and trace.attrs["units"]["arm.x[1]"] == "m"
+    assert trace.attrs["phase"] == "predict" and trace.attrs["complete"] is True
+    assert trace.index[-1] == pytest.approx(0.4) and len(trace) == 201  # 400 steps, every second one recorded
+    assert [p.name for p in result.figures] == sorted(p.name for p in result.out.glob("*.png")) != []
+    with pytest.raises(KeyError, match="no run 'predcit'"):
+        result.traces["predcit"]
+
+
+def test_a_result_read_back_from_its_folder_is_the_same(small_result):
+    again = phri.open_result(small_result.out)
+    assert again.metrics == small_result.metrics and again.complete
+    pandas.testing.assert_frame_equal(again.traces["baseline"], small_result.traces["baseline"])
+    assert again.figures == small_result.figures
+    assert "rms_force" in small_result.summary()
+    with pytest.raises(ValueError, match="metrics_table"):
+        again.summary()  # the timings are the run's own
+
+
+def test_without_out_the_results_live_in_a_temporary_folder_until_closed():
+    scenario = phri.load_scenario(SMALL, overrides={"phases": [{"name": "only"}], "stop": 0.05, "metrics": None,
+                                                    "report": None})  # fmt: skip
+    with phri.run(scenario) as result:
+        folder = result.out
+        assert folder.is_dir() and result.complete and list(result.traces) == ["only"]
+    assert not folder.exists()
+
+
+def test_a_fault_does_not_raise_it_is_in_the_result(tmp_path):
+    """A run that faults keeps what it recorded, marked incomplete, and names the FMU and the time."""
+    scenario = phri.load_scenario(HERE / "scenarios" / "leaves_the_spring.yaml")
+    result = phri.run(scenario, tmp_path / "out", workers=1)
+    assert not result.complete
+    assert "FMU '" in result.fault and "t = " in result.fault
+    assert phri.open_result(tmp_path / "out").fault == result.fault
+
+
+def test_the_command_line_runs_through_the_api(small_result, tmp_path):
+    """The same scenario from the command line writes the same metrics (one path, not two)."""
+    override = tmp_path / "stiffer.yaml"
+    override.write_text(f"extends: {SMALL}\nname: small\nfmus:\n  human: {{parameters: {{stiffness_scale: 2.0}}}}\n")
+    done = subprocess.run([sys.executable, "-m", "orchestrator", str(override), "--out", str(tmp_path / "cli"),
+                           "--quiet", "--workers", "1"], capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    cli = phri.open_result(tmp_path / "cli")
+    assert {k: v for k, v in cli.metrics.items() if k != "scenario"} == \
+        {k: v for k, v in small_result.metrics.items() if k != "scenario"}  # fmt: skip
