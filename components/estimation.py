@@ -22,9 +22,10 @@ implied intention held (its slope term left out of the gradient):
 
 with γ (1/s) ``adapt_gain`` and σ (1/s) ``adapt_leak``. The update is frozen while the estimate is clamped (no
 wind-up against the bound). An earlier form drove W by the force itself (Ẇ = −γ f S): it cut the force as much,
-but by learning to lead the robot's own tracking lag, which made the estimate worse (README). While the network
-adapts, its bound also widens to the positions the person has taken the robot to (± the margin): a bound fixed at
-the trained intentions held an intention past them away for good (README, "Beyond the range, for other people").
+but by learning to lead the robot's own tracking lag, which made the estimate worse (docs/reproducing-the-paper.md).
+While the network adapts, its bound also widens to the positions the person has taken the robot to (± the margin):
+a bound fixed at the trained intentions held an intention past them away for good (docs/reproducing-the-paper.md,
+"Beyond the range, for other people").
 """
 
 from __future__ import annotations
@@ -179,7 +180,7 @@ class PositionObserver:
     corrected toward the encoders' reading at ``bandwidth`` Hz (a complementary filter; 0: the reading itself).
 
     Encoders give s in steps of a count; the estimate x̂_Hd = s − ŷ would step with it, and the controller's reference
-    filter turn each step into an acceleration the person feels (README, "On a real robot"). The velocity (a
+    filter turn each step into an acceleration the person feels (docs/real-robot.md). The velocity (a
     tachometer's or an observer's, components/sensor.py) does not step, so the prediction carries the position
     between counts and the correction only removes its drift: below ``bandwidth`` the estimate follows the reading,
     above it the velocity. With exact readings and a velocity consistent with them the estimate is the reading to

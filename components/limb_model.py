@@ -5,7 +5,7 @@
 The paper's estimator learns x_Hd as a static function of the measurements. That is exact for its spring-only limb
 (x_Hd = x − f/K_H(x)) and wrong for a limb with inertia or damping: f then also holds M_H ÿ + C_H ẏ, which a static
 map reads as intention, and a robot that follows that estimate feeds its own acceleration back into its reference
-(README, "A limb with inertia"). Eq. (8) itself says what to do instead: along the measured x(t), y = x − x_Hd is
+(docs/limb-with-inertia.md). Eq. (8) itself says what to do instead: along the measured x(t), y = x − x_Hd is
 the response of the stable second-order system M_H ÿ + C_H ẏ + K_H(x) y = f to the measured force, so
 
     x̂_Hd = x − ŷ,   M̂_H ŷ̈ + Ĉ_H ŷ̇ + K̂_H(x) ŷ = f                                   (the observer)

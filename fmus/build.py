@@ -1,7 +1,7 @@
 """Build the FMUs, and bake a trained network into a copy of the estimator FMU.
 
-An FMU here is self-contained: it runs in any FMI host that has a Python 3.11 somewhere on the machine (see the
-README, "Using the FMUs in other tools"), with nothing of this project installed. Its archive holds
+An FMU here is self-contained: it runs in any FMI host that has a Python 3.11 somewhere on the machine (see
+docs/fmus-in-other-tools.md), with nothing of this project installed. Its archive holds
 
 - ``modelDescription.xml``: written by the slave's pythonfmu ``to_xml`` (and ``PhriSlave``'s additions);
 - ``binaries/linux64/<modelIdentifier>.so``: the loader (``native/phri_fmu_loader.c`` with ``phri_fmu_python.c``),

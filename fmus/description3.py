@@ -6,7 +6,7 @@ Both come from :func:`variables3`, so the model description and the loader never
 carries none of this module, only its output. The slave under both faces is one and the same ``PhriSlave``
 (``components`` code, one implementation); pythonfmu3 writes the model description, and the project's loader and
 bridge run the slave (pythonfmu3's own binary links libpython's symbols and cannot run in a host without a Python:
-the README's "FMI 3.0").
+docs/fmus.md, "FMI 3.0").
 """
 
 from __future__ import annotations

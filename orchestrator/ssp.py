@@ -344,7 +344,7 @@ def _export_into(scenario: Scenario, phase: SimulatePhase, folder: OutputFolder 
         if slave.interface == "model-exchange":
             raise SspError(f"{scenario.path}: fmus.{name}: runs as Model Exchange in this scenario; libcosim and "
                            f"Ecos run co-simulation FMUs only, so the package cannot carry it")  # fmt: skip
-        if slave.md.fmiVersion != "2.0":  # measured: the README's "FMI 3.0", "In libcosim and Ecos"
+        if slave.md.fmiVersion != "2.0":  # measured: docs/fmus.md, "FMI 3.0", "In libcosim and Ecos"
             raise SspError(f"{scenario.path}: fmus.{name}: an FMI {slave.md.fmiVersion} FMU; the export writes "
                            f"packages of FMI 2.0 FMUs for libcosim and Ecos, and neither runs FMI 3.0 systems of "
                            f"arrays (libcosim cannot load an FMI 3.0 FMU; Ecos reads an array as one value): export "

@@ -543,7 +543,7 @@ REPO = Path(__file__).resolve().parent.parent
 
 @pytest.mark.parametrize("case", ["case1", "case2"])
 def test_the_cases_with_fmi3_fmus_give_the_fmi2_metrics_and_traces_bit_for_bit(case, tmp_path):
-    """scenarios/<case>_fmi3.yaml against <case>.yaml, both shortened to 1.5 s (the whole runs are the README's:
+    """scenarios/<case>_fmi3.yaml against <case>.yaml, both shortened to 1.5 s (the whole runs are docs/fmus.md's:
     the same metrics to every printed digit)."""
     import json
 
@@ -560,7 +560,7 @@ def test_the_cases_with_fmi3_fmus_give_the_fmi2_metrics_and_traces_bit_for_bit(c
     assert outcomes[case] == outcomes[f"{case}_fmi3"]
 
 
-# -- what the other engines do with them: why the SSP export refuses FMI 3.0 (the README's "FMI 3.0") ---------------
+# -- what the other engines do with them: why the SSP export refuses FMI 3.0 (docs/fmus.md, "FMI 3.0") ---------------
 
 def _engine(code: str, tmp_path: Path) -> subprocess.CompletedProcess:
     import sys

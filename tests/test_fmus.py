@@ -576,17 +576,17 @@ def test_a_step_computes_the_outputs_once_whichever_master(fmu_paths, open_slave
     assert evaluations == (steps - 1 if reads_first else steps)
 
 
-def test_the_readme_port_tables_are_the_fmus_own(fmu_paths, fmu3_paths):
-    """The README's tables of ports are what `python -m fmus ports [--fmi 3]` prints for the FMUs built from these
+def test_the_manuals_port_tables_are_the_fmus_own(fmu_paths, fmu3_paths):
+    """docs/fmus.md's tables of ports are what `python -m fmus ports [--fmi 3]` prints for the FMUs built from these
     sources."""
     from fmus.__main__ import port_table
 
-    readme = (Path(__file__).parent.parent / "README.md").read_text()
+    readme = (Path(__file__).parent.parent / "docs" / "fmus.md").read_text()
     for version, paths in (("", fmu_paths), (" --fmi 3", fmu3_paths)):
         for name, path in paths.items():
             table = port_table(name, path)
             body = table[table.index("| name |"):]
-            assert body in readme, f"README: the table of {name} differs from `python -m fmus ports{version} {name}`"
+            assert body in readme, f"docs/fmus.md: the table of {name} differs from `python -m fmus ports{version} {name}`"
 
 
 def test_the_human_fmu_reaches_as_the_component_does(fmu_paths):
