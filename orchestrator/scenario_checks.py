@@ -82,9 +82,10 @@ def scenario(spec: declared.ScenarioFile, where: Where) -> Scenario:
 
 
 def known(instance: str, fmus: dict, field_name: str, where: Where, text: str = "") -> None:
-    """``instance`` must be one of the scenario's FMU instances."""
+    """``instance`` must be one of the scenario's FMU instances (``text``: the connection it is named in)."""
     if instance not in fmus:
-        raise where.fail(field_name, f"{text}no FMU instance {quote(instance)}{suggest(instance, list(fmus))}")
+        said = f"{quote(text)}: " if text else ""
+        raise where.fail(field_name, f"{said}no FMU instance {quote(instance)}{suggest(instance, list(fmus))}")
 
 
 def fmu(ref: declared.Fmu, field_name: str, where: Where) -> FmuRef:
@@ -116,7 +117,7 @@ def fmu(ref: declared.Fmu, field_name: str, where: Where) -> FmuRef:
 def connection(text: str, index: int, fmus: dict, where: Where) -> Connection:
     match = _CONNECTION.match(text)
     for key in ("src", "dst"):
-        known(match[key], fmus, f"connections[{index + 1}]", where, f"{quote(text)}: ")
+        known(match[key], fmus, f"connections[{index + 1}]", where, text)
     return Connection(Signal(match["src"], match["out"]), Signal(match["dst"], match["inp"]), text.strip())
 
 

@@ -49,6 +49,10 @@ Count = Annotated[int, Field(ge=1, le=limit_values.FMI_INTEGER[1])]
 def _parameter_value(value: Any, at: str = "") -> Any:
     """A parameter's value: a boolean, a text, a number (whole numbers stay whole, up to FMI 3.0's 64 bits), or a
     list of numbers (a vector, or an FMI 3.0 array row by row). Its FMI type is checked when the FMU is open."""
+    if type(value) is float and value - value == 0.0:  # a finite number (inf - inf and nan - nan are nan)
+        return value
+    if type(value) is list and value and all(type(v) is float and v - v == 0.0 for v in value):
+        return value  # a vector of finite numbers, the common case, at the cost of one pass
     if isinstance(value, bool):
         return value
     if isinstance(value, str):
@@ -102,7 +106,7 @@ class Declared(BaseModel):
     """A mapping of a scenario file: strict types, no key but the declared ones; a key given as null is absent
     (a default applies, a required key is missing)."""
 
-    model_config = ConfigDict(strict=True, extra="forbid", regex_engine="python-re", frozen=True)
+    model_config = ConfigDict(strict=True, extra="forbid", frozen=True)
 
     @model_validator(mode="before")
     @classmethod
