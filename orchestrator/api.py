@@ -188,10 +188,12 @@ class Result:
 
     @property
     def complete(self) -> bool:
+        """Whether every run reached its stop (``metrics.json``'s ``complete``)."""
         return bool(self.metrics.get("complete"))
 
     @property
     def fault(self) -> str | None:
+        """What ended an incomplete run (the FMU, the time, the cause), or None."""
         if self.outcome is not None:
             return None if self.outcome.fault is None else str(self.outcome.fault)
         for meta in sorted(self.out.glob("*.meta.json")):  # a run written before: the first run's fault
@@ -207,6 +209,7 @@ class Result:
 
     @property
     def figures(self) -> list[Path]:
+        """The PNG figures the run drew."""
         if self.outcome is not None:
             return list(self.outcome.figures)
         return sorted(self.out.glob("*.png"))
@@ -264,6 +267,7 @@ class SweepResult:
 
     @property
     def table(self) -> pandas.DataFrame:
+        """``sweep.csv`` as a DataFrame: a row per variant, its values, status, error and flattened metrics."""
         import pandas
 
         from .metrics import REPORTED_UNITS
@@ -275,6 +279,7 @@ class SweepResult:
 
     @property
     def complete(self) -> bool:
+        """Whether every variant completed."""
         return all(row.get("status") == "complete" for row in self.rows)
 
     @property
