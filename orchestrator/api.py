@@ -14,6 +14,7 @@ result says ``complete`` is False and ``fault`` names the FMU, the time and the 
 
 from __future__ import annotations
 
+import csv
 import json
 import tempfile
 from collections.abc import Iterator, Mapping
@@ -40,8 +41,9 @@ def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None,
 
     ``path``: a scenario file, or the bare name of a shipped one (``"case1"``). ``overrides``: values to set before
     validation, by dotted path (``{"fmus.human.parameters.stiffness_scale": 2.0}``; a phase by its name,
-    ``phases.predict.stop``; ``x_0[2]`` the second element of a list) or as nested mappings
-    (``{"fmus": {"human": {"parameters": {"stiffness_scale": 2.0}}}}``). ``results``: the results root, where another
+    ``phases.predict.stop``; ``x_0[2]`` the second element of a list) or as nested mappings, each value they hold
+    set in turn (``{"fmus": {"human": {"parameters": {"stiffness_scale": 2.0}}}}``; an FMU's ``path`` given
+    replaces its ``component``, and the other way round, as ``extends`` does). ``results``: the results root, where another
     scenario's ``SCENARIO/FIT`` network is found. Raises :class:`~orchestrator.scenario.ScenarioError` (file, field,
     what is wrong) on the first problem.
     """
@@ -53,10 +55,10 @@ def dotted(overrides: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     flat: dict[str, Any] = {}
     for key, value in overrides.items():
         target = f"{prefix}.{key}" if prefix else str(key)
-        if isinstance(value, Mapping):
+        if isinstance(value, Mapping) and value:
             flat.update(dotted(value, target))
-        else:
-            flat[target] = value
+        else:  # a value, or an empty mapping: set as it is
+            flat[target] = dict(value) if isinstance(value, Mapping) else value
     return flat
 
 
@@ -117,6 +119,17 @@ def total_steps(scenario: Scenario) -> int:
                for p in scenario.phases if isinstance(p, SimulatePhase))  # fmt: skip
 
 
+def read_json(path: Path) -> dict[str, Any]:
+    """A JSON object the orchestrator wrote; InputError for anything else."""
+    try:
+        content = json.loads(path.read_text())
+    except (OSError, ValueError) as error:
+        raise InputError(f"{path}: not a file phri-cosim wrote ({getattr(error, 'strerror', None) or error})") from None
+    if not isinstance(content, dict):
+        raise InputError(f"{path}: not a file phri-cosim wrote (a JSON {type(content).__name__}, not an object)")
+    return content
+
+
 def open_result(folder: str | Path) -> Result:
     """The :class:`Result` of a run written before (a folder with ``metrics.json``, e.g. ``results/case1``)."""
     folder = Path(folder)
@@ -131,8 +144,9 @@ class Traces(Mapping):
     unit, from the FMUs' model descriptions), ``attrs["phase"]``, ``attrs["run"]``, ``attrs["complete"]`` and
     ``attrs["fault"]``."""
 
-    def __init__(self, folder: Path) -> None:
+    def __init__(self, folder: Path, keep: tempfile.TemporaryDirectory | None = None) -> None:
         self._folder = folder
+        self._keep = keep  # a temporary results folder lives as long as its traces too
         self._names = sorted(p.name.removesuffix(".meta.json") for p in folder.glob("*.meta.json"))
         self._read: dict[str, pandas.DataFrame] = {}
 
@@ -142,6 +156,9 @@ class Traces(Mapping):
 
             raise KeyError(f"{self._folder}: no run {name!r}{suggest(name, self._names)}; runs: {', '.join(self._names)}")
         if name not in self._read:
+            if not self._folder.is_dir():
+                raise InputError(f"{self._folder}: the results folder is gone (a temporary one is removed by "
+                                 "Result.close(); run with out=FOLDER to keep it)")  # fmt: skip
             self._read[name] = read_trace(self._folder / f"{name}.csv")
         return self._read[name]
 
@@ -156,11 +173,25 @@ class Traces(Mapping):
 
 
 def read_trace(csv_path: Path) -> pandas.DataFrame:
-    """One run's CSV and its ``.meta.json`` as a DataFrame indexed by time, units in ``attrs``."""
+    """One run's CSV and its ``.meta.json`` as a DataFrame indexed by time, units in ``attrs``: Real columns as
+    floats, Integer and Enumeration ones as whole numbers, Boolean ones as booleans, String ones as text (never
+    read as a number or a missing value)."""
     import pandas
 
-    meta = json.loads(csv_path.with_suffix(".meta.json").read_text())
-    frame = pandas.read_csv(csv_path, index_col="time")
+    meta = read_json(csv_path.with_suffix(".meta.json"))
+    types = meta.get("types", {}) if isinstance(meta.get("types"), dict) else {}
+    texts = [name for name, kind in types.items() if kind == "String"]
+    try:
+        with open(csv_path, newline="") as stream:
+            columns = next(csv.reader([stream.readline()]), [])
+        frame = pandas.read_csv(csv_path, index_col="time", dtype={name: str for name in texts},
+                                keep_default_na=False, na_values={name: ["nan", "-nan"] for name in columns
+                                                                  if name not in texts})  # fmt: skip
+    except (OSError, ValueError, UnicodeDecodeError) as error:
+        raise InputError(f"{csv_path}: not a trace of phri-cosim ({str(error)[:120]})") from None
+    for name, kind in types.items():
+        if name in frame.columns and kind in ("Integer", "Enumeration", "Boolean") and not frame[name].isna().any():
+            frame[name] = frame[name].astype("int64" if kind != "Boolean" else "bool")
     units = meta.get("units", {})
     frame.attrs.update(units={name: units.get(name, "1") for name in frame.columns}, time_unit=units.get("time", "s"),
                        phase=meta.get("phase"), run=meta.get("run"), complete=meta.get("complete"),
@@ -183,8 +214,8 @@ class Result:
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
-        self.metrics: dict[str, Any] = json.loads((self.out / "metrics.json").read_text())
-        self.traces = Traces(self.out)
+        self.metrics: dict[str, Any] = read_json(self.out / "metrics.json")
+        self.traces = Traces(self.out, self._temporary)
 
     @property
     def complete(self) -> bool:
@@ -197,7 +228,7 @@ class Result:
         if self.outcome is not None:
             return None if self.outcome.fault is None else str(self.outcome.fault)
         for meta in sorted(self.out.glob("*.meta.json")):  # a run written before: the first run's fault
-            fault = json.loads(meta.read_text()).get("fault")
+            fault = read_json(meta).get("fault")
             if fault:
                 return fault
         return None
@@ -209,7 +240,7 @@ class Result:
 
     @property
     def figures(self) -> list[Path]:
-        """The PNG figures the run drew."""
+        """The PNG figures the run drew (in a temporary folder: there until the result is closed or collected)."""
         if self.outcome is not None:
             return list(self.outcome.figures)
         return sorted(self.out.glob("*.png"))

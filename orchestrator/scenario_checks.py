@@ -16,7 +16,8 @@ from .scenario_errors import ScenarioError, suggest
 from .scenario_types import (COMPONENTS, LIMB_FIT_INPUTS, Connection, FitPhase, FmuRef, Integration, MetricsSpec,
                              Phase, Report, Run, Scenario, ScenarioLimits, Signal, SimulatePhase, steps_between)  # fmt: skip
 
-_CONNECTION = re.compile(r"^\s*(?P<src>[A-Za-z_][\w]*)\.(?P<out>\S+)\s*->\s*(?P<dst>[A-Za-z_][\w]*)\.(?P<inp>\S+)\s*$")
+_CONNECTION = re.compile(r"^\s*(?P<src>[A-Za-z_][A-Za-z0-9_]*)\.(?P<out>\S+)\s*->\s*(?P<dst>[A-Za-z_][A-Za-z0-9_]*)\."
+                         r"(?P<inp>\S+)\s*$")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,9 @@ def fmu(ref: declared.Fmu, field_name: str, where: Where) -> FmuRef:
 
 
 def connection(text: str, index: int, fmus: dict, where: Where) -> Connection:
-    match = _CONNECTION.match(text)
+    match = _CONNECTION.fullmatch(text)
+    if match is None:  # what the declaration's engine took and Python's does not (a control character as a space)
+        raise where.fail(f"connections[{index + 1}]", f"must read 'source.output -> target.input', not {quote(text)}")
     for key in ("src", "dst"):
         known(match[key], fmus, f"connections[{index + 1}]", where, text)
     return Connection(Signal(match["src"], match["out"]), Signal(match["dst"], match["inp"]), text.strip())

@@ -51,8 +51,8 @@ def field_name(loc: tuple, raw: object, kind: str = "") -> str:
     i = 0
     while i < len(steps):
         step = steps[i]
-        if isinstance(step, int):
-            item = node[step] if isinstance(node, list) and step < len(node) else None
+        if type(step) is int and isinstance(node, list):  # a list's item (a mapping's key 5 is a key, below)
+            item = node[step] if step < len(node) else None
             named = item.get("name") if isinstance(item, dict) else None
             if parts == ["phases"] and i + 1 < len(steps) and steps[i + 1] in PHASE_MODELS:
                 i += 1  # the tag pydantic puts after a phase
@@ -63,7 +63,7 @@ def field_name(loc: tuple, raw: object, kind: str = "") -> str:
             node = item
         else:
             parts.append(str(step))
-            node = node.get(step) if isinstance(node, dict) else None
+            node = (node.get(step, node.get(str(step))) if isinstance(node, dict) else None)
         i += 1
     return ".".join(parts) or "(top level)"
 
@@ -74,7 +74,7 @@ def message(error: dict, root: type) -> str:
     from .scenario_schema import PATTERN_MESSAGES, TEXT_PATTERN
 
     kind, value, context = error["type"], error.get("input"), error.get("ctx") or {}
-    number = (lambda v: str(v) if isinstance(v, int) else f"{v:g}")
+    number = (lambda v: quote(v) if isinstance(v, int) else f"{v:g}")  # a 5,000-digit integer is quoted short
     if kind == "missing":
         return "missing (required)"
     if kind == "extra_forbidden":
@@ -107,6 +107,8 @@ def message(error: dict, root: type) -> str:
         return f"must be one of {', '.join(choices)}, not {quote(given)}{suggest(str(given), choices)}"
     if kind == "union_tag_not_found":
         return f"must be a mapping, not {type(value).__name__}"
+    if kind == "string_type" and error["loc"][-1:] == ("[key]",):
+        return f"a key must be text, not {quote(value)}"
     if kind in ("string_type", "string_too_short"):
         pattern, least = _string_rule(declared_at(root, error["loc"]))
         if kind == "string_type" and pattern in PATTERN_MESSAGES and pattern != TEXT_PATTERN:
@@ -116,10 +118,10 @@ def message(error: dict, root: type) -> str:
         return f"must be at most {context['max_length']} characters, not {quote(value)}"
     if kind == "string_pattern_mismatch":
         return f"{PATTERN_MESSAGES.get(context['pattern'], 'is not of the form ' + context['pattern'])}, not {quote(value)}"
-    if kind in ("model_type", "dict_type", "model_attributes_type"):
-        return f"must be a mapping, not {type(value).__name__}"
-    if kind == "list_type":
-        return f"must be a list, not {type(value).__name__}"
+    if kind in ("model_type", "dict_type", "model_attributes_type", "list_type"):
+        what = "a list" if kind == "list_type" else "a mapping"
+        held = _described(root, error["loc"])  # what it holds, as the declaration says
+        return f"must be {what}{f' ({held})' if held else ''}, not {type(value).__name__}"
     if kind == "too_short":
         empty = "must be a non-empty list" if context.get("field_type") == "List" else "must not be empty"
         return empty if context.get("min_length") == 1 else \
@@ -165,6 +167,35 @@ def declared_at(root: type, loc: tuple) -> object:
         elif typing.get_origin(node) is dict:
             node = typing.get_args(node)[0 if step == "[key]" else 1]
     return node
+
+
+def _described(root: type, loc: tuple) -> str:
+    """The declared description of the field at ``loc`` (its first clause), or ''."""
+    from pydantic import BaseModel
+
+    import typing
+
+    from pydantic.fields import FieldInfo
+
+    if not loc or not isinstance(loc[-1], str):
+        return ""
+    parent = _unwrapped(declared_at(root, loc[:-1]))
+    text = ""
+    if isinstance(parent, type) and issubclass(parent, BaseModel) and loc[-1] in parent.model_fields:
+        text = parent.model_fields[loc[-1]].description or ""
+    node = declared_at(root, loc)  # a mapping's value: the description its declared type carries
+    while not text and node is not None and (typing.get_origin(node) is typing.Annotated or _unwrapped(node) is not node):
+        if typing.get_origin(node) is typing.Annotated:
+            text = next((m.description for m in node.__metadata__ if isinstance(m, FieldInfo) and m.description), "")
+            node = typing.get_args(node)[0]
+        else:
+            node = next(a for a in typing.get_args(node) if a is not type(None))
+    declared = _unwrapped(node) if node is not None else None
+    if not text and isinstance(declared, type) and issubclass(declared, BaseModel) and declared.__doc__:
+        text = declared.__doc__.split(".")[0].split(":")[0]  # a mapping of its own: what its declaration is for
+        text = text[0].lower() + text[1:]
+    text = text.split(";")[0].split(" (")[0]
+    return text if len(text) <= 80 else ""
 
 
 def _string_rule(node: object) -> tuple[str | None, bool]:

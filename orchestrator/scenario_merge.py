@@ -90,5 +90,9 @@ def set_by_path(raw: dict, target: str, value: Any, path: Path | str = "") -> No
             continue
         if last:
             node[name] = value
+            if depth == 2 and parts[0] == "fmus" and name in ("path", "component"):  # one source, as extends says
+                node.pop("component" if name == "path" else "path", None)
+                if name == "path":
+                    node.pop("fmi", None)
         else:
             node = node.setdefault(name, {})

@@ -23,9 +23,9 @@ from .scenario_types import ALGORITHMS, COMPONENTS, FIGURES, INTEGRATORS, RUN_AS
 #: the patterns of the declared strings, each with what its message says a value must be
 NAME_PATTERN = rf"^{NAME.pattern}$"
 PNG_PATTERN = r"^[A-Za-z0-9_-][A-Za-z0-9._-]{0,59}\.png$"
-IDENTIFIER_PATTERN = r"^[A-Za-z_]\w*$"
-SIGNAL_PATTERN = r"^[A-Za-z_]\w*\.\S+$"
-CONNECTION_PATTERN = r"^\s*[A-Za-z_]\w*\.\S+\s*->\s*[A-Za-z_]\w*\.\S+\s*$"
+IDENTIFIER_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"  # ASCII: the same in pydantic's, Python's and an editor's regex
+SIGNAL_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*\.\S+$"
+CONNECTION_PATTERN = r"^\s*[A-Za-z_][A-Za-z0-9_]*\.\S+\s*->\s*[A-Za-z_][A-Za-z0-9_]*\.\S+\s*$"
 TEXT_PATTERN = r"^[^\x00]*$"
 PATTERN_MESSAGES = {
     NAME_PATTERN: f"must be a name of {NAME_RULE}",
@@ -86,7 +86,11 @@ def number_problem(value: Any) -> str | None:
     return None if abs(value) < float("inf") else f"must be finite, not {value}"
 
 
-ParameterValue = Annotated[Any, PlainValidator(_parameter_value), WithJsonSchema(
+def _check_parameter(value: Any) -> Any:
+    return _parameter_value(value)  # one argument: pydantic passes a ValidationInfo to a function that takes two
+
+
+ParameterValue = Annotated[Any, PlainValidator(_check_parameter), WithJsonSchema(
     {"anyOf": [{"type": "number"}, {"type": "boolean"}, {"type": "string"},
                {"type": "array", "minItems": 1, "items": {"anyOf": [  # a vector, or a matrix row by row
                    {"type": "number"}, {"type": "array", "minItems": 1, "items": {"type": "number"}}]}}],
@@ -103,15 +107,35 @@ def unit(text: str, symbol: str, **extra: Any) -> Any:
 
 
 class Declared(BaseModel):
-    """A mapping of a scenario file: strict types, no key but the declared ones; a key given as null is absent
-    (a default applies, a required key is missing)."""
+    """A mapping of a scenario file: strict types, no key but the declared ones. A key given as null is absent
+    where null may stand for it (a key declared ``X | None``: no value; a required key: missing); elsewhere null is
+    a value of the wrong type, as before. A key that is not text is read as its text (``5:`` is the key '5')."""
 
     model_config = ConfigDict(strict=True, extra="forbid", frozen=True)
 
     @model_validator(mode="before")
     @classmethod
     def _null_is_absent(cls, data: Any) -> Any:
-        return {k: v for k, v in data.items() if v is not None} if isinstance(data, dict) else data
+        if not isinstance(data, dict):
+            return data
+        absent = _absent_when_null(cls)
+        return {key if isinstance(key, str) else str(key): value for key, value in data.items()
+                if not (value is None and key in absent)}  # fmt: skip
+
+
+def _absent_when_null(model: type[BaseModel]) -> frozenset[str]:
+    """The fields of ``model`` for which null means absent: the required ones and those that may be None."""
+    import types
+    import typing
+
+    if model not in _ABSENT:
+        _ABSENT[model] = frozenset(name for name, info in model.model_fields.items() if info.is_required() or
+                                   typing.get_origin(info.annotation) in (typing.Union, types.UnionType) and
+                                   type(None) in typing.get_args(info.annotation))  # fmt: skip
+    return _ABSENT[model]
+
+
+_ABSENT: dict[type, frozenset[str]] = {}
 
 
 class Solver(Declared):
@@ -121,7 +145,7 @@ class Solver(Declared):
                                                               "its fixed-step forward Euler")  # fmt: skip
     step: Positive | None = unit("euler: the integration step; the communication step a whole multiple of it "
                                  "(default: one communication step)", "s", default=None)  # fmt: skip
-    tolerance: Annotated[float, Field(gt=0.0, lt=1.0)] | None = Field(
+    tolerance: Annotated[float, Field(gt=0.0, lt=1.0, allow_inf_nan=False)] | None = Field(
         None, description="cvode: the relative tolerance, below 1 (default 1e-5)")
     max_step: Positive | None = unit("cvode: the largest internal step (default: a fiftieth of the run)", "s",
                                      default=None)  # fmt: skip
@@ -148,7 +172,7 @@ class RunSpec(Declared):
     """One simulation of a phase."""
 
     name: Name = Field(description="names the run's files (PHASE-NAME.csv)")
-    parameters: InstanceParameters | None = None
+    parameters: InstanceParameters | None = Field(None, description="instance → {variable: value}, over the phase's")
 
 
 def _one_or_more(value: Any) -> Any:
@@ -160,7 +184,8 @@ class SimulatePhase(Declared):
 
     name: Name = Field(description="names the phase's files")
     kind: Literal["simulate"] = "simulate"
-    parameters: InstanceParameters | None = None
+    parameters: InstanceParameters | None = Field(None, description="instance → {variable: value}, over the "
+                                                                    "instances' own")  # fmt: skip
     runs: Annotated[list[RunSpec], Field(min_length=1)] | None = Field(None, description="the runs, each over the "
                                                                                          "phase's parameters")  # fmt: skip
     stop: Number | None = unit("when the phase's runs stop (default: the scenario's stop)", "s", default=None)
@@ -177,10 +202,12 @@ class FitPhase(Declared):
     kind: Literal["fit"]
     model: Literal["network", "limb"] = Field("network", description="the paper's RBF network, or the limb model")
     data: Annotated[list[Text], BeforeValidator(_one_or_more), Field(min_length=1), WithJsonSchema(
-        {"anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}, "minItems": 1}]})] = Field(
+        {"anyOf": [{"type": "string", "minLength": 1},
+                   {"type": "array", "items": {"type": "string", "minLength": 1}, "minItems": 1}]})] = Field(
         description="the simulate phase(s) whose records train it")  # fmt: skip
     inputs: Annotated[dict[str, Signal], Field(min_length=1)] = Field(
-        description="input → recorded signal: f, x, x_dot (network); f, x, x_dot, x_ddot (limb)")
+        description="input → recorded signal: f, x, x_dot (network); f, x, x_dot, x_ddot (limb)",
+        json_schema_extra={"propertyNames": {"enum": ["f", "x", "x_dot", "x_ddot"]}})
     target: Signal = Field(description="the recorded intention x_Hd")
     target_derivatives: Annotated[list[Signal], Field(min_length=2, max_length=2)] | None = Field(
         None, description="limb: the intention's velocity and acceleration")
@@ -197,7 +224,11 @@ class FitPhase(Declared):
 
 
 def _kind(value: Any) -> str | None:
-    return value.get("kind", "simulate") if isinstance(value, dict) else None
+    """A phase's kind (simulate when it has none); a kind that is not text is a tag no phase has."""
+    if not isinstance(value, dict):
+        return None
+    kind = value.get("kind", "simulate")
+    return kind if isinstance(kind, str) else repr(kind)
 
 
 #: the phase models by their ``kind``
@@ -216,7 +247,7 @@ class Safety(Declared):
 class Metrics(Declared):
     """The recorded signals the metrics read, and the window they are taken over."""
 
-    window: Annotated[list[Number], Field(min_length=2, max_length=2)] | None = unit(
+    window: Annotated[list[Number], Field(min_length=2, max_length=2)] = unit(
         "[t0, t1] (default: from 5 s after the start to the stop, or the whole run if shorter)", "s", default=None)
     force: Signal = Field(description="the interaction force along the axis")
     position: Signal = Field(description="the position along the axis")
@@ -280,7 +311,8 @@ class ScenarioFile(Declared):
                                                        "from the connection graph)")  # fmt: skip
     fmus: Annotated[dict[Identifier, Fmu], Field(min_length=1)] = Field(description="instance name → its FMU")
     connections: list[Annotated[str, StringConstraints(pattern=CONNECTION_PATTERN)]] = Field(
-        description="'source.output -> target.input'; an array's whole name stands for its elements")
+        description="'source.output -> target.input', one source per input, of any FMI type (scenarios/README.md, "
+                    "FMUs of your own, has the conversions); an array's whole name stands for its elements")
     record: list[Signal] = Field([], description="the signals written to each run's CSV file")
     record_every: Count = Field(1, description="every how many steps a row is recorded")
     metrics: Metrics | None = None

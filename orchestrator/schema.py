@@ -35,6 +35,8 @@ def scenario_schema() -> dict[str, Any]:
         twin.pop("required", None)
         partial[f"{model.__name__}Part"] = _retarget(twin, {m.__name__ for m in MERGED})
     definitions.update(partial)
+    # what only a whole file can say: an FMU is one of this project's components or a file, not both, not neither
+    definitions["Fmu"]["oneOf"] = [{"required": ["component"]}, {"required": ["path"]}]
     return {"$schema": DIALECT, "$id": SCENARIO_SCHEMA, "title": "phri-cosim scenario",
             "description": generated.get("description", ""), "type": "object",
             "if": {"required": ["extends"]}, "then": {"$ref": "#/$defs/ScenarioFilePart"},

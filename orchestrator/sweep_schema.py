@@ -23,7 +23,8 @@ def _one_or_more(value: Any) -> Any:
 
 
 Targets = Annotated[list[Text], BeforeValidator(_one_or_more), Field(min_length=1), WithJsonSchema(
-    {"anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string", "minLength": 1}, "minItems": 1}],
+    {"anyOf": [{"type": "string", "minLength": 1},
+               {"type": "array", "items": {"type": "string", "minLength": 1}, "minItems": 1}],
      "description": "the dotted paths into the base scenario the value is set at (fmus.human.parameters.K_H, "
                     "phases.predict.stop, fmus.controller.parameters.x_0[2])"})]  # fmt: skip
 

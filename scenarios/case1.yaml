@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=scenario.schema.json
 # The paper's case 1: x_Hd = 1 + 0.5 sin 2t (paper units), that is s_Hd = 0.05 sin 2t m along the interaction
-# axis (L = 0.1 m per paper unit; see training.yaml and the README for the mapping).
+# axis (L = 0.1 m per paper unit; see training.yaml and docs/departures.md for the mapping).
 # Phases: the training and fit of training.yaml, then
 #   predict           x_d = estimated x_Hd, computed-torque law (eqs. 14-15)
 #   predict_adaptive  the same with the adaptive law (eqs. 17-18), theta_hat starting at half the true values

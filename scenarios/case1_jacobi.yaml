@@ -2,7 +2,7 @@
 # Case 1 under a Jacobi master, as libcosim and Ecos run it: every feedthrough connection carries one step of
 # delay, so the controller's torque acts on measurements a step old. Measured: the 500 rad/s reference filter of
 # case 1 then diverges (t = 1.48 s); 200 rad/s is stable with the computed-torque law, while the adaptive law
-# still diverges (t = 6.8 s), so this scenario has no adaptive phase. It is the scenario the README exports to SSP
+# still diverges (t = 6.8 s), so this scenario has no adaptive phase. It is the scenario docs/fmus-in-other-tools.md exports to SSP
 # and runs in the other engines: python -m orchestrator export-ssp scenarios/case1_jacobi.yaml --out DIR
 extends: training.yaml
 name: case1_jacobi

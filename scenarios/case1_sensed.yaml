@@ -7,7 +7,7 @@
 # run is incomplete; alone, the 500 Hz bandwidth keeps the force reduction at 0.9524 and the 2 ms delay at 0.9532,
 # while the noise (t = 0.085 s) and the encoders (t = 3.7 s) drive the adaptive run out of the paper's spring range:
 # the paper's adaptive law has no robustness to measurement noise. Without it (sweep_case1_sensing.yaml) every
-# effect on gives 0.766, the noise alone 0.775 (README, "On a real robot"). With the sensor's effects off (its
+# effect on gives 0.766, the noise alone 0.775 (docs/real-robot.md). With the sensor's effects off (its
 # parameters 0) this is case1.yaml to every digit (tests/test_sensor.py).
 extends: case1.yaml
 name: case1_sensed

@@ -4,7 +4,7 @@
 # system.yaml declares 'interface: human', so a replacement whose ports differ is refused with the differences.
 # The pipeline runs with the new person: the same training runs, the fit, predicting and the impedance baseline.
 #
-# The paper's method does not survive this person (README, "A limb with inertia"): its static estimate reads the
+# The paper's method does not survive this person (docs/limb-with-inertia.md): its static estimate reads the
 # limb's inertial force as intention, so the reference carries the arm's own acceleration, a step late. Measured:
 # before the estimate was bounded, case 1's 500 rad/s filter diverged at t = 0.086 s; with the bounds it runs to the
 # end but the force is 8 to 9 times the impedance baseline's. case1_full_limb.yaml is the design that works.

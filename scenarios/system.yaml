@@ -2,7 +2,7 @@
 # The co-simulated system every scenario here extends: the four FMUs, their wiring, the time grid, the signals.
 # Run on its own it is one impedance-controlled run of the paper's case-1 human (the FMUs' defaults).
 #
-# Units (the paper's numbers do not fit its own 0.4 m arm; see README "Where this project departs from the paper"):
+# Units (the paper's numbers do not fit its own 0.4 m arm; see docs/departures.md):
 # one paper length unit is L = 0.1 m along the interaction axis, the axis tangent to the reach circle at the initial
 # end-effector point q0 = (pi/6, pi/6); the paper coordinate is xi = 1 + s/L. So
 #   paper x_Hd = 1 + 0.5 sin 2t            ->  s_Hd = 0.05 sin 2t m            (the human FMU's default)

@@ -116,3 +116,52 @@ def test_the_command_line_runs_through_the_api(small_result, tmp_path):
     cli = phri.open_result(tmp_path / "cli")
     assert {k: v for k, v in cli.metrics.items() if k != "scenario"} == \
         {k: v for k, v in small_result.metrics.items() if k != "scenario"}  # fmt: skip
+
+
+def test_a_trace_keeps_each_columns_type(tmp_path):
+    """A String column stays text (never a number or a missing value), Integer and Boolean ones whole numbers
+    and booleans, a Real one's nan a NaN."""
+    from orchestrator.api import read_trace
+
+    (tmp_path / "run.csv").write_text('time,c.label,c.count,c.odd,c.x\n0.0,"1e0",1,1,nan\n0.1,"NA",2,0,0.5\n'
+                                      '0.2,"nan",3,1,-inf\n')  # fmt: skip
+    (tmp_path / "run.meta.json").write_text(json.dumps({
+        "phase": "run", "run": "", "complete": True, "fault": None, "units": {"time": "s", "c.x": "m"},
+        "types": {"c.label": "String", "c.count": "Integer", "c.odd": "Boolean"}}))  # fmt: skip
+    trace = read_trace(tmp_path / "run.csv")
+    assert trace["c.label"].tolist() == ["1e0", "NA", "nan"]
+    assert trace["c.count"].dtype == "int64" and trace["c.odd"].tolist() == [True, False, True]
+    assert pandas.isna(trace["c.x"].iloc[0]) and trace["c.x"].iloc[2] == float("-inf")
+    assert trace.attrs["units"] == {"c.label": "1", "c.count": "1", "c.odd": "1", "c.x": "m"}
+
+
+def test_the_traces_outlive_the_result_and_say_so_once_closed():
+    import gc
+
+    scenario = phri.load_scenario(SMALL, overrides={"phases": [{"name": "only"}], "stop": 0.05, "metrics": None,
+                                                    "report": None})  # fmt: skip
+    traces = phri.run(scenario).traces  # the result itself is gone at once
+    gc.collect()
+    assert len(traces["only"]) > 1  # its temporary folder lives as long as its traces
+    with phri.run(scenario) as result:
+        kept = result.traces
+    with pytest.raises(InputError, match="the results folder is gone"):
+        kept["only"]
+
+
+def test_odd_results_folders_and_overrides_are_the_projects_errors(tmp_path):
+    (tmp_path / "metrics.json").write_text("[1, 2]")
+    with pytest.raises(InputError, match="not a file phri-cosim wrote"):
+        phri.open_result(tmp_path)
+    (tmp_path / "metrics.json").write_text("{")
+    with pytest.raises(InputError, match="not a file phri-cosim wrote"):
+        phri.open_result(tmp_path)
+    (tmp_path / "metrics.json").write_text("{}")
+    (tmp_path / "run.meta.json").write_text("")
+    with pytest.raises(InputError, match="run.meta.json: not a file phri-cosim wrote"):
+        phri.open_result(tmp_path).fault
+    # an empty mapping is set as it is; a path given to an FMU replaces its component, as extends does
+    emptied = phri.load_scenario(SMALL, overrides={"phases.predict.parameters": {}})
+    assert next(p for p in emptied.phases if p.name == "predict").parameters == {}
+    swapped = phri.load_scenario(SMALL, overrides={"fmus.arm": {"path": "elsewhere.fmu"}})
+    assert swapped.fmus["arm"].component is None and swapped.fmus["arm"].path.name == "elsewhere.fmu"

@@ -5,7 +5,7 @@
  * that Python. Written against the stable ABI of Python 3.11, so any Python 3.11 or newer of the same build kind can
  * host it (a free-threaded or trace-refs Python is refused at fmi2Instantiate: their objects are laid out otherwise).
  *
- * The FMI contract lives here, once, for every FMU (the README's "The FMI contract: what an FMU answers out of
+ * The FMI contract lives here, once, for every FMU (docs/fmus.md, "The FMI contract: what an FMU answers out of
  * order"):
  *   - CALLS, the standard's table of which function may be called in which state (phri_fmu_contract.h, as data):
  *     a call its state does not allow returns fmi2Error after one logged line that names the function and the state;

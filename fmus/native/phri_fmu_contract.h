@@ -1,7 +1,7 @@
 /* The FMI 2.0 co-simulation contract as data: the standard's state machine (which function may be called in which
  * state), what each variable's causality and variability allow a setter, and the tolerance of a step's
  * communication point. FMI 2.0.x, section 4.2.4 ("State Machine of Calling Sequence from Master to Slave") and
- * section 2.2.7; the README's "The FMI contract" says the same in a table.
+ * section 2.2.7; docs/fmus.md's "The FMI contract" says the same in a table.
  *
  * Pure C, no Python: included by the bridge (phri_fmu_bridge.c), which checks every call against it before the
  * model sees the call.

@@ -7,7 +7,7 @@
  * A loader links no libpython and references no Python symbol: a host may dlopen it with RTLD_NOW | RTLD_LOCAL and nothing
  * preloaded. Python.h is included for the PyConfig structure only; every Python function is called through dlsym.
  *
- * Where the Python comes from, in this order (the README's "Using the FMUs in other tools"):
+ * Where the Python comes from, in this order (docs/fmus-in-other-tools.md):
  *   1. the process's own interpreter, when one is running (Python hosts: fmpy, libcosimpy, ecospy), CPython 3.11 or
  *      newer (the bridge refuses a free-threaded or trace-refs build at instantiation);
  *   2. a libpython the process has loaded but not started (a tool that links Python for scripting it starts later):

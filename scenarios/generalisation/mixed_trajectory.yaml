@@ -9,7 +9,7 @@ phases:
     parameters:
       human: {x_Hd_amplitude: [0.03,0.02,0,0], x_Hd_omega: [3.0,0.8,1,1], x_Hd_phase: [0,1,0,0], stiffness_scale: 1.0}
       controller: {mode: intention}
-  - name: predict_online   # the same, with the network adapted online (estimator adapt_gain, README)
+  - name: predict_online   # the same, with the network adapted online (estimator adapt_gain, docs/reproducing-the-paper.md)
     network_from: case1/fit
     parameters:
       human: {x_Hd_amplitude: [0.03,0.02,0,0], x_Hd_omega: [3.0,0.8,1,1], x_Hd_phase: [0,1,0,0], stiffness_scale: 1.0}

@@ -9,7 +9,7 @@ phases:
     parameters:
       human: {x_Hd_amplitude: [0.05,0,0,0], x_Hd_omega: [2.0,1,1,1], x_Hd_phase: [0,0,0,0], stiffness_scale: 2.0}
       controller: {mode: intention}
-  - name: predict_online   # the same, with the network adapted online (estimator adapt_gain, README)
+  - name: predict_online   # the same, with the network adapted online (estimator adapt_gain, docs/reproducing-the-paper.md)
     network_from: case1/fit
     parameters:
       human: {x_Hd_amplitude: [0.05,0,0,0], x_Hd_omega: [2.0,1,1,1], x_Hd_phase: [0,0,0,0], stiffness_scale: 2.0}

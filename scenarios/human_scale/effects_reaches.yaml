@@ -3,7 +3,7 @@
 # sensors off, all on (force noise σ 0.05 N, a 500 Hz force sensor, 2^16-count encoders, 2 ms between sensing and
 # use) and each effect alone. For each: the impedance baseline with the same sensing, the method as the paper gives
 # it (`unchanged_*`), and with the estimator's position observed between encoder counts at 5 Hz (`observed_*`, the
-# change that holds the encoders; README "On a real robot"). With every effect off the sensor passes what it
+# change that holds the encoders; docs/real-robot.md). With every effect off the sensor passes what it
 # measures through bit for bit (tests/test_sensor.py). python -m orchestrator scenarios/human_scale/effects_reaches.yaml
 extends: reach_sensed.yaml
 name: human_scale_effects_reaches
