@@ -51,8 +51,8 @@ def field_name(loc: tuple, raw: object, kind: str = "") -> str:
     i = 0
     while i < len(steps):
         step = steps[i]
-        if type(step) is int and isinstance(node, list):  # a list's item (a mapping's key 5 is a key, below)
-            item = node[step] if step < len(node) else None
+        if type(step) is int and not isinstance(node, dict):  # a list's item (a mapping's key 5 is a key, below)
+            item = node[step] if isinstance(node, list) and step < len(node) else None
             named = item.get("name") if isinstance(item, dict) else None
             if parts == ["phases"] and i + 1 < len(steps) and steps[i + 1] in PHASE_MODELS:
                 i += 1  # the tag pydantic puts after a phase
@@ -123,7 +123,9 @@ def message(error: dict, root: type) -> str:
         held = _described(root, error["loc"])  # what it holds, as the declaration says
         return f"must be {what}{f' ({held})' if held else ''}, not {type(value).__name__}"
     if kind == "too_short":
-        empty = "must be a non-empty list" if context.get("field_type") == "List" else "must not be empty"
+        held = _described(root, error["loc"])
+        empty = ("must be a non-empty list" if context.get("field_type") == "List" else "must not be empty") + \
+            (f" ({held})" if held else "")  # fmt: skip
         return empty if context.get("min_length") == 1 else \
             f"must have {context['min_length']} items, not {context.get('actual_length')}"  # fmt: skip
     if kind == "too_long":

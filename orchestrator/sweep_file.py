@@ -53,11 +53,14 @@ def load_sweep(path: str | Path, results: Path = Path("results")) -> Sweep:
         return ScenarioError(path, field, message)
 
     max_variants = spec.limits.max_variants if spec.limits is not None else limits.MAX_VARIANTS
-    base = resolved(path.parent / spec.base)
-    if base.is_dir():
-        raise fail("base", f"{base}: is a folder, not a scenario file")
-    if not base.is_file():
-        raise fail("base", f"{base}: scenario file not found")
+    try:
+        base = resolved(path.parent / spec.base)
+        if base.is_dir():
+            raise fail("base", f"{base}: is a folder, not a scenario file")
+        if not base.is_file():
+            raise fail("base", f"{base}: scenario file not found")
+    except OSError as error:  # a name too long for the file system
+        raise fail("base", f"{quote(spec.base)}: cannot be read ({error.strerror or error})") from None
     if (spec.grid is None) == (spec.random is None):
         raise fail("grid", "give exactly one of 'grid' (every combination) or 'random' (samples)")
     if spec.grid is not None:
@@ -93,7 +96,7 @@ def _random(spec: SweepFile, max_variants: int, fail) -> tuple[list[Swept], list
         if kind == "choice":
             columns[parameter] = [arguments[int(i)] for i in rng.integers(0, len(arguments), samples)]
             continue
-        a, b = arguments
+        a, b = (0.0 if v == 0 else v for v in arguments)  # -0.0 is 0 (numpy refuses a negative zero's scale)
         if kind in ("uniform", "loguniform") and not a <= b:
             raise fail(f"{where}.{kind}", f"the lower bound {a:g} must not exceed the upper {b:g}")
         if kind == "loguniform" and not a > 0:

@@ -52,20 +52,20 @@ class GridAxis(Declared):
 
 
 class Distribution(Declared):
-    """One random parameter: its targets and exactly one distribution."""
+    """Targets and exactly one distribution (uniform, loguniform, normal or choice): one random parameter."""
 
     targets: Targets
     uniform: Bounds | None = Field(None, description="[low, high]")
     loguniform: Bounds | None = Field(None, description="[low, high], both positive: uniform in the logarithm")
     normal: Bounds | None = Field(None, description="[mean, standard deviation]")
-    choice: Annotated[list[Value], Field(min_length=1)] | None = Field(None, description="values drawn with equal "
-                                                                                         "chances")  # fmt: skip
+    choice: Annotated[list[Value], Field(min_length=1)] | None = Field(None, description="the values to choose from, "
+                                                                                         "with equal chances")  # fmt: skip
 
 
 class Random(Declared):
     """Random samples, reproducible from the seed."""
 
-    samples: Annotated[int, Field(ge=1)] = Field(description="the number of variants")
+    samples: Annotated[int, Field(ge=1, le=10**15)] = Field(description="the number of variants")
     seed: Annotated[int, Field(ge=0, lt=2**63)] = Field(description="the seed of numpy's default generator")
     parameters: Annotated[dict[Name, Distribution], Field(min_length=1)] = Field(
         description="parameter name (a column of sweep.csv) → its targets and distribution")

@@ -131,7 +131,7 @@ SWEEP_CASES = {
     "empty_choice.yaml": "random.parameters.mode.choice: must be a non-empty list",
     "negative_loguniform.yaml": "random.parameters.k.loguniform: the bounds must be positive, not [-1, 10]",
     "bad_index.yaml": "grid.q.targets: 'fmus.arm.parameters.q0[abc]': 'q0[...]' needs a whole number from 1 in the brackets",
-    "distribution_not_a_mapping.yaml": "random.parameters.k: must be a mapping, not list",
+    "distribution_not_a_mapping.yaml": "random.parameters.k: must be a mapping (targets and exactly one distribution), not list",
     "variant_name_escape.yaml": "grid: must be a name of letters, digits",
     "sweep_name_escape.yaml": "name: must be a name of letters, digits",
 }  # fmt: skip
