@@ -101,14 +101,29 @@ def default_out(fmi: int = 2) -> Path:
     """The user's cache (``$XDG_CACHE_HOME/phri-cosim/fmus/<key>``, its ``fmi3`` folder for FMI 3.0), never the
     installed package: one folder per content of the FMUs' sources, the Python and pythonfmu, so that two checkouts
     or versions never share a build."""
+    folder = binaries.cache_folder() / "fmus" / _sources_key()
+    return folder if fmi == 2 else folder / f"fmi{fmi}"
+
+
+#: the last key of the sources, and the size and time of each file it was read from
+_KEY: tuple[tuple, str] | None = None
+
+
+def _sources_key() -> str:
+    """The digest of the FMUs' sources, the Python and pythonfmu; read again only when a source's size or time has
+    changed since (a scenario's check asks for it once per FMU and run: 18 times for case 1)."""
     import pythonfmu
     import pythonfmu3
 
-    digest = hashlib.sha256(f"{sys.version_info[:2]} {pythonfmu.__version__} {pythonfmu3.__version__}".encode())
-    for path in sorted({source for name in FMU_SPECS for source in source_files(name)}):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes())
-    folder = binaries.cache_folder() / "fmus" / digest.hexdigest()[:16]
-    return folder if fmi == 2 else folder / f"fmi{fmi}"
+    global _KEY
+    paths = sorted({source for name in FMU_SPECS for source in source_files(name)})
+    signature = tuple((path, path.stat().st_size, path.stat().st_mtime_ns) for path in paths)
+    if _KEY is None or _KEY[0] != signature:
+        digest = hashlib.sha256(f"{sys.version_info[:2]} {pythonfmu.__version__} {pythonfmu3.__version__}".encode())
+        for path in paths:
+            digest.update(path.name.encode() + b"\0" + path.read_bytes())
+        _KEY = (signature, digest.hexdigest()[:16])
+    return _KEY[1]
 
 
 def fmu_path(name: str, out: Path | None = None, fmi: int = 2) -> Path:
