@@ -17,11 +17,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-
 from .errors import InputError, quote
 from .names import inside, resolved
 from .scenario import ScenarioError, suggest
-from .sweep_file import Sweep, Swept, load_sweep  # noqa: F401  (the sweep's names, here as before)
+from .sweep_file import Sweep, Swept, load_sweep, variant_id, variant_overrides  # noqa: F401  (here as before)
 
 #: a row's timing, handed back by the worker and gathered in sweep.json, never written to sweep.csv
 TIMING = "_timing"
@@ -29,14 +28,6 @@ TIMING = "_timing"
 KEY = "_key"
 #: the status of a variant the sweep's stop ended, and of one it never began
 STOPPED, NOT_RUN = "stopped", "not run"
-
-
-def variant_overrides(sweep: Sweep, values: dict[str, Any]) -> dict[str, Any]:
-    return {target: values[p.name] for p in sweep.parameters for target in p.targets}
-
-
-def variant_id(index: int) -> str:
-    return f"v{index:04d}"
 
 
 def check(sweep: Sweep) -> list:

@@ -40,6 +40,16 @@ class Sweep:
     results: Path = Path("results")  # the results root the base scenario's SCENARIO/FIT networks come from
 
 
+def variant_overrides(sweep: Sweep, values: dict[str, Any]) -> dict[str, Any]:
+    """One variant's overrides of the base scenario: each parameter's value at every one of its targets."""
+    return {target: values[p.name] for p in sweep.parameters for target in p.targets}
+
+
+def variant_id(index: int) -> str:
+    """The name of the variant at ``index`` (0-based): its folder under ``variants/`` and its row in sweep.csv."""
+    return f"v{index:04d}"
+
+
 def load_sweep(path: str | Path, results: Path = Path("results")) -> Sweep:
     """Read and validate a sweep file; :class:`ScenarioError` names the field of a problem."""
     path = Path(path)
