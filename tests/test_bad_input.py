@@ -288,7 +288,8 @@ def _assert_one_clear_line(code: int, lines: list[str], source: Path, expected: 
     assert code == 2, lines
     assert lines and all(line.startswith(f"error: {source}") for line in lines), lines
     assert any(expected in line for line in lines), (expected, lines)
-    assert all(len(line) < 300 for line in lines), lines
+    # short in its own words: the folder the files sit in is the user's (pytest-of-USER), its length not the message's
+    assert all(len(line.replace(str(source.parent), "DIR")) < 300 for line in lines), lines
     assert not any("Traceback" in line for line in lines)
 
 
@@ -338,7 +339,8 @@ def test_bad_command_line_arguments_are_one_line(args, expected, tmp_path):
     existing.write_text("not a folder")
     args = [str(existing) if a == "FILE" else a for a in args]
     code, lines, _ = run_cli(str(HERE / "scenarios" / "small.yaml"), "--quiet", *args)
-    assert code == 2 and len(lines) == 1 and expected in lines[0] and len(lines[0]) < 300, lines
+    assert code == 2 and len(lines) == 1 and expected in lines[0], lines
+    assert len(lines[0].replace(str(tmp_path), "DIR")) < 300, lines
     assert existing.read_text() == "not a folder"
 
 
@@ -348,7 +350,7 @@ def test_every_command_refuses_a_missing_input_in_one_line(command, tmp_path):
     missing = tmp_path / "absent"
     args = [*command, str(missing)] + (["--out", str(tmp_path / "out")] if command[0] in ("export-ssp", "sweep") else [])
     code, lines, _ = run_cli(*args)
-    assert code == 2 and len(lines) == 1 and len(lines[0]) < 300, lines
+    assert code == 2 and len(lines) == 1 and len(lines[0].replace(str(tmp_path), "DIR")) < 300, lines
     assert "absent" in lines[0] or "--steps" in lines[0], lines
     assert not (tmp_path / "out").exists()
 

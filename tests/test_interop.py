@@ -144,7 +144,7 @@ def test_a_swap_whose_ports_differ_is_refused_with_the_differences(tmp_path):
     assert "fmus.human: PhriArm.fmu cannot replace PhriHuman.fmu:" in line
     assert "missing outputs f_axis, x_axis, x_dot_axis and 8 more" in line
     assert "inputs, not outputs f[1], f[2]" in line and "outputs, not inputs x[1], x[2], x_dot[1] and 3 more" in line
-    assert len(line) < 300 and "Traceback" not in completed.stderr
+    assert len(line.replace(str(tmp_path), "DIR")) < 300 and "Traceback" not in completed.stderr
 
 
 def test_the_full_limb_swaps_in_by_one_line(tmp_path):
