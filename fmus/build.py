@@ -97,28 +97,30 @@ def source_files(name: str) -> list[Path]:
     return files
 
 
-def default_out(fmi: int = 2) -> Path:
+def default_out(fmi: int = 2, fresh: bool = False) -> Path:
     """The user's cache (``$XDG_CACHE_HOME/phri-cosim/fmus/<key>``, its ``fmi3`` folder for FMI 3.0), never the
     installed package: one folder per content of the FMUs' sources, the Python and pythonfmu, so that two checkouts
-    or versions never share a build."""
-    folder = binaries.cache_folder() / "fmus" / _sources_key()
+    or versions never share a build. ``fresh``: the sources read again whatever their times say."""
+    folder = binaries.cache_folder() / "fmus" / _sources_key(fresh)
     return folder if fmi == 2 else folder / f"fmi{fmi}"
 
 
-#: the last key of the sources, and the size and time of each file it was read from
+#: the last key of the sources, and the size, times and inode of each file it was read from
 _KEY: tuple[tuple, str] | None = None
 
 
-def _sources_key() -> str:
-    """The digest of the FMUs' sources, the Python and pythonfmu; read again only when a source's size or time has
-    changed since (a scenario's check asks for it once per FMU and run: 18 times for case 1)."""
+def _sources_key(fresh: bool = False) -> str:
+    """The digest of the FMUs' sources, the Python and pythonfmu; read again only when a source's size, inode,
+    modification or change time has changed since (a scenario's check asks for it once per FMU and run: 18 times for
+    case 1), or when ``fresh``. The change time (ctime) is the kernel's: restoring a file's mtime moves it."""
     import pythonfmu
     import pythonfmu3
 
     global _KEY
     paths = sorted({source for name in FMU_SPECS for source in source_files(name)})
-    signature = tuple((path, path.stat().st_size, path.stat().st_mtime_ns) for path in paths)
-    if _KEY is None or _KEY[0] != signature:
+    stats = [path.stat() for path in paths]
+    signature = tuple((path, s.st_size, s.st_mtime_ns, s.st_ctime_ns, s.st_ino) for path, s in zip(paths, stats))
+    if fresh or _KEY is None or _KEY[0] != signature:
         digest = hashlib.sha256(f"{sys.version_info[:2]} {pythonfmu.__version__} {pythonfmu3.__version__}".encode())
         for path in paths:
             digest.update(path.name.encode() + b"\0" + path.read_bytes())
@@ -146,8 +148,9 @@ def build(name: str, out: Path | None = None, fmi: int = 2) -> Path:
     if name not in FMU_SPECS:
         raise ValueError(f"unknown FMU {name!r}: choose from {', '.join(FMU_SPECS)}")
     spec = FMU_SPECS[name]
-    return build_fmu(FMUS_DIR / spec.script, Path(out or default_out(fmi)), [FMUS_DIR / s for s in spec.imports],
-                     BUILD_OPTIONS, fmi)  # fmt: skip
+    # the cache's folder from the sources as they are now: a build never lands under another content's key
+    return build_fmu(FMUS_DIR / spec.script, Path(out or default_out(fmi, fresh=True)),
+                     [FMUS_DIR / s for s in spec.imports], BUILD_OPTIONS, fmi)  # fmt: skip
 
 
 def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: dict[str, bool] | None = None,

@@ -412,6 +412,23 @@ def test_build_command_and_staleness(tmp_path):
     assert completed.returncode == 2 and "unknown FMU hand" in completed.stderr
 
 
+def test_the_cache_key_follows_a_source_edited_with_its_size_and_mtime_kept(tmp_path, monkeypatch):
+    """cp -p, rsync -t and tar keep a file's mtime; the memo of the key must still see the new content."""
+    source = tmp_path / "phri_source.py"
+    source.write_text("GAIN = 1\n")
+    monkeypatch.setattr(build, "source_files", lambda name: [source])
+    monkeypatch.setattr(build, "_KEY", None)
+    before, stat = build._sources_key(), source.stat()
+    assert build._sources_key() == before  # memoised: same file, same key
+    source.write_text("GAIN = 2\n")
+    os.utime(source, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+    assert source.stat().st_size == stat.st_size and source.stat().st_mtime_ns == stat.st_mtime_ns
+    after = build._sources_key()
+    assert after != before and build._sources_key(fresh=True) == after
+    source.write_text("GAIN = 1\n")
+    assert build._sources_key() == before  # the key is the content's, not the file's history
+
+
 def test_port_table_lists_vectors_once(fmu_paths):
     from fmus.__main__ import port_table
 
