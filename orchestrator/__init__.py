@@ -14,7 +14,7 @@ from typing import Any
 
 _API = ("load_scenario", "check", "run", "open_result", "Result", "Traces", "CheckReport", "load_sweep", "run_sweep",
         "SweepResult")  # fmt: skip
-_ERRORS = {"InputError": "errors", "RunFault": "errors", "ScenarioError": "scenario"}
+_ERRORS = {"InputError": "errors", "RunFault": "errors", "ScenarioError": "scenario", "StopRequested": "signals"}
 
 __all__ = [*_API, *_ERRORS]
 

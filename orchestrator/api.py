@@ -51,15 +51,34 @@ def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None,
 
 
 def dotted(overrides: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested mappings of overrides flattened to dotted paths (a parameter's value is never a mapping)."""
+    """Nested mappings of overrides flattened to dotted paths (a parameter's value is never a mapping), each value
+    as YAML would give it (:func:`plain`)."""
     flat: dict[str, Any] = {}
     for key, value in overrides.items():
         target = f"{prefix}.{key}" if prefix else str(key)
         if isinstance(value, Mapping) and value:
             flat.update(dotted(value, target))
         else:  # a value, or an empty mapping: set as it is
-            flat[target] = dict(value) if isinstance(value, Mapping) else value
+            flat[target] = plain(dict(value) if isinstance(value, Mapping) else value)
     return flat
+
+
+def plain(value: Any) -> Any:
+    """A notebook's value as YAML would give it: a numpy scalar as its Python number or bool, a path as its text,
+    a tuple or numpy array as a list (the declaration is strict: ``np.int64(2)`` is not a whole number to it)."""
+    import os
+
+    import numpy as np
+
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if isinstance(value, (tuple, list, np.ndarray)):
+        return [plain(item) for item in value]
+    if isinstance(value, Mapping):
+        return {key: plain(item) for key, item in value.items()}
+    return value
 
 
 @dataclass(frozen=True)
@@ -76,6 +95,7 @@ def check(scenario: Scenario) -> CheckReport:
     matched) without running or writing anything; raises :class:`~orchestrator.errors.InputError`."""
     from . import pipeline
 
+    _scenario(scenario)
     masters = [master for _, master in pipeline.check(scenario, scenario.results / scenario.name)]
     unconnected = sorted({line for master in masters for line in master.unconnected_inputs})
     return CheckReport(len(masters), len(scenario.phases), tuple(unconnected))
@@ -83,18 +103,23 @@ def check(scenario: Scenario) -> CheckReport:
 
 def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | Callable[[int], None] = False,
         workers: int | None = None, verbose: Callable[[str], None] | None = None,
-        should_stop: Callable[[], str | None] | None = None) -> Result:  # fmt: skip
+        should_stop: Callable[[], str | bool | None] | None = None) -> Result:  # fmt: skip
     """Run every phase of ``scenario`` and return its :class:`Result`.
 
     ``out``: the results folder (replaced whole at the end, as the command line's ``--out``); None: a temporary
     folder that lives as long as the result (``result.close()``, or ``with run(...) as result:``, removes it).
     ``progress``: True for a progress bar on stderr, or a callable given the steps done. ``workers``: processes for
     the runs of a phase (default one per core). ``verbose``: gets a line per phase as it ends. ``should_stop``:
-    asked between steps; a reason it returns ends the run, keeping what was recorded, marked incomplete.
+    asked between steps; a reason it returns (a text, or True) ends the run, keeping what was recorded, marked
+    incomplete; a stop before any run took a step raises :class:`~orchestrator.signals.StopRequested` (its
+    subclass ``StoppedBeforeStart``), and ``out`` is left as it was. A ``workers`` that is not a whole number of at
+    least 1 raises :class:`InputError`.
     """
     from . import pipeline
     from .progress import Progress
 
+    _scenario(scenario)
+    workers, should_stop = _workers(workers), _reasons(should_stop)
     temporary = tempfile.TemporaryDirectory(prefix="phri-cosim-") if out is None else None
     target = Path(temporary.name) / scenario.name if temporary is not None else Path(out)
     bar = Progress(total_steps(scenario), scenario.name, quiet=False) if progress is True else None
@@ -109,6 +134,34 @@ def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | C
         if bar is not None:
             bar.close()
     return Result(outcome.out, outcome=outcome, _temporary=temporary)
+
+
+def _scenario(scenario: Any) -> None:
+    """A TypeError for what is not a loaded scenario (a path is read with :func:`load_scenario` first)."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"expected a Scenario from load_scenario(), not {type(scenario).__name__}")
+
+
+def _workers(workers: Any) -> int | None:
+    """None, or a whole number of at least 1 (as the command line's ``--workers``)."""
+    import numbers
+
+    if workers is None or (isinstance(workers, numbers.Integral) and not isinstance(workers, bool) and workers >= 1):
+        return None if workers is None else int(workers)
+    raise InputError(f"workers: must be a whole number of at least 1, not {workers!r}")
+
+
+def _reasons(should_stop: Callable[[], Any] | None) -> Callable[[], str | None] | None:
+    """``should_stop`` as the master asks it: a reason, or None. True is "stopped by should_stop", anything else
+    true its text."""
+    if should_stop is None:
+        return None
+
+    def reason() -> str | None:
+        answer = should_stop()
+        return None if not answer else "stopped by should_stop" if answer is True else str(answer)
+
+    return reason
 
 
 def total_steps(scenario: Scenario) -> int:
@@ -325,14 +378,15 @@ class SweepResult:
 
 def run_sweep(sweep: Sweep, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
               progress: bool = False, verbose: Callable[[str], None] | None = None,
-              should_stop: Callable[[], str | None] | None = None) -> SweepResult:  # fmt: skip
+              should_stop: Callable[[], str | bool | None] | None = None) -> SweepResult:  # fmt: skip
     """Run every variant of ``sweep`` not yet done on dask.distributed (``scheduler``: a running scheduler's
     address; else a local cluster of ``workers`` processes) into ``out``, resumable; failed variants do not raise:
     their rows say so."""
     from . import sweep as sweeps
 
     out = Path(out)
-    rows = sweeps.run(sweep, out, scheduler, workers, progress=progress, verbose=verbose, should_stop=should_stop)
+    rows = sweeps.run(sweep, out, scheduler, _workers(workers), progress=progress, verbose=verbose,
+                      should_stop=_reasons(should_stop))  # fmt: skip
     figures = sorted(out / f"{sweep.name}_{p.name}.png" for p in sweep.parameters
                      if (out / f"{sweep.name}_{p.name}.png").is_file())  # fmt: skip
     return SweepResult(out, rows, figures)

@@ -62,6 +62,9 @@ def _merge_phases(base: list, override: list) -> list:
 def set_by_path(raw: dict, target: str, value: Any, path: Path | str = "") -> None:
     """Set ``value`` at the dotted ``target`` in a scenario mapping (creating mappings on the way)."""
     parts = target.split(".")
+    if parts[0] == "extends":  # merged before any value is set: a value set here would be silently ignored
+        raise ScenarioError(path, target, "cannot be set: the file it names is merged in before overrides apply "
+                                          "(write a scenario file that extends the other)")  # fmt: skip
     node: Any = raw
     for depth, part in enumerate(parts):
         last = depth == len(parts) - 1

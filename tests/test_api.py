@@ -165,3 +165,28 @@ def test_odd_results_folders_and_overrides_are_the_projects_errors(tmp_path):
     assert next(p for p in emptied.phases if p.name == "predict").parameters == {}
     swapped = phri.load_scenario(SMALL, overrides={"fmus.arm": {"path": "elsewhere.fmu"}})
     assert swapped.fmus["arm"].component is None and swapped.fmus["arm"].path.name == "elsewhere.fmu"
+
+
+def test_a_notebooks_values_are_read_as_yaml_would_give_them(tmp_path):
+    import numpy as np
+
+    scenario = phri.load_scenario(SMALL, overrides={"record_every": np.int64(2), "metrics.window": (0.1, 0.3),
+                                                    "fmus.controller.parameters.K": np.float32(30.0),
+                                                    "fmus.human.path": tmp_path / "own.fmu"})  # fmt: skip
+    assert scenario.record_every == 2 and list(scenario.metrics.window) == [0.1, 0.3]
+    assert scenario.fmus["human"].path == tmp_path / "own.fmu"
+    with pytest.raises(ScenarioError, match="extends: cannot be set: the file it names is merged in before"):
+        phri.load_scenario(SMALL, overrides={"extends": "other.yaml"})
+
+
+def test_workers_and_should_stop_are_checked_as_the_command_line_checks_them(tmp_path):
+    scenario = phri.load_scenario(SMALL)
+    for workers in (0, -1, 1.5, "2", True):
+        with pytest.raises(InputError, match="workers: must be a whole number of at least 1"):
+            phri.run(scenario, tmp_path / "out", workers=workers)
+    with pytest.raises(TypeError, match="expected a Scenario from load_scenario"):
+        phri.check(str(SMALL))
+    # True is a reason: a stop before any step leaves nothing, said as the project's StopRequested
+    with pytest.raises(phri.StopRequested, match="stopped by should_stop"):
+        phri.run(scenario, tmp_path / "stopped", workers=1, should_stop=lambda: True)
+    assert not (tmp_path / "stopped").exists() and not (tmp_path / "out").exists()
