@@ -43,7 +43,20 @@ Identifier = Annotated[str, StringConstraints(pattern=IDENTIFIER_PATTERN)]
 Number = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
 NotNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
-Count = Annotated[int, Field(ge=1, le=limit_values.FMI_INTEGER[1])]
+
+
+def _whole_float(value: Any) -> Any:
+    """2.0 as 2: JSON Schema's integer is any number without a fraction (and YAML's 1e6 is a float); 2.5 stays for
+    the integer check to refuse."""
+    if type(value) is float and value.is_integer() and abs(value) <= 2**53:
+        return int(value)
+    return value
+
+
+#: a whole number may be given as a float without a fraction (JSON Schema's "integer"): after its bounds, so that
+#: they stay the schema's minimum and maximum
+WHOLE = BeforeValidator(_whole_float)
+Count = Annotated[int, Field(ge=1, le=limit_values.FMI_INTEGER[1]), WHOLE]
 
 
 def _parameter_value(value: Any, at: str = "") -> Any:
@@ -164,8 +177,8 @@ class Fmu(Declared):
     run_as: Literal[RUN_AS] | None = Field(None, description="the FMI interface (default: co-simulation when the "
                                                              "FMU has it)")  # fmt: skip
     solver: Solver | None = Field(None, description="a Model Exchange FMU's integrator")
-    fmi: Annotated[int, Field(ge=2, le=3)] | None = Field(None, description="the FMI version a component is built "
-                                                                            "for (default 2)")  # fmt: skip
+    fmi: Annotated[int, Field(ge=2, le=3), WHOLE] | None = Field(
+        None, description="the FMI version a component is built for (default 2)")
 
 
 class RunSpec(Declared):
@@ -211,7 +224,7 @@ class FitPhase(Declared):
     target: Signal = Field(description="the recorded intention x_Hd")
     target_derivatives: Annotated[list[Signal], Field(min_length=2, max_length=2)] | None = Field(
         None, description="limb: the intention's velocity and acceleration")
-    nodes_per_input: Annotated[int, Field(ge=2, le=limit_values.FMI_INTEGER[1])] = Field(
+    nodes_per_input: Annotated[int, Field(ge=2, le=limit_values.FMI_INTEGER[1]), WHOLE] = Field(
         7, description="Gaussians per input (limb: of the stiffness K_H(x))")
     width_scale: Positive = Field(1.0, description="the Gaussians' width over their spacing")
     margin: NotNegative = Field(0.05, description="the grid's margin beyond the data, a fraction of its range")
@@ -286,12 +299,13 @@ class Report(Declared):
 class Limits(Declared):
     """What one run may ask for, raised for a scenario that needs more."""
 
-    max_steps: Annotated[int, Field(ge=1, le=10**15)] = Field(limit_values.MAX_STEPS, description="steps of one run")
-    max_recorded_values: Annotated[int, Field(ge=1, le=10**15)] = Field(
+    max_steps: Annotated[int, Field(ge=1, le=10**15), WHOLE] = Field(limit_values.MAX_STEPS,
+                                                                     description="steps of one run")
+    max_recorded_values: Annotated[int, Field(ge=1, le=10**15), WHOLE] = Field(
         limit_values.MAX_RECORDED_VALUES, description="samples × signals of one run")
-    max_fmu_bytes: Annotated[int, Field(ge=1, le=10**15)] = unit("an FMU archive, uncompressed", "B",
+    max_fmu_bytes: Annotated[int, Field(ge=1, le=10**15), WHOLE] = unit("an FMU archive, uncompressed", "B",
                                                                  default=limit_values.MAX_FMU_BYTES)  # fmt: skip
-    max_fmu_entries: Annotated[int, Field(ge=1, le=10**15)] = Field(limit_values.MAX_FMU_ENTRIES,
+    max_fmu_entries: Annotated[int, Field(ge=1, le=10**15), WHOLE] = Field(limit_values.MAX_FMU_ENTRIES,
                                                                     description="entries of an FMU archive")  # fmt: skip
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -66,7 +67,7 @@ class _Refused(Exception):
 class _ScenarioLoader(yaml.SafeLoader):
     """PyYAML's safe loader, refusing what a scenario never needs and an attacker uses: aliases (an alias bomb
     expands a small file into gigabytes), nesting deeper than MAX_YAML_DEPTH (recursion), keys that are not text,
-    and a mapping that gives one key twice (safe_load keeps the last silently)."""
+    and a mapping that gives one key twice (safe_load keeps the last silently). Numbers as YAML 1.2 reads them."""
 
     def __init__(self, stream) -> None:
         super().__init__(stream)
@@ -97,3 +98,10 @@ class _ScenarioLoader(yaml.SafeLoader):
                 raise _DuplicateKey(str(key), seen[key], line)
             seen[key] = line
         return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.2 (and so an editor's schema check) reads 1e-10 and 1.0e300 as numbers; PyYAML's YAML 1.1 needs a dot and
+# a signed exponent (1.0e-10) and gave the text '1e-10' otherwise. Forms with a dot and no exponent are 1.1's own.
+_ScenarioLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))

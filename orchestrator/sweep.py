@@ -19,8 +19,8 @@ from typing import Any
 
 from .errors import InputError, quote
 from .names import inside, resolved
-from .scenario import ScenarioError, suggest
-from .sweep_file import Sweep, Swept, load_sweep, variant_id, variant_overrides  # noqa: F401  (here as before)
+from .sweep_file import (CONTROLLERS, Sweep, Swept, blamed, load_sweep, select_phases, variant_id,  # noqa: F401
+                         variant_overrides)
 
 #: a row's timing, handed back by the worker and gathered in sweep.json, never written to sweep.csv
 TIMING = "_timing"
@@ -36,8 +36,15 @@ def check(sweep: Sweep) -> list:
     from .scenario import from_raw, read_raw
 
     raw, sources = read_raw(sweep.base)
-    return [_select_phases(from_raw(sweep.base, raw, sources, variant_overrides(sweep, values), sweep.results),
-                           sweep.phases) for values in sweep.variants]  # fmt: skip
+    scenarios = []
+    for values in sweep.variants:
+        try:
+            scenario = from_raw(sweep.base, raw, sources, variant_overrides(sweep, values), sweep.results)
+        except InputError as error:
+            from_raw(sweep.base, raw, sources, {}, sweep.results)  # the base's own problem: said as it is
+            raise blamed(sweep, values, error) from None
+        scenarios.append(select_phases(scenario, sweep.phases, sweep.path))
+    return scenarios
 
 
 def row_keys(sweep: Sweep, scenarios: list, fmus: list[str]) -> list[str]:
@@ -69,18 +76,6 @@ def row_keys(sweep: Sweep, scenarios: list, fmus: list[str]) -> list[str]:
     return keys
 
 
-def _select_phases(scenario, names):
-    from dataclasses import replace
-
-    if names is None:
-        return scenario
-    known = [p.name for p in scenario.phases]
-    for name in names:
-        if name not in known:
-            raise ScenarioError(scenario.path, "phases", f"the base scenario has no phase '{name}'{suggest(name, known)}")
-    return replace(scenario, phases=tuple(p for p in scenario.phases if p.name in names))
-
-
 def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, out: str, values: dict[str, Any],
                 index: int, results: str = "results", key: str = "", owner: str | None = None,
                 stop: str | None = None) -> dict[str, Any]:  # fmt: skip
@@ -110,7 +105,7 @@ def run_variant(base: str, overrides: dict[str, Any], phases: list[str] | None, 
         return _not_run(row, "before it began")
     try:
         pool = ClusterPool(stop)
-        scenario = _select_phases(load(base, overrides, Path(results)), phases)
+        scenario = select_phases(load(base, overrides, Path(results)), phases)
         about = {"command": "sweep", "variant": variant_id(index)}
         with OutputFolder(Path(out), pipeline.inputs(scenario), owner=owner and Path(owner), about=about) as folder:
             try:
@@ -152,7 +147,7 @@ def _flat(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     check's verdict and peaks (the fits and the per-run detail stay in the variant's metrics.json)."""
     flat: dict[str, Any] = {}
     for key, value in metrics.items():
-        if isinstance(value, dict) and key in ("impedance", "proposed", "proposed_adaptive"):
+        if isinstance(value, dict) and key in CONTROLLERS:  # the sections sweep_file.column_problem knows
             flat.update({f"{prefix}{key}.{k}": v for k, v in value.items()
                          if isinstance(v, (int, float)) and not isinstance(v, bool)})  # fmt: skip
         elif key == "cases" and isinstance(value, dict) and not prefix:

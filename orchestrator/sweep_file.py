@@ -15,7 +15,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from . import limits
-from .errors import quote
+from .errors import InputError, quote
 from .names import resolved
 from .scenario import ScenarioError, read_yaml
 from .scenario_errors import first_problem
@@ -38,6 +38,24 @@ class Sweep:
     variants: tuple[dict[str, Any], ...]  # parameter name → value
     phases: tuple[str, ...] | None
     results: Path = Path("results")  # the results root the base scenario's SCENARIO/FIT networks come from
+    section: str = "grid"  # where the parameters are declared: 'grid' or 'random.parameters'
+
+
+#: the columns of sweep.csv beside the parameters', and the first part of its metric columns' names (proposed.lag_deg,
+#: cases.case2.force_reduction, safety.peak_force; force_reduction itself): no parameter may take such a name
+FIXED_COLUMNS = ("variant", "status", "error")
+CONTROLLERS = ("impedance", "proposed", "proposed_adaptive")
+METRIC_SECTIONS = (*CONTROLLERS, "cases", "safety")
+
+
+def column_problem(name: str) -> str | None:
+    """Why a parameter cannot be named ``name`` (its column in sweep.csv would clash with another), or None."""
+    if name in FIXED_COLUMNS or name.startswith("_"):
+        return (f"is a column of sweep.csv itself ({', '.join(FIXED_COLUMNS)}; "
+                "a name starting with '_' is never written)")
+    if name.split(".")[0] in METRIC_SECTIONS and "." in name or name.startswith("force_reduction"):
+        return "is the name of a metric's column in sweep.csv"
+    return None
 
 
 def variant_overrides(sweep: Sweep, values: dict[str, Any]) -> dict[str, Any]:
@@ -48,6 +66,42 @@ def variant_overrides(sweep: Sweep, values: dict[str, Any]) -> dict[str, Any]:
 def variant_id(index: int) -> str:
     """The name of the variant at ``index`` (0-based): its folder under ``variants/`` and its row in sweep.csv."""
     return f"v{index:04d}"
+
+
+def select_phases(scenario: Any, names: tuple[str, ...] | None, sweep_file: Path | str = "") -> Any:
+    """The base scenario with only the phases ``names`` (None: all of them), which must include the phases they read:
+    a simulate phase's fit (network_from), a fit's recorded phases (data). Problems name ``sweep_file``'s phases."""
+    from dataclasses import replace
+
+    from .scenario import FitPhase, SimulatePhase, suggest
+
+    if names is None:
+        return scenario
+    known = [p.name for p in scenario.phases]
+    for name in names:
+        if name not in known:
+            raise ScenarioError(sweep_file, "phases", f"the base scenario {scenario.path.name} has no phase "
+                                                      f"{quote(name)}{suggest(name, known)}")  # fmt: skip
+    for phase in scenario.phases:
+        needs = [phase.network_from] if isinstance(phase, SimulatePhase) and phase.network_from else \
+            list(phase.data) if isinstance(phase, FitPhase) else []  # fmt: skip
+        missing = [need for need in needs if need not in names]
+        if phase.name in names and missing:
+            raise ScenarioError(sweep_file, "phases", f"phase {quote(phase.name)} reads phase {quote(missing[0])} of "
+                                                      f"{scenario.path.name}: name it too")  # fmt: skip
+    return replace(scenario, phases=tuple(p for p in scenario.phases if p.name in names))
+
+
+def blamed(sweep: Sweep, values: dict[str, Any], error: InputError) -> InputError:
+    """A problem a variant's values make in a valid base, said of the sweep file's parameter that set it."""
+    field = getattr(error, "field", "") or ""
+    culprit = next((p for p in sweep.parameters for target in p.targets
+                    if field == target or field.startswith((f"{target}.", f"{target}[")) or target.startswith(field)
+                    and field), None)  # fmt: skip
+    where = f"{sweep.section}.{culprit.name}" if culprit else sweep.section
+    said = f"{field}: {getattr(error, 'message', error)}" if field else str(getattr(error, "message", error))
+    shown = ", ".join(f"{name}={quote(value)}" for name, value in values.items())
+    return ScenarioError(sweep.path, where, f"with {shown} the base {sweep.base.name} is refused: {said}")
 
 
 def load_sweep(path: str | Path, results: Path = Path("results")) -> Sweep:
@@ -83,9 +137,11 @@ def load_sweep(path: str | Path, results: Path = Path("results")) -> Sweep:
                     for combination in itertools.product(*(axis.values for axis in spec.grid.values()))]  # fmt: skip
     else:
         parameters, variants = _random(spec, max_variants, fail)
-    _check_targets(path, base, parameters, variants[0], "grid" if spec.grid is not None else "random.parameters")
+    section = "grid" if spec.grid is not None else "random.parameters"
+    _check_columns_and_targets(parameters, lambda name, what: fail(f"{section}.{name}", what))
+    _check_targets(path, base, parameters, variants[0], section)
     return Sweep(path, spec.name, base, spec.metric, tuple(parameters), tuple(variants),
-                 tuple(spec.phases) if spec.phases else None, Path(results))  # fmt: skip
+                 tuple(spec.phases) if spec.phases else None, Path(results), section)  # fmt: skip
 
 
 def _random(spec: SweepFile, max_variants: int, fail) -> tuple[list[Swept], list[dict[str, Any]]]:
@@ -113,11 +169,32 @@ def _random(spec: SweepFile, max_variants: int, fail) -> tuple[list[Swept], list
             raise fail(f"{where}.loguniform", f"the bounds must be positive, not [{a:g}, {b:g}]")
         if kind == "normal" and not b >= 0:
             raise fail(f"{where}.normal", f"the standard deviation must not be negative, not {b:g}")
-        drawn = {"uniform": lambda: rng.uniform(a, b, samples),
-                 "loguniform": lambda: np.exp(rng.uniform(math.log(a), math.log(b), samples)),
-                 "normal": lambda: rng.normal(a, b, samples)}[kind]()  # fmt: skip
+        try:
+            with np.errstate(over="ignore"):
+                drawn = {"uniform": lambda: rng.uniform(a, b, samples),
+                         "loguniform": lambda: np.exp(rng.uniform(math.log(a), math.log(b), samples)),
+                         "normal": lambda: rng.normal(a, b, samples)}[kind]()  # fmt: skip
+        except (OverflowError, ValueError) as error:  # numpy's uniform refuses a range past the largest float
+            raise fail(f"{where}.{kind}", f"cannot draw from [{a:g}, {b:g}] ({error})") from None
+        if not np.all(np.isfinite(drawn)):
+            raise fail(f"{where}.{kind}", f"[{a:g}, {b:g}] draws values beyond the largest float; narrow it")
         columns[parameter] = [float(v) for v in drawn]
     return parameters, [{key: columns[key][i] for key in columns} for i in range(samples)]
+
+
+def _check_columns_and_targets(parameters: list[Swept], fail) -> None:
+    """Each parameter its own column and its own targets: a target set by two parameters holds only the last one's
+    value, and the table would say otherwise."""
+    owner: dict[str, str] = {}
+    for parameter in parameters:
+        problem = column_problem(parameter.name)
+        if problem:
+            raise fail(parameter.name, f"{quote(parameter.name)} {problem}: choose another name")
+        for target in parameter.targets:
+            if target in owner:
+                raise fail(f"{parameter.name}.targets", f"{quote(target)} is also a target of {quote(owner[target])}: "
+                                                        "a target takes one parameter's value")  # fmt: skip
+            owner[target] = parameter.name
 
 
 def _check_targets(path: Path, base: Path, parameters: list[Swept], values: dict[str, Any], section: str) -> None:

@@ -12,7 +12,7 @@ from pydantic import BeforeValidator, Field, PlainValidator, WithJsonSchema
 from pydantic_core import PydanticCustomError
 
 from .errors import quote
-from .scenario_schema import Declared, Name, Number, Text, number_problem
+from .scenario_schema import WHOLE, Declared, Name, Number, Text, number_problem
 
 #: the distributions a random parameter is drawn from
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
@@ -65,14 +65,15 @@ class Distribution(Declared):
 class Random(Declared):
     """Random samples, reproducible from the seed."""
 
-    samples: Annotated[int, Field(ge=1, le=10**15)] = Field(description="the number of variants")
-    seed: Annotated[int, Field(ge=0, lt=2**63)] = Field(description="the seed of numpy's default generator")
+    samples: Annotated[int, Field(ge=1, le=10**15), WHOLE] = Field(description="the number of variants")
+    seed: Annotated[int, Field(ge=0, lt=2**63), WHOLE] = Field(description="the seed of numpy's default generator")
     parameters: Annotated[dict[Name, Distribution], Field(min_length=1)] = Field(
         description="parameter name (a column of sweep.csv) → its targets and distribution")
 
 
 class SweepLimits(Declared):
-    max_variants: Annotated[int, Field(ge=1, le=10**9)] = Field(100_000, description="the variants one sweep may run")
+    max_variants: Annotated[int, Field(ge=1, le=10**9), WHOLE] = Field(100_000,
+                                                                       description="the variants one sweep may run")
 
 
 class SweepFile(Declared):
@@ -86,5 +87,6 @@ class SweepFile(Declared):
     grid: Annotated[dict[Name, GridAxis], Field(min_length=1)] | None = Field(
         None, description="parameter name → its targets and values (exactly one of grid and random)")
     random: Random | None = None
-    phases: list[Text] | None = Field(None, description="the base scenario's phases a variant runs (default: all)")
+    phases: Annotated[list[Text], Field(min_length=1)] | None = Field(
+        None, description="the base scenario's phases a variant runs, with the phases they read (default: all)")
     limits: SweepLimits | None = None

@@ -134,6 +134,18 @@ SWEEP_CASES = {
     "distribution_not_a_mapping.yaml": "random.parameters.k: must be a mapping (targets and exactly one distribution), not list",
     "variant_name_escape.yaml": "grid: must be a name of letters, digits",
     "sweep_name_escape.yaml": "name: must be a name of letters, digits",
+    # a parameter's column would clash in sweep.csv, or its target is another's
+    "parameter_named_status.yaml": "grid.status: 'status' is a column of sweep.csv itself (variant, status, error;",
+    "parameter_named_metric.yaml": "grid.proposed.rms_force: 'proposed.rms_force' is the name of a metric's column",
+    "shared_target.yaml": "grid.K_again.targets: 'fmus.controller.parameters.K' is also a target of 'K'",
+    "uniform_beyond_floats.yaml": "random.parameters.K.uniform: cannot draw from [-1e+308, 1e+308] (",
+    "target_extends.yaml": "grid.system.targets: 'extends': cannot be set: the file it names is merged in before",
+    # the sweep's own field named, not the base scenario it is right about
+    "phases_unknown.yaml": "phases: the base scenario small.yaml has no phase 'predcit' (did you mean 'predict'?)",
+    "phases_without_their_fit.yaml": "phases: phase 'predict' reads phase 'fit' of small.yaml: name it too",
+    "phases_empty.yaml": "phases: must be a non-empty list",
+    "target_misspelt.yaml": "grid.stop_time: with stop_time=0.3 the base small.yaml is refused: stpo: unknown key "
+                            "(did you mean 'stop'?)",
 }  # fmt: skip
 
 

@@ -64,3 +64,21 @@ def test_a_sweep_files_misspelt_key_with_no_value_is_refused(tmp_path):
                      "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [1.0]}\n")  # fmt: skip
     with pytest.raises(ScenarioError, match=r"descripton: unknown key \(did you mean 'description'\?\)"):
         load_sweep(sweep)
+
+
+def test_numbers_read_as_yaml_1_2_and_json_schema_read_them(tmp_path):
+    """An editor's schema check reads 1e-6 as a number and 2.0 as a whole number: so does the loader (PyYAML's
+    YAML 1.1 read 1e-6 as text; pydantic's strict mode refused 2.0)."""
+    from orchestrator.scenario import load, read_yaml
+
+    numbers = tmp_path / "numbers_only.yaml"
+    numbers.write_text("a: 1e-10\nb: -2.5E+3\nc: .5e3\nd: 10\ne: 1.5\nf: 1e\ng: e5\nh: '1e-10'\n")
+    assert read_yaml(numbers) == {"a": 1e-10, "b": -2500.0, "c": 500.0, "d": 10, "e": 1.5, "f": "1e", "g": "e5",
+                                  "h": "1e-10"}  # fmt: skip
+    scenario = tmp_path / "numbers.yaml"
+    scenario.write_text(f"extends: {SMALL}\nname: numbers\nrecord_every: 2.0\nlimits: {{max_steps: 1e6}}\n")
+    loaded = load(scenario)
+    assert loaded.record_every == 2 and type(loaded.record_every) is int and loaded.limits.max_steps == 10**6
+    scenario.write_text(f"extends: {SMALL}\nname: numbers\nrecord_every: 2.5\n")
+    with pytest.raises(ScenarioError, match="record_every: must be a whole number, not 2.5"):
+        load(scenario)
