@@ -33,6 +33,11 @@ FMI_INTEGER = (-(2**31), 2**31 - 1)
 FMI3_INTEGER_MAGNITUDE = 2**64 - 1
 #: the most elements of one FMI 3.0 array the master takes (each is a port of its own)
 MAX_ARRAY_ELEMENTS = 100_000
+#: the Gaussians of one fit (nodes_per_input to the power of its inputs): the paper's case has 121, 7 per input over
+#: three inputs 343; 100,000 per input over two would be 10¹⁰ centres
+MAX_RBF_CENTRES = 100_000
+#: samples × Gaussians of one fit's design matrix: 2 GB of doubles (case 1's is 28,007 × 121 = 3.4 million)
+MAX_DESIGN_VALUES = 250_000_000
 #: the keys a scenario's or a sweep's ``limits:`` may set
 SCENARIO_LIMITS = ("max_steps", "max_recorded_values", "max_fmu_bytes", "max_fmu_entries")
 SWEEP_LIMITS = ("max_variants",)

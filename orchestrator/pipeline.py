@@ -24,6 +24,7 @@ from .outputs import OutputFolder, SubFolder
 from .parallel import ClusterPool, WorkerPool, default_workers, failed_by_itself, run_all
 from .results import column_types, versions, write_json
 from .scenario import FIGURES, FitPhase, Scenario, SimulatePhase, Signal
+from .scenario_types import run_file_stem
 from .signals import StopRequested
 
 
@@ -245,10 +246,6 @@ def _check_size(path: Path, where: str) -> None:
 TRACES = ".traces"
 
 
-def run_file_stem(phase: str, run: str) -> str:
-    return f"{phase}-{run}" if run else phase
-
-
 def run(scenario: Scenario, out: Path | OutputFolder | SubFolder, progress: Callable[[int], None] | None = None,
         should_stop: Callable[[], str | None] | None = None, workers: int | None = None,
         verbose: Callable[[str], None] | None = None, figures: bool = True, pool: ClusterPool | None = None
@@ -367,8 +364,12 @@ def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[
         if fault is not None:
             break
         fit_started = time.perf_counter()
-        outcome.network, outcome.fit = fit(phase, outcomes, folder.path(f"{phase.name}.npz"), scenario,
-                                           None if should_stop is None else (lambda: should_stop() is not None))
+        try:
+            outcome.network, outcome.fit = fit(phase, outcomes, folder.path(f"{phase.name}.npz"), scenario,
+                                               None if should_stop is None else (lambda: should_stop() is not None))
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError, MemoryError) as error:
+            fault = _fit_failed(scenario, phase, error)  # the runs it read are kept, the results marked incomplete
+            break
         outcome.files += [outcome.network, write_json(folder.path(f"{phase.name}.json"), outcome.fit)]
         fault = _stopped(should_stop, scenario, phase, "during")  # the fit is kept, the results marked incomplete
         if verbose is not None:
@@ -401,6 +402,12 @@ def _stopped(should_stop: Callable[[], str | None] | None, scenario: Scenario, p
         return None
     return RunFault(None, max(scenario.stop_of(p) for p in scenario.phases if p.name in phase.data),
                     f"{reason} {when} the fit phase '{phase.name}'")
+
+
+def _fit_failed(scenario: Scenario, phase: FitPhase, error: BaseException) -> RunFault:
+    """The fault of a fit that could not be made (singular data, a design matrix past its limit)."""
+    return RunFault(None, max(scenario.stop_of(p) for p in scenario.phases if p.name in phase.data),
+                    f"the fit phase '{phase.name}' failed ({type(error).__name__}: {error})")
 
 
 def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: System, master: Master,
@@ -467,6 +474,9 @@ def fit(phase: FitPhase, outcomes: dict[str, PhaseOutcome], path: Path, scenario
     Z, y = np.column_stack([data[f"inputs.{k}"] for k in phase.inputs]), data["target"]
     network = rbf_training.grid_for_data(tuple(phase.inputs), Z, phase.nodes_per_input, phase.width_scale,
                                          phase.margin)  # fmt: skip
+    if len(y) * network.nodes > limits.MAX_DESIGN_VALUES:  # before numpy asks for the memory
+        raise ValueError(f"{len(y):,} samples × {network.nodes:,} Gaussians are more than the "
+                         f"{limits.MAX_DESIGN_VALUES:,} values a fit's design matrix may have (raise decimate)")
     if phase.method == "least_squares":
         network = rbf_training.fit_least_squares(network, Z, y, phase.ridge)
     else:

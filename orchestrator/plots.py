@@ -26,9 +26,15 @@ RC = {"font.size": 9, "axes.titlesize": 10, "axes.grid": True, "grid.alpha": 0.3
       "legend.frameon": False, "figure.dpi": 110}  # fmt: skip
 
 
+def plain(text: str) -> str:
+    """A user's text drawn as it is written: matplotlib reads text between two '$' as mathematics (and a text such
+    as '$\\foo{$' fails the whole figure)."""
+    return str(text).replace("$", r"\$")
+
+
 def title_for(label: str, what: str, paper_figure: str | None) -> str:
     """'case1: what (cf. paper Fig. 5)', or without the reference where the paper has no such figure."""
-    return f"{label}: {what}" + (f" (cf. paper {paper_figure})" if paper_figure else "")
+    return plain(f"{label}: {what}" + (f" (cf. paper {paper_figure})" if paper_figure else ""))
 
 
 def _legend(axes, columns: int = 3) -> None:
@@ -95,13 +101,13 @@ def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str,
     markers, dashes = ("o", "s", "^", "D", "v", "P", "X"), ("-", "--", ":", "-.")
     with plt.rc_context(RC):
         figure, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 5.4), sharex=True)
-        figure.suptitle(title, fontsize=10)
+        figure.suptitle(plain(title), fontsize=10)
         x_all = sorted({r[parameter] for r in rows})
         for i, (values, members) in enumerate(sorted(groups.items(), key=lambda item: str(item[0]))):
             members = sorted(members, key=lambda r: r[parameter])
             x = [r[parameter] for r in members]
-            which = ", ".join(f"{o} = {v:g}" if isinstance(v, (int, float)) else f"{o} = {v}"
-                              for o, v in zip(others, values))  # fmt: skip
+            which = plain(", ".join(f"{o} = {v:g}" if isinstance(v, (int, float)) else f"{o} = {v}"
+                                    for o, v in zip(others, values)))  # fmt: skip
             marker = markers[i % len(markers)]
             for key, style, label in (("impedance.rms_force", "impedance", "impedance control (baseline)"),
                                       ("proposed.rms_force", "proposed", "estimated intention")):  # fmt: skip
@@ -119,8 +125,8 @@ def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str,
         top.set_ylabel("rms interaction force (N)")
         if others:
             bottom.legend(fontsize=8, frameon=False, ncol=min(len(groups), 3))
-        bottom.set_ylabel(f"{metric} ({unit})" if unit and unit != "1" else metric)
-        bottom.set_xlabel(parameter)
+        bottom.set_ylabel(plain(f"{metric} ({unit})" if unit and unit != "1" else metric))
+        bottom.set_xlabel(plain(parameter))
         if min(x_all) > 0 and max(x_all) / min(x_all) >= 4:
             from matplotlib.ticker import NullFormatter, ScalarFormatter
 

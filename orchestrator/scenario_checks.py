@@ -13,8 +13,9 @@ from . import scenario_schema as declared
 from .errors import quote
 from .names import name_problem, resolved
 from .scenario_errors import ScenarioError, suggest
-from .scenario_types import (COMPONENTS, LIMB_FIT_INPUTS, Connection, FitPhase, FmuRef, Integration, MetricsSpec,
-                             Phase, Report, Run, Scenario, ScenarioLimits, Signal, SimulatePhase, steps_between)  # fmt: skip
+from .scenario_types import (COMPONENTS, FIGURES, LIMB_FIT_INPUTS, Connection, FitPhase, FmuRef, Integration,
+                             MetricsSpec, Phase, Report, Run, Scenario, ScenarioLimits, Signal, SimulatePhase,
+                             run_file_stem, steps_between)  # fmt: skip
 
 _CONNECTION = re.compile(r"^\s*(?P<src>[A-Za-z_][A-Za-z0-9_]*)\.(?P<out>\S+)\s*->\s*(?P<dst>[A-Za-z_][A-Za-z0-9_]*)\."
                          r"(?P<inp>\S+)\s*$")  # fmt: skip
@@ -145,7 +146,21 @@ def phase_list(specs: list | None, fmus: dict, spec: declared.ScenarioFile, limi
             made[phase.name] = fit(phase, field_name, made, where)
         else:
             made[phase.name] = simulate(phase, field_name, fmus, made, spec, limits, where)
+    _one_file_each(tuple(made.values()), where)
     return tuple(made.values())
+
+
+def _one_file_each(phases: tuple[Phase, ...], where: Where) -> None:
+    """Every run its own trace file: phase 'train-a' and run 'a' of phase 'train' would both write train-a.csv."""
+    written: dict[str, str] = {}
+    for phase in phases:
+        for run in phase.runs if isinstance(phase, SimulatePhase) else ():
+            stem = run_file_stem(phase.name, run.name)
+            who = f"run {quote(run.name)} of phase {quote(phase.name)}" if run.name else f"phase {quote(phase.name)}"
+            if stem in written:
+                raise where.fail(f"phases.{phase.name}", f"{who} would write {stem}.csv, as {written[stem]} does: "
+                                                         "rename one")  # fmt: skip
+            written[stem] = who
 
 
 def simulate(phase: declared.SimulatePhase, field_name: str, fmus: dict, earlier: dict, spec: declared.ScenarioFile,
@@ -237,7 +252,14 @@ def fit(phase: declared.FitPhase, field_name: str, earlier: dict, where: Where) 
                                                             f"{suggest(data, simulations)}")  # fmt: skip
     from components.rbf import KNOWN_INPUTS
 
+    from . import limits as limit_values
+
     allowed = LIMB_FIT_INPUTS if phase.model == "limb" else KNOWN_INPUTS
+    centres = phase.nodes_per_input ** (1 if phase.model == "limb" else len(phase.inputs))
+    if centres > limit_values.MAX_RBF_CENTRES:
+        raise where.fail(f"{field_name}.nodes_per_input", f"{phase.nodes_per_input} per input over "
+                                                          f"{len(phase.inputs)} inputs are {centres:.3g} Gaussians, "
+                                                          f"more than {limit_values.MAX_RBF_CENTRES:,}")  # fmt: skip
     for key in phase.inputs:
         if key not in allowed:
             raise where.fail(f"{field_name}.inputs.{key}", f"unknown {phase.model} input{suggest(key, allowed)}")
@@ -295,6 +317,13 @@ def report_spec(spec: declared.Report | None, phases: tuple[Phase, ...], where: 
         simulated(pair.impedance, f"report.cases.{case}.impedance")
         simulated(pair.proposed, f"report.cases.{case}.proposed")
     cases = {case: (pair.impedance, pair.proposed) for case, pair in (spec.cases or {}).items()}
+    drawn: dict[str, str] = {}
+    for kind, (default, _) in FIGURES.items():
+        name = (spec.figures or {}).get(kind) or default
+        if name in drawn:
+            raise where.fail(f"report.figures.{kind}", f"{quote(name)} is also the file of {drawn[name]}: each figure "
+                                                       "needs its own")  # fmt: skip
+        drawn[name] = kind
     return Report(spec.impedance, spec.proposed, spec.proposed_adaptive, dict(spec.figures or {}),
                   dict(spec.paper_figures or {}), cases)  # fmt: skip
 

@@ -226,7 +226,8 @@ class FitPhase(Declared):
         None, description="limb: the intention's velocity and acceleration")
     nodes_per_input: Annotated[int, Field(ge=2, le=limit_values.FMI_INTEGER[1]), WHOLE] = Field(
         7, description="Gaussians per input (limb: of the stiffness K_H(x))")
-    width_scale: Positive = Field(1.0, description="the Gaussians' width over their spacing")
+    width_scale: Annotated[float, Field(ge=1e-6, le=1e6, allow_inf_nan=False)] = Field(
+        1.0, description="the Gaussians' width over their spacing")
     margin: NotNegative = Field(0.05, description="the grid's margin beyond the data, a fraction of its range")
     method: Literal["least_squares", "gradient"] = Field("least_squares", description="the fit's method")
     ridge: NotNegative = Field(1e-10, description="least_squares: the ridge term")

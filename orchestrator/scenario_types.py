@@ -97,6 +97,11 @@ class Run:
     parameters: dict[str, dict[str, Any]]
 
 
+def run_file_stem(phase: str, run: str) -> str:
+    """The name a run's files have in the results folder (``train-mix_a.csv``; a phase's unnamed run: ``predict``)."""
+    return f"{phase}-{run}" if run else phase
+
+
 @dataclass(frozen=True)
 class SimulatePhase:
     name: str

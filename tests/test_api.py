@@ -190,3 +190,15 @@ def test_workers_and_should_stop_are_checked_as_the_command_line_checks_them(tmp
     with pytest.raises(phri.StopRequested, match="stopped by should_stop"):
         phri.run(scenario, tmp_path / "stopped", workers=1, should_stop=lambda: True)
     assert not (tmp_path / "stopped").exists() and not (tmp_path / "out").exists()
+
+
+def test_a_fit_that_cannot_be_made_is_a_fault_and_keeps_the_runs(tmp_path, monkeypatch):
+    """A design matrix past its limit (or singular data) ends the pipeline as a fault, not as an internal error that
+    loses the training runs."""
+    from orchestrator import limits
+
+    monkeypatch.setattr(limits, "MAX_DESIGN_VALUES", 10)
+    result = phri.run(phri.load_scenario(SMALL), tmp_path / "out", workers=1)
+    assert not result.complete and "the fit phase 'fit' failed" in result.fault and "design matrix" in result.fault
+    assert (tmp_path / "out" / "train-a.csv").is_file() and (tmp_path / "out" / "train-b.csv").is_file()
+    assert not (tmp_path / "out" / "predict.csv").exists()

@@ -87,6 +87,12 @@ CASES = {
     "phase_name_nul.yaml": "phases[5].name: must be a name of letters, digits",
     "phase_name_long.yaml": "at most 64 characters, not 'pppppppppp",
     "figure_name_escape.yaml": "report.figures.impedance_force: must be a PNG file name",
+    # two of a run's files, or two figures, in one place: one would overwrite the other
+    "run_file_clash.yaml": "phases.train-a: phase 'train-a' would write train-a.csv, as run 'a' of phase 'train' does",
+    "figure_file_clash.yaml": "report.figures.impedance_force: 'a.png' is also the file of impedance_trajectory",
+    # a fit the machine cannot hold, or whose Gaussians underflow
+    "fit_nodes_huge.yaml": "phases.fit.nodes_per_input: 100000 per input over 2 inputs are 1e+10 Gaussians, more than",
+    "fit_width_tiny.yaml": "phases.fit.width_scale: must be at least 1e-06, not 1e-300",
     # what would exhaust memory, disk or time
     "tiny_step.yaml": "step: 2e+13 steps of 1e-12 s from 0 to 20 s are more than the limit of 1e+08 steps per run",
     "huge_stop.yaml": "step: 1e+12 steps of 0.001 s from 0 to 1e+09 s are more than the limit",

@@ -336,3 +336,17 @@ def test_the_sweep_figure_of_runs_without_the_two_controllers_phases_is_drawn(tm
     rows = [{"k": 0.5}, {"k": 2.0}, {"k": 3e9, "rms_force": float("nan")}]
     path = plots.sweep(tmp_path / "k.png", "swt: rms_force", "k", rows, "rms_force", "N")
     assert path.is_file() and path.stat().st_size > 0
+
+
+def test_a_users_text_with_dollars_is_drawn_as_written(tmp_path):
+    """matplotlib reads '$...$' as mathematics: a metric or a figure reference such as '$\\foo{$' failed the whole
+    figure, after every run (an internal error that lost them)."""
+    from orchestrator import plots
+
+    rows = [{"k": 0.5, "$\\foo{$": 1.0, "mode": "a$b"}, {"k": 2.0, "$\\foo{$": 2.0, "mode": "a$b"}]
+    path = plots.sweep(tmp_path / "k.png", "swt: $\\foo{$", "k", rows, "$\\foo{$", "N", others=("mode",))
+    assert path.is_file() and path.stat().st_size > 0
+    title = plots.title_for("pf", "interaction force", "Fig. $\\foo{$")
+    time = [0.0, 0.5, 1.0]
+    path = plots.force(tmp_path / "f.png", title, [("impedance", "impedance control", time, [0.0, 0.1, 0.0])])
+    assert path.is_file() and path.stat().st_size > 0

@@ -1,0 +1,4 @@
+extends: ../scenarios/small.yaml
+name: x
+report:
+  figures: {impedance_force: a.png, impedance_trajectory: a.png}

@@ -1,0 +1,4 @@
+extends: ../scenarios/small.yaml
+name: x
+phases:
+  - {name: fit, kind: fit, data: [train], inputs: {f: estimator.z_f, x: estimator.z_x}, target: human.x_Hd, width_scale: 1.0e-300}
