@@ -150,17 +150,29 @@ def phase_list(specs: list | None, fmus: dict, spec: declared.ScenarioFile, limi
     return tuple(made.values())
 
 
+#: the files of the whole scenario in its results folder, beside its runs' and fits' own
+SCENARIO_FILES = ("metrics.json", "index.html")
+
+
 def _one_file_each(phases: tuple[Phase, ...], where: Where) -> None:
-    """Every run its own trace file: phase 'train-a' and run 'a' of phase 'train' would both write train-a.csv."""
-    written: dict[str, str] = {}
+    """Every run and fit its own files: phase 'train-a' and run 'a' of phase 'train' would both write train-a.csv, a
+    fit named 'train-a.meta' the run's train-a.meta.json, a fit named 'metrics' the scenario's metrics.json."""
+    written: dict[str, str] = {name: "the scenario itself" for name in SCENARIO_FILES}
     for phase in phases:
-        for run in phase.runs if isinstance(phase, SimulatePhase) else ():
-            stem = run_file_stem(phase.name, run.name)
-            who = f"run {quote(run.name)} of phase {quote(phase.name)}" if run.name else f"phase {quote(phase.name)}"
-            if stem in written:
-                raise where.fail(f"phases.{phase.name}", f"{who} would write {stem}.csv, as {written[stem]} does: "
+        if isinstance(phase, FitPhase):
+            files, who = (f"{phase.name}.npz", f"{phase.name}.json"), f"fit phase {quote(phase.name)}"
+            owners = [(file, who) for file in files]
+        else:
+            owners = []
+            for run in phase.runs:
+                stem = run_file_stem(phase.name, run.name)
+                who = f"run {quote(run.name)} of phase {quote(phase.name)}" if run.name else f"phase {quote(phase.name)}"
+                owners += [(f"{stem}.csv", who), (f"{stem}.meta.json", who)]
+        for file, who in owners:
+            if file in written:
+                raise where.fail(f"phases.{phase.name}", f"{who} would write {file}, as {written[file]} does: "
                                                          "rename one")  # fmt: skip
-            written[stem] = who
+            written[file] = who
 
 
 def simulate(phase: declared.SimulatePhase, field_name: str, fmus: dict, earlier: dict, spec: declared.ScenarioFile,

@@ -48,7 +48,7 @@ NotNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
 def _whole_float(value: Any) -> Any:
     """2.0 as 2: JSON Schema's integer is any number without a fraction (and YAML's 1e6 is a float); 2.5 stays for
     the integer check to refuse."""
-    if type(value) is float and value.is_integer() and abs(value) <= 2**53:
+    if type(value) is float and value.is_integer():  # finite: the bounds then say what is too large
         return int(value)
     return value
 

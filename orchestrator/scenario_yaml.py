@@ -101,7 +101,8 @@ class _ScenarioLoader(yaml.SafeLoader):
 
 
 # YAML 1.2 (and so an editor's schema check) reads 1e-10 and 1.0e300 as numbers; PyYAML's YAML 1.1 needs a dot and
-# a signed exponent (1.0e-10) and gave the text '1e-10' otherwise. Forms with a dot and no exponent are 1.1's own.
+# a signed exponent (1.0e-10) and gave the text '1e-10' otherwise. Forms with a dot and no exponent are 1.1's own;
+# the mantissa holds a digit before any '_' (PyYAML drops the '_': '._e5' would be '.e5', no number).
 _ScenarioLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9][0-9_]*)[eE][-+]?[0-9]+$"),
     list("-+0123456789."))

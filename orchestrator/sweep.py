@@ -41,7 +41,11 @@ def check(sweep: Sweep) -> list:
         try:
             scenario = from_raw(sweep.base, raw, sources, variant_overrides(sweep, values), sweep.results)
         except InputError as error:
-            from_raw(sweep.base, raw, sources, {}, sweep.results)  # the base's own problem: said as it is
+            try:  # the base's own problem, which no value of the sweep changes: said as it is
+                from_raw(sweep.base, raw, sources, {}, sweep.results)
+            except InputError as own:
+                if str(own) == str(error):
+                    raise
             raise blamed(sweep, values, error) from None
         scenarios.append(select_phases(scenario, sweep.phases, sweep.path))
     return scenarios

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -95,9 +96,11 @@ def select_phases(scenario: Any, names: tuple[str, ...] | None, sweep_file: Path
 def blamed(sweep: Sweep, values: dict[str, Any], error: InputError) -> InputError:
     """A problem a variant's values make in a valid base, said of the sweep file's parameter that set it."""
     field = getattr(error, "field", "") or ""
+    def within(inner: str, outer: str) -> bool:  # whole path segments: 'sto' is not within 'stop'
+        return inner == outer or inner.startswith((f"{outer}.", f"{outer}["))
+
     culprit = next((p for p in sweep.parameters for target in p.targets
-                    if field == target or field.startswith((f"{target}.", f"{target}[")) or target.startswith(field)
-                    and field), None)  # fmt: skip
+                    if field and (within(field, target) or within(target, field))), None)  # fmt: skip
     where = f"{sweep.section}.{culprit.name}" if culprit else sweep.section
     said = f"{field}: {getattr(error, 'message', error)}" if field else str(getattr(error, "message", error))
     shown = ", ".join(f"{name}={quote(value)}" for name, value in values.items())
@@ -191,10 +194,11 @@ def _check_columns_and_targets(parameters: list[Swept], fail) -> None:
         if problem:
             raise fail(parameter.name, f"{quote(parameter.name)} {problem}: choose another name")
         for target in parameter.targets:
-            if target in owner:
-                raise fail(f"{parameter.name}.targets", f"{quote(target)} is also a target of {quote(owner[target])}: "
+            element = re.sub(r"\[(\d+)\]", lambda m: f"[{int(m.group(1))}]", target)  # [01] is [1]
+            if element in owner:
+                raise fail(f"{parameter.name}.targets", f"{quote(target)} is also a target of {quote(owner[element])}: "
                                                         "a target takes one parameter's value")  # fmt: skip
-            owner[target] = parameter.name
+            owner[element] = parameter.name
 
 
 def _check_targets(path: Path, base: Path, parameters: list[Swept], values: dict[str, Any], section: str) -> None:

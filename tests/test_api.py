@@ -170,7 +170,7 @@ def test_odd_results_folders_and_overrides_are_the_projects_errors(tmp_path):
 def test_a_notebooks_values_are_read_as_yaml_would_give_them(tmp_path):
     import numpy as np
 
-    scenario = phri.load_scenario(SMALL, overrides={"record_every": np.int64(2), "metrics.window": (0.1, 0.3),
+    scenario = phri.load_scenario(SMALL, overrides={"record_every": np.int64(2), "metrics.window": (0.1, np.array(0.3)),
                                                     "fmus.controller.parameters.K": np.float32(30.0),
                                                     "fmus.human.path": tmp_path / "own.fmu"})  # fmt: skip
     assert scenario.record_every == 2 and list(scenario.metrics.window) == [0.1, 0.3]

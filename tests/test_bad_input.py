@@ -91,6 +91,7 @@ CASES = {
     "run_file_clash.yaml": "phases.train-a: phase 'train-a' would write train-a.csv, as run 'a' of phase 'train' does",
     "figure_file_clash.yaml": "report.figures.impedance_force: 'a.png' is also the file of impedance_trajectory",
     # a fit the machine cannot hold, or whose Gaussians underflow
+    "fit_file_clash.yaml": "phases.metrics: fit phase 'metrics' would write metrics.json, as the scenario itself does",
     "fit_nodes_huge.yaml": "phases.fit.nodes_per_input: 100000 per input over 2 inputs are 1e+10 Gaussians, more than",
     "fit_width_tiny.yaml": "phases.fit.width_scale: must be at least 1e-06, not 1e-300",
     # what would exhaust memory, disk or time
@@ -150,6 +151,10 @@ SWEEP_CASES = {
     "phases_unknown.yaml": "phases: the base scenario small.yaml has no phase 'predcit' (did you mean 'predict'?)",
     "phases_without_their_fit.yaml": "phases: phase 'predict' reads phase 'fit' of small.yaml: name it too",
     "phases_empty.yaml": "phases: must be a non-empty list",
+    "target_prefix_of_another.yaml": "grid.typo: with stop_s=0.4, typo=0.3 the base small.yaml is refused: sto: "
+                                     "unknown key",
+    "target_spelt_twice.yaml": "grid.b.targets: 'phases.train.runs.a.parameters.human.x_Hd_omega[01]' is also a "
+                               "target of 'a'",
     "target_misspelt.yaml": "grid.stop_time: with stop_time=0.3 the base small.yaml is refused: stpo: unknown key "
                             "(did you mean 'stop'?)",
 }  # fmt: skip

@@ -72,9 +72,9 @@ def test_numbers_read_as_yaml_1_2_and_json_schema_read_them(tmp_path):
     from orchestrator.scenario import load, read_yaml
 
     numbers = tmp_path / "numbers_only.yaml"
-    numbers.write_text("a: 1e-10\nb: -2.5E+3\nc: .5e3\nd: 10\ne: 1.5\nf: 1e\ng: e5\nh: '1e-10'\n")
+    numbers.write_text("a: 1e-10\nb: -2.5E+3\nc: .5e3\nd: 10\ne: 1.5\nf: 1e\ng: e5\nh: '1e-10'\ni: ._e5\n")
     assert read_yaml(numbers) == {"a": 1e-10, "b": -2500.0, "c": 500.0, "d": 10, "e": 1.5, "f": "1e", "g": "e5",
-                                  "h": "1e-10"}  # fmt: skip
+                                  "h": "1e-10", "i": "._e5"}  # fmt: skip
     scenario = tmp_path / "numbers.yaml"
     scenario.write_text(f"extends: {SMALL}\nname: numbers\nrecord_every: 2.0\nlimits: {{max_steps: 1e6}}\n")
     loaded = load(scenario)
@@ -82,3 +82,21 @@ def test_numbers_read_as_yaml_1_2_and_json_schema_read_them(tmp_path):
     scenario.write_text(f"extends: {SMALL}\nname: numbers\nrecord_every: 2.5\n")
     with pytest.raises(ScenarioError, match="record_every: must be a whole number, not 2.5"):
         load(scenario)
+
+
+def test_a_base_that_needs_the_sweeps_values_is_not_blamed_for_them(tmp_path):
+    """A base whose own value is a placeholder every variant replaces: a variant's problem names the sweep's
+    parameter, not the placeholder the base would have alone."""
+    from orchestrator.sweep import check
+
+    base = tmp_path / "base.yaml"
+    base.write_text(f"extends: {SMALL}\nname: template\nphases:\n  - {{name: fit, kind: fit, data: [train], "
+                    "inputs: {f: estimator.z_f, x: estimator.z_x}, target: human.x_Hd, nodes_per_input: 1}\n")
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text("name: template\nbase: base.yaml\nmetric: force_reduction\n"
+                     "grid:\n  nodes: {targets: [phases.fit.nodes_per_input], values: [3, 1000]}\n")  # fmt: skip
+    with pytest.raises(ScenarioError, match=r"grid\.nodes: with nodes=1000 the base base\.yaml is refused: "
+                                            r"phases\.fit\.nodes_per_input: 1000 per input over 2 inputs"):
+        check(load_sweep(sweep))
+    sweep.write_text(sweep.read_text().replace("[3, 1000]", "[3, 5]"))
+    assert len(check(load_sweep(sweep))) == 2
