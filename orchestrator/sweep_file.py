@@ -96,6 +96,7 @@ def select_phases(scenario: Any, names: tuple[str, ...] | None, sweep_file: Path
 def blamed(sweep: Sweep, values: dict[str, Any], error: InputError) -> InputError:
     """A problem a variant's values make in a valid base, said of the sweep file's parameter that set it."""
     field = getattr(error, "field", "") or ""
+
     def within(inner: str, outer: str) -> bool:  # whole path segments: 'sto' is not within 'stop'
         return inner == outer or inner.startswith((f"{outer}.", f"{outer}["))
 
