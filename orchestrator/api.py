@@ -356,11 +356,10 @@ class SweepResult:
         """``sweep.csv`` as a DataFrame: a row per variant, its values, status, error and flattened metrics."""
         import pandas
 
-        from .metrics import REPORTED_UNITS
+        from .metrics import column_unit
 
         frame = pandas.DataFrame([{k: v for k, v in row.items() if not k.startswith("_")} for row in self.rows])
-        frame.attrs["units"] = {name: REPORTED_UNITS[name.rsplit(".", 1)[-1]][0] for name in frame.columns
-                                if name.rsplit(".", 1)[-1] in REPORTED_UNITS}  # fmt: skip
+        frame.attrs["units"] = {name: column_unit(name) for name in frame.columns if column_unit(name) is not None}
         return frame
 
     @property
@@ -389,6 +388,6 @@ def run_sweep(sweep: Sweep, out: str | Path, *, scheduler: str | None = None, wo
     out = Path(out)
     rows = sweeps.run(sweep, out, scheduler, _workers(workers), progress=progress, verbose=verbose,
                       should_stop=_reasons(should_stop))  # fmt: skip
-    figures = sorted(out / f"{sweep.name}_{p.name}.png" for p in sweep.parameters
-                     if (out / f"{sweep.name}_{p.name}.png").is_file())  # fmt: skip
+    figures = sorted(path for path in (out / sweeps.figure_name(sweep, p.name) for p in sweep.parameters)
+                     if path.is_file())  # fmt: skip
     return SweepResult(out, rows, figures)

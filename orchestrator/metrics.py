@@ -114,6 +114,13 @@ REPORTED_UNITS: dict[str, tuple[str, float]] = {
 }  # fmt: skip
 
 
+def column_unit(column: str) -> str | None:
+    """The unit of a metric's column in sweep.csv (``proposed.rms_force``: N, ``cases.case2.force_reduction``: 1),
+    or None for a column that is no metric."""
+    unit = REPORTED_UNITS.get(column.rsplit(".", 1)[-1])
+    return None if unit is None else unit[0]
+
+
 def reported(values: dict[str, float]) -> dict[str, float]:
     """The metrics of :func:`phase_metrics` in their reported units (mm, mJ)."""
     return {name: value * REPORTED_UNITS[name][1] if name in REPORTED_UNITS else value for name, value in values.items()}

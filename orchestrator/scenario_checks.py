@@ -9,6 +9,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import limits as limit_values
 from . import scenario_schema as declared
 from .errors import quote
 from .names import name_problem, resolved
@@ -242,8 +243,6 @@ def network_of(reference: str, field_name: str, where: Where) -> Path:
 
 def scenario_named(name: str, near: Path) -> Path | None:
     """A scenario file named ``name`` in the folders around ``near`` (its own, and up to two above), or None."""
-    from . import limits as limit_values
-
     pattern = re.compile(rf"^name:\s*['\"]?{re.escape(name)}['\"]?\s*$", re.MULTILINE)
     folder = resolved(near).parent
     for root in (folder, folder.parent, folder.parent.parent):
@@ -263,8 +262,6 @@ def fit(phase: declared.FitPhase, field_name: str, earlier: dict, where: Where) 
             raise where.fail(f"{field_name}.data[{j + 1}]", f"no earlier simulate phase {quote(data)}"
                                                             f"{suggest(data, simulations)}")  # fmt: skip
     from components.rbf import KNOWN_INPUTS
-
-    from . import limits as limit_values
 
     allowed = LIMB_FIT_INPUTS if phase.model == "limb" else KNOWN_INPUTS
     centres = phase.nodes_per_input ** (1 if phase.model == "limb" else len(phase.inputs))

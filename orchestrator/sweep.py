@@ -378,15 +378,19 @@ def write_table(path: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> Path:
 def plot(out: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> list[Path]:
     """For each swept parameter: the rms force of both controllers and the chosen metric against it."""
     from . import plots
-    from .metrics import REPORTED_UNITS
+    from .metrics import column_unit
 
     drawn = []
     for parameter in sweep.parameters:
         done = [r for r in rows if r.get("status") == "complete" and isinstance(r.get(parameter.name), (int, float))]
         if not done:
             continue
-        unit = REPORTED_UNITS.get(sweep.metric.rsplit(".", 1)[-1], ("",))[0]
-        others = [p.name for p in sweep.parameters if p.name != parameter.name]
-        drawn.append(plots.sweep(inside(out, f"{sweep.name}_{parameter.name}.png"), f"{sweep.name}: {sweep.metric}",
+        unit, others = column_unit(sweep.metric) or "", [p.name for p in sweep.parameters if p.name != parameter.name]
+        drawn.append(plots.sweep(inside(out, figure_name(sweep, parameter.name)), f"{sweep.name}: {sweep.metric}",
                                  parameter.name, done, sweep.metric, unit, others))  # fmt: skip
     return drawn
+
+
+def figure_name(sweep: Sweep, parameter: str) -> str:
+    """The file of the figure against ``parameter`` in the sweep's folder."""
+    return f"{sweep.name}_{parameter}.png"
