@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
+from . import manifest
 from .errors import InputError
 from .scenario import DEFAULT_RESULTS, Scenario, find_scenario, load
 
@@ -174,10 +175,10 @@ def total_steps(scenario: Scenario) -> int:
                for p in scenario.phases if isinstance(p, SimulatePhase))  # fmt: skip
 
 
-def read_json(path: Path) -> dict[str, Any]:
-    """A JSON object the orchestrator wrote; InputError for anything else."""
+def read_json(path: Path, data: bytes | None = None) -> dict[str, Any]:
+    """A JSON object the orchestrator wrote (``data``: its bytes, already read); InputError for anything else."""
     try:
-        content = json.loads(path.read_text())
+        content = json.loads(path.read_bytes() if data is None else data)
     except (OSError, ValueError) as error:
         raise InputError(f"{path}: not a file phri-cosim wrote ({getattr(error, 'strerror', None) or error})") from None
     if not isinstance(content, dict):
@@ -185,24 +186,60 @@ def read_json(path: Path) -> dict[str, Any]:
     return content
 
 
+def listing(folder: Path) -> manifest.Manifest:
+    """The marker of a run's results folder, which lists every file its run wrote with its size and SHA-256;
+    InputError for a folder that has none (not phri-cosim's, a run still going, a copy without it), a sweep's
+    folder, or an older version's marker that lists nothing to check the files against."""
+    found = manifest.read(folder)
+    if found is None:
+        what = "a results folder of phri-cosim" if not (folder / "metrics.json").is_file() else "a finished run's folder"
+        raise InputError(f"{folder}: not {what} (no {manifest.RUN_MARKER}, which a run writes last, listing its "
+                         "files; a run still going, or a copy made without it)")  # fmt: skip
+    if found.kind != "run":
+        raise InputError(f"{folder}: a sweep's results; open_result() opens one run's, e.g. {folder / 'variants'}/NAME "
+                         "(SweepResult.variant)")  # fmt: skip
+    if found.legacy:
+        raise InputError(f"{folder}: written by an older phri-cosim, whose marker lists no files to check them "
+                         "against; run the scenario again")  # fmt: skip
+    return found
+
+
 def open_result(folder: str | Path) -> Result:
-    """The :class:`Result` of a run written before (a folder with ``metrics.json``, e.g. ``results/case1``)."""
+    """The :class:`Result` of a run written before (a folder with ``metrics.json``, e.g. ``results/case1``),
+    checked against its marker: every file it lists there with its size, ``metrics.json`` with its SHA-256 (each
+    trace is checked when it is read). InputError naming the file for any file changed, cut or removed since."""
     folder = Path(folder)
-    if not (folder / "metrics.json").is_file():
-        raise InputError(f"{folder}: not a results folder of phri-cosim (no metrics.json)")
-    return Result(folder)
+    found = listing(folder)
+    manifest.verify_sizes(folder, found)
+    return Result(folder, listing=found)
+
+
+def _read_verified(folder: Path, found: manifest.Manifest, name: str) -> bytes:
+    """The bytes of the entry ``name``, checked against the marker ``found`` (InputError naming the file)."""
+    try:
+        data = (folder / name).read_bytes()
+    except OSError:
+        data = None
+    manifest.verify(folder, found, name, data)
+    return data if data is not None else b""
 
 
 class Traces(Mapping):
     """The recorded runs of a results folder by name (``"predict"``, ``"train-mix_a"``: the CSV file's stem), each
     read on first use into a :class:`pandas.DataFrame` indexed by ``time`` (s), with ``attrs["units"]`` (column →
     unit, from the FMUs' model descriptions), ``attrs["phase"]``, ``attrs["run"]``, ``attrs["complete"]`` and
-    ``attrs["fault"]``."""
+    ``attrs["fault"]``.
 
-    def __init__(self, folder: Path, keep: tempfile.TemporaryDirectory | None = None) -> None:
+    Each file is checked against the listing the result was made with (its marker): a trace changed since, or one
+    that another run wrote into the same folder meanwhile, raises InputError instead of giving other numbers."""
+
+    def __init__(self, folder: Path, keep: tempfile.TemporaryDirectory | None = None,
+                 found: manifest.Manifest | None = None) -> None:  # fmt: skip
         self._folder = folder
         self._keep = keep  # a temporary results folder lives as long as its traces too
-        self._names = sorted(p.name.removesuffix(".meta.json") for p in folder.glob("*.meta.json"))
+        self._listing = found if found is not None else listing(folder)
+        self._names = sorted(name.removesuffix(".meta.json") for name in self._listing.entries
+                             if name.endswith(".meta.json") and "/" not in name)  # fmt: skip
         self._read: dict[str, pandas.DataFrame] = {}
 
     def __getitem__(self, name: str) -> pandas.DataFrame:
@@ -214,8 +251,20 @@ class Traces(Mapping):
             if not self._folder.is_dir():
                 raise InputError(f"{self._folder}: the results folder is gone (a temporary one is removed by "
                                  "Result.close(); run with out=FOLDER to keep it)")  # fmt: skip
-            self._read[name] = read_trace(self._folder / f"{name}.csv")
+            self._check_same_run()
+            meta = _read_verified(self._folder, self._listing, f"{name}.meta.json")
+            data = _read_verified(self._folder, self._listing, f"{name}.csv")
+            self._read[name] = read_trace(self._folder / f"{name}.csv", data, meta)
         return self._read[name]
+
+    def _check_same_run(self) -> None:
+        """InputError once the folder holds another run's results than those this result was read from."""
+        now = manifest.read(self._folder)
+        if now is None or now.run != self._listing.run:
+            other = "no results now" if now is None or now.run is None else f"run {now.run[:8]} now"
+            raise InputError(f"{self._folder}: replaced by another run since this result was read (run "
+                             f"{(self._listing.run or '?')[:8]} then, {other}); its traces are gone: open_result() "
+                             "the folder again for the new run's")  # fmt: skip
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._names)
@@ -227,19 +276,22 @@ class Traces(Mapping):
         return f"Traces({', '.join(self._names)})"
 
 
-def read_trace(csv_path: Path) -> pandas.DataFrame:
+def read_trace(csv_path: Path, data: bytes | None = None, meta_data: bytes | None = None) -> pandas.DataFrame:
     """One run's CSV and its ``.meta.json`` as a DataFrame indexed by time, units in ``attrs``: Real columns as
     floats, Integer and Enumeration ones as whole numbers, Boolean ones as booleans, String ones as text (never
-    read as a number or a missing value)."""
+    read as a number or a missing value). ``data``, ``meta_data``: their bytes, already read (and checked)."""
+    import io
+
     import pandas
 
-    meta = read_json(csv_path.with_suffix(".meta.json"))
+    meta = read_json(csv_path.with_suffix(".meta.json"), meta_data)
     types = meta.get("types", {}) if isinstance(meta.get("types"), dict) else {}
     texts = [name for name, kind in types.items() if kind == "String"]
     try:
-        with open(csv_path, newline="") as stream:
-            columns = next(csv.reader([stream.readline()]), [])
-        frame = pandas.read_csv(csv_path, index_col="time", dtype={name: str for name in texts},
+        if data is None:
+            data = csv_path.read_bytes()
+        columns = next(csv.reader([data.split(b"\n", 1)[0].decode()]), [])
+        frame = pandas.read_csv(io.BytesIO(data), index_col="time", dtype={name: str for name in texts},
                                 keep_default_na=False, na_values={name: ["nan", "-nan"] for name in columns
                                                                   if name not in texts})  # fmt: skip
     except (OSError, ValueError, UnicodeDecodeError) as error:
@@ -260,17 +312,31 @@ class Result:
 
     ``metrics``: ``metrics.json`` as a dict (its ``units`` entry gives each metric's unit, also as :attr:`units`);
     ``traces``: each run as a DataFrame (:class:`Traces`); ``figures``: the PNG files; ``complete``: whether every
-    run reached its stop; ``fault``: else what stopped it (the FMU, the time, the variable).
+    run reached its stop; ``fault``: else what stopped it (the FMU, the time, the variable). Every file is read
+    checked against the folder's marker as it was when the result was made (:func:`listing`).
     """
 
     out: Path
     outcome: Outcome | None = field(default=None, repr=False)  # the in-memory account, when this process ran it
     _temporary: tempfile.TemporaryDirectory | None = field(default=None, repr=False)
+    listing: manifest.Manifest | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
-        self.metrics: dict[str, Any] = read_json(self.out / "metrics.json")
-        self.traces = Traces(self.out, self._temporary)
+        if self.listing is None:
+            self.listing = listing(self.out)
+        ran = self.outcome.run_id if self.outcome is not None else None
+        if ran is not None and self.listing.run != ran:
+            raise InputError(f"{self.out}: replaced by another run as soon as this one had written it (run "
+                             f"{(self.listing.run or '?')[:8]}, not {ran[:8]}); run with an out folder of its own")
+        self.metrics: dict[str, Any] = read_json(self.out / "metrics.json",
+                                                 _read_verified(self.out, self.listing, "metrics.json"))
+        self.traces = Traces(self.out, self._temporary, self.listing)
+
+    @property
+    def run_id(self) -> str | None:
+        """The id of the run that wrote the folder (its marker's ``run``): another run there has another."""
+        return self.listing.run
 
     @property
     def complete(self) -> bool:
@@ -279,14 +345,13 @@ class Result:
 
     @property
     def fault(self) -> str | None:
-        """What ended an incomplete run (the FMU, the time, the cause), or None."""
-        if self.outcome is not None:
-            return None if self.outcome.fault is None else str(self.outcome.fault)
-        for meta in sorted(self.out.glob("*.meta.json")):  # a run written before: the first run's fault
-            fault = read_json(meta).get("fault")
-            if fault:
-                return fault
-        return None
+        """What ended the run, if it did not complete: the first cause (the FMU, the time, the variable, or the
+        fit's message), as the command line, ``index.html`` and a sweep's table say it (``metrics.json``'s
+        ``fault``)."""
+        if self.complete:
+            return None
+        fault = self.metrics.get("fault")
+        return fault if isinstance(fault, str) else "incomplete (metrics.json names no fault)"
 
     @property
     def units(self) -> dict[str, str]:
@@ -298,7 +363,7 @@ class Result:
         """The PNG figures the run drew (in a temporary folder: there until the result is closed or collected)."""
         if self.outcome is not None:
             return list(self.outcome.figures)
-        return sorted(self.out.glob("*.png"))
+        return sorted(self.out / name for name in self.listing.entries if name.endswith(".png") and "/" not in name)
 
     def metrics_table(self) -> pandas.DataFrame:
         """The metrics of each compared phase (columns ``impedance``, ``proposed``, ...; a further case's as

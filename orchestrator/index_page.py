@@ -32,7 +32,8 @@ def page(scenario: Any, outcome_phases: list, metrics: dict[str, Any], figures: 
     if metrics.get("complete"):
         parts.append("<p class='good'>Complete: every phase ran to its stop time.</p>")
     else:
-        parts.append(f"<p class='bad'>Incomplete: {escape(str(fault))}. The records up to that point are kept.</p>")
+        said = metrics.get("fault") or str(fault)  # the one record of what ended the run, as every reader says it
+        parts.append(f"<p class='bad'>Incomplete: {escape(said)}. The records up to that point are kept.</p>")
     columns = table_columns(metrics)
     if columns:
         units = metrics.get("units", {})

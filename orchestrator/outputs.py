@@ -27,9 +27,10 @@ import re
 import shutil
 import stat
 import sys
+import uuid
 from pathlib import Path
 
-from . import manifest
+from . import digests, manifest, owners
 from .errors import InputError
 from .locks import FolderLock, held, lock_path
 from .mounts import UNION_FILESYSTEMS, filesystem_of, is_mount_point
@@ -192,9 +193,11 @@ def check_movable(target: Path) -> None:
     if not target.is_dir() or filesystem_of(target) not in UNION_FILESYSTEMS:
         return
     aside = target.parent / f".{target.name}.old-{os.getpid()}"
+    owners.mark(target, target.name)  # a crash while it is aside: the next command knows it for this one's
     try:
         os.rename(target, aside)
     except OSError as error:
+        owners.remove_record(target)
         if error.errno == errno.EXDEV:
             raise InputError(f"{target}: cannot be renamed (a folder of an overlay filesystem's lower layer, as in "
                              "a container image), and results replace their folder by a rename; write them into a "
@@ -202,6 +205,7 @@ def check_movable(target: Path) -> None:
         raise
     try:
         os.rename(aside, target)
+        owners.remove_record(target)
     except OSError as error:
         raise InputError(f"{target}: a trial move could not be undone ({error.strerror}); the folder is in {aside}, "
                          f"which the next command on {target} puts back") from None  # fmt: skip
@@ -217,16 +221,17 @@ def _free_name(path: Path) -> Path:
 
 
 def _make_movable_folder(staging: Path, target: Path) -> None:
-    """Make the staging folder under a name of its own and rename it to ``staging``: where folders cannot be
-    renamed at all (an overlay filesystem in a user namespace, as a rootless container's), the run is refused now,
-    not after it (the swap is a rename)."""
+    """Make the staging folder under a name of its own, with this command's record in it, and rename it to
+    ``staging``: where folders cannot be renamed at all (an overlay filesystem in a user namespace, as a rootless
+    container's), the run is refused now, not after it (the swap is a rename)."""
     new = staging.with_name(staging.name + ".new")
-    shutil.rmtree(new, ignore_errors=True)
+    _remove_own(new, target)
     new.mkdir()
+    owners.write(new, target.name)
     try:
         os.rename(new, staging)
     except OSError as error:
-        new.rmdir()
+        shutil.rmtree(new, ignore_errors=True)
         if error.errno == errno.EXDEV:
             raise InputError(f"{target}: folders cannot be renamed there (an overlay filesystem, as in a "
                              "container), and results are swapped in by a rename; write them to another filesystem "
@@ -265,19 +270,41 @@ def glob_escape(name: str) -> str:
     return re.sub(r"([*?\[])", r"[\1]", name)
 
 
+def _left_behind(folder: Path, target: Path) -> bool:
+    """A side folder of ``target`` whose record names the command its name gives, and that command is gone (or is
+    this process, which holds the target's lock now)."""
+    side = _SIDE_FOLDER.fullmatch(folder.name)
+    return side is not None and owners.left_behind(folder, target.name, int(side["pid"]))
+
+
+def _remove_own(folder: Path, target: Path) -> None:
+    """Remove a side folder of this process's name before making it anew: only if this process or a command now
+    gone made it; anyone else's (no record: a user's) is refused."""
+    if not os.path.lexists(folder):
+        return
+    if folder.is_dir() and not folder.is_symlink() and _left_behind(folder, target):
+        shutil.rmtree(folder, ignore_errors=True)
+        return
+    raise InputError(f"{target}: {folder} is in the way of its staging folder and phri-cosim did not make it; move "
+                     "it or choose another --out")  # fmt: skip
+
+
 def recover(target: Path) -> str | None:
     """Under the target's lock: put back results a two-rename swap left aside (``.old-*``) when the target is
-    missing, and remove the staging and old folders of commands that are gone. What was put back, or None."""
+    missing, and remove the staging and old folders of commands that are gone. Only folders whose record names
+    a command that is gone: a folder of such a name without a record (a user's), or a live command's, stays as it
+    is. What was put back, or None."""
     restored = None
-    olds = _side_folders(target, "old")
+    olds = [p for p in _side_folders(target, "old") if _left_behind(p, target)]
     if olds and not target.exists():
         complete = [p for p in olds if manifest.complete(p)] or olds
         newest = max(complete, key=lambda p: p.stat().st_mtime_ns)
         os.rename(newest, target)
         manifest.sync_folder(target.parent)
+        owners.remove_record(target)
         restored = f"put back the results a stopped command had moved aside ({newest.name})"
     for folder in _side_folders(target, "old") + _side_folders(target, "staging"):
-        if folder.name != f".{target.name}.staging-{os.getpid()}":
+        if _left_behind(folder, target):
             shutil.rmtree(folder, ignore_errors=True)
     return restored
 
@@ -339,7 +366,8 @@ class OutputFolder:
         self.target = resolved(target)
         self.inputs = list(inputs)
         self.owner = owner
-        self.about = dict(about or {})
+        # a new id for every command: a reader that kept the folder's listing knows when another run replaced it
+        self.about = {**(about or {}), "run": uuid.uuid4().hex}
         self.staging: Path | None = None
         self._staged: Path | None = None  # the staging folder, remembered after it is swapped in
         self._lock = FolderLock(self.target)
@@ -364,7 +392,7 @@ class OutputFolder:
                 check_target(self.target, "run", self.inputs)
             check_movable(self.target)
             self.staging = self._staged = parent / f".{self.target.name}.staging-{os.getpid()}"
-            shutil.rmtree(self.staging, ignore_errors=True)
+            _remove_own(self.staging, self.target)
             _make_movable_folder(self.staging, self.target)
         except OSError as error:
             self._lock.__exit__()
@@ -412,17 +440,22 @@ class OutputFolder:
             if not target.exists():
                 os.rename(staging, target)
                 manifest.sync_folder(parent)
-            elif _exchange(staging, target):
-                manifest.sync_folder(parent)
-                previous = staging
             else:
-                previous = self._swap_by_renames(staging, target)
+                owners.mark(target, target.name)  # the previous results, about to be a side folder of this command
+                if _exchange(staging, target):
+                    manifest.sync_folder(parent)
+                    previous = staging
+                else:
+                    previous = self._swap_by_renames(staging, target)
         except OSError as error:  # the new results are kept, whole, beside the target
+            owners.remove_record(target)  # the previous results stay where they are
             raise CommitError(f"{target}: the new results could not be moved in ({error.strerror or error}); "
                               f"the previous results are as they were, the new ones in {self._keep_new()}"
                               ) from None  # fmt: skip
         self.committed = True
         self.staging = None
+        owners.remove_record(target)  # the staging folder's record: these are results now
+        digests.forget(staging)
         if previous is not None:  # the swap is done: what follows only tidies up
             self._remove_previous(previous)
         return target
@@ -432,6 +465,7 @@ class OutputFolder:
         folder has; where even that rename fails, in the staging folder. Where they are."""
         kept = _free_name(self.target.with_name(f"{self.target.name}.kept-{os.getpid()}"))
         try:
+            owners.remove_record(self.staging)  # the user's now, kept under a name of theirs
             os.rename(self.staging, kept)
             manifest.sync_folder(self.target.parent)
         except OSError:
@@ -454,6 +488,7 @@ class OutputFolder:
             try:
                 os.rename(old, target)
                 manifest.sync_folder(parent)
+                owners.remove_record(target)
             except OSError:
                 raise CommitError(f"{target}: the new results could not be moved in ({error.strerror}); they are in "
                                   f"{staging}, and the previous ones in {old}, which the next run on {target} puts "
@@ -465,13 +500,16 @@ class OutputFolder:
         return old
 
     def _remove_previous(self, previous: Path) -> None:
-        """Remove the previous results, swapped out: all of them, or, if something not theirs appeared in them
-        after the last check (a file dropped in during the commit), none, kept beside the target instead."""
+        """Remove the previous results, swapped out: all of them, or none, kept beside the target instead, if
+        something in them is not what their run wrote: a file not theirs that appeared after the last check (a
+        file dropped in during the commit), or one whose content changed since (a note a user added)."""
         target = self.target
         found = manifest.read(previous)
         strangers = manifest.foreign(previous, found) if found is not None else sorted(manifest.entries(previous))
-        if strangers:
+        changed = manifest.changed_files(previous, found) if found is not None and not found.legacy else []
+        if strangers or changed:
             kept = _free_name(target.with_name(f"{target.name}.previous-{os.getpid()}"))
+            owners.remove_record(previous)
             try:
                 os.rename(previous, kept)
                 manifest.sync_folder(target.parent)
@@ -479,8 +517,10 @@ class OutputFolder:
                 kept = previous
                 print(f"note: {target}: the previous results could not be moved beside it ({error.strerror})",
                       file=sys.stderr)  # fmt: skip
-            print(f"note: {target}: {strangers[0]} appeared in the previous results while the new ones went in; "
-                  f"the previous results, with it, are kept in {kept}", file=sys.stderr)  # fmt: skip
+            what = (f"{strangers[0]} appeared in the previous results while the new ones went in" if strangers else
+                    f"{changed[0]}" + (f" (and {len(changed) - 1} more)" if len(changed) > 1 else "") +
+                    " of the previous results changed after their run")  # fmt: skip
+            print(f"note: {target}: {what}; the previous results, with it, are kept in {kept}", file=sys.stderr)
             return
         failed: list[str] = []
         shutil.rmtree(previous, onerror=lambda function, path, info: failed.append(

@@ -3,6 +3,8 @@
 Workers are started with 'spawn' (a fresh interpreter: no FMU, ctypes or thread state inherited), once per
 pipeline (:class:`WorkerPool`; starting an interpreter and its imports costs about half a second), ignore SIGINT
 and SIGTERM, and stop after their current step when the parent, which receives the signal, sets the shared event.
+Each run completes or fails on its own: a run that fails never cuts its siblings short, so that a phase's results
+are the same whatever the number of workers and whichever run ends first.
 A worker whose parent dies (SIGKILL) exits at once, so that no orphan goes on writing into a staging folder that the
 next run removes.
 A worker also writes its run's CSV file, so that the files of a batch are written side by side, not one after the
@@ -20,19 +22,18 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Callable
 
+from . import digests
+from .digests import Digest
 from .master import Master, RunFault, RunResult, System
 from .signals import blocked, ignore_in_worker
 
 _STOP = None  # the worker's copy of the parent's stop event
-_FAILED = None  # set with _STOP by the worker whose run failed: its siblings stop for that reason
 _DONE = None  # the parent's shared array of steps done, one slot per run
-#: why a run stopped when another run of its batch failed
-SIBLING_FAILED = "stopped: a run beside it failed"
 
 
-def _start_worker(stop, failed, done) -> None:
-    global _STOP, _FAILED, _DONE
-    _STOP, _FAILED, _DONE = stop, failed, done
+def _start_worker(stop, done) -> None:
+    global _STOP, _DONE
+    _STOP, _DONE = stop, done
     ignore_in_worker()
     threading.Thread(target=_exit_with_parent, name="parent-watch", daemon=True).start()
 
@@ -46,30 +47,33 @@ def _exit_with_parent() -> None:
 
 
 def _run_and_write(master: Master, csv: Path | None, progress: Callable[[int], None] | None = None,
-                   should_stop: Callable[[], str | None] | None = None) -> RunResult:  # fmt: skip
-    """Run the master, then write its CSV file (if ``csv``) in the process that ran it."""
+                   should_stop: Callable[[], str | None] | None = None) -> tuple[RunResult, Digest | None]:  # fmt: skip
+    """Run the master, then write its CSV file (if ``csv``) in the process that ran it: the result, and the CSV's
+    digest, hashed as it was written (for the process that lists the results folder)."""
     result = master.run(progress, should_stop)
-    if csv is not None:
-        from .results import write_csv
+    if csv is None:
+        return result, None
+    from .results import write_csv
 
-        write_csv(csv, result)
+    return result, write_csv(csv, result)
+
+
+def _recorded(csv: Path | None, written: tuple[RunResult, Digest | None]) -> RunResult:
+    """A worker's result, the digest of the CSV it wrote recorded in this process."""
+    result, digest = written
+    if csv is not None and digest is not None:
+        digests.record(csv, digest)
     return result
 
 
-def _run(system: System, slot: int, csv: Path | None) -> RunResult:
+def _run(system: System, slot: int, csv: Path | None) -> tuple[RunResult, Digest | None]:
     def report(n: int) -> None:
         _DONE[slot] = n
 
     def should_stop() -> str | None:
-        if not _STOP.is_set():
-            return None
-        return SIBLING_FAILED if _FAILED.is_set() else "stopped"
+        return "stopped" if _STOP.is_set() else None
 
-    result = _run_and_write(Master(system), csv, report, should_stop)
-    if failed_by_itself(result):  # its siblings stop now, not at their stop time
-        _FAILED.set()
-        _STOP.set()
-    return result
+    return _run_and_write(Master(system), csv, report, should_stop)
 
 
 def failed_by_itself(result: RunResult) -> bool:
@@ -93,13 +97,12 @@ class WorkerPool:
         self._pool: ProcessPoolExecutor | None = None
         self._context = multiprocessing.get_context("spawn")
         self.stop = self._context.Event()
-        self.failed = self._context.Event()
         self.done = self._context.Array("q", max(slots, 1), lock=False)  # steps done per run, written by workers
 
     def executor(self) -> ProcessPoolExecutor:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context,
-                                             initializer=_start_worker, initargs=(self.stop, self.failed, self.done))  # fmt: skip
+                                             initializer=_start_worker, initargs=(self.stop, self.done))  # fmt: skip
         return self._pool
 
     def close(self) -> None:
@@ -123,16 +126,14 @@ class WorkerPool:
         while pending:
             finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
             for future in finished:
-                self.done[slots[futures.index(future)]] = future.result().steps
-                if failed_by_itself(future.result()):
-                    self.stop.set()
+                self.done[slots[futures.index(future)]] = future.result()[0].steps
             if progress is not None:
                 progress(sum(self.done[slot] for slot in slots))
             if reason is None and should_stop is not None:
                 reason = should_stop()
                 if reason:
                     self.stop.set()
-        results = [future.result() for future in futures]
+        results = [_recorded(csv, future.result()) for future, csv in zip(futures, csv_files)]
         for result in results:
             if reason and result.fault is not None and result.fault.instance is None:
                 result.fault = RunFault(None, result.fault.time, reason)  # the signal's name, which workers never see
@@ -157,12 +158,10 @@ def run_all(systems: list[System], masters: list[Master], workers: "int | Worker
     if count <= 1 or len(systems) <= 1:
         results, done = [], 0
         for master, csv in zip(masters, csv_files):
-            result = _run_and_write(master, csv, None if progress is None else (lambda n, o=done: progress(o + n)),
-                                    should_stop)  # fmt: skip
+            result = _recorded(csv, _run_and_write(master, csv, None if progress is None else (
+                lambda n, o=done: progress(o + n)), should_stop))  # fmt: skip
             done += result.steps
             results.append(result)
-            if not result.complete:
-                break
         return results
     own_pool = pool is None
     if own_pool:
@@ -175,13 +174,12 @@ def run_all(systems: list[System], masters: list[Master], workers: "int | Worker
 
 
 class ClusterStop:
-    """``should_stop`` of a run in a dask task: asks the cluster's events ``sweep`` (the sweep was told to stop) and
-    ``batch`` (another run of the batch failed), at most every ``every`` seconds (each question is a round trip to
-    the scheduler; the master asks after every step)."""
+    """``should_stop`` of a run in a dask task: asks the cluster's event ``sweep`` (the sweep was told to stop), at
+    most every ``every`` seconds (each question is a round trip to the scheduler; the master asks after every
+    step)."""
 
-    def __init__(self, sweep: str | None, batch: str | None = None, every: float = 0.2) -> None:
-        self.names = {name: reason for name, reason in ((batch, SIBLING_FAILED), (sweep, "stopped with the sweep"))
-                      if name is not None}  # fmt: skip
+    def __init__(self, sweep: str | None, every: float = 0.2) -> None:
+        self.names = {sweep: "stopped with the sweep"} if sweep is not None else {}
         self.every = every
         self._events = None
         self._next = 0.0
@@ -213,22 +211,18 @@ class ClusterStop:
         return self.reason
 
 
-def _run_task(system: System, csv: Path | None, sweep_stop: str | None = None, batch_stop: str | None = None
-              ) -> tuple[RunResult, float, float]:  # fmt: skip
+def _run_task(system: System, csv: Path | None, sweep_stop: str | None = None
+              ) -> tuple[tuple[RunResult, Digest | None], float, float]:  # fmt: skip
     """One run as a task of a dask cluster (:class:`ClusterPool`): the result, and the task's own wall and CPU
-    seconds (its thread's). A run that fails by itself sets ``batch_stop``, for its siblings to stop."""
+    seconds (its thread's)."""
     import time
 
     from .fmu_archive import keep_extractions
 
     started, cpu_started = time.perf_counter(), time.thread_time()
     keep_extractions()  # the worker's FMU extractions, made once (the sweep prepares them ahead)
-    result = _run_and_write(Master(system), csv, None, ClusterStop(sweep_stop, batch_stop))
-    if batch_stop is not None and failed_by_itself(result):
-        from dask.distributed import Event
-
-        Event(batch_stop).set()
-    return result, time.perf_counter() - started, time.thread_time() - cpu_started
+    written = _run_and_write(Master(system), csv, None, ClusterStop(sweep_stop))
+    return written, time.perf_counter() - started, time.thread_time() - cpu_started
 
 
 class ClusterPool:
@@ -259,17 +253,15 @@ class ClusterPool:
                   should_stop: Callable[[], str | None] | None, csv_files: list[Path | None]) -> list[RunResult]:  # fmt: skip
         """The results in the order of ``systems`` (progress and stop are the sweep's: per variant, not per run)."""
         import time
-        import uuid
 
-        from dask.distributed import Event, rejoin, secede
+        from dask.distributed import rejoin, secede
         from dask.distributed import wait as wait_for_all
 
         started = time.perf_counter()
-        batch_stop = f"phri-cosim-batch-{uuid.uuid4().hex}"
         secede()  # first: the scheduler then sees this worker's slot free when it places the runs
         futures = []
         try:
-            futures = [self.client.submit(_run_task, system, csv, self.sweep_stop, batch_stop, workers=[self.host],
+            futures = [self.client.submit(_run_task, system, csv, self.sweep_stop, workers=[self.host],
                                           priority=1, pure=False)
                        for system, csv in zip(systems, csv_files)]  # fmt: skip
             self.tasks += len(futures)
@@ -279,9 +271,8 @@ class ClusterPool:
                 wait_for_all(futures)  # the others finish before the staging folder they write into is removed
             raise
         finally:
-            Event(batch_stop).clear()  # forgotten by the scheduler once cleared
             rejoin()
             self.waited += time.perf_counter() - started
         self.run_seconds += sum(seconds for _, seconds, _ in done)
         self.run_cpu += sum(cpu for _, _, cpu in done)
-        return [result for result, _, _ in done]
+        return [_recorded(csv, written) for (written, _, _), csv in zip(done, csv_files)]

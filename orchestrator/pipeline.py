@@ -46,8 +46,10 @@ class Outcome:
     complete: bool
     phases: list[PhaseOutcome]
     metrics: dict[str, Any]
-    fault: RunFault | None = None
+    fault: RunFault | None = None  # the first cause; metrics.json's ``fault`` is its text, which every reader shows
     figures: list[Path] = field(default_factory=list)
+    failures: dict[str, str] = field(default_factory=dict)  # every run that did not complete (its file stem) → why
+    run_id: str | None = None  # the results folder's marker's id of this run
 
 
 def fmu_files(scenario: Scenario, build: bool = True) -> dict[str, Path]:
@@ -272,6 +274,7 @@ def run(scenario: Scenario, out: Path | OutputFolder | SubFolder, progress: Call
         if stopped_before_start(outcome, should_stop):
             raise StoppedBeforeStart(str(should_stop()))  # the staging folder goes, the target stays as it was
         folder.commit()
+        outcome.run_id = folder.about["run"]
     return outcome
 
 
@@ -323,6 +326,7 @@ def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[
     outcomes: dict[str, PhaseOutcome] = {
         p.name: PhaseOutcome(p.name, "fit" if isinstance(p, FitPhase) else "simulate") for p in scenario.phases}
     fault: RunFault | None = None
+    failures: dict[str, str] = {}
     done: set[str] = set()
     remaining = list(scenario.phases)
     done_steps = 0
@@ -345,10 +349,13 @@ def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[
                 outcomes[phase.name].files.append(csv)
                 outcomes[phase.name].files.append(write_json(folder.path(f"{stem}.meta.json"), _metadata(
                     scenario, phase, run_name, system, master, result, folder)))  # fmt: skip
-            # the run's fault that ended the batch, not the stops it caused in its siblings
+            # the first run of the batch, in the scenario's order, that failed by itself (else the first stopped):
+            # the same whatever the number of workers or the order the runs ended in
             faults = [r.fault for r in results if failed_by_itself(r)] or [r.fault for r in results if not r.complete]
             if faults and fault is None:
                 fault = faults[0]
+            failures.update({run_file_stem(phase.name, run_name): str(result.fault) for ((phase, run_name, _), _), result
+                             in zip(batch, results) if not result.complete})  # fmt: skip
             if verbose is not None:
                 for phase in ready:
                     runs = outcomes[phase.name].runs.values()
@@ -362,6 +369,7 @@ def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[
         outcome = outcomes[phase.name]
         fault = _stopped(should_stop, scenario, phase, "before")
         if fault is not None:
+            failures[phase.name] = str(fault)
             break
         fit_started = time.perf_counter()
         try:
@@ -369,9 +377,12 @@ def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[
                                                None if should_stop is None else (lambda: should_stop() is not None))
         except (ValueError, ArithmeticError, np.linalg.LinAlgError, MemoryError) as error:
             fault = _fit_failed(scenario, phase, error)  # the runs it read are kept, the results marked incomplete
+            failures[phase.name] = str(fault)
             break
         outcome.files += [outcome.network, write_json(folder.path(f"{phase.name}.json"), outcome.fit)]
         fault = _stopped(should_stop, scenario, phase, "during")  # the fit is kept, the results marked incomplete
+        if fault is not None:
+            failures[phase.name] = str(fault)
         if verbose is not None:
             verbose(f"phase {phase.name}: {fit_summary(outcome.fit)}, {outcome.fit['samples']:,} samples, "
                     f"{time.perf_counter() - fit_started:.1f} s")
@@ -379,7 +390,7 @@ def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[
         remaining.remove(phase)
 
     complete = fault is None
-    metrics = scenario_metrics(scenario, outcomes, complete)
+    metrics = with_fault(scenario_metrics(scenario, outcomes, complete), fault, failures)
     write_json(folder.path("metrics.json"), metrics)
     figures = draw(scenario, outcomes, folder) if complete and figures else []
     ran = [o for o in outcomes.values() if o.runs or o.fit is not None]
@@ -391,7 +402,21 @@ def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[
     for phase_outcome in ran:  # where the files are once the staging folder is swapped in
         phase_outcome.files = [Path(folder.final(f)) for f in phase_outcome.files]
         phase_outcome.network = Path(folder.final(phase_outcome.network)) if phase_outcome.network else None
-    return Outcome(target, complete, ran, metrics, fault, [Path(folder.final(f)) for f in figures])
+    return Outcome(target, complete, ran, metrics, fault, [Path(folder.final(f)) for f in figures], failures)
+
+
+def with_fault(metrics: dict[str, Any], fault: RunFault | None, failures: dict[str, str]) -> dict[str, Any]:
+    """metrics.json with the one record of what ended an incomplete pipeline, after ``complete``: ``fault``, the
+    first cause's text (what the command line, index.html, the API and a sweep's table all show), and
+    ``failures``, every run or fit that did not complete and why. A complete run's file is as before."""
+    if fault is None:
+        return metrics
+    ordered = {}
+    for key, value in metrics.items():
+        ordered[key] = value
+        if key == "complete":
+            ordered["fault"], ordered["failures"] = str(fault), dict(failures)
+    return ordered
 
 
 def _stopped(should_stop: Callable[[], str | None] | None, scenario: Scenario, phase: FitPhase, when: str

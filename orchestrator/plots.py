@@ -43,12 +43,16 @@ def _legend(axes, columns: int = 3) -> None:
 
 
 def _save(figure, path: Path) -> Path:
+    """The figure as a PNG file, through an atomic write that records its digest as it is written."""
+    import io
+
+    from .results import atomic_write
+
     figure.tight_layout()
-    tmp = path.with_name(path.stem + ".tmp.png")
-    figure.savefig(tmp, metadata={"Software": None})  # no version stamp: identical runs give identical files
+    png = io.BytesIO()
+    figure.savefig(png, format="png", metadata={"Software": None})  # no version stamp: identical runs, identical files
     plt.close(figure)
-    tmp.replace(path)
-    return path
+    return atomic_write(path, png.getvalue())
 
 
 def trajectory(path: Path, title: str, time: np.ndarray, intention: np.ndarray, position: np.ndarray,

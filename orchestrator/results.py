@@ -10,50 +10,64 @@ import os
 import platform
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .master import RunResult
+from . import digests
+
+if TYPE_CHECKING:
+    from .recording import RunResult
 
 
 def atomic_write(path: Path, data: bytes | str) -> Path:
     """Write ``data`` to ``path`` through ``path.tmp`` (fsynced, removed if the write is stopped) and an atomic
-    rename."""
+    rename; its digest is recorded (:mod:`orchestrator.digests`)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
+    data = data.encode() if isinstance(data, str) else data
     try:
         with open(tmp, "wb") as stream:
-            stream.write(data.encode() if isinstance(data, str) else data)
+            stream.write(data)
             stream.flush()
             os.fsync(stream.fileno())
         os.replace(tmp, path)
     except BaseException:  # a full disk, a signal: no half-written file left beside the results
         tmp.unlink(missing_ok=True)
         raise
+    digests.record(path, digests.of_bytes(data))
     return path
 
 
-def write_csv(path: Path, result: RunResult) -> Path:
+def write_csv(path: Path, result: RunResult) -> digests.Digest:
     """First column ``time``, then one column per recorded ``instance.variable``; repr-exact numbers. A column keeps
     its FMI type: Integer and Enumeration as whole numbers, Boolean as 0 or 1, String quoted (RFC 4180). Written a
-    chunk of rows at a time from the run's trace, through ``path.tmp`` and an atomic rename."""
+    chunk of rows at a time from the run's trace, through ``path.tmp`` and an atomic rename. Its digest, hashed
+    as it was written (and recorded in this process)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     formats = [repr] + [_formatter(kind, result.strings) for kind in result.types] if result.typed else None
-    with open(tmp, "w") as stream:
-        stream.write(",".join(["time"] + result.names) + "\n")
-        for rows in result.trace.chunks():
-            if formats is None:  # a Real-only trace: every number as repr, without a call per value
-                stream.write("".join(",".join(map(repr, row)) + "\n" for row in rows.tolist()))
-            else:
-                stream.write("".join(",".join([f(v) for f, v in zip(formats, row)]) + "\n" for row in rows.tolist()))
-        stream.flush()
-        os.fsync(stream.fileno())
-    os.replace(tmp, path)
-    return path
+    try:
+        with open(tmp, "wb") as stream:
+            out = digests.HashingWriter(stream)
+            out.write((",".join(["time"] + result.names) + "\n").encode())
+            for rows in result.trace.chunks():
+                if formats is None:  # a Real-only trace: every number as repr, without a call per value
+                    text = "".join(",".join(map(repr, row)) + "\n" for row in rows.tolist())
+                else:
+                    text = "".join(",".join([f(v) for f, v in zip(formats, row)]) + "\n" for row in rows.tolist())
+                out.write(text.encode())
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    digest = out.digest()
+    digests.record(path, digest)
+    return digest
 
 
 def _formatter(kind: str, strings: list[str]):

@@ -425,7 +425,8 @@ def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tup
                 from .pipeline import StoppedBeforeStart
 
                 raise StoppedBeforeStart(str(should_stop()))  # nothing run: the target stays as it was
-            csv = write_csv(folder.path(f"{package.name}.csv"), result)
+            csv = folder.path(f"{package.name}.csv")
+            write_csv(csv, result)
             from .pipeline import column_units
 
             write_json(folder.path(f"{package.name}.meta.json"), {

@@ -149,17 +149,29 @@ def test_the_traces_outlive_the_result_and_say_so_once_closed():
         kept["only"]
 
 
+def _marked(folder: Path, files: dict[str, str]) -> Path:
+    """A results folder of these files, listed in a marker as a run lists them."""
+    from orchestrator import manifest
+
+    folder.mkdir(exist_ok=True)
+    for name, text in files.items():
+        (folder / name).write_text(text)
+    manifest.write(folder, "run", {"run": "odd"})
+    return folder
+
+
 def test_odd_results_folders_and_overrides_are_the_projects_errors(tmp_path):
-    (tmp_path / "metrics.json").write_text("[1, 2]")
-    with pytest.raises(InputError, match="not a file phri-cosim wrote"):
-        phri.open_result(tmp_path)
-    (tmp_path / "metrics.json").write_text("{")
-    with pytest.raises(InputError, match="not a file phri-cosim wrote"):
-        phri.open_result(tmp_path)
     (tmp_path / "metrics.json").write_text("{}")
-    (tmp_path / "run.meta.json").write_text("")
+    with pytest.raises(InputError, match=r"not a finished run's folder \(no .phri-cosim-results"):
+        phri.open_result(tmp_path)  # no marker: a run still going, or not phri-cosim's
+    with pytest.raises(InputError, match="not a file phri-cosim wrote"):
+        phri.open_result(_marked(tmp_path / "a", {"metrics.json": "[1, 2]"}))
+    with pytest.raises(InputError, match="not a file phri-cosim wrote"):
+        phri.open_result(_marked(tmp_path / "b", {"metrics.json": "{"}))
+    odd = phri.open_result(_marked(tmp_path / "c", {"metrics.json": "{}", "run.meta.json": "", "run.csv": ""}))
+    assert odd.fault == "incomplete (metrics.json names no fault)"
     with pytest.raises(InputError, match="run.meta.json: not a file phri-cosim wrote"):
-        phri.open_result(tmp_path).fault
+        odd.traces["run"]
     # an empty mapping is set as it is; a path given to an FMU replaces its component, as extends does
     emptied = phri.load_scenario(SMALL, overrides={"phases.predict.parameters": {}})
     assert next(p for p in emptied.phases if p.name == "predict").parameters == {}

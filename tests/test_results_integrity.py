@@ -32,7 +32,15 @@ def _run(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
 
 
 def _snapshot(folder: Path) -> dict[str, bytes]:
-    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+    """Every file of a results folder but the record of the command that last moved it (orchestrator.owners), which
+    a crash of the swap may leave in it and which is no result; the marker without its run's id (new each run)."""
+    files = {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*"))
+             if p.is_file() and p.name != manifest.OWNER_RECORD}  # fmt: skip
+    if manifest.RUN_MARKER in files:
+        content = json.loads(files[manifest.RUN_MARKER])
+        content.pop("run", None)
+        files[manifest.RUN_MARKER] = json.dumps(content).encode()
+    return files
 
 
 def _one_error(done: subprocess.CompletedProcess) -> str:
@@ -410,23 +418,50 @@ def test_a_failed_second_rename_puts_the_old_results_back_and_says_where_the_new
     assert _snapshot(target) == old and sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
-def test_folders_left_beside_the_target_are_stale_whatever_their_pid(tmp_path, capsys):
-    """PID 1 is alive (and never this program): a staging or old folder under a lock this command holds is stale
-    however alive its PID is."""
+def _dead_holder() -> str:
+    """The lock line of a command that is gone: this PID, but another start time (a reused PID)."""
+    me = locks.this_process()
+    return f"{me.pid} 1 {me.host} {me.boot}"
+
+
+def _side(folder: Path, target: str, holder: str | None) -> Path:
+    """A side folder with a file in it, and, unless ``holder`` is None, the record of the command that made it."""
+    folder.mkdir()
+    (folder / "x.csv").write_text("left")
+    if holder is not None:
+        (folder / manifest.OWNER_RECORD).write_text(json.dumps({"holder": holder, "target": target}))
+    return folder
+
+
+def test_only_folders_a_gone_command_left_beside_the_target_are_removed_or_put_back(tmp_path, capsys):
+    """A side folder's record says which command made it: one a command that is gone left is removed (or put back,
+    for moved-aside results); one without a record (a user's, named like ours), with another target's record, with
+    the record of a live command (PID 1, never this program), or with a PID not its name's, is never touched."""
     target = tmp_path / "out"
     old = _old_results(target)
-    for name in (".out.staging-1", ".out.old-1"):
-        (tmp_path / name).mkdir()
-        (tmp_path / name / "x.csv").write_text("left")
+    pid = os.getpid()
+    dead, live = _dead_holder(), f"1 {locks.process_start(1) or '-'} {locks.this_process().host} {locks.this_process().boot}"
+    _side(tmp_path / f".out.staging-{pid}", "out", dead)
+    _side(tmp_path / f".out.old-{pid}", "out", dead)
+    kept = [_side(tmp_path / ".out.old-1", "out", None), _side(tmp_path / ".out.staging-1", "out", live),
+            _side(tmp_path / ".out.old-7", "other", dead), _side(tmp_path / ".out.staging-8", "out", dead)]
     with OutputFolder(target):
         pass
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"] and _snapshot(target) == old
-    os.rename(target, tmp_path / ".out.old-1")  # what a crash between the two renames leaves
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out", *(k.name for k in kept)])
+    assert _snapshot(target) == old and all((k / "x.csv").read_text() == "left" for k in kept)
+    shutil.rmtree(target)  # a user's '.out.old-1' is never taken for the results a stopped command moved aside
     with OutputFolder(target):
         pass
-    assert _snapshot(target) == old
+    assert not target.exists() and (tmp_path / ".out.old-1" / "x.csv").is_file()
+    assert "put back" not in capsys.readouterr().err
+    old = _old_results(target)
+    os.rename(target, tmp_path / f".out.old-{pid}")  # what a crash between the two renames leaves, with its record
+    (tmp_path / f".out.old-{pid}" / manifest.OWNER_RECORD).write_text(json.dumps({"holder": dead, "target": "out"}))
+    with OutputFolder(target):
+        pass
+    assert _snapshot(target) == old and not (target / manifest.OWNER_RECORD).exists()
     assert capsys.readouterr().err.strip() == (f"note: {target}: put back the results a stopped command had moved "
-                                               "aside (.out.old-1)")  # fmt: skip
+                                               f"aside (.out.old-{pid})")  # fmt: skip
 
 
 # -- the lock ----------------------------------------------------------------------------------------------------

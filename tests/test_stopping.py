@@ -203,32 +203,42 @@ def test_run_ssp_takes_the_lock_before_it_simulates(tmp_path):
 
 SIBLINGS = """extends: {small}
 name: siblings
-stop: 60.0
-metrics: {{window: [0.1, 60.0]}}
 phases:
   - name: train  # replaces the small scenario's training phase whole
     runs:
       - name: a
       - name: b
         parameters: {{controller: {{mode: impedence}}}}
+      - name: c
 """
 
 
-def test_a_failed_run_stops_its_siblings_at_once(tmp_path):
-    """Run b of the training fails at t = 0; run a, beside it, would run a minute: it stops, and says why."""
+def test_a_failed_run_never_cuts_its_siblings_short_and_the_workers_do_not_matter(tmp_path):
+    """Run b of the training fails at t = 0; runs a and c beside it complete on their own (they used to be stopped
+    for it, at a time that depended on the workers), the outcome names every failure, the pipeline stops after the
+    phase, and 1 and 2 workers give every file alike."""
     scenario = tmp_path / "siblings.yaml"
     scenario.write_text(SIBLINGS.format(small=SMALL))
-    out = tmp_path / "out"
-    done = subprocess.run(_command(str(scenario), "--out", str(out), "--quiet", "--workers", "2"),
-                          capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
-    assert done.returncode == 1, done.stderr
-    assert "FMU 'controller' at t = 0 s" in done.stderr and "impedence" in done.stderr  # the cause, not the stops
-    sibling = json.loads((out / "train-a.meta.json").read_text())
-    assert sibling["complete"] is False and sibling["fault"].endswith("stopped: a run beside it failed")
-    planned = round(60.0 / sibling["step"])
-    assert sibling["steps"] < planned
-    _, values = read_csv(out / "train-a.csv")
-    assert values[-1, 0] < 60.0 and np.all(np.isfinite(values))
+    files = {}
+    for workers in ("1", "2"):
+        out = tmp_path / f"out{workers}"
+        done = subprocess.run(_command(str(scenario), "--out", str(out), "--quiet", "--workers", workers),
+                              capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
+        assert done.returncode == 1, done.stderr
+        assert "FMU 'controller' at t = 0 s" in done.stderr and "impedence" in done.stderr  # the cause
+        for run in ("train-a", "train-c"):
+            assert json.loads((out / f"{run}.meta.json").read_text())["complete"] is True
+            _, values = read_csv(out / f"{run}.csv")
+            assert values[-1, 0] == pytest.approx(0.4) and np.all(np.isfinite(values))
+        metrics = json.loads((out / "metrics.json").read_text())
+        assert metrics["complete"] is False and list(metrics["failures"]) == ["train-b"]
+        assert metrics["fault"] == metrics["failures"]["train-b"] and metrics["fault"] in done.stderr
+        assert not (out / "fit.npz").exists()  # the pipeline stops after the phase that failed
+        # every file but the marker (its run's id) and index.html (its runs' wall times)
+        files[workers] = {p.name: p.read_bytes() for p in out.iterdir() if p.name not in (".phri-cosim-results",
+                                                                                           "index.html")}  # fmt: skip
+        assert metrics["fault"] in (out / "index.html").read_text()
+    assert files["1"] == files["2"]
     assert _leftovers(tmp_path) == []
 
 

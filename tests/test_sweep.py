@@ -192,7 +192,8 @@ def test_a_signal_stops_the_sweep_keeps_its_rows_and_leaves_nothing_behind(tmp_p
     def stepping() -> bool:  # the first variant's runs have taken steps: their traces have reached its staging folder
         try:
             staging = [p for p in variants.iterdir() if p.name.startswith(".v0000.staging-")]
-            return any(p.is_file() and p.stat().st_size > 0 for folder in staging for p in folder.rglob("*"))
+            return any(p.is_file() and p.stat().st_size > 0 and p.name != manifest.OWNER_RECORD
+                       for folder in staging for p in folder.rglob("*"))  # fmt: skip
         except OSError:  # not made yet, or changing under the look
             return False
 
