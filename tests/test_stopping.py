@@ -7,6 +7,7 @@ delay."""
 
 from __future__ import annotations
 
+import html
 import json
 import os
 import re
@@ -237,7 +238,7 @@ def test_a_failed_run_never_cuts_its_siblings_short_and_the_workers_do_not_matte
         # every file but the marker (its run's id) and index.html (its runs' wall times)
         files[workers] = {p.name: p.read_bytes() for p in out.iterdir() if p.name not in (".phri-cosim-results",
                                                                                            "index.html")}  # fmt: skip
-        assert metrics["fault"] in (out / "index.html").read_text()
+        assert html.escape(metrics["fault"]) in (out / "index.html").read_text()
     assert files["1"] == files["2"]
     assert _leftovers(tmp_path) == []
 
