@@ -403,11 +403,17 @@ def _sweep_command(args) -> int:
                              verbose=_say if args.verbose else None, should_stop=stop).rows  # fmt: skip
         table = args.out / "sweep.csv"
         unfinished = [r for r in rows if r["status"] in (sweep.STOPPED, sweep.NOT_RUN)]
-        failed = [r for r in rows if r["status"] != "complete" and r not in unfinished]
-        print(f"{len(rows)} variants, {len(rows) - len(failed) - len(unfinished)} complete, {len(failed)} failed"
-              + (f", {len(unfinished)} stopped or not run" if unfinished else "") + f": {table}")
+        lost = [r for r in rows if r["status"] == sweep.LOST]
+        failed = [r for r in rows if r["status"] != "complete" and r not in unfinished and r not in lost]
+        print(f"{len(rows)} variants, {len(rows) - len(failed) - len(unfinished) - len(lost)} complete, "
+              f"{len(failed)} failed" + (f", {len(unfinished)} stopped or not run" if unfinished else "")
+              + (f", {len(lost)} lost with the cluster" if lost else "") + f": {table}")  # fmt: skip
         for row in failed:
             print(f"  {row['variant']}: {one_line(row['error'], 200)}")
+        if lost:  # a fault of the cluster, not of the variants: one line, the rows back kept, the rest to resume
+            print(f"error: {len(lost)} variant(s) {one_line(lost[0]['error'], 200)}; the rows finished are in "
+                  f"{table}, and the same command resumes the sweep", file=sys.stderr)  # fmt: skip
+            return signals.exit_code(stop.number) if stop.number else EXIT_FAULT
         if stop.number and unfinished:
             print(f"error: {stop.reason}: {len(unfinished)} variant(s) stopped or not run, kept as such in {table}; "
                   "the same command resumes the sweep", file=sys.stderr)  # fmt: skip

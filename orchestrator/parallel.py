@@ -234,15 +234,17 @@ class ClusterPool:
     them, and rejoins it after. Runs are asked for first (priority) so that a worker finishes the variants it has
     started before it starts more. Made inside a dask task only."""
 
-    def __init__(self, sweep_stop: str | None = None) -> None:
+    def __init__(self, sweep_stop: str | None = None, allowed: list[str] | None = None) -> None:
         from urllib.parse import urlparse
 
         from dask.distributed import get_client, get_worker
 
         self.client = get_client()
         self.host = urlparse(get_worker().address).hostname
-        self.workers = sum(n for address, n in self.client.nthreads().items()
-                           if urlparse(address).hostname == self.host)  # fmt: skip
+        # the workers on this host that may run the sweep's runs (those running its code); all of them if not said
+        self.targets = [address for address in self.client.nthreads()
+                        if urlparse(address).hostname == self.host and (allowed is None or address in allowed)]
+        self.workers = sum(n for address, n in self.client.nthreads().items() if address in self.targets)
         self.waited = 0.0  # s the calling task waited for its runs (their queue and their work)
         self.run_seconds = 0.0  # s the runs took in their own tasks, their CSV files included
         self.run_cpu = 0.0  # s of CPU the runs' tasks took
@@ -261,8 +263,8 @@ class ClusterPool:
         secede()  # first: the scheduler then sees this worker's slot free when it places the runs
         futures = []
         try:
-            futures = [self.client.submit(_run_task, system, csv, self.sweep_stop, workers=[self.host],
-                                          priority=1, pure=False)
+            futures = [self.client.submit(_run_task, system, csv, self.sweep_stop, workers=self.targets,
+                                          allow_other_workers=False, priority=1, pure=False)
                        for system, csv in zip(systems, csv_files)]  # fmt: skip
             self.tasks += len(futures)
             done = self.client.gather(futures)

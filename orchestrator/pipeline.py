@@ -15,13 +15,14 @@ from components import limb_identification, rbf_training
 from components.limb_model import load_estimator_model
 from components.rbf import NetworkFileError
 
+from . import limits, provenance
 from . import metrics as metric_functions
-from . import limits
 from .errors import InputError
 from .master import Master, RunFault, RunResult, SetupError, System
 from .names import resolved
 from .outputs import OutputFolder, SubFolder
 from .parallel import ClusterPool, WorkerPool, default_workers, failed_by_itself, run_all
+from .provenance import Local, Snapshot, fmu_files, inputs, interface_files  # noqa: F401 - the pipeline's names too
 from .results import column_types, versions, write_json
 from .scenario import FIGURES, FitPhase, Scenario, SimulatePhase, Signal
 from .scenario_types import run_file_stem
@@ -52,33 +53,6 @@ class Outcome:
     run_id: str | None = None  # the results folder's marker's id of this run
 
 
-def fmu_files(scenario: Scenario, build: bool = True) -> dict[str, Path]:
-    """The FMU file of each instance; this project's components are built (for the FMI version each names) when
-    missing or out of date."""
-    from fmus import build as fmu_build
-    from fmus.binaries import BuildError
-
-    wanted = sorted({(ref.component, ref.fmi) for ref in scenario.fmus.values() if ref.component} |
-                    {(ref.interface, 2) for ref in scenario.fmus.values() if isinstance(ref.interface, str)})  # fmt: skip
-    built = {}
-    try:
-        for component, fmi in wanted:
-            built[component, fmi] = (fmu_build.ensure_built([component], fmi=fmi)[component] if build else
-                                     fmu_build.fmu_path(component, fmi=fmi))  # fmt: skip
-    except BuildError as error:
-        raise InputError(f"{scenario.path}: fmus: this machine cannot build the FMUs: {error}") from None
-    return {instance: built[ref.component, ref.fmi] if ref.component else ref.path
-            for instance, ref in scenario.fmus.items()}  # fmt: skip
-
-
-def interface_files(scenario: Scenario) -> dict[str, Path]:
-    """The FMU each instance with an ``interface`` must match (built like the instances' own)."""
-    from fmus import build as fmu_build
-
-    return {instance: fmu_build.fmu_path(ref.interface) if isinstance(ref.interface, str) else ref.interface
-            for instance, ref in scenario.fmus.items() if ref.interface is not None}  # fmt: skip
-
-
 def run_parameters(scenario: Scenario, phase: SimulatePhase, overrides: dict, network: tuple[str, Path, tuple] | None
                    ) -> dict[str, dict[str, Any]]:  # fmt: skip
     """The parameters of one run: the instances', then the phase's, then the run's, then the network it loads."""
@@ -93,8 +67,11 @@ def run_parameters(scenario: Scenario, phase: SimulatePhase, overrides: dict, ne
 
 
 def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tuple[Path, tuple]],
-            echo_log: bool = False) -> list[tuple[SimulatePhase, str, System]]:  # fmt: skip
-    """Every simulation the scenario will run, as a :class:`System` (networks by the path their fit will write)."""
+            echo_log: bool = False, interfaces: dict[str, Path] | None = None
+            ) -> list[tuple[SimulatePhase, str, System]]:  # fmt: skip
+    """Every simulation the scenario will run, as a :class:`System` (networks by the path their fit will write;
+    ``interfaces``: the FMU each instance must match, else :func:`interface_files`)."""
+    interfaces = interface_files(scenario) if interfaces is None else interfaces
     planned = []
     for phase in scenario.phases:
         if not isinstance(phase, SimulatePhase):
@@ -112,7 +89,7 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
                 parameters=run_parameters(scenario, phase, run.parameters, network),
                 step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop,
                 algorithm=scenario.algorithm, order=scenario.order, record=scenario.record,
-                record_every=scenario.record_every, interfaces=interface_files(scenario), echo_log=echo_log,
+                record_every=scenario.record_every, interfaces=interfaces, echo_log=echo_log,
                 **fmu_options(scenario),
             )  # fmt: skip
             planned.append((phase, run.name, system))
@@ -129,39 +106,30 @@ def fmu_options(scenario: Scenario) -> dict[str, Any]:
             "max_steps": scenario.limits.max_steps}
 
 
-def inputs(scenario: Scenario) -> list[Path]:
-    """Every file the scenario reads: its own and those it extends, the FMUs (and the interfaces they must match),
-    the network files and the intention tables its runs load. None of them may lie in its results folder."""
-    found: list[Path] = [scenario.path, *scenario.sources]
-    found += [ref.path for ref in scenario.fmus.values() if ref.path is not None]
-    found += [path for path in interface_files(scenario).values() if isinstance(path, Path)]
-    layers = [ref.parameters for ref in scenario.fmus.values()]
-    for phase in scenario.phases:
-        if isinstance(phase, SimulatePhase):
-            if phase.network_file is not None:
-                found.append(phase.network_file)
-            layers += [phase.parameters.get(i, {}) for i in phase.parameters]
-            layers += [run.parameters.get(i, {}) for run in phase.runs for i in run.parameters]
-    for values in layers:
-        for key in ("network_file", "trajectory_file"):
-            if isinstance(values.get(key), str) and values[key]:
-                found.append(Path(values[key]))
-    return [resolved(path) for path in dict.fromkeys(found)]
-
-
 def planned_networks(scenario: Scenario, out: Path) -> dict[str, tuple[Path, tuple]]:
     return {p.name: (resolved(Path(out) / f"{p.name}.npz"), p.estimator_inputs) for p in scenario.phases
             if isinstance(p, FitPhase)}  # fmt: skip
 
 
-def check(scenario: Scenario, out: Path, build: bool = True) -> list[tuple[tuple[SimulatePhase, str, System], Master]]:
+def check(scenario: Scenario, out: Path, build: bool = True, local: Local | None = None
+          ) -> list[tuple[tuple[SimulatePhase, str, System], Master]]:  # fmt: skip
     """Every simulation the scenario will run, with its master built (all checks, nothing run, nothing written);
-    every problem found."""
-    files = fmu_files(scenario, build)
+    every problem found. ``local``: the scenario's snapshot as it runs here (its FMUs, its files' copies), checked
+    in its stead, with the user's paths in what is said."""
+    if local is not None:
+        try:
+            return _check(local.scenario, out, local.fmus, local.interfaces)
+        except InputError as error:
+            raise local.user_error(error) from None
+    return _check(scenario, out, fmu_files(scenario, build), None)
+
+
+def _check(scenario: Scenario, out: Path, files: dict[str, Path], interfaces: dict[str, Path] | None
+           ) -> list[tuple[tuple[SimulatePhase, str, System], Master]]:  # fmt: skip
     checked, problems = [], []
     networks = planned_networks(scenario, out)
     planned = {path for path, _ in networks.values()}
-    for entry in systems(scenario, files, networks):
+    for entry in systems(scenario, files, networks, interfaces=interfaces):
         system = entry[2]
         try:
             checked.append((entry, Master(system)))
@@ -250,8 +218,8 @@ TRACES = ".traces"
 
 def run(scenario: Scenario, out: Path | OutputFolder | SubFolder, progress: Callable[[int], None] | None = None,
         should_stop: Callable[[], str | None] | None = None, workers: int | None = None,
-        verbose: Callable[[str], None] | None = None, figures: bool = True, pool: ClusterPool | None = None
-        ) -> Outcome:  # fmt: skip
+        verbose: Callable[[str], None] | None = None, figures: bool = True, pool: ClusterPool | None = None,
+        snapshot: Snapshot | None = None) -> Outcome:  # fmt: skip
     """Run the phases, each as soon as what it needs is there: the runs of every simulate phase that is ready go
     to ``workers`` processes together (default: one per core; case 1's baseline runs beside the training), a fit
     when its data phases are done. Stop at the first fault, keeping what was recorded.
@@ -261,16 +229,22 @@ def run(scenario: Scenario, out: Path | OutputFolder | SubFolder, progress: Call
     folder the caller has open (a sweep's variant, an export's training), which the caller commits. ``verbose``
     (``-v``) gets a line per phase as it ends, and the FMUs' log messages go to stderr. ``figures=False`` leaves
     out the PNG figures (a sweep's variants: the sweep draws its own); ``pool``: where the runs go instead of
-    ``workers`` processes (a sweep's variant: its cluster)."""
+    ``workers`` processes (a sweep's variant: its cluster).
+
+    What runs is the scenario's :class:`~orchestrator.provenance.Snapshot` (``snapshot``, or taken now): every
+    file it names read once, run from this host's copies of those bytes; each run's meta.json records the
+    digests."""
     workers = default_workers() if workers is None else workers
     if isinstance(out, (OutputFolder, SubFolder)):
-        check(scenario, out.target)
-        return _run_into(scenario, out, progress, should_stop, workers, verbose, figures, pool)
+        local = (snapshot or provenance.take(scenario)).localized()
+        check(scenario, out.target, local=local)
+        return _run_into(local, out, progress, should_stop, workers, verbose, figures, pool)
     files_read = inputs(scenario)
     OutputFolder.check(out, files_read)  # the target first: the cheapest check, and the one that guards files
-    check(scenario, out)
+    local = (snapshot or provenance.take(scenario)).localized()
+    check(scenario, out, local=local)
     with OutputFolder(out, files_read, about={"command": "run", "scenario": str(scenario.path)}) as folder:
-        outcome = _run_into(scenario, folder, progress, should_stop, workers, verbose, figures, pool)
+        outcome = _run_into(local, folder, progress, should_stop, workers, verbose, figures, pool)
         if stopped_before_start(outcome, should_stop):
             raise StoppedBeforeStart(str(should_stop()))  # the staging folder goes, the target stays as it was
         folder.commit()
@@ -290,12 +264,12 @@ def stopped_before_start(outcome: Outcome, should_stop: Callable[[], str | None]
     return all(phase.network is None and all(r.steps == 0 for r in phase.runs.values()) for phase in outcome.phases)
 
 
-def _run_into(scenario: Scenario, folder: OutputFolder | SubFolder, progress, should_stop, workers: int,
+def _run_into(local: Local, folder: OutputFolder | SubFolder, progress, should_stop, workers: int,
               verbose, figures: bool, pool: ClusterPool | None) -> Outcome:  # fmt: skip
     if pool is not None:
-        outcome = _run_phases_in(scenario, folder, progress, should_stop, pool, verbose, figures)
+        outcome = _run_phases_in(local, folder, progress, should_stop, pool, verbose, figures)
     else:
-        outcome = _run_phases(scenario, folder, progress, should_stop, workers, verbose, figures)
+        outcome = _run_phases(local, folder, progress, should_stop, workers, verbose, figures)
     for phase in outcome.phases:  # the traces served the metrics and figures; the CSV files are the results
         for result in phase.runs.values():
             result.trace.remove()
@@ -303,25 +277,25 @@ def _run_into(scenario: Scenario, folder: OutputFolder | SubFolder, progress, sh
     return outcome
 
 
-def _run_phases(scenario: Scenario, folder: OutputFolder, progress: Callable[[int], None] | None,
+def _run_phases(local: Local, folder: OutputFolder, progress: Callable[[int], None] | None,
                 should_stop: Callable[[], str | None] | None, workers: int,
                 verbose: Callable[[str], None] | None, figures: bool = True) -> Outcome:  # fmt: skip
-    runs = sum(len(p.runs) for p in scenario.phases if isinstance(p, SimulatePhase))
+    runs = sum(len(p.runs) for p in local.scenario.phases if isinstance(p, SimulatePhase))
     with WorkerPool(workers, runs) as pool:
-        return _run_phases_in(scenario, folder, progress, should_stop, pool, verbose, figures)
+        return _run_phases_in(local, folder, progress, should_stop, pool, verbose, figures)
 
 
-def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[[int], None] | None,
+def _run_phases_in(local: Local, folder: OutputFolder, progress: Callable[[int], None] | None,
                    should_stop: Callable[[], str | None] | None, pool: WorkerPool | ClusterPool,
                    verbose: Callable[[str], None] | None, figures: bool) -> Outcome:  # fmt: skip
     import time
 
+    scenario = local.scenario  # its files the copies of what the snapshot read
     networks = planned_networks(scenario, folder.staging)
-    files = fmu_files(scenario)
     by_phase: dict[str, list] = {}
     started = time.perf_counter()
     # checked already; planned again with the staging folder's paths
-    for entry in systems(scenario, files, networks, echo_log=verbose is not None):
+    for entry in systems(scenario, local.fmus, networks, echo_log=verbose is not None, interfaces=local.interfaces):
         by_phase.setdefault(entry[0].name, []).append((entry, Master(entry[2])))
     outcomes: dict[str, PhaseOutcome] = {
         p.name: PhaseOutcome(p.name, "fit" if isinstance(p, FitPhase) else "simulate") for p in scenario.phases}
@@ -348,7 +322,7 @@ def _run_phases_in(scenario: Scenario, folder: OutputFolder, progress: Callable[
                 stem = run_file_stem(phase.name, run_name)
                 outcomes[phase.name].files.append(csv)
                 outcomes[phase.name].files.append(write_json(folder.path(f"{stem}.meta.json"), _metadata(
-                    scenario, phase, run_name, system, master, result, folder)))  # fmt: skip
+                    local, phase, run_name, system, master, result, folder)))  # fmt: skip
             # the first run of the batch, in the scenario's order, that failed by itself (else the first stopped):
             # the same whatever the number of workers or the order the runs ended in
             faults = [r.fault for r in results if failed_by_itself(r)] or [r.fault for r in results if not r.complete]
@@ -435,10 +409,14 @@ def _fit_failed(scenario: Scenario, phase: FitPhase, error: BaseException) -> Ru
                     f"the fit phase '{phase.name}' failed ({type(error).__name__}: {error})")
 
 
-def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: System, master: Master,
+def _metadata(local: Local, phase: SimulatePhase, run_name: str, system: System, master: Master,
               result: RunResult, folder: OutputFolder) -> dict[str, Any]:  # fmt: skip
-    parameters = {instance: {k: folder.final(v) if isinstance(v, str) else v for k, v in values.items()}
-                  for instance, values in system.parameters.items()}  # the network as it will be found
+    """A run's meta.json: what it ran (the user's paths, the network as it will be found once the folder is in
+    place), how far it got, its columns' units and types, and what made it (the snapshot's digests, the code)."""
+    scenario, snapshot = local.scenario, local.snapshot
+    parameters = {instance: {k: local.original(folder.final(v)) if isinstance(v, str) else v for k, v in values.items()}
+                  for instance, values in system.parameters.items()}  # fmt: skip
+    fmus = {name: str(local.original(path)) for name, path in system.fmus.items()}
     return {
         "scenario": scenario.name,
         "scenario_file": str(scenario.path),
@@ -449,15 +427,16 @@ def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: S
         "start": system.start, "stop": system.stop, "step": system.step, "steps": result.steps,
         "recorded_until": float(result.time[-1]) if len(result.time) else None,
         "algorithm": system.algorithm, "order": master.order,
-        "fmus": {name: {"file": str(path), "guid": master.instances[name].md.guid,
+        "fmus": {name: {"file": path, "guid": master.instances[name].md.guid,
                         "interface": master.instances[name].interface,
-                        "fmi_version": master.instances[name].md.fmiVersion} for name, path in system.fmus.items()},
+                        "fmi_version": master.instances[name].md.fmiVersion} for name, path in fmus.items()},
         "parameters": parameters,
         "connections": list(dict.fromkeys(c.text for c in system.connections)),  # an array's, once
         "unconnected_inputs": master.unconnected_inputs,
         "units": column_units(master, result.names),
         **column_types(result),
         "versions": versions(),
+        "provenance": snapshot.record(),
     }  # fmt: skip
 
 

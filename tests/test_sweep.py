@@ -128,39 +128,68 @@ def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp
     assert result.figures == [tmp_path / "small_sweep_K.png"]  # the sweep keeps its name
 
 
-def test_a_row_is_reused_only_if_it_completed_with_the_same_values_and_files(tmp_path):
-    from orchestrator.sweep import KEY, check, reusable, row_keys
+def test_a_row_is_reused_only_under_the_same_key_and_the_sweep_says_why_not(tmp_path, monkeypatch):
+    """A row's key is its variant's snapshot (the merged scenario, every file it reads by content) and the code's
+    identity: any change of a value, a file or the code runs the variant again, for the reason said."""
+    from orchestrator import provenance
+    from orchestrator.outputs import OutputFolder
+    from orchestrator.results import write_json
+    from orchestrator.sweep import CODE_CHANGED, FAILED, FILES_CHANGED, INPUTS_CHANGED, KEY, NEW, check, \
+        reuse_problem, snapshots  # fmt: skip
 
+    table = tmp_path / "intention.csv"
+    table.write_text("time,x_Hd\n0,0\n1,0.01\n")
+    fmu = tmp_path / "arm.fmu"
+    fmu.write_bytes(b"one")
     base = tmp_path / "base.yaml"
-    base.write_text(f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: base\n")
+    base_text = (f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: base\nfmus:\n  arm: {{path: {fmu}}}\n"
+                 f"  human: {{parameters: {{trajectory: table, trajectory_file: {table}}}}}\n")  # fmt: skip
+    base.write_text(base_text)
     spec = tmp_path / "s.yaml"
     spec.write_text(f"name: s\nbase: {base}\nmetric: force_reduction\n"
                     "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0, 50.0]}\n")  # fmt: skip
-    fmu = tmp_path / "arm.fmu"
-    fmu.write_bytes(b"one")
-    sweep = load_sweep(spec)
-    keys = row_keys(sweep, check(sweep), [str(fmu)])
-    assert len(set(keys)) == 2  # each variant its own
-    assert row_keys(sweep, check(sweep), [str(fmu)]) == keys  # and the same when nothing changed
 
-    fmu.write_bytes(b"two")  # an FMU rebuilt
-    assert set(row_keys(sweep, check(sweep), [str(fmu)])).isdisjoint(keys)
-    fmu.write_bytes(b"one")
-    base.write_text(base.read_text() + "step: 0.001\n")  # the base scenario edited, its values the same
-    assert set(row_keys(sweep, check(sweep), [str(fmu)])).isdisjoint(keys)
-    base.write_text(f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: base\n")
-    spec.write_text(spec.read_text().replace("50.0", "45.0"))
-    changed = load_sweep(spec)
-    assert row_keys(changed, check(changed), [str(fmu)]) == [keys[0], row_keys(changed, check(changed), [str(fmu)])[1]]
-    assert row_keys(changed, check(changed), [str(fmu)])[1] != keys[1]
+    def keys() -> list[dict[str, str]]:
+        sweep = load_sweep(spec)
+        return [snapshot.key() for snapshot in snapshots(check(sweep))]
 
-    row = {"variant": "v0001", "K": 50.0, "status": "complete", KEY: keys[1]}
-    assert reusable(row, 1, keys[1])
-    assert not reusable({**row, "status": "failed"}, 1, keys[1])
-    assert not reusable({**row, "status": "stopped"}, 1, keys[1])
-    assert not reusable(row, 1, keys[0]) and not reusable(row, 0, keys[1])
-    assert not reusable({k: v for k, v in row.items() if k != KEY}, 1, keys[1])  # an older version's row
-    assert not reusable(["v0001"], 1, keys[1])
+    first = keys()
+    assert first[0] != first[1] and keys() == first  # each variant its own, and the same when nothing changed
+    for change in (lambda: fmu.write_bytes(b"two"), lambda: table.write_text("time,x_Hd\n0,0\n1,0.02\n"),
+                   lambda: base.write_text(base_text + "step: 0.001\n")):  # an FMU rebuilt, a table, the base
+        change()
+        assert all(new["inputs"] != old["inputs"] and new["code"] == old["code"] for new, old in zip(keys(), first))
+    fmu.write_bytes(b"one")
+    table.write_text("time,x_Hd\n0,0\n1,0.01\n")
+    base.write_text(base_text)
+    spec.write_text(spec.read_text().replace("50.0", "45.0"))  # one value: only its variant changes
+    changed = keys()
+    assert changed[0] == first[0] and changed[1] != first[1]
+
+    folder = tmp_path / "sweep" / "variants" / "v0001"
+    folder.parent.mkdir(parents=True)
+
+    def row_there(status: str, key: dict[str, str]) -> None:
+        with OutputFolder(folder) as out:
+            write_json(out.path("metrics.json"), {"complete": status == "complete"})
+            write_json(out.path("row.json"), {"variant": "v0001", "K": 45.0, "status": status, KEY: key})
+            out.commit()
+
+    key = changed[1]
+    assert reuse_problem(folder, 1, key) == NEW
+    row_there("complete", key)
+    assert reuse_problem(folder, 1, key) is None and reuse_problem(folder, 0, changed[0]) == NEW
+    row_there("failed", key)
+    assert reuse_problem(folder, 1, key) == FAILED
+    row_there("complete", {**key, "inputs": first[1]["inputs"]})
+    assert reuse_problem(folder, 1, key) == INPUTS_CHANGED
+    row_there("complete", key)
+    (folder / "metrics.json").write_text((folder / "metrics.json").read_text().replace("true", "TRUE"))
+    assert reuse_problem(folder, 1, key) == FILES_CHANGED  # the same size, another content
+    row_there("complete", key)
+    identity = {**provenance.code_identity(), "digest": "another"}  # metrics.py or the fit edited
+    monkeypatch.setattr(provenance, "code_identity", lambda: identity)
+    assert keys()[1]["code"] == "another" and reuse_problem(folder, 1, keys()[1]) == CODE_CHANGED
 
 
 LONG_SWEEP = """name: long_sweep
@@ -267,7 +296,7 @@ def test_random_samples_are_reproducible(tmp_path):
 
 
 def test_a_row_holds_every_case_and_the_safety_verdict():
-    from orchestrator.sweep import _flat
+    from orchestrator.sweep import flat as _flat
 
     metrics = {"scenario": "s", "complete": True, "window": [5, 20], "force_reduction": 0.96,
                "impedance": {"phase": "b", "rms_force": 0.09}, "proposed": {"phase": "p", "rms_force": 0.003},
