@@ -23,7 +23,7 @@ import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from .errors import InputError
 from .names import resolved
@@ -180,7 +180,7 @@ class Snapshot:
         local: dict[str, str] = {}  # the user's path → its copy in the store
         for path, sha in self.files.items():
             local[path] = str(store_copy(store, store_name(path, sha), self.blobs[sha]))
-        return Local(self, _localized_scenario(self.scenario, local),
+        return Local(self, _with_files(self.scenario, lambda text: local.get(text, text)),
                      {i: Path(local.get(p, p)) for i, p in self.fmus.items()},
                      {i: Path(local.get(p, p)) for i, p in self.interfaces.items()},
                      {copy: original for original, copy in local.items()})  # fmt: skip
@@ -202,8 +202,12 @@ class Local:
         if isinstance(value, (str, Path)):
             text = str(value)
             for copy, original in self.originals.items():
-                if copy in text:
-                    text = text.replace(copy, original)
+                # the whole path, or (a message about the file's name) the name, or the stem: each a digest that
+                # names nothing else
+                for said, meant in ((copy, original), (Path(copy).name, Path(original).name),
+                                    (Path(copy).stem, Path(original).stem)):  # fmt: skip
+                    if said in text:
+                        text = text.replace(said, meant)
             return type(value)(text) if isinstance(value, Path) else text
         return value
 
@@ -220,6 +224,9 @@ def take(scenario: Scenario, read: dict[str, tuple[str, bytes]] | None = None) -
     resolved path, shared by the variants of a sweep). A file that cannot be read (missing, a folder) is left out:
     the checks that follow say what is wrong with it, by its own path."""
     read = {} if read is None else read
+    # every file by its full path, resolved here: a relative one is the working directory's of this command, not
+    # of the worker that runs it
+    scenario = _with_files(scenario, lambda text: str(resolved(text)))
     fmus = {i: str(resolved(p)) for i, p in fmu_files(scenario).items()}
     interfaces = {i: str(resolved(p)) for i, p in interface_files(scenario).items()}
     paths = dict.fromkeys([str(p) for p in inputs(scenario)] + list(fmus.values()) + list(interfaces.values()))
@@ -274,19 +281,18 @@ def store_copy(store: Path, name: str, data: bytes) -> Path:
     return path
 
 
-def _localized_scenario(scenario: Scenario, local: dict[str, str]) -> Scenario:
-    """``scenario`` with every file it names that was read replaced by its copy (``local``: path → copy)."""
+def _with_files(scenario: Scenario, change: Callable[[str], str]) -> Scenario:
+    """``scenario`` with every file it names given by ``change`` (a path's text → another's): the FMU files and
+    interfaces, the phases' network files, the file parameters of the instances, phases and runs."""
 
     def swap(path: Any) -> Any:
-        if isinstance(path, Path):
-            return Path(local.get(str(resolved(path)), path))
-        return path
+        return Path(change(str(path))) if isinstance(path, Path) else path
 
     def parameters(values: dict[str, Any]) -> dict[str, Any]:
         out = dict(values)
         for key in FILE_PARAMETERS:
             if isinstance(out.get(key), str) and out[key]:
-                out[key] = local.get(str(resolved(out[key])), out[key])
+                out[key] = change(out[key])
         return out
 
     fmus = {name: dataclasses.replace(ref, path=swap(ref.path), interface=swap(ref.interface),

@@ -15,6 +15,7 @@ import uuid
 from pathlib import Path
 from typing import Any, Callable
 
+from .errors import one_line
 from .sweep_file import Sweep, variant_id
 from .sweep_variant import LOST, TIMING, prepare_worker, run_variant
 
@@ -76,6 +77,7 @@ def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int 
     stop_name = f"phri-cosim-sweep-stop-{uuid.uuid4().hex}"
     stop_event = Event(stop_name, client=client)
     futures: dict[Any, int] = {}
+    gone = False  # the scheduler lost: nothing more is asked of it
     try:
         client.wait_for_workers(1)  # an existing cluster's workers may still be joining; none runs without one
         claim()
@@ -124,7 +126,8 @@ def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int 
                         row = rows[index]
                         verbose(f"{row['variant']}: {row['status']} {row.get('error', '')}".strip())
         except Exception as error:  # noqa: BLE001 - the cluster is gone: the rows back are kept, the others lost
-            lost = f"lost with the cluster ({type(error).__name__}: {str(error)[:160]})"
+            gone = True
+            lost = f"lost with the cluster ({type(error).__name__}: {one_line(str(error), 160)})"
             for index in todo:
                 if index not in rows:
                     rows[index] = {"variant": variant_id(index), **sweep.variants[index], "status": LOST,
@@ -134,7 +137,7 @@ def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int 
         timing["variants_per_second"] = len(todo) / timing["seconds"]
         timing.update(_overheads([rows[i].pop(TIMING) for i in todo if TIMING in rows.get(i, {})]))
     finally:
-        _close(client, cluster, stop_event)
+        _close(client, cluster, None if gone else stop_event)
     return timing
 
 
@@ -166,8 +169,15 @@ def _overheads(runs: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _close(client, cluster, stop_event) -> None:
-    """Let the cluster go, whatever state it is in (a scheduler already gone keeps nothing to clear or close)."""
-    for step in (stop_event.clear, client.close, *((cluster.close,) if cluster is not None else ())):
+    """Let the cluster go, whatever state it is in. With its scheduler gone (``stop_event`` None) nothing is asked
+    of it: a client that lost its scheduler tries to reconnect for half a minute (dask's connect timeout), and says
+    so in a log line of its own, which the sweep's one line has already said."""
+    import logging
+
+    if stop_event is None:
+        logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
+    steps = ([stop_event.clear] if stop_event is not None else []) + [lambda: client.close(timeout=2)]
+    for step in steps + ([cluster.close] if cluster is not None else []):
         try:
             step()
         except Exception:  # noqa: BLE001, S110 - gone already
