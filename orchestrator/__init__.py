@@ -14,7 +14,8 @@ from typing import Any
 
 _API = ("load_scenario", "check", "run", "open_result", "Result", "Traces", "CheckReport", "load_sweep", "run_sweep",
         "SweepResult")  # fmt: skip
-_ERRORS = {"InputError": "errors", "RunFault": "errors", "ScenarioError": "scenario", "StopRequested": "signals"}
+_ERRORS = {"InputError": "errors", "RunFault": "errors", "ScenarioError": "scenario", "StopRequested": "signals",
+           "Interrupted": "signals", "TerminatedRun": "signals"}  # fmt: skip
 
 __all__ = [*_API, *_ERRORS]
 

@@ -106,7 +106,7 @@ def check(scenario: Scenario) -> CheckReport:
 
 def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | Callable[[int], None] = False,
         workers: int | None = None, verbose: Callable[[str], None] | None = None,
-        should_stop: Callable[[], str | bool | None] | None = None) -> Result:  # fmt: skip
+        should_stop: Callable[[], str | bool | None] | None = None, handle_signals: bool = True) -> Result:  # fmt: skip
     """Run every phase of ``scenario`` and return its :class:`Result`.
 
     ``out``: the results folder (replaced whole at the end, as the command line's ``--out``); None: a temporary
@@ -117,26 +117,51 @@ def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | C
     incomplete; a stop before any run took a step raises :class:`~orchestrator.signals.StopRequested` (its
     subclass ``StoppedBeforeStart``), and ``out`` is left as it was. A ``workers`` that is not a whole number of at
     least 1 raises :class:`InputError`.
+
+    ``handle_signals`` (in the main thread): SIGINT (Ctrl-C, a notebook's interrupt) or SIGTERM stops every run at
+    its next step, its workers included; the results so far are kept, marked incomplete with the signal as the
+    fault, and :class:`~orchestrator.signals.Interrupted` (a KeyboardInterrupt) or
+    :class:`~orchestrator.signals.TerminatedRun` is raised with the :class:`Result` as its ``result``. A second
+    signal ends the run at once, keeping nothing.
     """
     from . import pipeline
+    from .owners import clean_temporary
     from .progress import Progress
+    from .signals import watching
 
     _scenario(scenario)
     workers, should_stop = _workers(workers), _reasons(should_stop)
-    temporary = tempfile.TemporaryDirectory(prefix="phri-cosim-") if out is None else None
+    clean_temporary()  # what commands killed before left in the temporary directory
+    temporary = _temporary_folder() if out is None else None
     target = Path(temporary.name) / scenario.name if temporary is not None else Path(out)
     bar = Progress(total_steps(scenario), scenario.name, quiet=False) if progress is True else None
+    signals = watching(should_stop, handle_signals)
     try:
-        outcome = pipeline.run(scenario, target, bar if bar is not None else (progress or None), should_stop, workers,
-                               verbose)  # fmt: skip
-    except BaseException:
+        with signals as ask:
+            outcome = pipeline.run(scenario, target, bar if bar is not None else (progress or None), ask, workers,
+                                   verbose)  # fmt: skip
+    except BaseException as error:
         if temporary is not None:
             temporary.cleanup()
+        if isinstance(error, pipeline.StoppedBeforeStart):
+            signals.raise_for(None)
         raise
     finally:
         if bar is not None:
             bar.close()
-    return Result(outcome.out, outcome=outcome, _temporary=temporary)
+    result = Result(outcome.out, outcome=outcome, _temporary=temporary)
+    signals.raise_for(result, str(result.out) if temporary is None else "the exception's result")
+    return result
+
+
+def _temporary_folder() -> tempfile.TemporaryDirectory:
+    """A temporary results folder named and recorded as this process's (:mod:`orchestrator.owners`), so that the
+    next command removes it if this process is killed before it does."""
+    from .owners import temporary_prefix, write
+
+    folder = tempfile.TemporaryDirectory(prefix=temporary_prefix("phri-cosim-"))
+    write(Path(folder.name))
+    return folder
 
 
 def _scenario(scenario: Any) -> None:
@@ -444,15 +469,24 @@ class SweepResult:
 
 def run_sweep(sweep: Sweep, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
               progress: bool = False, verbose: Callable[[str], None] | None = None,
-              should_stop: Callable[[], str | bool | None] | None = None) -> SweepResult:  # fmt: skip
+              should_stop: Callable[[], str | bool | None] | None = None,
+              handle_signals: bool = True) -> SweepResult:  # fmt: skip
     """Run every variant of ``sweep`` not yet done on dask.distributed (``scheduler``: a running scheduler's
     address; else a local cluster of ``workers`` processes) into ``out``, resumable; failed variants do not raise:
-    their rows say so."""
+    their rows say so. A signal (``handle_signals``, as :func:`run` says) stops the running variants at their next
+    step, writes the table and raises :class:`~orchestrator.signals.Interrupted` with the :class:`SweepResult`."""
     from . import sweep as sweeps
+    from .owners import clean_temporary
+    from .signals import watching
 
+    clean_temporary()  # what commands killed before left in the temporary directory
     out = Path(out)
-    rows = sweeps.run(sweep, out, scheduler, _workers(workers), progress=progress, verbose=verbose,
-                      should_stop=_reasons(should_stop))  # fmt: skip
+    signals = watching(_reasons(should_stop), handle_signals)
+    with signals as ask:
+        rows = sweeps.run(sweep, out, scheduler, _workers(workers), progress=progress, verbose=verbose,
+                          should_stop=ask)  # fmt: skip
     figures = sorted(path for path in (out / sweeps.figure_name(sweep, p.name) for p in sweep.parameters)
                      if path.is_file())  # fmt: skip
-    return SweepResult(out, rows, figures)
+    result = SweepResult(out, rows, figures)
+    signals.raise_for(result, str(out / "sweep.csv"))
+    return result

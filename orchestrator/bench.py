@@ -29,7 +29,6 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 import time as clock
 from pathlib import Path
 from typing import Any, Callable
@@ -37,6 +36,7 @@ from typing import Any, Callable
 from . import algorithms
 from .floor import models_alone
 from .master import Master, communication_time
+from .owners import make_temporary
 from .recording import Recorder
 from .results import atomic_write
 from .scenario import load
@@ -328,7 +328,7 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
     with OutputFolder(out, [scenario], about={"command": "bench"}) as folder:
         # the commands the bench runs in a process of their own write their results folders in a scratch folder
         # (a results folder is never inside another command's staging folder); case 1's go into the bench's
-        scratch = Path(tempfile.mkdtemp(prefix="phri-cosim-bench-"))
+        scratch = make_temporary("phri-bench-")  # named and recorded as this process's
         try:
             result = _measure(folder, loaded, scenario, steps, repeat, progress, baseline, sweep, scratch)
             for name in ("case1", "case1_baseline"):

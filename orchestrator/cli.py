@@ -160,6 +160,9 @@ def _main(argv: list[str]) -> int:
         args = parser().parse_args(argv)
         with signals.deferred():  # a signal during the imports is raised after them, never inside one
             _preload(args.command)
+        from .owners import clean_temporary
+
+        clean_temporary()  # what commands killed before left in the temporary directory
         return HANDLERS[args.command](args)
     except InputError as error:
         for problem in error.problems:
@@ -266,8 +269,8 @@ def _run_command(args) -> int:
     progress = Progress(api.total_steps(scenario), scenario.name, args.quiet)
     with signals.stop_on_signals() as stop:
         try:
-            result = api.run(scenario, out, progress=progress, workers=args.workers,
-                             verbose=_say if args.verbose else None, should_stop=stop)  # fmt: skip
+            result = api.run(scenario, out, progress=progress, workers=args.workers, verbose=_say if args.verbose
+                             else None, should_stop=stop, handle_signals=False)  # fmt: skip
         except pipeline.StoppedBeforeStart:
             raise Stopped(stop.number, "before the first step") from None
         finally:
@@ -400,7 +403,7 @@ def _sweep_command(args) -> int:
     study = api.load_sweep(args.sweep, args.results)
     with signals.stop_on_signals() as stop:
         rows = api.run_sweep(study, args.out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet,
-                             verbose=_say if args.verbose else None, should_stop=stop).rows  # fmt: skip
+                             verbose=_say if args.verbose else None, should_stop=stop, handle_signals=False).rows  # fmt: skip
         table = args.out / "sweep.csv"
         unfinished = [r for r in rows if r["status"] in (sweep.STOPPED, sweep.NOT_RUN)]
         lost = [r for r in rows if r["status"] == sweep.LOST]

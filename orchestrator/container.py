@@ -22,6 +22,7 @@ import tempfile
 from pathlib import Path
 
 from .results import read_csv
+from .owners import temporary_prefix
 from .ssp import SspError, read_ssp
 
 
@@ -86,7 +87,7 @@ def build_container(directory: Path, target: Path | None = None) -> Path:
 
 def _build(directory: Path, target: Path, Assembly, AssemblyError) -> Path:
     package = read_ssp(directory / "system.ssp")
-    with tempfile.TemporaryDirectory(prefix="phri-container-") as work:
+    with tempfile.TemporaryDirectory(prefix=temporary_prefix("phri-container-")) as work:  # a killed one's: removed
         try:
             fmu_files = {}
             for instance, fmu in package.fmus.items():

@@ -17,7 +17,6 @@ import shutil
 import stat
 import struct
 import sys
-import tempfile
 import zipfile
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -252,7 +251,9 @@ def extraction(path: Path) -> tuple[str, bool]:
 
 
 def _extract(path: Path) -> str:
-    folder = tempfile.mkdtemp(prefix="phri-fmu-")
+    from .owners import make_temporary
+
+    folder = str(make_temporary("phri-fmu-"))  # named and recorded as this process's: a killed one's is removed
     try:
         with zipfile.ZipFile(path) as archive:
             archive.extractall(folder)

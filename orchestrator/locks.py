@@ -239,10 +239,15 @@ class FolderLock:
             if same:
                 break
             stream.close()
-        stream.seek(0)
-        stream.truncate()
-        stream.write(this_process().line())
-        stream.flush()
+        try:
+            stream.seek(0)
+            stream.truncate()
+            stream.write(this_process().line())
+            stream.flush()
+        except BaseException:  # a full disk: no lock, and no empty file that looks like one
+            self._stream = stream
+            self.__exit__()
+            raise
         self._stream = stream
 
     def _open(self):
@@ -308,7 +313,10 @@ class FolderLock:
             except FileNotFoundError:
                 pass
             fcntl.flock(self._stream, fcntl.LOCK_UN)
-            self._stream.close()
+            try:
+                self._stream.close()
+            except OSError:  # what a full disk kept from being written: there is nothing to keep
+                pass
             self._stream = None
         elif self._exclusive_file:
             if _read_holder(self.path) == this_process():

@@ -106,6 +106,8 @@ def check_target(target: Path, kind: str = "run", inputs: list[Path] | tuple = (
         raise InputError(f"{target}: cannot write in {parent} (permission denied or a read-only file system)")
 
 
+#: what a write can meet that says nothing of the input: a full disk, a quota reached, an I/O error
+_MACHINE_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EIO)
 #: the longest name a filesystem takes, and what the side folders add to the target's (".NAME.staging-PID.new")
 _NAME_MAX, _SIDE_NAME_EXTRA = 255, 24
 
@@ -325,6 +327,8 @@ def _lock_making_parents(lock: FolderLock, target: Path) -> list[Path]:
         lock.__enter__()
     except OSError as error:
         _remove_empty(made)
+        if error.errno in _MACHINE_ERRORS:  # the machine's state, not the input: a fault (exit 1), never bad input
+            raise
         raise InputError(f"{target}: cannot take its lock ({error.strerror or error})") from None
     except BaseException:
         _remove_empty(made)
@@ -397,6 +401,8 @@ class OutputFolder:
         except OSError as error:
             self._lock.__exit__()
             _remove_empty(made)
+            if error.errno in _MACHINE_ERRORS:
+                raise
             raise InputError(f"{self.target}: cannot prepare the results folder ({error.strerror or error})") from None
         except BaseException:
             self._lock.__exit__()

@@ -110,6 +110,22 @@ class WorkerPool:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
+    def kill(self) -> None:
+        """End the workers now, whatever they run (a second signal, an error of the pipeline): each is killed and
+        waited for, so that none writes into the results folder after the pipeline has given up on it."""
+        if self._pool is None:
+            return
+        processes = list(getattr(self._pool, "_processes", {}).values())
+        for process in processes:
+            try:
+                process.kill()
+            except (OSError, ValueError):  # gone already
+                pass
+        for process in processes:
+            process.join(timeout=10)
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = None
+
     def run_batch(self, systems: list[System], progress: Callable[[int], None] | None,
                   should_stop: Callable[[], str | None] | None, csv_files: list[Path | None]) -> list[RunResult]:  # fmt: skip
         """The results in the order of ``systems``, run side by side in the workers."""
@@ -142,8 +158,11 @@ class WorkerPool:
     def __enter__(self) -> "WorkerPool":
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, kind, value, traceback) -> None:
+        if kind is None:
+            self.close()
+        else:  # the runs are given up: their workers go at once, not at the runs' stop times
+            self.kill()
 
 
 def run_all(systems: list[System], masters: list[Master], workers: "int | WorkerPool | ClusterPool",
@@ -163,14 +182,10 @@ def run_all(systems: list[System], masters: list[Master], workers: "int | Worker
             done += result.steps
             results.append(result)
         return results
-    own_pool = pool is None
-    if own_pool:
-        pool = WorkerPool(min(count, len(systems)), len(systems))
-    try:
-        return pool.run_batch(systems, progress, should_stop, csv_files)
-    finally:
-        if own_pool:
-            pool.close()
+    if pool is None:
+        with WorkerPool(min(count, len(systems)), len(systems)) as own:
+            return own.run_batch(systems, progress, should_stop, csv_files)
+    return pool.run_batch(systems, progress, should_stop, csv_files)
 
 
 class ClusterStop:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
-from typing import Iterator
+from typing import Callable, Iterator
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -142,3 +142,57 @@ class stop_on_signals:
     def __exit__(self, *exc) -> None:
         for number, handler in self.previous.items():
             signal.signal(number, handler)
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT (Ctrl-C, a notebook's interrupt) ended a run or sweep of the Python API after the current step of
+    every run: what it computed is kept, marked incomplete, in ``result`` (None if it stopped before the first
+    step)."""
+
+    def __init__(self, message: str, result: object = None) -> None:
+        super().__init__(message)
+        self.result = result
+
+
+class TerminatedRun(Terminated):
+    """SIGTERM ended a run or sweep of the Python API, as :class:`Interrupted` says for SIGINT."""
+
+    def __init__(self, message: str, result: object = None) -> None:
+        super().__init__(message)
+        self.result = result
+
+
+class watching:
+    """``with watching(should_stop) as ask: ... work(should_stop=ask) ...; then.raise_for(result)``: in the main
+    thread (and with ``handle`` true), SIGINT and SIGTERM stop the work at the next step of every run, as on the
+    command line (:class:`stop_on_signals`); ``ask`` answers the signal's reason, else what the caller's
+    ``should_stop`` says. A second signal ends the work at once."""
+
+    def __init__(self, should_stop: "Callable[[], str | None] | None", handle: bool = True) -> None:
+        import threading
+
+        self.should_stop = should_stop
+        self.stop = stop_on_signals() if handle and threading.current_thread() is threading.main_thread() else None
+
+    def __enter__(self) -> "Callable[[], str | None] | None":
+        if self.stop is None:
+            return self.should_stop
+        self.stop.__enter__()
+        stop, should_stop = self.stop, self.should_stop
+
+        def ask() -> str | None:
+            return stop.reason or (should_stop() if should_stop is not None else None)
+
+        return ask
+
+    def __exit__(self, *exc) -> None:
+        if self.stop is not None:
+            self.stop.__exit__(*exc)
+
+    def raise_for(self, result: object, where: str = "") -> None:
+        """Raise :class:`Interrupted` or :class:`TerminatedRun`, with ``result``, if a signal stopped the work."""
+        if self.stop is None or self.stop.number is None:
+            return
+        kind = Interrupted if self.stop.number == signal.SIGINT else TerminatedRun
+        kept = f"; what was computed is kept, marked incomplete, in {where}" if where else ""
+        raise kind(f"{self.stop.reason}{kept}", result)

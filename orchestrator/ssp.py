@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +21,7 @@ from .fmu_archive import read_fmu
 from .master import Master, System
 from .names import inside, name_problem
 from .outputs import OutputFolder, SubFolder
+from .owners import make_temporary
 from .scenario import Connection, FitPhase, Scenario, ScenarioError, Signal, SimulatePhase
 from .structure import ports_of
 
@@ -185,7 +185,7 @@ def read_ssp(path: Path) -> SspSystem:
         raise SspError(f"{path}: is a folder, not an SSP file (give the .ssp archive)")
     if not path.is_file():
         raise SspError(f"{path}: SSP file not found")
-    directory = Path(tempfile.mkdtemp(prefix="phri-ssp-"))
+    directory = make_temporary("phri-ssp-")  # named and recorded as this process's: a killed one's is removed
     try:
         try:
             with zipfile.ZipFile(path) as archive:

@@ -1,9 +1,20 @@
-"""Shared fixtures: the four FMUs built once per test session, and a small fmpy wrapper to drive one."""
+"""Shared fixtures: the four FMUs built once per test session, and a small fmpy wrapper to drive one; and the
+session's own temporary directory, which every test and every process a test starts uses (TMPDIR), and which
+must hold nothing of the project's when the session ends."""
 
 from __future__ import annotations
 
+import os
 import shutil
+import tempfile
 from pathlib import Path
+
+# before anything asks where temporary files go (pytest's tmp_path among them): a folder of this session's own, so
+# that what the session leaves there is counted alone, whatever else runs on the machine
+_REAL_TEMPORARY = tempfile.gettempdir()
+SESSION_TEMPORARY = tempfile.mkdtemp(prefix="phri-tests-", dir=_REAL_TEMPORARY)
+os.environ["TMPDIR"] = SESSION_TEMPORARY
+tempfile.tempdir = None
 
 import numpy as np
 import pytest
@@ -138,3 +149,22 @@ def open_slave():
     yield _open
     for slave in opened:
         slave.close()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def no_litter():
+    """At the end of the session: after the clean-up that any next command does (the folders of killed processes,
+    by their makers' records), the session's temporary directory holds nothing but pytest's own folder: no
+    results, extraction, staging or API folder of the project's was left by a test or a process it started. The
+    directory then goes, unless a test failed (its folders are kept to look at)."""
+    yield
+    from orchestrator.owners import clean_temporary
+
+    clean_temporary(Path(SESSION_TEMPORARY))
+    left = sorted(name for name in os.listdir(SESSION_TEMPORARY) if not name.startswith("pytest-of-"))
+    assert left == [], f"the tests left {len(left)} entries in {SESSION_TEMPORARY}: {left[:10]}"
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if exitstatus == 0:
+        shutil.rmtree(SESSION_TEMPORARY, ignore_errors=True)

@@ -259,3 +259,25 @@ def test_the_lock_file_goes_with_the_lock_and_a_stale_one_is_taken_over(tmp_path
     assert sorted(p.name for p in tmp_path.iterdir()) == []
     with FolderLock(target):  # and it can be taken again
         pass
+
+
+def test_a_disk_full_before_the_lock_is_a_fault_not_bad_input_and_leaves_no_lock(tmp_path):
+    """A tmpfs filled to its last block before the command starts: exit 1 (the machine, not the input), one line
+    that says so, and no lock file, staging folder or folder of its own left on it."""
+    unshare = shutil.which("unshare")
+    probe = subprocess.run([unshare, "-rm", "true"], capture_output=True) if unshare else None
+    if probe is None or probe.returncode != 0:
+        pytest.skip("this machine cannot mount a small file system for the test (unshare -rm is not permitted)")
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    script = (f"mount -t tmpfs -o size=256k,nr_inodes=64 tmpfs {disk} && mkdir {disk}/keep && "
+              f"(cat /dev/zero > {disk}/keep/filler 2>/dev/null; true) && "
+              f"{sys.executable} -m orchestrator {SMALL} --out {disk}/keep/out --quiet; echo exit=$?; "
+              f"find {disk} -mindepth 1 | sort")  # fmt: skip
+    done = subprocess.run([unshare, "-rm", "sh", "-c", script], capture_output=True, text=True, cwd=REPO, timeout=600,
+                          env={**os.environ, "TMPDIR": str(tmp_path)})  # fmt: skip
+    lines = done.stdout.strip().splitlines()
+    assert "exit=1" in lines, done.stdout + done.stderr
+    errors = [line for line in done.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "No space left on device" in errors[0], done.stderr
+    assert lines[lines.index("exit=1") + 1:] == [f"{disk}/keep", f"{disk}/keep/filler"]

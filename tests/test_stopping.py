@@ -394,3 +394,54 @@ def test_init_never_writes_through_a_link_nor_removes_what_was_there(tmp_path):
     (scenarios / "generalisation").write_text("a file where a folder goes")
     assert cli.main(["init", str(tmp_path / "here")]) == 2
     assert sorted(p.name for p in scenarios.iterdir()) == ["generalisation"]
+
+
+LONG_PAIR = """extends: {small}
+name: long_pair
+stop: 60.0
+phases:
+  - name: train
+    runs: [{{name: a}}, {{name: b}}]
+metrics: null
+report: null
+"""
+
+
+@pytest.mark.parametrize("signals", [1, 2])
+def test_ctrl_c_of_an_api_run_with_workers_stops_them_at_once_and_keeps_what_they_computed(tmp_path, signals):
+    """A notebook's interrupt (SIGINT to the process) while two workers run a minute each: one signal stops both
+    at their next step, the runs so far are kept, marked incomplete with the signal as the fault, and
+    Interrupted carries the result; a second one ends the run at once and keeps nothing. Either way no worker
+    is left to write anything once run() has returned."""
+    import multiprocessing
+
+    import orchestrator as phri
+
+    spec = tmp_path / "long_pair.yaml"
+    spec.write_text(LONG_PAIR.format(small=SMALL))
+    scenario = phri.load_scenario(spec)
+    sent = []
+
+    def progress(steps: int) -> None:  # asked in the main thread between the workers' reports
+        if steps > 0 and len(sent) < signals:
+            sent.append(steps)
+            os.kill(os.getpid(), signal.SIGINT)
+
+    out = tmp_path / "out"
+    if signals == 1:
+        with pytest.raises(phri.Interrupted) as stopped:
+            phri.run(scenario, out, progress=progress, workers=2)
+        result = stopped.value.result
+        assert "stopped by SIGINT" in str(stopped.value) and str(out) in str(stopped.value)
+        assert not result.complete and "stopped by SIGINT" in result.fault
+        ends = [result.traces[run].index[-1] for run in ("train-a", "train-b")]
+        assert all(result.traces[run].attrs["complete"] is False for run in ("train-a", "train-b"))
+        assert max(ends) > 0 and max(ends) < 30.0  # both stopped, long before their stop time
+        assert phri.open_result(out).fault == result.fault
+    else:
+        with pytest.raises(KeyboardInterrupt) as ended:
+            phri.run(scenario, out, progress=progress, workers=2)
+        assert not isinstance(ended.value, phri.Interrupted)
+        assert not out.exists() and _leftovers(tmp_path) == []
+    assert multiprocessing.active_children() == []
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is the caller's again
