@@ -9,7 +9,9 @@ the first step.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shutil
 import time as clock
 from dataclasses import dataclass
 from pathlib import Path
@@ -98,10 +100,44 @@ def run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: flo
     """Ecos on the package. Ecos applies an SSP parameter set only when ``init`` names it. Ends between two steps
     when ``should_stop`` gives a reason (:class:`StopRequested`). ``types`` as for :func:`run_libcosim`."""
     from ecospy import lib as ecos_lib
-    from ecospy.EcosSimulation import EcosSimulation
 
     ecos_lib.EcosLib.set_log_level("warn")
+    with _ecos_scratch():
+        return _run_ecos(ssp, signals, step, stop, start, parameter_set, record, progress, should_stop, types)
+
+
+@contextlib.contextmanager
+def _ecos_scratch():
+    """Ecos unpacks the package into the temporary directory (``ecos_ssp_<uuid>``) and leaves it there: it is
+    given a temporary directory of this process's own (TMPDIR, which it reads), removed when it is done."""
+    from .owners import make_temporary
+
+    scratch = make_temporary("phri-ecos-")
+    previous = os.environ.get("TMPDIR")
+    os.environ["TMPDIR"] = str(scratch)
+    try:
+        yield
+    finally:
+        if previous is None:
+            os.environ.pop("TMPDIR", None)
+        else:
+            os.environ["TMPDIR"] = previous
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: float, parameter_set: str,
+              record: bool, progress, should_stop, types: list[str] | None) -> Trace:  # fmt: skip
+    from ecospy.EcosSimulation import EcosSimulation
+
     simulation = EcosSimulation(ssp_path=str(ssp), step_size=step)
+    try:
+        return _step_ecos(simulation, signals, step, stop, start, parameter_set, record, progress, should_stop, types)
+    finally:
+        simulation.free()
+
+
+def _step_ecos(simulation, signals: list[str], step: float, stop: float, start: float, parameter_set: str,
+               record: bool, progress, should_stop, types: list[str] | None) -> Trace:  # fmt: skip
     simulation.init(parameter_set=parameter_set)
     getters = {"Real": simulation.get_real, "Integer": simulation.get_integer, "Enumeration": simulation.get_integer,
                "Boolean": simulation.get_bool}  # fmt: skip

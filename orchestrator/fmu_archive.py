@@ -229,7 +229,15 @@ def keep_extractions() -> None:
         import atexit
 
         _EXTRACTIONS = {}
-        atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True) for d in _EXTRACTIONS.values()])
+        atexit.register(release_extractions)
+
+
+def release_extractions() -> None:
+    """Remove the extractions kept so far (at exit; or before, by a caller sure no instance uses them)."""
+    for folder in (_EXTRACTIONS or {}).values():
+        shutil.rmtree(folder, ignore_errors=True)
+    if _EXTRACTIONS:
+        _EXTRACTIONS.clear()
 
 
 def extract_ahead(path: Path) -> None:

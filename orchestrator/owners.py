@@ -20,7 +20,7 @@ from pathlib import Path
 from .locks import Holder, parse_holder, this_process
 from .manifest import OWNER_RECORD as RECORD  # inside the folder it speaks for; never listed as a result
 #: the temporary folders this program makes, by the prefix of their names
-TEMPORARY = ("phri-cosim-", "phri-fmu-", "phri-ssp-", "phri-container-", "phri-bench-")
+TEMPORARY = ("phri-cosim-", "phri-fmu-", "phri-ssp-", "phri-container-", "phri-bench-", "phri-ecos-", "phri-dask-")
 _NAMED = re.compile(r"(?P<prefix>phri-[a-z]+-)(?P<pid>\d+)-(?P<started>\d+)-[\w]+")
 
 

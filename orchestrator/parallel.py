@@ -96,11 +96,19 @@ class WorkerPool:
         self.used = 0  # slots handed out so far
         self._pool: ProcessPoolExecutor | None = None
         self._context = multiprocessing.get_context("spawn")
-        self.stop = self._context.Event()
-        self.done = self._context.Array("q", max(slots, 1), lock=False)  # steps done per run, written by workers
+        # made with the first worker: a spawn context's Event is a named semaphore, which starts multiprocessing's
+        # resource tracker (and so does a spawned worker), a child that ignores SIGTERM; in a Jupyter kernel,
+        # ipykernel's shutdown waits about 30 s for it before it stops its event loop (see ResourceTracker)
+        self.stop = None
+        self.done = None
+        self._tracker: ResourceTracker | None = None
 
     def executor(self) -> ProcessPoolExecutor:
         if self._pool is None:
+            if self.stop is None:
+                self._tracker = ResourceTracker()
+                self.stop = self._context.Event()
+                self.done = self._context.Array("q", max(self.slots, 1), lock=False)  # steps done per run, by workers
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context,
                                              initializer=_start_worker, initargs=(self.stop, self.done))  # fmt: skip
         return self._pool
@@ -109,6 +117,13 @@ class WorkerPool:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+        self._stop_tracker()
+
+    def _stop_tracker(self) -> None:
+        if self._tracker is not None:
+            self.stop = self.done = None  # their semaphores go first, unregistered by their finalizers
+            self._tracker.stop()
+            self._tracker = None
 
     def kill(self) -> None:
         """End the workers now, whatever they run (a second signal, an error of the pipeline): each is killed and
@@ -125,6 +140,7 @@ class WorkerPool:
             process.join(timeout=10)
         self._pool.shutdown(wait=False, cancel_futures=True)
         self._pool = None
+        self._stop_tracker()
 
     def run_batch(self, systems: list[System], progress: Callable[[int], None] | None,
                   should_stop: Callable[[], str | None] | None, csv_files: list[Path | None]) -> list[RunResult]:  # fmt: skip
@@ -163,6 +179,33 @@ class WorkerPool:
             self.close()
         else:  # the runs are given up: their workers go at once, not at the runs' stop times
             self.kill()
+
+
+class ResourceTracker:
+    """multiprocessing's resource tracker, when the work about to start is what starts it: it ignores SIGTERM and
+    lives as long as its parent, and ipykernel's shutdown waits for its children (SIGTERM, then SIGKILL, with
+    back-off: about 30 s) before it stops the kernel's event loop, so a notebook's kernel that ran workers would
+    hang at shutdown. :meth:`stop` ends it again once the work is done, only if this work started it (a tracker
+    the user's own processes started stays). Python 3.11's tracker, whose state is private: where it is not there,
+    nothing is done."""
+
+    def __init__(self) -> None:
+        from multiprocessing import resource_tracker
+
+        tracker = getattr(resource_tracker, "_resource_tracker", None)
+        self.started_here = tracker is not None and getattr(tracker, "_fd", 0) is None
+
+    def stop(self) -> None:
+        if not self.started_here:
+            return
+        import gc
+        from multiprocessing import resource_tracker
+
+        gc.collect()  # the semaphores of the work, unregistered by their finalizers before the tracker goes
+        stop = getattr(resource_tracker._resource_tracker, "_stop", None)
+        if stop is not None:
+            stop()
+        self.started_here = False
 
 
 def run_all(systems: list[System], masters: list[Master], workers: "int | WorkerPool | ClusterPool",

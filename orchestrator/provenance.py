@@ -224,9 +224,9 @@ def take(scenario: Scenario, read: dict[str, tuple[str, bytes]] | None = None) -
     resolved path, shared by the variants of a sweep). A file that cannot be read (missing, a folder) is left out:
     the checks that follow say what is wrong with it, by its own path."""
     read = {} if read is None else read
-    # every file by its full path, resolved here: a relative one is the working directory's of this command, not
-    # of the worker that runs it
-    scenario = _with_files(scenario, lambda text: str(resolved(text)))
+    # every file there is by its full path, resolved here: a relative one is the working directory's of this
+    # command, not of the worker that runs it (one that is not there stays as written, for the checks to say so)
+    scenario = _with_files(scenario, lambda text: str(resolved(text)) if os.path.isfile(text) else text)
     fmus = {i: str(resolved(p)) for i, p in fmu_files(scenario).items()}
     interfaces = {i: str(resolved(p)) for i, p in interface_files(scenario).items()}
     paths = dict.fromkeys([str(p) for p in inputs(scenario)] + list(fmus.values()) + list(interfaces.values()))

@@ -30,6 +30,8 @@ def _start(scheduler: str | None, workers: int | None):
     cluster = None
     with blocked():  # the cluster's processes start with SIGINT and SIGTERM blocked: the sweep stops them
         if scheduler is None:
+            from .owners import make_temporary
+
             import dask
 
             # a worker is sent a task only when it has a thread free (dask's default, 1.1, sends a one-thread
@@ -39,8 +41,12 @@ def _start(scheduler: str | None, workers: int | None):
             # 70-72 µs a step, measured alternating)
             with dask.config.set({"distributed.scheduler.worker-saturation": 1.0,
                                   "distributed.worker.profile.enabled": False}):  # fmt: skip
+                # its workers' scratch space (dask leaves dask-scratch-space behind) in a folder of this process's
+                scratch = make_temporary("phri-dask-")
                 cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
-                                       processes=True, dashboard_address=None, host="127.0.0.1")  # fmt: skip
+                                       processes=True, dashboard_address=None, host="127.0.0.1",
+                                       local_directory=str(scratch))  # fmt: skip
+                cluster.phri_scratch = scratch
         client = Client(cluster if cluster is not None else scheduler)
     return client, cluster
 
@@ -71,8 +77,11 @@ def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int 
     from .provenance import code_identity, store_name
     from .sweep_variant import refused_row
 
+    from .parallel import ResourceTracker
+
     timing: dict[str, Any] = {}
     code = code_identity()
+    tracker = ResourceTracker()  # a local cluster's processes start multiprocessing's tracker: stopped after
     client, cluster = _start(scheduler, workers)
     stop_name = f"phri-cosim-sweep-stop-{uuid.uuid4().hex}"
     stop_event = Event(stop_name, client=client)
@@ -138,6 +147,7 @@ def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int 
         timing.update(_overheads([rows[i].pop(TIMING) for i in todo if TIMING in rows.get(i, {})]))
     finally:
         _close(client, cluster, None if gone else stop_event)
+        tracker.stop()
     return timing
 
 
@@ -182,3 +192,8 @@ def _close(client, cluster, stop_event) -> None:
             step()
         except Exception:  # noqa: BLE001, S110 - gone already
             pass
+    scratch = getattr(cluster, "phri_scratch", None)
+    if scratch is not None:  # the scratch folder made for it: its workers are gone
+        import shutil
+
+        shutil.rmtree(scratch, ignore_errors=True)

@@ -158,8 +158,13 @@ def no_litter():
     results, extraction, staging or API folder of the project's was left by a test or a process it started. The
     directory then goes, unless a test failed (its folders are kept to look at)."""
     yield
+    import gc
+
+    from orchestrator.fmu_archive import release_extractions
     from orchestrator.owners import clean_temporary
 
+    gc.collect()  # the API's temporary folders of results no test holds any more
+    release_extractions()  # what this process kept for its runs (its exit would remove them)
     clean_temporary(Path(SESSION_TEMPORARY))
     left = sorted(name for name in os.listdir(SESSION_TEMPORARY) if not name.startswith("pytest-of-"))
     assert left == [], f"the tests left {len(left)} entries in {SESSION_TEMPORARY}: {left[:10]}"

@@ -9,6 +9,7 @@ for the states these FMUs have), not from the FMUs' loader."""
 from __future__ import annotations
 
 import ctypes
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -565,7 +566,9 @@ def test_the_cases_with_fmi3_fmus_give_the_fmi2_metrics_and_traces_bit_for_bit(c
 def _engine(code: str, tmp_path: Path) -> subprocess.CompletedProcess:
     import sys
 
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    # the engines' own temporary folders (Ecos leaves its unpacked packages) in the test's folder
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=300,
+                          env={**os.environ, "TMPDIR": str(tmp_path)})  # fmt: skip
 
 
 def test_ecos_reads_an_fmi3_array_as_one_value_which_the_fmu_refuses(fmu3_paths, tmp_path):
