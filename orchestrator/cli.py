@@ -33,7 +33,8 @@ from .errors import InputError, one_line
 from .master import RunFault
 from .outputs import CommitError
 
-COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "container", "bench", "sweep", "init", "schema")
+COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "container", "bench", "sweep", "init", "schema",
+            "docs")  # fmt: skip
 EXIT_DONE, EXIT_FAULT, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
@@ -137,6 +138,13 @@ def parser() -> argparse.ArgumentParser:
                                                                    "sweep.schema.json (default: here)")  # fmt: skip
     schema.add_argument("--readme", type=Path, help="also render the tables of keys into this Markdown file, "
                         "between its '<!-- keys: scenario -->' and '<!-- keys: sweep -->' markers and '<!-- end -->'")
+    docs = commands.add_parser("docs", help="make the numbers of the README and docs/ again from fresh runs (a "
+                                            "developer's command, in a checkout)")  # fmt: skip
+    docs.add_argument("blocks", nargs="*", metavar="BLOCK", help="only these blocks (default: all)")
+    docs.add_argument("--check", action="store_true", help="write nothing; exit 1 if a block's text has changed")
+    docs.add_argument("--quick", action="store_true", help="only the blocks whose runs take under a minute each")
+    docs.add_argument("--root", type=Path, default=Path(__file__).resolve().parents[1],
+                      help="the checkout whose pages to make (default: this one)")
     return top
 
 
@@ -479,7 +487,24 @@ def _schema_command(args) -> int:
     return EXIT_DONE
 
 
-HANDLERS = {"init": _init_command, "schema": _schema_command, "run": _run_command, "check": _check_command, "export-ssp": _export_command,
+def _docs_command(args) -> int:
+    from .docs_tables import make
+
+    if not (args.root / "docs").is_dir():
+        raise InputError(f"{args.root}: not a checkout of phri-cosim (no docs/); give --root")
+    changed = make(args.root, args.blocks or None, args.quick, args.check, say=_say)
+    for line in changed:
+        print(f"{'differs' if args.check else 'made'}: {line}")
+    if args.check and changed:
+        print(f"error: {len(changed)} block(s) of the pages differ from what fresh runs give; "
+              f"`python -m orchestrator docs` writes them", file=sys.stderr)  # fmt: skip
+        return EXIT_FAULT
+    print(f"{'checked' if args.check else 'made'}: every block{' (the quick ones)' if args.quick else ''}"
+          + (" is what the runs give" if args.check else ""))
+    return EXIT_DONE
+
+
+HANDLERS = {"docs": _docs_command, "init": _init_command, "schema": _schema_command, "run": _run_command, "check": _check_command, "export-ssp": _export_command,
             "run-ssp": _run_ssp_command, "compare-engines": _compare_command, "container": _container_command,
             "bench": _bench_command, "sweep": _sweep_command}  # fmt: skip
 

@@ -13,6 +13,13 @@ CASES = (Run("case1.yaml"), Run("case2.yaml"))
 ABLATION = ("paper_literal", "one_run", "all_inputs", "filter300")
 GENERALISATION = ("mixed_trajectory", "fast_trajectory", "stiffer_x2", "softer_x0.5", "stiffer_x4", "softer_x0.25",
                   "beyond_range")  # fmt: skip
+#: what each generalisation scenario asks of case 1's network (its file says the same)
+_GENERALISATION_WHAT = {
+    "mixed_trajectory": "30 mm at 3 rad/s + 20 mm at 0.8 rad/s", "fast_trajectory": "30 mm at 4 rad/s",
+    "stiffer_x2": "case 1, person 2 × stiffer", "softer_x0.5": "case 1, person 2 × softer",
+    "stiffer_x4": "40 mm at 1.5 rad/s, 4 × stiffer", "softer_x0.25": "40 mm at 1.5 rad/s, 4 × softer",
+    "beyond_range": "90 mm at 1 rad/s; training intentions within ±80 mm",
+}
 _WHERE = re.compile(r"^(FMU '[^']+' at t = [^:]+|the run stopped at t = [^:]+)")
 
 
@@ -149,7 +156,7 @@ def generalisation(results: dict[str, Any]) -> str:
         metrics = results[Run(f"generalisation/{name}.yaml").key].metrics
         online = metrics.get("cases", {}).get("online", {})
         base, proposed, adapted = metrics["impedance"], metrics["proposed"], online.get("proposed", {})
-        lines.append(f"| `{name}` | {_n(base['rms_force'])} | {base['lag_deg']:.2g}° | {_n(proposed['rms_force'])} | "
+        lines.append(f"| `{name}` ({_GENERALISATION_WHAT[name]}) | {_n(base['rms_force'])} | {base['lag_deg']:.2g}° | {_n(proposed['rms_force'])} | "
                      f"{proposed['lag_deg']:.2g}° | {proposed['estimation_rmse']:.3g} mm | "
                      f"{_reduction(metrics['force_reduction'])} | {_n(adapted.get('rms_force'))} | "
                      f"{adapted.get('lag_deg', math.nan):.2g}° | {adapted.get('estimation_rmse', math.nan):.3g} mm | "
