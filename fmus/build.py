@@ -3,7 +3,8 @@
 An FMU here is self-contained: it runs in any FMI host that has a Python 3.11 somewhere on the machine (see
 docs/fmus-in-other-tools.md), with nothing of this project installed. Its archive holds
 
-- ``modelDescription.xml``: written by the slave's pythonfmu ``to_xml`` (and ``PhriSlave``'s additions);
+- ``modelDescription.xml``: written by the slave's pythonfmu ``to_xml`` (and ``PhriSlave``'s additions), its start
+  values exact (:func:`exact_start_values`);
 - ``binaries/linux64/<modelIdentifier>.so``: the loader (``native/phri_fmu_loader.c`` with ``phri_fmu_python.c``),
   which finds and starts a Python, and ``phri_fmu_bridge.so``, the FMI interface on the Python model
   (``native/phri_fmu_bridge.c``); an FMI 3.0 build (``fmi=3``) has ``binaries/x86_64-linux/`` with the FMI 3.0
@@ -177,6 +178,7 @@ def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: di
         instance.guid = uuid.uuid5(uuid.NAMESPACE_URL, f"phri-cosim:{package}")  # the same code, the same GUID
         if fmi == 2:
             xml = instance.to_xml(options or {})
+            exact_start_values(xml, instance)
         else:
             xml = description3.model_description(instance, model_identifier, str(instance.guid))
             (resources / description3.MAP_FILE).write_text(description3.map_text(description3.variables3(instance)))
@@ -202,6 +204,19 @@ def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: di
         finally:
             tmp.unlink(missing_ok=True)
     return target
+
+
+def exact_start_values(root: ElementTree.Element, slave: object) -> None:
+    """Each Real's ``start`` in an FMI 2.0 model description as the shortest text that reads back as the value the
+    slave starts from (``repr``). pythonfmu writes 16 significant digits, which for some values is one unit in the
+    last place off (``axis_origin[1]``: 0.27320508075688776 in the FMU, ``0.2732050807568878`` written), so that a
+    host that sets the declared start values runs another model than one that does not. The FMI 3.0 description
+    writes its start values the same way (:mod:`fmus.description3`)."""
+    variables = {v.name: v for v in slave.vars.values()}
+    for element in root.find("ModelVariables"):
+        real = element.find("Real")
+        if real is not None and "start" in real.attrib:
+            real.set("start", repr(float(variables[element.get("name")].getter())))
 
 
 def _write(archive: zipfile.ZipFile, name: str, data: bytes) -> None:
