@@ -266,8 +266,9 @@ STANDARD3 = {
     "fmi3ExitInitializationMode": {"initializationMode"},
     "fmi3Terminate": {"stepMode", "stepDiscarded"},
     "fmi3Reset": ALIVE3,
+    # in Instantiated the getters read start values (2.3.2): the arm's substeps (a parameter), not its output x
     "fmi3GetFloat64": READABLE3,
-    "fmi3GetInt32": READABLE3,
+    "fmi3GetInt32": ALIVE3,
     "fmi3SetFloat64": WRITABLE3,
     "fmi3GetFMUState": ALIVE3,
     "fmi3DoStep": {"stepMode"},
@@ -297,11 +298,13 @@ class Raw3:
     def __getattr__(self, name: str):
         return self.slave._functions[name]
 
-    def instantiate(self, event_mode: bool = False, required: tuple[int, ...] = ()) -> int | None:
+    def instantiate(self, event_mode: bool = False, required: tuple[int, ...] = (), logging: bool = True,
+                    token: bytes | None = None) -> int | None:  # fmt: skip
         vrs = (ctypes.c_uint32 * max(1, len(required)))(*required)
         resources = (str(self.fmu.folder / "resources") + "/").encode()
-        return self.fmi3InstantiateCoSimulation(b"i", self.fmu.md.guid.encode(), resources, False, False, event_mode,
-                                                False, vrs, len(required), None, self._log, self._no_update)  # fmt: skip
+        return self.fmi3InstantiateCoSimulation(b"i", token or self.fmu.md.guid.encode(), resources, False, logging,
+                                                event_mode, False, vrs, len(required), None, self._log,
+                                                self._no_update)  # fmt: skip
 
     def floats(self, values):
         return (ctypes.c_double * len(values))(*values)
@@ -483,10 +486,8 @@ def test_fmi3_instances_that_cannot_be_are_null_after_one_line(raw_arm):
     for make, expected in ((lambda: raw.instantiate(event_mode=True), "eventModeUsed is true"),
                            (lambda: raw.instantiate(required=(raw.fmu.vr("x"),)), "providesIntermediateUpdate"),
                            (lambda: raw.fmi3InstantiateModelExchange(b"m", raw.fmu.md.guid.encode(), b"/", False,
-                                                                     False, None, raw._log), "co-simulation only"),
-                           (lambda: raw.fmi3InstantiateCoSimulation(b"i", b"not-the-token", (
-                               str(raw.fmu.folder / "resources") + "/").encode(), False, False, False, False,
-                               None, 0, None, raw._log, raw._no_update), "is not this FMU's")):  # fmt: skip
+                                                                     True, None, raw._log), "co-simulation only"),
+                           (lambda: raw.instantiate(token=b"not-the-token"), "is not this FMU's")):  # fmt: skip
         raw.lines.clear()
         assert not make()
         assert len(raw.errors()) == 1 and expected in raw.errors()[0] and raw.errors()[0].startswith("fmi3"), \
@@ -587,7 +588,9 @@ except Exception as error:
 simulation.terminate()
 """, tmp_path)
     output = done.stdout + done.stderr
-    assert "fmi3GetFloat64: nValues is 1, but the 1 variables have 2 values" in output, output[-3000:]
+    # Ecos instantiates with loggingOn false, so the FMU refuses fmi3GetFloat64 (nValues 1 for 2 values) without a
+    # line (FMI 3.0.1, 2.3.1); Ecos ignores the fmi3Error and shows 0, where the arm's x[1] is 0.2732 m
+    assert "\nx 0.0\n" in output, output[-3000:]
     assert "element No real property arm::x[1] found" in output, output[-3000:]
 
 
@@ -733,5 +736,5 @@ def test_the_fmi3_loaders_own_lines_escape_hash(unpacked3, tmp_path):
     missing = tmp_path / "a#1" / "resources"
     missing.mkdir(parents=True)
     assert not raw.fmi3InstantiateCoSimulation(b"i", raw.fmu.md.guid.encode(), (str(missing) + "/").encode(), False,
-                                               False, False, False, None, 0, None, raw._log, raw._no_update)  # fmt: skip
+                                               True, False, False, None, 0, None, raw._log, raw._no_update)  # fmt: skip
     assert len(raw.errors()) == 1 and "a##1" in raw.errors()[0] and "a#1/" not in raw.errors()[0], raw.lines

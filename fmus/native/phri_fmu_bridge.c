@@ -40,9 +40,10 @@
 #include <strings.h>
 
 const Words WORDS2 = {"fmi2Set", "fmi2ExitInitializationMode", "fmi2SetupExperiment", "fmi2SerializedFMUstateSize",
-                      "Real", "GUID", "resource location", 0, state_name};
+                      "Real", "GUID", "resource location", 0, state_name, 1, 0};
 const Words WORDS3 = {"fmi3Set", "fmi3ExitInitializationMode", "fmi3EnterInitializationMode",
-                      "fmi3SerializedFMUStateSize", "Float64", "instantiation token", "resource path", 1, state_name3};
+                      "fmi3SerializedFMUStateSize", "Float64", "instantiation token", "resource path", 1, state_name3,
+                      0, 1};
 
 /* -- the instances made here: a pointer a host passes is used only if it is in this list ---------------------- */
 
@@ -99,10 +100,15 @@ fmi2Status refuse(Instance *inst, Function f, const char *format, ...) {
     return fmi2Error;
 }
 
+unsigned allowed_states(const Instance *inst, Function f) {
+    int getter = f == F_GetReal || f == F_GetInteger || f == F_GetBoolean || f == F_GetString;
+    return CALLS[f].allowed | (getter && inst->words->start_values_readable_when_instantiated ? Instantiated : 0);
+}
+
 fmi2Status refuse_state(Instance *inst, Function f) {
     char allowed[512] = "";
     for (unsigned bit = Instantiated; bit <= Error; bit <<= 1) {
-        if (!(CALLS[f].allowed & bit)) continue;
+        if (!(allowed_states(inst, f) & bit)) continue;
         if (allowed[0]) strncat(allowed, ", ", sizeof allowed - strlen(allowed) - 1);
         strncat(allowed, inst->words->state_name(bit), sizeof allowed - strlen(allowed) - 1);
     }
@@ -548,10 +554,11 @@ static fmi2Component instantiate_in(const Words *words, fmi2String instanceName,
             inst->logging = ~0ul;
             python_error(inst, F_Instantiate);
         } else {
-            /* loggingOn switches the debug messages; errors and warnings are said unless switched off later */
+            /* loggingOn switches the debug messages; FMI 2.0's errors and warnings are said unless switched off
+               later, FMI 3.0's only with loggingOn (Words) */
             const char *always[] = {"logStatusWarning", "logStatusError", "logStatusFatal"};
             inst->logging = loggingOn ? ~0ul : 0;
-            for (size_t i = 0; i < sizeof always / sizeof *always; i++) {
+            for (size_t i = 0; words->errors_said_without_logging && i < sizeof always / sizeof *always; i++) {
                 long k = category_index(inst, always[i]);
                 if (k >= 0) inst->logging |= 1ul << k;
             }
@@ -759,6 +766,22 @@ static const Variable **variables_of(Instance *inst, Function f, int type, VrCac
     return found;
 }
 
+/* In Instantiated (where only an FMI 3.0 instance reads, Words) a getter reads start values: 1 when every variable
+ * has one (a parameter, an input, a constant), else 0 after refusing the call. */
+static int start_values_only(Instance *inst, Function f, const Variable **variables, size_t n) {
+    if (inst->machine.state != Instantiated) return 1;
+    for (size_t i = 0; i < n; i++) {
+        const Variable *v = variables[i];
+        if (v->causality != 'p' && v->causality != 'i' && v->variability != 'k') {
+            refuse(inst, f, "%s is %s %s without a start value: in state '%s' only start values are read "
+                   "(parameters and inputs)", v->name, strchr("aeiou", causality_name(v->causality)[0]) ? "an" : "a",
+                   causality_name(v->causality), inst->words->state_name(Instantiated));
+            return 0;
+        }
+    }
+    return 1;
+}
+
 /* Remember `variables` as the plan of the list `vr` (the cache takes them), with the list's Python tuple. */
 static void remember(VrCache *cache, const fmi2ValueReference vr[], size_t n, const Variable **variables) {
     fmi2ValueReference *copy;
@@ -807,6 +830,10 @@ static fmi2Status bridge_get_real(fmi2Component c, const fmi2ValueReference vr[]
     NOT_NULL(F_GetReal, vr)
     NOT_NULL(F_GetReal, value)
     if ((variables = variables_of(inst, F_GetReal, T_REAL, &inst->get_vr, vr, n)) == NULL) return fmi2Error;
+    if (!start_values_only(inst, F_GetReal, variables, n)) {
+        if (variables != inst->get_vr.variables) free(variables);
+        return fmi2Error;
+    }
     gil = PyGILState_Ensure(); /* the cache holds a Python tuple */
     remember(&inst->get_vr, vr, n, variables);
     vrs = cached_tuple(&inst->get_vr);
@@ -838,6 +865,10 @@ static fmi2Status get_other(fmi2Component c, Function f, int type, const char *m
     NOT_NULL(f, vr)
     NOT_NULL(f, value)
     if ((variables = variables_of(inst, f, type, &none, vr, n)) == NULL) return fmi2Error;
+    if (!start_values_only(inst, f, variables, n)) {
+        free(variables);
+        return fmi2Error;
+    }
     free(variables);
     gil = PyGILState_Ensure();
     vrs = references(vr, n);

@@ -86,6 +86,8 @@ fmi2Status call_method(Instance *inst, Function f, const char *method, const cha
 int interpreter_gone(const Instance *inst);
 /* Refuse a call its state does not allow (ENTER): the function, the state and the states that allow it. */
 fmi2Status refuse_state(Instance *inst, Function f);
+/* The states the table allows `f` in, for the FMI version the instance was made for (Words). */
+unsigned allowed_states(const Instance *inst, Function f);
 
 /* Start of every function but fmi2Instantiate and fmi2FreeInstance: an instance of ours, a Python still running
  * (a host may finalise its own under live instances), and a state the standard's table allows for the function. */
@@ -94,7 +96,7 @@ fmi2Status refuse_state(Instance *inst, Function f);
     if (inst == NULL) return fmi2Error;                                                                           \
     if (interpreter_gone(inst))                                                                                   \
         return refuse(inst, f, "the Python this instance was made in has been finalised: free the instance");   \
-    if (!(inst->machine.state & CALLS[f].allowed)) return refuse_state(inst, f);
+    if (!(inst->machine.state & allowed_states(inst, f))) return refuse_state(inst, f);
 
 #define NOT_NULL(f, pointer)                                                         \
     if ((pointer) == NULL) return refuse(inst, f, "argument %s is NULL", #pointer);

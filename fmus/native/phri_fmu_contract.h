@@ -73,6 +73,13 @@ typedef struct {
     const char *resources;           /* what the host gives to find the resources folder */
     int resources_is_path;           /* FMI 3.0: a file system path; FMI 2.0: a URI */
     const char *(*state_name)(unsigned state);
+    /* FMI 2.0: errors and warnings are said with loggingOn false (its fmi2Error and fmi2Warning say the logger "was
+       called"; only fmi2Discard's message depends on debug mode). FMI 3.0.x (2.3.1): with loggingOn false "any
+       logging is disabled and the logMessage callback function must not be called", errors included */
+    int errors_said_without_logging;
+    /* FMI 3.0 (2.3.2, Instantiated: "get variable start values"): the getters read, in Instantiated, the variables
+       that have a start value (parameters and inputs); FMI 2.0's table allows no fmi2Get there */
+    int start_values_readable_when_instantiated;
 } Words;
 
 typedef enum {

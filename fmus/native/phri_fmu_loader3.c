@@ -8,6 +8,7 @@
  *     Initialization Mode, Step Mode, Terminated; no Configuration, Event, Intermediate Update or Reconfiguration
  *     Mode, since the model description declares no structural parameter, hasEventMode="false" and
  *     providesIntermediateUpdate="false"): a call its state does not allow returns fmi3Error after one logged line;
+ *     the getters also read start values in Instantiated (FMI 3.0.1, 2.3.2);
  *   - arrays: an FMI 3.0 variable is one value reference for all its elements, which the 2.0 bridge knows one value
  *     reference each; resources/phri_fmu3.map (written by fmus/build.py from PhriSlave.fmi3_variables, the same
  *     declarations as the model description) says which. nValues must be the sum of the variables' sizes;
@@ -18,7 +19,9 @@
  *   - the log: the bridge logs through an FMI 2.0 logger, in FMI 3.0's words for this loader's instances (WORDS3);
  *     this file passes its lines on to fmi3LogMessageCallback with the name of the FMI 3.0 function in place of the
  *     2.0 one and '%%' made '%' ('##' stays: FMI 3.0's escape of '#'), and says the lines of a discarded step with
- *     the step's status, fmi3Discard.
+ *     the step's status, fmi3Discard. With loggingOn false (and until fmi3SetDebugLogging switches a category on)
+ *     the callback is never called, errors included: FMI 3.0.1, 2.3.1, "any logging is disabled and the logMessage
+ *     callback function must not be called".
  * Everything else (values: NaN, min and max, causality and variability; the step's arguments; FMU states) is checked
  * by the bridge, as for a 2.0 FMU. resources/phri_fmu3.map is read strictly: a line that is not what the build
  * writes refuses the instance in one line.
@@ -46,6 +49,9 @@
 /* -- the FMI 3.0 states, as the bridge's (phri_fmu_contract.h) ---------------------------------------------------- */
 
 #define READABLE3 (InitializationMode | StepComplete | StepFailed | Terminated | Error)
+/* fmi3Get{VariableType}: also in Instantiated, of the variables with a start value (FMI 3.0.1, 2.3.2: "get variable
+ * start values"; the bridge refuses the others there) */
+#define GETTABLE3 (Instantiated | READABLE3)
 #define WRITABLE3 (Instantiated | InitializationMode | StepComplete)
 #define ANY3 (Instantiated | InitializationMode | StepComplete | StepFailed | Terminated | Error)
 
@@ -78,6 +84,7 @@ typedef struct {
     char *name;
     fmi3InstanceEnvironment environment;
     fmi3LogMessageCallback log_message;
+    int quiet; /* being instantiated with loggingOn false: nothing is said (FMI 3.0.1, 2.3.1) */
     const char *calling; /* the FMI 3.0 function the bridge is running: its lines are renamed to it */
     int holding;         /* fmi3DoStep runs: the bridge's lines wait for its status */
     Held *held;
@@ -144,7 +151,7 @@ static void relay(fmi2ComponentEnvironment environment, fmi2String instanceName,
     Instance3 *w = environment;
     size_t length = message ? strlen(message) : 0, j = 0, skip = 0;
     char *text;
-    if (w == NULL || w->log_message == NULL || message == NULL) return;
+    if (w == NULL || w->log_message == NULL || message == NULL || w->quiet) return;
     if (w->calling != NULL && strncmp(message, "fmi2", 4) == 0)
         while (isalnum((unsigned char)message[skip])) skip++;
     text = malloc(length + (skip ? strlen(w->calling) : 0) + 1);
@@ -393,10 +400,13 @@ static int blank3(const char *text) {
     return 1;
 }
 
+/* No instance, after one line; none with loggingOn false: "any logging is disabled and the logMessage callback
+ * function must not be called" (FMI 3.0.1, 2.3.1), errors included. The bridge's lines follow the same rule: it says
+ * nothing of an FMI 3.0 instance whose log categories are off, errors included (Words). */
 #define NO_INSTANCE(...)                                                                                          \
     do {                                                                                                          \
-        say(logMessage, instanceEnvironment, fmi3Error, "logStatusError", "fmi3InstantiateCoSimulation: "        \
-            __VA_ARGS__);                                                                                         \
+        say(loggingOn ? logMessage : NULL, instanceEnvironment, fmi3Error, "logStatusError",                     \
+            "fmi3InstantiateCoSimulation: " __VA_ARGS__);                                                         \
         return NULL;                                                                                              \
     } while (0)
 
@@ -432,9 +442,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     }
     callbacks.componentEnvironment = w;
     w->calling = "fmi3InstantiateCoSimulation";
+    w->quiet = !loggingOn; /* the bridge says why an instance cannot be whatever its categories: not here */
     w->inner = bridge->instantiate3(instanceName, fmi2CoSimulation, instantiationToken, resourcePath, &callbacks,
                                    visible, loggingOn);
     w->calling = NULL;
+    w->quiet = 0;
     if (w->inner == NULL) {
         free3(w);
         return NULL; /* the bridge said why */
@@ -452,7 +464,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
 
 #define NO_OTHER_INSTANCE(kind, capability)                                                                      \
     do {                                                                                                          \
-        say(logMessage, instanceEnvironment, fmi3Error, "logStatusError",                                        \
+        say(loggingOn ? logMessage : NULL, instanceEnvironment, fmi3Error, "logStatusError",                     \
             "fmi3Instantiate" kind ": not supported: the FMU is FMI 3.0 co-simulation only (" capability ")");    \
         return NULL;                                                                                              \
     } while (0)
@@ -555,14 +567,16 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
     double time;
     size_t k = 0;
     fmi3Status status = fmi3OK;
-    ENTER3(fmi3GetFloat64, READABLE3)
+    ENTER3(fmi3GetFloat64, GETTABLE3)
     if (nValueReferences == 0 && nValues == 0) return fmi3OK;
     NOT_NULL3(valueReferences)
     NOT_NULL3(values)
     if (!plan_of(w, function, 'r', valueReferences, nValueReferences, nValues, &w->get64))
         return fmi3Error;
     if (!w->get64.n_time) return CALL(w, function, getReal(w->inner, w->get64.vr2, w->get64.n2, values));
-    state_of(w, &time, NULL);
+    if (state_of(w, &time, NULL) == Instantiated)
+        return refuse3(w, function, "time is the independent variable, without a start value: in state '%s' only "
+                       "start values are read (parameters and inputs)", state_name3(Instantiated));
     for (size_t i = 0; i < nValueReferences && status <= fmi3Warning; i++) {
         const Variable3 *v = variable3(w, valueReferences[i]);
         if (v->type == TIME_TYPE) values[k] = time;
@@ -621,7 +635,7 @@ static fmi3Status other_values(Instance3 *w, const char *function, char type, co
 #define OTHER_GETTER(Name, ctype, letter)                                                                        \
     fmi3Status fmi3Get##Name(fmi3Instance instance, const fmi3ValueReference valueReferences[],                 \
                              size_t nValueReferences, ctype values[], size_t nValues) {                         \
-        ENTER3(fmi3Get##Name, READABLE3)                                                                         \
+        ENTER3(fmi3Get##Name, GETTABLE3)                                                                         \
         return other_values(w, function, letter, valueReferences, nValueReferences, nValues, (void *)values, 0); \
     }
 #define OTHER_SETTER(Name, ctype, letter)                                                                        \
@@ -652,7 +666,7 @@ static fmi3Status no_variable_of(Instance3 *w, const char *function, const char 
 #define ABSENT_TYPE(Name, ctype)                                                                        \
     fmi3Status fmi3Get##Name(fmi3Instance instance, const fmi3ValueReference valueReferences[],                 \
                              size_t nValueReferences, ctype values[], size_t nValues) {                         \
-        ENTER3(fmi3Get##Name, READABLE3)                                                                         \
+        ENTER3(fmi3Get##Name, GETTABLE3)                                                                         \
         return no_variable_of(w, function, #Name, valueReferences, nValueReferences);                           \
     }                                                                                                            \
     fmi3Status fmi3Set##Name(fmi3Instance instance, const fmi3ValueReference valueReferences[],                 \
@@ -671,7 +685,7 @@ ABSENT_TYPE(UInt64, fmi3UInt64)
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          size_t valueSizes[], fmi3Binary values[], size_t nValues) {
-    ENTER3(fmi3GetBinary, READABLE3)
+    ENTER3(fmi3GetBinary, GETTABLE3)
     return no_variable_of(w, function, "Binary", valueReferences, nValueReferences);
 }
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
