@@ -21,11 +21,12 @@ import itertools
 import math
 from typing import Any, Callable
 
-from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback, fmi3ValueReference
+from fmpy.fmi3 import FMU3Slave, fmi3ValueReference
 
 from . import limits
 from .errors import RunFault, SetupError
-from .slaves import WARNING, Channel, Port, Slave, _bound, _feedthrough_inputs, _raw_function, heard
+from .fmi_log import callback3
+from .slaves import WARNING, Channel, Port, Slave, _bound, _feedthrough_inputs, _raw_function
 
 #: the master's base type of each FMI 3.0 type (Binary and Clock have none: refused where used)
 FAMILY = {"Float32": "Real", "Float64": "Real", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer",
@@ -116,7 +117,7 @@ class FmiThreeSlave(Slave):
                          instanceName=self.name)  # fmt: skip
 
     def _instantiate(self, echo_log: bool) -> None:
-        self.log_message = _log_message(self, echo_log)
+        self.log_message = callback3(self, echo_log)
         self.fmu.instantiate(loggingOn=True, logMessage=self.log_message)
 
     def _enter_initialization(self, start: float, stop: float) -> None:
@@ -240,13 +241,3 @@ class FmiThreeSlave(Slave):
             buffer[offset + port.element] = value.encode("utf-8") if text else value
         fmi_type = "Int64" if port.fmi_type == "Enumeration" else port.fmi_type
         self.call(now, f"set{fmi_type}", [port.vr], list(known))
-
-
-def _log_message(slave: Slave, echo: bool) -> Any:
-    """FMI 3.0's logMessage callback, as FMI 2.0's logger (:func:`orchestrator.slaves.heard`); FMI 3.0 messages are
-    plain text, without 2.0's printf escapes."""
-
-    def log(environment, status, category, message) -> None:
-        heard(slave, status, message.decode("utf-8", "replace") if message else "", echo)
-
-    return fmi3LogMessageCallback(log)

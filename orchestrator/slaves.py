@@ -16,29 +16,19 @@ import array
 import ctypes
 import functools
 import math
-import re
 import shutil
-import sys
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-import fmpy
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-    fmi2ValueReference,
-)
+from fmpy.fmi2 import FMU2Slave, fmi2ValueReference
 
 from .errors import RunFault
+from .fmi_log import STATUS, callbacks2
 from .fmu_archive import extraction
 
-STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 #: fmi2Warning: a status above it is a failure (fmpy's rule)
 WARNING = 1
 #: the FMI base types in the order their channels are called; an Enumeration travels as an Integer
@@ -127,7 +117,7 @@ class Slave:
         self._enter_initialization(start, stop)
 
     def _instantiate(self, echo_log: bool) -> None:
-        self.callbacks = _callbacks(self, echo_log)
+        self.callbacks = callbacks2(self, echo_log)
         self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
 
     def _enter_initialization(self, start: float, stop: float) -> None:
@@ -362,33 +352,3 @@ def _library(fmu: Any, name: str) -> ctypes.CDLL | None:
     resources = Path(getattr(fmu, "unzipDirectory", "") or ".") / "resources"
     runs_python = any((resources / marker).is_file() for marker in _PYTHON_FMU_MARKERS)
     return (ctypes.PyDLL if runs_python else ctypes.CDLL)(None, handle=dll._handle)
-
-
-def _unescaped(message: str) -> str:
-    """An FMI 2.0 logger message as text: it is a printf format ('%%' is '%') in which '##' is '#' (a lone '#'
-    opens a #r17# variable reference, left as it is)."""
-    return re.sub(r"%%|##", lambda pair: pair.group()[0], message)
-
-
-def heard(slave: Slave, status: int, text: str, echo: bool) -> None:
-    """A message an FMU logged: kept when it tells of a failure (shown when the instance fails), printed with
-    ``echo``."""
-    if echo:
-        kind = STATUS[status] if 0 <= status < len(STATUS) else str(status)
-        print(f"[{slave.name}] {kind}: {text.strip()}", file=sys.stderr, flush=True)
-    if status >= 2:  # Discard, Error, Fatal: keep what the FMU said
-        slave.messages.append(text.strip().splitlines()[0] if text.strip() else STATUS[status])
-
-
-def _callbacks(slave: Slave, echo: bool = False) -> fmi2CallbackFunctions:
-    """FMI callbacks whose logger keeps the instance's last messages (shown when the instance fails), and with
-    ``echo`` prints every message."""
-
-    def log(component, name, status, category, message) -> None:
-        heard(slave, status, _unescaped(message.decode("utf-8", "replace")) if message else "", echo)
-
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(log)
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)  # fmpy's own, as its defaults use
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-    return callbacks

@@ -8,6 +8,8 @@ zips the shared library with the model description into ``NAME.fmu``.
   outputs.
 - ``clock``: Model Exchange; time events every ``period``, Integer, Enumeration and discrete Real outputs.
 - ``lag``: Model Exchange; a first-order lag with a continuous Real input and discrete Integer and Boolean inputs.
+- ``feed``: Co-Simulation; a direct feedthrough (its dependencies declared, and one without) beside a lag whose
+  output has none, a local state with an alias, a calculated parameter, and a step discarded with a formatted message.
 """
 
 from __future__ import annotations
@@ -22,7 +24,10 @@ from pathlib import Path
 from fmus import binaries  # fmi_headers: the FMI 2.0 headers fmpy ships, as the project's own FMUs build with
 
 SOURCES = Path(__file__).resolve().parent / "fmus" / "c"
+#: the Model Exchange models (tests/test_c_fmus.py runs each through fmpy), and the co-simulation ones of issue 36
 C_FMUS: tuple[str, ...] = ("bouncing_ball", "clock", "lag")
+CS_FMUS: tuple[str, ...] = ("feed",)
+ALL_C_FMUS = C_FMUS + CS_FMUS
 FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra", "-fvisibility=hidden")
 
 
@@ -39,15 +44,15 @@ def model_identifier(description: str) -> str:
 
 
 def build_c_fmu(name: str, out: Path) -> Path:
-    """Compile the test model ``name`` (one of :data:`C_FMUS`) and package it as ``out/<name>.fmu``.
+    """Compile the test model ``name`` (one of :data:`ALL_C_FMUS`) and package it as ``out/<name>.fmu``.
 
     The FMU holds ``modelDescription.xml`` and ``binaries/linux64/<modelIdentifier>.so``. It is written under a
     temporary name in ``out`` and renamed, so a reader never sees a half-written file. Returns the FMU's path.
     Raises :class:`CFmuBuildError` when gcc is missing or fails (with gcc's stderr), ``ValueError`` for an unknown
     name.
     """
-    if name not in C_FMUS:
-        raise ValueError(f"unknown test FMU {name!r}; the C test FMUs are {', '.join(C_FMUS)}")
+    if name not in ALL_C_FMUS:
+        raise ValueError(f"unknown test FMU {name!r}; the C test FMUs are {', '.join(ALL_C_FMUS)}")
     gcc = shutil.which("gcc")
     if gcc is None:
         raise CFmuBuildError("gcc is not installed (Debian: apt-get install gcc)")
@@ -81,5 +86,5 @@ if __name__ == "__main__":  # python tests/c_fmus.py [OUT]: build them all
     import sys
 
     folder = Path(sys.argv[1] if len(sys.argv) > 1 else ".")
-    for each in C_FMUS:
+    for each in ALL_C_FMUS:
         print(build_c_fmu(each, folder))

@@ -70,11 +70,12 @@ def fmi3_fmus(tmp_path_factory) -> dict[str, Path]:
 @pytest.fixture(scope="session")
 def c_fmus(tmp_path_factory) -> dict[str, Path]:
     """FMUs written in C (tests/fmus/c), built here: a bouncing ball (Model Exchange and co-simulation), a clock
-    with time events and an Enumeration, a first-order lag with Real, Boolean and Integer inputs (Model Exchange)."""
-    from c_fmus import C_FMUS, build_c_fmu
+    with time events and an Enumeration, a first-order lag with Real, Boolean and Integer inputs (Model Exchange),
+    and the co-simulation models of tests/c_fmus.py's CS_FMUS."""
+    from c_fmus import ALL_C_FMUS, build_c_fmu
 
     out = tmp_path_factory.mktemp("c_fmus")
-    return {name: build_c_fmu(name, out) for name in C_FMUS}
+    return {name: build_c_fmu(name, out) for name in ALL_C_FMUS}
 
 
 class Slave:

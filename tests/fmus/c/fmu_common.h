@@ -90,7 +90,8 @@ static void model_get_indicators(const ModelData *m, double z[]);
 static void model_event(Instance *c, fmi2EventInfo *info);
 #endif
 #if MODEL_HAS_CS
-/* One communication step from c->time to c->time + h. */
+/* One communication step from c->time to c->time + h: fmi2OK, fmi2Discard (the step not taken, its reason logged), or
+ * fmi2Error. */
 static fmi2Status model_do_step(Instance *c, double h);
 #endif
 
@@ -614,9 +615,14 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
         return fmi2Error;
     }
 #if MODEL_HAS_CS
-    model_update(&c->m);
-    if (model_do_step(c, communicationStepSize) != fmi2OK) return fmi2Error;
-    model_update(&c->m);
+    {
+        fmi2Status status;
+        model_update(&c->m);
+        status = model_do_step(c, communicationStepSize);
+        if (status == fmi2Discard) return status; /* the model could not take the step: its time stays */
+        if (status != fmi2OK) return fmi2Error;
+        model_update(&c->m);
+    }
 #endif
     c->time = currentCommunicationPoint + communicationStepSize;
     return fmi2OK;

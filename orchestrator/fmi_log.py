@@ -1,0 +1,144 @@
+"""What an FMU logs, as the text its author meant: kept for the faults that name it, printed with ``-v``.
+
+FMI 2.0's logger is variadic, a printf format followed by its values; Python's ctypes callbacks receive only the
+format. The master therefore gives each FMI 2.0 instance a small C logger (``native/phri_log_format.c``, compiled
+once into the user's cache, as fmpy's ``addLoggerProxy`` does for its own logger) that formats the message with the
+FMU's values and hands the text, routed by the instance's ``componentEnvironment``, to the Python logger here.
+
+Then FMI's own escapes (FMI 2.0.4 2.1.5, FMI 3.0.1 2.3.1): ``##`` is a ``#``, and a variable reference is its name,
+``#r17#`` in FMI 2.0 (the letter is the type: r, i, b, s) and ``#17#`` in FMI 3.0 (an array by its name); a lone ``#``
+or a reference to no variable stays as it is.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any, Callable
+
+import fmpy
+from fmpy.fmi2 import (
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+
+STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+SOURCE = Path(__file__).resolve().parent / "native" / "phri_log_format.c"
+#: the C logger's call of the master's: the formatted text (environment, instance name, status, category, text)
+TextLogger = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
+#: FMI type → the letter of a reference to a variable of it (FMI 2.0; an Enumeration is an fmi2Integer)
+REFERENCE_LETTER = {"Real": "r", "Integer": "i", "Enumeration": "i", "Boolean": "b", "String": "s"}
+_REFERENCE = {"2.0": re.compile(r"##|#([ribs])(\d+)#"), "3.0": re.compile(r"##|#()(\d+)#")}
+
+
+class Route(ctypes.Structure):
+    """An instance's componentEnvironment, read by the C logger: where its messages go."""
+
+    _fields_ = [("to", TextLogger), ("environment", ctypes.c_void_p)]
+
+
+@functools.lru_cache(maxsize=1)
+def formatter() -> Any | None:
+    """The C logger, compiled on first use into the cache (``$XDG_CACHE_HOME/phri-cosim/native/log-<key>``); None,
+    after one note, where it cannot be (no C compiler): the messages are then their formats, as fmpy's loggers
+    without their proxy show them."""
+    from fmus import binaries
+
+    try:
+        cc, headers = binaries.compiler(), binaries.fmi_headers()
+        digest = hashlib.sha256(SOURCE.read_bytes() + (headers / "fmi2Functions.h").read_bytes())
+        digest.update(subprocess.run([cc, "--version"], capture_output=True, text=True).stdout.encode())
+        library = binaries.cache_folder() / "native" / f"log-{digest.hexdigest()[:16]}" / "phri_log_format.so"
+        if not library.is_file():
+            library.parent.mkdir(parents=True, exist_ok=True)
+            partial = library.with_name(f"{library.name}.{os.getpid()}.tmp")
+            done = subprocess.run([cc, *binaries.FLAGS, f"-I{headers}", str(SOURCE), "-o", str(partial)],
+                                  capture_output=True, text=True)  # fmt: skip
+            if done.returncode != 0:
+                partial.unlink(missing_ok=True)
+                raise binaries.BuildError(f"compiling {SOURCE.name} failed: {done.stderr.strip()[:300]}")
+            os.replace(partial, library)
+        return ctypes.cast(ctypes.CDLL(str(library)).phri_log_formatted, fmi2CallbackLoggerTYPE)
+    except (binaries.BuildError, OSError) as error:
+        print(f"note: FMI 2.0 log messages are shown unformatted (their printf formats): {error}", file=sys.stderr)
+        return None
+
+
+def references(md: Any) -> dict[tuple[str, int], str]:
+    """(type letter, value reference) → the variable's name (FMI 3.0: letter ''), the first name of aliases."""
+    found: dict[tuple[str, int], str] = {}
+    three = md.fmiVersion == "3.0"
+    for v in md.modelVariables:
+        found.setdefault(("" if three else REFERENCE_LETTER.get(v.type, "?"), v.valueReference), v.name)
+    return found
+
+
+def plain_text(message: str, version: str, names: Callable[[], dict[tuple[str, int], str]]) -> str:
+    """A message with FMI's escapes undone and its variable references named (``names`` is asked only when the
+    message has a ``#``)."""
+    if "#" not in message:
+        return message
+    known = names()
+
+    def named(match: re.Match) -> str:
+        if match.group() == "##":
+            return "#"
+        return known.get((match.group(1), int(match.group(2))), match.group())
+
+    return _REFERENCE[version].sub(named, message)
+
+
+def heard(slave: Any, status: int, text: str, echo: bool) -> None:
+    """A message an FMU logged: kept when it tells of a failure (shown when the instance fails), printed with
+    ``echo``."""
+    if echo:
+        kind = STATUS[status] if 0 <= status < len(STATUS) else str(status)
+        print(f"[{slave.name}] {kind}: {text.strip()}", file=sys.stderr, flush=True)
+    if status >= 2:  # Discard, Error, Fatal: keep what the FMU said
+        slave.messages.append(text.strip().splitlines()[0] if text.strip() else STATUS[status])
+
+
+def callbacks2(slave: Any, echo: bool = False) -> fmi2CallbackFunctions:
+    """FMI 2.0 callbacks whose logger formats each message in C and passes its text to :func:`heard`; the route
+    and the Python logger are kept on the returned structure, which the slave keeps as long as its instance."""
+    names = functools.lru_cache(maxsize=1)(lambda: references(slave.md))
+    proxy = formatter()
+
+    def log_text(environment, name, status, category, message) -> None:
+        text = message.decode("utf-8", "replace") if message else ""
+        if proxy is None:  # the format itself: '%%' is '%'
+            text = text.replace("%%", "%")
+        heard(slave, status, plain_text(text, "2.0", names), echo)
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)  # fmpy's own, as its defaults use
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+    if proxy is None:
+        callbacks.logger = fmi2CallbackLoggerTYPE(log_text)
+        return callbacks
+    route = Route(TextLogger(log_text), None)
+    callbacks.logger = proxy
+    callbacks.componentEnvironment = ctypes.cast(ctypes.pointer(route), ctypes.c_void_p)
+    callbacks._route = route  # alive as long as the callbacks
+    return callbacks
+
+
+def callback3(slave: Any, echo: bool) -> Any:
+    """FMI 3.0's logMessage callback: its messages are plain text (no printf format), FMI's escapes undone as in
+    2.0."""
+    from fmpy.fmi3 import fmi3LogMessageCallback
+
+    names = functools.lru_cache(maxsize=1)(lambda: references(slave.md))
+
+    def log(environment, status, category, message) -> None:
+        heard(slave, status, plain_text(message.decode("utf-8", "replace") if message else "", "3.0", names), echo)
+
+    return fmi3LogMessageCallback(log)

@@ -1,0 +1,56 @@
+/* The FMI 2.0 logger the master gives each instance it makes (orchestrator/fmi_log.py).
+ *
+ * FMI 2.0's logger is variadic: its message is a printf format, its values follow it (FMI 2.0.4, 2.1.5: "provided in
+ * the same way and with the same format control as in function printf"). Python's ctypes cannot receive C's
+ * variadic arguments, so the message is formatted here with the FMU's own values, as the FMU meant it, and handed
+ * to the master's Python logger as plain text. fmpy does the same (fmpy.logging.addLoggerProxy), with one logger for
+ * the whole process; here each instance's componentEnvironment is its own route, so that every message reaches the
+ * instance that said it, and a message of any length is formatted whole.
+ *
+ * The master's code, not an FMU's: compiled once per content into the user's cache, loaded by the master's process.
+ */
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "fmi2Functions.h"
+
+/* The master's logger of one instance: the formatted text, never a format. */
+typedef void (*PhriTextLogger)(void *environment, fmi2String instanceName, fmi2Status status, fmi2String category,
+                               fmi2String text);
+
+/* An instance's componentEnvironment: where its messages go. */
+typedef struct {
+    PhriTextLogger to;
+    void *environment;
+} PhriLogRoute;
+
+__attribute__((visibility("default"))) void phri_log_formatted(fmi2ComponentEnvironment componentEnvironment,
+                                                               fmi2String instanceName, fmi2Status status,
+                                                               fmi2String category, fmi2String message, ...) {
+    const PhriLogRoute *route = componentEnvironment;
+    char small[1024], *text = small;
+    va_list args;
+    int needed;
+    if (route == NULL || route->to == NULL) return;
+    if (message == NULL) {
+        route->to(route->environment, instanceName, status, category, NULL);
+        return;
+    }
+    va_start(args, message);
+    needed = vsnprintf(small, sizeof small, message, args);
+    va_end(args);
+    if (needed < 0) {
+        text = (char *)message; /* a format the C library refuses: said as it is */
+    } else if ((size_t)needed >= sizeof small) {
+        char *whole = malloc((size_t)needed + 1);
+        if (whole != NULL) { /* else what fits in `small` */
+            va_start(args, message);
+            vsnprintf(whole, (size_t)needed + 1, message, args);
+            va_end(args);
+            text = whole;
+        }
+    }
+    route->to(route->environment, instanceName, status, category, text);
+    if (text != small && text != message) free(text);
+}

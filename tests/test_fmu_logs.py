@@ -1,0 +1,88 @@
+"""What FMUs log reaches the user as the FMU meant it (issue 36): FMI 2.0's logger is variadic (a printf format and
+its values), so the master formats each message in C (orchestrator/native/phri_log_format.c) before Python sees it;
+FMI's escapes are undone and variable references named (#r1# in FMI 2.0, #vr# in FMI 3.0). The same text is a fault's
+message and what -v prints. The FMU is tests/fmus/c/feed.c, which discards a step with a formatted message, the way
+third-party FMUs do."""
+
+from __future__ import annotations
+
+import pytest
+from fmpy import simulate_fmu
+
+from orchestrator import fmi_log
+from orchestrator.master import Master, System
+from orchestrator.scenario import Connection, Signal
+
+#: what feed.c says when it discards the step from 0.5 s with t_discard = 0.505 s, as its author wrote it
+SAID = ("[disc] cannot evaluate the model at t = 0.510000 s, beyond t_discard = 0.505000 s (t_discard is 0.505; #50, "
+        "100%)")  # fmt: skip
+
+
+def _discarding(c_fmus, echo: bool = False) -> System:
+    return System(fmus={"disc": c_fmus["feed"]}, connections=(), step=0.01, stop=1.0,
+                  parameters={"disc": {"t_discard": 0.505}}, record=(Signal("disc", "y"),), echo_log=echo)  # fmt: skip
+
+
+def test_a_fault_says_the_fmus_message_with_its_values(c_fmus):
+    result = Master(_discarding(c_fmus)).run()
+    assert not result.complete and result.fault.instance == "disc" and result.fault.time == 0.5
+    assert result.fault.cause == f"doStep returned Discard: {SAID}"
+
+
+def test_verbose_prints_the_formatted_message(c_fmus, capfd):
+    Master(_discarding(c_fmus, echo=True)).run()
+    assert f"[disc] Discard: {SAID}\n" in capfd.readouterr().err
+
+
+def test_the_text_is_what_fmpys_logger_formats_but_for_the_references_it_leaves(c_fmus):
+    """fmpy formats FMI 2.0 messages through its own C proxy (fmpy.logging.addLoggerProxy); it leaves #r1# and ##."""
+    heard = []
+
+    def logger(environment, instance, status, category, message):
+        heard.append(message.decode())
+
+    with pytest.raises(Exception, match="fmi2"):  # after the discard fmpy asks fmi2GetBooleanStatus, which feed lacks
+        simulate_fmu(str(c_fmus["feed"]), stop_time=1.0, output_interval=0.01, start_values={"t_discard": 0.505},
+                     logger=logger)  # fmt: skip
+    formatted = [line for line in heard if "cannot evaluate" in line]  # fmpy names the instance after the model
+    assert formatted == [SAID.replace("[disc]", "[feed]").replace("t_discard is", "#r1# is").replace("#50", "##50")]
+
+
+def test_a_long_message_comes_whole(c_fmus):
+    """Longer than fmpy's proxy formats (2,048 characters) and than the C logger's first buffer: whole."""
+    name = "d" * 3000
+    system = System(fmus={name: c_fmus["feed"]}, connections=(), step=0.01, stop=1.0,
+                    parameters={name: {"t_discard": 0.505}})  # fmt: skip
+    result = Master(system).run()
+    assert result.fault.cause == f"doStep returned Discard: {SAID.replace('[disc]', f'[{name}]')}"
+
+
+@pytest.mark.parametrize("version, message, text", [
+    ("2.0", "#r1# and #i13# (##) #r99# # #x#", "t_discard and steps (#) #r99# # #x#"),
+    ("3.0", "#1# and #13# (##) #99# #", "t_discard and steps (#) #99# #"),
+])  # fmt: skip
+def test_references_are_named_and_escapes_undone(c_fmus, version, message, text):
+    from fmpy import read_model_description
+
+    md = read_model_description(str(c_fmus["feed"]))
+    names = fmi_log.references(md)
+    if version == "3.0":
+        names = {("", vr): name for (_, vr), name in names.items()}
+    assert fmi_log.plain_text(message, version, lambda: names) == text
+
+
+def test_the_chain_of_a_connection_keeps_working_with_the_c_logger(c_fmus):
+    """Two instances, each its own route: a message reaches the instance that said it."""
+    system = System(fmus={"a": c_fmus["feed"], "disc": c_fmus["feed"]},
+                    connections=(Connection.from_text("a.y -> disc.u"),), step=0.01, stop=1.0,
+                    parameters={"disc": {"t_discard": 0.505}}, record=(Signal("a", "y"),))  # fmt: skip
+    master = Master(system)
+    result = master.run()
+    assert result.fault.instance == "disc" and result.fault.cause == f"doStep returned Discard: {SAID}"
+    assert list(master.instances["a"].messages) == []
+
+
+def test_the_feed_fmu_passes_fmpy_validation(c_fmus):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(c_fmus["feed"])) == []
