@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
+from .errors import RunFault
 from .scenario import Connection
 from .slaves import BASE_TYPE, WARNING, Channel, Slave
 
@@ -83,6 +84,108 @@ def _run(plan: list[Operation]) -> Callable[[float], None]:
             if status > WARNING:
                 raise slave.fault(now, function, status)
             if finite and not isfinite(sum(values)):
-                raise slave.not_finite(now)
+                raise slave.not_finite(now, values)
 
     return run
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# an exchange ordered output by output (orchestrator.schedule), and its algebraic loops solved
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def scheduled(steps: list, slaves: dict[str, Slave], connections: tuple[Connection, ...],
+              solver: Any = None) -> Callable[[float], None]:  # fmt: skip
+    """The exchange of a schedule's visits in their order (each instance's k-th visit its k-th part of channels);
+    each :class:`~orchestrator.schedule.Loop` a :class:`FixedPoint` of ``solver``'s tolerance and iterations."""
+    from .schedule import Loop
+
+    sources = {(c.target.instance, c.target.variable): c.source for c in connections}
+    visited = {name: [0, 0] for name in slaves}  # the parts of inputs and of outputs used so far
+
+    def operations_of(visit) -> list[Operation]:
+        slave, parts = slaves[visit.instance], visited[visit.instance]
+        found = []
+        if visit.inputs:
+            for channel in (c for c in slave.input_channels if c.part == parts[0]):
+                copies = [(i, *slaves[sources[(slave.name, name)].instance].output_slot(
+                    sources[(slave.name, name)].variable)) for i, name in enumerate(channel.names)]  # fmt: skip
+                found.append(_set(slave, channel, copies))
+            parts[0] += 1
+        if visit.outputs:
+            found += [_get(slave, c) for c in slave.output_channels if c.part == parts[1]]
+            parts[1] += 1
+        return found
+
+    segments: list[Callable[[float], None]] = []
+    plain: list[Operation] = []
+    for step in steps:
+        if isinstance(step, Loop):
+            if plain:
+                segments.append(_run(plain))
+                plain = []
+            segments.append(FixedPoint(step, [op for visit in step.visits for op in operations_of(visit)], solver))
+        else:
+            plain += operations_of(step)
+    if plain:
+        segments.append(_run(plain))
+    if len(segments) == 1:
+        return segments[0]
+
+    def run(now: float) -> None:
+        for segment in segments:
+            segment(now)
+
+    run.segments = segments  # the master finds its loops there
+    return run
+
+
+class FixedPoint:
+    """One algebraic loop solved at a communication point by fixed-point (Gauss-Seidel) iteration: its visits are
+    repeated, each input set from its source's latest output, until an iteration leaves every input of the loop
+    where it was and equal to its source's output, within ``tolerance`` (relative to the value, absolute below 1;
+    other types than Real: equal). That is a solution of the loop's equations u = C(y), y = G(u) at this point. No
+    step is repeated: the iterations only set inputs and read outputs at the communication point, which FMI allows
+    any number of times (FMI 2.0.4 4.2.1, 3.0.1 4.2.1), so no FMU state is saved or restored; every FMU then steps
+    once, from the solution. ``iterations`` and ``most`` count them over the run, for the measurements."""
+
+    def __init__(self, loop: Any, plan: list[Operation], solver: Any) -> None:
+        self.loop, self.run_once = loop, _run(plan)
+        self.tolerance, self.max_iterations = solver.tolerance, solver.max_iterations
+        self.watched = [(slave, channel_values, copies, slave.input_channels[_index(slave, channel_values)].names)
+                        for slave, _, channel_values, copies, _, _ in plan if copies]  # fmt: skip
+        self.points = self.iterations = self.most = 0
+
+    def __call__(self, now: float) -> None:
+        before = [list(values) for _, values, _, _ in self.watched]
+        for iteration in range(1, self.max_iterations + 1):
+            self.run_once(now)
+            worst, where = 0.0, None
+            for (slave, values, copies, names), old in zip(self.watched, before):
+                for (i, buffer, k), name in zip(copies, names):
+                    value = values[i]
+                    moved = max(_difference(value, old[i]), _difference(value, buffer[k]))
+                    if moved > worst:
+                        worst, where = moved, (slave, name)
+                    old[i] = value
+            if worst <= self.tolerance:
+                self.points += 1
+                self.iterations += iteration
+                self.most = max(self.most, iteration)
+                return
+        slave, name = where
+        raise RunFault(slave.name, now, f"the algebraic loop {self.loop.text} did not converge in "
+                                        f"{self.max_iterations} iterations (algebraic_loops.max_iterations): "
+                                        f"{slave.name}.{name} still moved by {worst:.3g} in the last one "
+                                        f"(relative; tolerance {self.tolerance:g})")  # fmt: skip
+
+
+def _index(slave: Slave, values: Any) -> int:
+    return next(i for i, c in enumerate(slave.input_channels) if c.values is values)
+
+
+def _difference(a: Any, b: Any) -> float:
+    """|a − b| relative to the larger magnitude above 1; another type's values: 0 when equal, else infinite."""
+    if isinstance(a, float) or isinstance(b, float):
+        return abs(a - b) / max(1.0, abs(a), abs(b)) if a != b else 0.0
+    return 0.0 if a == b else math.inf

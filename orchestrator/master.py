@@ -21,7 +21,7 @@ from __future__ import annotations
 import time as clock
 from typing import Any, Callable
 
-from . import algorithms, structure
+from . import algorithms, schedule, structure
 from .errors import RunFault, SetupError
 from .recording import Recorder, RunResult
 from .scenario import steps_between
@@ -44,10 +44,37 @@ class Master:
     def __init__(self, system: System) -> None:
         self.system = system
         self.instances: dict[str, Slave] = structure.build(system)
-        self.order = list(system.order) if system.order else structure.graph_order(system, self.instances)
+        #: the exchange ordered output by output, where the instances alone cannot be ordered (orchestrator.schedule)
+        self.schedule: list | None = None
+        self.loops: list[algorithms.FixedPoint] = []  # the algebraic loops solved, once the run has begun
+        if system.order:
+            self.order = list(system.order)
+        else:
+            try:
+                self.order = structure.graph_order(system, self.instances)
+            except SetupError:
+                if system.algorithm != "gauss-seidel":
+                    raise
+                self.order = self._by_outputs()
         self.unconnected_inputs = [f"{i.name}.{p.name}" for i in self.instances.values() for p in i.ports.values()
                                    if p.causality == "input" and p.name not in i.inputs.get(BASE_TYPE.get(p.type), ())]  # fmt: skip
         self.steps = steps_between(system.start, system.stop, system.step)
+
+    def _by_outputs(self) -> list[str]:
+        """Order the exchange output by output: a chain of instances that is no loop by their model structure runs
+        in its right order; a real algebraic loop is refused unless the scenario solves it (algebraic_loops)."""
+        steps = schedule.plan(self.system.connections, self.instances)
+        loops = [step for step in steps if isinstance(step, schedule.Loop)]
+        if loops and self.system.algebraic_loops is None:
+            raise SetupError([f"algebraic loop through {', '.join(loop.instances)} ({loop.text}): each of these "
+                              f"outputs depends on the input before it (the FMUs' model structure); give "
+                              f"'order' to break it (the first FMU in the order then reads the others' outputs of the "
+                              f"step before: one step of delay), or algebraic_loops to solve it at each "
+                              f"communication point" for loop in loops])  # fmt: skip
+        for name, (inputs, outputs) in schedule.parts(steps).items():
+            self.instances[name].input_parts, self.instances[name].output_parts = inputs, outputs
+        self.schedule = steps
+        return schedule.order_of(steps, self.instances)
 
     def start_values(self) -> dict[str, dict[str, Any]]:
         """The checked parameter values per instance, vectors expanded to the FMU's own names."""
@@ -115,7 +142,11 @@ class Master:
             slave.instantiate(system.start, system.stop, system.echo_log)
             for port, value in slave.start_values:
                 slave.set_start(port, value, system.start)
-        exchange = algorithms.exchange(system.algorithm, self.order, self.instances, system.connections)
+        if self.schedule is None:
+            exchange = algorithms.exchange(system.algorithm, self.order, self.instances, system.connections)
+        else:
+            exchange = algorithms.scheduled(self.schedule, self.instances, system.connections, system.algebraic_loops)
+            self.loops = [s for s in getattr(exchange, "segments", [exchange]) if isinstance(s, algorithms.FixedPoint)]
         exchange(system.start)  # in initialisation mode, in the master's order
         for name in self.order:
             self.instances[name].exit_initialization(system.start)

@@ -74,8 +74,9 @@ class ModelExchangeSlave(Slave):
         for channel in self.input_channels:
             discrete = channel.kind != "Real" or any(self.ports[n].variability == "discrete" for n in channel.names)
             channel.call = self._held_set(channel, discrete)
-        if self.inputs["Real"]:
-            self.set_inputs = self.input_channels[0].call
+        real = next((c for c in self.input_channels if c.kind == "Real"), None)
+        if real is not None:
+            self.set_inputs = real.call
 
     def _stepper(self) -> Callable[[Any, float, float, int], int]:
         return self._do_step

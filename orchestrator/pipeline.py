@@ -111,7 +111,7 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
                 step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop,
                 algorithm=scenario.algorithm, order=scenario.order, record=scenario.record,
                 record_every=scenario.record_every, interfaces=interface_files(scenario), echo_log=echo_log,
-                **fmu_options(scenario),
+                algebraic_loops=scenario.algebraic_loops, **fmu_options(scenario),
             )  # fmt: skip
             planned.append((phase, run.name, system))
     return planned

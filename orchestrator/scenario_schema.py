@@ -310,6 +310,17 @@ class Limits(Declared):
                                                                     description="entries of an FMU archive")  # fmt: skip
 
 
+class LoopSolving(Declared):
+    """Solve the algebraic loops of the connections at each communication point (opt-in; absent: refused)."""
+
+    tolerance: Annotated[float, Field(gt=0.0, lt=1.0, allow_inf_nan=False)] = Field(
+        1e-10, description="an iteration ends the loop's solution when every input of the loop moves by at most this, "
+                           "relative to its value (absolute below 1), and equals its source output as closely")
+    max_iterations: Annotated[int, Field(ge=1, le=10**6), WHOLE] = Field(
+        100, description="fixed-point iterations at one communication point before the run stops with a fault naming "
+                         "the loop")
+
+
 class ScenarioFile(Declared):
     """A scenario: FMU instances, their wiring, the time grid, what is recorded, the phases and the report."""
 
@@ -324,6 +335,10 @@ class ScenarioFile(Declared):
                                                                        "delay) or jacobi (a step of delay)")  # fmt: skip
     order: list[Text] | None = Field(None, description="the instances in the Gauss-Seidel sweep's order (default: "
                                                        "from the connection graph)")  # fmt: skip
+    algebraic_loops: LoopSolving | None = Field(
+        None, description="solve each algebraic loop (outputs that depend on themselves through the connections and "
+                          "the FMUs' direct feedthrough) by fixed-point iteration at every communication point; "
+                          "absent: such a loop is refused")
     fmus: Annotated[dict[Identifier, Fmu], Field(min_length=1)] = Field(description="instance name → its FMU")
     connections: list[Annotated[str, StringConstraints(pattern=CONNECTION_PATTERN)]] = Field(
         description="'source.output -> target.input', one source per input, of any FMI type (scenarios/README.md, "
@@ -338,4 +353,4 @@ class ScenarioFile(Declared):
 
 
 #: the models whose mappings an ``extends`` merges key by key (a file that extends another may give them in part)
-MERGED = (ScenarioFile, Fmu, Solver, Metrics, Safety, Report, Case, Limits)
+MERGED = (ScenarioFile, Fmu, Solver, Metrics, Safety, Report, Case, Limits, LoopSolving)

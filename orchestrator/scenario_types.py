@@ -77,6 +77,16 @@ class Integration:
 
 
 @dataclass(frozen=True)
+class AlgebraicLoops:
+    """How an algebraic loop of direct-feedthrough outputs is solved at each communication point, when a scenario
+    asks for it (``algebraic_loops``): fixed-point iteration (orchestrator.algorithms.FixedPoint) until every input of
+    the loop moves by at most ``tolerance`` (relative to its value, absolute below 1), at most ``max_iterations``."""
+
+    tolerance: float = 1e-10
+    max_iterations: int = 100
+
+
+@dataclass(frozen=True)
 class FmuRef:
     """An instance's FMU: a component of this project to build, or an FMU file."""
 
@@ -208,6 +218,7 @@ class Scenario:
     sources: tuple[Path, ...] = field(default=())
     limits: ScenarioLimits = field(default_factory=ScenarioLimits)
     results: Path = Path("results")  # the results root: its default output folder is results/<name>
+    algebraic_loops: AlgebraicLoops | None = None  # None: an algebraic loop is refused
 
     @property
     def steps(self) -> int:

@@ -68,6 +68,7 @@ class Channel:
     values: Any  # array.array of the kind's C type, or a list of str
     call: Callable[[], int]  # fmi2Set<kind> or fmi2Get<kind> on the buffer; returns the FMI status
     function: str  # the FMI function, for a fault's message
+    part: int = 0  # the visit of the instance it belongs to, when an exchange visits it more than once
 
 
 class Slave:
@@ -90,6 +91,10 @@ class Slave:
         self.outputs: dict[str, list[str]] = {kind: [] for kind in KINDS}  # outputs read each step per base type
         self.input_channels: list[Channel] = []
         self.output_channels: list[Channel] = []
+        # the inputs set and the outputs read in each visit of an exchange ordered output by output (one channel
+        # per part and type; orchestrator.schedule); empty: one part, all of them
+        self.input_parts: list[list[str]] = []
+        self.output_parts: list[list[str]] = []
         self.start_values: list[tuple[Port, Any]] = []  # checked parameters and start values, set in initialisation
 
     @property
@@ -129,10 +134,10 @@ class Slave:
                          instanceName=self.name)  # fmt: skip
 
     def _bind(self) -> None:
-        self.input_channels = [self._channel(kind, self.inputs[kind], "Set") for kind in KINDS if self.inputs[kind]]
-        self.output_channels = [self._channel(kind, self.outputs[kind], "Get") for kind in KINDS if self.outputs[kind]]
-        real_in = self.inputs["Real"] and self.input_channels[0]
-        real_out = self.outputs["Real"] and self.output_channels[0]
+        self.input_channels = self._channels(self.inputs, self.input_parts, "Set")
+        self.output_channels = self._channels(self.outputs, self.output_parts, "Get")
+        real_in = next((c for c in self.input_channels if c.kind == "Real"), None)
+        real_out = next((c for c in self.output_channels if c.kind == "Real"), None)
         self.in_values = real_in.values if real_in else array.array("d")
         self.out_values = real_out.values if real_out else array.array("d")
         self.set_inputs = real_in.call if real_in else None
@@ -142,6 +147,19 @@ class Slave:
     def _stepper(self) -> Callable[[Any, float, float, int], int]:
         """``do_step(component, t, h, noSetFMUStatePriorToCurrentPoint)``, returning the FMI status."""
         raise NotImplementedError
+
+    def _channels(self, ports: dict[str, list[str]], parts: list[list[str]], direction: str) -> list[Channel]:
+        """A channel per base type (and per part, when the exchange visits the instance more than once)."""
+        if not parts:
+            return [self._channel(kind, ports[kind], direction) for kind in KINDS if ports[kind]]
+        channels = []
+        for number, part in enumerate(parts):
+            for kind in KINDS:
+                names = [name for name in ports[kind] if name in part]
+                if names:
+                    channels.append(self._channel(kind, names, direction))
+                    channels[-1].part = number
+        return channels
 
     def _channel(self, kind: str, names: list[str], direction: str) -> Channel:
         function = f"fmi2{direction}{kind}"
@@ -195,9 +213,11 @@ class Slave:
         call = call[0].lower() + call[1:]  # fmi2DoStep → doStep, as FMI users name the calls
         return RunFault(self.name, now, f"{call} returned {text}: {self.last_message()}")
 
-    def not_finite(self, now: float) -> RunFault:
-        """The fault naming the first Real output of the instance that is NaN or infinite."""
-        values, names = self.out_values, self.outputs["Real"]
+    def not_finite(self, now: float, values: Any = None) -> RunFault:
+        """The fault naming the first Real output of the instance (of the channel of ``values``) that is NaN or
+        infinite."""
+        channel = next((c for c in self.output_channels if c.values is values), None)
+        values, names = (self.out_values, self.outputs["Real"]) if channel is None else (channel.values, channel.names)
         index = next(i for i, v in enumerate(values) if not math.isfinite(v))
         return RunFault(self.name, now, f"output {names[index]} is {values[index]} ({self.last_message()})")
 

@@ -22,6 +22,7 @@ from .fmi3 import INTEGER_RANGE, FmiThreeSlave
 from .fmu_archive import read_fmu
 from .model_exchange import ModelExchangeSlave
 from .scenario import Connection, Integration, Signal, steps_between, suggest
+from .scenario_types import AlgebraicLoops
 from .slaves import BASE_TYPE, CoSimulationSlave, Port, Slave
 from .slaves import _port as slave_port
 
@@ -58,6 +59,9 @@ class System:
     max_fmu_entries: int = limits.MAX_FMU_ENTRIES
     #: steps of one run, a Model Exchange FMU's Euler steps too (a scenario's limits.max_steps)
     max_steps: int = limits.MAX_STEPS
+    #: how an algebraic loop is solved at each communication point (orchestrator.algorithms.FixedPoint); None: an
+    #: algebraic loop is refused
+    algebraic_loops: AlgebraicLoops | None = None
 
 
 #: connections between FMI types that convert (an Integer feeds a Real, as FMI tools allow; an Enumeration is an

@@ -1,0 +1,204 @@
+"""Algebraic loops judged output by output from the FMUs' model structure, and solved where a scenario asks
+(issue 36), on tests/fmus/c/feed.c: z = k u + c + a sin(omega t) depends on u (declared), w on every input (no
+dependencies declared), y = x on none (dependencies="").
+
+- A chain the instances alone cannot order (a.z -> b.u, b.y -> a.u: a needs b and b needs a, but b.y needs nothing)
+  runs without ``order``, in its right order, with no delay; a real loop is refused in one line that names its
+  connections; ``order`` breaks it with the one step of delay its message says.
+- ``algebraic_loops`` solves a ring of feedthroughs by fixed-point iteration at every communication point, checked
+  against the ring's closed-form solution; a loop that cannot converge stops the run with a fault that names it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from orchestrator.master import Master, SetupError, System
+from orchestrator.scenario import Connection, Signal
+from orchestrator.scenario_types import AlgebraicLoops
+
+H, STEPS = 0.01, 50
+
+
+def _system(c_fmus, connections, parameters=None, record=(), **options) -> System:
+    names = {c.split(".")[0].strip() for text in connections for c in text.split("->")}
+    return System(fmus={name: c_fmus["feed"] for name in sorted(names)},
+                  connections=tuple(Connection.from_text(c) for c in connections), step=H, stop=STEPS * H,
+                  parameters=parameters or {}, record=tuple(Signal(*r.split(".")) for r in record), **options)  # fmt: skip
+
+
+def _lag(u: np.ndarray, T: float = 0.1) -> np.ndarray:
+    """feed's x by its forward Euler, x += h (u - x) / T, each step from the u of its start: x[n]."""
+    x = np.zeros(len(u))
+    for n in range(len(u) - 1):
+        x[n + 1] = x[n] + H * (u[n] - x[n]) / T
+    return x
+
+
+def test_a_chain_that_is_no_loop_runs_in_its_right_order_without_order(c_fmus):
+    """The issue's case: b.y declares no dependency on b.u, so a.z -> b.u, b.y -> a.u is a chain b.y, a.u, a.z,
+    b.u (the instances alone were refused as an algebraic loop through a, b)."""
+    system = _system(c_fmus, ["a.z -> b.u", "b.y -> a.u"], {"a": {"k": 2.0, "c": 0.5}},
+                     ["a.u", "a.z", "b.u", "b.y"])  # fmt: skip
+    master = Master(system)
+    result = master.run()
+    assert result.complete, result.fault
+    a_u, a_z, b_u, b_y = result.values.T
+    # no delay anywhere: every value is of its own communication point
+    np.testing.assert_array_equal(a_u, b_y)
+    np.testing.assert_array_equal(a_z, 2.0 * a_u + 0.5)
+    np.testing.assert_array_equal(b_u, a_z)
+    np.testing.assert_array_equal(b_y, _lag(b_u))  # b stepped from the b.u of the same point, bit for bit
+    assert [(v.instance, v.inputs, v.outputs) for v in master.schedule] == [
+        ("b", (), ("y",)), ("a", ("u",), ("z",)), ("b", ("u",), ())]
+
+
+def test_a_longer_chain_closed_by_a_state_runs_in_order(c_fmus):
+    """a -> b -> c by feedthroughs, c's state back to a: c is visited first (its y), then a, b, c."""
+    system = _system(c_fmus, ["a.z -> b.u", "b.z -> c.u", "c.y -> a.u"],
+                     {"a": {"k": 1.5}, "b": {"k": -2.0, "c": 1.0}}, ["a.u", "b.u", "c.u", "c.y"])  # fmt: skip
+    result = Master(system).run()
+    a_u, b_u, c_u, c_y = result.values.T
+    np.testing.assert_array_equal(a_u, c_y)
+    np.testing.assert_array_equal(b_u, 1.5 * a_u)
+    np.testing.assert_array_equal(c_u, -2.0 * b_u + 1.0)
+    np.testing.assert_array_equal(c_y, _lag(c_u))
+
+
+def test_a_real_loop_is_refused_naming_its_connections(c_fmus):
+    with pytest.raises(SetupError) as caught:
+        Master(_system(c_fmus, ["a.z -> b.u", "b.z -> c.u", "c.z -> a.u"]))
+    (problem,) = caught.value.problems
+    assert problem.startswith("algebraic loop through a, b, c (a.z -> b.u, b.z -> c.u, c.z -> a.u): each of these "
+                              "outputs depends on the input before it")  # fmt: skip
+    assert "give 'order' to break it" in problem and "or algebraic_loops to solve it" in problem
+
+
+def test_an_output_without_declared_dependencies_depends_on_every_input(c_fmus):
+    """w = v, but its ModelStructure names no dependencies: by FMI it depends on u and v, so a.w -> b.v, b.w -> a.v
+    is a loop."""
+    with pytest.raises(SetupError, match=r"algebraic loop through a, b \(a.w -> b.v, b.w -> a.v\)"):
+        Master(_system(c_fmus, ["a.w -> b.v", "b.w -> a.v"]))
+
+
+def test_order_breaks_a_loop_with_the_one_step_of_delay_its_message_says(c_fmus):
+    """With order [a, b, c] the first FMU computes its outputs from c's of the step before; the rest is current."""
+    parameters = {"a": {"k": 0.5, "c": 1.0}, "b": {"k": -0.5}, "c": {"k": 0.8, "a": 0.3, "omega": 10.0}}
+    system = _system(c_fmus, ["a.z -> b.u", "b.z -> c.u", "c.z -> a.u"], parameters, ["a.z", "b.u", "c.u", "c.z"],
+                     order=("a", "b", "c"))  # fmt: skip
+    result = Master(system).run()
+    a_z, b_u, c_u, c_z = result.values.T
+    np.testing.assert_array_equal(a_z[1:], 0.5 * c_z[:-1] + 1.0)  # a read c.z of the step before
+    np.testing.assert_array_equal(b_u, a_z)
+    np.testing.assert_array_equal(c_u, -0.5 * b_u)
+
+
+# ---- algebraic loops solved ------------------------------------------------------------------------------------
+
+#: a ring a -> b -> c -> a of z = k u + d(t), d(t) = c + amplitude sin(omega t); loop gain k_a k_b k_c = -0.2
+RING = {"a": {"k": 0.5, "c": 1.0}, "b": {"k": -0.5, "c": 0.2}, "c": {"k": 0.8, "a": 0.3, "omega": 10.0}}
+
+
+def ring_solution(times: np.ndarray, parameters: dict = RING) -> np.ndarray:
+    """The ring's inputs u_a, u_b, u_c at each time in closed form: u_a = k_c (k_b (k_a u_a + d_a) + d_b) + d_c."""
+    k = {n: parameters[n].get("k", 0.5) for n in "abc"}
+    d = {n: parameters[n].get("c", 0.0) + parameters[n].get("a", 0.0) * np.sin(parameters[n].get("omega", 0.0) * times)
+         for n in "abc"}  # fmt: skip
+    u_a = (k["c"] * k["b"] * d["a"] + k["c"] * d["b"] + d["c"]) / (1.0 - k["a"] * k["b"] * k["c"])
+    u_b = k["a"] * u_a + d["a"]
+    return np.column_stack([u_a, u_b, k["b"] * u_b + d["b"]])
+
+
+@pytest.mark.parametrize("tolerance", [1e-6, 1e-12])
+def test_a_ring_of_feedthroughs_is_solved_at_each_point_as_its_closed_form(c_fmus, tolerance):
+    system = _system(c_fmus, ["a.z -> b.u", "b.z -> c.u", "c.z -> a.u"], RING, ["a.u", "b.u", "c.u"],
+                     algebraic_loops=AlgebraicLoops(tolerance, 100))  # fmt: skip
+    master = Master(system)
+    result = master.run()
+    assert result.complete, result.fault
+    # the FMUs' time at point n: their clock adds h to the point they stepped from
+    times = np.concatenate([[0.0], np.arange(STEPS) * H + H])
+    exact = ring_solution(times)
+    error = np.abs(result.values - exact).max() / np.abs(exact).max()
+    (loop,) = master.loops
+    assert error < 10 * tolerance, error
+    # the exchange in initialisation mode, then each of the STEPS + 1 points; the error shrinks fivefold each time
+    assert loop.points == STEPS + 2 and loop.most <= math.ceil(math.log(tolerance) / math.log(0.2)) + 2
+    assert loop.loop.text == "a.z -> b.u, b.z -> c.u, c.z -> a.u"
+
+
+def test_a_loop_that_does_not_converge_stops_the_run_naming_it(c_fmus):
+    """Loop gain -1: the iteration swings for ever. The records up to the fault are kept."""
+    parameters = {"a": {"k": 1.0, "c": 1.0}, "b": {"k": 1.0}, "c": {"k": -1.0}}
+    system = _system(c_fmus, ["a.z -> b.u", "b.z -> c.u", "c.z -> a.u"], parameters, ["a.u"],
+                     algebraic_loops=AlgebraicLoops(1e-10, 25))  # fmt: skip
+    result = Master(system).run()
+    assert not result.complete and result.fault.time == 0.0
+    assert result.fault.cause.startswith("the algebraic loop a.z -> b.u, b.z -> c.u, c.z -> a.u did not converge in "
+                                         "25 iterations (algebraic_loops.max_iterations): ")  # fmt: skip
+    assert "still moved by" in result.fault.cause
+
+
+def test_a_loop_beside_a_chain_is_solved_and_the_chain_reads_its_solution(c_fmus):
+    """The ring feeds d, which feeds nothing back: d.u is set from the solved c.z, in the same exchange."""
+    system = _system(c_fmus, ["a.z -> b.u", "b.z -> c.u", "c.z -> a.u", "c.z -> d.u"], RING, ["c.z", "d.u", "d.z"],
+                     algebraic_loops=AlgebraicLoops(1e-12, 100))  # fmt: skip
+    result = Master(system).run()
+    c_z, d_u, d_z = result.values.T
+    np.testing.assert_array_equal(d_u, c_z)
+    np.testing.assert_array_equal(d_z, 0.5 * d_u)
+
+
+
+def _ring_scenario(c_fmus, tmp_path, loops: str = "") -> Path:
+    scenario = tmp_path / "ring.yaml"
+    scenario.write_text(f"""\
+name: ring
+step: {H}
+stop: {STEPS * H}
+fmus:
+  a: {{path: {c_fmus["feed"]}, parameters: {{k: 0.5, c: 1.0}}}}
+  b: {{path: {c_fmus["feed"]}, parameters: {{k: -0.5, c: 0.2}}}}
+  c: {{path: {c_fmus["feed"]}, parameters: {{k: 0.8, a: 0.3, omega: 10.0}}}}
+connections: [a.z -> b.u, b.z -> c.u, c.z -> a.u]
+record: [a.u, b.u, c.u]
+{loops}""")
+    return scenario
+
+
+def test_a_scenario_opts_in_with_algebraic_loops(c_fmus, tmp_path):
+    import orchestrator as phri
+
+    with pytest.raises(phri.InputError, match=r"algebraic loop through a, b, c \(a.z -> b.u, b.z -> c.u, c.z -> a.u\)"):
+        phri.check(phri.load_scenario(_ring_scenario(c_fmus, tmp_path)))
+    scenario = phri.load_scenario(_ring_scenario(c_fmus, tmp_path, "algebraic_loops: {tolerance: 1.0e-12}\n"))
+    assert scenario.algebraic_loops == AlgebraicLoops(1e-12, 100)
+    with phri.run(scenario, workers=1) as result:
+        trace = result.traces["run"]
+        times = np.concatenate([[0.0], np.arange(STEPS) * H + H])
+        np.testing.assert_allclose(trace[["a.u", "b.u", "c.u"]].to_numpy(), ring_solution(times), rtol=0, atol=1e-11)
+
+
+if __name__ == "__main__":  # python tests/test_loops.py: the figures docs/orchestrator.md gives
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from c_fmus import build_c_fmu
+
+    with tempfile.TemporaryDirectory() as folder:
+        fmus = {"feed": build_c_fmu("feed", Path(folder))}
+        times = np.concatenate([[0.0], np.arange(STEPS) * H + H])
+        for tolerance in (1e-6, 1e-10, 1e-12):
+            master = Master(_system(fmus, ["a.z -> b.u", "b.z -> c.u", "c.z -> a.u"], RING, ["a.u", "b.u", "c.u"],
+                                    algebraic_loops=AlgebraicLoops(tolerance, 100)))  # fmt: skip
+            values = master.run().values
+            exact = ring_solution(times)
+            (loop,) = master.loops
+            print(f"tolerance {tolerance:g}: largest error {np.abs(values - exact).max():.3g} "
+                  f"(relative {np.abs(values - exact).max() / np.abs(exact).max():.3g}), iterations "
+                  f"{loop.iterations / loop.points:.2f} a point on average, {loop.most} at most, over {loop.points}")
