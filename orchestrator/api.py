@@ -90,17 +90,20 @@ class CheckReport:
     simulations: int
     phases: int
     unconnected_inputs: tuple[str, ...]
+    #: every variable a run can record: 'instance.variable (causality, unit)' (record takes any of them)
+    recordable: tuple[str, ...] = field(default=(), repr=False)
 
 
 def check(scenario: Scenario) -> CheckReport:
     """Check everything a run would check (the FMUs are built if needed, opened, their ports and parameters
     matched) without running or writing anything; raises :class:`~orchestrator.errors.InputError`."""
-    from . import pipeline
+    from . import pipeline, structure
 
     _scenario(scenario)
     masters = [master for _, master in pipeline.check(scenario, scenario.results / scenario.name)]
     unconnected = sorted({line for master in masters for line in master.unconnected_inputs})
-    return CheckReport(len(masters), len(scenario.phases), tuple(unconnected))
+    recordable = dict.fromkeys(line for master in masters for line in structure.recordable(master.instances))
+    return CheckReport(len(masters), len(scenario.phases), tuple(unconnected), tuple(recordable))
 
 
 def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | Callable[[int], None] = False,

@@ -94,6 +94,8 @@ def parser() -> argparse.ArgumentParser:
     check.add_argument("scenario", type=Path, help="the scenario file")
     check.add_argument("--results", type=Path, default=Path("results"), metavar="RESULTS",
                        help="the results root, where SCENARIO/FIT networks are found (default ./results)")
+    check.add_argument("--recordable", action="store_true",
+                       help="list every variable a run can record (record: takes any), with its causality and unit")
     export = commands.add_parser("export-ssp", help="write a scenario's predicting wiring as an SSP 1.0 package")
     export.add_argument("scenario", type=Path, help="the scenario file")
     export.add_argument("--out", type=Path, required=True, help="folder for system.ssp and the reference traces")
@@ -254,6 +256,8 @@ def _check_command(args) -> int:
     print(f"{args.scenario}: ok ({report.simulations} simulation(s), {report.phases} phase(s))")
     for line in report.unconnected_inputs:
         print(f"  unconnected input (kept at its start value): {line}")
+    for line in report.recordable if args.recordable else ():
+        print(f"  recordable: {line}")
     return EXIT_DONE
 
 

@@ -26,7 +26,7 @@ from fmpy.fmi3 import FMU3Slave, fmi3ValueReference
 from . import limits
 from .errors import RunFault, SetupError
 from .fmi_log import callback3
-from .slaves import WARNING, Channel, Port, Slave, _bound, _feedthrough_inputs, _raw_function
+from .slaves import WARNING, Channel, Port, Slave, _bound, _feedthrough_inputs, _raw_function, unit_of
 
 #: the master's base type of each FMI 3.0 type (Binary and Clock have none: refused where used)
 FAMILY = {"Float32": "Real", "Float64": "Real", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer",
@@ -66,7 +66,7 @@ def ports(md: Any, where: str = "the FMU") -> dict[str, Port]:
             found[name] = Port(name, variable.valueReference, family, variable.causality, variable.variability,
                                _bound(variable.min), _bound(variable.max), getattr(declared, "name", None), items,
                                fmi_type=fmi_type, element=element, size=len(names),
-                               array=variable.name if shape else None)  # fmt: skip
+                               array=variable.name if shape else None, unit=unit_of(variable))  # fmt: skip
     return found
 
 

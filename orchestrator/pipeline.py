@@ -437,14 +437,13 @@ def _metadata(scenario: Scenario, phase: SimulatePhase, run_name: str, system: S
 
 
 def column_units(master: Master, names: list[str]) -> dict[str, str]:
-    """The unit of each CSV column, from the FMUs' model descriptions ("1" where an FMU declares none)."""
+    """The unit of each CSV column, from the FMUs' model descriptions: the variable's, else its declared type's
+    ("1" where an FMU declares none)."""
     units = {"time": "s"}
     for name in names:
         instance, variable = name.split(".", 1)
-        element = master.instances[instance].ports.get(variable)
-        variable = element.array or variable if element is not None else variable  # an FMI 3.0 array's element
-        port = next((v for v in master.instances[instance].md.modelVariables if v.name == variable), None)
-        units[name] = (port.unit if port is not None and port.unit else "1")
+        port = master.instances[instance].ports.get(variable)  # an FMI 3.0 array's element has the array's unit
+        units[name] = port.unit if port is not None and port.unit else "1"
     return units
 
 

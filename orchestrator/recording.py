@@ -15,7 +15,7 @@ import numpy as np
 
 from .errors import RunFault
 from .scenario import Signal
-from .slaves import Slave
+from .slaves import WARNING, Slave
 from .traces import TraceStore
 
 
@@ -75,13 +75,31 @@ class Recorder:
         slots = []
         for signal, port in zip(self._record, self.ports):
             slave = self._slaves[signal.instance]
-            slots.append(slave.output_slot(port.name) if port.causality == "output" else slave.input_slot(port.name))
+            if port.causality == "output":
+                slots.append(slave.output_slot(port.name))
+            elif any(port.name in c.names for c in slave.input_channels):
+                slots.append(slave.input_slot(port.name))
+            else:
+                slots.append(slave.probe_slot(port.name))
         if "String" not in self.types:
-            return lambda now: [now] + [buffer[k] for buffer, k in slots]
-        strings = self.strings
-        typed = [(buffer, k, kind == "String") for (buffer, k), kind in zip(slots, self.types)]
-        return lambda now: [now] + [strings.setdefault(buffer[k], len(strings)) if text else buffer[k]
-                                    for buffer, k, text in typed]  # fmt: skip
+            row = lambda now: [now] + [buffer[k] for buffer, k in slots]  # noqa: E731
+        else:
+            strings = self.strings
+            typed = [(buffer, k, kind == "String") for (buffer, k), kind in zip(slots, self.types)]
+            row = lambda now: [now] + [strings.setdefault(buffer[k], len(strings)) if text else buffer[k]  # noqa: E731
+                                       for buffer, k, text in typed]  # fmt: skip
+        probes = [(slave, channel) for slave in self._slaves.values() for channel in slave.probe_channels]
+        if not probes:
+            return row
+
+        def probed(now: float) -> list[Any]:
+            for slave, channel in probes:  # the variables no exchange reads, read for this row
+                status = channel.call()
+                if status > WARNING:
+                    raise slave.fault(now, channel.function, status)
+            return row(now)
+
+        return probed
 
     def result(self, trace: TraceStore, fault: RunFault | None, *timings: Any) -> RunResult:
         strings = sorted(self.strings, key=self.strings.__getitem__)

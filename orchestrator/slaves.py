@@ -57,6 +57,7 @@ class Port:
     element: int = 0  # the element's index in the variable's values (0 for a scalar)
     size: int = 1  # the variable's number of values
     array: str | None = None  # the array's name, for an element
+    unit: str | None = None  # its unit, or its declared type's (FMI: a variable without one has its type's)
 
 
 @dataclass
@@ -95,6 +96,10 @@ class Slave:
         # per part and type; orchestrator.schedule); empty: one part, all of them
         self.input_parts: list[list[str]] = []
         self.output_parts: list[list[str]] = []
+        # recorded variables that are neither outputs nor connected inputs (locals, parameters, calculated
+        # parameters, unconnected inputs, aliases): read per base type only when a row is recorded
+        self.probes: dict[str, list[str]] = {kind: [] for kind in KINDS}
+        self.probe_channels: list[Channel] = []
         self.start_values: list[tuple[Port, Any]] = []  # checked parameters and start values, set in initialisation
 
     @property
@@ -136,6 +141,7 @@ class Slave:
     def _bind(self) -> None:
         self.input_channels = self._channels(self.inputs, self.input_parts, "Set")
         self.output_channels = self._channels(self.outputs, self.output_parts, "Get")
+        self.probe_channels = self._channels(self.probes, [], "Get")
         real_in = next((c for c in self.input_channels if c.kind == "Real"), None)
         real_out = next((c for c in self.output_channels if c.kind == "Real"), None)
         self.in_values = real_in.values if real_in else array.array("d")
@@ -197,6 +203,11 @@ class Slave:
         channel = next(c for c in self.input_channels if variable in c.names)
         return channel.values, channel.names.index(variable)
 
+    def probe_slot(self, variable: str) -> tuple[Any, int]:
+        """The buffer a recorded variable that is no output nor connected input is read into, and its index."""
+        channel = next(c for c in self.probe_channels if variable in c.names)
+        return channel.values, channel.names.index(variable)
+
     # -- faults -------------------------------------------------------------------------------------------------
 
     def call(self, now: float, function: str, *args: Any) -> Any:
@@ -256,7 +267,13 @@ def _port(variable: Any) -> Port:
     if variable.type == "Enumeration" and declared is not None:
         items = {int(item.value): item.name for item in getattr(declared, "items", [])}
     return Port(variable.name, variable.valueReference, variable.type, variable.causality, variable.variability,
-                _bound(variable.min), _bound(variable.max), getattr(declared, "name", None), items)  # fmt: skip
+                _bound(variable.min), _bound(variable.max), getattr(declared, "name", None), items,
+                unit=unit_of(variable))  # fmt: skip
+
+
+def unit_of(variable: Any) -> str | None:
+    """A model variable's unit: its own, else its declared type's (fmpy reads only the variable's attribute)."""
+    return getattr(variable, "unit", None) or getattr(getattr(variable, "declaredType", None), "unit", None)
 
 
 def _feedthrough_inputs(md: Any) -> set[str]:

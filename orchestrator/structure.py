@@ -269,7 +269,10 @@ def _read(slave: Slave, port: Port) -> None:
 
 def _check_record(system: System, slaves: dict[str, Slave]) -> list[str]:
     """Each recorded signal checked; a whole array's name stands for its elements, one line for the name when they
-    cannot be recorded (the system's record is then the elements, each once)."""
+    cannot be recorded (the system's record is then the elements, each once). Any variable may be recorded, as FMI
+    lets a master read any variable: an output is read in the exchange, a connected input is the value set, and
+    anything else (a local, a parameter, a calculated parameter, an unconnected input, an alias by any of its names)
+    is read when a row is recorded."""
     problems: list[str] = []
     record: dict[Signal, None] = {}
     for number, given in enumerate(system.record, start=1):
@@ -286,12 +289,21 @@ def _check_record(system: System, slaves: dict[str, Slave]) -> list[str]:
                 _read(slaves[signal.instance], port)
             elif port.causality != "input" or \
                     signal.variable not in slaves[signal.instance].inputs[BASE_TYPE[port.type]]:  # fmt: skip
-                problems.append(f"record[{number}]: {signal} is neither an output nor a connected input")
+                probes = slaves[signal.instance].probes[BASE_TYPE[port.type]]  # any variable an FMU exposes
+                if port.name not in probes:
+                    probes.append(port.name)
             if len(problems) > found:
                 break
             record[signal] = None
     system.record = tuple(record)
     return problems
+
+
+def recordable(slaves: dict[str, Slave]) -> list[str]:
+    """Every variable a run can record, as 'instance.variable (causality, unit)': any variable of a type the master
+    exchanges, whatever its causality (aliases by each of their names; an array by its elements)."""
+    return [f"{name}.{port.name} ({port.causality}{', ' + port.unit if port.unit else ''})"
+            for name, slave in slaves.items() for port in slave.ports.values() if port.type in BASE_TYPE]
 
 
 def _check_parameters(system: System, slaves: dict[str, Slave]) -> list[str]:
