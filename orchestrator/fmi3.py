@@ -7,7 +7,8 @@ connection or a record of the whole array's name takes every element. The channe
 ``fmi3Get<T>``/``fmi3Set<T>`` per FMI 3.0 type present, on whole variables (an array moves as one value reference);
 an input array connected only in part keeps its other elements at their start values.
 
-What this master does not do with FMI 3.0: Model Exchange and Scheduled Execution, event mode, Binary and Clock
+An FMI 3.0 Model Exchange FMU is :class:`orchestrator.model_exchange.ModelExchange3Slave`, on these ports and calls.
+What this master does not do with FMI 3.0: Scheduled Execution, co-simulation's event mode, Binary and Clock
 variables and variables tied to a clock (refused where a scenario uses one), dimensions changed by structural
 parameters after the FMU is loaded.
 """

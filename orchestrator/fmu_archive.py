@@ -179,7 +179,7 @@ def _check_description(archive: zipfile.ZipFile, path: Path, where: str) -> Any:
     if md.coSimulation is None and md.modelExchange is None:
         if version == "3.0" and md.scheduledExecution is not None:
             raise SetupError([f"{where}: FMI 3.0 Scheduled Execution only; this master runs co-simulation and "
-                              "FMI 2.0 Model Exchange FMUs"])  # fmt: skip
+                              "Model Exchange FMUs"])  # fmt: skip
         raise SetupError([f"{where}: neither a co-simulation nor a model exchange interface is declared"])
     platform = fmpy.platform_tuple if version == "3.0" else fmpy.platform  # x86_64-linux, linux64
     names = set(archive.namelist())

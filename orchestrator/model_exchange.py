@@ -1,4 +1,5 @@
-"""A Model Exchange FMU as a co-simulation slave: the master integrates it between communication points.
+"""A Model Exchange FMU, FMI 2.0 or 3.0, as a co-simulation slave: the master integrates it between communication
+points.
 
 The integrators are fmpy's (``fmpy.sundials.CVodeSolver``, ``fmpy.simulation.ForwardEuler``), driven as fmpy's own
 ``simulateME`` drives them, so that one FMU alone gives ``simulate_fmu``'s trace. What the co-simulation adds:
@@ -12,6 +13,11 @@ The integrators are fmpy's (``fmpy.sundials.CVodeSolver``, ``fmpy.simulation.For
   ``fmi2CompletedIntegratorStep``. Each is handled by the event iteration of FMI 2.0 §3.2.2.
 - A failing FMI call inside the integrator (CVode calls the model from C, where an exception would be lost) is kept
   and becomes the run's fault, naming the call.
+
+FMI 3.0 (:class:`ModelExchange3Slave`) runs the same loop, as fmpy's ``simulate_fmu`` runs an ``FMU3Model``: its
+ports, arrays and calls are the FMI 3.0 co-simulation slave's (:mod:`orchestrator.fmi3`), ``fmi3UpdateDiscreteStates``
+is the event iteration and ``fmi3GetContinuousStateDerivatives`` the derivatives; ``fmi3ExitInitializationMode``
+enters Event Mode, as 2.0's does.
 """
 
 from __future__ import annotations
@@ -23,9 +29,11 @@ from typing import Any, Callable
 
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model
+from fmpy.fmi3 import FMU3Model
 from fmpy.simulation import ForwardEuler
 
 from .errors import RunFault
+from .fmi3 import FmiThreeSlave
 from .scenario import Integration
 from .slaves import WARNING, Channel, Slave
 
@@ -45,6 +53,8 @@ class ModelExchangeSlave(Slave):
     point and returns an FMI status, as a co-simulation FMU's fmi2DoStep does."""
 
     interface = "model-exchange"
+    #: fmpy's names of the calls that differ between FMI 2.0 and 3.0, and the prefix of the FMI functions
+    discrete_update, derivatives, prefix = "newDiscreteStates", "getDerivatives", "fmi2"
 
     def __init__(self, name: str, path: Any, md: Any, integration: Integration, step: float, start: float,
                  stop: float) -> None:  # fmt: skip
@@ -190,14 +200,14 @@ class ModelExchangeSlave(Slave):
     def _event_iteration(self, now: float) -> None:
         """FMI 2.0's event iteration: newDiscreteStates until no new discrete states are needed."""
         for _ in range(MAX_EVENT_ITERATIONS):
-            needed, terminate, _, _, defined, next_time = self.call(now, "newDiscreteStates")
+            needed, terminate, _, _, defined, next_time = self.call(now, self.discrete_update)
             if terminate:
-                raise RunFault(self.name, now, "the model asked to terminate the simulation (newDiscreteStates)")
+                raise RunFault(self.name, now, f"the model asked to terminate the simulation ({self.discrete_update})")
             if not needed:
                 self.next_event = next_time if defined else math.inf
                 return
         raise RunFault(self.name, now, f"the event iteration did not converge in {MAX_EVENT_ITERATIONS} "
-                                       f"newDiscreteStates calls")  # fmt: skip
+                                       f"{self.discrete_update} calls")  # fmt: skip
 
     def _kept(self) -> RunFault | None:
         """The fault kept where it could not be raised (inside the integrator's callbacks), now taken."""
@@ -207,7 +217,7 @@ class ModelExchangeSlave(Slave):
     def _solver(self, now: float) -> Any:
         """fmpy's integrator, with the arguments ``simulate_fmu`` gives it; the model's functions guarded."""
         arguments = {"nx": self.nx, "nz": self.nz, "get_x": self._guarded("getContinuousStates"),
-                     "set_x": self._guarded("setContinuousStates"), "get_dx": self._guarded("getDerivatives"),
+                     "set_x": self._guarded("setContinuousStates"), "get_dx": self._guarded(self.derivatives),
                      "get_z": self._guarded("getEventIndicators"), "input": _NoInput()}  # fmt: skip
         if self.integration.method == "euler":
             return ForwardEuler(**arguments)
@@ -228,7 +238,7 @@ class ModelExchangeSlave(Slave):
                 method(*args)
             except FMICallException as error:
                 if self.pending is None:
-                    self.pending = Slave.fault(self, self.time, f"fmi2{function[0].upper()}{function[1:]}",
+                    self.pending = Slave.fault(self, self.time, f"{self.prefix}{function[0].upper()}{function[1:]}",
                                                error.status)  # fmt: skip
                 if len(args) == 2 and isinstance(args[1], int) and function.startswith("get"):
                     buffer = ctypes.cast(args[0], ctypes.POINTER(ctypes.c_double))
@@ -236,3 +246,14 @@ class ModelExchangeSlave(Slave):
                         buffer[i] = math.nan
 
         return guarded
+
+
+class ModelExchange3Slave(ModelExchangeSlave, FmiThreeSlave):
+    """An FMI 3.0 Model Exchange instance: the 2.0 slave's integration over the FMI 3.0 slave's ports and calls."""
+
+    instantiate_function = "fmi3InstantiateModelExchange"
+    discrete_update, derivatives, prefix = "updateDiscreteStates", "getContinuousStateDerivatives", "fmi3"
+
+    def _load(self) -> Any:
+        return FMU3Model(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
+                         instanceName=self.name)  # fmt: skip

@@ -169,8 +169,8 @@ class Fmu(Declared):
 
     component: Literal[COMPONENTS] | None = Field(None, description="one of this project's FMUs (exactly one of "
                                                                     "component and path)")  # fmt: skip
-    path: Text | None = Field(None, description="an FMU file, relative to the scenario file: any FMI 2.0 FMU, or "
-                                                "an FMI 3.0 co-simulation FMU")  # fmt: skip
+    path: Text | None = Field(None, description="an FMU file, relative to the scenario file: any FMI 2.0 or 3.0 "
+                                                "FMU, co-simulation or Model Exchange")  # fmt: skip
     parameters: Parameters | None = Field(None, description="variable name → start value")
     interface: Text | None = Field(None, description="a component, or an FMU file, whose inputs and outputs this "
                                                      "FMU must offer (checked, for swaps)")  # fmt: skip

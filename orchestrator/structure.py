@@ -20,7 +20,7 @@ from . import fmi3, limits
 from .errors import SetupError, quote
 from .fmi3 import INTEGER_RANGE, FmiThreeSlave
 from .fmu_archive import read_fmu
-from .model_exchange import ModelExchangeSlave
+from .model_exchange import ModelExchange3Slave, ModelExchangeSlave
 from .scenario import Connection, Integration, Signal, steps_between, suggest
 from .scenario_types import AlgebraicLoops
 from .slaves import BASE_TYPE, CoSimulationSlave, Port, Slave
@@ -95,21 +95,13 @@ def _slave(system: System, name: str, path: Path) -> Slave:
     md = read_fmu(path, name, system.max_fmu_bytes, system.max_fmu_entries)
     where = f"fmus.{name}"
     run_as = system.run_as.get(name) or ("co-simulation" if md.coSimulation is not None else "model-exchange")
-    if md.fmiVersion == "3.0":
-        if run_as == "model-exchange" or md.coSimulation is None:
-            raise SetupError([f"{where}{'.run_as' if name in system.run_as else ''}: {Path(path).name} is FMI 3.0; "
-                              "this master runs FMI 3.0 FMUs as co-simulation only"
-                              + ("" if md.coSimulation is not None else " (it has no co-simulation interface)")])
-        if name in system.integration:
-            raise SetupError([f"{where}.solver: integrates a Model Exchange FMU; this one runs as co-simulation"])
-        return FmiThreeSlave(name, path, md)
     if run_as == "co-simulation":
         if md.coSimulation is None:
             raise SetupError([f"{where}.run_as: {Path(path).name} has no co-simulation interface (Model Exchange "
                               f"only); give run_as: model-exchange"])  # fmt: skip
         if name in system.integration:
             raise SetupError([f"{where}.solver: integrates a Model Exchange FMU; this one runs as co-simulation"])
-        return CoSimulationSlave(name, path, md)
+        return FmiThreeSlave(name, path, md) if md.fmiVersion == "3.0" else CoSimulationSlave(name, path, md)
     if md.modelExchange is None:
         raise SetupError([f"{where}.run_as: {Path(path).name} has no model exchange interface (co-simulation only)"])
     integration = system.integration.get(name, Integration())
@@ -123,7 +115,8 @@ def _slave(system: System, name: str, path: Path) -> Slave:
             raise SetupError([f"{where}.solver.step: {integration.step:g} s makes {ratio:.3g} Euler steps per "
                               f"communication step and {total:.3g} in the run, more than {limits.MAX_SUBSTEPS:.0e} "
                               f"per step or {system.max_steps:.3g} in all (limits.max_steps)"])  # fmt: skip
-    return ModelExchangeSlave(name, path, md, integration, system.step, system.start, system.stop)
+    model = ModelExchange3Slave if md.fmiVersion == "3.0" else ModelExchangeSlave
+    return model(name, path, md, integration, system.step, system.start, system.stop)
 
 
 def _port(slaves: dict[str, Slave], signal: Signal, where: str, problems: list[str]) -> Port | None:

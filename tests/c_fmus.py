@@ -1,13 +1,15 @@
-"""Small FMI 2.0 FMUs written in C (``tests/fmus/c``), compiled from source by the tests that need them.
+"""Small FMUs written in C (``tests/fmus/c``), compiled from source by the tests that need them.
 
-Each model NAME has ``NAME.c`` (the model, on top of the shared FMI 2.0 API in ``fmu_common.h``) and ``NAME.xml`` (its
-modelDescription.xml). :func:`build_c_fmu` compiles the C file with gcc against the FMI 2.0 headers fmpy ships and
-zips the shared library with the model description into ``NAME.fmu``.
+Each model NAME has ``NAME.c`` (the model, on top of the shared FMI 2.0 API in ``fmu_common.h``, or FMI 3.0's in
+``fmu3_common.h``) and ``NAME.xml`` (its modelDescription.xml). :func:`build_c_fmu` compiles the C file with gcc
+against the FMI headers fmpy ships and zips the shared library with the model description into ``NAME.fmu``.
 
 - ``bouncing_ball``: Model Exchange and Co-Simulation; states h and v, a state event at the floor, Integer and Boolean
   outputs.
 - ``clock``: Model Exchange; time events every ``period``, Integer, Enumeration and discrete Real outputs.
 - ``lag``: Model Exchange; a first-order lag with a continuous Real input and discrete Integer and Boolean inputs.
+- ``ball3``: FMI 3.0 Model Exchange (on ``fmu3_common.h``); a bouncing ball (state events) under a ticking clock (time
+  events), with a continuous and a discrete input.
 - ``feed``: Co-Simulation; a direct feedthrough (its dependencies declared, and one without) beside a lag whose
   output has none, a local state with an alias, a calculated parameter, and a step discarded with a formatted message.
 """
@@ -21,13 +23,15 @@ import subprocess
 import zipfile
 from pathlib import Path
 
-from fmus import binaries  # fmi_headers: the FMI 2.0 headers fmpy ships, as the project's own FMUs build with
+from fmus import binaries  # fmi_headers: the FMI headers fmpy ships, as the project's own FMUs build with
 
 SOURCES = Path(__file__).resolve().parent / "fmus" / "c"
 #: the Model Exchange models (tests/test_c_fmus.py runs each through fmpy), and the co-simulation ones of issue 36
 C_FMUS: tuple[str, ...] = ("bouncing_ball", "clock", "lag")
 CS_FMUS: tuple[str, ...] = ("feed",)
-ALL_C_FMUS = C_FMUS + CS_FMUS
+#: FMI 3.0 Model Exchange models (tests/fmus/c/fmu3_common.h)
+FMI3_FMUS: tuple[str, ...] = ("ball3",)
+ALL_C_FMUS = C_FMUS + CS_FMUS + FMI3_FMUS
 FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra", "-fvisibility=hidden")
 
 
@@ -72,9 +76,10 @@ def build_c_fmu(name: str, out: Path) -> Path:
         if done.returncode != 0:
             raise CFmuBuildError(f"gcc failed to compile {source} (exit {done.returncode}):\n"
                                  f"$ {' '.join(command)}\n{done.stderr}")  # fmt: skip
+        platform = "x86_64-linux" if 'fmiVersion="3.0"' in description else "linux64"
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.writestr("modelDescription.xml", description)
-            archive.write(library, f"binaries/linux64/{identifier}.so")
+            archive.write(library, f"binaries/{platform}/{identifier}.so")
         os.replace(partial, target)
     finally:
         library.unlink(missing_ok=True)

@@ -53,9 +53,10 @@ CASES = {
     "fmu_no_model_description.yaml": "no_model_description.fmu: not an FMU (no modelDescription.xml in the archive)",
     "fmu_invalid_model_description.yaml": "invalid_model_description.fmu: invalid modelDescription.xml",
     "fmu_fmi1.yaml": "fmi1.fmu: FMI 1.0; this master runs FMI 2.0 and 3.0 FMUs",
-    # FMI 3.0 FMUs of a user's own: what the master does not run, and a description that would exhaust memory
-    "fmu_model_exchange_only3.yaml": "fmus.a: model_exchange_only3.fmu is FMI 3.0; this master runs FMI 3.0 FMUs as "
-                                     "co-simulation only (it has no co-simulation interface)",
+    # FMI 3.0 FMUs of a user's own: a Model Exchange one integrated on a grid that does not divide the step, and a
+    # description that would exhaust memory
+    "fmu_model_exchange_only3.yaml": "fmus.a.solver.step: 0.0003 s does not divide the communication step 0.001 s "
+                                     "into whole steps",
     "fmi_version_unknown.yaml": "fmus.arm.fmi: must be at most 3, not 4",
     "fmi_version_of_a_file.yaml": "fmus.arm.fmi: names the FMI version a component is built for; an FMU file says its own",
     "fmu_array_huge3.yaml": "fmus.a: array u has 100000000 elements; this master takes arrays of 1 to 100,000",

@@ -84,10 +84,11 @@ def test_a_failing_fmi3_step_ends_the_run_naming_the_fmu_and_the_time(fmi3_fmus)
     np.testing.assert_array_equal(result.column("a.count"), np.arange(6))  # the records up to the fault kept
 
 
-def test_fmi3_model_exchange_is_refused_in_one_line(fmi3_fmus):
+def test_model_exchange_of_an_fmi3_fmu_without_it_is_refused_in_one_line(fmi3_fmus):
+    """FMI 3.0 Model Exchange runs (tests/test_fmi3_me.py); this FMU has no Model Exchange interface."""
     system = _system({"a": fmi3_fmus["array3"]}, [], [], run_as={"a": "model-exchange"})
-    assert _problems(system) == ["fmus.a.run_as: PhriTestArray3.fmu is FMI 3.0; this master runs FMI 3.0 FMUs as "
-                                 "co-simulation only"]  # fmt: skip
+    assert _problems(system) == ["fmus.a.run_as: PhriTestArray3.fmu has no model exchange interface (co-simulation "
+                                 "only)"]  # fmt: skip
 
 
 def test_a_scenario_runs_an_fmi3_fmu_from_the_command_line_and_the_export_refuses_it(fmi3_fmus, tmp_path):
