@@ -29,9 +29,11 @@ SOURCES = Path(__file__).resolve().parent / "fmus" / "c"
 #: the Model Exchange models (tests/test_c_fmus.py runs each through fmpy), and the co-simulation ones of issue 36
 C_FMUS: tuple[str, ...] = ("bouncing_ball", "clock", "lag")
 CS_FMUS: tuple[str, ...] = ("feed",)
+#: Model Exchange models of the corpora's classes (tests/test_corpus_classes.py)
+MORE_ME_FMUS: tuple[str, ...] = ("relay", "robertson")
 #: FMI 3.0 Model Exchange models (tests/fmus/c/fmu3_common.h)
 FMI3_FMUS: tuple[str, ...] = ("ball3",)
-ALL_C_FMUS = C_FMUS + CS_FMUS + FMI3_FMUS
+ALL_C_FMUS = C_FMUS + CS_FMUS + MORE_ME_FMUS + FMI3_FMUS
 FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra", "-fvisibility=hidden")
 
 
