@@ -125,7 +125,7 @@ def plan(connections: tuple, slaves: dict[str, Slave]) -> list[Step]:
         run = [step] if isinstance(step, tuple) else []
         if isinstance(step, Loop):
             merged.append(step)
-    return merged
+    return _arrays_whole(merged, slaves)
 
 
 def order_of(steps: list[Step], slaves: dict[str, Slave]) -> list[str]:
@@ -146,6 +146,46 @@ def parts(steps: list[Step]) -> dict[str, tuple[list[list[str]], list[list[str]]
             if visit.outputs:
                 outputs.append(list(visit.outputs))
     return found
+
+
+def _arrays_whole(steps: list[Step], slaves: dict[str, Slave]) -> list[Step]:
+    """An FMI 3.0 array input's elements set in one visit, the last that sets any of them: fmi3Set takes the whole
+    variable, so a visit setting some would set the others from values not yet known. None is read too late by that:
+    an output that depends on the array depends on every element, so it is read after the last is set."""
+    def visits_of(step: Step) -> tuple[Visit, ...]:
+        return step.visits if isinstance(step, Loop) else (step,)
+
+    last: dict[tuple[str, str], int] = {}
+    flat = [visit for step in steps for visit in visits_of(step)]
+    for number, visit in enumerate(flat):
+        for port in visit.inputs:
+            array = slaves[visit.instance].ports[port].array
+            if array is not None:
+                last[(visit.instance, array)] = number
+    if not last:
+        return steps
+    moved: dict[int, list[str]] = {}
+    kept: list[Visit] = []
+    for number, visit in enumerate(flat):
+        stay = []
+        for port in visit.inputs:
+            array = slaves[visit.instance].ports[port].array
+            target = number if array is None else last[(visit.instance, array)]
+            (stay if target == number else moved.setdefault(target, [])).append(port)
+        kept.append(Visit(visit.instance, tuple(stay), visit.outputs))
+    kept = [Visit(v.instance, tuple(dict.fromkeys(moved.get(n, []) + list(v.inputs))), v.outputs)
+            for n, v in enumerate(kept)]  # fmt: skip
+    rebuilt: list[Step] = []
+    position = 0
+    for step in steps:
+        count = len(visits_of(step))
+        own = [v for v in kept[position:position + count] if v.inputs or v.outputs]
+        position += count
+        if isinstance(step, Loop):
+            rebuilt.append(Loop(tuple(own), step.text, step.instances))
+        else:
+            rebuilt += own
+    return rebuilt
 
 
 def _visits(run: list[tuple[str, str, str]]) -> list[Visit]:

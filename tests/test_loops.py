@@ -96,6 +96,25 @@ def test_order_breaks_a_loop_with_the_one_step_of_delay_its_message_says(c_fmus)
     np.testing.assert_array_equal(c_u, -0.5 * b_u)
 
 
+
+def test_an_fmi3_array_fed_from_two_places_is_set_whole_in_one_visit(c_fmus, fmi3_fmus):
+    """b.u[1..2] come from a, b.u[3] from c's state, and b.y[1] goes back to c: the instances form a cycle, the
+    outputs none. fmi3SetFloat64 sets b.u whole, so its three elements are set in one visit, after both sources."""
+    system = System(fmus={"a": fmi3_fmus["array3"], "b": fmi3_fmus["array3"], "c": c_fmus["feed"]},
+                    connections=tuple(map(Connection.from_text, ("a.y[1] -> b.u[1]", "a.y[2] -> b.u[2]",
+                                                                 "c.y -> b.u[3]", "b.y[1] -> c.u"))),
+                    parameters={"a": {"u": [1.0, 2.0, 3.0]}}, step=H, stop=5 * H,
+                    record=(Signal("b", "u"), Signal("b", "y"), Signal("c", "y")))  # fmt: skip
+    master = Master(system)
+    assert [v.inputs for v in master.schedule if v.instance == "b" and v.inputs] == [("u[1]", "u[2]", "u[3]")]
+    result = master.run()
+    assert result.complete, result.fault
+    u, y, c_y = result.values[:, :3], result.values[:, 3:6], result.values[:, 6]
+    np.testing.assert_array_equal(u[:, :2], np.tile([2.0, 4.0], (len(u), 1)))  # a's y = k u, every point
+    np.testing.assert_array_equal(u[:, 2], c_y)  # c's state of the same point
+    np.testing.assert_array_equal(y[1:], 2.0 * u[:-1])  # b's y after a step: k times the u it stepped with
+
+
 # ---- algebraic loops solved ------------------------------------------------------------------------------------
 
 #: a ring a -> b -> c -> a of z = k u + d(t), d(t) = c + amplitude sin(omega t); loop gain k_a k_b k_c = -0.2
