@@ -34,18 +34,16 @@ def test_verbose_prints_the_formatted_message(c_fmus, capfd):
     assert f"[disc] Discard: {SAID}\n" in capfd.readouterr().err
 
 
-def test_the_text_is_what_fmpys_logger_formats_but_for_the_references_it_leaves(c_fmus):
-    """fmpy formats FMI 2.0 messages through its own C proxy (fmpy.logging.addLoggerProxy); it leaves #r1# and ##."""
-    heard = []
-
-    def logger(environment, instance, status, category, message):
-        heard.append(message.decode())
-
+def test_the_text_is_what_fmpys_logger_formats_but_for_the_references_it_leaves(c_fmus, capfd):
+    """fmpy formats FMI 2.0 messages through its own C proxy (fmpy.logging.addLoggerProxy) and prints them; it leaves
+    #r1# and ## as they are. (fmpy's default logger: the proxy keeps one logger for the whole process, so a logger of
+    a test's own, given to simulate_fmu, would be called after it is gone.)"""
     with pytest.raises(Exception, match="fmi2"):  # after the discard fmpy asks fmi2GetBooleanStatus, which feed lacks
-        simulate_fmu(str(c_fmus["feed"]), stop_time=1.0, output_interval=0.01, start_values={"t_discard": 0.505},
-                     logger=logger)  # fmt: skip
-    formatted = [line for line in heard if "cannot evaluate" in line]  # fmpy names the instance after the model
-    assert formatted == [SAID.replace("[disc]", "[feed]").replace("t_discard is", "#r1# is").replace("#50", "##50")]
+        simulate_fmu(str(c_fmus["feed"]), stop_time=1.0, output_interval=0.01, start_values={"t_discard": 0.505})
+    printed = [line for line in capfd.readouterr().out.splitlines() if "cannot evaluate" in line]
+    # fmpy names the instance after the model
+    assert printed == ["[DISCARD] " + SAID.replace("[disc]", "[feed]").replace("t_discard is", "#r1# is")
+                       .replace("#50", "##50")]  # fmt: skip
 
 
 def test_a_long_message_comes_whole(c_fmus):

@@ -68,3 +68,26 @@ record: [{", ".join(RECORDED)}]
     plain = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(scenario)], capture_output=True,
                            text=True)  # fmt: skip
     assert "recordable" not in plain.stdout  # check says as much as before unless asked
+
+
+def test_an_fmi3_alias_is_recorded_by_its_name(fmi3_fmus, tmp_path):
+    """FMI 3.0 declares an alias as an <Alias> of its variable: y, also named gain_out, recorded by either name."""
+    import zipfile
+
+    with zipfile.ZipFile(fmi3_fmus["array3"]) as source:
+        items = [(info, source.read(info)) for info in source.infolist()]
+    description = next(data for info, data in items if info.filename == "modelDescription.xml").decode()
+    start = description.index('<Float64 name="y"')
+    end = description.index("</Float64>", start)
+    description = description[:end] + '<Alias name="gain_out"/>' + description[end:]
+    aliased = tmp_path / "aliased.fmu"
+    with zipfile.ZipFile(aliased, "w") as out:
+        for info, data in items:
+            out.writestr(info, description.encode() if info.filename == "modelDescription.xml" else data)
+    system = System(fmus={"a": aliased}, connections=(), step=0.01, stop=0.05, parameters={"a": {"u": [1.0, 2.0, 3.0]}},
+                    record=(Signal("a", "y"), Signal("a", "gain_out")))  # fmt: skip
+    result = Master(system).run()
+    assert result.complete, result.fault
+    assert result.names == ["a.y[1]", "a.y[2]", "a.y[3]", "a.gain_out[1]", "a.gain_out[2]", "a.gain_out[3]"]
+    np.testing.assert_array_equal(result.values[:, 3:], result.values[:, :3])
+    np.testing.assert_array_equal(result.values[-1, :3], [2.0, 4.0, 6.0])
