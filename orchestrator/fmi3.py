@@ -7,7 +7,8 @@ connection or a record of the whole array's name takes every element. The channe
 ``fmi3Get<T>``/``fmi3Set<T>`` per FMI 3.0 type present, on whole variables (an array moves as one value reference);
 an input array connected only in part keeps its other elements at their start values.
 
-What this master does not do with FMI 3.0: Model Exchange and Scheduled Execution, event mode, Binary and Clock
+An FMI 3.0 Model Exchange FMU is :class:`orchestrator.model_exchange.ModelExchange3Slave`, on these ports and calls.
+What this master does not do with FMI 3.0: Scheduled Execution, co-simulation's event mode, Binary and Clock
 variables and variables tied to a clock (refused where a scenario uses one), dimensions changed by structural
 parameters after the FMU is loaded.
 """
@@ -21,11 +22,12 @@ import itertools
 import math
 from typing import Any, Callable
 
-from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback, fmi3ValueReference
+from fmpy.fmi3 import FMU3Slave, fmi3ValueReference
 
 from . import limits
 from .errors import RunFault, SetupError
-from .slaves import WARNING, Channel, Port, Slave, _bound, _feedthrough_inputs, _raw_function, heard
+from .fmi_log import callback3
+from .slaves import WARNING, Channel, Port, Slave, _bound, _feedthrough_inputs, _raw_function, unit_of
 
 #: the master's base type of each FMI 3.0 type (Binary and Clock have none: refused where used)
 FAMILY = {"Float32": "Real", "Float64": "Real", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer",
@@ -65,7 +67,7 @@ def ports(md: Any, where: str = "the FMU") -> dict[str, Port]:
             found[name] = Port(name, variable.valueReference, family, variable.causality, variable.variability,
                                _bound(variable.min), _bound(variable.max), getattr(declared, "name", None), items,
                                fmi_type=fmi_type, element=element, size=len(names),
-                               array=variable.name if shape else None)  # fmt: skip
+                               array=variable.name if shape else None, unit=unit_of(variable))  # fmt: skip
     return found
 
 
@@ -116,7 +118,7 @@ class FmiThreeSlave(Slave):
                          instanceName=self.name)  # fmt: skip
 
     def _instantiate(self, echo_log: bool) -> None:
-        self.log_message = _log_message(self, echo_log)
+        self.log_message = callback3(self, echo_log)
         self.fmu.instantiate(loggingOn=True, logMessage=self.log_message)
 
     def _enter_initialization(self, start: float, stop: float) -> None:
@@ -240,13 +242,3 @@ class FmiThreeSlave(Slave):
             buffer[offset + port.element] = value.encode("utf-8") if text else value
         fmi_type = "Int64" if port.fmi_type == "Enumeration" else port.fmi_type
         self.call(now, f"set{fmi_type}", [port.vr], list(known))
-
-
-def _log_message(slave: Slave, echo: bool) -> Any:
-    """FMI 3.0's logMessage callback, as FMI 2.0's logger (:func:`orchestrator.slaves.heard`); FMI 3.0 messages are
-    plain text, without 2.0's printf escapes."""
-
-    def log(environment, status, category, message) -> None:
-        heard(slave, status, message.decode("utf-8", "replace") if message else "", echo)
-
-    return fmi3LogMessageCallback(log)

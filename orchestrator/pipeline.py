@@ -90,7 +90,7 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
                 step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop,
                 algorithm=scenario.algorithm, order=scenario.order, record=scenario.record,
                 record_every=scenario.record_every, interfaces=interfaces, echo_log=echo_log,
-                **fmu_options(scenario),
+                algebraic_loops=scenario.algebraic_loops, **fmu_options(scenario),
             )  # fmt: skip
             planned.append((phase, run.name, system))
     return planned
@@ -441,14 +441,13 @@ def _metadata(local: Local, phase: SimulatePhase, run_name: str, system: System,
 
 
 def column_units(master: Master, names: list[str]) -> dict[str, str]:
-    """The unit of each CSV column, from the FMUs' model descriptions ("1" where an FMU declares none)."""
+    """The unit of each CSV column, from the FMUs' model descriptions: the variable's, else its declared type's
+    ("1" where an FMU declares none)."""
     units = {"time": "s"}
     for name in names:
         instance, variable = name.split(".", 1)
-        element = master.instances[instance].ports.get(variable)
-        variable = element.array or variable if element is not None else variable  # an FMI 3.0 array's element
-        port = next((v for v in master.instances[instance].md.modelVariables if v.name == variable), None)
-        units[name] = (port.unit if port is not None and port.unit else "1")
+        port = master.instances[instance].ports.get(variable)  # an FMI 3.0 array's element has the array's unit
+        units[name] = port.unit if port is not None and port.unit else "1"
     return units
 
 

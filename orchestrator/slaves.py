@@ -16,29 +16,19 @@ import array
 import ctypes
 import functools
 import math
-import re
 import shutil
-import sys
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-import fmpy
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-    fmi2ValueReference,
-)
+from fmpy.fmi2 import FMU2Slave, fmi2ValueReference
 
 from .errors import RunFault
+from .fmi_log import STATUS, callbacks2
 from .fmu_archive import extraction
 
-STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 #: fmi2Warning: a status above it is a failure (fmpy's rule)
 WARNING = 1
 #: the FMI base types in the order their channels are called; an Enumeration travels as an Integer
@@ -67,6 +57,7 @@ class Port:
     element: int = 0  # the element's index in the variable's values (0 for a scalar)
     size: int = 1  # the variable's number of values
     array: str | None = None  # the array's name, for an element
+    unit: str | None = None  # its unit, or its declared type's (FMI: a variable without one has its type's)
 
 
 @dataclass
@@ -78,6 +69,7 @@ class Channel:
     values: Any  # array.array of the kind's C type, or a list of str
     call: Callable[[], int]  # fmi2Set<kind> or fmi2Get<kind> on the buffer; returns the FMI status
     function: str  # the FMI function, for a fault's message
+    part: int = 0  # the visit of the instance it belongs to, when an exchange visits it more than once
 
 
 class Slave:
@@ -100,6 +92,14 @@ class Slave:
         self.outputs: dict[str, list[str]] = {kind: [] for kind in KINDS}  # outputs read each step per base type
         self.input_channels: list[Channel] = []
         self.output_channels: list[Channel] = []
+        # the inputs set and the outputs read in each visit of an exchange ordered output by output (one channel
+        # per part and type; orchestrator.schedule); empty: one part, all of them
+        self.input_parts: list[list[str]] = []
+        self.output_parts: list[list[str]] = []
+        # recorded variables that are neither outputs nor connected inputs (locals, parameters, calculated
+        # parameters, unconnected inputs, aliases): read per base type only when a row is recorded
+        self.probes: dict[str, list[str]] = {kind: [] for kind in KINDS}
+        self.probe_channels: list[Channel] = []
         self.start_values: list[tuple[Port, Any]] = []  # checked parameters and start values, set in initialisation
 
     @property
@@ -127,7 +127,7 @@ class Slave:
         self._enter_initialization(start, stop)
 
     def _instantiate(self, echo_log: bool) -> None:
-        self.callbacks = _callbacks(self, echo_log)
+        self.callbacks = callbacks2(self, echo_log)
         self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
 
     def _enter_initialization(self, start: float, stop: float) -> None:
@@ -139,10 +139,11 @@ class Slave:
                          instanceName=self.name)  # fmt: skip
 
     def _bind(self) -> None:
-        self.input_channels = [self._channel(kind, self.inputs[kind], "Set") for kind in KINDS if self.inputs[kind]]
-        self.output_channels = [self._channel(kind, self.outputs[kind], "Get") for kind in KINDS if self.outputs[kind]]
-        real_in = self.inputs["Real"] and self.input_channels[0]
-        real_out = self.outputs["Real"] and self.output_channels[0]
+        self.input_channels = self._channels(self.inputs, self.input_parts, "Set")
+        self.output_channels = self._channels(self.outputs, self.output_parts, "Get")
+        self.probe_channels = self._channels(self.probes, [], "Get")
+        real_in = next((c for c in self.input_channels if c.kind == "Real"), None)
+        real_out = next((c for c in self.output_channels if c.kind == "Real"), None)
         self.in_values = real_in.values if real_in else array.array("d")
         self.out_values = real_out.values if real_out else array.array("d")
         self.set_inputs = real_in.call if real_in else None
@@ -152,6 +153,19 @@ class Slave:
     def _stepper(self) -> Callable[[Any, float, float, int], int]:
         """``do_step(component, t, h, noSetFMUStatePriorToCurrentPoint)``, returning the FMI status."""
         raise NotImplementedError
+
+    def _channels(self, ports: dict[str, list[str]], parts: list[list[str]], direction: str) -> list[Channel]:
+        """A channel per base type (and per part, when the exchange visits the instance more than once)."""
+        if not parts:
+            return [self._channel(kind, ports[kind], direction) for kind in KINDS if ports[kind]]
+        channels = []
+        for number, part in enumerate(parts):
+            for kind in KINDS:
+                names = [name for name in ports[kind] if name in part]
+                if names:
+                    channels.append(self._channel(kind, names, direction))
+                    channels[-1].part = number
+        return channels
 
     def _channel(self, kind: str, names: list[str], direction: str) -> Channel:
         function = f"fmi2{direction}{kind}"
@@ -189,6 +203,11 @@ class Slave:
         channel = next(c for c in self.input_channels if variable in c.names)
         return channel.values, channel.names.index(variable)
 
+    def probe_slot(self, variable: str) -> tuple[Any, int]:
+        """The buffer a recorded variable that is no output nor connected input is read into, and its index."""
+        channel = next(c for c in self.probe_channels if variable in c.names)
+        return channel.values, channel.names.index(variable)
+
     # -- faults -------------------------------------------------------------------------------------------------
 
     def call(self, now: float, function: str, *args: Any) -> Any:
@@ -205,9 +224,11 @@ class Slave:
         call = call[0].lower() + call[1:]  # fmi2DoStep → doStep, as FMI users name the calls
         return RunFault(self.name, now, f"{call} returned {text}: {self.last_message()}")
 
-    def not_finite(self, now: float) -> RunFault:
-        """The fault naming the first Real output of the instance that is NaN or infinite."""
-        values, names = self.out_values, self.outputs["Real"]
+    def not_finite(self, now: float, values: Any = None) -> RunFault:
+        """The fault naming the first Real output of the instance (of the channel of ``values``) that is NaN or
+        infinite."""
+        channel = next((c for c in self.output_channels if c.values is values), None)
+        values, names = (self.out_values, self.outputs["Real"]) if channel is None else (channel.values, channel.names)
         index = next(i for i, v in enumerate(values) if not math.isfinite(v))
         return RunFault(self.name, now, f"output {names[index]} is {values[index]} ({self.last_message()})")
 
@@ -246,7 +267,13 @@ def _port(variable: Any) -> Port:
     if variable.type == "Enumeration" and declared is not None:
         items = {int(item.value): item.name for item in getattr(declared, "items", [])}
     return Port(variable.name, variable.valueReference, variable.type, variable.causality, variable.variability,
-                _bound(variable.min), _bound(variable.max), getattr(declared, "name", None), items)  # fmt: skip
+                _bound(variable.min), _bound(variable.max), getattr(declared, "name", None), items,
+                unit=unit_of(variable))  # fmt: skip
+
+
+def unit_of(variable: Any) -> str | None:
+    """A model variable's unit: its own, else its declared type's (fmpy reads only the variable's attribute)."""
+    return getattr(variable, "unit", None) or getattr(getattr(variable, "declaredType", None), "unit", None)
 
 
 def _feedthrough_inputs(md: Any) -> set[str]:
@@ -362,33 +389,3 @@ def _library(fmu: Any, name: str) -> ctypes.CDLL | None:
     resources = Path(getattr(fmu, "unzipDirectory", "") or ".") / "resources"
     runs_python = any((resources / marker).is_file() for marker in _PYTHON_FMU_MARKERS)
     return (ctypes.PyDLL if runs_python else ctypes.CDLL)(None, handle=dll._handle)
-
-
-def _unescaped(message: str) -> str:
-    """An FMI 2.0 logger message as text: it is a printf format ('%%' is '%') in which '##' is '#' (a lone '#'
-    opens a #r17# variable reference, left as it is)."""
-    return re.sub(r"%%|##", lambda pair: pair.group()[0], message)
-
-
-def heard(slave: Slave, status: int, text: str, echo: bool) -> None:
-    """A message an FMU logged: kept when it tells of a failure (shown when the instance fails), printed with
-    ``echo``."""
-    if echo:
-        kind = STATUS[status] if 0 <= status < len(STATUS) else str(status)
-        print(f"[{slave.name}] {kind}: {text.strip()}", file=sys.stderr, flush=True)
-    if status >= 2:  # Discard, Error, Fatal: keep what the FMU said
-        slave.messages.append(text.strip().splitlines()[0] if text.strip() else STATUS[status])
-
-
-def _callbacks(slave: Slave, echo: bool = False) -> fmi2CallbackFunctions:
-    """FMI callbacks whose logger keeps the instance's last messages (shown when the instance fails), and with
-    ``echo`` prints every message."""
-
-    def log(component, name, status, category, message) -> None:
-        heard(slave, status, _unescaped(message.decode("utf-8", "replace")) if message else "", echo)
-
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(log)
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)  # fmpy's own, as its defaults use
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-    return callbacks

@@ -20,8 +20,9 @@ from . import fmi3, limits
 from .errors import SetupError, quote
 from .fmi3 import INTEGER_RANGE, FmiThreeSlave
 from .fmu_archive import read_fmu
-from .model_exchange import ModelExchangeSlave
+from .model_exchange import ModelExchange3Slave, ModelExchangeSlave
 from .scenario import Connection, Integration, Signal, steps_between, suggest
+from .scenario_types import AlgebraicLoops
 from .slaves import BASE_TYPE, CoSimulationSlave, Port, Slave
 from .slaves import _port as slave_port
 
@@ -58,6 +59,9 @@ class System:
     max_fmu_entries: int = limits.MAX_FMU_ENTRIES
     #: steps of one run, a Model Exchange FMU's Euler steps too (a scenario's limits.max_steps)
     max_steps: int = limits.MAX_STEPS
+    #: how an algebraic loop is solved at each communication point (orchestrator.algorithms.FixedPoint); None: an
+    #: algebraic loop is refused
+    algebraic_loops: AlgebraicLoops | None = None
 
 
 #: connections between FMI types that convert (an Integer feeds a Real, as FMI tools allow; an Enumeration is an
@@ -91,21 +95,13 @@ def _slave(system: System, name: str, path: Path) -> Slave:
     md = read_fmu(path, name, system.max_fmu_bytes, system.max_fmu_entries)
     where = f"fmus.{name}"
     run_as = system.run_as.get(name) or ("co-simulation" if md.coSimulation is not None else "model-exchange")
-    if md.fmiVersion == "3.0":
-        if run_as == "model-exchange" or md.coSimulation is None:
-            raise SetupError([f"{where}{'.run_as' if name in system.run_as else ''}: {Path(path).name} is FMI 3.0; "
-                              "this master runs FMI 3.0 FMUs as co-simulation only"
-                              + ("" if md.coSimulation is not None else " (it has no co-simulation interface)")])
-        if name in system.integration:
-            raise SetupError([f"{where}.solver: integrates a Model Exchange FMU; this one runs as co-simulation"])
-        return FmiThreeSlave(name, path, md)
     if run_as == "co-simulation":
         if md.coSimulation is None:
             raise SetupError([f"{where}.run_as: {Path(path).name} has no co-simulation interface (Model Exchange "
                               f"only); give run_as: model-exchange"])  # fmt: skip
         if name in system.integration:
             raise SetupError([f"{where}.solver: integrates a Model Exchange FMU; this one runs as co-simulation"])
-        return CoSimulationSlave(name, path, md)
+        return FmiThreeSlave(name, path, md) if md.fmiVersion == "3.0" else CoSimulationSlave(name, path, md)
     if md.modelExchange is None:
         raise SetupError([f"{where}.run_as: {Path(path).name} has no model exchange interface (co-simulation only)"])
     integration = system.integration.get(name, Integration())
@@ -119,7 +115,8 @@ def _slave(system: System, name: str, path: Path) -> Slave:
             raise SetupError([f"{where}.solver.step: {integration.step:g} s makes {ratio:.3g} Euler steps per "
                               f"communication step and {total:.3g} in the run, more than {limits.MAX_SUBSTEPS:.0e} "
                               f"per step or {system.max_steps:.3g} in all (limits.max_steps)"])  # fmt: skip
-    return ModelExchangeSlave(name, path, md, integration, system.step, system.start, system.stop)
+    model = ModelExchange3Slave if md.fmiVersion == "3.0" else ModelExchangeSlave
+    return model(name, path, md, integration, system.step, system.start, system.stop)
 
 
 def _port(slaves: dict[str, Slave], signal: Signal, where: str, problems: list[str]) -> Port | None:
@@ -265,7 +262,10 @@ def _read(slave: Slave, port: Port) -> None:
 
 def _check_record(system: System, slaves: dict[str, Slave]) -> list[str]:
     """Each recorded signal checked; a whole array's name stands for its elements, one line for the name when they
-    cannot be recorded (the system's record is then the elements, each once)."""
+    cannot be recorded (the system's record is then the elements, each once). Any variable may be recorded, as FMI
+    lets a master read any variable: an output is read in the exchange, a connected input is the value set, and
+    anything else (a local, a parameter, a calculated parameter, an unconnected input, an alias by any of its names)
+    is read when a row is recorded."""
     problems: list[str] = []
     record: dict[Signal, None] = {}
     for number, given in enumerate(system.record, start=1):
@@ -282,12 +282,21 @@ def _check_record(system: System, slaves: dict[str, Slave]) -> list[str]:
                 _read(slaves[signal.instance], port)
             elif port.causality != "input" or \
                     signal.variable not in slaves[signal.instance].inputs[BASE_TYPE[port.type]]:  # fmt: skip
-                problems.append(f"record[{number}]: {signal} is neither an output nor a connected input")
+                probes = slaves[signal.instance].probes[BASE_TYPE[port.type]]  # any variable an FMU exposes
+                if port.name not in probes:
+                    probes.append(port.name)
             if len(problems) > found:
                 break
             record[signal] = None
     system.record = tuple(record)
     return problems
+
+
+def recordable(slaves: dict[str, Slave]) -> list[str]:
+    """Every variable a run can record, as 'instance.variable (causality, unit)': any variable of a type the master
+    exchanges, whatever its causality (aliases by each of their names; an array by its elements)."""
+    return [f"{name}.{port.name} ({port.causality}{', ' + port.unit if port.unit else ''})"
+            for name, slave in slaves.items() for port in slave.ports.values() if port.type in BASE_TYPE]
 
 
 def _check_parameters(system: System, slaves: dict[str, Slave]) -> list[str]:
