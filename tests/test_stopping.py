@@ -445,3 +445,26 @@ def test_ctrl_c_of_an_api_run_with_workers_stops_them_at_once_and_keeps_what_the
         assert not out.exists() and _leftovers(tmp_path) == []
     assert multiprocessing.active_children() == []
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is the caller's again
+
+
+@pytest.mark.parametrize("setting", ["paper_literal", "one_run", "all_inputs", "filter300"])
+def test_the_ablation_gives_every_file_alike_with_one_worker_and_two(setting, tmp_path):
+    """Each ablation scenario of a setting, both cases, cut to 1 s: its runs, some of which diverge, give the same
+    files with one worker as with two (a failing run once cut its siblings short at a moment the workers decided)."""
+    import orchestrator as phri
+
+    failures = []
+    for case in (1, 2):
+        path = REPO / "scenarios" / "ablation" / f"{setting}_case{case}.yaml"
+        files = {}
+        for workers in (1, 2):
+            scenario = phri.load_scenario(path, overrides={"stop": 1.0, "metrics.window": [0.5, 1.0]})
+            result = phri.run(scenario, tmp_path / f"case{case}-{workers}", workers=workers)
+            failures += list(result.metrics.get("failures", {}))
+            # every file but the marker (its run's id) and index.html (wall times), the folder's own path left out
+            files[workers] = {p.name: p.read_bytes().replace(str(result.out).encode(), b"OUT")
+                              for p in result.out.iterdir() if p.name not in (".phri-cosim-results", "index.html")}
+        assert files[1].keys() == files[2].keys()
+        assert [name for name in files[1] if files[1][name] != files[2][name]] == []
+    if setting in ("paper_literal", "all_inputs"):  # the class: a run that fails beside others that do not
+        assert failures, "the shortened ablation no longer has a failing run: choose another stop"
