@@ -16,7 +16,9 @@ from orchestrator.docs_recipes import RECIPES
 REPO = Path(__file__).parent.parent
 PAGES = docs_tables.pages(REPO)
 SOURCE = re.compile(r"<!-- numbers from: .+ -->")
-NUMBER = re.compile(r"(?<![\w.])\d+\.\d+(?![\w.])|(?<![\w.])\d{2,}(?![\w.])")
+#: a cell that is a measured number: 0.07331, **0.9524**, −1.7, 15.3°, 2.93 mm, 1.2e-8, 65.0 µs (not a version or a count
+#: in a sentence)
+NUMBER = re.compile(r"^\**[−-]?\d[\d,]*\.\d+(e[−-]?\d+)?\**\s*(°|%|mm|N|W|s|ms|µs|m|kg|×)?\**$")
 
 
 def _tables(text: str) -> list[tuple[int, list[str]]]:
@@ -50,7 +52,7 @@ def test_every_table_of_numbers_is_made_or_says_where_its_numbers_come_from(page
     lines = page.read_text().splitlines()
     unsaid = []
     for start, table in _tables(page.read_text()):
-        if not any(NUMBER.search(cell) for row in table[2:] for cell in row.split("|")):
+        if not any(NUMBER.match(cell.strip()) for row in table[2:] for cell in row.split("|")):
             continue
         above = [line for line in lines[max(0, start - 4): start - 1] if line.strip()]
         if not any(SOURCE.fullmatch(line.strip()) for line in above):
@@ -80,6 +82,8 @@ def test_every_command_line_the_pages_show_parses():
             if re.search(r"\b[A-Z]{2,}\b|\[|\.\.\.|<|\{", line):
                 continue  # a usage line, not an example
             words = shlex.split(line)
+            if len(words) < 2:
+                continue  # a command named in a sentence ("`python -m orchestrator sweep`"), not an example
             if words and words[0] not in COMMANDS and not words[0].startswith("-"):
                 words.insert(0, "run")
             try:
