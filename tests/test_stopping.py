@@ -468,3 +468,37 @@ def test_the_ablation_gives_every_file_alike_with_one_worker_and_two(setting, tm
         assert [name for name in files[1] if files[1][name] != files[2][name]] == []
     if setting in ("paper_literal", "all_inputs"):  # the class: a run that fails beside others that do not
         assert failures, "the shortened ablation no longer has a failing run: choose another stop"
+
+
+def _one_record(out: Path, said: str) -> str:
+    """The fault every reader of a results folder shows: metrics.json's, which the line the command printed,
+    index.html and the API (open_result) must all say as it is."""
+    import orchestrator as phri
+
+    fault = json.loads((out / "metrics.json").read_text())["fault"]
+    assert fault in said and html.escape(fault) in (out / "index.html").read_text()
+    assert phri.open_result(out).fault == fault
+    return fault
+
+
+def test_a_fault_a_failed_fit_and_a_stop_are_said_in_the_same_words_everywhere(tmp_path, monkeypatch):
+    """One record of what ended a run (metrics.json's fault): a fault in one run of several, a fit that could not
+    be made, and a run stopped by the caller, each read by the command line, index.html and the API alike."""
+    import orchestrator as phri
+    from orchestrator import limits
+
+    scenario = tmp_path / "siblings.yaml"
+    scenario.write_text(SIBLINGS.format(small=SMALL))
+    done = subprocess.run(_command(str(scenario), "--out", str(tmp_path / "run"), "--quiet", "--workers", "1"),
+                          capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
+    assert "FMU 'controller' at t = 0 s" in _one_record(tmp_path / "run", done.stderr.strip().splitlines()[-1])
+
+    monkeypatch.setattr(limits, "MAX_DESIGN_VALUES", 10)  # the fit's design matrix past its limit
+    failed = phri.run(phri.load_scenario(SMALL), tmp_path / "fit", workers=1)
+    assert "the fit phase 'fit' failed" in _one_record(tmp_path / "fit", failed.fault)
+    monkeypatch.undo()
+
+    stopped = phri.run(phri.load_scenario(SMALL), tmp_path / "stop", workers=1,
+                       should_stop=lambda: "asked to stop" if (tmp_path / "stop.flag").exists() else None,
+                       progress=lambda steps: (tmp_path / "stop.flag").touch() if steps else None)  # fmt: skip
+    assert _one_record(tmp_path / "stop", stopped.fault).endswith("asked to stop")

@@ -84,6 +84,8 @@ def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp
     assert all(r["status"] == "complete" and float(r["force_reduction"]) > 0 for r in good)
     assert all(r["status"] == "failed" and "mode must be one of impedance, intention, got 'bogus'" in r["error"]
                for r in bad)  # fmt: skip
+    for row in bad:  # the row says what the variant's own results say: one record of the fault
+        assert row["error"] == json.loads((tmp_path / "variants" / row["variant"] / "metrics.json").read_text())["fault"]
     assert (tmp_path / "small_sweep_K.png").is_file()
     timing = json.loads((tmp_path / "sweep.json").read_text())
     assert timing["workers"] == 1 and timing["variants_run"] == 4
