@@ -6,18 +6,20 @@ Each table or claim of numbers in a page sits between two marks that name the co
     | ... |
     <!-- end of: NAME -->
 
-(on one line for a number inside a sentence). ``python -m orchestrator docs`` runs the scenarios each block needs,
-once each, into a scratch results folder, and writes every block again from what they gave; ``--check`` writes
-nothing and lists the blocks whose text the runs no longer give (exit 1); ``--quick`` keeps to the blocks whose
-runs take under a minute each, which the test suite checks (``tests/test_docs_numbers.py``), so that a change that
-moves a number must move the page in the same commit. The recipes, one per block, are :mod:`.docs_recipes`.
+(on one line for a number inside a sentence). ``python -m orchestrator docs`` runs the scenarios and sweeps each
+block needs (and the steps of a recipe's own: an edited copy of a model, an SSP export), once each, into a scratch
+results folder, and writes every block, and every figure of :data:`~.docs_recipes.FIGURES`, again from what they
+gave; ``--check`` writes nothing and lists the blocks whose text the runs no longer give (exit 1); ``--quick`` keeps
+to the blocks whose runs take under a minute each, which the test suite checks (``tests/test_docs_numbers.py``), so
+that a change that moves a number must move the page in the same commit. The recipes, one per block, are
+:mod:`.docs_recipes`.
 """
 
 from __future__ import annotations
 
 import re
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
@@ -41,12 +43,40 @@ class Run:
 
 
 @dataclass(frozen=True)
-class Figure:
-    """A figure of the manual (``docs/figures/NAME``): the PNG file ``drawn`` of a run's results folder."""
+class SweepRun:
+    """A shipped sweep a recipe reads (by its file, under ``scenarios/``), run into ``sweep_NAME`` under the root:
+    a scenario whose network it takes (``network_from: case1/fit``) is a :class:`Run` before it in the recipe."""
 
-    run: Run
+    sweep: str
+
+    @property
+    def key(self) -> str:
+        return f"sweep {self.sweep}"
+
+
+@dataclass(frozen=True)
+class Step:
+    """A step of a recipe that is no shipped scenario or sweep: ``make`` (the root, the results so far by key →
+    what the recipe reads) writes files that later runs read (edited copies of a model) or runs a command of the
+    project's own (an SSP export and its engines). Its ``name`` is its key; the runs it reads come before it."""
+
+    name: str
+    make: Callable[[Path, dict[str, Any]], Any] = field(compare=False)
+
+    @property
+    def key(self) -> str:
+        return f"step {self.name}"
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A figure of the manual (``docs/figures/NAME``): the PNG file ``drawn`` of a run's (or a sweep's) results
+    folder; ``block``: the block it goes with, which ``docs BLOCK`` makes with it."""
+
+    run: Run | SweepRun
     drawn: str
     quick: bool = False
+    block: str | None = None
 
 
 @dataclass(frozen=True)
@@ -55,7 +85,7 @@ class Recipe:
     block's text). ``quick``: every run takes under a minute; ``inline``: a number inside a sentence."""
 
     name: str
-    runs: tuple[Run, ...]
+    runs: tuple[Run | SweepRun | Step, ...]
     render: Callable[[dict[str, Any]], str]
     quick: bool = False
     inline: bool = False
@@ -77,29 +107,35 @@ def frame(recipe: Recipe, body: str) -> str:
     return f"{head}{body}{tail}" if recipe.inline else f"{head}\n{body.strip()}\n{tail}"
 
 
-def run_all(runs: list[Run], root: Path, say: Callable[[str], None]) -> dict[str, Any]:
-    """Each run once, in order (a scenario that takes another's network comes after it), into ``root``; the
-    :class:`~orchestrator.api.Result` of each, by its key."""
+def run_all(runs: list[Run | SweepRun | Step], root: Path, say: Callable[[str], None]) -> dict[str, Any]:
+    """Each run once, in order (a scenario or sweep that takes another's network comes after it), into ``root``;
+    by its key, the :class:`~orchestrator.api.Result` of each scenario, the :class:`~orchestrator.api.SweepResult`
+    of each sweep, what each step made."""
     from . import api
+    from .scenario import shipped_scenarios
 
     done: dict[str, Any] = {}
     for run in runs:
         if run.key in done:
             continue
-        from .scenario import shipped_scenarios
-
-        scenario = api.load_scenario(shipped_scenarios() / run.scenario, overrides=dict(run.overrides), results=root)
         say(f"docs: running {run.key}")
-        folder = root / scenario.name
-        done[run.key] = api.run(scenario, folder, handle_signals=False)
+        if isinstance(run, Step):
+            done[run.key] = run.make(root, done)
+        elif isinstance(run, SweepRun):
+            sweep = api.load_sweep(shipped_scenarios() / run.sweep, results=root)
+            done[run.key] = api.run_sweep(sweep, root / f"sweep_{sweep.name}", handle_signals=False)
+        else:
+            scenario = api.load_scenario(shipped_scenarios() / run.scenario, overrides=dict(run.overrides),
+                                         results=root)  # fmt: skip
+            done[run.key] = api.run(scenario, root / scenario.name, handle_signals=False)
     return done
 
 
 def make(root: Path, names: list[str] | None = None, quick: bool = False, check: bool = False,
          say: Callable[[str], None] = print) -> list[str]:  # fmt: skip
-    """Make the blocks of the pages under ``root`` again (``names``: only those; ``quick``: only the quick ones)
-    from fresh runs; with ``check``, write nothing. The blocks whose text changed (or would change), as
-    ``PAGE: NAME``."""
+    """Make the blocks of the pages under ``root`` again (``names``: only those, and the figures that go with them;
+    ``quick``: only the quick ones) from fresh runs; with ``check``, write nothing. The blocks whose text changed (or
+    would change), as ``PAGE: NAME``."""
     from .docs_recipes import FIGURES, RECIPES
 
     found = {path: path.read_text() for path in pages(root) if path.is_file()}
@@ -113,7 +149,7 @@ def make(root: Path, names: list[str] | None = None, quick: bool = False, check:
         if name not in RECIPES:
             raise InputError(f"docs: no block named {name!r} (blocks: {', '.join(sorted(RECIPES))})")
     figures = {name: figure for name, figure in FIGURES.items()
-               if (names is None or name in names) and (figure.quick or not quick)}  # fmt: skip
+               if (names is None or figure.block in names) and (figure.quick or not quick)}  # fmt: skip
     changed = []
     with tempfile.TemporaryDirectory(prefix="phri-cosim-docs-") as scratch:
         runs = [run for recipe in wanted for run in recipe.runs] + [figure.run for figure in figures.values()]
