@@ -366,9 +366,10 @@ def test_unknown_references_unsupported_functions_and_wrong_modes_are_errors(c_f
     assert any("not allowed in Instantiated" in m for m in errors)
 
 
-def test_the_ball_rejects_a_restitution_out_of_range(c_fmus):
-    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):
-        simulate_fmu(str(c_fmus["bouncing_ball"]), solver="Euler", start_values={"e": 1.5}, **ME_RUN)
+def test_the_ball_rejects_a_restitution_out_of_range(c_fmus, tmp_path):
+    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):  # (fmpy's own extraction would stay)
+        simulate_fmu(extract(str(c_fmus["bouncing_ball"]), str(tmp_path / "ball")), solver="Euler",
+                     start_values={"e": 1.5}, **ME_RUN)  # fmt: skip
 
 
 def test_the_lag_accepts_its_inputs_in_continuous_time_mode(c_fmus, tmp_path):

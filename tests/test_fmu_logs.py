@@ -7,7 +7,7 @@ third-party FMUs do."""
 from __future__ import annotations
 
 import pytest
-from fmpy import simulate_fmu
+from fmpy import extract, simulate_fmu
 
 from orchestrator import fmi_log
 from orchestrator.master import Master, System
@@ -34,12 +34,14 @@ def test_verbose_prints_the_formatted_message(c_fmus, capfd):
     assert f"[disc] Discard: {SAID}\n" in capfd.readouterr().err
 
 
-def test_the_text_is_what_fmpys_logger_formats_but_for_the_references_it_leaves(c_fmus, capfd):
+def test_the_text_is_what_fmpys_logger_formats_but_for_the_references_it_leaves(c_fmus, capfd, tmp_path):
     """fmpy formats FMI 2.0 messages through its own C proxy (fmpy.logging.addLoggerProxy) and prints them; it leaves
     #r1# and ## as they are. (fmpy's default logger: the proxy keeps one logger for the whole process, so a logger of
     a test's own, given to simulate_fmu, would be called after it is gone.)"""
     with pytest.raises(Exception, match="fmi2"):  # after the discard fmpy asks fmi2GetBooleanStatus, which feed lacks
-        simulate_fmu(str(c_fmus["feed"]), stop_time=1.0, output_interval=0.01, start_values={"t_discard": 0.505})
+        # unpacked here: fmpy leaves its own extraction behind when the simulation raises
+        simulate_fmu(extract(str(c_fmus["feed"]), str(tmp_path / "feed")), stop_time=1.0, output_interval=0.01,
+                     start_values={"t_discard": 0.505})  # fmt: skip
     printed = [line for line in capfd.readouterr().out.splitlines() if "cannot evaluate" in line]
     # fmpy names the instance after the model
     assert printed == ["[DISCARD] " + SAID.replace("[disc]", "[feed]").replace("t_discard is", "#r1# is")

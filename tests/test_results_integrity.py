@@ -247,8 +247,8 @@ def test_a_mount_point_is_refused_before_the_run_and_a_folder_in_it_works(tmp_pa
     done = subprocess.run([unshare, "-rm", "sh", "-c", script], capture_output=True, text=True, cwd=REPO, timeout=600)
     assert done.stdout.split() == ["exit=2", "exit=2", "exit=0", "exit=0", "tmpfs", "True"], done.stdout + done.stderr
     errors = done.stderr.strip().splitlines()
-    assert errors == [one_line(  # as the command line prints it: cut at its limit where the paths are long
-        f"error: {target}: is a mount point (a filesystem or a bind mount of its own), which no rename can replace; "
+    assert errors == ["error: " + one_line(  # as the command line prints it: cut at its limit for long paths
+        f"{target}: is a mount point (a filesystem or a bind mount of its own), which no rename can replace; "
         f"write into a folder inside it instead (e.g. --out {target / 'results'})") for target in (volume, bound)]
 
 

@@ -47,7 +47,8 @@ def scheduler(tmp_path_factory):
                 pytest.fail("the dask scheduler did not start: " + (logs / "scheduler.log").read_text()[-500:])
             time.sleep(0.05)
         worker_process = subprocess.Popen([str(DASK), "worker", address, "--nworkers", "1", "--nthreads", "1",
-                                           "--no-dashboard"], stdout=open(logs / "worker.log", "w"),
+                                           "--no-dashboard", "--local-directory", str(logs)],
+                                          stdout=open(logs / "worker.log", "w"),
                                           stderr=subprocess.STDOUT, env=env, cwd=REPO)  # fmt: skip
         # ready when the scheduler has it ("Registered to: tcp://..." in its log); failed if it exits first
         while "Registered to:" not in (logs / "worker.log").read_text():
@@ -342,7 +343,8 @@ def test_a_run_that_fails_in_its_task_fails_the_variant_after_the_others_end(tmp
     from dask.distributed import Client, LocalCluster
 
     with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}), \
-            LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0") as cluster, \
+            LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0",
+                         local_directory=str(tmp_path)) as cluster, \
             Client(cluster) as client:  # fmt: skip  # as the sweep's cluster: each run goes to a free worker
         error, good_run_ended = client.submit(_batch_with_a_broken_run, str(tmp_path), pure=False).result()
     assert "missing.fmu" in error, error

@@ -55,8 +55,8 @@ class Cluster:
 
     def worker(self, name: str, cwd: Path = REPO, env: dict | None = None) -> str:
         """A worker in ``cwd``; its address."""
-        self._start(name, [str(DASK), "worker", self.address, "--nworkers", "1", "--nthreads", "1",
-                           "--no-dashboard", "--name", name], "Registered to:", cwd, env)  # fmt: skip
+        self._start(name, [str(DASK), "worker", self.address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+                           "--name", name, "--local-directory", str(self.logs / name)], "Registered to:", cwd, env)
         text = (self.logs / f"{name}.log").read_text()
         return text.split("Start worker at:", 1)[1].split()[0]
 
