@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -203,12 +204,12 @@ def _failed(row: dict[str, Any], columns: int) -> str | None:
     return f"{row.get('status')}: {row.get('error', '')}".replace("|", "/") + " |" * (columns - 1)
 
 
-def _one_case_sweep(title: str, sweep: str, parameter: str) -> Any:
+def _one_case_sweep(title: str, sweep: str, parameter: str) -> Callable[[dict[str, Any]], str]:
     """A sweep of case 1's predicting run and baseline against one parameter (sweep_base.yaml's phases)."""
 
     def render(results: dict[str, Any]) -> str:
-        lines = [f"| {title} | impedance rms f (N) | impedance lag | proposed rms f (N) | proposed lag | "
-                 "estimation RMSE (mm) | force_reduction |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+        lines = [(f"| {title} | impedance rms f (N) | impedance lag | proposed rms f (N) | proposed lag | "
+                  "estimation RMSE (mm) | force_reduction |"), "|---|---|---|---|---|---|---|"]  # fmt: skip
         for row in _sweep_rows(results, sweep):
             cells = _failed(row, 6) or (
                 f"{_n(row['impedance.rms_force'])} | {_n(row['impedance.lag_deg'])}° | "
@@ -223,9 +224,9 @@ def _one_case_sweep(title: str, sweep: str, parameter: str) -> Any:
 def full_limb(results: dict[str, Any]) -> str:
     """The limbs of sweep_full_limb.yaml: each identified once, then case 1's and case 2's intentions."""
     sweep = results[SweepRun("sweep_full_limb.yaml").key]
-    lines = ["| M_H (kg) | C_H (N s/m) | identified M̂_H, Ĉ_H | case 1: impedance rms f (N) | proposed rms f (N) | "
-             "lag | force_reduction | case 2: impedance rms f (N) | proposed rms f (N) | lag | force_reduction | "
-             "peak force, power (every run) |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [("| M_H (kg) | C_H (N s/m) | identified M̂_H, Ĉ_H | case 1: impedance rms f (N) | proposed rms f (N) | "
+              "lag | force_reduction | case 2: impedance rms f (N) | proposed rms f (N) | lag | force_reduction | "
+              "peak force, power (every run) |"), "|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for row in sweep.rows:
         cells = _failed(row, 10)
         if cells is None:
@@ -243,8 +244,8 @@ def full_limb(results: dict[str, Any]) -> str:
 
 def beyond_range(results: dict[str, Any]) -> str:
     """sweep_beyond_range.yaml: case 1's network past its trained amplitudes, other people, as trained and adapted."""
-    lines = ["| person (stiffness ×) | intention | ω (rad/s) | as trained | adapted | adapted: lag | "
-             "estimation RMSE |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [("| person (stiffness ×) | intention | ω (rad/s) | as trained | adapted | adapted: lag | "
+              "estimation RMSE |"), "|---|---|---|---|---|---|---|"]  # fmt: skip
     for row in _sweep_rows(results, "sweep_beyond_range.yaml"):
         online = "cases.online."
         cells = _failed(row, 4) or (f"{_reduction(row['force_reduction'])} | "
@@ -270,7 +271,7 @@ def _edit_name(edit: tuple[float, float, float]) -> str:
     return "limb_edit_M{:g}_C{:g}_K{:g}".format(*edit)
 
 
-def _edited_limb_models(root: Path, results: dict[str, Any]) -> dict[str, Any]:
+def _edited_limb_models(root: Path, results: dict[str, Any]) -> dict[tuple[float, float, float], Any]:
     """Copies of the limb model case1_full_limb.yaml identified, each with M̂_H, Ĉ_H or K̂_H(x) scaled (the stiffness
     network's weights and floor alike, so K̂_H(x) is scaled everywhere), written with the model's own save; then that
     scenario's predicting phase alone with each copy as its network file: their results by edit."""
@@ -345,8 +346,8 @@ def engines(results: dict[str, Any]) -> str:
     made = results[_ENGINES.key]
     titles = {"libcosim": f"libcosim {made['libcosim']} (`libcosimpy`), against `reference.csv`",
               "ecos": f"Ecos {made['ecos']} (`ecospy`), against `reference_after_inputs.csv`"}
-    lines = ["| engine | worst deviation from this master's trace, over every recorded signal (in units of the "
-             "signal's range) | steps | Integer and Boolean signals that differ |", "|---|---|---|---|"]  # fmt: skip
+    lines = [("| engine | worst deviation from this master's trace, over every recorded signal (in units of the "
+              "signal's range) | steps | Integer and Boolean signals that differ |"), "|---|---|---|---|"]  # fmt: skip
     for engine, deviation, _, steps, unequal in made["rows"]:
         lines.append(f"| {titles[engine]} | {deviation:.3g} | {steps:,} | {unequal} |")
     return "\n".join(lines)
