@@ -153,7 +153,7 @@ def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | C
         if bar is not None:
             bar.close()
     result = Result(outcome.out, outcome=outcome, _temporary=temporary)
-    signals.raise_for(result, str(result.out) if temporary is None else "the exception's result")
+    signals.raise_for(result, str(result.out) if temporary is None else "the exception's result", result.complete)
     return result
 
 
@@ -389,9 +389,12 @@ class Result:
     @property
     def figures(self) -> list[Path]:
         """The PNG figures the run drew (in a temporary folder: there until the result is closed or collected)."""
-        if self.outcome is not None:
-            return list(self.outcome.figures)
-        return sorted(self.out / name for name in self.listing.entries if name.endswith(".png") and "/" not in name)
+        self.traces._check_same_run()  # another run's figures are not this result's
+        found = list(self.outcome.figures) if self.outcome is not None else sorted(
+            self.out / name for name in self.listing.entries if name.endswith(".png") and "/" not in name)  # fmt: skip
+        for figure in found:  # each as its run drew it
+            _read_verified(self.out, self.listing, figure.relative_to(self.out).as_posix())
+        return found
 
     def metrics_table(self) -> pandas.DataFrame:
         """The metrics of each compared phase (columns ``impedance``, ``proposed``, ...; a further case's as
@@ -491,5 +494,5 @@ def run_sweep(sweep: Sweep, out: str | Path, *, scheduler: str | None = None, wo
     figures = sorted(path for path in (out / sweeps.figure_name(sweep, p.name) for p in sweep.parameters)
                      if path.is_file())  # fmt: skip
     result = SweepResult(out, rows, figures)
-    signals.raise_for(result, str(out / "sweep.csv"))
+    signals.raise_for(result, str(out / "sweep.csv"), result.complete)
     return result

@@ -151,7 +151,10 @@ def make(root: Path, names: list[str] | None = None, quick: bool = False, check:
     figures = {name: figure for name, figure in FIGURES.items()
                if (names is None or figure.block in names) and (figure.quick or not quick)}  # fmt: skip
     changed = []
-    with tempfile.TemporaryDirectory(prefix="phri-cosim-docs-") as scratch:
+    from .owners import temporary_prefix, write
+
+    with tempfile.TemporaryDirectory(prefix=temporary_prefix("phri-cosim-")) as scratch:  # a killed one's: removed
+        write(Path(scratch))
         runs = [run for recipe in wanted for run in recipe.runs] + [figure.run for figure in figures.values()]
         results = run_all(runs, Path(scratch), say)
         made = {recipe.name: frame(recipe, recipe.render(results)) for recipe in wanted}

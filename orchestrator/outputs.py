@@ -442,7 +442,10 @@ class OutputFolder:
             raise CommitError(f"{problem}; the new results were kept in {self._keep_new()} instead") from None
         parent = target.parent
         previous = None  # where the previous results are once the new ones are in
+        changed = self._previous_changed()  # before the swap: a crash after it must not lose them
         try:
+            if changed is not None:
+                self._set_aside(changed)
             if not target.exists():
                 os.rename(staging, target)
                 manifest.sync_folder(parent)
@@ -465,6 +468,24 @@ class OutputFolder:
         if previous is not None:  # the swap is done: what follows only tidies up
             self._remove_previous(previous)
         return target
+
+    def _previous_changed(self) -> str | None:
+        """What of the previous results changed since their run (their marker's digests), or None."""
+        found = manifest.read(self.target) if self.target.is_dir() else None
+        if found is None or found.legacy or found.kind != "run":
+            return None
+        changed = manifest.changed_files(self.target, found)
+        return None if not changed else changed[0] + (f" (and {len(changed) - 1} more)" if len(changed) > 1 else "")
+
+    def _set_aside(self, changed: str) -> None:
+        """Move previous results whose files changed since their run beside the target, under a name of the user's
+        (never removed by a later command), before the new ones go in."""
+        target = self.target
+        kept = _free_name(target.with_name(f"{target.name}.previous-{os.getpid()}"))
+        os.rename(target, kept)
+        manifest.sync_folder(target.parent)
+        print(f"note: {target}: {changed} of the previous results changed after their run; the previous results, "
+              f"with it, are kept in {kept}", file=sys.stderr)  # fmt: skip
 
     def _keep_new(self) -> Path:
         """Keep the staging folder (the new results, whole, with their marker) beside the target, under a name no

@@ -4,15 +4,15 @@ made it (its :class:`~orchestrator.locks.Holder`: PID, start time, host, boot id
 recognised by that record and removed by the next command, and a folder without a record, or with a live
 command's, is never touched: a user's ``.case.old-1`` is the user's.
 
-A temporary folder's name also says its maker (``phri-fmu-<pid>-<start>-<random>``), so that one made an instant
-before its maker was killed, before its record was written, is still known.
+A temporary folder's name also says its maker (``phri-fmu-<pid>-<start>-<random>``), for a person to read; only
+its record counts. One whose maker was killed in the instant between making it and writing its record stays (it is
+never taken for ours on its name alone: a user's ``phri-cosim-2025-01-backup`` is the user's).
 """
 
 from __future__ import annotations
 
 import json
 import os
-import re
 import shutil
 import tempfile
 from pathlib import Path
@@ -21,7 +21,6 @@ from .locks import Holder, parse_holder, this_process
 from .manifest import OWNER_RECORD as RECORD  # inside the folder it speaks for; never listed as a result
 #: the temporary folders this program makes, by the prefix of their names
 TEMPORARY = ("phri-cosim-", "phri-fmu-", "phri-ssp-", "phri-container-", "phri-bench-", "phri-ecos-", "phri-dask-")
-_NAMED = re.compile(r"(?P<prefix>phri-[a-z]+-)(?P<pid>\d+)-(?P<started>\d+)-[\w]+")
 
 
 def write(folder: Path, target: str = "") -> None:
@@ -90,15 +89,9 @@ def make_temporary(prefix: str) -> Path:
 
 
 def _temporary_maker(folder: Path) -> Holder | None:
-    """The maker of a temporary folder: its record, else its name (made, and killed, before the record)."""
+    """The maker of a temporary folder by its record (None: no record, not one of ours)."""
     found = read(folder)
-    if found is not None:
-        return found[0]
-    named = _NAMED.fullmatch(folder.name)
-    if named is None or named["prefix"] not in TEMPORARY:
-        return None
-    me = this_process()
-    return Holder(int(named["pid"]), int(named["started"]) or None, me.host, me.boot)
+    return None if found is None else found[0]
 
 
 def clean_temporary(folder: Path | None = None) -> list[Path]:

@@ -140,7 +140,7 @@ class WorkerPool:
             process.join(timeout=10)
         self._pool.shutdown(wait=False, cancel_futures=True)
         self._pool = None
-        self._stop_tracker()
+        # the tracker stays: the pool's queues may still hold semaphores, which it would unlink under them
 
     def run_batch(self, systems: list[System], progress: Callable[[int], None] | None,
                   should_stop: Callable[[], str | None] | None, csv_files: list[Path | None]) -> list[RunResult]:  # fmt: skip

@@ -414,9 +414,8 @@ def _metadata(local: Local, phase: SimulatePhase, run_name: str, system: System,
     """A run's meta.json: what it ran (the user's paths, the network as it will be found once the folder is in
     place), how far it got, its columns' units and types, and what made it (the snapshot's digests, the code)."""
     scenario, snapshot = local.scenario, local.snapshot
-    parameters = {instance: {k: local.original(folder.final(v)) if isinstance(v, str) else v for k, v in values.items()}
-                  for instance, values in system.parameters.items()}  # fmt: skip
-    fmus = {name: str(local.original(path)) for name, path in system.fmus.items()}
+    parameters = _user_parameters(local, phase, run_name, system, folder)
+    fmus = {name: str(snapshot.fmus.get(name, path)) for name, path in system.fmus.items()}
     return {
         "scenario": scenario.name,
         "scenario_file": str(scenario.path),
@@ -438,6 +437,23 @@ def _metadata(local: Local, phase: SimulatePhase, run_name: str, system: System,
         "versions": versions(),
         "provenance": snapshot.record(),
     }  # fmt: skip
+
+
+def _user_parameters(local: Local, phase: SimulatePhase, run_name: str, system: System, folder: OutputFolder
+                     ) -> dict[str, dict[str, Any]]:  # fmt: skip
+    """A run's parameters as the user gave them: where the run was given a copy of a file from the store, the
+    user's path from the snapshot's own scenario (never guessed back from the copy, which files of the same bytes
+    share); a network the pipeline writes, where it is found once the folder is in place."""
+    theirs = local.snapshot.scenario
+    their_phase = next(p for p in theirs.phases if p.name == phase.name)
+    their_run = next(r for r in their_phase.runs if r.name == run_name)
+    given = run_parameters(theirs, their_phase, their_run.parameters, None)
+    if their_phase.network_file is not None:
+        given.setdefault(their_phase.network_instance, {})["network_file"] = str(their_phase.network_file)
+    copies = set(local.originals)
+    return {instance: {k: (given.get(instance, {}).get(k, v) if isinstance(v, str) and v in copies else
+                           folder.final(v) if isinstance(v, str) else v) for k, v in values.items()}
+            for instance, values in system.parameters.items()}  # fmt: skip
 
 
 def column_units(master: Master, names: list[str]) -> dict[str, str]:

@@ -21,6 +21,7 @@ import hashlib
 import importlib.util
 import json
 import os
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -39,32 +40,71 @@ FILE_PARAMETERS = ("network_file", "trajectory_file")
 # -- the code ---------------------------------------------------------------------------------------------------
 
 
-@functools.cache
-def code_identity() -> dict[str, Any]:
-    """The code this process runs: ``version``, ``sources`` (a SHA-256 over each source file's path and
-    SHA-256), ``files`` (how many), ``packages`` (the versions of what it runs on) and ``digest`` (of them all)."""
-    from .results import versions
-
-    listing = hashlib.sha256()
-    count = 0
+def _sources() -> list[tuple[str, Path]]:
+    """Every source file of the packages that make the code's identity, by its name in the project."""
+    found = []
     for package in PACKAGES:
-        spec = importlib.util.find_spec(package)
-        roots = list(spec.submodule_search_locations or []) if spec is not None else []
-        for root in roots[:1]:
+        # the package this process imports, not the first folder of that name on the path (pytest puts tests/ first,
+        # and a folder of tests named fmus would pass for fmus)
+        module = importlib.import_module(package)
+        roots = [os.path.dirname(module.__file__)] if getattr(module, "__file__", None) else []
+        for root in roots:
             for folder, folders, files in os.walk(root):
                 folders[:] = sorted(f for f in folders if f != "__pycache__")
                 for name in sorted(files):
-                    if not name.endswith(SOURCE_SUFFIXES):
-                        continue
-                    path = Path(folder) / name
-                    relative = f"{package}/{path.relative_to(root).as_posix()}"
-                    with open(path, "rb") as stream:
-                        listing.update(f"{relative}\0{hashlib.file_digest(stream, 'sha256').hexdigest()}\n".encode())
-                    count += 1
+                    if name.endswith(SOURCE_SUFFIXES):
+                        path = Path(folder) / name
+                        found.append((f"{package}/{path.relative_to(root).as_posix()}", path))
+    return found
+
+
+def _stats(sources: list[tuple[str, Path]]) -> dict[str, tuple[int, int]]:
+    found = {}
+    for relative, path in sources:
+        try:
+            status = path.stat()
+        except OSError:
+            continue
+        found[relative] = (status.st_size, status.st_mtime_ns)
+    return found
+
+
+_IDENTITY: dict[str, Any] | None = None
+_STATS: dict[str, tuple[int, int]] = {}
+
+
+class CodeChanged(InputError):
+    """The project's code on disk is not what this process loaded: its runs would mix two versions."""
+
+
+def code_identity() -> dict[str, Any]:
+    """The code this process runs: ``version``, ``sources`` (a SHA-256 over each source file's path and
+    SHA-256), ``files`` (how many), ``packages`` (the versions of what it runs on) and ``digest`` (of them all).
+    Computed once; asked again, the files are looked at (their sizes and times) and :class:`CodeChanged` raised if
+    one changed since: a process that loaded the old code (a notebook's kernel) and workers that would start with
+    the new one must not make one result."""
+    global _IDENTITY, _STATS
+    sources = _sources()
+    if _IDENTITY is not None:
+        now = _stats(sources)
+        if now != _STATS:
+            changed = sorted(set(now) ^ set(_STATS) | {k for k in now if k in _STATS and now[k] != _STATS[k]})
+            raise CodeChanged(f"{changed[0]}: the code of phri-cosim changed on disk since this process loaded it"
+                              f"{f' (and {len(changed) - 1} more files)' if len(changed) > 1 else ''}; its runs "
+                              "would mix two versions: start the process again (a notebook: restart its kernel)")
+        return _IDENTITY
+    from .results import versions
+
+    stats = _stats(sources)
+    listing = hashlib.sha256()
+    for relative, path in sources:
+        with open(path, "rb") as stream:
+            listing.update(f"{relative}\0{hashlib.file_digest(stream, 'sha256').hexdigest()}\n".encode())
     packages = versions()
     identity = {"version": packages.get("phri-cosim", "not installed"), "sources": listing.hexdigest(),
-                "files": count, "packages": packages}  # fmt: skip
+                "files": len(sources), "packages": packages}  # fmt: skip
     identity["digest"] = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
+    _IDENTITY, _STATS = identity, stats
     return identity
 
 
@@ -182,14 +222,24 @@ class Snapshot:
             local[path] = str(store_copy(store, store_name(path, sha), self.blobs[sha]))
         return Local(self, _with_files(self.scenario, lambda text: local.get(text, text)),
                      {i: Path(local.get(p, p)) for i, p in self.fmus.items()},
-                     {i: Path(local.get(p, p)) for i, p in self.interfaces.items()},
-                     {copy: original for original, copy in local.items()})  # fmt: skip
+                     {i: Path(local.get(p, p)) for i, p in self.interfaces.items()}, _originals(local))  # fmt: skip
+
+
+def _originals(local: dict[str, str]) -> dict[str, str]:
+    """A copy's path → the user's path it was read from; the user's files of the same bytes share one copy, said
+    as all of them (``a.csv (or b.csv: the same bytes)``)."""
+    found: dict[str, list[str]] = {}
+    for original, copy in local.items():
+        found.setdefault(copy, []).append(original)
+    return {copy: names[0] + (f" (or {', '.join(names[1:])}: the same bytes)" if len(names) > 1 else "")
+            for copy, names in found.items()}  # fmt: skip
 
 
 @dataclass
 class Local:
     """A snapshot as it runs on this host: the ``scenario`` and ``fmus`` with the store's copies, and ``originals``
-    (a copy's path → the user's path it was read from), to say the user's paths in messages and records."""
+    (a copy's path → the user's path it was read from), to say the user's paths in messages (the records take
+    the user's paths from the snapshot itself)."""
 
     snapshot: Snapshot
     scenario: Scenario
@@ -240,10 +290,24 @@ def take(scenario: Scenario, read: dict[str, tuple[str, bytes]] | None = None) -
             except OSError:
                 continue
             read[path] = (hashlib.sha256(data).hexdigest(), data)
+            _check_results_file(Path(path), read[path][0])
         sha, data = read[path]
         files[path] = sha
         blobs[sha] = data
     return Snapshot(scenario, fmus, interfaces, files, blobs)
+
+
+def _check_results_file(path: Path, sha: str) -> None:
+    """A file another run wrote (``network_from: SCENARIO/FIT``'s network, a trace as an intention table) is read as
+    that run's results are: against its folder's marker, InputError if it changed since."""
+    from . import manifest
+
+    found = manifest.read(path.parent)
+    if found is None or found.kind != "run" or path.name not in found.hashes:
+        return
+    if found.hashes[path.name] != sha:
+        raise InputError(f"{path}: changed after the run that wrote it (its content is not what its folder's marker "
+                         f"lists); run that scenario again, or give a file of your own")  # fmt: skip
 
 
 def default_store() -> Path:
@@ -270,9 +334,10 @@ def store_copy(store: Path, name: str, data: bytes) -> Path:
     except OSError:
         pass
     store.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=store)  # a name of this call's own
+    tmp = Path(name)
     try:
-        with open(tmp, "wb") as stream:
+        with os.fdopen(fd, "wb") as stream:
             stream.write(data)
         os.chmod(tmp, 0o444)  # read-only: a copy is never edited in place
         os.replace(tmp, path)

@@ -189,10 +189,14 @@ class watching:
         if self.stop is not None:
             self.stop.__exit__(*exc)
 
-    def raise_for(self, result: object, where: str = "") -> None:
-        """Raise :class:`Interrupted` or :class:`TerminatedRun`, with ``result``, if a signal stopped the work."""
+    def raise_for(self, result: object, where: str = "", complete: bool = False) -> None:
+        """Raise :class:`Interrupted` or :class:`TerminatedRun`, with ``result``, if a signal came during the work
+        (``complete``: it came after the work's last step, and its results are whole)."""
         if self.stop is None or self.stop.number is None:
             return
         kind = Interrupted if self.stop.number == signal.SIGINT else TerminatedRun
-        kept = f"; what was computed is kept, marked incomplete, in {where}" if where else ""
+        if complete:
+            kept = f" after the last step; the results are complete, in {where}" if where else " after the last step"
+        else:
+            kept = f"; what was computed is kept, marked incomplete, in {where}" if where else ""
         raise kind(f"{self.stop.reason}{kept}", result)

@@ -30,19 +30,21 @@ def _start(scheduler: str | None, workers: int | None):
     cluster = None
     with blocked():  # the cluster's processes start with SIGINT and SIGTERM blocked: the sweep stops them
         if scheduler is None:
-            from .owners import make_temporary
-
             import dask
 
+            from .owners import make_temporary
+
+            # its scratch space (dask leaves dask-scratch-space behind, in the client's process and the workers')
+            # in a folder of this process's, removed after
+            scratch = make_temporary("phri-dask-")
             # a worker is sent a task only when it has a thread free (dask's default, 1.1, sends a one-thread
             # worker two): the runs of a variant then go to the worker that is free, not behind another run. And
             # no statistical profiler in the workers: it samples the running task's stack every 10 ms for the
             # dashboard, which this cluster does not have, and made a step loop a fifth slower (87-95 against
             # 70-72 µs a step, measured alternating)
             with dask.config.set({"distributed.scheduler.worker-saturation": 1.0,
-                                  "distributed.worker.profile.enabled": False}):  # fmt: skip
-                # its workers' scratch space (dask leaves dask-scratch-space behind) in a folder of this process's
-                scratch = make_temporary("phri-dask-")
+                                  "distributed.worker.profile.enabled": False,
+                                  "temporary-directory": str(scratch)}):  # fmt: skip
                 cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
                                        processes=True, dashboard_address=None, host="127.0.0.1",
                                        local_directory=str(scratch))  # fmt: skip
@@ -73,11 +75,10 @@ def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int 
     from dask.distributed import Event
     from dask.distributed import wait as wait_for
 
+    from .parallel import ResourceTracker
     from .progress import Progress
     from .provenance import code_identity, store_name
     from .sweep_variant import refused_row
-
-    from .parallel import ResourceTracker
 
     timing: dict[str, Any] = {}
     code = code_identity()
@@ -145,6 +146,14 @@ def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int 
         timing["seconds"] = time.perf_counter() - started
         timing["variants_per_second"] = len(todo) / timing["seconds"]
         timing.update(_overheads([rows[i].pop(TIMING) for i in todo if TIMING in rows.get(i, {})]))
+    except BaseException:  # a second signal, an error: the variants still running stop at their next step
+        if not gone:
+            try:
+                stop_event.set()
+            except Exception:  # noqa: BLE001, S110 - a cluster already gone stops nothing
+                pass
+            gone = True  # the event stays set for them: not cleared at the close
+        raise
     finally:
         _close(client, cluster, None if gone else stop_event)
         tracker.stop()

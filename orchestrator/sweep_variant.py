@@ -50,7 +50,7 @@ def run_variant(snapshot: Snapshot, blobs: dict[str, bytes], out: str, values: d
     a variant that finds it set when it begins does not run (status 'not run')."""
     from . import pipeline, provenance
     from .fmu_archive import keep_extractions
-    from .locks import quiet_notes
+    from .locks import held, lock_path, quiet_notes
     from .outputs import OutputFolder
     from .parallel import ClusterPool, ClusterStop
     from .results import write_json
@@ -85,6 +85,8 @@ def run_variant(snapshot: Snapshot, blobs: dict[str, bytes], out: str, values: d
                 row["error"] = str(outcome.fault)  # the pipeline's one fault record, as metrics.json says it
             row.update(flat(outcome.metrics))
             write_json(folder.path("row.json"), {**row, KEY: snapshot.key()})
+            if owner is not None and held(lock_path(Path(owner))) is None:  # the sweep is gone (a second signal)
+                raise RuntimeError("the sweep ended before this variant did; nothing of it is kept")
             folder.commit()
     except Exception as error:  # noqa: BLE001 - a variant that could not run to its end: a row, no folder
         row["status"], row["error"] = "error", f"{type(error).__name__}: {error}"

@@ -1,4 +1,4 @@
-"""Small FMUs written in C (``tests/fmus/c``), compiled from source by the tests that need them.
+"""Small FMUs written in C (``tests/models/c``), compiled from source by the tests that need them.
 
 Each model NAME has ``NAME.c`` (the model, on top of the shared FMI 2.0 API in ``fmu_common.h``, or FMI 3.0's in
 ``fmu3_common.h``) and ``NAME.xml`` (its modelDescription.xml). :func:`build_c_fmu` compiles the C file with gcc
@@ -25,13 +25,13 @@ from pathlib import Path
 
 from fmus import binaries  # fmi_headers: the FMI headers fmpy ships, as the project's own FMUs build with
 
-SOURCES = Path(__file__).resolve().parent / "fmus" / "c"
+SOURCES = Path(__file__).resolve().parent / "models" / "c"
 #: the Model Exchange models (tests/test_c_fmus.py runs each through fmpy), and the co-simulation ones of issue 36
 C_FMUS: tuple[str, ...] = ("bouncing_ball", "clock", "lag")
 CS_FMUS: tuple[str, ...] = ("feed",)
 #: Model Exchange models of the corpora's classes (tests/test_corpus_classes.py)
 MORE_ME_FMUS: tuple[str, ...] = ("relay", "robertson")
-#: FMI 3.0 Model Exchange models (tests/fmus/c/fmu3_common.h)
+#: FMI 3.0 Model Exchange models (tests/models/c/fmu3_common.h)
 FMI3_FMUS: tuple[str, ...] = ("ball3",)
 ALL_C_FMUS = C_FMUS + CS_FMUS + MORE_ME_FMUS + FMI3_FMUS
 FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra", "-fvisibility=hidden")

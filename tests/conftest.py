@@ -50,7 +50,7 @@ def network_file(tmp_path_factory) -> Path:
     return net.save(tmp_path_factory.mktemp("network") / "network.npz")
 
 
-TEST_FMUS = Path(__file__).parent / "fmus"
+TEST_FMUS = Path(__file__).parent / "models"
 
 
 @pytest.fixture(scope="session")
@@ -71,7 +71,7 @@ def typed_fmus(tmp_path_factory) -> dict[str, Path]:
 @pytest.fixture(scope="session")
 def fmi3_fmus(tmp_path_factory) -> dict[str, Path]:
     """FMI 3.0 co-simulation FMUs of a user's own, built with pythonfmu3: an array gain
-    (tests/fmus/phri_test_array3.py)."""
+    (tests/models/phri_test_array3.py)."""
     from pythonfmu3.builder import FmuBuilder
 
     out = tmp_path_factory.mktemp("fmi3_fmus")
@@ -80,7 +80,7 @@ def fmi3_fmus(tmp_path_factory) -> dict[str, Path]:
 
 @pytest.fixture(scope="session")
 def c_fmus(tmp_path_factory) -> dict[str, Path]:
-    """FMUs written in C (tests/fmus/c), built here: a bouncing ball (Model Exchange and co-simulation), a clock
+    """FMUs written in C (tests/models/c), built here: a bouncing ball (Model Exchange and co-simulation), a clock
     with time events and an Enumeration, a first-order lag with Real, Boolean and Integer inputs (Model Exchange),
     and the co-simulation models of tests/c_fmus.py's CS_FMUS."""
     from c_fmus import ALL_C_FMUS, build_c_fmu

@@ -1,4 +1,4 @@
-"""The C test FMUs of tests/fmus/c (built by tests/c_fmus.py): they build, pass fmpy's validation, simulate in fmpy
+"""The C test FMUs of tests/models/c (built by tests/c_fmus.py): they build, pass fmpy's validation, simulate in fmpy
 as their equations say (Model Exchange with Euler and CVode, the ball also as Co-Simulation) and keep the FMI 2.0
 calling rules (unknown value references, unsupported functions and interface types are errors)."""
 

@@ -1,5 +1,5 @@
 """The classes of cases of issue 36's two outside corpora that held before and still must, as tests of our own on
-small C models of the same kinds (tests/fmus/c) and the FMI 3.0 test FMU. The classes that failed have their own
+small C models of the same kinds (tests/models/c) and the FMI 3.0 test FMU. The classes that failed have their own
 files: FMI 2.0 messages (test_fmu_logs.py), loops by output and solved (test_loops.py), any variable recorded
 (test_recordable.py), FMI 3.0 Model Exchange (test_fmi3_me.py), start values (test_start_values.py), FMI 3.0's log
 and getters in Instantiated (test_fmi3_letter.py).

@@ -1,7 +1,7 @@
 """FMI 3.0 Model Exchange FMUs run as the 2.0 ones do (issue 36): integrated between communication points with
 fmpy's CVode or Euler, state and time events handled, inputs held over a step and discrete ones set in Event Mode,
 beside FMI 2.0 FMUs; alone, the trace is the one fmpy's simulate_fmu gives with its FMU3Model loop, bit for bit. The
-FMU is tests/fmus/c/ball3.c (on tests/fmus/c/fmu3_common.h): a bouncing ball under a ticking clock, which refuses a
+FMU is tests/models/c/ball3.c (on tests/models/c/fmu3_common.h): a bouncing ball under a ticking clock, which refuses a
 discrete input set in Continuous-Time Mode, as FMI 3.0 says."""
 
 from __future__ import annotations

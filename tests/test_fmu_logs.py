@@ -1,7 +1,7 @@
 """What FMUs log reaches the user as the FMU meant it (issue 36): FMI 2.0's logger is variadic (a printf format and
 its values), so the master formats each message in C (orchestrator/native/phri_log_format.c) before Python sees it;
 FMI's escapes are undone and variable references named (#r1# in FMI 2.0, #vr# in FMI 3.0). The same text is a fault's
-message and what -v prints. The FMU is tests/fmus/c/feed.c, which discards a step with a formatted message, the way
+message and what -v prints. The FMU is tests/models/c/feed.c, which discards a step with a formatted message, the way
 third-party FMUs do."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Algebraic loops judged output by output from the FMUs' model structure, and solved where a scenario asks
-(issue 36), on tests/fmus/c/feed.c: z = k u + c + a sin(omega t) depends on u (declared), w on every input (no
+(issue 36), on tests/models/c/feed.c: z = k u + c + a sin(omega t) depends on u (declared), w on every input (no
 dependencies declared), y = x on none (dependencies="").
 
 - A chain the instances alone cannot order (a.z -> b.u, b.y -> a.u: a needs b and b needs a, but b.y needs nothing)

@@ -20,6 +20,8 @@ SMALL = HERE / "scenarios" / "small.yaml"
 
 
 def test_the_folders_a_gone_process_made_are_removed_and_no_others(tmp_path):
+    """A folder named as ours but without a record (a user's phri-cosim-2025-01-backup, or one whose maker was
+    killed before it wrote the record) stays; one whose record names a process that is gone goes."""
     me = locks.this_process()
     dead = f"{me.pid} 1 {me.host} {me.boot}"  # this PID with another start time: a process that is gone
     made = {}
@@ -33,9 +35,9 @@ def test_the_folders_a_gone_process_made_are_removed_and_no_others(tmp_path):
             (folder / owners.RECORD).write_text(json.dumps({"holder": record, "target": ""}))
         made[name] = folder
     removed = owners.clean_temporary(tmp_path)
-    assert sorted(p.name for p in removed) == sorted(["phri-fmu-recorded", f"phri-fmu-{me.pid}-1-abc"])
-    assert sorted(os.listdir(tmp_path)) == sorted(["phri-cosim-live", "phri-ssp-mine", f"phri-fmu-{me.pid}-{me.started}-abc",
-                                                   "someone-else"])  # fmt: skip
+    assert [p.name for p in removed] == ["phri-fmu-recorded"]  # only by its record: never by its name alone
+    assert sorted(os.listdir(tmp_path)) == sorted(["phri-cosim-live", "phri-ssp-mine", f"phri-fmu-{me.pid}-1-abc",
+                                                   f"phri-fmu-{me.pid}-{me.started}-abc", "someone-else"])  # fmt: skip
 
 
 def test_a_killed_run_leaves_its_extractions_and_the_next_command_removes_them(tmp_path):

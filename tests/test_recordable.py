@@ -1,5 +1,5 @@
 """Any variable an FMU exposes can be recorded, with its unit (issue 36): FMI lets a master read any variable, and
-FMUs exported from Modelica tools expose most of their signals as locals. On tests/fmus/c/feed.c: the local state x
+FMUs exported from Modelica tools expose most of their signals as locals. On tests/models/c/feed.c: the local state x
 and its alias position, the calculated parameter rate = 1/T, the Integer local steps, a parameter and an unconnected
 input; x's unit is its declared type's (Position: m). ``check --recordable`` lists what can be recorded."""
 

@@ -35,7 +35,8 @@ def scheduler(tmp_path_factory):
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     logs = tmp_path_factory.mktemp("dask")
-    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    # their scratch space (dask-scratch-space) in the fixture's folder, not the temporary directory
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False", "DASK_TEMPORARY_DIRECTORY": str(logs)}
     scheduler_process = subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port),
                                           "--no-dashboard"], stdout=open(logs / "scheduler.log", "w"),
                                          stderr=subprocess.STDOUT, env=env)  # fmt: skip
@@ -342,7 +343,8 @@ def test_a_run_that_fails_in_its_task_fails_the_variant_after_the_others_end(tmp
     import dask
     from dask.distributed import Client, LocalCluster
 
-    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}), \
+    # the scheduler's scratch space (dask-scratch-space) in the test's folder too, not the temporary directory
+    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0, "temporary-directory": str(tmp_path)}), \
             LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0",
                          local_directory=str(tmp_path)) as cluster, \
             Client(cluster) as client:  # fmt: skip  # as the sweep's cluster: each run goes to a free worker
