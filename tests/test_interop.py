@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import tempfile
 import zipfile
 from pathlib import Path
 
@@ -101,13 +102,16 @@ def test_both_references_are_one_run(package):
     assert np.abs(before[1:, force] - after[1:, force]).max() > 0  # only the sampling of feedthrough differs
 
 
-def test_fmpy_ssp_reads_the_package_but_cannot_run_it(package):
+def test_fmpy_ssp_reads_the_package_but_cannot_run_it(package, tmp_path, monkeypatch):
     """fmpy.ssp ignores the SSD's parameter bindings and starts every connected input at 0: the controller then
     sees q = (0, 0), a singular arm, and its outputs cannot be computed (fmi2GetReal: fmi2Error, the
     SingularConfigurationError logged) — as far as fmpy's SSP support goes."""
     from fmpy.ssp.simulation import simulate_ssp
 
     ssp_path, _, _ = package
+    # fmpy unpacks the package and its FMUs into temporary folders it removes only when the run ends well: here, in
+    # the test's folder
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     with pytest.raises(FMICallException, match="fmi2GetReal failed with status 3"):
         simulate_ssp(str(ssp_path), stop_time=0.01, step_size=1e-3)
 

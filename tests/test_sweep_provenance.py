@@ -45,7 +45,9 @@ class Cluster:
     def _start(self, name: str, command: list[str], ready: str, cwd: Path = REPO, env: dict | None = None):
         log = self.logs / f"{name}.log"
         process = subprocess.Popen(command, stdout=open(log, "w"), stderr=subprocess.STDOUT, cwd=cwd,
-                                   env={**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False", **(env or {})})
+                                   env={**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False",
+                                        # its scratch space (dask-scratch-space) in the test's folder
+                                        "DASK_TEMPORARY_DIRECTORY": str(self.logs), **(env or {})})  # fmt: skip
         self.processes.append(process)
         while ready not in log.read_text():  # ready when it says so in its log; failed if it exits first
             if process.poll() is not None:
