@@ -119,6 +119,39 @@ class MinimumJerkReaches:
         return x0 + span * shape, span * slope / d, span * bend / (d * d)
 
 
+@dataclass(frozen=True)
+class Engaging:
+    """A task the person moves into from rest at ``start`` (the hand's position when they take the handle):
+    x = start + b(τ) (x_task − start), b(τ) = 10τ³ − 15τ⁴ + 6τ⁵ (the minimum-jerk blend), τ = t/duration up to 1.
+
+    b, ḃ and b̈ are zero at t = 0, so the intention starts where the hand is, at rest and unaccelerated, whatever the
+    task does there; from t = duration on it is the task. Without it a trial can begin with the intention far from
+    the hand (a sum of sines at its phase: 116 mm for training.yaml's mix_b), and a person of 600 N/m then pulls
+    70 N on a handle that has not moved yet, before any controller acts (docs/real-robot.md, "People as they
+    vary"). The derivatives are exact: ẋ = ḃ Δ + b ẋ_task, ẍ = b̈ Δ + 2 ḃ ẋ_task + b ẍ_task, Δ = x_task − start."""
+
+    task: Trajectory
+    duration: float  # s
+    start: float = 0.0  # m along the axis
+
+    def __post_init__(self) -> None:
+        if not (self.duration > 0.0 and math.isfinite(self.duration)):
+            raise ValueError(f"the engagement's duration must be a positive number of seconds, got {self.duration!r}")
+        if not math.isfinite(self.start):
+            raise ValueError(f"the engagement's start must be a finite position, got {self.start!r}")
+
+    def evaluate(self, t: float) -> tuple[float, float, float]:
+        x, v, a = self.task.evaluate(t)
+        if t >= self.duration:
+            return x, v, a
+        tau, d = max(t, 0.0) / self.duration, self.duration
+        b = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+        b_dot = 30.0 * tau * tau * (1.0 - tau) ** 2 / d
+        b_ddot = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (d * d)
+        span = x - self.start
+        return self.start + b * span, b_dot * span + b * v, b_ddot * span + 2.0 * b_dot * v + b * a
+
+
 class TableTrajectory:
     """A trajectory sampled in a table, interpolated by a natural cubic spline (C², zero curvature at both ends)
     whose derivatives are exact.
@@ -231,6 +264,16 @@ class PaperSineStiffness:
             raise ValueError(f"stiffness length_unit must be a positive number of metres, got {self.length_unit!r}")
         if not (self.scale > 0.0 and math.isfinite(self.scale)):
             raise ValueError(f"stiffness scale must be positive, got {self.scale!r}")
+
+    @staticmethod
+    def scale_for(stiffness_at_rest: float, length_unit: float, offset: float = 1.0) -> float:
+        """The scale that makes K_H(0) = scale · sin(offset)/L equal ``stiffness_at_rest`` (N/m)."""
+        at_rest = math.sin(offset) / length_unit
+        if not (stiffness_at_rest > 0.0 and math.isfinite(stiffness_at_rest)):
+            raise ValueError(f"the stiffness at rest must be a positive number of N/m, got {stiffness_at_rest!r}")
+        if not at_rest > 0.0:
+            raise ValueError(f"the law sin({offset} + s/L)/L is no spring at s = 0: no scale gives it a stiffness")
+        return stiffness_at_rest / at_rest
 
     def __call__(self, s: float) -> float:
         k = self.scale * math.sin(self.offset + s / self.length_unit) / self.length_unit

@@ -97,6 +97,14 @@ class PhriHuman(PhriSlave):
                     self.reach_targets)  # fmt: skip
         self.vector("reach_durations", "parameter", "s", "duration of each move (minimum jerk)", self.reach_durations)
         self.vector("reach_pauses", "parameter", "s", "rest before each move", self.reach_pauses)
+        self.stiffness_at_rest = 0.0
+        self._scalar("stiffness_at_rest", "N/m", "K_H at the axis origin: when above 0, the law's scale is set so that "
+                                                 "K_H(0) is this, and stiffness_scale is not used (one number for a "
+                                                 "person's stiffness)", minimum=0.0)  # fmt: skip
+        self.engage_time = 0.0
+        self._scalar("engage_time", "s", "the intention moves into its trajectory from the axis origin, at rest, "
+                                         "over this time (a minimum-jerk blend): the person takes the handle where "
+                                         "it is; 0: the trajectory from t = 0 as it is", minimum=0.0)  # fmt: skip
 
         self.declare_evaluation_count()
 
@@ -115,9 +123,14 @@ class PhriHuman(PhriSlave):
     def setup(self) -> None:
         self.axis = self.make_axis()
         if self.stiffness_law == "paper_sine":
-            stiffness = human.PaperSineStiffness(self.length_unit, self.stiffness_offset, self.stiffness_scale)
+            scale = self.stiffness_scale
+            if self.stiffness_at_rest > 0.0:
+                scale = human.PaperSineStiffness.scale_for(self.stiffness_at_rest, self.length_unit,
+                                                           self.stiffness_offset)  # fmt: skip
+            stiffness = human.PaperSineStiffness(self.length_unit, self.stiffness_offset, scale)
         elif self.stiffness_law == "constant":
-            stiffness = human.ConstantStiffness(self.stiffness_constant * self.stiffness_scale)
+            stiffness = human.ConstantStiffness(self.stiffness_at_rest if self.stiffness_at_rest > 0.0
+                                                else self.stiffness_constant * self.stiffness_scale)  # fmt: skip
         else:
             raise ValueError(f"stiffness_law must be 'paper_sine' or 'constant', got {self.stiffness_law!r}")
         if self.trajectory == "sines":
@@ -134,6 +147,8 @@ class PhriHuman(PhriSlave):
             intention = human.TableTrajectory.from_csv(self.resource_path(self.trajectory_file))
         else:
             raise ValueError(f"trajectory must be 'sines', 'table' or 'reaches', got {self.trajectory!r}")
+        if self.engage_time > 0.0:
+            intention = human.Engaging(intention, self.engage_time)
         self.limb = human.HumanLimb(stiffness, self.M_H, self.C_H, intention)
 
     def advance(self, t: float, h: float) -> None:
