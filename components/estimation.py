@@ -34,6 +34,7 @@ import math
 import operator
 from typing import Sequence
 
+from .limb_adaptation import OnlineLimbIdentification
 from .limb_model import IntentionObserver, LimbModel
 from .rbf import RBFNetwork
 
@@ -66,7 +67,7 @@ class Estimator:
     """
 
     def __init__(self, model: EstimatorModel, margin: float = 0.02, adapt_gain: float = 0.0,
-                 adapt_leak: float = 0.0) -> None:  # fmt: skip
+                 adapt_leak: float = 0.0, limb_memory: float = 0.0, limb_dead_zone: float = 0.5) -> None:  # fmt: skip
         for name, value in (("adapt_gain", adapt_gain), ("adapt_leak", adapt_leak)):
             if not (value >= 0.0 and math.isfinite(value)):
                 raise ValueError(f"{name} must be a non-negative number, got {value!r}")
@@ -94,6 +95,13 @@ class Estimator:
         self.margin = float(margin)
         self.reached: tuple[float, float] | None = None  # (min, max) of the positions committed, while adapting
         self._position: float | None = None  # x of the last estimate, while adapting
+        if not (limb_memory >= 0.0 and math.isfinite(limb_memory)):
+            raise ValueError(f"limb_memory must be a non-negative number of seconds, got {limb_memory!r}")
+        if limb_memory > 0.0 and self.observer is None:
+            raise ValueError("limb_memory identifies a limb model online; this estimator holds the paper's network "
+                             "(set limb_memory to 0)")  # fmt: skip
+        self.limb_identification = (OnlineLimbIdentification(model.M_H, model.C_H, limb_memory, limb_dead_zone)
+                                    if limb_memory > 0.0 else None)  # fmt: skip
 
     @property
     def stateful(self) -> bool:
@@ -131,6 +139,37 @@ class Estimator:
         self._position = z[self.input_names.index("x")] if self.adapt_gain > 0.0 else None
         return x_hat
 
+    def identify_online(self, f: float, x: float, h: float) -> None:
+        """Give the online identification the sample of the step just committed (the measured force and position
+        along the axis); the observer inverts what it makes of the limb from the next estimate on."""
+        if self.limb_identification is None:
+            return
+        observer = self.observer
+        if self.limb_identification.update(f, x, observer.model.K(x), h):
+            observer.M_H, observer.C_H, observer.stiffness_scale = self.limb_identification.theta
+
+    def velocity(self, x_dot: float) -> float:
+        """ẋ̂_Hd of the last estimate, ẋ − ŷ̇: the measured velocity less the observer's limb velocity relative to
+        the intention (a limb model's observer only: the paper's static map has no state to give ŷ̇ from)."""
+        if self.observer is None:
+            raise ValueError("the estimate's velocity needs a limb model's observer (the paper's network gives none)")
+        return x_dot - self.observer.y_dot
+
+    def led(self, x_hat: float, x_dot: float, lead_time: float) -> float:
+        """The estimate ``lead_time`` seconds ahead, x̂_Hd + lead_time · ẋ̂_Hd, within the estimate's bounds.
+
+        What the robot does with the estimate comes late: the reference filter lags it by 2ζ/ω_f (4 ms at
+        500 rad/s) and the sensors' delay has made it late already (2 ms). The residual force is the identified
+        limb's impedance times the robot's lag behind the estimate (f = Ẑ_H (x − x̂_Hd), the observer's own equation),
+        so a stiffer person pays more for the same lag; leading the estimate by the lags the robot knows removes it to
+        first order (docs/real-robot.md, "People as they vary")."""
+        if not (lead_time >= 0.0 and math.isfinite(lead_time)):
+            raise ValueError(f"the lead time must be a non-negative number of seconds, got {lead_time!r}")
+        if lead_time == 0.0:
+            return x_hat
+        low, high = self.current_bounds
+        return min(max(x_hat + lead_time * self.velocity(x_dot), low), high)
+
     @property
     def current_bounds(self) -> tuple[float, float]:
         """The estimate's bounds now: the trained intentions widened by the margin and, while the network adapts,
@@ -163,7 +202,8 @@ class Estimator:
         """What an FMU state must carry to resume exactly here."""
         return {"observer": None if self.observer is None else self.observer.state(), "weights": list(self.weights),
                 "outside_time": self.outside_time, "elapsed": self.elapsed,
-                "reached": None if self.reached is None else list(self.reached)}  # fmt: skip
+                "reached": None if self.reached is None else list(self.reached),
+                "limb": None if self.limb_identification is None else self.limb_identification.state()}  # fmt: skip
 
     def restore(self, state: dict) -> None:
         if self.observer is not None:
@@ -172,6 +212,9 @@ class Estimator:
         self.outside_time, self.elapsed = float(state["outside_time"]), float(state["elapsed"])
         reached = state.get("reached")
         self.reached = None if reached is None else (float(reached[0]), float(reached[1]))
+        if self.limb_identification is not None and state.get("limb") is not None:
+            self.limb_identification.restore(state["limb"])
+            self.observer.M_H, self.observer.C_H, self.observer.stiffness_scale = self.limb_identification.theta
         self._basis, self._position = None, None
 
 

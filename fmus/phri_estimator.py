@@ -85,6 +85,33 @@ class PhriEstimator(PhriSlave):
                   "from the velocity, corrected toward the reading at this bandwidth (0: the reading itself)",
                   get=lambda: self.position_observer_bandwidth,
                   set=lambda v: setattr(self, "position_observer_bandwidth", float(v)), minimum=0.0)  # fmt: skip
+        self.lead_time = 0.0
+        self.x_reference = 0.0
+        self.real("lead_time", "parameter", "s", "x_reference leads the estimate by this along its velocity "
+                  "(x_hat_Hd + lead_time * (x_dot - y_hat_dot), a limb model only; without a model x_reference is the "
+                  "position): the robot's own lags, its reference filter's 2 zeta/omega and the sensors' delay; 0: "
+                  "x_reference is x_hat_Hd",
+                  get=lambda: self.lead_time, set=lambda v: setattr(self, "lead_time", float(v)),
+                  minimum=0.0)  # fmt: skip
+        self.real("x_reference", "output", "m", "the estimate led by lead_time, bounded as it is: the reference "
+                  "for the controller's x_hat_Hd", get=lambda: self.x_reference, depends_on=every_input)  # fmt: skip
+        self.limb_memory, self.limb_dead_zone = 0.0, 0.5
+        self.real("limb_memory", "parameter", "s", "a limb model identified online from the force and the motion in "
+                  "the 5-50 Hz band (recursive least squares forgetting over this time; components.limb_adaptation), "
+                  "for another person than the trained one; 0: the trained limb as it is",
+                  get=lambda: self.limb_memory, set=lambda v: setattr(self, "limb_memory", float(v)),
+                  minimum=0.0)  # fmt: skip
+        self.real("limb_dead_zone", "parameter", "N", "the online identification learns only from band forces the "
+                  "model mispredicts by more than this", get=lambda: self.limb_dead_zone,
+                  set=lambda v: setattr(self, "limb_dead_zone", float(v)), minimum=0.0)  # fmt: skip
+        self.limb_M_H, self.limb_C_H, self.limb_stiffness_scale = 0.0, 0.0, 0.0
+        for name, unit, text in [
+            ("limb_M_H", "kg", "the mass of the limb the observer inverts (as identified in training, or online)"),
+            ("limb_C_H", "N.s/m", "the damping of the limb the observer inverts"),
+            ("limb_stiffness_scale", "1", "the scale on the identified stiffness K_H(x) the observer inverts (1 as "
+                                          "trained)"),
+        ]:  # fmt: skip
+            self.real(name, "output", unit, f"{text}; 0 without a limb model", get=lambda n=name: getattr(self, n))
         self.declare_evaluation_count()
 
     def setup(self) -> None:
@@ -104,9 +131,13 @@ class PhriEstimator(PhriSlave):
             elif names != LimbModel.input_names:
                 raise ValueError(f"{path}: a limb model reads the inputs f,x; the estimator is configured for "
                                  f"{','.join(names)}")  # fmt: skip
-            self.estimator = Estimator(model, self.x_hat_margin, self.adapt_gain, self.adapt_leak)
+            self.estimator = Estimator(model, self.x_hat_margin, self.adapt_gain, self.adapt_leak, self.limb_memory,
+                                       self.limb_dead_zone)  # fmt: skip
         elif self.adapt_gain > 0.0:
             raise ValueError("adapt_gain needs a network to adapt (network_file is empty)")
+        if self.lead_time > 0.0 and self.estimator is not None and self.estimator.observer is None:
+            raise ValueError("lead_time leads a limb model's estimate along its velocity; the paper's network in "
+                             f"{self.network_file} gives no velocity (set lead_time to 0)")  # fmt: skip
 
     def advance(self, t: float, h: float) -> None:
         if self.estimator is not None:
@@ -115,6 +146,7 @@ class PhriEstimator(PhriSlave):
                 self._project()
                 self.estimator.account([self.z[n] for n in self.input_names])
             self.estimator.commit(h)
+            self.estimator.identify_online(self.z["f"], self.z["x"], h)
         if self.position_observer.bandwidth > 0.0:  # last: the step above used the position of its inputs
             self.position_observer.commit(self.axis.coordinate(self.x), self.axis.component(self.x_dot), h)
 
@@ -132,9 +164,14 @@ class PhriEstimator(PhriSlave):
         self._project()
         z = self.z
         if self.estimator is None:
-            self.x_hat_Hd = z["x"]
+            self.x_hat_Hd = self.x_reference = z["x"]
             return
         self.x_hat_Hd = self.estimator.estimate(self.time, [z[n] for n in self.input_names])
+        self.x_reference = self.estimator.led(self.x_hat_Hd, z["x_dot"], self.lead_time)
+        observer = self.estimator.observer
+        if observer is not None:
+            self.limb_M_H, self.limb_C_H, self.limb_stiffness_scale = (observer.M_H, observer.C_H,
+                                                                        observer.stiffness_scale)  # fmt: skip
         self.outside = 1.0 if self.estimator.outside else 0.0
         self.outside_fraction = self.estimator.outside_fraction
 
