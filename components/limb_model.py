@@ -134,13 +134,16 @@ class IntentionObserver:
 
     def __init__(self, model: LimbModel) -> None:
         self.model = model
+        # the limb the observer inverts: the identified one, or what an online identification made of it
+        # (components.limb_adaptation); the stiffness is the identified shape K̂_H(x) times stiffness_scale
+        self.M_H, self.C_H, self.stiffness_scale = model.M_H, model.C_H, 1.0
         self.committed: tuple[float, float, float] | None = None  # (t, ŷ, ŷ̇)
         self._provisional: tuple[float, float, float] | None = None
 
     def estimate(self, t: float, f: float, x: float) -> float:
         """x̂_Hd at time t for the force and position measured at t."""
-        model, K = self.model, self.model.K(x)
-        if self.committed is None or (model.M_H == 0.0 and model.C_H == 0.0):
+        M, C, K = self.M_H, self.C_H, self.stiffness_scale * self.model.K(x)
+        if self.committed is None or (M == 0.0 and C == 0.0):
             y, v = f / K, 0.0
         else:
             t0, y0, v0 = self.committed
@@ -149,7 +152,7 @@ class IntentionObserver:
                 y, v = y0, v0
             else:
                 # M (v − v0)/h + C v + K (y0 + h v) = f,  y = y0 + h v
-                v = (f - K * y0 + model.M_H * v0 / h) / (model.M_H / h + model.C_H + h * K)
+                v = (f - K * y0 + M * v0 / h) / (M / h + C + h * K)
                 y = y0 + h * v
         if not (math.isfinite(y) and math.isfinite(v)):
             raise ValueError(f"the intention observer's state is not finite at t = {t:.9g} s (f = {f!r}, x = {x!r})")

@@ -47,7 +47,7 @@ DEFAULT_OUT: Path | None = None
 BAKED_NETWORK = "network.npz"
 #: The modules of ``components`` the FMUs run (plain Python, standard library only; the training stays out).
 RUNTIME_COMPONENTS = ("__init__.py", "arm.py", "axis.py", "controllers.py", "estimation.py", "human.py",
-                      "limb_model.py", "linalg.py", "npz.py", "rbf.py", "sensor.py")  # fmt: skip
+                      "limb_adaptation.py", "limb_model.py", "linalg.py", "npz.py", "rbf.py", "sensor.py")  # fmt: skip
 #: pythonfmu's modules an Fmi2Slave needs at run time (its builder and command line stay out).
 PYTHONFMU_RUNTIME = ("_version.py", "default_experiment.py", "enums.py", "fmi2slave.py", "logmsg.py", "variables.py")
 #: The platform folder of the binaries this build makes: FMI 2.0's name, and FMI 3.0's platform tuple.

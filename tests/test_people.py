@@ -1,0 +1,163 @@
+"""People as they vary (issue 34): the person's engagement, the stiffness at rest, the estimate led by the robot's
+lags, and the limb identified online for a robot another person takes over."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from components import human
+from components.estimation import Estimator
+from components.limb_adaptation import KAPPA_FLOOR, BandPass, OnlineLimbIdentification
+from components.limb_model import IntentionObserver, LimbModel
+from components.rbf_training import fit_least_squares, grid_for_data
+
+H = 1e-3
+
+
+def constant_limb_model(M_H: float, C_H: float, K: float) -> LimbModel:
+    """A limb model whose stiffness network is K over ±0.2 m."""
+    x = np.linspace(-0.2, 0.2, 200)
+    network = fit_least_squares(grid_for_data(("x",), x.reshape(-1, 1), 9, 0.8, 0.05), x.reshape(-1, 1),
+                                np.full_like(x, K), 1e-12)  # fmt: skip
+    return LimbModel(M_H, C_H, network, 0.5 * K, (-0.15, 0.15))
+
+
+def test_an_engaging_intention_starts_at_the_hand_at_rest_and_is_the_task_after_its_time():
+    task = human.SumOfSines((human.Sine(0.0, 0.09, 3.3, 0.5), human.Sine(0.0, 0.08, 1.6, 2.0)))  # mix_b: 116 mm at 0
+    engaging = human.Engaging(task, 1.0)
+    assert engaging.evaluate(0.0) == (0.0, 0.0, 0.0)
+    for t in (1.0, 1.3, 7.0):
+        assert engaging.evaluate(t) == task.evaluate(t)
+    # the derivatives are the blend's exact ones: central differences of x and v agree to O(h²)
+    for t in (0.1, 0.37, 0.5, 0.81, 0.99):
+        d = 1e-5
+        (x0, v0, _), (x1, v1, _), (_, v, a) = engaging.evaluate(t - d), engaging.evaluate(t + d), engaging.evaluate(t)
+        assert (x1 - x0) / (2 * d) == pytest.approx(v, abs=1e-7)
+        assert (v1 - v0) / (2 * d) == pytest.approx(a, abs=1e-5)
+    with pytest.raises(ValueError, match="duration"):
+        human.Engaging(task, 0.0)
+
+
+def test_the_stiffness_at_rest_sets_the_laws_scale():
+    law = human.PaperSineStiffness(0.3, 1.0, human.PaperSineStiffness.scale_for(450.0, 0.3))
+    assert law(0.0) == pytest.approx(450.0, rel=1e-15)
+    assert human.PaperSineStiffness.scale_for(300.0, 0.3) == 106.9555595200309  # human_scale/system.yaml's
+    with pytest.raises(ValueError, match="positive"):
+        human.PaperSineStiffness.scale_for(0.0, 0.3)
+
+
+def test_the_led_estimate_is_the_estimate_ahead_along_its_velocity_and_none_without_a_lead():
+    """The observer of a limb moving with its intention (y = 0: the force is zero) gives x̂ = x; led by τ it is
+    x + τ ẋ, the intention τ later for a motion at constant speed; bounded like the estimate; lead 0 is x̂ itself."""
+    estimator = Estimator(constant_limb_model(1.5, 10.0, 300.0), margin=0.02)
+    speed, tau = 0.2, 0.0057
+    for k in range(50):
+        x = -0.1 + speed * k * H
+        x_hat = estimator.estimate(k * H, (0.0, x))
+        assert estimator.led(x_hat, speed, 0.0) == x_hat
+        assert estimator.led(x_hat, speed, tau) == pytest.approx(x + tau * speed, abs=1e-12)
+        estimator.commit(H)
+    low, high = estimator.current_bounds
+    assert estimator.led(high - 1e-4, 1.0, 0.01) == high  # a lead past the bound is held at it
+    with pytest.raises(ValueError, match="lead time"):
+        estimator.led(0.0, 0.0, -1.0)
+
+
+def test_the_paper_network_has_no_velocity_to_lead_or_limb_to_identify():
+    data = np.array([[-1.0, -0.1], [1.0, 0.1], [0.0, 0.0]])
+    network = fit_least_squares(grid_for_data(("f", "x"), data, 3, 1.0, 0.0), data, data[:, 1], 1e-9)
+    estimator = Estimator(network)
+    with pytest.raises(ValueError, match="observer"):
+        estimator.led(0.0, 0.1, 0.005)
+    with pytest.raises(ValueError, match="limb_memory"):
+        Estimator(network, limb_memory=2.0)
+
+
+def test_the_band_pass_passes_its_band_rejects_a_constant_and_a_slow_intention():
+    """B(s) = (s/(s + ω_l))³ ω_h/(s + ω_h): a constant gives 0 from the first sample; a 15 Hz tone about its gain
+    |B| (0.82 with 5 and 50 Hz; the sampled sections, each reading its input a step late, add 5 %: the same for
+    every channel, so the regression does not see it); a 0.41 Hz one (the sines' 0.12 m) (0.41/5)³ of it."""
+    def amplitude(hz: float, offset: float = 0.3) -> float:
+        band = BandPass()
+        out = [band.sample(offset + math.sin(2 * math.pi * hz * k * H), H)[0] for k in range(int(12 / hz / H))]
+        return max(abs(v) for v in out[len(out) // 2:])
+
+    band = BandPass()
+    assert all(band.sample(0.7, H) == (0.0, 0.0) for _ in range(10))
+    w, wl, wh = 2 * math.pi * 15.0, 2 * math.pi * 5.0, 2 * math.pi * 50.0
+    gain = (w / math.hypot(w, wl)) ** 3 * wh / math.hypot(w, wh)
+    assert amplitude(15.0) == pytest.approx(gain, rel=0.07)
+    assert amplitude(0.41) < 1.1 * (0.41 / 5.0) ** 3
+
+
+def _oscillating_limb(M: float, C: float, K: float, seconds: float):
+    """Samples (f, x, ẋ) of a limb of eq. (8) with a slow intention (0.1 m at 0.4 Hz) and the arm oscillating about
+    it by 10 mm at 2.5 Hz and 1 mm at 7.5 Hz: the oscillation of a loop whose model is too soft for its person (at
+    the model's own natural frequency; measured 2.1-2.5 Hz) and a harmonic."""
+    t = np.arange(0.0, seconds, H)
+    w0, w1, w2 = 2 * math.pi * 0.4, 2 * math.pi * 2.5, 2 * math.pi * 7.5
+    x_Hd, x_Hd_dot = 0.1 * np.sin(w0 * t), 0.1 * w0 * np.cos(w0 * t)
+    y = 0.01 * np.sin(w1 * t) + 0.001 * np.sin(w2 * t + 1.0)
+    y_dot = 0.01 * w1 * np.cos(w1 * t) + 0.001 * w2 * np.cos(w2 * t + 1.0)
+    y_ddot = -0.01 * w1**2 * np.sin(w1 * t) - 0.001 * w2**2 * np.sin(w2 * t + 1.0)
+    f = M * y_ddot + C * y_dot + K * y  # eq. (8): the intention's own motion is in x and x_Hd alike
+    return f, x_Hd + y, x_Hd_dot + y_dot
+
+
+@pytest.mark.parametrize("person, trained", [((2.5, 5.0, 600.0), (0.8, 30.0, 150.0)),
+                                             ((0.8, 30.0, 600.0), (2.5, 5.0, 150.0))])  # fmt: skip
+def test_the_online_identification_takes_a_too_soft_model_to_a_stable_one_from_its_oscillation(person, trained):
+    """Trained on a 150 N/m person, taken over by a 600 N/m one: within 3 s of the oscillation the model is stiff
+    enough for the loop (the person's stiffness under twice the model's: K_H < 2 κ K̂_H) and its mass within 25 % of
+    the person's (it learns only past its dead zone, so it stops short of the person: κ 3.0 and 2.1 of 4)."""
+    (M, C, K), (M0, C0, K0) = person, trained
+    f, x, _ = _oscillating_limb(M, C, K, 3.0)
+    identification = OnlineLimbIdentification(M0, C0, memory=20.0, dead_zone=0.25)
+    for fk, xk in zip(f, x):
+        identification.update(fk, xk, K0, H)
+    M_hat, C_hat, kappa = identification.theta
+    assert K < 2.0 * kappa * K0, identification.theta
+    assert M_hat == pytest.approx(M, rel=0.25) and C_hat >= 0.0, identification.theta
+
+
+def test_a_right_model_stays_where_it_is_inside_the_dead_zone():
+    f, x, _ = _oscillating_limb(1.5, 10.0, 300.0, 2.0)
+    identification = OnlineLimbIdentification(1.5, 10.0, memory=20.0, dead_zone=0.25)
+    for fk, xk in zip(f, x):
+        identification.update(fk, xk, 300.0, H)
+    assert identification.theta == [1.5, 10.0, 1.0] and identification.updates == 0
+
+
+def test_the_identified_limb_is_kept_physical():
+    identification = OnlineLimbIdentification(1.0, 1.0, memory=0.1, dead_zone=0.01)
+    for k in range(2000):  # a force that pushes every parameter down: the projection holds them
+        identification.update(-5.0 * math.sin(60.0 * k * H), 0.001 * math.sin(60.0 * k * H), 300.0, H)
+    M, C, kappa = identification.theta
+    assert M >= 0.0 and C >= 0.0 and kappa >= KAPPA_FLOOR
+    with pytest.raises(ValueError, match="memory"):
+        OnlineLimbIdentification(1.0, 1.0, memory=0.0, dead_zone=0.1)
+
+
+def test_the_observer_inverts_the_limb_the_online_identification_gives():
+    """An estimator identifying online hands its observer the identified M_H, C_H and stiffness scale; the observer
+    then estimates as one built on that limb; its state round-trips."""
+    estimator = Estimator(constant_limb_model(0.8, 30.0, 150.0), limb_memory=20.0, limb_dead_zone=0.25)
+    f, x, _ = _oscillating_limb(2.5, 5.0, 600.0, 1.0)
+    for k, (fk, xk) in enumerate(zip(f, x)):
+        estimator.estimate(k * H, (fk, xk))
+        estimator.commit(H)
+        estimator.identify_online(fk, xk, H)
+    observer = estimator.observer
+    assert (observer.M_H, observer.C_H, observer.stiffness_scale) == tuple(estimator.limb_identification.theta)
+    reference = IntentionObserver(constant_limb_model(observer.M_H, observer.C_H, 150.0 * observer.stiffness_scale))
+    reference.restore(observer.state())
+    t = len(f) * H
+    assert observer.estimate(t, 1.0, 0.01) == pytest.approx(reference.estimate(t, 1.0, 0.01), abs=1e-9)
+    assert estimator.limb_identification.updates > 0
+    restored = Estimator(constant_limb_model(0.8, 30.0, 150.0), limb_memory=20.0, limb_dead_zone=0.25)
+    restored.restore(estimator.state())
+    assert restored.observer.stiffness_scale == observer.stiffness_scale
+    assert restored.limb_identification.state() == estimator.limb_identification.state()
