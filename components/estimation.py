@@ -67,7 +67,7 @@ class Estimator:
     """
 
     def __init__(self, model: EstimatorModel, margin: float = 0.02, adapt_gain: float = 0.0,
-                 adapt_leak: float = 0.0, limb_memory: float = 0.0, limb_dead_zone: float = 0.5) -> None:  # fmt: skip
+                 adapt_leak: float = 0.0, limb_memory: float = 0.0, limb_dead_zone: float = 0.25) -> None:  # fmt: skip
         for name, value in (("adapt_gain", adapt_gain), ("adapt_leak", adapt_leak)):
             if not (value >= 0.0 and math.isfinite(value)):
                 raise ValueError(f"{name} must be a non-negative number, got {value!r}")

@@ -1,8 +1,8 @@
 """The limb of eq. (8) identified online, from the force and the motion alone, for a robot another person takes over.
 
 The training identifies the limb with the intention known (:mod:`components.limb_identification`). Online it is not,
-but a person's intention is slow: minimum-jerk reaches and movements of a few hertz at most. Above that band,
-eq. (8) holds without it: band-passed, x_Hd is gone and
+but a person's intention is slow: minimum-jerk reaches and movements of a hertz or less. Above that band, eq. (8)
+holds without it: band-passed, x_Hd is gone and
 
     f_B = M_H ẍ_B + C_H ẋ_B + κ K̂_H(x) x_B                              (eq. 8 in the band, K_H(x) = κ K̂_H(x))
 
@@ -11,11 +11,12 @@ adapted: the position changes the stiffness slowly next to the band). Recursive 
 (memory ``memory`` seconds) gives θ = (M_H, C_H, κ) from the samples.
 
 When the model is right the robot follows the person so closely that little is left in the band, and that little
-is mostly the intention's own residue there, which the regression would read as a softer limb (measured: κ 0.09 on
-a matched 600 N/m person). So the update has a dead zone: it learns only from samples whose band force the model
-mispredicts by more than ``dead_zone`` newtons. A model too soft for its person makes the loop oscillate in the band
-(a person stiffer than twice the model, docs/real-robot.md "A shared robot"); that oscillation is the excitation,
-the model learns from it, and the oscillation stops. θ is projected onto M_H, C_H ≥ 0 and κ ≥ ``KAPPA_FLOOR``.
+is mostly the intention's residue there (a reach's onset), which the regression would read as a softer limb. So the
+update has a dead zone: it learns only from samples whose band force the model mispredicts by more than
+``dead_zone`` newtons, and only the part beyond it. A model too soft for its person makes the loop oscillate (a
+person stiffer than about twice the model, at the model's own natural frequency, 2.1-2.5 Hz measured; docs/
+real-robot.md, "A shared robot"); that oscillation and its harmonics in the band are the excitation, the model
+learns from them, and the oscillation stops. θ is projected onto M_H, C_H ≥ 0 and κ ≥ ``KAPPA_FLOOR``.
 
 Plain Python: the estimator FMU runs it. Each filter is a first-order section advanced by its exact zero-order hold.
 """
@@ -26,15 +27,16 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-#: the band, Hz: above the intentions' (the held-out reaches' spectrum is 1 % of its peak by 3 Hz, the sines are at
-#: most 0.8 Hz) and well below the sampling and the force sensor's 500 Hz
+#: the band, Hz: above the intentions' (the held-out reaches' spectrum is below 10⁻⁴ of its peak from 5 Hz on, the
+#: sines are at most 0.8 Hz) and well below the sampling and the force sensor's 500 Hz
 BAND_LOW_HZ, BAND_HIGH_HZ = 5.0, 50.0
 #: the least stiffness scale: a limb is never taken for less than a tenth of the trained one's stiffness
 KAPPA_FLOOR = 0.1
 #: the initial confidence: θ's covariance starts at these variances (kg², (N s/m)², 1): the trained values are a
 #: guess at another person, good to a factor of a few
 INITIAL_VARIANCE = (1.0, 100.0, 1.0)
-#: the filters' settling, in time constants 1/ω_l of the high-pass (its three sections: e^-10 of a start left)
+#: the filters' settling, in time constants 1/ω_l of the high-pass: 0.16 s (10 of them, 0.32 s, let a mismatched
+#: person's oscillation grow to 110 N before the model learnt from it; 5 hold it to 63 N, docs/real-robot.md)
 SETTLING_TIMES = 5.0
 
 

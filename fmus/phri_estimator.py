@@ -95,7 +95,7 @@ class PhriEstimator(PhriSlave):
                   minimum=0.0)  # fmt: skip
         self.real("x_reference", "output", "m", "the estimate led by lead_time, bounded as it is: the reference "
                   "for the controller's x_hat_Hd", get=lambda: self.x_reference, depends_on=every_input)  # fmt: skip
-        self.limb_memory, self.limb_dead_zone = 0.0, 0.5
+        self.limb_memory, self.limb_dead_zone = 0.0, 0.25
         self.real("limb_memory", "parameter", "s", "a limb model identified online from the force and the motion in "
                   "the 5-50 Hz band (recursive least squares forgetting over this time; components.limb_adaptation), "
                   "for another person than the trained one; 0: the trained limb as it is",
