@@ -161,3 +161,45 @@ def test_the_observer_inverts_the_limb_the_online_identification_gives():
     restored.restore(estimator.state())
     assert restored.observer.stiffness_scale == observer.stiffness_scale
     assert restored.limb_identification.state() == estimator.limb_identification.state()
+
+
+STIFF_HEAVY = ("fmus:\n  human: {parameters: {stiffness_at_rest: 600.0, M_H: 2.5, C_H: 5.0}}\n"
+               "  arm: {parameters: {carried_mass: 2.5}}\n")  # the population's stiffest, heaviest, least damped
+
+
+def test_the_stiff_heavy_person_is_met_gently_with_the_lead_and_roughly_without(tmp_path):
+    """human_scale/person.yaml on the corner of 600 N/m, 2.5 kg, 5 N s/m, cut to 1 s, with a phase `today` on the
+    reaches with the gains tuned for the 300 N/m person (no lead, the reference at 20 m/s²): its start is over half
+    of ISO/TS 15066's limits (measured: 110 N, 88 W), every other run within (70 N, 40 W), and the lead leaves less
+    than half of its residual force (measured on 20 s: 0.42 N and 0.079 N)."""
+    from short_runs import SCENARIOS, metrics_of, run_shortened
+
+    reaches = ("{trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], "
+               "reach_durations: [0.8, 1.5, 1.1, 1.3], reach_pauses: [0.5, 1.0, 0.7, 0.9], engage_time: 0.0}")
+    today = (f"phases:\n  - name: today\n    network_from: fit\n    parameters:\n      human: {reaches}\n"
+             "      estimator: {lead_time: 0.0}\n      controller: {mode: intention, max_reference_acceleration: 20.0}\n"
+             "report:\n  cases:\n    today: {impedance: baseline, proposed: today}\n")  # fmt: skip
+    done = run_shortened(SCENARIOS / "human_scale" / "person.yaml", tmp_path / "person", 1.0, (0.5, 1.0),
+                         STIFF_HEAVY + today, name="person")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    metrics = metrics_of(tmp_path / "person")
+    runs = metrics["safety"]["runs"]
+    assert runs["today"]["peak_force"] > 70.0 and runs["today"]["peak_power"] > 40.0, runs["today"]
+    assert all(run["peak_force"] <= 70.0 and run["peak_power"] <= 40.0 and run["complete"]
+               for name, run in runs.items() if name != "today"), runs  # fmt: skip
+    assert metrics["proposed"]["rms_force"] < 0.5 * metrics["cases"]["today"]["proposed"]["rms_force"], metrics
+
+
+def test_a_shared_robot_identifies_its_new_person_online(tmp_path):
+    """human_scale/shared.yaml cut to 2.5 s: the robot trained with the 300 N/m person, taken over by a 600 N/m, 0.8 kg
+    one, oscillates keeping the trained limb and is quiet from 2 s on identifying the new one (measured on 20 s, from
+    10 s: force reductions 0.985 and -10)."""
+    from short_runs import SCENARIOS, metrics_of, run_shortened
+
+    done = run_shortened(SCENARIOS / "human_scale" / "shared.yaml", tmp_path / "shared", 2.5, (2.0, 2.5),
+                         name="shared")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    metrics = metrics_of(tmp_path / "shared")
+    assert metrics["force_reduction"] >= 0.9 and metrics["cases"]["sines"]["force_reduction"] >= 0.9, metrics
+    assert metrics["cases"]["unadapted"]["force_reduction"] < 0.5, metrics["cases"]["unadapted"]
+    assert metrics["safety"]["within_limits"], metrics["safety"]
