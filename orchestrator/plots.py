@@ -135,3 +135,54 @@ def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str,
             bottom.xaxis.set_major_formatter(ScalarFormatter())
             bottom.xaxis.set_minor_formatter(NullFormatter())
         return _save(figure, path)
+
+
+def population(path: Path, name: str, rows: list[dict], parameters: Sequence[str], metric: str) -> Path:
+    """A Monte Carlo population in one figure: the chosen metric over the first two parameters (each variant a dot,
+    its colour the metric, the lowest marked), every force reduction of a row against the first parameter, and the
+    safety check's peak force and power of every run (training included) against it."""
+    x_name, y_name = parameters[0], parameters[1]
+    x = np.array([r[x_name] for r in rows], dtype=float)
+    y = np.array([r[y_name] for r in rows], dtype=float)
+    value = np.array([r.get(metric, np.nan) for r in rows], dtype=float)
+    reductions = sorted({k for r in rows for k in r if k == "force_reduction" or
+                         (k.startswith("cases.") and k.endswith(".force_reduction"))})  # fmt: skip
+    markers = ("o", "s", "^", "D", "v", "P", "X")
+    with plt.rc_context(RC):
+        figure, (left, middle, right) = plt.subplots(1, 3, figsize=(12.5, 4.0))
+        figure.suptitle(plain(f"{name}: {metric} over {len(rows)} variants"), fontsize=10)
+        dots = left.scatter(x, y, c=value, cmap="viridis", s=28, edgecolors="black", linewidths=0.4)
+        figure.colorbar(dots, ax=left, label=plain(metric))
+        if np.isfinite(value).any():
+            worst = int(np.nanargmin(value))
+            left.annotate(f"{value[worst]:.3f}", (x[worst], y[worst]), textcoords="offset points", xytext=(5, 5),
+                          fontsize=8)  # fmt: skip
+        left.set_xlabel(plain(x_name))
+        left.set_ylabel(plain(y_name))
+        for i, key in enumerate(reductions):
+            values = np.array([r.get(key, np.nan) for r in rows], dtype=float)
+            middle.plot(x, values, linestyle="none", marker=markers[i % len(markers)], markersize=4.5,
+                        label=plain(key), alpha=0.85)  # fmt: skip
+        middle.set_xlabel(plain(x_name))
+        middle.set_ylabel("force reduction (1)")
+        if reductions:
+            _legend(middle, 1)
+        for key, style, label, axes in (("safety.peak_force", "impedance", "peak force (N)", right),
+                                        ("safety.peak_power", "proposed", "peak power (W)", right.twinx())):  # fmt: skip
+            values = np.array([r.get(key, np.nan) for r in rows], dtype=float)
+            axes.plot(x, values, linestyle="none", marker="o" if key.endswith("force") else "s", markersize=4.5,
+                      color=STYLE[style]["color"], label=label)  # fmt: skip
+            axes.set_ylabel(label, color=STYLE[style]["color"])
+            axes.set_ylim(bottom=0.0)
+            axes.grid(axes is right)
+        right.set_xlabel(plain(x_name))
+        right.set_title("peaks of every run from its start, training included", fontsize=9)
+        if x.size and x.min() > 0 and x.max() / x.min() >= 3:  # a log axis, ticked at 1, 1.5, 2, 3, 4, 6 of each decade
+            from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+
+            for axes in (left, middle, right):
+                axes.set_xscale("log")
+                axes.xaxis.set_major_locator(LogLocator(subs=(1.0, 1.5, 2.0, 3.0, 4.0, 6.0)))
+                axes.xaxis.set_major_formatter(ScalarFormatter())
+                axes.xaxis.set_minor_formatter(NullFormatter())
+        return _save(figure, path)

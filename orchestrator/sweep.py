@@ -381,6 +381,11 @@ def plot(out: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> list[Path]:
     from .metrics import column_unit
 
     drawn = []
+    if sweep.section != "grid" and len(sweep.parameters) >= 2:  # a Monte Carlo population: one figure, over the first two
+        done = [r for r in rows if r.get("status") == "complete"]
+        names = [p.name for p in sweep.parameters]
+        return [plots.population(inside(out, figure_name(sweep, names[0])), sweep.name, done, names, sweep.metric)
+                ] if done else []  # fmt: skip
     for parameter in sweep.parameters:
         done = [r for r in rows if r.get("status") == "complete" and isinstance(r.get(parameter.name), (int, float))]
         if not done:
