@@ -13,10 +13,12 @@ adapted: the position changes the stiffness slowly next to the band). Recursive 
 When the model is right the robot follows the person so closely that little is left in the band, and that little
 is mostly the intention's residue there (a reach's onset), which the regression would read as a softer limb. So the
 update has a dead zone: it learns only from samples whose band force the model mispredicts by more than
-``dead_zone`` newtons, and only the part beyond it. A model too soft for its person makes the loop oscillate (a
-person stiffer than about twice the model, at the model's own natural frequency, 2.1-2.5 Hz measured; docs/
-real-robot.md, "A shared robot"); that oscillation and its harmonics in the band are the excitation, the model
-learns from them, and the oscillation stops. θ is projected onto M_H, C_H ≥ 0 and κ ≥ ``KAPPA_FLOOR``.
+``dead_zone`` newtons, and only the part beyond it. A model wrong enough for its person makes the loop oscillate
+near the model's own natural frequency (measured, docs/real-robot.md "A shared robot": a model of 300 N/m, 1.5 kg,
+10 N s/m held by a 0.8 kg person of 600 N/m or of 30 N s/m, at 1.5-2.9 Hz); that oscillation and its harmonics in the
+band are the excitation, the model learns from them, and the oscillation stops. It need not end at the person's
+limb: the residual force is the model's impedance times the robot's lag, so a model that keeps the loop still is
+enough. θ is projected onto M_H, C_H ≥ 0 and κ ≥ ``KAPPA_FLOOR``.
 
 Plain Python: the estimator FMU runs it. Each filter is a first-order section advanced by its exact zero-order hold.
 """
@@ -35,8 +37,9 @@ KAPPA_FLOOR = 0.1
 #: the initial confidence: θ's covariance starts at these variances (kg², (N s/m)², 1): the trained values are a
 #: guess at another person, good to a factor of a few
 INITIAL_VARIANCE = (1.0, 100.0, 1.0)
-#: the filters' settling, in time constants 1/ω_l of the high-pass: 0.16 s (10 of them, 0.32 s, let a mismatched
-#: person's oscillation grow to 110 N before the model learnt from it; 5 hold it to 63 N, docs/real-robot.md)
+#: the filters' settling, in time constants 1/ω_l of the high-pass: 0.16 s (measured on a robot trained at 150 N/m,
+#: 0.8 kg, 30 N s/m and taken over by 600 N/m, 2.5 kg, 5 N s/m: waiting 10 of them, 0.32 s, let the oscillation grow
+#: to 110 N before the model learnt from it; 5 held it to 63 N)
 SETTLING_TIMES = 5.0
 
 
