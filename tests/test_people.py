@@ -191,12 +191,12 @@ def test_the_stiff_heavy_person_is_met_gently_with_the_lead_and_roughly_without(
 
 
 def test_a_shared_robot_identifies_its_new_person_online(tmp_path):
-    """human_scale/shared.yaml cut to 2.5 s: the robot trained with the 300 N/m person, taken over by a 600 N/m, 0.8 kg
-    one, oscillates keeping the trained limb and is quiet from 2 s on identifying the new one (measured on 20 s, from
+    """human_scale/shared.yaml cut to 2 s: the robot trained with the 300 N/m person, taken over by a 600 N/m, 0.8 kg
+    one, oscillates keeping the trained limb and is quiet from 1.5 s on identifying the new one (measured on 20 s, from
     10 s: force reductions 0.984 and -10.6)."""
     from short_runs import SCENARIOS, metrics_of, run_shortened
 
-    done = run_shortened(SCENARIOS / "human_scale" / "shared.yaml", tmp_path / "shared", 2.5, (2.0, 2.5),
+    done = run_shortened(SCENARIOS / "human_scale" / "shared.yaml", tmp_path / "shared", 2.0, (1.5, 2.0),
                          name="shared")  # fmt: skip
     assert done.returncode == 0, done.stderr
     metrics = metrics_of(tmp_path / "shared")
