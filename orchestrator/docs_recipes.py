@@ -257,6 +257,32 @@ def beyond_range(results: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+# -- people as they vary (docs/real-robot.md) ---------------------------------------------------------------------
+
+
+def _people(sweep: str) -> Callable[[dict[str, Any]], str]:
+    """A sweep of people (stiffness at rest, mass, damping), each trained on their own data (person*.yaml): both
+    held-out intentions against impedance control, and the safety check's peaks of every run."""
+
+    def render(results: dict[str, Any]) -> str:
+        lines = [("| stiffness (N/m) | mass (kg) | damping (N s/m) | reaches: impedance rms f (N) | proposed rms f (N) | "
+                  "force reduction | lag | sines: impedance rms f (N) | proposed rms f (N) | force reduction | lag | "
+                  "peak force (N) | peak power (W) |"), "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+        rows = sorted(_sweep_rows(results, sweep), key=lambda r: (r["stiffness_N_m"], r["mass_kg"], r["damping_N_s_m"]))
+        for row in rows:
+            sines = "cases.sines."
+            cells = _failed(row, 10) or (
+                f"{_n(row['impedance.rms_force'])} | {_n(row['proposed.rms_force'])} | "
+                f"{_reduction(row['force_reduction'])} | {row['proposed.lag_deg']:.3f}° | "
+                f"{_n(row[sines + 'impedance.rms_force'])} | {_n(row[sines + 'proposed.rms_force'])} | "
+                f"{_reduction(row[sines + 'force_reduction'])} | {row[sines + 'proposed.lag_deg']:.3f}° | "
+                f"{_n(row['safety.peak_force'])} | {_n(row['safety.peak_power'])}")  # fmt: skip
+            lines.append(f"| {row['stiffness_N_m']:.0f} | {row['mass_kg']:.2f} | {row['damping_N_s_m']:.1f} | {cells} |")
+        return "\n".join(lines)
+
+    return render
+
+
 # -- the identified limb model, edited ----------------------------------------------------------------------------
 
 #: the rows of the table: a title, and its edits, each (M̂_H, Ĉ_H, K̂_H) as factors of the identified model's
@@ -373,6 +399,11 @@ def _recipes() -> dict[str, Recipe]:
         Recipe("limb-model-edits", (_FULL_LIMB, _LIMB_EDITS_STEP), limb_model_edits),
         Recipe("beyond-range", (CASES[0], SweepRun("sweep_beyond_range.yaml")), beyond_range),
         Recipe("engines", (_ENGINES,), engines),
+        Recipe("people-corners-today", (SweepRun("human_scale/sweep_corners_today.yaml"),),
+               _people("human_scale/sweep_corners_today.yaml")),
+        Recipe("people-corners", (SweepRun("human_scale/sweep_corners.yaml"),), _people("human_scale/sweep_corners.yaml")),
+        Recipe("people-population", (SweepRun("human_scale/sweep_population.yaml"),),
+               _people("human_scale/sweep_population.yaml")),
     ]  # fmt: skip
     return {recipe.name: recipe for recipe in found}
 
@@ -392,6 +423,8 @@ FIGURES = {
                                                block="sweep-frequency"),
     "docs/figures/sweep_full_limb_M_H.png": Figure(SweepRun("sweep_full_limb.yaml"), "full_limb_M_H.png",
                                                    block="full-limb"),
+    "docs/figures/population_stiffness_N_m.png": Figure(SweepRun("human_scale/sweep_population.yaml"),
+                                                        "population_stiffness_N_m.png", block="people-population"),
     "docs/figures/case1_full_limb_force_comparison.png": Figure(_FULL_LIMB, "force_comparison.png",
                                                                 block="limb-model-edits"),
 }  # fmt: skip

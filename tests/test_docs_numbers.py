@@ -46,7 +46,7 @@ def test_every_block_has_a_recipe_and_every_recipe_a_block():
 
 
 #: pages whose tables another branch is making now, skipped here until it lands (then removed from this list)
-PENDING = {"docs/real-robot.md": "docs/real-robot.md's tables are made when issue 34's branch lands"}
+PENDING: dict[str, str] = {}
 
 
 def _with_pending(pages: list[Path]) -> list:
