@@ -107,9 +107,10 @@ class OnlineLimbIdentification:
 
     def __init__(self, M_H: float, C_H: float, memory: float, dead_zone: float,
                  band: tuple[float, float] = (BAND_LOW_HZ, BAND_HIGH_HZ)) -> None:  # fmt: skip
-        for name, value in (("memory", memory), ("dead_zone", dead_zone)):
-            if not (value > 0.0 and math.isfinite(value)):
-                raise ValueError(f"the online identification's {name} must be a positive number, got {value!r}")
+        if not (memory > 0.0 and math.isfinite(memory)):
+            raise ValueError(f"the online identification's memory must be a positive number, got {memory!r}")
+        if not (dead_zone >= 0.0 and math.isfinite(dead_zone)):  # 0: it learns from every band force
+            raise ValueError(f"the online identification's dead_zone must be 0 or more, got {dead_zone!r}")
         self.memory, self.dead_zone = float(memory), float(dead_zone)
         self.theta = [float(M_H), float(C_H), 1.0]
         self.P = [[INITIAL_VARIANCE[i] if i == j else 0.0 for j in range(3)] for i in range(3)]

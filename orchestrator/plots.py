@@ -186,6 +186,7 @@ def population(path: Path, name: str, rows: list[dict], parameters: Sequence[str
 
             for axes in (left, middle, right):
                 axes.set_xscale("log")
+                axes.set_xlim(x.min() / 1.05, x.max() * 1.05)  # a panel with no finite value has no limits of its own
                 axes.xaxis.set_major_locator(LogLocator(subs=(1.0, 1.5, 2.0, 3.0, 4.0, 6.0)))
                 axes.xaxis.set_major_formatter(ScalarFormatter())
                 axes.xaxis.set_minor_formatter(NullFormatter())

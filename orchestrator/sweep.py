@@ -203,14 +203,19 @@ def write_table(path: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> Path:
 
 
 def plot(out: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> list[Path]:
-    """For each swept parameter: the rms force of both controllers and the chosen metric against it."""
+    """The sweep's figures: a random sweep of two or more numeric parameters, one figure of the population over the
+    first two; otherwise, for each numeric parameter, the rms force of both controllers and the chosen metric against
+    it (a parameter that is a choice of words has no axis: not drawn)."""
     from . import plots
     from .metrics import column_unit
 
+    def numeric(name: str, done: list[dict[str, Any]]) -> bool:
+        return all(isinstance(r.get(name), (int, float)) and not isinstance(r.get(name), bool) for r in done)
+
     drawn = []
-    if sweep.section != "grid" and len(sweep.parameters) >= 2:  # a Monte Carlo population: one figure, over the first two
-        done = [r for r in rows if r.get("status") == "complete"]
-        names = [p.name for p in sweep.parameters]
+    done = [r for r in rows if r.get("status") == "complete"]
+    names = [p.name for p in sweep.parameters if numeric(p.name, done)]
+    if sweep.section != "grid" and len(names) >= 2:  # a Monte Carlo population: one figure, over the first two
         return [plots.population(inside(out, figure_name(sweep, names[0])), sweep.name, done, names, sweep.metric)
                 ] if done else []  # fmt: skip
     for parameter in sweep.parameters:

@@ -47,7 +47,10 @@ def _start(scheduler: str | None, workers: int | None):
                                   "temporary-directory": str(scratch)}):  # fmt: skip
                 cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
                                        processes=True, dashboard_address=None, host="127.0.0.1",
-                                       local_directory=str(scratch))  # fmt: skip
+                                       local_directory=str(scratch),
+                                       # its scheduler's HTTP routes (health, metrics) on a free loopback port: by
+                                       # default on 8787, and a second sweep on the machine warned that it was taken
+                                       scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})  # fmt: skip
                 cluster.phri_scratch = scratch
         client = Client(cluster if cluster is not None else scheduler)
     return client, cluster

@@ -25,18 +25,22 @@ def constant_limb_model(M_H: float, C_H: float, K: float) -> LimbModel:
     return LimbModel(M_H, C_H, network, 0.5 * K, (-0.15, 0.15))
 
 
-def test_an_engaging_intention_starts_at_the_hand_at_rest_and_is_the_task_after_its_time():
+@pytest.mark.parametrize("duration, start", [(1.0, 0.0), (0.6, 0.02), (1.7, -0.03)])
+def test_an_engaging_intention_starts_at_the_hand_at_rest_and_is_the_task_after_its_time(duration, start):
+    """Durations other than 1 s (where τ = t and d = d² = 1 would hide a missing 1/d) and a start off the origin."""
     task = human.SumOfSines((human.Sine(0.0, 0.09, 3.3, 0.5), human.Sine(0.0, 0.08, 1.6, 2.0)))  # mix_b: 116 mm at 0
-    engaging = human.Engaging(task, 1.0)
-    assert engaging.evaluate(0.0) == (0.0, 0.0, 0.0)
-    for t in (1.0, 1.3, 7.0):
+    engaging = human.Engaging(task, duration, start)
+    assert engaging.evaluate(0.0) == (start, 0.0, 0.0)
+    for t in (duration, 1.3 * duration, 7.0):
         assert engaging.evaluate(t) == task.evaluate(t)
     # the derivatives are the blend's exact ones: central differences of x and v agree to O(h²)
-    for t in (0.1, 0.37, 0.5, 0.81, 0.99):
-        d = 1e-5
+    for fraction in (0.1, 0.37, 0.5, 0.81, 0.99):
+        t, d = fraction * duration, 1e-5
         (x0, v0, _), (x1, v1, _), (_, v, a) = engaging.evaluate(t - d), engaging.evaluate(t + d), engaging.evaluate(t)
         assert (x1 - x0) / (2 * d) == pytest.approx(v, abs=1e-7)
         assert (v1 - v0) / (2 * d) == pytest.approx(a, abs=1e-5)
+    x_half = engaging.evaluate(0.5 * duration)[0]  # b(1/2) = 1/2: halfway between the start and the task
+    assert x_half == pytest.approx(start + 0.5 * (task.evaluate(0.5 * duration)[0] - start), abs=1e-15)
     with pytest.raises(ValueError, match="duration"):
         human.Engaging(task, 0.0)
 
@@ -132,13 +136,25 @@ def test_a_right_model_stays_where_it_is_inside_the_dead_zone():
 
 
 def test_the_identified_limb_is_kept_physical():
-    identification = OnlineLimbIdentification(1.0, 1.0, memory=0.1, dead_zone=0.01)
-    for k in range(2000):  # a force that pushes every parameter down: the projection holds them
-        identification.update(-5.0 * math.sin(60.0 * k * H), 0.001 * math.sin(60.0 * k * H), 300.0, H)
-    M, C, kappa = identification.theta
-    assert M >= 0.0 and C >= 0.0 and kappa >= KAPPA_FLOOR
+    """Forces of a limb with a negative mass, damping and stiffness (what a regression on a mis-timed or disturbed
+    band could read): unprojected, every estimate would go below zero; the projection holds each at its floor."""
+    def identified(M: float, C: float, K: float) -> list[float]:
+        f, x, _ = _oscillating_limb(M, C, K, 2.0)
+        identification = OnlineLimbIdentification(1.0, 1.0, memory=0.1, dead_zone=0.01)
+        for fk, xk in zip(f, x):
+            identification.update(fk, xk, 300.0, H)
+        assert identification.updates > 1000
+        return identification.theta
+
+    M_hat, C_hat, kappa = identified(-1.0, -5.0, -300.0)
+    assert M_hat == 0.0 and C_hat == 0.0 and kappa >= KAPPA_FLOOR  # at their floors: 0 kg, 0 N s/m
+    M_hat, C_hat, kappa = identified(1.0, 1.0, -300.0)  # the stiffness alone pushed below zero
+    assert M_hat > 0.5 and C_hat >= 0.0 and KAPPA_FLOOR <= kappa < 1.2 * KAPPA_FLOOR
     with pytest.raises(ValueError, match="memory"):
         OnlineLimbIdentification(1.0, 1.0, memory=0.0, dead_zone=0.1)
+    with pytest.raises(ValueError, match="dead_zone"):
+        OnlineLimbIdentification(1.0, 1.0, memory=1.0, dead_zone=-0.1)
+    OnlineLimbIdentification(1.0, 1.0, memory=1.0, dead_zone=0.0)  # no dead zone: it learns from every band force
 
 
 def test_the_observer_inverts_the_limb_the_online_identification_gives():

@@ -386,3 +386,34 @@ def test_a_users_text_with_dollars_is_drawn_as_written(tmp_path):
     time = [0.0, 0.5, 1.0]
     path = plots.force(tmp_path / "f.png", title, [("impedance", "impedance control", time, [0.0, 0.1, 0.0])])
     assert path.is_file() and path.stat().st_size > 0
+
+
+def test_a_population_with_a_choice_of_words_is_drawn_over_its_numeric_parameters(tmp_path):
+    """A random sweep whose first parameter is a choice of words (no axis): the population figure is drawn over the
+    numeric ones, or per parameter where fewer than two are numeric, never an internal error after every run."""
+    from orchestrator.sweep import plot
+
+    def sweep_file(name: str, extra: str) -> Path:
+        path = tmp_path / f"{name}.yaml"
+        path.write_text(f"name: {name}\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
+                        "random:\n  samples: 3\n  seed: 1\n  parameters:\n"
+                        "    mode: {targets: [fmus.controller.parameters.mode], choice: [intention, impedance]}\n"
+                        "    K: {targets: [fmus.controller.parameters.K], loguniform: [10.0, 100.0]}\n" + extra)
+        return path
+
+    rows = [{"status": "complete", "mode": mode, "K": k, "D": 2.0 * k, "force_reduction": 0.5, "proposed.rms_force": 0.1,
+             "impedance.rms_force": 0.2} for mode, k in (("intention", 10.0), ("impedance", 40.0), ("intention", 99.0))]
+    one = load_sweep(sweep_file("one", ""))
+    assert [p.name for p in plot(tmp_path / "one", one, rows)] == ["one_K.png"]
+    two = load_sweep(sweep_file("two", "    D: {targets: [fmus.controller.parameters.D], uniform: [1.0, 300.0]}\n"))
+    assert [p.name for p in plot(tmp_path / "two", two, rows)] == ["two_K.png"]
+
+
+def test_a_population_figure_without_safety_peaks_on_a_log_axis_is_drawn(tmp_path):
+    """No safety check (a scenario without force or velocity to check) and a first parameter over a decade: the
+    peaks' panel is empty, not an error from a log axis with no data."""
+    from orchestrator import plots
+
+    rows = [{"a": 150.0, "b": 1.0, "force_reduction": float("nan")}, {"a": 600.0, "b": 2.0, "force_reduction": 0.9}]
+    path = plots.population(tmp_path / "p.png", "p", rows, ["a", "b"], "force_reduction")
+    assert path.is_file() and path.stat().st_size > 0
