@@ -1,6 +1,9 @@
 """Figures like the paper's Figs. 3-7, drawn from recorded signals (matplotlib, PNG), in one style: every curve
 told apart by its line style as well as its colour (they read in grey print), legends outside the plotting area
-so that they never hide a peak, the paper's figure named in the title where there is one."""
+so that they never hide a peak, the paper's figure named in the title where there is one.
+
+Each figure is a :class:`~matplotlib.figure.Figure` on its own Agg canvas, never one of pyplot's: pyplot's backend
+(a notebook's inline one, a desktop window) is left as the user has it, and no figure of ours shows up in it."""
 
 from __future__ import annotations
 
@@ -8,10 +11,9 @@ from pathlib import Path
 from typing import Sequence
 
 import matplotlib
-
-matplotlib.use("Agg")  # files only, no screen
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
 #: one look for every curve of a kind, in every figure
 STYLE = {
@@ -42,7 +44,15 @@ def _legend(axes, columns: int = 3) -> None:
     axes.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=columns, borderaxespad=0.2)
 
 
-def _save(figure, path: Path) -> Path:
+def _figure(rows: int = 1, columns: int = 1, *, figsize: tuple[float, float], **subplots):
+    """A new figure on an Agg canvas of its own and its axes, as ``pyplot.subplots`` gives them (inside
+    ``rc_context(RC)``: the figure takes its dpi from it)."""
+    figure = Figure(figsize=figsize)
+    FigureCanvasAgg(figure)
+    return figure, figure.subplots(rows, columns, **subplots)
+
+
+def _save(figure: Figure, path: Path) -> Path:
     """The figure as a PNG file, through an atomic write that records its digest as it is written."""
     import io
 
@@ -51,7 +61,6 @@ def _save(figure, path: Path) -> Path:
     figure.tight_layout()
     png = io.BytesIO()
     figure.savefig(png, format="png", metadata={"Software": None})  # no version stamp: identical runs, identical files
-    plt.close(figure)
     return atomic_write(path, png.getvalue())
 
 
@@ -59,9 +68,9 @@ def trajectory(path: Path, title: str, time: np.ndarray, intention: np.ndarray, 
                estimate: np.ndarray | None = None) -> Path:  # fmt: skip
     """Desired x_Hd, actual x (and estimated x̂_Hd) along the interaction axis, and below, their errors, in mm: the
     curves lie within a fraction of a millimetre of each other on a 100 mm scale, so the errors are what shows."""
-    with plt.rc_context(RC):
-        figure, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 5.4), sharex=True,
-                                             gridspec_kw={"height_ratios": [2, 1]})  # fmt: skip
+    with matplotlib.rc_context(RC):
+        figure, (top, bottom) = _figure(2, 1, figsize=(7.0, 5.4), sharex=True,
+                                        gridspec_kw={"height_ratios": [2, 1]})  # fmt: skip
         figure.suptitle(title, fontsize=10)
         top.plot(time, 1e3 * intention, label="desired $x_{Hd}$ (human)", **STYLE["desired"])
         top.plot(time, 1e3 * position, label="actual $x$ (robot)", **STYLE["actual"])
@@ -81,8 +90,8 @@ def trajectory(path: Path, title: str, time: np.ndarray, intention: np.ndarray, 
 
 def force(path: Path, title: str, series: list[tuple[str, str, np.ndarray, np.ndarray]]) -> Path:
     """Interaction force f along the axis, one line per (style, label, time, force)."""
-    with plt.rc_context(RC):
-        figure, axes = plt.subplots(figsize=(7.0, 3.8))
+    with matplotlib.rc_context(RC):
+        figure, axes = _figure(figsize=(7.0, 3.8))
         figure.suptitle(title, fontsize=10)
         for style, label, time, values in series:
             axes.plot(time, values, label=label, **STYLE[style])
@@ -103,8 +112,8 @@ def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str,
     for row in rows:
         groups.setdefault(tuple(row.get(o) for o in others), []).append(row)
     markers, dashes = ("o", "s", "^", "D", "v", "P", "X"), ("-", "--", ":", "-.")
-    with plt.rc_context(RC):
-        figure, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 5.4), sharex=True)
+    with matplotlib.rc_context(RC):
+        figure, (top, bottom) = _figure(2, 1, figsize=(7.0, 5.4), sharex=True)
         figure.suptitle(plain(title), fontsize=10)
         x_all = sorted({r[parameter] for r in rows})
         for i, (values, members) in enumerate(sorted(groups.items(), key=lambda item: str(item[0]))):
@@ -152,8 +161,8 @@ def population(path: Path, name: str, rows: list[dict], parameters: Sequence[str
     reductions = sorted({k for r in rows for k in r if k == "force_reduction" or
                          (k.startswith("cases.") and k.endswith(".force_reduction"))})  # fmt: skip
     markers = ("o", "s", "^", "D", "v", "P", "X")
-    with plt.rc_context(RC):
-        figure, (left, middle, right) = plt.subplots(1, 3, figsize=(12.5, 4.0))
+    with matplotlib.rc_context(RC):
+        figure, (left, middle, right) = _figure(1, 3, figsize=(12.5, 4.0))
         figure.suptitle(plain(f"{name}: {metric} over {len(rows)} variants"), fontsize=10)
         dots = left.scatter(x, y, c=value, cmap="viridis", s=28, edgecolors="black", linewidths=0.4)
         figure.colorbar(dots, ax=left, label=plain(metric))
