@@ -5,12 +5,9 @@
     result.metrics_table()
 
 The API's names (:mod:`orchestrator.api`) are imported on first use, so that the command line starts without
-loading pandas.
+loading pandas. The module's namespace holds only those names (``__all__``) and ``__version__``: no import of its
+own (``dir(orchestrator)`` is what a notebook's completion offers).
 """
-
-from __future__ import annotations
-
-from typing import Any
 
 _API = ("load_scenario", "check", "run", "open_result", "Result", "Traces", "CheckReport", "load_sweep", "run_sweep",
         "SweepResult")  # fmt: skip
@@ -20,15 +17,18 @@ _ERRORS = {"InputError": "errors", "RunFault": "errors", "ScenarioError": "scena
 __all__ = [*_API, *_ERRORS]
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> object:
     import importlib
 
     if name in _API:
         return getattr(importlib.import_module(".api", __name__), name)
     if name in _ERRORS:
         return getattr(importlib.import_module(f".{_ERRORS[name]}", __name__), name)
+    if name == "__version__":
+        return importlib.import_module(".version", __name__).version()
     raise AttributeError(f"module 'orchestrator' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
-    return sorted([*globals(), *__all__])
+    """The public names and the module's own dunders; not the submodules imported so far, nor the private tables."""
+    return sorted({*__all__, "__version__", *(name for name in globals() if name.startswith("__"))})
