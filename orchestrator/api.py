@@ -107,14 +107,16 @@ def check(scenario: Scenario) -> CheckReport:
     return CheckReport(len(masters), len(scenario.phases), tuple(unconnected), tuple(recordable))
 
 
-def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | Callable[[int], None] = False,
+def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | Callable[[int], None] | None = None,
         workers: int | None = None, verbose: Callable[[str], None] | None = None,
         should_stop: Callable[[], str | bool | None] | None = None, handle_signals: bool = True) -> Result:  # fmt: skip
     """Run every phase of ``scenario`` and return its :class:`Result`.
 
     ``out``: the results folder (replaced whole at the end, as the command line's ``--out``); None: a temporary
     folder that lives as long as the result (``result.close()``, or ``with run(...) as result:``, removes it).
-    ``progress``: True for a progress bar on stderr, or a callable given the steps done. ``workers``: processes for
+    ``progress``: None (the default) for a progress bar where a person is watching (stderr is a terminal, or this is
+    a Jupyter kernel: a notebook widget) and none elsewhere; True for one always (lines where there is no terminal);
+    False for none; or a callable given the steps done. ``workers``: processes for
     the runs of a phase (default one per core). ``verbose``: gets a line per phase as it ends. ``should_stop``:
     asked between steps; a reason it returns (a text, or True) ends the run, keeping what was recorded, marked
     incomplete; a stop before any run took a step raises :class:`~orchestrator.signals.StopRequested` (its
@@ -129,7 +131,7 @@ def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | C
     """
     from . import pipeline
     from .owners import clean_temporary
-    from .progress import Progress
+    from .progress import Progress, watched
     from .signals import watching
 
     _scenario(scenario)
@@ -137,12 +139,13 @@ def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | C
     clean_temporary()  # what commands killed before left in the temporary directory
     temporary = _temporary_folder() if out is None else None
     target = Path(temporary.name) / scenario.name if temporary is not None else Path(out)
-    bar = Progress(total_steps(scenario), scenario.name, quiet=False) if progress is True else None
+    shown = progress is True or (progress is None and watched())
+    bar = Progress(total_steps(scenario), scenario.name, quiet=False) if shown else None
+    report = bar if bar is not None else progress if callable(progress) else None
     signals = watching(should_stop, handle_signals)
     try:
         with signals as ask:
-            outcome = pipeline.run(scenario, target, bar if bar is not None else (progress or None), ask, workers,
-                                   verbose)  # fmt: skip
+            outcome = pipeline.run(scenario, target, report, ask, workers, verbose)
     except BaseException as error:
         if temporary is not None:
             temporary.cleanup()
@@ -474,19 +477,22 @@ class SweepResult:
 
 
 def run_sweep(sweep: Sweep, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
-              progress: bool = False, verbose: Callable[[str], None] | None = None,
+              progress: bool | None = None, verbose: Callable[[str], None] | None = None,
               should_stop: Callable[[], str | bool | None] | None = None,
               handle_signals: bool = True) -> SweepResult:  # fmt: skip
     """Run every variant of ``sweep`` not yet done on dask.distributed (``scheduler``: a running scheduler's
     address; else a local cluster of ``workers`` processes) into ``out``, resumable; failed variants do not raise:
-    their rows say so. A signal (``handle_signals``, as :func:`run` says) stops the running variants at their next
-    step, writes the table and raises :class:`~orchestrator.signals.Interrupted` with the :class:`SweepResult`."""
+    their rows say so; ``progress`` (variants done) as :func:`run` has it, without the callable. A signal
+    (``handle_signals``, as :func:`run` says) stops the running variants at their next step, writes the table and
+    raises :class:`~orchestrator.signals.Interrupted` with the :class:`SweepResult`."""
     from . import sweep as sweeps
     from .owners import clean_temporary
+    from .progress import watched
     from .signals import watching
 
     clean_temporary()  # what commands killed before left in the temporary directory
     out = Path(out)
+    progress = watched() if progress is None else bool(progress)
     signals = watching(_reasons(should_stop), handle_signals)
     with signals as ask:
         rows = sweeps.run(sweep, out, scheduler, _workers(workers), progress=progress, verbose=verbose,

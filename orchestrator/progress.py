@@ -1,10 +1,14 @@
-"""Progress of a long command, in simulated steps across all its runs: a tqdm bar with an ETA on a terminal, and
-without one (a log, CI, a pipe) a line every 10 % or every 10 s; nothing with ``--quiet``."""
+"""Progress of a long command, in simulated steps across all its runs: a tqdm bar with an ETA on a terminal, a
+tqdm widget in a Jupyter kernel (tqdm's auto mode; a text bar where ipywidgets is missing), and without either (a
+log, CI, a pipe) a line every 10 % or every 10 s; nothing with ``--quiet``.
+
+The Python API shows it by default only where a person is watching (:func:`watched`)."""
 
 from __future__ import annotations
 
 import sys
 import time
+import warnings
 from typing import TextIO
 
 #: without a terminal: a line at every tenth of the work, or when this many seconds passed since the last line
@@ -23,10 +27,13 @@ class Progress:
         self.bar = None
         self.started = self.last_line = time.monotonic()
         self.next_tenth = 1
-        if not quiet and self.stream.isatty():
-            from tqdm import tqdm
+        if not quiet and watched(self.stream):
+            with warnings.catch_warnings():  # tqdm.auto warns where it picks the widget, or where ipywidgets is missing
+                warnings.simplefilter("ignore")
+                from tqdm.auto import tqdm
 
-            self.bar = tqdm(total=self.total, unit=unit, unit_scale=True, desc=label, leave=False, file=self.stream)
+                self.bar = tqdm(total=self.total, unit=unit, unit_scale=True, desc=label, leave=False,
+                                file=self.stream)  # fmt: skip
 
     def start(self, total: int) -> None:
         """Set the total once it is known (a package's steps, say)."""
@@ -60,3 +67,22 @@ class Progress:
         if self.bar is not None:
             self.bar.close()
             self.bar = None
+
+
+def in_jupyter_kernel() -> bool:
+    """Whether this process is a Jupyter kernel (ipykernel's IPython shell), where stderr is no terminal but a
+    notebook's cell shows what is drawn."""
+    ipython = sys.modules.get("IPython")
+    shell = ipython.get_ipython() if ipython is not None and hasattr(ipython, "get_ipython") else None
+    return shell is not None and hasattr(shell, "kernel")
+
+
+def watched(stream: TextIO | None = None) -> bool:
+    """Whether a person is likely watching: ``stream`` (stderr) is a terminal, or this is a Jupyter kernel. The
+    API's default for ``progress``: a bar there, nothing in a script whose output goes to a log."""
+    stream = stream or sys.stderr
+    try:
+        terminal = stream.isatty()
+    except (AttributeError, ValueError):  # a stream replaced by one without isatty, or closed
+        terminal = False
+    return terminal or in_jupyter_kernel()

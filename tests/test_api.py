@@ -214,3 +214,34 @@ def test_a_fit_that_cannot_be_made_is_a_fault_and_keeps_the_runs(tmp_path, monke
     assert not result.complete and "the fit phase 'fit' failed" in result.fault and "design matrix" in result.fault
     assert (tmp_path / "out" / "train-a.csv").is_file() and (tmp_path / "out" / "train-b.csv").is_file()
     assert not (tmp_path / "out" / "predict.csv").exists()
+
+
+def test_the_package_says_its_version_and_offers_only_its_public_names():
+    import tomllib
+
+    phri.run  # an API name used: its module is imported, and stays out of dir()
+    project = tomllib.loads((HERE.parent / "pyproject.toml").read_text())["project"]
+    assert phri.__version__ == project["version"]
+    public = [name for name in dir(phri) if not name.startswith("__")]
+    assert public == sorted(phri.__all__)
+    for name in public:
+        getattr(phri, name)  # each one it offers is there
+
+
+def test_the_default_progress_is_shown_where_a_person_watches(monkeypatch):
+    import io
+
+    from orchestrator import progress
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    assert not progress.in_jupyter_kernel()  # pytest is no kernel
+    assert not progress.watched(io.StringIO())  # a log, a pipe
+    assert progress.watched(Terminal())
+    bar = progress.Progress(100, "small", stream=Terminal())
+    assert bar.bar is not None  # tqdm's bar, not lines
+    bar.close()
+    monkeypatch.setattr(progress, "in_jupyter_kernel", lambda: True)
+    assert progress.watched(io.StringIO())  # a notebook's stderr is no terminal, but a person reads it

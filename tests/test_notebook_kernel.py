@@ -67,3 +67,31 @@ assert alone.complete and beside.complete and alone.metrics == beside.metrics
         manager.shutdown_kernel(now=False)
     assert process.returncode == 0
     assert [name for name in os.listdir(tmp_path) if name.startswith("phri-")] == []
+
+
+def test_a_notebook_runs_a_scenario_with_a_progress_widget_then_plots_inline(tmp_path):
+    """As Jupyter runs a notebook (nbclient): the run shows a tqdm widget by default (a person is watching), the
+    inline backend still draws a figure after it (no global backend change in orchestrator.plots), and the kernel
+    shuts down with exit code 0."""
+    nbformat = pytest.importorskip("nbformat", reason="the test extra installs nbformat and nbclient")
+    nbclient = pytest.importorskip("nbclient", reason="the test extra installs nbformat and nbclient")
+    notebook = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(source) for source in (
+        f"import orchestrator as phri\nresult = phri.run(phri.load_scenario({str(SMALL)!r}), workers=1)\n"
+        "assert result.complete",
+        "import matplotlib.pyplot as plt\nplt.plot(result.traces['predict']['human.f_axis'])\nplt.show()",
+        "result.close()",
+    )])  # fmt: skip
+    kernel = {}
+
+    def started(notebook, **_) -> None:  # nbclient's hook, once the kernel runs: its process, a patient shutdown
+        kernel["process"] = client.km.provisioner.process
+        client.km.shutdown_wait_time = 60.0
+
+    client = nbclient.NotebookClient(notebook, timeout=600, kernel_name="python3", on_notebook_start=started,
+                                     resources={"metadata": {"path": str(REPO)}})  # fmt: skip
+    client.execute(env={**os.environ, "TMPDIR": str(tmp_path)})
+    run, plot, _ = (cell.outputs for cell in notebook.cells)
+    assert any("application/vnd.jupyter.widget-view+json" in output.get("data", {}) for output in run), run
+    assert [output for output in plot if "image/png" in output.get("data", {})], plot
+    assert kernel["process"].returncode == 0
+    assert [name for name in os.listdir(tmp_path) if name.startswith("phri-")] == []
