@@ -1,6 +1,7 @@
 """The runs of one phase are independent simulations: run them in worker processes, one per core.
 
-Workers are started with 'spawn' (a fresh interpreter: no FMU, ctypes or thread state inherited), once per
+Workers are started with 'spawn' (a fresh interpreter: no FMU, ctypes or thread state inherited; the user's script
+not imported again, :mod:`orchestrator.spawning`), once per
 pipeline (:class:`WorkerPool`; starting an interpreter and its imports costs about half a second), ignore SIGINT
 and SIGTERM, and stop after their current step when the parent, which receives the signal, sets the shared event.
 Each run completes or fails on its own: a run that fails never cuts its siblings short, so that a phase's results
@@ -26,6 +27,7 @@ from . import digests
 from .digests import Digest
 from .master import Master, RunFault, RunResult, System
 from .signals import blocked, ignore_in_worker
+from .spawning import main_not_imported_by_workers
 
 _STOP = None  # the worker's copy of the parent's stop event
 _DONE = None  # the parent's shared array of steps done, one slot per run
@@ -151,7 +153,8 @@ class WorkerPool:
         self.used += len(systems)
         slots = list(range(first, first + len(systems)))
         executor = self.executor()
-        with blocked():  # the workers start with the signals blocked, and ignore them once they run
+        # the workers start with the signals blocked (they ignore them once they run), and without the user's script
+        with blocked(), main_not_imported_by_workers():
             futures = [executor.submit(_run, system, slot, csv) for slot, system, csv in zip(slots, systems, csv_files)]
         pending = set(futures)
         reason = None

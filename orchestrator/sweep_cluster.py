@@ -26,9 +26,12 @@ def _start(scheduler: str | None, workers: int | None):
 
     from .parallel import default_workers
     from .signals import blocked
+    from .spawning import main_not_imported_by_workers
 
     cluster = None
-    with blocked():  # the cluster's processes start with SIGINT and SIGTERM blocked: the sweep stops them
+    # the cluster's processes start with SIGINT and SIGTERM blocked (the sweep stops them), and without the user's
+    # script (a script that sweeps needs no __main__ guard)
+    with blocked(), main_not_imported_by_workers():
         if scheduler is None:
             import dask
 

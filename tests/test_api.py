@@ -4,6 +4,7 @@ folder, its results as pandas tables with units; the same one-line errors as the
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -245,3 +246,19 @@ def test_the_default_progress_is_shown_where_a_person_watches(monkeypatch):
     bar.close()
     monkeypatch.setattr(progress, "in_jupyter_kernel", lambda: True)
     assert progress.watched(io.StringIO())  # a notebook's stderr is no terminal, but a person reads it
+
+
+def test_the_readmes_example_runs_as_a_script_without_a_main_guard(tmp_path):
+    """``python example.py`` of the README's block as a user pastes it (on the small scenario, in two workers): the
+    workers do not run the script again (orchestrator.spawning), so no guard is needed."""
+    readme = (HERE.parent / "README.md").read_text()
+    block = readme.split("## In Python", 1)[1].split("<!-- runnable -->\n```python\n", 1)[1].split("```", 1)[0]
+    script = block.replace('"case1"', repr(str(SMALL))).replace("phri.run(scenario)", "phri.run(scenario, workers=2)")
+    assert script.count(repr(str(SMALL))) == 1 and "workers=2" in script and "__main__" not in script
+    (tmp_path / "example.py").write_text(script)
+    (tmp_path / "tmp").mkdir()
+    done = subprocess.run([sys.executable, "example.py"], cwd=tmp_path, capture_output=True, text=True, timeout=600,
+                          env={**os.environ, "TMPDIR": str(tmp_path / "tmp")})  # fmt: skip
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr[-3000:]
+    assert "rms_force" in done.stdout
+    assert os.listdir(tmp_path / "tmp") == []  # the temporary results folder went with the script

@@ -69,7 +69,7 @@ RUNS = [(page, i, language, code) for page in PAGES for i, (language, code) in e
                          ids=[f"{p.relative_to(REPO)}[{i}]" for p, i, _, _ in RUNS])  # fmt: skip
 def test_every_block_marked_runnable_runs(page, index, language, code, tmp_path):
     """In an empty folder, with this interpreter's environment first on PATH (`python` is the project's); a Python
-    block as a notebook's cell or `python -c` runs it (a script file needs the `__main__` guard the README gives)."""
+    block as a notebook's cell or `python -c` runs it (tests/test_api.py runs the README's as a script file)."""
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     command = [sys.executable, "-c", code] if language == "python" else ["bash", "-euo", "pipefail", "-c", code]
     done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
