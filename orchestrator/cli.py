@@ -1,7 +1,7 @@
 """Command line of the orchestrator.
 
     python -m orchestrator SCENARIO.yaml [--out DIR]     run every phase of a scenario (short for 'run')
-    python -m orchestrator check SCENARIO.yaml           validate without running
+    python -m orchestrator check SCENARIO.yaml           validate without running (a sweep file too)
     python -m orchestrator export-ssp SCENARIO.yaml --out DIR    the predicting wiring as DIR/system.ssp
     python -m orchestrator run-ssp FILE.ssp [--out DIR]  run an SSP package with this master
     python -m orchestrator compare-engines DIR           run DIR/system.ssp in libcosim and Ecos, compare
@@ -91,8 +91,9 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("-v", "--verbose", action="store_true", help="a line per phase as it ends, and the FMUs' log")
     run.add_argument("--workers", type=_count, help="processes for the runs of a phase (default: one per core)")
-    check = commands.add_parser("check", help="validate a scenario without running or writing anything")
-    check.add_argument("scenario", type=Path, help="the scenario file")
+    check = commands.add_parser("check", help="validate a scenario or a sweep file without running or writing anything")
+    check.add_argument("scenario", type=Path, help="the scenario file, or a sweep file (its base, every variant's "
+                                                   "values, the runs of a sample of variants)")  # fmt: skip
     check.add_argument("--results", type=Path, default=Path("results"), metavar="RESULTS",
                        help="the results root, where SCENARIO/FIT networks are found (default ./results)")
     check.add_argument("--recordable", action="store_true",
@@ -262,13 +263,26 @@ def _results_folder(scenario, out: Path | None) -> Path:
 
 def _check_command(args) -> int:
     from .api import check
+    from .sweep import is_sweep_file
 
+    if is_sweep_file(args.scenario):
+        return _check_sweep(args)
     report = check(_load(args.scenario, args.results))
     print(f"{args.scenario}: ok ({report.simulations} simulation(s), {report.phases} phase(s))")
     for line in report.unconnected_inputs:
         print(f"  unconnected input (kept at its start value): {line}")
     for line in report.recordable if args.recordable else ():
         print(f"  recordable: {line}")
+    return EXIT_DONE
+
+
+def _check_sweep(args) -> int:
+    from .sweep import check_before_running, load_sweep
+
+    sweep = load_sweep(args.scenario, args.results)
+    simulations, checked = check_before_running(sweep)
+    print(f"{args.scenario}: ok (base {sweep.base.name}: {simulations} simulation(s); {len(sweep.variants)} "
+          f"variant(s), every value at every target; the runs of {', '.join(checked)} checked)")  # fmt: skip
     return EXIT_DONE
 
 

@@ -22,6 +22,7 @@ from typing import Any
 
 from .errors import InputError, quote
 from .names import inside, resolved
+from .scenario import ScenarioError
 from .sweep_file import (CONTROLLERS, Sweep, Swept, blamed, load_sweep, select_phases, variant_id,  # noqa: F401
                          variant_overrides)
 from .sweep_variant import KEY, LOST, NOT_RUN, STOPPED, TIMING, flat, not_run, run_variant  # noqa: F401
@@ -50,6 +51,46 @@ def check(sweep: Sweep) -> list:
             raise blamed(sweep, values, error) from None
         scenarios.append(select_phases(scenario, sweep.phases, sweep.path))
     return scenarios
+
+
+#: how many variants ``check`` builds the masters of (the first, the last and one between): the others differ only in
+#: values, which :func:`check` has already validated for every variant
+SAMPLE = 3
+
+
+def check_before_running(sweep: Sweep, sample: int = SAMPLE) -> tuple[int, list[str]]:
+    """All that ``python -m orchestrator check`` finds in a sweep file without running it: the base scenario as
+    a run checks it (its FMUs opened, their ports and parameters matched), every variant's values at every target
+    (:func:`check`), and the masters of ``sample`` variants spread over the sweep. Problems name the sweep file's
+    field (``base``, or the parameter that set the value). The base's simulations, and the variants checked."""
+    from . import pipeline
+    from .scenario import from_raw, read_raw
+
+    try:
+        raw, sources = read_raw(sweep.base)
+        base = select_phases(from_raw(sweep.base, raw, sources, {}, sweep.results), sweep.phases, sweep.path)
+        simulations = len(pipeline.check(base, base.results / base.name))
+    except InputError as error:
+        if getattr(error, "path", None) == str(sweep.path):
+            raise  # a problem of the sweep file itself (its phases)
+        raise ScenarioError(sweep.path, "base", str(error)) from None
+    scenarios = check(sweep)
+    count = len(scenarios)
+    picked = sorted({round(k * (count - 1) / max(sample - 1, 1)) for k in range(min(sample, count))})
+    for index in picked:
+        try:
+            pipeline.check(scenarios[index], scenarios[index].results / scenarios[index].name)
+        except InputError as error:
+            raise blamed(sweep, sweep.variants[index], error) from None
+    return simulations, [variant_id(index) for index in picked]
+
+
+def is_sweep_file(path: Path) -> bool:
+    """Whether ``path`` reads as a sweep file (a mapping with a ``base`` key, which no scenario has)."""
+    from .scenario import read_yaml
+
+    raw = read_yaml(path)
+    return isinstance(raw, dict) and "base" in raw
 
 
 def snapshots(scenarios: list) -> list:

@@ -102,10 +102,23 @@ def blamed(sweep: Sweep, values: dict[str, Any], error: InputError) -> InputErro
 
     culprit = next((p for p in sweep.parameters for target in p.targets
                     if field and (within(field, target) or within(target, field))), None)  # fmt: skip
+    if culprit is None and not field:  # a check of the FMUs' (no field): its "parameters of 'FMU': NAME" says whose
+        culprit = next((p for p in sweep.parameters for target in p.targets
+                        if _parameter_said(target, str(error))), None)  # fmt: skip
     where = f"{sweep.section}.{culprit.name}" if culprit else sweep.section
     said = f"{field}: {getattr(error, 'message', error)}" if field else str(getattr(error, "message", error))
     shown = ", ".join(f"{name}={quote(value)}" for name, value in values.items())
     return ScenarioError(sweep.path, where, f"with {shown} the base {sweep.base.name} is refused: {said}")
+
+
+def _parameter_said(target: str, text: str) -> bool:
+    """Whether ``text`` (a master's check) names the FMU parameter that ``target`` sets:
+    ``fmus.FMU.parameters.NAME`` or ``....parameters.FMU.NAME`` (a phase's, a run's), an element's index dropped."""
+    parts = re.sub(r"\[\d+\]", "", target).split(".")
+    if len(parts) < 3:
+        return False
+    fmu, name = (parts[-3], parts[-1]) if parts[-2] == "parameters" else (parts[-2], parts[-1])
+    return f"parameters of '{fmu}': {name}" in text
 
 
 def load_sweep(path: str | Path, results: Path = Path("results")) -> Sweep:

@@ -386,3 +386,40 @@ def test_a_users_text_with_dollars_is_drawn_as_written(tmp_path):
     time = [0.0, 0.5, 1.0]
     path = plots.force(tmp_path / "f.png", title, [("impedance", "impedance control", time, [0.0, 0.1, 0.0])])
     assert path.is_file() and path.stat().st_size > 0
+
+
+def test_check_takes_every_shipped_sweep_file(tmp_path):
+    """``check`` of a sweep file: the base, every variant's values at every target, a sample of variants' runs; every
+    sweep that ships passes (given case 1's network, which the small scenario's fit stands in for: same inputs)."""
+    import orchestrator as phri
+    from orchestrator.sweep import check_before_running, is_sweep_file
+
+    results = tmp_path / "results"
+    phri.run(phri.load_scenario(HERE / "scenarios" / "small.yaml"), results / "case1", workers=1).close()
+    shipped = [path for path in sorted((REPO / "scenarios").glob("sweep_*.yaml")) if is_sweep_file(path)]
+    assert len(shipped) >= 6
+    for path in shipped:
+        simulations, checked = check_before_running(load_sweep(path, results))
+        assert simulations >= 1 and checked[0] == "v0000", path
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(REPO / "scenarios" / "sweep_stiffness.yaml"),
+                           "--results", str(results)], capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "sweep_stiffness.yaml: ok (base sweep_base.yaml: " in done.stdout and "v0008 checked" in done.stdout
+
+
+def test_check_of_a_sweep_file_names_the_sweep_files_field(tmp_path):
+    from orchestrator.sweep import check_before_running
+
+    with pytest.raises(ScenarioError) as error:  # the base's own problem: no case 1 network in these results
+        check_before_running(load_sweep(REPO / "scenarios" / "sweep_stiffness.yaml", tmp_path / "results"))
+    assert error.value.field == "base" and "sweep_base.yaml: phases.predict.network_from: run " in str(error.value)
+    (tmp_path / "bad.yaml").write_text(f"name: bad\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
+                                       "grid:\n  K:\n    targets: [fmus.controller.parameters.K_gain]\n"
+                                       "    values: [30.0, 50.0]\n")  # fmt: skip
+    with pytest.raises(ScenarioError) as error:  # a parameter no FMU has: found when the variants' runs are checked
+        check_before_running(load_sweep(tmp_path / "bad.yaml"))
+    assert error.value.field == "grid.K" and "K_gain" in error.value.message and "\n" not in str(error.value)
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(tmp_path / "bad.yaml")],
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 2 and done.stderr.startswith(f"error: {tmp_path / 'bad.yaml'}: grid.K: with K=30")
+    assert len(done.stderr.splitlines()) == 1, done.stderr
