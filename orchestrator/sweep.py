@@ -86,9 +86,12 @@ def check_before_running(sweep: Sweep, sample: int = SAMPLE) -> tuple[int, list[
 
 
 def is_sweep_file(path: Path) -> bool:
-    """Whether ``path`` reads as a sweep file (a mapping with a ``base`` key, which no scenario has)."""
+    """Whether ``path`` reads as a sweep file (a mapping with a ``base`` key, which no scenario has). Not a file (a
+    shipped scenario's name, say): False, and the scenario's loader says what it is."""
     from .scenario import read_yaml
 
+    if not path.is_file():
+        return False
     raw = read_yaml(path)
     return isinstance(raw, dict) and "base" in raw
 
