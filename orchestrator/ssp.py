@@ -291,6 +291,17 @@ def predicting_phase(scenario: Scenario) -> SimulatePhase:
     return chosen[0]
 
 
+def jacobi_caveat(scenario: Scenario) -> str | None:
+    """What to say, before any training, of a scenario written for another algorithm than the package's: libcosim and
+    Ecos are Jacobi masters, and the package's reference run is its system under Jacobi, where each feedthrough
+    connection carries a step of delay (case 1's loop diverges so: docs/fmus-in-other-tools.md)."""
+    if scenario.algorithm == "jacobi":
+        return None
+    return (f"{scenario.path}: algorithm: {scenario.algorithm}, but the package runs under jacobi (libcosim, Ecos), "
+            f"with a step of delay on each feedthrough connection, and a loop tuned without it may diverge; "
+            f"scenarios/case1_jacobi.yaml is case 1 made for jacobi")  # fmt: skip
+
+
 def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbose=None) -> tuple[Path, Path]:
     """Write ``out/system.ssp`` and ``out/reference.csv``, the orchestrator's Jacobi trace of that package.
 
@@ -366,8 +377,11 @@ def _export_into(scenario: Scenario, phase: SimulatePhase, folder: OutputFolder 
         package.cleanup()
     for result in results:
         if not result.complete:
-            raise RunFault(result.fault.instance, result.fault.time, f"the reference run of the package failed: "
-                                                                     f"{result.fault.cause}")  # fmt: skip
+            # the hint before the cause: a message is cut at 300 characters, and the cause can be long
+            hint = (f" (the scenario is {scenario.algorithm}'s; scenarios/case1_jacobi.yaml is case 1 made for jacobi)"
+                    if jacobi_caveat(scenario) else "")  # fmt: skip
+            raise RunFault(result.fault.instance, result.fault.time, f"the reference run of the package under jacobi "
+                                                                     f"failed{hint}: {result.fault.cause}")  # fmt: skip
     write_csv(folder.path("reference.csv"), results[0])
     write_csv(folder.path("reference_after_inputs.csv"), results[1])
     from .pipeline import column_units

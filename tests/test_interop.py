@@ -162,3 +162,10 @@ def test_the_full_limb_swaps_in_by_one_line(tmp_path):
     meta = (tmp_path / "out" / "baseline.meta.json").read_text()
     assert "PhriHumanFull.fmu" in meta
     assert np.all(np.isfinite(full))
+
+
+def test_a_scenario_made_for_jacobi_exports_without_a_caveat():
+    from orchestrator.ssp import jacobi_caveat
+
+    assert jacobi_caveat(load(REPO / "scenarios" / "case1_jacobi.yaml")) is None
+    assert "scenarios/case1_jacobi.yaml" in jacobi_caveat(load(SMALL))

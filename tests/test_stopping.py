@@ -191,6 +191,11 @@ def test_run_ssp_takes_the_lock_before_it_simulates(tmp_path):
     done = subprocess.run(_command("export-ssp", str(SMALL), "--out", str(package), "--quiet"), capture_output=True,
                           text=True, cwd=REPO, timeout=600)  # fmt: skip
     assert done.returncode == 0, done.stderr
+    # the small scenario is Gauss-Seidel's: said before its training that the package runs under jacobi
+    assert done.stderr.splitlines() == [
+        f"note: {SMALL}: algorithm: gauss-seidel, but the package runs under jacobi (libcosim, Ecos), with a step of "
+        "delay on each feedthrough connection, and a loop tuned without it may diverge; scenarios/case1_jacobi.yaml "
+        "is case 1 made for jacobi"]  # fmt: skip
     out = tmp_path / "out"
     with FolderLock(out):  # another command writes there
         refused = subprocess.run(_command("run-ssp", str(package / "system.ssp"), "--out", str(out)),
