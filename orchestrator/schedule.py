@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .slaves import Slave
+from .slaves import BASE_TYPE, Slave
 
 
 @dataclass(frozen=True)
@@ -45,22 +45,30 @@ Step = Visit | Loop
 def dependencies(slave: Slave) -> dict[str, set[str]]:
     """Each output port of the instance → the input ports it depends on, by the model structure (an output with no
     declared dependencies, or not listed, depends on every input; an FMI 3.0 array's elements on its dependencies'
-    elements)."""
-    inputs = [p.name for p in slave.ports.values() if p.causality == "input"]
-    by_variable: dict[str, list[str]] = {}
+    elements). Variables are matched by value reference, not by name: an alias (FMI 3.0 ``<Alias>``, or an FMI 2.0
+    variable sharing another's reference) is the variable it names, and the model structure lists only one name."""
+    inputs = {p.name for p in slave.ports.values() if p.causality == "input"}
+    by_reference: dict[tuple[str, int], list[str]] = {}  # a variable → its ports: an array's elements, its aliases
     for port in slave.ports.values():
-        by_variable.setdefault(port.array or port.name, []).append(port.name)
-    declared: dict[str, set[str] | None] = {}
+        by_reference.setdefault(reference_key(slave.md, port.type, port.vr), []).append(port.name)
+    declared: dict[tuple[str, int], set[str] | None] = {}
     for unknown in slave.md.outputs:
-        named = None if unknown.dependencies is None else \
-            {e for d in unknown.dependencies for e in by_variable.get(d.name, []) if e in inputs}  # fmt: skip
-        declared[unknown.variable.name] = named
+        named = None if unknown.dependencies is None else {
+            e for d in unknown.dependencies for e in by_reference.get(reference_key(slave.md, d.type, d.valueReference),
+                                                                      []) if e in inputs}  # fmt: skip
+        declared[reference_key(slave.md, unknown.variable.type, unknown.variable.valueReference)] = named
     found = {}
     for port in slave.ports.values():
         if port.causality == "output":
-            named = declared.get(port.array or port.name)
+            named = declared.get(reference_key(slave.md, port.type, port.vr))
             found[port.name] = set(inputs) if named is None else named
     return found
+
+
+def reference_key(md: Any, kind: str, vr: int) -> tuple[str, int]:
+    """What identifies a variable: its value reference, unique in FMI 3.0 and per base type in FMI 2.0 (an
+    Enumeration shares the Integers' references)."""
+    return ("", vr) if md.fmiVersion == "3.0" else (BASE_TYPE.get(kind, kind), vr)
 
 
 def plan(connections: tuple, slaves: dict[str, Slave]) -> list[Step]:

@@ -277,14 +277,17 @@ def unit_of(variable: Any) -> str | None:
 
 
 def _feedthrough_inputs(md: Any) -> set[str]:
-    """Inputs on which some output depends (FMI: no 'dependencies' attribute means every input)."""
-    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
-    used: set[str] = set()
-    for unknown in md.outputs:
-        if unknown.dependencies is None:
-            return inputs
-        used.update(d.name for d in unknown.dependencies if d.name in inputs)
-    return used
+    """Inputs on which some output depends (FMI: no 'dependencies' attribute means every input), by every name they
+    have: the model structure names a variable once, its aliases share its value reference."""
+    def key(variable: Any) -> tuple[str, int]:
+        return ("", variable.valueReference) if md.fmiVersion == "3.0" else \
+            (BASE_TYPE.get(variable.type, variable.type), variable.valueReference)  # fmt: skip
+
+    inputs = [v for v in md.modelVariables if v.causality == "input"]
+    if any(unknown.dependencies is None for unknown in md.outputs):
+        return {v.name for v in inputs}
+    used = {key(d) for unknown in md.outputs for d in unknown.dependencies}
+    return {v.name for v in inputs if key(v) in used}
 
 
 def _bound(value: Any) -> float | None:

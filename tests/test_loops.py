@@ -12,12 +12,14 @@ dependencies declared), y = x on none (dependencies="").
 from __future__ import annotations
 
 import math
+import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from orchestrator.master import Master, SetupError, System
-from orchestrator.scenario import Connection, Signal
+from orchestrator.scenario import Connection, Integration, Signal
 from orchestrator.scenario_types import AlgebraicLoops
 
 H, STEPS = 0.01, 50
@@ -113,6 +115,42 @@ def test_an_fmi3_array_fed_from_two_places_is_set_whole_in_one_visit(c_fmus, fmi
     np.testing.assert_array_equal(u[:, :2], np.tile([2.0, 4.0], (len(u), 1)))  # a's y = k u, every point
     np.testing.assert_array_equal(u[:, 2], c_y)  # c's state of the same point
     np.testing.assert_array_equal(y[1:], 2.0 * u[:-1])  # b's y after a step: k times the u it stepped with
+
+
+def _with_alias(fmu: Path, folder: Path, variable: str, alias: str) -> Path:
+    """The FMI 3.0 FMU with an ``<Alias name=alias>`` added to ``variable`` (a copy in ``folder``)."""
+    with zipfile.ZipFile(fmu) as source:
+        items = [(info, source.read(info)) for info in source.infolist()]
+    description = next(data for info, data in items if info.filename == "modelDescription.xml").decode()
+    start = description.index(f'name="{variable}"')
+    end = description.index("/>", start)
+    description = description[:end] + f'><Alias name="{alias}"/></Int32' + description[end + 1:]
+    aliased = folder / f"{alias}_{fmu.name}"
+    with zipfile.ZipFile(aliased, "w") as out:
+        for info, data in items:
+            out.writestr(info, description.encode() if info.filename == "modelDescription.xml" else data)
+    return aliased
+
+
+def test_an_fmi3_alias_of_an_output_depends_on_what_its_variable_depends_on(c_fmus, tmp_path):
+    """ball3's bounces declares no dependency (dependencies=""), shown depends on level. Connected by the alias
+    nbounces, a.nbounces -> b.level, b.shown -> a.level is still a chain, as it is by the name bounces (the alias
+    was looked up by its name, which the model structure does not list, and so depended on every input)."""
+    aliased = _with_alias(c_fmus["ball3"], tmp_path, "bounces", "nbounces")
+    system = System(fmus={"a": aliased, "b": aliased}, step=H, stop=0.2,
+                    connections=tuple(map(Connection.from_text, ("a.nbounces -> b.level", "b.shown -> a.level"))),
+                    integration={"a": Integration("euler"), "b": Integration("euler")},
+                    record=tuple(Signal(*r.split(".")) for r in ("a.bounces", "b.level", "b.shown", "a.level")))  # fmt: skip
+    master = Master(system)
+    assert "lvl" in Master(System(fmus={"m": _with_alias(c_fmus["ball3"], tmp_path, "level", "lvl")},
+                                  connections=())).instances["m"].feedthrough_inputs  # an input's alias too
+    assert [(v.instance, v.inputs, v.outputs) for v in master.schedule] == [
+        ("a", (), ("nbounces", "bounces")), ("b", ("level",), ("shown",)), ("a", ("level",), ())]
+    result = master.run()
+    assert result.complete, result.fault
+    bounces, level, shown, a_level = result.values.T
+    np.testing.assert_array_equal(level, bounces)  # of the same point: no delay
+    np.testing.assert_array_equal(a_level, shown)
 
 
 # ---- algebraic loops solved ------------------------------------------------------------------------------------
