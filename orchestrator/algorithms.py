@@ -144,22 +144,35 @@ class FixedPoint:
     """One algebraic loop solved at a communication point by fixed-point (Gauss-Seidel) iteration: its visits are
     repeated, each input set from its source's latest output, until an iteration leaves every input of the loop
     where it was and equal to its source's output, within ``tolerance`` (relative to the value, absolute below 1;
-    other types than Real: equal). That is a solution of the loop's equations u = C(y), y = G(u) at this point. No
-    step is repeated: the iterations only set inputs and read outputs at the communication point, which FMI allows
+    other types than Real: equal). That is a solution of the loop's equations u = C(y), y = G(u) at this point.
+
+    The first iterate sets each input the loop feeds back (whose source is read after it) from the previous
+    communication point's solution; at the first point, from the input's start value (the scenario's, else the model
+    description's): the buffers hold nothing yet, and 0 may be no value at all for the model (a pole).
+
+    No step is repeated: the iterations only set inputs and read outputs at the communication point, which FMI allows
     any number of times (FMI 2.0.4 4.2.1, 3.0.1 4.2.1), so no FMU state is saved or restored; every FMU then steps
     once, from the solution. ``iterations`` and ``most`` count them over the run, for the measurements."""
 
     def __init__(self, loop: Any, plan: list[Operation], solver: Any) -> None:
         self.loop, self.run_once = loop, _run(plan)
+        self.run_first = _run(_from_start_values(plan))
         self.tolerance, self.max_iterations = solver.tolerance, solver.max_iterations
         self.watched = [(slave, channel_values, copies, slave.input_channels[_index(slave, channel_values)].names)
                         for slave, _, channel_values, copies, _, _ in plan if copies]  # fmt: skip
+        self.started = False
         self.points = self.iterations = self.most = 0
 
     def __call__(self, now: float) -> None:
+        self._solve(now)
+
+    def _solve(self, now: float) -> int:
+        """Iterate until the loop's inputs settle, and say in how many iterations; a fault naming the loop after
+        max_iterations."""
         before = [list(values) for _, values, _, _ in self.watched]
+        first, self.started = not self.started, True
         for iteration in range(1, self.max_iterations + 1):
-            self.run_once(now)
+            (self.run_first if first and iteration == 1 else self.run_once)(now)
             worst, where = 0.0, None
             for (slave, values, copies, names), old in zip(self.watched, before):
                 for (i, buffer, k), name in zip(copies, names):
@@ -172,12 +185,26 @@ class FixedPoint:
                 self.points += 1
                 self.iterations += iteration
                 self.most = max(self.most, iteration)
-                return
+                return iteration
         slave, name = where
         raise RunFault(slave.name, now, f"the algebraic loop {self.loop.text} did not converge in "
                                         f"{self.max_iterations} iterations (algebraic_loops.max_iterations): "
                                         f"{slave.name}.{name} still moved by {worst:.3g} in the last one "
                                         f"(relative; tolerance {self.tolerance:g})")  # fmt: skip
+
+
+def _from_start_values(plan: list[Operation]) -> list[Operation]:
+    """The loop's operations with each input fed back (its source read later in the loop, whose buffer holds
+    nothing yet at the first point) copied from the input's start value instead."""
+    read_at = {id(values): position for position, (_, _, values, copies, _, _) in enumerate(plan) if not copies}
+    first = []
+    for position, (slave, call, values, copies, function, finite) in enumerate(plan):
+        names = slave.input_channels[_index(slave, values)].names if copies else []
+        starts = [slave.start_of(name) for name in names]
+        changed = [(i, starts, i) if read_at.get(id(buffer), -1) >= position else (i, buffer, k)
+                   for i, buffer, k in copies]  # fmt: skip
+        first.append((slave, call, values, changed, function, finite))
+    return first
 
 
 def _index(slave: Slave, values: Any) -> int:

@@ -229,6 +229,13 @@ class FmiThreeSlave(Slave):
 
         return set_values
 
+    def start_of(self, name: str) -> Any:
+        """An input's value before the exchange sets it: the one the master knows (its start value, or the
+        scenario's), a Boolean 0 or 1 as the channels hold it."""
+        port = self.ports[name]
+        value = self.current[port.vr][port.element]
+        return int(value) if port.type == "Boolean" else value
+
     @staticmethod
     def _zero(kind: str) -> Any:
         return "" if kind == "String" else 0

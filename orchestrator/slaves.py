@@ -191,6 +191,15 @@ class Slave:
     def exit_initialization(self, now: float) -> None:
         self.call(now, "exitInitializationMode")
 
+    def start_of(self, name: str) -> Any:
+        """An input's value before the exchange sets it: the scenario's start value, else the model description's,
+        else zero (false, empty), as its channel's buffer holds it (a Boolean 0 or 1)."""
+        given = [value for port, value in self.start_values if port.name == name]
+        if given:
+            return int(given[-1]) if self.ports[name].type == "Boolean" else given[-1]
+        declared = next((v.start for v in self.md.modelVariables if v.name == name), None)
+        return _start_value(self.ports[name].type, declared)
+
     # -- the values ---------------------------------------------------------------------------------------------
 
     def output_slot(self, variable: str) -> tuple[Any, int]:
@@ -288,6 +297,17 @@ def _feedthrough_inputs(md: Any) -> set[str]:
         return {v.name for v in inputs}
     used = {key(d) for unknown in md.outputs for d in unknown.dependencies}
     return {v.name for v in inputs if key(v) in used}
+
+
+def _start_value(kind: str, text: Any) -> Any:
+    """A model description's start attribute as a value of the type (zero, false or empty when absent)."""
+    if kind == "String":
+        return "" if text is None else str(text)
+    if text is None:
+        return 0.0 if kind == "Real" else 0
+    if kind == "Boolean":
+        return 1 if str(text).strip() in ("true", "1") else 0
+    return float(text) if kind == "Real" else int(text)
 
 
 def _bound(value: Any) -> float | None:

@@ -12,6 +12,7 @@ against the FMI headers fmpy ships and zips the shared library with the model de
   events), with a continuous and a discrete input.
 - ``feed``: Co-Simulation; a direct feedthrough (its dependencies declared, and one without) beside a lag whose
   output has none, a local state with an alias, a calculated parameter, and a step discarded with a formatted message.
+- ``newton``: Co-Simulation; y = (u + r/u)/2, a feedthrough with a pole at u = 0 (a loop y -> u solves sqrt(r)).
 """
 
 from __future__ import annotations
@@ -33,7 +34,9 @@ CS_FMUS: tuple[str, ...] = ("feed",)
 MORE_ME_FMUS: tuple[str, ...] = ("relay", "robertson")
 #: FMI 3.0 Model Exchange models (tests/models/c/fmu3_common.h)
 FMI3_FMUS: tuple[str, ...] = ("ball3",)
-ALL_C_FMUS = C_FMUS + CS_FMUS + MORE_ME_FMUS + FMI3_FMUS
+#: the models of the algebraic loops' tests (tests/test_loops.py)
+LOOP_FMUS: tuple[str, ...] = ("newton",)
+ALL_C_FMUS = C_FMUS + CS_FMUS + MORE_ME_FMUS + FMI3_FMUS + LOOP_FMUS
 FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra", "-fvisibility=hidden")
 
 

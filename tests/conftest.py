@@ -82,7 +82,7 @@ def fmi3_fmus(tmp_path_factory) -> dict[str, Path]:
 def c_fmus(tmp_path_factory) -> dict[str, Path]:
     """FMUs written in C (tests/models/c), built here: a bouncing ball (Model Exchange and co-simulation), a clock
     with time events and an Enumeration, a first-order lag with Real, Boolean and Integer inputs (Model Exchange),
-    and the co-simulation models of tests/c_fmus.py's CS_FMUS."""
+    and the co-simulation models of tests/c_fmus.py's CS_FMUS and LOOP_FMUS."""
     from c_fmus import ALL_C_FMUS, build_c_fmu
 
     out = tmp_path_factory.mktemp("c_fmus")

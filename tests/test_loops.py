@@ -210,6 +210,28 @@ def test_a_loop_beside_a_chain_is_solved_and_the_chain_reads_its_solution(c_fmus
 
 
 
+def test_a_loop_iterates_first_from_the_start_values_then_from_the_point_before(c_fmus):
+    """newton's y = (u + 2/u)/2 fed back to u has the fixed point sqrt(2) and a pole at u = 0. The first point
+    iterates from u's start value, 1 (from 0, the first iterate was infinite); each later point from the point
+    before, which is already the solution: one iteration."""
+    system = System(fmus={"a": c_fmus["newton"]}, connections=(Connection.from_text("a.y -> a.u"),), step=H,
+                    stop=3 * H, record=(Signal("a", "u"), Signal("a", "y")),
+                    algebraic_loops=AlgebraicLoops(1e-12, 100))  # fmt: skip
+    master = Master(system)
+    result = master.run()
+    assert result.complete, result.fault
+    np.testing.assert_allclose(result.values, math.sqrt(2.0), rtol=1e-12)
+    (loop,) = master.loops
+    # the initialisation's exchange, then the 4 points of which the first (at the start time again) and the later
+    # ones start at the solution: 1 iteration each
+    assert loop.points == 5 and loop.iterations - loop.most == 4
+    # a start value the scenario gives is the first guess too: from u = 4, Newton takes more iterations than from 1
+    system.parameters = {"a": {"u": 4.0}}
+    again = Master(system)
+    assert again.run().complete
+    assert again.loops[0].iterations - again.loops[0].most == 4 and again.loops[0].most > loop.most
+
+
 def _ring_scenario(c_fmus, tmp_path, loops: str = "") -> Path:
     scenario = tmp_path / "ring.yaml"
     scenario.write_text(f"""\
