@@ -19,6 +19,7 @@ import math
 from typing import Any, Callable
 
 from .errors import RunFault
+from .model_exchange import MAX_EVENT_ITERATIONS
 from .scenario import Connection
 from .slaves import BASE_TYPE, WARNING, Channel, Slave
 
@@ -150,9 +151,20 @@ class FixedPoint:
     communication point's solution; at the first point, from the input's start value (the scenario's, else the model
     description's): the buffers hold nothing yet, and 0 may be no value at all for the model (a pole).
 
-    No step is repeated: the iterations only set inputs and read outputs at the communication point, which FMI allows
-    any number of times (FMI 2.0.4 4.2.1, 3.0.1 4.2.1), so no FMU state is saved or restored; every FMU then steps
-    once, from the solution. ``iterations`` and ``most`` count them over the run, for the measurements."""
+    No step is repeated: the iterations only set inputs and read outputs at the communication point, so no FMU state
+    is saved or restored, and every FMU then steps once, from the solution. For a co-simulation FMU that means
+    outputs computed from the inputs just set, which FMI 2.0 and 3.0 co-simulation do not promise (a get after a set
+    needs a step between, FMI 2.0.4 4.2.4, FMI 3.0.2 Step Mode); the Gauss-Seidel exchange asks it of every
+    feedthrough already, and pythonfmu's FMUs and the test models compute their outputs as inputs are set (a strict
+    FMU would need its state saved and its step repeated per iterate, which this master does not do).
+
+    A Model Exchange FMU in the loop is evaluated as FMI has a loop solved at an event (FMI 2.0.4 3.2.3, FMI 3.0.2
+    2.2.11 and its AlgebraicLoop3 example), which needs no FMU state either: the first changed discrete input puts
+    it in Event Mode, where every iterate is set and its outputs read with its discrete states as they were (they
+    move only in the event iteration); once the loop is solved, one fmi2NewDiscreteStates (fmi3UpdateDiscreteStates)
+    per super-dense instant, the loop solved again after each, until no FMU asks for another instant and no input
+    moves beyond the tolerance. So the iterates leave no trace in its discrete states: only the solution is
+    committed. ``iterations`` and ``most`` count the iterations over the run, for the measurements."""
 
     def __init__(self, loop: Any, plan: list[Operation], solver: Any) -> None:
         self.loop, self.run_once = loop, _run(plan)
@@ -160,11 +172,34 @@ class FixedPoint:
         self.tolerance, self.max_iterations = solver.tolerance, solver.max_iterations
         self.watched = [(slave, channel_values, copies, slave.input_channels[_index(slave, channel_values)].names)
                         for slave, _, channel_values, copies, _, _ in plan if copies]  # fmt: skip
+        # the Model Exchange instances of the loop: their discrete inputs are set in Event Mode while it is solved
+        self.events = list({id(op[0]): op[0] for op in plan if hasattr(op[0], "update_discrete_states")}.values())
         self.started = False
         self.points = self.iterations = self.most = 0
 
     def __call__(self, now: float) -> None:
-        self._solve(now)
+        for slave in self.events:
+            slave.deferred = True
+        try:
+            self._solve(now)
+            for _ in range(MAX_EVENT_ITERATIONS):
+                pending = [slave for slave in self.events if slave.mode == "event"]
+                if not pending:
+                    return
+                for slave in pending:  # a new super-dense instant each, then the loop solved at that instant
+                    slave.update_discrete_states(now)
+                # settled: the loop's inputs stayed within the tolerance, no FMU asked for another instant, and none
+                # entered Event Mode anew
+                if self._solve(now) == 1 and not any(slave.unsettled for slave in pending) and \
+                        [slave for slave in self.events if slave.mode == "event"] == pending:  # fmt: skip
+                    for slave in pending:
+                        slave.resume(now)
+                    return
+            raise RunFault(self.events[0].name, now, f"the event iteration of the algebraic loop {self.loop.text} did "
+                                                     f"not settle in {MAX_EVENT_ITERATIONS} instants")  # fmt: skip
+        finally:
+            for slave in self.events:
+                slave.deferred = False
 
     def _solve(self, now: float) -> int:
         """Iterate until the loop's inputs settle, and say in how many iterations; a fault naming the loop after

@@ -198,6 +198,20 @@ def _check_description(archive: zipfile.ZipFile, path: Path, where: str) -> Any:
     return md
 
 
+def set_once(path: Path) -> set[str]:
+    """The variables of an FMU (read by :func:`read_fmu` before), by each of their names, that may be set only once
+    per super-dense instant in Event Mode (``canHandleMultipleSetPerTimeInstant="false"``, which fmpy does not
+    read): such an input cannot be in an algebraic loop solved by iteration (FMI 2.0.4 2.2.7, FMI 3.0.2 2.4.7)."""
+    with zipfile.ZipFile(path) as archive:
+        root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    found = set()
+    for element in root.iter():
+        if element.get("canHandleMultipleSetPerTimeInstant") == "false" and element.get("name"):
+            found.add(element.get("name"))
+            found.update(alias.get("name") for alias in element.iter("Alias") if alias.get("name"))
+    return found
+
+
 def _elf_problem(header: bytes) -> str | None:
     """Why a shared library cannot be loaded on this machine, from its ELF header; None when it can."""
     if sys.platform != "linux":

@@ -23,6 +23,7 @@ from typing import Any, Callable
 
 from . import algorithms, schedule, structure
 from .errors import RunFault, SetupError
+from .fmu_archive import set_once
 from .recording import Recorder, RunResult
 from .scenario import steps_between
 from .slaves import BASE_TYPE, WARNING, Slave
@@ -71,6 +72,9 @@ class Master:
                               f"'order' to break it (the first FMU in the order then reads the others' outputs of the "
                               f"step before: one step of delay), or algebraic_loops to solve it at each "
                               f"communication point" for loop in loops])  # fmt: skip
+        problems = [problem for loop in loops for problem in _set_once_problems(loop, self.instances)]
+        if problems:
+            raise SetupError(problems)
         for name, (inputs, outputs) in schedule.parts(steps).items():
             self.instances[name].input_parts, self.instances[name].output_parts = inputs, outputs
         self.schedule = steps
@@ -156,3 +160,21 @@ class Master:
         """Terminate and free every instance; remove the extractions the run owns."""
         for slave in self.instances.values():
             slave.free()
+
+
+def _set_once_problems(loop: schedule.Loop, instances: dict[str, Slave]) -> list[str]:
+    """A Model Exchange input in a loop to be solved that may be set only once per super-dense instant: iterating
+    the loop in Event Mode sets it again, which FMI forbids (such an input "is not allowed to appear in a (real)
+    algebraic loop", FMI 2.0.4 2.2.7)."""
+    problems = []
+    for visit in loop.visits:
+        slave = instances[visit.instance]
+        if slave.interface != "model-exchange" or not visit.inputs:
+            continue
+        once = set_once(slave.path)
+        for port in visit.inputs:
+            if (slave.ports[port].array or port) in once:
+                problems.append(f"algebraic_loops: cannot solve the loop {loop.text}: {slave.name}.{port} may be "
+                                f"set only once per instant (canHandleMultipleSetPerTimeInstant=\"false\") and the "
+                                f"iteration sets it again; break the loop with 'order' instead (one step of delay)")
+    return problems

@@ -8,6 +8,9 @@ The integrators are fmpy's (``fmpy.sundials.CVodeSolver``, ``fmpy.simulation.For
   is set in continuous-time mode; when its value changes, CVode restarts at the communication point (its history
   no longer describes the right-hand side). A discrete input (Integer, Boolean, String, or a Real of discrete
   variability) that changes is set in event mode, as FMI 2.0 requires, and the discrete states are updated.
+- In an algebraic loop being solved (:class:`orchestrator.algorithms.FixedPoint`), a changed discrete input enters
+  Event Mode and stays there while the loop iterates; the loop then runs the event iteration, so that only its
+  solution reaches the discrete states.
 - Time events (``nextEventTime``) end an integration interval exactly there; state events are CVode's roots (Euler:
   a sign change of an event indicator at the end of an Euler step); step events come from
   ``fmi2CompletedIntegratorStep``. Each is handled by the event iteration of FMI 2.0 §3.2.2.
@@ -81,6 +84,10 @@ class ModelExchangeSlave(Slave):
         self.restart = False  # an input changed: CVode's history is stale
         self.next_event = math.inf
         self.solver: Any = None
+        # set by an algebraic loop while it is solved (algorithms.FixedPoint): a changed discrete input enters Event
+        # Mode and stays there, its event iteration left to the loop; unsettled: the last discrete update asked for
+        # another (newDiscreteStatesNeeded)
+        self.deferred = self.unsettled = False
         for channel in self.input_channels:
             discrete = channel.kind != "Real" or any(self.ports[n].variability == "discrete" for n in channel.names)
             channel.call = self._held_set(channel, discrete)
@@ -114,6 +121,9 @@ class ModelExchangeSlave(Slave):
         def held_set() -> int:
             changed = values != last
             last[:] = values
+            if self.mode == "event":  # an algebraic loop's iterate, in its Event Mode: updated once it is solved
+                self.restart = self.restart or changed
+                return call()
             if self.mode != "continuous":  # in initialisation mode any input may be set
                 return call()
             if not changed:  # the FMU holds the value: a discrete input may not be set in continuous-time mode
@@ -123,6 +133,9 @@ class ModelExchangeSlave(Slave):
                 return call()
             try:
                 self.call(self.time, "enterEventMode")
+                if self.deferred:
+                    self.mode = "event"
+                    return call()
                 status = call()
                 if status <= WARNING:
                     self._event_iteration(self.time)
@@ -200,14 +213,25 @@ class ModelExchangeSlave(Slave):
     def _event_iteration(self, now: float) -> None:
         """FMI 2.0's event iteration: newDiscreteStates until no new discrete states are needed."""
         for _ in range(MAX_EVENT_ITERATIONS):
-            needed, terminate, _, _, defined, next_time = self.call(now, self.discrete_update)
-            if terminate:
-                raise RunFault(self.name, now, f"the model asked to terminate the simulation ({self.discrete_update})")
-            if not needed:
-                self.next_event = next_time if defined else math.inf
+            self.update_discrete_states(now)
+            if not self.unsettled:
                 return
         raise RunFault(self.name, now, f"the event iteration did not converge in {MAX_EVENT_ITERATIONS} "
                                        f"{self.discrete_update} calls")  # fmt: skip
+
+    def update_discrete_states(self, now: float) -> None:
+        """One step of the event iteration (a new super-dense instant), for an algebraic loop solved in Event Mode."""
+        needed, terminate, _, _, defined, next_time = self.call(now, self.discrete_update)
+        if terminate:
+            raise RunFault(self.name, now, f"the model asked to terminate the simulation ({self.discrete_update})")
+        self.unsettled = bool(needed)
+        if not needed:
+            self.next_event = next_time if defined else math.inf
+
+    def resume(self, now: float) -> None:
+        """Back to Continuous-Time Mode once the loop and the event iteration have settled."""
+        self.call(now, "enterContinuousTimeMode")
+        self.mode = "continuous"
 
     def _kept(self) -> RunFault | None:
         """The fault kept where it could not be raised (inside the integrator's callbacks), now taken."""

@@ -13,6 +13,8 @@ against the FMI headers fmpy ships and zips the shared library with the model de
 - ``feed``: Co-Simulation; a direct feedthrough (its dependencies declared, and one without) beside a lag whose
   output has none, a local state with an alias, a calculated parameter, and a step discarded with a formatted message.
 - ``newton``: Co-Simulation; y = (u + r/u)/2, a feedthrough with a pole at u = 0 (a loop y -> u solves sqrt(r)).
+- ``latch``: Model Exchange; a discrete feedthrough yd = ud beside a discrete state counting ud's changes, ud refused
+  in Continuous-Time Mode.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ MORE_ME_FMUS: tuple[str, ...] = ("relay", "robertson")
 #: FMI 3.0 Model Exchange models (tests/models/c/fmu3_common.h)
 FMI3_FMUS: tuple[str, ...] = ("ball3",)
 #: the models of the algebraic loops' tests (tests/test_loops.py)
-LOOP_FMUS: tuple[str, ...] = ("newton",)
+LOOP_FMUS: tuple[str, ...] = ("newton", "latch")
 ALL_C_FMUS = C_FMUS + CS_FMUS + MORE_ME_FMUS + FMI3_FMUS + LOOP_FMUS
 FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra", "-fvisibility=hidden")
 

@@ -232,6 +232,49 @@ def test_a_loop_iterates_first_from_the_start_values_then_from_the_point_before(
     assert again.loops[0].iterations - again.loops[0].most == 4 and again.loops[0].most > loop.most
 
 
+def test_a_loop_through_a_discrete_input_of_a_model_exchange_fmu_commits_only_its_solution(c_fmus):
+    """g.z = 0.5 u + sin(10 t) -> m.ud and m.yd = ud -> g.u: the solution is ud = 2 sin(10 t). m counts, in its
+    discrete state, the event instants that found ud changed. The iterates are set in one Event Mode (m refuses ud in
+    Continuous-Time Mode) and the discrete states updated once the loop is solved (FMI 2.0.4 3.2.3, FMI 3.0.2
+    2.2.11): one change per point, where handling an event per iterate counted each iterate (32 at the second)."""
+    system = System(fmus={"g": c_fmus["feed"], "m": c_fmus["latch"]}, step=H, stop=10 * H,
+                    connections=tuple(map(Connection.from_text, ("g.z -> m.ud", "m.yd -> g.u"))),
+                    parameters={"g": {"k": 0.5, "a": 1.0, "omega": 10.0}}, integration={"m": Integration("euler")},
+                    record=(Signal("m", "ud"), Signal("m", "changes"), Signal("m", "x")),
+                    algebraic_loops=AlgebraicLoops(1e-12, 100))  # fmt: skip
+    master = Master(system)
+    result = master.run()
+    assert result.complete, result.fault
+    ud, changes, x = result.values.T
+    np.testing.assert_allclose(ud, 2.0 * np.sin(10.0 * result.time), rtol=0, atol=1e-11)
+    np.testing.assert_array_equal(changes, np.arange(len(changes)))  # ud moves at every point after the first
+    np.testing.assert_allclose(x[1:], np.cumsum(ud[:-1]) * H, rtol=1e-12)  # Euler over the ud each step held
+
+
+
+def test_a_loop_through_an_input_that_may_be_set_once_per_instant_is_refused(c_fmus, tmp_path):
+    """canHandleMultipleSetPerTimeInstant="false": FMI forbids such an input in an algebraic loop (set again by
+    every iterate)."""
+    with zipfile.ZipFile(c_fmus["latch"]) as source:
+        items = [(info, source.read(info)) for info in source.infolist()]
+    once = tmp_path / "latch_once.fmu"
+    with zipfile.ZipFile(once, "w") as out:
+        for info, data in items:
+            if info.filename == "modelDescription.xml":
+                data = data.replace(b'name="ud" valueReference="2"',
+                                    b'name="ud" valueReference="2" canHandleMultipleSetPerTimeInstant="false"')
+            out.writestr(info, data)
+    system = System(fmus={"g": c_fmus["feed"], "m": once}, step=H, stop=H,
+                    connections=tuple(map(Connection.from_text, ("g.z -> m.ud", "m.yd -> g.u"))),
+                    algebraic_loops=AlgebraicLoops())  # fmt: skip
+    with pytest.raises(SetupError) as caught:
+        Master(system)
+    assert caught.value.problems == [
+        "algebraic_loops: cannot solve the loop g.z -> m.ud, m.yd -> g.u: m.ud may be set only once per instant "
+        "(canHandleMultipleSetPerTimeInstant=\"false\") and the iteration sets it again; break the loop with 'order' "
+        "instead (one step of delay)"]
+
+
 def _ring_scenario(c_fmus, tmp_path, loops: str = "") -> Path:
     scenario = tmp_path / "ring.yaml"
     scenario.write_text(f"""\
