@@ -26,6 +26,7 @@ from .errors import RunFault, SetupError
 from .fmu_archive import set_once
 from .recording import Recorder, RunResult
 from .scenario import steps_between
+from .scenario_types import loops_unused
 from .slaves import BASE_TYPE, WARNING, Slave
 from .structure import System
 from .traces import TraceStore
@@ -44,6 +45,9 @@ class Master:
 
     def __init__(self, system: System) -> None:
         self.system = system
+        unused = loops_unused(system.algorithm, system.order, system.algebraic_loops)
+        if unused:
+            raise SetupError([f"algebraic_loops: {unused}"])
         self.instances: dict[str, Slave] = structure.build(system)
         #: the exchange ordered output by output, where the instances alone cannot be ordered (orchestrator.schedule)
         self.schedule: list | None = None

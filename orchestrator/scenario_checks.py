@@ -16,7 +16,7 @@ from .names import name_problem, resolved
 from .scenario_errors import ScenarioError, suggest
 from .scenario_types import (COMPONENTS, FIGURES, LIMB_FIT_INPUTS, AlgebraicLoops, Connection, FitPhase, FmuRef,
                              Integration, MetricsSpec, Phase, Report, Run, Scenario, ScenarioLimits, Signal,
-                             SimulatePhase, run_file_stem, steps_between)  # fmt: skip
+                             SimulatePhase, loops_unused, run_file_stem, steps_between)  # fmt: skip
 
 _CONNECTION = re.compile(r"^\s*(?P<src>[A-Za-z_][A-Za-z0-9_]*)\.(?P<out>\S+)\s*->\s*(?P<dst>[A-Za-z_][A-Za-z0-9_]*)\."
                          r"(?P<inp>\S+)\s*$")  # fmt: skip
@@ -80,6 +80,9 @@ def scenario(spec: declared.ScenarioFile, where: Where) -> Scenario:
     if (report.impedance or report.proposed or report.cases) and metrics is None:
         raise where.fail("metrics", "missing: the report compares phases, so the metrics must name their signals")
     loops = AlgebraicLoops(**spec.algebraic_loops.model_dump()) if spec.algebraic_loops is not None else None
+    unused = loops_unused(spec.algorithm, order, loops)
+    if unused:
+        raise where.fail("algebraic_loops", unused)
     return Scenario(where.path, spec.name, spec.step, spec.start, spec.stop, spec.algorithm, order, fmus, connections,
                     record, spec.record_every, metrics, phases, report, spec.description, where.sources, limits,
                     where.results, algebraic_loops=loops)  # fmt: skip

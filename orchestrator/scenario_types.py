@@ -86,6 +86,19 @@ class AlgebraicLoops:
     max_iterations: int = 100
 
 
+def loops_unused(algorithm: str, order: Any, loops: AlgebraicLoops | None) -> str | None:
+    """Why ``algebraic_loops`` would do nothing beside the other settings (said, not ignored); None when it works."""
+    if loops is None:
+        return None
+    if algorithm == "jacobi":
+        return ("jacobi reads every output before it sets any input, so it has no algebraic loop to solve; give "
+                "algorithm gauss-seidel, or leave algebraic_loops out")
+    if order:
+        return ("'order' breaks each loop with one step of delay, so none is left to solve; give one or the other "
+                "(without 'order' the master orders the exchange output by output)")
+    return None
+
+
 @dataclass(frozen=True)
 class FmuRef:
     """An instance's FMU: a component of this project to build, or an FMU file."""

@@ -99,6 +99,29 @@ def test_order_breaks_a_loop_with_the_one_step_of_delay_its_message_says(c_fmus)
 
 
 
+@pytest.mark.parametrize("options, said", [
+    ({"order": ("a", "b")}, "algebraic_loops: 'order' breaks each loop with one step of delay, so none is left to "
+                            "solve; give one or the other (without 'order' the master orders the exchange output by "
+                            "output)"),
+    ({"algorithm": "jacobi"}, "algebraic_loops: jacobi reads every output before it sets any input, so it has no "
+                              "algebraic loop to solve; give algorithm gauss-seidel, or leave algebraic_loops out"),
+])  # fmt: skip
+def test_algebraic_loops_beside_order_or_jacobi_is_refused_not_ignored(c_fmus, tmp_path, options, said):
+    import orchestrator as phri
+
+    with pytest.raises(SetupError) as caught:
+        Master(_system(c_fmus, ["a.z -> b.u", "b.z -> a.u"], algebraic_loops=AlgebraicLoops(), **options))
+    assert caught.value.problems == [said]
+    key, value = next(iter(options.items()))
+    scenario = tmp_path / "loops.yaml"
+    scenario.write_text(f"name: loops\nstep: 0.01\nstop: 0.1\nfmus:\n  a: {{path: {c_fmus['feed']}}}\n"
+                        f"  b: {{path: {c_fmus['feed']}}}\nconnections: [a.z -> b.u, b.z -> a.u]\n"
+                        f"{key}: {list(value) if key == 'order' else value}\nalgebraic_loops: {{}}\n")  # fmt: skip
+    with pytest.raises(phri.InputError) as caught:
+        phri.load_scenario(scenario)
+    assert caught.value.problems == [f"{scenario}: {said}"]
+
+
 def test_an_fmi3_array_fed_from_two_places_is_set_whole_in_one_visit(c_fmus, fmi3_fmus):
     """b.u[1..2] come from a, b.u[3] from c's state, and b.y[1] goes back to c: the instances form a cycle, the
     outputs none. fmi3SetFloat64 sets b.u whole, so its three elements are set in one visit, after both sources."""
