@@ -55,27 +55,22 @@ class Master:
         if system.order:
             self.order = list(system.order)
         else:
-            try:
-                self.order = structure.graph_order(system, self.instances)
-            except SetupError:
-                if system.algorithm != "gauss-seidel":
-                    raise
-                self.order = self._by_outputs()
+            self.order = structure.graph_order(system, self.instances) or self._by_outputs()
         self.unconnected_inputs = [f"{i.name}.{p.name}" for i in self.instances.values() for p in i.ports.values()
                                    if p.causality == "input" and p.name not in i.inputs.get(BASE_TYPE.get(p.type), ())]  # fmt: skip
         self.steps = steps_between(system.start, system.stop, system.step)
 
     def _by_outputs(self) -> list[str]:
         """Order the exchange output by output: a chain of instances that is no loop by their model structure runs
-        in its right order; a real algebraic loop is refused unless the scenario solves it (algebraic_loops)."""
+        in its right order; a real algebraic loop is refused unless the scenario solves it (algebraic_loops).
+        Jacobi judges loops the same way, but its exchange reads every output first: the plan orders its calls."""
         steps = schedule.plan(self.system.connections, self.instances)
         loops = [step for step in steps if isinstance(step, schedule.Loop)]
-        if loops and self.system.algebraic_loops is None:
-            raise SetupError([f"algebraic loop through {', '.join(loop.instances)} ({loop.text}): each of these "
-                              f"outputs depends on the input before it (the FMUs' model structure); give "
-                              f"'order' to break it (the first FMU in the order then reads the others' outputs of the "
-                              f"step before: one step of delay), or algebraic_loops to solve it at each "
-                              f"communication point" for loop in loops])  # fmt: skip
+        jacobi = self.system.algorithm == "jacobi"
+        if loops and (jacobi or self.system.algebraic_loops is None):
+            raise SetupError([_loop_problem(loop, self.system.algorithm) for loop in loops])
+        if jacobi:
+            return schedule.order_of(steps, self.instances)
         problems = [problem for loop in loops for problem in _set_once_problems(loop, self.instances)]
         if problems:
             raise SetupError(problems)
@@ -164,6 +159,18 @@ class Master:
         """Terminate and free every instance; remove the extractions the run owns."""
         for slave in self.instances.values():
             slave.free()
+
+
+def _loop_problem(loop: schedule.Loop, algorithm: str) -> str:
+    """A real algebraic loop refused, and what to do (jacobi's delay is on every connection already)."""
+    if algorithm == "jacobi":
+        fix = ("give 'order' to run it with jacobi's one step of delay on each connection, or gauss-seidel with "
+               "algebraic_loops to solve it at each communication point")
+    else:
+        fix = ("give 'order' to break it (the first FMU in the order then reads the others' outputs of the step "
+               "before: one step of delay), or algebraic_loops to solve it at each communication point")
+    return (f"algebraic loop through {', '.join(loop.instances)} ({loop.text}): each of these outputs depends on the "
+            f"input before it (the FMUs' model structure); {fix}")
 
 
 def _set_once_problems(loop: schedule.Loop, instances: dict[str, Slave]) -> list[str]:

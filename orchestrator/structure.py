@@ -350,8 +350,9 @@ def _value_problem(port: Port, value: Any) -> str | None:
     return None
 
 
-def graph_order(system: System, slaves: dict[str, Slave]) -> list[str]:
-    """Topological order of the feedthrough graph; ties keep the order of the fmus section."""
+def graph_order(system: System, slaves: dict[str, Slave]) -> list[str] | None:
+    """Topological order of the feedthrough graph; ties keep the order of the fmus section. None where the instances
+    form a cycle: the model structure then decides, output by output, whether there is a loop (orchestrator.schedule)."""
     names = list(slaves)
     depends: dict[str, set[str]] = {n: set() for n in names}
     for connection in system.connections:
@@ -362,9 +363,7 @@ def graph_order(system: System, slaves: dict[str, Slave]) -> list[str]:
     while len(order) < len(names):
         ready = [n for n in names if n not in order and depends[n] <= set(order)]
         if not ready:
-            loop = [n for n in names if n not in order]
-            raise SetupError([f"algebraic loop through {', '.join(loop)}: every one has a feedthrough input fed "
-                              f"by another; give 'order' to break it (with one step of delay)"])  # fmt: skip
+            return None
         order.append(ready[0])
     return order
 

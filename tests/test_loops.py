@@ -99,6 +99,33 @@ def test_order_breaks_a_loop_with_the_one_step_of_delay_its_message_says(c_fmus)
 
 
 
+def test_jacobi_judges_loops_by_the_model_structure_too(c_fmus):
+    """The chain that is no loop runs under jacobi without 'order' (before, jacobi refused it as an algebraic loop
+    through a, b whose 'order' would add a delay); jacobi reads every output before it sets any input, so each
+    connection lags one step, as its message about a real loop says."""
+    system = _system(c_fmus, ["a.z -> b.u", "b.y -> a.u"], {"a": {"k": 2.0, "c": 0.5}}, ["a.u", "a.z", "b.u", "b.y"],
+                     algorithm="jacobi")  # fmt: skip
+    result = Master(system).run()
+    assert result.complete, result.fault
+    a_u, a_z, b_u, b_y = result.values.T
+    np.testing.assert_array_equal(a_u, b_y)
+    np.testing.assert_array_equal(b_u, a_z)
+    np.testing.assert_array_equal(a_z[1:], 2.0 * a_u[:-1] + 0.5)  # a's output of the input set a step before
+    real = _system(c_fmus, ["a.z -> b.u", "b.z -> a.u"], {"a": {"c": 1.0}}, ["a.u", "a.z", "b.u", "b.z"],
+                   algorithm="jacobi")  # fmt: skip
+    with pytest.raises(SetupError) as caught:
+        Master(real)
+    assert caught.value.problems == [
+        "algebraic loop through a, b (a.z -> b.u, b.z -> a.u): each of these outputs depends on the input before it "
+        "(the FMUs' model structure); give 'order' to run it with jacobi's one step of delay on each connection, or "
+        "gauss-seidel with algebraic_loops to solve it at each communication point"]
+    real.order = ("a", "b")
+    a_u, a_z, b_u, b_z = Master(real).run().values.T
+    np.testing.assert_array_equal(a_z[1:], 0.5 * a_u[:-1] + 1.0)  # the delay the message says, on each connection
+    np.testing.assert_array_equal(b_z[1:], 0.5 * b_u[:-1])
+    np.testing.assert_array_equal(b_u, a_z)
+
+
 @pytest.mark.parametrize("options, said", [
     ({"order": ("a", "b")}, "algebraic_loops: 'order' breaks each loop with one step of delay, so none is left to "
                             "solve; give one or the other (without 'order' the master orders the exchange output by "
