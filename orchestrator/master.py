@@ -162,15 +162,21 @@ class Master:
 
 
 def _loop_problem(loop: schedule.Loop, algorithm: str) -> str:
-    """A real algebraic loop refused, and what to do (jacobi's delay is on every connection already)."""
+    """A real algebraic loop refused: what to do first (a message is cut at errors.LINE characters), then the loop,
+    its instances and connections, each list cut short where it is long."""
     if algorithm == "jacobi":
-        fix = ("give 'order' to run it with jacobi's one step of delay on each connection, or gauss-seidel with "
-               "algebraic_loops to solve it at each communication point")
+        fix = "give 'order' to run it with jacobi's one step of delay on each connection, or gauss-seidel with " \
+              "algebraic_loops to solve it"  # fmt: skip
     else:
-        fix = ("give 'order' to break it (the first FMU in the order then reads the others' outputs of the step "
-               "before: one step of delay), or algebraic_loops to solve it at each communication point")
-    return (f"algebraic loop through {', '.join(loop.instances)} ({loop.text}): each of these outputs depends on the "
-            f"input before it (the FMUs' model structure); {fix}")
+        fix = "give algebraic_loops to solve it, or 'order' to break it (the loop's first FMU in the order then reads " \
+              "the others' outputs one step late)"  # fmt: skip
+    return (f"connections: algebraic loop through {_few(list(loop.instances))}: {fix}; each output depends, by the "
+            f"model structure, on the input before it: {_few(loop.text.split(', '))}")
+
+
+def _few(items: list[str], most: int = 3) -> str:
+    """The items, comma-separated; past ``most``, the first ones and how many in all."""
+    return ", ".join(items) if len(items) <= most else f"{', '.join(items[:most])} … ({len(items)} in all)"
 
 
 def _set_once_problems(loop: schedule.Loop, instances: dict[str, Slave]) -> list[str]:

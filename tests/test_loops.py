@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from orchestrator.errors import LINE, one_line
 from orchestrator.master import Master, SetupError, System
 from orchestrator.scenario import Connection, Integration, Signal
 from orchestrator.scenario_types import AlgebraicLoops
@@ -70,19 +71,34 @@ def test_a_longer_chain_closed_by_a_state_runs_in_order(c_fmus):
     np.testing.assert_array_equal(c_y, _lag(c_u))
 
 
-def test_a_real_loop_is_refused_naming_its_connections(c_fmus):
+def test_a_real_loop_is_refused_naming_its_connections_after_the_fix(c_fmus):
+    """What to do comes first: a message is cut at errors.LINE characters, after the scenario's path."""
     with pytest.raises(SetupError) as caught:
         Master(_system(c_fmus, ["a.z -> b.u", "b.z -> c.u", "c.z -> a.u"]))
     (problem,) = caught.value.problems
-    assert problem.startswith("algebraic loop through a, b, c (a.z -> b.u, b.z -> c.u, c.z -> a.u): each of these "
-                              "outputs depends on the input before it")  # fmt: skip
-    assert "give 'order' to break it" in problem and "or algebraic_loops to solve it" in problem
+    assert problem == ("connections: algebraic loop through a, b, c: give algebraic_loops to solve it, or 'order' to "
+                       "break it (the loop's first FMU in the order then reads the others' outputs one step late); "
+                       "each output depends, by the model structure, on the input before it: a.z -> b.u, b.z -> c.u, "
+                       "c.z -> a.u")  # fmt: skip
+    printed = one_line(f"error: {'/home/someone/projects' * 3}/scenarios/ring.yaml: {problem}")
+    assert len(printed) == LINE and "or 'order' to break it (the loop's first FMU in the order then reads the others' " \
+        "outputs one step late)" in printed  # fmt: skip
+    # a long loop's instances and connections are cut short in the message itself
+    names = [f"n{i}" for i in range(8)]
+    ring = [f"{a}.z -> {b}.u" for a, b in zip(names, names[1:] + names[:1])]
+    with pytest.raises(SetupError) as caught:
+        Master(System(fmus={name: c_fmus["feed"] for name in names}, connections=tuple(map(Connection.from_text, ring))))
+    (problem,) = caught.value.problems
+    assert problem.startswith("connections: algebraic loop through n0, n1, n2 … (8 in all): give algebraic_loops")
+    assert problem.endswith(": n0.z -> n1.u, n1.z -> n2.u, n2.z -> n3.u … (8 in all)")
+    assert "the others' outputs one step late); each" in one_line(f"error: {'/home/someone/projects' * 3}/ring.yaml: "
+                                                                 f"{problem}")  # fmt: skip
 
 
 def test_an_output_without_declared_dependencies_depends_on_every_input(c_fmus):
     """w = v, but its ModelStructure names no dependencies: by FMI it depends on u and v, so a.w -> b.v, b.w -> a.v
     is a loop."""
-    with pytest.raises(SetupError, match=r"algebraic loop through a, b \(a.w -> b.v, b.w -> a.v\)"):
+    with pytest.raises(SetupError, match=r"algebraic loop through a, b: .* input before it: a.w -> b.v, b.w -> a.v$"):
         Master(_system(c_fmus, ["a.w -> b.v", "b.w -> a.v"]))
 
 
@@ -116,9 +132,9 @@ def test_jacobi_judges_loops_by_the_model_structure_too(c_fmus):
     with pytest.raises(SetupError) as caught:
         Master(real)
     assert caught.value.problems == [
-        "algebraic loop through a, b (a.z -> b.u, b.z -> a.u): each of these outputs depends on the input before it "
-        "(the FMUs' model structure); give 'order' to run it with jacobi's one step of delay on each connection, or "
-        "gauss-seidel with algebraic_loops to solve it at each communication point"]
+        "connections: algebraic loop through a, b: give 'order' to run it with jacobi's one step of delay on each "
+        "connection, or gauss-seidel with algebraic_loops to solve it; each output depends, by the model structure, "
+        "on the input before it: a.z -> b.u, b.z -> a.u"]
     real.order = ("a", "b")
     a_u, a_z, b_u, b_z = Master(real).run().values.T
     np.testing.assert_array_equal(a_z[1:], 0.5 * a_u[:-1] + 1.0)  # the delay the message says, on each connection
@@ -344,7 +360,7 @@ record: [a.u, b.u, c.u]
 def test_a_scenario_opts_in_with_algebraic_loops(c_fmus, tmp_path):
     import orchestrator as phri
 
-    with pytest.raises(phri.InputError, match=r"algebraic loop through a, b, c \(a.z -> b.u, b.z -> c.u, c.z -> a.u\)"):
+    with pytest.raises(phri.InputError, match=r"connections: algebraic loop through a, b, c: .* c.z -> a.u$"):
         phri.check(phri.load_scenario(_ring_scenario(c_fmus, tmp_path)))
     scenario = phri.load_scenario(_ring_scenario(c_fmus, tmp_path, "algebraic_loops: {tolerance: 1.0e-12}\n"))
     assert scenario.algebraic_loops == AlgebraicLoops(1e-12, 100)
