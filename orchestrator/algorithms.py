@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
-from .errors import RunFault
+from .errors import RunFault, few
 from .model_exchange import MAX_EVENT_ITERATIONS
 from .scenario import Connection
 from .slaves import BASE_TYPE, WARNING, Channel, Slave
@@ -195,8 +195,9 @@ class FixedPoint:
                     for slave in pending:
                         slave.resume(now)
                     return
-            raise RunFault(self.events[0].name, now, f"the event iteration of the algebraic loop {self.loop.text} did "
-                                                     f"not settle in {MAX_EVENT_ITERATIONS} instants")  # fmt: skip
+            raise RunFault(self.events[0].name, now, f"the event iteration of an algebraic loop did not settle in "
+                                                     f"{MAX_EVENT_ITERATIONS} instants; the loop: "
+                                                     f"{few(self.loop.text.split(', '))}")  # fmt: skip
         finally:
             for slave in self.events:
                 slave.deferred = False
@@ -222,10 +223,11 @@ class FixedPoint:
                 self.most = max(self.most, iteration)
                 return iteration
         slave, name = where
-        raise RunFault(slave.name, now, f"the algebraic loop {self.loop.text} did not converge in "
-                                        f"{self.max_iterations} iterations (algebraic_loops.max_iterations): "
-                                        f"{slave.name}.{name} still moved by {worst:.3g} in the last one "
-                                        f"(relative; tolerance {self.tolerance:g})")  # fmt: skip
+        # what failed and the setting first, the loop's connections last: a message is cut at errors.LINE
+        raise RunFault(slave.name, now, f"an algebraic loop did not converge in {self.max_iterations} iterations "
+                                        f"(algebraic_loops.max_iterations): {slave.name}.{name} still moved by "
+                                        f"{worst:.3g} in the last one (relative; tolerance {self.tolerance:g}); the "
+                                        f"loop: {few(self.loop.text.split(', '))}")  # fmt: skip
 
 
 def _from_start_values(plan: list[Operation]) -> list[Operation]:

@@ -38,6 +38,12 @@ def one_line(message: str, limit: int = LINE) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+def few(items: list[str], most: int = 3) -> str:
+    """The items, comma-separated; past ``most``, the first ones and how many in all (a list of a user's names
+    never pushes the rest of a message past :data:`LINE`)."""
+    return ", ".join(items) if len(items) <= most else f"{', '.join(items[:most])} … ({len(items)} in all)"
+
+
 class SetupError(InputError):
     """The system cannot be built: unknown variable, bad connection, bad parameter, unreadable FMU."""
 

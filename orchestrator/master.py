@@ -22,7 +22,7 @@ import time as clock
 from typing import Any, Callable
 
 from . import algorithms, schedule, structure
-from .errors import RunFault, SetupError
+from .errors import RunFault, SetupError, few
 from .fmu_archive import set_once
 from .recording import Recorder, RunResult
 from .scenario import steps_between
@@ -170,13 +170,8 @@ def _loop_problem(loop: schedule.Loop, algorithm: str) -> str:
     else:
         fix = "give algebraic_loops to solve it, or 'order' to break it (the loop's first FMU in the order then reads " \
               "the others' outputs one step late)"  # fmt: skip
-    return (f"connections: algebraic loop through {_few(list(loop.instances))}: {fix}; each output depends, by the "
-            f"model structure, on the input before it: {_few(loop.text.split(', '))}")
-
-
-def _few(items: list[str], most: int = 3) -> str:
-    """The items, comma-separated; past ``most``, the first ones and how many in all."""
-    return ", ".join(items) if len(items) <= most else f"{', '.join(items[:most])} … ({len(items)} in all)"
+    return (f"connections: algebraic loop through {few(list(loop.instances))}: {fix}; each output depends, by the "
+            f"model structure, on the input before it: {few(loop.text.split(', '))}")
 
 
 def _set_once_problems(loop: schedule.Loop, instances: dict[str, Slave]) -> list[str]:

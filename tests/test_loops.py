@@ -260,9 +260,10 @@ def test_a_loop_that_does_not_converge_stops_the_run_naming_it(c_fmus):
                      algebraic_loops=AlgebraicLoops(1e-10, 25))  # fmt: skip
     result = Master(system).run()
     assert not result.complete and result.fault.time == 0.0
-    assert result.fault.cause.startswith("the algebraic loop a.z -> b.u, b.z -> c.u, c.z -> a.u did not converge in "
-                                         "25 iterations (algebraic_loops.max_iterations): ")  # fmt: skip
+    assert result.fault.cause.startswith("an algebraic loop did not converge in 25 iterations "
+                                         "(algebraic_loops.max_iterations): ")  # fmt: skip
     assert "still moved by" in result.fault.cause
+    assert result.fault.cause.endswith("; the loop: a.z -> b.u, b.z -> c.u, c.z -> a.u")
 
 
 def test_a_loop_beside_a_chain_is_solved_and_the_chain_reads_its_solution(c_fmus):
