@@ -25,6 +25,7 @@ from typing import Any, Callable
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2ValueReference
 
+from . import pythonfmu_state
 from .errors import RunFault
 from .fmi_log import STATUS, callbacks2
 from .fmu_archive import extraction
@@ -118,7 +119,8 @@ class Slave:
             raise RunFault(self.name, start, f"the FMU's binary cannot be used here: "
                                              f"{str(error).splitlines()[0][:200]}") from None  # fmt: skip
         try:
-            self._instantiate(echo_log)
+            with pythonfmu_state.instantiating(self.fmu):
+                self._instantiate(echo_log)
         except Exception as error:
             self.fmu = None
             raise RunFault(self.name, start, f"{self.instantiate_function} failed ({error}): "
@@ -253,6 +255,7 @@ class Slave:
             except Exception:
                 pass  # an instance in 'step failed' may refuse too; it is freed all the same
             try:
+                pythonfmu_state.release(self.fmu)  # before the library may be unloaded
                 self.fmu.freeInstance()
             except Exception:
                 pass

@@ -183,3 +183,37 @@ def test_the_fmi3_example_of_the_scenarios_readme_runs(fmi3_fmus, test_fmus, tmp
     last = rows[-1].split(",")
     assert last[1:7] == ["2.0", "0.0", "6.0", "1.0", "0.0", "3.0"] and last[7] == "9.0"  # b.y = 0.5 a.y; g.y = 3 b.y[3]
     assert last[9] == "5000000050"
+
+
+#: run in a fresh process: the FMU through the master, then the words of the library's static PyState pointer
+_PYSTATE_PROBE = """
+import ctypes, subprocess, sys
+from orchestrator.fmu_archive import extraction, keep_extractions
+from orchestrator.master import Master, System
+keep_extractions()  # the library's file stays where the master loaded it from, for nm
+path = sys.argv[1]
+assert Master(System(fmus={"a": path, "b": path}, connections=(), step=0.01, stop=0.02)).run().complete
+library = f"{extraction(path)[0]}/binaries/x86_64-linux/PhriTestArray3.so"
+found = {}
+for line in subprocess.run(["nm", "-C", "--defined-only", library], capture_output=True, text=True).stdout.splitlines():
+    address, _, name = line.split(" ", 2)
+    found[name] = int(address, 16)
+loaded = ctypes.CDLL(library)  # the library the master loaded: the same file, the same handle
+base = ctypes.cast(loaded.finalizePythonInterpreter, ctypes.c_void_p).value - found["finalizePythonInterpreter"]
+words = (ctypes.c_void_p * 2).from_address(base + found["(anonymous namespace)::pyState"])
+print(words[0] or 0, words[1] or 0)
+"""
+
+
+def test_a_pythonfmu3_fmus_python_state_is_released_before_the_process_exits(fmi3_fmus):
+    """pythonfmu3's binary releases its static PyState pointer twice at exit (its static destructor, then its
+    destructor function), which corrupted the heap and aborted pytest (134) in some orders of the tests. Once the
+    master has freed the instances the pointer is empty (orchestrator/pythonfmu_state.py), so there is nothing to
+    release twice; and the process exits cleanly."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", _PYSTATE_PROBE, str(fmi3_fmus["array3"])], capture_output=True,
+                          text=True)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["0", "0"]  # the shared_ptr's object and control block: none
