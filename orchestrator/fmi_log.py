@@ -19,6 +19,8 @@ import os
 import re
 import subprocess
 import sys
+import tempfile
+import threading
 from pathlib import Path
 from typing import Any, Callable
 
@@ -45,31 +47,77 @@ class Route(ctypes.Structure):
     _fields_ = [("to", TextLogger), ("environment", ctypes.c_void_p)]
 
 
-@functools.lru_cache(maxsize=1)
+#: the C logger once loaded (None until then); a failure is not kept, so a later call tries again
+_formatter: Any | None = None
+_formatter_lock = threading.Lock()
+#: the libraries whose compilation failed in this process: not compiled again here (one another process builds
+#: meanwhile is still used)
+_failed_builds: set[Path] = set()
+_noted = False
+
+
 def formatter() -> Any | None:
-    """The C logger, compiled on first use into the cache (``$XDG_CACHE_HOME/phri-cosim/native/log-<key>``); None,
-    after one note, where it cannot be (no C compiler): the messages are then their formats, as fmpy's loggers
-    without their proxy show them."""
+    """The C logger, compiled on first use into the cache (``$XDG_CACHE_HOME/phri-cosim/native/log-<key>``,
+    :func:`library_path`); None, after one note, where it can neither be found there nor compiled (no C compiler):
+    the messages are then their formats, as fmpy's loggers without their proxy show them. A failure is not
+    remembered: the next instance tries again (a compiler installed since, or a library another process built)."""
+    global _formatter, _noted
+    if _formatter is not None:
+        return _formatter
+    from fmus.binaries import BuildError
+
+    with _formatter_lock:  # one compilation per process at a time; the others wait for its library
+        if _formatter is None:
+            try:
+                _formatter = _load()
+            except (BuildError, OSError) as error:
+                if not _noted:
+                    _noted = True
+                    print(f"note: FMI 2.0 log messages are shown unformatted (their printf formats): {error}",
+                          file=sys.stderr)  # fmt: skip
+        return _formatter
+
+
+def library_path() -> Path:
+    """Where the compiled C logger is kept: named by its source, the FMI headers and the compiler's version."""
     from fmus import binaries
 
+    cc, headers = binaries.compiler(), binaries.fmi_headers()
+    digest = hashlib.sha256(SOURCE.read_bytes() + (headers / "fmi2Functions.h").read_bytes())
+    digest.update(subprocess.run([cc, "--version"], capture_output=True, text=True).stdout.encode())
+    return binaries.cache_folder() / "native" / f"log-{digest.hexdigest()[:16]}" / "phri_log_format.so"
+
+
+def _load() -> Any:
+    from fmus.binaries import BuildError
+
+    library = library_path()
+    if not library.is_file():
+        if library in _failed_builds:
+            raise BuildError(f"compiling {SOURCE.name} failed before in this process")
+        _compile(library)
+    return ctypes.cast(ctypes.CDLL(str(library)).phri_log_formatted, fmi2CallbackLoggerTYPE)
+
+
+def _compile(library: Path) -> None:
+    """Compile the C logger into ``library``: under a name of its own in the same folder, then renamed, so that
+    processes compiling at once each write their own file and a reader only ever finds a whole one."""
+    from fmus import binaries
+
+    cc, headers = binaries.compiler(), binaries.fmi_headers()
+    library.parent.mkdir(parents=True, exist_ok=True)
+    handle, name = tempfile.mkstemp(prefix=f".{library.stem}-", suffix=".so.partial", dir=library.parent)
+    os.close(handle)
+    partial = Path(name)
     try:
-        cc, headers = binaries.compiler(), binaries.fmi_headers()
-        digest = hashlib.sha256(SOURCE.read_bytes() + (headers / "fmi2Functions.h").read_bytes())
-        digest.update(subprocess.run([cc, "--version"], capture_output=True, text=True).stdout.encode())
-        library = binaries.cache_folder() / "native" / f"log-{digest.hexdigest()[:16]}" / "phri_log_format.so"
-        if not library.is_file():
-            library.parent.mkdir(parents=True, exist_ok=True)
-            partial = library.with_name(f"{library.name}.{os.getpid()}.tmp")
-            done = subprocess.run([cc, *binaries.FLAGS, f"-I{headers}", str(SOURCE), "-o", str(partial)],
-                                  capture_output=True, text=True)  # fmt: skip
-            if done.returncode != 0:
-                partial.unlink(missing_ok=True)
-                raise binaries.BuildError(f"compiling {SOURCE.name} failed: {done.stderr.strip()[:300]}")
-            os.replace(partial, library)
-        return ctypes.cast(ctypes.CDLL(str(library)).phri_log_formatted, fmi2CallbackLoggerTYPE)
-    except (binaries.BuildError, OSError) as error:
-        print(f"note: FMI 2.0 log messages are shown unformatted (their printf formats): {error}", file=sys.stderr)
-        return None
+        done = subprocess.run([cc, *binaries.FLAGS, f"-I{headers}", str(SOURCE), "-o", str(partial)],
+                              capture_output=True, text=True)  # fmt: skip
+        if done.returncode != 0:
+            _failed_builds.add(library)
+            raise binaries.BuildError(f"compiling {SOURCE.name} failed: {done.stderr.strip()[:300]}")
+        os.replace(partial, library)
+    finally:
+        partial.unlink(missing_ok=True)
 
 
 def references(md: Any) -> dict[tuple[str, int], str]:

@@ -6,6 +6,11 @@ third-party FMUs do."""
 
 from __future__ import annotations
 
+import ctypes
+import subprocess
+import threading
+from pathlib import Path
+
 import pytest
 from fmpy import extract, simulate_fmu
 
@@ -86,3 +91,64 @@ def test_the_feed_fmu_passes_fmpy_validation(c_fmus):
     from fmpy.validation import validate_fmu
 
     assert validate_fmu(str(c_fmus["feed"])) == []
+
+
+# ---- the C logger's compiled library ------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def fresh_formatter(monkeypatch, tmp_path):
+    """The C logger as a process sees it that has not loaded it yet, its cache in the test's folder."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.setattr(fmi_log, "_formatter", None)
+    monkeypatch.setattr(fmi_log, "_failed_builds", set())
+    monkeypatch.setattr(fmi_log, "_noted", False)
+
+
+def _no_compiler() -> str:
+    from fmus import binaries
+
+    raise binaries.BuildError("no C compiler found (set CC, or install gcc: Debian apt-get install gcc)")
+
+
+def test_a_failed_compilation_is_tried_again_not_kept_for_the_process(fresh_formatter, monkeypatch, capfd):
+    from fmus import binaries
+
+    compiler = binaries.compiler
+    monkeypatch.setattr(binaries, "compiler", _no_compiler)
+    assert fmi_log.formatter() is None
+    assert "note: FMI 2.0 log messages are shown unformatted (their printf formats): no C compiler" in \
+        capfd.readouterr().err  # fmt: skip
+    monkeypatch.setattr(binaries, "compiler", compiler)  # gcc installed since
+    assert fmi_log.formatter() is not None
+
+
+def test_compilations_at_once_each_write_a_file_of_their_own_then_rename_it(fresh_formatter, monkeypatch):
+    """Three compilations of the same library at once (processes sharing a cache; threads here): each writes its
+    own file beside the library and renames it over (before, each wrote the same file, named by the process id)."""
+    library = fmi_log.library_path()
+    real_run, outputs = subprocess.run, []
+    together = threading.Barrier(3)
+
+    def run(command, **options):
+        outputs.append(Path(command[command.index("-o") + 1]))
+        together.wait(timeout=120)  # all three compile at once (a guard against a hang, not a measure of time)
+        return real_run(command, **options)
+
+    monkeypatch.setattr(fmi_log.subprocess, "run", run)
+    failures = []
+
+    def compile_it() -> None:
+        try:
+            fmi_log._compile(library)
+        except Exception as error:  # noqa: BLE001 - the test reports any
+            failures.append(error)
+
+    threads = [threading.Thread(target=compile_it) for _ in range(3)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert failures == [] and len(set(outputs)) == 3 and {p.parent for p in outputs} == {library.parent}
+    assert sorted(p.name for p in library.parent.iterdir()) == [library.name]  # no partial file left
+    assert ctypes.CDLL(str(library)).phri_log_formatted
