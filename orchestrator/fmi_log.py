@@ -16,9 +16,11 @@ import ctypes
 import functools
 import hashlib
 import os
+import platform
 import re
 import subprocess
 import sys
+import sysconfig
 import tempfile
 import threading
 from pathlib import Path
@@ -34,6 +36,8 @@ from fmpy.fmi2 import (
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 SOURCE = Path(__file__).resolve().parent / "native" / "phri_log_format.c"
+#: the FMI headers the C logger includes (fmpy's), which its compiled library depends on
+HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 #: the C logger's call of the master's: the formatted text (environment, instance name, status, category, text)
 TextLogger = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
 #: FMI type → the letter of a reference to a variable of it (FMI 2.0; an Enumeration is an fmi2Integer)
@@ -57,10 +61,11 @@ _noted = False
 
 
 def formatter() -> Any | None:
-    """The C logger, compiled on first use into the cache (``$XDG_CACHE_HOME/phri-cosim/native/log-<key>``,
-    :func:`library_path`); None, after one note, where it can neither be found there nor compiled (no C compiler):
-    the messages are then their formats, as fmpy's loggers without their proxy show them. A failure is not
-    remembered: the next instance tries again (a compiler installed since, or a library another process built)."""
+    """The C logger, compiled on first use into the cache (``$XDG_CACHE_HOME/phri-cosim/native/log-<key>``, the key
+    naming what the library depends on: :func:`library_path`); None, after one note, where it can neither be found
+    there nor compiled (no C compiler): the messages are then their formats, as fmpy's loggers without their proxy
+    show them. A failure is not remembered: the next instance tries again (a compiler installed since, or a library
+    another process built)."""
     global _formatter, _noted
     if _formatter is not None:
         return _formatter
@@ -79,12 +84,16 @@ def formatter() -> Any | None:
 
 
 def library_path() -> Path:
-    """Where the compiled C logger is kept: named by its source, the FMI headers and the compiler's version."""
+    """Where the compiled C logger is kept: named by its source, the FMI headers it includes, the flags and the
+    platform's ABI, not by the compiler, so that a library built once is used where no compiler is."""
     from fmus import binaries
 
-    cc, headers = binaries.compiler(), binaries.fmi_headers()
-    digest = hashlib.sha256(SOURCE.read_bytes() + (headers / "fmi2Functions.h").read_bytes())
-    digest.update(subprocess.run([cc, "--version"], capture_output=True, text=True).stdout.encode())
+    headers = binaries.fmi_headers()
+    digest = hashlib.sha256(SOURCE.read_bytes())
+    for header in HEADERS:
+        digest.update(header.encode() + b"\0" + (headers / header).read_bytes())
+    abi = sysconfig.get_config_var("SOABI") or f"{sys.implementation.cache_tag}-{platform.machine()}-{sys.platform}"
+    digest.update("\0".join([*binaries.FLAGS, abi]).encode())
     return binaries.cache_folder() / "native" / f"log-{digest.hexdigest()[:16]}" / "phri_log_format.so"
 
 

@@ -111,6 +111,19 @@ def _no_compiler() -> str:
     raise binaries.BuildError("no C compiler found (set CC, or install gcc: Debian apt-get install gcc)")
 
 
+def test_a_cached_c_logger_is_used_where_there_is_no_compiler(fresh_formatter, monkeypatch, c_fmus):
+    """The cache is named by the source, the headers, the flags and the ABI, not by the compiler: a library built
+    once (here, or shipped in a cache) is used on a machine without gcc, where the compiler's version was part of
+    the name and no library was ever found."""
+    from fmus import binaries
+
+    assert fmi_log.formatter() is not None and fmi_log.library_path().is_file()
+    monkeypatch.setattr(fmi_log, "_formatter", None)  # as a new process would start
+    monkeypatch.setattr(binaries, "compiler", _no_compiler)
+    assert fmi_log.formatter() is not None
+    assert Master(_discarding(c_fmus)).run().fault.cause == f"doStep returned Discard: {SAID}"
+
+
 def test_a_failed_compilation_is_tried_again_not_kept_for_the_process(fresh_formatter, monkeypatch, capfd):
     from fmus import binaries
 
