@@ -58,6 +58,8 @@ _formatter_lock = threading.Lock()
 #: meanwhile is still used)
 _failed_builds: set[Path] = set()
 _noted = False
+#: what -v prints, one message at a time
+_echo_lock = threading.Lock()
 
 
 def formatter() -> Any | None:
@@ -158,7 +160,10 @@ def heard(slave: Any, status: int, text: str, echo: bool) -> None:
     ``echo``."""
     if echo:
         kind = STATUS[status] if 0 <= status < len(STATUS) else str(status)
-        print(f"[{slave.name}] {kind}: {text.strip()}", file=sys.stderr, flush=True)
+        line = f"[{slave.name}] {kind}: {text.strip()}\n"
+        with _echo_lock:  # a message whole, in one write: instances in other threads print theirs between lines
+            sys.stderr.write(line)
+            sys.stderr.flush()
     if status >= 2:  # Discard, Error, Fatal: keep what the FMU said
         slave.messages.append(text.strip().splitlines()[0] if text.strip() else STATUS[status])
 

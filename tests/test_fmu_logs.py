@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import ctypes
 import subprocess
+import sys
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -165,3 +167,42 @@ def test_compilations_at_once_each_write_a_file_of_their_own_then_rename_it(fres
     assert failures == [] and len(set(outputs)) == 3 and {p.parent for p in outputs} == {library.parent}
     assert sorted(p.name for p in library.parent.iterdir()) == [library.name]  # no partial file left
     assert ctypes.CDLL(str(library)).phri_log_formatted
+
+
+class _Writes:
+    """A stderr that keeps each write apart, and lets other threads run between two."""
+
+    def __init__(self) -> None:
+        self.writes: list[str] = []
+
+    def write(self, text: str) -> int:
+        self.writes.append(text)
+        time.sleep(0)  # another thread may write now: a line in two writes would be split by its
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+
+def test_verbose_writes_each_message_whole_whatever_the_threads(monkeypatch):
+    """Instances in four threads (sweeps run variants in threads) print 200 messages each: every write is one
+    whole line (print wrote the text and the newline apart, and lines of two threads interleaved)."""
+    from types import SimpleNamespace
+
+    stream = _Writes()
+    monkeypatch.setattr(sys, "stderr", stream)
+    together = threading.Barrier(4)
+
+    def say(number: int) -> None:
+        slave = SimpleNamespace(name=f"i{number}", messages=[])
+        together.wait(timeout=120)  # all at once (a guard against a hang, not a measure of time)
+        for count in range(200):
+            fmi_log.heard(slave, 1, f"message {count} of i{number}", echo=True)
+
+    threads = [threading.Thread(target=say, args=(n,)) for n in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    expected = {f"[i{n}] Warning: message {c} of i{n}\n" for n in range(4) for c in range(200)}
+    assert len(stream.writes) == 800 and set(stream.writes) == expected
