@@ -23,6 +23,7 @@ import sys
 import sysconfig
 import tempfile
 import threading
+import weakref
 from pathlib import Path
 from typing import Any, Callable
 
@@ -107,7 +108,10 @@ def _load() -> Any:
         if library in _failed_builds:
             raise BuildError(f"compiling {SOURCE.name} failed before in this process")
         _compile(library)
-    return ctypes.cast(ctypes.CDLL(str(library)).phri_log_formatted, fmi2CallbackLoggerTYPE)
+    loaded = ctypes.CDLL(str(library))
+    loaded.phri_log_set_fallback.argtypes, loaded.phri_log_set_fallback.restype = [TextLogger], None
+    loaded.phri_log_set_fallback(_UNROUTED)
+    return ctypes.cast(loaded.phri_log_formatted, fmi2CallbackLoggerTYPE)
 
 
 def _compile(library: Path) -> None:
@@ -159,13 +163,42 @@ def heard(slave: Any, status: int, text: str, echo: bool) -> None:
     """A message an FMU logged: kept when it tells of a failure (shown when the instance fails), printed with
     ``echo``."""
     if echo:
-        kind = STATUS[status] if 0 <= status < len(STATUS) else str(status)
-        line = f"[{slave.name}] {kind}: {text.strip()}\n"
-        with _echo_lock:  # a message whole, in one write: instances in other threads print theirs between lines
-            sys.stderr.write(line)
-            sys.stderr.flush()
+        _echo(f"[{slave.name}] {_kind(status)}: {text.strip()}")
     if status >= 2:  # Discard, Error, Fatal: keep what the FMU said
         slave.messages.append(text.strip().splitlines()[0] if text.strip() else STATUS[status])
+
+
+def _kind(status: int) -> str:
+    return STATUS[status] if 0 <= status < len(STATUS) else str(status)
+
+
+def _echo(line: str) -> None:
+    with _echo_lock:  # a message whole, in one write: instances in other threads print theirs between lines
+        sys.stderr.write(f"{line}\n")
+        sys.stderr.flush()
+
+
+#: the instances whose messages come through the C logger, for a message without its componentEnvironment
+_routed: weakref.WeakSet = weakref.WeakSet()
+
+
+def _unrouted(environment: Any, name: bytes | None, status: int, category: bytes | None, message: bytes | None) -> None:
+    """A message an FMU logged with a NULL componentEnvironment: the instance of that name, where one alive has it;
+    else printed with the name the FMU gave (a failure always; anything else where some instance echoes)."""
+    said = name.decode("utf-8", "replace") if name else None
+    alive = [slave for slave in list(_routed) if slave.fmu is not None and slave.name == said]
+    if len(alive) == 1:
+        alive[0].callbacks.log_text(environment, name, status, category, message)
+        return
+    if status >= 2 or any(slave.callbacks.echo for slave in list(_routed) if slave.fmu is not None):
+        models = {slave.md.guid for slave in alive}  # the references named where every candidate is one model
+        names = (lambda: references(alive[0].md)) if len(models) == 1 else dict
+        text = plain_text(message.decode("utf-8", "replace") if message else "", "2.0", names)
+        whose = f"{len(alive)} instances have that name" if alive else "no instance has that name"
+        _echo(f"[{said or '?'}] {_kind(status)}: {text.strip()} (logged without its componentEnvironment; {whose})")
+
+
+_UNROUTED = TextLogger(_unrouted)  # alive as long as the process: the C logger keeps it
 
 
 def callbacks2(slave: Any, echo: bool = False) -> fmi2CallbackFunctions:
@@ -190,6 +223,8 @@ def callbacks2(slave: Any, echo: bool = False) -> fmi2CallbackFunctions:
     callbacks.logger = proxy
     callbacks.componentEnvironment = ctypes.cast(ctypes.pointer(route), ctypes.c_void_p)
     callbacks._route = route  # alive as long as the callbacks
+    callbacks.log_text, callbacks.echo = log_text, echo  # for a message the FMU logs without its environment
+    _routed.add(slave)
     return callbacks
 
 

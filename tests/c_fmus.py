@@ -11,7 +11,8 @@ against the FMI headers fmpy ships and zips the shared library with the model de
 - ``ball3``: FMI 3.0 Model Exchange (on ``fmu3_common.h``); a bouncing ball (state events) under a ticking clock (time
   events), with a continuous and a discrete input.
 - ``feed``: Co-Simulation; a direct feedthrough (its dependencies declared, and one without) beside a lag whose
-  output has none, a local state with an alias, a calculated parameter, and a step discarded with a formatted message.
+  output has none, a local state with an alias, a calculated parameter, and a step discarded with a formatted message
+  (logged with a NULL componentEnvironment when anonymous_log is set).
 - ``newton``: Co-Simulation; y = (u + r/u)/2, a feedthrough with a pole at u = 0 (a loop y -> u solves sqrt(r)).
 - ``latch``: Model Exchange; a discrete feedthrough yd = ud beside a discrete state counting ud's changes, ud refused
   in Continuous-Time Mode.

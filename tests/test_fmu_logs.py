@@ -89,6 +89,27 @@ def test_the_chain_of_a_connection_keeps_working_with_the_c_logger(c_fmus):
     assert list(master.instances["a"].messages) == []
 
 
+
+def test_a_message_logged_without_its_component_environment_reaches_its_instance(c_fmus, capfd):
+    """Some FMUs log with a NULL componentEnvironment instead of the one they were given: the C logger passes such
+    a message to the master with the instance name the FMU gave, and it reaches the instance of that name (before,
+    it was dropped: 'the FMU logged no message')."""
+    system = _discarding(c_fmus, echo=True)
+    system.parameters["disc"]["anonymous_log"] = True
+    result = Master(system).run()
+    assert result.fault.cause == f"doStep returned Discard: {SAID}"
+    assert f"[disc] Discard: {SAID}\n" in capfd.readouterr().err
+    # two live instances of that name (two runs in one process): neither is guessed, the message is printed
+    first = Master(system)
+    first.instantiate()
+    try:
+        result = Master(system).run()
+    finally:
+        first.free()
+    assert result.fault.cause == "doStep returned Discard: the FMU logged no message"
+    assert f"[disc] Discard: {SAID} (logged without its componentEnvironment; 2 instances have that name)\n" in \
+        capfd.readouterr().err  # fmt: skip
+
 def test_the_feed_fmu_passes_fmpy_validation(c_fmus):
     from fmpy.validation import validate_fmu
 

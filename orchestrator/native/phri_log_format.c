@@ -7,6 +7,10 @@
  * the whole process; here each instance's componentEnvironment is its own route, so that every message reaches the
  * instance that said it, and a message of any length is formatted whole.
  *
+ * An FMU that calls the logger with a NULL componentEnvironment (some pass NULL where they should pass back the one
+ * they were given) still has its message shown: it goes to the fallback the master sets, with the instance name the
+ * FMU gave, for the master to find the instance by.
+ *
  * The master's code, not an FMU's: compiled once per content into the user's cache, loaded by the master's process.
  */
 #include <stdarg.h>
@@ -25,16 +29,23 @@ typedef struct {
     void *environment;
 } PhriLogRoute;
 
+/* Where a message without a route goes (its environment NULL): set once by the master. */
+static PhriTextLogger fallback = NULL;
+
+__attribute__((visibility("default"))) void phri_log_set_fallback(PhriTextLogger to) { fallback = to; }
+
 __attribute__((visibility("default"))) void phri_log_formatted(fmi2ComponentEnvironment componentEnvironment,
                                                                fmi2String instanceName, fmi2Status status,
                                                                fmi2String category, fmi2String message, ...) {
     const PhriLogRoute *route = componentEnvironment;
+    PhriTextLogger to = route != NULL && route->to != NULL ? route->to : fallback;
+    void *environment = route != NULL && route->to != NULL ? route->environment : NULL;
     char small[1024], *text = small;
     va_list args;
     int needed;
-    if (route == NULL || route->to == NULL) return;
+    if (to == NULL) return;
     if (message == NULL) {
-        route->to(route->environment, instanceName, status, category, NULL);
+        to(environment, instanceName, status, category, NULL);
         return;
     }
     va_start(args, message);
@@ -51,6 +62,6 @@ __attribute__((visibility("default"))) void phri_log_formatted(fmi2ComponentEnvi
             text = whole;
         }
     }
-    route->to(route->environment, instanceName, status, category, text);
+    to(environment, instanceName, status, category, text);
     if (text != small && text != message) free(text);
 }

@@ -7,7 +7,8 @@
  * x is a local variable, also named `position` (an alias: the same value reference); rate = 1/T is a calculated
  * parameter; steps (a local Integer) counts the steps taken. A step that would end past t_discard is not taken: it
  * returns fmi2Discard after a message formatted by the host's logger, as FMI 2.0 has it (a printf format and its
- * values), with a variable reference (#r1#, t_discard) and an escaped '#'.
+ * values), with a variable reference (#r1#, t_discard) and an escaped '#'; with the parameter anonymous_log set, the
+ * message goes to the logger with a NULL componentEnvironment, as some FMUs pass it.
  */
 #define MODEL_GUID "{5e6d7c8b-9a0f-4e1d-8c2b-3a4f5e6d7c80}"
 #define MODEL_HAS_ME 0
@@ -17,7 +18,7 @@
 
 typedef struct {
     double k, t_discard, T, u, v, z, w, y, x, rate, c, a, omega, time;
-    int steps;
+    int steps, anonymous_log;
 } ModelData;
 
 #include "fmu_common.h"
@@ -37,6 +38,7 @@ static const VarInfo VARIABLES[] = {
     {11, V_REAL, SET_START, offsetof(ModelData, a), "a"},
     {12, V_REAL, SET_START, offsetof(ModelData, omega), "omega"},
     {13, V_INTEGER, SET_NEVER, offsetof(ModelData, steps), "steps"},
+    {14, V_BOOLEAN, SET_START, offsetof(ModelData, anonymous_log), "anonymous_log"},
 };
 
 static const VarInfo *model_variables(size_t *n) {
@@ -72,7 +74,7 @@ static fmi2Status model_do_step(Instance *c, double h) {
     ModelData *m = &c->m;
     if (c->time + h > m->t_discard) {
         if (c->logger != NULL) /* the host formats the message: a printf format and its values */
-            c->logger(c->env, c->name, fmi2Discard, "logStatusDiscard",
+            c->logger(m->anonymous_log ? NULL : c->env, c->name, fmi2Discard, "logStatusDiscard",
                       "[%s] cannot evaluate the model at t = %.6f s, beyond t_discard = %.6f s (#r1# is %g; ##%d, "
                       "100%%)", c->name, c->time + h, m->t_discard, m->t_discard, m->steps);
         return fmi2Discard;

@@ -116,6 +116,12 @@
                     causality="local" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
+    <!-- 16 -->
+    <ScalarVariable name="anonymous_log" valueReference="14"
+                    description="Log the discarded step's message with a NULL componentEnvironment"
+                    causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
