@@ -337,8 +337,9 @@ class ScenarioFile(Declared):
                                                        "from the connection graph)")  # fmt: skip
     algebraic_loops: LoopSolving | None = Field(
         None, description="solve each algebraic loop (outputs that depend on themselves through the connections and "
-                          "the FMUs' direct feedthrough) by fixed-point iteration at every communication point; "
-                          "absent: such a loop is refused")
+                          "the FMUs' direct feedthrough) by fixed-point iteration at every communication point, from "
+                          "the point before (the first from the start values); absent: such a loop is refused. "
+                          "Gauss-Seidel without 'order' only")
     fmus: Annotated[dict[Identifier, Fmu], Field(min_length=1)] = Field(description="instance name → its FMU")
     connections: list[Annotated[str, StringConstraints(pattern=CONNECTION_PATTERN)]] = Field(
         description="'source.output -> target.input', one source per input, of any FMI type (scenarios/README.md, "
