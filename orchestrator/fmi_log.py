@@ -126,7 +126,7 @@ def _compile(library: Path) -> None:
     partial = Path(name)
     try:
         done = subprocess.run([cc, *binaries.FLAGS, f"-I{headers}", str(SOURCE), "-o", str(partial)],
-                              capture_output=True, text=True)  # fmt: skip
+                              capture_output=True, text=True, check=False)  # fmt: skip
         if done.returncode != 0:
             _failed_builds.add(library)
             raise binaries.BuildError(f"compiling {SOURCE.name} failed: {done.stderr.strip()[:300]}")

@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import contextlib
 import threading
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 #: what pythonfmu's and pythonfmu3's builders put in an FMU's resources (this project's loader has phri_fmu.cfg)
 MARKER = "slavemodule.txt"

@@ -131,10 +131,10 @@ def test_jacobi_judges_loops_by_the_model_structure_too(c_fmus):
                    algorithm="jacobi")  # fmt: skip
     with pytest.raises(SetupError) as caught:
         Master(real)
-    assert caught.value.problems == [
+    assert caught.value.problems == [(
         "connections: algebraic loop through a, b: give 'order' to run it with jacobi's one step of delay on each "
         "connection, or gauss-seidel with algebraic_loops to solve it; each output depends, by the model structure, "
-        "on the input before it: a.z -> b.u, b.z -> a.u"]
+        "on the input before it: a.z -> b.u, b.z -> a.u")]
     real.order = ("a", "b")
     a_u, a_z, b_u, b_z = Master(real).run().values.T
     np.testing.assert_array_equal(a_z[1:], 0.5 * a_u[:-1] + 1.0)  # the delay the message says, on each connection
@@ -143,11 +143,11 @@ def test_jacobi_judges_loops_by_the_model_structure_too(c_fmus):
 
 
 @pytest.mark.parametrize("options, said", [
-    ({"order": ("a", "b")}, "algebraic_loops: 'order' breaks each loop with one step of delay, so none is left to "
-                            "solve; give one or the other (without 'order' the master orders the exchange output by "
-                            "output)"),
-    ({"algorithm": "jacobi"}, "algebraic_loops: jacobi reads every output before it sets any input, so it has no "
-                              "algebraic loop to solve; give algorithm gauss-seidel, or leave algebraic_loops out"),
+    ({"order": ("a", "b")}, ("algebraic_loops: 'order' breaks each loop with one step of delay, so none is left to "
+                             "solve; give one or the other (without 'order' the master orders the exchange output by "
+                             "output)")),
+    ({"algorithm": "jacobi"}, ("algebraic_loops: jacobi reads every output before it sets any input, so it has no "
+                               "algebraic loop to solve; give algorithm gauss-seidel, or leave algebraic_loops out")),
 ])  # fmt: skip
 def test_algebraic_loops_beside_order_or_jacobi_is_refused_not_ignored(c_fmus, tmp_path, options, said):
     import orchestrator as phri
@@ -336,10 +336,10 @@ def test_a_loop_through_an_input_that_may_be_set_once_per_instant_is_refused(c_f
                     algebraic_loops=AlgebraicLoops())  # fmt: skip
     with pytest.raises(SetupError) as caught:
         Master(system)
-    assert caught.value.problems == [
+    assert caught.value.problems == [(
         "algebraic_loops: cannot solve the loop g.z -> m.ud, m.yd -> g.u: m.ud may be set only once per instant "
         "(canHandleMultipleSetPerTimeInstant=\"false\") and the iteration sets it again; break the loop with 'order' "
-        "instead (one step of delay)"]
+        "instead (one step of delay)")]
 
 
 def _ring_scenario(c_fmus, tmp_path, loops: str = "") -> Path:
