@@ -178,19 +178,27 @@ def _echo(line: str) -> None:
         sys.stderr.flush()
 
 
-#: the instances whose messages come through the C logger, for a message without its componentEnvironment
+#: the instances whose messages come through the C logger, for a message without its componentEnvironment (a lock:
+#: instances of other threads are added meanwhile)
 _routed: weakref.WeakSet = weakref.WeakSet()
+_routed_lock = threading.Lock()
+
+
+def _live() -> list[Any]:
+    with _routed_lock:
+        return [slave for slave in _routed if slave.fmu is not None]
 
 
 def _unrouted(environment: Any, name: bytes | None, status: int, category: bytes | None, message: bytes | None) -> None:
     """A message an FMU logged with a NULL componentEnvironment: the instance of that name, where one alive has it;
     else printed with the name the FMU gave (a failure always; anything else where some instance echoes)."""
     said = name.decode("utf-8", "replace") if name else None
-    alive = [slave for slave in list(_routed) if slave.fmu is not None and slave.name == said]
+    live = _live()
+    alive = [slave for slave in live if slave.name == said]
     if len(alive) == 1:
         alive[0].callbacks.log_text(environment, name, status, category, message)
         return
-    if status >= 2 or any(slave.callbacks.echo for slave in list(_routed) if slave.fmu is not None):
+    if status >= 2 or any(slave.callbacks.echo for slave in live):
         models = {slave.md.guid for slave in alive}  # the references named where every candidate is one model
         names = (lambda: references(alive[0].md)) if len(models) == 1 else dict
         text = plain_text(message.decode("utf-8", "replace") if message else "", "2.0", names)
@@ -224,7 +232,8 @@ def callbacks2(slave: Any, echo: bool = False) -> fmi2CallbackFunctions:
     callbacks.componentEnvironment = ctypes.cast(ctypes.pointer(route), ctypes.c_void_p)
     callbacks._route = route  # alive as long as the callbacks
     callbacks.log_text, callbacks.echo = log_text, echo  # for a message the FMU logs without its environment
-    _routed.add(slave)
+    with _routed_lock:
+        _routed.add(slave)
     return callbacks
 
 
