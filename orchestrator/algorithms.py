@@ -18,7 +18,8 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
-from .errors import RunFault
+from .errors import RunFault, few
+from .model_exchange import MAX_EVENT_ITERATIONS
 from .scenario import Connection
 from .slaves import BASE_TYPE, WARNING, Channel, Slave
 
@@ -144,22 +145,70 @@ class FixedPoint:
     """One algebraic loop solved at a communication point by fixed-point (Gauss-Seidel) iteration: its visits are
     repeated, each input set from its source's latest output, until an iteration leaves every input of the loop
     where it was and equal to its source's output, within ``tolerance`` (relative to the value, absolute below 1;
-    other types than Real: equal). That is a solution of the loop's equations u = C(y), y = G(u) at this point. No
-    step is repeated: the iterations only set inputs and read outputs at the communication point, which FMI allows
-    any number of times (FMI 2.0.4 4.2.1, 3.0.1 4.2.1), so no FMU state is saved or restored; every FMU then steps
-    once, from the solution. ``iterations`` and ``most`` count them over the run, for the measurements."""
+    other types than Real: equal). That is a solution of the loop's equations u = C(y), y = G(u) at this point.
+
+    The first iterate sets each input the loop feeds back (whose source is read after it) from the previous
+    communication point's solution; at the first point, from the input's start value (the scenario's, else the model
+    description's): the buffers hold nothing yet, and 0 may be no value at all for the model (a pole).
+
+    No step is repeated: the iterations only set inputs and read outputs at the communication point, so no FMU state
+    is saved or restored, and every FMU then steps once, from the solution. For a co-simulation FMU that means
+    outputs computed from the inputs just set, which FMI 2.0 and 3.0 co-simulation do not promise (a get after a set
+    needs a step between, FMI 2.0.4 4.2.4, FMI 3.0.2 Step Mode); the Gauss-Seidel exchange asks it of every
+    feedthrough already, and pythonfmu's FMUs and the test models compute their outputs as inputs are set (a strict
+    FMU would need its state saved and its step repeated per iterate, which this master does not do).
+
+    A Model Exchange FMU in the loop is evaluated as FMI has a loop solved at an event (FMI 2.0.4 3.2.3, FMI 3.0.2
+    2.2.11 and its AlgebraicLoop3 example), which needs no FMU state either: the first changed discrete input puts
+    it in Event Mode, where every iterate is set and its outputs read with its discrete states as they were (they
+    move only in the event iteration); once the loop is solved, one fmi2NewDiscreteStates (fmi3UpdateDiscreteStates)
+    per super-dense instant, the loop solved again after each, until no FMU asks for another instant and no input
+    moves beyond the tolerance. So the iterates leave no trace in its discrete states: only the solution is
+    committed. ``iterations`` and ``most`` count the iterations over the run, for the measurements."""
 
     def __init__(self, loop: Any, plan: list[Operation], solver: Any) -> None:
         self.loop, self.run_once = loop, _run(plan)
+        self.run_first = _run(_from_start_values(plan))
         self.tolerance, self.max_iterations = solver.tolerance, solver.max_iterations
         self.watched = [(slave, channel_values, copies, slave.input_channels[_index(slave, channel_values)].names)
                         for slave, _, channel_values, copies, _, _ in plan if copies]  # fmt: skip
+        # the Model Exchange instances of the loop: their discrete inputs are set in Event Mode while it is solved
+        self.events = list({id(op[0]): op[0] for op in plan if hasattr(op[0], "update_discrete_states")}.values())
+        self.started = False
         self.points = self.iterations = self.most = 0
 
     def __call__(self, now: float) -> None:
+        for slave in self.events:
+            slave.deferred = True
+        try:
+            self._solve(now)
+            for _ in range(MAX_EVENT_ITERATIONS):
+                pending = [slave for slave in self.events if slave.mode == "event"]
+                if not pending:
+                    return
+                for slave in pending:  # a new super-dense instant each, then the loop solved at that instant
+                    slave.update_discrete_states(now)
+                # settled: the loop's inputs stayed within the tolerance, no FMU asked for another instant, and none
+                # entered Event Mode anew
+                if self._solve(now) == 1 and not any(slave.unsettled for slave in pending) and \
+                        [slave for slave in self.events if slave.mode == "event"] == pending:  # fmt: skip
+                    for slave in pending:
+                        slave.resume(now)
+                    return
+            raise RunFault(self.events[0].name, now, f"the event iteration of an algebraic loop did not settle in "
+                                                     f"{MAX_EVENT_ITERATIONS} instants; the loop: "
+                                                     f"{few(self.loop.text.split(', '))}")  # fmt: skip
+        finally:
+            for slave in self.events:
+                slave.deferred = False
+
+    def _solve(self, now: float) -> int:
+        """Iterate until the loop's inputs settle, and say in how many iterations; a fault naming the loop after
+        max_iterations."""
         before = [list(values) for _, values, _, _ in self.watched]
+        first, self.started = not self.started, True
         for iteration in range(1, self.max_iterations + 1):
-            self.run_once(now)
+            (self.run_first if first and iteration == 1 else self.run_once)(now)
             worst, where = 0.0, None
             for (slave, values, copies, names), old in zip(self.watched, before):
                 for (i, buffer, k), name in zip(copies, names):
@@ -172,12 +221,27 @@ class FixedPoint:
                 self.points += 1
                 self.iterations += iteration
                 self.most = max(self.most, iteration)
-                return
+                return iteration
         slave, name = where
-        raise RunFault(slave.name, now, f"the algebraic loop {self.loop.text} did not converge in "
-                                        f"{self.max_iterations} iterations (algebraic_loops.max_iterations): "
-                                        f"{slave.name}.{name} still moved by {worst:.3g} in the last one "
-                                        f"(relative; tolerance {self.tolerance:g})")  # fmt: skip
+        # what failed and the setting first, the loop's connections last: a message is cut at errors.LINE
+        raise RunFault(slave.name, now, f"an algebraic loop did not converge in {self.max_iterations} iterations "
+                                        f"(algebraic_loops.max_iterations): {slave.name}.{name} still moved by "
+                                        f"{worst:.3g} in the last one (relative; tolerance {self.tolerance:g}); the "
+                                        f"loop: {few(self.loop.text.split(', '))}")  # fmt: skip
+
+
+def _from_start_values(plan: list[Operation]) -> list[Operation]:
+    """The loop's operations with each input fed back (its source read later in the loop, whose buffer holds
+    nothing yet at the first point) copied from the input's start value instead."""
+    read_at = {id(values): position for position, (_, _, values, copies, _, _) in enumerate(plan) if not copies}
+    first = []
+    for position, (slave, call, values, copies, function, finite) in enumerate(plan):
+        names = slave.input_channels[_index(slave, values)].names if copies else []
+        starts = [slave.start_of(name) for name in names]
+        changed = [(i, starts, i) if read_at.get(id(buffer), -1) >= position else (i, buffer, k)
+                   for i, buffer, k in copies]  # fmt: skip
+        first.append((slave, call, values, changed, function, finite))
+    return first
 
 
 def _index(slave: Slave, values: Any) -> int:

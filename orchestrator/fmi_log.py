@@ -16,9 +16,14 @@ import ctypes
 import functools
 import hashlib
 import os
+import platform
 import re
 import subprocess
 import sys
+import sysconfig
+import tempfile
+import threading
+import weakref
 from pathlib import Path
 from typing import Any, Callable
 
@@ -32,6 +37,8 @@ from fmpy.fmi2 import (
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 SOURCE = Path(__file__).resolve().parent / "native" / "phri_log_format.c"
+#: the FMI headers the C logger includes (fmpy's), which its compiled library depends on
+HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 #: the C logger's call of the master's: the formatted text (environment, instance name, status, category, text)
 TextLogger = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
 #: FMI type → the letter of a reference to a variable of it (FMI 2.0; an Enumeration is an fmi2Integer)
@@ -45,31 +52,87 @@ class Route(ctypes.Structure):
     _fields_ = [("to", TextLogger), ("environment", ctypes.c_void_p)]
 
 
-@functools.lru_cache(maxsize=1)
+#: the C logger once loaded (None until then); a failure is not kept, so a later call tries again
+_formatter: Any | None = None
+_formatter_lock = threading.Lock()
+#: the libraries whose compilation failed in this process: not compiled again here (one another process builds
+#: meanwhile is still used)
+_failed_builds: set[Path] = set()
+_noted = False
+#: what -v prints, one message at a time
+_echo_lock = threading.Lock()
+
+
 def formatter() -> Any | None:
-    """The C logger, compiled on first use into the cache (``$XDG_CACHE_HOME/phri-cosim/native/log-<key>``); None,
-    after one note, where it cannot be (no C compiler): the messages are then their formats, as fmpy's loggers
-    without their proxy show them."""
+    """The C logger, compiled on first use into the cache (``$XDG_CACHE_HOME/phri-cosim/native/log-<key>``, the key
+    naming what the library depends on: :func:`library_path`); None, after one note, where it can neither be found
+    there nor compiled (no C compiler): the messages are then their formats, as fmpy's loggers without their proxy
+    show them. A failure is not remembered: the next instance tries again (a compiler installed since, or a library
+    another process built)."""
+    global _formatter, _noted
+    if _formatter is not None:
+        return _formatter
+    from fmus.binaries import BuildError
+
+    with _formatter_lock:  # one compilation per process at a time; the others wait for its library
+        if _formatter is None:
+            try:
+                _formatter = _load()
+            except (BuildError, OSError) as error:
+                if not _noted:
+                    _noted = True
+                    print(f"note: FMI 2.0 log messages are shown unformatted (their printf formats): {error}",
+                          file=sys.stderr)  # fmt: skip
+        return _formatter
+
+
+def library_path() -> Path:
+    """Where the compiled C logger is kept: named by its source, the FMI headers it includes, the flags and the
+    platform's ABI, not by the compiler, so that a library built once is used where no compiler is."""
     from fmus import binaries
 
+    headers = binaries.fmi_headers()
+    digest = hashlib.sha256(SOURCE.read_bytes())
+    for header in HEADERS:
+        digest.update(header.encode() + b"\0" + (headers / header).read_bytes())
+    abi = sysconfig.get_config_var("SOABI") or f"{sys.implementation.cache_tag}-{platform.machine()}-{sys.platform}"
+    digest.update("\0".join([*binaries.FLAGS, abi]).encode())
+    return binaries.cache_folder() / "native" / f"log-{digest.hexdigest()[:16]}" / "phri_log_format.so"
+
+
+def _load() -> Any:
+    from fmus.binaries import BuildError
+
+    library = library_path()
+    if not library.is_file():
+        if library in _failed_builds:
+            raise BuildError(f"compiling {SOURCE.name} failed before in this process")
+        _compile(library)
+    loaded = ctypes.CDLL(str(library))
+    loaded.phri_log_set_fallback.argtypes, loaded.phri_log_set_fallback.restype = [TextLogger], None
+    loaded.phri_log_set_fallback(_UNROUTED)
+    return ctypes.cast(loaded.phri_log_formatted, fmi2CallbackLoggerTYPE)
+
+
+def _compile(library: Path) -> None:
+    """Compile the C logger into ``library``: under a name of its own in the same folder, then renamed, so that
+    processes compiling at once each write their own file and a reader only ever finds a whole one."""
+    from fmus import binaries
+
+    cc, headers = binaries.compiler(), binaries.fmi_headers()
+    library.parent.mkdir(parents=True, exist_ok=True)
+    handle, name = tempfile.mkstemp(prefix=f".{library.stem}-", suffix=".so.partial", dir=library.parent)
+    os.close(handle)
+    partial = Path(name)
     try:
-        cc, headers = binaries.compiler(), binaries.fmi_headers()
-        digest = hashlib.sha256(SOURCE.read_bytes() + (headers / "fmi2Functions.h").read_bytes())
-        digest.update(subprocess.run([cc, "--version"], capture_output=True, text=True).stdout.encode())
-        library = binaries.cache_folder() / "native" / f"log-{digest.hexdigest()[:16]}" / "phri_log_format.so"
-        if not library.is_file():
-            library.parent.mkdir(parents=True, exist_ok=True)
-            partial = library.with_name(f"{library.name}.{os.getpid()}.tmp")
-            done = subprocess.run([cc, *binaries.FLAGS, f"-I{headers}", str(SOURCE), "-o", str(partial)],
-                                  capture_output=True, text=True)  # fmt: skip
-            if done.returncode != 0:
-                partial.unlink(missing_ok=True)
-                raise binaries.BuildError(f"compiling {SOURCE.name} failed: {done.stderr.strip()[:300]}")
-            os.replace(partial, library)
-        return ctypes.cast(ctypes.CDLL(str(library)).phri_log_formatted, fmi2CallbackLoggerTYPE)
-    except (binaries.BuildError, OSError) as error:
-        print(f"note: FMI 2.0 log messages are shown unformatted (their printf formats): {error}", file=sys.stderr)
-        return None
+        done = subprocess.run([cc, *binaries.FLAGS, f"-I{headers}", str(SOURCE), "-o", str(partial)],
+                              capture_output=True, text=True, check=False)  # fmt: skip
+        if done.returncode != 0:
+            _failed_builds.add(library)
+            raise binaries.BuildError(f"compiling {SOURCE.name} failed: {done.stderr.strip()[:300]}")
+        os.replace(partial, library)
+    finally:
+        partial.unlink(missing_ok=True)
 
 
 def references(md: Any) -> dict[tuple[str, int], str]:
@@ -100,10 +163,50 @@ def heard(slave: Any, status: int, text: str, echo: bool) -> None:
     """A message an FMU logged: kept when it tells of a failure (shown when the instance fails), printed with
     ``echo``."""
     if echo:
-        kind = STATUS[status] if 0 <= status < len(STATUS) else str(status)
-        print(f"[{slave.name}] {kind}: {text.strip()}", file=sys.stderr, flush=True)
+        _echo(f"[{slave.name}] {_kind(status)}: {text.strip()}")
     if status >= 2:  # Discard, Error, Fatal: keep what the FMU said
         slave.messages.append(text.strip().splitlines()[0] if text.strip() else STATUS[status])
+
+
+def _kind(status: int) -> str:
+    return STATUS[status] if 0 <= status < len(STATUS) else str(status)
+
+
+def _echo(line: str) -> None:
+    with _echo_lock:  # a message whole, in one write: instances in other threads print theirs between lines
+        sys.stderr.write(f"{line}\n")
+        sys.stderr.flush()
+
+
+#: the instances whose messages come through the C logger, for a message without its componentEnvironment (a lock:
+#: instances of other threads are added meanwhile)
+_routed: weakref.WeakSet = weakref.WeakSet()
+_routed_lock = threading.Lock()
+
+
+def _live() -> list[Any]:
+    with _routed_lock:
+        return [slave for slave in _routed if slave.fmu is not None]
+
+
+def _unrouted(environment: Any, name: bytes | None, status: int, category: bytes | None, message: bytes | None) -> None:
+    """A message an FMU logged with a NULL componentEnvironment: the instance of that name, where one alive has it;
+    else printed with the name the FMU gave (a failure always; anything else where some instance echoes)."""
+    said = name.decode("utf-8", "replace") if name else None
+    live = _live()
+    alive = [slave for slave in live if slave.name == said]
+    if len(alive) == 1:
+        alive[0].callbacks.log_text(environment, name, status, category, message)
+        return
+    if status >= 2 or any(slave.callbacks.echo for slave in live):
+        models = {slave.md.guid for slave in alive}  # the references named where every candidate is one model
+        names = (lambda: references(alive[0].md)) if len(models) == 1 else dict
+        text = plain_text(message.decode("utf-8", "replace") if message else "", "2.0", names)
+        whose = f"{len(alive)} instances have that name" if alive else "no instance has that name"
+        _echo(f"[{said or '?'}] {_kind(status)}: {text.strip()} (logged without its componentEnvironment; {whose})")
+
+
+_UNROUTED = TextLogger(_unrouted)  # alive as long as the process: the C logger keeps it
 
 
 def callbacks2(slave: Any, echo: bool = False) -> fmi2CallbackFunctions:
@@ -128,6 +231,9 @@ def callbacks2(slave: Any, echo: bool = False) -> fmi2CallbackFunctions:
     callbacks.logger = proxy
     callbacks.componentEnvironment = ctypes.cast(ctypes.pointer(route), ctypes.c_void_p)
     callbacks._route = route  # alive as long as the callbacks
+    callbacks.log_text, callbacks.echo = log_text, echo  # for a message the FMU logs without its environment
+    with _routed_lock:
+        _routed.add(slave)
     return callbacks
 
 

@@ -22,9 +22,11 @@ import time as clock
 from typing import Any, Callable
 
 from . import algorithms, schedule, structure
-from .errors import RunFault, SetupError
+from .errors import RunFault, SetupError, few
+from .fmu_archive import set_once
 from .recording import Recorder, RunResult
 from .scenario import steps_between
+from .scenario_types import loops_unused
 from .slaves import BASE_TYPE, WARNING, Slave
 from .structure import System
 from .traces import TraceStore
@@ -43,6 +45,9 @@ class Master:
 
     def __init__(self, system: System) -> None:
         self.system = system
+        unused = loops_unused(system.algorithm, system.order, system.algebraic_loops)
+        if unused:
+            raise SetupError([f"algebraic_loops: {unused}"])
         self.instances: dict[str, Slave] = structure.build(system)
         #: the exchange ordered output by output, where the instances alone cannot be ordered (orchestrator.schedule)
         self.schedule: list | None = None
@@ -50,27 +55,25 @@ class Master:
         if system.order:
             self.order = list(system.order)
         else:
-            try:
-                self.order = structure.graph_order(system, self.instances)
-            except SetupError:
-                if system.algorithm != "gauss-seidel":
-                    raise
-                self.order = self._by_outputs()
+            self.order = structure.graph_order(system, self.instances) or self._by_outputs()
         self.unconnected_inputs = [f"{i.name}.{p.name}" for i in self.instances.values() for p in i.ports.values()
                                    if p.causality == "input" and p.name not in i.inputs.get(BASE_TYPE.get(p.type), ())]  # fmt: skip
         self.steps = steps_between(system.start, system.stop, system.step)
 
     def _by_outputs(self) -> list[str]:
         """Order the exchange output by output: a chain of instances that is no loop by their model structure runs
-        in its right order; a real algebraic loop is refused unless the scenario solves it (algebraic_loops)."""
+        in its right order; a real algebraic loop is refused unless the scenario solves it (algebraic_loops).
+        Jacobi judges loops the same way, but its exchange reads every output first: the plan orders its calls."""
         steps = schedule.plan(self.system.connections, self.instances)
         loops = [step for step in steps if isinstance(step, schedule.Loop)]
-        if loops and self.system.algebraic_loops is None:
-            raise SetupError([f"algebraic loop through {', '.join(loop.instances)} ({loop.text}): each of these "
-                              f"outputs depends on the input before it (the FMUs' model structure); give "
-                              f"'order' to break it (the first FMU in the order then reads the others' outputs of the "
-                              f"step before: one step of delay), or algebraic_loops to solve it at each "
-                              f"communication point" for loop in loops])  # fmt: skip
+        jacobi = self.system.algorithm == "jacobi"
+        if loops and (jacobi or self.system.algebraic_loops is None):
+            raise SetupError([_loop_problem(loop, self.system.algorithm) for loop in loops])
+        if jacobi:
+            return schedule.order_of(steps, self.instances)
+        problems = [problem for loop in loops for problem in _set_once_problems(loop, self.instances)]
+        if problems:
+            raise SetupError(problems)
         for name, (inputs, outputs) in schedule.parts(steps).items():
             self.instances[name].input_parts, self.instances[name].output_parts = inputs, outputs
         self.schedule = steps
@@ -156,3 +159,34 @@ class Master:
         """Terminate and free every instance; remove the extractions the run owns."""
         for slave in self.instances.values():
             slave.free()
+
+
+def _loop_problem(loop: schedule.Loop, algorithm: str) -> str:
+    """A real algebraic loop refused: what to do first (a message is cut at errors.LINE characters), then the loop,
+    its instances and connections, each list cut short where it is long."""
+    if algorithm == "jacobi":
+        fix = "give 'order' to run it with jacobi's one step of delay on each connection, or gauss-seidel with " \
+              "algebraic_loops to solve it"  # fmt: skip
+    else:
+        fix = "give algebraic_loops to solve it, or 'order' to break it (the loop's first FMU in the order then reads " \
+              "the others' outputs one step late)"  # fmt: skip
+    return (f"connections: algebraic loop through {few(list(loop.instances))}: {fix}; each output depends, by the "
+            f"model structure, on the input before it: {few(loop.text.split(', '))}")
+
+
+def _set_once_problems(loop: schedule.Loop, instances: dict[str, Slave]) -> list[str]:
+    """A Model Exchange input in a loop to be solved that may be set only once per super-dense instant: iterating
+    the loop in Event Mode sets it again, which FMI forbids (such an input "is not allowed to appear in a (real)
+    algebraic loop", FMI 2.0.4 2.2.7)."""
+    problems = []
+    for visit in loop.visits:
+        slave = instances[visit.instance]
+        if slave.interface != "model-exchange" or not visit.inputs:
+            continue
+        once = set_once(slave.path)
+        for port in visit.inputs:
+            if (slave.ports[port].array or port) in once:
+                problems.append(f"algebraic_loops: cannot solve the loop {loop.text}: {slave.name}.{port} may be "
+                                f"set only once per instant (canHandleMultipleSetPerTimeInstant=\"false\") and the "
+                                f"iteration sets it again; break the loop with 'order' instead (one step of delay)")
+    return problems

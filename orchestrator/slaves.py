@@ -25,6 +25,7 @@ from typing import Any, Callable
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2ValueReference
 
+from . import pythonfmu_state
 from .errors import RunFault
 from .fmi_log import STATUS, callbacks2
 from .fmu_archive import extraction
@@ -118,7 +119,8 @@ class Slave:
             raise RunFault(self.name, start, f"the FMU's binary cannot be used here: "
                                              f"{str(error).splitlines()[0][:200]}") from None  # fmt: skip
         try:
-            self._instantiate(echo_log)
+            with pythonfmu_state.instantiating(self.fmu):
+                self._instantiate(echo_log)
         except Exception as error:
             self.fmu = None
             raise RunFault(self.name, start, f"{self.instantiate_function} failed ({error}): "
@@ -191,6 +193,15 @@ class Slave:
     def exit_initialization(self, now: float) -> None:
         self.call(now, "exitInitializationMode")
 
+    def start_of(self, name: str) -> Any:
+        """An input's value before the exchange sets it: the scenario's start value, else the model description's,
+        else zero (false, empty), as its channel's buffer holds it (a Boolean 0 or 1)."""
+        given = [value for port, value in self.start_values if port.name == name]
+        if given:
+            return int(given[-1]) if self.ports[name].type == "Boolean" else given[-1]
+        declared = next((v.start for v in self.md.modelVariables if v.name == name), None)
+        return _start_value(self.ports[name].type, declared)
+
     # -- the values ---------------------------------------------------------------------------------------------
 
     def output_slot(self, variable: str) -> tuple[Any, int]:
@@ -244,6 +255,7 @@ class Slave:
             except Exception:
                 pass  # an instance in 'step failed' may refuse too; it is freed all the same
             try:
+                pythonfmu_state.release(self.fmu)  # before the library may be unloaded
                 self.fmu.freeInstance()
             except Exception:
                 pass
@@ -277,14 +289,28 @@ def unit_of(variable: Any) -> str | None:
 
 
 def _feedthrough_inputs(md: Any) -> set[str]:
-    """Inputs on which some output depends (FMI: no 'dependencies' attribute means every input)."""
-    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
-    used: set[str] = set()
-    for unknown in md.outputs:
-        if unknown.dependencies is None:
-            return inputs
-        used.update(d.name for d in unknown.dependencies if d.name in inputs)
-    return used
+    """Inputs on which some output depends (FMI: no 'dependencies' attribute means every input), by every name they
+    have: the model structure names a variable once, its aliases share its value reference."""
+    def key(variable: Any) -> tuple[str, int]:
+        return ("", variable.valueReference) if md.fmiVersion == "3.0" else \
+            (BASE_TYPE.get(variable.type, variable.type), variable.valueReference)  # fmt: skip
+
+    inputs = [v for v in md.modelVariables if v.causality == "input"]
+    if any(unknown.dependencies is None for unknown in md.outputs):
+        return {v.name for v in inputs}
+    used = {key(d) for unknown in md.outputs for d in unknown.dependencies}
+    return {v.name for v in inputs if key(v) in used}
+
+
+def _start_value(kind: str, text: Any) -> Any:
+    """A model description's start attribute as a value of the type (zero, false or empty when absent)."""
+    if kind == "String":
+        return "" if text is None else str(text)
+    if text is None:
+        return 0.0 if kind == "Real" else 0
+    if kind == "Boolean":
+        return 1 if str(text).strip() in ("true", "1") else 0
+    return float(text) if kind == "Real" else int(text)
 
 
 def _bound(value: Any) -> float | None:

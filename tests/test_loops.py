@@ -12,12 +12,15 @@ dependencies declared), y = x on none (dependencies="").
 from __future__ import annotations
 
 import math
+import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from orchestrator.errors import LINE, one_line
 from orchestrator.master import Master, SetupError, System
-from orchestrator.scenario import Connection, Signal
+from orchestrator.scenario import Connection, Integration, Signal
 from orchestrator.scenario_types import AlgebraicLoops
 
 H, STEPS = 0.01, 50
@@ -68,19 +71,34 @@ def test_a_longer_chain_closed_by_a_state_runs_in_order(c_fmus):
     np.testing.assert_array_equal(c_y, _lag(c_u))
 
 
-def test_a_real_loop_is_refused_naming_its_connections(c_fmus):
+def test_a_real_loop_is_refused_naming_its_connections_after_the_fix(c_fmus):
+    """What to do comes first: a message is cut at errors.LINE characters, after the scenario's path."""
     with pytest.raises(SetupError) as caught:
         Master(_system(c_fmus, ["a.z -> b.u", "b.z -> c.u", "c.z -> a.u"]))
     (problem,) = caught.value.problems
-    assert problem.startswith("algebraic loop through a, b, c (a.z -> b.u, b.z -> c.u, c.z -> a.u): each of these "
-                              "outputs depends on the input before it")  # fmt: skip
-    assert "give 'order' to break it" in problem and "or algebraic_loops to solve it" in problem
+    assert problem == ("connections: algebraic loop through a, b, c: give algebraic_loops to solve it, or 'order' to "
+                       "break it (the loop's first FMU in the order then reads the others' outputs one step late); "
+                       "each output depends, by the model structure, on the input before it: a.z -> b.u, b.z -> c.u, "
+                       "c.z -> a.u")  # fmt: skip
+    printed = one_line(f"error: {'/home/someone/projects' * 3}/scenarios/ring.yaml: {problem}")
+    assert len(printed) == LINE and "or 'order' to break it (the loop's first FMU in the order then reads the others' " \
+        "outputs one step late)" in printed  # fmt: skip
+    # a long loop's instances and connections are cut short in the message itself
+    names = [f"n{i}" for i in range(8)]
+    ring = [f"{a}.z -> {b}.u" for a, b in zip(names, names[1:] + names[:1])]
+    with pytest.raises(SetupError) as caught:
+        Master(System(fmus={name: c_fmus["feed"] for name in names}, connections=tuple(map(Connection.from_text, ring))))
+    (problem,) = caught.value.problems
+    assert problem.startswith("connections: algebraic loop through n0, n1, n2 … (8 in all): give algebraic_loops")
+    assert problem.endswith(": n0.z -> n1.u, n1.z -> n2.u, n2.z -> n3.u … (8 in all)")
+    assert "the others' outputs one step late); each" in one_line(f"error: {'/home/someone/projects' * 3}/ring.yaml: "
+                                                                 f"{problem}")  # fmt: skip
 
 
 def test_an_output_without_declared_dependencies_depends_on_every_input(c_fmus):
     """w = v, but its ModelStructure names no dependencies: by FMI it depends on u and v, so a.w -> b.v, b.w -> a.v
     is a loop."""
-    with pytest.raises(SetupError, match=r"algebraic loop through a, b \(a.w -> b.v, b.w -> a.v\)"):
+    with pytest.raises(SetupError, match=r"algebraic loop through a, b: .* input before it: a.w -> b.v, b.w -> a.v$"):
         Master(_system(c_fmus, ["a.w -> b.v", "b.w -> a.v"]))
 
 
@@ -95,6 +113,56 @@ def test_order_breaks_a_loop_with_the_one_step_of_delay_its_message_says(c_fmus)
     np.testing.assert_array_equal(b_u, a_z)
     np.testing.assert_array_equal(c_u, -0.5 * b_u)
 
+
+
+def test_jacobi_judges_loops_by_the_model_structure_too(c_fmus):
+    """The chain that is no loop runs under jacobi without 'order' (before, jacobi refused it as an algebraic loop
+    through a, b whose 'order' would add a delay); jacobi reads every output before it sets any input, so each
+    connection lags one step, as its message about a real loop says."""
+    system = _system(c_fmus, ["a.z -> b.u", "b.y -> a.u"], {"a": {"k": 2.0, "c": 0.5}}, ["a.u", "a.z", "b.u", "b.y"],
+                     algorithm="jacobi")  # fmt: skip
+    result = Master(system).run()
+    assert result.complete, result.fault
+    a_u, a_z, b_u, b_y = result.values.T
+    np.testing.assert_array_equal(a_u, b_y)
+    np.testing.assert_array_equal(b_u, a_z)
+    np.testing.assert_array_equal(a_z[1:], 2.0 * a_u[:-1] + 0.5)  # a's output of the input set a step before
+    real = _system(c_fmus, ["a.z -> b.u", "b.z -> a.u"], {"a": {"c": 1.0}}, ["a.u", "a.z", "b.u", "b.z"],
+                   algorithm="jacobi")  # fmt: skip
+    with pytest.raises(SetupError) as caught:
+        Master(real)
+    assert caught.value.problems == [(
+        "connections: algebraic loop through a, b: give 'order' to run it with jacobi's one step of delay on each "
+        "connection, or gauss-seidel with algebraic_loops to solve it; each output depends, by the model structure, "
+        "on the input before it: a.z -> b.u, b.z -> a.u")]
+    real.order = ("a", "b")
+    a_u, a_z, b_u, b_z = Master(real).run().values.T
+    np.testing.assert_array_equal(a_z[1:], 0.5 * a_u[:-1] + 1.0)  # the delay the message says, on each connection
+    np.testing.assert_array_equal(b_z[1:], 0.5 * b_u[:-1])
+    np.testing.assert_array_equal(b_u, a_z)
+
+
+@pytest.mark.parametrize("options, said", [
+    ({"order": ("a", "b")}, ("algebraic_loops: 'order' breaks each loop with one step of delay, so none is left to "
+                             "solve; give one or the other (without 'order' the master orders the exchange output by "
+                             "output)")),
+    ({"algorithm": "jacobi"}, ("algebraic_loops: jacobi reads every output before it sets any input, so it has no "
+                               "algebraic loop to solve; give algorithm gauss-seidel, or leave algebraic_loops out")),
+])  # fmt: skip
+def test_algebraic_loops_beside_order_or_jacobi_is_refused_not_ignored(c_fmus, tmp_path, options, said):
+    import orchestrator as phri
+
+    with pytest.raises(SetupError) as caught:
+        Master(_system(c_fmus, ["a.z -> b.u", "b.z -> a.u"], algebraic_loops=AlgebraicLoops(), **options))
+    assert caught.value.problems == [said]
+    key, value = next(iter(options.items()))
+    scenario = tmp_path / "loops.yaml"
+    scenario.write_text(f"name: loops\nstep: 0.01\nstop: 0.1\nfmus:\n  a: {{path: {c_fmus['feed']}}}\n"
+                        f"  b: {{path: {c_fmus['feed']}}}\nconnections: [a.z -> b.u, b.z -> a.u]\n"
+                        f"{key}: {list(value) if key == 'order' else value}\nalgebraic_loops: {{}}\n")  # fmt: skip
+    with pytest.raises(phri.InputError) as caught:
+        phri.load_scenario(scenario)
+    assert caught.value.problems == [f"{scenario}: {said}"]
 
 
 def test_an_fmi3_array_fed_from_two_places_is_set_whole_in_one_visit(c_fmus, fmi3_fmus):
@@ -113,6 +181,42 @@ def test_an_fmi3_array_fed_from_two_places_is_set_whole_in_one_visit(c_fmus, fmi
     np.testing.assert_array_equal(u[:, :2], np.tile([2.0, 4.0], (len(u), 1)))  # a's y = k u, every point
     np.testing.assert_array_equal(u[:, 2], c_y)  # c's state of the same point
     np.testing.assert_array_equal(y[1:], 2.0 * u[:-1])  # b's y after a step: k times the u it stepped with
+
+
+def _with_alias(fmu: Path, folder: Path, variable: str, alias: str) -> Path:
+    """The FMI 3.0 FMU with an ``<Alias name=alias>`` added to ``variable`` (a copy in ``folder``)."""
+    with zipfile.ZipFile(fmu) as source:
+        items = [(info, source.read(info)) for info in source.infolist()]
+    description = next(data for info, data in items if info.filename == "modelDescription.xml").decode()
+    start = description.index(f'name="{variable}"')
+    end = description.index("/>", start)
+    description = description[:end] + f'><Alias name="{alias}"/></Int32' + description[end + 1:]
+    aliased = folder / f"{alias}_{fmu.name}"
+    with zipfile.ZipFile(aliased, "w") as out:
+        for info, data in items:
+            out.writestr(info, description.encode() if info.filename == "modelDescription.xml" else data)
+    return aliased
+
+
+def test_an_fmi3_alias_of_an_output_depends_on_what_its_variable_depends_on(c_fmus, tmp_path):
+    """ball3's bounces declares no dependency (dependencies=""), shown depends on level. Connected by the alias
+    nbounces, a.nbounces -> b.level, b.shown -> a.level is still a chain, as it is by the name bounces (the alias
+    was looked up by its name, which the model structure does not list, and so depended on every input)."""
+    aliased = _with_alias(c_fmus["ball3"], tmp_path, "bounces", "nbounces")
+    system = System(fmus={"a": aliased, "b": aliased}, step=H, stop=0.2,
+                    connections=tuple(map(Connection.from_text, ("a.nbounces -> b.level", "b.shown -> a.level"))),
+                    integration={"a": Integration("euler"), "b": Integration("euler")},
+                    record=tuple(Signal(*r.split(".")) for r in ("a.bounces", "b.level", "b.shown", "a.level")))  # fmt: skip
+    master = Master(system)
+    assert "lvl" in Master(System(fmus={"m": _with_alias(c_fmus["ball3"], tmp_path, "level", "lvl")},
+                                  connections=())).instances["m"].feedthrough_inputs  # an input's alias too
+    assert [(v.instance, v.inputs, v.outputs) for v in master.schedule] == [
+        ("a", (), ("nbounces", "bounces")), ("b", ("level",), ("shown",)), ("a", ("level",), ())]
+    result = master.run()
+    assert result.complete, result.fault
+    bounces, level, shown, a_level = result.values.T
+    np.testing.assert_array_equal(level, bounces)  # of the same point: no delay
+    np.testing.assert_array_equal(a_level, shown)
 
 
 # ---- algebraic loops solved ------------------------------------------------------------------------------------
@@ -156,9 +260,10 @@ def test_a_loop_that_does_not_converge_stops_the_run_naming_it(c_fmus):
                      algebraic_loops=AlgebraicLoops(1e-10, 25))  # fmt: skip
     result = Master(system).run()
     assert not result.complete and result.fault.time == 0.0
-    assert result.fault.cause.startswith("the algebraic loop a.z -> b.u, b.z -> c.u, c.z -> a.u did not converge in "
-                                         "25 iterations (algebraic_loops.max_iterations): ")  # fmt: skip
+    assert result.fault.cause.startswith("an algebraic loop did not converge in 25 iterations "
+                                         "(algebraic_loops.max_iterations): ")  # fmt: skip
     assert "still moved by" in result.fault.cause
+    assert result.fault.cause.endswith("; the loop: a.z -> b.u, b.z -> c.u, c.z -> a.u")
 
 
 def test_a_loop_beside_a_chain_is_solved_and_the_chain_reads_its_solution(c_fmus):
@@ -170,6 +275,71 @@ def test_a_loop_beside_a_chain_is_solved_and_the_chain_reads_its_solution(c_fmus
     np.testing.assert_array_equal(d_u, c_z)
     np.testing.assert_array_equal(d_z, 0.5 * d_u)
 
+
+
+def test_a_loop_iterates_first_from_the_start_values_then_from_the_point_before(c_fmus):
+    """newton's y = (u + 2/u)/2 fed back to u has the fixed point sqrt(2) and a pole at u = 0. The first point
+    iterates from u's start value, 1 (from 0, the first iterate was infinite); each later point from the point
+    before, which is already the solution: one iteration."""
+    system = System(fmus={"a": c_fmus["newton"]}, connections=(Connection.from_text("a.y -> a.u"),), step=H,
+                    stop=3 * H, record=(Signal("a", "u"), Signal("a", "y")),
+                    algebraic_loops=AlgebraicLoops(1e-12, 100))  # fmt: skip
+    master = Master(system)
+    result = master.run()
+    assert result.complete, result.fault
+    np.testing.assert_allclose(result.values, math.sqrt(2.0), rtol=1e-12)
+    (loop,) = master.loops
+    # the initialisation's exchange, then the 4 points of which the first (at the start time again) and the later
+    # ones start at the solution: 1 iteration each
+    assert loop.points == 5 and loop.iterations - loop.most == 4
+    # a start value the scenario gives is the first guess too: from u = 4, Newton takes more iterations than from 1
+    system.parameters = {"a": {"u": 4.0}}
+    again = Master(system)
+    assert again.run().complete
+    assert again.loops[0].iterations - again.loops[0].most == 4 and again.loops[0].most > loop.most
+
+
+def test_a_loop_through_a_discrete_input_of_a_model_exchange_fmu_commits_only_its_solution(c_fmus):
+    """g.z = 0.5 u + sin(10 t) -> m.ud and m.yd = ud -> g.u: the solution is ud = 2 sin(10 t). m counts, in its
+    discrete state, the event instants that found ud changed. The iterates are set in one Event Mode (m refuses ud in
+    Continuous-Time Mode) and the discrete states updated once the loop is solved (FMI 2.0.4 3.2.3, FMI 3.0.2
+    2.2.11): one change per point, where handling an event per iterate counted each iterate (32 at the second)."""
+    system = System(fmus={"g": c_fmus["feed"], "m": c_fmus["latch"]}, step=H, stop=10 * H,
+                    connections=tuple(map(Connection.from_text, ("g.z -> m.ud", "m.yd -> g.u"))),
+                    parameters={"g": {"k": 0.5, "a": 1.0, "omega": 10.0}}, integration={"m": Integration("euler")},
+                    record=(Signal("m", "ud"), Signal("m", "changes"), Signal("m", "x")),
+                    algebraic_loops=AlgebraicLoops(1e-12, 100))  # fmt: skip
+    master = Master(system)
+    result = master.run()
+    assert result.complete, result.fault
+    ud, changes, x = result.values.T
+    np.testing.assert_allclose(ud, 2.0 * np.sin(10.0 * result.time), rtol=0, atol=1e-11)
+    np.testing.assert_array_equal(changes, np.arange(len(changes)))  # ud moves at every point after the first
+    np.testing.assert_allclose(x[1:], np.cumsum(ud[:-1]) * H, rtol=1e-12)  # Euler over the ud each step held
+
+
+
+def test_a_loop_through_an_input_that_may_be_set_once_per_instant_is_refused(c_fmus, tmp_path):
+    """canHandleMultipleSetPerTimeInstant="false": FMI forbids such an input in an algebraic loop (set again by
+    every iterate)."""
+    with zipfile.ZipFile(c_fmus["latch"]) as source:
+        items = [(info, source.read(info)) for info in source.infolist()]
+    once = tmp_path / "latch_once.fmu"
+    with zipfile.ZipFile(once, "w") as out:
+        for info, data in items:
+            if info.filename == "modelDescription.xml":
+                data = data.replace(b'name="ud" valueReference="2"',
+                                    b'name="ud" valueReference="2" canHandleMultipleSetPerTimeInstant="false"')
+            out.writestr(info, data)
+    system = System(fmus={"g": c_fmus["feed"], "m": once}, step=H, stop=H,
+                    connections=tuple(map(Connection.from_text, ("g.z -> m.ud", "m.yd -> g.u"))),
+                    algebraic_loops=AlgebraicLoops())  # fmt: skip
+    with pytest.raises(SetupError) as caught:
+        Master(system)
+    assert caught.value.problems == [(
+        "algebraic_loops: cannot solve the loop g.z -> m.ud, m.yd -> g.u: m.ud may be set only once per instant "
+        "(canHandleMultipleSetPerTimeInstant=\"false\") and the iteration sets it again; break the loop with 'order' "
+        "instead (one step of delay)")]
 
 
 def _ring_scenario(c_fmus, tmp_path, loops: str = "") -> Path:
@@ -191,7 +361,7 @@ record: [a.u, b.u, c.u]
 def test_a_scenario_opts_in_with_algebraic_loops(c_fmus, tmp_path):
     import orchestrator as phri
 
-    with pytest.raises(phri.InputError, match=r"algebraic loop through a, b, c \(a.z -> b.u, b.z -> c.u, c.z -> a.u\)"):
+    with pytest.raises(phri.InputError, match=r"connections: algebraic loop through a, b, c: .* c.z -> a.u$"):
         phri.check(phri.load_scenario(_ring_scenario(c_fmus, tmp_path)))
     scenario = phri.load_scenario(_ring_scenario(c_fmus, tmp_path, "algebraic_loops: {tolerance: 1.0e-12}\n"))
     assert scenario.algebraic_loops == AlgebraicLoops(1e-12, 100)
