@@ -112,11 +112,18 @@ def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str,
     for row in rows:
         groups.setdefault(tuple(row.get(o) for o in others), []).append(row)
     markers, dashes = ("o", "s", "^", "D", "v", "P", "X"), ("-", "--", ":", "-.")
+    # two or more other parameters: a label per curve would not fit above the plot (a legend of every combination
+    # twice over ran off the figure), so the controllers are told apart above by their style alone and the
+    # combinations, by marker and line style, in one legend to the right
+    aside = len(others) >= 2
     with matplotlib.rc_context(RC):
-        figure, (top, bottom) = _figure(2, 1, figsize=(7.0, 5.4), sharex=True)
+        figure, (top, bottom) = _figure(2, 1, figsize=(10.0 if aside else 7.0, 5.4), sharex=True)
         figure.suptitle(plain(title), fontsize=10)
         x_all = sorted({r[parameter] for r in rows})
-        for i, (values, members) in enumerate(sorted(groups.items(), key=lambda item: str(item[0]))):
+        def in_order(item: tuple) -> tuple:  # numbers as numbers (5 before 30), words after them
+            return tuple((0, v, "") if isinstance(v, (int, float)) else (1, 0, str(v)) for v in item[0])
+
+        for i, (values, members) in enumerate(sorted(groups.items(), key=in_order)):
             members = sorted(members, key=lambda r: r[parameter])
             x = [r[parameter] for r in members]
             which = plain(", ".join(f"{o} = {v:g}" if isinstance(v, (int, float)) else f"{o} = {v}"
@@ -125,18 +132,27 @@ def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str,
             for key, style, label in (("impedance.rms_force", "impedance", "impedance control (baseline)"),
                                       ("proposed.rms_force", "proposed", "estimated intention")):  # fmt: skip
                 if all(key in r for r in members):
-                    top.plot(x, [r[key] for r in members], label=f"{label}, {which}" if which else label,
-                             **{**STYLE[style], "marker": marker})  # fmt: skip
+                    top.plot(x, [r[key] for r in members], label=None if aside else f"{label}, {which}" if which
+                             else label, **{**STYLE[style], "marker": marker})  # fmt: skip
             bottom.plot(x, [r.get(metric, float("nan")) for r in members], label=which or None,
                         **{**STYLE["metric"], "marker": marker, "linestyle": dashes[i % len(dashes)]})  # fmt: skip
         if any(np.nanmax(line.get_ydata(), initial=0.0) > 0 for line in top.lines):
             top.set_yscale("log")
-            _legend(top, 2)
+            if aside:
+                from matplotlib.lines import Line2D
+
+                top.legend(handles=[Line2D([], [], **STYLE["impedance"], label="impedance control (baseline)"),
+                                    Line2D([], [], **STYLE["proposed"], label="estimated intention")],
+                           loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2, borderaxespad=0.2)  # fmt: skip
+            else:
+                _legend(top, 2)
         else:  # a sweep of a scenario without the two phases (or none of whose runs gave a force): no log axis
             top.text(0.5, 0.5, "no rms force of an impedance or a proposed phase in these runs",
                      transform=top.transAxes, ha="center", va="center", fontsize=9)  # fmt: skip
         top.set_ylabel("rms interaction force (N)")
-        if others:
+        if aside:
+            bottom.legend(fontsize=8, frameon=False, loc="lower left", bbox_to_anchor=(1.02, 0.0))
+        elif others:
             bottom.legend(fontsize=8, frameon=False, ncol=min(len(groups), 3))
         bottom.set_ylabel(plain(f"{metric} ({unit})" if unit and unit != "1" else metric))
         bottom.set_xlabel(plain(parameter))

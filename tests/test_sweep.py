@@ -454,3 +454,27 @@ def test_check_of_a_sweep_file_names_the_sweep_files_field(tmp_path):
                           capture_output=True, text=True, timeout=300)  # fmt: skip
     assert done.returncode == 2 and done.stderr.startswith(f"error: {tmp_path / 'bad.yaml'}: grid.K: with K=30")
     assert len(done.stderr.splitlines()) == 1, done.stderr
+
+
+@pytest.mark.parametrize("others", [["mass_kg"], ["mass_kg", "damping_N_s_m"]])
+def test_a_grid_sweeps_figure_keeps_its_legends_inside_it(tmp_path, monkeypatch, others):
+    """A grid of three parameters (the corners of a population): each figure against one of them had a legend of every
+    other combination, twice over, that ran off the figure's right edge."""
+    import itertools
+
+    from orchestrator import plots
+
+    drawn = []
+    real_save = plots._save
+    monkeypatch.setattr(plots, "_save", lambda figure, path: drawn.append(figure) or real_save(figure, path))
+    rows = [{"stiffness_N_m": k, "mass_kg": m, "damping_N_s_m": c, "impedance.rms_force": 2.0 + k / 300,
+             "proposed.rms_force": 0.1 * k / 150 + c / 300, "force_reduction": 0.96 - k / 6000 - c / 1000}
+            for k, m, c in itertools.product([150.0, 600.0], [0.8, 2.5], [5.0, 30.0])]  # fmt: skip
+    plots.sweep(tmp_path / "k.png", "corners: force_reduction", "stiffness_N_m", rows, "force_reduction", "1", others)
+    (figure,) = drawn
+    renderer = figure.canvas.get_renderer()
+    legends = [axes.get_legend() for axes in figure.axes if axes.get_legend() is not None]
+    assert len(legends) == 2
+    for legend in legends:
+        box = legend.get_window_extent(renderer)
+        assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= figure.bbox.x1 and box.y1 <= figure.bbox.y1, box
