@@ -321,21 +321,21 @@ def _say(text: str) -> None:
 def _export_command(args) -> int:
     from .progress import Progress
     from .scenario import FitPhase, SimulatePhase, steps_between
-    from .ssp import export, jacobi_caveat, predicting_phase
+    from .ssp import export, predicting_phase
 
     scenario = _load(args.scenario, args.results)
     phase = predicting_phase(scenario)
     fit = next((p for p in scenario.phases if isinstance(p, FitPhase) and p.name == phase.network_from), None)
-    caveat = jacobi_caveat(scenario)
-    if caveat is not None and fit is not None:  # said before the training, which takes a while (case 1: 38 s)
-        print(f"note: {caveat}", file=sys.stderr)
     training = [p for p in scenario.phases if isinstance(p, SimulatePhase) and fit is not None and p.name in fit.data]
     total = sum(len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step) for p in training)
     predict = steps_between(scenario.start, scenario.stop_of(phase), scenario.step)
     progress = Progress(total + 2 * predict, f"export {scenario.name}", args.quiet)
     with signals.stop_on_signals() as stop:
         try:
-            ssp_path, reference = export(scenario, args.out, progress, stop, _say if args.verbose else None)
+            # the package's algorithm said before the training, which takes a while (case 1: 38 s)
+            ssp_path, reference = export(scenario, args.out, progress, stop, _say if args.verbose else None,
+                                         note=(lambda text: print(f"note: {text}", file=sys.stderr))
+                                         if fit is not None else None)  # fmt: skip
         except RunFault as fault:
             if stop.number:
                 raise Stopped(stop.number, f"during the export ({fault})") from None

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import shutil
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -302,7 +303,8 @@ def jacobi_caveat(scenario: Scenario) -> str | None:
             f"scenarios/case1_jacobi.yaml is case 1 made for jacobi")  # fmt: skip
 
 
-def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbose=None) -> tuple[Path, Path]:
+def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbose=None,
+           note: Callable[[str], None] | None = None) -> tuple[Path, Path]:  # fmt: skip
     """Write ``out/system.ssp`` and ``out/reference.csv``, the orchestrator's Jacobi trace of that package.
 
     ``reference.csv`` samples each communication point before the new inputs are set (as libcosim's observer
@@ -312,6 +314,7 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbo
     A phase that takes its network from a fit phase needs that fit: the phases it depends on are run first, into
     ``out/training/``. Everything is written through a staging folder that replaces ``out`` at the end; a fault in
     the training or the reference runs raises :class:`RunFault` and leaves ``out`` as it was.
+    ``note``: told :func:`jacobi_caveat` once the inputs and ``out`` are checked, before any training.
     """
     from . import pipeline
 
@@ -323,6 +326,9 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbo
     pipeline.check(scenario, Path(out))
     about = {"command": "export-ssp", "scenario": str(scenario.path)}
     with OutputFolder(out, pipeline.inputs(scenario), about=about) as folder:
+        caveat = jacobi_caveat(scenario)
+        if note is not None and caveat is not None:
+            note(caveat)
         _export_into(scenario, phase, folder, progress, should_stop, verbose)
         folder.commit()
     return folder.target / "system.ssp", folder.target / "reference.csv"
