@@ -14,6 +14,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from .schema_parameters import by_component, component_parameters, definition_name
 from .scenario_schema import MERGED, ScenarioFile
 from .sweep_schema import SweepFile
 
@@ -37,6 +38,12 @@ def scenario_schema() -> dict[str, Any]:
     definitions.update(partial)
     # what only a whole file can say: an FMU is one of this project's components or a file, not both, not neither
     definitions["Fmu"]["oneOf"] = [{"required": ["component"]}, {"required": ["path"]}]
+    # and a component's parameters are the ones its FMU declares (read from the FMUs, not written twice)
+    components = component_parameters()
+    for name, parameters in components.items():
+        definitions[definition_name(name)] = parameters
+    for fmu in ("Fmu", "FmuPart"):
+        definitions[fmu]["allOf"] = by_component(components)
     return {"$schema": DIALECT, "$id": SCENARIO_SCHEMA, "title": "phri-cosim scenario",
             "description": generated.get("description", ""), "type": "object",
             "if": {"required": ["extends"]}, "then": {"$ref": "#/$defs/ScenarioFilePart"},

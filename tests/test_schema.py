@@ -14,6 +14,7 @@ import pytest
 import yaml
 
 from orchestrator import schema
+from orchestrator.schema_parameters import definition_name
 from orchestrator.scenario import ScenarioError, from_raw, read_raw
 
 REPO = Path(__file__).parent.parent
@@ -83,3 +84,42 @@ def test_the_schema_command_refuses_an_out_that_is_a_file(tmp_path):
     done = subprocess.run([sys.executable, "-m", "orchestrator", "schema", "--out", str(tmp_path / "file")],
                           capture_output=True, text=True, timeout=120)  # fmt: skip
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "is not a folder" in done.stderr
+
+
+def _fmus_errors(fmus: dict) -> list[tuple[str, str]]:
+    """The schema's errors for a scenario whose ``fmus`` is this, each (where, message)."""
+    document = {"name": "p", "step": 0.001, "stop": 1.0, "fmus": fmus, "connections": [],
+                "phases": [{"name": "run"}]}  # fmt: skip
+    return [("/".join(str(p) for p in error.absolute_path), error.message)
+            for error in _validator("scenario").iter_errors(document)]  # fmt: skip
+
+
+def test_a_components_parameters_are_the_ones_its_fmu_declares():
+    """Inside `fmus: NAME: parameters:` the editor knows the component's FMU: a misspelt name, a value outside the
+    declared range and a list of the wrong length are each an error there; the right ones are not."""
+    assert _fmus_errors({"human": {"component": "human", "parameters": {"stiffness_scale": 2.0, "M_H": 1.5,
+                                                                        "x_Hd_amplitude": [0.1, 0, 0, 0]}}}) == []
+    errors = _fmus_errors({"human": {"component": "human", "parameters": {"stifness_scale": 2.0}}})
+    assert [where for where, _ in errors] == ["fmus/human/parameters"] and "stifness_scale" in errors[0][1]
+    assert [where for where, _ in _fmus_errors({"h": {"component": "human", "parameters": {"M_H": -1.0}}})] == [
+        "fmus/h/parameters/M_H"]
+    assert [where for where, _ in _fmus_errors({"h": {"component": "human", "parameters": {
+        "x_Hd_amplitude": [0.1, 0.2]}}})] == ["fmus/h/parameters/x_Hd_amplitude"]
+    # an FMU file's parameters are its own: nothing known of them here
+    assert _fmus_errors({"other": {"path": "other.fmu", "parameters": {"anything": 1}}}) == []
+
+
+def test_the_schemas_parameters_are_every_settable_variable_of_each_fmu_with_its_unit_and_default(fmu_paths):
+    from fmpy import read_model_description
+
+    definitions = json.loads((SCENARIOS / schema.SCENARIO_SCHEMA).read_text())["$defs"]
+    for component, path in fmu_paths.items():
+        declared = {v.name: v for v in read_model_description(str(path)).modelVariables
+                    if v.causality in ("parameter", "input") and v.variability != "constant"}  # fmt: skip
+        properties = definitions[definition_name(component)]["properties"]
+        assert set(declared) <= set(properties), component
+        for name, variable in declared.items():
+            described = properties[name]["description"]
+            assert (variable.description or name) in described and "default" in described, (component, name)
+            if variable.unit:
+                assert f"unit {variable.unit}" in described, (component, name)
