@@ -87,7 +87,19 @@ def _run(plan: list[Operation]) -> Callable[[float], None]:
             if finite and not isfinite(sum(values)):
                 raise slave.not_finite(now, values)
 
+    run.plan = plan  # the events' overrides change its copies (orchestrator.events)
     return run
+
+
+def plans(exchange: Callable[[float], None]) -> list[list[Operation]]:
+    """Every operation list an exchange runs: its own, its segments', a loop's first and later iterations'."""
+    found = []
+    for part in getattr(exchange, "segments", [exchange]):
+        if isinstance(part, FixedPoint):
+            found += [part.run_once.plan, part.run_first.plan]
+        else:
+            found.append(part.plan)
+    return found
 
 
 # ---------------------------------------------------------------------------------------------------------------

@@ -21,8 +21,9 @@ from __future__ import annotations
 import time as clock
 from typing import Any, Callable
 
-from . import algorithms, schedule, structure
+from . import algorithms, events, schedule, structure
 from .errors import RunFault, SetupError, few
+from .pacing import Pacer
 from .fmu_archive import set_once
 from .recording import Recorder, RunResult
 from .scenario import steps_between
@@ -59,6 +60,13 @@ class Master:
         self.unconnected_inputs = [f"{i.name}.{p.name}" for i in self.instances.values() for p in i.ports.values()
                                    if p.causality == "input" and p.name not in i.inputs.get(BASE_TYPE.get(p.type), ())]  # fmt: skip
         self.steps = steps_between(system.start, system.stop, system.step)
+        connected = {f"{s.name}.{name}" for s in self.instances.values() for names in s.inputs.values() for name in names}
+        problems = events.problems(system.events, self.instances, connected)
+        if problems:
+            raise SetupError(problems)
+        #: the run's real-time pacing and its statistics (orchestrator.pacing); None: not paced
+        self.pacer: Pacer | None = None
+        self.clock = None  # the pacer's clock: None, the wall's (a test gives its own)
 
     def _by_outputs(self) -> list[str]:
         """Order the exchange output by output: a chain of instances that is no loop by their model structure runs
@@ -106,10 +114,24 @@ class Master:
             resample = algorithms.reads(self.order, self.instances) \
                 if system.record_after_inputs and system.algorithm == "jacobi" else None  # fmt: skip
             steppers = [(slave, slave.do_step, slave.fmu.component) for slave in map(self.instances.get, self.order)]
+            # point → the events' actions there, before the exchange; empty (one truth test a step) without events
+            acting = events.actions(system.events, self.instances, algorithms.plans(exchange), start, h, last) \
+                if system.events else {}  # fmt: skip
+            pacer = self.pacer = None if system.realtime is None else Pacer(system.realtime, h, last + 1, self.clock)
+            strict = pacer is not None and pacer.config.strict
             loop_started, loop_cpu = clock.perf_counter(), clock.thread_time()
+            if pacer is not None:
+                pacer.start()
             for n in range(last + 1):
                 taken = n
                 now = communication_time(start, h, n)
+                if pacer is not None and n and pacer.wait(n) and strict:
+                    raise RunFault(None, now, f"real time: the step to this point ended "
+                                              f"{pacer.lateness[n] / 1e6:.3g} ms after its deadline (x{system.realtime.factor:g}, "
+                                              f"strict)")  # fmt: skip
+                if acting and n in acting:
+                    for action in acting[n]:
+                        action(now)
                 exchange(now)
                 if resample is not None:
                     resample(now)
@@ -134,7 +156,10 @@ class Master:
                 stepping = (clock.perf_counter() - loop_started, clock.thread_time() - loop_cpu)
             self.free()
             trace.close()
-        return recorder.result(trace, fault, clock.perf_counter() - started, taken, *stepping)
+        result = recorder.result(trace, fault, clock.perf_counter() - started, taken, *stepping)
+        if self.pacer is not None:
+            result.realtime = self.pacer.report()
+        return result
 
     def instantiate(self) -> Callable[[float], None]:
         """Instantiate and initialise every FMU, the values propagated along the connections before the first step;

@@ -34,6 +34,7 @@ class RunResult:
     types: list[str] = field(default_factory=list)  # each signal's FMI type (Real when empty)
     strings: list[str] = field(default_factory=list)  # a String column's values are indices into this list
     items: dict[str, dict[int, str]] = field(default_factory=dict)  # an Enumeration column's item names
+    realtime: dict[str, Any] | None = None  # the pacing's statistics (orchestrator.pacing.Pacer.report); None: unpaced
 
     @property
     def time(self) -> np.ndarray:

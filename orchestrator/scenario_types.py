@@ -211,6 +211,35 @@ class ScenarioLimits:
     max_fmu_entries: int = limit_values.MAX_FMU_ENTRIES
 
 
+#: the kinds of a scenario's events (orchestrator.events applies them)
+EVENT_KINDS = ("set", "override", "ramp")
+
+
+@dataclass(frozen=True)
+class Event:
+    """One change the master makes during every run: ``set`` a value at ``start``; ``override`` what a connected
+    input receives over [start, end) (``value`` a value, or ``HOLD``: the last value before ``start``), then give it
+    its connection back; ``ramp`` a value linearly from ``value[0]`` at ``start`` to ``value[1]`` at ``end``, then
+    keep it there. ``field`` names it in messages (``events[2].override.human.f``)."""
+
+    kind: str
+    target: Signal
+    start: float
+    end: float | None
+    value: Any
+    field: str
+
+    def record(self) -> dict[str, Any]:
+        """As meta.json says it: the scenario's own form, one variable per event."""
+        if self.kind == "set":
+            return {"at": self.start, "set": {str(self.target): self.value}}
+        return {"from": self.start, "to": self.end, self.kind: {str(self.target): self.value}}
+
+
+#: an override's value that holds the input at what it last received
+HOLD = "hold"
+
+
 @dataclass(frozen=True)
 class Scenario:
     path: Path
@@ -232,6 +261,8 @@ class Scenario:
     limits: ScenarioLimits = field(default_factory=ScenarioLimits)
     results: Path = Path("results")  # the results root: its default output folder is results/<name>
     algebraic_loops: AlgebraicLoops | None = None  # None: an algebraic loop is refused
+    events: tuple[Event, ...] = ()  # applied by the master in every run (orchestrator.events)
+    realtime: Any = None  # an orchestrator.pacing.RealTime: every run paced to the wall clock; None: as fast as it can
 
     @property
     def steps(self) -> int:

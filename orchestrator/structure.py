@@ -22,7 +22,7 @@ from .fmi3 import INTEGER_RANGE, FmiThreeSlave
 from .fmu_archive import read_fmu
 from .model_exchange import ModelExchange3Slave, ModelExchangeSlave
 from .scenario import Connection, Integration, Signal, steps_between, suggest
-from .scenario_types import AlgebraicLoops
+from .scenario_types import AlgebraicLoops, Event
 from .slaves import BASE_TYPE, CoSimulationSlave, Port, Slave
 from .slaves import _port as slave_port
 
@@ -62,6 +62,10 @@ class System:
     #: how an algebraic loop is solved at each communication point (orchestrator.algorithms.FixedPoint); None: an
     #: algebraic loop is refused
     algebraic_loops: AlgebraicLoops | None = None
+    #: the scenario's events (orchestrator.events), applied at their communication points
+    events: tuple[Event, ...] = ()
+    #: pace the steps to the wall clock (orchestrator.pacing.RealTime); None: as fast as the machine allows
+    realtime: Any = None
 
 
 #: connections between FMI types that convert (an Integer feeds a Real, as FMI tools allow; an Enumeration is an

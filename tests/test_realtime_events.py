@@ -1,0 +1,150 @@
+"""Issue 38: the master paced to a clock (a fake one here: no test reads the wall) and a scenario's events applied
+at their communication points, in both algorithms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from orchestrator.master import Master, SetupError, System
+from orchestrator.pacing import SPIN_NS, Pacer, RealTime, behind
+from orchestrator.scenario import Connection, Signal
+from orchestrator.scenario_types import HOLD, Event
+
+
+class FakeClock:
+    """A clock that moves only when it is read (``read_ns`` a read) or slept on (``oversleep_ns`` past the wish)."""
+
+    def __init__(self, read_ns: int, oversleep_ns: int = 0) -> None:
+        self.t, self.read_ns, self.oversleep_ns, self.sleeps = 0, read_ns, oversleep_ns, 0
+
+    def now_ns(self) -> int:
+        now = self.t
+        self.t += self.read_ns
+        return now
+
+    def sleep_ns(self, duration: int) -> None:
+        self.sleeps += 1
+        self.t += duration + self.oversleep_ns
+
+
+def _loop(test_fmus, algorithm="gauss-seidel", stop=0.1, **extra) -> System:
+    """x' = u, u = −2 x through a feedthrough gain."""
+    return System(fmus={"integrator": test_fmus["integrator"], "gain": test_fmus["gain"]},
+                  connections=(Connection.from_text("integrator.x -> gain.u"),
+                               Connection.from_text("gain.y -> integrator.u")),
+                  parameters={"gain": {"k": -2.0}}, step=0.01, stop=stop, algorithm=algorithm,
+                  record=(Signal("integrator", "x"), Signal("gain", "u"), Signal("gain", "y")), **extra)  # fmt: skip
+
+
+# -- pacing ------------------------------------------------------------------------------------------------------
+
+
+def test_deadlines_are_absolute_so_late_wakes_do_not_drift():
+    # 10 ms a step at x1: each wait sleeps, the OS (fake) wakes 0.6 ms late, inside the spin: every point released
+    # at t0 + n·h exactly, after 1000 points as after one
+    clock = FakeClock(read_ns=1_000, oversleep_ns=600_000)
+    pacer = Pacer(RealTime(1.0), 0.01, 1001, clock)
+    pacer.start()
+    for n in range(1, 1001):
+        assert not pacer.wait(n)
+    assert clock.sleeps == 1000
+    assert pacer.lateness.max() < 2_000  # ns: a read or two of the fake clock
+    assert abs(clock.t - 1000 * 10_000_000) < 10_000
+    assert pacer.report()["deadline_misses"] == 0
+    assert behind(pacer.report()) is None
+
+
+def test_a_wake_later_than_the_spin_is_a_miss():
+    clock = FakeClock(read_ns=1_000, oversleep_ns=SPIN_NS + 500_000)
+    pacer = Pacer(RealTime(1.0), 0.01, 11, clock)
+    pacer.start()
+    assert all(pacer.wait(n) for n in range(1, 11))
+    assert pacer.report()["lateness_ms"]["median"] == pytest.approx(0.5, abs=0.01)
+
+
+def test_a_master_at_x1000_reports_its_pacing_and_counts_the_misses_the_clock_shows(test_fmus):
+    # 0.01 s steps at x1000: 10 µs per step; a clock read costs 15 µs, so every point is reached late, 5 µs more
+    # at each: the misses and the lateness are known exactly
+    master = Master(_loop(test_fmus, realtime=RealTime(1000.0)))
+    master.clock = FakeClock(read_ns=15_000)
+    result = master.run()
+    assert result.complete
+    report = result.realtime
+    assert report["factor"] == 1000.0 and report["deadlines"] == 10
+    assert report["deadline_misses"] == 10
+    late = np.arange(1, 11) * 0.005  # ms
+    assert report["lateness_ms"] == {"median": pytest.approx(np.median(late)), "p99": pytest.approx(
+        np.percentile(late, 99)), "max": pytest.approx(0.05)}  # fmt: skip
+    assert report["achieved_factor"] < 1000.0
+    assert behind(report).startswith("could not keep up with real time x1000: achieved x")
+
+
+def test_a_paced_run_that_keeps_up_misses_nothing_and_gives_the_same_trace(test_fmus):
+    free = Master(_loop(test_fmus)).run()
+    master = Master(_loop(test_fmus, realtime=RealTime(1000.0)))
+    master.clock = FakeClock(read_ns=1_000)
+    paced = master.run()
+    assert paced.realtime["deadline_misses"] == 0
+    assert paced.realtime["achieved_factor"] == pytest.approx(1000.0, rel=0.05)
+    np.testing.assert_array_equal(paced.values, free.values)
+    assert free.realtime is None
+
+
+def test_strict_real_time_is_a_fault_at_the_first_miss(test_fmus):
+    master = Master(_loop(test_fmus, realtime=RealTime(1000.0, strict=True)))
+    master.clock = FakeClock(read_ns=15_000)
+    result = master.run()
+    assert not result.complete
+    assert str(result.fault).startswith("the run stopped at t = 0.01 s: real time: ")
+    assert len(result.time) == 1  # the point before kept
+
+
+# -- events ------------------------------------------------------------------------------------------------------
+
+
+def _event(kind, target, start, end=None, value=0.0):
+    return Event(kind, Signal(*target.split(".")), start, end, value, f"events[1].{kind}.{target}")
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_an_override_holds_a_connected_input_then_gives_the_connection_back(test_fmus, algorithm):
+    free = Master(_loop(test_fmus, algorithm)).run()
+    held = Master(_loop(test_fmus, algorithm, events=(_event("override", "gain.u", 0.03, 0.06, HOLD),))).run()
+    t, u, x = held.time, held.column("gain.u"), held.column("integrator.x")
+    inside = (t >= 0.03 - 1e-12) & (t < 0.06 - 1e-12)
+    before = free.column("gain.u")[np.flatnonzero(t < 0.03 - 1e-12)[-1]]
+    assert inside.sum() == 3 and np.all(u[inside] == before)  # the last value before T1, over [T1, T2)
+    np.testing.assert_array_equal(u[t < 0.03 - 1e-12], free.column("gain.u")[t < 0.03 - 1e-12])
+    after = t >= 0.06 - 1e-12
+    # the connection's value after (each algorithm reads x at the point, then sets u from it)
+    np.testing.assert_array_equal(u[after], x[after])
+    assert not np.array_equal(x, free.column("integrator.x"))
+
+
+def test_an_override_by_a_value_and_a_set_and_a_ramp_of_an_unconnected_input(test_fmus):
+    system = System(fmus={"integrator": test_fmus["integrator"]}, connections=(), step=0.01, stop=0.1,
+                    record=(Signal("integrator", "x"), Signal("integrator", "u")),
+                    events=(_event("set", "integrator.u", 0.02, value=1.0),
+                            _event("ramp", "integrator.u", 0.05, 0.08, [1.0, 4.0])))  # fmt: skip
+    result = Master(system).run()
+    u = result.column("integrator.u")
+    np.testing.assert_allclose(u, [0, 0, 1, 1, 1, 1, 2, 3, 4, 4, 4], atol=1e-12)
+    np.testing.assert_allclose(result.column("integrator.x")[-1], 1.0 + 0.01 * u[:-1].sum(), rtol=1e-12)
+    forced = Master(_loop(test_fmus, events=(_event("override", "integrator.u", 0.0, 0.05, 3.0),))).run()
+    assert np.all(forced.column("integrator.x")[:6] == pytest.approx(1.0 + 0.03 * np.arange(6)))
+
+
+@pytest.mark.parametrize("event, said", [
+    (("set", "gain.nothing"), "events[1].set.gain.nothing: no variable 'nothing' in gain"),
+    (("set", "gain.k"), "events[1].set.gain.k: gain.k is a fixed parameter: it cannot change during a run"),
+    (("set", "gain.y"), "events[1].set.gain.y: gain.y is output, not an input or a tunable parameter"),
+    (("set", "gain.u"), "events[1].set.gain.u: gain.u is connected: the connection sets it at every step; use "
+                        "override"),
+    (("override", "gain.k"), "events[1].override.gain.k: gain.k is a fixed parameter"),
+])  # fmt: skip
+def test_an_event_the_fmus_cannot_take_is_one_line(test_fmus, event, said):
+    kind, target = event
+    with pytest.raises(SetupError) as caught:
+        Master(_loop(test_fmus, events=(_event(kind, target, 0.02, 0.05),)))
+    assert len(caught.value.problems) == 1 and caught.value.problems[0].startswith(said)
