@@ -91,6 +91,8 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("-v", "--verbose", action="store_true", help="a line per phase as it ends, and the FMUs' log")
     run.add_argument("--workers", type=_count, help="processes for the runs of a phase (default: one per core)")
+    run.add_argument("--realtime", type=_factor, metavar="F", help="pace every run to the wall clock at F times real "
+                                                                  "time (the scenario's realtime.factor)")  # fmt: skip
     check = commands.add_parser("check", help="validate a scenario or a sweep file without running or writing anything")
     check.add_argument("scenario", type=Path, help="the scenario file, or a sweep file (its base, every variant's "
                                                    "values, the runs of a sample of variants)")  # fmt: skip
@@ -251,10 +253,35 @@ def _internal_error() -> int:
 # -- commands ---------------------------------------------------------------------------------------------------
 
 
-def _load(path: Path, results: Path):
+def _load(path: Path, results: Path, overrides: dict | None = None):
     from .api import load_scenario
 
-    return load_scenario(path, results=results)
+    return load_scenario(path, overrides, results=results)
+
+
+def _factor(text: str) -> float:
+    """--realtime's factor: a positive number."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value <= 1e6:
+        raise argparse.ArgumentTypeError(f"must be a number above 0 and at most 1e6, not {text!r}")
+    return value
+
+
+def _behind(outcome) -> list[str]:
+    """One line per paced run that could not keep up (orchestrator.pacing.behind), named by its file stem."""
+    from .pacing import behind
+    from .scenario_types import run_file_stem
+
+    lines = []
+    for phase in getattr(outcome, "phases", ()):
+        for name, run in phase.runs.items():
+            said = behind(run.realtime) if run.realtime is not None else None
+            if said:
+                lines.append(f"{run_file_stem(phase.name, name)}: {said}")
+    return lines
 
 
 def _results_folder(scenario, out: Path | None) -> Path:
@@ -290,7 +317,7 @@ def _run_command(args) -> int:
     from . import api, pipeline
     from .progress import Progress
 
-    scenario = _load(args.scenario, args.results)
+    scenario = _load(args.scenario, args.results, None if args.realtime is None else {"realtime.factor": args.realtime})
     out = _results_folder(scenario, args.out)
     progress = Progress(api.total_steps(scenario), scenario.name, args.quiet)
     with signals.stop_on_signals() as stop:
@@ -302,6 +329,8 @@ def _run_command(args) -> int:
         finally:
             progress.close()
         print(result.summary())
+        for line in _behind(result.outcome):
+            print(f"note: {line}", file=sys.stderr)
         if not result.complete:
             print(f"error: {one_line(str(result.fault))} (results up to that point kept in {result.out}, marked "
                   "incomplete)", file=sys.stderr)  # fmt: skip
@@ -321,9 +350,10 @@ def _say(text: str) -> None:
 def _export_command(args) -> int:
     from .progress import Progress
     from .scenario import FitPhase, SimulatePhase, steps_between
-    from .ssp import export, jacobi_caveat, predicting_phase
+    from .ssp import export, jacobi_caveat, predicting_phase, refuse_events
 
     scenario = _load(args.scenario, args.results)
+    refuse_events(scenario)  # before any training
     phase = predicting_phase(scenario)
     fit = next((p for p in scenario.phases if isinstance(p, FitPhase) and p.name == phase.network_from), None)
     caveat = jacobi_caveat(scenario)

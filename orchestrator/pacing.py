@@ -60,11 +60,11 @@ class Pacer:
         self.misses = 0
         self.released = 0
         self.first_miss: int | None = None
-        self.started_ns = 0
+        self.started_ns = self.released_ns = 0
 
     def start(self) -> None:
         """Point 0 is released now: every deadline counts from here."""
-        self.started_ns = self.clock.now_ns()
+        self.started_ns = self.released_ns = self.clock.now_ns()
         self.released = 1
 
     def wait(self, n: int) -> bool:
@@ -86,14 +86,14 @@ class Pacer:
             if self.first_miss is None:
                 self.first_miss = n
         self.lateness[n] = now - deadline
-        self.released = n + 1
+        self.released, self.released_ns = n + 1, now
         return missed
 
     def report(self) -> dict[str, Any]:
         """What meta.json and metrics.json say of the pacing: the factor asked, the factor achieved (simulated time
-        over the wall time from point 0 to the last point released), the misses and the lateness (ms)."""
+        over the wall time from point 0's release to the last point's), the misses and the lateness (ms)."""
         late = self.lateness[1:self.released] / 1e6  # point 0 is the origin, never late
-        wall_ns = self.clock.now_ns() - self.started_ns
+        wall_ns = self.released_ns - self.started_ns  # to the last release: what came after it is no step
         simulated = (self.released - 1) * self.step
         achieved = simulated / (wall_ns / 1e9) if wall_ns > 0 else float(self.config.factor)
         return {"factor": self.config.factor, "strict": self.config.strict, "achieved_factor": achieved,

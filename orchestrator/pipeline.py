@@ -90,7 +90,8 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
                 step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop,
                 algorithm=scenario.algorithm, order=scenario.order, record=scenario.record,
                 record_every=scenario.record_every, interfaces=interfaces, echo_log=echo_log,
-                algebraic_loops=scenario.algebraic_loops, **fmu_options(scenario),
+                algebraic_loops=scenario.algebraic_loops, events=scenario.events, realtime=scenario.realtime,
+                **fmu_options(scenario),
             )  # fmt: skip
             planned.append((phase, run.name, system))
     return planned
@@ -432,6 +433,8 @@ def _metadata(local: Local, phase: SimulatePhase, run_name: str, system: System,
         "parameters": parameters,
         "connections": list(dict.fromkeys(c.text for c in system.connections)),  # an array's, once
         "unconnected_inputs": master.unconnected_inputs,
+        **({"events": [event.record() for event in system.events]} if system.events else {}),
+        **({"realtime": result.realtime} if result.realtime is not None else {}),
         "units": column_units(master, result.names),
         **column_types(result),
         "versions": versions(),
@@ -616,6 +619,10 @@ def scenario_metrics(scenario: Scenario, outcomes: dict[str, PhaseOutcome], comp
         content["safety"] = _safety(scenario, outcomes)
     if fits:
         content["fit"] = copy.deepcopy(fits)
+    paced = {run_file_stem(o.name, name): r.realtime for o in outcomes.values() for name, r in o.runs.items()
+             if r.realtime is not None}  # fmt: skip
+    if paced:
+        content["realtime"] = paced
     if any(key in content for key in ("impedance", "proposed", "proposed_adaptive", "cases", "safety")):
         content["units"] = {name: unit for name, (unit, _) in metric_functions.REPORTED_UNITS.items()}
     return content

@@ -10,9 +10,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import limits as limit_values
+from . import scenario_events
 from . import scenario_schema as declared
 from .errors import quote
 from .names import name_problem, resolved
+from .pacing import RealTime
 from .scenario_errors import ScenarioError, suggest
 from .scenario_types import (COMPONENTS, FIGURES, LIMB_FIT_INPUTS, AlgebraicLoops, Connection, FitPhase, FmuRef,
                              Integration, MetricsSpec, Phase, Report, Run, Scenario, ScenarioLimits, Signal,
@@ -83,9 +85,11 @@ def scenario(spec: declared.ScenarioFile, where: Where) -> Scenario:
     unused = loops_unused(spec.algorithm, order, loops)
     if unused:
         raise where.fail("algebraic_loops", unused)
+    scheduled = scenario_events.events(spec.events, fmus, spec.start, spec.stop, where.path)
+    realtime = RealTime(spec.realtime.factor, spec.realtime.strict) if spec.realtime is not None else None
     return Scenario(where.path, spec.name, spec.step, spec.start, spec.stop, spec.algorithm, order, fmus, connections,
                     record, spec.record_every, metrics, phases, report, spec.description, where.sources, limits,
-                    where.results, algebraic_loops=loops)  # fmt: skip
+                    where.results, algebraic_loops=loops, events=scheduled, realtime=realtime)  # fmt: skip
 
 
 def known(instance: str, fmus: dict, field_name: str, where: Where, text: str = "") -> None:

@@ -121,10 +121,14 @@ def keys_table(schema: dict[str, Any], definition: str) -> list[str]:
                 if target in seen:
                     continue
                 step = suffix
-                if len(inner) > 1:  # one of several kinds of mapping (the phases): each with its own heading
-                    kind_of = definitions[target]["properties"].get("kind", {})
-                    label = kind_of.get("const") or (kind_of.get("enum") or [target])[0]
-                    rows.append(f"| `{path}{suffix}` | a {label} phase | | {_cell(definitions[target].get('description', ''))} |")
+                if len(inner) > 1:  # one of several kinds of mapping (the phases, the events): each with its heading
+                    kind_of = definitions[target]["properties"].get("kind")
+                    if kind_of is not None:
+                        label = f"a {kind_of.get('const') or (kind_of.get('enum') or [target])[0]} phase"
+                    else:  # an event: by the key that says what it does, its last property
+                        key = list(definitions[target]["properties"])[-1]
+                        label = f"{'an' if key[0] in 'aeiou' else 'a'} {key} event"
+                    rows.append(f"| `{path}{suffix}` | {label} | | {_cell(definitions[target].get('description', ''))} |")
                 walk(target, f"{path}{step}.", seen + (target,))
 
     walk(definition, "", (definition,))

@@ -282,6 +282,15 @@ def _read_parameter_set(file: Path, package: Path) -> dict[str, Any]:
 # ---------------------------------------------------------------------------------------------------------------
 
 
+def refuse_events(scenario: Scenario) -> None:
+    """SSP describes a system, not what happens to it during a run: a scenario with events is refused, not exported
+    without them (a package that ran otherwise than its scenario says)."""
+    if scenario.events:
+        raise ScenarioError(scenario.path, "events", f"{len(scenario.events)} event(s): SSP has no events, so "
+                                                     f"export-ssp cannot carry them; export the scenario without "
+                                                     f"'events'")  # fmt: skip
+
+
 def predicting_phase(scenario: Scenario) -> SimulatePhase:
     """The phase the export describes: the report's 'proposed' phase, else the last simulate phase."""
     simulates = [p for p in scenario.phases if isinstance(p, SimulatePhase)]
@@ -314,6 +323,8 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbo
     the training or the reference runs raises :class:`RunFault` and leaves ``out`` as it was.
     """
     from . import pipeline
+
+    refuse_events(scenario)
 
     phase = predicting_phase(scenario)
     if isinstance(out, (OutputFolder, SubFolder)):  # a folder the caller has open (the bench's)

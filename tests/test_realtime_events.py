@@ -3,12 +3,14 @@ at their communication points, in both algorithms."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from orchestrator.master import Master, SetupError, System
 from orchestrator.pacing import SPIN_NS, Pacer, RealTime, behind
-from orchestrator.scenario import Connection, Signal
+from orchestrator.scenario import Connection, ScenarioError, Signal, load
 from orchestrator.scenario_types import HOLD, Event
 
 
@@ -148,3 +150,49 @@ def test_an_event_the_fmus_cannot_take_is_one_line(test_fmus, event, said):
     with pytest.raises(SetupError) as caught:
         Master(_loop(test_fmus, events=(_event(kind, target, 0.02, 0.05),)))
     assert len(caught.value.problems) == 1 and caught.value.problems[0].startswith(said)
+
+
+# -- the scenario's keys -----------------------------------------------------------------------------------------
+
+SMALL = Path(__file__).parent / "scenarios" / "small.yaml"
+
+
+def _with(tmp_path, text: str) -> Path:
+    path = tmp_path / "events.yaml"
+    path.write_text(f"extends: {SMALL}\nname: small_events\n{text}")
+    return path
+
+
+@pytest.mark.parametrize("text, field, said", [
+    ("events: [{at: 0.4, set: {human.x_Hd_bias: 1}}]", "events[1].at", "0.4 s is outside the run (0 to 0.4 s"),
+    ("events: [{from: 0.1, to: 0.5, override: {'estimator.f[1]': hold}}]", "events[1].to", "must be after 'from'"),
+    ("events: [{at: 0.1, set: {robot.x: 1}}]", "events[1].set", "'robot.x': no FMU instance 'robot'"),
+    ("events: [{from: 0.1, to: 0.2, override: {'estimator.f[1]': hold}},\n"
+     "         {from: 0.15, to: 0.3, override: {'estimator.f[1]': 0}}]", "events[2].override.estimator.f[1]",
+     "[0.15, 0.3) s overlaps events[1]'s [0.1, 0.2) s override of estimator.f[1]"),
+    ("realtime: {factor: 0}", "realtime.factor", ""),
+])  # fmt: skip
+def test_a_scenario_event_or_pacing_that_cannot_be_is_one_line_naming_its_field(tmp_path, text, field, said):
+    with pytest.raises(ScenarioError) as caught:
+        load(_with(tmp_path, text))
+    assert caught.value.field == field and said in str(caught.value) and "\n" not in str(caught.value)
+
+
+def test_the_events_and_the_pacing_are_in_the_scenario_and_its_identity(tmp_path):
+    plain = load(SMALL)
+    changed = load(_with(tmp_path, "realtime: {factor: 50, strict: true}\nevents:\n"
+                                   "  - {from: 0.1, to: 0.2, override: {'estimator.f[1]': hold}}\n"
+                                   "  - {from: 0.1, to: 0.3, ramp: {controller.x_0: [0, 1]}}\n"))  # fmt: skip
+    assert plain.events == () and plain.realtime is None
+    assert changed.realtime == RealTime(50.0, True)
+    assert [e.record() for e in changed.events] == [
+        {"from": 0.1, "to": 0.2, "override": {"estimator.f[1]": "hold"}},
+        {"from": 0.1, "to": 0.3, "ramp": {"controller.x_0": [0, 1]}}]  # fmt: skip
+    assert "events=(Event(kind='override'" in repr(changed)  # the snapshot's digest of the inputs reads its repr
+
+
+def test_export_ssp_refuses_a_scenario_with_events_in_one_line(tmp_path):
+    from orchestrator.ssp import refuse_events
+
+    with pytest.raises(ScenarioError, match=r"^.*events: 1 event\(s\): SSP has no events, so export-ssp cannot "):
+        refuse_events(load(_with(tmp_path, "events: [{at: 0.1, set: {human.x_Hd_bias: 1}}]")))

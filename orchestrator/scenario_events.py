@@ -1,0 +1,51 @@
+"""A scenario's ``events`` as the master's :class:`~orchestrator.scenario_types.Event` list, with what the
+declaration cannot say alone: the instance each names, its times inside the run, an interval that ends after it
+begins, and no two overrides (or ramps) of one variable at once. What an FMU allows (an input, a tunable
+parameter, a connected input to override) is checked once the FMUs are open (orchestrator.events)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .errors import quote
+from .scenario_errors import ScenarioError, suggest
+from .scenario_types import Event, Signal
+
+
+def events(declared: list | None, fmus: dict, start: float, stop: float, path: Any) -> tuple[Event, ...]:
+    """One :class:`Event` per variable an event names, in the scenario's order; the first problem as a
+    :class:`ScenarioError` naming ``events[k]`` and the variable."""
+    found: list[Event] = []
+    for k, spec in enumerate(declared or (), start=1):
+        kind = next(key for key in ("set", "override", "ramp") if getattr(spec, key, None) is not None)
+        begin = spec.at if kind == "set" else spec.start
+        end = None if kind == "set" else spec.to
+        where = f"events[{k}]"
+        if not start <= begin < stop:
+            key = "at" if kind == "set" else "from"
+            raise ScenarioError(path, f"{where}.{key}", f"{begin:g} s is outside the run ({start:g} to {stop:g} s; "
+                                                       f"an event needs a step after it)")  # fmt: skip
+        if end is not None and not begin < end <= stop:
+            raise ScenarioError(path, f"{where}.to", f"must be after 'from' ({begin:g} s) and at most the stop "
+                                                     f"({stop:g} s), not {end:g}")  # fmt: skip
+        for text, value in getattr(spec, kind).items():
+            instance, variable = text.split(".", 1)
+            if instance not in fmus:
+                raise ScenarioError(path, f"{where}.{kind}", f"{quote(text)}: no FMU instance {quote(instance)}"
+                                                             f"{suggest(instance, list(fmus))}")  # fmt: skip
+            value = list(value) if kind == "ramp" else value
+            found.append(Event(kind, Signal(instance, variable), begin, end, value, f"{where}.{kind}.{text}"))
+    _no_overlap(found, path)
+    return tuple(found)
+
+
+def _no_overlap(found: list[Event], path: Any) -> None:
+    """Two overrides, or two ramps, of one variable over intervals that meet are refused: which would win is
+    nowhere said."""
+    for i, first in enumerate(found):
+        for second in found[i + 1:]:
+            if first.kind == second.kind != "set" and first.target == second.target and \
+                    first.start < second.end and second.start < first.end:  # fmt: skip
+                raise ScenarioError(path, second.field,
+                                    f"[{second.start:g}, {second.end:g}) s overlaps {first.field.split('.')[0]}'s "
+                                    f"[{first.start:g}, {first.end:g}) s {first.kind} of {first.target}")
