@@ -74,6 +74,16 @@ def calibration(repeat: int = 5) -> float:
 # ---------------------------------------------------------------------------------------------------------------
 
 
+def paced_at_1khz(system, steps: int) -> dict[str, Any]:
+    """The pacing's statistics (orchestrator.pacing) of ``steps`` steps of ``system`` released at 1 kHz of wall
+    clock (a real-time factor of step / 1 ms): the lateness a controller FMU would see beside hardware here."""
+    from .pacing import RealTime
+
+    system.stop = system.start + steps * system.step
+    system.realtime = RealTime(system.step / 1e-3)
+    return Master(system).run().realtime
+
+
 def _orchestrator(system) -> tuple[float, float]:
     """Wall and CPU seconds per step of this master's step loop."""
     result = Master(system).run()
@@ -404,6 +414,8 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             "cpu_per_step_in_calibration_iterations": min(marginal) / (calibration_s / CALIBRATION_ITERATIONS),
             "models_alone_us_per_step_cpu": min(alone),
             "arithmetic_alone_us_per_step_cpu": min(arithmetic),
+            # 5 s of wall clock at most: the lateness's distribution, not a speed
+            "realtime_1khz": paced_at_1khz(system("gauss-seidel"), min(steps, 5000)),
         }  # fmt: skip
         ratios = {
             "orchestrator_over_bare_fmpy_gs": best_wall["orchestrator_gs"] / best_wall["bare_fmpy_gs"],
