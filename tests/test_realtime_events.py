@@ -196,3 +196,20 @@ def test_export_ssp_refuses_a_scenario_with_events_in_one_line(tmp_path):
 
     with pytest.raises(ScenarioError, match=r"^.*events: 1 event\(s\): SSP has no events, so export-ssp cannot "):
         refuse_events(load(_with(tmp_path, "events: [{at: 0.1, set: {human.x_Hd_bias: 1}}]")))
+
+
+def test_a_paced_scenario_with_an_override_records_both_in_its_meta_and_metrics(tmp_path):
+    import json
+
+    from orchestrator import api
+
+    path = _with(tmp_path, "realtime: {factor: 1000}\n"
+                           "events: [{from: 0.2, to: 0.25, override: {'estimator.f[1]': hold}}]\n")  # fmt: skip
+    result = api.run(api.load_scenario(path), tmp_path / "out", progress=False)
+    assert result.complete
+    meta = json.loads((tmp_path / "out" / "predict.meta.json").read_text())
+    assert meta["events"] == [{"from": 0.2, "to": 0.25, "override": {"estimator.f[1]": "hold"}}]
+    assert set(meta["realtime"]) == {"factor", "strict", "achieved_factor", "deadline_misses", "deadlines",
+                                     "lateness_ms"} and meta["realtime"]["deadlines"] == 400  # fmt: skip
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert sorted(metrics["realtime"]) == ["baseline", "predict", "train-a", "train-b"]
