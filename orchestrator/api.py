@@ -140,7 +140,8 @@ def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | C
     temporary = _temporary_folder() if out is None else None
     target = Path(temporary.name) / scenario.name if temporary is not None else Path(out)
     shown = progress is True or (progress is None and watched())
-    bar = Progress(total_steps(scenario), scenario.name, quiet=False) if shown else None
+    bar = Progress(total_steps(scenario), scenario.name, quiet=False,
+                   step=scenario.step if scenario.realtime is not None else None) if shown else None
     report = bar if bar is not None else progress if callable(progress) else None
     signals = watching(should_stop, handle_signals)
     try:

@@ -319,7 +319,8 @@ def _run_command(args) -> int:
 
     scenario = _load(args.scenario, args.results, None if args.realtime is None else {"realtime.factor": args.realtime})
     out = _results_folder(scenario, args.out)
-    progress = Progress(api.total_steps(scenario), scenario.name, args.quiet)
+    progress = Progress(api.total_steps(scenario), scenario.name, args.quiet,
+                        step=scenario.step if scenario.realtime is not None else None)  # the bar shows the factor
     with signals.stop_on_signals() as stop:
         try:
             result = api.run(scenario, out, progress=progress, workers=args.workers, verbose=_say if args.verbose

@@ -126,9 +126,8 @@ class Master:
                 taken = n
                 now = communication_time(start, h, n)
                 if pacer is not None and n and pacer.wait(n) and strict:
-                    raise RunFault(None, now, f"real time: the step to this point ended "
-                                              f"{pacer.lateness[n] / 1e6:.3g} ms after its deadline (x{system.realtime.factor:g}, "
-                                              f"strict)")  # fmt: skip
+                    raise RunFault(None, now, f"real time: this point was reached {pacer.lateness[n] / 1e6:.3g} ms "
+                                              f"after its deadline (x{system.realtime.factor:g}, strict)")  # fmt: skip
                 if acting and n in acting:
                     for action in acting[n]:
                         action(now)

@@ -19,8 +19,11 @@ class Progress:
     """``progress = Progress(total, "case1"); progress(done); ...; progress.close()`` (``done`` only grows)."""
 
     def __init__(self, total: int, label: str, quiet: bool = False, unit: str = "step",
-                 stream: TextIO | None = None) -> None:  # fmt: skip
+                 stream: TextIO | None = None, step: float | None = None) -> None:  # fmt: skip
         self.total, self.label, self.unit = max(int(total), 1), label, unit
+        #: a paced run's communication step: the bar then shows the achieved factor, simulated seconds per second of
+        #: wall clock (of the runs side by side together: each run's own is in its meta.json)
+        self.step = step
         self.stream = stream or sys.stderr
         self.quiet = quiet
         self.done = 0
@@ -47,6 +50,8 @@ class Progress:
         if done <= self.done or self.quiet:
             return
         if self.bar is not None:
+            if self.step is not None:
+                self.bar.set_postfix_str(self._factor(time.monotonic()), refresh=False)
             self.bar.update(done - self.done)
         self.done = done
         if self.bar is None:
@@ -59,9 +64,14 @@ class Progress:
         elapsed = now - self.started
         share = self.done / self.total
         left = f", about {elapsed / share - elapsed:.0f} s left" if 0 < share < 1 else ""
+        factor = f", {self._factor(now)}" if self.step is not None else ""
         print(f"{self.label}: {100 * share:.0f}% ({self.done:,} of {self.total:,} {self.unit}s), "
-              f"{elapsed:.0f} s{left}", file=self.stream, flush=True)  # fmt: skip
+              f"{elapsed:.0f} s{left}{factor}", file=self.stream, flush=True)  # fmt: skip
         self.last_line = now
+
+    def _factor(self, now: float) -> str:
+        elapsed = now - self.started
+        return f"x{self.done * self.step / elapsed:.3g} of real time" if elapsed > 0 else "x? of real time"
 
     def close(self) -> None:
         if self.bar is not None:

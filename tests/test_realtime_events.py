@@ -213,3 +213,18 @@ def test_a_paced_scenario_with_an_override_records_both_in_its_meta_and_metrics(
                                      "lateness_ms"} and meta["realtime"]["deadlines"] == 400  # fmt: skip
     metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
     assert sorted(metrics["realtime"]) == ["baseline", "predict", "train-a", "train-b"]
+
+
+def test_the_progress_of_a_paced_run_shows_the_factor_achieved():
+    import io
+
+    from orchestrator.progress import Progress
+
+    stream = io.StringIO()
+    progress = Progress(10, "paced", stream=stream, step=0.01)
+    progress(10)
+    progress.close()
+    assert "paced: 100% (10 of 10 steps)" in stream.getvalue() and " of real time" in stream.getvalue()
+    plain = io.StringIO()
+    Progress(10, "plain", stream=plain)(10)
+    assert "real time" not in plain.getvalue()
