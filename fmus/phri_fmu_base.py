@@ -134,12 +134,16 @@ class PhriSlave(Fmi2Slave):
         set: Callable[[float], None] | None = None,
         depends_on: Iterable[str] | None = (),
         minimum: float | None = None,
+        tunable: bool = False,
     ) -> None:
         """Declare a Real port. Outputs with ``depends_on=()`` are state-like (no feedthrough); outputs that name their
         inputs (or ``None`` for all inputs) are feedthrough. Every output is ``initial="calculated"``: computed from
         the parameters (and inputs) in initialisation mode, never set by a host. ``minimum`` is the least value a
         parameter takes (the model description's ``min``: the bridge refuses a value below it, hosts check it before
-        they set the value)."""
+        they set the value). A ``tunable``
+        parameter may be set in step mode too (FMI 2.0.4 4.2.4, FMI 3.0.2 Step Mode): the models are rebuilt from the
+        parameters before the next output is computed, so the slave must hold no state its :meth:`setup` would reset
+        (a stateless model, as the human's)."""
         if unit not in UNITS:
             raise ValueError(f"unit {unit!r} of {name} is not declared in UNITS")
         if minimum is not None:
@@ -150,7 +154,7 @@ class PhriSlave(Fmi2Slave):
         if causality == "input" and set is not None:
             self._raw_set[name] = set
         if causality == "parameter":
-            options["variability"] = Fmi2Variability.fixed
+            options["variability"] = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
             if set is not None:
                 self._raw_parameter_set[name] = set
             set = self._marks_models_stale(set) if set is not None else None
@@ -202,6 +206,7 @@ class PhriSlave(Fmi2Slave):
         array: list[float],
         depends_on: Iterable[str] | None = (),
         settable: bool | None = None,
+        tunable: bool = False,
     ) -> None:
         """Declare ``name[1]`` … ``name[n]`` backed by the list ``array`` (structured naming, 1-based)."""
         settable = causality in ("parameter", "input") if settable is None else settable
@@ -215,6 +220,7 @@ class PhriSlave(Fmi2Slave):
                 get=lambda i=i: array[i],
                 set=(lambda v, i=i: array.__setitem__(i, float(v))) if settable else None,
                 depends_on=depends_on,
+                tunable=tunable,
             )
 
     def axis_parameters(self) -> tuple[float, float]:
@@ -251,8 +257,9 @@ class PhriSlave(Fmi2Slave):
         return set_and_mark
 
     def _marks_models_stale(self, setter: Callable[[Any], None]) -> Callable[[Any], None]:
-        # the bridge lets a fixed parameter through only before the end of initialisation, and only within its
-        # declared min and max: the models are rebuilt from the parameters when next needed
+        # the bridge lets a fixed parameter through only before the end of initialisation (a tunable one in step
+        # mode too), and only within its declared min and max: the models are rebuilt from the parameters when next
+        # needed
         def set_parameter(value: Any) -> None:
             setter(value)
             self._models_stale = True

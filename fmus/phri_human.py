@@ -53,16 +53,19 @@ class PhriHuman(PhriSlave):
         self._string("stiffness_law", "'paper_sine': K_H = scale·sin(offset + s/L)/L; 'constant': K_H = stiffness_constant")
         self._scalar("length_unit", "m", "L, metres per paper length unit", minimum=0.0)
         self._scalar("stiffness_offset", "1", "paper coordinate at s = 0")
-        self._scalar("stiffness_scale", "1", "factor on the stiffness law (a stiffer or softer person)", minimum=0.0)
-        self._scalar("stiffness_constant", "N/m", "K_H of the 'constant' law", minimum=0.0)
-        self._scalar("M_H", "kg", "inertia of the limb, eq. (8)", minimum=0.0)
-        self._scalar("C_H", "N.s/m", "damping of the limb, eq. (8)", minimum=0.0)
+        self._scalar("stiffness_scale", "1", "factor on the stiffness law (a stiffer or softer person)", minimum=0.0,
+                     tunable=True)  # fmt: skip
+        self._scalar("stiffness_constant", "N/m", "K_H of the 'constant' law", minimum=0.0, tunable=True)
+        self._scalar("M_H", "kg", "inertia of the limb, eq. (8)", minimum=0.0, tunable=True)
+        self._scalar("C_H", "N.s/m", "damping of the limb, eq. (8)", minimum=0.0, tunable=True)
         self._string("trajectory", "'sines': offset + sum of sines; 'table': CSV file trajectory_file; 'reaches': "
                                    "minimum-jerk moves between reach_targets")
-        self._scalar("x_Hd_offset", "m", "offset of the intention along the axis")
-        self.vector("x_Hd_amplitude", "parameter", "m", "amplitude of each sine term", self.x_Hd_amplitude)
-        self.vector("x_Hd_omega", "parameter", "rad/s", "angular frequency of each sine term", self.x_Hd_omega)
-        self.vector("x_Hd_phase", "parameter", "rad", "phase of each sine term", self.x_Hd_phase)
+        self._scalar("x_Hd_offset", "m", "offset of the intention along the axis", tunable=True)
+        self.vector("x_Hd_amplitude", "parameter", "m", "amplitude of each sine term", self.x_Hd_amplitude,
+                    tunable=True)  # fmt: skip
+        self.vector("x_Hd_omega", "parameter", "rad/s", "angular frequency of each sine term", self.x_Hd_omega,
+                    tunable=True)  # fmt: skip
+        self.vector("x_Hd_phase", "parameter", "rad", "phase of each sine term", self.x_Hd_phase, tunable=True)
         self._string("trajectory_file", "CSV with columns time, x_Hd (absolute, or relative to the FMU's resources "
                                         "or the working directory)")
         self.vector("x", "input", "m", "position of the interaction point", self.x)
@@ -112,9 +115,11 @@ class PhriHuman(PhriSlave):
         """M_H (kg) and C_H (N s/m) by default: the paper's simulation keeps the spring only."""
         return 0.0, 0.0
 
-    def _scalar(self, name: str, unit: str, text: str, minimum: float | None = None) -> None:
+    def _scalar(self, name: str, unit: str, text: str, minimum: float | None = None, tunable: bool = False) -> None:
+        # tunable: the limb holds no state (the intention is a function of time, the force of the inputs), so the
+        # limb rebuilt from a changed parameter in step mode is the one a run started with that value has
         self.real(name, "parameter", unit, text, get=lambda: getattr(self, name),
-                  set=lambda v: setattr(self, name, float(v)), minimum=minimum)  # fmt: skip
+                  set=lambda v: setattr(self, name, float(v)), minimum=minimum, tunable=tunable)  # fmt: skip
 
     def _string(self, name: str, text: str) -> None:
         self.discrete("string", name, "parameter", text, get=lambda: getattr(self, name),

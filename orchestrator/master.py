@@ -60,7 +60,8 @@ class Master:
         self.unconnected_inputs = [f"{i.name}.{p.name}" for i in self.instances.values() for p in i.ports.values()
                                    if p.causality == "input" and p.name not in i.inputs.get(BASE_TYPE.get(p.type), ())]  # fmt: skip
         self.steps = steps_between(system.start, system.stop, system.step)
-        connected = {f"{s.name}.{name}" for s in self.instances.values() for names in s.inputs.values() for name in names}
+        connected = {f"{slave.name}.{name}" for slave in self.instances.values() for names in slave.inputs.values()
+                     for name in names}  # fmt: skip
         problems = events.problems(system.events, self.instances, connected)
         if problems:
             raise SetupError(problems)

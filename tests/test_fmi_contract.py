@@ -144,8 +144,8 @@ def test_every_function_in_every_state_answers_as_the_standards_table(checked, f
 
 
 def test_setters_follow_causality_and_variability_and_refuse_bad_values(checked, fmi_check, tmp_path):
-    """Parameters (all fixed) until initialisation ends, inputs in every writable state, outputs and locals never;
-    NaN, infinite and out-of-range values, and NULL strings, refused with the variable named."""
+    """Parameters until initialisation ends (a tunable one after it too), inputs in every writable state, outputs and
+    locals never; NaN, infinite and out-of-range values, and NULL strings, refused with the variable named."""
     five = {name: folder for name, folder in checked.items() if name != "faulty"}
     rows = run_check(fmi_check, "variables", spec(five, tmp_path / "spec.txt")).stdout.splitlines()
     wrong = []
@@ -153,7 +153,8 @@ def test_setters_follow_causality_and_variability_and_refuse_bad_values(checked,
     for row in rows:
         identifier, state, name, case, status, named = row.split()
         variable = by_identifier[identifier].variables[name]
-        settable = variable.causality == "input" or (variable.causality == "parameter" and state != "stepComplete")
+        settable = variable.causality == "input" or (variable.causality == "parameter" and (
+            state != "stepComplete" or variable.variability == "tunable"))  # the human's physics (issue 38)
         expected = OK if case == "valid" and settable else ERROR
         if int(status) != expected:
             wrong.append(f"{identifier} {name} ({variable.causality}) {case} in {state}: {status}, expected {expected}")

@@ -228,3 +228,39 @@ def test_the_progress_of_a_paced_run_shows_the_factor_achieved():
     plain = io.StringIO()
     Progress(10, "plain", stream=plain)(10)
     assert "real time" not in plain.getvalue()
+
+
+# -- tunable physics (item 3): the human's parameters set during a run -------------------------------------------
+
+
+@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+def human_fmu(request, tmp_path_factory):
+    from fmus import build
+
+    return build.build("human", tmp_path_factory.mktemp(f"human{request.param}"), fmi=request.param)
+
+
+def _human(path, parameters, events=()):
+    # the arm's inputs at their start values: the force is the intention's and the stiffness's alone
+    return System(fmus={"human": path}, connections=(), parameters={"human": parameters}, step=0.01, stop=0.3,
+                  record=(Signal("human", "f_axis"), Signal("human", "x_Hd")), events=events)  # fmt: skip
+
+
+def test_a_tunable_parameter_set_in_a_run_takes_effect_from_its_point_bit_for_bit(human_fmu):
+    # the person's stiffness x3 and their intention's amplitude changed at 0.1 s: from there on the trace is, bit for
+    # bit, a run started with the new values (the limb holds no state); before, the run with the old ones
+    old = {"stiffness_scale": 1.0, "x_Hd_amplitude[1]": 0.05}
+    new = {"stiffness_scale": 3.0, "x_Hd_amplitude[1]": 0.08}
+    changed = Master(_human(human_fmu, old, tuple(_event("set", f"human.{k}", 0.1, value=v)
+                                                  for k, v in new.items()))).run()  # fmt: skip
+    before, after = Master(_human(human_fmu, old)).run(), Master(_human(human_fmu, new)).run()
+    t = changed.time
+    cut = np.flatnonzero(t >= 0.1 - 1e-12)[0]
+    np.testing.assert_array_equal(changed.values[:cut], before.values[:cut])
+    np.testing.assert_array_equal(changed.values[cut:], after.values[cut:])
+    assert not np.array_equal(before.values[cut:], after.values[cut:])
+
+
+def test_the_humans_other_parameters_stay_fixed(human_fmu):
+    with pytest.raises(SetupError, match="human.length_unit is a fixed parameter"):
+        Master(_human(human_fmu, {}, (_event("set", "human.length_unit", 0.1, value=0.2),)))
