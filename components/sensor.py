@@ -104,12 +104,38 @@ class Sensor:
         self.alpha = low_pass_gain(settings.force_bandwidth, self.h)
         self.random = random.Random(settings.seed)
         self.filtered: Vector | None = None  # the low-pass's output; None until the first sample
+        self.unit: Vector = (0.0, 0.0)  # the current step's draws of a unit normal (none drawn without noise)
         self.noise = self._draw()  # the noise of the current step
         self.line: deque[list[float]] = deque(maxlen=settings.delay_steps + 1)  # newest last
 
     def _draw(self) -> Vector:
+        if self.settings.force_noise_std <= 0.0:
+            return (0.0, 0.0)
+        self.unit = (self.random.gauss(0.0, 1.0), self.random.gauss(0.0, 1.0))
+        return self._scaled()
+
+    def _scaled(self) -> Vector:
+        # random.gauss(0, σ) is 0.0 + z·σ: the same bits as the unit draw z scaled, so a noise retuned in a run is
+        # the noise a run started with it draws
         sigma = self.settings.force_noise_std
-        return (0.0, 0.0) if sigma <= 0.0 else (self.random.gauss(0.0, sigma), self.random.gauss(0.0, sigma))
+        return (0.0 + self.unit[0] * sigma, 0.0 + self.unit[1] * sigma)
+
+    def retune(self, settings: SensorSettings) -> None:
+        """Change the noise's standard deviation and the delay during a run, the rest of the state kept: from the
+        current step on, the sensor is the one a run started with these settings has, where its state allows it
+        (noise on before and after: the same draws scaled; a delay no longer than the samples kept). Noise switched
+        on mid-run draws from the generator as it is, which a run with noise from the start would have moved on;
+        a longer delay reads the oldest sample kept until the line is full again."""
+        unchanged = ("force_bandwidth", "force_resolution", "encoder_counts", "seed")
+        if any(getattr(settings, name) != getattr(self.settings, name) for name in unchanged):
+            raise ValueError(f"only the noise and the delay change during a run, not {', '.join(unchanged)}")
+        had_noise = self.settings.force_noise_std > 0.0
+        self.settings = settings
+        if settings.force_noise_std <= 0.0:
+            self.noise = (0.0, 0.0)
+        else:
+            self.noise = self._scaled() if had_noise else self._draw()
+        self.line = deque(self.line, maxlen=settings.delay_steps + 1)  # the newest samples kept
 
     def _filtered(self, f: Sequence[float]) -> Vector:
         if self.filtered is None or self.alpha >= 1.0:
@@ -164,6 +190,7 @@ class Sensor:
         """Everything that changes as it runs, JSON-safe (for an FMU's saved state)."""
         version, internal, gauss_next = self.random.getstate()
         return {"filtered": None if self.filtered is None else list(self.filtered), "noise": list(self.noise),
+                "unit": list(self.unit),
                 "line": [list(v) for v in self.line], "random": [version, list(internal), gauss_next],
                 "h": self.h}  # fmt: skip
 
@@ -172,6 +199,7 @@ class Sensor:
         self.alpha = low_pass_gain(self.settings.force_bandwidth, self.h)
         self.filtered = None if state["filtered"] is None else tuple(state["filtered"])
         self.noise = tuple(state["noise"])
+        self.unit = tuple(state.get("unit", (0.0, 0.0)))
         self.line.clear()
         self.line.extend(list(v) for v in state["line"])
         version, internal, gauss_next = state["random"]

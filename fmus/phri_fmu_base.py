@@ -135,6 +135,7 @@ class PhriSlave(Fmi2Slave):
         depends_on: Iterable[str] | None = (),
         minimum: float | None = None,
         tunable: bool = False,
+        retune: Callable[[], None] | None = None,
     ) -> None:
         """Declare a Real port. Outputs with ``depends_on=()`` are state-like (no feedthrough); outputs that name their
         inputs (or ``None`` for all inputs) are feedthrough. Every output is ``initial="calculated"``: computed from
@@ -143,7 +144,8 @@ class PhriSlave(Fmi2Slave):
         they set the value). A ``tunable``
         parameter may be set in step mode too (FMI 2.0.4 4.2.4, FMI 3.0.2 Step Mode): the models are rebuilt from the
         parameters before the next output is computed, so the slave must hold no state its :meth:`setup` would reset
-        (a stateless model, as the human's)."""
+        (a stateless model, as the human's); or, given ``retune``, that is called instead once the models are built
+        (the models change in place, their state kept: the sensor's noise and delay)."""
         if unit not in UNITS:
             raise ValueError(f"unit {unit!r} of {name} is not declared in UNITS")
         if minimum is not None:
@@ -157,7 +159,7 @@ class PhriSlave(Fmi2Slave):
             options["variability"] = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
             if set is not None:
                 self._raw_parameter_set[name] = set
-            set = self._marks_models_stale(set) if set is not None else None
+            set = self._marks_models_stale(set, retune) if set is not None else None
         elif causality == "output":
             options["variability"] = Fmi2Variability.continuous
             options["initial"] = Fmi2Initial.calculated
@@ -179,11 +181,15 @@ class PhriSlave(Fmi2Slave):
         set: Callable[[Any], None] | None = None,
         minimum: int | None = None,
         maximum: int | None = None,
+        retune: Callable[[], None] | None = None,
     ) -> None:
         """Declare a String, Integer or Boolean parameter or output (variability fixed or discrete); an Integer's
-        ``minimum`` and ``maximum`` are its declared ``min`` and ``max``."""
+        ``minimum`` and ``maximum`` are its declared ``min`` and ``max``. A parameter with ``retune`` is tunable, as
+        :meth:`real` says."""
         cls = {"string": String, "integer": Integer, "boolean": Boolean}[kind]
-        variability = Fmi2Variability.fixed if causality == "parameter" else Fmi2Variability.discrete
+        variability = Fmi2Variability.discrete
+        if causality == "parameter":
+            variability = Fmi2Variability.fixed if retune is None else Fmi2Variability.tunable
         options: dict[str, Any] = {"causality": _CAUSALITY[causality], "variability": variability}
         if minimum is not None:
             self._minimum[name] = minimum
@@ -194,7 +200,7 @@ class PhriSlave(Fmi2Slave):
             self._depends[name] = ()
         elif set is not None:
             self._raw_parameter_set[name] = set
-            set = self._marks_models_stale(set)
+            set = self._marks_models_stale(set, retune)
         self.register_variable(cls(name, getter=get, setter=set, description=description, **options), nested=False)
 
     def vector(
@@ -256,7 +262,8 @@ class PhriSlave(Fmi2Slave):
 
         return set_and_mark
 
-    def _marks_models_stale(self, setter: Callable[[Any], None]) -> Callable[[Any], None]:
+    def _marks_models_stale(self, setter: Callable[[Any], None], retune: Callable[[], None] | None = None
+                            ) -> Callable[[Any], None]:  # fmt: skip
         # the bridge lets a fixed parameter through only before the end of initialisation (a tunable one in step
         # mode too), and only within its declared min and max: the models are rebuilt from the parameters when next
         # needed
@@ -264,7 +271,19 @@ class PhriSlave(Fmi2Slave):
             setter(value)
             self._models_stale = True
 
-        return set_parameter
+        def set_and_retune(value: Any) -> None:
+            setter(value)
+            if self._ready and not self._models_stale:  # in step mode: the models change, their state kept
+                try:
+                    retune()
+                except Exception:
+                    self._report("retuning", traceback.format_exc())
+                    raise FmuCallFailed(self._failure) from None
+                self._outputs_stale = True
+            else:
+                self._models_stale = True
+
+        return set_parameter if retune is None else set_and_retune
 
     def _ensure_models(self) -> None:
         if not self._models_stale:

@@ -50,15 +50,18 @@ class PhriSensor(PhriSlave):
             ("l1", "m", "length of link 1 (the encoders' kinematics, eq. 1)"),
             ("l2", "m", "length of link 2"),
         ]:  # fmt: skip
+            # the noise is tunable: retuned in place, the generator, the filter and the delay line kept
             self.real(name, "parameter", unit, text, get=lambda n=name: getattr(self, n),
-                      set=lambda v, n=name: setattr(self, n, float(v)), minimum=0.0)  # fmt: skip
+                      set=lambda v, n=name: setattr(self, n, float(v)), minimum=0.0,
+                      tunable=name == "force_noise_std", retune=self._retune if name == "force_noise_std" else None)
         for name, text, maximum in [
             ("encoder_counts", "counts per revolution of each joint's encoder (0: exact angles)", 2**31 - 1),
             ("delay_steps", f"samples between sensing and use (0 to {MAX_DELAY_STEPS})", MAX_DELAY_STEPS),
             ("seed", "seed of the noise's generator", 2**31 - 1),
         ]:  # fmt: skip
             self.discrete("integer", name, "parameter", text, get=lambda n=name: getattr(self, n),
-                          set=lambda v, n=name: setattr(self, n, int(v)), minimum=0, maximum=maximum)  # fmt: skip
+                          set=lambda v, n=name: setattr(self, n, int(v)), minimum=0, maximum=maximum,
+                          retune=self._retune if name == "delay_steps" else None)  # fmt: skip
         units = {"f": "N", "q": "rad", "q_dot": "rad/s", "x": "m", "x_dot": "m/s"}
         meaning = {"f": "force of the human on the end effector", "q": "joint angles", "q_dot": "joint velocities",
                    "x": "end-effector position", "x_dot": "end-effector velocity"}  # fmt: skip
@@ -70,11 +73,17 @@ class PhriSensor(PhriSlave):
                         depends_on=every_input)  # fmt: skip
         self.declare_evaluation_count()
 
+    def _settings(self) -> sensor.SensorSettings:
+        return sensor.SensorSettings(self.force_noise_std, self.force_bandwidth, self.force_resolution,
+                                     self.encoder_counts, self.delay_steps, self.seed)  # fmt: skip
+
     def setup(self) -> None:
-        settings = sensor.SensorSettings(self.force_noise_std, self.force_bandwidth, self.force_resolution,
-                                         self.encoder_counts, self.delay_steps, self.seed)  # fmt: skip
         params = arm.ArmParameters(l1=self.l1, l2=self.l2)
-        self.sensors = sensor.Sensor(settings, self.sample_period, params)
+        self.sensors = sensor.Sensor(self._settings(), self.sample_period, params)
+
+    def _retune(self) -> None:
+        """The noise's standard deviation or the delay set in step mode (tunable): the sensors change in place."""
+        self.sensors.retune(self._settings())
 
     def _true(self) -> tuple:
         return tuple(self.inputs[name] for name in ("f", "q", "q_dot", "x", "x_dot"))

@@ -264,3 +264,41 @@ def test_a_tunable_parameter_set_in_a_run_takes_effect_from_its_point_bit_for_bi
 def test_the_humans_other_parameters_stay_fixed(human_fmu):
     with pytest.raises(SetupError, match="human.length_unit is a fixed parameter"):
         Master(_human(human_fmu, {}, (_event("set", "human.length_unit", 0.1, value=0.2),)))
+
+
+@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+def sensor_fmu(request, tmp_path_factory):
+    from fmus import build
+
+    return build.build("sensor", tmp_path_factory.mktemp(f"sensor{request.param}"), fmi=request.param)
+
+
+def _sensed(test_fmus, sensor_path, parameters, events=()):
+    # a ramp x = 1 + t into the force input: what the delay shows; the noise on top of it
+    return System(fmus={"ramp": test_fmus["integrator"], "sensor": sensor_path},
+                  connections=(Connection.from_text("ramp.x -> sensor.f[1]"),),
+                  parameters={"ramp": {"u": 1.0}, "sensor": {"sample_period": 0.01, "seed": 7, **parameters}},
+                  step=0.01, stop=0.3, record=(Signal("sensor", "f_measured[1]"), Signal("sensor", "f_measured[2]")),
+                  events=events)  # fmt: skip
+
+
+@pytest.mark.parametrize("old, new", [({"force_noise_std": 0.5}, {"force_noise_std": 2.0}),
+                                      ({"delay_steps": 5}, {"delay_steps": 2}),
+                                      ({"force_noise_std": 0.1}, {"force_noise_std": 0.0})])
+def test_the_sensors_noise_and_delay_retuned_in_a_run_are_a_run_started_so(test_fmus, sensor_fmu, old, new):
+    # the generator, the filter and the delay line kept: from the point on, bit for bit the run with the new
+    # settings from the start (noise on before and after, or off after; a shorter delay: what the state allows; with
+    # a delay, the samples in the line were sensed before the change, so the noise's change shows a delay later)
+    events = tuple(_event("set", f"sensor.{k}", 0.1, value=v) for k, v in new.items())
+    changed = Master(_sensed(test_fmus, sensor_fmu, old, events)).run()
+    before = Master(_sensed(test_fmus, sensor_fmu, old)).run()
+    after = Master(_sensed(test_fmus, sensor_fmu, {**old, **new})).run()
+    cut = np.flatnonzero(changed.time >= 0.1 - 1e-12)[0]
+    np.testing.assert_array_equal(changed.values[:cut], before.values[:cut])
+    np.testing.assert_array_equal(changed.values[cut:], after.values[cut:])
+    assert not np.array_equal(before.values[cut:], after.values[cut:])
+
+
+def test_the_sensors_other_parameters_stay_fixed(test_fmus, sensor_fmu):
+    with pytest.raises(SetupError, match="sensor.force_bandwidth is a fixed parameter"):
+        Master(_sensed(test_fmus, sensor_fmu, {}, (_event("set", "sensor.force_bandwidth", 0.1, value=5.0),)))
