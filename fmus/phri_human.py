@@ -97,13 +97,14 @@ class PhriHuman(PhriSlave):
                       get=lambda: self.reach_count, set=lambda v: setattr(self, "reach_count", int(v)), minimum=2,
                       maximum=TERMS)  # fmt: skip
         self.vector("reach_targets", "parameter", "m", "positions along the axis the reaches go to, in turn",
-                    self.reach_targets)  # fmt: skip
-        self.vector("reach_durations", "parameter", "s", "duration of each move (minimum jerk)", self.reach_durations)
-        self.vector("reach_pauses", "parameter", "s", "rest before each move", self.reach_pauses)
+                    self.reach_targets, tunable=True)  # fmt: skip
+        self.vector("reach_durations", "parameter", "s", "duration of each move (minimum jerk)", self.reach_durations,
+                    tunable=True)  # fmt: skip
+        self.vector("reach_pauses", "parameter", "s", "rest before each move", self.reach_pauses, tunable=True)
         self.stiffness_at_rest = 0.0
         self._scalar("stiffness_at_rest", "N/m", "K_H at the axis origin: when above 0, the law's scale is set so that "
                                                  "K_H(0) is this, and stiffness_scale is not used (one number for a "
-                                                 "person's stiffness)", minimum=0.0)  # fmt: skip
+                                                 "person's stiffness)", minimum=0.0, tunable=True)  # fmt: skip
         self.engage_time = 0.0
         self._scalar("engage_time", "s", "the intention moves into its trajectory from the axis origin, at rest, "
                                          "over this time (a minimum-jerk blend): the person takes the handle where "

@@ -188,7 +188,16 @@ def test_the_events_and_the_pacing_are_in_the_scenario_and_its_identity(tmp_path
     assert [e.record() for e in changed.events] == [
         {"from": 0.1, "to": 0.2, "override": {"estimator.f[1]": "hold"}},
         {"from": 0.1, "to": 0.3, "ramp": {"controller.x_0": [0, 1]}}]  # fmt: skip
-    assert "events=(Event(kind='override'" in repr(changed)  # the snapshot's digest of the inputs reads its repr
+    # the run's identity: the snapshot's digest of its inputs (a sweep's row key) moves with an event's value
+    from orchestrator.provenance import Snapshot
+
+    def digest(scenario):
+        return Snapshot(scenario, {}, {}, {}, code={}).inputs
+
+    other = load(_with(tmp_path, "realtime: {factor: 50, strict: true}\nevents:\n"
+                                 "  - {from: 0.1, to: 0.2, override: {'estimator.f[1]': 0.5}}\n"
+                                 "  - {from: 0.1, to: 0.3, ramp: {controller.x_0: [0, 1]}}\n"))  # fmt: skip
+    assert len({digest(plain), digest(changed), digest(other)}) == 3
 
 
 def test_export_ssp_refuses_a_scenario_with_events_in_one_line(tmp_path):
@@ -249,8 +258,8 @@ def _human(path, parameters, events=()):
 def test_a_tunable_parameter_set_in_a_run_takes_effect_from_its_point_bit_for_bit(human_fmu):
     # the person's stiffness x3 and their intention's amplitude changed at 0.1 s: from there on the trace is, bit for
     # bit, a run started with the new values (the limb holds no state); before, the run with the old ones
-    old = {"stiffness_scale": 1.0, "x_Hd_amplitude[1]": 0.05}
-    new = {"stiffness_scale": 3.0, "x_Hd_amplitude[1]": 0.08}
+    old = {"stiffness_scale": 1.0, "x_Hd_amplitude[1]": 0.05, "M_H": 0.0}
+    new = {"stiffness_scale": 3.0, "x_Hd_amplitude[1]": 0.08, "M_H": 0.5}
     changed = Master(_human(human_fmu, old, tuple(_event("set", f"human.{k}", 0.1, value=v)
                                                   for k, v in new.items()))).run()  # fmt: skip
     before, after = Master(_human(human_fmu, old)).run(), Master(_human(human_fmu, new)).run()
@@ -302,3 +311,13 @@ def test_the_sensors_noise_and_delay_retuned_in_a_run_are_a_run_started_so(test_
 def test_the_sensors_other_parameters_stay_fixed(test_fmus, sensor_fmu):
     with pytest.raises(SetupError, match="sensor.force_bandwidth is a fixed parameter"):
         Master(_sensed(test_fmus, sensor_fmu, {}, (_event("set", "sensor.force_bandwidth", 0.1, value=5.0),)))
+
+
+def test_a_persons_stiffness_at_rest_and_reaches_are_tunable_too(human_fmu):
+    old = {"trajectory": "reaches", "stiffness_at_rest": 300.0, "reach_targets[2]": 0.1}
+    new = {"stiffness_at_rest": 900.0, "reach_targets[2]": 0.05}
+    changed = Master(_human(human_fmu, old, tuple(_event("set", f"human.{k}", 0.1, value=v)
+                                                  for k, v in new.items()))).run()  # fmt: skip
+    after = Master(_human(human_fmu, {**old, **new})).run()
+    cut = np.flatnonzero(changed.time >= 0.1 - 1e-12)[0]
+    np.testing.assert_array_equal(changed.values[cut:], after.values[cut:])
