@@ -321,3 +321,19 @@ def test_a_persons_stiffness_at_rest_and_reaches_are_tunable_too(human_fmu):
     after = Master(_human(human_fmu, {**old, **new})).run()
     cut = np.flatnonzero(changed.time >= 0.1 - 1e-12)[0]
     np.testing.assert_array_equal(changed.values[cut:], after.values[cut:])
+
+
+def test_realtime_on_the_command_line_must_be_a_positive_factor():
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(SMALL), "--realtime", "0"],
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 2
+    assert "argument --realtime: must be a number above 0 and at most 1e6, not '0'" in done.stderr
+
+
+def test_realtime_on_the_command_line_sets_the_scenarios_factor():
+    from orchestrator.cli import _load
+
+    assert _load(SMALL, Path("results"), {"realtime.factor": 4.0}).realtime == RealTime(4.0, False)
