@@ -127,7 +127,7 @@ class Master:
                 taken = n
                 now = communication_time(start, h, n)
                 if pacer is not None and n and pacer.wait(n) and strict:
-                    raise RunFault(None, now, f"real time: this point was reached {pacer.lateness[n] / 1e6:.3g} ms "
+                    raise RunFault(None, now, f"real time: this point was reached {pacer.lateness[n]:.3g} ms "
                                               f"after its deadline (x{system.realtime.factor:g}, strict)")  # fmt: skip
                 if acting and n in acting:
                     for action in acting[n]:

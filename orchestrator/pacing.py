@@ -56,7 +56,8 @@ class Pacer:
         self.config, self.clock = config, clock or WallClock()
         self.period_ns = step / config.factor * 1e9  # float: n·period rounded per point, no sum of rounded periods
         self.step = step
-        self.lateness = np.zeros(points, dtype=np.int64)  # ns, per released point
+        # ms per released point, float32: 4 bytes a step (40 MB for 10^7 steps), to 7 digits
+        self.lateness = np.zeros(points, dtype=np.float32)
         self.misses = 0
         self.released = 0
         self.first_miss: int | None = None
@@ -85,14 +86,14 @@ class Pacer:
             self.misses += 1
             if self.first_miss is None:
                 self.first_miss = n
-        self.lateness[n] = now - deadline
+        self.lateness[n] = (now - deadline) / 1e6
         self.released, self.released_ns = n + 1, now
         return missed
 
     def report(self) -> dict[str, Any]:
         """What meta.json and metrics.json say of the pacing: the factor asked, the factor achieved (simulated time
         over the wall time from point 0's release to the last point's), the misses and the lateness (ms)."""
-        late = self.lateness[1:self.released] / 1e6  # point 0 is the origin, never late
+        late = self.lateness[1:self.released].astype(np.float64)  # point 0 is the origin, never late
         wall_ns = self.released_ns - self.started_ns  # to the last release: what came after it is no step
         simulated = (self.released - 1) * self.step
         achieved = simulated / (wall_ns / 1e9) if wall_ns > 0 else float(self.config.factor)

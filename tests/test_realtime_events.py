@@ -51,7 +51,7 @@ def test_deadlines_are_absolute_so_late_wakes_do_not_drift():
     for n in range(1, 1001):
         assert not pacer.wait(n)
     assert clock.sleeps == 1000
-    assert pacer.lateness.max() < 2_000  # ns: a read or two of the fake clock
+    assert pacer.lateness.max() < 0.002  # ms: a read or two of the fake clock
     assert abs(clock.t - 1000 * 10_000_000) < 10_000
     assert pacer.report()["deadline_misses"] == 0
     assert behind(pacer.report()) is None
