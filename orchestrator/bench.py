@@ -501,6 +501,11 @@ def table(result: dict[str, Any]) -> str:
                      f"end to end {b['case1_end_to_end_s']:.1f} s against {result['case1_end_to_end_s']:.1f} s: ratio "
                      f"{b['case1_end_to_end_ratio']:.3f}")
     lines.append(f"case 1 end to end (FMUs built): {result['case1_end_to_end_s']:.1f} s")
+    if "realtime_1khz" in result:  # the lateness of case 1's predicting system paced at 1 kHz (orchestrator.pacing)
+        paced, late = result["realtime_1khz"], result["realtime_1khz"]["lateness_ms"]
+        lines.append(f"paced at 1 kHz: achieved x{paced['achieved_factor']:.4f}, {paced['deadline_misses']} of "
+                     f"{paced['deadlines']} deadlines missed, lateness median {late['median']:.3g} ms, p99 "
+                     f"{late['p99']:.3g} ms, max {late['max']:.3g} ms")
     if "sweep" in result:
         s = result["sweep"]
         lines.append(f"stiffness sweep (the fastest of {len(s['all_runs_s']['one_worker'])}): "

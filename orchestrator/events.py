@@ -47,8 +47,8 @@ def problems(events: tuple[Event, ...], slaves: dict[str, Slave], connected: set
             found.append(f"{event.field}: {name} is a {port.variability} parameter: it cannot change during a run "
                          f"(only tunable parameters and inputs can)")  # fmt: skip
         elif port.causality not in ("input", "parameter"):
-            found.append(f"{event.field}: {name} is {port.causality if port.causality != 'local' else 'a local'}"
-                         f"{' variable' if port.causality == 'local' else ''}, not an input or a tunable parameter")
+            what = {"output": "an output", "local": "a local variable"}.get(port.causality, port.causality)
+            found.append(f"{event.field}: {name} is {what}, not an input or a tunable parameter")
         elif event.kind == "override" and name not in connected:
             found.append(f"{event.field}: {name} is not connected, so there is nothing to override: use set")
         elif event.kind != "override" and name in connected:
@@ -65,8 +65,8 @@ def _value_problem(event: Event, port: Port) -> str | None:
     for value in values:
         if event.kind == "override" and value == HOLD:
             continue
-        if port.type == "String" and not isinstance(value, str) or port.type != "String" and (
-                isinstance(value, str) or isinstance(value, list)):  # fmt: skip
+        if port.type == "String" and not isinstance(value, str) or port.type != "String" and \
+                isinstance(value, (str, list)):  # fmt: skip
             return f"{quote(value)} is no value of {event.target}, a {port.type}"
         if port.type in ("Integer", "Enumeration") and value != int(value):
             return f"{value} is no value of {event.target}, an {port.type}"

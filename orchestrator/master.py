@@ -23,8 +23,8 @@ from typing import Any, Callable
 
 from . import algorithms, events, schedule, structure
 from .errors import RunFault, SetupError, few
-from .pacing import Pacer
 from .fmu_archive import set_once
+from .pacing import Pacer
 from .recording import Recorder, RunResult
 from .scenario import steps_between
 from .scenario_types import loops_unused

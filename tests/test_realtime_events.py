@@ -140,9 +140,9 @@ def test_an_override_by_a_value_and_a_set_and_a_ramp_of_an_unconnected_input(tes
 @pytest.mark.parametrize("event, said", [
     (("set", "gain.nothing"), "events[1].set.gain.nothing: no variable 'nothing' in gain"),
     (("set", "gain.k"), "events[1].set.gain.k: gain.k is a fixed parameter: it cannot change during a run"),
-    (("set", "gain.y"), "events[1].set.gain.y: gain.y is output, not an input or a tunable parameter"),
-    (("set", "gain.u"), "events[1].set.gain.u: gain.u is connected: the connection sets it at every step; use "
-                        "override"),
+    (("set", "gain.y"), "events[1].set.gain.y: gain.y is an output, not an input or a tunable parameter"),
+    (("set", "gain.u"), ("events[1].set.gain.u: gain.u is connected: the connection sets it at every step; use "
+                         "override")),
     (("override", "gain.k"), "events[1].override.gain.k: gain.k is a fixed parameter"),
 ])  # fmt: skip
 def test_an_event_the_fmus_cannot_take_is_one_line(test_fmus, event, said):
@@ -167,8 +167,8 @@ def _with(tmp_path, text: str) -> Path:
     ("events: [{at: 0.4, set: {human.x_Hd_bias: 1}}]", "events[1].at", "0.4 s is outside the run (0 to 0.4 s"),
     ("events: [{from: 0.1, to: 0.5, override: {'estimator.f[1]': hold}}]", "events[1].to", "must be after 'from'"),
     ("events: [{at: 0.1, set: {robot.x: 1}}]", "events[1].set", "'robot.x': no FMU instance 'robot'"),
-    ("events: [{from: 0.1, to: 0.2, override: {'estimator.f[1]': hold}},\n"
-     "         {from: 0.15, to: 0.3, override: {'estimator.f[1]': 0}}]", "events[2].override.estimator.f[1]",
+    (("events: [{from: 0.1, to: 0.2, override: {'estimator.f[1]': hold}},\n"
+      "         {from: 0.15, to: 0.3, override: {'estimator.f[1]': 0}}]"), "events[2].override.estimator.f[1]",
      "[0.15, 0.3) s overlaps events[1]'s [0.1, 0.2) s override of estimator.f[1]"),
     ("realtime: {factor: 0}", "realtime.factor", ""),
 ])  # fmt: skip
@@ -328,7 +328,7 @@ def test_realtime_on_the_command_line_must_be_a_positive_factor():
     import sys
 
     done = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(SMALL), "--realtime", "0"],
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
+                          check=False, capture_output=True, text=True, timeout=120)  # fmt: skip
     assert done.returncode == 2
     assert "argument --realtime: must be a number above 0 and at most 1e6, not '0'" in done.stderr
 
