@@ -337,3 +337,19 @@ def test_realtime_on_the_command_line_sets_the_scenarios_factor():
     from orchestrator.cli import _load
 
     assert _load(SMALL, Path("results"), {"realtime.factor": 4.0}).realtime == RealTime(4.0, False)
+
+
+def test_what_an_event_costs_is_measured_from_the_event_on():
+    from orchestrator.metrics import after_event
+
+    t = np.arange(0, 10, 0.01)
+    impedance = np.sin(3 * t)  # the baseline meets the event as it is
+    # the proposed method: a tenth of the baseline's force, but from 4 s to 5 s as large as the baseline's
+    proposed = np.where((t >= 4) & (t < 5), 1.0, 0.05) * impedance
+    found = after_event(t, proposed, impedance, np.ones_like(t), 4.0)
+    assert found["peak_force"] == pytest.approx(1.0, abs=1e-3) and found["peak_power"] == found["peak_force"]
+    assert found["recovered_after"] == 1.0  # the first 2 s window clear of the bad second starts at 5 s
+    assert after_event(t, 0.05 * impedance, impedance, np.ones_like(t), 4.0)["recovered_after"] == 0.0
+    assert after_event(t, impedance, impedance, np.ones_like(t), 4.0)["recovered_after"] is None
+    before = np.where(t < 4, 3.0, 0.05) * impedance  # a peak before the event is not the event's
+    assert after_event(t, before, impedance, np.ones_like(t), 4.0)["peak_force"] == pytest.approx(0.05, abs=1e-3)
