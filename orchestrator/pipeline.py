@@ -90,7 +90,8 @@ def systems(scenario: Scenario, files: dict[str, Path], networks: dict[str, tupl
                 step=scenario.step, start=scenario.start, stop=phase.stop or scenario.stop,
                 algorithm=scenario.algorithm, order=scenario.order, record=scenario.record,
                 record_every=scenario.record_every, interfaces=interfaces, echo_log=echo_log,
-                algebraic_loops=scenario.algebraic_loops, events=scenario.events, realtime=scenario.realtime,
+                algebraic_loops=scenario.algebraic_loops, realtime=scenario.realtime,
+                events=scenario.events if phase.events is None else phase.events,
                 **fmu_options(scenario),
             )  # fmt: skip
             planned.append((phase, run.name, system))

@@ -218,8 +218,11 @@ def simulate(phase: declared.SimulatePhase, field_name: str, fmus: dict, earlier
     if (network_from is not None or network_file is not None) and instance not in fmus:
         raise where.fail(f"{field_name}.network_instance", f"no FMU instance {quote(instance)}"
                                                            f"{suggest(instance, list(fmus))}")  # fmt: skip
+    own = None if phase.events is None else scenario_events.events(
+        phase.events, fmus, spec.start, phase.stop if phase.stop is not None else spec.stop, where.path,
+        f"{field_name}.events")  # fmt: skip
     return SimulatePhase(phase.name, parameters(phase.parameters, f"{field_name}.parameters", fmus, where),
-                         tuple(runs), phase.stop, network_from, instance, network_file)  # fmt: skip
+                         tuple(runs), phase.stop, network_from, instance, network_file, own)  # fmt: skip
 
 
 def check_network(path: Path, field_name: str, where: Where) -> None:

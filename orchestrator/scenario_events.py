@@ -12,15 +12,16 @@ from .scenario_errors import ScenarioError, suggest
 from .scenario_types import Event, Signal
 
 
-def events(declared: list | None, fmus: dict, start: float, stop: float, path: Any) -> tuple[Event, ...]:
+def events(declared: list | None, fmus: dict, start: float, stop: float, path: Any, field: str = "events"
+           ) -> tuple[Event, ...]:  # fmt: skip
     """One :class:`Event` per variable an event names, in the scenario's order; the first problem as a
-    :class:`ScenarioError` naming ``events[k]`` and the variable."""
+    :class:`ScenarioError` naming ``events[k]`` (``field``: a phase's, ``phases.NAME.events``) and the variable."""
     found: list[Event] = []
     for k, spec in enumerate(declared or (), start=1):
         kind = next(key for key in ("set", "override", "ramp") if getattr(spec, key, None) is not None)
         begin = spec.at if kind == "set" else spec.start
         end = None if kind == "set" else spec.to
-        where = f"events[{k}]"
+        where = f"{field}[{k}]"
         if not start <= begin < stop:
             key = "at" if kind == "set" else "from"
             raise ScenarioError(path, f"{where}.{key}", f"{begin:g} s is outside the run ({start:g} to {stop:g} s; "
@@ -47,5 +48,5 @@ def _no_overlap(found: list[Event], path: Any) -> None:
             if first.kind == second.kind != "set" and first.target == second.target and \
                     first.start < second.end and second.start < first.end:  # fmt: skip
                 raise ScenarioError(path, second.field,
-                                    f"[{second.start:g}, {second.end:g}) s overlaps {first.field.split('.')[0]}'s "
+                                    f"[{second.start:g}, {second.end:g}) s overlaps {first.field.split(f'.{first.kind}.')[0]}'s "
                                     f"[{first.start:g}, {first.end:g}) s {first.kind} of {first.target}")

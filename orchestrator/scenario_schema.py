@@ -181,6 +181,61 @@ class Fmu(Declared):
         None, description="the FMI version a component is built for (default 2)")
 
 
+class RealTime(Declared):
+    """Pace every run's steps to the wall clock (orchestrator.pacing); absent: as fast as the machine allows."""
+
+    factor: Annotated[float, Field(gt=0.0, le=1e6, allow_inf_nan=False)] = Field(
+        1.0, description="simulated seconds per wall-clock second (1: real time)")
+    strict: bool = Field(False, description="a missed deadline is a fault that stops the run (default: counted, "
+                                            "and said in one line at the end)")  # fmt: skip
+
+
+EventValue = Annotated[Any, PlainValidator(_check_parameter), WithJsonSchema(
+    {"anyOf": [{"type": "number"}, {"type": "boolean"}, {"type": "string"}],
+     "description": "a number, a boolean or a text, of the variable's FMI type; override: also 'hold'"})]  # fmt: skip
+SignalValues = Annotated[dict[Signal, EventValue], Field(min_length=1)]
+
+
+class SetEvent(Declared):
+    """Set an input no connection feeds, or a tunable parameter, before the step from ``at``."""
+
+    at: Number = unit("when: the first communication point at or after it", "s")
+    set: SignalValues = Field(description="'instance.variable' → its new value")
+
+
+class OverrideEvent(Declared):
+    """Force what a connected input receives over [from, to), then give it its connection back."""
+
+    model_config = ConfigDict(populate_by_name=True)
+    start: Number = unit("from this communication point", "s", alias="from")
+    to: Number = unit("until this one (the connection's value from here on)", "s")
+    override: SignalValues = Field(description="'instance.input' → the value it receives, or 'hold': the last "
+                                               "value before 'from' (a sensor that drops out)")  # fmt: skip
+
+
+class RampEvent(Declared):
+    """Move an input no connection feeds, or a tunable parameter, linearly over [from, to], then keep it there."""
+
+    model_config = ConfigDict(populate_by_name=True)
+    start: Number = unit("its first value at this point", "s", alias="from")
+    to: Number = unit("its last value at this point, and from then on", "s")
+    ramp: Annotated[dict[Signal, Annotated[list[Number], Field(min_length=2, max_length=2)]], Field(min_length=1)] = \
+        Field(description="'instance.variable' → [value at 'from', value at 'to'] (a Real)")
+
+
+def _event_kind(value: Any) -> str | None:
+    """An event's form, by the key that says what it does."""
+    if isinstance(value, dict):
+        for key in ("set", "override", "ramp"):
+            if key in value:
+                return key
+    return None
+
+
+Event = Annotated[Union[Annotated[SetEvent, Tag("set")], Annotated[OverrideEvent, Tag("override")],
+                        Annotated[RampEvent, Tag("ramp")]], Discriminator(_event_kind)]  # fmt: skip
+
+
 class RunSpec(Declared):
     """One simulation of a phase."""
 
@@ -206,6 +261,8 @@ class SimulatePhase(Declared):
                                                         "SCENARIO/FIT: the network the estimator loads")  # fmt: skip
     network: Text | None = Field(None, description="or a network file trained before (relative to the scenario)")
     network_instance: Text = Field("estimator", description="the instance that loads the network")
+    events: list[Event] | None = Field(None, description="the phase's own events, in place of the scenario's ([]: "
+                                                         "none)")  # fmt: skip
 
 
 class FitPhase(Declared):
@@ -319,61 +376,6 @@ class LoopSolving(Declared):
     max_iterations: Annotated[int, Field(ge=1, le=10**6), WHOLE] = Field(
         100, description="fixed-point iterations at one communication point before the run stops with a fault naming "
                          "the loop")
-
-
-class RealTime(Declared):
-    """Pace every run's steps to the wall clock (orchestrator.pacing); absent: as fast as the machine allows."""
-
-    factor: Annotated[float, Field(gt=0.0, le=1e6, allow_inf_nan=False)] = Field(
-        1.0, description="simulated seconds per wall-clock second (1: real time)")
-    strict: bool = Field(False, description="a missed deadline is a fault that stops the run (default: counted, "
-                                            "and said in one line at the end)")  # fmt: skip
-
-
-EventValue = Annotated[Any, PlainValidator(_check_parameter), WithJsonSchema(
-    {"anyOf": [{"type": "number"}, {"type": "boolean"}, {"type": "string"}],
-     "description": "a number, a boolean or a text, of the variable's FMI type; override: also 'hold'"})]  # fmt: skip
-SignalValues = Annotated[dict[Signal, EventValue], Field(min_length=1)]
-
-
-class SetEvent(Declared):
-    """Set an input no connection feeds, or a tunable parameter, before the step from ``at``."""
-
-    at: Number = unit("when: the first communication point at or after it", "s")
-    set: SignalValues = Field(description="'instance.variable' → its new value")
-
-
-class OverrideEvent(Declared):
-    """Force what a connected input receives over [from, to), then give it its connection back."""
-
-    model_config = ConfigDict(populate_by_name=True)
-    start: Number = unit("from this communication point", "s", alias="from")
-    to: Number = unit("until this one (the connection's value from here on)", "s")
-    override: SignalValues = Field(description="'instance.input' → the value it receives, or 'hold': the last "
-                                               "value before 'from' (a sensor that drops out)")  # fmt: skip
-
-
-class RampEvent(Declared):
-    """Move an input no connection feeds, or a tunable parameter, linearly over [from, to], then keep it there."""
-
-    model_config = ConfigDict(populate_by_name=True)
-    start: Number = unit("its first value at this point", "s", alias="from")
-    to: Number = unit("its last value at this point, and from then on", "s")
-    ramp: Annotated[dict[Signal, Annotated[list[Number], Field(min_length=2, max_length=2)]], Field(min_length=1)] = \
-        Field(description="'instance.variable' → [value at 'from', value at 'to'] (a Real)")
-
-
-def _event_kind(value: Any) -> str | None:
-    """An event's form, by the key that says what it does."""
-    if isinstance(value, dict):
-        for key in ("set", "override", "ramp"):
-            if key in value:
-                return key
-    return None
-
-
-Event = Annotated[Union[Annotated[SetEvent, Tag("set")], Annotated[OverrideEvent, Tag("override")],
-                        Annotated[RampEvent, Tag("ramp")]], Discriminator(_event_kind)]  # fmt: skip
 
 
 class ScenarioFile(Declared):

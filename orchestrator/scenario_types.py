@@ -134,6 +134,7 @@ class SimulatePhase:
     network_from: str | None  # name of a fit phase whose network the estimator loads
     network_instance: str
     network_file: Path | None = None  # or a network file trained before (relative to the scenario file)
+    events: tuple["Event", ...] | None = None  # its own events, in place of the scenario's; None: the scenario's
 
 
 @dataclass(frozen=True)

@@ -285,10 +285,12 @@ def _read_parameter_set(file: Path, package: Path) -> dict[str, Any]:
 def refuse_events(scenario: Scenario) -> None:
     """SSP describes a system, not what happens to it during a run: a scenario with events is refused, not exported
     without them (a package that ran otherwise than its scenario says)."""
-    if scenario.events:
-        raise ScenarioError(scenario.path, "events", f"{len(scenario.events)} event(s): SSP has no events, so "
-                                                     f"export-ssp cannot carry them; export the scenario without "
-                                                     f"'events'")  # fmt: skip
+    phases = [p for p in scenario.phases if isinstance(p, SimulatePhase) and p.events]
+    where, count = ("events", len(scenario.events)) if scenario.events else \
+        (f"phases.{phases[0].name}.events", len(phases[0].events)) if phases else (None, 0)  # fmt: skip
+    if where is not None:
+        raise ScenarioError(scenario.path, where, f"{count} event(s): SSP has no events, so export-ssp cannot carry "
+                                                  f"them; export the scenario without 'events'")  # fmt: skip
 
 
 def predicting_phase(scenario: Scenario) -> SimulatePhase:

@@ -353,3 +353,19 @@ def test_what_an_event_costs_is_measured_from_the_event_on():
     assert after_event(t, impedance, impedance, np.ones_like(t), 4.0)["recovered_after"] is None
     before = np.where(t < 4, 3.0, 0.05) * impedance  # a peak before the event is not the event's
     assert after_event(t, before, impedance, np.ones_like(t), 4.0)["peak_force"] == pytest.approx(0.05, abs=1e-3)
+
+
+def test_a_phase_has_events_of_its_own_in_place_of_the_scenarios(tmp_path):
+    from orchestrator.pipeline import systems
+
+    scenario = load(_with(tmp_path, "events: [{at: 0.1, set: {human.stiffness_scale: 2}}]\nphases:\n"
+                                    "  - {name: predict, events: [{from: 0.1, to: 0.3, ramp: {human.M_H: [0, 1]}}]}\n"
+                                    "  - {name: baseline, events: []}\n"))  # fmt: skip
+    planned = {(phase.name, run): system.events for phase, run, system in systems(scenario, {}, {"fit": (
+        tmp_path / "fit.npz", ("f", "x"))}, interfaces={})}  # fmt: skip
+    assert [e.kind for e in planned[("train", "a")]] == ["set"]
+    assert [e.field for e in planned[("predict", "")]] == ["phases.predict.events[1].ramp.human.M_H"]
+    assert planned[("baseline", "")] == ()
+    with pytest.raises(ScenarioError) as caught:
+        load(_with(tmp_path, "phases:\n  - {name: predict, events: [{at: 0.5, set: {human.M_H: 1}}]}\n"))
+    assert caught.value.field == "phases.predict.events[1].at"
