@@ -109,15 +109,17 @@ def after_event(time: np.ndarray, proposed: np.ndarray, impedance: np.ndarray, v
     run's peak |f| and peak |f ẋ| from ``event``, and how long after the event its force reduction against the
     impedance run meeting the same event (1 − rms over ``window`` s, windows starting every ``every`` s) stays at
     or above ``threshold``: the start of the window after the last one below it, less the event; 0 when none is
-    below, None when the last window is (it never recovers in the run). The two runs share the time grid."""
+    below, None when the last window is (it never recovers in the run); and the lowest reduction of those windows.
+    The two runs share the time grid."""
     after = time >= event - 1e-9 * max(1.0, abs(event))
     power = np.abs(proposed[after] * velocity[after])
     starts = np.arange(event, time[-1] - window + 1e-9, every)
-    below = [s for s in starts if force_reduction(rms(impedance[(time >= s) & (time < s + window)]),
-                                                  rms(proposed[(time >= s) & (time < s + window)])) < threshold]
+    reductions = [force_reduction(rms(impedance[(time >= s) & (time < s + window)]),
+                                  rms(proposed[(time >= s) & (time < s + window)])) for s in starts]  # fmt: skip
+    below = [s for s, r in zip(starts, reductions) if r < threshold]
     recovered = None if below and below[-1] == starts[-1] else (below[-1] + every - event if below else 0.0)
     return {"peak_force": float(np.max(np.abs(proposed[after]))), "peak_power": float(np.max(power)),
-            "recovered_after": recovered}
+            "recovered_after": recovered, "lowest_reduction": float(min(reductions))}
 
 
 #: the unit each metric is reported in (metrics.json, the console, sweep.csv) and its factor from the SI value

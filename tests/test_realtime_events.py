@@ -349,6 +349,8 @@ def test_what_an_event_costs_is_measured_from_the_event_on():
     found = after_event(t, proposed, impedance, np.ones_like(t), 4.0)
     assert found["peak_force"] == pytest.approx(1.0, abs=1e-3) and found["peak_power"] == found["peak_force"]
     assert found["recovered_after"] == 1.0  # the first 2 s window clear of the bad second starts at 5 s
+    # the worst window: half of it the baseline force, half a twentieth of it
+    assert found["lowest_reduction"] == pytest.approx(1 - np.sqrt(0.5 + 0.5 * 0.05**2), abs=0.02)
     assert after_event(t, 0.05 * impedance, impedance, np.ones_like(t), 4.0)["recovered_after"] == 0.0
     assert after_event(t, impedance, impedance, np.ones_like(t), 4.0)["recovered_after"] is None
     before = np.where(t < 4, 3.0, 0.05) * impedance  # a peak before the event is not the event's
