@@ -283,6 +283,17 @@ def _read_parameter_set(file: Path, package: Path) -> dict[str, Any]:
 # ---------------------------------------------------------------------------------------------------------------
 
 
+def refuse_events(scenario: Scenario) -> None:
+    """SSP describes a system, not what happens to it during a run: a scenario with events is refused, not exported
+    without them (a package that ran otherwise than its scenario says)."""
+    phases = [p for p in scenario.phases if isinstance(p, SimulatePhase) and p.events]
+    where, count = ("events", len(scenario.events)) if scenario.events else \
+        (f"phases.{phases[0].name}.events", len(phases[0].events)) if phases else (None, 0)  # fmt: skip
+    if where is not None:
+        raise ScenarioError(scenario.path, where, f"{count} event(s): SSP has no events, so export-ssp cannot carry "
+                                                  f"them; export the scenario without 'events'")  # fmt: skip
+
+
 def predicting_phase(scenario: Scenario) -> SimulatePhase:
     """The phase the export describes: the report's 'proposed' phase, else the last simulate phase."""
     simulates = [p for p in scenario.phases if isinstance(p, SimulatePhase)]
@@ -317,6 +328,8 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbo
     ``note``: told :func:`jacobi_caveat` once the inputs and ``out`` are checked, before any training.
     """
     from . import pipeline
+
+    refuse_events(scenario)
 
     phase = predicting_phase(scenario)
     if isinstance(out, (OutputFolder, SubFolder)):  # a folder the caller has open (the bench's)

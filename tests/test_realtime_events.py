@@ -1,0 +1,373 @@
+"""Issue 38: the master paced to a clock (a fake one here: no test reads the wall) and a scenario's events applied
+at their communication points, in both algorithms."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator.master import Master, SetupError, System
+from orchestrator.pacing import SPIN_NS, Pacer, RealTime, behind
+from orchestrator.scenario import Connection, ScenarioError, Signal, load
+from orchestrator.scenario_types import HOLD, Event
+
+
+class FakeClock:
+    """A clock that moves only when it is read (``read_ns`` a read) or slept on (``oversleep_ns`` past the wish)."""
+
+    def __init__(self, read_ns: int, oversleep_ns: int = 0) -> None:
+        self.t, self.read_ns, self.oversleep_ns, self.sleeps = 0, read_ns, oversleep_ns, 0
+
+    def now_ns(self) -> int:
+        now = self.t
+        self.t += self.read_ns
+        return now
+
+    def sleep_ns(self, duration: int) -> None:
+        self.sleeps += 1
+        self.t += duration + self.oversleep_ns
+
+
+def _loop(test_fmus, algorithm="gauss-seidel", stop=0.1, **extra) -> System:
+    """x' = u, u = −2 x through a feedthrough gain."""
+    return System(fmus={"integrator": test_fmus["integrator"], "gain": test_fmus["gain"]},
+                  connections=(Connection.from_text("integrator.x -> gain.u"),
+                               Connection.from_text("gain.y -> integrator.u")),
+                  parameters={"gain": {"k": -2.0}}, step=0.01, stop=stop, algorithm=algorithm,
+                  record=(Signal("integrator", "x"), Signal("gain", "u"), Signal("gain", "y")), **extra)  # fmt: skip
+
+
+# -- pacing ------------------------------------------------------------------------------------------------------
+
+
+def test_deadlines_are_absolute_so_late_wakes_do_not_drift():
+    # 10 ms a step at x1: each wait sleeps, the OS (fake) wakes 0.6 ms late, inside the spin: every point released
+    # at t0 + n·h exactly, after 1000 points as after one
+    clock = FakeClock(read_ns=1_000, oversleep_ns=600_000)
+    pacer = Pacer(RealTime(1.0), 0.01, 1001, clock)
+    pacer.start()
+    for n in range(1, 1001):
+        assert not pacer.wait(n)
+    assert clock.sleeps == 1000
+    assert pacer.lateness.max() < 0.002  # ms: a read or two of the fake clock
+    assert abs(clock.t - 1000 * 10_000_000) < 10_000
+    assert pacer.report()["deadline_misses"] == 0
+    assert behind(pacer.report()) is None
+
+
+def test_a_wake_later_than_the_spin_is_a_miss():
+    clock = FakeClock(read_ns=1_000, oversleep_ns=SPIN_NS + 500_000)
+    pacer = Pacer(RealTime(1.0), 0.01, 11, clock)
+    pacer.start()
+    assert all(pacer.wait(n) for n in range(1, 11))
+    assert pacer.report()["lateness_ms"]["median"] == pytest.approx(0.5, abs=0.01)
+
+
+def test_a_master_at_x1000_reports_its_pacing_and_counts_the_misses_the_clock_shows(test_fmus):
+    # 0.01 s steps at x1000: 10 µs per step; a clock read costs 15 µs, so every point is reached late, 5 µs more
+    # at each: the misses and the lateness are known exactly
+    master = Master(_loop(test_fmus, realtime=RealTime(1000.0)))
+    master.clock = FakeClock(read_ns=15_000)
+    result = master.run()
+    assert result.complete
+    report = result.realtime
+    assert report["factor"] == 1000.0 and report["deadlines"] == 10
+    assert report["deadline_misses"] == 10
+    late = np.arange(1, 11) * 0.005  # ms
+    assert report["lateness_ms"] == {"median": pytest.approx(np.median(late)), "p99": pytest.approx(
+        np.percentile(late, 99)), "max": pytest.approx(0.05)}  # fmt: skip
+    assert report["achieved_factor"] < 1000.0
+    assert behind(report).startswith("could not keep up with real time x1000: achieved x")
+
+
+def test_a_paced_run_that_keeps_up_misses_nothing_and_gives_the_same_trace(test_fmus):
+    free = Master(_loop(test_fmus)).run()
+    master = Master(_loop(test_fmus, realtime=RealTime(1000.0)))
+    master.clock = FakeClock(read_ns=1_000)
+    paced = master.run()
+    assert paced.realtime["deadline_misses"] == 0
+    assert paced.realtime["achieved_factor"] == pytest.approx(1000.0, rel=0.05)
+    np.testing.assert_array_equal(paced.values, free.values)
+    assert free.realtime is None
+
+
+def test_strict_real_time_is_a_fault_at_the_first_miss(test_fmus):
+    master = Master(_loop(test_fmus, realtime=RealTime(1000.0, strict=True)))
+    master.clock = FakeClock(read_ns=15_000)
+    result = master.run()
+    assert not result.complete
+    assert str(result.fault).startswith("the run stopped at t = 0.01 s: real time: ")
+    assert len(result.time) == 1  # the point before kept
+
+
+# -- events ------------------------------------------------------------------------------------------------------
+
+
+def _event(kind, target, start, end=None, value=0.0):
+    return Event(kind, Signal(*target.split(".")), start, end, value, f"events[1].{kind}.{target}")
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_an_override_holds_a_connected_input_then_gives_the_connection_back(test_fmus, algorithm):
+    free = Master(_loop(test_fmus, algorithm)).run()
+    held = Master(_loop(test_fmus, algorithm, events=(_event("override", "gain.u", 0.03, 0.06, HOLD),))).run()
+    t, u, x = held.time, held.column("gain.u"), held.column("integrator.x")
+    inside = (t >= 0.03 - 1e-12) & (t < 0.06 - 1e-12)
+    before = free.column("gain.u")[np.flatnonzero(t < 0.03 - 1e-12)[-1]]
+    assert inside.sum() == 3 and np.all(u[inside] == before)  # the last value before T1, over [T1, T2)
+    np.testing.assert_array_equal(u[t < 0.03 - 1e-12], free.column("gain.u")[t < 0.03 - 1e-12])
+    after = t >= 0.06 - 1e-12
+    # the connection's value after (each algorithm reads x at the point, then sets u from it)
+    np.testing.assert_array_equal(u[after], x[after])
+    assert not np.array_equal(x, free.column("integrator.x"))
+
+
+def test_an_override_by_a_value_and_a_set_and_a_ramp_of_an_unconnected_input(test_fmus):
+    system = System(fmus={"integrator": test_fmus["integrator"]}, connections=(), step=0.01, stop=0.1,
+                    record=(Signal("integrator", "x"), Signal("integrator", "u")),
+                    events=(_event("set", "integrator.u", 0.02, value=1.0),
+                            _event("ramp", "integrator.u", 0.05, 0.08, [1.0, 4.0])))  # fmt: skip
+    result = Master(system).run()
+    u = result.column("integrator.u")
+    np.testing.assert_allclose(u, [0, 0, 1, 1, 1, 1, 2, 3, 4, 4, 4], atol=1e-12)
+    np.testing.assert_allclose(result.column("integrator.x")[-1], 1.0 + 0.01 * u[:-1].sum(), rtol=1e-12)
+    forced = Master(_loop(test_fmus, events=(_event("override", "integrator.u", 0.0, 0.05, 3.0),))).run()
+    assert np.all(forced.column("integrator.x")[:6] == pytest.approx(1.0 + 0.03 * np.arange(6)))
+
+
+@pytest.mark.parametrize("event, said", [
+    (("set", "gain.nothing"), "events[1].set.gain.nothing: no variable 'nothing' in gain"),
+    (("set", "gain.k"), "events[1].set.gain.k: gain.k is a fixed parameter: it cannot change during a run"),
+    (("set", "gain.y"), "events[1].set.gain.y: gain.y is an output, not an input or a tunable parameter"),
+    (("set", "gain.u"), ("events[1].set.gain.u: gain.u is connected: the connection sets it at every step; use "
+                         "override")),
+    (("override", "gain.k"), "events[1].override.gain.k: gain.k is a fixed parameter"),
+])  # fmt: skip
+def test_an_event_the_fmus_cannot_take_is_one_line(test_fmus, event, said):
+    kind, target = event
+    with pytest.raises(SetupError) as caught:
+        Master(_loop(test_fmus, events=(_event(kind, target, 0.02, 0.05),)))
+    assert len(caught.value.problems) == 1 and caught.value.problems[0].startswith(said)
+
+
+# -- the scenario's keys -----------------------------------------------------------------------------------------
+
+SMALL = Path(__file__).parent / "scenarios" / "small.yaml"
+
+
+def _with(tmp_path, text: str) -> Path:
+    path = tmp_path / "events.yaml"
+    path.write_text(f"extends: {SMALL}\nname: small_events\n{text}")
+    return path
+
+
+@pytest.mark.parametrize("text, field, said", [
+    ("events: [{at: 0.4, set: {human.x_Hd_bias: 1}}]", "events[1].at", "0.4 s is outside the run (0 to 0.4 s"),
+    ("events: [{from: 0.1, to: 0.5, override: {'estimator.f[1]': hold}}]", "events[1].to", "must be after 'from'"),
+    ("events: [{at: 0.1, set: {robot.x: 1}}]", "events[1].set", "'robot.x': no FMU instance 'robot'"),
+    (("events: [{from: 0.1, to: 0.2, override: {'estimator.f[1]': hold}},\n"
+      "         {from: 0.15, to: 0.3, override: {'estimator.f[1]': 0}}]"), "events[2].override.estimator.f[1]",
+     "[0.15, 0.3) s overlaps events[1]'s [0.1, 0.2) s override of estimator.f[1]"),
+    ("realtime: {factor: 0}", "realtime.factor", ""),
+])  # fmt: skip
+def test_a_scenario_event_or_pacing_that_cannot_be_is_one_line_naming_its_field(tmp_path, text, field, said):
+    with pytest.raises(ScenarioError) as caught:
+        load(_with(tmp_path, text))
+    assert caught.value.field == field and said in str(caught.value) and "\n" not in str(caught.value)
+
+
+def test_the_events_and_the_pacing_are_in_the_scenario_and_its_identity(tmp_path):
+    plain = load(SMALL)
+    changed = load(_with(tmp_path, "realtime: {factor: 50, strict: true}\nevents:\n"
+                                   "  - {from: 0.1, to: 0.2, override: {'estimator.f[1]': hold}}\n"
+                                   "  - {from: 0.1, to: 0.3, ramp: {controller.x_0: [0, 1]}}\n"))  # fmt: skip
+    assert plain.events == () and plain.realtime is None
+    assert changed.realtime == RealTime(50.0, True)
+    assert [e.record() for e in changed.events] == [
+        {"from": 0.1, "to": 0.2, "override": {"estimator.f[1]": "hold"}},
+        {"from": 0.1, "to": 0.3, "ramp": {"controller.x_0": [0, 1]}}]  # fmt: skip
+    # the run's identity: the snapshot's digest of its inputs (a sweep's row key) moves with an event's value
+    from orchestrator.provenance import Snapshot
+
+    def digest(scenario):
+        return Snapshot(scenario, {}, {}, {}, code={}).inputs
+
+    other = load(_with(tmp_path, "realtime: {factor: 50, strict: true}\nevents:\n"
+                                 "  - {from: 0.1, to: 0.2, override: {'estimator.f[1]': 0.5}}\n"
+                                 "  - {from: 0.1, to: 0.3, ramp: {controller.x_0: [0, 1]}}\n"))  # fmt: skip
+    assert len({digest(plain), digest(changed), digest(other)}) == 3
+
+
+def test_export_ssp_refuses_a_scenario_with_events_in_one_line(tmp_path):
+    from orchestrator.ssp import refuse_events
+
+    with pytest.raises(ScenarioError, match=r"^.*events: 1 event\(s\): SSP has no events, so export-ssp cannot "):
+        refuse_events(load(_with(tmp_path, "events: [{at: 0.1, set: {human.x_Hd_bias: 1}}]")))
+
+
+def test_a_paced_scenario_with_an_override_records_both_in_its_meta_and_metrics(tmp_path):
+    import json
+
+    from orchestrator import api
+
+    path = _with(tmp_path, "realtime: {factor: 1000}\n"
+                           "events: [{from: 0.2, to: 0.25, override: {'estimator.f[1]': hold}}]\n")  # fmt: skip
+    result = api.run(api.load_scenario(path), tmp_path / "out", progress=False)
+    assert result.complete
+    meta = json.loads((tmp_path / "out" / "predict.meta.json").read_text())
+    assert meta["events"] == [{"from": 0.2, "to": 0.25, "override": {"estimator.f[1]": "hold"}}]
+    assert set(meta["realtime"]) == {"factor", "strict", "achieved_factor", "deadline_misses", "deadlines",
+                                     "lateness_ms"} and meta["realtime"]["deadlines"] == 400  # fmt: skip
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert sorted(metrics["realtime"]) == ["baseline", "predict", "train-a", "train-b"]
+
+
+def test_the_progress_of_a_paced_run_shows_the_factor_achieved():
+    import io
+
+    from orchestrator.progress import Progress
+
+    stream = io.StringIO()
+    progress = Progress(10, "paced", stream=stream, step=0.01)
+    progress(10)
+    progress.close()
+    assert "paced: 100% (10 of 10 steps)" in stream.getvalue() and " of real time" in stream.getvalue()
+    plain = io.StringIO()
+    Progress(10, "plain", stream=plain)(10)
+    assert "real time" not in plain.getvalue()
+
+
+# -- tunable physics (item 3): the human's parameters set during a run -------------------------------------------
+
+
+@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+def human_fmu(request, tmp_path_factory):
+    from fmus import build
+
+    return build.build("human", tmp_path_factory.mktemp(f"human{request.param}"), fmi=request.param)
+
+
+def _human(path, parameters, events=()):
+    # the arm's inputs at their start values: the force is the intention's and the stiffness's alone
+    return System(fmus={"human": path}, connections=(), parameters={"human": parameters}, step=0.01, stop=0.3,
+                  record=(Signal("human", "f_axis"), Signal("human", "x_Hd")), events=events)  # fmt: skip
+
+
+def test_a_tunable_parameter_set_in_a_run_takes_effect_from_its_point_bit_for_bit(human_fmu):
+    # the person's stiffness x3 and their intention's amplitude changed at 0.1 s: from there on the trace is, bit for
+    # bit, a run started with the new values (the limb holds no state); before, the run with the old ones
+    old = {"stiffness_scale": 1.0, "x_Hd_amplitude[1]": 0.05, "M_H": 0.0}
+    new = {"stiffness_scale": 3.0, "x_Hd_amplitude[1]": 0.08, "M_H": 0.5}
+    changed = Master(_human(human_fmu, old, tuple(_event("set", f"human.{k}", 0.1, value=v)
+                                                  for k, v in new.items()))).run()  # fmt: skip
+    before, after = Master(_human(human_fmu, old)).run(), Master(_human(human_fmu, new)).run()
+    t = changed.time
+    cut = np.flatnonzero(t >= 0.1 - 1e-12)[0]
+    np.testing.assert_array_equal(changed.values[:cut], before.values[:cut])
+    np.testing.assert_array_equal(changed.values[cut:], after.values[cut:])
+    assert not np.array_equal(before.values[cut:], after.values[cut:])
+
+
+def test_the_humans_other_parameters_stay_fixed(human_fmu):
+    with pytest.raises(SetupError, match="human.length_unit is a fixed parameter"):
+        Master(_human(human_fmu, {}, (_event("set", "human.length_unit", 0.1, value=0.2),)))
+
+
+@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+def sensor_fmu(request, tmp_path_factory):
+    from fmus import build
+
+    return build.build("sensor", tmp_path_factory.mktemp(f"sensor{request.param}"), fmi=request.param)
+
+
+def _sensed(test_fmus, sensor_path, parameters, events=()):
+    # a ramp x = 1 + t into the force input: what the delay shows; the noise on top of it
+    return System(fmus={"ramp": test_fmus["integrator"], "sensor": sensor_path},
+                  connections=(Connection.from_text("ramp.x -> sensor.f[1]"),),
+                  parameters={"ramp": {"u": 1.0}, "sensor": {"sample_period": 0.01, "seed": 7, **parameters}},
+                  step=0.01, stop=0.3, record=(Signal("sensor", "f_measured[1]"), Signal("sensor", "f_measured[2]")),
+                  events=events)  # fmt: skip
+
+
+@pytest.mark.parametrize("old, new", [({"force_noise_std": 0.5}, {"force_noise_std": 2.0}),
+                                      ({"delay_steps": 5}, {"delay_steps": 2}),
+                                      ({"force_noise_std": 0.1}, {"force_noise_std": 0.0})])
+def test_the_sensors_noise_and_delay_retuned_in_a_run_are_a_run_started_so(test_fmus, sensor_fmu, old, new):
+    # the generator, the filter and the delay line kept: from the point on, bit for bit the run with the new
+    # settings from the start (noise on before and after, or off after; a shorter delay: what the state allows; with
+    # a delay, the samples in the line were sensed before the change, so the noise's change shows a delay later)
+    events = tuple(_event("set", f"sensor.{k}", 0.1, value=v) for k, v in new.items())
+    changed = Master(_sensed(test_fmus, sensor_fmu, old, events)).run()
+    before = Master(_sensed(test_fmus, sensor_fmu, old)).run()
+    after = Master(_sensed(test_fmus, sensor_fmu, {**old, **new})).run()
+    cut = np.flatnonzero(changed.time >= 0.1 - 1e-12)[0]
+    np.testing.assert_array_equal(changed.values[:cut], before.values[:cut])
+    np.testing.assert_array_equal(changed.values[cut:], after.values[cut:])
+    assert not np.array_equal(before.values[cut:], after.values[cut:])
+
+
+def test_the_sensors_other_parameters_stay_fixed(test_fmus, sensor_fmu):
+    with pytest.raises(SetupError, match="sensor.force_bandwidth is a fixed parameter"):
+        Master(_sensed(test_fmus, sensor_fmu, {}, (_event("set", "sensor.force_bandwidth", 0.1, value=5.0),)))
+
+
+def test_a_persons_stiffness_at_rest_and_reaches_are_tunable_too(human_fmu):
+    old = {"trajectory": "reaches", "stiffness_at_rest": 300.0, "reach_targets[2]": 0.1}
+    new = {"stiffness_at_rest": 900.0, "reach_targets[2]": 0.05}
+    changed = Master(_human(human_fmu, old, tuple(_event("set", f"human.{k}", 0.1, value=v)
+                                                  for k, v in new.items()))).run()  # fmt: skip
+    after = Master(_human(human_fmu, {**old, **new})).run()
+    cut = np.flatnonzero(changed.time >= 0.1 - 1e-12)[0]
+    np.testing.assert_array_equal(changed.values[cut:], after.values[cut:])
+
+
+def test_realtime_on_the_command_line_must_be_a_positive_factor():
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(SMALL), "--realtime", "0"],
+                          check=False, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 2
+    assert "argument --realtime: must be a number above 0 and at most 1e6, not '0'" in done.stderr
+
+
+def test_realtime_on_the_command_line_sets_the_scenarios_factor():
+    from orchestrator.cli import _load
+
+    assert _load(SMALL, Path("results"), {"realtime.factor": 4.0}).realtime == RealTime(4.0, False)
+
+
+def test_what_an_event_costs_is_measured_from_the_event_on():
+    from orchestrator.metrics import after_event
+
+    t = np.arange(0, 10, 0.01)
+    impedance = np.sin(3 * t)  # the baseline meets the event as it is
+    # the proposed method: a tenth of the baseline's force, but from 4 s to 5 s as large as the baseline's
+    proposed = np.where((t >= 4) & (t < 5), 1.0, 0.05) * impedance
+    found = after_event(t, proposed, impedance, np.ones_like(t), 4.0)
+    assert found["peak_force"] == pytest.approx(1.0, abs=1e-3) and found["peak_power"] == found["peak_force"]
+    assert found["recovered_after"] == 1.0  # the first 2 s window clear of the bad second starts at 5 s
+    # the worst window: half of it the baseline force, half a twentieth of it
+    assert found["lowest_reduction"] == pytest.approx(1 - np.sqrt(0.5 + 0.5 * 0.05**2), abs=0.02)
+    assert after_event(t, 0.05 * impedance, impedance, np.ones_like(t), 4.0)["recovered_after"] == 0.0
+    assert after_event(t, impedance, impedance, np.ones_like(t), 4.0)["recovered_after"] is None
+    before = np.where(t < 4, 3.0, 0.05) * impedance  # a peak before the event is not the event's
+    assert after_event(t, before, impedance, np.ones_like(t), 4.0)["peak_force"] == pytest.approx(0.05, abs=1e-3)
+
+
+def test_a_phase_has_events_of_its_own_in_place_of_the_scenarios(tmp_path):
+    from orchestrator.pipeline import systems
+
+    scenario = load(_with(tmp_path, "events: [{at: 0.1, set: {human.stiffness_scale: 2}}]\nphases:\n"
+                                    "  - {name: predict, events: [{from: 0.1, to: 0.3, ramp: {human.M_H: [0, 1]}}]}\n"
+                                    "  - {name: baseline, events: []}\n"))  # fmt: skip
+    planned = {(phase.name, run): system.events for phase, run, system in systems(scenario, {}, {"fit": (
+        tmp_path / "fit.npz", ("f", "x"))}, interfaces={})}  # fmt: skip
+    assert [e.kind for e in planned[("train", "a")]] == ["set"]
+    assert [e.field for e in planned[("predict", "")]] == ["phases.predict.events[1].ramp.human.M_H"]
+    assert planned[("baseline", "")] == ()
+    with pytest.raises(ScenarioError) as caught:
+        load(_with(tmp_path, "phases:\n  - {name: predict, events: [{at: 0.5, set: {human.M_H: 1}}]}\n"))
+    assert caught.value.field == "phases.predict.events[1].at"
