@@ -359,7 +359,7 @@ class PhriSlave(Fmi2Slave):
             self._outputs_stale = True
 
     def direct_ports(self, vrs: Sequence[int], writing: bool) -> list[tuple[list[float] | None, int, Any]]:
-        """For the bench's floor of the models' arithmetic (orchestrator/floor.py): each Real as (its vector's list,
+        """For the bench's floor of the models' arithmetic (orchestrator/devtools/floor.py): each Real as (its vector's list,
         the element's index, None), or (None, 0, its getter or, ``writing``, its setter) for a scalar; the values then
         move with no call, no check and no stale-marking, and the caller calls ``compute_outputs`` and ``advance``
         itself."""

@@ -11,8 +11,8 @@ own (``dir(orchestrator)`` is what a notebook's completion offers).
 
 _API = ("load_scenario", "check", "run", "open_result", "Result", "Traces", "CheckReport", "load_sweep", "run_sweep",
         "SweepResult")  # fmt: skip
-_ERRORS = {"InputError": "errors", "RunFault": "errors", "ScenarioError": "scenario", "StopRequested": "signals",
-           "Interrupted": "signals", "TerminatedRun": "signals"}  # fmt: skip
+_ERRORS = {"InputError": "errors", "RunFault": "errors", "ScenarioError": "scenario", "StopRequested": "process.signals",
+           "Interrupted": "process.signals", "TerminatedRun": "process.signals"}  # fmt: skip
 
 __all__ = [*_API, *_ERRORS]
 

@@ -22,15 +22,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
-from . import manifest
-from .errors import InputError
-from .scenario import DEFAULT_RESULTS, Scenario, find_scenario, load
+from orchestrator.storage import manifest
+from orchestrator.errors import InputError
+from orchestrator.scenario import DEFAULT_RESULTS, Scenario, find_scenario, load
 
 if TYPE_CHECKING:
     import pandas
 
-    from .pipeline import Outcome
-    from .sweep import Sweep
+    from orchestrator.pipeline.phases import Outcome
+    from orchestrator.sweep.study import Sweep
 
 __all__ = ["load_scenario", "check", "run", "open_result", "Result", "Traces", "CheckReport", "load_sweep",
            "run_sweep", "SweepResult"]  # fmt: skip
@@ -98,7 +98,8 @@ class CheckReport:
 def check(scenario: Scenario) -> CheckReport:
     """Check everything a run would check (the FMUs are built if needed, opened, their ports and parameters
     matched) without running or writing anything; raises :class:`~orchestrator.errors.InputError`."""
-    from . import pipeline, structure
+    from orchestrator.pipeline import phases as pipeline
+    from orchestrator.core import structure
 
     _scenario(scenario)
     masters = [master for _, master in pipeline.check(scenario, scenario.results / scenario.name)]
@@ -119,20 +120,20 @@ def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | C
     False for none; or a callable given the steps done. ``workers``: processes for
     the runs of a phase (default one per core). ``verbose``: gets a line per phase as it ends. ``should_stop``:
     asked between steps; a reason it returns (a text, or True) ends the run, keeping what was recorded, marked
-    incomplete; a stop before any run took a step raises :class:`~orchestrator.signals.StopRequested` (its
+    incomplete; a stop before any run took a step raises :class:`~orchestrator.process.signals.StopRequested` (its
     subclass ``StoppedBeforeStart``), and ``out`` is left as it was. A ``workers`` that is not a whole number of at
     least 1 raises :class:`InputError`.
 
     ``handle_signals`` (in the main thread): SIGINT (Ctrl-C, a notebook's interrupt) or SIGTERM stops every run at
     its next step, its workers included; the results so far are kept, marked incomplete with the signal as the
-    fault, and :class:`~orchestrator.signals.Interrupted` (a KeyboardInterrupt) or
-    :class:`~orchestrator.signals.TerminatedRun` is raised with the :class:`Result` as its ``result``. A second
+    fault, and :class:`~orchestrator.process.signals.Interrupted` (a KeyboardInterrupt) or
+    :class:`~orchestrator.process.signals.TerminatedRun` is raised with the :class:`Result` as its ``result``. A second
     signal ends the run at once, keeping nothing.
     """
-    from . import pipeline
-    from .owners import clean_temporary
-    from .progress import Progress, watched
-    from .signals import watching
+    from orchestrator.pipeline import phases as pipeline
+    from orchestrator.process.owners import clean_temporary
+    from orchestrator.progress import Progress, watched
+    from orchestrator.process.signals import watching
 
     _scenario(scenario)
     workers, should_stop = _workers(workers), _reasons(should_stop)
@@ -162,9 +163,9 @@ def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | C
 
 
 def _temporary_folder() -> tempfile.TemporaryDirectory:
-    """A temporary results folder named and recorded as this process's (:mod:`orchestrator.owners`), so that the
+    """A temporary results folder named and recorded as this process's (:mod:`orchestrator.process.owners`), so that the
     next command removes it if this process is killed before it does."""
-    from .owners import temporary_prefix, write
+    from orchestrator.process.owners import temporary_prefix, write
 
     folder = tempfile.TemporaryDirectory(prefix=temporary_prefix("phri-cosim-"))
     write(Path(folder.name))
@@ -201,7 +202,7 @@ def _reasons(should_stop: Callable[[], Any] | None) -> Callable[[], str | None] 
 
 def total_steps(scenario: Scenario) -> int:
     """The macro steps of every run of every simulate phase (what a progress bar counts)."""
-    from .scenario import SimulatePhase, steps_between
+    from orchestrator.scenario import SimulatePhase, steps_between
 
     return sum(len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step)
                for p in scenario.phases if isinstance(p, SimulatePhase))  # fmt: skip
@@ -276,7 +277,7 @@ class Traces(Mapping):
 
     def __getitem__(self, name: str) -> pandas.DataFrame:
         if name not in self._names:
-            from .scenario import suggest
+            from orchestrator.scenario import suggest
 
             raise KeyError(f"{self._folder}: no run {name!r}{suggest(name, self._names)}; runs: {', '.join(self._names)}")
         if name not in self._read:
@@ -405,7 +406,7 @@ class Result:
         ``CASE: impedance``) by metric (rows), with a ``unit`` column: the table the command line prints."""
         import pandas
 
-        from .metrics import TABLE_ROWS, table_columns
+        from orchestrator.report.metrics import TABLE_ROWS, table_columns
 
         columns = table_columns(self.metrics)
         rows = [name for name in TABLE_ROWS if any(name in values for _, values in columns)]
@@ -416,7 +417,7 @@ class Result:
 
     def summary(self) -> str:
         """The table the command line prints at the end of a run (needs the run's own :attr:`outcome`)."""
-        from .cli import summary
+        from orchestrator.cli import summary
 
         if self.outcome is None:
             raise ValueError(f"{self.out}: the summary's timings are those of a run in this process; see metrics_table()")
@@ -437,7 +438,7 @@ class Result:
 def load_sweep(path: str | Path, results: str | Path = DEFAULT_RESULTS) -> Sweep:
     """Read and validate a sweep file (every variant's scenario is validated too); raises
     :class:`~orchestrator.scenario.ScenarioError`."""
-    from .sweep import load_sweep as load_sweep_file
+    from orchestrator.sweep.study import load_sweep as load_sweep_file
 
     return load_sweep_file(find_scenario(Path(path)), Path(results))
 
@@ -456,7 +457,7 @@ class SweepResult:
         """``sweep.csv`` as a DataFrame: a row per variant, its values, status, error and flattened metrics."""
         import pandas
 
-        from .metrics import column_unit
+        from orchestrator.report.metrics import column_unit
 
         frame = pandas.DataFrame([{k: v for k, v in row.items() if not k.startswith("_")} for row in self.rows])
         frame.attrs["units"] = {name: column_unit(name) for name in frame.columns if column_unit(name) is not None}
@@ -485,11 +486,11 @@ def run_sweep(sweep: Sweep, out: str | Path, *, scheduler: str | None = None, wo
     address; else a local cluster of ``workers`` processes) into ``out``, resumable; failed variants do not raise:
     their rows say so; ``progress`` (variants done) as :func:`run` has it, without the callable. A signal
     (``handle_signals``, as :func:`run` says) stops the running variants at their next step, writes the table and
-    raises :class:`~orchestrator.signals.Interrupted` with the :class:`SweepResult`."""
-    from . import sweep as sweeps
-    from .owners import clean_temporary
-    from .progress import watched
-    from .signals import watching
+    raises :class:`~orchestrator.process.signals.Interrupted` with the :class:`SweepResult`."""
+    from orchestrator.sweep import study as sweeps
+    from orchestrator.process.owners import clean_temporary
+    from orchestrator.progress import watched
+    from orchestrator.process.signals import watching
 
     clean_temporary()  # what commands killed before left in the temporary directory
     out = Path(out)

@@ -28,10 +28,10 @@ import threading
 import traceback
 from pathlib import Path
 
-from . import signals
-from .errors import InputError, one_line
-from .master import RunFault
-from .outputs import CommitError
+from orchestrator.process import signals
+from orchestrator.errors import InputError, one_line
+from orchestrator.core.master import RunFault
+from orchestrator.storage.outputs import CommitError
 
 COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "container", "bench", "sweep", "init", "schema",
             "docs")  # fmt: skip
@@ -173,7 +173,7 @@ def _main(argv: list[str]) -> int:
         args = parser().parse_args(argv)
         with signals.deferred():  # a signal during the imports is raised after them, never inside one
             _preload(args.command)
-        from .owners import clean_temporary
+        from orchestrator.process.owners import clean_temporary
 
         clean_temporary()  # what commands killed before left in the temporary directory
         return HANDLERS[args.command](args)
@@ -211,12 +211,12 @@ def _main(argv: list[str]) -> int:
 
 
 #: the modules a command loads before its work begins (numpy, scipy, fmpy, dask; the engines where installed)
-_PRELOADS = {"run": ("orchestrator.pipeline",), "check": ("orchestrator.pipeline",),
-             "export-ssp": ("orchestrator.ssp", "orchestrator.pipeline"), "run-ssp": ("orchestrator.ssp",),
-             "compare-engines": ("orchestrator.engines", "libcosimpy.CosimExecution", "ecospy.EcosSimulation"),
-             "container": ("orchestrator.container", "fmu_manipulation_toolbox.assembly"),
-             "bench": ("orchestrator.bench", "orchestrator.engines"),
-             "sweep": ("orchestrator.sweep", "orchestrator.pipeline", "dask.distributed")}  # fmt: skip
+_PRELOADS = {"run": ("orchestrator.pipeline.phases",), "check": ("orchestrator.pipeline.phases",),
+             "export-ssp": ("orchestrator.interop.ssp", "orchestrator.pipeline.phases"), "run-ssp": ("orchestrator.interop.ssp",),
+             "compare-engines": ("orchestrator.interop.engines", "libcosimpy.CosimExecution", "ecospy.EcosSimulation"),
+             "container": ("orchestrator.interop.container", "fmu_manipulation_toolbox.assembly"),
+             "bench": ("orchestrator.devtools.bench", "orchestrator.interop.engines"),
+             "sweep": ("orchestrator.sweep.study", "orchestrator.pipeline.phases", "dask.distributed")}  # fmt: skip
 
 
 def _preload(command: str) -> None:
@@ -254,7 +254,7 @@ def _internal_error() -> int:
 
 
 def _load(path: Path, results: Path, overrides: dict | None = None):
-    from .api import load_scenario
+    from orchestrator.api import load_scenario
 
     return load_scenario(path, overrides, results=results)
 
@@ -271,9 +271,9 @@ def _factor(text: str) -> float:
 
 
 def _behind(outcome) -> list[str]:
-    """One line per paced run that could not keep up (orchestrator.pacing.behind), named by its file stem."""
-    from .pacing import behind
-    from .scenario_types import run_file_stem
+    """One line per paced run that could not keep up (orchestrator.core.pacing.behind), named by its file stem."""
+    from orchestrator.core.pacing import behind
+    from orchestrator.scenario.types import run_file_stem
 
     lines = []
     for phase in getattr(outcome, "phases", ()):
@@ -289,8 +289,8 @@ def _results_folder(scenario, out: Path | None) -> Path:
 
 
 def _check_command(args) -> int:
-    from .api import check
-    from .sweep import is_sweep_file
+    from orchestrator.api import check
+    from orchestrator.sweep.study import is_sweep_file
 
     if is_sweep_file(args.scenario):
         return _check_sweep(args)
@@ -304,7 +304,7 @@ def _check_command(args) -> int:
 
 
 def _check_sweep(args) -> int:
-    from .sweep import check_before_running, load_sweep
+    from orchestrator.sweep.study import check_before_running, load_sweep
 
     sweep = load_sweep(args.scenario, args.results)
     simulations, checked = check_before_running(sweep)
@@ -314,8 +314,9 @@ def _check_sweep(args) -> int:
 
 
 def _run_command(args) -> int:
-    from . import api, pipeline
-    from .progress import Progress
+    from orchestrator import api
+    from orchestrator.pipeline import phases as pipeline
+    from orchestrator.progress import Progress
 
     scenario = _load(args.scenario, args.results, None if args.realtime is None else {"realtime.factor": args.realtime})
     out = _results_folder(scenario, args.out)
@@ -349,9 +350,9 @@ def _say(text: str) -> None:
 
 
 def _export_command(args) -> int:
-    from .progress import Progress
-    from .scenario import FitPhase, SimulatePhase, steps_between
-    from .ssp import export, predicting_phase, refuse_events
+    from orchestrator.progress import Progress
+    from orchestrator.scenario import FitPhase, SimulatePhase, steps_between
+    from orchestrator.interop.ssp import export, predicting_phase, refuse_events
 
     scenario = _load(args.scenario, args.results)
     refuse_events(scenario)  # before any training
@@ -381,8 +382,8 @@ def _export_command(args) -> int:
 
 
 def _run_ssp_command(args) -> int:
-    from .progress import Progress
-    from .ssp import run_ssp
+    from orchestrator.progress import Progress
+    from orchestrator.interop.ssp import run_ssp
 
     progress = Progress(0, f"run-ssp {args.ssp.name}", args.quiet)  # its total is known once the package is read
     with signals.stop_on_signals() as stop:
@@ -403,8 +404,8 @@ def _run_ssp_command(args) -> int:
 
 
 def _compare_command(args) -> int:
-    from .engines import compare
-    from .progress import Progress
+    from orchestrator.interop.engines import compare
+    from orchestrator.progress import Progress
 
     progress = Progress(0, "compare-engines", args.quiet)
     with signals.stop_on_signals() as stop:  # never inside the FMUs' code: the engines end between two steps
@@ -435,14 +436,14 @@ def _compare_command(args) -> int:
 
 
 def _container_command(args) -> int:
-    from .container import build_container
+    from orchestrator.interop.container import build_container
 
     print(f"wrote {build_container(args.directory, args.out)}")
     return EXIT_DONE
 
 
 def _bench_command(args) -> int:
-    from . import bench
+    from orchestrator.devtools import bench
 
     with signals.stop_on_signals() as stop:  # the bench ends between two measurements, never inside one
         try:
@@ -458,7 +459,8 @@ def _bench_command(args) -> int:
 
 
 def _sweep_command(args) -> int:
-    from . import api, sweep
+    from orchestrator import api
+    from orchestrator.sweep import study as sweep
 
     study = api.load_sweep(args.sweep, args.results)
     with signals.stop_on_signals() as stop:
@@ -493,7 +495,7 @@ def _sweep_command(args) -> int:
 
 
 def _init_command(args) -> int:
-    from .scenario import shipped_scenarios
+    from orchestrator.scenario import shipped_scenarios
 
     source = shipped_scenarios()
     target = args.folder / "scenarios"
@@ -528,7 +530,7 @@ def _init_command(args) -> int:
 
 
 def _schema_command(args) -> int:
-    from . import schema
+    from orchestrator.scenario import json_schema as schema
 
     if args.out.exists() and not args.out.is_dir():
         raise InputError(f"{args.out}: exists and is not a folder (choose another --out)")
@@ -540,7 +542,7 @@ def _schema_command(args) -> int:
 
 
 def _docs_command(args) -> int:
-    from .docs_tables import make
+    from orchestrator.docs.tables import make
 
     if not (args.root / "docs").is_dir():
         raise InputError(f"{args.root}: not a checkout of phri-cosim (no docs/); give --root")
@@ -563,7 +565,7 @@ HANDLERS = {"docs": _docs_command, "init": _init_command, "schema": _schema_comm
 
 def summary(outcome) -> str:
     """The table printed at the end of a run."""
-    from .pipeline import fit_summary
+    from orchestrator.pipeline.phases import fit_summary
 
     lines = [f"results in {outcome.out}", "", f"{'phase':<22} {'run':<16} {'steps':>8} {'wall s':>8} {'steps/s':>9}  status"]
     for phase in outcome.phases:
@@ -576,7 +578,7 @@ def summary(outcome) -> str:
             status = "complete" if result.complete else f"INCOMPLETE: {one_line(str(result.fault), 160)}"
             lines.append(f"{phase.name:<22} {run_name or '-':<16} {result.steps:>8} {result.wall_time:>8.2f} "
                          f"{rate:>9.0f}  {status}")  # fmt: skip
-    from .metrics import TABLE_ROWS, reductions, safety_line, table_columns
+    from orchestrator.report.metrics import TABLE_ROWS, reductions, safety_line, table_columns
 
     metrics = outcome.metrics
     columns = table_columns(metrics)

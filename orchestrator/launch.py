@@ -7,7 +7,7 @@ from __future__ import annotations
 import signal
 import sys
 
-from .signals import deferred, exit_code, interrupted_by, terminate_raises
+from orchestrator.process.signals import deferred, exit_code, interrupted_by, terminate_raises
 
 
 def main() -> int:
@@ -20,7 +20,7 @@ def main() -> int:
     sys.unraisablehook = _signal_again
     try:
         with deferred():  # the imports: a signal is raised once they are done, never inside one
-            from .cli import main as run
+            from orchestrator.cli import main as run
     except BaseException as stop:
         number = interrupted_by(stop)
         if number is None:

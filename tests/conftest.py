@@ -161,8 +161,8 @@ def no_litter():
     yield
     import gc
 
-    from orchestrator.fmu_archive import release_extractions
-    from orchestrator.owners import clean_temporary
+    from orchestrator.core.fmi.archive import release_extractions
+    from orchestrator.process.owners import clean_temporary
 
     gc.collect()  # the API's temporary folders of results no test holds any more
     release_extractions()  # what this process kept for its runs (its exit would remove them)

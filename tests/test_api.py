@@ -152,7 +152,7 @@ def test_the_traces_outlive_the_result_and_say_so_once_closed():
 
 def _marked(folder: Path, files: dict[str, str]) -> Path:
     """A results folder of these files, listed in a marker as a run lists them."""
-    from orchestrator import manifest
+    from orchestrator.storage import manifest
 
     folder.mkdir(exist_ok=True)
     for name, text in files.items():
@@ -208,7 +208,7 @@ def test_workers_and_should_stop_are_checked_as_the_command_line_checks_them(tmp
 def test_a_fit_that_cannot_be_made_is_a_fault_and_keeps_the_runs(tmp_path, monkeypatch):
     """A design matrix past its limit (or singular data) ends the pipeline as a fault, not as an internal error that
     loses the training runs."""
-    from orchestrator import limits
+    from orchestrator.core import limits
 
     monkeypatch.setattr(limits, "MAX_DESIGN_VALUES", 10)
     result = phri.run(phri.load_scenario(SMALL), tmp_path / "out", workers=1)
@@ -250,7 +250,7 @@ def test_the_default_progress_is_shown_where_a_person_watches(monkeypatch):
 
 def test_the_readmes_example_runs_as_a_script_without_a_main_guard(tmp_path):
     """``python example.py`` of the README's block as a user pastes it (on the small scenario, in two workers): the
-    workers do not run the script again (orchestrator.spawning), so no guard is needed."""
+    workers do not run the script again (orchestrator.process.spawning), so no guard is needed."""
     readme = (HERE.parent / "README.md").read_text()
     block = readme.split("## In Python", 1)[1].split("<!-- runnable -->\n```python\n", 1)[1].split("```", 1)[0]
     script = block.replace('"case1"', repr(str(SMALL))).replace("phri.run(scenario)", "phri.run(scenario, workers=2)")

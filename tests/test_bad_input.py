@@ -448,7 +448,7 @@ def test_sweep_names_refuse_every_kind_of_escape(field, name, tmp_path):
     import yaml
 
     from orchestrator.scenario import ScenarioError
-    from orchestrator.sweep import load_sweep
+    from orchestrator.sweep.study import load_sweep
 
     sweep = {"name": name if field == "name" else "s", "base": str(HERE / "scenarios" / "small.yaml"),
              "metric": "force_reduction",

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from orchestrator.master import Master, RunFault, SetupError, System
+from orchestrator.core.master import Master, RunFault, SetupError, System
 from orchestrator.scenario import Connection, Integration, Signal
 
 
@@ -247,7 +247,7 @@ record: [ctr.count, ctr.odd, ctr.label, clock.phase, ball.h]
                              "clock.phase": "Enumeration"}  # fmt: skip
     assert meta["enumerations"] == {"clock.phase": {"1": "low", "2": "high"}}
     assert meta["fmus"]["ball"]["interface"] == "model-exchange"
-    from orchestrator.results import read_csv
+    from orchestrator.storage.results import read_csv
 
     names, values = read_csv(tmp_path / "out" / "run.csv")
     assert names[3] == "ctr.label" and np.isnan(values[:, 3]).all() and values[-1, 1] == 10
@@ -308,7 +308,7 @@ def test_libcosim_and_ecos_run_integer_and_boolean_connections_and_start_values(
     rows = {line.split()[0]: line.split() for line in compared.stdout.splitlines()[1:]}
     for engine in ("libcosim", "ecos"):  # Real within 1e-9 of range, Integer and Boolean equal
         assert float(rows[engine][1]) < 1e-9 and rows[engine][-1] == "0", rows
-    from orchestrator.results import read_csv
+    from orchestrator.storage.results import read_csv
 
     names, values = read_csv(tmp_path / "ssp" / "reference.csv")
     assert values[:, names.index("gate.y")].max() > 0  # the gate opened: the Boolean and Integer really travelled

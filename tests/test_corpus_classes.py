@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from orchestrator.master import Master, SetupError, System
+from orchestrator.core.master import Master, SetupError, System
 from orchestrator.scenario import Connection, Integration, Signal
 
 

@@ -1,5 +1,5 @@
 """The numbers of the README and the manual are made, not remembered: each table of numbers is a block a recipe
-makes from fresh runs (orchestrator.docs_tables) or names where its numbers come from; the quick blocks are what
+makes from fresh runs (orchestrator.docs.tables) or names where its numbers come from; the quick blocks are what
 a fresh run gives; every command line the pages show parses."""
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator import docs_tables
-from orchestrator.docs_recipes import RECIPES
+from orchestrator.docs import tables as docs_tables
+from orchestrator.docs.recipes import RECIPES
 
 REPO = Path(__file__).parent.parent
 PAGES = docs_tables.pages(REPO)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from orchestrator.errors import SetupError
-from orchestrator.master import Master, System
+from orchestrator.core.master import Master, System
 from orchestrator.scenario import Connection, Signal
 
 H = 0.01
@@ -118,7 +118,7 @@ def test_a_scenario_runs_an_fmi3_fmu_from_the_command_line_and_the_export_refuse
 
 def test_a_whole_fmi2_vector_connects_and_records_as_its_elements(fmu_paths):
     """The same rule for an FMI 2.0 FMU's structured names: arm.x stands for arm.x[1] and arm.x[2]."""
-    from orchestrator.structure import elements
+    from orchestrator.core.structure import elements
 
     system = _system({"arm": fmu_paths["arm"], "human": fmu_paths["human"]},
                      ["arm.x -> human.x", "arm.x_dot -> human.x_dot", "human.f -> arm.f"], ["arm.x"])  # fmt: skip
@@ -188,8 +188,8 @@ def test_the_fmi3_example_of_the_scenarios_readme_runs(fmi3_fmus, test_fmus, tmp
 #: run in a fresh process: the FMU through the master, then the words of the library's static PyState pointer
 _PYSTATE_PROBE = """
 import ctypes, subprocess, sys
-from orchestrator.fmu_archive import extraction, keep_extractions
-from orchestrator.master import Master, System
+from orchestrator.core.fmi.archive import extraction, keep_extractions
+from orchestrator.core.master import Master, System
 keep_extractions()  # the library's file stays where the master loaded it from, for nm
 path = sys.argv[1]
 assert Master(System(fmus={"a": path, "b": path}, connections=(), step=0.01, stop=0.02)).run().complete
@@ -208,7 +208,7 @@ print(words[0] or 0, words[1] or 0)
 def test_a_pythonfmu3_fmus_python_state_is_released_before_the_process_exits(fmi3_fmus):
     """pythonfmu3's binary releases its static PyState pointer twice at exit (its static destructor, then its
     destructor function), which corrupted the heap and aborted pytest (134) in some orders of the tests. Once the
-    master has freed the instances the pointer is empty (orchestrator/pythonfmu_state.py), so there is nothing to
+    master has freed the instances the pointer is empty (orchestrator/core/fmi/pythonfmu_state.py), so there is nothing to
     release twice; and the process exits cleanly."""
     import subprocess
     import sys

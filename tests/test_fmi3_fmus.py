@@ -691,7 +691,7 @@ def test_a_path_over_an_inherited_fmi3_component_drops_its_version(fmu3_paths, t
 
 
 def test_a_sweep_over_the_fmi_version_builds_both_before_its_variants_run(tmp_path):
-    from orchestrator.sweep import check, distinct_fmus, load_sweep
+    from orchestrator.sweep.study import check, distinct_fmus, load_sweep
 
     sweep_file = tmp_path / "sweep.yaml"
     sweep_file.write_text(f"name: versions\nbase: {REPO / 'tests' / 'scenarios' / 'small.yaml'}\n"

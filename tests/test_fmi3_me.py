@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from orchestrator.master import Master, System
+from orchestrator.core.master import Master, System
 from orchestrator.scenario import Connection, Integration, Signal
 
 NAMES = ("h", "v", "bounces", "contact", "ticks")

@@ -1,5 +1,5 @@
 """What FMUs log reaches the user as the FMU meant it (issue 36): FMI 2.0's logger is variadic (a printf format and
-its values), so the master formats each message in C (orchestrator/native/phri_log_format.c) before Python sees it;
+its values), so the master formats each message in C (orchestrator/core/fmi/native/phri_log_format.c) before Python sees it;
 FMI's escapes are undone and variable references named (#r1# in FMI 2.0, #vr# in FMI 3.0). The same text is a fault's
 message and what -v prints. The FMU is tests/models/c/feed.c, which discards a step with a formatted message, the way
 third-party FMUs do."""
@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 from fmpy import extract, simulate_fmu
 
-from orchestrator import fmi_log
-from orchestrator.master import Master, System
+from orchestrator.core.fmi import log as fmi_log
+from orchestrator.core.master import Master, System
 from orchestrator.scenario import Connection, Signal
 
 #: what feed.c says when it discards the step from 0.5 s with t_discard = 0.505 s, as its author wrote it

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from orchestrator import pipeline
+from orchestrator.pipeline import phases as pipeline
 from orchestrator.errors import InputError
 from orchestrator.scenario import from_raw, load, read_raw
 

@@ -13,10 +13,10 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.ssp.ssd import read_ssd, read_ssv
 
-from orchestrator import engines
-from orchestrator.results import read_csv
+from orchestrator.interop import engines
+from orchestrator.storage.results import read_csv
 from orchestrator.scenario import load
-from orchestrator.ssp import export, read_ssp
+from orchestrator.interop.ssp import export, read_ssp
 
 HERE = Path(__file__).parent
 REPO = HERE.parent
@@ -165,7 +165,7 @@ def test_the_full_limb_swaps_in_by_one_line(tmp_path):
 
 
 def test_a_scenario_made_for_jacobi_exports_without_a_caveat():
-    from orchestrator.ssp import jacobi_caveat
+    from orchestrator.interop.ssp import jacobi_caveat
 
     assert jacobi_caveat(load(REPO / "scenarios" / "case1_jacobi.yaml")) is None
     assert "scenarios/case1_jacobi.yaml" in jacobi_caveat(load(SMALL))

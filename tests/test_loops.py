@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 
 from orchestrator.errors import LINE, one_line
-from orchestrator.master import Master, SetupError, System
+from orchestrator.core.master import Master, SetupError, System
 from orchestrator.scenario import Connection, Integration, Signal
-from orchestrator.scenario_types import AlgebraicLoops
+from orchestrator.scenario.types import AlgebraicLoops
 
 H, STEPS = 0.01, 50
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator.master import Master, RunFault, SetupError, System, communication_time
+from orchestrator.core.master import Master, RunFault, SetupError, System, communication_time
 from orchestrator.scenario import Connection, Signal
 
 
@@ -176,7 +176,7 @@ def test_only_fmus_that_run_python_are_called_holding_the_gil(tmp_path, marker, 
     import ctypes
     from types import SimpleNamespace
 
-    from orchestrator.slaves import _library
+    from orchestrator.core.fmi.slaves import _library
 
     (tmp_path / "resources").mkdir()
     if marker:
@@ -189,9 +189,9 @@ def test_only_fmus_that_run_python_are_called_holding_the_gil(tmp_path, marker, 
 
 
 def test_the_bench_s_floor_loops_make_the_master_s_exchange(test_fmus):
-    """The floors the bench reports (orchestrator/floor.py), the models alone and their arithmetic alone, drive the
+    """The floors the bench reports (orchestrator/devtools/floor.py), the models alone and their arithmetic alone, drive the
     FMUs' Python models with the master's Gauss-Seidel exchange: the same values at the last communication point."""
-    from orchestrator.floor import models_alone
+    from orchestrator.devtools.floor import models_alone
 
     system = _loop_system(test_fmus, "gauss-seidel", step=0.01, stop=0.5)
     floor = models_alone(system, 50)

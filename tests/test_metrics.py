@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator import metrics
+from orchestrator.report import metrics
 
 T = np.arange(0.0, 20.0 + 1e-9, 1e-3)
 

@@ -12,7 +12,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from orchestrator import locks, owners
+from orchestrator.storage import locks
+from orchestrator.process import owners
 
 HERE = Path(__file__).parent
 REPO = HERE.parent

@@ -71,7 +71,7 @@ assert alone.complete and beside.complete and alone.metrics == beside.metrics
 
 def test_a_notebook_runs_a_scenario_with_a_progress_widget_then_plots_inline(tmp_path):
     """As Jupyter runs a notebook (nbclient): the run shows a tqdm widget by default (a person is watching), the
-    inline backend still draws a figure after it (no global backend change in orchestrator.plots), and the kernel
+    inline backend still draws a figure after it (no global backend change in orchestrator.report.plots), and the kernel
     shuts down with exit code 0."""
     nbformat = pytest.importorskip("nbformat", reason="the test extra installs nbformat and nbclient")
     nbclient = pytest.importorskip("nbclient", reason="the test extra installs nbformat and nbclient")

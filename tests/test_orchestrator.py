@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator import pipeline
-from orchestrator.results import read_csv
+from orchestrator.pipeline import phases as pipeline
+from orchestrator.storage.results import read_csv
 from orchestrator.scenario import ScenarioError, load
 
 HERE = Path(__file__).parent
@@ -81,7 +81,7 @@ def test_metrics_json_has_the_promised_fields(small_run):
 
 def test_every_number_has_its_unit(small_run):
     """metrics.json says its units and holds what the console prints; each CSV's .meta.json gives its columns'."""
-    from orchestrator.metrics import phase_metrics
+    from orchestrator.report.metrics import phase_metrics
 
     out, completed, _ = small_run
     metrics = json.loads((out / "metrics.json").read_text())
@@ -215,7 +215,7 @@ def test_the_shipped_scenarios_are_valid():
 
 
 def test_the_shipped_sweeps_are_valid():
-    from orchestrator.sweep import load_sweep
+    from orchestrator.sweep.study import load_sweep
 
     for name, count in (("sweep_stiffness.yaml", 9), ("sweep_frequency.yaml", 9), ("sweep_sensing.yaml", 12),
                         ("sweep_beyond_range.yaml", 24), ("sweep_case1_sensing.yaml", 32)):

@@ -410,7 +410,7 @@ def test_fmus_in_a_fresh_venv_with_only_fmpy(fmu_paths, fresh_venv, tmp_path):
 def exported(tmp_path_factory) -> Path:
     """The small scenario's predicting wiring as an SSP package, with its Jacobi reference traces."""
     from orchestrator.scenario import load
-    from orchestrator.ssp import export
+    from orchestrator.interop.ssp import export
 
     out = tmp_path_factory.mktemp("exported")
     export(load(Path(__file__).parent / "scenarios" / "small.yaml"), out)
@@ -451,7 +451,7 @@ def test_the_container_of_the_exported_package_runs_in_a_c_host_as_the_jacobi_ma
 def test_a_container_written_into_its_export_folder_is_listed_there_and_the_export_reruns(exported, tmp_path):
     """The default target is the export's folder, a results folder: the container is written under its lock and
     listed in its marker, so that the next export replaces the folder with it (not refused as a stranger's file)."""
-    from orchestrator import manifest
+    from orchestrator.storage import manifest
 
     folder = shutil.copytree(exported, tmp_path / "exported")
     done = subprocess.run([sys.executable, "-m", "orchestrator", "container", str(folder)], capture_output=True,
@@ -468,7 +468,7 @@ def test_a_container_written_into_its_export_folder_is_listed_there_and_the_expo
 def test_the_container_waits_for_no_export_it_would_race(exported, tmp_path):
     """While a command writes the export's folder (its lock held), the container is refused, not built from a
     package about to be replaced."""
-    from orchestrator.locks import FolderLock
+    from orchestrator.storage.locks import FolderLock
 
     folder = shutil.copytree(exported, tmp_path / "exported")
     with FolderLock(folder):

@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 import orchestrator as phri
-from orchestrator import manifest, outputs, provenance
+from orchestrator.storage import manifest, outputs
+from orchestrator.pipeline import provenance
 from orchestrator.errors import InputError
 
 HERE = Path(__file__).parent

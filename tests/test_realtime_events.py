@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.master import Master, SetupError, System
-from orchestrator.pacing import SPIN_NS, Pacer, RealTime, behind
+from orchestrator.core.master import Master, SetupError, System
+from orchestrator.core.pacing import SPIN_NS, Pacer, RealTime, behind
 from orchestrator.scenario import Connection, ScenarioError, Signal, load
-from orchestrator.scenario_types import HOLD, Event
+from orchestrator.scenario.types import HOLD, Event
 
 
 class FakeClock:
@@ -189,7 +189,7 @@ def test_the_events_and_the_pacing_are_in_the_scenario_and_its_identity(tmp_path
         {"from": 0.1, "to": 0.2, "override": {"estimator.f[1]": "hold"}},
         {"from": 0.1, "to": 0.3, "ramp": {"controller.x_0": [0, 1]}}]  # fmt: skip
     # the run's identity: the snapshot's digest of its inputs (a sweep's row key) moves with an event's value
-    from orchestrator.provenance import Snapshot
+    from orchestrator.pipeline.provenance import Snapshot
 
     def digest(scenario):
         return Snapshot(scenario, {}, {}, {}, code={}).inputs
@@ -201,7 +201,7 @@ def test_the_events_and_the_pacing_are_in_the_scenario_and_its_identity(tmp_path
 
 
 def test_export_ssp_refuses_a_scenario_with_events_in_one_line(tmp_path):
-    from orchestrator.ssp import refuse_events
+    from orchestrator.interop.ssp import refuse_events
 
     with pytest.raises(ScenarioError, match=r"^.*events: 1 event\(s\): SSP has no events, so export-ssp cannot "):
         refuse_events(load(_with(tmp_path, "events: [{at: 0.1, set: {human.x_Hd_bias: 1}}]")))
@@ -340,7 +340,7 @@ def test_realtime_on_the_command_line_sets_the_scenarios_factor():
 
 
 def test_what_an_event_costs_is_measured_from_the_event_on():
-    from orchestrator.metrics import after_event
+    from orchestrator.report.metrics import after_event
 
     t = np.arange(0, 10, 0.01)
     impedance = np.sin(3 * t)  # the baseline meets the event as it is
@@ -358,7 +358,7 @@ def test_what_an_event_costs_is_measured_from_the_event_on():
 
 
 def test_a_phase_has_events_of_its_own_in_place_of_the_scenarios(tmp_path):
-    from orchestrator.pipeline import systems
+    from orchestrator.pipeline.phases import systems
 
     scenario = load(_with(tmp_path, "events: [{at: 0.1, set: {human.stiffness_scale: 2}}]\nphases:\n"
                                     "  - {name: predict, events: [{from: 0.1, to: 0.3, ramp: {human.M_H: [0, 1]}}]}\n"

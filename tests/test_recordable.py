@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 
-from orchestrator.master import Master, System
+from orchestrator.core.master import Master, System
 from orchestrator.scenario import Signal
 
 RECORDED = ("m.y", "m.x", "m.position", "m.rate", "m.steps", "m.k", "m.v")

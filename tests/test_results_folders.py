@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from orchestrator.errors import InputError
-from orchestrator.names import inside
+from orchestrator.storage.names import inside
 
 HERE = Path(__file__).parent
 SMALL = HERE / "scenarios" / "small.yaml"
@@ -247,7 +247,7 @@ def _a_network(folder: Path) -> Path:
 
 
 def test_the_lock_file_goes_with_the_lock_and_a_stale_one_is_taken_over(tmp_path):
-    from orchestrator.outputs import FolderLock
+    from orchestrator.storage.outputs import FolderLock
 
     target = tmp_path / "out"
     stale = tmp_path / ".out.lock"

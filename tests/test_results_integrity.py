@@ -17,9 +17,9 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator import locks, manifest, outputs
+from orchestrator.storage import locks, manifest, outputs
 from orchestrator.errors import InputError, one_line
-from orchestrator.outputs import CommitError, OutputFolder
+from orchestrator.storage.outputs import CommitError, OutputFolder
 
 HERE = Path(__file__).parent
 SMALL = HERE / "scenarios" / "small.yaml"
@@ -32,7 +32,7 @@ def _run(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
 
 
 def _snapshot(folder: Path) -> dict[str, bytes]:
-    """Every file of a results folder but the record of the command that last moved it (orchestrator.owners), which
+    """Every file of a results folder but the record of the command that last moved it (orchestrator.process.owners), which
     a crash of the swap may leave in it and which is no result; the marker without its run's id (new each run)."""
     files = {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*"))
              if p.is_file() and p.name != manifest.OWNER_RECORD}  # fmt: skip
@@ -257,7 +257,7 @@ def test_a_mount_point_is_refused_before_the_run_and_a_folder_in_it_works(tmp_pa
 _CRASH = r"""
 import os, shutil, sys
 from pathlib import Path
-from orchestrator import manifest, outputs
+from orchestrator.storage import manifest, outputs
 
 target, kill_at, mode = Path(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 count = [0]
@@ -533,7 +533,7 @@ def test_where_flock_fails_the_lock_says_so_once_and_is_an_exclusive_file(tmp_pa
 
 
 def test_the_mount_table_tells_network_filesystems_and_mount_points(monkeypatch, tmp_path):
-    from orchestrator import mounts
+    from orchestrator.storage import mounts
 
     monkeypatch.setattr(mounts, "mounts", lambda: [("/", "ext4"), ("/srv/share", "nfs4"), ("/srv/share/x y", "tmpfs"),
                                                    ("/home/u/remote", "fuse.sshfs")])  # fmt: skip
@@ -735,7 +735,7 @@ def test_a_target_whose_path_is_not_utf8_is_bad_input(tmp_path):
 def test_a_file_write_that_is_stopped_leaves_no_temporary_file(tmp_path, monkeypatch):
     """atomic_write (the JSON files, the marker, a container FMU): a signal or a full disk mid-write leaves the
     file as it was and nothing beside it."""
-    from orchestrator.results import atomic_write
+    from orchestrator.storage.results import atomic_write
 
     path = atomic_write(tmp_path / "metrics.json", "{}\n")
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from orchestrator.scenario import ScenarioError, from_raw, read_raw
-from orchestrator.sweep import load_sweep
+from orchestrator.sweep.study import load_sweep
 
 HERE = Path(__file__).parent
 SMALL = HERE / "scenarios" / "small.yaml"
@@ -87,7 +87,7 @@ def test_numbers_read_as_yaml_1_2_and_json_schema_read_them(tmp_path):
 def test_a_base_that_needs_the_sweeps_values_is_not_blamed_for_them(tmp_path):
     """A base whose own value is a placeholder every variant replaces: a variant's problem names the sweep's
     parameter, not the placeholder the base would have alone."""
-    from orchestrator.sweep import check
+    from orchestrator.sweep.study import check
 
     base = tmp_path / "base.yaml"
     base.write_text(f"extends: {SMALL}\nname: template\nphases:\n  - {{name: fit, kind: fit, data: [train], "

@@ -13,8 +13,8 @@ import jsonschema
 import pytest
 import yaml
 
-from orchestrator import schema
-from orchestrator.schema_parameters import definition_name
+from orchestrator.scenario import json_schema as schema
+from orchestrator.scenario.parameters_schema import definition_name
 from orchestrator.scenario import ScenarioError, from_raw, read_raw
 
 REPO = Path(__file__).parent.parent

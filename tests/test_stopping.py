@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator import manifest
-from orchestrator.locks import FolderLock
-from orchestrator.results import read_csv
+from orchestrator.storage import manifest
+from orchestrator.storage.locks import FolderLock
+from orchestrator.storage.results import read_csv
 
 HERE = Path(__file__).parent
 SMALL = HERE / "scenarios" / "small.yaml"
@@ -142,7 +142,7 @@ def test_sigterm_during_a_fit_ends_it_and_marks_the_results_incomplete(tmp_path)
 def test_a_stop_asked_during_the_fit_ends_its_epochs_and_the_phases_after_it(tmp_path, monkeypatch):
     """The same in one process, the stop asked for once the fit has begun: exactly the 'during' path."""
     from components import rbf_training
-    from orchestrator import pipeline
+    from orchestrator.pipeline import phases as pipeline
     from orchestrator.scenario import load
 
     scenario_file = tmp_path / "long_fit.yaml"
@@ -251,9 +251,9 @@ def test_a_failed_run_never_cuts_its_siblings_short_and_the_workers_do_not_matte
 def test_a_stop_before_the_first_step_leaves_the_previous_results_as_they_were(tmp_path):
     """A signal that comes before any run took a step: the complete results there stay, not replaced by empty runs
     marked incomplete (the run, and run-ssp)."""
-    from orchestrator import pipeline
+    from orchestrator.pipeline import phases as pipeline
     from orchestrator.scenario import load
-    from orchestrator.ssp import export, run_ssp
+    from orchestrator.interop.ssp import export, run_ssp
 
     scenario = load(SMALL)
     out = tmp_path / "out"
@@ -322,7 +322,7 @@ def test_a_signal_lost_in_a_callback_is_raised_again():
 
 
 def test_a_second_signal_ends_the_command_at_once():
-    from orchestrator.signals import Terminated, stop_on_signals
+    from orchestrator.process.signals import Terminated, stop_on_signals
 
     for number, raised in ((signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)):
         with stop_on_signals() as stop:
@@ -352,10 +352,10 @@ def test_init_stopped_on_the_way_writes_nothing(tmp_path, monkeypatch):
 def test_the_engines_end_between_two_steps_when_a_stop_is_asked(tmp_path):
     """compare-engines: a signal never lands in the FMUs' code (it made their step fail and read as a deviation):
     the engines' loops end between two steps."""
-    from orchestrator.engines import compare
+    from orchestrator.interop.engines import compare
     from orchestrator.scenario import load
-    from orchestrator.signals import StopRequested
-    from orchestrator.ssp import export
+    from orchestrator.process.signals import StopRequested
+    from orchestrator.interop.ssp import export
 
     export(load(SMALL), tmp_path / "ssp")
     asked = []
@@ -372,7 +372,7 @@ def test_the_engines_end_between_two_steps_when_a_stop_is_asked(tmp_path):
 def test_a_signal_during_the_imports_is_raised_after_them():
     """Raised inside an extension module's import a KeyboardInterrupt comes out as an ImportError that libraries
     catch as 'not installed' (the signal lost): deferred() records it and raises it at the block's end."""
-    from orchestrator.signals import Terminated, deferred
+    from orchestrator.process.signals import Terminated, deferred
 
     for number, raised in ((signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)):
         previous = signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(Terminated()))
@@ -490,7 +490,7 @@ def test_a_fault_a_failed_fit_and_a_stop_are_said_in_the_same_words_everywhere(t
     """One record of what ended a run (metrics.json's fault): a fault in one run of several, a fit that could not
     be made, and a run stopped by the caller, each read by the command line, index.html and the API alike."""
     import orchestrator as phri
-    from orchestrator import limits
+    from orchestrator.core import limits
 
     scenario = tmp_path / "siblings.yaml"
     scenario.write_text(SIBLINGS.format(small=SMALL))

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.results import read_csv
+from orchestrator.storage.results import read_csv
 from orchestrator.scenario import ScenarioError, load
-from orchestrator.sweep import load_sweep, variant_overrides
+from orchestrator.sweep.study import load_sweep, variant_overrides
 
 HERE = Path(__file__).parent
 REPO = HERE.parent
@@ -135,10 +135,10 @@ def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp
 def test_a_row_is_reused_only_under_the_same_key_and_the_sweep_says_why_not(tmp_path, monkeypatch):
     """A row's key is its variant's snapshot (the merged scenario, every file it reads by content) and the code's
     identity: any change of a value, a file or the code runs the variant again, for the reason said."""
-    from orchestrator import provenance
-    from orchestrator.outputs import OutputFolder
-    from orchestrator.results import write_json
-    from orchestrator.sweep import CODE_CHANGED, FAILED, FILES_CHANGED, INPUTS_CHANGED, KEY, NEW, check, \
+    from orchestrator.pipeline import provenance
+    from orchestrator.storage.outputs import OutputFolder
+    from orchestrator.storage.results import write_json
+    from orchestrator.sweep.study import CODE_CHANGED, FAILED, FILES_CHANGED, INPUTS_CHANGED, KEY, NEW, check, \
         reuse_problem, snapshots  # fmt: skip
 
     table = tmp_path / "intention.csv"
@@ -209,7 +209,7 @@ grid:
 def test_a_signal_stops_the_sweep_keeps_its_rows_and_leaves_nothing_behind(tmp_path, number):
     import signal
 
-    from orchestrator import manifest
+    from orchestrator.storage import manifest
 
     base = tmp_path / "long.yaml"  # a minute a run: only the signal ends the variant
     base.write_text(f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: long\nstop: 60.0\nrecord_every: 1\n"
@@ -260,7 +260,7 @@ def test_a_variant_gives_what_it_gives_alone(tmp_path):
     sweep = load_sweep(SMALL_SWEEP)
     completed = _sweep(str(SMALL_SWEEP), "--out", str(tmp_path / "sweep"), "--workers", "2")
     assert completed.returncode == 1, completed.stderr[-2000:]  # its bogus variants fail
-    from orchestrator import pipeline
+    from orchestrator.pipeline import phases as pipeline
 
     alone = pipeline.run(load(sweep.base, variant_overrides(sweep, sweep.variants[2])), tmp_path / "alone", workers=1)
     # with two workers the runs that go side by side were tasks of their own (the workers share runs, not
@@ -300,7 +300,7 @@ def test_random_samples_are_reproducible(tmp_path):
 
 
 def test_a_row_holds_every_case_and_the_safety_verdict():
-    from orchestrator.sweep import flat as _flat
+    from orchestrator.sweep.study import flat as _flat
 
     metrics = {"scenario": "s", "complete": True, "window": [5, 20], "force_reduction": 0.96,
                "impedance": {"phase": "b", "rms_force": 0.09}, "proposed": {"phase": "p", "rms_force": 0.003},
@@ -319,8 +319,8 @@ def _batch_with_a_broken_run(out: str) -> tuple[str, bool]:
     """A dask task, as a variant is one: a batch of two runs on the cluster, the second of which cannot start."""
     from dataclasses import replace
 
-    from orchestrator import pipeline
-    from orchestrator.parallel import ClusterPool, run_all
+    from orchestrator.pipeline import phases as pipeline
+    from orchestrator.pipeline.parallel import ClusterPool, run_all
 
     scenario = load(HERE / "scenarios" / "small.yaml")
     files = pipeline.fmu_files(scenario)
@@ -367,7 +367,7 @@ def test_a_scheduler_that_is_no_address_is_bad_input_and_makes_nothing(tmp_path)
 def test_the_sweep_figure_of_runs_without_the_two_controllers_phases_is_drawn(tmp_path):
     """A sweep of a scenario with no impedance and no proposed phase (a plain system) has no force to draw on a log
     axis: the figure says so, where it used to end the sweep in an internal error."""
-    from orchestrator import plots
+    from orchestrator.report import plots
 
     rows = [{"k": 0.5}, {"k": 2.0}, {"k": 3e9, "rms_force": float("nan")}]
     path = plots.sweep(tmp_path / "k.png", "swt: rms_force", "k", rows, "rms_force", "N")
@@ -377,7 +377,7 @@ def test_the_sweep_figure_of_runs_without_the_two_controllers_phases_is_drawn(tm
 def test_a_users_text_with_dollars_is_drawn_as_written(tmp_path):
     """matplotlib reads '$...$' as mathematics: a metric or a figure reference such as '$\\foo{$' failed the whole
     figure, after every run (an internal error that lost them)."""
-    from orchestrator import plots
+    from orchestrator.report import plots
 
     rows = [{"k": 0.5, "$\\foo{$": 1.0, "mode": "a$b"}, {"k": 2.0, "$\\foo{$": 2.0, "mode": "a$b"}]
     path = plots.sweep(tmp_path / "k.png", "swt: $\\foo{$", "k", rows, "$\\foo{$", "N", others=("mode",))
@@ -391,7 +391,7 @@ def test_a_users_text_with_dollars_is_drawn_as_written(tmp_path):
 def test_a_population_with_a_choice_of_words_is_drawn_over_its_numeric_parameters(tmp_path):
     """A random sweep whose first parameter is a choice of words (no axis): the population figure is drawn over the
     numeric ones, or per parameter where fewer than two are numeric, never an internal error after every run."""
-    from orchestrator.sweep import plot
+    from orchestrator.sweep.study import plot
 
     def sweep_file(name: str, extra: str) -> Path:
         path = tmp_path / f"{name}.yaml"
@@ -412,7 +412,7 @@ def test_a_population_with_a_choice_of_words_is_drawn_over_its_numeric_parameter
 def test_a_population_figure_without_safety_peaks_on_a_log_axis_is_drawn(tmp_path):
     """No safety check (a scenario without force or velocity to check) and a first parameter over a decade: the
     peaks' panel is empty, not an error from a log axis with no data."""
-    from orchestrator import plots
+    from orchestrator.report import plots
 
     rows = [{"a": 150.0, "b": 1.0, "force_reduction": float("nan")}, {"a": 600.0, "b": 2.0, "force_reduction": 0.9}]
     path = plots.population(tmp_path / "p.png", "p", rows, ["a", "b"], "force_reduction")
@@ -423,7 +423,7 @@ def test_check_takes_every_shipped_sweep_file(tmp_path):
     """``check`` of a sweep file: the base, every variant's values at every target, a sample of variants' runs; every
     sweep that ships passes (given case 1's network, which the small scenario's fit stands in for: same inputs)."""
     import orchestrator as phri
-    from orchestrator.sweep import check_before_running, is_sweep_file
+    from orchestrator.sweep.study import check_before_running, is_sweep_file
 
     results = tmp_path / "results"
     phri.run(phri.load_scenario(HERE / "scenarios" / "small.yaml"), results / "case1", workers=1).close()
@@ -439,7 +439,7 @@ def test_check_takes_every_shipped_sweep_file(tmp_path):
 
 
 def test_check_of_a_sweep_file_names_the_sweep_files_field(tmp_path):
-    from orchestrator.sweep import check_before_running
+    from orchestrator.sweep.study import check_before_running
 
     with pytest.raises(ScenarioError) as error:  # the base's own problem: no case 1 network in these results
         check_before_running(load_sweep(REPO / "scenarios" / "sweep_stiffness.yaml", tmp_path / "results"))
@@ -462,7 +462,7 @@ def test_a_grid_sweeps_figure_keeps_its_legends_inside_it(tmp_path, monkeypatch,
     other combination, twice over, that ran off the figure's right edge."""
     import itertools
 
-    from orchestrator import plots
+    from orchestrator.report import plots
 
     drawn = []
     real_save = plots._save

@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 
 import orchestrator as phri
-from orchestrator import manifest, provenance
+from orchestrator.storage import manifest
+from orchestrator.pipeline import provenance
 
 HERE = Path(__file__).parent
 REPO = HERE.parent
@@ -200,7 +201,7 @@ def test_a_lost_scheduler_keeps_the_rows_back_and_marks_the_others(cluster, tmp_
 def test_a_base_edited_during_the_sweep_changes_nothing_it_runs(tmp_path, monkeypatch):
     """The variants run what the sweep read when it began; resumed with the edited base, they run again, and the
     sweep says why."""
-    from orchestrator import sweep as sweeps
+    from orchestrator.sweep import study as sweeps
 
     base = tmp_path / "base.yaml"
     base.write_text(f"extends: {SMALL}\nname: base\n")

@@ -7,8 +7,8 @@ import pickle
 import numpy as np
 import pytest
 
-from orchestrator import traces
-from orchestrator.traces import TraceStore
+from orchestrator.core import traces
+from orchestrator.core.traces import TraceStore
 
 
 @pytest.mark.parametrize("on_disk", [False, True], ids=["memory", "file"])

@@ -18,10 +18,10 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
-from .errors import RunFault, few
-from .model_exchange import MAX_EVENT_ITERATIONS
-from .scenario import Connection
-from .slaves import BASE_TYPE, WARNING, Channel, Slave
+from orchestrator.errors import RunFault, few
+from orchestrator.core.fmi.model_exchange import MAX_EVENT_ITERATIONS
+from orchestrator.scenario import Connection
+from orchestrator.core.fmi.slaves import BASE_TYPE, WARNING, Channel, Slave
 
 #: one operation: (slave, FMI call, its channel's buffer, copies into the buffer first, FMI function, check finite)
 Operation = tuple[Slave, Callable[[], int], Any, list[tuple[int, Any, int]], str, bool]
@@ -87,7 +87,7 @@ def _run(plan: list[Operation]) -> Callable[[float], None]:
             if finite and not isfinite(sum(values)):
                 raise slave.not_finite(now, values)
 
-    run.plan = plan  # the events' overrides change its copies (orchestrator.events)
+    run.plan = plan  # the events' overrides change its copies (orchestrator.core.events)
     return run
 
 
@@ -103,15 +103,15 @@ def plans(exchange: Callable[[float], None]) -> list[list[Operation]]:
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# an exchange ordered output by output (orchestrator.schedule), and its algebraic loops solved
+# an exchange ordered output by output (orchestrator.core.schedule), and its algebraic loops solved
 # ---------------------------------------------------------------------------------------------------------------
 
 
 def scheduled(steps: list, slaves: dict[str, Slave], connections: tuple[Connection, ...],
               solver: Any = None) -> Callable[[float], None]:  # fmt: skip
     """The exchange of a schedule's visits in their order (each instance's k-th visit its k-th part of channels);
-    each :class:`~orchestrator.schedule.Loop` a :class:`FixedPoint` of ``solver``'s tolerance and iterations."""
-    from .schedule import Loop
+    each :class:`~orchestrator.core.schedule.Loop` a :class:`FixedPoint` of ``solver``'s tolerance and iterations."""
+    from orchestrator.core.schedule import Loop
 
     sources = {(c.target.instance, c.target.variable): c.source for c in connections}
     visited = {name: [0, 0] for name in slaves}  # the parts of inputs and of outputs used so far

@@ -4,7 +4,7 @@ against the FMUs' model descriptions, and the actions at each communication poin
 - ``set`` and ``ramp`` write an input no connection feeds, or a tunable parameter, before the exchange at their
   point: the exchange then propagates it, and the FMU steps from it. A connected input is refused: its connection
   sets it again at every point (``override`` is for that).
-- ``override`` replaces, in the exchange's own copies (orchestrator.algorithms), the source of a connected input by
+- ``override`` replaces, in the exchange's own copies (orchestrator.core.algorithms), the source of a connected input by
   a buffer of its own from its first point to its last, then puts the source back: the same operations run, so
   Gauss-Seidel, Jacobi and a schedule with loops all see the forced value, and a run without events runs the
   exchange untouched.
@@ -17,10 +17,10 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
-from .errors import quote
-from .scenario_errors import suggest
-from .scenario_types import HOLD, Event
-from .slaves import Port, Slave
+from orchestrator.errors import quote
+from orchestrator.scenario.errors import suggest
+from orchestrator.scenario.types import HOLD, Event
+from orchestrator.core.fmi.slaves import Port, Slave
 
 #: the Python type a value of each FMI base type is held in a channel's buffer
 _AS = {"Real": float, "Integer": int, "Enumeration": int, "Boolean": lambda v: int(bool(v)), "String": str}

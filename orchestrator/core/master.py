@@ -3,12 +3,12 @@
 It knows FMUs, ports and time, nothing of the physics. Its parts are split as co-simulation engines split them
 (libcosim: slave, algorithm, execution, observer, system structure):
 
-- :mod:`orchestrator.fmu_archive` reads and checks FMU archives (untrusted input) and extracts them;
-- :mod:`orchestrator.slaves` and :mod:`orchestrator.model_exchange`: one instance behind one small interface, its
+- :mod:`orchestrator.core.fmi.archive` reads and checks FMU archives (untrusted input) and extracts them;
+- :mod:`orchestrator.core.fmi.slaves` and :mod:`orchestrator.core.fmi.model_exchange`: one instance behind one small interface, its
   own fmi2DoStep or an integration between communication points;
-- :mod:`orchestrator.structure`: the system (FMUs, connections, parameters, records) and its checks;
-- :mod:`orchestrator.algorithms`: Gauss-Seidel and Jacobi exchanges;
-- :mod:`orchestrator.recording`: the recorded rows and the run's result;
+- :mod:`orchestrator.core.structure`: the system (FMUs, connections, parameters, records) and its checks;
+- :mod:`orchestrator.core.algorithms`: Gauss-Seidel and Jacobi exchanges;
+- :mod:`orchestrator.core.recording`: the recorded rows and the run's result;
 - this module: the execution, per communication point t_n = start + n·h (n an integer, so 10⁶ steps do not
   drift): exchange, record, step every FMU from t_n.
 
@@ -21,16 +21,16 @@ from __future__ import annotations
 import time as clock
 from typing import Any, Callable
 
-from . import algorithms, events, schedule, structure
-from .errors import RunFault, SetupError, few
-from .fmu_archive import set_once
-from .pacing import Pacer
-from .recording import Recorder, RunResult
-from .scenario import steps_between
-from .scenario_types import loops_unused
-from .slaves import BASE_TYPE, WARNING, Slave
-from .structure import System
-from .traces import TraceStore
+from orchestrator.core import algorithms, events, schedule, structure
+from orchestrator.errors import RunFault, SetupError, few
+from orchestrator.core.fmi.archive import set_once
+from orchestrator.core.pacing import Pacer
+from orchestrator.core.recording import Recorder, RunResult
+from orchestrator.scenario import steps_between
+from orchestrator.scenario.types import loops_unused
+from orchestrator.core.fmi.slaves import BASE_TYPE, WARNING, Slave
+from orchestrator.core.structure import System
+from orchestrator.core.traces import TraceStore
 
 #: the master's interface: what a caller builds, runs and gets back
 __all__ = ["Master", "RunFault", "RunResult", "SetupError", "System", "communication_time"]
@@ -50,7 +50,7 @@ class Master:
         if unused:
             raise SetupError([f"algebraic_loops: {unused}"])
         self.instances: dict[str, Slave] = structure.build(system)
-        #: the exchange ordered output by output, where the instances alone cannot be ordered (orchestrator.schedule)
+        #: the exchange ordered output by output, where the instances alone cannot be ordered (orchestrator.core.schedule)
         self.schedule: list | None = None
         self.loops: list[algorithms.FixedPoint] = []  # the algebraic loops solved, once the run has begun
         if system.order:
@@ -65,7 +65,7 @@ class Master:
         problems = events.problems(system.events, self.instances, connected)
         if problems:
             raise SetupError(problems)
-        #: the run's real-time pacing and its statistics (orchestrator.pacing); None: not paced
+        #: the run's real-time pacing and its statistics (orchestrator.core.pacing); None: not paced
         self.pacer: Pacer | None = None
         self.clock = None  # the pacer's clock: None, the wall's (a test gives its own)
 

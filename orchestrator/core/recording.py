@@ -13,10 +13,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .errors import RunFault
-from .scenario import Signal
-from .slaves import WARNING, Slave
-from .traces import TraceStore
+from orchestrator.errors import RunFault
+from orchestrator.scenario import Signal
+from orchestrator.core.fmi.slaves import WARNING, Slave
+from orchestrator.core.traces import TraceStore
 
 
 @dataclass
@@ -34,7 +34,7 @@ class RunResult:
     types: list[str] = field(default_factory=list)  # each signal's FMI type (Real when empty)
     strings: list[str] = field(default_factory=list)  # a String column's values are indices into this list
     items: dict[str, dict[int, str]] = field(default_factory=dict)  # an Enumeration column's item names
-    realtime: dict[str, Any] | None = None  # the pacing's statistics (orchestrator.pacing.Pacer.report); None: unpaced
+    realtime: dict[str, Any] | None = None  # the pacing's statistics (orchestrator.core.pacing.Pacer.report); None: unpaced
 
     @property
     def time(self) -> np.ndarray:

@@ -1,6 +1,6 @@
 """The Gauss-Seidel exchange ordered output by output, from each FMU's model structure (issue 36).
 
-:func:`orchestrator.structure.graph_order` orders whole instances: an instance comes after every instance that feeds
+:func:`orchestrator.core.structure.graph_order` orders whole instances: an instance comes after every instance that feeds
 one of its feedthrough inputs. Instances can form a cycle that way while their outputs do not: ``a.y -> b.u`` and
 ``b.x -> a.u``, where ``b.x`` depends on no input (its ``dependencies=""``), is a chain b.x, a.u, a.y, b.u. So when the
 instances form a cycle, the reads and writes themselves are ordered: an input is set once its source output is read,
@@ -10,7 +10,7 @@ are then those of the same communication point everywhere: no delay.
 
 A cycle among the reads and writes is an algebraic loop: its outputs depend, through the connections, on
 themselves. It is refused, unless the scenario asks for it to be solved (``algebraic_loops``): the loop is then one
-:class:`Loop` step, iterated at each communication point until its inputs settle (:mod:`orchestrator.algorithms`).
+:class:`Loop` step, iterated at each communication point until its inputs settle (:mod:`orchestrator.core.algorithms`).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .slaves import BASE_TYPE, Slave
+from orchestrator.core.fmi.slaves import BASE_TYPE, Slave
 
 
 @dataclass(frozen=True)

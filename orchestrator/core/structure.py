@@ -1,7 +1,7 @@
 """The system's structure: which FMUs, which connections, which parameters and records, and every check of them
 that can be made before anything is instantiated (libcosim's "system structure").
 
-:func:`build` reads each FMU (:mod:`orchestrator.fmu_archive`), makes its slave (co-simulation or model exchange),
+:func:`build` reads each FMU (:mod:`orchestrator.core.fmi.archive`), makes its slave (co-simulation or model exchange),
 checks the connections, parameters and records against the model descriptions, and notes on each slave which of
 its inputs are set and which outputs read, per FMI base type. :func:`graph_order` orders the instances along their
 feedthrough connections.
@@ -16,15 +16,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import fmi3, limits
-from .errors import SetupError, quote
-from .fmi3 import INTEGER_RANGE, FmiThreeSlave
-from .fmu_archive import read_fmu
-from .model_exchange import ModelExchange3Slave, ModelExchangeSlave
-from .scenario import Connection, Integration, Signal, steps_between, suggest
-from .scenario_types import AlgebraicLoops, Event
-from .slaves import BASE_TYPE, CoSimulationSlave, Port, Slave
-from .slaves import _port as slave_port
+from orchestrator.core.fmi import cosim3 as fmi3
+from orchestrator.core import limits
+from orchestrator.errors import SetupError, quote
+from orchestrator.core.fmi.cosim3 import INTEGER_RANGE, FmiThreeSlave
+from orchestrator.core.fmi.archive import read_fmu
+from orchestrator.core.fmi.model_exchange import ModelExchange3Slave, ModelExchangeSlave
+from orchestrator.scenario import Connection, Integration, Signal, steps_between, suggest
+from orchestrator.scenario.types import AlgebraicLoops, Event
+from orchestrator.core.fmi.slaves import BASE_TYPE, CoSimulationSlave, Port, Slave
+from orchestrator.core.fmi.slaves import _port as slave_port
 
 
 @dataclass
@@ -59,12 +60,12 @@ class System:
     max_fmu_entries: int = limits.MAX_FMU_ENTRIES
     #: steps of one run, a Model Exchange FMU's Euler steps too (a scenario's limits.max_steps)
     max_steps: int = limits.MAX_STEPS
-    #: how an algebraic loop is solved at each communication point (orchestrator.algorithms.FixedPoint); None: an
+    #: how an algebraic loop is solved at each communication point (orchestrator.core.algorithms.FixedPoint); None: an
     #: algebraic loop is refused
     algebraic_loops: AlgebraicLoops | None = None
-    #: the scenario's events (orchestrator.events), applied at their communication points
+    #: the scenario's events (orchestrator.core.events), applied at their communication points
     events: tuple[Event, ...] = ()
-    #: pace the steps to the wall clock (orchestrator.pacing.RealTime); None: as fast as the machine allows
+    #: pace the steps to the wall clock (orchestrator.core.pacing.RealTime); None: as fast as the machine allows
     realtime: Any = None
 
 
@@ -356,7 +357,7 @@ def _value_problem(port: Port, value: Any) -> str | None:
 
 def graph_order(system: System, slaves: dict[str, Slave]) -> list[str] | None:
     """Topological order of the feedthrough graph; ties keep the order of the fmus section. None where the instances
-    form a cycle: the model structure then decides, output by output, whether there is a loop (orchestrator.schedule)."""
+    form a cycle: the model structure then decides, output by output, whether there is a loop (orchestrator.core.schedule)."""
     names = list(slaves)
     depends: dict[str, set[str]] = {n: set() for n in names}
     for connection in system.connections:

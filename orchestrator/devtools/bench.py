@@ -11,7 +11,7 @@ loop, reading the same outputs and recording the same signals:
 - libcosim and Ecos (Jacobi masters), pinned to one core, recording the same signals;
 - per FMU, the time of its calls (set, get, doStep) in the floor loop, so that outputs computed when read count;
 - the models alone: the FMUs' own Python classes called in one Python loop with the same calls and no FMI layer
-  (:mod:`orchestrator.floor`), the floor of this design (Python models behind a C FMI interface); and their
+  (:mod:`orchestrator.devtools.floor`), the floor of this design (Python models behind a C FMI interface); and their
   arithmetic alone (``compute_outputs`` and ``advance`` called directly, the values moved straight into and out of
   the models' variables), the floor of any interface to these models;
 - a pure-Python calibration loop, so that a CPU time per step can be compared across machines and commits;
@@ -33,16 +33,16 @@ import time as clock
 from pathlib import Path
 from typing import Any, Callable
 
-from . import algorithms
-from .floor import models_alone
-from .master import Master, communication_time
-from .owners import make_temporary
-from .recording import Recorder
-from .results import atomic_write
-from .scenario import load
-from .signals import StopRequested
-from .ssp import export, read_ssp
-from .traces import TraceStore
+from orchestrator.core import algorithms
+from orchestrator.devtools.floor import models_alone
+from orchestrator.core.master import Master, communication_time
+from orchestrator.process.owners import make_temporary
+from orchestrator.core.recording import Recorder
+from orchestrator.storage.results import atomic_write
+from orchestrator.scenario import load
+from orchestrator.process.signals import StopRequested
+from orchestrator.interop.ssp import export, read_ssp
+from orchestrator.core.traces import TraceStore
 
 REPO = Path(__file__).resolve().parent.parent
 SCENARIO = REPO / "scenarios" / "case1_jacobi.yaml"
@@ -75,9 +75,9 @@ def calibration(repeat: int = 5) -> float:
 
 
 def paced_at_1khz(system, steps: int) -> dict[str, Any]:
-    """The pacing's statistics (orchestrator.pacing) of ``steps`` steps of ``system`` released at 1 kHz of wall
+    """The pacing's statistics (orchestrator.core.pacing) of ``steps`` steps of ``system`` released at 1 kHz of wall
     clock (a real-time factor of step / 1 ms): the lateness a controller FMU would see beside hardware here."""
-    from .pacing import RealTime
+    from orchestrator.core.pacing import RealTime
 
     system.stop = system.start + steps * system.step
     system.realtime = RealTime(system.step / 1e-3)
@@ -181,7 +181,7 @@ _ENGINE_CHILD = """
 import json, os, sys
 sys.path.insert(0, {repo!r})
 os.sched_setaffinity(0, {{min(os.sched_getaffinity(0))}})  # pinned to one core: the engines' best setting here
-from orchestrator import engines
+from orchestrator.interop import engines
 run = engines.run_libcosim if {engine!r} == "libcosim" else engines.run_ecos
 trace = run({ssp!r}, {signals!r}, {step!r}, {stop!r}, record=True)
 print(json.dumps(trace.wall_time / trace.steps))
@@ -206,8 +206,8 @@ import json, sys, time
 sys.path.insert(0, {checkout!r})
 from pathlib import Path
 from orchestrator.scenario import load
-from orchestrator import pipeline
-from orchestrator.master import Master
+from orchestrator.pipeline import phases as pipeline
+from orchestrator.core.master import Master
 scenario = load(Path({checkout!r}) / "scenarios" / "case1_jacobi.yaml")
 networks = pipeline.planned_networks(scenario, Path({network_folder!r}))
 systems = pipeline.systems(scenario, pipeline.fmu_files(scenario), networks)
@@ -319,9 +319,9 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
     """Run every contender ``repeat`` times (alternating, the best kept: the least disturbed by the machine's other
     work); return (and write) the figures and their ratios. ``should_stop`` (a signal's reason) ends the bench
     between two measurements (:class:`StopRequested`), with nothing written."""
-    from .engines import require_engines
-    from .outputs import OutputFolder
-    from .progress import Progress
+    from orchestrator.interop.engines import require_engines
+    from orchestrator.storage.outputs import OutputFolder
+    from orchestrator.progress import Progress
 
     loaded = load(scenario)
     OutputFolder.check(out)
@@ -329,7 +329,7 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
     if baseline is not None:
         baseline = Path(baseline).resolve()
         if not (baseline / ".venv" / "bin" / "python").is_file() or not (baseline / "orchestrator").is_dir():
-            from .errors import InputError
+            from orchestrator.errors import InputError
 
             raise InputError(f"{baseline}: --baseline must be a phri-cosim checkout with its own .venv "
                              "(git worktree add DIR COMMIT; cd DIR; python3 -m venv .venv; .venv/bin/pip install -e .)")
@@ -501,7 +501,7 @@ def table(result: dict[str, Any]) -> str:
                      f"end to end {b['case1_end_to_end_s']:.1f} s against {result['case1_end_to_end_s']:.1f} s: ratio "
                      f"{b['case1_end_to_end_ratio']:.3f}")
     lines.append(f"case 1 end to end (FMUs built): {result['case1_end_to_end_s']:.1f} s")
-    if "realtime_1khz" in result:  # the lateness of case 1's predicting system paced at 1 kHz (orchestrator.pacing)
+    if "realtime_1khz" in result:  # the lateness of case 1's predicting system paced at 1 kHz (orchestrator.core.pacing)
         paced, late = result["realtime_1khz"], result["realtime_1khz"]["lateness_ms"]
         lines.append(f"paced at 1 kHz: achieved x{paced['achieved_factor']:.4f}, {paced['deadline_misses']} of "
                      f"{paced['deadlines']} deadlines missed, lateness median {late['median']:.3g} ms, p99 "

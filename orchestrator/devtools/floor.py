@@ -22,12 +22,12 @@ import time as clock
 from pathlib import Path
 from typing import Any
 
-from .algorithms import set_again
+from orchestrator.core.algorithms import set_again
 
 #: the child's script: its argument is the JSON of :func:`_spec`
 _CHILD = """
 import json, sys
-from orchestrator.floor import _measure_here
+from orchestrator.devtools.floor import _measure_here
 print(json.dumps(_measure_here(json.loads(sys.argv[1]))))
 """
 
@@ -48,9 +48,9 @@ def models_alone(system: Any, steps: int) -> dict[str, Any]:
 
 def _measure_here(spec: dict[str, Any]) -> dict[str, float]:
     """In the child: instantiate every model, initialise it as the master does, run the loop."""
-    from .fmu_archive import extraction, keep_extractions
-    from .master import Master, System
-    from .scenario import Connection
+    from orchestrator.core.fmi.archive import extraction, keep_extractions
+    from orchestrator.core.master import Master, System
+    from orchestrator.scenario import Connection
 
     system = System(fmus={k: Path(v) for k, v in spec["fmus"].items()}, step=spec["step"], start=spec["start"],
                     connections=tuple(map(Connection.from_text, spec["connections"])), parameters=spec["parameters"],

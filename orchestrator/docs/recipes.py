@@ -9,7 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .docs_tables import Figure, Recipe, Run, Step, SweepRun
+from orchestrator.docs.tables import Figure, Recipe, Run, Step, SweepRun
 
 CASES = (Run("case1.yaml"), Run("case2.yaml"))
 ABLATION = ("paper_literal", "one_run", "all_inputs", "filter300")
@@ -183,8 +183,8 @@ def fault_in_a_step(results: dict[str, Any]) -> str:
 
 def progress_example(results: dict[str, Any]) -> str:
     """A line of case 1's progress as a log shows it: its steps in all, the runs of every simulate phase."""
-    from . import api
-    from .scenario import shipped_scenarios
+    from orchestrator import api
+    from orchestrator.scenario import shipped_scenarios
 
     total = api.total_steps(api.load_scenario(shipped_scenarios() / "case1.yaml"))
     return f"`case1: 40% ({int(0.4 * total):,} of {total:,} steps), 8 s, about 12 s left`"
@@ -305,8 +305,8 @@ def _edited_limb_models(root: Path, results: dict[str, Any]) -> dict[tuple[float
 
     from components.limb_model import LimbModel
 
-    from . import api
-    from .scenario import read_raw, shipped_scenarios
+    from orchestrator import api
+    from orchestrator.scenario import read_raw, shipped_scenarios
 
     identified = LimbModel.load(results[_FULL_LIMB.key].out / "fit.npz")
     scenario_file = shipped_scenarios() / _FULL_LIMB.scenario
@@ -354,10 +354,10 @@ def _exported_and_compared(root: Path, results: dict[str, Any]) -> dict[str, Any
     the comparison's rows and the engines' versions."""
     from importlib.metadata import version
 
-    from . import api
-    from .engines import compare
-    from .scenario import shipped_scenarios
-    from .ssp import export
+    from orchestrator import api
+    from orchestrator.interop.engines import compare
+    from orchestrator.scenario import shipped_scenarios
+    from orchestrator.interop.ssp import export
 
     scenario = api.load_scenario(shipped_scenarios() / "case1_jacobi.yaml", results=root)
     ssp, _ = export(scenario, root / "case1-ssp")

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from .errors import InputError
+from orchestrator.errors import InputError
 
 COMMAND = "python -m orchestrator docs"
 _BLOCK = re.compile(r"<!-- made by: python -m orchestrator docs (?P<name>[\w-]+) -->(?P<body>.*?)"
@@ -111,8 +111,8 @@ def run_all(runs: list[Run | SweepRun | Step], root: Path, say: Callable[[str], 
     """Each run once, in order (a scenario or sweep that takes another's network comes after it), into ``root``;
     by its key, the :class:`~orchestrator.api.Result` of each scenario, the :class:`~orchestrator.api.SweepResult`
     of each sweep, what each step made."""
-    from . import api
-    from .scenario import shipped_scenarios
+    from orchestrator import api
+    from orchestrator.scenario import shipped_scenarios
 
     done: dict[str, Any] = {}
     for run in runs:
@@ -136,7 +136,7 @@ def make(root: Path, names: list[str] | None = None, quick: bool = False, check:
     """Make the blocks of the pages under ``root`` again (``names``: only those, and the figures that go with them;
     ``quick``: only the quick ones) from fresh runs; with ``check``, write nothing. The blocks whose text changed (or
     would change), as ``PAGE: NAME``."""
-    from .docs_recipes import FIGURES, RECIPES
+    from orchestrator.docs.recipes import FIGURES, RECIPES
 
     found = {path: path.read_text() for path in pages(root) if path.is_file()}
     present = {name for text in found.values() for name, _ in blocks(text)}
@@ -151,7 +151,7 @@ def make(root: Path, names: list[str] | None = None, quick: bool = False, check:
     figures = {name: figure for name, figure in FIGURES.items()
                if (names is None or figure.block in names) and (figure.quick or not quick)}  # fmt: skip
     changed = []
-    from .owners import temporary_prefix, write
+    from orchestrator.process.owners import temporary_prefix, write
 
     with tempfile.TemporaryDirectory(prefix=temporary_prefix("phri-cosim-")) as scratch:  # a killed one's: removed
         write(Path(scratch))

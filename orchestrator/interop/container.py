@@ -21,9 +21,9 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from .results import read_csv
-from .owners import temporary_prefix
-from .ssp import SspError, read_ssp
+from orchestrator.storage.results import read_csv
+from orchestrator.process.owners import temporary_prefix
+from orchestrator.interop.ssp import SspError, read_ssp
 
 
 class ContainerError(RuntimeError):
@@ -34,7 +34,7 @@ def check_fmu_target(target: Path) -> None:
     """An FMU file to write: a .fmu name in a folder that can be written, replacing nothing but an FMU."""
     import zipfile
 
-    from .errors import InputError
+    from orchestrator.errors import InputError
 
     target = Path(target)
     if target.suffix != ".fmu":
@@ -119,8 +119,8 @@ def _build(directory: Path, target: Path, Assembly, AssemblyError) -> Path:
 def _results_lock(folder: Path):
     """The lock of ``folder`` if it is a results folder (the export's, by default), held while the container is
     read from it and written into it; nothing otherwise."""
-    from . import manifest
-    from .locks import FolderLock
+    from orchestrator.storage import manifest
+    from orchestrator.storage.locks import FolderLock
 
     found = manifest.read(folder) if folder.is_dir() else None
     if found is None or found.kind != "run" or found.legacy:
@@ -131,10 +131,10 @@ def _results_lock(folder: Path):
 
 
 def _put(built: Path, target: Path) -> None:
-    """Copy the container FMU to ``target`` whole (:func:`orchestrator.results.atomic_write`). In a results folder
+    """Copy the container FMU to ``target`` whole (:func:`orchestrator.storage.results.atomic_write`). In a results folder
     it is listed in the marker: a rerun of the export replaces it as its own."""
-    from . import manifest
-    from .results import atomic_write
+    from orchestrator.storage import manifest
+    from orchestrator.storage.results import atomic_write
 
     folder = target.parent
     atomic_write(target, built.read_bytes())

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .signals import StopRequested
+from orchestrator.process.signals import StopRequested
 
 
 @dataclass
@@ -34,7 +34,7 @@ class Trace:
 
 def require_engines() -> None:
     """Refuse (InputError, one line) when libcosim or Ecos cannot be loaded here, saying what to install."""
-    from .errors import InputError
+    from orchestrator.errors import InputError
 
     try:
         import libcosimpy.CosimExecution  # noqa: F401
@@ -110,7 +110,7 @@ def run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: flo
 def _ecos_scratch():
     """Ecos unpacks the package into the temporary directory (``ecos_ssp_<uuid>``) and leaves it there: it is
     given a temporary directory of this process's own (TMPDIR, which it reads), removed when it is done."""
-    from .owners import make_temporary
+    from orchestrator.process.owners import make_temporary
 
     scratch = make_temporary("phri-ecos-")
     previous = os.environ.get("TMPDIR")
@@ -180,11 +180,11 @@ def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str,
     Boolean signals that differ in any sample). A recorded String signal is not compared (the reference CSV
     holds its texts, the engines' readers here numbers only). ``should_stop`` (a signal's reason) ends it between two steps: no
     deviation is reported for a run that did not end."""
-    from .fmu_archive import read_fmu
-    from .results import read_csv
-    from .ssp import read_ssp
+    from orchestrator.core.fmi.archive import read_fmu
+    from orchestrator.storage.results import read_csv
+    from orchestrator.interop.ssp import read_ssp
 
-    from .errors import InputError
+    from orchestrator.errors import InputError
 
     directory = Path(directory)
     if not directory.is_dir():

@@ -17,14 +17,14 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
-from .errors import InputError, quote
-from .fmu_archive import read_fmu
-from .master import Master, System
-from .names import inside, name_problem
-from .outputs import OutputFolder, SubFolder
-from .owners import make_temporary
-from .scenario import Connection, FitPhase, Scenario, ScenarioError, Signal, SimulatePhase
-from .structure import ports_of
+from orchestrator.errors import InputError, quote
+from orchestrator.core.fmi.archive import read_fmu
+from orchestrator.core.master import Master, System
+from orchestrator.storage.names import inside, name_problem
+from orchestrator.storage.outputs import OutputFolder, SubFolder
+from orchestrator.process.owners import make_temporary
+from orchestrator.scenario import Connection, FitPhase, Scenario, ScenarioError, Signal, SimulatePhase
+from orchestrator.core.structure import ports_of
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -327,7 +327,7 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbo
     the training or the reference runs raises :class:`RunFault` and leaves ``out`` as it was.
     ``note``: told :func:`jacobi_caveat` once the inputs and ``out`` are checked, before any training.
     """
-    from . import pipeline
+    from orchestrator.pipeline import phases as pipeline
 
     refuse_events(scenario)
 
@@ -351,9 +351,9 @@ def _export_into(scenario: Scenario, phase: SimulatePhase, folder: OutputFolder 
                  should_stop, verbose) -> None:  # fmt: skip
     from fmus.build import bake_network
 
-    from . import pipeline
-    from .master import RunFault
-    from .results import write_csv
+    from orchestrator.pipeline import phases as pipeline
+    from orchestrator.core.master import RunFault
+    from orchestrator.storage.results import write_csv
 
     files = pipeline.fmu_files(scenario)
     network = phase.network_file
@@ -403,8 +403,8 @@ def _export_into(scenario: Scenario, phase: SimulatePhase, folder: OutputFolder 
                                                                      f"failed{hint}: {result.fault.cause}")  # fmt: skip
     write_csv(folder.path("reference.csv"), results[0])
     write_csv(folder.path("reference_after_inputs.csv"), results[1])
-    from .pipeline import column_units
-    from .results import write_json
+    from orchestrator.pipeline.phases import column_units
+    from orchestrator.storage.results import write_json
 
     reference_master = masters[0]
     write_json(folder.path("reference.meta.json"), {
@@ -418,8 +418,8 @@ def _train_for(scenario: Scenario, fit_name: str, out: SubFolder, progress, shou
     """Run the simulate phases the fit needs, and the fit, as a scenario of their own."""
     from dataclasses import replace
 
-    from . import pipeline
-    from .master import RunFault
+    from orchestrator.pipeline import phases as pipeline
+    from orchestrator.core.master import RunFault
 
     fit = next(p for p in scenario.phases if isinstance(p, FitPhase) and p.name == fit_name)
     needed = [p for p in scenario.phases if p.name in fit.data] + [fit]
@@ -435,7 +435,7 @@ def _train_for(scenario: Scenario, fit_name: str, out: SubFolder, progress, shou
 def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tuple[Signal, ...] | None = None,
             progress=None, should_stop=None, verbose: bool = False) -> tuple[Path, bool, str | None]:  # fmt: skip
     """Run a package with this master; record every Real output unless told otherwise."""
-    from .results import write_csv, write_json, versions
+    from orchestrator.storage.results import write_csv, write_json, versions
 
     package = read_ssp(path)
     try:
@@ -455,12 +455,12 @@ def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tup
                 progress.start(master.steps)
             result = master.run(progress, should_stop)
             if not result.complete and result.steps == 0 and should_stop is not None and should_stop():
-                from .pipeline import StoppedBeforeStart
+                from orchestrator.pipeline.phases import StoppedBeforeStart
 
                 raise StoppedBeforeStart(str(should_stop()))  # nothing run: the target stays as it was
             csv = folder.path(f"{package.name}.csv")
             write_csv(csv, result)
-            from .pipeline import column_units
+            from orchestrator.pipeline.phases import column_units
 
             write_json(folder.path(f"{package.name}.meta.json"), {
                 "ssp": str(path), "algorithm": algorithm, "start": system.start, "stop": system.stop,

@@ -1,7 +1,7 @@
 """The runs of one phase are independent simulations: run them in worker processes, one per core.
 
 Workers are started with 'spawn' (a fresh interpreter: no FMU, ctypes or thread state inherited; the user's script
-not imported again, :mod:`orchestrator.spawning`), once per
+not imported again, :mod:`orchestrator.process.spawning`), once per
 pipeline (:class:`WorkerPool`; starting an interpreter and its imports costs about half a second), ignore SIGINT
 and SIGTERM, and stop after their current step when the parent, which receives the signal, sets the shared event.
 Each run completes or fails on its own: a run that fails never cuts its siblings short, so that a phase's results
@@ -23,11 +23,11 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Callable
 
-from . import digests
-from .digests import Digest
-from .master import Master, RunFault, RunResult, System
-from .signals import blocked, ignore_in_worker
-from .spawning import main_not_imported_by_workers
+from orchestrator.storage import digests
+from orchestrator.storage.digests import Digest
+from orchestrator.core.master import Master, RunFault, RunResult, System
+from orchestrator.process.signals import blocked, ignore_in_worker
+from orchestrator.process.spawning import main_not_imported_by_workers
 
 _STOP = None  # the worker's copy of the parent's stop event
 _DONE = None  # the parent's shared array of steps done, one slot per run
@@ -55,7 +55,7 @@ def _run_and_write(master: Master, csv: Path | None, progress: Callable[[int], N
     result = master.run(progress, should_stop)
     if csv is None:
         return result, None
-    from .results import write_csv
+    from orchestrator.storage.results import write_csv
 
     return result, write_csv(csv, result)
 
@@ -278,7 +278,7 @@ def _run_task(system: System, csv: Path | None, sweep_stop: str | None = None
     seconds (its thread's)."""
     import time
 
-    from .fmu_archive import keep_extractions
+    from orchestrator.core.fmi.archive import keep_extractions
 
     started, cpu_started = time.perf_counter(), time.thread_time()
     keep_extractions()  # the worker's FMU extractions, made once (the sweep prepares them ahead)

@@ -15,18 +15,19 @@ from components import limb_identification, rbf_training
 from components.limb_model import load_estimator_model
 from components.rbf import NetworkFileError
 
-from . import limits, provenance
-from . import metrics as metric_functions
-from .errors import InputError
-from .master import Master, RunFault, RunResult, SetupError, System
-from .names import resolved
-from .outputs import OutputFolder, SubFolder
-from .parallel import ClusterPool, WorkerPool, default_workers, failed_by_itself, run_all
-from .provenance import Local, Snapshot, fmu_files, inputs, interface_files  # noqa: F401 - the pipeline's names too
-from .results import column_types, versions, write_json
-from .scenario import FIGURES, FitPhase, Scenario, SimulatePhase, Signal
-from .scenario_types import run_file_stem
-from .signals import StopRequested
+from orchestrator.core import limits
+from orchestrator.pipeline import provenance
+from orchestrator.report import metrics as metric_functions
+from orchestrator.errors import InputError
+from orchestrator.core.master import Master, RunFault, RunResult, SetupError, System
+from orchestrator.storage.names import resolved
+from orchestrator.storage.outputs import OutputFolder, SubFolder
+from orchestrator.pipeline.parallel import ClusterPool, WorkerPool, default_workers, failed_by_itself, run_all
+from orchestrator.pipeline.provenance import Local, Snapshot, fmu_files, inputs, interface_files  # noqa: F401 - the pipeline's names too
+from orchestrator.storage.results import column_types, versions, write_json
+from orchestrator.scenario import FIGURES, FitPhase, Scenario, SimulatePhase, Signal
+from orchestrator.scenario.types import run_file_stem
+from orchestrator.process.signals import StopRequested
 
 
 @dataclass
@@ -227,13 +228,13 @@ def run(scenario: Scenario, out: Path | OutputFolder | SubFolder, progress: Call
     when its data phases are done. Stop at the first fault, keeping what was recorded.
 
     Everything is checked before anything runs or is written; the results go to a staging folder beside ``out``
-    that replaces ``out`` at the end, whole (:class:`orchestrator.outputs.OutputFolder`). ``out`` may also be a
+    that replaces ``out`` at the end, whole (:class:`orchestrator.storage.outputs.OutputFolder`). ``out`` may also be a
     folder the caller has open (a sweep's variant, an export's training), which the caller commits. ``verbose``
     (``-v``) gets a line per phase as it ends, and the FMUs' log messages go to stderr. ``figures=False`` leaves
     out the PNG figures (a sweep's variants: the sweep draws its own); ``pool``: where the runs go instead of
     ``workers`` processes (a sweep's variant: its cluster).
 
-    What runs is the scenario's :class:`~orchestrator.provenance.Snapshot` (``snapshot``, or taken now): every
+    What runs is the scenario's :class:`~orchestrator.pipeline.provenance.Snapshot` (``snapshot``, or taken now): every
     file it names read once, run from this host's copies of those bytes; each run's meta.json records the
     digests."""
     workers = default_workers() if workers is None else workers
@@ -370,8 +371,8 @@ def _run_phases_in(local: Local, folder: OutputFolder, progress: Callable[[int],
     write_json(folder.path("metrics.json"), metrics)
     figures = draw(scenario, outcomes, folder) if complete and figures else []
     ran = [o for o in outcomes.values() if o.runs or o.fit is not None]
-    from .index_page import page
-    from .results import atomic_write
+    from orchestrator.report.index_page import page
+    from orchestrator.storage.results import atomic_write
 
     atomic_write(folder.path("index.html"), page(scenario, ran, metrics, figures, fault))
     target = folder.target
@@ -631,7 +632,7 @@ def scenario_metrics(scenario: Scenario, outcomes: dict[str, PhaseOutcome], comp
 
 def draw(scenario: Scenario, outcomes: dict[str, PhaseOutcome], out: OutputFolder) -> list[Path]:
     """The paper's figures for the report's phases."""
-    from . import plots  # matplotlib is a quarter of a second to import: not in runs that draw nothing (sweeps)
+    from orchestrator.report import plots  # matplotlib is a quarter of a second to import: not in runs that draw nothing (sweeps)
 
     report, spec = scenario.report, scenario.metrics
     if spec is None:

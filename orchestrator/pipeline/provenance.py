@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from .errors import InputError
-from .names import resolved
-from .scenario import Scenario, SimulatePhase
+from orchestrator.errors import InputError
+from orchestrator.storage.names import resolved
+from orchestrator.scenario import Scenario, SimulatePhase
 
 #: the packages whose sources make the code's identity, and the files of theirs that count
 PACKAGES = ("components", "fmus", "orchestrator")
@@ -93,7 +93,7 @@ def code_identity() -> dict[str, Any]:
                               f"{f' (and {len(changed) - 1} more files)' if len(changed) > 1 else ''}; its runs "
                               "would mix two versions: start the process again (a notebook: restart its kernel)")
         return _IDENTITY
-    from .results import versions
+    from orchestrator.storage.results import versions
 
     stats = _stats(sources)
     listing = hashlib.sha256()
@@ -300,7 +300,7 @@ def take(scenario: Scenario, read: dict[str, tuple[str, bytes]] | None = None) -
 def _check_results_file(path: Path, sha: str) -> None:
     """A file another run wrote (``network_from: SCENARIO/FIT``'s network, a trace as an intention table) is read as
     that run's results are: against its folder's marker, InputError if it changed since."""
-    from . import manifest
+    from orchestrator.storage import manifest
 
     found = manifest.read(path.parent)
     if found is None or found.kind != "run" or path.name not in found.hashes:

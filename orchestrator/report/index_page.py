@@ -7,7 +7,7 @@ from html import escape
 from pathlib import Path
 from typing import Any
 
-from .metrics import TABLE_ROWS, reductions, safety_line, table_columns
+from orchestrator.report.metrics import TABLE_ROWS, reductions, safety_line, table_columns
 
 TITLES = {"impedance": "impedance control", "proposed": "proposed method",
           "proposed_adaptive": "proposed method, adaptive law"}  # fmt: skip

@@ -56,7 +56,7 @@ def _save(figure: Figure, path: Path) -> Path:
     """The figure as a PNG file, through an atomic write that records its digest as it is written."""
     import io
 
-    from .results import atomic_write
+    from orchestrator.storage.results import atomic_write
 
     figure.tight_layout()
     png = io.BytesIO()

@@ -1,5 +1,5 @@
 """What a scenario's declaration cannot say field by field, checked once every field is valid, and the dataclasses
-of :mod:`orchestrator.scenario_types` made from it: the instances a connection, a signal or a phase names, the
+of :mod:`orchestrator.scenario.types` made from it: the instances a connection, a signal or a phase names, the
 phases an earlier one must be, the time grid and its limits, the metrics window inside its runs, what must be
 recorded, the network files."""
 
@@ -9,14 +9,14 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import limits as limit_values
-from . import scenario_events
-from . import scenario_schema as declared
-from .errors import quote
-from .names import name_problem, resolved
-from .pacing import RealTime
-from .scenario_errors import ScenarioError, suggest
-from .scenario_types import (COMPONENTS, FIGURES, LIMB_FIT_INPUTS, AlgebraicLoops, Connection, FitPhase, FmuRef,
+from orchestrator.core import limits as limit_values
+from orchestrator.scenario import events as scenario_events
+from orchestrator.scenario import declaration as declared
+from orchestrator.errors import quote
+from orchestrator.storage.names import name_problem, resolved
+from orchestrator.core.pacing import RealTime
+from orchestrator.scenario.errors import ScenarioError, suggest
+from orchestrator.scenario.types import (COMPONENTS, FIGURES, LIMB_FIT_INPUTS, AlgebraicLoops, Connection, FitPhase, FmuRef,
                              Integration, MetricsSpec, Phase, Report, Run, Scenario, ScenarioLimits, Signal,
                              SimulatePhase, loops_unused, run_file_stem, steps_between)  # fmt: skip
 

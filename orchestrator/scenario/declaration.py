@@ -1,8 +1,8 @@
 """The declaration of a scenario file: every key with its type, unit, range, default and description, once.
 
 The loader validates the merged mapping of a scenario with these models (pydantic, strict: no number from a
-string, no boolean for a number), :mod:`orchestrator.scenario_checks` then checks what one field cannot say alone
-(an instance a connection names, a phase an earlier one must be), and :mod:`orchestrator.schema` writes the same
+string, no boolean for a number), :mod:`orchestrator.scenario.checks` then checks what one field cannot say alone
+(an instance a connection names, a phase an earlier one must be), and :mod:`orchestrator.scenario.json_schema` writes the same
 models as the JSON Schema editors read. ``scenarios/README.md`` renders the descriptions. A unit is given in
 ``json_schema_extra`` as ``unit`` (an annotation JSON Schema passes through) and at the end of the description.
 """
@@ -15,10 +15,10 @@ from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Fie
                       Tag, WithJsonSchema, model_validator)  # fmt: skip
 from pydantic_core import PydanticCustomError
 
-from . import limits as limit_values
-from .errors import quote
-from .names import NAME, RULE as NAME_RULE
-from .scenario_types import ALGORITHMS, COMPONENTS, FIGURES, INTEGRATORS, RUN_AS
+from orchestrator.core import limits as limit_values
+from orchestrator.errors import quote
+from orchestrator.storage.names import NAME, RULE as NAME_RULE
+from orchestrator.scenario.types import ALGORITHMS, COMPONENTS, FIGURES, INTEGRATORS, RUN_AS
 
 #: the patterns of the declared strings, each with what its message says a value must be
 NAME_PATTERN = rf"^{NAME.pattern}$"
@@ -182,7 +182,7 @@ class Fmu(Declared):
 
 
 class RealTime(Declared):
-    """Pace every run's steps to the wall clock (orchestrator.pacing); absent: as fast as the machine allows."""
+    """Pace every run's steps to the wall clock (orchestrator.core.pacing); absent: as fast as the machine allows."""
 
     factor: Annotated[float, Field(gt=0.0, le=1e6, allow_inf_nan=False)] = Field(
         1.0, description="simulated seconds per wall-clock second (1: real time)")

@@ -8,7 +8,7 @@ import difflib
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError
+from orchestrator.errors import InputError
 
 
 class ScenarioError(InputError):
@@ -40,8 +40,8 @@ def first_problem(error: Any, raw: dict, root: type, path: Path | str) -> Scenar
 def field_name(loc: tuple, raw: object, kind: str = "") -> str:
     """A validation error's location as the loader writes a field: keys joined by '.', list items ``[k]`` from 1,
     a phase by its name (``phases.fit.skip``) unless its name is what is wrong; the phases' kinds left out."""
-    from .names import NAME
-    from .scenario_schema import PHASE_MODELS
+    from orchestrator.storage.names import NAME
+    from orchestrator.scenario.declaration import PHASE_MODELS
 
     parts: list[str] = []
     node: object = raw
@@ -70,8 +70,8 @@ def field_name(loc: tuple, raw: object, kind: str = "") -> str:
 
 def message(error: dict, root: type) -> str:
     """What a validation error says is wrong, in the loader's words."""
-    from .errors import quote
-    from .scenario_schema import PATTERN_MESSAGES, TEXT_PATTERN
+    from orchestrator.errors import quote
+    from orchestrator.scenario.declaration import PATTERN_MESSAGES, TEXT_PATTERN
 
     kind, value, context = error["type"], error.get("input"), error.get("ctx") or {}
     number = (lambda v: quote(v) if isinstance(v, int) else f"{v:g}")  # a 5,000-digit integer is quoted short
@@ -152,7 +152,7 @@ def declared_at(root: type, loc: tuple) -> object:
 
     from pydantic import BaseModel
 
-    from .scenario_schema import PHASE_MODELS
+    from orchestrator.scenario.declaration import PHASE_MODELS
 
     node: object = root
     for step in loc:

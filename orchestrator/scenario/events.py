@@ -1,15 +1,15 @@
-"""A scenario's ``events`` as the master's :class:`~orchestrator.scenario_types.Event` list, with what the
+"""A scenario's ``events`` as the master's :class:`~orchestrator.scenario.types.Event` list, with what the
 declaration cannot say alone: the instance each names, its times inside the run, an interval that ends after it
 begins, and no two overrides (or ramps) of one variable at once. What an FMU allows (an input, a tunable
-parameter, a connected input to override) is checked once the FMUs are open (orchestrator.events)."""
+parameter, a connected input to override) is checked once the FMUs are open (orchestrator.core.events)."""
 
 from __future__ import annotations
 
 from typing import Any
 
-from .errors import quote
-from .scenario_errors import ScenarioError, suggest
-from .scenario_types import Event, Signal
+from orchestrator.errors import quote
+from orchestrator.scenario.errors import ScenarioError, suggest
+from orchestrator.scenario.types import Event, Signal
 
 
 def events(declared: list | None, fmus: dict, start: float, stop: float, path: Any, field: str = "events"

@@ -1,5 +1,5 @@
-"""The JSON Schema of scenario and sweep files, written from their declarations (:mod:`orchestrator.scenario_schema`,
-:mod:`orchestrator.sweep_schema`), and the table of keys ``scenarios/README.md`` shows, rendered from the same
+"""The JSON Schema of scenario and sweep files, written from their declarations (:mod:`orchestrator.scenario.declaration`,
+:mod:`orchestrator.scenario.sweep_declaration`), and the table of keys ``scenarios/README.md`` shows, rendered from the same
 descriptions.
 
 A file that ``extends`` another may give any mapping in part (the base gives the rest), so the scenario schema
@@ -14,9 +14,9 @@ import json
 from pathlib import Path
 from typing import Any
 
-from .schema_parameters import by_component, component_parameters, definition_name
-from .scenario_schema import MERGED, ScenarioFile
-from .sweep_schema import SweepFile
+from orchestrator.scenario.parameters_schema import by_component, component_parameters, definition_name
+from orchestrator.scenario.declaration import MERGED, ScenarioFile
+from orchestrator.scenario.sweep_declaration import SweepFile
 
 #: the files ``phri-cosim schema`` writes, and the scenarios folder ships
 SCENARIO_SCHEMA, SWEEP_SCHEMA = "scenario.schema.json", "sweep.schema.json"
@@ -96,7 +96,7 @@ def text(schema: dict[str, Any]) -> str:
 
 def write(folder: Path) -> list[Path]:
     """Write every schema into ``folder``; the files written."""
-    from .results import atomic_write
+    from orchestrator.storage.results import atomic_write
 
     folder.mkdir(parents=True, exist_ok=True)
     return [atomic_write(folder / name, text(schema)) for name, schema in schemas().items()]
@@ -210,7 +210,7 @@ END = "<!-- end -->"
 
 def rendered_readme(text_now: str) -> str:
     """``text_now`` with the tables of keys between its markers rendered from the schemas' descriptions."""
-    from .errors import InputError
+    from orchestrator.errors import InputError
 
     tables = {"scenario": keys_table(scenario_schema(), "ScenarioFile"),
               "sweep": keys_table(_with_defs(sweep_schema(), "SweepFile"), "SweepFile")}
@@ -225,8 +225,8 @@ def rendered_readme(text_now: str) -> str:
 
 def render_readme(path: Path) -> Path:
     """Render the tables of keys into the Markdown file ``path`` (see :func:`rendered_readme`)."""
-    from .errors import InputError
-    from .results import atomic_write
+    from orchestrator.errors import InputError
+    from orchestrator.storage.results import atomic_write
 
     try:
         current = path.read_text()

@@ -5,10 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .errors import quote
-from .names import resolved
-from .scenario_errors import ScenarioError, suggest
-from .scenario_yaml import read_yaml
+from orchestrator.errors import quote
+from orchestrator.storage.names import resolved
+from orchestrator.scenario.errors import ScenarioError, suggest
+from orchestrator.scenario.reading import read_yaml
 
 
 def read_merged(path: Path, chain: tuple[Path, ...] = ()) -> tuple[dict, tuple[Path, ...]]:

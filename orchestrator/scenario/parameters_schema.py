@@ -2,7 +2,7 @@
 declarations (their ``modelDescription.xml``, which the FMUs' classes write): what an editor completes, explains and
 checks inside ``fmus: NAME: parameters:`` when ``component`` names one of them.
 
-What a scenario may set is what the master sets (:func:`orchestrator.structure._check_parameters`): a parameter or an
+What a scenario may set is what the master sets (:func:`orchestrator.core.structure._check_parameters`): a parameter or an
 input that is not a constant, by its name, or a vector of the FMI 2.0 elements ``x[1]`` … ``x[n]`` by its base name
 as a list, or one element by its own name.
 """

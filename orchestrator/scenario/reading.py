@@ -1,4 +1,4 @@
-"""A scenario or sweep file read safely: PyYAML's safe loader, within the limits of :mod:`orchestrator.limits`."""
+"""A scenario or sweep file read safely: PyYAML's safe loader, within the limits of :mod:`orchestrator.core.limits`."""
 
 from __future__ import annotations
 
@@ -8,13 +8,13 @@ from typing import Any
 
 import yaml
 
-from . import limits as limit_values
-from .errors import quote
-from .scenario_errors import ScenarioError
+from orchestrator.core import limits as limit_values
+from orchestrator.errors import quote
+from orchestrator.scenario.errors import ScenarioError
 
 
 def read_yaml(path: Path) -> dict:
-    """The mapping of a YAML file, read with the safe loader and within the limits of :mod:`orchestrator.limits`:
+    """The mapping of a YAML file, read with the safe loader and within the limits of :mod:`orchestrator.core.limits`:
     size checked before reading, UTF-8 text only, no aliases, bounded nesting, text keys, no key given twice."""
     limit = limit_values.MAX_YAML_BYTES
     try:

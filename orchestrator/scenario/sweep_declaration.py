@@ -1,7 +1,7 @@
 """The declaration of a sweep file: a base scenario, the parameters to vary (a grid, or random samples from stated
-distributions with a seed), the metric to plot, the phases to run. :func:`orchestrator.sweep.load_sweep` validates
+distributions with a seed), the metric to plot, the phases to run. :func:`orchestrator.sweep.study.load_sweep` validates
 with it and checks what a field cannot say alone (exactly one of grid and random, one distribution per parameter,
-the number of variants, every target a path into the base scenario); :mod:`orchestrator.schema` writes it as JSON
+the number of variants, every target a path into the base scenario); :mod:`orchestrator.scenario.json_schema` writes it as JSON
 Schema."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from typing import Annotated, Any
 from pydantic import BeforeValidator, Field, PlainValidator, WithJsonSchema
 from pydantic_core import PydanticCustomError
 
-from .errors import quote
-from .scenario_schema import WHOLE, Declared, Name, Number, Text, number_problem
+from orchestrator.errors import quote
+from orchestrator.scenario.declaration import WHOLE, Declared, Name, Number, Text, number_problem
 
 #: the distributions a random parameter is drawn from
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import limits as limit_values
+from orchestrator.core import limits as limit_values
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 PHASE_KINDS = ("simulate", "fit")
@@ -79,7 +79,7 @@ class Integration:
 @dataclass(frozen=True)
 class AlgebraicLoops:
     """How an algebraic loop of direct-feedthrough outputs is solved at each communication point, when a scenario
-    asks for it (``algebraic_loops``): fixed-point iteration (orchestrator.algorithms.FixedPoint) until every input of
+    asks for it (``algebraic_loops``): fixed-point iteration (orchestrator.core.algorithms.FixedPoint) until every input of
     the loop moves by at most ``tolerance`` (relative to its value, absolute below 1), at most ``max_iterations``."""
 
     tolerance: float = 1e-10
@@ -204,7 +204,7 @@ class Report:
 
 @dataclass(frozen=True)
 class ScenarioLimits:
-    """What one run may ask for (see :mod:`orchestrator.limits`); a scenario's ``limits:`` raises them."""
+    """What one run may ask for (see :mod:`orchestrator.core.limits`); a scenario's ``limits:`` raises them."""
 
     max_steps: int = limit_values.MAX_STEPS
     max_recorded_values: int = limit_values.MAX_RECORDED_VALUES
@@ -212,7 +212,7 @@ class ScenarioLimits:
     max_fmu_entries: int = limit_values.MAX_FMU_ENTRIES
 
 
-#: the kinds of a scenario's events (orchestrator.events applies them)
+#: the kinds of a scenario's events (orchestrator.core.events applies them)
 EVENT_KINDS = ("set", "override", "ramp")
 
 
@@ -262,8 +262,8 @@ class Scenario:
     limits: ScenarioLimits = field(default_factory=ScenarioLimits)
     results: Path = Path("results")  # the results root: its default output folder is results/<name>
     algebraic_loops: AlgebraicLoops | None = None  # None: an algebraic loop is refused
-    events: tuple[Event, ...] = ()  # applied by the master in every run (orchestrator.events)
-    realtime: Any = None  # an orchestrator.pacing.RealTime: every run paced to the wall clock; None: as fast as it can
+    events: tuple[Event, ...] = ()  # applied by the master in every run (orchestrator.core.events)
+    realtime: Any = None  # an orchestrator.core.pacing.RealTime: every run paced to the wall clock; None: as fast as it can
 
     @property
     def steps(self) -> int:

@@ -1,5 +1,5 @@
 """The SHA-256 of each file this process writes, computed from the bytes as they go out, not by reading the file
-again: a results folder's marker lists them (:mod:`orchestrator.manifest`), and a reader checks a file against it.
+again: a results folder's marker lists them (:mod:`orchestrator.storage.manifest`), and a reader checks a file against it.
 
 A digest is kept by the file's path together with what ``stat`` says of the file just after it was written (its
 inode, size and modification time): a file changed or replaced since then is not the one that was hashed, and

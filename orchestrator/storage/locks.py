@@ -20,9 +20,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import InputError
-from .mounts import filesystem_of, is_network_filesystem
-from .names import resolved
+from orchestrator.errors import InputError
+from orchestrator.storage.mounts import filesystem_of, is_network_filesystem
+from orchestrator.storage.names import resolved
 
 
 @dataclass(frozen=True)

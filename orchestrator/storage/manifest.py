@@ -3,7 +3,7 @@ wrote, so that a rerun replaces a folder only when nothing in it is anyone else'
 
 A run's folder holds ``.phri-cosim-results``, a sweep's ``.phri-cosim-sweep``: JSON, written last (after every
 other file is on disk), listing each entry (relative path → ``{"size": bytes, "sha256": hex}``, ``null`` for a
-folder; the digests computed as the files were written, :mod:`orchestrator.digests`) and the ``run`` id of the
+folder; the digests computed as the files were written, :mod:`orchestrator.storage.digests`) and the ``run`` id of the
 command that wrote it. A folder whose marker lists its entries is complete by its own account; one without a marker
 is not this program's. A reader checks the files it uses against the list (:func:`verify`): a file changed after
 the run is an error, never a silent number. Format 2 listed sizes only; markers of older versions are one line of
@@ -17,14 +17,14 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import digests
-from .errors import InputError
+from orchestrator.storage import digests
+from orchestrator.errors import InputError
 
 RUN_MARKER = ".phri-cosim-results"
 SWEEP_MARKER = ".phri-cosim-sweep"
 MARKERS = {"run": RUN_MARKER, "sweep": SWEEP_MARKER}
 FORMAT = 3
-#: the record of the command that made a side folder (:mod:`orchestrator.owners`): never an entry of the listing
+#: the record of the command that made a side folder (:mod:`orchestrator.process.owners`): never an entry of the listing
 OWNER_RECORD = ".phri-cosim-owner"
 #: older versions marked a sweep's folder with the run marker's name and this text in it
 LEGACY_SWEEP = "(a sweep, resumed in place)"
@@ -164,7 +164,7 @@ def add(folder: Path, names: list[str]) -> Path:
 
 
 def _write_marker(folder: Path, kind: str, about: dict, listed: dict[str, dict | None]) -> Path:
-    from .results import atomic_write
+    from orchestrator.storage.results import atomic_write
 
     content = {"phri-cosim": kind, "format": FORMAT, **about, "entries": dict(sorted(listed.items()))}
     path = atomic_write(folder / MARKERS[kind], json.dumps(content, indent=1) + "\n")

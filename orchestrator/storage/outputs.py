@@ -4,14 +4,14 @@ A run never leaves a mix of two runs' files, and never deletes what it did not w
 
 - Everything goes into ``.<name>.staging-<pid>`` next to the target. When the command is done (complete, or
   stopped by a fault and marked incomplete) every file is put on disk, the marker listing them is written last
-  (:mod:`orchestrator.manifest`), and the staging folder is swapped with the target in one atomic exchange
+  (:mod:`orchestrator.storage.manifest`), and the staging folder is swapped with the target in one atomic exchange
   (Linux ``renameat2(RENAME_EXCHANGE)``). Where the system has no exchange, two renames: the old results go to
   ``.<name>.old-<pid>`` first, and a command that dies between the two leaves them there, for the next command on
   the target to put back. A command that dies before (SIGKILL, a full disk) leaves the target as it was.
 - A folder is replaced only if it is new, empty, or a run's results whose every entry its marker lists; it is
   refused (before anything runs) if it holds an input of the command, the working directory, or a sweep's
   results, or if it is a mount point (no rename can replace one).
-- ``.<name>.lock`` beside the target is held for the command's life (:mod:`orchestrator.locks`). After taking
+- ``.<name>.lock`` beside the target is held for the command's life (:mod:`orchestrator.storage.locks`). After taking
   it, a command refuses a target inside a folder another live command writes (its results folder or its staging
   folder), and one that holds a live command's target: the lock covers the tree, so an outer swap never takes an
   inner run's files. Under the lock, staging folders of the target left by others are stale whatever their PID.
@@ -30,11 +30,12 @@ import sys
 import uuid
 from pathlib import Path
 
-from . import digests, manifest, owners
-from .errors import InputError
-from .locks import FolderLock, held, lock_path
-from .mounts import UNION_FILESYSTEMS, filesystem_of, is_mount_point
-from .names import inside, resolved
+from orchestrator.storage import digests, manifest
+from orchestrator.process import owners
+from orchestrator.errors import InputError
+from orchestrator.storage.locks import FolderLock, held, lock_path
+from orchestrator.storage.mounts import UNION_FILESYSTEMS, filesystem_of, is_mount_point
+from orchestrator.storage.names import inside, resolved
 
 #: every results folder holds this file: only such a folder (or an empty one) is ever replaced
 MARKER = manifest.RUN_MARKER

@@ -14,15 +14,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import digests
+from orchestrator.storage import digests
 
 if TYPE_CHECKING:
-    from .recording import RunResult
+    from orchestrator.core.recording import RunResult
 
 
 def atomic_write(path: Path, data: bytes | str) -> Path:
     """Write ``data`` to ``path`` through ``path.tmp`` (fsynced, removed if the write is stopped) and an atomic
-    rename; its digest is recorded (:mod:`orchestrator.digests`)."""
+    rename; its digest is recorded (:mod:`orchestrator.storage.digests`)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
@@ -90,7 +90,7 @@ def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     InputError for anything else."""
     import csv
 
-    from .errors import InputError
+    from orchestrator.errors import InputError
 
     try:
         with open(path, newline="") as stream:

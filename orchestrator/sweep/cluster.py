@@ -15,18 +15,18 @@ import uuid
 from pathlib import Path
 from typing import Any, Callable
 
-from .errors import one_line
-from .sweep_file import Sweep, variant_id
-from .sweep_variant import LOST, TIMING, prepare_worker, run_variant
+from orchestrator.errors import one_line
+from orchestrator.sweep.file import Sweep, variant_id
+from orchestrator.sweep.variant import LOST, TIMING, prepare_worker, run_variant
 
 
 def _start(scheduler: str | None, workers: int | None):
     """The client, and the local cluster it was started on (None for a running scheduler's)."""
     from dask.distributed import Client, LocalCluster
 
-    from .parallel import default_workers
-    from .signals import blocked
-    from .spawning import main_not_imported_by_workers
+    from orchestrator.pipeline.parallel import default_workers
+    from orchestrator.process.signals import blocked
+    from orchestrator.process.spawning import main_not_imported_by_workers
 
     cluster = None
     # the cluster's processes start with SIGINT and SIGTERM blocked (the sweep stops them), and without the user's
@@ -35,7 +35,7 @@ def _start(scheduler: str | None, workers: int | None):
         if scheduler is None:
             import dask
 
-            from .owners import make_temporary
+            from orchestrator.process.owners import make_temporary
 
             # its scratch space (dask leaves dask-scratch-space behind, in the client's process and the workers')
             # in a folder of this process's, removed after
@@ -62,7 +62,7 @@ def _start(scheduler: str | None, workers: int | None):
 def allowed_workers(client, code: dict[str, Any]) -> tuple[list[str], dict[str, dict[str, Any]]]:
     """The workers that run this command's code, and every worker's code identity; each other one is said, in one
     line, and refused."""
-    from .provenance import code_identity, code_summary
+    from orchestrator.pipeline.provenance import code_identity, code_summary
 
     identities = client.run(code_identity)
     for address, identity in sorted(identities.items()):
@@ -81,10 +81,10 @@ def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int 
     from dask.distributed import Event
     from dask.distributed import wait as wait_for
 
-    from .parallel import ResourceTracker
-    from .progress import Progress
-    from .provenance import code_identity, store_name
-    from .sweep_variant import refused_row
+    from orchestrator.pipeline.parallel import ResourceTracker
+    from orchestrator.progress import Progress
+    from orchestrator.pipeline.provenance import code_identity, store_name
+    from orchestrator.sweep.variant import refused_row
 
     timing: dict[str, Any] = {}
     code = code_identity()

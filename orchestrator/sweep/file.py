@@ -1,4 +1,4 @@
-"""A sweep file read and checked into a :class:`Sweep`: its declaration (:mod:`orchestrator.sweep_schema`) checks
+"""A sweep file read and checked into a :class:`Sweep`: its declaration (:mod:`orchestrator.scenario.sweep_declaration`) checks
 each field; what a field cannot say alone is checked here: exactly one of grid and random, one distribution per
 random parameter and its bounds, the number of variants before any is made, and every target a path into the base
 scenario."""
@@ -15,12 +15,12 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from . import limits
-from .errors import InputError, quote
-from .names import resolved
-from .scenario import ScenarioError, read_yaml
-from .scenario_errors import first_problem
-from .sweep_schema import DISTRIBUTIONS, SweepFile
+from orchestrator.core import limits
+from orchestrator.errors import InputError, quote
+from orchestrator.storage.names import resolved
+from orchestrator.scenario import ScenarioError, read_yaml
+from orchestrator.scenario.errors import first_problem
+from orchestrator.scenario.sweep_declaration import DISTRIBUTIONS, SweepFile
 
 
 @dataclass(frozen=True)
@@ -74,7 +74,7 @@ def select_phases(scenario: Any, names: tuple[str, ...] | None, sweep_file: Path
     a simulate phase's fit (network_from), a fit's recorded phases (data). Problems name ``sweep_file``'s phases."""
     from dataclasses import replace
 
-    from .scenario import FitPhase, SimulatePhase, suggest
+    from orchestrator.scenario import FitPhase, SimulatePhase, suggest
 
     if names is None:
         return scenario
@@ -219,7 +219,7 @@ def _check_targets(path: Path, base: Path, parameters: list[Swept], values: dict
     """Every target must be a path into the base scenario: said here, naming the sweep file and its field."""
     import copy
 
-    from .scenario import read_raw, set_by_path
+    from orchestrator.scenario import read_raw, set_by_path
 
     raw, _ = read_raw(base)
     for parameter in parameters:

@@ -3,8 +3,8 @@
 A sweep file names a base scenario, the parameters to vary (a grid, or random samples from stated distributions
 with a seed), the metric to plot, and optionally the phases to run. Each variant is the base scenario with the
 values set at the parameter's targets (dotted paths, see :func:`orchestrator.scenario.load`), validated here, and
-read once into a snapshot (:mod:`orchestrator.provenance`): its task gets the snapshot and the bytes of its files,
-never a path to open (:mod:`orchestrator.sweep_variant`; the cluster: :mod:`orchestrator.sweep_cluster`). Results
+read once into a snapshot (:mod:`orchestrator.pipeline.provenance`): its task gets the snapshot and the bytes of its files,
+never a path to open (:mod:`orchestrator.sweep.variant`; the cluster: :mod:`orchestrator.sweep.cluster`). Results
 go to ``DIR/variants/<id>/`` (the variant's own results and ``row.json``) and ``DIR/sweep.csv``. A variant whose
 ``row.json`` says it completed under the same key (its snapshot's inputs and the code's identity), in a folder
 whose files are as its run wrote them, is not run again, so an interrupted sweep restarted with the same ``--out``
@@ -20,12 +20,12 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError, quote
-from .names import inside, resolved
-from .scenario import ScenarioError
-from .sweep_file import (CONTROLLERS, Sweep, Swept, blamed, load_sweep, select_phases, variant_id,  # noqa: F401
+from orchestrator.errors import InputError, quote
+from orchestrator.storage.names import inside, resolved
+from orchestrator.scenario import ScenarioError
+from orchestrator.sweep.file import (CONTROLLERS, Sweep, Swept, blamed, load_sweep, select_phases, variant_id,  # noqa: F401
                          variant_overrides)
-from .sweep_variant import KEY, LOST, NOT_RUN, STOPPED, TIMING, flat, not_run, run_variant  # noqa: F401
+from orchestrator.sweep.variant import KEY, LOST, NOT_RUN, STOPPED, TIMING, flat, not_run, run_variant  # noqa: F401
 
 #: why a variant's row was not reused (sweep.json's ``not_reused``)
 NEW, FAILED, INPUTS_CHANGED, CODE_CHANGED, FILES_CHANGED = ("new", "failed", "inputs changed", "code changed",
@@ -35,7 +35,7 @@ NEW, FAILED, INPUTS_CHANGED, CODE_CHANGED, FILES_CHANGED = ("new", "failed", "in
 def check(sweep: Sweep) -> list:
     """Every variant must be a valid scenario: found before any task is submitted (the base is read once); the
     variants' scenarios, in order."""
-    from .scenario import from_raw, read_raw
+    from orchestrator.scenario import from_raw, read_raw
 
     raw, sources = read_raw(sweep.base)
     scenarios = []
@@ -63,8 +63,8 @@ def check_before_running(sweep: Sweep, sample: int = SAMPLE) -> tuple[int, list[
     a run checks it (its FMUs opened, their ports and parameters matched), every variant's values at every target
     (:func:`check`), and the masters of ``sample`` variants spread over the sweep. Problems name the sweep file's
     field (``base``, or the parameter that set the value). The base's simulations, and the variants checked."""
-    from . import pipeline
-    from .scenario import from_raw, read_raw
+    from orchestrator.pipeline import phases as pipeline
+    from orchestrator.scenario import from_raw, read_raw
 
     try:
         raw, sources = read_raw(sweep.base)
@@ -88,7 +88,7 @@ def check_before_running(sweep: Sweep, sample: int = SAMPLE) -> tuple[int, list[
 def is_sweep_file(path: Path) -> bool:
     """Whether ``path`` reads as a sweep file (a mapping with a ``base`` key, which no scenario has). Not a file (a
     shipped scenario's name, say): False, and the scenario's loader says what it is."""
-    from .scenario import read_yaml
+    from orchestrator.scenario import read_yaml
 
     if not path.is_file():
         return False
@@ -97,9 +97,9 @@ def is_sweep_file(path: Path) -> bool:
 
 
 def snapshots(scenarios: list) -> list:
-    """Each variant's :class:`~orchestrator.provenance.Snapshot`: the FMUs built, every file read once for all of
+    """Each variant's :class:`~orchestrator.pipeline.provenance.Snapshot`: the FMUs built, every file read once for all of
     them (a file the variants share is read and hashed once)."""
-    from .provenance import take
+    from orchestrator.pipeline.provenance import take
 
     read: dict = {}
     return [take(scenario, read) for scenario in scenarios]
@@ -109,7 +109,7 @@ def reuse_problem(folder: Path, index: int, key: dict[str, str]) -> str | None:
     """Why the row in the variant's ``folder`` may not stand for it (None: it may): none there (new), not
     complete (failed), made under another key (inputs or code changed), or its files changed since it was
     written (the marker's sizes, and the digests of row.json and metrics.json)."""
-    from . import manifest
+    from orchestrator.storage import manifest
 
     found = manifest.read(folder) if folder.is_dir() else None
     if found is None or found.legacy or found.kind != "run":
@@ -145,8 +145,8 @@ def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | No
     current step and keep their results, marked stopped; those not begun are not run; the table is written. A
     cluster lost on the way (its scheduler gone) is a fault: the rows finished are written, the others marked
     lost."""
-    from . import pipeline
-    from .outputs import SweepFolder
+    from orchestrator.pipeline import phases as pipeline
+    from orchestrator.storage.outputs import SweepFolder
 
     out = Path(out)
     if scheduler is not None:
@@ -183,9 +183,9 @@ def _check_scheduler(address: str) -> None:
 
 def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, progress: bool, verbose,
          taken: list, should_stop=None) -> list[dict[str, Any]]:  # fmt: skip
-    from . import manifest
-    from .results import atomic_write
-    from .sweep_cluster import run_on_cluster
+    from orchestrator.storage import manifest
+    from orchestrator.storage.results import atomic_write
+    from orchestrator.sweep.cluster import run_on_cluster
 
     previous = manifest.read(out) if out.is_dir() else None
     about = {"sweep": sweep.name, "file": str(sweep.path)}
@@ -234,7 +234,7 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
 
 
 def write_table(path: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> Path:
-    from .results import atomic_write
+    from orchestrator.storage.results import atomic_write
 
     fixed = ["variant", *[p.name for p in sweep.parameters], "status", "error"]
     metrics = sorted({k for row in rows for k in row if not k.startswith("_")} - set(fixed))
@@ -250,8 +250,8 @@ def plot(out: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> list[Path]:
     """The sweep's figures: a random sweep of two or more numeric parameters, one figure of the population over the
     first two; otherwise, for each numeric parameter, the rms force of both controllers and the chosen metric against
     it (a parameter that is a choice of words has no axis: not drawn)."""
-    from . import plots
-    from .metrics import column_unit
+    from orchestrator.report import plots
+    from orchestrator.report.metrics import column_unit
 
     def numeric(name: str, done: list[dict[str, Any]]) -> bool:
         return all(isinstance(r.get(name), (int, float)) and not isinstance(r.get(name), bool) for r in done)

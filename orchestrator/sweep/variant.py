@@ -15,8 +15,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .provenance import Snapshot
-from .sweep_file import CONTROLLERS, variant_id
+from orchestrator.pipeline.provenance import Snapshot
+from orchestrator.sweep.file import CONTROLLERS, variant_id
 
 #: a row's timing, handed back by the worker and gathered in sweep.json, never written to sweep.csv
 TIMING = "_timing"
@@ -35,7 +35,7 @@ def worker_address() -> str:
 
 def refused_row(row: dict[str, Any], address: str, identity: dict[str, Any], client: dict[str, Any]) -> dict[str, Any]:
     """The row of a variant a worker refused to run: it runs other code than the sweep."""
-    from .provenance import code_summary
+    from orchestrator.pipeline.provenance import code_summary
 
     return {**row, "status": "error", "error": f"refused: worker {address} runs other code "
                                                f"({code_summary(identity)}) than the sweep ({code_summary(client)})"}
@@ -48,12 +48,12 @@ def run_variant(snapshot: Snapshot, blobs: dict[str, bytes], out: str, values: d
     with the FMUs extracted once per worker; its runs are tasks of their own when the cluster has more than one of
     the ``workers`` (those running the sweep's ``code``) on this host. ``stop``: the name of the sweep's stop event;
     a variant that finds it set when it begins does not run (status 'not run')."""
-    from . import pipeline, provenance
-    from .fmu_archive import keep_extractions
-    from .locks import held, lock_path, quiet_notes
-    from .outputs import OutputFolder
-    from .parallel import ClusterPool, ClusterStop
-    from .results import write_json
+    from orchestrator.pipeline import phases as pipeline, provenance
+    from orchestrator.core.fmi.archive import keep_extractions
+    from orchestrator.storage.locks import held, lock_path, quiet_notes
+    from orchestrator.storage.outputs import OutputFolder
+    from orchestrator.pipeline.parallel import ClusterPool, ClusterStop
+    from orchestrator.storage.results import write_json
 
     row: dict[str, Any] = {"variant": variant_id(index), **values}
     if provenance.code_digest() != code["digest"]:  # before anything: its numbers would not be the sweep's
@@ -132,9 +132,9 @@ def prepare_worker(fmus: dict[str, bytes], code: dict[str, Any]) -> str | None:
     """What every variant in a worker shares, done once when the cluster starts rather than in the worker's first
     variant: the pipeline's imports (scipy, for the metrics), the FMUs in this host's store (``fmus``: file name in
     the store → bytes) and their extraction. Nothing for a worker that runs other code than ``code``; its digest."""
-    from . import pipeline  # noqa: F401
-    from .fmu_archive import extract_ahead, keep_extractions
-    from .provenance import code_digest, default_store, store_copy
+    from orchestrator.pipeline import phases as pipeline  # noqa: F401
+    from orchestrator.core.fmi.archive import extract_ahead, keep_extractions
+    from orchestrator.pipeline.provenance import code_digest, default_store, store_copy
 
     if code_digest() != code["digest"]:
         return code_digest()

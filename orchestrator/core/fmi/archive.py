@@ -25,8 +25,8 @@ from xml.etree import ElementTree
 import fmpy
 from fmpy import read_model_description
 
-from . import limits
-from .errors import SetupError, quote
+from orchestrator.core import limits
+from orchestrator.errors import SetupError, quote
 
 #: FMU file → its extraction, kept for the life of the process (sweep workers: extract once, reuse per task)
 _EXTRACTIONS: dict[tuple[str, float], str] | None = None
@@ -273,7 +273,7 @@ def extraction(path: Path) -> tuple[str, bool]:
 
 
 def _extract(path: Path) -> str:
-    from .owners import make_temporary
+    from orchestrator.process.owners import make_temporary
 
     folder = str(make_temporary("phri-fmu-"))  # named and recorded as this process's: a killed one's is removed
     try:

@@ -1,4 +1,4 @@
-"""An FMI 3.0 co-simulation FMU behind the master's slave interface (:class:`orchestrator.slaves.Slave`).
+"""An FMI 3.0 co-simulation FMU behind the master's slave interface (:class:`orchestrator.core.fmi.slaves.Slave`).
 
 The master sees an FMI 3.0 FMU as it sees a 2.0 one: ports of the types Real, Integer, Enumeration, Boolean and
 String (Float32 and Float64 are Real; Int8 to UInt64 are Integer), and an array as its elements, ``u[1]`` … ``u[n]``
@@ -7,7 +7,7 @@ connection or a record of the whole array's name takes every element. The channe
 ``fmi3Get<T>``/``fmi3Set<T>`` per FMI 3.0 type present, on whole variables (an array moves as one value reference);
 an input array connected only in part keeps its other elements at their start values.
 
-An FMI 3.0 Model Exchange FMU is :class:`orchestrator.model_exchange.ModelExchange3Slave`, on these ports and calls.
+An FMI 3.0 Model Exchange FMU is :class:`orchestrator.core.fmi.model_exchange.ModelExchange3Slave`, on these ports and calls.
 What this master does not do with FMI 3.0: Scheduled Execution, co-simulation's event mode, Binary and Clock
 variables and variables tied to a clock (refused where a scenario uses one), dimensions changed by structural
 parameters after the FMU is loaded.
@@ -24,10 +24,10 @@ from typing import Any, Callable
 
 from fmpy.fmi3 import FMU3Slave, fmi3ValueReference
 
-from . import limits
-from .errors import RunFault, SetupError
-from .fmi_log import callback3
-from .slaves import WARNING, Channel, Port, Slave, _bound, _feedthrough_inputs, _raw_function, unit_of
+from orchestrator.core import limits
+from orchestrator.errors import RunFault, SetupError
+from orchestrator.core.fmi.log import callback3
+from orchestrator.core.fmi.slaves import WARNING, Channel, Port, Slave, _bound, _feedthrough_inputs, _raw_function, unit_of
 
 #: the master's base type of each FMI 3.0 type (Binary and Clock have none: refused where used)
 FAMILY = {"Float32": "Real", "Float64": "Real", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer",

@@ -8,7 +8,7 @@ The integrators are fmpy's (``fmpy.sundials.CVodeSolver``, ``fmpy.simulation.For
   is set in continuous-time mode; when its value changes, CVode restarts at the communication point (its history
   no longer describes the right-hand side). A discrete input (Integer, Boolean, String, or a Real of discrete
   variability) that changes is set in event mode, as FMI 2.0 requires, and the discrete states are updated.
-- In an algebraic loop being solved (:class:`orchestrator.algorithms.FixedPoint`), a changed discrete input enters
+- In an algebraic loop being solved (:class:`orchestrator.core.algorithms.FixedPoint`), a changed discrete input enters
   Event Mode and stays there while the loop iterates; the loop then runs the event iteration, so that only its
   solution reaches the discrete states.
 - Time events (``nextEventTime``) end an integration interval exactly there; state events are CVode's roots (Euler:
@@ -18,7 +18,7 @@ The integrators are fmpy's (``fmpy.sundials.CVodeSolver``, ``fmpy.simulation.For
   and becomes the run's fault, naming the call.
 
 FMI 3.0 (:class:`ModelExchange3Slave`) runs the same loop, as fmpy's ``simulate_fmu`` runs an ``FMU3Model``: its
-ports, arrays and calls are the FMI 3.0 co-simulation slave's (:mod:`orchestrator.fmi3`), ``fmi3UpdateDiscreteStates``
+ports, arrays and calls are the FMI 3.0 co-simulation slave's (:mod:`orchestrator.core.fmi.cosim3`), ``fmi3UpdateDiscreteStates``
 is the event iteration and ``fmi3GetContinuousStateDerivatives`` the derivatives; ``fmi3ExitInitializationMode``
 enters Event Mode, as 2.0's does.
 """
@@ -35,10 +35,10 @@ from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model
 from fmpy.simulation import ForwardEuler
 
-from .errors import RunFault
-from .fmi3 import FmiThreeSlave
-from .scenario import Integration
-from .slaves import WARNING, Channel, Slave
+from orchestrator.errors import RunFault
+from orchestrator.core.fmi.cosim3 import FmiThreeSlave
+from orchestrator.scenario import Integration
+from orchestrator.core.fmi.slaves import WARNING, Channel, Slave
 
 #: newDiscreteStates calls of one event iteration before it counts as not converging
 MAX_EVENT_ITERATIONS = 1000

@@ -4,7 +4,7 @@ A :class:`Slave` holds the instance's ports and, per FMI base type, a :class:`Ch
 and one of the outputs it reads: a value buffer and the FMI call bound to it (``fmi2SetReal`` on the Real inputs'
 buffer, and so on). The algorithms copy values between buffers and call the channels; ``do_step`` advances the
 instance one communication step. :class:`CoSimulationSlave` is an FMU's own ``fmi2DoStep``; the Model Exchange
-slave (:mod:`orchestrator.model_exchange`) integrates between communication points behind the same interface.
+slave (:mod:`orchestrator.core.fmi.model_exchange`) integrates between communication points behind the same interface.
 
 The Real channel's buffer and calls are also the attributes ``in_values``, ``out_values``, ``set_inputs`` and
 ``get_outputs``: the paper's system is Real only, and its exchange reads them directly.
@@ -25,10 +25,10 @@ from typing import Any, Callable
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2ValueReference
 
-from . import pythonfmu_state
-from .errors import RunFault
-from .fmi_log import STATUS, callbacks2
-from .fmu_archive import extraction
+from orchestrator.core.fmi import pythonfmu_state
+from orchestrator.errors import RunFault
+from orchestrator.core.fmi.log import STATUS, callbacks2
+from orchestrator.core.fmi.archive import extraction
 
 #: fmi2Warning: a status above it is a failure (fmpy's rule)
 WARNING = 1
@@ -53,7 +53,7 @@ class Port:
     maximum: float | None = None
     declared_type: str | None = None  # an Enumeration's type name
     items: dict[int, str] = field(default_factory=dict)  # an Enumeration's values and their item names
-    # FMI 3.0 (orchestrator.fmi3): the variable's own type (Float32, Int8, ...), and an array element's place in it
+    # FMI 3.0 (orchestrator.core.fmi.cosim3): the variable's own type (Float32, Int8, ...), and an array element's place in it
     fmi_type: str | None = None
     element: int = 0  # the element's index in the variable's values (0 for a scalar)
     size: int = 1  # the variable's number of values
@@ -94,7 +94,7 @@ class Slave:
         self.input_channels: list[Channel] = []
         self.output_channels: list[Channel] = []
         # the inputs set and the outputs read in each visit of an exchange ordered output by output (one channel
-        # per part and type; orchestrator.schedule); empty: one part, all of them
+        # per part and type; orchestrator.core.schedule); empty: one part, all of them
         self.input_parts: list[list[str]] = []
         self.output_parts: list[list[str]] = []
         # recorded variables that are neither outputs nor connected inputs (locals, parameters, calculated

@@ -1,4 +1,4 @@
-/* The FMI 2.0 logger the master gives each instance it makes (orchestrator/fmi_log.py).
+/* The FMI 2.0 logger the master gives each instance it makes (orchestrator/core/fmi/log.py).
  *
  * FMI 2.0's logger is variadic: its message is a printf format, its values follow it (FMI 2.0.4, 2.1.5: "provided in
  * the same way and with the same format control as in function printf"). Python's ctypes cannot receive C's
