@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol, Sequence
 
-
 # ---------------------------------------------------------------------------------------------------------------
 # Intention trajectories: each gives x_Hd, ẋ_Hd, ẍ_Hd exactly (analytically, or of its interpolant)
 # ---------------------------------------------------------------------------------------------------------------

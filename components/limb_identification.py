@@ -43,14 +43,14 @@ def identify_limb(
     f_, x_, xd, xdd, s, sd, sdd = columns
     y, y_dot, y_ddot = x_ - s, xd - sd, xdd - sdd
     stiffness = grid_for_data(("x",), x_.reshape(-1, 1), nodes, width_scale, margin)
-    S = basis(stiffness, x_.reshape(-1, 1))  # (n, l)
+    S = basis(stiffness, x_.reshape(-1, 1))  # (n, n_nodes)
     A = np.column_stack([y_ddot, y_dot, S * y[:, None]])
-    l = stiffness.nodes
+    n_nodes = stiffness.nodes
     # ‖A θ − f‖²/n + ridge ‖w‖², with the ridge as extra rows; M_H, C_H ≥ 0
-    A_aug = np.vstack([A / math.sqrt(n), np.hstack([np.zeros((l, 2)), math.sqrt(ridge) * np.eye(l)])])
-    b_aug = np.concatenate([f_ / math.sqrt(n), np.zeros(l)])
-    lower = np.concatenate([[0.0, 0.0], np.full(l, -np.inf)])
-    solution = lsq_linear(A_aug, b_aug, bounds=(lower, np.full(l + 2, np.inf)), method="bvls")
+    A_aug = np.vstack([A / math.sqrt(n), np.hstack([np.zeros((n_nodes, 2)), math.sqrt(ridge) * np.eye(n_nodes)])])
+    b_aug = np.concatenate([f_ / math.sqrt(n), np.zeros(n_nodes)])
+    lower = np.concatenate([[0.0, 0.0], np.full(n_nodes, -np.inf)])
+    solution = lsq_linear(A_aug, b_aug, bounds=(lower, np.full(n_nodes + 2, np.inf)), method="bvls")
     M_H, C_H, w = float(solution.x[0]), float(solution.x[1]), solution.x[2:]
     stiffness = stiffness.with_weights(w)
     residual = A @ solution.x - f_
@@ -61,7 +61,7 @@ def identify_limb(
                          f"{K_grid.min():.4g} N/m): the training data do not determine the limb")  # fmt: skip
     rms_f = float(np.sqrt(np.mean(f_**2)))
     report = {
-        "method": "bounded least squares (eq. 8)", "samples": int(n), "nodes": int(l), "ridge": ridge,
+        "method": "bounded least squares (eq. 8)", "samples": int(n), "nodes": int(n_nodes), "ridge": ridge,
         "M_H": M_H, "C_H": C_H, "K_H_range": [float(K_grid.min()), float(K_grid.max())],
         "rms_force_residual": float(np.sqrt(np.mean(residual**2))),
         "relative_force_residual": float(np.sqrt(np.mean(residual**2))) / rms_f if rms_f > 0 else 0.0,

@@ -113,7 +113,8 @@ class LimbModel:
 
 def load_estimator_model(path: str | Path) -> RBFNetwork | LimbModel:
     """The model an estimator file holds: the paper's RBF network (eq. 12) or a limb model (this module)."""
-    from .rbf import FILE_FORMAT as NETWORK_FORMAT, file_format
+    from .rbf import FILE_FORMAT as NETWORK_FORMAT
+    from .rbf import file_format
 
     kind = file_format(path)
     if kind == FILE_FORMAT:

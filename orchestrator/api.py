@@ -22,9 +22,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
-from orchestrator.storage import manifest
 from orchestrator.errors import InputError
 from orchestrator.scenario import DEFAULT_RESULTS, Scenario, find_scenario, load
+from orchestrator.storage import manifest
 
 if TYPE_CHECKING:
     import pandas
@@ -98,8 +98,8 @@ class CheckReport:
 def check(scenario: Scenario) -> CheckReport:
     """Check everything a run would check (the FMUs are built if needed, opened, their ports and parameters
     matched) without running or writing anything; raises :class:`~orchestrator.errors.InputError`."""
-    from orchestrator.pipeline import phases as pipeline
     from orchestrator.core import structure
+    from orchestrator.pipeline import phases as pipeline
 
     _scenario(scenario)
     masters = [master for _, master in pipeline.check(scenario, scenario.results / scenario.name)]
@@ -132,8 +132,8 @@ def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | C
     """
     from orchestrator.pipeline import phases as pipeline
     from orchestrator.process.owners import clean_temporary
-    from orchestrator.progress import Progress, watched
     from orchestrator.process.signals import watching
+    from orchestrator.progress import Progress, watched
 
     _scenario(scenario)
     workers, should_stop = _workers(workers), _reasons(should_stop)
@@ -417,7 +417,7 @@ class Result:
 
     def summary(self) -> str:
         """The table the command line prints at the end of a run (needs the run's own :attr:`outcome`)."""
-        from orchestrator.cli import summary
+        from orchestrator.report.summary import summary
 
         if self.outcome is None:
             raise ValueError(f"{self.out}: the summary's timings are those of a run in this process; see metrics_table()")
@@ -487,10 +487,10 @@ def run_sweep(sweep: Sweep, out: str | Path, *, scheduler: str | None = None, wo
     their rows say so; ``progress`` (variants done) as :func:`run` has it, without the callable. A signal
     (``handle_signals``, as :func:`run` says) stops the running variants at their next step, writes the table and
     raises :class:`~orchestrator.process.signals.Interrupted` with the :class:`SweepResult`."""
-    from orchestrator.sweep import study as sweeps
     from orchestrator.process.owners import clean_temporary
-    from orchestrator.progress import watched
     from orchestrator.process.signals import watching
+    from orchestrator.progress import watched
+    from orchestrator.sweep import study as sweeps
 
     clean_temporary()  # what commands killed before left in the temporary directory
     out = Path(out)

@@ -28,9 +28,9 @@ import threading
 import traceback
 from pathlib import Path
 
-from orchestrator.process import signals
-from orchestrator.errors import InputError, one_line
 from orchestrator.core.master import RunFault
+from orchestrator.errors import InputError, one_line
+from orchestrator.process import signals
 from orchestrator.storage.outputs import CommitError
 
 COMMANDS = ("run", "check", "export-ssp", "run-ssp", "compare-engines", "container", "bench", "sweep", "init", "schema",
@@ -350,9 +350,9 @@ def _say(text: str) -> None:
 
 
 def _export_command(args) -> int:
+    from orchestrator.interop.ssp import export, predicting_phase, refuse_events
     from orchestrator.progress import Progress
     from orchestrator.scenario import FitPhase, SimulatePhase, steps_between
-    from orchestrator.interop.ssp import export, predicting_phase, refuse_events
 
     scenario = _load(args.scenario, args.results)
     refuse_events(scenario)  # before any training
@@ -382,8 +382,8 @@ def _export_command(args) -> int:
 
 
 def _run_ssp_command(args) -> int:
-    from orchestrator.progress import Progress
     from orchestrator.interop.ssp import run_ssp
+    from orchestrator.progress import Progress
 
     progress = Progress(0, f"run-ssp {args.ssp.name}", args.quiet)  # its total is known once the package is read
     with signals.stop_on_signals() as stop:
@@ -561,41 +561,3 @@ def _docs_command(args) -> int:
 HANDLERS = {"docs": _docs_command, "init": _init_command, "schema": _schema_command, "run": _run_command, "check": _check_command, "export-ssp": _export_command,
             "run-ssp": _run_ssp_command, "compare-engines": _compare_command, "container": _container_command,
             "bench": _bench_command, "sweep": _sweep_command}  # fmt: skip
-
-
-def summary(outcome) -> str:
-    """The table printed at the end of a run."""
-    from orchestrator.pipeline.phases import fit_summary
-
-    lines = [f"results in {outcome.out}", "", f"{'phase':<22} {'run':<16} {'steps':>8} {'wall s':>8} {'steps/s':>9}  status"]
-    for phase in outcome.phases:
-        if phase.kind == "fit":
-            fit = phase.fit
-            lines.append(f"{phase.name:<22} {'(fit)':<16} {fit['samples']:>8} {'':>8} {'':>9}  {fit_summary(fit)}")
-            continue
-        for run_name, result in phase.runs.items():
-            rate = result.steps / result.wall_time if result.wall_time > 0 else float("nan")
-            status = "complete" if result.complete else f"INCOMPLETE: {one_line(str(result.fault), 160)}"
-            lines.append(f"{phase.name:<22} {run_name or '-':<16} {result.steps:>8} {result.wall_time:>8.2f} "
-                         f"{rate:>9.0f}  {status}")  # fmt: skip
-    from orchestrator.report.metrics import TABLE_ROWS, reductions, safety_line, table_columns
-
-    metrics = outcome.metrics
-    columns = table_columns(metrics)
-    if columns:
-        width = max(19, 2 + max(len(title) for title, _ in columns))
-        lines += ["", f"metrics over t in [{metrics['window'][0]:g}, {metrics['window'][1]:g}] s",
-                  f"{'':<20}" + "".join(f"{title:>{width}}" for title, _ in columns)]  # fmt: skip
-        units = metrics.get("units", {})
-        for name in TABLE_ROWS:
-            cells = [values.get(name) for _, values in columns]
-            if all(c is None for c in cells):
-                continue
-            lines.append(f"{name + ' (' + units.get(name, '?') + ')':<20}" + "".join(
-                f"{'':>{width}}" if c is None else f"{c:>{width}.4g}" for c in cells))  # the numbers of metrics.json
-        for label, value in reductions(metrics):
-            lines.append(f"{label}: {value:.4f}")
-    line = safety_line(metrics)
-    if line is not None:
-        lines.append(line)
-    return "\n".join(lines)

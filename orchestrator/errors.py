@@ -7,6 +7,7 @@ most :data:`QUOTE` characters of any value and are one line of at most :data:`LI
 
 from __future__ import annotations
 
+import difflib
 from typing import Any
 
 #: longest part of a value quoted in a message
@@ -59,3 +60,9 @@ class RunFault(RuntimeError):
 
     def __reduce__(self):  # results come back from worker processes
         return (RunFault, (self.instance, self.time, self.cause))
+
+
+def suggest(word: str, choices: list[str] | tuple[str, ...]) -> str:
+    """' (did you mean X?)' when a close match exists, else ''."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""

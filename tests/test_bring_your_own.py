@@ -19,7 +19,6 @@ from fmpy import simulate_fmu
 from orchestrator.core.master import Master, RunFault, SetupError, System
 from orchestrator.scenario import Connection, Integration, Signal
 
-
 _connection = Connection.from_text
 
 

@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from components import arm, controllers as ctl, human
+from components import arm, human
+from components import controllers as ctl
 from components.axis import InteractionAxis
 
 Q0 = np.array(arm.PAPER_Q0)

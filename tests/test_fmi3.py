@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from orchestrator.errors import SetupError
 from orchestrator.core.master import Master, System
+from orchestrator.errors import SetupError
 from orchestrator.scenario import Connection, Signal
 
 H = 0.01

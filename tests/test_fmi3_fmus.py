@@ -22,7 +22,7 @@ from fmpy.validation import validate_fmu
 
 from c_hosts import compile_host, unpack
 from short_runs import SCENARIOS, metrics_of, run_shortened
-from test_portable_fmus import CASES, STEPS, H, Fmu, _inputs, fmpy_run, run_host
+from test_portable_fmus import CASES, STEPS, Fmu, H, _inputs, fmpy_run, run_host
 
 #: every function of the FMI 3.0 API (fmi3Functions.h): a host may look up any
 FMI3_FUNCTIONS = (

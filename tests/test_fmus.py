@@ -16,8 +16,8 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from components import arm, controllers, human
-from components.axis import InteractionAxis
 from components import rbf_training as training
+from components.axis import InteractionAxis
 from components.rbf import RBFNetwork
 from fmus import build
 

@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from orchestrator.pipeline import phases as pipeline
 from orchestrator.errors import InputError
+from orchestrator.pipeline import phases as pipeline
 from orchestrator.scenario import from_raw, load, read_raw
 
 HERE = Path(__file__).parent

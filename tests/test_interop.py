@@ -14,9 +14,9 @@ from fmpy.fmi1 import FMICallException
 from fmpy.ssp.ssd import read_ssd, read_ssv
 
 from orchestrator.interop import engines
-from orchestrator.storage.results import read_csv
-from orchestrator.scenario import load
 from orchestrator.interop.ssp import export, read_ssp
+from orchestrator.scenario import load
+from orchestrator.storage.results import read_csv
 
 HERE = Path(__file__).parent
 REPO = HERE.parent

@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.errors import LINE, one_line
 from orchestrator.core.master import Master, SetupError, System
+from orchestrator.errors import LINE, one_line
 from orchestrator.scenario import Connection, Integration, Signal
 from orchestrator.scenario.types import AlgebraicLoops
 

@@ -10,7 +10,6 @@ import pytest
 from orchestrator.core.master import Master, RunFault, SetupError, System, communication_time
 from orchestrator.scenario import Connection, Signal
 
-
 _connection = Connection.from_text
 
 

@@ -12,8 +12,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from orchestrator.storage import locks
 from orchestrator.process import owners
+from orchestrator.storage import locks
 
 HERE = Path(__file__).parent
 REPO = HERE.parent

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from orchestrator.pipeline import phases as pipeline
-from orchestrator.storage.results import read_csv
 from orchestrator.scenario import ScenarioError, load
+from orchestrator.storage.results import read_csv
 
 HERE = Path(__file__).parent
 SMALL = HERE / "scenarios" / "small.yaml"
@@ -91,7 +91,7 @@ def test_every_number_has_its_unit(small_run):
                        column["human.x_Hd"], (0.1, 0.4), 2.0, column["estimator.x_hat_Hd"])  # fmt: skip
     assert metrics["proposed"]["tracking_rmse"] == pytest.approx(1e3 * si["tracking_rmse"], rel=1e-12)  # mm
     assert metrics["proposed"]["human_work"] == pytest.approx(1e3 * si["human_work"], rel=1e-12)  # mJ
-    line = next(l for l in completed.stdout.splitlines() if l.startswith("tracking_rmse (mm)"))
+    line = next(row for row in completed.stdout.splitlines() if row.startswith("tracking_rmse (mm)"))
     assert f"{metrics['proposed']['tracking_rmse']:.4g}" in line
     units = json.loads((out / "predict.meta.json").read_text())["units"]
     assert list(units) == names

@@ -409,8 +409,8 @@ def test_fmus_in_a_fresh_venv_with_only_fmpy(fmu_paths, fresh_venv, tmp_path):
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory) -> Path:
     """The small scenario's predicting wiring as an SSP package, with its Jacobi reference traces."""
-    from orchestrator.scenario import load
     from orchestrator.interop.ssp import export
+    from orchestrator.scenario import load
 
     out = tmp_path_factory.mktemp("exported")
     export(load(Path(__file__).parent / "scenarios" / "small.yaml"), out)

@@ -14,9 +14,9 @@ from pathlib import Path
 import pytest
 
 import orchestrator as phri
-from orchestrator.storage import manifest, outputs
-from orchestrator.pipeline import provenance
 from orchestrator.errors import InputError
+from orchestrator.pipeline import provenance
+from orchestrator.storage import manifest, outputs
 
 HERE = Path(__file__).parent
 SMALL = HERE / "scenarios" / "small.yaml"

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.storage import locks, manifest, outputs
 from orchestrator.errors import InputError, one_line
+from orchestrator.storage import locks, manifest, outputs
 from orchestrator.storage.outputs import CommitError, OutputFolder
 
 HERE = Path(__file__).parent
@@ -241,7 +241,7 @@ def test_a_mount_point_is_refused_before_the_run_and_a_folder_in_it_works(tmp_pa
     script = (f"mount -t tmpfs tmpfs {volume} && mount --bind {bound} {bound} && "
               f"{run} {volume}; echo exit=$?; {run} {bound}; echo exit=$?; "
               f"{run} {volume}/results >/dev/null; echo exit=$?; {run} {volume}/results >/dev/null; echo exit=$?; "
-              f"{sys.executable} -c \"from orchestrator import manifest, mounts; import pathlib; "
+              f"{sys.executable} -c \"from orchestrator.storage import manifest, mounts; import pathlib; "
               f"print(mounts.filesystem_of(pathlib.Path('{volume}/results')), "
               f"manifest.complete(pathlib.Path('{volume}/results')))\"")  # fmt: skip
     done = subprocess.run([unshare, "-rm", "sh", "-c", script], capture_output=True, text=True, cwd=REPO, timeout=600)

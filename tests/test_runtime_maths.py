@@ -10,7 +10,8 @@ import pytest
 import scipy.linalg
 from scipy.interpolate import CubicSpline
 
-from components import controllers as ctl, human, linalg, npz, rbf_training
+from components import controllers as ctl
+from components import human, linalg, npz, rbf_training
 from components.rbf import RBFNetwork
 
 ROOT = Path(__file__).resolve().parents[1]

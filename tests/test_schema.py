@@ -13,9 +13,9 @@ import jsonschema
 import pytest
 import yaml
 
+from orchestrator.scenario import ScenarioError, from_raw, read_raw
 from orchestrator.scenario import json_schema as schema
 from orchestrator.scenario.parameters_schema import definition_name
-from orchestrator.scenario import ScenarioError, from_raw, read_raw
 
 REPO = Path(__file__).parent.parent
 SCENARIOS = REPO / "scenarios"

@@ -251,9 +251,9 @@ def test_a_failed_run_never_cuts_its_siblings_short_and_the_workers_do_not_matte
 def test_a_stop_before_the_first_step_leaves_the_previous_results_as_they_were(tmp_path):
     """A signal that comes before any run took a step: the complete results there stay, not replaced by empty runs
     marked incomplete (the run, and run-ssp)."""
+    from orchestrator.interop.ssp import export, run_ssp
     from orchestrator.pipeline import phases as pipeline
     from orchestrator.scenario import load
-    from orchestrator.interop.ssp import export, run_ssp
 
     scenario = load(SMALL)
     out = tmp_path / "out"
@@ -353,9 +353,9 @@ def test_the_engines_end_between_two_steps_when_a_stop_is_asked(tmp_path):
     """compare-engines: a signal never lands in the FMUs' code (it made their step fail and read as a deviation):
     the engines' loops end between two steps."""
     from orchestrator.interop.engines import compare
-    from orchestrator.scenario import load
-    from orchestrator.process.signals import StopRequested
     from orchestrator.interop.ssp import export
+    from orchestrator.process.signals import StopRequested
+    from orchestrator.scenario import load
 
     export(load(SMALL), tmp_path / "ssp")
     asked = []

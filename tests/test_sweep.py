@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.storage.results import read_csv
 from orchestrator.scenario import ScenarioError, load
+from orchestrator.storage.results import read_csv
 from orchestrator.sweep.study import load_sweep, variant_overrides
 
 HERE = Path(__file__).parent
@@ -138,8 +138,17 @@ def test_a_row_is_reused_only_under_the_same_key_and_the_sweep_says_why_not(tmp_
     from orchestrator.pipeline import provenance
     from orchestrator.storage.outputs import OutputFolder
     from orchestrator.storage.results import write_json
-    from orchestrator.sweep.study import CODE_CHANGED, FAILED, FILES_CHANGED, INPUTS_CHANGED, KEY, NEW, check, \
-        reuse_problem, snapshots  # fmt: skip
+    from orchestrator.sweep.study import (
+        CODE_CHANGED,
+        FAILED,
+        FILES_CHANGED,
+        INPUTS_CHANGED,
+        KEY,
+        NEW,
+        check,
+        reuse_problem,  # fmt: skip
+        snapshots,
+    )
 
     table = tmp_path / "intention.csv"
     table.write_text("time,x_Hd\n0,0\n1,0.01\n")

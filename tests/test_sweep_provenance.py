@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 import orchestrator as phri
-from orchestrator.storage import manifest
 from orchestrator.pipeline import provenance
+from orchestrator.storage import manifest
 
 HERE = Path(__file__).parent
 REPO = HERE.parent

@@ -18,10 +18,10 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
-from orchestrator.errors import RunFault, few
 from orchestrator.core.fmi.model_exchange import MAX_EVENT_ITERATIONS
-from orchestrator.scenario import Connection
 from orchestrator.core.fmi.slaves import BASE_TYPE, WARNING, Channel, Slave
+from orchestrator.core.system_types import Connection
+from orchestrator.errors import RunFault, few
 
 #: one operation: (slave, FMI call, its channel's buffer, copies into the buffer first, FMI function, check finite)
 Operation = tuple[Slave, Callable[[], int], Any, list[tuple[int, Any, int]], str, bool]

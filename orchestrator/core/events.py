@@ -17,10 +17,9 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
-from orchestrator.errors import quote
-from orchestrator.scenario.errors import suggest
-from orchestrator.scenario.types import HOLD, Event
 from orchestrator.core.fmi.slaves import Port, Slave
+from orchestrator.core.system_types import HOLD, Event
+from orchestrator.errors import quote, suggest
 
 #: the Python type a value of each FMI base type is held in a channel's buffer
 _AS = {"Real": float, "Integer": int, "Enumeration": int, "Boolean": lambda v: int(bool(v)), "String": str}

@@ -22,15 +22,14 @@ import time as clock
 from typing import Any, Callable
 
 from orchestrator.core import algorithms, events, schedule, structure
-from orchestrator.errors import RunFault, SetupError, few
 from orchestrator.core.fmi.archive import set_once
+from orchestrator.core.fmi.slaves import BASE_TYPE, WARNING, Slave
 from orchestrator.core.pacing import Pacer
 from orchestrator.core.recording import Recorder, RunResult
-from orchestrator.scenario import steps_between
-from orchestrator.scenario.types import loops_unused
-from orchestrator.core.fmi.slaves import BASE_TYPE, WARNING, Slave
 from orchestrator.core.structure import System
+from orchestrator.core.system_types import loops_unused, steps_between
 from orchestrator.core.traces import TraceStore
+from orchestrator.errors import RunFault, SetupError, few
 
 #: the master's interface: what a caller builds, runs and gets back
 __all__ = ["Master", "RunFault", "RunResult", "SetupError", "System", "communication_time"]

@@ -13,10 +13,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from orchestrator.errors import RunFault
-from orchestrator.scenario import Signal
 from orchestrator.core.fmi.slaves import WARNING, Slave
+from orchestrator.core.system_types import Signal
 from orchestrator.core.traces import TraceStore
+from orchestrator.errors import RunFault
 
 
 @dataclass

@@ -16,16 +16,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from orchestrator.core.fmi import cosim3 as fmi3
 from orchestrator.core import limits
-from orchestrator.errors import SetupError, quote
-from orchestrator.core.fmi.cosim3 import INTEGER_RANGE, FmiThreeSlave
+from orchestrator.core.fmi import cosim3 as fmi3
 from orchestrator.core.fmi.archive import read_fmu
+from orchestrator.core.fmi.cosim3 import INTEGER_RANGE, FmiThreeSlave
 from orchestrator.core.fmi.model_exchange import ModelExchange3Slave, ModelExchangeSlave
-from orchestrator.scenario import Connection, Integration, Signal, steps_between, suggest
-from orchestrator.scenario.types import AlgebraicLoops, Event
 from orchestrator.core.fmi.slaves import BASE_TYPE, CoSimulationSlave, Port, Slave
 from orchestrator.core.fmi.slaves import _port as slave_port
+from orchestrator.core.system_types import AlgebraicLoops, Connection, Event, Integration, Signal, steps_between
+from orchestrator.errors import SetupError, quote, suggest
 
 
 @dataclass

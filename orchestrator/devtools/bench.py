@@ -34,15 +34,15 @@ from pathlib import Path
 from typing import Any, Callable
 
 from orchestrator.core import algorithms
-from orchestrator.devtools.floor import models_alone
 from orchestrator.core.master import Master, communication_time
-from orchestrator.process.owners import make_temporary
 from orchestrator.core.recording import Recorder
-from orchestrator.storage.results import atomic_write
-from orchestrator.scenario import load
-from orchestrator.process.signals import StopRequested
-from orchestrator.interop.ssp import export, read_ssp
 from orchestrator.core.traces import TraceStore
+from orchestrator.devtools.floor import models_alone
+from orchestrator.interop.ssp import export, read_ssp
+from orchestrator.process.owners import make_temporary
+from orchestrator.process.signals import StopRequested
+from orchestrator.scenario import load
+from orchestrator.storage.results import atomic_write
 
 REPO = Path(__file__).resolve().parent.parent
 SCENARIO = REPO / "scenarios" / "case1_jacobi.yaml"
@@ -320,8 +320,8 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
     work); return (and write) the figures and their ratios. ``should_stop`` (a signal's reason) ends the bench
     between two measurements (:class:`StopRequested`), with nothing written."""
     from orchestrator.interop.engines import require_engines
-    from orchestrator.storage.outputs import OutputFolder
     from orchestrator.progress import Progress
+    from orchestrator.storage.outputs import OutputFolder
 
     loaded = load(scenario)
     OutputFolder.check(out)

@@ -9,7 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from orchestrator.docs.tables import Figure, Recipe, Run, Step, SweepRun
+from orchestrator.docs.recipe_types import Figure, Recipe, Run, Step, SweepRun
 
 CASES = (Run("case1.yaml"), Run("case2.yaml"))
 ABLATION = ("paper_literal", "one_run", "all_inputs", "filter300")
@@ -304,7 +304,6 @@ def _edited_limb_models(root: Path, results: dict[str, Any]) -> dict[tuple[float
     import dataclasses
 
     from components.limb_model import LimbModel
-
     from orchestrator import api
     from orchestrator.scenario import read_raw, shipped_scenarios
 
@@ -356,8 +355,8 @@ def _exported_and_compared(root: Path, results: dict[str, Any]) -> dict[str, Any
 
     from orchestrator import api
     from orchestrator.interop.engines import compare
-    from orchestrator.scenario import shipped_scenarios
     from orchestrator.interop.ssp import export
+    from orchestrator.scenario import shipped_scenarios
 
     scenario = api.load_scenario(shipped_scenarios() / "case1_jacobi.yaml", results=root)
     ssp, _ = export(scenario, root / "case1-ssp")

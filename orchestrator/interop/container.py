@@ -21,9 +21,9 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from orchestrator.storage.results import read_csv
-from orchestrator.process.owners import temporary_prefix
 from orchestrator.interop.ssp import SspError, read_ssp
+from orchestrator.process.owners import temporary_prefix
+from orchestrator.storage.results import read_csv
 
 
 class ContainerError(RuntimeError):

@@ -181,10 +181,9 @@ def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str,
     holds its texts, the engines' readers here numbers only). ``should_stop`` (a signal's reason) ends it between two steps: no
     deviation is reported for a run that did not end."""
     from orchestrator.core.fmi.archive import read_fmu
-    from orchestrator.storage.results import read_csv
-    from orchestrator.interop.ssp import read_ssp
-
     from orchestrator.errors import InputError
+    from orchestrator.interop.ssp import read_ssp
+    from orchestrator.storage.results import read_csv
 
     directory = Path(directory)
     if not directory.is_dir():

@@ -17,14 +17,14 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
-from orchestrator.errors import InputError, quote
 from orchestrator.core.fmi.archive import read_fmu
 from orchestrator.core.master import Master, System
-from orchestrator.storage.names import inside, name_problem
-from orchestrator.storage.outputs import OutputFolder, SubFolder
+from orchestrator.core.structure import ports_of
+from orchestrator.errors import InputError, quote
 from orchestrator.process.owners import make_temporary
 from orchestrator.scenario import Connection, FitPhase, Scenario, ScenarioError, Signal, SimulatePhase
-from orchestrator.core.structure import ports_of
+from orchestrator.storage.names import inside, name_problem
+from orchestrator.storage.outputs import OutputFolder, SubFolder
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -350,9 +350,8 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbo
 def _export_into(scenario: Scenario, phase: SimulatePhase, folder: OutputFolder | SubFolder, progress,
                  should_stop, verbose) -> None:  # fmt: skip
     from fmus.build import bake_network
-
-    from orchestrator.pipeline import phases as pipeline
     from orchestrator.core.master import RunFault
+    from orchestrator.pipeline import phases as pipeline
     from orchestrator.storage.results import write_csv
 
     files = pipeline.fmu_files(scenario)
@@ -418,8 +417,8 @@ def _train_for(scenario: Scenario, fit_name: str, out: SubFolder, progress, shou
     """Run the simulate phases the fit needs, and the fit, as a scenario of their own."""
     from dataclasses import replace
 
-    from orchestrator.pipeline import phases as pipeline
     from orchestrator.core.master import RunFault
+    from orchestrator.pipeline import phases as pipeline
 
     fit = next(p for p in scenario.phases if isinstance(p, FitPhase) and p.name == fit_name)
     needed = [p for p in scenario.phases if p.name in fit.data] + [fit]
@@ -435,7 +434,7 @@ def _train_for(scenario: Scenario, fit_name: str, out: SubFolder, progress, shou
 def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tuple[Signal, ...] | None = None,
             progress=None, should_stop=None, verbose: bool = False) -> tuple[Path, bool, str | None]:  # fmt: skip
     """Run a package with this master; record every Real output unless told otherwise."""
-    from orchestrator.storage.results import write_csv, write_json, versions
+    from orchestrator.storage.results import versions, write_csv, write_json
 
     package = read_ssp(path)
     try:

@@ -23,11 +23,11 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import Callable
 
-from orchestrator.storage import digests
-from orchestrator.storage.digests import Digest
 from orchestrator.core.master import Master, RunFault, RunResult, System
 from orchestrator.process.signals import blocked, ignore_in_worker
 from orchestrator.process.spawning import main_not_imported_by_workers
+from orchestrator.storage import digests
+from orchestrator.storage.digests import Digest
 
 _STOP = None  # the worker's copy of the parent's stop event
 _DONE = None  # the parent's shared array of steps done, one slot per run

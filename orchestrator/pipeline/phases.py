@@ -14,20 +14,20 @@ import numpy as np
 from components import limb_identification, rbf_training
 from components.limb_model import load_estimator_model
 from components.rbf import NetworkFileError
-
 from orchestrator.core import limits
-from orchestrator.pipeline import provenance
-from orchestrator.report import metrics as metric_functions
-from orchestrator.errors import InputError
 from orchestrator.core.master import Master, RunFault, RunResult, SetupError, System
-from orchestrator.storage.names import resolved
-from orchestrator.storage.outputs import OutputFolder, SubFolder
+from orchestrator.errors import InputError
+from orchestrator.pipeline import provenance
 from orchestrator.pipeline.parallel import ClusterPool, WorkerPool, default_workers, failed_by_itself, run_all
 from orchestrator.pipeline.provenance import Local, Snapshot, fmu_files, inputs, interface_files  # noqa: F401 - the pipeline's names too
-from orchestrator.storage.results import column_types, versions, write_json
-from orchestrator.scenario import FIGURES, FitPhase, Scenario, SimulatePhase, Signal
-from orchestrator.scenario.types import run_file_stem
 from orchestrator.process.signals import StopRequested
+from orchestrator.report import metrics as metric_functions
+from orchestrator.report.summary import fit_summary
+from orchestrator.scenario import FIGURES, FitPhase, Scenario, Signal, SimulatePhase
+from orchestrator.scenario.types import run_file_stem
+from orchestrator.storage.names import resolved
+from orchestrator.storage.outputs import OutputFolder, SubFolder
+from orchestrator.storage.results import column_types, versions, write_json
 
 
 @dataclass
@@ -518,15 +518,6 @@ def fit(phase: FitPhase, outcomes: dict[str, PhaseOutcome], path: Path, scenario
     }  # fmt: skip
 
 
-def fit_summary(record: dict[str, Any]) -> str:
-    """One line on what a fit reached (its record in metrics.json)."""
-    if record.get("model") == "limb":
-        low, high = record["K_H_range"]
-        return (f"limb model: M_H {record['M_H']:.4g} kg, C_H {record['C_H']:.4g} N s/m, K_H {low:.4g}-{high:.4g} N/m, "
-                f"force residual {100 * record['relative_force_residual']:.2g} %")
-    return f"{record['method']}, {record['nodes']} nodes, {record['epochs']} epoch(s), MSE {record['mse']:.3g} m²"
-
-
 def _fit_limb(phase: FitPhase, data: dict[str, np.ndarray], path: Path, runs: list[str]) -> dict[str, Any]:
     """Identify M_H, C_H and K_H(x) of eq. (8) (components.limb_identification) and save the limb model."""
     model = limb_identification.identify_limb(
@@ -632,7 +623,9 @@ def scenario_metrics(scenario: Scenario, outcomes: dict[str, PhaseOutcome], comp
 
 def draw(scenario: Scenario, outcomes: dict[str, PhaseOutcome], out: OutputFolder) -> list[Path]:
     """The paper's figures for the report's phases."""
-    from orchestrator.report import plots  # matplotlib is a quarter of a second to import: not in runs that draw nothing (sweeps)
+    from orchestrator.report import (
+        plots,  # matplotlib is a quarter of a second to import: not in runs that draw nothing (sweeps)
+    )
 
     report, spec = scenario.report, scenario.metrics
     if spec is None:

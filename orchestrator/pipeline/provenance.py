@@ -27,8 +27,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from orchestrator.errors import InputError
-from orchestrator.storage.names import resolved
 from orchestrator.scenario import Scenario, SimulatePhase
+from orchestrator.storage.names import resolved
 
 #: the packages whose sources make the code's identity, and the files of theirs that count
 PACKAGES = ("components", "fmus", "orchestrator")

@@ -1,6 +1,6 @@
 """Who made a folder that a command keeps for a while beside its work: a results folder's staging and moved-aside
 folders, the temporary folders of the Python API, the FMUs' extractions. Each carries a record of the command that
-made it (its :class:`~orchestrator.storage.locks.Holder`: PID, start time, host, boot id); what a killed command left is
+made it (its :class:`~orchestrator.process.identity.Holder`: PID, start time, host, boot id); what a killed command left is
 recognised by that record and removed by the next command, and a folder without a record, or with a live
 command's, is never touched: a user's ``.case.old-1`` is the user's.
 
@@ -17,8 +17,11 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from orchestrator.storage.locks import Holder, parse_holder, this_process
-from orchestrator.storage.manifest import OWNER_RECORD as RECORD  # inside the folder it speaks for; never listed as a result
+from orchestrator.process.identity import Holder, parse_holder, this_process
+
+#: the record, inside the folder it speaks for; never listed as a result (:mod:`orchestrator.storage.manifest`)
+OWNER_RECORD = ".phri-cosim-owner"
+RECORD = OWNER_RECORD
 #: the temporary folders this program makes, by the prefix of their names
 TEMPORARY = ("phri-cosim-", "phri-fmu-", "phri-ssp-", "phri-container-", "phri-bench-", "phri-ecos-", "phri-dask-")
 

@@ -18,13 +18,33 @@ from typing import Any
 from pydantic import ValidationError
 
 from orchestrator.scenario import checks
+from orchestrator.scenario.declaration import ScenarioFile
 from orchestrator.scenario.errors import ScenarioError, first_problem, suggest
 from orchestrator.scenario.merge import read_merged, set_by_path
-from orchestrator.scenario.declaration import ScenarioFile
-from orchestrator.scenario.types import (ALGORITHMS, COMPONENTS, FIGURES, FMI_VERSIONS, INTEGRATORS, LIMB_FIT_INPUTS, PHASE_KINDS,
-                             RUN_AS, Connection, FitPhase, FmuRef, Integration, MetricsSpec, Phase, Report, Run,
-                             Scenario, ScenarioLimits, Signal, SimulatePhase, steps_between)  # fmt: skip
 from orchestrator.scenario.reading import read_yaml
+from orchestrator.scenario.types import (
+    ALGORITHMS,
+    COMPONENTS,
+    FIGURES,
+    FMI_VERSIONS,
+    INTEGRATORS,
+    LIMB_FIT_INPUTS,
+    PHASE_KINDS,
+    RUN_AS,
+    Connection,
+    FitPhase,
+    FmuRef,
+    Integration,
+    MetricsSpec,
+    Phase,
+    Report,
+    Run,
+    Scenario,  # fmt: skip
+    ScenarioLimits,
+    Signal,
+    SimulatePhase,
+    steps_between,
+)
 
 __all__ = ["load", "read_raw", "from_raw", "set_by_path", "read_yaml", "find_scenario", "shipped_scenarios",
            "DEFAULT_RESULTS", "ScenarioError", "suggest", "ALGORITHMS", "COMPONENTS", "FIGURES", "FMI_VERSIONS",

@@ -10,15 +10,33 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from orchestrator.core import limits as limit_values
-from orchestrator.scenario import events as scenario_events
-from orchestrator.scenario import declaration as declared
-from orchestrator.errors import quote
-from orchestrator.storage.names import name_problem, resolved
 from orchestrator.core.pacing import RealTime
+from orchestrator.errors import quote
+from orchestrator.scenario import declaration as declared
+from orchestrator.scenario import events as scenario_events
 from orchestrator.scenario.errors import ScenarioError, suggest
-from orchestrator.scenario.types import (COMPONENTS, FIGURES, LIMB_FIT_INPUTS, AlgebraicLoops, Connection, FitPhase, FmuRef,
-                             Integration, MetricsSpec, Phase, Report, Run, Scenario, ScenarioLimits, Signal,
-                             SimulatePhase, loops_unused, run_file_stem, steps_between)  # fmt: skip
+from orchestrator.scenario.types import (
+    COMPONENTS,
+    FIGURES,
+    LIMB_FIT_INPUTS,
+    AlgebraicLoops,
+    Connection,
+    FitPhase,
+    FmuRef,
+    Integration,
+    MetricsSpec,
+    Phase,
+    Report,
+    Run,
+    Scenario,
+    ScenarioLimits,
+    Signal,
+    SimulatePhase,  # fmt: skip
+    loops_unused,
+    run_file_stem,
+    steps_between,
+)
+from orchestrator.storage.names import name_problem, resolved
 
 _CONNECTION = re.compile(r"^\s*(?P<src>[A-Za-z_][A-Za-z0-9_]*)\.(?P<out>\S+)\s*->\s*(?P<dst>[A-Za-z_][A-Za-z0-9_]*)\."
                          r"(?P<inp>\S+)\s*$")  # fmt: skip

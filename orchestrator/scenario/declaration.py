@@ -11,14 +11,25 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import (BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, PlainValidator, StringConstraints,
-                      Tag, WithJsonSchema, model_validator)  # fmt: skip
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    PlainValidator,
+    StringConstraints,
+    Tag,  # fmt: skip
+    WithJsonSchema,
+    model_validator,
+)
 from pydantic_core import PydanticCustomError
 
 from orchestrator.core import limits as limit_values
 from orchestrator.errors import quote
-from orchestrator.storage.names import NAME, RULE as NAME_RULE
 from orchestrator.scenario.types import ALGORITHMS, COMPONENTS, FIGURES, INTEGRATORS, RUN_AS
+from orchestrator.storage.names import NAME
+from orchestrator.storage.names import RULE as NAME_RULE
 
 #: the patterns of the declared strings, each with what its message says a value must be
 NAME_PATTERN = rf"^{NAME.pattern}$"

@@ -4,11 +4,10 @@ is wrong, and a close match for a misspelt key or choice."""
 
 from __future__ import annotations
 
-import difflib
 from pathlib import Path
 from typing import Any
 
-from orchestrator.errors import InputError
+from orchestrator.errors import InputError, suggest  # noqa: F401 - the scenario layer's name too
 
 
 class ScenarioError(InputError):
@@ -18,12 +17,6 @@ class ScenarioError(InputError):
         field_name = field_name if len(field_name) <= 100 else field_name[:97] + "..."  # a field may be a user's key
         self.path, self.field, self.message = str(path), field_name, message
         super().__init__(f"{path}: {field_name}: {message}" if field_name else f"{path}: {message}")
-
-
-def suggest(word: str, choices: list[str] | tuple[str, ...]) -> str:
-    """' (did you mean X?)' when a close match exists, else ''."""
-    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
-    return f" (did you mean '{close[0]}'?)" if close else ""
 
 
 def first_problem(error: Any, raw: dict, root: type, path: Path | str) -> ScenarioError:
@@ -40,8 +33,8 @@ def first_problem(error: Any, raw: dict, root: type, path: Path | str) -> Scenar
 def field_name(loc: tuple, raw: object, kind: str = "") -> str:
     """A validation error's location as the loader writes a field: keys joined by '.', list items ``[k]`` from 1,
     a phase by its name (``phases.fit.skip``) unless its name is what is wrong; the phases' kinds left out."""
-    from orchestrator.storage.names import NAME
     from orchestrator.scenario.declaration import PHASE_MODELS
+    from orchestrator.storage.names import NAME
 
     parts: list[str] = []
     node: object = raw
@@ -74,7 +67,9 @@ def message(error: dict, root: type) -> str:
     from orchestrator.scenario.declaration import PATTERN_MESSAGES, TEXT_PATTERN
 
     kind, value, context = error["type"], error.get("input"), error.get("ctx") or {}
-    number = (lambda v: quote(v) if isinstance(v, int) else f"{v:g}")  # a 5,000-digit integer is quoted short
+    def number(v: Any) -> str:  # a 5,000-digit integer is quoted short
+        return quote(v) if isinstance(v, int) else f"{v:g}"
+
     if kind == "missing":
         return "missing (required)"
     if kind == "extra_forbidden":
@@ -173,10 +168,9 @@ def declared_at(root: type, loc: tuple) -> object:
 
 def _described(root: type, loc: tuple) -> str:
     """The declared description of the field at ``loc`` (its first clause), or ''."""
-    from pydantic import BaseModel
-
     import typing
 
+    from pydantic import BaseModel
     from pydantic.fields import FieldInfo
 
     if not loc or not isinstance(loc[-1], str):

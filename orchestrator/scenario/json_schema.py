@@ -14,8 +14,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from orchestrator.scenario.parameters_schema import by_component, component_parameters, definition_name
 from orchestrator.scenario.declaration import MERGED, ScenarioFile
+from orchestrator.scenario.parameters_schema import by_component, component_parameters, definition_name
 from orchestrator.scenario.sweep_declaration import SweepFile
 
 #: the files ``phri-cosim schema`` writes, and the scenarios folder ships

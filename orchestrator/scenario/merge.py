@@ -6,9 +6,9 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import quote
-from orchestrator.storage.names import resolved
 from orchestrator.scenario.errors import ScenarioError, suggest
 from orchestrator.scenario.reading import read_yaml
+from orchestrator.storage.names import resolved
 
 
 def read_merged(path: Path, chain: tuple[Path, ...] = ()) -> tuple[dict, tuple[Path, ...]]:

@@ -17,15 +17,16 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from orchestrator.storage import digests
 from orchestrator.errors import InputError
+
+#: the record of the command that made a side folder: never an entry of the listing
+from orchestrator.process.owners import OWNER_RECORD
+from orchestrator.storage import digests
 
 RUN_MARKER = ".phri-cosim-results"
 SWEEP_MARKER = ".phri-cosim-sweep"
 MARKERS = {"run": RUN_MARKER, "sweep": SWEEP_MARKER}
 FORMAT = 3
-#: the record of the command that made a side folder (:mod:`orchestrator.process.owners`): never an entry of the listing
-OWNER_RECORD = ".phri-cosim-owner"
 #: older versions marked a sweep's folder with the run marker's name and this text in it
 LEGACY_SWEEP = "(a sweep, resumed in place)"
 #: what older versions wrote in a run folder: files of these types, in the folder or in its subfolders

@@ -30,9 +30,9 @@ import sys
 import uuid
 from pathlib import Path
 
-from orchestrator.storage import digests, manifest
-from orchestrator.process import owners
 from orchestrator.errors import InputError
+from orchestrator.process import owners
+from orchestrator.storage import digests, manifest
 from orchestrator.storage.locks import FolderLock, held, lock_path
 from orchestrator.storage.mounts import UNION_FILESYSTEMS, filesystem_of, is_mount_point
 from orchestrator.storage.names import inside, resolved

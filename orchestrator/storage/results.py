@@ -10,14 +10,23 @@ import os
 import platform
 from importlib import metadata
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from orchestrator.storage import digests
 
-if TYPE_CHECKING:
-    from orchestrator.core.recording import RunResult
+
+class RunResult(Protocol):
+    """What the CSV writer reads of a run (the engine's :class:`orchestrator.core.recording.RunResult`; named here
+    by its shape, so that storage imports no engine)."""
+
+    names: list[str]
+    types: list[str]
+    strings: list[str]
+    items: dict[str, dict[int, str]]
+    typed: bool
+    trace: Any
 
 
 def atomic_write(path: Path, data: bytes | str) -> Path:

@@ -82,8 +82,8 @@ def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int 
     from dask.distributed import wait as wait_for
 
     from orchestrator.pipeline.parallel import ResourceTracker
-    from orchestrator.progress import Progress
     from orchestrator.pipeline.provenance import code_identity, store_name
+    from orchestrator.progress import Progress
     from orchestrator.sweep.variant import refused_row
 
     timing: dict[str, Any] = {}

@@ -17,10 +17,10 @@ from pydantic import ValidationError
 
 from orchestrator.core import limits
 from orchestrator.errors import InputError, quote
-from orchestrator.storage.names import resolved
 from orchestrator.scenario import ScenarioError, read_yaml
 from orchestrator.scenario.errors import first_problem
 from orchestrator.scenario.sweep_declaration import DISTRIBUTIONS, SweepFile
+from orchestrator.storage.names import resolved
 
 
 @dataclass(frozen=True)

@@ -21,10 +21,18 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import InputError, quote
-from orchestrator.storage.names import inside, resolved
 from orchestrator.scenario import ScenarioError
-from orchestrator.sweep.file import (CONTROLLERS, Sweep, Swept, blamed, load_sweep, select_phases, variant_id,  # noqa: F401
-                         variant_overrides)
+from orchestrator.storage.names import inside, resolved
+from orchestrator.sweep.file import (  # noqa: F401
+    CONTROLLERS,
+    Sweep,
+    Swept,
+    blamed,
+    load_sweep,
+    select_phases,
+    variant_id,
+    variant_overrides,
+)
 from orchestrator.sweep.variant import KEY, LOST, NOT_RUN, STOPPED, TIMING, flat, not_run, run_variant  # noqa: F401
 
 #: why a variant's row was not reused (sweep.json's ``not_reused``)

@@ -48,11 +48,12 @@ def run_variant(snapshot: Snapshot, blobs: dict[str, bytes], out: str, values: d
     with the FMUs extracted once per worker; its runs are tasks of their own when the cluster has more than one of
     the ``workers`` (those running the sweep's ``code``) on this host. ``stop``: the name of the sweep's stop event;
     a variant that finds it set when it begins does not run (status 'not run')."""
-    from orchestrator.pipeline import phases as pipeline, provenance
     from orchestrator.core.fmi.archive import keep_extractions
+    from orchestrator.pipeline import phases as pipeline
+    from orchestrator.pipeline import provenance
+    from orchestrator.pipeline.parallel import ClusterPool, ClusterStop
     from orchestrator.storage.locks import held, lock_path, quiet_notes
     from orchestrator.storage.outputs import OutputFolder
-    from orchestrator.pipeline.parallel import ClusterPool, ClusterStop
     from orchestrator.storage.results import write_json
 
     row: dict[str, Any] = {"variant": variant_id(index), **values}
@@ -132,8 +133,8 @@ def prepare_worker(fmus: dict[str, bytes], code: dict[str, Any]) -> str | None:
     """What every variant in a worker shares, done once when the cluster starts rather than in the worker's first
     variant: the pipeline's imports (scipy, for the metrics), the FMUs in this host's store (``fmus``: file name in
     the store → bytes) and their extraction. Nothing for a worker that runs other code than ``code``; its digest."""
-    from orchestrator.pipeline import phases as pipeline  # noqa: F401
     from orchestrator.core.fmi.archive import extract_ahead, keep_extractions
+    from orchestrator.pipeline import phases as pipeline  # noqa: F401
     from orchestrator.pipeline.provenance import code_digest, default_store, store_copy
 
     if code_digest() != code["digest"]:

@@ -25,9 +25,18 @@ from typing import Any, Callable
 from fmpy.fmi3 import FMU3Slave, fmi3ValueReference
 
 from orchestrator.core import limits
-from orchestrator.errors import RunFault, SetupError
 from orchestrator.core.fmi.log import callback3
-from orchestrator.core.fmi.slaves import WARNING, Channel, Port, Slave, _bound, _feedthrough_inputs, _raw_function, unit_of
+from orchestrator.core.fmi.slaves import (
+    WARNING,
+    Channel,
+    Port,
+    Slave,
+    _bound,
+    _feedthrough_inputs,
+    _raw_function,
+    unit_of,
+)
+from orchestrator.errors import RunFault, SetupError
 
 #: the master's base type of each FMI 3.0 type (Binary and Clock have none: refused where used)
 FAMILY = {"Float32": "Real", "Float64": "Real", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer",

@@ -26,9 +26,9 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2ValueReference
 
 from orchestrator.core.fmi import pythonfmu_state
-from orchestrator.errors import RunFault
-from orchestrator.core.fmi.log import STATUS, callbacks2
 from orchestrator.core.fmi.archive import extraction
+from orchestrator.core.fmi.log import STATUS, callbacks2
+from orchestrator.errors import RunFault
 
 #: fmi2Warning: a status above it is a failure (fmpy's rule)
 WARNING = 1
