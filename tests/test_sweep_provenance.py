@@ -125,7 +125,7 @@ def _other_code(tmp_path: Path) -> Path:
     copy = tmp_path / "other"
     for package in provenance.PACKAGES:
         shutil.copytree(REPO / package, copy / package, ignore=shutil.ignore_patterns("__pycache__"))
-    with open(copy / "orchestrator" / "metrics.py", "a") as stream:
+    with open(copy / "orchestrator" / "report" / "metrics.py", "a") as stream:
         stream.write("# another copy\n")
     return copy
 

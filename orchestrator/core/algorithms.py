@@ -18,8 +18,7 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
-from orchestrator.core.fmi.model_exchange import MAX_EVENT_ITERATIONS
-from orchestrator.core.fmi.slaves import BASE_TYPE, WARNING, Channel, Slave
+from orchestrator.core.fmi.slaves import BASE_TYPE, MAX_EVENT_ITERATIONS, WARNING, Channel, Slave
 from orchestrator.core.system_types import Connection
 from orchestrator.errors import RunFault, few
 

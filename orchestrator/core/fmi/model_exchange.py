@@ -36,12 +36,9 @@ from fmpy.fmi3 import FMU3Model
 from fmpy.simulation import ForwardEuler
 
 from orchestrator.core.fmi.cosim3 import FmiThreeSlave
-from orchestrator.core.fmi.slaves import WARNING, Channel, Slave
+from orchestrator.core.fmi.slaves import MAX_EVENT_ITERATIONS, WARNING, Channel, Slave
 from orchestrator.core.system_types import Integration
 from orchestrator.errors import RunFault
-
-#: newDiscreteStates calls of one event iteration before it counts as not converging
-MAX_EVENT_ITERATIONS = 1000
 
 
 class _NoInput:

@@ -32,6 +32,9 @@ from orchestrator.errors import RunFault
 
 #: fmi2Warning: a status above it is a failure (fmpy's rule)
 WARNING = 1
+#: newDiscreteStates calls of one event iteration (a Model Exchange FMU's, or the master's over a loop) before it
+#: counts as not converging
+MAX_EVENT_ITERATIONS = 1000
 #: the FMI base types in the order their channels are called; an Enumeration travels as an Integer
 KINDS = ("Real", "Integer", "Boolean", "String")
 BASE_TYPE = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean", "String": "String"}
