@@ -44,7 +44,7 @@ from orchestrator.process.signals import StopRequested
 from orchestrator.scenario import load
 from orchestrator.storage.results import atomic_write
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "scenarios" / "case1_jacobi.yaml"
 ALGORITHMS = ("gauss-seidel", "jacobi")
 

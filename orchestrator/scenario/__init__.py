@@ -60,7 +60,7 @@ DEFAULT_RESULTS = Path("results")
 def shipped_scenarios() -> Path:
     """The folder of the scenarios that ship with phri-cosim: package data of an installed wheel
     (``orchestrator.shipped``), or the checkout's ``scenarios/`` folder (an editable install)."""
-    checkout = Path(__file__).resolve().parents[1] / "scenarios"
+    checkout = Path(__file__).resolve().parents[2] / "scenarios"
     if checkout.is_dir():
         return checkout
     import orchestrator.shipped as shipped  # a namespace package of data files in the wheel
