@@ -175,7 +175,7 @@ def test_only_fmus_that_run_python_are_called_holding_the_gil(tmp_path, marker, 
     import ctypes
     from types import SimpleNamespace
 
-    from orchestrator.core.fmi.slaves import _library
+    from orchestrator.core.fmi.calls import library as _library
 
     (tmp_path / "resources").mkdir()
     if marker:

@@ -18,7 +18,8 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
-from orchestrator.core.fmi.slaves import BASE_TYPE, MAX_EVENT_ITERATIONS, WARNING, Channel, Slave
+from orchestrator.core.fmi.ports import BASE_TYPE, MAX_EVENT_ITERATIONS, WARNING, Channel
+from orchestrator.core.fmi.slave import Slave
 from orchestrator.core.system_types import Connection
 from orchestrator.errors import RunFault, few
 

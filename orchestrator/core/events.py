@@ -17,7 +17,8 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
-from orchestrator.core.fmi.slaves import Port, Slave
+from orchestrator.core.fmi.ports import Port
+from orchestrator.core.fmi.slave import Slave
 from orchestrator.core.system_types import HOLD, Event
 from orchestrator.errors import quote, suggest
 

@@ -4,7 +4,7 @@ It knows FMUs, ports and time, nothing of the physics. Its parts are split as co
 (libcosim: slave, algorithm, execution, observer, system structure):
 
 - :mod:`orchestrator.core.fmi.archive` reads and checks FMU archives (untrusted input) and extracts them;
-- :mod:`orchestrator.core.fmi.slaves` and :mod:`orchestrator.core.fmi.model_exchange`: one instance behind one small interface, its
+- :mod:`orchestrator.core.fmi.slave` and :mod:`orchestrator.core.fmi.model_exchange`: one instance behind one small interface, its
   own fmi2DoStep or an integration between communication points;
 - :mod:`orchestrator.core.structure`: the system (FMUs, connections, parameters, records) and its checks;
 - :mod:`orchestrator.core.algorithms`: Gauss-Seidel and Jacobi exchanges;
@@ -23,7 +23,8 @@ from typing import Any, Callable
 
 from orchestrator.core import algorithms, events, schedule, structure
 from orchestrator.core.fmi.archive import set_once
-from orchestrator.core.fmi.slaves import BASE_TYPE, WARNING, Slave
+from orchestrator.core.fmi.ports import BASE_TYPE, WARNING
+from orchestrator.core.fmi.slave import Slave
 from orchestrator.core.pacing import Pacer
 from orchestrator.core.recording import Recorder, RunResult
 from orchestrator.core.structure import System

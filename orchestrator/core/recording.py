@@ -13,7 +13,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from orchestrator.core.fmi.slaves import WARNING, Slave
+from orchestrator.core.fmi.ports import WARNING
+from orchestrator.core.fmi.slave import Slave
 from orchestrator.core.system_types import Signal
 from orchestrator.core.traces import TraceStore
 from orchestrator.errors import RunFault

@@ -18,7 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from orchestrator.core.fmi.slaves import BASE_TYPE, Slave
+from orchestrator.core.fmi.ports import BASE_TYPE
+from orchestrator.core.fmi.slave import Slave
 
 
 @dataclass(frozen=True)

@@ -19,10 +19,12 @@ from typing import Any
 from orchestrator.core import limits
 from orchestrator.core.fmi import cosim3 as fmi3
 from orchestrator.core.fmi.archive import read_fmu
-from orchestrator.core.fmi.cosim3 import INTEGER_RANGE, FmiThreeSlave
-from orchestrator.core.fmi.model_exchange import ModelExchange3Slave, ModelExchangeSlave
-from orchestrator.core.fmi.slaves import BASE_TYPE, CoSimulationSlave, Port, Slave
-from orchestrator.core.fmi.slaves import _port as slave_port
+from orchestrator.core.fmi.cosim2 import Fmi2CoSimulationSlave
+from orchestrator.core.fmi.cosim3 import INTEGER_RANGE, Fmi3CoSimulationSlave
+from orchestrator.core.fmi.model_exchange import Fmi2ModelExchangeSlave, Fmi3ModelExchangeSlave
+from orchestrator.core.fmi.ports import BASE_TYPE, Port
+from orchestrator.core.fmi.ports import port_of as slave_port
+from orchestrator.core.fmi.slave import Slave
 from orchestrator.core.system_types import AlgebraicLoops, Connection, Event, Integration, Signal, steps_between
 from orchestrator.errors import SetupError, quote, suggest
 
@@ -95,6 +97,16 @@ def build(system: System) -> dict[str, Slave]:
     return slaves
 
 
+#: the kind of slave for an FMU's FMI version and the interface it runs through (a new kind: a subclass of
+#: :class:`~orchestrator.core.fmi.slave.Slave`, named here)
+SLAVE_KINDS: dict[tuple[str, str], type[Slave]] = {
+    ("2.0", "co-simulation"): Fmi2CoSimulationSlave,
+    ("3.0", "co-simulation"): Fmi3CoSimulationSlave,
+    ("2.0", "model-exchange"): Fmi2ModelExchangeSlave,
+    ("3.0", "model-exchange"): Fmi3ModelExchangeSlave,
+}
+
+
 def _slave(system: System, name: str, path: Path) -> Slave:
     md = read_fmu(path, name, system.max_fmu_bytes, system.max_fmu_entries)
     where = f"fmus.{name}"
@@ -105,7 +117,7 @@ def _slave(system: System, name: str, path: Path) -> Slave:
                               f"only); give run_as: model-exchange"])  # fmt: skip
         if name in system.integration:
             raise SetupError([f"{where}.solver: integrates a Model Exchange FMU; this one runs as co-simulation"])
-        return FmiThreeSlave(name, path, md) if md.fmiVersion == "3.0" else CoSimulationSlave(name, path, md)
+        return SLAVE_KINDS[md.fmiVersion, run_as](name, path, md)
     if md.modelExchange is None:
         raise SetupError([f"{where}.run_as: {Path(path).name} has no model exchange interface (co-simulation only)"])
     integration = system.integration.get(name, Integration())
@@ -119,8 +131,7 @@ def _slave(system: System, name: str, path: Path) -> Slave:
             raise SetupError([f"{where}.solver.step: {integration.step:g} s makes {ratio:.3g} Euler steps per "
                               f"communication step and {total:.3g} in the run, more than {limits.MAX_SUBSTEPS:.0e} "
                               f"per step or {system.max_steps:.3g} in all (limits.max_steps)"])  # fmt: skip
-    model = ModelExchange3Slave if md.fmiVersion == "3.0" else ModelExchangeSlave
-    return model(name, path, md, integration, system.step, system.start, system.stop)
+    return SLAVE_KINDS[md.fmiVersion, run_as](name, path, md, integration, system.step, system.start, system.stop)
 
 
 def _port(slaves: dict[str, Slave], signal: Signal, where: str, problems: list[str]) -> Port | None:

@@ -1,4 +1,4 @@
-"""An FMI 3.0 co-simulation FMU behind the master's slave interface (:class:`orchestrator.core.fmi.slaves.Slave`).
+"""An FMI 3.0 co-simulation FMU behind the master's slave interface (:class:`orchestrator.core.fmi.slave.Slave`).
 
 The master sees an FMI 3.0 FMU as it sees a 2.0 one: ports of the types Real, Integer, Enumeration, Boolean and
 String (Float32 and Float64 are Real; Int8 to UInt64 are Integer), and an array as its elements, ``u[1]`` … ``u[n]``
@@ -7,7 +7,7 @@ connection or a record of the whole array's name takes every element. The channe
 ``fmi3Get<T>``/``fmi3Set<T>`` per FMI 3.0 type present, on whole variables (an array moves as one value reference);
 an input array connected only in part keeps its other elements at their start values.
 
-An FMI 3.0 Model Exchange FMU is :class:`orchestrator.core.fmi.model_exchange.ModelExchange3Slave`, on these ports and calls.
+An FMI 3.0 Model Exchange FMU is :class:`orchestrator.core.fmi.model_exchange.Fmi3ModelExchangeSlave`, on these ports and calls.
 What this master does not do with FMI 3.0: Scheduled Execution, co-simulation's event mode, Binary and Clock
 variables and variables tied to a clock (refused where a scenario uses one), dimensions changed by structural
 parameters after the FMU is loaded.
@@ -25,17 +25,10 @@ from typing import Any, Callable
 from fmpy.fmi3 import FMU3Slave, fmi3ValueReference
 
 from orchestrator.core import limits
+from orchestrator.core.fmi.calls import raw_function
 from orchestrator.core.fmi.log import callback3
-from orchestrator.core.fmi.slaves import (
-    WARNING,
-    Channel,
-    Port,
-    Slave,
-    _bound,
-    _feedthrough_inputs,
-    _raw_function,
-    unit_of,
-)
+from orchestrator.core.fmi.ports import WARNING, Channel, Port, bound, feedthrough_inputs, unit_of
+from orchestrator.core.fmi.slave import Slave
 from orchestrator.errors import RunFault, SetupError
 
 #: the master's base type of each FMI 3.0 type (Binary and Clock have none: refused where used)
@@ -74,7 +67,7 @@ def ports(md: Any, where: str = "the FMU") -> dict[str, Port]:
             [variable.name]  # fmt: skip
         for element, name in enumerate(names):
             found[name] = Port(name, variable.valueReference, family, variable.causality, variable.variability,
-                               _bound(variable.min), _bound(variable.max), getattr(declared, "name", None), items,
+                               bound(variable.min), bound(variable.max), getattr(declared, "name", None), items,
                                fmi_type=fmi_type, element=element, size=len(names),
                                array=variable.name if shape else None, unit=unit_of(variable))  # fmt: skip
     return found
@@ -100,15 +93,19 @@ def start_values(port: Port, start: Any) -> list[Any]:
     return [convert(t) for t in texts] if len(texts) == port.size else [convert("0")] * port.size
 
 
-class FmiThreeSlave(Slave):
+class Fmi3CoSimulationSlave(Slave):
     """An FMI 3.0 FMU's co-simulation interface: ``do_step`` is its ``fmi3DoStep`` (no event mode, no early return)."""
 
     instantiate_function = "fmi3InstantiateCoSimulation"
 
+    @property
+    def model_identifier(self) -> str:
+        return self.md.coSimulation.modelIdentifier
+
     def __init__(self, name: str, path: Any, md: Any) -> None:
         super().__init__(name, path, md)
         self.ports = ports(md, f"fmus.{name}")
-        by_variable = _feedthrough_inputs(md)  # variable names: an array's elements each
+        by_variable = feedthrough_inputs(md)  # variable names: an array's elements each
         self.feedthrough_inputs = {p.name for p in self.ports.values() if (p.array or p.name) in by_variable}
         self.sizes = {p.vr: p.size for p in self.ports.values()}  # value reference → its number of values
         starts = {v.valueReference: v.start for v in md.modelVariables}
@@ -134,7 +131,7 @@ class FmiThreeSlave(Slave):
         self.call(start, "enterInitializationMode", None, start, stop)
 
     def _stepper(self) -> Callable[[Any, float, float, int], int]:
-        raw = _raw_function(self.fmu, "fmi3DoStep")
+        raw = raw_function(self.fmu, "fmi3DoStep")
         event, terminate, early, last = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double()
         event_out, terminate_out, early_out, last_out = (ctypes.byref(x) for x in (event, terminate, early, last))
 
@@ -180,7 +177,7 @@ class FmiThreeSlave(Slave):
                values: Any) -> Callable[[], int]:  # fmt: skip
         name = f"fmi3{direction}{'Int64' if fmi_type == 'Enumeration' else fmi_type}"
         references = (fmi3ValueReference * len(variables))(*variables)
-        function = _raw_function(self.fmu, name)
+        function = raw_function(self.fmu, name)
         component = ctypes.c_void_p(self.fmu.component)
         # whole Float64 variables in the channel's own order (an FMU's arrays, all connected): the call reads and
         # writes the channel's values in place, with no copy

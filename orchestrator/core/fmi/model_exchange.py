@@ -17,7 +17,7 @@ The integrators are fmpy's (``fmpy.sundials.CVodeSolver``, ``fmpy.simulation.For
 - A failing FMI call inside the integrator (CVode calls the model from C, where an exception would be lost) is kept
   and becomes the run's fault, naming the call.
 
-FMI 3.0 (:class:`ModelExchange3Slave`) runs the same loop, as fmpy's ``simulate_fmu`` runs an ``FMU3Model``: its
+FMI 3.0 (:class:`Fmi3ModelExchangeSlave`) runs the same loop, as fmpy's ``simulate_fmu`` runs an ``FMU3Model``: its
 ports, arrays and calls are the FMI 3.0 co-simulation slave's (:mod:`orchestrator.core.fmi.cosim3`), ``fmi3UpdateDiscreteStates``
 is the event iteration and ``fmi3GetContinuousStateDerivatives`` the derivatives; ``fmi3ExitInitializationMode``
 enters Event Mode, as 2.0's does.
@@ -35,8 +35,10 @@ from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model
 from fmpy.simulation import ForwardEuler
 
-from orchestrator.core.fmi.cosim3 import FmiThreeSlave
-from orchestrator.core.fmi.slaves import MAX_EVENT_ITERATIONS, WARNING, Channel, Slave
+from orchestrator.core.fmi.cosim2 import Fmi2Slave
+from orchestrator.core.fmi.cosim3 import Fmi3CoSimulationSlave
+from orchestrator.core.fmi.ports import MAX_EVENT_ITERATIONS, WARNING, Channel
+from orchestrator.core.fmi.slave import Slave
 from orchestrator.core.system_types import Integration
 from orchestrator.errors import RunFault
 
@@ -48,9 +50,10 @@ class _NoInput:
         pass
 
 
-class ModelExchangeSlave(Slave):
-    """One Model Exchange instance: ``do_step(component, t, h, flag)`` integrates from t to the next communication
-    point and returns an FMI status, as a co-simulation FMU's fmi2DoStep does."""
+class ModelExchange(Slave):
+    """What makes a Model Exchange instance a slave, for either FMI version: ``do_step(component, t, h, flag)``
+    integrates from t to the next communication point and returns an FMI status, as a co-simulation FMU's
+    fmi2DoStep does."""
 
     interface = "model-exchange"
     #: fmpy's names of the calls that differ between FMI 2.0 and 3.0, and the prefix of the FMI functions
@@ -69,10 +72,6 @@ class ModelExchangeSlave(Slave):
     @property
     def model_identifier(self) -> str:
         return self.md.modelExchange.modelIdentifier
-
-    def _load(self) -> Any:
-        return FMU2Model(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
-                         instanceName=self.name)  # fmt: skip
 
     def _bind(self) -> None:
         super()._bind()
@@ -269,8 +268,16 @@ class ModelExchangeSlave(Slave):
         return guarded
 
 
-class ModelExchange3Slave(ModelExchangeSlave, FmiThreeSlave):
-    """An FMI 3.0 Model Exchange instance: the 2.0 slave's integration over the FMI 3.0 slave's ports and calls."""
+class Fmi2ModelExchangeSlave(ModelExchange, Fmi2Slave):
+    """An FMI 2.0 Model Exchange instance: the integration over FMI 2.0's calls."""
+
+    def _load(self) -> Any:
+        return FMU2Model(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
+                         instanceName=self.name)  # fmt: skip
+
+
+class Fmi3ModelExchangeSlave(ModelExchange, Fmi3CoSimulationSlave):
+    """An FMI 3.0 Model Exchange instance: the integration over the FMI 3.0 slave's ports and calls."""
 
     instantiate_function = "fmi3InstantiateModelExchange"
     discrete_update, derivatives, prefix = "updateDiscreteStates", "getContinuousStateDerivatives", "fmi3"

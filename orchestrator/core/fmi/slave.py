@@ -1,10 +1,12 @@
-"""One FMU instance behind the one small interface the algorithms use, whatever FMI interface it runs through.
+"""One FMU instance behind the one small interface the algorithms use, whatever FMI version and interface it runs
+through: the abstract :class:`Slave`, whose docstring states FMI's call sequence as the master keeps it.
 
-A :class:`Slave` holds the instance's ports and, per FMI base type, a :class:`Channel` of the inputs the system sets
-and one of the outputs it reads: a value buffer and the FMI call bound to it (``fmi2SetReal`` on the Real inputs'
-buffer, and so on). The algorithms copy values between buffers and call the channels; ``do_step`` advances the
-instance one communication step. :class:`CoSimulationSlave` is an FMU's own ``fmi2DoStep``; the Model Exchange
-slave (:mod:`orchestrator.core.fmi.model_exchange`) integrates between communication points behind the same interface.
+A slave holds the instance's ports and, per FMI base type, a :class:`~orchestrator.core.fmi.ports.Channel` of the
+inputs the system sets and one of the outputs it reads: a value buffer and the FMI call bound to it (``fmi2SetReal``
+on the Real inputs' buffer, and so on). The algorithms copy values between buffers and call the channels;
+``do_step`` advances the instance one communication step. The kinds: FMI 2.0 co-simulation
+(:mod:`orchestrator.core.fmi.cosim2`), FMI 3.0 co-simulation (:mod:`orchestrator.core.fmi.cosim3`), and Model
+Exchange of both, integrated between communication points by the master (:mod:`orchestrator.core.fmi.model_exchange`).
 
 The Real channel's buffer and calls are also the attributes ``in_values``, ``out_values``, ``set_inputs`` and
 ``get_outputs``: the paper's system is Real only, and its exchange reads them directly.
@@ -13,80 +15,62 @@ The Real channel's buffer and calls are also the attributes ``in_values``, ``out
 from __future__ import annotations
 
 import array
-import ctypes
-import functools
 import math
 import shutil
+from abc import ABC, abstractmethod
 from collections import deque
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2ValueReference
 
 from orchestrator.core.fmi import pythonfmu_state
 from orchestrator.core.fmi.archive import extraction
-from orchestrator.core.fmi.log import STATUS, callbacks2
+from orchestrator.core.fmi.log import STATUS
+from orchestrator.core.fmi.ports import (  # noqa: F401 - the interface's vocabulary, named here too
+    BASE_TYPE,
+    KINDS,
+    MAX_EVENT_ITERATIONS,
+    WARNING,
+    Channel,
+    Port,
+    feedthrough_inputs,
+    port_of,
+    start_value,
+)
 from orchestrator.errors import RunFault
 
-#: fmi2Warning: a status above it is a failure (fmpy's rule)
-WARNING = 1
-#: newDiscreteStates calls of one event iteration (a Model Exchange FMU's, or the master's over a loop) before it
-#: counts as not converging
-MAX_EVENT_ITERATIONS = 1000
-#: the FMI base types in the order their channels are called; an Enumeration travels as an Integer
-KINDS = ("Real", "Integer", "Boolean", "String")
-BASE_TYPE = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean", "String": "String"}
-#: the buffer of each base type: doubles, and C ints for fmi2Integer and fmi2Boolean (a list of str for String)
-_TYPECODE = {"Real": "d", "Integer": "i", "Boolean": "i"}
-_C_TYPE = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
 
+class Slave(ABC):
+    """One FMU instance behind the interface the master, the algorithms and the recorder use: its ports, the FMI
+    instance, its channels; :meth:`call` and ``do_step`` report faults with the instance's name, the time and the
+    FMU's own last message. A kind of FMU (an FMI version, an interface) is a subclass that says how its library is
+    loaded, instantiated and initialised, how a channel calls it, how a start value is set and how it steps.
 
-@dataclass
-class Port:
-    """A variable of the model description, as the master needs it."""
+    The master calls it in FMI's order (FMI 2.0 section 4.2.4, FMI 3.0 section 4.2.1), the same for every kind:
 
-    name: str
-    vr: int
-    type: str  # Real, Integer, Enumeration, Boolean or String
-    causality: str
-    variability: str
-    minimum: float | None = None  # the model description's min and max (FMI: inclusive), None when not declared
-    maximum: float | None = None
-    declared_type: str | None = None  # an Enumeration's type name
-    items: dict[int, str] = field(default_factory=dict)  # an Enumeration's values and their item names
-    # FMI 3.0 (orchestrator.core.fmi.cosim3): the variable's own type (Float32, Int8, ...), and an array element's place in it
-    fmi_type: str | None = None
-    element: int = 0  # the element's index in the variable's values (0 for a scalar)
-    size: int = 1  # the variable's number of values
-    array: str | None = None  # the array's name, for an element
-    unit: str | None = None  # its unit, or its declared type's (FMI: a variable without one has its type's)
-
-
-@dataclass
-class Channel:
-    """The connected inputs (or the read outputs) of one base type of one instance, in buffer order."""
-
-    kind: str
-    names: list[str]
-    values: Any  # array.array of the kind's C type, or a list of str
-    call: Callable[[], int]  # fmi2Set<kind> or fmi2Get<kind> on the buffer; returns the FMI status
-    function: str  # the FMI function, for a fault's message
-    part: int = 0  # the visit of the instance it belongs to, when an exchange visits it more than once
-
-
-class Slave:
-    """One FMU instance: its ports, the FMI instance, its channels; :meth:`call` and ``do_step`` report faults with
-    the instance's name, the time and the FMU's own last message."""
+    1. ``instantiate(start, stop, echo_log)``: extract the archive, load the library, instantiate (fmi2Instantiate,
+       fmi3InstantiateCoSimulation or ...ModelExchange), bind a channel per base type to the connected inputs, the
+       read outputs and the recorded others, and enter initialisation mode (FMI 2.0: fmi2SetupExperiment first);
+    2. ``set_start(port, value, now)`` for each parameter and start value the scenario gives, then the input
+       channels' calls with the inputs' start values and the outputs' reads (initialisation mode);
+    3. ``exit_initialization(now)``;
+    4. each communication step: the input channels' calls (fmi2Set*, fmi3Set*), ``do_step(component, t, h,
+       no_prior_state)`` (the FMU's own fmi2DoStep or fmi3DoStep, or the master's integration of a Model Exchange
+       FMU), the output channels' calls (fmi2Get*, fmi3Get*); a status above :data:`WARNING` becomes
+       :meth:`fault`;
+    5. ``free()``: terminate unless a call failed (the standards allow no terminate then), free the instance, and
+       remove the extraction the run owns.
+    """
 
     interface = "co-simulation"
-    instantiate_function = "fmi2Instantiate"
+    #: the FMI function that made the instance, for a fault's message
+    instantiate_function = ""
 
     def __init__(self, name: str, path: Path, md: Any) -> None:
         self.name, self.path, self.md = name, Path(path), md
-        self.ports = {v.name: _port(v) for v in md.modelVariables}
-        self.feedthrough_inputs = _feedthrough_inputs(md)
+        self.ports = {v.name: port_of(v) for v in md.modelVariables}
+        self.feedthrough_inputs = feedthrough_inputs(md)
         self.fmu: Any = None
         self.directory: str | None = None
         self.owns_directory = True
@@ -106,9 +90,38 @@ class Slave:
         self.probe_channels: list[Channel] = []
         self.start_values: list[tuple[Port, Any]] = []  # checked parameters and start values, set in initialisation
 
+    # -- what each kind says ------------------------------------------------------------------------------------
+
     @property
+    @abstractmethod
     def model_identifier(self) -> str:
-        return self.md.coSimulation.modelIdentifier
+        """The name of the FMU's library for this interface."""
+
+    @abstractmethod
+    def _load(self) -> Any:
+        """fmpy's object for the library in the extraction (``self.directory``), not yet instantiated."""
+
+    @abstractmethod
+    def _instantiate(self, echo_log: bool) -> None:
+        """Instantiate, with a logger that keeps the FMU's messages (and prints them with ``echo_log``)."""
+
+    @abstractmethod
+    def _enter_initialization(self, start: float, stop: float) -> None:
+        """Set up the experiment and enter initialisation mode."""
+
+    @abstractmethod
+    def _channel(self, kind: str, names: list[str], direction: str) -> Channel:
+        """A channel of one base type: its buffer, and the FMI call (``direction``: Set or Get) bound to it."""
+
+    @abstractmethod
+    def set_start(self, port: Port, value: Any, now: float) -> None:
+        """A parameter's or an input's start value, in initialisation mode."""
+
+    @abstractmethod
+    def _stepper(self) -> Callable[[Any, float, float, int], int]:
+        """``do_step(component, t, h, noSetFMUStatePriorToCurrentPoint)``, returning the FMI status."""
+
+    # -- shared by every kind -----------------------------------------------------------------------------------
 
     # -- setup --------------------------------------------------------------------------------------------------
 
@@ -131,18 +144,6 @@ class Slave:
         self._bind()
         self._enter_initialization(start, stop)
 
-    def _instantiate(self, echo_log: bool) -> None:
-        self.callbacks = callbacks2(self, echo_log)
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
-
-    def _enter_initialization(self, start: float, stop: float) -> None:
-        self.call(start, "setupExperiment", None, start, stop)
-        self.call(start, "enterInitializationMode")
-
-    def _load(self) -> Any:
-        return FMU2Slave(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
-                         instanceName=self.name)  # fmt: skip
-
     def _bind(self) -> None:
         self.input_channels = self._channels(self.inputs, self.input_parts, "Set")
         self.output_channels = self._channels(self.outputs, self.output_parts, "Get")
@@ -155,9 +156,6 @@ class Slave:
         self.get_outputs = real_out.call if real_out else None
         self.do_step = self._stepper()
 
-    def _stepper(self) -> Callable[[Any, float, float, int], int]:
-        """``do_step(component, t, h, noSetFMUStatePriorToCurrentPoint)``, returning the FMI status."""
-        raise NotImplementedError
 
     def _channels(self, ports: dict[str, list[str]], parts: list[list[str]], direction: str) -> list[Channel]:
         """A channel per base type (and per part, when the exchange visits the instance more than once)."""
@@ -172,27 +170,6 @@ class Slave:
                     channels[-1].part = number
         return channels
 
-    def _channel(self, kind: str, names: list[str], direction: str) -> Channel:
-        function = f"fmi2{direction}{kind}"
-        references = (fmi2ValueReference * len(names))(*[self.ports[n].vr for n in names])
-        if kind == "String":
-            call, values = _string_call(self.fmu, function, references)
-            return Channel(kind, names, values, call, function)
-        values = array.array(_TYPECODE[kind], bytes(array.array(_TYPECODE[kind]).itemsize * len(names)))
-        # array.array buffers, which Python reads, writes and sums several times faster than ctypes arrays (a sum:
-        # 0.15 µs against 0.77), and ctypes views of the same memory for the FMI calls
-        view = (_C_TYPE[kind] * len(names)).from_buffer(values)
-        call = _bound_call(self.fmu, function, references, view)
-        if kind == "Boolean" and direction == "Get":
-            call = _as_booleans(call, values)
-        return Channel(kind, names, values, call, function)
-
-    def set_start(self, port: Port, value: Any, now: float) -> None:
-        """A parameter's or an input's start value, in initialisation mode."""
-        setter = {"Real": "setReal", "Integer": "setInteger", "Enumeration": "setInteger", "Boolean": "setBoolean",
-                  "String": "setString"}[port.type]  # fmt: skip
-        self.call(now, setter, [port.vr], [value])
-
     def exit_initialization(self, now: float) -> None:
         self.call(now, "exitInitializationMode")
 
@@ -203,7 +180,7 @@ class Slave:
         if given:
             return int(given[-1]) if self.ports[name].type == "Boolean" else given[-1]
         declared = next((v.start for v in self.md.modelVariables if v.name == name), None)
-        return _start_value(self.ports[name].type, declared)
+        return start_value(self.ports[name].type, declared)
 
     # -- the values ---------------------------------------------------------------------------------------------
 
@@ -267,154 +244,3 @@ class Slave:
             if self.owns_directory:
                 shutil.rmtree(self.directory, ignore_errors=True)
             self.directory = None
-
-
-class CoSimulationSlave(Slave):
-    """An FMU's own co-simulation interface: ``do_step`` is its ``fmi2DoStep``."""
-
-    def _stepper(self) -> Callable[[Any, float, float, int], int]:
-        return _raw_function(self.fmu, "fmi2DoStep")
-
-
-def _port(variable: Any) -> Port:
-    declared = getattr(variable, "declaredType", None)
-    items = {}
-    if variable.type == "Enumeration" and declared is not None:
-        items = {int(item.value): item.name for item in getattr(declared, "items", [])}
-    return Port(variable.name, variable.valueReference, variable.type, variable.causality, variable.variability,
-                _bound(variable.min), _bound(variable.max), getattr(declared, "name", None), items,
-                unit=unit_of(variable))  # fmt: skip
-
-
-def unit_of(variable: Any) -> str | None:
-    """A model variable's unit: its own, else its declared type's (fmpy reads only the variable's attribute)."""
-    return getattr(variable, "unit", None) or getattr(getattr(variable, "declaredType", None), "unit", None)
-
-
-def _feedthrough_inputs(md: Any) -> set[str]:
-    """Inputs on which some output depends (FMI: no 'dependencies' attribute means every input), by every name they
-    have: the model structure names a variable once, its aliases share its value reference."""
-    def key(variable: Any) -> tuple[str, int]:
-        return ("", variable.valueReference) if md.fmiVersion == "3.0" else \
-            (BASE_TYPE.get(variable.type, variable.type), variable.valueReference)  # fmt: skip
-
-    inputs = [v for v in md.modelVariables if v.causality == "input"]
-    if any(unknown.dependencies is None for unknown in md.outputs):
-        return {v.name for v in inputs}
-    used = {key(d) for unknown in md.outputs for d in unknown.dependencies}
-    return {v.name for v in inputs if key(v) in used}
-
-
-def _start_value(kind: str, text: Any) -> Any:
-    """A model description's start attribute as a value of the type (zero, false or empty when absent)."""
-    if kind == "String":
-        return "" if text is None else str(text)
-    if text is None:
-        return 0.0 if kind == "Real" else 0
-    if kind == "Boolean":
-        return 1 if str(text).strip() in ("true", "1") else 0
-    return float(text) if kind == "Real" else int(text)
-
-
-def _bound(value: Any) -> float | None:
-    """A min or max attribute of the model description as a number (None when absent or not a number)."""
-    try:
-        bound = float(value)
-    except (TypeError, ValueError):
-        return None
-    return bound if math.isfinite(bound) else None
-
-
-# ---------------------------------------------------------------------------------------------------------------
-# FMI calls without fmpy's per-call wrapper
-# ---------------------------------------------------------------------------------------------------------------
-
-
-def _bound_call(fmu: Any, name: str, references: Any, values: Any) -> Callable[[], int]:
-    """An FMI getter or setter of the instance on fixed buffers, as a call without arguments returning the status.
-
-    Every argument is a ctypes object made once and the function has no ``argtypes``: ctypes then passes them as
-    they are, where with argtypes it checks and converts each pointer on every call (0.4 µs a call, an eighth of
-    the cost of a cheap FMI call from Python)."""
-    dll = _library(fmu, name)
-    if dll is not None:
-        function = getattr(dll, name)
-        function.argtypes, function.restype = None, ctypes.c_int
-    else:
-        function = _raw_function(fmu, name)  # fmpy's wrapper, which converts the ctypes objects itself
-    return functools.partial(function, ctypes.c_void_p(fmu.component), references,
-                             ctypes.c_size_t(len(values)), values)  # fmt: skip
-
-
-def _string_call(fmu: Any, name: str, references: Any) -> tuple[Callable[[], int], list[str]]:
-    """fmi2SetString or fmi2GetString on a list of str (UTF-8 in C)."""
-    n = len(references)
-    values = [""] * n
-    pointers = (ctypes.c_char_p * n)()
-    function = _raw_function(fmu, name)
-    component = ctypes.c_void_p(fmu.component)
-
-    def set_strings() -> int:
-        pointers[:] = [text.encode("utf-8") for text in values]
-        return function(component, references, n, pointers)
-
-    def get_strings() -> int:
-        status = function(component, references, n, pointers)
-        if status <= WARNING:
-            values[:] = ["" if raw is None else raw.decode("utf-8", "replace") for raw in pointers]
-        return status
-
-    return (get_strings if name == "fmi2GetString" else set_strings), values
-
-
-def _as_booleans(call: Callable[[], int], values: array.array) -> Callable[[], int]:
-    """fmi2GetBoolean, its values made 0 or 1: any other fmi2Boolean an FMU returns is true."""
-
-    def get_booleans() -> int:
-        status = call()
-        for i, value in enumerate(values):
-            if value not in (0, 1):
-                values[i] = 1
-        return status
-
-    return get_booleans
-
-
-def _raw_function(fmu: Any, name: str) -> Callable[..., int]:
-    """The FMU's own function, returning its status, without fmpy's Python wrapper per call (which checks the status
-    and logs; the master checks the status itself). fmpy's wrapper where its table is absent."""
-    dll = _library(fmu, name)
-    if dll is not None:
-        wrapped = fmu._functions[name]
-        function = getattr(dll, name)
-        function.argtypes, function.restype = wrapped.argtypes, wrapped.restype
-        return function
-    wrapped = getattr(fmu, name)
-
-    def checked(*args: Any) -> int:
-        try:
-            wrapped(*args)
-        except FMICallException as error:
-            return error.status
-        return 0
-
-    return checked
-
-
-#: what marks an FMU whose model runs Python in this process: this project's loader, or pythonfmu's own binary
-_PYTHON_FMU_MARKERS = ("phri_fmu.cfg", "slavemodule.txt")
-
-
-def _library(fmu: Any, name: str) -> ctypes.CDLL | None:
-    """A fresh handle on the FMU's loaded library for calling ``name`` directly (None where fmpy's table lacks it).
-
-    For an FMU that runs Python, ctypes.PyDLL: it keeps the GIL over the call, where CDLL lets go of it and the FMU's
-    Python takes it straight back, two hand-overs per FMI call, slower still in a process with other threads (a Dask
-    worker). Any other FMU gets CDLL, which releases the GIL as ctypes always does: such an FMU may run threads that
-    call back into Python (the logger), and holding the GIL there could deadlock them."""
-    functions, dll = getattr(fmu, "_functions", None), getattr(fmu, "dll", None)
-    if not (isinstance(functions, dict) and name in functions and dll is not None):
-        return None
-    resources = Path(getattr(fmu, "unzipDirectory", "") or ".") / "resources"
-    runs_python = any((resources / marker).is_file() for marker in _PYTHON_FMU_MARKERS)
-    return (ctypes.PyDLL if runs_python else ctypes.CDLL)(None, handle=dll._handle)
