@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
+from orchestrator.core.algorithm_kinds import ALGORITHMS
 from orchestrator.core.fmi.ports import BASE_TYPE, MAX_EVENT_ITERATIONS, WARNING, Channel
 from orchestrator.core.fmi.slave import Slave
 from orchestrator.core.system_types import Connection
@@ -41,7 +42,7 @@ def reads(order: list[str], slaves: dict[str, Slave]) -> Callable[[float], None]
 def set_again(algorithm: str, order: list[str], connection: Connection) -> bool:
     """Whether a connection's input is set again after the sweep: Gauss-Seidel, its source visited at or after its
     target (the loop back to a state-like FMU)."""
-    return algorithm == "gauss-seidel" and order.index(connection.source.instance) >= \
+    return ALGORITHMS[algorithm].sets_again and order.index(connection.source.instance) >= \
         order.index(connection.target.instance)  # fmt: skip
 
 
@@ -61,9 +62,7 @@ def operations(algorithm: str, order: list[str], slaves: dict[str, Slave],
     gets = {name: [_get(slaves[name], c) for c in slaves[name].output_channels] for name in order}
     again = [_set(slaves[name], c, back[name][c.kind]) for name in order for c in slaves[name].input_channels
              if c.kind in back[name]]  # fmt: skip
-    if algorithm == "gauss-seidel":
-        return [op for name in order for op in sets[name] + gets[name]] + again
-    return [op for name in order for op in gets[name]] + [op for name in order for op in sets[name]]
+    return ALGORITHMS[algorithm].arrange(order, sets, gets, again)
 
 
 def _set(slave: Slave, channel: Channel, copies: list) -> Operation:

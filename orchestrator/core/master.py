@@ -22,6 +22,7 @@ import time as clock
 from typing import Any, Callable
 
 from orchestrator.core import algorithms, events, schedule, structure
+from orchestrator.core.algorithm_kinds import ALGORITHMS
 from orchestrator.core.fmi.archive import set_once
 from orchestrator.core.fmi.ports import BASE_TYPE, WARNING
 from orchestrator.core.fmi.slave import Slave
@@ -75,10 +76,10 @@ class Master:
         Jacobi judges loops the same way, but its exchange reads every output first: the plan orders its calls."""
         steps = schedule.plan(self.system.connections, self.instances)
         loops = [step for step in steps if isinstance(step, schedule.Loop)]
-        jacobi = self.system.algorithm == "jacobi"
-        if loops and (jacobi or self.system.algebraic_loops is None):
+        reads_first = ALGORITHMS[self.system.algorithm].reads_first
+        if loops and (reads_first or self.system.algebraic_loops is None):
             raise SetupError([_loop_problem(loop, self.system.algorithm) for loop in loops])
-        if jacobi:
+        if reads_first:
             return schedule.order_of(steps, self.instances)
         problems = [problem for loop in loops for problem in _set_once_problems(loop, self.instances)]
         if problems:
@@ -113,7 +114,7 @@ class Master:
             row = recorder.row()
             every, h, start, last = system.record_every, system.step, system.start, self.steps
             resample = algorithms.reads(self.order, self.instances) \
-                if system.record_after_inputs and system.algorithm == "jacobi" else None  # fmt: skip
+                if system.record_after_inputs and ALGORITHMS[system.algorithm].reads_first else None  # fmt: skip
             steppers = [(slave, slave.do_step, slave.fmu.component) for slave in map(self.instances.get, self.order)]
             # point → the events' actions there, before the exchange; empty (one truth test a step) without events
             acting = events.actions(system.events, self.instances, algorithms.plans(exchange), start, h, last) \
@@ -189,12 +190,7 @@ class Master:
 def _loop_problem(loop: schedule.Loop, algorithm: str) -> str:
     """A real algebraic loop refused: what to do first (a message is cut at errors.LINE characters), then the loop,
     its instances and connections, each list cut short where it is long."""
-    if algorithm == "jacobi":
-        fix = "give 'order' to run it with jacobi's one step of delay on each connection, or gauss-seidel with " \
-              "algebraic_loops to solve it"  # fmt: skip
-    else:
-        fix = "give algebraic_loops to solve it, or 'order' to break it (the loop's first FMU in the order then reads " \
-              "the others' outputs one step late)"  # fmt: skip
+    fix = ALGORITHMS[algorithm].loop_fix
     return (f"connections: algebraic loop through {few(list(loop.instances))}: {fix}; each output depends, by the "
             f"model structure, on the input before it: {few(loop.text.split(', '))}")
 

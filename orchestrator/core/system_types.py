@@ -9,8 +9,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-#: the master's algorithms (:mod:`orchestrator.core.algorithms`)
-ALGORITHMS = ("gauss-seidel", "jacobi")
+from orchestrator.core.algorithm_kinds import ALGORITHMS as ALGORITHM_KINDS
+
+#: the names of the master's algorithms (:mod:`orchestrator.core.algorithm_kinds`)
+ALGORITHMS = tuple(ALGORITHM_KINDS)
 
 
 @dataclass(frozen=True)
@@ -72,9 +74,10 @@ def loops_unused(algorithm: str, order: Any, loops: AlgebraicLoops | None) -> st
     """Why ``algebraic_loops`` would do nothing beside the other settings (said, not ignored); None when it works."""
     if loops is None:
         return None
-    if algorithm == "jacobi":
-        return ("jacobi reads every output before it sets any input, so it has no algebraic loop to solve; give "
-                "algorithm gauss-seidel, or leave algebraic_loops out")
+    kind = ALGORITHM_KINDS.get(algorithm)
+    if kind is not None and kind.reads_first:
+        return (f"{algorithm} reads every output before it sets any input, so it has no algebraic loop to solve; "
+                "give algorithm gauss-seidel, or leave algebraic_loops out")
     if order:
         return ("'order' breaks each loop with one step of delay, so none is left to solve; give one or the other "
                 "(without 'order' the master orders the exchange output by output)")
