@@ -52,3 +52,20 @@ ALGORITHMS: dict[str, Algorithm] = {
                  "algebraic_loops to solve it",
     ),
 }  # fmt: skip
+#: their names, as a scenario's ``algorithm`` takes them
+NAMES = tuple(ALGORITHMS)
+
+
+def loops_unused(algorithm: str, order: Any, loops: Any) -> str | None:
+    """Why ``algebraic_loops`` (``loops``: an :class:`~orchestrator.core.system_types.AlgebraicLoops` or None) would
+    do nothing beside the other settings (said, not ignored); None when it works."""
+    if loops is None:
+        return None
+    kind = ALGORITHMS.get(algorithm)
+    if kind is not None and kind.reads_first:
+        return (f"{algorithm} reads every output before it sets any input, so it has no algebraic loop to solve; "
+                "give algorithm gauss-seidel, or leave algebraic_loops out")
+    if order:
+        return ("'order' breaks each loop with one step of delay, so none is left to solve; give one or the other "
+                "(without 'order' the master orders the exchange output by output)")
+    return None

@@ -22,14 +22,14 @@ import time as clock
 from typing import Any, Callable
 
 from orchestrator.core import algorithms, events, schedule, structure
-from orchestrator.core.algorithm_kinds import ALGORITHMS
+from orchestrator.core.algorithm_kinds import ALGORITHMS, loops_unused
 from orchestrator.core.fmi.archive import set_once
 from orchestrator.core.fmi.ports import BASE_TYPE, WARNING
 from orchestrator.core.fmi.slave import Slave
 from orchestrator.core.pacing import Pacer
 from orchestrator.core.recording import Recorder, RunResult
 from orchestrator.core.structure import System
-from orchestrator.core.system_types import loops_unused, steps_between
+from orchestrator.core.system_types import steps_between
 from orchestrator.core.traces import TraceStore
 from orchestrator.errors import RunFault, SetupError, few
 

@@ -9,11 +9,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from orchestrator.core.algorithm_kinds import ALGORITHMS as ALGORITHM_KINDS
-
-#: the names of the master's algorithms (:mod:`orchestrator.core.algorithm_kinds`)
-ALGORITHMS = tuple(ALGORITHM_KINDS)
-
 
 @dataclass(frozen=True)
 class Signal:
@@ -68,20 +63,6 @@ class AlgebraicLoops:
 
     tolerance: float = 1e-10
     max_iterations: int = 100
-
-
-def loops_unused(algorithm: str, order: Any, loops: AlgebraicLoops | None) -> str | None:
-    """Why ``algebraic_loops`` would do nothing beside the other settings (said, not ignored); None when it works."""
-    if loops is None:
-        return None
-    kind = ALGORITHM_KINDS.get(algorithm)
-    if kind is not None and kind.reads_first:
-        return (f"{algorithm} reads every output before it sets any input, so it has no algebraic loop to solve; "
-                "give algorithm gauss-seidel, or leave algebraic_loops out")
-    if order:
-        return ("'order' breaks each loop with one step of delay, so none is left to solve; give one or the other "
-                "(without 'order' the master orders the exchange output by output)")
-    return None
 
 
 #: the kinds of events the master applies (:mod:`orchestrator.core.events`)

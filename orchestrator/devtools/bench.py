@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from orchestrator.core import algorithms
-from orchestrator.core.algorithm_kinds import ALGORITHMS as ALGORITHM_KINDS
+from orchestrator.core.algorithm_kinds import NAMES as ALGORITHMS
 from orchestrator.core.master import Master, communication_time
 from orchestrator.core.recording import Recorder
 from orchestrator.core.traces import TraceStore
@@ -47,7 +47,6 @@ from orchestrator.storage.results import atomic_write
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "scenarios" / "case1_jacobi.yaml"
-ALGORITHMS = tuple(ALGORITHM_KINDS)
 
 #: iterations of the calibration loop (``total += i * 0.5``)
 CALIBRATION_ITERATIONS = 1_000_000

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from orchestrator.errors import InputError
+from orchestrator.pipeline.plan import fmu_files, interface_files
 from orchestrator.scenario import Scenario, SimulatePhase
 from orchestrator.storage.names import resolved
 
@@ -121,33 +122,6 @@ def code_summary(identity: dict[str, Any]) -> str:
 
 
 # -- the files a scenario names ---------------------------------------------------------------------------------
-
-
-def fmu_files(scenario: Scenario, build: bool = True) -> dict[str, Path]:
-    """The FMU file of each instance; this project's components are built (for the FMI version each names) when
-    missing or out of date."""
-    from fmus import build as fmu_build
-    from fmus.binaries import BuildError
-
-    wanted = sorted({(ref.component, ref.fmi) for ref in scenario.fmus.values() if ref.component} |
-                    {(ref.interface, 2) for ref in scenario.fmus.values() if isinstance(ref.interface, str)})  # fmt: skip
-    built = {}
-    try:
-        for component, fmi in wanted:
-            built[component, fmi] = (fmu_build.ensure_built([component], fmi=fmi)[component] if build else
-                                     fmu_build.fmu_path(component, fmi=fmi))  # fmt: skip
-    except BuildError as error:
-        raise InputError(f"{scenario.path}: fmus: this machine cannot build the FMUs: {error}") from None
-    return {instance: built[ref.component, ref.fmi] if ref.component else ref.path
-            for instance, ref in scenario.fmus.items()}  # fmt: skip
-
-
-def interface_files(scenario: Scenario) -> dict[str, Path]:
-    """The FMU each instance with an ``interface`` must match (built like the instances' own)."""
-    from fmus import build as fmu_build
-
-    return {instance: fmu_build.fmu_path(ref.interface) if isinstance(ref.interface, str) else ref.interface
-            for instance, ref in scenario.fmus.items() if ref.interface is not None}  # fmt: skip
 
 
 def _parameter_layers(scenario: Scenario) -> list[dict[str, Any]]:

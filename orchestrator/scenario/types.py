@@ -9,8 +9,9 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.core import limits as limit_values
+from orchestrator.core.algorithm_kinds import NAMES as ALGORITHMS  # noqa: F401 - the scenario's names too
+from orchestrator.core.algorithm_kinds import loops_unused  # noqa: F401
 from orchestrator.core.system_types import (  # noqa: F401
-    ALGORITHMS,
     EVENT_KINDS,
     HOLD,
     INTEGRATORS,
@@ -20,7 +21,6 @@ from orchestrator.core.system_types import (  # noqa: F401
     Event,
     Integration,
     Signal,
-    loops_unused,
     steps_between,
 )
 
