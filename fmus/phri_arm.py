@@ -6,9 +6,8 @@ are the arm's state at the end of the step, so none of them is feedthrough.
 
 from __future__ import annotations
 
-from phri_fmu_base import PhriSlave
-
 from components import arm
+from phri_fmu_base import PhriSlave
 
 #: RK4 substeps per communication step at most (1 µs substeps at a 1 ms step)
 MAX_SUBSTEPS = 1000

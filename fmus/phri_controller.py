@@ -9,9 +9,8 @@ The torque is feedthrough: it uses the measurements of the same instant.
 
 from __future__ import annotations
 
-from phri_fmu_base import PhriSlave
-
 from components import arm, controllers
+from phri_fmu_base import PhriSlave
 
 MODES = ("impedance", "intention")
 #: The reference's limits in mode 'intention': ISO 10218-1's 250 mm/s for hand guiding, and 20 m/s², above the

@@ -12,11 +12,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from phri_fmu_base import PhriSlave
-
 from components.estimation import Estimator, PositionObserver
 from components.limb_model import LimbModel, load_estimator_model
 from components.rbf import KNOWN_INPUTS, RBFNetwork
+from phri_fmu_base import PhriSlave
 
 BAKED_NETWORK = "network.npz"  # name of a baked network in the resources (fmus.build.bake_network)
 

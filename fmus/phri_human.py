@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import math
 
-from phri_fmu_base import PhriSlave
-
 from components import human
+from phri_fmu_base import PhriSlave
 
 TERMS = 4  # sine terms of the intention: x_Hd = offset + Σ a_k sin(ω_k t + φ_k)
 

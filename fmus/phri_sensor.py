@@ -9,9 +9,8 @@ a number of samples, so with one the FMU must be stepped at ``sample_period``: o
 
 from __future__ import annotations
 
-from phri_fmu_base import PhriSlave
-
 from components import arm, sensor
+from phri_fmu_base import PhriSlave
 
 #: the longest delay line, in samples (10 s at 1 kHz)
 MAX_DELAY_STEPS = 10_000

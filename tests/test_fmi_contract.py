@@ -228,11 +228,19 @@ def test_the_fuzz_under_valgrind_finds_no_error(checked, fmi_check, tmp_path):
 
 def test_a_thousand_load_unload_cycles_leak_nothing_measurable(checked, fmi_check, tmp_path):
     """The resident set over the second thousand of 2,000 cycles (load, instantiate, step, free, unload): before
-    this work each load of the bridge made its bootstrap anew and kept it, 5 KB a cycle (e789618's FMUs)."""
-    done = run_check(fmi_check, "cycles", spec({"human": checked["human"]}, tmp_path / "spec.txt"), "2000")
-    _, n, early, late = done.stdout.split()
-    growth = (int(late) - int(early)) / (int(n) / 2)  # KB per cycle, after the first thousand
-    assert growth < 0.064, f"{growth:.3f} KB per load/unload cycle ({done.stdout.strip()})"
+    this work each load of the bridge made its bootstrap anew and kept it, 5 KB a cycle (e789618's FMUs). The
+    allocator sometimes grows its heap once by 200-256 KB within the second thousand (0.2 KB a cycle, seen on an
+    unchanged tree about one run in ten): a leak grows in every sitting, so the process is measured up to three
+    times and one sitting below the bound passes."""
+    said = []
+    for _ in range(3):
+        done = run_check(fmi_check, "cycles", spec({"human": checked["human"]}, tmp_path / "spec.txt"), "2000")
+        _, n, early, late = done.stdout.split()
+        growth = (int(late) - int(early)) / (int(n) / 2)  # KB per cycle, after the first thousand
+        said.append(f"{growth:.3f} KB per load/unload cycle ({done.stdout.strip()})")
+        if growth < 0.064:
+            return
+    raise AssertionError("; ".join(said))
 
 
 def test_four_threads_at_once_and_fifty_instances_give_the_clean_run(checked, fmi_check, tmp_path):
