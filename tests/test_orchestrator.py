@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator import pipeline
-from orchestrator.results import read_csv
+from orchestrator.pipeline import phases as pipeline
 from orchestrator.scenario import ScenarioError, load
+from orchestrator.storage.results import read_csv
 
 HERE = Path(__file__).parent
 SMALL = HERE / "scenarios" / "small.yaml"
@@ -81,7 +81,7 @@ def test_metrics_json_has_the_promised_fields(small_run):
 
 def test_every_number_has_its_unit(small_run):
     """metrics.json says its units and holds what the console prints; each CSV's .meta.json gives its columns'."""
-    from orchestrator.metrics import phase_metrics
+    from orchestrator.report.metrics import phase_metrics
 
     out, completed, _ = small_run
     metrics = json.loads((out / "metrics.json").read_text())
@@ -91,7 +91,7 @@ def test_every_number_has_its_unit(small_run):
                        column["human.x_Hd"], (0.1, 0.4), 2.0, column["estimator.x_hat_Hd"])  # fmt: skip
     assert metrics["proposed"]["tracking_rmse"] == pytest.approx(1e3 * si["tracking_rmse"], rel=1e-12)  # mm
     assert metrics["proposed"]["human_work"] == pytest.approx(1e3 * si["human_work"], rel=1e-12)  # mJ
-    line = next(l for l in completed.stdout.splitlines() if l.startswith("tracking_rmse (mm)"))
+    line = next(row for row in completed.stdout.splitlines() if row.startswith("tracking_rmse (mm)"))
     assert f"{metrics['proposed']['tracking_rmse']:.4g}" in line
     units = json.loads((out / "predict.meta.json").read_text())["units"]
     assert list(units) == names
@@ -215,7 +215,7 @@ def test_the_shipped_scenarios_are_valid():
 
 
 def test_the_shipped_sweeps_are_valid():
-    from orchestrator.sweep import load_sweep
+    from orchestrator.sweep.study import load_sweep
 
     for name, count in (("sweep_stiffness.yaml", 9), ("sweep_frequency.yaml", 9), ("sweep_sensing.yaml", 12),
                         ("sweep_beyond_range.yaml", 24), ("sweep_case1_sensing.yaml", 32)):
