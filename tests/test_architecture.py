@@ -112,11 +112,22 @@ def test_ruff_check_passes():
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-1000:]
 
 
+def test_mypy_passes_on_the_engine():
+    done = subprocess.run([_tool("mypy")], cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-1000:]
+
+
 def test_the_top_of_the_orchestrator_holds_the_application_alone():
     top = sorted(path.name for path in (ROOT / "orchestrator").glob("*.py"))
     assert len(top) <= 12, top
     assert set(top) <= {"__init__.py", "__main__.py", "api.py", "cli.py", "launch.py", "progress.py", "errors.py",
-                        "version.py"}, top  # fmt: skip
+                        "version.py", "metrics.py"}, top  # fmt: skip  # metrics: the manual's old name, kept
+
+
+def test_the_manuals_old_import_of_the_metrics_still_works():
+    done = subprocess.run([sys.executable, "-c", "from orchestrator.metrics import after_event; print(after_event.__module__)"],
+                          cwd=ROOT, capture_output=True, text=True, check=True)  # fmt: skip
+    assert done.stdout.strip() == "orchestrator.report.metrics"
 
 
 @pytest.mark.parametrize("package", ["core", "core/fmi", "process", "storage", "scenario", "report", "pipeline",

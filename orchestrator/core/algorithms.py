@@ -86,7 +86,7 @@ def _run(plan: list[Operation]) -> Callable[[float], None]:
             if finite and not isfinite(sum(values)):
                 raise slave.not_finite(now, values)
 
-    run.plan = plan  # the events' overrides change its copies (orchestrator.core.events)
+    run.plan = plan  # type: ignore[attr-defined]  # the events' overrides change its copies (orchestrator.core.events)
     return run
 
 
@@ -95,7 +95,7 @@ def plans(exchange: Callable[[float], None]) -> list[list[Operation]]:
     found = []
     for part in getattr(exchange, "segments", [exchange]):
         if isinstance(part, FixedPoint):
-            found += [part.run_once.plan, part.run_first.plan]
+            found += [part.run_once.plan, part.run_first.plan]  # type: ignore[attr-defined]
         else:
             found.append(part.plan)
     return found
@@ -148,7 +148,7 @@ def scheduled(steps: list, slaves: dict[str, Slave], connections: tuple[Connecti
         for segment in segments:
             segment(now)
 
-    run.segments = segments  # the master finds its loops there
+    run.segments = segments  # type: ignore[attr-defined]  # the master finds its loops there
     return run
 
 
@@ -184,7 +184,8 @@ class FixedPoint:
         self.watched = [(slave, channel_values, copies, slave.input_channels[_index(slave, channel_values)].names)
                         for slave, _, channel_values, copies, _, _ in plan if copies]  # fmt: skip
         # the Model Exchange instances of the loop: their discrete inputs are set in Event Mode while it is solved
-        self.events = list({id(op[0]): op[0] for op in plan if hasattr(op[0], "update_discrete_states")}.values())
+        self.events: list[Any] = list({id(op[0]): op[0] for op in plan  # duck-typed: core.fmi.model_exchange's
+                                       if hasattr(op[0], "update_discrete_states")}.values())  # fmt: skip
         self.started = False
         self.points = self.iterations = self.most = 0
 
@@ -233,6 +234,7 @@ class FixedPoint:
                 self.iterations += iteration
                 self.most = max(self.most, iteration)
                 return iteration
+        assert where is not None  # a loop that did not settle moved some input
         slave, name = where
         # what failed and the setting first, the loop's connections last: a message is cut at errors.LINE
         raise RunFault(slave.name, now, f"an algebraic loop did not converge in {self.max_iterations} iterations "

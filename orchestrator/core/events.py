@@ -23,7 +23,7 @@ from orchestrator.core.system_types import HOLD, Event
 from orchestrator.errors import quote, suggest
 
 #: the Python type a value of each FMI base type is held in a channel's buffer
-_AS = {"Real": float, "Integer": int, "Enumeration": int, "Boolean": lambda v: int(bool(v)), "String": str}
+_AS: dict[str, Callable[[Any], Any]] = {"Real": float, "Integer": int, "Enumeration": int, "Boolean": lambda v: int(bool(v)), "String": str}
 
 
 def point_of(time: float, start: float, step: float) -> int:
@@ -90,7 +90,9 @@ def actions(events: tuple[Event, ...], slaves: dict[str, Slave], plans: list[lis
         n1 = point_of(event.start, start, step)
         if event.kind == "set":
             add(n1, _setter(slave, port, _AS[port.type](event.value)))
-        elif event.kind == "ramp":
+            continue
+        assert event.end is not None  # a ramp and an override have an end (the scenario checks it)
+        if event.kind == "ramp":
             n2 = point_of(event.end, start, step)
             (v1, v2), t1, t2 = event.value, event.start, event.end
             for n in range(n1, n2 + 1):

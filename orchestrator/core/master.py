@@ -59,7 +59,7 @@ class Master:
         else:
             self.order = structure.graph_order(system, self.instances) or self._by_outputs()
         self.unconnected_inputs = [f"{i.name}.{p.name}" for i in self.instances.values() for p in i.ports.values()
-                                   if p.causality == "input" and p.name not in i.inputs.get(BASE_TYPE.get(p.type), ())]  # fmt: skip
+                                   if p.causality == "input" and p.name not in i.inputs.get(BASE_TYPE.get(p.type, ""), ())]  # fmt: skip
         self.steps = steps_between(system.start, system.stop, system.step)
         connected = {f"{slave.name}.{name}" for slave in self.instances.values() for names in slave.inputs.values()
                      for name in names}  # fmt: skip
@@ -104,7 +104,8 @@ class Master:
         trace = TraceStore(1 + len(recorder.names), system.trace_path)
         add_row = trace.add
         started = clock.perf_counter()
-        loop_started = loop_cpu = None
+        loop_started: float | None = None
+        loop_cpu = 0.0
         stepping = (0.0, 0.0)
         fault: RunFault | None = None
         now = system.start
@@ -115,7 +116,7 @@ class Master:
             every, h, start, last = system.record_every, system.step, system.start, self.steps
             resample = algorithms.reads(self.order, self.instances) \
                 if system.record_after_inputs and ALGORITHMS[system.algorithm].reads_first else None  # fmt: skip
-            steppers = [(slave, slave.do_step, slave.fmu.component) for slave in map(self.instances.get, self.order)]
+            steppers = [(slave, slave.do_step, slave.fmu.component) for slave in (self.instances[n] for n in self.order)]
             # point → the events' actions there, before the exchange; empty (one truth test a step) without events
             acting = events.actions(system.events, self.instances, algorithms.plans(exchange), start, h, last) \
                 if system.events else {}  # fmt: skip

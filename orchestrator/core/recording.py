@@ -105,5 +105,5 @@ class Recorder:
 
     def result(self, trace: TraceStore, fault: RunFault | None, *timings: Any) -> RunResult:
         strings = sorted(self.strings, key=self.strings.__getitem__)
-        return RunResult(self.names, trace, fault is None, fault, *timings, types=self.types, strings=strings,
+        return RunResult(self.names, trace, fault is None, fault, *timings, types=self.types, strings=strings,  # type: ignore[misc]
                          items=self.items)  # fmt: skip

@@ -176,7 +176,7 @@ def _arrays_whole(steps: list[Step], slaves: dict[str, Slave]) -> list[Step]:
     moved: dict[int, list[str]] = {}
     kept: list[Visit] = []
     for number, visit in enumerate(flat):
-        stay = []
+        stay: list[str] = []
         for port in visit.inputs:
             array = slaves[visit.instance].ports[port].array
             target = number if array is None else last[(visit.instance, array)]

@@ -14,7 +14,7 @@ import re
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from orchestrator.core import limits
 from orchestrator.core.fmi import cosim3 as fmi3
@@ -99,7 +99,7 @@ def build(system: System) -> dict[str, Slave]:
 
 #: the kind of slave for an FMU's FMI version and the interface it runs through (a new kind: a subclass of
 #: :class:`~orchestrator.core.fmi.slave.Slave`, named here)
-SLAVE_KINDS: dict[tuple[str, str], type[Slave]] = {
+SLAVE_KINDS: dict[tuple[str, str], Callable[..., Slave]] = {
     ("2.0", "co-simulation"): Fmi2CoSimulationSlave,
     ("3.0", "co-simulation"): Fmi3CoSimulationSlave,
     ("2.0", "model-exchange"): Fmi2ModelExchangeSlave,
@@ -199,8 +199,9 @@ def type_problem(source: Port, target: Port) -> str | None:
         if port.type not in BASE_TYPE:  # an FMI 3.0 Binary or Clock
             return f"this master does not exchange FMI 3.0 {port.type} variables"
     narrow = _integer_range(target)
-    if narrow is not None and target.type == "Integer" and source.type in ("Integer", "Enumeration") and not (
-            narrow[0] <= _integer_range(source)[0] and _integer_range(source)[1] <= narrow[1]):  # fmt: skip
+    wide = _integer_range(source)
+    if narrow is not None and wide is not None and target.type == "Integer" and not (
+            narrow[0] <= wide[0] and wide[1] <= narrow[1]):  # fmt: skip
         return (f"{source.fmi_type or 'an FMI 2.0 ' + source.type}'s values do not all fit "
                 f"{target.fmi_type or 'an FMI 2.0 ' + target.type}")
     if source.type == target.type:
@@ -357,7 +358,7 @@ def _value_problem(port: Port, value: Any) -> str | None:
     if port.type in ("Real", "Integer", "Enumeration") and not _within(converted, port.minimum, port.maximum):
         return f"must be {_range_text(port)} (the FMU's declared range), not {quote(converted)}"
     if port.type in ("Integer", "Enumeration"):
-        low, high = _integer_range(port) if port.fmi_type else limits.FMI_INTEGER
+        low, high = (_integer_range(port) or limits.FMI_INTEGER) if port.fmi_type else limits.FMI_INTEGER
         if not low <= converted <= high:
             return f"is an FMI {port.fmi_type or 'Integer'}, from {low} to {high}, not {quote(converted)}"
     if port.type == "Enumeration" and port.items and converted not in port.items:
@@ -451,7 +452,8 @@ def _shape(value: list) -> tuple[int, ...] | None:
     if not all(isinstance(item, list) for item in value):
         return None
     inner = {_shape(item) for item in value}
-    return (len(value), *inner.pop()) if len(inner) == 1 and None not in inner else None
+    shape = inner.pop() if len(inner) == 1 else None
+    return None if shape is None else (len(value), *shape)
 
 
 def _flatten(value: Any) -> Any:

@@ -206,8 +206,12 @@ import json, sys, time
 sys.path.insert(0, {checkout!r})
 from pathlib import Path
 from orchestrator.scenario import load
-from orchestrator.pipeline import phases as pipeline
-from orchestrator.core.master import Master
+try:
+    from orchestrator.pipeline import phases as pipeline
+    from orchestrator.core.master import Master
+except ImportError:  # a checkout from before the subpackages (issue 35)
+    from orchestrator import pipeline
+    from orchestrator.master import Master
 scenario = load(Path({checkout!r}) / "scenarios" / "case1_jacobi.yaml")
 networks = pipeline.planned_networks(scenario, Path({network_folder!r}))
 systems = pipeline.systems(scenario, pipeline.fmu_files(scenario), networks)

@@ -1,4 +1,4 @@
-"""The recipes of the pages' blocks of numbers (:mod:`.docs_tables`): which runs each reads and how it writes them.
+"""The recipes of the pages' blocks of numbers (:mod:`.tables`): which runs each reads and how it writes them.
 Numbers as the command line prints them (four significant digits, a force reduction to four places)."""
 
 from __future__ import annotations

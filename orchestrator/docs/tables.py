@@ -8,11 +8,11 @@ Each table or claim of numbers in a page sits between two marks that name the co
 
 (on one line for a number inside a sentence). ``python -m orchestrator docs`` runs the scenarios and sweeps each
 block needs (and the steps of a recipe's own: an edited copy of a model, an SSP export), once each, into a scratch
-results folder, and writes every block, and every figure of :data:`~.docs_recipes.FIGURES`, again from what they
+results folder, and writes every block, and every figure of :data:`~.recipes.FIGURES`, again from what they
 gave; ``--check`` writes nothing and lists the blocks whose text the runs no longer give (exit 1); ``--quick`` keeps
 to the blocks whose runs take under a minute each, which the test suite checks (``tests/test_docs_numbers.py``), so
 that a change that moves a number must move the page in the same commit. The recipes, one per block, are
-:mod:`.docs_recipes`.
+:mod:`.recipes`.
 """
 
 from __future__ import annotations

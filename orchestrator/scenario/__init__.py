@@ -4,10 +4,10 @@ A scenario names FMU instances (a component to build, or an FMU file), their par
 their ports, the time grid, the master algorithm, the signals to record, the metrics and the phases of the pipeline.
 Every problem is a :class:`ScenarioError` that names the file and the field. See ``scenarios/README.md``.
 
-The work is split by concern: :mod:`.scenario_yaml` reads a file safely, :mod:`.scenario_merge` merges ``extends``
-and sets overrides, :mod:`.scenario_schema` declares every field (the JSON Schema's source too),
-:mod:`.scenario_checks` checks what a field cannot say alone, :mod:`.scenario_types` holds the dataclasses, and
-:mod:`.scenario_errors` says every problem in one line. This module joins them.
+The work is split by concern: :mod:`.reading` reads a file safely, :mod:`.merge` merges ``extends`` and sets
+overrides, :mod:`.declaration` declares every field (the JSON Schema's source too, :mod:`.json_schema`),
+:mod:`.checks` checks what a field cannot say alone, :mod:`.types` holds the dataclasses, and :mod:`.errors` says
+every problem in one line; a sweep file's declaration is :mod:`.sweep_declaration`. This package's face joins them.
 """
 
 from __future__ import annotations

@@ -112,7 +112,7 @@ def flat(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     check's verdict and peaks (the fits and the per-run detail stay in the variant's metrics.json)."""
     found: dict[str, Any] = {}
     for key, value in metrics.items():
-        if isinstance(value, dict) and key in CONTROLLERS:  # the sections sweep_file.column_problem knows
+        if isinstance(value, dict) and key in CONTROLLERS:  # the sections sweep.file.column_problem knows
             found.update({f"{prefix}{key}.{k}": v for k, v in value.items()
                           if isinstance(v, (int, float)) and not isinstance(v, bool)})  # fmt: skip
         elif key == "cases" and isinstance(value, dict) and not prefix:

@@ -79,9 +79,10 @@ def _check_entry_count(path: Path, where: str, max_entries: int) -> None:
     """The entry count from the archive's end record, before its central directory is read (a million entries
     take seconds and hundreds of MB to parse)."""
     with open(path, "rb") as stream:
-        end = zipfile._EndRecData(stream)  # the stdlib's reader of the end record (zip64 included)
-    if end is not None and end[zipfile._ECD_ENTRIES_TOTAL] > max_entries:
-        raise SetupError([f"{where}: {end[zipfile._ECD_ENTRIES_TOTAL]} archive entries, more than {max_entries} "
+        end = zipfile._EndRecData(stream)  # type: ignore[attr-defined]  # the stdlib's reader of the end record (zip64 included)
+    total = None if end is None else end[zipfile._ECD_ENTRIES_TOTAL]  # type: ignore[attr-defined]
+    if total is not None and total > max_entries:
+        raise SetupError([f"{where}: {total} archive entries, more than {max_entries} "
                           f"(limits.max_fmu_entries); refused, nothing extracted"])  # fmt: skip
 
 
@@ -204,11 +205,12 @@ def set_once(path: Path) -> set[str]:
     read): such an input cannot be in an algebraic loop solved by iteration (FMI 2.0.4 2.2.7, FMI 3.0.2 2.4.7)."""
     with zipfile.ZipFile(path) as archive:
         root = ElementTree.fromstring(archive.read("modelDescription.xml"))
-    found = set()
+    found: set[str] = set()
     for element in root.iter():
-        if element.get("canHandleMultipleSetPerTimeInstant") == "false" and element.get("name"):
-            found.add(element.get("name"))
-            found.update(alias.get("name") for alias in element.iter("Alias") if alias.get("name"))
+        name = element.get("name")
+        if element.get("canHandleMultipleSetPerTimeInstant") == "false" and name:
+            found.add(name)
+            found.update(alias.get("name") or "" for alias in element.iter("Alias") if alias.get("name"))
     return found
 
 

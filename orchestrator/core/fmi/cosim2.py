@@ -44,8 +44,8 @@ class Fmi2Slave(Slave):
         function = f"fmi2{direction}{kind}"
         references = (fmi2ValueReference * len(names))(*[self.ports[n].vr for n in names])
         if kind == "String":
-            call, values = string_call(self.fmu, function, references)
-            return Channel(kind, names, values, call, function)
+            call, texts = string_call(self.fmu, function, references)
+            return Channel(kind, names, texts, call, function)
         values = array.array(TYPECODE[kind], bytes(array.array(TYPECODE[kind]).itemsize * len(names)))
         # array.array buffers, which Python reads, writes and sums several times faster than ctypes arrays (a sum:
         # 0.15 µs against 0.77), and ctypes views of the same memory for the FMI calls

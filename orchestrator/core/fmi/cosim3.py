@@ -36,7 +36,7 @@ FAMILY = {"Float32": "Real", "Float64": "Real", "Int8": "Integer", "UInt8": "Int
           "UInt16": "Integer", "Int32": "Integer", "UInt32": "Integer", "Int64": "Integer", "UInt64": "Integer",
           "Boolean": "Boolean", "String": "String", "Enumeration": "Enumeration"}  # fmt: skip
 #: the C type of each numeric FMI 3.0 type (an Enumeration is an Int64)
-C_TYPE = {"Float32": ctypes.c_float, "Float64": ctypes.c_double, "Int8": ctypes.c_int8, "UInt8": ctypes.c_uint8,
+C_TYPE: dict[str, Any] = {"Float32": ctypes.c_float, "Float64": ctypes.c_double, "Int8": ctypes.c_int8, "UInt8": ctypes.c_uint8,
           "Int16": ctypes.c_int16, "UInt16": ctypes.c_uint16, "Int32": ctypes.c_int32, "UInt32": ctypes.c_uint32,
           "Int64": ctypes.c_int64, "UInt64": ctypes.c_uint64, "Boolean": ctypes.c_bool,
           "Enumeration": ctypes.c_int64}  # fmt: skip
@@ -109,7 +109,7 @@ class Fmi3CoSimulationSlave(Slave):
         self.feedthrough_inputs = {p.name for p in self.ports.values() if (p.array or p.name) in by_variable}
         self.sizes = {p.vr: p.size for p in self.ports.values()}  # value reference → its number of values
         starts = {v.valueReference: v.start for v in md.modelVariables}
-        self.current = {}  # value reference → the values of the whole variable the master sets from
+        self.current: dict[int, Any] = {}  # value reference → the values of the whole variable the master sets from
         self.set_buffers: dict[int, list[tuple[Any, int, bool]]] = {}  # value reference → (C buffer, offset, text)
         for port in self.ports.values():
             if port.vr not in self.current and port.causality in ("input", "parameter") and port.fmi_type in FAMILY:
@@ -149,7 +149,7 @@ class Fmi3CoSimulationSlave(Slave):
         scattered into (or gathered from) the channel's buffer, one value per element in ``names``' order."""
         values: Any = array.array("d", [0.0] * len(names)) if kind == "Real" else [self._zero(kind)] * len(names)
         groups = []
-        for fmi_type in dict.fromkeys(self.ports[n].fmi_type for n in names):
+        for fmi_type in dict.fromkeys(str(self.ports[n].fmi_type) for n in names):  # every FMI 3.0 port has one
             members = [(position, self.ports[n]) for position, n in enumerate(names)
                        if self.ports[n].fmi_type == fmi_type]  # fmt: skip
             variables = list(dict.fromkeys(port.vr for _, port in members))
@@ -158,7 +158,7 @@ class Fmi3CoSimulationSlave(Slave):
             # positions in the channel and in the call's values (a variable's elements are contiguous there)
             pairs = [(position, offsets[port.vr] + port.element) for position, port in members]
             groups.append(self._group(fmi_type, direction, variables, total, pairs, values))
-        function = f"fmi3{direction}{'/'.join(dict.fromkeys(self.ports[n].fmi_type for n in names))}"
+        function = f"fmi3{direction}{'/'.join(dict.fromkeys(str(self.ports[n].fmi_type) for n in names))}"
         if len(groups) == 1:  # one FMI call per step, no loop around it
             return Channel(kind, names, values, groups[0], function)
 

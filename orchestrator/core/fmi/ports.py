@@ -19,7 +19,7 @@ KINDS = ("Real", "Integer", "Boolean", "String")
 BASE_TYPE = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean", "String": "String"}
 #: the buffer of each base type: doubles, and C ints for fmi2Integer and fmi2Boolean (a list of str for String)
 TYPECODE = {"Real": "d", "Integer": "i", "Boolean": "i"}
-C_TYPE = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
+C_TYPE: dict[str, Any] = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
 
 
 @dataclass
