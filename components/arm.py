@@ -210,24 +210,66 @@ def joint_acceleration(
 ) -> Vector:
     """Forward dynamics q̈ = M⁻¹(τ − Jᵀ f − C q̇ − G) of eq. (4)."""
     a1, a2 = _qdd(
-        float(q[0]), float(q[1]), float(q_dot[0]), float(q_dot[1]),
-        float(tau[0]), float(tau[1]), float(f[0]), float(f[1]), p, _theta(p),
-    )  # fmt: skip
+        float(q[0]),
+        float(q[1]),
+        float(q_dot[0]),
+        float(q_dot[1]),
+        float(tau[0]),
+        float(tau[1]),
+        float(f[0]),
+        float(f[1]),
+        p,
+        _theta(p),
+    )
     return (a1, a2)
 
 
 def _qdd(
-    q1: float, q2: float, w1: float, w2: float, tau1: float, tau2: float, f1: float, f2: float,
-    p: ArmParameters, th: tuple[float, float, float],
-) -> tuple[float, float]:  # fmt: skip
-    return _qdd_at(math.sin(q1), math.cos(q1), math.sin(q1 + q2), math.cos(q1 + q2), math.sin(q2), math.cos(q2),
-                   w1, w2, tau1, tau2, f1, f2, p, th)  # fmt: skip
+    q1: float,
+    q2: float,
+    w1: float,
+    w2: float,
+    tau1: float,
+    tau2: float,
+    f1: float,
+    f2: float,
+    p: ArmParameters,
+    th: tuple[float, float, float],
+) -> tuple[float, float]:
+    return _qdd_at(
+        math.sin(q1),
+        math.cos(q1),
+        math.sin(q1 + q2),
+        math.cos(q1 + q2),
+        math.sin(q2),
+        math.cos(q2),
+        w1,
+        w2,
+        tau1,
+        tau2,
+        f1,
+        f2,
+        p,
+        th,
+    )
 
 
 def _qdd_at(
-    s1: float, c1: float, s12: float, c12: float, s2: float, c2: float, w1: float, w2: float,
-    tau1: float, tau2: float, f1: float, f2: float, p: ArmParameters, th: tuple[float, float, float],
-) -> tuple[float, float]:  # fmt: skip
+    s1: float,
+    c1: float,
+    s12: float,
+    c12: float,
+    s2: float,
+    c2: float,
+    w1: float,
+    w2: float,
+    tau1: float,
+    tau2: float,
+    f1: float,
+    f2: float,
+    p: ArmParameters,
+    th: tuple[float, float, float],
+) -> tuple[float, float]:
     """:func:`_qdd` from the sines and cosines of q1, q1 + q2 and q2 (shared with the kinematics that need them)."""
     # Jᵀ f with J from _jacobian
     j11, j12, j21, j22 = -p.l1 * s1 - p.l2 * s12, -p.l2 * s12, p.l1 * c1 + p.l2 * c12, p.l2 * c12
@@ -339,8 +381,14 @@ class CarriedMass:
             raise ValueError(f"the carried mass's direction must be a unit vector, not {self.direction!r}")
 
 
-def joint_acceleration_carrying(q: Sequence[float], q_dot: Sequence[float], tau: Sequence[float],
-                                f: Sequence[float], carried: CarriedMass, p: ArmParameters = PAPER_ARM) -> Vector:  # fmt: skip
+def joint_acceleration_carrying(
+    q: Sequence[float],
+    q_dot: Sequence[float],
+    tau: Sequence[float],
+    f: Sequence[float],
+    carried: CarriedMass,
+    p: ArmParameters = PAPER_ARM,
+) -> Vector:
     """Eq. (4) with the carried mass: (M + m Jᵀd dᵀJ) q̈ = τ − Jᵀ f − C q̇ − G − m Jᵀd dᵀJ̇ q̇, so that the end
     effector's acceleration along d is the arm's and the mass's together."""
     J = jacobian(q, p)
@@ -358,8 +406,15 @@ def joint_acceleration_carrying(q: Sequence[float], q_dot: Sequence[float], tau:
     return (a22 * r1 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det
 
 
-def integrate_carrying(state: ArmState, tau: Sequence[float], f: Sequence[float], step: float, carried: CarriedMass,
-                       p: ArmParameters = PAPER_ARM, substeps: int = DEFAULT_SUBSTEPS) -> ArmState:  # fmt: skip
+def integrate_carrying(
+    state: ArmState,
+    tau: Sequence[float],
+    f: Sequence[float],
+    step: float,
+    carried: CarriedMass,
+    p: ArmParameters = PAPER_ARM,
+    substeps: int = DEFAULT_SUBSTEPS,
+) -> ArmState:
     """:func:`integrate` (RK4, τ and f held) of :func:`joint_acceleration_carrying`."""
     if step < 0.0 or substeps < 1:
         raise ValueError(f"integrate needs step >= 0 and substeps >= 1, got step={step}, substeps={substeps}")
@@ -372,16 +427,19 @@ def integrate_carrying(state: ArmState, tau: Sequence[float], f: Sequence[float]
     for _ in range(substeps):
         a1, a2 = qdd(q1, q2, w1, w2)
         b1, b2 = qdd(q1 + 0.5 * h * w1, q2 + 0.5 * h * w2, w1 + 0.5 * h * a1, w2 + 0.5 * h * a2)
-        c1, c2 = qdd(q1 + 0.5 * h * (w1 + 0.5 * h * a1), q2 + 0.5 * h * (w2 + 0.5 * h * a2), w1 + 0.5 * h * b1,
-                     w2 + 0.5 * h * b2)  # fmt: skip
+        c1, c2 = qdd(
+            q1 + 0.5 * h * (w1 + 0.5 * h * a1), q2 + 0.5 * h * (w2 + 0.5 * h * a2), w1 + 0.5 * h * b1, w2 + 0.5 * h * b2
+        )
         d1, d2 = qdd(q1 + h * (w1 + 0.5 * h * b1), q2 + h * (w2 + 0.5 * h * b2), w1 + h * c1, w2 + h * c2)
         q1 += h / 6.0 * (w1 + 2.0 * (w1 + 0.5 * h * a1) + 2.0 * (w1 + 0.5 * h * b1) + (w1 + h * c1))
         q2 += h / 6.0 * (w2 + 2.0 * (w2 + 0.5 * h * a2) + 2.0 * (w2 + 0.5 * h * b2) + (w2 + h * c2))
         w1 += h / 6.0 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
         w2 += h / 6.0 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
     if not all(math.isfinite(v) for v in (q1, q2, w1, w2)):
-        raise NonFiniteStateError(f"arm state became non-finite (q = ({q1}, {q2}), q_dot = ({w1}, {w2})) carrying "
-                                  f"{carried.mass} kg under tau = {tuple(tau)}, f = {tuple(f)}")  # fmt: skip
+        raise NonFiniteStateError(
+            f"arm state became non-finite (q = ({q1}, {q2}), q_dot = ({w1}, {w2})) carrying "
+            f"{carried.mass} kg under tau = {tuple(tau)}, f = {tuple(f)}"
+        )
     return ArmState(q1, q2, w1, w2)
 
 
@@ -396,8 +454,22 @@ def end_effector_motion(
     q1, q2, w1, w2 = state.q1, state.q2, state.q1_dot, state.q2_dot
     s1, c1 = math.sin(q1), math.cos(q1)
     s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
-    a1, a2 = _qdd_at(s1, c1, s12, c12, math.sin(q2), math.cos(q2), w1, w2, float(tau[0]), float(tau[1]),
-                     float(f[0]), float(f[1]), p, _theta(p))  # fmt: skip
+    a1, a2 = _qdd_at(
+        s1,
+        c1,
+        s12,
+        c12,
+        math.sin(q2),
+        math.cos(q2),
+        w1,
+        w2,
+        float(tau[0]),
+        float(tau[1]),
+        float(f[0]),
+        float(f[1]),
+        p,
+        _theta(p),
+    )
     w12, a12 = w1 + w2, a1 + a2
     x1, x2 = p.l1 * c1 + p.l2 * c12, p.l1 * s1 + p.l2 * s12
     v1, v2 = -p.l1 * s1 * w1 - p.l2 * s12 * w12, p.l1 * c1 * w1 + p.l2 * c12 * w12
@@ -422,8 +494,9 @@ class OperationalTerms:
     J: Matrix
 
 
-def operational_space_terms(q: Sequence[float], q_dot: Sequence[float], p: ArmParameters = PAPER_ARM
-                            ) -> OperationalTerms:  # fmt: skip
+def operational_space_terms(
+    q: Sequence[float], q_dot: Sequence[float], p: ArmParameters = PAPER_ARM
+) -> OperationalTerms:
     """M_R = J⁻ᵀ M J⁻¹, C_R = J⁻ᵀ (C − M J⁻¹ J̇) J⁻¹, G_R = J⁻ᵀ G (eq. 6).
 
     Raises :class:`SingularConfigurationError` where J is singular.
@@ -442,9 +515,12 @@ def operational_space_terms(q: Sequence[float], q_dot: Sequence[float], p: ArmPa
 
 
 def regressor(
-    x_r_ddot: Sequence[float], x_r_dot: Sequence[float], q: Sequence[float], q_dot: Sequence[float],
+    x_r_ddot: Sequence[float],
+    x_r_dot: Sequence[float],
+    q: Sequence[float],
+    q_dot: Sequence[float],
     p: ArmParameters = PAPER_ARM,
-) -> Matrix:  # fmt: skip
+) -> Matrix:
     """The regression matrix Y of Property 3 (eq. 7): Y θ = M_R ẍ_r + C_R ẋ_r + G_R, θ from :meth:`ArmParameters.theta`.
 
     The paper writes Y(ẍ_r, ẋ_r, ẋ, x); the arm's (q, q̇) carry the same information as (x, ẋ) on one elbow branch

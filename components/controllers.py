@@ -74,8 +74,13 @@ class ImpedanceModel(_SecondOrder):
             raise ValueError("M_d must be invertible: eq. (13) is solved for ẍ_d")
         super().__init__(self.G_d / self.M_d, self.C_d / self.M_d, x_d0, x_d0_dot)
 
-    def _forcing(self, f: Sequence[float], x_0: Sequence[float], x_0_dot: Sequence[float] | None,
-                 x_0_ddot: Sequence[float] | None) -> list[float]:  # fmt: skip
+    def _forcing(
+        self,
+        f: Sequence[float],
+        x_0: Sequence[float],
+        x_0_dot: Sequence[float] | None,
+        x_0_ddot: Sequence[float] | None,
+    ) -> list[float]:
         # ẍ_d = −M⁻¹C ẋ_d − M⁻¹G x_d + w with w = M⁻¹(M ẍ_0 + C ẋ_0 + G x_0 − f)
         n = len(self.position)
         v0 = (0.0,) * n if x_0_dot is None else x_0_dot
@@ -83,14 +88,25 @@ class ImpedanceModel(_SecondOrder):
         M, C, G = self.M_d, self.C_d, self.G_d
         return [(M * a0[i] + C * v0[i] + G * x_0[i] - f[i]) / M for i in range(n)]
 
-    def acceleration(self, f: Sequence[float], x_0: Sequence[float], x_0_dot: Sequence[float] | None = None,
-                     x_0_ddot: Sequence[float] | None = None) -> list[float]:  # fmt: skip
+    def acceleration(
+        self,
+        f: Sequence[float],
+        x_0: Sequence[float],
+        x_0_dot: Sequence[float] | None = None,
+        x_0_ddot: Sequence[float] | None = None,
+    ) -> list[float]:
         """ẍ_d of eq. (13) at the current state for the force f and rest trajectory x_0."""
         w = self._forcing(f, x_0, x_0_dot, x_0_ddot)
         return [wi - self._b * v - self._a * p for wi, p, v in zip(w, self.position, self.velocity)]
 
-    def advance(self, h: float, f: Sequence[float], x_0: Sequence[float], x_0_dot: Sequence[float] | None = None,
-                x_0_ddot: Sequence[float] | None = None) -> None:  # fmt: skip
+    def advance(
+        self,
+        h: float,
+        f: Sequence[float],
+        x_0: Sequence[float],
+        x_0_dot: Sequence[float] | None = None,
+        x_0_ddot: Sequence[float] | None = None,
+    ) -> None:
         """Advance (x_d, ẋ_d) by h seconds with f and the rest trajectory held (exact for a held input)."""
         self._advance(h, self._forcing(f, x_0, x_0_dot, x_0_ddot))
 
@@ -109,8 +125,14 @@ class ReferenceFilter(_SecondOrder):
     faster than it can still stop at it: clamped alone, a saturated filter overshoots and rings.
     """
 
-    def __init__(self, omega: float, x0: Sequence[float], zeta: float = 1.0, max_speed: float = math.inf,
-                 max_acceleration: float = math.inf) -> None:  # fmt: skip
+    def __init__(
+        self,
+        omega: float,
+        x0: Sequence[float],
+        zeta: float = 1.0,
+        max_speed: float = math.inf,
+        max_acceleration: float = math.inf,
+    ) -> None:
         if not (omega > 0.0 and math.isfinite(omega)):
             raise ValueError(f"reference filter omega must be positive, got {omega!r}")
         if not (zeta > 0.0 and math.isfinite(zeta)):
@@ -214,9 +236,13 @@ class ControlOutput(NamedTuple):
 
 
 def reference_signals(
-    x: Sequence[float], x_dot: Sequence[float], x_d: Sequence[float], x_d_dot: Sequence[float],
-    x_d_ddot: Sequence[float], gamma: float,
-) -> tuple[Vector, Vector, Vector, Vector]:  # fmt: skip
+    x: Sequence[float],
+    x_dot: Sequence[float],
+    x_d: Sequence[float],
+    x_d_dot: Sequence[float],
+    x_d_ddot: Sequence[float],
+    gamma: float,
+) -> tuple[Vector, Vector, Vector, Vector]:
     """e, r, ẋ_r, ẍ_r of eq. (15)."""
     e = tuple(float(a) - float(b) for a, b in zip(x_d, x))
     e_dot = tuple(float(a) - float(b) for a, b in zip(x_d_dot, x_dot))
@@ -228,10 +254,15 @@ def reference_signals(
 
 def computed_torque(
     terms: OperationalTerms,
-    x: Sequence[float], x_dot: Sequence[float],
-    x_d: Sequence[float], x_d_dot: Sequence[float], x_d_ddot: Sequence[float],
-    f: Sequence[float], K: float, gamma: float,
-) -> ControlOutput:  # fmt: skip
+    x: Sequence[float],
+    x_dot: Sequence[float],
+    x_d: Sequence[float],
+    x_d_dot: Sequence[float],
+    x_d_ddot: Sequence[float],
+    f: Sequence[float],
+    K: float,
+    gamma: float,
+) -> ControlOutput:
     """The computed-torque law of eqs. (14)-(15) in its matrix form, with the arm's model terms (from
     :func:`components.arm.operational_space_terms`).
 
@@ -275,9 +306,16 @@ class AdaptiveController:
         self._r: Vector | None = None
 
     def control(
-        self, q: Sequence[float], q_dot: Sequence[float], x: Sequence[float], x_dot: Sequence[float],
-        x_d: Sequence[float], x_d_dot: Sequence[float], x_d_ddot: Sequence[float], f: Sequence[float],
-    ) -> ControlOutput:  # fmt: skip
+        self,
+        q: Sequence[float],
+        q_dot: Sequence[float],
+        x: Sequence[float],
+        x_dot: Sequence[float],
+        x_d: Sequence[float],
+        x_d_dot: Sequence[float],
+        x_d_ddot: Sequence[float],
+        f: Sequence[float],
+    ) -> ControlOutput:
         """u = Y(ẍ_r, ẋ_r, ẋ, x) θ̂ + K r + f (eq. 17); remembers Y and r for the next :meth:`advance`."""
         e, r, x_r_dot, x_r_ddot = reference_signals(x, x_dot, x_d, x_d_dot, x_d_ddot, self.gamma)
         Y = regressor(x_r_ddot, x_r_dot, q, q_dot, self.kinematics)
@@ -296,10 +334,18 @@ class AdaptiveController:
 
 
 def model_based_control(
-    q: Sequence[float], q_dot: Sequence[float], x: Sequence[float], x_dot: Sequence[float],
-    x_d: Sequence[float], x_d_dot: Sequence[float], x_d_ddot: Sequence[float], f: Sequence[float],
-    K: float, gamma: float, model: ArmParameters = PAPER_ARM,
-) -> ControlOutput:  # fmt: skip
+    q: Sequence[float],
+    q_dot: Sequence[float],
+    x: Sequence[float],
+    x_dot: Sequence[float],
+    x_d: Sequence[float],
+    x_d_dot: Sequence[float],
+    x_d_ddot: Sequence[float],
+    f: Sequence[float],
+    K: float,
+    gamma: float,
+    model: ArmParameters = PAPER_ARM,
+) -> ControlOutput:
     """Eqs. (14)-(15) with the operational-space terms of ``model`` evaluated at (q, q̇), written out in joint space.
 
     With q̇_r = J⁻¹ẋ_r and a_r = J⁻¹(ẍ_r − J̇q̇_r), eq. (14) is τ = Jᵀu = M a_r + C q̇_r + G + Jᵀ(K r + f) (the

@@ -66,19 +66,30 @@ class Estimator:
     of the last estimate and accounts the step of h seconds that follows it.
     """
 
-    def __init__(self, model: EstimatorModel, margin: float = 0.02, adapt_gain: float = 0.0,
-                 adapt_leak: float = 0.0, limb_memory: float = 0.0, limb_dead_zone: float = 0.25) -> None:  # fmt: skip
+    def __init__(
+        self,
+        model: EstimatorModel,
+        margin: float = 0.02,
+        adapt_gain: float = 0.0,
+        adapt_leak: float = 0.0,
+        limb_memory: float = 0.0,
+        limb_dead_zone: float = 0.25,
+    ) -> None:
         for name, value in (("adapt_gain", adapt_gain), ("adapt_leak", adapt_leak)):
             if not (value >= 0.0 and math.isfinite(value)):
                 raise ValueError(f"{name} must be a non-negative number, got {value!r}")
         if adapt_gain > 0.0 and not isinstance(model, RBFNetwork):
-            raise ValueError("adapt_gain adapts the weights of the paper's RBF network; this estimator holds a limb "
-                             "model (set adapt_gain to 0)")  # fmt: skip
+            raise ValueError(
+                "adapt_gain adapts the weights of the paper's RBF network; this estimator holds a limb "
+                "model (set adapt_gain to 0)"
+            )
         if isinstance(model, RBFNetwork) and not model.trained:
             raise ValueError("the network is not trained: fit it or load a trained network first")
         if adapt_gain > 0.0 and not {"f", "x"} <= set(model.input_names):
-            raise ValueError(f"online adaptation needs a network of f and x (eq. 8's static form), not of "
-                             f"{','.join(model.input_names)}")  # fmt: skip
+            raise ValueError(
+                f"online adaptation needs a network of f and x (eq. 8's static form), not of "
+                f"{','.join(model.input_names)}"
+            )
         self.model = model
         self.input_names: tuple[str, ...] = model.input_names
         self.bounds = estimate_bounds(model, margin)
@@ -98,10 +109,13 @@ class Estimator:
         if not (limb_memory >= 0.0 and math.isfinite(limb_memory)):
             raise ValueError(f"limb_memory must be a non-negative number of seconds, got {limb_memory!r}")
         if limb_memory > 0.0 and self.observer is None:
-            raise ValueError("limb_memory identifies a limb model online; this estimator holds the paper's network "
-                             "(set limb_memory to 0)")  # fmt: skip
-        self.limb_identification = (OnlineLimbIdentification(model.M_H, model.C_H, limb_memory, limb_dead_zone)
-                                    if limb_memory > 0.0 else None)  # fmt: skip
+            raise ValueError(
+                "limb_memory identifies a limb model online; this estimator holds the paper's network "
+                "(set limb_memory to 0)"
+            )
+        self.limb_identification = (
+            OnlineLimbIdentification(model.M_H, model.C_H, limb_memory, limb_dead_zone) if limb_memory > 0.0 else None
+        )
 
     @property
     def stateful(self) -> bool:
@@ -195,15 +209,20 @@ class Estimator:
         self.outside_time += h if self.outside else 0.0
         if self.adapt_gain > 0.0 and self._basis is not None and not self.clamped:
             gain, leak = h * self.adapt_gain * self._residual, h * self.adapt_leak
-            self.weights = [w - gain * s - leak * (w - w0) for w, s, w0 in zip(self.weights, self._basis,
-                                                                               self.offline_weights)]  # fmt: skip
+            self.weights = [
+                w - gain * s - leak * (w - w0) for w, s, w0 in zip(self.weights, self._basis, self.offline_weights)
+            ]
 
     def state(self) -> dict:
         """What an FMU state must carry to resume exactly here."""
-        return {"observer": None if self.observer is None else self.observer.state(), "weights": list(self.weights),
-                "outside_time": self.outside_time, "elapsed": self.elapsed,
-                "reached": None if self.reached is None else list(self.reached),
-                "limb": None if self.limb_identification is None else self.limb_identification.state()}  # fmt: skip
+        return {
+            "observer": None if self.observer is None else self.observer.state(),
+            "weights": list(self.weights),
+            "outside_time": self.outside_time,
+            "elapsed": self.elapsed,
+            "reached": None if self.reached is None else list(self.reached),
+            "limb": None if self.limb_identification is None else self.limb_identification.state(),
+        }
 
     def restore(self, state: dict) -> None:
         if self.observer is not None:

@@ -205,7 +205,11 @@ class TableTrajectory:
         t_a, t_b, x_a, x_b = self._t[i], self._t[i + 1], self._x[i], self._x[i + 1]
         m_a, m_b = self._curvature[i], self._curvature[i + 1]
         h, u, w = t_b - t_a, t_b - t, t - t_a
-        x = (m_a * u**3 + m_b * w**3) / (6.0 * h) + (x_a - m_a * h * h / 6.0) * u / h + (x_b - m_b * h * h / 6.0) * w / h
+        x = (
+            (m_a * u**3 + m_b * w**3) / (6.0 * h)
+            + (x_a - m_a * h * h / 6.0) * u / h
+            + (x_b - m_b * h * h / 6.0) * w / h
+        )
         v = (m_b * w * w - m_a * u * u) / (2.0 * h) + (x_b - x_a) / h - (m_b - m_a) * h / 6.0
         a = (m_a * u + m_b * w) / h
         return x, v, a
@@ -330,9 +334,16 @@ class HumanLimb:
 
 
 def interaction_force(
-    s: float, s_dot: float, s_ddot: float, s_Hd: float, s_Hd_dot: float, s_Hd_ddot: float,
-    K_H: float, M_H: float = 0.0, C_H: float = 0.0,
-) -> float:  # fmt: skip
+    s: float,
+    s_dot: float,
+    s_ddot: float,
+    s_Hd: float,
+    s_Hd_dot: float,
+    s_Hd_ddot: float,
+    K_H: float,
+    M_H: float = 0.0,
+    C_H: float = 0.0,
+) -> float:
     """f = M_H (s̈ − s̈_Hd) + C_H (ṡ − ṡ_Hd) + K_H (s − s_Hd), eq. (8)."""
     return M_H * (s_ddot - s_Hd_ddot) + C_H * (s_dot - s_Hd_dot) + K_H * (s - s_Hd)
 

@@ -105,8 +105,14 @@ class OnlineLimbIdentification:
     taken of another channel: a band-passed velocity differed from the band-passed position's derivative by 16 % at
     9 Hz); the sample regressed is therefore the one before the last."""
 
-    def __init__(self, M_H: float, C_H: float, memory: float, dead_zone: float,
-                 band: tuple[float, float] = (BAND_LOW_HZ, BAND_HIGH_HZ)) -> None:  # fmt: skip
+    def __init__(
+        self,
+        M_H: float,
+        C_H: float,
+        memory: float,
+        dead_zone: float,
+        band: tuple[float, float] = (BAND_LOW_HZ, BAND_HIGH_HZ),
+    ) -> None:
         if not (memory > 0.0 and math.isfinite(memory)):
             raise ValueError(f"the online identification's memory must be a positive number, got {memory!r}")
         if not (dead_zone >= 0.0 and math.isfinite(dead_zone)):  # 0: it learns from every band force
@@ -158,9 +164,14 @@ class OnlineLimbIdentification:
         return True
 
     def state(self) -> dict:
-        return {"theta": list(self.theta), "P": [list(row) for row in self.P], "updates": self.updates,
-                "elapsed": self.elapsed, "recent": [list(r) for r in self.recent],
-                "filters": {name: band.state() for name, band in self.filters.items()}}  # fmt: skip
+        return {
+            "theta": list(self.theta),
+            "P": [list(row) for row in self.P],
+            "updates": self.updates,
+            "elapsed": self.elapsed,
+            "recent": [list(r) for r in self.recent],
+            "filters": {name: band.state() for name, band in self.filters.items()},
+        }
 
     def restore(self, state: dict) -> None:
         self.theta = [float(v) for v in state["theta"]]

@@ -26,16 +26,26 @@ FLOOR_FRACTION = 0.25
 
 
 def identify_limb(
-    f: Sequence[float], x: Sequence[float], x_dot: Sequence[float], x_ddot: Sequence[float],
-    x_Hd: Sequence[float], x_Hd_dot: Sequence[float], x_Hd_ddot: Sequence[float],
-    nodes: int = 11, width_scale: float = 0.8, margin: float = 0.05, ridge: float = 1e-10,
-) -> LimbModel:  # fmt: skip
+    f: Sequence[float],
+    x: Sequence[float],
+    x_dot: Sequence[float],
+    x_ddot: Sequence[float],
+    x_Hd: Sequence[float],
+    x_Hd_dot: Sequence[float],
+    x_Hd_ddot: Sequence[float],
+    nodes: int = 11,
+    width_scale: float = 0.8,
+    margin: float = 0.05,
+    ridge: float = 1e-10,
+) -> LimbModel:
     """M̂_H, Ĉ_H and K̂_H(x) from recorded samples of the force, the limb's motion and the intention (all along the
     interaction axis, SI units). The report says how well eq. (8) explains the force."""
     columns = [np.asarray(v, dtype=float).ravel() for v in (f, x, x_dot, x_ddot, x_Hd, x_Hd_dot, x_Hd_ddot)]
     n = columns[0].shape[0]
     if n == 0 or any(c.shape[0] != n for c in columns):
-        raise ValueError(f"identifying the limb needs as many samples of each signal, got {[c.shape[0] for c in columns]}")
+        raise ValueError(
+            f"identifying the limb needs as many samples of each signal, got {[c.shape[0] for c in columns]}"
+        )
     if not all(np.all(np.isfinite(c)) for c in columns):
         raise ValueError("the limb's training data hold NaN or infinite values")
     if not (ridge >= 0.0 and math.isfinite(ridge)):
@@ -57,14 +67,22 @@ def identify_limb(
     grid = np.linspace(x_.min(), x_.max(), 201).reshape(-1, 1)
     K_grid = basis(stiffness, grid) @ w
     if not K_grid.min() > 0.0:
-        raise ValueError(f"the identified stiffness is not positive over the training range (least "
-                         f"{K_grid.min():.4g} N/m): the training data do not determine the limb")  # fmt: skip
+        raise ValueError(
+            f"the identified stiffness is not positive over the training range (least "
+            f"{K_grid.min():.4g} N/m): the training data do not determine the limb"
+        )
     rms_f = float(np.sqrt(np.mean(f_**2)))
     report = {
-        "method": "bounded least squares (eq. 8)", "samples": int(n), "nodes": int(n_nodes), "ridge": ridge,
-        "M_H": M_H, "C_H": C_H, "K_H_range": [float(K_grid.min()), float(K_grid.max())],
+        "method": "bounded least squares (eq. 8)",
+        "samples": int(n),
+        "nodes": int(n_nodes),
+        "ridge": ridge,
+        "M_H": M_H,
+        "C_H": C_H,
+        "K_H_range": [float(K_grid.min()), float(K_grid.max())],
         "rms_force_residual": float(np.sqrt(np.mean(residual**2))),
         "relative_force_residual": float(np.sqrt(np.mean(residual**2))) / rms_f if rms_f > 0 else 0.0,
-    }  # fmt: skip
-    return LimbModel(M_H, C_H, stiffness, FLOOR_FRACTION * float(K_grid.min()),
-                     (float(s.min()), float(s.max())), report)  # fmt: skip
+    }
+    return LimbModel(
+        M_H, C_H, stiffness, FLOOR_FRACTION * float(K_grid.min()), (float(s.min()), float(s.max())), report
+    )

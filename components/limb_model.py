@@ -105,8 +105,14 @@ class LimbModel:
         stiffness = RBFNetwork.from_file_record(path, stiffness_config, arrays, _STIFFNESS)
         try:
             output_range = config.get("output_range")
-            return cls(float(config["M_H"]), float(config["C_H"]), stiffness, float(config["stiffness_floor"]),
-                       None if output_range is None else tuple(output_range), config.get("report"))  # fmt: skip
+            return cls(
+                float(config["M_H"]),
+                float(config["C_H"]),
+                stiffness,
+                float(config["stiffness_floor"]),
+                None if output_range is None else tuple(output_range),
+                config.get("report"),
+            )
         except (KeyError, TypeError, ValueError) as error:
             raise NetworkFileError(f"{path}: inconsistent limb-model file ({error})") from None
 
@@ -176,4 +182,3 @@ class IntentionObserver:
     def restore(self, state: list[float] | None) -> None:
         self.committed = None if state is None else (float(state[0]), float(state[1]), float(state[2]))
         self._provisional = None
-

@@ -31,7 +31,7 @@ class Array:
         if len(self.shape) != 2:
             raise ValueError(f"expected a 2-D array, got shape {self.shape}")
         n = self.shape[1]
-        return tuple(self.values[i * n:(i + 1) * n] for i in range(self.shape[0]))
+        return tuple(self.values[i * n : (i + 1) * n] for i in range(self.shape[0]))
 
 
 def read(path: str | Path) -> dict[str, Array | str]:
@@ -64,7 +64,7 @@ def _parse(data: bytes, name: str) -> Array | str:
     else:
         raise ValueError(f"{name}: .npy format version {major} is not supported")
     try:
-        header = ast.literal_eval(data[start:start + header_length].decode("utf-8" if major == 3 else "latin-1"))
+        header = ast.literal_eval(data[start : start + header_length].decode("utf-8" if major == 3 else "latin-1"))
         descr, fortran, shape = header["descr"], header["fortran_order"], tuple(header["shape"])
     except (ValueError, SyntaxError, KeyError, TypeError, UnicodeDecodeError):
         raise ValueError(f"{name}: the .npy header is not readable") from None
@@ -72,7 +72,7 @@ def _parse(data: bytes, name: str) -> Array | str:
         raise ValueError(f"{name}: Fortran-ordered arrays are not supported")
     if not all(isinstance(n, int) and n >= 0 for n in shape):
         raise ValueError(f"{name}: bad shape {shape!r}")
-    body = data[start + header_length:]
+    body = data[start + header_length :]
     count = math.prod(shape)
     if descr == "<f8":
         if len(body) != 8 * count:

@@ -105,7 +105,9 @@ class RBFNetwork:
         object.__setattr__(self, "_grid_axes", _tensor_grid_axes(centres, widths))
         if self.weights is not None and self._grid_axes is not None:  # W by rows of the last input's grid line
             n = len(self._grid_axes[-1])
-            object.__setattr__(self, "_weight_rows", tuple(self.weights[i:i + n] for i in range(0, len(self.weights), n)))
+            object.__setattr__(
+                self, "_weight_rows", tuple(self.weights[i : i + n] for i in range(0, len(self.weights), n))
+            )
 
     # -- construction ---------------------------------------------------------------------------------------------
 
@@ -131,11 +133,19 @@ class RBFNetwork:
         widths = (width_scale * spacing,) * len(centres)
         return cls(tuple(input_names), tuple(input_low), tuple(input_high), centres, widths)
 
-    def with_weights(self, weights: Sequence[float], report: TrainingReport | None = None,
-                     output_range: tuple[float, float] | None = None) -> "RBFNetwork":  # fmt: skip
+    def with_weights(
+        self,
+        weights: Sequence[float],
+        report: TrainingReport | None = None,
+        output_range: tuple[float, float] | None = None,
+    ) -> "RBFNetwork":
         """The same network with trained weights W (and the range of the targets they were fitted to)."""
-        return replace(self, weights=tuple(float(w) for w in weights), report=report,
-                       output_range=self.output_range if output_range is None else output_range)  # fmt: skip
+        return replace(
+            self,
+            weights=tuple(float(w) for w in weights),
+            report=report,
+            output_range=self.output_range if output_range is None else output_range,
+        )
 
     @property
     def nodes(self) -> int:
@@ -156,8 +166,9 @@ class RBFNetwork:
     def basis_one(self, z: Sequence[float]) -> tuple[float, ...]:
         """S(z) of eq. (10) for one input vector."""
         zn = self.normalise_one(z)
-        return tuple(math.exp(-sum((a - b) ** 2 for a, b in zip(zn, c)) * iw2)
-                     for c, iw2 in zip(self.centres, self._inv_width2))  # fmt: skip
+        return tuple(
+            math.exp(-sum((a - b) ** 2 for a, b in zip(zn, c)) * iw2) for c, iw2 in zip(self.centres, self._inv_width2)
+        )
 
     def basis_factored(self, z: Sequence[float]) -> tuple[float, ...]:
         """S(z) of eq. (10), computed per input on a tensor grid of equal widths (one exponential per input and grid
@@ -177,8 +188,9 @@ class RBFNetwork:
         iw2 = self._inv_width2[0] if self._grid_axes is not None else None
         if iw2 is None:  # not a tensor grid: the direct sum
             S = self.basis_one(z)
-            slope = tuple(s * -2.0 * (zn[k] - c[k]) * iw * self._scale[k]
-                          for s, c, iw in zip(S, self.centres, self._inv_width2))  # fmt: skip
+            slope = tuple(
+                s * -2.0 * (zn[k] - c[k]) * iw * self._scale[k] for s, c, iw in zip(S, self.centres, self._inv_width2)
+            )
             return S, slope
         values, slopes = [1.0], [0.0]
         for j, (value, axis) in enumerate(zip(zn, self._grid_axes)):  # the last input varies fastest
@@ -213,7 +225,7 @@ class RBFNetwork:
             n = len(axis)
             if len(values) == n:  # the first input: one dot product (the same sum, without the slices)
                 return sum(map(operator.mul, values, factors))
-            values = [sum(map(operator.mul, values[i:i + n], factors)) for i in range(0, len(values), n)]
+            values = [sum(map(operator.mul, values[i : i + n], factors)) for i in range(0, len(values), n)]
         return values[0]
 
     # -- the trained region ---------------------------------------------------------------------------------------
@@ -356,8 +368,9 @@ def _linspace(low: float, high: float, count: int) -> tuple[float, ...]:
     return tuple(points)
 
 
-def _tensor_grid_axes(centres: tuple[tuple[float, ...], ...], widths: tuple[float, ...]
-                      ) -> tuple[tuple[float, ...], ...] | None:  # fmt: skip
+def _tensor_grid_axes(
+    centres: tuple[tuple[float, ...], ...], widths: tuple[float, ...]
+) -> tuple[tuple[float, ...], ...] | None:
     """The per-input centre values when the centres are exactly their product (last input fastest) and all widths
     are equal; otherwise None."""
     if len(set(widths)) != 1:

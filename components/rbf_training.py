@@ -77,8 +77,14 @@ def fit_least_squares(network: RBFNetwork, Z: np.ndarray, y: np.ndarray, ridge: 
     return network.with_weights(W, TrainingReport("least_squares", 1, error, n, ridge=ridge), _range(y))
 
 
-def train_gradient(network: RBFNetwork, Z: np.ndarray, y: np.ndarray, epochs: int = 1000, target_mse: float = 1e-8,
-                   should_stop: Callable[[], bool] | None = None) -> RBFNetwork:  # fmt: skip
+def train_gradient(
+    network: RBFNetwork,
+    Z: np.ndarray,
+    y: np.ndarray,
+    epochs: int = 1000,
+    target_mse: float = 1e-8,
+    should_stop: Callable[[], bool] | None = None,
+) -> RBFNetwork:
     """Gradient epochs on the MSE until it reaches ``target_mse`` or ``epochs`` run out (the paper's setting), or
     ``should_stop`` (asked after each epoch) says to end early.
 

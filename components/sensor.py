@@ -96,8 +96,9 @@ class Sensor:
     :meth:`measure` gives the measurement of the current inputs (the same for repeated calls); :meth:`advance`
     commits it: the filter's state, the next noise sample and the delay line move on."""
 
-    def __init__(self, settings: SensorSettings = SensorSettings(), h: float = 1e-3,
-                 params: arm.ArmParameters = arm.PAPER_ARM) -> None:  # fmt: skip
+    def __init__(
+        self, settings: SensorSettings = SensorSettings(), h: float = 1e-3, params: arm.ArmParameters = arm.PAPER_ARM
+    ) -> None:
         if not (math.isfinite(h) and h > 0.0):
             raise ValueError(f"the sample period must be positive and finite, not {h!r}")
         self.settings, self.h, self.params = settings, float(h), params
@@ -143,25 +144,32 @@ class Sensor:
         a, (y1, y2) = self.alpha, self.filtered
         return (y1 + a * (f[0] - y1), y2 + a * (f[1] - y2))
 
-    def sensed(self, f: Sequence[float], q: Sequence[float], q_dot: Sequence[float], x: Sequence[float],
-               x_dot: Sequence[float]) -> Measurement:  # fmt: skip
+    def sensed(
+        self, f: Sequence[float], q: Sequence[float], q_dot: Sequence[float], x: Sequence[float], x_dot: Sequence[float]
+    ) -> Measurement:
         """The current inputs as the sensors give them, before the delay."""
         s = self.settings
         filtered = self._filtered(f)
-        force = tuple(quantised(v + n, s.force_resolution) if (n or s.force_resolution) else v
-                      for v, n in zip(filtered, self.noise))  # fmt: skip
+        force = tuple(
+            quantised(v + n, s.force_resolution) if (n or s.force_resolution) else v
+            for v, n in zip(filtered, self.noise)
+        )
         if s.encoder_counts:
             count = 2.0 * math.pi / s.encoder_counts
             q_read = (quantised(q[0], count), quantised(q[1], count))
             x_read = arm.forward_kinematics(q_read, self.params)  # eq. (1)
             x_dot_read = arm.end_effector_velocity(q_read, q_dot, self.params)  # eq. (2)
         else:
-            q_read, x_read, x_dot_read = (float(q[0]), float(q[1])), (float(x[0]), float(x[1])), \
-                (float(x_dot[0]), float(x_dot[1]))  # fmt: skip
+            q_read, x_read, x_dot_read = (
+                (float(q[0]), float(q[1])),
+                (float(x[0]), float(x[1])),
+                (float(x_dot[0]), float(x_dot[1])),
+            )
         return Measurement(force, q_read, (float(q_dot[0]), float(q_dot[1])), tuple(x_read), tuple(x_dot_read))
 
-    def measure(self, f: Sequence[float], q: Sequence[float], q_dot: Sequence[float], x: Sequence[float],
-                x_dot: Sequence[float]) -> Measurement:  # fmt: skip
+    def measure(
+        self, f: Sequence[float], q: Sequence[float], q_dot: Sequence[float], x: Sequence[float], x_dot: Sequence[float]
+    ) -> Measurement:
         """What the controller reads now: the sample of ``delay_steps`` steps ago (the oldest kept, while fewer
         have been taken: a sensor's first sample stands for the time before it)."""
         now = self.sensed(f, q, q_dot, x, x_dot)
@@ -172,8 +180,15 @@ class Sensor:
             return Measurement.of(held[0]) if held else now
         return Measurement.of(held[-self.settings.delay_steps])
 
-    def advance(self, f: Sequence[float], q: Sequence[float], q_dot: Sequence[float], x: Sequence[float],
-                x_dot: Sequence[float], h: float | None = None) -> None:  # fmt: skip
+    def advance(
+        self,
+        f: Sequence[float],
+        q: Sequence[float],
+        q_dot: Sequence[float],
+        x: Sequence[float],
+        x_dot: Sequence[float],
+        h: float | None = None,
+    ) -> None:
         """Commit the step with these inputs: the filter keeps its output, the sample enters the delay line, the
         next step's noise is drawn. ``h``: the step taken now, if not the sample period (the filter's next output
         moves by the gain of that step)."""
@@ -189,10 +204,14 @@ class Sensor:
     def state(self) -> dict[str, Any]:
         """Everything that changes as it runs, JSON-safe (for an FMU's saved state)."""
         version, internal, gauss_next = self.random.getstate()
-        return {"filtered": None if self.filtered is None else list(self.filtered), "noise": list(self.noise),
-                "unit": list(self.unit),
-                "line": [list(v) for v in self.line], "random": [version, list(internal), gauss_next],
-                "h": self.h}  # fmt: skip
+        return {
+            "filtered": None if self.filtered is None else list(self.filtered),
+            "noise": list(self.noise),
+            "unit": list(self.unit),
+            "line": [list(v) for v in self.line],
+            "random": [version, list(internal), gauss_next],
+            "h": self.h,
+        }
 
     def restore(self, state: dict[str, Any]) -> None:
         self.h = float(state["h"])

@@ -1,8 +1,8 @@
 """Command line: build the FMUs, or bake a trained network into a copy of the estimator FMU.
 
-    python -m fmus build [--fmi {2,3}] [--out DIR] [--force] [NAME ...]
-    python -m fmus bake NETWORK.npz --out ESTIMATOR.fmu [--estimator FMU]
-    python -m fmus ports [--fmi {2,3}] [NAME ...]   (a Markdown table of every FMU's variables)
+python -m fmus build [--fmi {2,3}] [--out DIR] [--force] [NAME ...]
+python -m fmus bake NETWORK.npz --out ESTIMATOR.fmu [--estimator FMU]
+python -m fmus ports [--fmi {2,3}] [NAME ...]   (a Markdown table of every FMU's variables)
 """
 
 from __future__ import annotations
@@ -19,11 +19,19 @@ def main(argv: list[str] | None = None) -> int:
     commands = parser.add_subparsers(dest="command", required=True)
     build_cmd = commands.add_parser("build", help="build the FMUs (all four unless named)")
     build_cmd.add_argument("names", nargs="*", metavar="NAME", help=f"any of {', '.join(build.FMU_SPECS)}")
-    build_cmd.add_argument("--out", type=Path, help="output folder (default: the user's cache, "
-                                                    "$XDG_CACHE_HOME/phri-cosim/fmus/<content key>)")  # fmt: skip
+    build_cmd.add_argument(
+        "--out",
+        type=Path,
+        help="output folder (default: the user's cache, $XDG_CACHE_HOME/phri-cosim/fmus/<content key>)",
+    )
     build_cmd.add_argument("--force", action="store_true", help="rebuild even when up to date")
-    build_cmd.add_argument("--fmi", type=int, choices=build.FMI_VERSIONS, default=2,
-                           help="the FMI version: 2 (default) or 3 (arrays for vectors; the default folder's fmi3/)")
+    build_cmd.add_argument(
+        "--fmi",
+        type=int,
+        choices=build.FMI_VERSIONS,
+        default=2,
+        help="the FMI version: 2 (default) or 3 (arrays for vectors; the default folder's fmi3/)",
+    )
     bake_cmd = commands.add_parser("bake", help="copy the estimator FMU with a trained network inside")
     bake_cmd.add_argument("network", type=Path, help="trained network file (.npz)")
     bake_cmd.add_argument("--out", type=Path, required=True, help="the new FMU file")
@@ -70,8 +78,12 @@ def port_table(name: str, path: Path) -> str:
     for v in read_model_description(str(path)).modelVariables:
         match = element.match(v.name)
         groups.setdefault(match["base"] if match else v.name, []).append(v)
-    lines = [f"**{name}** (`{path.name}`)", "", "| name | causality | type | unit | start | meaning |",
-             "|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        f"**{name}** (`{path.name}`)",
+        "",
+        "| name | causality | type | unit | start | meaning |",
+        "|---|---|---|---|---|---|",
+    ]
     for base, variables in groups.items():
         first = variables[0]
         label = f"{base}[1..{len(variables)}]" if element.match(first.name) else base

@@ -19,12 +19,30 @@ from pathlib import Path
 from typing import NamedTuple
 
 NATIVE_DIR = Path(__file__).resolve().parent / "native"
-SOURCES = ("phri_fmu_python.c", "phri_fmu_python.h", "phri_fmu_loader.c", "phri_fmu_loader3.c", "phri_fmu_bridge.c",
-           "phri_fmu_state.c", "phri_fmu_bridge.h", "phri_fmu_contract.h", "phri_fmu_registry.h",
-           "phri_fmu_runtime.h")
+SOURCES = (
+    "phri_fmu_python.c",
+    "phri_fmu_python.h",
+    "phri_fmu_loader.c",
+    "phri_fmu_loader3.c",
+    "phri_fmu_bridge.c",
+    "phri_fmu_state.c",
+    "phri_fmu_bridge.h",
+    "phri_fmu_contract.h",
+    "phri_fmu_registry.h",
+    "phri_fmu_runtime.h",
+)
 LOADER, LOADER3, BRIDGE = "loader.so", "loader3.so", "phri_fmu_bridge.so"
-FLAGS = ["-std=gnu11", "-O2", "-shared", "-fPIC", "-pthread", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter",
-         "-Wno-format-truncation"]  # fmt: skip
+FLAGS = [
+    "-std=gnu11",
+    "-O2",
+    "-shared",
+    "-fPIC",
+    "-pthread",
+    "-fvisibility=hidden",
+    "-Wall",
+    "-Wno-unused-parameter",
+    "-Wno-format-truncation",
+]
 
 
 class BuildError(RuntimeError):
@@ -47,8 +65,9 @@ def python_headers() -> Path:
     folder = Path(sysconfig.get_paths()["include"])
     if not (folder / "Python.h").is_file():
         version = f"{sys.version_info.major}.{sys.version_info.minor}"
-        raise BuildError(f"Python.h is not in {folder}: install this Python's headers (Debian: apt-get install "
-                         f"python{version}-dev)")  # fmt: skip
+        raise BuildError(
+            f"Python.h is not in {folder}: install this Python's headers (Debian: apt-get install python{version}-dev)"
+        )
     return folder
 
 
@@ -65,9 +84,15 @@ def _key(cc: str, include: Path, fmi: Path) -> str:
     for name in SOURCES:
         digest.update(name.encode() + b"\0" + (NATIVE_DIR / name).read_bytes() + b"\0")
     version = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
-    for part in (cc, version, str(include), (include / "patchlevel.h").read_text(errors="replace"),
-                 (fmi / "fmi2Functions.h").read_text(errors="replace"),
-                 (fmi / "fmi3Functions.h").read_text(errors="replace"), " ".join(FLAGS)):  # fmt: skip
+    for part in (
+        cc,
+        version,
+        str(include),
+        (include / "patchlevel.h").read_text(errors="replace"),
+        (fmi / "fmi2Functions.h").read_text(errors="replace"),
+        (fmi / "fmi3Functions.h").read_text(errors="replace"),
+        " ".join(FLAGS),
+    ):
         digest.update(part.encode() + b"\0")
     return digest.hexdigest()[:16]
 
@@ -99,9 +124,11 @@ def native_binaries(cache: Path | None = None) -> NativeBinaries:
     python = str(NATIVE_DIR / "phri_fmu_python.c")
     # a loader must reference no Python symbol (--no-undefined proves it); the bridge's resolve against the
     # Python the loader found
-    jobs = [(made.loader, [*common, python, str(NATIVE_DIR / "phri_fmu_loader.c"), "-Wl,--no-undefined", "-ldl"]),
-            (made.loader3, [*common, python, str(NATIVE_DIR / "phri_fmu_loader3.c"), "-Wl,--no-undefined", "-ldl"]),
-            (made.bridge, [*common, str(NATIVE_DIR / "phri_fmu_bridge.c"), str(NATIVE_DIR / "phri_fmu_state.c")])]  # fmt: skip
+    jobs = [
+        (made.loader, [*common, python, str(NATIVE_DIR / "phri_fmu_loader.c"), "-Wl,--no-undefined", "-ldl"]),
+        (made.loader3, [*common, python, str(NATIVE_DIR / "phri_fmu_loader3.c"), "-Wl,--no-undefined", "-ldl"]),
+        (made.bridge, [*common, str(NATIVE_DIR / "phri_fmu_bridge.c"), str(NATIVE_DIR / "phri_fmu_state.c")]),
+    ]
     for target, command in jobs:
         tmp = target.with_name(f"{target.name}.{os.getpid()}.tmp")
         done = subprocess.run([*command, "-o", str(tmp)], capture_output=True, text=True)

@@ -47,8 +47,20 @@ DEFAULT_OUT: Path | None = None
 #: Name inside the estimator's resources of a baked network (the estimator looks for the same name).
 BAKED_NETWORK = "network.npz"
 #: The modules of ``components`` the FMUs run (plain Python, standard library only; the training stays out).
-RUNTIME_COMPONENTS = ("__init__.py", "arm.py", "axis.py", "controllers.py", "estimation.py", "human.py",
-                      "limb_adaptation.py", "limb_model.py", "linalg.py", "npz.py", "rbf.py", "sensor.py")  # fmt: skip
+RUNTIME_COMPONENTS = (
+    "__init__.py",
+    "arm.py",
+    "axis.py",
+    "controllers.py",
+    "estimation.py",
+    "human.py",
+    "limb_adaptation.py",
+    "limb_model.py",
+    "linalg.py",
+    "npz.py",
+    "rbf.py",
+    "sensor.py",
+)
 #: pythonfmu's modules an Fmi2Slave needs at run time (its builder and command line stay out).
 PYTHONFMU_RUNTIME = ("_version.py", "default_experiment.py", "enums.py", "fmi2slave.py", "logmsg.py", "variables.py")
 #: The platform folder of the binaries this build makes: FMI 2.0's name, and FMI 3.0's platform tuple.
@@ -90,8 +102,13 @@ BUILD_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 def source_files(name: str) -> list[Path]:
     """Every file whose change makes the FMU ``name`` out of date."""
     spec = FMU_SPECS[name]
-    files = [FMUS_DIR / spec.script, FMUS_DIR / "phri_fmu_base.py", Path(__file__).resolve(),
-             Path(binaries.__file__).resolve(), Path(description3.__file__).resolve()]  # fmt: skip
+    files = [
+        FMUS_DIR / spec.script,
+        FMUS_DIR / "phri_fmu_base.py",
+        Path(__file__).resolve(),
+        Path(binaries.__file__).resolve(),
+        Path(description3.__file__).resolve(),
+    ]
     files += [FMUS_DIR / script for script in spec.imports]
     files += [COMPONENTS_DIR / module for module in RUNTIME_COMPONENTS]
     files += [binaries.NATIVE_DIR / source for source in binaries.SOURCES]
@@ -150,12 +167,18 @@ def build(name: str, out: Path | None = None, fmi: int = 2) -> Path:
         raise ValueError(f"unknown FMU {name!r}: choose from {', '.join(FMU_SPECS)}")
     spec = FMU_SPECS[name]
     # the cache's folder from the sources as they are now: a build never lands under another content's key
-    return build_fmu(FMUS_DIR / spec.script, Path(out or default_out(fmi, fresh=True)),
-                     [FMUS_DIR / s for s in spec.imports], BUILD_OPTIONS, fmi)  # fmt: skip
+    return build_fmu(
+        FMUS_DIR / spec.script,
+        Path(out or default_out(fmi, fresh=True)),
+        [FMUS_DIR / s for s in spec.imports],
+        BUILD_OPTIONS,
+        fmi,
+    )
 
 
-def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: dict[str, bool] | None = None,
-              fmi: int = 2) -> Path:
+def build_fmu(
+    script: Path, out: Path, imports: Iterable[Path] = (), options: dict[str, bool] | None = None, fmi: int = 2
+) -> Path:
     """Build the FMU of a ``PhriSlave`` script (with the other slave scripts it imports) into ``out``: FMI 2.0, or
     FMI 3.0 with ``fmi=3`` (the same slave and bridge; the model description of :mod:`fmus.description3` and the
     FMI 3.0 loader).
@@ -183,8 +206,13 @@ def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: di
             xml = description3.model_description(instance, model_identifier, str(instance.guid))
             (resources / description3.MAP_FILE).write_text(description3.map_text(description3.variables3(instance)))
         _forget_package(package)
-        config = {**binaries.recorded_python(), "package": package, "module": script.stem,
-                  "class": model_identifier, "guid": str(instance.guid)}  # fmt: skip
+        config = {
+            **binaries.recorded_python(),
+            "package": package,
+            "module": script.stem,
+            "class": model_identifier,
+            "guid": str(instance.guid),
+        }
         (resources / "phri_fmu.cfg").write_text(
             "# phri-cosim FMU runtime: the Python version this FMU was built for, and where its model is\n"
             + "".join(f"{key}={value}\n" for key, value in config.items())
@@ -193,8 +221,11 @@ def build_fmu(script: Path, out: Path, imports: Iterable[Path] = (), options: di
         tmp = target.with_name(f"{target.name}.{os.getpid()}.tmp")
         try:
             with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
-                _write(archive, "modelDescription.xml", parseString(ElementTree.tostring(xml, "UTF-8")).toprettyxml(
-                    encoding="UTF-8"))  # fmt: skip
+                _write(
+                    archive,
+                    "modelDescription.xml",
+                    parseString(ElementTree.tostring(xml, "UTF-8")).toprettyxml(encoding="UTF-8"),
+                )
                 _write(archive, f"binaries/{platform}/{model_identifier}.so", loader.read_bytes())
                 _write(archive, f"binaries/{platform}/{binaries.BRIDGE}", native.bridge.read_bytes())
                 for path in sorted(resources.rglob("*")):
@@ -255,8 +286,13 @@ def _stage_package(script: Path, imports: list[Path], resources: Path) -> str:
     for path in written:  # a 3.11 host imports these without compiling; others compile the sources
         relative = path.relative_to(resources).as_posix()
         cache = path.parent / "__pycache__" / f"{path.stem}.{sys.implementation.cache_tag}.pyc"
-        py_compile.compile(str(path), cfile=str(cache), dfile=relative, doraise=True,
-                           invalidation_mode=py_compile.PycInvalidationMode.UNCHECKED_HASH)  # fmt: skip
+        py_compile.compile(
+            str(path),
+            cfile=str(cache),
+            dfile=relative,
+            doraise=True,
+            invalidation_mode=py_compile.PycInvalidationMode.UNCHECKED_HASH,
+        )
     return package
 
 
@@ -272,9 +308,10 @@ def relative_imports(source: str, own: set[str], filename: str = "<source>") -> 
             raise ValueError(f"{filename}:{node.lineno}: write 'from ... import ...' for the FMU's own modules")
         if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module.split(".")[0] in own:
             line = lines[node.lineno - 1]
-            head, tail = line[: node.col_offset], line[node.col_offset:]
-            lines[node.lineno - 1] = head + re.sub(rf"^from\s+{re.escape(node.module)}\b", f"from .{node.module}",
-                                                   tail, count=1)  # fmt: skip
+            head, tail = line[: node.col_offset], line[node.col_offset :]
+            lines[node.lineno - 1] = head + re.sub(
+                rf"^from\s+{re.escape(node.module)}\b", f"from .{node.module}", tail, count=1
+            )
     return "".join(lines)
 
 
@@ -290,8 +327,11 @@ def _slave_class(resources: Path, package: str, module: str) -> type:
     except BaseException:
         _forget_package(package)
         raise
-    classes = [c for c in vars(slave_module).values()
-               if isinstance(c, type) and issubclass(c, from_pythonfmu) and c.__module__ == slave_module.__name__]
+    classes = [
+        c
+        for c in vars(slave_module).values()
+        if isinstance(c, type) and issubclass(c, from_pythonfmu) and c.__module__ == slave_module.__name__
+    ]
     if len(classes) != 1:
         _forget_package(package)
         raise ValueError(f"{module}.py must define exactly one Fmi2Slave class, found {len(classes)}")

@@ -23,18 +23,30 @@ ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")
 #: FMI 3.0 types of the slave's pythonfmu (2.0) variable classes, and the loader's letter for each.
 TYPES = {"Real": ("Float64", "r"), "Integer": ("Int32", "i"), "Boolean": ("Boolean", "b"), "String": ("String", "s")}
 #: Display units of the units that have a more readable one (FMI 3.0 ``<DisplayUnit>``: value = factor · SI value).
-DISPLAY_UNITS = {"rad": ("deg", 57.29577951308232), "rad/s": ("deg/s", 57.29577951308232),
-                 "rad/s2": ("deg/s2", 57.29577951308232)}  # fmt: skip
+DISPLAY_UNITS = {
+    "rad": ("deg", 57.29577951308232),
+    "rad/s": ("deg/s", 57.29577951308232),
+    "rad/s2": ("deg/s2", 57.29577951308232),
+}
 #: The FMI 3.0 loader's file of the variables, in the FMU's resources.
 MAP_FILE = "phri_fmu3.map"
 #: FMI 3.0 co-simulation capabilities (what the loader and the bridge implement; see native/phri_fmu_loader3.c).
-COSIMULATION = {"needsExecutionTool": "true", "canBeInstantiatedOnlyOncePerProcess": "false",
-                "canGetAndSetFMUState": "true", "canSerializeFMUState": "true",
-                "providesDirectionalDerivatives": "false", "providesAdjointDerivatives": "false",
-                "providesPerElementDependencies": "false", "canHandleVariableCommunicationStepSize": "true",
-                "maxOutputDerivativeOrder": "0", "providesIntermediateUpdate": "false",
-                "mightReturnEarlyFromDoStep": "false", "canReturnEarlyAfterIntermediateUpdate": "false",
-                "hasEventMode": "false", "providesEvaluateDiscreteStates": "false"}  # fmt: skip
+COSIMULATION = {
+    "needsExecutionTool": "true",
+    "canBeInstantiatedOnlyOncePerProcess": "false",
+    "canGetAndSetFMUState": "true",
+    "canSerializeFMUState": "true",
+    "providesDirectionalDerivatives": "false",
+    "providesAdjointDerivatives": "false",
+    "providesPerElementDependencies": "false",
+    "canHandleVariableCommunicationStepSize": "true",
+    "maxOutputDerivativeOrder": "0",
+    "providesIntermediateUpdate": "false",
+    "mightReturnEarlyFromDoStep": "false",
+    "canReturnEarlyAfterIntermediateUpdate": "false",
+    "hasEventMode": "false",
+    "providesEvaluateDiscreteStates": "false",
+}
 
 
 @dataclass(frozen=True)
@@ -72,8 +84,10 @@ def variables3(slave: Any) -> list[Variable3]:
 
 def map_text(variables: list[Variable3]) -> str:
     """resources/phri_fmu3.map: "vr type n element-vr ... name" per variable (native/phri_fmu_loader3.c reads it)."""
-    lines = ["# phri-cosim FMI 3.0 variables: value reference, type, size, the bridge's value reference of each element,"
-             " name\n"]  # fmt: skip
+    lines = [
+        "# phri-cosim FMI 3.0 variables: value reference, type, size, the bridge's value reference of each element,"
+        " name\n"
+    ]
     for v in variables:
         elements = [e.value_reference for e in v.elements] or [0]
         lines.append(f"{v.vr} {v.letter} {len(elements)} {' '.join(map(str, elements))} {v.name}\n")
@@ -112,13 +126,19 @@ def _pythonfmu3_variable(v: Variable3, slave: Any) -> Any:
     from pythonfmu3 import Dimension, Fmi3Causality, Fmi3Initial, Fmi3Variability
 
     if not v.elements:
-        return pythonfmu3.Float64("time", causality=Fmi3Causality.independent,
-                                  variability=Fmi3Variability.continuous, description="simulation time",
-                                  getter=lambda: 0.0)  # fmt: skip
+        return pythonfmu3.Float64(
+            "time",
+            causality=Fmi3Causality.independent,
+            variability=Fmi3Variability.continuous,
+            description="simulation time",
+            getter=lambda: 0.0,
+        )
     first = v.elements[0]
-    options: dict[str, Any] = {"causality": Fmi3Causality[first.causality.name],
-                               "variability": Fmi3Variability[first.variability.name],
-                               "description": re.sub(r" \(component \d+\)$", "", first.description or "")}  # fmt: skip
+    options: dict[str, Any] = {
+        "causality": Fmi3Causality[first.causality.name],
+        "variability": Fmi3Variability[first.variability.name],
+        "description": re.sub(r" \(component \d+\)$", "", first.description or ""),
+    }
     if first.initial is not None:
         options["initial"] = Fmi3Initial[first.initial.name]
     cls = getattr(pythonfmu3, v.type)

@@ -41,44 +41,78 @@ class PhriArm(PhriSlave):
         self.carried_direction = [0.0, 0.0]
 
         for name, unit, text in [
-            ("m1", "kg", "mass of link 1"), ("m2", "kg", "mass of link 2"),
-            ("l1", "m", "length of link 1"), ("l2", "m", "length of link 2"),
+            ("m1", "kg", "mass of link 1"),
+            ("m2", "kg", "mass of link 2"),
+            ("l1", "m", "length of link 1"),
+            ("l2", "m", "length of link 2"),
             ("I1", "kg.m2", "inertia of link 1 about its centre of mass"),
             ("I2", "kg.m2", "inertia of link 2 about its centre of mass"),
-            ("lc1", "m", "joint 1 to centre of mass of link 1"), ("lc2", "m", "joint 2 to centre of mass of link 2"),
-        ]:  # fmt: skip
-            self.real(name, "parameter", unit, text, get=lambda n=name: getattr(self, n),
-                      set=lambda v, n=name: setattr(self, n, float(v)))  # fmt: skip
+            ("lc1", "m", "joint 1 to centre of mass of link 1"),
+            ("lc2", "m", "joint 2 to centre of mass of link 2"),
+        ]:
+            self.real(
+                name,
+                "parameter",
+                unit,
+                text,
+                get=lambda n=name: getattr(self, n),
+                set=lambda v, n=name: setattr(self, n, float(v)),
+            )
         self.vector("q0", "parameter", "rad", "initial joint angles", self.q0)
         self.vector("q0_dot", "parameter", "rad/s", "initial joint velocities", self.q0_dot)
         # more would make every step hang for minutes: the bridge refuses a value outside the declared range
-        self.discrete("integer", "substeps", "parameter", f"RK4 substeps per communication step (1 to {MAX_SUBSTEPS})",
-                      get=lambda: self.substeps, set=lambda v: setattr(self, "substeps", int(v)), minimum=1,
-                      maximum=MAX_SUBSTEPS)  # fmt: skip
+        self.discrete(
+            "integer",
+            "substeps",
+            "parameter",
+            f"RK4 substeps per communication step (1 to {MAX_SUBSTEPS})",
+            get=lambda: self.substeps,
+            set=lambda v: setattr(self, "substeps", int(v)),
+            minimum=1,
+            maximum=MAX_SUBSTEPS,
+        )
         self.vector("tau", "input", "N.m", "joint torques", self.tau)
         self.vector("f", "input", "N", "force of the human on the end effector, eq. (4)", self.f)
         self.vector("q", "output", "rad", "joint angles", self.q)
         self.vector("q_dot", "output", "rad/s", "joint velocities", self.q_dot)
         self.vector("x", "output", "m", "end-effector position, eq. (1)", self.x)
         self.vector("x_dot", "output", "m/s", "end-effector velocity, eq. (2)", self.x_dot)
-        self.vector("x_ddot", "output", "m/s2", "end-effector acceleration at the end of the last step with its held "
-                    "inputs, eq. (3) (zero before the first step; no feedthrough)", self.x_ddot)  # fmt: skip
+        self.vector(
+            "x_ddot",
+            "output",
+            "m/s2",
+            "end-effector acceleration at the end of the last step with its held "
+            "inputs, eq. (3) (zero before the first step; no feedthrough)",
+            self.x_ddot,
+        )
 
         # declared after every port, so that no port's value reference moves
-        self.real("carried_mass", "parameter", "kg", "a limb's mass M_H the end effector carries along "
-                  "carried_direction, integrated with the arm's own: the force f then holds M_H (dᵀẍ) d with this "
-                  "arm's x_ddot output (the human reading it), which the arm takes out. It must be the human's M_H, "
-                  "and carried_direction its axis (0: none)",
-                  get=lambda: self.carried_mass, set=lambda v: setattr(self, "carried_mass", float(v)),
-                  minimum=0.0)  # fmt: skip
-        self.vector("carried_direction", "parameter", "1", "the unit direction the carried mass moves along (the "
-                    "interaction axis)", self.carried_direction)  # fmt: skip
+        self.real(
+            "carried_mass",
+            "parameter",
+            "kg",
+            "a limb's mass M_H the end effector carries along "
+            "carried_direction, integrated with the arm's own: the force f then holds M_H (dᵀẍ) d with this "
+            "arm's x_ddot output (the human reading it), which the arm takes out. It must be the human's M_H, "
+            "and carried_direction its axis (0: none)",
+            get=lambda: self.carried_mass,
+            set=lambda v: setattr(self, "carried_mass", float(v)),
+            minimum=0.0,
+        )
+        self.vector(
+            "carried_direction",
+            "parameter",
+            "1",
+            "the unit direction the carried mass moves along (the interaction axis)",
+            self.carried_direction,
+        )
         self.declare_evaluation_count()
 
     def setup(self) -> None:
         self.params = arm.ArmParameters(self.m1, self.m2, self.l1, self.l2, self.I1, self.I2, self.lc1, self.lc2)
-        self.carried = (arm.CarriedMass(self.carried_mass, tuple(self.carried_direction)) if self.carried_mass > 0.0
-                        else None)  # fmt: skip
+        self.carried = (
+            arm.CarriedMass(self.carried_mass, tuple(self.carried_direction)) if self.carried_mass > 0.0 else None
+        )
         self.state = arm.ArmState(self.q0[0], self.q0[1], self.q0_dot[0], self.q0_dot[1])
         self.x_ddot[:] = [0.0, 0.0]  # no step yet
         self._publish()
@@ -87,8 +121,9 @@ class PhriArm(PhriSlave):
         if self.carried is None:
             self.state = arm.integrate(self.state, self.tau, self.f, h, self.params, self.substeps)
         else:
-            self.state = arm.integrate_carrying(self.state, self.tau, self._without_carried(), h, self.carried,
-                                                self.params, self.substeps)  # fmt: skip
+            self.state = arm.integrate_carrying(
+                self.state, self.tau, self._without_carried(), h, self.carried, self.params, self.substeps
+            )
         self._publish(with_acceleration=True)
 
     def _without_carried(self) -> tuple[float, float]:

@@ -51,27 +51,51 @@ class PhriController(PhriSlave):
         self.x_d, self.x_d_dot, self.x_d_ddot = list(x0), [0.0, 0.0], [0.0, 0.0]
         self.theta_hat = list(self.theta_hat0)
 
-        self.discrete("string", "mode", "parameter", "'impedance' (training) or 'intention' (x_d = estimated x_Hd)",
-                      get=lambda: self.mode, set=lambda v: setattr(self, "mode", str(v)))  # fmt: skip
-        self.discrete("boolean", "adaptive", "parameter", "use the adaptive law of eqs. (17)-(18)",
-                      get=lambda: self.adaptive, set=lambda v: setattr(self, "adaptive", bool(v)))  # fmt: skip
+        self.discrete(
+            "string",
+            "mode",
+            "parameter",
+            "'impedance' (training) or 'intention' (x_d = estimated x_Hd)",
+            get=lambda: self.mode,
+            set=lambda v: setattr(self, "mode", str(v)),
+        )
+        self.discrete(
+            "boolean",
+            "adaptive",
+            "parameter",
+            "use the adaptive law of eqs. (17)-(18)",
+            get=lambda: self.adaptive,
+            set=lambda v: setattr(self, "adaptive", bool(v)),
+        )
         for name, unit, text in [
-            ("K", "N.s/m", "gain K of eq. (14), K·I"), ("gamma", "1/s", "γ of eq. (15)"),
+            ("K", "N.s/m", "gain K of eq. (14), K·I"),
+            ("gamma", "1/s", "γ of eq. (15)"),
             ("Gamma", "1", "adaptation gain Γ of eq. (18), Γ·I"),
-            ("M_d", "kg", "desired inertia of eq. (13), M_d·I"), ("C_d", "N.s/m", "desired damping of eq. (13)"),
+            ("M_d", "kg", "desired inertia of eq. (13), M_d·I"),
+            ("C_d", "N.s/m", "desired damping of eq. (13)"),
             ("G_d", "N/m", "desired stiffness of eq. (13)"),
             ("filter_omega", "rad/s", "bandwidth of the reference filter on x̂_Hd"),
             ("filter_zeta", "1", "damping ratio of the reference filter"),
             ("max_reference_speed", "m/s", "bound on |x_d_dot| in mode 'intention'"),
             ("max_reference_acceleration", "m/s2", "bound on |x_d_ddot| in mode 'intention'"),
-            ("m1", "kg", "model: mass of link 1"), ("m2", "kg", "model: mass of link 2"),
-            ("l1", "m", "model: length of link 1"), ("l2", "m", "model: length of link 2"),
-            ("I1", "kg.m2", "model: inertia of link 1"), ("I2", "kg.m2", "model: inertia of link 2"),
-            ("lc1", "m", "model: joint 1 to centre of mass 1"), ("lc2", "m", "model: joint 2 to centre of mass 2"),
-        ]:  # fmt: skip
-            self.real(name, "parameter", unit, text, get=lambda n=name: getattr(self, n),
-                      set=lambda v, n=name: setattr(self, n, float(v)),
-                      minimum=0.0)  # every gain, mass, length and limit is non-negative
+            ("m1", "kg", "model: mass of link 1"),
+            ("m2", "kg", "model: mass of link 2"),
+            ("l1", "m", "model: length of link 1"),
+            ("l2", "m", "model: length of link 2"),
+            ("I1", "kg.m2", "model: inertia of link 1"),
+            ("I2", "kg.m2", "model: inertia of link 2"),
+            ("lc1", "m", "model: joint 1 to centre of mass 1"),
+            ("lc2", "m", "model: joint 2 to centre of mass 2"),
+        ]:
+            self.real(
+                name,
+                "parameter",
+                unit,
+                text,
+                get=lambda n=name: getattr(self, n),
+                set=lambda v, n=name: setattr(self, n, float(v)),
+                minimum=0.0,
+            )  # every gain, mass, length and limit is non-negative
         self.vector("theta_hat0", "parameter", "kg.m2", "initial estimate of θ (Property 3)", self.theta_hat0)
         self.vector("x_0", "parameter", "m", "rest position x_0 of eq. (13)", self.x_0)
         self.vector("q", "input", "rad", "joint angles", self.q)
@@ -79,20 +103,32 @@ class PhriController(PhriSlave):
         self.vector("x", "input", "m", "end-effector position", self.x)
         self.vector("x_dot", "input", "m/s", "end-effector velocity", self.x_dot)
         self.vector("f", "input", "N", "measured interaction force", self.f)
-        self.real("x_hat_Hd", "input", "m", "estimated intention along the axis (mode 'intention')",
-                  get=lambda: self.x_hat_Hd, set=lambda v: setattr(self, "x_hat_Hd", float(v)))  # fmt: skip
+        self.real(
+            "x_hat_Hd",
+            "input",
+            "m",
+            "estimated intention along the axis (mode 'intention')",
+            get=lambda: self.x_hat_Hd,
+            set=lambda v: setattr(self, "x_hat_Hd", float(v)),
+        )
         every_input = None
         self.vector("tau", "output", "N.m", "joint torques τ = Jᵀ u", self.tau, depends_on=every_input)
         self.vector("u", "output", "N", "operational-space command, eq. (14) or (17)", self.u, depends_on=every_input)
         self.vector("e", "output", "m", "tracking error e = x_d − x", self.e, depends_on=["x[1]", "x[2]"])
         self.vector("x_d", "output", "m", "desired trajectory", self.x_d)
         self.vector("x_d_dot", "output", "m/s", "desired velocity", self.x_d_dot)
-        self.vector("x_d_ddot", "output", "m/s2", "desired acceleration", self.x_d_ddot,
-                    depends_on=["f[1]", "f[2]", "x_hat_Hd"])  # fmt: skip
+        self.vector(
+            "x_d_ddot", "output", "m/s2", "desired acceleration", self.x_d_ddot, depends_on=["f[1]", "f[2]", "x_hat_Hd"]
+        )
         self.vector("theta_hat", "output", "kg.m2", "estimate θ̂ of the adaptive law", self.theta_hat)
-        self.real("reference_limited", "output", "1", "1 when the last reference step was speed- or "
-                  "acceleration-limited, else 0", get=lambda: self.reference_limited,
-                  depends_on=["x_hat_Hd"])  # fmt: skip
+        self.real(
+            "reference_limited",
+            "output",
+            "1",
+            "1 when the last reference step was speed- or acceleration-limited, else 0",
+            get=lambda: self.reference_limited,
+            depends_on=["x_hat_Hd"],
+        )
 
         self.declare_evaluation_count()
 
@@ -106,8 +142,9 @@ class PhriController(PhriSlave):
         if self.mode == "impedance":
             self.reference = controllers.ImpedanceModel(self.M_d, self.C_d, self.G_d, rest)
         else:
-            self.reference = controllers.ReferenceFilter(self.filter_omega, rest, self.filter_zeta,
-                                                         self.max_reference_speed, self.max_reference_acceleration)
+            self.reference = controllers.ReferenceFilter(
+                self.filter_omega, rest, self.filter_zeta, self.max_reference_speed, self.max_reference_acceleration
+            )
         self.law = (
             controllers.AdaptiveController(self.theta_hat0, self.Gamma, self.K, self.gamma, self.model)
             if self.adaptive
@@ -131,8 +168,9 @@ class PhriController(PhriSlave):
             self.reference_limited = 1.0 if self.reference.limited else 0.0
         x_d, x_d_dot = self.reference.position, self.reference.velocity
         if self.law is None:
-            out = controllers.model_based_control(self.q, self.q_dot, self.x, self.x_dot, x_d, x_d_dot, x_d_ddot, f,
-                                                  self.K, self.gamma, self.model)  # fmt: skip
+            out = controllers.model_based_control(
+                self.q, self.q_dot, self.x, self.x_dot, x_d, x_d_dot, x_d_ddot, f, self.K, self.gamma, self.model
+            )
         else:
             out = self.law.control(self.q, self.q_dot, self.x, self.x_dot, x_d, x_d_dot, x_d_ddot, f)
             self.theta_hat[:] = self.law.theta_hat
@@ -157,8 +195,12 @@ class PhriController(PhriSlave):
         return self.law is not None  # the adaptive law's step (eq. 18) uses Y and r of the current inputs
 
     def hidden_state(self) -> dict:
-        state = {"x_d": list(self.reference.position), "x_d_dot": list(self.reference.velocity),
-                 "last_step": self._last_step, "r_before": getattr(self.reference, "reference_before", None)}
+        state = {
+            "x_d": list(self.reference.position),
+            "x_d_dot": list(self.reference.velocity),
+            "last_step": self._last_step,
+            "r_before": getattr(self.reference, "reference_before", None),
+        }
         if self.law is not None:
             state["theta_hat"] = list(self.law.theta_hat)
         return state

@@ -66,15 +66,21 @@ LOG_CATEGORIES: dict[str, str] = {
     "logStatusWarning": "warnings (on unless switched off)",
     "logStatusDiscard": "status queries the FMU cannot answer (debug); why a step failed is an error",
     "logStatusError": "errors: calls the FMI standard does not allow in the state, refused arguments and values, "
-                      "model failures with their traceback (on unless switched off)",
+    "model failures with their traceback (on unless switched off)",
     "logStatusFatal": "fatal errors (on unless switched off)",
     "logAll": "every message, the debug messages included",
 }
 
 #: One letter per FMI 2.0 type, causality and variability, as the bridge reads them (_fmi_interface).
 _TYPE_LETTER = {Real: "r", Integer: "i", Boolean: "b", String: "s"}
-_CAUSALITY_LETTER = {"parameter": "p", "calculatedParameter": "c", "input": "i", "output": "o", "local": "l",
-                     "independent": "t"}  # fmt: skip
+_CAUSALITY_LETTER = {
+    "parameter": "p",
+    "calculatedParameter": "c",
+    "input": "i",
+    "output": "o",
+    "local": "l",
+    "independent": "t",
+}
 _VARIABILITY_LETTER = {"constant": "k", "fixed": "f", "tunable": "t", "discrete": "d", "continuous": "c"}
 
 
@@ -262,8 +268,9 @@ class PhriSlave(Fmi2Slave):
 
         return set_and_mark
 
-    def _marks_models_stale(self, setter: Callable[[Any], None], retune: Callable[[], None] | None = None
-                            ) -> Callable[[Any], None]:  # fmt: skip
+    def _marks_models_stale(
+        self, setter: Callable[[Any], None], retune: Callable[[], None] | None = None
+    ) -> Callable[[Any], None]:
         # the bridge lets a fixed parameter through only before the end of initialisation (a tunable one in step
         # mode too), and only within its declared min and max: the models are rebuilt from the parameters when next
         # needed
@@ -299,8 +306,13 @@ class PhriSlave(Fmi2Slave):
     def declare_evaluation_count(self) -> None:
         """Declare the local Integer ``output_evaluations`` (last, so that no other value reference moves): how many
         times the outputs were computed, for a host to check that a step costs one evaluation."""
-        self.discrete("integer", "output_evaluations", "local", "times the outputs were computed so far",
-                      get=lambda: self.output_evaluations)  # fmt: skip
+        self.discrete(
+            "integer",
+            "output_evaluations",
+            "local",
+            "times the outputs were computed so far",
+            get=lambda: self.output_evaluations,
+        )
 
     def _evaluate(self) -> None:
         self.output_evaluations += 1
@@ -354,7 +366,7 @@ class PhriSlave(Fmi2Slave):
             if array is None:
                 set_value(values[first])
             else:
-                array[start:stop] = values[first:first + stop - start]
+                array[start:stop] = values[first : first + stop - start]
         if any_input:
             self._outputs_stale = True
 
@@ -396,12 +408,16 @@ class PhriSlave(Fmi2Slave):
                 raise TypeError(f"Variable {v.name} cannot be set")
         inputs = {v.name for v in variables if v.name in self._raw_set}
         # only inputs are written straight into their lists; a parameter keeps its checked setter
-        writers = self._runs(variables, lambda v: v.name in inputs and v.name in self._slots,
-                             lambda v: self._raw_set.get(v.name, v.setter))  # fmt: skip
+        writers = self._runs(
+            variables,
+            lambda v: v.name in inputs and v.name in self._slots,
+            lambda v: self._raw_set.get(v.name, v.setter),
+        )
         return writers, bool(inputs)
 
-    def _runs(self, variables: list, sliceable: Callable[[Any], bool], accessor: Callable[[Any], Callable]
-              ) -> tuple[tuple, ...]:  # fmt: skip
+    def _runs(
+        self, variables: list, sliceable: Callable[[Any], bool], accessor: Callable[[Any], Callable]
+    ) -> tuple[tuple, ...]:
         """The variables as runs (list, start, stop, None, position) of consecutive elements of one vector, and
         (None, 0, 0, accessor(v), position) for each other variable; position: the first value's index in the call."""
         runs: list[list] = []
@@ -460,8 +476,9 @@ class PhriSlave(Fmi2Slave):
         # the bridge has checked the state and the arguments (a positive step from the FMU's time). An exception in
         # the models is logged and the step reported failed (fmi2Discard): the FMU then stays in 'step failed'
         if self._failure is not None:  # reached only after fmi2SetFMUstate of a state saved after an error
-            self.log(f"{self.modelName} '{self.instance_name}' cannot step after an error: {self._failure}",
-                     Fmi2Status.error)  # fmt: skip
+            self.log(
+                f"{self.modelName} '{self.instance_name}' cannot step after an error: {self._failure}", Fmi2Status.error
+            )
             return False
         try:
             if self._outputs_stale and self.advance_reads_outputs():
@@ -492,17 +509,32 @@ class PhriSlave(Fmi2Slave):
             if var.causality in (Fmi2Causality.input, Fmi2Causality.parameter):
                 ports[var.name] = var.getter()
         built = not self._models_stale and (self._initialising or self._ready)
-        return {"ports": ports, "time": self.time, "initialising": self._initialising, "ready": self._ready,
-                "failure": self._failure, "hidden": self.hidden_state() if built else None}  # fmt: skip
+        return {
+            "ports": ports,
+            "time": self.time,
+            "initialising": self._initialising,
+            "ready": self._ready,
+            "failure": self._failure,
+            "hidden": self.hidden_state() if built else None,
+        }
 
     @staticmethod
     def _fmu_state_from_bytes(data: bytes) -> dict[str, Any]:
         """pythonfmu's JSON, checked to be a state of a PhriSlave (the bridge checks the bytes' integrity)."""
         state = Fmi2Slave._fmu_state_from_bytes(data)
-        shape = {"ports": dict, "time": (int, float), "initialising": bool, "ready": bool, "failure": (str, type(None)),
-                 "hidden": (dict, type(None))}  # fmt: skip
-        if not (isinstance(state, dict) and set(state) == set(shape)
-                and all(isinstance(state[key], kinds) for key, kinds in shape.items())):  # fmt: skip
+        shape = {
+            "ports": dict,
+            "time": (int, float),
+            "initialising": bool,
+            "ready": bool,
+            "failure": (str, type(None)),
+            "hidden": (dict, type(None)),
+        }
+        if not (
+            isinstance(state, dict)
+            and set(state) == set(shape)
+            and all(isinstance(state[key], kinds) for key, kinds in shape.items())
+        ):
             raise ValueError("the bytes are not a saved state of a phri-cosim slave")
         return state
 
@@ -549,9 +581,17 @@ class PhriSlave(Fmi2Slave):
         rows = []
         for v in self.vars.values():
             minimum, maximum = self._minimum.get(v.name), self._maximum.get(v.name)
-            rows.append((v.value_reference, _TYPE_LETTER[type(v)], _CAUSALITY_LETTER[v.causality.name],
-                         _VARIABILITY_LETTER[v.variability.name], None if minimum is None else float(minimum),
-                         None if maximum is None else float(maximum), v.name))  # fmt: skip
+            rows.append(
+                (
+                    v.value_reference,
+                    _TYPE_LETTER[type(v)],
+                    _CAUSALITY_LETTER[v.causality.name],
+                    _VARIABILITY_LETTER[v.variability.name],
+                    None if minimum is None else float(minimum),
+                    None if maximum is None else float(maximum),
+                    v.name,
+                )
+            )
         return rows, list(self.log_categories), FmuCallFailed
 
     # -- model description: what pythonfmu leaves out ---------------------------------------------------------------

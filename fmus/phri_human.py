@@ -50,65 +50,145 @@ class PhriHuman(PhriSlave):
         self.x_ddot_axis = 0.0
         self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot = human.Sine(0.0, 0.05, 2.0).evaluate(0.0)  # start values
 
-        self._string("stiffness_law", "'paper_sine': K_H = scale·sin(offset + s/L)/L; 'constant': K_H = stiffness_constant")
+        self._string(
+            "stiffness_law", "'paper_sine': K_H = scale·sin(offset + s/L)/L; 'constant': K_H = stiffness_constant"
+        )
         self._scalar("length_unit", "m", "L, metres per paper length unit", minimum=0.0)
         self._scalar("stiffness_offset", "1", "paper coordinate at s = 0")
-        self._scalar("stiffness_scale", "1", "factor on the stiffness law (a stiffer or softer person)", minimum=0.0,
-                     tunable=True)  # fmt: skip
+        self._scalar(
+            "stiffness_scale",
+            "1",
+            "factor on the stiffness law (a stiffer or softer person)",
+            minimum=0.0,
+            tunable=True,
+        )
         self._scalar("stiffness_constant", "N/m", "K_H of the 'constant' law", minimum=0.0, tunable=True)
         self._scalar("M_H", "kg", "inertia of the limb, eq. (8)", minimum=0.0, tunable=True)
         self._scalar("C_H", "N.s/m", "damping of the limb, eq. (8)", minimum=0.0, tunable=True)
-        self._string("trajectory", "'sines': offset + sum of sines; 'table': CSV file trajectory_file; 'reaches': "
-                                   "minimum-jerk moves between reach_targets")
+        self._string(
+            "trajectory",
+            "'sines': offset + sum of sines; 'table': CSV file trajectory_file; 'reaches': "
+            "minimum-jerk moves between reach_targets",
+        )
         self._scalar("x_Hd_offset", "m", "offset of the intention along the axis", tunable=True)
-        self.vector("x_Hd_amplitude", "parameter", "m", "amplitude of each sine term", self.x_Hd_amplitude,
-                    tunable=True)  # fmt: skip
-        self.vector("x_Hd_omega", "parameter", "rad/s", "angular frequency of each sine term", self.x_Hd_omega,
-                    tunable=True)  # fmt: skip
+        self.vector(
+            "x_Hd_amplitude", "parameter", "m", "amplitude of each sine term", self.x_Hd_amplitude, tunable=True
+        )
+        self.vector(
+            "x_Hd_omega", "parameter", "rad/s", "angular frequency of each sine term", self.x_Hd_omega, tunable=True
+        )
         self.vector("x_Hd_phase", "parameter", "rad", "phase of each sine term", self.x_Hd_phase, tunable=True)
-        self._string("trajectory_file", "CSV with columns time, x_Hd (absolute, or relative to the FMU's resources "
-                                        "or the working directory)")
+        self._string(
+            "trajectory_file",
+            "CSV with columns time, x_Hd (absolute, or relative to the FMU's resources or the working directory)",
+        )
         self.vector("x", "input", "m", "position of the interaction point", self.x)
         self.vector("x_dot", "input", "m/s", "velocity of the interaction point", self.x_dot)
         self.vector("x_ddot", "input", "m/s2", "acceleration of the interaction point (used when M_H > 0)", self.x_ddot)
         feedthrough = [f"{n}[{i}]" for n in ("x", "x_dot", "x_ddot") for i in (1, 2)]
         self.vector("f", "output", "N", "force of eq. (8), exerted on the arm", self.f, depends_on=feedthrough)
-        self.real("f_axis", "output", "N", "the force along the axis (the paper's scalar f)",
-                  get=lambda: self.f_axis, depends_on=feedthrough)  # fmt: skip
-        self.real("x_axis", "output", "m", "the arm's position along the axis, s", get=lambda: self.x_axis,
-                  depends_on=["x[1]", "x[2]"])  # fmt: skip
+        self.real(
+            "f_axis",
+            "output",
+            "N",
+            "the force along the axis (the paper's scalar f)",
+            get=lambda: self.f_axis,
+            depends_on=feedthrough,
+        )
+        self.real(
+            "x_axis",
+            "output",
+            "m",
+            "the arm's position along the axis, s",
+            get=lambda: self.x_axis,
+            depends_on=["x[1]", "x[2]"],
+        )
         # the velocity and acceleration the force was computed with, along the axis: what identifying the limb's
         # M_H and C_H from training data needs (the fit's 'model: limb')
-        self.real("x_dot_axis", "output", "m/s", "the arm's velocity along the axis", get=lambda: self.x_dot_axis,
-                  depends_on=["x_dot[1]", "x_dot[2]"])  # fmt: skip
-        self.real("x_ddot_axis", "output", "m/s2", "the arm's acceleration along the axis",
-                  get=lambda: self.x_ddot_axis, depends_on=["x_ddot[1]", "x_ddot[2]"])  # fmt: skip
+        self.real(
+            "x_dot_axis",
+            "output",
+            "m/s",
+            "the arm's velocity along the axis",
+            get=lambda: self.x_dot_axis,
+            depends_on=["x_dot[1]", "x_dot[2]"],
+        )
+        self.real(
+            "x_ddot_axis",
+            "output",
+            "m/s2",
+            "the arm's acceleration along the axis",
+            get=lambda: self.x_ddot_axis,
+            depends_on=["x_ddot[1]", "x_ddot[2]"],
+        )
         # the position and velocity the force was computed at: a force sensor and an encoder sampled together.
         # A master that delays feedthrough (Jacobi) then still hands the estimator a consistent (f, x) pair.
-        self.vector("x_contact", "output", "m", "the position the force f was computed at", self.x_contact,
-                    depends_on=["x[1]", "x[2]"])  # fmt: skip
-        self.vector("x_dot_contact", "output", "m/s", "the velocity the force f was computed at", self.x_dot_contact,
-                    depends_on=["x_dot[1]", "x_dot[2]"])  # fmt: skip
+        self.vector(
+            "x_contact",
+            "output",
+            "m",
+            "the position the force f was computed at",
+            self.x_contact,
+            depends_on=["x[1]", "x[2]"],
+        )
+        self.vector(
+            "x_dot_contact",
+            "output",
+            "m/s",
+            "the velocity the force f was computed at",
+            self.x_dot_contact,
+            depends_on=["x_dot[1]", "x_dot[2]"],
+        )
         self.real("x_Hd", "output", "m", "the human's intention along the axis", get=lambda: self.x_Hd)
         self.real("x_Hd_dot", "output", "m/s", "velocity of the intention", get=lambda: self.x_Hd_dot)
         self.real("x_Hd_ddot", "output", "m/s2", "acceleration of the intention", get=lambda: self.x_Hd_ddot)
         # declared after every port, so that no port's value reference moves
-        self.discrete("integer", "reach_count", "parameter", f"targets the reaches visit in turn (2 to {TERMS})",
-                      get=lambda: self.reach_count, set=lambda v: setattr(self, "reach_count", int(v)), minimum=2,
-                      maximum=TERMS)  # fmt: skip
-        self.vector("reach_targets", "parameter", "m", "positions along the axis the reaches go to, in turn",
-                    self.reach_targets, tunable=True)  # fmt: skip
-        self.vector("reach_durations", "parameter", "s", "duration of each move (minimum jerk)", self.reach_durations,
-                    tunable=True)  # fmt: skip
+        self.discrete(
+            "integer",
+            "reach_count",
+            "parameter",
+            f"targets the reaches visit in turn (2 to {TERMS})",
+            get=lambda: self.reach_count,
+            set=lambda v: setattr(self, "reach_count", int(v)),
+            minimum=2,
+            maximum=TERMS,
+        )
+        self.vector(
+            "reach_targets",
+            "parameter",
+            "m",
+            "positions along the axis the reaches go to, in turn",
+            self.reach_targets,
+            tunable=True,
+        )
+        self.vector(
+            "reach_durations",
+            "parameter",
+            "s",
+            "duration of each move (minimum jerk)",
+            self.reach_durations,
+            tunable=True,
+        )
         self.vector("reach_pauses", "parameter", "s", "rest before each move", self.reach_pauses, tunable=True)
         self.stiffness_at_rest = 0.0
-        self._scalar("stiffness_at_rest", "N/m", "K_H at the axis origin: when above 0, the law's scale is set so that "
-                                                 "K_H(0) is this, and stiffness_scale is not used (one number for a "
-                                                 "person's stiffness)", minimum=0.0, tunable=True)  # fmt: skip
+        self._scalar(
+            "stiffness_at_rest",
+            "N/m",
+            "K_H at the axis origin: when above 0, the law's scale is set so that "
+            "K_H(0) is this, and stiffness_scale is not used (one number for a "
+            "person's stiffness)",
+            minimum=0.0,
+            tunable=True,
+        )
         self.engage_time = 0.0
-        self._scalar("engage_time", "s", "the intention moves into its trajectory from the axis origin, at rest, "
-                                         "over this time (a minimum-jerk blend): the person takes the handle where "
-                                         "it is; 0: the trajectory from t = 0 as it is", minimum=0.0)  # fmt: skip
+        self._scalar(
+            "engage_time",
+            "s",
+            "the intention moves into its trajectory from the axis origin, at rest, "
+            "over this time (a minimum-jerk blend): the person takes the handle where "
+            "it is; 0: the trajectory from t = 0 as it is",
+            minimum=0.0,
+        )
 
         self.declare_evaluation_count()
 
@@ -119,34 +199,56 @@ class PhriHuman(PhriSlave):
     def _scalar(self, name: str, unit: str, text: str, minimum: float | None = None, tunable: bool = False) -> None:
         # tunable: the limb holds no state (the intention is a function of time, the force of the inputs), so the
         # limb rebuilt from a changed parameter in step mode is the one a run started with that value has
-        self.real(name, "parameter", unit, text, get=lambda: getattr(self, name),
-                  set=lambda v: setattr(self, name, float(v)), minimum=minimum, tunable=tunable)  # fmt: skip
+        self.real(
+            name,
+            "parameter",
+            unit,
+            text,
+            get=lambda: getattr(self, name),
+            set=lambda v: setattr(self, name, float(v)),
+            minimum=minimum,
+            tunable=tunable,
+        )
 
     def _string(self, name: str, text: str) -> None:
-        self.discrete("string", name, "parameter", text, get=lambda: getattr(self, name),
-                      set=lambda v: setattr(self, name, str(v)))  # fmt: skip
+        self.discrete(
+            "string",
+            name,
+            "parameter",
+            text,
+            get=lambda: getattr(self, name),
+            set=lambda v: setattr(self, name, str(v)),
+        )
 
     def setup(self) -> None:
         self.axis = self.make_axis()
         if self.stiffness_law == "paper_sine":
             scale = self.stiffness_scale
             if self.stiffness_at_rest > 0.0:
-                scale = human.PaperSineStiffness.scale_for(self.stiffness_at_rest, self.length_unit,
-                                                           self.stiffness_offset)  # fmt: skip
+                scale = human.PaperSineStiffness.scale_for(
+                    self.stiffness_at_rest, self.length_unit, self.stiffness_offset
+                )
             stiffness = human.PaperSineStiffness(self.length_unit, self.stiffness_offset, scale)
         elif self.stiffness_law == "constant":
-            stiffness = human.ConstantStiffness(self.stiffness_at_rest if self.stiffness_at_rest > 0.0
-                                                else self.stiffness_constant * self.stiffness_scale)  # fmt: skip
+            stiffness = human.ConstantStiffness(
+                self.stiffness_at_rest
+                if self.stiffness_at_rest > 0.0
+                else self.stiffness_constant * self.stiffness_scale
+            )
         else:
             raise ValueError(f"stiffness_law must be 'paper_sine' or 'constant', got {self.stiffness_law!r}")
         if self.trajectory == "sines":
-            terms = tuple(human.Sine(0.0, a, w, p) for a, w, p in
-                          zip(self.x_Hd_amplitude, self.x_Hd_omega, self.x_Hd_phase) if a != 0.0)  # fmt: skip
+            terms = tuple(
+                human.Sine(0.0, a, w, p)
+                for a, w, p in zip(self.x_Hd_amplitude, self.x_Hd_omega, self.x_Hd_phase)
+                if a != 0.0
+            )
             intention = human.SumOfSines(terms, offset=self.x_Hd_offset)
         elif self.trajectory == "reaches":
             count = self.reach_count
-            intention = human.MinimumJerkReaches(tuple(self.reach_targets[:count]),
-                                                 tuple(self.reach_durations[:count]), tuple(self.reach_pauses[:count]))
+            intention = human.MinimumJerkReaches(
+                tuple(self.reach_targets[:count]), tuple(self.reach_durations[:count]), tuple(self.reach_pauses[:count])
+            )
         elif self.trajectory == "table":
             if not self.trajectory_file:
                 raise ValueError("trajectory 'table' needs a trajectory_file")
@@ -172,9 +274,16 @@ class PhriHuman(PhriSlave):
         self.x_contact[:] = self.x
         self.x_dot_contact[:] = self.x_dot
         self.f_axis = human.interaction_force(
-            s, self.x_dot_axis, self.x_ddot_axis,
-            self.x_Hd, self.x_Hd_dot, self.x_Hd_ddot, self.limb.stiffness(s), self.M_H, self.C_H,
-        )  # fmt: skip
+            s,
+            self.x_dot_axis,
+            self.x_ddot_axis,
+            self.x_Hd,
+            self.x_Hd_dot,
+            self.x_Hd_ddot,
+            self.limb.stiffness(s),
+            self.M_H,
+            self.C_H,
+        )
         if not math.isfinite(self.f_axis):
             raise ValueError(f"interaction force is not finite at t = {self.time} s (x = {self.x})")
         self.f[:] = self.axis.vector(self.f_axis)

@@ -38,44 +38,86 @@ class PhriSensor(PhriSlave):
         self.sample_period = 1e-3
         self.l1, self.l2 = arm.PAPER_ARM.l1, arm.PAPER_ARM.l2
         x0 = arm.forward_kinematics(arm.PAPER_Q0)
-        self.inputs = {"f": [0.0, 0.0], "q": list(arm.PAPER_Q0), "q_dot": [0.0, 0.0], "x": list(x0),
-                       "x_dot": [0.0, 0.0]}  # fmt: skip
+        self.inputs = {
+            "f": [0.0, 0.0],
+            "q": list(arm.PAPER_Q0),
+            "q_dot": [0.0, 0.0],
+            "x": list(x0),
+            "x_dot": [0.0, 0.0],
+        }
         self.outputs = {name: list(values) for name, values in self.inputs.items()}
 
         for name, unit, text in [
             ("force_noise_std", "N", "white noise added to each force component (standard deviation; 0: none)"),
             ("force_bandwidth", "1/s", "the force sensor's first-order low-pass bandwidth in Hz (-3 dB; 0: none)"),
             ("force_resolution", "N", "the force's quantisation step (0: none)"),
-            ("sample_period", "s", "the sensors' sample period (the delay's unit: with a delay the FMU is stepped at it)"),
+            (
+                "sample_period",
+                "s",
+                "the sensors' sample period (the delay's unit: with a delay the FMU is stepped at it)",
+            ),
             ("l1", "m", "length of link 1 (the encoders' kinematics, eq. 1)"),
             ("l2", "m", "length of link 2"),
-        ]:  # fmt: skip
+        ]:
             # the noise is tunable: retuned in place, the generator, the filter and the delay line kept
-            self.real(name, "parameter", unit, text, get=lambda n=name: getattr(self, n),
-                      set=lambda v, n=name: setattr(self, n, float(v)), minimum=0.0,
-                      tunable=name == "force_noise_std", retune=self._retune if name == "force_noise_std" else None)
+            self.real(
+                name,
+                "parameter",
+                unit,
+                text,
+                get=lambda n=name: getattr(self, n),
+                set=lambda v, n=name: setattr(self, n, float(v)),
+                minimum=0.0,
+                tunable=name == "force_noise_std",
+                retune=self._retune if name == "force_noise_std" else None,
+            )
         for name, text, maximum in [
             ("encoder_counts", "counts per revolution of each joint's encoder (0: exact angles)", 2**31 - 1),
             ("delay_steps", f"samples between sensing and use (0 to {MAX_DELAY_STEPS})", MAX_DELAY_STEPS),
             ("seed", "seed of the noise's generator", 2**31 - 1),
-        ]:  # fmt: skip
-            self.discrete("integer", name, "parameter", text, get=lambda n=name: getattr(self, n),
-                          set=lambda v, n=name: setattr(self, n, int(v)), minimum=0, maximum=maximum,
-                          retune=self._retune if name == "delay_steps" else None)  # fmt: skip
+        ]:
+            self.discrete(
+                "integer",
+                name,
+                "parameter",
+                text,
+                get=lambda n=name: getattr(self, n),
+                set=lambda v, n=name: setattr(self, n, int(v)),
+                minimum=0,
+                maximum=maximum,
+                retune=self._retune if name == "delay_steps" else None,
+            )
         units = {"f": "N", "q": "rad", "q_dot": "rad/s", "x": "m", "x_dot": "m/s"}
-        meaning = {"f": "force of the human on the end effector", "q": "joint angles", "q_dot": "joint velocities",
-                   "x": "end-effector position", "x_dot": "end-effector velocity"}  # fmt: skip
+        meaning = {
+            "f": "force of the human on the end effector",
+            "q": "joint angles",
+            "q_dot": "joint velocities",
+            "x": "end-effector position",
+            "x_dot": "end-effector velocity",
+        }
         for name, values in self.inputs.items():
             self.vector(name, "input", units[name], f"{meaning[name]}, true", values)
         every_input = [f"{n}[{i}]" for n in self.inputs for i in (1, 2)]
         for name, values in self.outputs.items():
-            self.vector(f"{name}_measured", "output", units[name], f"{meaning[name]}, as the sensors give it", values,
-                        depends_on=every_input)  # fmt: skip
+            self.vector(
+                f"{name}_measured",
+                "output",
+                units[name],
+                f"{meaning[name]}, as the sensors give it",
+                values,
+                depends_on=every_input,
+            )
         self.declare_evaluation_count()
 
     def _settings(self) -> sensor.SensorSettings:
-        return sensor.SensorSettings(self.force_noise_std, self.force_bandwidth, self.force_resolution,
-                                     self.encoder_counts, self.delay_steps, self.seed)  # fmt: skip
+        return sensor.SensorSettings(
+            self.force_noise_std,
+            self.force_bandwidth,
+            self.force_resolution,
+            self.encoder_counts,
+            self.delay_steps,
+            self.seed,
+        )
 
     def setup(self) -> None:
         params = arm.ArmParameters(l1=self.l1, l2=self.l2)

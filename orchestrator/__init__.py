@@ -9,10 +9,26 @@ loading pandas. The module's namespace holds only those names (``__all__``) and 
 own (``dir(orchestrator)`` is what a notebook's completion offers).
 """
 
-_API = ("load_scenario", "check", "run", "open_result", "Result", "Traces", "CheckReport", "load_sweep", "run_sweep",
-        "SweepResult")  # fmt: skip
-_ERRORS = {"InputError": "errors", "RunFault": "errors", "ScenarioError": "scenario", "StopRequested": "process.signals",
-           "Interrupted": "process.signals", "TerminatedRun": "process.signals"}  # fmt: skip
+_API = (
+    "load_scenario",
+    "check",
+    "run",
+    "open_result",
+    "Result",
+    "Traces",
+    "CheckReport",
+    "load_sweep",
+    "run_sweep",
+    "SweepResult",
+)
+_ERRORS = {
+    "InputError": "errors",
+    "RunFault": "errors",
+    "ScenarioError": "scenario",
+    "StopRequested": "process.signals",
+    "Interrupted": "process.signals",
+    "TerminatedRun": "process.signals",
+}
 
 __all__ = [*_API, *_ERRORS]
 

@@ -32,12 +32,23 @@ if TYPE_CHECKING:
     from orchestrator.pipeline.phases import Outcome
     from orchestrator.sweep.study import Sweep
 
-__all__ = ["load_scenario", "check", "run", "open_result", "Result", "Traces", "CheckReport", "load_sweep",
-           "run_sweep", "SweepResult"]  # fmt: skip
+__all__ = [
+    "load_scenario",
+    "check",
+    "run",
+    "open_result",
+    "Result",
+    "Traces",
+    "CheckReport",
+    "load_sweep",
+    "run_sweep",
+    "SweepResult",
+]
 
 
-def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None,
-                  results: str | Path = DEFAULT_RESULTS) -> Scenario:  # fmt: skip
+def load_scenario(
+    path: str | Path, overrides: Mapping[str, Any] | None = None, results: str | Path = DEFAULT_RESULTS
+) -> Scenario:
     """Read, merge and validate a scenario file into a :class:`~orchestrator.scenario.Scenario`.
 
     ``path``: a scenario file, or the bare name of a shipped one (``"case1"``). ``overrides``: values to set before
@@ -108,9 +119,16 @@ def check(scenario: Scenario) -> CheckReport:
     return CheckReport(len(masters), len(scenario.phases), tuple(unconnected), tuple(recordable))
 
 
-def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | Callable[[int], None] | None = None,
-        workers: int | None = None, verbose: Callable[[str], None] | None = None,
-        should_stop: Callable[[], str | bool | None] | None = None, handle_signals: bool = True) -> Result:  # fmt: skip
+def run(
+    scenario: Scenario,
+    out: str | Path | None = None,
+    *,
+    progress: bool | Callable[[int], None] | None = None,
+    workers: int | None = None,
+    verbose: Callable[[str], None] | None = None,
+    should_stop: Callable[[], str | bool | None] | None = None,
+    handle_signals: bool = True,
+) -> Result:
     """Run every phase of ``scenario`` and return its :class:`Result`.
 
     ``out``: the results folder (replaced whole at the end, as the command line's ``--out``); None: a temporary
@@ -141,8 +159,16 @@ def run(scenario: Scenario, out: str | Path | None = None, *, progress: bool | C
     temporary = _temporary_folder() if out is None else None
     target = Path(temporary.name) / scenario.name if temporary is not None else Path(out)
     shown = progress is True or (progress is None and watched())
-    bar = Progress(total_steps(scenario), scenario.name, quiet=False,
-                   step=scenario.step if scenario.realtime is not None else None) if shown else None
+    bar = (
+        Progress(
+            total_steps(scenario),
+            scenario.name,
+            quiet=False,
+            step=scenario.step if scenario.realtime is not None else None,
+        )
+        if shown
+        else None
+    )
     report = bar if bar is not None else progress if callable(progress) else None
     signals = watching(should_stop, handle_signals)
     try:
@@ -204,8 +230,11 @@ def total_steps(scenario: Scenario) -> int:
     """The macro steps of every run of every simulate phase (what a progress bar counts)."""
     from orchestrator.scenario import SimulatePhase, steps_between
 
-    return sum(len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step)
-               for p in scenario.phases if isinstance(p, SimulatePhase))  # fmt: skip
+    return sum(
+        len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step)
+        for p in scenario.phases
+        if isinstance(p, SimulatePhase)
+    )
 
 
 def read_json(path: Path, data: bytes | None = None) -> dict[str, Any]:
@@ -225,15 +254,23 @@ def listing(folder: Path) -> manifest.Manifest:
     folder, or an older version's marker that lists nothing to check the files against."""
     found = manifest.read(folder)
     if found is None:
-        what = "a results folder of phri-cosim" if not (folder / "metrics.json").is_file() else "a finished run's folder"
-        raise InputError(f"{folder}: not {what} (no {manifest.RUN_MARKER}, which a run writes last, listing its "
-                         "files; a run still going, or a copy made without it)")  # fmt: skip
+        what = (
+            "a results folder of phri-cosim" if not (folder / "metrics.json").is_file() else "a finished run's folder"
+        )
+        raise InputError(
+            f"{folder}: not {what} (no {manifest.RUN_MARKER}, which a run writes last, listing its "
+            "files; a run still going, or a copy made without it)"
+        )
     if found.kind != "run":
-        raise InputError(f"{folder}: a sweep's results; open_result() opens one run's, e.g. {folder / 'variants'}/NAME "
-                         "(SweepResult.variant)")  # fmt: skip
+        raise InputError(
+            f"{folder}: a sweep's results; open_result() opens one run's, e.g. {folder / 'variants'}/NAME "
+            "(SweepResult.variant)"
+        )
     if found.legacy:
-        raise InputError(f"{folder}: written by an older phri-cosim, whose marker lists no files to check them "
-                         "against; run the scenario again")  # fmt: skip
+        raise InputError(
+            f"{folder}: written by an older phri-cosim, whose marker lists no files to check them "
+            "against; run the scenario again"
+        )
     return found
 
 
@@ -266,24 +303,32 @@ class Traces(Mapping):
     Each file is checked against the listing the result was made with (its marker): a trace changed since, or one
     that another run wrote into the same folder meanwhile, raises InputError instead of giving other numbers."""
 
-    def __init__(self, folder: Path, keep: tempfile.TemporaryDirectory | None = None,
-                 found: manifest.Manifest | None = None) -> None:  # fmt: skip
+    def __init__(
+        self, folder: Path, keep: tempfile.TemporaryDirectory | None = None, found: manifest.Manifest | None = None
+    ) -> None:
         self._folder = folder
         self._keep = keep  # a temporary results folder lives as long as its traces too
         self._listing = found if found is not None else listing(folder)
-        self._names = sorted(name.removesuffix(".meta.json") for name in self._listing.entries
-                             if name.endswith(".meta.json") and "/" not in name)  # fmt: skip
+        self._names = sorted(
+            name.removesuffix(".meta.json")
+            for name in self._listing.entries
+            if name.endswith(".meta.json") and "/" not in name
+        )
         self._read: dict[str, pandas.DataFrame] = {}
 
     def __getitem__(self, name: str) -> pandas.DataFrame:
         if name not in self._names:
             from orchestrator.scenario import suggest
 
-            raise KeyError(f"{self._folder}: no run {name!r}{suggest(name, self._names)}; runs: {', '.join(self._names)}")
+            raise KeyError(
+                f"{self._folder}: no run {name!r}{suggest(name, self._names)}; runs: {', '.join(self._names)}"
+            )
         if name not in self._read:
             if not self._folder.is_dir():
-                raise InputError(f"{self._folder}: the results folder is gone (a temporary one is removed by "
-                                 "Result.close(); run with out=FOLDER to keep it)")  # fmt: skip
+                raise InputError(
+                    f"{self._folder}: the results folder is gone (a temporary one is removed by "
+                    "Result.close(); run with out=FOLDER to keep it)"
+                )
             self._check_same_run()
             meta = _read_verified(self._folder, self._listing, f"{name}.meta.json")
             data = _read_verified(self._folder, self._listing, f"{name}.csv")
@@ -295,9 +340,11 @@ class Traces(Mapping):
         now = manifest.read(self._folder)
         if now is None or now.run != self._listing.run:
             other = "no results now" if now is None or now.run is None else f"run {now.run[:8]} now"
-            raise InputError(f"{self._folder}: replaced by another run since this result was read (run "
-                             f"{(self._listing.run or '?')[:8]} then, {other}); its traces are gone: open_result() "
-                             "the folder again for the new run's")  # fmt: skip
+            raise InputError(
+                f"{self._folder}: replaced by another run since this result was read (run "
+                f"{(self._listing.run or '?')[:8]} then, {other}); its traces are gone: open_result() "
+                "the folder again for the new run's"
+            )
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._names)
@@ -324,18 +371,28 @@ def read_trace(csv_path: Path, data: bytes | None = None, meta_data: bytes | Non
         if data is None:
             data = csv_path.read_bytes()
         columns = next(csv.reader([data.split(b"\n", 1)[0].decode()]), [])
-        frame = pandas.read_csv(io.BytesIO(data), index_col="time", dtype={name: str for name in texts},
-                                keep_default_na=False, na_values={name: ["nan", "-nan"] for name in columns
-                                                                  if name not in texts})  # fmt: skip
+        frame = pandas.read_csv(
+            io.BytesIO(data),
+            index_col="time",
+            dtype={name: str for name in texts},
+            keep_default_na=False,
+            na_values={name: ["nan", "-nan"] for name in columns if name not in texts},
+        )
     except (OSError, ValueError, UnicodeDecodeError) as error:
         raise InputError(f"{csv_path}: not a trace of phri-cosim ({str(error)[:120]})") from None
     for name, kind in types.items():
         if name in frame.columns and kind in ("Integer", "Enumeration", "Boolean") and not frame[name].isna().any():
             frame[name] = frame[name].astype("int64" if kind != "Boolean" else "bool")
     units = meta.get("units", {})
-    frame.attrs.update(units={name: units.get(name, "1") for name in frame.columns}, time_unit=units.get("time", "s"),
-                       phase=meta.get("phase"), run=meta.get("run"), complete=meta.get("complete"),
-                       fault=meta.get("fault"), types=meta.get("types", {}))  # fmt: skip
+    frame.attrs.update(
+        units={name: units.get(name, "1") for name in frame.columns},
+        time_unit=units.get("time", "s"),
+        phase=meta.get("phase"),
+        run=meta.get("run"),
+        complete=meta.get("complete"),
+        fault=meta.get("fault"),
+        types=meta.get("types", {}),
+    )
     return frame
 
 
@@ -360,10 +417,13 @@ class Result:
             self.listing = listing(self.out)
         ran = self.outcome.run_id if self.outcome is not None else None
         if ran is not None and self.listing.run != ran:
-            raise InputError(f"{self.out}: replaced by another run as soon as this one had written it (run "
-                             f"{(self.listing.run or '?')[:8]}, not {ran[:8]}); run with an out folder of its own")
-        self.metrics: dict[str, Any] = read_json(self.out / "metrics.json",
-                                                 _read_verified(self.out, self.listing, "metrics.json"))
+            raise InputError(
+                f"{self.out}: replaced by another run as soon as this one had written it (run "
+                f"{(self.listing.run or '?')[:8]}, not {ran[:8]}); run with an out folder of its own"
+            )
+        self.metrics: dict[str, Any] = read_json(
+            self.out / "metrics.json", _read_verified(self.out, self.listing, "metrics.json")
+        )
         self.traces = Traces(self.out, self._temporary, self.listing)
 
     @property
@@ -395,8 +455,11 @@ class Result:
     def figures(self) -> list[Path]:
         """The PNG figures the run drew (in a temporary folder: there until the result is closed or collected)."""
         self.traces._check_same_run()  # another run's figures are not this result's
-        found = list(self.outcome.figures) if self.outcome is not None else sorted(
-            self.out / name for name in self.listing.entries if name.endswith(".png") and "/" not in name)  # fmt: skip
+        found = (
+            list(self.outcome.figures)
+            if self.outcome is not None
+            else sorted(self.out / name for name in self.listing.entries if name.endswith(".png") and "/" not in name)
+        )
         for figure in found:  # each as its run drew it
             _read_verified(self.out, self.listing, figure.relative_to(self.out).as_posix())
         return found
@@ -420,7 +483,9 @@ class Result:
         from orchestrator.report.summary import summary
 
         if self.outcome is None:
-            raise ValueError(f"{self.out}: the summary's timings are those of a run in this process; see metrics_table()")
+            raise ValueError(
+                f"{self.out}: the summary's timings are those of a run in this process; see metrics_table()"
+            )
         return summary(self.outcome)
 
     def close(self) -> None:
@@ -478,10 +543,17 @@ class SweepResult:
         return open_result(self.out / "variants" / variant)
 
 
-def run_sweep(sweep: Sweep, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
-              progress: bool | None = None, verbose: Callable[[str], None] | None = None,
-              should_stop: Callable[[], str | bool | None] | None = None,
-              handle_signals: bool = True) -> SweepResult:  # fmt: skip
+def run_sweep(
+    sweep: Sweep,
+    out: str | Path,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool | None = None,
+    verbose: Callable[[str], None] | None = None,
+    should_stop: Callable[[], str | bool | None] | None = None,
+    handle_signals: bool = True,
+) -> SweepResult:
     """Run every variant of ``sweep`` not yet done on dask.distributed (``scheduler``: a running scheduler's
     address; else a local cluster of ``workers`` processes) into ``out``, resumable; failed variants do not raise:
     their rows say so; ``progress`` (variants done) as :func:`run` has it, without the callable. A signal
@@ -497,10 +569,10 @@ def run_sweep(sweep: Sweep, out: str | Path, *, scheduler: str | None = None, wo
     progress = watched() if progress is None else bool(progress)
     signals = watching(_reasons(should_stop), handle_signals)
     with signals as ask:
-        rows = sweeps.run(sweep, out, scheduler, _workers(workers), progress=progress, verbose=verbose,
-                          should_stop=ask)  # fmt: skip
-    figures = sorted(path for path in (out / sweeps.figure_name(sweep, p.name) for p in sweep.parameters)
-                     if path.is_file())  # fmt: skip
+        rows = sweeps.run(sweep, out, scheduler, _workers(workers), progress=progress, verbose=verbose, should_stop=ask)
+    figures = sorted(
+        path for path in (out / sweeps.figure_name(sweep, p.name) for p in sweep.parameters) if path.is_file()
+    )
     result = SweepResult(out, rows, figures)
     signals.raise_for(result, str(out / "sweep.csv"), result.complete)
     return result

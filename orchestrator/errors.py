@@ -27,7 +27,9 @@ class InputError(ValueError):
 def quote(value: Any, limit: int = QUOTE) -> str:
     """``repr(value)``, cut to ``limit`` characters (a huge or hostile value never floods a message)."""
     try:
-        text = repr(value) if not isinstance(value, int) or abs(value) < 10**60 else f"<a {len(str(value))}-digit number>"
+        text = (
+            repr(value) if not isinstance(value, int) or abs(value) < 10**60 else f"<a {len(str(value))}-digit number>"
+        )
     except (RecursionError, ValueError):  # a deeply nested structure, or an integer too long for str()
         text = f"<a {type(value).__name__}>"
     return text if len(text) <= limit else text[: limit - 3] + "..."

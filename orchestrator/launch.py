@@ -25,8 +25,10 @@ def main() -> int:
         number = interrupted_by(stop)
         if number is None:
             raise
-        print(f"error: stopped by {signal.Signals(number).name} while the program was loading; nothing was "
-              "written", file=sys.stderr)  # fmt: skip
+        print(
+            f"error: stopped by {signal.Signals(number).name} while the program was loading; nothing was written",
+            file=sys.stderr,
+        )
         return _answered(exit_code(number))
     try:
         code = run()

@@ -18,8 +18,15 @@ LINE_EVERY_SECONDS = 10.0
 class Progress:
     """``progress = Progress(total, "case1"); progress(done); ...; progress.close()`` (``done`` only grows)."""
 
-    def __init__(self, total: int, label: str, quiet: bool = False, unit: str = "step",
-                 stream: TextIO | None = None, step: float | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        total: int,
+        label: str,
+        quiet: bool = False,
+        unit: str = "step",
+        stream: TextIO | None = None,
+        step: float | None = None,
+    ) -> None:
         self.total, self.label, self.unit = max(int(total), 1), label, unit
         #: a paced run's communication step: the bar then shows the achieved factor, simulated seconds per second of
         #: wall clock (of the runs side by side together: each run's own is in its meta.json)
@@ -35,8 +42,7 @@ class Progress:
                 warnings.simplefilter("ignore")
                 from tqdm.auto import tqdm
 
-                self.bar = tqdm(total=self.total, unit=unit, unit_scale=True, desc=label, leave=False,
-                                file=self.stream)  # fmt: skip
+                self.bar = tqdm(total=self.total, unit=unit, unit_scale=True, desc=label, leave=False, file=self.stream)
 
     def start(self, total: int) -> None:
         """Set the total once it is known (a package's steps, say)."""
@@ -65,8 +71,12 @@ class Progress:
         share = self.done / self.total
         left = f", about {elapsed / share - elapsed:.0f} s left" if 0 < share < 1 else ""
         factor = f", {self._factor(now)}" if self.step is not None else ""
-        print(f"{self.label}: {100 * share:.0f}% ({self.done:,} of {self.total:,} {self.unit}s), "
-              f"{elapsed:.0f} s{left}{factor}", file=self.stream, flush=True)  # fmt: skip
+        print(
+            f"{self.label}: {100 * share:.0f}% ({self.done:,} of {self.total:,} {self.unit}s), "
+            f"{elapsed:.0f} s{left}{factor}",
+            file=self.stream,
+            flush=True,
+        )
         self.last_line = now
 
     def _factor(self, now: float) -> str:

@@ -82,8 +82,9 @@ def build_c_fmu(name: str, out: Path) -> Path:
         command = [gcc, *FLAGS, f"-I{binaries.fmi_headers()}", f"-I{SOURCES}", str(source), "-o", str(library), "-lm"]
         done = subprocess.run(command, capture_output=True, text=True)
         if done.returncode != 0:
-            raise CFmuBuildError(f"gcc failed to compile {source} (exit {done.returncode}):\n"
-                                 f"$ {' '.join(command)}\n{done.stderr}")  # fmt: skip
+            raise CFmuBuildError(
+                f"gcc failed to compile {source} (exit {done.returncode}):\n$ {' '.join(command)}\n{done.stderr}"
+            )
         platform = "x86_64-linux" if 'fmiVersion="3.0"' in description else "linux64"
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.writestr("modelDescription.xml", description)

@@ -19,8 +19,23 @@ CLEAN_ENV = {"PATH": "/usr/bin:/bin"}
 def compile_host(name: str, folder: Path) -> Path:
     """tests/host/NAME.c compiled with the machine's compiler against fmpy's FMI headers, into ``folder``."""
     target = Path(folder) / name
-    subprocess.run([binaries.compiler(), "-O1", "-g", "-Wall", f"-I{binaries.fmi_headers()}", str(HOSTS / f"{name}.c"),
-                    "-o", str(target), "-ldl", "-lm", "-pthread"], check=True, capture_output=True)  # fmt: skip
+    subprocess.run(
+        [
+            binaries.compiler(),
+            "-O1",
+            "-g",
+            "-Wall",
+            f"-I{binaries.fmi_headers()}",
+            str(HOSTS / f"{name}.c"),
+            "-o",
+            str(target),
+            "-ldl",
+            "-lm",
+            "-pthread",
+        ],
+        check=True,
+        capture_output=True,
+    )
     return target
 
 

@@ -115,8 +115,12 @@ class Slave:
 
     def set(self, name: str, value) -> None:
         kind = self.types[name]
-        setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
-                  "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[kind]  # fmt: skip
+        setter = {
+            "Real": self.fmu.setReal,
+            "Integer": self.fmu.setInteger,
+            "Boolean": self.fmu.setBoolean,
+            "String": self.fmu.setString,
+        }[kind]
         setter([self.vr[name]], [value])
 
     def set_many(self, values: dict[str, float]) -> None:

@@ -12,15 +12,23 @@ REPO = Path(__file__).resolve().parent.parent
 SCENARIOS = REPO / "scenarios"
 
 
-def run_shortened(scenario: Path, out: Path, stop: float, window: tuple[float, float], extra: str = "",
-                  name: str | None = None) -> subprocess.CompletedProcess:  # fmt: skip
+def run_shortened(
+    scenario: Path, out: Path, stop: float, window: tuple[float, float], extra: str = "", name: str | None = None
+) -> subprocess.CompletedProcess:
     """``python -m orchestrator`` on ``scenario`` cut to ``stop`` seconds, its metrics over ``window``, ``extra``
     YAML after (and ``name`` for the run's scenario, if given), into ``out``; the scenario file is ``out``.yaml."""
     short = out.with_suffix(".yaml")
-    short.write_text(f"extends: {scenario}\n" + (f"name: {name}\n" if name else "")
-                     + f"stop: {stop}\nmetrics: {{window: [{window[0]}, {window[1]}]}}\n{extra}")  # fmt: skip
-    return subprocess.run([sys.executable, "-m", "orchestrator", str(short), "--out", str(out), "--quiet"],
-                          capture_output=True, text=True, timeout=600)  # fmt: skip
+    short.write_text(
+        f"extends: {scenario}\n"
+        + (f"name: {name}\n" if name else "")
+        + f"stop: {stop}\nmetrics: {{window: [{window[0]}, {window[1]}]}}\n{extra}"
+    )
+    return subprocess.run(
+        [sys.executable, "-m", "orchestrator", str(short), "--out", str(out), "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
 
 
 def metrics_of(out: Path) -> dict:

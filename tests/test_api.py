@@ -28,9 +28,12 @@ def small_result(tmp_path_factory):
 
 
 def test_overrides_by_dotted_path_and_as_nested_mappings_are_one(tmp_path):
-    dotted = phri.load_scenario(SMALL, overrides={"fmus.human.parameters.stiffness_scale": 2.0, "phases.train.stop": 0.3})
-    nested = phri.load_scenario(SMALL, overrides={"fmus": {"human": {"parameters": {"stiffness_scale": 2.0}}},
-                                                  "phases.train.stop": 0.3})  # fmt: skip
+    dotted = phri.load_scenario(
+        SMALL, overrides={"fmus.human.parameters.stiffness_scale": 2.0, "phases.train.stop": 0.3}
+    )
+    nested = phri.load_scenario(
+        SMALL, overrides={"fmus": {"human": {"parameters": {"stiffness_scale": 2.0}}}, "phases.train.stop": 0.3}
+    )
     assert dotted == nested
     assert dotted.fmus["human"].parameters["stiffness_scale"] == 2.0
     assert next(p for p in dotted.phases if p.name == "train").stop == 0.3
@@ -90,8 +93,9 @@ def test_a_result_read_back_from_its_folder_is_the_same(small_result):
 
 
 def test_without_out_the_results_live_in_a_temporary_folder_until_closed():
-    scenario = phri.load_scenario(SMALL, overrides={"phases": [{"name": "only"}], "stop": 0.05, "metrics": None,
-                                                    "report": None})  # fmt: skip
+    scenario = phri.load_scenario(
+        SMALL, overrides={"phases": [{"name": "only"}], "stop": 0.05, "metrics": None, "report": None}
+    )
     with phri.run(scenario) as result:
         folder = result.out
         assert folder.is_dir() and result.complete and list(result.traces) == ["only"]
@@ -111,12 +115,27 @@ def test_the_command_line_runs_through_the_api(small_result, tmp_path):
     """The same scenario from the command line writes the same metrics (one path, not two)."""
     override = tmp_path / "stiffer.yaml"
     override.write_text(f"extends: {SMALL}\nname: small\nfmus:\n  human: {{parameters: {{stiffness_scale: 2.0}}}}\n")
-    done = subprocess.run([sys.executable, "-m", "orchestrator", str(override), "--out", str(tmp_path / "cli"),
-                           "--quiet", "--workers", "1"], capture_output=True, text=True, timeout=600)  # fmt: skip
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "orchestrator",
+            str(override),
+            "--out",
+            str(tmp_path / "cli"),
+            "--quiet",
+            "--workers",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr
     cli = phri.open_result(tmp_path / "cli")
-    assert {k: v for k, v in cli.metrics.items() if k != "scenario"} == \
-        {k: v for k, v in small_result.metrics.items() if k != "scenario"}  # fmt: skip
+    assert {k: v for k, v in cli.metrics.items() if k != "scenario"} == {
+        k: v for k, v in small_result.metrics.items() if k != "scenario"
+    }
 
 
 def test_a_trace_keeps_each_columns_type(tmp_path):
@@ -124,11 +143,21 @@ def test_a_trace_keeps_each_columns_type(tmp_path):
     and booleans, a Real one's nan a NaN."""
     from orchestrator.api import read_trace
 
-    (tmp_path / "run.csv").write_text('time,c.label,c.count,c.odd,c.x\n0.0,"1e0",1,1,nan\n0.1,"NA",2,0,0.5\n'
-                                      '0.2,"nan",3,1,-inf\n')  # fmt: skip
-    (tmp_path / "run.meta.json").write_text(json.dumps({
-        "phase": "run", "run": "", "complete": True, "fault": None, "units": {"time": "s", "c.x": "m"},
-        "types": {"c.label": "String", "c.count": "Integer", "c.odd": "Boolean"}}))  # fmt: skip
+    (tmp_path / "run.csv").write_text(
+        'time,c.label,c.count,c.odd,c.x\n0.0,"1e0",1,1,nan\n0.1,"NA",2,0,0.5\n0.2,"nan",3,1,-inf\n'
+    )
+    (tmp_path / "run.meta.json").write_text(
+        json.dumps(
+            {
+                "phase": "run",
+                "run": "",
+                "complete": True,
+                "fault": None,
+                "units": {"time": "s", "c.x": "m"},
+                "types": {"c.label": "String", "c.count": "Integer", "c.odd": "Boolean"},
+            }
+        )
+    )
     trace = read_trace(tmp_path / "run.csv")
     assert trace["c.label"].tolist() == ["1e0", "NA", "nan"]
     assert trace["c.count"].dtype == "int64" and trace["c.odd"].tolist() == [True, False, True]
@@ -139,8 +168,9 @@ def test_a_trace_keeps_each_columns_type(tmp_path):
 def test_the_traces_outlive_the_result_and_say_so_once_closed():
     import gc
 
-    scenario = phri.load_scenario(SMALL, overrides={"phases": [{"name": "only"}], "stop": 0.05, "metrics": None,
-                                                    "report": None})  # fmt: skip
+    scenario = phri.load_scenario(
+        SMALL, overrides={"phases": [{"name": "only"}], "stop": 0.05, "metrics": None, "report": None}
+    )
     traces = phri.run(scenario).traces  # the result itself is gone at once
     gc.collect()
     assert len(traces["only"]) > 1  # its temporary folder lives as long as its traces
@@ -183,9 +213,15 @@ def test_odd_results_folders_and_overrides_are_the_projects_errors(tmp_path):
 def test_a_notebooks_values_are_read_as_yaml_would_give_them(tmp_path):
     import numpy as np
 
-    scenario = phri.load_scenario(SMALL, overrides={"record_every": np.int64(2), "metrics.window": (0.1, np.array(0.3)),
-                                                    "fmus.controller.parameters.K": np.float32(30.0),
-                                                    "fmus.human.path": tmp_path / "own.fmu"})  # fmt: skip
+    scenario = phri.load_scenario(
+        SMALL,
+        overrides={
+            "record_every": np.int64(2),
+            "metrics.window": (0.1, np.array(0.3)),
+            "fmus.controller.parameters.K": np.float32(30.0),
+            "fmus.human.path": tmp_path / "own.fmu",
+        },
+    )
     assert scenario.record_every == 2 and list(scenario.metrics.window) == [0.1, 0.3]
     assert scenario.fmus["human"].path == tmp_path / "own.fmu"
     with pytest.raises(ScenarioError, match="extends: cannot be set: the file it names is merged in before"):
@@ -257,8 +293,14 @@ def test_the_readmes_example_runs_as_a_script_without_a_main_guard(tmp_path):
     assert script.count(repr(str(SMALL))) == 1 and "workers=2" in script and "__main__" not in script
     (tmp_path / "example.py").write_text(script)
     (tmp_path / "tmp").mkdir()
-    done = subprocess.run([sys.executable, "example.py"], cwd=tmp_path, capture_output=True, text=True, timeout=600,
-                          env={**os.environ, "TMPDIR": str(tmp_path / "tmp")})  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "example.py"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "TMPDIR": str(tmp_path / "tmp")},
+    )
     assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr[-3000:]
     assert "rms_force" in done.stdout
     assert os.listdir(tmp_path / "tmp") == []  # the temporary results folder went with the script

@@ -18,8 +18,20 @@ ROOT = Path(__file__).resolve().parent.parent
 #: the longest chain of imports between the project's modules today (issue 35 asks for 12; see docs/development.md)
 LONGEST_CHAIN = 20
 #: what the engine must not load (issue 35, item 2)
-NOT_IN_THE_ENGINE = ("components", "fmus", "pydantic", "yaml", "pandas", "matplotlib", "dask", "distributed",
-                     "orchestrator.scenario", "orchestrator.storage", "orchestrator.pipeline", "orchestrator.report")
+NOT_IN_THE_ENGINE = (
+    "components",
+    "fmus",
+    "pydantic",
+    "yaml",
+    "pandas",
+    "matplotlib",
+    "dask",
+    "distributed",
+    "orchestrator.scenario",
+    "orchestrator.storage",
+    "orchestrator.pipeline",
+    "orchestrator.report",
+)
 
 
 def _tool(name: str) -> str:
@@ -48,9 +60,16 @@ def test_a_contract_would_catch_an_engine_that_imports_the_scenario_layer(tmp_pa
         shutil.copytree(ROOT / part, copy / part, ignore=shutil.ignore_patterns("__pycache__"))
     (copy / "pyproject.toml").write_text((ROOT / "pyproject.toml").read_text())
     master = copy / "orchestrator" / "core" / "master.py"
-    master.write_text(master.read_text() + "\n\ndef _bad():\n    from orchestrator.scenario import load  # noqa: F401\n")
-    done = subprocess.run([_tool("lint-imports"), "--no-cache"], cwd=copy, capture_output=True, text=True,
-                          env={"PYTHONPATH": str(copy), "PATH": "/usr/bin:/bin"})  # fmt: skip
+    master.write_text(
+        master.read_text() + "\n\ndef _bad():\n    from orchestrator.scenario import load  # noqa: F401\n"
+    )
+    done = subprocess.run(
+        [_tool("lint-imports"), "--no-cache"],
+        cwd=copy,
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": str(copy), "PATH": "/usr/bin:/bin"},
+    )
     assert done.returncode != 0, done.stdout[-2000:]
     assert "orchestrator.core.master -> orchestrator.scenario" in done.stdout
 
@@ -96,10 +115,12 @@ def test_no_import_cycle_and_the_chain_does_not_grow():
 
 
 def test_the_engine_loads_nothing_of_the_file_layer_nor_the_heavy_libraries():
-    program = ("import json, pkgutil, sys, importlib, orchestrator.core\n"
-               "for info in pkgutil.walk_packages(orchestrator.core.__path__, 'orchestrator.core.'):\n"
-               "    importlib.import_module(info.name)\n"
-               "print(json.dumps(sorted(sys.modules)))")  # fmt: skip
+    program = (
+        "import json, pkgutil, sys, importlib, orchestrator.core\n"
+        "for info in pkgutil.walk_packages(orchestrator.core.__path__, 'orchestrator.core.'):\n"
+        "    importlib.import_module(info.name)\n"
+        "print(json.dumps(sorted(sys.modules)))"
+    )
     done = subprocess.run([sys.executable, "-c", program], cwd=ROOT, capture_output=True, text=True, check=True)
     loaded = json.loads(done.stdout)
     assert "orchestrator.core.master" in loaded and "fmpy" in loaded
@@ -112,6 +133,13 @@ def test_ruff_check_passes():
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-1000:]
 
 
+def test_ruff_format_leaves_every_file_as_it_is():
+    done = subprocess.run(
+        [_tool("ruff"), "format", "--check", "--no-cache", "."], cwd=ROOT, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-1000:]
+
+
 def test_mypy_passes_on_the_engine():
     done = subprocess.run([_tool("mypy")], cwd=ROOT, capture_output=True, text=True)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-1000:]
@@ -120,18 +148,46 @@ def test_mypy_passes_on_the_engine():
 def test_the_top_of_the_orchestrator_holds_the_application_alone():
     top = sorted(path.name for path in (ROOT / "orchestrator").glob("*.py"))
     assert len(top) <= 12, top
-    assert set(top) <= {"__init__.py", "__main__.py", "api.py", "cli.py", "launch.py", "progress.py", "errors.py",
-                        "version.py", "metrics.py"}, top  # fmt: skip  # metrics: the manual's old name, kept
+    assert set(top) <= {
+        "__init__.py",
+        "__main__.py",
+        "api.py",
+        "cli.py",
+        "launch.py",
+        "progress.py",
+        "errors.py",
+        "version.py",
+        "metrics.py",
+    }, top  # metrics: the manual's old name, kept
 
 
 def test_the_manuals_old_import_of_the_metrics_still_works():
-    done = subprocess.run([sys.executable, "-c", "from orchestrator.metrics import after_event; print(after_event.__module__)"],
-                          cwd=ROOT, capture_output=True, text=True, check=True)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-c", "from orchestrator.metrics import after_event; print(after_event.__module__)"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert done.stdout.strip() == "orchestrator.report.metrics"
 
 
-@pytest.mark.parametrize("package", ["core", "core/fmi", "process", "storage", "scenario", "report", "pipeline",
-                                     "sweep", "interop", "devtools", "docs"])  # fmt: skip
+@pytest.mark.parametrize(
+    "package",
+    [
+        "core",
+        "core/fmi",
+        "process",
+        "storage",
+        "scenario",
+        "report",
+        "pipeline",
+        "sweep",
+        "interop",
+        "devtools",
+        "docs",
+    ],
+)
 def test_each_package_says_what_it_holds(package):
     import ast
 

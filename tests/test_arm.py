@@ -14,6 +14,8 @@ def _terms(q, q_dot, p=arm.PAPER_ARM):
     """The operational-space terms as numpy arrays, for the checks' algebra."""
     terms = arm.operational_space_terms(q, q_dot, p)
     return arm.OperationalTerms(*(np.array(m) for m in (terms.M_R, terms.C_R, terms.G_R, terms.J)))
+
+
 RNG = np.random.default_rng(20261214)
 # configurations away from the singular q2 = kπ, on both elbow branches
 CONFIGS = [np.array(q) for q in [(math.pi / 6, math.pi / 6), (0.3, 1.2), (-1.0, 2.5), (2.0, -0.7), (0.0, -1.9)]]
@@ -25,7 +27,9 @@ def test_forward_kinematics_at_paper_q0():
 
 def test_forward_kinematics_hand_values():
     np.testing.assert_allclose(np.array(arm.forward_kinematics(np.array([0.0, 0.0]))), [0.4, 0.0], atol=1e-15)
-    np.testing.assert_allclose(np.array(arm.forward_kinematics(np.array([math.pi / 2, -math.pi / 2]))), [0.2, 0.2], atol=1e-15)
+    np.testing.assert_allclose(
+        np.array(arm.forward_kinematics(np.array([math.pi / 2, -math.pi / 2]))), [0.2, 0.2], atol=1e-15
+    )
 
 
 @pytest.mark.parametrize("q", CONFIGS)
@@ -48,7 +52,10 @@ def test_jacobian_and_its_derivative_match_finite_differences(q):
     q_dot = RNG.normal(size=2)
     eps = 1e-6
     J_fd = np.column_stack(
-        [(np.array(arm.forward_kinematics(q + eps * e)) - np.array(arm.forward_kinematics(q - eps * e))) / (2 * eps) for e in np.eye(2)]
+        [
+            (np.array(arm.forward_kinematics(q + eps * e)) - np.array(arm.forward_kinematics(q - eps * e))) / (2 * eps)
+            for e in np.eye(2)
+        ]
     )
     np.testing.assert_allclose(np.array(arm.jacobian(q)), J_fd, atol=1e-9)
     J_dot_fd = (np.array(arm.jacobian(q + eps * q_dot)) - np.array(arm.jacobian(q - eps * q_dot))) / (2 * eps)
@@ -70,8 +77,7 @@ def test_property_2_skew_symmetry_along_a_trajectory():
         states.append(arm.integrate(states[-1], (0.05, -0.02), (0.3, 0.1), h))
     for k in range(100, 2000, 200):
         M_dot = (
-            _terms(states[k + 1].q, states[k + 1].q_dot).M_R
-            - _terms(states[k - 1].q, states[k - 1].q_dot).M_R
+            _terms(states[k + 1].q, states[k + 1].q_dot).M_R - _terms(states[k - 1].q, states[k - 1].q_dot).M_R
         ) / (2 * h)
         C_R = _terms(states[k].q, states[k].q_dot).C_R
         N = M_dot - 2.0 * C_R
@@ -101,7 +107,9 @@ def test_regressor_uses_only_kinematics():
     np.testing.assert_array_equal(np.array(arm.regressor(*args, P)), np.array(arm.regressor(*args, heavy)))
     terms = _terms(args[2], args[3], heavy)
     np.testing.assert_allclose(
-        np.array(arm.regressor(*args, heavy)) @ np.array(heavy.theta()), terms.M_R @ args[0] + terms.C_R @ args[1], rtol=1e-10
+        np.array(arm.regressor(*args, heavy)) @ np.array(heavy.theta()),
+        terms.M_R @ args[0] + terms.C_R @ args[1],
+        rtol=1e-10,
     )
 
 
@@ -118,7 +126,11 @@ def test_free_arm_conserves_kinetic_energy():
 def test_forward_dynamics_solves_eq_4():
     q, q_dot, tau, f = np.array([0.3, 0.9]), np.array([0.4, -0.6]), np.array([0.2, -0.1]), np.array([1.0, -0.5])
     q_ddot = np.array(arm.joint_acceleration(q, q_dot, tau, f))
-    lhs = np.array(arm.mass_matrix(q)) @ q_ddot + np.array(arm.coriolis_matrix(q, q_dot)) @ q_dot + np.array(arm.gravity(q))
+    lhs = (
+        np.array(arm.mass_matrix(q)) @ q_ddot
+        + np.array(arm.coriolis_matrix(q, q_dot)) @ q_dot
+        + np.array(arm.gravity(q))
+    )
     np.testing.assert_allclose(lhs, tau - np.array(arm.jacobian(q)).T @ f, rtol=1e-12)
 
 
@@ -165,7 +177,9 @@ def test_end_effector_motion_matches_the_array_functions():
         q_ddot = np.array(arm.joint_acceleration(q, q_dot, tau, f))
         np.testing.assert_allclose([x1, x2], np.array(arm.forward_kinematics(q)), rtol=1e-14, atol=1e-16)
         np.testing.assert_allclose([v1, v2], np.array(arm.end_effector_velocity(q, q_dot)), rtol=1e-13, atol=1e-15)
-        np.testing.assert_allclose([a1, a2], np.array(arm.end_effector_acceleration(q, q_dot, q_ddot)), rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(
+            [a1, a2], np.array(arm.end_effector_acceleration(q, q_dot, q_ddot)), rtol=1e-12, atol=1e-14
+        )
 
 
 def test_a_carried_mass_is_the_same_dynamics_as_its_inertial_force_applied_with_the_current_acceleration():
@@ -177,9 +191,11 @@ def test_a_carried_mass_is_the_same_dynamics_as_its_inertial_force_applied_with_
 
     d = (-0.7071067811865475, 0.7071067811865476)
     carried = arm.CarriedMass(1.5, d)
-    for q, w, tau, f in [((0.5, 0.7), (0.3, -0.2), (0.1, 0.05), (0.2, -0.1)),
-                         ((0.52, 0.52), (0.0, 0.0), (0.0, 0.0), (1.0, 0.3)),
-                         ((1.1, 1.4), (-1.0, 2.0), (0.3, -0.2), (-0.4, 0.8))]:  # fmt: skip
+    for q, w, tau, f in [
+        ((0.5, 0.7), (0.3, -0.2), (0.1, 0.05), (0.2, -0.1)),
+        ((0.52, 0.52), (0.0, 0.0), (0.0, 0.0), (1.0, 0.3)),
+        ((1.1, 1.4), (-1.0, 2.0), (0.3, -0.2), (-0.4, 0.8)),
+    ]:
         qdd = arm.joint_acceleration_carrying(q, w, tau, f, carried)
         x_ddot = arm.end_effector_acceleration(q, w, qdd)
         along = d[0] * x_ddot[0] + d[1] * x_ddot[1]
@@ -187,9 +203,11 @@ def test_a_carried_mass_is_the_same_dynamics_as_its_inertial_force_applied_with_
         assert qdd == pytest.approx(explicit, rel=1e-12, abs=1e-12)
         none = arm.joint_acceleration_carrying(q, w, tau, f, arm.CarriedMass(0.0, (1.0, 0.0)))
         assert none == pytest.approx(arm.joint_acceleration(q, w, tau, f), rel=1e-13, abs=1e-13)
-    state = arm.integrate_carrying(arm.ArmState(0.5, 0.7, 0.1, 0.0), (0.1, 0.0), (0.0, 0.0), 1e-3,
-                                   arm.CarriedMass(0.0, (1.0, 0.0)))  # fmt: skip
+    state = arm.integrate_carrying(
+        arm.ArmState(0.5, 0.7, 0.1, 0.0), (0.1, 0.0), (0.0, 0.0), 1e-3, arm.CarriedMass(0.0, (1.0, 0.0))
+    )
     plain = arm.integrate(arm.ArmState(0.5, 0.7, 0.1, 0.0), (0.1, 0.0), (0.0, 0.0), 1e-3)
     assert (state.q1, state.q2, state.q1_dot, state.q2_dot) == pytest.approx(
-        (plain.q1, plain.q2, plain.q1_dot, plain.q2_dot), rel=1e-12)  # fmt: skip
+        (plain.q1, plain.q2, plain.q1_dot, plain.q2_dot), rel=1e-12
+    )
     assert math.isfinite(state.q1)

@@ -56,21 +56,21 @@ CASES = {
     # FMI 3.0 FMUs of a user's own: a Model Exchange one integrated on a grid that does not divide the step, and a
     # description that would exhaust memory
     "fmu_model_exchange_only3.yaml": "fmus.a.solver.step: 0.0003 s does not divide the communication step 0.001 s "
-                                     "into whole steps",
+    "into whole steps",
     "fmi_version_unknown.yaml": "fmus.arm.fmi: must be at most 3, not 4",
     "fmi_version_of_a_file.yaml": "fmus.arm.fmi: names the FMI version a component is built for; an FMU file says its own",
     "fmu_array_huge3.yaml": "fmus.a: array u has 100000000 elements; this master takes arrays of 1 to 100,000",
     "fmu_model_exchange_only.yaml": "fmus.arm.run_as: model_exchange_only.fmu has no co-simulation interface (Model "
-                                    "Exchange only); give run_as: model-exchange",
+    "Exchange only); give run_as: model-exchange",
     "fmu_no_binary.yaml": "no_binary.fmu: no binary for this platform (binaries/linux64/PhriArm.so is missing)",
     "fmu_zip_slip.yaml": "zip_slip.fmu: archive entry '../evil.py' climbs out of its folder with '..'; refused, "
-                         "nothing extracted",
+    "nothing extracted",
     # an FMU archive is untrusted input: refused before anything is extracted
     "fmu_absolute_entry.yaml": "absolute_entry.fmu: archive entry '/tmp/evil.py' is an absolute path; refused",
     "fmu_symlink.yaml": "symlink.fmu: archive entry 'resources/link' is a symbolic link; refused, nothing extracted",
     # the total holds the FMU the bomb is made of besides its 3840 MiB entry
     "fmu_bomb.yaml": "MiB uncompressed (entry 'resources/zeros.bin' alone 3840 MiB), more than 1024 MiB "
-                     "(limits.max_fmu_bytes); refused, nothing extracted",
+    "(limits.max_fmu_bytes); refused, nothing extracted",
     "fmu_too_many_entries.yaml": "entries, more than 10 (limits.max_fmu_entries); refused, nothing extracted",
     "fmu_limit_lowered.yaml": "more than 1000 bytes (limits.max_fmu_bytes); refused, nothing extracted",
     "fmu_two_descriptions.yaml": "two_descriptions.fmu: archive entry 'modelDescription.xml' is given twice",
@@ -129,7 +129,7 @@ CASES = {
     "safety_limit_negative.yaml": "metrics.safety.max_force: must be positive, not -1",
     "adapt_gain_negative.yaml": "parameters of 'estimator': adapt_gain: 'adapt_gain' must be at least 0 (the FMU's declared range), not -5.0",
     "reference_speed_negative.yaml": "'max_reference_speed' must be at least 0 (the FMU's declared range), not -1.0",
-}  # fmt: skip
+}
 #: made by the fixture, not kept in the corpus: a 50 MB file, bytes that are no text, a link to itself
 GENERATED = ("huge_file.yaml", "binary_garbage.yaml", "symlink_loop.yaml")
 
@@ -153,12 +153,12 @@ SWEEP_CASES = {
     "phases_without_their_fit.yaml": "phases: phase 'predict' reads phase 'fit' of small.yaml: name it too",
     "phases_empty.yaml": "phases: must be a non-empty list",
     "target_prefix_of_another.yaml": "grid.typo: with stop_s=0.4, typo=0.3 the base small.yaml is refused: sto: "
-                                     "unknown key",
+    "unknown key",
     "target_spelt_twice.yaml": "grid.b.targets: 'phases.train.runs.a.parameters.human.x_Hd_omega[01]' is also a "
-                               "target of 'a'",
+    "target of 'a'",
     "target_misspelt.yaml": "grid.stop_time: with stop_time=0.3 the base small.yaml is refused: stpo: unknown key "
-                            "(did you mean 'stop'?)",
-}  # fmt: skip
+    "(did you mean 'stop'?)",
+}
 
 
 def _broken_fmi3_fmus(good_fmu: Path, folder: Path) -> None:
@@ -168,9 +168,12 @@ def _broken_fmi3_fmus(good_fmu: Path, folder: Path) -> None:
     description = next(data for i, data in items if i.filename == "modelDescription.xml").decode()
     start = description.index("<CoSimulation")
     end = description.index("/>", start) + 2
-    variants = {"model_exchange_only3.fmu": description[:start] + '<ModelExchange modelIdentifier="PhriTestArray3"/>'
-                                            + description[end:],
-                "array_huge3.fmu": description.replace('<Dimension start="3"/>', '<Dimension start="100000000"/>', 1)}
+    variants = {
+        "model_exchange_only3.fmu": description[:start]
+        + '<ModelExchange modelIdentifier="PhriTestArray3"/>'
+        + description[end:],
+        "array_huge3.fmu": description.replace('<Dimension start="3"/>', '<Dimension start="100000000"/>', 1),
+    }
     for name, md in variants.items():
         with zipfile.ZipFile(folder / name, "w") as out:
             for info, data in items:
@@ -190,7 +193,9 @@ def _broken_fmus(arm_fmu: Path, folder: Path) -> None:
             for info, data in items:
                 if not keep(info.filename):
                     continue
-                out.writestr(info, md.encode() if (md is not None and info.filename == "modelDescription.xml") else data)
+                out.writestr(
+                    info, md.encode() if (md is not None and info.filename == "modelDescription.xml") else data
+                )
             for arcname, data in (extra or {}).items():
                 out.writestr(arcname, data)
 
@@ -215,9 +220,11 @@ def _broken_fmus(arm_fmu: Path, folder: Path) -> None:
     entries = {f"resources/extra{i}.txt": "x" for i in range(10)}
     variant("too_many_entries.fmu", extra=entries)
     _declared_size(folder / "bomb.fmu", items, "resources/zeros.bin", 3840 << 20)
-    variant("identifier_path.fmu", md=description.replace('modelIdentifier="PhriArm"',
-                                                          'modelIdentifier="/tmp/elsewhere/PhriArm"'))  # fmt: skip
-    _patched(folder / "bad_crc.fmu", items, lambda data, at: data[:at] + b"X" + data[at + 1:])
+    variant(
+        "identifier_path.fmu",
+        md=description.replace('modelIdentifier="PhriArm"', 'modelIdentifier="/tmp/elsewhere/PhriArm"'),
+    )
+    _patched(folder / "bad_crc.fmu", items, lambda data, at: data[:at] + b"X" + data[at + 1 :])
     _patched(folder / "unknown_compression.fmu", items, _method_9)
     binary = "binaries/linux64/PhriArm.so"
     elf = next(data for info, data in items if info.filename == binary)
@@ -235,7 +242,7 @@ def _declared_size(path: Path, items: list, name: str, size: int) -> None:
         out.writestr(zipfile.ZipInfo(name), b"\0" * 64)
     data = bytearray(path.read_bytes())
     record = data.rindex(b"PK\x01\x02")  # the last central directory record: the entry just written
-    data[record + 24:record + 28] = size.to_bytes(4, "little")  # its uncompressed size
+    data[record + 24 : record + 28] = size.to_bytes(4, "little")  # its uncompressed size
     path.write_bytes(bytes(data))
 
 
@@ -258,8 +265,8 @@ def _method_9(data: bytes, at: int) -> bytes:
     which Python's zipfile cannot read)."""
     local = data.rindex(b"PK\x03\x04", 0, at)
     central = data.rindex(b"PK\x01\x02")
-    data = data[:local + 8] + b"\x09\x00" + data[local + 10:]
-    return data[:central + 10] + b"\x09\x00" + data[central + 12:]
+    data = data[: local + 8] + b"\x09\x00" + data[local + 10 :]
+    return data[: central + 10] + b"\x09\x00" + data[central + 12 :]
 
 
 @pytest.fixture(scope="module")
@@ -271,7 +278,9 @@ def corpus(tmp_path_factory, fmu_paths, fmi3_fmus):
             continue
         shutil.copy(file, folder / file.name)
         if file.suffix == ".yaml":  # the copies extend the small scenario where it is
-            text = file.read_text().replace("extends: ../scenarios/small.yaml", f"extends: {HERE / 'scenarios' / 'small.yaml'}")
+            text = file.read_text().replace(
+                "extends: ../scenarios/small.yaml", f"extends: {HERE / 'scenarios' / 'small.yaml'}"
+            )
             (folder / file.name).write_text(text)
     _broken_fmus(fmu_paths["arm"], folder / "fmus")
     _broken_fmi3_fmus(fmi3_fmus["array3"], folder / "fmus")
@@ -280,8 +289,11 @@ def corpus(tmp_path_factory, fmu_paths, fmi3_fmus):
     good = fit_least_squares(RBFNetwork.grid(("f", "x"), (-1, -1), (1, 1), 3), Z, Z[:, 0]).save(folder / "fx.npz")
     data = good.read_bytes()
     (folder / "truncated_network.npz").write_bytes(data[: len(data) // 3])
-    text = (folder / "network_truncated.yaml").read_text().replace("../../tests/bad_inputs/truncated_network.npz",
-                                                                   str(folder / "truncated_network.npz"))  # fmt: skip
+    text = (
+        (folder / "network_truncated.yaml")
+        .read_text()
+        .replace("../../tests/bad_inputs/truncated_network.npz", str(folder / "truncated_network.npz"))
+    )
     (folder / "network_truncated.yaml").write_text(text)
     text = (folder / "network_other_inputs.yaml").read_text().replace("NETWORK_FX", str(good))
     (folder / "network_other_inputs.yaml").write_text(text)
@@ -352,12 +364,15 @@ def test_a_bad_sweep_is_one_clear_line_and_writes_nothing(name, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("args, expected", [
-    (["--workers", "0"], "argument --workers: must be a whole number of at least 1, not 0"),
-    (["--workers", "-3"], "argument --workers: must be a whole number of at least 1, not -3"),
-    (["--out", "FILE"], "exists and is not a folder (choose another --out)"),
-    (["--out", "/proc/phri-cosim"], "/proc/phri-cosim: results cannot go under /proc (a system folder)"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["--workers", "0"], "argument --workers: must be a whole number of at least 1, not 0"),
+        (["--workers", "-3"], "argument --workers: must be a whole number of at least 1, not -3"),
+        (["--out", "FILE"], "exists and is not a folder (choose another --out)"),
+        (["--out", "/proc/phri-cosim"], "/proc/phri-cosim: results cannot go under /proc (a system folder)"),
+    ],
+)
 def test_bad_command_line_arguments_are_one_line(args, expected, tmp_path):
     existing = tmp_path / "a-file"
     existing.write_text("not a folder")
@@ -368,11 +383,23 @@ def test_bad_command_line_arguments_are_one_line(args, expected, tmp_path):
     assert existing.read_text() == "not a folder"
 
 
-@pytest.mark.parametrize("command", [["compare-engines"], ["run-ssp"], ["container"], ["check"], ["export-ssp"],
-                                     ["sweep"], ["bench", "--steps", "0", "--out"]])  # fmt: skip
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["compare-engines"],
+        ["run-ssp"],
+        ["container"],
+        ["check"],
+        ["export-ssp"],
+        ["sweep"],
+        ["bench", "--steps", "0", "--out"],
+    ],
+)
 def test_every_command_refuses_a_missing_input_in_one_line(command, tmp_path):
     missing = tmp_path / "absent"
-    args = [*command, str(missing)] + (["--out", str(tmp_path / "out")] if command[0] in ("export-ssp", "sweep") else [])
+    args = [*command, str(missing)] + (
+        ["--out", str(tmp_path / "out")] if command[0] in ("export-ssp", "sweep") else []
+    )
     code, lines, _ = run_cli(*args)
     assert code == 2 and len(lines) == 1 and len(lines[0].replace(str(tmp_path), "DIR")) < 300, lines
     assert "absent" in lines[0] or "--steps" in lines[0], lines
@@ -388,16 +415,28 @@ def test_compare_engines_without_the_interop_extra_says_what_to_install(tmp_path
     for name in ("system.ssp", "reference.csv", "reference_after_inputs.csv"):
         (folder / name).write_text("")
     env = {**os.environ, "PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
-    done = subprocess.run([sys.executable, "-m", "orchestrator", "compare-engines", str(folder)], capture_output=True,
-                          text=True, cwd=REPO, env=env, timeout=120)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "compare-engines", str(folder)],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        env=env,
+        timeout=120,
+    )
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
-        "error: libcosim is not installed: pip install -e '.[interop]' (libcosimpy)"]
+        "error: libcosim is not installed: pip install -e '.[interop]' (libcosimpy)"
+    ]
 
 
 def test_the_module_entry_point_exits_with_the_same_codes(corpus, tmp_path):
-    done = subprocess.run([sys.executable, "-m", "orchestrator", str(corpus / "zero_step.yaml"), "--quiet", "--out",
-                           str(tmp_path / "o")], capture_output=True, text=True, cwd=REPO, timeout=120)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "orchestrator", str(corpus / "zero_step.yaml"), "--quiet", "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=120,
+    )
     assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
 
 
@@ -433,8 +472,9 @@ def _scenario_with(kind: str, name: str) -> dict:
 
 
 @pytest.mark.parametrize("kind", ["scenario", "phase", "run", "figure"])
-@pytest.mark.parametrize("name", NAME_FORMS, ids=["absolute", "dotdot", "separator", "nul", "long", "hidden",
-                                                  "empty", "non-ascii"])  # fmt: skip
+@pytest.mark.parametrize(
+    "name", NAME_FORMS, ids=["absolute", "dotdot", "separator", "nul", "long", "hidden", "empty", "non-ascii"]
+)
 def test_every_kind_of_name_refuses_every_kind_of_escape(kind, name):
     from orchestrator.scenario import ScenarioError, from_raw
 
@@ -450,10 +490,14 @@ def test_sweep_names_refuse_every_kind_of_escape(field, name, tmp_path):
     from orchestrator.scenario import ScenarioError
     from orchestrator.sweep.study import load_sweep
 
-    sweep = {"name": name if field == "name" else "s", "base": str(HERE / "scenarios" / "small.yaml"),
-             "metric": "force_reduction",
-             "grid": {(name if field == "parameter" else "k"): {"targets": "fmus.controller.parameters.K",
-                                                                  "values": [40, 50]}}}  # fmt: skip
+    sweep = {
+        "name": name if field == "name" else "s",
+        "base": str(HERE / "scenarios" / "small.yaml"),
+        "metric": "force_reduction",
+        "grid": {
+            (name if field == "parameter" else "k"): {"targets": "fmus.controller.parameters.K", "values": [40, 50]}
+        },
+    }
     path = tmp_path / "sweep.yaml"
     path.write_text(yaml.safe_dump(sweep))
     with pytest.raises(ScenarioError, match="must be a name of letters"):

@@ -32,11 +32,17 @@ TYPED = ("ctr.count -> gate.u", "ctr.odd -> gate.enable", "ctr.count -> gate.mod
 
 
 def _typed_system(typed_fmus, algorithm: str, every: int = 1) -> System:
-    return System(fmus={"ctr": typed_fmus["counter"], "gate": typed_fmus["gate"]},
-                  connections=tuple(_connection(c) for c in TYPED), step=0.01, stop=0.2, algorithm=algorithm,
-                  parameters={"ctr": {"every": every, "prefix": "step "}},
-                  record=_signals("ctr.count", "ctr.odd", "ctr.label", "gate.y", "gate.total", "gate.seen",
-                                  "gate.mode_seen", "gate.enable"))  # fmt: skip
+    return System(
+        fmus={"ctr": typed_fmus["counter"], "gate": typed_fmus["gate"]},
+        connections=tuple(_connection(c) for c in TYPED),
+        step=0.01,
+        stop=0.2,
+        algorithm=algorithm,
+        parameters={"ctr": {"every": every, "prefix": "step "}},
+        record=_signals(
+            "ctr.count", "ctr.odd", "ctr.label", "gate.y", "gate.total", "gate.seen", "gate.mode_seen", "gate.enable"
+        ),
+    )
 
 
 def _gate(count: int) -> float:
@@ -65,25 +71,33 @@ def test_an_integer_counter_drives_a_boolean_gated_real_fmu(typed_fmus, algorith
     assert result.types == ["Integer", "Boolean", "String", "Real", "Real", "String", "Integer", "Boolean"]
 
 
-@pytest.mark.parametrize("connection, message", [
-    ("gate.y -> gate.mode", "gate.y is Real but gate.mode is Integer: Real does not convert to Integer"),
-    ("ctr.odd -> gate.mode", "ctr.odd is Boolean but gate.mode is Integer: Boolean does not convert to Integer"),
-    ("ctr.count -> gate.enable", "ctr.count is Integer but gate.enable is Boolean"),
-    ("ctr.label -> gate.u", "ctr.label is String but gate.u is Real: String does not convert to Real"),
-    ("ctr.level -> gate.tag", "ctr.level is Real but gate.tag is String"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "connection, message",
+    [
+        ("gate.y -> gate.mode", "gate.y is Real but gate.mode is Integer: Real does not convert to Integer"),
+        ("ctr.odd -> gate.mode", "ctr.odd is Boolean but gate.mode is Integer: Boolean does not convert to Integer"),
+        ("ctr.count -> gate.enable", "ctr.count is Integer but gate.enable is Boolean"),
+        ("ctr.label -> gate.u", "ctr.label is String but gate.u is Real: String does not convert to Real"),
+        ("ctr.level -> gate.tag", "ctr.level is Real but gate.tag is String"),
+    ],
+)
 def test_a_connection_between_types_that_do_not_convert_is_refused(typed_fmus, connection, message):
-    system = System(fmus={"ctr": typed_fmus["counter"], "gate": typed_fmus["gate"]},
-                    connections=(_connection(connection),))  # fmt: skip
+    system = System(
+        fmus={"ctr": typed_fmus["counter"], "gate": typed_fmus["gate"]}, connections=(_connection(connection),)
+    )
     with pytest.raises(SetupError) as caught:
         Master(system)
     assert any(f"connections[1] '{connection}'" in p and message in p for p in caught.value.problems), caught.value
 
 
 def test_an_enumeration_feeds_an_integer_and_a_real(c_fmus, typed_fmus):
-    system = System(fmus={"clock": c_fmus["clock"], "gate": typed_fmus["gate"]}, step=0.05, stop=1.0,
-                    connections=(_connection("clock.phase -> gate.mode"), _connection("clock.phase -> gate.u")),
-                    record=_signals("clock.phase", "gate.y"))  # fmt: skip
+    system = System(
+        fmus={"clock": c_fmus["clock"], "gate": typed_fmus["gate"]},
+        step=0.05,
+        stop=1.0,
+        connections=(_connection("clock.phase -> gate.mode"), _connection("clock.phase -> gate.u")),
+        record=_signals("clock.phase", "gate.y"),
+    )
     result = Master(system).run()
     assert result.complete, result.fault
     phase = result.column("clock.phase")
@@ -113,9 +127,14 @@ def _problems(typed_fmus, parameters) -> str:
 
 
 def test_start_values_of_typed_inputs_reach_the_fmu(typed_fmus):
-    system = System(fmus={"gate": typed_fmus["gate"]}, connections=(), step=0.1, stop=0.2,
-                    parameters={"gate": {"enable": True, "mode": 3, "tag": "held", "u": 2.0}},
-                    record=_signals("gate.y", "gate.seen", "gate.mode_seen"))  # fmt: skip
+    system = System(
+        fmus={"gate": typed_fmus["gate"]},
+        connections=(),
+        step=0.1,
+        stop=0.2,
+        parameters={"gate": {"enable": True, "mode": 3, "tag": "held", "u": 2.0}},
+        record=_signals("gate.y", "gate.seen", "gate.mode_seen"),
+    )
     result = Master(system).run()
     np.testing.assert_array_equal(result.column("gate.y"), 6.0)
     assert set(result.texts("gate.seen")) == {"held"}
@@ -124,24 +143,48 @@ def test_start_values_of_typed_inputs_reach_the_fmu(typed_fmus):
 # ---- Model Exchange ------------------------------------------------------------------------------------------------
 
 
-def _alone(path: Path, stop: float, step: float, record: tuple[str, ...], instance: str = "m",
-           integration: Integration | None = None, parameters: dict | None = None, **extra) -> System:
-    return System(fmus={instance: path}, connections=(), step=step, stop=stop,
-                  record=_signals(*(f"{instance}.{name}" for name in record)),
-                  integration={} if integration is None else {instance: integration},
-                  parameters={} if parameters is None else {instance: parameters}, **extra)  # fmt: skip
+def _alone(
+    path: Path,
+    stop: float,
+    step: float,
+    record: tuple[str, ...],
+    instance: str = "m",
+    integration: Integration | None = None,
+    parameters: dict | None = None,
+    **extra,
+) -> System:
+    return System(
+        fmus={instance: path},
+        connections=(),
+        step=step,
+        stop=stop,
+        record=_signals(*(f"{instance}.{name}" for name in record)),
+        integration={} if integration is None else {instance: integration},
+        parameters={} if parameters is None else {instance: parameters},
+        **extra,
+    )
 
 
 def _fmpy(path: Path, solver: str, stop: float, step: float, names: tuple[str, ...], **extra) -> np.ndarray:
-    return simulate_fmu(str(path), fmi_type="ModelExchange", solver=solver, step_size=step, output_interval=step,
-                        stop_time=stop, output=list(names), record_events=False, **extra)  # fmt: skip
+    return simulate_fmu(
+        str(path),
+        fmi_type="ModelExchange",
+        solver=solver,
+        step_size=step,
+        output_interval=step,
+        stop_time=stop,
+        output=list(names),
+        record_events=False,
+        **extra,
+    )
 
 
 @pytest.mark.parametrize("method", ["euler", "cvode"])
 def test_a_bouncing_ball_gives_fmpy_s_trace_bit_for_bit(c_fmus, method):
     names, stop, step = ("h", "v", "bounces", "contact"), 3.0, 0.01
-    system = _alone(c_fmus["bouncing_ball"], stop, step, names, run_as={"m": "model-exchange"},
-                    integration=Integration(method))  # fmt: skip
+    system = _alone(
+        c_fmus["bouncing_ball"], stop, step, names, run_as={"m": "model-exchange"}, integration=Integration(method)
+    )
     result = Master(system).run()
     assert result.complete, result.fault
     reference = _fmpy(c_fmus["bouncing_ball"], {"euler": "Euler", "cvode": "CVode"}[method], stop, step, names)
@@ -165,12 +208,19 @@ def test_time_events_tick_exactly(c_fmus):
 def test_inputs_are_held_over_a_step_and_discrete_ones_set_in_event_mode(c_fmus, typed_fmus, method):
     """The counter's level (a staircase) drives a lag; its odd flag holds the lag, its count sets the lag's gain."""
     h, T = 0.01, 0.1
-    system = System(fmus={"ctr": typed_fmus["counter"], "lag": c_fmus["lag"]}, step=h, stop=0.5,
-                    connections=(_connection("ctr.level -> lag.u"), _connection("ctr.odd -> lag.hold"),
-                                 _connection("ctr.count -> lag.gain_mode")),
-                    parameters={"ctr": {"every": 5}, "lag": {"T": T, "strict_modes": True}},
-                    integration={"lag": Integration(method)},
-                    record=_signals("ctr.count", "lag.y"))  # fmt: skip
+    system = System(
+        fmus={"ctr": typed_fmus["counter"], "lag": c_fmus["lag"]},
+        step=h,
+        stop=0.5,
+        connections=(
+            _connection("ctr.level -> lag.u"),
+            _connection("ctr.odd -> lag.hold"),
+            _connection("ctr.count -> lag.gain_mode"),
+        ),
+        parameters={"ctr": {"every": 5}, "lag": {"T": T, "strict_modes": True}},
+        integration={"lag": Integration(method)},
+        record=_signals("ctr.count", "lag.y"),
+    )
     result = Master(system).run()
     assert result.complete, result.fault
     count = result.column("ctr.count")
@@ -191,10 +241,12 @@ def test_euler_substeps_divide_the_communication_step(c_fmus):
     system = _alone(c_fmus["lag"], 0.1, 0.01, ("y",), integration=Integration("euler", step=0.003))
     with pytest.raises(SetupError, match=r"fmus.m.solver.step: 0.003 s does not divide the communication step 0.01 s"):
         Master(system)
-    fine = Master(_alone(c_fmus["lag"], 0.1, 0.01, ("y",), integration=Integration("euler", step=0.001),
-                         parameters={"u": 1.0})).run()  # fmt: skip
-    coarse = Master(_alone(c_fmus["lag"], 0.1, 0.01, ("y",), integration=Integration("euler"),
-                           parameters={"u": 1.0})).run()  # fmt: skip
+    fine = Master(
+        _alone(c_fmus["lag"], 0.1, 0.01, ("y",), integration=Integration("euler", step=0.001), parameters={"u": 1.0})
+    ).run()
+    coarse = Master(
+        _alone(c_fmus["lag"], 0.1, 0.01, ("y",), integration=Integration("euler"), parameters={"u": 1.0})
+    ).run()
     exact = 1 - np.exp(-fine.time / 0.1)
     assert np.max(np.abs(fine.column("m.y") - exact)) < np.max(np.abs(coarse.column("m.y") - exact)) / 5
 
@@ -212,8 +264,17 @@ def test_an_fmu_with_both_interfaces_runs_as_co_simulation_unless_told(c_fmus):
 
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")  # the model overflows on purpose
 def test_a_model_exchange_fault_names_the_fmu_the_time_and_the_variable(c_fmus):
-    result = Master(_alone(c_fmus["bouncing_ball"], 10.0, 1.0, ("h", "v"), run_as={"m": "model-exchange"},
-                           integration=Integration("euler"), parameters={"g": 1.7e308})).run()  # fmt: skip
+    result = Master(
+        _alone(
+            c_fmus["bouncing_ball"],
+            10.0,
+            1.0,
+            ("h", "v"),
+            run_as={"m": "model-exchange"},
+            integration=Integration("euler"),
+            parameters={"g": 1.7e308},
+        )
+    ).run()
     assert not result.complete
     assert result.fault.instance == "m" and result.fault.time > 0.0
     assert re.search(r"at t = \S+ s: output [hv] is (-?inf|nan)", str(result.fault)), result.fault
@@ -242,8 +303,12 @@ record: [ctr.count, ctr.odd, ctr.label, clock.phase, ball.h]
     assert lines[0] == "time,ctr.count,ctr.odd,ctr.label,clock.phase,ball.h"
     assert lines[2].startswith('0.05,1,1,"say ""1",1,')
     meta = json.loads((tmp_path / "out" / "run.meta.json").read_text())
-    assert meta["types"] == {"ctr.count": "Integer", "ctr.odd": "Boolean", "ctr.label": "String",
-                             "clock.phase": "Enumeration"}  # fmt: skip
+    assert meta["types"] == {
+        "ctr.count": "Integer",
+        "ctr.odd": "Boolean",
+        "ctr.label": "String",
+        "clock.phase": "Enumeration",
+    }
     assert meta["enumerations"] == {"clock.phase": {"1": "low", "2": "high"}}
     assert meta["fmus"]["ball"]["interface"] == "model-exchange"
     from orchestrator.storage.results import read_csv
@@ -313,13 +378,20 @@ def test_libcosim_and_ecos_run_integer_and_boolean_connections_and_start_values(
     assert values[:, names.index("gate.y")].max() > 0  # the gate opened: the Boolean and Integer really travelled
 
 
-@pytest.mark.parametrize("connections, extra, message", [
-    (["ctr.count -> gate.u"], "", "connection 'ctr.count -> gate.u': Integer to Real; libcosim connects variables "
-                                  "of one type only"),
-    (["ctr.label -> gate.tag"], "", "ctr.label is String; the package carries Real, Integer, Boolean connections"),
-])  # fmt: skip
-def test_what_the_engines_cannot_run_is_refused_by_the_export_in_one_line(typed_fmus, tmp_path, connections, extra,
-                                                                          message):  # fmt: skip
+@pytest.mark.parametrize(
+    "connections, extra, message",
+    [
+        (
+            ["ctr.count -> gate.u"],
+            "",
+            "connection 'ctr.count -> gate.u': Integer to Real; libcosim connects variables of one type only",
+        ),
+        (["ctr.label -> gate.tag"], "", "ctr.label is String; the package carries Real, Integer, Boolean connections"),
+    ],
+)
+def test_what_the_engines_cannot_run_is_refused_by_the_export_in_one_line(
+    typed_fmus, tmp_path, connections, extra, message
+):
     scenario = _typed_scenario(tmp_path, typed_fmus, connections, extra)
     exported = _cli("export-ssp", str(scenario), "--out", str(tmp_path / "ssp"))
     assert exported.returncode == 2
@@ -330,20 +402,25 @@ def test_what_the_engines_cannot_run_is_refused_by_the_export_in_one_line(typed_
 
 def test_a_model_exchange_instance_is_refused_by_the_export(c_fmus, tmp_path):
     scenario = tmp_path / "me.yaml"
-    scenario.write_text(f"name: me\nstep: 0.01\nstop: 0.1\nfmus:\n  ball: {{path: {c_fmus['bouncing_ball']}, "
-                        f"run_as: model-exchange}}\nconnections: []\nrecord: [ball.h]\n")  # fmt: skip
+    scenario.write_text(
+        f"name: me\nstep: 0.01\nstop: 0.1\nfmus:\n  ball: {{path: {c_fmus['bouncing_ball']}, "
+        f"run_as: model-exchange}}\nconnections: []\nrecord: [ball.h]\n"
+    )
     exported = _cli("export-ssp", str(scenario), "--out", str(tmp_path / "ssp"))
     assert exported.returncode == 2
-    assert "fmus.ball: runs as Model Exchange in this scenario; libcosim and Ecos run co-simulation FMUs only" \
-        in exported.stderr  # fmt: skip
+    assert (
+        "fmus.ball: runs as Model Exchange in this scenario; libcosim and Ecos run co-simulation FMUs only"
+        in exported.stderr
+    )
 
 
 def test_the_worked_example_of_the_scenarios_readme_runs(c_fmus, typed_fmus, tmp_path):
     text = (Path(__file__).parent.parent / "scenarios" / "README.md").read_text()
-    section = text[text.index("## FMUs of your own"):]
-    example = section[section.index("```yaml") + len("```yaml"):section.index("```", section.index("```yaml") + 7)]
+    section = text[text.index("## FMUs of your own") :]
+    example = section[section.index("```yaml") + len("```yaml") : section.index("```", section.index("```yaml") + 7)]
     example = example.replace("bouncing_ball.fmu", str(c_fmus["bouncing_ball"])).replace(
-        "PhriTestCounter.fmu", str(typed_fmus["counter"]))  # fmt: skip
+        "PhriTestCounter.fmu", str(typed_fmus["counter"])
+    )
     (tmp_path / "ball.yaml").write_text(example)
     done = _cli(str(tmp_path / "ball.yaml"), "--out", str(tmp_path / "out"))
     assert done.returncode == 0, done.stderr
@@ -366,16 +443,30 @@ metrics: {{window: [0.1, 1.0], force: ctr.count, position: ctr.level, velocity: 
 """)
     done = _cli("check", str(scenario), quiet=False)
     assert done.returncode == 2
-    assert done.stderr.strip() == f"error: {scenario}: metrics.force: ctr.count is Integer; the metrics read Real signals"
+    assert (
+        done.stderr.strip() == f"error: {scenario}: metrics.force: ctr.count is Integer; the metrics read Real signals"
+    )
 
 
 def test_a_typed_co_simulation_fmu_alone_gives_fmpy_s_trace(typed_fmus):
     names = ("count", "odd", "level")
-    system = System(fmus={"ctr": typed_fmus["counter"]}, connections=(), step=0.01, stop=0.5,
-                    parameters={"ctr": {"every": 3}}, record=_signals(*(f"ctr.{n}" for n in names)))  # fmt: skip
+    system = System(
+        fmus={"ctr": typed_fmus["counter"]},
+        connections=(),
+        step=0.01,
+        stop=0.5,
+        parameters={"ctr": {"every": 3}},
+        record=_signals(*(f"ctr.{n}" for n in names)),
+    )
     result = Master(system).run()
-    reference = simulate_fmu(str(typed_fmus["counter"]), step_size=0.01, output_interval=0.01, stop_time=0.5,
-                             start_values={"every": 3}, output=list(names))  # fmt: skip
+    reference = simulate_fmu(
+        str(typed_fmus["counter"]),
+        step_size=0.01,
+        output_interval=0.01,
+        stop_time=0.5,
+        start_values={"every": 3},
+        output=list(names),
+    )
     np.testing.assert_array_equal(result.time, reference["time"])
     for name in names:
         np.testing.assert_array_equal(result.column(f"ctr.{name}"), reference[name].astype(float), err_msg=name)
@@ -384,9 +475,16 @@ def test_a_typed_co_simulation_fmu_alone_gives_fmpy_s_trace(typed_fmus):
 @pytest.mark.parametrize("start, step", [(1e6, 1e-3), (1e7, 1e-3), (1e5, 1e-5)])
 def test_model_exchange_integrates_at_large_times(c_fmus, start, step):
     """Times a billion steps from zero: a relative tolerance would take each step for no step at all."""
-    system = System(fmus={"m": c_fmus["lag"]}, connections=(), step=step, start=start, stop=start + 100 * step,
-                    parameters={"m": {"u": 1.0, "T": 20 * step}}, integration={"m": Integration("euler")},
-                    record=_signals("m.y"))  # fmt: skip
+    system = System(
+        fmus={"m": c_fmus["lag"]},
+        connections=(),
+        step=step,
+        start=start,
+        stop=start + 100 * step,
+        parameters={"m": {"u": 1.0, "T": 20 * step}},
+        integration={"m": Integration("euler")},
+        record=_signals("m.y"),
+    )
     y = Master(system).run().column("m.y")
     expected = 1 - (1 - 1 / 20) ** np.arange(len(y))  # Euler on x' = (1 - x)/T with h = T/20
     np.testing.assert_allclose(y, expected, rtol=1e-6, atol=1e-9)
@@ -394,8 +492,11 @@ def test_model_exchange_integrates_at_large_times(c_fmus, start, step):
 
 def test_euler_steps_are_limited_like_the_run_s_steps(c_fmus):
     system = _alone(c_fmus["lag"], 1.0, 0.01, ("y",), integration=Integration("euler", step=1e-300))
-    with pytest.raises(SetupError, match=r"fmus.m.solver.step: 1e-300 s makes 1e\+298 Euler steps per communication "
-                                         r"step and 1e\+300 in the run, more than 1e\+05 per step"):  # fmt: skip
+    with pytest.raises(
+        SetupError,
+        match=r"fmus.m.solver.step: 1e-300 s makes 1e\+298 Euler steps per communication "
+        r"step and 1e\+300 in the run, more than 1e\+05 per step",
+    ):
         Master(system)
     system = _alone(c_fmus["lag"], 10.0, 0.01, ("y",), integration=Integration("euler", step=1e-6), max_steps=10**6)
     with pytest.raises(SetupError, match=r"1e\+07 in the run, more than 1e\+05 per step or 1e\+06 in all"):

@@ -171,8 +171,12 @@ def test_the_ball_in_co_simulation_takes_any_step_size(c_fmus, tmp_path):
     path = c_fmus["bouncing_ball"]
     md = read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path), str(tmp_path / "ball")),
-                    modelIdentifier="bouncing_ball", instanceName="ball")  # fmt: skip
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=extract(str(path), str(tmp_path / "ball")),
+        modelIdentifier="bouncing_ball",
+        instanceName="ball",
+    )
     fmu.instantiate()
     try:
         fmu.setupExperiment(startTime=0.0)
@@ -218,8 +222,12 @@ def test_the_clock_events_are_recorded_once_each(c_fmus):
 def test_the_clock_announces_its_next_event_and_catches_up_when_late(c_fmus, tmp_path):
     path = c_fmus["clock"]
     md = read_model_description(str(path))
-    fmu = FMU2Model(guid=md.guid, unzipDirectory=extract(str(path), str(tmp_path / "clock")), modelIdentifier="clock",
-                    instanceName="clock")  # fmt: skip
+    fmu = FMU2Model(
+        guid=md.guid,
+        unzipDirectory=extract(str(path), str(tmp_path / "clock")),
+        modelIdentifier="clock",
+        instanceName="clock",
+    )
     fmu.instantiate()
     try:
         fmu.setupExperiment(startTime=0.5)
@@ -244,8 +252,15 @@ def test_the_clock_announces_its_next_event_and_catches_up_when_late(c_fmus, tmp
 
 def lag_input() -> np.ndarray:
     """u = 1 from the start, hold from 0.1 s to 0.3 s, gain_mode 2 from 2 s, u stepping to 0 at 2.5 s."""
-    rows = [(0.0, 1.0, False, 1), (0.1, 1.0, True, 1), (0.3, 1.0, False, 1), (2.0, 1.0, False, 2),
-            (2.5, 1.0, False, 2), (2.5, 0.0, False, 2), (3.0, 0.0, False, 2)]  # fmt: skip
+    rows = [
+        (0.0, 1.0, False, 1),
+        (0.1, 1.0, True, 1),
+        (0.3, 1.0, False, 1),
+        (2.0, 1.0, False, 2),
+        (2.5, 1.0, False, 2),
+        (2.5, 0.0, False, 2),
+        (3.0, 0.0, False, 2),
+    ]
     return np.array(rows, dtype=[("time", float), ("u", float), ("hold", np.bool_), ("gain_mode", np.int32)])
 
 
@@ -272,8 +287,9 @@ def test_the_lag_follows_its_inputs(c_fmus, solver, tolerance):
 
 
 def test_the_lag_takes_start_values(c_fmus):
-    r = simulate_fmu(str(c_fmus["lag"]), solver="CVode", start_values={"x": 2.0, "u": 0.5, "T": 0.5, "gain_mode": 3},
-                     **ME_RUN)  # fmt: skip
+    r = simulate_fmu(
+        str(c_fmus["lag"]), solver="CVode", start_values={"x": 2.0, "u": 0.5, "T": 0.5, "gain_mode": 3}, **ME_RUN
+    )
     expected = 3 * (0.5 + 1.5 * np.exp(-r["time"] / 0.5))
     assert np.abs(r["y"] - expected).max() < 1e-3
 
@@ -297,8 +313,12 @@ class Logged:
 def model(path: Path, folder: Path, kind=FMU2Model, guid: str | None = None):
     """The FMU at ``path`` extracted into ``folder`` and loaded (not instantiated) as ``kind``."""
     md = read_model_description(str(path))
-    return kind(guid=guid or md.guid, unzipDirectory=extract(str(path), str(folder)),
-               modelIdentifier=md.modelExchange.modelIdentifier, instanceName="test")  # fmt: skip
+    return kind(
+        guid=guid or md.guid,
+        unzipDirectory=extract(str(path), str(folder)),
+        modelIdentifier=md.modelExchange.modelIdentifier,
+        instanceName="test",
+    )
 
 
 @pytest.mark.parametrize("name", C_FMUS)
@@ -368,8 +388,12 @@ def test_unknown_references_unsupported_functions_and_wrong_modes_are_errors(c_f
 
 def test_the_ball_rejects_a_restitution_out_of_range(c_fmus, tmp_path):
     with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):  # (fmpy's own extraction would stay)
-        simulate_fmu(extract(str(c_fmus["bouncing_ball"]), str(tmp_path / "ball")), solver="Euler",
-                     start_values={"e": 1.5}, **ME_RUN)  # fmt: skip
+        simulate_fmu(
+            extract(str(c_fmus["bouncing_ball"]), str(tmp_path / "ball")),
+            solver="Euler",
+            start_values={"e": 1.5},
+            **ME_RUN,
+        )
 
 
 def test_the_lag_accepts_its_inputs_in_continuous_time_mode(c_fmus, tmp_path):
@@ -398,4 +422,3 @@ def test_the_lag_accepts_its_inputs_in_continuous_time_mode(c_fmus, tmp_path):
     finally:
         fmu.freeInstance()
     assert not [line for line in logged.lines if line[0] != 0]
-

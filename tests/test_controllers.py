@@ -132,9 +132,17 @@ def test_human_with_a_constant_offset_pulls_the_arm_toward_it():
         x, x_dot = np.array(arm.forward_kinematics(state.q)), np.array(arm.end_effector_velocity(state.q, state.q_dot))
         f = axis.vector(limb.force(k * H, axis.coordinate(x), axis.component(x_dot)))
         out = ctl.model_based_control(
-            state.q, state.q_dot, x, x_dot,
-            impedance.position, impedance.velocity, impedance.acceleration(f, X0), f, 50.0, 20.0,
-        )  # fmt: skip
+            state.q,
+            state.q_dot,
+            x,
+            x_dot,
+            impedance.position,
+            impedance.velocity,
+            impedance.acceleration(f, X0),
+            f,
+            50.0,
+            20.0,
+        )
         state = arm.integrate(state, out.tau, f, H)
         impedance.advance(H, f, X0)
         if k == 100:
@@ -225,8 +233,9 @@ def test_the_arm_lags_its_filtered_reference_only_with_the_step_mean_feedforward
         r = axis.point(s_ref)
         x, x_dot = arm.forward_kinematics(state.q), arm.end_effector_velocity(state.q, state.q_dot)
         a = filt.step_acceleration(r, H) if feedforward == "step" else filt.acceleration(r)
-        out = ctl.model_based_control(state.q, state.q_dot, x, x_dot, filt.position, filt.velocity, a, np.zeros(2),
-                                      50.0, 20.0)  # fmt: skip
+        out = ctl.model_based_control(
+            state.q, state.q_dot, x, x_dot, filt.position, filt.velocity, a, np.zeros(2), 50.0, 20.0
+        )
         t_rec.append(t), s_rec.append(axis.coordinate(x)), ref_rec.append(s_ref)
         state = arm.integrate(state, out.tau, (0.0, 0.0), H)
         filt.advance(H, r)
@@ -246,13 +255,15 @@ def test_the_fast_computed_torque_equals_the_matrix_form():
             q, q_dot = np.array([0.5, 0.9]) + 0.3 * rng.normal(size=2), rng.normal(size=2)
             x, x_dot, x_d, x_d_dot, x_d_ddot, f = rng.normal(scale=0.1, size=(6, 2))
             fast = ctl.model_based_control(q, q_dot, x, x_dot, x_d, x_d_dot, x_d_ddot, f, 50.0, 20.0, model)
-            matrix = ctl.computed_torque(arm.operational_space_terms(q, q_dot, model), x, x_dot, x_d, x_d_dot,
-                                         x_d_ddot, f, 50.0, 20.0)  # fmt: skip
+            matrix = ctl.computed_torque(
+                arm.operational_space_terms(q, q_dot, model), x, x_dot, x_d, x_d_dot, x_d_ddot, f, 50.0, 20.0
+            )
             for field in ("u", "tau", "e", "r", "x_r_dot", "x_r_ddot"):
                 np.testing.assert_allclose(getattr(fast, field), getattr(matrix, field), rtol=1e-11, atol=1e-13)
     with pytest.raises(arm.SingularConfigurationError):
-        ctl.model_based_control(np.array([0.3, 0.0]), np.zeros(2), X0, np.zeros(2), X0, np.zeros(2), np.zeros(2),
-                                np.zeros(2), 50.0, 20.0)  # fmt: skip
+        ctl.model_based_control(
+            np.array([0.3, 0.0]), np.zeros(2), X0, np.zeros(2), X0, np.zeros(2), np.zeros(2), np.zeros(2), 50.0, 20.0
+        )
 
 
 def test_the_reference_filter_limits_speed_and_acceleration():
@@ -291,7 +302,7 @@ def test_a_limited_reference_brakes_in_time_instead_of_ringing():
     signed = np.array(positions) - target[0]
     crossings = np.flatnonzero(np.diff(np.sign(signed)) != 0)
     assert len(crossings) <= 2  # clamped only: 6
-    assert np.abs(signed[crossings[-1] + 1:]).max() < 0.1 * overshoot  # the way back ends within a tenth of it
+    assert np.abs(signed[crossings[-1] + 1 :]).max() < 0.1 * overshoot  # the way back ends within a tenth of it
 
 
 def test_a_limited_reference_brakes_against_where_the_reference_goes_and_turns_within_the_limit():
@@ -315,8 +326,10 @@ def test_a_limited_reference_brakes_against_where_the_reference_goes_and_turns_w
         for distance in (1e-4, 1e-2, 1.0):
             turning = ctl.ReferenceFilter(2000.0, (0.0, 0.0), max_speed=1.0, max_acceleration=20.0)
             turning.velocity = [1.0, 0.0]
-            worst = max(worst, math.hypot(*turning.step_acceleration(
-                (distance * math.cos(angle), distance * math.sin(angle)), h)))  # fmt: skip
+            worst = max(
+                worst,
+                math.hypot(*turning.step_acceleration((distance * math.cos(angle), distance * math.sin(angle)), h)),
+            )
     assert worst <= 20.0 * (1 + 1e-12)
 
 

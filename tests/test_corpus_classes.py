@@ -23,15 +23,29 @@ from orchestrator.scenario import Connection, Integration, Signal
 
 
 def _alone(path, names, step, stop, method="cvode", parameters=None) -> System:
-    return System(fmus={"m": path}, connections=(), step=step, stop=stop,
-                  record=tuple(Signal("m", n) for n in names), integration={"m": Integration(method)},
-                  parameters={"m": parameters or {}})  # fmt: skip
+    return System(
+        fmus={"m": path},
+        connections=(),
+        step=step,
+        stop=stop,
+        record=tuple(Signal("m", n) for n in names),
+        integration={"m": Integration(method)},
+        parameters={"m": parameters or {}},
+    )
 
 
 def _same_as_fmpy(result, path, names, step, stop, solver="CVode", **extra) -> None:
-    reference = simulate_fmu(str(path), fmi_type="ModelExchange", solver=solver, step_size=step,
-                             output_interval=step, stop_time=stop, output=list(names), record_events=False,
-                             **extra)  # fmt: skip
+    reference = simulate_fmu(
+        str(path),
+        fmi_type="ModelExchange",
+        solver=solver,
+        step_size=step,
+        output_interval=step,
+        stop_time=stop,
+        output=list(names),
+        record_events=False,
+        **extra,
+    )
     np.testing.assert_array_equal(result.time, reference["time"])
     for name in names:
         np.testing.assert_array_equal(result.column(f"m.{name}"), reference[name].astype(float), err_msg=name)
@@ -71,8 +85,10 @@ def _sized_by_a_structural_parameter(array3, folder):
     description = next(data for info, data in items if info.filename == "modelDescription.xml").decode()
     description = description.replace('<Dimension start="3"/>', '<Dimension valueReference="99"/>')
     first = description.index("<Float64")
-    description = (description[:first] + '<UInt64 name="n" valueReference="99" causality="structuralParameter" '
-                   'variability="fixed" start="3"/>\n' + description[first:])  # fmt: skip
+    description = (
+        description[:first] + '<UInt64 name="n" valueReference="99" causality="structuralParameter" '
+        'variability="fixed" start="3"/>\n' + description[first:]
+    )
     path = folder / "sized.fmu"
     with zipfile.ZipFile(path, "w") as out:
         for info, data in items:
@@ -82,9 +98,14 @@ def _sized_by_a_structural_parameter(array3, folder):
 
 def test_fmi3_arrays_sized_by_a_structural_parameter_take_its_start_value(fmi3_fmus, tmp_path):
     sized = _sized_by_a_structural_parameter(fmi3_fmus["array3"], tmp_path)
-    system = System(fmus={"a": sized, "b": fmi3_fmus["array3"]}, connections=(Connection.from_text("a.y -> b.u"),),
-                    parameters={"a": {"u": [1.0, 2.0, 3.0]}}, step=0.01, stop=0.05,
-                    record=(Signal("b", "y"),))  # fmt: skip
+    system = System(
+        fmus={"a": sized, "b": fmi3_fmus["array3"]},
+        connections=(Connection.from_text("a.y -> b.u"),),
+        parameters={"a": {"u": [1.0, 2.0, 3.0]}},
+        step=0.01,
+        stop=0.05,
+        record=(Signal("b", "y"),),
+    )
     result = Master(system).run()
     assert result.complete, result.fault
     assert result.names == ["b.y[1]", "b.y[2]", "b.y[3]"]

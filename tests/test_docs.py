@@ -31,8 +31,11 @@ def _prose(text: str) -> list[str]:
 
 def _anchors(page: Path) -> set[str]:
     """GitHub's anchors of a page's headings: lower case, punctuation dropped, spaces as '-'."""
-    return {re.sub(r"[^\w\- ]", "", line.lstrip("#").strip().lower()).replace(" ", "-")
-            for line in _prose(page.read_text()) if re.match(r"^#{1,6} ", line)}  # fmt: skip
+    return {
+        re.sub(r"[^\w\- ]", "", line.lstrip("#").strip().lower()).replace(" ", "-")
+        for line in _prose(page.read_text())
+        if re.match(r"^#{1,6} ", line)
+    }
 
 
 def _blocks(page: Path) -> list[tuple[str, str]]:
@@ -42,7 +45,7 @@ def _blocks(page: Path) -> list[tuple[str, str]]:
         if line.strip() == RUNNABLE:
             assert lines[i + 1].startswith("```"), f"{page.name}: line {i + 2} must open the runnable block"
             end = next(j for j in range(i + 2, len(lines)) if lines[j].startswith("```"))
-            found.append((lines[i + 1][3:].strip(), "\n".join(lines[i + 2:end])))
+            found.append((lines[i + 1][3:].strip(), "\n".join(lines[i + 2 : end])))
     return found
 
 
@@ -65,21 +68,28 @@ def test_every_relative_link_leads_to_a_file_and_heading_that_exist(page):
 RUNS = [(page, i, language, code) for page in PAGES for i, (language, code) in enumerate(_blocks(page))]
 
 
-@pytest.mark.parametrize("page, index, language, code", RUNS,
-                         ids=[f"{p.relative_to(REPO)}[{i}]" for p, i, _, _ in RUNS])  # fmt: skip
+@pytest.mark.parametrize(
+    "page, index, language, code", RUNS, ids=[f"{p.relative_to(REPO)}[{i}]" for p, i, _, _ in RUNS]
+)
 def test_every_block_marked_runnable_runs(page, index, language, code, tmp_path):
     """In an empty folder, with this interpreter's environment first on PATH (`python` is the project's); a Python
     block as a notebook's cell or `python -c` runs it (tests/test_api.py runs the README's as a script file)."""
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     command = [sys.executable, "-c", code] if language == "python" else ["bash", "-euo", "pipefail", "-c", code]
     done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
-    assert done.returncode == 0, f"{page.name}, runnable block {index + 1}:\n{done.stdout[-1500:]}\n{done.stderr[-3000:]}"
+    assert done.returncode == 0, (
+        f"{page.name}, runnable block {index + 1}:\n{done.stdout[-1500:]}\n{done.stderr[-3000:]}"
+    )
 
 
 def test_the_readme_is_a_page_to_start_from():
     text = (REPO / "README.md").read_text()
     assert len(text.splitlines()) < 250
     assert "<!-- test-command -->" in text and RUNNABLE in text
-    chapters = {target.partition("#")[0] for line in _prose(text) for target in LINK.findall(line)
-                if target.startswith("docs/") and target.endswith(".md")}  # fmt: skip
+    chapters = {
+        target.partition("#")[0]
+        for line in _prose(text)
+        for target in LINK.findall(line)
+        if target.startswith("docs/") and target.endswith(".md")
+    }
     assert chapters == {f"docs/{p.name}" for p in (REPO / "docs").glob("*.md")}  # every chapter, from the README

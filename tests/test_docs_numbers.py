@@ -50,8 +50,12 @@ PENDING: dict[str, str] = {}
 
 
 def _with_pending(pages: list[Path]) -> list:
-    return [pytest.param(page, marks=pytest.mark.skip(reason=PENDING[str(page.relative_to(REPO))]))
-            if str(page.relative_to(REPO)) in PENDING else page for page in pages]  # fmt: skip
+    return [
+        pytest.param(page, marks=pytest.mark.skip(reason=PENDING[str(page.relative_to(REPO))]))
+        if str(page.relative_to(REPO)) in PENDING
+        else page
+        for page in pages
+    ]
 
 
 @pytest.mark.parametrize("page", _with_pending(PAGES), ids=lambda p: str(p.relative_to(REPO)))
@@ -63,7 +67,7 @@ def test_every_table_of_numbers_is_made_or_says_where_its_numbers_come_from(page
     for start, table in _tables(page.read_text()):
         if not any(NUMBER.match(cell.strip()) for row in table[2:] for cell in row.split("|")):
             continue
-        above = [line for line in lines[max(0, start - 4): start - 1] if line.strip()]
+        above = [line for line in lines[max(0, start - 4) : start - 1] if line.strip()]
         if not any(SOURCE.fullmatch(line.strip()) for line in above):
             unsaid.append(f"line {start}: {table[0][:60]}")
     assert unsaid == []

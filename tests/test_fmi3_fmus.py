@@ -71,8 +71,11 @@ class Fmu3:
         self.variables = {v.name: v for v in self.md.modelVariables}
 
     def size(self, name: str) -> int:
-        return int(np.prod([int(d.start) for d in self.variables[name].dimensions])) if self.variables[name].dimensions \
-            else 1  # fmt: skip
+        return (
+            int(np.prod([int(d.start) for d in self.variables[name].dimensions]))
+            if self.variables[name].dimensions
+            else 1
+        )
 
     def vr(self, name: str) -> int:
         return self.variables[name].valueReference
@@ -95,13 +98,18 @@ def _arrays(fmu: Fmu3, element_values: dict[str, np.ndarray]) -> dict[str, np.nd
 
 def fmpy3_run(fmu: Fmu3, parameters: dict, inputs: dict[str, np.ndarray]) -> np.ndarray:
     """fmpy_run of test_portable_fmus for the FMI 3.0 FMU: the outputs' elements, in the 2.0 FMU's order."""
-    slave = FMU3Slave(guid=fmu.md.guid, unzipDirectory=str(fmu.folder), modelIdentifier=fmu.identifier,
-                      instanceName="i")  # fmt: skip
+    slave = FMU3Slave(
+        guid=fmu.md.guid, unzipDirectory=str(fmu.folder), modelIdentifier=fmu.identifier, instanceName="i"
+    )
     slave.instantiate(loggingOn=True)
     slave.enterInitializationMode(startTime=0.0, stopTime=1.0)
     for name, value in parameters.items():
-        setter = {"Float64": slave.setFloat64, "Int32": slave.setInt32, "Boolean": slave.setBoolean,
-                  "String": slave.setString}[fmu.variables[name].type]  # fmt: skip
+        setter = {
+            "Float64": slave.setFloat64,
+            "Int32": slave.setInt32,
+            "Boolean": slave.setBoolean,
+            "String": slave.setString,
+        }[fmu.variables[name].type]
         setter([fmu.vr(name)], [value])
     slave.exitInitializationMode()
     arrays = _arrays(fmu, inputs)
@@ -146,22 +154,34 @@ def _set_lines(instance: str, fmu: Fmu3, parameters: dict) -> list[str]:
 
 
 @pytest.mark.parametrize("case", ["arm", "human_full", "estimator", "controller_adaptive"])
-def test_each_fmi3_fmu_gives_in_a_clean_c_host_what_it_gives_in_fmpy(case, unpacked3, c_host3, network_file,
-                                                                      tmp_path):  # fmt: skip
+def test_each_fmi3_fmu_gives_in_a_clean_c_host_what_it_gives_in_fmpy(case, unpacked3, c_host3, network_file, tmp_path):
     name = CASES[case][0]
     parameters = _parameters(case, network_file)
     fmu = Fmu3(unpacked3[name])
     arrays = _arrays(fmu, _inputs(name))
     table = tmp_path / "inputs.txt"
     rows = np.column_stack(list(arrays.values()))
-    table.write_text(" ".join(f"{fmu.vr(n)}:{fmu.size(n)}" for n in arrays) + "\n"
-                     + "".join(" ".join(repr(float(v)) for v in row) + "\n" for row in rows))  # fmt: skip
+    table.write_text(
+        " ".join(f"{fmu.vr(n)}:{fmu.size(n)}" for n in arrays)
+        + "\n"
+        + "".join(" ".join(repr(float(v)) for v in row) + "\n" for row in rows)
+    )
     out = tmp_path / "out.csv"
-    script = "\n".join([
-        f"load F {fmu.folder} {fmu.identifier}", f"instantiate i F {fmu.md.guid}", "setup i 0 1",
-        *_set_lines("i", fmu, parameters), "ready i", f"inputs i {table}",
-        "record i " + " ".join(f"{fmu.vr(n)}:{fmu.size(n)}" for n in fmu.outputs()),
-        f"run 0 {H!r} {len(rows) - 1} {out}", "free i", "unload F", ""])  # fmt: skip
+    script = "\n".join(
+        [
+            f"load F {fmu.folder} {fmu.identifier}",
+            f"instantiate i F {fmu.md.guid}",
+            "setup i 0 1",
+            *_set_lines("i", fmu, parameters),
+            "ready i",
+            f"inputs i {table}",
+            "record i " + " ".join(f"{fmu.vr(n)}:{fmu.size(n)}" for n in fmu.outputs()),
+            f"run 0 {H!r} {len(rows) - 1} {out}",
+            "free i",
+            "unload F",
+            "",
+        ]
+    )
     done = run_host(c_host3, script, tmp_path)
     assert done.returncode == 0, done.stderr
     in_c = np.loadtxt(out, delimiter=",", ndmin=2)[:, 1:]
@@ -173,19 +193,46 @@ def _coupled_script(unpacked3: dict[str, Path], out: Path, reload: bool = True) 
     """The arm and the human coupled through whole arrays (x, x_dot, x_ddot one way, f the other), with a second arm
     of another mass fed the same force, in one process; then the arm loaded and run again."""
     arm, human = Fmu3(unpacked3["arm"]), Fmu3(unpacked3["human"])
-    lines = [f"load arm {arm.folder} {arm.identifier}", f"load human {human.folder} {human.identifier}",
-             f"instantiate a arm {arm.md.guid}", f"instantiate h human {human.md.guid}",
-             f"instantiate a2 arm {arm.md.guid}", "setup a 0 1", "setup h 0 1", "setup a2 0 1",
-             f"float64 a2 {arm.vr('m2')} 2.0", "ready a", "ready h", "ready a2"]  # fmt: skip
+    lines = [
+        f"load arm {arm.folder} {arm.identifier}",
+        f"load human {human.folder} {human.identifier}",
+        f"instantiate a arm {arm.md.guid}",
+        f"instantiate h human {human.md.guid}",
+        f"instantiate a2 arm {arm.md.guid}",
+        "setup a 0 1",
+        "setup h 0 1",
+        "setup a2 0 1",
+        f"float64 a2 {arm.vr('m2')} 2.0",
+        "ready a",
+        "ready h",
+        "ready a2",
+    ]
     for port in ("x", "x_dot", "x_ddot"):
         lines.append(f"connect a {arm.vr(port)} h {human.vr(port)} 2")
-    lines += [f"connect h {human.vr('f')} a {arm.vr('f')} 2", f"connect h {human.vr('f')} a2 {arm.vr('f')} 2",
-              f"record a {arm.vr('q')}:2", f"record a2 {arm.vr('q')}:2", f"record h {human.vr('f')}:2",
-              f"run 0 {H!r} 100 {out}", "free a", "free h", "free a2", "unload arm", "unload human"]  # fmt: skip
+    lines += [
+        f"connect h {human.vr('f')} a {arm.vr('f')} 2",
+        f"connect h {human.vr('f')} a2 {arm.vr('f')} 2",
+        f"record a {arm.vr('q')}:2",
+        f"record a2 {arm.vr('q')}:2",
+        f"record h {human.vr('f')}:2",
+        f"run 0 {H!r} 100 {out}",
+        "free a",
+        "free h",
+        "free a2",
+        "unload arm",
+        "unload human",
+    ]
     if reload:
-        lines += [f"load again {arm.folder} {arm.identifier}", f"instantiate a3 again {arm.md.guid}", "setup a3 0 1",
-                  "ready a3", f"record a3 {arm.vr('q')}:2", f"run 0 {H!r} 100 {out}.again", "free a3",
-                  "unload again"]  # fmt: skip
+        lines += [
+            f"load again {arm.folder} {arm.identifier}",
+            f"instantiate a3 again {arm.md.guid}",
+            "setup a3 0 1",
+            "ready a3",
+            f"record a3 {arm.vr('q')}:2",
+            f"run 0 {H!r} 100 {out}.again",
+            "free a3",
+            "unload again",
+        ]
     return "\n".join(lines) + "\n"
 
 
@@ -209,8 +256,12 @@ def test_valgrind_finds_no_invalid_access_in_the_fmi3_host(unpacked3, c_host3, t
     if valgrind is None:
         pytest.skip("valgrind is not installed (the README's test command installs it with apt-get as root)")
     log = tmp_path / "valgrind.log"
-    done = run_host(c_host3, _coupled_script(unpacked3, tmp_path / "run.csv"), tmp_path,
-                    tool=[valgrind, "--error-exitcode=9", f"--log-file={log}"])  # fmt: skip
+    done = run_host(
+        c_host3,
+        _coupled_script(unpacked3, tmp_path / "run.csv"),
+        tmp_path,
+        tool=[valgrind, "--error-exitcode=9", f"--log-file={log}"],
+    )
     report = log.read_text()
     assert done.returncode == 0, report[-3000:] + done.stderr[-2000:]
     assert "ERROR SUMMARY: 0 errors" in report
@@ -220,9 +271,12 @@ def test_the_fmi3_binary_references_no_python_symbol_and_exports_the_fmi3_api(un
     for name, folder in unpacked3.items():
         fmu = Fmu3(folder)
         binary = folder / "binaries" / "x86_64-linux" / f"{fmu.identifier}.so"
-        undefined, defined = (subprocess.run(["nm", "-D", kind, "--format=just-symbols", str(binary)],
-                                             capture_output=True, text=True, check=True).stdout.split()
-                              for kind in ("--undefined-only", "--defined-only"))  # fmt: skip
+        undefined, defined = (
+            subprocess.run(
+                ["nm", "-D", kind, "--format=just-symbols", str(binary)], capture_output=True, text=True, check=True
+            ).stdout.split()
+            for kind in ("--undefined-only", "--defined-only")
+        )
         assert undefined and not [s for s in undefined if s.startswith(("Py", "_Py"))], name
         assert sorted(defined) == sorted(FMI3_FUNCTIONS), name
 
@@ -243,7 +297,9 @@ def test_fmi3_model_description_has_arrays_units_display_units_and_dependencies(
     units = {u.name: u for u in md.unitDefinitions}
     assert [(d.name, d.factor) for d in units["rad"].displayUnits] == [("deg", 180 / np.pi)]
     assert variables["substeps"].type == "Int32" and (variables["substeps"].min, variables["substeps"].max) == (
-        "1", "1000")  # fmt: skip
+        "1",
+        "1000",
+    )
     assert variables["q0"].start == "0.5235987755982988 0.5235987755982988"  # exact (repr), as the 2.0 FMU's
     human = read_model_description(str(fmu3_paths["human"]))
     dependencies = {u.variable.name: [d.name for d in u.dependencies] for u in human.outputs}
@@ -275,9 +331,20 @@ STANDARD3 = {
     "fmi3DoStep": {"stepMode"},
     # what the model description rules out (hasEventMode, no structural parameters, no derivatives, no clocks,
     # co-simulation only): fmi3Error in every state
-    **{name: set() for name in ("fmi3EnterEventMode", "fmi3EnterStepMode", "fmi3EnterConfigurationMode",
-                                "fmi3GetOutputDerivatives", "fmi3GetDirectionalDerivative", "fmi3UpdateDiscreteStates",
-                                "fmi3SetTime", "fmi3GetClock", "fmi3GetNumberOfVariableDependencies")},  # fmt: skip
+    **{
+        name: set()
+        for name in (
+            "fmi3EnterEventMode",
+            "fmi3EnterStepMode",
+            "fmi3EnterConfigurationMode",
+            "fmi3GetOutputDerivatives",
+            "fmi3GetDirectionalDerivative",
+            "fmi3UpdateDiscreteStates",
+            "fmi3SetTime",
+            "fmi3GetClock",
+            "fmi3GetNumberOfVariableDependencies",
+        )
+    },
 }
 
 
@@ -287,32 +354,47 @@ class Raw3:
 
     def __init__(self, folder: Path) -> None:
         self.fmu = Fmu3(folder)
-        self.slave = FMU3Slave(guid=self.fmu.md.guid, unzipDirectory=str(folder), modelIdentifier=self.fmu.identifier,
-                               instanceName="raw")  # fmt: skip
+        self.slave = FMU3Slave(
+            guid=self.fmu.md.guid, unzipDirectory=str(folder), modelIdentifier=self.fmu.identifier, instanceName="raw"
+        )
         self.lines: list[tuple[int, str]] = []
         from fmpy.fmi3 import fmi3IntermediateUpdateCallback, fmi3LogMessageCallback
 
-        self._log = fmi3LogMessageCallback(lambda env, status, category, message: self.lines.append(
-            (status, message.decode())))  # fmt: skip
+        self._log = fmi3LogMessageCallback(
+            lambda env, status, category, message: self.lines.append((status, message.decode()))
+        )
         self._no_update = fmi3IntermediateUpdateCallback()
 
     def __getattr__(self, name: str):
         return self.slave._functions[name]
 
-    def instantiate(self, event_mode: bool = False, required: tuple[int, ...] = (), logging: bool = True,
-                    token: bytes | None = None) -> int | None:  # fmt: skip
+    def instantiate(
+        self, event_mode: bool = False, required: tuple[int, ...] = (), logging: bool = True, token: bytes | None = None
+    ) -> int | None:
         vrs = (ctypes.c_uint32 * max(1, len(required)))(*required)
         resources = (str(self.fmu.folder / "resources") + "/").encode()
-        return self.fmi3InstantiateCoSimulation(b"i", token or self.fmu.md.guid.encode(), resources, False, logging,
-                                                event_mode, False, vrs, len(required), None, self._log,
-                                                self._no_update)  # fmt: skip
+        return self.fmi3InstantiateCoSimulation(
+            b"i",
+            token or self.fmu.md.guid.encode(),
+            resources,
+            False,
+            logging,
+            event_mode,
+            False,
+            vrs,
+            len(required),
+            None,
+            self._log,
+            self._no_update,
+        )
 
     def floats(self, values):
         return (ctypes.c_double * len(values))(*values)
 
     def vrs(self, *names_or_vrs):
-        return (ctypes.c_uint32 * len(names_or_vrs))(*[self.fmu.vr(v) if isinstance(v, str) else v
-                                                       for v in names_or_vrs])  # fmt: skip
+        return (ctypes.c_uint32 * len(names_or_vrs))(
+            *[self.fmu.vr(v) if isinstance(v, str) else v for v in names_or_vrs]
+        )
 
     def step(self, instance, t: float, h: float = 1e-3) -> tuple[int, bool, float]:
         flags = [ctypes.c_bool() for _ in range(3)]
@@ -368,18 +450,21 @@ def _call(raw: Raw3, instance, function: str) -> int:
         "fmi3EnterEventMode": lambda: raw.fmi3EnterEventMode(instance),
         "fmi3EnterStepMode": lambda: raw.fmi3EnterStepMode(instance),
         "fmi3EnterConfigurationMode": lambda: raw.fmi3EnterConfigurationMode(instance),
-        "fmi3GetOutputDerivatives": lambda: raw.fmi3GetOutputDerivatives(instance, raw.vrs("x"), 1,
-                                                                         (ctypes.c_int32 * 1)(1), out, 2),
+        "fmi3GetOutputDerivatives": lambda: raw.fmi3GetOutputDerivatives(
+            instance, raw.vrs("x"), 1, (ctypes.c_int32 * 1)(1), out, 2
+        ),
         "fmi3GetDirectionalDerivative": lambda: raw.fmi3GetDirectionalDerivative(
-            instance, raw.vrs("x"), 1, raw.vrs("tau"), 1, raw.floats([1.0, 0.0]), 2, out, 2),
-        "fmi3UpdateDiscreteStates": lambda: raw.fmi3UpdateDiscreteStates(instance, *[ctypes.byref(ctypes.c_bool())
-                                                                                     for _ in range(5)],
-                                                                         ctypes.byref(ctypes.c_double())),
+            instance, raw.vrs("x"), 1, raw.vrs("tau"), 1, raw.floats([1.0, 0.0]), 2, out, 2
+        ),
+        "fmi3UpdateDiscreteStates": lambda: raw.fmi3UpdateDiscreteStates(
+            instance, *[ctypes.byref(ctypes.c_bool()) for _ in range(5)], ctypes.byref(ctypes.c_double())
+        ),
         "fmi3SetTime": lambda: raw.fmi3SetTime(instance, 0.0),
         "fmi3GetClock": lambda: raw.fmi3GetClock(instance, raw.vrs("x"), 1, (ctypes.c_bool * 1)()),
         "fmi3GetNumberOfVariableDependencies": lambda: raw.fmi3GetNumberOfVariableDependencies(
-            instance, raw.fmu.vr("x"), ctypes.byref(ctypes.c_size_t())),
-    }  # fmt: skip
+            instance, raw.fmu.vr("x"), ctypes.byref(ctypes.c_size_t())
+        ),
+    }
     status = calls[function]()
     if function == "fmi3GetFMUState" and status == OK:
         raw.fmi3FreeFMUState(instance, ctypes.byref(state))
@@ -407,27 +492,37 @@ def test_fmi3_bad_arguments_are_one_line_each_and_fmi3error(raw_arm):
         "argument valueReferences is NULL": lambda i: raw.fmi3GetFloat64(i, None, 1, raw.floats([0.0, 0.0]), 2),
         "argument values is NULL": lambda i: raw.fmi3SetFloat64(i, raw.vrs("tau"), 1, None, 2),
         "nValues is 3, but the 1 variables have 2 values": lambda i: raw.fmi3GetFloat64(
-            i, raw.vrs("x"), 1, raw.floats([0.0] * 3), 3),
+            i, raw.vrs("x"), 1, raw.floats([0.0] * 3), 3
+        ),
         "(substeps) is of type Int32, not Float64": lambda i: raw.fmi3GetFloat64(
-            i, raw.vrs("substeps"), 1, raw.floats([0.0]), 1),
-        "(x) is of type Float64, not Int32": lambda i: raw.fmi3GetInt32(
-            i, raw.vrs("x"), 1, (ctypes.c_int32 * 2)(), 2),
+            i, raw.vrs("substeps"), 1, raw.floats([0.0]), 1
+        ),
+        "(x) is of type Float64, not Int32": lambda i: raw.fmi3GetInt32(i, raw.vrs("x"), 1, (ctypes.c_int32 * 2)(), 2),
         "value reference 999 (valueReferences[0]) is not a variable": lambda i: raw.fmi3GetFloat64(
-            i, raw.vrs(999), 1, raw.floats([0.0]), 1),
+            i, raw.vrs(999), 1, raw.floats([0.0]), 1
+        ),
         "(x) is of type Float64, not Float32": lambda i: raw.fmi3GetFloat32(
-            i, raw.vrs("x"), 1, (ctypes.c_float * 2)(), 2),
+            i, raw.vrs("x"), 1, (ctypes.c_float * 2)(), 2
+        ),
         "tau[1] is nan: a Float64 must be finite": lambda i: raw.fmi3SetFloat64(
-            i, raw.vrs("tau"), 1, raw.floats([float("nan"), 0.0]), 2),
+            i, raw.vrs("tau"), 1, raw.floats([float("nan"), 0.0]), 2
+        ),
         "time is the independent variable": lambda i: raw.fmi3SetFloat64(i, raw.vrs("time"), 1, raw.floats([1.0]), 1),
         "parameter m1 cannot be set in state 'Step Mode': it is a fixed parameter: set it before "
-        "fmi3ExitInitializationMode": lambda i: raw.fmi3SetFloat64(
-            i, raw.vrs("m1"), 1, raw.floats([2.0]), 1),
+        "fmi3ExitInitializationMode": lambda i: raw.fmi3SetFloat64(i, raw.vrs("m1"), 1, raw.floats([2.0]), 1),
         "argument terminateSimulation is NULL": lambda i: raw.fmi3DoStep(
-            i, 0.0, 1e-3, True, ctypes.byref(ctypes.c_bool()), None, ctypes.byref(ctypes.c_bool()),
-            ctypes.byref(ctypes.c_double())),
+            i,
+            0.0,
+            1e-3,
+            True,
+            ctypes.byref(ctypes.c_bool()),
+            None,
+            ctypes.byref(ctypes.c_bool()),
+            ctypes.byref(ctypes.c_double()),
+        ),
         "communicationStepSize -0.001 must be positive": lambda i: raw.step(i, 0.0, -1e-3)[0],
         "is not the FMU's time": lambda i: raw.step(i, 0.5)[0],
-    }  # fmt: skip
+    }
     wrong = []
     for expected, call in cases.items():
         instance = _reach(raw, "stepMode")
@@ -484,15 +579,18 @@ def test_fmi3_instances_that_cannot_be_are_null_after_one_line(raw_arm):
     raw = raw_arm
     from fmpy.fmi3 import fmi3LogMessageCallback  # noqa: F401
 
-    for make, expected in ((lambda: raw.instantiate(event_mode=True), "eventModeUsed is true"),
-                           (lambda: raw.instantiate(required=(raw.fmu.vr("x"),)), "providesIntermediateUpdate"),
-                           (lambda: raw.fmi3InstantiateModelExchange(b"m", raw.fmu.md.guid.encode(), b"/", False,
-                                                                     True, None, raw._log), "co-simulation only"),
-                           (lambda: raw.instantiate(token=b"not-the-token"), "is not this FMU's")):  # fmt: skip
+    for make, expected in (
+        (lambda: raw.instantiate(event_mode=True), "eventModeUsed is true"),
+        (lambda: raw.instantiate(required=(raw.fmu.vr("x"),)), "providesIntermediateUpdate"),
+        (
+            lambda: raw.fmi3InstantiateModelExchange(b"m", raw.fmu.md.guid.encode(), b"/", False, True, None, raw._log),
+            "co-simulation only",
+        ),
+        (lambda: raw.instantiate(token=b"not-the-token"), "is not this FMU's"),
+    ):
         raw.lines.clear()
         assert not make()
-        assert len(raw.errors()) == 1 and expected in raw.errors()[0] and raw.errors()[0].startswith("fmi3"), \
-            raw.lines  # fmt: skip
+        assert len(raw.errors()) == 1 and expected in raw.errors()[0] and raw.errors()[0].startswith("fmi3"), raw.lines
 
 
 def test_a_careless_fmi3_host_gets_fmi3error_never_a_crash(raw_arm):
@@ -564,22 +662,30 @@ def test_the_cases_with_fmi3_fmus_give_the_fmi2_metrics_and_traces_bit_for_bit(c
 
 # -- what the other engines do with them: why the SSP export refuses FMI 3.0 (docs/fmus.md, "FMI 3.0") ---------------
 
+
 def _engine(code: str, tmp_path: Path) -> subprocess.CompletedProcess:
     import sys
 
     # the engines' own temporary folders (Ecos leaves its unpacked packages) in the test's folder
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=300,
-                          env={**os.environ, "TMPDIR": str(tmp_path)})  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+        env={**os.environ, "TMPDIR": str(tmp_path)},
+    )
 
 
 def test_ecos_reads_an_fmi3_array_as_one_value_which_the_fmu_refuses(fmu3_paths, tmp_path):
-    done = _engine(f"""
+    done = _engine(
+        f"""
 from ecospy.EcosSimulationStructure import EcosSimulationStructure
 from ecospy.EcosSimulation import EcosSimulation
 from ecospy import lib
 lib.EcosLib.set_log_level("debug")  # the FMU's lines reach Ecos's log at debug level
 structure = EcosSimulationStructure()
-structure.add_model("arm", {str(fmu3_paths['arm'])!r})
+structure.add_model("arm", {str(fmu3_paths["arm"])!r})
 simulation = EcosSimulation(structure=structure, step_size=1e-3)
 simulation.init()
 simulation.step(1)
@@ -589,7 +695,9 @@ try:
 except Exception as error:
     print("element", error)
 simulation.terminate()
-""", tmp_path)
+""",
+        tmp_path,
+    )
     output = done.stdout + done.stderr
     # Ecos instantiates with loggingOn false, so the FMU refuses fmi3GetFloat64 (nValues 1 for 2 values) without a
     # line (FMI 3.0.1, 2.3.1); Ecos ignores the fmi3Error and shows 0, where the arm's x[1] is 0.2732 m
@@ -599,13 +707,16 @@ simulation.terminate()
 
 def test_libcosim_cannot_load_an_fmi3_fmu(fmu3_paths, tmp_path):
     """libcosimpy (libcosim, FMI Library) ends the process loading any FMI 3.0 FMU, this project's or not."""
-    done = _engine(f"""
+    done = _engine(
+        f"""
 from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimSlave import CosimLocalSlave
 execution = CosimExecution.from_step_size(step_size=int(1e6))
-slave = CosimLocalSlave(fmu_path={str(fmu3_paths['arm'])!r}, instance_name="arm")
+slave = CosimLocalSlave(fmu_path={str(fmu3_paths["arm"])!r}, instance_name="arm")
 print("added", execution.add_local_slave(local_slave=slave))
-""", tmp_path)
+""",
+        tmp_path,
+    )
     assert done.returncode != 0 and "added" not in done.stdout, (done.returncode, done.stdout[-2000:])
 
 
@@ -616,14 +727,18 @@ def test_a_seeded_random_sequence_of_fmi3_calls_answers_as_a_model_of_the_standa
 
     raw = raw_arm
     rng = random.Random(23)
-    transitions = {"fmi3EnterInitializationMode": "initializationMode", "fmi3ExitInitializationMode": "stepMode",
-                   "fmi3Terminate": "terminated", "fmi3Reset": "instantiated"}  # fmt: skip
+    transitions = {
+        "fmi3EnterInitializationMode": "initializationMode",
+        "fmi3ExitInitializationMode": "stepMode",
+        "fmi3Terminate": "terminated",
+        "fmi3Reset": "instantiated",
+    }
     bad = {
         "fmi3GetFloat64": lambda i: raw.fmi3GetFloat64(i, raw.vrs("x"), 1, raw.floats([0.0] * 3), 3),
         "fmi3SetFloat64": lambda i: raw.fmi3SetFloat64(i, raw.vrs("tau"), 1, raw.floats([float("inf"), 0.0]), 2),
         "fmi3DoStep": lambda i: raw.step(i, 123.0)[0],
         "fmi3GetInt32": lambda i: raw.fmi3GetInt32(i, raw.vrs(12345), 1, (ctypes.c_int32 * 1)(), 1),
-    }  # fmt: skip
+    }
     functions = list(STANDARD3)
     calls = disagreements = 0
     for _ in range(40):
@@ -664,8 +779,9 @@ def test_fmi3_lines_keep_the_hosts_text_and_escape_hash_as_fmi3_says(unpacked3):
     raw.fmi3FreeInstance(instance)
 
 
-@pytest.mark.parametrize("line", ["18 r 3 25 26 x_ddot", "18 r 2 25 -26 x_ddot", "18 r 2 25 26", "18 q 2 25 26 x_ddot",
-                                  "18 r 0 x_ddot", "9"])  # fmt: skip
+@pytest.mark.parametrize(
+    "line", ["18 r 3 25 26 x_ddot", "18 r 2 25 -26 x_ddot", "18 r 2 25 26", "18 q 2 25 26 x_ddot", "18 r 0 x_ddot", "9"]
+)
 def test_a_malformed_variable_map_is_one_line_and_no_instance(unpacked3, tmp_path, line):
     import shutil as files
 
@@ -683,8 +799,9 @@ def test_a_path_over_an_inherited_fmi3_component_drops_its_version(fmu3_paths, t
     from orchestrator.scenario import load
 
     swap = tmp_path / "swap.yaml"
-    swap.write_text(f"extends: {REPO / 'scenarios' / 'case1_fmi3.yaml'}\nname: swap\n"
-                    f"fmus:\n  arm: {{path: {fmu3_paths['arm']}}}\n")  # fmt: skip
+    swap.write_text(
+        f"extends: {REPO / 'scenarios' / 'case1_fmi3.yaml'}\nname: swap\nfmus:\n  arm: {{path: {fmu3_paths['arm']}}}\n"
+    )
     loaded = load(swap)
     assert loaded.fmus["arm"].component is None and loaded.fmus["arm"].path == fmu3_paths["arm"].resolve()
     assert loaded.fmus["human"].fmi == 3
@@ -694,9 +811,11 @@ def test_a_sweep_over_the_fmi_version_builds_both_before_its_variants_run(tmp_pa
     from orchestrator.sweep.study import check, distinct_fmus, load_sweep
 
     sweep_file = tmp_path / "sweep.yaml"
-    sweep_file.write_text(f"name: versions\nbase: {REPO / 'tests' / 'scenarios' / 'small.yaml'}\n"
-                          "metric: force_reduction\ngrid:\n  fmi:\n    targets: [fmus.arm.fmi, fmus.human.fmi]\n"
-                          "    values: [2, 3]\n")  # fmt: skip
+    sweep_file.write_text(
+        f"name: versions\nbase: {REPO / 'tests' / 'scenarios' / 'small.yaml'}\n"
+        "metric: force_reduction\ngrid:\n  fmi:\n    targets: [fmus.arm.fmi, fmus.human.fmi]\n"
+        "    values: [2, 3]\n"
+    )
     variants = distinct_fmus(check(load_sweep(sweep_file, tmp_path / "results")))
     assert sorted(v.fmus["arm"].fmi for v in variants) == [2, 3]
 
@@ -738,6 +857,18 @@ def test_the_fmi3_loaders_own_lines_escape_hash(unpacked3, tmp_path):
     raw = Raw3(unpacked3["arm"])
     missing = tmp_path / "a#1" / "resources"
     missing.mkdir(parents=True)
-    assert not raw.fmi3InstantiateCoSimulation(b"i", raw.fmu.md.guid.encode(), (str(missing) + "/").encode(), False,
-                                               True, False, False, None, 0, None, raw._log, raw._no_update)  # fmt: skip
+    assert not raw.fmi3InstantiateCoSimulation(
+        b"i",
+        raw.fmu.md.guid.encode(),
+        (str(missing) + "/").encode(),
+        False,
+        True,
+        False,
+        False,
+        None,
+        0,
+        None,
+        raw._log,
+        raw._no_update,
+    )
     assert len(raw.errors()) == 1 and "a##1" in raw.errors()[0] and "a#1/" not in raw.errors()[0], raw.lines

@@ -80,8 +80,17 @@ def test_fmi3_set_debug_logging_switches_the_lines_on_and_off_again(quiet_arm):
     assert len(raw.errors()) == 1 and raw.errors()[0].startswith("fmi3EnterEventMode")
     assert raw.fmi3SetDebugLogging(instance, False, 0, None) == OK  # every category off: silent again
     raw.lines.clear()
-    assert raw.fmi3DoStep(instance, 0.0, 1e-3, True, *[ctypes.byref(ctypes.c_bool()) for _ in range(3)],
-                          ctypes.byref(ctypes.c_double())) == ERROR  # fmt: skip
+    assert (
+        raw.fmi3DoStep(
+            instance,
+            0.0,
+            1e-3,
+            True,
+            *[ctypes.byref(ctypes.c_bool()) for _ in range(3)],
+            ctypes.byref(ctypes.c_double()),
+        )
+        == ERROR
+    )
     assert raw.lines == []
     raw.fmi3FreeInstance(instance)
 
@@ -97,9 +106,11 @@ def test_fmi3_getters_in_instantiated_read_start_values_and_refuse_the_rest(quie
     number = ctypes.c_int32()
     assert raw.fmi3GetInt32(instance, raw.vrs("substeps"), 1, ctypes.byref(number), 1) == OK and number.value == 1
     raw.fmi3FreeInstance(instance)
-    for name, says in (("x", "x[1] is an output without a start value"),
-                       ("time", "time is the independent variable, without a start value"),
-                       ("output_evaluations", "output_evaluations is a local variable without a start value")):  # fmt: skip
+    for name, says in (
+        ("x", "x[1] is an output without a start value"),
+        ("time", "time is the independent variable, without a start value"),
+        ("output_evaluations", "output_evaluations is a local variable without a start value"),
+    ):
         instance = raw.instantiate()
         raw.lines.clear()
         if name == "output_evaluations":

@@ -38,8 +38,17 @@ STANDARD = {
     "fmi2Reset": ALIVE,
     **{f"fmi2Get{t}": READABLE for t in ("Real", "Integer", "Boolean", "String")},
     **{f"fmi2Set{t}": WRITABLE for t in ("Real", "Integer", "Boolean", "String")},
-    **{f"fmi2{name}": ALIVE for name in ("GetFMUstate", "SetFMUstate", "FreeFMUstate", "SerializedFMUstateSize",
-                                          "SerializeFMUstate", "DeSerializeFMUstate")},  # fmt: skip
+    **{
+        f"fmi2{name}": ALIVE
+        for name in (
+            "GetFMUstate",
+            "SetFMUstate",
+            "FreeFMUstate",
+            "SerializedFMUstateSize",
+            "SerializeFMUstate",
+            "DeSerializeFMUstate",
+        )
+    },
     "fmi2GetDirectionalDerivative": READABLE,
     "fmi2SetRealInputDerivatives": WRITABLE,
     "fmi2GetRealOutputDerivatives": READABLE - {"initializationMode"},
@@ -49,8 +58,12 @@ STANDARD = {
 }
 #: what the model descriptions rule out: providesDirectionalDerivative, canInterpolateInputs false,
 #: maxOutputDerivativeOrder 0, no asynchronous step
-UNSUPPORTED = {"fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
-               "fmi2CancelStep"}  # fmt: skip
+UNSUPPORTED = {
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2CancelStep",
+}
 #: the status kinds the table walk asks: fmi2DoStepStatus and fmi2PendingStatus are never available (fmi2Discard)
 ANSWERED_STATUS = {"fmi2GetRealStatus", "fmi2GetBooleanStatus"}
 FUNCTIONS = [*STANDARD, "fmi2FreeInstance"]
@@ -58,8 +71,14 @@ OK, DISCARD, ERROR, VOID = 0, 2, 3, -1
 #: an input or parameter value that makes the first step fail inside the model (reaches 'step failed')
 FAILING = {"arm": ("tau[1]", 1e308), "faulty": ("fail_at", 5e-4)}
 TYPE = {"Real": "r", "Integer": "i", "Boolean": "b", "String": "s"}
-CAUSALITY = {"parameter": "p", "calculatedParameter": "c", "input": "i", "output": "o", "local": "l",
-             "independent": "t"}  # fmt: skip
+CAUSALITY = {
+    "parameter": "p",
+    "calculatedParameter": "c",
+    "input": "i",
+    "output": "o",
+    "local": "l",
+    "independent": "t",
+}
 VARIABILITY = {"constant": "k", "fixed": "f", "tunable": "t", "discrete": "d", "continuous": "c"}
 
 
@@ -94,8 +113,10 @@ def spec(fmus: dict[str, Path], path: Path, copies: dict[str, Path] | None = Non
                 start = v.start or "''"
             else:
                 start = v.start
-            lines.append(f"var {v.valueReference} {TYPE[v.type]} {CAUSALITY[v.causality]} "
-                         f"{VARIABILITY[v.variability]} {low} {high} {start} {v.name}")  # fmt: skip
+            lines.append(
+                f"var {v.valueReference} {TYPE[v.type]} {CAUSALITY[v.causality]} "
+                f"{VARIABILITY[v.variability]} {low} {high} {start} {v.name}"
+            )
         if name in FAILING:
             variable, value = FAILING[name]
             lines.append(f"fail {fmu.vr(variable)} {value!r}")
@@ -116,10 +137,16 @@ def checked(fmu_paths, test_fmus, tmp_path_factory) -> dict[str, Path]:
     return unpack({**fmu_paths, "faulty": test_fmus["faulty"]}, tmp_path_factory.mktemp("checked"))
 
 
-def run_check(fmi_check: Path, mode: str, spec_file: Path, *args: str, tool: tuple[str, ...] = (),
-              timeout: float = 600) -> subprocess.CompletedProcess:  # fmt: skip
-    done = subprocess.run([*tool, str(fmi_check), mode, str(spec_file), *args], capture_output=True, text=True,
-                          env=CLEAN_ENV, timeout=timeout)  # fmt: skip
+def run_check(
+    fmi_check: Path, mode: str, spec_file: Path, *args: str, tool: tuple[str, ...] = (), timeout: float = 600
+) -> subprocess.CompletedProcess:
+    done = subprocess.run(
+        [*tool, str(fmi_check), mode, str(spec_file), *args],
+        capture_output=True,
+        text=True,
+        env=CLEAN_ENV,
+        timeout=timeout,
+    )
     assert done.returncode == 0, (done.stdout[-3000:], done.stderr[-3000:])
     return done
 
@@ -153,8 +180,9 @@ def test_setters_follow_causality_and_variability_and_refuse_bad_values(checked,
     for row in rows:
         identifier, state, name, case, status, named = row.split()
         variable = by_identifier[identifier].variables[name]
-        settable = variable.causality == "input" or (variable.causality == "parameter" and (
-            state != "stepComplete" or variable.variability == "tunable"))  # the human's physics (issue 38)
+        settable = variable.causality == "input" or (
+            variable.causality == "parameter" and (state != "stepComplete" or variable.variability == "tunable")
+        )  # the human's physics (issue 38)
         expected = OK if case == "valid" and settable else ERROR
         if int(status) != expected:
             wrong.append(f"{identifier} {name} ({variable.causality}) {case} in {state}: {status}, expected {expected}")
@@ -164,9 +192,16 @@ def test_setters_follow_causality_and_variability_and_refuse_bad_values(checked,
     assert len(rows) > 500
 
 
-ARGUMENT_OK = {"getreal-null-both-n0", "dostep-t-within-tolerance", "dostep-to-the-stop-time", "freefmustate-null",
-               "freefmustate-null-pointer", "getrealstatus-last-successful-time", "freeinstance-twice",
-               "deserialize-into-a-live-state"}  # fmt: skip
+ARGUMENT_OK = {
+    "getreal-null-both-n0",
+    "dostep-t-within-tolerance",
+    "dostep-to-the-stop-time",
+    "freefmustate-null",
+    "freefmustate-null-pointer",
+    "getrealstatus-last-successful-time",
+    "freeinstance-twice",
+    "deserialize-into-a-live-state",
+}
 #: refused, but there is no instance to say it through
 SILENT = {"call-with-a-foreign-instance", "call-with-null-instance", "call-after-free", "freeinstance-twice"}
 
@@ -190,8 +225,13 @@ def test_instantiation_with_bad_arguments_is_no_instance_and_one_line(checked, f
     folder = tmp_path / os.fsdecode(b"caf\xe9#%")
     shutil.copytree(checked["human"], folder)
     rows = run_check(fmi_check, "instantiate", spec(checked, tmp_path / "spec.txt", copies={"human": folder}))
-    expected = {"valid": ("instance", 0), "latin1-name": ("instance", 0), "plain-path-resources": ("instance", 0),
-                "null-callbacks": ("null", 0), "null-logger": ("null", 0)}  # fmt: skip
+    expected = {
+        "valid": ("instance", 0),
+        "latin1-name": ("instance", 0),
+        "plain-path-resources": ("instance", 0),
+        "null-callbacks": ("null", 0),
+        "null-logger": ("null", 0),
+    }
     lines = rows.stdout.splitlines()
     for row in lines:
         identifier, case, result, errors = row.split()
@@ -206,8 +246,9 @@ def test_a_seeded_random_sequence_fuzz_agrees_with_the_standards_state_machine(c
     done = run_check(fmi_check, "fuzz", spec(checked, tmp_path / "spec.txt"), "20261218", "10000", timeout=900)
     summary = next(line for line in done.stdout.splitlines() if line.startswith("fuzz seed"))
     assert "0 mismatches" in summary, done.stdout[-4000:]
-    numbers = [int(word) for word in summary.replace(",", " ").replace("(", " ").replace(":", " ").split()
-               if word.isdigit()]
+    numbers = [
+        int(word) for word in summary.replace(",", " ").replace("(", " ").replace(":", " ").split() if word.isdigit()
+    ]
     sequences, calls, refused, failures = numbers[1], numbers[2], numbers[3], numbers[4]
     discarded = numbers[5]
     assert sequences == 10_000 and calls > 100_000 and refused > 20_000 and failures > 50 and discarded > 0, summary
@@ -219,8 +260,15 @@ def test_the_fuzz_under_valgrind_finds_no_error(checked, fmi_check, tmp_path):
         pytest.skip("valgrind is not installed (the README's test command installs it with apt-get as root)")
     log = tmp_path / "valgrind.log"
     five = {name: folder for name, folder in checked.items() if name != "faulty"}
-    done = run_check(fmi_check, "fuzz", spec(five, tmp_path / "spec.txt"), "7", "150", timeout=900,
-                     tool=(valgrind, "--error-exitcode=9", f"--log-file={log}"))  # fmt: skip
+    done = run_check(
+        fmi_check,
+        "fuzz",
+        spec(five, tmp_path / "spec.txt"),
+        "7",
+        "150",
+        timeout=900,
+        tool=(valgrind, "--error-exitcode=9", f"--log-file={log}"),
+    )
     report = log.read_text()
     assert "0 mismatches" in done.stdout, done.stdout[-3000:]
     assert "ERROR SUMMARY: 0 errors" in report, report[-4000:]
@@ -283,17 +331,36 @@ def embedding_host(tmp_path_factory) -> Path:
     target = tmp_path_factory.mktemp("embedding") / "embedding_host"
     libdir = str(Path(library).parent)
     version = f"{sys.version_info.major}.{sys.version_info.minor}"
-    subprocess.run([binaries.compiler(), "-O1", "-Wall", f"-I{sysconfig.get_paths()['include']}",
-                    f"-I{binaries.fmi_headers()}", str(Path(__file__).parent / "host" / "embedding_host.c"), "-o",
-                    str(target), f"-L{libdir}", f"-lpython{version}", f"-Wl,-rpath,{libdir}", "-ldl"],
-                   check=True, capture_output=True)  # fmt: skip
+    subprocess.run(
+        [
+            binaries.compiler(),
+            "-O1",
+            "-Wall",
+            f"-I{sysconfig.get_paths()['include']}",
+            f"-I{binaries.fmi_headers()}",
+            str(Path(__file__).parent / "host" / "embedding_host.c"),
+            "-o",
+            str(target),
+            f"-L{libdir}",
+            f"-lpython{version}",
+            f"-Wl,-rpath,{libdir}",
+            "-ldl",
+        ],
+        check=True,
+        capture_output=True,
+    )
     return target
 
 
 def _embedding_run(embedding_host: Path, folder: Path, env: dict) -> subprocess.CompletedProcess:
     fmu = Fmu(folder)
-    return subprocess.run([str(embedding_host), str(fmu.folder), fmu.identifier, fmu.md.guid, sys.base_prefix,
-                           str(fmu.vr("x_Hd"))], capture_output=True, text=True, env=env, timeout=300)  # fmt: skip
+    return subprocess.run(
+        [str(embedding_host), str(fmu.folder), fmu.identifier, fmu.md.guid, sys.base_prefix, str(fmu.vr("x_Hd"))],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
 
 
 def test_a_host_that_embeds_python_after_loading_an_fmu_keeps_a_working_interpreter(checked, embedding_host):
@@ -331,7 +398,7 @@ def test_a_host_that_never_starts_its_python_can_let_the_fmu_start_it(checked, e
     assert "in the FMU interpreter: host python works [3.141593] False" in lines and "done" in lines
 
 
-UNSERVABLE = r'''
+UNSERVABLE = r"""
 import sys, types
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
@@ -352,18 +419,24 @@ except Exception as error:
     print("refused:", type(error).__name__)
 else:
     print("instantiated")
-'''
+"""
 
 
-@pytest.mark.parametrize("kind, says", [("free-threaded", "is a free-threaded build"),
-                                        ("trace-refs", "is a build with Py_TRACE_REFS"),
-                                        ("pypy", "is not CPython")])  # fmt: skip
+@pytest.mark.parametrize(
+    "kind, says",
+    [
+        ("free-threaded", "is a free-threaded build"),
+        ("trace-refs", "is a build with Py_TRACE_REFS"),
+        ("pypy", "is not CPython"),
+    ],
+)
 def test_a_host_python_the_bridge_cannot_serve_is_refused_with_one_line(checked, kind, says, tmp_path):
     """Seen from the bridge, as such a host's sys module tells it (the bridge reads nothing else)."""
     script = tmp_path / "unservable.py"
     script.write_text(UNSERVABLE)
-    done = subprocess.run([sys.executable, str(script), kind, str(checked["arm"])], capture_output=True, text=True,
-                          timeout=120)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, str(script), kind, str(checked["arm"])], capture_output=True, text=True, timeout=120
+    )
     assert done.returncode == 0, done.stderr
     assert "refused:" in done.stdout, done.stdout
     errors = [line for line in done.stdout.splitlines() if line.startswith("[ERROR]")]

@@ -21,13 +21,21 @@ from orchestrator.core.master import Master, System
 from orchestrator.scenario import Connection, Signal
 
 #: what feed.c says when it discards the step from 0.5 s with t_discard = 0.505 s, as its author wrote it
-SAID = ("[disc] cannot evaluate the model at t = 0.510000 s, beyond t_discard = 0.505000 s (t_discard is 0.505; #50, "
-        "100%)")  # fmt: skip
+SAID = (
+    "[disc] cannot evaluate the model at t = 0.510000 s, beyond t_discard = 0.505000 s (t_discard is 0.505; #50, 100%)"
+)
 
 
 def _discarding(c_fmus, echo: bool = False) -> System:
-    return System(fmus={"disc": c_fmus["feed"]}, connections=(), step=0.01, stop=1.0,
-                  parameters={"disc": {"t_discard": 0.505}}, record=(Signal("disc", "y"),), echo_log=echo)  # fmt: skip
+    return System(
+        fmus={"disc": c_fmus["feed"]},
+        connections=(),
+        step=0.01,
+        stop=1.0,
+        parameters={"disc": {"t_discard": 0.505}},
+        record=(Signal("disc", "y"),),
+        echo_log=echo,
+    )
 
 
 def test_a_fault_says_the_fmus_message_with_its_values(c_fmus):
@@ -47,27 +55,36 @@ def test_the_text_is_what_fmpys_logger_formats_but_for_the_references_it_leaves(
     a test's own, given to simulate_fmu, would be called after it is gone.)"""
     with pytest.raises(Exception, match="fmi2"):  # after the discard fmpy asks fmi2GetBooleanStatus, which feed lacks
         # unpacked here: fmpy leaves its own extraction behind when the simulation raises
-        simulate_fmu(extract(str(c_fmus["feed"]), str(tmp_path / "feed")), stop_time=1.0, output_interval=0.01,
-                     start_values={"t_discard": 0.505})  # fmt: skip
+        simulate_fmu(
+            extract(str(c_fmus["feed"]), str(tmp_path / "feed")),
+            stop_time=1.0,
+            output_interval=0.01,
+            start_values={"t_discard": 0.505},
+        )
     printed = [line for line in capfd.readouterr().out.splitlines() if "cannot evaluate" in line]
     # fmpy names the instance after the model
-    assert printed == ["[DISCARD] " + SAID.replace("[disc]", "[feed]").replace("t_discard is", "#r1# is")
-                       .replace("#50", "##50")]  # fmt: skip
+    assert printed == [
+        "[DISCARD] " + SAID.replace("[disc]", "[feed]").replace("t_discard is", "#r1# is").replace("#50", "##50")
+    ]
 
 
 def test_a_long_message_comes_whole(c_fmus):
     """Longer than fmpy's proxy formats (2,048 characters) and than the C logger's first buffer: whole."""
     name = "d" * 3000
-    system = System(fmus={name: c_fmus["feed"]}, connections=(), step=0.01, stop=1.0,
-                    parameters={name: {"t_discard": 0.505}})  # fmt: skip
+    system = System(
+        fmus={name: c_fmus["feed"]}, connections=(), step=0.01, stop=1.0, parameters={name: {"t_discard": 0.505}}
+    )
     result = Master(system).run()
     assert result.fault.cause == f"doStep returned Discard: {SAID.replace('[disc]', f'[{name}]')}"
 
 
-@pytest.mark.parametrize("version, message, text", [
-    ("2.0", "#r1# and #i13# (##) #r99# # #x#", "t_discard and steps (#) #r99# # #x#"),
-    ("3.0", "#1# and #13# (##) #99# #", "t_discard and steps (#) #99# #"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "version, message, text",
+    [
+        ("2.0", "#r1# and #i13# (##) #r99# # #x#", "t_discard and steps (#) #r99# # #x#"),
+        ("3.0", "#1# and #13# (##) #99# #", "t_discard and steps (#) #99# #"),
+    ],
+)
 def test_references_are_named_and_escapes_undone(c_fmus, version, message, text):
     from fmpy import read_model_description
 
@@ -80,14 +97,18 @@ def test_references_are_named_and_escapes_undone(c_fmus, version, message, text)
 
 def test_the_chain_of_a_connection_keeps_working_with_the_c_logger(c_fmus):
     """Two instances, each its own route: a message reaches the instance that said it."""
-    system = System(fmus={"a": c_fmus["feed"], "disc": c_fmus["feed"]},
-                    connections=(Connection.from_text("a.y -> disc.u"),), step=0.01, stop=1.0,
-                    parameters={"disc": {"t_discard": 0.505}}, record=(Signal("a", "y"),))  # fmt: skip
+    system = System(
+        fmus={"a": c_fmus["feed"], "disc": c_fmus["feed"]},
+        connections=(Connection.from_text("a.y -> disc.u"),),
+        step=0.01,
+        stop=1.0,
+        parameters={"disc": {"t_discard": 0.505}},
+        record=(Signal("a", "y"),),
+    )
     master = Master(system)
     result = master.run()
     assert result.fault.instance == "disc" and result.fault.cause == f"doStep returned Discard: {SAID}"
     assert list(master.instances["a"].messages) == []
-
 
 
 def test_a_message_logged_without_its_component_environment_reaches_its_instance(c_fmus, capfd):
@@ -107,8 +128,11 @@ def test_a_message_logged_without_its_component_environment_reaches_its_instance
     finally:
         first.free()
     assert result.fault.cause == "doStep returned Discard: the FMU logged no message"
-    assert f"[disc] Discard: {SAID} (logged without its componentEnvironment; 2 instances have that name)\n" in \
-        capfd.readouterr().err  # fmt: skip
+    assert (
+        f"[disc] Discard: {SAID} (logged without its componentEnvironment; 2 instances have that name)\n"
+        in capfd.readouterr().err
+    )
+
 
 def test_the_feed_fmu_passes_fmpy_validation(c_fmus):
     from fmpy.validation import validate_fmu
@@ -153,8 +177,10 @@ def test_a_failed_compilation_is_tried_again_not_kept_for_the_process(fresh_form
     compiler = binaries.compiler
     monkeypatch.setattr(binaries, "compiler", _no_compiler)
     assert fmi_log.formatter() is None
-    assert "note: FMI 2.0 log messages are shown unformatted (their printf formats): no C compiler" in \
-        capfd.readouterr().err  # fmt: skip
+    assert (
+        "note: FMI 2.0 log messages are shown unformatted (their printf formats): no C compiler"
+        in capfd.readouterr().err
+    )
     monkeypatch.setattr(binaries, "compiler", compiler)  # gcc installed since
     assert fmi_log.formatter() is not None
 

@@ -37,8 +37,9 @@ def test_fmu_passes_the_checker_of_fmu_manipulation_toolbox(fmu_paths, name):
     """`fmutool -check`: the FMI 2.0 schema and its semantic rules (causality, variability, initial, start, the model
     structure); it exits 7 and logs ERROR lines when the FMU does not comply."""
     fmutool = Path(sys.executable).parent / "fmutool"
-    done = subprocess.run([str(fmutool), "-input", str(fmu_paths[name]), "-check"], capture_output=True, text=True,
-                          timeout=120)  # fmt: skip
+    done = subprocess.run(
+        [str(fmutool), "-input", str(fmu_paths[name]), "-check"], capture_output=True, text=True, timeout=120
+    )
     report = done.stdout + done.stderr
     assert done.returncode == 0 and "ERROR" not in report, report
     assert "compliant with FMI-2.0" in report and "No semantic error against the FMI-2 standard" in report
@@ -56,12 +57,21 @@ def test_every_real_has_a_declared_unit(fmu_paths, name):
 
 def test_key_ports_and_their_units(fmu_paths):
     expected = {
-        "arm": {"q[1]": "rad", "q_dot[2]": "rad/s", "x[1]": "m", "x_dot[2]": "m/s", "tau[1]": "N.m", "f[2]": "N",
-                "m1": "kg", "I2": "kg.m2", "l1": "m"},
+        "arm": {
+            "q[1]": "rad",
+            "q_dot[2]": "rad/s",
+            "x[1]": "m",
+            "x_dot[2]": "m/s",
+            "tau[1]": "N.m",
+            "f[2]": "N",
+            "m1": "kg",
+            "I2": "kg.m2",
+            "l1": "m",
+        },
         "human": {"f[1]": "N", "f_axis": "N", "x_Hd": "m", "x_Hd_dot": "m/s", "x[1]": "m", "M_H": "kg"},
         "estimator": {"x_hat_Hd": "m", "f[1]": "N", "x_dot[1]": "m/s"},
         "controller": {"tau[2]": "N.m", "u[1]": "N", "x_hat_Hd": "m", "K": "N.s/m", "M_d": "kg", "x_d[1]": "m"},
-    }  # fmt: skip
+    }
     for name, ports in expected.items():
         md = read_model_description(str(fmu_paths[name]))
         units = {v.name: v.unit for v in md.modelVariables}
@@ -93,8 +103,12 @@ def _read_csv(path: Path) -> np.ndarray:
 
 def _arm_inputs(n):
     t = np.arange(n) * H
-    return t, {"tau[1]": 0.02 * np.sin(3 * t), "tau[2]": -0.01 * np.cos(2 * t),
-               "f[1]": 0.1 * np.sin(t), "f[2]": 0.05 * np.ones_like(t)}  # fmt: skip
+    return t, {
+        "tau[1]": 0.02 * np.sin(3 * t),
+        "tau[2]": -0.01 * np.cos(2 * t),
+        "f[1]": 0.1 * np.sin(t),
+        "f[2]": 0.05 * np.ones_like(t),
+    }
 
 
 def _arm_reference(t, inputs):
@@ -113,8 +127,9 @@ def test_arm_simulates_alone_and_matches_components(fmu_paths, tmp_path):
     t, inputs = _arm_inputs(501)
     csv = _write_inputs(tmp_path / "in.csv", inputs, t)
     signals = np.genfromtxt(csv, delimiter=",", names=True, deletechars="")
-    result = simulate_fmu(str(fmu_paths["arm"]), stop_time=0.5, step_size=H, output_interval=H, input=signals,
-                          output=["x[1]", "x[2]"])  # fmt: skip
+    result = simulate_fmu(
+        str(fmu_paths["arm"]), stop_time=0.5, step_size=H, output_interval=H, input=signals, output=["x[1]", "x[2]"]
+    )
     expected = _arm_reference(t, inputs)
     np.testing.assert_allclose(result["x[1]"], expected[:, 0], rtol=0, atol=1e-14)
     np.testing.assert_allclose(result["x[2]"], expected[:, 1], rtol=0, atol=1e-14)
@@ -126,9 +141,24 @@ def test_arm_simulates_with_the_fmpy_command_line(fmu_paths, tmp_path):
     csv = _write_inputs(tmp_path / "in.csv", inputs, t)
     out = tmp_path / "out.csv"
     fmpy_command = Path(sys.executable).with_name("fmpy")  # the console script of the environment under test
-    command = [str(fmpy_command), "simulate", str(fmu_paths["arm"]),
-               "--stop-time", "0.2", "--step-size", str(H), "--output-interval", str(H),
-               "--input-file", str(csv), "--output-file", str(out), "--output-variables", "x[1]", "x[2]"]  # fmt: skip
+    command = [
+        str(fmpy_command),
+        "simulate",
+        str(fmu_paths["arm"]),
+        "--stop-time",
+        "0.2",
+        "--step-size",
+        str(H),
+        "--output-interval",
+        str(H),
+        "--input-file",
+        str(csv),
+        "--output-file",
+        str(out),
+        "--output-variables",
+        "x[1]",
+        "x[2]",
+    ]
     completed = subprocess.run(command, capture_output=True, text=True, timeout=120)
     assert completed.returncode == 0, completed.stderr
     result = _read_csv(out)
@@ -144,8 +174,14 @@ def test_human_simulates_alone_and_matches_components(fmu_paths, tmp_path):
     points = np.array([AXIS.point(si) for si in s])
     inputs = {"x[1]": points[:, 0], "x[2]": points[:, 1]}
     signals = _read_csv(_write_inputs(tmp_path / "in.csv", inputs, t))
-    result = simulate_fmu(str(fmu_paths["human"]), stop_time=0.3, step_size=H, output_interval=H, input=signals,
-                          output=["f_axis", "f[1]", "f[2]", "x_Hd"])  # fmt: skip
+    result = simulate_fmu(
+        str(fmu_paths["human"]),
+        stop_time=0.3,
+        step_size=H,
+        output_interval=H,
+        input=signals,
+        output=["f_axis", "f[1]", "f[2]", "x_Hd"],
+    )
     limb = human.HumanLimb()  # the paper's defaults, as the FMU's start values
     # sampled after the step to t_{k+1}, with the inputs of t_k held
     expected = [limb.force(t[k + 1], s[k], 0.0) for k in range(n - 1)]
@@ -159,8 +195,14 @@ def test_human_reads_a_trajectory_table(fmu_paths, tmp_path):
     table = tmp_path / "intention.csv"
     t = np.linspace(0, 1, 101)
     table.write_text("time,x_Hd\n" + "".join(f"{a!r},{0.01 * float(a) ** 2!r}\n" for a in t.tolist()))
-    result = simulate_fmu(str(fmu_paths["human"]), stop_time=0.5, step_size=H, output_interval=0.01,
-                          start_values={"trajectory": "table", "trajectory_file": str(table)}, output=["x_Hd"])
+    result = simulate_fmu(
+        str(fmu_paths["human"]),
+        stop_time=0.5,
+        step_size=H,
+        output_interval=0.01,
+        start_values={"trajectory": "table", "trajectory_file": str(table)},
+        output=["x_Hd"],
+    )
     np.testing.assert_allclose(result["x_Hd"], 0.01 * result["time"] ** 2, atol=1e-6)
 
 
@@ -182,16 +224,33 @@ def _estimator_inputs(n):
     s = 0.03 * np.sin(2 * t)
     points = np.array([AXIS.point(si) for si in s])
     force = 0.3 * np.cos(2 * t)
-    return t, {"x[1]": points[:, 0], "x[2]": points[:, 1], "f[1]": force * AXIS.direction[0],
-               "f[2]": force * AXIS.direction[1], "x_dot[1]": np.zeros(n), "x_dot[2]": np.zeros(n)}, s, force  # fmt: skip
+    return (
+        t,
+        {
+            "x[1]": points[:, 0],
+            "x[2]": points[:, 1],
+            "f[1]": force * AXIS.direction[0],
+            "f[2]": force * AXIS.direction[1],
+            "x_dot[1]": np.zeros(n),
+            "x_dot[2]": np.zeros(n),
+        },
+        s,
+        force,
+    )
 
 
 def test_estimator_predicts_with_a_network_file(fmu_paths, tmp_path, network_file):
     t, inputs, s, force = _estimator_inputs(201)
     signals = _read_csv(_write_inputs(tmp_path / "in.csv", inputs, t))
-    result = simulate_fmu(str(fmu_paths["estimator"]), stop_time=0.2, step_size=H, output_interval=H,
-                          input=signals, start_values={"network_file": str(network_file), "inputs": "f,x"},
-                          output=["x_hat_Hd", "z_f", "z_x"])  # fmt: skip
+    result = simulate_fmu(
+        str(fmu_paths["estimator"]),
+        stop_time=0.2,
+        step_size=H,
+        output_interval=H,
+        input=signals,
+        start_values={"network_file": str(network_file), "inputs": "f,x"},
+        output=["x_hat_Hd", "z_f", "z_x"],
+    )
     net = RBFNetwork.load(network_file)
     expected = training.predict(net, np.column_stack([force[:-1], s[:-1]]))
     np.testing.assert_allclose(result["x_hat_Hd"][1:], expected, rtol=1e-12, atol=1e-15)
@@ -202,10 +261,21 @@ def test_estimator_predicts_with_a_network_file(fmu_paths, tmp_path, network_fil
 def test_baked_estimator_needs_no_network_file(fmu_paths, tmp_path, network_file):
     baked = tmp_path / "PhriEstimator-baked.fmu"
     completed = subprocess.run(
-        [sys.executable, "-m", "fmus", "bake", str(network_file), "--out", str(baked),
-         "--estimator", str(fmu_paths["estimator"])],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "fmus",
+            "bake",
+            str(network_file),
+            "--out",
+            str(baked),
+            "--estimator",
+            str(fmu_paths["estimator"]),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert completed.returncode == 0, completed.stderr
     assert validate_fmu(str(baked)) == []
     with zipfile.ZipFile(baked) as archive:
@@ -214,8 +284,9 @@ def test_baked_estimator_needs_no_network_file(fmu_paths, tmp_path, network_file
     signals = _read_csv(_write_inputs(tmp_path / "in.csv", inputs, t))
     network_file.rename(network_file.with_suffix(".moved"))  # the baked FMU must not read the original
     try:
-        result = simulate_fmu(str(baked), stop_time=0.1, step_size=H, output_interval=H, input=signals,
-                              output=["x_hat_Hd"])  # fmt: skip
+        result = simulate_fmu(
+            str(baked), stop_time=0.1, step_size=H, output_interval=H, input=signals, output=["x_hat_Hd"]
+        )
     finally:
         network_file.with_suffix(".moved").rename(network_file)
     expected = training.predict(RBFNetwork.load(network_file), np.column_stack([force[:-1], s[:-1]]))
@@ -226,8 +297,21 @@ def test_bake_refuses_a_corrupt_network(fmu_paths, tmp_path):
     bad = tmp_path / "bad.npz"
     bad.write_text("not a network")
     target = tmp_path / "out.fmu"
-    completed = subprocess.run([sys.executable, "-m", "fmus", "bake", str(bad), "--out", str(target),
-                                "--estimator", str(fmu_paths["estimator"])], capture_output=True, text=True)  # fmt: skip
+    completed = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fmus",
+            "bake",
+            str(bad),
+            "--out",
+            str(target),
+            "--estimator",
+            str(fmu_paths["estimator"]),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert completed.returncode == 2
     assert "bad.npz" in completed.stderr and "Traceback" not in completed.stderr
     assert not target.exists()
@@ -241,22 +325,47 @@ def test_controller_simulates_alone_and_matches_components(fmu_paths, tmp_path):
     x = np.array([arm.forward_kinematics(qi) for qi in q])
     x_dot = np.array([arm.end_effector_velocity(qi, wi) for qi, wi in zip(q, q_dot)])
     force = np.column_stack([0.2 * np.sin(4 * t), -0.1 * np.sin(4 * t)])
-    inputs = {"q[1]": q[:, 0], "q[2]": q[:, 1], "q_dot[1]": q_dot[:, 0], "q_dot[2]": q_dot[:, 1],
-              "x[1]": x[:, 0], "x[2]": x[:, 1], "x_dot[1]": x_dot[:, 0], "x_dot[2]": x_dot[:, 1],
-              "f[1]": force[:, 0], "f[2]": force[:, 1]}  # fmt: skip
+    inputs = {
+        "q[1]": q[:, 0],
+        "q[2]": q[:, 1],
+        "q_dot[1]": q_dot[:, 0],
+        "q_dot[2]": q_dot[:, 1],
+        "x[1]": x[:, 0],
+        "x[2]": x[:, 1],
+        "x_dot[1]": x_dot[:, 0],
+        "x_dot[2]": x_dot[:, 1],
+        "f[1]": force[:, 0],
+        "f[2]": force[:, 1],
+    }
     signals = _read_csv(_write_inputs(tmp_path / "in.csv", inputs, t))
-    result = simulate_fmu(str(fmu_paths["controller"]), stop_time=0.3, step_size=H, output_interval=H,
-                          input=signals, output=["tau[1]", "tau[2]", "x_d[1]"])  # fmt: skip
+    result = simulate_fmu(
+        str(fmu_paths["controller"]),
+        stop_time=0.3,
+        step_size=H,
+        output_interval=H,
+        input=signals,
+        output=["tau[1]", "tau[2]", "x_d[1]"],
+    )
     impedance = controllers.ImpedanceModel(0.1, 1.0, 0.0, X0)
     expected = []
     for k in range(n - 1):
         impedance.advance(H, force[k], X0)
-        out = controllers.model_based_control(q[k], q_dot[k], x[k], x_dot[k], impedance.position,
-                                              impedance.velocity, impedance.acceleration(force[k], X0), force[k],
-                                              50.0, 20.0)  # fmt: skip
+        out = controllers.model_based_control(
+            q[k],
+            q_dot[k],
+            x[k],
+            x_dot[k],
+            impedance.position,
+            impedance.velocity,
+            impedance.acceleration(force[k], X0),
+            force[k],
+            50.0,
+            20.0,
+        )
         expected.append(out.tau)
-    np.testing.assert_allclose(np.column_stack([result["tau[1]"], result["tau[2]"]])[1:], expected,
-                               rtol=1e-12, atol=1e-12)  # fmt: skip  # fmpy interpolates the CSV at float times
+    np.testing.assert_allclose(
+        np.column_stack([result["tau[1]"], result["tau[2]"]])[1:], expected, rtol=1e-12, atol=1e-12
+    )  # fmpy interpolates the CSV at float times
     assert np.ptp(result["x_d[1]"]) > 1e-5
 
 
@@ -396,8 +505,12 @@ def test_get_and_set_fmu_state_restore_all_hidden_state(fmu_paths, open_slave):
 
 
 def test_build_command_and_staleness(tmp_path):
-    completed = subprocess.run([sys.executable, "-m", "fmus", "build", "--out", str(tmp_path), "human"],
-                               capture_output=True, text=True, timeout=300)  # fmt: skip
+    completed = subprocess.run(
+        [sys.executable, "-m", "fmus", "build", "--out", str(tmp_path), "human"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert completed.returncode == 0, completed.stderr
     built = tmp_path / "PhriHuman.fmu"
     assert built.is_file() and not build.is_stale("human", tmp_path)
@@ -407,8 +520,9 @@ def test_build_command_and_staleness(tmp_path):
     assert build.is_stale("human", tmp_path)
     assert build.ensure_built(["human"], tmp_path)["human"] == built and not build.is_stale("human", tmp_path)
     assert [p.name for p in tmp_path.iterdir()] == ["PhriHuman.fmu"]  # no staging folder left behind
-    completed = subprocess.run([sys.executable, "-m", "fmus", "build", "--out", str(tmp_path), "hand"],
-                               capture_output=True, text=True)  # fmt: skip
+    completed = subprocess.run(
+        [sys.executable, "-m", "fmus", "build", "--out", str(tmp_path), "hand"], capture_output=True, text=True
+    )
     assert completed.returncode == 2 and "unknown FMU hand" in completed.stderr
 
 
@@ -456,8 +570,10 @@ def test_a_fixed_parameter_cannot_change_after_initialisation(fmu_paths, open_sl
     slave = open_slave(fmu_paths["arm"], "arm").initialize()
     with pytest.raises(FMICallException, match="fmi2SetReal failed with status 3"):
         slave.set("m1", 2.0)
-    assert ("fmi2SetReal: parameter m1 cannot be set in state 'step complete': it is a fixed parameter: set it "
-            "before fmi2ExitInitializationMode") in capfd.readouterr().out
+    assert (
+        "fmi2SetReal: parameter m1 cannot be set in state 'step complete': it is a fixed parameter: set it "
+        "before fmi2ExitInitializationMode"
+    ) in capfd.readouterr().out
     with pytest.raises(FMICallException):
         slave.step(0.0, H)
 
@@ -482,8 +598,9 @@ def _feed_estimator(slave, samples, start: int = 0):
     out = []
     for k, (force, s) in enumerate(samples, start):
         point = AXIS.point(s)
-        slave.set_many({"f[1]": force * AXIS.direction[0], "f[2]": force * AXIS.direction[1],
-                        "x[1]": point[0], "x[2]": point[1]})  # fmt: skip
+        slave.set_many(
+            {"f[1]": force * AXIS.direction[0], "f[2]": force * AXIS.direction[1], "x[1]": point[0], "x[2]": point[1]}
+        )
         out.append(tuple(slave.get("x_hat_Hd", "outside", "outside_fraction")))
         slave.step(k * H, H)
     return out
@@ -494,10 +611,15 @@ def test_estimator_runs_the_limb_observer_with_a_limb_model_file(fmu_paths, open
     from components.limb_model import LimbModel
 
     rng = np.random.default_rng(4)
-    samples = list(zip(0.05 * np.sin(np.arange(500) * 0.01) + 0.01 * rng.standard_normal(500),
-                       0.03 * np.sin(np.arange(500) * 0.004)))  # fmt: skip
-    slave = open_slave(fmu_paths["estimator"], "est").initialize({"network_file": str(limb_model_file),
-                                                                  "inputs": "f,x"})  # fmt: skip
+    samples = list(
+        zip(
+            0.05 * np.sin(np.arange(500) * 0.01) + 0.01 * rng.standard_normal(500),
+            0.03 * np.sin(np.arange(500) * 0.004),
+        )
+    )
+    slave = open_slave(fmu_paths["estimator"], "est").initialize(
+        {"network_file": str(limb_model_file), "inputs": "f,x"}
+    )
     got = [row[0] for row in _feed_estimator(slave, samples)]
     reference = Estimator(LimbModel.load(limb_model_file))
     expected = []
@@ -507,12 +629,15 @@ def test_estimator_runs_the_limb_observer_with_a_limb_model_file(fmu_paths, open
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-15)
 
 
-def test_estimator_state_carries_the_observer_and_the_adapted_weights(fmu_paths, open_slave, limb_model_file,
-                                                                      network_file):  # fmt: skip
+def test_estimator_state_carries_the_observer_and_the_adapted_weights(
+    fmu_paths, open_slave, limb_model_file, network_file
+):
     rng = np.random.default_rng(5)
     samples = list(zip(0.2 * rng.standard_normal(300), 0.05 * rng.uniform(-1, 1, 300)))
-    for parameters in ({"network_file": str(limb_model_file), "inputs": "f,x"},
-                       {"network_file": str(network_file), "inputs": "f,x", "adapt_gain": 300.0}):  # fmt: skip
+    for parameters in (
+        {"network_file": str(limb_model_file), "inputs": "f,x"},
+        {"network_file": str(network_file), "inputs": "f,x", "adapt_gain": 300.0},
+    ):
         slave = open_slave(fmu_paths["estimator"], "est").initialize(parameters)
         _feed_estimator(slave, samples[:100])
         saved = slave.fmu.getFMUstate()
@@ -524,10 +649,19 @@ def test_estimator_state_carries_the_observer_and_the_adapted_weights(fmu_paths,
 
 def test_the_estimate_is_bounded_and_time_outside_is_reported(fmu_paths, open_slave, network_file, tmp_path):
     trained = RBFNetwork.load(network_file)
-    wild = RBFNetwork(trained.input_names, trained.input_low, trained.input_high, trained.centres, trained.widths,
-                      tuple(50.0 * w for w in trained.weights), None, (-0.05, 0.05)).save(tmp_path / "wild.npz")
-    slave = open_slave(fmu_paths["estimator"], "est").initialize({"network_file": str(wild), "inputs": "f,x",
-                                                                  "x_hat_margin": 0.01})  # fmt: skip
+    wild = RBFNetwork(
+        trained.input_names,
+        trained.input_low,
+        trained.input_high,
+        trained.centres,
+        trained.widths,
+        tuple(50.0 * w for w in trained.weights),
+        None,
+        (-0.05, 0.05),
+    ).save(tmp_path / "wild.npz")
+    slave = open_slave(fmu_paths["estimator"], "est").initialize(
+        {"network_file": str(wild), "inputs": "f,x", "x_hat_margin": 0.01}
+    )
     # f = -0.7 N lies just beyond the trained forces, where this network gives metres
     rows = _feed_estimator(slave, [(0.0, 0.0)] * 60 + [(-0.7, 0.0)] * 40)
     x_hat = [r[0] for r in rows]
@@ -543,12 +677,19 @@ def test_time_outside_is_counted_whether_or_not_the_outputs_are_read(fmu_paths, 
     samples = [(0.0, 0.0)] * 30 + [(-0.7, 0.0)] * 20 + [(0.0, 0.0)] * 10
     fractions = []
     for read_every in (1, 7, len(samples)):
-        slave = open_slave(fmu_paths["estimator"], "est").initialize({"network_file": str(network_file),
-                                                                      "inputs": "f,x"})  # fmt: skip
+        slave = open_slave(fmu_paths["estimator"], "est").initialize(
+            {"network_file": str(network_file), "inputs": "f,x"}
+        )
         for k, (force, s) in enumerate(samples):
             point = AXIS.point(s)
-            slave.set_many({"f[1]": force * AXIS.direction[0], "f[2]": force * AXIS.direction[1],
-                            "x[1]": point[0], "x[2]": point[1]})  # fmt: skip
+            slave.set_many(
+                {
+                    "f[1]": force * AXIS.direction[0],
+                    "f[2]": force * AXIS.direction[1],
+                    "x[1]": point[0],
+                    "x[2]": point[1],
+                }
+            )
             if k % read_every == 0:
                 slave.get("x_hat_Hd")
             slave.step(k * H, H)
@@ -602,19 +743,36 @@ def test_the_manuals_port_tables_are_the_fmus_own(fmu_paths, fmu3_paths):
     for version, paths in (("", fmu_paths), (" --fmi 3", fmu3_paths)):
         for name, path in paths.items():
             table = port_table(name, path)
-            body = table[table.index("| name |"):]
-            assert body in readme, f"docs/fmus.md: the table of {name} differs from `python -m fmus ports{version} {name}`"
+            body = table[table.index("| name |") :]
+            assert body in readme, (
+                f"docs/fmus.md: the table of {name} differs from `python -m fmus ports{version} {name}`"
+            )
 
 
 def test_the_human_fmu_reaches_as_the_component_does(fmu_paths):
     """trajectory 'reaches': the FMU's x_Hd and its derivatives are components.human.MinimumJerkReaches'."""
     from components.human import MinimumJerkReaches
 
-    start = {"trajectory": "reaches", "reach_count": 3, "reach_targets[1]": 0.0, "reach_targets[2]": 0.15,
-             "reach_targets[3]": -0.05, "reach_durations[1]": 0.9, "reach_durations[2]": 1.3,
-             "reach_durations[3]": 1.1, "reach_pauses[1]": 0.5, "reach_pauses[2]": 0.7, "reach_pauses[3]": 0.6}  # fmt: skip
-    result = simulate_fmu(str(fmu_paths["human"]), stop_time=6.0, output_interval=0.01, start_values=start,
-                          output=["x_Hd", "x_Hd_dot", "x_Hd_ddot"])  # fmt: skip
+    start = {
+        "trajectory": "reaches",
+        "reach_count": 3,
+        "reach_targets[1]": 0.0,
+        "reach_targets[2]": 0.15,
+        "reach_targets[3]": -0.05,
+        "reach_durations[1]": 0.9,
+        "reach_durations[2]": 1.3,
+        "reach_durations[3]": 1.1,
+        "reach_pauses[1]": 0.5,
+        "reach_pauses[2]": 0.7,
+        "reach_pauses[3]": 0.6,
+    }
+    result = simulate_fmu(
+        str(fmu_paths["human"]),
+        stop_time=6.0,
+        output_interval=0.01,
+        start_values=start,
+        output=["x_Hd", "x_Hd_dot", "x_Hd_ddot"],
+    )
     reaches = MinimumJerkReaches((0.0, 0.15, -0.05), (0.9, 1.3, 1.1), (0.5, 0.7, 0.6))
     expected = np.array([reaches.evaluate(t) for t in result["time"]])
     got = np.column_stack([result["x_Hd"], result["x_Hd_dot"], result["x_Hd_ddot"]])
@@ -625,8 +783,9 @@ def test_the_arm_fmu_carrying_a_limb_integrates_its_inertia_as_the_component_doe
     """carried_mass: the force the FMU receives holds M_H (dᵀẍ) d with the x_ddot it published (as the human's
     eq. (8) computes it); the FMU takes it out and integrates the mass with the arm (components.arm)."""
     d, mass, h = (-0.7071067811865475, 0.7071067811865476), 1.5, 1e-3
-    opened = open_slave(fmu_paths["arm"], "a").initialize({"carried_mass": mass, "carried_direction[1]": d[0],
-                                                           "carried_direction[2]": d[1]})  # fmt: skip
+    opened = open_slave(fmu_paths["arm"], "a").initialize(
+        {"carried_mass": mass, "carried_direction[1]": d[0], "carried_direction[2]": d[1]}
+    )
     slave, vr = opened.fmu, opened.vr
     carried = arm.CarriedMass(mass, d)
     state, x_ddot = arm.ArmState(*arm.PAPER_Q0), (0.0, 0.0)

@@ -18,13 +18,56 @@ from orchestrator.scenario import from_raw, load, read_raw
 
 HERE = Path(__file__).parent
 REPO = HERE.parent
-SEEDS = [REPO / "scenarios" / name for name in ("case1.yaml", "case2.yaml", "system.yaml", "training.yaml",
-                                                 "case1_jacobi.yaml", "swap_human_full.yaml")] + \
-        [HERE / "scenarios" / "small.yaml", *sorted((REPO / "scenarios" / "ablation").glob("*.yaml"))]  # fmt: skip
+SEEDS = [
+    REPO / "scenarios" / name
+    for name in (
+        "case1.yaml",
+        "case2.yaml",
+        "system.yaml",
+        "training.yaml",
+        "case1_jacobi.yaml",
+        "swap_human_full.yaml",
+    )
+] + [HERE / "scenarios" / "small.yaml", *sorted((REPO / "scenarios" / "ablation").glob("*.yaml"))]
 MUTANTS = 4000
-ODD_VALUES = ["", "x", "../../..", "/etc/passwd", "a\0b", "é", "x" * 5000, "[1]", "a.b", "a -> b", ".", "..", 0, -1,
-              1, 2**31, -(2**31) - 1, 10**400, 1e308, -1e308, 1e-300, math.nan, math.inf, -math.inf, True, False,
-              None, [], {}, [1, 2], [[1]], {"a": 1}, {"name": "x"}, 0.5, -0.001, 3.7]  # fmt: skip
+ODD_VALUES = [
+    "",
+    "x",
+    "../../..",
+    "/etc/passwd",
+    "a\0b",
+    "é",
+    "x" * 5000,
+    "[1]",
+    "a.b",
+    "a -> b",
+    ".",
+    "..",
+    0,
+    -1,
+    1,
+    2**31,
+    -(2**31) - 1,
+    10**400,
+    1e308,
+    -1e308,
+    1e-300,
+    math.nan,
+    math.inf,
+    -math.inf,
+    True,
+    False,
+    None,
+    [],
+    {},
+    [1, 2],
+    [[1]],
+    {"a": 1},
+    {"name": "x"},
+    0.5,
+    -0.001,
+    3.7,
+]
 
 
 def _containers(node, path=()):

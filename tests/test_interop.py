@@ -78,7 +78,9 @@ def needs_libtbb() -> None:
     try:
         import ecospy.EcosSimulation  # noqa: F401
     except OSError as error:
-        pytest.skip(f"Ecos needs Debian's libtbb12, which this machine lacks ({error}); as root: apt-get install libtbb12")
+        pytest.skip(
+            f"Ecos needs Debian's libtbb12, which this machine lacks ({error}); as root: apt-get install libtbb12"
+        )
 
 
 def test_ecos_runs_the_package_and_matches_the_reference(package):
@@ -118,8 +120,13 @@ def test_fmpy_ssp_reads_the_package_but_cannot_run_it(package, tmp_path, monkeyp
 
 def test_run_ssp_gives_the_reference_back(package, tmp_path):
     ssp_path, reference, _ = package
-    completed = subprocess.run([sys.executable, "-m", "orchestrator", "run-ssp", str(ssp_path), "--out", str(tmp_path)],
-                               capture_output=True, text=True, timeout=300, cwd=REPO)  # fmt: skip
+    completed = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "run-ssp", str(ssp_path), "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=REPO,
+    )
     assert completed.returncode == 0, completed.stderr
     names, values = read_csv(tmp_path / "small.csv")
     ref_names, ref_values = read_csv(reference)
@@ -132,8 +139,9 @@ def test_run_ssp_gives_the_reference_back(package, tmp_path):
 def test_run_ssp_refuses_a_bad_package(tmp_path):
     bad = tmp_path / "bad.ssp"
     bad.write_text("not a zip")
-    completed = subprocess.run([sys.executable, "-m", "orchestrator", "run-ssp", str(bad)], capture_output=True,
-                               text=True, cwd=REPO)  # fmt: skip
+    completed = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "run-ssp", str(bad)], capture_output=True, text=True, cwd=REPO
+    )
     assert completed.returncode == 2
     assert "bad.ssp: not an SSP package (not a zip file)" in completed.stderr and "Traceback" not in completed.stderr
 
@@ -141,8 +149,9 @@ def test_run_ssp_refuses_a_bad_package(tmp_path):
 def test_a_swap_whose_ports_differ_is_refused_with_the_differences(tmp_path):
     scenario = tmp_path / "swap.yaml"
     scenario.write_text(f"extends: {SMALL}\nname: swap\nfmus:\n  human: {{component: arm}}\n")
-    completed = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(scenario)], capture_output=True,
-                               text=True, cwd=REPO)  # fmt: skip
+    completed = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "check", str(scenario)], capture_output=True, text=True, cwd=REPO
+    )
     assert completed.returncode == 2, completed.stdout
     line = completed.stderr.strip().splitlines()[0]
     assert "fmus.human: PhriArm.fmu cannot replace PhriHuman.fmu:" in line
@@ -155,8 +164,13 @@ def test_the_full_limb_swaps_in_by_one_line(tmp_path):
     """The full eq. (8) limb with inertia and damping runs the whole small pipeline in place of the default one."""
     scenario = tmp_path / "full.yaml"
     scenario.write_text(f"extends: {SMALL}\nname: full\nfmus:\n  human: {{component: human_full}}\n")
-    completed = subprocess.run([sys.executable, "-m", "orchestrator", str(scenario), "--out", str(tmp_path / "out"),
-                                "--quiet"], capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
+    completed = subprocess.run(
+        [sys.executable, "-m", "orchestrator", str(scenario), "--out", str(tmp_path / "out"), "--quiet"],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=600,
+    )
     assert completed.returncode == 0, completed.stderr
     names, full = read_csv(tmp_path / "out" / "baseline.csv")
     meta = (tmp_path / "out" / "baseline.meta.json").read_text()

@@ -142,16 +142,32 @@ def test_the_estimate_never_leaves_the_trained_intentions_plus_the_margin():
     for z in rng.uniform(-50.0, 50.0, (2000, 2)):
         x_hat = estimator.estimate(0.0, z)
         assert low - 0.02 <= x_hat <= high + 0.02
-    huge = RBFNetwork(network.input_names, network.input_low, network.input_high, network.centres, network.widths,
-                      tuple(1e3 * w for w in network.weights), None, network.output_range)  # extrapolates far off
+    huge = RBFNetwork(
+        network.input_names,
+        network.input_low,
+        network.input_high,
+        network.centres,
+        network.widths,
+        tuple(1e3 * w for w in network.weights),
+        None,
+        network.output_range,
+    )  # extrapolates far off
     assert Estimator(huge, margin=0.0).estimate(0.0, (-0.05, 0.04)) == high  # 1000 × 46 mm, held at the bound
 
 
 def test_an_adapting_estimate_is_bounded_by_where_the_person_has_taken_the_robot_too():
     network = wild_network()
     low, high = network.output_range
-    huge = RBFNetwork(network.input_names, network.input_low, network.input_high, network.centres, network.widths,
-                      tuple(1e3 * w for w in network.weights), None, network.output_range)  # gives metres
+    huge = RBFNetwork(
+        network.input_names,
+        network.input_low,
+        network.input_high,
+        network.centres,
+        network.widths,
+        tuple(1e3 * w for w in network.weights),
+        None,
+        network.output_range,
+    )  # gives metres
     estimator = Estimator(huge, margin=0.02, adapt_gain=1e-9)
     assert estimator.estimate(0.0, (-0.05, 0.04)) == high + 0.02  # at first the trained bound holds
     estimator.commit(H)

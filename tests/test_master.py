@@ -18,9 +18,13 @@ def _loop_system(test_fmus, algorithm, k=2.0, step=0.01, stop=1.0, **extra):
     return System(
         fmus={"integrator": test_fmus["integrator"], "gain": test_fmus["gain"]},
         connections=(_connection("integrator.x -> gain.u"), _connection("gain.y -> integrator.u")),
-        parameters={"gain": {"k": -k}}, step=step, stop=stop, algorithm=algorithm,
-        record=(Signal("integrator", "x"), Signal("gain", "y")), **extra,
-    )  # fmt: skip
+        parameters={"gain": {"k": -k}},
+        step=step,
+        stop=stop,
+        algorithm=algorithm,
+        record=(Signal("integrator", "x"), Signal("gain", "y")),
+        **extra,
+    )
 
 
 def test_gauss_seidel_is_explicit_euler_on_the_loop(test_fmus):
@@ -96,8 +100,10 @@ def test_bad_connections_are_refused_before_anything_runs(test_fmus, connections
 
 
 def test_a_connection_between_incompatible_types_is_refused(test_fmus):
-    system = System(fmus={"integrator": test_fmus["integrator"], "faulty": test_fmus["faulty"]},
-                    connections=(_connection("integrator.x -> faulty.count"),))  # fmt: skip
+    system = System(
+        fmus={"integrator": test_fmus["integrator"], "faulty": test_fmus["faulty"]},
+        connections=(_connection("integrator.x -> faulty.count"),),
+    )
     with pytest.raises(SetupError, match="integrator.x is Real but faulty.count is Integer"):
         Master(system)
 
@@ -121,8 +127,10 @@ def test_bad_parameters_are_refused(test_fmus):
 
 
 def test_an_algebraic_loop_needs_an_order(test_fmus):
-    system = System(fmus={"a": test_fmus["gain"], "b": test_fmus["gain"]},
-                    connections=(_connection("a.y -> b.u"), _connection("b.y -> a.u")))  # fmt: skip
+    system = System(
+        fmus={"a": test_fmus["gain"], "b": test_fmus["gain"]},
+        connections=(_connection("a.y -> b.u"), _connection("b.y -> a.u")),
+    )
     with pytest.raises(SetupError, match="algebraic loop through a, b"):
         Master(system)
 
@@ -137,16 +145,26 @@ def test_a_nan_on_a_connection_stops_the_run_and_keeps_the_records(test_fmus):
     assert 0 < len(result.time) < 201 and np.all(np.isfinite(result.values))
 
 
-@pytest.mark.parametrize("kind, message", [
-    ("exception", "doStep returned Discard: PhriTestFaulty 'faulty': error in the step from t = 0.3 s: "
-                  "RuntimeError: injected fault at t = 0.31 s"),
-    ("nan", "output y is nan"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "kind, message",
+    [
+        (
+            "exception",
+            "doStep returned Discard: PhriTestFaulty 'faulty': error in the step from t = 0.3 s: "
+            "RuntimeError: injected fault at t = 0.31 s",
+        ),
+        ("nan", "output y is nan"),
+    ],
+)
 def test_an_injected_fault_names_the_fmu_the_time_and_the_cause(test_fmus, kind, message):
-    system = System(fmus={"integrator": test_fmus["integrator"], "faulty": test_fmus["faulty"]},
-                    connections=(_connection("integrator.x -> faulty.u"), _connection("faulty.y -> integrator.u")),
-                    parameters={"faulty": {"fail_at": 0.305, "fault_kind": kind}}, step=0.01, stop=1.0,
-                    record=(Signal("integrator", "x"),))  # fmt: skip
+    system = System(
+        fmus={"integrator": test_fmus["integrator"], "faulty": test_fmus["faulty"]},
+        connections=(_connection("integrator.x -> faulty.u"), _connection("faulty.y -> integrator.u")),
+        parameters={"faulty": {"fail_at": 0.305, "fault_kind": kind}},
+        step=0.01,
+        stop=1.0,
+        record=(Signal("integrator", "x"),),
+    )
     result = Master(system).run()
     assert not result.complete
     assert result.fault.instance == "faulty"

@@ -19,8 +19,15 @@ def test_lag_of_a_delayed_sinusoid(lag):
 
 
 def test_rms_and_peak_of_a_sine():
-    out = metrics.phase_metrics(T, 0.2 * np.sin(2 * T), 0.05 * np.sin(2 * T - 0.1), np.zeros_like(T),
-                                0.05 * np.sin(2 * T), (5.0, 5.0 + 4 * math.pi), omega=2.0)  # whole periods  # fmt: skip
+    out = metrics.phase_metrics(
+        T,
+        0.2 * np.sin(2 * T),
+        0.05 * np.sin(2 * T - 0.1),
+        np.zeros_like(T),
+        0.05 * np.sin(2 * T),
+        (5.0, 5.0 + 4 * math.pi),
+        omega=2.0,
+    )  # whole periods
     assert out["rms_force"] == pytest.approx(0.2 / math.sqrt(2), rel=1e-3)
     assert out["peak_force"] == pytest.approx(0.2, rel=1e-6)
     assert out["lag_deg"] == pytest.approx(math.degrees(0.1), abs=1e-9)
@@ -37,8 +44,16 @@ def test_human_work_is_the_integral_of_absolute_power():
 
 
 def test_estimation_rmse_and_force_reduction():
-    out = metrics.phase_metrics(T, np.ones_like(T), np.zeros_like(T), np.zeros_like(T), np.sin(T), (5.0, 20.0),
-                                omega=1.0, estimate=np.sin(T) + 0.001)  # fmt: skip
+    out = metrics.phase_metrics(
+        T,
+        np.ones_like(T),
+        np.zeros_like(T),
+        np.zeros_like(T),
+        np.sin(T),
+        (5.0, 20.0),
+        omega=1.0,
+        estimate=np.sin(T) + 0.001,
+    )
     assert out["estimation_rmse"] == pytest.approx(0.001, rel=1e-9)
     assert metrics.force_reduction(0.1, 0.005) == pytest.approx(0.95)
 

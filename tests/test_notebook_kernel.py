@@ -53,13 +53,19 @@ def test_a_kernel_that_ran_scenarios_shuts_down_with_exit_0_and_leaves_nothing(t
     client.start_channels()
     try:
         client.wait_for_ready(timeout=120)
-        assert _execute(client, f"""
+        assert (
+            _execute(
+                client,
+                f"""
 import orchestrator as phri
 small = phri.load_scenario({str(SMALL)!r})
 alone = phri.run(small, workers=1)      # every run in the kernel's own process
 beside = phri.run(small, workers=2)     # and in worker processes; both results left open
 assert alone.complete and beside.complete and alone.metrics == beside.metrics
-""") == []
+""",
+            )
+            == []
+        )
         # what ipykernel's shutdown would wait for: a child process left (multiprocessing's resource tracker)
         assert _children(process.pid) == []
     finally:
@@ -75,20 +81,30 @@ def test_a_notebook_runs_a_scenario_with_a_progress_widget_then_plots_inline(tmp
     shuts down with exit code 0."""
     nbformat = pytest.importorskip("nbformat", reason="the test extra installs nbformat and nbclient")
     nbclient = pytest.importorskip("nbclient", reason="the test extra installs nbformat and nbclient")
-    notebook = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(source) for source in (
-        f"import orchestrator as phri\nresult = phri.run(phri.load_scenario({str(SMALL)!r}), workers=1)\n"
-        "assert result.complete",
-        "import matplotlib.pyplot as plt\nplt.plot(result.traces['predict']['human.f_axis'])\nplt.show()",
-        "result.close()",
-    )])  # fmt: skip
+    notebook = nbformat.v4.new_notebook(
+        cells=[
+            nbformat.v4.new_code_cell(source)
+            for source in (
+                f"import orchestrator as phri\nresult = phri.run(phri.load_scenario({str(SMALL)!r}), workers=1)\n"
+                "assert result.complete",
+                "import matplotlib.pyplot as plt\nplt.plot(result.traces['predict']['human.f_axis'])\nplt.show()",
+                "result.close()",
+            )
+        ]
+    )
     kernel = {}
 
     def started(notebook, **_) -> None:  # nbclient's hook, once the kernel runs: its process, a patient shutdown
         kernel["process"] = client.km.provisioner.process
         client.km.shutdown_wait_time = 60.0
 
-    client = nbclient.NotebookClient(notebook, timeout=600, kernel_name="python3", on_notebook_start=started,
-                                     resources={"metadata": {"path": str(REPO)}})  # fmt: skip
+    client = nbclient.NotebookClient(
+        notebook,
+        timeout=600,
+        kernel_name="python3",
+        on_notebook_start=started,
+        resources={"metadata": {"path": str(REPO)}},
+    )
     client.execute(env={**os.environ, "TMPDIR": str(tmp_path)})
     run, plot, _ = (cell.outputs for cell in notebook.cells)
     assert any("application/vnd.jupyter.widget-view+json" in output.get("data", {}) for output in run), run

@@ -25,8 +25,9 @@ def _cli(*args: str, tmpdir: Path | None = None, cwd: Path = REPO) -> subprocess
     if tmpdir is not None:
         tmpdir.mkdir(exist_ok=True)
         env["TMPDIR"] = str(tmpdir)  # where fmpy extracts the FMUs
-    return subprocess.run([sys.executable, "-m", "orchestrator", *args], capture_output=True, text=True, env=env,
-                          cwd=cwd, timeout=600)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "orchestrator", *args], capture_output=True, text=True, env=env, cwd=cwd, timeout=600
+    )
 
 
 @pytest.fixture(scope="module")
@@ -40,9 +41,21 @@ def small_run(tmp_path_factory):
 def test_small_pipeline_runs_every_phase(small_run):
     out, completed, _ = small_run
     assert completed.returncode == 0, completed.stderr
-    for name in ("train-a.csv", "train-b.csv", "fit.npz", "fit.json", "predict.csv", "baseline.csv",
-                 "predict.meta.json", "metrics.json", "fig3_impedance_trajectory.png", "fig4_impedance_force.png",
-                 "fig5_proposed_trajectory.png", "fig6_proposed_force.png", "force_comparison.png"):  # fmt: skip
+    for name in (
+        "train-a.csv",
+        "train-b.csv",
+        "fit.npz",
+        "fit.json",
+        "predict.csv",
+        "baseline.csv",
+        "predict.meta.json",
+        "metrics.json",
+        "fig3_impedance_trajectory.png",
+        "fig4_impedance_force.png",
+        "fig5_proposed_trajectory.png",
+        "fig6_proposed_force.png",
+        "force_comparison.png",
+    ):
         assert (out / name).is_file(), name
     assert not list(out.glob("*.tmp*"))
     assert "force_reduction" in completed.stdout and "rms_force (N)" in completed.stdout  # the summary table
@@ -65,11 +78,23 @@ def test_metrics_json_has_the_promised_fields(small_run):
     expected = 1 - metrics["proposed"]["rms_force"] / metrics["impedance"]["rms_force"]
     assert metrics["force_reduction"] == pytest.approx(expected)
     assert metrics["fit"]["fit"]["nodes"] == 16 and metrics["fit"]["fit"]["inputs"] == ["f", "x"]
-    assert metrics["units"] == {"rms_force": "N", "peak_force": "N", "peak_power": "W", "lag_deg": "deg",
-                                "tracking_rmse": "mm", "outside_fraction": "1", "peak_force_time": "s",
-                                "peak_power_time": "s", "max_force": "N", "max_power": "W",
-                                "estimation_rmse": "mm", "human_work": "mJ", "omega": "rad/s",
-                                "force_reduction": "1", "force_reduction_adaptive": "1"}  # fmt: skip
+    assert metrics["units"] == {
+        "rms_force": "N",
+        "peak_force": "N",
+        "peak_power": "W",
+        "lag_deg": "deg",
+        "tracking_rmse": "mm",
+        "outside_fraction": "1",
+        "peak_force_time": "s",
+        "peak_power_time": "s",
+        "max_force": "N",
+        "max_power": "W",
+        "estimation_rmse": "mm",
+        "human_work": "mJ",
+        "omega": "rad/s",
+        "force_reduction": "1",
+        "force_reduction_adaptive": "1",
+    }
     # the safety check covers every run from its start, against the default limits
     safety = metrics["safety"]
     assert (safety["max_force"], safety["max_power"]) == (140.0, 80.0) and safety["within_limits"] is True
@@ -87,8 +112,16 @@ def test_every_number_has_its_unit(small_run):
     metrics = json.loads((out / "metrics.json").read_text())
     names, values = read_csv(out / "predict.csv")
     column = {n: values[:, i] for i, n in enumerate(names)}
-    si = phase_metrics(column["time"], column["human.f_axis"], column["human.x_axis"], column["estimator.z_x_dot"],
-                       column["human.x_Hd"], (0.1, 0.4), 2.0, column["estimator.x_hat_Hd"])  # fmt: skip
+    si = phase_metrics(
+        column["time"],
+        column["human.f_axis"],
+        column["human.x_axis"],
+        column["estimator.z_x_dot"],
+        column["human.x_Hd"],
+        (0.1, 0.4),
+        2.0,
+        column["estimator.x_hat_Hd"],
+    )
     assert metrics["proposed"]["tracking_rmse"] == pytest.approx(1e3 * si["tracking_rmse"], rel=1e-12)  # mm
     assert metrics["proposed"]["human_work"] == pytest.approx(1e3 * si["human_work"], rel=1e-12)  # mJ
     line = next(row for row in completed.stdout.splitlines() if row.startswith("tracking_rmse (mm)"))
@@ -142,8 +175,10 @@ def test_an_output_an_fmu_cannot_compute_names_the_fmu_the_time_and_why(tmp_path
     """fmi2GetReal returns fmi2Error (not NaN outputs and a failed step later): the run stops at the read."""
     completed = _cli(str(HERE / "scenarios" / "leaves_the_spring.yaml"), "--out", str(tmp_path), "--quiet")
     assert completed.returncode == 1
-    assert ("error: FMU 'human' at t = 0.216 s: getReal returned Error: PhriHuman 'human': error in computing the "
-            "outputs at t = 0.216 s: ValueError: human stiffness") in completed.stderr
+    assert (
+        "error: FMU 'human' at t = 0.216 s: getReal returned Error: PhriHuman 'human': error in computing the "
+        "outputs at t = 0.216 s: ValueError: human stiffness"
+    ) in completed.stderr
     assert "the arm has left the range (-0.1, 0.2142) m" in completed.stderr and "Traceback" not in completed.stderr
     meta = json.loads((tmp_path / "baseline.meta.json").read_text())
     assert meta["complete"] is False and meta["recorded_until"] == pytest.approx(0.214)
@@ -185,13 +220,19 @@ def test_extends_merges_mappings_and_phases_by_name():
     "text, message",
     [
         ("name: x\nstep: -1\nstop: 1\nfmus: {a: {component: arm}}\nconnections: []\n", "step: must be positive"),
-        ("name: x\nstep: 0.001\nstart: 2\nstop: 1\nfmus: {a: {component: arm}}\nconnections: []\n",
-         "stop: must be after start"),
+        (
+            "name: x\nstep: 0.001\nstart: 2\nstop: 1\nfmus: {a: {component: arm}}\nconnections: []\n",
+            "stop: must be after start",
+        ),
         ("name: x\nstep: 0.3\nstop: 1\nfmus: {a: {component: arm}}\nconnections: []\n", "does not divide"),
-        ("name: x\nstep: 0.001\nstop: 1\nfmus: {a: {component: robot}}\nconnections: []\n",
-         "fmus.a.component: must be one of arm, human, estimator, controller"),
-        ("name: x\nstep: 0.001\nstop: 1\nfmus: {a: {component: arm}}\nconnections: [a.x -> b.y]\n",
-         "no FMU instance 'b'"),
+        (
+            "name: x\nstep: 0.001\nstop: 1\nfmus: {a: {component: robot}}\nconnections: []\n",
+            "fmus.a.component: must be one of arm, human, estimator, controller",
+        ),
+        (
+            "name: x\nstep: 0.001\nstop: 1\nfmus: {a: {component: arm}}\nconnections: [a.x -> b.y]\n",
+            "no FMU instance 'b'",
+        ),
         ("- just\n- a list\n", "a scenario must be a YAML mapping"),
         ("name: [unclosed\n", "not valid YAML at line"),
     ],
@@ -206,8 +247,11 @@ def test_scenario_errors_name_the_field(tmp_path, text, message):
 
 def test_the_shipped_scenarios_are_valid():
     # the generalisation scenarios and the sweeps' base need case 1's trained network; sweep files are not scenarios
-    paths = [p for p in sorted((REPO / "scenarios").rglob("*.yaml"))
-             if p.parent.name != "generalisation" and not p.name.startswith("sweep_")]  # fmt: skip
+    paths = [
+        p
+        for p in sorted((REPO / "scenarios").rglob("*.yaml"))
+        if p.parent.name != "generalisation" and not p.name.startswith("sweep_")
+    ]
     assert len(paths) >= 12
     for path in paths:
         scenario = load(path)
@@ -217,8 +261,13 @@ def test_the_shipped_scenarios_are_valid():
 def test_the_shipped_sweeps_are_valid():
     from orchestrator.sweep.study import load_sweep
 
-    for name, count in (("sweep_stiffness.yaml", 9), ("sweep_frequency.yaml", 9), ("sweep_sensing.yaml", 12),
-                        ("sweep_beyond_range.yaml", 24), ("sweep_case1_sensing.yaml", 32)):
+    for name, count in (
+        ("sweep_stiffness.yaml", 9),
+        ("sweep_frequency.yaml", 9),
+        ("sweep_sensing.yaml", 12),
+        ("sweep_beyond_range.yaml", 24),
+        ("sweep_case1_sensing.yaml", 32),
+    ):
         assert len(load_sweep(REPO / "scenarios" / name).variants) == count
 
 
@@ -230,11 +279,13 @@ def test_a_network_of_another_scenario_is_found_under_the_results_root(tmp_path)
         load(scenario, results=tmp_path / "empty")
     assert str(missing.value) == (
         f"{scenario}: phases.predict.network_from: run {REPO / 'scenarios' / 'case1.yaml'} first (with the same "
-        f"--results): its fit phase 'fit' writes the network this needs, {tmp_path / 'empty' / 'case1' / 'fit.npz'}")
+        f"--results): its fit phase 'fit' writes the network this needs, {tmp_path / 'empty' / 'case1' / 'fit.npz'}"
+    )
     network = _trained_network(tmp_path / "results" / "case1" / "fit.npz")
     loaded = load(scenario, results=tmp_path / "results")
-    assert loaded.phases[-2].network_file == network.resolve() or any(p.network_file == network.resolve()
-                                                                      for p in loaded.phases)  # fmt: skip
+    assert loaded.phases[-2].network_file == network.resolve() or any(
+        p.network_file == network.resolve() for p in loaded.phases
+    )
     completed = _cli("check", str(scenario), "--results", str(tmp_path / "results"), cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
     (tmp_path / "elsewhere").mkdir()
@@ -257,8 +308,13 @@ def test_a_signal_stops_the_run_and_keeps_what_was_recorded(tmp_path, signal_num
     long_run = tmp_path / "long.yaml"
     long_run.write_text(f"extends: {SMALL}\nname: long\nstop: 60.0\nmetrics: {{window: [0.1, 60.0]}}\n")
     out = tmp_path / "out"
-    process = subprocess.Popen([sys.executable, "-m", "orchestrator", str(long_run), "--out", str(out)],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)  # fmt: skip
+    process = subprocess.Popen(
+        [sys.executable, "-m", "orchestrator", str(long_run), "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+    )
     # without a terminal the run reports its progress on stderr; its first line (at 10 % of the steps, or after
     # 10 s) says the runs are under way: then the signal comes
     first = process.stderr.readline()
@@ -317,8 +373,20 @@ def test_a_limb_with_inertia_stays_bounded_for_60_s_following_the_identified_obs
     """Issue 14: with the full eq. (8) limb the paper's static estimate diverges; the identified limb model's observer
     keeps the loop bounded and the force small from rest, over 60 s, on an intention no training run had."""
     out = tmp_path / "out"
-    completed = subprocess.run([sys.executable, "-m", "orchestrator", str(HERE / "scenarios" / "full_limb_60s.yaml"),
-                                "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=900)  # fmt: skip
+    completed = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "orchestrator",
+            str(HERE / "scenarios" / "full_limb_60s.yaml"),
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert completed.returncode == 0, completed.stderr
     metrics = json.loads((out / "metrics.json").read_text())
     fit = metrics["fit"]["fit"]
@@ -342,8 +410,13 @@ def test_a_limb_with_inertia_stays_bounded_for_60_s_following_the_identified_obs
 
 def _max_rss_kib(arguments: list[str], tmp_path: Path) -> int:
     """The peak resident memory of one orchestrator process (its own, read with wait4)."""
-    process = subprocess.Popen([sys.executable, "-m", "orchestrator", *arguments], stdout=subprocess.DEVNULL,
-                               stderr=subprocess.PIPE, cwd=REPO, env={**os.environ, "TMPDIR": str(tmp_path)})  # fmt: skip
+    process = subprocess.Popen(
+        [sys.executable, "-m", "orchestrator", *arguments],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        cwd=REPO,
+        env={**os.environ, "TMPDIR": str(tmp_path)},
+    )
     _, status, usage = os.wait4(process.pid, 0)
     process.returncode = os.waitstatus_to_exitcode(status)
     assert process.returncode == 0, process.stderr.read().decode()[-2000:]
@@ -360,4 +433,6 @@ def test_memory_does_not_grow_with_the_length_of_a_run(tmp_path):
         peaks[stop] = _max_rss_kib([str(scenario), "--out", str(tmp_path / f"out_{stop}"), "--quiet"], tmp_path)
     rows = sum(1 for _ in open(tmp_path / "out_200" / "run.csv"))
     assert rows == 200_001 + 1  # every step of the long run is in its CSV
-    assert peaks[200] <= 1.10 * peaks[20], peaks  # measured: 116.5 MB and 116.2 MB (144.8 MB at 200 s while the CSV was written from a mapped trace)
+    assert peaks[200] <= 1.10 * peaks[20], (
+        peaks
+    )  # measured: 116.5 MB and 116.2 MB (144.8 MB at 200 s while the CSV was written from a mapped trace)

@@ -20,8 +20,9 @@ H = 1e-3
 def constant_limb_model(M_H: float, C_H: float, K: float) -> LimbModel:
     """A limb model whose stiffness network is K over ±0.2 m."""
     x = np.linspace(-0.2, 0.2, 200)
-    network = fit_least_squares(grid_for_data(("x",), x.reshape(-1, 1), 9, 0.8, 0.05), x.reshape(-1, 1),
-                                np.full_like(x, K), 1e-12)  # fmt: skip
+    network = fit_least_squares(
+        grid_for_data(("x",), x.reshape(-1, 1), 9, 0.8, 0.05), x.reshape(-1, 1), np.full_like(x, K), 1e-12
+    )
     return LimbModel(M_H, C_H, network, 0.5 * K, (-0.15, 0.15))
 
 
@@ -84,10 +85,11 @@ def test_the_band_pass_passes_its_band_rejects_a_constant_and_a_slow_intention()
     """B(s) = (s/(s + ω_l))³ ω_h/(s + ω_h): a constant gives 0 from the first sample; a 15 Hz tone about its gain
     |B| (0.82 with 5 and 50 Hz; the sampled sections, each reading its input a step late, add 5 %: the same for
     every channel, so the regression does not see it); a 0.41 Hz one (the sines' 0.12 m) (0.41/5)³ of it."""
+
     def amplitude(hz: float, offset: float = 0.3) -> float:
         band = BandPass()
         out = [band.sample(offset + math.sin(2 * math.pi * hz * k * H), H)[0] for k in range(int(12 / hz / H))]
-        return max(abs(v) for v in out[len(out) // 2:])
+        return max(abs(v) for v in out[len(out) // 2 :])
 
     band = BandPass()
     assert all(band.sample(0.7, H) == (0.0, 0.0) for _ in range(10))
@@ -111,8 +113,9 @@ def _oscillating_limb(M: float, C: float, K: float, seconds: float):
     return f, x_Hd + y, x_Hd_dot + y_dot
 
 
-@pytest.mark.parametrize("person, trained", [((2.5, 5.0, 600.0), (0.8, 30.0, 150.0)),
-                                             ((0.8, 30.0, 600.0), (2.5, 5.0, 150.0))])  # fmt: skip
+@pytest.mark.parametrize(
+    "person, trained", [((2.5, 5.0, 600.0), (0.8, 30.0, 150.0)), ((0.8, 30.0, 600.0), (2.5, 5.0, 150.0))]
+)
 def test_the_online_identification_takes_a_too_soft_model_to_a_stable_one_from_its_oscillation(person, trained):
     """Trained on a 150 N/m person, taken over by a 600 N/m one: within 3 s of the oscillation the model is stiff
     enough for the loop (the person's stiffness under twice the model's: K_H < 2 κ K̂_H) and its mass within 25 % of
@@ -138,6 +141,7 @@ def test_a_right_model_stays_where_it_is_inside_the_dead_zone():
 def test_the_identified_limb_is_kept_physical():
     """Forces of a limb with a negative mass, damping and stiffness (what a regression on a mis-timed or disturbed
     band could read): unprojected, every estimate would go below zero; the projection holds each at its floor."""
+
     def identified(M: float, C: float, K: float) -> list[float]:
         f, x, _ = _oscillating_limb(M, C, K, 2.0)
         identification = OnlineLimbIdentification(1.0, 1.0, memory=0.1, dead_zone=0.01)
@@ -179,8 +183,10 @@ def test_the_observer_inverts_the_limb_the_online_identification_gives():
     assert restored.limb_identification.state() == estimator.limb_identification.state()
 
 
-STIFF_HEAVY = ("fmus:\n  human: {parameters: {stiffness_at_rest: 600.0, M_H: 2.5, C_H: 5.0}}\n"
-               "  arm: {parameters: {carried_mass: 2.5}}\n")  # the population's stiffest, heaviest, least damped
+STIFF_HEAVY = (
+    "fmus:\n  human: {parameters: {stiffness_at_rest: 600.0, M_H: 2.5, C_H: 5.0}}\n"
+    "  arm: {parameters: {carried_mass: 2.5}}\n"
+)  # the population's stiffest, heaviest, least damped
 
 
 def test_the_stiff_heavy_person_is_met_gently_with_the_lead_and_roughly_without(tmp_path):
@@ -190,19 +196,32 @@ def test_the_stiff_heavy_person_is_met_gently_with_the_lead_and_roughly_without(
     than half of its residual force (measured on 20 s: 0.42 N and 0.079 N)."""
     from short_runs import SCENARIOS, metrics_of, run_shortened
 
-    reaches = ("{trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], "
-               "reach_durations: [0.8, 1.5, 1.1, 1.3], reach_pauses: [0.5, 1.0, 0.7, 0.9], engage_time: 0.0}")
-    today = (f"phases:\n  - name: today\n    network_from: fit\n    parameters:\n      human: {reaches}\n"
-             "      estimator: {lead_time: 0.0}\n      controller: {mode: intention, max_reference_acceleration: 20.0}\n"
-             "report:\n  cases:\n    today: {impedance: baseline, proposed: today}\n")  # fmt: skip
-    done = run_shortened(SCENARIOS / "human_scale" / "person.yaml", tmp_path / "person", 1.0, (0.5, 1.0),
-                         STIFF_HEAVY + today, name="person")  # fmt: skip
+    reaches = (
+        "{trajectory: reaches, reach_count: 4, reach_targets: [-0.05, 0.1, -0.05, 0.1], "
+        "reach_durations: [0.8, 1.5, 1.1, 1.3], reach_pauses: [0.5, 1.0, 0.7, 0.9], engage_time: 0.0}"
+    )
+    today = (
+        f"phases:\n  - name: today\n    network_from: fit\n    parameters:\n      human: {reaches}\n"
+        "      estimator: {lead_time: 0.0}\n      controller: {mode: intention, max_reference_acceleration: 20.0}\n"
+        "report:\n  cases:\n    today: {impedance: baseline, proposed: today}\n"
+    )
+    done = run_shortened(
+        SCENARIOS / "human_scale" / "person.yaml",
+        tmp_path / "person",
+        1.0,
+        (0.5, 1.0),
+        STIFF_HEAVY + today,
+        name="person",
+    )
     assert done.returncode == 0, done.stderr
     metrics = metrics_of(tmp_path / "person")
     runs = metrics["safety"]["runs"]
     assert runs["today"]["peak_force"] > 70.0 and runs["today"]["peak_power"] > 40.0, runs["today"]
-    assert all(run["peak_force"] <= 70.0 and run["peak_power"] <= 40.0 and run["complete"]
-               for name, run in runs.items() if name != "today"), runs  # fmt: skip
+    assert all(
+        run["peak_force"] <= 70.0 and run["peak_power"] <= 40.0 and run["complete"]
+        for name, run in runs.items()
+        if name != "today"
+    ), runs
     assert metrics["proposed"]["rms_force"] < 0.5 * metrics["cases"]["today"]["proposed"]["rms_force"], metrics
 
 
@@ -212,8 +231,7 @@ def test_a_shared_robot_identifies_its_new_person_online(tmp_path):
     10 s: force reductions 0.984 and -10.6)."""
     from short_runs import SCENARIOS, metrics_of, run_shortened
 
-    done = run_shortened(SCENARIOS / "human_scale" / "shared.yaml", tmp_path / "shared", 2.0, (1.5, 2.0),
-                         name="shared")  # fmt: skip
+    done = run_shortened(SCENARIOS / "human_scale" / "shared.yaml", tmp_path / "shared", 2.0, (1.5, 2.0), name="shared")
     assert done.returncode == 0, done.stderr
     metrics = metrics_of(tmp_path / "shared")
     assert metrics["force_reduction"] >= 0.9 and metrics["cases"]["sines"]["force_reduction"] >= 0.9, metrics

@@ -57,28 +57,49 @@ def _set_lines(instance: str, fmu: Fmu, parameters: dict) -> list[str]:
     return lines
 
 
-def run_host(c_host: Path, script: str, tmp_path: Path, env: dict | None = None, tool: list[str] = ()
-             ) -> subprocess.CompletedProcess:  # fmt: skip
+def run_host(
+    c_host: Path, script: str, tmp_path: Path, env: dict | None = None, tool: list[str] = ()
+) -> subprocess.CompletedProcess:
     path = tmp_path / f"script-{abs(hash(script))}.txt"
     path.write_text(script)
-    return subprocess.run([*tool, str(c_host), str(path)], capture_output=True, text=True, cwd=tmp_path,
-                          env=CLEAN_ENV if env is None else env, timeout=600)  # fmt: skip
+    return subprocess.run(
+        [*tool, str(c_host), str(path)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=CLEAN_ENV if env is None else env,
+        timeout=600,
+    )
 
 
-def host_run(c_host: Path, fmu: Fmu, parameters: dict, inputs: dict[str, np.ndarray], tmp_path: Path,
-             env: dict | None = None) -> np.ndarray:  # fmt: skip
+def host_run(
+    c_host: Path, fmu: Fmu, parameters: dict, inputs: dict[str, np.ndarray], tmp_path: Path, env: dict | None = None
+) -> np.ndarray:
     """One instance in the C host: parameters, then per step the inputs set, the Real outputs recorded, a step."""
     table = tmp_path / f"inputs-{fmu.identifier}.txt"
     names = list(inputs)
     rows = np.column_stack([inputs[n] for n in names])
-    table.write_text(" ".join(str(fmu.vr(n)) for n in names) + "\n"
-                     + "".join(" ".join(repr(float(v)) for v in row) + "\n" for row in rows))  # fmt: skip
+    table.write_text(
+        " ".join(str(fmu.vr(n)) for n in names)
+        + "\n"
+        + "".join(" ".join(repr(float(v)) for v in row) + "\n" for row in rows)
+    )
     out = tmp_path / f"out-{fmu.identifier}.csv"
-    script = "\n".join([
-        f"load F {fmu.folder} {fmu.identifier}", f"instantiate i F {fmu.md.guid}", "setup i 0 1",
-        *_set_lines("i", fmu, parameters), "ready i", f"inputs i {table}",
-        "record i " + " ".join(str(fmu.vr(n)) for n in fmu.outputs()), f"run 0 {H!r} {len(rows) - 1} {out}",
-        "free i", "unload F", ""])  # fmt: skip
+    script = "\n".join(
+        [
+            f"load F {fmu.folder} {fmu.identifier}",
+            f"instantiate i F {fmu.md.guid}",
+            "setup i 0 1",
+            *_set_lines("i", fmu, parameters),
+            "ready i",
+            f"inputs i {table}",
+            "record i " + " ".join(str(fmu.vr(n)) for n in fmu.outputs()),
+            f"run 0 {H!r} {len(rows) - 1} {out}",
+            "free i",
+            "unload F",
+            "",
+        ]
+    )
     done = run_host(c_host, script, tmp_path, env)
     assert done.returncode == 0, done.stderr
     return np.loadtxt(out, delimiter=",", ndmin=2)[:, 1:]
@@ -86,14 +107,19 @@ def host_run(c_host: Path, fmu: Fmu, parameters: dict, inputs: dict[str, np.ndar
 
 def fmpy_run(fmu: Fmu, parameters: dict, inputs: dict[str, np.ndarray]) -> np.ndarray:
     """The same in this process through fmpy."""
-    slave = FMU2Slave(guid=fmu.md.guid, unzipDirectory=str(fmu.folder), modelIdentifier=fmu.identifier,
-                      instanceName="i")  # fmt: skip
+    slave = FMU2Slave(
+        guid=fmu.md.guid, unzipDirectory=str(fmu.folder), modelIdentifier=fmu.identifier, instanceName="i"
+    )
     slave.instantiate(loggingOn=True)
     slave.setupExperiment(startTime=0.0, stopTime=1.0)
     slave.enterInitializationMode()
     for name, value in parameters.items():
-        setter = {"Real": slave.setReal, "Integer": slave.setInteger, "Boolean": slave.setBoolean,
-                  "String": slave.setString}[fmu.variables[name].type]  # fmt: skip
+        setter = {
+            "Real": slave.setReal,
+            "Integer": slave.setInteger,
+            "Boolean": slave.setBoolean,
+            "String": slave.setString,
+        }[fmu.variables[name].type]
         setter([fmu.vr(name)], [value])
     slave.exitInitializationMode()
     in_vr = [fmu.vr(n) for n in inputs]
@@ -118,29 +144,64 @@ def _inputs(name: str) -> dict[str, np.ndarray]:
     along = np.array(AXIS.direction)
     force = 0.2 * np.cos(2 * t) + 0.05
     if name == "arm":
-        return {"tau[1]": 0.02 * np.sin(4 * t), "tau[2]": -0.01 * np.cos(5 * t), "f[1]": force * along[0],
-                "f[2]": force * along[1]}  # fmt: skip
+        return {
+            "tau[1]": 0.02 * np.sin(4 * t),
+            "tau[2]": -0.01 * np.cos(5 * t),
+            "f[1]": force * along[0],
+            "f[2]": force * along[1],
+        }
     if name in ("human", "human_full"):
-        return {"x[1]": points[:, 0], "x[2]": points[:, 1], "x_dot[1]": s_dot * along[0], "x_dot[2]": s_dot * along[1],
-                "x_ddot[1]": s_ddot * along[0], "x_ddot[2]": s_ddot * along[1]}  # fmt: skip
+        return {
+            "x[1]": points[:, 0],
+            "x[2]": points[:, 1],
+            "x_dot[1]": s_dot * along[0],
+            "x_dot[2]": s_dot * along[1],
+            "x_ddot[1]": s_ddot * along[0],
+            "x_ddot[2]": s_ddot * along[1],
+        }
     if name == "estimator":
-        return {"f[1]": force * along[0], "f[2]": force * along[1], "x[1]": points[:, 0], "x[2]": points[:, 1],
-                "x_dot[1]": s_dot * along[0], "x_dot[2]": s_dot * along[1]}  # fmt: skip
+        return {
+            "f[1]": force * along[0],
+            "f[2]": force * along[1],
+            "x[1]": points[:, 0],
+            "x[2]": points[:, 1],
+            "x_dot[1]": s_dot * along[0],
+            "x_dot[2]": s_dot * along[1],
+        }
     if name == "sensor":
         q = np.column_stack([Q0[0] + 0.05 * np.sin(2 * t), Q0[1] + 0.04 * np.sin(3 * t)])
         q_dot = np.column_stack([0.1 * np.cos(2 * t), 0.12 * np.cos(3 * t)])
         x = np.array([arm.forward_kinematics(qi) for qi in q])
         x_dot = np.array([arm.end_effector_velocity(qi, wi) for qi, wi in zip(q, q_dot)])
-        return {"f[1]": force * along[0], "f[2]": force * along[1], "q[1]": q[:, 0], "q[2]": q[:, 1],
-                "q_dot[1]": q_dot[:, 0], "q_dot[2]": q_dot[:, 1], "x[1]": x[:, 0], "x[2]": x[:, 1],
-                "x_dot[1]": x_dot[:, 0], "x_dot[2]": x_dot[:, 1]}  # fmt: skip
+        return {
+            "f[1]": force * along[0],
+            "f[2]": force * along[1],
+            "q[1]": q[:, 0],
+            "q[2]": q[:, 1],
+            "q_dot[1]": q_dot[:, 0],
+            "q_dot[2]": q_dot[:, 1],
+            "x[1]": x[:, 0],
+            "x[2]": x[:, 1],
+            "x_dot[1]": x_dot[:, 0],
+            "x_dot[2]": x_dot[:, 1],
+        }
     q = np.column_stack([Q0[0] + 0.05 * np.sin(2 * t), Q0[1] + 0.04 * np.sin(3 * t)])
     q_dot = np.column_stack([0.1 * np.cos(2 * t), 0.12 * np.cos(3 * t)])
     x = np.array([arm.forward_kinematics(qi) for qi in q])
     x_dot = np.array([arm.end_effector_velocity(qi, wi) for qi, wi in zip(q, q_dot)])
-    return {"q[1]": q[:, 0], "q[2]": q[:, 1], "q_dot[1]": q_dot[:, 0], "q_dot[2]": q_dot[:, 1], "x[1]": x[:, 0],
-            "x[2]": x[:, 1], "x_dot[1]": x_dot[:, 0], "x_dot[2]": x_dot[:, 1], "f[1]": force * along[0],
-            "f[2]": force * along[1], "x_hat_Hd": s}  # fmt: skip
+    return {
+        "q[1]": q[:, 0],
+        "q[2]": q[:, 1],
+        "q_dot[1]": q_dot[:, 0],
+        "q_dot[2]": q_dot[:, 1],
+        "x[1]": x[:, 0],
+        "x[2]": x[:, 1],
+        "x_dot[1]": x_dot[:, 0],
+        "x_dot[2]": x_dot[:, 1],
+        "f[1]": force * along[0],
+        "f[2]": force * along[1],
+        "x_hat_Hd": s,
+    }
 
 
 CASES = {
@@ -151,8 +212,17 @@ CASES = {
     "controller_impedance": ("controller", {"mode": "impedance"}),
     "controller_intention": ("controller", {"mode": "intention", "filter_omega": 500.0}),
     "controller_adaptive": ("controller", {"mode": "intention", "adaptive": True, "Gamma": 0.5}),
-    "sensor": ("sensor", {"force_noise_std": 0.05, "force_bandwidth": 100.0, "force_resolution": 0.002,
-                          "encoder_counts": 65536, "delay_steps": 2, "seed": 5}),
+    "sensor": (
+        "sensor",
+        {
+            "force_noise_std": 0.05,
+            "force_bandwidth": 100.0,
+            "force_resolution": 0.002,
+            "encoder_counts": 65536,
+            "delay_steps": 2,
+            "seed": 5,
+        },
+    ),
 }
 
 
@@ -160,9 +230,12 @@ def test_the_binary_references_no_python_symbol_and_exports_fmi(unpacked):
     for name, folder in unpacked.items():
         fmu = Fmu(folder)
         binary = folder / "binaries" / "linux64" / f"{fmu.identifier}.so"
-        undefined, defined = (subprocess.run(["nm", "-D", kind, "--format=just-symbols", str(binary)],
-                                             capture_output=True, text=True, check=True).stdout.split()
-                              for kind in ("--undefined-only", "--defined-only"))  # fmt: skip
+        undefined, defined = (
+            subprocess.run(
+                ["nm", "-D", kind, "--format=just-symbols", str(binary)], capture_output=True, text=True, check=True
+            ).stdout.split()
+            for kind in ("--undefined-only", "--defined-only")
+        )
         assert undefined and not [s for s in undefined if s.startswith(("Py", "_Py"))], name
         assert sorted(defined) == sorted(FMI2_CS_FUNCTIONS), name  # the FMI functions, nothing else
 
@@ -210,10 +283,17 @@ def _all_fmus_script(unpacked: dict[str, Path], out: Path, reload: bool = True) 
     for name in fmus:
         lines.append(f"unload {name}")
     if reload:
-        lines += [f"load again {arm_fmu.folder} {arm_fmu.identifier}", f"instantiate arm3 again {arm_fmu.md.guid}",
-                  "setup arm3 0 1", "ready arm3", f"real arm3 {arm_fmu.vr('tau[1]')} 0.05",
-                  f"record arm3 {arm_fmu.vr('q[1]')} {arm_fmu.vr('q[2]')}", f"run 0 {H!r} 100 {out}.again",
-                  "free arm3", "unload again"]  # fmt: skip
+        lines += [
+            f"load again {arm_fmu.folder} {arm_fmu.identifier}",
+            f"instantiate arm3 again {arm_fmu.md.guid}",
+            "setup arm3 0 1",
+            "ready arm3",
+            f"real arm3 {arm_fmu.vr('tau[1]')} 0.05",
+            f"record arm3 {arm_fmu.vr('q[1]')} {arm_fmu.vr('q[2]')}",
+            f"run 0 {H!r} 100 {out}.again",
+            "free arm3",
+            "unload again",
+        ]
     return "\n".join(lines) + "\n"
 
 
@@ -239,8 +319,12 @@ def test_valgrind_finds_no_invalid_access(unpacked, c_host, tmp_path):
     if valgrind is None:
         pytest.skip("valgrind is not installed (the README's test command installs it with apt-get as root)")
     log = tmp_path / "valgrind.log"
-    done = run_host(c_host, _all_fmus_script(unpacked, tmp_path / "run.csv", reload=True), tmp_path,
-                    tool=[valgrind, "--error-exitcode=9", f"--log-file={log}"])  # fmt: skip
+    done = run_host(
+        c_host,
+        _all_fmus_script(unpacked, tmp_path / "run.csv", reload=True),
+        tmp_path,
+        tool=[valgrind, "--error-exitcode=9", f"--log-file={log}"],
+    )
     report = log.read_text()
     assert done.returncode == 0, report[-3000:] + done.stderr[-2000:]
     assert "Invalid read" not in report and "Invalid write" not in report and "Invalid free" not in report
@@ -276,8 +360,9 @@ def _machine_python() -> str:
     if not found:
         if os.geteuid() == 0:
             pytest.fail("the system's libpython3.11 is missing: the README's test command installs it as root")
-        pytest.skip("the system's libpython3.11 is missing (the README's test command installs it with apt-get as "
-                    "root)")  # fmt: skip
+        pytest.skip(
+            "the system's libpython3.11 is missing (the README's test command installs it with apt-get as root)"
+        )
     return found[0]
 
 
@@ -384,8 +469,12 @@ def fresh_venv(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("venv-fmpy")
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(folder)], check=True)
     python = folder / "bin" / "python"
-    done = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "fmpy"],
-                          capture_output=True, text=True, timeout=900)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "fmpy"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     return python
 
@@ -393,9 +482,14 @@ def fresh_venv(tmp_path_factory) -> Path:
 def test_fmus_in_a_fresh_venv_with_only_fmpy(fmu_paths, fresh_venv, tmp_path):
     script = tmp_path / "check.py"
     script.write_text(FRESH_VENV_CHECK)
-    done = subprocess.run([str(fresh_venv), str(script), str(fmu_paths["arm"]), str(fmu_paths["controller"])],
-                          capture_output=True, text=True, cwd=tmp_path, timeout=300,
-                          env={"PATH": os.environ["PATH"]})  # fmt: skip
+    done = subprocess.run(
+        [str(fresh_venv), str(script), str(fmu_paths["arm"]), str(fmu_paths["controller"])],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+        env={"PATH": os.environ["PATH"]},
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     import json
 
@@ -421,8 +515,12 @@ def test_the_container_of_the_exported_package_runs_in_a_c_host_as_the_jacobi_ma
     """`python -m orchestrator container` combines the four FMUs, with the package's parameter sets, into one FMU
     (fmu-manipulation-toolbox); in the C host it gives the orchestrator's Jacobi trace (reference.csv)."""
     target = tmp_path / "system-container.fmu"
-    done = subprocess.run([sys.executable, "-m", "orchestrator", "container", str(exported), "--out", str(target)],
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "container", str(exported), "--out", str(target)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == f"wrote {target}"
     with zipfile.ZipFile(target) as archive:
@@ -434,10 +532,19 @@ def test_the_container_of_the_exported_package_runs_in_a_c_host_as_the_jacobi_ma
     out = tmp_path / "container.csv"
     steps = len(reference) - 1
     step = float(reference[1, 0] - reference[0, 0])
-    script = "\n".join([f"load C {container.folder} {container.identifier}", f"instantiate c C {container.md.guid}",
-                        f"setup c 0 {float(reference[-1, 0])!r}", "ready c",
-                        "record c " + " ".join(str(container.vr(n)) for n in header[1:]),
-                        f"run 0 {step!r} {steps} {out}", "free c", "unload C", ""])  # fmt: skip
+    script = "\n".join(
+        [
+            f"load C {container.folder} {container.identifier}",
+            f"instantiate c C {container.md.guid}",
+            f"setup c 0 {float(reference[-1, 0])!r}",
+            "ready c",
+            "record c " + " ".join(str(container.vr(n)) for n in header[1:]),
+            f"run 0 {step!r} {steps} {out}",
+            "free c",
+            "unload C",
+            "",
+        ]
+    )
     ran = run_host(c_host, script, tmp_path)
     assert ran.returncode == 0, ran.stderr
     trace = np.loadtxt(out, delimiter=",")
@@ -454,13 +561,26 @@ def test_a_container_written_into_its_export_folder_is_listed_there_and_the_expo
     from orchestrator.storage import manifest
 
     folder = shutil.copytree(exported, tmp_path / "exported")
-    done = subprocess.run([sys.executable, "-m", "orchestrator", "container", str(folder)], capture_output=True,
-                          text=True, timeout=300)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "container", str(folder)], capture_output=True, text=True, timeout=300
+    )
     assert done.returncode == 0, done.stderr
     assert manifest.complete(folder) and "container.fmu" in manifest.read(folder).entries
-    again = subprocess.run([sys.executable, "-m", "orchestrator", "export-ssp",
-                            str(Path(__file__).parent / "scenarios" / "small.yaml"),
-                            "--out", str(folder), "--quiet"], capture_output=True, text=True, timeout=600)  # fmt: skip
+    again = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "orchestrator",
+            "export-ssp",
+            str(Path(__file__).parent / "scenarios" / "small.yaml"),
+            "--out",
+            str(folder),
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert again.returncode == 0, again.stderr
     assert (folder / "system.ssp").is_file() and not (folder / "container.fmu").exists()
 
@@ -472,16 +592,27 @@ def test_the_container_waits_for_no_export_it_would_race(exported, tmp_path):
 
     folder = shutil.copytree(exported, tmp_path / "exported")
     with FolderLock(folder):
-        done = subprocess.run([sys.executable, "-m", "orchestrator", "container", str(folder)], capture_output=True,
-                              text=True, timeout=300)  # fmt: skip
-    assert done.returncode == 2 and done.stderr.strip().splitlines() == [(
-        f"error: {folder}: another run writes there now (PID {os.getpid()}); wait for it to end or choose another "
-        "--out")]  # fmt: skip
+        done = subprocess.run(
+            [sys.executable, "-m", "orchestrator", "container", str(folder)],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+    assert done.returncode == 2 and done.stderr.strip().splitlines() == [
+        (
+            f"error: {folder}: another run writes there now (PID {os.getpid()}); wait for it to end or choose another "
+            "--out"
+        )
+    ]
     assert not (folder / "container.fmu").exists()
 
 
 def test_the_container_command_without_a_package_is_one_line(tmp_path):
-    done = subprocess.run([sys.executable, "-m", "orchestrator", "container", str(tmp_path / "absent")],
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "container", str(tmp_path / "absent")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [f"error: {tmp_path / 'absent' / 'system.ssp'}: SSP file not found"]

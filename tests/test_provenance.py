@@ -35,8 +35,10 @@ def test_a_network_another_run_wrote_and_someone_edited_is_refused(small, tmp_pa
     root = tmp_path / "root"
     shutil.copytree(small.out, root / "small")
     uses = tmp_path / "uses.yaml"
-    uses.write_text(f"extends: {SMALL}\nname: uses\nphases:\n  - {{name: predict, network_from: small/fit}}\n"
-                    "report: {impedance: null, proposed: predict}\n")  # fmt: skip
+    uses.write_text(
+        f"extends: {SMALL}\nname: uses\nphases:\n  - {{name: predict, network_from: small/fit}}\n"
+        "report: {impedance: null, proposed: predict}\n"
+    )
     fine = phri.run(phri.load_scenario(uses, results=root), tmp_path / "fine", workers=1)
     assert fine.complete
     data = bytearray((root / "small" / "fit.npz").read_bytes())
@@ -52,10 +54,12 @@ def test_files_of_the_same_bytes_are_each_recorded_by_their_own_path(tmp_path):
     (tmp_path / "a.csv").write_text(table)
     (tmp_path / "b.csv").write_text(table)
     scenario = tmp_path / "two.yaml"
-    scenario.write_text(f"extends: {SMALL}\nname: two\nstop: 0.02\nmetrics: null\nreport: null\nphases:\n"
-                        "  - name: train\n    runs:\n"
-                        f"      - {{name: a, parameters: {{human: {{trajectory: table, trajectory_file: {tmp_path / 'a.csv'}}}}}}}\n"
-                        f"      - {{name: b, parameters: {{human: {{trajectory: table, trajectory_file: {tmp_path / 'b.csv'}}}}}}}\n")
+    scenario.write_text(
+        f"extends: {SMALL}\nname: two\nstop: 0.02\nmetrics: null\nreport: null\nphases:\n"
+        "  - name: train\n    runs:\n"
+        f"      - {{name: a, parameters: {{human: {{trajectory: table, trajectory_file: {tmp_path / 'a.csv'}}}}}}}\n"
+        f"      - {{name: b, parameters: {{human: {{trajectory: table, trajectory_file: {tmp_path / 'b.csv'}}}}}}}\n"
+    )
     result = phri.run(phri.load_scenario(scenario), tmp_path / "out", workers=1)
     for run in ("a", "b"):
         meta = json.loads((result.out / f"train-{run}.meta.json").read_text())
@@ -67,16 +71,20 @@ def test_the_code_edited_under_a_running_process_is_refused_in_one_line(monkeypa
     name = next(iter(provenance._STATS))
     size, mtime = provenance._STATS[name]
     monkeypatch.setitem(provenance._STATS, name, (size, mtime - 1))  # as if the file changed since it was loaded
-    with pytest.raises(provenance.CodeChanged, match=rf"{name}: the code of phri-cosim changed on disk since this "
-                                                      r"process loaded it; .* restart its kernel"):  # fmt: skip
+    with pytest.raises(
+        provenance.CodeChanged,
+        match=rf"{name}: the code of phri-cosim changed on disk since this "
+        r"process loaded it; .* restart its kernel",
+    ):
         phri.run(phri.load_scenario(SMALL, overrides=SHORT), workers=1)
 
 
 def test_a_replaced_folders_figures_are_not_this_results(small, tmp_path):
     first = phri.run(phri.load_scenario(SMALL), tmp_path / "x", workers=1)
     assert first.figures
-    phri.run(phri.load_scenario(SMALL, overrides={"fmus.human.parameters.stiffness_scale": 2.0}), tmp_path / "x",
-             workers=1)  # fmt: skip
+    phri.run(
+        phri.load_scenario(SMALL, overrides={"fmus.human.parameters.stiffness_scale": 2.0}), tmp_path / "x", workers=1
+    )
     with pytest.raises(InputError, match="replaced by another run since this result was read"):
         first.figures
 

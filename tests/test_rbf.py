@@ -48,7 +48,9 @@ def test_gradient_epochs_approximate_a_three_input_function():
     assert trained.report.epochs <= 1000
     Z_test = RNG.uniform(-1.0, 1.0, size=(500, 3))
     y_test = np.sin(Z_test[:, 0]) * np.cos(0.5 * Z_test[:, 1]) + 0.3 * Z_test[:, 2] ** 2
-    assert np.sqrt(np.mean((training.predict(trained, Z_test) - y_test) ** 2)) < 5e-3 * np.ptp(y_test)  # 0.5 % of the range
+    assert np.sqrt(np.mean((training.predict(trained, Z_test) - y_test) ** 2)) < 5e-3 * np.ptp(
+        y_test
+    )  # 0.5 % of the range
     # gradient epochs reach what the one-shot least-squares solve reaches
     assert trained.report.mse <= 1.01 * training.fit_least_squares(net, Z, y, ridge=0.0).report.mse
     # the MSE it reports is the one it reached
@@ -132,4 +134,6 @@ def test_configuration_errors_are_clear():
     with pytest.raises(ValueError, match="not trained"):
         RBFNetwork.grid(("f",), (0.0,), (1.0,), 3).predict_one([0.5])
     with pytest.raises(ValueError, match="NaN"):
-        training.fit_least_squares(RBFNetwork.grid(("f",), (0.0,), (1.0,), 3), np.array([[0.1], [math.nan]]), [0.0, 1.0])
+        training.fit_least_squares(
+            RBFNetwork.grid(("f",), (0.0,), (1.0,), 3), np.array([[0.1], [math.nan]]), [0.0, 1.0]
+        )

@@ -32,11 +32,16 @@ class FakeClock:
 
 def _loop(test_fmus, algorithm="gauss-seidel", stop=0.1, **extra) -> System:
     """x' = u, u = −2 x through a feedthrough gain."""
-    return System(fmus={"integrator": test_fmus["integrator"], "gain": test_fmus["gain"]},
-                  connections=(Connection.from_text("integrator.x -> gain.u"),
-                               Connection.from_text("gain.y -> integrator.u")),
-                  parameters={"gain": {"k": -2.0}}, step=0.01, stop=stop, algorithm=algorithm,
-                  record=(Signal("integrator", "x"), Signal("gain", "u"), Signal("gain", "y")), **extra)  # fmt: skip
+    return System(
+        fmus={"integrator": test_fmus["integrator"], "gain": test_fmus["gain"]},
+        connections=(Connection.from_text("integrator.x -> gain.u"), Connection.from_text("gain.y -> integrator.u")),
+        parameters={"gain": {"k": -2.0}},
+        step=0.01,
+        stop=stop,
+        algorithm=algorithm,
+        record=(Signal("integrator", "x"), Signal("gain", "u"), Signal("gain", "y")),
+        **extra,
+    )
 
 
 # -- pacing ------------------------------------------------------------------------------------------------------
@@ -76,8 +81,11 @@ def test_a_master_at_x1000_reports_its_pacing_and_counts_the_misses_the_clock_sh
     assert report["factor"] == 1000.0 and report["deadlines"] == 10
     assert report["deadline_misses"] == 10
     late = np.arange(1, 11) * 0.005  # ms
-    assert report["lateness_ms"] == {"median": pytest.approx(np.median(late)), "p99": pytest.approx(
-        np.percentile(late, 99)), "max": pytest.approx(0.05)}  # fmt: skip
+    assert report["lateness_ms"] == {
+        "median": pytest.approx(np.median(late)),
+        "p99": pytest.approx(np.percentile(late, 99)),
+        "max": pytest.approx(0.05),
+    }
     assert report["achieved_factor"] < 1000.0
     assert behind(report).startswith("could not keep up with real time x1000: achieved x")
 
@@ -125,10 +133,14 @@ def test_an_override_holds_a_connected_input_then_gives_the_connection_back(test
 
 
 def test_an_override_by_a_value_and_a_set_and_a_ramp_of_an_unconnected_input(test_fmus):
-    system = System(fmus={"integrator": test_fmus["integrator"]}, connections=(), step=0.01, stop=0.1,
-                    record=(Signal("integrator", "x"), Signal("integrator", "u")),
-                    events=(_event("set", "integrator.u", 0.02, value=1.0),
-                            _event("ramp", "integrator.u", 0.05, 0.08, [1.0, 4.0])))  # fmt: skip
+    system = System(
+        fmus={"integrator": test_fmus["integrator"]},
+        connections=(),
+        step=0.01,
+        stop=0.1,
+        record=(Signal("integrator", "x"), Signal("integrator", "u")),
+        events=(_event("set", "integrator.u", 0.02, value=1.0), _event("ramp", "integrator.u", 0.05, 0.08, [1.0, 4.0])),
+    )
     result = Master(system).run()
     u = result.column("integrator.u")
     np.testing.assert_allclose(u, [0, 0, 1, 1, 1, 1, 2, 3, 4, 4, 4], atol=1e-12)
@@ -137,14 +149,19 @@ def test_an_override_by_a_value_and_a_set_and_a_ramp_of_an_unconnected_input(tes
     assert np.all(forced.column("integrator.x")[:6] == pytest.approx(1.0 + 0.03 * np.arange(6)))
 
 
-@pytest.mark.parametrize("event, said", [
-    (("set", "gain.nothing"), "events[1].set.gain.nothing: no variable 'nothing' in gain"),
-    (("set", "gain.k"), "events[1].set.gain.k: gain.k is a fixed parameter: it cannot change during a run"),
-    (("set", "gain.y"), "events[1].set.gain.y: gain.y is an output, not an input or a tunable parameter"),
-    (("set", "gain.u"), ("events[1].set.gain.u: gain.u is connected: the connection sets it at every step; use "
-                         "override")),
-    (("override", "gain.k"), "events[1].override.gain.k: gain.k is a fixed parameter"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "event, said",
+    [
+        (("set", "gain.nothing"), "events[1].set.gain.nothing: no variable 'nothing' in gain"),
+        (("set", "gain.k"), "events[1].set.gain.k: gain.k is a fixed parameter: it cannot change during a run"),
+        (("set", "gain.y"), "events[1].set.gain.y: gain.y is an output, not an input or a tunable parameter"),
+        (
+            ("set", "gain.u"),
+            ("events[1].set.gain.u: gain.u is connected: the connection sets it at every step; use override"),
+        ),
+        (("override", "gain.k"), "events[1].override.gain.k: gain.k is a fixed parameter"),
+    ],
+)
 def test_an_event_the_fmus_cannot_take_is_one_line(test_fmus, event, said):
     kind, target = event
     with pytest.raises(SetupError) as caught:
@@ -163,15 +180,23 @@ def _with(tmp_path, text: str) -> Path:
     return path
 
 
-@pytest.mark.parametrize("text, field, said", [
-    ("events: [{at: 0.4, set: {human.x_Hd_bias: 1}}]", "events[1].at", "0.4 s is outside the run (0 to 0.4 s"),
-    ("events: [{from: 0.1, to: 0.5, override: {'estimator.f[1]': hold}}]", "events[1].to", "must be after 'from'"),
-    ("events: [{at: 0.1, set: {robot.x: 1}}]", "events[1].set", "'robot.x': no FMU instance 'robot'"),
-    (("events: [{from: 0.1, to: 0.2, override: {'estimator.f[1]': hold}},\n"
-      "         {from: 0.15, to: 0.3, override: {'estimator.f[1]': 0}}]"), "events[2].override.estimator.f[1]",
-     "[0.15, 0.3) s overlaps events[1]'s [0.1, 0.2) s override of estimator.f[1]"),
-    ("realtime: {factor: 0}", "realtime.factor", ""),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "text, field, said",
+    [
+        ("events: [{at: 0.4, set: {human.x_Hd_bias: 1}}]", "events[1].at", "0.4 s is outside the run (0 to 0.4 s"),
+        ("events: [{from: 0.1, to: 0.5, override: {'estimator.f[1]': hold}}]", "events[1].to", "must be after 'from'"),
+        ("events: [{at: 0.1, set: {robot.x: 1}}]", "events[1].set", "'robot.x': no FMU instance 'robot'"),
+        (
+            (
+                "events: [{from: 0.1, to: 0.2, override: {'estimator.f[1]': hold}},\n"
+                "         {from: 0.15, to: 0.3, override: {'estimator.f[1]': 0}}]"
+            ),
+            "events[2].override.estimator.f[1]",
+            "[0.15, 0.3) s overlaps events[1]'s [0.1, 0.2) s override of estimator.f[1]",
+        ),
+        ("realtime: {factor: 0}", "realtime.factor", ""),
+    ],
+)
 def test_a_scenario_event_or_pacing_that_cannot_be_is_one_line_naming_its_field(tmp_path, text, field, said):
     with pytest.raises(ScenarioError) as caught:
         load(_with(tmp_path, text))
@@ -180,23 +205,34 @@ def test_a_scenario_event_or_pacing_that_cannot_be_is_one_line_naming_its_field(
 
 def test_the_events_and_the_pacing_are_in_the_scenario_and_its_identity(tmp_path):
     plain = load(SMALL)
-    changed = load(_with(tmp_path, "realtime: {factor: 50, strict: true}\nevents:\n"
-                                   "  - {from: 0.1, to: 0.2, override: {'estimator.f[1]': hold}}\n"
-                                   "  - {from: 0.1, to: 0.3, ramp: {controller.x_0: [0, 1]}}\n"))  # fmt: skip
+    changed = load(
+        _with(
+            tmp_path,
+            "realtime: {factor: 50, strict: true}\nevents:\n"
+            "  - {from: 0.1, to: 0.2, override: {'estimator.f[1]': hold}}\n"
+            "  - {from: 0.1, to: 0.3, ramp: {controller.x_0: [0, 1]}}\n",
+        )
+    )
     assert plain.events == () and plain.realtime is None
     assert changed.realtime == RealTime(50.0, True)
     assert [e.record() for e in changed.events] == [
         {"from": 0.1, "to": 0.2, "override": {"estimator.f[1]": "hold"}},
-        {"from": 0.1, "to": 0.3, "ramp": {"controller.x_0": [0, 1]}}]  # fmt: skip
+        {"from": 0.1, "to": 0.3, "ramp": {"controller.x_0": [0, 1]}},
+    ]
     # the run's identity: the snapshot's digest of its inputs (a sweep's row key) moves with an event's value
     from orchestrator.pipeline.provenance import Snapshot
 
     def digest(scenario):
         return Snapshot(scenario, {}, {}, {}, code={}).inputs
 
-    other = load(_with(tmp_path, "realtime: {factor: 50, strict: true}\nevents:\n"
-                                 "  - {from: 0.1, to: 0.2, override: {'estimator.f[1]': 0.5}}\n"
-                                 "  - {from: 0.1, to: 0.3, ramp: {controller.x_0: [0, 1]}}\n"))  # fmt: skip
+    other = load(
+        _with(
+            tmp_path,
+            "realtime: {factor: 50, strict: true}\nevents:\n"
+            "  - {from: 0.1, to: 0.2, override: {'estimator.f[1]': 0.5}}\n"
+            "  - {from: 0.1, to: 0.3, ramp: {controller.x_0: [0, 1]}}\n",
+        )
+    )
     assert len({digest(plain), digest(changed), digest(other)}) == 3
 
 
@@ -212,14 +248,17 @@ def test_a_paced_scenario_with_an_override_records_both_in_its_meta_and_metrics(
 
     from orchestrator import api
 
-    path = _with(tmp_path, "realtime: {factor: 1000}\n"
-                           "events: [{from: 0.2, to: 0.25, override: {'estimator.f[1]': hold}}]\n")  # fmt: skip
+    path = _with(
+        tmp_path, "realtime: {factor: 1000}\nevents: [{from: 0.2, to: 0.25, override: {'estimator.f[1]': hold}}]\n"
+    )
     result = api.run(api.load_scenario(path), tmp_path / "out", progress=False)
     assert result.complete
     meta = json.loads((tmp_path / "out" / "predict.meta.json").read_text())
     assert meta["events"] == [{"from": 0.2, "to": 0.25, "override": {"estimator.f[1]": "hold"}}]
-    assert set(meta["realtime"]) == {"factor", "strict", "achieved_factor", "deadline_misses", "deadlines",
-                                     "lateness_ms"} and meta["realtime"]["deadlines"] == 400  # fmt: skip
+    assert (
+        set(meta["realtime"]) == {"factor", "strict", "achieved_factor", "deadline_misses", "deadlines", "lateness_ms"}
+        and meta["realtime"]["deadlines"] == 400
+    )
     metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
     assert sorted(metrics["realtime"]) == ["baseline", "predict", "train-a", "train-b"]
 
@@ -251,8 +290,15 @@ def human_fmu(request, tmp_path_factory):
 
 def _human(path, parameters, events=()):
     # the arm's inputs at their start values: the force is the intention's and the stiffness's alone
-    return System(fmus={"human": path}, connections=(), parameters={"human": parameters}, step=0.01, stop=0.3,
-                  record=(Signal("human", "f_axis"), Signal("human", "x_Hd")), events=events)  # fmt: skip
+    return System(
+        fmus={"human": path},
+        connections=(),
+        parameters={"human": parameters},
+        step=0.01,
+        stop=0.3,
+        record=(Signal("human", "f_axis"), Signal("human", "x_Hd")),
+        events=events,
+    )
 
 
 def test_a_tunable_parameter_set_in_a_run_takes_effect_from_its_point_bit_for_bit(human_fmu):
@@ -260,8 +306,9 @@ def test_a_tunable_parameter_set_in_a_run_takes_effect_from_its_point_bit_for_bi
     # bit, a run started with the new values (the limb holds no state); before, the run with the old ones
     old = {"stiffness_scale": 1.0, "x_Hd_amplitude[1]": 0.05, "M_H": 0.0}
     new = {"stiffness_scale": 3.0, "x_Hd_amplitude[1]": 0.08, "M_H": 0.5}
-    changed = Master(_human(human_fmu, old, tuple(_event("set", f"human.{k}", 0.1, value=v)
-                                                  for k, v in new.items()))).run()  # fmt: skip
+    changed = Master(
+        _human(human_fmu, old, tuple(_event("set", f"human.{k}", 0.1, value=v) for k, v in new.items()))
+    ).run()
     before, after = Master(_human(human_fmu, old)).run(), Master(_human(human_fmu, new)).run()
     t = changed.time
     cut = np.flatnonzero(t >= 0.1 - 1e-12)[0]
@@ -284,16 +331,25 @@ def sensor_fmu(request, tmp_path_factory):
 
 def _sensed(test_fmus, sensor_path, parameters, events=()):
     # a ramp x = 1 + t into the force input: what the delay shows; the noise on top of it
-    return System(fmus={"ramp": test_fmus["integrator"], "sensor": sensor_path},
-                  connections=(Connection.from_text("ramp.x -> sensor.f[1]"),),
-                  parameters={"ramp": {"u": 1.0}, "sensor": {"sample_period": 0.01, "seed": 7, **parameters}},
-                  step=0.01, stop=0.3, record=(Signal("sensor", "f_measured[1]"), Signal("sensor", "f_measured[2]")),
-                  events=events)  # fmt: skip
+    return System(
+        fmus={"ramp": test_fmus["integrator"], "sensor": sensor_path},
+        connections=(Connection.from_text("ramp.x -> sensor.f[1]"),),
+        parameters={"ramp": {"u": 1.0}, "sensor": {"sample_period": 0.01, "seed": 7, **parameters}},
+        step=0.01,
+        stop=0.3,
+        record=(Signal("sensor", "f_measured[1]"), Signal("sensor", "f_measured[2]")),
+        events=events,
+    )
 
 
-@pytest.mark.parametrize("old, new", [({"force_noise_std": 0.5}, {"force_noise_std": 2.0}),
-                                      ({"delay_steps": 5}, {"delay_steps": 2}),
-                                      ({"force_noise_std": 0.1}, {"force_noise_std": 0.0})])
+@pytest.mark.parametrize(
+    "old, new",
+    [
+        ({"force_noise_std": 0.5}, {"force_noise_std": 2.0}),
+        ({"delay_steps": 5}, {"delay_steps": 2}),
+        ({"force_noise_std": 0.1}, {"force_noise_std": 0.0}),
+    ],
+)
 def test_the_sensors_noise_and_delay_retuned_in_a_run_are_a_run_started_so(test_fmus, sensor_fmu, old, new):
     # the generator, the filter and the delay line kept: from the point on, bit for bit the run with the new
     # settings from the start (noise on before and after, or off after; a shorter delay: what the state allows; with
@@ -316,8 +372,9 @@ def test_the_sensors_other_parameters_stay_fixed(test_fmus, sensor_fmu):
 def test_a_persons_stiffness_at_rest_and_reaches_are_tunable_too(human_fmu):
     old = {"trajectory": "reaches", "stiffness_at_rest": 300.0, "reach_targets[2]": 0.1}
     new = {"stiffness_at_rest": 900.0, "reach_targets[2]": 0.05}
-    changed = Master(_human(human_fmu, old, tuple(_event("set", f"human.{k}", 0.1, value=v)
-                                                  for k, v in new.items()))).run()  # fmt: skip
+    changed = Master(
+        _human(human_fmu, old, tuple(_event("set", f"human.{k}", 0.1, value=v) for k, v in new.items()))
+    ).run()
     after = Master(_human(human_fmu, {**old, **new})).run()
     cut = np.flatnonzero(changed.time >= 0.1 - 1e-12)[0]
     np.testing.assert_array_equal(changed.values[cut:], after.values[cut:])
@@ -327,8 +384,13 @@ def test_realtime_on_the_command_line_must_be_a_positive_factor():
     import subprocess
     import sys
 
-    done = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(SMALL), "--realtime", "0"],
-                          check=False, capture_output=True, text=True, timeout=120)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "run", str(SMALL), "--realtime", "0"],
+        check=False,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 2
     assert "argument --realtime: must be a number above 0 and at most 1e6, not '0'" in done.stderr
 
@@ -360,11 +422,18 @@ def test_what_an_event_costs_is_measured_from_the_event_on():
 def test_a_phase_has_events_of_its_own_in_place_of_the_scenarios(tmp_path):
     from orchestrator.pipeline.phases import systems
 
-    scenario = load(_with(tmp_path, "events: [{at: 0.1, set: {human.stiffness_scale: 2}}]\nphases:\n"
-                                    "  - {name: predict, events: [{from: 0.1, to: 0.3, ramp: {human.M_H: [0, 1]}}]}\n"
-                                    "  - {name: baseline, events: []}\n"))  # fmt: skip
-    planned = {(phase.name, run): system.events for phase, run, system in systems(scenario, {}, {"fit": (
-        tmp_path / "fit.npz", ("f", "x"))}, interfaces={})}  # fmt: skip
+    scenario = load(
+        _with(
+            tmp_path,
+            "events: [{at: 0.1, set: {human.stiffness_scale: 2}}]\nphases:\n"
+            "  - {name: predict, events: [{from: 0.1, to: 0.3, ramp: {human.M_H: [0, 1]}}]}\n"
+            "  - {name: baseline, events: []}\n",
+        )
+    )
+    planned = {
+        (phase.name, run): system.events
+        for phase, run, system in systems(scenario, {}, {"fit": (tmp_path / "fit.npz", ("f", "x"))}, interfaces={})
+    }
     assert [e.kind for e in planned[("train", "a")]] == ["set"]
     assert [e.field for e in planned[("predict", "")]] == ["phases.predict.events[1].ramp.human.M_H"]
     assert planned[("baseline", "")] == ()

@@ -17,9 +17,14 @@ RECORDED = ("m.y", "m.x", "m.position", "m.rate", "m.steps", "m.k", "m.v")
 
 
 def _system(c_fmus) -> System:
-    return System(fmus={"m": c_fmus["feed"]}, connections=(), step=0.01, stop=0.2,
-                  parameters={"m": {"T": 0.05, "k": 3.0, "v": 0.25}},
-                  record=tuple(Signal(*name.split(".")) for name in RECORDED))  # fmt: skip
+    return System(
+        fmus={"m": c_fmus["feed"]},
+        connections=(),
+        step=0.01,
+        stop=0.2,
+        parameters={"m": {"T": 0.05, "k": 3.0, "v": 0.25}},
+        record=tuple(Signal(*name.split(".")) for name in RECORDED),
+    )
 
 
 def test_locals_aliases_and_calculated_parameters_are_recorded(c_fmus):
@@ -59,14 +64,23 @@ record: [{", ".join(RECORDED)}]
     assert "m.rate (calculatedParameter, 1/s)" in report.recordable and "m.steps (local)" in report.recordable
     with phri.run(loaded, workers=1) as result:
         units = result.traces["run"].attrs["units"]
-    assert {name: units[name] for name in RECORDED} == {"m.y": "m", "m.x": "m", "m.position": "m", "m.rate": "1/s",
-                                                       "m.steps": "1", "m.k": "1", "m.v": "m"}  # fmt: skip
-    done = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(scenario), "--recordable"],
-                          capture_output=True, text=True)  # fmt: skip
+    assert {name: units[name] for name in RECORDED} == {
+        "m.y": "m",
+        "m.x": "m",
+        "m.position": "m",
+        "m.rate": "1/s",
+        "m.steps": "1",
+        "m.k": "1",
+        "m.v": "m",
+    }
+    done = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "check", str(scenario), "--recordable"], capture_output=True, text=True
+    )
     assert done.returncode == 0, done.stderr
     assert "  recordable: m.position (local, m)\n" in done.stdout and "  recordable: m.z (output, m)\n" in done.stdout
-    plain = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(scenario)], capture_output=True,
-                           text=True)  # fmt: skip
+    plain = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "check", str(scenario)], capture_output=True, text=True
+    )
     assert "recordable" not in plain.stdout  # check says as much as before unless asked
 
 
@@ -84,8 +98,14 @@ def test_an_fmi3_alias_is_recorded_by_its_name(fmi3_fmus, tmp_path):
     with zipfile.ZipFile(aliased, "w") as out:
         for info, data in items:
             out.writestr(info, description.encode() if info.filename == "modelDescription.xml" else data)
-    system = System(fmus={"a": aliased}, connections=(), step=0.01, stop=0.05, parameters={"a": {"u": [1.0, 2.0, 3.0]}},
-                    record=(Signal("a", "y"), Signal("a", "gain_out")))  # fmt: skip
+    system = System(
+        fmus={"a": aliased},
+        connections=(),
+        step=0.01,
+        stop=0.05,
+        parameters={"a": {"u": [1.0, 2.0, 3.0]}},
+        record=(Signal("a", "y"), Signal("a", "gain_out")),
+    )
     result = Master(system).run()
     assert result.complete, result.fault
     assert result.names == ["a.y[1]", "a.y[2]", "a.y[3]", "a.gain_out[1]", "a.gain_out[2]", "a.gain_out[3]"]

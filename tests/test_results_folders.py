@@ -23,8 +23,9 @@ REPO = HERE.parent
 
 
 def _run(*args: str, **kwargs) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orchestrator", *args], capture_output=True, text=True, cwd=REPO,
-                          timeout=600, **kwargs)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "orchestrator", *args], capture_output=True, text=True, cwd=REPO, timeout=600, **kwargs
+    )
 
 
 def _snapshot(folder: Path) -> dict[str, bytes]:
@@ -34,15 +35,22 @@ def _snapshot(folder: Path) -> dict[str, bytes]:
 def _long(tmp_path: Path, gain: float = 45.0) -> Path:
     """The small scenario over 60 s, with another controller gain: a rerun that differs from the first run."""
     path = tmp_path / "long.yaml"
-    path.write_text(f"extends: {SMALL}\nname: long\nstop: 60.0\nmetrics: {{window: [0.1, 60.0]}}\n"
-                    f"fmus:\n  controller: {{parameters: {{K: {gain}}}}}\n")  # fmt: skip
+    path.write_text(
+        f"extends: {SMALL}\nname: long\nstop: 60.0\nmetrics: {{window: [0.1, 60.0]}}\n"
+        f"fmus:\n  controller: {{parameters: {{K: {gain}}}}}\n"
+    )
     return path
 
 
 def _start_and_wait(scenario: Path, out: Path) -> subprocess.Popen:
     """Start a run (its two training runs in two workers) and return once it reports progress (they are stepping)."""
-    process = subprocess.Popen([sys.executable, "-m", "orchestrator", str(scenario), "--out", str(out), "--workers", "2"],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)  # fmt: skip
+    process = subprocess.Popen(
+        [sys.executable, "-m", "orchestrator", str(scenario), "--out", str(out), "--workers", "2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+    )
     first = process.stderr.readline()
     assert "% (" in first, first + process.communicate()[1]
     return process
@@ -57,8 +65,9 @@ def first_run(tmp_path) -> tuple[Path, dict[str, bytes]]:
 
 
 def _leftovers(parent: Path) -> list[str]:
-    return sorted(p.name for p in parent.iterdir() if ".staging-" in p.name or ".old-" in p.name
-                  or p.name.endswith(".tmp"))  # fmt: skip
+    return sorted(
+        p.name for p in parent.iterdir() if ".staging-" in p.name or ".old-" in p.name or p.name.endswith(".tmp")
+    )
 
 
 def _children(pid: int) -> list[int]:
@@ -142,7 +151,8 @@ def test_a_second_run_on_the_same_folder_is_refused_naming_the_first(first_run, 
         assert done.returncode == 2
         assert done.stderr.strip().splitlines() == [
             f"error: {out.resolve()}: another run writes there now (PID {process.pid}); wait for it to end or choose "
-            "another --out"]  # fmt: skip
+            "another --out"
+        ]
     finally:
         process.send_signal(signal.SIGTERM)
         process.communicate(timeout=300)
@@ -160,13 +170,21 @@ def test_a_full_disk_leaves_the_first_run_whole_and_no_temporary_file(first_run,
     size = sum(len(v) for v in before.values()) + 96 * 1024
     disk = tmp_path / "disk"
     disk.mkdir()
-    script = (f"mount -t tmpfs -o size={size} tmpfs {disk} && cp -a {out} {disk}/out && "
-              f"{sys.executable} -m orchestrator {SMALL} --out {disk}/out --quiet; echo exit=$?; "
-              f"{sys.executable} -c \"import json, pathlib, sys; base = pathlib.Path('{disk}'); "
-              "print(json.dumps({str(p.relative_to(base)): p.read_bytes().hex() for p in sorted(base.rglob('*')) "
-              "if p.is_file()}))\"")  # fmt: skip
-    done = subprocess.run([unshare, "-rm", "sh", "-c", script], capture_output=True, text=True, cwd=REPO, timeout=600,
-                          env={**os.environ, "TMPDIR": str(tmp_path)})  # fmt: skip
+    script = (
+        f"mount -t tmpfs -o size={size} tmpfs {disk} && cp -a {out} {disk}/out && "
+        f"{sys.executable} -m orchestrator {SMALL} --out {disk}/out --quiet; echo exit=$?; "
+        f"{sys.executable} -c \"import json, pathlib, sys; base = pathlib.Path('{disk}'); "
+        "print(json.dumps({str(p.relative_to(base)): p.read_bytes().hex() for p in sorted(base.rglob('*')) "
+        'if p.is_file()}))"'
+    )
+    done = subprocess.run(
+        [unshare, "-rm", "sh", "-c", script],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=600,
+        env={**os.environ, "TMPDIR": str(tmp_path)},
+    )
     lines = done.stdout.strip().splitlines()
     assert "exit=1" in lines, done.stdout + done.stderr
     errors = [line for line in done.stderr.splitlines() if line.startswith("error:")]
@@ -188,10 +206,16 @@ def test_no_name_writes_outside_the_folder(tmp_path):
     assert inside(folder, "a/b.csv") == folder.resolve() / "a" / "b.csv"
 
 
-@pytest.mark.parametrize("command", [
-    [str(SMALL)], ["export-ssp", str(SMALL)], ["run-ssp", "PACKAGE"], ["bench", "--steps", "10"],
-    ["sweep", str(HERE / "sweeps" / "small_sweep.yaml")],
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "command",
+    [
+        [str(SMALL)],
+        ["export-ssp", str(SMALL)],
+        ["run-ssp", "PACKAGE"],
+        ["bench", "--steps", "10"],
+        ["sweep", str(HERE / "sweeps" / "small_sweep.yaml")],
+    ],
+)
 def test_a_folder_that_holds_anything_else_is_never_replaced(command, tmp_path):
     """Results replace their folder whole: a folder with other files in it (a home, /etc) is refused, untouched."""
     precious = tmp_path / "precious"
@@ -203,9 +227,14 @@ def test_a_folder_that_holds_anything_else_is_never_replaced(command, tmp_path):
     done = _run(*args, "--out", str(precious))
     assert done.returncode == 2, done.stdout + done.stderr
     marker = ".phri-cosim-sweep" if command[0] == "sweep" else ".phri-cosim-results"
-    assert done.stderr.strip().splitlines() == [
-        f"error: {precious}: exists, is not empty and holds no results of phri-cosim (no {marker}); "
-        "results replace their folder whole, so choose a new or empty folder"] or "system.ssp" in done.stderr
+    assert (
+        done.stderr.strip().splitlines()
+        == [
+            f"error: {precious}: exists, is not empty and holds no results of phri-cosim (no {marker}); "
+            "results replace their folder whole, so choose a new or empty folder"
+        ]
+        or "system.ssp" in done.stderr
+    )
     assert sorted(p.name for p in precious.iterdir()) == ["notes.txt"]
     assert (precious / "notes.txt").read_text() == "keep me"
 
@@ -270,14 +299,22 @@ def test_a_disk_full_before_the_lock_is_a_fault_not_bad_input_and_leaves_no_lock
         pytest.skip("this machine cannot mount a small file system for the test (unshare -rm is not permitted)")
     disk = tmp_path / "disk"
     disk.mkdir()
-    script = (f"mount -t tmpfs -o size=256k,nr_inodes=64 tmpfs {disk} && mkdir {disk}/keep && "
-              f"(cat /dev/zero > {disk}/keep/filler 2>/dev/null; true) && "
-              f"{sys.executable} -m orchestrator {SMALL} --out {disk}/keep/out --quiet; echo exit=$?; "
-              f"find {disk} -mindepth 1 | sort")  # fmt: skip
-    done = subprocess.run([unshare, "-rm", "sh", "-c", script], capture_output=True, text=True, cwd=REPO, timeout=600,
-                          env={**os.environ, "TMPDIR": str(tmp_path)})  # fmt: skip
+    script = (
+        f"mount -t tmpfs -o size=256k,nr_inodes=64 tmpfs {disk} && mkdir {disk}/keep && "
+        f"(cat /dev/zero > {disk}/keep/filler 2>/dev/null; true) && "
+        f"{sys.executable} -m orchestrator {SMALL} --out {disk}/keep/out --quiet; echo exit=$?; "
+        f"find {disk} -mindepth 1 | sort"
+    )
+    done = subprocess.run(
+        [unshare, "-rm", "sh", "-c", script],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=600,
+        env={**os.environ, "TMPDIR": str(tmp_path)},
+    )
     lines = done.stdout.strip().splitlines()
     assert "exit=1" in lines, done.stdout + done.stderr
     errors = [line for line in done.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and "No space left on device" in errors[0], done.stderr
-    assert lines[lines.index("exit=1") + 1:] == [f"{disk}/keep", f"{disk}/keep/filler"]
+    assert lines[lines.index("exit=1") + 1 :] == [f"{disk}/keep", f"{disk}/keep/filler"]

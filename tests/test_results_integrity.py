@@ -27,15 +27,19 @@ REPO = HERE.parent
 
 
 def _run(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orchestrator", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=600)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "orchestrator", *args], capture_output=True, text=True, cwd=cwd, timeout=600
+    )
 
 
 def _snapshot(folder: Path) -> dict[str, bytes]:
     """Every file of a results folder but the record of the command that last moved it (orchestrator.process.owners), which
     a crash of the swap may leave in it and which is no result; the marker without its run's id (new each run)."""
-    files = {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*"))
-             if p.is_file() and p.name != manifest.OWNER_RECORD}  # fmt: skip
+    files = {
+        p.relative_to(folder).as_posix(): p.read_bytes()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and p.name != manifest.OWNER_RECORD
+    }
     if manifest.RUN_MARKER in files:
         content = json.loads(files[manifest.RUN_MARKER])
         content.pop("run", None)
@@ -71,8 +75,13 @@ def _long(folder: Path, name: str = "long") -> Path:
 
 def _start(scenario: Path, out: Path, *extra: str) -> subprocess.Popen:
     """A run that has begun stepping (its first progress line)."""
-    process = subprocess.Popen([sys.executable, "-m", "orchestrator", str(scenario), "--out", str(out), *extra],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)  # fmt: skip
+    process = subprocess.Popen(
+        [sys.executable, "-m", "orchestrator", str(scenario), "--out", str(out), *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+    )
     first = process.stderr.readline()
     assert "% (" in first, first + process.communicate()[1]
     return process
@@ -87,8 +96,10 @@ def test_an_input_inside_the_target_is_refused_before_anything_runs(results, tmp
     scenario = out / "x.yaml"  # a scenario kept in its own results folder
     scenario.write_text(f"extends: {SMALL}\nname: x\n")
     error = _one_error(_run(str(scenario), "--out", str(out)))
-    assert error == (f"error: {out}: holds {scenario}, an input of this command; results replace their folder "
-                     "whole, so keep inputs outside it or choose another --out")  # fmt: skip
+    assert error == (
+        f"error: {out}: holds {scenario}, an input of this command; results replace their folder "
+        "whole, so keep inputs outside it or choose another --out"
+    )
     scenario.unlink()
     # the scenario it extends, a network another scenario's fit wrote, an intention table
     parent = out / "base.yaml"
@@ -98,14 +109,19 @@ def test_an_input_inside_the_target_is_refused_before_anything_runs(results, tmp
     assert f"holds {parent}, an input" in _one_error(_run(str(child), "--out", str(out)))
     parent.unlink()
     reuse = tmp_path / "reuse.yaml"
-    reuse.write_text(f"extends: {SMALL}\nname: reuse\nphases:\n  - {{name: predict, network_from: out/fit}}\n"
-                     "report: {impedance: null, proposed: predict}\n")  # fmt: skip
+    reuse.write_text(
+        f"extends: {SMALL}\nname: reuse\nphases:\n  - {{name: predict, network_from: out/fit}}\n"
+        "report: {impedance: null, proposed: predict}\n"
+    )
     assert f"holds {out / 'fit.npz'}, an input" in _one_error(
-        _run(str(reuse), "--results", str(tmp_path), "--out", str(out)))
+        _run(str(reuse), "--results", str(tmp_path), "--out", str(out))
+    )
     table = out / "train-a.csv"
     tabled = tmp_path / "table.yaml"
-    tabled.write_text(f"extends: {SMALL}\nname: table\nfmus:\n  human: {{parameters: {{trajectory: table, "
-                      f"trajectory_file: {table}}}}}\n")  # fmt: skip
+    tabled.write_text(
+        f"extends: {SMALL}\nname: table\nfmus:\n  human: {{parameters: {{trajectory: table, "
+        f"trajectory_file: {table}}}}}\n"
+    )
     assert f"holds {table}, an input" in _one_error(_run(str(tabled), "--out", str(out)))
     assert _snapshot(out) == before
 
@@ -132,7 +148,8 @@ def test_an_entry_the_marker_does_not_list_is_named_and_kept(results, tmp_path, 
     named = stranger.split("/")[0]
     assert _one_error(_run(str(SMALL), "--out", str(out), "--quiet")) == (
         f"error: {out}: holds {named}, which phri-cosim did not write there; results replace their folder whole, "
-        "so move it out or choose another --out")  # fmt: skip
+        "so move it out or choose another --out"
+    )
     assert _snapshot(out) == before
 
 
@@ -156,7 +173,8 @@ def test_a_run_and_a_sweep_never_replace_each_others_folders(results, tmp_path):
     (sweep_folder / "sweep.csv").write_text("variant\n")
     assert _one_error(_run(str(SMALL), "--out", str(sweep_folder))) == (
         f"error: {sweep_folder}: holds a sweep's results (.phri-cosim-sweep), which a run never replaces or writes "
-        "into; choose another --out")  # fmt: skip
+        "into; choose another --out"
+    )
     legacy = tmp_path / "legacy_sweep"
     legacy.mkdir()
     (legacy / ".phri-cosim-results").write_text("results of phri-cosim (a sweep, resumed in place)\n")
@@ -165,7 +183,8 @@ def test_a_run_and_a_sweep_never_replace_each_others_folders(results, tmp_path):
     before = _snapshot(out)
     assert _one_error(_run("sweep", str(HERE / "sweeps" / "small_sweep.yaml"), "--out", str(out))) == (
         f"error: {out}: holds a run's results (.phri-cosim-results), which a sweep never replaces or writes into; "
-        "choose another --out")  # fmt: skip
+        "choose another --out"
+    )
     assert _snapshot(out) == before
 
 
@@ -179,10 +198,12 @@ def test_nested_targets_are_refused_while_either_runs(tmp_path):
         inner = _run(str(SMALL), "--out", str(outer / "sub"), "--quiet")
         assert _one_error(inner) == (
             f"error: {outer / 'sub'}: lies in {outer}, the results folder of a command that writes it now (PID "
-            f"{process.pid}); wait for it to end or choose another --out")  # fmt: skip
+            f"{process.pid}); wait for it to end or choose another --out"
+        )
         staged = outer / f".nest.staging-{process.pid}" / "x" / "y"
         assert f"lies in {staged.parent.parent}, a folder where phri-cosim stages" in _one_error(
-            _run(str(SMALL), "--out", str(staged)))
+            _run(str(SMALL), "--out", str(staged))
+        )
         assert not outer.exists() or list(outer.iterdir()) == []  # the refused runs made nothing there
         assert not (tmp_path / f".nest.staging-{process.pid}" / "x").exists()
     finally:
@@ -195,14 +216,19 @@ def test_nested_targets_are_refused_while_either_runs(tmp_path):
         for target in (outer, tmp_path / "elsewhere" / ".." / "nest"):
             assert _one_error(_run(str(SMALL), "--out", str(target))) == (
                 f"error: {outer}: holds {outer / 'sub'}, the results folder of a command that writes it now (PID "
-                f"{inner.pid}); wait for it to end or choose another --out")  # fmt: skip
+                f"{inner.pid}); wait for it to end or choose another --out"
+            )
     finally:
         inner.send_signal(signal.SIGINT)
         _, stderr = inner.communicate(timeout=300)
     assert inner.returncode == 130, stderr
-    assert manifest.complete(outer / "sub") and json.loads((outer / "sub" / "metrics.json").read_text())["complete"] is False
-    assert sorted(p.name for p in outer.iterdir()) == sorted([*manifest.read(outer).entries, ".phri-cosim-results",
-                                                              "sub"])  # fmt: skip
+    assert (
+        manifest.complete(outer / "sub")
+        and json.loads((outer / "sub" / "metrics.json").read_text())["complete"] is False
+    )
+    assert sorted(p.name for p in outer.iterdir()) == sorted(
+        [*manifest.read(outer).entries, ".phri-cosim-results", "sub"]
+    )
 
 
 def test_a_target_that_changed_during_the_run_stays_and_the_new_results_are_kept_beside_it(tmp_path):
@@ -238,18 +264,25 @@ def test_a_mount_point_is_refused_before_the_run_and_a_folder_in_it_works(tmp_pa
     volume.mkdir()
     bound.mkdir()
     run = f"{sys.executable} -m orchestrator {SMALL} --quiet --out"
-    script = (f"mount -t tmpfs tmpfs {volume} && mount --bind {bound} {bound} && "
-              f"{run} {volume}; echo exit=$?; {run} {bound}; echo exit=$?; "
-              f"{run} {volume}/results >/dev/null; echo exit=$?; {run} {volume}/results >/dev/null; echo exit=$?; "
-              f"{sys.executable} -c \"from orchestrator.storage import manifest, mounts; import pathlib; "
-              f"print(mounts.filesystem_of(pathlib.Path('{volume}/results')), "
-              f"manifest.complete(pathlib.Path('{volume}/results')))\"")  # fmt: skip
+    script = (
+        f"mount -t tmpfs tmpfs {volume} && mount --bind {bound} {bound} && "
+        f"{run} {volume}; echo exit=$?; {run} {bound}; echo exit=$?; "
+        f"{run} {volume}/results >/dev/null; echo exit=$?; {run} {volume}/results >/dev/null; echo exit=$?; "
+        f'{sys.executable} -c "from orchestrator.storage import manifest, mounts; import pathlib; '
+        f"print(mounts.filesystem_of(pathlib.Path('{volume}/results')), "
+        f"manifest.complete(pathlib.Path('{volume}/results')))\""
+    )
     done = subprocess.run([unshare, "-rm", "sh", "-c", script], capture_output=True, text=True, cwd=REPO, timeout=600)
     assert done.stdout.split() == ["exit=2", "exit=2", "exit=0", "exit=0", "tmpfs", "True"], done.stdout + done.stderr
     errors = done.stderr.strip().splitlines()
-    assert errors == ["error: " + one_line(  # as the command line prints it: cut at its limit for long paths
-        f"{target}: is a mount point (a filesystem or a bind mount of its own), which no rename can replace; "
-        f"write into a folder inside it instead (e.g. --out {target / 'results'})") for target in (volume, bound)]
+    assert errors == [
+        "error: "
+        + one_line(  # as the command line prints it: cut at its limit for long paths
+            f"{target}: is a mount point (a filesystem or a bind mount of its own), which no rename can replace; "
+            f"write into a folder inside it instead (e.g. --out {target / 'results'})"
+        )
+        for target in (volume, bound)
+    ]
 
 
 # -- the swap, interrupted at every point ------------------------------------------------------------------------
@@ -300,8 +333,9 @@ def _old_results(target: Path) -> dict[str, bytes]:
 def test_a_crash_at_any_point_of_the_swap_leaves_a_whole_folder_or_one_the_next_run_restores(tmp_path, mode):
     target = tmp_path / "out"
     old = _old_results(target)
-    whole = subprocess.run([sys.executable, "-c", _CRASH, str(target), "0", mode], capture_output=True, text=True,
-                           cwd=REPO, timeout=120)  # fmt: skip
+    whole = subprocess.run(
+        [sys.executable, "-c", _CRASH, str(target), "0", mode], capture_output=True, text=True, cwd=REPO, timeout=120
+    )
     assert whole.returncode == 0, whole.stderr
     calls = int(whole.stdout)
     new = _snapshot(target)
@@ -310,8 +344,13 @@ def test_a_crash_at_any_point_of_the_swap_leaves_a_whole_folder_or_one_the_next_
     outcomes = set()
     for kill_at in range(1, calls + 1):
         _old_results(target)
-        crashed = subprocess.run([sys.executable, "-c", _CRASH, str(target), str(kill_at), mode], capture_output=True,
-                                 text=True, cwd=REPO, timeout=120)  # fmt: skip
+        crashed = subprocess.run(
+            [sys.executable, "-c", _CRASH, str(target), str(kill_at), mode],
+            capture_output=True,
+            text=True,
+            cwd=REPO,
+            timeout=120,
+        )
         assert crashed.returncode == 9, crashed.stderr
         if not target.exists():  # between the two renames: the old results wait beside it, whole
             aside = [p for p in tmp_path.iterdir() if ".old-" in p.name]
@@ -369,7 +408,7 @@ def test_every_file_and_folder_is_on_disk_before_the_swap_and_the_parent_after(t
             folder.path("fig.png").write_bytes(b"png")
             folder.commit()
         monkeypatch.setattr(os, "rename", real_rename)
-        assert swapped and identity(tmp_path) in synced[swapped[-1]:], mode  # the parent, after the swap
+        assert swapped and identity(tmp_path) in synced[swapped[-1] :], mode  # the parent, after the swap
 
 
 def _failing_rename(*fragments: str):
@@ -397,9 +436,11 @@ def test_a_failed_second_rename_puts_the_old_results_back_and_says_where_the_new
         staging = folder.staging
         with pytest.raises(CommitError) as raised:
             folder.commit()
-    assert str(raised.value) == (f"{target}: the new results could not be moved in (Input/output error); the "
-                                 f"previous results are back in place, the new ones in {staging} (removed by the "
-                                 "next run there)")  # fmt: skip
+    assert str(raised.value) == (
+        f"{target}: the new results could not be moved in (Input/output error); the "
+        f"previous results are back in place, the new ones in {staging} (removed by the "
+        "next run there)"
+    )
     assert _snapshot(target) == old and (staging / "trace0.csv").read_text() == "new"
 
     rename_nothing_back = _failing_rename(".staging-", ".old-")
@@ -408,8 +449,11 @@ def test_a_failed_second_rename_puts_the_old_results_back_and_says_where_the_new
         monkeypatch.setattr(os, "rename", rename_nothing_back)
         folder.path("trace0.csv").write_text("newer")
         staging = folder.staging
-        with pytest.raises(CommitError, match=r"they are in .*staging.*, and the previous ones in .*\.old-\d+, which "
-                                              r"the next run on .* puts back"):  # fmt: skip
+        with pytest.raises(
+            CommitError,
+            match=r"they are in .*staging.*, and the previous ones in .*\.old-\d+, which "
+            r"the next run on .* puts back",
+        ):
             folder.commit()
     monkeypatch.setattr(os, "rename", real_rename)
     assert not target.exists()
@@ -440,11 +484,18 @@ def test_only_folders_a_gone_command_left_beside_the_target_are_removed_or_put_b
     target = tmp_path / "out"
     old = _old_results(target)
     pid = os.getpid()
-    dead, live = _dead_holder(), f"1 {locks.process_start(1) or '-'} {locks.this_process().host} {locks.this_process().boot}"
+    dead, live = (
+        _dead_holder(),
+        f"1 {locks.process_start(1) or '-'} {locks.this_process().host} {locks.this_process().boot}",
+    )
     _side(tmp_path / f".out.staging-{pid}", "out", dead)
     _side(tmp_path / f".out.old-{pid}", "out", dead)
-    kept = [_side(tmp_path / ".out.old-1", "out", None), _side(tmp_path / ".out.staging-1", "out", live),
-            _side(tmp_path / ".out.old-7", "other", dead), _side(tmp_path / ".out.staging-8", "out", dead)]
+    kept = [
+        _side(tmp_path / ".out.old-1", "out", None),
+        _side(tmp_path / ".out.staging-1", "out", live),
+        _side(tmp_path / ".out.old-7", "other", dead),
+        _side(tmp_path / ".out.staging-8", "out", dead),
+    ]
     with OutputFolder(target):
         pass
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out", *(k.name for k in kept)])
@@ -460,8 +511,9 @@ def test_only_folders_a_gone_command_left_beside_the_target_are_removed_or_put_b
     with OutputFolder(target):
         pass
     assert _snapshot(target) == old and not (target / manifest.OWNER_RECORD).exists()
-    assert capsys.readouterr().err.strip() == (f"note: {target}: put back the results a stopped command had moved "
-                                               f"aside (.out.old-{pid})")  # fmt: skip
+    assert capsys.readouterr().err.strip() == (
+        f"note: {target}: put back the results a stopped command had moved aside (.out.old-{pid})"
+    )
 
 
 # -- the lock ----------------------------------------------------------------------------------------------------
@@ -497,16 +549,24 @@ def test_on_a_network_filesystem_the_lock_is_an_exclusive_file_that_says_whose_i
         with pytest.raises(InputError, match=rf"another run writes there now \(PID {os.getpid()}\); wait"):
             locks.FolderLock(target).__enter__()
     assert not lock_file.exists() and sorted(os.listdir(tmp_path)) == []
-    assert capsys.readouterr().err.strip() == (f"note: {tmp_path}: a nfs4 filesystem, where flock holds on one host "
-                                               "only; the results folder's lock is an exclusive lock file instead")
-    for stale in (f"{os.getpid()} 1 {me.host} {me.boot}", f"4194304 - {me.host} {me.boot}",
-                  f"{os.getpid()} {me.started} {me.host} another-boot"):  # fmt: skip
+    assert capsys.readouterr().err.strip() == (
+        f"note: {tmp_path}: a nfs4 filesystem, where flock holds on one host "
+        "only; the results folder's lock is an exclusive lock file instead"
+    )
+    for stale in (
+        f"{os.getpid()} 1 {me.host} {me.boot}",
+        f"4194304 - {me.host} {me.boot}",
+        f"{os.getpid()} {me.started} {me.host} another-boot",
+    ):
         lock_file.write_text(stale + "\n")  # a reused PID, a PID gone, a lock from before a reboot: taken over
         with locks.FolderLock(target):
             assert locks.parse_holder(lock_file.read_text()) == me
     lock_file.write_text(f"{os.getpid()} {me.started} elsewhere {me.boot}\n")
-    with pytest.raises(InputError, match=rf"\(PID {os.getpid()} on elsewhere\); if that run is gone, remove "
-                                         rf"{lock_file}; wait"):  # fmt: skip
+    with pytest.raises(
+        InputError,
+        match=rf"\(PID {os.getpid()} on elsewhere\); if that run is gone, remove "
+        rf"{lock_file}; wait",
+    ):
         locks.FolderLock(target).__enter__()
     assert lock_file.read_text().split()[2] == "elsewhere"  # another host's lock is never taken
 
@@ -527,16 +587,21 @@ def test_where_flock_fails_the_lock_says_so_once_and_is_an_exclusive_file(tmp_pa
             assert locks.parse_holder(locks.lock_path(target).read_text()) == locks.this_process()
             folder.path("a.csv").write_text("a")
             folder.commit()
-    assert capsys.readouterr().err.strip() == (f"note: {tmp_path}: flock does not work here (No locks available); "
-                                               "the results folder's lock is an exclusive lock file instead")
+    assert capsys.readouterr().err.strip() == (
+        f"note: {tmp_path}: flock does not work here (No locks available); "
+        "the results folder's lock is an exclusive lock file instead"
+    )
     assert sorted(os.listdir(tmp_path)) == ["out"]
 
 
 def test_the_mount_table_tells_network_filesystems_and_mount_points(monkeypatch, tmp_path):
     from orchestrator.storage import mounts
 
-    monkeypatch.setattr(mounts, "mounts", lambda: [("/", "ext4"), ("/srv/share", "nfs4"), ("/srv/share/x y", "tmpfs"),
-                                                   ("/home/u/remote", "fuse.sshfs")])  # fmt: skip
+    monkeypatch.setattr(
+        mounts,
+        "mounts",
+        lambda: [("/", "ext4"), ("/srv/share", "nfs4"), ("/srv/share/x y", "tmpfs"), ("/home/u/remote", "fuse.sshfs")],
+    )
     assert mounts.filesystem_of(Path("/srv/share/results")) == "nfs4"
     assert mounts.filesystem_of(Path("/srv/share/x y/results")) == "tmpfs"
     assert mounts.filesystem_of(Path("/srv/shared")) == "ext4"
@@ -552,30 +617,41 @@ def test_a_folder_of_an_overlays_lower_layer_is_refused_before_the_run(tmp_path)
     lower, upper, work, merged = (tmp_path / name for name in ("lower", "upper", "work", "merged"))
     for folder in (lower, upper, work, merged):
         folder.mkdir()
-    seed = subprocess.run([sys.executable, "-m", "orchestrator", str(SMALL), "--quiet", "--out", str(lower / "res")],
-                          capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
+    seed = subprocess.run(
+        [sys.executable, "-m", "orchestrator", str(SMALL), "--quiet", "--out", str(lower / "res")],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=600,
+    )
     assert seed.returncode == 0, seed.stderr
     run = f"{sys.executable} -m orchestrator {SMALL} --quiet --out"
     probe = f"{sys.executable} -c \"import os; os.mkdir('{merged}/p'); os.rename('{merged}/p', '{merged}/q')\""
-    script = (f"mount -t overlay overlay -o lowerdir={lower},upperdir={upper},workdir={work},redirect_dir=off "
-              f"{merged} || exit 97; {run} {merged}/res; echo exit=$?; {run} {merged}/res/results >/dev/null; "
-              f"echo exit=$?; {probe} 2>/dev/null; echo new-folders-move=$?")  # fmt: skip
+    script = (
+        f"mount -t overlay overlay -o lowerdir={lower},upperdir={upper},workdir={work},redirect_dir=off "
+        f"{merged} || exit 97; {run} {merged}/res; echo exit=$?; {run} {merged}/res/results >/dev/null; "
+        f"echo exit=$?; {probe} 2>/dev/null; echo new-folders-move=$?"
+    )
     done = subprocess.run([unshare, "-rm", "sh", "-c", script], capture_output=True, text=True, cwd=REPO, timeout=600)
     if done.returncode == 97:
         pytest.skip(f"this kernel cannot mount an overlay filesystem here: {done.stderr.strip()[-200:]}")
     errors = done.stderr.strip().splitlines()
     assert errors[0] == (
         f"error: {merged / 'res'}: cannot be renamed (a folder of an overlay filesystem's lower layer, as in a "
-        "container image), and results replace their folder by a rename; write them into a new folder")  # fmt: skip
+        "container image), and results replace their folder by a rename; write them into a new folder"
+    )
     # in a user namespace overlayfs renames no folder at all, not even a new one: refused too, before the run
     if done.stdout.split()[-1] == "new-folders-move=0":
         assert done.stdout.split() == ["exit=2", "exit=0", "new-folders-move=0"], done.stdout + done.stderr
         assert len(errors) == 1
     else:
         assert done.stdout.split() == ["exit=2", "exit=2", "new-folders-move=1"], done.stdout + done.stderr
-        assert errors[1:] == [(
-            f"error: {merged / 'res' / 'results'}: folders cannot be renamed there (an overlay filesystem, as in a "
-            "container), and results are swapped in by a rename; write them to another filesystem (a volume)")]
+        assert errors[1:] == [
+            (
+                f"error: {merged / 'res' / 'results'}: folders cannot be renamed there (an overlay filesystem, as in a "
+                "container), and results are swapped in by a rename; write them to another filesystem (a volume)"
+            )
+        ]
     left = [p.relative_to(upper) for p in upper.rglob(".*")]  # no lock, staging or probe folder left behind
     assert sorted(os.listdir(lower)) == ["res"] and left == [], left
 
@@ -586,7 +662,8 @@ def test_a_lock_that_is_a_link_is_refused_and_its_target_untouched(tmp_path):
     (tmp_path / ".out.lock").symlink_to(precious)
     assert _one_error(_run(str(SMALL), "--out", str(tmp_path / "out"), "--quiet")) == (
         f"error: {tmp_path / 'out'}: its lock {tmp_path / '.out.lock'} is a symbolic link, not a lock file of "
-        "phri-cosim; remove it or choose another --out")  # fmt: skip
+        "phri-cosim; remove it or choose another --out"
+    )
     assert precious.read_text() == "the user's own" and not (tmp_path / "out").exists()
 
 
@@ -611,7 +688,8 @@ def test_a_link_loop_or_an_overlong_name_as_target_is_bad_input(tmp_path):
     (tmp_path / "loop1").symlink_to(tmp_path / "loop2")
     (tmp_path / "loop2").symlink_to(tmp_path / "loop1")
     assert _one_error(_run(str(SMALL), "--out", str(tmp_path / "loop1"))) == (
-        f"error: {tmp_path / 'loop1'}: a loop of symbolic links (choose another --out)")
+        f"error: {tmp_path / 'loop1'}: a loop of symbolic links (choose another --out)"
+    )
     assert (tmp_path / "loop1").is_symlink()
     for target in (tmp_path / ("a" * 240), tmp_path / ("b" * 300) / "x"):
         assert "is longer than" in _one_error(_run(str(SMALL), "--out", str(target)))
@@ -619,7 +697,8 @@ def test_a_link_loop_or_an_overlong_name_as_target_is_bad_input(tmp_path):
 
 
 def test_a_trial_move_that_cannot_be_undone_says_where_the_folder_is_and_the_next_run_puts_it_back(
-        tmp_path, monkeypatch):  # fmt: skip
+    tmp_path, monkeypatch
+):
     target = tmp_path / "out"
     old = _old_results(target)
     real_rename = os.rename
@@ -627,8 +706,11 @@ def test_a_trial_move_that_cannot_be_undone_says_where_the_folder_is_and_the_nex
 
     monkeypatch.setattr(outputs, "filesystem_of", lambda path: "overlay")  # where the trial move is made
     monkeypatch.setattr(os, "rename", rename)
-    with pytest.raises(InputError, match=r"a trial move could not be undone \(Input/output error\); the folder is in "
-                                         r".*\.out\.old-\d+, which the next command on .* puts back"):  # fmt: skip
+    with pytest.raises(
+        InputError,
+        match=r"a trial move could not be undone \(Input/output error\); the folder is in "
+        r".*\.out\.old-\d+, which the next command on .* puts back",
+    ):
         with OutputFolder(target):
             pass
     monkeypatch.setattr(os, "rename", real_rename)
@@ -655,7 +737,8 @@ def test_a_file_dropped_in_after_the_last_check_is_kept_with_the_previous_result
     assert _snapshot(previous) == {**old, "notes.txt": b"mine"}
     assert capsys.readouterr().err.strip() == (
         f"note: {target}: notes.txt appeared in the previous results while the new ones went in; the previous "
-        f"results, with it, are kept in {previous}")  # fmt: skip
+        f"results, with it, are kept in {previous}"
+    )
 
 
 def test_a_swap_that_fails_keeps_the_new_results_beside_the_target(tmp_path, monkeypatch):
@@ -671,8 +754,10 @@ def test_a_swap_that_fails_keeps_the_new_results_beside_the_target(tmp_path, mon
         with pytest.raises(CommitError) as raised:
             folder.commit()
     kept = tmp_path / f"out.kept-{os.getpid()}"
-    assert str(raised.value) == (f"{target}: the new results could not be moved in (Operation not permitted); the "
-                                 f"previous results are as they were, the new ones in {kept}")  # fmt: skip
+    assert str(raised.value) == (
+        f"{target}: the new results could not be moved in (Operation not permitted); the "
+        f"previous results are as they were, the new ones in {kept}"
+    )
     assert _snapshot(target) == old and manifest.complete(kept) and (kept / "trace0.csv").read_text() == "new"
 
 
@@ -682,8 +767,11 @@ def test_another_users_folder_in_a_sticky_folder_is_refused_before_the_run(tmp_p
     sticky.chmod(0o1777)
     target = _copy(results, sticky / "theirs")
     monkeypatch.setattr(os, "geteuid", lambda: target.stat().st_uid + 4242)  # as another, unprivileged user
-    with pytest.raises(InputError, match=r"belongs to another user and lies in a sticky folder \(.*shared\), where "
-                                         r"only its owner can move it"):  # fmt: skip
+    with pytest.raises(
+        InputError,
+        match=r"belongs to another user and lies in a sticky folder \(.*shared\), where "
+        r"only its owner can move it",
+    ):
         outputs.check_target(target)
 
 
@@ -716,18 +804,27 @@ def test_folders_kept_beside_the_target_never_take_an_existing_name(tmp_path, mo
         assert folder.commit() == target  # in: the tidying after the swap is no failure of it
     assert (target / "trace0.csv").read_text() == "newer"
     assert (tmp_path / f"out.previous-{pid}.1" / "notes.txt").read_text() == "mine, later"
-    assert all((tmp_path / name / "earlier.txt").read_text() == "earlier" for name in (f"out.kept-{pid}",
-                                                                                     f"out.previous-{pid}"))
+    assert all(
+        (tmp_path / name / "earlier.txt").read_text() == "earlier"
+        for name in (f"out.kept-{pid}", f"out.previous-{pid}")
+    )
 
 
 def test_a_target_whose_path_is_not_utf8_is_bad_input(tmp_path):
     target = os.fsencode(tmp_path) + b"/bad\xffname"
-    done = subprocess.run([sys.executable, "-m", "orchestrator", str(SMALL), "--out", os.fsdecode(target)],
-                          capture_output=True, cwd=REPO, timeout=600, env={**os.environ, "LC_ALL": "C.UTF-8"})  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "orchestrator", str(SMALL), "--out", os.fsdecode(target)],
+        capture_output=True,
+        cwd=REPO,
+        timeout=600,
+        env={**os.environ, "LC_ALL": "C.UTF-8"},
+    )
     lines = done.stderr.decode().strip().splitlines()
     assert done.returncode == 2 and len(lines) == 1, done.stderr
-    assert lines[0].endswith("a path that is not UTF-8 text; the FMUs are given paths inside it (the network file) "
-                             "as FMI strings, which are UTF-8, so choose another --out")  # fmt: skip
+    assert lines[0].endswith(
+        "a path that is not UTF-8 text; the FMUs are given paths inside it (the network file) "
+        "as FMI strings, which are UTF-8, so choose another --out"
+    )
     assert "\\udcff" in lines[0] or "\\xff" in lines[0]
     assert list(tmp_path.iterdir()) == []
 

@@ -16,8 +16,15 @@ from components.rbf import RBFNetwork
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the modules the FMUs import at run time (fmus/build.py ships exactly these)
-RUNTIME_MODULES = ("components.arm", "components.axis", "components.controllers", "components.human",
-                   "components.linalg", "components.npz", "components.rbf")  # fmt: skip
+RUNTIME_MODULES = (
+    "components.arm",
+    "components.axis",
+    "components.controllers",
+    "components.human",
+    "components.linalg",
+    "components.npz",
+    "components.rbf",
+)
 
 
 def test_runtime_modules_need_the_standard_library_only():
@@ -43,8 +50,16 @@ def test_expm_equals_scipy(seed):
     np.testing.assert_allclose(np.array(linalg.expm(A.tolist())), scipy.linalg.expm(A), rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize("a, b, h", [(500.0**2, 1000.0, 1e-3), (300.0**2, 300.0, 1e-3), (0.0, 10.0, 1e-3),
-                                     (50.0, 2.0, 0.01), (100.0**2, 2 * 0.3 * 100.0, 1e-4)])  # fmt: skip
+@pytest.mark.parametrize(
+    "a, b, h",
+    [
+        (500.0**2, 1000.0, 1e-3),
+        (300.0**2, 300.0, 1e-3),
+        (0.0, 10.0, 1e-3),
+        (50.0, 2.0, 0.01),
+        (100.0**2, 2 * 0.3 * 100.0, 1e-4),
+    ],
+)
 def test_zero_order_hold_equals_the_block_exponential(a, b, h):
     """Φ, Γ of p̈ = −a p − b ṗ + w, held w, from the plain 3×3 exponential and from scipy's."""
     system = ctl._SecondOrder(a, b, (0.0,))
@@ -97,8 +112,9 @@ def _grid_network(nodes=(11, 11), seed=0):
 def test_the_factorised_grid_evaluation_equals_eq_12(nodes):
     net, Z = _grid_network(nodes)
     assert net._grid_axes is not None
-    general = RBFNetwork(net.input_names, net.input_low, net.input_high, net.centres[::-1], net.widths,
-                         net.weights[::-1])  # fmt: skip  # the same network with its nodes in another order
+    general = RBFNetwork(
+        net.input_names, net.input_low, net.input_high, net.centres[::-1], net.widths, net.weights[::-1]
+    )  # the same network with its nodes in another order
     assert general._grid_axes is None
     batch = rbf_training.predict(net, Z[:300])
     scale = float(np.abs(np.array(net.weights)).sum())

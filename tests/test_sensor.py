@@ -66,8 +66,9 @@ def test_the_same_seed_gives_the_same_noise_and_another_seed_other_noise():
 
 
 def test_a_restored_state_repeats_the_run_bit_for_bit():
-    settings = SensorSettings(force_noise_std=0.05, force_bandwidth=30.0, force_resolution=1e-3,
-                              encoder_counts=2**16, delay_steps=3, seed=11)  # fmt: skip
+    settings = SensorSettings(
+        force_noise_std=0.05, force_bandwidth=30.0, force_resolution=1e-3, encoder_counts=2**16, delay_steps=3, seed=11
+    )
     sensor = Sensor(settings)
     _run(sensor, 100)
     saved = sensor.state()
@@ -135,23 +136,30 @@ def test_the_delay_is_whole_steps():
 
 
 def test_settings_that_cannot_be_are_refused():
-    for bad in ({"force_noise_std": -1.0}, {"force_bandwidth": math.nan}, {"delay_steps": -1},
-                {"encoder_counts": -4}):  # fmt: skip
+    for bad in ({"force_noise_std": -1.0}, {"force_bandwidth": math.nan}, {"delay_steps": -1}, {"encoder_counts": -4}):
         with pytest.raises(ValueError):
             SensorSettings(**bad)
 
 
 # -- the sensor FMU (fmus/phri_sensor.py) -----------------------------------------------------------------------------
 
-SETTINGS = {"force_noise_std": 0.05, "force_bandwidth": 100.0, "force_resolution": 0.002, "encoder_counts": 65536,
-            "delay_steps": 2, "seed": 5}  # fmt: skip
+SETTINGS = {
+    "force_noise_std": 0.05,
+    "force_bandwidth": 100.0,
+    "force_resolution": 0.002,
+    "encoder_counts": 65536,
+    "delay_steps": 2,
+    "seed": 5,
+}
 PORTS = ("f", "q", "q_dot", "x", "x_dot")
 
 
 def _ports(opened) -> tuple[list[int], list[int]]:
     """The value references of the sensor FMU's inputs and of its measured outputs, in PORTS order."""
-    return ([opened.vr[f"{p}[{i}]"] for p in PORTS for i in (1, 2)],
-            [opened.vr[f"{p}_measured[{i}]"] for p in PORTS for i in (1, 2)])  # fmt: skip
+    return (
+        [opened.vr[f"{p}[{i}]"] for p in PORTS for i in (1, 2)],
+        [opened.vr[f"{p}_measured[{i}]"] for p in PORTS for i in (1, 2)],
+    )
 
 
 def _sensor_fmu(open_slave, path):
@@ -225,12 +233,20 @@ def test_a_delayed_force_at_human_scale_is_stable_with_the_limbs_mass_carried_an
     """human_scale/reach_sensed.yaml with only its 2-sample delay on, on 1.5 s: with the limb's 1.5 kg carried by the
     arm it completes and keeps its force reduction; computed from the arm's last acceleration it diverges (the
     explicit coupling of two masses, system.yaml)."""
-    delayed = ("fmus:\n  sensor: {parameters: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 0, "
-               "delay_steps: 2}}\n")  # fmt: skip
+    delayed = (
+        "fmus:\n  sensor: {parameters: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 0, "
+        "delay_steps: 2}}\n"
+    )
     codes = {}
     for name, extra in (("carried", ""), ("explicit", "  arm: {parameters: {carried_mass: 0.0}}\n")):
-        done = run_shortened(SCENARIOS / "human_scale" / "reach_sensed.yaml", tmp_path / name, 1.5, (0.5, 1.5),
-                             delayed + extra, name=name)  # fmt: skip
+        done = run_shortened(
+            SCENARIOS / "human_scale" / "reach_sensed.yaml",
+            tmp_path / name,
+            1.5,
+            (0.5, 1.5),
+            delayed + extra,
+            name=name,
+        )
         codes[name] = done.returncode
         if name == "carried":
             assert done.returncode == 0, done.stderr
@@ -291,12 +307,15 @@ def test_the_position_observer_holds_the_force_reduction_through_the_encoders(tm
     """human_scale/reach_sensed.yaml with only its 2^16-count encoders, on 2 s: the estimate stepping with each count
     loses most of the force reduction; observed between counts (reach_sensed_observed.yaml) it keeps it (measured:
     0.665 and 0.941; 0.9415 without sensing)."""
-    encoders_only = ("fmus:\n  sensor: {parameters: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 65536, "
-                     "delay_steps: 0}}\n")  # fmt: skip
+    encoders_only = (
+        "fmus:\n  sensor: {parameters: {force_noise_std: 0.0, force_bandwidth: 0.0, encoder_counts: 65536, "
+        "delay_steps: 0}}\n"
+    )
     reductions = {}
     for name in ("reach_sensed", "reach_sensed_observed"):
-        done = run_shortened(SCENARIOS / "human_scale" / f"{name}.yaml", tmp_path / name, 2.0, (0.5, 2.0),
-                             encoders_only, name=name)  # fmt: skip
+        done = run_shortened(
+            SCENARIOS / "human_scale" / f"{name}.yaml", tmp_path / name, 2.0, (0.5, 2.0), encoders_only, name=name
+        )
         assert done.returncode == 0, done.stderr
         reductions[name] = metrics_of(tmp_path / name)["force_reduction"]
     assert reductions["reach_sensed"] < 0.8 and reductions["reach_sensed_observed"] >= 0.9, reductions

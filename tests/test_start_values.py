@@ -40,14 +40,19 @@ def _answers2(path) -> list[tuple[str, str, object, str]]:
     Initialization Mode."""
     md = read_model_description(str(path))
     folder = extract(str(path))
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
-                      instanceName="starts")  # fmt: skip
+    slave = FMU2Slave(
+        guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="starts"
+    )
     try:
         slave.instantiate(loggingOn=True)
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()
-        getters = {"Real": slave.getReal, "Integer": slave.getInteger, "Boolean": slave.getBoolean,
-                   "String": slave.getString}  # fmt: skip
+        getters = {
+            "Real": slave.getReal,
+            "Integer": slave.getInteger,
+            "Boolean": slave.getBoolean,
+            "String": slave.getString,
+        }
         found = []
         for v in md.modelVariables:
             if v.start is not None:
@@ -64,8 +69,9 @@ def _answers3(path) -> list[tuple[str, str, object, str]]:
     Instantiated."""
     md = read_model_description(str(path))
     folder = extract(str(path))
-    slave = FMU3Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
-                      instanceName="starts")  # fmt: skip
+    slave = FMU3Slave(
+        guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="starts"
+    )
     try:
         slave.instantiate(loggingOn=True)
         found = []
@@ -75,8 +81,12 @@ def _answers3(path) -> list[tuple[str, str, object, str]]:
             size = 1
             for dimension in v.dimensions:
                 size *= int(dimension.start)
-            getter = {"Float64": slave.getFloat64, "Int32": slave.getInt32, "Boolean": slave.getBoolean,
-                      "String": slave.getString}[v.type]  # fmt: skip
+            getter = {
+                "Float64": slave.getFloat64,
+                "Int32": slave.getInt32,
+                "Boolean": slave.getBoolean,
+                "String": slave.getString,
+            }[v.type]
             values = getter([v.valueReference], nValues=size) if v.type != "String" else getter([v.valueReference])
             values = [x.decode() if isinstance(x, bytes) else x for x in values]
             found.append((v.name, str(v.start), values, v.type))

@@ -85,8 +85,14 @@ MOMENTS = {
 def test_ctrl_c_while_the_command_loads_or_its_workers_start_is_exit_130_and_leaves_nothing(tmp_path, moment):
     out = tmp_path / "out"
     # its own session: the signal goes to the whole group, as a terminal's Ctrl-C does
-    process = subprocess.Popen(_command(str(SMALL), "--out", str(out), "--workers", "2"), stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, cwd=REPO, start_new_session=True)  # fmt: skip
+    process = subprocess.Popen(
+        _command(str(SMALL), "--out", str(out), "--workers", "2"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+        start_new_session=True,
+    )
     while process.poll() is None and not MOMENTS[moment](process.pid):
         pass
     assert process.poll() is None, process.communicate()[1]
@@ -98,8 +104,9 @@ def test_ctrl_c_while_the_command_loads_or_its_workers_start_is_exit_130_and_lea
     assert "stopped by SIGINT" in stderr, stderr
     assert _leftovers(tmp_path) == []
     # nothing, or what was recorded, marked incomplete
-    assert not out.exists() or (manifest.complete(out) and json.loads((out / "metrics.json").read_text())["complete"]
-                                is False)  # fmt: skip
+    assert not out.exists() or (
+        manifest.complete(out) and json.loads((out / "metrics.json").read_text())["complete"] is False
+    )
 
 
 LONG_FIT = """extends: {small}
@@ -121,8 +128,13 @@ def test_sigterm_during_a_fit_ends_it_and_marks_the_results_incomplete(tmp_path)
     scenario = tmp_path / "long_fit.yaml"  # the fit's gradient epochs would take an hour: only the signal ends it
     scenario.write_text(LONG_FIT.format(small=SMALL))
     out = tmp_path / "out"
-    process = subprocess.Popen(_command(str(scenario), "--out", str(out), "-v", "--workers", "1"),
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)  # fmt: skip
+    process = subprocess.Popen(
+        _command(str(scenario), "--out", str(out), "-v", "--workers", "1"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+    )
     _wait_for_line(process, "phase train:")  # the training is over: the fit begins (or is about to)
     process.send_signal(signal.SIGTERM)
     _, stderr = process.communicate(timeout=300)
@@ -168,14 +180,20 @@ def test_a_stop_asked_during_the_fit_ends_its_epochs_and_the_phases_after_it(tmp
     fit = json.loads((tmp_path / "out" / "fit.json").read_text())
     assert fit["epochs"] <= 4  # it ended at the epoch the stop was asked
     assert [p.name for p in outcome.phases] == ["train", "baseline", "fit"] or "predict" not in [
-        p.name for p in outcome.phases]  # fmt: skip
+        p.name for p in outcome.phases
+    ]
     assert json.loads((tmp_path / "out" / "metrics.json").read_text())["complete"] is False
 
 
 def test_sigterm_during_an_export_writes_nothing(tmp_path):
     out = tmp_path / "ssp"
-    process = subprocess.Popen(_command("export-ssp", str(SMALL), "--out", str(out)), stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, cwd=REPO)  # fmt: skip
+    process = subprocess.Popen(
+        _command("export-ssp", str(SMALL), "--out", str(out)),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+    )
     _wait_for_line(process, "export small: ")  # its first progress line: the training runs are under way
     process.send_signal(signal.SIGTERM)
     _, stderr = process.communicate(timeout=300)
@@ -188,22 +206,34 @@ def test_sigterm_during_an_export_writes_nothing(tmp_path):
 
 def test_run_ssp_takes_the_lock_before_it_simulates(tmp_path):
     package = tmp_path / "ssp"
-    done = subprocess.run(_command("export-ssp", str(SMALL), "--out", str(package), "--quiet"), capture_output=True,
-                          text=True, cwd=REPO, timeout=600)  # fmt: skip
+    done = subprocess.run(
+        _command("export-ssp", str(SMALL), "--out", str(package), "--quiet"),
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr
     # the small scenario is Gauss-Seidel's: said before its training that the package runs under jacobi
     assert done.stderr.splitlines() == [
         f"note: {SMALL}: algorithm: gauss-seidel, but the package runs under jacobi (libcosim, Ecos), with a step of "
         "delay on each feedthrough connection, and a loop tuned without it may diverge; scenarios/case1_jacobi.yaml "
-        "is case 1 made for jacobi"]  # fmt: skip
+        "is case 1 made for jacobi"
+    ]
     out = tmp_path / "out"
     with FolderLock(out):  # another command writes there
-        refused = subprocess.run(_command("run-ssp", str(package / "system.ssp"), "--out", str(out)),
-                                 capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
+        refused = subprocess.run(
+            _command("run-ssp", str(package / "system.ssp"), "--out", str(out)),
+            capture_output=True,
+            text=True,
+            cwd=REPO,
+            timeout=600,
+        )
     # one line, and no progress line before it: nothing was simulated
     assert refused.returncode == 2, refused.stderr
     assert refused.stderr.strip().splitlines() == [
-        f"error: {out}: another run writes there now (PID {os.getpid()}); wait for it to end or choose another --out"]
+        f"error: {out}: another run writes there now (PID {os.getpid()}); wait for it to end or choose another --out"
+    ]
     assert not out.exists() and _leftovers(tmp_path) == []
 
 
@@ -228,8 +258,13 @@ def test_a_failed_run_never_cuts_its_siblings_short_and_the_workers_do_not_matte
     files = {}
     for workers in ("1", "2"):
         out = tmp_path / f"out{workers}"
-        done = subprocess.run(_command(str(scenario), "--out", str(out), "--quiet", "--workers", workers),
-                              capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
+        done = subprocess.run(
+            _command(str(scenario), "--out", str(out), "--quiet", "--workers", workers),
+            capture_output=True,
+            text=True,
+            cwd=REPO,
+            timeout=600,
+        )
         assert done.returncode == 1, done.stderr
         assert "FMU 'controller' at t = 0 s" in done.stderr and "impedence" in done.stderr  # the cause
         for run in ("train-a", "train-c"):
@@ -241,8 +276,9 @@ def test_a_failed_run_never_cuts_its_siblings_short_and_the_workers_do_not_matte
         assert metrics["fault"] == metrics["failures"]["train-b"] and metrics["fault"] in done.stderr
         assert not (out / "fit.npz").exists()  # the pipeline stops after the phase that failed
         # every file but the marker (its run's id) and index.html (its runs' wall times)
-        files[workers] = {p.name: p.read_bytes() for p in out.iterdir() if p.name not in (".phri-cosim-results",
-                                                                                           "index.html")}  # fmt: skip
+        files[workers] = {
+            p.name: p.read_bytes() for p in out.iterdir() if p.name not in (".phri-cosim-results", "index.html")
+        }
         assert html.escape(metrics["fault"]) in (out / "index.html").read_text()
     assert files["1"] == files["2"]
     assert _leftovers(tmp_path) == []
@@ -278,9 +314,14 @@ def test_a_command_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
     """A shell's background job starts with SIGINT ignored, so that a Ctrl-C at the terminal does not reach it:
     the run neither stops nor catches it."""
     out = tmp_path / "out"
-    process = subprocess.Popen(_command(str(SMALL), "--out", str(out), "--workers", "1"), stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, cwd=REPO,
-                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))  # fmt: skip
+    process = subprocess.Popen(
+        _command(str(SMALL), "--out", str(out), "--workers", "1"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+    )
     _wait_for_line(process, "small: ")  # under way
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=300)
@@ -316,8 +357,9 @@ except KeyboardInterrupt:
 
 
 def test_a_signal_lost_in_a_callback_is_raised_again():
-    done = subprocess.run([sys.executable, "-c", LOST_IN_A_CALLBACK], capture_output=True, text=True, cwd=REPO,
-                          timeout=120)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-c", LOST_IN_A_CALLBACK], capture_output=True, text=True, cwd=REPO, timeout=120
+    )
     assert done.stdout.strip() == "raised again, where it can go on" and done.stderr == "", done.stdout + done.stderr
 
 
@@ -467,8 +509,11 @@ def test_the_ablation_gives_every_file_alike_with_one_worker_and_two(setting, tm
             result = phri.run(scenario, tmp_path / f"case{case}-{workers}", workers=workers)
             failures += list(result.metrics.get("failures", {}))
             # every file but the marker (its run's id) and index.html (wall times), the folder's own path left out
-            files[workers] = {p.name: p.read_bytes().replace(str(result.out).encode(), b"OUT")
-                              for p in result.out.iterdir() if p.name not in (".phri-cosim-results", "index.html")}
+            files[workers] = {
+                p.name: p.read_bytes().replace(str(result.out).encode(), b"OUT")
+                for p in result.out.iterdir()
+                if p.name not in (".phri-cosim-results", "index.html")
+            }
         assert files[1].keys() == files[2].keys()
         assert [name for name in files[1] if files[1][name] != files[2][name]] == []
     if setting in ("paper_literal", "all_inputs"):  # the class: a run that fails beside others that do not
@@ -494,8 +539,13 @@ def test_a_fault_a_failed_fit_and_a_stop_are_said_in_the_same_words_everywhere(t
 
     scenario = tmp_path / "siblings.yaml"
     scenario.write_text(SIBLINGS.format(small=SMALL))
-    done = subprocess.run(_command(str(scenario), "--out", str(tmp_path / "run"), "--quiet", "--workers", "1"),
-                          capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
+    done = subprocess.run(
+        _command(str(scenario), "--out", str(tmp_path / "run"), "--quiet", "--workers", "1"),
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=600,
+    )
     assert "FMU 'controller' at t = 0 s" in _one_record(tmp_path / "run", done.stderr.strip().splitlines()[-1])
 
     monkeypatch.setattr(limits, "MAX_DESIGN_VALUES", 10)  # the fit's design matrix past its limit
@@ -503,7 +553,11 @@ def test_a_fault_a_failed_fit_and_a_stop_are_said_in_the_same_words_everywhere(t
     assert "the fit phase 'fit' failed" in _one_record(tmp_path / "fit", failed.fault)
     monkeypatch.undo()
 
-    stopped = phri.run(phri.load_scenario(SMALL), tmp_path / "stop", workers=1,
-                       should_stop=lambda: "asked to stop" if (tmp_path / "stop.flag").exists() else None,
-                       progress=lambda steps: (tmp_path / "stop.flag").touch() if steps else None)  # fmt: skip
+    stopped = phri.run(
+        phri.load_scenario(SMALL),
+        tmp_path / "stop",
+        workers=1,
+        should_stop=lambda: "asked to stop" if (tmp_path / "stop.flag").exists() else None,
+        progress=lambda steps: (tmp_path / "stop.flag").touch() if steps else None,
+    )
     assert _one_record(tmp_path / "stop", stopped.fault).endswith("asked to stop")

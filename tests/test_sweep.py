@@ -37,9 +37,12 @@ def scheduler(tmp_path_factory):
     logs = tmp_path_factory.mktemp("dask")
     # their scratch space (dask-scratch-space) in the fixture's folder, not the temporary directory
     env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False", "DASK_TEMPORARY_DIRECTORY": str(logs)}
-    scheduler_process = subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                                          "--no-dashboard"], stdout=open(logs / "scheduler.log", "w"),
-                                         stderr=subprocess.STDOUT, env=env)  # fmt: skip
+    scheduler_process = subprocess.Popen(
+        [str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+        stdout=open(logs / "scheduler.log", "w"),
+        stderr=subprocess.STDOUT,
+        env=env,
+    )
     worker_process = None
     try:
         # ready when it says so in its log ("Scheduler at: tcp://..."); failed if it exits first
@@ -47,10 +50,24 @@ def scheduler(tmp_path_factory):
             if scheduler_process.poll() is not None:
                 pytest.fail("the dask scheduler did not start: " + (logs / "scheduler.log").read_text()[-500:])
             time.sleep(0.05)
-        worker_process = subprocess.Popen([str(DASK), "worker", address, "--nworkers", "1", "--nthreads", "1",
-                                           "--no-dashboard", "--local-directory", str(logs)],
-                                          stdout=open(logs / "worker.log", "w"),
-                                          stderr=subprocess.STDOUT, env=env, cwd=REPO)  # fmt: skip
+        worker_process = subprocess.Popen(
+            [
+                str(DASK),
+                "worker",
+                address,
+                "--nworkers",
+                "1",
+                "--nthreads",
+                "1",
+                "--no-dashboard",
+                "--local-directory",
+                str(logs),
+            ],
+            stdout=open(logs / "worker.log", "w"),
+            stderr=subprocess.STDOUT,
+            env=env,
+            cwd=REPO,
+        )
         # ready when the scheduler has it ("Registered to: tcp://..." in its log); failed if it exits first
         while "Registered to:" not in (logs / "worker.log").read_text():
             if worker_process.poll() is not None:
@@ -68,8 +85,13 @@ def scheduler(tmp_path_factory):
 
 
 def _sweep(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orchestrator", "sweep", *args, "--quiet"], capture_output=True,
-                          text=True, cwd=REPO, timeout=600)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "orchestrator", "sweep", *args, "--quiet"],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=600,
+    )
 
 
 def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp_path):
@@ -77,17 +99,25 @@ def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp
     assert completed.returncode == 1, completed.stderr[-2000:]  # variants failed: said, and the exit code says so
     assert completed.stderr.strip().splitlines()[-1] == (
         f"error: 2 of 4 variants failed (v0001, v0003); their errors are in {tmp_path / 'sweep.csv'} and their "
-        f"results under {tmp_path / 'variants'}")  # fmt: skip
+        f"results under {tmp_path / 'variants'}"
+    )
     rows = list(csv.DictReader((tmp_path / "sweep.csv").open()))
-    assert [(r["K"], r["mode"]) for r in rows] == [("30.0", "intention"), ("30.0", "bogus"), ("50.0", "intention"),
-                                                   ("50.0", "bogus")]  # fmt: skip
+    assert [(r["K"], r["mode"]) for r in rows] == [
+        ("30.0", "intention"),
+        ("30.0", "bogus"),
+        ("50.0", "intention"),
+        ("50.0", "bogus"),
+    ]
     good = [r for r in rows if r["mode"] == "intention"]
     bad = [r for r in rows if r["mode"] == "bogus"]
     assert all(r["status"] == "complete" and float(r["force_reduction"]) > 0 for r in good)
-    assert all(r["status"] == "failed" and "mode must be one of impedance, intention, got 'bogus'" in r["error"]
-               for r in bad)  # fmt: skip
+    assert all(
+        r["status"] == "failed" and "mode must be one of impedance, intention, got 'bogus'" in r["error"] for r in bad
+    )
     for row in bad:  # the row says what the variant's own results say: one record of the fault
-        assert row["error"] == json.loads((tmp_path / "variants" / row["variant"] / "metrics.json").read_text())["fault"]
+        assert (
+            row["error"] == json.loads((tmp_path / "variants" / row["variant"] / "metrics.json").read_text())["fault"]
+        )
     assert (tmp_path / "small_sweep_K.png").is_file()
     timing = json.loads((tmp_path / "sweep.json").read_text())
     assert timing["workers"] == 1 and timing["variants_run"] == 4
@@ -103,15 +133,22 @@ def test_a_sweep_runs_on_an_existing_cluster_and_records_failures(scheduler, tmp
 
     # a grid value changed (K 50 -> 45): the variants it made are new, run, and their rows say the new value
     changed = tmp_path.parent / "changed_sweep.yaml"
-    changed.write_text(SMALL_SWEEP.read_text().replace("values: [30.0, 50.0]", "values: [30.0, 45.0]")
-                       .replace("base: ../scenarios/small.yaml", f"base: {HERE / 'scenarios' / 'small.yaml'}"))
+    changed.write_text(
+        SMALL_SWEEP.read_text()
+        .replace("values: [30.0, 50.0]", "values: [30.0, 45.0]")
+        .replace("base: ../scenarios/small.yaml", f"base: {HERE / 'scenarios' / 'small.yaml'}")
+    )
     again = _sweep(str(changed), "--out", str(tmp_path), "--scheduler", scheduler)
     assert again.returncode == 1
     timing = json.loads((tmp_path / "sweep.json").read_text())
     assert (timing["variants_skipped"], timing["variants_run"]) == (1, 3)
     rows = list(csv.DictReader((tmp_path / "sweep.csv").open()))
-    assert [(r["K"], r["status"]) for r in rows] == [("30.0", "complete"), ("30.0", "failed"), ("45.0", "complete"),
-                                                     ("45.0", "failed")]  # fmt: skip
+    assert [(r["K"], r["status"]) for r in rows] == [
+        ("30.0", "complete"),
+        ("30.0", "failed"),
+        ("45.0", "complete"),
+        ("45.0", "failed"),
+    ]
     assert json.loads((tmp_path / "variants" / "v0002" / "metrics.json").read_text())["complete"] is True
 
     # the Python API on the same folder: it resumes as the command line does, and gives the table as a DataFrame
@@ -146,7 +183,7 @@ def test_a_row_is_reused_only_under_the_same_key_and_the_sweep_says_why_not(tmp_
         KEY,
         NEW,
         check,
-        reuse_problem,  # fmt: skip
+        reuse_problem,
         snapshots,
     )
 
@@ -155,12 +192,16 @@ def test_a_row_is_reused_only_under_the_same_key_and_the_sweep_says_why_not(tmp_
     fmu = tmp_path / "arm.fmu"
     fmu.write_bytes(b"one")
     base = tmp_path / "base.yaml"
-    base_text = (f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: base\nfmus:\n  arm: {{path: {fmu}}}\n"
-                 f"  human: {{parameters: {{trajectory: table, trajectory_file: {table}}}}}\n")  # fmt: skip
+    base_text = (
+        f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: base\nfmus:\n  arm: {{path: {fmu}}}\n"
+        f"  human: {{parameters: {{trajectory: table, trajectory_file: {table}}}}}\n"
+    )
     base.write_text(base_text)
     spec = tmp_path / "s.yaml"
-    spec.write_text(f"name: s\nbase: {base}\nmetric: force_reduction\n"
-                    "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0, 50.0]}\n")  # fmt: skip
+    spec.write_text(
+        f"name: s\nbase: {base}\nmetric: force_reduction\n"
+        "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0, 50.0]}\n"
+    )
 
     def keys() -> list[dict[str, str]]:
         sweep = load_sweep(spec)
@@ -168,8 +209,11 @@ def test_a_row_is_reused_only_under_the_same_key_and_the_sweep_says_why_not(tmp_
 
     first = keys()
     assert first[0] != first[1] and keys() == first  # each variant its own, and the same when nothing changed
-    for change in (lambda: fmu.write_bytes(b"two"), lambda: table.write_text("time,x_Hd\n0,0\n1,0.02\n"),
-                   lambda: base.write_text(base_text + "step: 0.001\n")):  # an FMU rebuilt, a table, the base
+    for change in (
+        lambda: fmu.write_bytes(b"two"),
+        lambda: table.write_text("time,x_Hd\n0,0\n1,0.02\n"),
+        lambda: base.write_text(base_text + "step: 0.001\n"),
+    ):  # an FMU rebuilt, a table, the base
         change()
         assert all(new["inputs"] != old["inputs"] and new["code"] == old["code"] for new, old in zip(keys(), first))
     fmu.write_bytes(b"one")
@@ -221,21 +265,31 @@ def test_a_signal_stops_the_sweep_keeps_its_rows_and_leaves_nothing_behind(tmp_p
     from orchestrator.storage import manifest
 
     base = tmp_path / "long.yaml"  # a minute a run: only the signal ends the variant
-    base.write_text(f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: long\nstop: 60.0\nrecord_every: 1\n"
-                    "metrics: {window: [0.1, 60.0]}\n")  # fmt: skip
+    base.write_text(
+        f"extends: {HERE / 'scenarios' / 'small.yaml'}\nname: long\nstop: 60.0\nrecord_every: 1\n"
+        "metrics: {window: [0.1, 60.0]}\n"
+    )
     spec = tmp_path / "long_sweep.yaml"
     spec.write_text(LONG_SWEEP.format(base=base))
     out = tmp_path / "out"
-    process = subprocess.Popen([sys.executable, "-m", "orchestrator", "sweep", str(spec), "--out", str(out),
-                                "--workers", "1", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, cwd=REPO, start_new_session=True)  # fmt: skip
+    process = subprocess.Popen(
+        [sys.executable, "-m", "orchestrator", "sweep", str(spec), "--out", str(out), "--workers", "1", "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+        start_new_session=True,
+    )
     variants = out / "variants"
 
     def stepping() -> bool:  # the first variant's runs have taken steps: their traces have reached its staging folder
         try:
             staging = [p for p in variants.iterdir() if p.name.startswith(".v0000.staging-")]
-            return any(p.is_file() and p.stat().st_size > 0 and p.name != manifest.OWNER_RECORD
-                       for folder in staging for p in folder.rglob("*"))  # fmt: skip
+            return any(
+                p.is_file() and p.stat().st_size > 0 and p.name != manifest.OWNER_RECORD
+                for folder in staging
+                for p in folder.rglob("*")
+            )
         except OSError:  # not made yet, or changing under the look
             return False
 
@@ -252,7 +306,8 @@ def test_a_signal_stops_the_sweep_keeps_its_rows_and_leaves_nothing_behind(tmp_p
     name = signal.Signals(number).name
     assert stderr.strip().splitlines()[-1] == (
         f"error: stopped by {name}: 3 variant(s) stopped or not run, kept as such in {out / 'sweep.csv'}; the same "
-        "command resumes the sweep")  # fmt: skip
+        "command resumes the sweep"
+    )
     rows = list(csv.DictReader((out / "sweep.csv").open()))
     assert [r["status"] for r in rows] == ["stopped", "not run", "not run"]
     assert "stopped with the sweep" in rows[0]["error"]
@@ -277,29 +332,36 @@ def test_a_variant_gives_what_it_gives_alone(tmp_path):
     assert json.loads((tmp_path / "sweep" / "sweep.json").read_text())["run_tasks"] == len(sweep.variants) * 3
     variant = json.loads((tmp_path / "sweep" / "variants" / "v0002" / "metrics.json").read_text())
     assert variant == alone.metrics
-    assert (tmp_path / "sweep" / "variants" / "v0002" / "predict.csv").read_bytes() == \
-        (tmp_path / "alone" / "predict.csv").read_bytes()  # fmt: skip
+    assert (tmp_path / "sweep" / "variants" / "v0002" / "predict.csv").read_bytes() == (
+        tmp_path / "alone" / "predict.csv"
+    ).read_bytes()
 
 
 def test_a_bad_sweep_file_is_one_clear_line(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text(f"name: x\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
-                   "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [1.0]}\nseed: 3\n")  # fmt: skip
+    bad.write_text(
+        f"name: x\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
+        "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [1.0]}\nseed: 3\n"
+    )
     completed = _sweep(str(bad), "--out", str(tmp_path / "out"))
     assert completed.returncode == 2
     assert "seed: unknown key" in completed.stderr and "Traceback" not in completed.stderr
     wrong_target = tmp_path / "target.yaml"
-    wrong_target.write_text(f"name: x\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
-                            "grid:\n  K: {targets: [phases.predcit.parameters.controller.K], values: [1.0]}\n")  # fmt: skip
+    wrong_target.write_text(
+        f"name: x\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
+        "grid:\n  K: {targets: [phases.predcit.parameters.controller.K], values: [1.0]}\n"
+    )
     completed = _sweep(str(wrong_target), "--out", str(tmp_path / "out"))
     assert completed.returncode == 2 and "no phase 'predcit' (did you mean 'predict'?)" in completed.stderr
 
 
 def test_random_samples_are_reproducible(tmp_path):
     spec = tmp_path / "random.yaml"
-    spec.write_text(f"name: r\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\nrandom:\n"
-                    "  samples: 5\n  seed: 7\n  parameters:\n"
-                    "    K: {targets: [fmus.controller.parameters.K], uniform: [20.0, 80.0]}\n")  # fmt: skip
+    spec.write_text(
+        f"name: r\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\nrandom:\n"
+        "  samples: 5\n  seed: 7\n  parameters:\n"
+        "    K: {targets: [fmus.controller.parameters.K], uniform: [20.0, 80.0]}\n"
+    )
     first, second = load_sweep(spec), load_sweep(spec)
     assert first.variants == second.variants and len(first.variants) == 5
     assert all(20.0 <= v["K"] <= 80.0 for v in first.variants)
@@ -311,17 +373,35 @@ def test_random_samples_are_reproducible(tmp_path):
 def test_a_row_holds_every_case_and_the_safety_verdict():
     from orchestrator.sweep.study import flat as _flat
 
-    metrics = {"scenario": "s", "complete": True, "window": [5, 20], "force_reduction": 0.96,
-               "impedance": {"phase": "b", "rms_force": 0.09}, "proposed": {"phase": "p", "rms_force": 0.003},
-               "cases": {"case2": {"impedance": {"rms_force": 0.03}, "proposed": {"rms_force": 0.0014},
-                                   "force_reduction": 0.955}},
-               "safety": {"max_force": 140.0, "max_power": 80.0, "within_limits": True,
-                          "runs": {"p": {"peak_force": 1.0, "peak_power": 0.2}, "b": {"peak_force": 0.2, "peak_power": 0.3}}},
-               "fit": {"fit": {"M_H": 0.05}}}  # fmt: skip
-    assert _flat(metrics) == {"force_reduction": 0.96, "impedance.rms_force": 0.09, "proposed.rms_force": 0.003,
-                              "cases.case2.impedance.rms_force": 0.03, "cases.case2.proposed.rms_force": 0.0014,
-                              "cases.case2.force_reduction": 0.955, "safety.within_limits": True,
-                              "safety.peak_force": 1.0, "safety.peak_power": 0.3}  # fmt: skip
+    metrics = {
+        "scenario": "s",
+        "complete": True,
+        "window": [5, 20],
+        "force_reduction": 0.96,
+        "impedance": {"phase": "b", "rms_force": 0.09},
+        "proposed": {"phase": "p", "rms_force": 0.003},
+        "cases": {
+            "case2": {"impedance": {"rms_force": 0.03}, "proposed": {"rms_force": 0.0014}, "force_reduction": 0.955}
+        },
+        "safety": {
+            "max_force": 140.0,
+            "max_power": 80.0,
+            "within_limits": True,
+            "runs": {"p": {"peak_force": 1.0, "peak_power": 0.2}, "b": {"peak_force": 0.2, "peak_power": 0.3}},
+        },
+        "fit": {"fit": {"M_H": 0.05}},
+    }
+    assert _flat(metrics) == {
+        "force_reduction": 0.96,
+        "impedance.rms_force": 0.09,
+        "proposed.rms_force": 0.003,
+        "cases.case2.impedance.rms_force": 0.03,
+        "cases.case2.proposed.rms_force": 0.0014,
+        "cases.case2.force_reduction": 0.955,
+        "safety.within_limits": True,
+        "safety.peak_force": 1.0,
+        "safety.peak_power": 0.3,
+    }
 
 
 def _batch_with_a_broken_run(out: str) -> tuple[str, bool]:
@@ -353,10 +433,13 @@ def test_a_run_that_fails_in_its_task_fails_the_variant_after_the_others_end(tmp
     from dask.distributed import Client, LocalCluster
 
     # the scheduler's scratch space (dask-scratch-space) in the test's folder too, not the temporary directory
-    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0, "temporary-directory": str(tmp_path)}), \
-            LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0",
-                         local_directory=str(tmp_path)) as cluster, \
-            Client(cluster) as client:  # fmt: skip  # as the sweep's cluster: each run goes to a free worker
+    with (
+        dask.config.set({"distributed.scheduler.worker-saturation": 1.0, "temporary-directory": str(tmp_path)}),
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0", local_directory=str(tmp_path)
+        ) as cluster,
+        Client(cluster) as client,
+    ):  # as the sweep's cluster: each run goes to a free worker
         error, good_run_ended = client.submit(_batch_with_a_broken_run, str(tmp_path), pure=False).result()
     assert "missing.fmu" in error, error
     assert good_run_ended
@@ -367,9 +450,12 @@ def test_a_run_that_fails_in_its_task_fails_the_variant_after_the_others_end(tmp
 
 def test_a_scheduler_that_is_no_address_is_bad_input_and_makes_nothing(tmp_path):
     completed = _sweep(str(SMALL_SWEEP), "--out", str(tmp_path / "new" / "out"), "--scheduler", "not a url")
-    assert completed.returncode == 2 and completed.stderr.strip().splitlines() == [(
-        "error: --scheduler: 'not a url' is not a scheduler's address (missing port number in address 'not a "
-        "url'); e.g. tcp://HOST:8786")]  # fmt: skip
+    assert completed.returncode == 2 and completed.stderr.strip().splitlines() == [
+        (
+            "error: --scheduler: 'not a url' is not a scheduler's address (missing port number in address 'not a "
+            "url'); e.g. tcp://HOST:8786"
+        )
+    ]
     assert list(tmp_path.iterdir()) == []
 
 
@@ -404,14 +490,26 @@ def test_a_population_with_a_choice_of_words_is_drawn_over_its_numeric_parameter
 
     def sweep_file(name: str, extra: str) -> Path:
         path = tmp_path / f"{name}.yaml"
-        path.write_text(f"name: {name}\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
-                        "random:\n  samples: 3\n  seed: 1\n  parameters:\n"
-                        "    mode: {targets: [fmus.controller.parameters.mode], choice: [intention, impedance]}\n"
-                        "    K: {targets: [fmus.controller.parameters.K], loguniform: [10.0, 100.0]}\n" + extra)
+        path.write_text(
+            f"name: {name}\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
+            "random:\n  samples: 3\n  seed: 1\n  parameters:\n"
+            "    mode: {targets: [fmus.controller.parameters.mode], choice: [intention, impedance]}\n"
+            "    K: {targets: [fmus.controller.parameters.K], loguniform: [10.0, 100.0]}\n" + extra
+        )
         return path
 
-    rows = [{"status": "complete", "mode": mode, "K": k, "D": 2.0 * k, "force_reduction": 0.5, "proposed.rms_force": 0.1,
-             "impedance.rms_force": 0.2} for mode, k in (("intention", 10.0), ("impedance", 40.0), ("intention", 99.0))]
+    rows = [
+        {
+            "status": "complete",
+            "mode": mode,
+            "K": k,
+            "D": 2.0 * k,
+            "force_reduction": 0.5,
+            "proposed.rms_force": 0.1,
+            "impedance.rms_force": 0.2,
+        }
+        for mode, k in (("intention", 10.0), ("impedance", 40.0), ("intention", 99.0))
+    ]
     one = load_sweep(sweep_file("one", ""))
     assert [p.name for p in plot(tmp_path / "one", one, rows)] == ["one_K.png"]
     two = load_sweep(sweep_file("two", "    D: {targets: [fmus.controller.parameters.D], uniform: [1.0, 300.0]}\n"))
@@ -441,8 +539,20 @@ def test_check_takes_every_shipped_sweep_file(tmp_path):
     for path in shipped:
         simulations, checked = check_before_running(load_sweep(path, results))
         assert simulations >= 1 and checked[0] == "v0000", path
-    done = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(REPO / "scenarios" / "sweep_stiffness.yaml"),
-                           "--results", str(results)], capture_output=True, text=True, timeout=300)  # fmt: skip
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "orchestrator",
+            "check",
+            str(REPO / "scenarios" / "sweep_stiffness.yaml"),
+            "--results",
+            str(results),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     assert "sweep_stiffness.yaml: ok (base sweep_base.yaml: " in done.stdout and "v0008 checked" in done.stdout
 
@@ -453,14 +563,20 @@ def test_check_of_a_sweep_file_names_the_sweep_files_field(tmp_path):
     with pytest.raises(ScenarioError) as error:  # the base's own problem: no case 1 network in these results
         check_before_running(load_sweep(REPO / "scenarios" / "sweep_stiffness.yaml", tmp_path / "results"))
     assert error.value.field == "base" and "sweep_base.yaml: phases.predict.network_from: run " in str(error.value)
-    (tmp_path / "bad.yaml").write_text(f"name: bad\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
-                                       "grid:\n  K:\n    targets: [fmus.controller.parameters.K_gain]\n"
-                                       "    values: [30.0, 50.0]\n")  # fmt: skip
+    (tmp_path / "bad.yaml").write_text(
+        f"name: bad\nbase: {HERE / 'scenarios' / 'small.yaml'}\nmetric: force_reduction\n"
+        "grid:\n  K:\n    targets: [fmus.controller.parameters.K_gain]\n"
+        "    values: [30.0, 50.0]\n"
+    )
     with pytest.raises(ScenarioError) as error:  # a parameter no FMU has: found when the variants' runs are checked
         check_before_running(load_sweep(tmp_path / "bad.yaml"))
     assert error.value.field == "grid.K" and "K_gain" in error.value.message and "\n" not in str(error.value)
-    done = subprocess.run([sys.executable, "-m", "orchestrator", "check", str(tmp_path / "bad.yaml")],
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "orchestrator", "check", str(tmp_path / "bad.yaml")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 2 and done.stderr.startswith(f"error: {tmp_path / 'bad.yaml'}: grid.K: with K=30")
     assert len(done.stderr.splitlines()) == 1, done.stderr
 
@@ -476,9 +592,17 @@ def test_a_grid_sweeps_figure_keeps_its_legends_inside_it(tmp_path, monkeypatch,
     drawn = []
     real_save = plots._save
     monkeypatch.setattr(plots, "_save", lambda figure, path: drawn.append(figure) or real_save(figure, path))
-    rows = [{"stiffness_N_m": k, "mass_kg": m, "damping_N_s_m": c, "impedance.rms_force": 2.0 + k / 300,
-             "proposed.rms_force": 0.1 * k / 150 + c / 300, "force_reduction": 0.96 - k / 6000 - c / 1000}
-            for k, m, c in itertools.product([150.0, 600.0], [0.8, 2.5], [5.0, 30.0])]  # fmt: skip
+    rows = [
+        {
+            "stiffness_N_m": k,
+            "mass_kg": m,
+            "damping_N_s_m": c,
+            "impedance.rms_force": 2.0 + k / 300,
+            "proposed.rms_force": 0.1 * k / 150 + c / 300,
+            "force_reduction": 0.96 - k / 6000 - c / 1000,
+        }
+        for k, m, c in itertools.product([150.0, 600.0], [0.8, 2.5], [5.0, 30.0])
+    ]
     plots.sweep(tmp_path / "k.png", "corners: force_reduction", "stiffness_N_m", rows, "force_reduction", "1", others)
     (figure,) = drawn
     renderer = figure.canvas.get_renderer()

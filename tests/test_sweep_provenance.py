@@ -40,15 +40,27 @@ class Cluster:
     def __init__(self, logs: Path) -> None:
         self.logs, self.processes = logs, []
         self.address = f"tcp://127.0.0.1:{_free_port()}"
-        self.scheduler = self._start("scheduler", [str(DASK), "scheduler", "--host", "127.0.0.1", "--port",
-                                                   self.address.rsplit(":", 1)[1], "--no-dashboard"], "Scheduler at:")
+        self.scheduler = self._start(
+            "scheduler",
+            [str(DASK), "scheduler", "--host", "127.0.0.1", "--port", self.address.rsplit(":", 1)[1], "--no-dashboard"],
+            "Scheduler at:",
+        )
 
     def _start(self, name: str, command: list[str], ready: str, cwd: Path = REPO, env: dict | None = None):
         log = self.logs / f"{name}.log"
-        process = subprocess.Popen(command, stdout=open(log, "w"), stderr=subprocess.STDOUT, cwd=cwd,
-                                   env={**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False",
-                                        # its scratch space (dask-scratch-space) in the test's folder
-                                        "DASK_TEMPORARY_DIRECTORY": str(self.logs), **(env or {})})  # fmt: skip
+        process = subprocess.Popen(
+            command,
+            stdout=open(log, "w"),
+            stderr=subprocess.STDOUT,
+            cwd=cwd,
+            env={
+                **os.environ,
+                "DASK_DISTRIBUTED__WORKER__DAEMON": "False",
+                # its scratch space (dask-scratch-space) in the test's folder
+                "DASK_TEMPORARY_DIRECTORY": str(self.logs),
+                **(env or {}),
+            },
+        )
         self.processes.append(process)
         while ready not in log.read_text():  # ready when it says so in its log; failed if it exits first
             if process.poll() is not None:
@@ -58,8 +70,26 @@ class Cluster:
 
     def worker(self, name: str, cwd: Path = REPO, env: dict | None = None) -> str:
         """A worker in ``cwd``; its address."""
-        self._start(name, [str(DASK), "worker", self.address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
-                           "--name", name, "--local-directory", str(self.logs / name)], "Registered to:", cwd, env)
+        self._start(
+            name,
+            [
+                str(DASK),
+                "worker",
+                self.address,
+                "--nworkers",
+                "1",
+                "--nthreads",
+                "1",
+                "--no-dashboard",
+                "--name",
+                name,
+                "--local-directory",
+                str(self.logs / name),
+            ],
+            "Registered to:",
+            cwd,
+            env,
+        )
         text = (self.logs / f"{name}.log").read_text()
         return text.split("Start worker at:", 1)[1].split()[0]
 
@@ -83,8 +113,24 @@ def cluster(tmp_path):
 
 
 def _sweep(spec: Path, out: Path, scheduler: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orchestrator", "sweep", str(spec), "--out", str(out), "--scheduler",
-                           scheduler, "--quiet"], capture_output=True, text=True, cwd=cwd, timeout=600)  # fmt: skip
+    return subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "orchestrator",
+            "sweep",
+            str(spec),
+            "--out",
+            str(out),
+            "--scheduler",
+            scheduler,
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=600,
+    )
 
 
 TABLE = "time,x_Hd\n0,0\n0.2,0.02\n0.4,0.01\n"
@@ -97,18 +143,31 @@ def test_a_worker_in_another_directory_reads_the_sweeps_files_not_its_own(cluste
     here.mkdir(), there.mkdir()
     (here / "intention.csv").write_text(TABLE)
     (there / "intention.csv").write_text("time,x_Hd\n0,0.5\n0.4,0.5\n")  # what the worker would read by the path
-    (here / "base.yaml").write_text(f"extends: {SMALL}\nname: base\nfmus:\n  human:\n    parameters: "
-                                    "{trajectory: table, trajectory_file: intention.csv}\n")  # fmt: skip
-    (here / "s.yaml").write_text("name: s\nbase: base.yaml\nmetric: force_reduction\n"
-                                 "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0]}\n")
+    (here / "base.yaml").write_text(
+        f"extends: {SMALL}\nname: base\nfmus:\n  human:\n    parameters: "
+        "{trajectory: table, trajectory_file: intention.csv}\n"
+    )
+    (here / "s.yaml").write_text(
+        "name: s\nbase: base.yaml\nmetric: force_reduction\n"
+        "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0]}\n"
+    )
     cluster.worker("elsewhere", cwd=there)
     done = _sweep(here / "s.yaml", here / "out", cluster.address, here)
     assert done.returncode == 0, done.stderr[-2000:]
     row = next(csv.DictReader((here / "out" / "sweep.csv").open()))
-    alone = subprocess.run([sys.executable, "-c", "import json, orchestrator as phri; s = phri.load_scenario("
-                            "'base.yaml', overrides={'fmus.controller.parameters.K': 30.0}); "
-                            "print(json.dumps(phri.run(s, workers=1).metrics))"],
-                           capture_output=True, text=True, cwd=here, timeout=600)  # fmt: skip
+    alone = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import json, orchestrator as phri; s = phri.load_scenario("
+            "'base.yaml', overrides={'fmus.controller.parameters.K': 30.0}); "
+            "print(json.dumps(phri.run(s, workers=1).metrics))",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=here,
+        timeout=600,
+    )
     assert alone.returncode == 0, alone.stderr[-2000:]
     metrics = json.loads(alone.stdout)
     assert float(row["proposed.rms_force"]) == metrics["proposed"]["rms_force"] > 0
@@ -132,8 +191,10 @@ def _other_code(tmp_path: Path) -> Path:
 
 def test_a_worker_that_runs_other_code_is_refused_and_runs_no_variant(cluster, tmp_path):
     spec = tmp_path / "s.yaml"
-    spec.write_text(f"name: s\nbase: {SMALL}\nmetric: force_reduction\nphases: [train]\n"
-                    "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0, 50.0]}\n")
+    spec.write_text(
+        f"name: s\nbase: {SMALL}\nmetric: force_reduction\nphases: [train]\n"
+        "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0, 50.0]}\n"
+    )
     foreign = cluster.worker("foreign", env={"PYTHONPATH": str(_other_code(tmp_path))})
     done = _sweep(spec, tmp_path / "alone", cluster.address, tmp_path)  # only the foreign worker: nothing runs
     assert done.returncode == 1, done.stderr[-2000:]
@@ -162,13 +223,30 @@ def test_a_lost_scheduler_keeps_the_rows_back_and_marks_the_others(cluster, tmp_
     base = tmp_path / "long.yaml"
     base.write_text(f"extends: {SMALL}\nname: long\nstop: 4.0\nmetrics: {{window: [0.1, 4.0]}}\n")
     spec = tmp_path / "s.yaml"
-    spec.write_text(f"name: s\nbase: {base}\nmetric: force_reduction\nphases: [train]\n"
-                    "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0, 40.0, 50.0]}\n")
+    spec.write_text(
+        f"name: s\nbase: {base}\nmetric: force_reduction\nphases: [train]\n"
+        "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0, 40.0, 50.0]}\n"
+    )
     cluster.worker("w")
     out = tmp_path / "out"
-    sweep = subprocess.Popen([sys.executable, "-m", "orchestrator", "sweep", str(spec), "--out", str(out),
-                              "--scheduler", cluster.address, "--quiet"], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True, cwd=tmp_path)  # fmt: skip
+    sweep = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "orchestrator",
+            "sweep",
+            str(spec),
+            "--out",
+            str(out),
+            "--scheduler",
+            cluster.address,
+            "--quiet",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+    )
     variants = out / "variants"
 
     def one_done_one_running() -> bool:  # a variant committed, another's staging folder made
@@ -177,7 +255,8 @@ def test_a_lost_scheduler_keeps_the_rows_back_and_marks_the_others(cluster, tmp_
         except OSError:
             return False
         return any(not n.startswith(".") and manifest.read(variants / n) is not None for n in names) and any(
-            ".staging-" in n for n in names)  # fmt: skip
+            ".staging-" in n for n in names
+        )
 
     while sweep.poll() is None and not one_done_one_running():
         time.sleep(0.02)
@@ -206,8 +285,10 @@ def test_a_base_edited_during_the_sweep_changes_nothing_it_runs(tmp_path, monkey
     base = tmp_path / "base.yaml"
     base.write_text(f"extends: {SMALL}\nname: base\n")
     spec = tmp_path / "s.yaml"
-    spec.write_text(f"name: s\nbase: {base}\nmetric: force_reduction\n"
-                    "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0]}\n")
+    spec.write_text(
+        f"name: s\nbase: {base}\nmetric: force_reduction\n"
+        "grid:\n  K: {targets: [fmus.controller.parameters.K], values: [30.0]}\n"
+    )
     taken = sweeps.snapshots
 
     def then_edited(scenarios):

@@ -12,13 +12,15 @@ from typing import Any, Callable
 Operations = list[Any]
 
 
-def _gauss_seidel(order: list[str], sets: dict[str, Operations], gets: dict[str, Operations],
-                  again: Operations) -> Operations:  # fmt: skip
+def _gauss_seidel(
+    order: list[str], sets: dict[str, Operations], gets: dict[str, Operations], again: Operations
+) -> Operations:
     return [op for name in order for op in sets[name] + gets[name]] + again
 
 
-def _jacobi(order: list[str], sets: dict[str, Operations], gets: dict[str, Operations],
-            again: Operations) -> Operations:  # fmt: skip
+def _jacobi(
+    order: list[str], sets: dict[str, Operations], gets: dict[str, Operations], again: Operations
+) -> Operations:
     return [op for name in order for op in gets[name]] + [op for name in order for op in sets[name]]
 
 
@@ -42,16 +44,22 @@ class Algorithm:
 
 ALGORITHMS: dict[str, Algorithm] = {
     "gauss-seidel": Algorithm(
-        "gauss-seidel", reads_first=False, sets_again=True, arrange=_gauss_seidel,
+        "gauss-seidel",
+        reads_first=False,
+        sets_again=True,
+        arrange=_gauss_seidel,
         loop_fix="give algebraic_loops to solve it, or 'order' to break it (the loop's first FMU in the order then "
-                 "reads the others' outputs one step late)",
+        "reads the others' outputs one step late)",
     ),
     "jacobi": Algorithm(
-        "jacobi", reads_first=True, sets_again=False, arrange=_jacobi,
+        "jacobi",
+        reads_first=True,
+        sets_again=False,
+        arrange=_jacobi,
         loop_fix="give 'order' to run it with jacobi's one step of delay on each connection, or gauss-seidel with "
-                 "algebraic_loops to solve it",
+        "algebraic_loops to solve it",
     ),
-}  # fmt: skip
+}
 #: their names, as a scenario's ``algorithm`` takes them
 NAMES = tuple(ALGORITHMS)
 
@@ -63,9 +71,13 @@ def loops_unused(algorithm: str, order: Any, loops: Any) -> str | None:
         return None
     kind = ALGORITHMS.get(algorithm)
     if kind is not None and kind.reads_first:
-        return (f"{algorithm} reads every output before it sets any input, so it has no algebraic loop to solve; "
-                "give algorithm gauss-seidel, or leave algebraic_loops out")
+        return (
+            f"{algorithm} reads every output before it sets any input, so it has no algebraic loop to solve; "
+            "give algorithm gauss-seidel, or leave algebraic_loops out"
+        )
     if order:
-        return ("'order' breaks each loop with one step of delay, so none is left to solve; give one or the other "
-                "(without 'order' the master orders the exchange output by output)")
+        return (
+            "'order' breaks each loop with one step of delay, so none is left to solve; give one or the other "
+            "(without 'order' the master orders the exchange output by output)"
+        )
     return None

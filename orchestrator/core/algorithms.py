@@ -28,8 +28,9 @@ from orchestrator.errors import RunFault, few
 Operation = tuple[Slave, Callable[[], int], Any, list[tuple[int, Any, int]], str, bool]
 
 
-def exchange(algorithm: str, order: list[str], slaves: dict[str, Slave],
-             connections: tuple[Connection, ...]) -> Callable[[float], None]:  # fmt: skip
+def exchange(
+    algorithm: str, order: list[str], slaves: dict[str, Slave], connections: tuple[Connection, ...]
+) -> Callable[[float], None]:
     """The exchange of values at a communication point, as a function of the time (for the faults it reports)."""
     return _run(operations(algorithm, order, slaves, connections))
 
@@ -42,12 +43,14 @@ def reads(order: list[str], slaves: dict[str, Slave]) -> Callable[[float], None]
 def set_again(algorithm: str, order: list[str], connection: Connection) -> bool:
     """Whether a connection's input is set again after the sweep: Gauss-Seidel, its source visited at or after its
     target (the loop back to a state-like FMU)."""
-    return ALGORITHMS[algorithm].sets_again and order.index(connection.source.instance) >= \
-        order.index(connection.target.instance)  # fmt: skip
+    return ALGORITHMS[algorithm].sets_again and order.index(connection.source.instance) >= order.index(
+        connection.target.instance
+    )
 
 
-def operations(algorithm: str, order: list[str], slaves: dict[str, Slave],
-               connections: tuple[Connection, ...]) -> list[Operation]:  # fmt: skip
+def operations(
+    algorithm: str, order: list[str], slaves: dict[str, Slave], connections: tuple[Connection, ...]
+) -> list[Operation]:
     forward: dict[str, dict[str, list]] = {name: {} for name in order}  # instance → kind → copies
     back: dict[str, dict[str, list]] = {name: {} for name in order}
     for connection in connections:
@@ -57,11 +60,19 @@ def operations(algorithm: str, order: list[str], slaves: dict[str, Slave],
         index = target.inputs[kind].index(connection.target.variable)
         later = set_again(algorithm, order, connection)
         (back if later else forward)[target.name].setdefault(kind, []).append((index, buffer, k))
-    sets = {name: [_set(slaves[name], c, forward[name][c.kind]) for c in slaves[name].input_channels
-                   if c.kind in forward[name]] for name in order}  # fmt: skip
+    sets = {
+        name: [
+            _set(slaves[name], c, forward[name][c.kind]) for c in slaves[name].input_channels if c.kind in forward[name]
+        ]
+        for name in order
+    }
     gets = {name: [_get(slaves[name], c) for c in slaves[name].output_channels] for name in order}
-    again = [_set(slaves[name], c, back[name][c.kind]) for name in order for c in slaves[name].input_channels
-             if c.kind in back[name]]  # fmt: skip
+    again = [
+        _set(slaves[name], c, back[name][c.kind])
+        for name in order
+        for c in slaves[name].input_channels
+        if c.kind in back[name]
+    ]
     return ALGORITHMS[algorithm].arrange(order, sets, gets, again)
 
 
@@ -106,8 +117,9 @@ def plans(exchange: Callable[[float], None]) -> list[list[Operation]]:
 # ---------------------------------------------------------------------------------------------------------------
 
 
-def scheduled(steps: list, slaves: dict[str, Slave], connections: tuple[Connection, ...],
-              solver: Any = None) -> Callable[[float], None]:  # fmt: skip
+def scheduled(
+    steps: list, slaves: dict[str, Slave], connections: tuple[Connection, ...], solver: Any = None
+) -> Callable[[float], None]:
     """The exchange of a schedule's visits in their order (each instance's k-th visit its k-th part of channels);
     each :class:`~orchestrator.core.schedule.Loop` a :class:`FixedPoint` of ``solver``'s tolerance and iterations."""
     from orchestrator.core.schedule import Loop
@@ -120,8 +132,10 @@ def scheduled(steps: list, slaves: dict[str, Slave], connections: tuple[Connecti
         found = []
         if visit.inputs:
             for channel in (c for c in slave.input_channels if c.part == parts[0]):
-                copies = [(i, *slaves[sources[(slave.name, name)].instance].output_slot(
-                    sources[(slave.name, name)].variable)) for i, name in enumerate(channel.names)]  # fmt: skip
+                copies = [
+                    (i, *slaves[sources[(slave.name, name)].instance].output_slot(sources[(slave.name, name)].variable))
+                    for i, name in enumerate(channel.names)
+                ]
                 found.append(_set(slave, channel, copies))
             parts[0] += 1
         if visit.outputs:
@@ -181,11 +195,19 @@ class FixedPoint:
         self.loop, self.run_once = loop, _run(plan)
         self.run_first = _run(_from_start_values(plan))
         self.tolerance, self.max_iterations = solver.tolerance, solver.max_iterations
-        self.watched = [(slave, channel_values, copies, slave.input_channels[_index(slave, channel_values)].names)
-                        for slave, _, channel_values, copies, _, _ in plan if copies]  # fmt: skip
+        self.watched = [
+            (slave, channel_values, copies, slave.input_channels[_index(slave, channel_values)].names)
+            for slave, _, channel_values, copies, _, _ in plan
+            if copies
+        ]
         # the Model Exchange instances of the loop: their discrete inputs are set in Event Mode while it is solved
-        self.events: list[Any] = list({id(op[0]): op[0] for op in plan  # duck-typed: core.fmi.model_exchange's
-                                       if hasattr(op[0], "update_discrete_states")}.values())  # fmt: skip
+        self.events: list[Any] = list(
+            {
+                id(op[0]): op[0]
+                for op in plan  # duck-typed: core.fmi.model_exchange's
+                if hasattr(op[0], "update_discrete_states")
+            }.values()
+        )
         self.started = False
         self.points = self.iterations = self.most = 0
 
@@ -202,14 +224,21 @@ class FixedPoint:
                     slave.update_discrete_states(now)
                 # settled: the loop's inputs stayed within the tolerance, no FMU asked for another instant, and none
                 # entered Event Mode anew
-                if self._solve(now) == 1 and not any(slave.unsettled for slave in pending) and \
-                        [slave for slave in self.events if slave.mode == "event"] == pending:  # fmt: skip
+                if (
+                    self._solve(now) == 1
+                    and not any(slave.unsettled for slave in pending)
+                    and [slave for slave in self.events if slave.mode == "event"] == pending
+                ):
                     for slave in pending:
                         slave.resume(now)
                     return
-            raise RunFault(self.events[0].name, now, f"the event iteration of an algebraic loop did not settle in "
-                                                     f"{MAX_EVENT_ITERATIONS} instants; the loop: "
-                                                     f"{few(self.loop.text.split(', '))}")  # fmt: skip
+            raise RunFault(
+                self.events[0].name,
+                now,
+                f"the event iteration of an algebraic loop did not settle in "
+                f"{MAX_EVENT_ITERATIONS} instants; the loop: "
+                f"{few(self.loop.text.split(', '))}",
+            )
         finally:
             for slave in self.events:
                 slave.deferred = False
@@ -237,10 +266,14 @@ class FixedPoint:
         assert where is not None  # a loop that did not settle moved some input
         slave, name = where
         # what failed and the setting first, the loop's connections last: a message is cut at errors.LINE
-        raise RunFault(slave.name, now, f"an algebraic loop did not converge in {self.max_iterations} iterations "
-                                        f"(algebraic_loops.max_iterations): {slave.name}.{name} still moved by "
-                                        f"{worst:.3g} in the last one (relative; tolerance {self.tolerance:g}); the "
-                                        f"loop: {few(self.loop.text.split(', '))}")  # fmt: skip
+        raise RunFault(
+            slave.name,
+            now,
+            f"an algebraic loop did not converge in {self.max_iterations} iterations "
+            f"(algebraic_loops.max_iterations): {slave.name}.{name} still moved by "
+            f"{worst:.3g} in the last one (relative; tolerance {self.tolerance:g}); the "
+            f"loop: {few(self.loop.text.split(', '))}",
+        )
 
 
 def _from_start_values(plan: list[Operation]) -> list[Operation]:
@@ -251,8 +284,9 @@ def _from_start_values(plan: list[Operation]) -> list[Operation]:
     for position, (slave, call, values, copies, function, finite) in enumerate(plan):
         names = slave.input_channels[_index(slave, values)].names if copies else []
         starts = [slave.start_of(name) for name in names]
-        changed = [(i, starts, i) if read_at.get(id(buffer), -1) >= position else (i, buffer, k)
-                   for i, buffer, k in copies]  # fmt: skip
+        changed = [
+            (i, starts, i) if read_at.get(id(buffer), -1) >= position else (i, buffer, k) for i, buffer, k in copies
+        ]
         first.append((slave, call, values, changed, function, finite))
     return first
 

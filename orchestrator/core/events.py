@@ -23,7 +23,13 @@ from orchestrator.core.system_types import HOLD, Event
 from orchestrator.errors import quote, suggest
 
 #: the Python type a value of each FMI base type is held in a channel's buffer
-_AS: dict[str, Callable[[Any], Any]] = {"Real": float, "Integer": int, "Enumeration": int, "Boolean": lambda v: int(bool(v)), "String": str}
+_AS: dict[str, Callable[[Any], Any]] = {
+    "Real": float,
+    "Integer": int,
+    "Enumeration": int,
+    "Boolean": lambda v: int(bool(v)),
+    "String": str,
+}
 
 
 def point_of(time: float, start: float, step: float) -> int:
@@ -41,11 +47,15 @@ def problems(events: tuple[Event, ...], slaves: dict[str, Slave], connected: set
         port = slave.ports.get(event.target.variable)
         name = str(event.target)
         if port is None:
-            found.append(f"{event.field}: no variable {quote(event.target.variable)} in {event.target.instance}"
-                         f"{suggest(event.target.variable, list(slave.ports))}")
+            found.append(
+                f"{event.field}: no variable {quote(event.target.variable)} in {event.target.instance}"
+                f"{suggest(event.target.variable, list(slave.ports))}"
+            )
         elif port.causality == "parameter" and port.variability != "tunable":
-            found.append(f"{event.field}: {name} is a {port.variability} parameter: it cannot change during a run "
-                         f"(only tunable parameters and inputs can)")  # fmt: skip
+            found.append(
+                f"{event.field}: {name} is a {port.variability} parameter: it cannot change during a run "
+                f"(only tunable parameters and inputs can)"
+            )
         elif port.causality not in ("input", "parameter"):
             what = {"output": "an output", "local": "a local variable"}.get(port.causality, port.causality)
             found.append(f"{event.field}: {name} is {what}, not an input or a tunable parameter")
@@ -65,16 +75,21 @@ def _value_problem(event: Event, port: Port) -> str | None:
     for value in values:
         if event.kind == "override" and value == HOLD:
             continue
-        if port.type == "String" and not isinstance(value, str) or port.type != "String" and \
-                isinstance(value, (str, list)):  # fmt: skip
+        if (
+            port.type == "String"
+            and not isinstance(value, str)
+            or port.type != "String"
+            and isinstance(value, (str, list))
+        ):
             return f"{quote(value)} is no value of {event.target}, a {port.type}"
         if port.type in ("Integer", "Enumeration") and value != int(value):
             return f"{value} is no value of {event.target}, an {port.type}"
     return None
 
 
-def actions(events: tuple[Event, ...], slaves: dict[str, Slave], plans: list[list], start: float, step: float,
-            last: int) -> dict[int, list[Callable[[float], None]]]:  # fmt: skip
+def actions(
+    events: tuple[Event, ...], slaves: dict[str, Slave], plans: list[list], start: float, step: float, last: int
+) -> dict[int, list[Callable[[float], None]]]:
     """Communication point → what to do there before the exchange, in the scenario's order, an override's end
     before anything else at its point (so that another can begin where it ends). ``plans``: every operation list
     of the run's exchange, whose copies an override changes."""
@@ -114,8 +129,14 @@ def _override(slave: Slave, port: Port, value: Any, plans: list[list]) -> tuple[
     a buffer of its own (the held or given value), then back at the connection's source."""
     channel = next(c for c in slave.input_channels if port.name in c.names)
     index = channel.names.index(port.name)
-    places = [(copies, j) for plan in plans for (op_slave, _, values, copies, _, _) in plan if values is channel.values
-              for j, (i, _, _) in enumerate(copies) if i == index]  # fmt: skip
+    places = [
+        (copies, j)
+        for plan in plans
+        for (op_slave, _, values, copies, _, _) in plan
+        if values is channel.values
+        for j, (i, _, _) in enumerate(copies)
+        if i == index
+    ]
     forced = [None]
     originals = [copies[j] for copies, j in places]
 

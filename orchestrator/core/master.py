@@ -58,11 +58,19 @@ class Master:
             self.order = list(system.order)
         else:
             self.order = structure.graph_order(system, self.instances) or self._by_outputs()
-        self.unconnected_inputs = [f"{i.name}.{p.name}" for i in self.instances.values() for p in i.ports.values()
-                                   if p.causality == "input" and p.name not in i.inputs.get(BASE_TYPE.get(p.type, ""), ())]  # fmt: skip
+        self.unconnected_inputs = [
+            f"{i.name}.{p.name}"
+            for i in self.instances.values()
+            for p in i.ports.values()
+            if p.causality == "input" and p.name not in i.inputs.get(BASE_TYPE.get(p.type, ""), ())
+        ]
         self.steps = steps_between(system.start, system.stop, system.step)
-        connected = {f"{slave.name}.{name}" for slave in self.instances.values() for names in slave.inputs.values()
-                     for name in names}  # fmt: skip
+        connected = {
+            f"{slave.name}.{name}"
+            for slave in self.instances.values()
+            for names in slave.inputs.values()
+            for name in names
+        }
         problems = events.problems(system.events, self.instances, connected)
         if problems:
             raise SetupError(problems)
@@ -91,10 +99,13 @@ class Master:
 
     def start_values(self) -> dict[str, dict[str, Any]]:
         """The checked parameter values per instance, vectors expanded to the FMU's own names."""
-        return {name: {port.name: value for port, value in slave.start_values} for name, slave in self.instances.items()}
+        return {
+            name: {port.name: value for port, value in slave.start_values} for name, slave in self.instances.items()
+        }
 
-    def run(self, progress: Callable[[int], None] | None = None, should_stop: Callable[[], str | None] | None = None
-            ) -> RunResult:  # fmt: skip
+    def run(
+        self, progress: Callable[[int], None] | None = None, should_stop: Callable[[], str | None] | None = None
+    ) -> RunResult:
         """Instantiate, initialise, step to the stop time; always free the instances and their folders.
 
         ``should_stop`` is asked after every step; a reason it returns ends the run there, the records kept.
@@ -114,12 +125,20 @@ class Master:
             exchange = self.instantiate()
             row = recorder.row()
             every, h, start, last = system.record_every, system.step, system.start, self.steps
-            resample = algorithms.reads(self.order, self.instances) \
-                if system.record_after_inputs and ALGORITHMS[system.algorithm].reads_first else None  # fmt: skip
-            steppers = [(slave, slave.do_step, slave.fmu.component) for slave in (self.instances[n] for n in self.order)]
+            resample = (
+                algorithms.reads(self.order, self.instances)
+                if system.record_after_inputs and ALGORITHMS[system.algorithm].reads_first
+                else None
+            )
+            steppers = [
+                (slave, slave.do_step, slave.fmu.component) for slave in (self.instances[n] for n in self.order)
+            ]
             # point → the events' actions there, before the exchange; empty (one truth test a step) without events
-            acting = events.actions(system.events, self.instances, algorithms.plans(exchange), start, h, last) \
-                if system.events else {}  # fmt: skip
+            acting = (
+                events.actions(system.events, self.instances, algorithms.plans(exchange), start, h, last)
+                if system.events
+                else {}
+            )
             pacer = self.pacer = None if system.realtime is None else Pacer(system.realtime, h, last + 1, self.clock)
             strict = pacer is not None and pacer.config.strict
             loop_started, loop_cpu = clock.perf_counter(), clock.thread_time()
@@ -129,8 +148,12 @@ class Master:
                 taken = n
                 now = communication_time(start, h, n)
                 if pacer is not None and n and pacer.wait(n) and strict:
-                    raise RunFault(None, now, f"real time: this point was reached {pacer.lateness[n]:.3g} ms "
-                                              f"after its deadline (x{system.realtime.factor:g}, strict)")  # fmt: skip
+                    raise RunFault(
+                        None,
+                        now,
+                        f"real time: this point was reached {pacer.lateness[n]:.3g} ms "
+                        f"after its deadline (x{system.realtime.factor:g}, strict)",
+                    )
                 if acting and n in acting:
                     for action in acting[n]:
                         action(now)
@@ -192,8 +215,10 @@ def _loop_problem(loop: schedule.Loop, algorithm: str) -> str:
     """A real algebraic loop refused: what to do first (a message is cut at errors.LINE characters), then the loop,
     its instances and connections, each list cut short where it is long."""
     fix = ALGORITHMS[algorithm].loop_fix
-    return (f"connections: algebraic loop through {few(list(loop.instances))}: {fix}; each output depends, by the "
-            f"model structure, on the input before it: {few(loop.text.split(', '))}")
+    return (
+        f"connections: algebraic loop through {few(list(loop.instances))}: {fix}; each output depends, by the "
+        f"model structure, on the input before it: {few(loop.text.split(', '))}"
+    )
 
 
 def _set_once_problems(loop: schedule.Loop, instances: dict[str, Slave]) -> list[str]:
@@ -208,7 +233,9 @@ def _set_once_problems(loop: schedule.Loop, instances: dict[str, Slave]) -> list
         once = set_once(slave.path)
         for port in visit.inputs:
             if (slave.ports[port].array or port) in once:
-                problems.append(f"algebraic_loops: cannot solve the loop {loop.text}: {slave.name}.{port} may be "
-                                f"set only once per instant (canHandleMultipleSetPerTimeInstant=\"false\") and the "
-                                f"iteration sets it again; break the loop with 'order' instead (one step of delay)")
+                problems.append(
+                    f"algebraic_loops: cannot solve the loop {loop.text}: {slave.name}.{port} may be "
+                    f'set only once per instant (canHandleMultipleSetPerTimeInstant="false") and the '
+                    f"iteration sets it again; break the loop with 'order' instead (one step of delay)"
+                )
     return problems

@@ -93,15 +93,22 @@ class Pacer:
     def report(self) -> dict[str, Any]:
         """What meta.json and metrics.json say of the pacing: the factor asked, the factor achieved (simulated time
         over the wall time from point 0's release to the last point's), the misses and the lateness (ms)."""
-        late = self.lateness[1:self.released].astype(np.float64)  # point 0 is the origin, never late
+        late = self.lateness[1 : self.released].astype(np.float64)  # point 0 is the origin, never late
         wall_ns = self.released_ns - self.started_ns  # to the last release: what came after it is no step
         simulated = (self.released - 1) * self.step
         achieved = simulated / (wall_ns / 1e9) if wall_ns > 0 else float(self.config.factor)
-        return {"factor": self.config.factor, "strict": self.config.strict, "achieved_factor": achieved,
-                "deadline_misses": self.misses, "deadlines": max(self.released - 1, 0),
-                "lateness_ms": {"median": float(np.median(late)) if late.size else 0.0,
-                                "p99": float(np.percentile(late, 99)) if late.size else 0.0,
-                                "max": float(late.max()) if late.size else 0.0}}  # fmt: skip
+        return {
+            "factor": self.config.factor,
+            "strict": self.config.strict,
+            "achieved_factor": achieved,
+            "deadline_misses": self.misses,
+            "deadlines": max(self.released - 1, 0),
+            "lateness_ms": {
+                "median": float(np.median(late)) if late.size else 0.0,
+                "p99": float(np.percentile(late, 99)) if late.size else 0.0,
+                "max": float(late.max()) if late.size else 0.0,
+            },
+        }
 
 
 def behind(report: dict[str, Any]) -> str | None:
@@ -109,6 +116,8 @@ def behind(report: dict[str, Any]) -> str | None:
     if not report.get("deadline_misses"):
         return None
     late = report["lateness_ms"]
-    return (f"could not keep up with real time x{report['factor']:g}: achieved x{report['achieved_factor']:.3g}, "
-            f"{report['deadline_misses']} of {report['deadlines']} deadlines missed (lateness p99 {late['p99']:.3g} "
-            f"ms, max {late['max']:.3g} ms)")
+    return (
+        f"could not keep up with real time x{report['factor']:g}: achieved x{report['achieved_factor']:.3g}, "
+        f"{report['deadline_misses']} of {report['deadlines']} deadlines missed (lateness p99 {late['p99']:.3g} "
+        f"ms, max {late['max']:.3g} ms)"
+    )

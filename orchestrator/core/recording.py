@@ -35,7 +35,9 @@ class RunResult:
     types: list[str] = field(default_factory=list)  # each signal's FMI type (Real when empty)
     strings: list[str] = field(default_factory=list)  # a String column's values are indices into this list
     items: dict[str, dict[int, str]] = field(default_factory=dict)  # an Enumeration column's item names
-    realtime: dict[str, Any] | None = None  # the pacing's statistics (orchestrator.core.pacing.Pacer.report); None: unpaced
+    realtime: dict[str, Any] | None = (
+        None  # the pacing's statistics (orchestrator.core.pacing.Pacer.report); None: unpaced
+    )
 
     @property
     def time(self) -> np.ndarray:
@@ -88,8 +90,10 @@ class Recorder:
         else:
             strings = self.strings
             typed = [(buffer, k, kind == "String") for (buffer, k), kind in zip(slots, self.types)]
-            row = lambda now: [now] + [strings.setdefault(buffer[k], len(strings)) if text else buffer[k]  # noqa: E731
-                                       for buffer, k, text in typed]  # fmt: skip
+            row = lambda now: (  # noqa: E731 - a closure built once, called at every recorded point
+                [now]
+                + [strings.setdefault(buffer[k], len(strings)) if text else buffer[k] for buffer, k, text in typed]
+            )
         probes = [(slave, channel) for slave in self._slaves.values() for channel in slave.probe_channels]
         if not probes:
             return row
@@ -105,5 +109,13 @@ class Recorder:
 
     def result(self, trace: TraceStore, fault: RunFault | None, *timings: Any) -> RunResult:
         strings = sorted(self.strings, key=self.strings.__getitem__)
-        return RunResult(self.names, trace, fault is None, fault, *timings, types=self.types, strings=strings,  # type: ignore[misc]
-                         items=self.items)  # fmt: skip
+        return RunResult(
+            self.names,
+            trace,
+            fault is None,
+            fault,
+            *timings,
+            types=self.types,
+            strings=strings,  # type: ignore[misc]
+            items=self.items,
+        )

@@ -54,9 +54,16 @@ def dependencies(slave: Slave) -> dict[str, set[str]]:
         by_reference.setdefault(reference_key(slave.md, port.type, port.vr), []).append(port.name)
     declared: dict[tuple[str, int], set[str] | None] = {}
     for unknown in slave.md.outputs:
-        named = None if unknown.dependencies is None else {
-            e for d in unknown.dependencies for e in by_reference.get(reference_key(slave.md, d.type, d.valueReference),
-                                                                      []) if e in inputs}  # fmt: skip
+        named = (
+            None
+            if unknown.dependencies is None
+            else {
+                e
+                for d in unknown.dependencies
+                for e in by_reference.get(reference_key(slave.md, d.type, d.valueReference), [])
+                if e in inputs
+            }
+        )
         declared[reference_key(slave.md, unknown.variable.type, unknown.variable.valueReference)] = named
     found = {}
     for port in slave.ports.values():
@@ -115,9 +122,13 @@ def plan(connections: tuple, slaves: dict[str, Slave]) -> list[Step]:
         done.add(chosen)
         if chosen in looped:
             inner = _cycle_order(members[chosen], successors, component, nodes)
-            steps.append(Loop(tuple(_visits([nodes[n] for n in inner])), _loop_text(members[chosen], successors,
-                                                                                  component, nodes),
-                              tuple(dict.fromkeys(nodes[n][1] for n in inner))))  # fmt: skip
+            steps.append(
+                Loop(
+                    tuple(_visits([nodes[n] for n in inner])),
+                    _loop_text(members[chosen], successors, component, nodes),
+                    tuple(dict.fromkeys(nodes[n][1] for n in inner)),
+                )
+            )
             current = None
         else:
             (node,) = members[chosen]
@@ -161,6 +172,7 @@ def _arrays_whole(steps: list[Step], slaves: dict[str, Slave]) -> list[Step]:
     """An FMI 3.0 array input's elements set in one visit, the last that sets any of them: fmi3Set takes the whole
     variable, so a visit setting some would set the others from values not yet known. None is read too late by that:
     an output that depends on the array depends on every element, so it is read after the last is set."""
+
     def visits_of(step: Step) -> tuple[Visit, ...]:
         return step.visits if isinstance(step, Loop) else (step,)
 
@@ -182,13 +194,15 @@ def _arrays_whole(steps: list[Step], slaves: dict[str, Slave]) -> list[Step]:
             target = number if array is None else last[(visit.instance, array)]
             (stay if target == number else moved.setdefault(target, [])).append(port)
         kept.append(Visit(visit.instance, tuple(stay), visit.outputs))
-    kept = [Visit(v.instance, tuple(dict.fromkeys(moved.get(n, []) + list(v.inputs))), v.outputs)
-            for n, v in enumerate(kept)]  # fmt: skip
+    kept = [
+        Visit(v.instance, tuple(dict.fromkeys(moved.get(n, []) + list(v.inputs))), v.outputs)
+        for n, v in enumerate(kept)
+    ]
     rebuilt: list[Step] = []
     position = 0
     for step in steps:
         count = len(visits_of(step))
-        own = [v for v in kept[position:position + count] if v.inputs or v.outputs]
+        own = [v for v in kept[position : position + count] if v.inputs or v.outputs]
         position += count
         if isinstance(step, Loop):
             rebuilt.append(Loop(tuple(own), step.text, step.instances))
@@ -205,8 +219,9 @@ def _visits(run: list[tuple[str, str, str]]) -> list[Visit]:
         if not visits or visits[-1].instance != instance:
             visits.append(Visit(instance, (), ()))
         last = visits[-1]
-        visits[-1] = Visit(instance, last.inputs + ((port,) if kind == "in" else ()),
-                           last.outputs + ((port,) if kind == "out" else ()))  # fmt: skip
+        visits[-1] = Visit(
+            instance, last.inputs + ((port,) if kind == "in" else ()), last.outputs + ((port,) if kind == "out" else ())
+        )
     return visits
 
 
@@ -248,8 +263,9 @@ def _components(n: int, successors: list[list[int]]) -> list[int]:
     return component
 
 
-def _cycle_order(members: list[int], successors: list[list[int]], component: list[int],
-                 nodes: list[tuple[str, str, str]]) -> list[int]:  # fmt: skip
+def _cycle_order(
+    members: list[int], successors: list[list[int]], component: list[int], nodes: list[tuple[str, str, str]]
+) -> list[int]:
     """A loop's reads and writes in the order of a depth-first walk from its first input (the edges that close
     the loop are the ones iterated)."""
     inside = set(members)
@@ -271,8 +287,9 @@ def _cycle_order(members: list[int], successors: list[list[int]], component: lis
     return post[::-1] + rest
 
 
-def _loop_text(members: list[int], successors: list[list[int]], component: list[int],
-               nodes: list[tuple[str, str, str]]) -> str:  # fmt: skip
+def _loop_text(
+    members: list[int], successors: list[list[int]], component: list[int], nodes: list[tuple[str, str, str]]
+) -> str:
     """The connections of one shortest cycle through the loop's first output, 'a.y -> b.u, b.y -> a.u'."""
     inside = set(members)
     start = min(n for n in members if nodes[n][0] == "out")
@@ -293,5 +310,6 @@ def _loop_text(members: list[int], successors: list[list[int]], component: list[
         node = came[node]
     path = [start] + back[::-1]
     pairs = [(path[i], path[i + 1]) for i in range(len(path) - 1)] + [(path[-1], start)]
-    return ", ".join(f"{nodes[a][1]}.{nodes[a][2]} -> {nodes[b][1]}.{nodes[b][2]}" for a, b in pairs
-                     if nodes[a][0] == "out")  # fmt: skip
+    return ", ".join(
+        f"{nodes[a][1]}.{nodes[a][2]} -> {nodes[b][1]}.{nodes[b][2]}" for a, b in pairs if nodes[a][0] == "out"
+    )

@@ -113,8 +113,12 @@ def _slave(system: System, name: str, path: Path) -> Slave:
     run_as = system.run_as.get(name) or ("co-simulation" if md.coSimulation is not None else "model-exchange")
     if run_as == "co-simulation":
         if md.coSimulation is None:
-            raise SetupError([f"{where}.run_as: {Path(path).name} has no co-simulation interface (Model Exchange "
-                              f"only); give run_as: model-exchange"])  # fmt: skip
+            raise SetupError(
+                [
+                    f"{where}.run_as: {Path(path).name} has no co-simulation interface (Model Exchange "
+                    f"only); give run_as: model-exchange"
+                ]
+            )
         if name in system.integration:
             raise SetupError([f"{where}.solver: integrates a Model Exchange FMU; this one runs as co-simulation"])
         return SLAVE_KINDS[md.fmiVersion, run_as](name, path, md)
@@ -124,13 +128,21 @@ def _slave(system: System, name: str, path: Path) -> Slave:
     if integration.step is not None:
         ratio = system.step / integration.step
         if integration.step > system.step or not math.isclose(ratio, round(ratio), rel_tol=1e-9):
-            raise SetupError([f"{where}.solver.step: {integration.step:g} s does not divide the communication step "
-                              f"{system.step:g} s into whole steps"])  # fmt: skip
+            raise SetupError(
+                [
+                    f"{where}.solver.step: {integration.step:g} s does not divide the communication step "
+                    f"{system.step:g} s into whole steps"
+                ]
+            )
         total = ratio * steps_between(system.start, system.stop, system.step)
         if ratio > limits.MAX_SUBSTEPS or total > system.max_steps:
-            raise SetupError([f"{where}.solver.step: {integration.step:g} s makes {ratio:.3g} Euler steps per "
-                              f"communication step and {total:.3g} in the run, more than {limits.MAX_SUBSTEPS:.0e} "
-                              f"per step or {system.max_steps:.3g} in all (limits.max_steps)"])  # fmt: skip
+            raise SetupError(
+                [
+                    f"{where}.solver.step: {integration.step:g} s makes {ratio:.3g} Euler steps per "
+                    f"communication step and {total:.3g} in the run, more than {limits.MAX_SUBSTEPS:.0e} "
+                    f"per step or {system.max_steps:.3g} in all (limits.max_steps)"
+                ]
+            )
     return SLAVE_KINDS[md.fmiVersion, run_as](name, path, md, integration, system.step, system.start, system.stop)
 
 
@@ -141,8 +153,10 @@ def _port(slaves: dict[str, Slave], signal: Signal, where: str, problems: list[s
         return None
     port = slave.ports.get(signal.variable)
     if port is None:
-        problems.append(f"{where}: FMU '{signal.instance}' has no variable '{signal.variable}'"
-                        f"{suggest(signal.variable, names(slave.ports))}")  # fmt: skip
+        problems.append(
+            f"{where}: FMU '{signal.instance}' has no variable '{signal.variable}'"
+            f"{suggest(signal.variable, names(slave.ports))}"
+        )
     return port
 
 
@@ -155,11 +169,13 @@ def _check_interfaces(system: System, slaves: dict[str, Slave]) -> list[str]:
     problems = []
     for name, reference in system.interfaces.items():
         slave = slaves[name]
-        differences = port_differences(read_fmu(reference, name, system.max_fmu_bytes, system.max_fmu_entries),
-                                       slave.md)  # fmt: skip
+        differences = port_differences(
+            read_fmu(reference, name, system.max_fmu_bytes, system.max_fmu_entries), slave.md
+        )
         if differences:
-            problems.append(f"fmus.{name}: {slave.path.name} cannot replace {Path(reference).name}: "
-                            + "; ".join(differences))  # fmt: skip
+            problems.append(
+                f"fmus.{name}: {slave.path.name} cannot replace {Path(reference).name}: " + "; ".join(differences)
+            )
     return problems
 
 
@@ -168,13 +184,17 @@ def elements(ports: dict[str, Port], variable: str) -> list[str]:
     ``x[1]`` … ``x[n]`` (``m[1,1]`` … for more dimensions), in order; [] when it is neither."""
     if variable in ports:
         return [variable]
-    found = [(tuple(int(i) for i in match.group(1).split(",")), name) for name in ports
-             if (match := re.fullmatch(re.escape(variable) + r"\[(\d+(?:,\d+)*)\]", name))]  # fmt: skip
+    found = [
+        (tuple(int(i) for i in match.group(1).split(",")), name)
+        for name in ports
+        if (match := re.fullmatch(re.escape(variable) + r"\[(\d+(?:,\d+)*)\]", name))
+    ]
     return [name for _, name in sorted(found)]
 
 
-def _element_pairs(connection: Connection, slaves: dict[str, Slave], where: str,
-                   problems: list[str]) -> list[tuple[str, str]] | None:  # fmt: skip
+def _element_pairs(
+    connection: Connection, slaves: dict[str, Slave], where: str, problems: list[str]
+) -> list[tuple[str, str]] | None:
     """The (source, target) variables a connection stands for: itself, or a whole array's (or an FMI 2.0 vector's)
     elements pair by pair (``arm.x -> human.x``); None after a problem noted (sizes, or an unknown name beside a
     whole one, said alone)."""
@@ -187,8 +207,10 @@ def _element_pairs(connection: Connection, slaves: dict[str, Slave], where: str,
         _port(slaves, ends[0] if not pair[0] else ends[1], where, problems)
         return None
     if len(pair[0]) != len(pair[1]):
-        problems.append(f"{where}: {connection.source} has {len(pair[0])} element{'s' * (len(pair[0]) > 1)} but "
-                        f"{connection.target} has {len(pair[1])}")  # fmt: skip
+        problems.append(
+            f"{where}: {connection.source} has {len(pair[0])} element{'s' * (len(pair[0]) > 1)} but "
+            f"{connection.target} has {len(pair[1])}"
+        )
         return None
     return list(zip(*pair))
 
@@ -200,10 +222,16 @@ def type_problem(source: Port, target: Port) -> str | None:
             return f"this master does not exchange FMI 3.0 {port.type} variables"
     narrow = _integer_range(target)
     wide = _integer_range(source)
-    if narrow is not None and wide is not None and target.type == "Integer" and not (
-            narrow[0] <= wide[0] and wide[1] <= narrow[1]):  # fmt: skip
-        return (f"{source.fmi_type or 'an FMI 2.0 ' + source.type}'s values do not all fit "
-                f"{target.fmi_type or 'an FMI 2.0 ' + target.type}")
+    if (
+        narrow is not None
+        and wide is not None
+        and target.type == "Integer"
+        and not (narrow[0] <= wide[0] and wide[1] <= narrow[1])
+    ):
+        return (
+            f"{source.fmi_type or 'an FMI 2.0 ' + source.type}'s values do not all fit "
+            f"{target.fmi_type or 'an FMI 2.0 ' + target.type}"
+        )
     if source.type == target.type:
         if source.type == "Enumeration" and source.declared_type != target.declared_type:
             return f"enumerations of different types ({source.declared_type} and {target.declared_type})"
@@ -241,8 +269,12 @@ def _check_connections(system: System, slaves: dict[str, Slave]) -> list[str]:
         pairs = _element_pairs(given, slaves, where, problems)
         found = len(problems)
         for source_name, target_name in pairs or []:
-            connection = Connection(Signal(given.source.instance, source_name),
-                                    Signal(given.target.instance, target_name), given.text, number)  # fmt: skip
+            connection = Connection(
+                Signal(given.source.instance, source_name),
+                Signal(given.target.instance, target_name),
+                given.text,
+                number,
+            )
             expanded.append(connection)
             source = _port(slaves, connection.source, where, problems)
             target = _port(slaves, connection.target, where, problems)
@@ -254,8 +286,10 @@ def _check_connections(system: System, slaves: dict[str, Slave]) -> list[str]:
                 problems.append(f"{where}: {connection.target} is {_a(target.causality)}, not an input")
             mismatch = type_problem(source, target)
             if mismatch:
-                problems.append(f"{where}: {connection.source} is {source.fmi_type or source.type} but "
-                                f"{connection.target} is {target.fmi_type or target.type}: {mismatch}")  # fmt: skip
+                problems.append(
+                    f"{where}: {connection.source} is {source.fmi_type or source.type} but "
+                    f"{connection.target} is {target.fmi_type or target.type}: {mismatch}"
+                )
             key = (connection.target.instance, connection.target.variable)
             if key in sources:
                 problems.append(f"{where}: {connection.target} already has a source ({sources[key]})")
@@ -292,12 +326,15 @@ def _check_record(system: System, slaves: dict[str, Slave]) -> list[str]:
             if port is None:
                 break
             if port.type not in BASE_TYPE:
-                problems.append(f"record[{number}]: {signal} is an FMI 3.0 {port.type}: this master does not record "
-                                f"{port.type} variables")  # fmt: skip
+                problems.append(
+                    f"record[{number}]: {signal} is an FMI 3.0 {port.type}: this master does not record "
+                    f"{port.type} variables"
+                )
             elif port.causality == "output":
                 _read(slaves[signal.instance], port)
-            elif port.causality != "input" or \
-                    signal.variable not in slaves[signal.instance].inputs[BASE_TYPE[port.type]]:  # fmt: skip
+            elif (
+                port.causality != "input" or signal.variable not in slaves[signal.instance].inputs[BASE_TYPE[port.type]]
+            ):
                 probes = slaves[signal.instance].probes[BASE_TYPE[port.type]]  # any variable an FMU exposes
                 if port.name not in probes:
                     probes.append(port.name)
@@ -311,8 +348,12 @@ def _check_record(system: System, slaves: dict[str, Slave]) -> list[str]:
 def recordable(slaves: dict[str, Slave]) -> list[str]:
     """Every variable a run can record, as 'instance.variable (causality, unit)': any variable of a type the master
     exchanges, whatever its causality (aliases by each of their names; an array by its elements)."""
-    return [f"{name}.{port.name} ({port.causality}{', ' + port.unit if port.unit else ''})"
-            for name, slave in slaves.items() for port in slave.ports.values() if port.type in BASE_TYPE]
+    return [
+        f"{name}.{port.name} ({port.causality}{', ' + port.unit if port.unit else ''})"
+        for name, slave in slaves.items()
+        for port in slave.ports.values()
+        if port.type in BASE_TYPE
+    ]
 
 
 def _check_parameters(system: System, slaves: dict[str, Slave]) -> list[str]:
@@ -328,7 +369,9 @@ def _check_parameters(system: System, slaves: dict[str, Slave]) -> list[str]:
             where = f"parameters of '{name}': {variable}"
             expanded = _expand(variable, value, slave.ports)
             if expanded is None:
-                problems.append(f"{where}: FMU '{name}' has no parameter '{variable}'{suggest(variable, names(slave.ports))}")
+                problems.append(
+                    f"{where}: FMU '{name}' has no parameter '{variable}'{suggest(variable, names(slave.ports))}"
+                )
                 continue
             if isinstance(expanded, str):
                 problems.append(f"{where}: {expanded}")
@@ -400,8 +443,10 @@ def port_differences(reference: Any, candidate: Any) -> list[str]:
             groups.setdefault(f"{other.causality}s, not {port.causality}s", []).append(port.name)
         elif other.type != port.type:
             groups.setdefault(f"{other.type}, not {port.type}", []).append(port.name)
-    return [f"{kind} {', '.join(names[:3])}{f' and {len(names) - 3} more' if len(names) > 3 else ''}"
-            for kind, names in sorted(groups.items(), key=lambda item: not item[0].startswith("missing"))]
+    return [
+        f"{kind} {', '.join(names[:3])}{f' and {len(names) - 3} more' if len(names) > 3 else ''}"
+        for kind, names in sorted(groups.items(), key=lambda item: not item[0].startswith("missing"))
+    ]
 
 
 def ports_of(md: Any) -> dict[str, Port]:
@@ -433,7 +478,7 @@ def _expand(variable: str, value: Any, ports: dict[str, Port]) -> list[tuple[str
     named = elements(ports, variable)
     if not named:
         return None
-    shape = tuple(int(i) for i in re.findall(r"\d+", named[-1][len(variable):]))  # the last element's indices
+    shape = tuple(int(i) for i in re.findall(r"\d+", named[-1][len(variable) :]))  # the last element's indices
     if not isinstance(value, list):
         return f"is an array of {' × '.join(map(str, shape))} ({named[0]} … {named[-1]}): give a list"
     given = _shape(value)

@@ -99,8 +99,10 @@ def steps_between(start: float, stop: float, step: float, limit: int | None = No
     than ``limit`` steps (checked before anything is rounded, so that 1e308 steps is a message, not an overflow)."""
     ratio = (stop - start) / step
     if not math.isfinite(ratio) or (limit is not None and ratio > limit + 0.5):
-        raise ValueError(f"{ratio:.3g} steps of {step:g} s from {start:g} to {stop:g} s are more than the limit of "
-                         f"{limit or 0:.3g} steps per run (limits.max_steps)")  # fmt: skip
+        raise ValueError(
+            f"{ratio:.3g} steps of {step:g} s from {start:g} to {stop:g} s are more than the limit of "
+            f"{limit or 0:.3g} steps per run (limits.max_steps)"
+        )
     n = round(ratio)
     if n < 1 or abs(n * step - (stop - start)) > 1e-9 * max(1.0, abs(stop - start)):
         raise ValueError(f"step {step} does not divide the interval [{start}, {stop}] into whole steps")

@@ -76,7 +76,7 @@ class TraceStore:
         with open(self.path, "rb") as stream:  # read, not mapped: only what is read stays in memory
             for rows in self._chunk_rows:
                 stream.seek(8 * (offset + j * rows))
-                column[done: done + rows] = np.fromfile(stream, dtype=np.float64, count=rows)
+                column[done : done + rows] = np.fromfile(stream, dtype=np.float64, count=rows)
                 done += rows
                 offset += rows * self.columns
         return column
@@ -104,8 +104,13 @@ class TraceStore:
     def __getstate__(self) -> dict:
         if self._pending_rows or self._stream is not None:
             raise ValueError("close the trace before handing it to another process")
-        return {"columns": self.columns, "path": self.path, "rows": self.rows, "chunk_rows": self._chunk_rows,
-                "memory": self._memory}  # fmt: skip
+        return {
+            "columns": self.columns,
+            "path": self.path,
+            "rows": self.rows,
+            "chunk_rows": self._chunk_rows,
+            "memory": self._memory,
+        }
 
     def __setstate__(self, state: dict) -> None:
         self.columns, self.path, self.rows = state["columns"], state["path"], state["rows"]

@@ -130,8 +130,9 @@ def _bare(system, raw: bool, per_fmu: dict[str, float] | None = None) -> tuple[f
         trace = TraceStore(1 + len(system.record))
         plan, steppers = [], []
         # the master's own operations, in its order: each FMI call on its channel's buffer after the copies into it
-        for slave, call, values, copies, function, _ in algorithms.operations(system.algorithm, master.order,
-                                                                               master.instances, system.connections):
+        for slave, call, values, copies, function, _ in algorithms.operations(
+            system.algorithm, master.order, master.instances, system.connections
+        ):
             # raw: the function and its ctypes arguments, made once; else fmpy's wrapped function on the same
             function_called = call.func if raw else _status(getattr(slave.fmu, function))
             plan.append((slave.name, function_called, call.args, values, copies))
@@ -190,8 +191,9 @@ print(json.dumps(trace.wall_time / trace.steps))
 
 def _engine(engine: str, ssp: Path, signals: list[str], step: float, steps: int) -> float:
     """Wall seconds per step of libcosim or Ecos on the package, recording ``signals``."""
-    code = _ENGINE_CHILD.format(repo=str(REPO), engine=engine, ssp=str(ssp), signals=signals, step=step,
-                                stop=steps * step)  # fmt: skip
+    code = _ENGINE_CHILD.format(
+        repo=str(REPO), engine=engine, ssp=str(ssp), signals=signals, step=step, stop=steps * step
+    )
     completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=3600)
     if completed.returncode != 0:
         raise RuntimeError(f"{engine} failed: {completed.stderr.strip().splitlines()[-1:]}")
@@ -235,10 +237,12 @@ print(json.dumps({{"cpu_per_step": (long - short) / (n_long - n_short), "calibra
 
 
 def _baseline_step(checkout: Path, python: Path, network_folder: Path, steps: int, algorithm: str) -> dict:
-    code = _BASELINE_CHILD.format(checkout=str(checkout), network_folder=str(network_folder), steps=steps,
-                                  algorithm=algorithm)  # fmt: skip
-    completed = subprocess.run([str(python), "-c", code], capture_output=True, text=True, timeout=3600,
-                               cwd=str(checkout))  # fmt: skip
+    code = _BASELINE_CHILD.format(
+        checkout=str(checkout), network_folder=str(network_folder), steps=steps, algorithm=algorithm
+    )
+    completed = subprocess.run(
+        [str(python), "-c", code], capture_output=True, text=True, timeout=3600, cwd=str(checkout)
+    )
     if completed.returncode != 0:
         raise RuntimeError(f"the baseline checkout failed: {completed.stderr.strip().splitlines()[-1:]}")
     return json.loads(completed.stdout.strip().splitlines()[-1])
@@ -247,6 +251,7 @@ def _baseline_step(checkout: Path, python: Path, network_folder: Path, steps: in
 def _marginal_cpu(system, steps: int) -> float:
     """CPU seconds per step of this master, whole runs (setup included) of two lengths differenced: the same
     measure the baseline child takes of the older code."""
+
     def cpu(stop: float) -> tuple[float, int]:
         system.stop = stop
         started = clock.process_time()
@@ -260,13 +265,23 @@ def _marginal_cpu(system, steps: int) -> float:
 def _end_to_end(python: Path, checkout: Path, out: Path) -> float:
     """Wall seconds of ``python -m orchestrator scenarios/case1.yaml`` in ``checkout`` (its FMUs built before)."""
     command = [str(python), "-m", "orchestrator", "scenarios/case1.yaml", "--out", str(out)]
-    warm = subprocess.run([str(python), "-m", "orchestrator", "check", "scenarios/case1.yaml"], capture_output=True,
-                          text=True, cwd=str(checkout), timeout=3600)  # builds the FMUs that are stale  # fmt: skip
+    warm = subprocess.run(
+        [str(python), "-m", "orchestrator", "check", "scenarios/case1.yaml"],
+        capture_output=True,
+        text=True,
+        cwd=str(checkout),
+        timeout=3600,
+    )  # builds the FMUs that are stale
     if warm.returncode != 0:  # a checkout without the check command: a whole run builds them
         subprocess.run(command, capture_output=True, text=True, cwd=str(checkout), timeout=3600)
     started = clock.perf_counter()
-    completed = subprocess.run(command + ["--quiet"] if _has_quiet(python, checkout) else command,
-                               capture_output=True, text=True, cwd=str(checkout), timeout=3600)  # fmt: skip
+    completed = subprocess.run(
+        command + ["--quiet"] if _has_quiet(python, checkout) else command,
+        capture_output=True,
+        text=True,
+        cwd=str(checkout),
+        timeout=3600,
+    )
     elapsed = clock.perf_counter() - started
     if completed.returncode != 0:
         raise RuntimeError(f"case 1 failed in {checkout}: {completed.stderr.strip().splitlines()[-1:]}")
@@ -274,8 +289,13 @@ def _end_to_end(python: Path, checkout: Path, out: Path) -> float:
 
 
 def _has_quiet(python: Path, checkout: Path) -> bool:
-    done = subprocess.run([str(python), "-m", "orchestrator", "run", "--help"], capture_output=True, text=True,
-                          cwd=str(checkout), timeout=120)  # fmt: skip
+    done = subprocess.run(
+        [str(python), "-m", "orchestrator", "run", "--help"],
+        capture_output=True,
+        text=True,
+        cwd=str(checkout),
+        timeout=120,
+    )
     return "--quiet" in done.stdout
 
 
@@ -283,9 +303,20 @@ def _sweep(out: Path, workers: int) -> dict:
     """The shipped stiffness sweep with ``workers`` workers: its sweep.json timing. The network it uses is case 1's,
     which the bench's case 1 run wrote beside ``out``."""
     shutil.rmtree(out, ignore_errors=True)
-    command = [sys.executable, "-m", "orchestrator", "sweep", str(REPO / "scenarios" / "sweep_stiffness.yaml"),
-               "--out", str(out), "--workers", str(workers), "--quiet",
-               "--results", str(out.parent)]  # fmt: skip
+    command = [
+        sys.executable,
+        "-m",
+        "orchestrator",
+        "sweep",
+        str(REPO / "scenarios" / "sweep_stiffness.yaml"),
+        "--out",
+        str(out),
+        "--workers",
+        str(workers),
+        "--quiet",
+        "--results",
+        str(out.parent),
+    ]
     completed = subprocess.run(command, capture_output=True, text=True, cwd=str(REPO), timeout=3600)
     if completed.returncode != 0:
         raise RuntimeError(f"the sweep failed: {completed.stderr.strip().splitlines()[-1:]}")
@@ -318,8 +349,16 @@ class _StopBetweenMeasurements:
         self.progress.close()
 
 
-def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENARIO, quiet: bool = False,
-        baseline: Path | None = None, sweep: bool = False, should_stop=None) -> dict[str, Any]:  # fmt: skip
+def run(
+    out: Path,
+    steps: int = 20_000,
+    repeat: int = 3,
+    scenario: Path = SCENARIO,
+    quiet: bool = False,
+    baseline: Path | None = None,
+    sweep: bool = False,
+    should_stop=None,
+) -> dict[str, Any]:
     """Run every contender ``repeat`` times (alternating, the best kept: the least disturbed by the machine's other
     work); return (and write) the figures and their ratios. ``should_stop`` (a signal's reason) ends the bench
     between two measurements (:class:`StopRequested`), with nothing written."""
@@ -335,8 +374,10 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
         if not (baseline / ".venv" / "bin" / "python").is_file() or not (baseline / "orchestrator").is_dir():
             from orchestrator.errors import InputError
 
-            raise InputError(f"{baseline}: --baseline must be a phri-cosim checkout with its own .venv "
-                             "(git worktree add DIR COMMIT; cd DIR; python3 -m venv .venv; .venv/bin/pip install -e .)")
+            raise InputError(
+                f"{baseline}: --baseline must be a phri-cosim checkout with its own .venv "
+                "(git worktree add DIR COMMIT; cd DIR; python3 -m venv .venv; .venv/bin/pip install -e .)"
+            )
     total = 1 + repeat * 11 + 1 + (2 * BASELINE_REPEAT + 1 if baseline else 0) + (2 * SWEEP_REPEAT if sweep else 0)
     progress = _StopBetweenMeasurements(Progress(total, "bench", quiet, unit="run"), should_stop)
     with OutputFolder(out, [scenario], about={"command": "bench"}) as folder:
@@ -355,8 +396,9 @@ def run(out: Path, steps: int = 20_000, repeat: int = 3, scenario: Path = SCENAR
     return result
 
 
-def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, baseline: Path | None,
-             sweep: bool, scratch: Path) -> dict[str, Any]:  # fmt: skip
+def _measure(
+    folder, loaded, scenario: Path, steps: int, repeat: int, progress, baseline: Path | None, sweep: bool, scratch: Path
+) -> dict[str, Any]:
     exported = folder.sub("ssp")
     export(loaded, exported)
     ssp_dir = exported.staging
@@ -395,8 +437,9 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             per_fmu.append(fmus)
             progress(progress.done + 1)
             for engine in ("libcosim", "ecos"):
-                wall.setdefault(engine, []).append(_engine(engine, ssp_dir / "system.ssp", signals, package.step,
-                                                           steps))  # fmt: skip
+                wall.setdefault(engine, []).append(
+                    _engine(engine, ssp_dir / "system.ssp", signals, package.step, steps)
+                )
                 progress(progress.done + 1)
             calibrations.append(calibration())
             marginal.append(_marginal_cpu(system("gauss-seidel"), steps // 2))
@@ -408,7 +451,10 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
         best_cpu = {k: min(v) for k, v in cpu.items()}
         calibration_s = min(calibrations)
         result: dict[str, Any] = {
-            "steps": steps, "repeat": repeat, "step_size": package.step, "scenario": str(scenario),
+            "steps": steps,
+            "repeat": repeat,
+            "step_size": package.step,
+            "scenario": str(scenario),
             "us_per_step_wall": {k: 1e6 * v for k, v in best_wall.items()},
             "us_per_step_cpu": {k: 1e6 * v for k, v in best_cpu.items()},
             "all_runs_wall_us": {k: [1e6 * x for x in v] for k, v in wall.items()},
@@ -420,7 +466,7 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             "arithmetic_alone_us_per_step_cpu": min(arithmetic),
             # 5 s of wall clock at most: the lateness's distribution, not a speed
             "realtime_1khz": paced_at_1khz(system("gauss-seidel"), min(steps, 5000)),
-        }  # fmt: skip
+        }
         ratios = {
             "orchestrator_over_bare_fmpy_gs": best_wall["orchestrator_gs"] / best_wall["bare_fmpy_gs"],
             "fmi3_over_fmi2_orchestrator_gs": best_cpu["orchestrator_gs_fmi3"] / best_cpu["orchestrator_gs"],
@@ -434,7 +480,7 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             "orchestrator_over_arithmetic_alone_gs": 1e6 * best_cpu["orchestrator_gs"] / min(arithmetic),
             "raw_ctypes_over_arithmetic_alone_gs": 1e6 * best_cpu["raw_ctypes_gs"] / min(arithmetic),
             "models_alone_over_arithmetic_alone": min(alone) / min(arithmetic),
-        }  # fmt: skip
+        }
         result["ratios"] = ratios
         result["case1_end_to_end_s"] = _end_to_end(Path(sys.executable), REPO, scratch / "case1")
         progress(progress.done + 1)
@@ -442,7 +488,9 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             python = baseline / ".venv" / "bin" / "python"
             network_folder = scratch / "case1"  # a network file both codes read
             old, new = [], []
-            for _ in range(BASELINE_REPEAT):  # alternating, the best of each; each code in a fresh process, by one script
+            for _ in range(
+                BASELINE_REPEAT
+            ):  # alternating, the best of each; each code in a fresh process, by one script
                 old.append(_baseline_step(baseline, python, network_folder, steps // 2, "gauss-seidel"))
                 progress(progress.done + 1)
                 new.append(_baseline_step(REPO, Path(sys.executable), network_folder, steps // 2, "gauss-seidel"))
@@ -451,15 +499,17 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
             old_e2e = _end_to_end(python, baseline, scratch / "case1_baseline")
             progress(progress.done + 1)
             result["baseline"] = {
-                "checkout": str(baseline), "marginal_cpu_us_per_step": 1e6 * old_cpu,
-                "cpu_per_step_in_calibration_iterations": old_cpu / (min(o["calibration"] for o in old)
-                                                                 / CALIBRATION_ITERATIONS),
+                "checkout": str(baseline),
+                "marginal_cpu_us_per_step": 1e6 * old_cpu,
+                "cpu_per_step_in_calibration_iterations": old_cpu
+                / (min(o["calibration"] for o in old) / CALIBRATION_ITERATIONS),
                 "this_marginal_cpu_us_per_step": 1e6 * new_cpu,
-                "this_cpu_per_step_in_calibration_iterations": new_cpu / (min(n["calibration"] for n in new)
-                                                                      / CALIBRATION_ITERATIONS),
+                "this_cpu_per_step_in_calibration_iterations": new_cpu
+                / (min(n["calibration"] for n in new) / CALIBRATION_ITERATIONS),
                 "cpu_per_step_ratio": new_cpu / old_cpu,
-                "case1_end_to_end_s": old_e2e, "case1_end_to_end_ratio": result["case1_end_to_end_s"] / old_e2e,
-            }  # fmt: skip
+                "case1_end_to_end_s": old_e2e,
+                "case1_end_to_end_ratio": result["case1_end_to_end_s"] / old_e2e,
+            }
         if sweep:
             ones, twos = [], []
             for _ in range(SWEEP_REPEAT):  # alternating, the fastest of each kept, as for the step loops
@@ -468,12 +518,18 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
                 twos.append(_sweep(scratch / "sweep_2", 2))
                 progress(progress.done + 1)
             one, two = (min(runs, key=lambda r: r["seconds"]) for runs in (ones, twos))
-            result["sweep"] = {"one_worker": one, "two_workers": two, "speedup": one["seconds"] / two["seconds"],
-                               "all_runs_s": {"one_worker": [r["seconds"] for r in ones],
-                                              "two_workers": [r["seconds"] for r in twos]}}  # fmt: skip
-        result["settings"] = {"libcosim": "pinned to one core", "ecos": "pinned to one core",
-                              "timing": "step loops only; setup outside; the best of the repeats",
-                              "cpu_count": os.cpu_count()}  # fmt: skip
+            result["sweep"] = {
+                "one_worker": one,
+                "two_workers": two,
+                "speedup": one["seconds"] / two["seconds"],
+                "all_runs_s": {"one_worker": [r["seconds"] for r in ones], "two_workers": [r["seconds"] for r in twos]},
+            }
+        result["settings"] = {
+            "libcosim": "pinned to one core",
+            "ecos": "pinned to one core",
+            "timing": "step loops only; setup outside; the best of the repeats",
+            "cpu_count": os.cpu_count(),
+        }
         atomic_write(folder.path("bench.json"), json.dumps(result, indent=2) + "\n")
         return result
     finally:
@@ -482,40 +538,61 @@ def _measure(folder, loaded, scenario: Path, steps: int, repeat: int, progress, 
 
 def table(result: dict[str, Any]) -> str:
     wall, cpu = result["us_per_step_wall"], result["us_per_step_cpu"]
-    lines = [f"{result['steps']} steps of {result['step_size'] * 1e3:g} ms, the best of {result['repeat']}, step loops "
-             "only (setup outside)", f"{'contender':<22} {'µs/step wall':>13} {'µs/step CPU':>12}"]
+    lines = [
+        f"{result['steps']} steps of {result['step_size'] * 1e3:g} ms, the best of {result['repeat']}, step loops "
+        "only (setup outside)",
+        f"{'contender':<22} {'µs/step wall':>13} {'µs/step CPU':>12}",
+    ]
     for name in wall:
         lines.append(f"{name:<22} {wall[name]:>13.1f} {cpu[name] if name in cpu else float('nan'):>12.1f}")
-    lines += ["", "per FMU, its calls in the floor loop (set + get + doStep, µs/step): "
-              + ", ".join(f"{k} {v:.1f}" for k, v in result["fmu_calls_us_per_step"].items()), ""]
+    lines += [
+        "",
+        "per FMU, its calls in the floor loop (set + get + doStep, µs/step): "
+        + ", ".join(f"{k} {v:.1f}" for k, v in result["fmu_calls_us_per_step"].items()),
+        "",
+    ]
     if "models_alone_us_per_step_cpu" in result:  # the floors: the models' Python in one loop, no FMI layer
-        lines += [f"the models alone (their Python in one loop, the same calls, no FMI): "
-                  f"{result['models_alone_us_per_step_cpu']:.1f} µs/step CPU"]
+        lines += [
+            f"the models alone (their Python in one loop, the same calls, no FMI): "
+            f"{result['models_alone_us_per_step_cpu']:.1f} µs/step CPU"
+        ]
     if "arithmetic_alone_us_per_step_cpu" in result:
-        lines += [f"their arithmetic alone (compute_outputs and advance, the values moved directly): "
-                  f"{result['arithmetic_alone_us_per_step_cpu']:.1f} µs/step CPU"]
+        lines += [
+            f"their arithmetic alone (compute_outputs and advance, the values moved directly): "
+            f"{result['arithmetic_alone_us_per_step_cpu']:.1f} µs/step CPU"
+        ]
     lines.append("")
     lines += [f"{k}: {v:.3f}" for k, v in result["ratios"].items()]
-    lines.append(f"CPU per step (marginal to setup): {result['marginal_cpu_us_per_step']:.1f} µs, the time of "
-                 f"{result['cpu_per_step_in_calibration_iterations']:.0f} iterations of the calibration loop")
+    lines.append(
+        f"CPU per step (marginal to setup): {result['marginal_cpu_us_per_step']:.1f} µs, the time of "
+        f"{result['cpu_per_step_in_calibration_iterations']:.0f} iterations of the calibration loop"
+    )
     if "baseline" in result:
         b = result["baseline"]
-        lines.append(f"baseline {b['checkout']}: {b['marginal_cpu_us_per_step']:.1f} µs/step CPU against "
-                     f"{b['this_marginal_cpu_us_per_step']:.1f} here: ratio {b['cpu_per_step_ratio']:.3f}; case 1 "
-                     f"end to end {b['case1_end_to_end_s']:.1f} s against {result['case1_end_to_end_s']:.1f} s: ratio "
-                     f"{b['case1_end_to_end_ratio']:.3f}")
+        lines.append(
+            f"baseline {b['checkout']}: {b['marginal_cpu_us_per_step']:.1f} µs/step CPU against "
+            f"{b['this_marginal_cpu_us_per_step']:.1f} here: ratio {b['cpu_per_step_ratio']:.3f}; case 1 "
+            f"end to end {b['case1_end_to_end_s']:.1f} s against {result['case1_end_to_end_s']:.1f} s: ratio "
+            f"{b['case1_end_to_end_ratio']:.3f}"
+        )
     lines.append(f"case 1 end to end (FMUs built): {result['case1_end_to_end_s']:.1f} s")
-    if "realtime_1khz" in result:  # the lateness of case 1's predicting system paced at 1 kHz (orchestrator.core.pacing)
+    if (
+        "realtime_1khz" in result
+    ):  # the lateness of case 1's predicting system paced at 1 kHz (orchestrator.core.pacing)
         paced, late = result["realtime_1khz"], result["realtime_1khz"]["lateness_ms"]
-        lines.append(f"paced at 1 kHz: achieved x{paced['achieved_factor']:.4f}, {paced['deadline_misses']} of "
-                     f"{paced['deadlines']} deadlines missed, lateness median {late['median']:.3g} ms, p99 "
-                     f"{late['p99']:.3g} ms, max {late['max']:.3g} ms")
+        lines.append(
+            f"paced at 1 kHz: achieved x{paced['achieved_factor']:.4f}, {paced['deadline_misses']} of "
+            f"{paced['deadlines']} deadlines missed, lateness median {late['median']:.3g} ms, p99 "
+            f"{late['p99']:.3g} ms, max {late['max']:.3g} ms"
+        )
     if "sweep" in result:
         s = result["sweep"]
-        lines.append(f"stiffness sweep (the fastest of {len(s['all_runs_s']['one_worker'])}): "
-                     f"{s['one_worker']['seconds']:.1f} s with 1 worker, {s['two_workers']['seconds']:.1f} s "
-                     f"with 2: {s['speedup']:.2f} x; overhead per variant beyond its stepping "
-                     f"{s['one_worker']['overhead_s']['mean']:.2f} s (1 worker), "
-                     f"{s['two_workers']['overhead_s']['mean']:.2f} s (2); in CPU seconds "
-                     f"{s['one_worker']['overhead_cpu_s']['mean']:.2f} s and {s['two_workers']['overhead_cpu_s']['mean']:.2f} s")
+        lines.append(
+            f"stiffness sweep (the fastest of {len(s['all_runs_s']['one_worker'])}): "
+            f"{s['one_worker']['seconds']:.1f} s with 1 worker, {s['two_workers']['seconds']:.1f} s "
+            f"with 2: {s['speedup']:.2f} x; overhead per variant beyond its stepping "
+            f"{s['one_worker']['overhead_s']['mean']:.2f} s (1 worker), "
+            f"{s['two_workers']['overhead_s']['mean']:.2f} s (2); in CPU seconds "
+            f"{s['one_worker']['overhead_cpu_s']['mean']:.2f} s and {s['two_workers']['overhead_cpu_s']['mean']:.2f} s"
+        )
     return "\n".join(lines)

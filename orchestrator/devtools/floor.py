@@ -36,11 +36,17 @@ def models_alone(system: Any, steps: int) -> dict[str, Any]:
     """CPU µs per step of the models alone (``us_per_step``) and of their arithmetic alone
     (``arithmetic_us_per_step``), in a fresh process, for a system of this project's FMUs (each carries its model's
     Python); each the best of three runs of ``steps`` steps."""
-    spec = {"fmus": {name: str(path) for name, path in system.fmus.items()},
-            "connections": [c.text for c in system.connections], "parameters": system.parameters,
-            "step": system.step, "start": system.start, "steps": steps}  # fmt: skip
-    done = subprocess.run([sys.executable, "-c", _CHILD, json.dumps(spec)], capture_output=True, text=True,
-                          timeout=3600)  # fmt: skip
+    spec = {
+        "fmus": {name: str(path) for name, path in system.fmus.items()},
+        "connections": [c.text for c in system.connections],
+        "parameters": system.parameters,
+        "step": system.step,
+        "start": system.start,
+        "steps": steps,
+    }
+    done = subprocess.run(
+        [sys.executable, "-c", _CHILD, json.dumps(spec)], capture_output=True, text=True, timeout=3600
+    )
     if done.returncode != 0:
         raise RuntimeError(f"the models-alone loop failed: {done.stderr.strip().splitlines()[-1:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -52,9 +58,14 @@ def _measure_here(spec: dict[str, Any]) -> dict[str, float]:
     from orchestrator.core.master import Master, System
     from orchestrator.scenario import Connection
 
-    system = System(fmus={k: Path(v) for k, v in spec["fmus"].items()}, step=spec["step"], start=spec["start"],
-                    connections=tuple(map(Connection.from_text, spec["connections"])), parameters=spec["parameters"],
-                    stop=spec["start"] + spec["steps"] * spec["step"])  # fmt: skip
+    system = System(
+        fmus={k: Path(v) for k, v in spec["fmus"].items()},
+        step=spec["step"],
+        start=spec["start"],
+        connections=tuple(map(Connection.from_text, spec["connections"])),
+        parameters=spec["parameters"],
+        stop=spec["start"] + spec["steps"] * spec["step"],
+    )
     master = Master(system)  # the checks, the order and which inputs and outputs are exchanged; nothing loaded
     keep_extractions()  # the folders removed when this process ends
     folders = {name: extraction(slave.path)[0] for name, slave in master.instances.items()}
@@ -67,8 +78,13 @@ def _measure_here(spec: dict[str, Any]) -> dict[str, float]:
                 model.setup_experiment(system.start, None, None)
                 model.enter_initialization_mode()
                 for port, value in master.instances[name].start_values:
-                    setter = {"Real": model.set_real, "Integer": model.set_integer, "Enumeration": model.set_integer,
-                              "Boolean": model.set_boolean, "String": model.set_string}[port.type]  # fmt: skip
+                    setter = {
+                        "Real": model.set_real,
+                        "Integer": model.set_integer,
+                        "Enumeration": model.set_integer,
+                        "Boolean": model.set_boolean,
+                        "String": model.set_string,
+                    }[port.type]
                     setter([port.vr], [value])
             plan = _plan(master, models)
             for model in models.values():
@@ -78,15 +94,20 @@ def _measure_here(spec: dict[str, Any]) -> dict[str, float]:
         # the outputs read at the last communication point, to hold each loop to the master's exchange (a test does)
         figures["last_outputs" if loop is _loop else "last_outputs_arithmetic"] = {
             name: dict(zip(master.instances[name].outputs["Real"], out_values))
-            for model, _, _, _, _, _, out_values in plan for name in [model.instance_name]}  # fmt: skip
+            for model, _, _, _, _, _, out_values in plan
+            for name in [model.instance_name]
+        }
     return figures
 
 
 def _model(name: str, directory: str) -> Any:
     """The FMU's model object, made as its loader makes it (the package and class of resources/phri_fmu.cfg)."""
     resources = Path(directory) / "resources"
-    config = dict(line.split("=", 1) for line in (resources / "phri_fmu.cfg").read_text().splitlines()
-                  if "=" in line and not line.startswith("#"))  # fmt: skip
+    config = dict(
+        line.split("=", 1)
+        for line in (resources / "phri_fmu.cfg").read_text().splitlines()
+        if "=" in line and not line.startswith("#")
+    )
     sys.path.insert(0, str(resources))
     module = importlib.import_module(f"{config['package']}.{config['module']}")
     return getattr(module, config["class"])(instance_name=name, resources=str(resources))
@@ -106,8 +127,11 @@ def _plan(master: Any, models: dict[str, Any]) -> list:
             if connection.target.instance != name:
                 continue
             source = master.instances[connection.source.instance]
-            copy = (slave.inputs["Real"].index(connection.target.variable), outputs[source.name],
-                    source.outputs["Real"].index(connection.source.variable))  # fmt: skip
+            copy = (
+                slave.inputs["Real"].index(connection.target.variable),
+                outputs[source.name],
+                source.outputs["Real"].index(connection.source.variable),
+            )
             (back if set_again("gauss-seidel", master.order, connection) else forward).append(copy)
         plan.append((models[name], in_vrs, [0.0] * len(in_vrs), forward, back, out_vrs, outputs[name]))
     return plan

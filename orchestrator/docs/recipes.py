@@ -13,13 +13,23 @@ from orchestrator.docs.recipe_types import Figure, Recipe, Run, Step, SweepRun
 
 CASES = (Run("case1.yaml"), Run("case2.yaml"))
 ABLATION = ("paper_literal", "one_run", "all_inputs", "filter300")
-GENERALISATION = ("mixed_trajectory", "fast_trajectory", "stiffer_x2", "softer_x0.5", "stiffer_x4", "softer_x0.25",
-                  "beyond_range")  # fmt: skip
+GENERALISATION = (
+    "mixed_trajectory",
+    "fast_trajectory",
+    "stiffer_x2",
+    "softer_x0.5",
+    "stiffer_x4",
+    "softer_x0.25",
+    "beyond_range",
+)
 #: what each generalisation scenario asks of case 1's network (its file says the same)
 _GENERALISATION_WHAT = {
-    "mixed_trajectory": "30 mm at 3 rad/s + 20 mm at 0.8 rad/s", "fast_trajectory": "30 mm at 4 rad/s",
-    "stiffer_x2": "case 1, person 2 × stiffer", "softer_x0.5": "case 1, person 2 × softer",
-    "stiffer_x4": "40 mm at 1.5 rad/s, 4 × stiffer", "softer_x0.25": "40 mm at 1.5 rad/s, 4 × softer",
+    "mixed_trajectory": "30 mm at 3 rad/s + 20 mm at 0.8 rad/s",
+    "fast_trajectory": "30 mm at 4 rad/s",
+    "stiffer_x2": "case 1, person 2 × stiffer",
+    "softer_x0.5": "case 1, person 2 × softer",
+    "stiffer_x4": "40 mm at 1.5 rad/s, 4 × stiffer",
+    "softer_x0.25": "40 mm at 1.5 rad/s, 4 × softer",
     "beyond_range": "90 mm at 1 rad/s; training intentions within ±80 mm",
 }
 _WHERE = re.compile(r"^(FMU '[^']+' at t = [^:]+|the run stopped at t = [^:]+)")
@@ -50,14 +60,21 @@ def _where(metrics: dict[str, Any], run: str) -> str:
 def headline(results: dict[str, Any]) -> str:
     """The README's table: both cases, impedance against proposed."""
     one, two = (_metrics(results, run) for run in CASES)
-    rows = [("rms interaction force (N)", "rms_force"), ("lag behind the intention (°)", "lag_deg"),
-            ("tracking RMSE (mm)", "tracking_rmse")]  # fmt: skip
+    rows = [
+        ("rms interaction force (N)", "rms_force"),
+        ("lag behind the intention (°)", "lag_deg"),
+        ("tracking RMSE (mm)", "tracking_rmse"),
+    ]
     lines = ["| | case 1 impedance | case 1 proposed | case 2 impedance | case 2 proposed |", "|---|---|---|---|---|"]
     for title, key in rows:
-        lines.append(f"| {title} | {_n(one['impedance'][key])} | {_n(one['proposed'][key])} | "
-                     f"{_n(two['impedance'][key])} | {_n(two['proposed'][key])} |")  # fmt: skip
-    lines.append(f"| force reduction | | {_reduction(one['force_reduction'], True)} | | "
-                 f"{_reduction(two['force_reduction'], True)} |")  # fmt: skip
+        lines.append(
+            f"| {title} | {_n(one['impedance'][key])} | {_n(one['proposed'][key])} | "
+            f"{_n(two['impedance'][key])} | {_n(two['proposed'][key])} |"
+        )
+    lines.append(
+        f"| force reduction | | {_reduction(one['force_reduction'], True)} | | "
+        f"{_reduction(two['force_reduction'], True)} |"
+    )
     return "\n".join(lines)
 
 
@@ -72,16 +89,39 @@ def cases(results: dict[str, Any]) -> str:
     """Reproducing the paper's table: every metric of both cases, the adaptive variant beside."""
     one, two = (_metrics(results, run) for run in CASES)
     units = one["units"]
-    columns = [(one, "impedance"), (one, "proposed"), (one, "proposed_adaptive"), (two, "impedance"),
-               (two, "proposed"), (two, "proposed_adaptive")]  # fmt: skip
-    lines = ["| | case 1 (in-sample) impedance | case 1 proposed | case 1 adaptive | case 2 (out-of-sample) impedance "
-             "| case 2 proposed | case 2 adaptive |", "|---|---|---|---|---|---|---|"]
-    for key in ("rms_force", "peak_force", "peak_power", "lag_deg", "tracking_rmse", "estimation_rmse",
-                "outside_fraction", "human_work"):  # fmt: skip
+    columns = [
+        (one, "impedance"),
+        (one, "proposed"),
+        (one, "proposed_adaptive"),
+        (two, "impedance"),
+        (two, "proposed"),
+        (two, "proposed_adaptive"),
+    ]
+    lines = [
+        "| | case 1 (in-sample) impedance | case 1 proposed | case 1 adaptive | case 2 (out-of-sample) impedance "
+        "| case 2 proposed | case 2 adaptive |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for key in (
+        "rms_force",
+        "peak_force",
+        "peak_power",
+        "lag_deg",
+        "tracking_rmse",
+        "estimation_rmse",
+        "outside_fraction",
+        "human_work",
+    ):
         cells = [_n(metrics.get(column, {}).get(key)) for metrics, column in columns]
         lines.append(f"| {key} ({units.get(key, '1')}) | " + " | ".join(cells) + " |")
-    cells = ["", _reduction(one["force_reduction"], True), _reduction(one.get("force_reduction_adaptive")),
-             "", _reduction(two["force_reduction"], True), _reduction(two.get("force_reduction_adaptive"))]
+    cells = [
+        "",
+        _reduction(one["force_reduction"], True),
+        _reduction(one.get("force_reduction_adaptive")),
+        "",
+        _reduction(two["force_reduction"], True),
+        _reduction(two.get("force_reduction_adaptive")),
+    ]
     lines.append("| force_reduction | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -105,8 +145,10 @@ def _cell(metrics: dict[str, Any]) -> str:
         if key in metrics and label in metrics:
             run = metrics[key]
             ratio = run["rms_force"] / metrics["impedance"]["rms_force"]
-            parts.append(f"{title}: **{metrics[label]:.4f}** (rms force {_n(run['rms_force'])} N, {ratio:.2g} × the "
-                         f"impedance force; lag {run['lag_deg']:.2g}°, estimation RMSE {run['estimation_rmse']:.3g} mm)")
+            parts.append(
+                f"{title}: **{metrics[label]:.4f}** (rms force {_n(run['rms_force'])} N, {ratio:.2g} × the "
+                f"impedance force; lag {run['lag_deg']:.2g}°, estimation RMSE {run['estimation_rmse']:.3g} mm)"
+            )
         else:
             phase = "predict" if key == "proposed" else "predict_adaptive"
             parts.append(f"{title}: diverges, {_where(metrics, phase)}")
@@ -115,7 +157,7 @@ def _cell(metrics: dict[str, Any]) -> str:
 
 _SETTINGS = {
     "paper_literal": "the paper's literal setting: z = [f, x, ẋ], one training run (case 1's trajectory), gradient "
-                     "epochs toward MSE 1e-8 (`paper_literal_case*.yaml`)",
+    "epochs toward MSE 1e-8 (`paper_literal_case*.yaml`)",
     "one_run": "z = [f, x], one training run (`one_run_case*.yaml`)",
     "all_inputs": "z = [f, x, ẋ], the seven runs, 7 × 7 × 7 grid (`all_inputs_case*.yaml`)",
     "filter300": "the project's setting with a 300 rad/s reference filter (`filter300_case*.yaml`)",
@@ -129,8 +171,10 @@ def ablation(results: dict[str, Any]) -> str:
         cells = [_cell(results[Run(f"ablation/{setting}_case{case}.yaml").key].metrics) for case in (1, 2)]
         lines.append(f"| {_SETTINGS[setting]} | {cells[0]} | {cells[1]} |")
     one, two = (_metrics(results, run) for run in CASES)
-    lines.append(f"| the project's setting (`case1.yaml`, `case2.yaml`) | {_reduction(one['force_reduction'], True)} "
-                 f"| {_reduction(two['force_reduction'], True)} |")  # fmt: skip
+    lines.append(
+        f"| the project's setting (`case1.yaml`, `case2.yaml`) | {_reduction(one['force_reduction'], True)} "
+        f"| {_reduction(two['force_reduction'], True)} |"
+    )
     return "\n".join(lines)
 
 
@@ -151,18 +195,22 @@ def baselines(results: dict[str, Any]) -> str:
 
 def generalisation(results: dict[str, Any]) -> str:
     """Case 1's network on trajectories and people no training file names, as trained and adapted online."""
-    lines = ["| scenario | impedance rms f (N) | impedance lag | proposed rms f (N) | lag | estimation RMSE | "
-             "force_reduction | online: rms f (N) | lag | estimation RMSE | force_reduction |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        "| scenario | impedance rms f (N) | impedance lag | proposed rms f (N) | lag | estimation RMSE | "
+        "force_reduction | online: rms f (N) | lag | estimation RMSE | force_reduction |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for name in GENERALISATION:
         metrics = results[Run(f"generalisation/{name}.yaml").key].metrics
         online = metrics.get("cases", {}).get("online", {})
         base, proposed, adapted = metrics["impedance"], metrics["proposed"], online.get("proposed", {})
-        lines.append(f"| `{name}` ({_GENERALISATION_WHAT[name]}) | {_n(base['rms_force'])} | {base['lag_deg']:.2g}° | {_n(proposed['rms_force'])} | "
-                     f"{proposed['lag_deg']:.2g}° | {proposed['estimation_rmse']:.3g} mm | "
-                     f"{_reduction(metrics['force_reduction'])} | {_n(adapted.get('rms_force'))} | "
-                     f"{adapted.get('lag_deg', math.nan):.2g}° | {adapted.get('estimation_rmse', math.nan):.3g} mm | "
-                     f"{_reduction(online.get('force_reduction'), True)} |")  # fmt: skip
+        lines.append(
+            f"| `{name}` ({_GENERALISATION_WHAT[name]}) | {_n(base['rms_force'])} | {base['lag_deg']:.2g}° | {_n(proposed['rms_force'])} | "
+            f"{proposed['lag_deg']:.2g}° | {proposed['estimation_rmse']:.3g} mm | "
+            f"{_reduction(metrics['force_reduction'])} | {_n(adapted.get('rms_force'))} | "
+            f"{adapted.get('lag_deg', math.nan):.2g}° | {adapted.get('estimation_rmse', math.nan):.3g} mm | "
+            f"{_reduction(online.get('force_reduction'), True)} |"
+        )
     return "\n".join(lines)
 
 
@@ -208,13 +256,19 @@ def _one_case_sweep(title: str, sweep: str, parameter: str) -> Callable[[dict[st
     """A sweep of case 1's predicting run and baseline against one parameter (sweep_base.yaml's phases)."""
 
     def render(results: dict[str, Any]) -> str:
-        lines = [(f"| {title} | impedance rms f (N) | impedance lag | proposed rms f (N) | proposed lag | "
-                  "estimation RMSE (mm) | force_reduction |"), "|---|---|---|---|---|---|---|"]  # fmt: skip
+        lines = [
+            (
+                f"| {title} | impedance rms f (N) | impedance lag | proposed rms f (N) | proposed lag | "
+                "estimation RMSE (mm) | force_reduction |"
+            ),
+            "|---|---|---|---|---|---|---|",
+        ]
         for row in _sweep_rows(results, sweep):
             cells = _failed(row, 6) or (
                 f"{_n(row['impedance.rms_force'])} | {_n(row['impedance.lag_deg'])}° | "
                 f"{_n(row['proposed.rms_force'])} | {_n(row['proposed.lag_deg'])}° | "
-                f"{_n(row['proposed.estimation_rmse'])} | {_reduction(row['force_reduction'])}")  # fmt: skip
+                f"{_n(row['proposed.estimation_rmse'])} | {_reduction(row['force_reduction'])}"
+            )
             lines.append(f"| {row[parameter]:g} | {cells} |")
         return "\n".join(lines)
 
@@ -224,36 +278,48 @@ def _one_case_sweep(title: str, sweep: str, parameter: str) -> Callable[[dict[st
 def full_limb(results: dict[str, Any]) -> str:
     """The limbs of sweep_full_limb.yaml: each identified once, then case 1's and case 2's intentions."""
     sweep = results[SweepRun("sweep_full_limb.yaml").key]
-    lines = [("| M_H (kg) | C_H (N s/m) | identified M̂_H, Ĉ_H | case 1: impedance rms f (N) | proposed rms f (N) | "
-              "lag | force_reduction | case 2: impedance rms f (N) | proposed rms f (N) | lag | force_reduction | "
-              "peak force, power (every run) |"), "|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        (
+            "| M_H (kg) | C_H (N s/m) | identified M̂_H, Ĉ_H | case 1: impedance rms f (N) | proposed rms f (N) | "
+            "lag | force_reduction | case 2: impedance rms f (N) | proposed rms f (N) | lag | force_reduction | "
+            "peak force, power (every run) |"
+        ),
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for row in sweep.rows:
         cells = _failed(row, 10)
         if cells is None:
             limb = sweep.variant(row["variant"]).metrics["fit"]["fit"]
             two = "cases.case2."
-            cells = (f"{_n(limb['M_H'])}, {_n(limb['C_H'])} | {_n(row['impedance.rms_force'])} | "
-                     f"{_n(row['proposed.rms_force'])} | {_n(row['proposed.lag_deg'])}° | "
-                     f"{_reduction(row['force_reduction'], True)} | {_n(row[two + 'impedance.rms_force'])} | "
-                     f"{_n(row[two + 'proposed.rms_force'])} | {_n(row[two + 'proposed.lag_deg'])}° | "
-                     f"{_reduction(row[two + 'force_reduction'], True)} | {_n(row['safety.peak_force'])} N, "
-                     f"{_n(row['safety.peak_power'])} W")  # fmt: skip
+            cells = (
+                f"{_n(limb['M_H'])}, {_n(limb['C_H'])} | {_n(row['impedance.rms_force'])} | "
+                f"{_n(row['proposed.rms_force'])} | {_n(row['proposed.lag_deg'])}° | "
+                f"{_reduction(row['force_reduction'], True)} | {_n(row[two + 'impedance.rms_force'])} | "
+                f"{_n(row[two + 'proposed.rms_force'])} | {_n(row[two + 'proposed.lag_deg'])}° | "
+                f"{_reduction(row[two + 'force_reduction'], True)} | {_n(row['safety.peak_force'])} N, "
+                f"{_n(row['safety.peak_power'])} W"
+            )
         lines.append(f"| {row['M_H']:g} | {row['C_H']:g} | {cells} |")
     return "\n".join(lines)
 
 
 def beyond_range(results: dict[str, Any]) -> str:
     """sweep_beyond_range.yaml: case 1's network past its trained amplitudes, other people, as trained and adapted."""
-    lines = [("| person (stiffness ×) | intention | ω (rad/s) | as trained | adapted | adapted: lag | "
-              "estimation RMSE |"), "|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        ("| person (stiffness ×) | intention | ω (rad/s) | as trained | adapted | adapted: lag | estimation RMSE |"),
+        "|---|---|---|---|---|---|---|",
+    ]
     for row in _sweep_rows(results, "sweep_beyond_range.yaml"):
         online = "cases.online."
-        cells = _failed(row, 4) or (f"{_reduction(row['force_reduction'])} | "
-                                    f"{_reduction(row[online + 'force_reduction'], True)} | "
-                                    f"{_n(row[online + 'proposed.lag_deg'])}° | "
-                                    f"{_n(row[online + 'proposed.estimation_rmse'])} mm")  # fmt: skip
-        lines.append(f"| {row['stiffness_scale']:g} | {1000 * row['amplitude_m']:g} mm | {row['omega_rad_s']:g} | "
-                     f"{cells} |")  # fmt: skip
+        cells = _failed(row, 4) or (
+            f"{_reduction(row['force_reduction'])} | "
+            f"{_reduction(row[online + 'force_reduction'], True)} | "
+            f"{_n(row[online + 'proposed.lag_deg'])}° | "
+            f"{_n(row[online + 'proposed.estimation_rmse'])} mm"
+        )
+        lines.append(
+            f"| {row['stiffness_scale']:g} | {1000 * row['amplitude_m']:g} mm | {row['omega_rad_s']:g} | {cells} |"
+        )
     return "\n".join(lines)
 
 
@@ -265,9 +331,14 @@ def _people(sweep: str) -> Callable[[dict[str, Any]], str]:
     held-out intentions against impedance control, and the safety check's peaks of every run."""
 
     def render(results: dict[str, Any]) -> str:
-        lines = [("| stiffness (N/m) | mass (kg) | damping (N s/m) | reaches: impedance rms f (N) | proposed rms f (N) | "
-                  "force reduction | lag | sines: impedance rms f (N) | proposed rms f (N) | force reduction | lag | "
-                  "peak force (N) | peak power (W) |"), "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+        lines = [
+            (
+                "| stiffness (N/m) | mass (kg) | damping (N s/m) | reaches: impedance rms f (N) | proposed rms f (N) | "
+                "force reduction | lag | sines: impedance rms f (N) | proposed rms f (N) | force reduction | lag | "
+                "peak force (N) | peak power (W) |"
+            ),
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
         rows = sorted(_sweep_rows(results, sweep), key=lambda r: (r["stiffness_N_m"], r["mass_kg"], r["damping_N_s_m"]))
         for row in rows:
             sines = "cases.sines."
@@ -276,8 +347,11 @@ def _people(sweep: str) -> Callable[[dict[str, Any]], str]:
                 f"{_reduction(row['force_reduction'])} | {row['proposed.lag_deg']:.3f}° | "
                 f"{_n(row[sines + 'impedance.rms_force'])} | {_n(row[sines + 'proposed.rms_force'])} | "
                 f"{_reduction(row[sines + 'force_reduction'])} | {row[sines + 'proposed.lag_deg']:.3f}° | "
-                f"{_n(row['safety.peak_force'])} | {_n(row['safety.peak_power'])}")  # fmt: skip
-            lines.append(f"| {row['stiffness_N_m']:.0f} | {row['mass_kg']:.2f} | {row['damping_N_s_m']:.1f} | {cells} |")
+                f"{_n(row['safety.peak_force'])} | {_n(row['safety.peak_power'])}"
+            )
+            lines.append(
+                f"| {row['stiffness_N_m']:.0f} | {row['mass_kg']:.2f} | {row['damping_N_s_m']:.1f} | {cells} |"
+            )
         return "\n".join(lines)
 
     return render
@@ -286,10 +360,14 @@ def _people(sweep: str) -> Callable[[dict[str, Any]], str]:
 # -- the identified limb model, edited ----------------------------------------------------------------------------
 
 #: the rows of the table: a title, and its edits, each (M̂_H, Ĉ_H, K̂_H) as factors of the identified model's
-_LIMB_EDITS = (("as identified", ((1, 1, 1),)), ("M̂_H × 0.5, × 2, × 3", ((0.5, 1, 1), (2, 1, 1), (3, 1, 1))),
-               ("Ĉ_H × 0, × 3", ((1, 0, 1), (1, 3, 1))), ("K̂_H × 0.8, × 1.25", ((1, 1, 0.8), (1, 1, 1.25))),
-               ("M̂_H = 0 (Ĉ_H right)", ((0, 1, 1),)),
-               ("M̂_H = Ĉ_H = 0 (the paper's static map)", ((0, 0, 1),)))  # fmt: skip
+_LIMB_EDITS = (
+    ("as identified", ((1, 1, 1),)),
+    ("M̂_H × 0.5, × 2, × 3", ((0.5, 1, 1), (2, 1, 1), (3, 1, 1))),
+    ("Ĉ_H × 0, × 3", ((1, 0, 1), (1, 3, 1))),
+    ("K̂_H × 0.8, × 1.25", ((1, 1, 0.8), (1, 1, 1.25))),
+    ("M̂_H = 0 (Ĉ_H right)", ((0, 1, 1),)),
+    ("M̂_H = Ĉ_H = 0 (the paper's static map)", ((0, 0, 1),)),
+)
 _FULL_LIMB = Run("case1_full_limb.yaml")
 
 
@@ -315,8 +393,13 @@ def _edited_limb_models(root: Path, results: dict[str, Any]) -> dict[tuple[float
         mass, damping, stiffness = edit
         network = identified.stiffness
         scaled = dataclasses.replace(network, weights=tuple(stiffness * w for w in network.weights))
-        model = dataclasses.replace(identified, M_H=identified.M_H * mass, C_H=identified.C_H * damping,
-                                    stiffness=scaled, stiffness_floor=identified.stiffness_floor * stiffness)
+        model = dataclasses.replace(
+            identified,
+            M_H=identified.M_H * mass,
+            C_H=identified.C_H * damping,
+            stiffness=scaled,
+            stiffness_floor=identified.stiffness_floor * stiffness,
+        )
         name = _edit_name(edit)
         path = model.save(root / "limb_model_edits" / f"{name}.npz")
         phase = {key: value for key, value in predict.items() if key != "network_from"} | {"network": str(path)}
@@ -339,9 +422,11 @@ def limb_model_edits(results: dict[str, Any]) -> str:
             faults = "; ".join(made[edit].fault or "" for edit in edits if not made[edit].complete)
             lines.append(f"| {title} | does not run to its end: {faults} | | |")
             continue
-        lines.append(f"| {title} | {', '.join(_n(run['rms_force']) for run in runs)} | "
-                     f"{', '.join(_n(run['lag_deg']) + '°' for run in runs)} | "
-                     f"{', '.join(_n(run['estimation_rmse']) for run in runs)} mm |")  # fmt: skip
+        lines.append(
+            f"| {title} | {', '.join(_n(run['rms_force']) for run in runs)} | "
+            f"{', '.join(_n(run['lag_deg']) + '°' for run in runs)} | "
+            f"{', '.join(_n(run['estimation_rmse']) for run in runs)} mm |"
+        )
     return "\n".join(lines)
 
 
@@ -369,10 +454,17 @@ _ENGINES = Step("engines", _exported_and_compared)
 def engines(results: dict[str, Any]) -> str:
     """Each engine's worst deviation from this master's Jacobi trace (the stepping's wall time is the machine's)."""
     made = results[_ENGINES.key]
-    titles = {"libcosim": f"libcosim {made['libcosim']} (`libcosimpy`), against `reference.csv`",
-              "ecos": f"Ecos {made['ecos']} (`ecospy`), against `reference_after_inputs.csv`"}
-    lines = [("| engine | worst deviation from this master's trace, over every recorded signal (in units of the "
-              "signal's range) | steps | Integer and Boolean signals that differ |"), "|---|---|---|---|"]  # fmt: skip
+    titles = {
+        "libcosim": f"libcosim {made['libcosim']} (`libcosimpy`), against `reference.csv`",
+        "ecos": f"Ecos {made['ecos']} (`ecospy`), against `reference_after_inputs.csv`",
+    }
+    lines = [
+        (
+            "| engine | worst deviation from this master's trace, over every recorded signal (in units of the "
+            "signal's range) | steps | Integer and Boolean signals that differ |"
+        ),
+        "|---|---|---|---|",
+    ]
     for engine, deviation, _, steps, unequal in made["rows"]:
         lines.append(f"| {titles[engine]} | {deviation:.3g} | {steps:,} | {unequal} |")
     return "\n".join(lines)
@@ -387,23 +479,38 @@ def _recipes() -> dict[str, Recipe]:
         Recipe("ablation-baselines", CASES, baselines, quick=True, inline=True),
         Recipe("literal-ratio", (Run("ablation/paper_literal_case1.yaml"),), literal_ratio, quick=True, inline=True),
         Recipe("generalisation", _generalisation_runs(), generalisation),
-        Recipe("fault-in-a-step", (Run("ablation/paper_literal_case1.yaml"),), fault_in_a_step, quick=True,
-               inline=True),
+        Recipe(
+            "fault-in-a-step", (Run("ablation/paper_literal_case1.yaml"),), fault_in_a_step, quick=True, inline=True
+        ),
         Recipe("progress-example", (), progress_example, quick=True, inline=True),
-        Recipe("sweep-stiffness", (CASES[0], SweepRun("sweep_stiffness.yaml")),
-               _one_case_sweep("stiffness scale", "sweep_stiffness.yaml", "stiffness_scale")),
-        Recipe("sweep-frequency", (CASES[0], SweepRun("sweep_frequency.yaml")),
-               _one_case_sweep("ω (rad/s)", "sweep_frequency.yaml", "omega")),
+        Recipe(
+            "sweep-stiffness",
+            (CASES[0], SweepRun("sweep_stiffness.yaml")),
+            _one_case_sweep("stiffness scale", "sweep_stiffness.yaml", "stiffness_scale"),
+        ),
+        Recipe(
+            "sweep-frequency",
+            (CASES[0], SweepRun("sweep_frequency.yaml")),
+            _one_case_sweep("ω (rad/s)", "sweep_frequency.yaml", "omega"),
+        ),
         Recipe("full-limb", (SweepRun("sweep_full_limb.yaml"),), full_limb),
         Recipe("limb-model-edits", (_FULL_LIMB, _LIMB_EDITS_STEP), limb_model_edits),
         Recipe("beyond-range", (CASES[0], SweepRun("sweep_beyond_range.yaml")), beyond_range),
         Recipe("engines", (_ENGINES,), engines),
-        Recipe("people-corners-today", (SweepRun("human_scale/sweep_corners_today.yaml"),),
-               _people("human_scale/sweep_corners_today.yaml")),
-        Recipe("people-corners", (SweepRun("human_scale/sweep_corners.yaml"),), _people("human_scale/sweep_corners.yaml")),
-        Recipe("people-population", (SweepRun("human_scale/sweep_population.yaml"),),
-               _people("human_scale/sweep_population.yaml")),
-    ]  # fmt: skip
+        Recipe(
+            "people-corners-today",
+            (SweepRun("human_scale/sweep_corners_today.yaml"),),
+            _people("human_scale/sweep_corners_today.yaml"),
+        ),
+        Recipe(
+            "people-corners", (SweepRun("human_scale/sweep_corners.yaml"),), _people("human_scale/sweep_corners.yaml")
+        ),
+        Recipe(
+            "people-population",
+            (SweepRun("human_scale/sweep_population.yaml"),),
+            _people("human_scale/sweep_population.yaml"),
+        ),
+    ]
     return {recipe.name: recipe for recipe in found}
 
 
@@ -411,19 +518,31 @@ RECIPES = _recipes()
 
 #: the manual's figures that a run draws, by their file under the checkout
 FIGURES = {
-    **{f"docs/figures/{name}.png": Figure(CASES[0], f"{name}.png", quick=True, block="cases")
-       for name in ("fig3_impedance_trajectory", "fig4_impedance_force", "fig5_proposed_trajectory", "fig6_proposed_force")},
+    **{
+        f"docs/figures/{name}.png": Figure(CASES[0], f"{name}.png", quick=True, block="cases")
+        for name in (
+            "fig3_impedance_trajectory",
+            "fig4_impedance_force",
+            "fig5_proposed_trajectory",
+            "fig6_proposed_force",
+        )
+    },
     "docs/figures/case1_force_comparison.png": Figure(CASES[0], "force_comparison.png", quick=True, block="cases"),
     "docs/figures/case2_force_comparison.png": Figure(CASES[1], "force_comparison.png", quick=True, block="cases"),
     "docs/figures/fig7_case2_tracking.png": Figure(CASES[1], "fig7_case2_tracking.png", quick=True, block="cases"),
-    "docs/figures/sweep_stiffness.png": Figure(SweepRun("sweep_stiffness.yaml"), "stiffness_stiffness_scale.png",
-                                               block="sweep-stiffness"),
-    "docs/figures/sweep_frequency.png": Figure(SweepRun("sweep_frequency.yaml"), "frequency_omega.png",
-                                               block="sweep-frequency"),
-    "docs/figures/sweep_full_limb_M_H.png": Figure(SweepRun("sweep_full_limb.yaml"), "full_limb_M_H.png",
-                                                   block="full-limb"),
-    "docs/figures/population_stiffness_N_m.png": Figure(SweepRun("human_scale/sweep_population.yaml"),
-                                                        "population_stiffness_N_m.png", block="people-population"),
-    "docs/figures/case1_full_limb_force_comparison.png": Figure(_FULL_LIMB, "force_comparison.png",
-                                                                block="limb-model-edits"),
-}  # fmt: skip
+    "docs/figures/sweep_stiffness.png": Figure(
+        SweepRun("sweep_stiffness.yaml"), "stiffness_stiffness_scale.png", block="sweep-stiffness"
+    ),
+    "docs/figures/sweep_frequency.png": Figure(
+        SweepRun("sweep_frequency.yaml"), "frequency_omega.png", block="sweep-frequency"
+    ),
+    "docs/figures/sweep_full_limb_M_H.png": Figure(
+        SweepRun("sweep_full_limb.yaml"), "full_limb_M_H.png", block="full-limb"
+    ),
+    "docs/figures/population_stiffness_N_m.png": Figure(
+        SweepRun("human_scale/sweep_population.yaml"), "population_stiffness_N_m.png", block="people-population"
+    ),
+    "docs/figures/case1_full_limb_force_comparison.png": Figure(
+        _FULL_LIMB, "force_comparison.png", block="limb-model-edits"
+    ),
+}

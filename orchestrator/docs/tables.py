@@ -26,8 +26,11 @@ from orchestrator.docs.recipe_types import Recipe, Run, Step, SweepRun
 from orchestrator.errors import InputError
 
 COMMAND = "python -m orchestrator docs"
-_BLOCK = re.compile(r"<!-- made by: python -m orchestrator docs (?P<name>[\w-]+) -->(?P<body>.*?)"
-                    r"<!-- end of: (?P=name) -->", re.S)  # fmt: skip
+_BLOCK = re.compile(
+    r"<!-- made by: python -m orchestrator docs (?P<name>[\w-]+) -->(?P<body>.*?)"
+    r"<!-- end of: (?P=name) -->",
+    re.S,
+)
 
 
 def pages(root: Path) -> list[Path]:
@@ -64,14 +67,20 @@ def run_all(runs: list[Run | SweepRun | Step], root: Path, say: Callable[[str], 
             sweep = api.load_sweep(shipped_scenarios() / run.sweep, results=root)
             done[run.key] = api.run_sweep(sweep, root / f"sweep_{sweep.name}", handle_signals=False)
         else:
-            scenario = api.load_scenario(shipped_scenarios() / run.scenario, overrides=dict(run.overrides),
-                                         results=root)  # fmt: skip
+            scenario = api.load_scenario(
+                shipped_scenarios() / run.scenario, overrides=dict(run.overrides), results=root
+            )
             done[run.key] = api.run(scenario, root / scenario.name, handle_signals=False)
     return done
 
 
-def make(root: Path, names: list[str] | None = None, quick: bool = False, check: bool = False,
-         say: Callable[[str], None] = print) -> list[str]:  # fmt: skip
+def make(
+    root: Path,
+    names: list[str] | None = None,
+    quick: bool = False,
+    check: bool = False,
+    say: Callable[[str], None] = print,
+) -> list[str]:
     """Make the blocks of the pages under ``root`` again (``names``: only those, and the figures that go with them;
     ``quick``: only the quick ones) from fresh runs; with ``check``, write nothing. The blocks whose text changed (or
     would change), as ``PAGE: NAME``."""
@@ -82,13 +91,19 @@ def make(root: Path, names: list[str] | None = None, quick: bool = False, check:
     unknown = sorted(present - set(RECIPES))
     if unknown:
         raise InputError(f"{root}: the pages mark blocks no recipe makes: {', '.join(unknown)}")
-    wanted = [RECIPES[n] for n in RECIPES if n in present and (names is None or n in names)
-              and (RECIPES[n].quick or not quick)]  # fmt: skip
+    wanted = [
+        RECIPES[n]
+        for n in RECIPES
+        if n in present and (names is None or n in names) and (RECIPES[n].quick or not quick)
+    ]
     for name in names or []:
         if name not in RECIPES:
             raise InputError(f"docs: no block named {name!r} (blocks: {', '.join(sorted(RECIPES))})")
-    figures = {name: figure for name, figure in FIGURES.items()
-               if (names is None or figure.block in names) and (figure.quick or not quick)}  # fmt: skip
+    figures = {
+        name: figure
+        for name, figure in FIGURES.items()
+        if (names is None or figure.block in names) and (figure.quick or not quick)
+    }
     changed = []
     from orchestrator.process.owners import temporary_prefix, write
 

@@ -53,19 +53,30 @@ def description(directory: Path, fmu_files: dict[str, str], name: str) -> tuple[
     try:
         signals = read_csv(Path(directory) / "reference.csv")[0][1:]
         text = {True: "true", False: "false"}
-        start_values = [[fmu_files[instance], variable, text[value] if isinstance(value, bool) else
-                         repr(value) if isinstance(value, float) else str(value)]
-                        for instance, values in package.parameters.items() for variable, value in values.items()]
+        start_values = [
+            [
+                fmu_files[instance],
+                variable,
+                text[value] if isinstance(value, bool) else repr(value) if isinstance(value, float) else str(value),
+            ]
+            for instance, values in package.parameters.items()
+            for variable, value in values.items()
+        ]
         assembly = {
             "name": name,
             "step_size": package.step,
-            "auto_link": False, "auto_input": False, "auto_output": False, "auto_parameter": False,
+            "auto_link": False,
+            "auto_input": False,
+            "auto_output": False,
+            "auto_parameter": False,
             "fmu": [fmu_files[instance] for instance in package.fmus],
-            "link": [[fmu_files[c.source.instance], c.source.variable, fmu_files[c.target.instance], c.target.variable]
-                     for c in package.connections],
+            "link": [
+                [fmu_files[c.source.instance], c.source.variable, fmu_files[c.target.instance], c.target.variable]
+                for c in package.connections
+            ],
             "output": [[fmu_files[s.split(".", 1)[0]], s.split(".", 1)[1], s] for s in signals],
             "start": start_values,
-        }  # fmt: skip
+        }
         return assembly, package.start, package.stop, package.step
     finally:
         package.cleanup()
@@ -76,8 +87,9 @@ def build_container(directory: Path, target: Path | None = None) -> Path:
     try:
         from fmu_manipulation_toolbox.assembly import Assembly, AssemblyError
     except ImportError:
-        raise ContainerError(f"{directory}: the container needs fmu-manipulation-toolbox: pip install -e '.[interop]'"
-                             ) from None  # fmt: skip
+        raise ContainerError(
+            f"{directory}: the container needs fmu-manipulation-toolbox: pip install -e '.[interop]'"
+        ) from None
     directory = Path(directory)
     target = Path(target) if target else directory / "container.fmu"
     check_fmu_target(target)

@@ -52,9 +52,17 @@ def _steps(start: float, stop: float, step: float) -> int:
     return int(round((stop - start) / step))
 
 
-def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start: float = 0.0,
-                 record: bool = True, progress=None, should_stop=None, types: list[str] | None = None
-                 ) -> Trace:  # fmt: skip
+def run_libcosim(
+    ssp: Path,
+    signals: list[str],
+    step: float,
+    stop: float,
+    start: float = 0.0,
+    record: bool = True,
+    progress=None,
+    should_stop=None,
+    types: list[str] | None = None,
+) -> Trace:
     """libcosim's fixed-step master on the package; the step size is given in integer nanoseconds. Ends between
     two steps when ``should_stop`` (asked after each) gives a reason (:class:`StopRequested`). ``types`` gives each
     signal's FMI type (Real when not given): Integer and Boolean signals are read as such."""
@@ -67,11 +75,16 @@ def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start:
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
     indices = {_text(info.name): info.index for info in execution.slave_infos()}
-    references = {name: {_text(v.name): v.reference for v in execution.slave_variables(index)}
-                  for name, index in indices.items()}  # fmt: skip
+    references = {
+        name: {_text(v.name): v.reference for v in execution.slave_variables(index)} for name, index in indices.items()
+    }
     by_slave: dict[tuple[int, str], tuple[list[int], list[int]]] = {}
-    readers = {"Real": observer.last_real_values, "Integer": observer.last_integer_values,
-               "Enumeration": observer.last_integer_values, "Boolean": observer.last_boolean_values}  # fmt: skip
+    readers = {
+        "Real": observer.last_real_values,
+        "Integer": observer.last_integer_values,
+        "Enumeration": observer.last_integer_values,
+        "Boolean": observer.last_boolean_values,
+    }
     for column, signal in enumerate(signals):
         instance, variable = signal.split(".", 1)
         kind = types[column] if types else "Real"
@@ -94,9 +107,18 @@ def run_libcosim(ssp: Path, signals: list[str], step: float, stop: float, start:
     return Trace(list(signals), start + step * np.arange(1, n + 1), values, wall, n)
 
 
-def run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: float = 0.0,
-             parameter_set: str = "initialValues", record: bool = True, progress=None, should_stop=None,
-             types: list[str] | None = None) -> Trace:  # fmt: skip
+def run_ecos(
+    ssp: Path,
+    signals: list[str],
+    step: float,
+    stop: float,
+    start: float = 0.0,
+    parameter_set: str = "initialValues",
+    record: bool = True,
+    progress=None,
+    should_stop=None,
+    types: list[str] | None = None,
+) -> Trace:
     """Ecos on the package. Ecos applies an SSP parameter set only when ``init`` names it. Ends between two steps
     when ``should_stop`` gives a reason (:class:`StopRequested`). ``types`` as for :func:`run_libcosim`."""
     from ecospy import lib as ecos_lib
@@ -125,8 +147,18 @@ def _ecos_scratch():
         shutil.rmtree(scratch, ignore_errors=True)
 
 
-def _run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: float, parameter_set: str,
-              record: bool, progress, should_stop, types: list[str] | None) -> Trace:  # fmt: skip
+def _run_ecos(
+    ssp: Path,
+    signals: list[str],
+    step: float,
+    stop: float,
+    start: float,
+    parameter_set: str,
+    record: bool,
+    progress,
+    should_stop,
+    types: list[str] | None,
+) -> Trace:
     from ecospy.EcosSimulation import EcosSimulation
 
     simulation = EcosSimulation(ssp_path=str(ssp), step_size=step)
@@ -136,13 +168,28 @@ def _run_ecos(ssp: Path, signals: list[str], step: float, stop: float, start: fl
         simulation.free()
 
 
-def _step_ecos(simulation, signals: list[str], step: float, stop: float, start: float, parameter_set: str,
-               record: bool, progress, should_stop, types: list[str] | None) -> Trace:  # fmt: skip
+def _step_ecos(
+    simulation,
+    signals: list[str],
+    step: float,
+    stop: float,
+    start: float,
+    parameter_set: str,
+    record: bool,
+    progress,
+    should_stop,
+    types: list[str] | None,
+) -> Trace:
     simulation.init(parameter_set=parameter_set)
-    getters = {"Real": simulation.get_real, "Integer": simulation.get_integer, "Enumeration": simulation.get_integer,
-               "Boolean": simulation.get_bool}  # fmt: skip
-    reads = [(getters[kind], signal.replace(".", "::", 1))
-             for signal, kind in zip(signals, types or ["Real"] * len(signals))]  # fmt: skip
+    getters = {
+        "Real": simulation.get_real,
+        "Integer": simulation.get_integer,
+        "Enumeration": simulation.get_integer,
+        "Boolean": simulation.get_bool,
+    }
+    reads = [
+        (getters[kind], signal.replace(".", "::", 1)) for signal, kind in zip(signals, types or ["Real"] * len(signals))
+    ]
     n = _steps(start, stop, step)
     values = np.full((n, len(signals)), np.nan)
     started = clock.perf_counter()
@@ -194,23 +241,34 @@ def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str,
     require_engines()
     package = read_ssp(directory / "system.ssp")
     try:
-        kinds = {(name, v.name): v.type for name, file in package.fmus.items() for v in read_fmu(file, name).modelVariables}
+        kinds = {
+            (name, v.name): v.type for name, file in package.fmus.items() for v in read_fmu(file, name).modelVariables
+        }
     finally:
         package.cleanup()
     rows = []
     steps = _steps(package.start, package.stop, package.step)
     if progress is not None:
         progress.start(2 * steps)
-    for k, (engine, run, reference) in enumerate((("libcosim", run_libcosim, "reference.csv"),
-                                                  ("ecos", run_ecos, "reference_after_inputs.csv"))):  # fmt: skip
+    for k, (engine, run, reference) in enumerate(
+        (("libcosim", run_libcosim, "reference.csv"), ("ecos", run_ecos, "reference_after_inputs.csv"))
+    ):
         names, values = read_csv(directory / reference)
         types = [kinds.get(tuple(name.split(".", 1)), "Real") for name in names[1:]]
         compared = [0] + [j + 1 for j, kind in enumerate(types) if kind != "String"]  # a String is not compared
         names, values = [names[j] for j in compared], values[:, compared]
         types = [kind for kind in types if kind != "String"]
         report = None if progress is None else (lambda n, o=k * steps: progress(o + n))
-        trace = run(directory / "system.ssp", names[1:], package.step, package.stop, package.start, progress=report,
-                    should_stop=should_stop, types=types)  # fmt: skip
+        trace = run(
+            directory / "system.ssp",
+            names[1:],
+            package.step,
+            package.stop,
+            package.start,
+            progress=report,
+            should_stop=should_stop,
+            types=types,
+        )
         real = np.array([kind == "Real" for kind in types], dtype=bool)
         span = np.ptp(values[:, 1:], axis=0)
         span[span == 0] = 1.0

@@ -59,11 +59,25 @@ class SspSystem:
     step: float
     directory: Path
 
-    def system(self, algorithm: str = "jacobi", record: tuple[Signal, ...] = (), after_inputs: bool = False,
-               echo_log: bool = False) -> System:  # fmt: skip
-        return System(fmus=self.fmus, connections=self.connections, parameters=self.parameters, step=self.step,
-                      start=self.start, stop=self.stop, algorithm=algorithm, record=record,
-                      record_after_inputs=after_inputs, echo_log=echo_log)  # fmt: skip
+    def system(
+        self,
+        algorithm: str = "jacobi",
+        record: tuple[Signal, ...] = (),
+        after_inputs: bool = False,
+        echo_log: bool = False,
+    ) -> System:
+        return System(
+            fmus=self.fmus,
+            connections=self.connections,
+            parameters=self.parameters,
+            step=self.step,
+            start=self.start,
+            stop=self.stop,
+            algorithm=algorithm,
+            record=record,
+            record_after_inputs=after_inputs,
+            echo_log=echo_log,
+        )
 
     def cleanup(self) -> None:
         shutil.rmtree(self.directory, ignore_errors=True)
@@ -74,8 +88,16 @@ class SspSystem:
 # ---------------------------------------------------------------------------------------------------------------
 
 
-def write_ssp(path: Path, name: str, fmus: dict[str, Path], parameters: dict[str, dict[str, Any]],
-              connections: tuple[Connection, ...], start: float, stop: float, step: float) -> Path:  # fmt: skip
+def write_ssp(
+    path: Path,
+    name: str,
+    fmus: dict[str, Path],
+    parameters: dict[str, dict[str, Any]],
+    connections: tuple[Connection, ...],
+    start: float,
+    stop: float,
+    step: float,
+) -> Path:
     """Write an SSP 1.0 package; ``parameters`` use the FMUs' own variable names (vectors already expanded).
 
     The package carries co-simulation FMUs with Real, Integer and Boolean connectors and parameter values of every
@@ -92,18 +114,26 @@ def write_ssp(path: Path, name: str, fmus: dict[str, Path], parameters: dict[str
     system = ET.SubElement(root, _q("ssd", "System"), {"name": name})
     elements = ET.SubElement(system, _q("ssd", "Elements"))
     ssv_files: dict[str, bytes] = {}
-    connected = {(c.source.instance, c.source.variable) for c in connections} | \
-                {(c.target.instance, c.target.variable) for c in connections}  # fmt: skip
+    connected = {(c.source.instance, c.source.variable) for c in connections} | {
+        (c.target.instance, c.target.variable) for c in connections
+    }
     for instance, file in fmus.items():
         md = descriptions[instance]
-        component = ET.SubElement(elements, _q("ssd", "Component"), {
-            "name": instance, "type": "application/x-fmu-sharedlibrary", "source": resources[Path(file).resolve()]})
+        component = ET.SubElement(
+            elements,
+            _q("ssd", "Component"),
+            {"name": instance, "type": "application/x-fmu-sharedlibrary", "source": resources[Path(file).resolve()]},
+        )
         connectors = ET.SubElement(component, _q("ssd", "Connectors"))
         values = parameters.get(instance, {})
         for variable in md.modelVariables:
             kind = variable.causality
-            if kind in ("input", "output") and (instance, variable.name) in connected or \
-                    kind == "parameter" and variable.name in values:  # fmt: skip
+            if (
+                kind in ("input", "output")
+                and (instance, variable.name) in connected
+                or kind == "parameter"
+                and variable.name in values
+            ):
                 connector = ET.SubElement(connectors, _q("ssd", "Connector"), {"name": variable.name, "kind": kind})
                 ET.SubElement(connector, _q("ssc", variable.type))
         if values:
@@ -113,9 +143,16 @@ def write_ssp(path: Path, name: str, fmus: dict[str, Path], parameters: dict[str
             ET.SubElement(bindings, _q("ssd", "ParameterBinding"), {"source": ssv_name})
     links = ET.SubElement(system, _q("ssd", "Connections"))
     for c in connections:
-        ET.SubElement(links, _q("ssd", "Connection"), {
-            "startElement": c.source.instance, "startConnector": c.source.variable,
-            "endElement": c.target.instance, "endConnector": c.target.variable})  # fmt: skip
+        ET.SubElement(
+            links,
+            _q("ssd", "Connection"),
+            {
+                "startElement": c.source.instance,
+                "startConnector": c.source.variable,
+                "endElement": c.target.instance,
+                "endConnector": c.target.variable,
+            },
+        )
     annotations = ET.SubElement(system, _q("ssd", "Annotations"))
     annotation = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": STEP_ANNOTATION})
     ET.SubElement(annotation, f"{{{PHRI_NS}}}FixedStepMaster", {"stepSize": repr(step)})
@@ -138,29 +175,40 @@ def write_ssp(path: Path, name: str, fmus: dict[str, Path], parameters: dict[str
 CONNECTOR_TYPES = ("Real", "Integer", "Boolean")
 
 
-def _exportable(descriptions: dict[str, Any], parameters: dict[str, dict[str, Any]],
-                connections: tuple[Connection, ...]) -> None:  # fmt: skip
+def _exportable(
+    descriptions: dict[str, Any], parameters: dict[str, dict[str, Any]], connections: tuple[Connection, ...]
+) -> None:
     """Refuse what libcosim and Ecos cannot run: a Model Exchange FMU, a connector of another type."""
     for instance, md in descriptions.items():
         if md.coSimulation is None:
-            raise SspError(f"fmus.{instance}: a Model Exchange FMU; libcosim and Ecos run co-simulation FMUs only, "
-                           f"so the package cannot carry it")  # fmt: skip
+            raise SspError(
+                f"fmus.{instance}: a Model Exchange FMU; libcosim and Ecos run co-simulation FMUs only, "
+                f"so the package cannot carry it"
+            )
     for connection in connections:
-        kinds = [next(v.type for v in descriptions[signal.instance].modelVariables if v.name == signal.variable)
-                 for signal in (connection.source, connection.target)]  # fmt: skip
+        kinds = [
+            next(v.type for v in descriptions[signal.instance].modelVariables if v.name == signal.variable)
+            for signal in (connection.source, connection.target)
+        ]
         for signal, kind in zip((connection.source, connection.target), kinds):
             if kind not in CONNECTOR_TYPES:
-                raise SspError(f"connection '{connection.text}': {signal} is {kind}; the package carries "
-                               f"{', '.join(CONNECTOR_TYPES)} connections only (libcosim and Ecos)")  # fmt: skip
+                raise SspError(
+                    f"connection '{connection.text}': {signal} is {kind}; the package carries "
+                    f"{', '.join(CONNECTOR_TYPES)} connections only (libcosim and Ecos)"
+                )
         if kinds[0] != kinds[1]:
-            raise SspError(f"connection '{connection.text}': {kinds[0]} to {kinds[1]}; libcosim connects variables "
-                           f"of one type only, so the package cannot carry it")  # fmt: skip
+            raise SspError(
+                f"connection '{connection.text}': {kinds[0]} to {kinds[1]}; libcosim connects variables "
+                f"of one type only, so the package cannot carry it"
+            )
     for instance, values in parameters.items():
         kinds = {v.name: v.type for v in descriptions[instance].modelVariables}
         for name in values:
             if kinds.get(name) == "Enumeration":
-                raise SspError(f"parameters of '{instance}': {name} is an Enumeration; the package's parameter set "
-                               f"does not carry enumerations")  # fmt: skip
+                raise SspError(
+                    f"parameters of '{instance}': {name} is an Enumeration; the package's parameter set "
+                    f"does not carry enumerations"
+                )
 
 
 def _parameter_set(values: dict[str, Any], types: dict[str, str]) -> bytes:
@@ -194,8 +242,9 @@ def read_ssp(path: Path) -> SspSystem:
                     try:
                         inside(directory, member.rstrip("/"))
                     except ValueError:
-                        raise SspError(f"{path}: archive entry {quote(member)} would extract outside its folder") \
-                            from None  # fmt: skip
+                        raise SspError(
+                            f"{path}: archive entry {quote(member)} would extract outside its folder"
+                        ) from None
                 archive.extractall(directory)
         except zipfile.BadZipFile:
             raise SspError(f"{path}: not an SSP package (not a zip file)") from None
@@ -216,29 +265,39 @@ def read_ssp(path: Path) -> SspSystem:
             name = component.get("name")
             source = component.get("source", "")
             if not name or not source or ".." in Path(source).parts or Path(source).is_absolute():
-                raise SspError(f"{path}: a component needs a name and a source inside the package, not "
-                               f"{quote(name)} from {quote(source)}")  # fmt: skip
+                raise SspError(
+                    f"{path}: a component needs a name and a source inside the package, not "
+                    f"{quote(name)} from {quote(source)}"
+                )
             fmus[name] = directory / source
             values: dict[str, Any] = {}
             for binding in component.iterfind(f"{_q('ssd', 'ParameterBindings')}/{_q('ssd', 'ParameterBinding')}"):
                 values.update(_read_parameter_set(directory / binding.get("source", ""), path))
             parameters[name] = values
         connections = tuple(
-            Connection(Signal(c.get("startElement"), c.get("startConnector")),
-                       Signal(c.get("endElement"), c.get("endConnector")),
-                       f"{c.get('startElement')}.{c.get('startConnector')} -> {c.get('endElement')}.{c.get('endConnector')}")
+            Connection(
+                Signal(c.get("startElement"), c.get("startConnector")),
+                Signal(c.get("endElement"), c.get("endConnector")),
+                f"{c.get('startElement')}.{c.get('startConnector')} -> {c.get('endElement')}.{c.get('endConnector')}",
+            )
             for c in system.iterfind(f"{_q('ssd', 'Connections')}/{_q('ssd', 'Connection')}")
-        )  # fmt: skip
+        )
         experiment = root.find(_q("ssd", "DefaultExperiment"))
         start = _float(experiment.get("startTime", "0") if experiment is not None else "0", "startTime", path)
-        stop = _float(experiment.get("stopTime"), "stopTime", path) if experiment is not None and \
-            experiment.get("stopTime") else None  # fmt: skip
-        step_element = system.find(f"{_q('ssd', 'Annotations')}/{_q('ssc', 'Annotation')}[@type='{STEP_ANNOTATION}']"
-                                   f"/{{{PHRI_NS}}}FixedStepMaster")  # fmt: skip
+        stop = (
+            _float(experiment.get("stopTime"), "stopTime", path)
+            if experiment is not None and experiment.get("stopTime")
+            else None
+        )
+        step_element = system.find(
+            f"{_q('ssd', 'Annotations')}/{_q('ssc', 'Annotation')}[@type='{STEP_ANNOTATION}']"
+            f"/{{{PHRI_NS}}}FixedStepMaster"
+        )
         step = _float(step_element.get("stepSize"), "stepSize", path) if step_element is not None else None
         if stop is None or step is None:
-            raise SspError(f"{path}: the package gives no {'stop time' if stop is None else 'step size'}; "
-                           "pass --stop / --step")  # fmt: skip
+            raise SspError(
+                f"{path}: the package gives no {'stop time' if stop is None else 'step size'}; pass --stop / --step"
+            )
         name = root.get("name", path.stem)
         if name_problem(name):
             name = "system"  # the package's own name cannot name a file here
@@ -273,8 +332,10 @@ def _read_parameter_set(file: Path, package: Path) -> dict[str, Any]:
                 try:
                     values[parameter.get("name")] = convert(element.get("value"))
                 except (TypeError, ValueError):
-                    raise SspError(f"{package}: parameter set {file.name}: {quote(parameter.get('name'))} is not a "
-                                   f"{kind}: {quote(element.get('value'))}") from None  # fmt: skip
+                    raise SspError(
+                        f"{package}: parameter set {file.name}: {quote(parameter.get('name'))} is not a "
+                        f"{kind}: {quote(element.get('value'))}"
+                    ) from None
     return values
 
 
@@ -287,11 +348,20 @@ def refuse_events(scenario: Scenario) -> None:
     """SSP describes a system, not what happens to it during a run: a scenario with events is refused, not exported
     without them (a package that ran otherwise than its scenario says)."""
     phases = [p for p in scenario.phases if isinstance(p, SimulatePhase) and p.events]
-    where, count = ("events", len(scenario.events)) if scenario.events else \
-        (f"phases.{phases[0].name}.events", len(phases[0].events)) if phases else (None, 0)  # fmt: skip
+    where, count = (
+        ("events", len(scenario.events))
+        if scenario.events
+        else (f"phases.{phases[0].name}.events", len(phases[0].events))
+        if phases
+        else (None, 0)
+    )
     if where is not None:
-        raise ScenarioError(scenario.path, where, f"{count} event(s): SSP has no events, so export-ssp cannot carry "
-                                                  f"them; export the scenario without 'events'")  # fmt: skip
+        raise ScenarioError(
+            scenario.path,
+            where,
+            f"{count} event(s): SSP has no events, so export-ssp cannot carry "
+            f"them; export the scenario without 'events'",
+        )
 
 
 def predicting_phase(scenario: Scenario) -> SimulatePhase:
@@ -309,13 +379,21 @@ def jacobi_caveat(scenario: Scenario) -> str | None:
     connection carries a step of delay (case 1's loop diverges so: docs/fmus-in-other-tools.md)."""
     if scenario.algorithm == "jacobi":
         return None
-    return (f"{scenario.path}: algorithm: {scenario.algorithm}, but the package runs under jacobi (libcosim, Ecos), "
-            f"with a step of delay on each feedthrough connection, and a loop tuned without it may diverge; "
-            f"scenarios/case1_jacobi.yaml is case 1 made for jacobi")  # fmt: skip
+    return (
+        f"{scenario.path}: algorithm: {scenario.algorithm}, but the package runs under jacobi (libcosim, Ecos), "
+        f"with a step of delay on each feedthrough connection, and a loop tuned without it may diverge; "
+        f"scenarios/case1_jacobi.yaml is case 1 made for jacobi"
+    )
 
 
-def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbose=None,
-           note: Callable[[str], None] | None = None) -> tuple[Path, Path]:  # fmt: skip
+def export(
+    scenario: Scenario,
+    out: Path,
+    progress=None,
+    should_stop=None,
+    verbose=None,
+    note: Callable[[str], None] | None = None,
+) -> tuple[Path, Path]:
     """Write ``out/system.ssp`` and ``out/reference.csv``, the orchestrator's Jacobi trace of that package.
 
     ``reference.csv`` samples each communication point before the new inputs are set (as libcosim's observer
@@ -347,8 +425,9 @@ def export(scenario: Scenario, out: Path, progress=None, should_stop=None, verbo
     return folder.target / "system.ssp", folder.target / "reference.csv"
 
 
-def _export_into(scenario: Scenario, phase: SimulatePhase, folder: OutputFolder | SubFolder, progress,
-                 should_stop, verbose) -> None:  # fmt: skip
+def _export_into(
+    scenario: Scenario, phase: SimulatePhase, folder: OutputFolder | SubFolder, progress, should_stop, verbose
+) -> None:
     from fmus.build import bake_network
     from orchestrator.core.master import RunFault
     from orchestrator.pipeline import phases as pipeline
@@ -366,51 +445,87 @@ def _export_into(scenario: Scenario, phase: SimulatePhase, folder: OutputFolder 
         parameters = {k: dict(v) for k, v in parameters.items()}
         parameters.get(estimator, {}).pop("network_file", None)  # the baked FMU uses its own network
     stop = scenario.stop_of(phase)
-    master = Master(System(fmus=files, connections=scenario.connections, parameters=parameters,
-                           step=scenario.step, start=scenario.start, stop=stop,
-                           **pipeline.fmu_options(scenario)))  # fmt: skip
+    master = Master(
+        System(
+            fmus=files,
+            connections=scenario.connections,
+            parameters=parameters,
+            step=scenario.step,
+            start=scenario.start,
+            stop=stop,
+            **pipeline.fmu_options(scenario),
+        )
+    )
     for name, slave in master.instances.items():
         if slave.interface == "model-exchange":
-            raise SspError(f"{scenario.path}: fmus.{name}: runs as Model Exchange in this scenario; libcosim and "
-                           f"Ecos run co-simulation FMUs only, so the package cannot carry it")  # fmt: skip
+            raise SspError(
+                f"{scenario.path}: fmus.{name}: runs as Model Exchange in this scenario; libcosim and "
+                f"Ecos run co-simulation FMUs only, so the package cannot carry it"
+            )
         if slave.md.fmiVersion != "2.0":  # measured: docs/fmus.md, "FMI 3.0", "In libcosim and Ecos"
-            raise SspError(f"{scenario.path}: fmus.{name}: an FMI {slave.md.fmiVersion} FMU; the export writes "
-                           f"packages of FMI 2.0 FMUs for libcosim and Ecos, and neither runs FMI 3.0 systems of "
-                           f"arrays (libcosim cannot load an FMI 3.0 FMU; Ecos reads an array as one value): export "
-                           f"the scenario with the FMI 2.0 FMUs")  # fmt: skip
+            raise SspError(
+                f"{scenario.path}: fmus.{name}: an FMI {slave.md.fmiVersion} FMU; the export writes "
+                f"packages of FMI 2.0 FMUs for libcosim and Ecos, and neither runs FMI 3.0 systems of "
+                f"arrays (libcosim cannot load an FMI 3.0 FMU; Ecos reads an array as one value): export "
+                f"the scenario with the FMI 2.0 FMUs"
+            )
     try:  # the connections as the master checked them: a whole vector's name stands for its elements
-        ssp_path = write_ssp(folder.path("system.ssp"), scenario.name, files, master.start_values(),
-                             master.system.connections, scenario.start, stop, scenario.step)  # fmt: skip
+        ssp_path = write_ssp(
+            folder.path("system.ssp"),
+            scenario.name,
+            files,
+            master.start_values(),
+            master.system.connections,
+            scenario.start,
+            stop,
+            scenario.step,
+        )
     except SspError as error:
         raise SspError(f"{scenario.path}: {error}") from None
     package = read_ssp(ssp_path)
     trained = progress.done if progress is not None and hasattr(progress, "done") else 0
     steps = Master(package.system()).steps if progress is not None else 0
     try:
-        masters = [Master(package.system("jacobi", scenario.record, after, verbose is not None))
-                   for after in (False, True)]  # fmt: skip
-        results = [master.run(None if progress is None else (lambda n, o=trained + k * steps: progress(o + n)),
-                              should_stop) for k, master in enumerate(masters)]  # fmt: skip
+        masters = [
+            Master(package.system("jacobi", scenario.record, after, verbose is not None)) for after in (False, True)
+        ]
+        results = [
+            master.run(None if progress is None else (lambda n, o=trained + k * steps: progress(o + n)), should_stop)
+            for k, master in enumerate(masters)
+        ]
     finally:
         package.cleanup()
     for result in results:
         if not result.complete:
             # the hint before the cause: a message is cut at 300 characters, and the cause can be long
-            hint = (f" (the scenario is {scenario.algorithm}'s; scenarios/case1_jacobi.yaml is case 1 made for jacobi)"
-                    if jacobi_caveat(scenario) else "")  # fmt: skip
-            raise RunFault(result.fault.instance, result.fault.time, f"the reference run of the package under jacobi "
-                                                                     f"failed{hint}: {result.fault.cause}")  # fmt: skip
+            hint = (
+                f" (the scenario is {scenario.algorithm}'s; scenarios/case1_jacobi.yaml is case 1 made for jacobi)"
+                if jacobi_caveat(scenario)
+                else ""
+            )
+            raise RunFault(
+                result.fault.instance,
+                result.fault.time,
+                f"the reference run of the package under jacobi failed{hint}: {result.fault.cause}",
+            )
     write_csv(folder.path("reference.csv"), results[0])
     write_csv(folder.path("reference_after_inputs.csv"), results[1])
     from orchestrator.pipeline.phases import column_units
     from orchestrator.storage.results import write_json
 
     reference_master = masters[0]
-    write_json(folder.path("reference.meta.json"), {
-        "package": "system.ssp", "traces": ["reference.csv", "reference_after_inputs.csv"],
-        "sampled": {"reference.csv": "after each step, before the new inputs are set (as libcosim)",
-                    "reference_after_inputs.csv": "after the new inputs are set (as Ecos)"},
-        "units": column_units(reference_master, results[0].names)})  # fmt: skip
+    write_json(
+        folder.path("reference.meta.json"),
+        {
+            "package": "system.ssp",
+            "traces": ["reference.csv", "reference_after_inputs.csv"],
+            "sampled": {
+                "reference.csv": "after each step, before the new inputs are set (as libcosim)",
+                "reference_after_inputs.csv": "after the new inputs are set (as Ecos)",
+            },
+            "units": column_units(reference_master, results[0].names),
+        },
+    )
 
 
 def _train_for(scenario: Scenario, fit_name: str, out: SubFolder, progress, should_stop, verbose=None) -> Path:
@@ -422,8 +537,11 @@ def _train_for(scenario: Scenario, fit_name: str, out: SubFolder, progress, shou
 
     fit = next(p for p in scenario.phases if isinstance(p, FitPhase) and p.name == fit_name)
     needed = [p for p in scenario.phases if p.name in fit.data] + [fit]
-    training = replace(scenario, phases=tuple(needed), report=replace(scenario.report, impedance=None, proposed=None,
-                                                                     proposed_adaptive=None))  # fmt: skip
+    training = replace(
+        scenario,
+        phases=tuple(needed),
+        report=replace(scenario.report, impedance=None, proposed=None, proposed_adaptive=None),
+    )
     outcome = pipeline.run(training, out, progress, should_stop, verbose=verbose)
     if not outcome.complete:
         fault = outcome.fault
@@ -431,8 +549,15 @@ def _train_for(scenario: Scenario, fit_name: str, out: SubFolder, progress, shou
     return out.staging / f"{fit_name}.npz"
 
 
-def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tuple[Signal, ...] | None = None,
-            progress=None, should_stop=None, verbose: bool = False) -> tuple[Path, bool, str | None]:  # fmt: skip
+def run_ssp(
+    path: Path,
+    out: Path | None,
+    algorithm: str = "jacobi",
+    record: tuple[Signal, ...] | None = None,
+    progress=None,
+    should_stop=None,
+    verbose: bool = False,
+) -> tuple[Path, bool, str | None]:
     """Run a package with this master; record every Real output unless told otherwise."""
     from orchestrator.storage.results import versions, write_csv, write_json
 
@@ -440,15 +565,22 @@ def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tup
     try:
         out = Path(out) if out is not None else Path("results") / package.name
         if record is None:  # every Real output of every component (an FMI 3.0 Float32 or Float64 array's elements)
-            record = tuple(Signal(name, port.name) for name, file in package.fmus.items()
-                           for port in ports_of(read_fmu(file, name)).values()
-                           if port.causality == "output" and port.type == "Real")  # fmt: skip
+            record = tuple(
+                Signal(name, port.name)
+                for name, file in package.fmus.items()
+                for port in ports_of(read_fmu(file, name)).values()
+                if port.causality == "output" and port.type == "Real"
+            )
         system = package.system(algorithm, record, echo_log=verbose)
         master = Master(system)
         about = {"command": "run-ssp", "ssp": str(path)}
         # the package and any file its parameters name (a network, a trajectory table) are inputs: never inside
-        read = [Path(path)] + [Path(value) for values in system.parameters.values() for value in values.values()
-                               if isinstance(value, str) and value and os.path.isfile(value)]  # fmt: skip
+        read = [Path(path)] + [
+            Path(value)
+            for values in system.parameters.values()
+            for value in values.values()
+            if isinstance(value, str) and value and os.path.isfile(value)
+        ]
         with OutputFolder(out, read, about=about) as folder:  # locked before the run: its results go there
             if progress is not None and hasattr(progress, "start"):
                 progress.start(master.steps)
@@ -461,11 +593,22 @@ def run_ssp(path: Path, out: Path | None, algorithm: str = "jacobi", record: tup
             write_csv(csv, result)
             from orchestrator.pipeline.phases import column_units
 
-            write_json(folder.path(f"{package.name}.meta.json"), {
-                "ssp": str(path), "algorithm": algorithm, "start": system.start, "stop": system.stop,
-                "step": system.step, "steps": result.steps, "complete": result.complete,
-                "fault": None if result.fault is None else str(result.fault), "parameters": system.parameters,
-                "units": column_units(master, result.names), "versions": versions()})  # fmt: skip
+            write_json(
+                folder.path(f"{package.name}.meta.json"),
+                {
+                    "ssp": str(path),
+                    "algorithm": algorithm,
+                    "start": system.start,
+                    "stop": system.stop,
+                    "step": system.step,
+                    "steps": result.steps,
+                    "complete": result.complete,
+                    "fault": None if result.fault is None else str(result.fault),
+                    "parameters": system.parameters,
+                    "units": column_units(master, result.names),
+                    "versions": versions(),
+                },
+            )
             folder.commit()
     finally:
         package.cleanup()

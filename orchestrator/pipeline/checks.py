@@ -17,8 +17,9 @@ from orchestrator.scenario import Scenario, SimulatePhase
 from orchestrator.storage.names import resolved
 
 
-def check(scenario: Scenario, out: Path, build: bool = True, local: Local | None = None
-          ) -> list[tuple[tuple[SimulatePhase, str, System], Master]]:  # fmt: skip
+def check(
+    scenario: Scenario, out: Path, build: bool = True, local: Local | None = None
+) -> list[tuple[tuple[SimulatePhase, str, System], Master]]:
     """Every simulation the scenario will run, with its master built (all checks, nothing run, nothing written);
     every problem found. ``local``: the scenario's snapshot as it runs here (its FMUs, its files' copies), checked
     in its stead, with the user's paths in what is said."""
@@ -30,8 +31,9 @@ def check(scenario: Scenario, out: Path, build: bool = True, local: Local | None
     return _check(scenario, out, fmu_files(scenario, build), None)
 
 
-def _check(scenario: Scenario, out: Path, files: dict[str, Path], interfaces: dict[str, Path] | None
-           ) -> list[tuple[tuple[SimulatePhase, str, System], Master]]:  # fmt: skip
+def _check(
+    scenario: Scenario, out: Path, files: dict[str, Path], interfaces: dict[str, Path] | None
+) -> list[tuple[tuple[SimulatePhase, str, System], Master]]:
     checked, problems = [], []
     networks = planned_networks(scenario, out)
     planned = {path for path, _ in networks.values()}
@@ -46,8 +48,9 @@ def _check(scenario: Scenario, out: Path, files: dict[str, Path], interfaces: di
     if checked and scenario.metrics is not None:
         problems += _metrics_problems(scenario.metrics, checked[0][1])
     if problems:  # the same wiring fault in every run is said once
-        raise SetupError([p if p.startswith(str(scenario.path)) else f"{scenario.path}: {p}"
-                          for p in dict.fromkeys(problems)])  # fmt: skip
+        raise SetupError(
+            [p if p.startswith(str(scenario.path)) else f"{scenario.path}: {p}" for p in dict.fromkeys(problems)]
+        )
     return checked
 
 
@@ -76,8 +79,10 @@ def _check_network_files(system: System, planned: set[Path]) -> None:
         try:
             model = load_estimator_model(network)
             if expect is not None and model.input_names != expect:
-                raise NetworkFileError(f"{network}: network trained for inputs {list(model.input_names)}, but the "
-                                       f"estimator is configured for {list(expect)}")  # fmt: skip
+                raise NetworkFileError(
+                    f"{network}: network trained for inputs {list(model.input_names)}, but the "
+                    f"estimator is configured for {list(expect)}"
+                )
         except NetworkFileError as error:
             raise SetupError([f"{where}: {error}"]) from None
 
@@ -97,8 +102,9 @@ def _check_trajectory_files(system: System) -> None:
             raise SetupError([f"{where}: missing: trajectory 'table' reads its intention from a CSV file"])
         path = Path(table)
         if not path.is_absolute() and not path.exists():
-            raise SetupError([f"{where}: {table} not found (a relative path is taken from the working directory "
-                              f"{Path.cwd()})"])  # fmt: skip
+            raise SetupError(
+                [f"{where}: {table} not found (a relative path is taken from the working directory {Path.cwd()})"]
+            )
         _check_size(path, where)
         try:
             TableTrajectory.from_csv(path)
@@ -114,5 +120,9 @@ def _check_size(path: Path, where: str) -> None:
     except OSError as error:
         raise SetupError([f"{where}: {path}: cannot read it ({error.strerror or error})"]) from None
     if size > limits.MAX_DATA_BYTES:
-        raise SetupError([f"{where}: {path} is {size / 2**20:.0f} MiB, more than the {limits.MAX_DATA_BYTES >> 20} MiB "
-                          "a data file may have"])  # fmt: skip
+        raise SetupError(
+            [
+                f"{where}: {path} is {size / 2**20:.0f} MiB, more than the {limits.MAX_DATA_BYTES >> 20} MiB "
+                "a data file may have"
+            ]
+        )

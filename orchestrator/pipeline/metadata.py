@@ -13,8 +13,15 @@ from orchestrator.storage.outputs import OutputFolder
 from orchestrator.storage.results import column_types, versions
 
 
-def run_metadata(local: Local, phase: SimulatePhase, run_name: str, system: System, master: Master,
-              result: RunResult, folder: OutputFolder) -> dict[str, Any]:  # fmt: skip
+def run_metadata(
+    local: Local,
+    phase: SimulatePhase,
+    run_name: str,
+    system: System,
+    master: Master,
+    result: RunResult,
+    folder: OutputFolder,
+) -> dict[str, Any]:
     """A run's meta.json: what it ran (the user's paths, the network as it will be found once the folder is in
     place), how far it got, its columns' units and types, and what made it (the snapshot's digests, the code)."""
     scenario, snapshot = local.scenario, local.snapshot
@@ -27,12 +34,22 @@ def run_metadata(local: Local, phase: SimulatePhase, run_name: str, system: Syst
         "run": run_name,
         "complete": result.complete,
         "fault": None if result.fault is None else str(result.fault),
-        "start": system.start, "stop": system.stop, "step": system.step, "steps": result.steps,
+        "start": system.start,
+        "stop": system.stop,
+        "step": system.step,
+        "steps": result.steps,
         "recorded_until": float(result.time[-1]) if len(result.time) else None,
-        "algorithm": system.algorithm, "order": master.order,
-        "fmus": {name: {"file": path, "guid": master.instances[name].md.guid,
-                        "interface": master.instances[name].interface,
-                        "fmi_version": master.instances[name].md.fmiVersion} for name, path in fmus.items()},
+        "algorithm": system.algorithm,
+        "order": master.order,
+        "fmus": {
+            name: {
+                "file": path,
+                "guid": master.instances[name].md.guid,
+                "interface": master.instances[name].interface,
+                "fmi_version": master.instances[name].md.fmiVersion,
+            }
+            for name, path in fmus.items()
+        },
         "parameters": parameters,
         "connections": list(dict.fromkeys(c.text for c in system.connections)),  # an array's, once
         "unconnected_inputs": master.unconnected_inputs,
@@ -42,11 +59,12 @@ def run_metadata(local: Local, phase: SimulatePhase, run_name: str, system: Syst
         **column_types(result),
         "versions": versions(),
         "provenance": snapshot.record(),
-    }  # fmt: skip
+    }
 
 
-def _user_parameters(local: Local, phase: SimulatePhase, run_name: str, system: System, folder: OutputFolder
-                     ) -> dict[str, dict[str, Any]]:  # fmt: skip
+def _user_parameters(
+    local: Local, phase: SimulatePhase, run_name: str, system: System, folder: OutputFolder
+) -> dict[str, dict[str, Any]]:
     """A run's parameters as the user gave them: where the run was given a copy of a file from the store, the
     user's path from the snapshot's own scenario (never guessed back from the copy, which files of the same bytes
     share); a network the pipeline writes, where it is found once the folder is in place."""
@@ -57,9 +75,19 @@ def _user_parameters(local: Local, phase: SimulatePhase, run_name: str, system: 
     if their_phase.network_file is not None:
         given.setdefault(their_phase.network_instance, {})["network_file"] = str(their_phase.network_file)
     copies = set(local.originals)
-    return {instance: {k: (given.get(instance, {}).get(k, v) if isinstance(v, str) and v in copies else
-                           folder.final(v) if isinstance(v, str) else v) for k, v in values.items()}
-            for instance, values in system.parameters.items()}  # fmt: skip
+    return {
+        instance: {
+            k: (
+                given.get(instance, {}).get(k, v)
+                if isinstance(v, str) and v in copies
+                else folder.final(v)
+                if isinstance(v, str)
+                else v
+            )
+            for k, v in values.items()
+        }
+        for instance, values in system.parameters.items()
+    }
 
 
 def column_units(master: Master, names: list[str]) -> dict[str, str]:

@@ -48,8 +48,12 @@ def _exit_with_parent() -> None:
         os._exit(1)
 
 
-def _run_and_write(master: Master, csv: Path | None, progress: Callable[[int], None] | None = None,
-                   should_stop: Callable[[], str | None] | None = None) -> tuple[RunResult, Digest | None]:  # fmt: skip
+def _run_and_write(
+    master: Master,
+    csv: Path | None,
+    progress: Callable[[int], None] | None = None,
+    should_stop: Callable[[], str | None] | None = None,
+) -> tuple[RunResult, Digest | None]:
     """Run the master, then write its CSV file (if ``csv``) in the process that ran it: the result, and the CSV's
     digest, hashed as it was written (for the process that lists the results folder)."""
     result = master.run(progress, should_stop)
@@ -80,8 +84,11 @@ def _run(system: System, slot: int, csv: Path | None) -> tuple[RunResult, Digest
 
 def failed_by_itself(result: RunResult) -> bool:
     """A run that ended in a fault of its own, not one that was asked to stop."""
-    return not result.complete and result.fault is not None and (
-        result.fault.instance is not None or not result.fault.cause.startswith("stopped"))  # fmt: skip
+    return (
+        not result.complete
+        and result.fault is not None
+        and (result.fault.instance is not None or not result.fault.cause.startswith("stopped"))
+    )
 
 
 def default_workers() -> int:
@@ -111,8 +118,12 @@ class WorkerPool:
                 self._tracker = ResourceTracker()
                 self.stop = self._context.Event()
                 self.done = self._context.Array("q", max(self.slots, 1), lock=False)  # steps done per run, by workers
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._context,
-                                             initializer=_start_worker, initargs=(self.stop, self.done))  # fmt: skip
+            self._pool = ProcessPoolExecutor(
+                max_workers=self.workers,
+                mp_context=self._context,
+                initializer=_start_worker,
+                initargs=(self.stop, self.done),
+            )
         return self._pool
 
     def close(self) -> None:
@@ -144,8 +155,13 @@ class WorkerPool:
         self._pool = None
         # the tracker stays: the pool's queues may still hold semaphores, which it would unlink under them
 
-    def run_batch(self, systems: list[System], progress: Callable[[int], None] | None,
-                  should_stop: Callable[[], str | None] | None, csv_files: list[Path | None]) -> list[RunResult]:  # fmt: skip
+    def run_batch(
+        self,
+        systems: list[System],
+        progress: Callable[[int], None] | None,
+        should_stop: Callable[[], str | None] | None,
+        csv_files: list[Path | None],
+    ) -> list[RunResult]:
         """The results in the order of ``systems``, run side by side in the workers."""
         first = self.used
         if first + len(systems) > self.slots:
@@ -211,10 +227,14 @@ class ResourceTracker:
         self.started_here = False
 
 
-def run_all(systems: list[System], masters: list[Master], workers: "int | WorkerPool | ClusterPool",
-            progress: Callable[[int], None] | None = None,
-            should_stop: Callable[[], str | None] | None = None,
-            csv_files: list[Path | None] | None = None) -> list[RunResult]:  # fmt: skip
+def run_all(
+    systems: list[System],
+    masters: list[Master],
+    workers: "int | WorkerPool | ClusterPool",
+    progress: Callable[[int], None] | None = None,
+    should_stop: Callable[[], str | None] | None = None,
+    csv_files: list[Path | None] | None = None,
+) -> list[RunResult]:
     """Results in the order of ``systems``; the masters (already checked) run here when one worker suffices.
     ``csv_files``: where each run's CSV goes (written by the process that ran it), or None."""
     csv_files = csv_files or [None] * len(systems)
@@ -223,8 +243,12 @@ def run_all(systems: list[System], masters: list[Master], workers: "int | Worker
     if count <= 1 or len(systems) <= 1:
         results, done = [], 0
         for master, csv in zip(masters, csv_files):
-            result = _recorded(csv, _run_and_write(master, csv, None if progress is None else (
-                lambda n, o=done: progress(o + n)), should_stop))  # fmt: skip
+            result = _recorded(
+                csv,
+                _run_and_write(
+                    master, csv, None if progress is None else (lambda n, o=done: progress(o + n)), should_stop
+                ),
+            )
             done += result.steps
             results.append(result)
         return results
@@ -272,8 +296,9 @@ class ClusterStop:
         return self.reason
 
 
-def _run_task(system: System, csv: Path | None, sweep_stop: str | None = None
-              ) -> tuple[tuple[RunResult, Digest | None], float, float]:  # fmt: skip
+def _run_task(
+    system: System, csv: Path | None, sweep_stop: str | None = None
+) -> tuple[tuple[RunResult, Digest | None], float, float]:
     """One run as a task of a dask cluster (:class:`ClusterPool`): the result, and the task's own wall and CPU
     seconds (its thread's)."""
     import time
@@ -303,8 +328,11 @@ class ClusterPool:
         self.client = get_client()
         self.host = urlparse(get_worker().address).hostname
         # the workers on this host that may run the sweep's runs (those running its code); all of them if not said
-        self.targets = [address for address in self.client.nthreads()
-                        if urlparse(address).hostname == self.host and (allowed is None or address in allowed)]
+        self.targets = [
+            address
+            for address in self.client.nthreads()
+            if urlparse(address).hostname == self.host and (allowed is None or address in allowed)
+        ]
         self.workers = sum(n for address, n in self.client.nthreads().items() if address in self.targets)
         self.waited = 0.0  # s the calling task waited for its runs (their queue and their work)
         self.run_seconds = 0.0  # s the runs took in their own tasks, their CSV files included
@@ -312,8 +340,13 @@ class ClusterPool:
         self.tasks = 0
         self.sweep_stop = sweep_stop  # the name of the sweep's stop event
 
-    def run_batch(self, systems: list[System], progress: Callable[[int], None] | None,
-                  should_stop: Callable[[], str | None] | None, csv_files: list[Path | None]) -> list[RunResult]:  # fmt: skip
+    def run_batch(
+        self,
+        systems: list[System],
+        progress: Callable[[int], None] | None,
+        should_stop: Callable[[], str | None] | None,
+        csv_files: list[Path | None],
+    ) -> list[RunResult]:
         """The results in the order of ``systems`` (progress and stop are the sweep's: per variant, not per run)."""
         import time
 
@@ -324,9 +357,19 @@ class ClusterPool:
         secede()  # first: the scheduler then sees this worker's slot free when it places the runs
         futures = []
         try:
-            futures = [self.client.submit(_run_task, system, csv, self.sweep_stop, workers=self.targets,
-                                          allow_other_workers=False, priority=1, pure=False)
-                       for system, csv in zip(systems, csv_files)]  # fmt: skip
+            futures = [
+                self.client.submit(
+                    _run_task,
+                    system,
+                    csv,
+                    self.sweep_stop,
+                    workers=self.targets,
+                    allow_other_workers=False,
+                    priority=1,
+                    pure=False,
+                )
+                for system, csv in zip(systems, csv_files)
+            ]
             self.tasks += len(futures)
             done = self.client.gather(futures)
         except BaseException:

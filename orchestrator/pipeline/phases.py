@@ -37,10 +37,17 @@ from orchestrator.storage.results import write_json
 TRACES = ".traces"
 
 
-def run(scenario: Scenario, out: Path | OutputFolder | SubFolder, progress: Callable[[int], None] | None = None,
-        should_stop: Callable[[], str | None] | None = None, workers: int | None = None,
-        verbose: Callable[[str], None] | None = None, figures: bool = True, pool: ClusterPool | None = None,
-        snapshot: Snapshot | None = None) -> Outcome:  # fmt: skip
+def run(
+    scenario: Scenario,
+    out: Path | OutputFolder | SubFolder,
+    progress: Callable[[int], None] | None = None,
+    should_stop: Callable[[], str | None] | None = None,
+    workers: int | None = None,
+    verbose: Callable[[str], None] | None = None,
+    figures: bool = True,
+    pool: ClusterPool | None = None,
+    snapshot: Snapshot | None = None,
+) -> Outcome:
     """Run the phases, each as soon as what it needs is there: the runs of every simulate phase that is ready go
     to ``workers`` processes together (default: one per core; case 1's baseline runs beside the training), a fit
     when its data phases are done. Stop at the first fault, keeping what was recorded.
@@ -85,8 +92,16 @@ def stopped_before_start(outcome: Outcome, should_stop: Callable[[], str | None]
     return all(phase.network is None and all(r.steps == 0 for r in phase.runs.values()) for phase in outcome.phases)
 
 
-def _run_into(local: Local, folder: OutputFolder | SubFolder, progress, should_stop, workers: int,
-              verbose, figures: bool, pool: ClusterPool | None) -> Outcome:  # fmt: skip
+def _run_into(
+    local: Local,
+    folder: OutputFolder | SubFolder,
+    progress,
+    should_stop,
+    workers: int,
+    verbose,
+    figures: bool,
+    pool: ClusterPool | None,
+) -> Outcome:
     if pool is not None:
         outcome = _run_phases_in(local, folder, progress, should_stop, pool, verbose, figures)
     else:
@@ -98,17 +113,29 @@ def _run_into(local: Local, folder: OutputFolder | SubFolder, progress, should_s
     return outcome
 
 
-def _run_phases(local: Local, folder: OutputFolder, progress: Callable[[int], None] | None,
-                should_stop: Callable[[], str | None] | None, workers: int,
-                verbose: Callable[[str], None] | None, figures: bool = True) -> Outcome:  # fmt: skip
+def _run_phases(
+    local: Local,
+    folder: OutputFolder,
+    progress: Callable[[int], None] | None,
+    should_stop: Callable[[], str | None] | None,
+    workers: int,
+    verbose: Callable[[str], None] | None,
+    figures: bool = True,
+) -> Outcome:
     runs = sum(len(p.runs) for p in local.scenario.phases if isinstance(p, SimulatePhase))
     with WorkerPool(workers, runs) as pool:
         return _run_phases_in(local, folder, progress, should_stop, pool, verbose, figures)
 
 
-def _run_phases_in(local: Local, folder: OutputFolder, progress: Callable[[int], None] | None,
-                   should_stop: Callable[[], str | None] | None, pool: WorkerPool | ClusterPool,
-                   verbose: Callable[[str], None] | None, figures: bool) -> Outcome:  # fmt: skip
+def _run_phases_in(
+    local: Local,
+    folder: OutputFolder,
+    progress: Callable[[int], None] | None,
+    should_stop: Callable[[], str | None] | None,
+    pool: WorkerPool | ClusterPool,
+    verbose: Callable[[str], None] | None,
+    figures: bool,
+) -> Outcome:
     import time
 
     scenario = local.scenario  # its files the copies of what the snapshot read
@@ -119,7 +146,8 @@ def _run_phases_in(local: Local, folder: OutputFolder, progress: Callable[[int],
     for entry in systems(scenario, local.fmus, networks, echo_log=verbose is not None, interfaces=local.interfaces):
         by_phase.setdefault(entry[0].name, []).append((entry, Master(entry[2])))
     outcomes: dict[str, PhaseOutcome] = {
-        p.name: PhaseOutcome(p.name, "fit" if isinstance(p, FitPhase) else "simulate") for p in scenario.phases}
+        p.name: PhaseOutcome(p.name, "fit" if isinstance(p, FitPhase) else "simulate") for p in scenario.phases
+    }
     fault: RunFault | None = None
     failures: dict[str, str] = {}
     done: set[str] = set()
@@ -127,36 +155,54 @@ def _run_phases_in(local: Local, folder: OutputFolder, progress: Callable[[int],
     done_steps = 0
 
     while remaining and fault is None:
-        ready = [p for p in remaining if isinstance(p, SimulatePhase) and (p.network_from in done or p.network_from is None)]
+        ready = [
+            p for p in remaining if isinstance(p, SimulatePhase) and (p.network_from in done or p.network_from is None)
+        ]
         if ready:
             batch = [entry for phase in ready for entry in by_phase[phase.name]]
             for (phase, run_name, system), _ in batch:  # each run streams its rows to a file as it goes
                 system.trace_path = folder.path(f"{TRACES}/{run_file_stem(phase.name, run_name)}.trace")
             offset = done_steps
             csv_files = [folder.path(f"{run_file_stem(phase.name, run_name)}.csv") for (phase, run_name, _), _ in batch]
-            results = run_all([system for (_, _, system), _ in batch], [master for _, master in batch], pool,
-                              None if progress is None else (lambda n, o=offset: progress(o + n)), should_stop,
-                              csv_files)  # fmt: skip
+            results = run_all(
+                [system for (_, _, system), _ in batch],
+                [master for _, master in batch],
+                pool,
+                None if progress is None else (lambda n, o=offset: progress(o + n)),
+                should_stop,
+                csv_files,
+            )
             for ((phase, run_name, system), master), result, csv in zip(batch, results, csv_files):
                 done_steps += result.steps
                 outcomes[phase.name].runs[run_name] = result
                 stem = run_file_stem(phase.name, run_name)
                 outcomes[phase.name].files.append(csv)
-                outcomes[phase.name].files.append(write_json(folder.path(f"{stem}.meta.json"), run_metadata(
-                    local, phase, run_name, system, master, result, folder)))  # fmt: skip
+                outcomes[phase.name].files.append(
+                    write_json(
+                        folder.path(f"{stem}.meta.json"),
+                        run_metadata(local, phase, run_name, system, master, result, folder),
+                    )
+                )
             # the first run of the batch, in the scenario's order, that failed by itself (else the first stopped):
             # the same whatever the number of workers or the order the runs ended in
             faults = [r.fault for r in results if failed_by_itself(r)] or [r.fault for r in results if not r.complete]
             if faults and fault is None:
                 fault = faults[0]
-            failures.update({run_file_stem(phase.name, run_name): str(result.fault) for ((phase, run_name, _), _), result
-                             in zip(batch, results) if not result.complete})  # fmt: skip
+            failures.update(
+                {
+                    run_file_stem(phase.name, run_name): str(result.fault)
+                    for ((phase, run_name, _), _), result in zip(batch, results)
+                    if not result.complete
+                }
+            )
             if verbose is not None:
                 for phase in ready:
                     runs = outcomes[phase.name].runs.values()
-                    verbose(f"phase {phase.name}: {len(runs)} run(s), {sum(r.steps for r in runs):,} steps, "
-                            f"{max((r.wall_time for r in runs), default=0):.1f} s for the longest run, "
-                            f"{time.perf_counter() - started:.1f} s since the start")  # fmt: skip
+                    verbose(
+                        f"phase {phase.name}: {len(runs)} run(s), {sum(r.steps for r in runs):,} steps, "
+                        f"{max((r.wall_time for r in runs), default=0):.1f} s for the longest run, "
+                        f"{time.perf_counter() - started:.1f} s since the start"
+                    )
             done.update(p.name for p in ready)
             remaining = [p for p in remaining if p not in ready]
             continue
@@ -168,8 +214,13 @@ def _run_phases_in(local: Local, folder: OutputFolder, progress: Callable[[int],
             break
         fit_started = time.perf_counter()
         try:
-            outcome.network, outcome.fit = fit(phase, outcomes, folder.path(f"{phase.name}.npz"), scenario,
-                                               None if should_stop is None else (lambda: should_stop() is not None))
+            outcome.network, outcome.fit = fit(
+                phase,
+                outcomes,
+                folder.path(f"{phase.name}.npz"),
+                scenario,
+                None if should_stop is None else (lambda: should_stop() is not None),
+            )
         except (ValueError, ArithmeticError, np.linalg.LinAlgError, MemoryError) as error:
             fault = fit_failed(scenario, phase, error)  # the runs it read are kept, the results marked incomplete
             failures[phase.name] = str(fault)
@@ -179,8 +230,10 @@ def _run_phases_in(local: Local, folder: OutputFolder, progress: Callable[[int],
         if fault is not None:
             failures[phase.name] = str(fault)
         if verbose is not None:
-            verbose(f"phase {phase.name}: {fit_summary(outcome.fit)}, {outcome.fit['samples']:,} samples, "
-                    f"{time.perf_counter() - fit_started:.1f} s")
+            verbose(
+                f"phase {phase.name}: {fit_summary(outcome.fit)}, {outcome.fit['samples']:,} samples, "
+                f"{time.perf_counter() - fit_started:.1f} s"
+            )
         done.add(phase.name)
         remaining.remove(phase)
 
@@ -200,37 +253,15 @@ def _run_phases_in(local: Local, folder: OutputFolder, progress: Callable[[int],
     return Outcome(target, complete, ran, metrics, fault, [Path(folder.final(f)) for f in figures], failures)
 
 
-
-
-def _stopped(should_stop: Callable[[], str | None] | None, scenario: Scenario, phase: FitPhase, when: str
-             ) -> RunFault | None:  # fmt: skip
+def _stopped(
+    should_stop: Callable[[], str | None] | None, scenario: Scenario, phase: FitPhase, when: str
+) -> RunFault | None:
     """The fault of a stop asked for before or during a fit (a signal): the runs do not see it there."""
     reason = should_stop() if should_stop is not None else None
     if not reason:
         return None
-    return RunFault(None, max(scenario.stop_of(p) for p in scenario.phases if p.name in phase.data),
-                    f"{reason} {when} the fit phase '{phase.name}'")
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
+    return RunFault(
+        None,
+        max(scenario.stop_of(p) for p in scenario.phases if p.name in phase.data),
+        f"{reason} {when} the fit phase '{phase.name}'",
+    )

@@ -90,9 +90,11 @@ def code_identity() -> dict[str, Any]:
         now = _stats(sources)
         if now != _STATS:
             changed = sorted(set(now) ^ set(_STATS) | {k for k in now if k in _STATS and now[k] != _STATS[k]})
-            raise CodeChanged(f"{changed[0]}: the code of phri-cosim changed on disk since this process loaded it"
-                              f"{f' (and {len(changed) - 1} more files)' if len(changed) > 1 else ''}; its runs "
-                              "would mix two versions: start the process again (a notebook: restart its kernel)")
+            raise CodeChanged(
+                f"{changed[0]}: the code of phri-cosim changed on disk since this process loaded it"
+                f"{f' (and {len(changed) - 1} more files)' if len(changed) > 1 else ''}; its runs "
+                "would mix two versions: start the process again (a notebook: restart its kernel)"
+            )
         return _IDENTITY
     from orchestrator.storage.results import versions
 
@@ -102,8 +104,12 @@ def code_identity() -> dict[str, Any]:
         with open(path, "rb") as stream:
             listing.update(f"{relative}\0{hashlib.file_digest(stream, 'sha256').hexdigest()}\n".encode())
     packages = versions()
-    identity = {"version": packages.get("phri-cosim", "not installed"), "sources": listing.hexdigest(),
-                "files": len(sources), "packages": packages}  # fmt: skip
+    identity = {
+        "version": packages.get("phri-cosim", "not installed"),
+        "sources": listing.hexdigest(),
+        "files": len(sources),
+        "packages": packages,
+    }
     identity["digest"] = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
     _IDENTITY, _STATS = identity, stats
     return identity
@@ -117,8 +123,10 @@ def code_digest() -> str:
 def code_summary(identity: dict[str, Any]) -> str:
     """A code identity in a few words, for a message: version, code digest, the Python it runs on."""
     packages = identity.get("packages", {})
-    return (f"phri-cosim {identity.get('version')}, code {str(identity.get('digest'))[:12]}, Python "
-            f"{packages.get('python')}, fmpy {packages.get('fmpy')}")  # fmt: skip
+    return (
+        f"phri-cosim {identity.get('version')}, code {str(identity.get('digest'))[:12]}, Python "
+        f"{packages.get('python')}, fmpy {packages.get('fmpy')}"
+    )
 
 
 # -- the files a scenario names ---------------------------------------------------------------------------------
@@ -168,8 +176,11 @@ class Snapshot:
     @functools.cached_property
     def inputs(self) -> str:
         """The digest of what the run reads: the merged scenario, and each file's content."""
-        content = {"scenario": repr(self.scenario), "files": dict(sorted(self.files.items())),
-                   "fmus": {i: self.files.get(p) for i, p in sorted(self.fmus.items())}}  # fmt: skip
+        content = {
+            "scenario": repr(self.scenario),
+            "files": dict(sorted(self.files.items())),
+            "fmus": {i: self.files.get(p) for i, p in sorted(self.fmus.items())},
+        }
         return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
 
     def key(self) -> dict[str, str]:
@@ -178,8 +189,11 @@ class Snapshot:
 
     def record(self) -> dict[str, Any]:
         """meta.json's account of what made the run: these digests, each file's SHA-256 by its path, the code."""
-        return {"inputs": self.inputs, "files": dict(sorted(self.files.items())),
-                "code": {k: v for k, v in self.code.items() if k != "packages"}}  # fmt: skip
+        return {
+            "inputs": self.inputs,
+            "files": dict(sorted(self.files.items())),
+            "code": {k: v for k, v in self.code.items() if k != "packages"},
+        }
 
     def without_blobs(self) -> Snapshot:
         """The snapshot without its bytes (sent apart, once per worker)."""
@@ -194,9 +208,13 @@ class Snapshot:
         local: dict[str, str] = {}  # the user's path → its copy in the store
         for path, sha in self.files.items():
             local[path] = str(store_copy(store, store_name(path, sha), self.blobs[sha]))
-        return Local(self, _with_files(self.scenario, lambda text: local.get(text, text)),
-                     {i: Path(local.get(p, p)) for i, p in self.fmus.items()},
-                     {i: Path(local.get(p, p)) for i, p in self.interfaces.items()}, _originals(local))  # fmt: skip
+        return Local(
+            self,
+            _with_files(self.scenario, lambda text: local.get(text, text)),
+            {i: Path(local.get(p, p)) for i, p in self.fmus.items()},
+            {i: Path(local.get(p, p)) for i, p in self.interfaces.items()},
+            _originals(local),
+        )
 
 
 def _originals(local: dict[str, str]) -> dict[str, str]:
@@ -205,8 +223,10 @@ def _originals(local: dict[str, str]) -> dict[str, str]:
     found: dict[str, list[str]] = {}
     for original, copy in local.items():
         found.setdefault(copy, []).append(original)
-    return {copy: names[0] + (f" (or {', '.join(names[1:])}: the same bytes)" if len(names) > 1 else "")
-            for copy, names in found.items()}  # fmt: skip
+    return {
+        copy: names[0] + (f" (or {', '.join(names[1:])}: the same bytes)" if len(names) > 1 else "")
+        for copy, names in found.items()
+    }
 
 
 @dataclass
@@ -228,8 +248,11 @@ class Local:
             for copy, original in self.originals.items():
                 # the whole path, or (a message about the file's name) the name, or the stem: each a digest that
                 # names nothing else
-                for said, meant in ((copy, original), (Path(copy).name, Path(original).name),
-                                    (Path(copy).stem, Path(original).stem)):  # fmt: skip
+                for said, meant in (
+                    (copy, original),
+                    (Path(copy).name, Path(original).name),
+                    (Path(copy).stem, Path(original).stem),
+                ):
                     if said in text:
                         text = text.replace(said, meant)
             return type(value)(text) if isinstance(value, Path) else text
@@ -280,8 +303,10 @@ def _check_results_file(path: Path, sha: str) -> None:
     if found is None or found.kind != "run" or path.name not in found.hashes:
         return
     if found.hashes[path.name] != sha:
-        raise InputError(f"{path}: changed after the run that wrote it (its content is not what its folder's marker "
-                         f"lists); run that scenario again, or give a file of your own")  # fmt: skip
+        raise InputError(
+            f"{path}: changed after the run that wrote it (its content is not what its folder's marker "
+            f"lists); run that scenario again, or give a file of your own"
+        )
 
 
 def default_store() -> Path:
@@ -334,19 +359,40 @@ def _with_files(scenario: Scenario, change: Callable[[str], str]) -> Scenario:
                 out[key] = change(out[key])
         return out
 
-    fmus = {name: dataclasses.replace(ref, path=swap(ref.path), interface=swap(ref.interface),
-                                      parameters=parameters(ref.parameters))
-            for name, ref in scenario.fmus.items()}  # fmt: skip
+    fmus = {
+        name: dataclasses.replace(
+            ref, path=swap(ref.path), interface=swap(ref.interface), parameters=parameters(ref.parameters)
+        )
+        for name, ref in scenario.fmus.items()
+    }
     phases = []
     for phase in scenario.phases:
         if isinstance(phase, SimulatePhase):
-            runs = tuple(dataclasses.replace(run, parameters={i: parameters(v) for i, v in run.parameters.items()})
-                         for run in phase.runs)  # fmt: skip
-            phase = dataclasses.replace(phase, network_file=swap(phase.network_file), runs=runs,
-                                        parameters={i: parameters(v) for i, v in phase.parameters.items()})
+            runs = tuple(
+                dataclasses.replace(run, parameters={i: parameters(v) for i, v in run.parameters.items()})
+                for run in phase.runs
+            )
+            phase = dataclasses.replace(
+                phase,
+                network_file=swap(phase.network_file),
+                runs=runs,
+                parameters={i: parameters(v) for i, v in phase.parameters.items()},
+            )
         phases.append(phase)
     return dataclasses.replace(scenario, fmus=fmus, phases=tuple(phases))
 
 
-__all__ = ["code_identity", "code_digest", "code_summary", "fmu_files", "interface_files", "inputs", "Snapshot",
-           "Local", "take", "default_store", "store_name", "store_copy"]
+__all__ = [
+    "code_identity",
+    "code_digest",
+    "code_summary",
+    "fmu_files",
+    "interface_files",
+    "inputs",
+    "Snapshot",
+    "Local",
+    "take",
+    "default_store",
+    "store_name",
+    "store_copy",
+]

@@ -135,8 +135,11 @@ class stop_on_signals:
 
         # a signal ignored when the command started stays ignored (a shell's background job ignores SIGINT, so
         # that a Ctrl-C at the terminal does not reach it)
-        self.previous = {number: signal.signal(number, on_signal) for number in STOP_SIGNALS
-                         if signal.getsignal(number) is not signal.SIG_IGN}  # fmt: skip
+        self.previous = {
+            number: signal.signal(number, on_signal)
+            for number in STOP_SIGNALS
+            if signal.getsignal(number) is not signal.SIG_IGN
+        }
         return self
 
     def __exit__(self, *exc) -> None:

@@ -64,10 +64,16 @@ def human_work(time: np.ndarray, force: np.ndarray, velocity: np.ndarray) -> flo
 
 
 def phase_metrics(
-    time: np.ndarray, force: np.ndarray, position: np.ndarray, velocity: np.ndarray, intention: np.ndarray,
-    window: tuple[float, float], omega: float | None = None, estimate: np.ndarray | None = None,
+    time: np.ndarray,
+    force: np.ndarray,
+    position: np.ndarray,
+    velocity: np.ndarray,
+    intention: np.ndarray,
+    window: tuple[float, float],
+    omega: float | None = None,
+    estimate: np.ndarray | None = None,
     outside: np.ndarray | None = None,
-) -> dict[str, float]:  # fmt: skip
+) -> dict[str, float]:
     """rms_force, peak_force, peak_power, lag_deg, tracking_rmse, human_work (and estimation_rmse given an estimate,
     outside_fraction given the estimator's outside flag)."""
     mask = window_mask(time, window)
@@ -89,8 +95,9 @@ def phase_metrics(
     return result
 
 
-def safety(time: np.ndarray, force: np.ndarray, velocity: np.ndarray, max_force: float, max_power: float
-           ) -> dict[str, float | bool]:  # fmt: skip
+def safety(
+    time: np.ndarray, force: np.ndarray, velocity: np.ndarray, max_force: float, max_power: float
+) -> dict[str, float | bool]:
     """The power-and-force-limiting check of a whole run (after ISO/TS 15066): the peak |f| and the peak |f ẋ|
     (the power exchanged with the human), when they happen, and whether both stay within the limits."""
     if len(time) == 0:
@@ -98,13 +105,25 @@ def safety(time: np.ndarray, force: np.ndarray, velocity: np.ndarray, max_force:
     power = np.abs(force * velocity)
     i_f, i_p = int(np.argmax(np.abs(force))), int(np.argmax(power))
     peak_force, peak_power = float(abs(force[i_f])), float(power[i_p])
-    return {"peak_force": peak_force, "peak_force_time": float(time[i_f]), "peak_power": peak_power,
-            "peak_power_time": float(time[i_p]),
-            "within_limits": bool(peak_force <= max_force and peak_power <= max_power)}  # fmt: skip
+    return {
+        "peak_force": peak_force,
+        "peak_force_time": float(time[i_f]),
+        "peak_power": peak_power,
+        "peak_power_time": float(time[i_p]),
+        "within_limits": bool(peak_force <= max_force and peak_power <= max_power),
+    }
 
 
-def after_event(time: np.ndarray, proposed: np.ndarray, impedance: np.ndarray, velocity: np.ndarray, event: float,
-                window: float = 2.0, every: float = 0.25, threshold: float = 0.90) -> dict[str, float | None]:
+def after_event(
+    time: np.ndarray,
+    proposed: np.ndarray,
+    impedance: np.ndarray,
+    velocity: np.ndarray,
+    event: float,
+    window: float = 2.0,
+    every: float = 0.25,
+    threshold: float = 0.90,
+) -> dict[str, float | None]:
     """What an event (a stiffer person, a sensor's dropout) costs a run, from the event on (issue 38): the proposed
     run's peak |f| and peak |f ẋ| from ``event``, and how long after the event its force reduction against the
     impedance run meeting the same event (1 − rms over ``window`` s, windows starting every ``every`` s) stays at
@@ -114,23 +133,41 @@ def after_event(time: np.ndarray, proposed: np.ndarray, impedance: np.ndarray, v
     after = time >= event - 1e-9 * max(1.0, abs(event))
     power = np.abs(proposed[after] * velocity[after])
     starts = np.arange(event, time[-1] - window + 1e-9, every)
-    reductions = [force_reduction(rms(impedance[(time >= s) & (time < s + window)]),
-                                  rms(proposed[(time >= s) & (time < s + window)])) for s in starts]  # fmt: skip
+    reductions = [
+        force_reduction(
+            rms(impedance[(time >= s) & (time < s + window)]), rms(proposed[(time >= s) & (time < s + window)])
+        )
+        for s in starts
+    ]
     below = [s for s, r in zip(starts, reductions) if r < threshold]
     recovered = None if below and below[-1] == starts[-1] else (below[-1] + every - event if below else 0.0)
-    return {"peak_force": float(np.max(np.abs(proposed[after]))), "peak_power": float(np.max(power)),
-            "recovered_after": recovered, "lowest_reduction": float(min(reductions))}
+    return {
+        "peak_force": float(np.max(np.abs(proposed[after]))),
+        "peak_power": float(np.max(power)),
+        "recovered_after": recovered,
+        "lowest_reduction": float(min(reductions)),
+    }
 
 
 #: the unit each metric is reported in (metrics.json, the console, sweep.csv) and its factor from the SI value
 #: :func:`phase_metrics` computes
 REPORTED_UNITS: dict[str, tuple[str, float]] = {
-    "rms_force": ("N", 1.0), "peak_force": ("N", 1.0), "peak_power": ("W", 1.0), "lag_deg": ("deg", 1.0),
-    "tracking_rmse": ("mm", 1e3), "outside_fraction": ("1", 1.0), "peak_force_time": ("s", 1.0),
-    "peak_power_time": ("s", 1.0), "max_force": ("N", 1.0), "max_power": ("W", 1.0),
-    "estimation_rmse": ("mm", 1e3), "human_work": ("mJ", 1e3), "omega": ("rad/s", 1.0),
-    "force_reduction": ("1", 1.0), "force_reduction_adaptive": ("1", 1.0),
-}  # fmt: skip
+    "rms_force": ("N", 1.0),
+    "peak_force": ("N", 1.0),
+    "peak_power": ("W", 1.0),
+    "lag_deg": ("deg", 1.0),
+    "tracking_rmse": ("mm", 1e3),
+    "outside_fraction": ("1", 1.0),
+    "peak_force_time": ("s", 1.0),
+    "peak_power_time": ("s", 1.0),
+    "max_force": ("N", 1.0),
+    "max_power": ("W", 1.0),
+    "estimation_rmse": ("mm", 1e3),
+    "human_work": ("mJ", 1e3),
+    "omega": ("rad/s", 1.0),
+    "force_reduction": ("1", 1.0),
+    "force_reduction_adaptive": ("1", 1.0),
+}
 
 
 def column_unit(column: str) -> str | None:
@@ -142,7 +179,9 @@ def column_unit(column: str) -> str | None:
 
 def reported(values: dict[str, float]) -> dict[str, float]:
     """The metrics of :func:`phase_metrics` in their reported units (mm, mJ)."""
-    return {name: value * REPORTED_UNITS[name][1] if name in REPORTED_UNITS else value for name, value in values.items()}
+    return {
+        name: value * REPORTED_UNITS[name][1] if name in REPORTED_UNITS else value for name, value in values.items()
+    }
 
 
 def force_reduction(impedance_rms: float, proposed_rms: float) -> float:
@@ -151,8 +190,16 @@ def force_reduction(impedance_rms: float, proposed_rms: float) -> float:
 
 
 #: the rows of the metrics tables (console, index.html), in order
-TABLE_ROWS = ("rms_force", "peak_force", "peak_power", "lag_deg", "tracking_rmse", "estimation_rmse", "outside_fraction",
-              "human_work")  # fmt: skip
+TABLE_ROWS = (
+    "rms_force",
+    "peak_force",
+    "peak_power",
+    "lag_deg",
+    "tracking_rmse",
+    "estimation_rmse",
+    "outside_fraction",
+    "human_work",
+)
 
 
 def table_columns(content: dict) -> list[tuple[str, dict]]:
@@ -167,8 +214,11 @@ def table_columns(content: dict) -> list[tuple[str, dict]]:
 def reductions(content: dict) -> list[tuple[str, float]]:
     """(label, value) of every force reduction in metrics.json's content."""
     found = [(label, content[label]) for label in ("force_reduction", "force_reduction_adaptive") if label in content]
-    found += [(f"force_reduction ({case})", pair["force_reduction"]) for case, pair in content.get("cases", {}).items()
-              if "force_reduction" in pair]  # fmt: skip
+    found += [
+        (f"force_reduction ({case})", pair["force_reduction"])
+        for case, pair in content.get("cases", {}).items()
+        if "force_reduction" in pair
+    ]
     return found
 
 
@@ -180,6 +230,8 @@ def safety_line(content: dict) -> str | None:
     peak_force = max(check["runs"].items(), key=lambda item: item[1]["peak_force"])
     peak_power = max(check["runs"].items(), key=lambda item: item[1]["peak_power"])
     verdict = "within the limits" if check["within_limits"] else "OVER THE LIMITS"
-    return (f"safety, every run from its start: peak force {peak_force[1]['peak_force']:.4g} N ({peak_force[0]}) of "
-            f"{check['max_force']:g} N, peak power {peak_power[1]['peak_power']:.4g} W ({peak_power[0]}) of "
-            f"{check['max_power']:g} W: {verdict}")
+    return (
+        f"safety, every run from its start: peak force {peak_force[1]['peak_force']:.4g} N ({peak_force[0]}) of "
+        f"{check['max_force']:g} N, peak power {peak_power[1]['peak_power']:.4g} W ({peak_power[0]}) of "
+        f"{check['max_power']:g} W: {verdict}"
+    )

@@ -24,8 +24,15 @@ STYLE = {
     "proposed": {"color": "tab:blue", "linestyle": "--", "linewidth": 1.3},
     "metric": {"color": "tab:green", "linestyle": "-", "marker": "s", "linewidth": 1.1},
 }
-RC = {"font.size": 9, "axes.titlesize": 10, "axes.grid": True, "grid.alpha": 0.3, "legend.fontsize": 8,
-      "legend.frameon": False, "figure.dpi": 110}  # fmt: skip
+RC = {
+    "font.size": 9,
+    "axes.titlesize": 10,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "legend.fontsize": 8,
+    "legend.frameon": False,
+    "figure.dpi": 110,
+}
 
 
 def plain(text: str) -> str:
@@ -64,13 +71,18 @@ def _save(figure: Figure, path: Path) -> Path:
     return atomic_write(path, png.getvalue())
 
 
-def trajectory(path: Path, title: str, time: np.ndarray, intention: np.ndarray, position: np.ndarray,
-               estimate: np.ndarray | None = None) -> Path:  # fmt: skip
+def trajectory(
+    path: Path,
+    title: str,
+    time: np.ndarray,
+    intention: np.ndarray,
+    position: np.ndarray,
+    estimate: np.ndarray | None = None,
+) -> Path:
     """Desired x_Hd, actual x (and estimated x̂_Hd) along the interaction axis, and below, their errors, in mm: the
     curves lie within a fraction of a millimetre of each other on a 100 mm scale, so the errors are what shows."""
     with matplotlib.rc_context(RC):
-        figure, (top, bottom) = _figure(2, 1, figsize=(7.0, 5.4), sharex=True,
-                                        gridspec_kw={"height_ratios": [2, 1]})  # fmt: skip
+        figure, (top, bottom) = _figure(2, 1, figsize=(7.0, 5.4), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
         figure.suptitle(title, fontsize=10)
         top.plot(time, 1e3 * intention, label="desired $x_{Hd}$ (human)", **STYLE["desired"])
         top.plot(time, 1e3 * position, label="actual $x$ (robot)", **STYLE["actual"])
@@ -102,8 +114,9 @@ def force(path: Path, title: str, series: list[tuple[str, str, np.ndarray, np.nd
         return _save(figure, path)
 
 
-def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str, unit: str = "",
-          others: Sequence[str] = ()) -> Path:  # fmt: skip
+def sweep(
+    path: Path, title: str, parameter: str, rows: list[dict], metric: str, unit: str = "", others: Sequence[str] = ()
+) -> Path:
     """A sweep against one parameter: rms interaction force of both controllers (top), the chosen metric (bottom).
 
     With other swept parameters (``others``, a grid of several), one curve per combination of their values, told
@@ -120,35 +133,63 @@ def sweep(path: Path, title: str, parameter: str, rows: list[dict], metric: str,
         figure, (top, bottom) = _figure(2, 1, figsize=(10.0 if aside else 7.0, 5.4), sharex=True)
         figure.suptitle(plain(title), fontsize=10)
         x_all = sorted({r[parameter] for r in rows})
+
         def in_order(item: tuple) -> tuple:  # numbers as numbers (5 before 30), words after them
             return tuple((0, v, "") if isinstance(v, (int, float)) else (1, 0, str(v)) for v in item[0])
 
         for i, (values, members) in enumerate(sorted(groups.items(), key=in_order)):
             members = sorted(members, key=lambda r: r[parameter])
             x = [r[parameter] for r in members]
-            which = plain(", ".join(f"{o} = {v:g}" if isinstance(v, (int, float)) else f"{o} = {v}"
-                                    for o, v in zip(others, values)))  # fmt: skip
+            which = plain(
+                ", ".join(
+                    f"{o} = {v:g}" if isinstance(v, (int, float)) else f"{o} = {v}" for o, v in zip(others, values)
+                )
+            )
             marker = markers[i % len(markers)]
-            for key, style, label in (("impedance.rms_force", "impedance", "impedance control (baseline)"),
-                                      ("proposed.rms_force", "proposed", "estimated intention")):  # fmt: skip
+            for key, style, label in (
+                ("impedance.rms_force", "impedance", "impedance control (baseline)"),
+                ("proposed.rms_force", "proposed", "estimated intention"),
+            ):
                 if all(key in r for r in members):
-                    top.plot(x, [r[key] for r in members], label=None if aside else f"{label}, {which}" if which
-                             else label, **{**STYLE[style], "marker": marker})  # fmt: skip
-            bottom.plot(x, [r.get(metric, float("nan")) for r in members], label=which or None,
-                        **{**STYLE["metric"], "marker": marker, "linestyle": dashes[i % len(dashes)]})  # fmt: skip
+                    top.plot(
+                        x,
+                        [r[key] for r in members],
+                        label=None if aside else f"{label}, {which}" if which else label,
+                        **{**STYLE[style], "marker": marker},
+                    )
+            bottom.plot(
+                x,
+                [r.get(metric, float("nan")) for r in members],
+                label=which or None,
+                **{**STYLE["metric"], "marker": marker, "linestyle": dashes[i % len(dashes)]},
+            )
         if any(np.nanmax(line.get_ydata(), initial=0.0) > 0 for line in top.lines):
             top.set_yscale("log")
             if aside:
                 from matplotlib.lines import Line2D
 
-                top.legend(handles=[Line2D([], [], **STYLE["impedance"], label="impedance control (baseline)"),
-                                    Line2D([], [], **STYLE["proposed"], label="estimated intention")],
-                           loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2, borderaxespad=0.2)  # fmt: skip
+                top.legend(
+                    handles=[
+                        Line2D([], [], **STYLE["impedance"], label="impedance control (baseline)"),
+                        Line2D([], [], **STYLE["proposed"], label="estimated intention"),
+                    ],
+                    loc="lower left",
+                    bbox_to_anchor=(0.0, 1.0),
+                    ncol=2,
+                    borderaxespad=0.2,
+                )
             else:
                 _legend(top, 2)
         else:  # a sweep of a scenario without the two phases (or none of whose runs gave a force): no log axis
-            top.text(0.5, 0.5, "no rms force of an impedance or a proposed phase in these runs",
-                     transform=top.transAxes, ha="center", va="center", fontsize=9)  # fmt: skip
+            top.text(
+                0.5,
+                0.5,
+                "no rms force of an impedance or a proposed phase in these runs",
+                transform=top.transAxes,
+                ha="center",
+                va="center",
+                fontsize=9,
+            )
         top.set_ylabel("rms interaction force (N)")
         if aside:
             bottom.legend(fontsize=8, frameon=False, loc="lower left", bbox_to_anchor=(1.02, 0.0))
@@ -174,8 +215,14 @@ def population(path: Path, name: str, rows: list[dict], parameters: Sequence[str
     x = np.array([r[x_name] for r in rows], dtype=float)
     y = np.array([r[y_name] for r in rows], dtype=float)
     value = np.array([r.get(metric, np.nan) for r in rows], dtype=float)
-    reductions = sorted({k for r in rows for k in r if k == "force_reduction" or
-                         (k.startswith("cases.") and k.endswith(".force_reduction"))})  # fmt: skip
+    reductions = sorted(
+        {
+            k
+            for r in rows
+            for k in r
+            if k == "force_reduction" or (k.startswith("cases.") and k.endswith(".force_reduction"))
+        }
+    )
     markers = ("o", "s", "^", "D", "v", "P", "X")
     with matplotlib.rc_context(RC):
         figure, (left, middle, right) = _figure(1, 3, figsize=(12.5, 4.0))
@@ -184,23 +231,40 @@ def population(path: Path, name: str, rows: list[dict], parameters: Sequence[str
         figure.colorbar(dots, ax=left, label=plain(metric))
         if np.isfinite(value).any():
             worst = int(np.nanargmin(value))
-            left.annotate(f"{value[worst]:.3f}", (x[worst], y[worst]), textcoords="offset points", xytext=(5, 5),
-                          fontsize=8)  # fmt: skip
+            left.annotate(
+                f"{value[worst]:.3f}", (x[worst], y[worst]), textcoords="offset points", xytext=(5, 5), fontsize=8
+            )
         left.set_xlabel(plain(x_name))
         left.set_ylabel(plain(y_name))
         for i, key in enumerate(reductions):
             values = np.array([r.get(key, np.nan) for r in rows], dtype=float)
-            middle.plot(x, values, linestyle="none", marker=markers[i % len(markers)], markersize=4.5,
-                        label=plain(key), alpha=0.85)  # fmt: skip
+            middle.plot(
+                x,
+                values,
+                linestyle="none",
+                marker=markers[i % len(markers)],
+                markersize=4.5,
+                label=plain(key),
+                alpha=0.85,
+            )
         middle.set_xlabel(plain(x_name))
         middle.set_ylabel("force reduction (1)")
         if reductions:
             _legend(middle, 1)
-        for key, style, label, axes in (("safety.peak_force", "impedance", "peak force (N)", right),
-                                        ("safety.peak_power", "proposed", "peak power (W)", right.twinx())):  # fmt: skip
+        for key, style, label, axes in (
+            ("safety.peak_force", "impedance", "peak force (N)", right),
+            ("safety.peak_power", "proposed", "peak power (W)", right.twinx()),
+        ):
             values = np.array([r.get(key, np.nan) for r in rows], dtype=float)
-            axes.plot(x, values, linestyle="none", marker="o" if key.endswith("force") else "s", markersize=4.5,
-                      color=STYLE[style]["color"], label=label)  # fmt: skip
+            axes.plot(
+                x,
+                values,
+                linestyle="none",
+                marker="o" if key.endswith("force") else "s",
+                markersize=4.5,
+                color=STYLE[style]["color"],
+                label=label,
+            )
             axes.set_ylabel(label, color=STYLE[style]["color"])
             axes.set_ylim(bottom=0.0)
             axes.grid(axes is right)

@@ -39,18 +39,46 @@ from orchestrator.scenario.types import (
     Phase,
     Report,
     Run,
-    Scenario,  # fmt: skip
+    Scenario,
     ScenarioLimits,
     Signal,
     SimulatePhase,
     steps_between,
 )
 
-__all__ = ["load", "read_raw", "from_raw", "set_by_path", "read_yaml", "find_scenario", "shipped_scenarios",
-           "DEFAULT_RESULTS", "ScenarioError", "suggest", "ALGORITHMS", "COMPONENTS", "FIGURES", "FMI_VERSIONS",
-           "INTEGRATORS", "LIMB_FIT_INPUTS", "PHASE_KINDS", "RUN_AS", "Connection", "FitPhase", "FmuRef", "Integration",
-           "MetricsSpec", "Phase", "Report", "Run", "Scenario", "ScenarioLimits", "Signal", "SimulatePhase",
-           "steps_between"]  # fmt: skip
+__all__ = [
+    "load",
+    "read_raw",
+    "from_raw",
+    "set_by_path",
+    "read_yaml",
+    "find_scenario",
+    "shipped_scenarios",
+    "DEFAULT_RESULTS",
+    "ScenarioError",
+    "suggest",
+    "ALGORITHMS",
+    "COMPONENTS",
+    "FIGURES",
+    "FMI_VERSIONS",
+    "INTEGRATORS",
+    "LIMB_FIT_INPUTS",
+    "PHASE_KINDS",
+    "RUN_AS",
+    "Connection",
+    "FitPhase",
+    "FmuRef",
+    "Integration",
+    "MetricsSpec",
+    "Phase",
+    "Report",
+    "Run",
+    "Scenario",
+    "ScenarioLimits",
+    "Signal",
+    "SimulatePhase",
+    "steps_between",
+]
 
 
 #: where results go, and other scenarios' results are found, unless --results says otherwise
@@ -97,8 +125,13 @@ def read_raw(path: str | Path) -> tuple[dict, tuple[Path, ...]]:
     return read_merged(Path(path))
 
 
-def from_raw(path: str | Path, raw: dict, sources: tuple[Path, ...], overrides: dict[str, Any] | None = None,
-             results: Path = DEFAULT_RESULTS) -> Scenario:  # fmt: skip
+def from_raw(
+    path: str | Path,
+    raw: dict,
+    sources: tuple[Path, ...],
+    overrides: dict[str, Any] | None = None,
+    results: Path = DEFAULT_RESULTS,
+) -> Scenario:
     """Validate a merged mapping (a copy, with the overrides set) into a :class:`Scenario`."""
     import copy
 

@@ -31,15 +31,17 @@ from orchestrator.scenario.types import (
     Scenario,
     ScenarioLimits,
     Signal,
-    SimulatePhase,  # fmt: skip
+    SimulatePhase,
     loops_unused,
     run_file_stem,
     steps_between,
 )
 from orchestrator.storage.names import name_problem, resolved
 
-_CONNECTION = re.compile(r"^\s*(?P<src>[A-Za-z_][A-Za-z0-9_]*)\.(?P<out>\S+)\s*->\s*(?P<dst>[A-Za-z_][A-Za-z0-9_]*)\."
-                         r"(?P<inp>\S+)\s*$")  # fmt: skip
+_CONNECTION = re.compile(
+    r"^\s*(?P<src>[A-Za-z_][A-Za-z0-9_]*)\.(?P<out>\S+)\s*->\s*(?P<dst>[A-Za-z_][A-Za-z0-9_]*)\."
+    r"(?P<inp>\S+)\s*$"
+)
 
 
 @dataclass(frozen=True)
@@ -73,8 +75,10 @@ def scenario(spec: declared.ScenarioFile, where: Where) -> Scenario:
     if spec.order is not None:
         for i, instance in enumerate(spec.order):
             if instance not in fmus:
-                raise where.fail(f"order[{i + 1}]", f"must be one of {', '.join(fmus)}, not {quote(instance)}"
-                                                    f"{suggest(instance, list(fmus))}")  # fmt: skip
+                raise where.fail(
+                    f"order[{i + 1}]",
+                    f"must be one of {', '.join(fmus)}, not {quote(instance)}{suggest(instance, list(fmus))}",
+                )
         order = tuple(spec.order)
         if sorted(order) != sorted(fmus):
             raise where.fail("order", f"must name every instance exactly once: {', '.join(fmus)}")
@@ -83,16 +87,26 @@ def scenario(spec: declared.ScenarioFile, where: Where) -> Scenario:
     for i, recorded in enumerate(record):
         known(recorded.instance, fmus, f"record[{i + 1}]", where)
     phases = phase_list(spec.phases, fmus, spec, limits, where)
-    longest = max([steps] + [steps_between(spec.start, p.stop, spec.step) for p in phases
-                             if isinstance(p, SimulatePhase) and p.stop is not None])  # fmt: skip
+    longest = max(
+        [steps]
+        + [
+            steps_between(spec.start, p.stop, spec.step)
+            for p in phases
+            if isinstance(p, SimulatePhase) and p.stop is not None
+        ]
+    )
     if spec.record_every > longest:
-        raise where.fail("record_every", f"must be at most the steps of the longest run ({longest}), not "
-                                         f"{spec.record_every}")  # fmt: skip
+        raise where.fail(
+            "record_every", f"must be at most the steps of the longest run ({longest}), not {spec.record_every}"
+        )
     values = (longest // spec.record_every + 1) * len(record)
     if values > limits.max_recorded_values:
-        raise where.fail("record", f"{len(record)} signals every {spec.record_every} step(s) over {longest} steps are "
-                                   f"{values:.3g} values per run, more than the limit "
-                                   f"{limits.max_recorded_values:.3g} (limits.max_recorded_values)")  # fmt: skip
+        raise where.fail(
+            "record",
+            f"{len(record)} signals every {spec.record_every} step(s) over {longest} steps are "
+            f"{values:.3g} values per run, more than the limit "
+            f"{limits.max_recorded_values:.3g} (limits.max_recorded_values)",
+        )
     metrics = metrics_spec(spec.metrics, fmus, spec.start, spec.stop, where) if spec.metrics is not None else None
     report = report_spec(spec.report, phases, where)
     check_timing(phases, metrics, report, spec.start, spec.stop, where)
@@ -105,9 +119,29 @@ def scenario(spec: declared.ScenarioFile, where: Where) -> Scenario:
         raise where.fail("algebraic_loops", unused)
     scheduled = scenario_events.events(spec.events, fmus, spec.start, spec.stop, where.path)
     realtime = RealTime(spec.realtime.factor, spec.realtime.strict) if spec.realtime is not None else None
-    return Scenario(where.path, spec.name, spec.step, spec.start, spec.stop, spec.algorithm, order, fmus, connections,
-                    record, spec.record_every, metrics, phases, report, spec.description, where.sources, limits,
-                    where.results, algebraic_loops=loops, events=scheduled, realtime=realtime)  # fmt: skip
+    return Scenario(
+        where.path,
+        spec.name,
+        spec.step,
+        spec.start,
+        spec.stop,
+        spec.algorithm,
+        order,
+        fmus,
+        connections,
+        record,
+        spec.record_every,
+        metrics,
+        phases,
+        report,
+        spec.description,
+        where.sources,
+        limits,
+        where.results,
+        algebraic_loops=loops,
+        events=scheduled,
+        realtime=realtime,
+    )
 
 
 def known(instance: str, fmus: dict, field_name: str, where: Where, text: str = "") -> None:
@@ -124,21 +158,29 @@ def fmu(ref: declared.Fmu, field_name: str, where: Where) -> FmuRef:
     interface: str | Path | None = ref.interface
     if interface is not None and interface not in COMPONENTS:
         if not interface.endswith(".fmu"):
-            raise where.fail(f"{field_name}.interface", f"must be one of {', '.join(COMPONENTS)} or an FMU path, not "
-                                                        f"{quote(interface)}{suggest(interface, COMPONENTS)}")  # fmt: skip
+            raise where.fail(
+                f"{field_name}.interface",
+                f"must be one of {', '.join(COMPONENTS)} or an FMU path, not "
+                f"{quote(interface)}{suggest(interface, COMPONENTS)}",
+            )
         interface = resolved(where.path.parent / interface)
     if ref.fmi is not None and ref.component is None:
-        raise where.fail(f"{field_name}.fmi", "names the FMI version a component is built for; an FMU file says its "
-                                              "own (its model description's fmiVersion)")  # fmt: skip
+        raise where.fail(
+            f"{field_name}.fmi",
+            "names the FMI version a component is built for; an FMU file says its "
+            "own (its model description's fmiVersion)",
+        )
     integration = None
     if ref.solver is not None:
         if ref.run_as == "co-simulation":
             raise where.fail(f"{field_name}.solver", "integrates a Model Exchange FMU; this one runs as co-simulation")
         solver = ref.solver
-        for key in (("tolerance", "max_step") if solver.method == "euler" else ("step",)):
+        for key in ("tolerance", "max_step") if solver.method == "euler" else ("step",):
             if getattr(solver, key) is not None:
-                raise where.fail(f"{field_name}.solver.{key}", f"is not a setting of {solver.method} (euler takes "
-                                                               "step; cvode takes tolerance and max_step)")  # fmt: skip
+                raise where.fail(
+                    f"{field_name}.solver.{key}",
+                    f"is not a setting of {solver.method} (euler takes step; cvode takes tolerance and max_step)",
+                )
         integration = Integration(solver.method, solver.step, solver.tolerance, solver.max_step)
     return FmuRef(ref.component, path, dict(ref.parameters or {}), interface, ref.run_as, integration, ref.fmi or 2)
 
@@ -160,8 +202,9 @@ def parameters(layer: dict | None, field_name: str, fmus: dict, where: Where) ->
     return {instance: dict(values or {}) for instance, values in (layer or {}).items()}
 
 
-def phase_list(specs: list | None, fmus: dict, spec: declared.ScenarioFile, limits: ScenarioLimits, where: Where
-               ) -> tuple[Phase, ...]:  # fmt: skip
+def phase_list(
+    specs: list | None, fmus: dict, spec: declared.ScenarioFile, limits: ScenarioLimits, where: Where
+) -> tuple[Phase, ...]:
     if specs is None:
         return (SimulatePhase("run", {}, (Run("", {}),), None, None, "estimator"),)
     made: dict[str, Phase] = {}
@@ -193,24 +236,36 @@ def _one_file_each(phases: tuple[Phase, ...], where: Where) -> None:
             owners = []
             for run in phase.runs:
                 stem = run_file_stem(phase.name, run.name)
-                who = f"run {quote(run.name)} of phase {quote(phase.name)}" if run.name else f"phase {quote(phase.name)}"
+                who = (
+                    f"run {quote(run.name)} of phase {quote(phase.name)}" if run.name else f"phase {quote(phase.name)}"
+                )
                 owners += [(f"{stem}.csv", who), (f"{stem}.meta.json", who)]
         for file, who in owners:
             if file in written:
-                raise where.fail(f"phases.{phase.name}", f"{who} would write {file}, as {written[file]} does: "
-                                                         "rename one")  # fmt: skip
+                raise where.fail(
+                    f"phases.{phase.name}", f"{who} would write {file}, as {written[file]} does: rename one"
+                )
             written[file] = who
 
 
-def simulate(phase: declared.SimulatePhase, field_name: str, fmus: dict, earlier: dict, spec: declared.ScenarioFile,
-             limits: ScenarioLimits, where: Where) -> SimulatePhase:  # fmt: skip
+def simulate(
+    phase: declared.SimulatePhase,
+    field_name: str,
+    fmus: dict,
+    earlier: dict,
+    spec: declared.ScenarioFile,
+    limits: ScenarioLimits,
+    where: Where,
+) -> SimulatePhase:
     runs = [Run("", {})]
     if phase.runs is not None:
         runs = []
         for j, run in enumerate(phase.runs):
             if any(r.name == run.name for r in runs):
                 raise where.fail(f"{field_name}.runs[{j + 1}]", f"two runs are named {quote(run.name)}")
-            runs.append(Run(run.name, parameters(run.parameters, f"{field_name}.runs[{j + 1}].parameters", fmus, where)))
+            runs.append(
+                Run(run.name, parameters(run.parameters, f"{field_name}.runs[{j + 1}].parameters", fmus, where))
+            )
     if phase.stop is not None:
         if phase.stop <= spec.start:
             raise where.fail(f"{field_name}.stop", f"must be after start ({spec.start:g}), not {phase.stop:g}")
@@ -224,9 +279,12 @@ def simulate(phase: declared.SimulatePhase, field_name: str, fmus: dict, earlier
             network_file, network_from = network_of(network_from, f"{field_name}.network_from", where), None
         elif not isinstance(earlier.get(network_from), FitPhase):
             fits = [n for n, p in earlier.items() if isinstance(p, FitPhase)]
-            raise where.fail(f"{field_name}.network_from", f"no earlier fit phase {quote(network_from)} gives a "
-                                                           f"network{suggest(network_from, fits)}; or name another "
-                                                           "scenario's fit as SCENARIO/FIT")  # fmt: skip
+            raise where.fail(
+                f"{field_name}.network_from",
+                f"no earlier fit phase {quote(network_from)} gives a "
+                f"network{suggest(network_from, fits)}; or name another "
+                "scenario's fit as SCENARIO/FIT",
+            )
     if phase.network is not None:
         if phase.network_from is not None:
             raise where.fail(f"{field_name}.network", "give either 'network' (a file) or 'network_from' (a fit phase)")
@@ -234,13 +292,31 @@ def simulate(phase: declared.SimulatePhase, field_name: str, fmus: dict, earlier
         check_network(network_file, f"{field_name}.network", where)
     instance = phase.network_instance
     if (network_from is not None or network_file is not None) and instance not in fmus:
-        raise where.fail(f"{field_name}.network_instance", f"no FMU instance {quote(instance)}"
-                                                           f"{suggest(instance, list(fmus))}")  # fmt: skip
-    own = None if phase.events is None else scenario_events.events(
-        phase.events, fmus, spec.start, phase.stop if phase.stop is not None else spec.stop, where.path,
-        f"{field_name}.events")  # fmt: skip
-    return SimulatePhase(phase.name, parameters(phase.parameters, f"{field_name}.parameters", fmus, where),
-                         tuple(runs), phase.stop, network_from, instance, network_file, own)  # fmt: skip
+        raise where.fail(
+            f"{field_name}.network_instance", f"no FMU instance {quote(instance)}{suggest(instance, list(fmus))}"
+        )
+    own = (
+        None
+        if phase.events is None
+        else scenario_events.events(
+            phase.events,
+            fmus,
+            spec.start,
+            phase.stop if phase.stop is not None else spec.stop,
+            where.path,
+            f"{field_name}.events",
+        )
+    )
+    return SimulatePhase(
+        phase.name,
+        parameters(phase.parameters, f"{field_name}.parameters", fmus, where),
+        tuple(runs),
+        phase.stop,
+        network_from,
+        instance,
+        network_file,
+        own,
+    )
 
 
 def check_network(path: Path, field_name: str, where: Where) -> None:
@@ -259,13 +335,17 @@ def network_of(reference: str, field_name: str, where: Where) -> Path:
     scenario_name, _, fit_name = reference.partition("/")
     for part in (scenario_name, fit_name):
         if name_problem(part) or "/" in fit_name:
-            raise where.fail(field_name, f"must be a fit phase of this scenario, or SCENARIO/FIT, not {quote(reference)}")
+            raise where.fail(
+                field_name, f"must be a fit phase of this scenario, or SCENARIO/FIT, not {quote(reference)}"
+            )
     path = resolved(where.results / scenario_name / f"{fit_name}.npz")
     if not path.is_file():
         maker = scenario_named(scenario_name, where.path)
         how = f"run {maker} first" if maker else f"run the scenario named {quote(scenario_name)} first"
-        raise where.fail(field_name, f"{how} (with the same --results): its fit phase {quote(fit_name)} writes the "
-                                     f"network this needs, {path}")  # fmt: skip
+        raise where.fail(
+            field_name,
+            f"{how} (with the same --results): its fit phase {quote(fit_name)} writes the network this needs, {path}",
+        )
     check_network(path, field_name, where)
     return path
 
@@ -288,16 +368,20 @@ def fit(phase: declared.FitPhase, field_name: str, earlier: dict, where: Where) 
     for j, data in enumerate(phase.data):
         if not isinstance(earlier.get(data), SimulatePhase):
             simulations = [n for n, p in earlier.items() if isinstance(p, SimulatePhase)]
-            raise where.fail(f"{field_name}.data[{j + 1}]", f"no earlier simulate phase {quote(data)}"
-                                                            f"{suggest(data, simulations)}")  # fmt: skip
+            raise where.fail(
+                f"{field_name}.data[{j + 1}]", f"no earlier simulate phase {quote(data)}{suggest(data, simulations)}"
+            )
     from components.rbf import KNOWN_INPUTS
 
     allowed = LIMB_FIT_INPUTS if phase.model == "limb" else KNOWN_INPUTS
     centres = phase.nodes_per_input ** (1 if phase.model == "limb" else len(phase.inputs))
     if centres > limit_values.MAX_RBF_CENTRES:
-        raise where.fail(f"{field_name}.nodes_per_input", f"{phase.nodes_per_input} per input over "
-                                                          f"{len(phase.inputs)} inputs are {centres:.3g} Gaussians, "
-                                                          f"more than {limit_values.MAX_RBF_CENTRES:,}")  # fmt: skip
+        raise where.fail(
+            f"{field_name}.nodes_per_input",
+            f"{phase.nodes_per_input} per input over "
+            f"{len(phase.inputs)} inputs are {centres:.3g} Gaussians, "
+            f"more than {limit_values.MAX_RBF_CENTRES:,}",
+        )
     for key in phase.inputs:
         if key not in allowed:
             raise where.fail(f"{field_name}.inputs.{key}", f"unknown {phase.model} input{suggest(key, allowed)}")
@@ -305,21 +389,39 @@ def fit(phase: declared.FitPhase, field_name: str, earlier: dict, where: Where) 
     if phase.model == "limb":
         missing = [k for k in LIMB_FIT_INPUTS if k not in phase.inputs]
         if missing:
-            raise where.fail(f"{field_name}.inputs", f"a limb fit needs the signals {', '.join(LIMB_FIT_INPUTS)}; "
-                                                     f"missing {', '.join(missing)}")  # fmt: skip
+            raise where.fail(
+                f"{field_name}.inputs",
+                f"a limb fit needs the signals {', '.join(LIMB_FIT_INPUTS)}; missing {', '.join(missing)}",
+            )
         if phase.target_derivatives is None:
-            raise where.fail(f"{field_name}.target_derivatives", "a limb fit needs the intention's velocity and "
-                                                                 "acceleration: [SIGNAL, SIGNAL]")  # fmt: skip
+            raise where.fail(
+                f"{field_name}.target_derivatives",
+                "a limb fit needs the intention's velocity and acceleration: [SIGNAL, SIGNAL]",
+            )
         derivatives = tuple(signal(s) for s in phase.target_derivatives)
         if phase.method != "least_squares":
             raise where.fail(f"{field_name}.method", "a limb fit is one bounded least-squares solve: 'least_squares'")
     elif phase.target_derivatives is not None:
-        raise where.fail(f"{field_name}.target_derivatives", "only a fit with 'model: limb' reads the intention's "
-                                                             "derivatives")  # fmt: skip
-    return FitPhase(phase.name, tuple(phase.data), {k: signal(v) for k, v in phase.inputs.items()},
-                    signal(phase.target), phase.nodes_per_input, phase.width_scale, phase.margin, phase.method,
-                    phase.ridge, phase.epochs, phase.target_mse, phase.decimate, phase.skip, phase.model,
-                    derivatives)  # fmt: skip
+        raise where.fail(
+            f"{field_name}.target_derivatives", "only a fit with 'model: limb' reads the intention's derivatives"
+        )
+    return FitPhase(
+        phase.name,
+        tuple(phase.data),
+        {k: signal(v) for k, v in phase.inputs.items()},
+        signal(phase.target),
+        phase.nodes_per_input,
+        phase.width_scale,
+        phase.margin,
+        phase.method,
+        phase.ridge,
+        phase.epochs,
+        phase.target_mse,
+        phase.decimate,
+        phase.skip,
+        phase.model,
+        derivatives,
+    )
 
 
 #: the metrics' signals, in the order they are checked
@@ -335,9 +437,18 @@ def metrics_spec(spec: declared.Metrics, fmus: dict, start: float, stop: float, 
     for key, named in signals.items():
         known(named.instance, fmus, f"metrics.{key}", where)
     safety = spec.safety or declared.Safety()
-    return MetricsSpec((t0, t1), signals["force"], signals["position"], signals["velocity"], signals["intention"],
-                       signals.get("estimate"), spec.omega, signals.get("outside"), safety.max_force,
-                       safety.max_power)  # fmt: skip
+    return MetricsSpec(
+        (t0, t1),
+        signals["force"],
+        signals["position"],
+        signals["velocity"],
+        signals["intention"],
+        signals.get("estimate"),
+        spec.omega,
+        signals.get("outside"),
+        safety.max_force,
+        safety.max_power,
+    )
 
 
 def report_spec(spec: declared.Report | None, phases: tuple[Phase, ...], where: Where) -> Report:
@@ -359,15 +470,23 @@ def report_spec(spec: declared.Report | None, phases: tuple[Phase, ...], where: 
     for kind, (default, _) in FIGURES.items():
         name = (spec.figures or {}).get(kind) or default
         if name in drawn:
-            raise where.fail(f"report.figures.{kind}", f"{quote(name)} is also the file of {drawn[name]}: each figure "
-                                                       "needs its own")  # fmt: skip
+            raise where.fail(
+                f"report.figures.{kind}", f"{quote(name)} is also the file of {drawn[name]}: each figure needs its own"
+            )
         drawn[name] = kind
-    return Report(spec.impedance, spec.proposed, spec.proposed_adaptive, dict(spec.figures or {}),
-                  dict(spec.paper_figures or {}), cases)  # fmt: skip
+    return Report(
+        spec.impedance,
+        spec.proposed,
+        spec.proposed_adaptive,
+        dict(spec.figures or {}),
+        dict(spec.paper_figures or {}),
+        cases,
+    )
 
 
-def check_timing(phases: tuple, metrics: MetricsSpec | None, report: Report, start: float, stop: float,
-                 where: Where) -> None:  # fmt: skip
+def check_timing(
+    phases: tuple, metrics: MetricsSpec | None, report: Report, start: float, stop: float, where: Where
+) -> None:
     """The metrics window inside the runs it measures, and a fit's ``skip`` shorter than every run it trains on."""
     ends = {p.name: (p.stop if p.stop is not None else stop) for p in phases if isinstance(p, SimulatePhase)}
     if metrics is not None:
@@ -375,15 +494,19 @@ def check_timing(phases: tuple, metrics: MetricsSpec | None, report: Report, sta
         measured = [report.impedance, report.proposed, report.proposed_adaptive]
         for name in measured + [phase for pair in report.cases.values() for phase in pair]:
             if name is not None and not (start <= t0 and t1 <= ends[name] + 1e-9 * max(1.0, abs(ends[name]))):
-                raise where.fail("metrics.window", f"[{t0:g}, {t1:g}] s is not inside the runs of phase {quote(name)} "
-                                                   f"({start:g} to {ends[name]:g} s)")  # fmt: skip
+                raise where.fail(
+                    "metrics.window",
+                    f"[{t0:g}, {t1:g}] s is not inside the runs of phase {quote(name)} ({start:g} to {ends[name]:g} s)",
+                )
     for phase in phases:
         if isinstance(phase, FitPhase):
             for data in phase.data:
                 length = ends[data] - start
                 if phase.skip >= length:
-                    raise where.fail(f"phases.{phase.name}.skip", f"{phase.skip:g} s leaves nothing of the {length:g} "
-                                                                  f"s runs of phase {quote(data)}")  # fmt: skip
+                    raise where.fail(
+                        f"phases.{phase.name}.skip",
+                        f"{phase.skip:g} s leaves nothing of the {length:g} s runs of phase {quote(data)}",
+                    )
 
 
 def check_recorded(phases: tuple, metrics: MetricsSpec | None, record: tuple[Signal, ...], where: Where) -> None:

@@ -19,7 +19,7 @@ from pydantic import (
     Field,
     PlainValidator,
     StringConstraints,
-    Tag,  # fmt: skip
+    Tag,
     WithJsonSchema,
     model_validator,
 )
@@ -81,7 +81,9 @@ def _parameter_value(value: Any, at: str = "") -> Any:
         return value
     if isinstance(value, str):
         if "\0" in value:
-            raise PydanticCustomError("text", "must not hold a NUL character, not {value}", {"value": quote(value), "at": at})
+            raise PydanticCustomError(
+                "text", "must not hold a NUL character, not {value}", {"value": quote(value), "at": at}
+            )
         return value
     if isinstance(value, int) and abs(value) <= limit_values.FMI3_INTEGER_MAGNITUDE:
         return value
@@ -90,13 +92,22 @@ def _parameter_value(value: Any, at: str = "") -> Any:
         if problem:
             raise PydanticCustomError("number", problem, {"at": at})
         return float(value)
-    if isinstance(value, list) and value and all(isinstance(v, (list, int, float)) and not isinstance(v, bool)
-                                                 for v in value):  # fmt: skip
-        return [_parameter_value(v, f"{at}[{i + 1}]") if isinstance(v, list) or isinstance(v, int) and abs(v) > 2**53
-                else _parameter_value(float(v) if isinstance(v, int) else v, f"{at}[{i + 1}]")
-                for i, v in enumerate(value)]  # fmt: skip
-    raise PydanticCustomError("parameter", "must be a number, string, boolean or list of numbers, not {value}",
-                              {"value": quote(value), "at": at})  # fmt: skip
+    if (
+        isinstance(value, list)
+        and value
+        and all(isinstance(v, (list, int, float)) and not isinstance(v, bool) for v in value)
+    ):
+        return [
+            _parameter_value(v, f"{at}[{i + 1}]")
+            if isinstance(v, list) or isinstance(v, int) and abs(v) > 2**53
+            else _parameter_value(float(v) if isinstance(v, int) else v, f"{at}[{i + 1}]")
+            for i, v in enumerate(value)
+        ]
+    raise PydanticCustomError(
+        "parameter",
+        "must be a number, string, boolean or list of numbers, not {value}",
+        {"value": quote(value), "at": at},
+    )
 
 
 def number_problem(value: Any) -> str | None:
@@ -114,15 +125,36 @@ def _check_parameter(value: Any) -> Any:
     return _parameter_value(value)  # one argument: pydantic passes a ValidationInfo to a function that takes two
 
 
-ParameterValue = Annotated[Any, PlainValidator(_check_parameter), WithJsonSchema(
-    {"anyOf": [{"type": "number"}, {"type": "boolean"}, {"type": "string"},
-               {"type": "array", "minItems": 1, "items": {"anyOf": [  # a vector, or a matrix row by row
-                   {"type": "number"}, {"type": "array", "minItems": 1, "items": {"type": "number"}}]}}],
-     "description": "a number, a boolean, a text, or a list of numbers (a vector; an FMI 3.0 array row by row); "
-                    "checked against the variable's FMI type when the FMU is open"})]  # fmt: skip
+ParameterValue = Annotated[
+    Any,
+    PlainValidator(_check_parameter),
+    WithJsonSchema(
+        {
+            "anyOf": [
+                {"type": "number"},
+                {"type": "boolean"},
+                {"type": "string"},
+                {
+                    "type": "array",
+                    "minItems": 1,
+                    "items": {
+                        "anyOf": [  # a vector, or a matrix row by row
+                            {"type": "number"},
+                            {"type": "array", "minItems": 1, "items": {"type": "number"}},
+                        ]
+                    },
+                },
+            ],
+            "description": "a number, a boolean, a text, or a list of numbers (a vector; an FMI 3.0 array row by row); "
+            "checked against the variable's FMI type when the FMU is open",
+        }
+    ),
+]
 Parameters = Annotated[dict[str, ParameterValue], Field(description="variable name → value")]
-InstanceParameters = Annotated[dict[Identifier, Union[Parameters, None]], Field(
-    description="instance → {variable: value}, over the instances' own parameters")]  # fmt: skip
+InstanceParameters = Annotated[
+    dict[Identifier, Union[Parameters, None]],
+    Field(description="instance → {variable: value}, over the instances' own parameters"),
+]
 
 
 def unit(text: str, symbol: str, **extra: Any) -> Any:
@@ -143,8 +175,11 @@ class Declared(BaseModel):
         if not isinstance(data, dict):
             return data
         absent = _absent_when_null(cls)
-        return {key if isinstance(key, str) else str(key): value for key, value in data.items()
-                if not (value is None and key in absent)}  # fmt: skip
+        return {
+            key if isinstance(key, str) else str(key): value
+            for key, value in data.items()
+            if not (value is None and key in absent)
+        }
 
 
 def _absent_when_null(model: type[BaseModel]) -> frozenset[str]:
@@ -153,9 +188,13 @@ def _absent_when_null(model: type[BaseModel]) -> frozenset[str]:
     import typing
 
     if model not in _ABSENT:
-        _ABSENT[model] = frozenset(name for name, info in model.model_fields.items() if info.is_required() or
-                                   typing.get_origin(info.annotation) in (typing.Union, types.UnionType) and
-                                   type(None) in typing.get_args(info.annotation))  # fmt: skip
+        _ABSENT[model] = frozenset(
+            name
+            for name, info in model.model_fields.items()
+            if info.is_required()
+            or typing.get_origin(info.annotation) in (typing.Union, types.UnionType)
+            and type(None) in typing.get_args(info.annotation)
+        )
     return _ABSENT[model]
 
 
@@ -165,45 +204,70 @@ _ABSENT: dict[type, frozenset[str]] = {}
 class Solver(Declared):
     """How the master integrates a Model Exchange FMU between communication points."""
 
-    method: Literal[INTEGRATORS] = Field("cvode", description="fmpy's CVode (BDF, variable step, state events) or "
-                                                              "its fixed-step forward Euler")  # fmt: skip
-    step: Positive | None = unit("euler: the integration step; the communication step a whole multiple of it "
-                                 "(default: one communication step)", "s", default=None)  # fmt: skip
+    method: Literal[INTEGRATORS] = Field(
+        "cvode", description="fmpy's CVode (BDF, variable step, state events) or its fixed-step forward Euler"
+    )
+    step: Positive | None = unit(
+        "euler: the integration step; the communication step a whole multiple of it (default: one communication step)",
+        "s",
+        default=None,
+    )
     tolerance: Annotated[float, Field(gt=0.0, lt=1.0, allow_inf_nan=False)] | None = Field(
-        None, description="cvode: the relative tolerance, below 1 (default 1e-5)")
-    max_step: Positive | None = unit("cvode: the largest internal step (default: a fiftieth of the run)", "s",
-                                     default=None)  # fmt: skip
+        None, description="cvode: the relative tolerance, below 1 (default 1e-5)"
+    )
+    max_step: Positive | None = unit(
+        "cvode: the largest internal step (default: a fiftieth of the run)", "s", default=None
+    )
 
 
 class Fmu(Declared):
     """An FMU instance: one of this project's components (built when missing or stale), or an FMU file."""
 
-    component: Literal[COMPONENTS] | None = Field(None, description="one of this project's FMUs (exactly one of "
-                                                                    "component and path)")  # fmt: skip
-    path: Text | None = Field(None, description="an FMU file, relative to the scenario file: any FMI 2.0 or 3.0 "
-                                                "FMU, co-simulation or Model Exchange")  # fmt: skip
+    component: Literal[COMPONENTS] | None = Field(
+        None, description="one of this project's FMUs (exactly one of component and path)"
+    )
+    path: Text | None = Field(
+        None,
+        description="an FMU file, relative to the scenario file: any FMI 2.0 or 3.0 "
+        "FMU, co-simulation or Model Exchange",
+    )
     parameters: Parameters | None = Field(None, description="variable name → start value")
-    interface: Text | None = Field(None, description="a component, or an FMU file, whose inputs and outputs this "
-                                                     "FMU must offer (checked, for swaps)")  # fmt: skip
-    run_as: Literal[RUN_AS] | None = Field(None, description="the FMI interface (default: co-simulation when the "
-                                                             "FMU has it)")  # fmt: skip
+    interface: Text | None = Field(
+        None,
+        description="a component, or an FMU file, whose inputs and outputs this FMU must offer (checked, for swaps)",
+    )
+    run_as: Literal[RUN_AS] | None = Field(
+        None, description="the FMI interface (default: co-simulation when the FMU has it)"
+    )
     solver: Solver | None = Field(None, description="a Model Exchange FMU's integrator")
     fmi: Annotated[int, Field(ge=2, le=3), WHOLE] | None = Field(
-        None, description="the FMI version a component is built for (default 2)")
+        None, description="the FMI version a component is built for (default 2)"
+    )
 
 
 class RealTime(Declared):
     """Pace every run's steps to the wall clock (orchestrator.core.pacing); absent: as fast as the machine allows."""
 
     factor: Annotated[float, Field(gt=0.0, le=1e6, allow_inf_nan=False)] = Field(
-        1.0, description="simulated seconds per wall-clock second (1: real time)")
-    strict: bool = Field(False, description="a missed deadline is a fault that stops the run (default: counted, "
-                                            "and said in one line at the end)")  # fmt: skip
+        1.0, description="simulated seconds per wall-clock second (1: real time)"
+    )
+    strict: bool = Field(
+        False,
+        description="a missed deadline is a fault that stops the run (default: counted, "
+        "and said in one line at the end)",
+    )
 
 
-EventValue = Annotated[Any, PlainValidator(_check_parameter), WithJsonSchema(
-    {"anyOf": [{"type": "number"}, {"type": "boolean"}, {"type": "string"}],
-     "description": "a number, a boolean or a text, of the variable's FMI type; override: also 'hold'"})]  # fmt: skip
+EventValue = Annotated[
+    Any,
+    PlainValidator(_check_parameter),
+    WithJsonSchema(
+        {
+            "anyOf": [{"type": "number"}, {"type": "boolean"}, {"type": "string"}],
+            "description": "a number, a boolean or a text, of the variable's FMI type; override: also 'hold'",
+        }
+    ),
+]
 SignalValues = Annotated[dict[Signal, EventValue], Field(min_length=1)]
 
 
@@ -220,8 +284,10 @@ class OverrideEvent(Declared):
     model_config = ConfigDict(populate_by_name=True)
     start: Number = unit("from this communication point", "s", alias="from")
     to: Number = unit("until this one (the connection's value from here on)", "s")
-    override: SignalValues = Field(description="'instance.input' → the value it receives, or 'hold': the last "
-                                               "value before 'from' (a sensor that drops out)")  # fmt: skip
+    override: SignalValues = Field(
+        description="'instance.input' → the value it receives, or 'hold': the last "
+        "value before 'from' (a sensor that drops out)"
+    )
 
 
 class RampEvent(Declared):
@@ -230,8 +296,9 @@ class RampEvent(Declared):
     model_config = ConfigDict(populate_by_name=True)
     start: Number = unit("its first value at this point", "s", alias="from")
     to: Number = unit("its last value at this point, and from then on", "s")
-    ramp: Annotated[dict[Signal, Annotated[list[Number], Field(min_length=2, max_length=2)]], Field(min_length=1)] = \
+    ramp: Annotated[dict[Signal, Annotated[list[Number], Field(min_length=2, max_length=2)]], Field(min_length=1)] = (
         Field(description="'instance.variable' → [value at 'from', value at 'to'] (a Real)")
+    )
 
 
 def _event_kind(value: Any) -> str | None:
@@ -243,8 +310,12 @@ def _event_kind(value: Any) -> str | None:
     return None
 
 
-Event = Annotated[Union[Annotated[SetEvent, Tag("set")], Annotated[OverrideEvent, Tag("override")],
-                        Annotated[RampEvent, Tag("ramp")]], Discriminator(_event_kind)]  # fmt: skip
+Event = Annotated[
+    Union[
+        Annotated[SetEvent, Tag("set")], Annotated[OverrideEvent, Tag("override")], Annotated[RampEvent, Tag("ramp")]
+    ],
+    Discriminator(_event_kind),
+]
 
 
 class RunSpec(Declared):
@@ -263,17 +334,23 @@ class SimulatePhase(Declared):
 
     name: Name = Field(description="names the phase's files")
     kind: Literal["simulate"] = "simulate"
-    parameters: InstanceParameters | None = Field(None, description="instance → {variable: value}, over the "
-                                                                    "instances' own")  # fmt: skip
-    runs: Annotated[list[RunSpec], Field(min_length=1)] | None = Field(None, description="the runs, each over the "
-                                                                                         "phase's parameters")  # fmt: skip
+    parameters: InstanceParameters | None = Field(
+        None, description="instance → {variable: value}, over the instances' own"
+    )
+    runs: Annotated[list[RunSpec], Field(min_length=1)] | None = Field(
+        None, description="the runs, each over the phase's parameters"
+    )
     stop: Number | None = unit("when the phase's runs stop (default: the scenario's stop)", "s", default=None)
-    network_from: Text | None = Field(None, description="a fit phase before this one, or another scenario's as "
-                                                        "SCENARIO/FIT: the network the estimator loads")  # fmt: skip
+    network_from: Text | None = Field(
+        None,
+        description="a fit phase before this one, or another scenario's as "
+        "SCENARIO/FIT: the network the estimator loads",
+    )
     network: Text | None = Field(None, description="or a network file trained before (relative to the scenario)")
     network_instance: Text = Field("estimator", description="the instance that loads the network")
-    events: list[Event] | None = Field(None, description="the phase's own events, in place of the scenario's ([]: "
-                                                         "none)")  # fmt: skip
+    events: list[Event] | None = Field(
+        None, description="the phase's own events, in place of the scenario's ([]: none)"
+    )
 
 
 class FitPhase(Declared):
@@ -282,20 +359,33 @@ class FitPhase(Declared):
     name: Name = Field(description="names the phase's files (NAME.npz, NAME.json)")
     kind: Literal["fit"]
     model: Literal["network", "limb"] = Field("network", description="the paper's RBF network, or the limb model")
-    data: Annotated[list[Text], BeforeValidator(_one_or_more), Field(min_length=1), WithJsonSchema(
-        {"anyOf": [{"type": "string", "minLength": 1},
-                   {"type": "array", "items": {"type": "string", "minLength": 1}, "minItems": 1}]})] = Field(
-        description="the simulate phase(s) whose records train it")  # fmt: skip
+    data: Annotated[
+        list[Text],
+        BeforeValidator(_one_or_more),
+        Field(min_length=1),
+        WithJsonSchema(
+            {
+                "anyOf": [
+                    {"type": "string", "minLength": 1},
+                    {"type": "array", "items": {"type": "string", "minLength": 1}, "minItems": 1},
+                ]
+            }
+        ),
+    ] = Field(description="the simulate phase(s) whose records train it")
     inputs: Annotated[dict[str, Signal], Field(min_length=1)] = Field(
         description="input → recorded signal: f, x, x_dot (network); f, x, x_dot, x_ddot (limb)",
-        json_schema_extra={"propertyNames": {"enum": ["f", "x", "x_dot", "x_ddot"]}})
+        json_schema_extra={"propertyNames": {"enum": ["f", "x", "x_dot", "x_ddot"]}},
+    )
     target: Signal = Field(description="the recorded intention x_Hd")
     target_derivatives: Annotated[list[Signal], Field(min_length=2, max_length=2)] | None = Field(
-        None, description="limb: the intention's velocity and acceleration")
+        None, description="limb: the intention's velocity and acceleration"
+    )
     nodes_per_input: Annotated[int, Field(ge=2, le=limit_values.FMI_INTEGER[1]), WHOLE] = Field(
-        7, description="Gaussians per input (limb: of the stiffness K_H(x))")
+        7, description="Gaussians per input (limb: of the stiffness K_H(x))"
+    )
     width_scale: Annotated[float, Field(ge=1e-6, le=1e6, allow_inf_nan=False)] = Field(
-        1.0, description="the Gaussians' width over their spacing")
+        1.0, description="the Gaussians' width over their spacing"
+    )
     margin: NotNegative = Field(0.05, description="the grid's margin beyond the data, a fraction of its range")
     method: Literal["least_squares", "gradient"] = Field("least_squares", description="the fit's method")
     ridge: NotNegative = Field(1e-10, description="least_squares: the ridge term")
@@ -315,8 +405,9 @@ def _kind(value: Any) -> str | None:
 
 #: the phase models by their ``kind``
 PHASE_MODELS = {"simulate": SimulatePhase, "fit": FitPhase}
-Phase = Annotated[Union[Annotated[SimulatePhase, Tag("simulate")], Annotated[FitPhase, Tag("fit")]],
-                  Discriminator(_kind)]  # fmt: skip
+Phase = Annotated[
+    Union[Annotated[SimulatePhase, Tag("simulate")], Annotated[FitPhase, Tag("fit")]], Discriminator(_kind)
+]
 
 
 class Safety(Declared):
@@ -330,15 +421,17 @@ class Metrics(Declared):
     """The recorded signals the metrics read, and the window they are taken over."""
 
     window: Annotated[list[Number], Field(min_length=2, max_length=2)] = unit(
-        "[t0, t1] (default: from 5 s after the start to the stop, or the whole run if shorter)", "s", default=None)
+        "[t0, t1] (default: from 5 s after the start to the stop, or the whole run if shorter)", "s", default=None
+    )
     force: Signal = Field(description="the interaction force along the axis")
     position: Signal = Field(description="the position along the axis")
     velocity: Signal = Field(description="the velocity along the axis")
     intention: Signal = Field(description="the human's intended position x_Hd")
     estimate: Signal | None = Field(None, description="the estimated intention x̂_Hd")
     outside: Signal | None = Field(None, description="the estimator's flag: 1 while outside its trained region")
-    omega: Positive | None = unit("the frequency of the lag fit (default: the intention's dominant one)", "rad/s",
-                                  default=None)  # fmt: skip
+    omega: Positive | None = unit(
+        "the frequency of the lag fit (default: the intention's dominant one)", "rad/s", default=None
+    )
     safety: Safety | None = None
 
 
@@ -360,33 +453,43 @@ class Report(Declared):
     proposed_adaptive: Text | None = Field(None, description="the proposed method adapting online (eqs. 17-18)")
     cases: dict[Name, Case] | None = Field(None, description="further comparisons: NAME → {impedance, proposed}")
     figures: dict[FigureKind, Annotated[str, StringConstraints(pattern=PNG_PATTERN)]] | None = Field(
-        None, description="figure kind → its PNG file name")
-    paper_figures: dict[FigureKind, Annotated[str, StringConstraints(min_length=1, max_length=40)] | None] | None = \
+        None, description="figure kind → its PNG file name"
+    )
+    paper_figures: dict[FigureKind, Annotated[str, StringConstraints(min_length=1, max_length=40)] | None] | None = (
         Field(None, description="figure kind → the paper's figure it reproduces ('Fig. 7'), cited in its title")
+    )
 
 
 class Limits(Declared):
     """What one run may ask for, raised for a scenario that needs more."""
 
-    max_steps: Annotated[int, Field(ge=1, le=10**15), WHOLE] = Field(limit_values.MAX_STEPS,
-                                                                     description="steps of one run")
+    max_steps: Annotated[int, Field(ge=1, le=10**15), WHOLE] = Field(
+        limit_values.MAX_STEPS, description="steps of one run"
+    )
     max_recorded_values: Annotated[int, Field(ge=1, le=10**15), WHOLE] = Field(
-        limit_values.MAX_RECORDED_VALUES, description="samples × signals of one run")
-    max_fmu_bytes: Annotated[int, Field(ge=1, le=10**15), WHOLE] = unit("an FMU archive, uncompressed", "B",
-                                                                 default=limit_values.MAX_FMU_BYTES)  # fmt: skip
-    max_fmu_entries: Annotated[int, Field(ge=1, le=10**15), WHOLE] = Field(limit_values.MAX_FMU_ENTRIES,
-                                                                    description="entries of an FMU archive")  # fmt: skip
+        limit_values.MAX_RECORDED_VALUES, description="samples × signals of one run"
+    )
+    max_fmu_bytes: Annotated[int, Field(ge=1, le=10**15), WHOLE] = unit(
+        "an FMU archive, uncompressed", "B", default=limit_values.MAX_FMU_BYTES
+    )
+    max_fmu_entries: Annotated[int, Field(ge=1, le=10**15), WHOLE] = Field(
+        limit_values.MAX_FMU_ENTRIES, description="entries of an FMU archive"
+    )
 
 
 class LoopSolving(Declared):
     """Solve the algebraic loops of the connections at each communication point (opt-in; absent: refused)."""
 
     tolerance: Annotated[float, Field(gt=0.0, lt=1.0, allow_inf_nan=False)] = Field(
-        1e-10, description="an iteration ends the loop's solution when every input of the loop moves by at most this, "
-                           "relative to its value (absolute below 1), and equals its source output as closely")
+        1e-10,
+        description="an iteration ends the loop's solution when every input of the loop moves by at most this, "
+        "relative to its value (absolute below 1), and equals its source output as closely",
+    )
     max_iterations: Annotated[int, Field(ge=1, le=10**6), WHOLE] = Field(
-        100, description="fixed-point iterations at one communication point before the run stops with a fault naming "
-                         "the loop")
+        100,
+        description="fixed-point iterations at one communication point before the run stops with a fault naming "
+        "the loop",
+    )
 
 
 class ScenarioFile(Declared):
@@ -394,34 +497,46 @@ class ScenarioFile(Declared):
 
     name: Name = Field(description="names the results folder, results/NAME")
     description: str = Field("", description="what the scenario is for")
-    extends: Text | None = Field(None, description="a scenario file this one builds on: mappings merged key by key, "
-                                                   "lists replaced, phases merged by name")  # fmt: skip
+    extends: Text | None = Field(
+        None,
+        description="a scenario file this one builds on: mappings merged key by key, "
+        "lists replaced, phases merged by name",
+    )
     step: Positive = unit("the fixed communication step; it divides the interval", "s")
     start: Number = unit("the start time", "s", default=0.0)
     stop: Number = unit("the stop time", "s")
-    algorithm: Literal[ALGORITHMS] = Field("gauss-seidel", description="gauss-seidel (feedthrough chains without "
-                                                                       "delay) or jacobi (a step of delay)")  # fmt: skip
-    order: list[Text] | None = Field(None, description="the instances in the Gauss-Seidel sweep's order (default: "
-                                                       "from the connection graph)")  # fmt: skip
+    algorithm: Literal[ALGORITHMS] = Field(
+        "gauss-seidel", description="gauss-seidel (feedthrough chains without delay) or jacobi (a step of delay)"
+    )
+    order: list[Text] | None = Field(
+        None, description="the instances in the Gauss-Seidel sweep's order (default: from the connection graph)"
+    )
     algebraic_loops: LoopSolving | None = Field(
-        None, description="solve each algebraic loop (outputs that depend on themselves through the connections and "
-                          "the FMUs' direct feedthrough) by fixed-point iteration at every communication point, from "
-                          "the point before (the first from the start values); absent: such a loop is refused. "
-                          "Gauss-Seidel without 'order' only")
+        None,
+        description="solve each algebraic loop (outputs that depend on themselves through the connections and "
+        "the FMUs' direct feedthrough) by fixed-point iteration at every communication point, from "
+        "the point before (the first from the start values); absent: such a loop is refused. "
+        "Gauss-Seidel without 'order' only",
+    )
     fmus: Annotated[dict[Identifier, Fmu], Field(min_length=1)] = Field(description="instance name → its FMU")
     connections: list[Annotated[str, StringConstraints(pattern=CONNECTION_PATTERN)]] = Field(
         description="'source.output -> target.input', one source per input, of any FMI type (scenarios/README.md, "
-                    "FMUs of your own, has the conversions); an array's whole name stands for its elements")
+        "FMUs of your own, has the conversions); an array's whole name stands for its elements"
+    )
     record: list[Signal] = Field([], description="the signals written to each run's CSV file")
     record_every: Count = Field(1, description="every how many steps a row is recorded")
     metrics: Metrics | None = None
     phases: Annotated[list[Phase], Field(min_length=1)] | None = Field(
-        None, description="simulate and fit phases, in order (default: one simulation)")
+        None, description="simulate and fit phases, in order (default: one simulation)"
+    )
     report: Report | None = None
     limits: Limits | None = None
     realtime: RealTime | None = None
-    events: list[Event] | None = Field(None, description="changes the master makes in every run, in order: "
-                                                         "{at, set}, {from, to, override}, {from, to, ramp}")  # fmt: skip
+    events: list[Event] | None = Field(
+        None,
+        description="changes the master makes in every run, in order: "
+        "{at, set}, {from, to, override}, {from, to, ramp}",
+    )
 
 
 #: the models whose mappings an ``extends`` merges key by key (a file that extends another may give them in part)

@@ -49,14 +49,19 @@ def field_name(loc: tuple, raw: object, kind: str = "") -> str:
             named = item.get("name") if isinstance(item, dict) else None
             if parts == ["phases"] and i + 1 < len(steps) and steps[i + 1] in PHASE_MODELS:
                 i += 1  # the tag pydantic puts after a phase
-            if parts == ["phases"] and isinstance(named, str) and NAME.fullmatch(named) and steps[i + 1:i + 2] != ["name"]:
+            if (
+                parts == ["phases"]
+                and isinstance(named, str)
+                and NAME.fullmatch(named)
+                and steps[i + 1 : i + 2] != ["name"]
+            ):
                 parts.append(named)
             else:
                 parts[-1:] = [f"{parts[-1] if parts else ''}[{step + 1}]"]
             node = item
         else:
             parts.append(str(step))
-            node = (node.get(step, node.get(str(step))) if isinstance(node, dict) else None)
+            node = node.get(step, node.get(str(step))) if isinstance(node, dict) else None
         i += 1
     return ".".join(parts) or "(top level)"
 
@@ -67,6 +72,7 @@ def message(error: dict, root: type) -> str:
     from orchestrator.scenario.declaration import PATTERN_MESSAGES, TEXT_PATTERN
 
     kind, value, context = error["type"], error.get("input"), error.get("ctx") or {}
+
     def number(v: Any) -> str:  # a 5,000-digit integer is quoted short
         return quote(v) if isinstance(v, int) else f"{v:g}"
 
@@ -83,8 +89,11 @@ def message(error: dict, root: type) -> str:
     if kind == "finite_number":
         return f"must be finite, not {value}"
     if kind == "greater_than":
-        return (f"must be positive, not {number(value)}" if context["gt"] == 0 else
-                f"must be more than {number(context['gt'])}, not {number(value)}")  # fmt: skip
+        return (
+            f"must be positive, not {number(value)}"
+            if context["gt"] == 0
+            else f"must be more than {number(context['gt'])}, not {number(value)}"
+        )
     if kind == "greater_than_equal":
         return f"must be at least {number(context['ge'])}, not {number(value)}"
     if kind == "less_than_equal":
@@ -119,10 +128,14 @@ def message(error: dict, root: type) -> str:
         return f"must be {what}{f' ({held})' if held else ''}, not {type(value).__name__}"
     if kind == "too_short":
         held = _described(root, error["loc"])
-        empty = ("must be a non-empty list" if context.get("field_type") == "List" else "must not be empty") + \
-            (f" ({held})" if held else "")  # fmt: skip
-        return empty if context.get("min_length") == 1 else \
-            f"must have {context['min_length']} items, not {context.get('actual_length')}"  # fmt: skip
+        empty = ("must be a non-empty list" if context.get("field_type") == "List" else "must not be empty") + (
+            f" ({held})" if held else ""
+        )
+        return (
+            empty
+            if context.get("min_length") == 1
+            else f"must have {context['min_length']} items, not {context.get('actual_length')}"
+        )
     if kind == "too_long":
         return f"must have at most {context['max_length']} items, not {context.get('actual_length')}"
     return error["msg"]  # the declaration's own checks (a parameter's value) say it in these words already
@@ -180,7 +193,9 @@ def _described(root: type, loc: tuple) -> str:
     if isinstance(parent, type) and issubclass(parent, BaseModel) and loc[-1] in parent.model_fields:
         text = parent.model_fields[loc[-1]].description or ""
     node = declared_at(root, loc)  # a mapping's value: the description its declared type carries
-    while not text and node is not None and (typing.get_origin(node) is typing.Annotated or _unwrapped(node) is not node):
+    while (
+        not text and node is not None and (typing.get_origin(node) is typing.Annotated or _unwrapped(node) is not node)
+    ):
         if typing.get_origin(node) is typing.Annotated:
             text = next((m.description for m in node.__metadata__ if isinstance(m, FieldInfo) and m.description), "")
             node = typing.get_args(node)[0]

@@ -12,8 +12,9 @@ from orchestrator.scenario.errors import ScenarioError, suggest
 from orchestrator.scenario.types import Event, Signal
 
 
-def events(declared: list | None, fmus: dict, start: float, stop: float, path: Any, field: str = "events"
-           ) -> tuple[Event, ...]:  # fmt: skip
+def events(
+    declared: list | None, fmus: dict, start: float, stop: float, path: Any, field: str = "events"
+) -> tuple[Event, ...]:
     """One :class:`Event` per variable an event names, in the scenario's order; the first problem as a
     :class:`ScenarioError` naming ``events[k]`` (``field``: a phase's, ``phases.NAME.events``) and the variable."""
     found: list[Event] = []
@@ -24,16 +25,25 @@ def events(declared: list | None, fmus: dict, start: float, stop: float, path: A
         where = f"{field}[{k}]"
         if not start <= begin < stop:
             key = "at" if kind == "set" else "from"
-            raise ScenarioError(path, f"{where}.{key}", f"{begin:g} s is outside the run ({start:g} to {stop:g} s; "
-                                                       f"an event needs a step after it)")  # fmt: skip
+            raise ScenarioError(
+                path,
+                f"{where}.{key}",
+                f"{begin:g} s is outside the run ({start:g} to {stop:g} s; an event needs a step after it)",
+            )
         if end is not None and not begin < end <= stop:
-            raise ScenarioError(path, f"{where}.to", f"must be after 'from' ({begin:g} s) and at most the stop "
-                                                     f"({stop:g} s), not {end:g}")  # fmt: skip
+            raise ScenarioError(
+                path,
+                f"{where}.to",
+                f"must be after 'from' ({begin:g} s) and at most the stop ({stop:g} s), not {end:g}",
+            )
         for text, value in getattr(spec, kind).items():
             instance, variable = text.split(".", 1)
             if instance not in fmus:
-                raise ScenarioError(path, f"{where}.{kind}", f"{quote(text)}: no FMU instance {quote(instance)}"
-                                                             f"{suggest(instance, list(fmus))}")  # fmt: skip
+                raise ScenarioError(
+                    path,
+                    f"{where}.{kind}",
+                    f"{quote(text)}: no FMU instance {quote(instance)}{suggest(instance, list(fmus))}",
+                )
             value = list(value) if kind == "ramp" else value
             found.append(Event(kind, Signal(instance, variable), begin, end, value, f"{where}.{kind}.{text}"))
     _no_overlap(found, path)
@@ -44,9 +54,16 @@ def _no_overlap(found: list[Event], path: Any) -> None:
     """Two overrides, or two ramps, of one variable over intervals that meet are refused: which would win is
     nowhere said."""
     for i, first in enumerate(found):
-        for second in found[i + 1:]:
-            if first.kind == second.kind != "set" and first.target == second.target and \
-                    first.start < second.end and second.start < first.end:  # fmt: skip
-                raise ScenarioError(path, second.field,
-                                    f"[{second.start:g}, {second.end:g}) s overlaps {first.field.split(f'.{first.kind}.')[0]}'s "
-                                    f"[{first.start:g}, {first.end:g}) s {first.kind} of {first.target}")
+        for second in found[i + 1 :]:
+            if (
+                first.kind == second.kind != "set"
+                and first.target == second.target
+                and first.start < second.end
+                and second.start < first.end
+            ):
+                raise ScenarioError(
+                    path,
+                    second.field,
+                    f"[{second.start:g}, {second.end:g}) s overlaps {first.field.split(f'.{first.kind}.')[0]}'s "
+                    f"[{first.start:g}, {first.end:g}) s {first.kind} of {first.target}",
+                )

@@ -44,10 +44,17 @@ def scenario_schema() -> dict[str, Any]:
         definitions[definition_name(name)] = parameters
     for fmu in ("Fmu", "FmuPart"):
         definitions[fmu]["allOf"] = by_component(components)
-    return {"$schema": DIALECT, "$id": SCENARIO_SCHEMA, "title": "phri-cosim scenario",
-            "description": generated.get("description", ""), "type": "object",
-            "if": {"required": ["extends"]}, "then": {"$ref": "#/$defs/ScenarioFilePart"},
-            "else": {"$ref": "#/$defs/ScenarioFile"}, "$defs": dict(sorted(definitions.items()))}  # fmt: skip
+    return {
+        "$schema": DIALECT,
+        "$id": SCENARIO_SCHEMA,
+        "title": "phri-cosim scenario",
+        "description": generated.get("description", ""),
+        "type": "object",
+        "if": {"required": ["extends"]},
+        "then": {"$ref": "#/$defs/ScenarioFilePart"},
+        "else": {"$ref": "#/$defs/ScenarioFile"},
+        "$defs": dict(sorted(definitions.items())),
+    }
 
 
 def _retarget(node: Any, merged: set[str]) -> Any:
@@ -135,7 +142,9 @@ def keys_table(schema: dict[str, Any], definition: str) -> list[str]:
                     else:  # an event: by the key that says what it does, its last property
                         key = list(definitions[target]["properties"])[-1]
                         label = f"{'an' if key[0] in 'aeiou' else 'a'} {key} event"
-                    rows.append(f"| `{path}{suffix}` | {label} | | {_cell(definitions[target].get('description', ''))} |")
+                    rows.append(
+                        f"| `{path}{suffix}` | {label} | | {_cell(definitions[target].get('description', ''))} |"
+                    )
                 walk(target, f"{path}{step}.", seen + (target,))
 
     walk(definition, "", (definition,))
@@ -178,12 +187,25 @@ def _plain(option: dict[str, Any]) -> str:
         return " or ".join(dict.fromkeys(_plain(o) for o in option["anyOf"] if o.get("type") != "null"))
     if "enum" in option:
         return " \\| ".join(f"`{v}`" for v in option["enum"])
-    bounds = [f"{symbol} {_number(option[key])}" for key, symbol in (("exclusiveMinimum", ">"), ("minimum", "≥"),
-                                                              ("exclusiveMaximum", "<"), ("maximum", "≤"))
-              if key in option and isinstance(option[key], (int, float)) and abs(option[key]) < 1e16]  # fmt: skip
-    word = {"number": "number", "integer": "whole number", "string": "text", "boolean": "boolean",
-            "array": "list", "object": "mapping"}.get(kind, "value") if isinstance(kind, str) else \
-        " or ".join(kind) if isinstance(kind, list) else "value"  # fmt: skip
+    bounds = [
+        f"{symbol} {_number(option[key])}"
+        for key, symbol in (("exclusiveMinimum", ">"), ("minimum", "≥"), ("exclusiveMaximum", "<"), ("maximum", "≤"))
+        if key in option and isinstance(option[key], (int, float)) and abs(option[key]) < 1e16
+    ]
+    word = (
+        {
+            "number": "number",
+            "integer": "whole number",
+            "string": "text",
+            "boolean": "boolean",
+            "array": "list",
+            "object": "mapping",
+        }.get(kind, "value")
+        if isinstance(kind, str)
+        else " or ".join(kind)
+        if isinstance(kind, list)
+        else "value"
+    )
     unit = f" ({option['unit']})" if "unit" in option else ""
     return word + (f" {', '.join(bounds)}" if bounds else "") + unit
 
@@ -196,7 +218,7 @@ def _default(prop: dict[str, Any]) -> str:
     if "default" not in prop or prop["default"] is None:
         return ""
     value = prop["default"]
-    return f"`{json.dumps(value) if not isinstance(value, str) else value}`" if value != "" else "`\"\"`"
+    return f"`{json.dumps(value) if not isinstance(value, str) else value}`" if value != "" else '`""`'
 
 
 def _cell(text: str) -> str:
@@ -212,14 +234,16 @@ def rendered_readme(text_now: str) -> str:
     """``text_now`` with the tables of keys between its markers rendered from the schemas' descriptions."""
     from orchestrator.errors import InputError
 
-    tables = {"scenario": keys_table(scenario_schema(), "ScenarioFile"),
-              "sweep": keys_table(_with_defs(sweep_schema(), "SweepFile"), "SweepFile")}
+    tables = {
+        "scenario": keys_table(scenario_schema(), "ScenarioFile"),
+        "sweep": keys_table(_with_defs(sweep_schema(), "SweepFile"), "SweepFile"),
+    }
     for kind, (marker, _) in MARKERS.items():
         start = text_now.find(marker)
         end = text_now.find(END, start)
         if start < 0 or end < 0:
             raise InputError(f"the Markdown file has no '{marker}' ... '{END}' section for the {kind} keys")
-        text_now = text_now[:start + len(marker)] + "\n" + "\n".join(tables[kind]) + "\n" + text_now[end:]
+        text_now = text_now[: start + len(marker)] + "\n" + "\n".join(tables[kind]) + "\n" + text_now[end:]
     return text_now
 
 

@@ -63,13 +63,20 @@ def set_by_path(raw: dict, target: str, value: Any, path: Path | str = "") -> No
     """Set ``value`` at the dotted ``target`` in a scenario mapping (creating mappings on the way)."""
     parts = target.split(".")
     if parts[0] == "extends":  # merged before any value is set: a value set here would be silently ignored
-        raise ScenarioError(path, target, "cannot be set: the file it names is merged in before overrides apply "
-                                          "(write a scenario file that extends the other)")  # fmt: skip
+        raise ScenarioError(
+            path,
+            target,
+            "cannot be set: the file it names is merged in before overrides apply "
+            "(write a scenario file that extends the other)",
+        )
     node: Any = raw
     for depth, part in enumerate(parts):
         last = depth == len(parts) - 1
-        name, index = (part[: part.index("[")], part[part.index("[") + 1: -1]) if part.endswith("]") and "[" in part \
-            else (part, None)  # fmt: skip
+        name, index = (
+            (part[: part.index("[")], part[part.index("[") + 1 : -1])
+            if part.endswith("]") and "[" in part
+            else (part, None)
+        )
         index = int(index) if index is not None and index.isdigit() else index
         if isinstance(node, list):  # the phases: by name
             match = [p for p in node if isinstance(p, dict) and p.get("name") == name]
@@ -82,7 +89,9 @@ def set_by_path(raw: dict, target: str, value: Any, path: Path | str = "") -> No
             raise ScenarioError(path, target, f"{quote('.'.join(parts[:depth]))} is not a mapping")
         if index is not None:
             if not isinstance(index, int):
-                raise ScenarioError(path, target, f"{quote(name + '[...]')} needs a whole number from 1 in the brackets")
+                raise ScenarioError(
+                    path, target, f"{quote(name + '[...]')} needs a whole number from 1 in the brackets"
+                )
             vector = node.get(name)
             if not isinstance(vector, list) or not 1 <= index <= len(vector):
                 raise ScenarioError(path, target, f"{quote(name)} has no element {index}")

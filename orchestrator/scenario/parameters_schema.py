@@ -13,8 +13,13 @@ import re
 from typing import Any
 
 #: FMI 2.0 types and the JSON Schema types of their values
-JSON_TYPES = {"Real": "number", "Integer": "integer", "Enumeration": "integer", "Boolean": "boolean",
-              "String": "string"}  # fmt: skip
+JSON_TYPES = {
+    "Real": "number",
+    "Integer": "integer",
+    "Enumeration": "integer",
+    "Boolean": "boolean",
+    "String": "string",
+}
 _ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")
 
 
@@ -38,10 +43,12 @@ def _value(variable: Any) -> Any:
 
 def _words(variable: Any, default: Any) -> str:
     """The hover text: what it is, its unit, its range and its default."""
-    facts = [f"unit {variable.unit}" if variable.unit else None,
-             f"from {variable.min}" if variable.min is not None else None,
-             f"to {variable.max}" if variable.max is not None else None,
-             f"default {default!r}" if default is not None else None]  # fmt: skip
+    facts = [
+        f"unit {variable.unit}" if variable.unit else None,
+        f"from {variable.min}" if variable.min is not None else None,
+        f"to {variable.max}" if variable.max is not None else None,
+        f"default {default!r}" if default is not None else None,
+    ]
     said = ", ".join(fact for fact in facts if fact)
     return f"{variable.description or variable.name} ({variable.causality}{'; ' + said if said else ''})"
 
@@ -66,8 +73,12 @@ def parameters_schema(model_variables: list[Any]) -> dict[str, Any]:
             continue
         default = _value(variable)
         words = _words(variable, default)
-        properties[variable.name] = {**_scalar(variable), "description": words, "markdownDescription": words,
-                                     **({"default": default} if default is not None else {})}  # fmt: skip
+        properties[variable.name] = {
+            **_scalar(variable),
+            "description": words,
+            "markdownDescription": words,
+            **({"default": default} if default is not None else {}),
+        }
         element = _ELEMENT.match(variable.name)
         if element:
             vectors.setdefault(element["base"], []).append(variable)
@@ -77,12 +88,21 @@ def parameters_schema(model_variables: list[Any]) -> dict[str, Any]:
         first, size = elements[0], len(elements)
         defaults = [_value(v) for v in elements]
         what = re.sub(r"\s*\((component|element) \d+\)$", "", first.description or base)
-        words = f"{what} ({first.causality}; a list of {size}" + (
-            f", unit {first.unit}" if first.unit else "") + (
-            f", default {defaults!r}" if all(d is not None for d in defaults) else "") + ")"  # fmt: skip
-        properties[base] = {"type": "array", "items": _scalar(first), "minItems": size, "maxItems": size,
-                            "description": words, "markdownDescription": words,
-                            **({"default": defaults} if all(d is not None for d in defaults) else {})}  # fmt: skip
+        words = (
+            f"{what} ({first.causality}; a list of {size}"
+            + (f", unit {first.unit}" if first.unit else "")
+            + (f", default {defaults!r}" if all(d is not None for d in defaults) else "")
+            + ")"
+        )
+        properties[base] = {
+            "type": "array",
+            "items": _scalar(first),
+            "minItems": size,
+            "maxItems": size,
+            "description": words,
+            "markdownDescription": words,
+            **({"default": defaults} if all(d is not None for d in defaults) else {}),
+        }
     return {"type": "object", "properties": dict(sorted(properties.items())), "additionalProperties": False}
 
 
@@ -103,6 +123,10 @@ def definition_name(component: str) -> str:
 
 def by_component(components: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     """The ``allOf`` of an FMU's schema: where ``component`` names one, ``parameters`` is that one's."""
-    return [{"if": {"properties": {"component": {"const": name}}, "required": ["component"]},
-             "then": {"properties": {"parameters": {"$ref": f"#/$defs/{definition_name(name)}"}}}}
-            for name in components]  # fmt: skip
+    return [
+        {
+            "if": {"properties": {"component": {"const": name}}, "required": ["component"]},
+            "then": {"properties": {"parameters": {"$ref": f"#/$defs/{definition_name(name)}"}}},
+        }
+        for name in components
+    ]

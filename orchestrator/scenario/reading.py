@@ -22,8 +22,9 @@ def read_yaml(path: Path) -> dict:
             raise ScenarioError(path, "", "is a folder, not a YAML file")
         size = path.stat().st_size
         if size > limit:
-            raise ScenarioError(path, "", f"is {size / 2**20:.1f} MiB; a scenario or sweep file may be at most "
-                                          f"{limit // 2**20} MiB")  # fmt: skip
+            raise ScenarioError(
+                path, "", f"is {size / 2**20:.1f} MiB; a scenario or sweep file may be at most {limit // 2**20} MiB"
+            )
         with path.open("rb") as stream:
             data = stream.read(limit + 1)  # a special file may say size 0 and never end
     except FileNotFoundError:
@@ -31,12 +32,15 @@ def read_yaml(path: Path) -> dict:
     except OSError as error:
         raise ScenarioError(path, "", f"cannot read the file ({error.strerror or error})") from None
     if len(data) > limit:
-        raise ScenarioError(path, "", f"is more than {limit // 2**20} MiB; a scenario or sweep file may be at most that")
+        raise ScenarioError(
+            path, "", f"is more than {limit // 2**20} MiB; a scenario or sweep file may be at most that"
+        )
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
-        raise ScenarioError(path, "", f"not a text file (byte 0x{data[error.start]:02x} at offset {error.start} is not "
-                                      "UTF-8)") from None  # fmt: skip
+        raise ScenarioError(
+            path, "", f"not a text file (byte 0x{data[error.start]:02x} at offset {error.start} is not UTF-8)"
+        ) from None
     if "\0" in text:
         raise ScenarioError(path, "", f"not a text file (a NUL byte at offset {text.index(chr(0))})")
     try:
@@ -76,13 +80,17 @@ class _ScenarioLoader(yaml.SafeLoader):
     def compose_node(self, parent, index):
         if self.check_event(yaml.AliasEvent):
             event = self.peek_event()
-            raise _Refused(f"line {event.start_mark.line + 1}: YAML aliases (*{quote(event.anchor, 40).strip(chr(39))}) "
-                           "are not accepted; write the value out")  # fmt: skip
+            raise _Refused(
+                f"line {event.start_mark.line + 1}: YAML aliases (*{quote(event.anchor, 40).strip(chr(39))}) "
+                "are not accepted; write the value out"
+            )
         self._depth += 1
         try:
             if self._depth > limit_values.MAX_YAML_DEPTH:
-                raise _Refused(f"line {self.peek_event().start_mark.line + 1}: nests deeper than "
-                               f"{limit_values.MAX_YAML_DEPTH} levels")  # fmt: skip
+                raise _Refused(
+                    f"line {self.peek_event().start_mark.line + 1}: nests deeper than "
+                    f"{limit_values.MAX_YAML_DEPTH} levels"
+                )
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
@@ -104,5 +112,7 @@ class _ScenarioLoader(yaml.SafeLoader):
 # a signed exponent (1.0e-10) and gave the text '1e-10' otherwise. Forms with a dot and no exponent are 1.1's own;
 # the mantissa holds a digit before any '_' (PyYAML drops the '_': '._e5' would be '.e5', no number).
 _ScenarioLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9][0-9_]*)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."))
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9][0-9_]*)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)

@@ -22,11 +22,21 @@ def _one_or_more(value: Any) -> Any:
     return [value] if isinstance(value, str) else value
 
 
-Targets = Annotated[list[Text], BeforeValidator(_one_or_more), Field(min_length=1), WithJsonSchema(
-    {"anyOf": [{"type": "string", "minLength": 1},
-               {"type": "array", "items": {"type": "string", "minLength": 1}, "minItems": 1}],
-     "description": "the dotted paths into the base scenario the value is set at (fmus.human.parameters.K_H, "
-                    "phases.predict.stop, fmus.controller.parameters.x_0[2])"})]  # fmt: skip
+Targets = Annotated[
+    list[Text],
+    BeforeValidator(_one_or_more),
+    Field(min_length=1),
+    WithJsonSchema(
+        {
+            "anyOf": [
+                {"type": "string", "minLength": 1},
+                {"type": "array", "items": {"type": "string", "minLength": 1}, "minItems": 1},
+            ],
+            "description": "the dotted paths into the base scenario the value is set at (fmus.human.parameters.K_H, "
+            "phases.predict.stop, fmus.controller.parameters.x_0[2])",
+        }
+    ),
+]
 
 
 def _value(value: Any) -> Any:
@@ -35,8 +45,9 @@ def _value(value: Any) -> Any:
         return value
     problem = number_problem(value) if isinstance(value, (int, float)) else None
     if problem or not isinstance(value, (int, float)):
-        raise PydanticCustomError("value", problem or "must be a number, a boolean or a string, not {value}",
-                                  {"value": quote(value)})  # fmt: skip
+        raise PydanticCustomError(
+            "value", problem or "must be a number, a boolean or a string, not {value}", {"value": quote(value)}
+        )
     return value
 
 
@@ -58,8 +69,9 @@ class Distribution(Declared):
     uniform: Bounds | None = Field(None, description="[low, high]")
     loguniform: Bounds | None = Field(None, description="[low, high], both positive: uniform in the logarithm")
     normal: Bounds | None = Field(None, description="[mean, standard deviation]")
-    choice: Annotated[list[Value], Field(min_length=1)] | None = Field(None, description="the values to choose from, "
-                                                                                         "with equal chances")  # fmt: skip
+    choice: Annotated[list[Value], Field(min_length=1)] | None = Field(
+        None, description="the values to choose from, with equal chances"
+    )
 
 
 class Random(Declared):
@@ -68,12 +80,14 @@ class Random(Declared):
     samples: Annotated[int, Field(ge=1, le=10**15), WHOLE] = Field(description="the number of variants")
     seed: Annotated[int, Field(ge=0, lt=2**63), WHOLE] = Field(description="the seed of numpy's default generator")
     parameters: Annotated[dict[Name, Distribution], Field(min_length=1)] = Field(
-        description="parameter name (a column of sweep.csv) → its targets and distribution")
+        description="parameter name (a column of sweep.csv) → its targets and distribution"
+    )
 
 
 class SweepLimits(Declared):
-    max_variants: Annotated[int, Field(ge=1, le=10**9), WHOLE] = Field(100_000,
-                                                                       description="the variants one sweep may run")
+    max_variants: Annotated[int, Field(ge=1, le=10**9), WHOLE] = Field(
+        100_000, description="the variants one sweep may run"
+    )
 
 
 class SweepFile(Declared):
@@ -82,11 +96,15 @@ class SweepFile(Declared):
     name: Name = Field(description="names the sweep's plots")
     base: Text = Field(description="the base scenario file, relative to the sweep file")
     description: str = Field("", description="what the study is for")
-    metric: Text = Field(description="the metric plotted against each parameter (a column of sweep.csv: "
-                                     "force_reduction, proposed.rms_force, cases.NAME.force_reduction)")  # fmt: skip
+    metric: Text = Field(
+        description="the metric plotted against each parameter (a column of sweep.csv: "
+        "force_reduction, proposed.rms_force, cases.NAME.force_reduction)"
+    )
     grid: Annotated[dict[Name, GridAxis], Field(min_length=1)] | None = Field(
-        None, description="parameter name → its targets and values (exactly one of grid and random)")
+        None, description="parameter name → its targets and values (exactly one of grid and random)"
+    )
     random: Random | None = None
     phases: Annotated[list[Text], Field(min_length=1)] | None = Field(
-        None, description="the base scenario's phases a variant runs, with the phases they read (default: all)")
+        None, description="the base scenario's phases a variant runs, with the phases they read (default: all)"
+    )
     limits: SweepLimits | None = None

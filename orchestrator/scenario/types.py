@@ -178,7 +178,9 @@ class Scenario:
     results: Path = Path("results")  # the results root: its default output folder is results/<name>
     algebraic_loops: AlgebraicLoops | None = None  # None: an algebraic loop is refused
     events: tuple[Event, ...] = ()  # applied by the master in every run (orchestrator.core.events)
-    realtime: Any = None  # an orchestrator.core.pacing.RealTime: every run paced to the wall clock; None: as fast as it can
+    realtime: Any = (
+        None  # an orchestrator.core.pacing.RealTime: every run paced to the wall clock; None: as fast as it can
+    )
 
     @property
     def steps(self) -> int:

@@ -143,8 +143,10 @@ class FolderLock:
                     retries += 1  # no live owner named: a probe's instant, or an owner between open and write
                     time.sleep(0.005)
                     continue
-                raise InputError(f"{self.target}: another run writes there now ({holder or 'PID unknown'}); wait "
-                                 "for it to end or choose another --out") from None  # fmt: skip
+                raise InputError(
+                    f"{self.target}: another run writes there now ({holder or 'PID unknown'}); wait "
+                    "for it to end or choose another --out"
+                ) from None
             except OSError:  # flock does not work here: the empty file just made is no lock, and must not look one
                 _remove_if_empty(stream, self.path)
                 stream.close()
@@ -178,8 +180,10 @@ class FolderLock:
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
         except OSError as error:
             if error.errno == errno.ELOOP:
-                raise InputError(f"{self.target}: its lock {self.path} is a symbolic link, not a lock file of "
-                                 "phri-cosim; remove it or choose another --out") from None  # fmt: skip
+                raise InputError(
+                    f"{self.target}: its lock {self.path} is a symbolic link, not a lock file of "
+                    "phri-cosim; remove it or choose another --out"
+                ) from None
             raise
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             os.close(fd)
@@ -204,10 +208,11 @@ class FolderLock:
                 if holder is not None and holder.alive() is False:
                     self._take_over(holder)
                     continue
-                where = "" if holder is None or holder.alive() else (
-                    f"; if that run is gone, remove {self.path}")  # fmt: skip
-                raise InputError(f"{self.target}: another run writes there now ({holder or 'owner unknown'}){where}; "
-                                 "wait for it to end or choose another --out")  # fmt: skip
+                where = "" if holder is None or holder.alive() else (f"; if that run is gone, remove {self.path}")
+                raise InputError(
+                    f"{self.target}: another run writes there now ({holder or 'owner unknown'}){where}; "
+                    "wait for it to end or choose another --out"
+                )
             raise InputError(f"{self.target}: could not take the lock {self.path} (others keep taking it)")
         finally:
             private.unlink(missing_ok=True)

@@ -109,8 +109,11 @@ def foreign(folder: Path, manifest: Manifest) -> list[str]:
     or, for an older marker, not of a type it writes. Sorted, shallowest first."""
     present = entries(folder)
     if manifest.legacy:
-        unknown = [p for p, size in present.items()
-                   if size == -1 or (size is not None and not p.endswith(_RECOGNISED_SUFFIXES))]  # fmt: skip
+        unknown = [
+            p
+            for p, size in present.items()
+            if size == -1 or (size is not None and not p.endswith(_RECOGNISED_SUFFIXES))
+        ]
     else:
         unknown = [p for p, size in present.items() if p not in manifest.entries or size == -1]
     # an entry under a foreign folder is said by that folder
@@ -157,9 +160,12 @@ def add(folder: Path, names: list[str]) -> Path:
         raise ValueError(f"{folder}: no marker of this version to add to")
     for name in names:
         _sync_file(folder / name)
-    listed = {name: (None if size is None else {"size": size, **({"sha256": found.hashes[name]}
-                                                                  if name in found.hashes else {})})
-              for name, size in found.entries.items()}  # fmt: skip
+    listed = {
+        name: (
+            None if size is None else {"size": size, **({"sha256": found.hashes[name]} if name in found.hashes else {})}
+        )
+        for name, size in found.entries.items()
+    }
     listed.update(_listing(folder, {name: 0 for name in names}))
     return _write_marker(folder, found.kind, found.about, listed)
 
@@ -232,14 +238,19 @@ def verify_sizes(folder: Path, manifest: Manifest) -> None:
         except OSError:
             raise InputError(f"{folder}: {name} is missing (its run wrote it); run it again") from None
         if size is None and not path.is_dir() or size is not None and size >= 0 and status.st_size != size:
-            raise InputError(f"{folder}: {name} changed after the run ({status.st_size:,} bytes where its run wrote "
-                             f"{size:,}); run it again, or open a copy that was not changed")  # fmt: skip
+            raise InputError(
+                f"{folder}: {name} changed after the run ({status.st_size:,} bytes where its run wrote "
+                f"{size:,}); run it again, or open a copy that was not changed"
+            )
 
 
 def changed_files(folder: Path, manifest: Manifest) -> list[str]:
     """The files of ``folder`` whose content differs from what its marker lists (each hashed), sorted."""
-    return sorted(name for name, size in manifest.entries.items()
-                  if size is not None and size >= 0 and problem(folder, manifest, name) is not None)  # fmt: skip
+    return sorted(
+        name
+        for name, size in manifest.entries.items()
+        if size is not None and size >= 0 and problem(folder, manifest, name) is not None
+    )
 
 
 def sync_folder(folder: Path) -> None:

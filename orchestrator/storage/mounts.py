@@ -8,9 +8,27 @@ import re
 from pathlib import Path
 
 #: filesystems whose ``flock`` does not work across hosts, or not at all (sshfs and its kin are FUSE)
-NETWORK_FILESYSTEMS = frozenset({"nfs", "nfs4", "cifs", "smb3", "smbfs", "ncpfs", "afs", "ceph", "glusterfs",
-                                 "lustre", "9p", "fuse.sshfs", "fuse.rclone", "fuse.s3fs", "fuse.gcsfuse",
-                                 "fuse.glusterfs", "fuse.cephfs"})  # fmt: skip
+NETWORK_FILESYSTEMS = frozenset(
+    {
+        "nfs",
+        "nfs4",
+        "cifs",
+        "smb3",
+        "smbfs",
+        "ncpfs",
+        "afs",
+        "ceph",
+        "glusterfs",
+        "lustre",
+        "9p",
+        "fuse.sshfs",
+        "fuse.rclone",
+        "fuse.s3fs",
+        "fuse.gcsfuse",
+        "fuse.glusterfs",
+        "fuse.cephfs",
+    }
+)
 #: filesystems that stack others, where renaming a folder of a lower layer fails (EXDEV)
 UNION_FILESYSTEMS = frozenset({"overlay", "aufs", "fuse.unionfs", "fuse.mergerfs"})
 _ESCAPE = re.compile(r"\\([0-7]{3})")

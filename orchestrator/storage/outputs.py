@@ -71,8 +71,10 @@ def check_target(target: Path, kind: str = "run", inputs: list[Path] | tuple = (
     try:
         str(target).encode("utf-8")
     except UnicodeEncodeError:
-        raise InputError(f"{target}: a path that is not UTF-8 text; the FMUs are given paths inside it (the network "
-                         "file) as FMI strings, which are UTF-8, so choose another --out") from None  # fmt: skip
+        raise InputError(
+            f"{target}: a path that is not UTF-8 text; the FMUs are given paths inside it (the network "
+            "file) as FMI strings, which are UTF-8, so choose another --out"
+        ) from None
     _check_name_lengths(target)
     if target.is_symlink():  # what a link resolves to is the target: one left is a loop
         raise InputError(f"{target}: a loop of symbolic links (choose another --out)")
@@ -80,24 +82,32 @@ def check_target(target: Path, kind: str = "run", inputs: list[Path] | tuple = (
         raise InputError(f"{target}: exists and is not a folder (choose another --out)")
     side = _SIDE_FOLDER.fullmatch(target.name)
     if side:
-        raise InputError(f"{target}: a name phri-cosim keeps for the {side['kind']} folder of "
-                         f"{target.parent / side['target']}; choose another --out")  # fmt: skip
+        raise InputError(
+            f"{target}: a name phri-cosim keeps for the {side['kind']} folder of "
+            f"{target.parent / side['target']}; choose another --out"
+        )
     cwd = resolved(Path.cwd())
     if cwd == target or target in cwd.parents:
-        raise InputError(f"{target}: holds the working directory {cwd}; results replace their folder whole, so "
-                         "choose a folder outside it (e.g. --out results/NAME)")  # fmt: skip
+        raise InputError(
+            f"{target}: holds the working directory {cwd}; results replace their folder whole, so "
+            "choose a folder outside it (e.g. --out results/NAME)"
+        )
     found = _inputs_inside(target, list(inputs))
     if found is not None:
-        raise InputError(f"{target}: holds {found}, an input of this command; results replace their folder whole, "
-                         "so keep inputs outside it or choose another --out")  # fmt: skip
+        raise InputError(
+            f"{target}: holds {found}, an input of this command; results replace their folder whole, "
+            "so keep inputs outside it or choose another --out"
+        )
     if target.is_dir():
         if contents:
             _check_contents(target, kind)
             if kind == "run":
                 _check_owner_may_move(target)
         if is_mount_point(target):
-            raise InputError(f"{target}: is a mount point (a filesystem or a bind mount of its own), which no rename can replace; write "
-                             f"into a folder inside it instead (e.g. --out {target / 'results'})")  # fmt: skip
+            raise InputError(
+                f"{target}: is a mount point (a filesystem or a bind mount of its own), which no rename can replace; write "
+                f"into a folder inside it instead (e.g. --out {target / 'results'})"
+            )
     parent = target.parent
     while not parent.exists():
         parent = parent.parent
@@ -117,8 +127,10 @@ def _check_name_lengths(target: Path) -> None:
     longest = max(target.parts[1:], key=lambda part: len(os.fsencode(part)), default="")
     if len(os.fsencode(longest)) > _NAME_MAX or len(os.fsencode(target.name)) > _NAME_MAX - _SIDE_NAME_EXTRA:
         limit = _NAME_MAX if longest != target.name else _NAME_MAX - _SIDE_NAME_EXTRA
-        raise InputError(f"{str(target)[:80]}...: the name {longest[:24]}... is longer than {limit} bytes (the "
-                         "filesystem's limit, less what the staging folder's name adds); choose a shorter --out")
+        raise InputError(
+            f"{str(target)[:80]}...: the name {longest[:24]}... is longer than {limit} bytes (the "
+            "filesystem's limit, less what the staging folder's name adds); choose a shorter --out"
+        )
     if len(os.fsencode(str(target))) > 4000:
         raise InputError(f"{str(target)[:60]}...: a path longer than 4000 bytes; choose a shorter --out")
 
@@ -128,28 +140,36 @@ def _check_owner_may_move(target: Path) -> None:
     another user's results there would fail after the whole run."""
     parent = target.parent.stat()
     if parent.st_mode & stat.S_ISVTX and os.geteuid() not in (0, parent.st_uid, target.stat().st_uid):
-        raise InputError(f"{target}: belongs to another user and lies in a sticky folder ({target.parent}), where "
-                         "only its owner can move it, and results replace their folder; choose another --out")
+        raise InputError(
+            f"{target}: belongs to another user and lies in a sticky folder ({target.parent}), where "
+            "only its owner can move it, and results replace their folder; choose another --out"
+        )
 
 
 def _check_contents(target: Path, kind: str) -> None:
     found = manifest.read(target)
     if found is None:
         if any(target.iterdir()):
-            raise InputError(f"{target}: exists, is not empty and holds no results of phri-cosim (no "
-                             f"{manifest.MARKERS[kind]}); results replace their folder whole, so choose a new or "
-                             "empty folder")  # fmt: skip
+            raise InputError(
+                f"{target}: exists, is not empty and holds no results of phri-cosim (no "
+                f"{manifest.MARKERS[kind]}); results replace their folder whole, so choose a new or "
+                "empty folder"
+            )
         return
     if found.kind != kind:
         held_by, wanted = ("a sweep", "a run") if found.kind == "sweep" else ("a run", "a sweep")
-        raise InputError(f"{target}: holds {held_by}'s results ({manifest.MARKERS[found.kind]}), which {wanted} "
-                         f"never replaces or writes into; choose another --out")  # fmt: skip
+        raise InputError(
+            f"{target}: holds {held_by}'s results ({manifest.MARKERS[found.kind]}), which {wanted} "
+            f"never replaces or writes into; choose another --out"
+        )
     if kind == "run":
         strangers = manifest.foreign(target, found)
         if strangers:
             more = f" (and {len(strangers) - 1} more)" if len(strangers) > 1 else ""
-            raise InputError(f"{target}: holds {strangers[0]}{more}, which phri-cosim did not write there; results "
-                             "replace their folder whole, so move it out or choose another --out")  # fmt: skip
+            raise InputError(
+                f"{target}: holds {strangers[0]}{more}, which phri-cosim did not write there; results "
+                "replace their folder whole, so move it out or choose another --out"
+            )
 
 
 def check_tree(target: Path, owner: Path | None = None) -> None:
@@ -164,14 +184,18 @@ def check_tree(target: Path, owner: Path | None = None) -> None:
             break
         side = _SIDE_FOLDER.fullmatch(folder.name)
         if side:
-            raise InputError(f"{target}: lies in {folder}, a folder where phri-cosim stages the results of "
-                             f"{folder.parent / side['target']}; choose another --out")  # fmt: skip
+            raise InputError(
+                f"{target}: lies in {folder}, a folder where phri-cosim stages the results of "
+                f"{folder.parent / side['target']}; choose another --out"
+            )
         if folder == owner:
             continue
         holder = held(lock_path(folder))
         if holder is not None:
-            raise InputError(f"{target}: lies in {folder}, the results folder of a command that writes it now "
-                             f"({holder}); wait for it to end or choose another --out")  # fmt: skip
+            raise InputError(
+                f"{target}: lies in {folder}, the results folder of a command that writes it now "
+                f"({holder}); wait for it to end or choose another --out"
+            )
     if not target.is_dir():
         return
     # a folder of results (or an empty one) is walked whole; any other is refused by its contents anyway, and only
@@ -182,9 +206,11 @@ def check_tree(target: Path, owner: Path | None = None) -> None:
             if name.startswith(".") and name.endswith(".lock"):
                 holder = held(Path(root) / name)
                 if holder is not None:
-                    inner = Path(root) / name[1:-len(".lock")]
-                    raise InputError(f"{target}: holds {inner}, the results folder of a command that writes it now "
-                                     f"({holder}); wait for it to end or choose another --out")  # fmt: skip
+                    inner = Path(root) / name[1 : -len(".lock")]
+                    raise InputError(
+                        f"{target}: holds {inner}, the results folder of a command that writes it now "
+                        f"({holder}); wait for it to end or choose another --out"
+                    )
 
 
 def check_movable(target: Path) -> None:
@@ -202,16 +228,20 @@ def check_movable(target: Path) -> None:
     except OSError as error:
         owners.remove_record(target)
         if error.errno == errno.EXDEV:
-            raise InputError(f"{target}: cannot be renamed (a folder of an overlay filesystem's lower layer, as in "
-                             "a container image), and results replace their folder by a rename; write them into a "
-                             "new folder") from None  # fmt: skip
+            raise InputError(
+                f"{target}: cannot be renamed (a folder of an overlay filesystem's lower layer, as in "
+                "a container image), and results replace their folder by a rename; write them into a "
+                "new folder"
+            ) from None
         raise
     try:
         os.rename(aside, target)
         owners.remove_record(target)
     except OSError as error:
-        raise InputError(f"{target}: a trial move could not be undone ({error.strerror}); the folder is in {aside}, "
-                         f"which the next command on {target} puts back") from None  # fmt: skip
+        raise InputError(
+            f"{target}: a trial move could not be undone ({error.strerror}); the folder is in {aside}, "
+            f"which the next command on {target} puts back"
+        ) from None
 
 
 def _free_name(path: Path) -> Path:
@@ -236,9 +266,11 @@ def _make_movable_folder(staging: Path, target: Path) -> None:
     except OSError as error:
         shutil.rmtree(new, ignore_errors=True)
         if error.errno == errno.EXDEV:
-            raise InputError(f"{target}: folders cannot be renamed there (an overlay filesystem, as in a "
-                             "container), and results are swapped in by a rename; write them to another filesystem "
-                             "(a volume)") from None  # fmt: skip
+            raise InputError(
+                f"{target}: folders cannot be renamed there (an overlay filesystem, as in a "
+                "container), and results are swapped in by a rename; write them to another filesystem "
+                "(a volume)"
+            ) from None
         raise
 
 
@@ -265,8 +297,11 @@ def _side_folders(target: Path, kind: str) -> list[Path]:
         side = _SIDE_FOLDER.fullmatch(name)
         return side is not None and side["target"] == target.name and side["kind"] == kind
 
-    return sorted(p for p in target.parent.glob(f".{glob_escape(target.name)}.{kind}-*")
-                  if ours(p.name) and p.is_dir() and not p.is_symlink())  # fmt: skip
+    return sorted(
+        p
+        for p in target.parent.glob(f".{glob_escape(target.name)}.{kind}-*")
+        if ours(p.name) and p.is_dir() and not p.is_symlink()
+    )
 
 
 def glob_escape(name: str) -> str:
@@ -288,8 +323,10 @@ def _remove_own(folder: Path, target: Path) -> None:
     if folder.is_dir() and not folder.is_symlink() and _left_behind(folder, target):
         shutil.rmtree(folder, ignore_errors=True)
         return
-    raise InputError(f"{target}: {folder} is in the way of its staging folder and phri-cosim did not make it; move "
-                     "it or choose another --out")  # fmt: skip
+    raise InputError(
+        f"{target}: {folder} is in the way of its staging folder and phri-cosim did not make it; move "
+        "it or choose another --out"
+    )
 
 
 def recover(target: Path) -> str | None:
@@ -366,8 +403,9 @@ class OutputFolder:
     ``inputs``: the files the command reads (refused inside the target); ``owner``: an ancestor whose lock the
     caller holds for this folder (a sweep, for its variants); ``about``: what the marker records of the command."""
 
-    def __init__(self, target: Path, inputs: list[Path] | tuple = (), owner: Path | None = None,
-                 about: dict | None = None) -> None:  # fmt: skip
+    def __init__(
+        self, target: Path, inputs: list[Path] | tuple = (), owner: Path | None = None, about: dict | None = None
+    ) -> None:
         self.target = resolved(target)
         self.inputs = list(inputs)
         self.owner = owner
@@ -427,7 +465,7 @@ class OutputFolder:
     def final(self, path: Path | str) -> str:
         """A path under the staging folder, as it reads once the folder is swapped in."""
         text, staging = str(path), str(self._staged)
-        return str(self.target) + text[len(staging):] if self._staged and text.startswith(staging + "/") else text
+        return str(self.target) + text[len(staging) :] if self._staged and text.startswith(staging + "/") else text
 
     def sub(self, name: str) -> SubFolder:
         return SubFolder(self, name)
@@ -459,9 +497,10 @@ class OutputFolder:
                     previous = self._swap_by_renames(staging, target)
         except OSError as error:  # the new results are kept, whole, beside the target
             owners.remove_record(target)  # the previous results stay where they are
-            raise CommitError(f"{target}: the new results could not be moved in ({error.strerror or error}); "
-                              f"the previous results are as they were, the new ones in {self._keep_new()}"
-                              ) from None  # fmt: skip
+            raise CommitError(
+                f"{target}: the new results could not be moved in ({error.strerror or error}); "
+                f"the previous results are as they were, the new ones in {self._keep_new()}"
+            ) from None
         self.committed = True
         self.staging = None
         owners.remove_record(target)  # the staging folder's record: these are results now
@@ -485,8 +524,11 @@ class OutputFolder:
         kept = _free_name(target.with_name(f"{target.name}.previous-{os.getpid()}"))
         os.rename(target, kept)
         manifest.sync_folder(target.parent)
-        print(f"note: {target}: {changed} of the previous results changed after their run; the previous results, "
-              f"with it, are kept in {kept}", file=sys.stderr)  # fmt: skip
+        print(
+            f"note: {target}: {changed} of the previous results changed after their run; the previous results, "
+            f"with it, are kept in {kept}",
+            file=sys.stderr,
+        )
 
     def _keep_new(self) -> Path:
         """Keep the staging folder (the new results, whole, with their marker) beside the target, under a name no
@@ -518,12 +560,16 @@ class OutputFolder:
                 manifest.sync_folder(parent)
                 owners.remove_record(target)
             except OSError:
-                raise CommitError(f"{target}: the new results could not be moved in ({error.strerror}); they are in "
-                                  f"{staging}, and the previous ones in {old}, which the next run on {target} puts "
-                                  "back") from None  # fmt: skip
-            raise CommitError(f"{target}: the new results could not be moved in ({error.strerror}); the previous "
-                              f"results are back in place, the new ones in {staging} (removed by the next run "
-                              "there)") from None  # fmt: skip
+                raise CommitError(
+                    f"{target}: the new results could not be moved in ({error.strerror}); they are in "
+                    f"{staging}, and the previous ones in {old}, which the next run on {target} puts "
+                    "back"
+                ) from None
+            raise CommitError(
+                f"{target}: the new results could not be moved in ({error.strerror}); the previous "
+                f"results are back in place, the new ones in {staging} (removed by the next run "
+                "there)"
+            ) from None
         manifest.sync_folder(parent)
         return old
 
@@ -543,19 +589,32 @@ class OutputFolder:
                 manifest.sync_folder(target.parent)
             except OSError as error:
                 kept = previous
-                print(f"note: {target}: the previous results could not be moved beside it ({error.strerror})",
-                      file=sys.stderr)  # fmt: skip
-            what = (f"{strangers[0]} appeared in the previous results while the new ones went in" if strangers else
-                    f"{changed[0]}" + (f" (and {len(changed) - 1} more)" if len(changed) > 1 else "") +
-                    " of the previous results changed after their run")  # fmt: skip
+                print(
+                    f"note: {target}: the previous results could not be moved beside it ({error.strerror})",
+                    file=sys.stderr,
+                )
+            what = (
+                f"{strangers[0]} appeared in the previous results while the new ones went in"
+                if strangers
+                else f"{changed[0]}"
+                + (f" (and {len(changed) - 1} more)" if len(changed) > 1 else "")
+                + " of the previous results changed after their run"
+            )
             print(f"note: {target}: {what}; the previous results, with it, are kept in {kept}", file=sys.stderr)
             return
         failed: list[str] = []
-        shutil.rmtree(previous, onerror=lambda function, path, info: failed.append(
-            f"{path}: {getattr(info[1], 'strerror', None) or info[1]}"))  # fmt: skip
+        shutil.rmtree(
+            previous,
+            onerror=lambda function, path, info: failed.append(
+                f"{path}: {getattr(info[1], 'strerror', None) or info[1]}"
+            ),
+        )
         if failed:
-            print(f"note: {target}: the previous results could not all be removed ({failed[0]}); what is left of "
-                  f"them is in {previous}", file=sys.stderr)  # fmt: skip
+            print(
+                f"note: {target}: the previous results could not all be removed ({failed[0]}); what is left of "
+                f"them is in {previous}",
+                file=sys.stderr,
+            )
 
     def __exit__(self, *exc) -> None:
         try:

@@ -105,8 +105,10 @@ def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
         with open(path, newline="") as stream:
             names = next(csv.reader([stream.readline()]), [])
             # unquoted fields are numbers (float() each), quoted ones a String column's texts
-            values = [[math.nan if isinstance(field, str) else field for field in row]
-                      for row in csv.reader(stream, quoting=csv.QUOTE_NONNUMERIC)]  # fmt: skip
+            values = [
+                [math.nan if isinstance(field, str) else field for field in row]
+                for row in csv.reader(stream, quoting=csv.QUOTE_NONNUMERIC)
+            ]
     except (OSError, ValueError, UnicodeDecodeError, csv.Error) as error:
         raise InputError(f"{path}: not a CSV trace written by the orchestrator ({str(error)[:120]})") from None
     if any(len(row) != len(names) for row in values):
@@ -133,4 +135,3 @@ def versions() -> dict[str, str]:
     """Versions of what produced the results (no timestamps: the same run gives byte-identical files); looked up
     once per process (each lookup reads the installed packages' metadata)."""
     return dict(_versions())
-

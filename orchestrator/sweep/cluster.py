@@ -45,15 +45,24 @@ def _start(scheduler: str | None, workers: int | None):
             # no statistical profiler in the workers: it samples the running task's stack every 10 ms for the
             # dashboard, which this cluster does not have, and made a step loop a fifth slower (87-95 against
             # 70-72 µs a step, measured alternating)
-            with dask.config.set({"distributed.scheduler.worker-saturation": 1.0,
-                                  "distributed.worker.profile.enabled": False,
-                                  "temporary-directory": str(scratch)}):  # fmt: skip
-                cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
-                                       processes=True, dashboard_address=None, host="127.0.0.1",
-                                       local_directory=str(scratch),
-                                       # its scheduler's HTTP routes (health, metrics) on a free loopback port: by
-                                       # default on 8787, and a second sweep on the machine warned that it was taken
-                                       scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})  # fmt: skip
+            with dask.config.set(
+                {
+                    "distributed.scheduler.worker-saturation": 1.0,
+                    "distributed.worker.profile.enabled": False,
+                    "temporary-directory": str(scratch),
+                }
+            ):
+                cluster = LocalCluster(
+                    n_workers=workers or default_workers(),
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    host="127.0.0.1",
+                    local_directory=str(scratch),
+                    # its scheduler's HTTP routes (health, metrics) on a free loopback port: by
+                    # default on 8787, and a second sweep on the machine warned that it was taken
+                    scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+                )
                 cluster.phri_scratch = scratch
         client = Client(cluster if cluster is not None else scheduler)
     return client, cluster
@@ -67,15 +76,28 @@ def allowed_workers(client, code: dict[str, Any]) -> tuple[list[str], dict[str, 
     identities = client.run(code_identity)
     for address, identity in sorted(identities.items()):
         if identity.get("digest") != code["digest"]:
-            print(f"note: worker {address} runs other code ({code_summary(identity)}) than this command "
-                  f"({code_summary(code)}); refused: it runs none of the variants", file=sys.stderr)  # fmt: skip
+            print(
+                f"note: worker {address} runs other code ({code_summary(identity)}) than this command "
+                f"({code_summary(code)}); refused: it runs none of the variants",
+                file=sys.stderr,
+            )
     allowed = sorted(address for address, identity in identities.items() if identity.get("digest") == code["digest"])
     return allowed, identities
 
 
-def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, progress: bool, verbose,
-                   taken: list, todo: list[int], rows: dict[int, dict[str, Any]], claim: Callable[[], None],
-                   should_stop=None) -> dict[str, Any]:  # fmt: skip
+def run_on_cluster(
+    sweep: Sweep,
+    out: Path,
+    scheduler: str | None,
+    workers: int | None,
+    progress: bool,
+    verbose,
+    taken: list,
+    todo: list[int],
+    rows: dict[int, dict[str, Any]],
+    claim: Callable[[], None],
+    should_stop=None,
+) -> dict[str, Any]:
     """Run the variants ``todo`` (their snapshots ``taken``), each row into ``rows`` as it comes back; the timing
     for sweep.json. ``claim`` makes the folder the sweep's once a cluster is there."""
     from dask.distributed import Event
@@ -102,23 +124,39 @@ def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int 
         if not allowed:  # every variant's row says why it did not run
             address, identity = sorted(identities.items())[0]
             for index in todo:
-                rows[index] = refused_row({"variant": variant_id(index), **sweep.variants[index]}, address, identity,
-                                          code)  # fmt: skip
+                rows[index] = refused_row(
+                    {"variant": variant_id(index), **sweep.variants[index]}, address, identity, code
+                )
             return timing
         started = time.perf_counter()  # the workers' preparation is part of the sweep's time, not a variant's
-        fmus = {store_name(path, snap.files[path]): snap.blobs[snap.files[path]] for snap in taken
-                for path in snap.fmus.values() if path in snap.files}  # fmt: skip
+        fmus = {
+            store_name(path, snap.files[path]): snap.blobs[snap.files[path]]
+            for snap in taken
+            for path in snap.fmus.values()
+            if path in snap.files
+        }
         client.run(prepare_worker, fmus, code, workers=allowed)
         timing["worker_setup_s"] = time.perf_counter() - started
         shas = sorted({sha for index in todo for sha in taken[index].files.values()})
         blobs = dict(zip(shas, client.scatter([_blob(taken, sha) for sha in shas], workers=allowed)))
         for index in todo:
             snapshot = taken[index]
-            future = client.submit(run_variant, snapshot.without_blobs(),
-                                   {sha: blobs[sha] for sha in set(snapshot.files.values())},
-                                   str(out / "variants" / variant_id(index)), sweep.variants[index], index, code,
-                                   str(out), stop_name, allowed, workers=allowed, allow_other_workers=False,
-                                   key=f"{sweep.name}-{variant_id(index)}-{uuid.uuid4().hex[:8]}", pure=False)  # fmt: skip
+            future = client.submit(
+                run_variant,
+                snapshot.without_blobs(),
+                {sha: blobs[sha] for sha in set(snapshot.files.values())},
+                str(out / "variants" / variant_id(index)),
+                sweep.variants[index],
+                index,
+                code,
+                str(out),
+                stop_name,
+                allowed,
+                workers=allowed,
+                allow_other_workers=False,
+                key=f"{sweep.name}-{variant_id(index)}-{uuid.uuid4().hex[:8]}",
+                pure=False,
+            )
             futures[future] = index
         bar = Progress(len(sweep.variants), sweep.name, not progress, unit="variant")
         bar(len(rows))
@@ -146,8 +184,7 @@ def run_on_cluster(sweep: Sweep, out: Path, scheduler: str | None, workers: int 
             lost = f"lost with the cluster ({type(error).__name__}: {one_line(str(error), 160)})"
             for index in todo:
                 if index not in rows:
-                    rows[index] = {"variant": variant_id(index), **sweep.variants[index], "status": LOST,
-                                   "error": lost}  # fmt: skip
+                    rows[index] = {"variant": variant_id(index), **sweep.variants[index], "status": LOST, "error": lost}
         bar.close()
         timing["seconds"] = time.perf_counter() - started
         timing["variants_per_second"] = len(todo) / timing["seconds"]
@@ -175,8 +212,12 @@ def _row_of(future, sweep: Sweep, index: int) -> dict[str, Any]:
     try:
         return future.result()
     except Exception as error:  # noqa: BLE001 - a worker lost: the variant's row says so
-        return {"variant": variant_id(index), **sweep.variants[index], "status": "error",
-                "error": f"{type(error).__name__}: {error}"}  # fmt: skip
+        return {
+            "variant": variant_id(index),
+            **sweep.variants[index],
+            "status": "error",
+            "error": f"{type(error).__name__}: {error}",
+        }
 
 
 def _overheads(runs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -185,12 +226,13 @@ def _overheads(runs: list[dict[str, Any]]) -> dict[str, Any]:
         return {}
     overheads = [r["variant_s"] - r["stepping_s"] for r in runs]
     cpu_overheads = [r["variant_cpu_s"] - r["stepping_cpu_s"] for r in runs]
-    return {"variant_s": {"mean": sum(r["variant_s"] for r in runs) / len(runs),
-                          "max": max(r["variant_s"] for r in runs)},
-            "stepping_s": {"mean": sum(r["stepping_s"] for r in runs) / len(runs)},
-            "overhead_s": {"mean": sum(overheads) / len(overheads), "max": max(overheads)},
-            "overhead_cpu_s": {"mean": sum(cpu_overheads) / len(runs), "max": max(cpu_overheads)},
-            "run_tasks": sum(r["run_tasks"] for r in runs)}  # fmt: skip
+    return {
+        "variant_s": {"mean": sum(r["variant_s"] for r in runs) / len(runs), "max": max(r["variant_s"] for r in runs)},
+        "stepping_s": {"mean": sum(r["stepping_s"] for r in runs) / len(runs)},
+        "overhead_s": {"mean": sum(overheads) / len(overheads), "max": max(overheads)},
+        "overhead_cpu_s": {"mean": sum(cpu_overheads) / len(runs), "max": max(cpu_overheads)},
+        "run_tasks": sum(r["run_tasks"] for r in runs),
+    }
 
 
 def _close(client, cluster, stop_event) -> None:

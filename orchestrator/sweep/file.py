@@ -52,8 +52,9 @@ METRIC_SECTIONS = (*CONTROLLERS, "cases", "safety")
 def column_problem(name: str) -> str | None:
     """Why a parameter cannot be named ``name`` (its column in sweep.csv would clash with another), or None."""
     if name in FIXED_COLUMNS or name.startswith("_"):
-        return (f"is a column of sweep.csv itself ({', '.join(FIXED_COLUMNS)}; "
-                "a name starting with '_' is never written)")
+        return (
+            f"is a column of sweep.csv itself ({', '.join(FIXED_COLUMNS)}; a name starting with '_' is never written)"
+        )
     if name.split(".")[0] in METRIC_SECTIONS and "." in name or name.startswith("force_reduction"):
         return "is the name of a metric's column in sweep.csv"
     return None
@@ -81,15 +82,26 @@ def select_phases(scenario: Any, names: tuple[str, ...] | None, sweep_file: Path
     known = [p.name for p in scenario.phases]
     for name in names:
         if name not in known:
-            raise ScenarioError(sweep_file, "phases", f"the base scenario {scenario.path.name} has no phase "
-                                                      f"{quote(name)}{suggest(name, known)}")  # fmt: skip
+            raise ScenarioError(
+                sweep_file,
+                "phases",
+                f"the base scenario {scenario.path.name} has no phase {quote(name)}{suggest(name, known)}",
+            )
     for phase in scenario.phases:
-        needs = [phase.network_from] if isinstance(phase, SimulatePhase) and phase.network_from else \
-            list(phase.data) if isinstance(phase, FitPhase) else []  # fmt: skip
+        needs = (
+            [phase.network_from]
+            if isinstance(phase, SimulatePhase) and phase.network_from
+            else list(phase.data)
+            if isinstance(phase, FitPhase)
+            else []
+        )
         missing = [need for need in needs if need not in names]
         if phase.name in names and missing:
-            raise ScenarioError(sweep_file, "phases", f"phase {quote(phase.name)} reads phase {quote(missing[0])} of "
-                                                      f"{scenario.path.name}: name it too")  # fmt: skip
+            raise ScenarioError(
+                sweep_file,
+                "phases",
+                f"phase {quote(phase.name)} reads phase {quote(missing[0])} of {scenario.path.name}: name it too",
+            )
     return replace(scenario, phases=tuple(p for p in scenario.phases if p.name in names))
 
 
@@ -100,11 +112,19 @@ def blamed(sweep: Sweep, values: dict[str, Any], error: InputError) -> InputErro
     def within(inner: str, outer: str) -> bool:  # whole path segments: 'sto' is not within 'stop'
         return inner == outer or inner.startswith((f"{outer}.", f"{outer}["))
 
-    culprit = next((p for p in sweep.parameters for target in p.targets
-                    if field and (within(field, target) or within(target, field))), None)  # fmt: skip
+    culprit = next(
+        (
+            p
+            for p in sweep.parameters
+            for target in p.targets
+            if field and (within(field, target) or within(target, field))
+        ),
+        None,
+    )
     if culprit is None and not field:  # a check of the FMUs' (no field): its "parameters of 'FMU': NAME" says whose
-        culprit = next((p for p in sweep.parameters for target in p.targets
-                        if _parameter_said(target, str(error))), None)  # fmt: skip
+        culprit = next(
+            (p for p in sweep.parameters for target in p.targets if _parameter_said(target, str(error))), None
+        )
     where = f"{sweep.section}.{culprit.name}" if culprit else sweep.section
     said = f"{field}: {getattr(error, 'message', error)}" if field else str(getattr(error, "message", error))
     shown = ", ".join(f"{name}={quote(value)}" for name, value in values.items())
@@ -148,25 +168,40 @@ def load_sweep(path: str | Path, results: Path = Path("results")) -> Sweep:
         parameters = [Swept(name, tuple(axis.targets)) for name, axis in spec.grid.items()]
         count = math.prod(len(axis.values) for axis in spec.grid.values())  # before any combination is made
         if count > max_variants:
-            raise fail("grid", f"{count:.3g} combinations are more than the limit of {max_variants} variants "
-                               "(limits.max_variants)")  # fmt: skip
-        variants = [dict(zip(spec.grid, combination))
-                    for combination in itertools.product(*(axis.values for axis in spec.grid.values()))]  # fmt: skip
+            raise fail(
+                "grid",
+                f"{count:.3g} combinations are more than the limit of {max_variants} variants (limits.max_variants)",
+            )
+        variants = [
+            dict(zip(spec.grid, combination))
+            for combination in itertools.product(*(axis.values for axis in spec.grid.values()))
+        ]
     else:
         parameters, variants = _random(spec, max_variants, fail)
     section = "grid" if spec.grid is not None else "random.parameters"
     _check_columns_and_targets(parameters, lambda name, what: fail(f"{section}.{name}", what))
     _check_targets(path, base, parameters, variants[0], section)
-    return Sweep(path, spec.name, base, spec.metric, tuple(parameters), tuple(variants),
-                 tuple(spec.phases) if spec.phases else None, Path(results), section)  # fmt: skip
+    return Sweep(
+        path,
+        spec.name,
+        base,
+        spec.metric,
+        tuple(parameters),
+        tuple(variants),
+        tuple(spec.phases) if spec.phases else None,
+        Path(results),
+        section,
+    )
 
 
 def _random(spec: SweepFile, max_variants: int, fail) -> tuple[list[Swept], list[dict[str, Any]]]:
     """The random samples, drawn from the seed in the order the parameters are given."""
     samples = spec.random.samples
     if samples > max_variants:
-        raise fail("random.samples", f"{samples:.3g} samples are more than the limit of {max_variants} variants "
-                                     "(limits.max_variants)")  # fmt: skip
+        raise fail(
+            "random.samples",
+            f"{samples:.3g} samples are more than the limit of {max_variants} variants (limits.max_variants)",
+        )
     rng = np.random.default_rng(spec.random.seed)
     parameters, columns = [], {}
     for parameter, distribution in spec.random.parameters.items():
@@ -188,9 +223,11 @@ def _random(spec: SweepFile, max_variants: int, fail) -> tuple[list[Swept], list
             raise fail(f"{where}.normal", f"the standard deviation must not be negative, not {b:g}")
         try:
             with np.errstate(over="ignore"):
-                drawn = {"uniform": lambda: rng.uniform(a, b, samples),
-                         "loguniform": lambda: np.exp(rng.uniform(math.log(a), math.log(b), samples)),
-                         "normal": lambda: rng.normal(a, b, samples)}[kind]()  # fmt: skip
+                drawn = {
+                    "uniform": lambda: rng.uniform(a, b, samples),
+                    "loguniform": lambda: np.exp(rng.uniform(math.log(a), math.log(b), samples)),
+                    "normal": lambda: rng.normal(a, b, samples),
+                }[kind]()
         except (OverflowError, ValueError) as error:  # numpy's uniform refuses a range past the largest float
             raise fail(f"{where}.{kind}", f"cannot draw from [{a:g}, {b:g}] ({error})") from None
         if not np.all(np.isfinite(drawn)):
@@ -210,8 +247,11 @@ def _check_columns_and_targets(parameters: list[Swept], fail) -> None:
         for target in parameter.targets:
             element = re.sub(r"\[(\d+)\]", lambda m: f"[{int(m.group(1))}]", target)  # [01] is [1]
             if element in owner:
-                raise fail(f"{parameter.name}.targets", f"{quote(target)} is also a target of {quote(owner[element])}: "
-                                                        "a target takes one parameter's value")  # fmt: skip
+                raise fail(
+                    f"{parameter.name}.targets",
+                    f"{quote(target)} is also a target of {quote(owner[element])}: "
+                    "a target takes one parameter's value",
+                )
             owner[element] = parameter.name
 
 
@@ -227,7 +267,6 @@ def _check_targets(path: Path, base: Path, parameters: list[Swept], values: dict
             try:
                 set_by_path(copy.deepcopy(raw), target, values[parameter.name], path)
             except ScenarioError as error:
-                raise ScenarioError(path, f"{section}.{parameter.name}.targets", f"{quote(target)}: {error.message}"
-                                    ) from None  # fmt: skip
-
-
+                raise ScenarioError(
+                    path, f"{section}.{parameter.name}.targets", f"{quote(target)}: {error.message}"
+                ) from None

@@ -36,8 +36,13 @@ from orchestrator.sweep.file import (  # noqa: F401
 from orchestrator.sweep.variant import KEY, LOST, NOT_RUN, STOPPED, TIMING, flat, not_run, run_variant  # noqa: F401
 
 #: why a variant's row was not reused (sweep.json's ``not_reused``)
-NEW, FAILED, INPUTS_CHANGED, CODE_CHANGED, FILES_CHANGED = ("new", "failed", "inputs changed", "code changed",
-                                                            "files changed")  # fmt: skip
+NEW, FAILED, INPUTS_CHANGED, CODE_CHANGED, FILES_CHANGED = (
+    "new",
+    "failed",
+    "inputs changed",
+    "code changed",
+    "files changed",
+)
 
 
 def check(sweep: Sweep) -> list:
@@ -145,8 +150,15 @@ def reuse_problem(folder: Path, index: int, key: dict[str, str]) -> str | None:
     return None
 
 
-def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | None = None,
-        progress: bool = True, verbose=None, should_stop=None) -> list[dict[str, Any]]:  # fmt: skip
+def run(
+    sweep: Sweep,
+    out: Path,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    verbose=None,
+    should_stop=None,
+) -> list[dict[str, Any]]:
     """Run every variant not yet done on a dask.distributed cluster; write sweep.csv and the plots.
 
     ``should_stop`` (a signal's reason, asked while the variants run): the variants running stop after their
@@ -162,7 +174,9 @@ def run(sweep: Sweep, out: Path, scheduler: str | None = None, workers: int | No
     scenarios = check(sweep)
     taken = snapshots(scenarios)  # the FMUs built once, here, and every file read once, before any worker runs
     inputs = sorted({sweep.path, *(f for scenario in scenarios for f in pipeline.inputs(scenario))})
-    with SweepFolder(out, inputs):  # the sweep writes in place (it resumes), each variant through its own staging folder
+    with SweepFolder(
+        out, inputs
+    ):  # the sweep writes in place (it resumes), each variant through its own staging folder
         return _run(sweep, resolved(out), scheduler, workers, progress, verbose, taken, should_stop)
 
 
@@ -185,12 +199,21 @@ def _check_scheduler(address: str) -> None:
         if scheme in ("tcp", "tls", "ws", "wss"):
             parse_host_port(location)
     except ValueError as error:
-        raise InputError(f"--scheduler: {quote(address)} is not a scheduler's address ({error}); e.g. "
-                         "tcp://HOST:8786") from None  # fmt: skip
+        raise InputError(
+            f"--scheduler: {quote(address)} is not a scheduler's address ({error}); e.g. tcp://HOST:8786"
+        ) from None
 
 
-def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, progress: bool, verbose,
-         taken: list, should_stop=None) -> list[dict[str, Any]]:  # fmt: skip
+def _run(
+    sweep: Sweep,
+    out: Path,
+    scheduler: str | None,
+    workers: int | None,
+    progress: bool,
+    verbose,
+    taken: list,
+    should_stop=None,
+) -> list[dict[str, Any]]:
     from orchestrator.storage import manifest
     from orchestrator.storage.results import atomic_write
     from orchestrator.sweep.cluster import run_on_cluster
@@ -219,22 +242,31 @@ def _run(sweep: Sweep, out: Path, scheduler: str | None, workers: int | None, pr
         else:
             todo.append(index)
             why[problem] += 1
-    timing: dict[str, Any] = {"variants_run": len(todo), "variants_skipped": len(rows), "reused": len(rows),
-                              "not_reused": dict(sorted(why.items()))}  # fmt: skip
+    timing: dict[str, Any] = {
+        "variants_run": len(todo),
+        "variants_skipped": len(rows),
+        "reused": len(rows),
+        "not_reused": dict(sorted(why.items())),
+    }
     if todo and not (should_stop and should_stop()):
-        timing.update(run_on_cluster(sweep, out, scheduler, workers, progress, verbose, taken, todo, rows, claim,
-                                     should_stop))  # fmt: skip
+        timing.update(
+            run_on_cluster(sweep, out, scheduler, workers, progress, verbose, taken, todo, rows, claim, should_stop)
+        )
     claim()  # (again, for a sweep with nothing to run)
     for index in range(len(sweep.variants)):  # a variant the stop kept from being submitted: a row that says so
         if index not in rows:
             rows[index] = not_run({"variant": variant_id(index), **sweep.variants[index]}, "before it began")
     timing["variants_run"] = sum(1 for i in todo if rows[i]["status"] not in (NOT_RUN, LOST))
     ordered = [rows[i] for i in sorted(rows)]
-    written = [write_table(inside(out, "sweep.csv"), sweep, ordered),
-               atomic_write(inside(out, "sweep.json"), json.dumps({"sweep": str(sweep.path), **timing}, indent=2) + "\n")]
+    written = [
+        write_table(inside(out, "sweep.csv"), sweep, ordered),
+        atomic_write(inside(out, "sweep.json"), json.dumps({"sweep": str(sweep.path), **timing}, indent=2) + "\n"),
+    ]
     written += plot(out, sweep, ordered)
     names = {path.name for path in written}
-    for name in (previous.entries if previous is not None else {}):  # what an earlier sweep here drew and this one did not
+    for name in (
+        previous.entries if previous is not None else {}
+    ):  # what an earlier sweep here drew and this one did not
         if name not in names and "/" not in name and name.endswith((".png", ".csv", ".json")):
             (out / name).unlink(missing_ok=True)
     manifest.write_sweep(out, about, sorted(names))
@@ -268,15 +300,27 @@ def plot(out: Path, sweep: Sweep, rows: list[dict[str, Any]]) -> list[Path]:
     done = [r for r in rows if r.get("status") == "complete"]
     names = [p.name for p in sweep.parameters if numeric(p.name, done)]
     if sweep.section != "grid" and len(names) >= 2:  # a Monte Carlo population: one figure, over the first two
-        return [plots.population(inside(out, figure_name(sweep, names[0])), sweep.name, done, names, sweep.metric)
-                ] if done else []  # fmt: skip
+        return (
+            [plots.population(inside(out, figure_name(sweep, names[0])), sweep.name, done, names, sweep.metric)]
+            if done
+            else []
+        )
     for parameter in sweep.parameters:
         done = [r for r in rows if r.get("status") == "complete" and isinstance(r.get(parameter.name), (int, float))]
         if not done:
             continue
         unit, others = column_unit(sweep.metric) or "", [p.name for p in sweep.parameters if p.name != parameter.name]
-        drawn.append(plots.sweep(inside(out, figure_name(sweep, parameter.name)), f"{sweep.name}: {sweep.metric}",
-                                 parameter.name, done, sweep.metric, unit, others))  # fmt: skip
+        drawn.append(
+            plots.sweep(
+                inside(out, figure_name(sweep, parameter.name)),
+                f"{sweep.name}: {sweep.metric}",
+                parameter.name,
+                done,
+                sweep.metric,
+                unit,
+                others,
+            )
+        )
     return drawn
 
 

@@ -37,13 +37,25 @@ def refused_row(row: dict[str, Any], address: str, identity: dict[str, Any], cli
     """The row of a variant a worker refused to run: it runs other code than the sweep."""
     from orchestrator.pipeline.provenance import code_summary
 
-    return {**row, "status": "error", "error": f"refused: worker {address} runs other code "
-                                               f"({code_summary(identity)}) than the sweep ({code_summary(client)})"}
+    return {
+        **row,
+        "status": "error",
+        "error": f"refused: worker {address} runs other code "
+        f"({code_summary(identity)}) than the sweep ({code_summary(client)})",
+    }
 
 
-def run_variant(snapshot: Snapshot, blobs: dict[str, bytes], out: str, values: dict[str, Any], index: int,
-                code: dict[str, Any], owner: str | None = None, stop: str | None = None,
-                workers: list[str] | None = None) -> dict[str, Any]:  # fmt: skip
+def run_variant(
+    snapshot: Snapshot,
+    blobs: dict[str, bytes],
+    out: str,
+    values: dict[str, Any],
+    index: int,
+    code: dict[str, Any],
+    owner: str | None = None,
+    stop: str | None = None,
+    workers: list[str] | None = None,
+) -> dict[str, Any]:
     """One task: the variant's pipeline from its ``snapshot`` (with its files' ``blobs``), in this worker process,
     with the FMUs extracted once per worker; its runs are tasks of their own when the cluster has more than one of
     the ``workers`` (those running the sweep's ``code``) on this host. ``stop``: the name of the sweep's stop event;
@@ -73,8 +85,9 @@ def run_variant(snapshot: Snapshot, blobs: dict[str, bytes], out: str, values: d
         pool = ClusterPool(stop, workers)
         about = {"command": "sweep", "variant": variant_id(index)}
         with OutputFolder(Path(out), owner=owner and Path(owner), about=about) as folder:
-            outcome = pipeline.run(snapshot.scenario, folder, should_stop=should_stop, figures=False, pool=pool,
-                                   snapshot=snapshot)  # fmt: skip
+            outcome = pipeline.run(
+                snapshot.scenario, folder, should_stop=should_stop, figures=False, pool=pool, snapshot=snapshot
+            )
             if pipeline.stopped_before_start(outcome, should_stop):  # its folder stays as it was
                 return not_run(row, "as it began")
             stepping = sum(r.stepping_time for p in outcome.phases for r in p.runs.values())
@@ -94,11 +107,16 @@ def run_variant(snapshot: Snapshot, blobs: dict[str, bytes], out: str, values: d
     # kept out of the table (timings differ run to run); sweep.json gathers them. The variant's work: its own
     # time, without the time it waited for its runs' tasks, and theirs; in wall seconds, and in CPU seconds of its
     # thread and its runs' threads (what other processes' work on the machine does not add to)
-    waited, run_seconds, run_cpu, tasks = (0.0, 0.0, 0.0, 0) if pool is None else (
-        pool.waited, pool.run_seconds, pool.run_cpu, pool.tasks)  # fmt: skip
-    row[TIMING] = {"variant_s": time.perf_counter() - started - waited + run_seconds, "stepping_s": stepping,
-                   "variant_cpu_s": time.thread_time() - cpu_started + run_cpu, "stepping_cpu_s": stepping_cpu,
-                   "run_tasks": tasks}  # fmt: skip
+    waited, run_seconds, run_cpu, tasks = (
+        (0.0, 0.0, 0.0, 0) if pool is None else (pool.waited, pool.run_seconds, pool.run_cpu, pool.tasks)
+    )
+    row[TIMING] = {
+        "variant_s": time.perf_counter() - started - waited + run_seconds,
+        "stepping_s": stepping,
+        "variant_cpu_s": time.thread_time() - cpu_started + run_cpu,
+        "stepping_cpu_s": stepping_cpu,
+        "run_tasks": tasks,
+    }
     return row
 
 
@@ -113,8 +131,13 @@ def flat(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     found: dict[str, Any] = {}
     for key, value in metrics.items():
         if isinstance(value, dict) and key in CONTROLLERS:  # the sections sweep.file.column_problem knows
-            found.update({f"{prefix}{key}.{k}": v for k, v in value.items()
-                          if isinstance(v, (int, float)) and not isinstance(v, bool)})  # fmt: skip
+            found.update(
+                {
+                    f"{prefix}{key}.{k}": v
+                    for k, v in value.items()
+                    if isinstance(v, (int, float)) and not isinstance(v, bool)
+                }
+            )
         elif key == "cases" and isinstance(value, dict) and not prefix:
             for case, pair in value.items():
                 found.update(flat(pair, f"cases.{case}."))

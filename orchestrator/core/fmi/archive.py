@@ -38,8 +38,9 @@ _ELF_MACHINES = {"x86_64": 62, "aarch64": 183}
 MAX_MODEL_DESCRIPTION_BYTES = 64 << 20
 
 
-def read_fmu(path: Path, instance: str, max_bytes: int = limits.MAX_FMU_BYTES,
-             max_entries: int = limits.MAX_FMU_ENTRIES) -> Any:  # fmt: skip
+def read_fmu(
+    path: Path, instance: str, max_bytes: int = limits.MAX_FMU_BYTES, max_entries: int = limits.MAX_FMU_ENTRIES
+) -> Any:
     """The model description of an FMI 2.0 FMU (co-simulation, model exchange or both) for this platform;
     :class:`SetupError` says why not, naming the FMU and the entry."""
     where = f"fmus.{instance}: {path}"
@@ -63,8 +64,12 @@ def _read_fmu(path: Path, where: str, max_bytes: int, max_entries: int) -> Any:
         if not zipfile.is_zipfile(path):
             raise SetupError([f"{where}: not an FMU (not a zip archive)"])
         if path.stat().st_size > max_bytes:  # an archive is not larger than its entries (stored ones: as large)
-            raise SetupError([f"{where}: the archive is {_size(path.stat().st_size)}, more than {_size(max_bytes)} "
-                              f"(limits.max_fmu_bytes); refused, nothing extracted"])  # fmt: skip
+            raise SetupError(
+                [
+                    f"{where}: the archive is {_size(path.stat().st_size)}, more than {_size(max_bytes)} "
+                    f"(limits.max_fmu_bytes); refused, nothing extracted"
+                ]
+            )
         _check_entry_count(path, where, max_entries)
         with zipfile.ZipFile(path) as archive:
             _check_entries(archive.infolist(), where, max_bytes, max_entries)
@@ -82,8 +87,12 @@ def _check_entry_count(path: Path, where: str, max_entries: int) -> None:
         end = zipfile._EndRecData(stream)  # type: ignore[attr-defined]  # the stdlib's reader of the end record (zip64 included)
     total = None if end is None else end[zipfile._ECD_ENTRIES_TOTAL]  # type: ignore[attr-defined]
     if total is not None and total > max_entries:
-        raise SetupError([f"{where}: {total} archive entries, more than {max_entries} "
-                          f"(limits.max_fmu_entries); refused, nothing extracted"])  # fmt: skip
+        raise SetupError(
+            [
+                f"{where}: {total} archive entries, more than {max_entries} "
+                f"(limits.max_fmu_entries); refused, nothing extracted"
+            ]
+        )
 
 
 def _check_contents(archive: zipfile.ZipFile, where: str) -> None:
@@ -95,25 +104,38 @@ def _check_contents(archive: zipfile.ZipFile, where: str) -> None:
                 while data.read(1 << 20):
                     pass
         except NotImplementedError as error:
-            raise SetupError([f"{where}: archive entry {quote(entry.filename)} cannot be read here ({error}); "
-                              f"refused, nothing extracted"]) from None  # fmt: skip
+            raise SetupError(
+                [
+                    f"{where}: archive entry {quote(entry.filename)} cannot be read here ({error}); "
+                    f"refused, nothing extracted"
+                ]
+            ) from None
         except (zipfile.BadZipFile, EOFError, OSError, ValueError) as error:
-            raise SetupError([f"{where}: archive entry {quote(entry.filename)} is corrupt ({error}); refused, "
-                              f"nothing extracted"]) from None  # fmt: skip
+            raise SetupError(
+                [f"{where}: archive entry {quote(entry.filename)} is corrupt ({error}); refused, nothing extracted"]
+            ) from None
 
 
 def _check_entries(entries: list[zipfile.ZipInfo], where: str, max_bytes: int, max_entries: int) -> None:
     """Refuse an archive that would write outside its folder, write anything but files and folders, or more than
     the limits allow."""
     if len(entries) > max_entries:  # the end record's count was checked first; this is the directory's own
-        raise SetupError([f"{where}: {len(entries)} archive entries, more than {max_entries} "
-                          f"(limits.max_fmu_entries); refused, nothing extracted"])  # fmt: skip
+        raise SetupError(
+            [
+                f"{where}: {len(entries)} archive entries, more than {max_entries} "
+                f"(limits.max_fmu_entries); refused, nothing extracted"
+            ]
+        )
     total = sum(entry.file_size for entry in entries)
     if total > max_bytes:
         biggest = max(entries, key=lambda entry: entry.file_size)
-        raise SetupError([f"{where}: {_size(total)} uncompressed (entry {quote(biggest.filename)} alone "
-                          f"{_size(biggest.file_size)}), more than {_size(max_bytes)} (limits.max_fmu_bytes); "
-                          f"refused, nothing extracted"])  # fmt: skip
+        raise SetupError(
+            [
+                f"{where}: {_size(total)} uncompressed (entry {quote(biggest.filename)} alone "
+                f"{_size(biggest.file_size)}), more than {_size(max_bytes)} (limits.max_fmu_bytes); "
+                f"refused, nothing extracted"
+            ]
+        )
     files: set[str] = set()
     folders: set[str] = set()
     for entry in entries:
@@ -129,8 +151,9 @@ def _check_entries(entries: list[zipfile.ZipInfo], where: str, max_bytes: int, m
         folders.update("/".join(parts[:i]) for i in range(1, len(parts)))
     clash = sorted(files & folders)
     if clash:
-        raise SetupError([f"{where}: archive entry {quote(clash[0])} is both a file and a folder; refused, "
-                          f"nothing extracted"])  # fmt: skip
+        raise SetupError(
+            [f"{where}: archive entry {quote(clash[0])} is both a file and a folder; refused, nothing extracted"]
+        )
 
 
 def _size(count: int) -> str:
@@ -162,8 +185,12 @@ def _check_description(archive: zipfile.ZipFile, path: Path, where: str) -> Any:
     if not descriptions:
         raise SetupError([f"{where}: not an FMU (no modelDescription.xml in the archive)"])
     if descriptions[0].file_size > MAX_MODEL_DESCRIPTION_BYTES:
-        raise SetupError([f"{where}: modelDescription.xml is {descriptions[0].file_size >> 20} MiB, more than "
-                          f"{MAX_MODEL_DESCRIPTION_BYTES >> 20} MiB"])  # fmt: skip
+        raise SetupError(
+            [
+                f"{where}: modelDescription.xml is {descriptions[0].file_size >> 20} MiB, more than "
+                f"{MAX_MODEL_DESCRIPTION_BYTES >> 20} MiB"
+            ]
+        )
     try:
         version = ElementTree.fromstring(archive.read("modelDescription.xml")).get("fmiVersion")
     except ElementTree.ParseError as error:
@@ -174,12 +201,15 @@ def _check_description(archive: zipfile.ZipFile, path: Path, where: str) -> Any:
         md = read_model_description(str(path), validate=True)
     except Exception as error:  # fmpy raises plain exceptions, the problems one per line after the first
         lines = [line.strip(" -") for line in str(error).splitlines() if line.strip(" -")]
-        detail = lines[1] if len(lines) > 1 and lines[0].endswith(":") else (lines[0] if lines else type(error).__name__)
+        detail = (
+            lines[1] if len(lines) > 1 and lines[0].endswith(":") else (lines[0] if lines else type(error).__name__)
+        )
         raise SetupError([f"{where}: modelDescription.xml is not valid FMI {version} ({detail[:160]})"]) from None
     if md.coSimulation is None and md.modelExchange is None:
         if version == "3.0" and md.scheduledExecution is not None:
-            raise SetupError([f"{where}: FMI 3.0 Scheduled Execution only; this master runs co-simulation and "
-                              "Model Exchange FMUs"])  # fmt: skip
+            raise SetupError(
+                [f"{where}: FMI 3.0 Scheduled Execution only; this master runs co-simulation and Model Exchange FMUs"]
+            )
         raise SetupError([f"{where}: neither a co-simulation nor a model exchange interface is declared"])
     platform = fmpy.platform_tuple if version == "3.0" else fmpy.platform  # x86_64-linux, linux64
     names = set(archive.namelist())
@@ -188,8 +218,12 @@ def _check_description(archive: zipfile.ZipFile, path: Path, where: str) -> Any:
             continue
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", interface.modelIdentifier or ""):
             # it names the binary: a path there would load a library from outside the archive
-            raise SetupError([f"{where}: modelIdentifier {quote(interface.modelIdentifier)} is not a C identifier "
-                              f"(FMI {version} requires one)"])  # fmt: skip
+            raise SetupError(
+                [
+                    f"{where}: modelIdentifier {quote(interface.modelIdentifier)} is not a C identifier "
+                    f"(FMI {version} requires one)"
+                ]
+            )
         binary = f"binaries/{platform}/{interface.modelIdentifier}{fmpy.sharedLibraryExtension}"
         if binary not in names:
             raise SetupError([f"{where}: no binary for this platform ({binary} is missing)"])

@@ -26,8 +26,7 @@ def bound_call(fmu: Any, name: str, references: Any, values: Any) -> Callable[[]
         function.argtypes, function.restype = None, ctypes.c_int
     else:
         function = raw_function(fmu, name)  # fmpy's wrapper, which converts the ctypes objects itself
-    return functools.partial(function, ctypes.c_void_p(fmu.component), references,
-                             ctypes.c_size_t(len(values)), values)  # fmt: skip
+    return functools.partial(function, ctypes.c_void_p(fmu.component), references, ctypes.c_size_t(len(values)), values)
 
 
 def string_call(fmu: Any, name: str, references: Any) -> tuple[Callable[[], int], list[str]]:

@@ -24,21 +24,21 @@ class Fmi2Slave(Slave):
     def model_identifier(self) -> str:
         return self.md.coSimulation.modelIdentifier
 
-
     def _instantiate(self, echo_log: bool) -> None:
         self.callbacks = callbacks2(self, echo_log)
         self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
-
 
     def _enter_initialization(self, start: float, stop: float) -> None:
         self.call(start, "setupExperiment", None, start, stop)
         self.call(start, "enterInitializationMode")
 
-
     def _load(self) -> Any:
-        return FMU2Slave(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
-                         instanceName=self.name)  # fmt: skip
-
+        return FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.directory,
+            modelIdentifier=self.model_identifier,
+            instanceName=self.name,
+        )
 
     def _channel(self, kind: str, names: list[str], direction: str) -> Channel:
         function = f"fmi2{direction}{kind}"
@@ -55,11 +55,15 @@ class Fmi2Slave(Slave):
             call = as_booleans(call, values)
         return Channel(kind, names, values, call, function)
 
-
     def set_start(self, port: Port, value: Any, now: float) -> None:
         """A parameter's or an input's start value, in initialisation mode."""
-        setter = {"Real": "setReal", "Integer": "setInteger", "Enumeration": "setInteger", "Boolean": "setBoolean",
-                  "String": "setString"}[port.type]  # fmt: skip
+        setter = {
+            "Real": "setReal",
+            "Integer": "setInteger",
+            "Enumeration": "setInteger",
+            "Boolean": "setBoolean",
+            "String": "setString",
+        }[port.type]
         self.call(now, setter, [port.vr], [value])
 
 

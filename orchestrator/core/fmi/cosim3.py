@@ -32,19 +32,48 @@ from orchestrator.core.fmi.slave import Slave
 from orchestrator.errors import RunFault, SetupError
 
 #: the master's base type of each FMI 3.0 type (Binary and Clock have none: refused where used)
-FAMILY = {"Float32": "Real", "Float64": "Real", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer",
-          "UInt16": "Integer", "Int32": "Integer", "UInt32": "Integer", "Int64": "Integer", "UInt64": "Integer",
-          "Boolean": "Boolean", "String": "String", "Enumeration": "Enumeration"}  # fmt: skip
+FAMILY = {
+    "Float32": "Real",
+    "Float64": "Real",
+    "Int8": "Integer",
+    "UInt8": "Integer",
+    "Int16": "Integer",
+    "UInt16": "Integer",
+    "Int32": "Integer",
+    "UInt32": "Integer",
+    "Int64": "Integer",
+    "UInt64": "Integer",
+    "Boolean": "Boolean",
+    "String": "String",
+    "Enumeration": "Enumeration",
+}
 #: the C type of each numeric FMI 3.0 type (an Enumeration is an Int64)
-C_TYPE: dict[str, Any] = {"Float32": ctypes.c_float, "Float64": ctypes.c_double, "Int8": ctypes.c_int8, "UInt8": ctypes.c_uint8,
-          "Int16": ctypes.c_int16, "UInt16": ctypes.c_uint16, "Int32": ctypes.c_int32, "UInt32": ctypes.c_uint32,
-          "Int64": ctypes.c_int64, "UInt64": ctypes.c_uint64, "Boolean": ctypes.c_bool,
-          "Enumeration": ctypes.c_int64}  # fmt: skip
+C_TYPE: dict[str, Any] = {
+    "Float32": ctypes.c_float,
+    "Float64": ctypes.c_double,
+    "Int8": ctypes.c_int8,
+    "UInt8": ctypes.c_uint8,
+    "Int16": ctypes.c_int16,
+    "UInt16": ctypes.c_uint16,
+    "Int32": ctypes.c_int32,
+    "UInt32": ctypes.c_uint32,
+    "Int64": ctypes.c_int64,
+    "UInt64": ctypes.c_uint64,
+    "Boolean": ctypes.c_bool,
+    "Enumeration": ctypes.c_int64,
+}
 #: the range of each integer type (an FMI 2.0 Integer or Enumeration is 32 bits)
-INTEGER_RANGE = {"Int8": (-2**7, 2**7 - 1), "UInt8": (0, 2**8 - 1), "Int16": (-2**15, 2**15 - 1),
-                 "UInt16": (0, 2**16 - 1), "Int32": (-2**31, 2**31 - 1), "UInt32": (0, 2**32 - 1),
-                 "Int64": (-2**63, 2**63 - 1), "UInt64": (0, 2**64 - 1),
-                 "Enumeration": (-2**63, 2**63 - 1)}  # fmt: skip
+INTEGER_RANGE = {
+    "Int8": (-(2**7), 2**7 - 1),
+    "UInt8": (0, 2**8 - 1),
+    "Int16": (-(2**15), 2**15 - 1),
+    "UInt16": (0, 2**16 - 1),
+    "Int32": (-(2**31), 2**31 - 1),
+    "UInt32": (0, 2**32 - 1),
+    "Int64": (-(2**63), 2**63 - 1),
+    "UInt64": (0, 2**64 - 1),
+    "Enumeration": (-(2**63), 2**63 - 1),
+}
 
 
 def ports(md: Any, where: str = "the FMU") -> dict[str, Port]:
@@ -60,16 +89,35 @@ def ports(md: Any, where: str = "the FMU") -> dict[str, Port]:
         items = {int(item.value): item.name for item in getattr(declared, "items", []) or []}
         shape = [_extent(d, md) for d in variable.dimensions]
         if shape and not 0 < math.prod(shape) <= limits.MAX_ARRAY_ELEMENTS:
-            raise SetupError([f"{where}: array {variable.name} has {' × '.join(map(str, shape))} elements; this master "
-                              f"takes arrays of 1 to {limits.MAX_ARRAY_ELEMENTS:,}"])  # fmt: skip
+            raise SetupError(
+                [
+                    f"{where}: array {variable.name} has {' × '.join(map(str, shape))} elements; this master "
+                    f"takes arrays of 1 to {limits.MAX_ARRAY_ELEMENTS:,}"
+                ]
+            )
         indices = itertools.product(*map(range, shape))
-        names = [f"{variable.name}[{','.join(str(i + 1) for i in index)}]" for index in indices] if shape else \
-            [variable.name]  # fmt: skip
+        names = (
+            [f"{variable.name}[{','.join(str(i + 1) for i in index)}]" for index in indices]
+            if shape
+            else [variable.name]
+        )
         for element, name in enumerate(names):
-            found[name] = Port(name, variable.valueReference, family, variable.causality, variable.variability,
-                               bound(variable.min), bound(variable.max), getattr(declared, "name", None), items,
-                               fmi_type=fmi_type, element=element, size=len(names),
-                               array=variable.name if shape else None, unit=unit_of(variable))  # fmt: skip
+            found[name] = Port(
+                name,
+                variable.valueReference,
+                family,
+                variable.causality,
+                variable.variability,
+                bound(variable.min),
+                bound(variable.max),
+                getattr(declared, "name", None),
+                items,
+                fmi_type=fmi_type,
+                element=element,
+                size=len(names),
+                array=variable.name if shape else None,
+                unit=unit_of(variable),
+            )
     return found
 
 
@@ -120,8 +168,12 @@ class Fmi3CoSimulationSlave(Slave):
         super()._bind()
 
     def _load(self) -> Any:
-        return FMU3Slave(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
-                         instanceName=self.name)  # fmt: skip
+        return FMU3Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.directory,
+            modelIdentifier=self.model_identifier,
+            instanceName=self.name,
+        )
 
     def _instantiate(self, echo_log: bool) -> None:
         self.log_message = callback3(self, echo_log)
@@ -138,8 +190,12 @@ class Fmi3CoSimulationSlave(Slave):
         def do_step(instance: Any, t: float, h: float, no_set_prior: int) -> int:
             status = raw(instance, t, h, no_set_prior, event_out, terminate_out, early_out, last_out)
             if terminate.value and status <= WARNING:
-                raise RunFault(self.name, t, f"fmi3DoStep asked to end the simulation at t = {last.value:.9g} s "
-                                             f"(terminateSimulation): {self.last_message()}")  # fmt: skip
+                raise RunFault(
+                    self.name,
+                    t,
+                    f"fmi3DoStep asked to end the simulation at t = {last.value:.9g} s "
+                    f"(terminateSimulation): {self.last_message()}",
+                )
             return status
 
         return do_step
@@ -150,8 +206,9 @@ class Fmi3CoSimulationSlave(Slave):
         values: Any = array.array("d", [0.0] * len(names)) if kind == "Real" else [self._zero(kind)] * len(names)
         groups = []
         for fmi_type in dict.fromkeys(str(self.ports[n].fmi_type) for n in names):  # every FMI 3.0 port has one
-            members = [(position, self.ports[n]) for position, n in enumerate(names)
-                       if self.ports[n].fmi_type == fmi_type]  # fmt: skip
+            members = [
+                (position, self.ports[n]) for position, n in enumerate(names) if self.ports[n].fmi_type == fmi_type
+            ]
             variables = list(dict.fromkeys(port.vr for _, port in members))
             offsets = dict(zip(variables, itertools.accumulate([0] + [self.sizes[vr] for vr in variables])))
             total = sum(self.sizes[vr] for vr in variables)
@@ -173,8 +230,9 @@ class Fmi3CoSimulationSlave(Slave):
 
         return Channel(kind, names, values, call, function)
 
-    def _group(self, fmi_type: str, direction: str, variables: list[int], total: int, pairs: list[tuple[int, int]],
-               values: Any) -> Callable[[], int]:  # fmt: skip
+    def _group(
+        self, fmi_type: str, direction: str, variables: list[int], total: int, pairs: list[tuple[int, int]], values: Any
+    ) -> Callable[[], int]:
         name = f"fmi3{direction}{'Int64' if fmi_type == 'Enumeration' else fmi_type}"
         references = (fmi3ValueReference * len(variables))(*variables)
         function = raw_function(self.fmu, name)
@@ -196,12 +254,14 @@ class Fmi3CoSimulationSlave(Slave):
                 for j, value in enumerate(self.current[vr]):
                     buffer[offset + j] = value.encode("utf-8") if fmi_type == "String" else value
                 offset += self.sizes[vr]
-        bound = functools.partial(function, component, references, ctypes.c_size_t(len(variables)), buffer,
-                                  ctypes.c_size_t(total))  # fmt: skip
+        bound = functools.partial(
+            function, component, references, ctypes.c_size_t(len(variables)), buffer, ctypes.c_size_t(total)
+        )
         if in_place:
             return bound
         if direction == "Get":
             if fmi_type == "String":
+
                 def get() -> int:
                     status = bound()
                     if status <= WARNING:  # the pointers are the FMU's only when it succeeded
@@ -209,23 +269,28 @@ class Fmi3CoSimulationSlave(Slave):
                             values[position] = "" if buffer[j] is None else buffer[j].decode("utf-8", "replace")
                     return status
             elif fmi_type == "Boolean":
+
                 def get() -> int:
                     status = bound()
                     for position, j in pairs:
                         values[position] = 1 if buffer[j] else 0
                     return status
             else:
+
                 def get() -> int:
                     status = bound()
                     for position, j in pairs:
                         values[position] = buffer[j]
                     return status
+
             return get
         if fmi_type == "String":
+
             def set_strings() -> int:
                 for position, j in pairs:
                     buffer[j] = values[position].encode("utf-8")
                 return bound()
+
             return set_strings
 
         def set_values() -> int:

@@ -81,8 +81,10 @@ def formatter() -> Any | None:
             except (BuildError, OSError) as error:
                 if not _noted:
                     _noted = True
-                    print(f"note: FMI 2.0 log messages are shown unformatted (their printf formats): {error}",
-                          file=sys.stderr)  # fmt: skip
+                    print(
+                        f"note: FMI 2.0 log messages are shown unformatted (their printf formats): {error}",
+                        file=sys.stderr,
+                    )
         return _formatter
 
 
@@ -125,8 +127,12 @@ def _compile(library: Path) -> None:
     os.close(handle)
     partial = Path(name)
     try:
-        done = subprocess.run([cc, *binaries.FLAGS, f"-I{headers}", str(SOURCE), "-o", str(partial)],
-                              capture_output=True, text=True, check=False)  # fmt: skip
+        done = subprocess.run(
+            [cc, *binaries.FLAGS, f"-I{headers}", str(SOURCE), "-o", str(partial)],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
         if done.returncode != 0:
             _failed_builds.add(library)
             raise binaries.BuildError(f"compiling {SOURCE.name} failed: {done.stderr.strip()[:300]}")

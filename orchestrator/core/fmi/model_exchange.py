@@ -59,8 +59,9 @@ class ModelExchange(Slave):
     #: fmpy's names of the calls that differ between FMI 2.0 and 3.0, and the prefix of the FMI functions
     discrete_update, derivatives, prefix = "newDiscreteStates", "getDerivatives", "fmi2"
 
-    def __init__(self, name: str, path: Any, md: Any, integration: Integration, step: float, start: float,
-                 stop: float) -> None:  # fmt: skip
+    def __init__(
+        self, name: str, path: Any, md: Any, integration: Integration, step: float, start: float, stop: float
+    ) -> None:
         super().__init__(name, path, md)
         self.integration, self.step, self.start, self.stop = integration, step, start, stop
         self.substeps = 1 if integration.step is None else max(1, round(step / integration.step))
@@ -170,8 +171,11 @@ class ModelExchange(Slave):
 
         t, j = now, 1  # j: the next point of the Euler grid, start + (n·substeps + j)·h/substeps
         while not (t >= target or same(t, target)):
-            grid = target if self.integration.method != "euler" or j >= self.substeps else \
-                self.start + (n * self.substeps + j) * fine
+            grid = (
+                target
+                if self.integration.method != "euler" or j >= self.substeps
+                else self.start + (n * self.substeps + j) * fine
+            )
             t_next = grid
             if self.next_event < t_next and not same(self.next_event, t_next):
                 t_next = self.next_event
@@ -179,8 +183,9 @@ class ModelExchange(Slave):
             try:
                 state_event, _, t = self.solver.step(t, t_next)
             except RuntimeError as error:  # CVode's failure, or a model call the guard turned into NaN
-                raise self._kept() or RunFault(self.name, now, f"{self.integration.method} could not integrate "
-                                                                  f"from t = {t:.10g} s: {error}") from None  # fmt: skip
+                raise self._kept() or RunFault(
+                    self.name, now, f"{self.integration.method} could not integrate from t = {t:.10g} s: {error}"
+                ) from None
             fault = self._kept()
             if fault:
                 raise fault
@@ -192,8 +197,11 @@ class ModelExchange(Slave):
             if self.needs_completed_step:
                 step_event, terminate = self.call(now, "completedIntegratorStep")
                 if terminate:
-                    raise RunFault(self.name, now, f"the model asked to terminate the simulation at t = {t:.10g} s "
-                                                   f"(completedIntegratorStep)")  # fmt: skip
+                    raise RunFault(
+                        self.name,
+                        now,
+                        f"the model asked to terminate the simulation at t = {t:.10g} s (completedIntegratorStep)",
+                    )
             if time_event or state_event or step_event:
                 if time_event and self.next_event > t:  # due within the tolerance: at the model's own time
                     t = self.time = self.next_event
@@ -203,8 +211,12 @@ class ModelExchange(Slave):
                 self.call(now, "enterContinuousTimeMode")
                 self.solver.reset(t)
                 if time_event and self.next_event <= t:
-                    raise RunFault(self.name, now, f"after its time event at t = {t:.10g} s the model's next event "
-                                                   f"time {self.next_event:.10g} s is not later")  # fmt: skip
+                    raise RunFault(
+                        self.name,
+                        now,
+                        f"after its time event at t = {t:.10g} s the model's next event "
+                        f"time {self.next_event:.10g} s is not later",
+                    )
 
     def _event_iteration(self, now: float) -> None:
         """FMI 2.0's event iteration: newDiscreteStates until no new discrete states are needed."""
@@ -212,8 +224,11 @@ class ModelExchange(Slave):
             self.update_discrete_states(now)
             if not self.unsettled:
                 return
-        raise RunFault(self.name, now, f"the event iteration did not converge in {MAX_EVENT_ITERATIONS} "
-                                       f"{self.discrete_update} calls")  # fmt: skip
+        raise RunFault(
+            self.name,
+            now,
+            f"the event iteration did not converge in {MAX_EVENT_ITERATIONS} {self.discrete_update} calls",
+        )
 
     def update_discrete_states(self, now: float) -> None:
         """One step of the event iteration (a new super-dense instant), for an algebraic loop solved in Event Mode."""
@@ -236,17 +251,28 @@ class ModelExchange(Slave):
 
     def _solver(self, now: float) -> Any:
         """fmpy's integrator, with the arguments ``simulate_fmu`` gives it; the model's functions guarded."""
-        arguments = {"nx": self.nx, "nz": self.nz, "get_x": self._guarded("getContinuousStates"),
-                     "set_x": self._guarded("setContinuousStates"), "get_dx": self._guarded(self.derivatives),
-                     "get_z": self._guarded("getEventIndicators"), "input": _NoInput()}  # fmt: skip
+        arguments = {
+            "nx": self.nx,
+            "nz": self.nz,
+            "get_x": self._guarded("getContinuousStates"),
+            "set_x": self._guarded("setContinuousStates"),
+            "get_dx": self._guarded(self.derivatives),
+            "get_z": self._guarded("getEventIndicators"),
+            "input": _NoInput(),
+        }
         if self.integration.method == "euler":
             return ForwardEuler(**arguments)
         from fmpy.sundials import CVodeSolver
 
         max_step = self.integration.max_step or (self.stop - self.start) / 50.0
-        return CVodeSolver(get_nominals=self._guarded("getNominalsOfContinuousStates"),
-                           set_time=self._guarded("setTime"), startTime=now, maxStep=max_step,
-                           relativeTolerance=self.integration.tolerance or 1e-5, **arguments)  # fmt: skip
+        return CVodeSolver(
+            get_nominals=self._guarded("getNominalsOfContinuousStates"),
+            set_time=self._guarded("setTime"),
+            startTime=now,
+            maxStep=max_step,
+            relativeTolerance=self.integration.tolerance or 1e-5,
+            **arguments,
+        )
 
     def _guarded(self, function: str) -> Callable[..., None]:
         """The model's function for the integrator: a failure is kept (CVode calls it from C, where an exception
@@ -258,8 +284,9 @@ class ModelExchange(Slave):
                 method(*args)
             except FMICallException as error:
                 if self.pending is None:
-                    self.pending = Slave.fault(self, self.time, f"{self.prefix}{function[0].upper()}{function[1:]}",
-                                               error.status)  # fmt: skip
+                    self.pending = Slave.fault(
+                        self, self.time, f"{self.prefix}{function[0].upper()}{function[1:]}", error.status
+                    )
                 if len(args) == 2 and isinstance(args[1], int) and function.startswith("get"):
                     buffer = ctypes.cast(args[0], ctypes.POINTER(ctypes.c_double))
                     for i in range(args[1]):
@@ -272,8 +299,12 @@ class Fmi2ModelExchangeSlave(ModelExchange, Fmi2Slave):
     """An FMI 2.0 Model Exchange instance: the integration over FMI 2.0's calls."""
 
     def _load(self) -> Any:
-        return FMU2Model(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
-                         instanceName=self.name)  # fmt: skip
+        return FMU2Model(
+            guid=self.md.guid,
+            unzipDirectory=self.directory,
+            modelIdentifier=self.model_identifier,
+            instanceName=self.name,
+        )
 
 
 class Fmi3ModelExchangeSlave(ModelExchange, Fmi3CoSimulationSlave):
@@ -283,5 +314,9 @@ class Fmi3ModelExchangeSlave(ModelExchange, Fmi3CoSimulationSlave):
     discrete_update, derivatives, prefix = "updateDiscreteStates", "getContinuousStateDerivatives", "fmi3"
 
     def _load(self) -> Any:
-        return FMU3Model(guid=self.md.guid, unzipDirectory=self.directory, modelIdentifier=self.model_identifier,
-                         instanceName=self.name)  # fmt: skip
+        return FMU3Model(
+            guid=self.md.guid,
+            unzipDirectory=self.directory,
+            modelIdentifier=self.model_identifier,
+            instanceName=self.name,
+        )

@@ -60,9 +60,18 @@ def port_of(variable: Any) -> Port:
     items = {}
     if variable.type == "Enumeration" and declared is not None:
         items = {int(item.value): item.name for item in getattr(declared, "items", [])}
-    return Port(variable.name, variable.valueReference, variable.type, variable.causality, variable.variability,
-                bound(variable.min), bound(variable.max), getattr(declared, "name", None), items,
-                unit=unit_of(variable))  # fmt: skip
+    return Port(
+        variable.name,
+        variable.valueReference,
+        variable.type,
+        variable.causality,
+        variable.variability,
+        bound(variable.min),
+        bound(variable.max),
+        getattr(declared, "name", None),
+        items,
+        unit=unit_of(variable),
+    )
 
 
 def unit_of(variable: Any) -> str | None:
@@ -73,9 +82,13 @@ def unit_of(variable: Any) -> str | None:
 def feedthrough_inputs(md: Any) -> set[str]:
     """Inputs on which some output depends (FMI: no 'dependencies' attribute means every input), by every name they
     have: the model structure names a variable once, its aliases share its value reference."""
+
     def key(variable: Any) -> tuple[str, int]:
-        return ("", variable.valueReference) if md.fmiVersion == "3.0" else \
-            (BASE_TYPE.get(variable.type, variable.type), variable.valueReference)  # fmt: skip
+        return (
+            ("", variable.valueReference)
+            if md.fmiVersion == "3.0"
+            else (BASE_TYPE.get(variable.type, variable.type), variable.valueReference)
+        )
 
     inputs = [v for v in md.modelVariables if v.causality == "input"]
     if any(unknown.dependencies is None for unknown in md.outputs):

@@ -132,15 +132,17 @@ class Slave(ABC):
         try:
             self.fmu = self._load()
         except Exception as error:  # fmpy: the library does not load, or lacks an FMI function
-            raise RunFault(self.name, start, f"the FMU's binary cannot be used here: "
-                                             f"{str(error).splitlines()[0][:200]}") from None  # fmt: skip
+            raise RunFault(
+                self.name, start, f"the FMU's binary cannot be used here: {str(error).splitlines()[0][:200]}"
+            ) from None
         try:
             with pythonfmu_state.instantiating(self.fmu):
                 self._instantiate(echo_log)
         except Exception as error:
             self.fmu = None
-            raise RunFault(self.name, start, f"{self.instantiate_function} failed ({error}): "
-                                             f"{self.last_message()}") from None  # fmt: skip
+            raise RunFault(
+                self.name, start, f"{self.instantiate_function} failed ({error}): {self.last_message()}"
+            ) from None
         self._bind()
         self._enter_initialization(start, stop)
 
@@ -155,7 +157,6 @@ class Slave(ABC):
         self.set_inputs = real_in.call if real_in else None
         self.get_outputs = real_out.call if real_out else None
         self.do_step = self._stepper()
-
 
     def _channels(self, ports: dict[str, list[str]], parts: list[list[str]], direction: str) -> list[Channel]:
         """A channel per base type (and per part, when the exchange visits the instance more than once)."""
