@@ -178,3 +178,29 @@ def no_litter():
 def pytest_sessionfinish(session, exitstatus):
     if exitstatus == 0:
         shutil.rmtree(SESSION_TEMPORARY, ignore_errors=True)
+
+
+#: the tests' tiers (pyproject.toml declares the markers; --strict-markers refuses any other): each test gets the
+#: markers of what it needs, found from its fixtures and its module, so that a new test is marked as it is written
+_C_HOST_FIXTURES = {"c_host", "c_host3", "fmi_check", "embedding_host"}
+_INTEROP_MODULES = {"test_interop"}
+_DASK_MODULES = {"test_sweep", "test_sweep_provenance"}
+#: tests that took more than 4 s each in a full run (`python -m pytest --durations=0`, see docs/development.md)
+_SLOW = Path(__file__).with_name("slow_tests.txt")
+
+
+def pytest_collection_modifyitems(config, items):
+    slow = {line.strip() for line in _SLOW.read_text().splitlines() if line.strip() and not line.startswith("#")}
+    for item in items:
+        name, module = item.name.lower(), item.module.__name__
+        fixtures = set(getattr(item, "fixturenames", ()))
+        if "valgrind" in name:
+            item.add_marker(pytest.mark.valgrind)
+        if fixtures & _C_HOST_FIXTURES:
+            item.add_marker(pytest.mark.c_host)
+        if module in _INTEROP_MODULES or "libcosim" in name or "ecos" in name:
+            item.add_marker(pytest.mark.interop)
+        if module in _DASK_MODULES:
+            item.add_marker(pytest.mark.dask)
+        if item.nodeid.split("[")[0] in slow or item.nodeid in slow:
+            item.add_marker(pytest.mark.slow)
