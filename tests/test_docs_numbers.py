@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from orchestrator.docs import tables as docs_tables
-from orchestrator.docs.recipes import RECIPES
+from orchestrator.docs.recipes import FIGURES, RECIPES
 
 REPO = Path(__file__).parent.parent
 PAGES = docs_tables.pages(REPO)
@@ -110,4 +110,4 @@ def test_every_command_line_the_pages_show_parses():
 def test_the_quick_blocks_are_what_fresh_runs_give():
     """Cases 1 and 2, the paper's literal ablation and the steps of case 1, run afresh: every quick block's text,
     and every figure of theirs, is what the runs give now."""
-    assert docs_tables.make(REPO, quick=True, check=True, say=lambda line: None) == []
+    assert docs_tables.make(REPO, quick=True, check=True, say=lambda line: None, recipes=RECIPES, figures=FIGURES) == []

@@ -23,7 +23,7 @@ from typing import Any, Callable
 
 from orchestrator.core import algorithms, events, schedule, structure
 from orchestrator.core.algorithm_kinds import ALGORITHMS, loops_unused
-from orchestrator.core.fmi.archive import set_once
+from orchestrator.core.fmi.archive import extraction, set_once
 from orchestrator.core.fmi.ports import BASE_TYPE, WARNING
 from orchestrator.core.fmi.slave import Slave
 from orchestrator.core.pacing import Pacer
@@ -192,7 +192,7 @@ class Master:
         system = self.system
         for name in self.order:
             slave = self.instances[name]
-            slave.instantiate(system.start, system.stop, system.echo_log)
+            slave.instantiate(system.start, system.stop, system.echo_log, extraction(slave.path))
             for port, value in slave.start_values:
                 slave.set_start(port, value, system.start)
         if self.schedule is None:

@@ -22,7 +22,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
-from orchestrator.docs.recipe_types import Recipe, Run, Step, SweepRun
+from orchestrator.docs.recipe_types import Figure, Recipe, Run, Step, SweepRun
 from orchestrator.errors import InputError
 
 COMMAND = "python -m orchestrator docs"
@@ -80,12 +80,15 @@ def make(
     quick: bool = False,
     check: bool = False,
     say: Callable[[str], None] = print,
+    *,
+    recipes: dict[str, Recipe],
+    figures: dict[str, Figure],
 ) -> list[str]:
     """Make the blocks of the pages under ``root`` again (``names``: only those, and the figures that go with them;
     ``quick``: only the quick ones) from fresh runs; with ``check``, write nothing. The blocks whose text changed (or
-    would change), as ``PAGE: NAME``."""
-    from orchestrator.docs.recipes import FIGURES, RECIPES
-
+    would change), as ``PAGE: NAME``. ``recipes`` and ``figures``: :data:`.recipes.RECIPES` and
+    :data:`.recipes.FIGURES` (given by the caller, so that the maker imports none of what the recipes run)."""
+    RECIPES, FIGURES = recipes, figures  # the recipes module's names
     found = {path: path.read_text() for path in pages(root) if path.is_file()}
     present = {name for text in found.values() for name, _ in blocks(text)}
     unknown = sorted(present - set(RECIPES))

@@ -25,7 +25,6 @@ from typing import Any, Callable
 from fmpy.fmi1 import FMICallException
 
 from orchestrator.core.fmi import pythonfmu_state
-from orchestrator.core.fmi.archive import extraction
 from orchestrator.core.fmi.log import STATUS
 from orchestrator.core.fmi.ports import (  # noqa: F401 - the interface's vocabulary, named here too
     BASE_TYPE,
@@ -49,7 +48,8 @@ class Slave(ABC):
 
     The master calls it in FMI's order (FMI 2.0 section 4.2.4, FMI 3.0 section 4.2.1), the same for every kind:
 
-    1. ``instantiate(start, stop, echo_log)``: extract the archive, load the library, instantiate (fmi2Instantiate,
+    1. ``instantiate(start, stop, echo_log, extracted)``: load the library from the archive's extraction (the
+       master extracts it: :func:`orchestrator.core.fmi.archive.extraction`), instantiate (fmi2Instantiate,
        fmi3InstantiateCoSimulation or ...ModelExchange), bind a channel per base type to the connected inputs, the
        read outputs and the recorded others, and enter initialisation mode (FMI 2.0: fmi2SetupExperiment first);
     2. ``set_start(port, value, now)`` for each parameter and start value the scenario gives, then the input
@@ -125,10 +125,12 @@ class Slave(ABC):
 
     # -- setup --------------------------------------------------------------------------------------------------
 
-    def instantiate(self, start: float, stop: float, echo_log: bool) -> None:
-        """Extract, load, instantiate, set up the experiment and enter initialisation mode; bind the channels."""
+    def instantiate(self, start: float, stop: float, echo_log: bool, extracted: tuple[str, bool]) -> None:
+        """Load the library from the extraction the master made (``extracted``: its folder, and whether the run owns
+        it and removes it at :meth:`free`), instantiate, set up the experiment and enter initialisation mode; bind
+        the channels."""
         self.failed = False
-        self.directory, self.owns_directory = extraction(self.path)
+        self.directory, self.owns_directory = extracted
         try:
             self.fmu = self._load()
         except Exception as error:  # fmpy: the library does not load, or lacks an FMI function
