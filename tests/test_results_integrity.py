@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from orchestrator.errors import InputError, one_line
-from orchestrator.storage import locks, manifest, outputs
+from orchestrator.storage import locks, manifest, outputs, targets
 from orchestrator.storage.outputs import CommitError, OutputFolder
 
 HERE = Path(__file__).parent
@@ -704,7 +704,7 @@ def test_a_trial_move_that_cannot_be_undone_says_where_the_folder_is_and_the_nex
     real_rename = os.rename
     rename = _failing_rename(".old-")
 
-    monkeypatch.setattr(outputs, "filesystem_of", lambda path: "overlay")  # where the trial move is made
+    monkeypatch.setattr(targets, "filesystem_of", lambda path: "overlay")  # where the trial move is made
     monkeypatch.setattr(os, "rename", rename)
     with pytest.raises(
         InputError,

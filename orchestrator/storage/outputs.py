@@ -23,9 +23,7 @@ from __future__ import annotations
 import ctypes
 import errno
 import os
-import re
 import shutil
-import stat
 import sys
 import uuid
 from pathlib import Path
@@ -33,320 +31,27 @@ from pathlib import Path
 from orchestrator.errors import InputError
 from orchestrator.process import owners
 from orchestrator.storage import digests, manifest
-from orchestrator.storage.locks import FolderLock, held, lock_path
-from orchestrator.storage.mounts import UNION_FILESYSTEMS, filesystem_of, is_mount_point
+from orchestrator.storage.locks import FolderLock
 from orchestrator.storage.names import inside, resolved
+from orchestrator.storage.side_folders import (
+    MACHINE_ERRORS,
+    free_name,
+    lock_making_parents,
+    make_movable_folder,
+    recover,
+    remove_empty,
+    remove_own,
+)
+from orchestrator.storage.targets import check_movable, check_target, check_tree  # noqa: F401 - the results folder's checks, named here too
 
 #: every results folder holds this file: only such a folder (or an empty one) is ever replaced
 MARKER = manifest.RUN_MARKER
 _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
-#: the folders a command keeps beside its target while it writes: .<target>.staging-<pid>, .<target>.old-<pid>
-_SIDE_FOLDER = re.compile(r"\.(?P<target>.+)\.(?P<kind>staging|old)-(?P<pid>\d+)(?P<probe>\.new)?")
 
 
 class CommitError(Exception):
     """The swap at the end failed; the message says where the old and the new results are."""
-
-
-def _inputs_inside(target: Path, inputs: list[Path]) -> Path | None:
-    for path in inputs:
-        path = resolved(path)
-        if path == target or target in path.parents:
-            return path
-    return None
-
-
-def check_target(target: Path, kind: str = "run", inputs: list[Path] | tuple = (), contents: bool = True) -> None:
-    """Refuse (InputError) a target that cannot become a results folder of ``kind`` ('run': replaced whole at the
-    end; 'sweep': written in place), before anything runs: the root, a file, a system folder, a folder that cannot
-    be written, a mount point, the working directory or a folder that holds it, a folder that holds one of
-    ``inputs`` (the files the command reads), and (``contents``) a folder that holds anything but results of this
-    program."""
-    target = resolved(target)
-    if target == Path(target.anchor):
-        raise InputError(f"{target}: the root folder cannot hold results (choose another --out)")
-    if str(target).startswith(("/proc/", "/sys/", "/dev/")):
-        raise InputError(f"{target}: results cannot go under /{target.parts[1]} (a system folder)")
-    try:
-        str(target).encode("utf-8")
-    except UnicodeEncodeError:
-        raise InputError(
-            f"{target}: a path that is not UTF-8 text; the FMUs are given paths inside it (the network "
-            "file) as FMI strings, which are UTF-8, so choose another --out"
-        ) from None
-    _check_name_lengths(target)
-    if target.is_symlink():  # what a link resolves to is the target: one left is a loop
-        raise InputError(f"{target}: a loop of symbolic links (choose another --out)")
-    if target.exists() and not target.is_dir():
-        raise InputError(f"{target}: exists and is not a folder (choose another --out)")
-    side = _SIDE_FOLDER.fullmatch(target.name)
-    if side:
-        raise InputError(
-            f"{target}: a name phri-cosim keeps for the {side['kind']} folder of "
-            f"{target.parent / side['target']}; choose another --out"
-        )
-    cwd = resolved(Path.cwd())
-    if cwd == target or target in cwd.parents:
-        raise InputError(
-            f"{target}: holds the working directory {cwd}; results replace their folder whole, so "
-            "choose a folder outside it (e.g. --out results/NAME)"
-        )
-    found = _inputs_inside(target, list(inputs))
-    if found is not None:
-        raise InputError(
-            f"{target}: holds {found}, an input of this command; results replace their folder whole, "
-            "so keep inputs outside it or choose another --out"
-        )
-    if target.is_dir():
-        if contents:
-            _check_contents(target, kind)
-            if kind == "run":
-                _check_owner_may_move(target)
-        if is_mount_point(target):
-            raise InputError(
-                f"{target}: is a mount point (a filesystem or a bind mount of its own), which no rename can replace; write "
-                f"into a folder inside it instead (e.g. --out {target / 'results'})"
-            )
-    parent = target.parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        raise InputError(f"{target}: {parent} is not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"{target}: cannot write in {parent} (permission denied or a read-only file system)")
-
-
-#: what a write can meet that says nothing of the input: a full disk, a quota reached, an I/O error
-_MACHINE_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EIO)
-#: the longest name a filesystem takes, and what the side folders add to the target's (".NAME.staging-PID.new")
-_NAME_MAX, _SIDE_NAME_EXTRA = 255, 24
-
-
-def _check_name_lengths(target: Path) -> None:
-    longest = max(target.parts[1:], key=lambda part: len(os.fsencode(part)), default="")
-    if len(os.fsencode(longest)) > _NAME_MAX or len(os.fsencode(target.name)) > _NAME_MAX - _SIDE_NAME_EXTRA:
-        limit = _NAME_MAX if longest != target.name else _NAME_MAX - _SIDE_NAME_EXTRA
-        raise InputError(
-            f"{str(target)[:80]}...: the name {longest[:24]}... is longer than {limit} bytes (the "
-            "filesystem's limit, less what the staging folder's name adds); choose a shorter --out"
-        )
-    if len(os.fsencode(str(target))) > 4000:
-        raise InputError(f"{str(target)[:60]}...: a path longer than 4000 bytes; choose a shorter --out")
-
-
-def _check_owner_may_move(target: Path) -> None:
-    """In a sticky folder (/tmp) only a folder's owner, the sticky folder's owner or root may move it: the swap of
-    another user's results there would fail after the whole run."""
-    parent = target.parent.stat()
-    if parent.st_mode & stat.S_ISVTX and os.geteuid() not in (0, parent.st_uid, target.stat().st_uid):
-        raise InputError(
-            f"{target}: belongs to another user and lies in a sticky folder ({target.parent}), where "
-            "only its owner can move it, and results replace their folder; choose another --out"
-        )
-
-
-def _check_contents(target: Path, kind: str) -> None:
-    found = manifest.read(target)
-    if found is None:
-        if any(target.iterdir()):
-            raise InputError(
-                f"{target}: exists, is not empty and holds no results of phri-cosim (no "
-                f"{manifest.MARKERS[kind]}); results replace their folder whole, so choose a new or "
-                "empty folder"
-            )
-        return
-    if found.kind != kind:
-        held_by, wanted = ("a sweep", "a run") if found.kind == "sweep" else ("a run", "a sweep")
-        raise InputError(
-            f"{target}: holds {held_by}'s results ({manifest.MARKERS[found.kind]}), which {wanted} "
-            f"never replaces or writes into; choose another --out"
-        )
-    if kind == "run":
-        strangers = manifest.foreign(target, found)
-        if strangers:
-            more = f" (and {len(strangers) - 1} more)" if len(strangers) > 1 else ""
-            raise InputError(
-                f"{target}: holds {strangers[0]}{more}, which phri-cosim did not write there; results "
-                "replace their folder whole, so move it out or choose another --out"
-            )
-
-
-def check_tree(target: Path, owner: Path | None = None) -> None:
-    """Refuse a target that lies in a folder a live command writes (its results or its staging folder), or that
-    holds a live command's target (its lock file): called with the target's own lock held, so that of two commands
-    that start at once on nested targets, at least one sees the other. ``owner``: an ancestor whose lock the caller
-    holds on its behalf (a sweep, for its variants)."""
-    target = resolved(target)
-    owner = resolved(owner) if owner is not None else None
-    for folder in target.parents:
-        if folder == folder.parent:
-            break
-        side = _SIDE_FOLDER.fullmatch(folder.name)
-        if side:
-            raise InputError(
-                f"{target}: lies in {folder}, a folder where phri-cosim stages the results of "
-                f"{folder.parent / side['target']}; choose another --out"
-            )
-        if folder == owner:
-            continue
-        holder = held(lock_path(folder))
-        if holder is not None:
-            raise InputError(
-                f"{target}: lies in {folder}, the results folder of a command that writes it now "
-                f"({holder}); wait for it to end or choose another --out"
-            )
-    if not target.is_dir():
-        return
-    # a folder of results (or an empty one) is walked whole; any other is refused by its contents anyway, and only
-    # its top level is looked at, for a better message than that (a live run's target staged there)
-    walk = os.walk(target) if manifest.read(target) is not None else [(str(target), [], os.listdir(target))]
-    for root, folders, files in walk:
-        for name in files:
-            if name.startswith(".") and name.endswith(".lock"):
-                holder = held(Path(root) / name)
-                if holder is not None:
-                    inner = Path(root) / name[1 : -len(".lock")]
-                    raise InputError(
-                        f"{target}: holds {inner}, the results folder of a command that writes it now "
-                        f"({holder}); wait for it to end or choose another --out"
-                    )
-
-
-def check_movable(target: Path) -> None:
-    """Under the target's lock, before the run: move an existing target aside and back, as the swap will. Some
-    folders pass every other check and still cannot be renamed: a folder of an overlay filesystem's lower layer (a
-    container image's) fails with EXDEV. Moved aside under the name of the two-rename swap's old folder, so that a
-    crash in between leaves it where the next command puts it back. Only on the filesystems where a rename in
-    one folder can fail so: elsewhere the target stays in place for its readers (a scenario reading its network)."""
-    if not target.is_dir() or filesystem_of(target) not in UNION_FILESYSTEMS:
-        return
-    aside = target.parent / f".{target.name}.old-{os.getpid()}"
-    owners.mark(target, target.name)  # a crash while it is aside: the next command knows it for this one's
-    try:
-        os.rename(target, aside)
-    except OSError as error:
-        owners.remove_record(target)
-        if error.errno == errno.EXDEV:
-            raise InputError(
-                f"{target}: cannot be renamed (a folder of an overlay filesystem's lower layer, as in "
-                "a container image), and results replace their folder by a rename; write them into a "
-                "new folder"
-            ) from None
-        raise
-    try:
-        os.rename(aside, target)
-        owners.remove_record(target)
-    except OSError as error:
-        raise InputError(
-            f"{target}: a trial move could not be undone ({error.strerror}); the folder is in {aside}, "
-            f"which the next command on {target} puts back"
-        ) from None
-
-
-def _free_name(path: Path) -> Path:
-    """``path``, or ``path.1``, ``path.2``, ...: the first that names nothing yet."""
-    candidate, n = path, 0
-    while os.path.lexists(candidate):
-        n += 1
-        candidate = path.with_name(f"{path.name}.{n}")
-    return candidate
-
-
-def _make_movable_folder(staging: Path, target: Path) -> None:
-    """Make the staging folder under a name of its own, with this command's record in it, and rename it to
-    ``staging``: where folders cannot be renamed at all (an overlay filesystem in a user namespace, as a rootless
-    container's), the run is refused now, not after it (the swap is a rename)."""
-    new = staging.with_name(staging.name + ".new")
-    _remove_own(new, target)
-    new.mkdir()
-    owners.write(new, target.name)
-    try:
-        os.rename(new, staging)
-    except OSError as error:
-        shutil.rmtree(new, ignore_errors=True)
-        if error.errno == errno.EXDEV:
-            raise InputError(
-                f"{target}: folders cannot be renamed there (an overlay filesystem, as in a "
-                "container), and results are swapped in by a rename; write them to another filesystem "
-                "(a volume)"
-            ) from None
-        raise
-
-
-def _missing_folders(folder: Path) -> list[Path]:
-    """``folder`` and those of its parents that do not exist yet, deepest first."""
-    missing = []
-    while not folder.exists() and folder != folder.parent:
-        missing.append(folder)
-        folder = folder.parent
-    return missing
-
-
-def _remove_empty(folders: list[Path]) -> None:
-    """Remove the folders a refused command made on its way (deepest first), if they are still empty."""
-    for folder in folders:
-        try:
-            folder.rmdir()
-        except OSError:
-            return
-
-
-def _side_folders(target: Path, kind: str) -> list[Path]:
-    def ours(name: str) -> bool:  # '.run.old-1.old-7' is of the target 'run.old-1', not of 'run'
-        side = _SIDE_FOLDER.fullmatch(name)
-        return side is not None and side["target"] == target.name and side["kind"] == kind
-
-    return sorted(
-        p
-        for p in target.parent.glob(f".{glob_escape(target.name)}.{kind}-*")
-        if ours(p.name) and p.is_dir() and not p.is_symlink()
-    )
-
-
-def glob_escape(name: str) -> str:
-    return re.sub(r"([*?\[])", r"[\1]", name)
-
-
-def _left_behind(folder: Path, target: Path) -> bool:
-    """A side folder of ``target`` whose record names the command its name gives, and that command is gone (or is
-    this process, which holds the target's lock now)."""
-    side = _SIDE_FOLDER.fullmatch(folder.name)
-    return side is not None and owners.left_behind(folder, target.name, int(side["pid"]))
-
-
-def _remove_own(folder: Path, target: Path) -> None:
-    """Remove a side folder of this process's name before making it anew: only if this process or a command now
-    gone made it; anyone else's (no record: a user's) is refused."""
-    if not os.path.lexists(folder):
-        return
-    if folder.is_dir() and not folder.is_symlink() and _left_behind(folder, target):
-        shutil.rmtree(folder, ignore_errors=True)
-        return
-    raise InputError(
-        f"{target}: {folder} is in the way of its staging folder and phri-cosim did not make it; move "
-        "it or choose another --out"
-    )
-
-
-def recover(target: Path) -> str | None:
-    """Under the target's lock: put back results a two-rename swap left aside (``.old-*``) when the target is
-    missing, and remove the staging and old folders of commands that are gone. Only folders whose record names
-    a command that is gone: a folder of such a name without a record (a user's), or a live command's, stays as it
-    is. What was put back, or None."""
-    restored = None
-    olds = [p for p in _side_folders(target, "old") if _left_behind(p, target)]
-    if olds and not target.exists():
-        complete = [p for p in olds if manifest.complete(p)] or olds
-        newest = max(complete, key=lambda p: p.stat().st_mtime_ns)
-        os.rename(newest, target)
-        manifest.sync_folder(target.parent)
-        owners.remove_record(target)
-        restored = f"put back the results a stopped command had moved aside ({newest.name})"
-    for folder in _side_folders(target, "old") + _side_folders(target, "staging"):
-        if _left_behind(folder, target):
-            shutil.rmtree(folder, ignore_errors=True)
-    return restored
 
 
 def check_place(target: Path, kind: str, inputs: list[Path] | tuple = (), owner: Path | None = None) -> None:
@@ -355,23 +60,6 @@ def check_place(target: Path, kind: str, inputs: list[Path] | tuple = (), owner:
     check_target(target, kind, inputs, contents=False)
     check_tree(target, owner)
     check_target(target, kind, inputs)
-
-
-def _lock_making_parents(lock: FolderLock, target: Path) -> list[Path]:
-    """Take ``lock``, making the target's missing parent folders for its file; the folders made (removed again
-    if the lock cannot be taken)."""
-    made = _missing_folders(target.parent)
-    try:
-        lock.__enter__()
-    except OSError as error:
-        _remove_empty(made)
-        if error.errno in _MACHINE_ERRORS:  # the machine's state, not the input: a fault (exit 1), never bad input
-            raise
-        raise InputError(f"{target}: cannot take its lock ({error.strerror or error})") from None
-    except BaseException:
-        _remove_empty(made)
-        raise
-    return made
 
 
 class SubFolder:
@@ -426,7 +114,7 @@ class OutputFolder:
     def __enter__(self) -> OutputFolder:
         check_place(self.target, "run", self.inputs, self.owner)  # before anything is made; again under the lock
         parent = self.target.parent
-        made = _lock_making_parents(self._lock, self.target)
+        made = lock_making_parents(self._lock, self.target)
         try:
             check_tree(self.target, self.owner)
             restored = recover(self.target)
@@ -435,17 +123,17 @@ class OutputFolder:
                 check_target(self.target, "run", self.inputs)
             check_movable(self.target)
             self.staging = self._staged = parent / f".{self.target.name}.staging-{os.getpid()}"
-            _remove_own(self.staging, self.target)
-            _make_movable_folder(self.staging, self.target)
+            remove_own(self.staging, self.target)
+            make_movable_folder(self.staging, self.target)
         except OSError as error:
             self._lock.__exit__()
-            _remove_empty(made)
-            if error.errno in _MACHINE_ERRORS:
+            remove_empty(made)
+            if error.errno in MACHINE_ERRORS:
                 raise
             raise InputError(f"{self.target}: cannot prepare the results folder ({error.strerror or error})") from None
         except BaseException:
             self._lock.__exit__()
-            _remove_empty(made)
+            remove_empty(made)
             raise
         return self
 
@@ -521,7 +209,7 @@ class OutputFolder:
         """Move previous results whose files changed since their run beside the target, under a name of the user's
         (never removed by a later command), before the new ones go in."""
         target = self.target
-        kept = _free_name(target.with_name(f"{target.name}.previous-{os.getpid()}"))
+        kept = free_name(target.with_name(f"{target.name}.previous-{os.getpid()}"))
         os.rename(target, kept)
         manifest.sync_folder(target.parent)
         print(
@@ -533,7 +221,7 @@ class OutputFolder:
     def _keep_new(self) -> Path:
         """Keep the staging folder (the new results, whole, with their marker) beside the target, under a name no
         folder has; where even that rename fails, in the staging folder. Where they are."""
-        kept = _free_name(self.target.with_name(f"{self.target.name}.kept-{os.getpid()}"))
+        kept = free_name(self.target.with_name(f"{self.target.name}.kept-{os.getpid()}"))
         try:
             owners.remove_record(self.staging)  # the user's now, kept under a name of theirs
             os.rename(self.staging, kept)
@@ -582,7 +270,7 @@ class OutputFolder:
         strangers = manifest.foreign(previous, found) if found is not None else sorted(manifest.entries(previous))
         changed = manifest.changed_files(previous, found) if found is not None and not found.legacy else []
         if strangers or changed:
-            kept = _free_name(target.with_name(f"{target.name}.previous-{os.getpid()}"))
+            kept = free_name(target.with_name(f"{target.name}.previous-{os.getpid()}"))
             owners.remove_record(previous)
             try:
                 os.rename(previous, kept)
@@ -636,20 +324,20 @@ class SweepFolder:
 
     def __enter__(self) -> SweepFolder:
         check_place(self.target, "sweep", self.inputs)
-        made = _lock_making_parents(self._lock, self.target)
+        made = lock_making_parents(self._lock, self.target)
         try:
             check_tree(self.target)
             check_target(self.target, "sweep", self.inputs)
         except BaseException:
             self._lock.__exit__()
-            _remove_empty(made)
+            remove_empty(made)
             raise
         self._made = made
         return self
 
     def __exit__(self, *exc) -> None:
         self._lock.__exit__()
-        _remove_empty(self._made)  # the folders made for a sweep that made nothing (no cluster reached)
+        remove_empty(self._made)  # the folders made for a sweep that made nothing (no cluster reached)
 
 
 def _exchange(a: Path, b: Path) -> bool:
