@@ -158,6 +158,7 @@ def test_the_top_of_the_orchestrator_holds_the_application_alone():
         "errors.py",
         "version.py",
         "metrics.py",
+        "results.py",
     }, top  # metrics: the manual's old name, kept
 
 
