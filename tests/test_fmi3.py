@@ -141,7 +141,7 @@ def test_a_scenario_runs_an_fmi3_fmu_from_the_command_line_and_the_export_refuse
 
 def test_a_whole_fmi2_vector_connects_and_records_as_its_elements(fmu_paths):
     """The same rule for an FMI 2.0 FMU's structured names: arm.x stands for arm.x[1] and arm.x[2]."""
-    from orchestrator.core.structure import elements
+    from orchestrator.core.values import elements
 
     system = _system(
         {"arm": fmu_paths["arm"], "human": fmu_paths["human"]},

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import re
-import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -20,13 +19,14 @@ from orchestrator.core import limits
 from orchestrator.core.fmi import cosim3 as fmi3
 from orchestrator.core.fmi.archive import read_fmu
 from orchestrator.core.fmi.cosim2 import Fmi2CoSimulationSlave
-from orchestrator.core.fmi.cosim3 import INTEGER_RANGE, Fmi3CoSimulationSlave
+from orchestrator.core.fmi.cosim3 import Fmi3CoSimulationSlave
 from orchestrator.core.fmi.model_exchange import Fmi2ModelExchangeSlave, Fmi3ModelExchangeSlave
 from orchestrator.core.fmi.ports import BASE_TYPE, Port
 from orchestrator.core.fmi.ports import port_of as slave_port
 from orchestrator.core.fmi.slave import Slave
 from orchestrator.core.system_types import AlgebraicLoops, Connection, Event, Integration, Signal, steps_between
-from orchestrator.errors import SetupError, quote, suggest
+from orchestrator.core.values import a_or_an, convert, elements, expand, type_problem, value_problem
+from orchestrator.errors import SetupError, suggest
 
 
 @dataclass
@@ -68,13 +68,6 @@ class System:
     events: tuple[Event, ...] = ()
     #: pace the steps to the wall clock (orchestrator.core.pacing.RealTime); None: as fast as the machine allows
     realtime: Any = None
-
-
-#: connections between FMI types that convert (an Integer feeds a Real, as FMI tools allow; an Enumeration is an
-#: Integer); same-type connections are always allowed (an Enumeration only to the same enumeration type)
-CONVERTS = {("Integer", "Real"), ("Enumeration", "Real"), ("Enumeration", "Integer")}
-#: the largest finite Float32
-FLOAT32_MAX = 3.4028234663852886e38
 
 
 def build(system: System) -> dict[str, Slave]:
@@ -179,84 +172,6 @@ def _check_interfaces(system: System, slaves: dict[str, Slave]) -> list[str]:
     return problems
 
 
-def elements(ports: dict[str, Port], variable: str) -> list[str]:
-    """The ports a name in a connection or a record stands for: itself, or an array's (or a 2.0 vector's) elements,
-    ``x[1]`` … ``x[n]`` (``m[1,1]`` … for more dimensions), in order; [] when it is neither."""
-    if variable in ports:
-        return [variable]
-    found = [
-        (tuple(int(i) for i in match.group(1).split(",")), name)
-        for name in ports
-        if (match := re.fullmatch(re.escape(variable) + r"\[(\d+(?:,\d+)*)\]", name))
-    ]
-    return [name for _, name in sorted(found)]
-
-
-def _element_pairs(
-    connection: Connection, slaves: dict[str, Slave], where: str, problems: list[str]
-) -> list[tuple[str, str]] | None:
-    """The (source, target) variables a connection stands for: itself, or a whole array's (or an FMI 2.0 vector's)
-    elements pair by pair (``arm.x -> human.x``); None after a problem noted (sizes, or an unknown name beside a
-    whole one, said alone)."""
-    ends = (connection.source, connection.target)
-    pair = [elements(slaves[s.instance].ports, s.variable) if s.instance in slaves else [] for s in ends]
-    whole = [named != [signal.variable] for named, signal in zip(pair, ends)]  # an array's name, or unknown
-    if not any(whole) or not pair[0] and not pair[1]:
-        return [(connection.source.variable, connection.target.variable)]  # ports, or both unknown: checked as such
-    if not pair[0] or not pair[1]:
-        _port(slaves, ends[0] if not pair[0] else ends[1], where, problems)
-        return None
-    if len(pair[0]) != len(pair[1]):
-        problems.append(
-            f"{where}: {connection.source} has {len(pair[0])} element{'s' * (len(pair[0]) > 1)} but "
-            f"{connection.target} has {len(pair[1])}"
-        )
-        return None
-    return list(zip(*pair))
-
-
-def type_problem(source: Port, target: Port) -> str | None:
-    """Why an output of one type cannot feed an input of another; None when it can."""
-    for port in (source, target):
-        if port.type not in BASE_TYPE:  # an FMI 3.0 Binary or Clock
-            return f"this master does not exchange FMI 3.0 {port.type} variables"
-    narrow = _integer_range(target)
-    wide = _integer_range(source)
-    if (
-        narrow is not None
-        and wide is not None
-        and target.type == "Integer"
-        and not (narrow[0] <= wide[0] and wide[1] <= narrow[1])
-    ):
-        return (
-            f"{source.fmi_type or 'an FMI 2.0 ' + source.type}'s values do not all fit "
-            f"{target.fmi_type or 'an FMI 2.0 ' + target.type}"
-        )
-    if source.type == target.type:
-        if source.type == "Enumeration" and source.declared_type != target.declared_type:
-            return f"enumerations of different types ({source.declared_type} and {target.declared_type})"
-        return None
-    if (source.type, target.type) in CONVERTS:
-        return None
-    return f"{source.type} does not convert to {target.type}"
-
-
-def _integer_range(port: Port) -> tuple[int, int] | None:
-    """An Integer's or Enumeration's range of values (an FMI 2.0 one is 32 bits); None for another type."""
-    if port.type not in ("Integer", "Enumeration"):
-        return None
-    return INTEGER_RANGE.get(port.fmi_type or "Int32", INTEGER_RANGE["Int32"])
-
-
-def _fits_float32(value: float) -> bool:
-    """Whether a double rounds to a finite Float32 (3.4028235e38, FLT_MAX as printed, does)."""
-    try:
-        struct.pack("<f", value)
-    except OverflowError:
-        return False
-    return True
-
-
 def _check_connections(system: System, slaves: dict[str, Slave]) -> list[str]:
     """Each connection checked, a whole array's element by element (one line for the connection); the system's
     connections are then the element connections, each keeping its place in the scenario's list, for messages."""
@@ -281,9 +196,9 @@ def _check_connections(system: System, slaves: dict[str, Slave]) -> list[str]:
             if source is None or target is None:
                 break
             if source.causality != "output":
-                problems.append(f"{where}: {connection.source} is {_a(source.causality)}, not an output")
+                problems.append(f"{where}: {connection.source} is {a_or_an(source.causality)}, not an output")
             if target.causality != "input":
-                problems.append(f"{where}: {connection.target} is {_a(target.causality)}, not an input")
+                problems.append(f"{where}: {connection.target} is {a_or_an(target.causality)}, not an input")
             mismatch = type_problem(source, target)
             if mismatch:
                 problems.append(
@@ -367,7 +282,7 @@ def _check_parameters(system: System, slaves: dict[str, Slave]) -> list[str]:
             continue
         for variable, value in values.items():
             where = f"parameters of '{name}': {variable}"
-            expanded = _expand(variable, value, slave.ports)
+            expanded = expand(variable, value, slave.ports)
             if expanded is None:
                 problems.append(
                     f"{where}: FMU '{name}' has no parameter '{variable}'{suggest(variable, names(slave.ports))}"
@@ -378,35 +293,12 @@ def _check_parameters(system: System, slaves: dict[str, Slave]) -> list[str]:
                 continue
             for element, element_value in expanded:
                 port = slave.ports[element]
-                problem = _value_problem(port, element_value)
+                problem = value_problem(port, element_value)
                 if problem:
                     problems.append(f"{where}: '{element}' {problem}")
                 else:
-                    slave.start_values.append((port, _convert(element_value, port.type)))
+                    slave.start_values.append((port, convert(element_value, port.type)))
     return problems
-
-
-def _value_problem(port: Port, value: Any) -> str | None:
-    if port.type not in BASE_TYPE:
-        return f"is an FMI 3.0 {port.type}: this master does not set {port.type} variables"
-    if port.causality not in ("parameter", "input") or port.variability == "constant":
-        return f"is {_a(port.causality)}, it cannot be set"
-    converted = _convert(value, port.type)
-    if converted is None:
-        return f"is {port.type}, not {type(value).__name__} {quote(value)}"
-    if port.type == "Real" and not math.isfinite(converted):  # the FMUs refuse it (FMI contract)
-        return f"must be a finite number, not {quote(converted)}"
-    if port.fmi_type == "Float32" and not _fits_float32(converted):
-        return f"is an FMI Float32, at most {FLOAT32_MAX:.9g} in magnitude, not {quote(converted)}"
-    if port.type in ("Real", "Integer", "Enumeration") and not _within(converted, port.minimum, port.maximum):
-        return f"must be {_range_text(port)} (the FMU's declared range), not {quote(converted)}"
-    if port.type in ("Integer", "Enumeration"):
-        low, high = (_integer_range(port) or limits.FMI_INTEGER) if port.fmi_type else limits.FMI_INTEGER
-        if not low <= converted <= high:
-            return f"is an FMI {port.fmi_type or 'Integer'}, from {low} to {high}, not {quote(converted)}"
-    if port.type == "Enumeration" and port.items and converted not in port.items:
-        return f"is an enumeration of {port.declared_type}: one of {sorted(port.items)}, not {quote(converted)}"
-    return None
 
 
 def graph_order(system: System, slaves: dict[str, Slave]) -> list[str] | None:
@@ -454,70 +346,24 @@ def ports_of(md: Any) -> dict[str, Port]:
     return fmi3.ports(md) if md.fmiVersion == "3.0" else {v.name: slave_port(v) for v in md.modelVariables}
 
 
-def _a(word: str) -> str:
-    return f"an {word}" if word[0] in "aeiou" else f"a {word}"
-
-
-def _within(value: float, minimum: float | None, maximum: float | None) -> bool:
-    return (minimum is None or value >= minimum) and (maximum is None or value <= maximum)
-
-
-def _range_text(port: Port) -> str:
-    if port.maximum is None:
-        return f"at least {port.minimum:g}"
-    if port.minimum is None:
-        return f"at most {port.maximum:g}"
-    return f"from {port.minimum:g} to {port.maximum:g}"
-
-
-def _expand(variable: str, value: Any, ports: dict[str, Port]) -> list[tuple[str, Any]] | str | None:
-    """A list value for an array's or a vector's name sets its elements in order: flat, or nested row by row in the
-    array's own shape; None when the FMU has no such variable, or why the value does not fit it."""
-    if variable in ports:
-        return [(variable, value)]
-    named = elements(ports, variable)
-    if not named:
+def _element_pairs(
+    connection: Connection, slaves: dict[str, Slave], where: str, problems: list[str]
+) -> list[tuple[str, str]] | None:
+    """The (source, target) variables a connection stands for: itself, or a whole array's (or an FMI 2.0 vector's)
+    elements pair by pair (``arm.x -> human.x``); None after a problem noted (sizes, or an unknown name beside a
+    whole one, said alone)."""
+    ends = (connection.source, connection.target)
+    pair = [elements(slaves[s.instance].ports, s.variable) if s.instance in slaves else [] for s in ends]
+    whole = [named != [signal.variable] for named, signal in zip(pair, ends)]  # an array's name, or unknown
+    if not any(whole) or not pair[0] and not pair[1]:
+        return [(connection.source.variable, connection.target.variable)]  # ports, or both unknown: checked as such
+    if not pair[0] or not pair[1]:
+        _port(slaves, ends[0] if not pair[0] else ends[1], where, problems)
         return None
-    shape = tuple(int(i) for i in re.findall(r"\d+", named[-1][len(variable) :]))  # the last element's indices
-    if not isinstance(value, list):
-        return f"is an array of {' × '.join(map(str, shape))} ({named[0]} … {named[-1]}): give a list"
-    given = _shape(value)
-    flat = list(_flatten(value))
-    if given is None or (len(given) > 1 and given != shape):
-        return f"is {' × '.join(map(str, shape))}; the nested list is not (give it row by row, or flat)"
-    if len(flat) != len(named):
-        return f"has {len(named)} elements ({named[0]} … {named[-1]}), the list {len(flat)} values"
-    return list(zip(named, flat))
-
-
-def _shape(value: list) -> tuple[int, ...] | None:
-    """A nested list's shape, None when it is not rectangular."""
-    if not any(isinstance(item, list) for item in value):
-        return (len(value),)
-    if not all(isinstance(item, list) for item in value):
+    if len(pair[0]) != len(pair[1]):
+        problems.append(
+            f"{where}: {connection.source} has {len(pair[0])} element{'s' * (len(pair[0]) > 1)} but "
+            f"{connection.target} has {len(pair[1])}"
+        )
         return None
-    inner = {_shape(item) for item in value}
-    shape = inner.pop() if len(inner) == 1 else None
-    return None if shape is None else (len(value), *shape)
-
-
-def _flatten(value: Any) -> Any:
-    for item in value:
-        if isinstance(item, list):
-            yield from _flatten(item)
-        else:
-            yield item
-
-
-def _convert(value: Any, kind: str) -> Any:
-    if kind == "Real" and isinstance(value, (int, float)) and not isinstance(value, bool):
-        return float(value)
-    if kind in ("Integer", "Enumeration") and isinstance(value, int) and not isinstance(value, bool):
-        return value
-    if kind in ("Integer", "Enumeration") and isinstance(value, float) and math.isfinite(value) and value.is_integer():
-        return int(value)
-    if kind == "Boolean" and isinstance(value, bool):
-        return value
-    if kind == "String" and isinstance(value, str) and "\0" not in value:
-        return value
-    return None
+    return list(zip(*pair))
