@@ -21,7 +21,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from orchestrator.interop.ssp import SspError, read_ssp
+from orchestrator.interop.ssp_files import SspError, read_ssp
 from orchestrator.process.owners import temporary_prefix
 from orchestrator.storage.results import read_csv
 

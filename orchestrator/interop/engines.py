@@ -229,7 +229,7 @@ def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str,
     deviation is reported for a run that did not end."""
     from orchestrator.core.fmi.archive import read_fmu
     from orchestrator.errors import InputError
-    from orchestrator.interop.ssp import read_ssp
+    from orchestrator.interop.ssp_files import read_ssp
     from orchestrator.storage.results import read_csv
 
     directory = Path(directory)
