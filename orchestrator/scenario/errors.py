@@ -69,7 +69,7 @@ def field_name(loc: tuple, raw: object, kind: str = "") -> str:
 def message(error: dict, root: type) -> str:
     """What a validation error says is wrong, in the loader's words."""
     from orchestrator.errors import quote
-    from orchestrator.scenario.declaration import PATTERN_MESSAGES, TEXT_PATTERN
+    from orchestrator.scenario.declared_types import PATTERN_MESSAGES, TEXT_PATTERN
 
     kind, value, context = error["type"], error.get("input"), error.get("ctx") or {}
 

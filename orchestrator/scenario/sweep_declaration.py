@@ -12,7 +12,7 @@ from pydantic import BeforeValidator, Field, PlainValidator, WithJsonSchema
 from pydantic_core import PydanticCustomError
 
 from orchestrator.errors import quote
-from orchestrator.scenario.declaration import WHOLE, Declared, Name, Number, Text, number_problem
+from orchestrator.scenario.declared_types import WHOLE, Declared, Name, Number, Text, number_problem
 
 #: the distributions a random parameter is drawn from
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
