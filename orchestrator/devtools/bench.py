@@ -178,71 +178,32 @@ def _status(wrapped: Callable) -> Callable[..., int]:
     return call
 
 
-_ENGINE_CHILD = """
-import json, os, sys
-sys.path.insert(0, {repo!r})
-os.sched_setaffinity(0, {{min(os.sched_getaffinity(0))}})  # pinned to one core: the engines' best setting here
-from orchestrator.interop import engines
-run = engines.run_libcosim if {engine!r} == "libcosim" else engines.run_ecos
-trace = run({ssp!r}, {signals!r}, {step!r}, {stop!r}, record=True)
-print(json.dumps(trace.wall_time / trace.steps))
-"""
-
-
 def _engine(engine: str, ssp: Path, signals: list[str], step: float, steps: int) -> float:
     """Wall seconds per step of libcosim or Ecos on the package, recording ``signals``."""
-    code = _ENGINE_CHILD.format(
-        repo=str(REPO), engine=engine, ssp=str(ssp), signals=signals, step=step, stop=steps * step
-    )
-    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=3600)
+    arguments = {
+        "repo": str(REPO),
+        "engine": engine,
+        "ssp": str(ssp),
+        "signals": signals,
+        "step": step,
+        "stop": steps * step,
+    }
+    child = [sys.executable, str(Path(__file__).with_name("engine_child.py")), json.dumps(arguments)]
+    completed = subprocess.run(child, capture_output=True, text=True, timeout=3600)
     if completed.returncode != 0:
         raise RuntimeError(f"{engine} failed: {completed.stderr.strip().splitlines()[-1:]}")
     return float(completed.stdout.strip().splitlines()[-1])
 
 
-#: run in a checkout's own Python, the older checkout and this one alike, each in a fresh process (neither pays for
-#: the bench's own process, which has run dozens of systems by then): that code's master on its own case 1
-#: predicting system, CPU per step marginal to setup (two run lengths), and the calibration loop in the same process
-_BASELINE_CHILD = """
-import json, sys, time
-sys.path.insert(0, {checkout!r})
-from pathlib import Path
-from orchestrator.scenario import load
-try:
-    from orchestrator.pipeline import phases as pipeline
-    from orchestrator.core.master import Master
-except ImportError:  # a checkout from before the subpackages (issue 35)
-    from orchestrator import pipeline
-    from orchestrator.master import Master
-scenario = load(Path({checkout!r}) / "scenarios" / "case1_jacobi.yaml")
-networks = pipeline.planned_networks(scenario, Path({network_folder!r}))
-systems = pipeline.systems(scenario, pipeline.fmu_files(scenario), networks)
-system = next(s for p, r, s in systems if p.name == "predict")
-system.algorithm = {algorithm!r}
-def cpu(stop):
-    system.stop = stop
-    started = time.process_time()
-    result = Master(system).run()
-    assert result.complete, result.fault
-    return time.process_time() - started, result.steps
-def calibration():
-    started = time.process_time()
-    total = 0.0
-    for i in range(1_000_000):
-        total += i * 0.5
-    return time.process_time() - started
-(short, n_short), (long, n_long) = cpu(1.0), cpu(1.0 + {steps} * system.step)
-print(json.dumps({{"cpu_per_step": (long - short) / (n_long - n_short), "calibration": min(calibration() for _ in range(5))}}))
-"""
-
-
 def _baseline_step(checkout: Path, python: Path, network_folder: Path, steps: int, algorithm: str) -> dict:
-    code = _BASELINE_CHILD.format(
-        checkout=str(checkout), network_folder=str(network_folder), steps=steps, algorithm=algorithm
-    )
-    completed = subprocess.run(
-        [str(python), "-c", code], capture_output=True, text=True, timeout=3600, cwd=str(checkout)
-    )
+    arguments = {
+        "checkout": str(checkout),
+        "network_folder": str(network_folder),
+        "steps": steps,
+        "algorithm": algorithm,
+    }
+    child = [str(python), str(Path(__file__).with_name("baseline_child.py")), json.dumps(arguments)]
+    completed = subprocess.run(child, capture_output=True, text=True, timeout=3600, cwd=str(checkout))
     if completed.returncode != 0:
         raise RuntimeError(f"the baseline checkout failed: {completed.stderr.strip().splitlines()[-1:]}")
     return json.loads(completed.stdout.strip().splitlines()[-1])
