@@ -145,6 +145,20 @@ def test_mypy_passes_on_the_engine():
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-1000:]
 
 
+def test_every_package_of_the_tree_is_in_the_wheel():
+    """pyproject.toml lists the packages (the shipped scenarios map to a folder of their own): a package folder that
+    is not listed is missing from a wheel, where an editable install still finds it."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {
+        ".".join(init.parent.relative_to(ROOT).parts)
+        for top in ("orchestrator", "components", "fmus")
+        for init in (ROOT / top).rglob("__init__.py")
+    }
+    assert found - listed == set(), sorted(found - listed)
+
+
 def test_the_top_of_the_orchestrator_holds_the_application_alone():
     top = sorted(path.name for path in (ROOT / "orchestrator").glob("*.py"))
     assert len(top) <= 12, top

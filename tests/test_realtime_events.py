@@ -396,9 +396,9 @@ def test_realtime_on_the_command_line_must_be_a_positive_factor():
 
 
 def test_realtime_on_the_command_line_sets_the_scenarios_factor():
-    from orchestrator.cli import _load
+    from orchestrator.commands.runs import load
 
-    assert _load(SMALL, Path("results"), {"realtime.factor": 4.0}).realtime == RealTime(4.0, False)
+    assert load(SMALL, Path("results"), {"realtime.factor": 4.0}).realtime == RealTime(4.0, False)
 
 
 def test_what_an_event_costs_is_measured_from_the_event_on():
