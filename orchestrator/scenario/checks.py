@@ -9,10 +9,9 @@ import re
 from pathlib import Path
 
 from orchestrator.core.pacing import RealTime
-from orchestrator.errors import quote
+from orchestrator.errors import quote, suggest
 from orchestrator.scenario import declaration as declared
 from orchestrator.scenario import events as scenario_events
-from orchestrator.scenario.errors import suggest
 from orchestrator.scenario.phase_checks import phase_list
 from orchestrator.scenario.types import (
     COMPONENTS,

@@ -8,15 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import InputError, suggest  # noqa: F401 - the scenario layer's name too
-
-
-class ScenarioError(InputError):
-    """A problem in a scenario file, with the file and the field it concerns."""
-
-    def __init__(self, path: Path | str, field_name: str, message: str) -> None:
-        field_name = field_name if len(field_name) <= 100 else field_name[:97] + "..."  # a field may be a user's key
-        self.path, self.field, self.message = str(path), field_name, message
-        super().__init__(f"{path}: {field_name}: {message}" if field_name else f"{path}: {message}")
+from orchestrator.scenario.where import ScenarioError  # noqa: F401 - the scenario layer's error, named here too
 
 
 def first_problem(error: Any, raw: dict, root: type, path: Path | str) -> ScenarioError:

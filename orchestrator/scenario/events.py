@@ -7,9 +7,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from orchestrator.errors import quote
-from orchestrator.scenario.errors import ScenarioError, suggest
+from orchestrator.errors import quote, suggest
 from orchestrator.scenario.types import Event, Signal
+from orchestrator.scenario.where import ScenarioError
 
 
 def events(

@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from orchestrator.errors import quote
-from orchestrator.scenario.errors import ScenarioError, suggest
+from orchestrator.errors import quote, suggest
 from orchestrator.scenario.reading import read_yaml
+from orchestrator.scenario.where import ScenarioError
 from orchestrator.storage.names import resolved
 
 

@@ -7,10 +7,9 @@ import re
 from pathlib import Path
 
 from orchestrator.core import limits as limit_values
-from orchestrator.errors import quote
+from orchestrator.errors import quote, suggest
 from orchestrator.scenario import declaration as declared
 from orchestrator.scenario import events as scenario_events
-from orchestrator.scenario.errors import suggest
 from orchestrator.scenario.types import (
     LIMB_FIT_INPUTS,
     FitPhase,

@@ -10,7 +10,7 @@ import yaml
 
 from orchestrator.core import limits as limit_values
 from orchestrator.errors import quote
-from orchestrator.scenario.errors import ScenarioError
+from orchestrator.scenario.where import ScenarioError
 
 
 def read_yaml(path: Path) -> dict:

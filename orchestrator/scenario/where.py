@@ -1,16 +1,25 @@
-"""Where a scenario's problem is (:class:`Where`: the file, to name in each message), and the checks every part
-of a scenario shares: a signal's text, an instance that must be declared, a layer of instances' parameters."""
+"""Where a scenario's problem is (:class:`ScenarioError`: the file and the field; :class:`Where`: the file, to name
+in each message), and the checks every part of a scenario shares: a signal's text, an instance that must be
+declared, a layer of instances' parameters."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
-from orchestrator.errors import quote
-from orchestrator.scenario.errors import ScenarioError, suggest
+from orchestrator.errors import InputError, quote, suggest
 from orchestrator.scenario.types import (
     Signal,
 )
+
+
+class ScenarioError(InputError):
+    """A problem in a scenario file, with the file and the field it concerns."""
+
+    def __init__(self, path: Path | str, field_name: str, message: str) -> None:
+        field_name = field_name if len(field_name) <= 100 else field_name[:97] + "..."  # a field may be a user's key
+        self.path, self.field, self.message = str(path), field_name, message
+        super().__init__(f"{path}: {field_name}: {message}" if field_name else f"{path}: {message}")
 
 
 @dataclass(frozen=True)
