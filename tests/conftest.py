@@ -185,7 +185,7 @@ def pytest_sessionfinish(session, exitstatus):
 _C_HOST_FIXTURES = {"c_host", "c_host3", "fmi_check", "embedding_host"}
 _INTEROP_MODULES = {"test_interop"}
 _DASK_MODULES = {"test_sweep", "test_sweep_provenance"}
-#: tests that took more than 4 s each in a full run (`python -m pytest --durations=0`, see docs/development.md)
+#: tests whose call took more than 0.75 s in a full run (`python -m pytest --durations=0`, see docs/development.md)
 _SLOW = Path(__file__).with_name("slow_tests.txt")
 
 
@@ -204,3 +204,21 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.dask)
         if item.nodeid.split("[")[0] in slow or item.nodeid in slow:
             item.add_marker(pytest.mark.slow)
+
+
+@pytest.fixture(autouse=True)
+def signals_as_they_were(request):
+    """Every test leaves this process's signals as it found them: the main thread's mask, and the handlers of the
+    signals the orchestrator takes. A test that left SIGINT blocked made a later test's Ctrl-C vanish, and the
+    subprocesses of later tests inherit both."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    taken = (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)
+    before = (signal.pthread_sigmask(signal.SIG_BLOCK, []), [signal.getsignal(s) for s in taken])
+    yield
+    after = (signal.pthread_sigmask(signal.SIG_BLOCK, []), [signal.getsignal(s) for s in taken])
+    assert after == before, f"{request.node.nodeid} left the signals as {after}, found them as {before}"
