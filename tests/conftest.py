@@ -16,6 +16,13 @@ SESSION_TEMPORARY = tempfile.mkdtemp(prefix="phri-tests-", dir=_REAL_TEMPORARY)
 os.environ["TMPDIR"] = SESSION_TEMPORARY
 tempfile.tempdir = None
 
+import signal
+
+# A shell without job control starts a background command with SIGINT ignored ('pytest &', nohup), and Python then
+# keeps it ignored: the tests start from the state a terminal gives, where Ctrl-C raises KeyboardInterrupt
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
