@@ -16,6 +16,13 @@ SESSION_TEMPORARY = tempfile.mkdtemp(prefix="phri-tests-", dir=_REAL_TEMPORARY)
 os.environ["TMPDIR"] = SESSION_TEMPORARY
 tempfile.tempdir = None
 
+import signal
+
+# A shell without job control starts a background command with SIGINT ignored ('pytest &', nohup), and Python then
+# keeps it ignored: the tests start from the state a terminal gives, where Ctrl-C raises KeyboardInterrupt
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
@@ -115,8 +122,12 @@ class Slave:
 
     def set(self, name: str, value) -> None:
         kind = self.types[name]
-        setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
-                  "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[kind]  # fmt: skip
+        setter = {
+            "Real": self.fmu.setReal,
+            "Integer": self.fmu.setInteger,
+            "Boolean": self.fmu.setBoolean,
+            "String": self.fmu.setString,
+        }[kind]
         setter([self.vr[name]], [value])
 
     def set_many(self, values: dict[str, float]) -> None:
@@ -174,3 +185,47 @@ def no_litter():
 def pytest_sessionfinish(session, exitstatus):
     if exitstatus == 0:
         shutil.rmtree(SESSION_TEMPORARY, ignore_errors=True)
+
+
+#: the tests' tiers (pyproject.toml declares the markers; --strict-markers refuses any other): each test gets the
+#: markers of what it needs, found from its fixtures and its module, so that a new test is marked as it is written
+_C_HOST_FIXTURES = {"c_host", "c_host3", "fmi_check", "embedding_host"}
+_INTEROP_MODULES = {"test_interop"}
+_DASK_MODULES = {"test_sweep", "test_sweep_provenance"}
+#: tests whose call took more than 0.75 s in a full run (`python -m pytest --durations=0`, see docs/development.md)
+_SLOW = Path(__file__).with_name("slow_tests.txt")
+
+
+def pytest_collection_modifyitems(config, items):
+    slow = {line.strip() for line in _SLOW.read_text().splitlines() if line.strip() and not line.startswith("#")}
+    for item in items:
+        name, module = item.name.lower(), item.module.__name__
+        fixtures = set(getattr(item, "fixturenames", ()))
+        if "valgrind" in name:
+            item.add_marker(pytest.mark.valgrind)
+        if fixtures & _C_HOST_FIXTURES:
+            item.add_marker(pytest.mark.c_host)
+        if module in _INTEROP_MODULES or "libcosim" in name or "ecos" in name:
+            item.add_marker(pytest.mark.interop)
+        if module in _DASK_MODULES:
+            item.add_marker(pytest.mark.dask)
+        if item.nodeid.split("[")[0] in slow or item.nodeid in slow:
+            item.add_marker(pytest.mark.slow)
+
+
+@pytest.fixture(autouse=True)
+def signals_as_they_were(request):
+    """Every test leaves this process's signals as it found them: the main thread's mask, and the handlers of the
+    signals the orchestrator takes. A test that left SIGINT blocked made a later test's Ctrl-C vanish, and the
+    subprocesses of later tests inherit both."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    taken = (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)
+    before = (signal.pthread_sigmask(signal.SIG_BLOCK, []), [signal.getsignal(s) for s in taken])
+    yield
+    after = (signal.pthread_sigmask(signal.SIG_BLOCK, []), [signal.getsignal(s) for s in taken])
+    assert after == before, f"{request.node.nodeid} left the signals as {after}, found them as {before}"

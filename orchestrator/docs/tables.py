@@ -8,11 +8,11 @@ Each table or claim of numbers in a page sits between two marks that name the co
 
 (on one line for a number inside a sentence). ``python -m orchestrator docs`` runs the scenarios and sweeps each
 block needs (and the steps of a recipe's own: an edited copy of a model, an SSP export), once each, into a scratch
-results folder, and writes every block, and every figure of :data:`~.docs_recipes.FIGURES`, again from what they
+results folder, and writes every block, and every figure of :data:`~.recipes.FIGURES`, again from what they
 gave; ``--check`` writes nothing and lists the blocks whose text the runs no longer give (exit 1); ``--quick`` keeps
 to the blocks whose runs take under a minute each, which the test suite checks (``tests/test_docs_numbers.py``), so
 that a change that moves a number must move the page in the same commit. The recipes, one per block, are
-:mod:`.docs_recipes`.
+:mod:`.recipes`.
 """
 
 from __future__ import annotations
@@ -22,12 +22,15 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
-from orchestrator.docs.recipe_types import Recipe, Run, Step, SweepRun
+from orchestrator.docs.recipe_types import Figure, Recipe, Run, Step, SweepRun
 from orchestrator.errors import InputError
 
 COMMAND = "python -m orchestrator docs"
-_BLOCK = re.compile(r"<!-- made by: python -m orchestrator docs (?P<name>[\w-]+) -->(?P<body>.*?)"
-                    r"<!-- end of: (?P=name) -->", re.S)  # fmt: skip
+_BLOCK = re.compile(
+    r"<!-- made by: python -m orchestrator docs (?P<name>[\w-]+) -->(?P<body>.*?)"
+    r"<!-- end of: (?P=name) -->",
+    re.S,
+)
 
 
 def pages(root: Path) -> list[Path]:
@@ -64,31 +67,46 @@ def run_all(runs: list[Run | SweepRun | Step], root: Path, say: Callable[[str], 
             sweep = api.load_sweep(shipped_scenarios() / run.sweep, results=root)
             done[run.key] = api.run_sweep(sweep, root / f"sweep_{sweep.name}", handle_signals=False)
         else:
-            scenario = api.load_scenario(shipped_scenarios() / run.scenario, overrides=dict(run.overrides),
-                                         results=root)  # fmt: skip
+            scenario = api.load_scenario(
+                shipped_scenarios() / run.scenario, overrides=dict(run.overrides), results=root
+            )
             done[run.key] = api.run(scenario, root / scenario.name, handle_signals=False)
     return done
 
 
-def make(root: Path, names: list[str] | None = None, quick: bool = False, check: bool = False,
-         say: Callable[[str], None] = print) -> list[str]:  # fmt: skip
+def make(
+    root: Path,
+    names: list[str] | None = None,
+    quick: bool = False,
+    check: bool = False,
+    say: Callable[[str], None] = print,
+    *,
+    recipes: dict[str, Recipe],
+    figures: dict[str, Figure],
+) -> list[str]:
     """Make the blocks of the pages under ``root`` again (``names``: only those, and the figures that go with them;
     ``quick``: only the quick ones) from fresh runs; with ``check``, write nothing. The blocks whose text changed (or
-    would change), as ``PAGE: NAME``."""
-    from orchestrator.docs.recipes import FIGURES, RECIPES
-
+    would change), as ``PAGE: NAME``. ``recipes`` and ``figures``: :data:`.recipes.RECIPES` and
+    :data:`.recipes.FIGURES` (given by the caller, so that the maker imports none of what the recipes run)."""
+    RECIPES, FIGURES = recipes, figures  # the recipes module's names
     found = {path: path.read_text() for path in pages(root) if path.is_file()}
     present = {name for text in found.values() for name, _ in blocks(text)}
     unknown = sorted(present - set(RECIPES))
     if unknown:
         raise InputError(f"{root}: the pages mark blocks no recipe makes: {', '.join(unknown)}")
-    wanted = [RECIPES[n] for n in RECIPES if n in present and (names is None or n in names)
-              and (RECIPES[n].quick or not quick)]  # fmt: skip
+    wanted = [
+        RECIPES[n]
+        for n in RECIPES
+        if n in present and (names is None or n in names) and (RECIPES[n].quick or not quick)
+    ]
     for name in names or []:
         if name not in RECIPES:
             raise InputError(f"docs: no block named {name!r} (blocks: {', '.join(sorted(RECIPES))})")
-    figures = {name: figure for name, figure in FIGURES.items()
-               if (names is None or figure.block in names) and (figure.quick or not quick)}  # fmt: skip
+    figures = {
+        name: figure
+        for name, figure in FIGURES.items()
+        if (names is None or figure.block in names) and (figure.quick or not quick)
+    }
     changed = []
     from orchestrator.process.owners import temporary_prefix, write
 

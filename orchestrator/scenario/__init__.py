@@ -4,10 +4,10 @@ A scenario names FMU instances (a component to build, or an FMU file), their par
 their ports, the time grid, the master algorithm, the signals to record, the metrics and the phases of the pipeline.
 Every problem is a :class:`ScenarioError` that names the file and the field. See ``scenarios/README.md``.
 
-The work is split by concern: :mod:`.scenario_yaml` reads a file safely, :mod:`.scenario_merge` merges ``extends``
-and sets overrides, :mod:`.scenario_schema` declares every field (the JSON Schema's source too),
-:mod:`.scenario_checks` checks what a field cannot say alone, :mod:`.scenario_types` holds the dataclasses, and
-:mod:`.scenario_errors` says every problem in one line. This module joins them.
+The work is split by concern: :mod:`.reading` reads a file safely, :mod:`.merge` merges ``extends`` and sets
+overrides, :mod:`.declaration` declares every field (the JSON Schema's source too, :mod:`.json_schema`),
+:mod:`.checks` checks what a field cannot say alone, :mod:`.types` holds the dataclasses, and :mod:`.errors` says
+every problem in one line; a sweep file's declaration is :mod:`.sweep_declaration`. This package's face joins them.
 """
 
 from __future__ import annotations
@@ -39,18 +39,46 @@ from orchestrator.scenario.types import (
     Phase,
     Report,
     Run,
-    Scenario,  # fmt: skip
+    Scenario,
     ScenarioLimits,
     Signal,
     SimulatePhase,
     steps_between,
 )
 
-__all__ = ["load", "read_raw", "from_raw", "set_by_path", "read_yaml", "find_scenario", "shipped_scenarios",
-           "DEFAULT_RESULTS", "ScenarioError", "suggest", "ALGORITHMS", "COMPONENTS", "FIGURES", "FMI_VERSIONS",
-           "INTEGRATORS", "LIMB_FIT_INPUTS", "PHASE_KINDS", "RUN_AS", "Connection", "FitPhase", "FmuRef", "Integration",
-           "MetricsSpec", "Phase", "Report", "Run", "Scenario", "ScenarioLimits", "Signal", "SimulatePhase",
-           "steps_between"]  # fmt: skip
+__all__ = [
+    "load",
+    "read_raw",
+    "from_raw",
+    "set_by_path",
+    "read_yaml",
+    "find_scenario",
+    "shipped_scenarios",
+    "DEFAULT_RESULTS",
+    "ScenarioError",
+    "suggest",
+    "ALGORITHMS",
+    "COMPONENTS",
+    "FIGURES",
+    "FMI_VERSIONS",
+    "INTEGRATORS",
+    "LIMB_FIT_INPUTS",
+    "PHASE_KINDS",
+    "RUN_AS",
+    "Connection",
+    "FitPhase",
+    "FmuRef",
+    "Integration",
+    "MetricsSpec",
+    "Phase",
+    "Report",
+    "Run",
+    "Scenario",
+    "ScenarioLimits",
+    "Signal",
+    "SimulatePhase",
+    "steps_between",
+]
 
 
 #: where results go, and other scenarios' results are found, unless --results says otherwise
@@ -97,8 +125,13 @@ def read_raw(path: str | Path) -> tuple[dict, tuple[Path, ...]]:
     return read_merged(Path(path))
 
 
-def from_raw(path: str | Path, raw: dict, sources: tuple[Path, ...], overrides: dict[str, Any] | None = None,
-             results: Path = DEFAULT_RESULTS) -> Scenario:  # fmt: skip
+def from_raw(
+    path: str | Path,
+    raw: dict,
+    sources: tuple[Path, ...],
+    overrides: dict[str, Any] | None = None,
+    results: Path = DEFAULT_RESULTS,
+) -> Scenario:
     """Validate a merged mapping (a copy, with the overrides set) into a :class:`Scenario`."""
     import copy
 
