@@ -29,13 +29,21 @@ def _code() -> tuple:
     return pipeline, master.Master
 
 
-def calibration() -> float:
-    """CPU seconds of the bench's fixed pure-Python loop, in this process."""
-    started = time.process_time()
-    total = 0.0
-    for i in range(1_000_000):
-        total += i * 0.5
-    return time.process_time() - started
+#: the calibration loop's length (what a step's cost is divided by, in the bench and in this child alike)
+CALIBRATION_ITERATIONS = 1_000_000
+
+
+def calibration(repeat: int = 5) -> float:
+    """CPU seconds of a fixed pure-Python loop (the best of ``repeat``), in this process: what a step's cost is
+    divided by. The bench (:mod:`.bench`) times its own process with this same function."""
+    best = float("inf")
+    for _ in range(repeat):
+        started = time.process_time()
+        total = 0.0
+        for i in range(CALIBRATION_ITERATIONS):
+            total += i * 0.5
+        best = min(best, time.process_time() - started)
+    return best
 
 
 def main(argv: list[str]) -> None:
@@ -59,7 +67,7 @@ def main(argv: list[str]) -> None:
 
     (short, n_short), (long, n_long) = cpu(1.0), cpu(1.0 + args["steps"] * system.step)
     per_step = (long - short) / (n_long - n_short)
-    print(json.dumps({"cpu_per_step": per_step, "calibration": min(calibration() for _ in range(5))}))
+    print(json.dumps({"cpu_per_step": per_step, "calibration": calibration(5)}))
 
 
 if __name__ == "__main__":

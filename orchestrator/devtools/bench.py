@@ -38,6 +38,7 @@ from orchestrator.core.algorithm_kinds import NAMES as ALGORITHMS
 from orchestrator.core.master import Master, communication_time
 from orchestrator.core.recording import Recorder
 from orchestrator.core.traces import TraceStore
+from orchestrator.devtools.baseline_child import CALIBRATION_ITERATIONS, calibration  # one loop in both processes
 from orchestrator.devtools.floor import models_alone
 from orchestrator.interop.ssp import export, read_ssp
 from orchestrator.process.owners import make_temporary
@@ -48,25 +49,11 @@ from orchestrator.storage.results import atomic_write
 REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "scenarios" / "case1_jacobi.yaml"
 
-#: iterations of the calibration loop (``total += i * 0.5``)
-CALIBRATION_ITERATIONS = 1_000_000
 #: each sweep (1 and 2 workers) runs this many times, alternating; a sweep takes 15 to 30 s
 SWEEP_REPEAT = 3
 #: the CPU per step of this code and of a --baseline checkout, alternating, this many times each (a few seconds
 #: each; a shared machine's speed wanders by a quarter between runs, and the best of five is steadier than of three)
 BASELINE_REPEAT = 5
-
-
-def calibration(repeat: int = 5) -> float:
-    """CPU seconds of a fixed pure-Python loop (the best of ``repeat``): what a step's cost is divided by."""
-    best = float("inf")
-    for _ in range(repeat):
-        started = clock.process_time()
-        total = 0.0
-        for i in range(CALIBRATION_ITERATIONS):
-            total += i * 0.5
-        best = min(best, clock.process_time() - started)
-    return best
 
 
 # ---------------------------------------------------------------------------------------------------------------
