@@ -143,12 +143,53 @@ class Engaging:
         x, v, a = self.task.evaluate(t)
         if t >= self.duration:
             return x, v, a
-        tau, d = max(t, 0.0) / self.duration, self.duration
-        b = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
-        b_dot = 30.0 * tau * tau * (1.0 - tau) ** 2 / d
-        b_ddot = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (d * d)
+        b, b_dot, b_ddot = minimum_jerk_blend(max(t, 0.0), self.duration)
         span = x - self.start
         return self.start + b * span, b_dot * span + b * v, b_ddot * span + 2.0 * b_dot * v + b * a
+
+
+def minimum_jerk_blend(elapsed: float, duration: float) -> tuple[float, float, float]:
+    """b(τ) = 10τ³ − 15τ⁴ + 6τ⁵ at τ = elapsed/duration, and its time derivatives ḃ, b̈ (per second): 0 to 1 with
+    zero first and second derivatives at both ends (Flash and Hogan 1985)."""
+    tau, d = elapsed / duration, duration
+    b = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+    b_dot = 30.0 * tau * tau * (1.0 - tau) ** 2 / d
+    b_ddot = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (d * d)
+    return b, b_dot, b_ddot
+
+
+@dataclass(frozen=True)
+class Switched:
+    """The person changes what they intend at ``at``: ``before`` until then, then ``after`` begun afresh (its own
+    clock starts at the switch: a reach begins with its pause where it is switched on), moved into over ``blend``
+    seconds by the minimum-jerk blend x = x_b + b(τ)(x_a − x_b), τ = (t − at)/blend.
+
+    b, ḃ, b̈ are 0 at the switch and b = 1, ḃ = b̈ = 0 at its end, so x_Hd, ẋ_Hd and ẍ_Hd are continuous across
+    both (the force of eq. 8 has no step for M_H, C_H ≠ 0); ``blend`` 0 jumps to ``after`` at once. The derivatives
+    are exact: ẋ = ẋ_b + ḃ Δ + b (ẋ_a − ẋ_b), ẍ = ẍ_b + b̈ Δ + 2 ḃ (ẋ_a − ẋ_b) + b (ẍ_a − ẍ_b), Δ = x_a − x_b."""
+
+    before: Trajectory
+    after: Trajectory
+    at: float  # s, the time of the switch
+    blend: float = 0.5  # s
+
+    def __post_init__(self) -> None:
+        if not (self.blend >= 0.0 and math.isfinite(self.blend)):
+            raise ValueError(f"the switch's blend must be a number of seconds, at least 0, got {self.blend!r}")
+        if not math.isfinite(self.at):
+            raise ValueError(f"the switch's time must be finite, got {self.at!r}")
+
+    def evaluate(self, t: float) -> tuple[float, float, float]:
+        if t < self.at:
+            return self.before.evaluate(t)
+        elapsed = t - self.at
+        xa, va, aa = self.after.evaluate(elapsed)
+        if elapsed >= self.blend:
+            return xa, va, aa
+        xb, vb, ab = self.before.evaluate(t)
+        b, b_dot, b_ddot = minimum_jerk_blend(elapsed, self.blend)
+        span, dv = xa - xb, va - vb
+        return xb + b * span, vb + b_dot * span + b * dv, ab + b_ddot * span + 2.0 * b_dot * dv + b * (aa - ab)
 
 
 class TableTrajectory:

@@ -65,19 +65,30 @@ class PhriHuman(PhriSlave):
         self._scalar("stiffness_constant", "N/m", "K_H of the 'constant' law", minimum=0.0, tunable=True)
         self._scalar("M_H", "kg", "inertia of the limb, eq. (8)", minimum=0.0, tunable=True)
         self._scalar("C_H", "N.s/m", "damping of the limb, eq. (8)", minimum=0.0, tunable=True)
-        self._string(
+        self.discrete(
+            "string",
             "trajectory",
+            "parameter",
             "'sines': offset + sum of sines; 'table': CSV file trajectory_file; 'reaches': "
-            "minimum-jerk moves between reach_targets",
+            "minimum-jerk moves between reach_targets. Set during a run, the person switches to it "
+            "(begun afresh, moved into over switch_blend)",
+            get=lambda: self.trajectory,
+            set=self._set_trajectory,
+            retune=self.setup,
         )
         self._scalar("x_Hd_offset", "m", "offset of the intention along the axis", tunable=True)
         self.vector(
-            "x_Hd_amplitude", "parameter", "m", "amplitude of each sine term", self.x_Hd_amplitude, tunable=True
+            "x_Hd_amplitude", "parameter", "m", "amplitude of each sine term", self.x_Hd_amplitude, retune=self.setup
         )
         self.vector(
-            "x_Hd_omega", "parameter", "rad/s", "angular frequency of each sine term", self.x_Hd_omega, tunable=True
+            "x_Hd_omega",
+            "parameter",
+            "rad/s",
+            "angular frequency of each sine term",
+            self.x_Hd_omega,
+            retune=self.setup,
         )
-        self.vector("x_Hd_phase", "parameter", "rad", "phase of each sine term", self.x_Hd_phase, tunable=True)
+        self.vector("x_Hd_phase", "parameter", "rad", "phase of each sine term", self.x_Hd_phase, retune=self.setup)
         self._string(
             "trajectory_file",
             "CSV with columns time, x_Hd (absolute, or relative to the FMU's resources or the working directory)",
@@ -159,7 +170,7 @@ class PhriHuman(PhriSlave):
             "m",
             "positions along the axis the reaches go to, in turn",
             self.reach_targets,
-            tunable=True,
+            retune=self.setup,
         )
         self.vector(
             "reach_durations",
@@ -167,9 +178,9 @@ class PhriHuman(PhriSlave):
             "s",
             "duration of each move (minimum jerk)",
             self.reach_durations,
-            tunable=True,
+            retune=self.setup,
         )
-        self.vector("reach_pauses", "parameter", "s", "rest before each move", self.reach_pauses, tunable=True)
+        self.vector("reach_pauses", "parameter", "s", "rest before each move", self.reach_pauses, retune=self.setup)
         self.stiffness_at_rest = 0.0
         self._scalar(
             "stiffness_at_rest",
@@ -191,6 +202,16 @@ class PhriHuman(PhriSlave):
         )
 
         self.declare_evaluation_count()
+        # declared after the evaluation count, so that no earlier value reference moves
+        self.switch_blend = 0.5
+        self._scalar(
+            "switch_blend",
+            "s",
+            "when trajectory is set during a run, the time the intention takes to move from the "
+            "old trajectory into the new one (a minimum-jerk blend); 0: at once",
+            minimum=0.0,
+        )
+        self._switches: list[tuple[float, float, dict]] = []  # (time, blend, the intention's parameters before)
 
     def default_limb_dynamics(self) -> tuple[float, float]:
         """M_H (kg) and C_H (N s/m) by default: the paper's simulation keeps the spring only."""
@@ -208,6 +229,7 @@ class PhriHuman(PhriSlave):
             set=lambda v: setattr(self, name, float(v)),
             minimum=minimum,
             tunable=tunable,
+            retune=self.setup if tunable else None,
         )
 
     def _string(self, name: str, text: str) -> None:
@@ -237,27 +259,74 @@ class PhriHuman(PhriSlave):
             )
         else:
             raise ValueError(f"stiffness_law must be 'paper_sine' or 'constant', got {self.stiffness_law!r}")
-        if self.trajectory == "sines":
-            terms = tuple(
-                human.Sine(0.0, a, w, p)
-                for a, w, p in zip(self.x_Hd_amplitude, self.x_Hd_omega, self.x_Hd_phase)
-                if a != 0.0
-            )
-            intention = human.SumOfSines(terms, offset=self.x_Hd_offset)
-        elif self.trajectory == "reaches":
-            count = self.reach_count
-            intention = human.MinimumJerkReaches(
-                tuple(self.reach_targets[:count]), tuple(self.reach_durations[:count]), tuple(self.reach_pauses[:count])
-            )
-        elif self.trajectory == "table":
-            if not self.trajectory_file:
-                raise ValueError("trajectory 'table' needs a trajectory_file")
-            intention = human.TableTrajectory.from_csv(self.resource_path(self.trajectory_file))
-        else:
-            raise ValueError(f"trajectory must be 'sines', 'table' or 'reaches', got {self.trajectory!r}")
+        if not self._ready:  # a run's switches begin in step mode: a new run (or a reset) has none yet
+            self._switches = []
+        self.limb = human.HumanLimb(stiffness, self.M_H, self.C_H, self._intention())
+
+    # -- the intention, and its switches during a run --------------------------------------------------------------
+
+    _INTENTION = (
+        "trajectory",
+        "x_Hd_offset",
+        "x_Hd_amplitude",
+        "x_Hd_omega",
+        "x_Hd_phase",
+        "trajectory_file",
+        "reach_count",
+        "reach_targets",
+        "reach_durations",
+        "reach_pauses",
+    )
+
+    def _intention_parameters(self) -> dict:
+        """The parameters that make the intention, as plain values (a saved FMU state carries them)."""
+        return {
+            name: list(value) if isinstance(value, list) else value
+            for name, value in ((n, getattr(self, n)) for n in self._INTENTION)
+        }
+
+    def _set_trajectory(self, kind: str) -> None:
+        # in step mode, a new trajectory is a switch: the intention until now is kept, to blend out of
+        kind = str(kind)
+        if self._ready and kind != self.trajectory:
+            self._switches.append((self.time, self.switch_blend, self._intention_parameters()))
+        self.trajectory = kind
+
+    def _intention(self) -> human.Trajectory:
+        """The intention from t = 0: the first trajectory (moved into over engage_time), then each switch's."""
+        kinds = [before for _, _, before in self._switches] + [self._intention_parameters()]
+        intention = self._trajectory(kinds[0])
         if self.engage_time > 0.0:
             intention = human.Engaging(intention, self.engage_time)
-        self.limb = human.HumanLimb(stiffness, self.M_H, self.C_H, intention)
+        for (at, blend, _), parameters in zip(self._switches, kinds[1:]):
+            intention = human.Switched(intention, self._trajectory(parameters), at, blend)
+        return intention
+
+    def _trajectory(self, p: dict) -> human.Trajectory:
+        if p["trajectory"] == "sines":
+            terms = tuple(
+                human.Sine(0.0, a, w, phase)
+                for a, w, phase in zip(p["x_Hd_amplitude"], p["x_Hd_omega"], p["x_Hd_phase"])
+                if a != 0.0
+            )
+            return human.SumOfSines(terms, offset=p["x_Hd_offset"])
+        if p["trajectory"] == "reaches":
+            count = p["reach_count"]
+            return human.MinimumJerkReaches(
+                tuple(p["reach_targets"][:count]), tuple(p["reach_durations"][:count]), tuple(p["reach_pauses"][:count])
+            )
+        if p["trajectory"] == "table":
+            if not p["trajectory_file"]:
+                raise ValueError("trajectory 'table' needs a trajectory_file")
+            return human.TableTrajectory.from_csv(self.resource_path(p["trajectory_file"]))
+        raise ValueError(f"trajectory must be 'sines', 'table' or 'reaches', got {p['trajectory']!r}")
+
+    def hidden_state(self) -> dict:
+        return {"switches": [[at, blend, before] for at, blend, before in self._switches]}
+
+    def restore_hidden_state(self, state: dict) -> None:
+        self._switches = [(at, blend, before) for at, blend, before in state["switches"]]
+        self.setup()
 
     def advance(self, t: float, h: float) -> None:
         pass  # no state: the intention is a function of time, the force of the inputs

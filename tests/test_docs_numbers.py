@@ -111,3 +111,24 @@ def test_the_quick_blocks_are_what_fresh_runs_give():
     """Cases 1 and 2, the paper's literal ablation and the steps of case 1, run afresh: every quick block's text,
     and every figure of theirs, is what the runs give now."""
     assert docs_tables.make(REPO, quick=True, check=True, say=lambda line: None, recipes=RECIPES, figures=FIGURES) == []
+
+
+PORTS_BLOCK = re.compile(
+    r"<!-- numbers from: python -m fmus ports (?:--fmi (?P<fmi>[23]) )?(?P<name>\w+) -->\n(?P<table>(?:.+\n)+?\n(?:\|.*\n)+)"
+)
+
+
+def test_the_port_tables_are_what_the_fmus_declare(fmu_paths, fmu3_paths):
+    """docs/fmus.md's tables of every FMU's variables are `python -m fmus ports`'s output for today's FMUs: a port
+    added, a description or a variability changed without the page made again fails here."""
+    from fmus.__main__ import port_table
+
+    page = REPO / "docs" / "fmus.md"
+    stale = []
+    blocks = list(PORTS_BLOCK.finditer(page.read_text()))
+    assert len(blocks) >= 2 * 6, "docs/fmus.md lost its port tables"
+    for block in blocks:
+        paths = fmu3_paths if block["fmi"] == "3" else fmu_paths
+        if block["table"].rstrip("\n") != port_table(block["name"], paths[block["name"]]).rstrip("\n"):
+            stale.append(f"{block['name']} (FMI {block['fmi'] or 2})")
+    assert stale == [], f"docs/fmus.md's port tables are stale: {stale}; run python -m fmus ports and paste them"

@@ -118,3 +118,30 @@ def test_minimum_jerk_reaches_rest_move_smoothly_and_repeat():
         assert reaches.evaluate(t + period) == pytest.approx(reaches.evaluate(t), abs=1e-12)
     with pytest.raises(ValueError):
         MinimumJerkReaches((0.1,))
+
+
+@pytest.mark.parametrize("blend", [0.5, 1.3])
+def test_a_switched_intention_leaves_one_trajectory_for_another_begun_afresh_without_a_step(blend):
+    """Sines until 8 s, then reaches begun at the switch (their own clock from 0: the first pause at the first
+    target), moved into by the minimum-jerk blend: x, ẋ and ẍ continuous at both ends, exact derivatives between."""
+    sines = human.SumOfSines((human.Sine(0.0, 0.12, 2.6, 0.0), human.Sine(0.0, 0.04, 5.1, 0.7)))
+    reaches = human.MinimumJerkReaches((-0.05, 0.1), (0.8,), (0.5,))
+    switched, at = human.Switched(sines, reaches, 8.0, blend), 8.0
+    for t in (0.0, 3.1, at - 1e-9):
+        assert switched.evaluate(t) == sines.evaluate(t)
+    assert switched.evaluate(at) == pytest.approx(sines.evaluate(at), abs=1e-15)
+    for t in (at + blend, at + blend + 0.37, at + 20.0):
+        assert switched.evaluate(t) == reaches.evaluate(t - at)
+    eps = 1e-7  # across the blend's ends: no step in x, ẋ or ẍ
+    for t in (at, at + blend):
+        left, right = np.array(switched.evaluate(t - eps)), np.array(switched.evaluate(t + eps))
+        assert np.allclose(left, right, atol=1e-4)
+    for fraction in (0.1, 0.37, 0.5, 0.81, 0.99):
+        t, d = at + fraction * blend, 1e-5
+        (x0, v0, _), (x1, v1, _), (_, v, a) = switched.evaluate(t - d), switched.evaluate(t + d), switched.evaluate(t)
+        assert (x1 - x0) / (2 * d) == pytest.approx(v, abs=1e-6)
+        assert (v1 - v0) / (2 * d) == pytest.approx(a, abs=1e-4)
+    jump = human.Switched(sines, reaches, at, 0.0)  # no blend: the reaches from the switch on
+    assert jump.evaluate(at) == reaches.evaluate(0.0)
+    with pytest.raises(ValueError, match="blend"):
+        human.Switched(sines, reaches, at, -0.1)

@@ -203,6 +203,29 @@ def test_a_scenario_event_or_pacing_that_cannot_be_is_one_line_naming_its_field(
     assert caught.value.field == field and said in str(caught.value) and "\n" not in str(caught.value)
 
 
+@pytest.mark.parametrize(
+    "event, field, said",
+    [
+        ("{at: 0.25, set: {human.x_Hd_bias: 1}}", "events[2].at", "0.25 s is at or after phase 'train'"),
+        ("{from: 0.1, to: 0.3, override: {'estimator.f[1]': hold}}", "events[2].to", "0.3 s is after phase 'train'"),
+        ("{from: 0.2, to: 0.3, ramp: {controller.x_0: [0, 1]}}", "events[2].from", "0.2 s is at or after phase"),
+    ],
+)
+def test_a_scenario_event_a_shorter_phase_never_reaches_is_refused_naming_the_phase(tmp_path, event, field, said):
+    # the scenario's events apply to each simulate phase without its own: the training runs stop at 0.2 s here
+    shorter = (
+        "phases:\n  - name: train\n    stop: 0.2\n    runs: [{name: a}, {name: b}]\n"
+        f"events: [{{at: 0.05, set: {{human.x_Hd_bias: 1}}}}, {event}]\n"
+    )
+    with pytest.raises(ScenarioError) as caught:
+        load(_with(tmp_path, shorter))
+    message = str(caught.value)
+    assert caught.value.field == field and said in message and "\n" not in message
+    assert "give the phase events of its own" in message
+    own = shorter.replace("    stop: 0.2\n", "    stop: 0.2\n    events: []\n")  # the phase says it has none
+    assert load(_with(tmp_path, own)).events
+
+
 def test_the_events_and_the_pacing_are_in_the_scenario_and_its_identity(tmp_path):
     plain = load(SMALL)
     changed = load(
@@ -440,3 +463,88 @@ def test_a_phase_has_events_of_its_own_in_place_of_the_scenarios(tmp_path):
     with pytest.raises(ScenarioError) as caught:
         load(_with(tmp_path, "phases:\n  - {name: predict, events: [{at: 0.5, set: {human.M_H: 1}}]}\n"))
     assert caught.value.field == "phases.predict.events[1].at"
+
+
+# -- the intention switching (item 4's third moment): the person changes what they intend mid-run ----------------
+
+
+def test_the_intention_switches_from_sines_to_reaches_begun_where_it_is_switched_on(human_fmu):
+    # trajectory is tunable: set at 0.1 s, the limb keeps the sines until then, blends into reaches begun afresh over
+    # switch_blend, and is from then on the reaches of a run started with them, 0.1 s later (their own clock)
+    sines = {"trajectory": "sines", "x_Hd_amplitude[1]": 0.12, "x_Hd_omega[1]": 2.6, "switch_blend": 0.05}
+    reaches = {"trajectory": "reaches", "reach_targets[1]": -0.05, "reach_targets[2]": 0.1, "reach_pauses[1]": 0.02}
+    events = tuple(_event("set", f"human.{k}", 0.1, value=v) for k, v in reversed(reaches.items()))
+    switched = Master(_human(human_fmu, sines, events)).run()
+    before = Master(_human(human_fmu, sines)).run()
+    fresh = Master(_human(human_fmu, {**sines, **reaches})).run()
+    t, x_Hd = switched.time, switched.column("human.x_Hd")
+    cut = np.flatnonzero(t >= 0.1 - 1e-12)[0]
+    np.testing.assert_array_equal(switched.values[:cut], before.values[:cut])
+    assert x_Hd[cut] == pytest.approx(before.column("human.x_Hd")[cut], abs=1e-15)  # no step at the switch
+    blended = t >= 0.15 - 1e-9
+    later = np.interp(t[blended] - 0.1, fresh.time, fresh.column("human.x_Hd"))
+    np.testing.assert_allclose(x_Hd[blended], later, atol=1e-12)
+    assert np.ptp(np.diff(x_Hd)) < 0.05  # the blend keeps the steps of x_Hd small (a jump of 0.16 m without it)
+
+
+def test_a_saved_state_carries_the_intentions_switches(human_fmu, tmp_path):
+    # the switch is state the limb holds from then on: a state saved after it gives it back, one saved before
+    # it gives the unswitched person back, in the same instance
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+
+    description = read_model_description(human_fmu)
+    refs = {v.name: v.valueReference for v in description.modelVariables}
+    version = description.fmiVersion[0]
+    cls = FMU2Slave if version == "2" else FMU3Slave
+    code = description.coSimulation.modelIdentifier
+    slave = cls(
+        guid=description.guid, unzipDirectory=extract(human_fmu, str(tmp_path)), modelIdentifier=code, instanceName="h"
+    )
+    slave.instantiate()
+    if version == "2":
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        read = lambda: slave.getReal([refs["x_Hd"]])[0]  # noqa: E731
+        set_kind = lambda kind: slave.setString([refs["trajectory"]], [kind])  # noqa: E731
+    else:
+        slave.enterInitializationMode(startTime=0.0)
+        slave.exitInitializationMode()
+        read = lambda: slave.getFloat64([refs["x_Hd"]])[0]  # noqa: E731
+        set_kind = lambda kind: slave.setString([refs["trajectory"]], [kind])  # noqa: E731
+    state = "FMUstate" if version == "2" else "FMUState"
+    get_state, set_state, free_state = (getattr(slave, f"{verb}{state}") for verb in ("get", "set", "free"))
+    h, t = 0.01, 0.0
+
+    def steps(n: int) -> list[float]:
+        nonlocal t
+        trace = []
+        for _ in range(n):
+            slave.doStep(t, h)
+            t += h
+            trace.append(read())
+        return trace
+
+    steps(10)
+    unswitched = get_state()
+    set_kind("reaches")
+    steps(3)
+    switched = get_state()
+    t_switched = t
+    after = steps(20)
+    set_state(unswitched)
+    t = 0.1
+    kept = steps(23)
+    set_state(switched)
+    t = t_switched
+    assert steps(20) == after
+    set_state(unswitched)
+    t = 0.1
+    assert steps(23) == kept  # the switch made after the unswitched state was saved is gone with it
+    assert kept[3:] != after
+    free_state(unswitched)
+    free_state(switched)
+    slave.terminate()
+    slave.freeInstance()

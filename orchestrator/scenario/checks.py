@@ -97,6 +97,7 @@ def scenario(spec: declared.ScenarioFile, where: Where) -> Scenario:
     if unused:
         raise where.fail("algebraic_loops", unused)
     scheduled = scenario_events.events(spec.events, fmus, spec.start, spec.stop, where.path)
+    scenario_events.within_phase_stops(scheduled, phases, where.path)
     realtime = RealTime(spec.realtime.factor, spec.realtime.strict) if spec.realtime is not None else None
     return Scenario(
         where.path,

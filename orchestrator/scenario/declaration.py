@@ -377,8 +377,8 @@ class ScenarioFile(Declared):
     realtime: RealTime | None = None
     events: list[Event] | None = Field(
         None,
-        description="changes the master makes in every run, in order: "
-        "{at, set}, {from, to, override}, {from, to, ramp}",
+        description="changes the master makes in every run of a phase without events of its own, in order: "
+        "{at, set}, {from, to, override}, {from, to, ramp}; each within every such phase's stop",
     )
 
 

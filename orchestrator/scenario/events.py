@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from orchestrator.errors import quote, suggest
-from orchestrator.scenario.types import Event, Signal
+from orchestrator.scenario.types import Event, Signal, SimulatePhase
 from orchestrator.scenario.where import ScenarioError
 
 
@@ -67,3 +67,27 @@ def _no_overlap(found: list[Event], path: Any) -> None:
                     f"[{second.start:g}, {second.end:g}) s overlaps {first.field.split(f'.{first.kind}.')[0]}'s "
                     f"[{first.start:g}, {first.end:g}) s {first.kind} of {first.target}",
                 )
+
+
+def within_phase_stops(scheduled: tuple[Event, ...], phases: tuple, path: Any) -> None:
+    """The scenario's events apply to every simulate phase that has none of its own: one that begins (or ends)
+    after such a phase's own, earlier stop would do nothing there without a word, so it is refused, naming the
+    phase and what to do."""
+    for phase in phases:
+        if not isinstance(phase, SimulatePhase) or phase.events is not None or phase.stop is None:
+            continue
+        for event in scheduled:
+            where = event.field.split(f".{event.kind}.")[0]
+            if event.start >= phase.stop:
+                key = "at" if event.kind == "set" else "from"
+                late = f"{event.start:g} s is at or after"
+            elif event.end is not None and event.end > phase.stop:
+                key, late = "to", f"{event.end:g} s is after"
+            else:
+                continue
+            raise ScenarioError(
+                path,
+                f"{where}.{key}",
+                f"{late} phase {quote(phase.name)}'s stop ({phase.stop:g} s), so it would not happen there: "
+                f"give the phase events of its own (phases[].events; [] for none)",
+            )
