@@ -14,6 +14,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from orchestrator.scenario import editor_schema
 from orchestrator.scenario.declaration import MERGED, ScenarioFile
 from orchestrator.scenario.parameters_schema import by_component, component_parameters, definition_name
 from orchestrator.scenario.sweep_declaration import SweepFile
@@ -26,7 +27,20 @@ HINT = "# yaml-language-server: $schema="
 
 
 def scenario_schema() -> dict[str, Any]:
-    """The JSON Schema of a scenario file: the declaration, or its partial twin where the file has ``extends``."""
+    """The JSON Schema of a scenario file: the declaration, or its partial twin where the file has ``extends``,
+    with what an editor needs beside it (:mod:`orchestrator.scenario.editor_schema`): the component's parameters
+    wherever an instance's are written, the phase kinds as one choice, the loader's messages, hover texts."""
+    declared = _declared_scenario_schema()
+    definitions = declared["$defs"]
+    for file in ("ScenarioFile", "ScenarioFilePart"):
+        phases = next(o for o in definitions[file]["properties"]["phases"]["anyOf"] if o.get("type") == "array")
+        phases["items"] = editor_schema.phase_kinds(phases["items"], {"simulate": "SimulatePhase", "fit": "FitPhase"})
+    declared["allOf"] = editor_schema.instance_parameters(component_parameters(), partial=True)
+    return {**editor_schema.for_editors(declared), "title": declared["title"]}
+
+
+def _declared_scenario_schema() -> dict[str, Any]:
+    """The scenario schema as the declaration says it (what the table of keys is rendered from)."""
     generated = _keys_named(ScenarioFile.model_json_schema())
     definitions = generated.pop("$defs")
     definitions["ScenarioFile"] = generated
@@ -86,7 +100,22 @@ def _keys_named(node: Any) -> Any:
 
 
 def sweep_schema() -> dict[str, Any]:
-    """The JSON Schema of a sweep file."""
+    """The JSON Schema of a sweep file: the declaration, exactly one of ``grid`` and ``random``, and each target a
+    dotted path whose variable, for an instance named as a component, is that component's."""
+    declared = _declared_sweep_schema()
+    definitions = declared["$defs"]
+    exactly_one = "give exactly one of 'grid' and 'random'"
+    declared["anyOf"] = [{"required": [key], "errorMessage": exactly_one} for key in ("grid", "random")]
+    declared["if"] = {"required": ["grid"]}
+    declared["then"] = {"properties": {"random": False}, "errorMessage": exactly_one}
+    targets = editor_schema.sweep_targets(component_parameters())
+    for holder in ("GridAxis", "Distribution"):
+        definitions[holder]["properties"]["targets"] = targets
+    return {**editor_schema.for_editors(declared), "title": declared["title"]}
+
+
+def _declared_sweep_schema() -> dict[str, Any]:
+    """The sweep schema as the declaration says it."""
     generated = _keys_named(SweepFile.model_json_schema())
     return {"$schema": DIALECT, "$id": SWEEP_SCHEMA, "title": "phri-cosim sweep", **generated}
 
@@ -235,8 +264,8 @@ def rendered_readme(text_now: str) -> str:
     from orchestrator.errors import InputError
 
     tables = {
-        "scenario": keys_table(scenario_schema(), "ScenarioFile"),
-        "sweep": keys_table(_with_defs(sweep_schema(), "SweepFile"), "SweepFile"),
+        "scenario": keys_table(_declared_scenario_schema(), "ScenarioFile"),
+        "sweep": keys_table(_with_defs(_declared_sweep_schema(), "SweepFile"), "SweepFile"),
     }
     for kind, (marker, _) in MARKERS.items():
         start = text_now.find(marker)

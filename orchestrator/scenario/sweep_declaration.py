@@ -32,7 +32,7 @@ Targets = Annotated[
                 {"type": "string", "minLength": 1},
                 {"type": "array", "items": {"type": "string", "minLength": 1}, "minItems": 1},
             ],
-            "description": "the dotted paths into the base scenario the value is set at (fmus.human.parameters.K_H, "
+            "description": "the dotted paths into the base scenario the value is set at (fmus.human.parameters.stiffness_scale, "
             "phases.predict.stop, fmus.controller.parameters.x_0[2])",
         }
     ),
