@@ -22,7 +22,8 @@ from typing import TYPE_CHECKING, Any, Callable
 
 from orchestrator.errors import InputError
 from orchestrator.results import Result, Traces, listing, open_result, read_json, read_trace  # noqa: F401 - the API's names
-from orchestrator.scenario import DEFAULT_RESULTS, Scenario, find_scenario, load
+from orchestrator.scenario import DEFAULT_RESULTS, find_scenario, load
+from orchestrator.scenario.types import Scenario
 
 if TYPE_CHECKING:
     import pandas
@@ -225,7 +226,7 @@ def _reasons(should_stop: Callable[[], Any] | None) -> Callable[[], str | None] 
 
 def total_steps(scenario: Scenario) -> int:
     """The macro steps of every run of every simulate phase (what a progress bar counts)."""
-    from orchestrator.scenario import SimulatePhase, steps_between
+    from orchestrator.scenario.types import SimulatePhase, steps_between
 
     return sum(
         len(p.runs) * steps_between(scenario.start, scenario.stop_of(p), scenario.step)

@@ -25,8 +25,8 @@ import tempfile
 import threading
 import traceback
 
-from orchestrator.commands.arguments import COMMANDS, EXIT_FAULT, EXIT_INPUT, EXIT_INTERNAL, parser
-from orchestrator.commands.runs import Stopped, check_command, run_command, sweep_command
+from orchestrator.commands.arguments import COMMANDS, EXIT_FAULT, EXIT_INPUT, EXIT_INTERNAL, Stopped, parser
+from orchestrator.commands.runs import check_command, run_command, sweep_command
 from orchestrator.commands.tools import (
     bench_command,
     compare_command,

@@ -16,7 +16,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 #: the longest chain of imports between the project's modules today (issue 35 asks for 12; see docs/development.md)
-LONGEST_CHAIN = 20
+LONGEST_CHAIN = 19
 #: what the engine must not load (issue 35, item 2)
 NOT_IN_THE_ENGINE = (
     "components",

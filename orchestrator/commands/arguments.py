@@ -4,6 +4,7 @@ the exit codes."""
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -208,3 +209,16 @@ def parser() -> argparse.ArgumentParser:
         help="the checkout whose pages to make (default: this one)",
     )
     return top
+
+
+class Stopped(Exception):
+    """A command that keeps nothing unless it completes (an export) was stopped by a signal."""
+
+    def __init__(self, number: int, what: str) -> None:
+        self.number = number
+        super().__init__(f"stopped by {signal.Signals(number).name} {what}")
+
+
+def say(text: str) -> None:
+    """A -v line, on stderr beside the progress."""
+    print(text, file=sys.stderr, flush=True)

@@ -2,21 +2,12 @@
 
 from __future__ import annotations
 
-import signal
 import sys
 from pathlib import Path
 
-from orchestrator.commands.arguments import EXIT_DONE, EXIT_FAULT
+from orchestrator.commands.arguments import EXIT_DONE, EXIT_FAULT, Stopped, say
 from orchestrator.errors import one_line
 from orchestrator.process import signals
-
-
-class Stopped(Exception):
-    """A command that keeps nothing unless it completes (an export) was stopped by a signal."""
-
-    def __init__(self, number: int, what: str) -> None:
-        self.number = number
-        super().__init__(f"stopped by {signal.Signals(number).name} {what}")
 
 
 def load(path: Path, results: Path, overrides: dict | None = None):
@@ -115,11 +106,6 @@ def run_command(args) -> int:
             )
             return signals.exit_code(stop.number)
         return EXIT_DONE
-
-
-def say(text: str) -> None:
-    """A -v line, on stderr beside the progress."""
-    print(text, file=sys.stderr, flush=True)
 
 
 def sweep_command(args) -> int:

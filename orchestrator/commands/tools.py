@@ -8,19 +8,19 @@ import os
 import sys
 from pathlib import Path
 
-from orchestrator.commands.arguments import EXIT_DONE, EXIT_FAULT, prog
-from orchestrator.commands.runs import Stopped, load, say
+from orchestrator.commands.arguments import EXIT_DONE, EXIT_FAULT, Stopped, prog, say
 from orchestrator.core.master import RunFault
 from orchestrator.errors import InputError, one_line
 from orchestrator.process import signals
 
 
 def export_command(args) -> int:
+    from orchestrator.api import load_scenario
     from orchestrator.interop.ssp import export, predicting_phase, refuse_events
     from orchestrator.progress import Progress
-    from orchestrator.scenario import FitPhase, SimulatePhase, steps_between
+    from orchestrator.scenario.types import FitPhase, SimulatePhase, steps_between
 
-    scenario = load(args.scenario, args.results)
+    scenario = load_scenario(args.scenario, results=args.results)
     refuse_events(scenario)  # before any training
     phase = predicting_phase(scenario)
     fit = next((p for p in scenario.phases if isinstance(p, FitPhase) and p.name == phase.network_from), None)

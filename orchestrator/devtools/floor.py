@@ -56,7 +56,7 @@ def _measure_here(spec: dict[str, Any]) -> dict[str, float]:
     """In the child: instantiate every model, initialise it as the master does, run the loop."""
     from orchestrator.core.fmi.archive import extraction, keep_extractions
     from orchestrator.core.master import Master, System
-    from orchestrator.scenario import Connection
+    from orchestrator.scenario.types import Connection
 
     system = System(
         fmus={k: Path(v) for k, v in spec["fmus"].items()},

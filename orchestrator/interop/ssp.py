@@ -18,7 +18,8 @@ from orchestrator.core.fmi.archive import read_fmu
 from orchestrator.core.master import Master, System
 from orchestrator.core.structure import ports_of
 from orchestrator.interop.ssp_files import NS, PHRI_NS, SspError, read_ssp, write_ssp  # noqa: F401 - the SSP names, here too
-from orchestrator.scenario import FitPhase, Scenario, ScenarioError, Signal, SimulatePhase
+from orchestrator.scenario.types import FitPhase, Scenario, Signal, SimulatePhase
+from orchestrator.scenario.where import ScenarioError
 from orchestrator.storage.outputs import OutputFolder, SubFolder
 
 for prefix, uri in {**NS, "phri": PHRI_NS}.items():

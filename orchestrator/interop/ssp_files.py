@@ -14,7 +14,7 @@ from orchestrator.core.fmi.archive import read_fmu
 from orchestrator.core.master import System
 from orchestrator.errors import InputError, quote
 from orchestrator.process.owners import make_temporary
-from orchestrator.scenario import Connection, Signal
+from orchestrator.scenario.types import Connection, Signal
 from orchestrator.storage.names import inside, name_problem
 
 NS = {

@@ -11,9 +11,9 @@ from components.rbf import NetworkFileError
 from orchestrator.core import limits
 from orchestrator.core.master import Master, SetupError, System
 from orchestrator.errors import InputError
+from orchestrator.pipeline.local import Local
 from orchestrator.pipeline.plan import fmu_files, planned_networks, systems
-from orchestrator.pipeline.provenance import Local
-from orchestrator.scenario import Scenario, SimulatePhase
+from orchestrator.scenario.types import Scenario, SimulatePhase
 from orchestrator.storage.names import resolved
 
 

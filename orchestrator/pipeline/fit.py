@@ -13,8 +13,7 @@ from orchestrator.core import limits
 from orchestrator.core.recording import RunResult
 from orchestrator.errors import RunFault
 from orchestrator.pipeline.outcome import PhaseOutcome
-from orchestrator.scenario import FitPhase, Scenario, Signal
-from orchestrator.scenario.types import run_file_stem
+from orchestrator.scenario.types import FitPhase, Scenario, Signal, run_file_stem
 
 
 def _column(results: dict[str, RunResult], signal: Signal) -> dict[str, np.ndarray]:

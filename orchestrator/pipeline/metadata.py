@@ -6,9 +6,9 @@ from __future__ import annotations
 from typing import Any
 
 from orchestrator.core.master import Master, RunResult, System
+from orchestrator.pipeline.local import Local
 from orchestrator.pipeline.plan import run_parameters
-from orchestrator.pipeline.provenance import Local
-from orchestrator.scenario import SimulatePhase
+from orchestrator.scenario.types import SimulatePhase
 from orchestrator.storage.outputs import OutputFolder
 from orchestrator.storage.results import column_types, versions
 

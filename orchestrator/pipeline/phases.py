@@ -7,15 +7,13 @@ import shutil
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
-
 from orchestrator.core.master import Master, RunFault
 from orchestrator.pipeline import provenance
 from orchestrator.pipeline.checks import check
-from orchestrator.pipeline.fit import fit, fit_failed
 from orchestrator.pipeline.metadata import column_units, run_metadata  # noqa: F401 - the pipeline's names too
 from orchestrator.pipeline.outcome import Outcome, PhaseOutcome
-from orchestrator.pipeline.parallel import ClusterPool, WorkerPool, default_workers, failed_by_itself, run_all
+from orchestrator.pipeline.parallel import ClusterPool, WorkerPool, default_workers
+from orchestrator.pipeline.phase_kinds import TRACES, Running, kind_of, next_batch
 from orchestrator.pipeline.plan import (  # noqa: F401 - the pipeline's names too
     fmu_files,
     fmu_options,
@@ -27,14 +25,9 @@ from orchestrator.pipeline.plan import (  # noqa: F401 - the pipeline's names to
 from orchestrator.pipeline.provenance import Local, Snapshot, inputs  # noqa: F401 - the pipeline's names too
 from orchestrator.pipeline.scoring import draw, scenario_metrics, with_fault
 from orchestrator.process.signals import StopRequested
-from orchestrator.report.summary import fit_summary
-from orchestrator.scenario import FitPhase, Scenario, SimulatePhase
-from orchestrator.scenario.types import run_file_stem
+from orchestrator.scenario.types import Scenario, SimulatePhase
 from orchestrator.storage.outputs import OutputFolder, SubFolder
 from orchestrator.storage.results import write_json
-
-#: the folder, inside the staging folder, of the runs' traces while the pipeline uses them (removed before commit)
-TRACES = ".traces"
 
 
 def run(
@@ -136,107 +129,21 @@ def _run_phases_in(
     verbose: Callable[[str], None] | None,
     figures: bool,
 ) -> Outcome:
-    import time
-
     scenario = local.scenario  # its files the copies of what the snapshot read
     networks = planned_networks(scenario, folder.staging)
     by_phase: dict[str, list] = {}
-    started = time.perf_counter()
     # checked already; planned again with the staging folder's paths
     for entry in systems(scenario, local.fmus, networks, echo_log=verbose is not None, interfaces=local.interfaces):
         by_phase.setdefault(entry[0].name, []).append((entry, Master(entry[2])))
-    outcomes: dict[str, PhaseOutcome] = {
-        p.name: PhaseOutcome(p.name, "fit" if isinstance(p, FitPhase) else "simulate") for p in scenario.phases
-    }
+    outcomes = {p.name: PhaseOutcome(p.name, kind_of(p).name) for p in scenario.phases}
+    running = Running(local, folder, pool, by_phase, outcomes, progress, should_stop, verbose)
     fault: RunFault | None = None
-    failures: dict[str, str] = {}
-    done: set[str] = set()
     remaining = list(scenario.phases)
-    done_steps = 0
-
-    while remaining and fault is None:
-        ready = [
-            p for p in remaining if isinstance(p, SimulatePhase) and (p.network_from in done or p.network_from is None)
-        ]
-        if ready:
-            batch = [entry for phase in ready for entry in by_phase[phase.name]]
-            for (phase, run_name, system), _ in batch:  # each run streams its rows to a file as it goes
-                system.trace_path = folder.path(f"{TRACES}/{run_file_stem(phase.name, run_name)}.trace")
-            offset = done_steps
-            csv_files = [folder.path(f"{run_file_stem(phase.name, run_name)}.csv") for (phase, run_name, _), _ in batch]
-            results = run_all(
-                [system for (_, _, system), _ in batch],
-                [master for _, master in batch],
-                pool,
-                None if progress is None else (lambda n, o=offset: progress(o + n)),
-                should_stop,
-                csv_files,
-            )
-            for ((phase, run_name, system), master), result, csv in zip(batch, results, csv_files):
-                done_steps += result.steps
-                outcomes[phase.name].runs[run_name] = result
-                stem = run_file_stem(phase.name, run_name)
-                outcomes[phase.name].files.append(csv)
-                outcomes[phase.name].files.append(
-                    write_json(
-                        folder.path(f"{stem}.meta.json"),
-                        run_metadata(local, phase, run_name, system, master, result, folder),
-                    )
-                )
-            # the first run of the batch, in the scenario's order, that failed by itself (else the first stopped):
-            # the same whatever the number of workers or the order the runs ended in
-            faults = [r.fault for r in results if failed_by_itself(r)] or [r.fault for r in results if not r.complete]
-            if faults and fault is None:
-                fault = faults[0]
-            failures.update(
-                {
-                    run_file_stem(phase.name, run_name): str(result.fault)
-                    for ((phase, run_name, _), _), result in zip(batch, results)
-                    if not result.complete
-                }
-            )
-            if verbose is not None:
-                for phase in ready:
-                    runs = outcomes[phase.name].runs.values()
-                    verbose(
-                        f"phase {phase.name}: {len(runs)} run(s), {sum(r.steps for r in runs):,} steps, "
-                        f"{max((r.wall_time for r in runs), default=0):.1f} s for the longest run, "
-                        f"{time.perf_counter() - started:.1f} s since the start"
-                    )
-            done.update(p.name for p in ready)
-            remaining = [p for p in remaining if p not in ready]
-            continue
-        phase = next(p for p in remaining if isinstance(p, FitPhase) and set(p.data) <= done)
-        outcome = outcomes[phase.name]
-        fault = _stopped(should_stop, scenario, phase, "before")
-        if fault is not None:
-            failures[phase.name] = str(fault)
-            break
-        fit_started = time.perf_counter()
-        try:
-            outcome.network, outcome.fit = fit(
-                phase,
-                outcomes,
-                folder.path(f"{phase.name}.npz"),
-                scenario,
-                None if should_stop is None else (lambda: should_stop() is not None),
-            )
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError, MemoryError) as error:
-            fault = fit_failed(scenario, phase, error)  # the runs it read are kept, the results marked incomplete
-            failures[phase.name] = str(fault)
-            break
-        outcome.files += [outcome.network, write_json(folder.path(f"{phase.name}.json"), outcome.fit)]
-        fault = _stopped(should_stop, scenario, phase, "during")  # the fit is kept, the results marked incomplete
-        if fault is not None:
-            failures[phase.name] = str(fault)
-        if verbose is not None:
-            verbose(
-                f"phase {phase.name}: {fit_summary(outcome.fit)}, {outcome.fit['samples']:,} samples, "
-                f"{time.perf_counter() - fit_started:.1f} s"
-            )
-        done.add(phase.name)
-        remaining.remove(phase)
-
+    while remaining and fault is None:  # each kind of phase runs its own (orchestrator.pipeline.phase_kinds)
+        batch = next_batch(remaining, running.done)
+        fault = kind_of(batch[0]).run(batch, running)
+        remaining = [p for p in remaining if p.name not in running.done]
+    failures = running.failures
     complete = fault is None
     metrics = with_fault(scenario_metrics(scenario, outcomes, complete), fault, failures)
     write_json(folder.path("metrics.json"), metrics)
@@ -251,17 +158,3 @@ def _run_phases_in(
         phase_outcome.files = [Path(folder.final(f)) for f in phase_outcome.files]
         phase_outcome.network = Path(folder.final(phase_outcome.network)) if phase_outcome.network else None
     return Outcome(target, complete, ran, metrics, fault, [Path(folder.final(f)) for f in figures], failures)
-
-
-def _stopped(
-    should_stop: Callable[[], str | None] | None, scenario: Scenario, phase: FitPhase, when: str
-) -> RunFault | None:
-    """The fault of a stop asked for before or during a fit (a signal): the runs do not see it there."""
-    reason = should_stop() if should_stop is not None else None
-    if not reason:
-        return None
-    return RunFault(
-        None,
-        max(scenario.stop_of(p) for p in scenario.phases if p.name in phase.data),
-        f"{reason} {when} the fit phase '{phase.name}'",
-    )

@@ -10,7 +10,7 @@ from typing import Any
 from components.limb_model import load_estimator_model
 from orchestrator.core.structure import System
 from orchestrator.errors import InputError
-from orchestrator.scenario import FitPhase, Scenario, SimulatePhase
+from orchestrator.scenario.types import FitPhase, Scenario, SimulatePhase
 from orchestrator.storage.names import resolved
 
 

@@ -13,8 +13,7 @@ from orchestrator.core.recording import RunResult
 from orchestrator.errors import RunFault
 from orchestrator.pipeline.outcome import PhaseOutcome
 from orchestrator.report import metrics as metric_functions
-from orchestrator.scenario import FIGURES, Scenario
-from orchestrator.scenario.types import run_file_stem
+from orchestrator.scenario.types import FIGURES, Scenario, run_file_stem
 from orchestrator.storage.outputs import OutputFolder
 
 

@@ -17,9 +17,10 @@ from pydantic import ValidationError
 
 from orchestrator.core import limits
 from orchestrator.errors import InputError, quote
-from orchestrator.scenario import ScenarioError, read_yaml
+from orchestrator.scenario import read_yaml
 from orchestrator.scenario.errors import first_problem
 from orchestrator.scenario.sweep_declaration import DISTRIBUTIONS, SweepFile
+from orchestrator.scenario.where import ScenarioError
 from orchestrator.storage.names import resolved
 
 
@@ -75,7 +76,8 @@ def select_phases(scenario: Any, names: tuple[str, ...] | None, sweep_file: Path
     a simulate phase's fit (network_from), a fit's recorded phases (data). Problems name ``sweep_file``'s phases."""
     from dataclasses import replace
 
-    from orchestrator.scenario import FitPhase, SimulatePhase, suggest
+    from orchestrator.scenario import suggest
+    from orchestrator.scenario.types import FitPhase, SimulatePhase
 
     if names is None:
         return scenario

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import InputError, quote
-from orchestrator.scenario import ScenarioError
+from orchestrator.scenario.where import ScenarioError
 from orchestrator.storage.names import inside, resolved
 from orchestrator.sweep.file import (  # noqa: F401
     CONTROLLERS,
