@@ -40,6 +40,7 @@ from orchestrator.core.recording import Recorder
 from orchestrator.core.traces import TraceStore
 from orchestrator.devtools.baseline_child import CALIBRATION_ITERATIONS, calibration  # one loop in both processes
 from orchestrator.devtools.floor import models_alone
+from orchestrator.interop.engines import ENGINES
 from orchestrator.interop.ssp import export, read_ssp
 from orchestrator.process.owners import make_temporary
 from orchestrator.process.signals import StopRequested
@@ -384,7 +385,7 @@ def _measure(
             _bare(system("gauss-seidel"), raw=True, per_fmu=fmus)
             per_fmu.append(fmus)
             progress(progress.done + 1)
-            for engine in ("libcosim", "ecos"):
+            for engine in ENGINES:
                 wall.setdefault(engine, []).append(
                     _engine(engine, ssp_dir / "system.ssp", signals, package.step, steps)
                 )

@@ -18,7 +18,8 @@ def main(argv: list[str]) -> None:
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     from orchestrator.interop import engines  # after the checkout is on the path: the bench's own code
 
-    run = engines.run_libcosim if args["engine"] == "libcosim" else engines.run_ecos
+    registry = getattr(engines, "ENGINES", None)  # a baseline checkout from before the registry: its run_NAME
+    run = registry[args["engine"]].run if registry is not None else getattr(engines, f"run_{args['engine']}")
     trace = run(args["ssp"], args["signals"], args["step"], args["stop"], record=True)
     print(json.dumps(trace.wall_time / trace.steps))
 

@@ -15,6 +15,7 @@ import shutil
 import time as clock
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -221,6 +222,25 @@ def _stopped(reason: str) -> StopRequested:
     return StopRequested(f"{reason} during the engines' runs")
 
 
+@dataclass(frozen=True)
+class Engine:
+    """Another co-simulation engine this project runs its SSP export in."""
+
+    name: str
+    #: runs the package and samples the signals: (ssp, signals, step, stop, start, ...) → :class:`Trace`
+    run: Callable[..., Trace]
+    #: the reference trace of export-ssp its samples match (what this master's jacobi records: before the inputs
+    #: of the step, or after them)
+    reference: str
+
+
+#: the engines, by name: what ``compare`` and the bench run (``require_engines`` says what each needs installed)
+ENGINES: dict[str, Engine] = {
+    "libcosim": Engine("libcosim", run_libcosim, "reference.csv"),
+    "ecos": Engine("ecos", run_ecos, "reference_after_inputs.csv"),
+}
+
+
 def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str, float, float, int, int]]:
     """Run libcosim and Ecos on ``directory/system.ssp`` and measure each against the matching reference trace:
     (engine, worst deviation of a Real signal in units of its range, wall time of the stepping, steps, Integer and
@@ -250,9 +270,7 @@ def compare(directory: Path, progress=None, should_stop=None) -> list[tuple[str,
     steps = _steps(package.start, package.stop, package.step)
     if progress is not None:
         progress.start(2 * steps)
-    for k, (engine, run, reference) in enumerate(
-        (("libcosim", run_libcosim, "reference.csv"), ("ecos", run_ecos, "reference_after_inputs.csv"))
-    ):
+    for k, (engine, run, reference) in enumerate((e.name, e.run, e.reference) for e in ENGINES.values()):
         names, values = read_csv(directory / reference)
         types = [kinds.get(tuple(name.split(".", 1)), "Real") for name in names[1:]]
         compared = [0] + [j + 1 for j, kind in enumerate(types) if kind != "String"]  # a String is not compared
