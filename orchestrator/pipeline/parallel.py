@@ -21,7 +21,7 @@ import os
 import threading
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Protocol
 
 from orchestrator.core.master import Master, RunFault, RunResult, System
 from orchestrator.process.signals import blocked, ignore_in_worker
@@ -227,10 +227,28 @@ class ResourceTracker:
         self.started_here = False
 
 
+class RunPool(Protocol):
+    """Where a batch of runs goes: :class:`WorkerPool` (this host's processes) or :class:`ClusterPool` (the dask
+    cluster of a sweep's variant), each named in :data:`POOLS`."""
+
+    #: how many runs it takes at once (one or none: the runs go in the calling process instead)
+    workers: int
+
+    def run_batch(
+        self,
+        systems: list[System],
+        progress: Callable[[int], None] | None,
+        should_stop: Callable[[], str | None] | None,
+        csv_files: list[Path | None],
+    ) -> list[RunResult]:
+        """The results in the order of ``systems``, each run's CSV written where ``csv_files`` says."""
+        ...
+
+
 def run_all(
     systems: list[System],
     masters: list[Master],
-    workers: "int | WorkerPool | ClusterPool",
+    workers: "int | RunPool",
     progress: Callable[[int], None] | None = None,
     should_stop: Callable[[], str | None] | None = None,
     csv_files: list[Path | None] | None = None,
@@ -382,3 +400,8 @@ class ClusterPool:
         self.run_seconds += sum(seconds for _, seconds, _ in done)
         self.run_cpu += sum(cpu for _, _, cpu in done)
         return [_recorded(csv, written) for (written, _, _), csv in zip(done, csv_files)]
+
+
+#: the pools a pipeline's runs go to, by name: this host's worker processes (a run's default), or the cluster's
+#: tasks on the calling task's host (a sweep's variant)
+POOLS: dict[str, type] = {"processes": WorkerPool, "cluster": ClusterPool}

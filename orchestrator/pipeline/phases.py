@@ -12,7 +12,7 @@ from orchestrator.pipeline import provenance
 from orchestrator.pipeline.checks import check
 from orchestrator.pipeline.metadata import column_units, run_metadata  # noqa: F401 - the pipeline's names too
 from orchestrator.pipeline.outcome import Outcome, PhaseOutcome
-from orchestrator.pipeline.parallel import ClusterPool, WorkerPool, default_workers
+from orchestrator.pipeline.parallel import ClusterPool, RunPool, WorkerPool, default_workers
 from orchestrator.pipeline.phase_kinds import TRACES, Running, kind_of, next_batch
 from orchestrator.pipeline.plan import (  # noqa: F401 - the pipeline's names too
     fmu_files,
@@ -125,7 +125,7 @@ def _run_phases_in(
     folder: OutputFolder,
     progress: Callable[[int], None] | None,
     should_stop: Callable[[], str | None] | None,
-    pool: WorkerPool | ClusterPool,
+    pool: RunPool,
     verbose: Callable[[str], None] | None,
     figures: bool,
 ) -> Outcome:
