@@ -54,6 +54,7 @@ RUNTIME_COMPONENTS = (
     "controllers.py",
     "estimation.py",
     "human.py",
+    "intentions.py",
     "limb_adaptation.py",
     "limb_model.py",
     "linalg.py",

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from components import human
+from components import human, intentions
 from phri_fmu_base import PhriSlave
 
 TERMS = 4  # sine terms of the intention: x_Hd = offset + Σ a_k sin(ω_k t + φ_k)
@@ -265,24 +265,11 @@ class PhriHuman(PhriSlave):
 
     # -- the intention, and its switches during a run --------------------------------------------------------------
 
-    _INTENTION = (
-        "trajectory",
-        "x_Hd_offset",
-        "x_Hd_amplitude",
-        "x_Hd_omega",
-        "x_Hd_phase",
-        "trajectory_file",
-        "reach_count",
-        "reach_targets",
-        "reach_durations",
-        "reach_pauses",
-    )
-
     def _intention_parameters(self) -> dict:
         """The parameters that make the intention, as plain values (a saved FMU state carries them)."""
         return {
             name: list(value) if isinstance(value, list) else value
-            for name, value in ((n, getattr(self, n)) for n in self._INTENTION)
+            for name, value in ((n, getattr(self, n)) for n in intentions.PARAMETERS)
         }
 
     def _set_trajectory(self, kind: str) -> None:
@@ -294,32 +281,10 @@ class PhriHuman(PhriSlave):
 
     def _intention(self) -> human.Trajectory:
         """The intention from t = 0: the first trajectory (moved into over engage_time), then each switch's."""
-        kinds = [before for _, _, before in self._switches] + [self._intention_parameters()]
-        intention = self._trajectory(kinds[0])
-        if self.engage_time > 0.0:
-            intention = human.Engaging(intention, self.engage_time)
-        for (at, blend, _), parameters in zip(self._switches, kinds[1:]):
-            intention = human.Switched(intention, self._trajectory(parameters), at, blend)
-        return intention
-
-    def _trajectory(self, p: dict) -> human.Trajectory:
-        if p["trajectory"] == "sines":
-            terms = tuple(
-                human.Sine(0.0, a, w, phase)
-                for a, w, phase in zip(p["x_Hd_amplitude"], p["x_Hd_omega"], p["x_Hd_phase"])
-                if a != 0.0
-            )
-            return human.SumOfSines(terms, offset=p["x_Hd_offset"])
-        if p["trajectory"] == "reaches":
-            count = p["reach_count"]
-            return human.MinimumJerkReaches(
-                tuple(p["reach_targets"][:count]), tuple(p["reach_durations"][:count]), tuple(p["reach_pauses"][:count])
-            )
-        if p["trajectory"] == "table":
-            if not p["trajectory_file"]:
-                raise ValueError("trajectory 'table' needs a trajectory_file")
-            return human.TableTrajectory.from_csv(self.resource_path(p["trajectory_file"]))
-        raise ValueError(f"trajectory must be 'sines', 'table' or 'reaches', got {p['trajectory']!r}")
+        befores = [before for _, _, before in self._switches]
+        kinds = befores + [self._intention_parameters()]
+        after = [(at, blend, kind) for (at, blend, _), kind in zip(self._switches, kinds[1:])]
+        return intentions.switched(kinds[0], after, self.engage_time, self.resource_path)
 
     def hidden_state(self) -> dict:
         return {"switches": [[at, blend, before] for at, blend, before in self._switches]}

@@ -409,7 +409,8 @@ def _batch_with_a_broken_run(out: str) -> tuple[str, bool]:
     from dataclasses import replace
 
     from orchestrator.pipeline import phases as pipeline
-    from orchestrator.pipeline.parallel import ClusterPool, run_all
+    from orchestrator.pipeline.cluster_pool import ClusterPool
+    from orchestrator.pipeline.parallel import run_all
 
     scenario = load(HERE / "scenarios" / "small.yaml")
     files = pipeline.fmu_files(scenario)

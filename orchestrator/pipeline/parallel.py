@@ -10,7 +10,7 @@ A worker whose parent dies (SIGKILL) exits at once, so that no orphan goes on wr
 next run removes.
 A worker also writes its run's CSV file, so that the files of a batch are written side by side, not one after the
 other in the parent.
-In a sweep, a variant's runs are tasks of the sweep's dask cluster instead (:class:`ClusterPool`).
+In a sweep, a variant's runs are tasks of the sweep's dask cluster instead (:mod:`orchestrator.pipeline.cluster_pool`).
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def _exit_with_parent() -> None:
         os._exit(1)
 
 
-def _run_and_write(
+def run_and_write(
     master: Master,
     csv: Path | None,
     progress: Callable[[int], None] | None = None,
@@ -64,7 +64,7 @@ def _run_and_write(
     return result, write_csv(csv, result)
 
 
-def _recorded(csv: Path | None, written: tuple[RunResult, Digest | None]) -> RunResult:
+def recorded(csv: Path | None, written: tuple[RunResult, Digest | None]) -> RunResult:
     """A worker's result, the digest of the CSV it wrote recorded in this process."""
     result, digest = written
     if csv is not None and digest is not None:
@@ -79,7 +79,7 @@ def _run(system: System, slot: int, csv: Path | None) -> tuple[RunResult, Digest
     def should_stop() -> str | None:
         return "stopped" if _STOP.is_set() else None
 
-    return _run_and_write(Master(system), csv, report, should_stop)
+    return run_and_write(Master(system), csv, report, should_stop)
 
 
 def failed_by_itself(result: RunResult) -> bool:
@@ -184,7 +184,7 @@ class WorkerPool:
                 reason = should_stop()
                 if reason:
                     self.stop.set()
-        results = [_recorded(csv, future.result()) for future, csv in zip(futures, csv_files)]
+        results = [recorded(csv, future.result()) for future, csv in zip(futures, csv_files)]
         for result in results:
             if reason and result.fault is not None and result.fault.instance is None:
                 result.fault = RunFault(None, result.fault.time, reason)  # the signal's name, which workers never see
@@ -228,8 +228,9 @@ class ResourceTracker:
 
 
 class RunPool(Protocol):
-    """Where a batch of runs goes: :class:`WorkerPool` (this host's processes) or :class:`ClusterPool` (the dask
-    cluster of a sweep's variant), each named in :data:`POOLS`."""
+    """Where a batch of runs goes: :class:`WorkerPool` (this host's processes, a run's own) or a ``ClusterPool``
+    (the dask cluster of a sweep's variant, :mod:`orchestrator.pipeline.cluster_pool`). The pipeline knows a pool
+    only by this; where it runs chooses which (``orchestrator.pipeline.phases.run``'s ``pool``)."""
 
     #: how many runs it takes at once (one or none: the runs go in the calling process instead)
     workers: int
@@ -261,9 +262,9 @@ def run_all(
     if count <= 1 or len(systems) <= 1:
         results, done = [], 0
         for master, csv in zip(masters, csv_files):
-            result = _recorded(
+            result = recorded(
                 csv,
-                _run_and_write(
+                run_and_write(
                     master, csv, None if progress is None else (lambda n, o=done: progress(o + n)), should_stop
                 ),
             )
@@ -274,134 +275,3 @@ def run_all(
         with WorkerPool(min(count, len(systems)), len(systems)) as own:
             return own.run_batch(systems, progress, should_stop, csv_files)
     return pool.run_batch(systems, progress, should_stop, csv_files)
-
-
-class ClusterStop:
-    """``should_stop`` of a run in a dask task: asks the cluster's event ``sweep`` (the sweep was told to stop), at
-    most every ``every`` seconds (each question is a round trip to the scheduler; the master asks after every
-    step)."""
-
-    def __init__(self, sweep: str | None, every: float = 0.2) -> None:
-        self.names = {sweep: "stopped with the sweep"} if sweep is not None else {}
-        self.every = every
-        self._events = None
-        self._next = 0.0
-        self.reason: str | None = None
-
-    def __call__(self) -> str | None:
-        import time
-
-        if self.reason is not None or not self.names:
-            return self.reason
-        now = time.monotonic()
-        if now < self._next:
-            return None
-        self._next = now + self.every
-        return self.ask()
-
-    def ask(self) -> str | None:
-        """The events asked now, whenever they were last asked."""
-        if self.reason is not None or not self.names:
-            return self.reason
-        if self._events is None:
-            from dask.distributed import Event
-
-            self._events = [(Event(name), reason) for name, reason in self.names.items()]
-        for event, reason in self._events:
-            if event.is_set():
-                self.reason = reason
-                break
-        return self.reason
-
-
-def _run_task(
-    system: System, csv: Path | None, sweep_stop: str | None = None
-) -> tuple[tuple[RunResult, Digest | None], float, float]:
-    """One run as a task of a dask cluster (:class:`ClusterPool`): the result, and the task's own wall and CPU
-    seconds (its thread's)."""
-    import time
-
-    from orchestrator.core.fmi.archive import keep_extractions
-
-    started, cpu_started = time.perf_counter(), time.thread_time()
-    keep_extractions()  # the worker's FMU extractions, made once (the sweep prepares them ahead)
-    written = _run_and_write(Master(system), csv, None, ClusterStop(sweep_stop))
-    return written, time.perf_counter() - started, time.thread_time() - cpu_started
-
-
-class ClusterPool:
-    """The runs of a batch as tasks of the dask cluster that runs the calling task (a sweep's variant), on that
-    task's own host, where its staging folder is: the workers then share the variants' runs, not whole variants,
-    so that 9 variants of 2 runs keep 2 workers busy to the end (18 tasks), not for 5 rounds of 9.
-
-    The calling task leaves the worker's thread pool while its runs go on (``secede``), so that its slot runs
-    them, and rejoins it after. Runs are asked for first (priority) so that a worker finishes the variants it has
-    started before it starts more. Made inside a dask task only."""
-
-    def __init__(self, sweep_stop: str | None = None, allowed: list[str] | None = None) -> None:
-        from urllib.parse import urlparse
-
-        from dask.distributed import get_client, get_worker
-
-        self.client = get_client()
-        self.host = urlparse(get_worker().address).hostname
-        # the workers on this host that may run the sweep's runs (those running its code); all of them if not said
-        self.targets = [
-            address
-            for address in self.client.nthreads()
-            if urlparse(address).hostname == self.host and (allowed is None or address in allowed)
-        ]
-        self.workers = sum(n for address, n in self.client.nthreads().items() if address in self.targets)
-        self.waited = 0.0  # s the calling task waited for its runs (their queue and their work)
-        self.run_seconds = 0.0  # s the runs took in their own tasks, their CSV files included
-        self.run_cpu = 0.0  # s of CPU the runs' tasks took
-        self.tasks = 0
-        self.sweep_stop = sweep_stop  # the name of the sweep's stop event
-
-    def run_batch(
-        self,
-        systems: list[System],
-        progress: Callable[[int], None] | None,
-        should_stop: Callable[[], str | None] | None,
-        csv_files: list[Path | None],
-    ) -> list[RunResult]:
-        """The results in the order of ``systems`` (progress and stop are the sweep's: per variant, not per run)."""
-        import time
-
-        from dask.distributed import rejoin, secede
-        from dask.distributed import wait as wait_for_all
-
-        started = time.perf_counter()
-        secede()  # first: the scheduler then sees this worker's slot free when it places the runs
-        futures = []
-        try:
-            futures = [
-                self.client.submit(
-                    _run_task,
-                    system,
-                    csv,
-                    self.sweep_stop,
-                    workers=self.targets,
-                    allow_other_workers=False,
-                    priority=1,
-                    pure=False,
-                )
-                for system, csv in zip(systems, csv_files)
-            ]
-            self.tasks += len(futures)
-            done = self.client.gather(futures)
-        except BaseException:
-            if futures:
-                wait_for_all(futures)  # the others finish before the staging folder they write into is removed
-            raise
-        finally:
-            rejoin()
-            self.waited += time.perf_counter() - started
-        self.run_seconds += sum(seconds for _, seconds, _ in done)
-        self.run_cpu += sum(cpu for _, _, cpu in done)
-        return [_recorded(csv, written) for (written, _, _), csv in zip(done, csv_files)]
-
-
-#: the pools a pipeline's runs go to, by name: this host's worker processes (a run's default), or the cluster's
-#: tasks on the calling task's host (a sweep's variant)
-POOLS: dict[str, type] = {"processes": WorkerPool, "cluster": ClusterPool}

@@ -10,9 +10,10 @@ from typing import Callable
 from orchestrator.core.master import Master, RunFault
 from orchestrator.pipeline import provenance
 from orchestrator.pipeline.checks import check
+from orchestrator.pipeline.cluster_pool import ClusterPool
 from orchestrator.pipeline.metadata import column_units, run_metadata  # noqa: F401 - the pipeline's names too
 from orchestrator.pipeline.outcome import Outcome, PhaseOutcome
-from orchestrator.pipeline.parallel import ClusterPool, RunPool, WorkerPool, default_workers
+from orchestrator.pipeline.parallel import RunPool, WorkerPool, default_workers
 from orchestrator.pipeline.phase_kinds import TRACES, Running, kind_of, next_batch
 from orchestrator.pipeline.plan import (  # noqa: F401 - the pipeline's names too
     fmu_files,

@@ -63,7 +63,7 @@ def run_variant(
     from orchestrator.core.fmi.archive import keep_extractions
     from orchestrator.pipeline import phases as pipeline
     from orchestrator.pipeline import provenance
-    from orchestrator.pipeline.parallel import ClusterPool, ClusterStop
+    from orchestrator.pipeline.cluster_pool import ClusterPool, ClusterStop
     from orchestrator.storage.locks import held, lock_path, quiet_notes
     from orchestrator.storage.outputs import OutputFolder
     from orchestrator.storage.results import write_json
