@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 # the intentions, by the names they had here (the FMU and the tests say human.Sine)
-from components.intentions import (  # noqa: F401
+from .intentions import (  # noqa: F401
     Constant,
     Engaging,
     MinimumJerkReaches,

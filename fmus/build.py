@@ -19,12 +19,8 @@ docs/fmus-in-other-tools.md), with nothing of this project installed. Its archiv
 
 from __future__ import annotations
 
-import ast
 import hashlib
-import importlib.util
 import os
-import py_compile
-import re
 import shutil
 import sys
 import tempfile
@@ -36,34 +32,21 @@ from typing import Iterable
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree
 
-import components
-
 from . import binaries, description3
+from .staging import (
+    BASE_MODULES,
+    COMPONENTS_DIR,
+    FMUS_DIR,
+    RUNTIME_COMPONENTS,
+    forget_package,
+    slave_class,
+    stage_package,
+)
 
-FMUS_DIR = Path(__file__).resolve().parent
-COMPONENTS_DIR = Path(components.__file__).resolve().parent
 #: The folder of an explicit ``--out`` build; without one, FMUs go to :func:`default_out`.
 DEFAULT_OUT: Path | None = None
 #: Name inside the estimator's resources of a baked network (the estimator looks for the same name).
 BAKED_NETWORK = "network.npz"
-#: The modules of ``components`` the FMUs run (plain Python, standard library only; the training stays out).
-RUNTIME_COMPONENTS = (
-    "__init__.py",
-    "arm.py",
-    "axis.py",
-    "controllers.py",
-    "estimation.py",
-    "human.py",
-    "intentions.py",
-    "limb_adaptation.py",
-    "limb_model.py",
-    "linalg.py",
-    "npz.py",
-    "rbf.py",
-    "sensor.py",
-)
-#: pythonfmu's modules an Fmi2Slave needs at run time (its builder and command line stay out).
-PYTHONFMU_RUNTIME = ("_version.py", "default_experiment.py", "enums.py", "fmi2slave.py", "logmsg.py", "variables.py")
 #: The platform folder of the binaries this build makes: FMI 2.0's name, and FMI 3.0's platform tuple.
 PLATFORM, PLATFORM3 = "linux64", "x86_64-linux"
 #: The FMI versions an FMU can be built for (2 is the default).
@@ -96,6 +79,7 @@ FMU_SPECS: dict[str, FmuSpec] = {
     "sensor": FmuSpec("phri_sensor.py", "PhriSensor"),
 }
 
+
 #: Model options: the slaves save and restore all their hidden state (phri_fmu_base).
 BUILD_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 
@@ -105,7 +89,7 @@ def source_files(name: str) -> list[Path]:
     spec = FMU_SPECS[name]
     files = [
         FMUS_DIR / spec.script,
-        FMUS_DIR / "phri_fmu_base.py",
+        *(FMUS_DIR / module for module in BASE_MODULES),
         Path(__file__).resolve(),
         Path(binaries.__file__).resolve(),
         Path(description3.__file__).resolve(),
@@ -195,8 +179,8 @@ def build_fmu(
     platform, loader = (PLATFORM, native.loader) if fmi == 2 else (PLATFORM3, native.loader3)
     with tempfile.TemporaryDirectory(prefix="phri-build-", dir=out) as staging:
         resources = Path(staging) / "resources"
-        package = _stage_package(script, list(imports), resources)
-        cls = _slave_class(resources, package, script.stem)
+        package = stage_package(script, list(imports), resources)
+        cls = slave_class(resources, package, script.stem)
         model_identifier = cls.__name__
         instance = cls(instance_name="build", resources=str(resources))
         instance.guid = uuid.uuid5(uuid.NAMESPACE_URL, f"phri-cosim:{package}")  # the same code, the same GUID
@@ -206,7 +190,7 @@ def build_fmu(
         else:
             xml = description3.model_description(instance, model_identifier, str(instance.guid))
             (resources / description3.MAP_FILE).write_text(description3.map_text(description3.variables3(instance)))
-        _forget_package(package)
+        forget_package(package)
         config = {
             **binaries.recorded_python(),
             "package": package,
@@ -256,92 +240,6 @@ def _write(archive: zipfile.ZipFile, name: str, data: bytes) -> None:
     info.compress_type = zipfile.ZIP_DEFLATED
     info.external_attr = (0o755 if name.endswith(".so") else 0o644) << 16
     archive.writestr(info, data)
-
-
-def _stage_package(script: Path, imports: list[Path], resources: Path) -> str:
-    """Copy the FMU's Python code into one package under ``resources``, compiled too; return its name."""
-    import pythonfmu
-
-    pythonfmu_dir = Path(pythonfmu.__file__).resolve().parent
-    files: dict[str, bytes] = {
-        "__init__.py": b'"""The Python code of one phri-cosim FMU (see fmus/build.py)."""\n',
-        "pythonfmu/__init__.py": b'"""The run-time modules of pythonfmu, unchanged; its builder stays out of the FMU."""\n',
-    }
-    for name in PYTHONFMU_RUNTIME:
-        files[f"pythonfmu/{name}"] = (pythonfmu_dir / name).read_bytes()
-    for name in RUNTIME_COMPONENTS:
-        files[f"components/{name}"] = (COMPONENTS_DIR / name).read_bytes()
-    own = {"components", "pythonfmu", "phri_fmu_base", script.stem, *(p.stem for p in imports)}
-    for path in (FMUS_DIR / "phri_fmu_base.py", *imports, script):
-        files[path.name] = relative_imports(path.read_text(), own, str(path)).encode()
-    digest = hashlib.sha256()
-    for name in sorted(files):
-        digest.update(name.encode() + b"\0" + files[name] + b"\0")
-    package = f"_{script.stem}_{digest.hexdigest()[:12]}"
-    written = []
-    for name, data in files.items():
-        path = resources / package / name
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(data)
-        written.append(path)
-    for path in written:  # a 3.11 host imports these without compiling; others compile the sources
-        relative = path.relative_to(resources).as_posix()
-        cache = path.parent / "__pycache__" / f"{path.stem}.{sys.implementation.cache_tag}.pyc"
-        py_compile.compile(
-            str(path),
-            cfile=str(cache),
-            dfile=relative,
-            doraise=True,
-            invalidation_mode=py_compile.PycInvalidationMode.UNCHECKED_HASH,
-        )
-    return package
-
-
-def relative_imports(source: str, own: set[str], filename: str = "<source>") -> str:
-    """``source`` with every ``from X... import`` of a module in ``own`` made relative (``from .X... import``).
-
-    The FMU's modules sit at the root of its package; ``import X`` of an own module cannot be made relative and is
-    refused, so that no FMU module ever imports a top-level name another FMU could also have.
-    """
-    lines = source.splitlines(keepends=True)
-    for node in ast.walk(ast.parse(source, filename)):
-        if isinstance(node, ast.Import) and any(a.name.split(".")[0] in own for a in node.names):
-            raise ValueError(f"{filename}:{node.lineno}: write 'from ... import ...' for the FMU's own modules")
-        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module.split(".")[0] in own:
-            line = lines[node.lineno - 1]
-            head, tail = line[: node.col_offset], line[node.col_offset :]
-            lines[node.lineno - 1] = head + re.sub(
-                rf"^from\s+{re.escape(node.module)}\b", f"from .{node.module}", tail, count=1
-            )
-    return "".join(lines)
-
-
-def _slave_class(resources: Path, package: str, module: str) -> type:
-    """The slave class, imported from the staged package as the FMU's bridge imports it."""
-    root = resources / package
-    spec = importlib.util.spec_from_file_location(package, root / "__init__.py", submodule_search_locations=[str(root)])
-    sys.modules[package] = importlib.util.module_from_spec(spec)
-    try:
-        spec.loader.exec_module(sys.modules[package])
-        slave_module = importlib.import_module(f"{package}.{module}")
-        from_pythonfmu = importlib.import_module(f"{package}.pythonfmu.fmi2slave").Fmi2Slave
-    except BaseException:
-        _forget_package(package)
-        raise
-    classes = [
-        c
-        for c in vars(slave_module).values()
-        if isinstance(c, type) and issubclass(c, from_pythonfmu) and c.__module__ == slave_module.__name__
-    ]
-    if len(classes) != 1:
-        _forget_package(package)
-        raise ValueError(f"{module}.py must define exactly one Fmi2Slave class, found {len(classes)}")
-    return classes[0]
-
-
-def _forget_package(package: str) -> None:
-    for name in [n for n in sys.modules if n == package or n.startswith(package + ".")]:
-        del sys.modules[name]
 
 
 def ensure_built(names: list[str] | None = None, out: Path | None = None, fmi: int = 2) -> dict[str, Path]:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 from xml.etree.ElementTree import Element, SubElement
 
-from .phri_fmu_base import UNITS
+from .phri_fmu_units import UNITS
 
 #: A vector element's name, ``x[2]``.
 ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<index>\d+)\]$")

@@ -455,7 +455,7 @@ again, _ = open_fmu(arm_path, "again")
 run_arm(again, arm_vr, 300, results, "reloaded")
 again.terminate()
 again.freeInstance()
-results["top_level"] = sorted(m for m in sys.modules if m.split(".")[0] in ("components", "phri_fmu_base", "pythonfmu"))
+results["top_level"] = sorted(m for m in sys.modules if m.split(".")[0] in ("components", "phri_fmu_base", "phri_fmu_ports", "phri_fmu_access", "phri_fmu_state", "phri_fmu_errors", "phri_fmu_units", "description2", "pythonfmu"))
 results["packages"] = sorted({m.split(".")[0] for m in sys.modules
                               if m.startswith("_phri_") and not m.startswith("_phri_fmu_bootstrap")})
 results["numpy_in_fmu"] = sorted(m for m in sys.modules if m.startswith("_phri_") and "numpy" in m)
