@@ -269,6 +269,9 @@ def _natural_spline_curvatures(t: list[float], x: list[float]) -> list[float]:
     return curvature
 
 
+#: the kinds of intention a ``trajectory`` parameter names
+TRAJECTORIES = ("sines", "reaches", "table")
+
 #: the FMU parameters an intention is made from (the human FMU's; a saved switch keeps their values)
 PARAMETERS = (
     "trajectory",
@@ -304,7 +307,7 @@ def from_parameters(p: dict[str, Any], table: Callable[[str], Path] = Path) -> T
         if not p["trajectory_file"]:
             raise ValueError("trajectory 'table' needs a trajectory_file")
         return TableTrajectory.from_csv(table(p["trajectory_file"]))
-    raise ValueError(f"trajectory must be 'sines', 'table' or 'reaches', got {p['trajectory']!r}")
+    raise ValueError(f"trajectory must be one of {', '.join(map(repr, TRAJECTORIES))}, got {p['trajectory']!r}")
 
 
 def switched(

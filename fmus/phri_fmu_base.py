@@ -155,6 +155,10 @@ class PhriSlave(PortDeclarations, DirectAccess, SavedState, Fmi2Description, Fmi
                 f"{self.modelName} '{self.instance_name}' cannot step after an error: {self._failure}", Fmi2Status.error
             )
             return False
+        if self._models_stale:  # a tunable parameter set since the last output: the step runs with it
+            self._ensure_models()
+            if self._failure is not None:
+                return False
         try:
             if self._outputs_stale and self.advance_reads_outputs():
                 self._evaluate()  # the step uses the outputs of the inputs it was given

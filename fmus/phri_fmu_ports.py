@@ -84,14 +84,15 @@ class PortDeclarations:
         minimum: int | None = None,
         maximum: int | None = None,
         retune: Callable[[], None] | None = None,
+        tunable: bool = False,
     ) -> None:
         """Declare a String, Integer or Boolean parameter or output (variability fixed or discrete); an Integer's
-        ``minimum`` and ``maximum`` are its declared ``min`` and ``max``. A parameter with ``retune`` is tunable, as
-        :meth:`real` says."""
+        ``minimum`` and ``maximum`` are its declared ``min`` and ``max``. A ``tunable`` parameter, or one with
+        ``retune``, may be set in step mode, as :meth:`real` says."""
         cls = {"string": String, "integer": Integer, "boolean": Boolean}[kind]
         variability = Fmi2Variability.discrete
         if causality == "parameter":
-            variability = Fmi2Variability.fixed if retune is None else Fmi2Variability.tunable
+            variability = Fmi2Variability.tunable if tunable or retune is not None else Fmi2Variability.fixed
         options: dict[str, Any] = {"causality": _CAUSALITY[causality], "variability": variability}
         if minimum is not None:
             self._minimum[name] = minimum

@@ -73,12 +73,12 @@ class PhriHuman(PhriSlave):
             "minimum-jerk moves between reach_targets. Set during a run, the person switches to it "
             "(begun afresh, moved into over switch_blend)",
             get=lambda: self.trajectory,
-            set=self._set_trajectory,
-            retune=self.setup,
+            set=lambda v: setattr(self, "trajectory", str(v)),
+            tunable=True,
         )
         self._scalar("x_Hd_offset", "m", "offset of the intention along the axis", tunable=True)
         self.vector(
-            "x_Hd_amplitude", "parameter", "m", "amplitude of each sine term", self.x_Hd_amplitude, retune=self.setup
+            "x_Hd_amplitude", "parameter", "m", "amplitude of each sine term", self.x_Hd_amplitude, tunable=True
         )
         self.vector(
             "x_Hd_omega",
@@ -86,9 +86,9 @@ class PhriHuman(PhriSlave):
             "rad/s",
             "angular frequency of each sine term",
             self.x_Hd_omega,
-            retune=self.setup,
+            tunable=True,
         )
-        self.vector("x_Hd_phase", "parameter", "rad", "phase of each sine term", self.x_Hd_phase, retune=self.setup)
+        self.vector("x_Hd_phase", "parameter", "rad", "phase of each sine term", self.x_Hd_phase, tunable=True)
         self._string(
             "trajectory_file",
             "CSV with columns time, x_Hd (absolute, or relative to the FMU's resources or the working directory)",
@@ -170,7 +170,7 @@ class PhriHuman(PhriSlave):
             "m",
             "positions along the axis the reaches go to, in turn",
             self.reach_targets,
-            retune=self.setup,
+            tunable=True,
         )
         self.vector(
             "reach_durations",
@@ -178,9 +178,9 @@ class PhriHuman(PhriSlave):
             "s",
             "duration of each move (minimum jerk)",
             self.reach_durations,
-            retune=self.setup,
+            tunable=True,
         )
-        self.vector("reach_pauses", "parameter", "s", "rest before each move", self.reach_pauses, retune=self.setup)
+        self.vector("reach_pauses", "parameter", "s", "rest before each move", self.reach_pauses, tunable=True)
         self.stiffness_at_rest = 0.0
         self._scalar(
             "stiffness_at_rest",
@@ -212,14 +212,16 @@ class PhriHuman(PhriSlave):
             minimum=0.0,
         )
         self._switches: list[tuple[float, float, dict]] = []  # (time, blend, the intention's parameters before)
+        self._built: dict | None = None  # the intention's parameters the limb was last built from
 
     def default_limb_dynamics(self) -> tuple[float, float]:
         """M_H (kg) and C_H (N s/m) by default: the paper's simulation keeps the spring only."""
         return 0.0, 0.0
 
     def _scalar(self, name: str, unit: str, text: str, minimum: float | None = None, tunable: bool = False) -> None:
-        # tunable: the limb holds no state (the intention is a function of time, the force of the inputs), so the
-        # limb rebuilt from a changed parameter in step mode is the one a run started with that value has
+        # tunable: the limb's only state is its intention's switches (the intention is a function of time and of
+        # them, the force of the inputs), so the limb rebuilt from a changed parameter in step mode is, before any
+        # switch, the one a run started with that value has
         self.real(
             name,
             "parameter",
@@ -229,7 +231,6 @@ class PhriHuman(PhriSlave):
             set=lambda v: setattr(self, name, float(v)),
             minimum=minimum,
             tunable=tunable,
-            retune=self.setup if tunable else None,
         )
 
     def _string(self, name: str, text: str) -> None:
@@ -259,9 +260,14 @@ class PhriHuman(PhriSlave):
             )
         else:
             raise ValueError(f"stiffness_law must be 'paper_sine' or 'constant', got {self.stiffness_law!r}")
+        current = self._intention_parameters()
         if not self._ready:  # a run's switches begin in step mode: a new run (or a reset) has none yet
             self._switches = []
-        self.limb = human.HumanLimb(stiffness, self.M_H, self.C_H, self._intention())
+        elif self._built is not None and current["trajectory"] != self._built["trajectory"]:
+            # trajectory set during the run (rebuilt here, after every parameter set at this point): a switch
+            self._switches.append((self.time, self.switch_blend, self._built))
+        self.limb = human.HumanLimb(stiffness, self.M_H, self.C_H, self._intention(current))
+        self._built = current
 
     # -- the intention, and its switches during a run --------------------------------------------------------------
 
@@ -272,29 +278,39 @@ class PhriHuman(PhriSlave):
             for name, value in ((n, getattr(self, n)) for n in intentions.PARAMETERS)
         }
 
-    def _set_trajectory(self, kind: str) -> None:
-        # in step mode, a new trajectory is a switch: the intention until now is kept, to blend out of
-        kind = str(kind)
-        if self._ready and kind != self.trajectory:
-            self._switches.append((self.time, self.switch_blend, self._intention_parameters()))
-        self.trajectory = kind
-
-    def _intention(self) -> human.Trajectory:
-        """The intention from t = 0: the first trajectory (moved into over engage_time), then each switch's."""
+    def _intention(self, current: dict) -> human.Trajectory:
+        """The intention from t = 0: the first trajectory (moved into over engage_time), then each switch's, the
+        last one ``current``'s."""
         befores = [before for _, _, before in self._switches]
-        kinds = befores + [self._intention_parameters()]
+        kinds = befores + [current]
         after = [(at, blend, kind) for (at, blend, _), kind in zip(self._switches, kinds[1:])]
         return intentions.switched(kinds[0], after, self.engage_time, self.resource_path)
 
     def hidden_state(self) -> dict:
-        return {"switches": [[at, blend, before] for at, blend, before in self._switches]}
+        return {"switches": [[at, blend, before] for at, blend, before in self._switches], "built": self._built}
+
+    def _get_fmu_state(self) -> dict:
+        # the switches are the limb's history, not its models': saved whenever the run has begun, even with the
+        # models to be rebuilt from a parameter just set
+        state = super()._get_fmu_state()
+        if state["hidden"] is None and self._ready:
+            state["hidden"] = self.hidden_state()
+        return state
+
+    def _restore(self, state: dict) -> None:
+        # the switches (and what the limb was built from) first: the rebuild of the restored parameters then
+        # continues the saved run, whatever this instance did since
+        hidden = state["hidden"]
+        self._switches = [(at, blend, before) for at, blend, before in hidden["switches"]] if hidden else []
+        self._built = hidden["built"] if hidden else None
+        self._models_stale = True
+        super()._restore(state)
 
     def restore_hidden_state(self, state: dict) -> None:
-        self._switches = [(at, blend, before) for at, blend, before in state["switches"]]
-        self.setup()
+        pass  # restored before the models were rebuilt (_restore)
 
     def advance(self, t: float, h: float) -> None:
-        pass  # no state: the intention is a function of time, the force of the inputs
+        pass  # nothing to advance: the intention is a function of time (and its switches), the force of the inputs
 
     def advance_reads_outputs(self) -> bool:
         return False

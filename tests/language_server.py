@@ -104,7 +104,7 @@ class LanguageServer:
     def open(self, path: Path, text: str | None = None) -> list[dict[str, Any]]:
         """Open ``path`` (with ``text``, or the file's own): the diagnostics the server publishes for it."""
         uri = self._uri(path)
-        document = {"uri": uri, "languageId": "yaml", "version": 1, "text": text or path.read_text()}
+        document = {"uri": uri, "languageId": "yaml", "version": 1, "text": path.read_text() if text is None else text}
         self.notify("textDocument/didOpen", {"textDocument": document})
         while uri not in self.diagnostics:
             self._next()

@@ -136,19 +136,19 @@ def _position(text: str, marker: str) -> tuple[str, int, int]:
 
 
 @pytest.mark.parametrize(
-    "marker, offered",
+    "marker, offered, other",
     [
-        ("{cursor_fmus}", {"mode", "M_d", "C_d", "filter_omega"}),  # fmus.controller.parameters, no component here
-        ("{cursor_phase}", {"stiffness_scale", "trajectory", "switch_blend", "x_Hd_amplitude"}),
-        ("{cursor_run}", {"stiffness_at_rest", "reach_targets", "C_H"}),
+        ("{cursor_fmus}", {"mode", "M_d", "C_d", "filter_omega"}, "stiffness_scale"),  # fmus.controller, no component
+        ("{cursor_phase}", {"stiffness_scale", "trajectory", "switch_blend", "x_Hd_amplitude"}, "filter_omega"),
+        ("{cursor_run}", {"stiffness_at_rest", "reach_targets", "C_H"}, "mode"),
     ],
 )
-def test_completion_inside_parameters_offers_the_components_own_variables(server, marker, offered):
+def test_completion_inside_parameters_offers_the_components_own_variables(server, marker, offered, other):
     text, line, character = _position(MINE, marker)
     items = server.completion(SCENARIOS / "mine.yaml", text, line, character)
     labels = {item["label"] for item in items}
     assert offered <= labels, sorted(labels)[:20]
-    assert "stifness_scale" not in labels and "K" not in labels - {"K"} | set()
+    assert other not in labels  # another component's variable
     documented = {item["label"]: str(item.get("documentation", "")) for item in items}
     some = sorted(offered)[0]
     assert documented[some], f"completion of {some} says nothing of it"
@@ -167,3 +167,30 @@ def test_hover_shows_a_parameters_description_unit_and_default_once(server):
     name = next(k for k, line in enumerate(lines) if line.startswith("name:"))
     said = server.hover(SCENARIOS / "mine.yaml", text, name, 1)
     assert "||" not in said and said.count("#### ") <= 1, said
+
+
+#: files the loader takes as they are, written as people write them: no diagnostic either
+VALID = [
+    ("case1.yaml", "controller: {mode: intention, adaptive: true,", "controller: {mode: intention, adaptive: yes,"),
+    ("case1.yaml", "      controller: {mode: impedance}", "      controller:\n        # mode: impedance"),
+    ("sweep_stiffness.yaml", "metric: force_reduction", "metric: force_reduction\nrandom:"),
+    ("case1.yaml", "  - name: baseline\n", "  - name: baseline\n    kind: simulate\n"),
+]
+
+
+@pytest.mark.parametrize("name, old, new", VALID, ids=[f"{v[0]}:{v[2].strip()[:30]}" for v in VALID])
+def test_a_file_the_loader_takes_gets_no_diagnostic(server, name, old, new, tmp_path):
+    from orchestrator.scenario import load
+    from orchestrator.sweep.file import load_sweep
+
+    path = SCENARIOS / name
+    text = path.read_text()
+    assert old in text, f"{name} no longer holds {old!r}"
+    changed = text.replace(old, new, 1)
+    copy = path.with_name(f"_valid_{path.name}")
+    copy.write_text(changed)
+    try:  # the loader's word first
+        load_sweep(copy, tmp_path) if "base:" in changed else load(copy)
+    finally:
+        copy.unlink()
+    assert _said(server.open(path.with_name(f"_valid_{path.name}"), changed)) == []

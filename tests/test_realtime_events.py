@@ -206,9 +206,21 @@ def test_a_scenario_event_or_pacing_that_cannot_be_is_one_line_naming_its_field(
 @pytest.mark.parametrize(
     "event, field, said",
     [
-        ("{at: 0.25, set: {human.x_Hd_bias: 1}}", "events[2].at", "0.25 s is at or after phase 'train'"),
-        ("{from: 0.1, to: 0.3, override: {'estimator.f[1]': hold}}", "events[2].to", "0.3 s is after phase 'train'"),
-        ("{from: 0.2, to: 0.3, ramp: {controller.x_0: [0, 1]}}", "events[2].from", "0.2 s is at or after phase"),
+        (
+            "{at: 0.25, set: {human.x_Hd_bias: 1}}",
+            "events[2].at",
+            "0.25 s is at or after the stop of phase 'train' (0.2 s)",
+        ),
+        (
+            "{from: 0.1, to: 0.3, override: {'estimator.f[1]': hold}}",
+            "events[2].to",
+            "0.3 s is after the stop of phase 'train'",
+        ),
+        (
+            "{from: 0.2, to: 0.3, ramp: {controller.x_0: [0, 1]}}",
+            "events[2].from",
+            "0.2 s is at or after the stop of phase",
+        ),
     ],
 )
 def test_a_scenario_event_a_shorter_phase_never_reaches_is_refused_naming_the_phase(tmp_path, event, field, said):
@@ -224,6 +236,32 @@ def test_a_scenario_event_a_shorter_phase_never_reaches_is_refused_naming_the_ph
     assert "give the phase events of its own" in message
     own = shorter.replace("    stop: 0.2\n", "    stop: 0.2\n    events: []\n")  # the phase says it has none
     assert load(_with(tmp_path, own)).events
+
+
+@pytest.mark.parametrize(
+    "text, said",
+    [
+        (
+            "events: [{at: 0.2, set: {human.trajectory: walk}}]",
+            "events[1].set.human.trajectory: 'walk' is not an intention of 'human' (one of sines, reaches, table)",
+        ),
+        (
+            "events: [{at: 0.2, set: {human.trajectory: table}}]",
+            "events[1].set.human.trajectory: 'table' reads its intention from a CSV file: give human's trajectory_file",
+        ),
+        (
+            "fmus: {human: {parameters: {trajectory: walk}}}",
+            "parameters of 'human': trajectory: 'walk' is not an intention of 'human'",
+        ),
+    ],
+)
+def test_a_trajectory_the_limb_does_not_have_is_refused_before_anything_runs(tmp_path, text, said):
+    # not at the event, after the training and the fit: the check before the first step says it in one line
+    from orchestrator.pipeline.checks import check
+
+    with pytest.raises(SetupError) as caught:
+        check(load(_with(tmp_path, text)), tmp_path / "out")
+    assert len(caught.value.problems) == 1 and said in caught.value.problems[0]
 
 
 def test_the_events_and_the_pacing_are_in_the_scenario_and_its_identity(tmp_path):
@@ -487,6 +525,16 @@ def test_the_intention_switches_from_sines_to_reaches_begun_where_it_is_switched
     assert np.ptp(np.diff(x_Hd)) < 0.05  # the blend keeps the steps of x_Hd small (a jump of 0.16 m without it)
 
 
+def test_parameters_valid_together_may_be_set_together_in_a_run(human_fmu):
+    # the limb is rebuilt once every parameter of the point is set: a constant law's scale 0 beside a stiffness at
+    # rest (which then decides) is a person, though the scale alone would not be
+    old = {"stiffness_law": "constant", "stiffness_constant": 300.0}
+    new = {"stiffness_scale": 0.0, "stiffness_at_rest": 300.0}
+    events = tuple(_event("set", f"human.{k}", 0.1, value=v) for k, v in new.items())
+    changed = Master(_human(human_fmu, old, events)).run()
+    assert changed.complete, changed.fault
+
+
 def test_a_saved_state_carries_the_intentions_switches(human_fmu, tmp_path):
     # the switch is state the limb holds from then on: a state saved after it gives it back, one saved before
     # it gives the unswitched person back, in the same instance
@@ -544,6 +592,13 @@ def test_a_saved_state_carries_the_intentions_switches(human_fmu, tmp_path):
     t = 0.1
     assert steps(23) == kept  # the switch made after the unswitched state was saved is gone with it
     assert kept[3:] != after
+    # a trajectory the limb cannot be: refused when the limb is next built, and a saved state brings the run back
+    set_kind("walk")
+    with pytest.raises(Exception):
+        steps(1)
+    set_state(switched)
+    t = t_switched
+    assert steps(20) == after
     free_state(unswitched)
     free_state(switched)
     slave.terminate()

@@ -13,7 +13,7 @@ from orchestrator.core.master import Master, SetupError, System
 from orchestrator.errors import InputError
 from orchestrator.pipeline.local import Local
 from orchestrator.pipeline.plan import fmu_files, planned_networks, systems
-from orchestrator.scenario.types import Scenario, SimulatePhase
+from orchestrator.scenario.types import Scenario, Signal, SimulatePhase
 from orchestrator.storage.names import resolved
 
 
@@ -43,6 +43,7 @@ def _check(
             checked.append((entry, Master(system)))
             _check_network_files(system, planned)
             _check_trajectory_files(system)
+            _check_trajectories(system, {name for name, ref in scenario.fmus.items() if ref.component in HUMANS})
         except SetupError as error:
             problems += error.problems
     if checked and scenario.metrics is not None:
@@ -85,6 +86,35 @@ def _check_network_files(system: System, planned: set[Path]) -> None:
                 )
         except NetworkFileError as error:
             raise SetupError([f"{where}: {error}"]) from None
+
+
+#: this project's components whose ``trajectory`` names an intention (components.intentions.TRAJECTORIES)
+HUMANS = ("human", "human_full")
+
+
+def _check_trajectories(system: System, humans: set[str]) -> None:
+    """A human's ``trajectory``, as the run starts and as its events set it, names an intention the limb has (a
+    wrong one would stop the run where it is built, or where the event switches to it, after whatever ran before);
+    a switch to 'table' needs the table named from the start (trajectory_file is fixed)."""
+    from components.intentions import TRAJECTORIES
+
+    for instance in sorted(humans):
+        values = system.parameters.get(instance, {})
+        said = [(f"parameters of '{instance}': trajectory", values.get("trajectory", "sines"))]
+        said += [
+            (event.field, event.value)
+            for event in system.events
+            if event.kind == "set" and event.target == Signal(instance, "trajectory")
+        ]
+        for where, kind in said:
+            if kind not in TRAJECTORIES:
+                raise SetupError(
+                    [f"{where}: {kind!r} is not an intention of '{instance}' (one of {', '.join(TRAJECTORIES)})"]
+                )
+            if kind == "table" and not values.get("trajectory_file"):
+                raise SetupError(
+                    [f"{where}: 'table' reads its intention from a CSV file: give {instance}'s trajectory_file"]
+                )
 
 
 def _check_trajectory_files(system: System) -> None:

@@ -60,8 +60,23 @@ def for_editors(node: Any) -> Any:
     return schema
 
 
+#: the words YAML 1.1 (PyYAML) reads as booleans and YAML 1.2 as text
+YAML11_BOOLEANS = ("yes", "Yes", "YES", "no", "No", "NO", "on", "On", "ON", "off", "Off", "OFF")
+
 #: the keywords whose value maps names (of properties, definitions) to schemas
 NAMED = ("properties", "$defs", "patternProperties", "dependentSchemas")
+
+
+def _yaml11_booleans(prop: dict[str, Any]) -> dict[str, Any]:
+    """A boolean property (or an optional one) that also takes the words PyYAML, the loader's YAML 1.1, reads as
+    booleans: an editor's server reads YAML 1.2, where yes, no, on and off are text."""
+    words = {"enum": list(YAML11_BOOLEANS)}
+    if prop.get("type") == "boolean":
+        return {**{k: v for k, v in prop.items() if k != "type"}, "oneOf": [{"type": "boolean"}, words]}
+    options = prop.get("oneOf")
+    if isinstance(options, list) and {"type": "boolean"} in options:
+        return {**prop, "oneOf": [*options, words]}
+    return prop
 
 
 def _exclusive(options: list[Any]) -> bool:
@@ -84,7 +99,7 @@ def _hover(key: str, prop: Any, required: bool) -> Any:
     shows them."""
     if not isinstance(prop, dict):
         return prop
-    prop = {"title": key, **prop}
+    prop = {"title": key, **_yaml11_booleans(prop)}
     if "markdownDescription" in prop or "description" not in prop:
         return prop
     text = prop["description"]
@@ -153,7 +168,8 @@ def _fmus_has(instance: str, condition: dict[str, Any]) -> dict[str, Any]:
 
 def _parameters_of(instance: str, component: str, fmus: bool = False) -> dict[str, Any]:
     """``instance``'s parameters in the phases and their runs (and in ``fmus``) as ``component``'s."""
-    reference = {"$ref": f"#/$defs/{definition_name(component)}"}
+    # null too: an instance's mapping with every line commented out, as the loader takes it
+    reference = {"oneOf": [{"$ref": f"#/$defs/{definition_name(component)}"}, {"type": "null"}]}
     parameters = {"properties": {"parameters": {"properties": {instance: reference}}}}
     phase = {"properties": {**parameters["properties"], "runs": {"items": parameters}}}
     then: dict[str, Any] = {"properties": {"phases": {"items": phase}}}

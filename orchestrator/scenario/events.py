@@ -88,6 +88,6 @@ def within_phase_stops(scheduled: tuple[Event, ...], phases: tuple, path: Any) -
             raise ScenarioError(
                 path,
                 f"{where}.{key}",
-                f"{late} phase {quote(phase.name)}'s stop ({phase.stop:g} s), so it would not happen there: "
+                f"{late} the stop of phase {quote(phase.name)} ({phase.stop:g} s), so it would not happen there: "
                 f"give the phase events of its own (phases[].events; [] for none)",
             )

@@ -105,9 +105,10 @@ def sweep_schema() -> dict[str, Any]:
     declared = _declared_sweep_schema()
     definitions = declared["$defs"]
     exactly_one = "give exactly one of 'grid' and 'random'"
-    declared["anyOf"] = [{"required": [key], "errorMessage": exactly_one} for key in ("grid", "random")]
-    declared["if"] = {"required": ["grid"]}
-    declared["then"] = {"properties": {"random": False}, "errorMessage": exactly_one}
+    given = {key: {"required": [key], "properties": {key: {"type": "object"}}} for key in ("grid", "random")}
+    declared["anyOf"] = [{**given[key], "errorMessage": exactly_one} for key in ("grid", "random")]
+    declared["if"] = given["grid"]  # then random is absent or null, as the loader takes it
+    declared["then"] = {"properties": {"random": {"type": "null", "errorMessage": exactly_one}}}
     targets = editor_schema.sweep_targets(component_parameters())
     for holder in ("GridAxis", "Distribution"):
         definitions[holder]["properties"]["targets"] = targets

@@ -992,13 +992,10 @@ static void fuzz_call(Subject *x, Subject *other) {
         fmi2String strings[8];
         size_t n = fuzz_references(x, type, !bad(15) ? (s == S_STEP_COMPLETE && careful ? "i" : "pi") : NULL, vr,
                                    vars, 8, &known);
-        int null_vr = n && bad(4), null_value = n && bad(4), status, retunes = 0;
+        int null_vr = n && bad(4), null_value = n && bad(4), status;
         valid = n == 0 || (!null_vr && !null_value && known);
         for (size_t i = 0; i < n; i++) {
             const Var *v = vars[i] ? vars[i] : &f->vars[0];
-            /* a tunable parameter set in step mode retunes the model there, which may refuse the value */
-            if (vars[i] != NULL && v->causality == 'p' && v->variability == 't' && s != S_INSTANTIATED && s != S_INIT)
-                retunes = 1;
             double value = f->fail_vr == (int)v->vr && chance(careful ? 25 : 3) ? f->fail_value : fuzz_value(v);
             reals[i] = value;
             integers[i] = (fmi2Integer)(isfinite(value) && fabs(value) < 2e9 ? value : v->start);
@@ -1015,7 +1012,7 @@ static void fuzz_call(Subject *x, Subject *other) {
         else if (type == 'i') status = f->SetInteger(c, null_vr ? NULL : vr, n, null_value ? NULL : integers);
         else if (type == 'b') status = f->SetBoolean(c, null_vr ? NULL : vr, n, null_value ? NULL : booleans);
         else status = f->SetString(c, null_vr ? NULL : vr, n, null_value ? NULL : strings);
-        check(x, function, status, valid ? EXPECT_OK | MODEL_MAY_FAIL * retunes : EXPECT_ERROR, &ok);
+        check(x, function, status, valid ? EXPECT_OK : EXPECT_ERROR, &ok);
         return;
     }
     if (IS("fmi2GetFMUstate")) {
