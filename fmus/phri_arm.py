@@ -6,7 +6,7 @@ are the arm's state at the end of the step, so none of them is feedthrough.
 
 from __future__ import annotations
 
-from components import arm
+from components import arm, arm_motion
 from phri_fmu_base import PhriSlave
 
 #: RK4 substeps per communication step at most (1 µs substeps at a 1 ms step)
@@ -111,17 +111,19 @@ class PhriArm(PhriSlave):
     def setup(self) -> None:
         self.params = arm.ArmParameters(self.m1, self.m2, self.l1, self.l2, self.I1, self.I2, self.lc1, self.lc2)
         self.carried = (
-            arm.CarriedMass(self.carried_mass, tuple(self.carried_direction)) if self.carried_mass > 0.0 else None
+            arm_motion.CarriedMass(self.carried_mass, tuple(self.carried_direction))
+            if self.carried_mass > 0.0
+            else None
         )
-        self.state = arm.ArmState(self.q0[0], self.q0[1], self.q0_dot[0], self.q0_dot[1])
+        self.state = arm_motion.ArmState(self.q0[0], self.q0[1], self.q0_dot[0], self.q0_dot[1])
         self.x_ddot[:] = [0.0, 0.0]  # no step yet
         self._publish()
 
     def advance(self, t: float, h: float) -> None:
         if self.carried is None:
-            self.state = arm.integrate(self.state, self.tau, self.f, h, self.params, self.substeps)
+            self.state = arm_motion.integrate(self.state, self.tau, self.f, h, self.params, self.substeps)
         else:
-            self.state = arm.integrate_carrying(
+            self.state = arm_motion.integrate_carrying(
                 self.state, self.tau, self._without_carried(), h, self.carried, self.params, self.substeps
             )
         self._publish(with_acceleration=True)
@@ -137,10 +139,10 @@ class PhriArm(PhriSlave):
 
     def _publish(self, with_acceleration: bool = False) -> None:
         s = self.state
-        x1, x2, v1, v2, a1, a2 = arm.end_effector_motion(s, self.tau, self.f, self.params)
+        x1, x2, v1, v2, a1, a2 = arm_motion.end_effector_motion(s, self.tau, self.f, self.params)
         if self.carried is not None and with_acceleration:  # the carried mass's acceleration, with the arm's
             f_rest = self._without_carried()
-            qdd = arm.joint_acceleration_carrying(s.q, s.q_dot, self.tau, f_rest, self.carried, self.params)
+            qdd = arm_motion.joint_acceleration_carrying(s.q, s.q_dot, self.tau, f_rest, self.carried, self.params)
             a1, a2 = arm.end_effector_acceleration(s.q, s.q_dot, qdd, self.params)
         self.q[0], self.q[1], self.q_dot[0], self.q_dot[1] = s.q1, s.q2, s.q1_dot, s.q2_dot
         self.x[0], self.x[1], self.x_dot[0], self.x_dot[1] = x1, x2, v1, v2
@@ -152,6 +154,6 @@ class PhriArm(PhriSlave):
         return {"q": [s.q1, s.q2], "q_dot": [s.q1_dot, s.q2_dot], "x_ddot": list(self.x_ddot)}
 
     def restore_hidden_state(self, state: dict) -> None:
-        self.state = arm.ArmState(*state["q"], *state["q_dot"])
+        self.state = arm_motion.ArmState(*state["q"], *state["q_dot"])
         self.x_ddot[:] = state["x_ddot"]
         self._publish()

@@ -20,6 +20,7 @@ COMPONENTS_DIR = Path(components.__file__).resolve().parent
 RUNTIME_COMPONENTS = (
     "__init__.py",
     "arm.py",
+    "arm_motion.py",
     "axis.py",
     "controllers.py",
     "estimation.py",

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from components import arm
+from components import arm, arm_motion
 
 P = arm.PAPER_ARM
 
@@ -72,9 +72,9 @@ def test_property_1_operational_inertia_symmetric_positive_definite(q):
 def test_property_2_skew_symmetry_along_a_trajectory():
     """ξᵀ(Ṁ_R − 2C_R)ξ = 0 with Ṁ_R from a central difference of M_R along a trajectory of the arm."""
     h = 1e-5
-    states = [arm.ArmState(0.4, 1.1, 1.5, -2.0)]
+    states = [arm_motion.ArmState(0.4, 1.1, 1.5, -2.0)]
     for _ in range(2000):  # 20 ms under constant torque and force, sampled every 10 µs
-        states.append(arm.integrate(states[-1], (0.05, -0.02), (0.3, 0.1), h))
+        states.append(arm_motion.integrate(states[-1], (0.05, -0.02), (0.3, 0.1), h))
     for k in range(100, 2000, 200):
         M_dot = (
             _terms(states[k + 1].q, states[k + 1].q_dot).M_R - _terms(states[k - 1].q, states[k - 1].q_dot).M_R
@@ -114,11 +114,11 @@ def test_regressor_uses_only_kinematics():
 
 
 def test_free_arm_conserves_kinetic_energy():
-    state = arm.ArmState(math.pi / 6, math.pi / 6, 2.0, -3.0)
+    state = arm_motion.ArmState(math.pi / 6, math.pi / 6, 2.0, -3.0)
     E0 = arm.kinetic_energy(state.q, state.q_dot)
     worst = 0.0
     for _ in range(10_000):  # 10 s at 1 ms
-        state = arm.integrate(state, (0.0, 0.0), (0.0, 0.0), 1e-3)
+        state = arm_motion.integrate(state, (0.0, 0.0), (0.0, 0.0), 1e-3)
         worst = max(worst, abs(arm.kinetic_energy(state.q, state.q_dot) - E0))
     assert worst / E0 < 1e-9
 
@@ -163,7 +163,7 @@ def test_inverse_kinematics_round_trip_and_reach():
 
 def test_non_finite_inputs_are_refused_not_propagated():
     with pytest.raises(arm.NonFiniteStateError, match="non-finite"):
-        arm.integrate(arm.ArmState(0.5, 0.5), (math.nan, 0.0), (0.0, 0.0), 1e-3)
+        arm_motion.integrate(arm_motion.ArmState(0.5, 0.5), (math.nan, 0.0), (0.0, 0.0), 1e-3)
     with pytest.raises(arm.NonFiniteStateError):
         np.array(arm.inverse_kinematics(np.array([math.inf, 0.0])))
 
@@ -172,8 +172,8 @@ def test_end_effector_motion_matches_the_array_functions():
     rng = np.random.default_rng(5)
     for q in CONFIGS:
         q_dot, tau, f = rng.normal(size=(3, 2))
-        state = arm.ArmState(q[0], q[1], q_dot[0], q_dot[1])
-        x1, x2, v1, v2, a1, a2 = arm.end_effector_motion(state, tau, f)
+        state = arm_motion.ArmState(q[0], q[1], q_dot[0], q_dot[1])
+        x1, x2, v1, v2, a1, a2 = arm_motion.end_effector_motion(state, tau, f)
         q_ddot = np.array(arm.joint_acceleration(q, q_dot, tau, f))
         np.testing.assert_allclose([x1, x2], np.array(arm.forward_kinematics(q)), rtol=1e-14, atol=1e-16)
         np.testing.assert_allclose([v1, v2], np.array(arm.end_effector_velocity(q, q_dot)), rtol=1e-13, atol=1e-15)
@@ -190,23 +190,23 @@ def test_a_carried_mass_is_the_same_dynamics_as_its_inertial_force_applied_with_
     from components import arm
 
     d = (-0.7071067811865475, 0.7071067811865476)
-    carried = arm.CarriedMass(1.5, d)
+    carried = arm_motion.CarriedMass(1.5, d)
     for q, w, tau, f in [
         ((0.5, 0.7), (0.3, -0.2), (0.1, 0.05), (0.2, -0.1)),
         ((0.52, 0.52), (0.0, 0.0), (0.0, 0.0), (1.0, 0.3)),
         ((1.1, 1.4), (-1.0, 2.0), (0.3, -0.2), (-0.4, 0.8)),
     ]:
-        qdd = arm.joint_acceleration_carrying(q, w, tau, f, carried)
+        qdd = arm_motion.joint_acceleration_carrying(q, w, tau, f, carried)
         x_ddot = arm.end_effector_acceleration(q, w, qdd)
         along = d[0] * x_ddot[0] + d[1] * x_ddot[1]
         explicit = arm.joint_acceleration(q, w, tau, (f[0] + 1.5 * along * d[0], f[1] + 1.5 * along * d[1]))
         assert qdd == pytest.approx(explicit, rel=1e-12, abs=1e-12)
-        none = arm.joint_acceleration_carrying(q, w, tau, f, arm.CarriedMass(0.0, (1.0, 0.0)))
+        none = arm_motion.joint_acceleration_carrying(q, w, tau, f, arm_motion.CarriedMass(0.0, (1.0, 0.0)))
         assert none == pytest.approx(arm.joint_acceleration(q, w, tau, f), rel=1e-13, abs=1e-13)
-    state = arm.integrate_carrying(
-        arm.ArmState(0.5, 0.7, 0.1, 0.0), (0.1, 0.0), (0.0, 0.0), 1e-3, arm.CarriedMass(0.0, (1.0, 0.0))
+    state = arm_motion.integrate_carrying(
+        arm_motion.ArmState(0.5, 0.7, 0.1, 0.0), (0.1, 0.0), (0.0, 0.0), 1e-3, arm_motion.CarriedMass(0.0, (1.0, 0.0))
     )
-    plain = arm.integrate(arm.ArmState(0.5, 0.7, 0.1, 0.0), (0.1, 0.0), (0.0, 0.0), 1e-3)
+    plain = arm_motion.integrate(arm_motion.ArmState(0.5, 0.7, 0.1, 0.0), (0.1, 0.0), (0.0, 0.0), 1e-3)
     assert (state.q1, state.q2, state.q1_dot, state.q2_dot) == pytest.approx(
         (plain.q1, plain.q2, plain.q1_dot, plain.q2_dot), rel=1e-12
     )

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from components import arm, human
+from components import arm, arm_motion, human
 from components import controllers as ctl
 from components.axis import InteractionAxis
 
@@ -40,7 +40,7 @@ def test_computed_torque_gives_closed_loop_eq_16():
 
 
 def _track(controller, seconds, reference=_circle, start_offset=(0.01, -0.005)):
-    state = arm.ArmState(*arm.inverse_kinematics(X0 + np.array(start_offset)))
+    state = arm_motion.ArmState(*arm.inverse_kinematics(X0 + np.array(start_offset)))
     errors, energies = [], []
     for k in range(int(round(seconds / H))):
         t = k * H
@@ -51,7 +51,7 @@ def _track(controller, seconds, reference=_circle, start_offset=(0.01, -0.005)):
         errors.append((np.linalg.norm(out.e), np.linalg.norm(x_d_dot - x_dot)))
         r = np.array(out.r)
         energies.append(0.5 * r @ np.array(terms.M_R) @ r)
-        state = arm.integrate(state, out.tau, (0.0, 0.0), H)
+        state = arm_motion.integrate(state, out.tau, (0.0, 0.0), H)
     return np.array(errors), np.array(energies)
 
 
@@ -127,7 +127,7 @@ def test_human_with_a_constant_offset_pulls_the_arm_toward_it():
     target = 0.02  # 2 cm along the axis
     limb = human.HumanLimb(trajectory=human.Constant(target))
     impedance = ctl.ImpedanceModel(0.1, 1.0, 0.0, X0)
-    state = arm.ArmState(*Q0)
+    state = arm_motion.ArmState(*Q0)
     for k in range(10_000):
         x, x_dot = np.array(arm.forward_kinematics(state.q)), np.array(arm.end_effector_velocity(state.q, state.q_dot))
         f = axis.vector(limb.force(k * H, axis.coordinate(x), axis.component(x_dot)))
@@ -143,7 +143,7 @@ def test_human_with_a_constant_offset_pulls_the_arm_toward_it():
             50.0,
             20.0,
         )
-        state = arm.integrate(state, out.tau, f, H)
+        state = arm_motion.integrate(state, out.tau, f, H)
         impedance.advance(H, f, X0)
         if k == 100:
             early = axis.coordinate(x)
@@ -225,7 +225,7 @@ def test_the_arm_lags_its_filtered_reference_only_with_the_step_mean_feedforward
     found while reproducing case 1); the step mean keeps the lag the filter's own, 2ζw/ω."""
     axis = InteractionAxis.tangent_at(X0)
     filt = ctl.ReferenceFilter(omega=300.0, x0=X0)
-    state = arm.ArmState(*Q0)
+    state = arm_motion.ArmState(*Q0)
     t_rec, s_rec, ref_rec = [], [], []
     for k in range(8000):
         t = k * H
@@ -237,7 +237,7 @@ def test_the_arm_lags_its_filtered_reference_only_with_the_step_mean_feedforward
             state.q, state.q_dot, x, x_dot, filt.position, filt.velocity, a, np.zeros(2), 50.0, 20.0
         )
         t_rec.append(t), s_rec.append(axis.coordinate(x)), ref_rec.append(s_ref)
-        state = arm.integrate(state, out.tau, (0.0, 0.0), H)
+        state = arm_motion.integrate(state, out.tau, (0.0, 0.0), H)
         filt.advance(H, r)
     t, s, ref = np.array(t_rec), np.array(s_rec), np.array(ref_rec)
     late = t > 3.0

@@ -10,8 +10,11 @@ from pathlib import Path
 
 import pytest
 
+from orchestrator.docs import recipes, study_recipes
 from orchestrator.docs import tables as docs_tables
-from orchestrator.docs.recipes import FIGURES, RECIPES
+
+RECIPES = {**recipes.RECIPES, **study_recipes.RECIPES}
+FIGURES = {**recipes.FIGURES, **study_recipes.FIGURES}
 
 REPO = Path(__file__).parent.parent
 PAGES = docs_tables.pages(REPO)

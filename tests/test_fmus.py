@@ -15,7 +15,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from components import arm, controllers, human
+from components import arm, arm_motion, controllers, human
 from components import rbf_training as training
 from components.axis import InteractionAxis
 from components.rbf import RBFNetwork
@@ -113,12 +113,12 @@ def _arm_inputs(n):
 
 def _arm_reference(t, inputs):
     """components.arm on the same held inputs: the state at t_{k+1} after holding the inputs of t_k."""
-    state = arm.ArmState(*Q0)
+    state = arm_motion.ArmState(*Q0)
     xs = [arm.forward_kinematics(state.q)]
     for k in range(len(t) - 1):
         tau = (inputs["tau[1]"][k], inputs["tau[2]"][k])
         f = (inputs["f[1]"][k], inputs["f[2]"][k])
-        state = arm.integrate(state, tau, f, H)
+        state = arm_motion.integrate(state, tau, f, H)
         xs.append(arm.forward_kinematics(state.q))
     return np.array(xs)
 
@@ -787,8 +787,8 @@ def test_the_arm_fmu_carrying_a_limb_integrates_its_inertia_as_the_component_doe
         {"carried_mass": mass, "carried_direction[1]": d[0], "carried_direction[2]": d[1]}
     )
     slave, vr = opened.fmu, opened.vr
-    carried = arm.CarriedMass(mass, d)
-    state, x_ddot = arm.ArmState(*arm.PAPER_Q0), (0.0, 0.0)
+    carried = arm_motion.CarriedMass(mass, d)
+    state, x_ddot = arm_motion.ArmState(*arm.PAPER_Q0), (0.0, 0.0)
     for k in range(200):
         published = slave.getReal([vr["x_ddot[1]"], vr["x_ddot[2]"]])
         assert published == pytest.approx(list(x_ddot), abs=1e-12)
@@ -798,8 +798,8 @@ def test_the_arm_fmu_carrying_a_limb_integrates_its_inertia_as_the_component_doe
         tau = [0.05 * np.cos(2 * k * h), 0.02]
         slave.setReal([vr["f[1]"], vr["f[2]"], vr["tau[1]"], vr["tau[2]"]], f + tau)
         slave.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
-        state = arm.integrate_carrying(state, tau, rest, h, carried, substeps=arm.DEFAULT_SUBSTEPS)
-        qdd = arm.joint_acceleration_carrying(state.q, state.q_dot, tau, rest, carried)
+        state = arm_motion.integrate_carrying(state, tau, rest, h, carried, substeps=arm.DEFAULT_SUBSTEPS)
+        qdd = arm_motion.joint_acceleration_carrying(state.q, state.q_dot, tau, rest, carried)
         x_ddot = arm.end_effector_acceleration(state.q, state.q_dot, qdd)
     q = slave.getReal([vr["q[1]"], vr["q[2]"]])
     assert q == pytest.approx([state.q1, state.q2], abs=1e-9)

@@ -187,12 +187,20 @@ def schema_command(args) -> int:
 
 
 def docs_command(args) -> int:
-    from orchestrator.docs.recipes import FIGURES, RECIPES
+    from orchestrator.docs import recipes, study_recipes
     from orchestrator.docs.tables import make
 
     if not (args.root / "docs").is_dir():
         raise InputError(f"{args.root}: not a checkout of phri-cosim (no docs/); give --root")
-    changed = make(args.root, args.blocks or None, args.quick, args.check, say=say, recipes=RECIPES, figures=FIGURES)
+    changed = make(
+        args.root,
+        args.blocks or None,
+        args.quick,
+        args.check,
+        say=say,
+        recipes={**recipes.RECIPES, **study_recipes.RECIPES},
+        figures={**recipes.FIGURES, **study_recipes.FIGURES},
+    )
     for line in changed:
         print(f"{'differs' if args.check else 'made'}: {line}")
     if args.check and changed:

@@ -67,3 +67,7 @@ class Recipe:
     render: Callable[[dict[str, Any]], str]
     quick: bool = False
     inline: bool = False
+
+
+#: the paper's two cases, which most blocks read
+CASES = (Run("case1.yaml"), Run("case2.yaml"))
