@@ -419,7 +419,7 @@ def test_an_exception_in_a_component_is_logged_and_the_step_fails(fmu_paths, ope
         slave.step(H, H)
     logged = capfd.readouterr().out
     assert f"PhriArm 'faulty_arm': error in the step from t = {H:g} s: ValueError: math domain error" in logged
-    assert "Traceback" in logged and "components/arm.py" in logged
+    assert "Traceback" in logged and "components/arm_motion.py" in logged  # where the step failed
     # fmi2Discard, as the standard has it: the model gives up for good at the end of the last step completed
     assert slave.fmu.getBooleanStatus(fmi2Terminated) is True
     assert slave.fmu.getRealStatus(fmi2LastSuccessfulTime) == H
