@@ -95,7 +95,8 @@ class PhriSlave(PortDeclarations, DirectAccess, SavedState, Fmi2Description, Fmi
             self._outputs_stale = True
         except Exception:
             # logged here with its traceback; the FMI call that needed the models fails with fmi2Error
-            self._report("initialisation", traceback.format_exc())
+            where = "initialisation" if not self._ready else f"the models rebuilt at t = {self.time:.9g} s"
+            self._report(where, traceback.format_exc())
 
     def _evaluate(self) -> None:
         self.output_evaluations += 1

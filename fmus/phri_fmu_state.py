@@ -73,7 +73,7 @@ class SavedState:
         self.time = state["time"]
         self._initialising, self._ready = state["initialising"], state["ready"]
         if state["hidden"] is not None:
-            if self._models_stale:
+            if self._models_stale and not self.rebuilt_when_needed(state):
                 self.setup()
                 self._models_stale = False
             self.restore_hidden_state(state["hidden"])
@@ -81,8 +81,14 @@ class SavedState:
             self._models_stale = True  # from the state's parameters when needed
         self._failure = state["failure"]
         self._outputs_stale = True
-        if (self._initialising or self._ready) and self._failure is None:
+        if (self._initialising or self._ready) and self._failure is None and not self.rebuilt_when_needed(state):
             if self._models_stale:
                 self._ensure_models()
             if self._failure is None:
                 self._refresh_outputs()
+
+    def rebuilt_when_needed(self, state: dict[str, Any]) -> bool:
+        """Whether a restored ``state`` leaves the models to be rebuilt at the next output or step instead of now:
+        a state saved after a parameter was set and before the models were rebuilt (its parameters need not be
+        valid on their own until the next set). Default: no such state."""
+        return False

@@ -213,6 +213,8 @@ class PhriHuman(PhriSlave):
         )
         self._switches: list[tuple[float, float, dict]] = []  # (time, blend, the intention's parameters before)
         self._built: dict | None = None  # the intention's parameters the limb was last built from
+        self._built_at: float | None = None  # and when
+        self._prior: dict | None = None  # the intention's parameters in force before the last build's point
 
     def default_limb_dynamics(self) -> tuple[float, float]:
         """M_H (kg) and C_H (N s/m) by default: the paper's simulation keeps the spring only."""
@@ -262,12 +264,20 @@ class PhriHuman(PhriSlave):
             raise ValueError(f"stiffness_law must be 'paper_sine' or 'constant', got {self.stiffness_law!r}")
         current = self._intention_parameters()
         if not self._ready:  # a run's switches begin in step mode: a new run (or a reset) has none yet
-            self._switches = []
-        elif self._built is not None and current["trajectory"] != self._built["trajectory"]:
-            # trajectory set during the run (rebuilt here, after every parameter set at this point): a switch
-            self._switches.append((self.time, self.switch_blend, self._built))
+            self._switches, self._prior = [], None
+        else:
+            self._note_switch(current)
         self.limb = human.HumanLimb(stiffness, self.M_H, self.C_H, self._intention(current))
-        self._built = current
+        self._built, self._built_at = current, self.time
+
+    def _note_switch(self, current: dict) -> None:
+        """A trajectory set during the run is a switch, from what was in force before this point to what is set
+        now: the same whether the host read an output between two sets of one point (a rebuild) or not."""
+        if self._built is not None and self._built_at is not None and self.time > self._built_at:
+            self._prior = self._built  # the last build was at an earlier point: in force until now
+        self._switches = [switch for switch in self._switches if switch[0] != self.time]  # this point's, again
+        if self._prior is not None and current["trajectory"] != self._prior["trajectory"]:
+            self._switches.append((self.time, self.switch_blend, self._prior))
 
     # -- the intention, and its switches during a run --------------------------------------------------------------
 
@@ -287,7 +297,13 @@ class PhriHuman(PhriSlave):
         return intentions.switched(kinds[0], after, self.engage_time, self.resource_path)
 
     def hidden_state(self) -> dict:
-        return {"switches": [[at, blend, before] for at, blend, before in self._switches], "built": self._built}
+        return {
+            "switches": [[at, blend, before] for at, blend, before in self._switches],
+            "built": self._built,
+            "built_at": self._built_at,
+            "prior": self._prior,
+            "stale": self._models_stale,
+        }
 
     def _get_fmu_state(self) -> dict:
         # the switches are the limb's history, not its models': saved whenever the run has begun, even with the
@@ -300,11 +316,16 @@ class PhriHuman(PhriSlave):
     def _restore(self, state: dict) -> None:
         # the switches (and what the limb was built from) first: the rebuild of the restored parameters then
         # continues the saved run, whatever this instance did since
-        hidden = state["hidden"]
-        self._switches = [(at, blend, before) for at, blend, before in hidden["switches"]] if hidden else []
-        self._built = hidden["built"] if hidden else None
+        hidden = state["hidden"] or {}
+        self._switches = [(at, blend, before) for at, blend, before in hidden.get("switches", [])]
+        self._built, self._built_at = hidden.get("built"), hidden.get("built_at")
+        self._prior = hidden.get("prior")
         self._models_stale = True
         super()._restore(state)
+
+    def rebuilt_when_needed(self, state: dict) -> bool:
+        # saved between a set and the rebuild: the limb is rebuilt as it would have been, at the next output or step
+        return bool(state["ready"] and (state["hidden"] or {}).get("stale"))
 
     def restore_hidden_state(self, state: dict) -> None:
         pass  # restored before the models were rebuilt (_restore)

@@ -253,6 +253,11 @@ def test_a_scenario_event_a_shorter_phase_never_reaches_is_refused_naming_the_ph
             "fmus: {human: {parameters: {trajectory: walk}}}",
             "parameters of 'human': trajectory: 'walk' is not an intention of 'human'",
         ),
+        (
+            "fmus: {human: {parameters: {trajectory_file: /nonexistent/intention.csv}}}\n"
+            "events: [{at: 0.2, set: {human.trajectory: table}}]",
+            "parameters of 'human': trajectory_file: /nonexistent/intention.csv: cannot read",
+        ),
     ],
 )
 def test_a_trajectory_the_limb_does_not_have_is_refused_before_anything_runs(tmp_path, text, said):
@@ -603,3 +608,102 @@ def test_a_saved_state_carries_the_intentions_switches(human_fmu, tmp_path):
     free_state(switched)
     slave.terminate()
     slave.freeInstance()
+
+
+class _Driven:
+    """The human FMU driven directly through fmpy (FMI 2.0 or 3.0), as a host other than the master drives it."""
+
+    def __init__(self, path, tmp_path):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        from fmpy.fmi3 import FMU3Slave
+
+        description = read_model_description(path)
+        self.refs = {v.name: v.valueReference for v in description.modelVariables}
+        self.v2 = description.fmiVersion.startswith("2")
+        cls = FMU2Slave if self.v2 else FMU3Slave
+        self.slave = cls(
+            guid=description.guid,
+            unzipDirectory=extract(path, str(tmp_path)),
+            modelIdentifier=description.coSimulation.modelIdentifier,
+            instanceName="h",
+        )
+        self.slave.instantiate()
+        if self.v2:
+            self.slave.setupExperiment(startTime=0.0)
+            self.slave.enterInitializationMode()
+        else:
+            self.slave.enterInitializationMode(startTime=0.0)
+        self.t = 0.0
+
+    def start(self):
+        self.slave.exitInitializationMode()
+
+    def set(self, name, value):
+        refs = [self.refs[name]]
+        if isinstance(value, str):
+            self.slave.setString(refs, [value])
+        elif self.v2:
+            self.slave.setReal(refs, [value])
+        else:
+            self.slave.setFloat64(refs, [value])
+
+    def read(self, name="x_Hd"):
+        refs = [self.refs[name]]
+        return (self.slave.getReal(refs) if self.v2 else self.slave.getFloat64(refs))[0]
+
+    def steps(self, n):
+        trace = []
+        for _ in range(n):
+            self.slave.doStep(self.t, 0.01)
+            self.t += 0.01
+            trace.append(self.read())
+        return trace
+
+    def state(self, verb, *arguments):
+        return getattr(self.slave, f"{verb}{'FMUstate' if self.v2 else 'FMUState'}")(*arguments)
+
+    def close(self):
+        self.slave.terminate()
+        self.slave.freeInstance()
+
+
+def test_a_state_saved_between_two_sets_of_one_point_restores_and_rebuilds_when_needed(human_fmu, tmp_path):
+    # a constant law's scale 0 is no person alone; saved then, the state restores, and the pair set again runs
+    host = _Driven(human_fmu, tmp_path)
+    host.set("stiffness_law", "constant")
+    host.start()
+    host.steps(3)
+    host.set("stiffness_scale", 0.0)
+    between = host.state("get")
+    host.set("stiffness_at_rest", 300.0)
+    went_on = host.steps(5)
+    host.state("set", between)  # neither refused nor rebuilt yet
+    host.t = 0.03
+    host.set("stiffness_at_rest", 300.0)
+    assert host.steps(5) == went_on
+    host.state("free", between)
+    host.close()
+
+
+def test_a_read_between_two_sets_of_one_point_does_not_change_the_switch(human_fmu, tmp_path):
+    # the switch is from what was in force before the point to what is set at it: reaches then sines again at one
+    # point is no switch, whether the host reads an output in between or not
+    traces = []
+    for read_between in (False, True):
+        host = _Driven(human_fmu, tmp_path / str(read_between))
+        host.set("switch_blend", 0.05)
+        host.start()
+        host.steps(10)
+        host.set("trajectory", "reaches")
+        if read_between:
+            host.read()
+        host.set("trajectory", "sines")
+        traces.append(host.steps(10))
+        host.close()
+    never = _Driven(human_fmu, tmp_path / "never")
+    never.set("switch_blend", 0.05)
+    never.start()
+    never.steps(10)
+    assert traces[0] == traces[1] == never.steps(10)
+    never.close()

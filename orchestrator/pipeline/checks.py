@@ -95,9 +95,10 @@ HUMANS = ("human", "human_full")
 def _check_trajectories(system: System, humans: set[str]) -> None:
     """A human's ``trajectory``, as the run starts and as its events set it, names an intention the limb has (a
     wrong one would stop the run where it is built, or where the event switches to it, after whatever ran before);
-    a switch to 'table' needs the table named from the start (trajectory_file is fixed)."""
+    'table', from the start or switched to, needs its table (trajectory_file is fixed): every problem, each once."""
     from components.intentions import TRAJECTORIES
 
+    problems = []
     for instance in sorted(humans):
         values = system.parameters.get(instance, {})
         said = [(f"parameters of '{instance}': trajectory", values.get("trajectory", "sines"))]
@@ -108,21 +109,26 @@ def _check_trajectories(system: System, humans: set[str]) -> None:
         ]
         for where, kind in said:
             if kind not in TRAJECTORIES:
-                raise SetupError(
-                    [f"{where}: {kind!r} is not an intention of '{instance}' (one of {', '.join(TRAJECTORIES)})"]
+                problems.append(
+                    f"{where}: {kind!r} is not an intention of '{instance}' (one of {', '.join(TRAJECTORIES)})"
                 )
-            if kind == "table" and not values.get("trajectory_file"):
-                raise SetupError(
-                    [f"{where}: 'table' reads its intention from a CSV file: give {instance}'s trajectory_file"]
+            elif kind == "table" and not values.get("trajectory_file"):
+                problems.append(
+                    f"{where}: 'table' reads its intention from a CSV file: give {instance}'s trajectory_file"
                 )
+        if any(kind == "table" for _, kind in said) and values.get("trajectory_file"):
+            try:
+                _check_table(instance, values["trajectory_file"])
+            except SetupError as error:
+                problems += error.problems
+    if problems:
+        raise SetupError(list(dict.fromkeys(problems)))
 
 
 def _check_trajectory_files(system: System) -> None:
     """A human that reads its intention from a table ('trajectory: table') must find a readable table.
 
     A relative path is taken from the working directory, as the human FMU takes it (after its own resources)."""
-    from components.human import TableTrajectory
-
     for instance, values in system.parameters.items():
         if values.get("trajectory") != "table":
             continue
@@ -130,16 +136,24 @@ def _check_trajectory_files(system: System) -> None:
         table = values.get("trajectory_file")
         if not isinstance(table, str) or not table:
             raise SetupError([f"{where}: missing: trajectory 'table' reads its intention from a CSV file"])
-        path = Path(table)
-        if not path.is_absolute() and not path.exists():
-            raise SetupError(
-                [f"{where}: {table} not found (a relative path is taken from the working directory {Path.cwd()})"]
-            )
-        _check_size(path, where)
-        try:
-            TableTrajectory.from_csv(path)
-        except ValueError as error:
-            raise SetupError([f"{where}: {error}"]) from None
+        _check_table(instance, table)
+
+
+def _check_table(instance: str, table: str) -> None:
+    """The table a human reads its intention from exists, is not too large, and is a trajectory."""
+    from components.human import TableTrajectory
+
+    where = f"parameters of '{instance}': trajectory_file"
+    path = Path(table)
+    if not path.is_absolute() and not path.exists():
+        raise SetupError(
+            [f"{where}: {table} not found (a relative path is taken from the working directory {Path.cwd()})"]
+        )
+    _check_size(path, where)
+    try:
+        TableTrajectory.from_csv(path)
+    except ValueError as error:
+        raise SetupError([f"{where}: {error}"]) from None
 
 
 def _check_size(path: Path, where: str) -> None:
