@@ -116,10 +116,8 @@ class PortDeclarations:
         depends_on: Iterable[str] | None = (),
         settable: bool | None = None,
         tunable: bool = False,
-        retune: Callable[[], None] | None = None,
     ) -> None:
-        """Declare ``name[1]`` … ``name[n]`` backed by the list ``array`` (structured naming, 1-based); ``tunable``
-        and ``retune`` as :meth:`real` says (a ``retune`` makes the parameter tunable)."""
+        """Declare ``name[1]`` … ``name[n]`` backed by the list ``array`` (structured naming, 1-based)."""
         settable = causality in ("parameter", "input") if settable is None else settable
         for i in range(len(array)):
             self._slots[f"{name}[{i + 1}]"] = (array, i)
@@ -131,8 +129,7 @@ class PortDeclarations:
                 get=lambda i=i: array[i],
                 set=(lambda v, i=i: array.__setitem__(i, float(v))) if settable else None,
                 depends_on=depends_on,
-                tunable=tunable or retune is not None,
-                retune=retune,
+                tunable=tunable,
             )
 
     def axis_parameters(self) -> tuple[float, float]:

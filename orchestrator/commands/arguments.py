@@ -73,6 +73,15 @@ def prog() -> str:
     return "phri-cosim" if Path(sys.argv[0]).name == "phri-cosim" else "python -m orchestrator"
 
 
+def _results_root(
+    command: argparse.ArgumentParser, what: str = "the results root, where SCENARIO/FIT networks are found"
+) -> None:
+    """A command's ``--results`` option: the folder other scenarios' results (and their fits) are under."""
+    command.add_argument(
+        "--results", type=Path, default=Path("results"), metavar="RESULTS", help=f"{what} (default ./results)"
+    )
+
+
 def parser() -> argparse.ArgumentParser:
     top = _Parser(
         prog=prog(),
@@ -90,14 +99,7 @@ def parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="run every phase of a scenario (the default command)")
     run.add_argument("scenario", type=Path, help="the scenario file (YAML, see scenarios/README.md)")
     run.add_argument("--out", type=Path, help="results folder (default RESULTS/<scenario name>)")
-    run.add_argument(
-        "--results",
-        type=Path,
-        default=Path("results"),
-        metavar="RESULTS",
-        help="the results root: the default output folder, and where SCENARIO/FIT networks are found "
-        "(default ./results)",
-    )
+    _results_root(run, "the results root: the default output folder, and where SCENARIO/FIT networks are found")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("-v", "--verbose", action="store_true", help="a line per phase as it ends, and the FMUs' log")
     run.add_argument("--workers", type=count, help="processes for the runs of a phase (default: one per core)")
@@ -113,13 +115,7 @@ def parser() -> argparse.ArgumentParser:
         type=Path,
         help="the scenario file, or a sweep file (its base, every variant's values, the runs of a sample of variants)",
     )
-    check.add_argument(
-        "--results",
-        type=Path,
-        default=Path("results"),
-        metavar="RESULTS",
-        help="the results root, where SCENARIO/FIT networks are found (default ./results)",
-    )
+    _results_root(check)
     check.add_argument(
         "--recordable",
         action="store_true",
@@ -130,13 +126,7 @@ def parser() -> argparse.ArgumentParser:
     export.add_argument("--out", type=Path, required=True, help="folder for system.ssp and the reference traces")
     export.add_argument("--quiet", action="store_true", help="no progress output")
     export.add_argument("-v", "--verbose", action="store_true", help="a line per phase as it ends, and the FMUs' log")
-    export.add_argument(
-        "--results",
-        type=Path,
-        default=Path("results"),
-        metavar="RESULTS",
-        help="the results root, where SCENARIO/FIT networks are found (default ./results)",
-    )
+    _results_root(export)
     run_ssp = commands.add_parser("run-ssp", help="run an SSP package with this master")
     run_ssp.add_argument("ssp", type=Path, help="the .ssp file")
     run_ssp.add_argument("--out", type=Path, help="results folder (default results/<package name>)")
@@ -175,13 +165,7 @@ def parser() -> argparse.ArgumentParser:
     sweep.add_argument("--workers", type=count, help="local cluster: worker processes (default: one per core)")
     sweep.add_argument("--quiet", action="store_true", help="no progress output")
     sweep.add_argument("-v", "--verbose", action="store_true", help="each variant's line as it ends")
-    sweep.add_argument(
-        "--results",
-        type=Path,
-        default=Path("results"),
-        metavar="RESULTS",
-        help="the results root, where SCENARIO/FIT networks are found (default ./results)",
-    )
+    _results_root(sweep)
     schema = commands.add_parser("schema", help="write the JSON Schema of scenario and sweep files (for editors)")
     schema.add_argument(
         "--out",

@@ -116,7 +116,9 @@ def _check_trajectories(system: System, humans: set[str]) -> None:
                 problems.append(
                     f"{where}: 'table' reads its intention from a CSV file: give {instance}'s trajectory_file"
                 )
-        if any(kind == "table" for _, kind in said) and values.get("trajectory_file"):
+        # a table from the start is read by _check_trajectory_files; one only switched to, here
+        switched_to_table = any(kind == "table" for _, kind in said[1:]) and said[0][1] != "table"
+        if switched_to_table and values.get("trajectory_file"):
             try:
                 _check_table(instance, values["trajectory_file"])
             except SetupError as error:

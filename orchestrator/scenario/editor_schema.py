@@ -141,7 +141,7 @@ def phase_kinds(phases: dict[str, Any], kinds: dict[str, str]) -> dict[str, Any]
     }
 
 
-def instance_parameters(components: dict[str, Any], partial: bool) -> list[dict[str, Any]]:
+def instance_parameters(components: dict[str, Any]) -> list[dict[str, Any]]:
     """The root's conditions that give an instance's parameters its component's schema, in ``phases[].parameters``
     and ``phases[].runs[].parameters`` (and, in a file that ``extends``, ``fmus.NAME.parameters`` where the file
     names no component): for each instance named as a component, the component the file's ``fmus`` gives it, or
@@ -153,7 +153,7 @@ def instance_parameters(components: dict[str, Any], partial: bool) -> list[dict[
             conditions.append({"if": _fmus_has(instance, given), "then": _parameters_of(instance, component)})
         said = {"anyOf": [{"required": ["component"]}, {"required": ["path"]}]}
         conditions.append(
-            {"if": {"not": _fmus_has(instance, said)}, "then": _parameters_of(instance, instance, fmus=partial)}
+            {"if": {"not": _fmus_has(instance, said)}, "then": _parameters_of(instance, instance, fmus=True)}
         )
     return conditions
 

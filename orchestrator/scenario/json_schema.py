@@ -26,20 +26,22 @@ DIALECT = "https://json-schema.org/draft/2020-12/schema"
 HINT = "# yaml-language-server: $schema="
 
 
-def scenario_schema() -> dict[str, Any]:
+def scenario_schema(components: dict[str, dict[str, Any]] | None = None) -> dict[str, Any]:
     """The JSON Schema of a scenario file: the declaration, or its partial twin where the file has ``extends``,
     with what an editor needs beside it (:mod:`orchestrator.scenario.editor_schema`): the component's parameters
-    wherever an instance's are written, the phase kinds as one choice, the loader's messages, hover texts."""
-    declared = _declared_scenario_schema()
+    wherever an instance's are written, the phase kinds as one choice, the loader's messages, hover texts.
+    ``components``: :func:`~orchestrator.scenario.parameters_schema.component_parameters`, read once by the caller."""
+    components = component_parameters() if components is None else components
+    declared = _declared_scenario_schema(components)
     definitions = declared["$defs"]
     for file in ("ScenarioFile", "ScenarioFilePart"):
         phases = next(o for o in definitions[file]["properties"]["phases"]["anyOf"] if o.get("type") == "array")
         phases["items"] = editor_schema.phase_kinds(phases["items"], {"simulate": "SimulatePhase", "fit": "FitPhase"})
-    declared["allOf"] = editor_schema.instance_parameters(component_parameters(), partial=True)
+    declared["allOf"] = editor_schema.instance_parameters(components)
     return {**editor_schema.for_editors(declared), "title": declared["title"]}
 
 
-def _declared_scenario_schema() -> dict[str, Any]:
+def _declared_scenario_schema(components: dict[str, dict[str, Any]] | None = None) -> dict[str, Any]:
     """The scenario schema as the declaration says it (what the table of keys is rendered from)."""
     generated = _keys_named(ScenarioFile.model_json_schema())
     definitions = generated.pop("$defs")
@@ -53,7 +55,7 @@ def _declared_scenario_schema() -> dict[str, Any]:
     # what only a whole file can say: an FMU is one of this project's components or a file, not both, not neither
     definitions["Fmu"]["oneOf"] = [{"required": ["component"]}, {"required": ["path"]}]
     # and a component's parameters are the ones its FMU declares (read from the FMUs, not written twice)
-    components = component_parameters()
+    components = component_parameters() if components is None else components
     for name, parameters in components.items():
         definitions[definition_name(name)] = parameters
     for fmu in ("Fmu", "FmuPart"):
@@ -99,7 +101,7 @@ def _keys_named(node: Any) -> Any:
     return node
 
 
-def sweep_schema() -> dict[str, Any]:
+def sweep_schema(components: dict[str, dict[str, Any]] | None = None) -> dict[str, Any]:
     """The JSON Schema of a sweep file: the declaration, exactly one of ``grid`` and ``random``, and each target a
     dotted path whose variable, for an instance named as a component, is that component's."""
     declared = _declared_sweep_schema()
@@ -109,7 +111,7 @@ def sweep_schema() -> dict[str, Any]:
     declared["anyOf"] = [{**given[key], "errorMessage": exactly_one} for key in ("grid", "random")]
     declared["if"] = given["grid"]  # then random is absent or null, as the loader takes it
     declared["then"] = {"properties": {"random": {"type": "null", "errorMessage": exactly_one}}}
-    targets = editor_schema.sweep_targets(component_parameters())
+    targets = editor_schema.sweep_targets(component_parameters() if components is None else components)
     for holder in ("GridAxis", "Distribution"):
         definitions[holder]["properties"]["targets"] = targets
     return {**editor_schema.for_editors(declared), "title": declared["title"]}
@@ -123,7 +125,8 @@ def _declared_sweep_schema() -> dict[str, Any]:
 
 def schemas() -> dict[str, dict[str, Any]]:
     """File name → schema, for every file ``phri-cosim schema`` writes."""
-    return {SCENARIO_SCHEMA: scenario_schema(), SWEEP_SCHEMA: sweep_schema()}
+    components = component_parameters()  # the FMUs' model descriptions, read once for both
+    return {SCENARIO_SCHEMA: scenario_schema(components), SWEEP_SCHEMA: sweep_schema(components)}
 
 
 def text(schema: dict[str, Any]) -> str:
