@@ -543,71 +543,35 @@ def test_parameters_valid_together_may_be_set_together_in_a_run(human_fmu):
 def test_a_saved_state_carries_the_intentions_switches(human_fmu, tmp_path):
     # the switch is state the limb holds from then on: a state saved after it gives it back, one saved before
     # it gives the unswitched person back, in the same instance
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-    from fmpy.fmi3 import FMU3Slave
-
-    description = read_model_description(human_fmu)
-    refs = {v.name: v.valueReference for v in description.modelVariables}
-    version = description.fmiVersion[0]
-    cls = FMU2Slave if version == "2" else FMU3Slave
-    code = description.coSimulation.modelIdentifier
-    slave = cls(
-        guid=description.guid, unzipDirectory=extract(human_fmu, str(tmp_path)), modelIdentifier=code, instanceName="h"
-    )
-    slave.instantiate()
-    if version == "2":
-        slave.setupExperiment(startTime=0.0)
-        slave.enterInitializationMode()
-        slave.exitInitializationMode()
-        read = lambda: slave.getReal([refs["x_Hd"]])[0]  # noqa: E731
-        set_kind = lambda kind: slave.setString([refs["trajectory"]], [kind])  # noqa: E731
-    else:
-        slave.enterInitializationMode(startTime=0.0)
-        slave.exitInitializationMode()
-        read = lambda: slave.getFloat64([refs["x_Hd"]])[0]  # noqa: E731
-        set_kind = lambda kind: slave.setString([refs["trajectory"]], [kind])  # noqa: E731
-    state = "FMUstate" if version == "2" else "FMUState"
-    get_state, set_state, free_state = (getattr(slave, f"{verb}{state}") for verb in ("get", "set", "free"))
-    h, t = 0.01, 0.0
-
-    def steps(n: int) -> list[float]:
-        nonlocal t
-        trace = []
-        for _ in range(n):
-            slave.doStep(t, h)
-            t += h
-            trace.append(read())
-        return trace
-
-    steps(10)
-    unswitched = get_state()
-    set_kind("reaches")
-    steps(3)
-    switched = get_state()
-    t_switched = t
-    after = steps(20)
-    set_state(unswitched)
-    t = 0.1
-    kept = steps(23)
-    set_state(switched)
-    t = t_switched
-    assert steps(20) == after
-    set_state(unswitched)
-    t = 0.1
-    assert steps(23) == kept  # the switch made after the unswitched state was saved is gone with it
+    host = _Driven(human_fmu, tmp_path)
+    host.start()
+    host.steps(10)
+    unswitched = host.state("get")
+    host.set("trajectory", "reaches")
+    host.steps(3)
+    switched = host.state("get")
+    t_switched = host.t
+    after = host.steps(20)
+    host.state("set", unswitched)
+    host.t = 0.1
+    kept = host.steps(23)
+    host.state("set", switched)
+    host.t = t_switched
+    assert host.steps(20) == after
+    host.state("set", unswitched)
+    host.t = 0.1
+    assert host.steps(23) == kept  # the switch made after the unswitched state was saved is gone with it
     assert kept[3:] != after
     # a trajectory the limb cannot be: refused when the limb is next built, and a saved state brings the run back
-    set_kind("walk")
+    host.set("trajectory", "walk")
     with pytest.raises(Exception):
-        steps(1)
-    set_state(switched)
-    t = t_switched
-    assert steps(20) == after
-    free_state(unswitched)
-    free_state(switched)
-    slave.terminate()
-    slave.freeInstance()
+        host.steps(1)
+    host.state("set", switched)
+    host.t = t_switched
+    assert host.steps(20) == after
+    host.state("free", unswitched)
+    host.state("free", switched)
+    host.close()
 
 
 class _Driven:
